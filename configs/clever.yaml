@@ -1,0 +1,113 @@
+# tiltgain vehicle file: the CLEVER tilting three-wheeler (University of Bath).
+#
+# Values come from Table 1 of Berote, Darling & Plummer (2011), converted to SI.
+# Every value that Table 1 does not give is written {value: ..., assumed: "why"}; the reasons
+# and the sensitivity of the schedule to each are in docs/vehicle-file.md.
+# Each value carries its unit; the unit must be exactly the one shown (nothing is converted).
+# Any value can be replaced for one run: tiltgain sweep configs/clever.yaml --set lateral.sigma_f=0.3
+
+name: CLEVER (Berote, Darling & Plummer 2011, Table 1)
+
+lateral:                                   # section 3.1, bicycle model with tyre lag (eqs 7-19)
+  a: 1.56 m                                # a    CoG to front axle
+  b: 0.84 m                                # b    CoG to rear axle
+  C_alpha_f: 13600 N/rad                   # Cαf  front tyre slip stiffness (13.6 kN/rad)
+  C_alpha_r: 15700 N/rad                   # Cαr  rear tyre slip stiffness, per tyre (15.7 kN/rad)
+  C_theta_f: 1200 N/rad                    # Cθf  front tyre camber stiffness (1.2 kN/rad)
+  I_z: 235.5 kg*m^2                        # Iz   yaw inertia
+  K_delta_r: 0.181 rad/rad                 # Kδr  rear steer coefficient, δr = Kδr·θ
+  L: 2.4 m                                 # L    wheelbase
+  m: 408 kg                                # m    total mass
+  sigma_f:                                 # σf   front tyre relaxation length
+    value: 0.2 m
+    assumed: >-
+      not in the paper; motorcycle tyres relax in 0.1-0.25 m. 0.2 m chosen with
+      hydraulics.K_xv so that the default sweep gives K_dtheta near the paper's 0.4 at 30 km/h
+  sigma_r:                                 # σr   rear tyre relaxation length
+    value: 0.4 m
+    assumed: >-
+      not in the paper; small car tyres relax in 0.3-0.6 m. 0.4 m chosen with
+      hydraulics.K_xv so that the default sweep gives K_dtheta near the paper's 0.4 at 30 km/h
+
+cabin:                                     # section 3.2, tilt-axis kinematics (eqs 20-33)
+  a_c: 1.14 m                              # ac   cabin CoG behind front axle (figure 7)
+  a_theta: 1.95 m                          # aθ   tilt bearing behind front axle (figure 7)
+  h_c: 0.59 m                              # hc   height of cabin CoG
+  h_r: 0.54 m                              # hr   height of rear module CoG
+  h_theta: 0.271 m                         # hθ   height of tilt bearing
+  l: 1.97 m                                # l    tilt bearing to front contact patch
+  l_c: 0.904 m                             # lc   see figure 7
+  m_c: 250 kg                              # mc   cabin mass
+  m_r: 162 kg                              # mr   rear module mass
+  T: 0.84 m                                # T    rear track
+  xi: 0.0872665 rad                        # ξ    tilt axis inclination (5°)
+
+suspension:                                # section 3.3, rear-module roll (eqs 34-36)
+  C_s: 1890 N*s/m                          # Cs   rear suspension damping
+  I_c: 100 kg*m^2                          # Ic   cabin roll inertia
+  I_r: 13.3 kg*m^2                         # Ir   rear module roll inertia
+  K_s: 21000 N/m                           # Ks   rear suspension spring stiffness (21 kN/m)
+  K_r_phi:                                 # Krφ  roll-bar stiffness
+    value: 0 N*m/rad
+    assumed: >-
+      not in the paper; Table 1 lists no roll bar for CLEVER. It only changes the load
+      transfer, never ay or the schedule
+
+hydraulics:                                # section 3.4, valve and actuator (eqs 37-57)
+  A_p: 8.043e-4 m^2                        # Ap   actuator piston area
+  b_theta: 7.27 rad/m                      # bθ   actuator tilt/displacement ratio (Table 1 prints rad^-1)
+  B_p: 2000 N*s/m                          # Bp   actuator viscous damping
+  C_e: 3.771e-7 m^3/(s*Pa^0.5)             # Ce   valve coefficient (eq 41)
+  K_q: 5.505e-4 m^3/s                      # Kq   flow gain (eq 39)
+  K_c: -3.187e-12 m^3/(s*Pa)               # Kc   pressure gain (eq 40)
+  M_t: 2 kg                                # Mt   actuator piston mass
+  P_s: 1.6e7 Pa                            # Ps   supply pressure (160 bar)
+  V_t: 2.011e-4 m^3                        # Vt   hydraulic system volume
+  beta_e: 4.5e8 Pa                         # βe   effective bulk modulus (4500 bar)
+  K_xv:                                    # Kxv  spool displacement gain
+    value: 0.8 1/rad
+    assumed: >-
+      not in the paper; sets the tilt time constant of eq 57 to tau = 0.254 s, a lag like the
+      first-order fit of figure 12. Chosen with the relaxation lengths so that the default
+      sweep gives K_dtheta near the paper's 0.4 at 30 km/h
+
+controller:                                # sections 2 and 3.5 (eqs 5, 6, 58)
+  K_theta:                                 # Kθ   tilt demand gain, θd = Kθ·ayd/g
+    value: 1.0 rad
+    assumed: >-
+      not in the paper; 1.0 tilts the cabin to the balance angle ay/g of eq 4. With Table 1
+      the steady actuator moment would vanish at 0.961 (docs/model.md)
+  R_w:                                     # Rw   steering ratio (road wheel per steering wheel)
+    value: 0.0844 rad/rad
+    assumed: >-
+      not in Table 1; section 5 gives 45 deg at the steering wheel as 3.8 deg at the road
+      wheel, 3.8/45 = 0.0844
+  steer_demand: compensated                # kinematic (eq 6) fails above ~57 km/h: docs/model.md
+
+model:
+  actuator: first-order                    # first-order (eq 57) or full (eq 56)
+  g:
+    value: 9.81 m/s^2
+    assumed: standard gravity to three figures; not in Table 1
+
+sweep:                                     # section 7, figure 32
+  speeds: 10:120:10 km/h                   # the paper's 10 km/h steps up to 120 km/h
+  band: [0.01 Hz, 2 Hz]                    # the paper's analysis starts at 0.01 Hz; 2 Hz tops its principal range
+  points_per_decade:
+    value: 100
+    assumed: >-
+      grid density; at 200 or 1000 the schedule changes by less than 1e-6
+      (python docs/scripts/sensitivity.py)
+  criterion: no-rise                       # |ay/ayd| never above its steady-state value (section 7)
+  tol:
+    value: 0 dB
+    assumed: the paper asks for no increase at all
+  k_max:
+    value: 1.0 rad/rad
+    assumed: >-
+      more than 1 rad of steer change per rad of tilt error is out of any practical range; the
+      paper's schedule stays below 0.45
+  warn_steady_state:
+    value: 0.5
+    assumed: a steady-state ay/ayd below 0.5 (-6 dB) is reported as far below the demand
+  plot_band: [0.01 Hz, 10 Hz]              # the frequency axis of the paper's figures 20-23

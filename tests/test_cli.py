@@ -1,0 +1,149 @@
+"""The command line, through typer's CliRunner and (for process-level behaviour) subprocesses."""
+
+from __future__ import annotations
+
+import csv
+import io
+import subprocess
+import sys
+
+import pytest
+from typer.testing import CliRunner
+
+from tiltgain.cli import app
+
+from .conftest import CLEVER
+
+runner = CliRunner()
+
+
+def invoke(*args):
+    return runner.invoke(app, [str(a) for a in args])
+
+
+def test_help_lists_the_commands():
+    result = invoke("--help")
+    assert result.exit_code == 0
+    for command in ("sweep", "validate", "bode"):
+        assert command in result.output
+    sweep_help = invoke("sweep", "--help").output
+    for option in ("--out", "--format", "--no-plots", "--strict", "--steer-demand",
+                   "--criterion", "--band", "--speeds", "--tol-db", "--set", "[Hz]", "[km/h]"):
+        assert option in sweep_help, option
+
+
+def test_help_does_not_import_heavy_packages():
+    code = ("import sys, tiltgain.cli; heavy = [m for m in ('numpy', 'scipy', 'control', "
+            "'matplotlib', 'yaml') if m in sys.modules]; print(','.join(heavy))")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=True)
+    assert proc.stdout.strip() == ""
+
+
+def test_sweep_writes_every_output(tmp_path):
+    out = tmp_path / "run"
+    result = invoke("sweep", CLEVER, "--out", out)
+    assert result.exit_code == 0, result.output
+    names = sorted(p.name for p in out.iterdir())
+    assert names[:3] == ["bode_010kmh.png", "bode_020kmh.png", "bode_030kmh.png"]
+    assert {"schedule.csv", "schedule.h", "schedule.json", "schedule.png"} <= set(names)
+    assert len([n for n in names if n.startswith("bode_")]) == 12
+    for png in out.glob("*.png"):
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "K_dtheta" in result.output and "wrote" in result.output
+    assert "10 km/h: no steering gain" in result.output          # the infeasible rows, in words
+
+
+def test_sweep_format_and_no_plots_and_options(tmp_path):
+    out = tmp_path / "tables"
+    result = invoke("sweep", CLEVER, "--out", out, "--format", "csv", "--no-plots",
+                    "--speeds", "30,60", "--band", "0.01", "1.5", "--tol-db", "0.1",
+                    "--criterion", "below-demand", "--set", "lateral.sigma_r=0.35")
+    assert result.exit_code == 0, result.output
+    assert sorted(p.name for p in out.iterdir()) == ["schedule.csv"]
+    text = (out / "schedule.csv").read_text()
+    assert "criterion below-demand, tol 0.1 dB, band 0.01-1.5 Hz" in text
+    rows = list(csv.DictReader(io.StringIO(text.split("\n", 1)[1])))
+    assert [r["speed_kmh"] for r in rows] == ["30", "60"]
+
+
+def test_reruns_are_byte_identical(tmp_path):
+    for name in ("a", "b"):
+        assert invoke("sweep", CLEVER, "--out", tmp_path / name, "--no-plots", "-q"
+                      ).exit_code == 0
+    for table in ("schedule.csv", "schedule.h", "schedule.json"):
+        assert (tmp_path / "a" / table).read_bytes() == (tmp_path / "b" / table).read_bytes()
+
+
+def test_strict_exits_1_when_a_row_is_infeasible(tmp_path):
+    result = invoke("sweep", CLEVER, "--out", tmp_path / "s", "--no-plots", "--strict",
+                    "--steer-demand", "kinematic")
+    assert result.exit_code == 1
+    assert "turns against the demand" in result.output
+    assert (tmp_path / "s" / "schedule.csv").exists()      # the table is still written
+    fine = invoke("sweep", CLEVER, "--out", tmp_path / "t", "--no-plots", "--strict",
+                  "--speeds", "30:120:10")
+    assert fine.exit_code == 0, fine.output
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--format", "xlsx"], "unknown format 'xlsx'"),
+    (["--speeds", "10:5:1"], "start <= stop"),
+    (["--band", "2", "1"], "0 < fmin < fmax"),
+    (["--steer-demand", "magic"], "must be one of"),
+    (["--set", "lateral.nope=1"], "no such parameter"),
+    (["--set", "novalue"], "expected section.key=value"),
+    (["--tol-db", "-1"], "must be >= 0"),
+])
+def test_bad_options_exit_2_without_output(tmp_path, args, words):
+    out = tmp_path / "never"
+    result = invoke("sweep", CLEVER, "--out", out, *args)
+    assert result.exit_code == 2, result.output
+    assert words in result.output
+    assert "Traceback" not in result.output
+    assert not out.exists()
+
+
+def test_bad_file_exits_2(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(CLEVER.read_text().replace("  T: 0.84 m", "  T: -0.84 m"))
+    result = invoke("sweep", bad, "--out", tmp_path / "o")
+    assert result.exit_code == 2
+    assert f"{bad}:" in result.output and "cabin.T: must be > 0" in result.output
+    assert not (tmp_path / "o").exists()
+
+
+def test_validate_reports_assumptions():
+    result = invoke("validate", CLEVER)
+    assert result.exit_code == 0, result.output
+    assert ": ok (" in result.output
+    assert "assumed lateral.sigma_f" in result.output
+    assert "412 kg" in result.output
+
+
+def test_bode_writes_csv_and_png(tmp_path):
+    out = tmp_path / "bode"
+    result = invoke("bode", CLEVER, "--speed", 30, "--gain", 0, "--gain", 0.2, "--gain", 0.4,
+                    "--out", out)
+    assert result.exit_code == 0, result.output
+    assert (out / "bode.png").read_bytes()[:4] == b"\x89PNG"
+    lines = (out / "bode.csv").read_text().splitlines()
+    assert lines[0].startswith("# tiltgain")
+    assert lines[1] == "freq_hz,gain,ay_mag_db,ay_phase_deg,dfz_mag_db,dfz_phase_deg"
+    rows = list(csv.DictReader(io.StringIO("\n".join(lines[1:]))))
+    assert sorted({float(r["gain"]) for r in rows}) == [0.0, 0.2, 0.4]
+    freqs = sorted({float(r["freq_hz"]) for r in rows})
+    assert freqs[0] == pytest.approx(0.01) and freqs[-1] == pytest.approx(10.0)
+
+
+def test_bode_defaults_to_dtc_and_the_optimal_gain(tmp_path):
+    result = invoke("bode", CLEVER, "--speed", 30, "--out", tmp_path / "b", "--no-plots")
+    assert result.exit_code == 0, result.output
+    assert "gains 0, 0.3918" in result.output
+
+
+def test_bode_rejects_negative_gain_and_speed(tmp_path):
+    assert invoke("bode", CLEVER, "--speed", -3, "--out", tmp_path / "b").exit_code == 2
+    assert invoke("bode", CLEVER, "--speed", 30, "--gain", -1, "--out", tmp_path / "b"
+                  ).exit_code == 2
+    assert not (tmp_path / "b").exists()

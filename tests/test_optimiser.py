@@ -1,0 +1,162 @@
+"""The exact minimum-gain optimiser against slow, obvious computations."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tiltgain.config import Override, load_config
+from tiltgain.optimiser import (
+    Bounds,
+    criterion_bounds,
+    minimum_gain,
+    smallest_admissible_gain,
+    worst_rise,
+)
+from tiltgain.reference import brute_force_gain, criterion_excess_db
+from tiltgain.schedule import frequency_grid, sweep
+from tiltgain.vehicle_system import vehicle_response
+
+from .conftest import CLEVER
+
+
+def scan_smallest(b: Bounds, level: float, k_max: float, n: int = 200001) -> float | None:
+    """The smallest gain on a fine grid whose ratios are all <= level."""
+    gains = np.linspace(0, k_max, n)
+    for chunk in np.array_split(gains, n // 2000):
+        num = np.abs(b.n_a[None, :] + chunk[:, None] * b.n_b[None, :])
+        den = np.abs(b.d_a[None, :] + chunk[:, None] * b.d_b[None, :])
+        ok = np.all(num <= level * den, axis=1)
+        if np.any(ok):
+            return float(chunk[np.argmax(ok)])
+    return None
+
+
+def random_bounds(rng, n: int, kind: str) -> Bounds:
+    """The ay/ayd bounds of a randomly perturbed CLEVER at a random speed on n frequencies."""
+    cfg = load_config(CLEVER, [
+        Override("lateral.sigma_f", str(rng.uniform(0.1, 0.3))),
+        Override("lateral.sigma_r", str(rng.uniform(0.3, 0.5))),
+        Override("hydraulics.K_xv", str(rng.uniform(0.6, 1.0))),
+        Override("controller.steer_demand", str(rng.choice(["kinematic", "compensated"])))])
+    r = vehicle_response(cfg.vehicle, rng.uniform(25, 50) / 3.6, np.logspace(-2, 0.3, n))
+    return criterion_bounds("no-rise" if kind == "reference" else "monotone", r.ay_dtc,
+                            r.ay_per_gain, r.ay_steady)
+
+
+@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("kind", ["reference", "pairs"])
+def test_exact_gain_equals_a_fine_scan(seed, kind):
+    rng = np.random.default_rng(seed)
+    b = random_bounds(rng, 40, kind)
+    level = 10 ** (rng.uniform(0, 0.5) / 20)
+    k_max = 3.0
+    exact = smallest_admissible_gain(b, level, k_max)
+    scanned = scan_smallest(b, level, k_max)
+    if scanned is None:
+        assert exact is None
+        return
+    step = k_max / 200000
+    assert exact is not None
+    assert exact <= scanned + 1e-12
+    assert exact >= scanned - step - 1e-12
+    # Certificate: the exact gain meets every bound, anything a little lower does not.
+    assert np.max(b.ratio(exact)) <= level * (1 + 1e-9)
+    if exact > 1e-6:
+        assert np.max(b.ratio(exact - 1e-6)) > level
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_infeasible_gain_minimises_the_worst_rise(seed):
+    rng = np.random.default_rng(100 + seed)
+    b = random_bounds(rng, 30, "reference")
+    k_max = 2.0
+    choice = minimum_gain(b, -20.0, k_max)   # a level no gain can reach
+    assert not choice.feasible
+    gains = np.linspace(0, k_max, 20001)
+    best = min(worst_rise(b, k)[0] for k in gains)
+    assert choice.rise_db <= best + 1e-9
+    assert choice.rise_db == pytest.approx(worst_rise(b, choice.gain)[0], abs=1e-12)
+
+
+@pytest.fixture(scope="module")
+def schedule():
+    return sweep(load_config(CLEVER))
+
+
+@pytest.mark.parametrize("kmh", [10, 30, 80])
+def test_sweep_agrees_with_a_python_control_scan(schedule, kmh):
+    """Scan + bisection on python-control's frequency response, no affine structure used."""
+    row = next(r for r in schedule.rows if r.speed_kmh == kmh)
+    gain, feasible = brute_force_gain(schedule.config, row.speed_ms)
+    assert feasible == (row.status == "ok")
+    assert gain == pytest.approx(row.K_dtheta, abs=1e-4)
+
+
+def test_certificate_on_a_ten_times_denser_grid(schedule):
+    """The gain meets the criterion on a 10x denser grid and fails 1e-3 below it."""
+    s = schedule.config.sweep
+    dense = frequency_grid(s.band, 10 * s.points_per_decade)
+    checked = 0
+    for row in schedule.rows:
+        r = vehicle_response(schedule.config.vehicle, row.speed_ms, dense)
+        at = criterion_excess_db(s.criterion, r.ay(row.K_dtheta), r.ay_steady, s.tol)
+        if row.status != "ok":
+            assert at > 0
+            continue
+        assert at <= 1e-3, row.speed_kmh                    # [dB]
+        if row.K_dtheta > 1e-3:
+            below = criterion_excess_db(s.criterion, r.ay(row.K_dtheta - 1e-3), r.ay_steady,
+                                        s.tol)
+            assert below > 0, row.speed_kmh
+            checked += 1
+    assert checked >= 8
+
+
+def test_more_tolerance_never_needs_more_gain():
+    base = sweep(load_config(CLEVER)).column("K_dtheta")
+    loose = sweep(load_config(CLEVER, [Override("sweep.tol", "0.5")])).column("K_dtheta")
+    assert np.all(loose <= base + 1e-12)
+    assert np.any(loose < base - 1e-3)
+
+
+@pytest.mark.parametrize("criterion", ["monotone", "below-demand"])
+def test_other_criteria_hold_on_the_grid(criterion):
+    cfg = load_config(CLEVER, [Override("sweep.criterion", criterion),
+                               Override("sweep.speeds", "30:90:30")])
+    sched = sweep(cfg)
+    for row in sched.rows:
+        r = vehicle_response(cfg.vehicle, row.speed_ms, sched.freq_hz)
+        excess = criterion_excess_db(criterion, r.ay(row.K_dtheta), r.ay_steady, 0.0)
+        assert (excess <= 1e-9) == (row.status == "ok")
+        assert row.criterion_excess_db == pytest.approx(excess, abs=1e-6)
+
+
+def test_below_demand_is_no_rise_when_the_steady_state_is_exact():
+    """Under the compensated law |ay/ayd|(0) = 1, so both criteria are the same bounds."""
+    a = sweep(load_config(CLEVER)).column("K_dtheta")
+    b = sweep(load_config(CLEVER, [Override("sweep.criterion", "below-demand")])).column(
+        "K_dtheta")
+    np.testing.assert_allclose(a, b, atol=1e-9)
+
+
+def _bounds(rows):
+    """Bounds from real rows (n_a, n_b, d_a, d_b)."""
+    arr = np.array(rows, dtype=complex)
+    return Bounds(arr[:, 0], arr[:, 1], arr[:, 2], arr[:, 3], np.arange(len(rows)))
+
+
+def test_excluded_intervals_are_jumped_by_hand():
+    # |1| <= |K − 2|: K <= 1 or K >= 3;  |K − 2.5| <= 1.4: 1.1 <= K <= 3.9.
+    b = _bounds([(1, 0, -2, 1), (-2.5, 1, 1.4, 0)])
+    assert smallest_admissible_gain(b, 1.0, 10.0) == pytest.approx(3.0, abs=1e-12)
+    # A second excluded interval overlapping the first: |0.35| <= |K − 2.85| -> (2.5, 3.2).
+    b2 = _bounds([(1, 0, -2, 1), (0.35, 0, -2.85, 1), (-2.5, 1, 1.4, 0)])
+    assert smallest_admissible_gain(b2, 1.0, 10.0) == pytest.approx(3.2, abs=1e-12)
+    # Nothing left below k_max.
+    assert smallest_admissible_gain(b2, 1.0, 3.1) is None
+    # A half-line (α = 0): |K + 1| <= |K − 3| means K <= 1.
+    b3 = _bounds([(1, 1, -3, 1)])
+    assert smallest_admissible_gain(b3, 1.0, 10.0) == 0.0
+    b4 = _bounds([(1, 1, -3, 1), (-2, 1, 1.5, 0)])   # and 0.5 <= K <= 3.5
+    assert smallest_admissible_gain(b4, 1.0, 10.0) == pytest.approx(0.5, abs=1e-12)

@@ -1,0 +1,5 @@
+"""``python -m tiltgain`` runs the command line."""
+
+from .cli import run
+
+run()

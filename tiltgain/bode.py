@@ -1,0 +1,79 @@
+"""Bode data of ay/ayd and ΔFz/ayd at one speed for several gains (figures 20-23).
+
+Computing only; :mod:`tiltgain.plots` draws it and :mod:`tiltgain.writers` tabulates it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import Config
+from .schedule import frequency_grid
+from .vehicle_system import vehicle_response
+
+
+@dataclass(frozen=True)
+class BodeData:
+    """Frequency responses at one speed.
+
+    Attributes
+    ----------
+    speed_kmh : float
+        Forward speed [km/h].
+    freq_hz : ndarray
+        Frequencies [Hz], shape (n,).
+    gains : tuple of float
+        Steering gains Kδθ [rad/rad], one per row of ``ay`` and ``dfz``.
+    ay : ndarray
+        Complex ay/ayd [1], shape (len(gains), n).
+    dfz : ndarray
+        Complex ΔFz/ayd [N/(m/s²)], shape (len(gains), n).
+    band : tuple of float
+        The criterion band [Hz], for shading.
+    """
+
+    speed_kmh: float
+    freq_hz: np.ndarray
+    gains: tuple[float, ...]
+    ay: np.ndarray
+    dfz: np.ndarray
+    band: tuple[float, float]
+
+    @staticmethod
+    def magnitude_db(h: np.ndarray) -> np.ndarray:
+        """20·log10|h| [dB]."""
+        return 20.0 * np.log10(np.abs(h))
+
+    @staticmethod
+    def phase_deg(h: np.ndarray) -> np.ndarray:
+        """Phase unwrapped along frequency, starting in (−180, 180] [deg]."""
+        return np.degrees(np.unwrap(np.angle(h), axis=-1))
+
+
+def bode_data(config: Config, speed_kmh: float, gains, freq_hz=None) -> BodeData:
+    """ay/ayd and ΔFz/ayd at one speed for each gain.
+
+    Parameters
+    ----------
+    config : Config
+    speed_kmh : float
+        Forward speed [km/h].
+    gains : sequence of float
+        Steering gains Kδθ [rad/rad].
+    freq_hz : array_like, optional
+        Frequencies [Hz]; default: the config's plot band at its grid density.
+
+    Returns
+    -------
+    BodeData
+    """
+    s = config.sweep
+    if freq_hz is None:
+        freq_hz = frequency_grid(s.plot_band, s.points_per_decade)
+    response = vehicle_response(config.vehicle, speed_kmh / 3.6, freq_hz)
+    gains = tuple(float(k) for k in gains)
+    return BodeData(speed_kmh=float(speed_kmh), freq_hz=response.freq_hz, gains=gains,
+                    ay=np.array([response.ay(k) for k in gains]),
+                    dfz=np.array([response.dfz(k) for k in gains]), band=s.band)

@@ -1,0 +1,188 @@
+"""Typed, validated vehicle parameters and run settings, in SI units.
+
+The vehicle file (``configs/*.yaml``) mirrors these dataclasses section by section and key by
+key; :mod:`tiltgain.config` reads it, checks every value against the metadata declared here and
+builds the objects. Nothing in this module does I/O.
+
+Each field's metadata gives
+
+``unit``
+    the unit the vehicle file must spell beside the number (SI, except ``km/h`` for speeds, ``Hz``
+    for frequencies and ``dB`` for tolerances, which is how engineers state them);
+``symbol``
+    the paper's symbol;
+``doc``
+    the meaning, with the paper's equation or table;
+``check``
+    a bound the value must satisfy (``"> 0"``, ``">= 0"``, ``"<= 0"``, ``"|x| < 0.5"``, ...).
+
+Symbols and equation numbers refer to Berote, Darling & Plummer (2011), "Development of a Tilt
+Control Method for a Narrow Track Three Wheeled Vehicle".
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+STEER_DEMAND_LAWS = ("compensated", "kinematic")
+ACTUATOR_MODELS = ("first-order", "full")
+CRITERIA = ("no-rise", "monotone", "below-demand")
+
+
+def _q(unit: str, symbol: str, doc: str, check: str = "> 0") -> dataclasses.Field:
+    """Declare a physical quantity field (see the module docstring for the metadata)."""
+    return field(metadata={"kind": "quantity", "unit": unit, "symbol": symbol, "doc": doc,
+                           "check": check})
+
+
+def _choice(options: tuple[str, ...], doc: str) -> dataclasses.Field:
+    return field(metadata={"kind": "choice", "options": options, "doc": doc})
+
+
+@dataclass(frozen=True)
+class LateralParams:
+    """Bicycle model with tyre relaxation, paper section 3.1 (eqs 7-19, Table 1)."""
+
+    a: float = _q("m", "a", "distance from the vehicle CoG to the front axle")
+    b: float = _q("m", "b", "distance from the vehicle CoG to the rear axle")
+    C_alpha_f: float = _q("N/rad", "Cαf", "front tyre slip (cornering) stiffness")
+    C_alpha_r: float = _q("N/rad", "Cαr", "rear tyre slip stiffness, per tyre (eq 7 uses 2·Cαr)")
+    C_theta_f: float = _q("N/rad", "Cθf", "front tyre camber stiffness (camber = tilt θ)", ">= 0")
+    I_z: float = _q("kg*m^2", "Iz", "yaw inertia of the vehicle about its CoG")
+    K_delta_r: float = _q("rad/rad", "Kδr", "rear steer coefficient, δr = Kδr·θ (eq 11)", "finite")
+    L: float = _q("m", "L", "wheelbase")
+    m: float = _q("kg", "m", "total vehicle mass")
+    sigma_f: float = _q("m", "σf", "front tyre relaxation length (eqs 16, 18); 0 = no lag", ">= 0")
+    sigma_r: float = _q("m", "σr", "rear tyre relaxation length (eqs 17, 18); 0 = no lag", ">= 0")
+
+
+@dataclass(frozen=True)
+class CabinParams:
+    """Kinematics of the inclined tilt axis and the cabin, paper section 3.2 (eqs 20-33)."""
+
+    a_c: float = _q("m", "ac", "longitudinal distance of the cabin CoG behind the front axle "
+                    "(figure 7; enters only eq 28, which linearises to zc = hc)")
+    a_theta: float = _q("m", "aθ", "longitudinal distance of the tilt bearing behind the front "
+                        "axle (figure 7; enters only eq 28)")
+    h_c: float = _q("m", "hc", "height of the cabin CoG above the ground")
+    h_r: float = _q("m", "hr", "height of the rear module CoG above the ground")
+    h_theta: float = _q("m", "hθ", "height of the tilt bearing above the ground")
+    l: float = _q("m", "l",  # noqa: E741 - the paper's symbol
+                  "distance from the tilt bearing to the front contact patch (eq 26)")
+    l_c: float = _q("m", "lc", "distance along the tilt axis from the bearing to the cabin CoG "
+                    "(figure 7, eq 27)", ">= 0")
+    m_c: float = _q("kg", "mc", "cabin mass (includes driver and front wheel assembly)")
+    m_r: float = _q("kg", "mr", "rear module mass")
+    T: float = _q("m", "T", "rear track")
+    xi: float = _q("rad", "ξ", "inclination of the tilt axis, rising towards the front",
+                   "|x| < 0.5")
+
+
+@dataclass(frozen=True)
+class SuspensionParams:
+    """Rear-module roll on its suspension, paper section 3.3 (eqs 34-36)."""
+
+    C_s: float = _q("N*s/m", "Cs", "rear suspension damping coefficient, per side")
+    I_c: float = _q("kg*m^2", "Ic", "roll inertia of the cabin about its CoG")
+    I_r: float = _q("kg*m^2", "Ir", "roll inertia of the rear module about its CoG")
+    K_s: float = _q("N/m", "Ks", "rear suspension spring stiffness, per side")
+    K_r_phi: float = _q("N*m/rad", "Krφ", "roll-bar stiffness (0 if the vehicle has none)",
+                        ">= 0")
+
+
+@dataclass(frozen=True)
+class HydraulicParams:
+    """Valve and tilt actuator, paper section 3.4 (eqs 37-57)."""
+
+    A_p: float = _q("m^2", "Ap", "actuator piston area")
+    b_theta: float = _q("rad/m", "bθ", "actuator tilt/displacement ratio, θ = bθ·xp")
+    B_p: float = _q("N*s/m", "Bp", "viscous damping of the actuator", ">= 0")
+    C_e: float = _q("m^3/(s*Pa^0.5)", "Ce", "valve coefficient (eq 41); used by the "
+                    "non-linear valve model")
+    K_q: float = _q("m^3/s", "Kq", "valve flow gain at the operating point (eq 39), per unit "
+                    "spool opening")
+    K_c: float = _q("m^3/(s*Pa)", "Kc", "valve pressure gain at the operating point (eq 40); "
+                    "negative in the paper's sign convention QL = Kq·xv + Kc·ΔPL", "<= 0")
+    M_t: float = _q("kg", "Mt", "actuator piston mass")
+    P_s: float = _q("Pa", "Ps", "supply pressure")
+    V_t: float = _q("m^3", "Vt", "total fluid volume in the hydraulic system")
+    beta_e: float = _q("Pa", "βe", "effective bulk modulus of the hydraulic system")
+    K_xv: float = _q("1/rad", "Kxv", "spool displacement gain: xv = Kxv·(θd − θ), xv as a "
+                     "fraction of full opening (figure 11)")
+
+
+@dataclass(frozen=True)
+class ControllerParams:
+    """The SDTC demand laws, paper section 2 (eqs 5-6) and section 3.5 (eq 58)."""
+
+    K_theta: float = _q("rad", "Kθ", "tilt demand gain, θd = Kθ·ayd/g (eq 6)")
+    R_w: float = _q("rad/rad", "Rw", "steering ratio, road-wheel angle per steering-wheel "
+                    "angle (eq 5)")
+    steer_demand: str = _choice(STEER_DEMAND_LAWS,
+                                "steer demand law: 'kinematic' is eq 6, δd = L·ayd/V²; "
+                                "'compensated' chooses δd so that the steady-state ay equals ayd")
+
+
+@dataclass(frozen=True)
+class ModelOptions:
+    """Choices where the paper offers two models of the same block."""
+
+    actuator: str = _choice(ACTUATOR_MODELS,
+                            "tilt loop: 'first-order' is G9a = 1/(1+τs) of eq 57; 'full' closes "
+                            "the loop around the third-order G9 of eq 54 (eq 56)")
+    g: float = _q("m/s^2", "g", "gravitational acceleration")
+
+
+@dataclass(frozen=True)
+class VehicleParams:
+    """Everything the linear model needs, in SI units."""
+
+    lateral: LateralParams
+    cabin: CabinParams
+    suspension: SuspensionParams
+    hydraulics: HydraulicParams
+    controller: ControllerParams
+    model: ModelOptions
+
+
+@dataclass(frozen=True)
+class SweepSettings:
+    """What the gain sweep computes (paper section 7, figure 32)."""
+
+    speeds: tuple[float, ...] = field(metadata={
+        "kind": "speeds", "unit": "km/h",
+        "doc": "speeds of the look-up table, 'start:stop:step' or 'v1, v2, ...' [km/h]"})
+    band: tuple[float, float] = field(metadata={
+        "kind": "band", "unit": "Hz", "doc": "frequency band of the criterion [Hz]"})
+    points_per_decade: int = field(metadata={
+        "kind": "integer", "min": 2, "max": 100000,
+        "doc": "density of the log-spaced frequency grid"})
+    criterion: str = _choice(CRITERIA,
+                             "'no-rise': |ay/ayd| never above its steady-state value; "
+                             "'monotone': never increases with frequency; "
+                             "'below-demand': never above 1 (0 dB)")
+    tol: float = _q("dB", "", "how far the criterion may be exceeded", ">= 0")
+    k_max: float = _q("rad/rad", "", "largest steering gain Kδθ the optimiser may choose")
+    warn_steady_state: float = field(metadata={
+        "kind": "number", "check": "> 0",
+        "doc": "report speeds where the steady-state ay/ayd is below this (always where <= 0)"})
+    plot_band: tuple[float, float] = field(metadata={
+        "kind": "band", "unit": "Hz", "doc": "frequency range of the Bode plots [Hz]"})
+
+    @property
+    def speeds_ms(self) -> tuple[float, ...]:
+        """Speeds of the table [m/s]."""
+        return tuple(v / 3.6 for v in self.speeds)
+
+
+SECTIONS: dict[str, type] = {
+    "lateral": LateralParams,
+    "cabin": CabinParams,
+    "suspension": SuspensionParams,
+    "hydraulics": HydraulicParams,
+    "controller": ControllerParams,
+    "model": ModelOptions,
+    "sweep": SweepSettings,
+}
+"""Top-level sections of a vehicle file and the dataclass each one fills."""
