@@ -209,8 +209,25 @@ def _normalise_unit(unit: str) -> str:
     return unit.replace(" ", "").replace("·", "*")
 
 
-def _parse_quantity(raw: Any, unit: str, bare_ok: bool) -> tuple[float | None, str | None]:
-    """Parse ``"<number> <unit>"``; returns (value, problem)."""
+def parse_quantity(raw: Any, unit: str, bare_ok: bool = False,
+                   ) -> tuple[float | None, str | None]:
+    """Parse ``"<number> <unit>"`` with exactly the given unit.
+
+    Parameters
+    ----------
+    raw : any
+        The YAML value.
+    unit : str
+        The unit the value must carry (spaces ignored).
+    bare_ok : bool
+        Accept a number without unit (command-line values).
+
+    Returns
+    -------
+    value : float or None
+    problem : str or None
+        What is wrong, for a :class:`ConfigError`; None when the value is good.
+    """
     example = f"e.g. '1.5 {unit}'"
     if isinstance(raw, bool) or raw is None or isinstance(raw, (list, dict)):
         return None, f"expected a number with unit '{unit}' ({example}), got {raw!r}"
@@ -278,7 +295,7 @@ def _parse_band(raw: Any, bare_ok: bool) -> tuple[tuple[float, float] | None, st
         return None, f"{usage}, got {raw!r}"
     values = []
     for item in raw:
-        x, problem = _parse_quantity(item, "Hz", bare_ok)
+        x, problem = parse_quantity(item, "Hz", bare_ok)
         if problem:
             return None, problem
         values.append(x)
@@ -293,7 +310,7 @@ def _parse_value(field: dataclasses.Field, raw: Any, bare_ok: bool) -> tuple[Any
     meta = field.metadata
     kind = meta["kind"]
     if kind == "quantity":
-        x, problem = _parse_quantity(raw, meta["unit"], bare_ok)
+        x, problem = parse_quantity(raw, meta["unit"], bare_ok)
         if problem:
             return None, problem
         problem = _check_bound(meta["check"], x)
@@ -327,7 +344,8 @@ def _parse_value(field: dataclasses.Field, raw: Any, bare_ok: bool) -> tuple[Any
 # The file.
 
 
-def _where(source: str, data: Any, key: str) -> str:
+def where_in(source: str, data: Any, key: str) -> str:
+    """``source:line`` of ``key`` in a mapping read by :func:`read_yaml` (or just source)."""
     lines = getattr(data, "lines", None)
     if lines and key in lines:
         return f"{source}:{lines[key]}"
@@ -388,34 +406,34 @@ def parse_config(data: Any, source: str, overrides: Iterable[Override] = ()) -> 
     expected = ["name", *SECTIONS]
     for key in data:
         if key not in expected:
-            raise ConfigError(_where(source, data, key), key,
+            raise ConfigError(where_in(source, data, key), key,
                               f"unknown section (expected: {', '.join(expected)})")
     for key in expected:
         if key not in data:
             raise ConfigError(source, key, "missing" + (" section" if key != "name" else ""))
     name = data["name"]
     if not isinstance(name, str) or not name.strip():
-        raise ConfigError(_where(source, data, "name"), "name", "must be a non-empty text")
+        raise ConfigError(where_in(source, data, "name"), "name", "must be a non-empty text")
 
     assumptions: dict[str, str] = {}
     applied: dict[str, str] = {}
     built: dict[str, Any] = {}
     for section, cls in SECTIONS.items():
         body = data[section]
-        swhere = _where(source, data, section)
+        swhere = where_in(source, data, section)
         if not isinstance(body, dict):
             raise ConfigError(swhere, section, f"must be a mapping of keys, got {body!r}")
         names = [f.name for f in dataclasses.fields(cls)]
         for key in body:
             if key not in names:
-                raise ConfigError(_where(source, body, key), f"{section}.{key}",
+                raise ConfigError(where_in(source, body, key), f"{section}.{key}",
                                   f"unknown key (keys of '{section}': {', '.join(names)})")
         values = {}
         for f in dataclasses.fields(cls):
             dotted = f"{section}.{f.name}"
             if f.name not in body:
                 raise ConfigError(swhere, dotted, _missing_text(f))
-            where = _where(source, body, f.name)
+            where = where_in(source, body, f.name)
             raw, reason = _split_assumed(body[f.name], where, dotted)
             if isinstance(reason, ConfigError):
                 raise reason
@@ -451,7 +469,7 @@ def _cross_checks(vehicle: VehicleParams, sweep: SweepSettings, source: str, dat
 
     def fail(dotted: str, problem: str) -> None:
         section, key = dotted.split(".")
-        where = by_key[dotted].origin if dotted in by_key else _where(source, data.get(section,
+        where = by_key[dotted].origin if dotted in by_key else where_in(source, data.get(section,
                                                                                        {}), key)
         raise ConfigError(where, dotted, problem)
 
