@@ -90,6 +90,56 @@ model:
     value: 9.81 m/s^2
     assumed: standard gravity to three figures; not in Table 1
 
+front_tyre:                                # section 4.1, simplified Magic Formula (eqs 65-71), Table 3
+  C_alpha: 9.74 1/rad                      # Cα = 9.74·Fz (13.6 kN/rad at the static front load, as Table 1)
+  C_gamma: 0.86 1/rad                      # Cγ = 0.86·Fz (1.2 kN/rad, as Table 1's Cθf)
+  d4: 1.2                                  # peak factor, D = d4·Fz/(1 + d7·γ²)
+  d6: 0.1 1/rad                            # SV = d6·Fz·γ
+  d7: 0.15 1/rad^2
+  d8: 1.6                                  # shape factor C
+
+rear_tyre:                                 # similarity method (eqs 72-81), Table 4 (Table 4's Fz = 1350 N
+                                           # is replaced by the static load a·m·g/(2L) = 1301 N)
+  F_z0: 3000 N                             # reference load
+  C: 1.3                                   # shape factor
+  E: -1                                    # curvature factor
+  c1: 8                                    # eq 75
+  c2: 1.33                                 # eq 75
+  mu0: 1                                   # μ0, eq 76
+  C_gamma:                                 # camber stiffness per unit load, camber = rear roll φ (eq 81)
+    value: 0 1/rad
+    assumed: >-
+      not in the paper, which calls the rear camber thrust small and has none in the linear
+      model; 0 keeps the two models the same vehicle. A car tyre's ~1 /rad makes the vehicle
+      markedly less understeering (docs/nonlinear.md)
+  stiffness: table-1                       # eq 75 with c1 = 8 gives 23.3 kN/rad, not Table 1's 15.7: docs/nonlinear.md
+
+nonlinear:                                 # sections 4, 5 and 7
+  rebound_ratio:
+    value: 1.5
+    assumed: >-
+      not in the paper (it gives one Cs); rebound dampers are typically 1.5-3 times as stiff
+      as in compression. Cs is taken as the mean, so the roll damping equals the linear model's
+  actuator_load: cabin                     # cabin (physical) or none (the linear model's assumption)
+  orifice_transition:
+    value: 1.0e5 Pa
+    assumed: >-
+      numerical: below a 1 bar drop the orifice flow turns laminar, which keeps dQ/dP finite;
+      1 bar is under 1% of the supply pressure
+  sample_rate:
+    value: 200 Hz
+    assumed: output sampling; about 40 samples per period of the fastest mode (4.8 Hz, cabin on oil)
+  max_step:
+    value: 0.005 s
+    assumed: >-
+      integrator step limit, a fortieth of that period; halving it changes the metrics
+      of step-ayd and figure-of-eight by less than 1e-5 relative
+  rtol:
+    value: 1.0e-6
+    assumed: >-
+      integrator tolerance; halving it changes the metrics of step-ayd and figure-of-eight by
+      less than 1e-5 relative
+
 sweep:                                     # section 7, figure 32
   speeds: 10:120:10 km/h                   # the paper's 10 km/h steps up to 120 km/h
   band: [0.01 Hz, 2 Hz]                    # the paper's analysis starts at 0.01 Hz; 2 Hz tops its principal range

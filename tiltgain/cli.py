@@ -109,6 +109,9 @@ ActuatorOpt = Annotated[Optional[str], typer.Option(
          "[default: from the file]")]
 
 
+QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing but errors.")]
+
+
 def _load(config: Path, sets: Optional[list[str]], **options):
     """Load the vehicle file with ``--set`` values and the named options as overrides."""
     from .config import Override, load_config, parse_set_option
@@ -188,8 +191,7 @@ def sweep(
     no_plots: Annotated[bool, typer.Option("--no-plots", help="Skip the PNG plots.")] = False,
     strict: Annotated[bool, typer.Option(
         "--strict", help="Exit with code 1 when any speed is infeasible.")] = False,
-    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing but errors.")]
-    = False,
+    quiet: QuietOpt = False,
     steer_demand: SteerOpt = None,
     criterion: CriterionOpt = None,
     band: BandOpt = None,
@@ -327,6 +329,214 @@ def bode(
             names.append("bode.png")
     typer.echo(f"wrote {', '.join(str(out / n) for n in names)} "
                f"(gains {', '.join(f'{k:.4g}' for k in gains)})")
+
+
+ManoeuvreArg = Annotated[Path, typer.Argument(
+    metavar="MANOEUVRE", help="Manoeuvre file (YAML), e.g. configs/manoeuvres/step-ayd.yaml.",
+    show_default=False)]
+SpeedOpt = Annotated[float, typer.Option("--speed", metavar="KMH", help="Forward speed, held "
+                                         "constant [km/h].", show_default=False)]
+
+
+@app.command(help="Run a manoeuvre through the non-linear model (tyre and valve saturation, "
+                  "wheel lift) for one or more controller settings, to check a schedule "
+                  "before it goes on a vehicle.\n\nGive the gains with --schedule (the "
+                  "schedule.csv of `tiltgain sweep`, interpolated at the speed) and/or "
+                  "--gain K (repeatable; Kδd and Kθd then follow the steer demand law). Writes "
+                  "timeseries.csv, metrics.json and simulation.png (steer, ay, tilt and inner "
+                  "wheel load against time, one line per setting). A run that rolls over stops "
+                  "there and says so.\n\nExit codes: 0 done; 1 with --strict when a wheel "
+                  "lifted (or the vehicle rolled over); 2 bad input.")
+@_domain_errors
+def simulate(
+    config: ConfigArg,
+    manoeuvre: ManoeuvreArg,
+    speed: SpeedOpt,
+    schedule: Annotated[Optional[Path], typer.Option(
+        "--schedule", metavar="CSV", help="schedule.csv written by `tiltgain sweep`.")] = None,
+    gain: Annotated[Optional[list[float]], typer.Option(
+        "--gain", metavar="K", help="Fixed steering gain Kδθ [rad/rad]; repeatable.")] = None,
+    scale: Annotated[float, typer.Option(
+        "--scale", metavar="FACTOR", help="Multiply the manoeuvre's amplitude (negative turns "
+                                          "the other way).")] = 1.0,
+    out: Annotated[Path, typer.Option("--out", "-o", help="Output directory.")] = Path(
+        "tiltgain-sim"),
+    no_plots: Annotated[bool, typer.Option("--no-plots", help="Skip simulation.png.")] = False,
+    strict: Annotated[bool, typer.Option(
+        "--strict", help="Exit with code 1 when a rear wheel lifts in any run.")] = False,
+    quiet: QuietOpt = False,
+    steer_demand: SteerOpt = None,
+    actuator: ActuatorOpt = None,
+    set_: SetOpt = None,
+) -> None:
+    """Simulate a manoeuvre."""
+    import math
+
+    if not speed > 0 or not math.isfinite(speed):
+        raise TiltgainError(f"--speed: must be > 0 km/h, got {speed:g}")
+    if not math.isfinite(scale) or scale == 0:
+        raise TiltgainError(f"--scale: must be finite and non-zero, got {scale:g}")
+    if schedule is None and not gain:
+        raise TiltgainError("give the gains: --schedule schedule.csv and/or --gain K")
+    for k in gain or []:
+        if not k >= 0 or not math.isfinite(k):
+            raise TiltgainError(f"--gain: must be >= 0, got {k:g}")
+    cfg = _load(config, set_, steer_demand=steer_demand, actuator=actuator)
+    from .manoeuvre import load_manoeuvre
+    from .metrics import Metrics, manoeuvre_metrics
+    from .schedule_table import read_schedule_csv
+    from .simulation import controller_settings, run_manoeuvre
+    from .writers import json_text, staged_output, timeseries_csv, write_text
+
+    man = load_manoeuvre(manoeuvre)
+    if scale != 1.0:
+        man = man.scaled(scale)
+    table = read_schedule_csv(schedule) if schedule is not None else None
+    settings = controller_settings(cfg, speed, gain or (), table)
+    runs = run_manoeuvre(cfg, man, speed, settings)
+    metrics = [manoeuvre_metrics(run, man) for run in runs]
+    header = (f"tiltgain {__version__}; config sha256 {cfg.digest()}; {cfg.name}; manoeuvre "
+              f"{man.name}; {speed:g} km/h")
+    doc = {"tool": "tiltgain", "version": __version__, "config_sha256": cfg.digest(),
+           "vehicle": cfg.name, "manoeuvre": man.to_dict(), "speed_kmh": speed,
+           "schedule": None if table is None else {"file": table.source,
+                                                   "comment": table.comment},
+           "units": Metrics.units(), "runs": [m.to_dict() for m in metrics]}
+    with staged_output(out) as stage:
+        write_text(stage / "timeseries.csv", timeseries_csv(runs, header))
+        write_text(stage / "metrics.json", json_text(doc))
+        names = ["timeseries.csv", "metrics.json"]
+        if not no_plots:
+            from .plots import save, simulation_figure
+
+            save(simulation_figure(runs, f"{cfg.name}\n{man.name}, {speed:g} km/h"),
+                 stage / "simulation.png")
+            names.append("simulation.png")
+    if not quiet:
+        _print_metrics(man.name, speed, metrics)
+        typer.echo(f"wrote {', '.join(str(out / n) for n in names)}")
+    if strict and any(m.wheel_lifted or m.rolled_over for m in metrics):
+        typer.echo("tiltgain: --strict: a rear wheel lifted", err=True)
+        raise typer.Exit(EXIT_INFEASIBLE)
+
+
+def _print_metrics(name: str, speed: float, metrics) -> None:
+    def show(x, fmt):
+        return "-" if x is None else format(x, fmt)
+
+    typer.echo(f"{name} at {speed:g} km/h")
+    typer.echo(f"{'run':<28} {'peak ay':>8} {'overshoot':>9} {'min inner':>9} {'peak dFz':>8} "
+               f"{'counter':>8} {'work':>6} {'supply':>6} {'lifted':>6}")
+    typer.echo(f"{'':<28} {'[m/s^2]':>8} {'[%]':>9} {'load [N]':>9} {'[N]':>8} "
+               f"{'steer [s]':>8} {'[kJ]':>6} {'[kJ]':>6}")
+    for m in metrics:
+        typer.echo(f"{m.label:<28} {m.peak_ay:>8.2f} {show(m.ay_overshoot_pct, '9.1f'):>9} "
+                   f"{m.min_inner_wheel_load:>9.0f} {m.peak_dfz:>8.0f} "
+                   f"{m.counter_steer_s:>8.2f} {m.actuator_energy_kj:>6.2f} "
+                   f"{m.supply_energy_kj:>6.2f} {_lift_text(m):>6}")
+    for m in metrics:
+        if m.rolled_over:
+            typer.echo(f"note: {m.label}: the vehicle rolls over at {m.roll_over_time_s:.2f} s "
+                       "(the rear module passed its stability angle); the run stops there",
+                       err=True)
+
+
+def _lift_text(m) -> str:
+    if m.rolled_over:
+        return "ROLLED"
+    return "yes" if m.wheel_lifted else "no"
+
+
+@app.command("compare-models",
+             help="The paper's section 5: three chirps (±45° at the steering wheel, ±10° of "
+                  "tilt demand, and the two combined under DTC) through the linear and the "
+                  "non-linear model at one speed. Writes compare.csv, fit.json (normalised "
+                  "RMS errors), overlay plots chirp_*.png (figures 14-19), fit_*.png, and "
+                  "tilt_fit.png: the non-linear tilt response against the first-order lag of "
+                  "eq 57 and the best-fitting one (figure 12).")
+@_domain_errors
+def compare_models_command(
+    config: ConfigArg,
+    speed: Annotated[float, typer.Option("--speed", metavar="KMH",
+                                         help="Forward speed [km/h].")] = 30.0,
+    f0: Annotated[float, typer.Option("--f0", metavar="HZ", help="Start of the sweep [Hz].")]
+    = 0.1,
+    f1: Annotated[float, typer.Option("--f1", metavar="HZ", help="End of the sweep [Hz].")]
+    = 2.0,
+    length: Annotated[float, typer.Option("--length", metavar="S",
+                                          help="Duration of the sweep [s].")] = 10.0,
+    scale: Annotated[float, typer.Option(
+        "--scale", metavar="FACTOR", help="Multiply both chirp amplitudes (45° and 10°).")]
+    = 1.0,
+    out: Annotated[Path, typer.Option("--out", "-o", help="Output directory.")] = Path(
+        "tiltgain-compare"),
+    no_plots: Annotated[bool, typer.Option("--no-plots", help="Skip the PNG plots.")] = False,
+    quiet: QuietOpt = False,
+    steer_demand: SteerOpt = None,
+    actuator: ActuatorOpt = None,
+    set_: SetOpt = None,
+) -> None:
+    """Compare the linear and non-linear models."""
+    import math
+
+    for name, value in (("--speed", speed), ("--f0", f0), ("--f1", f1), ("--length", length)):
+        if not value > 0 or not math.isfinite(value):
+            raise TiltgainError(f"{name}: must be > 0, got {value:g}")
+    if not math.isfinite(scale) or scale <= 0:
+        raise TiltgainError(f"--scale: must be > 0, got {scale:g}")
+    cfg = _load(config, set_, steer_demand=steer_demand, actuator=actuator)
+    from .compare_models import compare_models, first_order_fit
+    from .tilt_actuator import tilt_time_constant
+    from .writers import compare_csv, json_text, staged_output, write_text
+
+    cases = compare_models(cfg, speed, f0=f0, f1=f1, length=length,
+                           steer_amplitude=scale * math.radians(45.0),
+                           tilt_amplitude=scale * math.radians(10.0))
+    tilt = next(c for c in cases if c.name == "tilt")
+    tau_fit, fit_error, fit = first_order_fit(tilt.linear.t, tilt.theta_d,
+                                             tilt.nonlinear.theta)
+    tau = tilt_time_constant(cfg.vehicle.hydraulics)
+    header = (f"tiltgain {__version__}; config sha256 {cfg.digest()}; {cfg.name}; "
+              f"{speed:g} km/h; chirps {f0:g}-{f1:g} Hz over {length:g} s")
+    doc = {"tool": "tiltgain", "version": __version__, "config_sha256": cfg.digest(),
+           "vehicle": cfg.name, "speed_kmh": speed, "sweep_hz": [f0, f1], "length_s": length,
+           "nrms": {c.name: c.nrms for c in cases},
+           "cases": {c.name: c.title for c in cases},
+           "tilt_fit": {"tau_eq57_s": tau, "tau_best_s": tau_fit,
+                        "nrms_eq57": tilt.nrms["theta"], "nrms_best": fit_error}}
+    with staged_output(out) as stage:
+        write_text(stage / "compare.csv", compare_csv(cases, header))
+        write_text(stage / "fit.json", json_text(doc))
+        names = ["compare.csv", "fit.json"]
+        if not no_plots:
+            names += _compare_plots(cases, tilt, tau, tau_fit, fit, stage)
+    if not quiet:
+        typer.echo(f"{cfg.name}: linear against non-linear model at {speed:g} km/h "
+                   "(normalised RMS error)")
+        typer.echo(f"{'chirp':<10} {'ay':>7} {'dFz':>7} {'tilt':>7}")
+        for c in cases:
+            typer.echo(f"{c.name:<10} " + " ".join(
+                f"{'-' if math.isnan(c.nrms[k]) else format(c.nrms[k], '.3f'):>7}"
+                for k in ("a_y", "dF_z", "theta")))
+        typer.echo(f"tilt lag: eq 57 gives tau = {tau:.3f} s; the non-linear tilt response is "
+                   f"fitted best by tau = {tau_fit:.3f} s (NRMS {fit_error:.3f})")
+        typer.echo(f"wrote {', '.join(str(out / n) for n in names)}")
+
+
+def _compare_plots(cases, tilt, tau: float, tau_fit: float, fit, stage: Path) -> list[str]:
+    from .plots import chirp_figure, fit_figure, save, tilt_fit_figure
+
+    names = []
+    for case in cases:
+        save(chirp_figure(case), stage / f"chirp_{case.name}.png")
+        names.append(f"chirp_{case.name}.png")
+    for output, label, name in (("a_y", "ay [m/s²]", "fit_ay.png"),
+                                ("dF_z", "ΔFz [N]", "fit_dfz.png")):
+        save(fit_figure(cases, output, label), stage / name)
+        names.append(name)
+    save(tilt_fit_figure(tilt, tau, tau_fit, fit), stage / "tilt_fit.png")
+    names.append("tilt_fit.png")
+    return names
 
 
 def run() -> None:

@@ -155,7 +155,7 @@ def read_yaml(path: str | Path) -> Any:
     except FileNotFoundError:
         raise ConfigError(source, "", "no such file") from None
     except IsADirectoryError:
-        raise ConfigError(source, "", "is a directory, not a vehicle file") from None
+        raise ConfigError(source, "", "is a directory, not a file") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ConfigError(source, "", f"cannot be read ({exc})") from None
     try:
@@ -175,20 +175,19 @@ def _fmt(x: float) -> str:
     return f"{x:g}"
 
 
-def _check_bound(check: str, x: float) -> str | None:
-    """Return what is wrong with ``x`` under ``check``, or None."""
+def check_bound(check: str, x: float, unit: str = "") -> str | None:
+    """What is wrong with ``x`` under ``check`` (``"finite"``, ``"> 0"``, ``">= 0"``,
+    ``"<= 0"``, ``"< 1"``, ``"|x| < B"``), or None; ``unit`` is shown after the value."""
+    shown = f"{_fmt(x)} {unit}".rstrip()
     if not math.isfinite(x):
-        return f"must be a finite number, got {x}"
-    if check == "> 0" and not x > 0:
-        return f"must be > 0, got {_fmt(x)}"
-    if check == ">= 0" and not x >= 0:
-        return f"must be >= 0, got {_fmt(x)}"
-    if check == "<= 0" and not x <= 0:
-        return f"must be <= 0, got {_fmt(x)}"
+        return f"must be a finite number, got {shown}"
+    for op, ok in (("> 0", x > 0), (">= 0", x >= 0), ("<= 0", x <= 0), ("< 1", x < 1)):
+        if check == op and not ok:
+            return f"must be {op}, got {shown}"
     if check.startswith("|x| < "):
         bound = float(check[6:])
         if not abs(x) < bound:
-            return f"must satisfy |x| < {_fmt(bound)}, got {_fmt(x)}"
+            return f"must satisfy |x| < {_fmt(bound)}, got {shown}"
     return None
 
 
@@ -313,13 +312,13 @@ def _parse_value(field: dataclasses.Field, raw: Any, bare_ok: bool) -> tuple[Any
         x, problem = parse_quantity(raw, meta["unit"], bare_ok)
         if problem:
             return None, problem
-        problem = _check_bound(meta["check"], x)
+        problem = check_bound(meta["check"], x)
         return x, problem
     if kind == "number":
         x = _parse_number(raw)
         if x is None:
             return None, f"expected a plain number, got {raw!r}"
-        return x, _check_bound(meta["check"], x)
+        return x, check_bound(meta["check"], x)
     if kind == "integer":
         if isinstance(raw, str) and re.fullmatch(r"\s*\d+\s*", raw):
             raw = int(raw)

@@ -28,6 +28,8 @@ from dataclasses import dataclass, field
 STEER_DEMAND_LAWS = ("compensated", "kinematic")
 ACTUATOR_MODELS = ("first-order", "full")
 CRITERIA = ("no-rise", "monotone", "below-demand")
+ACTUATOR_LOADS = ("cabin", "none")
+REAR_STIFFNESS_SOURCES = ("table-1", "c1")
 
 
 def _q(unit: str, symbol: str, doc: str, check: str = "> 0") -> dataclasses.Field:
@@ -38,6 +40,11 @@ def _q(unit: str, symbol: str, doc: str, check: str = "> 0") -> dataclasses.Fiel
 
 def _choice(options: tuple[str, ...], doc: str) -> dataclasses.Field:
     return field(metadata={"kind": "choice", "options": options, "doc": doc})
+
+
+def _n(symbol: str, doc: str, check: str = "> 0") -> dataclasses.Field:
+    """Declare a dimensionless number (written without a unit)."""
+    return field(metadata={"kind": "number", "symbol": symbol, "doc": doc, "check": check})
 
 
 @dataclass(frozen=True)
@@ -135,8 +142,66 @@ class ModelOptions:
 
 
 @dataclass(frozen=True)
+class FrontTyreParams:
+    """Front motorcycle tyre, simplified Magic Formula, paper section 4.1 (eqs 65-71, Table 3).
+
+    ``Fy = D·sin(C·atan(B·(α' + SH))) + SV`` with ``C = d8``, ``D = d4·Fz/(1 + d7·γ²)``,
+    ``B = Cα/(C·D)``, ``SH = Cγ·γ/Cα − SV/Cα``, ``SV = d6·Fz·γ``; Cα and Cγ proportional to Fz.
+    """
+
+    C_alpha: float = _q("1/rad", "Cα/Fz", "cornering stiffness per unit load, Cα = C_alpha·Fz")
+    C_gamma: float = _q("1/rad", "Cγ/Fz", "camber stiffness per unit load, Cγ = C_gamma·Fz",
+                        ">= 0")
+    d4: float = _n("d4", "peak friction factor, D = d4·Fz/(1 + d7·γ²)")
+    d6: float = _q("1/rad", "d6", "vertical shift per unit load and camber, SV = d6·Fz·γ",
+                   ">= 0")
+    d7: float = _q("1/rad^2", "d7", "loss of peak force with camber", ">= 0")
+    d8: float = _n("d8", "shape factor C of eq 66")
+
+
+@dataclass(frozen=True)
+class RearTyreParams:
+    """Rear car tyres, Magic Formula with the similarity method, eqs 72-81 (Table 4).
+
+    At the reference load ``Fy0 = D0·sin(C·atan(B0·x − E·(B0·x − atan(B0·x))))``, ``x = tan α``,
+    ``D0 = μ0·Fz0``, ``B0 = Cα(Fz0)/(C·D0)``; at load Fz, ``Fy = (Fz/Fz0)·Fy0(αeq)`` with
+    ``αeq = (Cα(Fz)/Cα(Fz0))·(Fz0/Fz)·α`` and ``Cα(Fz) ∝ sin(2·atan(Fz/Fz0))`` (eq 75).
+    """
+
+    F_z0: float = _q("N", "Fz0", "reference (nominal) load")
+    C: float = _n("C", "shape factor")
+    E: float = _n("E", "curvature factor", "< 1")
+    c1: float = _n("c1", "cornering stiffness factor of eq 75, Cα = c1·c2·Fz0·sin(2·atan(Fz/Fz0))")
+    c2: float = _n("c2", "second cornering stiffness factor of eq 75")
+    mu0: float = _n("μ0", "friction coefficient at the reference condition (eq 76)")
+    C_gamma: float = _q("1/rad", "Cγ/Fz", "camber stiffness per unit load (eq 81), camber = "
+                        "rear-module roll φ", ">= 0")
+    stiffness: str = _choice(REAR_STIFFNESS_SOURCES,
+                             "'table-1': scale eq 75 so that Cα at the static load equals "
+                             "lateral.C_alpha_r (the linear model's value); 'c1': eq 75 with c1 "
+                             "as printed")
+
+
+@dataclass(frozen=True)
+class NonlinearOptions:
+    """Choices and settings of the non-linear time-domain model (paper sections 4, 5, 7)."""
+
+    rebound_ratio: float = _n("", "rebound damping over compression damping; "
+                              "suspension.C_s is their mean")
+    actuator_load: str = _choice(ACTUATOR_LOADS,
+                                 "'cabin': the piston drives the cabin and carries its moment; "
+                                 "'none': the piston is unloaded and the cabin follows it "
+                                 "rigidly, as the linear model assumes (section 3.4)")
+    orifice_transition: float = _q("Pa", "", "pressure drop below which the orifice flow of "
+                                   "eq 38 turns laminar (keeps its slope finite at zero drop)")
+    sample_rate: float = _q("Hz", "", "rate of the written time series")
+    max_step: float = _q("s", "", "largest integrator step")
+    rtol: float = _n("", "relative tolerance of the integrator")
+
+
+@dataclass(frozen=True)
 class VehicleParams:
-    """Everything the linear model needs, in SI units."""
+    """Everything the linear and non-linear models need, in SI units."""
 
     lateral: LateralParams
     cabin: CabinParams
@@ -144,6 +209,9 @@ class VehicleParams:
     hydraulics: HydraulicParams
     controller: ControllerParams
     model: ModelOptions
+    front_tyre: FrontTyreParams
+    rear_tyre: RearTyreParams
+    nonlinear: NonlinearOptions
 
 
 @dataclass(frozen=True)
@@ -183,6 +251,9 @@ SECTIONS: dict[str, type] = {
     "hydraulics": HydraulicParams,
     "controller": ControllerParams,
     "model": ModelOptions,
+    "front_tyre": FrontTyreParams,
+    "rear_tyre": RearTyreParams,
+    "nonlinear": NonlinearOptions,
     "sweep": SweepSettings,
 }
 """Top-level sections of a vehicle file and the dataclass each one fills."""

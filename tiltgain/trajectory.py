@@ -23,6 +23,11 @@ class Trajectory:
         Controller gains used: Kδθ [rad/rad], Kδd and Kθd [rad/(m/s²)].
     speed : float
         Forward speed, held constant [m/s].
+    supply_pressure : float
+        Hydraulic supply pressure Ps [Pa].
+    rolled_over_at : float or None
+        When the rear module rolled past its stability angle [s]; the run ends there.
+        None if it did not.
     t : ndarray
         Time [s].
     delta_w : ndarray
@@ -49,6 +54,8 @@ class Trajectory:
         Load pressure P1 − P2 [Pa].
     power : ndarray
         Mechanical power the actuator delivers to the cabin, Ap·ΔPL·xp' [W].
+    Q_s : ndarray
+        Flow drawn from the hydraulic supply [m³/s] (Ps·Q_s is the power it draws).
     """
 
     label: str
@@ -56,6 +63,8 @@ class Trajectory:
     k_delta_d: float
     k_theta_d: float
     speed: float
+    supply_pressure: float
+    rolled_over_at: float | None
     t: np.ndarray
     delta_w: np.ndarray
     a_yd: np.ndarray
@@ -74,6 +83,7 @@ class Trajectory:
     x_v: np.ndarray
     dP_L: np.ndarray
     power: np.ndarray
+    Q_s: np.ndarray
 
     @property
     def lifted_left(self) -> np.ndarray:

@@ -16,6 +16,8 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+import numpy as np
+
 from . import __version__
 from .errors import TiltgainError
 from .schedule import COLUMN_UNITS, COLUMNS, Schedule
@@ -133,14 +135,9 @@ def schedule_json(schedule: Schedule) -> str:
     """The table with the resolved parameters, settings, assumptions and reports, as JSON."""
     c = schedule.config
     units = c.units()
-    parameters = {
-        section: {key: {"value": ([_json_number(x) for x in value]
-                                  if isinstance(value, list)
-                                  else value if isinstance(value, str)
-                                  else _json_number(value)),
-                        "unit": units[section][key]}
-                  for key, value in body.items()}
-        for section, body in c.resolved().items()}
+    parameters = {section: {key: {"value": value, "unit": units[section][key]}
+                            for key, value in body.items()}
+                  for section, body in c.resolved().items()}
     doc = {
         "tool": "tiltgain",
         "version": __version__,
@@ -154,10 +151,9 @@ def schedule_json(schedule: Schedule) -> str:
         "frequencies": len(schedule.freq_hz),
         "all_ok": schedule.all_ok,
         "columns": COLUMN_UNITS,
-        "rows": [{k: (row.status if k == "status" else _json_number(getattr(row, k)))
-                  for k in COLUMNS} for row in schedule.rows],
+        "rows": [{k: getattr(row, k) for k in COLUMNS} for row in schedule.rows],
     }
-    return json.dumps(doc, indent=2, ensure_ascii=False, allow_nan=False) + "\n"
+    return json_text(doc)
 
 
 WRITERS = {"csv": schedule_csv, "h": schedule_header, "json": schedule_json}
@@ -213,3 +209,59 @@ def write_text(path: Path, text: str) -> None:
     """Write text as UTF-8 with Unix newlines."""
     with open(path, "w", encoding="utf-8", newline="\n") as fh:
         fh.write(text)
+
+
+TIMESERIES_COLUMNS: dict[str, str] = {
+    "run": "", "K_dtheta": "rad/rad", "t": "s", "delta_w": "rad", "a_yd": "m/s^2",
+    "delta_d": "rad", "delta_f": "rad", "theta_d": "rad", "theta": "rad", "phi": "rad",
+    "a_y": "m/s^2", "F_z_front": "N", "F_z_left": "N", "F_z_right": "N", "dF_z": "N",
+    "x_v": "1", "dP_L": "Pa", "power": "W",
+}
+"""Columns of timeseries.csv and their units (``run`` numbers the runs from 1)."""
+
+
+def timeseries_csv(runs, header: str) -> str:
+    """Time histories of several runs, one block of rows per run, as CSV."""
+    lines = [f"# {header}",
+             "# " + "; ".join(f"{k} [{u}]" for k, u in TIMESERIES_COLUMNS.items() if u),
+             ",".join(TIMESERIES_COLUMNS)]
+    series = list(TIMESERIES_COLUMNS)[2:]
+    for i, run in enumerate(runs, start=1):
+        columns = [getattr(run, name) for name in series]
+        prefix = f"{i},{number(run.k_dtheta)},"
+        for row in zip(*columns, strict=True):
+            lines.append(prefix + ",".join(number(x) for x in row))
+    return "\n".join(lines) + "\n"
+
+
+def json_text(doc) -> str:
+    """Deterministic JSON: numbers at 6 significant digits, non-finite numbers as null."""
+
+    def clean(value):
+        if isinstance(value, np.generic):
+            value = value.item()
+        if isinstance(value, dict):
+            return {k: clean(v) for k, v in value.items()}
+        if isinstance(value, (list, tuple)):
+            return [clean(v) for v in value]
+        if isinstance(value, float):
+            return _json_number(value)
+        return value
+
+    return json.dumps(clean(doc), indent=2, ensure_ascii=False, allow_nan=False) + "\n"
+
+
+COMPARE_COLUMNS = ("case", "t", "delta_f", "theta_d", "a_y_linear", "a_y_nonlinear",
+                   "dF_z_linear", "dF_z_nonlinear", "theta_linear", "theta_nonlinear")
+"""Columns of compare.csv (units: s, rad, rad, m/s², m/s², N, N, rad, rad)."""
+
+
+def compare_csv(cases, header: str) -> str:
+    """Linear and non-linear responses of each chirp, one block per chirp, as CSV."""
+    lines = [f"# {header}", ",".join(COMPARE_COLUMNS)]
+    for case in cases:
+        lin, nl = case.linear, case.nonlinear
+        for row in zip(lin.t, case.delta_f, case.theta_d, lin.a_y, nl.a_y, lin.dF_z, nl.dF_z,
+                       lin.theta, nl.theta, strict=True):
+            lines.append(case.name + "," + ",".join(number(x) for x in row))
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,214 @@
+"""The non-linear time-domain model: small-amplitude consistency, physics, the paper's headline."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from tiltgain.compare_models import linear_chirp, nrms
+from tiltgain.config import Override, load_config
+from tiltgain.hydraulics import null_flow_gain
+from tiltgain.lateral_dynamics import understeer_gradient
+from tiltgain.nonlinear_model import (
+    Gains,
+    NonlinearVehicle,
+    gains_at,
+    linear_equivalent,
+    open_loop_command,
+    sdtc_command,
+    simulate,
+)
+from tiltgain.schedule import sweep
+from tiltgain.time_response import linear_time_response
+from tiltgain.tyres import front_side_force, rear_cornering_stiffness, rear_side_force
+
+from .conftest import CLEVER
+
+V30 = 30 / 3.6
+
+
+def config(*pairs):
+    return load_config(CLEVER, [Override(k, v) for k, v in pairs])
+
+
+# --------------------------------------------------------------------------------------------
+# Small amplitude: the non-linear model becomes the linear one.
+
+UNLOADED = (("nonlinear.actuator_load", "none"), ("nonlinear.rebound_ratio", "1"),
+            ("nonlinear.rtol", "1e-9"), ("nonlinear.sample_rate", "1000"))
+"""What the linear model assumes: an unloaded actuator and one damping rate both ways (the
+piecewise-linear damper has no linearisation: it scales with the amplitude)."""
+
+
+@pytest.fixture(scope="module")
+def chirp_errors():
+    """NRMS error of the SDTC closed loop (Kδθ = 0.4) against the linear model with the
+    non-linear model's own small-signal parameters, for a 0.1-2 Hz ayd chirp of 1, 0.1 and
+    0.01 m/s² at 30 km/h, with the unloaded actuator and symmetric damping the linear model
+    assumes."""
+    cfg = config(*UNLOADED)
+    linear = linear_equivalent(cfg.vehicle)
+    gains = gains_at(linear, V30, 0.4)
+    errors = {}
+    for amplitude in (1.0, 0.1, 0.01):
+        run = simulate(cfg.vehicle, V30, sdtc_command(
+            cfg.vehicle, V30, gains, lambda t, a=amplitude: float(
+                linear_chirp(t, a, 0.1, 2.0, 10.0)), False), 10.0, gains=gains)
+        lin = linear_time_response(linear, V30, run.t, a_yd=run.a_yd, k_dtheta=0.4)
+        errors[amplitude] = {k: nrms(getattr(run, k), getattr(lin, k))
+                             for k in ("a_y", "dF_z", "theta")}
+    return errors
+
+
+@pytest.mark.parametrize("output", ["a_y", "dF_z", "theta"])
+def test_error_falls_with_amplitude_to_the_linear_model(chirp_errors, output):
+    e = {a: chirp_errors[a][output] for a in chirp_errors}
+    # The non-linearity is of second order: the error shrinks with the amplitude.
+    assert e[0.1] < 0.2 * e[1.0]
+    assert e[0.01] < 0.2 * e[0.1]
+    assert e[0.01] < 1e-3          # tolerance: 0.1% at 0.01 m/s²
+
+
+def test_linear_equivalent_uses_the_tyres_and_valve_at_rest(clever):
+    v = clever.vehicle
+    eq = linear_equivalent(v)
+    front = NonlinearVehicle(v, V30).front_load
+    rear = NonlinearVehicle(v, V30).rear_load
+    d = 1e-7  # slopes of the tyre models by central differences
+    assert eq.lateral.C_alpha_f == pytest.approx(
+        (front_side_force(v.front_tyre, d, 0, front) - front_side_force(
+            v.front_tyre, -d, 0, front)) / (2 * d), rel=1e-6)
+    assert eq.lateral.C_theta_f == pytest.approx(
+        (front_side_force(v.front_tyre, 0, d, front) - front_side_force(
+            v.front_tyre, 0, -d, front)) / (2 * d), rel=1e-6)
+    scale = v.lateral.C_alpha_r / rear_cornering_stiffness(v.rear_tyre, rear)
+    assert eq.lateral.C_alpha_r == pytest.approx(
+        (rear_side_force(v.rear_tyre, d, 0, rear, scale) - rear_side_force(
+            v.rear_tyre, -d, 0, rear, scale)) / (2 * d), rel=1e-6)
+    assert eq.lateral.C_alpha_r == pytest.approx(v.lateral.C_alpha_r, rel=1e-12)  # table-1
+    assert eq.hydraulics.K_q == pytest.approx(null_flow_gain(v.hydraulics, 1e5), rel=1e-12)
+    # Table 3's front tyre gives Table 1's stiffnesses at the static front load.
+    assert eq.lateral.C_alpha_f == pytest.approx(13.6e3, rel=0.005)
+    assert eq.lateral.C_theta_f == pytest.approx(1.2e3, rel=0.005)
+
+
+def test_eq_75_as_printed_is_stiffer_than_table_1():
+    cfg = config(("rear_tyre.stiffness", "c1"))
+    rear = NonlinearVehicle(cfg.vehicle, V30).rear_load
+    c = rear_cornering_stiffness(cfg.vehicle.rear_tyre, rear)
+    assert c == pytest.approx(8 * 1.33 * 3000 * math.sin(2 * math.atan(rear / 3000)), rel=1e-12)
+    assert c / 15.7e3 == pytest.approx(1.48, abs=0.01)
+
+
+# --------------------------------------------------------------------------------------------
+# Physics.
+
+
+def test_zero_input_stays_at_rest(clever):
+    run = simulate(clever.vehicle, V30, open_loop_command(lambda t: 0.0, lambda t: 0.0), 2.0)
+    for name in ("a_y", "theta", "phi", "delta_f", "dF_z", "x_v", "dP_L", "power"):
+        assert np.max(np.abs(getattr(run, name))) < 1e-9, name
+
+
+def test_static_wheel_loads_sum_to_the_weight(clever):
+    v = clever.vehicle
+    run = simulate(v, V30, open_loop_command(lambda t: 0.0, lambda t: 0.0), 0.1)
+    total = run.F_z_front + run.F_z_left + run.F_z_right
+    np.testing.assert_allclose(total, v.lateral.m * v.model.g, rtol=1e-12)
+    assert run.F_z_left[0] == pytest.approx(v.lateral.a / v.lateral.L * v.lateral.m
+                                            * v.model.g / 2, rel=1e-12)
+
+
+@pytest.mark.parametrize("kmh", [30, 90])
+def test_steady_cornering_matches_the_steady_state_formula(clever, kmh):
+    """A small steady turn: ay·(L/V² + Kus) = δf − (Kδr − Cθf/Cαf)·θ (docs/model.md) with the
+    non-linear model's own stiffnesses (the tyre slopes at the static loads)."""
+    v = clever.vehicle
+    speed = kmh / 3.6
+    gains = gains_at(v, speed, 0.0)
+    ramp = lambda t: 0.2 * min(t / 1.0, 1.0)  # noqa: E731 - ayd [m/s²]
+    run = simulate(v, speed, sdtc_command(v, speed, gains, ramp, False), 8.0, [1.0])
+    eq = linear_equivalent(v).lateral
+    expected = (run.delta_f[-1] - (eq.K_delta_r - eq.C_theta_f / eq.C_alpha_f) * run.theta[-1]
+                ) / (eq.L / speed**2 + understeer_gradient(eq))
+    assert run.a_y[-1] == pytest.approx(expected, rel=1e-3)
+    # The valve's leakage (Kc) needs a small spool opening to hold the residual moment, so
+    # the tilt settles 0.2% off its demand: xv = Kc·ΔPL/Kq, θ − θd = −xv/Kxv.
+    assert run.theta[-1] == pytest.approx(gains.k_theta_d * 0.2, rel=5e-3)
+
+
+def test_a_wheel_lifts_only_when_its_load_would_go_negative(clever):
+    v = clever.vehicle
+    gains = gains_at(v, V30, 0.0)
+    step = lambda t: 8.0 * min(max((t - 0.5) / 0.2, 0.0), 1.0)  # noqa: E731 - severe step
+    run = simulate(v, V30, sdtc_command(v, V30, gains, step, False), 3.0, [0.5, 0.7])
+    for load, free in ((run.F_z_left, run.F_z_left_free), (run.F_z_right, run.F_z_right_free)):
+        assert np.all(load >= 0)
+        np.testing.assert_array_equal(load == 0, free < 0)
+        np.testing.assert_allclose(load[free >= 0], free[free >= 0], rtol=0, atol=0)
+    assert np.any(run.lifted_right)     # the manoeuvre must test something: the inner wheel
+    assert not np.any(run.lifted_left)  # in a right turn lifts, the outer one does not
+
+
+def test_valve_saturates_and_pressure_stays_within_supply(clever):
+    v = clever.vehicle
+    gains = gains_at(v, V30, 0.0)
+    run = simulate(v, V30, sdtc_command(v, V30, gains, lambda t: 8.0 if t >= 0.5 else 0.0,
+                                        False), 2.0, [0.5])
+    assert np.max(np.abs(run.x_v)) <= 1.0
+    assert np.max(np.abs(run.dP_L)) < 1.05 * v.hydraulics.P_s
+
+
+# --------------------------------------------------------------------------------------------
+# The paper's headline: SDTC cuts the transient load transfer.
+
+
+def _ramp_step(amplitude):
+    return lambda t: amplitude * min(max((t - 0.5) / 0.2, 0.0), 1.0)
+
+
+def _min_inner(v, gains, amplitude):
+    run = simulate(v, V30, sdtc_command(v, V30, gains, _ramp_step(amplitude), False), 4.0,
+                   [0.5, 0.7])
+    return run, float(np.min(np.minimum(run.F_z_left, run.F_z_right)))
+
+
+@pytest.fixture(scope="module")
+def headline():
+    """A ramp-step in ayd that takes the DTC vehicle to 10% of the static inner-wheel load at
+    30 km/h (found by bisection, not chosen), then the same step with the scheduled gain."""
+    cfg = load_config(CLEVER)
+    v = cfg.vehicle
+    static = NonlinearVehicle(v, V30).rear_load
+    dtc = gains_at(v, V30, 0.0)
+    lo, hi = 0.5, 8.0
+    for _ in range(18):
+        mid = 0.5 * (lo + hi)
+        if _min_inner(v, dtc, mid)[1] > 0.1 * static:
+            lo = mid
+        else:
+            hi = mid
+    amplitude = lo
+    row = next(r for r in sweep(cfg).rows if r.speed_kmh == 30)
+    sdtc = Gains(row.K_dtheta, row.K_delta_d, row.K_theta_d)
+    run_dtc, min_dtc = _min_inner(v, dtc, amplitude)
+    run_sdtc, min_sdtc = _min_inner(v, sdtc, amplitude)
+    return {"amplitude": amplitude, "static": static, "gain": row.K_dtheta,
+            "dtc": run_dtc, "sdtc": run_sdtc, "min_dtc": min_dtc, "min_sdtc": min_sdtc}
+
+
+def test_scheduled_gain_cuts_the_load_transfer_and_keeps_the_wheel_loaded(headline):
+    h = headline
+    peak_dtc = np.max(np.abs(h["dtc"].dF_z))
+    peak_sdtc = np.max(np.abs(h["sdtc"].dF_z))
+    ratio = peak_sdtc / peak_dtc
+    print(f"\nheadline at 30 km/h: ramp-step of {h['amplitude']:.3f} m/s² takes DTC to "
+          f"{h['min_dtc']:.0f} N inner-wheel load; scheduled Kδθ = {h['gain']:.3f} keeps "
+          f"{h['min_sdtc']:.0f} N; peak |ΔFz| {peak_sdtc:.0f} N vs {peak_dtc:.0f} N, "
+          f"ratio {ratio:.2f} (paper: about 0.15)")
+    assert h["min_dtc"] == pytest.approx(0.1 * h["static"], rel=0.01)
+    assert ratio < 0.85                         # clearly smaller peak load transfer
+    assert h["min_sdtc"] > 0.3 * h["static"]    # and the inner wheel stays loaded
+    assert not np.any(h["sdtc"].lifted_left | h["sdtc"].lifted_right)

@@ -1,0 +1,115 @@
+"""`tiltgain simulate` and `tiltgain compare-models` through the command line."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from tiltgain.cli import app
+from tiltgain.writers import TIMESERIES_COLUMNS
+
+from .conftest import CLEVER
+
+MANOEUVRES = Path(__file__).resolve().parents[1] / "configs" / "manoeuvres"
+runner = CliRunner()
+
+
+def invoke(*args):
+    return runner.invoke(app, [str(a) for a in args])
+
+
+@pytest.fixture(scope="module")
+def schedule_csv(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sweep")
+    assert invoke("sweep", CLEVER, "--out", out, "--format", "csv", "--no-plots", "-q"
+                  ).exit_code == 0
+    return out / "schedule.csv"
+
+
+def test_simulate_writes_timeseries_metrics_and_plot(tmp_path, schedule_csv):
+    out = tmp_path / "sim"
+    result = invoke("simulate", CLEVER, MANOEUVRES / "ramp-step-ayd.yaml", "--speed", 30,
+                    "--schedule", schedule_csv, "--gain", 0, "--out", out)
+    assert result.exit_code == 0, result.output
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "simulation.png",
+                                                      "timeseries.csv"]
+    doc = json.loads((out / "metrics.json").read_text())
+    labels = [r["label"] for r in doc["runs"]]
+    assert labels == ["schedule: K_dtheta = 0.3918", "K_dtheta = 0"]
+    assert doc["runs"][0]["k_dtheta"] == pytest.approx(0.391807, rel=1e-5)
+    assert set(doc["units"]) == set(doc["runs"][0])
+    text = (out / "timeseries.csv").read_text()
+    lines = [line for line in text.splitlines() if not line.startswith("#")]
+    rows = list(csv.DictReader(io.StringIO("\n".join(lines))))
+    assert list(rows[0]) == list(TIMESERIES_COLUMNS)
+    assert {r["run"] for r in rows} == {"1", "2"}
+    assert len(rows) == 2 * (4 * 200 + 1)          # 4 s at 200 Hz, per run
+    assert "schedule: K_dtheta = 0.3918" in result.output
+
+
+def test_simulate_is_deterministic(tmp_path):
+    for name in ("a", "b"):
+        assert invoke("simulate", CLEVER, MANOEUVRES / "sine-ayd.yaml", "--speed", 50,
+                      "--gain", 0.2, "--out", tmp_path / name, "--no-plots", "-q"
+                      ).exit_code == 0
+    for name in ("timeseries.csv", "metrics.json"):
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
+
+
+def test_simulate_strict_and_scale(tmp_path):
+    severe = invoke("simulate", CLEVER, MANOEUVRES / "severe-step.yaml", "--speed", 30,
+                    "--gain", 0, "--out", tmp_path / "s", "--no-plots", "--strict")
+    assert severe.exit_code == 1
+    assert "a rear wheel lifted" in severe.output
+    gentle = invoke("simulate", CLEVER, MANOEUVRES / "severe-step.yaml", "--speed", 30,
+                    "--gain", 0.4, "--scale", 0.1, "--out", tmp_path / "g", "--no-plots",
+                    "--strict")
+    assert gentle.exit_code == 0, gentle.output
+    doc = json.loads((tmp_path / "g" / "metrics.json").read_text())
+    assert doc["manoeuvre"]["name"].endswith("(x0.1)")
+
+
+@pytest.mark.parametrize("args, words", [
+    ([], "give the gains"),
+    (["--gain", "-1"], "--gain: must be >= 0"),
+    (["--gain", "0", "--scale", "0"], "--scale"),
+    (["--gain", "0", "--schedule", "missing.csv"], "missing.csv"),
+])
+def test_simulate_bad_input_exits_2(tmp_path, args, words):
+    out = tmp_path / "never"
+    result = invoke("simulate", CLEVER, MANOEUVRES / "step-ayd.yaml", "--speed", 30, *args,
+                    "--out", out)
+    assert result.exit_code == 2, result.output
+    assert words in result.output and "Traceback" not in result.output
+    assert not out.exists()
+
+
+def test_simulate_bad_manoeuvre_file_exits_2(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text((MANOEUVRES / "step-ayd.yaml").read_text().replace("duration: 4 s",
+                                                                       "duration: -4 s"))
+    result = invoke("simulate", CLEVER, bad, "--speed", 30, "--gain", 0, "--out", tmp_path / "o")
+    assert result.exit_code == 2
+    assert str(bad) in result.output and "duration" in result.output
+
+
+def test_compare_models_writes_the_fits(tmp_path):
+    out = tmp_path / "cmp"
+    result = invoke("compare-models", CLEVER, "--out", out, "--length", 5)
+    assert result.exit_code == 0, result.output
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["chirp_combined.png", "chirp_steer.png", "chirp_tilt.png", "compare.csv",
+                     "fit.json", "fit_ay.png", "fit_dfz.png", "tilt_fit.png"]
+    doc = json.loads((out / "fit.json").read_text())
+    assert set(doc["nrms"]) == {"steer", "tilt", "combined"}
+    assert doc["nrms"]["steer"]["theta"] is None     # no tilt to compare under a steer input
+    for case in doc["nrms"].values():
+        assert 0 <= case["a_y"] < 2 and 0 <= case["dF_z"] < 2
+    fit = doc["tilt_fit"]
+    assert 0 < fit["tau_best_s"] < fit["tau_eq57_s"]  # the hydraulics are faster than eq 57
+    assert fit["nrms_best"] <= fit["nrms_eq57"]

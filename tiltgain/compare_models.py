@@ -1,0 +1,167 @@
+"""Linear against non-linear model, as in section 5 of the paper (figures 12 and 14-19).
+
+Three chirps from rest at one speed, each through both models:
+
+``steer``
+    the steering wheel swept at ±45° (0.785 rad), so δf = Rw·δw, with no tilt demand
+    (figures 14-15);
+``tilt``
+    the tilt demand swept at ±10° (0.175 rad) with the front wheel straight (figures 16-17);
+    its tilt angle, full non-linear hydraulics against the linear tilt loop, is figure 12;
+``combined``
+    the steering-wheel sweep turned into ayd by eq 5 and into δf = Kδd·ayd and θd = Kθd·ayd by
+    the file's steer demand law, i.e. the vehicle under DTC (figures 18-19).
+
+The sweep runs from f0 to f1 (default 0.1-2 Hz) over the chirp length (default 10 s, which ends
+the sweep at a zero crossing). The fit of each output is the normalised RMS error
+``rms(nonlinear − linear)/rms(linear)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import Config
+from .controller import demand_gains, lateral_acceleration_demand
+from .nonlinear_model import open_loop_command, simulate
+from .time_response import LinearTimeResponse, linear_time_response, padded_length
+from .trajectory import Trajectory
+
+OUTPUTS = ("a_y", "dF_z", "theta")
+"""Outputs compared: lateral acceleration [m/s²], load transfer [N], tilt [rad]."""
+
+
+def linear_chirp(t, amplitude: float, f0: float, f1: float, length: float):
+    """amplitude·sin(2π·(f0·t + (f1 − f0)·t²/(2·length))) for 0 <= t <= length, else 0."""
+    t = np.asarray(t, dtype=float)
+    phase = 2.0 * np.pi * (f0 * t + (f1 - f0) * t * t / (2.0 * length))
+    return np.where((t >= 0) & (t <= length), amplitude * np.sin(phase), 0.0)
+
+
+@dataclass(frozen=True)
+class ChirpComparison:
+    """One chirp through both models.
+
+    Attributes
+    ----------
+    name : str
+        ``"steer"``, ``"tilt"`` or ``"combined"``.
+    title : str
+        What was swept, in words, with the paper's figures.
+    linear : LinearTimeResponse
+    nonlinear : Trajectory
+    delta_f, theta_d : ndarray
+        The inputs both models saw [rad].
+    nrms : dict
+        Output name -> normalised RMS error [1].
+    """
+
+    name: str
+    title: str
+    linear: LinearTimeResponse
+    nonlinear: Trajectory
+    delta_f: np.ndarray
+    theta_d: np.ndarray
+    nrms: dict[str, float]
+
+
+def lag_response(t: np.ndarray, demand: np.ndarray, tau: float) -> np.ndarray:
+    """Response of 1/(1 + τs) from rest to a uniformly sampled ``demand`` (by FFT)."""
+    size = padded_length(t.size)
+    s = 2j * np.pi * np.fft.rfftfreq(size, t[1] - t[0])
+    return np.fft.irfft(np.fft.rfft(demand, size) / (1.0 + tau * s), size)[: t.size]
+
+
+def first_order_fit(t: np.ndarray, demand: np.ndarray, response: np.ndarray,
+                    ) -> tuple[float, float, np.ndarray]:
+    """The lag 1/(1 + τs) that best fits ``response`` to ``demand`` (least squares).
+
+    Returns
+    -------
+    tau : float
+        Best time constant [s], searched in 0.005-5 s.
+    error : float
+        Its normalised RMS error [1].
+    fit : ndarray
+        The fitted response.
+    """
+    from scipy.optimize import minimize_scalar
+
+    def error(log_tau: float) -> float:
+        return nrms(lag_response(t, demand, math.exp(log_tau)), response)
+
+    res = minimize_scalar(error, bounds=(math.log(0.005), math.log(5.0)), method="bounded",
+                          options={"xatol": 1e-6})
+    tau = float(math.exp(res.x))
+    fit = lag_response(t, demand, tau)
+    return tau, nrms(fit, response), fit
+
+
+def nrms(nonlinear: np.ndarray, linear: np.ndarray) -> float:
+    """rms(nonlinear − linear)/rms(linear) [1]."""
+    scale = math.sqrt(float(np.mean(np.square(linear))))
+    if scale == 0.0:
+        return math.nan    # nothing to compare with (e.g. the tilt under a steer-only input)
+    return math.sqrt(float(np.mean(np.square(nonlinear - linear)))) / scale
+
+
+def compare_models(config: Config, speed_kmh: float, f0: float = 0.1, f1: float = 2.0,
+                   length: float = 10.0, steer_amplitude: float = math.radians(45.0),
+                   tilt_amplitude: float = math.radians(10.0)) -> list[ChirpComparison]:
+    """Run the three chirps of section 5 through the linear and the non-linear model.
+
+    Parameters
+    ----------
+    config : Config
+    speed_kmh : float
+        Forward speed [km/h].
+    f0, f1 : float
+        Start and end frequency of the sweep [Hz].
+    length : float
+        Duration of the sweep [s].
+    steer_amplitude : float
+        Steering-wheel amplitude [rad] (paper: 45°).
+    tilt_amplitude : float
+        Tilt-demand amplitude [rad] (paper: 10°).
+
+    Returns
+    -------
+    list of ChirpComparison
+    """
+    v = config.vehicle
+    speed = speed_kmh / 3.6
+    rate = v.nonlinear.sample_rate
+    t = np.linspace(0.0, length, int(round(length * rate)) + 1)
+    gains = demand_gains(v, speed)
+    to_ayd = float(lateral_acceleration_demand(1.0, speed, v))
+
+    def wheel(tt):
+        return linear_chirp(tt, steer_amplitude, f0, f1, length)
+
+    def tilt(tt):
+        return linear_chirp(tt, tilt_amplitude, f0, f1, length)
+
+    cases = (
+        ("steer", f"steering wheel ±{math.degrees(steer_amplitude):.3g}° (δf = Rw·δw), no "
+                  "tilt demand (figures 14-15)",
+         lambda tt: v.controller.R_w * wheel(tt), lambda tt: 0.0 * tt),
+        ("tilt", f"tilt demand ±{math.degrees(tilt_amplitude):.3g}°, front wheel straight "
+                 "(figures 12, 16-17)",
+         lambda tt: 0.0 * tt, tilt),
+        ("combined", f"steering wheel ±{math.degrees(steer_amplitude):.3g}° through eq 5 and "
+                     f"the {v.controller.steer_demand} demand law, DTC (figures 18-19)",
+         lambda tt: gains.K_delta_d * to_ayd * wheel(tt),
+         lambda tt: gains.K_theta_d * to_ayd * wheel(tt)),
+    )
+    out = []
+    for name, title, steer_fn, tilt_fn in cases:
+        delta_f, theta_d = steer_fn(t), tilt_fn(t)
+        lin = linear_time_response(v, speed, t, delta_f=delta_f, theta_d=theta_d)
+        traj = simulate(v, speed, open_loop_command(steer_fn, tilt_fn), length, label=name)
+        errors = {k: nrms(getattr(traj, k), getattr(lin, k)) for k in OUTPUTS}
+        out.append(ChirpComparison(name=name, title=title, linear=lin, nonlinear=traj,
+                                   delta_f=delta_f, theta_d=theta_d, nrms=errors))
+    return out
