@@ -12,21 +12,13 @@ from __future__ import annotations
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
+
+from _timing import best_of
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs" / "clever.yaml"
 MANOEUVRES = ROOT / "configs" / "manoeuvres"
-
-
-def best_of(n: int, func) -> float:
-    times = []
-    for _ in range(n):
-        t0 = time.perf_counter()
-        func()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def main() -> None:
@@ -35,17 +27,18 @@ def main() -> None:
     from tiltgain.simulation import controller_settings, run_manoeuvre
 
     cfg = load_config(CONFIG)
-    print(f"{'manoeuvre (4 s unless noted), one gain, in-process, best of 5':<64} wall [s]  "
+    print(f"{'manoeuvre at 30 km/h, one gain, in-process, best of 5':<64} wall [s]  "
           "of 1 s target")
     for name, gain in (("step-ayd", 0.0), ("step-ayd", 0.4), ("severe-step", 0.4),
                        ("sine-ayd", 0.4), ("figure-of-eight", 0.4)):
         man = load_manoeuvre(MANOEUVRES / f"{name}.yaml")
         settings = controller_settings(cfg, 30.0, [gain])
-        run_manoeuvre(cfg, man, 30.0, settings)   # warm-up
+        run = run_manoeuvre(cfg, man, 30.0, settings)[0]   # warm-up
         wall = best_of(5, lambda m=man, s=settings: run_manoeuvre(cfg, m, 30.0, s))
-        label = f"{name} ({man.duration:g} s), K_dtheta = {gain:g}"
-        per_4s = wall * 4.0 / man.duration
-        print(f"{label:<64} {wall:8.3f}  {per_4s:.2f} (per 4 s)")
+        simulated = float(run.t[-1])
+        ended = "" if run.rolled_over_at is None else ", rolls over"
+        label = f"{name}, K_dtheta = {gain:g} ({simulated:.2f} s simulated{ended})"
+        print(f"{label:<64} {wall:8.3f}  {wall * 4.0 / simulated:.2f} (per 4 s)")
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [sys.executable, "-m", "tiltgain", "simulate", str(CONFIG),
                str(MANOEUVRES / "step-ayd.yaml"), "--speed", "30", "--gain", "0", "--gain",

@@ -16,18 +16,10 @@ import tempfile
 import time
 from pathlib import Path
 
+from _timing import best_of
+
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs" / "clever.yaml"
-
-
-def best_of(n: int, func) -> float:
-    """Smallest wall time of n calls [s]."""
-    times = []
-    for _ in range(n):
-        t0 = time.perf_counter()
-        func()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def command(*args: str) -> None:

@@ -24,7 +24,7 @@ def invoke(*args):
 def test_help_lists_the_commands():
     result = invoke("--help")
     assert result.exit_code == 0
-    for command in ("sweep", "validate", "bode"):
+    for command in ("sweep", "validate", "bode", "simulate", "compare-models"):
         assert command in result.output
     sweep_help = invoke("sweep", "--help").output
     for option in ("--out", "--format", "--no-plots", "--strict", "--steer-demand",

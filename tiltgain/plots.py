@@ -71,6 +71,8 @@ def schedule_figure(schedule: Schedule):
 
 
 def _bode_axes():
+    from matplotlib.ticker import FuncFormatter
+
     fig = _figure(9.0, 6.0, left=0.08, right=0.98, bottom=0.09, top=0.92, wspace=0.25,
                   hspace=0.1)
     axes = fig.subplots(2, 2, sharex=True)
@@ -82,7 +84,10 @@ def _bode_axes():
         axes[1, col].set_xlabel("frequency [Hz]")
         for ax in axes[:, col]:
             ax.set_xscale("log")
-            ax.grid(True, which="both", alpha=0.3)
+            # Plain numbers (0.01, 0.1, 1, 10) instead of mathtext powers of ten: the same
+            # information, and far cheaper to draw for a dozen figures.
+            ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x:g}"))
+            ax.grid(True, which="major", alpha=0.3)
     return fig, axes
 
 
