@@ -7,10 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from tiltgain.compare_models import linear_chirp, nrms
+from tiltgain.compare_models import nrms
 from tiltgain.config import Override, load_config
 from tiltgain.hydraulics import null_flow_gain
 from tiltgain.lateral_dynamics import understeer_gradient
+from tiltgain.manoeuvre import ChirpSignal
 from tiltgain.nonlinear_model import (
     Gains,
     NonlinearVehicle,
@@ -53,9 +54,10 @@ def chirp_errors():
     gains = gains_at(linear, V30, 0.4)
     errors = {}
     for amplitude in (1.0, 0.1, 0.01):
+        chirp = ChirpSignal(amplitude, 0.1, 2.0, 0.0, 10.0)
         run = simulate(cfg.vehicle, V30, sdtc_command(
-            cfg.vehicle, V30, gains, lambda t, a=amplitude: float(
-                linear_chirp(t, a, 0.1, 2.0, 10.0)), False), 10.0, gains=gains)
+            cfg.vehicle, V30, gains, lambda t, c=chirp: float(c.value(t)), False), 10.0,
+            gains=gains)
         lin = linear_time_response(linear, V30, run.t, a_yd=run.a_yd, k_dtheta=0.4)
         errors[amplitude] = {k: nrms(getattr(run, k), getattr(lin, k))
                              for k in ("a_y", "dF_z", "theta")}

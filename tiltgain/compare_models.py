@@ -26,19 +26,13 @@ import numpy as np
 
 from .config import Config
 from .controller import demand_gains, lateral_acceleration_demand
+from .manoeuvre import ChirpSignal
 from .nonlinear_model import open_loop_command, simulate
 from .time_response import LinearTimeResponse, linear_time_response, padded_length
 from .trajectory import Trajectory
 
 OUTPUTS = ("a_y", "dF_z", "theta")
 """Outputs compared: lateral acceleration [m/s²], load transfer [N], tilt [rad]."""
-
-
-def linear_chirp(t, amplitude: float, f0: float, f1: float, length: float):
-    """amplitude·sin(2π·(f0·t + (f1 − f0)·t²/(2·length))) for 0 <= t <= length, else 0."""
-    t = np.asarray(t, dtype=float)
-    phase = 2.0 * np.pi * (f0 * t + (f1 - f0) * t * t / (2.0 * length))
-    return np.where((t >= 0) & (t <= length), amplitude * np.sin(phase), 0.0)
 
 
 @dataclass(frozen=True)
@@ -138,11 +132,8 @@ def compare_models(config: Config, speed_kmh: float, f0: float = 0.1, f1: float 
     gains = demand_gains(v, speed)
     to_ayd = float(lateral_acceleration_demand(1.0, speed, v))
 
-    def wheel(tt):
-        return linear_chirp(tt, steer_amplitude, f0, f1, length)
-
-    def tilt(tt):
-        return linear_chirp(tt, tilt_amplitude, f0, f1, length)
+    wheel = ChirpSignal(steer_amplitude, f0, f1, 0.0, length).value
+    tilt = ChirpSignal(tilt_amplitude, f0, f1, 0.0, length).value
 
     cases = (
         ("steer", f"steering wheel ±{math.degrees(steer_amplitude):.3g}° (δf = Rw·δw), no "
