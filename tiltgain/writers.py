@@ -212,7 +212,7 @@ def write_text(path: Path, text: str) -> None:
 
 
 TIMESERIES_COLUMNS: dict[str, str] = {
-    "run": "", "K_dtheta": "rad/rad", "t": "s", "delta_w": "rad", "a_yd": "m/s^2",
+    "run": "", "K_dtheta": "rad/rad", "time": "s", "delta_w": "rad", "a_yd": "m/s^2",
     "delta_d": "rad", "delta_f": "rad", "theta_d": "rad", "theta": "rad", "phi": "rad",
     "a_y": "m/s^2", "F_z_front": "N", "F_z_left": "N", "F_z_right": "N", "dF_z": "N",
     "x_v": "1", "dP_L": "Pa", "power": "W",
@@ -225,7 +225,7 @@ def timeseries_csv(runs, header: str) -> str:
     lines = [f"# {header}",
              "# " + "; ".join(f"{k} [{u}]" for k, u in TIMESERIES_COLUMNS.items() if u),
              ",".join(TIMESERIES_COLUMNS)]
-    series = list(TIMESERIES_COLUMNS)[2:]
+    series = ["t" if name == "time" else name for name in list(TIMESERIES_COLUMNS)[2:]]
     for i, run in enumerate(runs, start=1):
         columns = [getattr(run, name) for name in series]
         prefix = f"{i},{number(run.k_dtheta)},"
