@@ -11,6 +11,7 @@ import numpy as np
 
 from .config import Config
 from .schedule import frequency_grid
+from .vehicle_system import closed_loop
 
 
 def closed_loop_ay(config: Config, speed: float, gain: float, freq_hz: np.ndarray):
@@ -25,16 +26,9 @@ def closed_loop_ay(config: Config, speed: float, gain: float, freq_hz: np.ndarra
     """
     import control
 
-    sys = closed_loop(config, speed, gain)
+    sys = closed_loop(config.vehicle, speed, gain)
     resp = control.frequency_response(sys, 2 * np.pi * np.asarray(freq_hz)).complex
     return resp[0, 0], float(np.real(sys.dcgain()[0, 0]))
-
-
-def closed_loop(config: Config, speed: float, gain: float):
-    """The python-control closed loop for this config at ``speed`` [m/s] and ``gain``."""
-    from .vehicle_system import closed_loop as build
-
-    return build(config.vehicle, speed, gain)
 
 
 def criterion_excess_db(criterion: str, h: np.ndarray, steady: float, tol_db: float) -> float:
