@@ -6,7 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from tiltgain.config import Override, load_config
+from tiltgain.config import Override
+from tiltgain.io.vehicle_file import load_config
 
 ROOT = Path(__file__).resolve().parents[1]
 CLEVER = ROOT / "configs" / "clever.yaml"

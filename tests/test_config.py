@@ -7,9 +7,10 @@ import sys
 
 import pytest
 
-from tiltgain.config import Override, load_config, parse_config
+from tiltgain.config import Override
 from tiltgain.errors import ConfigError, ModelError
-from tiltgain.vehicle_system import vehicle_blocks
+from tiltgain.io.vehicle_file import load_config, parse_config
+from tiltgain.linear.vehicle_system import vehicle_blocks
 
 
 def test_bundled_file_loads_with_si_values(clever):

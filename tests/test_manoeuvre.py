@@ -11,14 +11,8 @@ import pytest
 from scipy.optimize import brentq
 
 from tiltgain.errors import ConfigError
-from tiltgain.manoeuvre import (
-    ChirpSignal,
-    PiecewiseSignal,
-    SineSignal,
-    StepSignal,
-    load_manoeuvre,
-    parse_manoeuvre,
-)
+from tiltgain.io.manoeuvre_file import load_manoeuvre, parse_manoeuvre
+from tiltgain.nonlinear.manoeuvre import ChirpSignal, PiecewiseSignal, SineSignal, StepSignal
 
 ROOT = Path(__file__).resolve().parents[1]
 BUNDLED = ROOT / "configs" / "manoeuvres"

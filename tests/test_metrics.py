@@ -8,15 +8,16 @@ import math
 import numpy as np
 import pytest
 
-from tiltgain.manoeuvre import Manoeuvre, PiecewiseSignal, SineSignal, StepSignal
-from tiltgain.metrics import (
+from tiltgain.linear.controller import ControllerGains
+from tiltgain.nonlinear.manoeuvre import Manoeuvre, PiecewiseSignal, SineSignal, StepSignal
+from tiltgain.nonlinear.metrics import (
     Metrics,
     manoeuvre_metrics,
     sample_weights,
     settling_time,
     window_mean,
 )
-from tiltgain.trajectory import Trajectory
+from tiltgain.nonlinear.trajectory import Trajectory
 
 DT = 1e-3
 T = np.linspace(0.0, 4.0, 4001)              # 1 ms samples over a 4 s run
@@ -30,7 +31,7 @@ def trajectory(t: np.ndarray, **series: np.ndarray) -> Trajectory:
         arrays[name] = np.full(n, 1200.0)
     arrays["t"] = np.asarray(t, dtype=float)
     arrays.update(series)
-    return Trajectory(label="synthetic", k_dtheta=0.4, k_delta_d=0.05, k_theta_d=0.1,
+    return Trajectory(label="synthetic", gains=ControllerGains(0.05, 0.1, 0.4),
                       speed=30 / 3.6, supply_pressure=160e5, rolled_over_at=None, **arrays)
 
 

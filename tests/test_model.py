@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tiltgain.cabin_moment import cabin_moment, tilt_geometry
-from tiltgain.controller import demand_gains
-from tiltgain.lateral_dynamics import lateral_dynamics, understeer_gradient
-from tiltgain.suspension import rear_suspension
-from tiltgain.tilt_actuator import tilt_actuator, tilt_time_constant, valve_actuator
-from tiltgain.vehicle_system import closed_loop, plant, vehicle_response
+from tiltgain.linear.cabin_moment import cabin_moment, tilt_geometry
+from tiltgain.linear.controller import demand_gains
+from tiltgain.linear.lateral_dynamics import lateral_dynamics, understeer_gradient
+from tiltgain.linear.suspension import rear_suspension
+from tiltgain.linear.tilt_actuator import tilt_actuator, tilt_time_constant, valve_actuator
+from tiltgain.linear.vehicle_system import closed_loop, plant, vehicle_response
 
 from .conftest import variant
 

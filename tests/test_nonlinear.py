@@ -7,23 +7,23 @@ import math
 import numpy as np
 import pytest
 
-from tiltgain.compare_models import nrms
-from tiltgain.config import Override, load_config
-from tiltgain.hydraulics import null_flow_gain
-from tiltgain.lateral_dynamics import understeer_gradient
-from tiltgain.manoeuvre import ChirpSignal
-from tiltgain.nonlinear_model import (
-    Gains,
+from tiltgain.config import Override
+from tiltgain.design.sweep import sweep
+from tiltgain.io.vehicle_file import load_config
+from tiltgain.linear.controller import ControllerGains, controller_gains
+from tiltgain.linear.lateral_dynamics import understeer_gradient
+from tiltgain.linear.time_response import linear_time_response
+from tiltgain.nonlinear.compare import nrms
+from tiltgain.nonlinear.hydraulics import null_flow_gain
+from tiltgain.nonlinear.manoeuvre import ChirpSignal
+from tiltgain.nonlinear.tyres import front_side_force, rear_cornering_stiffness, rear_side_force
+from tiltgain.nonlinear.vehicle import (
     NonlinearVehicle,
-    gains_at,
     linear_equivalent,
     open_loop_command,
     sdtc_command,
     simulate,
 )
-from tiltgain.schedule import sweep
-from tiltgain.time_response import linear_time_response
-from tiltgain.tyres import front_side_force, rear_cornering_stiffness, rear_side_force
 
 from .conftest import CLEVER
 
@@ -51,14 +51,14 @@ def chirp_errors():
     assumes."""
     cfg = config(*UNLOADED)
     linear = linear_equivalent(cfg.vehicle)
-    gains = gains_at(linear, V30, 0.4)
+    gains = controller_gains(linear, V30, 0.4)
     errors = {}
     for amplitude in (1.0, 0.1, 0.01):
         chirp = ChirpSignal(amplitude, 0.1, 2.0, 0.0, 10.0)
         run = simulate(cfg.vehicle, V30, sdtc_command(
             cfg.vehicle, V30, gains, lambda t, c=chirp: float(c.value(t)), False), 10.0,
             gains=gains)
-        lin = linear_time_response(linear, V30, run.t, a_yd=run.a_yd, k_dtheta=0.4)
+        lin = linear_time_response(linear, V30, run.t, a_yd=run.a_yd, K_dtheta=0.4)
         errors[amplitude] = {k: nrms(getattr(run, k), getattr(lin, k))
                              for k in ("a_y", "dF_z", "theta")}
     return errors
@@ -129,7 +129,7 @@ def test_steady_cornering_matches_the_steady_state_formula(clever, kmh):
     non-linear model's own stiffnesses (the tyre slopes at the static loads)."""
     v = clever.vehicle
     speed = kmh / 3.6
-    gains = gains_at(v, speed, 0.0)
+    gains = controller_gains(v, speed, 0.0)
     ramp = lambda t: 0.2 * min(t / 1.0, 1.0)  # noqa: E731 - ayd [m/s²]
     run = simulate(v, speed, sdtc_command(v, speed, gains, ramp, False), 8.0, [1.0])
     eq = linear_equivalent(v).lateral
@@ -138,12 +138,12 @@ def test_steady_cornering_matches_the_steady_state_formula(clever, kmh):
     assert run.a_y[-1] == pytest.approx(expected, rel=1e-3)
     # The valve's leakage (Kc) needs a small spool opening to hold the residual moment, so
     # the tilt settles 0.2% off its demand: xv = Kc·ΔPL/Kq, θ − θd = −xv/Kxv.
-    assert run.theta[-1] == pytest.approx(gains.k_theta_d * 0.2, rel=5e-3)
+    assert run.theta[-1] == pytest.approx(gains.K_theta_d * 0.2, rel=5e-3)
 
 
 def test_a_wheel_lifts_only_when_its_load_would_go_negative(clever):
     v = clever.vehicle
-    gains = gains_at(v, V30, 0.0)
+    gains = controller_gains(v, V30, 0.0)
     step = lambda t: 8.0 * min(max((t - 0.5) / 0.2, 0.0), 1.0)  # noqa: E731 - severe step
     run = simulate(v, V30, sdtc_command(v, V30, gains, step, False), 3.0, [0.5, 0.7])
     for load, free in ((run.F_z_left, run.F_z_left_free), (run.F_z_right, run.F_z_right_free)):
@@ -156,7 +156,7 @@ def test_a_wheel_lifts_only_when_its_load_would_go_negative(clever):
 
 def test_valve_saturates_and_pressure_stays_within_supply(clever):
     v = clever.vehicle
-    gains = gains_at(v, V30, 0.0)
+    gains = controller_gains(v, V30, 0.0)
     run = simulate(v, V30, sdtc_command(v, V30, gains, lambda t: 8.0 if t >= 0.5 else 0.0,
                                         False), 2.0, [0.5])
     assert np.max(np.abs(run.x_v)) <= 1.0
@@ -184,7 +184,7 @@ def headline():
     cfg = load_config(CLEVER)
     v = cfg.vehicle
     static = NonlinearVehicle(v, V30).rear_load
-    dtc = gains_at(v, V30, 0.0)
+    dtc = controller_gains(v, V30, 0.0)
     lo, hi = 0.5, 8.0
     for _ in range(18):
         mid = 0.5 * (lo + hi)
@@ -194,7 +194,7 @@ def headline():
             hi = mid
     amplitude = lo
     row = next(r for r in sweep(cfg).rows if r.speed_kmh == 30)
-    sdtc = Gains(row.K_dtheta, row.K_delta_d, row.K_theta_d)
+    sdtc = ControllerGains(row.K_delta_d, row.K_theta_d, row.K_dtheta)
     run_dtc, min_dtc = _min_inner(v, dtc, amplitude)
     run_sdtc, min_sdtc = _min_inner(v, sdtc, amplitude)
     return {"amplitude": amplitude, "static": static, "gain": row.K_dtheta,

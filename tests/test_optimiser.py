@@ -5,17 +5,18 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tiltgain.config import Override, load_config
-from tiltgain.optimiser import (
+from tiltgain.config import Override
+from tiltgain.design.brute_force import brute_force_gain, criterion_excess_db
+from tiltgain.design.optimiser import (
     Bounds,
     criterion_bounds,
     minimum_gain,
     smallest_admissible_gain,
     worst_rise,
 )
-from tiltgain.reference import brute_force_gain, criterion_excess_db
-from tiltgain.schedule import frequency_grid, sweep
-from tiltgain.vehicle_system import vehicle_response
+from tiltgain.design.sweep import frequency_grid, sweep
+from tiltgain.io.vehicle_file import load_config
+from tiltgain.linear.vehicle_system import vehicle_response
 
 from .conftest import CLEVER
 

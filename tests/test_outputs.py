@@ -12,9 +12,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tiltgain.config import Override, load_config
-from tiltgain.schedule import COLUMNS, sweep
-from tiltgain.writers import schedule_csv, schedule_header, schedule_json, staged_output
+from tiltgain.config import Override
+from tiltgain.design.sweep import COLUMNS, sweep
+from tiltgain.io.staging import staged_output
+from tiltgain.io.tables import schedule_csv, schedule_header, schedule_json
+from tiltgain.io.vehicle_file import load_config
 
 from .conftest import CLEVER
 

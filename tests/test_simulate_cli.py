@@ -11,7 +11,7 @@ import pytest
 from typer.testing import CliRunner
 
 from tiltgain.cli import app
-from tiltgain.writers import TIMESERIES_COLUMNS
+from tiltgain.io.tables import TIMESERIES_COLUMNS
 
 from .conftest import CLEVER
 

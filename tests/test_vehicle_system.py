@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tiltgain.vehicle_system import (
+from tiltgain.linear.vehicle_system import (
     closed_loop,
     plant,
     plant_response,

@@ -1,24 +1,39 @@
-"""The one domain exception of tiltgain.
+"""The one domain exception family of tiltgain.
 
-Everything that is the user's to fix (a bad vehicle file, an option out of range, a vehicle
-whose linear model is unstable) raises a :class:`TiltgainError`. The command-line layer turns it
-into a single line on standard error and exit code 2; nothing else in the package prints.
+Every failure the package foresees raises a :class:`TiltgainError` worded as one line. Its two
+branches are the two kinds of failure a user meets, and the command line turns each into its
+exit code (the table is in :mod:`tiltgain.cli.exit_codes`):
+
+- :class:`InputError` (and :class:`ConfigError`): the input is at fault — a vehicle or
+  manoeuvre file, an option, an output folder. Exit code 2.
+- :class:`ModelError` (and :class:`SolverError`): the input was accepted but the model or a
+  solver cannot give an answer — an unstable linear model, an integrator that fails. Exit
+  code 3.
+
+Nothing in the package prints; the command line is the only place that shows errors.
 """
 
 from __future__ import annotations
 
+__all__ = ["TiltgainError", "InputError", "ConfigError", "ModelError", "SolverError"]
+
 
 class TiltgainError(Exception):
-    """A problem with the user's input, worded so it can be shown as one line."""
+    """A foreseen failure, worded so it can be shown as one line."""
 
 
-class ConfigError(TiltgainError):
-    """A vehicle file (or an override of one) that cannot be used.
+class InputError(TiltgainError):
+    """Bad input a user can fix: a file, a key, an option or an output folder."""
+
+
+class ConfigError(InputError):
+    """A file (or an option or override) that cannot be used.
 
     Parameters
     ----------
     source : str
-        The file the value came from, or ``"--set"`` / an option name for command-line values.
+        The file the value came from (with ``:line`` where known), or ``"--set"`` / an option
+        name for command-line values.
     key : str
         The dotted key, e.g. ``"lateral.sigma_f"``; empty when the whole file is at fault.
     problem : str
@@ -34,4 +49,8 @@ class ConfigError(TiltgainError):
 
 
 class ModelError(TiltgainError):
-    """A vehicle whose linear model cannot be used at a requested speed (e.g. an unstable mode)."""
+    """A model that cannot be used where it was asked (e.g. an unstable mode at a speed)."""
+
+
+class SolverError(ModelError):
+    """A numerical method that failed (an integrator, a root finder)."""

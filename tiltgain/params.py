@@ -1,8 +1,8 @@
 """Typed, validated vehicle parameters and run settings, in SI units.
 
 The vehicle file (``configs/*.yaml``) mirrors these dataclasses section by section and key by
-key; :mod:`tiltgain.config` reads it, checks every value against the metadata declared here and
-builds the objects. Nothing in this module does I/O.
+key; :mod:`tiltgain.io.vehicle_file` reads it, checks every value against the metadata declared
+here and builds the objects. Nothing in this module does I/O.
 
 Each field's metadata gives
 
@@ -13,8 +13,9 @@ Each field's metadata gives
     the paper's symbol;
 ``doc``
     the meaning, with the paper's equation or table;
-``check``
-    a bound the value must satisfy (``"> 0"``, ``">= 0"``, ``"<= 0"``, ``"|x| < 0.5"``, ...).
+``bound``
+    a :class:`Bound` the value must satisfy (:data:`POSITIVE`, :data:`NON_NEGATIVE`, ...);
+    a bound is an object, so a mistyped one fails at import instead of checking nothing.
 
 Symbols and equation numbers refer to Berote, Darling & Plummer (2011), "Development of a Tilt
 Control Method for a Narrow Track Three Wheeled Vehicle".
@@ -23,7 +24,10 @@ Control Method for a Narrow Track Three Wheeled Vehicle".
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
+
+from .units import kmh_to_ms
 
 STEER_DEMAND_LAWS = ("compensated", "kinematic")
 ACTUATOR_MODELS = ("first-order", "full")
@@ -32,19 +36,73 @@ ACTUATOR_LOADS = ("cabin", "none")
 REAR_STIFFNESS_SOURCES = ("table-1", "c1")
 
 
-def _q(unit: str, symbol: str, doc: str, check: str = "> 0") -> dataclasses.Field:
+@dataclass(frozen=True)
+class Bound:
+    """The interval a value must lie in; each end open, closed or absent (infinite).
+
+    Attributes
+    ----------
+    low, high : float
+        The ends of the interval (``-inf``/``inf`` for none).
+    low_open, high_open : bool
+        True when the end itself is excluded.
+    text : str
+        How a message states the bound, e.g. ``"> 0"``.
+    """
+
+    low: float = -math.inf
+    high: float = math.inf
+    low_open: bool = False
+    high_open: bool = False
+    text: str = "finite"
+
+    def contains(self, x: float) -> bool:
+        """True when ``x`` is finite and inside the interval."""
+        if not math.isfinite(x):
+            return False
+        above = x > self.low if self.low_open else x >= self.low
+        below = x < self.high if self.high_open else x <= self.high
+        return above and below
+
+    def violation(self, x: float, unit: str = "") -> str | None:
+        """What is wrong with ``x`` (``unit`` is shown after it), or None when it is inside."""
+        shown = f"{x:g} {unit}".rstrip()
+        if not math.isfinite(x):
+            return f"must be a finite number, got {shown}"
+        if self.contains(x):
+            return None
+        if self.text.startswith("|x|"):
+            return f"must satisfy {self.text}, got {shown}"
+        return f"must be {self.text}, got {shown}"
+
+
+FINITE = Bound()
+"""Any finite number."""
+POSITIVE = Bound(low=0.0, low_open=True, text="> 0")
+NON_NEGATIVE = Bound(low=0.0, text=">= 0")
+NON_POSITIVE = Bound(high=0.0, text="<= 0")
+BELOW_ONE = Bound(high=1.0, high_open=True, text="< 1")
+
+
+def abs_below(limit: float) -> Bound:
+    """The bound ``|x| < limit``."""
+    return Bound(low=-limit, high=limit, low_open=True, high_open=True,
+                 text=f"|x| < {limit:g}")
+
+
+def _q(unit: str, symbol: str, doc: str, bound: Bound = POSITIVE) -> dataclasses.Field:
     """Declare a physical quantity field (see the module docstring for the metadata)."""
     return field(metadata={"kind": "quantity", "unit": unit, "symbol": symbol, "doc": doc,
-                           "check": check})
+                           "bound": bound})
 
 
 def _choice(options: tuple[str, ...], doc: str) -> dataclasses.Field:
     return field(metadata={"kind": "choice", "options": options, "doc": doc})
 
 
-def _n(symbol: str, doc: str, check: str = "> 0") -> dataclasses.Field:
+def _n(symbol: str, doc: str, bound: Bound = POSITIVE) -> dataclasses.Field:
     """Declare a dimensionless number (written without a unit)."""
-    return field(metadata={"kind": "number", "symbol": symbol, "doc": doc, "check": check})
+    return field(metadata={"kind": "number", "symbol": symbol, "doc": doc, "bound": bound})
 
 
 @dataclass(frozen=True)
@@ -55,13 +113,16 @@ class LateralParams:
     b: float = _q("m", "b", "distance from the vehicle CoG to the rear axle")
     C_alpha_f: float = _q("N/rad", "Cαf", "front tyre slip (cornering) stiffness")
     C_alpha_r: float = _q("N/rad", "Cαr", "rear tyre slip stiffness, per tyre (eq 7 uses 2·Cαr)")
-    C_theta_f: float = _q("N/rad", "Cθf", "front tyre camber stiffness (camber = tilt θ)", ">= 0")
+    C_theta_f: float = _q("N/rad", "Cθf", "front tyre camber stiffness (camber = tilt θ)",
+                          NON_NEGATIVE)
     I_z: float = _q("kg*m^2", "Iz", "yaw inertia of the vehicle about its CoG")
-    K_delta_r: float = _q("rad/rad", "Kδr", "rear steer coefficient, δr = Kδr·θ (eq 11)", "finite")
+    K_delta_r: float = _q("rad/rad", "Kδr", "rear steer coefficient, δr = Kδr·θ (eq 11)", FINITE)
     L: float = _q("m", "L", "wheelbase")
     m: float = _q("kg", "m", "total vehicle mass")
-    sigma_f: float = _q("m", "σf", "front tyre relaxation length (eqs 16, 18); 0 = no lag", ">= 0")
-    sigma_r: float = _q("m", "σr", "rear tyre relaxation length (eqs 17, 18); 0 = no lag", ">= 0")
+    sigma_f: float = _q("m", "σf", "front tyre relaxation length (eqs 16, 18); 0 = no lag",
+                        NON_NEGATIVE)
+    sigma_r: float = _q("m", "σr", "rear tyre relaxation length (eqs 17, 18); 0 = no lag",
+                        NON_NEGATIVE)
 
 
 @dataclass(frozen=True)
@@ -78,12 +139,12 @@ class CabinParams:
     l: float = _q("m", "l",  # noqa: E741 - the paper's symbol
                   "distance from the tilt bearing to the front contact patch (eq 26)")
     l_c: float = _q("m", "lc", "distance along the tilt axis from the bearing to the cabin CoG "
-                    "(figure 7, eq 27)", ">= 0")
+                    "(figure 7, eq 27)", NON_NEGATIVE)
     m_c: float = _q("kg", "mc", "cabin mass (includes driver and front wheel assembly)")
     m_r: float = _q("kg", "mr", "rear module mass")
     T: float = _q("m", "T", "rear track")
     xi: float = _q("rad", "ξ", "inclination of the tilt axis, rising towards the front",
-                   "|x| < 0.5")
+                   abs_below(0.5))
 
 
 @dataclass(frozen=True)
@@ -95,7 +156,7 @@ class SuspensionParams:
     I_r: float = _q("kg*m^2", "Ir", "roll inertia of the rear module about its CoG")
     K_s: float = _q("N/m", "Ks", "rear suspension spring stiffness, per side")
     K_r_phi: float = _q("N*m/rad", "Krφ", "roll-bar stiffness (0 if the vehicle has none)",
-                        ">= 0")
+                        NON_NEGATIVE)
 
 
 @dataclass(frozen=True)
@@ -104,13 +165,13 @@ class HydraulicParams:
 
     A_p: float = _q("m^2", "Ap", "actuator piston area")
     b_theta: float = _q("rad/m", "bθ", "actuator tilt/displacement ratio, θ = bθ·xp")
-    B_p: float = _q("N*s/m", "Bp", "viscous damping of the actuator", ">= 0")
+    B_p: float = _q("N*s/m", "Bp", "viscous damping of the actuator", NON_NEGATIVE)
     C_e: float = _q("m^3/(s*Pa^0.5)", "Ce", "valve coefficient (eq 41); used by the "
                     "non-linear valve model")
     K_q: float = _q("m^3/s", "Kq", "valve flow gain at the operating point (eq 39), per unit "
                     "spool opening")
     K_c: float = _q("m^3/(s*Pa)", "Kc", "valve pressure gain at the operating point (eq 40); "
-                    "negative in the paper's sign convention QL = Kq·xv + Kc·ΔPL", "<= 0")
+                    "negative in the paper's sign convention QL = Kq·xv + Kc·ΔPL", NON_POSITIVE)
     M_t: float = _q("kg", "Mt", "actuator piston mass")
     P_s: float = _q("Pa", "Ps", "supply pressure")
     V_t: float = _q("m^3", "Vt", "total fluid volume in the hydraulic system")
@@ -151,11 +212,11 @@ class FrontTyreParams:
 
     C_alpha: float = _q("1/rad", "Cα/Fz", "cornering stiffness per unit load, Cα = C_alpha·Fz")
     C_gamma: float = _q("1/rad", "Cγ/Fz", "camber stiffness per unit load, Cγ = C_gamma·Fz",
-                        ">= 0")
+                        NON_NEGATIVE)
     d4: float = _n("d4", "peak friction factor, D = d4·Fz/(1 + d7·γ²)")
     d6: float = _q("1/rad", "d6", "vertical shift per unit load and camber, SV = d6·Fz·γ",
-                   ">= 0")
-    d7: float = _q("1/rad^2", "d7", "loss of peak force with camber", ">= 0")
+                   NON_NEGATIVE)
+    d7: float = _q("1/rad^2", "d7", "loss of peak force with camber", NON_NEGATIVE)
     d8: float = _n("d8", "shape factor C of eq 66")
 
 
@@ -170,12 +231,12 @@ class RearTyreParams:
 
     F_z0: float = _q("N", "Fz0", "reference (nominal) load")
     C: float = _n("C", "shape factor")
-    E: float = _n("E", "curvature factor", "< 1")
+    E: float = _n("E", "curvature factor", BELOW_ONE)
     c1: float = _n("c1", "cornering stiffness factor of eq 75, Cα = c1·c2·Fz0·sin(2·atan(Fz/Fz0))")
     c2: float = _n("c2", "second cornering stiffness factor of eq 75")
     mu0: float = _n("μ0", "friction coefficient at the reference condition (eq 76)")
     C_gamma: float = _q("1/rad", "Cγ/Fz", "camber stiffness per unit load (eq 81), camber = "
-                        "rear-module roll φ", ">= 0")
+                        "rear-module roll φ", NON_NEGATIVE)
     stiffness: str = _choice(REAR_STIFFNESS_SOURCES,
                              "'table-1': scale eq 75 so that Cα at the static load equals "
                              "lateral.C_alpha_r (the linear model's value); 'c1': eq 75 with c1 "
@@ -230,10 +291,10 @@ class SweepSettings:
                              "'no-rise': |ay/ayd| never above its steady-state value; "
                              "'monotone': never increases with frequency; "
                              "'below-demand': never above 1 (0 dB)")
-    tol: float = _q("dB", "", "how far the criterion may be exceeded", ">= 0")
+    tol: float = _q("dB", "", "how far the criterion may be exceeded", NON_NEGATIVE)
     k_max: float = _q("rad/rad", "", "largest steering gain Kδθ the optimiser may choose")
     warn_steady_state: float = field(metadata={
-        "kind": "number", "check": "> 0",
+        "kind": "number", "bound": POSITIVE,
         "doc": "report speeds where the steady-state ay/ayd is below this (always where <= 0)"})
     plot_band: tuple[float, float] = field(metadata={
         "kind": "band", "unit": "Hz", "doc": "frequency range of the Bode plots [Hz]"})
@@ -241,7 +302,7 @@ class SweepSettings:
     @property
     def speeds_ms(self) -> tuple[float, ...]:
         """Speeds of the table [m/s]."""
-        return tuple(v / 3.6 for v in self.speeds)
+        return tuple(kmh_to_ms(v) for v in self.speeds)
 
 
 SECTIONS: dict[str, type] = {

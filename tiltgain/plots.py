@@ -10,8 +10,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .bode import BodeData
-from .schedule import Schedule
+from .design.bode import BodeData
+from .design.sweep import Schedule
+from .units import ms_to_kmh
 
 _DPI = 110
 
@@ -107,7 +108,8 @@ def _draw_bode(fig, axes, data: BodeData, title: str) -> None:
             ax.relim()
             ax.autoscale_view()
     axes[0, 0].legend(fontsize=8, loc="best")
-    fig.suptitle(title or f"{data.speed_kmh:g} km/h (shaded: criterion band)", fontsize=10)
+    fig.suptitle(title or f"{ms_to_kmh(data.speed):g} km/h (shaded: criterion band)",
+                 fontsize=10)
 
 
 def bode_figure(data: BodeData, title: str = ""):

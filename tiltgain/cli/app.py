@@ -1,0 +1,117 @@
+"""The ``tiltgain`` application: the commands, the global options and the exit-code edge.
+
+Every exception that reaches the command line is turned here, and only here, into one line
+on standard error and an exit code from :mod:`.exit_codes`. Heavy packages (numpy, scipy,
+control, matplotlib) are imported inside the commands so that ``tiltgain --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import traceback
+from typing import Annotated, Any
+
+import click
+import typer
+from typer.core import TyperGroup
+
+from .. import __version__
+from ..errors import TiltgainError
+from . import bode, compare_models, simulate, sweep, validate
+from .exit_codes import ExitCode, exit_code_for
+
+__all__ = ["app", "run"]
+
+_DEBUG = {"on": False}
+
+
+def _debug() -> bool:
+    return _DEBUG["on"] or os.environ.get("TILTGAIN_DEBUG", "") not in ("", "0")
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+class _Edge(TyperGroup):
+    """The click group of the app, whose ``main`` is the exit-code edge of the program."""
+
+    def main(self, args: Any = None, prog_name: Any = None, complete_var: Any = None,
+             standalone_mode: bool = True, **extra: Any) -> Any:
+        _DEBUG["on"] = False
+        try:
+            result = super().main(args, prog_name, complete_var, standalone_mode=False,
+                                  **extra)
+        except click.exceptions.Abort:
+            click.echo("tiltgain: interrupted; the output folder was left as it was", err=True)
+            sys.exit(ExitCode.INTERRUPTED)
+        except click.ClickException as exc:
+            where = ""
+            ctx = getattr(exc, "ctx", None)
+            if ctx is not None:
+                where = f" (see {ctx.command_path} --help)"
+            click.echo(f"tiltgain: error: {_one_line(exc.format_message())}{where}", err=True)
+            sys.exit(ExitCode.BAD_INPUT)
+        except TiltgainError as exc:
+            if _debug():
+                traceback.print_exc()
+            click.echo(f"tiltgain: error: {_one_line(str(exc))}", err=True)
+            sys.exit(exit_code_for(exc))
+        except KeyboardInterrupt:
+            click.echo("tiltgain: interrupted; the output folder was left as it was", err=True)
+            sys.exit(ExitCode.INTERRUPTED)
+        except Exception as exc:  # noqa: BLE001 - the edge: a bug becomes one line and exit 3
+            if _debug():
+                traceback.print_exc()
+            click.echo(f"tiltgain: internal error: {type(exc).__name__}: "
+                       f"{_one_line(str(exc))[:300]} (run with --debug or TILTGAIN_DEBUG=1 "
+                       "for the traceback)", err=True)
+            sys.exit(ExitCode.FAILURE)
+        sys.exit(result if isinstance(result, int) else ExitCode.OK)
+
+
+app = typer.Typer(
+    name="tiltgain",
+    cls=_Edge,
+    help="Gain scheduling of the combined steer-tilt controller (SDTC) of a narrow tilting "
+         "vehicle, after Berote, Darling & Plummer (2011). A YAML vehicle file feeds the "
+         "paper's linear model; `sweep` finds at each speed the smallest steering gain "
+         "Kδθ that keeps |ay/ayd| from rising and writes it as a look-up table.\n\n"
+         "Exit codes: 0 success; 1 completed but failed what was asked (--strict); 2 bad "
+         "input (file, key, option); 3 model or solver failure, or an internal error.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    rich_markup_mode=None,  # plain help: units in [brackets] are text, not rich markup
+    context_settings={"help_option_names": ["-h", "--help"]},
+)
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"tiltgain {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def main(
+    version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
+                                          help="Print the version and exit.")] = False,
+    debug: Annotated[bool, typer.Option(
+        "--debug", help="Show the traceback of an error (also TILTGAIN_DEBUG=1).")] = False,
+) -> None:
+    """Gain scheduling of the SDTC tilt controller (Berote, Darling & Plummer 2011)."""
+    _DEBUG["on"] = debug
+
+
+app.command("validate", help=validate.HELP)(validate.command)
+app.command("sweep", help=sweep.HELP)(sweep.command)
+app.command("bode", help=bode.HELP)(bode.command)
+app.command("simulate", help=simulate.HELP)(simulate.command)
+app.command("compare-models", help=compare_models.HELP)(compare_models.command)
+
+
+def run() -> None:
+    """Console-script entry point."""
+    app(prog_name="tiltgain")

@@ -1,0 +1,84 @@
+"""``tiltgain compare-models``: the paper's section 5, linear against non-linear model."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from ..errors import ConfigError
+from ..units import deg_to_rad, kmh_to_ms
+from .options import ConfigArg, QuietOpt, load, with_overrides
+from .report import comparison_table
+
+HELP = ("The paper's section 5: three chirps (±45° at the steering wheel, ±10° of tilt "
+        "demand, and the two combined under DTC) through the linear and the non-linear model "
+        "at one speed. Writes compare.csv, fit.json (normalised RMS errors), overlay plots "
+        "chirp_*.png (figures 14-19), fit_*.png, and tilt_fit.png: the non-linear tilt "
+        "response against the first-order lag of eq 57 and the best-fitting one (figure 12)."
+        "\n\nExit codes: 0 done; 2 bad input; 3 model or integrator failure.")
+
+
+@with_overrides("steer_demand", "actuator", "set_")
+def command(
+    config: ConfigArg,
+    speed: Annotated[float, typer.Option("--speed", metavar="KMH",
+                                         help="Forward speed [km/h].")] = 30.0,
+    f0: Annotated[float, typer.Option("--f0", metavar="HZ", help="Start of the sweep [Hz].")]
+    = 0.1,
+    f1: Annotated[float, typer.Option("--f1", metavar="HZ", help="End of the sweep [Hz].")]
+    = 2.0,
+    length: Annotated[float, typer.Option("--length", metavar="S",
+                                          help="Duration of the sweep [s].")] = 10.0,
+    scale: Annotated[float, typer.Option(
+        "--scale", metavar="FACTOR", help="Multiply both chirp amplitudes (45° and 10°).")]
+    = 1.0,
+    out: Annotated[Path, typer.Option("--out", "-o", help="Output directory.")] = Path(
+        "tiltgain-compare"),
+    no_plots: Annotated[bool, typer.Option("--no-plots", help="Skip the PNG plots.")] = False,
+    quiet: QuietOpt = False,
+    overrides: Any = None,
+) -> None:
+    """Compare the linear and non-linear models."""
+    for name, value in (("--speed", speed), ("--f0", f0), ("--f1", f1), ("--length", length)):
+        if not value > 0 or not math.isfinite(value):
+            raise ConfigError(name, "", f"must be > 0, got {value:g}")
+    if not math.isfinite(scale) or scale <= 0:
+        raise ConfigError("--scale", "", f"must be > 0, got {scale:g}")
+    cfg = load(config, overrides)
+    from ..io.staging import staged_output, write_text
+    from ..io.tables import compare_csv, fit_json
+    from ..nonlinear.compare import compare_models
+
+    comparison = compare_models(cfg, kmh_to_ms(speed), f0=f0, f1=f1, length=length,
+                                steer_amplitude=scale * deg_to_rad(45.0),
+                                tilt_amplitude=scale * deg_to_rad(10.0))
+    with staged_output(out) as stage:
+        write_text(stage / "compare.csv", compare_csv(cfg, comparison))
+        write_text(stage / "fit.json", fit_json(cfg, comparison))
+        names = ["compare.csv", "fit.json"]
+        if not no_plots:
+            names += _plots(comparison, stage)
+    if not quiet:
+        typer.echo(comparison_table(cfg, comparison))
+        typer.echo(f"wrote {', '.join(str(out / n) for n in names)}")
+
+
+def _plots(comparison: Any, stage: Path) -> list[str]:
+    from ..plots import chirp_figure, fit_figure, save, tilt_fit_figure
+
+    names = []
+    for case in comparison.cases:
+        save(chirp_figure(case), stage / f"chirp_{case.name}.png")
+        names.append(f"chirp_{case.name}.png")
+    for output, label, name in (("a_y", "ay [m/s²]", "fit_ay.png"),
+                                ("dF_z", "ΔFz [N]", "fit_dfz.png")):
+        save(fit_figure(comparison.cases, output, label), stage / name)
+        names.append(name)
+    fit = comparison.tilt_fit
+    save(tilt_fit_figure(comparison.case("tilt"), fit.tau_eq57, fit.tau_best, fit.fit),
+         stage / "tilt_fit.png")
+    names.append("tilt_fit.png")
+    return names

@@ -1,0 +1,164 @@
+"""Options shared by the commands, declared once, and the loading of the vehicle file.
+
+Each design option (``--steer-demand``, ``--criterion``, ...) overrides one key of the vehicle
+file. :func:`with_overrides` adds the named ones to a command and hands the command a list of
+:class:`~tiltgain.config.Override`, so that every command spells them the same way.
+"""
+
+from __future__ import annotations
+
+import functools
+import inspect
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated, Any, Optional, TypeVar
+
+import typer
+
+from ..errors import ConfigError
+from ..params import ACTUATOR_MODELS, CRITERIA, STEER_DEMAND_LAWS
+
+__all__ = ["ConfigArg", "ManoeuvreArg", "QuietOpt", "NoPlotsOpt", "StrictOpt", "out_option",
+           "with_overrides", "load", "parse_formats"]
+
+ConfigArg = Annotated[Path, typer.Argument(
+    metavar="CONFIG", help="Vehicle file (YAML), e.g. configs/clever.yaml.", show_default=False)]
+ManoeuvreArg = Annotated[Path, typer.Argument(
+    metavar="MANOEUVRE", help="Manoeuvre file (YAML), e.g. configs/manoeuvres/step-ayd.yaml.",
+    show_default=False)]
+QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing but errors.")]
+NoPlotsOpt = Annotated[bool, typer.Option("--no-plots", help="Skip the PNG plots.")]
+StrictOpt = Annotated[bool, typer.Option(
+    "--strict", help="Exit with code 1 when the run does not meet what it checks (see the "
+                     "command's description).")]
+
+
+def out_option(default: str) -> Any:
+    """The ``--out DIR`` option with a command's default folder."""
+    return Annotated[Path, typer.Option(
+        "--out", "-o", help="Output directory: created if needed, replaced as a whole "
+                            f"when the run succeeds. [default: {default}]",
+        show_default=False)]
+
+
+# name of the parameter -> (key of the vehicle file, the option)
+OVERRIDES: dict[str, tuple[str, Any]] = {
+    "steer_demand": ("controller.steer_demand", Annotated[Optional[str], typer.Option(
+        "--steer-demand", metavar="|".join(STEER_DEMAND_LAWS),
+        help="Steer demand law: 'kinematic' is the paper's eq 6 (δd = L·ayd/V²); "
+             "'compensated' makes the steady-state ay equal ayd at every speed. "
+             "[default: from the file]")]),
+    "criterion": ("sweep.criterion", Annotated[Optional[str], typer.Option(
+        "--criterion", metavar="|".join(CRITERIA),
+        help="What |ay/ayd| must do over the band: 'no-rise' never above its steady-state "
+             "value, 'monotone' never increase with frequency, 'below-demand' never above "
+             "0 dB. [default: from the file]")]),
+    "band": ("sweep.band", Annotated[Optional[tuple[float, float]], typer.Option(
+        "--band", metavar="FMIN FMAX",
+        help="Frequency band of the criterion [Hz], e.g. --band 0.01 2. "
+             "[default: from the file]")]),
+    "speeds": ("sweep.speeds", Annotated[Optional[str], typer.Option(
+        "--speeds", metavar="START:STOP:STEP|V1,V2,...",
+        help="Speeds of the table [km/h], e.g. 10:120:10 or 30,60,90. "
+             "[default: from the file]")]),
+    "tol_db": ("sweep.tol", Annotated[Optional[float], typer.Option(
+        "--tol-db", metavar="DB",
+        help="How far |ay/ayd| may exceed the criterion [dB]. [default: from the file]")]),
+    "k_max": ("sweep.k_max", Annotated[Optional[float], typer.Option(
+        "--k-max", metavar="K",
+        help="Largest steering gain the optimiser may choose [rad/rad]. "
+             "[default: from the file]")]),
+    "points_per_decade": ("sweep.points_per_decade", Annotated[Optional[int], typer.Option(
+        "--points-per-decade", metavar="N",
+        help="Density of the log-spaced frequency grid. [default: from the file]")]),
+    "actuator": ("model.actuator", Annotated[Optional[str], typer.Option(
+        "--actuator", metavar="|".join(ACTUATOR_MODELS),
+        help="Tilt loop model: 'first-order' lag of eq 57 or the 'full' hydraulics of eq 56. "
+             "[default: from the file]")]),
+    "freq_range": ("sweep.plot_band", Annotated[Optional[tuple[float, float]], typer.Option(
+        "--freq-range", metavar="FMIN FMAX",
+        help="Frequencies to plot and tabulate [Hz]. [default: sweep.plot_band of the file]")]),
+    "set_": ("", Annotated[Optional[list[str]], typer.Option(
+        "--set", metavar="KEY=VALUE",
+        help="Replace one value of the vehicle file, e.g. --set lateral.sigma_f=0.3 (the "
+             "key's unit is implied). Repeatable.")]),
+}
+
+DESIGN = ("steer_demand", "criterion", "band", "speeds", "tol_db", "k_max",
+          "points_per_decade", "actuator", "set_")
+"""The options of a command that designs gains (sweep, and bode without --speeds)."""
+
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+
+def with_overrides(*names: str) -> Callable[[_F], _F]:
+    """Add the named override options to a command; it receives ``overrides=[Override, ...]``.
+
+    The command's own parameters come first in ``--help``, then these, in the order given.
+    """
+
+    def decorate(func: _F) -> _F:
+        from ..config import Override
+
+        signature = inspect.signature(func, eval_str=True)
+        own = [p for p in signature.parameters.values() if p.name != "overrides"]
+        extra = [inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=None,
+                                   annotation=OVERRIDES[name][1]) for name in names]
+
+        @functools.wraps(func)
+        def command(*args: Any, **kwargs: Any) -> Any:
+            overrides = []
+            for text in kwargs.pop("set_", None) or []:
+                overrides.append(parse_set(text))
+            for name in names:
+                if name == "set_":
+                    continue
+                value = kwargs.pop(name)
+                if value is not None:
+                    key, info = OVERRIDES[name]
+                    overrides.append(Override(key, list(value) if isinstance(value, tuple)
+                                              else value, _flag(info)))
+            return func(*args, overrides=overrides, **kwargs)
+
+        command.__signature__ = signature.replace(  # type: ignore[attr-defined]
+            parameters=[*own, *extra])
+        command.__annotations__ = {}
+        return command  # type: ignore[return-value]
+
+    return decorate
+
+
+def _flag(option: Any) -> str:
+    """The flag of an override option, e.g. ``"--steer-demand"``."""
+    info = option.__metadata__[0]
+    return str(info.param_decls[0] if info.param_decls else info.default)
+
+
+def parse_set(text: str) -> Any:
+    """One ``--set section.key=value`` option as an Override."""
+    from ..io.vehicle_file import parse_set_option
+
+    return parse_set_option(text)
+
+
+def load(config: Path, overrides: list[Any]) -> Any:
+    """The validated vehicle file with the command line's overrides."""
+    from ..io.vehicle_file import load_config
+
+    return load_config(config, overrides)
+
+
+def parse_formats(values: Optional[list[str]], known: tuple[str, ...]) -> list[str]:
+    """``--format csv,h`` (repeatable) as a list of known format names, in order, once each."""
+    if not values:
+        return list(known)
+    chosen: list[str] = []
+    for value in values:
+        for item in value.split(","):
+            item = item.strip().lower()
+            if item not in known:
+                raise ConfigError("--format", "", f"unknown format '{item}' "
+                                  f"(choose from {', '.join(known)})")
+            if item not in chosen:
+                chosen.append(item)
+    return chosen

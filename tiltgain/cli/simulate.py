@@ -1,0 +1,92 @@
+"""``tiltgain simulate``: a manoeuvre through the non-linear model for one or more settings."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated, Any, Optional
+
+import typer
+
+from ..errors import ConfigError
+from ..units import kmh_to_ms
+from .exit_codes import ExitCode
+from .options import ConfigArg, ManoeuvreArg, QuietOpt, load, with_overrides
+from .report import metrics_table, roll_over_notes
+
+HELP = ("Run a manoeuvre through the non-linear model (tyre and valve saturation, wheel "
+        "lift) for one or more controller settings, to check a schedule before it goes on a "
+        "vehicle.\n\nGive the gains with --schedule (the schedule.csv of `tiltgain sweep`, "
+        "interpolated at the speed) and/or --gain K (repeatable; Kδd and Kθd then follow the "
+        "steer demand law). Writes timeseries.csv, metrics.json and simulation.png (steer, "
+        "ay, tilt and inner wheel load against time, one line per setting). A run that rolls "
+        "over stops there and says so.\n\nExit codes: 0 done; 1 with --strict when a wheel "
+        "lifted (or the vehicle rolled over); 2 bad input; 3 model or integrator failure.")
+
+
+@with_overrides("steer_demand", "actuator", "set_")
+def command(
+    config: ConfigArg,
+    manoeuvre: ManoeuvreArg,
+    speed: Annotated[float, typer.Option("--speed", metavar="KMH", help="Forward speed, held "
+                                         "constant [km/h].", show_default=False)],
+    schedule: Annotated[Optional[Path], typer.Option(
+        "--schedule", metavar="CSV", help="schedule.csv written by `tiltgain sweep`.")] = None,
+    gain: Annotated[Optional[list[float]], typer.Option(
+        "--gain", metavar="K", help="Fixed steering gain Kδθ [rad/rad]; repeatable.")] = None,
+    scale: Annotated[float, typer.Option(
+        "--scale", metavar="FACTOR", help="Multiply the manoeuvre's amplitude (negative turns "
+                                          "the other way).")] = 1.0,
+    out: Annotated[Path, typer.Option("--out", "-o", help="Output directory.")] = Path(
+        "tiltgain-sim"),
+    no_plots: Annotated[bool, typer.Option("--no-plots", help="Skip simulation.png.")] = False,
+    strict: Annotated[bool, typer.Option(
+        "--strict", help="Exit with code 1 when a rear wheel lifts in any run.")] = False,
+    quiet: QuietOpt = False,
+    overrides: Any = None,
+) -> None:
+    """Simulate a manoeuvre."""
+    if not speed > 0 or not math.isfinite(speed):
+        raise ConfigError("--speed", "", f"must be > 0 km/h, got {speed:g}")
+    if not math.isfinite(scale) or scale == 0:
+        raise ConfigError("--scale", "", f"must be finite and non-zero, got {scale:g}")
+    if schedule is None and not gain:
+        raise ConfigError("--gain", "", "give the gains: --schedule schedule.csv and/or "
+                                        "--gain K")
+    for k in gain or []:
+        if not k >= 0 or not math.isfinite(k):
+            raise ConfigError("--gain", "", f"must be >= 0 and finite, got {k:g}")
+    cfg = load(config, overrides)
+    from ..io.manoeuvre_file import load_manoeuvre
+    from ..io.schedule_file import read_schedule_csv
+    from ..io.staging import staged_output, write_text
+    from ..io.tables import metrics_json, timeseries_csv
+    from ..nonlinear.metrics import manoeuvre_metrics
+    from ..nonlinear.runs import controller_settings, run_manoeuvre
+
+    man = load_manoeuvre(manoeuvre)
+    if scale != 1.0:
+        man = man.scaled(scale)
+    table = read_schedule_csv(schedule) if schedule is not None else None
+    v = kmh_to_ms(speed)
+    settings = controller_settings(cfg, v, gain or (), table)
+    runs = run_manoeuvre(cfg, man, v, settings)
+    metrics = [manoeuvre_metrics(run, man) for run in runs]
+    with staged_output(out) as stage:
+        write_text(stage / "timeseries.csv", timeseries_csv(cfg, man, v, runs))
+        write_text(stage / "metrics.json", metrics_json(cfg, man, v, table, metrics))
+        names = ["timeseries.csv", "metrics.json"]
+        if not no_plots:
+            from ..plots import save, simulation_figure
+
+            save(simulation_figure(runs, f"{cfg.name}\n{man.name}, {speed:g} km/h"),
+                 stage / "simulation.png")
+            names.append("simulation.png")
+    if not quiet:
+        typer.echo(metrics_table(man.name, v, metrics))
+        for note in roll_over_notes(metrics):
+            typer.echo(f"note: {note}", err=True)
+        typer.echo(f"wrote {', '.join(str(out / n) for n in names)}")
+    if strict and any(m.wheel_lifted or m.rolled_over for m in metrics):
+        typer.echo("tiltgain: --strict: a rear wheel lifted", err=True)
+        raise typer.Exit(ExitCode.NOT_MET)

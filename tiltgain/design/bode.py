@@ -1,0 +1,100 @@
+"""Bode data of ay/ayd and ΔFz/ayd at one speed for several gains (figures 20-23).
+
+Computing only; :mod:`tiltgain.plots` draws it and :mod:`tiltgain.io.tables` tabulates it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..config import Config
+from ..linear.vehicle_system import vehicle_response
+from .sweep import frequency_grid, gain_choice
+
+__all__ = ["BodeData", "bode_data", "default_gains"]
+
+
+@dataclass(frozen=True)
+class BodeData:
+    """Frequency responses at one speed.
+
+    Attributes
+    ----------
+    speed : float
+        Forward speed [m/s].
+    freq_hz : ndarray
+        Frequencies [Hz], shape (n,).
+    gains : tuple of float
+        Steering gains Kδθ [rad/rad], one per row of ``ay`` and ``dfz``.
+    ay : ndarray
+        Complex ay/ayd [1], shape (len(gains), n).
+    dfz : ndarray
+        Complex ΔFz/ayd [N/(m/s²)], shape (len(gains), n).
+    band : tuple of float
+        The criterion band [Hz], for shading.
+    """
+
+    speed: float
+    freq_hz: np.ndarray
+    gains: tuple[float, ...]
+    ay: np.ndarray
+    dfz: np.ndarray
+    band: tuple[float, float]
+
+    @staticmethod
+    def magnitude_db(h: np.ndarray) -> np.ndarray:
+        """20·log10|h| [dB]."""
+        return 20.0 * np.log10(np.abs(h))
+
+    @staticmethod
+    def phase_deg(h: np.ndarray) -> np.ndarray:
+        """Phase unwrapped along frequency, starting in (−180, 180] [deg]."""
+        return np.degrees(np.unwrap(np.angle(h), axis=-1))
+
+
+def bode_data(config: Config, speed: float, gains, freq_hz=None) -> BodeData:
+    """ay/ayd and ΔFz/ayd at one speed for each gain.
+
+    Parameters
+    ----------
+    config : Config
+    speed : float
+        Forward speed [m/s].
+    gains : sequence of float
+        Steering gains Kδθ [rad/rad].
+    freq_hz : array_like, optional
+        Frequencies [Hz]; default: the config's plot band at its grid density.
+
+    Returns
+    -------
+    BodeData
+    """
+    s = config.sweep
+    if freq_hz is None:
+        freq_hz = frequency_grid(s.plot_band, s.points_per_decade)
+    response = vehicle_response(config.vehicle, speed, freq_hz)
+    gains = tuple(float(k) for k in gains)
+    return BodeData(speed=float(speed), freq_hz=response.freq_hz, gains=gains,
+                    ay=np.array([response.ay(k) for k in gains]),
+                    dfz=np.array([response.dfz(k) for k in gains]), band=s.band)
+
+
+def default_gains(config: Config, speed: float) -> tuple[float, float]:
+    """The gains a Bode plot shows when none are asked for: DTC (0) and the optimiser's gain.
+
+    Parameters
+    ----------
+    config : Config
+    speed : float
+        Forward speed [m/s].
+
+    Returns
+    -------
+    tuple of float
+        ``(0, K)`` [rad/rad], K the minimum gain of the configured criterion at this speed.
+    """
+    s = config.sweep
+    freq = frequency_grid(s.band, s.points_per_decade)
+    return 0.0, gain_choice(config, vehicle_response(config.vehicle, speed, freq)).gain

@@ -1,0 +1,238 @@
+"""Exact minimum steering gain on a frequency grid.
+
+Every criterion is a set of bounds, one per grid frequency (or pair of frequencies)::
+
+    |n_a + K·n_b| <= c·|d_a + K·d_b|,        c = 10^(tol/20)
+
+where ``H = n_a + K·n_b`` is the closed-loop ay/ayd, which is affine in the steering gain K,
+and the right side is the criterion's reference: the steady-state value (``no-rise``), 1
+(``below-demand``) or the response at a lower frequency (``monotone``). Squaring turns each
+bound into a quadratic inequality ``α·K² + 2β·K + γ <= 0``, whose solution set is an interval
+(α > 0), a half-line (α = 0), or the line minus an open interval (α < 0). The smallest
+admissible K >= 0 is found exactly from the roots: the intersection of the intervals, then a
+pass over the excluded intervals. No scan, no tolerance-driven search.
+
+When no K in [0, k_max] is admissible, the gain that minimises the worst rise is wanted. The
+admissible set grows with c, so the least c at which it is non-empty is found by bisection on
+c (to a relative 1e-13), each step being the exact test above; the gain is the smallest
+admissible one at that level. For ``no-rise`` and ``below-demand`` the worst rise is convex in
+K, so this is the global minimiser.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..params import CRITERIA
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """Bounds ``|n_a + K·n_b| <= c·|d_a + K·d_b|``, one per row.
+
+    Attributes
+    ----------
+    n_a, n_b, d_a, d_b : ndarray
+        Complex coefficients, all of the same length.
+    index : ndarray of int
+        Grid index of the frequency each bound constrains (its numerator's), for reports.
+    """
+
+    n_a: np.ndarray
+    n_b: np.ndarray
+    d_a: np.ndarray
+    d_b: np.ndarray
+    index: np.ndarray
+
+    def ratio(self, gain: float) -> np.ndarray:
+        """|n_a + K·n_b| / |d_a + K·d_b| for every bound (inf where the reference is 0)."""
+        num = np.abs(self.n_a + gain * self.n_b)
+        den = np.abs(self.d_a + gain * self.d_b)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out = num / den
+        return np.where(den > 0, out, np.where(num > 0, np.inf, 1.0))
+
+
+def criterion_bounds(criterion: str, h_dtc: np.ndarray, h_per_gain: np.ndarray,
+                     steady: float) -> Bounds:
+    """The bounds that express a criterion for ``H(K) = h_dtc + K·h_per_gain``.
+
+    Parameters
+    ----------
+    criterion : {"no-rise", "monotone", "below-demand"}
+        ``no-rise``: |H| <= |H(0)| on the grid; ``below-demand``: |H| <= 1; ``monotone``:
+        |H(f_j)| <= |H(f_i)| for every pair of grid frequencies f_i < f_j.
+    h_dtc, h_per_gain : ndarray
+        Complex response parts on an increasing frequency grid.
+    steady : float
+        H at s = 0 (independent of K).
+
+    Returns
+    -------
+    Bounds
+    """
+    n = len(h_dtc)
+    if criterion in ("no-rise", "below-demand"):
+        ref = abs(steady) if criterion == "no-rise" else 1.0
+        return Bounds(h_dtc, h_per_gain, np.full(n, ref, dtype=complex),
+                      np.zeros(n, dtype=complex), np.arange(n))
+    if criterion == "monotone":
+        i, j = np.triu_indices(n, k=1)
+        return Bounds(h_dtc[j], h_per_gain[j], h_dtc[i], h_per_gain[i], j)
+    raise ValueError(f"unknown criterion {criterion!r}; expected one of {CRITERIA}")
+
+
+def _quadratic(b: Bounds, level: float):
+    """Coefficients of α·K² + 2β·K + γ <= 0 for every bound."""
+    c2 = level * level
+    alpha = np.abs(b.n_b) ** 2 - c2 * np.abs(b.d_b) ** 2
+    beta = (b.n_a * np.conj(b.n_b)).real - c2 * (b.d_a * np.conj(b.d_b)).real
+    gamma = np.abs(b.n_a) ** 2 - c2 * np.abs(b.d_a) ** 2
+    scale = np.abs(b.n_b) ** 2 + c2 * np.abs(b.d_b) ** 2
+    return alpha, beta, gamma, scale
+
+
+def _roots(alpha, beta, gamma, disc):
+    """Both roots of α·K² + 2β·K + γ (α != 0, disc = β² − αγ >= 0), smaller first."""
+    q = -(beta + np.copysign(np.sqrt(disc), beta))  # no cancellation between β and √disc
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r1 = q / alpha
+        r2 = np.where(q != 0, gamma / q, 0.0)
+    return np.minimum(r1, r2), np.maximum(r1, r2)
+
+
+def smallest_admissible_gain(b: Bounds, level: float, k_max: float) -> float | None:
+    """The smallest K in [0, k_max] meeting every bound at ``level``, or None.
+
+    Parameters
+    ----------
+    b : Bounds
+    level : float
+        c in the bounds (> 0), 10^(tol/20) for a tolerance in dB.
+    k_max : float
+        Upper limit of the gain.
+
+    Returns
+    -------
+    float or None
+        Exact up to floating-point rounding of the roots.
+    """
+    alpha, beta, gamma, scale = _quadratic(b, level)
+    linear = np.abs(alpha) <= 1e-12 * scale
+    lo, hi = 0.0, float(k_max)
+
+    # α = 0: 2β·K + γ <= 0.
+    lin_b, lin_g = beta[linear], gamma[linear]
+    if np.any((lin_b == 0) & (lin_g > 0)):
+        return None
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cut = -lin_g / (2.0 * lin_b)
+    if np.any(lin_b > 0):
+        hi = min(hi, float(np.min(cut[lin_b > 0])))
+    if np.any(lin_b < 0):
+        lo = max(lo, float(np.max(cut[lin_b < 0])))
+
+    disc = beta * beta - alpha * gamma
+    # α > 0: an interval, or nothing.
+    up = (alpha > 0) & ~linear
+    if np.any(disc[up] < 0):
+        return None
+    r1, r2 = _roots(alpha[up], beta[up], gamma[up], disc[up])
+    if r1.size:
+        lo = max(lo, float(np.max(r1)))
+        hi = min(hi, float(np.min(r2)))
+    if lo > hi:
+        return None
+
+    # α < 0: the line minus an open interval (when disc > 0).
+    down = (alpha < 0) & ~linear & (disc > 0)
+    if np.any(down):
+        s1, s2 = _roots(alpha[down], beta[down], gamma[down], disc[down])
+        keep = s2 > lo
+        s1, s2 = s1[keep], s2[keep]
+        if s1.size:
+            order = np.argsort(s1, kind="stable")
+            s1, s2 = s1[order], np.maximum.accumulate(s2[order])
+            # Merge the sorted open intervals into components and find the one holding lo.
+            starts = np.concatenate([[True], s1[1:] >= s2[:-1]])
+            first = np.flatnonzero(starts)
+            last = np.concatenate([first[1:] - 1, [len(s1) - 1]])
+            k = np.searchsorted(s1[first], lo, side="left") - 1
+            if k >= 0 and s1[first[k]] < lo < s2[last[k]]:
+                lo = float(s2[last[k]])
+    return lo if lo <= hi else None
+
+
+@dataclass(frozen=True)
+class GainChoice:
+    """The optimiser's answer at one speed.
+
+    Attributes
+    ----------
+    gain : float
+        Chosen steering gain Kδθ [rad/rad].
+    feasible : bool
+        Whether the criterion holds (within the tolerance) at ``gain``.
+    rise_db : float
+        Worst ratio of the criterion at ``gain`` [dB]; <= tol when feasible.
+    rise_index : int
+        Grid index of the frequency where the worst ratio occurs.
+    """
+
+    gain: float
+    feasible: bool
+    rise_db: float
+    rise_index: int
+
+
+def worst_rise(b: Bounds, gain: float) -> tuple[float, int]:
+    """Worst ratio [dB] over all bounds at ``gain`` and its grid index."""
+    ratio = b.ratio(gain)
+    k = int(np.argmax(ratio))
+    with np.errstate(divide="ignore"):
+        return float(20.0 * np.log10(ratio[k])), int(b.index[k])
+
+
+def minimum_gain(b: Bounds, tol_db: float, k_max: float) -> GainChoice:
+    """The smallest Kδθ in [0, k_max] meeting the bounds within ``tol_db``.
+
+    If there is none, the gain that minimises the worst ratio over [0, k_max] (the smallest
+    such gain), marked not feasible.
+
+    Parameters
+    ----------
+    b : Bounds
+    tol_db : float
+        Allowed excess [dB], >= 0.
+    k_max : float
+        Largest gain allowed [rad/rad].
+
+    Returns
+    -------
+    GainChoice
+    """
+    level = 10.0 ** (tol_db / 20.0)
+    gain = smallest_admissible_gain(b, level, k_max)
+    if gain is not None:
+        rise, index = worst_rise(b, gain)
+        return GainChoice(gain=gain, feasible=True, rise_db=rise, rise_index=index)
+
+    hi = float(np.max(b.ratio(0.0)))
+    if not np.isfinite(hi):
+        rise, index = worst_rise(b, 0.0)
+        return GainChoice(gain=0.0, feasible=False, rise_db=rise, rise_index=index)
+    lo = level
+    for _ in range(200):
+        if hi <= lo * (1.0 + 1e-13):
+            break
+        mid = np.sqrt(lo * hi)
+        if smallest_admissible_gain(b, mid, k_max) is None:
+            lo = mid
+        else:
+            hi = mid
+    gain = smallest_admissible_gain(b, hi, k_max)
+    gain = 0.0 if gain is None else gain  # pragma: no cover - hi is admissible by construction
+    rise, index = worst_rise(b, gain)
+    return GainChoice(gain=gain, feasible=False, rise_db=rise, rise_index=index)

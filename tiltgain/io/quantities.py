@@ -1,0 +1,95 @@
+"""Numbers with units as the files write them: ``"1.56 m"``, checked against a :class:`Bound`.
+
+A value must carry exactly the unit its key declares (nothing is converted, so a value in the
+wrong unit cannot slip through). Used by every file reader.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from typing import Any
+
+from ..params import Bound
+
+__all__ = ["format_value", "parse_quantity", "parse_number", "parse_bounded"]
+
+_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|[-+]?\.?(?:nan|inf(?:inity)?)"
+_QUANTITY = re.compile(rf"^\s*({_NUMBER})(?![\d.])\s*(.*?)\s*$", re.IGNORECASE)
+
+
+
+def format_value(x: float) -> str:
+    """A number as an error message shows it (``%g``)."""
+    return f"{x:g}"
+
+
+def parse_number(text: Any) -> float | None:
+    """A plain number (int, float or numeric text) as float, or None."""
+    if isinstance(text, bool):
+        return None
+    if isinstance(text, (int, float)):
+        return float(text)
+    if isinstance(text, str):
+        try:
+            return float(text.strip())
+        except ValueError:
+            return None
+    return None
+
+
+def _normalise_unit(unit: str) -> str:
+    return unit.replace(" ", "").replace("·", "*")
+
+
+def parse_quantity(raw: Any, unit: str, bare_ok: bool = False,
+                   ) -> tuple[float | None, str | None]:
+    """Parse ``"<number> <unit>"`` with exactly the given unit.
+
+    Parameters
+    ----------
+    raw : any
+        The YAML value.
+    unit : str
+        The unit the value must carry (spaces ignored).
+    bare_ok : bool
+        Accept a number without unit (command-line values).
+
+    Returns
+    -------
+    value : float or None
+    problem : str or None
+        What is wrong, for a :class:`ConfigError`; None when the value is good.
+    """
+    example = f"e.g. '1.5 {unit}'"
+    if isinstance(raw, bool) or raw is None or isinstance(raw, (list, dict)):
+        return None, f"expected a number with unit '{unit}' ({example}), got {raw!r}"
+    if isinstance(raw, (int, float)):
+        if bare_ok:
+            return float(raw), None
+        return None, f"has no unit: write it as '{raw} {unit}'"
+    m = _QUANTITY.match(str(raw))
+    if m is None:
+        return None, f"expected a number with unit '{unit}' ({example}), got {raw!r}"
+    number, got_unit = float(m.group(1).replace(".", "", 1) if "n" in m.group(1).lower()
+                             else m.group(1)), m.group(2)
+    if not math.isfinite(number):
+        return None, f"must be a finite number, got {raw!r}"
+    if not got_unit:
+        if bare_ok:
+            return number, None
+        return None, f"has no unit: write it as '{m.group(1)} {unit}'"
+    if _normalise_unit(got_unit) != _normalise_unit(unit):
+        return None, f"unit must be '{unit}', got '{got_unit}' (values are not converted)"
+    return number, None
+
+
+
+
+def parse_bounded(raw: Any, unit: str, bound: Bound, bare_ok: bool = False,
+                  ) -> tuple[float | None, str | None]:
+    """:func:`parse_quantity`, then the value checked against ``bound``."""
+    x, problem = parse_quantity(raw, unit, bare_ok)
+    if problem is not None or x is None:
+        return None, problem
+    return x, bound.violation(x, unit)

@@ -1,0 +1,302 @@
+"""Read and validate a vehicle file (YAML) into typed parameters.
+
+A vehicle file has a ``name`` and one section per dataclass in :data:`tiltgain.params.SECTIONS`.
+Every key is required and no other key is allowed. A physical value is written as a number and
+its unit, ``a: 1.56 m``; the unit must be exactly the one the parameter declares (no
+conversions, so a value in the wrong unit cannot slip through). A value that is not measured
+but assumed is written as a mapping that says why::
+
+    sigma_f: {value: 0.2 m, assumed: "typical motorcycle tyre, 0.1-0.25 m"}
+
+Every problem raises :class:`~tiltgain.errors.ConfigError` naming the file (and line), the
+dotted key and what is wrong. This module is the only place that reads vehicle files; the
+models never see YAML.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+from ..config import Config, Override
+from ..errors import ConfigError
+from ..params import SECTIONS, SweepSettings, VehicleParams
+from .quantities import format_value, parse_number, parse_quantity
+from .yaml_reader import read_yaml, where_in
+
+__all__ = ["load_config", "parse_config", "parse_set_option"]
+
+
+def _parse_speeds(raw: Any, bare_ok: bool) -> tuple[tuple[float, ...] | None, str | None]:
+    usage = "expected 'start:stop:step km/h' (e.g. '10:120:10 km/h') or 'v1, v2, ... km/h'"
+    if not isinstance(raw, (str, int, float)) or isinstance(raw, bool):
+        return None, f"{usage}, got {raw!r}"
+    text = str(raw).strip()
+    if text.endswith("km/h"):
+        text = text[: -len("km/h")].strip()
+    elif not bare_ok:
+        return None, f"needs its unit: {usage}"
+    try:
+        if ":" in text:
+            parts = [float(p) for p in text.split(":")]
+            if len(parts) != 3:
+                return None, f"{usage}, got {raw!r}"
+            start, stop, step = parts
+            if not all(math.isfinite(p) for p in parts) or step <= 0 or stop < start:
+                return None, f"needs start <= stop and step > 0, got {raw!r}"
+            n = int(math.floor((stop - start) / step + 1e-9)) + 1
+            if n > 10000:
+                return None, f"gives {n} speeds; at most 10000 are allowed"
+            speeds = tuple(round(start + i * step, 9) for i in range(n))
+        else:
+            speeds = tuple(float(p) for p in text.replace(",", " ").split())
+    except ValueError:
+        return None, f"{usage}, got {raw!r}"
+    if not speeds:
+        return None, "needs at least one speed"
+    if not all(math.isfinite(v) and v > 0 for v in speeds):
+        return None, f"speeds must be finite and > 0 km/h, got {raw!r}"
+    if any(b <= a for a, b in zip(speeds, speeds[1:], strict=False)):
+        return None, f"speeds must be strictly increasing, got {raw!r}"
+    return speeds, None
+
+
+def _parse_band(raw: Any, bare_ok: bool) -> tuple[tuple[float, float] | None, str | None]:
+    usage = "expected two frequencies, e.g. [0.01 Hz, 2 Hz]"
+    if isinstance(raw, str):
+        raw = raw.replace(",", " ").replace("Hz", " Hz ").split()
+        raw = [p for p in raw if p != "Hz"]
+        bare_ok = True
+    if not isinstance(raw, (list, tuple)) or len(raw) != 2:
+        return None, f"{usage}, got {raw!r}"
+    values = []
+    for item in raw:
+        x, problem = parse_quantity(item, "Hz", bare_ok)
+        if problem:
+            return None, problem
+        values.append(x)
+    lo, hi = values
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
+        return None, f"needs 0 < fmin < fmax, got {format_value(lo)} and {format_value(hi)} Hz"
+    return (lo, hi), None
+
+
+def _parse_value(field: dataclasses.Field, raw: Any, bare_ok: bool) -> tuple[Any, str | None]:
+    """Parse one value according to the field's metadata; returns (value, problem)."""
+    meta = field.metadata
+    kind = meta["kind"]
+    if kind == "quantity":
+        x, problem = parse_quantity(raw, meta["unit"], bare_ok)
+        if problem:
+            return None, problem
+        return x, meta["bound"].violation(x)
+    if kind == "number":
+        x = parse_number(raw)
+        if x is None:
+            return None, f"expected a plain number, got {raw!r}"
+        return x, meta["bound"].violation(x)
+    if kind == "integer":
+        if isinstance(raw, str) and re.fullmatch(r"\s*\d+\s*", raw):
+            raw = int(raw)
+        if isinstance(raw, bool) or not isinstance(raw, int):
+            return None, f"expected a whole number, got {raw!r}"
+        if not meta["min"] <= raw <= meta["max"]:
+            return None, f"must be between {meta['min']} and {meta['max']}, got {raw}"
+        return raw, None
+    if kind == "choice":
+        options = meta["options"]
+        if raw not in options:
+            return None, f"must be one of {', '.join(options)}; got {raw!r}"
+        return raw, None
+    if kind == "speeds":
+        return _parse_speeds(raw, bare_ok)
+    if kind == "band":
+        return _parse_band(raw, bare_ok)
+    raise AssertionError(f"unknown field kind {kind}")  # pragma: no cover - schema bug
+
+
+# --------------------------------------------------------------------------------------------
+# The file.
+
+
+def _split_assumed(raw: Any, where: str, dotted: str) -> tuple[Any, str | None]:
+    """Unwrap ``{value: ..., assumed: "..."}``; plain values pass through."""
+    if not isinstance(raw, dict):
+        return raw, None
+    extra = sorted(set(raw) - {"value", "assumed"})
+    if extra or "value" not in raw:
+        wanted = "a value, or a mapping {value: ..., assumed: \"why\"}"
+        if extra:
+            return None, ConfigError(where, dotted, f"unknown key '{extra[0]}' ({wanted})")
+        return None, ConfigError(where, dotted, f"mapping without 'value' ({wanted})")
+    reason = raw.get("assumed")
+    if not isinstance(reason, str) or not reason.strip():
+        return None, ConfigError(where, dotted, "'assumed' must say why the value was chosen")
+    return raw["value"], reason.strip()
+
+
+def parse_config(data: Any, source: str, overrides: Iterable[Override] = ()) -> Config:
+    """Validate plain data (as read from a vehicle file) and build a :class:`Config`.
+
+    Parameters
+    ----------
+    data : mapping
+        The file's content.
+    source : str
+        Name of the file, used in error messages.
+    overrides : iterable of Override
+        Values that replace the file's (command-line options and ``--set``).
+
+    Raises
+    ------
+    ConfigError
+        On the first problem found, naming file, key and problem.
+    """
+    if not isinstance(data, dict):
+        raise ConfigError(source, "", "must be a mapping of sections (lateral:, cabin:, ...), "
+                          f"got {type(data).__name__}")
+    overrides = list(overrides)
+    by_key: dict[str, Override] = {}
+    known = {f"{s}.{f.name}" for s, cls in SECTIONS.items() for f in dataclasses.fields(cls)}
+    for ov in overrides:
+        if ov.key not in known:
+            section = ov.key.split(".")[0]
+            hint = ""
+            if section in SECTIONS:
+                names = ", ".join(f.name for f in dataclasses.fields(SECTIONS[section]))
+                hint = f" (keys of '{section}': {names})"
+            elif "." not in ov.key:
+                hint = " (write section.key, e.g. lateral.sigma_f)"
+            raise ConfigError(ov.origin, ov.key, f"no such parameter{hint}")
+        by_key[ov.key] = ov
+
+    expected = ["name", *SECTIONS]
+    for key in data:
+        if key not in expected:
+            raise ConfigError(where_in(source, data, key), key,
+                              f"unknown section (expected: {', '.join(expected)})")
+    for key in expected:
+        if key not in data:
+            raise ConfigError(source, key, "missing" + (" section" if key != "name" else ""))
+    name = data["name"]
+    if not isinstance(name, str) or not name.strip():
+        raise ConfigError(where_in(source, data, "name"), "name", "must be a non-empty text")
+
+    assumptions: dict[str, str] = {}
+    applied: dict[str, str] = {}
+    built: dict[str, Any] = {}
+    for section, cls in SECTIONS.items():
+        body = data[section]
+        swhere = where_in(source, data, section)
+        if not isinstance(body, dict):
+            raise ConfigError(swhere, section, f"must be a mapping of keys, got {body!r}")
+        names = [f.name for f in dataclasses.fields(cls)]
+        for key in body:
+            if key not in names:
+                raise ConfigError(where_in(source, body, key), f"{section}.{key}",
+                                  f"unknown key (keys of '{section}': {', '.join(names)})")
+        values = {}
+        for f in dataclasses.fields(cls):
+            dotted = f"{section}.{f.name}"
+            if f.name not in body:
+                raise ConfigError(swhere, dotted, _missing_text(f))
+            where = where_in(source, body, f.name)
+            raw, reason = _split_assumed(body[f.name], where, dotted)
+            if isinstance(reason, ConfigError):
+                raise reason
+            bare_ok = False
+            if reason is not None and dotted not in by_key:
+                assumptions[dotted] = reason
+            if dotted in by_key:
+                ov = by_key[dotted]
+                raw, where, bare_ok = ov.value, ov.origin, True
+                applied[dotted] = str(ov.value)
+            value, problem = _parse_value(f, raw, bare_ok)
+            if problem:
+                raise ConfigError(where, dotted, problem)
+            values[f.name] = value
+        built[section] = cls(**values)
+
+    vehicle = VehicleParams(**{s: built[s] for s in SECTIONS if s != "sweep"})
+    notes = _cross_checks(vehicle, built["sweep"], source, data, by_key)
+    return Config(source=source, name=name.strip(), vehicle=vehicle, sweep=built["sweep"],
+                  assumptions=assumptions, notes=tuple(notes), overrides=applied)
+
+
+def _missing_text(f: dataclasses.Field) -> str:
+    meta = f.metadata
+    unit = f" [{meta['unit']}]" if meta.get("unit") else ""
+    symbol = f"{meta['symbol']}, " if meta.get("symbol") else ""
+    return f"missing ({symbol}{meta['doc']}{unit})"
+
+
+def _cross_checks(vehicle: VehicleParams, sweep: SweepSettings, source: str, data: Any,
+                  by_key: Mapping[str, Override]) -> list[str]:
+    """Checks that involve more than one value; returns notes that are not errors."""
+
+    def fail(dotted: str, problem: str) -> None:
+        section, key = dotted.split(".")
+        where = by_key[dotted].origin if dotted in by_key else where_in(source, data.get(section,
+                                                                                       {}), key)
+        raise ConfigError(where, dotted, problem)
+
+    lat, cab, hyd = vehicle.lateral, vehicle.cabin, vehicle.hydraulics
+    if abs(lat.a + lat.b - lat.L) > 1e-3 * lat.L:
+        fail("lateral.L", f"must equal a + b = {format_value(lat.a + lat.b)} m, "
+                          f"got {format_value(lat.L)} m")
+    if cab.a_c >= lat.L:
+        fail("cabin.a_c", f"must be less than the wheelbase L = {format_value(lat.L)} m, "
+                          f"got {format_value(cab.a_c)} m")
+    if cab.a_theta >= lat.L:
+        fail("cabin.a_theta", f"must be less than the wheelbase L = {format_value(lat.L)} m, "
+                              f"got {format_value(cab.a_theta)} m")
+    if cab.m_c >= lat.m:
+        fail("cabin.m_c", f"must be less than the total mass m = {format_value(lat.m)} kg, "
+                          f"got {format_value(cab.m_c)} kg")
+    zero_load_gain = hyd.C_e * math.sqrt(hyd.P_s)
+    if hyd.K_q > zero_load_gain * (1 + 1e-9):
+        fail("hydraulics.K_q", f"cannot exceed the zero-load flow gain C_e·√P_s = "
+                               f"{zero_load_gain:.4g} m^3/s, got {hyd.K_q:.4g} m^3/s")
+    notes = []
+    parts = cab.m_c + cab.m_r
+    if abs(parts - lat.m) > 0.1 * lat.m:
+        fail("lateral.m", f"differs from m_c + m_r = {format_value(parts)} kg by more than 10%")
+    if abs(parts - lat.m) > 1e-6 * lat.m:
+        notes.append(f"lateral.m = {format_value(lat.m)} kg differs from cabin.m_c + "
+                     f"cabin.m_r = {format_value(parts)} kg "
+                     f"({100 * (parts - lat.m) / lat.m:+.1f}%); the linear model uses m as given")
+    return notes
+
+
+def load_config(path: str | Path, overrides: Iterable[Override] = ()) -> Config:
+    """Read and validate a vehicle file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The YAML vehicle file.
+    overrides : iterable of Override, optional
+        Values replacing the file's, e.g. ``[Override("lateral.sigma_f", "0.3")]``.
+
+    Returns
+    -------
+    Config
+
+    Raises
+    ------
+    ConfigError
+        Naming the file, line, dotted key and problem.
+    """
+    return parse_config(read_yaml(path), str(path), overrides)
+
+
+def parse_set_option(text: str) -> Override:
+    """Parse one ``--set section.key=value`` option."""
+    key, sep, value = text.partition("=")
+    if not sep or not key.strip():
+        raise ConfigError("--set", text, "expected section.key=value, e.g. lateral.sigma_f=0.3")
+    return Override(key.strip(), value.strip(), "--set")

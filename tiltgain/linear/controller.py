@@ -1,0 +1,167 @@
+"""The SDTC controller of figure 3: demand laws (eqs 5-6) and the steering feedback (eq 58).
+
+The driver's steering-wheel angle δw and the speed V give a lateral acceleration demand ayd
+(eq 5). From it the controller derives a steer demand ``δd = Kδd·ayd`` and a tilt demand
+``θd = Kθd·ayd``, and steers the front wheel by ::
+
+    δf = δd − Kδθ·(θd − θ)
+
+so that the wheel steers less (or counter-steers) while the cabin lags its tilt demand. With
+the tilt loop ``θ = T·θd`` this is ``δf/ayd = Kδd − Kδθ·Kθd·(1 − T)``, the garbled eq 58
+(``G11 = δf/δd = 1 − (Kθd·Kδθ/Kδd)·τs/(1 + τs)`` for the first-order T). Kδθ = 0 is the
+original direct tilt control (DTC).
+
+Steer demand laws
+-----------------
+``kinematic``
+    Eq 6: ``Kδd = L/V²`` and ``Kθd = Kθ/g``.
+``compensated``
+    ``Kθd = Kθ/g`` and Kδd chosen at each speed so that the steady-state ay equals ayd:
+    ``Kδd = (1 − G2(0)·Kθd)/G1(0)``, from the steady-state gains of the lateral dynamics.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..params import VehicleParams
+from .lateral_dynamics import lateral_dynamics
+
+__all__ = ["ControllerGains", "GainTable", "lateral_acceleration_demand", "demand_gains",
+           "controller_gains", "front_steer", "front_steer_per_demand"]
+
+
+@dataclass(frozen=True)
+class ControllerGains:
+    """The three SDTC gains at one speed (figure 3).
+
+    Attributes
+    ----------
+    K_delta_d : float
+        Steer demand gain Kδd = δd/ayd [rad/(m/s²)].
+    K_theta_d : float
+        Tilt demand gain Kθd = θd/ayd [rad/(m/s²)].
+    K_dtheta : float
+        Steering gain Kδθ on the tilt error [rad/rad]; 0 is direct tilt control.
+    """
+
+    K_delta_d: float
+    K_theta_d: float
+    K_dtheta: float = 0.0
+
+    def with_steering_gain(self, K_dtheta: float) -> ControllerGains:
+        """The same demand gains with steering gain ``K_dtheta`` [rad/rad]."""
+        return ControllerGains(self.K_delta_d, self.K_theta_d, float(K_dtheta))
+
+
+def lateral_acceleration_demand(delta_w, speed: float, v: VehicleParams):
+    """Eq 5: ayd = δw·Rw·V²/L [m/s²].
+
+    Parameters
+    ----------
+    delta_w : float or ndarray
+        Steering-wheel angle [rad].
+    speed : float
+        Forward speed V [m/s].
+    v : VehicleParams
+    """
+    return np.asarray(delta_w) * v.controller.R_w * speed ** 2 / v.lateral.L
+
+
+def demand_gains(v: VehicleParams, speed: float, law: str | None = None) -> ControllerGains:
+    """Kδd and Kθd at one speed under a steer demand law (with Kδθ = 0).
+
+    Parameters
+    ----------
+    v : VehicleParams
+    speed : float
+        Forward speed V [m/s].
+    law : {"kinematic", "compensated"}, optional
+        Defaults to ``v.controller.steer_demand``.
+
+    Returns
+    -------
+    ControllerGains
+    """
+    law = law or v.controller.steer_demand
+    k_theta_d = v.controller.K_theta / v.model.g
+    if law == "kinematic":
+        return ControllerGains(K_delta_d=v.lateral.L / speed ** 2, K_theta_d=k_theta_d)
+    if law == "compensated":
+        g1_0, g2_0 = lateral_dynamics(v.lateral, speed).dc_gain()[0]
+        return ControllerGains(K_delta_d=float((1.0 - g2_0 * k_theta_d) / g1_0),
+                               K_theta_d=k_theta_d)
+    raise ValueError(f"unknown steer demand law {law!r}")
+
+
+def controller_gains(v: VehicleParams, speed: float, K_dtheta: float,
+                     law: str | None = None) -> ControllerGains:
+    """A fixed steering gain Kδθ [rad/rad] with the demand gains of the law at ``speed`` [m/s]."""
+    return demand_gains(v, speed, law).with_steering_gain(K_dtheta)
+
+
+def front_steer(gains: ControllerGains, a_yd: float, theta: float) -> tuple[float, float, float]:
+    """The controller of figure 3 at one instant: (δd, θd, δf) [rad] for ayd [m/s²] and θ [rad].
+
+    ``δd = Kδd·ayd``, ``θd = Kθd·ayd`` and ``δf = δd − Kδθ·(θd − θ)``.
+    """
+    delta_d, theta_d = gains.K_delta_d * a_yd, gains.K_theta_d * a_yd
+    return delta_d, theta_d, delta_d - gains.K_dtheta * (theta_d - theta)
+
+
+def front_steer_per_demand(gains: ControllerGains, tilt_loop: Any) -> Any:
+    """Eq 58 in the frequency domain: δf/ayd = Kδd − Kδθ·Kθd·(1 − T).
+
+    Parameters
+    ----------
+    gains : ControllerGains
+    tilt_loop : ndarray or control.TransferFunction
+        T = θ/θd, evaluated at complex frequencies or as a transfer function.
+
+    Returns
+    -------
+    ndarray or control.TransferFunction
+        δf/ayd [rad/(m/s²)], of the same kind as ``tilt_loop``.
+    """
+    return gains.K_delta_d - gains.K_dtheta * gains.K_theta_d * (1.0 - tilt_loop)
+
+
+@dataclass(frozen=True)
+class GainTable:
+    """A gain schedule as a controller reads it: the three gains at breakpoint speeds.
+
+    Between breakpoints every gain is interpolated linearly in speed and clamped at the ends,
+    exactly as the C header's ``tiltgain_*_at`` functions do it.
+
+    Attributes
+    ----------
+    speeds : ndarray
+        Breakpoint speeds [m/s], strictly increasing.
+    K_dtheta : ndarray
+        Steering gain Kδθ [rad/rad].
+    K_delta_d, K_theta_d : ndarray
+        Demand gains Kδd, Kθd [rad/(m/s²)].
+    status : tuple of str
+        The sweep's status of each row.
+    source : str
+        Where the table came from (a file name), for messages.
+    provenance : str
+        What made it (the table's comment line: tool version and vehicle digest).
+    """
+
+    speeds: np.ndarray
+    K_dtheta: np.ndarray
+    K_delta_d: np.ndarray
+    K_theta_d: np.ndarray
+    status: tuple[str, ...]
+    source: str = ""
+    provenance: str = ""
+
+    def at(self, speed: float) -> ControllerGains:
+        """The gains at ``speed`` [m/s]: linear in speed, clamped at the ends."""
+        k, kd, kt = (float(np.interp(speed, self.speeds, col))
+                     for col in (self.K_dtheta, self.K_delta_d, self.K_theta_d))
+        return ControllerGains(K_delta_d=kd, K_theta_d=kt, K_dtheta=k)

@@ -1,0 +1,222 @@
+"""Linear against non-linear model, as in section 5 of the paper (figures 12 and 14-19).
+
+Three chirps from rest at one speed, each through both models:
+
+``steer``
+    the steering wheel swept at ±45° (0.785 rad), so δf = Rw·δw, with no tilt demand
+    (figures 14-15);
+``tilt``
+    the tilt demand swept at ±10° (0.175 rad) with the front wheel straight (figures 16-17);
+    its tilt angle, full non-linear hydraulics against the linear tilt loop, is figure 12;
+``combined``
+    the steering-wheel sweep turned into ayd by eq 5 and into δf = Kδd·ayd and θd = Kθd·ayd by
+    the file's steer demand law, i.e. the vehicle under DTC (figures 18-19).
+
+The sweep runs from f0 to f1 (default 0.1-2 Hz) over the chirp length (default 10 s, which ends
+the sweep at a zero crossing). The fit of each output is the normalised RMS error
+``rms(nonlinear − linear)/rms(linear)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..config import Config
+from ..linear.controller import demand_gains, lateral_acceleration_demand
+from ..linear.tilt_actuator import tilt_time_constant
+from ..linear.time_response import LinearTimeResponse, linear_time_response, padded_length
+from .manoeuvre import ChirpSignal
+from .trajectory import Trajectory
+from .vehicle import open_loop_command, simulate
+
+__all__ = ["OUTPUTS", "ChirpComparison", "TiltFit", "ModelComparison", "compare_models",
+           "first_order_fit", "lag_response", "nrms"]
+
+OUTPUTS = ("a_y", "dF_z", "theta")
+"""Outputs compared: lateral acceleration [m/s²], load transfer [N], tilt [rad]."""
+
+
+@dataclass(frozen=True)
+class ChirpComparison:
+    """One chirp through both models.
+
+    Attributes
+    ----------
+    name : str
+        ``"steer"``, ``"tilt"`` or ``"combined"``.
+    title : str
+        What was swept, in words, with the paper's figures.
+    linear : LinearTimeResponse
+    nonlinear : Trajectory
+    delta_f, theta_d : ndarray
+        The inputs both models saw [rad].
+    nrms : dict
+        Output name -> normalised RMS error [1].
+    """
+
+    name: str
+    title: str
+    linear: LinearTimeResponse
+    nonlinear: Trajectory
+    delta_f: np.ndarray
+    theta_d: np.ndarray
+    nrms: dict[str, float]
+
+
+@dataclass(frozen=True)
+class TiltFit:
+    """The non-linear tilt response to the tilt chirp against first-order lags (figure 12).
+
+    Attributes
+    ----------
+    tau_eq57 : float
+        The linear design's time constant, eq 57 [s].
+    nrms_eq57 : float
+        Normalised RMS error of the linear tilt loop against the non-linear tilt [1].
+    tau_best : float
+        Time constant of the best-fitting lag 1/(1 + τs) [s].
+    nrms_best : float
+        Its normalised RMS error [1].
+    fit : ndarray
+        The best-fitting lag's response [rad].
+    """
+
+    tau_eq57: float
+    nrms_eq57: float
+    tau_best: float
+    nrms_best: float
+    fit: np.ndarray
+
+
+@dataclass(frozen=True)
+class ModelComparison:
+    """The three chirps of section 5 through both models at one speed.
+
+    Attributes
+    ----------
+    speed : float
+        Forward speed [m/s].
+    f0, f1 : float
+        Start and end frequency of the sweep [Hz].
+    length : float
+        Duration of the sweep [s].
+    cases : tuple of ChirpComparison
+        ``steer``, ``tilt`` and ``combined``.
+    tilt_fit : TiltFit
+    """
+
+    speed: float
+    f0: float
+    f1: float
+    length: float
+    cases: tuple[ChirpComparison, ...]
+    tilt_fit: TiltFit
+
+    def case(self, name: str) -> ChirpComparison:
+        """The chirp called ``name``."""
+        return next(c for c in self.cases if c.name == name)
+
+
+def lag_response(t: np.ndarray, demand: np.ndarray, tau: float) -> np.ndarray:
+    """Response of 1/(1 + τs) from rest to a uniformly sampled ``demand`` (by FFT)."""
+    size = padded_length(t.size)
+    s = 2j * np.pi * np.fft.rfftfreq(size, t[1] - t[0])
+    return np.fft.irfft(np.fft.rfft(demand, size) / (1.0 + tau * s), size)[: t.size]
+
+
+def first_order_fit(t: np.ndarray, demand: np.ndarray, response: np.ndarray,
+                    ) -> tuple[float, float, np.ndarray]:
+    """The lag 1/(1 + τs) that best fits ``response`` to ``demand`` (least squares).
+
+    Returns
+    -------
+    tau : float
+        Best time constant [s], searched in 0.005-5 s.
+    error : float
+        Its normalised RMS error [1].
+    fit : ndarray
+        The fitted response.
+    """
+    from scipy.optimize import minimize_scalar
+
+    def error(log_tau: float) -> float:
+        return nrms(lag_response(t, demand, math.exp(log_tau)), response)
+
+    res = minimize_scalar(error, bounds=(math.log(0.005), math.log(5.0)), method="bounded",
+                          options={"xatol": 1e-6})
+    tau = float(math.exp(res.x))
+    fit = lag_response(t, demand, tau)
+    return tau, nrms(fit, response), fit
+
+
+def nrms(nonlinear: np.ndarray, linear: np.ndarray) -> float:
+    """rms(nonlinear − linear)/rms(linear) [1]."""
+    scale = math.sqrt(float(np.mean(np.square(linear))))
+    if scale == 0.0:
+        return math.nan    # nothing to compare with (e.g. the tilt under a steer-only input)
+    return math.sqrt(float(np.mean(np.square(nonlinear - linear)))) / scale
+
+
+def compare_models(config: Config, speed: float, f0: float = 0.1, f1: float = 2.0,
+                   length: float = 10.0, steer_amplitude: float = math.radians(45.0),
+                   tilt_amplitude: float = math.radians(10.0)) -> ModelComparison:
+    """Run the three chirps of section 5 through the linear and the non-linear model.
+
+    Parameters
+    ----------
+    config : Config
+    speed : float
+        Forward speed [m/s].
+    f0, f1 : float
+        Start and end frequency of the sweep [Hz].
+    length : float
+        Duration of the sweep [s].
+    steer_amplitude : float
+        Steering-wheel amplitude [rad] (paper: 45°).
+    tilt_amplitude : float
+        Tilt-demand amplitude [rad] (paper: 10°).
+
+    Returns
+    -------
+    ModelComparison
+    """
+    v = config.vehicle
+    rate = v.nonlinear.sample_rate
+    t = np.linspace(0.0, length, int(round(length * rate)) + 1)
+    gains = demand_gains(v, speed)
+    to_ayd = float(lateral_acceleration_demand(1.0, speed, v))
+
+    wheel = ChirpSignal(steer_amplitude, f0, f1, 0.0, length).value
+    tilt = ChirpSignal(tilt_amplitude, f0, f1, 0.0, length).value
+
+    cases = (
+        ("steer", f"steering wheel ±{math.degrees(steer_amplitude):.3g}° (δf = Rw·δw), no "
+                  "tilt demand (figures 14-15)",
+         lambda tt: v.controller.R_w * wheel(tt), lambda tt: 0.0 * tt),
+        ("tilt", f"tilt demand ±{math.degrees(tilt_amplitude):.3g}°, front wheel straight "
+                 "(figures 12, 16-17)",
+         lambda tt: 0.0 * tt, tilt),
+        ("combined", f"steering wheel ±{math.degrees(steer_amplitude):.3g}° through eq 5 and "
+                     f"the {v.controller.steer_demand} demand law, DTC (figures 18-19)",
+         lambda tt: gains.K_delta_d * to_ayd * wheel(tt),
+         lambda tt: gains.K_theta_d * to_ayd * wheel(tt)),
+    )
+    out = []
+    for name, title, steer_fn, tilt_fn in cases:
+        delta_f, theta_d = steer_fn(t), tilt_fn(t)
+        lin = linear_time_response(v, speed, t, delta_f=delta_f, theta_d=theta_d)
+        traj = simulate(v, speed, open_loop_command(steer_fn, tilt_fn), length, label=name)
+        errors = {k: nrms(getattr(traj, k), getattr(lin, k)) for k in OUTPUTS}
+        out.append(ChirpComparison(name=name, title=title, linear=lin, nonlinear=traj,
+                                   delta_f=delta_f, theta_d=theta_d, nrms=errors))
+    tilt_case = out[1]
+    tau_best, nrms_best, fit = first_order_fit(tilt_case.linear.t, tilt_case.theta_d,
+                                               tilt_case.nonlinear.theta)
+    tilt_fit = TiltFit(tau_eq57=tilt_time_constant(v.hydraulics),
+                       nrms_eq57=tilt_case.nrms["theta"], tau_best=tau_best,
+                       nrms_best=nrms_best, fit=fit)
+    return ModelComparison(speed=float(speed), f0=f0, f1=f1, length=length, cases=tuple(out),
+                           tilt_fit=tilt_fit)

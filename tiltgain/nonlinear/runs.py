@@ -1,0 +1,86 @@
+"""Running a manoeuvre through the non-linear model for one or more controller settings.
+
+A setting is either a fixed steering gain Kδθ (with the steer demand law's Kδd and Kθd at the
+speed) or a :class:`~tiltgain.linear.controller.GainTable` (a schedule read from
+``schedule.csv``), whose three gains are interpolated at the speed exactly as the C header
+does it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+from ..config import Config
+from ..linear.controller import ControllerGains, GainTable, controller_gains
+from .manoeuvre import Manoeuvre
+from .trajectory import Trajectory
+from .vehicle import sdtc_command, simulate
+
+__all__ = ["ControllerSetting", "controller_settings", "run_manoeuvre"]
+
+
+@dataclass(frozen=True)
+class ControllerSetting:
+    """The gains of one run and how they were chosen.
+
+    Attributes
+    ----------
+    label : str
+        E.g. ``"K_dtheta = 0.4"`` or ``"schedule: K_dtheta = 0.392"``.
+    gains : ControllerGains
+    """
+
+    label: str
+    gains: ControllerGains
+
+
+def controller_settings(config: Config, speed: float, gains: Iterable[float] = (),
+                        schedule: GainTable | None = None) -> list[ControllerSetting]:
+    """The runs to make: the schedule's gains at this speed (if given), then each fixed gain.
+
+    Parameters
+    ----------
+    config : Config
+    speed : float
+        Forward speed [m/s].
+    gains : sequence of float
+        Fixed steering gains Kδθ [rad/rad].
+    schedule : GainTable, optional
+    """
+    out = []
+    if schedule is not None:
+        scheduled = schedule.at(speed)
+        out.append(ControllerSetting(f"schedule: K_dtheta = {scheduled.K_dtheta:.4g}",
+                                     scheduled))
+    for k in gains:
+        out.append(ControllerSetting(f"K_dtheta = {k:g}",
+                                     controller_gains(config.vehicle, speed, k)))
+    return out
+
+
+def run_manoeuvre(config: Config, manoeuvre: Manoeuvre, speed: float,
+                  settings: list[ControllerSetting]) -> list[Trajectory]:
+    """Simulate the manoeuvre once per setting, from rest, at a constant speed.
+
+    Parameters
+    ----------
+    config : Config
+    manoeuvre : Manoeuvre
+    speed : float
+        Forward speed [m/s].
+    settings : list of ControllerSetting
+
+    Returns
+    -------
+    list of Trajectory
+        One per setting, in order.
+    """
+    steering = manoeuvre.input == "steering_wheel"
+    runs = []
+    for setting in settings:
+        command = sdtc_command(config.vehicle, speed, setting.gains, manoeuvre.value_at,
+                               steering)
+        runs.append(simulate(config.vehicle, speed, command, manoeuvre.duration,
+                             manoeuvre.breakpoints(), setting.label, setting.gains))
+    return runs
