@@ -4,7 +4,8 @@ Run from the repository root after installing the project:
 
     python benchmarks/bench_simulate.py
 
-Prints the figures and their ratio to the target of issue 3; it asserts nothing.
+Prints the figures and their ratio to the speed target of the non-linear model; it asserts
+nothing.
 """
 
 from __future__ import annotations
@@ -23,8 +24,9 @@ MANOEUVRES = ROOT / "configs" / "manoeuvres"
 
 def main() -> None:
     from tiltgain import load_config
-    from tiltgain.manoeuvre import load_manoeuvre
-    from tiltgain.simulation import controller_settings, run_manoeuvre
+    from tiltgain.io.manoeuvre_file import load_manoeuvre
+    from tiltgain.nonlinear.runs import controller_settings, run_manoeuvre
+    from tiltgain.units import kmh_to_ms
 
     cfg = load_config(CONFIG)
     print(f"{'manoeuvre at 30 km/h, one gain, in-process, best of 5':<64} wall [s]  "
@@ -32,9 +34,9 @@ def main() -> None:
     for name, gain in (("step-ayd", 0.0), ("step-ayd", 0.4), ("severe-step", 0.4),
                        ("sine-ayd", 0.4), ("figure-of-eight", 0.4)):
         man = load_manoeuvre(MANOEUVRES / f"{name}.yaml")
-        settings = controller_settings(cfg, 30.0, [gain])
-        run = run_manoeuvre(cfg, man, 30.0, settings)[0]   # warm-up
-        wall = best_of(5, lambda m=man, s=settings: run_manoeuvre(cfg, m, 30.0, s))
+        settings = controller_settings(cfg, kmh_to_ms(30.0), [gain])
+        run = run_manoeuvre(cfg, man, kmh_to_ms(30.0), settings)[0]   # warm-up
+        wall = best_of(5, lambda m=man, s=settings: run_manoeuvre(cfg, m, kmh_to_ms(30.0), s))
         simulated = float(run.t[-1])
         ended = "" if run.rolled_over_at is None else ", rolls over"
         label = f"{name}, K_dtheta = {gain:g} ({simulated:.2f} s simulated{ended})"

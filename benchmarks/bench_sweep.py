@@ -4,7 +4,9 @@ Run from the repository root after installing the project:
 
     python benchmarks/bench_sweep.py
 
-Prints the figures and their ratios against the targets of issue 2; it asserts nothing.
+Prints the figures and their ratios against the speed targets of the sweep (the in-process
+sweep, its speed-up over python-control, `tiltgain --help`, the whole command); it asserts
+nothing.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ def command(*args: str) -> None:
 
 def main() -> None:
     from tiltgain import load_config, sweep
-    from tiltgain.reference import brute_force_gain
+    from tiltgain.design.brute_force import brute_force_gain
 
     cfg = load_config(CONFIG)
     sweep(cfg)  # warm-up: first calls pay numpy's lazy initialisation

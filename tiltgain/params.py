@@ -23,9 +23,9 @@ Control Method for a Narrow Track Three Wheeled Vehicle".
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 from .units import kmh_to_ms
 
@@ -90,17 +90,20 @@ def abs_below(limit: float) -> Bound:
                  text=f"|x| < {limit:g}")
 
 
-def _q(unit: str, symbol: str, doc: str, bound: Bound = POSITIVE) -> dataclasses.Field:
-    """Declare a physical quantity field (see the module docstring for the metadata)."""
+def _q(unit: str, symbol: str, doc: str, bound: Bound = POSITIVE) -> Any:
+    """Declare a physical quantity field (see the module docstring for the metadata).
+
+    Returns a :class:`dataclasses.Field`, typed ``Any`` like :func:`dataclasses.field` so that
+    ``a: float = _q(...)`` type-checks."""
     return field(metadata={"kind": "quantity", "unit": unit, "symbol": symbol, "doc": doc,
                            "bound": bound})
 
 
-def _choice(options: tuple[str, ...], doc: str) -> dataclasses.Field:
+def _choice(options: tuple[str, ...], doc: str) -> Any:
     return field(metadata={"kind": "choice", "options": options, "doc": doc})
 
 
-def _n(symbol: str, doc: str, bound: Bound = POSITIVE) -> dataclasses.Field:
+def _n(symbol: str, doc: str, bound: Bound = POSITIVE) -> Any:
     """Declare a dimensionless number (written without a unit)."""
     return field(metadata={"kind": "number", "symbol": symbol, "doc": doc, "bound": bound})
 
@@ -293,10 +296,12 @@ class SweepSettings:
                              "'below-demand': never above 1 (0 dB)")
     tol: float = _q("dB", "", "how far the criterion may be exceeded", NON_NEGATIVE)
     k_max: float = _q("rad/rad", "", "largest steering gain Kδθ the optimiser may choose")
-    warn_steady_state: float = field(metadata={
+    # mypy reads the _q/_choice/_n fields above as having defaults (they return Any, as
+    # dataclasses.field does); at run time none has one, so the order below is valid.
+    warn_steady_state: float = field(metadata={  # type: ignore[misc]
         "kind": "number", "bound": POSITIVE,
         "doc": "report speeds where the steady-state ay/ayd is below this (always where <= 0)"})
-    plot_band: tuple[float, float] = field(metadata={
+    plot_band: tuple[float, float] = field(metadata={  # type: ignore[misc]
         "kind": "band", "unit": "Hz", "doc": "frequency range of the Bode plots [Hz]"})
 
     @property

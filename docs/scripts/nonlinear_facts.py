@@ -12,16 +12,11 @@ from pathlib import Path
 import numpy as np
 
 from tiltgain import Override, load_config
-from tiltgain.hydraulics import null_flow_gain
-from tiltgain.nonlinear_model import (
-    NonlinearVehicle,
-    gains_at,
-    open_loop_command,
-    sdtc_command,
-    simulate,
-)
-from tiltgain.tilt_actuator import valve_actuator
-from tiltgain.tyres import rear_cornering_stiffness
+from tiltgain.linear.controller import controller_gains
+from tiltgain.linear.tilt_actuator import valve_actuator
+from tiltgain.nonlinear.hydraulics import null_flow_gain
+from tiltgain.nonlinear.tyres import rear_cornering_stiffness
+from tiltgain.nonlinear.vehicle import NonlinearVehicle, open_loop_command, sdtc_command, simulate
 
 CONFIG = Path(__file__).resolve().parents[2] / "configs" / "clever.yaml"
 V30 = 30 / 3.6
@@ -69,7 +64,7 @@ def main() -> None:
         ratios = []
         for kmh in (30, 60, 120):
             speed = kmh / 3.6
-            gains = gains_at(c.vehicle, speed, 0.0)
+            gains = controller_gains(c.vehicle, speed, 0.0)
             run = simulate(c.vehicle, speed, sdtc_command(
                 c.vehicle, speed, gains, lambda t: 0.5 * min(t, 1.0), False), 8.0, [1.0])
             ratios.append(f"{kmh} km/h {run.a_y[-1] / 0.5:.3f}")

@@ -37,8 +37,8 @@ def _one_line(text: str) -> str:
 class _Edge(TyperGroup):
     """The click group of the app, whose ``main`` is the exit-code edge of the program."""
 
-    def main(self, args: Any = None, prog_name: Any = None, complete_var: Any = None,
-             standalone_mode: bool = True, **extra: Any) -> Any:
+    def main(self, args: Any = None, prog_name: Any = None,  # type: ignore[override]
+             complete_var: Any = None, standalone_mode: bool = True, **extra: Any) -> Any:
         _DEBUG["on"] = False
         try:
             result = super().main(args, prog_name, complete_var, standalone_mode=False,

@@ -116,6 +116,7 @@ def _parse_points(source: str, body: Any, unit: str, duration: float,
         value, problem = parse_quantity(item[1], unit)
         if problem:
             raise ConfigError(where, dotted, f"value {problem}")
+        assert time is not None and value is not None  # a value or a problem
         if i == 0 and not time >= 0:
             raise ConfigError(where, dotted, f"time must be >= 0, got {format_value(time)} s")
         if i == 0 and not time < duration:

@@ -73,11 +73,12 @@ def _parse_band(raw: Any, bare_ok: bool) -> tuple[tuple[float, float] | None, st
         bare_ok = True
     if not isinstance(raw, (list, tuple)) or len(raw) != 2:
         return None, f"{usage}, got {raw!r}"
-    values = []
+    values: list[float] = []
     for item in raw:
         x, problem = parse_quantity(item, "Hz", bare_ok)
         if problem:
             return None, problem
+        assert x is not None  # parse_quantity gives a value or a problem
         values.append(x)
     lo, hi = values
     if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
@@ -123,7 +124,8 @@ def _parse_value(field: dataclasses.Field, raw: Any, bare_ok: bool) -> tuple[Any
 # The file.
 
 
-def _split_assumed(raw: Any, where: str, dotted: str) -> tuple[Any, str | None]:
+def _split_assumed(raw: Any, where: str, dotted: str,
+                   ) -> tuple[Any, str | ConfigError | None]:
     """Unwrap ``{value: ..., assumed: "..."}``; plain values pass through."""
     if not isinstance(raw, dict):
         return raw, None
@@ -167,8 +169,8 @@ def parse_config(data: Any, source: str, overrides: Iterable[Override] = ()) -> 
             section = ov.key.split(".")[0]
             hint = ""
             if section in SECTIONS:
-                names = ", ".join(f.name for f in dataclasses.fields(SECTIONS[section]))
-                hint = f" (keys of '{section}': {names})"
+                keys = ", ".join(f.name for f in dataclasses.fields(SECTIONS[section]))
+                hint = f" (keys of '{section}': {keys})"
             elif "." not in ov.key:
                 hint = " (write section.key, e.g. lateral.sigma_f)"
             raise ConfigError(ov.origin, ov.key, f"no such parameter{hint}")

@@ -208,7 +208,9 @@ def compare_models(config: Config, speed: float, f0: float = 0.1, f1: float = 2.
     for name, title, steer_fn, tilt_fn in cases:
         delta_f, theta_d = steer_fn(t), tilt_fn(t)
         lin = linear_time_response(v, speed, t, delta_f=delta_f, theta_d=theta_d)
-        traj = simulate(v, speed, open_loop_command(steer_fn, tilt_fn), length, label=name)
+        # The signal functions take floats and arrays alike.
+        command = open_loop_command(steer_fn, tilt_fn)  # type: ignore[arg-type]
+        traj = simulate(v, speed, command, length, label=name)
         errors = {k: nrms(getattr(traj, k), getattr(lin, k)) for k in OUTPUTS}
         out.append(ChirpComparison(name=name, title=title, linear=lin, nonlinear=traj,
                                    delta_f=delta_f, theta_d=theta_d, nrms=errors))

@@ -330,7 +330,7 @@ class Manoeuvre:
         """
         if self.settled_from() is None:
             return None
-        return float(self.signal.final())
+        return float(self.signal.final())  # type: ignore[arg-type]  # settled: has a final
 
     def scaled(self, factor: float) -> Manoeuvre:
         """The same manoeuvre with its amplitudes (piecewise values) multiplied by ``factor``.

@@ -265,7 +265,8 @@ def manoeuvre_metrics(traj: Trajectory, manoeuvre: Manoeuvre) -> Metrics:
     if final_demand is not None and final_demand != 0 and traj.rolled_over_at is None:
         final_ay = window_mean(t, a_y, FINAL_WINDOW)
         overshoot = overshoot_pct(a_y, final_ay, final_demand)
-        settling = settling_time(t, a_y, final_ay, manoeuvre.settled_from())
+        settling = settling_time(t, a_y, final_ay,
+                                 manoeuvre.settled_from())  # type: ignore[arg-type]
 
     load, wheel = inner_wheel(t, a["F_z_left"], a["F_z_right"])
     lifted = np.asarray(traj.lifted_left, dtype=bool) | np.asarray(traj.lifted_right, dtype=bool)

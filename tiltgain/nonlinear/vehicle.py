@@ -312,7 +312,7 @@ def simulate(v: VehicleParams, speed: float, command: Command, duration: float,
     def rolled_over(t, y):
         return model.roll_over_angle - abs(y[State.PHI])
 
-    rolled_over.terminal = True
+    rolled_over.terminal = True  # type: ignore[attr-defined]  # read by solve_ivp
 
     y = model.initial_state()
     states = np.empty((n, N_STATES))
