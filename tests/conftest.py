@@ -1,4 +1,7 @@
-"""Shared fixtures: the bundled vehicle file and ways to vary it."""
+"""Shared fixtures: the bundled vehicle file, ways to vary it, its schedule and the command line.
+
+Tests take these as fixtures; nothing is imported from this module (pytest loads it itself).
+"""
 
 from __future__ import annotations
 
@@ -9,30 +12,59 @@ import pytest
 from tiltgain.config import Override
 from tiltgain.io.vehicle_file import load_config
 
-ROOT = Path(__file__).resolve().parents[1]
-CLEVER = ROOT / "configs" / "clever.yaml"
+_CLEVER = Path(__file__).resolve().parents[1] / "configs" / "clever.yaml"
 
 
 @pytest.fixture(scope="session")
 def clever_path() -> Path:
-    return CLEVER
+    """Path of the bundled CLEVER vehicle file, configs/clever.yaml."""
+    return _CLEVER
 
 
 @pytest.fixture(scope="session")
 def clever():
     """The bundled CLEVER vehicle file, validated."""
-    return load_config(CLEVER)
+    return load_config(_CLEVER)
 
 
 @pytest.fixture(scope="session")
 def kinematic():
     """CLEVER with the paper's kinematic steer demand law (eq 6)."""
-    return load_config(CLEVER, [Override("controller.steer_demand", "kinematic")])
+    return load_config(_CLEVER, [Override("controller.steer_demand", "kinematic")])
 
 
-def variant(**values):
-    """CLEVER with some values replaced: variant(**{"lateral.sigma_r": "0"})."""
-    return load_config(CLEVER, [Override(k, v) for k, v in values.items()])
+@pytest.fixture(scope="session")
+def variant():
+    """CLEVER with some values replaced: ``variant(**{"lateral.sigma_r": "0"})``."""
+
+    def make(**values: str):
+        return load_config(_CLEVER, [Override(k, v) for k, v in values.items()])
+
+    return make
+
+
+@pytest.fixture(scope="session")
+def schedule(clever):
+    """The default sweep of the bundled file (12 speeds, no-rise, compensated demand)."""
+    from tiltgain.design.sweep import sweep
+
+    return sweep(clever)
+
+
+@pytest.fixture(scope="session")
+def cli():
+    """Run the command line in-process: ``cli("sweep", path, "--out", out)`` returns typer's
+    Result (``exit_code``, ``output``); arguments are turned into strings."""
+    from typer.testing import CliRunner
+
+    from tiltgain.cli import app
+
+    runner = CliRunner()
+
+    def invoke(*args):
+        return runner.invoke(app, [str(a) for a in args])
+
+    return invoke
 
 
 @pytest.fixture
@@ -40,7 +72,7 @@ def edited_file(tmp_path):
     """Write a copy of clever.yaml with text replacements; returns its path."""
 
     def make(*replacements: tuple[str, str], name: str = "vehicle.yaml") -> Path:
-        text = CLEVER.read_text(encoding="utf-8")
+        text = _CLEVER.read_text(encoding="utf-8")
         for old, new in replacements:
             assert old in text, f"test setup: {old!r} not in clever.yaml"
             text = text.replace(old, new, 1)

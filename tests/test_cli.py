@@ -8,25 +8,14 @@ import subprocess
 import sys
 
 import pytest
-from typer.testing import CliRunner
-
-from tiltgain.cli import app
-
-from .conftest import CLEVER
-
-runner = CliRunner()
 
 
-def invoke(*args):
-    return runner.invoke(app, [str(a) for a in args])
-
-
-def test_help_lists_the_commands():
-    result = invoke("--help")
+def test_help_lists_the_commands(cli):
+    result = cli("--help")
     assert result.exit_code == 0
     for command in ("sweep", "validate", "bode", "simulate", "compare-models"):
         assert command in result.output
-    sweep_help = invoke("sweep", "--help").output
+    sweep_help = cli("sweep", "--help").output
     for option in ("--out", "--format", "--no-plots", "--strict", "--steer-demand",
                    "--criterion", "--band", "--speeds", "--tol-db", "--set", "[Hz]", "[km/h]"):
         assert option in sweep_help, option
@@ -40,9 +29,10 @@ def test_help_does_not_import_heavy_packages():
     assert proc.stdout.strip() == ""
 
 
-def test_sweep_writes_every_output(tmp_path):
+@pytest.mark.slow  # draws 13 plots: about 2.5 s
+def test_sweep_writes_every_output(clever_path, cli, tmp_path):
     out = tmp_path / "run"
-    result = invoke("sweep", CLEVER, "--out", out)
+    result = cli("sweep", clever_path, "--out", out)
     assert result.exit_code == 0, result.output
     names = sorted(p.name for p in out.iterdir())
     assert names[:3] == ["bode_010kmh.png", "bode_020kmh.png", "bode_030kmh.png"]
@@ -54,9 +44,9 @@ def test_sweep_writes_every_output(tmp_path):
     assert "10 km/h: no steering gain" in result.output          # the infeasible rows, in words
 
 
-def test_sweep_format_and_no_plots_and_options(tmp_path):
+def test_sweep_format_and_no_plots_and_options(clever_path, cli, tmp_path):
     out = tmp_path / "tables"
-    result = invoke("sweep", CLEVER, "--out", out, "--format", "csv", "--no-plots",
+    result = cli("sweep", clever_path, "--out", out, "--format", "csv", "--no-plots",
                     "--speeds", "30,60", "--band", "0.01", "1.5", "--tol-db", "0.1",
                     "--criterion", "below-demand", "--set", "lateral.sigma_r=0.35")
     assert result.exit_code == 0, result.output
@@ -67,21 +57,21 @@ def test_sweep_format_and_no_plots_and_options(tmp_path):
     assert [r["speed_kmh"] for r in rows] == ["30", "60"]
 
 
-def test_reruns_are_byte_identical(tmp_path):
+def test_reruns_are_byte_identical(clever_path, cli, tmp_path):
     for name in ("a", "b"):
-        assert invoke("sweep", CLEVER, "--out", tmp_path / name, "--no-plots", "-q"
+        assert cli("sweep", clever_path, "--out", tmp_path / name, "--no-plots", "-q"
                       ).exit_code == 0
     for table in ("schedule.csv", "schedule.h", "schedule.json"):
         assert (tmp_path / "a" / table).read_bytes() == (tmp_path / "b" / table).read_bytes()
 
 
-def test_strict_exits_1_when_a_row_is_infeasible(tmp_path):
-    result = invoke("sweep", CLEVER, "--out", tmp_path / "s", "--no-plots", "--strict",
+def test_strict_exits_1_when_a_row_is_infeasible(clever_path, cli, tmp_path):
+    result = cli("sweep", clever_path, "--out", tmp_path / "s", "--no-plots", "--strict",
                     "--steer-demand", "kinematic")
     assert result.exit_code == 1
     assert "turns against the demand" in result.output
     assert (tmp_path / "s" / "schedule.csv").exists()      # the table is still written
-    fine = invoke("sweep", CLEVER, "--out", tmp_path / "t", "--no-plots", "--strict",
+    fine = cli("sweep", clever_path, "--out", tmp_path / "t", "--no-plots", "--strict",
                   "--speeds", "30:120:10")
     assert fine.exit_code == 0, fine.output
 
@@ -95,35 +85,35 @@ def test_strict_exits_1_when_a_row_is_infeasible(tmp_path):
     (["--set", "novalue"], "expected section.key=value"),
     (["--tol-db", "-1"], "must be >= 0"),
 ])
-def test_bad_options_exit_2_without_output(tmp_path, args, words):
+def test_bad_options_exit_2_without_output(clever_path, cli, tmp_path, args, words):
     out = tmp_path / "never"
-    result = invoke("sweep", CLEVER, "--out", out, *args)
+    result = cli("sweep", clever_path, "--out", out, *args)
     assert result.exit_code == 2, result.output
     assert words in result.output
     assert "Traceback" not in result.output
     assert not out.exists()
 
 
-def test_bad_file_exits_2(tmp_path):
+def test_bad_file_exits_2(clever_path, cli, tmp_path):
     bad = tmp_path / "bad.yaml"
-    bad.write_text(CLEVER.read_text().replace("  T: 0.84 m", "  T: -0.84 m"))
-    result = invoke("sweep", bad, "--out", tmp_path / "o")
+    bad.write_text(clever_path.read_text().replace("  T: 0.84 m", "  T: -0.84 m"))
+    result = cli("sweep", bad, "--out", tmp_path / "o")
     assert result.exit_code == 2
     assert f"{bad}:" in result.output and "cabin.T: must be > 0" in result.output
     assert not (tmp_path / "o").exists()
 
 
-def test_validate_reports_assumptions():
-    result = invoke("validate", CLEVER)
+def test_validate_reports_assumptions(clever_path, cli):
+    result = cli("validate", clever_path)
     assert result.exit_code == 0, result.output
     assert ": ok (" in result.output
     assert "assumed lateral.sigma_f" in result.output
     assert "412 kg" in result.output
 
 
-def test_bode_writes_csv_and_png(tmp_path):
+def test_bode_writes_csv_and_png(clever_path, cli, tmp_path):
     out = tmp_path / "bode"
-    result = invoke("bode", CLEVER, "--speed", 30, "--gain", 0, "--gain", 0.2, "--gain", 0.4,
+    result = cli("bode", clever_path, "--speed", 30, "--gain", 0, "--gain", 0.2, "--gain", 0.4,
                     "--out", out)
     assert result.exit_code == 0, result.output
     assert (out / "bode.png").read_bytes()[:4] == b"\x89PNG"
@@ -136,14 +126,14 @@ def test_bode_writes_csv_and_png(tmp_path):
     assert freqs[0] == pytest.approx(0.01) and freqs[-1] == pytest.approx(10.0)
 
 
-def test_bode_defaults_to_dtc_and_the_optimal_gain(tmp_path):
-    result = invoke("bode", CLEVER, "--speed", 30, "--out", tmp_path / "b", "--no-plots")
+def test_bode_defaults_to_dtc_and_the_optimal_gain(clever_path, cli, tmp_path):
+    result = cli("bode", clever_path, "--speed", 30, "--out", tmp_path / "b", "--no-plots")
     assert result.exit_code == 0, result.output
     assert "gains 0, 0.3918" in result.output
 
 
-def test_bode_rejects_negative_gain_and_speed(tmp_path):
-    assert invoke("bode", CLEVER, "--speed", -3, "--out", tmp_path / "b").exit_code == 2
-    assert invoke("bode", CLEVER, "--speed", 30, "--gain", -1, "--out", tmp_path / "b"
+def test_bode_rejects_negative_gain_and_speed(clever_path, cli, tmp_path):
+    assert cli("bode", clever_path, "--speed", -3, "--out", tmp_path / "b").exit_code == 2
+    assert cli("bode", clever_path, "--speed", 30, "--gain", -1, "--out", tmp_path / "b"
                   ).exit_code == 2
     assert not (tmp_path / "b").exists()

@@ -12,6 +12,7 @@ from scipy.optimize import brentq
 
 from tiltgain.errors import ConfigError
 from tiltgain.io.manoeuvre_file import load_manoeuvre, parse_manoeuvre
+from tiltgain.linear.controller import lateral_acceleration_demand
 from tiltgain.nonlinear.manoeuvre import ChirpSignal, PiecewiseSignal, SineSignal, StepSignal
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -53,11 +54,19 @@ def test_every_bundled_file_loads_with_its_values(name):
     assert all(0 < b < m.duration for b in m.breakpoints())
 
 
-@pytest.mark.parametrize("name", sorted(EXPECTED))
-def test_bundled_files_name_their_source_and_mark_our_choices(name):
-    text = (BUNDLED / name).read_text(encoding="utf-8")
-    assert "figure" in text.lower()
-    assert "our choice" in text
+def test_steering_wheel_manoeuvres_ask_for_what_the_paper_and_their_files_state(clever):
+    """Section 5's chirp of ±45° at the steering wheel is 3.8° at the road wheel; the
+    steering-wheel step asks for about 3.7 m/s² at 30 km/h through eq 5, ayd = δw·Rw·V²/L
+    (worked here with Table 1's L), as its file says."""
+    v = clever.vehicle
+    chirp = bundled("chirp-steering.yaml").signal
+    assert math.degrees(chirp.amplitude) == pytest.approx(45.0, abs=1e-4)
+    assert math.degrees(chirp.amplitude * v.controller.R_w) == pytest.approx(3.8, abs=0.05)
+    step = bundled("step-steering.yaml")
+    speed = 30 / 3.6
+    a_yd = float(lateral_acceleration_demand(step.signal.amplitude, speed, v))
+    assert a_yd == pytest.approx(1.5 * v.controller.R_w * speed**2 / 2.4, rel=1e-12)
+    assert a_yd == pytest.approx(3.7, abs=0.05)
 
 
 def test_bundled_files_are_documented():

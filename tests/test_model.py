@@ -10,9 +10,7 @@ from tiltgain.linear.controller import demand_gains
 from tiltgain.linear.lateral_dynamics import lateral_dynamics, understeer_gradient
 from tiltgain.linear.suspension import rear_suspension
 from tiltgain.linear.tilt_actuator import tilt_actuator, tilt_time_constant, valve_actuator
-from tiltgain.linear.vehicle_system import closed_loop, plant, vehicle_response
-
-from .conftest import variant
+from tiltgain.linear.vehicle_system import vehicle_response
 
 G = 9.81
 SPEEDS_KMH = (10, 20, 30, 57, 80, 120)
@@ -69,19 +67,30 @@ def test_steering_gain_does_not_change_the_low_frequency_level(clever, kmh):
 
 
 @pytest.mark.parametrize("kmh", (10, 30, 90))
-def test_zero_gain_is_direct_tilt_control(clever, kmh):
-    """Kδθ = 0: δf = δd and θd pass straight to the plant of eq 59."""
-    import control
-
-    v = kmh / 3.6
-    gains = demand_gains(clever.vehicle, v)
-    dtc = plant(clever.vehicle, v) * control.tf([[[gains.K_delta_d]], [[gains.K_theta_d]]],
-                                                  [[[1.0]], [[1.0]]])
-    sdtc0 = closed_loop(clever.vehicle, v, 0.0)
-    w = 2 * np.pi * np.logspace(-2, 1, 50)
-    a = control.frequency_response(dtc, w).complex
-    b = control.frequency_response(sdtc0, w).complex
-    np.testing.assert_allclose(b, a, rtol=1e-9)
+def test_zero_gain_is_direct_tilt_control_through_a_bicycle_model_by_hand(variant, kmh):
+    """Kδθ = 0 (DTC): δf = Kδd·ayd and θ = Kθd·ayd/(1 + τs) (eq 57) drive a two-state bicycle
+    model written out here from the forces of eqs 7-15, with the kinematic law's gains of eq 6
+    worked by hand and no tyre lag. Nothing of the package's block algebra is used."""
+    cfg = variant(**{"lateral.sigma_f": "0", "lateral.sigma_r": "0",
+                     "controller.steer_demand": "kinematic"})
+    v = cfg.vehicle
+    speed = kmh / 3.6
+    m, iz, a, b, L = 408.0, 235.5, 1.56, 0.84, 2.4                # Table 1
+    cf, cr, ct, kdr = 13.6e3, 2 * 15.7e3, 1.2e3, 0.181          # Table 1 (cr: both tyres)
+    # States vy, r; Fyf = Cαf·(δf − (vy + a·r)/V) + Cθf·θ, Fyr = 2Cαr·(Kδr·θ − (vy − b·r)/V);
+    # m·(vy' + V·r) = Fyf + Fyr, Iz·r' = a·Fyf − b·Fyr, ay = (Fyf + Fyr)/m.
+    A = np.array([[-(cf + cr) / (m * speed), -speed - (a * cf - b * cr) / (m * speed)],
+                  [-(a * cf - b * cr) / (iz * speed), -(a * a * cf + b * b * cr) / (iz * speed)]])
+    B = np.array([[cf / m, (ct + cr * kdr) / m], [a * cf / iz, (a * ct - b * cr * kdr) / iz]])
+    C = np.array([-(cf + cr) / (m * speed), -(a * cf - b * cr) / (m * speed)])
+    D = np.array([cf / m, (ct + cr * kdr) / m])
+    f = np.logspace(-2, 1, 50)
+    s = 2j * np.pi * f
+    h = np.array([C @ np.linalg.solve(si * np.eye(2) - A, B) + D for si in s])
+    k_delta_d, k_theta_d = L / speed**2, v.controller.K_theta / G        # eq 6
+    tau = tilt_time_constant(v.hydraulics)
+    expected = k_delta_d * h[:, 0] + k_theta_d * h[:, 1] / (1 + tau * s)
+    np.testing.assert_allclose(vehicle_response(v, speed, f).ay(0.0), expected, rtol=1e-9)
 
 
 def test_lateral_dc_gains_match_the_steady_bicycle(clever):
@@ -95,7 +104,7 @@ def test_lateral_dc_gains_match_the_steady_bicycle(clever):
                                    rel=1e-10)
 
 
-def test_lateral_poles_without_tyre_lag_are_the_bicycle_poles(clever_path):
+def test_lateral_poles_without_tyre_lag_are_the_bicycle_poles(variant, clever_path):
     cfg = variant(**{"lateral.sigma_f": "0", "lateral.sigma_r": "0"})
     lat = cfg.vehicle.lateral
     cf, cr, a, b, m, iz = lat.C_alpha_f, 2 * lat.C_alpha_r, lat.a, lat.b, lat.m, lat.I_z
@@ -110,7 +119,7 @@ def test_lateral_poles_without_tyre_lag_are_the_bicycle_poles(clever_path):
         np.testing.assert_allclose(np.sort_complex(sys.poles()), expected, rtol=1e-10)
 
 
-def test_tyre_lag_adds_one_state_per_axle_and_tends_to_no_lag(clever):
+def test_tyre_lag_adds_one_state_per_axle_and_tends_to_no_lag(variant, clever):
     lat = clever.vehicle.lateral
     assert lateral_dynamics(lat, 10.0).A.shape == (4, 4)
     only_front = variant(**{"lateral.sigma_r": "0"}).vehicle.lateral
@@ -132,7 +141,7 @@ def test_lateral_high_frequency_limit_is_the_camber_thrust(clever):
     assert h[1] == pytest.approx(lat.C_theta_f / lat.m, rel=1e-3)
 
 
-def test_cabin_moment_by_hand():
+def test_cabin_moment_by_hand(variant):
     """Eqs 26-32 with Table 1 numbers worked by hand, mc for the printed 'mf'."""
     cfg = variant()
     v = cfg.vehicle
@@ -173,7 +182,7 @@ def test_suspension_poles_and_static_gains_by_hand(clever):
     assert g6 == pytest.approx(0.84 / 2 * 21e3 / stiffness, rel=1e-10)
 
 
-def test_roll_bar_changes_load_transfer_but_not_lateral_acceleration():
+def test_roll_bar_changes_load_transfer_but_not_lateral_acceleration(variant):
     soft, stiff = variant(), variant(**{"suspension.K_r_phi": "5000"})
     f = np.logspace(-2, 0.3, 30)
     a = vehicle_response(soft.vehicle, 30 / 3.6, f)
@@ -182,17 +191,7 @@ def test_roll_bar_changes_load_transfer_but_not_lateral_acceleration():
     assert np.max(np.abs(a.dfz(0.4) - b.dfz(0.4)) / np.abs(a.dfz(0.4))) > 0.05
 
 
-def test_tilt_time_constant_eq_57_by_hand(clever):
-    h = clever.vehicle.hydraulics
-    ap, bp, kc, kq = 8.043e-4, 2000.0, -3.187e-12, 5.505e-4
-    tau = (ap**2 - bp * kc) / (kq * h.K_xv * ap * 7.27)
-    assert tilt_time_constant(h) == pytest.approx(tau, rel=1e-12)
-    t = tilt_actuator(h, clever.vehicle.model)
-    assert t.dc_gain() == 1.0
-    assert t.poles() == pytest.approx([-1 / tau], rel=1e-12)
-
-
-def test_full_hydraulics_eq_54_56(clever):
+def test_full_hydraulics_eq_54_56(variant, clever):
     h = clever.vehicle.hydraulics
     full = variant(**{"model.actuator": "full"}).vehicle.model
     # Open loop G9: a free integrator and the pair of eq 56.
@@ -212,7 +211,7 @@ def test_full_hydraulics_eq_54_56(clever):
     assert min(abs(p) for p in t.poles() if p != dominant) > 50 * abs(dominant)
 
 
-def test_full_hydraulics_barely_change_the_frequency_response(clever):
+def test_full_hydraulics_barely_change_the_frequency_response(variant, clever):
     full = variant(**{"model.actuator": "full"})
     f = np.logspace(-2, np.log10(2), 40)
     a = vehicle_response(clever.vehicle, 30 / 3.6, f).ay(0.4)

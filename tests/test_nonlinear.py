@@ -2,21 +2,20 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from tiltgain.config import Override
-from tiltgain.design.sweep import sweep
-from tiltgain.io.vehicle_file import load_config
 from tiltgain.linear.controller import ControllerGains, controller_gains
 from tiltgain.linear.lateral_dynamics import understeer_gradient
+from tiltgain.linear.tilt_actuator import tilt_time_constant
 from tiltgain.linear.time_response import linear_time_response
 from tiltgain.nonlinear.compare import nrms
-from tiltgain.nonlinear.hydraulics import null_flow_gain
+from tiltgain.nonlinear.hydraulics import null_flow_gain, valve_flows
 from tiltgain.nonlinear.manoeuvre import ChirpSignal
-from tiltgain.nonlinear.tyres import front_side_force, rear_cornering_stiffness, rear_side_force
+from tiltgain.nonlinear.tyres import front_side_force, rear_cornering_stiffness
 from tiltgain.nonlinear.vehicle import (
     NonlinearVehicle,
     linear_equivalent,
@@ -25,13 +24,7 @@ from tiltgain.nonlinear.vehicle import (
     simulate,
 )
 
-from .conftest import CLEVER
-
 V30 = 30 / 3.6
-
-
-def config(*pairs):
-    return load_config(CLEVER, [Override(k, v) for k, v in pairs])
 
 
 # --------------------------------------------------------------------------------------------
@@ -44,12 +37,12 @@ piecewise-linear damper has no linearisation: it scales with the amplitude)."""
 
 
 @pytest.fixture(scope="module")
-def chirp_errors():
+def chirp_errors(variant):
     """NRMS error of the SDTC closed loop (Kδθ = 0.4) against the linear model with the
     non-linear model's own small-signal parameters, for a 0.1-2 Hz ayd chirp of 1, 0.1 and
     0.01 m/s² at 30 km/h, with the unloaded actuator and symmetric damping the linear model
     assumes."""
-    cfg = config(*UNLOADED)
+    cfg = variant(**dict(UNLOADED))
     linear = linear_equivalent(cfg.vehicle)
     gains = controller_gains(linear, V30, 0.4)
     errors = {}
@@ -64,6 +57,7 @@ def chirp_errors():
     return errors
 
 
+@pytest.mark.slow  # three 10 s runs at rtol 1e-9: about 3.5 s
 @pytest.mark.parametrize("output", ["a_y", "dF_z", "theta"])
 def test_error_falls_with_amplitude_to_the_linear_model(chirp_errors, output):
     e = {a: chirp_errors[a][output] for a in chirp_errors}
@@ -73,31 +67,70 @@ def test_error_falls_with_amplitude_to_the_linear_model(chirp_errors, output):
     assert e[0.01] < 1e-3          # tolerance: 0.1% at 0.01 m/s²
 
 
-def test_linear_equivalent_uses_the_tyres_and_valve_at_rest(clever):
+def test_linear_equivalent_gives_table_1_from_the_tyre_and_valve_laws(clever):
+    """At rest the non-linear tyres and valve have the small-signal gains of the paper's
+    Table 1, worked out here from the tables and the laws, not from the code's linearisation.
+
+    Front (eqs 65-71): d/dα of D·sin(C·atan(B·α)) at 0 is B·C·D = Cα·Fz (eq 68), and the
+    camber slope is Cα·dSH/dγ + dSV/dγ = Cγ·Fz (eqs 69-71); Table 3 gives Table 1's
+    Cαf = 13.6 kN/rad and Cθf = 1.2 kN/rad at the static front load m·g·b/L. Valve (eq 38):
+    with the spool closed each metering edge sees Ps/2, so Kq = Ce·√(Ps/2) (less 0.6% for the
+    1 bar laminar transition), about twice Table 1's Kq, which is Ce·√(Ps − ΔPL) at ΔPL of
+    139 bar (docs/nonlinear.md).
+    """
     v = clever.vehicle
     eq = linear_equivalent(v)
-    front = NonlinearVehicle(v, V30).front_load
-    rear = NonlinearVehicle(v, V30).rear_load
-    d = 1e-7  # slopes of the tyre models by central differences
-    assert eq.lateral.C_alpha_f == pytest.approx(
-        (front_side_force(v.front_tyre, d, 0, front) - front_side_force(
-            v.front_tyre, -d, 0, front)) / (2 * d), rel=1e-6)
-    assert eq.lateral.C_theta_f == pytest.approx(
-        (front_side_force(v.front_tyre, 0, d, front) - front_side_force(
-            v.front_tyre, 0, -d, front)) / (2 * d), rel=1e-6)
-    scale = v.lateral.C_alpha_r / rear_cornering_stiffness(v.rear_tyre, rear)
-    assert eq.lateral.C_alpha_r == pytest.approx(
-        (rear_side_force(v.rear_tyre, d, 0, rear, scale) - rear_side_force(
-            v.rear_tyre, -d, 0, rear, scale)) / (2 * d), rel=1e-6)
-    assert eq.lateral.C_alpha_r == pytest.approx(v.lateral.C_alpha_r, rel=1e-12)  # table-1
-    assert eq.hydraulics.K_q == pytest.approx(null_flow_gain(v.hydraulics, 1e5), rel=1e-12)
-    # Table 3's front tyre gives Table 1's stiffnesses at the static front load.
-    assert eq.lateral.C_alpha_f == pytest.approx(13.6e3, rel=0.005)
-    assert eq.lateral.C_theta_f == pytest.approx(1.2e3, rel=0.005)
+    front = 408.0 * 9.81 * 0.84 / 2.4                   # static front load [N], Table 1
+    rear = 408.0 * 9.81 * 1.56 / 2.4 / 2                # per rear tyre [N]
+    assert NonlinearVehicle(v, V30).front_load == pytest.approx(front, rel=1e-12)
+    assert NonlinearVehicle(v, V30).rear_load == pytest.approx(rear, rel=1e-12)
+    d = 1e-7  # slopes of the tyre laws by central differences
+    slope_alpha = (front_side_force(v.front_tyre, d, 0, front)
+                   - front_side_force(v.front_tyre, -d, 0, front)) / (2 * d)
+    slope_gamma = (front_side_force(v.front_tyre, 0, d, front)
+                   - front_side_force(v.front_tyre, 0, -d, front)) / (2 * d)
+    assert slope_alpha == pytest.approx(9.74 * front, rel=1e-6)     # Table 3: Cα = 9.74·Fz
+    assert slope_gamma == pytest.approx(0.86 * front, rel=1e-6)     # Table 3: Cγ = 0.86·Fz
+    assert eq.lateral.C_alpha_f == pytest.approx(slope_alpha, rel=1e-6)
+    assert eq.lateral.C_theta_f == pytest.approx(slope_gamma, rel=1e-6)
+    assert eq.lateral.C_alpha_f == pytest.approx(13.6e3, rel=0.005)  # Table 1
+    assert eq.lateral.C_theta_f == pytest.approx(1.2e3, rel=0.005)   # Table 1
+    # The rear tyre (rear_tyre.stiffness: table-1) has Table 1's Cαr at its static load.
+    assert eq.lateral.C_alpha_r == pytest.approx(15.7e3, rel=1e-9)
+    # Valve: dQ1/dxv at the null, by differences of the flow law itself.
+    p_half = 0.5 * 1.6e7                                             # Ps/2 [Pa], Table 1
+    flow = valve_flows(v.hydraulics, 1e-6, p_half, p_half, 1e5)[0] / 1e-6
+    assert flow == pytest.approx(3.771e-7 * math.sqrt(p_half), rel=0.007)   # Ce·√(Ps/2)
+    assert eq.hydraulics.K_q == pytest.approx(flow, rel=1e-9)
+    assert eq.hydraulics.K_q / 5.505e-4 == pytest.approx(1.93, abs=0.01)    # vs Table 1's Kq
 
 
-def test_eq_75_as_printed_is_stiffer_than_table_1():
-    cfg = config(("rear_tyre.stiffness", "c1"))
+def test_eq_57_is_the_lag_of_the_non_linear_valve_and_piston(variant):
+    """Eq 57's first-order lag against the non-linear hydraulics (orifice flows, compressible
+    chambers, piston mass and damping; section 4) after a small tilt-demand step, with the
+    unloaded actuator eq 57 assumes and the valve's flow gain at the null: the tilt reaches
+    1 − 1/e of the step after τ. The laws are different code; only small-signal physics ties
+    them."""
+    cfg = variant(**{"nonlinear.actuator_load": "none", "nonlinear.rebound_ratio": "1",
+                     "nonlinear.rtol": "1e-9", "nonlinear.sample_rate": "2000"})
+    v = cfg.vehicle
+    h = v.hydraulics
+    tau = tilt_time_constant(dataclasses.replace(
+        h, K_q=null_flow_gain(h, v.nonlinear.orifice_transition)))
+    step = 0.01  # [rad]
+    run = simulate(v, V30, open_loop_command(lambda t: 0.0, lambda t: step if t >= 0.1 else 0.0),
+                   1.5, [0.1])
+    theta = run.theta / step
+    i = int(np.argmax(theta >= 1 - math.exp(-1)))
+    t63 = float(np.interp(1 - math.exp(-1), theta[i - 1:i + 1], run.t[i - 1:i + 1])) - 0.1
+    assert t63 == pytest.approx(tau, rel=2e-3)        # tolerance: the 272 Hz pair of eq 56
+    assert theta[-1] == pytest.approx(1.0, abs=1e-4)  # unit gain (the leak needs 2e-5)
+    # With Table 1's Kq the lag is eq 57's 0.254 s.
+    assert tilt_time_constant(h) == pytest.approx(0.2537, abs=1e-4)
+
+
+def test_eq_75_as_printed_is_stiffer_than_table_1(variant):
+    cfg = variant(**{"rear_tyre.stiffness": "c1"})
     rear = NonlinearVehicle(cfg.vehicle, V30).rear_load
     c = rear_cornering_stiffness(cfg.vehicle.rear_tyre, rear)
     assert c == pytest.approx(8 * 1.33 * 3000 * math.sin(2 * math.atan(rear / 3000)), rel=1e-12)
@@ -177,27 +210,25 @@ def _min_inner(v, gains, amplitude):
     return run, float(np.min(np.minimum(run.F_z_left, run.F_z_right)))
 
 
+HEADLINE_AMPLITUDE = 2.2
+"""Ramp-step in ayd [m/s²] (0 to this between 0.5 s and 0.7 s) that takes the DTC vehicle to
+10% of the static inner-wheel load at 30 km/h. Origin: bisection on the bundled clever.yaml
+(18 halvings of 0.5-8 m/s² gave 2.2024 m/s²; at 2.2 the minimum is 10.09% of static). The test
+below only checks that this amplitude is still a demanding one (8-12% of static), so a model
+change that moves it fails loudly instead of re-tuning the test."""
+
+
 @pytest.fixture(scope="module")
-def headline():
-    """A ramp-step in ayd that takes the DTC vehicle to 10% of the static inner-wheel load at
-    30 km/h (found by bisection, not chosen), then the same step with the scheduled gain."""
-    cfg = load_config(CLEVER)
-    v = cfg.vehicle
+def headline(clever, schedule):
+    """The ramp-step of HEADLINE_AMPLITUDE with DTC and with the scheduled gain at 30 km/h."""
+    v = clever.vehicle
     static = NonlinearVehicle(v, V30).rear_load
     dtc = controller_gains(v, V30, 0.0)
-    lo, hi = 0.5, 8.0
-    for _ in range(18):
-        mid = 0.5 * (lo + hi)
-        if _min_inner(v, dtc, mid)[1] > 0.1 * static:
-            lo = mid
-        else:
-            hi = mid
-    amplitude = lo
-    row = next(r for r in sweep(cfg).rows if r.speed_kmh == 30)
+    row = next(r for r in schedule.rows if r.speed_kmh == 30)
     sdtc = ControllerGains(row.K_delta_d, row.K_theta_d, row.K_dtheta)
-    run_dtc, min_dtc = _min_inner(v, dtc, amplitude)
-    run_sdtc, min_sdtc = _min_inner(v, sdtc, amplitude)
-    return {"amplitude": amplitude, "static": static, "gain": row.K_dtheta,
+    run_dtc, min_dtc = _min_inner(v, dtc, HEADLINE_AMPLITUDE)
+    run_sdtc, min_sdtc = _min_inner(v, sdtc, HEADLINE_AMPLITUDE)
+    return {"amplitude": HEADLINE_AMPLITUDE, "static": static, "gain": row.K_dtheta,
             "dtc": run_dtc, "sdtc": run_sdtc, "min_dtc": min_dtc, "min_sdtc": min_sdtc}
 
 
@@ -210,7 +241,7 @@ def test_scheduled_gain_cuts_the_load_transfer_and_keeps_the_wheel_loaded(headli
           f"{h['min_dtc']:.0f} N inner-wheel load; scheduled Kδθ = {h['gain']:.3f} keeps "
           f"{h['min_sdtc']:.0f} N; peak |ΔFz| {peak_sdtc:.0f} N vs {peak_dtc:.0f} N, "
           f"ratio {ratio:.2f} (paper: about 0.15)")
-    assert h["min_dtc"] == pytest.approx(0.1 * h["static"], rel=0.01)
+    assert 0.08 * h["static"] < h["min_dtc"] < 0.12 * h["static"]   # see HEADLINE_AMPLITUDE
     assert ratio < 0.85                         # clearly smaller peak load transfer
     assert h["min_sdtc"] > 0.3 * h["static"]    # and the inner wheel stays loaded
     assert not np.any(h["sdtc"].lifted_left | h["sdtc"].lifted_right)

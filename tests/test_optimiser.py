@@ -18,8 +18,6 @@ from tiltgain.design.sweep import frequency_grid, sweep
 from tiltgain.io.vehicle_file import load_config
 from tiltgain.linear.vehicle_system import vehicle_response
 
-from .conftest import CLEVER
-
 
 def scan_smallest(b: Bounds, level: float, k_max: float, n: int = 200001) -> float | None:
     """The smallest gain on a fine grid whose ratios are all <= level."""
@@ -33,13 +31,14 @@ def scan_smallest(b: Bounds, level: float, k_max: float, n: int = 200001) -> flo
     return None
 
 
-def random_bounds(rng, n: int, kind: str) -> Bounds:
-    """The ay/ayd bounds of a randomly perturbed CLEVER at a random speed on n frequencies."""
-    cfg = load_config(CLEVER, [
-        Override("lateral.sigma_f", str(rng.uniform(0.1, 0.3))),
-        Override("lateral.sigma_r", str(rng.uniform(0.3, 0.5))),
-        Override("hydraulics.K_xv", str(rng.uniform(0.6, 1.0))),
-        Override("controller.steer_demand", str(rng.choice(["kinematic", "compensated"])))])
+def random_bounds(variant, rng, n: int, kind: str) -> Bounds:
+    """The ay/ayd bounds of a randomly perturbed CLEVER (made by the ``variant`` fixture) at a
+    random speed on n frequencies."""
+    cfg = variant(**{
+        "lateral.sigma_f": str(rng.uniform(0.1, 0.3)),
+        "lateral.sigma_r": str(rng.uniform(0.3, 0.5)),
+        "hydraulics.K_xv": str(rng.uniform(0.6, 1.0)),
+        "controller.steer_demand": str(rng.choice(["kinematic", "compensated"]))})
     r = vehicle_response(cfg.vehicle, rng.uniform(25, 50) / 3.6, np.logspace(-2, 0.3, n))
     return criterion_bounds("no-rise" if kind == "reference" else "monotone", r.ay_dtc,
                             r.ay_per_gain, r.ay_steady)
@@ -47,9 +46,9 @@ def random_bounds(rng, n: int, kind: str) -> Bounds:
 
 @pytest.mark.parametrize("seed", range(8))
 @pytest.mark.parametrize("kind", ["reference", "pairs"])
-def test_exact_gain_equals_a_fine_scan(seed, kind):
+def test_exact_gain_equals_a_fine_scan(variant, seed, kind):
     rng = np.random.default_rng(seed)
-    b = random_bounds(rng, 40, kind)
+    b = random_bounds(variant, rng, 40, kind)
     level = 10 ** (rng.uniform(0, 0.5) / 20)
     k_max = 3.0
     exact = smallest_admissible_gain(b, level, k_max)
@@ -68,9 +67,9 @@ def test_exact_gain_equals_a_fine_scan(seed, kind):
 
 
 @pytest.mark.parametrize("seed", range(6))
-def test_infeasible_gain_minimises_the_worst_rise(seed):
+def test_infeasible_gain_minimises_the_worst_rise(variant, seed):
     rng = np.random.default_rng(100 + seed)
-    b = random_bounds(rng, 30, "reference")
+    b = random_bounds(variant, rng, 30, "reference")
     k_max = 2.0
     choice = minimum_gain(b, -20.0, k_max)   # a level no gain can reach
     assert not choice.feasible
@@ -80,11 +79,7 @@ def test_infeasible_gain_minimises_the_worst_rise(seed):
     assert choice.rise_db == pytest.approx(worst_rise(b, choice.gain)[0], abs=1e-12)
 
 
-@pytest.fixture(scope="module")
-def schedule():
-    return sweep(load_config(CLEVER))
-
-
+@pytest.mark.slow  # python-control scans: about 3 s for the three speeds
 @pytest.mark.parametrize("kmh", [10, 30, 80])
 def test_sweep_agrees_with_a_python_control_scan(schedule, kmh):
     """Scan + bisection on python-control's frequency response, no affine structure used."""
@@ -114,16 +109,16 @@ def test_certificate_on_a_ten_times_denser_grid(schedule):
     assert checked >= 8
 
 
-def test_more_tolerance_never_needs_more_gain():
-    base = sweep(load_config(CLEVER)).column("K_dtheta")
-    loose = sweep(load_config(CLEVER, [Override("sweep.tol", "0.5")])).column("K_dtheta")
+def test_more_tolerance_never_needs_more_gain(clever_path):
+    base = sweep(load_config(clever_path)).column("K_dtheta")
+    loose = sweep(load_config(clever_path, [Override("sweep.tol", "0.5")])).column("K_dtheta")
     assert np.all(loose <= base + 1e-12)
     assert np.any(loose < base - 1e-3)
 
 
 @pytest.mark.parametrize("criterion", ["monotone", "below-demand"])
-def test_other_criteria_hold_on_the_grid(criterion):
-    cfg = load_config(CLEVER, [Override("sweep.criterion", criterion),
+def test_other_criteria_hold_on_the_grid(clever_path, criterion):
+    cfg = load_config(clever_path, [Override("sweep.criterion", criterion),
                                Override("sweep.speeds", "30:90:30")])
     sched = sweep(cfg)
     for row in sched.rows:
@@ -133,10 +128,10 @@ def test_other_criteria_hold_on_the_grid(criterion):
         assert row.criterion_excess_db == pytest.approx(excess, abs=1e-6)
 
 
-def test_below_demand_is_no_rise_when_the_steady_state_is_exact():
+def test_below_demand_is_no_rise_when_the_steady_state_is_exact(clever_path):
     """Under the compensated law |ay/ayd|(0) = 1, so both criteria are the same bounds."""
-    a = sweep(load_config(CLEVER)).column("K_dtheta")
-    b = sweep(load_config(CLEVER, [Override("sweep.criterion", "below-demand")])).column(
+    a = sweep(load_config(clever_path)).column("K_dtheta")
+    b = sweep(load_config(clever_path, [Override("sweep.criterion", "below-demand")])).column(
         "K_dtheta")
     np.testing.assert_allclose(a, b, atol=1e-9)
 

@@ -18,14 +18,7 @@ from tiltgain.io.staging import staged_output
 from tiltgain.io.tables import schedule_csv, schedule_header, schedule_json
 from tiltgain.io.vehicle_file import load_config
 
-from .conftest import CLEVER
-
 GOLDEN = Path(__file__).parent / "golden"
-
-
-@pytest.fixture(scope="module")
-def schedule():
-    return sweep(load_config(CLEVER))
 
 
 def read_csv(text: str) -> tuple[str, list[dict]]:
@@ -64,8 +57,8 @@ def test_json_matches_csv_and_carries_the_parameters(schedule):
     assert doc["config_sha256"] == schedule.config.digest()
 
 
-def test_same_inputs_give_byte_identical_tables(schedule):
-    again = sweep(load_config(CLEVER))
+def test_same_inputs_give_byte_identical_tables(clever_path, schedule):
+    again = sweep(load_config(clever_path))
     for writer in (schedule_csv, schedule_header, schedule_json):
         assert writer(again) == writer(schedule)
 
@@ -152,10 +145,10 @@ def test_staged_output_publishes_all_or_nothing(tmp_path):
 
 
 @pytest.mark.parametrize("law", ["compensated", "kinematic"])
-def test_golden_schedule(law):
+def test_golden_schedule(clever_path, law):
     """Regenerate with the commands in tests/golden/README.md after a deliberate change."""
     golden = (GOLDEN / law / "schedule.csv").read_text(encoding="utf-8")
-    cfg = load_config(CLEVER, [Override("controller.steer_demand", law, "--steer-demand")])
+    cfg = load_config(clever_path, [Override("controller.steer_demand", law, "--steer-demand")])
     comment, rows = read_csv(schedule_csv(sweep(cfg)))
     g_comment, g_rows = read_csv(golden)
     assert comment.split("; ", 2)[1] == g_comment.split("; ", 2)[1], \

@@ -8,32 +8,24 @@ import json
 from pathlib import Path
 
 import pytest
-from typer.testing import CliRunner
 
-from tiltgain.cli import app
 from tiltgain.io.tables import TIMESERIES_COLUMNS
 
-from .conftest import CLEVER
-
 MANOEUVRES = Path(__file__).resolve().parents[1] / "configs" / "manoeuvres"
-runner = CliRunner()
 
-
-def invoke(*args):
-    return runner.invoke(app, [str(a) for a in args])
 
 
 @pytest.fixture(scope="module")
-def schedule_csv(tmp_path_factory):
+def schedule_csv(clever_path, cli, tmp_path_factory):
     out = tmp_path_factory.mktemp("sweep")
-    assert invoke("sweep", CLEVER, "--out", out, "--format", "csv", "--no-plots", "-q"
+    assert cli("sweep", clever_path, "--out", out, "--format", "csv", "--no-plots", "-q"
                   ).exit_code == 0
     return out / "schedule.csv"
 
 
-def test_simulate_writes_timeseries_metrics_and_plot(tmp_path, schedule_csv):
+def test_simulate_writes_timeseries_metrics_and_plot(clever_path, cli, tmp_path, schedule_csv):
     out = tmp_path / "sim"
-    result = invoke("simulate", CLEVER, MANOEUVRES / "ramp-step-ayd.yaml", "--speed", 30,
+    result = cli("simulate", clever_path, MANOEUVRES / "ramp-step-ayd.yaml", "--speed", 30,
                     "--schedule", schedule_csv, "--gain", 0, "--out", out)
     assert result.exit_code == 0, result.output
     assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "simulation.png",
@@ -52,21 +44,21 @@ def test_simulate_writes_timeseries_metrics_and_plot(tmp_path, schedule_csv):
     assert "schedule: K_dtheta = 0.3918" in result.output
 
 
-def test_simulate_is_deterministic(tmp_path):
+def test_simulate_is_deterministic(clever_path, cli, tmp_path):
     for name in ("a", "b"):
-        assert invoke("simulate", CLEVER, MANOEUVRES / "sine-ayd.yaml", "--speed", 50,
+        assert cli("simulate", clever_path, MANOEUVRES / "sine-ayd.yaml", "--speed", 50,
                       "--gain", 0.2, "--out", tmp_path / name, "--no-plots", "-q"
                       ).exit_code == 0
     for name in ("timeseries.csv", "metrics.json"):
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
 
 
-def test_simulate_strict_and_scale(tmp_path):
-    severe = invoke("simulate", CLEVER, MANOEUVRES / "severe-step.yaml", "--speed", 30,
+def test_simulate_strict_and_scale(clever_path, cli, tmp_path):
+    severe = cli("simulate", clever_path, MANOEUVRES / "severe-step.yaml", "--speed", 30,
                     "--gain", 0, "--out", tmp_path / "s", "--no-plots", "--strict")
     assert severe.exit_code == 1
     assert "a rear wheel lifted" in severe.output
-    gentle = invoke("simulate", CLEVER, MANOEUVRES / "severe-step.yaml", "--speed", 30,
+    gentle = cli("simulate", clever_path, MANOEUVRES / "severe-step.yaml", "--speed", 30,
                     "--gain", 0.4, "--scale", 0.1, "--out", tmp_path / "g", "--no-plots",
                     "--strict")
     assert gentle.exit_code == 0, gentle.output
@@ -80,27 +72,27 @@ def test_simulate_strict_and_scale(tmp_path):
     (["--gain", "0", "--scale", "0"], "--scale"),
     (["--gain", "0", "--schedule", "missing.csv"], "missing.csv"),
 ])
-def test_simulate_bad_input_exits_2(tmp_path, args, words):
+def test_simulate_bad_input_exits_2(clever_path, cli, tmp_path, args, words):
     out = tmp_path / "never"
-    result = invoke("simulate", CLEVER, MANOEUVRES / "step-ayd.yaml", "--speed", 30, *args,
+    result = cli("simulate", clever_path, MANOEUVRES / "step-ayd.yaml", "--speed", 30, *args,
                     "--out", out)
     assert result.exit_code == 2, result.output
     assert words in result.output and "Traceback" not in result.output
     assert not out.exists()
 
 
-def test_simulate_bad_manoeuvre_file_exits_2(tmp_path):
+def test_simulate_bad_manoeuvre_file_exits_2(clever_path, cli, tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text((MANOEUVRES / "step-ayd.yaml").read_text().replace("duration: 4 s",
                                                                        "duration: -4 s"))
-    result = invoke("simulate", CLEVER, bad, "--speed", 30, "--gain", 0, "--out", tmp_path / "o")
+    result = cli("simulate", clever_path, bad, "--speed", 30, "--gain", 0, "--out", tmp_path / "o")
     assert result.exit_code == 2
     assert str(bad) in result.output and "duration" in result.output
 
 
-def test_compare_models_writes_the_fits(tmp_path):
+def test_compare_models_writes_the_fits(clever_path, cli, tmp_path):
     out = tmp_path / "cmp"
-    result = invoke("compare-models", CLEVER, "--out", out, "--length", 5)
+    result = cli("compare-models", clever_path, "--out", out, "--length", 5)
     assert result.exit_code == 0, result.output
     names = sorted(p.name for p in out.iterdir())
     assert names == ["chirp_combined.png", "chirp_steer.png", "chirp_tilt.png", "compare.csv",

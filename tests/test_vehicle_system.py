@@ -13,8 +13,6 @@ from tiltgain.linear.vehicle_system import (
     vehicle_response,
 )
 
-from .conftest import variant
-
 VARIANTS = {
     "bundled": {},
     "full hydraulics": {"model.actuator": "full"},
@@ -25,7 +23,7 @@ VARIANTS = {
 
 @pytest.mark.parametrize("name", list(VARIANTS))
 @pytest.mark.parametrize("kmh", [10, 45, 120])
-def test_numpy_response_equals_python_control(name, kmh):
+def test_numpy_response_equals_python_control(variant, name, kmh):
     import control
 
     cfg = variant(**VARIANTS[name])
@@ -42,7 +40,7 @@ def test_numpy_response_equals_python_control(name, kmh):
         assert fast.dfz_steady == pytest.approx(dc[1], rel=1e-9)
 
 
-def test_plant_matches_the_numpy_plant():
+def test_plant_matches_the_numpy_plant(variant):
     import control
 
     cfg = variant()
