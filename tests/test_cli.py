@@ -47,8 +47,8 @@ def test_sweep_writes_every_output(clever_path, cli, tmp_path):
 def test_sweep_format_and_no_plots_and_options(clever_path, cli, tmp_path):
     out = tmp_path / "tables"
     result = cli("sweep", clever_path, "--out", out, "--format", "csv", "--no-plots",
-                    "--speeds", "30,60", "--band", "0.01", "1.5", "--tol-db", "0.1",
-                    "--criterion", "below-demand", "--set", "lateral.sigma_r=0.35")
+                 "--speeds", "30,60", "--band", "0.01", "1.5", "--tol-db", "0.1",
+                 "--criterion", "below-demand", "--set", "lateral.sigma_r=0.35")
     assert result.exit_code == 0, result.output
     assert sorted(p.name for p in out.iterdir()) == ["schedule.csv"]
     text = (out / "schedule.csv").read_text()
@@ -60,19 +60,19 @@ def test_sweep_format_and_no_plots_and_options(clever_path, cli, tmp_path):
 def test_reruns_are_byte_identical(clever_path, cli, tmp_path):
     for name in ("a", "b"):
         assert cli("sweep", clever_path, "--out", tmp_path / name, "--no-plots", "-q"
-                      ).exit_code == 0
+                   ).exit_code == 0
     for table in ("schedule.csv", "schedule.h", "schedule.json"):
         assert (tmp_path / "a" / table).read_bytes() == (tmp_path / "b" / table).read_bytes()
 
 
 def test_strict_exits_1_when_a_row_is_infeasible(clever_path, cli, tmp_path):
     result = cli("sweep", clever_path, "--out", tmp_path / "s", "--no-plots", "--strict",
-                    "--steer-demand", "kinematic")
+                 "--steer-demand", "kinematic")
     assert result.exit_code == 1
     assert "turns against the demand" in result.output
     assert (tmp_path / "s" / "schedule.csv").exists()      # the table is still written
     fine = cli("sweep", clever_path, "--out", tmp_path / "t", "--no-plots", "--strict",
-                  "--speeds", "30:120:10")
+               "--speeds", "30:120:10")
     assert fine.exit_code == 0, fine.output
 
 
@@ -114,7 +114,7 @@ def test_validate_reports_assumptions(clever_path, cli):
 def test_bode_writes_csv_and_png(clever_path, cli, tmp_path):
     out = tmp_path / "bode"
     result = cli("bode", clever_path, "--speed", 30, "--gain", 0, "--gain", 0.2, "--gain", 0.4,
-                    "--out", out)
+                 "--out", out)
     assert result.exit_code == 0, result.output
     assert (out / "bode.png").read_bytes()[:4] == b"\x89PNG"
     lines = (out / "bode.csv").read_text().splitlines()
@@ -135,5 +135,5 @@ def test_bode_defaults_to_dtc_and_the_optimal_gain(clever_path, cli, tmp_path):
 def test_bode_rejects_negative_gain_and_speed(clever_path, cli, tmp_path):
     assert cli("bode", clever_path, "--speed", -3, "--out", tmp_path / "b").exit_code == 2
     assert cli("bode", clever_path, "--speed", 30, "--gain", -1, "--out", tmp_path / "b"
-                  ).exit_code == 2
+               ).exit_code == 2
     assert not (tmp_path / "b").exists()

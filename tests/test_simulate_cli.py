@@ -19,14 +19,14 @@ MANOEUVRES = Path(__file__).resolve().parents[1] / "configs" / "manoeuvres"
 def schedule_csv(clever_path, cli, tmp_path_factory):
     out = tmp_path_factory.mktemp("sweep")
     assert cli("sweep", clever_path, "--out", out, "--format", "csv", "--no-plots", "-q"
-                  ).exit_code == 0
+               ).exit_code == 0
     return out / "schedule.csv"
 
 
 def test_simulate_writes_timeseries_metrics_and_plot(clever_path, cli, tmp_path, schedule_csv):
     out = tmp_path / "sim"
     result = cli("simulate", clever_path, MANOEUVRES / "ramp-step-ayd.yaml", "--speed", 30,
-                    "--schedule", schedule_csv, "--gain", 0, "--out", out)
+                 "--schedule", schedule_csv, "--gain", 0, "--out", out)
     assert result.exit_code == 0, result.output
     assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "simulation.png",
                                                       "timeseries.csv"]
@@ -47,20 +47,20 @@ def test_simulate_writes_timeseries_metrics_and_plot(clever_path, cli, tmp_path,
 def test_simulate_is_deterministic(clever_path, cli, tmp_path):
     for name in ("a", "b"):
         assert cli("simulate", clever_path, MANOEUVRES / "sine-ayd.yaml", "--speed", 50,
-                      "--gain", 0.2, "--out", tmp_path / name, "--no-plots", "-q"
-                      ).exit_code == 0
+                   "--gain", 0.2, "--out", tmp_path / name, "--no-plots", "-q"
+                   ).exit_code == 0
     for name in ("timeseries.csv", "metrics.json"):
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
 
 
 def test_simulate_strict_and_scale(clever_path, cli, tmp_path):
     severe = cli("simulate", clever_path, MANOEUVRES / "severe-step.yaml", "--speed", 30,
-                    "--gain", 0, "--out", tmp_path / "s", "--no-plots", "--strict")
+                 "--gain", 0, "--out", tmp_path / "s", "--no-plots", "--strict")
     assert severe.exit_code == 1
     assert "a rear wheel lifted" in severe.output
     gentle = cli("simulate", clever_path, MANOEUVRES / "severe-step.yaml", "--speed", 30,
-                    "--gain", 0.4, "--scale", 0.1, "--out", tmp_path / "g", "--no-plots",
-                    "--strict")
+                 "--gain", 0.4, "--scale", 0.1, "--out", tmp_path / "g", "--no-plots",
+                 "--strict")
     assert gentle.exit_code == 0, gentle.output
     doc = json.loads((tmp_path / "g" / "metrics.json").read_text())
     assert doc["manoeuvre"]["name"].endswith("(x0.1)")
@@ -75,7 +75,7 @@ def test_simulate_strict_and_scale(clever_path, cli, tmp_path):
 def test_simulate_bad_input_exits_2(clever_path, cli, tmp_path, args, words):
     out = tmp_path / "never"
     result = cli("simulate", clever_path, MANOEUVRES / "step-ayd.yaml", "--speed", 30, *args,
-                    "--out", out)
+                 "--out", out)
     assert result.exit_code == 2, result.output
     assert words in result.output and "Traceback" not in result.output
     assert not out.exists()

@@ -208,7 +208,7 @@ def chirp_figure(case):
 
     Parameters
     ----------
-    case : tiltgain.compare_models.ChirpComparison
+    case : tiltgain.nonlinear.compare.ChirpComparison
     """
     fig = _figure(8.0, 5.5, left=0.1, right=0.97, bottom=0.09, top=0.9, hspace=0.12)
     axes = fig.subplots(2, 1, sharex=True)
@@ -230,7 +230,7 @@ def tilt_fit_figure(case, tau: float, fitted_tau: float, fit):
 
     Parameters
     ----------
-    case : tiltgain.compare_models.ChirpComparison
+    case : tiltgain.nonlinear.compare.ChirpComparison
         The tilt-demand chirp.
     tau : float
         The linear model's time constant (eq 57) [s].

@@ -1,7 +1,7 @@
 """Slow, obvious implementations that the fast code is checked against (tests, benchmarks).
 
 Nothing here exploits the affine structure of the closed loop: every gain gets its own
-python-control system (:func:`tiltgain.vehicle_system.closed_loop`) and its own
+python-control system (:func:`tiltgain.linear.vehicle_system.closed_loop`) and its own
 ``control.frequency_response``; the gain is found by scanning and then bisecting.
 """
 

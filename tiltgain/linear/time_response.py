@@ -1,10 +1,10 @@
 """Time responses of the linear model, for comparison with the non-linear one.
 
 The linear model's transfer functions are known exactly at any frequency
-(:func:`tiltgain.vehicle_system.plant_response`), so the response to a sampled input from rest
-is computed by FFT: input spectrum times frequency response, with zero padding (at least three
-times the record) so that the periodic wrap-around of the FFT is negligible for the stable
-model. This avoids converting the high-order transfer functions (up to order 30) to state
+(:func:`tiltgain.linear.vehicle_system.plant_response`), so the response to a sampled input
+from rest is computed by FFT: input spectrum times frequency response, with zero padding (at
+least three times the record) so that the periodic wrap-around of the FFT is negligible for the
+stable model. This avoids converting the high-order transfer functions (up to order 30) to state
 space. Inputs are sampled uniformly and start from rest.
 """
 

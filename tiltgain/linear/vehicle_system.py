@@ -6,9 +6,10 @@ transfer ΔFz::
     P11 = G1                       P12 = G9a·G2                                  (eqs 60-61)
     P21 = G1·G5 + G1·G4·G6         P22 = G9a·G2·G4·G6 + G9a·G3·G6 + G9a·G2·G5    (eqs 62-63)
 
-(G9a stands for the tilt loop T of :mod:`tiltgain.tilt_actuator`, first order or full.) The
-controller feeds ``δf = (Kδd − Kδθ·Kθd·(1 − T))·ayd`` and ``θd = Kθd·ayd`` (eq 64, with eq 58
-read as in :mod:`tiltgain.controller`). Both closed-loop responses are affine in Kδθ::
+(G9a stands for the tilt loop T of :mod:`tiltgain.linear.tilt_actuator`, first order or
+full.) The controller feeds ``δf = (Kδd − Kδθ·Kθd·(1 − T))·ayd`` and ``θd = Kθd·ayd`` (eq 64,
+with eq 58 read as in :mod:`tiltgain.linear.controller`). Both closed-loop responses are
+affine in Kδθ::
 
     ay/ayd  = (P11·Kδd + P12·Kθd) + Kδθ·(−P11·Kθd·(1 − T))
     ΔFz/ayd = (P21·Kδd + P22·Kθd) + Kδθ·(−P21·Kθd·(1 − T))

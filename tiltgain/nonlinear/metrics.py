@@ -2,13 +2,14 @@
 its time-domain figures (overshoot and settling of ay, inner wheel load, load transfer,
 counter-steer, actuator energy, wheel lift).
 
-Everything is computed from the arrays of a :class:`~tiltgain.trajectory.Trajectory`, whose
-samples may be spaced unevenly (an adaptive ODE solver). Durations and energies use the
+Everything is computed from the arrays of a :class:`~tiltgain.nonlinear.trajectory.Trajectory`,
+whose samples may be spaced unevenly (an adaptive ODE solver). Durations and energies use the
 trapezoid rule throughout; for a condition that holds at some samples and not at others
 (counter-steer, wheel lift) the trapezoid rule gives each sample the time from the midpoint of
-the interval before it to the midpoint of the interval after it (half an interval at either
-end of the run), so a condition that starts or stops between two samples is timed to within
-half their spacing. ``docs/manoeuvres.md`` defines every metric.
+the interval before it to the midpoint of the interval after it (half an interval at either end
+of the run), so a condition that starts or stops between two samples is timed to within half
+their spacing.
+``docs/manoeuvres.md`` defines every metric.
 """
 
 from __future__ import annotations
