@@ -8,8 +8,7 @@ trapezoid rule throughout; for a condition that holds at some samples and not at
 (counter-steer, wheel lift) the trapezoid rule gives each sample the time from the midpoint of
 the interval before it to the midpoint of the interval after it (half an interval at either end
 of the run), so a condition that starts or stops between two samples is timed to within half
-their spacing.
-``docs/manoeuvres.md`` defines every metric.
+their spacing. ``docs/manoeuvres.md`` defines every metric.
 """
 
 from __future__ import annotations
