@@ -104,7 +104,7 @@ def test_lateral_dc_gains_match_the_steady_bicycle(clever):
                                    rel=1e-10)
 
 
-def test_lateral_poles_without_tyre_lag_are_the_bicycle_poles(variant, clever_path):
+def test_lateral_poles_without_tyre_lag_are_the_bicycle_poles(variant):
     cfg = variant(**{"lateral.sigma_f": "0", "lateral.sigma_r": "0"})
     lat = cfg.vehicle.lateral
     cf, cr, a, b, m, iz = lat.C_alpha_f, 2 * lat.C_alpha_r, lat.a, lat.b, lat.m, lat.I_z
