@@ -57,6 +57,12 @@ class Config:
         Remarks about the values that are not errors (e.g. m differs from mc + mr).
     overrides : dict
         Dotted key -> value for every value taken from the command line.
+    chain : tuple of str
+        The files the values were read from: the file given first, then the base it
+        ``extends:``, then that file's base, and so on (one entry for a file without base).
+    origins : dict
+        Dotted key (and ``"name"``) -> where its value came from: a file of the chain, or the
+        command-line option (``"--set"``, ``"--steer-demand"``, ...).
     """
 
     source: str
@@ -66,6 +72,8 @@ class Config:
     assumptions: dict[str, str]
     notes: tuple[str, ...]
     overrides: dict[str, str]
+    chain: tuple[str, ...] = ()
+    origins: dict[str, str] = dataclasses.field(default_factory=dict)
 
     def resolved(self) -> dict[str, dict[str, Any]]:
         """All values as plain data: ``{section: {key: value}}`` [SI; speeds km/h]."""

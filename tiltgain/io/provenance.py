@@ -5,12 +5,14 @@ Every output file carries it: a comment line of a table, the first keys of a JSO
 
 from __future__ import annotations
 
+import os
+from pathlib import PurePath
 from typing import Any
 
 from .. import __version__
 from ..config import Config
 
-__all__ = ["provenance_line", "document"]
+__all__ = ["provenance_line", "document", "chain_names"]
 
 
 def provenance_line(config: Config, *details: str) -> str:
@@ -20,7 +22,21 @@ def provenance_line(config: Config, *details: str) -> str:
                       *details))
 
 
+def chain_names(config: Config) -> list[str]:
+    """The ``extends:`` chain of the vehicle file, independent of the working directory.
+
+    The file's own name first, then each base relative to the file's folder, e.g.
+    ``["heavier-driver.yaml", "../clever.yaml"]``.
+    """
+    chain = config.chain or (config.source,)
+    first = PurePath(chain[0])
+    out = [first.name]
+    for path in chain[1:]:
+        out.append(PurePath(os.path.relpath(path, first.parent or ".")).as_posix())
+    return out
+
+
 def document(config: Config) -> dict[str, Any]:
-    """The first keys of every JSON output: tool, version, config_sha256, vehicle."""
+    """The first keys of every JSON output: tool, version, config_sha256, vehicle, chain."""
     return {"tool": "tiltgain", "version": __version__, "config_sha256": config.digest(),
-            "vehicle": config.name}
+            "vehicle": config.name, "chain": chain_names(config)}

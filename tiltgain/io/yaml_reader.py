@@ -78,7 +78,14 @@ def read_yaml(path: str | Path) -> Any:
 
 
 def where_in(source: str, data: Any, key: str) -> str:
-    """``source:line`` of ``key`` in a mapping read by :func:`read_yaml` (or just source)."""
+    """``source:line`` of ``key`` in a mapping read by :func:`read_yaml` (or just source).
+
+    A mapping merged from several files (``extends:``) also remembers the file of each key
+    (its ``files``); that file then replaces ``source``.
+    """
+    files = getattr(data, "files", None)
+    if files and key in files:
+        source = files[key]
     lines = getattr(data, "lines", None)
     if lines and key in lines:
         return f"{source}:{lines[key]}"

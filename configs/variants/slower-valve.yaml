@@ -1,0 +1,24 @@
+# Variant of CLEVER: a slower (smaller) tilt valve.
+#
+# What changes: a valve with 60% of the orifice area of the paper's, so its flow gain Kq, its
+# orifice coefficient Ce and its pressure gain Kc are all 0.6 times Table 1's:
+# Kq 5.505e-4 -> 3.303e-4 m^3/s, Ce 3.771e-7 -> 2.263e-7, Kc -3.187e-12 -> -1.912e-12.
+# The tilt time constant of eq 57 goes from 0.254 s to 0.421 s (tilt_time_constant).
+# Why try it: a cheaper or smaller valve lags the tilt demand more; the steer-tilt
+# controller's steering gain exists to cover that lag, so the schedule should rise.
+# Everything not written here comes from ../clever.yaml.
+# Assumed (not in Table 1): the three values (a hypothetical valve).
+
+extends: ../clever.yaml
+name: CLEVER, slower tilt valve (60% orifice area)
+
+hydraulics:
+  K_q:
+    value: 3.303e-4 m^3/s
+    assumed: "0.6 x Table 1's 5.505e-4 m^3/s: a valve with 60% of the orifice area"
+  C_e:
+    value: 2.263e-7 m^3/(s*Pa^0.5)
+    assumed: "0.6 x Table 1's 3.771e-7: the same smaller orifice"
+  K_c:
+    value: -1.912e-12 m^3/(s*Pa)
+    assumed: "0.6 x Table 1's -3.187e-12 m^3/(s*Pa): the same smaller orifice"

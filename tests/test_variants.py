@@ -1,0 +1,214 @@
+"""Variant files (``extends:``), the bundled variants and ``tiltgain show``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from tiltgain.config import Override
+from tiltgain.errors import ConfigError
+from tiltgain.io.vehicle_file import load_config, read_vehicle_file
+
+from .conftest import CLEVER, ROOT
+
+VARIANTS = sorted((ROOT / "configs" / "variants").glob("*.yaml"))
+
+
+def write(path: Path, text: str) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+@pytest.fixture
+def base(tmp_path):
+    """A copy of clever.yaml in tmp_path/base/clever.yaml."""
+    return write(tmp_path / "base" / "clever.yaml", CLEVER.read_text(encoding="utf-8"))
+
+
+def test_variant_changes_only_what_it_gives(base, tmp_path, clever):
+    v = write(tmp_path / "v" / "a.yaml",
+              "extends: ../base/clever.yaml\nlateral:\n  sigma_r: 0.3 m\n")
+    cfg = load_config(v)
+    assert cfg.vehicle.lateral.sigma_r == 0.3
+    assert cfg.vehicle.lateral.sigma_f == clever.vehicle.lateral.sigma_f
+    assert cfg.vehicle.cabin == clever.vehicle.cabin
+    assert cfg.name == clever.name  # no name given: the base's
+    # the value given plainly is no longer assumed; the base's other assumptions stay
+    assert "lateral.sigma_r" not in cfg.assumptions
+    assert "lateral.sigma_f" in cfg.assumptions
+    assert cfg.chain == (str(v), str(base))
+    assert cfg.origins["lateral.sigma_r"] == str(v)
+    assert cfg.origins["lateral.a"] == str(base)
+    # the digest is of the resolved values: the same as the base with that value set
+    same = load_config(CLEVER, [Override("lateral.sigma_r", "0.3 m")])
+    assert cfg.digest() == same.digest()
+
+
+def test_variant_that_changes_nothing_has_the_base_digest(base, tmp_path, clever):
+    v = write(tmp_path / "v.yaml", "extends: base/clever.yaml\n")
+    assert load_config(v).digest() == clever.digest()
+
+
+def test_chain_of_three(base, tmp_path):
+    mid = write(tmp_path / "mid" / "mid.yaml",
+                "extends: ../base/clever.yaml\nname: mid\nlateral:\n  sigma_r: 0.3 m\n"
+                "cabin:\n  m_c: 260 kg\n")
+    top = write(tmp_path / "top.yaml", "extends: mid/mid.yaml\nname: top\ncabin:\n  m_c: 270 kg\n")
+    cfg = load_config(top)
+    assert cfg.name == "top"
+    assert cfg.vehicle.lateral.sigma_r == 0.3
+    assert cfg.vehicle.cabin.m_c == 270
+    assert cfg.chain == (str(top), str(mid), str(base))
+    assert cfg.origins["cabin.m_c"] == str(top)
+    assert cfg.origins["lateral.sigma_r"] == str(mid)
+    assert cfg.origins["cabin.h_c"] == str(base)
+    assert cfg.origins["name"] == str(top)
+
+
+def test_error_in_a_base_value_names_the_base_file_and_line(tmp_path, edited_file):
+    bad = edited_file(("m_c: 250 kg", "m_c: -250 kg"), name="clever.yaml")
+    v = write(tmp_path / "v.yaml", "extends: clever.yaml\nlateral:\n  sigma_r: 0.3 m\n")
+    with pytest.raises(ConfigError) as err:
+        load_config(v)
+    line = next(i for i, t in enumerate(bad.read_text().splitlines(), 1) if "m_c:" in t)
+    assert err.value.source == f"{bad}:{line}"
+    assert err.value.key == "cabin.m_c"
+
+
+def test_error_in_a_variant_value_names_the_variant_and_line(base, tmp_path):
+    v = write(tmp_path / "v.yaml", "extends: base/clever.yaml\n\nlateral:\n  sigma_r: -1 m\n")
+    with pytest.raises(ConfigError) as err:
+        load_config(v)
+    assert err.value.source == f"{v}:4"
+    assert err.value.key == "lateral.sigma_r"
+
+
+def test_cycle_is_refused_naming_file_line_and_chain(tmp_path):
+    a = tmp_path / "a.yaml"
+    b = tmp_path / "sub" / "b.yaml"
+    write(a, "# a\nextends: sub/b.yaml\n")
+    write(b, "extends: ../a.yaml\n")
+    with pytest.raises(ConfigError) as err:
+        load_config(a)
+    assert err.value.source == f"{b}:1"
+    assert err.value.key == "extends"
+    assert f"cycle: {a} -> {b} -> {a}" in str(err.value)
+
+
+def test_file_extending_itself_is_a_cycle(tmp_path):
+    a = write(tmp_path / "a.yaml", "extends: a.yaml\n")
+    with pytest.raises(ConfigError, match="cycle"):
+        load_config(a)
+
+
+def test_missing_base_is_refused(tmp_path):
+    v = write(tmp_path / "v.yaml", "name: x\nextends: nowhere.yaml\n")
+    with pytest.raises(ConfigError) as err:
+        load_config(v)
+    assert err.value.source == f"{v}:2"
+    assert "does not exist" in str(err.value)
+    assert f"chain: {v} -> {tmp_path / 'nowhere.yaml'}" in str(err.value)
+
+
+def test_key_the_base_does_not_have_is_refused(base, tmp_path):
+    v = write(tmp_path / "v.yaml", "extends: base/clever.yaml\nlateral:\n  sigma_x: 1 m\n")
+    with pytest.raises(ConfigError) as err:
+        load_config(v)
+    assert err.value.source == f"{v}:3"
+    assert err.value.key == "lateral.sigma_x"
+    assert f"chain: {v} -> {base}" in str(err.value)
+
+
+def test_section_the_base_does_not_have_is_refused(base, tmp_path):
+    v = write(tmp_path / "v.yaml", "extends: base/clever.yaml\ntrailer:\n  m: 1 kg\n")
+    with pytest.raises(ConfigError) as err:
+        load_config(v)
+    assert err.value.source == f"{v}:2"
+    assert "no such section" in str(err.value)
+
+
+@pytest.mark.parametrize("text", ["extends: 3\n", "extends: ''\n", "extends: [a, b]\n"])
+def test_bad_extends_value(tmp_path, text):
+    v = write(tmp_path / "v.yaml", text)
+    with pytest.raises(ConfigError, match="extends"):
+        load_config(v)
+
+
+def test_override_of_unknown_key_on_a_variant(base, tmp_path):
+    v = write(tmp_path / "v.yaml", "extends: base/clever.yaml\n")
+    with pytest.raises(ConfigError) as err:
+        load_config(v, [Override("lateral.nope", "1")])
+    assert err.value.key == "lateral.nope"
+    assert err.value.source == "--set"
+
+
+def test_override_on_a_variant_wins_and_is_recorded(base, tmp_path):
+    v = write(tmp_path / "v.yaml", "extends: base/clever.yaml\nlateral:\n  sigma_r: 0.3 m\n")
+    cfg = load_config(v, [Override("lateral.sigma_r", "0.5")])
+    assert cfg.vehicle.lateral.sigma_r == 0.5
+    assert cfg.origins["lateral.sigma_r"] == "--set"
+
+
+def test_resolved_file_remembers_lines(base, tmp_path):
+    v = write(tmp_path / "v.yaml", "extends: base/clever.yaml\n\ncabin:\n  m_c: 260 kg\n")
+    resolved = read_vehicle_file(v)
+    assert resolved.where("cabin.m_c") == (str(v), 4)
+    file, line = resolved.where("cabin.h_c")
+    assert file == str(base)
+    assert "h_c:" in base.read_text().splitlines()[line - 1]
+
+
+# --------------------------------------------------------------------------------------------
+# The bundled variants.
+
+
+def test_bundled_variants_exist_and_validate():
+    names = {p.stem for p in VARIANTS}
+    assert {"heavier-driver", "rear-tyres", "softer-rear-suspension", "slower-valve",
+            "neutral-rear-steer"} <= names
+    base = load_config(CLEVER)
+    for path in VARIANTS:
+        cfg = load_config(path)
+        assert cfg.chain[-1] == str(ROOT / "configs" / "clever.yaml")
+        changed = [k for k, f in cfg.origins.items() if f == str(path) and k != "name"]
+        assert changed, path
+        # every value a variant changes is marked as an assumption (none is in Table 1)
+        assert all(k in cfg.assumptions for k in changed), path
+        assert cfg.digest() != base.digest()
+        text = path.read_text(encoding="utf-8")
+        assert "What changes" in text and "Why try it" in text
+
+
+def test_neutral_rear_steer_makes_the_understeer_gradient_zero():
+    from tiltgain.linear.lateral_dynamics import understeer_gradient
+
+    cfg = load_config(ROOT / "configs" / "variants" / "neutral-rear-steer.yaml")
+    lat, ctl, g = cfg.vehicle.lateral, cfg.vehicle.controller, cfg.vehicle.model.g
+    total = understeer_gradient(lat) + (lat.K_delta_r - lat.C_theta_f / lat.C_alpha_f) * (
+        ctl.K_theta / g)
+    assert abs(total) < 5.1e-7  # Kdr printed to 5 decimals: |dKdr| <= 5e-6, times Ktheta/g
+    # independent check through the whole linear model: the kinematic law of eq 6 then gives
+    # ay = ayd in the steady state at every speed
+    import numpy as np
+
+    from tiltgain.linear.vehicle_system import vehicle_response
+
+    kin = load_config(ROOT / "configs" / "variants" / "neutral-rear-steer.yaml",
+                      [Override("controller.steer_demand", "kinematic")])
+    for kmh in (10, 57, 120):
+        r = vehicle_response(kin.vehicle, kmh / 3.6, np.array([0.1]))
+        assert r.ay_steady == pytest.approx(1.0, abs=1e-5)
+
+
+def test_json_output_records_the_chain(tmp_path):
+    from tiltgain.design.sweep import sweep
+    from tiltgain.io.tables import schedule_json
+
+    path = ROOT / "configs" / "variants" / "rear-tyres.yaml"
+    cfg = load_config(path, [Override("sweep.speeds", "30 km/h")])
+    doc = json.loads(schedule_json(sweep(cfg)))
+    assert doc["chain"] == ["rear-tyres.yaml", "../clever.yaml"]
+    assert doc["config_sha256"] == cfg.digest()
