@@ -191,7 +191,8 @@ def test_neutral_rear_steer_makes_the_understeer_gradient_zero():
         ctl.K_theta / g)
     assert abs(total) < 5.1e-7  # Kdr printed to 5 decimals: |dKdr| <= 5e-6, times Ktheta/g
     # independent check through the whole linear model: the kinematic law of eq 6 then gives
-    # ay = ayd in the steady state at every speed
+    # ay = ayd in the steady state at every speed (to the rounding of Kdr: the gradient left
+    # is `total`, so ay/ayd = (L/V^2) / (L/V^2 + total))
     import numpy as np
 
     from tiltgain.linear.vehicle_system import vehicle_response
@@ -200,7 +201,9 @@ def test_neutral_rear_steer_makes_the_understeer_gradient_zero():
                       [Override("controller.steer_demand", "kinematic")])
     for kmh in (10, 57, 120):
         r = vehicle_response(kin.vehicle, kmh / 3.6, np.array([0.1]))
-        assert r.ay_steady == pytest.approx(1.0, abs=1e-5)
+        kinematic = lat.L / (kmh / 3.6) ** 2
+        assert r.ay_steady == pytest.approx(kinematic / (kinematic + total), rel=1e-9)
+        assert r.ay_steady == pytest.approx(1.0, abs=3e-4)
 
 
 def test_json_output_records_the_chain(tmp_path):
