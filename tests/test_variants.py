@@ -192,7 +192,8 @@ def test_neutral_rear_steer_makes_the_understeer_gradient_zero():
     assert abs(total) < 5.1e-7  # Kdr printed to 5 decimals: |dKdr| <= 5e-6, times Ktheta/g
     # independent check through the whole linear model: the kinematic law of eq 6 then gives
     # ay = ayd in the steady state at every speed (to the rounding of Kdr: the gradient left
-    # is `total`, so ay/ayd = (L/V^2) / (L/V^2 + total))
+    # is `total`; the tilt follows the demand, theta = Ktheta ayd/g, so
+    # ay/ayd = (L/V^2 - (Kdr - Ctf/Caf) Ktheta/g) / (L/V^2 + Kus))
     import numpy as np
 
     from tiltgain.linear.vehicle_system import vehicle_response
@@ -202,7 +203,9 @@ def test_neutral_rear_steer_makes_the_understeer_gradient_zero():
     for kmh in (10, 57, 120):
         r = vehicle_response(kin.vehicle, kmh / 3.6, np.array([0.1]))
         kinematic = lat.L / (kmh / 3.6) ** 2
-        assert r.ay_steady == pytest.approx(kinematic / (kinematic + total), rel=1e-9)
+        tilt = (lat.K_delta_r - lat.C_theta_f / lat.C_alpha_f) * ctl.K_theta / g
+        expected = (kinematic - tilt) / (kinematic + understeer_gradient(lat))
+        assert r.ay_steady == pytest.approx(expected, rel=1e-9)
         assert r.ay_steady == pytest.approx(1.0, abs=3e-4)
 
 
