@@ -218,3 +218,55 @@ def test_json_output_records_the_chain(tmp_path):
     doc = json.loads(schedule_json(sweep(cfg)))
     assert doc["chain"] == ["rear-tyres.yaml", "../clever.yaml"]
     assert doc["config_sha256"] == cfg.digest()
+
+
+# --------------------------------------------------------------------------------------------
+# tiltgain show
+
+
+def _show(*args):
+    from typer.testing import CliRunner
+
+    from tiltgain.cli.app import app
+
+    return CliRunner().invoke(app, ["show", *[str(a) for a in args]])
+
+
+def test_show_gives_every_value_with_its_origin(base, tmp_path):
+    v = write(tmp_path / "v.yaml", "extends: base/clever.yaml\nname: v\n\ncabin:\n"
+              "  m_c: {value: 260 kg, assumed: a guess}\n")
+    result = _show(v, "--set", "lateral.sigma_r=0.3")
+    assert result.exit_code == 0, result.output
+    lines = {line.split(":")[0].strip(): line for line in result.output.splitlines()
+             if not line.startswith("#")}
+    assert f"# chain: {v} -> {base}" in result.output
+    assert lines["m_c"].endswith(f"# {v}:5; assumed")
+    assert "260 kg" in lines["m_c"]
+    assert lines["sigma_r"].endswith("# --set")
+    assert "0.3 m" in lines["sigma_r"]
+    h_line = next(i for i, t in enumerate(base.read_text().splitlines(), 1)
+                  if t.strip().startswith("h_c:"))
+    assert lines["h_c"].endswith(f"# {base}:{h_line}")               # Table 1: not assumed
+    assert lines["sigma_f"].endswith("; assumed")                      # from the base, assumed
+    assert lines["name"].endswith(f"# {v}:2")
+    cfg = load_config(v, [Override("lateral.sigma_r", "0.3")])
+    for key in cfg.assumptions:
+        assert lines[key.split(".")[1]].endswith("; assumed"), key
+
+
+def test_show_output_is_a_vehicle_file_with_the_same_digest(tmp_path):
+    path = ROOT / "configs" / "variants" / "heavier-driver.yaml"
+    result = _show(path, "--speeds", "10:30:10")
+    assert result.exit_code == 0, result.output
+    flat = write(tmp_path / "flat.yaml", result.output)
+    original = load_config(path, [Override("sweep.speeds", "10:30:10")])
+    again = load_config(flat)
+    assert again.digest() == original.digest()
+    assert again.assumptions == original.assumptions
+    assert original.digest() in result.output
+
+
+def test_show_bad_file_is_exit_2(tmp_path):
+    v = write(tmp_path / "v.yaml", "extends: missing.yaml\n")
+    result = _show(v)
+    assert result.exit_code == 2
