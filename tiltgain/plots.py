@@ -282,3 +282,59 @@ def fit_figure(cases, output: str, label: str):
         ax.grid(True, alpha=0.3)
     fig.suptitle(f"fit of {label}: points on the diagonal agree", fontsize=9)
     return fig
+
+
+def _variants_overlay(comparison, attr: str, ylabel: str, title: str):
+    """One line per file against speed; hollow markers where a row is infeasible."""
+    fig = _figure(7.0, 4.6, left=0.1, right=0.97, bottom=0.12, top=0.9)
+    ax = fig.subplots()
+    for i, label in enumerate(comparison.labels):
+        points = [(s.speed_kmh, getattr(s.files[i], attr), s.files[i].status == "ok")
+                  for s in comparison.speeds if s.files[i] is not None]
+        v = np.array([p[0] for p in points])
+        y = np.array([p[1] for p in points])
+        ok = np.array([p[2] for p in points], dtype=bool)
+        color = f"C{i % 10}"
+        style = "-" if i == 0 else "--"
+        ax.plot(v, y, style, color=color, lw=2.0 if i == 0 else 1.3,
+                label=f"{label} (base)" if i == 0 else label)
+        ax.plot(v[ok], y[ok], "o", color=color, ms=4)
+        ax.plot(v[~ok], y[~ok], "o", color=color, mfc="white", ms=5)
+    ax.set_xlabel("speed [km/h]")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title + " (hollow: infeasible)", fontsize=9)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7)
+    return fig
+
+
+def variants_gain_figure(comparison):
+    """Kδθ against speed, one line per vehicle file (``tiltgain compare``).
+
+    Parameters
+    ----------
+    comparison : VariantComparison
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    return _variants_overlay(comparison, "K_dtheta", "steering gain Kδθ [rad/rad]",
+                             "scheduled steering gain of each file")
+
+
+def variants_dfz_figure(comparison):
+    """Peak |ΔFz/ayd| at the scheduled gain against speed, one line per vehicle file.
+
+    Parameters
+    ----------
+    comparison : VariantComparison
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig = _variants_overlay(comparison, "dfz_peak", "peak |ΔFz/ayd| [N/(m/s²)]",
+                            "peak load transfer at the scheduled gain")
+    fig.axes[0].set_ylim(bottom=0)
+    return fig

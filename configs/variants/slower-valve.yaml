@@ -4,8 +4,11 @@
 # orifice coefficient Ce and its pressure gain Kc are all 0.6 times Table 1's:
 # Kq 5.505e-4 -> 3.303e-4 m^3/s, Ce 3.771e-7 -> 2.263e-7, Kc -3.187e-12 -> -1.912e-12.
 # The tilt time constant of eq 57 goes from 0.254 s to 0.421 s (tilt_time_constant).
-# Why try it: a cheaper or smaller valve lags the tilt demand more; the steer-tilt
-# controller's steering gain exists to cover that lag, so the schedule should rise.
+# Why try it: a cheaper or smaller valve lags the tilt demand more, and the steer-tilt
+# controller's steering gain acts on that lag (the tilt error); the schedule must be redone
+# for such a valve. (`tiltgain compare configs/clever.yaml configs/variants/slower-valve.yaml`
+# shows that Kdtheta falls, 0.392 -> 0.274 at 30 km/h: the larger tilt error needs a smaller
+# gain for the same steer correction, and 20 km/h becomes feasible.)
 # Everything not written here comes from ../clever.yaml.
 # Assumed (not in Table 1): the three values (a hypothetical valve).
 
