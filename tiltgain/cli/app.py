@@ -18,7 +18,7 @@ from typer.core import TyperGroup
 
 from .. import __version__
 from ..errors import TiltgainError
-from . import bode, compare, compare_models, show, simulate, sweep, validate
+from . import bode, check, compare, compare_models, show, simulate, sweep, validate
 from .exit_codes import ExitCode, exit_code_for
 
 __all__ = ["app", "run"]
@@ -78,7 +78,7 @@ app = typer.Typer(
          "vehicle, after Berote, Darling & Plummer (2011). A YAML vehicle file feeds the "
          "paper's linear model; `sweep` finds at each speed the smallest steering gain "
          "Kδθ that keeps |ay/ayd| from rising and writes it as a look-up table.\n\n"
-         "Exit codes: 0 success; 1 completed but failed what was asked (--strict); 2 bad "
+         "Exit codes: 0 success; 1 completed but failed what was asked (--strict, check); 2 bad "
          "input (file, key, option); 3 model or solver failure, or an internal error.",
     no_args_is_help=True,
     add_completion=False,
@@ -112,6 +112,7 @@ app.command("simulate", help=simulate.HELP)(simulate.command)
 app.command("compare-models", help=compare_models.HELP)(compare_models.command)
 app.command("show", help=show.HELP)(show.command)
 app.command("compare", help=compare.HELP)(compare.command)
+app.command("check", help=check.HELP)(check.command)
 
 
 def run() -> None:

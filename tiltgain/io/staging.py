@@ -11,7 +11,7 @@ from pathlib import Path
 
 from ..errors import ConfigError
 
-__all__ = ["staged_output", "write_text"]
+__all__ = ["staged_output", "write_text", "replace_file"]
 
 
 @contextmanager
@@ -52,3 +52,19 @@ def write_text(path: Path, text: str) -> None:
     """Write text as UTF-8 with Unix newlines."""
     with open(path, "w", encoding="utf-8", newline="\n") as fh:
         fh.write(text)
+
+
+def replace_file(path: str | Path, text: str) -> None:
+    """Replace one file's text atomically (write a sibling, then rename it over the file)."""
+    path = Path(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.partial-", dir=path.parent)
+        os.close(fd)
+        write_text(Path(tmp), text)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, path)
+    except OSError as exc:
+        raise ConfigError(str(path), "", f"cannot be written ({exc.strerror})") from None

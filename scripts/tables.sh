@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# The committed look-up tables of the bundled vehicle files: tables/<name>/schedule.{csv,h,json}
+# for configs/clever.yaml and every configs/variants/*.yaml (no plots).
+#
+#   scripts/tables.sh           check them: `tiltgain check` on each (exit 1 on drift or stale)
+#   scripts/tables.sh update    regenerate them all (after a deliberate change of the model,
+#                               a vehicle file or a table format), then review `git diff tables/`
+#
+# Regeneration runs `tiltgain sweep --no-plots`, so it writes every table format the tool has
+# (a format added later appears by itself), and it removes the tables of vehicle files that are
+# gone. The tiltgain used is .venv/bin/tiltgain, or $TILTGAIN.
+set -euo pipefail
+shopt -s nullglob
+cd "$(dirname "$0")/.."
+tiltgain=${TILTGAIN:-.venv/bin/tiltgain}
+mode=${1:-check}
+configs=(configs/clever.yaml configs/variants/*.yaml)
+case "$mode" in
+  update)
+    keep=()
+    for config in "${configs[@]}"; do
+      name=$(basename "$config" .yaml)
+      keep+=("$name")
+      "$tiltgain" sweep "$config" --out "tables/$name" --no-plots -q
+      echo "tables/$name: regenerated from $config"
+    done
+    for dir in tables/*/; do
+      name=$(basename "$dir")
+      if [[ ! " ${keep[*]} " == *" $name "* ]]; then
+        rm -r -- "$dir" && echo "tables/$name: removed (no vehicle file $name.yaml)"
+      fi
+    done
+    ;;
+  check)
+    status=0
+    for config in "${configs[@]}"; do
+      name=$(basename "$config" .yaml)
+      code=0
+      "$tiltgain" check "$config" --against "tables/$name" -q || code=$?
+      if (( code > status )); then status=$code; fi
+      if (( code == 0 )); then echo "tables/$name: ok"; fi
+    done
+    exit "$status"
+    ;;
+  *)
+    echo "usage: scripts/tables.sh [check|update]" >&2
+    exit 2
+    ;;
+esac
