@@ -178,11 +178,13 @@ def compare_tables(committed: Rows, new: Rows, rtol: float | None = None,
                                                               if c in common and c not in a):
             x, y = a.get(column), b.get(column)
             compared += 1
-            if _is_number(x) and _is_number(y):
-                tol = tolerance_for(column, rtol, atol).allowed(float(x), scale[column])
-                diff = float(y) - float(x)
+            if (isinstance(x, (int, float)) and isinstance(y, (int, float))
+                    and _is_number(x) and _is_number(y)):
+                fx, fy = float(x), float(y)
+                tol = tolerance_for(column, rtol, atol).allowed(fx, scale[column])
+                diff = fy - fx
                 bad = not (math.isfinite(diff) and abs(diff) <= tol)
-                if bad and not (math.isnan(float(x)) and math.isnan(float(y))):
+                if bad and not (fx == fy or (math.isnan(fx) and math.isnan(fy))):
                     drifts.append(Drift(key, column, x, y, diff, tol))
             elif x != y:
                 drifts.append(Drift(key, column, x, y, None, None))
