@@ -216,3 +216,21 @@ def test_fallback_extractor_compares_every_number():
     assert va.digest == "0" * 64
     drift = compare_tables(va.rows, vb.rows)
     assert [d.column for d in drift.drifts] == ["number 2"]
+
+
+def test_help_of_the_new_commands():
+    main = CliRunner().invoke(app, ["--help"]).output
+    for command in ("show", "compare", "check"):
+        assert command in main
+        result = CliRunner().invoke(app, [command, "--help"])
+        assert result.exit_code == 0
+    check_help = CliRunner().invoke(app, ["check", "--help"]).output
+    for option in ("--against", "--rtol", "--atol", "--report", "--update", "--set"):
+        assert option in check_help
+
+
+def test_config_digest_is_preferred_to_other_digests():
+    digest = "a" * 64
+    text = f"# tiltgain 0.2.0; file sha256 {'b' * 64}; config sha256 {digest}\nspeed_kmh,x\n1,2\n"
+    assert extract("csv", text, "x").digest == digest
+    assert extract("csv", text, "x").version == "0.2.0"

@@ -108,8 +108,10 @@ def command(
             raise ConfigError(str(path), "", f"cannot be read ({exc})") from None
         committed = extract(fmt, text, str(path))
         fresh = extract(fmt, WRITERS[fmt](schedule), f"new {fmt} table")
+        # the digest as the format's writer records it now (the same place as the committed)
         checks.append(FileCheck(str(path), committed,
-                                compare_tables(committed.rows, fresh.rows, rtol, atol), digest))
+                                compare_tables(committed.rows, fresh.rows, rtol, atol),
+                                fresh.digest or digest))
     if report is not None:
         try:
             report.parent.mkdir(parents=True, exist_ok=True)

@@ -31,6 +31,7 @@ from .tables import FILE_NAMES, number
 __all__ = ["TableValues", "EXTRACTORS", "register_extractor", "extract", "format_of",
            "extract_csv", "extract_header", "extract_json", "extract_numbers"]
 
+_CONFIG_DIGEST = re.compile(r"config[ _]sha256\W{0,4}([0-9a-f]{64})")
 _DIGEST = re.compile(r"sha256\W{0,4}([0-9a-f]{64})")
 _VERSION = re.compile(r"tiltgain[\s\"':,]+(?:version[\s\"':]+)?v?(\d+\.\d+[\w.+-]*)")
 
@@ -61,7 +62,7 @@ Extractor = Callable[[str, str], TableValues]
 
 
 def _provenance(text: str) -> tuple[str | None, str | None]:
-    digest = _DIGEST.search(text)
+    digest = _CONFIG_DIGEST.search(text) or _DIGEST.search(text)
     version = _VERSION.search(text)
     return (digest.group(1) if digest else None, version.group(1) if version else None)
 
