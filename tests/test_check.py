@@ -234,3 +234,16 @@ def test_config_digest_is_preferred_to_other_digests():
     text = f"# tiltgain 0.2.0; file sha256 {'b' * 64}; config sha256 {digest}\nspeed_kmh,x\n1,2\n"
     assert extract("csv", text, "x").digest == digest
     assert extract("csv", text, "x").version == "0.2.0"
+
+
+def test_unknown_option_is_bad_input_exit_2():
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-m", "tiltgain", "check", str(CLEVER), "--bogus"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2, proc.stderr
+    assert "No such option: --bogus" in proc.stderr
+    proc = subprocess.run([sys.executable, "-m", "tiltgain", "check", str(CLEVER)],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and "--against" in proc.stderr

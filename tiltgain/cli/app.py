@@ -12,7 +12,6 @@ import sys
 import traceback
 from typing import Annotated, Any
 
-import click
 import typer
 from typer.core import TyperGroup
 
@@ -20,6 +19,14 @@ from .. import __version__
 from ..errors import TiltgainError
 from . import bode, check, compare, compare_models, show, simulate, sweep, validate
 from .exit_codes import ExitCode, exit_code_for
+
+try:  # newer typer (0.29 here) carries its own copy of click and does not install click
+    from typer._click import echo
+    from typer._click.exceptions import ClickException
+    from typer.exceptions import Abort
+except ImportError:  # pragma: no cover - older typer runs on click
+    from click import ClickException, echo
+    from click.exceptions import Abort
 
 __all__ = ["app", "run"]
 
@@ -43,28 +50,28 @@ class _Edge(TyperGroup):
         try:
             result = super().main(args, prog_name, complete_var, standalone_mode=False,
                                   **extra)
-        except click.exceptions.Abort:
-            click.echo("tiltgain: interrupted; the output folder was left as it was", err=True)
+        except Abort:
+            echo("tiltgain: interrupted; the output folder was left as it was", err=True)
             sys.exit(ExitCode.INTERRUPTED)
-        except click.ClickException as exc:
+        except ClickException as exc:
             where = ""
             ctx = getattr(exc, "ctx", None)
             if ctx is not None:
                 where = f" (see {ctx.command_path} --help)"
-            click.echo(f"tiltgain: error: {_one_line(exc.format_message())}{where}", err=True)
+            echo(f"tiltgain: error: {_one_line(exc.format_message())}{where}", err=True)
             sys.exit(ExitCode.BAD_INPUT)
         except TiltgainError as exc:
             if _debug():
                 traceback.print_exc()
-            click.echo(f"tiltgain: error: {_one_line(str(exc))}", err=True)
+            echo(f"tiltgain: error: {_one_line(str(exc))}", err=True)
             sys.exit(exit_code_for(exc))
         except KeyboardInterrupt:
-            click.echo("tiltgain: interrupted; the output folder was left as it was", err=True)
+            echo("tiltgain: interrupted; the output folder was left as it was", err=True)
             sys.exit(ExitCode.INTERRUPTED)
         except Exception as exc:  # noqa: BLE001 - the edge: a bug becomes one line and exit 3
             if _debug():
                 traceback.print_exc()
-            click.echo(f"tiltgain: internal error: {type(exc).__name__}: "
+            echo(f"tiltgain: internal error: {type(exc).__name__}: "
                        f"{_one_line(str(exc))[:300]} (run with --debug or TILTGAIN_DEBUG=1 "
                        "for the traceback)", err=True)
             sys.exit(ExitCode.FAILURE)
