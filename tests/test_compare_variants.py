@@ -163,3 +163,24 @@ def test_progress_only_on_a_terminal_without_ci(monkeypatch, capsys):
     monkeypatch.setattr(progress.sys, "stderr", io.StringIO())
     monkeypatch.delenv("CI")
     assert not progress.progress_wanted()
+
+
+def test_files_with_different_speeds():
+    from tiltgain.io.variants_report import variants_csv, variants_json, variants_markdown
+
+    base = sweep(load_config(CLEVER, [Override("sweep.speeds", "30,60")]))
+    other = sweep(load_config(TYRES, [Override("sweep.speeds", "60,90")]))
+    c = compare_schedules(base, [other], ["clever", "rear-tyres"])
+    assert [s.speed_kmh for s in c.speeds] == [30, 60, 90]
+    assert c.speeds[0].files[1] is None and c.speeds[0].worst == 0
+    assert c.speeds[2].files[0] is None and c.speeds[2].worst == 1
+    assert c.speeds[2].files[1].d_K_dtheta is None
+    assert c.speeds[1].files[1].d_K_dtheta == pytest.approx(
+        other.rows[0].K_dtheta - base.rows[1].K_dtheta)
+    assert any(p.key == "sweep.speeds" for p in c.parameters)
+    md = variants_markdown(c)
+    assert "| 90 | – |" in md
+    doc = json.loads(variants_json(c))
+    assert list(doc["speeds"][2]["files"]) == ["rear-tyres"]
+    assert doc["speeds"][2]["files"]["rear-tyres"]["d_K_dtheta"] is None
+    assert len(variants_csv(c).splitlines()) == 2 + 4
