@@ -47,7 +47,8 @@ def test_committed_tables_agree(config):
 
 
 def test_every_bundled_vehicle_file_has_committed_tables():
-    assert sorted(p.name for p in TABLES.iterdir()) == sorted(p.stem for p in BUNDLED)
+    assert sorted(p.name for p in TABLES.iterdir() if p.is_dir()) == sorted(p.stem
+                                                                           for p in BUNDLED)
 
 
 def test_value_beyond_tolerance_is_drift_with_the_row_listed(copy, tmp_path):
