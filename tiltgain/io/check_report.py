@@ -104,7 +104,7 @@ def check_text(config: str, checks: Sequence[FileCheck]) -> str:
     bad = [c for c in checks if not c.ok]
     lines.append(f"check {config}: " + ("ok" if not bad else
                                          f"{len(bad)} of {len(checks)} tables fail")
-                 + f" ({len(checks)} files)")
+                 + f" ({len(checks)} file{'s' if len(checks) != 1 else ''})")
     return "\n".join(lines) + "\n"
 
 
