@@ -157,6 +157,12 @@ sweep:                                     # section 7, figure 32
     assumed: >-
       more than 1 rad of steer change per rad of tilt error is out of any practical range; the
       paper's schedule stays below 0.45
+  infeasible:                              # rows where no gain meets the criterion (docs/vehicle-file.md)
+    value: hold
+    assumed: >-
+      not in the paper; below 30 km/h no gain meets no-rise, and the paper's schedule levels
+      off towards low speed, so such rows take the gain of the nearest speed that meets it
+      rather than the least-rise gain (which is k_max at 10 km/h)
   warn_steady_state:
     value: 0.5
     assumed: a steady-state ay/ayd below 0.5 (-6 dB) is reported as far below the demand

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 import subprocess
 import sys
 
@@ -60,10 +61,11 @@ def test_sweep_format_and_no_plots_and_options(tmp_path):
                     "--speeds", "30,60", "--band", "0.01", "1.5", "--tol-db", "0.1",
                     "--criterion", "below-demand", "--set", "lateral.sigma_r=0.35")
     assert result.exit_code == 0, result.output
-    assert sorted(p.name for p in out.iterdir()) == ["schedule.csv"]
-    text = (out / "schedule.csv").read_text()
-    assert "criterion below-demand, tol 0.1 dB, band 0.01-1.5 Hz" in text
-    rows = list(csv.DictReader(io.StringIO(text.split("\n", 1)[1])))
+    assert sorted(p.name for p in out.iterdir()) == ["schedule.csv", "schedule.meta.json"]
+    meta = json.loads((out / "schedule.meta.json").read_text())
+    assert "criterion below-demand, tol 0.1 dB, band 0.01-1.5 Hz" in meta["summary"]
+    assert meta["overrides"]["lateral.sigma_r"] == "0.35"
+    rows = list(csv.DictReader(io.StringIO((out / "schedule.csv").read_text())))
     assert [r["speed_kmh"] for r in rows] == ["30", "60"]
 
 
@@ -75,12 +77,12 @@ def test_reruns_are_byte_identical(tmp_path):
         assert (tmp_path / "a" / table).read_bytes() == (tmp_path / "b" / table).read_bytes()
 
 
-def test_strict_exits_1_when_a_row_is_infeasible(tmp_path):
+def test_strict_exits_1_when_a_row_is_not_ok(tmp_path):
     result = invoke("sweep", CLEVER, "--out", tmp_path / "s", "--no-plots", "--strict",
                     "--steer-demand", "kinematic")
     assert result.exit_code == 1
     assert "turns against the demand" in result.output
-    assert (tmp_path / "s" / "schedule.csv").exists()      # the table is still written
+    assert (tmp_path / "s" / "schedule.csv").exists()      # the (held) table is still written
     fine = invoke("sweep", CLEVER, "--out", tmp_path / "t", "--no-plots", "--strict",
                   "--speeds", "30:120:10")
     assert fine.exit_code == 0, fine.output

@@ -35,11 +35,22 @@ def test_mass_mismatch_of_table_1_is_a_note_not_an_error(clever):
     assert any("412 kg" in note for note in clever.notes)
 
 
-def test_digest_is_stable_and_sensitive(clever, clever_path):
+def test_digest_is_the_files_and_overrides_are_beside_it(clever, clever_path, edited_file):
     again = load_config(clever_path)
     assert again.digest() == clever.digest()
+    # A command-line override does not change the vehicle file's digest; it is recorded.
     changed = load_config(clever_path, [Override("lateral.sigma_f", "0.21")])
-    assert changed.digest() != clever.digest()
+    assert changed.digest() == clever.digest()
+    assert changed.overrides == {"lateral.sigma_f": "0.21"}
+    assert changed.resolved_digest() != clever.resolved_digest()
+    # The same value in the file is another file, with another digest...
+    edited = load_config(edited_file(("    value: 0.2 m", "    value: 0.21 m")))
+    assert edited.digest() != clever.digest()
+    assert edited.resolved_digest() == changed.resolved_digest()
+    # ... and comments or the file's name do not count.
+    same = load_config(edited_file(("# tiltgain vehicle file", "# another comment"),
+                                   name="other.yaml"))
+    assert same.digest() == clever.digest()
 
 
 def test_override_takes_the_keys_unit_and_drops_the_assumption(clever_path):

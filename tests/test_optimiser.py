@@ -80,9 +80,13 @@ def test_infeasible_gain_minimises_the_worst_rise(seed):
     assert choice.rise_db == pytest.approx(worst_rise(b, choice.gain)[0], abs=1e-12)
 
 
+# These tests check the optimiser's own answer, so rows that miss the criterion keep it.
+LEAST = [Override("sweep.infeasible", "least-rise")]
+
+
 @pytest.fixture(scope="module")
 def schedule():
-    return sweep(load_config(CLEVER))
+    return sweep(load_config(CLEVER, LEAST))
 
 
 @pytest.mark.parametrize("kmh", [10, 30, 80])
@@ -115,8 +119,8 @@ def test_certificate_on_a_ten_times_denser_grid(schedule):
 
 
 def test_more_tolerance_never_needs_more_gain():
-    base = sweep(load_config(CLEVER)).column("K_dtheta")
-    loose = sweep(load_config(CLEVER, [Override("sweep.tol", "0.5")])).column("K_dtheta")
+    base = sweep(load_config(CLEVER, LEAST)).column("K_dtheta")
+    loose = sweep(load_config(CLEVER, [*LEAST, Override("sweep.tol", "0.5")])).column("K_dtheta")
     assert np.all(loose <= base + 1e-12)
     assert np.any(loose < base - 1e-3)
 
@@ -135,8 +139,8 @@ def test_other_criteria_hold_on_the_grid(criterion):
 
 def test_below_demand_is_no_rise_when_the_steady_state_is_exact():
     """Under the compensated law |ay/ayd|(0) = 1, so both criteria are the same bounds."""
-    a = sweep(load_config(CLEVER)).column("K_dtheta")
-    b = sweep(load_config(CLEVER, [Override("sweep.criterion", "below-demand")])).column(
+    a = sweep(load_config(CLEVER, LEAST)).column("K_dtheta")
+    b = sweep(load_config(CLEVER, [*LEAST, Override("sweep.criterion", "below-demand")])).column(
         "K_dtheta")
     np.testing.assert_allclose(a, b, atol=1e-9)
 

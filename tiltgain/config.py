@@ -15,7 +15,7 @@ from typing import Any
 
 from .params import SECTIONS, SweepSettings, VehicleParams
 
-__all__ = ["Config", "Override"]
+__all__ = ["Config", "Override", "values_digest"]
 
 
 @dataclass(frozen=True)
@@ -57,6 +57,9 @@ class Config:
         Remarks about the values that are not errors (e.g. m differs from mc + mr).
     overrides : dict
         Dotted key -> value for every value taken from the command line.
+    file_digest : str
+        SHA-256 of the vehicle file's own resolved values, before any override (see
+        :meth:`digest`); empty for a Config built by hand.
     """
 
     source: str
@@ -66,6 +69,7 @@ class Config:
     assumptions: dict[str, str]
     notes: tuple[str, ...]
     overrides: dict[str, str]
+    file_digest: str = ""
 
     def resolved(self) -> dict[str, dict[str, Any]]:
         """All values as plain data: ``{section: {key: value}}`` [SI; speeds km/h]."""
@@ -84,6 +88,23 @@ class Config:
                 for section, cls in SECTIONS.items()}
 
     def digest(self) -> str:
-        """SHA-256 of the resolved values: equal digests mean equal inputs to the model."""
-        text = json.dumps(self.resolved(), sort_keys=True, separators=(",", ":"))
-        return hashlib.sha256(text.encode()).hexdigest()
+        """SHA-256 of the vehicle file: its resolved values before command-line overrides.
+
+        A vehicle file has one digest whichever command reads it; what a command overrides is
+        in :attr:`overrides`, beside the digest, not mixed into it. Equal digests and equal
+        overrides mean equal inputs to the model. A Config built without a file (no
+        ``file_digest``) hashes its resolved values.
+        """
+        return self.file_digest or values_digest(self.resolved())
+
+    def resolved_digest(self) -> str:
+        """SHA-256 of the values actually used (the file's with the overrides applied)."""
+        return values_digest(self.resolved())
+
+
+def values_digest(values: dict[str, dict[str, Any]]) -> str:
+    """SHA-256 of resolved values ``{section: {key: value}}`` as canonical JSON."""
+    plain = {section: {k: (list(v) if isinstance(v, tuple) else v) for k, v in body.items()}
+             for section, body in values.items()}
+    text = json.dumps(plain, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()

@@ -34,6 +34,7 @@ ACTUATOR_MODELS = ("first-order", "full")
 CRITERIA = ("no-rise", "monotone", "below-demand")
 ACTUATOR_LOADS = ("cabin", "none")
 REAR_STIFFNESS_SOURCES = ("table-1", "c1")
+INFEASIBLE_POLICIES = ("hold", "least-rise", "fail")
 
 
 @dataclass(frozen=True)
@@ -293,6 +294,10 @@ class SweepSettings:
                              "'below-demand': never above 1 (0 dB)")
     tol: float = _q("dB", "", "how far the criterion may be exceeded", NON_NEGATIVE)
     k_max: float = _q("rad/rad", "", "largest steering gain Kδθ the optimiser may choose")
+    infeasible: str = _choice(INFEASIBLE_POLICIES,
+                              "rows where no gain in 0..k_max meets the criterion: 'hold' the "
+                              "gain of the nearest speed that meets it (status held), take the "
+                              "'least-rise' gain (status least-rise), or 'fail' the sweep")
     warn_steady_state: float = field(metadata={
         "kind": "number", "bound": POSITIVE,
         "doc": "report speeds where the steady-state ay/ayd is below this (always where <= 0)"})

@@ -47,14 +47,18 @@ def schedule_figure(schedule: Schedule):
     c = schedule.config
     v = schedule.column("speed_kmh")
     k = schedule.column("K_dtheta")
-    ok = np.array([r.status == "ok" for r in schedule.rows])
+    status = np.array([r.status for r in schedule.rows])
     fig = _figure(6.4, 6.0, left=0.12, right=0.97, bottom=0.09, top=0.9, hspace=0.12)
     ax_k, ax_f = fig.subplots(2, 1, sharex=True)
     ax_k.plot(v, k, color="C0", lw=1.5)
-    ax_k.plot(v[ok], k[ok], "o", color="C0", label="meets the criterion")
-    if np.any(~ok):
-        ax_k.plot(v[~ok], k[~ok], "o", mfc="white", color="C3",
-                  label="infeasible: least worst rise")
+    styles = {"ok": ("o", "C0", None, "ok: meets the criterion"),
+              "held": ("s", "C1", "white", "held: gain of the nearest speed that meets it"),
+              "least-rise": ("v", "C3", "white", "least-rise: least worst rise"),
+              "infeasible": ("x", "C3", None, "infeasible: undecided")}
+    for name, (marker, color, face, label) in styles.items():
+        pick = status == name
+        if np.any(pick):
+            ax_k.plot(v[pick], k[pick], marker, color=color, mfc=face or color, label=label)
     ax_k.set_ylabel("steering gain Kδθ [rad/rad]")
     ax_k.set_title(f"{c.name}\n{c.sweep.criterion} criterion, "
                    f"{c.vehicle.controller.steer_demand} steer demand, "
@@ -151,9 +155,21 @@ def bode_figures(items):
         yield fig
 
 
-def save(fig, path: str | Path) -> None:
-    """Write a figure as PNG."""
-    fig.savefig(path, format="png", metadata={"Software": None})
+def save(fig, path: str | Path, metadata: dict[str, str] | None = None) -> None:
+    """Write a figure as PNG.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    path : str or Path
+    metadata : dict, optional
+        PNG text chunks (e.g. :func:`tiltgain.io.provenance.png_metadata`: tool, version and
+        the vehicle file's digest). matplotlib's own ``Software`` entry (its version) is
+        dropped unless given here, so that equal inputs give byte-identical files.
+    """
+    meta: dict[str, str | None] = {"Software": None}
+    meta.update(metadata or {})
+    fig.savefig(path, format="png", metadata=meta)
 
 
 def simulation_figure(runs, title: str = ""):

@@ -8,21 +8,25 @@ from __future__ import annotations
 from pathlib import Path
 
 from tiltgain import Override, load_config, sweep
-from tiltgain.tilt_actuator import tilt_time_constant
+from tiltgain.linear.tilt_actuator import tilt_time_constant
 
 CONFIG = Path(__file__).resolve().parents[2] / "configs" / "clever.yaml"
 SPEEDS = "20,30,60,120"
 
 
 def gains(*overrides: Override) -> list[str]:
-    cfg = load_config(CONFIG, [Override("sweep.speeds", SPEEDS), *overrides])
+    # Rows that miss the criterion keep the least-rise gain here, so that the table shows the
+    # optimiser's answer (the bundled file holds them instead: sweep.infeasible = hold).
+    cfg = load_config(CONFIG, [Override("sweep.speeds", SPEEDS),
+                               Override("sweep.infeasible", "least-rise"), *overrides])
     return [f"{r.K_dtheta:.3f}{'' if r.status == 'ok' else '*'}" for r in sweep(cfg).rows]
 
 
 def main() -> None:
     base = load_config(CONFIG)
     v = base.vehicle
-    print(f"Kδθ [rad/rad] at {SPEEDS} km/h; * = infeasible (least worst rise)\n")
+    print(f"Kδθ [rad/rad] at {SPEEDS} km/h; * = no gain meets the criterion (least worst rise, "
+          "i.e.\n`--infeasible least-rise`; the bundled file holds such rows instead)\n")
     print("| change | " + " | ".join(f"{s} km/h" for s in SPEEDS.split(",")) + " |")
     print("|---" * (1 + len(SPEEDS.split(","))) + "|")
     print("| none (bundled file) | " + " | ".join(gains()) + " |")

@@ -51,10 +51,11 @@ def command(
         write_text(stage / "bode.csv", bode_csv(cfg, data))
         names = ["bode.csv"]
         if not no_plots:
+            from ..io.provenance import png_metadata
             from ..plots import bode_figure, save
 
             save(bode_figure(data, f"{cfg.name}: {speed:g} km/h (shaded: criterion band)"),
-                 stage / "bode.png")
+                 stage / "bode.png", png_metadata(cfg, f"bode {speed:g} km/h"))
             names.append("bode.png")
     typer.echo(f"wrote {', '.join(str(out / n) for n in names)} "
                f"(gains {', '.join(f'{k:.4g}' for k in gains)})")

@@ -60,25 +60,28 @@ def command(
         write_text(stage / "fit.json", fit_json(cfg, comparison))
         names = ["compare.csv", "fit.json"]
         if not no_plots:
-            names += _plots(comparison, stage)
+            names += _plots(cfg, comparison, stage)
     if not quiet:
         typer.echo(comparison_table(cfg, comparison))
         typer.echo(f"wrote {', '.join(str(out / n) for n in names)}")
 
 
-def _plots(comparison: Any, stage: Path) -> list[str]:
+def _plots(cfg: Any, comparison: Any, stage: Path) -> list[str]:
+    from ..io.provenance import png_metadata
     from ..plots import chirp_figure, fit_figure, save, tilt_fit_figure
+
+    meta = png_metadata(cfg)
 
     names = []
     for case in comparison.cases:
-        save(chirp_figure(case), stage / f"chirp_{case.name}.png")
+        save(chirp_figure(case), stage / f"chirp_{case.name}.png", meta)
         names.append(f"chirp_{case.name}.png")
     for output, label, name in (("a_y", "ay [m/s²]", "fit_ay.png"),
                                 ("dF_z", "ΔFz [N]", "fit_dfz.png")):
-        save(fit_figure(comparison.cases, output, label), stage / name)
+        save(fit_figure(comparison.cases, output, label), stage / name, meta)
         names.append(name)
     fit = comparison.tilt_fit
     save(tilt_fit_figure(comparison.case("tilt"), fit.tau_eq57, fit.tau_best, fit.fit),
-         stage / "tilt_fit.png")
+         stage / "tilt_fit.png", meta)
     names.append("tilt_fit.png")
     return names

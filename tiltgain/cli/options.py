@@ -16,7 +16,7 @@ from typing import Annotated, Any, Optional, TypeVar
 import typer
 
 from ..errors import ConfigError
-from ..params import ACTUATOR_MODELS, CRITERIA, STEER_DEMAND_LAWS
+from ..params import ACTUATOR_MODELS, CRITERIA, INFEASIBLE_POLICIES, STEER_DEMAND_LAWS
 
 __all__ = ["ConfigArg", "ManoeuvreArg", "QuietOpt", "NoPlotsOpt", "StrictOpt", "out_option",
            "with_overrides", "load", "parse_formats"]
@@ -68,6 +68,11 @@ OVERRIDES: dict[str, tuple[str, Any]] = {
         "--k-max", metavar="K",
         help="Largest steering gain the optimiser may choose [rad/rad]. "
              "[default: from the file]")]),
+    "infeasible": ("sweep.infeasible", Annotated[Optional[str], typer.Option(
+        "--infeasible", metavar="|".join(INFEASIBLE_POLICIES),
+        help="Rows where no gain meets the criterion: 'hold' the gain of the nearest speed "
+             "that meets it (status held), write the 'least-rise' gain (status least-rise; "
+             "may be k_max), or 'fail' (exit 1, no table). [default: from the file]")]),
     "points_per_decade": ("sweep.points_per_decade", Annotated[Optional[int], typer.Option(
         "--points-per-decade", metavar="N",
         help="Density of the log-spaced frequency grid. [default: from the file]")]),
@@ -84,7 +89,7 @@ OVERRIDES: dict[str, tuple[str, Any]] = {
              "key's unit is implied). Repeatable.")]),
 }
 
-DESIGN = ("steer_demand", "criterion", "band", "speeds", "tol_db", "k_max",
+DESIGN = ("steer_demand", "criterion", "band", "speeds", "tol_db", "k_max", "infeasible",
           "points_per_decade", "actuator", "set_")
 """The options of a command that designs gains (sweep, and bode without --speeds)."""
 

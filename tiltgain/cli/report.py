@@ -27,16 +27,27 @@ def files_written(out: Path, names: Sequence[str]) -> str:
 
 
 def schedule_table(schedule: Any) -> str:
-    """The sweep's table: speed, Kδθ, status and peak load transfer of DTC and SDTC."""
+    """The sweep's table: speed, Kδθ, status, criterion excess and peak load transfer."""
     c = schedule.config
     lines = [f"{c.name}: {c.sweep.criterion} criterion, {c.vehicle.controller.steer_demand} "
-             f"steer demand, {c.sweep.band[0]:g}-{c.sweep.band[1]:g} Hz",
-             f"{'speed':>7}  {'K_dtheta':>8}  {'status':<10}  "
+             f"steer demand, {c.sweep.band[0]:g}-{c.sweep.band[1]:g} Hz, rows that miss it: "
+             f"{c.sweep.infeasible}",
+             f"{'speed':>7}  {'K_dtheta':>8}  {'status':<10}  {'excess':>7}  "
              f"{'peak |dFz/ayd| [N/(m/s^2)]':>28}",
-             f"{'[km/h]':>7}  {'[rad/rad]':>8}  {'':<10}  {'DTC':>9} {'SDTC':>9} {'ratio':>7}"]
+             f"{'[km/h]':>7}  {'[rad/rad]':>8}  {'':<10}  {'[dB]':>7}  "
+             f"{'DTC':>9} {'SDTC':>9} {'ratio':>7}"]
     for r in schedule.rows:
-        lines.append(f"{r.speed_kmh:>7g}  {r.K_dtheta:>9.4f}  {r.status:<10}  "
+        excess = max(r.criterion_excess_db - c.sweep.tol, 0.0)
+        lines.append(f"{r.speed_kmh:>7g}  {r.K_dtheta:>9.4f}  {r.status:<10}  {excess:>7.3f}  "
                      f"{r.dfz_peak_dtc:>9.1f} {r.dfz_peak:>9.1f} {r.load_transfer_ratio:>7.3f}")
+    check = getattr(schedule, "check", None)
+    if check is not None:
+        speed, rise = check.worst
+        if speed is not None and rise is not None:
+            lines.append(f"between breakpoints (every {check.step_kmh:g} km/h): worst excess "
+                         f"{max(rise - c.sweep.tol, 0.0):.3f} dB at {speed:g} km/h; "
+                         + ("passes" if check.passes else "FAILS")
+                         + " between rows that are ok")
     return "\n".join(lines)
 
 

@@ -77,10 +77,11 @@ def command(
         write_text(stage / "metrics.json", metrics_json(cfg, man, v, table, metrics))
         names = ["timeseries.csv", "metrics.json"]
         if not no_plots:
+            from ..io.provenance import png_metadata
             from ..plots import save, simulation_figure
 
             save(simulation_figure(runs, f"{cfg.name}\n{man.name}, {speed:g} km/h"),
-                 stage / "simulation.png")
+                 stage / "simulation.png", png_metadata(cfg, "simulation"))
             names.append("simulation.png")
     if not quiet:
         typer.echo(metrics_table(man.name, v, metrics))

@@ -2,21 +2,28 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Annotated, Any, Optional
 
 import typer
 
+from ..errors import ConfigError
 from .exit_codes import ExitCode
 from .options import DESIGN, ConfigArg, NoPlotsOpt, QuietOpt, load, parse_formats, with_overrides
 from .report import files_written, schedule_table
 
 HELP = ("Find the minimum steering gain Kδθ at each speed and write the look-up table.\n\n"
-        "Writes schedule.csv, schedule.h (C99) and schedule.json (see --format) and, unless "
-        "--no-plots, schedule.png (Kδθ against speed, the paper's figure 32) and "
-        "bode_<speed>kmh.png (ay/ayd and ΔFz/ayd for Kδθ = 0 and the chosen gain, figures "
-        "22-23). All outputs appear together or not at all.\n\nExit codes: 0 done; 1 with "
-        "--strict when a speed is infeasible; 2 bad input; 3 model failure.")
+        "Writes schedule.csv (+ schedule.meta.json), schedule.h (C99/C++11) and schedule.json "
+        "and, on request (--format), schedule_cal.c/.h (tables a calibration tool can "
+        "address), schedule.dcm, schedule.cdfx and schedule.a2l; unless --no-plots, "
+        "schedule.png (Kδθ against speed, the paper's figure 32) and bode_<speed>kmh.png "
+        "(figures 22-23). Rows where no gain meets the criterion are decided by "
+        "--infeasible (sweep.infeasible). After the sweep the interpolated schedule is "
+        "checked every --check-step km/h; --refine adds breakpoints where it fails. All "
+        "outputs appear together or not at all.\n\nExit codes: 0 done; 1 with --strict when "
+        "a row does not meet the criterion, or when a row is left undecided (--infeasible "
+        "fail: no table is written); 2 bad input; 3 model failure.")
 
 
 @with_overrides(*DESIGN)
@@ -25,29 +32,61 @@ def command(
     out: Annotated[Path, typer.Option("--out", "-o", help="Output directory (created if "
                                       "needed; files in it are replaced).")] = Path("tiltgain-out"),
     formats: Annotated[Optional[list[str]], typer.Option(
-        "--format", "-f", metavar="csv,h,json",
-        help="Tables to write: csv, h (C99 header), json; repeat or separate with commas. "
-             "[default: all three]")] = None,
+        "--format", "-f", metavar="csv,h,json,c,dcm,cdfx,a2l",
+        help="Tables to write: csv, h (C header), json, c (schedule_cal.c/.h pair), dcm, "
+             "cdfx, a2l; repeat or separate with commas. [default: csv,h,json]")] = None,
     no_plots: NoPlotsOpt = False,
     strict: Annotated[bool, typer.Option(
-        "--strict", help="Exit with code 1 when any speed is infeasible.")] = False,
+        "--strict", help="Exit with code 1 when any row does not meet the criterion, or the "
+                         "interpolated schedule fails between rows that do.")] = False,
+    check_step: Annotated[float, typer.Option(
+        "--check-step", metavar="KMH",
+        help="Spacing of the check between breakpoints [km/h]; 0 skips it.")] = 1.0,
+    refine: Annotated[bool, typer.Option(
+        "--refine", help="Add breakpoints where the interpolated schedule fails the "
+                         "criterion, until it passes or the table has --max-rows rows.")] = False,
+    max_rows: Annotated[int, typer.Option(
+        "--max-rows", metavar="N", help="Most rows --refine may make.")] = 64,
+    cal_prefix: Annotated[str, typer.Option(
+        "--cal-prefix", metavar="PREFIX",
+        help="Prefix of the names in schedule.dcm, .cdfx and .a2l.")] = "tiltgain_",
     quiet: QuietOpt = False,
     overrides: Any = None,
 ) -> None:
     """Run the sweep and write the tables and plots."""
-    from ..io.tables import FILE_NAMES, FORMATS, WRITERS
+    import math
 
-    chosen = parse_formats(formats, FORMATS)
+    from ..io.tables import DEFAULT_FORMATS, FORMATS, outputs
+
+    chosen = parse_formats(formats, FORMATS) if formats else list(DEFAULT_FORMATS)
+    if not (math.isfinite(check_step) and check_step >= 0):
+        raise ConfigError("--check-step", "", f"must be >= 0 km/h, got {check_step:g}")
+    if max_rows < 2 or max_rows > 10000:
+        raise ConfigError("--max-rows", "", f"must be between 2 and 10000, got {max_rows}")
+    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]{0,40}", cal_prefix):
+        raise ConfigError("--cal-prefix", "", "must be a C identifier prefix (letters, digits, "
+                          f"'_'; not starting with a digit), got {cal_prefix!r}")
     cfg = load(config, overrides)
     from ..design.sweep import sweep
     from ..io.staging import staged_output, write_text
 
-    schedule = sweep(cfg)
+    schedule = sweep(cfg, check_step_kmh=check_step, refine=refine, max_rows=max_rows)
+    if schedule.undecided:
+        if not quiet:
+            typer.echo(schedule_table(schedule))
+            for report in schedule.reports:
+                typer.echo(f"note: {report}", err=True)
+        n = len(schedule.undecided)
+        typer.echo(f"tiltgain: {n} of {len(schedule.rows)} speeds have no gain that meets the "
+                   f"criterion and sweep.infeasible is '{cfg.sweep.infeasible}'; no table "
+                   "written (--infeasible hold or least-rise decides them)", err=True)
+        raise typer.Exit(ExitCode.NOT_MET)
     written = []
     with staged_output(out) as stage:
         for fmt in chosen:
-            write_text(stage / FILE_NAMES[fmt], WRITERS[fmt](schedule))
-            written.append(FILE_NAMES[fmt])
+            for name, text in outputs(schedule, fmt, cal_prefix):
+                write_text(stage / name, text)
+                written.append(name)
         if not no_plots:
             written += _plots(schedule, stage)
     if not quiet:
@@ -55,26 +94,31 @@ def command(
         for report in schedule.reports:
             typer.echo(f"note: {report}", err=True)
         typer.echo(f"wrote {files_written(out, written)}")
-    if strict and not schedule.all_ok:
+    between_fails = schedule.check is not None and not schedule.check.passes
+    if strict and (not schedule.all_ok or between_fails):
         bad = sum(r.status != "ok" for r in schedule.rows)
-        typer.echo(f"tiltgain: --strict: {bad} of {len(schedule.rows)} speeds are infeasible",
-                   err=True)
+        what = f"{bad} of {len(schedule.rows)} speeds do not meet the criterion"
+        if between_fails:
+            what += "; the interpolated schedule fails between rows that meet it"
+        typer.echo(f"tiltgain: --strict: {what}", err=True)
         raise typer.Exit(ExitCode.NOT_MET)
 
 
 def _plots(schedule: Any, stage: Path) -> list[str]:
     """schedule.png and one Bode plot per speed, into ``stage``."""
     from ..design.bode import bode_data
+    from ..io.provenance import png_metadata
     from ..io.tables import bode_plot_name
     from ..plots import bode_figures, save, schedule_figure
 
-    save(schedule_figure(schedule), stage / "schedule.png")
+    cfg = schedule.config
+    save(schedule_figure(schedule), stage / "schedule.png", png_metadata(cfg, "schedule"))
     names = ["schedule.png"]
-    items = ((bode_data(schedule.config, row.speed_ms, (0.0, row.K_dtheta)),
+    items = ((bode_data(cfg, row.speed_ms, (0.0, row.K_dtheta)),
               f"{row.speed_kmh:g} km/h: DTC and the scheduled gain ({row.status}); "
               "shaded: criterion band") for row in schedule.rows)
     for row, fig in zip(schedule.rows, bode_figures(items), strict=True):
         name = bode_plot_name(row.speed_ms)
-        save(fig, stage / name)
+        save(fig, stage / name, png_metadata(cfg, f"bode {row.speed_kmh:g} km/h"))
         names.append(name)
     return names

@@ -1,6 +1,10 @@
 """Provenance: what made an output — the tool's version and the digest of the vehicle file.
 
-Every output file carries it: a comment line of a table, the first keys of a JSON document.
+Every output carries it: the first keys of a JSON document, a comment line of a data CSV, the
+sidecar ``schedule.meta.json`` of ``schedule.csv``, macros of the C header, the history entry
+of a calibration file and the text chunks of a PNG. The digest is that of the vehicle file
+(:meth:`~tiltgain.config.Config.digest`, the same whichever command reads the file); the values
+a command overrides are recorded beside it.
 """
 
 from __future__ import annotations
@@ -10,17 +14,43 @@ from typing import Any
 from .. import __version__
 from ..config import Config
 
-__all__ = ["provenance_line", "document"]
+__all__ = ["provenance_line", "overrides_text", "document", "png_metadata"]
+
+
+def overrides_text(config: Config) -> str:
+    """``key=value, key=value`` for the command-line overrides, or ``"none"``."""
+    if not config.overrides:
+        return "none"
+    return ", ".join(f"{k}={v}" for k, v in sorted(config.overrides.items()))
 
 
 def provenance_line(config: Config, *details: str) -> str:
-    """``tiltgain <version>; config sha256 <digest>; <vehicle>; <details>...`` on one line."""
+    """``tiltgain <version>; config sha256 <digest>; <vehicle>; <details>...`` on one line.
+
+    When the command overrode values of the file, ``overrides <key=value, ...>`` follows the
+    vehicle's name.
+    """
     name = " ".join(config.name.split())
+    extra = (f"overrides {overrides_text(config)}",) if config.overrides else ()
     return "; ".join((f"tiltgain {__version__}", f"config sha256 {config.digest()}", name,
-                      *details))
+                      *extra, *details))
 
 
 def document(config: Config) -> dict[str, Any]:
-    """The first keys of every JSON output: tool, version, config_sha256, vehicle."""
+    """The first keys of every JSON output: tool, version, config_sha256, vehicle, overrides."""
     return {"tool": "tiltgain", "version": __version__, "config_sha256": config.digest(),
-            "vehicle": config.name}
+            "vehicle": config.name, "overrides": dict(sorted(config.overrides.items()))}
+
+
+def png_metadata(config: Config, title: str = "") -> dict[str, str]:
+    """PNG text chunks naming the tool, its version and the vehicle file's digest.
+
+    Nothing that varies between runs is included (no time, no matplotlib version), so PNGs
+    stay byte-identical for equal inputs.
+    """
+    meta = {"Software": f"tiltgain {__version__}",
+            "Source": f"config sha256 {config.digest()}",
+            "Comment": provenance_line(config)}
+    if title:
+        meta["Title"] = title
+    return meta

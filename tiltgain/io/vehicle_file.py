@@ -22,7 +22,7 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-from ..config import Config, Override
+from ..config import Config, Override, values_digest
 from ..errors import ConfigError
 from ..params import SECTIONS, SweepSettings, VehicleParams
 from .quantities import format_value, parse_number, parse_quantity
@@ -189,6 +189,7 @@ def parse_config(data: Any, source: str, overrides: Iterable[Override] = ()) -> 
     assumptions: dict[str, str] = {}
     applied: dict[str, str] = {}
     built: dict[str, Any] = {}
+    own: dict[str, dict[str, Any]] = {}     # the file's values before overrides, for the digest
     for section, cls in SECTIONS.items():
         body = data[section]
         swhere = where_in(source, data, section)
@@ -200,6 +201,7 @@ def parse_config(data: Any, source: str, overrides: Iterable[Override] = ()) -> 
                 raise ConfigError(where_in(source, body, key), f"{section}.{key}",
                                   f"unknown key (keys of '{section}': {', '.join(names)})")
         values = {}
+        own[section] = {}
         for f in dataclasses.fields(cls):
             dotted = f"{section}.{f.name}"
             if f.name not in body:
@@ -211,6 +213,9 @@ def parse_config(data: Any, source: str, overrides: Iterable[Override] = ()) -> 
             bare_ok = False
             if reason is not None and dotted not in by_key:
                 assumptions[dotted] = reason
+            file_value, file_problem = _parse_value(f, raw, False)
+            # A file value an override replaces may itself be unparsable; hash its text then.
+            own[section][f.name] = repr(raw) if file_problem else file_value
             if dotted in by_key:
                 ov = by_key[dotted]
                 raw, where, bare_ok = ov.value, ov.origin, True
@@ -224,7 +229,8 @@ def parse_config(data: Any, source: str, overrides: Iterable[Override] = ()) -> 
     vehicle = VehicleParams(**{s: built[s] for s in SECTIONS if s != "sweep"})
     notes = _cross_checks(vehicle, built["sweep"], source, data, by_key)
     return Config(source=source, name=name.strip(), vehicle=vehicle, sweep=built["sweep"],
-                  assumptions=assumptions, notes=tuple(notes), overrides=applied)
+                  assumptions=assumptions, notes=tuple(notes), overrides=applied,
+                  file_digest=values_digest(own))
 
 
 def _missing_text(f: dataclasses.Field) -> str:
