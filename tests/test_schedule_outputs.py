@@ -1,0 +1,356 @@
+"""Issue 9: rows that are decisions, plain CSV, one digest per vehicle file, calibration
+formats (DCM, CDFX, A2L) and the check between breakpoints."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import logging
+import re
+import struct
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from tiltgain.cli import app
+from tiltgain.config import Override
+from tiltgain.design.between import interpolated_rise
+from tiltgain.design.brute_force import criterion_excess_db
+from tiltgain.design.sweep import COLUMNS, frequency_grid, sweep
+from tiltgain.io.c_header import calibration_pair
+from tiltgain.io.calibration import curves, schedule_a2l, schedule_cdfx, schedule_dcm
+from tiltgain.io.schedule_file import read_schedule_csv
+from tiltgain.io.tables import schedule_csv, schedule_json, schedule_meta_json
+from tiltgain.io.vehicle_file import load_config
+from tiltgain.linear.controller import GainTable, demand_gains
+from tiltgain.linear.vehicle_system import vehicle_response
+
+from .conftest import CLEVER
+
+runner = CliRunner()
+
+
+def invoke(*args):
+    return runner.invoke(app, [str(a) for a in args])
+
+
+@pytest.fixture(scope="module")
+def schedule():
+    return sweep(load_config(CLEVER))
+
+
+@pytest.fixture(scope="module")
+def uneven():
+    """Breakpoints that are not evenly spaced (as --refine or a hand-picked list gives)."""
+    return sweep(load_config(CLEVER, [Override("sweep.speeds", "10, 25, 30, 47.5, 80, 118")]))
+
+
+# ---------------------------------------------------------------------------------------------
+# 1. Every row is a decision.
+
+def test_default_holds_the_low_speed_rows_at_the_30_kmh_gain(schedule):
+    rows = {r.speed_kmh: r for r in schedule.rows}
+    k_max = schedule.config.sweep.k_max
+    assert rows[10].status == rows[20].status == "held"
+    assert rows[10].K_dtheta == rows[20].K_dtheta == rows[30].K_dtheta
+    assert rows[30].status == "ok"
+    assert all(r.K_dtheta < 0.5 * k_max for r in schedule.rows)      # no k_max row
+    # The remaining excess is that of the held gain, computed independently.
+    cfg = schedule.config
+    for kmh in (10, 20):
+        r = vehicle_response(cfg.vehicle, rows[kmh].speed_ms, schedule.freq_hz)
+        excess = criterion_excess_db("no-rise", r.ay(rows[kmh].K_dtheta), r.ay_steady, 0.0)
+        assert rows[kmh].criterion_excess_db == pytest.approx(excess, abs=1e-5)
+        assert excess > 1.0
+    assert any("10 km/h: held" in text for text in schedule.reports)
+
+
+def test_no_k_max_row_in_any_table(schedule):
+    doc = json.loads(schedule_json(schedule))
+    assert {r["status"] for r in doc["rows"]} == {"ok", "held"}
+    assert max(r["K_dtheta"] for r in doc["rows"]) == pytest.approx(0.391807)
+    csv_rows = list(csv.DictReader(io.StringIO(schedule_csv(schedule))))
+    assert [r["status"] for r in csv_rows[:3]] == ["held", "held", "ok"]
+    assert csv_rows[0]["K_dtheta"] == csv_rows[2]["K_dtheta"] == "0.391807"
+
+
+def test_least_rise_is_todays_gain_and_says_so():
+    sched = sweep(load_config(CLEVER, [Override("sweep.infeasible", "least-rise")]))
+    rows = {r.speed_kmh: r for r in sched.rows}
+    assert rows[10].status == "least-rise" and rows[10].K_dtheta == pytest.approx(1.0)
+    assert rows[20].status == "least-rise" and rows[20].K_dtheta == pytest.approx(0.999353,
+                                                                                   abs=1e-5)
+    assert rows[30].status == "ok"
+
+
+def test_fail_exits_1_and_writes_nothing(tmp_path):
+    out = tmp_path / "never"
+    result = invoke("sweep", CLEVER, "--out", out, "--infeasible", "fail", "--no-plots")
+    assert result.exit_code == 1, result.output
+    assert "no table written" in result.output and "infeasible" in result.output
+    assert not out.exists()
+    fine = invoke("sweep", CLEVER, "--out", out, "--infeasible", "fail", "--no-plots",
+                  "--speeds", "30:120:30", "-q")
+    assert fine.exit_code == 0, fine.output
+
+
+def test_hold_with_nothing_to_hold_fails_too(tmp_path):
+    result = invoke("sweep", CLEVER, "--out", tmp_path / "o", "--speeds", "10,20",
+                    "--no-plots")
+    assert result.exit_code == 1
+    assert "no speed meets the criterion" in result.output
+
+
+def test_terminal_table_shows_status_and_the_check(tmp_path):
+    result = invoke("sweep", CLEVER, "--out", tmp_path / "o", "--no-plots")
+    assert result.exit_code == 0, result.output
+    assert re.search(r"\n\s+10\s+0\.3918\s+held\s+14\.875", result.output)
+    assert "between breakpoints (every 1 km/h)" in result.output
+
+
+# ---------------------------------------------------------------------------------------------
+# 4. Tables any reader loads with its defaults.
+
+def test_csv_loads_with_every_readers_defaults(schedule, tmp_path):
+    path = tmp_path / "schedule.csv"
+    path.write_text(schedule_csv(schedule), encoding="utf-8")
+    data = np.genfromtxt(path, delimiter=",", names=True)
+    assert data.dtype.names == COLUMNS
+    np.testing.assert_allclose(data["K_dtheta"], schedule.column("K_dtheta"), rtol=1e-5)
+    with path.open(newline="", encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    assert [float(r["speed_kmh"]) for r in rows] == list(range(10, 121, 10))
+    try:
+        import pandas
+    except ImportError:
+        pandas = None
+    if pandas is not None:
+        frame = pandas.read_csv(path)
+        assert list(frame.columns) == list(COLUMNS)
+        assert list(frame["status"][:3]) == ["held", "held", "ok"]
+
+
+def test_schedule_reader_takes_provenance_from_the_sidecar_or_old_comment(schedule, tmp_path):
+    new = tmp_path / "new" / "schedule.csv"
+    new.parent.mkdir()
+    new.write_text(schedule_csv(schedule), encoding="utf-8")
+    (new.parent / "schedule.meta.json").write_text(schedule_meta_json(schedule),
+                                                  encoding="utf-8")
+    table = read_schedule_csv(new)
+    assert schedule.config.digest() in table.provenance
+    assert table.status[:3] == ("held", "held", "ok")
+    old = tmp_path / "old.csv"
+    old.write_text("# tiltgain 0.1.0; config sha256 abc; old\n" + schedule_csv(schedule),
+                   encoding="utf-8")
+    again = read_schedule_csv(old)
+    assert again.provenance.startswith("tiltgain 0.1.0; config sha256 abc")
+    np.testing.assert_array_equal(again.K_dtheta, table.K_dtheta)
+    bare = tmp_path / "bare.csv"
+    bare.write_text(schedule_csv(schedule), encoding="utf-8")
+    assert read_schedule_csv(bare).provenance == ""
+
+
+# ---------------------------------------------------------------------------------------------
+# 5. One digest per vehicle file.
+
+def _png_text(path: Path) -> dict[str, str]:
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    out, pos = {}, 8
+    while pos < len(data):
+        length, kind = struct.unpack(">I4s", data[pos:pos + 8])
+        body = data[pos + 8:pos + 8 + length]
+        if kind == b"tEXt":
+            key, _, value = body.partition(b"\0")
+            out[key.decode("latin-1")] = value.decode("latin-1")
+        pos += 12 + length
+    return out
+
+
+def test_sweep_and_bode_write_the_same_digest(tmp_path):
+    assert invoke("sweep", CLEVER, "--out", tmp_path / "s", "-q", "--speeds", "30,60"
+                  ).exit_code == 0
+    assert invoke("bode", CLEVER, "--speed", 30, "--out", tmp_path / "b").exit_code == 0
+    digest = load_config(CLEVER).digest()
+    doc = json.loads((tmp_path / "s" / "schedule.json").read_text())
+    meta = json.loads((tmp_path / "s" / "schedule.meta.json").read_text())
+    assert doc["config_sha256"] == meta["config_sha256"] == digest
+    assert doc["overrides"] == {"sweep.speeds": "30,60"}
+    bode_line = (tmp_path / "b" / "bode.csv").read_text().splitlines()[0]
+    assert f"config sha256 {digest};" in bode_line and "overrides sweep.speeds=" in bode_line
+    assert f'#define TILTGAIN_CONFIG_SHA256 "{digest}"' in (tmp_path / "s" / "schedule.h"
+                                                           ).read_text()
+    # PNGs carry it in their text chunks, and stay byte-identical between runs.
+    for png in [tmp_path / "b" / "bode.png", tmp_path / "s" / "schedule.png",
+                tmp_path / "s" / "bode_030kmh.png"]:
+        text = _png_text(png)
+        assert text["Source"] == f"config sha256 {digest}", png
+        assert text["Software"].startswith("tiltgain ")
+    assert invoke("sweep", CLEVER, "--out", tmp_path / "s2", "-q", "--speeds", "30,60"
+                  ).exit_code == 0
+    for name in ("schedule.png", "bode_060kmh.png", "schedule.csv", "schedule.meta.json"):
+        assert (tmp_path / "s" / name).read_bytes() == (tmp_path / "s2" / name).read_bytes()
+
+
+# ---------------------------------------------------------------------------------------------
+# 3. Calibration formats.
+
+def _dcm(tmp_path, sched, prefix="tiltgain_"):
+    from dcmReader.dcm_reader import DcmReader
+
+    path = tmp_path / "schedule.dcm"
+    path.write_text(schedule_dcm(sched, prefix), encoding="utf-8")
+    logging.getLogger("dcmReader.dcm_reader").setLevel(logging.WARNING)
+    reader = DcmReader()
+    reader.read(str(path))
+    return reader
+
+
+@pytest.mark.parametrize("which", ["schedule", "uneven"])
+def test_dcm_round_trips_through_dcmreader(tmp_path, request, which):
+    pytest.importorskip("dcmReader")
+    sched = request.getfixturevalue(which)
+    reader = _dcm(tmp_path, sched, prefix="SDTC_")
+    speeds = [r.speed_kmh for r in sched.rows]
+    (axis,) = reader.get_distributions()
+    assert axis.name == "SDTC_speed_kmh" and axis.unit_x == "km/h"
+    assert axis.values == pytest.approx(speeds, rel=1e-6)
+    lines = {c.name: c for c in reader.get_group_characteristic_lines()}
+    expected = {"k_dtheta": "K_dtheta", "k_delta_d": "K_delta_d", "k_theta_d": "K_theta_d"}
+    assert set(lines) == {f"SDTC_{n}" for n in [*expected, "status"]}
+    for name, attr in expected.items():
+        line = lines[f"SDTC_{name}"]
+        assert line.x_mapping == "SDTC_speed_kmh"
+        assert line.unit_x == "km/h" and line.unit_values in ("rad/rad", "rad/(m/s^2)")
+        assert line.description
+        assert list(line.values) == pytest.approx(speeds, rel=1e-6)
+        for got, row in zip(line.values.values(), sched.rows, strict=True):
+            assert got == pytest.approx(getattr(row, attr), rel=1e-5)
+    codes = {"ok": 0, "held": 1, "least-rise": 2}
+    assert list(lines["SDTC_status"].values.values()) == [codes[r.status] for r in sched.rows]
+
+
+def test_cdfx_structure(schedule, uneven):
+    for sched in (schedule, uneven):
+        root = ET.fromstring(schedule_cdfx(sched))
+        assert root.tag == "MSRSW" and root.findtext("CATEGORY") == "CDF20"
+        instances = root.findall("./SW-SYSTEMS/SW-SYSTEM/SW-INSTANCE-SPEC/SW-INSTANCE-TREE/"
+                                 "SW-INSTANCE")
+        by_name = {i.findtext("SHORT-NAME"): i for i in instances}
+        axis = by_name["tiltgain_speed_kmh"]
+        assert axis.findtext("CATEGORY") == "COM_AXIS"
+        values = [float(v.text) for v in axis.findall("./SW-VALUE-CONT/SW-VALUES-PHYS/V")]
+        assert values == pytest.approx([r.speed_kmh for r in sched.rows], rel=1e-6)
+        assert axis.findtext("./SW-VALUE-CONT/SW-ARRAYSIZE/V") == str(len(sched.rows))
+        for name, _, unit, written in curves(sched):
+            inst = by_name[f"tiltgain_{name}"]
+            assert inst.findtext("CATEGORY") == "CURVE"
+            assert inst.findtext("./SW-VALUE-CONT/UNIT-DISPLAY-NAME") == unit
+            got = [v.text for v in inst.findall("./SW-VALUE-CONT/SW-VALUES-PHYS/V")]
+            assert got == written
+            ax = inst.find("./SW-AXIS-CONTS/SW-AXIS-CONT")
+            assert ax.findtext("CATEGORY") == "COM_AXIS"
+            assert ax.findtext("SW-INSTANCE-REF") == "tiltgain_speed_kmh"
+        for inst in instances:
+            entry = inst.find("./SW-CS-HISTORY/CS-ENTRY")
+            assert entry.findtext("CSTO") == "tiltgain"
+            assert entry.findtext("CSTV")
+            assert entry.findtext("CSDI") == f"config sha256 {sched.config.digest()}"
+
+
+def test_a2l_is_balanced_and_names_the_c_symbols(schedule):
+    text = schedule_a2l(schedule, prefix="CLV_")
+    stack = []
+    for line in text.splitlines():
+        line = re.sub(r"/\*.*?\*/", "", line).strip()
+        if m := re.match(r"/begin\s+(\w+)", line):
+            stack.append(m.group(1))
+        elif m := re.match(r"/end\s+(\w+)", line):
+            assert stack and stack.pop() == m.group(1), line
+    assert not stack
+    for keyword in ("CHARACTERISTIC", "AXIS_PTS", "RECORD_LAYOUT", "COMPU_METHOD"):
+        assert f"/begin {keyword} " in text
+    assert re.search(r"/begin CHARACTERISTIC CLV_k_dtheta \"[^\"]+\" CURVE 0x0 ", text)
+    assert "AXIS_PTS_REF CLV_speed_kmh" in text
+    _, source = calibration_pair(schedule)
+    defined = set(re.findall(r"^TILTGAIN_CAL_QUALIFIER (?:float|unsigned char) (\w+)\[",
+                             source, flags=re.M))
+    linked = set(re.findall(r'SYMBOL_LINK "(\w+)" 0', text))
+    assert linked and linked <= defined
+    assert {"tiltgain_speed_kmh", "tiltgain_k_dtheta", "tiltgain_k_delta_d",
+            "tiltgain_k_theta_d", "tiltgain_status"} == linked
+
+
+def test_sweep_writes_the_calibration_formats(tmp_path):
+    out = tmp_path / "cal"
+    result = invoke("sweep", CLEVER, "--out", out, "--format", "c,dcm,cdfx,a2l", "--no-plots",
+                    "--cal-prefix", "SDTC_", "-q")
+    assert result.exit_code == 0, result.output
+    assert sorted(p.name for p in out.iterdir()) == ["schedule.a2l", "schedule.cdfx",
+                                                     "schedule.dcm", "schedule_cal.c",
+                                                     "schedule_cal.h"]
+    assert "GRUPPENKENNLINIE SDTC_k_dtheta 12" in (out / "schedule.dcm").read_text()
+    bad = invoke("sweep", CLEVER, "--out", tmp_path / "x", "--cal-prefix", "9x")
+    assert bad.exit_code == 2 and "--cal-prefix" in bad.output
+
+
+# ---------------------------------------------------------------------------------------------
+# 6. Between breakpoints.
+
+def test_interpolated_rise_agrees_with_the_sweeps_response():
+    """With a table holding the law's gains at a speed, the check's closed loop (built from
+    the plant with the table's Kδd, Kθd) equals vehicle_response there, at any speed."""
+    cfg = load_config(CLEVER)
+    s = cfg.sweep
+    freq = frequency_grid(s.band, s.points_per_decade)
+    for speed in (9.0, 13.7, 30.1):
+        g = demand_gains(cfg.vehicle, speed)
+        table = GainTable(speeds=np.array([speed - 1, speed + 1]),
+                          K_dtheta=np.array([0.2, 0.2]), K_delta_d=np.full(2, g.K_delta_d),
+                          K_theta_d=np.full(2, g.K_theta_d), status=("ok", "ok"))
+        rise, steady = interpolated_rise(cfg, table, speed, freq)
+        r = vehicle_response(cfg.vehicle, speed, freq)
+        assert steady == pytest.approx(r.ay_steady, rel=1e-12)
+        assert rise == pytest.approx(criterion_excess_db(s.criterion, r.ay(0.2), r.ay_steady,
+                                                         0.0), abs=1e-9)
+
+
+def test_check_runs_by_default_and_is_in_the_json(schedule, tmp_path):
+    check = schedule.check
+    assert check is not None and check.step_kmh == 1.0
+    assert len(check.speeds_kmh) == 111
+    doc = json.loads(schedule_json(schedule))["between_breakpoints"]
+    assert doc["worst_speed_kmh"] == 10.0                     # the held row
+    assert doc["worst_excess_db"] == pytest.approx(14.8753, abs=1e-3)
+    assert doc["passes"] is True
+    assert doc["worst_excess_between_ok_rows_db"] <= 1e-3
+    # At the breakpoints the check reproduces the rows' own excess.
+    for row in schedule.rows:
+        k = int(np.argmin(np.abs(check.speeds_kmh - row.speed_kmh)))
+        assert check.rise_db[k] == pytest.approx(row.criterion_excess_db, abs=1e-4)
+
+
+def test_refine_adds_breakpoints_until_the_interpolation_passes(tmp_path):
+    cfg = load_config(CLEVER, [Override("sweep.criterion", "monotone"),
+                               Override("sweep.speeds", "30,120")])
+    coarse = sweep(cfg)
+    assert not coarse.check.passes
+    refined = sweep(cfg, refine=True, max_rows=20)
+    assert refined.check.passes and 2 < len(refined.rows) <= 20
+    speeds = [r.speed_kmh for r in refined.rows]
+    assert speeds == sorted(speeds) and set(refined.check.added_kmh) <= set(speeds)
+    assert all(r.status == "ok" for r in refined.rows)
+    bounded = sweep(cfg, refine=True, max_rows=3)
+    assert len(bounded.rows) == 3 and not bounded.check.passes
+    result = invoke("sweep", CLEVER, "--out", tmp_path / "r", "--no-plots", "--criterion",
+                    "monotone", "--speeds", "30,120", "--refine", "--max-rows", "20",
+                    "--format", "json,h,dcm")
+    assert result.exit_code == 0, result.output
+    doc = json.loads((tmp_path / "r" / "schedule.json").read_text())
+    assert doc["between_breakpoints"]["passes"] is True
+    assert len(doc["rows"]) == len(refined.rows)
+    assert "--refine added" in result.output
