@@ -403,4 +403,9 @@ def _check_report(config: Config, check: BetweenCheck, refine: bool, n_rows: int
                  else " (--refine adds breakpoints there)")
     if check.added_kmh:
         text += f"; --refine added {', '.join(f'{v:g}' for v in check.added_kmh)} km/h"
+    lo, hi = float(np.min(check.steady_state)), float(np.max(check.steady_state))
+    if hi > 1.05 or lo < 0.95:
+        k = int(np.argmax(np.abs(check.steady_state - 1.0)))
+        text += (f"; with the interpolated Kδd the steady-state ay/ayd spans {lo:.3g}-{hi:.3g} "
+                 f"(furthest from 1 at {check.speeds_kmh[k]:g} km/h)")
     return text

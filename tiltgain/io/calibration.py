@@ -94,7 +94,7 @@ def schedule_dcm(schedule: Schedule, prefix: str = "tiltgain_") -> str:
 
 def _history(schedule: Schedule, indent: str) -> list[str]:
     c = schedule.config
-    remark = escape(f"{summary_line(schedule)}; overrides: {overrides_text(c)}")
+    remark = escape(summary_line(schedule) + ("" if c.overrides else "; overrides none"))
     return [f"{indent}<SW-CS-HISTORY>",
             f"{indent}  <CS-ENTRY>",
             f"{indent}    <STATE>{'checked' if schedule.all_ok else 'prelimcalibrated'}</STATE>",
