@@ -41,7 +41,7 @@ def command(
                          "interpolated schedule fails between rows that do.")] = False,
     check_step: Annotated[float, typer.Option(
         "--check-step", metavar="KMH",
-        help="Spacing of the check between breakpoints [km/h]; 0 skips it.")] = 1.0,
+        help="Spacing of the check between breakpoints [km/h], 0.05-1000; 0 skips it.")] = 1.0,
     refine: Annotated[bool, typer.Option(
         "--refine", help="Add breakpoints where the interpolated schedule fails the "
                          "criterion, until it passes or the table has --max-rows rows.")] = False,
@@ -59,8 +59,9 @@ def command(
     from ..io.tables import DEFAULT_FORMATS, FORMATS, outputs
 
     chosen = parse_formats(formats, FORMATS) if formats else list(DEFAULT_FORMATS)
-    if not (math.isfinite(check_step) and check_step >= 0):
-        raise ConfigError("--check-step", "", f"must be >= 0 km/h, got {check_step:g}")
+    if not (math.isfinite(check_step) and (check_step == 0 or 0.05 <= check_step <= 1000)):
+        raise ConfigError("--check-step", "", "must be 0 (no check) or 0.05-1000 km/h, got "
+                          f"{check_step:g}")
     if max_rows < 2 or max_rows > 10000:
         raise ConfigError("--max-rows", "", f"must be between 2 and 10000, got {max_rows}")
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]{0,40}", cal_prefix):

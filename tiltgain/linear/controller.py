@@ -149,7 +149,8 @@ class GainTable:
     source : str
         Where the table came from (a file name), for messages.
     provenance : str
-        What made it (the table's comment line: tool version and vehicle digest).
+        What made it (tool version and vehicle digest: the ``summary`` of the table's
+        ``schedule.meta.json``, or the comment line of an older table).
     """
 
     speeds: np.ndarray
