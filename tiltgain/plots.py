@@ -52,7 +52,7 @@ def schedule_figure(schedule: Schedule):
     ax_k, ax_f = fig.subplots(2, 1, sharex=True)
     ax_k.plot(v, k, color="C0", lw=1.5)
     styles = {"ok": ("o", "C0", None, "ok: meets the criterion"),
-              "held": ("s", "C1", "white", "held: gain of the nearest speed that meets it"),
+              "held": ("s", "C4", "white", "held: gain of the nearest speed that meets it"),
               "least-rise": ("v", "C3", "white", "least-rise: least worst rise"),
               "infeasible": ("x", "C3", None, "infeasible: undecided")}
     for name, (marker, color, face, label) in styles.items():

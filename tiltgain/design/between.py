@@ -56,7 +56,7 @@ def table_as_written(rows: Sequence) -> GainTable:
                      status=tuple(r.status for r in rows))
 
 
-def dense_speeds_kmh(breakpoints_kmh: Sequence[float], step_kmh: float) -> np.ndarray:
+def dense_speeds_kmh(breakpoints_kmh: Sequence[float] | np.ndarray, step_kmh: float) -> np.ndarray:
     """Every ``step_kmh`` from the first to the last breakpoint [km/h], breakpoints included."""
     lo, hi = float(breakpoints_kmh[0]), float(breakpoints_kmh[-1])
     n = int(np.floor((hi - lo) / step_kmh + 1e-9)) + 1
