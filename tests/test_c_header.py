@@ -15,7 +15,7 @@ import pytest
 from tiltgain.config import Override
 from tiltgain.design.between import table_as_written
 from tiltgain.design.sweep import sweep
-from tiltgain.io.c_header import CAL_FILE_NAMES, calibration_pair
+from tiltgain.io.c_header import CAL_FILE_NAMES, calibration_pair, header_only
 from tiltgain.io.tables import schedule_header
 from tiltgain.io.vehicle_file import load_config
 from tiltgain.units import kmh_to_ms
@@ -180,6 +180,13 @@ def test_nan_row_can_be_chosen_and_is_checked(schedule, tmp_path):
         '#include "INCLUDE"', '#define TILTGAIN_NAN_ROW 0\n#include "INCLUDE"')},
         cc, ["-std=c99"], ["-O2", "-ffast-math"], "schedule.h")
     _compare(got, _expected(schedule, nan_row=0))
+    # The same default, written by the generator (tiltgain sweep --nan-row lowest).
+    (tmp_path / "schedule.h").write_text(header_only(schedule, nan_row="lowest"),
+                                         encoding="utf-8")
+    got = _build(tmp_path, {"main.c": MAIN, "other.c": OTHER}, cc, ["-std=c99"],
+                 ["-O2", "-ffast-math"], "schedule.h")
+    _compare(got, _expected(schedule, nan_row=0))
+    (tmp_path / "schedule.h").write_text(schedule_header(schedule), encoding="utf-8")
     (tmp_path / "bad.c").write_text('#define TILTGAIN_NAN_ROW 99\n#include "schedule.h"\n'
                                     "int bad;\n", encoding="utf-8")
     proc = subprocess.run([cc, "-std=c99", "-c", "bad.c"], cwd=tmp_path, capture_output=True,

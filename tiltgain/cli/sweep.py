@@ -50,6 +50,10 @@ def command(
     cal_prefix: Annotated[str, typer.Option(
         "--cal-prefix", metavar="PREFIX",
         help="Prefix of the names in schedule.dcm, .cdfx and .a2l.")] = "tiltgain_",
+    nan_row: Annotated[str, typer.Option(
+        "--nan-row", metavar="highest|lowest",
+        help="Row the C look-ups return for a NaN speed (the TILTGAIN_NAN_ROW default): "
+             "'highest' speed, which steers least per unit demand, or 'lowest'.")] = "highest",
     quiet: QuietOpt = False,
     overrides: Any = None,
 ) -> None:
@@ -67,6 +71,8 @@ def command(
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]{0,40}", cal_prefix):
         raise ConfigError("--cal-prefix", "", "must be a C identifier prefix (letters, digits, "
                           f"'_'; not starting with a digit), got {cal_prefix!r}")
+    if nan_row not in ("highest", "lowest"):
+        raise ConfigError("--nan-row", "", f"must be highest or lowest, got {nan_row!r}")
     cfg = load(config, overrides)
     from ..design.sweep import sweep
     from ..io.staging import staged_output, write_text
@@ -85,7 +91,7 @@ def command(
     written = []
     with staged_output(out) as stage:
         for fmt in chosen:
-            for name, text in outputs(schedule, fmt, cal_prefix):
+            for name, text in outputs(schedule, fmt, cal_prefix, nan_row):
                 write_text(stage / name, text)
                 written.append(name)
         if not no_plots:

@@ -28,7 +28,7 @@ from ..design.sweep import STATUS_CODES, Schedule
 from .provenance import overrides_text
 from .tables import c_float, check_decided, number, summary_line
 
-__all__ = ["header_only", "calibration_pair", "GAIN_ARRAYS", "CAL_FILE_NAMES"]
+__all__ = ["header_only", "calibration_pair", "GAIN_ARRAYS", "CAL_FILE_NAMES", "NAN_ROWS"]
 
 GAIN_ARRAYS = (("k_dtheta", "K_dtheta", "rad/rad", "steering gain K_dtheta"),
                ("k_delta_d", "K_delta_d", "rad/(m/s^2)", "steer demand gain K_delta_d"),
@@ -75,7 +75,11 @@ def _comment(schedule: Schedule, form: str) -> list[str]:
     ]
 
 
-def _macros(schedule: Schedule) -> list[str]:
+NAN_ROWS = ("highest", "lowest")
+"""Default row of a NaN speed: the highest-speed row (safe default) or the lowest."""
+
+
+def _macros(schedule: Schedule, nan_row: str = "highest") -> list[str]:
     digest = schedule.config.digest()
     out = [
         f'#define TILTGAIN_VERSION "{__version__}"',
@@ -95,9 +99,12 @@ def _macros(schedule: Schedule) -> list[str]:
         "/* 1 when every row met the criterion, 0 when some row is held or least-rise. */",
         f"#define TILTGAIN_ALL_OK {1 if schedule.all_ok else 0}",
         "",
-        "/* Row returned for a NaN speed (default: the last, highest-speed row). */",
+        "/* Row returned for a NaN speed (written with --nan-row "
+        f"{nan_row}: the {'last, highest' if nan_row == 'highest' else 'first, lowest'}"
+        "-speed row). */",
         "#ifndef TILTGAIN_NAN_ROW",
-        "#define TILTGAIN_NAN_ROW (TILTGAIN_N - 1)",
+        "#define TILTGAIN_NAN_ROW (TILTGAIN_N - 1)" if nan_row == "highest"
+        else "#define TILTGAIN_NAN_ROW 0",
         "#endif",
         "#if (TILTGAIN_NAN_ROW) < 0 || (TILTGAIN_NAN_ROW) >= TILTGAIN_N",
         '#error "TILTGAIN_NAN_ROW must be a row index from 0 to TILTGAIN_N - 1"',
@@ -216,26 +223,51 @@ def _functions(linkage: str, qualifier: str) -> list[str]:
     return out
 
 
-def header_only(schedule: Schedule, guard: str = "TILTGAIN_SCHEDULE_H") -> str:
-    """The table as one C99/C++11 header: static tables and static inline look-ups."""
+def _check_nan_row(nan_row: str) -> None:
+    if nan_row not in NAN_ROWS:
+        raise ValueError(f"nan_row must be one of {NAN_ROWS}, got {nan_row!r}")
+
+
+def header_only(schedule: Schedule, guard: str = "TILTGAIN_SCHEDULE_H",
+                nan_row: str = "highest") -> str:
+    """The table as one C99/C++11 header: static tables and static inline look-ups.
+
+    Parameters
+    ----------
+    schedule : Schedule
+    guard : str
+        Include guard macro.
+    nan_row : {"highest", "lowest"}
+        The default of ``TILTGAIN_NAN_ROW`` (the row a NaN speed gives).
+    """
     check_decided(schedule)
+    _check_nan_row(nan_row)
     out = [*_comment(schedule, "header only (static tables in every translation unit)"),
            f"#ifndef {guard}", f"#define {guard}", "",
            "#include <stdint.h>", "#include <string.h>", "",
-           *_macros(schedule), *_tables(schedule, "static const"),
+           *_macros(schedule, nan_row), *_tables(schedule, "static const"),
            *_functions("static inline", "const"), f"#endif /* {guard} */", ""]
     return "\n".join(out)
 
 
-def calibration_pair(schedule: Schedule, header_name: str = CAL_FILE_NAMES[0]
-                     ) -> tuple[str, str]:
+def calibration_pair(schedule: Schedule, header_name: str = CAL_FILE_NAMES[0],
+                     nan_row: str = "highest") -> tuple[str, str]:
     """The table as ``schedule_cal.h`` and ``schedule_cal.c``: tables with external linkage.
+
+    Parameters
+    ----------
+    schedule : Schedule
+    header_name : str
+        The header's file name, included by the source.
+    nan_row : {"highest", "lowest"}
+        The default of ``TILTGAIN_NAN_ROW``.
 
     Returns
     -------
     (header, source) : tuple of str
     """
     check_decided(schedule)
+    _check_nan_row(nan_row)
     guard = "TILTGAIN_SCHEDULE_CAL_H"
     form = ("calibration pair (schedule_cal.h declares, schedule_cal.c defines the tables "
             "once with external linkage)")
@@ -248,7 +280,7 @@ def calibration_pair(schedule: Schedule, header_name: str = CAL_FILE_NAMES[0]
              "unsigned char tiltgain_status_at(float speed_kmh);"]
     decl += [f"float tiltgain_{name}_at(float speed_kmh);" for name, *_ in GAIN_ARRAYS]
     header = [*_comment(schedule, form), f"#ifndef {guard}", f"#define {guard}", "",
-              *_macros(schedule),
+              *_macros(schedule, nan_row),
               "/* Qualifier of the tables: const (flash) by default; define it as",
               " * \"volatile const\" when a calibration tool changes them on the target. */",
               f"#ifndef {qual}", f"#define {qual} const", "#endif", "",

@@ -162,7 +162,8 @@ WRITERS = {"csv": schedule_csv, "h": schedule_header, "json": schedule_json}
 """The single-file writers of the original three formats."""
 
 
-def outputs(schedule: Schedule, fmt: str, prefix: str = "tiltgain_") -> list[tuple[str, str]]:
+def outputs(schedule: Schedule, fmt: str, prefix: str = "tiltgain_",
+            nan_row: str = "highest") -> list[tuple[str, str]]:
     """The files of one format: ``[(file name, text), ...]``.
 
     Parameters
@@ -172,16 +173,20 @@ def outputs(schedule: Schedule, fmt: str, prefix: str = "tiltgain_") -> list[tup
         One of :data:`FORMATS`.
     prefix : str
         Prefix of the names in the calibration files (dcm, cdfx, a2l).
+    nan_row : {"highest", "lowest"}
+        Default row of a NaN speed in the C outputs (h, c).
     """
     from . import c_header, calibration
 
     if fmt == "csv":
         return [("schedule.csv", schedule_csv(schedule)),
                 ("schedule.meta.json", schedule_meta_json(schedule))]
+    if fmt == "h":
+        return [(FILE_NAMES[fmt], c_header.header_only(schedule, nan_row=nan_row))]
     if fmt in WRITERS:
         return [(FILE_NAMES[fmt], WRITERS[fmt](schedule))]
     if fmt == "c":
-        header, source = c_header.calibration_pair(schedule)
+        header, source = c_header.calibration_pair(schedule, nan_row=nan_row)
         return [(c_header.CAL_FILE_NAMES[0], header), (c_header.CAL_FILE_NAMES[1], source)]
     writer = {"dcm": calibration.schedule_dcm, "cdfx": calibration.schedule_cdfx,
               "a2l": calibration.schedule_a2l}[fmt]
