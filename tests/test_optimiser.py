@@ -79,18 +79,30 @@ def test_infeasible_gain_minimises_the_worst_rise(variant, seed):
     assert choice.rise_db == pytest.approx(worst_rise(b, choice.gain)[0], abs=1e-12)
 
 
-@pytest.mark.slow  # python-control scans: about 3 s for the three speeds
+# These tests check the optimiser's own answer, so rows that miss the criterion keep it.
+LEAST = [Override("sweep.infeasible", "least-rise")]
+
+
+@pytest.fixture(scope="module")
+def least_rise_schedule(clever_path):
+    """The default sweep with rows that miss the criterion keeping the optimiser's gain."""
+    return sweep(load_config(clever_path, LEAST))
+
+
 @pytest.mark.parametrize("kmh", [10, 30, 80])
-def test_sweep_agrees_with_a_python_control_scan(schedule, kmh):
+@pytest.mark.slow  # python-control scans: about 3 s for the three speeds
+def test_sweep_agrees_with_a_python_control_scan(least_rise_schedule, kmh):
     """Scan + bisection on python-control's frequency response, no affine structure used."""
+    schedule = least_rise_schedule
     row = next(r for r in schedule.rows if r.speed_kmh == kmh)
     gain, feasible = brute_force_gain(schedule.config, row.speed_ms)
     assert feasible == (row.status == "ok")
     assert gain == pytest.approx(row.K_dtheta, abs=1e-4)
 
 
-def test_certificate_on_a_ten_times_denser_grid(schedule):
+def test_certificate_on_a_ten_times_denser_grid(least_rise_schedule):
     """The gain meets the criterion on a 10x denser grid and fails 1e-3 below it."""
+    schedule = least_rise_schedule
     s = schedule.config.sweep
     dense = frequency_grid(s.band, 10 * s.points_per_decade)
     checked = 0
@@ -110,8 +122,9 @@ def test_certificate_on_a_ten_times_denser_grid(schedule):
 
 
 def test_more_tolerance_never_needs_more_gain(clever_path):
-    base = sweep(load_config(clever_path)).column("K_dtheta")
-    loose = sweep(load_config(clever_path, [Override("sweep.tol", "0.5")])).column("K_dtheta")
+    base = sweep(load_config(clever_path, LEAST)).column("K_dtheta")
+    loose = sweep(load_config(clever_path, [*LEAST, Override("sweep.tol", "0.5")])).column(
+        "K_dtheta")
     assert np.all(loose <= base + 1e-12)
     assert np.any(loose < base - 1e-3)
 
@@ -130,9 +143,9 @@ def test_other_criteria_hold_on_the_grid(clever_path, criterion):
 
 def test_below_demand_is_no_rise_when_the_steady_state_is_exact(clever_path):
     """Under the compensated law |ay/ayd|(0) = 1, so both criteria are the same bounds."""
-    a = sweep(load_config(clever_path)).column("K_dtheta")
-    b = sweep(load_config(clever_path, [Override("sweep.criterion", "below-demand")])).column(
-        "K_dtheta")
+    a = sweep(load_config(clever_path, LEAST)).column("K_dtheta")
+    below = [*LEAST, Override("sweep.criterion", "below-demand")]
+    b = sweep(load_config(clever_path, below)).column("K_dtheta")
     np.testing.assert_allclose(a, b, atol=1e-9)
 
 

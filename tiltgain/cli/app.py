@@ -25,8 +25,8 @@ try:  # newer typer (0.29 here) carries its own copy of click and does not insta
     from typer._click.exceptions import ClickException
     from typer.exceptions import Abort
 except ImportError:  # pragma: no cover - older typer runs on click
-    from click import ClickException, echo
-    from click.exceptions import Abort
+    from click import ClickException, echo  # type: ignore[assignment]
+    from click.exceptions import Abort  # type: ignore[assignment]
 
 __all__ = ["app", "run"]
 
