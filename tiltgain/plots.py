@@ -29,8 +29,8 @@ def _figure(width: float, height: float, **margins):
     return fig
 
 
-def _gain_label(k: float) -> str:
-    return "Kδθ = 0 (DTC)" if k == 0 else f"Kδθ = {k:.3g}"
+def _gain_label(data: BodeData, k: int) -> str:
+    return data.labels[k] if data.labels else f"Kδθ = {data.gains[k]:.3g}"
 
 
 def schedule_figure(schedule: Schedule):
@@ -61,8 +61,10 @@ def schedule_figure(schedule: Schedule):
                    f"{c.sweep.band[0]:g}-{c.sweep.band[1]:g} Hz", fontsize=9)
     ax_k.grid(True, alpha=0.3)
     ax_k.legend(fontsize=8)
-    ax_f.plot(v, schedule.column("dfz_peak_dtc"), "s-", color="C1", label="DTC (Kδθ = 0)")
-    ax_f.plot(v, schedule.column("dfz_peak"), "o-", color="C0", label="scheduled Kδθ")
+    ax_f.plot(v, schedule.column("dfz_peak_dtc"), "s-", color="C1",
+              label="DTC: δf = Rw·δw (kinematic law), Kδθ = 0")
+    ax_f.plot(v, schedule.column("dfz_peak"), "o-", color="C0",
+              label=f"SDTC: {c.vehicle.controller.steer_demand} law, scheduled Kδθ")
     ax_f.set_xlabel("speed [km/h]")
     ax_f.set_ylabel("peak |ΔFz/ayd| [N/(m/s²)]")
     ax_f.set_ylim(bottom=0)
@@ -103,8 +105,8 @@ def _draw_bode(fig, axes, data: BodeData, title: str) -> None:
             for patch in list(ax.patches):
                 patch.remove()
             ax.axvspan(*data.band, color="0.92", zorder=0)
-            for k, gain in enumerate(data.gains):
-                ax.plot(f, values[k], color=f"C{k}", label=_gain_label(gain))
+            for k in range(len(data.gains)):
+                ax.plot(f, values[k], color=f"C{k}", label=_gain_label(data, k))
             ax.relim()
             ax.autoscale_view()
     axes[0, 0].legend(fontsize=8, loc="best")

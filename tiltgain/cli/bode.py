@@ -53,7 +53,9 @@ def command(
         if not no_plots:
             from ..plots import bode_figure, save
 
-            save(bode_figure(data, f"{cfg.name}: {speed:g} km/h (shaded: criterion band)"),
+            law = cfg.vehicle.controller.steer_demand
+            save(bode_figure(data, f"{cfg.name}: {speed:g} km/h, {law} steer demand "
+                                   "(shaded: criterion band)"),
                  stage / "bode.png")
             names.append("bode.png")
     typer.echo(f"wrote {', '.join(str(out / n) for n in names)} "

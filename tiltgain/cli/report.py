@@ -28,6 +28,8 @@ def files_written(out: Path, names: Sequence[str]) -> str:
 
 def schedule_table(schedule: Any) -> str:
     """The sweep's table: speed, Kδθ, status and peak load transfer of DTC and SDTC."""
+    from ..design.sweep import DTC_DESCRIPTION
+
     c = schedule.config
     lines = [f"{c.name}: {c.sweep.criterion} criterion, {c.vehicle.controller.steer_demand} "
              f"steer demand, {c.sweep.band[0]:g}-{c.sweep.band[1]:g} Hz",
@@ -37,6 +39,8 @@ def schedule_table(schedule: Any) -> str:
     for r in schedule.rows:
         lines.append(f"{r.speed_kmh:>7g}  {r.K_dtheta:>9.4f}  {r.status:<10}  "
                      f"{r.dfz_peak_dtc:>9.1f} {r.dfz_peak:>9.1f} {r.load_transfer_ratio:>7.3f}")
+    lines.append(f"{DTC_DESCRIPTION}; SDTC: {c.vehicle.controller.steer_demand} steer demand "
+                 "with the scheduled Kδθ")
     return "\n".join(lines)
 
 

@@ -64,15 +64,17 @@ def command(
 
 def _plots(schedule: Any, stage: Path) -> list[str]:
     """schedule.png and one Bode plot per speed, into ``stage``."""
-    from ..design.bode import bode_data
+    from ..design.bode import bode_data, with_dtc
     from ..io.tables import bode_plot_name
     from ..plots import bode_figures, save, schedule_figure
 
     save(schedule_figure(schedule), stage / "schedule.png")
     names = ["schedule.png"]
-    items = ((bode_data(schedule.config, row.speed_ms, (0.0, row.K_dtheta)),
-              f"{row.speed_kmh:g} km/h: DTC and the scheduled gain ({row.status}); "
-              "shaded: criterion band") for row in schedule.rows)
+    law = schedule.config.vehicle.controller.steer_demand
+    items = ((with_dtc(schedule.config, bode_data(schedule.config, row.speed_ms,
+                                                  (0.0, row.K_dtheta))),
+              f"{row.speed_kmh:g} km/h, {law} steer demand: DTC (δf = Rw·δw) and the scheduled "
+              f"gain ({row.status}); shaded: criterion band") for row in schedule.rows)
     for row, fig in zip(schedule.rows, bode_figures(items), strict=True):
         name = bode_plot_name(row.speed_ms)
         save(fig, stage / name)

@@ -11,9 +11,22 @@ import numpy as np
 
 from ..config import Config
 from ..linear.vehicle_system import vehicle_response
-from .sweep import frequency_grid, gain_choice
+from .sweep import DTC_LAW, frequency_grid, gain_choice
 
-__all__ = ["BodeData", "bode_data", "default_gains"]
+__all__ = ["BodeData", "bode_data", "default_gains", "line_label", "with_dtc"]
+
+
+def line_label(gain: float, law: str) -> str:
+    """What a Bode line is, naming the steer demand law.
+
+    Kδθ = 0 under the kinematic law is the paper's DTC (mechanical steering δf = Rw·δw); under
+    the compensated law it is steer-by-wire without tilt-error feedback, not DTC.
+    """
+    if gain == 0:
+        if law == DTC_LAW:
+            return "DTC: δf = Rw·δw (kinematic law), Kδθ = 0"
+        return f"{law} law, Kδθ = 0 (steer-by-wire, no tilt-error feedback)"
+    return f"SDTC, {law} law, Kδθ = {gain:.3g}"
 
 
 @dataclass(frozen=True)
@@ -34,6 +47,8 @@ class BodeData:
         Complex ΔFz/ayd [N/(m/s²)], shape (len(gains), n).
     band : tuple of float
         The criterion band [Hz], for shading.
+    labels : tuple of str
+        One legend label per gain, naming the steer demand law (:func:`line_label`).
     """
 
     speed: float
@@ -42,6 +57,7 @@ class BodeData:
     ay: np.ndarray
     dfz: np.ndarray
     band: tuple[float, float]
+    labels: tuple[str, ...] = ()
 
     @staticmethod
     def magnitude_db(h: np.ndarray) -> np.ndarray:
@@ -54,8 +70,9 @@ class BodeData:
         return np.degrees(np.unwrap(np.angle(h), axis=-1))
 
 
-def bode_data(config: Config, speed: float, gains, freq_hz=None) -> BodeData:
-    """ay/ayd and ΔFz/ayd at one speed for each gain.
+def bode_data(config: Config, speed: float, gains, freq_hz=None, law: str | None = None,
+              ) -> BodeData:
+    """ay/ayd and ΔFz/ayd at one speed for each gain, under one steer demand law.
 
     Parameters
     ----------
@@ -66,23 +83,42 @@ def bode_data(config: Config, speed: float, gains, freq_hz=None) -> BodeData:
         Steering gains Kδθ [rad/rad].
     freq_hz : array_like, optional
         Frequencies [Hz]; default: the config's plot band at its grid density.
+    law : {"kinematic", "compensated"}, optional
+        Steer demand law; default the vehicle file's.
 
     Returns
     -------
     BodeData
     """
     s = config.sweep
+    law = law or config.vehicle.controller.steer_demand
     if freq_hz is None:
         freq_hz = frequency_grid(s.plot_band, s.points_per_decade)
-    response = vehicle_response(config.vehicle, speed, freq_hz)
+    response = vehicle_response(config.vehicle, speed, freq_hz, law)
     gains = tuple(float(k) for k in gains)
     return BodeData(speed=float(speed), freq_hz=response.freq_hz, gains=gains,
                     ay=np.array([response.ay(k) for k in gains]),
-                    dfz=np.array([response.dfz(k) for k in gains]), band=s.band)
+                    dfz=np.array([response.dfz(k) for k in gains]), band=s.band,
+                    labels=tuple(line_label(k, law) for k in gains))
+
+
+def with_dtc(config: Config, data: BodeData) -> BodeData:
+    """``data`` with the paper's DTC (kinematic law, Kδθ = 0) as its first line.
+
+    Nothing is added when ``data`` already has that line.
+    """
+    dtc = bode_data(config, data.speed, (0.0,), data.freq_hz, DTC_LAW)
+    if dtc.labels[0] in data.labels:
+        return data
+    return BodeData(speed=data.speed, freq_hz=data.freq_hz, gains=(0.0, *data.gains),
+                    ay=np.concatenate([dtc.ay, data.ay]), dfz=np.concatenate([dtc.dfz, data.dfz]),
+                    band=data.band, labels=(dtc.labels[0], *data.labels))
 
 
 def default_gains(config: Config, speed: float) -> tuple[float, float]:
-    """The gains a Bode plot shows when none are asked for: DTC (0) and the optimiser's gain.
+    """The gains a Bode plot shows when none are asked for: 0 and the optimiser's gain.
+
+    Kδθ = 0 is the paper's DTC only under the kinematic law (:func:`line_label`).
 
     Parameters
     ----------

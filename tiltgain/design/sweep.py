@@ -17,8 +17,16 @@ from ..linear.vehicle_system import VehicleResponse, vehicle_response
 from ..units import ms_to_kmh
 from .optimiser import GainChoice, criterion_bounds, minimum_gain
 
-__all__ = ["ScheduleRow", "Schedule", "COLUMNS", "COLUMN_UNITS", "frequency_grid",
-           "gain_choice", "evaluate_row", "sweep"]
+__all__ = ["ScheduleRow", "Schedule", "COLUMNS", "COLUMN_UNITS", "DTC_LAW", "DTC_DESCRIPTION",
+           "frequency_grid", "gain_choice", "dtc_response", "dtc_figures", "evaluate_row",
+           "sweep"]
+
+DTC_LAW = "kinematic"
+"""Steer demand law of the paper's DTC baseline: eq 6, δd = L·ayd/V², i.e. δf = Rw·δw."""
+
+DTC_DESCRIPTION = ("DTC: the paper's direct tilt control, mechanical steering δf = Rw·δw "
+                   "(kinematic steer demand law, eq 6) with Kδθ = 0")
+"""What every ``*_dtc`` column, plot line and ratio compares against."""
 
 
 @dataclass(frozen=True)
@@ -39,15 +47,16 @@ class ScheduleRow:
     ay_steady_state : float
         Steady-state ay/ayd [1]; 1 under the compensated law.
     ay_peak_rise_dtc_db, ay_peak_freq_dtc_hz : float
-        Peak of |ay/ayd| over the band relative to its steady-state value, with Kδθ = 0
-        [dB], and where [Hz].
+        The paper's DTC (mechanical steering δf = Rw·δw, i.e. the kinematic law of eq 6, with
+        Kδθ = 0, whatever the schedule's law): peak of |ay/ayd| over the band relative to
+        DTC's own steady-state value [dB], and where [Hz].
     ay_peak_rise_db, ay_peak_freq_hz : float
         The same at the chosen gain [dB], [Hz].
     criterion_excess_db : float
         How far the criterion is exceeded at the chosen gain [dB]: <= tol when ok, the
         excess that remains when infeasible. For ``no-rise`` it equals ay_peak_rise_db.
     dfz_peak_dtc, dfz_peak_freq_dtc_hz : float
-        Peak |ΔFz/ayd| over the band with Kδθ = 0 [N/(m/s²)] and where [Hz].
+        Peak |ΔFz/ayd| over the band of the paper's DTC (as above) [N/(m/s²)] and where [Hz].
     dfz_peak, dfz_peak_freq_hz : float
         The same at the chosen gain [N/(m/s²)], [Hz].
     """
@@ -142,7 +151,41 @@ def gain_choice(config: Config, response: VehicleResponse) -> GainChoice:
     return minimum_gain(bounds, s.tol, s.k_max)
 
 
-def evaluate_row(config: Config, response: VehicleResponse) -> tuple[ScheduleRow, GainChoice]:
+def dtc_response(config: Config, speed: float, freq_hz) -> VehicleResponse:
+    """The paper's DTC baseline at one speed: the kinematic law (eq 6), to be read at Kδθ = 0.
+
+    Eq 6's δd = L·ayd/V² with eq 5's ayd = δw·Rw·V²/L is δf = Rw·δw: the original CLEVER's
+    mechanical steering. Whatever steer demand law the schedule uses, DTC figures come from
+    this response at Kδθ = 0.
+
+    Parameters
+    ----------
+    config : Config
+    speed : float
+        Forward speed V [m/s].
+    freq_hz : array_like
+        Frequencies [Hz].
+    """
+    return vehicle_response(config.vehicle, speed, freq_hz, law=DTC_LAW)
+
+
+def _peak(f: np.ndarray, values: np.ndarray) -> tuple[float, float]:
+    k = int(np.argmax(values))
+    return float(values[k]), float(f[k])
+
+
+def dtc_figures(dtc: VehicleResponse) -> tuple[float, float, float, float]:
+    """DTC's peak rise of |ay/ayd| over its own steady state [dB] and where [Hz], and its
+    peak |ΔFz/ayd| [N/(m/s²)] and where [Hz], from :func:`dtc_response` at Kδθ = 0."""
+    with np.errstate(divide="ignore"):
+        ref = 20.0 * np.log10(abs(dtc.ay_steady))
+    rise, f_rise = _peak(dtc.freq_hz, 20.0 * np.log10(np.abs(dtc.ay(0.0))) - ref)
+    dfz, f_dfz = _peak(dtc.freq_hz, np.abs(dtc.dfz(0.0)))
+    return rise, f_rise, dfz, f_dfz
+
+
+def evaluate_row(config: Config, response: VehicleResponse, dtc: VehicleResponse | None = None,
+                 ) -> tuple[ScheduleRow, GainChoice]:
     """Optimise the gain at one speed and measure the result.
 
     Parameters
@@ -150,20 +193,23 @@ def evaluate_row(config: Config, response: VehicleResponse) -> tuple[ScheduleRow
     config : Config
     response : VehicleResponse
         The closed-loop response on the criterion grid at this speed (``response.speed``
-        [m/s]).
+        [m/s]) under the schedule's steer demand law.
+    dtc : VehicleResponse, optional
+        The paper's DTC on the same grid (:func:`dtc_response`); computed when not given.
     """
     choice = gain_choice(config, response)
     f = response.freq_hz
+    if dtc is None:
+        same = config.vehicle.controller.steer_demand == DTC_LAW
+        dtc = response if same else dtc_response(config, response.speed, f)
 
     def peak(values: np.ndarray) -> tuple[float, float]:
-        k = int(np.argmax(values))
-        return float(values[k]), float(f[k])
+        return _peak(f, values)
 
     with np.errstate(divide="ignore"):
         ref = 20.0 * np.log10(abs(response.ay_steady))
-    rise_dtc, f_rise_dtc = peak(20.0 * np.log10(np.abs(response.ay(0.0))) - ref)
+    rise_dtc, f_rise_dtc, dfz_dtc, f_dfz_dtc = dtc_figures(dtc)
     rise, f_rise = peak(20.0 * np.log10(np.abs(response.ay(choice.gain))) - ref)
-    dfz_dtc, f_dfz_dtc = peak(np.abs(response.dfz(0.0)))
     dfz, f_dfz = peak(np.abs(response.dfz(choice.gain)))
     ok = choice.feasible and response.ay_steady > 0
     row = ScheduleRow(

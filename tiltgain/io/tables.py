@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from ..config import Config
-from ..design.sweep import COLUMN_UNITS, COLUMNS, Schedule
+from ..design.sweep import COLUMN_UNITS, COLUMNS, DTC_DESCRIPTION, DTC_LAW, Schedule
 from ..units import ms_to_kmh
 from .provenance import document, provenance_line
 
@@ -60,7 +60,8 @@ def summary_line(schedule: Schedule) -> str:
         c, f"steer demand {c.vehicle.controller.steer_demand}",
         f"actuator {c.vehicle.model.actuator}",
         f"criterion {s.criterion}, tol {number(s.tol)} dB, band {number(s.band[0])}-"
-        f"{number(s.band[1])} Hz, {len(schedule.freq_hz)} frequencies")
+        f"{number(s.band[1])} Hz, {len(schedule.freq_hz)} frequencies",
+        f"dtc columns: steer demand {DTC_LAW}, K_dtheta 0")
 
 
 def schedule_csv(schedule: Schedule) -> str:
@@ -156,6 +157,8 @@ def schedule_json(schedule: Schedule) -> str:
         "notes": list(c.notes),
         "reports": list(schedule.reports),
         "frequencies": len(schedule.freq_hz),
+        "steer_demand": c.vehicle.controller.steer_demand,
+        "dtc": {"steer_demand": DTC_LAW, "K_dtheta": 0.0, "meaning": DTC_DESCRIPTION},
         "all_ok": schedule.all_ok,
         "columns": COLUMN_UNITS,
         "rows": [{k: getattr(row, k) for k in COLUMNS} for row in schedule.rows],
