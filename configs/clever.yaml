@@ -58,18 +58,26 @@ hydraulics:                                # section 3.4, valve and actuator (eq
   b_theta: 7.27 rad/m                      # bθ   actuator tilt/displacement ratio (Table 1 prints rad^-1)
   B_p: 2000 N*s/m                          # Bp   actuator viscous damping
   C_e: 3.771e-7 m^3/(s*Pa^0.5)             # Ce   valve coefficient (eq 41)
-  K_q: 5.505e-4 m^3/s                      # Kq   flow gain (eq 39)
+  K_q:                                     # Kq   flow gain (eq 39)
+    value: 1.06e-3 m^3/s
+    assumed: >-
+      derived, not Table 1's 5.505e-4 (the flow gain at ~139 bar of load pressure, "averages
+      from a non-linear simulation"): the valve of eqs 38 and 41 linearised where the linear
+      model is linearised, spool centred and both chambers at Ps/2, Kq = Ce·√(Ps/2) =
+      1.06e-3. So the linear tilt loop and the non-linear valve are one loop
+      (docs/tilt-loop.md); configs/clever-paper.yaml keeps Table 1's value
   K_c: -3.187e-12 m^3/(s*Pa)               # Kc   pressure gain (eq 40)
   M_t: 2 kg                                # Mt   actuator piston mass
   P_s: 1.6e7 Pa                            # Ps   supply pressure (160 bar)
   V_t: 2.011e-4 m^3                        # Vt   hydraulic system volume
   beta_e: 4.5e8 Pa                         # βe   effective bulk modulus (4500 bar)
   K_xv:                                    # Kxv  spool displacement gain
-    value: 0.8 1/rad
+    value: 0.415472 1/rad
     assumed: >-
-      not in the paper; sets the tilt time constant of eq 57 to tau = 0.254 s, a lag like the
-      first-order fit of figure 12. Chosen with the relaxation lengths so that the default
-      sweep gives K_dtheta near the paper's 0.4 at 30 km/h
+      not in the paper; with K_q above it sets the tilt time constant of eq 57 to
+      tau = 0.254 s in both models (a lag like the first-order fit of figure 12). Chosen with
+      the relaxation lengths so that the default sweep gives K_dtheta near the paper's 0.4 at
+      30 km/h (docs/tilt-loop.md)
 
 controller:                                # sections 2 and 3.5 (eqs 5, 6, 58)
   K_theta:                                 # Kθ   tilt demand gain, θd = Kθ·ayd/g

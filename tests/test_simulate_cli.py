@@ -48,7 +48,10 @@ def test_simulate_writes_timeseries_metrics_and_plot(tmp_path, schedule_csv):
     rows = list(csv.DictReader(io.StringIO("\n".join(lines))))
     assert list(rows[0]) == list(TIMESERIES_COLUMNS)
     assert {r["run"] for r in rows} == {"1", "2"}
-    assert len(rows) == 2 * (4 * 200 + 1)          # 4 s at 200 Hz, per run
+    per_run = {k: sum(r["run"] == k for r in rows) for k in ("1", "2")}
+    assert per_run["1"] == 4 * 200 + 1             # 4 s at 200 Hz
+    # Kδθ = 0 under the compensated law rolls over on this 4 m/s² ramp-step: its rows stop there.
+    assert per_run["2"] == 4 * 200 + 1 or doc["runs"][1]["rolled_over"]
     assert "schedule: K_dtheta = 0.3918" in result.output
 
 
@@ -111,5 +114,6 @@ def test_compare_models_writes_the_fits(tmp_path):
     for case in doc["nrms"].values():
         assert 0 <= case["a_y"] < 2 and 0 <= case["dF_z"] < 2
     fit = doc["tilt_fit"]
-    assert 0 < fit["tau_best_s"] < fit["tau_eq57_s"]  # the hydraulics are faster than eq 57
+    # One tilt loop (docs/tilt-loop.md): at ±10° the loaded valve is within 15% of eq 57's tau.
+    assert fit["tau_best_s"] == pytest.approx(fit["tau_eq57_s"], rel=0.15)
     assert fit["nrms_best"] <= fit["nrms_eq57"]
