@@ -5,6 +5,10 @@
 # and the sensitivity of the schedule to each are in docs/vehicle-file.md.
 # Each value carries its unit; the unit must be exactly the one shown (nothing is converted).
 # Any value can be replaced for one run: tiltgain sweep configs/clever.yaml --set lateral.sigma_f=0.3
+#
+# The ENGINEERING DEFAULT: what a vehicle team would ship (speed-compensated steer demand, a
+# usable table over 10-120 km/h). The paper read as closely as possible is
+# configs/clever-paper.yaml; what each is for and where they differ: docs/presets.md.
 
 name: CLEVER (Berote, Darling & Plummer 2011, Table 1)
 
@@ -65,7 +69,8 @@ hydraulics:                                # section 3.4, valve and actuator (eq
       from a non-linear simulation"): the valve of eqs 38 and 41 linearised where the linear
       model is linearised, spool centred and both chambers at Ps/2, Kq = Ce·√(Ps/2) =
       1.06e-3. So the linear tilt loop and the non-linear valve are one loop
-      (docs/tilt-loop.md); configs/clever-paper.yaml keeps Table 1's value
+      (docs/tilt-loop.md). Only the product Kq*Kxv enters the linear model (eqs 56-57),
+      so its results are those of Table 1's Kq with Kxv = 0.8
   K_c: -3.187e-12 m^3/(s*Pa)               # Kc   pressure gain (eq 40)
   M_t: 2 kg                                # Mt   actuator piston mass
   P_s: 1.6e7 Pa                            # Ps   supply pressure (160 bar)
