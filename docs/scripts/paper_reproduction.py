@@ -205,7 +205,13 @@ def compute() -> dict:
     paper, default = load_config(PAPER), load_config(DEFAULT)
     sched = sweep(paper)
     sched_default = sweep(default)
-    res = {"linear": linear_results(paper), "eight": figure_of_eight(paper),
+    from tiltgain import Override
+
+    short = load_config(PAPER, [Override("lateral.sigma_r", "0.3 m", "script")])
+    variant = {"sigma_r03_dtc_ay_peak_db": linear_results(short)["dtc_ay_peak_db"],
+               "sigma_r03_k30": next(r.K_dtheta for r in sweep(short).rows
+                                     if r.speed_kmh == 30)}
+    res = {"variant": variant, "linear": linear_results(paper), "eight": figure_of_eight(paper),
            "steps": steps(paper), "tilt": tilt_loop(paper),
            "schedule": [(r.speed_kmh, r.K_dtheta, r.status, r.ay_steady_state)
                         for r in sched.rows],
@@ -241,9 +247,11 @@ def rows(res) -> list[Row]:
             "above 0 dB (\"exceed the demand lateral acceleration\"), inside the −4..4 dB axis",
             "text; figure axis", f"{lin['dtc_ay_peak_db']:+.2f} dB "
             f"({lin['dtc_ay_rise_db']:.2f} dB above its DC)", lin["dtc_ay_peak_db"], 0.0, 4.0,
-            "0.5 dB above the axis top: the peak is set by the assumed relaxation lengths "
-            "σf, σr and τ (Kxv), none of them in the paper; σr = 0.3 m or τ = 0.22 s bring "
-            "it under 4 dB but move K(30) (docs/model.md, sensitivities)"),
+            "just above the axis top: the resonance is set by the assumed relaxation lengths "
+            "and τ, none of them in the paper; σr = 0.3 m instead of 0.4 m gives "
+            f"{res['variant']['sigma_r03_dtc_ay_peak_db']:+.2f} dB with K(30) = "
+            f"{res['variant']['sigma_r03_k30']:.3f}, but loses row c15_excess "
+            "(docs/presets.md)"),
         Row("f20_freq", "DTC |ay/ayd| peak frequency (fig 20)", "between 1 and 2 Hz", "text",
             f"{lin['dtc_ay_peak_hz']:.2f} Hz", lin["dtc_ay_peak_hz"], 1.0, 2.0),
         Row("f21_peak", "DTC |ΔFz/ayd| peak level (fig 21)", "inside the 30..60 dB axis",
@@ -259,19 +267,21 @@ def rows(res) -> list[Row]:
         out.append(Row(f"f22_{t}", f"SDTC Kδθ = {k:g}: peak |ay/ayd| (fig 22)",
                        "never above the demand, 0 dB (\"range was chosen so that ...\")",
                        "text", f"{lin[t + '_ay_peak_db']:+.2f} dB at "
-                       f"{lin[t + '_ay_peak_hz']:.2f} Hz ({lin[t + '_ay_rise_db']:.2f} dB above "
-                       "its DC)", lin[t + "_ay_peak_db"], -20.0, 0.0,
+                       f"{lin[t + '_ay_peak_hz']:.2f} Hz "
+                       f"({lin[t + '_ay_rise_db'] + 1e-9:.2f} dB above its DC)",
+                       lin[t + "_ay_peak_db"], -20.0, 0.0,
                        "our DTC's resonance is higher than the paper's (row f20_peak), so the "
                        "smallest of the paper's gains still lets |ay/ayd| cross 0 dB"))
     out += [
         Row("f22_flat", "SDTC Kδθ = 0.4: rise of |ay/ayd| above DC (fig 22)",
             "none: \"constant across the frequency range ... with a steering gain of 0.4\"",
-            "text", f"{lin['k0.4_ay_rise_db'] + 0.0:.3f} dB", lin["k0.4_ay_rise_db"], -0.1, 0.1),
+            "text", f"{lin['k0.4_ay_rise_db'] + 1e-9:.3f} dB", lin["k0.4_ay_rise_db"], -0.1, 0.1),
         Row("f22_order", "rise above DC falls with the gain (fig 22)",
             "DTC highest, 0.4 flat", "figure, as described",
-            " > ".join(f"{lin[t + '_ay_rise_db']:.2f}" for t in ("dtc", "k0.2", "k0.3", "k0.4"))
-            + " dB", float(lin["dtc_ay_rise_db"] > lin["k0.2_ay_rise_db"]
-                           > lin["k0.3_ay_rise_db"] > lin["k0.4_ay_rise_db"]), 1.0, 1.0),
+            " > ".join(f"{lin[t + '_ay_rise_db'] + 1e-9:.2f}"
+                       for t in ("dtc", "k0.2", "k0.3", "k0.4")) + " dB",
+            float(lin["dtc_ay_rise_db"] > lin["k0.2_ay_rise_db"] > lin["k0.3_ay_rise_db"]
+                  > lin["k0.4_ay_rise_db"]), 1.0, 1.0),
     ]
     for k in (0.2, 0.3, 0.4):
         t = f"k{k:g}"
@@ -321,8 +331,8 @@ def rows(res) -> list[Row]:
             f"{100 * (e8['k0.4_peak_dfz'] - e8['k0.4_excess']) / e8['k0_peak_dfz']:.0f} %"),
         Row("c15_excess", "≈15 %: transient excess (peak − steady) SDTC 0.4 / DTC, same runs",
             "≈0.15", "text (our reading of the metric)",
-            f"{e8['excess_ratio']:.2f} (0.2: {e8['excess_ratio_02']:.2f}); default file "
-            f"{e8d['excess_ratio']:.2f}", e8["excess_ratio"], 0.10, 0.20,
+            f"{e8['excess_ratio']:.3f} (0.2: {e8['excess_ratio_02']:.2f}); default file "
+            f"{e8d['excess_ratio']:.3f}", e8["excess_ratio"], 0.10, 0.20,
             "closest reading of the 15 %; the rest is the DTC overshoot of our model (row "
             "f24_peak) and the unknown manoeuvre"),
         Row("f26_counter", "step in ayd: counter-steer at Kδθ = 0.4 (fig 26)",
@@ -396,8 +406,9 @@ def rows(res) -> list[Row]:
             f"({100 * (tl['small_tau_best'] / tl['tau_eq57'] - 1):+.1f} %)",
             tl["small_tau_best"] / tl["tau_eq57"], 0.95, 1.05),
         Row("f12_tau10", "figure 12 at the paper's ±10°", "a good fit with the design's τ",
-            "text", f"best τ {tl['tau_best']:.3f} s ({100 * (tl['tau_best'] / tl['tau_eq57'] - 1):+.1f} %), "
-            f"NRMS of that fit {tl['nrms_best']:.3f}; unloaded actuator {tl['unloaded_tau_best']:.3f} s",
+            "text", f"best τ {tl['tau_best']:.3f} s "
+            f"({100 * (tl['tau_best'] / tl['tau_eq57'] - 1):+.1f} %), NRMS of that fit "
+            f"{tl['nrms_best']:.3f}; unloaded actuator {tl['unloaded_tau_best']:.3f} s",
             tl["tau_best"] / tl["tau_eq57"], 0.95, 1.05,
             "at ±10° the cabin's gravity moment loads the actuator: through the valve's "
             "pressure gain Kc and the orifice it slows the loop, and the cabin on its oil "
@@ -480,15 +491,24 @@ def markdown(res, table: list[Row]) -> str:
     def bound(x: float) -> str:
         return "∞" if x == math.inf else f"{x:g}"
 
+    def cell(text: str) -> str:
+        return text.replace("|", "\\|")
+
     for r in table:
         b = "true" if r.lo == r.hi == 1.0 else f"[{bound(r.lo)}, {bound(r.hi)}]"
-        lines.append(f"| {r.key} | {r.what} | {r.paper} | {r.source} | {r.tool} | {b} | "
-                     f"{'agree' if r.agree else '**differ**'} | "
-                     f"{'' if r.agree else r.cause} |")
+        verdict = "agree" if r.agree else "**differ**"
+        if r.agree and r.lo != r.hi and any(
+                math.isfinite(x) and abs(r.value - x) <= 0.02 * max(abs(x), 1e-9)
+                for x in (r.lo, r.hi)):
+            verdict = "agree (edge)"
+        lines.append(" | ".join(["", r.key, cell(r.what), cell(r.paper), cell(r.source),
+                                 cell(r.tool), b, verdict,
+                                 "" if r.agree else cell(r.cause), ""]).strip())
     lines += [
         "",
         "Boolean rows (bounds *true*) check an ordering or an event; their tool value is 1 when "
-        "it holds.",
+        "it holds. *agree (edge)*: inside the bounds but within 2 % of one of them, a weak "
+        "agreement.",
         "",
         "## How the time-domain rows were run",
         "",
@@ -521,9 +541,9 @@ def markdown(res, table: list[Row]) -> str:
     ]
     for tag, name in (("dtc", "DTC (δf = Rw·δw, Kδθ = 0)"), ("k0.2", "SDTC 0.2"),
                       ("k0.3", "SDTC 0.3"), ("k0.4", "SDTC 0.4")):
-        lines.append(f"| {name} | {lin[tag + '_ay_peak_db']:+.2f} | {lin[tag + '_ay_peak_hz']:.2f}"
-                     f" | {lin[tag + '_ay_rise_db']:.2f} | {lin[tag + '_dfz_peak_db']:.1f} | "
-                     f"{lin[tag + '_dfz_peak_hz']:.2f} |")
+        lines.append(f"| {name} | {lin[tag + '_ay_peak_db']:+.2f} | "
+                     f"{lin[tag + '_ay_peak_hz']:.2f} | {lin[tag + '_ay_rise_db'] + 1e-9:.2f} | "
+                     f"{lin[tag + '_dfz_peak_db']:.1f} | {lin[tag + '_dfz_peak_hz']:.2f} |")
     lines += ["", f"DC levels (all gains): |ay/ayd| {lin['ay_dc_db']:.2f} dB, |ΔFz/ayd| "
               f"{lin['dfz_dc_db']:.1f} dB re 1 N/(m/s²). Frequencies 0.01-10 Hz (the figures' "
               "axis), 100 points per decade.", ""]
