@@ -8,9 +8,8 @@ import numpy as np
 import pytest
 
 from tiltgain.config import Override
-from tiltgain.design.sweep import sweep
 from tiltgain.io.vehicle_file import load_config
-from tiltgain.linear.controller import ControllerGains, controller_gains
+from tiltgain.linear.controller import controller_gains
 from tiltgain.linear.lateral_dynamics import understeer_gradient
 from tiltgain.linear.time_response import linear_time_response
 from tiltgain.nonlinear.compare import nrms
@@ -164,53 +163,59 @@ def test_valve_saturates_and_pressure_stays_within_supply(clever):
 
 
 # --------------------------------------------------------------------------------------------
-# The paper's headline: SDTC cuts the transient load transfer.
+# The paper's headline: SDTC cuts the transient load transfer (section 7, figures 24-25, and
+# the conclusions' "approximately 15% of the original value").
 
+PAPER_PRESET = CLEVER.parent / "clever-paper.yaml"
 
-def _ramp_step(amplitude):
-    return lambda t: amplitude * min(max((t - 0.5) / 0.2, 0.0), 1.0)
-
-
-def _min_inner(v, gains, amplitude):
-    run = simulate(v, V30, sdtc_command(v, V30, gains, _ramp_step(amplitude), False), 4.0,
-                   [0.5, 0.7])
-    return run, float(np.min(np.minimum(run.F_z_left, run.F_z_right)))
+FIGURE_OF_EIGHT_AMPLITUDE = 3.867
+"""±a_yd [m/s²] of configs/manoeuvres/figure-of-eight.yaml's profile that brings the paper's
+DTC (kinematic law, Kδθ = 0) to the brink of lift-off at 30 km/h: its smallest inner-wheel
+load is 65 N, 5 % of the static 1301 N. Found once by bisection in
+docs/scripts/paper_reproduction.py (scale 1.1049 of the file's ±3.5 m/s²) and pinned here, so
+that the test measures the model, not the search."""
 
 
 @pytest.fixture(scope="module")
-def headline():
-    """A ramp-step in ayd that takes the DTC vehicle to 10% of the static inner-wheel load at
-    30 km/h (found by bisection, not chosen), then the same step with the scheduled gain."""
-    cfg = load_config(CLEVER)
+def figure_of_eight():
+    """DTC and SDTC Kδθ = 0.4 on the pinned figure of eight, paper preset, 30 km/h."""
+    from tiltgain.io.manoeuvre_file import load_manoeuvre
+
+    cfg = load_config(PAPER_PRESET)
     v = cfg.vehicle
-    static = NonlinearVehicle(v, V30).rear_load
-    dtc = controller_gains(v, V30, 0.0)
-    lo, hi = 0.5, 8.0
-    for _ in range(18):
-        mid = 0.5 * (lo + hi)
-        if _min_inner(v, dtc, mid)[1] > 0.1 * static:
-            lo = mid
-        else:
-            hi = mid
-    amplitude = lo
-    row = next(r for r in sweep(cfg).rows if r.speed_kmh == 30)
-    sdtc = ControllerGains(row.K_delta_d, row.K_theta_d, row.K_dtheta)
-    run_dtc, min_dtc = _min_inner(v, dtc, amplitude)
-    run_sdtc, min_sdtc = _min_inner(v, sdtc, amplitude)
-    return {"amplitude": amplitude, "static": static, "gain": row.K_dtheta,
-            "dtc": run_dtc, "sdtc": run_sdtc, "min_dtc": min_dtc, "min_sdtc": min_sdtc}
+    man = load_manoeuvre(CLEVER.parent / "manoeuvres" / "figure-of-eight.yaml")
+    man = man.scaled(FIGURE_OF_EIGHT_AMPLITUDE / 3.5)
+    out = {"static": NonlinearVehicle(v, V30).rear_load}
+    for name, k in (("dtc", 0.0), ("sdtc", 0.4)):
+        gains = controller_gains(v, V30, k, "kinematic")
+        run = simulate(v, V30, sdtc_command(v, V30, gains, man.value_at, False),
+                       man.duration, man.breakpoints())
+        windows = ((3.25, 3.5), (6.75, 7.0))        # the last 0.25 s of each held corner
+        steady = max(abs(float(np.mean(run.dF_z[(run.t > a) & (run.t <= b)])))
+                     for a, b in windows)
+        peak = float(np.max(np.abs(run.dF_z)))
+        out[name] = {"run": run, "peak": peak, "excess": peak - steady,
+                     "min_inner": float(np.min(np.minimum(run.F_z_left, run.F_z_right)))}
+    return out
 
 
-def test_scheduled_gain_cuts_the_load_transfer_and_keeps_the_wheel_loaded(headline):
-    h = headline
-    peak_dtc = np.max(np.abs(h["dtc"].dF_z))
-    peak_sdtc = np.max(np.abs(h["sdtc"].dF_z))
-    ratio = peak_sdtc / peak_dtc
-    print(f"\nheadline at 30 km/h: ramp-step of {h['amplitude']:.3f} m/s² takes DTC to "
-          f"{h['min_dtc']:.0f} N inner-wheel load; scheduled Kδθ = {h['gain']:.3f} keeps "
-          f"{h['min_sdtc']:.0f} N; peak |ΔFz| {peak_sdtc:.0f} N vs {peak_dtc:.0f} N, "
-          f"ratio {ratio:.2f} (paper: about 0.15)")
-    assert h["min_dtc"] == pytest.approx(0.1 * h["static"], rel=0.01)
-    assert ratio < 0.85                         # clearly smaller peak load transfer
-    assert h["min_sdtc"] > 0.3 * h["static"]    # and the inner wheel stays loaded
-    assert not np.any(h["sdtc"].lifted_left | h["sdtc"].lifted_right)
+@pytest.mark.slow
+def test_sdtc_cuts_the_load_transfer_of_the_figure_of_eight_at_the_brink(figure_of_eight):
+    h = figure_of_eight
+    dtc, sdtc = h["dtc"], h["sdtc"]
+    peak_ratio = sdtc["peak"] / dtc["peak"]
+    excess_ratio = sdtc["excess"] / dtc["excess"]
+    print(f"\nheadline at 30 km/h, figure of eight ±{FIGURE_OF_EIGHT_AMPLITUDE} m/s²: DTC min "
+          f"inner load {dtc['min_inner']:.0f} N; SDTC 0.4 {sdtc['min_inner']:.0f} N; peak "
+          f"|ΔFz| ratio {peak_ratio:.3f}, transient-excess ratio {excess_ratio:.3f} "
+          "(paper: about 0.15)")
+    # DTC at the brink of lift-off: 65 N, within ±40 N (3 % of the static load).
+    assert dtc["min_inner"] == pytest.approx(65.0, abs=40.0)
+    # SDTC keeps the inner wheel well loaded (the paper: "still in a safe range").
+    assert sdtc["min_inner"] > 0.5 * h["static"]
+    # The ratios the paper's ≈15 % can mean, each within ±0.03 of what this model gives
+    # (docs/paper-reproduction.md rows c15_peak and c15_excess): the transient excess is
+    # 0.20, near the paper's 0.15; the total peak 0.34, because the steady cornering load
+    # transfer is the same for both controllers.
+    assert excess_ratio == pytest.approx(0.200, abs=0.03)
+    assert peak_ratio == pytest.approx(0.340, abs=0.03)

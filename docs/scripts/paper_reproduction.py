@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from tiltgain import compare_models, load_config, load_manoeuvre, manoeuvre_metrics, sweep
-from tiltgain.design.sweep import dtc_response, frequency_grid
+from tiltgain.design.sweep import DTC_LAW, dtc_response, frequency_grid
 from tiltgain.linear.controller import controller_gains
 from tiltgain.linear.tilt_actuator import tilt_time_constant
 from tiltgain.linear.vehicle_system import vehicle_response
@@ -102,7 +102,10 @@ def linear_results(cfg) -> dict:
 
 
 def _runs(cfg, man, gains):
-    settings = [ControllerSetting(f"K_dtheta = {k:g}", controller_gains(cfg.vehicle, V30, k))
+    """One run per gain; Kδθ = 0 is always the paper's DTC (kinematic law, δf = Rw·δw)."""
+    settings = [ControllerSetting(f"K_dtheta = {k:g}",
+                                  controller_gains(cfg.vehicle, V30, k,
+                                                   DTC_LAW if k == 0 else None))
                 for k in gains]
     runs = run_manoeuvre(cfg, man, V30, settings)
     return runs, [manoeuvre_metrics(r, man) for r in runs]
@@ -489,7 +492,7 @@ def markdown(res, table: list[Row]) -> str:
     ]
 
     def bound(x: float) -> str:
-        return "∞" if x == math.inf else f"{x:g}"
+        return "∞" if x == math.inf else f"{x:.4g}"
 
     def cell(text: str) -> str:
         return text.replace("|", "\\|")
@@ -497,8 +500,9 @@ def markdown(res, table: list[Row]) -> str:
     for r in table:
         b = "true" if r.lo == r.hi == 1.0 else f"[{bound(r.lo)}, {bound(r.hi)}]"
         verdict = "agree" if r.agree else "**differ**"
-        if r.agree and r.lo != r.hi and any(
-                math.isfinite(x) and abs(r.value - x) <= 0.02 * max(abs(x), 1e-9)
+        width = r.hi - r.lo
+        if r.agree and math.isfinite(width) and width > 0 and any(
+                abs(r.value - x) < 0.05 * width and not r.value == x == 0.0
                 for x in (r.lo, r.hi)):
             verdict = "agree (edge)"
         lines.append(" | ".join(["", r.key, cell(r.what), cell(r.paper), cell(r.source),
@@ -507,8 +511,8 @@ def markdown(res, table: list[Row]) -> str:
     lines += [
         "",
         "Boolean rows (bounds *true*) check an ordering or an event; their tool value is 1 when "
-        "it holds. *agree (edge)*: inside the bounds but within 2 % of one of them, a weak "
-        "agreement.",
+        "it holds. *agree (edge)*: inside the bounds but within 5 % of their width from one of "
+        "them, a weak agreement.",
         "",
         "## How the time-domain rows were run",
         "",

@@ -262,6 +262,14 @@ def _cross_checks(vehicle: VehicleParams, sweep: SweepSettings, source: str, dat
         fail("hydraulics.K_q", f"cannot exceed the zero-load flow gain C_e·√P_s = "
                                f"{zero_load_gain:.4g} m^3/s, got {hyd.K_q:.4g} m^3/s")
     notes = []
+    from ..nonlinear.hydraulics import null_flow_gain
+
+    null_gain = null_flow_gain(hyd, vehicle.nonlinear.orifice_transition)
+    if abs(hyd.K_q / null_gain - 1.0) > 0.05:
+        notes.append(f"hydraulics.K_q = {hyd.K_q:.4g} m^3/s is not the valve's flow gain at "
+                     f"rest, C_e·√(P_s/2) = {null_gain:.4g} m^3/s: the non-linear model's "
+                     f"small-signal tilt loop is {null_gain / hyd.K_q:.2f}x as fast as the "
+                     "linear design's tau (docs/tilt-loop.md)")
     parts = cab.m_c + cab.m_r
     if abs(parts - lat.m) > 0.1 * lat.m:
         fail("lateral.m", f"differs from m_c + m_r = {format_value(parts)} kg by more than 10%")
