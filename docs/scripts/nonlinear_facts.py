@@ -12,16 +12,16 @@ from pathlib import Path
 import numpy as np
 
 from tiltgain import Override, load_config
-from tiltgain.hydraulics import null_flow_gain
-from tiltgain.nonlinear_model import (
+from tiltgain.linear.controller import controller_gains as gains_at
+from tiltgain.linear.tilt_actuator import tilt_time_constant, valve_actuator
+from tiltgain.nonlinear.hydraulics import null_flow_gain
+from tiltgain.nonlinear.tyres import rear_cornering_stiffness
+from tiltgain.nonlinear.vehicle import (
     NonlinearVehicle,
-    gains_at,
     open_loop_command,
     sdtc_command,
     simulate,
 )
-from tiltgain.tilt_actuator import valve_actuator
-from tiltgain.tyres import rear_cornering_stiffness
 
 CONFIG = Path(__file__).resolve().parents[2] / "configs" / "clever.yaml"
 V30 = 30 / 3.6
@@ -41,17 +41,18 @@ def modes(cfg) -> list[tuple[float, float]]:
         down[i] -= h
         jac[:, i] = (np.array(model.evaluate(0, up, still)[0])
                      - np.array(model.evaluate(0, down, still)[0])) / (2 * h)
-    return sorted((abs(e) / (2 * math.pi), -e.real / abs(e))
-                  for e in np.linalg.eigvals(jac) if e.imag > 1e-9)
+    eig = np.linalg.eigvals(jac)
+    modes.real_poles = sorted(-e.real for e in eig if abs(e.imag) <= 1e-9 and abs(e) > 1e-6)
+    return sorted((abs(e) / (2 * math.pi), -e.real / abs(e)) for e in eig if e.imag > 1e-9)
 
 
 def main() -> None:
     cfg = load_config(CONFIG)
     h = cfg.vehicle.hydraulics
-    print(f"valve flow gain: Table 1 Kq = {h.K_q:.4g} m^3/s; orifice at the null "
+    print(f"valve flow gain: the file's Kq = {h.K_q:.4g} m^3/s; orifice at the null "
           f"{null_flow_gain(h, cfg.vehicle.nonlinear.orifice_transition):.4g} m^3/s; "
-          f"Table 1's Kq = Ce*sqrt(Ps - dPL) at dPL = "
-          f"{(h.P_s - (h.K_q / h.C_e) ** 2) / 1e5:.0f} bar")
+          f"Table 1's Kq = 5.505e-4 = Ce*sqrt(Ps - dPL) at dPL = "
+          f"{(h.P_s - (5.505e-4 / h.C_e) ** 2) / 1e5:.0f} bar")
     pair = [p for p in valve_actuator(h).poles() if abs(p) > 1]
     print(f"eq 56 hydraulic resonance: {abs(pair[0]) / (2 * math.pi):.0f} Hz, "
           f"damping {-pair[0].real / abs(pair[0]):.2f}")
@@ -59,6 +60,9 @@ def main() -> None:
         c = load_config(CONFIG, [Override("nonlinear.actuator_load", load)])
         text = ", ".join(f"{f:.2f} Hz ({z:.2f})" for f, z in modes(c))
         print(f"oscillatory modes at rest, 30 km/h, actuator_load {load}: {text}")
+        tilt = modes.real_poles[0]
+        print(f"  tilt-loop real pole: {tilt:.4g} 1/s, tau = {1 / tilt:.4g} s "
+              f"(eq 57: {tilt_time_constant(c.vehicle.hydraulics):.4g} s)")
     model = NonlinearVehicle(cfg.vehicle, V30)
     c1 = load_config(CONFIG, [Override("rear_tyre.stiffness", "c1")]).vehicle.rear_tyre
     print(f"eq 75 as printed at the static rear load {model.rear_load:.0f} N: "

@@ -8,7 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from tiltgain import Override, load_config, sweep
-from tiltgain.tilt_actuator import tilt_time_constant
+from tiltgain.linear.tilt_actuator import tilt_time_constant
 
 CONFIG = Path(__file__).resolve().parents[2] / "configs" / "clever.yaml"
 SPEEDS = "20,30,60,120"

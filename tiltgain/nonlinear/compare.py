@@ -10,7 +10,8 @@ Three chirps from rest at one speed, each through both models:
     its tilt angle, full non-linear hydraulics against the linear tilt loop, is figure 12;
 ``combined``
     the steering-wheel sweep turned into ayd by eq 5 and into δf = Kδd·ayd and θd = Kθd·ayd by
-    the file's steer demand law, i.e. the vehicle under DTC (figures 18-19).
+    the kinematic law of eq 6, whatever the file's law: the paper's DTC, δf = Rw·δw with the
+    tilt demand of eq 4 (figures 18-19, "normal operating conditions").
 
 The sweep runs from f0 to f1 (default 0.1-2 Hz) over the chirp length (default 10 s, which ends
 the sweep at a zero crossing). The fit of each output is the normalised RMS error
@@ -34,6 +35,9 @@ from .vehicle import open_loop_command, simulate
 
 __all__ = ["OUTPUTS", "ChirpComparison", "TiltFit", "ModelComparison", "compare_models",
            "first_order_fit", "lag_response", "nrms"]
+
+DTC_LAW = "kinematic"
+"""The paper's DTC steers by eq 6, δd = L·ayd/V², i.e. δf = Rw·δw (as design.sweep.DTC_LAW)."""
 
 OUTPUTS = ("a_y", "dF_z", "theta")
 """Outputs compared: lateral acceleration [m/s²], load transfer [N], tilt [rad]."""
@@ -186,7 +190,7 @@ def compare_models(config: Config, speed: float, f0: float = 0.1, f1: float = 2.
     v = config.vehicle
     rate = v.nonlinear.sample_rate
     t = np.linspace(0.0, length, int(round(length * rate)) + 1)
-    gains = demand_gains(v, speed)
+    gains = demand_gains(v, speed, DTC_LAW)
     to_ayd = float(lateral_acceleration_demand(1.0, speed, v))
 
     wheel = ChirpSignal(steer_amplitude, f0, f1, 0.0, length).value
@@ -200,7 +204,7 @@ def compare_models(config: Config, speed: float, f0: float = 0.1, f1: float = 2.
                  "(figures 12, 16-17)",
          lambda tt: 0.0 * tt, tilt),
         ("combined", f"steering wheel ±{math.degrees(steer_amplitude):.3g}° through eq 5 and "
-                     f"the {v.controller.steer_demand} demand law, DTC (figures 18-19)",
+                     "the kinematic law of eq 6: DTC, δf = Rw·δw (figures 18-19)",
          lambda tt: gains.K_delta_d * to_ayd * wheel(tt),
          lambda tt: gains.K_theta_d * to_ayd * wheel(tt)),
     )
