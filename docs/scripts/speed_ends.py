@@ -60,7 +60,7 @@ def low_speed(cfg) -> None:
             ref = 20 * math.log10(abs(r.ay_steady))
             rises = {k: float(np.max(20 * np.log10(np.abs(r.ay(k)))) - ref)
                      for k in (0.0, 0.45, 1.0)}
-            worst = int(np.argmax(np.abs(r.ay(0.45))))
+            worst = int(np.argmax(np.abs(r.ay(0.0))))   # where DTC peaks
             b = vehicle_blocks(cfg.vehicle, v)
             sj = np.array([0.0, 2j * math.pi * freq[worst]])
             g = b.lateral.response(sj)[:, 0, :]
