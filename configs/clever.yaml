@@ -141,7 +141,7 @@ nonlinear:                                 # sections 4, 5 and 7
       1 bar is under 1% of the supply pressure
   sample_rate:
     value: 200 Hz
-    assumed: output sampling; about 40 samples per period of the fastest mode (4.8 Hz, cabin on oil)
+    assumed: output sampling; about 40 samples per period of the fastest mode (5.0 Hz, cabin on oil)
   max_step:
     value: 0.005 s
     assumed: >-

@@ -415,7 +415,7 @@ def rows(res) -> list[Row]:
             tl["tau_best"] / tl["tau_eq57"], 0.95, 1.05,
             "at ±10° the cabin's gravity moment loads the actuator: through the valve's "
             "pressure gain Kc and the orifice it slows the loop, and the cabin on its oil "
-            "column (4.8 Hz) is not a first-order lag (docs/tilt-loop.md)"),
+            "column (5.0 Hz) is not a first-order lag (docs/tilt-loop.md)"),
         Row("f14", "steer chirp ±45°: ay and ΔFz, linear vs non-linear (figs 14-15)",
             "\"very close\"", "text", f"NRMS ay {tl['steer_a_y']:.3f}, ΔFz {tl['steer_dF_z']:.3f}",
             max(tl["steer_a_y"], tl["steer_dF_z"]), 0.0, 0.2),
