@@ -184,7 +184,8 @@ def test_roll_bar_changes_load_transfer_but_not_lateral_acceleration():
 
 def test_tilt_time_constant_eq_57_by_hand(clever):
     h = clever.vehicle.hydraulics
-    ap, bp, kc, kq = 8.043e-4, 2000.0, -3.187e-12, 5.505e-4
+    ap, bp, kc, kq = 8.043e-4, 2000.0, -3.187e-12, 1.06e-3
+    # Kq: the valve's flow gain at rest, Ce·√(Ps/2) (docs/tilt-loop.md), not Table 1's 5.505e-4.
     tau = (ap**2 - bp * kc) / (kq * h.K_xv * ap * 7.27)
     assert tilt_time_constant(h) == pytest.approx(tau, rel=1e-12)
     t = tilt_actuator(h, clever.vehicle.model)
