@@ -75,6 +75,11 @@ class Row:
 # Computation
 
 
+def _z(x: float, digits: int = 2) -> float:
+    """``x``, or 0 when it rounds to zero at ``digits`` (no "-0.00" in the report)."""
+    return 0.0 if round(x, digits) == 0 else x
+
+
 def _db(x) -> np.ndarray:
     return 20.0 * np.log10(np.abs(x))
 
@@ -271,17 +276,17 @@ def rows(res) -> list[Row]:
                        "never above the demand, 0 dB (\"range was chosen so that ...\")",
                        "text", f"{lin[t + '_ay_peak_db']:+.2f} dB at "
                        f"{lin[t + '_ay_peak_hz']:.2f} Hz "
-                       f"({lin[t + '_ay_rise_db'] + 1e-9:.2f} dB above its DC)",
+                       f"({_z(lin[t + '_ay_rise_db']):.2f} dB above its DC)",
                        lin[t + "_ay_peak_db"], -20.0, 0.0,
                        "our DTC's resonance is higher than the paper's (row f20_peak), so the "
                        "smallest of the paper's gains still lets |ay/ayd| cross 0 dB"))
     out += [
         Row("f22_flat", "SDTC Kδθ = 0.4: rise of |ay/ayd| above DC (fig 22)",
             "none: \"constant across the frequency range ... with a steering gain of 0.4\"",
-            "text", f"{lin['k0.4_ay_rise_db'] + 1e-9:.3f} dB", lin["k0.4_ay_rise_db"], -0.1, 0.1),
+            "text", f"{_z(lin['k0.4_ay_rise_db'], 3):.3f} dB", lin["k0.4_ay_rise_db"], -0.1, 0.1),
         Row("f22_order", "rise above DC falls with the gain (fig 22)",
             "DTC highest, 0.4 flat", "figure, as described",
-            " > ".join(f"{lin[t + '_ay_rise_db'] + 1e-9:.2f}"
+            " > ".join(f"{_z(lin[t + '_ay_rise_db']):.2f}"
                        for t in ("dtc", "k0.2", "k0.3", "k0.4")) + " dB",
             float(lin["dtc_ay_rise_db"] > lin["k0.2_ay_rise_db"] > lin["k0.3_ay_rise_db"]
                   > lin["k0.4_ay_rise_db"]), 1.0, 1.0),
@@ -546,7 +551,7 @@ def markdown(res, table: list[Row]) -> str:
     for tag, name in (("dtc", "DTC (δf = Rw·δw, Kδθ = 0)"), ("k0.2", "SDTC 0.2"),
                       ("k0.3", "SDTC 0.3"), ("k0.4", "SDTC 0.4")):
         lines.append(f"| {name} | {lin[tag + '_ay_peak_db']:+.2f} | "
-                     f"{lin[tag + '_ay_peak_hz']:.2f} | {lin[tag + '_ay_rise_db'] + 1e-9:.2f} | "
+                     f"{lin[tag + '_ay_peak_hz']:.2f} | {_z(lin[tag + '_ay_rise_db']):.2f} | "
                      f"{lin[tag + '_dfz_peak_db']:.1f} | {lin[tag + '_dfz_peak_hz']:.2f} |")
     lines += ["", f"DC levels (all gains): |ay/ayd| {lin['ay_dc_db']:.2f} dB, |ΔFz/ayd| "
               f"{lin['dfz_dc_db']:.1f} dB re 1 N/(m/s²). Frequencies 0.01-10 Hz (the figures' "

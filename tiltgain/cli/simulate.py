@@ -70,6 +70,7 @@ def command(
     table = read_schedule_csv(schedule) if schedule is not None else None
     v = kmh_to_ms(speed)
     settings = controller_settings(cfg, v, gain or (), table)
+    law = cfg.vehicle.controller.steer_demand
     runs = run_manoeuvre(cfg, man, v, settings)
     metrics = [manoeuvre_metrics(run, man) for run in runs]
     with staged_output(out) as stage:
@@ -79,11 +80,13 @@ def command(
         if not no_plots:
             from ..plots import save, simulation_figure
 
-            save(simulation_figure(runs, f"{cfg.name}\n{man.name}, {speed:g} km/h"),
+            save(simulation_figure(runs, f"{cfg.name}\n{man.name}, {speed:g} km/h; --gain runs: "
+                                         f"{law} steer demand"),
                  stage / "simulation.png")
             names.append("simulation.png")
     if not quiet:
-        typer.echo(metrics_table(man.name, v, metrics))
+        typer.echo(metrics_table(f"{man.name} ({law} steer demand for --gain runs)", v,
+                                 metrics))
         for note in roll_over_notes(metrics):
             typer.echo(f"note: {note}", err=True)
         typer.echo(f"wrote {', '.join(str(out / n) for n in names)}")

@@ -195,7 +195,8 @@ TIMESERIES_COLUMNS: dict[str, str] = {
 def timeseries_csv(config: Config, manoeuvre, speed: float, runs) -> str:
     """Time histories of several runs, one block of rows per run, as CSV."""
     header = provenance_line(config, f"manoeuvre {manoeuvre.name}",
-                             f"{ms_to_kmh(speed):g} km/h")
+                             f"{ms_to_kmh(speed):g} km/h",
+                             f"steer demand {config.vehicle.controller.steer_demand}")
     lines = [f"# {header}",
              "# " + "; ".join(f"{k} [{u}]" for k, u in TIMESERIES_COLUMNS.items() if u),
              ",".join(TIMESERIES_COLUMNS)]
@@ -261,6 +262,7 @@ def metrics_json(config: Config, manoeuvre, speed: float, table, metrics) -> str
     from ..nonlinear.metrics import Metrics
 
     doc = {**document(config), "manoeuvre": manoeuvre.to_dict(), "speed_kmh": ms_to_kmh(speed),
+           "steer_demand": config.vehicle.controller.steer_demand,
            "schedule": None if table is None else {"file": table.source,
                                                    "comment": table.provenance},
            "units": Metrics.units(), "runs": [m.to_dict() for m in metrics]}
