@@ -54,7 +54,9 @@ def command(
             from ..io.provenance import png_metadata
             from ..plots import bode_figure, save
 
-            save(bode_figure(data, f"{cfg.name}: {speed:g} km/h (shaded: criterion band)"),
+            law = cfg.vehicle.controller.steer_demand
+            save(bode_figure(data, f"{cfg.name}: {speed:g} km/h, {law} steer demand "
+                                   "(shaded: criterion band)"),
                  stage / "bode.png", png_metadata(cfg, f"bode {speed:g} km/h"))
             names.append("bode.png")
     typer.echo(f"wrote {', '.join(str(out / n) for n in names)} "

@@ -27,7 +27,10 @@ def files_written(out: Path, names: Sequence[str]) -> str:
 
 
 def schedule_table(schedule: Any) -> str:
-    """The sweep's table: speed, Kδθ, status, criterion excess and peak load transfer."""
+    """The sweep's table: speed, Kδθ, status, criterion excess and peak load transfer of DTC
+    and SDTC."""
+    from ..design.sweep import DTC_DESCRIPTION
+
     c = schedule.config
     lines = [f"{c.name}: {c.sweep.criterion} criterion, {c.vehicle.controller.steer_demand} "
              f"steer demand, {c.sweep.band[0]:g}-{c.sweep.band[1]:g} Hz, rows that miss it: "
@@ -48,6 +51,8 @@ def schedule_table(schedule: Any) -> str:
                          f"{max(rise - c.sweep.tol, 0.0):.3f} dB at {speed:g} km/h; "
                          + ("passes" if check.passes else "FAILS")
                          + " between rows that are ok")
+    lines.append(f"{DTC_DESCRIPTION}; SDTC: {c.vehicle.controller.steer_demand} steer demand "
+                 "with the scheduled Kδθ")
     return "\n".join(lines)
 
 

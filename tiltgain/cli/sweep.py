@@ -113,7 +113,7 @@ def command(
 
 def _plots(schedule: Any, stage: Path) -> list[str]:
     """schedule.png and one Bode plot per speed, into ``stage``."""
-    from ..design.bode import bode_data
+    from ..design.bode import bode_data, with_dtc
     from ..io.provenance import png_metadata
     from ..io.tables import bode_plot_name
     from ..plots import bode_figures, save, schedule_figure
@@ -121,9 +121,10 @@ def _plots(schedule: Any, stage: Path) -> list[str]:
     cfg = schedule.config
     save(schedule_figure(schedule), stage / "schedule.png", png_metadata(cfg, "schedule"))
     names = ["schedule.png"]
-    items = ((bode_data(cfg, row.speed_ms, (0.0, row.K_dtheta)),
-              f"{row.speed_kmh:g} km/h: DTC and the scheduled gain ({row.status}); "
-              "shaded: criterion band") for row in schedule.rows)
+    law = cfg.vehicle.controller.steer_demand
+    items = ((with_dtc(cfg, bode_data(cfg, row.speed_ms, (0.0, row.K_dtheta))),
+              f"{row.speed_kmh:g} km/h, {law} steer demand: DTC (δf = Rw·δw) and the scheduled "
+              f"gain ({row.status}); shaded: criterion band") for row in schedule.rows)
     for row, fig in zip(schedule.rows, bode_figures(items), strict=True):
         name = bode_plot_name(row.speed_ms)
         save(fig, stage / name, png_metadata(cfg, f"bode {row.speed_kmh:g} km/h"))

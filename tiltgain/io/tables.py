@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from ..config import Config
-from ..design.sweep import COLUMN_UNITS, COLUMNS, Schedule
+from ..design.sweep import COLUMN_UNITS, COLUMNS, DTC_DESCRIPTION, DTC_LAW, Schedule
 from ..units import ms_to_kmh
 from .provenance import document, provenance_line
 
@@ -68,7 +68,8 @@ def summary_line(schedule: Schedule) -> str:
         c, f"steer demand {c.vehicle.controller.steer_demand}",
         f"actuator {c.vehicle.model.actuator}",
         f"criterion {s.criterion}, tol {number(s.tol)} dB, band {number(s.band[0])}-"
-        f"{number(s.band[1])} Hz, {len(schedule.freq_hz)} frequencies")
+        f"{number(s.band[1])} Hz, {len(schedule.freq_hz)} frequencies",
+        f"dtc columns: steer demand {DTC_LAW}, K_dtheta 0")
 
 
 def check_decided(schedule: Schedule) -> None:
@@ -149,6 +150,8 @@ def schedule_json(schedule: Schedule) -> str:
         "notes": list(c.notes),
         "reports": list(schedule.reports),
         "frequencies": len(schedule.freq_hz),
+        "steer_demand": c.vehicle.controller.steer_demand,
+        "dtc": {"steer_demand": DTC_LAW, "K_dtheta": 0.0, "meaning": DTC_DESCRIPTION},
         "all_ok": schedule.all_ok,
         "infeasible_policy": c.sweep.infeasible,
         "between_breakpoints": _check_doc(schedule),
@@ -219,7 +222,8 @@ TIMESERIES_COLUMNS: dict[str, str] = {
 def timeseries_csv(config: Config, manoeuvre, speed: float, runs) -> str:
     """Time histories of several runs, one block of rows per run, as CSV."""
     header = provenance_line(config, f"manoeuvre {manoeuvre.name}",
-                             f"{ms_to_kmh(speed):g} km/h")
+                             f"{ms_to_kmh(speed):g} km/h",
+                             f"steer demand {config.vehicle.controller.steer_demand}")
     lines = [f"# {header}",
              "# " + "; ".join(f"{k} [{u}]" for k, u in TIMESERIES_COLUMNS.items() if u),
              ",".join(TIMESERIES_COLUMNS)]
@@ -285,6 +289,7 @@ def metrics_json(config: Config, manoeuvre, speed: float, table, metrics) -> str
     from ..nonlinear.metrics import Metrics
 
     doc = {**document(config), "manoeuvre": manoeuvre.to_dict(), "speed_kmh": ms_to_kmh(speed),
+           "steer_demand": config.vehicle.controller.steer_demand,
            "schedule": None if table is None else {"file": table.source,
                                                    "comment": table.provenance},
            "units": Metrics.units(), "runs": [m.to_dict() for m in metrics]}

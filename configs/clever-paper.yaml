@@ -1,0 +1,18 @@
+# tiltgain vehicle file: the CLEVER tilting three-wheeler, read as closely as the paper allows.
+#
+# The PAPER PRESET. It is configs/clever.yaml with the one setting the paper itself uses and a
+# vehicle team would not ship: the steer demand law of eq 6 (kinematic, delta_d = L*a_yd/V^2,
+# i.e. the original CLEVER's mechanical steering delta_f = Rw*delta_w when K_dtheta = 0). With
+# it the linear model reproduces figures 20-23 and the non-linear model the counter-steer and
+# falling overshoot of figures 26-27; above about 57 km/h the vehicle turns against the demand
+# in a steady turn, so no gain meets the criterion there and the sweep holds those rows. What
+# each file is for and where they differ: docs/presets.md. How close it comes to the paper,
+# row by row: docs/paper-reproduction.md. `tiltgain show configs/clever-paper.yaml` prints every
+# value with the file it comes from.
+
+extends: clever.yaml
+
+name: CLEVER, paper preset (Berote, Darling & Plummer 2011, eq 6 kinematic steer demand)
+
+controller:
+  steer_demand: kinematic                  # eq 6, the paper's law; fails above ~57 km/h: docs/model.md
