@@ -44,9 +44,20 @@ def test_variant_changes_only_what_it_gives(base, tmp_path, clever):
     assert cfg.chain == (str(v), str(base))
     assert cfg.origins["lateral.sigma_r"] == str(v)
     assert cfg.origins["lateral.a"] == str(base)
-    # the digest is of the resolved values: the same as the base with that value set
+    # the digest is that of the vehicle file's values, chain merged: the same as a standalone
+    # file with the same content, whatever the chain
+    import yaml
+
+    data = yaml.safe_load(CLEVER.read_text(encoding="utf-8"))
+    data["lateral"]["sigma_r"] = "0.3 m"
+    standalone = write(tmp_path / "standalone.yaml", yaml.safe_dump(data, sort_keys=False))
+    assert cfg.digest() == load_config(standalone).digest()
+    # the base with the same value given by --set uses the same values (resolved digest), but
+    # its digest is the base file's, the override recorded beside it
     same = load_config(CLEVER, [Override("lateral.sigma_r", "0.3 m")])
-    assert cfg.digest() == same.digest()
+    assert cfg.resolved_digest() == same.resolved_digest() == cfg.digest()
+    assert same.digest() == clever.digest() != cfg.digest()
+    assert same.overrides == {"lateral.sigma_r": "0.3 m"} and cfg.overrides == {}
 
 
 def test_variant_that_changes_nothing_has_the_base_digest(base, tmp_path, clever):
@@ -263,9 +274,44 @@ def test_show_output_is_a_vehicle_file_with_the_same_digest(tmp_path):
     flat = write(tmp_path / "flat.yaml", result.output)
     original = load_config(path, [Override("sweep.speeds", "10:30:10")])
     again = load_config(flat)
-    assert again.digest() == original.digest()
+    # the output holds the values used (the overrides baked in): read back, its digest is the
+    # run's resolved digest, and every value is the same
+    assert again.resolved() == original.resolved()
+    assert again.digest() == again.resolved_digest() == original.resolved_digest()
+    assert again.overrides == {}
     assert again.assumptions == original.assumptions
-    assert original.digest() in result.output
+    # the header names the vehicle file's digest with the overrides, and the resolved digest
+    assert f"config sha256 {original.digest()}" in result.output
+    assert "overrides sweep.speeds=10:30:10" in result.output
+    assert f"resolved sha256 {original.resolved_digest()}" in result.output
+
+
+@pytest.mark.parametrize("name", ["clever", "heavier-driver", "rear-tyres", "slower-valve",
+                                  "softer-rear-suspension", "neutral-rear-steer"])
+def test_show_output_without_overrides_has_the_file_digest(tmp_path, name):
+    path = ROOT / "configs" / (f"{name}.yaml" if name == "clever" else f"variants/{name}.yaml")
+    result = _show(path)
+    assert result.exit_code == 0, result.output
+    again = load_config(write(tmp_path / "flat.yaml", result.output))
+    original = load_config(path)
+    assert again.digest() == original.digest()
+    assert again.resolved() == original.resolved()
+    assert "resolved sha256" not in result.output
+
+
+def test_show_writes_overridden_values_exactly(tmp_path):
+    # %g would print 0.123457 and 0.0123457: the re-read values and digest would differ
+    result = _show(CLEVER, "--set", "lateral.sigma_r=0.123456789",
+                   "--set", "sweep.band=0.0123456789,2", "--speeds", "10,33.3333333333,50")
+    assert result.exit_code == 0, result.output
+    again = load_config(write(tmp_path / "flat.yaml", result.output))
+    original = load_config(CLEVER, [Override("lateral.sigma_r", "0.123456789"),
+                                    Override("sweep.band", "0.0123456789,2"),
+                                    Override("sweep.speeds", "10,33.3333333333,50")])
+    assert again.vehicle.lateral.sigma_r == 0.123456789
+    assert again.sweep.band[0] == 0.0123456789
+    assert again.resolved() == original.resolved()
+    assert again.digest() == original.resolved_digest()
 
 
 def test_show_bad_file_is_exit_2(tmp_path):

@@ -11,7 +11,9 @@ from .options import DESIGN, ConfigArg, with_overrides
 HELP = ("Print the resolved vehicle file: the file with every base it extends merged in, each "
         "value with the file and line it came from (or the option that set it) and 'assumed' "
         "for the values the files mark as not in Table 1. The output is itself a valid vehicle "
-        "file with the same digest.\n\nExit codes: 0 done; 2 bad input.")
+        "file with the same digest (with --set or other overrides: the digest of the values "
+        "used, the run's resolved digest, which the header names).\n\nExit codes: 0 done; "
+        "2 bad input.")
 
 
 @with_overrides(*DESIGN)

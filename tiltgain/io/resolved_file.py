@@ -2,7 +2,9 @@
 
 What ``tiltgain show`` prints. The text is itself a valid vehicle file (the origins are YAML
 comments), so ``tiltgain show variant.yaml > flat.yaml`` gives a file without ``extends:``
-whose digest equals the variant's.
+whose digest equals the variant's. With command-line overrides the output holds the values
+actually used, so its digest is the run's :meth:`~tiltgain.config.Config.resolved_digest`
+(the header names both).
 """
 
 from __future__ import annotations
@@ -40,16 +42,26 @@ def _yaml_value(value: Any) -> str:
     return text
 
 
+def _exact(x: float) -> str:
+    """A number that reads back to the same float: ``%g`` when that is exact, else repr.
+
+    ``%g`` alone keeps 6 significant digits, so a value given as ``--set key=0.123456789``
+    would read back as 0.123457 and the output's digest would differ from the values used.
+    """
+    text = format_value(x)
+    return text if float(text) == float(x) else repr(float(x))
+
+
 def _option_value(field: dataclasses.Field, value: Any) -> str:
-    """A value given on the command line, written back with its unit."""
+    """A value given on the command line, written back with its unit (exactly)."""
     meta = field.metadata
     kind = meta["kind"]
     if kind == "quantity":
-        return f"{format_value(value)} {meta['unit']}"
+        return f"{_exact(value)} {meta['unit']}"
     if kind == "speeds":
-        return f"{', '.join(format_value(v) for v in value)} km/h"
+        return f"{', '.join(_exact(v) for v in value)} km/h"
     if kind == "band":
-        return f"[{format_value(value[0])} Hz, {format_value(value[1])} Hz]"
+        return f"[{_exact(value[0])} Hz, {_exact(value[1])} Hz]"
     return _yaml_value(value)
 
 
@@ -99,6 +111,9 @@ def resolved_vehicle_text(resolved: ResolvedFile, config: Config) -> str:
     lines = [f"# {config.name}: resolved vehicle file",
              f"# chain: {chain}",
              f"# {provenance_line(config)}",
+             *([f"# resolved sha256 {config.resolved_digest()} (the values below, with the "
+                "overrides: the digest of this text read as a vehicle file)"]
+               if config.overrides else []),
              f"# each value: the file and line (or the option) it came from; 'assumed' marks the "
              f"{n_assumed} values the files mark as not in Table 1 (with their reasons)"]
     for text, note in rows:
