@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 
 from tiltgain.cli.app import app
 from tiltgain.design.drift import Tolerance, compare_tables, tolerance_for
-from tiltgain.io.table_values import extract, extract_numbers
+from tiltgain.io.table_values import extract, extract_files, extract_numbers, parse_overrides
 from tiltgain.io.vehicle_file import load_config
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -54,12 +54,21 @@ def test_every_bundled_vehicle_file_has_committed_tables():
                                                                            for p in BUNDLED)
 
 
+def column(path, name):
+    """A column of a committed schedule.csv, read independently of tiltgain: {speed: value}."""
+    import csv as csv_module
+
+    with open(path, encoding="utf-8", newline="") as fh:
+        return {r["speed_kmh"]: r[name] for r in csv_module.DictReader(fh)}
+
+
 def test_value_beyond_tolerance_is_drift_with_the_row_listed(copy, tmp_path):
     csv = copy / "schedule.csv"
-    line = next(t for t in csv.read_text().splitlines() if t.startswith("30,"))
-    old = line.split(",")[2]
-    assert old == "0.391807"
+    k = column(csv, "K_dtheta")
+    assert k["30"] == "0.391807"
+    scale = max(abs(float(v)) for v in k.values())   # the column's largest committed value
     edit(csv, "\n30,8.33333,0.391807,", "\n30,8.33333,0.3925,")
+    scale = max(scale, 0.3925)
     report = tmp_path / "report.md"
     result = check(CLEVER, "--against", copy, "--report", report)
     assert result.exit_code == 1, result.output
@@ -68,8 +77,9 @@ def test_value_beyond_tolerance_is_drift_with_the_row_listed(copy, tmp_path):
     fields = row.split()
     assert fields[:4] == ["30", "K_dtheta", "0.3925", "0.391807"]
     assert float(fields[4]) == pytest.approx(0.391807 - 0.3925, abs=1e-9)
-    # tolerance of K_dtheta: 1e-4 of the column's largest value (1.0) + 1e-4 of 0.3925
-    assert float(fields[5]) == pytest.approx(1e-4 * 1.0 + 1e-4 * 0.3925, rel=1e-2)
+    # tolerance of K_dtheta: 1e-4 of the column's largest committed value + 1e-4 of 0.3925
+    assert float(fields[5]) == pytest.approx(1e-4 * scale + 1e-4 * 0.3925, rel=1e-2)
+    assert abs(float(fields[4])) > float(fields[5])
     assert "schedule.h: ok" in result.output and "schedule.json: ok" in result.output
     md = report.read_text(encoding="utf-8")
     assert "| 30 | `K_dtheta` | 0.3925 | 0.391807 |" in md
@@ -90,14 +100,33 @@ def test_tolerance_options_replace_the_defaults(copy):
     assert check(CLEVER, "--against", copy, "--rtol", "-1").exit_code == 2
 
 
+def edit_header_array(path, array, index, value):
+    """Replace element ``index`` of the C array ``array`` in a header."""
+    text = path.read_text(encoding="utf-8")
+    match = re.search(rf"({array}\[[^\]]*\]\s*=\s*\{{)([^}}]*)\}}", text)
+    assert match, f"test setup: no array {array} in {path}"
+    items = [x.strip() for x in match.group(2).split(",")]
+    items[index] = value
+    path.write_text(text[:match.start(2)] + ", ".join(items) + text[match.end(2):],
+                    encoding="utf-8")
+
+
 def test_drift_in_the_header_and_json(copy):
-    edit(copy / "schedule.h", "0.391807f", "0.45f")
-    edit(copy / "schedule.json", '"status": "ok"', '"status": "infeasible"')
+    import json
+
+    speeds = list(column(copy / "schedule.csv", "K_dtheta"))
+    i30 = speeds.index("30")
+    edit_header_array(copy / "schedule.h", "tiltgain_k_dtheta", i30, "0.45f")
+    doc = json.loads((copy / "schedule.json").read_text(encoding="utf-8"))
+    assert doc["rows"][i30]["speed_kmh"] == 30 and doc["rows"][i30]["status"] == "ok"
+    doc["rows"][i30]["status"] = "least-rise"
+    (copy / "schedule.json").write_text(json.dumps(doc), encoding="utf-8")  # another layout
     result = check(CLEVER, "--against", copy)
     assert result.exit_code == 1
     h_row = next(t for t in result.output.splitlines() if "0.45" in t)
     assert h_row.split()[:4] == ["30", "K_dtheta", "0.45", "0.391807"]
-    assert re.search(r"30\s+status\s+infeasible\s+ok", result.output)
+    assert re.search(r"30\s+status\s+least-rise\s+ok", result.output)
+    assert "schedule.csv: ok" in result.output
 
 
 def test_missing_row_is_drift(copy):
@@ -115,38 +144,170 @@ def test_table_of_another_vehicle_file_is_stale(copy):
     assert result.exit_code == 1
     old, new = load_config(CLEVER).digest(), load_config(variant).digest()
     assert "STALE" in result.output
-    assert f"made from config sha256 {old}, but the vehicle file now gives {new}" \
+    assert (f"the vehicle file differs: made from config sha256 {old} with overrides none, "
+            f"but this check gives config sha256 {new} with overrides none") in result.output
+
+
+def test_other_overrides_make_the_table_stale(copy):
+    # the digest is the vehicle file's (the same); the overrides beside it differ
+    digest = load_config(CLEVER).digest()
+    result = check(CLEVER, "--against", copy, "--set", "lateral.sigma_r=0.3")
+    assert result.exit_code == 1
+    for name in ("schedule.csv", "schedule.h", "schedule.json"):
+        assert f"{name}: STALE" in result.output, name
+    assert (f"the overrides differ: made from config sha256 {digest} with overrides none, but "
+            f"this check gives config sha256 {digest} with overrides lateral.sigma_r=0.3") \
         in result.output
 
 
-def test_override_changes_the_digest_so_the_table_is_stale(copy):
-    result = check(CLEVER, "--against", copy, "--set", "lateral.sigma_r=0.3")
+def test_tables_made_with_overrides(tmp_path):
+    made = tmp_path / "made"
+    assert check(CLEVER, "--against", made, "--update", "--set", "lateral.sigma_r=0.3",
+                 "--speeds", "30,60").exit_code == 0
+    # the same options: ok
+    result = check(CLEVER, "--against", made, "--set", "lateral.sigma_r=0.3",
+                   "--speeds", "30,60")
+    assert result.exit_code == 0, result.output
+    # the same values written another way: not stale, noted
+    result = check(CLEVER, "--against", made, "--set", "lateral.sigma_r=0.3 m",
+                   "--speeds", "30:60:30")
+    assert result.exit_code == 0, result.output
+    assert "checked with lateral.sigma_r=0.3 m, sweep.speeds=30:60:30: the same values" \
+        in result.output
+    # without them: stale, both override sets named (the values differ too)
+    result = check(CLEVER, "--against", made, "--speeds", "30,60")
     assert result.exit_code == 1
-    assert "STALE" in result.output
+    assert "with overrides lateral.sigma_r=0.3, sweep.speeds=30,60, but this check gives " \
+        "config sha256" in result.output
+    assert result.output.count("STALE") == 3
 
 
 def test_new_tool_version_alone_does_not_fail(copy):
-    for name in ("schedule.csv", "schedule.h"):
-        edit(copy / name, "tiltgain 0.1.0;", "tiltgain 0.0.9;")
-    edit(copy / "schedule.json", '"version": "0.1.0"', '"version": "0.0.9"')
+    edit(copy / "schedule.h", "tiltgain 0.1.0;", "tiltgain 0.0.9;")
+    edit(copy / "schedule.h", 'TILTGAIN_VERSION "0.1.0"', 'TILTGAIN_VERSION "0.0.9"')
+    for name in ("schedule.json", "schedule.meta.json"):
+        edit(copy / name, '"version": "0.1.0"', '"version": "0.0.9"')
+    edit(copy / "schedule.meta.json", "tiltgain 0.1.0;", "tiltgain 0.0.9;")
     result = check(CLEVER, "--against", copy)
     assert result.exit_code == 0, result.output
+    assert result.output.count("written by tiltgain 0.0.9") == 3
+
+
+def test_csv_provenance_is_read_from_its_sidecar(copy):
+    meta = copy / "schedule.meta.json"
+    other = "f" * 64
+    edit(meta, load_config(CLEVER).digest(), other)
+    result = check(CLEVER, "--against", copy)
+    assert result.exit_code == 1
+    assert "schedule.csv: STALE" in result.output
+    assert f"made from config sha256 {other}" in result.output
+    assert "schedule.h: ok" in result.output
+
+
+def test_sidecar_values_are_checked(copy):
+    edit(copy / "schedule.meta.json", '"held": 2', '"held": 3')
+    result = check(CLEVER, "--against", copy)
+    assert result.exit_code == 1
+    assert re.search(r"\(table\)\s+statuses\.held\s+3\s+2", result.output)
+
+
+def test_missing_sidecar_is_noted_not_failed(copy):
+    (copy / "schedule.meta.json").unlink()
+    result = check(CLEVER, "--against", copy / "schedule.csv")
+    assert result.exit_code == 0, result.output
+    assert "schedule.meta.json is missing" in result.output
+    assert "names no config digest" in result.output
+    # --update writes every file of the format, the sidecar too
+    assert check(CLEVER, "--against", copy / "schedule.csv", "--update", "-q").exit_code == 0
+    assert (copy / "schedule.meta.json").read_bytes() == \
+        (TABLES / "clever" / "schedule.meta.json").read_bytes()
+
+
+def test_sidecar_given_stands_for_its_csv(copy):
+    result = check(CLEVER, "--against", copy / "schedule.meta.json")
+    assert result.exit_code == 0, result.output
+    assert "schedule.csv: ok" in result.output and "schedule.h" not in result.output
+
+
+def test_old_csv_with_a_comment_line_gives_its_provenance(copy):
+    digest = load_config(CLEVER).digest()
+    (copy / "schedule.meta.json").unlink()
+    csv = copy / "schedule.csv"
+    csv.write_text(f"# tiltgain 0.0.9; config sha256 {digest}; CLEVER\n" + csv.read_text(),
+                   encoding="utf-8")
+    result = check(CLEVER, "--against", csv)
+    assert result.exit_code == 0, result.output
     assert "written by tiltgain 0.0.9" in result.output
+    result = check(CLEVER, "--against", csv, "--set", "lateral.sigma_r=0.3")
+    assert result.exit_code == 1 and "the overrides differ" in result.output
+
+
+def test_undecided_rows_are_exit_1(copy):
+    result = check(CLEVER, "--against", copy, "--infeasible", "fail")
+    assert result.exit_code == 1
+    assert "no gain that meets the criterion" in result.output
 
 
 def test_update_rewrites_the_committed_files(copy, tmp_path):
     edit(copy / "schedule.csv", "\n30,8.33333,0.391807,", "\n30,8.33333,0.3925,")
+    edit(copy / "schedule.meta.json", '"held": 2', '"held": 3')
     (copy / "schedule.json").unlink()
     result = check(CLEVER, "--against", copy, "--update")
     assert result.exit_code == 0, result.output
-    assert sorted(p.name for p in copy.iterdir()) == ["schedule.csv", "schedule.h"]
-    for name in ("schedule.csv", "schedule.h"):
+    assert sorted(p.name for p in copy.iterdir()) == ["schedule.csv", "schedule.h",
+                                                      "schedule.meta.json"]
+    for name in ("schedule.csv", "schedule.meta.json", "schedule.h"):
         assert (copy / name).read_bytes() == (TABLES / "clever" / name).read_bytes()
     fresh = tmp_path / "new" / "tables"
     assert check(CLEVER, "--against", fresh, "--update", "-q").exit_code == 0
     assert sorted(p.name for p in fresh.iterdir()) == ["schedule.csv", "schedule.h",
-                                                       "schedule.json"]
+                                                       "schedule.json", "schedule.meta.json"]
     assert check(CLEVER, "--against", fresh).exit_code == 0
+
+
+def sweep_all_formats(out, *options):
+    result = CliRunner().invoke(app, ["sweep", str(CLEVER), "--out", str(out), "--no-plots",
+                                      "-q", "--format", "csv,h,json,c,dcm,cdfx,a2l",
+                                      *options])
+    assert result.exit_code == 0, result.output
+    return out
+
+
+def test_every_format_is_checked_and_updated(tmp_path):
+    out = sweep_all_formats(tmp_path / "all")
+    result = check(CLEVER, "--against", out)
+    assert result.exit_code == 0, result.output
+    for name in ("schedule.csv", "schedule.h", "schedule.json", "schedule_cal.c",
+                 "schedule.dcm", "schedule.cdfx", "schedule.a2l"):
+        assert re.search(rf"{name}: ok \(\d+ rows", result.output), name
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    for p in out.iterdir():
+        p.write_text(p.read_text().replace("0.391807", "0.3925"), encoding="utf-8")
+    result = check(CLEVER, "--against", out)
+    assert result.exit_code == 1
+    assert "6 of 7 tables fail" in result.output   # the A2L fragment holds no values
+    assert "schedule.a2l: ok" in result.output
+    assert check(CLEVER, "--against", out, "--update", "-q").exit_code == 0
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+
+
+@pytest.mark.parametrize("name, old, new", [
+    ("schedule_cal.c", "0.391807f", "0.3925f"),
+    ("schedule.dcm", "0.391807", "0.3925"),
+    ("schedule.cdfx", "<V>0.391807</V>", "<V>0.3925</V>"),
+])
+def test_drift_in_the_calibration_formats_names_the_row(tmp_path, name, old, new):
+    out = sweep_all_formats(tmp_path / "all", "--format", "csv," + {
+        "schedule_cal.c": "c", "schedule.dcm": "dcm", "schedule.cdfx": "cdfx"}[name])
+    text = (out / name).read_text(encoding="utf-8")
+    first = text.index(old)
+    # the third 0.391807 of the K_dtheta curve is the 30 km/h row (10 and 20 are held)
+    third = text.index(old, text.index(old, first + 1) + 1)
+    (out / name).write_text(text[:third] + new + text[third + len(old):], encoding="utf-8")
+    result = check(CLEVER, "--against", out / name)
+    assert result.exit_code == 1
+    row = next(t for t in result.output.splitlines() if "0.3925" in t)
+    assert row.split()[:4] == ["30", "K_dtheta", "0.3925", "0.391807"]
 
 
 @pytest.mark.parametrize("setup, message", [
@@ -201,16 +362,35 @@ def test_columns_on_one_side_only_are_noted_not_failed():
     assert drift.only_committed == ("old",) and drift.only_new == ("new",)
 
 
-def test_extractors_agree_between_formats():
-    values = {fmt: extract(fmt, (TABLES / "clever" / f"schedule.{fmt}").read_text(), fmt)
-              for fmt in ("csv", "h", "json")}
+def test_extractors_agree_between_formats(tmp_path):
+    from tiltgain.io.tables import FORMAT_FILES
+
+    out = sweep_all_formats(tmp_path / "all", "--set", "lateral.sigma_r=0.3 m")
+    values = {fmt: extract_files(fmt, {n: (out / n).read_text() for n in names}, fmt)
+              for fmt, names in FORMAT_FILES.items()}
     digest = load_config(CLEVER).digest()
-    for v in values.values():
-        assert v.digest == digest
-        assert v.version == "0.1.0"
-        assert v.rows["30"]["K_dtheta"] == pytest.approx(0.391807, rel=1e-6)
-        assert v.rows["30"]["status"] == "ok"
-        assert v.rows["10"]["status"] == "infeasible"
+    k = column(out / "schedule.csv", "K_dtheta")
+    status = column(out / "schedule.csv", "status")
+    assert status["10"] == "held" and status["30"] == "ok"
+    for fmt, v in values.items():
+        assert v.digest == digest, fmt
+        assert v.version == "0.1.0", fmt
+        assert v.overrides == {"lateral.sigma_r": "0.3 m"}, fmt
+        if fmt == "a2l":   # the A2L fragment describes the tables; it holds no values
+            continue
+        for speed in ("10", "30", "120"):
+            assert v.rows[speed]["K_dtheta"] == pytest.approx(float(k[speed]), rel=1e-6), fmt
+        if fmt in ("c", "dcm", "cdfx"):
+            assert v.rows["10"]["status_code"] == 1 and v.rows["30"]["status_code"] == 0, fmt
+        if fmt in ("csv", "h", "json", "c"):
+            assert v.rows["10"]["status"] == "held" and v.rows["30"]["status"] == "ok", fmt
+
+
+def test_overrides_text_round_trip():
+    text = "lateral.sigma_r=0.3 m, sweep.band=0.01, 2, sweep.speeds=10,20"
+    assert parse_overrides(text) == {"lateral.sigma_r": "0.3 m", "sweep.band": "0.01, 2",
+                                     "sweep.speeds": "10,20"}
+    assert parse_overrides("none") == {}
 
 
 def test_fallback_extractor_compares_every_number():

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 from typing import Annotated, Any, Optional
 
@@ -13,15 +14,18 @@ from .exit_codes import ExitCode
 from .options import DESIGN, ConfigArg, QuietOpt, load, with_overrides
 
 HELP = ("Recompute the look-up table of a vehicle file in memory and compare it with committed "
-        "outputs: every table format present in DIR (schedule.csv, schedule.h, schedule.json, "
-        "and any other format tiltgain writes), or one FILE. A value passes when |new - "
-        "committed| <= atol*scale + rtol*|committed|, scale being the column's largest "
-        "committed magnitude; each column has its default tolerances (docs/ci.md). A table "
-        "made from another vehicle file is stale (both digests are shown). A table written by "
-        "another tiltgain version is not a failure by itself. Give the same design options "
-        "(--set, --steer-demand, ...) as when the table was made.\n\nExit codes: 0 the tables "
-        "agree (or --update rewrote them); 1 drift or stale, each speed and column that moved "
-        "is listed; 2 bad input; 3 model failure.")
+        "outputs: every table format present in DIR (schedule.csv with its sidecar "
+        "schedule.meta.json, schedule.h, schedule.json, schedule_cal.c/.h, schedule.dcm, "
+        "schedule.cdfx, schedule.a2l), or one FILE. A value passes when |new - committed| <= "
+        "atol*scale + rtol*|committed|, scale being the column's largest committed magnitude; "
+        "each column has its default tolerances (docs/ci.md). A table is stale when it was "
+        "made from another vehicle file (its config sha256) or with other command-line "
+        "overrides than this check's (--set, --speeds, ...): both digests and both sets of "
+        "overrides are shown. A table written by another tiltgain version is not a failure by "
+        "itself. Give the same design options as when the table was made.\n\nExit codes: 0 "
+        "the tables agree (or --update rewrote them); 1 drift or stale (each speed and column "
+        "that moved is listed), or the sweep leaves rows undecided; 2 bad input; 3 model "
+        "failure.")
 
 
 def _tolerance(value: Optional[float], flag: str) -> Optional[float]:
@@ -31,16 +35,21 @@ def _tolerance(value: Optional[float], flag: str) -> Optional[float]:
 
 
 def committed_files(against: Path, update: bool) -> list[tuple[str, Path]]:
-    """The (format, path) of each committed table to check (or, with update, to write)."""
+    """The (format, main file) of each committed table to check (or, with update, to write).
+
+    A folder: every format whose main file (FILE_NAMES) is in it; with ``update``, a new or
+    empty folder gets the formats ``tiltgain sweep`` writes by default. A file: its format
+    (a companion such as schedule.meta.json stands for its format's main file).
+    """
     from ..io.table_values import format_of
-    from ..io.tables import FILE_NAMES, FORMATS
+    from ..io.tables import DEFAULT_FORMATS, FILE_NAMES
 
     if against.is_file():
         fmt = format_of(against)
         if fmt is None:
             raise ConfigError(f"--against {against}", "", "is not a table tiltgain writes "
                               f"({', '.join(FILE_NAMES.values())})")
-        return [(fmt, against)]
+        return [(fmt, against.with_name(FILE_NAMES[fmt]))]
     if against.is_dir():
         found = [(fmt, against / name) for fmt, name in FILE_NAMES.items()
                  if (against / name).is_file()]
@@ -49,9 +58,50 @@ def committed_files(against: Path, update: bool) -> list[tuple[str, Path]]:
     elif against.exists() or not update:
         raise ConfigError(f"--against {against}", "", "no such file or directory")
     if update:
-        return [(fmt, against / FILE_NAMES[fmt]) for fmt in FORMATS]
+        return [(fmt, against / FILE_NAMES[fmt]) for fmt in DEFAULT_FORMATS]
     raise ConfigError(f"--against {against}", "", "holds no table ("
                       f"{', '.join(FILE_NAMES.values())}); write them with --update")
+
+
+def read_committed(fmt: str, main: Path) -> tuple[dict[str, str], tuple[str, ...]]:
+    """The texts of the committed files of one format beside ``main``, and the names missing.
+
+    The main file must be readable (else ConfigError); a missing companion (schedule.meta.json,
+    schedule_cal.h) is only reported.
+    """
+    from ..io.tables import FILE_NAMES, FORMAT_FILES
+
+    texts: dict[str, str] = {}
+    missing = []
+    for name in FORMAT_FILES[fmt]:
+        path = main.with_name(name)
+        if name != FILE_NAMES[fmt] and not path.is_file():
+            missing.append(name)
+            continue
+        try:
+            texts[name] = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ConfigError(str(path), "", f"cannot be read ({exc})") from None
+    return texts, tuple(missing)
+
+
+def same_values(config: Path, overrides: dict[str, str], digest: str) -> bool:
+    """True when the vehicle file with ``overrides`` (as a table records them) resolves to the
+    values whose :meth:`~tiltgain.config.Config.resolved_digest` is ``digest``.
+
+    Two override sets written differently (``0.3`` and ``0.3 m``) or one setting a value to
+    the file's own make the same table; a key this tiltgain does not know makes a different
+    one.
+    """
+    from ..config import Override
+    from ..io.vehicle_file import load_config
+
+    try:
+        other = load_config(config, [Override(k, v, "the table's overrides")
+                                     for k, v in overrides.items()])
+    except ConfigError:
+        return False
+    return other.resolved_digest() == digest
 
 
 @with_overrides(*DESIGN)
@@ -59,7 +109,7 @@ def command(
     config: ConfigArg,
     against: Annotated[Path, typer.Option(
         "--against", metavar="DIR|FILE", help="The committed table(s): a folder holding "
-        "schedule.csv/.h/.json (every one present is checked), or one such file.",
+        "tiltgain's table files (every format present is checked), or one such file.",
         show_default=False)],
     rtol: Annotated[Optional[float], typer.Option(
         "--rtol", metavar="R", help="Relative tolerance for every numeric column, replacing "
@@ -72,46 +122,69 @@ def command(
                                          "request or a CI summary).")] = None,
     update: Annotated[bool, typer.Option(
         "--update", help="Rewrite the committed files with the new tables instead of "
-                         "checking them (every format present; all of them into an empty "
-                         "or new folder).")] = False,
+                         "checking them: every file of every format present (schedule.csv "
+                         "with schedule.meta.json, ...); csv, h and json into an empty or new "
+                         "folder.")] = False,
+    cal_prefix: Annotated[str, typer.Option(
+        "--cal-prefix", metavar="PREFIX",
+        help="Prefix of the names in schedule.dcm, .cdfx and .a2l (as given to sweep).")
+    ] = "tiltgain_",
+    nan_row: Annotated[str, typer.Option(
+        "--nan-row", metavar="highest|lowest",
+        help="Row of a NaN speed in the C outputs (as given to sweep).")] = "highest",
     quiet: QuietOpt = False,
     overrides: Any = None,
 ) -> None:
     """Compare committed tables with a fresh sweep."""
     rtol = _tolerance(rtol, "--rtol")
     atol = _tolerance(atol, "--atol")
+    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]{0,40}", cal_prefix):
+        raise ConfigError("--cal-prefix", "", "must be a C identifier prefix (letters, digits, "
+                          f"'_'; not starting with a digit), got {cal_prefix!r}")
+    if nan_row not in ("highest", "lowest"):
+        raise ConfigError("--nan-row", "", f"must be highest or lowest, got {nan_row!r}")
     cfg = load(config, overrides)
     files = committed_files(against, update)
     from ..design.drift import compare_tables
     from ..design.sweep import sweep
     from ..io.check_report import FileCheck, check_markdown, check_text
-    from ..io.staging import replace_file, write_text
-    from ..io.table_values import extract
-    from ..io.tables import WRITERS
+    from ..io.staging import staged_output, write_text
+    from ..io.table_values import extract_files
+    from ..io.tables import outputs
 
-    for fmt, path in files:
-        if fmt not in WRITERS:
-            raise ConfigError(str(path), "", f"this tiltgain cannot write the '{fmt}' format")
     schedule = sweep(cfg)
+    if schedule.undecided:
+        n = len(schedule.undecided)
+        typer.echo(f"tiltgain: check: {n} of {len(schedule.rows)} speeds have no gain that "
+                   f"meets the criterion and sweep.infeasible is '{cfg.sweep.infeasible}': "
+                   "there is no table to compare (--infeasible hold or least-rise decides "
+                   "them)", err=True)
+        raise typer.Exit(ExitCode.NOT_MET)
+    fresh = {fmt: outputs(schedule, fmt, cal_prefix, nan_row) for fmt, _ in files}
     if update:
-        for fmt, path in files:
-            replace_file(path, WRITERS[fmt](schedule))
+        folder = files[0][1].parent
+        written = []
+        with staged_output(folder) as stage:
+            for fmt, _ in files:
+                for name, text in fresh[fmt]:
+                    write_text(stage / name, text)
+                    written.append(str(folder / name))
         if not quiet:
-            typer.echo(f"updated {', '.join(str(p) for _, p in files)} from {config}")
+            typer.echo(f"updated {', '.join(written)} from {config}")
         return
     checks = []
-    digest = cfg.digest()
+    resolved = cfg.resolved_digest()
     for fmt, path in files:
-        try:
-            text = path.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise ConfigError(str(path), "", f"cannot be read ({exc})") from None
-        committed = extract(fmt, text, str(path))
-        fresh = extract(fmt, WRITERS[fmt](schedule), f"new {fmt} table")
+        texts, missing = read_committed(fmt, path)
+        committed = extract_files(fmt, texts, str(path))
+        new = extract_files(fmt, dict(fresh[fmt]), f"new {fmt} table")
+        equivalent = (committed.overrides is not None and committed.overrides != cfg.overrides
+                      and same_values(config, committed.overrides, resolved))
         # the digest as the format's writer records it now (the same place as the committed)
         checks.append(FileCheck(str(path), committed,
-                                compare_tables(committed.rows, fresh.rows, rtol, atol),
-                                fresh.digest or digest))
+                                compare_tables(committed.rows, new.rows, rtol, atol),
+                                new.digest or cfg.digest(), dict(cfg.overrides),
+                                equivalent, missing))
     if report is not None:
         try:
             report.parent.mkdir(parents=True, exist_ok=True)

@@ -157,6 +157,11 @@ def compare_tables(committed: Rows, new: Rows, rtol: float | None = None,
     -------
     TableDrift
     """
+    # values of the whole table on one side only are a change of layout, like a new column
+    if TABLE_ROW in committed and TABLE_ROW not in new:
+        new = {**new, TABLE_ROW: {}}
+    if TABLE_ROW in new and TABLE_ROW not in committed:
+        committed = {**committed, TABLE_ROW: {}}
     columns_c = {c for r in committed.values() for c in r}
     columns_n = {c for r in new.values() for c in r}
     common = columns_c & columns_n
@@ -188,7 +193,7 @@ def compare_tables(committed: Rows, new: Rows, rtol: float | None = None,
                     drifts.append(Drift(key, column, x, y, diff, tol))
             elif x != y:
                 drifts.append(Drift(key, column, x, y, None, None))
-    rows = sum(1 for k in committed if k in new)
+    rows = sum(1 for k in committed if k in new and committed[k] and new[k])
     return TableDrift(drifts=tuple(drifts), compared=compared, rows=rows,
                       only_committed=tuple(sorted(columns_c - columns_n)),
                       only_new=tuple(sorted(columns_n - columns_c)))

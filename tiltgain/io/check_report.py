@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from .. import __version__
 from ..design.drift import TableDrift
-from .table_values import TableValues
+from .table_values import TableValues, overrides_text
 from .tables import number
 
 __all__ = ["FileCheck", "check_text", "check_markdown"]
@@ -26,18 +26,42 @@ class FileCheck:
     drift : TableDrift
         The values that moved.
     digest : str
-        Digest of the vehicle file checked against (with its overrides).
+        Digest of the vehicle file checked against (before overrides, as the tables record
+        it).
+    overrides : dict
+        The command-line overrides of this check (``{key: value}``).
+    equivalent_overrides : bool
+        The table's overrides differ from this check's in text but resolve to the same values
+        (``0.3`` and ``0.3 m``): not stale.
+    missing : tuple of str
+        Files of the format not found beside the main one (e.g. schedule.meta.json).
     """
 
     path: str
     committed: TableValues
     drift: TableDrift
     digest: str
+    overrides: dict[str, str] = field(default_factory=dict)
+    equivalent_overrides: bool = False
+    missing: tuple[str, ...] = ()
+
+    @property
+    def stale_digest(self) -> bool:
+        """True when the table says it was made from another vehicle file."""
+        return self.committed.digest is not None and self.committed.digest != self.digest
+
+    @property
+    def stale_overrides(self) -> bool:
+        """True when the table says it was made with other command-line overrides."""
+        return (self.committed.overrides is not None
+                and self.committed.overrides != self.overrides
+                and not self.equivalent_overrides)
 
     @property
     def stale(self) -> bool:
-        """True when the table says it was made from another vehicle file."""
-        return self.committed.digest is not None and self.committed.digest != self.digest
+        """True when the table was made from other inputs: another vehicle file or other
+        overrides."""
+        return self.stale_digest or self.stale_overrides
 
     @property
     def ok(self) -> bool:
@@ -50,8 +74,15 @@ class FileCheck:
         if self.committed.version and self.committed.version != __version__:
             out.append(f"written by tiltgain {self.committed.version}, checked with "
                        f"{__version__} (a new version alone is not a failure)")
+        for name in self.missing:
+            out.append(f"{name} is missing (this format writes it; --update writes it)")
         if self.committed.digest is None:
             out.append("names no config digest: cannot tell whether it is stale")
+        elif self.committed.overrides is None:
+            out.append("names no overrides: stale is judged by the config digest alone")
+        if self.equivalent_overrides:
+            out.append(f"made with overrides {overrides_text(self.committed.overrides)}, "
+                       f"checked with {overrides_text(self.overrides)}: the same values")
         if self.drift.only_committed:
             out.append("not compared, only in the committed table: "
                        + ", ".join(self.drift.only_committed))
@@ -80,8 +111,13 @@ def _status(check: FileCheck) -> str:
 
 
 def _stale_text(check: FileCheck) -> str:
-    return (f"made from config sha256 {check.committed.digest}, but the vehicle file now "
-            f"gives {check.digest}: regenerate it (tiltgain check ... --update)")
+    what = " and ".join(w for w, bad in (("the vehicle file", check.stale_digest),
+                                         ("the overrides", check.stale_overrides)) if bad)
+    return (f"{what} differ{'s' if what == 'the vehicle file' else ''}: made from config "
+            f"sha256 {check.committed.digest} with overrides "
+            f"{overrides_text(check.committed.overrides)}, but this check gives config sha256 "
+            f"{check.digest} with overrides {overrides_text(check.overrides)}: regenerate it "
+            "(tiltgain check ... --update, with the same options)")
 
 
 def check_text(config: str, checks: Sequence[FileCheck]) -> str:

@@ -1,35 +1,43 @@
 """Reading the values back out of a committed look-up table, one extractor per format.
 
-``tiltgain check`` renders a fresh table with the writer of each format present
-(:data:`tiltgain.io.tables.WRITERS`) and reads both the committed file and the fresh text with
-the same extractor, so a table is compared value by value whatever its layout. Each format
-registers one extractor in :data:`EXTRACTORS` (``register_extractor``); adding a format (DCM,
-CDFX, ...) is one entry. A format without an extractor falls back to :func:`extract_numbers`,
-which compares every number of the file in order.
+``tiltgain check`` renders a fresh table with the writers of each format present
+(:func:`tiltgain.io.tables.outputs`) and reads both the committed files and the fresh texts
+with the same extractor, so a table is compared value by value whatever its layout. Each
+format registers one extractor in :data:`EXTRACTORS` (``register_extractor``): csv, h, json,
+c (the schedule_cal.h/.c pair read as one text), dcm and cdfx. A format without an extractor
+(a2l, whose fragment holds no values) falls back to :func:`extract_numbers`, which compares
+every number of the file in order.
+
+A format may write several files (:data:`~tiltgain.io.tables.FORMAT_FILES`);
+:func:`extract_files` reads them together: schedule.csv's provenance and table-level values
+come from its sidecar schedule.meta.json, the C pair's macros from schedule_cal.h.
 
 Every extractor returns a :class:`TableValues`: the digest of the vehicle file the table was
-made from (from its provenance line), the tool version, and ``{row: {column: value}}`` with
-rows keyed by speed [km/h] as the table prints it, plus a ``"(table)"`` row for values of
-the whole table.
+made from, the command-line overrides it was made with (both from its provenance), the tool
+version, and ``{row: {column: value}}`` with rows keyed by speed [km/h] as the table prints
+it, plus a ``"(table)"`` row for values of the whole table.
 """
 
 from __future__ import annotations
 
 import csv
+import html
 import io
 import json
 import re
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from ..design.drift import TABLE_ROW
 from ..design.sweep import COLUMNS
 from ..errors import ConfigError
-from .tables import FILE_NAMES, number
+from .tables import FILE_NAMES, FORMAT_FILES, number
 
-__all__ = ["TableValues", "EXTRACTORS", "register_extractor", "extract", "format_of",
-           "extract_csv", "extract_header", "extract_json", "extract_numbers"]
+__all__ = ["TableValues", "EXTRACTORS", "register_extractor", "extract", "extract_files",
+           "format_of", "extract_csv", "extract_meta", "extract_header", "extract_json",
+           "extract_dcm", "extract_cdfx", "extract_numbers", "parse_overrides",
+           "overrides_text"]
 
 _CONFIG_DIGEST = re.compile(r"config[ _]sha256\W{0,4}([0-9a-f]{64})")
 _DIGEST = re.compile(r"sha256\W{0,4}([0-9a-f]{64})")
@@ -56,15 +64,67 @@ class TableValues:
     digest: str | None
     version: str | None
     rows: dict[str, dict[str, float | str]] = field(default_factory=dict)
+    overrides: dict[str, str] | None = None
+    """The command-line overrides it was made with (``{}``: none), None if it does not say."""
 
 
 Extractor = Callable[[str, str], TableValues]
+
+_OVERRIDE_SPLIT = re.compile(r",\s+(?=[A-Za-z_]\w*\.\w+=)")
+_OVERRIDES_MACRO = re.compile(r'^#define\s+TILTGAIN_OVERRIDES\s+"((?:[^"\\]|\\.)*)"', re.M)
+_OVERRIDES_LINE = re.compile(r"^\W{0,3}overrides:\s*(.*?)\s*(?:\*/|-->)?\s*$", re.M)
+
+
+def parse_overrides(text: str) -> dict[str, str]:
+    """``key=value, key=value`` (or ``none``) as written by the tables -> ``{key: value}``."""
+    text = text.strip()
+    if not text or text == "none":
+        return {}
+    out = {}
+    for item in _OVERRIDE_SPLIT.split(text):
+        key, _, value = item.partition("=")
+        out[key.strip()] = value.strip()
+    return out
+
+
+def overrides_text(overrides: Mapping[str, str] | None) -> str:
+    """``{key: value}`` as the tables write it: ``key=value, ...`` sorted, or ``none``."""
+    if overrides is None:
+        return "(not recorded)"
+    if not overrides:
+        return "none"
+    return ", ".join(f"{k}={v}" for k, v in sorted(overrides.items()))
+
+
+def _line_overrides(text: str) -> dict[str, str] | None:
+    """The overrides a text table records: its TILTGAIN_OVERRIDES macro, an ``overrides:``
+    comment line, or the ``overrides ...`` item of its provenance line (absent there: none)."""
+    macro = _OVERRIDES_MACRO.search(text)
+    if macro:
+        return parse_overrides(re.sub(r"\\(.)", r"\1", macro.group(1)))
+    line = _OVERRIDES_LINE.search(text)
+    if line:
+        return parse_overrides(line.group(1))
+    for candidate in text.splitlines():
+        if _CONFIG_DIGEST.search(candidate):
+            for item in html.unescape(candidate).split("; "):
+                if item.startswith("overrides "):
+                    return parse_overrides(item.removeprefix("overrides ").rstrip(". "))
+            return {}
+    return None
 
 
 def _provenance(text: str) -> tuple[str | None, str | None]:
     digest = _CONFIG_DIGEST.search(text) or _DIGEST.search(text)
     version = _VERSION.search(text)
     return (digest.group(1) if digest else None, version.group(1) if version else None)
+
+
+def _json_overrides(doc: Mapping[str, object]) -> dict[str, str] | None:
+    value = doc.get("overrides")
+    if isinstance(value, dict):
+        return {str(k): str(v) for k, v in value.items()}
+    return None
 
 
 def _value(text: str) -> float | str:
@@ -79,8 +139,14 @@ def _row_key(value: float | str) -> str:
 
 
 def extract_csv(text: str, source: str) -> TableValues:
-    """schedule.csv: ``#`` comment lines, a header, one row per speed (``speed_kmh``)."""
-    digest, version = _provenance(text)
+    """schedule.csv: a header, one row per speed (``speed_kmh``).
+
+    Plain CSV holds no provenance (that is in the sidecar, :func:`extract_meta`); a file of
+    an earlier version with ``#`` comment lines gives it from them.
+    """
+    comments = "\n".join(line for line in text.splitlines() if line.startswith("#"))
+    digest, version = _provenance(comments)
+    overrides = _line_overrides(comments) if comments else None
     body = [line for line in text.splitlines() if line and not line.startswith("#")]
     reader = csv.DictReader(io.StringIO("\n".join(body)))
     if not reader.fieldnames or "speed_kmh" not in reader.fieldnames:
@@ -89,20 +155,67 @@ def extract_csv(text: str, source: str) -> TableValues:
     for record in reader:
         values = {k: _value(v or "") for k, v in record.items() if k is not None}
         rows[_row_key(values["speed_kmh"])] = values
-    return TableValues("csv", digest, version, rows)
+    return TableValues("csv", digest, version, rows, overrides)
 
 
-_ARRAY = re.compile(r"static\s+const\s+\w+\s+(\w+)\s*\[[^\]]*\]\s*=\s*\{([^}]*)\}", re.S)
+def _load_json(text: str, source: str) -> dict:
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ConfigError(f"{source}:{exc.lineno}", "", f"not valid JSON: {exc.msg}") from None
+    if not isinstance(doc, dict):
+        raise ConfigError(source, "", "not a tiltgain file: not a JSON object")
+    return doc
+
+
+def _table_level(doc: Mapping[str, object]) -> dict[str, float | str]:
+    """Values of the whole table in a JSON document (schedule.json or its CSV's sidecar)."""
+    out: dict[str, float | str] = {}
+    for key in ("all_ok", "frequencies", "infeasible_policy"):
+        value = doc.get(key)
+        if isinstance(value, (int, float)):
+            out[key] = float(value)
+        elif isinstance(value, str):
+            out[key] = value
+    between = doc.get("between_breakpoints")
+    if isinstance(between, dict) and isinstance(between.get("passes"), bool):
+        out["between_breakpoints.passes"] = str(between["passes"])
+    statuses = doc.get("statuses")
+    if isinstance(statuses, dict):
+        out.update({f"statuses.{k}": float(v) for k, v in sorted(statuses.items())
+                    if isinstance(v, (int, float))})
+    return out
+
+
+def extract_meta(text: str, source: str) -> TableValues:
+    """schedule.meta.json, the sidecar of schedule.csv: its provenance (digest, version,
+    overrides) and the values of the whole table (all_ok, the policy, the status counts,
+    whether the check between breakpoints passes) as the ``"(table)"`` row."""
+    doc = _load_json(text, source)
+    if "config_sha256" not in doc:
+        raise ConfigError(source, "config_sha256", "missing: not the sidecar of a tiltgain "
+                          "schedule.csv")
+    digest, version = doc.get("config_sha256"), doc.get("version")
+    table = _table_level(doc)
+    return TableValues("csv", digest if isinstance(digest, str) else None,
+                       version if isinstance(version, str) else None,
+                       {TABLE_ROW: table} if table else {}, _json_overrides(doc))
+
+
+_ARRAY = re.compile(r"(?:static\s+const|TILTGAIN_CAL_QUALIFIER)\s+(?:unsigned\s+)?\w+\s+(\w+)"
+                    r"\s*\[[^\]]*\]\s*=\s*\{([^}]*)\}", re.S)
 _DEFINE = re.compile(r"^#define\s+(\w+)\s+(-?[\d.eE+-]+)\s*$", re.M)
 _STATUS = re.compile(r"^\s*\*\s+(-?[\d.eE+-]+)\s+km/h\s+K_dtheta\s+\S+\s+(\S+)\s*$", re.M)
 _C_NAMES = {name.lower(): name for name in COLUMNS}
 
 
 def extract_header(text: str, source: str) -> TableValues:
-    """schedule.h: the ``static const float`` arrays, the ``#define``s and the row comments.
+    """schedule.h: the ``static const`` arrays, the ``#define``s and the row comments.
 
-    An array ``tiltgain_k_dtheta`` is the column ``K_dtheta`` (the table's column of that
-    name, case aside); arrays of other names keep their name. Rows are keyed by the
+    Also the calibration pair (format ``c``): schedule_cal.h followed by schedule_cal.c, whose
+    arrays are ``TILTGAIN_CAL_QUALIFIER`` ones. An array ``tiltgain_k_dtheta`` is the column
+    ``K_dtheta`` (the table's column of that name, case aside); ``tiltgain_status`` is
+    ``status_code``; arrays of other names keep their name. Rows are keyed by the
     ``..._speed_kmh`` array; the status comes from the comment listing the rows.
     """
     digest, version = _provenance(text)
@@ -114,7 +227,8 @@ def extract_header(text: str, source: str) -> TableValues:
         except ValueError:
             raise ConfigError(source, name, "holds a value that is not a number") from None
         column = name.removeprefix("tiltgain_")
-        arrays[_C_NAMES.get(column.lower(), column)] = values
+        column = "status_code" if column == "status" else _C_NAMES.get(column.lower(), column)
+        arrays[column] = values
     if "speed_kmh" not in arrays:
         raise ConfigError(source, "", "not a tiltgain header: no tiltgain_speed_kmh array")
     speeds = arrays["speed_kmh"]
@@ -133,16 +247,13 @@ def extract_header(text: str, source: str) -> TableValues:
     table = {name: float(value) for name, value in _DEFINE.findall(text)}
     if table:
         rows[TABLE_ROW] = dict(table)
-    return TableValues("h", digest, version, rows)
+    return TableValues("h", digest, version, rows, _line_overrides(text))
 
 
 def extract_json(text: str, source: str) -> TableValues:
     """schedule.json: its ``rows`` (keyed by ``speed_kmh``) and the top-level ``all_ok``."""
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ConfigError(f"{source}:{exc.lineno}", "", f"not valid JSON: {exc.msg}") from None
-    if not isinstance(doc, dict) or not isinstance(doc.get("rows"), list):
+    doc = _load_json(text, source)
+    if not isinstance(doc.get("rows"), list):
         raise ConfigError(source, "rows", "not a tiltgain table: no list of rows")
     rows: dict[str, dict[str, float | str]] = {}
     for i, record in enumerate(doc["rows"]):
@@ -157,14 +268,93 @@ def extract_json(text: str, source: str) -> TableValues:
             else:
                 values[k] = json.dumps(v, sort_keys=True) if not isinstance(v, str) else v
         rows[_row_key(values["speed_kmh"])] = values
-    table = {k: float(doc[k]) if isinstance(doc[k], (int, float)) else str(doc[k])
-             for k in ("all_ok", "frequencies") if k in doc}
+    table = _table_level(doc)
     if table:
         rows[TABLE_ROW] = table
     digest = doc.get("config_sha256")
     version = doc.get("version")
     return TableValues("json", digest if isinstance(digest, str) else None,
-                       version if isinstance(version, str) else None, rows)
+                       version if isinstance(version, str) else None, rows,
+                       _json_overrides(doc))
+
+
+def _curve_rows(axis: list[float], curves: Mapping[str, list[float]], prefix: str,
+                source: str) -> dict[str, dict[str, float | str]]:
+    """Curves over the speed axis -> ``{speed: {column: value}}`` (names without prefix)."""
+    rows: dict[str, dict[str, float | str]] = {_row_key(v): {"speed_kmh": v} for v in axis}
+    keys = list(rows)
+    for name, values in curves.items():
+        column = name.removeprefix(prefix)
+        column = "status_code" if column == "status" else _C_NAMES.get(column.lower(), column)
+        if len(values) != len(axis):
+            raise ConfigError(source, name, f"has {len(values)} values for {len(axis)} speeds")
+        for key, value in zip(keys, values, strict=True):
+            rows[key][column] = value
+    return rows
+
+
+_DCM_BLOCK = re.compile(r"^(STUETZSTELLENVERTEILUNG|GRUPPENKENNLINIE|KENNLINIE)\s+(\S+)[^\n]*\n"
+                        r"(.*?)^END\s*$", re.M | re.S)
+
+
+def extract_dcm(text: str, source: str) -> TableValues:
+    """schedule.dcm (DCM 2.0): the speed axis (``STUETZSTELLENVERTEILUNG ..speed_kmh``) and
+    each curve's ``WERT`` values, a curve ``<prefix>k_dtheta`` being the column K_dtheta."""
+    digest, version = _provenance(text)
+    axis: list[float] | None = None
+    prefix = ""
+    curves: dict[str, list[float]] = {}
+    for kind, name, body in _DCM_BLOCK.findall(text):
+        numbers: dict[str, list[float]] = {"ST/X": [], "WERT": []}
+        for line in body.splitlines():
+            head, _, rest = line.strip().partition(" ")
+            if head in numbers:
+                try:
+                    numbers[head] += [float(x) for x in rest.split()]
+                except ValueError:
+                    raise ConfigError(source, name, "holds a value that is not a number") \
+                        from None
+        if kind == "STUETZSTELLENVERTEILUNG":
+            if name.endswith("speed_kmh"):
+                axis, prefix = numbers["ST/X"], name.removesuffix("speed_kmh")
+        else:
+            curves[name] = numbers["WERT"]
+    if axis is None:
+        raise ConfigError(source, "", "not a tiltgain DCM: no ...speed_kmh axis")
+    return TableValues("dcm", digest, version, _curve_rows(axis, curves, prefix, source),
+                       _line_overrides(text))
+
+
+def extract_cdfx(text: str, source: str) -> TableValues:
+    """schedule.cdfx (CDF 2.0): the ``COM_AXIS`` instance ``..speed_kmh`` and each ``CURVE``
+    instance's physical values."""
+    import xml.etree.ElementTree as ET
+
+    digest, version = _provenance(text)
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise ConfigError(source, "", f"not valid XML: {exc}") from None
+    axis: list[float] | None = None
+    prefix = ""
+    curves: dict[str, list[float]] = {}
+    for inst in root.iter("SW-INSTANCE"):
+        name = (inst.findtext("SHORT-NAME") or "").strip()
+        category = (inst.findtext("CATEGORY") or "").strip()
+        cont = inst.find("SW-VALUE-CONT/SW-VALUES-PHYS")
+        try:
+            values = [float((v.text or "").strip()) for v in cont.iter("V")] \
+                if cont is not None else []
+        except ValueError:
+            raise ConfigError(source, name, "holds a value that is not a number") from None
+        if category == "COM_AXIS" and name.endswith("speed_kmh"):
+            axis, prefix = values, name.removesuffix("speed_kmh")
+        elif category == "CURVE":
+            curves[name] = values
+    if axis is None:
+        raise ConfigError(source, "", "not a tiltgain CDFX: no ...speed_kmh COM_AXIS")
+    return TableValues("cdfx", digest, version, _curve_rows(axis, curves, prefix, source),
+                       _line_overrides(text))
 
 
 _NUMBER = re.compile(r"(?<![\w.])[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?(?![\w.])")
@@ -180,16 +370,17 @@ def extract_numbers(text: str, source: str, fmt: str = "?") -> TableValues:
     values: dict[str, float | str] = {}
     count = 0
     for line in text.splitlines():
-        if "sha256" in line or "tiltgain " in line:
+        if "sha256" in line or "tiltgain " in line or "overrides" in line:
             continue
         for match in _NUMBER.finditer(line):
             count += 1
             values[f"number {count}"] = float(match.group(0))
-    return TableValues(fmt, digest, version, {"(all numbers)": values})
+    return TableValues(fmt, digest, version, {"(all numbers)": values}, _line_overrides(text))
 
 
 EXTRACTORS: dict[str, Extractor] = {"csv": extract_csv, "h": extract_header,
-                                    "json": extract_json}
+                                    "json": extract_json, "c": extract_header,
+                                    "dcm": extract_dcm, "cdfx": extract_cdfx}
 """Format name (as in :data:`tiltgain.io.tables.FILE_NAMES`) -> its extractor."""
 
 
@@ -206,11 +397,37 @@ def extract(fmt: str, text: str, source: str) -> TableValues:
     return extractor(text, source)
 
 
+def extract_files(fmt: str, files: Mapping[str, str], source: str) -> TableValues:
+    """The values of the files of one format, ``{file name: text}`` (FORMAT_FILES[fmt]).
+
+    The main file (:data:`~tiltgain.io.tables.FILE_NAMES`) must be there; the others are
+    read when present: schedule.meta.json gives schedule.csv its provenance and the values
+    of the whole table; schedule_cal.h is read before schedule_cal.c (its macros and row
+    comments).
+    """
+    main = FILE_NAMES[fmt]
+    text = files[main]
+    if fmt == "c" and "schedule_cal.h" in files:
+        text = files["schedule_cal.h"] + "\n" + text
+    values = extract(fmt, text, source)
+    if fmt == "csv" and "schedule.meta.json" in files:
+        meta_source = str(Path(source).with_name("schedule.meta.json")) \
+            if source.endswith(main) else f"{source} sidecar"
+        meta = extract_meta(files["schedule.meta.json"], meta_source)
+        rows = dict(values.rows)
+        if meta.rows:
+            rows[TABLE_ROW] = {**rows.get(TABLE_ROW, {}), **meta.rows[TABLE_ROW]}
+        values = replace(values, digest=meta.digest, version=meta.version,
+                         overrides=meta.overrides, rows=rows)
+    return values
+
+
 def format_of(path: str | Path) -> str | None:
-    """The table format of a file: by its name in FILE_NAMES, else by its extension."""
+    """The table format of a file: by its name in FORMAT_FILES (schedule.meta.json is csv's,
+    schedule_cal.h is c's), else by its extension."""
     name = Path(path).name
-    for fmt, file_name in FILE_NAMES.items():
-        if name == file_name:
+    for fmt, names in FORMAT_FILES.items():
+        if name in names:
             return fmt
     suffix = Path(path).suffix.lstrip(".").lower()
     return suffix if suffix in FILE_NAMES else None

@@ -21,7 +21,7 @@ from ..design.sweep import COLUMN_UNITS, COLUMNS, Schedule
 from ..units import ms_to_kmh
 from .provenance import document, provenance_line
 
-__all__ = ["FORMATS", "FILE_NAMES", "WRITERS", "outputs", "number", "json_text",
+__all__ = ["FORMATS", "FILE_NAMES", "FORMAT_FILES", "WRITERS", "outputs", "number", "json_text",
            "summary_line", "check_decided", "c_float", "bode_plot_name", "schedule_csv",
            "schedule_meta_json", "schedule_header", "schedule_json", "bode_csv", "DEFAULT_FORMATS",
            "timeseries_csv", "compare_csv", "metrics_json", "fit_json", "TIMESERIES_COLUMNS",
@@ -38,6 +38,13 @@ FILE_NAMES = {"csv": "schedule.csv", "h": "schedule.h", "json": "schedule.json",
               "a2l": "schedule.a2l"}
 """The main file of each format (``csv`` also writes schedule.meta.json, ``c`` also
 schedule_cal.h)."""
+
+FORMAT_FILES: dict[str, tuple[str, ...]] = {
+    "csv": ("schedule.csv", "schedule.meta.json"), "h": ("schedule.h",),
+    "json": ("schedule.json",), "c": ("schedule_cal.h", "schedule_cal.c"),
+    "dcm": ("schedule.dcm",), "cdfx": ("schedule.cdfx",), "a2l": ("schedule.a2l",)}
+"""Every file each format writes, in the order :func:`outputs` returns them (the main file,
+:data:`FILE_NAMES`, is one of them)."""
 
 
 def bode_plot_name(speed: float) -> str:
