@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# The committed look-up tables of the bundled vehicle files: tables/<name>/schedule.{csv,h,json}
-# for configs/clever.yaml and every configs/variants/*.yaml (no plots).
+# The committed look-up tables of the bundled vehicle files: tables/<name>/schedule.csv with its
+# sidecar schedule.meta.json, schedule.h and schedule.json (sweep's default formats, no plots),
+# for configs/clever.yaml and every configs/variants/*.yaml.
 #
 #   scripts/tables.sh           check them: `tiltgain check` on each (exit 1 on drift or stale)
 #   scripts/tables.sh update    regenerate them all (after a deliberate change of the model,
