@@ -22,9 +22,10 @@ MANOEUVRES = ROOT / "configs" / "manoeuvres"
 
 
 def main() -> None:
-    from tiltgain import load_config
     from tiltgain.manoeuvre import load_manoeuvre
     from tiltgain.simulation import controller_settings, run_manoeuvre
+
+    from tiltgain import load_config
 
     cfg = load_config(CONFIG)
     print(f"{'manoeuvre at 30 km/h, one gain, in-process, best of 5':<64} wall [s]  "

@@ -28,8 +28,9 @@ def command(*args: str) -> None:
 
 
 def main() -> None:
-    from tiltgain import load_config, sweep
     from tiltgain.reference import brute_force_gain
+
+    from tiltgain import load_config, sweep
 
     cfg = load_config(CONFIG)
     sweep(cfg)  # warm-up: first calls pay numpy's lazy initialisation
