@@ -282,3 +282,82 @@ def fit_figure(cases, output: str, label: str):
         ax.grid(True, alpha=0.3)
     fig.suptitle(f"fit of {label}: points on the diagonal agree", fontsize=9)
     return fig
+
+
+def sensitivity_figure(sens, top: int = 25):
+    """Heat-map of the elasticity of Kδθ [%/%]: parameters (by influence) against speed.
+
+    Assumed parameters are marked with ``*``; cells where the two step sizes disagree with a
+    dot. Parameters whose elasticity is 0 at every speed are left out (counted in the title).
+
+    Parameters
+    ----------
+    sens : tiltgain.design.sensitivity.Sensitivity
+    top : int
+        Largest number of parameters shown.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from matplotlib.colors import TwoSlopeNorm
+
+    shown = [p for p in range(len(sens.keys)) if sens.influence[p] > 0][:top]
+    hidden = len(sens.keys) - len(shown)
+    rows = max(len(shown), 1)
+    fig = _figure(8.0, 1.6 + 0.26 * rows, left=0.27, right=0.9, bottom=0.6 / (1.6 + 0.26 * rows),
+                  top=1.0 - 0.75 / (1.6 + 0.26 * rows))
+    ax = fig.subplots()
+    speeds = np.array([ms_to_kmh(v) for v in sens.speeds])
+    data = sens.elasticity[shown] if shown else np.zeros((1, speeds.size))
+    lim = float(np.max(np.abs(data))) or 1.0
+    image = ax.imshow(data, aspect="auto", cmap="RdBu_r",
+                      norm=TwoSlopeNorm(vcenter=0.0, vmin=-lim, vmax=lim),
+                      interpolation="nearest")
+    ax.set_xticks(range(speeds.size), [f"{v:g}" for v in speeds], fontsize=8)
+    labels = [("* " if sens.assumed[p] else "") + sens.keys[p] for p in shown]
+    ax.set_yticks(range(len(shown)), labels, fontsize=8)
+    ax.set_xlabel("speed [km/h]")
+    for i, p in enumerate(shown):
+        for j in range(speeds.size):
+            if not sens.agree[p, j]:
+                ax.plot(j, i, ".", color="k", ms=3)
+    cbar = fig.colorbar(image, ax=ax, fraction=0.04, pad=0.02)
+    cbar.set_label("elasticity of Kδθ [%/%]", fontsize=8)
+    ax.set_title(f"{sens.config.name}\nsensitivity of Kδθ (* assumed value; dot: step sizes "
+                 f"disagree; {hidden} parameters with no effect not shown)", fontsize=8)
+    return fig
+
+
+def study_figure(result, title: str = ""):
+    """Gain bands against speed: median, 5-95 % and min-max of Kδθ over the study's vehicles,
+    above the share of vehicles whose row is ok.
+
+    Parameters
+    ----------
+    result : tiltgain.design.study.StudyResult
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    v = np.array([ms_to_kmh(s) for s in result.speeds])
+    k = result.K_dtheta
+    fig = _figure(6.4, 6.0, left=0.12, right=0.97, bottom=0.09, top=0.9, hspace=0.12)
+    ax_k, ax_ok = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 1]})
+    if k.size:
+        q = np.percentile(k, [0, 5, 50, 95, 100], axis=0)
+        ax_k.fill_between(v, q[0], q[4], color="C0", alpha=0.15, label="min-max")
+        ax_k.fill_between(v, q[1], q[3], color="C0", alpha=0.35, label="5-95 %")
+        ax_k.plot(v, q[2], "o-", color="C0", label="median")
+        ok = np.mean(result.status == "ok", axis=0)
+        ax_ok.bar(v, 100 * ok, width=0.6 * (v[1] - v[0]) if v.size > 1 else 1.0, color="C2")
+    ax_k.set_ylabel("steering gain Kδθ [rad/rad]")
+    ax_k.set_title(title or f"{result.name}: {len(result.digests)} vehicles", fontsize=9)
+    ax_k.grid(True, alpha=0.3)
+    ax_k.legend(fontsize=8)
+    ax_ok.set_ylabel("ok [%]")
+    ax_ok.set_ylim(0, 100)
+    ax_ok.set_xlabel("speed [km/h]")
+    ax_ok.grid(True, alpha=0.3)
+    return fig

@@ -18,7 +18,7 @@ from typer.core import TyperGroup
 
 from .. import __version__
 from ..errors import TiltgainError
-from . import bode, compare_models, simulate, sweep, validate
+from . import bode, compare_models, sensitivity, simulate, sweep, validate
 from .exit_codes import ExitCode, exit_code_for
 
 __all__ = ["app", "run"]
@@ -110,6 +110,7 @@ app.command("sweep", help=sweep.HELP)(sweep.command)
 app.command("bode", help=bode.HELP)(bode.command)
 app.command("simulate", help=simulate.HELP)(simulate.command)
 app.command("compare-models", help=compare_models.HELP)(compare_models.command)
+app.command("sensitivity", help=sensitivity.HELP)(sensitivity.command)
 
 
 def run() -> None:

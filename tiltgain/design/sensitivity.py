@@ -1,0 +1,138 @@
+"""Elasticity of the scheduled gain Kδθ to every numeric vehicle parameter.
+
+At each speed of the sweep, the elasticity of the gain to a parameter p is the percent change
+of Kδθ per percent change of p::
+
+    E = (p/K)·dK/dp ≈ (K(p·(1+h)) − K(p·(1−h))) / (2·h·K(p))
+
+with K from the exact minimum-gain solver (:mod:`tiltgain.design.batch`, the same gains as
+the scalar sweep), all other values held at the file's. It is computed by central differences
+at two relative steps; where the two disagree the gain is not smooth in p there (the
+frequency that limits the gain jumps, or the row is pinned at k_max or changes status), and
+the pair is reported. A parameter whose value is 0 has elasticity 0 by definition (its
+relative change is meaningless) and is marked so. Parameters the linear model does not read
+(tyre Magic Formula, non-linear settings, C_e, P_s) come out as exactly 0.
+
+The derivative is partial: a, b and L are separate inputs of the model (the file's check
+a + b = L is not re-imposed), as are m and m_c + m_r.
+
+Nothing here reads files or draws.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..config import Config
+from ..linear.batch import ParamSet, numeric_keys
+from .batch import batch_sweep
+
+__all__ = ["Sensitivity", "sensitivity", "STEPS"]
+
+STEPS = (1e-3, 1e-4)
+"""Relative steps h of the two central differences: the first is reported, the second checks."""
+
+
+@dataclass(frozen=True)
+class Sensitivity:
+    """Elasticities of Kδθ at every speed.
+
+    Attributes
+    ----------
+    config : Config
+    speeds : ndarray
+        [m/s], shape (S,).
+    gain : ndarray
+        Nominal Kδθ [rad/rad], shape (S,).
+    status : tuple of str
+        Nominal row status per speed.
+    keys : tuple of str
+        Dotted parameter keys, sorted by influence (largest first), shape (P,).
+    values : ndarray
+        Parameter values [SI], shape (P,).
+    assumed : ndarray of bool
+        True where the vehicle file marks the value as assumed, shape (P,).
+    elasticity : ndarray
+        At the first step of :data:`STEPS` [%/%], shape (P, S).
+    elasticity_check : ndarray
+        At the second step, shape (P, S).
+    agree : ndarray of bool
+        Whether the two agree (within 1 % of the larger, or 1e-4 absolute), shape (P, S).
+    influence : ndarray
+        Largest |elasticity| over the speeds, shape (P,).
+    steps : tuple of float
+    """
+
+    config: Config
+    speeds: np.ndarray
+    gain: np.ndarray
+    status: tuple[str, ...]
+    keys: tuple[str, ...]
+    values: np.ndarray
+    assumed: np.ndarray
+    elasticity: np.ndarray
+    elasticity_check: np.ndarray
+    agree: np.ndarray
+    influence: np.ndarray
+    steps: tuple[float, float]
+
+    def disagreements(self) -> list[tuple[str, float, float, float]]:
+        """(key, speed [m/s], elasticity, check) where the two steps disagree."""
+        out = []
+        for p, s in zip(*np.nonzero(~self.agree), strict=True):
+            out.append((self.keys[p], float(self.speeds[s]), float(self.elasticity[p, s]),
+                        float(self.elasticity_check[p, s])))
+        return out
+
+
+def sensitivity(config: Config, keys: tuple[str, ...] | None = None,
+                steps: tuple[float, float] = STEPS) -> Sensitivity:
+    """Elasticity of Kδθ to each parameter at each speed of the configured sweep.
+
+    Parameters
+    ----------
+    config : Config
+    keys : tuple of str, optional
+        Dotted parameter keys; default: every numeric vehicle parameter.
+    steps : (float, float)
+        Relative steps of the two central differences.
+
+    Returns
+    -------
+    Sensitivity
+    """
+    keys = tuple(keys or numeric_keys())
+    base = ParamSet.single(config.vehicle)
+    values = np.array([float(base.get(k)[0]) for k in keys])
+    # One batch: the nominal vehicle, then for each key and step p·(1+h) and p·(1−h).
+    columns = {k: np.full(1 + 4 * len(keys), v) for k, v in zip(keys, values, strict=True)}
+    for i, k in enumerate(keys):
+        for j, h in enumerate(steps):
+            columns[k][1 + 4 * i + 2 * j] = values[i] * (1.0 + h)
+            columns[k][1 + 4 * i + 2 * j + 1] = values[i] * (1.0 - h)
+    res = batch_sweep(config, ParamSet.from_values(config.vehicle, columns))
+    k0 = res.K_dtheta[0]
+    P = len(keys)
+    gains = res.K_dtheta[1:].reshape(P, 2, 2, -1)  # key, step, sign, speed
+    status = res.status[1:].reshape(P, 2, 2, -1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        e = (gains[:, :, 0] - gains[:, :, 1]) / (2.0 * np.asarray(steps)[None, :, None]
+                                                 * k0[None, None, :])
+    zero = (values == 0)[:, None, None] | (k0 == 0)[None, None, :]
+    # Rounded to 1e-6 %/%: rounding noise of the solver (1e-11) reads as 0.
+    e = np.round(np.where(zero | ~np.isfinite(e), 0.0, e), 6) + 0.0
+    # A perturbed vehicle that is unstable (status 2) gives no derivative: 0, and disagreement.
+    unstable = np.any(status == 2, axis=(1, 2))
+    e1, e2 = e[:, 0], e[:, 1]
+    agree = (np.abs(e1 - e2) <= 0.01 * np.maximum(np.abs(e1), np.abs(e2)) + 1e-4) & ~unstable
+    influence = np.max(np.abs(e1), axis=1)
+    order = sorted(range(P), key=lambda p: (-influence[p], keys[p]))
+    assumed = np.array([k in config.assumptions for k in keys])
+    return Sensitivity(config=config, speeds=res.speeds, gain=k0,
+                       status=tuple(res.status_text()[0]),
+                       keys=tuple(keys[p] for p in order), values=values[order],
+                       assumed=assumed[order], elasticity=e1[order],
+                       elasticity_check=e2[order], agree=agree[order],
+                       influence=influence[order], steps=(float(steps[0]), float(steps[1])))

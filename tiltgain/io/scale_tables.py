@@ -1,0 +1,193 @@
+"""Table writers of the studies at scale: sensitivity, robust schedule, study results.
+
+Same conventions as :mod:`.tables`: 6 significant digits, deterministic text, a provenance
+comment line (CSV) or provenance keys (JSON), no NaN or inf anywhere.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+
+from ..config import Config
+from ..params import SECTIONS
+from ..units import ms_to_kmh
+from .provenance import document, provenance_line
+from .tables import json_text, number
+
+__all__ = ["speed_label", "param_unit", "sensitivity_csv", "sensitivity_json", "robust_csv",
+           "robust_json", "study_csv", "study_json"]
+
+
+def speed_label(speed: float) -> str:
+    """Column suffix of a speed [m/s]: ``030kmh`` (``12p5kmh`` for 12.5 km/h)."""
+    return f"{round(ms_to_kmh(speed), 9):g}".replace(".", "p").zfill(3) + "kmh"
+
+
+def param_unit(key: str) -> str:
+    """Unit of a dotted vehicle parameter as the file spells it (``""`` if plain)."""
+    section, name = key.split(".")
+    for f in dataclasses.fields(SECTIONS[section]):
+        if f.name == name:
+            return str(f.metadata.get("unit", ""))
+    return ""
+
+
+def _symbol(key: str) -> str:
+    section, name = key.split(".")
+    for f in dataclasses.fields(SECTIONS[section]):
+        if f.name == name:
+            return str(f.metadata.get("symbol", ""))
+    return ""
+
+
+# --------------------------------------------------------------------------------------------
+# sensitivity
+
+
+def sensitivity_csv(sens: Any) -> str:
+    """One row per parameter (sorted by influence), elasticity [%/%] at each speed.
+
+    Columns: ``parameter, symbol, unit, value, assumed, influence, e_<speed>..., disagree``;
+    ``disagree`` lists the speeds [km/h] where the two step sizes disagree (``;``-separated).
+    """
+    c = sens.config
+    head = provenance_line(c, f"elasticity of K_dtheta [%/%], central differences at relative "
+                              f"steps {number(sens.steps[0])} (reported) and "
+                              f"{number(sens.steps[1])} (check)",
+                           f"criterion {c.sweep.criterion}")
+    cols = ["parameter", "symbol", "unit", "value", "assumed", "influence",
+            *(f"e_{speed_label(v)}" for v in sens.speeds), "disagree"]
+    lines = [f"# {head}", ",".join(cols)]
+    for p, key in enumerate(sens.keys):
+        bad = ";".join(f"{ms_to_kmh(v):g}" for v, ok in zip(sens.speeds, sens.agree[p],
+                                                            strict=True) if not ok)
+        lines.append(",".join([key, _symbol(key), param_unit(key), number(sens.values[p]),
+                               "yes" if sens.assumed[p] else "no", number(sens.influence[p]),
+                               *(number(x) for x in sens.elasticity[p]), bad]))
+    return "\n".join(lines) + "\n"
+
+
+def sensitivity_json(sens: Any) -> str:
+    """Everything of :class:`~tiltgain.design.sensitivity.Sensitivity`, with both steps."""
+    doc = {**document(sens.config),
+           "quantity": "elasticity of K_dtheta: percent change of the gain per percent change "
+                       "of the parameter",
+           "steps": list(sens.steps),
+           "speeds_kmh": [round(ms_to_kmh(v), 9) for v in sens.speeds],
+           "K_dtheta": [float(x) for x in sens.gain],
+           "status": list(sens.status),
+           "parameters": [{"key": k, "symbol": _symbol(k), "unit": param_unit(k),
+                           "value": float(sens.values[p]), "assumed": bool(sens.assumed[p]),
+                           "influence": float(sens.influence[p]),
+                           "elasticity": [float(x) for x in sens.elasticity[p]],
+                           "elasticity_check": [float(x) for x in sens.elasticity_check[p]],
+                           "agree": [bool(x) for x in sens.agree[p]]}
+                          for p, k in enumerate(sens.keys)]}
+    return json_text(doc)
+
+
+# --------------------------------------------------------------------------------------------
+# robust schedule
+
+
+def robust_csv(robust: Any) -> str:
+    """Per speed: the common gain, its status and the vehicle that limits it."""
+    c = robust.schedule.config
+    head = provenance_line(c, f"robust schedule over {robust.n_vehicles} vehicles of study "
+                              f"sha256 {robust.study_digest}",
+                           f"criterion {c.sweep.criterion}, tol {number(c.sweep.tol)} dB")
+    cols = ["speed_kmh", "K_dtheta", "status", "limiting_vehicle", "limiting_label",
+            "criterion_excess_db", "nominal_K_dtheta"]
+    lines = [f"# {head}", ",".join(cols)]
+    for r in robust.rows:
+        lines.append(",".join([number(r.speed_kmh), number(r.gain), r.status,
+                               str(r.limiting_vehicle), r.limiting_label,
+                               number(r.excess_db), number(r.nominal_gain)]))
+    return "\n".join(lines) + "\n"
+
+
+def robust_json(robust: Any) -> str:
+    """The robust rows and the study's vehicles' labels."""
+    doc = {**document(robust.schedule.config), "study_sha256": robust.study_digest,
+           "vehicles": robust.n_vehicles,
+           "demand_gains": "the nominal vehicle's, applied to every sampled vehicle",
+           "rows": [{"speed_kmh": r.speed_kmh, "K_dtheta": r.gain, "status": r.status,
+                     "limiting_vehicle": r.limiting_vehicle,
+                     "limiting_label": r.limiting_label, "criterion_excess_db": r.excess_db,
+                     "nominal_K_dtheta": r.nominal_gain} for r in robust.rows]}
+    return json_text(doc)
+
+
+# --------------------------------------------------------------------------------------------
+# study results
+
+
+def _study_columns(result: Any) -> list[str]:
+    speeds = [speed_label(v) for v in result.speeds]
+    return ["vehicle", "variant", "digest", *result.keys,
+            *(f"K_dtheta_{s}" for s in speeds), *(f"status_{s}" for s in speeds),
+            *(f"excess_db_{s}" for s in speeds), *(f"dfz_ratio_{s}" for s in speeds),
+            "all_ok"]
+
+
+def _study_row(result: Any, i: int) -> list[str]:
+    out = [str(i), result.variants[i], result.digests[i][:16]]
+    out += [number(x) for x in result.values[i]]
+    out += [number(x) for x in result.K_dtheta[i]]
+    out += list(result.status[i])
+    out += [number(x) for x in result.excess_db[i]]
+    out += [number(x) for x in result.dfz_ratio[i]]
+    out.append("yes" if all(s == "ok" for s in result.status[i]) else "no")
+    return out
+
+
+def study_csv(result: Any, config: Config) -> str:
+    """One row per vehicle: its sampled parameters [SI], then per speed gain, status, excess
+    over the criterion [dB] and peak load transfer over that of DTC [1]."""
+    head = provenance_line(config, f"study {result.name!r} sha256 {result.digest}",
+                           f"{len(result.digests)} vehicles, method {result.method}",
+                           f"criterion {config.sweep.criterion}")
+    lines = [f"# {head}", ",".join(_study_columns(result))]
+    lines += [",".join(_study_row(result, i)) for i in range(len(result.digests))]
+    return "\n".join(lines) + "\n"
+
+
+def study_json(result: Any, config: Config) -> str:
+    """The same rows as ``study.csv`` as records, with the study's description and units."""
+    cols = _study_columns(result)
+    units = {k: param_unit(k) for k in result.keys}
+    records = []
+    for i in range(len(result.digests)):
+        row = dict(zip(cols, _study_row(result, i), strict=True))
+        rec: dict[str, Any] = {}
+        for k, v in row.items():
+            if k in ("vehicle",):
+                rec[k] = int(v)
+            elif k.startswith(("status_", "variant", "digest", "all_ok")):
+                rec[k] = v
+            else:
+                rec[k] = float(v)
+        records.append(rec)
+    doc = {**document(config), "study": result.name, "study_sha256": result.digest,
+           "method": result.method, "vehicles": len(result.digests),
+           "speeds_kmh": [round(ms_to_kmh(v), 9) for v in result.speeds],
+           "parameter_units": units,
+           "summary": study_summary(result), "rows": records}
+    return json_text(doc)
+
+
+def study_summary(result: Any) -> dict[str, Any]:
+    """Per speed: share of ok rows and the gain's min, 5 %, 50 %, 95 % percentiles, max."""
+    out = {}
+    for j, v in enumerate(result.speeds):
+        ok = np.array([s == "ok" for s in result.status[:, j]])
+        k = result.K_dtheta[:, j]
+        q = np.percentile(k, [0, 5, 50, 95, 100]) if k.size else np.zeros(5)
+        out[speed_label(v)] = {"ok_fraction": float(np.mean(ok)) if ok.size else 0.0,
+                               "K_dtheta_min": float(q[0]), "K_dtheta_p05": float(q[1]),
+                               "K_dtheta_median": float(q[2]), "K_dtheta_p95": float(q[3]),
+                               "K_dtheta_max": float(q[4])}
+    return out
