@@ -13,7 +13,7 @@ from typing import Any
 from ..units import ms_to_kmh
 
 __all__ = ["schedule_table", "metrics_table", "roll_over_notes", "comparison_table",
-           "files_written"]
+           "files_written", "robust_table"]
 
 
 def files_written(out: Path, names: Sequence[str]) -> str:
@@ -86,4 +86,17 @@ def comparison_table(config: Any, comparison: Any) -> str:
     lines.append(f"tilt lag: eq 57 gives tau = {fit.tau_eq57:.3f} s; the non-linear tilt "
                  f"response is fitted best by tau = {fit.tau_best:.3f} s "
                  f"(NRMS {fit.nrms_best:.3f})")
+    return "\n".join(lines)
+
+
+def robust_table(robust: Any) -> str:
+    """Per speed of a robust schedule: the common gain, the nominal one and the limiting
+    vehicle."""
+    lines = [f"robust over {robust.n_vehicles} vehicles (the nominal one and the study's "
+             f"samples; nominal demand gains on all)",
+             f"{'speed':>7}  {'K_dtheta':>8}  {'nominal':>8}  {'status':<10}  limited by",
+             f"{'[km/h]':>7}  {'[rad/rad]':>8}  {'[rad/rad]':>8}"]
+    for r in robust.rows:
+        lines.append(f"{r.speed_kmh:>7g}  {r.gain:>9.4f} {r.nominal_gain:>9.4f}  "
+                     f"{r.status:<10}  #{r.limiting_vehicle} {r.limiting_label}")
     return "\n".join(lines)

@@ -9,7 +9,7 @@ import typer
 
 from .exit_codes import ExitCode
 from .options import DESIGN, ConfigArg, NoPlotsOpt, QuietOpt, load, parse_formats, with_overrides
-from .report import files_written, schedule_table
+from .report import files_written, robust_table, schedule_table
 
 HELP = ("Find the minimum steering gain Kδθ at each speed and write the look-up table.\n\n"
         "Writes schedule.csv, schedule.h (C99) and schedule.json (see --format) and, unless "
@@ -32,6 +32,12 @@ def command(
     strict: Annotated[bool, typer.Option(
         "--strict", help="Exit with code 1 when any speed is infeasible.")] = False,
     quiet: QuietOpt = False,
+    robust: Annotated[Optional[Path], typer.Option(
+        "--robust", metavar="STUDY.yaml",
+        help="Design one gain per speed that meets the criterion for the vehicle and every "
+             "vehicle the study file samples (the nominal demand gains on all of them); also "
+             "writes robust.csv and robust.json naming the vehicle that limits each speed.",
+        show_default=False)] = None,
     overrides: Any = None,
 ) -> None:
     """Run the sweep and write the tables and plots."""
@@ -39,19 +45,36 @@ def command(
 
     chosen = parse_formats(formats, FORMATS)
     cfg = load(config, overrides)
-    from ..design.sweep import sweep
     from ..io.staging import staged_output, write_text
 
-    schedule = sweep(cfg)
+    rb = None
+    if robust is not None:
+        from ..design.robust import robust_schedule
+        from ..io.study_file import load_study
+
+        rb = robust_schedule(cfg, load_study(robust, base=cfg))
+        schedule = rb.schedule
+    else:
+        from ..design.sweep import sweep
+
+        schedule = sweep(cfg)
     written = []
     with staged_output(out) as stage:
         for fmt in chosen:
             write_text(stage / FILE_NAMES[fmt], WRITERS[fmt](schedule))
             written.append(FILE_NAMES[fmt])
+        if rb is not None:
+            from ..io.scale_tables import robust_csv, robust_json
+
+            write_text(stage / "robust.csv", robust_csv(rb))
+            write_text(stage / "robust.json", robust_json(rb))
+            written += ["robust.csv", "robust.json"]
         if not no_plots:
             written += _plots(schedule, stage)
     if not quiet:
         typer.echo(schedule_table(schedule))
+        if rb is not None:
+            typer.echo(robust_table(rb))
         for report in schedule.reports:
             typer.echo(f"note: {report}", err=True)
         typer.echo(f"wrote {files_written(out, written)}")

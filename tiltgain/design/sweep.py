@@ -18,7 +18,7 @@ from ..units import ms_to_kmh
 from .optimiser import GainChoice, criterion_bounds, minimum_gain
 
 __all__ = ["ScheduleRow", "Schedule", "COLUMNS", "COLUMN_UNITS", "frequency_grid",
-           "gain_choice", "evaluate_row", "sweep"]
+           "gain_choice", "evaluate_row", "measure_row", "sweep"]
 
 
 @dataclass(frozen=True)
@@ -153,6 +153,20 @@ def evaluate_row(config: Config, response: VehicleResponse) -> tuple[ScheduleRow
         [m/s]).
     """
     choice = gain_choice(config, response)
+    return measure_row(config, response, choice), choice
+
+
+def measure_row(config: Config, response: VehicleResponse, choice: GainChoice) -> ScheduleRow:
+    """The table row of one speed at a chosen gain (what :func:`evaluate_row` measures).
+
+    Parameters
+    ----------
+    config : Config
+    response : VehicleResponse
+        The closed-loop response on the criterion grid at this speed.
+    choice : GainChoice
+        The gain and whether it meets the criterion.
+    """
     f = response.freq_hz
 
     def peak(values: np.ndarray) -> tuple[float, float]:
@@ -176,7 +190,7 @@ def evaluate_row(config: Config, response: VehicleResponse) -> tuple[ScheduleRow
         criterion_excess_db=_db(choice.rise_db),
         dfz_peak_dtc=dfz_dtc, dfz_peak_freq_dtc_hz=f_dfz_dtc,
         dfz_peak=dfz, dfz_peak_freq_hz=f_dfz)
-    return row, choice
+    return row
 
 
 def _db(x: float) -> float:

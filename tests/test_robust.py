@@ -1,0 +1,157 @@
+"""Robust schedules (issue 11): the exact common gain of many vehicles, and the study file."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from tiltgain.cli import app
+from tiltgain.design.batch import batch_sweep
+from tiltgain.design.robust import robust_schedule, vehicle_groups
+from tiltgain.design.sampling import Distribution, StudySpec, sample
+from tiltgain.design.sweep import frequency_grid
+from tiltgain.errors import ConfigError
+from tiltgain.io.study_file import load_study
+from tiltgain.linear.batch import ParamSet, batch_response
+from tiltgain.linear.controller import demand_gains
+
+from .conftest import CLEVER
+
+
+@pytest.fixture(scope="module")
+def spec(clever):
+    return StudySpec(name="t", base=clever, method="random", samples=12, seed=5,
+                     parameters={"lateral.sigma_f": Distribution("uniform", 0.1, 0.25),
+                                 "hydraulics.K_xv": Distribution("normal", 0.8, 0.05)})
+
+
+@pytest.fixture(scope="module")
+def robust(clever, spec):
+    return robust_schedule(clever, spec)
+
+
+def all_vehicles(clever, spec):
+    s = sample(spec)
+    values = {k: np.concatenate([[getattr(getattr(clever.vehicle, k.split(".")[0]),
+                                          k.split(".")[1])], s.values[:, j]])
+              for j, k in enumerate(s.keys)}
+    return ParamSet.from_values(clever.vehicle, values)
+
+
+def nominal_demand(clever):
+    g = [demand_gains(clever.vehicle, v) for v in clever.sweep.speeds_ms]
+    return np.array([x.K_delta_d for x in g]), np.array([x.K_theta_d for x in g])
+
+
+def test_common_gain_is_the_largest_of_the_vehicles_own_gains(clever, spec, robust):
+    # For no-rise every admissible set is an interval: where they overlap, the smallest
+    # common gain is the largest of the smallest gains, set by the limiting vehicle.
+    own = batch_sweep(clever, all_vehicles(clever, spec), demand=nominal_demand(clever))
+    for j, row in enumerate(robust.rows):
+        if row.status != "ok":
+            continue
+        assert row.gain == pytest.approx(np.max(own.K_dtheta[:, j]), abs=1e-12)
+        assert own.K_dtheta[row.limiting_vehicle, j] == pytest.approx(row.gain, abs=1e-12)
+        assert row.gain >= row.nominal_gain - 1e-12
+
+
+def worst_ratio(clever, spec, speed_index, gains):
+    freq = frequency_grid(clever.sweep.band, clever.sweep.points_per_decade)
+    kdd, ktd = nominal_demand(clever)
+    j = speed_index
+    r = batch_response(all_vehicles(clever, spec), [clever.sweep.speeds_ms[j]], freq,
+                       demand=(kdd[j:j + 1], ktd[j:j + 1]), with_dfz=False)
+    h = r.ay_dtc[:, 0, None, :] + np.asarray(gains)[None, :, None] * r.ay_per_gain[:, 0, None, :]
+    return np.max(np.abs(h) / np.abs(r.ay_steady[:, 0])[:, None, None], axis=(0, 2))
+
+
+def test_certificate_every_vehicle_meets_it_and_a_smaller_gain_fails(clever, spec, robust):
+    for j, row in enumerate(robust.rows):
+        if row.status != "ok" or row.gain < 1e-5:
+            continue
+        at, below = worst_ratio(clever, spec, j, [row.gain, row.gain - 1e-6])
+        assert at <= 1 + 1e-9
+        assert below > 1
+
+
+def test_without_a_common_gain_the_worst_excess_is_minimised(clever, spec, robust):
+    j = 1  # 20 km/h: infeasible for the nominal vehicle already
+    row = robust.rows[j]
+    assert row.status == "infeasible"
+    scan = worst_ratio(clever, spec, j, np.linspace(0, clever.sweep.k_max, 2001))
+    assert row.excess_db <= 20 * np.log10(scan.min()) + 1e-6
+    assert any("no gain" in r and "20 km/h" in r for r in robust.schedule.reports)
+
+
+def test_groups_cover_every_sample_once(spec):
+    s = sample(spec)
+    pos = np.sort(np.concatenate([p for p, _ in vehicle_groups(spec, s)]))
+    assert np.array_equal(pos, np.arange(s.size))
+
+
+def write_study(tmp_path, body: str):
+    path = tmp_path / "study.yaml"
+    path.write_text(f"name: t\nvehicle: {CLEVER}\n" + body, encoding="utf-8")
+    return path
+
+
+def test_study_file_sampling_methods(tmp_path):
+    body = ("samples: 64\nseed: 1\nparameters:\n"
+            "  lateral.sigma_f: {uniform: [0.1 m, 0.25 m]}\n"
+            "  lateral.m: {normal: [408 kg, 5 kg]}\n")
+    for method in ("random", "lhs", "sobol"):
+        spec = load_study(write_study(tmp_path, f"method: {method}\n{body}"))
+        s = sample(spec)
+        assert s.values.shape == (64, 2)
+        assert np.all((s.values[:, 0] >= 0.1) & (s.values[:, 0] <= 0.25))
+        assert np.all(np.abs(s.values[:, 1] - 408) <= 15 + 1e-9)  # truncated at 3 sd
+        assert np.array_equal(sample(spec).values, s.values)  # seeded: the same again
+        assert len(set(s.digests)) == 64
+    lhs = sample(load_study(write_study(tmp_path, f"method: lhs\n{body}")))
+    # Latin hypercube: exactly one sample in each of the 64 strata of every parameter.
+    strata = np.floor((lhs.values[:, 0] - 0.1) / 0.15 * 64).astype(int)
+    assert sorted(strata) == list(range(64))
+    grid = sample(load_study(write_study(tmp_path, "method: grid\ngrid_points: 3\n" + body)))
+    assert grid.size == 9
+    assert sorted(set(np.round(grid.values[:, 0], 12))) == [0.1, 0.175, 0.25]
+
+
+@pytest.mark.parametrize("body, problem", [
+    ("parameters:\n  lateral.sigma_f: {uniform: [0.1, 0.25 m]}\n", "has no unit"),
+    ("parameters:\n  lateral.sigma_f: {uniform: [0.3 m, 0.25 m]}\n", "lo < hi"),
+    ("parameters:\n  lateral.m: {normal: [408 kg, 200 kg]}\n", "samples would reach"),
+    ("parameters:\n  lateral.nope: {uniform: [1 m, 2 m]}\n", "not a numeric vehicle parameter"),
+    ("method: magic\nparameters:\n  lateral.m: {uniform: [400 kg, 410 kg]}\n", "method"),
+    ("colour: red\n", "unknown key"),
+    ("", "varies nothing"),
+])
+def test_study_file_errors_name_the_key(tmp_path, body, problem):
+    with pytest.raises(ConfigError, match=problem):
+        load_study(write_study(tmp_path, body))
+
+
+def test_sweep_robust_writes_the_usual_tables_and_robust_csv(tmp_path):
+    study = write_study(tmp_path, "method: lhs\nsamples: 8\nseed: 2\nparameters:\n"
+                                  "  lateral.sigma_f: {uniform: [0.1 m, 0.25 m]}\n")
+    out = tmp_path / "out"
+    result = CliRunner().invoke(app, ["sweep", str(CLEVER), "--robust", str(study), "--out",
+                                      str(out), "--no-plots"])
+    assert result.exit_code == 0, result.output
+    assert {"schedule.csv", "schedule.h", "schedule.json", "robust.csv", "robust.json"} <= {
+        p.name for p in out.iterdir()}
+    robust = (out / "robust.csv").read_text().splitlines()
+    assert robust[1].startswith("speed_kmh,K_dtheta,status,limiting_vehicle")
+    assert len(robust) == 2 + 12
+    schedule = (out / "schedule.csv").read_text().splitlines()
+    assert [line.split(",")[2] for line in schedule[2:]] == [line.split(",")[1]
+                                                             for line in robust[2:]]
+
+
+def test_robust_refuses_monotone(clever, spec):
+    cfg = dataclasses.replace(clever, sweep=dataclasses.replace(clever.sweep,
+                                                                criterion="monotone"))
+    with pytest.raises(ConfigError, match="monotone"):
+        robust_schedule(cfg, spec)

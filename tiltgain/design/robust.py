@@ -1,0 +1,214 @@
+"""Robust schedules: one gain per speed that meets the criterion for every sampled vehicle.
+
+The controller on the road runs one table: the nominal vehicle's demand gains Kδd, Kθd and
+one Kδθ per speed. Every sampled vehicle is therefore evaluated with the nominal demand gains
+(not with its own compensated law), and its own steady-state ay/ayd is its ``no-rise``
+reference.
+
+Each vehicle's admissible set of Kδθ is given by its bounds (:mod:`.optimiser`); the set of
+gains admissible for all vehicles is their intersection, which is the admissible set of the
+union of all bounds. The smallest common gain is therefore found exactly by the same solver
+on the stacked bounds of all vehicles (one row of N·F bounds per speed, :func:`.batch.
+batch_minimum_gain`); where the intersection is empty the same solver gives the gain that
+minimises the worst excess over all vehicles, and the row is marked infeasible. The vehicle
+whose bound is the worst at the chosen gain limits that speed.
+
+Supported criteria: ``no-rise`` and ``below-demand`` (the ``monotone`` pair bounds of
+thousands of vehicles are not stacked; a ConfigError says so).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..config import Config
+from ..errors import ConfigError
+from ..linear.batch import ParamSet, batch_response
+from ..linear.controller import demand_gains
+from ..linear.vehicle_system import vehicle_response
+from ..units import ms_to_kmh
+from .batch import batch_minimum_gain
+from .optimiser import GainChoice
+from .sampling import Samples, StudySpec, sample
+from .sweep import Schedule, frequency_grid, measure_row
+
+__all__ = ["RobustRow", "Robust", "robust_schedule", "vehicle_groups"]
+
+
+@dataclass(frozen=True)
+class RobustRow:
+    """One speed of a robust schedule.
+
+    Attributes
+    ----------
+    speed_kmh : float
+    gain : float
+        The smallest Kδθ meeting the criterion for every vehicle [rad/rad] (or, when none
+        does, the one with the least worst excess).
+    status : str
+        ``ok`` or ``infeasible`` (no common gain, or a vehicle turns against the demand in a
+        steady turn, or is unstable).
+    limiting_vehicle : int
+        Index of the vehicle whose bound is the worst at ``gain`` (0: the nominal vehicle,
+        i: sample i − 1).
+    limiting_label : str
+        Its variant label and sampled values.
+    excess_db : float
+        The worst excess over the criterion at ``gain`` over all vehicles [dB].
+    nominal_gain : float
+        The nominal vehicle's own minimum gain [rad/rad].
+    """
+
+    speed_kmh: float
+    gain: float
+    status: str
+    limiting_vehicle: int
+    limiting_label: str
+    excess_db: float
+    nominal_gain: float
+
+
+@dataclass(frozen=True)
+class Robust:
+    """A robust schedule: the usual table (nominal vehicle at the robust gains) and the rows.
+
+    Attributes
+    ----------
+    schedule : Schedule
+        One row per speed for the nominal vehicle at the robust gain; ``criterion_excess_db``
+        is the worst over all vehicles and ``status`` the robust status.
+    rows : tuple of RobustRow
+    n_vehicles : int
+        Vehicles the gains hold for, the nominal one included.
+    study_digest : str
+    """
+
+    schedule: Schedule
+    rows: tuple[RobustRow, ...]
+    n_vehicles: int
+    study_digest: str
+
+
+def vehicle_groups(spec: StudySpec, samples: Samples, index: np.ndarray | None = None):
+    """The samples (or those at ``index``) as ParamSets, one per variant.
+
+    Yields
+    ------
+    (positions, ParamSet)
+        ``positions`` into ``index`` (or into all samples).
+    """
+    index = np.arange(samples.size) if index is None else np.asarray(index)
+    var = samples.variant[index]
+    for v in np.unique(var):
+        pos = np.flatnonzero(var == v)
+        base = spec.base if v < 0 else spec.variants[int(v)][1]
+        values = {k: samples.values[index[pos], j] for j, k in enumerate(samples.keys)}
+        yield pos, ParamSet.from_values(base.vehicle, values) if values else ParamSet(
+            base.vehicle, {}, pos.size)
+
+
+def _label(samples: Samples, i: int) -> str:
+    if i == 0:
+        return "nominal"
+    k = i - 1
+    parts = [] if samples.labels[k] == "base" else [samples.labels[k]]
+    parts += [f"{key}={samples.values[k, j]:.6g}" for j, key in enumerate(samples.keys)]
+    return " ".join(parts)
+
+
+def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = None,
+                    block: int = 256) -> Robust:
+    """The smallest gain at each speed that meets the criterion for every vehicle.
+
+    Parameters
+    ----------
+    config : Config
+        The nominal vehicle and the sweep settings.
+    spec : StudySpec
+        The sampled vehicles (its base should be ``config``).
+    samples : Samples, optional
+        Precomputed ``sample(spec)``.
+    block : int
+        Vehicles per numpy pass of the model.
+
+    Returns
+    -------
+    Robust
+    """
+    s = config.sweep
+    if s.criterion not in ("no-rise", "below-demand"):
+        raise ConfigError("--robust", "sweep.criterion", f"robust schedules support the "
+                          f"no-rise and below-demand criteria, not {s.criterion}")
+    samples = samples or sample(spec)
+    freq = frequency_grid(s.band, s.points_per_decade)
+    F = freq.size
+    n_vehicles = samples.size + 1
+    rows, table, reports = [], [], []
+    for speed in s.speeds_ms:
+        dg = demand_gains(config.vehicle, speed)
+        demand = (np.array([dg.K_delta_d]), np.array([dg.K_theta_d]))
+        parts_a, parts_b, steady, stable = [], [], [], []
+        groups = [(np.array([0]), ParamSet.single(config.vehicle))]
+        for pos, p in vehicle_groups(spec, samples):
+            groups.append((pos + 1, p))
+        order = np.concatenate([g[0] for g in groups])
+        for _, p in groups:
+            for start in range(0, p.size, block):
+                sub = p.take(np.arange(start, min(start + block, p.size)))
+                r = batch_response(sub, [speed], freq, demand=demand, with_dfz=False)
+                parts_a.append(r.ay_dtc[:, 0])
+                parts_b.append(r.ay_per_gain[:, 0])
+                steady.append(r.ay_steady[:, 0])
+                stable.append(r.stable[:, 0])
+        back = np.argsort(order, kind="stable")  # rows back in vehicle order
+        n_a = np.concatenate(parts_a)[back]
+        n_b = np.concatenate(parts_b)[back]
+        ay0 = np.concatenate(steady)[back]
+        ok_model = np.concatenate(stable)[back]
+        ref = np.abs(ay0) if s.criterion == "no-rise" else np.ones(n_vehicles)
+        use = ok_model & (ref > 0)
+        # Each vehicle's bounds |n_a + K·n_b| <= c·ref_v, divided by ref_v, stacked in a row.
+        scale = 1.0 / ref[use][:, None]
+        g, feasible, rise, index = batch_minimum_gain(
+            (n_a[use] * scale).reshape(1, -1), (n_b[use] * scale).reshape(1, -1),
+            np.ones(1), s.tol, s.k_max)
+        gain, feasible, rise = float(g[0]), bool(feasible[0]), float(rise[0])
+        limiting = int(np.flatnonzero(use)[int(index[0]) // F])
+        kmh = round(ms_to_kmh(speed), 9)
+        steady_bad = np.flatnonzero(ok_model & (ay0 <= 0))
+        unstable = np.flatnonzero(~ok_model)
+        status = "ok" if feasible and steady_bad.size == 0 and unstable.size == 0 else \
+            "infeasible"
+        if not feasible:
+            reports.append(f"{kmh:g} km/h: no gain in 0..{s.k_max:g} meets the {s.criterion} "
+                           f"criterion for all {n_vehicles} vehicles; the least worst, "
+                           f"{gain:.4g}, still exceeds it by {rise - s.tol:.3g} dB on vehicle "
+                           f"{limiting} ({_label(samples, limiting)})")
+        if steady_bad.size:
+            reports.append(f"{kmh:g} km/h: {steady_bad.size} vehicles turn against the demand "
+                           f"in a steady turn with the nominal demand gains (first: vehicle "
+                           f"{int(steady_bad[0])})")
+        if unstable.size:
+            reports.append(f"{kmh:g} km/h: the linear model of {unstable.size} vehicles is "
+                           f"unstable (first: vehicle {int(unstable[0])}); they are left out "
+                           "of the common gain and the row is marked infeasible")
+        response = vehicle_response(config.vehicle, speed, freq)
+        nominal = measure_row(config, response, _nominal_choice(config, response))
+        row = measure_row(config, response, GainChoice(gain, feasible, rise, 0))
+        table.append(dataclasses.replace(row, status=status))
+        rows.append(RobustRow(speed_kmh=kmh, gain=gain, status=status,
+                              limiting_vehicle=limiting,
+                              limiting_label=_label(samples, limiting),
+                              excess_db=round(rise, 6) + 0.0, nominal_gain=nominal.K_dtheta))
+    schedule = Schedule(config=config, freq_hz=freq, rows=tuple(table), reports=tuple(reports))
+    return Robust(schedule=schedule, rows=tuple(rows), n_vehicles=n_vehicles,
+                  study_digest=spec.digest())
+
+
+def _nominal_choice(config: Config, response) -> GainChoice:
+    from .sweep import gain_choice
+
+    return gain_choice(config, response)

@@ -1,0 +1,170 @@
+"""Read a study file (YAML) into a :class:`~tiltgain.design.sampling.StudySpec`.
+
+::
+
+    name: CLEVER, spread of the assumed values
+    vehicle: ../clever.yaml            # base vehicle file, relative to this file
+    method: sobol                      # grid | random | lhs | sobol
+    samples: 10000                     # random methods
+    seed: 11
+    grid_points: 3                     # grid: levels per parameter
+    parameters:
+      lateral.sigma_f: {uniform: [0.1 m, 0.25 m]}
+      hydraulics.K_xv: {normal: [0.8 1/rad, 0.05 1/rad]}   # mean, standard deviation
+    variants: [heavy.yaml, light.yaml]  # optional: whole vehicle files replacing the base
+
+Every value carries its parameter's unit, exactly as in the vehicle file. ``tiltgain sweep
+CONFIG --robust STUDY.yaml`` uses CONFIG as the base vehicle and ignores ``vehicle``.
+Every problem is a one-line ConfigError naming the file, line, key and problem.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import Any
+
+from ..config import Config
+from ..design.sampling import METHODS, Distribution, StudySpec
+from ..errors import ConfigError
+from ..params import SECTIONS
+from .quantities import format_value, parse_quantity
+from .vehicle_file import load_config
+from .yaml_reader import read_yaml, where_in
+
+__all__ = ["load_study", "MAX_VEHICLES"]
+
+MAX_VEHICLES = 10_000_000
+KEYS = ("name", "vehicle", "method", "samples", "seed", "grid_points", "parameters", "variants")
+
+
+def _field(key: str) -> dataclasses.Field | None:
+    section, _, name = key.partition(".")
+    if section not in SECTIONS or section == "sweep":
+        return None
+    for f in dataclasses.fields(SECTIONS[section]):
+        if f.name == name and f.metadata.get("kind") in ("quantity", "number"):
+            return f
+    return None
+
+
+def _int(data: Any, key: str, source: str, default: int, low: int, high: int) -> int:
+    raw = data.get(key, default)
+    if isinstance(raw, bool) or not isinstance(raw, int) or not low <= raw <= high:
+        raise ConfigError(where_in(source, data, key), key,
+                          f"must be a whole number from {low} to {high}, got {raw!r}")
+    return raw
+
+
+def _distribution(key: str, raw: Any, where: str) -> Distribution:
+    f = _field(key)
+    if f is None:
+        raise ConfigError(where, f"parameters.{key}", "not a numeric vehicle parameter "
+                          "(write section.key, e.g. lateral.sigma_f)")
+    usage = "expected {uniform: [lo, hi]} or {normal: [mean, sd]}, each with the unit"
+    if not isinstance(raw, dict) or len(raw) != 1:
+        raise ConfigError(where, f"parameters.{key}", f"{usage}, got {raw!r}")
+    kind, pair = next(iter(raw.items()))
+    if kind not in ("uniform", "normal") or not isinstance(pair, list) or len(pair) != 2:
+        raise ConfigError(where, f"parameters.{key}", f"{usage}, got {raw!r}")
+    unit = f.metadata.get("unit", "")
+    values = []
+    for item in pair:
+        if f.metadata["kind"] == "number":
+            x, problem = parse_quantity(item, "", True)
+        else:
+            x, problem = parse_quantity(item, unit, False)
+        if problem:
+            raise ConfigError(where, f"parameters.{key}", problem)
+        values.append(float(x))
+    d = Distribution(kind, values[0], values[1])
+    if kind == "uniform" and not values[0] < values[1]:
+        raise ConfigError(where, f"parameters.{key}", "uniform needs lo < hi, got "
+                          f"{format_value(values[0])} and {format_value(values[1])}")
+    if kind == "normal" and not values[1] > 0:
+        raise ConfigError(where, f"parameters.{key}", "normal needs a standard deviation > 0")
+    bound = f.metadata["bound"]
+    for end in d.support():
+        problem = bound.violation(end, unit)
+        if problem:
+            raise ConfigError(where, f"parameters.{key}",
+                              f"samples would reach {format_value(end)} {unit}".rstrip()
+                              + f", but the value {problem}")
+    return d
+
+
+def load_study(path: str | Path, base: Config | None = None) -> StudySpec:
+    """Read and check a study file.
+
+    Parameters
+    ----------
+    path : str or Path
+    base : Config, optional
+        The base vehicle (``sweep CONFIG --robust``); default: the file's ``vehicle`` key.
+
+    Returns
+    -------
+    StudySpec
+
+    Raises
+    ------
+    ConfigError
+    """
+    source = str(path)
+    data = read_yaml(path)
+    if not isinstance(data, dict):
+        raise ConfigError(source, "", "must be a mapping (name:, parameters:, ...)")
+    for key in data:
+        if key not in KEYS:
+            raise ConfigError(where_in(source, data, key), key,
+                              f"unknown key (expected: {', '.join(KEYS)})")
+    here = Path(path).parent
+    name = data.get("name", Path(path).stem)
+    if not isinstance(name, str) or not name.strip():
+        raise ConfigError(where_in(source, data, "name"), "name", "must be a non-empty text")
+    if base is None:
+        if "vehicle" not in data:
+            raise ConfigError(source, "vehicle", "missing (the base vehicle file, relative to "
+                              "the study file)")
+        if not isinstance(data["vehicle"], str):
+            raise ConfigError(where_in(source, data, "vehicle"), "vehicle",
+                              "must be a file name")
+        base = load_config(here / data["vehicle"])
+    method = data.get("method", "sobol")
+    if method not in METHODS:
+        raise ConfigError(where_in(source, data, "method"), "method",
+                          f"must be one of {', '.join(METHODS)}; got {method!r}")
+    samples = _int(data, "samples", source, 1000, 1, MAX_VEHICLES)
+    seed = _int(data, "seed", source, 0, 0, 2 ** 32 - 1)
+    points = _int(data, "grid_points", source, 3, 1, 1000)
+    params_raw = data.get("parameters", {}) or {}
+    if not isinstance(params_raw, dict):
+        raise ConfigError(where_in(source, data, "parameters"), "parameters",
+                          "must be a mapping of section.key: {uniform|normal: [a, b]}")
+    parameters = {key: _distribution(key, raw, where_in(source, params_raw, key))
+                  for key, raw in params_raw.items()}
+    variants_raw = data.get("variants", []) or []
+    if not isinstance(variants_raw, list) or not all(isinstance(v, str) for v in variants_raw):
+        raise ConfigError(where_in(source, data, "variants"), "variants",
+                          "must be a list of vehicle file names")
+    variants = []
+    for v in variants_raw:
+        cfg = load_config(here / v)
+        for what, a, b in (("actuator", cfg.vehicle.model.actuator, base.vehicle.model.actuator),
+                           ("steer demand law", cfg.vehicle.controller.steer_demand,
+                            base.vehicle.controller.steer_demand)):
+            if a != b:
+                raise ConfigError(where_in(source, data, "variants"), "variants",
+                                  f"{v}: its {what} '{a}' differs from the base vehicle's "
+                                  f"'{b}'; one study runs one model")
+        variants.append((Path(v).stem, cfg))
+    if not parameters and not variants:
+        raise ConfigError(source, "parameters", "the study varies nothing: give parameters "
+                          "or variants")
+    n = (points ** len(parameters)) * max(len(variants), 1) if method == "grid" else samples
+    if n > MAX_VEHICLES:
+        raise ConfigError(where_in(source, data, "grid_points"), "grid_points",
+                          f"the grid has {n} vehicles; at most {MAX_VEHICLES} are allowed")
+    return StudySpec(name=" ".join(name.split()), base=base, parameters=parameters,
+                     variants=tuple(variants), method=method, samples=samples, seed=seed,
+                     grid_points=points, source=source)
