@@ -18,7 +18,7 @@ from typer.core import TyperGroup
 
 from .. import __version__
 from ..errors import TiltgainError
-from . import bode, compare_models, sensitivity, simulate, sweep, validate
+from . import bode, compare_models, sensitivity, simulate, study, sweep, validate
 from .exit_codes import ExitCode, exit_code_for
 
 __all__ = ["app", "run"]
@@ -111,6 +111,7 @@ app.command("bode", help=bode.HELP)(bode.command)
 app.command("simulate", help=simulate.HELP)(simulate.command)
 app.command("compare-models", help=compare_models.HELP)(compare_models.command)
 app.command("sensitivity", help=sensitivity.HELP)(sensitivity.command)
+app.command("study", help=study.HELP)(study.command)
 
 
 def run() -> None:

@@ -156,27 +156,32 @@ def study_csv(result: Any, config: Config) -> str:
 
 
 def study_json(result: Any, config: Config) -> str:
-    """The same rows as ``study.csv`` as records, with the study's description and units."""
+    """The same table as ``study.csv``: the study's description, then ``columns`` and one
+    list of values per vehicle in ``rows`` (one line each)."""
+    import json
+
     cols = _study_columns(result)
-    units = {k: param_unit(k) for k in result.keys}
-    records = []
-    for i in range(len(result.digests)):
-        row = dict(zip(cols, _study_row(result, i), strict=True))
-        rec: dict[str, Any] = {}
-        for k, v in row.items():
-            if k in ("vehicle",):
-                rec[k] = int(v)
-            elif k.startswith(("status_", "variant", "digest", "all_ok")):
-                rec[k] = v
-            else:
-                rec[k] = float(v)
-        records.append(rec)
+    text_cols = {"variant", "digest", "all_ok"}
+
+    def cell(k: str, v: str) -> Any:
+        if k == "vehicle":
+            return int(v)
+        if k in text_cols or k.startswith("status_"):
+            return v
+        return float(v)
+
     doc = {**document(config), "study": result.name, "study_sha256": result.digest,
            "method": result.method, "vehicles": len(result.digests),
            "speeds_kmh": [round(ms_to_kmh(v), 9) for v in result.speeds],
-           "parameter_units": units,
-           "summary": study_summary(result), "rows": records}
-    return json_text(doc)
+           "parameter_units": {k: param_unit(k) for k in result.keys},
+           "summary": study_summary(result), "columns": cols}
+    head = json_text(doc).rstrip()
+    assert head.endswith("}")
+    rows = [json.dumps([cell(k, v) for k, v in zip(cols, _study_row(result, i), strict=True)],
+                       ensure_ascii=False, allow_nan=False)
+            for i in range(len(result.digests))]
+    body = ",\n    ".join(rows)
+    return head[:-1].rstrip() + ',\n  "rows": [\n    ' + body + "\n  ]\n}\n"
 
 
 def study_summary(result: Any) -> dict[str, Any]:

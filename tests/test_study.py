@@ -1,0 +1,156 @@
+"""tiltgain study (issue 11): the same rows in-process, on local cores, on Dask; resume."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from tiltgain.cli import app
+from tiltgain.design.batch import batch_sweep
+from tiltgain.design.sampling import sample
+from tiltgain.design.study import plan
+from tiltgain.io.study_file import load_study
+from tiltgain.io.study_run import run_study
+
+from .conftest import CLEVER
+
+
+@pytest.fixture
+def study_file(tmp_path):
+    path = tmp_path / "study.yaml"
+    path.write_text(f"name: small\nvehicle: {CLEVER}\nmethod: sobol\nsamples: 40\nseed: 7\n"
+                    "parameters:\n  lateral.sigma_f: {uniform: [0.1 m, 0.25 m]}\n"
+                    "  hydraulics.K_xv: {normal: [0.8 1/rad, 0.05 1/rad]}\n"
+                    "  lateral.sigma_r: {uniform: [0 m, 0.6 m]}\n", encoding="utf-8")
+    return path
+
+
+def same(a, b):
+    for f in dataclasses.fields(a):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        if isinstance(x, np.ndarray):
+            assert np.array_equal(x, y), f.name
+        else:
+            assert x == y, f.name
+
+
+def test_rows_equal_each_vehicle_swept_alone(study_file):
+    spec = load_study(study_file)
+    s = sample(spec)
+    result, _ = run_study(spec, s, jobs=1, chunk_size=16)
+    for i in (0, 17, 39):
+        from tiltgain.linear.batch import ParamSet
+
+        one = batch_sweep(spec.base, ParamSet.from_values(
+            spec.base.vehicle, {k: [s.values[i, j]] for j, k in enumerate(s.keys)}))
+        assert np.array_equal(result.K_dtheta[i], one.K_dtheta[0])
+        assert list(result.status[i]) == list(one.status_text()[0])
+
+
+def test_local_processes_and_chunk_sizes_give_identical_rows(study_file):
+    spec = load_study(study_file)
+    s = sample(spec)
+    serial, _ = run_study(spec, s, jobs=1, chunk_size=40)
+    parallel, _ = run_study(spec, s, jobs=2, chunk_size=7)
+    same(serial, parallel)
+
+
+def test_dask_local_cluster_gives_identical_rows(study_file):
+    distributed = pytest.importorskip("dask.distributed")
+    spec = load_study(study_file)
+    s = sample(spec)
+    local, _ = run_study(spec, s, jobs=1, chunk_size=10)
+    # A real TCP scheduler address, as --scheduler tcp://HOST:PORT gives it.
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                                  dashboard_address=None, protocol="tcp://") as cluster:
+        assert cluster.scheduler_address.startswith("tcp://")
+        remote, _ = run_study(spec, s, scheduler=cluster.scheduler_address, chunk_size=10)
+    same(local, remote)
+
+
+def test_resume_runs_only_the_missing_chunks(study_file, tmp_path):
+    spec = load_study(study_file)
+    s = sample(spec)
+    cache = tmp_path / "cache"
+    first, found = run_study(spec, s, jobs=1, chunk_size=10, cache=cache)
+    assert found == 0
+    files = sorted(cache.glob("*.npz"))
+    assert [f.stem for f in files] == sorted(c.key for c in plan(spec, s, 10))
+    files[1].unlink()  # as if interrupted before this chunk finished
+    files[2].write_bytes(b"truncated")  # a damaged chunk is run again
+    calls = []
+    again, found = run_study(spec, s, jobs=1, chunk_size=10, cache=cache,
+                             on_chunk=calls.append)
+    assert found == 2
+    assert sum(calls) == 4
+    same(first, again)
+
+
+def test_command_on_dask_equals_the_local_command(study_file, tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    runner = CliRunner()
+    local, remote = tmp_path / "local", tmp_path / "remote"
+    assert runner.invoke(app, ["study", str(study_file), "--out", str(local), "-q",
+                               "--no-plots"]).exit_code == 0
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  dashboard_address=None, protocol="tcp://") as cluster:
+        result = runner.invoke(app, ["study", str(study_file), "--out", str(remote), "-q",
+                                     "--no-plots", "--scheduler", cluster.scheduler_address])
+    assert result.exit_code == 0, result.output
+    assert (remote / "study.csv").read_text() == (local / "study.csv").read_text()
+
+
+@pytest.mark.slow
+def test_unreachable_scheduler_is_bad_input(study_file, tmp_path):
+    pytest.importorskip("dask.distributed")
+    result = CliRunner().invoke(app, ["study", str(study_file), "--out", str(tmp_path / "o"),
+                                      "--scheduler", "tcp://127.0.0.1:9", "-q"])
+    assert result.exit_code == 2
+    assert "cannot connect" in result.output
+
+
+def test_command_writes_csv_json_png_and_reruns_byte_identical(study_file, tmp_path):
+    out = tmp_path / "out"
+    runner = CliRunner()
+    result = runner.invoke(app, ["study", str(study_file), "--out", str(out), "--jobs", "1"])
+    assert result.exit_code == 0, result.output
+    csv = (out / "study.csv").read_text()
+    lines = csv.splitlines()
+    assert len(lines) == 2 + 40
+    assert lines[1].startswith("vehicle,variant,digest,lateral.sigma_f,hydraulics.K_xv")
+    cells = {c for line in lines[2:] for c in line.split(",")}
+    assert not {"nan", "inf", "-inf"} & cells
+    doc = json.loads((out / "study.json").read_text())
+    assert doc["vehicles"] == 40 and len(doc["rows"]) == 40
+    assert doc["columns"] == lines[1].split(",")
+    assert (out / "study.png").exists()
+    again = tmp_path / "again"
+    runner.invoke(app, ["study", str(study_file), "--out", str(again), "--jobs", "2",
+                        "--chunk-size", "9", "-q"])
+    assert (again / "study.csv").read_text() == csv
+    assert (again / "study.json").read_text() == (out / "study.json").read_text()
+
+
+def test_variants_are_a_sampled_dimension(tmp_path):
+    text = CLEVER.read_text(encoding="utf-8")
+    heavy = tmp_path / "heavy.yaml"
+    heavy.write_text(text.replace("m: 408 kg", "m: 440 kg").replace("name: CLEVER",
+                                                                    "name: heavy CLEVER"),
+                     encoding="utf-8")
+    study = tmp_path / "study.yaml"
+    study.write_text(f"name: v\nvehicle: {CLEVER}\nmethod: grid\ngrid_points: 2\n"
+                     f"variants: [{CLEVER}, {heavy}]\n"
+                     "parameters:\n  lateral.sigma_f: {uniform: [0.1 m, 0.25 m]}\n",
+                     encoding="utf-8")
+    spec = load_study(study)
+    s = sample(spec)
+    assert s.size == 4 and sorted(set(s.labels)) == ["clever", "heavy"]
+    result, _ = run_study(spec, s, jobs=1)
+    # Vehicles that differ only in the variant differ in their gains.
+    a = [i for i in range(4) if s.labels[i] == "clever" and s.values[i, 0] == 0.1][0]
+    b = [i for i in range(4) if s.labels[i] == "heavy" and s.values[i, 0] == 0.1][0]
+    assert not np.array_equal(result.K_dtheta[a], result.K_dtheta[b])

@@ -1,0 +1,169 @@
+"""Studies: every sampled vehicle through the sweep, in chunks that can run anywhere.
+
+:func:`plan` cuts the samples into chunks of a fixed size, each addressed by the SHA-256 of
+the study's digest and its vehicles' digests (so a finished chunk is found again whatever ran
+it); :func:`run_chunk` is a pure function of picklable arguments that a process pool or a
+Dask worker calls; :func:`assemble` puts the chunks back in sample order. The results do not
+depend on the chunk size, the number of workers or where a chunk ran (the batched core is
+deterministic row by row).
+
+Each vehicle is swept with its own demand law, as ``tiltgain sweep`` would sweep its file.
+Nothing here reads or writes files.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..linear.batch import ParamSet
+from .batch import STATUS, batch_sweep
+from .sampling import Samples, StudySpec
+
+__all__ = ["Chunk", "ChunkResult", "StudyResult", "CHUNK_SIZE", "plan", "run_chunk",
+           "assemble"]
+
+CHUNK_SIZE = 250
+"""Vehicles per chunk: about 0.2 s of work on one core, small enough to spread over workers
+and to lose little when a study is interrupted, large enough that the scheduling overhead per
+task (a few ms for a Dask task) stays below 5 %."""
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """A slice of the samples.
+
+    Attributes
+    ----------
+    start, stop : int
+        Sample positions [start, stop).
+    key : str
+        Content address: SHA-256 of the study digest and the vehicles' digests.
+    """
+
+    start: int
+    stop: int
+    key: str
+
+
+@dataclass(frozen=True)
+class ChunkResult:
+    """The sweep of the vehicles of one chunk, arrays of shape (n, S)."""
+
+    K_dtheta: np.ndarray
+    status: np.ndarray
+    excess_db: np.ndarray
+    dfz_ratio: np.ndarray
+
+
+@dataclass(frozen=True)
+class StudyResult:
+    """Every vehicle of a study and its schedule.
+
+    Attributes
+    ----------
+    name, digest, method : str
+    keys : tuple of str
+        Sampled parameters.
+    values : ndarray
+        Shape (N, len(keys)) [SI].
+    variants : tuple of str
+        Variant label of each vehicle.
+    digests : tuple of str
+    speeds : ndarray
+        [m/s], shape (S,).
+    K_dtheta : ndarray
+        [rad/rad], shape (N, S).
+    status : ndarray of str
+        ``ok``, ``infeasible`` or ``unstable``, shape (N, S).
+    excess_db : ndarray
+        Excess over the criterion at the chosen gain [dB], shape (N, S).
+    dfz_ratio : ndarray
+        Peak |ΔFz/ayd| at the chosen gain over that of DTC [1], shape (N, S) (0 where
+        unstable).
+    """
+
+    name: str
+    digest: str
+    method: str
+    keys: tuple[str, ...]
+    values: np.ndarray
+    variants: tuple[str, ...]
+    digests: tuple[str, ...]
+    speeds: np.ndarray
+    K_dtheta: np.ndarray
+    status: np.ndarray
+    excess_db: np.ndarray
+    dfz_ratio: np.ndarray
+
+
+def plan(spec: StudySpec, samples: Samples, size: int = CHUNK_SIZE) -> list[Chunk]:
+    """The chunks of a study, in sample order."""
+    digest = spec.digest()
+    out = []
+    for start in range(0, samples.size, size):
+        stop = min(start + size, samples.size)
+        h = hashlib.sha256(digest.encode())
+        for d in samples.digests[start:stop]:
+            h.update(d.encode())
+        out.append(Chunk(start, stop, h.hexdigest()))
+    return out
+
+
+def run_chunk(spec: StudySpec, keys: tuple[str, ...], values: np.ndarray,
+              variant: np.ndarray) -> ChunkResult:
+    """Sweep the vehicles of one chunk (a pure function: what a worker runs).
+
+    Parameters
+    ----------
+    spec : StudySpec
+    keys : tuple of str
+    values : ndarray
+        Shape (n, len(keys)) [SI].
+    variant : ndarray of int
+        Shape (n,); -1 for the base vehicle.
+
+    Returns
+    -------
+    ChunkResult
+    """
+    cfg = spec.base
+    n, S = variant.size, len(cfg.sweep.speeds)
+    K = np.zeros((n, S))
+    status = np.zeros((n, S), dtype=np.int8)
+    excess = np.zeros((n, S))
+    ratio = np.zeros((n, S))
+    for v in np.unique(variant):
+        pos = np.flatnonzero(variant == v)
+        base = cfg if v < 0 else spec.variants[int(v)][1]
+        cols = {k: values[pos, j] for j, k in enumerate(keys)}
+        params = ParamSet.from_values(base.vehicle, cols) if cols else ParamSet(
+            base.vehicle, {}, pos.size)
+        res = batch_sweep(cfg, params)
+        K[pos], status[pos], excess[pos] = res.K_dtheta, res.status, res.criterion_excess_db
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r = np.where(res.dfz_peak_dtc > 0, res.dfz_peak / res.dfz_peak_dtc, 0.0)
+        ratio[pos] = np.where(np.isfinite(r), r, 0.0)
+    return ChunkResult(K_dtheta=K, status=status, excess_db=excess, dfz_ratio=ratio)
+
+
+def assemble(spec: StudySpec, samples: Samples, chunks: list[Chunk],
+             results: list[ChunkResult]) -> StudyResult:
+    """The study's result from its chunks' results (in the order of ``chunks``)."""
+    S = len(spec.base.sweep.speeds)
+
+    def cat(name: str, dtype) -> np.ndarray:
+        if not results:
+            return np.zeros((0, S), dtype=dtype)
+        return np.concatenate([getattr(r, name) for r in results], axis=0).astype(dtype)
+
+    assert sum(c.stop - c.start for c in chunks) == samples.size
+    status = np.asarray(STATUS, dtype=object)[cat("status", int)]
+    return StudyResult(name=spec.name, digest=spec.digest(), method=spec.method,
+                       keys=samples.keys, values=samples.values, variants=samples.labels,
+                       digests=samples.digests,
+                       speeds=np.asarray(spec.base.sweep.speeds_ms, dtype=float),
+                       K_dtheta=cat("K_dtheta", float), status=status.astype(str),
+                       excess_db=cat("excess_db", float), dfz_ratio=cat("dfz_ratio", float))
