@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import time
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core: numpy's own loops are serial anyway
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
@@ -55,12 +54,12 @@ def main() -> None:
     loop = best_of(3, lambda: [sweep(dataclasses.replace(cfg, vehicle=few.vehicle(i)))
                                for i in range(few.size)]) / few.size
     many = variants(cfg, 2000)
-    t0 = time.perf_counter()
     b = batch_sweep(cfg, many)
-    per = (time.perf_counter() - t0) / many.size
+    per = best_of(3, lambda: batch_sweep(cfg, many)) / many.size
     print(f"{'per-variant loop of the scalar sweep (40 variants):':<58} "
           f"{1 / loop:7.0f} variant sweeps/s")
-    print(f"{'batched core, one core (2000 variants):':<58} {1 / per:7.0f} variant sweeps/s  "
+    label = "batched core, one core (2000 variants, best of 3):"
+    print(f"{label:<58} {1 / per:7.0f} variant sweeps/s  "
           f"target >= 1000/s  ({1 / per / 1000:.2f} of target; {loop / per:.0f}x the loop)")
     infeasible = float(np.mean(b.status == 1))
     label = "  (infeasible rows in that batch, bisected together):"

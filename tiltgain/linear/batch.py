@@ -453,9 +453,13 @@ def batch_response(params: ParamSet, speeds: Sequence[float], freq_hz: Sequence[
             raise ValueError(f"unknown steer demand law {law!r}")
 
     t3 = t[:, None, :]
-    steer_per_gain = -ktd[..., None] * (1.0 - t3)
-    ay_dtc = g1 * kdd[..., None] + (t3 * g2) * ktd[..., None]
-    ay_per_gain = g1 * steer_per_gain
+    steer_per_gain = (t - 1.0)[:, None, :] * ktd[..., None]  # −Kθd·(1 − T), eq 58
+    ay_dtc = g1 * kdd[..., None]
+    g2 *= t3
+    g2 *= ktd[..., None]
+    ay_dtc += g2  # G1·Kδd + T·G2·Kθd
+    ay_per_gain = g1
+    ay_per_gain *= steer_per_gain
     ay_steady = g1_0 * kdd + g2_0 * ktd
 
     vt = _vehicle_terms(params)
@@ -482,11 +486,12 @@ def batch_response(params: ParamSet, speeds: Sequence[float], freq_hz: Sequence[
         g6 = (c0 + c1 * s[None, :]) * vt["b_mx"][:, None] / den_s
         g3 = vt["g3"][0][:, None] * (s[None, :] ** 2) + vt["g3"][1][:, None]
         g4 = vt["g4"][:, None]
-        p21 = g1 * (g5 + g4 * g6)[:, None, :]
-        p22 = (t3 * g2 * (g4 * g6)[:, None, :] + (t * g3 * g6)[:, None, :]
-               + t3 * g2 * g5[:, None, :])
-        dfz_dtc = p21 * kdd[..., None] + p22 * ktd[..., None]
-        dfz_per_gain = p21 * steer_per_gain
+        # P21 = G1·a and P22 = T·G2·a + T·G3·G6 with a = G5 + G4·G6 (eqs 62-63), so
+        # ΔFz/ayd = a·(ay/ayd) + Kθd·T·G3·G6: the load transfer follows from ay and θ.
+        a = (g5 + g4 * g6)[:, None, :]
+        dfz_dtc = a * ay_dtc
+        dfz_dtc += (t * g3 * g6)[:, None, :] * ktd[..., None]
+        dfz_per_gain = a * ay_per_gain
     return BatchResponse(speeds=speeds, freq_hz=freq, K_delta_d=kdd, K_theta_d=ktd,
                          ay_dtc=ay_dtc, ay_per_gain=ay_per_gain, dfz_dtc=dfz_dtc,
                          dfz_per_gain=dfz_per_gain, ay_steady=ay_steady, dfz_steady=dfz_steady,

@@ -1,0 +1,84 @@
+"""Throughput of `tiltgain study` (issue 11): one core, local processes, Dask, whole process.
+
+Run from the repository root after installing the project (Dask parts need
+``pip install '.[dask]'``; they are skipped without it):
+
+    python benchmarks/bench_study.py
+
+Prints measured figures (the inputs of docs/scale.md) and ratios; asserts nothing. The
+machine is shared: the ratios move less than the absolute figures.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import resource
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+STUDY = ROOT / "configs" / "studies" / "clever-spread.yaml"
+
+
+def timed(func) -> float:
+    t0 = time.perf_counter()
+    func()
+    return time.perf_counter() - t0
+
+
+def main() -> None:
+    from tiltgain.design.sampling import sample
+    from tiltgain.io.study_file import load_study
+    from tiltgain.io.study_run import run_study
+
+    spec = load_study(STUDY)
+    small = dataclasses.replace(spec, samples=2000)
+    s = sample(small)
+    run_study(small, sample(dataclasses.replace(spec, samples=100)), jobs=1)  # warm-up
+    one = timed(lambda: run_study(small, s, jobs=1))
+    two = timed(lambda: run_study(small, s, jobs=2))
+    print(f"{'2000 vehicles, in-process, one core:':<52} {one:6.2f} s  {s.size / one:7.0f} "
+          "vehicles/s")
+    print(f"{'2000 vehicles, --jobs 2 (local processes):':<52} {two:6.2f} s  "
+          f"{s.size / two:7.0f} vehicles/s  ({one / two:.2f}x one core)")
+
+    try:
+        from dask.distributed import LocalCluster
+    except ImportError:
+        print("dask.distributed not installed: Dask figures skipped")
+    else:
+        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                          dashboard_address=None, protocol="tcp://") as cluster:
+            addr = cluster.scheduler_address
+            run_study(small, sample(dataclasses.replace(spec, samples=100)), scheduler=addr)
+            dask2 = timed(lambda: run_study(small, s, scheduler=addr))
+            # Scheduler overhead per task: 200 one-vehicle chunks against one 200-vehicle one.
+            tiny = dataclasses.replace(spec, samples=200)
+            t_s = sample(tiny)
+            many = timed(lambda: run_study(tiny, t_s, scheduler=addr, chunk_size=1))
+            single = timed(lambda: run_study(tiny, t_s, jobs=1, chunk_size=200))
+        print(f"{'2000 vehicles, Dask LocalCluster, 2 worker processes:':<52} {dask2:6.2f} s  "
+              f"{s.size / dask2:7.0f} vehicles/s  ({one / dask2:.2f}x one core)")
+        per_task = (many - single) / t_s.size
+        print(f"{'Dask overhead per task (200 one-vehicle chunks):':<52} "
+              f"{1e3 * per_task:6.1f} ms per task")
+
+    exe = shutil.which("tiltgain") or str(Path(sys.executable).with_name("tiltgain"))
+    with tempfile.TemporaryDirectory() as tmp:
+        whole = timed(lambda: subprocess.run([exe, "study", str(STUDY), "--out", f"{tmp}/s",
+                                              "-q"], check=True))
+        rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+        resume = timed(lambda: subprocess.run([exe, "study", str(STUDY), "--out", f"{tmp}/s",
+                                               "-q"], check=True))
+    print(f"{'`tiltgain study` 10,000 vehicles, whole process:':<52} {whole:6.2f} s   "
+          f"target <= 30 s  ({whole / 30:.2f} of target)")
+    print(f"{'  the same again, every chunk found finished:':<52} {resume:6.2f} s")
+    print(f"{'  peak resident memory of a child process:':<52} {rss:6.0f} MB")
+
+
+if __name__ == "__main__":
+    main()
