@@ -24,9 +24,9 @@ ROOT = Path(__file__).resolve().parents[1]
 STUDY = ROOT / "configs" / "studies" / "clever-spread.yaml"
 
 
-def timed(func) -> float:
+def timed(func, *args, **kwargs) -> float:
     t0 = time.perf_counter()
-    func()
+    func(*args, **kwargs)
     return time.perf_counter() - t0
 
 
@@ -47,25 +47,38 @@ def main() -> None:
           f"{s.size / two:7.0f} vehicles/s  ({one / two:.2f}x one core)")
 
     try:
+        import dask
         from dask.distributed import LocalCluster
     except ImportError:
         print("dask.distributed not installed: Dask figures skipped")
     else:
-        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                          dashboard_address=None, protocol="tcp://") as cluster:
-            addr = cluster.scheduler_address
-            run_study(small, sample(dataclasses.replace(spec, samples=100)), scheduler=addr)
-            dask2 = timed(lambda: run_study(small, s, scheduler=addr))
-            # Scheduler overhead per task: 200 one-vehicle chunks against one 200-vehicle one.
-            tiny = dataclasses.replace(spec, samples=200)
-            t_s = sample(tiny)
-            many = timed(lambda: run_study(tiny, t_s, scheduler=addr, chunk_size=1))
-            single = timed(lambda: run_study(tiny, t_s, jobs=1, chunk_size=200))
-        print(f"{'2000 vehicles, Dask LocalCluster, 2 worker processes:':<52} {dask2:6.2f} s  "
-              f"{s.size / dask2:7.0f} vehicles/s  ({one / dask2:.2f}x one core)")
-        per_task = (many - single) / t_s.size
-        print(f"{'Dask overhead per task (200 one-vehicle chunks):':<52} "
-              f"{1e3 * per_task:6.1f} ms per task")
+        # Dask's nanny sets MALLOC_TRIM_THRESHOLD_=65536 in its workers; setting it at all
+        # turns off glibc's adaptive mmap threshold, so every numpy temporary above 128 kB
+        # is mapped and unmapped again. Measured both ways (docs/scale.md).
+        env = dict(dask.config.get("distributed.nanny.pre-spawn-environ"))
+        env.pop("MALLOC_TRIM_THRESHOLD_", None)
+        for label, settings in (("default nanny environment", {}),
+                                ("without MALLOC_TRIM_THRESHOLD_",
+                                 {"distributed.nanny.pre-spawn-environ": env})):
+            with dask.config.set(settings), LocalCluster(
+                    n_workers=2, threads_per_worker=1, processes=True,
+                    dashboard_address=None, protocol="tcp://") as cluster:
+                addr = cluster.scheduler_address
+                # Warm-up: every worker imports tiltgain and numpy once (4 tasks, 2 workers).
+                run_study(small, sample(dataclasses.replace(spec, samples=100)),
+                          scheduler=addr, chunk_size=25)
+                dask2 = timed(run_study, small, s, scheduler=addr)
+                # Overhead per task: 200 one-vehicle chunks against one 200-vehicle chunk.
+                tiny = dataclasses.replace(spec, samples=200)
+                t_s = sample(tiny)
+                many = timed(run_study, tiny, t_s, scheduler=addr, chunk_size=1)
+                single = timed(run_study, tiny, t_s, jobs=1, chunk_size=200)
+            print(f"2000 vehicles, Dask, 2 worker processes, {label}:")
+            print(f"{'':<52} {dask2:6.2f} s  {s.size / dask2:7.0f} vehicles/s  "
+                  f"({one / dask2:.2f}x one core)")
+            per_task = (many - single) / t_s.size
+            print(f"{'  overhead per task (200 one-vehicle chunks):':<52} "
+                  f"{1e3 * per_task:6.1f} ms per task")
 
     exe = shutil.which("tiltgain") or str(Path(sys.executable).with_name("tiltgain"))
     with tempfile.TemporaryDirectory() as tmp:
