@@ -304,7 +304,9 @@ def simulate(v: VehicleParams, speed: float, command: Command, duration: float,
     scale = np.array([1.0, 1.0, 0.1, 0.1, 1.0, 1.0, v.hydraulics.P_s, v.hydraulics.P_s,
                       0.1, 1.0, 0.01, 0.1])
     atol = opts.rtol * 1e-3 * scale
-    method = "RK45" if model.loaded else "LSODA"
+    # LSODA for both actuator models: on the loaded model it is 1.6-2.1 times faster than
+    # RK45 at the same rtol and max_step, and closer to a tight reference (docs/nonlinear.md).
+    method = "LSODA"
 
     def rhs(t, y):
         return model.evaluate(t, y, command)[0]
