@@ -154,3 +154,28 @@ def test_variants_are_a_sampled_dimension(tmp_path):
     a = [i for i in range(4) if s.labels[i] == "clever" and s.values[i, 0] == 0.1][0]
     b = [i for i in range(4) if s.labels[i] == "heavy" and s.values[i, 0] == 0.1][0]
     assert not np.array_equal(result.K_dtheta[a], result.K_dtheta[b])
+
+
+def test_progress_bar_only_on_a_terminal(monkeypatch):
+    import io
+
+    from tiltgain.io.study_run import Progress
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    monkeypatch.delenv("CI", raising=False)
+    pipe, tty = io.StringIO(), Tty()
+    for stream in (pipe, tty):
+        bar = Progress(4, stream=stream)
+        bar.step(3)
+        bar.step()
+        bar.close()
+    assert pipe.getvalue() == ""
+    assert tty.getvalue().endswith("4/4 chunks\n")
+    monkeypatch.setenv("CI", "1")
+    quiet = Tty()
+    bar = Progress(4, stream=quiet)
+    bar.step(4)
+    assert quiet.getvalue() == ""
