@@ -132,3 +132,18 @@ def test_monotone_subset_solver_equals_all_pairs(seed):
     assert lean.feasible == full.feasible
     assert lean.gain == pytest.approx(full.gain, abs=GAIN_TOL)
     assert lean.rise_db == pytest.approx(full.rise_db, abs=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_cached_pair_solver_is_bit_identical_to_the_scalar_one(seed):
+    from tiltgain.design.batch import _Cached
+    from tiltgain.design.optimiser import smallest_admissible_gain
+
+    rng = np.random.default_rng(70 + seed)
+    cfg = load_config(CLEVER, [Override("lateral.sigma_f", str(rng.uniform(0.1, 0.3)))])
+    r = vehicle_response(cfg.vehicle, rng.uniform(8, 60) / 3.6, np.logspace(-2, 0.3, 40))
+    for criterion in ("monotone", "no-rise"):
+        b = criterion_bounds(criterion, r.ay_dtc, r.ay_per_gain, r.ay_steady)
+        cached = _Cached(b)
+        for level in (1.0, 1.001, 1.05, 1.3, 3.0):
+            assert cached.smallest(level, 1.0) == smallest_admissible_gain(b, level, 1.0)

@@ -32,7 +32,7 @@ import numpy as np
 
 from ..config import Config
 from ..linear.batch import BatchResponse, ParamSet, batch_response
-from .optimiser import Bounds, GainChoice, smallest_admissible_gain
+from .optimiser import Bounds, GainChoice, _roots
 from .sweep import frequency_grid
 
 __all__ = ["BatchSweep", "STATUS", "batch_sweep", "batch_minimum_gain", "interval_bounds",
@@ -317,16 +317,16 @@ def monotone_gain(n: np.ndarray, nb: np.ndarray, tol_db: float, k_max: float,
     hi0 = float(np.max(worst_pairs(0.0)[0]))
     while True:
         i, j = (np.array(x, dtype=int) for x in zip(*sorted(pairs), strict=True))
-        sub = Bounds(n[j], nb[j], n[i], nb[i], j)
+        sub = _Cached(Bounds(n[j], nb[j], n[i], nb[i], j))
         c = level
-        gain = smallest_admissible_gain(sub, level, k_max)
+        gain = sub.smallest(level, k_max)
         feasible = gain is not None
         if not feasible:
             if not np.isfinite(hi0):
                 gain, c = 0.0, np.inf
             else:
                 c = _bisect_level(sub, level, hi0, k_max)
-                gain = smallest_admissible_gain(sub, c, k_max)
+                gain = sub.smallest(c, k_max)
                 gain = 0.0 if gain is None else gain
         ratio, partner = worst_pairs(gain)
         viol = np.flatnonzero(ratio > c * (1.0 + 1e-12))
@@ -339,17 +339,76 @@ def monotone_gain(n: np.ndarray, nb: np.ndarray, tol_db: float, k_max: float,
         pairs |= new
 
 
-def _bisect_level(b: Bounds, lo: float, hi: float, k_max: float) -> float:
+def _bisect_level(b: _Cached, lo: float, hi: float, k_max: float) -> float:
     """The scalar path's bisection on the level c (same steps as ``minimum_gain``)."""
     for _ in range(200):
         if hi <= lo * (1.0 + 1e-13):
             break
         mid = np.sqrt(lo * hi)
-        if smallest_admissible_gain(b, mid, k_max) is None:
+        if b.smallest(mid, k_max) is None:
             lo = mid
         else:
             hi = mid
     return float(hi)
+
+
+class _Cached:
+    """:func:`~tiltgain.design.optimiser.smallest_admissible_gain` with the level-free parts
+    of α, β, γ computed once (the same floating-point operations, so the same results)."""
+
+    def __init__(self, b: Bounds):
+        self.nb2, self.db2 = np.abs(b.n_b) ** 2, np.abs(b.d_b) ** 2
+        self.nab = (b.n_a * np.conj(b.n_b)).real
+        self.dab = (b.d_a * np.conj(b.d_b)).real
+        self.na2, self.da2 = np.abs(b.n_a) ** 2, np.abs(b.d_a) ** 2
+
+    def smallest(self, level: float, k_max: float) -> float | None:
+        c2 = level * level
+        alpha = self.nb2 - c2 * self.db2
+        beta = self.nab - c2 * self.dab
+        gamma = self.na2 - c2 * self.da2
+        scale = self.nb2 + c2 * self.db2
+        return _smallest_from(alpha, beta, gamma, scale, k_max)
+
+
+def _smallest_from(alpha, beta, gamma, scale, k_max: float) -> float | None:
+    """The body of ``smallest_admissible_gain`` after ``_quadratic`` (kept identical)."""
+    linear = np.abs(alpha) <= 1e-12 * scale
+    lo, hi = 0.0, float(k_max)
+    lin_b, lin_g = beta[linear], gamma[linear]
+    if np.any((lin_b == 0) & (lin_g > 0)):
+        return None
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cut = -lin_g / (2.0 * lin_b)
+    if np.any(lin_b > 0):
+        hi = min(hi, float(np.min(cut[lin_b > 0])))
+    if np.any(lin_b < 0):
+        lo = max(lo, float(np.max(cut[lin_b < 0])))
+    disc = beta * beta - alpha * gamma
+    up = (alpha > 0) & ~linear
+    if np.any(disc[up] < 0):
+        return None
+    r1, r2 = _roots(alpha[up], beta[up], gamma[up], disc[up])
+    if r1.size:
+        lo = max(lo, float(np.max(r1)))
+        hi = min(hi, float(np.min(r2)))
+    if lo > hi:
+        return None
+    down = (alpha < 0) & ~linear & (disc > 0)
+    if np.any(down):
+        s1, s2 = _roots(alpha[down], beta[down], gamma[down], disc[down])
+        keep = s2 > lo
+        s1, s2 = s1[keep], s2[keep]
+        if s1.size:
+            order = np.argsort(s1, kind="stable")
+            s1, s2 = s1[order], np.maximum.accumulate(s2[order])
+            starts = np.concatenate([[True], s1[1:] >= s2[:-1]])
+            first = np.flatnonzero(starts)
+            last = np.concatenate([first[1:] - 1, [len(s1) - 1]])
+            k = np.searchsorted(s1[first], lo, side="left") - 1
+            if k >= 0 and s1[first[k]] < lo < s2[last[k]]:
+                lo = float(s2[last[k]])
+    return lo if lo <= hi else None
 
 
 BLOCK = 32
