@@ -155,3 +155,24 @@ def test_robust_refuses_monotone(clever, spec):
                                                                 criterion="monotone"))
     with pytest.raises(ConfigError, match="monotone"):
         robust_schedule(cfg, spec)
+
+
+@pytest.mark.parametrize("tol", [0.0, 0.5])
+def test_blockwise_common_gain_equals_the_solver_on_all_bounds_at_once(clever, spec, tol):
+    from tiltgain.design.batch import batch_minimum_gain
+    from tiltgain.design.robust import common_gain
+
+    freq = frequency_grid(clever.sweep.band, 40)
+    kdd, ktd = nominal_demand(clever)
+    for j in (0, 1, 2, 6):
+        r = batch_response(all_vehicles(clever, spec), [clever.sweep.speeds_ms[j]], freq,
+                           demand=(kdd[j:j + 1], ktd[j:j + 1]), with_dfz=False)
+        scale = 1.0 / np.abs(r.ay_steady[:, 0])[:, None]
+        a, b = r.ay_dtc[:, 0] * scale, r.ay_per_gain[:, 0] * scale
+        g, f, rise, index = batch_minimum_gain(a.reshape(1, -1), b.reshape(1, -1), np.ones(1),
+                                               tol, 1.0)
+        for rows in (1, 4, 100):
+            gain, feasible, rise_b, row = common_gain(a, b, tol, 1.0, rows=rows)
+            assert gain == g[0] and feasible == f[0]
+            assert rise_b == pytest.approx(rise[0], abs=1e-12)
+            assert row == index[0] // freq.size

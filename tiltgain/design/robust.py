@@ -30,12 +30,12 @@ from ..linear.batch import ParamSet, batch_response
 from ..linear.controller import demand_gains
 from ..linear.vehicle_system import vehicle_response
 from ..units import ms_to_kmh
-from .batch import batch_minimum_gain
+from .batch import _coefficients, _interval_range, batch_minimum_gain
 from .optimiser import GainChoice
 from .sampling import Samples, StudySpec, sample
 from .sweep import Schedule, frequency_grid, measure_row
 
-__all__ = ["RobustRow", "Robust", "robust_schedule", "vehicle_groups"]
+__all__ = ["RobustRow", "Robust", "robust_schedule", "vehicle_groups", "common_gain"]
 
 
 @dataclass(frozen=True)
@@ -110,6 +110,71 @@ def vehicle_groups(spec: StudySpec, samples: Samples, index: np.ndarray | None =
             base.vehicle, {}, pos.size)
 
 
+def common_gain(a: np.ndarray, b: np.ndarray, tol_db: float, k_max: float,
+                rows: int = 256) -> tuple[float, bool, float, int]:
+    """The smallest K meeting ``|a + K·b| <= c`` for every row and column, c = 10^(tol/20).
+
+    The union of all the bounds, i.e. the intersection of the rows' admissible sets, solved
+    exactly without holding the solver's work arrays for all of them at once: the interval
+    of each block of rows is intersected with the others'. When the intersection is empty,
+    the bounds that cannot bind at the minimax level are dropped first (those whose largest
+    ratio on [0, k_max] is below the largest of the bounds' own minima, which is a lower
+    bound of that level; the solver then tests the same levels with the same outcome) and
+    :func:`~tiltgain.design.batch.batch_minimum_gain` runs on the rest.
+
+    Parameters
+    ----------
+    a, b : ndarray
+        Complex, shape (V, F): one row per vehicle (already divided by its reference).
+    tol_db, k_max : float
+    rows : int
+        Rows per block.
+
+    Returns
+    -------
+    (gain, feasible, rise_db, row)
+        ``row``: the row whose bound is the worst at ``gain``.
+    """
+    V, F = a.shape
+    if V == 0:
+        return 0.0, False, 0.0, 0
+    level = 10.0 ** (tol_db / 20.0)
+    one = np.ones(1)
+    blocks = [slice(i, min(i + rows, V)) for i in range(0, V, rows)]
+    lo, hi = 0.0, float(k_max)
+    for blk in blocks:
+        al, be, na = (x.reshape(1, -1) for x in _coefficients(a[blk], b[blk]))
+        k1, k2 = _interval_range(al, be, na, one, np.full(1, level), float(k_max))
+        lo, hi = max(lo, float(k1[0])), min(hi, float(k2[0]))
+    if lo <= hi:
+        gain, feasible = lo, True
+    else:
+        floor = 0.0
+        for blk in blocks:
+            al, be, _ = _coefficients(a[blk], b[blk])
+            with np.errstate(divide="ignore", invalid="ignore"):
+                kstar = np.clip(np.where(al > 0, -be / al, 0.0), 0.0, float(k_max))
+            floor = max(floor, float(np.max(np.abs(a[blk] + kstar * b[blk]))))
+        floor *= 1.0 - 1e-9
+        keep = []
+        for blk in blocks:
+            top = np.maximum(np.abs(a[blk]), np.abs(a[blk] + float(k_max) * b[blk]))
+            keep.append(np.flatnonzero(top.reshape(-1) >= floor) + blk.start * F)
+        ids = np.concatenate(keep)
+        g, _, _, _ = batch_minimum_gain(a.reshape(-1)[ids][None, :], b.reshape(-1)[ids][None, :],
+                                        one, tol_db, k_max)
+        gain, feasible = float(g[0]), False
+    worst, row = -1.0, 0
+    for blk in blocks:
+        ratio = np.abs(a[blk] + gain * b[blk])
+        k = int(np.argmax(ratio))
+        if ratio.flat[k] > worst:
+            worst, row = float(ratio.flat[k]), blk.start + k // F
+    with np.errstate(divide="ignore"):
+        rise = float(20.0 * np.log10(worst))
+    return gain, feasible, rise, row
+
+
 def _label(samples: Samples, i: int) -> str:
     if i == 0:
         return "nominal"
@@ -144,7 +209,6 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
                           f"no-rise and below-demand criteria, not {s.criterion}")
     samples = samples or sample(spec)
     freq = frequency_grid(s.band, s.points_per_decade)
-    F = freq.size
     n_vehicles = samples.size + 1
     rows, table, reports = [], [], []
     for speed in s.speeds_ms:
@@ -170,13 +234,11 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
         ok_model = np.concatenate(stable)[back]
         ref = np.abs(ay0) if s.criterion == "no-rise" else np.ones(n_vehicles)
         use = ok_model & (ref > 0)
-        # Each vehicle's bounds |n_a + K·n_b| <= c·ref_v, divided by ref_v, stacked in a row.
+        # Each vehicle's bounds |n_a + K·n_b| <= c·ref_v, divided by ref_v, stacked.
         scale = 1.0 / ref[use][:, None]
-        g, feasible, rise, index = batch_minimum_gain(
-            (n_a[use] * scale).reshape(1, -1), (n_b[use] * scale).reshape(1, -1),
-            np.ones(1), s.tol, s.k_max)
-        gain, feasible, rise = float(g[0]), bool(feasible[0]), float(rise[0])
-        limiting = int(np.flatnonzero(use)[int(index[0]) // F])
+        gain, feasible, rise, row = common_gain(n_a[use] * scale, n_b[use] * scale, s.tol,
+                                                s.k_max)
+        limiting = int(np.flatnonzero(use)[row]) if use.any() else 0
         kmh = round(ms_to_kmh(speed), 9)
         steady_bad = np.flatnonzero(ok_model & (ay0 <= 0))
         unstable = np.flatnonzero(~ok_model)
