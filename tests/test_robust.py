@@ -148,6 +148,11 @@ def test_sweep_robust_writes_the_usual_tables_and_robust_csv(tmp_path):
     schedule = (out / "schedule.csv").read_text().splitlines()
     assert [line.split(",")[2] for line in schedule[2:]] == [line.split(",")[1]
                                                              for line in robust[2:]]
+    again = tmp_path / "again"
+    CliRunner().invoke(app, ["sweep", str(CLEVER), "--robust", str(study), "--out", str(again),
+                             "--no-plots", "-q"])
+    for name in ("robust.csv", "robust.json", "schedule.csv", "schedule.h", "schedule.json"):
+        assert (again / name).read_bytes() == (out / name).read_bytes(), name
 
 
 def test_robust_refuses_monotone(clever, spec):
