@@ -155,11 +155,35 @@ def test_sweep_robust_writes_the_usual_tables_and_robust_csv(tmp_path):
         assert (again / name).read_bytes() == (out / name).read_bytes(), name
 
 
-def test_robust_refuses_monotone(clever, spec):
+@pytest.mark.parametrize("tol", [0.0, 0.3, -2.0])
+def test_monotone_common_gain_equals_all_pairs_of_all_vehicles(clever, spec, tol):
+    from tiltgain.design.optimiser import Bounds, minimum_gain
+    from tiltgain.design.robust import common_monotone_gain
+
+    freq = np.logspace(-2, 0.3, 30)
+    kdd, ktd = nominal_demand(clever)
+    p = all_vehicles(clever, spec).take(np.arange(5))
+    for j in (1, 2, 5):
+        r = batch_response(p, [clever.sweep.speeds_ms[j]], freq,
+                           demand=(kdd[j:j + 1], ktd[j:j + 1]), with_dfz=False)
+        a, b = r.ay_dtc[:, 0], r.ay_per_gain[:, 0]
+        ii, jj = np.triu_indices(freq.size, k=1)
+        vv = np.repeat(np.arange(p.size), ii.size)
+        full = minimum_gain(Bounds(a[vv, np.tile(jj, p.size)], b[vv, np.tile(jj, p.size)],
+                                   a[vv, np.tile(ii, p.size)], b[vv, np.tile(ii, p.size)],
+                                   np.arange(vv.size)), tol, 1.0)
+        gain, feasible, rise, row = common_monotone_gain(a, b, tol, 1.0)
+        assert feasible == full.feasible
+        assert gain == pytest.approx(full.gain, abs=1e-9)
+        assert rise == pytest.approx(full.rise_db, abs=1e-9)
+        assert row == vv[full.rise_index]
+
+
+def test_robust_monotone_runs(clever, spec):
     cfg = dataclasses.replace(clever, sweep=dataclasses.replace(clever.sweep,
                                                                 criterion="monotone"))
-    with pytest.raises(ConfigError, match="monotone"):
-        robust_schedule(cfg, spec)
+    rb = robust_schedule(cfg, spec)
+    assert all(r.gain >= r.nominal_gain - 1e-9 for r in rb.rows if r.status == "ok")
 
 
 @pytest.mark.parametrize("tol", [0.0, 0.5])

@@ -13,8 +13,8 @@ batch_minimum_gain`); where the intersection is empty the same solver gives the 
 minimises the worst excess over all vehicles, and the row is marked infeasible. The vehicle
 whose bound is the worst at the chosen gain limits that speed.
 
-Supported criteria: ``no-rise`` and ``below-demand`` (the ``monotone`` pair bounds of
-thousands of vehicles are not stacked; a ConfigError says so).
+``monotone`` works on subsets of every vehicle's pair bounds, grown until the candidate meets
+all pairs of all vehicles (:func:`common_monotone_gain`).
 """
 
 from __future__ import annotations
@@ -30,12 +30,13 @@ from ..linear.batch import ParamSet, batch_response
 from ..linear.controller import demand_gains
 from ..linear.vehicle_system import vehicle_response
 from ..units import ms_to_kmh
-from .batch import _coefficients, _interval_range, batch_minimum_gain
-from .optimiser import GainChoice
+from .batch import _bisect_level, _Cached, _coefficients, _interval_range, batch_minimum_gain
+from .optimiser import Bounds, GainChoice
 from .sampling import Samples, StudySpec, sample
 from .sweep import Schedule, frequency_grid, measure_row
 
-__all__ = ["RobustRow", "Robust", "robust_schedule", "vehicle_groups", "common_gain"]
+__all__ = ["RobustRow", "Robust", "robust_schedule", "vehicle_groups", "common_gain",
+           "common_monotone_gain"]
 
 
 @dataclass(frozen=True)
@@ -175,6 +176,66 @@ def common_gain(a: np.ndarray, b: np.ndarray, tol_db: float, k_max: float,
     return gain, feasible, rise, row
 
 
+def common_monotone_gain(a: np.ndarray, b: np.ndarray, tol_db: float, k_max: float,
+                         start: int = 8) -> tuple[float, bool, float, int]:
+    """The smallest K for which ``|H_v(f_j)| <= c·|H_v(f_i)|`` for every vehicle v and every
+    pair f_i < f_j, with ``H_v = a[v] + K·b[v]`` (the ``monotone`` criterion of all rows).
+
+    As :func:`~tiltgain.design.batch.monotone_gain` for one vehicle: solved on a subset of
+    the pairs of every vehicle, each candidate checked against all pairs of all vehicles with
+    a running minimum along frequency, violated pairs added until none is; exact.
+
+    Returns
+    -------
+    (gain, feasible, rise_db, row)
+    """
+    V, F = a.shape
+    if V == 0 or F < 2:
+        return 0.0, V > 0, 0.0, 0
+    level = 10.0 ** (tol_db / 20.0)
+    idx = np.arange(F)
+    step = max(F // start, 1)
+    coarse = [(i, j) for i in range(0, F, step) for j in range(i + step, F, step)]
+    base = np.array(sorted({(i, i + 1) for i in range(F - 1)} | set(coarse)), dtype=np.int64)
+    vv = np.repeat(np.arange(V, dtype=np.int64), len(base))
+    codes = np.unique((vv * F + np.tile(base[:, 0], V)) * F + np.tile(base[:, 1], V))
+
+    def worst_pairs(gain: float):
+        mag = np.abs(a + gain * b)
+        run_min = np.minimum.accumulate(mag, axis=1)
+        arg = np.maximum.accumulate(np.where(mag == run_min, idx, 0), axis=1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.where(run_min[:, :-1] > 0, mag[:, 1:] / run_min[:, :-1],
+                             np.where(mag[:, 1:] > 0, np.inf, 1.0))
+        return ratio, arg[:, :-1]
+
+    hi0 = float(np.max(worst_pairs(0.0)[0]))
+    while True:
+        v, rest = np.divmod(codes, F * F)
+        i, j = np.divmod(rest, F)
+        sub = _Cached(Bounds(a[v, j], b[v, j], a[v, i], b[v, i], j))
+        c = level
+        gain = sub.smallest(level, k_max)
+        feasible = gain is not None
+        if not feasible:
+            if not np.isfinite(hi0):
+                gain, c = 0.0, np.inf
+            else:
+                c = _bisect_level(sub, level, hi0, k_max)
+                gain = sub.smallest(c, k_max)
+                gain = 0.0 if gain is None else gain
+        ratio, partner = worst_pairs(float(gain))
+        bad_v, bad_j = np.nonzero(ratio > c * (1.0 + 1e-12))
+        new = (bad_v.astype(np.int64) * F + partner[bad_v, bad_j]) * F + bad_j + 1
+        new = np.setdiff1d(new, codes)
+        if new.size == 0:
+            k = int(np.argmax(ratio))
+            with np.errstate(divide="ignore"):
+                rise = float(20.0 * np.log10(ratio.flat[k]))
+            return float(gain), feasible, rise, k // (F - 1)
+        codes = np.union1d(codes, new)
+
+
 def _label(samples: Samples, i: int) -> str:
     if i == 0:
         return "nominal"
@@ -204,9 +265,8 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
     Robust
     """
     s = config.sweep
-    if s.criterion not in ("no-rise", "below-demand"):
-        raise ConfigError("--robust", "sweep.criterion", f"robust schedules support the "
-                          f"no-rise and below-demand criteria, not {s.criterion}")
+    if s.criterion not in ("no-rise", "below-demand", "monotone"):  # pragma: no cover
+        raise ConfigError("--robust", "sweep.criterion", f"unknown criterion {s.criterion}")
     samples = samples or sample(spec)
     freq = frequency_grid(s.band, s.points_per_decade)
     n_vehicles = samples.size + 1
@@ -236,8 +296,8 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
         use = ok_model & (ref > 0)
         # Each vehicle's bounds |n_a + K·n_b| <= c·ref_v, divided by ref_v, stacked.
         scale = 1.0 / ref[use][:, None]
-        gain, feasible, rise, row = common_gain(n_a[use] * scale, n_b[use] * scale, s.tol,
-                                                s.k_max)
+        solve = common_monotone_gain if s.criterion == "monotone" else common_gain
+        gain, feasible, rise, row = solve(n_a[use] * scale, n_b[use] * scale, s.tol, s.k_max)
         limiting = int(np.flatnonzero(use)[row]) if use.any() else 0
         kmh = round(ms_to_kmh(speed), 9)
         steady_bad = np.flatnonzero(ok_model & (ay0 <= 0))
