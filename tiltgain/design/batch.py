@@ -376,26 +376,26 @@ def _smallest_from(alpha, beta, gamma, scale, k_max: float) -> float | None:
     linear = np.abs(alpha) <= 1e-12 * scale
     lo, hi = 0.0, float(k_max)
     lin_b, lin_g = beta[linear], gamma[linear]
-    if np.any((lin_b == 0) & (lin_g > 0)):
+    if ((lin_b == 0) & (lin_g > 0)).any():
         return None
     with np.errstate(divide="ignore", invalid="ignore"):
         cut = -lin_g / (2.0 * lin_b)
-    if np.any(lin_b > 0):
+    if (lin_b > 0).any():
         hi = min(hi, float(np.min(cut[lin_b > 0])))
-    if np.any(lin_b < 0):
+    if (lin_b < 0).any():
         lo = max(lo, float(np.max(cut[lin_b < 0])))
     disc = beta * beta - alpha * gamma
     up = (alpha > 0) & ~linear
-    if np.any(disc[up] < 0):
+    if (disc[up] < 0).any():
         return None
     r1, r2 = _roots(alpha[up], beta[up], gamma[up], disc[up])
     if r1.size:
-        lo = max(lo, float(np.max(r1)))
-        hi = min(hi, float(np.min(r2)))
+        lo = max(lo, float(r1.max()))
+        hi = min(hi, float(r2.min()))
     if lo > hi:
         return None
     down = (alpha < 0) & ~linear & (disc > 0)
-    if np.any(down):
+    if down.any():
         s1, s2 = _roots(alpha[down], beta[down], gamma[down], disc[down])
         keep = s2 > lo
         s1, s2 = s1[keep], s2[keep]
