@@ -157,7 +157,7 @@ def load_study(path: str | Path, base: Config | None = None) -> StudySpec:
                 raise ConfigError(where_in(source, data, "variants"), "variants",
                                   f"{v}: its {what} '{a}' differs from the base vehicle's "
                                   f"'{b}'; one study runs one model")
-        variants.append((Path(v).stem, cfg))
+        variants.append((Path(v).stem.replace(",", "_").replace(" ", "_"), cfg))
     if not parameters and not variants:
         raise ConfigError(source, "parameters", "the study varies nothing: give parameters "
                           "or variants")
