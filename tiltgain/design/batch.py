@@ -27,6 +27,7 @@ The result is a :class:`BatchSweep` of arrays; :func:`batch_sweep` takes a Confi
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -319,15 +320,16 @@ def monotone_gain(n: np.ndarray, nb: np.ndarray, tol_db: float, k_max: float,
         i, j = (np.array(x, dtype=int) for x in zip(*sorted(pairs), strict=True))
         sub = _Cached(Bounds(n[j], nb[j], n[i], nb[i], j))
         c = level
-        gain = sub.smallest(level, k_max)
-        feasible = gain is not None
+        found = sub.smallest(level, k_max)
+        feasible = found is not None
+        gain = 0.0 if found is None else found
         if not feasible:
             if not np.isfinite(hi0):
                 gain, c = 0.0, np.inf
             else:
                 c = _bisect_level(sub, level, hi0, k_max)
-                gain = sub.smallest(c, k_max)
-                gain = 0.0 if gain is None else gain
+                found = sub.smallest(c, k_max)
+                gain = 0.0 if found is None else found
         ratio, partner = worst_pairs(gain)
         viol = np.flatnonzero(ratio > c * (1.0 + 1e-12))
         new = {(int(partner[k]), int(k + 1)) for k in viol} - pairs
@@ -335,7 +337,7 @@ def monotone_gain(n: np.ndarray, nb: np.ndarray, tol_db: float, k_max: float,
             k = int(np.argmax(ratio))
             with np.errstate(divide="ignore"):
                 rise = float(20.0 * np.log10(ratio[k]))
-            return GainChoice(float(gain), feasible, rise, k + 1)
+            return GainChoice(gain, feasible, rise, k + 1)
         pairs |= new
 
 
@@ -446,6 +448,7 @@ def batch_sweep(config: Config, params: ParamSet | None = None,
     s = config.sweep
     params = params or ParamSet.single(config.vehicle)
     freq = frequency_grid(s.band, s.points_per_decade)
+    blocks: Any
     if response is not None:
         blocks = [response]
     else:

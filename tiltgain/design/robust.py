@@ -215,16 +215,17 @@ def common_monotone_gain(a: np.ndarray, b: np.ndarray, tol_db: float, k_max: flo
         i, j = np.divmod(rest, F)
         sub = _Cached(Bounds(a[v, j], b[v, j], a[v, i], b[v, i], j))
         c = level
-        gain = sub.smallest(level, k_max)
-        feasible = gain is not None
+        found = sub.smallest(level, k_max)
+        feasible = found is not None
+        gain = 0.0 if found is None else found
         if not feasible:
             if not np.isfinite(hi0):
                 gain, c = 0.0, np.inf
             else:
                 c = _bisect_level(sub, level, hi0, k_max)
-                gain = sub.smallest(c, k_max)
-                gain = 0.0 if gain is None else gain
-        ratio, partner = worst_pairs(float(gain))
+                found = sub.smallest(c, k_max)
+                gain = 0.0 if found is None else found
+        ratio, partner = worst_pairs(gain)
         bad_v, bad_j = np.nonzero(ratio > c * (1.0 + 1e-12))
         new = (bad_v.astype(np.int64) * F + partner[bad_v, bad_j]) * F + bad_j + 1
         new = np.setdiff1d(new, codes)
@@ -232,7 +233,7 @@ def common_monotone_gain(a: np.ndarray, b: np.ndarray, tol_db: float, k_max: flo
             k = int(np.argmax(ratio))
             with np.errstate(divide="ignore"):
                 rise = float(20.0 * np.log10(ratio.flat[k]))
-            return float(gain), feasible, rise, k // (F - 1)
+            return gain, feasible, rise, k // (F - 1)
         codes = np.union1d(codes, new)
 
 
@@ -297,8 +298,9 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
         # Each vehicle's bounds |n_a + K·n_b| <= c·ref_v, divided by ref_v, stacked.
         scale = 1.0 / ref[use][:, None]
         solve = common_monotone_gain if s.criterion == "monotone" else common_gain
-        gain, feasible, rise, row = solve(n_a[use] * scale, n_b[use] * scale, s.tol, s.k_max)
-        limiting = int(np.flatnonzero(use)[row]) if use.any() else 0
+        gain, feasible, rise, worst = solve(n_a[use] * scale, n_b[use] * scale, s.tol,
+                                            s.k_max)
+        limiting = int(np.flatnonzero(use)[worst]) if use.any() else 0
         kmh = round(ms_to_kmh(speed), 9)
         steady_bad = np.flatnonzero(ok_model & (ay0 <= 0))
         unstable = np.flatnonzero(~ok_model)
@@ -319,8 +321,8 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
                            "of the common gain and the row is marked infeasible")
         response = vehicle_response(config.vehicle, speed, freq)
         nominal = measure_row(config, response, _nominal_choice(config, response))
-        row = measure_row(config, response, GainChoice(gain, feasible, rise, 0))
-        table.append(dataclasses.replace(row, status=status))
+        at_gain = measure_row(config, response, GainChoice(gain, feasible, rise, 0))
+        table.append(dataclasses.replace(at_gain, status=status))
         rows.append(RobustRow(speed_kmh=kmh, gain=gain, status=status,
                               limiting_vehicle=limiting,
                               limiting_label=_label(samples, limiting),

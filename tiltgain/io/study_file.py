@@ -74,8 +74,8 @@ def _distribution(key: str, raw: Any, where: str) -> Distribution:
             x, problem = parse_quantity(item, "", True)
         else:
             x, problem = parse_quantity(item, unit, False)
-        if problem:
-            raise ConfigError(where, f"parameters.{key}", problem)
+        if problem or x is None:
+            raise ConfigError(where, f"parameters.{key}", problem or "expected a number")
         values.append(float(x))
     d = Distribution(kind, values[0], values[1])
     if kind == "uniform" and not values[0] < values[1]:

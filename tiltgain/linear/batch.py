@@ -25,6 +25,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -70,7 +71,7 @@ class ParamSet:
         return cls(vehicle, {}, 1)
 
     @classmethod
-    def from_values(cls, base: VehicleParams, values: Mapping[str, Sequence[float]]) -> ParamSet:
+    def from_values(cls, base: VehicleParams, values: Mapping[str, Any]) -> ParamSet:
         """``base`` with the given dotted keys replaced by arrays of equal length."""
         arrays = {k: np.asarray(v, dtype=float).reshape(-1) for k, v in values.items()}
         known = set(numeric_keys())
@@ -381,7 +382,7 @@ def _vehicle_terms(p: ParamSet):
             "c0": c0, "c1": c1, "k_roll": k_roll}
 
 
-def batch_response(params: ParamSet, speeds: Sequence[float], freq_hz: Sequence[float],
+def batch_response(params: ParamSet, speeds: Any, freq_hz: Any,
                    law: str | None = None, demand: tuple[np.ndarray, np.ndarray] | None = None,
                    with_dfz: bool = True) -> BatchResponse:
     """Closed-loop ay/ayd and ΔFz/ayd of every vehicle at every speed (eqs 58-64).
