@@ -179,3 +179,55 @@ def test_progress_bar_only_on_a_terminal(monkeypatch):
     bar = Progress(4, stream=quiet)
     bar.step(4)
     assert quiet.getvalue() == ""
+
+
+def test_nonlinear_checks_equal_a_direct_simulation(tmp_path):
+    from tiltgain.design.study import METRICS
+    from tiltgain.io.manoeuvre_file import load_manoeuvre
+    from tiltgain.linear.controller import controller_gains
+    from tiltgain.nonlinear.metrics import manoeuvre_metrics
+    from tiltgain.nonlinear.runs import ControllerSetting, run_manoeuvre
+    from tiltgain.units import kmh_to_ms
+
+    man = CLEVER.parent / "manoeuvres" / "step-ayd.yaml"
+    study = tmp_path / "study.yaml"
+    study.write_text(f"name: c\nvehicle: {CLEVER}\nmethod: random\nsamples: 2\nseed: 4\n"
+                     "parameters:\n  lateral.sigma_f: {uniform: [0.1 m, 0.25 m]}\n"
+                     f"checks:\n  - {{manoeuvre: {man}, speed: 30 km/h}}\n"
+                     f"  - {{manoeuvre: {man}, speed: 40 km/h, gain: 0.3 rad/rad}}\n",
+                     encoding="utf-8")
+    spec = load_study(study)
+    s = sample(spec)
+    cache = tmp_path / "cache"
+    result, _ = run_study(spec, s, jobs=1, cache=cache)
+    assert result.checks == ("step-ayd_30kmh", "step-ayd_40kmh_k0p3")
+    assert result.metrics.shape == (2, 2, len(METRICS))
+    manoeuvre = load_manoeuvre(man)
+    for i in range(2):
+        cfg = dataclasses.replace(spec.base, vehicle=dataclasses.replace(
+            spec.base.vehicle, lateral=dataclasses.replace(spec.base.vehicle.lateral,
+                                                           sigma_f=float(s.values[i, 0]))))
+        # Check 2, fixed gain: the simulate command's own path.
+        run = run_manoeuvre(cfg, manoeuvre, kmh_to_ms(40),
+                            [ControllerSetting("k", controller_gains(cfg.vehicle,
+                                                                     kmh_to_ms(40), 0.3))])[0]
+        m = manoeuvre_metrics(run, manoeuvre)
+        assert result.metrics[i, 1, 0] == pytest.approx(m.peak_ay, rel=1e-12)
+        assert result.metrics[i, 1, 1] == pytest.approx(m.min_inner_wheel_load, rel=1e-12)
+        # Check 1, the schedule: at 30 km/h, a breakpoint, the vehicle's own swept gain.
+        k30 = float(result.K_dtheta[i, 2])
+        run = run_manoeuvre(cfg, manoeuvre, kmh_to_ms(30),
+                            [ControllerSetting("k", controller_gains(cfg.vehicle,
+                                                                     kmh_to_ms(30), k30))])[0]
+        assert result.metrics[i, 0, 0] == pytest.approx(manoeuvre_metrics(run, manoeuvre)
+                                                        .peak_ay, rel=1e-9)
+    again, found = run_study(spec, s, jobs=1, cache=cache)
+    assert found == 1
+    assert np.array_equal(again.metrics, result.metrics)
+    out = tmp_path / "out"
+    r = CliRunner().invoke(app, ["study", str(study), "--out", str(out), "--jobs", "1"])
+    assert r.exit_code == 0, r.output
+    header = (out / "study.csv").read_text().splitlines()[1].split(",")
+    assert header[-len(METRICS) * 2:][:2] == ["peak_ay_step-ayd_30kmh",
+                                              "min_inner_load_step-ayd_30kmh"]
+    assert (out / "checks.png").exists()

@@ -361,3 +361,39 @@ def study_figure(result, title: str = ""):
     ax_ok.set_xlabel("speed [km/h]")
     ax_ok.grid(True, alpha=0.3)
     return fig
+
+
+def checks_figure(result, title: str = ""):
+    """Distributions of the non-linear checks of a study: one row per check, the peak |ay|
+    and the smallest rear wheel load over the vehicles, with the shares that lifted a wheel
+    or rolled over.
+
+    Parameters
+    ----------
+    result : tiltgain.design.study.StudyResult
+        With at least one check.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    n = max(len(result.checks), 1)
+    fig = _figure(8.0, 1.2 + 2.2 * n, left=0.09, right=0.97, bottom=0.5 / (1.2 + 2.2 * n),
+                  top=1.0 - 0.6 / (1.2 + 2.2 * n), hspace=0.6, wspace=0.25)
+    axes = np.atleast_2d(fig.subplots(n, 2, squeeze=False))
+    for c, label in enumerate(result.checks):
+        m = result.metrics[:, c]
+        ran = m[:, 3] >= 0
+        lifted = float(np.mean(m[ran, 3])) if ran.any() else 0.0
+        rolled = float(np.mean(m[ran, 4])) if ran.any() else 0.0
+        axes[c, 0].hist(m[ran, 0], bins=30, color="C0")
+        axes[c, 0].set_xlabel("peak |ay| [m/s²]")
+        axes[c, 1].hist(m[ran, 1], bins=30, color="C1")
+        axes[c, 1].set_xlabel("smallest rear wheel load [N]")
+        axes[c, 0].set_ylabel("vehicles")
+        axes[c, 0].set_title(f"{label}: {100 * lifted:.0f}% lift a wheel, "
+                             f"{100 * rolled:.0f}% roll over", fontsize=9, loc="left")
+        for ax in axes[c]:
+            ax.grid(True, alpha=0.3)
+    fig.suptitle(title or f"{result.name}: non-linear checks", fontsize=10)
+    return fig

@@ -9,10 +9,12 @@ import typer
 
 from .options import NoPlotsOpt, QuietOpt
 
-HELP = ("Run every vehicle of a study file through the sweep (the batched exact solver) and "
-        "write one results table: study.csv and study.json (the sampled parameters, then per "
-        "speed the gain, status, excess over the criterion and load-transfer ratio), and "
-        "unless --no-plots study.png (gain bands against speed).\n\nThe work is cut into "
+HELP = ("Run every vehicle of a study file through the sweep (the batched exact solver) and, "
+        "where the study lists checks, through non-linear manoeuvres; write one results "
+        "table: study.csv and study.json (the sampled parameters, then per speed the gain, "
+        "status, excess over the criterion and load-transfer ratio, then the metrics of each "
+        "check), and unless --no-plots study.png (gain bands against speed) and checks.png "
+        "(metric distributions).\n\nThe work is cut into "
         "chunks that run on all local cores (--jobs) or on a Dask cluster (--scheduler). "
         "Finished chunks are kept in OUT/.tiltgain-chunks, so an interrupted study resumes "
         "where it stopped. A progress bar shows on a terminal.\n\nExit codes: 0 done; 2 bad "
@@ -68,6 +70,11 @@ def command(
             save(study_figure(result, f"{spec.name}: {samples.size} vehicles "
                                       f"({spec.method})"), stage / "study.png")
             names.append("study.png")
+            if result.checks:
+                from ..plots import checks_figure
+
+                save(checks_figure(result), stage / "checks.png")
+                names.append("checks.png")
     if quiet:
         return
     import numpy as np
@@ -80,4 +87,11 @@ def command(
         ok = float(np.mean(result.status[:, j] == "ok"))
         typer.echo(f"{ms_to_kmh(v):>7g}  {100 * ok:>5.1f}%  {k.min():>13.4f} "
                    f"{np.median(k):>8.4f} {k.max():>8.4f}")
+    for c, label in enumerate(result.checks):
+        m = result.metrics[:, c]
+        ran = m[:, 3] >= 0
+        typer.echo(f"check {label}: {100 * float(np.mean(m[ran, 3])) if ran.any() else 0:.1f}% "
+                   f"lift a wheel, {100 * float(np.mean(m[ran, 4])) if ran.any() else 0:.1f}% "
+                   f"roll over, peak ay {np.median(m[ran, 0]) if ran.any() else 0:.2f} m/s^2 "
+                   f"(median)" + (f"; {int((~ran).sum())} runs failed" if (~ran).any() else ""))
     typer.echo(f"wrote {', '.join(str(out / n) for n in names)}")

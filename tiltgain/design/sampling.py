@@ -24,15 +24,17 @@ Nothing here reads files.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from ..config import Config
 
-__all__ = ["Distribution", "StudySpec", "Samples", "METHODS", "sample"]
+__all__ = ["Distribution", "Check", "StudySpec", "Samples", "METHODS", "sample"]
 
 METHODS = ("grid", "random", "lhs", "sobol")
 TRUNCATE_SD = 3.0
@@ -79,6 +81,36 @@ class Distribution:
 
 
 @dataclass(frozen=True)
+class Check:
+    """A non-linear manoeuvre every vehicle of a study runs after its sweep.
+
+    Attributes
+    ----------
+    label : str
+        Column suffix, e.g. ``"step-ayd_30kmh"``.
+    manoeuvre : Manoeuvre
+        (:class:`tiltgain.nonlinear.manoeuvre.Manoeuvre`; kept untyped here, design does not
+        import the non-linear model.)
+    speed : float
+        [m/s].
+    gain : float or None
+        A fixed Kδθ [rad/rad], or None for the vehicle's own schedule at that speed.
+    """
+
+    label: str
+    manoeuvre: Any
+    speed: float
+    gain: float | None = None
+
+    def key(self) -> list[str]:
+        """What decides the check's results, for the study digest."""
+        man = self.manoeuvre
+        if dataclasses.is_dataclass(man) and hasattr(man, "source"):
+            man = dataclasses.replace(man, source="")
+        return [self.label, repr(man), repr(self.speed), repr(self.gain)]
+
+
+@dataclass(frozen=True)
 class StudySpec:
     """What a study samples.
 
@@ -98,6 +130,8 @@ class StudySpec:
     seed : int
     grid_points : int
         Levels per parameter (grid).
+    checks : tuple of Check
+        Non-linear manoeuvres every vehicle runs (none: the linear sweep only).
     source : str
         Where the spec came from, for messages.
     """
@@ -110,6 +144,7 @@ class StudySpec:
     samples: int = 1000
     seed: int = 0
     grid_points: int = 3
+    checks: tuple[Check, ...] = ()
     source: str = field(default="", compare=False)
 
     def digest(self) -> str:
@@ -120,6 +155,8 @@ class StudySpec:
                "parameters": {k: [d.kind, repr(d.a), repr(d.b)]
                               for k, d in sorted(self.parameters.items())},
                "variants": [[label, c.digest()] for label, c in self.variants]}
+        if self.checks:
+            doc["checks"] = [c.key() for c in self.checks]
         text = json.dumps(doc, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()
 

@@ -22,8 +22,8 @@ from ..linear.batch import ParamSet
 from .batch import STATUS, batch_sweep
 from .sampling import Samples, StudySpec
 
-__all__ = ["Chunk", "ChunkResult", "StudyResult", "CHUNK_SIZE", "plan", "run_chunk",
-           "assemble"]
+__all__ = ["Chunk", "ChunkResult", "StudyResult", "CHUNK_SIZE", "METRICS", "plan",
+           "run_chunk", "assemble"]
 
 CHUNK_SIZE = 250
 """Vehicles per chunk: about 0.2 s of work on one core, small enough to spread over workers
@@ -48,14 +48,21 @@ class Chunk:
     key: str
 
 
+METRICS = ("peak_ay", "min_inner_load", "peak_dfz", "wheel_lifted", "rolled_over")
+"""Metrics of each non-linear check: peak |ay| [m/s²], smallest rear wheel load [N], peak
+|ΔFz| [N], whether a wheel lifted and whether the vehicle rolled over [0/1]."""
+
+
 @dataclass(frozen=True)
 class ChunkResult:
-    """The sweep of the vehicles of one chunk, arrays of shape (n, S)."""
+    """The sweep of the vehicles of one chunk, arrays of shape (n, S); ``metrics`` of the
+    non-linear checks, shape (n, checks, len(METRICS))."""
 
     K_dtheta: np.ndarray
     status: np.ndarray
     excess_db: np.ndarray
     dfz_ratio: np.ndarray
+    metrics: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -83,6 +90,10 @@ class StudyResult:
     dfz_ratio : ndarray
         Peak |ΔFz/ayd| at the chosen gain over that of DTC [1], shape (N, S) (0 where
         unstable).
+    checks : tuple of str
+        Labels of the non-linear checks.
+    metrics : ndarray
+        Shape (N, len(checks), len(METRICS)).
     """
 
     name: str
@@ -97,6 +108,8 @@ class StudyResult:
     status: np.ndarray
     excess_db: np.ndarray
     dfz_ratio: np.ndarray
+    checks: tuple[str, ...] = ()
+    metrics: np.ndarray | None = None
 
 
 def plan(spec: StudySpec, samples: Samples, size: int = CHUNK_SIZE) -> list[Chunk]:
@@ -161,9 +174,15 @@ def assemble(spec: StudySpec, samples: Samples, chunks: list[Chunk],
 
     assert sum(c.stop - c.start for c in chunks) == samples.size
     status = np.asarray(STATUS, dtype=object)[cat("status", int)]
+    n_checks = len(spec.checks)
+    parts = [r.metrics if r.metrics is not None else
+             np.zeros((r.K_dtheta.shape[0], 0, len(METRICS))) for r in results]
+    metrics = (np.concatenate(parts, axis=0) if parts else
+               np.zeros((0, n_checks, len(METRICS))))
     return StudyResult(name=spec.name, digest=spec.digest(), method=spec.method,
                        keys=samples.keys, values=samples.values, variants=samples.labels,
                        digests=samples.digests,
                        speeds=np.asarray(spec.base.sweep.speeds_ms, dtype=float),
                        K_dtheta=cat("K_dtheta", float), status=status.astype(str),
-                       excess_db=cat("excess_db", float), dfz_ratio=cat("dfz_ratio", float))
+                       excess_db=cat("excess_db", float), dfz_ratio=cat("dfz_ratio", float),
+                       checks=tuple(c.label for c in spec.checks), metrics=metrics)

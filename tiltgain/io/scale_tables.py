@@ -127,10 +127,12 @@ def robust_json(robust: Any) -> str:
 
 def _study_columns(result: Any) -> list[str]:
     speeds = [speed_label(v) for v in result.speeds]
+    from ..design.study import METRICS
+
     return ["vehicle", "variant", "digest", *result.keys,
             *(f"K_dtheta_{s}" for s in speeds), *(f"status_{s}" for s in speeds),
             *(f"excess_db_{s}" for s in speeds), *(f"dfz_ratio_{s}" for s in speeds),
-            "all_ok"]
+            "all_ok", *(f"{m}_{c}" for c in result.checks for m in METRICS)]
 
 
 def _study_row(result: Any, i: int) -> list[str]:
@@ -141,6 +143,8 @@ def _study_row(result: Any, i: int) -> list[str]:
     out += [number(x) for x in result.excess_db[i]]
     out += [number(x) for x in result.dfz_ratio[i]]
     out.append("yes" if all(s == "ok" for s in result.status[i]) else "no")
+    if result.checks and result.metrics is not None:
+        out += [number(x) for x in result.metrics[i].reshape(-1)]
     return out
 
 

@@ -12,6 +12,9 @@
       lateral.sigma_f: {uniform: [0.1 m, 0.25 m]}
       hydraulics.K_xv: {normal: [0.8 1/rad, 0.05 1/rad]}   # mean, standard deviation
     variants: [heavy.yaml, light.yaml]  # optional: whole vehicle files replacing the base
+    checks:                            # optional: non-linear manoeuvres every vehicle runs
+      - {manoeuvre: ../manoeuvres/step-ayd.yaml, speed: 30 km/h}            # its schedule
+      - {manoeuvre: ../manoeuvres/severe-step.yaml, speed: 30 km/h, gain: 0.4 rad/rad}
 
 Every value carries its parameter's unit, exactly as in the vehicle file. ``tiltgain sweep
 CONFIG --robust STUDY.yaml`` uses CONFIG as the base vehicle and ignores ``vehicle``.
@@ -25,9 +28,10 @@ from pathlib import Path
 from typing import Any
 
 from ..config import Config
-from ..design.sampling import METHODS, Distribution, StudySpec
+from ..design.sampling import METHODS, Check, Distribution, StudySpec
 from ..errors import ConfigError
 from ..params import SECTIONS
+from ..units import kmh_to_ms
 from .quantities import format_value, parse_quantity
 from .vehicle_file import load_config
 from .yaml_reader import read_yaml, where_in
@@ -35,7 +39,8 @@ from .yaml_reader import read_yaml, where_in
 __all__ = ["load_study", "MAX_VEHICLES"]
 
 MAX_VEHICLES = 10_000_000
-KEYS = ("name", "vehicle", "method", "samples", "seed", "grid_points", "parameters", "variants")
+KEYS = ("name", "vehicle", "method", "samples", "seed", "grid_points", "parameters", "variants",
+        "checks")
 
 
 def _field(key: str) -> dataclasses.Field | None:
@@ -158,6 +163,7 @@ def load_study(path: str | Path, base: Config | None = None) -> StudySpec:
                                   f"{v}: its {what} '{a}' differs from the base vehicle's "
                                   f"'{b}'; one study runs one model")
         variants.append((Path(v).stem.replace(",", "_").replace(" ", "_"), cfg))
+    checks = _checks(data, source, here)
     if not parameters and not variants:
         raise ConfigError(source, "parameters", "the study varies nothing: give parameters "
                           "or variants")
@@ -167,4 +173,42 @@ def load_study(path: str | Path, base: Config | None = None) -> StudySpec:
                           f"the grid has {n} vehicles; at most {MAX_VEHICLES} are allowed")
     return StudySpec(name=" ".join(name.split()), base=base, parameters=parameters,
                      variants=tuple(variants), method=method, samples=samples, seed=seed,
-                     grid_points=points, source=source)
+                     grid_points=points, checks=checks, source=source)
+
+
+def _checks(data: Any, source: str, here: Path) -> tuple[Check, ...]:
+    """The ``checks`` list: manoeuvre file, speed [km/h] and gain (default: the schedule)."""
+    from .manoeuvre_file import load_manoeuvre
+
+    raw = data.get("checks", []) or []
+    where = where_in(source, data, "checks")
+    usage = "expected a list of {manoeuvre: FILE, speed: 30 km/h, gain: 0.4 rad/rad|schedule}"
+    if not isinstance(raw, list):
+        raise ConfigError(where, "checks", usage)
+    out = []
+    for n, item in enumerate(raw):
+        key = f"checks[{n}]"
+        if not isinstance(item, dict) or "manoeuvre" not in item or "speed" not in item or \
+                set(item) - {"manoeuvre", "speed", "gain"}:
+            raise ConfigError(where, key, f"{usage}, got {item!r}")
+        if not isinstance(item["manoeuvre"], str):
+            raise ConfigError(where, f"{key}.manoeuvre", "must be a file name")
+        path = here / item["manoeuvre"]
+        man = load_manoeuvre(path)
+        kmh, problem = parse_quantity(item["speed"], "km/h", False)
+        if problem or kmh is None or not kmh > 0:
+            raise ConfigError(where, f"{key}.speed", problem or "must be > 0 km/h")
+        gain = item.get("gain", "schedule")
+        k: float | None = None
+        if gain != "schedule":
+            k, problem = parse_quantity(gain, "rad/rad", False)
+            if problem or k is None or not k >= 0:
+                raise ConfigError(where, f"{key}.gain", problem or "must be >= 0 rad/rad")
+        label = f"{Path(item['manoeuvre']).stem}_{kmh:g}kmh".replace(".", "p").replace(",", "_")
+        if k is not None:
+            label += f"_k{k:g}".replace(".", "p")
+        out.append(Check(label=label, manoeuvre=man, speed=kmh_to_ms(kmh), gain=k))
+    labels = [c.label for c in out]
+    if len(set(labels)) != len(labels):
+        raise ConfigError(where, "checks", "two checks are the same manoeuvre, speed and gain")
+    return tuple(out)

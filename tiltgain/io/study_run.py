@@ -23,7 +23,7 @@ from ..design.sampling import Samples, StudySpec
 from ..design.study import CHUNK_SIZE, Chunk, ChunkResult, StudyResult, assemble, plan, run_chunk
 from ..errors import ConfigError, InputError
 
-__all__ = ["run_study", "default_jobs", "Progress"]
+__all__ = ["run_study", "default_jobs", "Progress", "run_chunk_checked"]
 
 
 def default_jobs() -> int:
@@ -68,26 +68,83 @@ class Progress:
             self.stream.flush()
 
 
+def run_chunk_checked(spec: StudySpec, keys: tuple[str, ...], values: np.ndarray,
+                      variant: np.ndarray) -> ChunkResult:
+    """:func:`~tiltgain.design.study.run_chunk`, then the study's non-linear checks.
+
+    Each vehicle runs each check's manoeuvre at its speed with a fixed gain or with its own
+    schedule (the sweep's gains at the breakpoint speeds, interpolated as the C header does).
+    A run the model cannot integrate gets metrics 0 and the flags -1 (not run).
+    """
+    import dataclasses
+
+    from ..design.study import METRICS
+    from ..errors import TiltgainError
+    from ..linear.batch import ParamSet
+    from ..linear.controller import GainTable, controller_gains, demand_gains
+    from ..nonlinear.metrics import manoeuvre_metrics
+    from ..nonlinear.runs import ControllerSetting, run_manoeuvre
+
+    res = run_chunk(spec, keys, values, variant)
+    if not spec.checks:
+        return res
+    n = variant.size
+    out = np.zeros((n, len(spec.checks), len(METRICS)))
+    speeds = np.asarray(spec.base.sweep.speeds_ms, dtype=float)
+    for k in range(n):
+        v = int(variant[k])
+        base = spec.base if v < 0 else spec.variants[v][1]
+        cols = {key: values[k:k + 1, j] for j, key in enumerate(keys)}
+        vehicle = ParamSet.from_values(base.vehicle, cols).vehicle(0) if cols else base.vehicle
+        cfg = dataclasses.replace(spec.base, vehicle=vehicle)
+        table = None
+        for c, check in enumerate(spec.checks):
+            if check.gain is not None:
+                gains = controller_gains(vehicle, check.speed, check.gain)
+            else:
+                if table is None:
+                    dem = [demand_gains(vehicle, x) for x in speeds]
+                    table = GainTable(speeds=speeds, K_dtheta=res.K_dtheta[k],
+                                      K_delta_d=np.array([d.K_delta_d for d in dem]),
+                                      K_theta_d=np.array([d.K_theta_d for d in dem]),
+                                      status=tuple("ok" for _ in speeds))
+                gains = table.at(check.speed)
+            try:
+                traj = run_manoeuvre(cfg, check.manoeuvre, check.speed,
+                                     [ControllerSetting(check.label, gains)])[0]
+                m = manoeuvre_metrics(traj, check.manoeuvre)
+                out[k, c] = [m.peak_ay, m.min_inner_wheel_load, m.peak_dfz,
+                             float(m.wheel_lifted), float(m.rolled_over)]
+            except TiltgainError:
+                out[k, c] = [0.0, 0.0, 0.0, -1.0, -1.0]
+    out = np.where(np.isfinite(out), out, 0.0)
+    return dataclasses.replace(res, metrics=out)
+
+
 def _save(path: Path, result: ChunkResult) -> None:
     fd, tmp = tempfile.mkstemp(prefix=".chunk-", suffix=".npz", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as fh:
+            extra = {} if result.metrics is None else {"metrics": result.metrics}
             np.savez(fh, K_dtheta=result.K_dtheta, status=result.status,
-                     excess_db=result.excess_db, dfz_ratio=result.dfz_ratio)
+                     excess_db=result.excess_db, dfz_ratio=result.dfz_ratio, **extra)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
 
 
-def _load(path: Path, n: int, S: int) -> ChunkResult | None:
+def _load(path: Path, n: int, S: int, checks: int) -> ChunkResult | None:
     try:
         with np.load(path) as z:
             r = ChunkResult(K_dtheta=z["K_dtheta"], status=z["status"],
-                            excess_db=z["excess_db"], dfz_ratio=z["dfz_ratio"])
-    except (OSError, ValueError, KeyError):
+                            excess_db=z["excess_db"], dfz_ratio=z["dfz_ratio"],
+                            metrics=z["metrics"] if "metrics" in z.files else None)
+    except (OSError, ValueError, KeyError, EOFError):
         return None  # unreadable: run it again
     if r.K_dtheta.shape != (n, S):
+        return None
+    if checks and (r.metrics is None or r.metrics.shape[:2] != (n, checks)):
         return None
     return r
 
@@ -130,7 +187,7 @@ def run_study(spec: StudySpec, samples: Samples, *, jobs: int | None = None,
         for i, c in enumerate(chunks):
             path = cache / f"{c.key}.npz"
             if path.exists():
-                results[i] = _load(path, c.stop - c.start, S)
+                results[i] = _load(path, c.stop - c.start, S, len(spec.checks))
     found = sum(r is not None for r in results)
     if on_chunk and found:
         on_chunk(found)
@@ -154,7 +211,7 @@ def run_study(spec: StudySpec, samples: Samples, *, jobs: int | None = None,
             jobs = default_jobs() if jobs is None else jobs
             if jobs <= 1 or len(todo) == 1:
                 for i in todo:
-                    finish(i, run_chunk(*args(chunks[i])))
+                    finish(i, run_chunk_checked(*args(chunks[i])))
             else:
                 _run_local(min(jobs, len(todo)), [(i, args(chunks[i])) for i in todo], finish)
     done = [r for r in results if r is not None]
@@ -166,7 +223,7 @@ def _run_local(jobs: int, work, finish) -> None:
     import concurrent.futures as cf
 
     with cf.ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures = {pool.submit(run_chunk, *a): i for i, a in work}
+        futures = {pool.submit(run_chunk_checked, *a): i for i, a in work}
         try:
             for fut in cf.as_completed(futures):
                 finish(futures[fut], fut.result())
@@ -189,7 +246,7 @@ def _run_dask(address: str, work, finish) -> None:
     try:
         spec = work[0][1][0]
         spec_future = client.scatter(spec, broadcast=True)
-        futures = {client.submit(run_chunk, spec_future, *a[1:], pure=False): i
+        futures = {client.submit(run_chunk_checked, spec_future, *a[1:], pure=False): i
                    for i, a in work}
         for fut in as_completed(list(futures)):
             finish(futures[fut], fut.result())
