@@ -28,6 +28,7 @@ def main() -> None:
     from tiltgain.nonlinear.runs import controller_settings, run_manoeuvre
     from tiltgain.units import kmh_to_ms
 
+
     cfg = load_config(CONFIG)
     print(f"{'manoeuvre at 30 km/h, one gain, in-process, best of 5':<64} wall [s]  "
           "of 1 s target")

@@ -33,6 +33,7 @@ def main() -> None:
     from tiltgain import load_config, sweep
     from tiltgain.design.brute_force import brute_force_gain
 
+
     cfg = load_config(CONFIG)
     sweep(cfg)  # warm-up: first calls pay numpy's lazy initialisation
     fast = best_of(20, lambda: sweep(cfg))

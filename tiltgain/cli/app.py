@@ -17,7 +17,18 @@ from typer.core import TyperGroup
 
 from .. import __version__
 from ..errors import TiltgainError
-from . import bode, check, compare, compare_models, show, simulate, sweep, validate
+from . import (
+    bode,
+    check,
+    compare,
+    compare_models,
+    sensitivity,
+    show,
+    simulate,
+    study,
+    sweep,
+    validate,
+)
 from .exit_codes import ExitCode, exit_code_for
 
 try:  # newer typer (0.29 here) carries its own copy of click and does not install click
@@ -120,6 +131,8 @@ app.command("compare-models", help=compare_models.HELP)(compare_models.command)
 app.command("show", help=show.HELP)(show.command)
 app.command("compare", help=compare.HELP)(compare.command)
 app.command("check", help=check.HELP)(check.command)
+app.command("sensitivity", help=sensitivity.HELP)(sensitivity.command)
+app.command("study", help=study.HELP)(study.command)
 
 
 def run() -> None:

@@ -11,7 +11,7 @@ import typer
 from ..errors import ConfigError
 from .exit_codes import ExitCode
 from .options import DESIGN, ConfigArg, NoPlotsOpt, QuietOpt, load, parse_formats, with_overrides
-from .report import files_written, schedule_table
+from .report import files_written, robust_table, schedule_table
 
 HELP = ("Find the minimum steering gain Kδθ at each speed and write the look-up table.\n\n"
         "Writes schedule.csv (+ schedule.meta.json), schedule.h (C99/C++11) and schedule.json "
@@ -55,6 +55,12 @@ def command(
         help="Row the C look-ups return for a NaN speed (the TILTGAIN_NAN_ROW default): "
              "'highest' speed, which steers least per unit demand, or 'lowest'.")] = "highest",
     quiet: QuietOpt = False,
+    robust: Annotated[Optional[Path], typer.Option(
+        "--robust", metavar="STUDY.yaml",
+        help="Design one gain per speed that meets the criterion for the vehicle and every "
+             "vehicle the study file samples (the nominal demand gains on all of them); also "
+             "writes robust.csv and robust.json naming the vehicle that limits each speed.",
+        show_default=False)] = None,
     overrides: Any = None,
 ) -> None:
     """Run the sweep and write the tables and plots."""
@@ -74,10 +80,19 @@ def command(
     if nan_row not in ("highest", "lowest"):
         raise ConfigError("--nan-row", "", f"must be highest or lowest, got {nan_row!r}")
     cfg = load(config, overrides)
-    from ..design.sweep import sweep
     from ..io.staging import staged_output, write_text
 
-    schedule = sweep(cfg, check_step_kmh=check_step, refine=refine, max_rows=max_rows)
+    rb = None
+    if robust is not None:
+        from ..design.robust import robust_schedule
+        from ..io.study_file import load_study
+
+        rb = robust_schedule(cfg, load_study(robust, base=cfg))
+        schedule = rb.schedule
+    else:
+        from ..design.sweep import sweep
+
+        schedule = sweep(cfg, check_step_kmh=check_step, refine=refine, max_rows=max_rows)
     if schedule.undecided:
         if not quiet:
             typer.echo(schedule_table(schedule))
@@ -94,10 +109,18 @@ def command(
             for name, text in outputs(schedule, fmt, cal_prefix, nan_row):
                 write_text(stage / name, text)
                 written.append(name)
+        if rb is not None:
+            from ..io.scale_tables import robust_csv, robust_json
+
+            write_text(stage / "robust.csv", robust_csv(rb))
+            write_text(stage / "robust.json", robust_json(rb))
+            written += ["robust.csv", "robust.json"]
         if not no_plots:
             written += _plots(schedule, stage)
     if not quiet:
         typer.echo(schedule_table(schedule))
+        if rb is not None:
+            typer.echo(robust_table(rb))
         for report in schedule.reports:
             typer.echo(f"note: {report}", err=True)
         typer.echo(f"wrote {files_written(out, written)}")

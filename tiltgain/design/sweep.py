@@ -37,7 +37,7 @@ from .optimiser import GainChoice, criterion_bounds, minimum_gain, worst_rise
 
 __all__ = ["ScheduleRow", "Schedule", "COLUMNS", "COLUMN_UNITS", "STATUSES", "STATUS_CODES",
            "DTC_LAW", "DTC_DESCRIPTION", "frequency_grid", "gain_choice", "dtc_response",
-           "dtc_figures", "evaluate_row", "apply_policy", "sweep"]
+           "dtc_figures", "evaluate_row", "measure_row", "apply_policy", "sweep"]
 
 STATUSES = ("ok", "held", "least-rise", "infeasible")
 """Row statuses: ``ok`` meets the criterion; ``held`` and ``least-rise`` do not, and carry the
@@ -238,9 +238,26 @@ def evaluate_row(config: Config, response: VehicleResponse, dtc: VehicleResponse
         The paper's DTC on the same grid (:func:`dtc_response`); computed when not given.
     """
     choice = gain_choice(config, response)
+    return measure_row(config, response, choice, dtc), choice
+
+
+def measure_row(config: Config, response: VehicleResponse, choice: GainChoice,
+                dtc: VehicleResponse | None = None) -> ScheduleRow:
+    """The table row of one speed at the optimiser's gain (what :func:`evaluate_row` measures).
+
+    Parameters
+    ----------
+    config : Config
+    response : VehicleResponse
+        The closed-loop response on the criterion grid at this speed.
+    choice : GainChoice
+        The gain and whether it meets the criterion.
+    dtc : VehicleResponse, optional
+        The paper's DTC on the same grid; computed when not given.
+    """
     ok = choice.feasible and response.ay_steady > 0
     return _measured_row(config, response, choice.gain, "ok" if ok else "infeasible",
-                         choice.rise_db, dtc), choice
+                         choice.rise_db, dtc)
 
 
 def _measured_row(config: Config, response: VehicleResponse, gain: float, status: str,

@@ -1,0 +1,338 @@
+"""Robust schedules: one gain per speed that meets the criterion for every sampled vehicle.
+
+The controller on the road runs one table: the nominal vehicle's demand gains Kδd, Kθd and
+one Kδθ per speed. Every sampled vehicle is therefore evaluated with the nominal demand gains
+(not with its own compensated law), and its own steady-state ay/ayd is its ``no-rise``
+reference.
+
+Each vehicle's admissible set of Kδθ is given by its bounds (:mod:`.optimiser`); the set of
+gains admissible for all vehicles is their intersection, which is the admissible set of the
+union of all bounds. The smallest common gain is therefore found exactly by the same solver
+on the stacked bounds of all vehicles (one row of N·F bounds per speed, :func:`.batch.
+batch_minimum_gain`); where the intersection is empty the same solver gives the gain that
+minimises the worst excess over all vehicles, and the row is marked infeasible. The vehicle
+whose bound is the worst at the chosen gain limits that speed.
+
+``monotone`` works on subsets of every vehicle's pair bounds, grown until the candidate meets
+all pairs of all vehicles (:func:`common_monotone_gain`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..config import Config
+from ..errors import ConfigError
+from ..linear.batch import ParamSet, batch_response
+from ..linear.controller import demand_gains
+from ..linear.vehicle_system import vehicle_response
+from ..units import ms_to_kmh
+from .batch import _bisect_level, _Cached, _coefficients, _interval_range, batch_minimum_gain
+from .optimiser import Bounds, GainChoice
+from .sampling import Samples, StudySpec, sample
+from .sweep import Schedule, frequency_grid, measure_row
+
+__all__ = ["RobustRow", "Robust", "robust_schedule", "vehicle_groups", "common_gain",
+           "common_monotone_gain"]
+
+
+@dataclass(frozen=True)
+class RobustRow:
+    """One speed of a robust schedule.
+
+    Attributes
+    ----------
+    speed_kmh : float
+    gain : float
+        The smallest Kδθ meeting the criterion for every vehicle [rad/rad] (or, when none
+        does, the one with the least worst excess).
+    status : str
+        ``ok`` or ``infeasible`` (no common gain, or a vehicle turns against the demand in a
+        steady turn, or is unstable).
+    limiting_vehicle : int
+        Index of the vehicle whose bound is the worst at ``gain`` (0: the nominal vehicle,
+        i: sample i − 1).
+    limiting_label : str
+        Its variant label and sampled values.
+    excess_db : float
+        The worst excess over the criterion at ``gain`` over all vehicles [dB].
+    nominal_gain : float
+        The nominal vehicle's own minimum gain [rad/rad].
+    """
+
+    speed_kmh: float
+    gain: float
+    status: str
+    limiting_vehicle: int
+    limiting_label: str
+    excess_db: float
+    nominal_gain: float
+
+
+@dataclass(frozen=True)
+class Robust:
+    """A robust schedule: the usual table (nominal vehicle at the robust gains) and the rows.
+
+    Attributes
+    ----------
+    schedule : Schedule
+        One row per speed for the nominal vehicle at the robust gain; ``criterion_excess_db``
+        is the worst over all vehicles and ``status`` the robust status.
+    rows : tuple of RobustRow
+    n_vehicles : int
+        Vehicles the gains hold for, the nominal one included.
+    study_digest : str
+    """
+
+    schedule: Schedule
+    rows: tuple[RobustRow, ...]
+    n_vehicles: int
+    study_digest: str
+
+
+def vehicle_groups(spec: StudySpec, samples: Samples, index: np.ndarray | None = None):
+    """The samples (or those at ``index``) as ParamSets, one per variant.
+
+    Yields
+    ------
+    (positions, ParamSet)
+        ``positions`` into ``index`` (or into all samples).
+    """
+    index = np.arange(samples.size) if index is None else np.asarray(index)
+    var = samples.variant[index]
+    for v in np.unique(var):
+        pos = np.flatnonzero(var == v)
+        base = spec.base if v < 0 else spec.variants[int(v)][1]
+        values = {k: samples.values[index[pos], j] for j, k in enumerate(samples.keys)}
+        yield pos, ParamSet.from_values(base.vehicle, values) if values else ParamSet(
+            base.vehicle, {}, pos.size)
+
+
+def common_gain(a: np.ndarray, b: np.ndarray, tol_db: float, k_max: float,
+                rows: int = 256) -> tuple[float, bool, float, int]:
+    """The smallest K meeting ``|a + K·b| <= c`` for every row and column, c = 10^(tol/20).
+
+    The union of all the bounds, i.e. the intersection of the rows' admissible sets, solved
+    exactly without holding the solver's work arrays for all of them at once: the interval
+    of each block of rows is intersected with the others'. When the intersection is empty,
+    the bounds that cannot bind at the minimax level are dropped first (those whose largest
+    ratio on [0, k_max] is below the largest of the bounds' own minima, which is a lower
+    bound of that level; the solver then tests the same levels with the same outcome) and
+    :func:`~tiltgain.design.batch.batch_minimum_gain` runs on the rest.
+
+    Parameters
+    ----------
+    a, b : ndarray
+        Complex, shape (V, F): one row per vehicle (already divided by its reference).
+    tol_db, k_max : float
+    rows : int
+        Rows per block.
+
+    Returns
+    -------
+    (gain, feasible, rise_db, row)
+        ``row``: the row whose bound is the worst at ``gain``.
+    """
+    V, F = a.shape
+    if V == 0:
+        return 0.0, False, 0.0, 0
+    level = 10.0 ** (tol_db / 20.0)
+    one = np.ones(1)
+    blocks = [slice(i, min(i + rows, V)) for i in range(0, V, rows)]
+    lo, hi = 0.0, float(k_max)
+    for blk in blocks:
+        al, be, na = (x.reshape(1, -1) for x in _coefficients(a[blk], b[blk]))
+        k1, k2 = _interval_range(al, be, na, one, np.full(1, level), float(k_max))
+        lo, hi = max(lo, float(k1[0])), min(hi, float(k2[0]))
+    if lo <= hi:
+        gain, feasible = lo, True
+    else:
+        floor = 0.0
+        for blk in blocks:
+            al, be, _ = _coefficients(a[blk], b[blk])
+            with np.errstate(divide="ignore", invalid="ignore"):
+                kstar = np.clip(np.where(al > 0, -be / al, 0.0), 0.0, float(k_max))
+            floor = max(floor, float(np.max(np.abs(a[blk] + kstar * b[blk]))))
+        floor *= 1.0 - 1e-9
+        keep = []
+        for blk in blocks:
+            top = np.maximum(np.abs(a[blk]), np.abs(a[blk] + float(k_max) * b[blk]))
+            keep.append(np.flatnonzero(top.reshape(-1) >= floor) + blk.start * F)
+        ids = np.concatenate(keep)
+        g, _, _, _ = batch_minimum_gain(a.reshape(-1)[ids][None, :], b.reshape(-1)[ids][None, :],
+                                        one, tol_db, k_max)
+        gain, feasible = float(g[0]), False
+    worst, row = -1.0, 0
+    for blk in blocks:
+        ratio = np.abs(a[blk] + gain * b[blk])
+        k = int(np.argmax(ratio))
+        if ratio.flat[k] > worst:
+            worst, row = float(ratio.flat[k]), blk.start + k // F
+    with np.errstate(divide="ignore"):
+        rise = float(20.0 * np.log10(worst))
+    return gain, feasible, rise, row
+
+
+def common_monotone_gain(a: np.ndarray, b: np.ndarray, tol_db: float, k_max: float,
+                         start: int = 8) -> tuple[float, bool, float, int]:
+    """The smallest K for which ``|H_v(f_j)| <= c·|H_v(f_i)|`` for every vehicle v and every
+    pair f_i < f_j, with ``H_v = a[v] + K·b[v]`` (the ``monotone`` criterion of all rows).
+
+    As :func:`~tiltgain.design.batch.monotone_gain` for one vehicle: solved on a subset of
+    the pairs of every vehicle, each candidate checked against all pairs of all vehicles with
+    a running minimum along frequency, violated pairs added until none is; exact.
+
+    Returns
+    -------
+    (gain, feasible, rise_db, row)
+    """
+    V, F = a.shape
+    if V == 0 or F < 2:
+        return 0.0, V > 0, 0.0, 0
+    level = 10.0 ** (tol_db / 20.0)
+    idx = np.arange(F)
+    step = max(F // start, 1)
+    coarse = [(i, j) for i in range(0, F, step) for j in range(i + step, F, step)]
+    base = np.array(sorted({(i, i + 1) for i in range(F - 1)} | set(coarse)), dtype=np.int64)
+    vv = np.repeat(np.arange(V, dtype=np.int64), len(base))
+    codes = np.unique((vv * F + np.tile(base[:, 0], V)) * F + np.tile(base[:, 1], V))
+
+    def worst_pairs(gain: float):
+        mag = np.abs(a + gain * b)
+        run_min = np.minimum.accumulate(mag, axis=1)
+        arg = np.maximum.accumulate(np.where(mag == run_min, idx, 0), axis=1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.where(run_min[:, :-1] > 0, mag[:, 1:] / run_min[:, :-1],
+                             np.where(mag[:, 1:] > 0, np.inf, 1.0))
+        return ratio, arg[:, :-1]
+
+    hi0 = float(np.max(worst_pairs(0.0)[0]))
+    while True:
+        v, rest = np.divmod(codes, F * F)
+        i, j = np.divmod(rest, F)
+        sub = _Cached(Bounds(a[v, j], b[v, j], a[v, i], b[v, i], j))
+        c = level
+        found = sub.smallest(level, k_max)
+        feasible = found is not None
+        gain = 0.0 if found is None else found
+        if not feasible:
+            if not np.isfinite(hi0):
+                gain, c = 0.0, np.inf
+            else:
+                c = _bisect_level(sub, level, hi0, k_max)
+                found = sub.smallest(c, k_max)
+                gain = 0.0 if found is None else found
+        ratio, partner = worst_pairs(gain)
+        bad_v, bad_j = np.nonzero(ratio > c * (1.0 + 1e-12))
+        new = (bad_v.astype(np.int64) * F + partner[bad_v, bad_j]) * F + bad_j + 1
+        new = np.setdiff1d(new, codes)
+        if new.size == 0:
+            k = int(np.argmax(ratio))
+            with np.errstate(divide="ignore"):
+                rise = float(20.0 * np.log10(ratio.flat[k]))
+            return gain, feasible, rise, k // (F - 1)
+        codes = np.union1d(codes, new)
+
+
+def _label(samples: Samples, i: int) -> str:
+    if i == 0:
+        return "nominal"
+    k = i - 1
+    parts = [] if samples.labels[k] == "base" else [samples.labels[k]]
+    parts += [f"{key}={samples.values[k, j]:.6g}" for j, key in enumerate(samples.keys)]
+    return " ".join(parts)
+
+
+def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = None,
+                    block: int = 256) -> Robust:
+    """The smallest gain at each speed that meets the criterion for every vehicle.
+
+    Parameters
+    ----------
+    config : Config
+        The nominal vehicle and the sweep settings.
+    spec : StudySpec
+        The sampled vehicles (its base should be ``config``).
+    samples : Samples, optional
+        Precomputed ``sample(spec)``.
+    block : int
+        Vehicles per numpy pass of the model.
+
+    Returns
+    -------
+    Robust
+    """
+    s = config.sweep
+    if s.criterion not in ("no-rise", "below-demand", "monotone"):  # pragma: no cover
+        raise ConfigError("--robust", "sweep.criterion", f"unknown criterion {s.criterion}")
+    samples = samples or sample(spec)
+    freq = frequency_grid(s.band, s.points_per_decade)
+    n_vehicles = samples.size + 1
+    rows, table, reports = [], [], []
+    for speed in s.speeds_ms:
+        dg = demand_gains(config.vehicle, speed)
+        demand = (np.array([dg.K_delta_d]), np.array([dg.K_theta_d]))
+        parts_a, parts_b, steady, stable = [], [], [], []
+        groups = [(np.array([0]), ParamSet.single(config.vehicle))]
+        for pos, p in vehicle_groups(spec, samples):
+            groups.append((pos + 1, p))
+        order = np.concatenate([g[0] for g in groups])
+        for _, p in groups:
+            for start in range(0, p.size, block):
+                sub = p.take(np.arange(start, min(start + block, p.size)))
+                r = batch_response(sub, [speed], freq, demand=demand, with_dfz=False)
+                parts_a.append(r.ay_dtc[:, 0])
+                parts_b.append(r.ay_per_gain[:, 0])
+                steady.append(r.ay_steady[:, 0])
+                stable.append(r.stable[:, 0])
+        back = np.argsort(order, kind="stable")  # rows back in vehicle order
+        n_a = np.concatenate(parts_a)[back]
+        n_b = np.concatenate(parts_b)[back]
+        ay0 = np.concatenate(steady)[back]
+        ok_model = np.concatenate(stable)[back]
+        ref = np.abs(ay0) if s.criterion == "no-rise" else np.ones(n_vehicles)
+        use = ok_model & (ref > 0)
+        # Each vehicle's bounds |n_a + K·n_b| <= c·ref_v, divided by ref_v, stacked.
+        scale = 1.0 / ref[use][:, None]
+        solve = common_monotone_gain if s.criterion == "monotone" else common_gain
+        gain, feasible, rise, worst = solve(n_a[use] * scale, n_b[use] * scale, s.tol,
+                                            s.k_max)
+        limiting = int(np.flatnonzero(use)[worst]) if use.any() else 0
+        kmh = round(ms_to_kmh(speed), 9)
+        steady_bad = np.flatnonzero(ok_model & (ay0 <= 0))
+        unstable = np.flatnonzero(~ok_model)
+        status = "ok" if feasible and steady_bad.size == 0 and unstable.size == 0 else \
+            "infeasible"
+        if not feasible:
+            reports.append(f"{kmh:g} km/h: no gain in 0..{s.k_max:g} meets the {s.criterion} "
+                           f"criterion for all {n_vehicles} vehicles; the least worst, "
+                           f"{gain:.4g}, still exceeds it by {rise - s.tol:.3g} dB on vehicle "
+                           f"{limiting} ({_label(samples, limiting)})")
+        if steady_bad.size:
+            reports.append(f"{kmh:g} km/h: {steady_bad.size} vehicles turn against the demand "
+                           f"in a steady turn with the nominal demand gains (first: vehicle "
+                           f"{int(steady_bad[0])})")
+        if unstable.size:
+            reports.append(f"{kmh:g} km/h: the linear model of {unstable.size} vehicles is "
+                           f"unstable (first: vehicle {int(unstable[0])}); they are left out "
+                           "of the common gain and the row is marked infeasible")
+        response = vehicle_response(config.vehicle, speed, freq)
+        nominal = measure_row(config, response, _nominal_choice(config, response))
+        at_gain = measure_row(config, response, GainChoice(gain, feasible, rise, 0))
+        table.append(dataclasses.replace(at_gain, status=status))
+        rows.append(RobustRow(speed_kmh=kmh, gain=gain, status=status,
+                              limiting_vehicle=limiting,
+                              limiting_label=_label(samples, limiting),
+                              excess_db=round(rise, 6) + 0.0, nominal_gain=nominal.K_dtheta))
+    schedule = Schedule(config=config, freq_hz=freq, rows=tuple(table), reports=tuple(reports))
+    return Robust(schedule=schedule, rows=tuple(rows), n_vehicles=n_vehicles,
+                  study_digest=spec.digest())
+
+
+def _nominal_choice(config: Config, response) -> GainChoice:
+    from .sweep import gain_choice
+
+    return gain_choice(config, response)
