@@ -60,13 +60,13 @@ BAD_FILES = [
     (("  a: 1.56 m ", "  a: 1.56 "), "lateral.a", "has no unit"),
     (("  h_c: 0.59 m", "  h_c: .nan m"), "cabin.h_c", "finite"),
     (("  I_z: 235.5 kg*m^2", "  I_z: inf kg*m^2"), "lateral.I_z", "finite"),
-    (("  m: 408 kg ", "  m: -408 kg "), "lateral.m", "> 0"),
-    (("  m_c: 250 kg", "  m_c: 0 kg"), "cabin.m_c", "> 0"),
-    (("  I_c: 100 kg*m^2", "  I_c: -1 kg*m^2"), "suspension.I_c", "> 0"),
-    (("  K_s: 21000 N/m", "  K_s: 0 N/m"), "suspension.K_s", "> 0"),
+    (("  m: 408 kg ", "  m: -408 kg "), "lateral.m", "must be in [10, 1e4] kg, got -408 kg"),
+    (("  m_c: 250 kg", "  m_c: 0 kg"), "cabin.m_c", "in [1, 1e4] kg"),
+    (("  I_c: 100 kg*m^2", "  I_c: -1 kg*m^2"), "suspension.I_c", "in [0.01, 1e4] kg*m^2"),
+    (("  K_s: 21000 N/m", "  K_s: 0 N/m"), "suspension.K_s", "in [100, 1e7] N/m"),
     (("  L: 2.4 m", "  L: 3.0 m"), "lateral.L", "must equal a + b"),
     (("  a_theta: 1.95 m", "  a_theta: 2.5 m"), "cabin.a_theta", "less than the wheelbase"),
-    (("  K_c: -3.187e-12 m^3/(s*Pa)", "  K_c: 3.187e-12 m^3/(s*Pa)"), "hydraulics.K_c", "<= 0"),
+    (("  K_c: -3.187e-12 m^3/(s*Pa)", "  K_c: 3.187e-12 m^3/(s*Pa)"), "hydraulics.K_c", "in [-1e-8, 0]"),
     (("  K_q: 5.505e-4 m^3/s", "  K_q: 5.505e-2 m^3/s"), "hydraulics.K_q", "zero-load flow"),
     (("  xi: 0.0872665 rad", "  xi: 5 rad"), "cabin.xi", "|x| < 0.5"),
     (("  a: 1.56 m ", "  a: [1.56, 2] "), "lateral.a", "expected a number"),
@@ -84,6 +84,18 @@ BAD_FILES = [
     (("    assumed: standard gravity to three figures; not in Table 1", "    assumed: ''"),
      "model.g", "must say why"),
     (("name: CLEVER", "nome: CLEVER"), "nome", "unknown section"),
+    # subnormal and near-overflow values pass "> 0" and "finite" but not the plausible range
+    (("  C_alpha_f: 13600 N/rad", "  C_alpha_f: 5e-324 N/rad"), "lateral.C_alpha_f",
+     "must be in [100, 1e6] N/rad, got 4.94066e-324 N/rad"),
+    (("  K_delta_r: 0.181 rad/rad", "  K_delta_r: 1.7e308 rad/rad"), "lateral.K_delta_r",
+     "in [-2, 2] rad/rad"),
+    (("    value: 9.81 m/s^2", "    value: 5e-324 m/s^2"), "model.g", "in [1, 100] m/s^2"),
+    (("  speeds: 10:120:10 km/h", "  speeds: 10:1e300:1e-300 km/h"), "sweep.speeds",
+     "at most 1000"),
+    (("  speeds: 10:120:10 km/h", "  speeds: 10, 1e300 km/h"), "sweep.speeds",
+     "in [1, 400] km/h"),
+    (("  band: [0.01 Hz, 2 Hz]", "  band: [1e-300 Hz, 1e300 Hz]"), "sweep.band",
+     "must lie in [0.0001, 1000] Hz"),
 ]
 
 
@@ -129,7 +141,7 @@ def test_missing_file_and_non_mapping(tmp_path):
 
 @pytest.mark.parametrize("key, value, words", [
     ("lateral.foo", "1", "no such parameter"),
-    ("lateral.a", "-1", "> 0"),
+    ("lateral.a", "-1", "in [0.05, 10] m"),
     ("lateral.a", "1 mm", "unit must be 'm'"),
     ("sweep.criterion", "best", "must be one of"),
 ])

@@ -41,11 +41,18 @@ class ConfigError(InputError):
     """
 
     def __init__(self, source: str, key: str, problem: str):
-        self.source = source
-        self.key = key
-        self.problem = problem
-        where = f"{source}: {key}" if key else source
-        super().__init__(f"{where}: {problem}")
+        self.source = _clip(source, 200)
+        self.key = _clip(key, 80)
+        self.problem = _clip(problem, 500)
+        where = f"{self.source}: {self.key}" if self.key else self.source
+        super().__init__(f"{where}: {self.problem}")
+
+
+def _clip(text: object, limit: int) -> str:
+    """One line of at most ``limit`` characters: control characters escaped, long text cut."""
+    text = "".join(ch if ch.isprintable() else ch.encode("unicode_escape").decode("ascii")
+                   for ch in str(text)[: 4 * limit])
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 class ModelError(TiltgainError):

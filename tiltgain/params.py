@@ -14,8 +14,11 @@ Each field's metadata gives
 ``doc``
     the meaning, with the paper's equation or table;
 ``bound``
-    a :class:`Bound` the value must satisfy (:data:`POSITIVE`, :data:`NON_NEGATIVE`, ...);
-    a bound is an object, so a mistyped one fails at import instead of checking nothing.
+    a :class:`Bound` the value must satisfy, in general a plausible range (:func:`between`):
+    wide enough for any real narrow tilting vehicle, narrow enough that the numerics stay
+    finite (a subnormal stiffness or a near-overflow coefficient cannot reach the models).
+    The ranges are assumptions of this tool, listed in ``docs/vehicle-file.md``; a bound is an
+    object, so a mistyped one fails at import instead of checking nothing.
 
 Symbols and equation numbers refer to Berote, Darling & Plummer (2011), "Development of a Tilt
 Control Method for a Narrow Track Three Wheeled Vehicle".
@@ -66,14 +69,46 @@ class Bound:
 
     def violation(self, x: float, unit: str = "") -> str | None:
         """What is wrong with ``x`` (``unit`` is shown after it), or None when it is inside."""
-        shown = f"{x:g} {unit}".rstrip()
+        shown = f"{x:.6g} {unit}".rstrip()
         if not math.isfinite(x):
             return f"must be a finite number, got {shown}"
         if self.contains(x):
             return None
+        text = self.text if not unit or not self.text.startswith("in ") else (
+            f"{self.text} {unit}")
         if self.text.startswith("|x|"):
-            return f"must satisfy {self.text}, got {shown}"
-        return f"must be {self.text}, got {shown}"
+            return f"must satisfy {text}, got {shown}"
+        return f"must be {text}, got {shown}"
+
+
+def between(low: float, high: float, low_open: bool = False, high_open: bool = False) -> Bound:
+    """The plausible range ``[low, high]`` (ends open where asked), e.g. ``in [0.05, 10]``.
+
+    Every parameter has one: wide enough for any real narrow tilting vehicle, narrow enough
+    that the numerics stay finite (no subnormal or near-overflow values reach the models).
+    """
+    text = (f"in {'(' if low_open else '['}{_num(low)}, {_num(high)}"
+            f"{')' if high_open else ']'}")
+    return Bound(low=low, high=high, low_open=low_open, high_open=high_open, text=text)
+
+
+def _num(x: float) -> str:
+    """``1e6`` rather than ``1e+06``; ``1e4`` rather than ``10000``."""
+    if x == 0 or 1e-3 <= abs(x) < 1e4:
+        return f"{x:g}"
+    mantissa, exponent = f"{x:e}".split("e")
+    return f"{mantissa.rstrip('0').rstrip('.')}e{int(exponent)}"
+
+
+SPEED_RANGE_KMH = (1.0, 400.0)
+"""Speeds a sweep, a Bode plot or a simulation may ask for [km/h] (an assumption of this tool:
+walking pace to well beyond any narrow vehicle's top speed)."""
+MAX_SPEEDS = 1000
+"""Most speeds in one sweep."""
+MAX_FREQUENCIES = 100_000
+"""Most points of a frequency grid (a sweep's or a Bode plot's)."""
+BAND_RANGE_HZ = (1e-4, 1e3)
+"""Frequencies a criterion band or a Bode plot may span [Hz]."""
 
 
 FINITE = Bound()
@@ -109,20 +144,23 @@ def _n(symbol: str, doc: str, bound: Bound = POSITIVE) -> dataclasses.Field:
 class LateralParams:
     """Bicycle model with tyre relaxation, paper section 3.1 (eqs 7-19, Table 1)."""
 
-    a: float = _q("m", "a", "distance from the vehicle CoG to the front axle")
-    b: float = _q("m", "b", "distance from the vehicle CoG to the rear axle")
-    C_alpha_f: float = _q("N/rad", "Cαf", "front tyre slip (cornering) stiffness")
-    C_alpha_r: float = _q("N/rad", "Cαr", "rear tyre slip stiffness, per tyre (eq 7 uses 2·Cαr)")
+    a: float = _q("m", "a", "distance from the vehicle CoG to the front axle", between(0.05, 10))
+    b: float = _q("m", "b", "distance from the vehicle CoG to the rear axle", between(0.05, 10))
+    C_alpha_f: float = _q("N/rad", "Cαf", "front tyre slip (cornering) stiffness",
+                          between(100, 1e6))
+    C_alpha_r: float = _q("N/rad", "Cαr", "rear tyre slip stiffness, per tyre (eq 7 uses 2·Cαr)",
+                          between(100, 1e6))
     C_theta_f: float = _q("N/rad", "Cθf", "front tyre camber stiffness (camber = tilt θ)",
-                          NON_NEGATIVE)
-    I_z: float = _q("kg*m^2", "Iz", "yaw inertia of the vehicle about its CoG")
-    K_delta_r: float = _q("rad/rad", "Kδr", "rear steer coefficient, δr = Kδr·θ (eq 11)", FINITE)
-    L: float = _q("m", "L", "wheelbase")
-    m: float = _q("kg", "m", "total vehicle mass")
+                          between(0, 1e6))
+    I_z: float = _q("kg*m^2", "Iz", "yaw inertia of the vehicle about its CoG", between(1, 1e5))
+    K_delta_r: float = _q("rad/rad", "Kδr", "rear steer coefficient, δr = Kδr·θ (eq 11)",
+                          between(-2, 2))
+    L: float = _q("m", "L", "wheelbase", between(0.1, 20))
+    m: float = _q("kg", "m", "total vehicle mass", between(10, 1e4))
     sigma_f: float = _q("m", "σf", "front tyre relaxation length (eqs 16, 18); 0 = no lag",
-                        NON_NEGATIVE)
+                        between(0, 5))
     sigma_r: float = _q("m", "σr", "rear tyre relaxation length (eqs 17, 18); 0 = no lag",
-                        NON_NEGATIVE)
+                        between(0, 5))
 
 
 @dataclass(frozen=True)
@@ -130,19 +168,22 @@ class CabinParams:
     """Kinematics of the inclined tilt axis and the cabin, paper section 3.2 (eqs 20-33)."""
 
     a_c: float = _q("m", "ac", "longitudinal distance of the cabin CoG behind the front axle "
-                    "(figure 7; enters only eq 28, which linearises to zc = hc)")
+                    "(figure 7; enters only eq 28, which linearises to zc = hc)",
+  between(0, 20, low_open=True))
     a_theta: float = _q("m", "aθ", "longitudinal distance of the tilt bearing behind the front "
-                        "axle (figure 7; enters only eq 28)")
-    h_c: float = _q("m", "hc", "height of the cabin CoG above the ground")
-    h_r: float = _q("m", "hr", "height of the rear module CoG above the ground")
-    h_theta: float = _q("m", "hθ", "height of the tilt bearing above the ground")
+                        "axle (figure 7; enters only eq 28)", between(0, 20, low_open=True))
+    h_c: float = _q("m", "hc", "height of the cabin CoG above the ground", between(0.01, 5))
+    h_r: float = _q("m", "hr", "height of the rear module CoG above the ground", between(0.01, 5))
+    h_theta: float = _q("m", "hθ", "height of the tilt bearing above the ground", between(0.01, 5))
     l: float = _q("m", "l",  # noqa: E741 - the paper's symbol
-                  "distance from the tilt bearing to the front contact patch (eq 26)")
+                  "distance from the tilt bearing to the front contact patch (eq 26)",
+  between(0.01, 20))
     l_c: float = _q("m", "lc", "distance along the tilt axis from the bearing to the cabin CoG "
-                    "(figure 7, eq 27)", NON_NEGATIVE)
-    m_c: float = _q("kg", "mc", "cabin mass (includes driver and front wheel assembly)")
-    m_r: float = _q("kg", "mr", "rear module mass")
-    T: float = _q("m", "T", "rear track")
+                    "(figure 7, eq 27)", between(0, 5))
+    m_c: float = _q("kg", "mc", "cabin mass (includes driver and front wheel assembly)",
+                    between(1, 1e4))
+    m_r: float = _q("kg", "mr", "rear module mass", between(1, 1e4))
+    T: float = _q("m", "T", "rear track", between(0.1, 5))
     xi: float = _q("rad", "ξ", "inclination of the tilt axis, rising towards the front",
                    abs_below(0.5))
 
@@ -151,42 +192,46 @@ class CabinParams:
 class SuspensionParams:
     """Rear-module roll on its suspension, paper section 3.3 (eqs 34-36)."""
 
-    C_s: float = _q("N*s/m", "Cs", "rear suspension damping coefficient, per side")
-    I_c: float = _q("kg*m^2", "Ic", "roll inertia of the cabin about its CoG")
-    I_r: float = _q("kg*m^2", "Ir", "roll inertia of the rear module about its CoG")
-    K_s: float = _q("N/m", "Ks", "rear suspension spring stiffness, per side")
+    C_s: float = _q("N*s/m", "Cs", "rear suspension damping coefficient, per side", between(1, 1e6))
+    I_c: float = _q("kg*m^2", "Ic", "roll inertia of the cabin about its CoG", between(0.01, 1e4))
+    I_r: float = _q("kg*m^2", "Ir", "roll inertia of the rear module about its CoG",
+                    between(0.01, 1e4))
+    K_s: float = _q("N/m", "Ks", "rear suspension spring stiffness, per side", between(100, 1e7))
     K_r_phi: float = _q("N*m/rad", "Krφ", "roll-bar stiffness (0 if the vehicle has none)",
-                        NON_NEGATIVE)
+                        between(0, 1e7))
 
 
 @dataclass(frozen=True)
 class HydraulicParams:
     """Valve and tilt actuator, paper section 3.4 (eqs 37-57)."""
 
-    A_p: float = _q("m^2", "Ap", "actuator piston area")
-    b_theta: float = _q("rad/m", "bθ", "actuator tilt/displacement ratio, θ = bθ·xp")
-    B_p: float = _q("N*s/m", "Bp", "viscous damping of the actuator", NON_NEGATIVE)
+    A_p: float = _q("m^2", "Ap", "actuator piston area", between(1e-6, 0.1))
+    b_theta: float = _q("rad/m", "bθ", "actuator tilt/displacement ratio, θ = bθ·xp",
+                        between(0.1, 1000))
+    B_p: float = _q("N*s/m", "Bp", "viscous damping of the actuator", between(0, 1e6))
     C_e: float = _q("m^3/(s*Pa^0.5)", "Ce", "valve coefficient (eq 41); used by the "
-                    "non-linear valve model")
+                    "non-linear valve model", between(1e-10, 1e-4))
     K_q: float = _q("m^3/s", "Kq", "valve flow gain at the operating point (eq 39), per unit "
-                    "spool opening")
+                    "spool opening", between(1e-7, 1))
     K_c: float = _q("m^3/(s*Pa)", "Kc", "valve pressure gain at the operating point (eq 40); "
-                    "negative in the paper's sign convention QL = Kq·xv + Kc·ΔPL", NON_POSITIVE)
-    M_t: float = _q("kg", "Mt", "actuator piston mass")
-    P_s: float = _q("Pa", "Ps", "supply pressure")
-    V_t: float = _q("m^3", "Vt", "total fluid volume in the hydraulic system")
-    beta_e: float = _q("Pa", "βe", "effective bulk modulus of the hydraulic system")
+                    "negative in the paper's sign convention QL = Kq·xv + Kc·ΔPL",
+  between(-1e-8, 0))
+    M_t: float = _q("kg", "Mt", "actuator piston mass", between(0.01, 1000))
+    P_s: float = _q("Pa", "Ps", "supply pressure", between(1e5, 1e9))
+    V_t: float = _q("m^3", "Vt", "total fluid volume in the hydraulic system", between(1e-7, 1))
+    beta_e: float = _q("Pa", "βe", "effective bulk modulus of the hydraulic system",
+                       between(1e7, 1e10))
     K_xv: float = _q("1/rad", "Kxv", "spool displacement gain: xv = Kxv·(θd − θ), xv as a "
-                     "fraction of full opening (figure 11)")
+                     "fraction of full opening (figure 11)", between(0.01, 100))
 
 
 @dataclass(frozen=True)
 class ControllerParams:
     """The SDTC demand laws, paper section 2 (eqs 5-6) and section 3.5 (eq 58)."""
 
-    K_theta: float = _q("rad", "Kθ", "tilt demand gain, θd = Kθ·ayd/g (eq 6)")
+    K_theta: float = _q("rad", "Kθ", "tilt demand gain, θd = Kθ·ayd/g (eq 6)", between(0.01, 10))
     R_w: float = _q("rad/rad", "Rw", "steering ratio, road-wheel angle per steering-wheel "
-                    "angle (eq 5)")
+                    "angle (eq 5)", between(0.001, 1))
     steer_demand: str = _choice(STEER_DEMAND_LAWS,
                                 "steer demand law: 'kinematic' is eq 6, δd = L·ayd/V²; "
                                 "'compensated' chooses δd so that the steady-state ay equals ayd")
@@ -199,7 +244,7 @@ class ModelOptions:
     actuator: str = _choice(ACTUATOR_MODELS,
                             "tilt loop: 'first-order' is G9a = 1/(1+τs) of eq 57; 'full' closes "
                             "the loop around the third-order G9 of eq 54 (eq 56)")
-    g: float = _q("m/s^2", "g", "gravitational acceleration")
+    g: float = _q("m/s^2", "g", "gravitational acceleration", between(1, 100))
 
 
 @dataclass(frozen=True)
@@ -210,14 +255,15 @@ class FrontTyreParams:
     ``B = Cα/(C·D)``, ``SH = Cγ·γ/Cα − SV/Cα``, ``SV = d6·Fz·γ``; Cα and Cγ proportional to Fz.
     """
 
-    C_alpha: float = _q("1/rad", "Cα/Fz", "cornering stiffness per unit load, Cα = C_alpha·Fz")
+    C_alpha: float = _q("1/rad", "Cα/Fz", "cornering stiffness per unit load, Cα = C_alpha·Fz",
+                        between(0.1, 100))
     C_gamma: float = _q("1/rad", "Cγ/Fz", "camber stiffness per unit load, Cγ = C_gamma·Fz",
-                        NON_NEGATIVE)
-    d4: float = _n("d4", "peak friction factor, D = d4·Fz/(1 + d7·γ²)")
+                        between(0, 100))
+    d4: float = _n("d4", "peak friction factor, D = d4·Fz/(1 + d7·γ²)", between(0.05, 5))
     d6: float = _q("1/rad", "d6", "vertical shift per unit load and camber, SV = d6·Fz·γ",
-                   NON_NEGATIVE)
-    d7: float = _q("1/rad^2", "d7", "loss of peak force with camber", NON_NEGATIVE)
-    d8: float = _n("d8", "shape factor C of eq 66")
+                   between(0, 10))
+    d7: float = _q("1/rad^2", "d7", "loss of peak force with camber", between(0, 100))
+    d8: float = _n("d8", "shape factor C of eq 66", between(0.1, 5))
 
 
 @dataclass(frozen=True)
@@ -229,14 +275,16 @@ class RearTyreParams:
     ``αeq = (Cα(Fz)/Cα(Fz0))·(Fz0/Fz)·α`` and ``Cα(Fz) ∝ sin(2·atan(Fz/Fz0))`` (eq 75).
     """
 
-    F_z0: float = _q("N", "Fz0", "reference (nominal) load")
-    C: float = _n("C", "shape factor")
-    E: float = _n("E", "curvature factor", BELOW_ONE)
-    c1: float = _n("c1", "cornering stiffness factor of eq 75, Cα = c1·c2·Fz0·sin(2·atan(Fz/Fz0))")
-    c2: float = _n("c2", "second cornering stiffness factor of eq 75")
-    mu0: float = _n("μ0", "friction coefficient at the reference condition (eq 76)")
+    F_z0: float = _q("N", "Fz0", "reference (nominal) load", between(10, 1e5))
+    C: float = _n("C", "shape factor", between(0.1, 5))
+    E: float = _n("E", "curvature factor", between(-20, 1, high_open=True))
+    c1: float = _n("c1", "cornering stiffness factor of eq 75, Cα = c1·c2·Fz0·sin(2·atan(Fz/Fz0))",
+                   between(0.1, 100))
+    c2: float = _n("c2", "second cornering stiffness factor of eq 75", between(0.01, 100))
+    mu0: float = _n("μ0", "friction coefficient at the reference condition (eq 76)",
+                    between(0.05, 5))
     C_gamma: float = _q("1/rad", "Cγ/Fz", "camber stiffness per unit load (eq 81), camber = "
-                        "rear-module roll φ", NON_NEGATIVE)
+                        "rear-module roll φ", between(0, 100))
     stiffness: str = _choice(REAR_STIFFNESS_SOURCES,
                              "'table-1': scale eq 75 so that Cα at the static load equals "
                              "lateral.C_alpha_r (the linear model's value); 'c1': eq 75 with c1 "
@@ -248,16 +296,17 @@ class NonlinearOptions:
     """Choices and settings of the non-linear time-domain model (paper sections 4, 5, 7)."""
 
     rebound_ratio: float = _n("", "rebound damping over compression damping; "
-                              "suspension.C_s is their mean")
+                              "suspension.C_s is their mean", between(0.1, 10))
     actuator_load: str = _choice(ACTUATOR_LOADS,
                                  "'cabin': the piston drives the cabin and carries its moment; "
                                  "'none': the piston is unloaded and the cabin follows it "
                                  "rigidly, as the linear model assumes (section 3.4)")
     orifice_transition: float = _q("Pa", "", "pressure drop below which the orifice flow of "
-                                   "eq 38 turns laminar (keeps its slope finite at zero drop)")
-    sample_rate: float = _q("Hz", "", "rate of the written time series")
-    max_step: float = _q("s", "", "largest integrator step")
-    rtol: float = _n("", "relative tolerance of the integrator")
+                                   "eq 38 turns laminar (keeps its slope finite at zero drop)",
+  between(1, 1e7))
+    sample_rate: float = _q("Hz", "", "rate of the written time series", between(10, 10000))
+    max_step: float = _q("s", "", "largest integrator step", between(1e-4, 1))
+    rtol: float = _n("", "relative tolerance of the integrator", between(1e-10, 1e-2))
 
 
 @dataclass(frozen=True)
@@ -291,10 +340,11 @@ class SweepSettings:
                              "'no-rise': |ay/ayd| never above its steady-state value; "
                              "'monotone': never increases with frequency; "
                              "'below-demand': never above 1 (0 dB)")
-    tol: float = _q("dB", "", "how far the criterion may be exceeded", NON_NEGATIVE)
-    k_max: float = _q("rad/rad", "", "largest steering gain Kδθ the optimiser may choose")
+    tol: float = _q("dB", "", "how far the criterion may be exceeded", between(0, 20))
+    k_max: float = _q("rad/rad", "", "largest steering gain Kδθ the optimiser may choose",
+                      between(0.001, 100))
     warn_steady_state: float = field(metadata={
-        "kind": "number", "bound": POSITIVE,
+        "kind": "number", "bound": between(0, 10, low_open=True),
         "doc": "report speeds where the steady-state ay/ayd is below this (always where <= 0)"})
     plot_band: tuple[float, float] = field(metadata={
         "kind": "band", "unit": "Hz", "doc": "frequency range of the Bode plots [Hz]"})

@@ -26,7 +26,7 @@ from ..nonlinear.manoeuvre import (
 )
 from ..params import FINITE, NON_NEGATIVE, POSITIVE, Bound
 from .quantities import format_value, parse_bounded, parse_quantity
-from .yaml_reader import read_yaml, where_in
+from .yaml_reader import read_yaml, shorten, where_in
 
 __all__ = ["SIGNAL_TYPES", "load_manoeuvre", "parse_manoeuvre"]
 
@@ -82,7 +82,7 @@ def _text(source: str, data: Any, key: str, non_empty: bool) -> str:
     raw = data[key]
     if not isinstance(raw, str) or (non_empty and not raw.strip()):
         wanted = "a non-empty text" if non_empty else "a text"
-        raise ConfigError(where_in(source, data, key), key, f"must be {wanted}, got {raw!r}")
+        raise ConfigError(where_in(source, data, key), key, f"must be {wanted}, got {shorten(raw)}")
     return raw.strip()
 
 
@@ -103,13 +103,13 @@ def _parse_points(source: str, body: Any, unit: str, duration: float,
     if not isinstance(raw, list) or len(raw) < 2:
         raise ConfigError(where, "signal.points",
                           f"expected a list of at least two [time, value] pairs ({example}), "
-                          f"got {raw!r}")
+                          f"got {shorten(raw)}")
     points: list[tuple[float, float]] = []
     for i, item in enumerate(raw):
         dotted = f"signal.points[{i}]"
         if not isinstance(item, list) or len(item) != 2:
             raise ConfigError(where, dotted, f"expected a [time, value] pair like "
-                                             f"[0.5 s, 3 {unit}], got {item!r}")
+                                             f"[0.5 s, 3 {unit}], got {shorten(item)}")
         time, problem = parse_quantity(item[0], "s")
         if problem:
             raise ConfigError(where, dotted, f"time {problem}")
@@ -143,13 +143,13 @@ def _parse_signal(source: str, data: Any, input_name: str, duration: float) -> S
     if not isinstance(body, dict):
         types = ", ".join(SIGNAL_TYPES)
         raise ConfigError(swhere, "signal", f"must be a mapping with a type ({types}) and its "
-                                            f"keys, got {body!r}")
+                                            f"keys, got {shorten(body)}")
     if "type" not in body:
         raise ConfigError(swhere, "signal.type", f"missing (one of {', '.join(SIGNAL_TYPES)})")
     kind = body["type"]
     if not isinstance(kind, str) or kind not in _SIGNAL_KEYS:
         raise ConfigError(where_in(source, body, "type"), "signal.type",
-                          f"must be one of {', '.join(SIGNAL_TYPES)}; got {kind!r}")
+                          f"must be one of {', '.join(SIGNAL_TYPES)}; got {shorten(kind)}")
     spec = _SIGNAL_KEYS[kind]
     names = ["type", *(k for k, *_ in spec)]
     for key in body:
@@ -210,7 +210,7 @@ def parse_manoeuvre(data: Any, source: str) -> Manoeuvre:
     if not isinstance(input_name, str) or input_name not in INPUTS:
         options = "; ".join(f"{k} ({INPUT_DOCS[k]} [{u}])" for k, u in INPUTS.items())
         raise ConfigError(where_in(source, data, "input"), "input",
-                          f"must be one of {options}; got {input_name!r}")
+                          f"must be one of {options}; got {shorten(input_name)}")
     duration = _quantity(source, data, "duration", "duration", "s", POSITIVE)
     signal = _parse_signal(source, data, input_name, duration)
     return Manoeuvre(name=name, description=description, input=input_name, duration=duration,

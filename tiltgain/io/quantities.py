@@ -11,10 +11,12 @@ import re
 from typing import Any
 
 from ..params import Bound
+from .yaml_reader import shorten
 
 __all__ = ["format_value", "parse_quantity", "parse_number", "parse_bounded"]
 
 _NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|[-+]?\.?(?:nan|inf(?:inity)?)"
+_LONGEST = 100   # characters of a value; longer text is refused before it is parsed
 _QUANTITY = re.compile(rf"^\s*({_NUMBER})(?![\d.])\s*(.*?)\s*$", re.IGNORECASE)
 
 
@@ -29,8 +31,13 @@ def parse_number(text: Any) -> float | None:
     if isinstance(text, bool):
         return None
     if isinstance(text, (int, float)):
-        return float(text)
+        try:
+            return float(text)
+        except OverflowError:      # an integer beyond the float range
+            return math.copysign(math.inf, text)
     if isinstance(text, str):
+        if len(text) > _LONGEST:
+            return None
         try:
             return float(text.strip())
         except ValueError:
@@ -63,18 +70,23 @@ def parse_quantity(raw: Any, unit: str, bare_ok: bool = False,
     """
     example = f"e.g. '1.5 {unit}'"
     if isinstance(raw, bool) or raw is None or isinstance(raw, (list, dict)):
-        return None, f"expected a number with unit '{unit}' ({example}), got {raw!r}"
+        return None, f"expected a number with unit '{unit}' ({example}), got {shorten(raw)}"
     if isinstance(raw, (int, float)):
+        x = parse_number(raw)
         if bare_ok:
-            return float(raw), None
-        return None, f"has no unit: write it as '{raw} {unit}'"
-    m = _QUANTITY.match(str(raw))
+            if x is None or not math.isfinite(x):
+                return None, f"must be a finite number, got {shorten(raw)}"
+            return x, None
+        return None, f"has no unit: write it as '{shorten(raw)} {unit}'"
+    if not isinstance(raw, str) or len(raw) > _LONGEST:
+        return None, f"expected a number with unit '{unit}' ({example}), got {shorten(raw)}"
+    m = _QUANTITY.match(raw)
     if m is None:
-        return None, f"expected a number with unit '{unit}' ({example}), got {raw!r}"
+        return None, f"expected a number with unit '{unit}' ({example}), got {shorten(raw)}"
     number, got_unit = float(m.group(1).replace(".", "", 1) if "n" in m.group(1).lower()
                              else m.group(1)), m.group(2)
     if not math.isfinite(number):
-        return None, f"must be a finite number, got {raw!r}"
+        return None, f"must be a finite number, got {shorten(raw)}"
     if not got_unit:
         if bare_ok:
             return number, None

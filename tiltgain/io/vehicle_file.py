@@ -24,9 +24,17 @@ from typing import Any
 
 from ..config import Config, Override
 from ..errors import ConfigError
-from ..params import SECTIONS, SweepSettings, VehicleParams
+from ..params import (
+    BAND_RANGE_HZ,
+    MAX_FREQUENCIES,
+    MAX_SPEEDS,
+    SECTIONS,
+    SPEED_RANGE_KMH,
+    SweepSettings,
+    VehicleParams,
+)
 from .quantities import format_value, parse_number, parse_quantity
-from .yaml_reader import read_yaml, where_in
+from .yaml_reader import read_yaml, shorten, where_in
 
 __all__ = ["load_config", "parse_config", "parse_set_option"]
 
@@ -34,7 +42,7 @@ __all__ = ["load_config", "parse_config", "parse_set_option"]
 def _parse_speeds(raw: Any, bare_ok: bool) -> tuple[tuple[float, ...] | None, str | None]:
     usage = "expected 'start:stop:step km/h' (e.g. '10:120:10 km/h') or 'v1, v2, ... km/h'"
     if not isinstance(raw, (str, int, float)) or isinstance(raw, bool):
-        return None, f"{usage}, got {raw!r}"
+        return None, f"{usage}, got {shorten(raw)}"
     text = str(raw).strip()
     if text.endswith("km/h"):
         text = text[: -len("km/h")].strip()
@@ -44,24 +52,31 @@ def _parse_speeds(raw: Any, bare_ok: bool) -> tuple[tuple[float, ...] | None, st
         if ":" in text:
             parts = [float(p) for p in text.split(":")]
             if len(parts) != 3:
-                return None, f"{usage}, got {raw!r}"
+                return None, f"{usage}, got {shorten(raw)}"
             start, stop, step = parts
             if not all(math.isfinite(p) for p in parts) or step <= 0 or stop < start:
-                return None, f"needs start <= stop and step > 0, got {raw!r}"
-            n = int(math.floor((stop - start) / step + 1e-9)) + 1
-            if n > 10000:
-                return None, f"gives {n} speeds; at most 10000 are allowed"
+                return None, f"needs start <= stop and step > 0, got {shorten(raw)}"
+            count = (stop - start) / step
+            if not count < MAX_SPEEDS:
+                return None, (f"gives {format_value(count + 1)} speeds; at most {MAX_SPEEDS} "
+                              "are allowed")
+            n = int(math.floor(count + 1e-9)) + 1
             speeds = tuple(round(start + i * step, 9) for i in range(n))
         else:
-            speeds = tuple(float(p) for p in text.replace(",", " ").split())
+            parts = text.replace(",", " ").split()
+            if len(parts) > MAX_SPEEDS:
+                return None, f"gives {len(parts)} speeds; at most {MAX_SPEEDS} are allowed"
+            speeds = tuple(float(p) for p in parts)
     except ValueError:
-        return None, f"{usage}, got {raw!r}"
+        return None, f"{usage}, got {shorten(raw)}"
     if not speeds:
         return None, "needs at least one speed"
-    if not all(math.isfinite(v) and v > 0 for v in speeds):
-        return None, f"speeds must be finite and > 0 km/h, got {raw!r}"
+    lo, hi = SPEED_RANGE_KMH
+    if not all(math.isfinite(v) and lo <= v <= hi for v in speeds):
+        bad = next(v for v in speeds if not (math.isfinite(v) and lo <= v <= hi))
+        return None, (f"speeds must be in [{lo:g}, {hi:g}] km/h, got {format_value(bad)} km/h")
     if any(b <= a for a, b in zip(speeds, speeds[1:], strict=False)):
-        return None, f"speeds must be strictly increasing, got {raw!r}"
+        return None, f"speeds must be strictly increasing, got {shorten(raw)}"
     return speeds, None
 
 
@@ -72,7 +87,7 @@ def _parse_band(raw: Any, bare_ok: bool) -> tuple[tuple[float, float] | None, st
         raw = [p for p in raw if p != "Hz"]
         bare_ok = True
     if not isinstance(raw, (list, tuple)) or len(raw) != 2:
-        return None, f"{usage}, got {raw!r}"
+        return None, f"{usage}, got {shorten(raw)}"
     values = []
     for item in raw:
         x, problem = parse_quantity(item, "Hz", bare_ok)
@@ -82,6 +97,10 @@ def _parse_band(raw: Any, bare_ok: bool) -> tuple[tuple[float, float] | None, st
     lo, hi = values
     if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
         return None, f"needs 0 < fmin < fmax, got {format_value(lo)} and {format_value(hi)} Hz"
+    low, high = BAND_RANGE_HZ
+    if not (low <= lo and hi <= high):
+        return None, (f"must lie in [{low:g}, {high:g}] Hz, got {format_value(lo)} and "
+                      f"{format_value(hi)} Hz")
     return (lo, hi), None
 
 
@@ -93,24 +112,24 @@ def _parse_value(field: dataclasses.Field, raw: Any, bare_ok: bool) -> tuple[Any
         x, problem = parse_quantity(raw, meta["unit"], bare_ok)
         if problem:
             return None, problem
-        return x, meta["bound"].violation(x)
+        return x, meta["bound"].violation(x, meta["unit"])
     if kind == "number":
         x = parse_number(raw)
         if x is None:
-            return None, f"expected a plain number, got {raw!r}"
+            return None, f"expected a plain number, got {shorten(raw)}"
         return x, meta["bound"].violation(x)
     if kind == "integer":
         if isinstance(raw, str) and re.fullmatch(r"\s*\d+\s*", raw):
             raw = int(raw)
         if isinstance(raw, bool) or not isinstance(raw, int):
-            return None, f"expected a whole number, got {raw!r}"
+            return None, f"expected a whole number, got {shorten(raw)}"
         if not meta["min"] <= raw <= meta["max"]:
             return None, f"must be between {meta['min']} and {meta['max']}, got {raw}"
         return raw, None
     if kind == "choice":
         options = meta["options"]
         if raw not in options:
-            return None, f"must be one of {', '.join(options)}; got {raw!r}"
+            return None, f"must be one of {', '.join(options)}; got {shorten(raw)}"
         return raw, None
     if kind == "speeds":
         return _parse_speeds(raw, bare_ok)
@@ -193,7 +212,7 @@ def parse_config(data: Any, source: str, overrides: Iterable[Override] = ()) -> 
         body = data[section]
         swhere = where_in(source, data, section)
         if not isinstance(body, dict):
-            raise ConfigError(swhere, section, f"must be a mapping of keys, got {body!r}")
+            raise ConfigError(swhere, section, f"must be a mapping of keys, got {shorten(body)}")
         names = [f.name for f in dataclasses.fields(cls)]
         for key in body:
             if key not in names:
@@ -261,6 +280,14 @@ def _cross_checks(vehicle: VehicleParams, sweep: SweepSettings, source: str, dat
     if hyd.K_q > zero_load_gain * (1 + 1e-9):
         fail("hydraulics.K_q", f"cannot exceed the zero-load flow gain C_e·√P_s = "
                                f"{zero_load_gain:.4g} m^3/s, got {hyd.K_q:.4g} m^3/s")
+    for key in ("band", "plot_band"):
+        lo, hi = getattr(sweep, key)
+        n = math.log10(hi / lo) * sweep.points_per_decade
+        if n > MAX_FREQUENCIES:
+            fail("sweep.points_per_decade",
+                 f"gives {format_value(math.ceil(n))} frequencies over sweep.{key} "
+                 f"({format_value(lo)}-{format_value(hi)} Hz); at most {MAX_FREQUENCIES} "
+                 "are allowed")
     notes = []
     parts = cab.m_c + cab.m_r
     if abs(parts - lat.m) > 0.1 * lat.m:
