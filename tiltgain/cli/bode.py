@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Annotated, Any, Optional
 
 import typer
 
 from ..config import Override
-from ..errors import ConfigError
 from ..units import kmh_to_ms
-from .options import ConfigArg, load, with_overrides
+from .options import ConfigArg, check_gains, check_out_first, check_speed, load, with_overrides
 
 HELP = ("Bode diagrams of ay/ayd and ΔFz/ayd at one speed for one or more steering gains "
         "(the paper's figures 20-23). Writes bode.png and bode.csv (freq_hz, gain, ay_mag_db, "
@@ -34,11 +32,9 @@ def command(
     overrides: Any = None,
 ) -> None:
     """Write Bode data and plot at one speed."""
-    if not speed > 0 or not math.isfinite(speed):
-        raise ConfigError("--speed", "", f"must be > 0 km/h, got {speed:g}")
-    for k in gain or []:
-        if not k >= 0 or not math.isfinite(k):
-            raise ConfigError("--gain", "", f"must be >= 0 and finite, got {k:g}")
+    check_speed(speed)
+    check_gains(gain)
+    out = check_out_first(out)
     cfg = load(config, [*overrides, Override("sweep.speeds", f"{speed!r}", "--speed")])
     from ..design.bode import bode_data, default_gains
     from ..io.staging import staged_output, write_text

@@ -10,7 +10,15 @@ import typer
 
 from ..errors import ConfigError
 from ..units import deg_to_rad, kmh_to_ms
-from .options import ConfigArg, QuietOpt, load, with_overrides
+from .options import (
+    ConfigArg,
+    QuietOpt,
+    check_out_first,
+    check_speed,
+    load,
+    time_limit,
+    with_overrides,
+)
 from .report import comparison_table
 
 HELP = ("The paper's section 5: three chirps (±45° at the steering wheel, ±10° of tilt "
@@ -42,19 +50,31 @@ def command(
     overrides: Any = None,
 ) -> None:
     """Compare the linear and non-linear models."""
-    for name, value in (("--speed", speed), ("--f0", f0), ("--f1", f1), ("--length", length)):
-        if not value > 0 or not math.isfinite(value):
-            raise ConfigError(name, "", f"must be > 0, got {value:g}")
-    if not math.isfinite(scale) or scale <= 0:
-        raise ConfigError("--scale", "", f"must be > 0, got {scale:g}")
+    from ..io.manoeuvre_file import DURATION_RANGE, FREQUENCY_RANGE
+
+    check_speed(speed)
+    for name, value, bound, unit in (("--f0", f0, FREQUENCY_RANGE, "Hz"),
+                                     ("--f1", f1, FREQUENCY_RANGE, "Hz"),
+                                     ("--length", length, DURATION_RANGE, "s")):
+        problem = bound.violation(value, unit)
+        if problem:
+            raise ConfigError(name, "", problem)
+    if not (math.isfinite(scale) and 0 < scale <= 10):
+        raise ConfigError("--scale", "", f"must be in (0, 10], got {scale:.6g}")
+    out = check_out_first(out)
     cfg = load(config, overrides)
+    from ..nonlinear.limits import check_run
+
+    check_run(cfg.vehicle.nonlinear, length, source="--length")
+    check_run(cfg.vehicle.nonlinear, length, max(f0, f1), source="--f0/--f1", key="")
     from ..io.staging import staged_output, write_text
     from ..io.tables import compare_csv, fit_json
     from ..nonlinear.compare import compare_models
 
     comparison = compare_models(cfg, kmh_to_ms(speed), f0=f0, f1=f1, length=length,
                                 steer_amplitude=scale * deg_to_rad(45.0),
-                                tilt_amplitude=scale * deg_to_rad(10.0))
+                                tilt_amplitude=scale * deg_to_rad(10.0),
+                                time_limit=time_limit())
     with staged_output(out) as stage:
         write_text(stage / "compare.csv", compare_csv(cfg, comparison))
         write_text(stage / "fit.json", fit_json(cfg, comparison))

@@ -15,11 +15,12 @@ from typing import Annotated, Any, Optional, TypeVar
 
 import typer
 
-from ..errors import ConfigError
+from ..errors import ConfigError, ModelError
 from ..params import ACTUATOR_MODELS, CRITERIA, STEER_DEMAND_LAWS
 
 __all__ = ["ConfigArg", "ManoeuvreArg", "QuietOpt", "NoPlotsOpt", "StrictOpt", "out_option",
-           "with_overrides", "load", "parse_formats"]
+           "with_overrides", "load", "parse_formats", "check_speed", "check_gains",
+           "check_out_first", "time_limit"]
 
 ConfigArg = Annotated[Path, typer.Argument(
     metavar="CONFIG", help="Vehicle file (YAML), e.g. configs/clever.yaml.", show_default=False)]
@@ -118,7 +119,18 @@ def with_overrides(*names: str) -> Callable[[_F], _F]:
                     key, info = OVERRIDES[name]
                     overrides.append(Override(key, list(value) if isinstance(value, tuple)
                                               else value, _flag(info)))
-            return func(*args, overrides=overrides, **kwargs)
+            try:
+                return func(*args, overrides=overrides, **kwargs)
+            except ModelError as exc:
+                # a model or integrator failure names the vehicle file (and the options)
+                config = kwargs.get("config", args[0] if args else None)
+                text = str(exc)
+                if config is not None and not text.startswith(str(config)):
+                    given = [f"{o.origin} {o.value}" if o.origin != "--set"
+                             else f"--set {o.key}={o.value}" for o in overrides]
+                    suffix = f" [options: {', '.join(given)}]" if given else ""
+                    raise type(exc)(f"{config}: {text}{suffix}") from None
+                raise
 
         command.__signature__ = signature.replace(  # type: ignore[attr-defined]
             parameters=[*own, *extra])
@@ -162,3 +174,53 @@ def parse_formats(values: Optional[list[str]], known: tuple[str, ...]) -> list[s
             if item not in chosen:
                 chosen.append(item)
     return chosen
+
+
+def check_speed(speed: float, option: str = "--speed") -> None:
+    """A speed option [km/h] inside the plausible range, or exit 2 naming the option."""
+    import math
+
+    from ..params import SPEED_RANGE_KMH
+
+    lo, hi = SPEED_RANGE_KMH
+    if not (math.isfinite(speed) and lo <= speed <= hi):
+        raise ConfigError(option, "", f"must be in [{lo:g}, {hi:g}] km/h, got {speed:.6g}")
+
+
+def check_gains(gains: Optional[list[float]], option: str = "--gain") -> None:
+    """Steering gains [rad/rad] inside the range sweep.k_max may take, or exit 2."""
+    import dataclasses
+
+    from ..params import SweepSettings
+
+    bound = next(f for f in dataclasses.fields(SweepSettings) if f.name == "k_max"
+                 ).metadata["bound"]
+    for k in gains or []:
+        if not (k == 0 or bound.contains(k)):
+            raise ConfigError(option, "", f"must be 0 or {bound.text} rad/rad, got {k:.6g}")
+
+
+def check_out_first(out: Path) -> Path:
+    """The ``--out`` folder checked before anything is computed (exit 2 at once if unusable)."""
+    from ..io.staging import check_out
+
+    return check_out(out)
+
+
+def time_limit() -> Optional[float]:
+    """Wall-clock limit of one integration [s] from ``TILTGAIN_TIME_LIMIT`` (default: none
+    given, the model's own)."""
+    import math
+    import os
+
+    text = os.environ.get("TILTGAIN_TIME_LIMIT", "").strip()
+    if not text:
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise ConfigError("TILTGAIN_TIME_LIMIT", "", f"must be a number of seconds > 0, got "
+                                                     f"{text[:40]!r}")
+    return value

@@ -82,6 +82,9 @@ def comparison_table(config: Any, comparison: Any) -> str:
         lines.append(f"{case.name:<10} " + " ".join(
             f"{'-' if math.isnan(case.nrms[k]) else format(case.nrms[k], '.3f'):>7}"
             for k in ("a_y", "dF_z", "theta")))
+    for name, when in c.rolled_over.items():
+        lines.append(f"{name}: the non-linear vehicle rolls over at {when:.2f} s; both models "
+                     f"are compared over 0-{when:.2f} s only")
     fit = c.tilt_fit
     lines.append(f"tilt lag: eq 57 gives tau = {fit.tau_eq57:.3f} s; the non-linear tilt "
                  f"response is fitted best by tau = {fit.tau_best:.3f} s "

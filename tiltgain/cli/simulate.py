@@ -9,9 +9,19 @@ from typing import Annotated, Any, Optional
 import typer
 
 from ..errors import ConfigError
-from ..units import kmh_to_ms
+from ..units import kmh_to_ms, ms_to_kmh
 from .exit_codes import ExitCode
-from .options import ConfigArg, ManoeuvreArg, QuietOpt, load, with_overrides
+from .options import (
+    ConfigArg,
+    ManoeuvreArg,
+    QuietOpt,
+    check_gains,
+    check_out_first,
+    check_speed,
+    load,
+    time_limit,
+    with_overrides,
+)
 from .report import metrics_table, roll_over_notes
 
 HELP = ("Run a manoeuvre through the non-linear model (tyre and valve saturation, wheel "
@@ -34,6 +44,9 @@ def command(
         "--schedule", metavar="CSV", help="schedule.csv written by `tiltgain sweep`.")] = None,
     gain: Annotated[Optional[list[float]], typer.Option(
         "--gain", metavar="K", help="Fixed steering gain Kδθ [rad/rad]; repeatable.")] = None,
+    ignore_digest: Annotated[bool, typer.Option(
+        "--ignore-digest", help="Use a --schedule made from another vehicle file or other "
+                                "settings (its config sha256 differs).")] = False,
     scale: Annotated[float, typer.Option(
         "--scale", metavar="FACTOR", help="Multiply the manoeuvre's amplitude (negative turns "
                                           "the other way).")] = 1.0,
@@ -46,31 +59,42 @@ def command(
     overrides: Any = None,
 ) -> None:
     """Simulate a manoeuvre."""
-    if not speed > 0 or not math.isfinite(speed):
-        raise ConfigError("--speed", "", f"must be > 0 km/h, got {speed:g}")
-    if not math.isfinite(scale) or scale == 0:
-        raise ConfigError("--scale", "", f"must be finite and non-zero, got {scale:g}")
+    check_speed(speed)
+    if not (math.isfinite(scale) and scale != 0 and abs(scale) <= 100):
+        raise ConfigError("--scale", "", f"must be non-zero and in [-100, 100], got {scale:.6g}")
     if schedule is None and not gain:
         raise ConfigError("--gain", "", "give the gains: --schedule schedule.csv and/or "
                                         "--gain K")
-    for k in gain or []:
-        if not k >= 0 or not math.isfinite(k):
-            raise ConfigError("--gain", "", f"must be >= 0 and finite, got {k:g}")
+    check_gains(gain)
+    out = check_out_first(out)
     cfg = load(config, overrides)
-    from ..io.manoeuvre_file import load_manoeuvre
-    from ..io.schedule_file import read_schedule_csv
+    from ..io.manoeuvre_file import check_scaled, load_manoeuvre
+    from ..io.schedule_file import check_digest, read_schedule_csv
     from ..io.staging import staged_output, write_text
     from ..io.tables import metrics_json, timeseries_csv
+    from ..nonlinear.limits import check_run
     from ..nonlinear.metrics import manoeuvre_metrics
     from ..nonlinear.runs import controller_settings, run_manoeuvre
 
     man = load_manoeuvre(manoeuvre)
+    check_run(cfg.vehicle.nonlinear, man.duration, man.max_frequency(), man.source)
     if scale != 1.0:
+        check_scaled(man, scale, "--scale")
         man = man.scaled(scale)
     table = read_schedule_csv(schedule) if schedule is not None else None
+    notes = []
+    if table is not None:
+        if not ignore_digest:
+            check_digest(table, cfg.digest(), str(config))
+        lo, hi = (ms_to_kmh(float(x)) for x in (table.speeds[0], table.speeds[-1]))
+        if not lo <= speed <= hi:
+            end = "first" if speed < lo else "last"
+            notes.append(f"--speed {speed:g} km/h is outside the schedule's speeds "
+                         f"({lo:g}-{hi:g} km/h): the gains of its {end} row are used, held "
+                         "constant as the C header does")
     v = kmh_to_ms(speed)
     settings = controller_settings(cfg, v, gain or (), table)
-    runs = run_manoeuvre(cfg, man, v, settings)
+    runs = run_manoeuvre(cfg, man, v, settings, time_limit=time_limit())
     metrics = [manoeuvre_metrics(run, man) for run in runs]
     with staged_output(out) as stage:
         write_text(stage / "timeseries.csv", timeseries_csv(cfg, man, v, runs))
@@ -82,6 +106,8 @@ def command(
             save(simulation_figure(runs, f"{cfg.name}\n{man.name}, {speed:g} km/h"),
                  stage / "simulation.png")
             names.append("simulation.png")
+    for note in notes:
+        typer.echo(f"note: {note}", err=True)
     if not quiet:
         typer.echo(metrics_table(man.name, v, metrics))
         for note in roll_over_notes(metrics):

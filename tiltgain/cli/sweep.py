@@ -8,7 +8,16 @@ from typing import Annotated, Any, Optional
 import typer
 
 from .exit_codes import ExitCode
-from .options import DESIGN, ConfigArg, NoPlotsOpt, QuietOpt, load, parse_formats, with_overrides
+from .options import (
+    DESIGN,
+    ConfigArg,
+    NoPlotsOpt,
+    QuietOpt,
+    check_out_first,
+    load,
+    parse_formats,
+    with_overrides,
+)
 from .report import files_written, schedule_table
 
 HELP = ("Find the minimum steering gain Kδθ at each speed and write the look-up table.\n\n"
@@ -38,6 +47,7 @@ def command(
     from ..io.tables import FILE_NAMES, FORMATS, WRITERS
 
     chosen = parse_formats(formats, FORMATS)
+    out = check_out_first(out)
     cfg = load(config, overrides)
     from ..design.sweep import sweep
     from ..io.staging import staged_output, write_text

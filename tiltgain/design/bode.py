@@ -10,7 +10,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config import Config
+from ..errors import ModelError
 from ..linear.vehicle_system import vehicle_response
+from ..units import ms_to_kmh
 from .sweep import frequency_grid, gain_choice
 
 __all__ = ["BodeData", "bode_data", "default_gains"]
@@ -76,9 +78,19 @@ def bode_data(config: Config, speed: float, gains, freq_hz=None) -> BodeData:
         freq_hz = frequency_grid(s.plot_band, s.points_per_decade)
     response = vehicle_response(config.vehicle, speed, freq_hz)
     gains = tuple(float(k) for k in gains)
-    return BodeData(speed=float(speed), freq_hz=response.freq_hz, gains=gains,
-                    ay=np.array([response.ay(k) for k in gains]),
-                    dfz=np.array([response.dfz(k) for k in gains]), band=s.band)
+    with np.errstate(all="ignore"):
+        ay = np.array([response.ay(k) for k in gains])
+        dfz = np.array([response.dfz(k) for k in gains])
+        finite = [bool(np.all(np.isfinite(a)) and np.all(np.isfinite(d))
+                       and np.all(np.abs(a) > 0) and np.all(np.abs(d) > 0))
+                  for a, d in zip(ay, dfz, strict=True)]
+    for k, ok in zip(gains, finite, strict=True):
+        if not ok:
+            raise ModelError(f"at {ms_to_kmh(speed):g} km/h with K_dtheta = {k:g} the closed "
+                             "loop gives a zero or non-finite ay/ayd or dFz/ayd, which has no "
+                             "level in dB; no Bode data was written")
+    return BodeData(speed=float(speed), freq_hz=response.freq_hz, gains=gains, ay=ay, dfz=dfz,
+                    band=s.band)
 
 
 def default_gains(config: Config, speed: float) -> tuple[float, float]:

@@ -13,12 +13,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config import Config
+from ..errors import ModelError
 from ..linear.vehicle_system import VehicleResponse, vehicle_response
 from ..units import ms_to_kmh
 from .optimiser import GainChoice, criterion_bounds, minimum_gain
 
 __all__ = ["ScheduleRow", "Schedule", "COLUMNS", "COLUMN_UNITS", "frequency_grid",
-           "gain_choice", "evaluate_row", "sweep"]
+           "gain_choice", "evaluate_row", "check_row", "sweep"]
 
 
 @dataclass(frozen=True)
@@ -176,7 +177,31 @@ def evaluate_row(config: Config, response: VehicleResponse) -> tuple[ScheduleRow
         criterion_excess_db=_db(choice.rise_db),
         dfz_peak_dtc=dfz_dtc, dfz_peak_freq_dtc_hz=f_dfz_dtc,
         dfz_peak=dfz, dfz_peak_freq_hz=f_dfz)
+    check_row(row)
     return row, choice
+
+
+def check_row(row: ScheduleRow) -> None:
+    """Refuse a row with a non-finite number: no NaN or inf may reach a table.
+
+    Raises
+    ------
+    ModelError
+        Naming the speed and the column (and so the block it comes from).
+    """
+    import math
+
+    for name in COLUMNS:
+        value = getattr(row, name)
+        if name != "status" and not math.isfinite(value):
+            raise ModelError(f"at {row.speed_kmh:g} km/h the sweep gives {name} = {value} "
+                             f"({_COLUMN_BLOCKS.get(name, 'closed loop')}); no table was "
+                             "written")
+
+
+_COLUMN_BLOCKS = {"K_delta_d": "steer demand law", "K_theta_d": "steer demand law",
+                  "ay_steady_state": "steady-state closed loop",
+                  "K_dtheta": "optimiser", "criterion_excess_db": "optimiser"}
 
 
 def _db(x: float) -> float:

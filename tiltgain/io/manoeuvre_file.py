@@ -24,11 +24,12 @@ from ..nonlinear.manoeuvre import (
     SineSignal,
     StepSignal,
 )
-from ..params import FINITE, NON_NEGATIVE, POSITIVE, Bound
+from ..params import Bound, between
 from .quantities import format_value, parse_bounded, parse_quantity
 from .yaml_reader import read_yaml, shorten, where_in
 
-__all__ = ["SIGNAL_TYPES", "load_manoeuvre", "parse_manoeuvre"]
+__all__ = ["SIGNAL_TYPES", "DURATION_RANGE", "TIME_RANGE", "FREQUENCY_RANGE", "AMPLITUDE_RANGES",
+           "MAX_POINTS", "load_manoeuvre", "parse_manoeuvre", "check_scaled"]
 
 _TOP_KEYS = ("name", "description", "input", "duration", "signal")
 _TOP_DOCS = {
@@ -42,27 +43,40 @@ _TOP_DOCS = {
 AMPLITUDE = "amplitude"
 """Placeholder unit of a signal key: the unit of the manoeuvre's input."""
 
+# Plausible ranges (assumptions of this tool, listed in docs/manoeuvres.md): wide enough for
+# any manoeuvre of a narrow vehicle, narrow enough that the runs stay bounded and finite.
+DURATION_RANGE = between(0.01, 600)
+"""Length of a run or of a chirp [s]."""
+TIME_RANGE = between(0, 600)
+"""Start times, rise times and profile times [s]."""
+FREQUENCY_RANGE = between(0.001, 50)
+"""Sine and chirp frequencies [Hz] (a vehicle's dynamics end below 10 Hz)."""
+AMPLITUDE_RANGES = {"a_yd": between(-50, 50), "steering_wheel": between(-20, 20)}
+"""Demand values by input: ±50 m/s² (5 g), ±20 rad (about three turns of the wheel)."""
+MAX_POINTS = 10_000
+"""Most points of a piecewise profile."""
+
 # type -> ((key, unit, check, meaning), ...); points are checked by _parse_points.
 _SIGNAL_KEYS: dict[str, tuple[tuple[str, str, Bound | None, str], ...]] = {
     "step": (
-        ("amplitude", AMPLITUDE, FINITE, "value of the demand after the step"),
-        ("start", "s", NON_NEGATIVE, "time the step (or its ramp) starts"),
-        ("rise", "s", NON_NEGATIVE, "time to ramp from 0 to the amplitude, 0 for an ideal step"),
+        ("amplitude", AMPLITUDE, None, "value of the demand after the step"),
+        ("start", "s", TIME_RANGE, "time the step (or its ramp) starts"),
+        ("rise", "s", TIME_RANGE, "time to ramp from 0 to the amplitude, 0 for an ideal step"),
     ),
     "piecewise": (
         ("points", "", None, "list of at least two [time, value] pairs, e.g. [0.5 s, 3 m/s^2]"),
     ),
     "sine": (
-        ("amplitude", AMPLITUDE, FINITE, "peak value of the sine"),
-        ("frequency", "Hz", POSITIVE, "frequency of the sine"),
-        ("start", "s", NON_NEGATIVE, "time the sine starts"),
+        ("amplitude", AMPLITUDE, None, "peak value of the sine"),
+        ("frequency", "Hz", FREQUENCY_RANGE, "frequency of the sine"),
+        ("start", "s", TIME_RANGE, "time the sine starts"),
     ),
     "chirp": (
-        ("amplitude", AMPLITUDE, FINITE, "peak value of the chirp"),
-        ("f0", "Hz", POSITIVE, "frequency at the start of the chirp"),
-        ("f1", "Hz", POSITIVE, "frequency at the end of the chirp"),
-        ("start", "s", NON_NEGATIVE, "time the chirp starts"),
-        ("length", "s", POSITIVE, "time the chirp takes to sweep from f0 to f1"),
+        ("amplitude", AMPLITUDE, None, "peak value of the chirp"),
+        ("f0", "Hz", FREQUENCY_RANGE, "frequency at the start of the chirp"),
+        ("f1", "Hz", FREQUENCY_RANGE, "frequency at the end of the chirp"),
+        ("start", "s", TIME_RANGE, "time the chirp starts"),
+        ("length", "s", DURATION_RANGE, "time the chirp takes to sweep from f0 to f1"),
     ),
 }
 SIGNAL_TYPES = tuple(_SIGNAL_KEYS)
@@ -94,12 +108,16 @@ def _before_end(source: str, body: Any, key: str, x: float, duration: float) -> 
                           f"{format_value(duration)} s), got {format_value(x)} s")
 
 
-def _parse_points(source: str, body: Any, unit: str, duration: float,
+def _parse_points(source: str, body: Any, input_name: str, duration: float,
                   ) -> tuple[tuple[float, float], ...]:
     """Validate ``signal.points``: ``[[time, value], ...]``."""
     raw = body["points"]
+    unit = INPUTS[input_name]
     where = where_in(source, body, "points")
     example = f"e.g. [[0 s, 0 {unit}], [1 s, 3 {unit}]]"
+    if isinstance(raw, list) and len(raw) > MAX_POINTS:
+        raise ConfigError(where, "signal.points", f"has {len(raw)} points; at most "
+                                                  f"{MAX_POINTS} are allowed")
     if not isinstance(raw, list) or len(raw) < 2:
         raise ConfigError(where, "signal.points",
                           f"expected a list of at least two [time, value] pairs ({example}), "
@@ -113,7 +131,11 @@ def _parse_points(source: str, body: Any, unit: str, duration: float,
         time, problem = parse_quantity(item[0], "s")
         if problem:
             raise ConfigError(where, dotted, f"time {problem}")
+        problem = problem or TIME_RANGE.violation(time, "s")
+        if problem:
+            raise ConfigError(where, dotted, f"time {problem}")
         value, problem = parse_quantity(item[1], unit)
+        problem = problem or AMPLITUDE_RANGES[input_name].violation(value, unit)
         if problem:
             raise ConfigError(where, dotted, f"value {problem}")
         if i == 0 and not time >= 0:
@@ -164,10 +186,11 @@ def _parse_signal(source: str, data: Any, input_name: str, duration: float) -> S
             raise ConfigError(swhere, f"signal.{key}", f"missing ({doc}{shown})")
 
     if kind == "piecewise":
-        return PiecewiseSignal(_parse_points(source, body, amplitude_unit, duration))
+        return PiecewiseSignal(_parse_points(source, body, input_name, duration))
     values = {}
     for key, unit, bound, _doc in spec:
-        unit = amplitude_unit if unit == AMPLITUDE else unit
+        if unit == AMPLITUDE:
+            unit, bound = amplitude_unit, AMPLITUDE_RANGES[input_name]
         assert bound is not None
         values[key] = _quantity(source, body, key, f"signal.{key}", unit, bound)
     _before_end(source, body, "start", values["start"], duration)
@@ -211,7 +234,7 @@ def parse_manoeuvre(data: Any, source: str) -> Manoeuvre:
         options = "; ".join(f"{k} ({INPUT_DOCS[k]} [{u}])" for k, u in INPUTS.items())
         raise ConfigError(where_in(source, data, "input"), "input",
                           f"must be one of {options}; got {shorten(input_name)}")
-    duration = _quantity(source, data, "duration", "duration", "s", POSITIVE)
+    duration = _quantity(source, data, "duration", "duration", "s", DURATION_RANGE)
     signal = _parse_signal(source, data, input_name, duration)
     return Manoeuvre(name=name, description=description, input=input_name, duration=duration,
                      signal=signal, source=source)
@@ -235,3 +258,24 @@ def load_manoeuvre(path: str | Path) -> Manoeuvre:
         Naming the file, line, dotted key and problem.
     """
     return parse_manoeuvre(read_yaml(path), str(path))
+
+
+def check_scaled(manoeuvre: Manoeuvre, factor: float, origin: str = "--scale") -> None:
+    """Refuse a scale factor that takes the manoeuvre's demand out of its plausible range.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``origin``, the scaled peak and the range of the input.
+    """
+    sig = manoeuvre.signal
+    if isinstance(sig, PiecewiseSignal):
+        peak = max(abs(v) for _, v in sig.points)
+    else:
+        peak = abs(sig.amplitude)
+    bound = AMPLITUDE_RANGES[manoeuvre.input]
+    scaled = peak * abs(factor)
+    if not bound.contains(scaled):
+        raise ConfigError(origin, "", f"takes the peak demand of {manoeuvre.source} to "
+                                      f"{scaled:.6g} {manoeuvre.unit}, outside {bound.text} "
+                                      f"{manoeuvre.unit}")

@@ -3,23 +3,76 @@
 The non-linear model then reads the gains a controller would read
 (:class:`~tiltgain.linear.controller.GainTable`): Kδθ, Kδd and Kθd interpolated linearly in
 speed and clamped at the ends, exactly as the C header's ``tiltgain_*_at`` do.
+
+A table is checked on the way in: the file must be small UTF-8 text, every gain finite, the
+steering gain Kδθ in the range ``sweep.k_max`` may take (so never negative), speeds strictly
+increasing inside the plausible speed range, every status one the sweep writes. Whether it was
+made from the vehicle file in use is checked by :func:`check_digest` against the digest in the
+table's comment line (:func:`table_digest`).
 """
 
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
+import re
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import ConfigError
 from ..linear.controller import GainTable
+from ..params import MAX_SPEEDS, SPEED_RANGE_KMH, SweepSettings
 from ..units import kmh_to_ms
+from .yaml_reader import read_text_file, shorten
 
-__all__ = ["read_schedule_csv"]
+__all__ = ["STATUSES", "read_schedule_csv", "table_digest", "check_digest"]
 
 _NEEDED = ("speed_kmh", "K_dtheta", "K_delta_d", "K_theta_d", "status")
+STATUSES = ("ok", "infeasible")
+"""The status values ``tiltgain sweep`` writes."""
+_DIGEST = re.compile(r"config sha256 ([0-9a-f]{64})\b")
+
+
+def table_digest(comment: str) -> str | None:
+    """The vehicle file's digest written in a table's comment line, or None.
+
+    The comment line is written by :func:`tiltgain.io.provenance.provenance_line`
+    (``tiltgain <version>; config sha256 <64 hex digits>; ...``); this is the one place that
+    reads it back.
+    """
+    m = _DIGEST.search(comment)
+    return m.group(1) if m else None
+
+
+def check_digest(table: GainTable, config_digest: str, config_source: str) -> None:
+    """Refuse a table that was not made from the vehicle file in use.
+
+    Parameters
+    ----------
+    table : GainTable
+        As read by :func:`read_schedule_csv` (its ``provenance`` is the comment line).
+    config_digest : str
+        :meth:`tiltgain.config.Config.digest` of the vehicle file with its overrides.
+    config_source : str
+        The vehicle file, for the message.
+
+    Raises
+    ------
+    ConfigError
+        Naming both files and both digests; ``--ignore-digest`` is the way out.
+    """
+    found = table_digest(table.provenance)
+    if found is None:
+        raise ConfigError(table.source, "", "names no config sha256 in its comment line, so "
+                          f"it cannot be matched to {config_source} (--ignore-digest uses it "
+                          "anyway)")
+    if found != config_digest:
+        raise ConfigError(table.source, "", f"was made from another vehicle file or other "
+                          f"settings: its config sha256 {found[:16]}... differs from "
+                          f"{config_source}'s {config_digest[:16]}... with the options given "
+                          "(sweep again, or --ignore-digest to use it anyway)")
 
 
 def read_schedule_csv(path: str | Path) -> GainTable:
@@ -28,17 +81,21 @@ def read_schedule_csv(path: str | Path) -> GainTable:
     Raises
     ------
     ConfigError
-        If the file is missing, lacks a needed column, or holds a bad number.
+        If the file is missing, binary, not UTF-8, lacks a needed column, holds a bad number,
+        a negative or non-finite gain, a speed out of range or an unknown status.
     """
     source = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(source, "", f"cannot be read ({exc.strerror or exc})") from None
+    text = read_text_file(path, "schedule.csv")
     lines = text.splitlines()
     comment = lines[0][1:].strip() if lines and lines[0].startswith("#") else ""
     body = [line for line in lines if not line.startswith("#")]
-    rows = list(csv.DictReader(io.StringIO("\n".join(body))))
+    try:
+        rows = list(csv.DictReader(io.StringIO("\n".join(body))))
+    except csv.Error as exc:
+        raise ConfigError(source, "", f"is not a CSV table ({str(exc)[:80]})") from None
+    if len(rows) > MAX_SPEEDS:
+        raise ConfigError(source, "", f"has {len(rows)} rows; at most {MAX_SPEEDS} speeds are "
+                                      "allowed")
     if not rows:
         raise ConfigError(source, "", "has no rows (expected a schedule.csv from tiltgain sweep)")
     missing = [c for c in _NEEDED if c not in rows[0]]
@@ -55,6 +112,22 @@ def read_schedule_csv(path: str | Path) -> GainTable:
             raise ConfigError(source, name, "holds a non-finite value")
     if np.any(np.diff(columns["speed_kmh"]) <= 0):
         raise ConfigError(source, "speed_kmh", "speeds must be strictly increasing")
+    lo, hi = SPEED_RANGE_KMH
+    bad = columns["speed_kmh"][(columns["speed_kmh"] < lo) | (columns["speed_kmh"] > hi)]
+    if bad.size:
+        raise ConfigError(source, "speed_kmh", f"speeds must be in [{lo:g}, {hi:g}] km/h, got "
+                                               f"{bad[0]:.6g}")
+    k_max = next(f for f in dataclasses.fields(SweepSettings) if f.name == "k_max")
+    bound = k_max.metadata["bound"]
+    for i, k in enumerate(columns["K_dtheta"]):
+        if not (k == 0 or bound.contains(float(k))):
+            raise ConfigError(source, "K_dtheta", f"row {i + 1}: a steering gain must be 0 or "
+                                                  f"{bound.text} rad/rad, got {k:.6g}")
+    for i, r in enumerate(rows):
+        if r["status"] not in STATUSES:
+            raise ConfigError(source, "status", f"row {i + 1}: unknown status "
+                                                f"{shorten(r['status'])} (expected one of "
+                                                f"{', '.join(STATUSES)})")
     return GainTable(speeds=kmh_to_ms(columns["speed_kmh"]), K_dtheta=columns["K_dtheta"],
                      K_delta_d=columns["K_delta_d"], K_theta_d=columns["K_theta_d"],
                      status=tuple(r["status"] for r in rows), source=source,

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..config import Config
 from ..design.sweep import COLUMN_UNITS, COLUMNS, Schedule
+from ..errors import ModelError
 from ..units import ms_to_kmh
 from .provenance import document, provenance_line
 
@@ -39,10 +40,18 @@ def bode_plot_name(speed: float) -> str:
 
 
 def number(x: float) -> str:
-    """A float as the tables print it: 6 significant digits, no negative zero."""
+    """A float as the tables print it: 6 significant digits, no negative zero.
+
+    Raises
+    ------
+    ModelError
+        If ``x`` is not finite: the last line of defence, so that no NaN or inf ever reaches
+        a table, a CSV or a C header (the models check their results before this).
+    """
     x = float(x)
     if not math.isfinite(x):
-        return "nan" if math.isnan(x) else ("inf" if x > 0 else "-inf")
+        raise ModelError(f"a non-finite number ({x}) was about to be written to an output "
+                         "file; nothing was written")
     text = f"{x:.6g}"
     return "0" if float(text) == 0 else text
 
@@ -271,6 +280,7 @@ def fit_json(config: Config, comparison) -> str:
     doc = {**document(config), "speed_kmh": ms_to_kmh(c.speed), "sweep_hz": [c.f0, c.f1],
            "length_s": c.length,
            "nrms": {case.name: case.nrms for case in c.cases},
+           "rolled_over_s": {case.name: case.rolled_over_at for case in c.cases},
            "cases": {case.name: case.title for case in c.cases},
            "tilt_fit": {"tau_eq57_s": fit.tau_eq57, "tau_best_s": fit.tau_best,
                         "nrms_eq57": fit.nrms_eq57, "nrms_best": fit.nrms_best}}

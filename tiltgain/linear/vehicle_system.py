@@ -85,15 +85,45 @@ def vehicle_blocks(v: VehicleParams, speed: float) -> Blocks:
         raise ModelError(f"the rear module has no net roll stiffness ({roll_stiffness(v):.4g} "
                          "N*m/rad: gravity on the cabin beats suspension.K_s and "
                          "suspension.K_r_phi); eq 34 is unstable")
-    for label, poles in (("lateral dynamics", blocks.lateral.poles()),
-                         ("rear suspension roll", blocks.suspension.poles()),
-                         ("tilt position loop", blocks.tilt.poles())):
+    for label, block in (("lateral dynamics", blocks.lateral),
+                         ("rear suspension roll", blocks.suspension),
+                         ("tilt position loop", blocks.tilt)):
+        try:
+            with np.errstate(all="ignore"):
+                poles = np.asarray(block.poles())
+        except (np.linalg.LinAlgError, ValueError, ArithmeticError):
+            poles = np.array([complex("nan")])
+        if not poles.size:
+            continue
+        if not np.all(np.isfinite(poles)):
+            raise ModelError(f"at {kmh:g} km/h the {label} has no finite poles (its "
+                             f"coefficients overflow); check the {BLOCK_KEYS[label]} values")
         worst = max(poles, key=lambda p: p.real)
         if worst.real >= 0:
             raise ModelError(f"at {kmh:g} km/h the {label} is unstable (pole at "
                              f"{worst.real:.4g}{worst.imag:+.4g}j 1/s); the linear model "
-                             "cannot be used there")
+                             f"cannot be used there (check the {BLOCK_KEYS[label]} values, "
+                             "or leave this speed out)")
     return blocks
+
+
+BLOCK_KEYS = {
+    "lateral dynamics": "lateral.*",
+    "rear suspension roll": "suspension.* and cabin.*",
+    "tilt position loop": "hydraulics.* and model.actuator",
+    "cabin moment": "cabin.* and model.g",
+    "steer demand law": "controller.* and lateral.*",
+    "closed loop": "controller.*, hydraulics.* and lateral.*",
+}
+"""Which keys of the vehicle file feed each block, for messages."""
+
+
+def _check_finite(label: str, values: np.ndarray, speed: float | None) -> None:
+    """Raise ModelError naming the block and the speed when a response is not finite."""
+    if not np.all(np.isfinite(values)):
+        at = f"at {ms_to_kmh(speed):g} km/h " if speed is not None else ""
+        raise ModelError(f"{at}the {label} gives a non-finite frequency response (overflow "
+                         f"or 0/0); check the {BLOCK_KEYS[label]} values")
 
 
 @dataclass(frozen=True)
@@ -138,14 +168,25 @@ class VehicleResponse:
         return self.dfz_dtc + K_dtheta * self.dfz_per_gain
 
 
-def plant_response(blocks: Blocks, s: np.ndarray) -> np.ndarray:
-    """P11..P22 of eqs 60-63 at complex frequencies ``s``; shape (len(s), 2, 2)."""
-    lat = blocks.lateral.response(s)[:, 0, :]
+def plant_response(blocks: Blocks, s: np.ndarray, speed: float | None = None) -> np.ndarray:
+    """P11..P22 of eqs 60-63 at complex frequencies ``s``; shape (len(s), 2, 2).
+
+    Raises
+    ------
+    ModelError
+        If a block's response is not finite (naming the block and ``speed`` [m/s]).
+    """
+    with np.errstate(all="ignore"):
+        lat = blocks.lateral.response(s)[:, 0, :]
+        sus = blocks.suspension.response(s)[:, 0, :]
+        g3, g4 = blocks.g3.response(s), blocks.g4.response(s)
+        t = blocks.tilt.response(s)
+    _check_finite("lateral dynamics", lat, speed)
+    _check_finite("rear suspension roll", sus, speed)
+    _check_finite("cabin moment", np.concatenate([np.ravel(g3), np.ravel(g4)]), speed)
+    _check_finite("tilt position loop", t, speed)
     g1, g2 = lat[:, 0], lat[:, 1]
-    sus = blocks.suspension.response(s)[:, 0, :]
     g5, g6 = sus[:, 0], sus[:, 1]
-    g3, g4 = blocks.g3.response(s), blocks.g4.response(s)
-    t = blocks.tilt.response(s)
     out = np.empty((len(g1), 2, 2), dtype=complex)
     out[:, 0, 0] = g1
     out[:, 0, 1] = t * g2
@@ -173,10 +214,12 @@ def vehicle_response(v: VehicleParams, speed: float, freq_hz, law: str | None = 
     VehicleResponse
     """
     blocks = vehicle_blocks(v, speed)
-    gains = demand_gains(v, speed, law)
+    with np.errstate(all="ignore"):
+        gains = demand_gains(v, speed, law)
+    _check_finite("steer demand law", np.array([gains.K_delta_d, gains.K_theta_d]), speed)
     freq_hz = np.asarray(freq_hz, dtype=float)
     s = np.concatenate([[0.0], 2j * np.pi * freq_hz])
-    p = plant_response(blocks, s)
+    p = plant_response(blocks, s, speed)
     t = blocks.tilt.response(s)
     kt = gains.K_theta_d
     # Eq 58 is affine in Kδθ: δf/ayd = Kδd + Kδθ·(−Kθd·(1 − T)).
@@ -185,6 +228,8 @@ def vehicle_response(v: VehicleParams, speed: float, freq_hz, law: str | None = 
     ay_per_gain = p[:, 0, 0] * steer_per_gain
     dfz_dtc = p[:, 1, 0] * gains.K_delta_d + p[:, 1, 1] * kt
     dfz_per_gain = p[:, 1, 0] * steer_per_gain
+    _check_finite("closed loop", np.concatenate([ay_dtc, ay_per_gain, dfz_dtc,
+                                                 dfz_per_gain]), speed)
     return VehicleResponse(speed=float(speed), freq_hz=freq_hz, gains=gains,
                            ay_dtc=ay_dtc[1:], ay_per_gain=ay_per_gain[1:],
                            dfz_dtc=dfz_dtc[1:], dfz_per_gain=dfz_per_gain[1:],

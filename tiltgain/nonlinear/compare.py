@@ -55,6 +55,10 @@ class ChirpComparison:
         The inputs both models saw [rad].
     nrms : dict
         Output name -> normalised RMS error [1].
+    rolled_over_at : float or None
+        When the non-linear vehicle rolled over [s], or None. The non-linear run ends there,
+        and ``linear``, ``delta_f`` and ``theta_d`` are cut to the same time, so that every
+        array and error covers only the time both runs exist.
     """
 
     name: str
@@ -64,6 +68,7 @@ class ChirpComparison:
     delta_f: np.ndarray
     theta_d: np.ndarray
     nrms: dict[str, float]
+    rolled_over_at: float | None = None
 
 
 @dataclass(frozen=True)
@@ -115,6 +120,11 @@ class ModelComparison:
     cases: tuple[ChirpComparison, ...]
     tilt_fit: TiltFit
 
+    @property
+    def rolled_over(self) -> dict[str, float]:
+        """Chirp name -> when the non-linear vehicle rolled over [s], for those that did."""
+        return {c.name: c.rolled_over_at for c in self.cases if c.rolled_over_at is not None}
+
     def case(self, name: str) -> ChirpComparison:
         """The chirp called ``name``."""
         return next(c for c in self.cases if c.name == name)
@@ -162,7 +172,8 @@ def nrms(nonlinear: np.ndarray, linear: np.ndarray) -> float:
 
 def compare_models(config: Config, speed: float, f0: float = 0.1, f1: float = 2.0,
                    length: float = 10.0, steer_amplitude: float = math.radians(45.0),
-                   tilt_amplitude: float = math.radians(10.0)) -> ModelComparison:
+                   tilt_amplitude: float = math.radians(10.0),
+                   time_limit: float | None = None) -> ModelComparison:
     """Run the three chirps of section 5 through the linear and the non-linear model.
 
     Parameters
@@ -178,6 +189,8 @@ def compare_models(config: Config, speed: float, f0: float = 0.1, f1: float = 2.
         Steering-wheel amplitude [rad] (paper: 45°).
     tilt_amplitude : float
         Tilt-demand amplitude [rad] (paper: 10°).
+    time_limit : float, optional
+        Longest wall-clock time of each integration [s].
 
     Returns
     -------
@@ -208,13 +221,22 @@ def compare_models(config: Config, speed: float, f0: float = 0.1, f1: float = 2.
     for name, title, steer_fn, tilt_fn in cases:
         delta_f, theta_d = steer_fn(t), tilt_fn(t)
         lin = linear_time_response(v, speed, t, delta_f=delta_f, theta_d=theta_d)
-        traj = simulate(v, speed, open_loop_command(steer_fn, tilt_fn), length, label=name)
+        traj = simulate(v, speed, open_loop_command(steer_fn, tilt_fn), length, label=name,
+                        context=f"compare-models, {name} chirp", time_limit=time_limit)
+        n = len(traj.t)          # shorter than t when the vehicle rolled over
+        lin = LinearTimeResponse(t=lin.t[:n], a_y=lin.a_y[:n], dF_z=lin.dF_z[:n],
+                                 theta=lin.theta[:n])
+        delta_f, theta_d = delta_f[:n], theta_d[:n]
         errors = {k: nrms(getattr(traj, k), getattr(lin, k)) for k in OUTPUTS}
         out.append(ChirpComparison(name=name, title=title, linear=lin, nonlinear=traj,
-                                   delta_f=delta_f, theta_d=theta_d, nrms=errors))
+                                   delta_f=delta_f, theta_d=theta_d, nrms=errors,
+                                   rolled_over_at=traj.rolled_over_at))
     tilt_case = out[1]
-    tau_best, nrms_best, fit = first_order_fit(tilt_case.linear.t, tilt_case.theta_d,
-                                               tilt_case.nonlinear.theta)
+    if len(tilt_case.linear.t) >= 3:
+        tau_best, nrms_best, fit = first_order_fit(tilt_case.linear.t, tilt_case.theta_d,
+                                                   tilt_case.nonlinear.theta)
+    else:                        # rolled over at once: nothing to fit
+        tau_best, nrms_best, fit = math.nan, math.nan, np.zeros(len(tilt_case.linear.t))
     tilt_fit = TiltFit(tau_eq57=tilt_time_constant(v.hydraulics),
                        nrms_eq57=tilt_case.nrms["theta"], tau_best=tau_best,
                        nrms_best=nrms_best, fit=fit)

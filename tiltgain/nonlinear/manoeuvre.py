@@ -311,6 +311,15 @@ class Manoeuvre:
         return tuple(sorted({float(b) for b in self.signal.breakpoints()
                              if 0 < b < self.duration}))
 
+    def max_frequency(self) -> float:
+        """Highest frequency of the demand [Hz]: a sine's, a chirp's larger end, else 0."""
+        sig = self.signal
+        if isinstance(sig, SineSignal):
+            return float(sig.frequency)
+        if isinstance(sig, ChirpSignal):
+            return float(max(sig.f0, sig.f1))
+        return 0.0
+
     def settled_from(self) -> float | None:
         """Time from which the demand is constant at :meth:`final_value` [s], or None.
 

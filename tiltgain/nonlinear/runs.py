@@ -60,7 +60,8 @@ def controller_settings(config: Config, speed: float, gains: Iterable[float] = (
 
 
 def run_manoeuvre(config: Config, manoeuvre: Manoeuvre, speed: float,
-                  settings: list[ControllerSetting]) -> list[Trajectory]:
+                  settings: list[ControllerSetting], time_limit: float | None = None,
+                  ) -> list[Trajectory]:
     """Simulate the manoeuvre once per setting, from rest, at a constant speed.
 
     Parameters
@@ -70,6 +71,9 @@ def run_manoeuvre(config: Config, manoeuvre: Manoeuvre, speed: float,
     speed : float
         Forward speed [m/s].
     settings : list of ControllerSetting
+    time_limit : float, optional
+        Longest wall-clock time of each integration [s] (see
+        :func:`~tiltgain.nonlinear.vehicle.simulate`).
 
     Returns
     -------
@@ -82,5 +86,7 @@ def run_manoeuvre(config: Config, manoeuvre: Manoeuvre, speed: float,
         command = sdtc_command(config.vehicle, speed, setting.gains, manoeuvre.value_at,
                                steering)
         runs.append(simulate(config.vehicle, speed, command, manoeuvre.duration,
-                             manoeuvre.breakpoints(), setting.label, setting.gains))
+                             manoeuvre.breakpoints(), setting.label, setting.gains,
+                             context=f"{config.source} with {manoeuvre.source}",
+                             time_limit=time_limit))
     return runs

@@ -41,6 +41,7 @@ from ..linear.cabin_moment import gravity_tilt_stiffness, tilt_geometry
 from ..linear.controller import ControllerGains, front_steer, lateral_acceleration_demand
 from ..linear.suspension import bearing_reaction_mass, rear_cog_above_bearing
 from ..params import VehicleParams
+from ..units import ms_to_kmh
 from .hydraulics import chamber_rates, null_flow_gain, supply_flow, valve_flows
 from .trajectory import Trajectory
 from .tyres import front_side_force, rear_cornering_stiffness, rear_side_force, rear_stiffness_scale
@@ -267,9 +268,13 @@ class NonlinearVehicle:
         return dy, out
 
 
+class _Stop(Exception):
+    """Raised inside the right-hand side to stop an integration (time limit, non-finite)."""
+
+
 def simulate(v: VehicleParams, speed: float, command: Command, duration: float,
              breakpoints=(), label: str = "", gains: ControllerGains | None = None,
-             ) -> Trajectory:
+             context: str = "", time_limit: float | None = None) -> Trajectory:
     """Integrate the non-linear model from rest.
 
     Parameters
@@ -287,16 +292,38 @@ def simulate(v: VehicleParams, speed: float, command: Command, duration: float,
         Name of the run, e.g. the gain.
     gains : ControllerGains, optional
         Recorded in the trajectory (zeros for open-loop commands).
+    context : str
+        What is being run, for error messages (e.g. the vehicle and manoeuvre files).
+    time_limit : float, optional
+        Longest wall-clock time of the integration [s]; default
+        :data:`~tiltgain.nonlinear.limits.TIME_LIMIT_S`.
 
     Returns
     -------
     Trajectory
         Sampled at ``nonlinear.sample_rate``.
+
+    Raises
+    ------
+    ConfigError
+        If the run is too large (:func:`~tiltgain.nonlinear.limits.check_run`).
+    SolverError
+        If the integrator fails, a state becomes non-finite, or the integration takes longer
+        than ``time_limit``; the message names ``context``, the speed and the gain.
     """
+    import time
+
     from scipy.integrate import solve_ivp
 
-    model = NonlinearVehicle(v, speed)
+    from .limits import TIME_LIMIT_S, check_run
+
     opts = v.nonlinear
+    check_run(opts, duration, source=context or "simulate")
+    model = NonlinearVehicle(v, speed)
+    limit = TIME_LIMIT_S if time_limit is None else float(time_limit)
+    deadline = time.monotonic() + limit
+    where = ", ".join(x for x in (context, f"{ms_to_kmh(speed):g} km/h", label) if x)
+    calls = [0]
     n = int(round(duration * opts.sample_rate)) + 1
     t_out = np.linspace(0.0, duration, n)
     edges = sorted({0.0, float(duration), *(float(b) for b in breakpoints
@@ -307,7 +334,17 @@ def simulate(v: VehicleParams, speed: float, command: Command, duration: float,
     method = "RK45" if model.loaded else "LSODA"
 
     def rhs(t, y):
-        return model.evaluate(t, y, command)[0]
+        dy = model.evaluate(t, y, command)[0]
+        calls[0] += 1
+        if calls[0] % 256 == 0 and time.monotonic() > deadline:
+            raise _Stop(f"{where}: the integration took longer than {limit:g} s (wall clock) "
+                        f"and was stopped at t = {t:.4g} s of {duration:g} s; the model is "
+                        f"too stiff for nonlinear.max_step = {opts.max_step:g} s and "
+                        f"nonlinear.rtol = {opts.rtol:g}, or the run is too long")
+        if not all(math.isfinite(x) for x in dy):
+            raise _Stop(f"{where}: the non-linear model gave a non-finite state derivative at "
+                        f"t = {t:.4g} s (the vehicle file's values drive it out of range)")
+        return dy
 
     def rolled_over(t, y):
         return model.roll_over_angle - abs(y[State.PHI])
@@ -323,11 +360,20 @@ def simulate(v: VehicleParams, speed: float, command: Command, duration: float,
         t_eval = t_out[inside]
         if not t_eval.size or t_eval[-1] != t1:
             t_eval = np.append(t_eval, t1)     # the segment's end state starts the next one
-        sol = solve_ivp(rhs, (t0, t1), y, method=method, t_eval=t_eval, events=rolled_over,
-                        rtol=opts.rtol, atol=atol, max_step=opts.max_step)
+        try:
+            with np.errstate(all="ignore"):
+                sol = solve_ivp(rhs, (t0, t1), y, method=method, t_eval=t_eval,
+                                events=rolled_over, rtol=opts.rtol, atol=atol,
+                                max_step=opts.max_step)
+        except _Stop as exc:
+            raise SolverError(str(exc)) from None
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+            raise SolverError(f"{where}: the integrator failed between {t0:g} and {t1:g} s "
+                              f"({type(exc).__name__}: {str(exc)[:120]})") from None
         if not sol.success:
-            raise SolverError(f"the non-linear model failed to integrate between {t0:g} and "
-                              f"{t1:g} s: {sol.message}")
+            raise SolverError(f"{where}: the non-linear model failed to integrate between "
+                              f"{t0:g} and {t1:g} s: {sol.message} (nonlinear.max_step = "
+                              f"{opts.max_step:g} s, nonlinear.rtol = {opts.rtol:g})")
         got = min(int(inside.sum()), sol.y.shape[1])
         states[np.flatnonzero(inside)[:got]] = sol.y[:, :got].T
         if sol.status == 1:                    # rolled over: the run ends here
