@@ -93,7 +93,7 @@ def test_strict_exits_1_when_a_row_is_infeasible(tmp_path):
     (["--steer-demand", "magic"], "must be one of"),
     (["--set", "lateral.nope=1"], "no such parameter"),
     (["--set", "novalue"], "expected section.key=value"),
-    (["--tol-db", "-1"], "must be >= 0"),
+    (["--tol-db", "-1"], "must be in [0, 20] dB"),
 ])
 def test_bad_options_exit_2_without_output(tmp_path, args, words):
     out = tmp_path / "never"
@@ -109,7 +109,7 @@ def test_bad_file_exits_2(tmp_path):
     bad.write_text(CLEVER.read_text().replace("  T: 0.84 m", "  T: -0.84 m"))
     result = invoke("sweep", bad, "--out", tmp_path / "o")
     assert result.exit_code == 2
-    assert f"{bad}:" in result.output and "cabin.T: must be > 0" in result.output
+    assert f"{bad}:" in result.output and "cabin.T: must be in [0.1, 5] m" in result.output
     assert not (tmp_path / "o").exists()
 
 

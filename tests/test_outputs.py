@@ -138,7 +138,7 @@ def test_staged_output_publishes_all_or_nothing(tmp_path):
     with staged_output(out) as stage:
         (stage / "a.csv").write_text("one")
     assert (out / "a.csv").read_text() == "one"
-    (out / "keep.txt").write_text("user file")
+    (out / "old.txt").write_text("a file of an earlier run")
     with pytest.raises(RuntimeError):
         with staged_output(out) as stage:
             (stage / "a.csv").write_text("two")
@@ -147,7 +147,7 @@ def test_staged_output_publishes_all_or_nothing(tmp_path):
     with staged_output(out) as stage:
         (stage / "a.csv").write_text("three")
     assert (out / "a.csv").read_text() == "three"
-    assert (out / "keep.txt").read_text() == "user file"
+    assert not (out / "old.txt").exists()        # every file of a folder is from one run
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
 
 

@@ -76,7 +76,7 @@ def test_simulate_strict_and_scale(tmp_path):
 
 @pytest.mark.parametrize("args, words", [
     ([], "give the gains"),
-    (["--gain", "-1"], "--gain: must be >= 0"),
+    (["--gain", "-1"], "--gain: must be 0 or in [0.001, 100]"),
     (["--gain", "0", "--scale", "0"], "--scale"),
     (["--gain", "0", "--schedule", "missing.csv"], "missing.csv"),
 ])

@@ -30,6 +30,26 @@ def _debug() -> bool:
     return _DEBUG["on"] or os.environ.get("TILTGAIN_DEBUG", "") not in ("", "0")
 
 
+_INTERRUPTED = ("tiltgain: interrupted; the output folder is whole: the previous one, or this "
+                "run's if the interrupt came after it was published")
+
+
+def _click_classes(name: str) -> tuple[type, ...]:
+    """``click.exceptions.<name>`` and the same class of the click that typer vendors."""
+    classes: list[type] = [getattr(click.exceptions, name)]
+    try:  # typer >= 0.24 carries its own copy of click as typer._click
+        from typer._click import exceptions as vendored  # type: ignore[import-not-found]
+
+        classes.append(getattr(vendored, name))
+    except (ImportError, AttributeError):
+        pass
+    return tuple(classes)
+
+
+_ABORT = _click_classes("Abort")
+_USAGE = _click_classes("ClickException")
+
+
 def _one_line(text: str) -> str:
     return " ".join(str(text).split())
 
@@ -43,10 +63,10 @@ class _Edge(TyperGroup):
         try:
             result = super().main(args, prog_name, complete_var, standalone_mode=False,
                                   **extra)
-        except click.exceptions.Abort:
-            click.echo("tiltgain: interrupted; the output folder was left as it was", err=True)
+        except _ABORT:
+            click.echo(_INTERRUPTED, err=True)
             sys.exit(ExitCode.INTERRUPTED)
-        except click.ClickException as exc:
+        except _USAGE as exc:
             where = ""
             ctx = getattr(exc, "ctx", None)
             if ctx is not None:
@@ -59,7 +79,7 @@ class _Edge(TyperGroup):
             click.echo(f"tiltgain: error: {_one_line(str(exc))}", err=True)
             sys.exit(exit_code_for(exc))
         except KeyboardInterrupt:
-            click.echo("tiltgain: interrupted; the output folder was left as it was", err=True)
+            click.echo(_INTERRUPTED, err=True)
             sys.exit(ExitCode.INTERRUPTED)
         except Exception as exc:  # noqa: BLE001 - the edge: a bug becomes one line and exit 3
             if _debug():
