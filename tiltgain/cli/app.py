@@ -88,6 +88,8 @@ class _Edge(TyperGroup):
                        f"{_one_line(str(exc))[:300]} (run with --debug or TILTGAIN_DEBUG=1 "
                        "for the traceback)", err=True)
             sys.exit(ExitCode.FAILURE)
+        if result == ExitCode.INTERRUPTED:  # typer turns KeyboardInterrupt into Exit(130)
+            click.echo(_INTERRUPTED, err=True)
         sys.exit(result if isinstance(result, int) else ExitCode.OK)
 
 

@@ -72,7 +72,8 @@ def check_digest(table: GainTable, config_digest: str, config_source: str) -> No
         raise ConfigError(table.source, "", f"was made from another vehicle file or other "
                           f"settings: its config sha256 {found[:16]}... differs from "
                           f"{config_source}'s {config_digest[:16]}... with the options given "
-                          "(sweep again, or --ignore-digest to use it anyway)")
+                          "(give the sweep's options here as --set sweep.KEY=VALUE, sweep "
+                          "again, or --ignore-digest to use it anyway)")
 
 
 def read_schedule_csv(path: str | Path) -> GainTable:

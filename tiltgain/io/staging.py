@@ -211,13 +211,41 @@ def _publish(stage: Path, out_dir: Path) -> None:
 
 
 @contextmanager
+def _signals_held() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM back until the block ends, then act on them.
+
+    Python runs signal handlers in the main thread only, whichever thread the signal reached,
+    so a handler that only records the signal defers it reliably (off the main thread
+    nothing can be installed, and the block runs unprotected).
+    """
+    pending: list[int] = []
+    held = (signal.SIGINT, signal.SIGTERM)
+    try:
+        previous = {sig: signal.signal(sig, lambda signum, frame: pending.append(signum))
+                    for sig in held}
+    except ValueError:           # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    if signal.SIGTERM in pending:
+        os.kill(os.getpid(), signal.SIGTERM)
+    if signal.SIGINT in pending:
+        raise KeyboardInterrupt
+
+
+@contextmanager
 def staged_output(out_dir: str | Path) -> Iterator[Path]:
     """Write into a staging folder; publish it as ``out_dir`` only if all went well.
 
     Yields a fresh folder next to ``out_dir``. When the block ends normally the folder
     replaces ``out_dir`` as a whole (see the module docstring); on any exception, or an
     interrupt before the publish step, it is removed and ``out_dir`` is left as it was.
-    Interrupts (SIGINT, SIGTERM) are held back during the publish step itself.
+    Interrupts (SIGINT, SIGTERM) are held back during the publish step itself and acted on
+    once the new folder is in.
 
     Raises
     ------
@@ -234,21 +262,12 @@ def staged_output(out_dir: str | Path) -> Iterator[Path]:
         raise _fail(out_dir, f"cannot create ({exc.strerror or exc})") from None
     try:
         yield stage
-        held = {signal.SIGINT, signal.SIGTERM}
-        blocked = hasattr(signal, "pthread_sigmask")
-        if blocked:
-            signal.pthread_sigmask(signal.SIG_BLOCK, held)
-        try:
-            if blocked and held & signal.sigpending():
-                raise KeyboardInterrupt
+        with _signals_held():
             check_out(out_dir)           # still usable after the computation
             try:
                 _publish(stage, out_dir)
             except OSError as exc:
                 raise _fail(out_dir, f"cannot be replaced ({exc.strerror or exc})") from None
-        finally:
-            if blocked:
-                signal.pthread_sigmask(signal.SIG_UNBLOCK, held)
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise
