@@ -194,6 +194,7 @@ def test_sigkill_between_the_renames_of_the_fallback_is_recovered(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
 
 
+@pytest.mark.slow
 def test_sigint_during_the_publish_step_is_held_until_the_folder_is_in(tmp_path):
     out, code, err = _kill_at_publish(tmp_path, "before", signal.SIGINT, pause=2)
     assert code == 130

@@ -1,0 +1,280 @@
+"""Property-based tests that look for trouble: mutated vehicle and manoeuvre files (issue 7).
+
+Each example takes a bundled file and mutates it as a careless or hostile user might: a key
+deleted or duplicated, a value replaced by a random float (subnormal, huge, negative zero,
+NaN), by the wrong type, by control characters; the file truncated, replaced by random bytes,
+nested deeply or given YAML aliases. Every case must be clean: accepted with finite outputs,
+or refused with one line (ConfigError, exit 2), or a model failure of one line (ModelError,
+exit 3). Anything else (another exception, a NaN in a table, a hang) fails.
+
+The examples are derandomized (a fixed seed) and bounded so that the file runs in well under
+a minute; a hang is caught by hypothesis' deadline and by the subprocess timeout.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import subprocess
+import sys
+from datetime import timedelta
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+hypothesis = pytest.importorskip("hypothesis")
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from tiltgain.config import Override  # noqa: E402
+from tiltgain.errors import ConfigError, ModelError  # noqa: E402
+from tiltgain.io.manoeuvre_file import load_manoeuvre  # noqa: E402
+from tiltgain.io.tables import schedule_csv, schedule_header, schedule_json  # noqa: E402
+from tiltgain.io.vehicle_file import load_config  # noqa: E402
+
+from .conftest import CLEVER, ROOT  # noqa: E402
+
+MANOEUVRES = ROOT / "configs" / "manoeuvres"
+CLEVER_TEXT = CLEVER.read_text(encoding="utf-8")
+MANOEUVRE_TEXTS = {name: (MANOEUVRES / name).read_text(encoding="utf-8")
+                   for name in ("step-ayd.yaml", "sine-ayd.yaml", "chirp-steering.yaml",
+                                "figure-of-eight.yaml")}
+
+FUZZ = settings(max_examples=60, derandomize=True, database=None,
+                deadline=timedelta(seconds=30),
+                suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
+                                       HealthCheck.function_scoped_fixture])
+
+# --------------------------------------------------------------------------------------------
+# Mutations of a YAML text.
+
+SPECIAL_FLOATS = [5e-324, -5e-324, 2.2250738585072014e-308, 1.7e308, -1.7e308, 1e300, 1e-300,
+                  0.0, -0.0, 1e-9, 1e9, math.nan, math.inf, -math.inf]
+UNITS = ["", " m", " kg", " N/rad", " Hz", " s", " rad", " m/s^2", " km/h", " dB", " furlong"]
+
+
+def _number_text(x: float) -> str:
+    if math.isnan(x):
+        return ".nan"
+    if math.isinf(x):
+        return ".inf" if x > 0 else "-.inf"
+    return repr(x)
+
+
+floats = st.one_of(st.sampled_from(SPECIAL_FLOATS),
+                   st.floats(allow_nan=True, allow_infinity=True, allow_subnormal=True),
+                   st.floats(min_value=-1e4, max_value=1e4))
+scalar_values = st.one_of(
+    st.builds(lambda x, u: _number_text(x) + u, floats, st.sampled_from(UNITS)),
+    st.sampled_from(["yes", "null", "~", "[]", "{}", "[1, 2]", "{value: 1}", "''", "'x'",
+                     "2001-12-14", "0x1F", "1_000", "1e400 m", "-", "!!binary aGVsbG8=",
+                     "{value: 0.2 m, assumed: ''}", "{value: 0.2 m}", "1" + "0" * 5000]),
+    st.text(min_size=0, max_size=40),
+)
+
+
+def _key_lines(text: str) -> list[int]:
+    return [i for i, line in enumerate(text.splitlines())
+            if ":" in line and not line.lstrip().startswith("#")]
+
+
+@st.composite
+def mutated(draw, text: str) -> bytes:
+    """One mutation of ``text`` (a YAML file), as bytes."""
+    lines = text.splitlines()
+    keys = _key_lines(text)
+    kind = draw(st.sampled_from(["delete", "duplicate", "value", "value", "value", "truncate",
+                                 "bytes", "nest", "alias", "control", "indent"]))
+    if kind == "bytes":
+        return draw(st.binary(min_size=0, max_size=300))
+    if kind == "truncate":
+        cut = draw(st.integers(0, len(text)))
+        return text[:cut].encode("utf-8")
+    i = draw(st.sampled_from(keys))
+    if kind == "delete":
+        del lines[i]
+    elif kind == "duplicate":
+        lines.insert(i, lines[i])
+    elif kind == "value":
+        head = lines[i].split(":", 1)[0]
+        lines[i] = f"{head}: {draw(scalar_values)}"
+    elif kind == "nest":
+        depth = draw(st.integers(5, 400))
+        head = lines[i].split(":", 1)[0]
+        lines[i] = f"{head}: " + "[" * depth + "1" + "]" * depth
+    elif kind == "alias":
+        lines.insert(0, "x: &a [1, 2, 3]")
+        head = lines[i + 1].split(":", 1)[0]
+        lines[i + 1] = f"{head}: *a"
+    elif kind == "control":
+        ch = draw(st.sampled_from(["\x00", "\x07", "\x1b", "\x7f", "\u2028", "\ufeff", "\t",
+                                   "\r", "\x85"]))
+        pos = draw(st.integers(0, len(lines[i])))
+        lines[i] = lines[i][:pos] + ch + lines[i][pos:]
+    elif kind == "indent":
+        lines[i] = " " * draw(st.integers(1, 7)) + lines[i]
+    return ("\n".join(lines) + "\n").encode("utf-8", errors="surrogatepass")
+
+
+def _clean_error(exc: BaseException) -> None:
+    """A refusal must be one short line."""
+    message = str(exc)
+    assert message and "\n" not in message and "\r" not in message, repr(message)
+    assert len(message) < 1000, len(message)
+
+
+def _write(tmp_path: Path, name: str, content: bytes) -> Path:
+    path = tmp_path / name
+    path.write_bytes(content)
+    return path
+
+
+# --------------------------------------------------------------------------------------------
+# Vehicle files: validate + sweep.
+
+FAST = [Override("sweep.speeds", "30, 90", "--speeds"),
+        Override("sweep.points_per_decade", "15", "--points-per-decade")]
+
+
+def _check_vehicle(path: Path) -> str:
+    """Load and sweep a (mutated) vehicle file; returns what happened."""
+    try:
+        cfg = load_config(path, FAST)
+    except ConfigError as exc:
+        _clean_error(exc)
+        return "refused"
+    from tiltgain.design.sweep import COLUMNS, sweep
+
+    try:
+        schedule = sweep(cfg)
+    except ModelError as exc:
+        _clean_error(exc)
+        return "model error"
+    for row in schedule.rows:
+        for name in COLUMNS:
+            if name != "status":
+                assert math.isfinite(getattr(row, name)), (name, row)
+    for writer in (schedule_csv, schedule_header, schedule_json):
+        text = writer(schedule).replace("(a NaN speed gives the first row)", "")
+        text = text.replace(" ".join(cfg.name.split()), "").replace(cfg.name, "")
+        assert NON_FINITE.search(text) is None, NON_FINITE.search(text).group(0)
+    return "accepted"
+
+
+NON_FINITE = re.compile(r"(?<![A-Za-z_])[-+]?(nan|inf|infinity)f?(?![A-Za-z_])", re.IGNORECASE)
+"""A non-finite number as any writer could spell it (``nan``, ``-inf``, ``inff``,
+``Infinity``); the vehicle's name and the reports are text, so only whole words count."""
+
+
+@FUZZ
+@given(content=mutated(CLEVER_TEXT))
+def test_mutated_vehicle_files_are_accepted_finite_or_refused_in_one_line(tmp_path, content):
+    _check_vehicle(_write(tmp_path, "vehicle.yaml", content))
+
+
+@FUZZ
+@given(key=st.sampled_from([line.split(":")[0].strip() for line in CLEVER_TEXT.splitlines()
+                            if line.startswith("  ") and ":" in line
+                            and not line.strip().startswith(("#", "value", "assumed"))]),
+       value=floats)
+def test_random_floats_in_any_key_are_accepted_finite_or_refused(tmp_path, key, value):
+    """The same key edited through --set: subnormal, huge and non-finite values included."""
+    import dataclasses
+
+    from tiltgain.params import SECTIONS
+
+    section = next((s for s, cls in SECTIONS.items()
+                    if key in {f.name for f in dataclasses.fields(cls)}), None)
+    if section is None:
+        return
+    try:
+        cfg = load_config(CLEVER, [*FAST, Override(f"{section}.{key}", _number_text(value))])
+    except ConfigError as exc:
+        _clean_error(exc)
+        return
+    from tiltgain.design.sweep import sweep
+
+    try:
+        schedule = sweep(cfg)
+    except ModelError as exc:
+        _clean_error(exc)
+        return
+    assert all(math.isfinite(r.K_dtheta) and math.isfinite(r.dfz_peak) for r in schedule.rows)
+
+
+# --------------------------------------------------------------------------------------------
+# Manoeuvre files: load, check against the vehicle, simulate the short ones.
+
+
+@pytest.fixture(scope="module")
+def clever_config():
+    return load_config(CLEVER)
+
+
+def _check_manoeuvre(path: Path, cfg) -> str:
+    from tiltgain.errors import SolverError
+    from tiltgain.nonlinear.limits import check_run
+    from tiltgain.nonlinear.runs import controller_settings, run_manoeuvre
+
+    try:
+        man = load_manoeuvre(path)
+        check_run(cfg.vehicle.nonlinear, man.duration, man.max_frequency(), man.source)
+    except ConfigError as exc:
+        _clean_error(exc)
+        return "refused"
+    t = np.linspace(0.0, man.duration, 501)
+    assert np.all(np.isfinite(man.value(t)))
+    if man.duration > 2.0:
+        return "accepted (not simulated)"
+    speed = 30 / 3.6
+    try:
+        runs = run_manoeuvre(cfg, man, speed, controller_settings(cfg, speed, [0.4]),
+                             time_limit=20.0)
+    except SolverError as exc:
+        _clean_error(exc)
+        return "solver error"
+    for run in runs:
+        for name in run.series_names():
+            assert np.all(np.isfinite(getattr(run, name))), name
+    return "simulated"
+
+
+@FUZZ
+@given(name=st.sampled_from(sorted(MANOEUVRE_TEXTS)), data=st.data())
+def test_mutated_manoeuvre_files_are_accepted_finite_or_refused(tmp_path, clever_config, name,
+                                                                  data):
+    content = data.draw(mutated(MANOEUVRE_TEXTS[name]))
+    _check_manoeuvre(_write(tmp_path, name, content), clever_config)
+
+
+@FUZZ
+@given(duration=floats, value=floats, which=st.sampled_from(["amplitude", "start", "rise"]))
+def test_short_random_step_manoeuvres_run_or_are_refused(tmp_path, clever_config, duration,
+                                                         value, which):
+    text = (MANOEUVRES / "step-ayd.yaml").read_text(encoding="utf-8")
+    short = duration % 2.0 if math.isfinite(duration) else duration    # <= 2 s: simulated
+    text = text.replace("duration: 4 s", f"duration: {_number_text(short)} s")
+    unit = "m/s^2" if which == "amplitude" else "s"
+    old = {"amplitude": "amplitude: 4 m/s^2", "start": "start: 0.5 s", "rise": "rise: 0 s"}
+    text = text.replace(old[which], f"{which}: {_number_text(value)} {unit}")
+    _check_manoeuvre(_write(tmp_path, "step.yaml", text.encode()), clever_config)
+
+
+# --------------------------------------------------------------------------------------------
+# As real processes: exit code, one line on stderr, no hang.
+
+
+@pytest.mark.slow
+@settings(max_examples=8, derandomize=True, database=None, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(content=mutated(CLEVER_TEXT))
+def test_mutated_vehicle_files_as_processes(tmp_path, content):
+    path = _write(tmp_path, "vehicle.yaml", content)
+    proc = subprocess.run([sys.executable, "-m", "tiltgain", "validate", str(path)],
+                          capture_output=True, text=True, timeout=120, errors="replace")
+    assert proc.returncode in (0, 2, 3), proc.stderr
+    assert "Traceback" not in proc.stderr
+    if proc.returncode:
+        assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+        assert proc.stderr.startswith("tiltgain: error: ")
