@@ -155,16 +155,39 @@ def _check_vehicle(path: Path) -> str:
         for name in COLUMNS:
             if name != "status":
                 assert math.isfinite(getattr(row, name)), (name, row)
-    for writer in (schedule_csv, schedule_header, schedule_json):
-        text = writer(schedule).replace("(a NaN speed gives the first row)", "")
-        text = text.replace(" ".join(cfg.name.split()), "").replace(cfg.name, "")
-        assert NON_FINITE.search(text) is None, NON_FINITE.search(text).group(0)
+    _assert_tables_finite(schedule)
     return "accepted"
 
 
-NON_FINITE = re.compile(r"(?<![A-Za-z_])[-+]?(nan|inf|infinity)f?(?![A-Za-z_])", re.IGNORECASE)
-"""A non-finite number as any writer could spell it (``nan``, ``-inf``, ``inff``,
-``Infinity``); the vehicle's name and the reports are text, so only whole words count."""
+def _assert_tables_finite(schedule) -> None:
+    """Every number of schedule.csv, schedule.h and schedule.json is finite."""
+    import json
+
+    lines = schedule_csv(schedule).splitlines()
+    names = lines[1].split(",")
+    for line in lines[2:]:
+        for name, cell in zip(names, line.split(","), strict=True):
+            if name != "status":
+                assert math.isfinite(float(cell)), (name, cell)
+    for line in schedule_header(schedule).splitlines():
+        if line.startswith("static const float"):
+            for cell in line.split("{")[1].rstrip("};").split(","):
+                assert re.fullmatch(r"\s*-?[0-9.]+(e[-+]?[0-9]+)?f\s*", cell), cell
+
+    def walk(x):
+        if isinstance(x, float):
+            assert math.isfinite(x)
+        elif isinstance(x, dict):
+            for v in x.values():
+                walk(v)
+        elif isinstance(x, list):
+            for v in x:
+                walk(v)
+
+    def refuse(token):
+        raise AssertionError(f"{token} in schedule.json")
+
+    walk(json.loads(schedule_json(schedule), parse_constant=refuse))
 
 
 @FUZZ
