@@ -301,3 +301,42 @@ def test_mutated_vehicle_files_as_processes(tmp_path, content):
     if proc.returncode:
         assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
         assert proc.stderr.startswith("tiltgain: error: ")
+
+
+# --------------------------------------------------------------------------------------------
+# Extreme but valid: every parameter at each end of its range.
+
+
+def _range_ends():
+    import dataclasses
+
+    from tiltgain.params import SECTIONS
+
+    for section, cls in SECTIONS.items():
+        for f in dataclasses.fields(cls):
+            bound = f.metadata.get("bound")
+            if bound is None or f.metadata.get("kind") not in ("quantity", "number"):
+                continue
+            span = bound.high - bound.low
+            yield (f"{section}.{f.name}",
+                   bound.low + (1e-9 * span if bound.low_open else 0.0))
+            yield (f"{section}.{f.name}",
+                   bound.high - (1e-9 * span if bound.high_open else 0.0))
+
+
+@pytest.mark.parametrize("key, value", list(_range_ends()),
+                         ids=[f"{k}={v:g}" for k, v in _range_ends()])
+def test_every_parameter_at_the_ends_of_its_range_is_clean(key, value):
+    try:
+        cfg = load_config(CLEVER, [*FAST, Override(key, repr(value))])
+    except ConfigError as exc:        # a cross-check (e.g. a + b = L) refuses it
+        _clean_error(exc)
+        return
+    from tiltgain.design.sweep import sweep
+
+    try:
+        schedule = sweep(cfg)
+    except ModelError as exc:
+        _clean_error(exc)
+        return
+    _assert_tables_finite(schedule)

@@ -34,9 +34,9 @@ _INTERRUPTED = ("tiltgain: interrupted; the output folder is whole: the previous
                 "run's if the interrupt came after it was published")
 
 
-def _click_classes(name: str) -> tuple[type, ...]:
+def _click_classes(name: str) -> tuple[type[BaseException], ...]:
     """``click.exceptions.<name>`` and the same class of the click that typer vendors."""
-    classes: list[type] = [getattr(click.exceptions, name)]
+    classes: list[type[BaseException]] = [getattr(click.exceptions, name)]
     try:  # typer >= 0.24 carries its own copy of click as typer._click
         from typer._click import exceptions as vendored  # type: ignore[import-not-found]
 

@@ -63,10 +63,10 @@ def _parse_speeds(raw: Any, bare_ok: bool) -> tuple[tuple[float, ...] | None, st
             n = int(math.floor(count + 1e-9)) + 1
             speeds = tuple(round(start + i * step, 9) for i in range(n))
         else:
-            parts = text.replace(",", " ").split()
-            if len(parts) > MAX_SPEEDS:
-                return None, f"gives {len(parts)} speeds; at most {MAX_SPEEDS} are allowed"
-            speeds = tuple(float(p) for p in parts)
+            items = text.replace(",", " ").split()
+            if len(items) > MAX_SPEEDS:
+                return None, f"gives {len(items)} speeds; at most {MAX_SPEEDS} are allowed"
+            speeds = tuple(float(p) for p in items)
     except ValueError:
         return None, f"{usage}, got {shorten(raw)}"
     if not speeds:

@@ -164,9 +164,9 @@ def read_yaml(path: str | Path) -> Any:
     try:
         return yaml.load(text, Loader=_yaml_loader())  # noqa: S506 - SafeLoader subclass
     except yaml.reader.ReaderError as exc:
-        line = text[: exc.position].count("\n") + 1
+        number = text[: exc.position].count("\n") + 1
         char = exc.character if isinstance(exc.character, str) else chr(exc.character)
-        raise ConfigError(f"{source}:{line}", "", f"not valid YAML: control character "
+        raise ConfigError(f"{source}:{number}", "", f"not valid YAML: control character "
                           f"{_escape(char)} (U+{ord(char):04X}) is not allowed") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
