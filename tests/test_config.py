@@ -67,7 +67,7 @@ BAD_FILES = [
     (("  L: 2.4 m", "  L: 3.0 m"), "lateral.L", "must equal a + b"),
     (("  a_theta: 1.95 m", "  a_theta: 2.5 m"), "cabin.a_theta", "less than the wheelbase"),
     (("  K_c: -3.187e-12 m^3/(s*Pa)", "  K_c: 3.187e-12 m^3/(s*Pa)"), "hydraulics.K_c",
-     "in [-1e-8, 0]"),
+     "in [-1e-10, 0]"),
     (("  K_q: 5.505e-4 m^3/s", "  K_q: 5.505e-2 m^3/s"), "hydraulics.K_q", "zero-load flow"),
     (("  xi: 0.0872665 rad", "  xi: 5 rad"), "cabin.xi", "|x| < 0.5"),
     (("  a: 1.56 m ", "  a: [1.56, 2] "), "lateral.a", "expected a number"),

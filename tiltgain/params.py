@@ -169,7 +169,7 @@ class CabinParams:
 
     a_c: float = _q("m", "ac", "longitudinal distance of the cabin CoG behind the front axle "
                     "(figure 7; enters only eq 28, which linearises to zc = hc)",
-  between(0, 20, low_open=True))
+                    between(0, 20, low_open=True))
     a_theta: float = _q("m", "aθ", "longitudinal distance of the tilt bearing behind the front "
                         "axle (figure 7; enters only eq 28)", between(0, 20, low_open=True))
     h_c: float = _q("m", "hc", "height of the cabin CoG above the ground", between(0.01, 5))
@@ -177,7 +177,7 @@ class CabinParams:
     h_theta: float = _q("m", "hθ", "height of the tilt bearing above the ground", between(0.01, 5))
     l: float = _q("m", "l",  # noqa: E741 - the paper's symbol
                   "distance from the tilt bearing to the front contact patch (eq 26)",
-  between(0.01, 20))
+                  between(0.01, 20))
     l_c: float = _q("m", "lc", "distance along the tilt axis from the bearing to the cabin CoG "
                     "(figure 7, eq 27)", between(0, 5))
     m_c: float = _q("kg", "mc", "cabin mass (includes driver and front wheel assembly)",
@@ -210,17 +210,17 @@ class HydraulicParams:
                         between(0.1, 1000))
     B_p: float = _q("N*s/m", "Bp", "viscous damping of the actuator", between(0, 1e6))
     C_e: float = _q("m^3/(s*Pa^0.5)", "Ce", "valve coefficient (eq 41); used by the "
-                    "non-linear valve model", between(1e-10, 1e-4))
+                    "non-linear valve model", between(1e-9, 1e-5))
     K_q: float = _q("m^3/s", "Kq", "valve flow gain at the operating point (eq 39), per unit "
                     "spool opening", between(1e-7, 1))
     K_c: float = _q("m^3/(s*Pa)", "Kc", "valve pressure gain at the operating point (eq 40); "
                     "negative in the paper's sign convention QL = Kq·xv + Kc·ΔPL",
-  between(-1e-8, 0))
+                    between(-1e-10, 0))
     M_t: float = _q("kg", "Mt", "actuator piston mass", between(0.01, 1000))
     P_s: float = _q("Pa", "Ps", "supply pressure", between(1e5, 1e9))
-    V_t: float = _q("m^3", "Vt", "total fluid volume in the hydraulic system", between(1e-7, 1))
+    V_t: float = _q("m^3", "Vt", "total fluid volume in the hydraulic system", between(1e-5, 0.1))
     beta_e: float = _q("Pa", "βe", "effective bulk modulus of the hydraulic system",
-                       between(1e7, 1e10))
+                       between(1e7, 5e9))
     K_xv: float = _q("1/rad", "Kxv", "spool displacement gain: xv = Kxv·(θd − θ), xv as a "
                      "fraction of full opening (figure 11)", between(0.01, 100))
 
@@ -303,7 +303,7 @@ class NonlinearOptions:
                                  "rigidly, as the linear model assumes (section 3.4)")
     orifice_transition: float = _q("Pa", "", "pressure drop below which the orifice flow of "
                                    "eq 38 turns laminar (keeps its slope finite at zero drop)",
-  between(1, 1e7))
+                                   between(1, 1e7))
     sample_rate: float = _q("Hz", "", "rate of the written time series", between(10, 10000))
     max_step: float = _q("s", "", "largest integrator step", between(1e-4, 1))
     rtol: float = _n("", "relative tolerance of the integrator", between(1e-10, 1e-2))

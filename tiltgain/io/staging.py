@@ -17,6 +17,9 @@ removes those of processes that no longer run, and puts a previous folder back i
 kill fell between the two renames of the fallback. ``docs/outputs.md`` ("Reliability")
 describes this for users.
 
+``TILTGAIN_NO_EXCHANGE=1`` forces the two-rename fallback (for tests);
+:data:`PAUSE_ENV` pauses inside the publish step (for the tests that kill a run there).
+
 An existing ``--out`` folder is replaced only if it looks like an output folder: no
 subfolders, and only files tiltgain writes (``.csv``, ``.json``, ``.h``, ``.png``, ``.txt``,
 ``.md``). Anything else is refused (exit 2), so that ``--out ~`` cannot delete a home folder.
