@@ -7,7 +7,8 @@ code  meaning
 1     the run completed but failed what it was asked to meet (``--strict``; ``check``)
 2     bad input: a file, a key, an option or an output folder; one line names it
 3     a model or solver failure, or an internal error; one line names what failed
-130   interrupted (Ctrl-C); the previous output folder is left as it was
+130   interrupted (Ctrl-C); the output folder is whole: the previous one, or the new one
+      if the interrupt came while it was being published
 ====  =========================================================================================
 
 No command prints a traceback unless asked to with ``tiltgain --debug`` or the environment
