@@ -349,6 +349,7 @@ def test_time_limit_option_reaches_the_integrator(tmp_path, monkeypatch):
       "--scale", "1e6"], "--scale"),
     (["simulate", CLEVER, MANOEUVRES / "step-ayd.yaml", "--speed", "30", "--gain", "0.4",
       "--scale", "20"], "--scale: takes the peak demand"),
+    (["bode", CLEVER, "--speed", "30", *["--gain", "0.1"] * 21], "at most 20 gains"),
     (["sweep", CLEVER, "--speed", "30"], "No such option: --speed"),
     (["bode", CLEVER, "--speed", "abc"], "Invalid value for '--speed'"),
 ])

@@ -187,6 +187,10 @@ def check_speed(speed: float, option: str = "--speed") -> None:
         raise ConfigError(option, "", f"must be in [{lo:g}, {hi:g}] km/h, got {speed:.6g}")
 
 
+MAX_GAINS = 20
+"""Most ``--gain`` values of one command (each is a curve or a simulation)."""
+
+
 def check_gains(gains: Optional[list[float]], option: str = "--gain") -> None:
     """Steering gains [rad/rad] inside the range sweep.k_max may take, or exit 2."""
     import dataclasses
@@ -195,6 +199,9 @@ def check_gains(gains: Optional[list[float]], option: str = "--gain") -> None:
 
     bound = next(f for f in dataclasses.fields(SweepSettings) if f.name == "k_max"
                  ).metadata["bound"]
+    if len(gains or []) > MAX_GAINS:
+        raise ConfigError(option, "", f"given {len(gains or [])} times; at most {MAX_GAINS} "
+                                      "gains are allowed in one run")
     for k in gains or []:
         if not (k == 0 or bound.contains(k)):
             raise ConfigError(option, "", f"must be 0 or {bound.text} rad/rad, got {k:.6g}")
