@@ -235,6 +235,14 @@ def test_binary_foreign_and_huge_files_are_refused(tmp_path, content, words):
         read_yaml(path)
 
 
+def test_a_pipe_or_a_device_is_refused_without_blocking(tmp_path):
+    fifo = tmp_path / "fifo.yaml"
+    os.mkfifo(fifo)
+    for path in (fifo, Path("/dev/zero"), tmp_path):
+        with pytest.raises(ConfigError, match="not a regular file|is a directory"):
+            read_yaml(path)
+
+
 def test_a_huge_value_is_shortened_in_the_message(edited_file):
     path = edited_file(("  a: 1.56 m", "  a: " + "x" * 500_000))
     with pytest.raises(ConfigError) as info:

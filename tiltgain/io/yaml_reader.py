@@ -12,6 +12,8 @@ control characters escaped, so every message is one short line.
 
 from __future__ import annotations
 
+import os
+import stat
 from pathlib import Path
 from typing import Any
 
@@ -121,11 +123,16 @@ def _yaml_loader():
 def read_text_file(path: str | Path, what: str = "file") -> str:
     """The text of a small UTF-8 file, or a one-line :class:`ConfigError`.
 
-    Refuses a missing file, a folder, a file larger than :data:`MAX_BYTES`, a binary file
-    (one holding NUL bytes) and text that is not UTF-8.
+    Refuses a missing file, a folder, a pipe or device, a file larger than :data:`MAX_BYTES`,
+    a binary file (one holding NUL bytes) and text that is not UTF-8.
     """
     source = str(path)
     try:
+        info = os.stat(path)
+        if stat.S_ISDIR(info.st_mode):
+            raise IsADirectoryError
+        if not stat.S_ISREG(info.st_mode):   # a pipe or a device could block or never end
+            raise ConfigError(source, "", "is not a regular file (a pipe or a device)")
         with open(path, "rb") as fh:
             raw = fh.read(MAX_BYTES + 1)
     except FileNotFoundError:
