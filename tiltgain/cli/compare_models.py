@@ -62,6 +62,7 @@ def command(
     if not (math.isfinite(scale) and 0 < scale <= 10):
         raise ConfigError("--scale", "", f"must be in (0, 10], got {scale:.6g}")
     out = check_out_first(out)
+    limit = time_limit()
     cfg = load(config, overrides)
     from ..nonlinear.limits import check_run
 
@@ -74,7 +75,7 @@ def command(
     comparison = compare_models(cfg, kmh_to_ms(speed), f0=f0, f1=f1, length=length,
                                 steer_amplitude=scale * deg_to_rad(45.0),
                                 tilt_amplitude=scale * deg_to_rad(10.0),
-                                time_limit=time_limit())
+                                time_limit=limit)
     with staged_output(out) as stage:
         write_text(stage / "compare.csv", compare_csv(cfg, comparison))
         write_text(stage / "fit.json", fit_json(cfg, comparison))

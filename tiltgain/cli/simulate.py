@@ -67,6 +67,7 @@ def command(
                                         "--gain K")
     check_gains(gain)
     out = check_out_first(out)
+    limit = time_limit()
     cfg = load(config, overrides)
     from ..io.manoeuvre_file import check_scaled, load_manoeuvre
     from ..io.schedule_file import check_digest, read_schedule_csv
@@ -86,7 +87,7 @@ def command(
     if table is not None:
         if not ignore_digest:
             check_digest(table, cfg.digest(), str(config))
-        lo, hi = (ms_to_kmh(float(x)) for x in (table.speeds[0], table.speeds[-1]))
+        lo, hi = (round(ms_to_kmh(float(x)), 6) for x in (table.speeds[0], table.speeds[-1]))
         if not lo <= speed <= hi:
             end = "first" if speed < lo else "last"
             notes.append(f"--speed {speed:g} km/h is outside the schedule's speeds "
@@ -94,7 +95,7 @@ def command(
                          "constant as the C header does")
     v = kmh_to_ms(speed)
     settings = controller_settings(cfg, v, gain or (), table)
-    runs = run_manoeuvre(cfg, man, v, settings, time_limit=time_limit())
+    runs = run_manoeuvre(cfg, man, v, settings, time_limit=limit)
     metrics = [manoeuvre_metrics(run, man) for run in runs]
     with staged_output(out) as stage:
         write_text(stage / "timeseries.csv", timeseries_csv(cfg, man, v, runs))
