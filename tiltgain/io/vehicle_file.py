@@ -119,7 +119,7 @@ def _parse_value(field: dataclasses.Field, raw: Any, bare_ok: bool) -> tuple[Any
             return None, f"expected a plain number, got {shorten(raw)}"
         return x, meta["bound"].violation(x)
     if kind == "integer":
-        if isinstance(raw, str) and re.fullmatch(r"\s*\d+\s*", raw):
+        if isinstance(raw, str) and re.fullmatch(r"\s*\d{1,12}\s*", raw):
             raw = int(raw)
         if isinstance(raw, bool) or not isinstance(raw, int):
             return None, f"expected a whole number, got {shorten(raw)}"
