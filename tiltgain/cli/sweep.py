@@ -32,7 +32,8 @@ HELP = ("Find the minimum steering gain Kδθ at each speed and write the look-u
 def command(
     config: ConfigArg,
     out: Annotated[Path, typer.Option("--out", "-o", help="Output directory (created if "
-                                      "needed; files in it are replaced).")] = Path("tiltgain-out"),
+                                      "needed; replaced as a whole when the run succeeds).")
+         ] = Path("tiltgain-out"),
     formats: Annotated[Optional[list[str]], typer.Option(
         "--format", "-f", metavar="csv,h,json",
         help="Tables to write: csv, h (C99 header), json; repeat or separate with commas. "
