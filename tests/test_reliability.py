@@ -486,3 +486,43 @@ def test_compare_models_survives_roll_over(clever, tmp_path):
     assert "rolls over at" in result.output
     fit = (tmp_path / "o" / "fit.json").read_text()
     assert '"rolled_over_s"' in fit and "NaN" not in fit and "Infinity" not in fit
+
+
+HOSTILE = ["nan", "inf", "-inf", "1e300", "5e-324", "-1", "abc", ""]
+OPTION_CASES = [
+    ("sweep", [CLEVER, "--no-plots", "--speeds", "30"], "--tol-db"),
+    ("sweep", [CLEVER, "--no-plots", "--speeds", "30"], "--k-max"),
+    ("sweep", [CLEVER, "--no-plots", "--speeds", "30"], "--points-per-decade"),
+    ("sweep", [CLEVER, "--no-plots"], "--speeds"),
+    ("bode", [CLEVER, "--no-plots"], "--speed"),
+    ("bode", [CLEVER, "--no-plots", "--speed", "30"], "--gain"),
+    ("simulate", [CLEVER, MANOEUVRES / "step-ayd.yaml", "--no-plots", "--gain", "0.4"],
+     "--speed"),
+    ("simulate", [CLEVER, MANOEUVRES / "step-ayd.yaml", "--no-plots", "--speed", "30"],
+     "--gain"),
+    ("compare-models", [CLEVER, "--no-plots"], "--f0"),
+    ("compare-models", [CLEVER, "--no-plots"], "--f1"),
+    ("compare-models", [CLEVER, "--no-plots"], "--length"),
+    ("compare-models", [CLEVER, "--no-plots"], "--scale"),
+]
+
+
+@pytest.mark.parametrize("command, args, option", OPTION_CASES,
+                         ids=[f"{c}{o}" for c, _, o in OPTION_CASES])
+def test_hostile_option_values_are_one_line_exit_2(tmp_path, command, args, option):
+    """Non-finite, huge, subnormal, negative and non-numeric values of every numeric option:
+    refused in one line naming the option, or (``--tol-db 5e-324`` is a valid tolerance)
+    accepted, and then the writers have checked every number."""
+    for i, value in enumerate(HOSTILE):
+        out = tmp_path / f"o{i}"
+        result = invoke(command, *args, option, value, "--out", out)
+        if result.exit_code == 0:
+            assert (command, option, value) in ACCEPTED, value
+            continue
+        line = one_line_error(result)
+        assert option in line, (value, line)
+        assert not out.exists()
+
+
+ACCEPTED = {("sweep", "--tol-db", "5e-324")}
+"""The only hostile values above that are valid."""

@@ -59,8 +59,8 @@ def command(
         problem = bound.violation(value, unit)
         if problem:
             raise ConfigError(name, "", problem)
-    if not (math.isfinite(scale) and 0 < scale <= 10):
-        raise ConfigError("--scale", "", f"must be in (0, 10], got {scale:.6g}")
+    if not (math.isfinite(scale) and 0.01 <= scale <= 10):
+        raise ConfigError("--scale", "", f"must be in [0.01, 10], got {scale:.6g}")
     out = check_out_first(out)
     limit = time_limit()
     cfg = load(config, overrides)

@@ -60,8 +60,9 @@ def command(
 ) -> None:
     """Simulate a manoeuvre."""
     check_speed(speed)
-    if not (math.isfinite(scale) and scale != 0 and abs(scale) <= 100):
-        raise ConfigError("--scale", "", f"must be non-zero and in [-100, 100], got {scale:.6g}")
+    if not (math.isfinite(scale) and 0.01 <= abs(scale) <= 100):
+        raise ConfigError("--scale", "", f"must be in [0.01, 100] or [-100, -0.01], got "
+                                         f"{scale:.6g}")
     if schedule is None and not gain:
         raise ConfigError("--gain", "", "give the gains: --schedule schedule.csv and/or "
                                         "--gain K")
