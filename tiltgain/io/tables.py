@@ -56,11 +56,6 @@ def number(x: float) -> str:
     return "0" if float(text) == 0 else text
 
 
-def _json_number(x: float) -> float | None:
-    x = float(x)
-    return float(number(x)) if math.isfinite(x) else None
-
-
 def summary_line(schedule: Schedule) -> str:
     """One line naming the tool, the inputs' digest and the settings."""
     c = schedule.config
@@ -215,7 +210,12 @@ def timeseries_csv(config: Config, manoeuvre, speed: float, runs) -> str:
 
 
 def json_text(doc: Any) -> str:
-    """Deterministic JSON: numbers at 6 significant digits, non-finite numbers as null."""
+    """Deterministic JSON: numbers at 6 significant digits.
+
+    A value that has no meaning is written as ``None`` (null) by the writer on purpose; a
+    non-finite float is refused (:func:`number` raises ModelError), so a NaN produced by
+    mistake can never turn into a silent null.
+    """
 
     def clean(value):
         if isinstance(value, np.generic):
@@ -225,7 +225,7 @@ def json_text(doc: Any) -> str:
         if isinstance(value, (list, tuple)):
             return [clean(v) for v in value]
         if isinstance(value, float):
-            return _json_number(value)
+            return float(number(value))
         return value
 
     return json.dumps(clean(doc), indent=2, ensure_ascii=False, allow_nan=False) + "\n"
@@ -279,9 +279,16 @@ def fit_json(config: Config, comparison) -> str:
     fit = c.tilt_fit
     doc = {**document(config), "speed_kmh": ms_to_kmh(c.speed), "sweep_hz": [c.f0, c.f1],
            "length_s": c.length,
-           "nrms": {case.name: case.nrms for case in c.cases},
+           "nrms": {case.name: {k: _or_null(x) for k, x in case.nrms.items()}
+                    for case in c.cases},
            "rolled_over_s": {case.name: case.rolled_over_at for case in c.cases},
            "cases": {case.name: case.title for case in c.cases},
-           "tilt_fit": {"tau_eq57_s": fit.tau_eq57, "tau_best_s": fit.tau_best,
-                        "nrms_eq57": fit.nrms_eq57, "nrms_best": fit.nrms_best}}
+           "tilt_fit": {"tau_eq57_s": fit.tau_eq57, "tau_best_s": _or_null(fit.tau_best),
+                        "nrms_eq57": _or_null(fit.nrms_eq57),
+                        "nrms_best": _or_null(fit.nrms_best)}}
     return json_text(doc)
+
+
+def _or_null(x: float) -> float | None:
+    """An error that is NaN because there is nothing to compare with, as null."""
+    return None if math.isnan(x) else x
