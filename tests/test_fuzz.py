@@ -248,7 +248,7 @@ def _check_manoeuvre(path: Path, cfg) -> str:
         return "refused"
     t = np.linspace(0.0, man.duration, 501)
     assert np.all(np.isfinite(man.value(t)))
-    if man.duration > 2.0:
+    if man.duration > 5.0:       # the bundled step, sine and chirp files are simulated
         return "accepted (not simulated)"
     speed = 30 / 3.6
     try:
