@@ -105,6 +105,14 @@ class Config:
         """
         return self.file_digest or values_digest(self.resolved())
 
+    def vehicle_digest(self) -> str:
+        """SHA-256 of the vehicle's values actually used, without the sweep settings.
+
+        What a schedule's gains were designed for: a table made from this vehicle (with any
+        sweep settings) fits a run of it. ``simulate --schedule`` compares it.
+        """
+        return values_digest({k: v for k, v in self.resolved().items() if k != "sweep"})
+
     def resolved_digest(self) -> str:
         """SHA-256 of the values actually used (the file's with the overrides applied)."""
         return values_digest(self.resolved())

@@ -48,6 +48,10 @@ def _debug() -> bool:
     return _DEBUG["on"] or os.environ.get("TILTGAIN_DEBUG", "") not in ("", "0")
 
 
+_INTERRUPTED = ("tiltgain: interrupted; the output folder is whole: the previous one, or this "
+                "run's if the interrupt came after it was published")
+
+
 def _one_line(text: str) -> str:
     return " ".join(str(text).split())
 
@@ -62,7 +66,7 @@ class _Edge(TyperGroup):
             result = super().main(args, prog_name, complete_var, standalone_mode=False,
                                   **extra)
         except Abort:
-            echo("tiltgain: interrupted; the output folder was left as it was", err=True)
+            echo(_INTERRUPTED, err=True)
             sys.exit(ExitCode.INTERRUPTED)
         except ClickException as exc:
             where = ""
@@ -77,15 +81,17 @@ class _Edge(TyperGroup):
             echo(f"tiltgain: error: {_one_line(str(exc))}", err=True)
             sys.exit(exit_code_for(exc))
         except KeyboardInterrupt:
-            echo("tiltgain: interrupted; the output folder was left as it was", err=True)
+            echo(_INTERRUPTED, err=True)
             sys.exit(ExitCode.INTERRUPTED)
         except Exception as exc:  # noqa: BLE001 - the edge: a bug becomes one line and exit 3
             if _debug():
                 traceback.print_exc()
             echo(f"tiltgain: internal error: {type(exc).__name__}: "
-                       f"{_one_line(str(exc))[:300]} (run with --debug or TILTGAIN_DEBUG=1 "
-                       "for the traceback)", err=True)
+                 f"{_one_line(str(exc))[:300]} (run with --debug or TILTGAIN_DEBUG=1 "
+                 "for the traceback)", err=True)
             sys.exit(ExitCode.FAILURE)
+        if result == ExitCode.INTERRUPTED:  # typer turns KeyboardInterrupt into Exit(130)
+            echo(_INTERRUPTED, err=True)
         sys.exit(result if isinstance(result, int) else ExitCode.OK)
 
 

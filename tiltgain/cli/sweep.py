@@ -10,7 +10,16 @@ import typer
 
 from ..errors import ConfigError
 from .exit_codes import ExitCode
-from .options import DESIGN, ConfigArg, NoPlotsOpt, QuietOpt, load, parse_formats, with_overrides
+from .options import (
+    DESIGN,
+    ConfigArg,
+    NoPlotsOpt,
+    QuietOpt,
+    check_out_first,
+    load,
+    parse_formats,
+    with_overrides,
+)
 from .report import files_written, robust_table, schedule_table
 
 HELP = ("Find the minimum steering gain Kδθ at each speed and write the look-up table.\n\n"
@@ -30,7 +39,8 @@ HELP = ("Find the minimum steering gain Kδθ at each speed and write the look-u
 def command(
     config: ConfigArg,
     out: Annotated[Path, typer.Option("--out", "-o", help="Output directory (created if "
-                                      "needed; files in it are replaced).")] = Path("tiltgain-out"),
+                                      "needed; replaced as a whole when the run succeeds).")
+         ] = Path("tiltgain-out"),
     formats: Annotated[Optional[list[str]], typer.Option(
         "--format", "-f", metavar="csv,h,json,c,dcm,cdfx,a2l",
         help="Tables to write: csv, h (C header), json, c (schedule_cal.c/.h pair), dcm, "
@@ -69,6 +79,7 @@ def command(
     from ..io.tables import DEFAULT_FORMATS, FORMATS, outputs
 
     chosen = parse_formats(formats, FORMATS) if formats else list(DEFAULT_FORMATS)
+    out = check_out_first(out)
     if not (math.isfinite(check_step) and (check_step == 0 or 0.05 <= check_step <= 1000)):
         raise ConfigError("--check-step", "", "must be 0 (no check) or 0.05-1000 km/h, got "
                           f"{check_step:g}")

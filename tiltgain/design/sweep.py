@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config import Config
+from ..errors import ModelError
 from ..linear.vehicle_system import VehicleResponse, vehicle_response
 from ..units import kmh_to_ms, ms_to_kmh
 from .between import BetweenCheck, between_check
@@ -37,7 +38,7 @@ from .optimiser import GainChoice, criterion_bounds, minimum_gain, worst_rise
 
 __all__ = ["ScheduleRow", "Schedule", "COLUMNS", "COLUMN_UNITS", "STATUSES", "STATUS_CODES",
            "DTC_LAW", "DTC_DESCRIPTION", "frequency_grid", "gain_choice", "dtc_response",
-           "dtc_figures", "evaluate_row", "measure_row", "apply_policy", "sweep"]
+           "dtc_figures", "evaluate_row", "measure_row", "apply_policy", "check_row", "sweep"]
 
 STATUSES = ("ok", "held", "least-rise", "infeasible")
 """Row statuses: ``ok`` meets the criterion; ``held`` and ``least-rise`` do not, and carry the
@@ -276,7 +277,7 @@ def _measured_row(config: Config, response: VehicleResponse, gain: float, status
     rise_dtc, f_rise_dtc, dfz_dtc, f_dfz_dtc = dtc_figures(dtc)
     rise, f_rise = peak(20.0 * np.log10(np.abs(response.ay(gain))) - ref)
     dfz, f_dfz = peak(np.abs(response.dfz(gain)))
-    return ScheduleRow(
+    row = ScheduleRow(
         speed_kmh=round(ms_to_kmh(response.speed), 9), speed_ms=response.speed,
         K_dtheta=gain,
         K_delta_d=response.gains.K_delta_d, K_theta_d=response.gains.K_theta_d,
@@ -286,6 +287,31 @@ def _measured_row(config: Config, response: VehicleResponse, gain: float, status
         criterion_excess_db=_db(rise_db),
         dfz_peak_dtc=dfz_dtc, dfz_peak_freq_dtc_hz=f_dfz_dtc,
         dfz_peak=dfz, dfz_peak_freq_hz=f_dfz)
+    check_row(row)
+    return row
+
+
+def check_row(row: ScheduleRow) -> None:
+    """Refuse a row with a non-finite number: no NaN or inf may reach a table.
+
+    Raises
+    ------
+    ModelError
+        Naming the speed and the column (and so the block it comes from).
+    """
+    import math
+
+    for name in COLUMNS:
+        value = getattr(row, name)
+        if name != "status" and not math.isfinite(value):
+            raise ModelError(f"at {row.speed_kmh:g} km/h the sweep gives {name} = {value} "
+                             f"({_COLUMN_BLOCKS.get(name, 'closed loop')}); no table was "
+                             "written")
+
+
+_COLUMN_BLOCKS = {"K_delta_d": "steer demand law", "K_theta_d": "steer demand law",
+                  "ay_steady_state": "steady-state closed loop",
+                  "K_dtheta": "optimiser", "criterion_excess_db": "optimiser"}
 
 
 def _db(x: float) -> float:

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..config import Config
 from ..design.sweep import COLUMN_UNITS, COLUMNS, DTC_DESCRIPTION, DTC_LAW, Schedule
+from ..errors import ModelError
 from ..units import ms_to_kmh
 from .provenance import document, provenance_line
 
@@ -54,17 +55,20 @@ def bode_plot_name(speed: float) -> str:
 
 
 def number(x: float) -> str:
-    """A float as the tables print it: 6 significant digits, no negative zero."""
+    """A float as the tables print it: 6 significant digits, no negative zero.
+
+    Raises
+    ------
+    ModelError
+        If ``x`` is not finite: the last line of defence, so that no NaN or inf ever reaches
+        a table, a CSV or a C header (the models check their results before this).
+    """
     x = float(x)
     if not math.isfinite(x):
-        return "nan" if math.isnan(x) else ("inf" if x > 0 else "-inf")
+        raise ModelError(f"a non-finite number ({x}) was about to be written to an output "
+                         "file; nothing was written")
     text = f"{x:.6g}"
     return "0" if float(text) == 0 else text
-
-
-def _json_number(x: float) -> float | None:
-    x = float(x)
-    return float(number(x)) if math.isfinite(x) else None
 
 
 def summary_line(schedule: Schedule) -> str:
@@ -117,7 +121,8 @@ def _check_doc(schedule: Schedule) -> dict[str, Any] | None:
 def schedule_meta_json(schedule: Schedule) -> str:
     """``schedule.meta.json``, the sidecar of schedule.csv: what made it and its columns."""
     c = schedule.config
-    doc = {**document(c), "table": FILE_NAMES["csv"], "summary": summary_line(schedule),
+    doc = {**document(c), "vehicle_sha256": c.vehicle_digest(), "table": FILE_NAMES["csv"],
+           "summary": summary_line(schedule),
            "infeasible_policy": c.sweep.infeasible, "all_ok": schedule.all_ok,
            "rows": len(schedule.rows),
            "statuses": {r.status: sum(x.status == r.status for x in schedule.rows)
@@ -244,7 +249,12 @@ def timeseries_csv(config: Config, manoeuvre, speed: float, runs) -> str:
 
 
 def json_text(doc: Any) -> str:
-    """Deterministic JSON: numbers at 6 significant digits, non-finite numbers as null."""
+    """Deterministic JSON: numbers at 6 significant digits.
+
+    A value that has no meaning is written as ``None`` (null) by the writer on purpose; a
+    non-finite float is refused (:func:`number` raises ModelError), so a NaN produced by
+    mistake can never turn into a silent null.
+    """
 
     def clean(value):
         if isinstance(value, np.generic):
@@ -254,7 +264,7 @@ def json_text(doc: Any) -> str:
         if isinstance(value, (list, tuple)):
             return [clean(v) for v in value]
         if isinstance(value, float):
-            return _json_number(value)
+            return float(number(value))
         return value
 
     return json.dumps(clean(doc), indent=2, ensure_ascii=False, allow_nan=False) + "\n"
@@ -309,8 +319,16 @@ def fit_json(config: Config, comparison) -> str:
     fit = c.tilt_fit
     doc = {**document(config), "speed_kmh": ms_to_kmh(c.speed), "sweep_hz": [c.f0, c.f1],
            "length_s": c.length,
-           "nrms": {case.name: case.nrms for case in c.cases},
+           "nrms": {case.name: {k: _or_null(x) for k, x in case.nrms.items()}
+                    for case in c.cases},
+           "rolled_over_s": {case.name: case.rolled_over_at for case in c.cases},
            "cases": {case.name: case.title for case in c.cases},
-           "tilt_fit": {"tau_eq57_s": fit.tau_eq57, "tau_best_s": fit.tau_best,
-                        "nrms_eq57": fit.nrms_eq57, "nrms_best": fit.nrms_best}}
+           "tilt_fit": {"tau_eq57_s": fit.tau_eq57, "tau_best_s": _or_null(fit.tau_best),
+                        "nrms_eq57": _or_null(fit.nrms_eq57),
+                        "nrms_best": _or_null(fit.nrms_best)}}
     return json_text(doc)
+
+
+def _or_null(x: float) -> float | None:
+    """An error that is NaN because there is nothing to compare with, as null."""
+    return None if math.isnan(x) else x
