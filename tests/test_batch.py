@@ -74,6 +74,26 @@ def test_bundled_file_same_gains_as_the_scalar_sweep(criterion):
     assert_same_as_scalar(cfg, batch_sweep(cfg))
 
 
+@pytest.mark.parametrize("criterion", ["no-rise", "monotone"])
+@pytest.mark.parametrize("policy", ["least-rise", "fail"])
+def test_every_infeasible_policy_same_rows_as_the_scalar_sweep(criterion, policy):
+    # hold is the bundled file's policy (tested above); fail leaves the optimiser's
+    # least-rise gain with status infeasible, least-rise marks it.
+    cfg = load_config(CLEVER, [Override("sweep.criterion", criterion),
+                               Override("sweep.infeasible", policy)])
+    b = batch_sweep(cfg)
+    assert_same_as_scalar(cfg, b)
+    assert (b.status_text()[0] != "ok").any()
+
+
+def test_dtc_figures_are_the_kinematic_law_at_zero_gain(clever):
+    # The bundled file uses the compensated law; its DTC columns are the kinematic law's.
+    assert clever.vehicle.controller.steer_demand == "compensated"
+    b = batch_sweep(clever)
+    kin = batch_sweep(with_choices(clever, law="kinematic"))
+    assert np.allclose(b.dfz_peak_dtc, kin.dfz_peak_dtc, rtol=1e-12)
+
+
 def test_kinematic_law_and_full_actuator(kinematic):
     cfg = with_choices(kinematic, actuator="full")
     assert_same_as_scalar(cfg, batch_sweep(cfg))

@@ -33,14 +33,22 @@ import numpy as np
 
 from ..config import Config
 from ..linear.batch import BatchResponse, ParamSet, batch_response
-from .optimiser import Bounds, GainChoice, _roots
+from .optimiser import Bounds, GainChoice, _roots, criterion_bounds, worst_rise
 from .sweep import frequency_grid
 
-__all__ = ["BatchSweep", "STATUS", "batch_sweep", "batch_minimum_gain", "interval_bounds",
+__all__ = ["BatchSweep", "STATUS", "POLICY_NONE", "hold_anchors", "batch_sweep", "batch_minimum_gain", "interval_bounds",
            "monotone_gain"]
 
-STATUS = ("ok", "infeasible", "unstable")
-"""Status codes of :attr:`BatchSweep.status`: index into this tuple."""
+STATUS = ("ok", "infeasible", "unstable", "held", "least-rise")
+"""Status codes of :attr:`BatchSweep.status`: index into this tuple. ``ok``, ``held``,
+``least-rise`` and ``infeasible`` as in :data:`tiltgain.design.sweep.STATUSES` (the
+``sweep.infeasible`` policy applied as :func:`tiltgain.design.sweep.apply_policy` does);
+``unstable``: the linear model is unstable (the scalar path raises ModelError)."""
+
+POLICY_NONE = "none"
+"""``policy`` of :func:`batch_sweep` that leaves the optimiser's rows undecided: status
+``infeasible`` with the least-rise gain (what :func:`~tiltgain.design.sweep.evaluate_row`
+returns before the policy)."""
 
 
 @dataclass(frozen=True)
@@ -56,8 +64,8 @@ class BatchSweep:
     K_dtheta : ndarray
         Chosen Kδθ [rad/rad], shape (N, S); 0 where unstable.
     status : ndarray of int
-        Index into :data:`STATUS`, shape (N, S). ``infeasible`` as in the scalar sweep (no
-        gain meets the criterion, or the steady-state ay/ayd <= 0).
+        Index into :data:`STATUS`, shape (N, S): as the scalar sweep decides the rows where no
+        gain meets the criterion (or the steady-state ay/ayd <= 0) by ``sweep.infeasible``.
     criterion_excess_db : ndarray
         Worst ratio of the criterion at the chosen gain [dB], shape (N, S).
     rise_index : ndarray of int
@@ -65,8 +73,9 @@ class BatchSweep:
     K_delta_d, K_theta_d, ay_steady : ndarray
         Shape (N, S), as in :class:`~tiltgain.design.sweep.ScheduleRow`.
     dfz_peak_dtc, dfz_peak : ndarray
-        Peak |ΔFz/ayd| over the grid with Kδθ = 0 and at the chosen gain [N/(m/s²)], shape
-        (N, S); NaN-free (0 where unstable).
+        Peak |ΔFz/ayd| over the grid of the paper's DTC (kinematic law, Kδθ = 0, as the
+        scalar sweep's ``dfz_peak_dtc``) and at the chosen gain [N/(m/s²)], shape (N, S);
+        NaN-free (0 where unstable).
     """
 
     speeds: np.ndarray
@@ -421,7 +430,7 @@ stay in the cache; larger blocks measured slower on this machine (benchmarks/ben
 def batch_sweep(config: Config, params: ParamSet | None = None,
                 demand: tuple[np.ndarray, np.ndarray] | None = None,
                 response: BatchResponse | None = None, with_dfz: bool = True,
-                block: int = BLOCK) -> BatchSweep:
+                block: int = BLOCK, policy: str | None = None) -> BatchSweep:
     """The configured sweep for N vehicles at once.
 
     Parameters
@@ -440,12 +449,18 @@ def batch_sweep(config: Config, params: ParamSet | None = None,
         Compute the load-transfer peaks (else they are 0).
     block : int
         Vehicles per numpy pass.
+    policy : {"hold", "least-rise", "fail", "none"}, optional
+        How rows that miss the criterion are decided; default the config's
+        ``sweep.infeasible`` (the scalar :func:`~tiltgain.design.sweep.sweep`'s rows, status
+        for status and gain for gain). :data:`POLICY_NONE` keeps the optimiser's least-rise
+        gain with status ``infeasible``.
 
     Returns
     -------
     BatchSweep
     """
     s = config.sweep
+    policy = policy or s.infeasible
     params = params or ParamSet.single(config.vehicle)
     freq = frequency_grid(s.band, s.points_per_decade)
     blocks: Any
@@ -459,7 +474,7 @@ def batch_sweep(config: Config, params: ParamSet | None = None,
     parts, pending = [], []
     offset = 0
     for r in blocks:
-        part, later = _sweep_block(config, freq, r)
+        part, later = _sweep_block(config, freq, r, policy)
         parts.append(part)
         if later is not None:
             pending.append((offset + later[0], *later[1:]))
@@ -489,11 +504,38 @@ def batch_sweep(config: Config, params: ParamSet | None = None,
                                                           axis=1))
         for k, v in flat.items():
             fields[k] = v.reshape(-1, S)
+    if policy == "least-rise":
+        fields["status"] = np.where(fields["status"] == 1, 4, fields["status"])
     return BatchSweep(**fields)
 
 
-def _sweep_block(config: Config, freq: np.ndarray, r: BatchResponse):
-    """One block: feasible rows solved, infeasible rows handed back for the common bisection.
+def hold_anchors(ok: np.ndarray, speeds: np.ndarray) -> np.ndarray:
+    """For every (vehicle, speed), the index of the nearest ok speed of that vehicle.
+
+    As :func:`tiltgain.design.sweep.apply_policy`: nearest in speed, on a tie the higher
+    speed; −1 where the vehicle has no ok speed.
+
+    Parameters
+    ----------
+    ok : ndarray of bool
+        Shape (N, S).
+    speeds : ndarray
+        [m/s], shape (S,).
+    """
+    N, S = ok.shape
+    best = np.full((N, S), -1, dtype=int)
+    dist = np.full((N, S), np.inf)
+    for k in np.argsort(-speeds, kind="stable"):  # higher speeds first: they win ties
+        d = np.abs(speeds - speeds[k])[None, :]
+        take = ok[:, k][:, None] & (d < dist)
+        best = np.where(take, k, best)
+        dist = np.where(take, d, dist)
+    return best
+
+
+def _sweep_block(config: Config, freq: np.ndarray, r: BatchResponse, policy: str):
+    """One block: feasible rows solved, rows held (policy ``hold``), the other infeasible
+    rows handed back for the common bisection.
 
     Returns the block's BatchSweep and ``(rows, n_a, n_b, ref, dfz_a, dfz_b)`` of the rows
     still to bisect (row = vehicle·S + speed within the block), or None.
@@ -537,10 +579,31 @@ def _sweep_block(config: Config, freq: np.ndarray, r: BatchResponse):
     else:  # pragma: no cover - validated by the vehicle file
         raise ValueError(f"unknown criterion {s.criterion!r}")
     status = np.where(stable, np.where(feasible & (steady > 0), 0, 1), 2)
+    if policy == "hold" and np.any(status == 1):
+        anchor = hold_anchors((status == 0).reshape(N, S), np.asarray(r.speeds))
+        anchor = (anchor + (np.arange(N) * S)[:, None]).reshape(-1)
+        held = np.flatnonzero((status == 1) & (anchor >= np.repeat(np.arange(N) * S, S)))
+        gain[held] = gain[anchor[held]]
+        status[held] = 3
+        if s.criterion == "monotone":
+            for k in held:
+                bounds = criterion_bounds("monotone", n_a[k], n_b[k], steady[k])
+                rise[k], index[k] = worst_rise(bounds, float(gain[k]))
+        else:
+            ref_h = np.abs(steady[held]) if s.criterion == "no-rise" else np.ones(held.size)
+            ratio = _ratio(n_a[held], n_b[held], ref_h, gain[held])
+            ix = np.argmax(ratio, axis=1)
+            with np.errstate(divide="ignore"):
+                rise[held] = 20.0 * np.log10(ratio[np.arange(held.size), ix])
+            index[held] = ix
+        if later is not None:
+            keep = status[later[0]] == 1
+            later = tuple(x[keep] for x in later) if np.any(keep) else None
     rise = np.where(np.isfinite(rise), rise, 0.0)
     if r.dfz_dtc is not None and r.dfz_per_gain is not None:
         gk = gain.reshape(N, S)[..., None]
-        dfz0 = np.max(np.abs(r.dfz_dtc), axis=2)
+        dfz0 = (r.dtc_dfz_peak if r.dtc_dfz_peak is not None
+                else np.max(np.abs(r.dfz_dtc), axis=2))
         dfz = np.max(np.abs(r.dfz_dtc + gk * r.dfz_per_gain), axis=2)
     else:
         dfz0 = dfz = np.zeros((N, S))

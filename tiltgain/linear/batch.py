@@ -241,6 +241,11 @@ class BatchResponse:
         Steady-state values, shape (N, S).
     stable : ndarray of bool
         Shape (N, S): every block stable (the scalar path raises ModelError where not).
+    dtc_dfz_peak : ndarray or None
+        Peak |ΔFz/ayd| over the grid of the paper's DTC [N/(m/s²)], shape (N, S): the
+        kinematic law (eq 6) with each vehicle's own Kθd = Kθ/g at Kδθ = 0, whatever law or
+        demand gains the response uses (:func:`tiltgain.design.sweep.dtc_response`); None
+        unless ΔFz was asked for.
     """
 
     speeds: np.ndarray
@@ -254,6 +259,7 @@ class BatchResponse:
     ay_steady: np.ndarray
     dfz_steady: np.ndarray
     stable: np.ndarray
+    dtc_dfz_peak: np.ndarray | None = None
 
 
 def _lateral_polys(p: ParamSet, speeds: np.ndarray, lag_f: bool, lag_r: bool):
@@ -457,6 +463,15 @@ def batch_response(params: ParamSet, speeds: Any, freq_hz: Any,
     steer_per_gain = (t - 1.0)[:, None, :] * ktd[..., None]  # −Kθd·(1 − T), eq 58
     ay_dtc = g1 * kdd[..., None]
     g2 *= t3
+    # The paper's DTC (issue 8): the kinematic law (eq 6, δf = Rw·δw) with each vehicle's own
+    # Kθd = Kθ/g, read at Kδθ = 0, whatever law or demand gains the schedule uses.
+    own = demand is None and law == "kinematic"
+    ay_paper = None
+    if with_dfz and not own:
+        kdd_kin = params.get("lateral.L")[:, None] / speeds[None, :] ** 2
+        ktd_own = np.broadcast_to((params.get("controller.K_theta")
+                                   / params.get("model.g"))[:, None], (N, S))
+        ay_paper = g1 * kdd_kin[..., None] + g2 * ktd_own[..., None]
     g2 *= ktd[..., None]
     ay_dtc += g2  # G1·Kδd + T·G2·Kθd
     ay_per_gain = g1
@@ -467,7 +482,7 @@ def batch_response(params: ParamSet, speeds: Any, freq_hz: Any,
     sus_ok = (vt["k_roll"] > 0) & (vt["a10"] < 0) & (vt["a11"] < 0)
     stable = lat_ok & tilt_ok[:, None] & sus_ok[:, None]
 
-    dfz_dtc = dfz_per_gain = None
+    dfz_dtc = dfz_per_gain = dtc_dfz_peak = None
     # Steady state: G5(0), G6(0) of the suspension, G3(0), G4.
     sus_den0 = -vt["a10"]
     g5_0 = vt["c0"] * vt["b_ay"] / sus_den0
@@ -493,7 +508,14 @@ def batch_response(params: ParamSet, speeds: Any, freq_hz: Any,
         dfz_dtc = a * ay_dtc
         dfz_dtc += (t * g3 * g6)[:, None, :] * ktd[..., None]
         dfz_per_gain = a * ay_per_gain
+        if ay_paper is None:
+            dtc_dfz_peak = np.max(np.abs(dfz_dtc), axis=2)
+        else:
+            ktd_own = (params.get("controller.K_theta") / params.get("model.g"))[:, None]
+            ay_paper *= a
+            ay_paper += (t * g3 * g6 * ktd_own)[:, None, :]
+            dtc_dfz_peak = np.max(np.abs(ay_paper), axis=2)
     return BatchResponse(speeds=speeds, freq_hz=freq, K_delta_d=kdd, K_theta_d=ktd,
                          ay_dtc=ay_dtc, ay_per_gain=ay_per_gain, dfz_dtc=dfz_dtc,
                          dfz_per_gain=dfz_per_gain, ay_steady=ay_steady, dfz_steady=dfz_steady,
-                         stable=stable)
+                         stable=stable, dtc_dfz_peak=dtc_dfz_peak)
