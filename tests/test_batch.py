@@ -58,12 +58,24 @@ def test_responses_equal_the_scalar_model(clever, actuator, law):
         assert r.K_delta_d[0, j] == pytest.approx(ref.gains.K_delta_d, rel=1e-12)
 
 
+# The least-rise gain of a row that misses the criterion sits at a flat minimax: the level
+# bisection stops at a relative 1e-13 and the last interval is solved with different
+# rounding (interval roots vs the scalar quadratic), which moves that gain by up to ~2e-9.
+LEAST_RISE_GAIN_TOL = 1e-8
+
+
 def assert_same_as_scalar(cfg, b, i=0):
     sc = sweep(cfg)
-    assert list(b.status_text()[i]) == [row.status for row in sc.rows]
-    assert np.max(np.abs(b.K_dtheta[i] - sc.column("K_dtheta"))) <= GAIN_TOL
+    status = [row.status for row in sc.rows]
+    assert list(b.status_text()[i]) == status
+    decided = np.array([st in ("ok", "held") for st in status])
+    diff = np.abs(b.K_dtheta[i] - sc.column("K_dtheta"))
+    assert np.max(diff[decided], initial=0.0) <= GAIN_TOL
+    assert np.max(diff[~decided], initial=0.0) <= LEAST_RISE_GAIN_TOL
     assert np.max(np.abs(b.criterion_excess_db[i] - sc.column("criterion_excess_db"))) <= 2e-6
-    assert np.allclose(b.dfz_peak[i], sc.column("dfz_peak"), rtol=1e-9)
+    dfz, want = b.dfz_peak[i], sc.column("dfz_peak")
+    assert np.allclose(dfz[decided], want[decided], rtol=1e-9)
+    assert np.allclose(dfz[~decided], want[~decided], rtol=LEAST_RISE_GAIN_TOL)
     assert np.allclose(b.dfz_peak_dtc[i], sc.column("dfz_peak_dtc"), rtol=1e-9)
     assert np.allclose(b.K_delta_d[i], sc.column("K_delta_d"), rtol=1e-12)
 
