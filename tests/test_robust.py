@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import csv
+
 import dataclasses
 from pathlib import Path
 
@@ -143,17 +145,48 @@ def test_sweep_robust_writes_the_usual_tables_and_robust_csv(tmp_path):
     assert result.exit_code == 0, result.output
     assert {"schedule.csv", "schedule.h", "schedule.json", "robust.csv", "robust.json"} <= {
         p.name for p in out.iterdir()}
-    robust = (out / "robust.csv").read_text().splitlines()
-    assert robust[1].startswith("speed_kmh,K_dtheta,status,limiting_vehicle")
-    assert len(robust) == 2 + 12
-    schedule = (out / "schedule.csv").read_text().splitlines()
-    assert [line.split(",")[2] for line in schedule[2:]] == [line.split(",")[1]
-                                                             for line in robust[2:]]
+    robust = list(csv.DictReader((out / "robust.csv").read_text().splitlines()[1:]))
+    assert len(robust) == 12
+    schedule = list(csv.DictReader((out / "schedule.csv").read_text().splitlines()))
+    # The table holds the policy's decision (hold: the nearest speed's common gain) ...
+    assert [r["K_dtheta"] for r in schedule] == [r["table_K_dtheta"] for r in robust]
+    assert [r["status"] for r in schedule] == [r["table_status"] for r in robust]
+    # ... robust.csv keeps the truth of each speed: no common gain where held.
+    held = [r for r in robust if r["table_status"] == "held"]
+    assert held and all(r["status"] == "infeasible" for r in held)
+    assert all(r["status"] == "ok" and r["K_dtheta"] == r["table_K_dtheta"]
+               for r in robust if r["table_status"] == "ok")
+    ok_gains = {r["K_dtheta"] for r in robust if r["status"] == "ok"}
+    assert all(r["table_K_dtheta"] in ok_gains for r in held)
     again = tmp_path / "again"
     CliRunner().invoke(app, ["sweep", str(CLEVER), "--robust", str(study), "--out", str(again),
                              "--no-plots", "-q"])
     for name in ("robust.csv", "robust.json", "schedule.csv", "schedule.h", "schedule.json"):
         assert (again / name).read_bytes() == (out / name).read_bytes(), name
+
+
+def test_sweep_robust_fail_policy_writes_nothing_and_exits_1(tmp_path):
+    study = write_study(tmp_path, "method: lhs\nsamples: 4\nseed: 2\nparameters:\n"
+                                  "  lateral.sigma_f: {uniform: [0.1 m, 0.25 m]}\n")
+    out = tmp_path / "out"
+    result = CliRunner().invoke(app, ["sweep", str(CLEVER), "--robust", str(study), "--out",
+                                      str(out), "--no-plots", "--infeasible", "fail"])
+    assert result.exit_code == 1, result.output
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_robust_held_excess_is_the_worst_vehicle_at_the_held_gain(clever, spec):
+    from tiltgain.design.robust import robust_schedule
+
+    rb = robust_schedule(clever, spec)
+    held = [(r, t) for r, t in zip(rb.rows, rb.schedule.rows, strict=True)
+            if r.table_status == "held"]
+    assert held
+    for r, t in held:
+        assert t.status == "held" and t.K_dtheta == r.table_gain
+        # No common gain there: the worst vehicle at the held gain exceeds the criterion by
+        # at least as much as at the least worst common gain.
+        assert t.criterion_excess_db >= r.excess_db - 1e-9
 
 
 @pytest.mark.parametrize("tol", [0.0, 0.3, -2.0])

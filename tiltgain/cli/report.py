@@ -113,6 +113,8 @@ def robust_table(robust: Any) -> str:
              f"{'speed':>7}  {'K_dtheta':>8}  {'nominal':>8}  {'status':<10}  limited by",
              f"{'[km/h]':>7}  {'[rad/rad]':>8}  {'[rad/rad]':>8}"]
     for r in robust.rows:
+        table = (f"  (table: {r.table_status} {r.table_gain:.4f})"
+                 if r.table_status != r.status else "")
         lines.append(f"{r.speed_kmh:>7g}  {r.gain:>9.4f} {r.nominal_gain:>9.4f}  "
-                     f"{r.status:<10}  #{r.limiting_vehicle} {r.limiting_label}")
+                     f"{r.status:<10}  #{r.limiting_vehicle} {r.limiting_label}{table}")
     return "\n".join(lines)

@@ -36,7 +36,7 @@ from .sampling import Samples, StudySpec, sample
 from .sweep import Schedule, frequency_grid, measure_row
 
 __all__ = ["RobustRow", "Robust", "robust_schedule", "vehicle_groups", "common_gain",
-           "common_monotone_gain"]
+           "common_monotone_gain", "worst_at"]
 
 
 @dataclass(frozen=True)
@@ -61,6 +61,12 @@ class RobustRow:
         The worst excess over the criterion at ``gain`` over all vehicles [dB].
     nominal_gain : float
         The nominal vehicle's own minimum gain [rad/rad].
+    table_gain : float
+        The gain the table holds at this speed [rad/rad]: ``gain``, or where ``status`` is
+        infeasible the ``sweep.infeasible`` policy's choice (held: the nearest speed's common
+        gain).
+    table_status : str
+        The table row's status: ``ok``, ``held``, ``least-rise`` or ``infeasible``.
     """
 
     speed_kmh: float
@@ -70,6 +76,8 @@ class RobustRow:
     limiting_label: str
     excess_db: float
     nominal_gain: float
+    table_gain: float
+    table_status: str
 
 
 @dataclass(frozen=True)
@@ -246,9 +254,66 @@ def _label(samples: Samples, i: int) -> str:
     return " ".join(parts)
 
 
+def _stacked(config: Config, spec: StudySpec, samples: Samples, speed: float,
+             freq: np.ndarray, block: int):
+    """ay/ayd parts, steady state and stability of every vehicle at one speed, under the
+    nominal demand gains: (n_a, n_b, ay_steady, stable), vehicle 0 the nominal one."""
+    dg = demand_gains(config.vehicle, speed)
+    demand = (np.array([dg.K_delta_d]), np.array([dg.K_theta_d]))
+    parts_a, parts_b, steady, stable = [], [], [], []
+    groups = [(np.array([0]), ParamSet.single(config.vehicle))]
+    for pos, p in vehicle_groups(spec, samples):
+        groups.append((pos + 1, p))
+    order = np.concatenate([g[0] for g in groups])
+    for _, p in groups:
+        for start in range(0, p.size, block):
+            sub = p.take(np.arange(start, min(start + block, p.size)))
+            r = batch_response(sub, [speed], freq, demand=demand, with_dfz=False)
+            parts_a.append(r.ay_dtc[:, 0])
+            parts_b.append(r.ay_per_gain[:, 0])
+            steady.append(r.ay_steady[:, 0])
+            stable.append(r.stable[:, 0])
+    back = np.argsort(order, kind="stable")  # rows back in vehicle order
+    return (np.concatenate(parts_a)[back], np.concatenate(parts_b)[back],
+            np.concatenate(steady)[back], np.concatenate(stable)[back])
+
+
+def worst_at(a: np.ndarray, b: np.ndarray, gain: float, monotone: bool) -> tuple[float, int]:
+    """The worst ratio [dB] over every vehicle's bounds at ``gain``, and its row.
+
+    Parameters
+    ----------
+    a, b : ndarray
+        Complex, shape (V, F), each row divided by its reference (as :func:`common_gain`).
+    gain : float
+        Kδθ [rad/rad].
+    monotone : bool
+        Pair bounds |H(f_j)| <= c·|H(f_i)|, f_i < f_j (else |H| <= c).
+    """
+    mag = np.abs(a + gain * b)
+    if monotone:
+        run_min = np.minimum.accumulate(mag, axis=1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            mag = np.where(run_min[:, :-1] > 0, mag[:, 1:] / run_min[:, :-1],
+                           np.where(mag[:, 1:] > 0, np.inf, 1.0))
+    k = int(np.argmax(mag))
+    with np.errstate(divide="ignore"):
+        return float(20.0 * np.log10(mag.flat[k])), k // mag.shape[1]
+
+
 def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = None,
                     block: int = 256) -> Robust:
     """The smallest gain at each speed that meets the criterion for every vehicle.
+
+    Speeds with no common gain (or with a vehicle that turns against the demand or is
+    unstable) are decided in the table by ``sweep.infeasible``, as :func:`.sweep.apply_policy`
+    decides a single vehicle's rows: ``hold`` gives them the common gain of the nearest speed
+    that has one (status ``held``; the table's ``criterion_excess_db`` is the worst over all
+    vehicles at that gain), ``least-rise`` the common gain of least worst excess, ``fail`` (or
+    ``hold`` with no such speed) leaves them ``infeasible`` (no table is written). The
+    :class:`RobustRow` keeps the per-speed truth: the least worst common gain, status
+    ``infeasible``, its limiting vehicle; ``table_gain`` and ``table_status`` say what the
+    table holds.
 
     Parameters
     ----------
@@ -271,33 +336,15 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
     samples = samples or sample(spec)
     freq = frequency_grid(s.band, s.points_per_decade)
     n_vehicles = samples.size + 1
-    rows, table, reports = [], [], []
+    monotone = s.criterion == "monotone"
+    found, reports = [], []
     for speed in s.speeds_ms:
-        dg = demand_gains(config.vehicle, speed)
-        demand = (np.array([dg.K_delta_d]), np.array([dg.K_theta_d]))
-        parts_a, parts_b, steady, stable = [], [], [], []
-        groups = [(np.array([0]), ParamSet.single(config.vehicle))]
-        for pos, p in vehicle_groups(spec, samples):
-            groups.append((pos + 1, p))
-        order = np.concatenate([g[0] for g in groups])
-        for _, p in groups:
-            for start in range(0, p.size, block):
-                sub = p.take(np.arange(start, min(start + block, p.size)))
-                r = batch_response(sub, [speed], freq, demand=demand, with_dfz=False)
-                parts_a.append(r.ay_dtc[:, 0])
-                parts_b.append(r.ay_per_gain[:, 0])
-                steady.append(r.ay_steady[:, 0])
-                stable.append(r.stable[:, 0])
-        back = np.argsort(order, kind="stable")  # rows back in vehicle order
-        n_a = np.concatenate(parts_a)[back]
-        n_b = np.concatenate(parts_b)[back]
-        ay0 = np.concatenate(steady)[back]
-        ok_model = np.concatenate(stable)[back]
+        n_a, n_b, ay0, ok_model = _stacked(config, spec, samples, speed, freq, block)
         ref = np.abs(ay0) if s.criterion == "no-rise" else np.ones(n_vehicles)
         use = ok_model & (ref > 0)
         # Each vehicle's bounds |n_a + K·n_b| <= c·ref_v, divided by ref_v, stacked.
         scale = 1.0 / ref[use][:, None]
-        solve = common_monotone_gain if s.criterion == "monotone" else common_gain
+        solve = common_monotone_gain if monotone else common_gain
         gain, feasible, rise, worst = solve(n_a[use] * scale, n_b[use] * scale, s.tol,
                                             s.k_max)
         limiting = int(np.flatnonzero(use)[worst]) if use.any() else 0
@@ -319,14 +366,40 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
             reports.append(f"{kmh:g} km/h: the linear model of {unstable.size} vehicles is "
                            f"unstable (first: vehicle {int(unstable[0])}); they are left out "
                            "of the common gain and the row is marked infeasible")
+        found.append((speed, kmh, gain, feasible, rise, limiting, status))
+    # The sweep.infeasible policy over the speeds (nearest ok speed; a tie: the higher one).
+    ok_speeds = [(sp, g) for sp, _, g, _, _, _, st in found if st == "ok"]
+    rows, table = [], []
+    for speed, kmh, gain, feasible, rise, limiting, status in found:
+        t_gain, t_status, t_rise = gain, status, rise
+        if status != "ok":
+            if s.infeasible == "least-rise":
+                t_status = "least-rise"
+            elif s.infeasible == "hold" and ok_speeds:
+                _, t_gain = min(ok_speeds, key=lambda o: (abs(o[0] - speed), -o[0]))
+                n_a, n_b, ay0, ok_model = _stacked(config, spec, samples, speed, freq, block)
+                ref = np.abs(ay0) if s.criterion == "no-rise" else np.ones(n_vehicles)
+                use = ok_model & (ref > 0)
+                scale = 1.0 / ref[use][:, None]
+                t_rise, _ = worst_at(n_a[use] * scale, n_b[use] * scale, t_gain, monotone)
+                t_status = "held"
+                reports.append(f"{kmh:g} km/h: held (sweep.infeasible = hold) at the common "
+                               f"gain {t_gain:.4g} of the nearest speed that has one; the "
+                               f"worst vehicle exceeds the criterion there by "
+                               f"{t_rise - s.tol:.3g} dB")
+            else:
+                why = ("no speed has a common gain, so there is none to hold"
+                       if s.infeasible == "hold" else "sweep.infeasible = fail")
+                reports.append(f"{kmh:g} km/h: left undecided ({why}); no table is written")
         response = vehicle_response(config.vehicle, speed, freq)
         nominal = measure_row(config, response, _nominal_choice(config, response))
-        at_gain = measure_row(config, response, GainChoice(gain, feasible, rise, 0))
-        table.append(dataclasses.replace(at_gain, status=status))
+        at_gain = measure_row(config, response, GainChoice(t_gain, feasible, t_rise, 0))
+        table.append(dataclasses.replace(at_gain, status=t_status))
         rows.append(RobustRow(speed_kmh=kmh, gain=gain, status=status,
                               limiting_vehicle=limiting,
                               limiting_label=_label(samples, limiting),
-                              excess_db=round(rise, 6) + 0.0, nominal_gain=nominal.K_dtheta))
+                              excess_db=round(rise, 6) + 0.0, nominal_gain=nominal.K_dtheta,
+                              table_gain=t_gain, table_status=t_status))
     schedule = Schedule(config=config, freq_hz=freq, rows=tuple(table), reports=tuple(reports))
     return Robust(schedule=schedule, rows=tuple(rows), n_vehicles=n_vehicles,
                   study_digest=spec.digest())

@@ -94,18 +94,20 @@ def sensitivity_json(sens: Any) -> str:
 
 
 def robust_csv(robust: Any) -> str:
-    """Per speed: the common gain, its status and the vehicle that limits it."""
+    """Per speed: the common gain, its status and the vehicle that limits it, and what the
+    table holds there (the ``sweep.infeasible`` policy's gain and status)."""
     c = robust.schedule.config
     head = provenance_line(c, f"robust schedule over {robust.n_vehicles} vehicles of study "
                               f"sha256 {robust.study_digest}",
                            f"criterion {c.sweep.criterion}, tol {number(c.sweep.tol)} dB")
     cols = ["speed_kmh", "K_dtheta", "status", "limiting_vehicle", "limiting_label",
-            "criterion_excess_db", "nominal_K_dtheta"]
+            "criterion_excess_db", "nominal_K_dtheta", "table_K_dtheta", "table_status"]
     lines = [f"# {head}", ",".join(cols)]
     for r in robust.rows:
         lines.append(",".join([number(r.speed_kmh), number(r.gain), r.status,
                                str(r.limiting_vehicle), r.limiting_label,
-                               number(r.excess_db), number(r.nominal_gain)]))
+                               number(r.excess_db), number(r.nominal_gain),
+                               number(r.table_gain), r.table_status]))
     return "\n".join(lines) + "\n"
 
 
@@ -117,7 +119,8 @@ def robust_json(robust: Any) -> str:
            "rows": [{"speed_kmh": r.speed_kmh, "K_dtheta": r.gain, "status": r.status,
                      "limiting_vehicle": r.limiting_vehicle,
                      "limiting_label": r.limiting_label, "criterion_excess_db": r.excess_db,
-                     "nominal_K_dtheta": r.nominal_gain} for r in robust.rows]}
+                     "nominal_K_dtheta": r.nominal_gain, "table_K_dtheta": r.table_gain,
+                     "table_status": r.table_status} for r in robust.rows]}
     return json_text(doc)
 
 
