@@ -62,14 +62,22 @@ def test_sorted_by_influence_and_assumed_values_marked(sens, clever):
 def test_elasticity_equals_a_difference_of_two_scalar_sweeps(sens):
     # The scalar sweep run twice with --set, K_xv 0.1 % above and below: the same central
     # difference through the other path.
-    p = 0.8
-    hi = sweep(load_config(CLEVER, [Override("hydraulics.K_xv", repr(p * 1.001))]))
-    lo = sweep(load_config(CLEVER, [Override("hydraulics.K_xv", repr(p * 0.999))]))
-    nominal = sweep(load_config(CLEVER))
+    # Elasticities are of the optimiser's gain (least-rise where none meets the criterion),
+    # so the scalar sweeps run with sweep.infeasible = least-rise.
+    p = load_config(CLEVER).vehicle.hydraulics.K_xv
+    least = Override("sweep.infeasible", "least-rise")
+    hi = sweep(load_config(CLEVER, [least, Override("hydraulics.K_xv", repr(p * 1.001))]))
+    lo = sweep(load_config(CLEVER, [least, Override("hydraulics.K_xv", repr(p * 0.999))]))
+    nominal = sweep(load_config(CLEVER, [least]))
+    assert list(sens.status) == [r.status for r in nominal.rows]
     k0 = nominal.column("K_dtheta")
     e = (hi.column("K_dtheta") - lo.column("K_dtheta")) / (0.002 * k0)
     ok = np.array([r.status == "ok" for r in nominal.rows])
     assert np.allclose(e[ok], row(sens, "hydraulics.K_xv")[ok], rtol=0, atol=2e-6)
+    # Rows that miss the criterion: the least-rise gain's elasticity, through both paths
+    # (the minimax gain agrees to ~1e-8 between them, test_batch.py).
+    assert (~ok).any()
+    assert np.allclose(e[~ok], row(sens, "hydraulics.K_xv")[~ok], rtol=0, atol=1e-3)
 
 
 def test_step_sizes_agree_on_feasible_smooth_rows(sens):

@@ -13,6 +13,13 @@ the pair is reported. A parameter whose value is 0 has elasticity 0 by definitio
 relative change is meaningless) and is marked so. Parameters the linear model does not read
 (tyre Magic Formula, non-linear settings, C_e, P_s) come out as exactly 0.
 
+The gain differentiated is always the optimiser's: at a speed where no gain meets the
+criterion it is the least-rise gain (status ``least-rise``), whatever the file's
+``sweep.infeasible`` policy (``hold`` would copy another speed's gain, whose derivative says
+nothing about this speed; ``fail`` would leave no gain). Such rows are listed with their
+status; there the elasticity is that of the minimax gain, usually not smooth (the two steps
+disagree).
+
 The derivative is partial: a, b and L are separate inputs of the model (the file's check
 a + b = L is not re-imposed), as are m and m_c + m_r.
 
@@ -47,7 +54,8 @@ class Sensitivity:
     gain : ndarray
         Nominal Kδθ [rad/rad], shape (S,).
     status : tuple of str
-        Nominal row status per speed.
+        Nominal row status per speed: ``ok``, ``least-rise`` (no gain meets the criterion:
+        the elasticity is that of the least-rise gain) or ``unstable``.
     keys : tuple of str
         Dotted parameter keys, sorted by influence (largest first), shape (P,).
     values : ndarray
@@ -112,7 +120,11 @@ def sensitivity(config: Config, keys: tuple[str, ...] | None = None,
         for j, h in enumerate(steps):
             columns[k][1 + 4 * i + 2 * j] = values[i] * (1.0 + h)
             columns[k][1 + 4 * i + 2 * j + 1] = values[i] * (1.0 - h)
-    res = batch_sweep(config, ParamSet.from_values(config.vehicle, columns))
+    # The optimiser's gain at every row: rows that miss the criterion keep their least-rise
+    # gain (status least-rise), whatever sweep.infeasible says (hold would differentiate the
+    # gain of another speed).
+    res = batch_sweep(config, ParamSet.from_values(config.vehicle, columns),
+                      policy="least-rise")
     k0 = res.K_dtheta[0]
     P = len(keys)
     gains = res.K_dtheta[1:].reshape(P, 2, 2, -1)  # key, step, sign, speed
