@@ -11,11 +11,14 @@ import pytest
 from typer.testing import CliRunner
 
 from tiltgain.cli import app
+from tiltgain.config import Override
 from tiltgain.design.batch import batch_sweep
 from tiltgain.design.sampling import sample
 from tiltgain.design.study import plan
+from tiltgain.design.sweep import sweep
 from tiltgain.io.study_file import load_study
 from tiltgain.io.study_run import run_study
+from tiltgain.io.vehicle_file import load_config
 
 CLEVER = Path(__file__).resolve().parents[1] / "configs" / "clever.yaml"
 
@@ -50,6 +53,23 @@ def test_rows_equal_each_vehicle_swept_alone(study_file):
             spec.base.vehicle, {k: [s.values[i, j]] for j, k in enumerate(s.keys)}))
         assert np.array_equal(result.K_dtheta[i], one.K_dtheta[0])
         assert list(result.status[i]) == list(one.status_text()[0])
+
+
+def test_rows_equal_the_scalar_sweep_of_that_vehicle(study_file):
+    # Statuses by sweep.infeasible (held rows), the load-transfer ratio against the paper's
+    # DTC: the same as `tiltgain sweep` of the vehicle with the sampled values set.
+    spec = load_study(study_file)
+    s = sample(spec)
+    result, _ = run_study(spec, s, jobs=1, chunk_size=16)
+    assert (result.status[[0, 39]] == "held").any()
+    for i in (0, 39):
+        cfg = load_config(spec.base.source, [Override(k, repr(float(s.values[i, j])))
+                                             for j, k in enumerate(s.keys)])
+        sc = sweep(cfg, check_step_kmh=0)
+        assert list(result.status[i]) == [r.status for r in sc.rows]
+        assert np.allclose(result.K_dtheta[i], sc.column("K_dtheta"), rtol=0, atol=1e-9)
+        ratio = np.array([r.load_transfer_ratio for r in sc.rows])
+        assert np.allclose(result.dfz_ratio[i], ratio, rtol=1e-9)
 
 
 def test_local_processes_and_chunk_sizes_give_identical_rows(study_file):

@@ -7,7 +7,11 @@ Dask worker calls; :func:`assemble` puts the chunks back in sample order. The re
 depend on the chunk size, the number of workers or where a chunk ran (the batched core is
 deterministic row by row).
 
-Each vehicle is swept with its own demand law, as ``tiltgain sweep`` would sweep its file.
+Each vehicle is swept with its own demand law, as ``tiltgain sweep`` would sweep its file,
+and its rows that miss the criterion are decided by the base file's ``sweep.infeasible``
+(``held`` at the vehicle's nearest ok speed, ``least-rise``, or left ``infeasible`` under
+``fail``: a study writes no schedule, so such rows are reported, not refused). The load-
+transfer ratio is against the paper's DTC (kinematic law, Kδθ = 0), as in ``tiltgain sweep``.
 Nothing here reads or writes files.
 """
 
@@ -22,7 +26,7 @@ from ..linear.batch import ParamSet
 from .batch import STATUS, batch_sweep
 from .sampling import Samples, StudySpec
 
-__all__ = ["Chunk", "ChunkResult", "StudyResult", "CHUNK_SIZE", "METRICS", "plan",
+__all__ = ["Chunk", "ChunkResult", "StudyResult", "CHUNK_SIZE", "CHUNK_FORMAT", "METRICS", "plan",
            "run_chunk", "assemble"]
 
 CHUNK_SIZE = 250
@@ -84,7 +88,8 @@ class StudyResult:
     K_dtheta : ndarray
         [rad/rad], shape (N, S).
     status : ndarray of str
-        ``ok``, ``infeasible`` or ``unstable``, shape (N, S).
+        ``ok``, ``held``, ``least-rise``, ``infeasible`` or ``unstable`` (see
+        :data:`~tiltgain.design.batch.STATUS`), shape (N, S).
     excess_db : ndarray
         Excess over the criterion at the chosen gain [dB], shape (N, S).
     dfz_ratio : ndarray
@@ -112,13 +117,19 @@ class StudyResult:
     metrics: np.ndarray | None = None
 
 
+CHUNK_FORMAT = "2"
+"""Version of what a chunk holds, part of its key: 2 = statuses held/least-rise by
+``sweep.infeasible`` and load-transfer ratios against the paper's DTC (chunks saved by
+earlier versions are not reused)."""
+
+
 def plan(spec: StudySpec, samples: Samples, size: int = CHUNK_SIZE) -> list[Chunk]:
     """The chunks of a study, in sample order."""
     digest = spec.digest()
     out = []
     for start in range(0, samples.size, size):
         stop = min(start + size, samples.size)
-        h = hashlib.sha256(digest.encode())
+        h = hashlib.sha256(f"chunk-format {CHUNK_FORMAT}\n{digest}".encode())
         for d in samples.digests[start:stop]:
             h.update(d.encode())
         out.append(Chunk(start, stop, h.hexdigest()))
