@@ -165,6 +165,29 @@ def test_sweep_robust_writes_the_usual_tables_and_robust_csv(tmp_path):
         assert (again / name).read_bytes() == (out / name).read_bytes(), name
 
 
+def test_check_works_on_robust_tables(tmp_path):
+    study = write_study(tmp_path, "method: lhs\nsamples: 6\nseed: 2\nparameters:\n"
+                                  "  lateral.sigma_f: {uniform: [0.1 m, 0.25 m]}\n")
+    out = tmp_path / "out"
+    runner = CliRunner()
+    result = runner.invoke(app, ["sweep", str(CLEVER), "--robust", str(study), "--out",
+                                 str(out), "--no-plots", "-q"])
+    assert result.exit_code == 0, result.output
+    ok = runner.invoke(app, ["check", str(CLEVER), "--against", str(out), "--robust",
+                             str(study), "-q"])
+    assert ok.exit_code == 0, ok.output
+    # Without --robust the fresh table is the nominal vehicle's own: the gains drift.
+    plain = runner.invoke(app, ["check", str(CLEVER), "--against", str(out), "-q"])
+    assert plain.exit_code == 1
+    # --update rewrites the robust files too, byte-identical to sweep's.
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    (out / "robust.csv").write_text("stale\n")
+    up = runner.invoke(app, ["check", str(CLEVER), "--against", str(out), "--robust",
+                             str(study), "--update", "-q"])
+    assert up.exit_code == 0, up.output
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+
+
 def test_sweep_robust_fail_policy_writes_nothing_and_exits_1(tmp_path):
     study = write_study(tmp_path, "method: lhs\nsamples: 4\nseed: 2\nparameters:\n"
                                   "  lateral.sigma_f: {uniform: [0.1 m, 0.25 m]}\n")

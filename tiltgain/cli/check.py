@@ -25,7 +25,8 @@ HELP = ("Recompute the look-up table of a vehicle file in memory and compare it 
         "itself. Give the same design options as when the table was made.\n\nExit codes: 0 "
         "the tables agree (or --update rewrote them); 1 drift or stale (each speed and column "
         "that moved is listed), or the sweep leaves rows undecided; 2 bad input; 3 model "
-        "failure.")
+        "failure. Tables written by `sweep --robust STUDY.yaml` are checked with the same "
+        "--robust STUDY.yaml.")
 
 
 def _tolerance(value: Optional[float], flag: str) -> Optional[float]:
@@ -132,6 +133,11 @@ def command(
     nan_row: Annotated[str, typer.Option(
         "--nan-row", metavar="highest|lowest",
         help="Row of a NaN speed in the C outputs (as given to sweep).")] = "highest",
+    robust: Annotated[Optional[Path], typer.Option(
+        "--robust", metavar="STUDY.yaml",
+        help="The tables were written by `sweep --robust STUDY.yaml`: recompute the robust "
+             "schedule over the study's vehicles (with --update, robust.csv and robust.json "
+             "are rewritten too).", show_default=False)] = None,
     quiet: QuietOpt = False,
     overrides: Any = None,
 ) -> None:
@@ -152,7 +158,15 @@ def command(
     from ..io.table_values import extract_files
     from ..io.tables import outputs
 
-    schedule = sweep(cfg)
+    rb = None
+    if robust is not None:
+        from ..design.robust import robust_schedule
+        from ..io.study_file import load_study
+
+        rb = robust_schedule(cfg, load_study(robust, base=cfg))
+        schedule = rb.schedule
+    else:
+        schedule = sweep(cfg)
     if schedule.undecided:
         n = len(schedule.undecided)
         typer.echo(f"tiltgain: check: {n} of {len(schedule.rows)} speeds have no gain that "
@@ -167,6 +181,13 @@ def command(
         with staged_output(folder) as stage:
             for fmt, _ in files:
                 for name, text in fresh[fmt]:
+                    write_text(stage / name, text)
+                    written.append(str(folder / name))
+            if rb is not None:
+                from ..io.scale_tables import robust_csv, robust_json
+
+                for name, text in (("robust.csv", robust_csv(rb)),
+                                   ("robust.json", robust_json(rb))):
                     write_text(stage / name, text)
                     written.append(str(folder / name))
         if not quiet:
