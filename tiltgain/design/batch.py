@@ -36,8 +36,8 @@ from ..linear.batch import BatchResponse, ParamSet, batch_response
 from .optimiser import Bounds, GainChoice, _roots, criterion_bounds, worst_rise
 from .sweep import frequency_grid
 
-__all__ = ["BatchSweep", "STATUS", "POLICY_NONE", "hold_anchors", "batch_sweep", "batch_minimum_gain", "interval_bounds",
-           "monotone_gain"]
+__all__ = ["BatchSweep", "STATUS", "POLICY_NONE", "hold_anchors", "batch_sweep",
+           "batch_minimum_gain", "interval_bounds", "monotone_gain"]
 
 STATUS = ("ok", "infeasible", "unstable", "held", "least-rise")
 """Status codes of :attr:`BatchSweep.status`: index into this tuple. ``ok``, ``held``,
