@@ -42,16 +42,22 @@ def main() -> None:
     n_speeds = len(cfg.sweep.speeds)
     sweep(cfg)
     batch_sweep(cfg)
-    scalar = best_of(20, lambda: sweep(cfg))
+    # The batched core decides rows by sweep.infeasible like sweep() but does not run the
+    # check between breakpoints (issue 9): compare with sweep() without it, and show both.
+    scalar = best_of(20, lambda: sweep(cfg, check_step_kmh=0))
+    scalar_check = best_of(5, lambda: sweep(cfg))
     batched = best_of(20, lambda: batch_sweep(cfg))
     print(f"{f'default sweep, {n_speeds} speeds, scalar path (best of 20):':<58} "
-          f"{1e3 * scalar:7.2f} ms")
+          f"{1e3 * scalar:7.2f} ms   (no check between breakpoints)")
+    print(f"{'  the same with the check between breakpoints (best of 5):':<58} "
+          f"{1e3 * scalar_check:7.2f} ms")
     print(f"{'default sweep, batched core (best of 20):':<58} {1e3 * batched:7.2f} ms   "
           f"target <= 5 ms   ({batched / 0.005:.2f} of target; {scalar / batched:.1f}x the "
           "scalar path)")
 
     few = variants(cfg, 40)
-    loop = best_of(3, lambda: [sweep(dataclasses.replace(cfg, vehicle=few.vehicle(i)))
+    loop = best_of(3, lambda: [sweep(dataclasses.replace(cfg, vehicle=few.vehicle(i)),
+                                     check_step_kmh=0)
                                for i in range(few.size)]) / few.size
     many = variants(cfg, 2000)
     b = batch_sweep(cfg, many)
@@ -61,13 +67,17 @@ def main() -> None:
     label = "batched core, one core (2000 variants, best of 3):"
     print(f"{label:<58} {1 / per:7.0f} variant sweeps/s  "
           f"target >= 1000/s  ({1 / per / 1000:.2f} of target; {loop / per:.0f}x the loop)")
-    infeasible = float(np.mean(b.status == 1))
-    label = "  (infeasible rows in that batch, bisected together):"
-    print(f"{label:<58} {100 * infeasible:7.1f} %")
+    held = float(np.mean(b.status_text() == "held"))
+    label = "  (rows that miss the criterion, held by sweep.infeasible):"
+    print(f"{label:<58} {100 * held:7.1f} %")
+    least = load_config(CONFIG, [Override("sweep.infeasible", "least-rise")])
+    per_lr = best_of(3, lambda: batch_sweep(least, many)) / many.size
+    label = "  the same batch under least-rise (those rows bisected):"
+    print(f"{label:<58} {1 / per_lr:7.0f} variant sweeps/s")
 
     mono = load_config(CONFIG, [Override("sweep.criterion", "monotone")])
-    sweep(mono)
-    m_scalar = best_of(3, lambda: sweep(mono))
+    sweep(mono, check_step_kmh=0)
+    m_scalar = best_of(3, lambda: sweep(mono, check_step_kmh=0))
     m_batch = best_of(3, lambda: batch_sweep(mono))
     print(f"{'monotone sweep, scalar path (all pairs, best of 3):':<58} {1e3 * m_scalar:7.1f} ms")
     print(f"{'monotone sweep, batched core (pair subsets, best of 3):':<58} "

@@ -33,7 +33,7 @@ import numpy as np
 
 from ..config import Config
 from ..linear.batch import BatchResponse, ParamSet, batch_response
-from .optimiser import Bounds, GainChoice, _roots, criterion_bounds, worst_rise
+from .optimiser import Bounds, GainChoice, _roots
 from .sweep import frequency_grid
 
 __all__ = ["BatchSweep", "STATUS", "POLICY_NONE", "hold_anchors", "batch_sweep",
@@ -509,6 +509,21 @@ def batch_sweep(config: Config, params: ParamSet | None = None,
     return BatchSweep(**fields)
 
 
+def _monotone_worst(n: np.ndarray, nb: np.ndarray, gain: float) -> tuple[float, int]:
+    """:func:`~tiltgain.design.optimiser.worst_rise` of all ``monotone`` pair bounds at
+    ``gain`` in O(F): the worst pair ending at f_j is with the smallest |H| below it.
+    Returns the worst ratio [dB] and the index j of its higher frequency."""
+    mag = np.abs(n + gain * nb)
+    if mag.size < 2:
+        return 0.0, 0
+    run_min = np.minimum.accumulate(mag)[:-1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(run_min > 0, mag[1:] / run_min, np.where(mag[1:] > 0, np.inf, 1.0))
+    k = int(np.argmax(ratio))
+    with np.errstate(divide="ignore"):
+        return float(20.0 * np.log10(ratio[k])), k + 1
+
+
 def hold_anchors(ok: np.ndarray, speeds: np.ndarray) -> np.ndarray:
     """For every (vehicle, speed), the index of the nearest ok speed of that vehicle.
 
@@ -587,8 +602,7 @@ def _sweep_block(config: Config, freq: np.ndarray, r: BatchResponse, policy: str
         status[held] = 3
         if s.criterion == "monotone":
             for k in held:
-                bounds = criterion_bounds("monotone", n_a[k], n_b[k], steady[k])
-                rise[k], index[k] = worst_rise(bounds, float(gain[k]))
+                rise[k], index[k] = _monotone_worst(n_a[k], n_b[k], float(gain[k]))
         else:
             ref_h = np.abs(steady[held]) if s.criterion == "no-rise" else np.ones(held.size)
             ratio = _ratio(n_a[held], n_b[held], ref_h, gain[held])
