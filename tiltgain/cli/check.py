@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import re
 from pathlib import Path
 from typing import Annotated, Any, Optional
 
@@ -11,7 +10,15 @@ import typer
 
 from ..errors import ConfigError
 from .exit_codes import ExitCode
-from .options import DESIGN, ConfigArg, QuietOpt, load, with_overrides
+from .options import (
+    DESIGN,
+    ConfigArg,
+    QuietOpt,
+    check_calibration_options,
+    design_schedule,
+    load,
+    with_overrides,
+)
 
 HELP = ("Recompute the look-up table of a vehicle file in memory and compare it with committed "
         "outputs: every table format present in DIR (schedule.csv with its sidecar "
@@ -144,29 +151,16 @@ def command(
     """Compare committed tables with a fresh sweep."""
     rtol = _tolerance(rtol, "--rtol")
     atol = _tolerance(atol, "--atol")
-    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]{0,40}", cal_prefix):
-        raise ConfigError("--cal-prefix", "", "must be a C identifier prefix (letters, digits, "
-                          f"'_'; not starting with a digit), got {cal_prefix!r}")
-    if nan_row not in ("highest", "lowest"):
-        raise ConfigError("--nan-row", "", f"must be highest or lowest, got {nan_row!r}")
+    check_calibration_options(cal_prefix, nan_row)
     cfg = load(config, overrides)
     files = committed_files(against, update)
     from ..design.drift import compare_tables
-    from ..design.sweep import sweep
     from ..io.check_report import FileCheck, check_markdown, check_text
     from ..io.staging import staged_output, write_text
     from ..io.table_values import extract_files
     from ..io.tables import outputs
 
-    rb = None
-    if robust is not None:
-        from ..design.robust import robust_schedule
-        from ..io.study_file import load_study
-
-        rb = robust_schedule(cfg, load_study(robust, base=cfg))
-        schedule = rb.schedule
-    else:
-        schedule = sweep(cfg)
+    schedule, rb = design_schedule(cfg, robust)
     if schedule.undecided:
         n = len(schedule.undecided)
         typer.echo(f"tiltgain: check: {n} of {len(schedule.rows)} speeds have no gain that "

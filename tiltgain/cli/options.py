@@ -19,8 +19,8 @@ from ..errors import ConfigError, ModelError
 from ..params import ACTUATOR_MODELS, CRITERIA, INFEASIBLE_POLICIES, STEER_DEMAND_LAWS
 
 __all__ = ["ConfigArg", "ManoeuvreArg", "QuietOpt", "NoPlotsOpt", "StrictOpt", "out_option",
-           "with_overrides", "load", "parse_formats", "check_speed", "check_gains",
-           "check_out_first", "time_limit"]
+           "check_calibration_options", "design_schedule", "with_overrides", "load",
+           "parse_formats", "check_speed", "check_gains", "check_out_first", "time_limit"]
 
 ConfigArg = Annotated[Path, typer.Argument(
     metavar="CONFIG", help="Vehicle file (YAML), e.g. configs/clever.yaml.", show_default=False)]
@@ -236,3 +236,34 @@ def time_limit() -> Optional[float]:
         raise ConfigError("TILTGAIN_TIME_LIMIT", "", f"must be a number of seconds > 0, got "
                                                      f"{text[:40]!r}")
     return value
+
+
+def check_calibration_options(cal_prefix: str, nan_row: str) -> None:
+    """``--cal-prefix`` must be a C identifier prefix; ``--nan-row`` highest or lowest."""
+    import re
+
+    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]{0,40}", cal_prefix):
+        raise ConfigError("--cal-prefix", "", "must be a C identifier prefix (letters, digits, "
+                          f"'_'; not starting with a digit), got {cal_prefix!r}")
+    if nan_row not in ("highest", "lowest"):
+        raise ConfigError("--nan-row", "", f"must be highest or lowest, got {nan_row!r}")
+
+
+def design_schedule(cfg: Any, robust: Optional[Path], **sweep_options: Any) -> tuple[Any, Any]:
+    """The schedule a command writes or checks: the sweep, or with ``--robust`` the robust one.
+
+    Returns
+    -------
+    schedule : Schedule
+    robust : RobustSchedule or None
+        The robust design (with the limiting vehicle per speed) when ``robust`` is given.
+    """
+    if robust is not None:
+        from ..design.robust import robust_schedule
+        from ..io.study_file import load_study
+
+        rb = robust_schedule(cfg, load_study(robust, base=cfg))
+        return rb.schedule, rb
+    from ..design.sweep import sweep
+
+    return sweep(cfg, **sweep_options), None

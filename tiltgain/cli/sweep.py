@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 from typing import Annotated, Any, Optional
 
@@ -15,7 +14,9 @@ from .options import (
     ConfigArg,
     NoPlotsOpt,
     QuietOpt,
+    check_calibration_options,
     check_out_first,
+    design_schedule,
     load,
     parse_formats,
     with_overrides,
@@ -85,25 +86,12 @@ def command(
                           f"{check_step:g}")
     if max_rows < 2 or max_rows > 10000:
         raise ConfigError("--max-rows", "", f"must be between 2 and 10000, got {max_rows}")
-    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]{0,40}", cal_prefix):
-        raise ConfigError("--cal-prefix", "", "must be a C identifier prefix (letters, digits, "
-                          f"'_'; not starting with a digit), got {cal_prefix!r}")
-    if nan_row not in ("highest", "lowest"):
-        raise ConfigError("--nan-row", "", f"must be highest or lowest, got {nan_row!r}")
+    check_calibration_options(cal_prefix, nan_row)
     cfg = load(config, overrides)
     from ..io.staging import staged_output, write_text
 
-    rb = None
-    if robust is not None:
-        from ..design.robust import robust_schedule
-        from ..io.study_file import load_study
-
-        rb = robust_schedule(cfg, load_study(robust, base=cfg))
-        schedule = rb.schedule
-    else:
-        from ..design.sweep import sweep
-
-        schedule = sweep(cfg, check_step_kmh=check_step, refine=refine, max_rows=max_rows)
+    schedule, rb = design_schedule(cfg, robust, check_step_kmh=check_step, refine=refine,
+                                   max_rows=max_rows)
     if schedule.undecided:
         if not quiet:
             typer.echo(schedule_table(schedule))
