@@ -1,10 +1,11 @@
-"""Time the batched core (issue 11) against today's per-variant loop of the scalar sweep.
+"""Time the batched core against a per-variant loop of the scalar sweep.
 
 Run from the repository root after installing the project:
 
     python benchmarks/bench_batch.py
 
-Prints measured figures and their ratios against the targets of issue 11; asserts nothing.
+Prints measured figures and their ratios against the speed targets of studies at scale
+(docs/scale.md); asserts nothing.
 The machine is shared: compare the ratios, which move less than the absolute figures.
 """
 
@@ -43,7 +44,7 @@ def main() -> None:
     sweep(cfg)
     batch_sweep(cfg)
     # The batched core decides rows by sweep.infeasible like sweep() but does not run the
-    # check between breakpoints (issue 9): compare with sweep() without it, and show both.
+    # check between breakpoints: compare with sweep() without it, and show both.
     scalar = best_of(20, lambda: sweep(cfg, check_step_kmh=0))
     scalar_check = best_of(5, lambda: sweep(cfg))
     batched = best_of(20, lambda: batch_sweep(cfg))

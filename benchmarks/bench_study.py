@@ -1,4 +1,4 @@
-"""Throughput of `tiltgain study` (issue 11): one core, local processes, Dask, whole process.
+"""Throughput of `tiltgain study`: one core, local processes, Dask, whole process.
 
 Run from the repository root after installing the project (Dask parts need
 ``pip install '.[dask]'``; they are skipped without it):
