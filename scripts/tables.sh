@@ -7,8 +7,8 @@
 #   scripts/tables.sh update    regenerate them all (after a deliberate change of the model,
 #                               a vehicle file or a table format), then review `git diff tables/`
 #
-# Regeneration runs `tiltgain sweep --no-plots`, so it writes every table format the tool has
-# (a format added later appears by itself), and it removes the tables of vehicle files that are
+# Regeneration runs `tiltgain sweep --no-plots`, so it writes sweep's default formats (csv with
+# its sidecar, h, json), and it removes the tables of vehicle files that are
 # gone. The tiltgain used is .venv/bin/tiltgain, or $TILTGAIN.
 set -euo pipefail
 shopt -s nullglob

@@ -14,8 +14,8 @@ seed: 11
 parameters:
   lateral.sigma_f: {uniform: [0.1 m, 0.25 m]}
   lateral.sigma_r: {uniform: [0.3 m, 0.6 m]}
-  # +-25 % of the vehicle file's K_xv, 0.415472 1/rad (refitted with the paper's DTC
-  # baseline, issue 8; the range was 0.6-1.0 around the earlier 0.8)
+  # +-25 % of the vehicle file's K_xv, 0.415472 1/rad (the value that keeps eq 57's
+  # tau = 0.254 s with the valve's flow gain at rest, docs/tilt-loop.md)
   hydraulics.K_xv: {uniform: [0.3116 1/rad, 0.5193 1/rad]}
   controller.K_theta: {uniform: [0.9 rad, 1.05 rad]}
   lateral.m: {normal: [408 kg, 7 kg]}

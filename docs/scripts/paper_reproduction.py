@@ -310,7 +310,8 @@ def rows(res) -> list[Row]:
             "read off (approximate: axis bottom, text)",
             f"{k120[1]:.3f} ({k120[2]}); still falling", k120[1], 0.04, 0.07,
             f"under eq 6 the steady ay/ayd is ≤ 0 from {min(neg):g} km/h (the kinematic rear "
-            "steer and camber outweigh L/V²), so those rows are infeasible and the gain keeps "
+            "steer and camber outweigh L/V²), so no gain meets the criterion there and the "
+            "gain keeps "
             "falling; Kθ ≈ 0.7 puts 120 km/h at 0.049 but loses figure 26's counter-steer "
             "(docs/model.md, \"The high-speed end\")" if neg else ""),
         Row("f32_shape", "figure 32, shape from 30 km/h up", "falling with speed",
