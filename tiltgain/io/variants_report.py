@@ -119,7 +119,8 @@ def variants_markdown(c: VariantComparison) -> str:
     counts = ", ".join(f"{k} {n}" for k, n in c.worst_counts().items() if n)
     lines.append("✗: the row does not meet the criterion (no gain up to k_max does; the value "
                  "is the gain the sweep.infeasible policy chose). In brackets: difference from "
-                 "the base at that speed. Worst: a row that misses the criterion first, then the largest peak |ΔFz/ayd|, then the "
+                 "the base at that speed. Worst: a row that misses the criterion first, then the "
+                 "largest peak |ΔFz/ayd|, then the "
                  f"largest ay rise. Speeds at which each file is the worst: {counts}.")
     return "\n".join(lines) + "\n"
 
