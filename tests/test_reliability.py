@@ -57,18 +57,18 @@ def _fill(folder: Path, **files: str) -> None:
 
 def test_publish_replaces_the_whole_folder(tmp_path):
     out = tmp_path / "out"
-    _fill(out, **{"a.csv": "old", "b.png": "old plot of another run"})
+    _fill(out, **{"schedule.csv": "old", "bode_030kmh.png": "old plot of another run"})
     with staged_output(out) as stage:
-        (stage / "a.csv").write_text("new")
-    assert sorted(p.name for p in out.iterdir()) == ["a.csv"]
-    assert (out / "a.csv").read_text() == "new"
+        (stage / "schedule.csv").write_text("new")
+    assert sorted(p.name for p in out.iterdir()) == ["schedule.csv"]
+    assert (out / "schedule.csv").read_text() == "new"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
 
 
 @pytest.mark.parametrize("exchange", [True, False])
 def test_a_failed_rename_rolls_back_to_the_old_folder(tmp_path, monkeypatch, exchange):
     out = tmp_path / "out"
-    _fill(out, **{"a.csv": "old"})
+    _fill(out, **{"schedule.csv": "old"})
     if not exchange:
         monkeypatch.setenv("TILTGAIN_NO_EXCHANGE", "1")
     real_rename = os.rename
@@ -84,8 +84,8 @@ def test_a_failed_rename_rolls_back_to_the_old_folder(tmp_path, monkeypatch, exc
             OSError(28, "No space left on device")))
     with pytest.raises(ConfigError, match="cannot be replaced"):
         with staged_output(out) as stage:
-            (stage / "a.csv").write_text("new")
-    assert (out / "a.csv").read_text() == "old"
+            (stage / "schedule.csv").write_text("new")
+    assert (out / "schedule.csv").read_text() == "old"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
 
 
@@ -93,12 +93,12 @@ def test_stale_staging_folders_are_removed_and_a_left_aside_folder_restored(tmp_
     dead = 2 ** 22 + 12345          # above any pid_max default: no such process
     out = tmp_path / "out"
     (tmp_path / f".out.partial-{dead}-abc123").mkdir()
-    _fill(tmp_path / f".out.old-{dead}-def456", **{"a.csv": "old"})
+    _fill(tmp_path / f".out.old-{dead}-def456", **{"schedule.csv": "old"})
     (tmp_path / ".other.partial-1-abc").mkdir()          # another folder's: kept
     with pytest.raises(RuntimeError):
         with staged_output(out):
             raise RuntimeError("the run failed")
-    assert (out / "a.csv").read_text() == "old"          # killed between the two renames
+    assert (out / "schedule.csv").read_text() == "old"          # killed between the two renames
     assert sorted(p.name for p in tmp_path.iterdir()) == [".other.partial-1-abc", "out"]
 
 
@@ -126,12 +126,12 @@ def test_out_may_not_be_the_current_folder(tmp_path, monkeypatch):
 
 def test_a_symlink_to_a_folder_is_followed(tmp_path):
     target = tmp_path / "real"
-    _fill(target, **{"a.csv": "old"})
+    _fill(target, **{"schedule.csv": "old"})
     link = tmp_path / "link"
     link.symlink_to(target)
     with staged_output(link) as stage:
-        (stage / "a.csv").write_text("new")
-    assert link.is_symlink() and (target / "a.csv").read_text() == "new"
+        (stage / "schedule.csv").write_text("new")
+    assert link.is_symlink() and (target / "schedule.csv").read_text() == "new"
 
 
 def _sweep_cmd(out: Path, speeds: str) -> list[str]:
@@ -524,3 +524,28 @@ def test_hostile_option_values_are_one_line_exit_2(cli, tmp_path, command, args,
 
 ACCEPTED = {("sweep", "--tol-db", "5e-324")}
 """The only hostile values above that are valid."""
+
+
+@pytest.mark.parametrize("name", ["README.md", "notes.txt", "data.csv", "img.png"])
+def test_a_users_file_in_out_is_never_replaced(cli, tmp_path, name):
+    """A file tiltgain does not write, even with an output's suffix, keeps --out from being
+    replaced (exit 2, the file named, the folder untouched)."""
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / name).write_text("mine\n")
+    result = cli("sweep", CLEVER, "--out", out, "--no-plots", "--speeds", "30")
+    assert result.exit_code == 2, result.output
+    assert name in result.output and "--out" in result.output
+    assert sorted(p.name for p in out.iterdir()) == [name]
+
+
+def test_check_update_of_one_file_leaves_the_others(cli, tmp_path):
+    """``check --against FILE --update`` rewrites that file (and its sidecar) only."""
+    dest = tmp_path / "clever"
+    shutil.copytree(ROOT / "tables" / "clever", dest)
+    (dest / "README.md").write_text("notes\n")
+    before = sorted(p.name for p in dest.iterdir())
+    result = cli("check", CLEVER, "--against", dest / "schedule.h", "--update")
+    assert result.exit_code == 0, result.output
+    assert sorted(p.name for p in dest.iterdir()) == before
+    assert (dest / "README.md").read_text() == "notes\n"

@@ -69,6 +69,9 @@ class _Edge(TyperGroup):
             echo(_INTERRUPTED, err=True)
             sys.exit(ExitCode.INTERRUPTED)
         except ClickException as exc:
+            if type(exc).__name__ == "NoArgsIsHelpError":   # bare `tiltgain`: the help, as is
+                echo(exc.format_message())
+                sys.exit(ExitCode.OK)
             where = ""
             ctx = getattr(exc, "ctx", None)
             if ctx is not None:

@@ -17,6 +17,7 @@ from .options import (
     check_calibration_options,
     design_schedule,
     load,
+    undecided_text,
     with_overrides,
 )
 
@@ -156,34 +157,29 @@ def command(
     files = committed_files(against, update)
     from ..design.drift import compare_tables
     from ..io.check_report import FileCheck, check_markdown, check_text
-    from ..io.staging import staged_output, write_text
+    from ..io.staging import replace_file, write_text
     from ..io.table_values import extract_files
     from ..io.tables import outputs
 
     schedule, rb = design_schedule(cfg, robust)
     if schedule.undecided:
-        n = len(schedule.undecided)
-        typer.echo(f"tiltgain: check: {n} of {len(schedule.rows)} speeds have no gain that "
-                   f"meets the criterion and sweep.infeasible is '{cfg.sweep.infeasible}': "
-                   "there is no table to compare (--infeasible hold or least-rise decides "
-                   "them)", err=True)
+        typer.echo(f"tiltgain: check: {undecided_text(schedule)}; there is no table to "
+                   "compare", err=True)
         raise typer.Exit(ExitCode.NOT_MET)
     fresh = {fmt: outputs(schedule, fmt, cal_prefix, nan_row) for fmt, _ in files}
     if update:
+        # Each file is replaced on its own (write a sibling, rename it over the file): other
+        # files in the folder, and the formats not asked for, are left alone.
         folder = files[0][1].parent
-        written = []
-        with staged_output(folder) as stage:
-            for fmt, _ in files:
-                for name, text in fresh[fmt]:
-                    write_text(stage / name, text)
-                    written.append(str(folder / name))
-            if rb is not None:
-                from ..io.scale_tables import robust_csv, robust_json
+        outputs_to_write = [(name, text) for fmt, _ in files for name, text in fresh[fmt]]
+        if rb is not None:
+            from ..io.scale_tables import robust_csv, robust_json
 
-                for name, text in (("robust.csv", robust_csv(rb)),
-                                   ("robust.json", robust_json(rb))):
-                    write_text(stage / name, text)
-                    written.append(str(folder / name))
+            outputs_to_write += [("robust.csv", robust_csv(rb)), ("robust.json", robust_json(rb))]
+        written = []
+        for name, text in outputs_to_write:
+            replace_file(folder / name, text)
+            written.append(str(folder / name))
         if not quiet:
             typer.echo(f"updated {', '.join(written)} from {config}")
         return

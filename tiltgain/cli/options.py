@@ -19,8 +19,8 @@ from ..errors import ConfigError, ModelError
 from ..params import ACTUATOR_MODELS, CRITERIA, INFEASIBLE_POLICIES, STEER_DEMAND_LAWS
 
 __all__ = ["ConfigArg", "ManoeuvreArg", "QuietOpt", "NoPlotsOpt", "StrictOpt", "out_option",
-           "check_calibration_options", "design_schedule", "with_overrides", "load",
-           "parse_formats", "check_speed", "check_gains", "check_out_first", "time_limit"]
+           "check_calibration_options", "design_schedule", "undecided_text", "with_overrides",
+           "load", "parse_formats", "check_speed", "check_gains", "check_out_first", "time_limit"]
 
 ConfigArg = Annotated[Path, typer.Argument(
     metavar="CONFIG", help="Vehicle file (YAML), e.g. configs/clever.yaml.", show_default=False)]
@@ -267,3 +267,14 @@ def design_schedule(cfg: Any, robust: Optional[Path], **sweep_options: Any) -> t
     from ..design.sweep import sweep
 
     return sweep(cfg, **sweep_options), None
+
+
+def undecided_text(schedule: Any) -> str:
+    """Why rows are left undecided (exit 1): the policy fails them, or there is nothing to hold."""
+    n, total = len(schedule.undecided), len(schedule.rows)
+    if schedule.config.sweep.infeasible == "hold":
+        why = ("no speed of the table meets it, so there is no gain to hold (--infeasible "
+               "least-rise keeps the least-rise gains)")
+    else:
+        why = "sweep.infeasible is 'fail' (--infeasible hold or least-rise decides them)"
+    return f"{n} of {total} speeds have no gain that meets the criterion and {why}"

@@ -19,6 +19,7 @@ from .options import (
     design_schedule,
     load,
     parse_formats,
+    undecided_text,
     with_overrides,
 )
 from .report import files_written, robust_table, schedule_table
@@ -97,10 +98,7 @@ def command(
             typer.echo(schedule_table(schedule))
             for report in schedule.reports:
                 typer.echo(f"note: {report}", err=True)
-        n = len(schedule.undecided)
-        typer.echo(f"tiltgain: {n} of {len(schedule.rows)} speeds have no gain that meets the "
-                   f"criterion and sweep.infeasible is '{cfg.sweep.infeasible}'; no table "
-                   "written (--infeasible hold or least-rise decides them)", err=True)
+        typer.echo(f"tiltgain: {undecided_text(schedule)}; no table written", err=True)
         raise typer.Exit(ExitCode.NOT_MET)
     written = []
     with staged_output(out) as stage:

@@ -22,13 +22,15 @@ describes this for users.
 
 An existing ``--out`` folder is replaced only if it looks like an output folder: no
 subfolders but those tiltgain makes (:data:`OUTPUT_FOLDERS`), and only files tiltgain writes
-(:data:`OUTPUT_SUFFIXES`). Anything else is refused (exit 2), so that ``--out ~`` cannot
-delete a home folder.
+(:data:`OUTPUT_SUFFIXES` and :data:`OUTPUT_NAMES`). Anything else is refused (exit 2), so that
+``--out ~`` cannot delete a home folder, and a README.md or notes.txt of the user's is never
+removed with an old output.
 """
 
 from __future__ import annotations
 
 import errno
+import fnmatch
 import os
 import re
 import shutil
@@ -41,12 +43,18 @@ from pathlib import Path
 
 from ..errors import ConfigError
 
-__all__ = ["OUTPUT_SUFFIXES", "OUTPUT_FOLDERS", "check_out", "staged_output", "write_text",
-           "replace_file", "PAUSE_ENV"]
+__all__ = ["OUTPUT_SUFFIXES", "OUTPUT_NAMES", "OUTPUT_FOLDERS", "check_out", "staged_output",
+           "write_text", "replace_file", "PAUSE_ENV"]
 
 OUTPUT_SUFFIXES = (".csv", ".json", ".h", ".c", ".png", ".txt", ".md", ".dcm", ".cdfx",
                    ".a2l")
 """Suffixes of the files an output folder may hold for tiltgain to replace it."""
+
+OUTPUT_NAMES = ("schedule.*", "schedule_cal.*", "bode.*", "bode_*kmh.png", "timeseries.csv",
+                "metrics.json", "simulation.png", "compare.*", "compare_*.png", "fit.json",
+                "fit_*.png", "chirp_*.png", "tilt_fit.png", "robust.*", "sensitivity.*",
+                "study.*", "checks.png")
+"""Names (glob patterns) of the files tiltgain writes; an output folder holds nothing else."""
 
 OUTPUT_FOLDERS = (".tiltgain-chunks",)
 """Subfolders tiltgain itself makes in an output folder (the finished chunks of a study)."""
@@ -124,7 +132,8 @@ def _check_replaceable(out_dir: Path) -> None:
             raise _fail(out_dir, f"holds a folder '{item.name[:60]}', so it is not a tiltgain "
                                  "output folder; it would be replaced as a whole: choose "
                                  "another --out or empty it")
-        if item.suffix.lower() not in OUTPUT_SUFFIXES:
+        if item.suffix.lower() not in OUTPUT_SUFFIXES or not any(
+                fnmatch.fnmatchcase(item.name, pattern) for pattern in OUTPUT_NAMES):
             raise _fail(out_dir, f"holds '{item.name[:60]}', which tiltgain does not write; "
                                  "the folder would be replaced as a whole: choose another "
                                  "--out or remove that file")
