@@ -124,6 +124,7 @@ def random_params(cfg, rng, n):
     return ParamSet.from_values(cfg.vehicle, values)
 
 
+@pytest.mark.slow  # 12 random variants through both paths: about 6 s
 @pytest.mark.parametrize("criterion", ["no-rise", "monotone"])
 def test_random_variants_same_gains_as_the_scalar_sweep(criterion):
     cfg = load_config(CLEVER, [Override("sweep.criterion", criterion),

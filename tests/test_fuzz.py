@@ -274,6 +274,7 @@ def test_mutated_manoeuvre_files_are_accepted_finite_or_refused(tmp_path, clever
     _check_manoeuvre(_write(tmp_path, name, content), clever_config)
 
 
+@pytest.mark.slow  # 60 non-linear runs: about 20 s
 @FUZZ
 @given(duration=floats, value=floats, which=st.sampled_from(["amplitude", "start", "rise"]))
 def test_short_random_step_manoeuvres_run_or_are_refused(tmp_path, clever_config, duration,

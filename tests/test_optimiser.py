@@ -44,6 +44,7 @@ def random_bounds(variant, rng, n: int, kind: str) -> Bounds:
                             r.ay_per_gain, r.ay_steady)
 
 
+@pytest.mark.slow  # 16 fine scans: about 16 s
 @pytest.mark.parametrize("seed", range(8))
 @pytest.mark.parametrize("kind", ["reference", "pairs"])
 def test_exact_gain_equals_a_fine_scan(variant, seed, kind):

@@ -161,6 +161,7 @@ def _png_text(path: Path) -> dict[str, str]:
     return out
 
 
+@pytest.mark.slow  # a sweep and a bode with plots: about 2.5 s
 def test_sweep_and_bode_write_the_same_digest(cli, tmp_path):
     assert cli("sweep", CLEVER, "--out", tmp_path / "s", "-q", "--speeds", "30,60"
                   ).exit_code == 0
