@@ -431,3 +431,30 @@ def test_unknown_option_is_bad_input_exit_2():
     proc = subprocess.run([sys.executable, "-m", "tiltgain", "check", str(CLEVER)],
                           capture_output=True, text=True)
     assert proc.returncode == 2 and "--against" in proc.stderr
+
+
+@pytest.mark.parametrize("name, value", [("schedule.csv", "nan"), ("schedule.csv", "inf"),
+                                         ("schedule.csv", "-inf"), ("schedule.json", "NaN"),
+                                         ("schedule.h", "nan")])
+def test_non_finite_committed_value_is_exit_2_naming_the_table(copy, name, value):
+    # adversarial report 4: a NaN/inf in a committed table was exit 3 blaming the vehicle file
+    path = copy / name
+    text = path.read_text(encoding="utf-8")
+    if name == "schedule.csv":
+        lines = text.splitlines(keepends=True)
+        lines[3] = lines[3].replace("0.391807", value, 1)  # the 30 km/h row's K_dtheta
+        path.write_text("".join(lines), encoding="utf-8")
+    elif name == "schedule.json":
+        import json
+
+        doc = json.loads(text)
+        doc["rows"][2]["K_dtheta"] = float("nan")
+        path.write_text(json.dumps(doc), encoding="utf-8")
+    else:
+        edit_header_array(path, "tiltgain_k_dtheta", 2, value)
+    result = check(CLEVER, "--against", copy)
+    assert result.exit_code == 2, result.output
+    assert str(path) in result.output
+    assert "K_dtheta" in result.output and "non-finite" in result.output
+    assert "30 km/h" in result.output
+    assert str(CLEVER) not in result.output

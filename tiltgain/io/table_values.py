@@ -24,6 +24,7 @@ import csv
 import html
 import io
 import json
+import math
 import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
@@ -135,7 +136,21 @@ def _value(text: str) -> float | str:
 
 
 def _row_key(value: float | str) -> str:
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)  # refused by _check_finite, which names the file and column
     return number(value) if isinstance(value, float) else str(value)
+
+
+def _check_finite(values: TableValues, source: str) -> TableValues:
+    """Refuse a table holding NaN or inf: tiltgain never writes one, so the file was edited
+    (or is not tiltgain's); exit 2 naming the file, the row and the column."""
+    for key, row in values.rows.items():
+        for column, value in row.items():
+            if isinstance(value, float) and not math.isfinite(value):
+                where = "" if key == TABLE_ROW or key.startswith("(") else f"row {key} km/h: "
+                raise ConfigError(source, column, f"{where}holds a non-finite value "
+                                  f"({value}); tiltgain never writes one")
+    return values
 
 
 def extract_csv(text: str, source: str) -> TableValues:
@@ -393,8 +408,8 @@ def extract(fmt: str, text: str, source: str) -> TableValues:
     """The values of a table file of format ``fmt`` (fallback: :func:`extract_numbers`)."""
     extractor = EXTRACTORS.get(fmt)
     if extractor is None:
-        return extract_numbers(text, source, fmt)
-    return extractor(text, source)
+        return _check_finite(extract_numbers(text, source, fmt), source)
+    return _check_finite(extractor(text, source), source)
 
 
 def extract_files(fmt: str, files: Mapping[str, str], source: str) -> TableValues:
@@ -413,7 +428,8 @@ def extract_files(fmt: str, files: Mapping[str, str], source: str) -> TableValue
     if fmt == "csv" and "schedule.meta.json" in files:
         meta_source = str(Path(source).with_name("schedule.meta.json")) \
             if source.endswith(main) else f"{source} sidecar"
-        meta = extract_meta(files["schedule.meta.json"], meta_source)
+        meta = _check_finite(extract_meta(files["schedule.meta.json"], meta_source),
+                             meta_source)
         rows = dict(values.rows)
         if meta.rows:
             rows[TABLE_ROW] = {**rows.get(TABLE_ROW, {}), **meta.rows[TABLE_ROW]}
