@@ -99,3 +99,52 @@ def test_command_writes_table_json_and_heat_map(tmp_path):
     again = tmp_path / "again"
     run("sensitivity", str(CLEVER), "--out", str(again), "--no-plots", "-q")
     assert (again / "sensitivity.csv").read_text() == csv
+
+
+def test_unstable_nominal_vehicle_is_exit_3_naming_speed_and_block(tmp_path):
+    # adversarial report 8: sensitivity ran (exit 0, every elasticity 0) on a model that
+    # sweep and validate refuse as unstable
+    out = tmp_path / "s"
+    result = run("sensitivity", CLEVER, "--set", "lateral.sigma_r=5", "--out", out,
+                 "--no-plots")
+    assert result.exit_code == 3, result.output
+    message = result.output.strip().splitlines()
+    assert len(message) == 1
+    assert "at 10 km/h the lateral dynamics is unstable" in message[0]
+    assert str(CLEVER) in message[0]
+    assert not out.exists()
+
+
+# σr just below the value where the lateral dynamics turns unstable at 10 km/h (2.34794 m,
+# bisected with vehicle_blocks): the nominal vehicle is stable, σr·(1 + 1e-3) is not.
+EDGE_SIGMA_R = "2.3468 m"
+
+
+def test_unstable_perturbed_vehicle_is_reported_not_counted_as_zero(tmp_path):
+    cfg = load_config(CLEVER, [Override("lateral.sigma_r", EDGE_SIGMA_R, "--set")])
+    s = sensitivity(cfg, keys=("lateral.sigma_r", "lateral.m"))
+    p = s.keys.index("lateral.sigma_r")
+    assert s.unstable is not None
+    assert s.unstable[p, 0] and not s.unstable[p, 1:].any()
+    assert not s.unstable[s.keys.index("lateral.m")].any()
+    assert s.unstable_cells() == [("lateral.sigma_r", float(s.speeds[0]))]
+    assert all(k != "lateral.sigma_r" or v != s.speeds[0] for k, v, _, _ in s.disagreements())
+    from tiltgain.io.scale_tables import sensitivity_csv, sensitivity_json
+
+    lines = sensitivity_csv(s).splitlines()
+    cols = lines[1].split(",")
+    cells = dict(zip(cols, next(x for x in lines if x.startswith("lateral.sigma_r,"))
+                     .split(","), strict=True))
+    assert cells["e_010kmh"] == ""
+    assert cells["e_020kmh"] != ""
+    assert "10" not in cells["disagree"].split(";")
+    doc = json.loads(sensitivity_json(s))
+    par = next(x for x in doc["parameters"] if x["key"] == "lateral.sigma_r")
+    assert par["elasticity"][0] is None and par["elasticity_check"][0] is None
+    assert par["unstable_kmh"] == [10]
+    assert "unstable_kmh" not in next(x for x in doc["parameters"] if x["key"] == "lateral.m")
+    result = run("sensitivity", CLEVER, "--set", f"lateral.sigma_r={EDGE_SIGMA_R}",
+                 "--out", tmp_path / "e", "--no-plots")
+    assert result.exit_code == 0, result.output
+    note = next(x for x in result.output.splitlines() if "model is unstable for" in x)
+    assert "lateral.sigma_r at 10 km/h" in note and "left empty" in note

@@ -15,7 +15,9 @@ HELP = ("Elasticity of the scheduled gain Kδθ to every numeric vehicle paramet
         "check; where they disagree the gain is not smooth there and the cell is listed).\n\n"
         "Writes sensitivity.csv (one row per parameter, sorted by influence, assumed values "
         "marked), sensitivity.json (both steps) and, unless --no-plots, sensitivity.png (a "
-        "heat-map).\n\nExit codes: 0 done; 2 bad input; 3 model failure.")
+        "heat-map). A cell where a perturbed vehicle is unstable is left empty (and "
+        "listed).\n\nExit codes: 0 done; 2 bad input; 3 model failure (the vehicle's "
+        "linear model is unstable at a speed).")
 
 
 @with_overrides(*DESIGN)
@@ -66,4 +68,10 @@ def command(
         typer.echo(f"note: the two step sizes disagree for {where}{more} (the gain is not "
                    "smooth there: its limiting frequency jumps, or the row is infeasible)",
                    err=True)
+    unstable = sens.unstable_cells()
+    if unstable:
+        where = ", ".join(f"{k} at {ms_to_kmh(v):g} km/h" for k, v in unstable[:6])
+        more = f" and {len(unstable) - 6} more" if len(unstable) > 6 else ""
+        typer.echo(f"note: a perturbed vehicle's linear model is unstable for {where}{more}: "
+                   "no elasticity there (left empty in the tables)", err=True)
     typer.echo(f"wrote {', '.join(str(out / n) for n in names)}")

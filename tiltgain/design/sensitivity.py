@@ -33,7 +33,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config import Config
+from ..errors import ModelError
 from ..linear.batch import ParamSet, numeric_keys
+from ..linear.vehicle_system import vehicle_blocks
+from ..units import ms_to_kmh
 from .batch import batch_sweep
 
 __all__ = ["Sensitivity", "sensitivity", "STEPS"]
@@ -67,10 +70,15 @@ class Sensitivity:
     elasticity_check : ndarray
         At the second step, shape (P, S).
     agree : ndarray of bool
-        Whether the two agree (within 1 % of the larger, or 1e-4 absolute), shape (P, S).
+        Whether the two agree (within 1 % of the larger, or 1e-4 absolute), shape (P, S);
+        False where ``unstable``.
     influence : ndarray
         Largest |elasticity| over the speeds, shape (P,).
     steps : tuple of float
+    unstable : ndarray of bool
+        True where a perturbed vehicle (p·(1±h), either step) has an unstable linear model,
+        so there is no derivative: ``elasticity`` holds 0 there only as a placeholder (the
+        tables leave the cell empty), shape (P, S).
     """
 
     config: Config
@@ -85,11 +93,21 @@ class Sensitivity:
     agree: np.ndarray
     influence: np.ndarray
     steps: tuple[float, float]
+    unstable: np.ndarray | None = None
+
+    def unstable_cells(self) -> list[tuple[str, float]]:
+        """(key, speed [m/s]) where a perturbed vehicle is unstable (no elasticity)."""
+        if self.unstable is None:
+            return []
+        return [(self.keys[p], float(self.speeds[s]))
+                for p, s in zip(*np.nonzero(self.unstable), strict=True)]
 
     def disagreements(self) -> list[tuple[str, float, float, float]]:
-        """(key, speed [m/s], elasticity, check) where the two steps disagree."""
+        """(key, speed [m/s], elasticity, check) where the two steps disagree (cells where a
+        perturbed vehicle is unstable are in :meth:`unstable_cells` instead)."""
         out = []
-        for p, s in zip(*np.nonzero(~self.agree), strict=True):
+        bad = ~self.agree if self.unstable is None else ~self.agree & ~self.unstable
+        for p, s in zip(*np.nonzero(bad), strict=True):
             out.append((self.keys[p], float(self.speeds[s]), float(self.elasticity[p, s]),
                         float(self.elasticity_check[p, s])))
         return out
@@ -110,7 +128,16 @@ def sensitivity(config: Config, keys: tuple[str, ...] | None = None,
     Returns
     -------
     Sensitivity
+
+    Raises
+    ------
+    ModelError
+        If the nominal vehicle's linear model cannot be used at a speed of the sweep (an
+        unstable block, no net roll stiffness), as :func:`~tiltgain.design.sweep.sweep`
+        raises: one line naming the speed and the block.
     """
+    for speed in config.sweep.speeds_ms:
+        vehicle_blocks(config.vehicle, speed)  # raises ModelError naming speed and block
     keys = tuple(keys or numeric_keys())
     base = ParamSet.single(config.vehicle)
     values = np.array([float(base.get(k)[0]) for k in keys])
@@ -126,6 +153,10 @@ def sensitivity(config: Config, keys: tuple[str, ...] | None = None,
     res = batch_sweep(config, ParamSet.from_values(config.vehicle, columns),
                       policy="least-rise")
     k0 = res.K_dtheta[0]
+    bad = np.flatnonzero(res.status[0] == 2)
+    if bad.size:  # the batch solver's own test of the nominal vehicle (the blocks passed)
+        raise ModelError(f"at {ms_to_kmh(res.speeds[bad[0]]):g} km/h the linear model of the "
+                         "vehicle is unstable; the elasticities cannot be computed there")
     P = len(keys)
     gains = res.K_dtheta[1:].reshape(P, 2, 2, -1)  # key, step, sign, speed
     status = res.status[1:].reshape(P, 2, 2, -1)
@@ -135,8 +166,11 @@ def sensitivity(config: Config, keys: tuple[str, ...] | None = None,
     zero = (values == 0)[:, None, None] | (k0 == 0)[None, None, :]
     # Rounded to 1e-6 %/%: rounding noise of the solver (1e-11) reads as 0.
     e = np.round(np.where(zero | ~np.isfinite(e), 0.0, e), 6) + 0.0
-    # A perturbed vehicle that is unstable (status 2) gives no derivative: 0, and disagreement.
+    # A perturbed vehicle that is unstable (status 2) gives no derivative: a placeholder 0,
+    # marked unstable (the tables leave it empty), never counted as agreeing.
     unstable = np.any(status == 2, axis=(1, 2))
+    e[:, 0] = np.where(unstable, 0.0, e[:, 0])
+    e[:, 1] = np.where(unstable, 0.0, e[:, 1])
     e1, e2 = e[:, 0], e[:, 1]
     agree = (np.abs(e1 - e2) <= 0.01 * np.maximum(np.abs(e1), np.abs(e2)) + 1e-4) & ~unstable
     influence = np.max(np.abs(e1), axis=1)
@@ -147,4 +181,5 @@ def sensitivity(config: Config, keys: tuple[str, ...] | None = None,
                        keys=tuple(keys[p] for p in order), values=values[order],
                        assumed=assumed[order], elasticity=e1[order],
                        elasticity_check=e2[order], agree=agree[order],
-                       influence=influence[order], steps=(float(steps[0]), float(steps[1])))
+                       influence=influence[order], steps=(float(steps[0]), float(steps[1])),
+                       unstable=unstable[order])

@@ -47,11 +47,18 @@ def _symbol(key: str) -> str:
 # sensitivity
 
 
+def _unstable(sens: Any) -> np.ndarray:
+    """Where a perturbed vehicle is unstable (no elasticity), shape (P, S)."""
+    unstable = getattr(sens, "unstable", None)
+    return np.zeros(sens.elasticity.shape, dtype=bool) if unstable is None else unstable
+
+
 def sensitivity_csv(sens: Any) -> str:
     """One row per parameter (sorted by influence), elasticity [%/%] at each speed.
 
     Columns: ``parameter, symbol, unit, value, assumed, influence, e_<speed>..., disagree``;
     ``disagree`` lists the speeds [km/h] where the two step sizes disagree (``;``-separated).
+    A cell is empty where a perturbed vehicle's linear model is unstable (no derivative).
     """
     c = sens.config
     head = provenance_line(c, f"elasticity of K_dtheta [%/%], central differences at relative "
@@ -61,17 +68,28 @@ def sensitivity_csv(sens: Any) -> str:
     cols = ["parameter", "symbol", "unit", "value", "assumed", "influence",
             *(f"e_{speed_label(v)}" for v in sens.speeds), "disagree"]
     lines = [f"# {head}", ",".join(cols)]
+    unstable = _unstable(sens)
     for p, key in enumerate(sens.keys):
-        bad = ";".join(f"{ms_to_kmh(v):g}" for v, ok in zip(sens.speeds, sens.agree[p],
-                                                            strict=True) if not ok)
+        bad = ";".join(f"{ms_to_kmh(v):g}" for v, ok, u in zip(sens.speeds, sens.agree[p],
+                                                               unstable[p], strict=True)
+                       if not ok and not u)
         lines.append(",".join([key, _symbol(key), param_unit(key), number(sens.values[p]),
                                "yes" if sens.assumed[p] else "no", number(sens.influence[p]),
-                               *(number(x) for x in sens.elasticity[p]), bad]))
+                               *("" if u else number(x)
+                                 for x, u in zip(sens.elasticity[p], unstable[p], strict=True)),
+                               bad]))
     return "\n".join(lines) + "\n"
 
 
+def _cells(values: Any, unstable: Any) -> list[float | None]:
+    return [None if u else float(x) for x, u in zip(values, unstable, strict=True)]
+
+
 def sensitivity_json(sens: Any) -> str:
-    """Everything of :class:`~tiltgain.design.sensitivity.Sensitivity`, with both steps."""
+    """Everything of :class:`~tiltgain.design.sensitivity.Sensitivity`, with both steps;
+    ``null`` (and the speed in the parameter's ``unstable_kmh``) where a perturbed vehicle
+    is unstable."""
+    unstable = _unstable(sens)
     doc = {**document(sens.config),
            "quantity": "elasticity of K_dtheta: percent change of the gain per percent change "
                        "of the parameter",
@@ -82,9 +100,12 @@ def sensitivity_json(sens: Any) -> str:
            "parameters": [{"key": k, "symbol": _symbol(k), "unit": param_unit(k),
                            "value": float(sens.values[p]), "assumed": bool(sens.assumed[p]),
                            "influence": float(sens.influence[p]),
-                           "elasticity": [float(x) for x in sens.elasticity[p]],
-                           "elasticity_check": [float(x) for x in sens.elasticity_check[p]],
-                           "agree": [bool(x) for x in sens.agree[p]]}
+                           "elasticity": _cells(sens.elasticity[p], unstable[p]),
+                           "elasticity_check": _cells(sens.elasticity_check[p], unstable[p]),
+                           "agree": [bool(x) for x in sens.agree[p]],
+                           **({"unstable_kmh": [round(ms_to_kmh(v), 9) for v, u in
+                                                zip(sens.speeds, unstable[p], strict=True)
+                                                if u]} if unstable[p].any() else {})}
                           for p, k in enumerate(sens.keys)]}
     return json_text(doc)
 
