@@ -252,3 +252,42 @@ def test_nonlinear_checks_equal_a_direct_simulation(tmp_path):
     assert header[-len(METRICS) * 2:][:2] == ["peak_ay_step-ayd_30kmh",
                                               "min_inner_load_step-ayd_30kmh"]
     assert (out / "checks.png").exists()
+
+
+def test_unstable_vehicles_have_empty_cells_and_are_left_out_of_the_statistics(tmp_path):
+    # adversarial report 9: unstable vehicles were written and summarised as gain 0.
+    # σr above 2.348 m makes the lateral dynamics unstable at 10 km/h (and more above).
+    path = tmp_path / "uns.yaml"
+    path.write_text(f"name: uns\nvehicle: {CLEVER}\nmethod: sobol\nsamples: 16\nseed: 3\n"
+                    "parameters:\n  lateral.sigma_r: {uniform: [0.3 m, 5 m]}\n",
+                    encoding="utf-8")
+    out = tmp_path / "out"
+    result = CliRunner().invoke(app, ["study", str(path), "--out", str(out), "--jobs", "1"])
+    assert result.exit_code == 0, result.output
+    lines = (out / "study.csv").read_text().splitlines()
+    cols = lines[1].split(",")
+    rows = [dict(zip(cols, line.split(","), strict=True)) for line in lines[2:]]
+    unstable = [r for r in rows if r["status_010kmh"] == "unstable"]
+    stable = [r for r in rows if r["status_010kmh"] != "unstable"]
+    assert unstable and stable
+    for r in unstable:
+        assert r["K_dtheta_010kmh"] == r["excess_db_010kmh"] == r["dfz_ratio_010kmh"] == ""
+        assert r["all_ok"] == "no"
+    for r in stable:
+        assert r["K_dtheta_010kmh"] != "" and r["dfz_ratio_010kmh"] != ""
+    gains = sorted(float(r["K_dtheta_010kmh"]) for r in stable)
+    doc = json.loads((out / "study.json").read_text())
+    summary = doc["summary"]["010kmh"]
+    assert summary["unstable"] == len(unstable)
+    assert summary["K_dtheta_min"] == pytest.approx(gains[0], rel=1e-5)
+    assert summary["K_dtheta_max"] == pytest.approx(gains[-1], rel=1e-5)
+    assert summary["K_dtheta_median"] == pytest.approx(float(np.median(gains)), rel=1e-5)
+    k = doc["columns"].index("K_dtheta_010kmh")
+    s = doc["columns"].index("status_010kmh")
+    assert all(row[k] is None for row in doc["rows"] if row[s] == "unstable")
+    printed = next(x for x in result.output.splitlines() if x.split()[:1] == ["10"])
+    assert f"({len(unstable)} unstable left out)" in printed
+    assert printed.split()[2:5] == [f"{gains[0]:.4f}", f"{np.median(gains):.4f}",
+                                    f"{gains[-1]:.4f}"]
+    assert "vehicles are unstable at some speed" in result.output
+    assert (out / "study.png").exists()

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated, Any, Optional
 
 import typer
 
@@ -14,7 +14,9 @@ HELP = ("Run every vehicle of a study file through the sweep (the batched exact 
         "table: study.csv and study.json (the sampled parameters, then per speed the gain, "
         "status, excess over the criterion and load-transfer ratio, then the metrics of each "
         "check), and unless --no-plots study.png (gain bands against speed) and checks.png "
-        "(metric distributions).\n\nThe work is cut into "
+        "(metric distributions). A vehicle whose linear model is unstable at a speed has "
+        "status unstable there, empty cells, and is left out of the statistics and the "
+        "gain bands (the count is printed).\n\nThe work is cut into "
         "chunks that run on all local cores (--jobs) or on a Dask cluster (--scheduler). "
         "Finished chunks are kept in OUT/.tiltgain-chunks, so an interrupted study resumes "
         "where it stopped. A progress bar shows on a terminal.\n\nExit codes: 0 done; 2 bad "
@@ -67,8 +69,9 @@ def command(
         if not no_plots:
             from ..plots import save, study_figure
 
-            save(study_figure(result, f"{spec.name}: {samples.size} vehicles "
-                                      f"({spec.method})"), stage / "study.png")
+            save(study_figure(*_stable_for_plot(result, f"{spec.name}: {samples.size} "
+                                                        f"vehicles ({spec.method})")),
+                 stage / "study.png")
             names.append("study.png")
             if result.checks:
                 from ..plots import checks_figure
@@ -83,10 +86,18 @@ def command(
                + (f", {found} found finished" if found else ""))
     typer.echo(f"{'speed':>7}  {'ok':>6}  {'K_dtheta: min':>13} {'median':>8} {'max':>8}")
     for j, v in enumerate(result.speeds):
-        k = result.K_dtheta[:, j]
+        # an unstable vehicle has no gain: left out of min/median/max, and counted
+        stable = result.status[:, j] != "unstable"
+        k = result.K_dtheta[stable, j]
         ok = float(np.mean(result.status[:, j] == "ok"))
-        typer.echo(f"{ms_to_kmh(v):>7g}  {100 * ok:>5.1f}%  {k.min():>13.4f} "
-                   f"{np.median(k):>8.4f} {k.max():>8.4f}")
+        left = int((~stable).sum())
+        note = f"  ({left} unstable left out)" if left else ""
+        if k.size:
+            typer.echo(f"{ms_to_kmh(v):>7g}  {100 * ok:>5.1f}%  {k.min():>13.4f} "
+                       f"{np.median(k):>8.4f} {k.max():>8.4f}{note}")
+        else:
+            typer.echo(f"{ms_to_kmh(v):>7g}  {100 * ok:>5.1f}%  {'-':>13} {'-':>8} "
+                       f"{'-':>8}{note}")
     for c, label in enumerate(result.checks):
         assert result.metrics is not None
         m = result.metrics[:, c]
@@ -95,4 +106,26 @@ def command(
                    f"lift a wheel, {100 * float(np.mean(m[ran, 4])) if ran.any() else 0:.1f}% "
                    f"roll over, peak ay {np.median(m[ran, 0]) if ran.any() else 0:.2f} m/s^2 "
                    f"(median)" + (f"; {int((~ran).sum())} runs failed" if (~ran).any() else ""))
+    unstable = int(np.any(result.status == "unstable", axis=1).sum())
+    if unstable:
+        typer.echo(f"note: {unstable} of {samples.size} vehicles are unstable at some speed: "
+                   "their gain, excess and ratio cells are empty in study.csv, and they are "
+                   "left out of the statistics above"
+                   + ("" if no_plots else " and of the gain bands of study.png"), err=True)
     typer.echo(f"wrote {', '.join(str(out / n) for n in names)}")
+
+
+def _stable_for_plot(result: Any, title: str) -> tuple[Any, str]:
+    """The result with only the vehicles stable at every speed in its gains (for the gain
+    bands; the ok share still counts every vehicle), and the title saying how many were left
+    out. Unchanged when none is unstable."""
+    import dataclasses
+
+    import numpy as np
+
+    stable = ~np.any(result.status == "unstable", axis=1)
+    if stable.all():
+        return result, title
+    left = int((~stable).sum())
+    return (dataclasses.replace(result, K_dtheta=result.K_dtheta[stable]),
+            f"{title}; {left} unstable left out of the gain bands")

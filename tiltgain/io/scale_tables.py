@@ -162,10 +162,16 @@ def _study_columns(result: Any) -> list[str]:
 def _study_row(result: Any, i: int) -> list[str]:
     out = [str(i), result.variants[i], result.digests[i][:16]]
     out += [number(x) for x in result.values[i]]
-    out += [number(x) for x in result.K_dtheta[i]]
+    # an unstable row has no gain, excess or ratio: empty cells (its status says unstable)
+    unstable = [s == "unstable" for s in result.status[i]]
+
+    def cells(values: Any) -> list[str]:
+        return ["" if u else number(x) for x, u in zip(values, unstable, strict=True)]
+
+    out += cells(result.K_dtheta[i])
     out += list(result.status[i])
-    out += [number(x) for x in result.excess_db[i]]
-    out += [number(x) for x in result.dfz_ratio[i]]
+    out += cells(result.excess_db[i])
+    out += cells(result.dfz_ratio[i])
     out.append("yes" if all(s == "ok" for s in result.status[i]) else "no")
     if result.checks and result.metrics is not None:
         out += [number(x) for x in result.metrics[i].reshape(-1)]
@@ -174,7 +180,8 @@ def _study_row(result: Any, i: int) -> list[str]:
 
 def study_csv(result: Any, config: Config) -> str:
     """One row per vehicle: its sampled parameters [SI], then per speed gain, status, excess
-    over the criterion [dB] and peak load transfer over that of DTC [1]."""
+    over the criterion [dB] and peak load transfer over that of DTC [1] (empty where the
+    status is ``unstable``: the linear model of that vehicle cannot be used at that speed)."""
     head = provenance_line(config, f"study {result.name!r} sha256 {result.digest}",
                            f"{len(result.digests)} vehicles, method {result.method}",
                            f"criterion {config.sweep.criterion}")
@@ -192,6 +199,8 @@ def study_json(result: Any, config: Config) -> str:
     text_cols = {"variant", "digest", "all_ok"}
 
     def cell(k: str, v: str) -> Any:
+        if v == "" and not k.startswith("status_"):
+            return None  # an unstable row's gain, excess and ratio
         if k == "vehicle":
             return int(v)
         if k in text_cols or k.startswith("status_"):
@@ -213,14 +222,24 @@ def study_json(result: Any, config: Config) -> str:
 
 
 def study_summary(result: Any) -> dict[str, Any]:
-    """Per speed: share of ok rows and the gain's min, 5 %, 50 %, 95 % percentiles, max."""
+    """Per speed: share of ok rows and the gain's min, 5 %, 50 %, 95 % percentiles, max.
+
+    Vehicles whose row is ``unstable`` have no gain: they are left out of the percentiles and
+    counted in ``unstable`` (present only when some are); the percentiles are ``null`` when
+    every vehicle is unstable at that speed.
+    """
     out = {}
     for j, v in enumerate(result.speeds):
         ok = np.array([s == "ok" for s in result.status[:, j]])
-        k = result.K_dtheta[:, j]
-        q = np.percentile(k, [0, 5, 50, 95, 100]) if k.size else np.zeros(5)
-        out[speed_label(v)] = {"ok_fraction": float(np.mean(ok)) if ok.size else 0.0,
-                               "K_dtheta_min": float(q[0]), "K_dtheta_p05": float(q[1]),
-                               "K_dtheta_median": float(q[2]), "K_dtheta_p95": float(q[3]),
-                               "K_dtheta_max": float(q[4])}
+        stable = np.array([s != "unstable" for s in result.status[:, j]], dtype=bool)
+        k = result.K_dtheta[:, j][stable] if stable.size else result.K_dtheta[:, j]
+        q: list[float | None] = ([float(x) for x in np.percentile(k, [0, 5, 50, 95, 100])]
+                                 if k.size else [None] * 5 if stable.size else [0.0] * 5)
+        row: dict[str, Any] = {"ok_fraction": float(np.mean(ok)) if ok.size else 0.0,
+                               "K_dtheta_min": q[0], "K_dtheta_p05": q[1],
+                               "K_dtheta_median": q[2], "K_dtheta_p95": q[3],
+                               "K_dtheta_max": q[4]}
+        if int((~stable).sum()):
+            row["unstable"] = int((~stable).sum())
+        out[speed_label(v)] = row
     return out
