@@ -458,3 +458,20 @@ def test_non_finite_committed_value_is_exit_2_naming_the_table(copy, name, value
     assert "K_dtheta" in result.output and "non-finite" in result.output
     assert "30 km/h" in result.output
     assert str(CLEVER) not in result.output
+
+
+def test_the_csv_hash_in_the_sidecar_is_not_drift_by_itself(copy):
+    # the sidecar's table_sha256 (checked by simulate --schedule) is not compared by check:
+    # a CSV whose values moved within tolerance has another hash but has not drifted
+    import json
+
+    assert "table_sha256" in json.loads((copy / "schedule.meta.json").read_text())
+    edit(copy / "schedule.csv", "0.268245", "0.268246")
+    assert check(CLEVER, "--against", copy).exit_code == 0
+    doc = json.loads((copy / "schedule.meta.json").read_text())
+    doc["table_sha256"] = "0" * 64
+    (copy / "schedule.meta.json").write_text(json.dumps(doc), encoding="utf-8")
+    assert check(CLEVER, "--against", copy).exit_code == 0
+    del doc["table_sha256"]  # a sidecar of an earlier version
+    (copy / "schedule.meta.json").write_text(json.dumps(doc), encoding="utf-8")
+    assert check(CLEVER, "--against", copy).exit_code == 0

@@ -429,6 +429,51 @@ def test_a_schedule_of_another_vehicle_file_is_refused_unless_asked(cli, tmp_pat
     assert cli(*args, "--ignore-digest").exit_code == 0
 
 
+@pytest.mark.parametrize("tamper", ["other-vehicle", "row-deleted", "speed-changed"])
+def test_a_csv_that_does_not_match_its_sidecar_is_refused_unless_asked(cli, tmp_path, tamper):
+    # adversarial report 3: another vehicle's schedule.csv beside the right sidecar (or an
+    # edited one) was used silently; the sidecar now records the CSV's sha256
+    table = tmp_path / "mix"
+    shutil.copytree(ROOT / "tables" / "clever", table)
+    csv_path = table / "schedule.csv"
+    if tamper == "other-vehicle":
+        shutil.copy(ROOT / "tables" / "neutral-rear-steer" / "schedule.csv", csv_path)
+    else:
+        lines = csv_path.read_text(encoding="utf-8").splitlines(keepends=True)
+        assert lines[3].startswith("30,")
+        if tamper == "row-deleted":
+            del lines[3]
+        else:
+            lines[3] = "35," + lines[3][3:]
+        csv_path.write_text("".join(lines), encoding="utf-8")
+    args = ["simulate", CLEVER, MANOEUVRES / "step-ayd.yaml", "--speed", 30, "--schedule",
+            csv_path, "--out", tmp_path / "o", "--no-plots"]
+    line = one_line_error(cli(*args))
+    assert str(csv_path) in line and str(meta_path(csv_path)) in line
+    assert "table_sha256" in line and "--ignore-digest" in line
+    assert not (tmp_path / "o").exists()
+    assert cli(*args, "--ignore-digest").exit_code == 0
+
+
+def test_the_sidecar_records_the_sha256_of_its_csv_and_old_sidecars_still_work(cli, tmp_path):
+    import hashlib
+    import json
+
+    table = tmp_path / "clever"
+    shutil.copytree(ROOT / "tables" / "clever", table)
+    doc = json.loads((table / "schedule.meta.json").read_text(encoding="utf-8"))
+    assert doc["table_sha256"] == hashlib.sha256((table / "schedule.csv").read_bytes()
+                                                 ).hexdigest()
+    cfg = load_config(CLEVER)
+    check_digest(read_schedule_csv(table / "schedule.csv"), cfg, str(CLEVER))
+    # a sidecar of an earlier version, without the key: matched by the digests alone
+    del doc["table_sha256"]
+    (table / "schedule.meta.json").write_text(json.dumps(doc), encoding="utf-8")
+    lines = (table / "schedule.csv").read_text(encoding="utf-8").splitlines(keepends=True)
+    (table / "schedule.csv").write_text("".join(lines[:3] + lines[4:]), encoding="utf-8")
+    check_digest(read_schedule_csv(table / "schedule.csv"), cfg, str(CLEVER))
+
+
 def test_a_binary_schedule_is_exit_2(cli, tmp_path):
     path = tmp_path / "schedule.csv"
     path.write_bytes(bytes(range(256)))

@@ -69,12 +69,28 @@ def check_digest(table: GainTable, config: Config, config_source: str) -> None:
     config_source : str
         The vehicle file, for the message.
 
+    First, when the sidecar records ``table_sha256`` (tables of this version), the CSV must
+    be the one it describes: the SHA-256 of its text must equal it, so a schedule.csv copied
+    from another table, or edited, beside a right sidecar is refused. Sidecars of earlier
+    versions without the key are matched by the digests alone.
+
     Raises
     ------
     ConfigError
         Naming both files and both digests; ``--ignore-digest`` is the way out.
     """
     meta = _sidecar(Path(table.source))
+    recorded_table = meta.get("table_sha256")
+    if isinstance(recorded_table, str):
+        from .tables import table_sha256
+
+        actual = table_sha256(read_text_file(table.source, "schedule.csv"))
+        if actual != recorded_table:
+            raise ConfigError(table.source, "", f"does not match its sidecar "
+                              f"{meta_path(table.source)}: the CSV's sha256 {actual[:16]}... "
+                              f"differs from the table_sha256 {recorded_table[:16]}... "
+                              "recorded there (the CSV was edited or copied from another "
+                              "table; sweep again, or --ignore-digest to use it anyway)")
     recorded = meta.get("vehicle_sha256") if isinstance(meta.get("vehicle_sha256"), str) \
         else None
     if recorded is not None:

@@ -10,6 +10,7 @@ varies between runs (time, paths, user) is written.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 from typing import Any
@@ -24,7 +25,7 @@ from .provenance import document, provenance_line
 
 __all__ = ["FORMATS", "FILE_NAMES", "FORMAT_FILES", "WRITERS", "outputs", "number", "json_text",
            "summary_line", "check_decided", "c_float", "bode_plot_name", "schedule_csv",
-           "schedule_meta_json", "schedule_header", "schedule_json", "bode_csv", "DEFAULT_FORMATS",
+           "schedule_meta_json", "table_sha256", "schedule_header", "schedule_json", "bode_csv", "DEFAULT_FORMATS",
            "timeseries_csv", "compare_csv", "metrics_json", "fit_json", "TIMESERIES_COLUMNS",
            "COMPARE_COLUMNS"]
 
@@ -118,10 +119,22 @@ def _check_doc(schedule: Schedule) -> dict[str, Any] | None:
     return None if schedule.check is None else schedule.check.to_dict()
 
 
+def table_sha256(text: str) -> str:
+    """SHA-256 of a table's text as written (UTF-8, Unix newlines), as the sidecar records
+    it in ``table_sha256`` (read back by :func:`tiltgain.io.schedule_file.check_digest`)."""
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
 def schedule_meta_json(schedule: Schedule) -> str:
-    """``schedule.meta.json``, the sidecar of schedule.csv: what made it and its columns."""
+    """``schedule.meta.json``, the sidecar of schedule.csv: what made it and its columns.
+
+    ``table_sha256`` is the SHA-256 of the exact schedule.csv text it describes
+    (:func:`schedule_csv`), so that a CSV copied from another table or edited beside a right
+    sidecar is refused by ``simulate --schedule``.
+    """
     c = schedule.config
     doc = {**document(c), "vehicle_sha256": c.vehicle_digest(), "table": FILE_NAMES["csv"],
+           "table_sha256": table_sha256(schedule_csv(schedule)),
            "summary": summary_line(schedule),
            "infeasible_policy": c.sweep.infeasible, "all_ok": schedule.all_ok,
            "rows": len(schedule.rows),
