@@ -25,9 +25,9 @@ from .provenance import document, provenance_line
 
 __all__ = ["FORMATS", "FILE_NAMES", "FORMAT_FILES", "WRITERS", "outputs", "number", "json_text",
            "summary_line", "check_decided", "c_float", "bode_plot_name", "schedule_csv",
-           "schedule_meta_json", "table_sha256", "schedule_header", "schedule_json", "bode_csv", "DEFAULT_FORMATS",
+           "schedule_meta_json", "schedule_header", "schedule_json", "bode_csv", "DEFAULT_FORMATS",
            "timeseries_csv", "compare_csv", "metrics_json", "fit_json", "TIMESERIES_COLUMNS",
-           "COMPARE_COLUMNS"]
+           "COMPARE_COLUMNS", "table_sha256"]
 
 FORMATS = ("csv", "h", "json", "c", "dcm", "cdfx", "a2l")
 """Table formats ``tiltgain sweep --format`` can pick."""
