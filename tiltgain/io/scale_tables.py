@@ -47,11 +47,18 @@ def _symbol(key: str) -> str:
 # sensitivity
 
 
+def _unstable(sens: Any) -> np.ndarray:
+    """Where a perturbed vehicle is unstable (no elasticity), shape (P, S)."""
+    unstable = getattr(sens, "unstable", None)
+    return np.zeros(sens.elasticity.shape, dtype=bool) if unstable is None else unstable
+
+
 def sensitivity_csv(sens: Any) -> str:
     """One row per parameter (sorted by influence), elasticity [%/%] at each speed.
 
     Columns: ``parameter, symbol, unit, value, assumed, influence, e_<speed>..., disagree``;
     ``disagree`` lists the speeds [km/h] where the two step sizes disagree (``;``-separated).
+    A cell is empty where a perturbed vehicle's linear model is unstable (no derivative).
     """
     c = sens.config
     head = provenance_line(c, f"elasticity of K_dtheta [%/%], central differences at relative "
@@ -61,17 +68,28 @@ def sensitivity_csv(sens: Any) -> str:
     cols = ["parameter", "symbol", "unit", "value", "assumed", "influence",
             *(f"e_{speed_label(v)}" for v in sens.speeds), "disagree"]
     lines = [f"# {head}", ",".join(cols)]
+    unstable = _unstable(sens)
     for p, key in enumerate(sens.keys):
-        bad = ";".join(f"{ms_to_kmh(v):g}" for v, ok in zip(sens.speeds, sens.agree[p],
-                                                            strict=True) if not ok)
+        bad = ";".join(f"{ms_to_kmh(v):g}" for v, ok, u in zip(sens.speeds, sens.agree[p],
+                                                               unstable[p], strict=True)
+                       if not ok and not u)
         lines.append(",".join([key, _symbol(key), param_unit(key), number(sens.values[p]),
                                "yes" if sens.assumed[p] else "no", number(sens.influence[p]),
-                               *(number(x) for x in sens.elasticity[p]), bad]))
+                               *("" if u else number(x)
+                                 for x, u in zip(sens.elasticity[p], unstable[p], strict=True)),
+                               bad]))
     return "\n".join(lines) + "\n"
 
 
+def _cells(values: Any, unstable: Any) -> list[float | None]:
+    return [None if u else float(x) for x, u in zip(values, unstable, strict=True)]
+
+
 def sensitivity_json(sens: Any) -> str:
-    """Everything of :class:`~tiltgain.design.sensitivity.Sensitivity`, with both steps."""
+    """Everything of :class:`~tiltgain.design.sensitivity.Sensitivity`, with both steps;
+    ``null`` (and the speed in the parameter's ``unstable_kmh``) where a perturbed vehicle
+    is unstable."""
+    unstable = _unstable(sens)
     doc = {**document(sens.config),
            "quantity": "elasticity of K_dtheta: percent change of the gain per percent change "
                        "of the parameter",
@@ -82,9 +100,12 @@ def sensitivity_json(sens: Any) -> str:
            "parameters": [{"key": k, "symbol": _symbol(k), "unit": param_unit(k),
                            "value": float(sens.values[p]), "assumed": bool(sens.assumed[p]),
                            "influence": float(sens.influence[p]),
-                           "elasticity": [float(x) for x in sens.elasticity[p]],
-                           "elasticity_check": [float(x) for x in sens.elasticity_check[p]],
-                           "agree": [bool(x) for x in sens.agree[p]]}
+                           "elasticity": _cells(sens.elasticity[p], unstable[p]),
+                           "elasticity_check": _cells(sens.elasticity_check[p], unstable[p]),
+                           "agree": [bool(x) for x in sens.agree[p]],
+                           **({"unstable_kmh": [round(ms_to_kmh(v), 9) for v, u in
+                                                zip(sens.speeds, unstable[p], strict=True)
+                                                if u]} if unstable[p].any() else {})}
                           for p, k in enumerate(sens.keys)]}
     return json_text(doc)
 
@@ -141,10 +162,16 @@ def _study_columns(result: Any) -> list[str]:
 def _study_row(result: Any, i: int) -> list[str]:
     out = [str(i), result.variants[i], result.digests[i][:16]]
     out += [number(x) for x in result.values[i]]
-    out += [number(x) for x in result.K_dtheta[i]]
+    # an unstable row has no gain, excess or ratio: empty cells (its status says unstable)
+    unstable = [s == "unstable" for s in result.status[i]]
+
+    def cells(values: Any) -> list[str]:
+        return ["" if u else number(x) for x, u in zip(values, unstable, strict=True)]
+
+    out += cells(result.K_dtheta[i])
     out += list(result.status[i])
-    out += [number(x) for x in result.excess_db[i]]
-    out += [number(x) for x in result.dfz_ratio[i]]
+    out += cells(result.excess_db[i])
+    out += cells(result.dfz_ratio[i])
     out.append("yes" if all(s == "ok" for s in result.status[i]) else "no")
     if result.checks and result.metrics is not None:
         out += [number(x) for x in result.metrics[i].reshape(-1)]
@@ -153,7 +180,8 @@ def _study_row(result: Any, i: int) -> list[str]:
 
 def study_csv(result: Any, config: Config) -> str:
     """One row per vehicle: its sampled parameters [SI], then per speed gain, status, excess
-    over the criterion [dB] and peak load transfer over that of DTC [1]."""
+    over the criterion [dB] and peak load transfer over that of DTC [1] (empty where the
+    status is ``unstable``: the linear model of that vehicle cannot be used at that speed)."""
     head = provenance_line(config, f"study {result.name!r} sha256 {result.digest}",
                            f"{len(result.digests)} vehicles, method {result.method}",
                            f"criterion {config.sweep.criterion}")
@@ -171,6 +199,8 @@ def study_json(result: Any, config: Config) -> str:
     text_cols = {"variant", "digest", "all_ok"}
 
     def cell(k: str, v: str) -> Any:
+        if v == "" and not k.startswith("status_"):
+            return None  # an unstable row's gain, excess and ratio
         if k == "vehicle":
             return int(v)
         if k in text_cols or k.startswith("status_"):
@@ -192,14 +222,24 @@ def study_json(result: Any, config: Config) -> str:
 
 
 def study_summary(result: Any) -> dict[str, Any]:
-    """Per speed: share of ok rows and the gain's min, 5 %, 50 %, 95 % percentiles, max."""
+    """Per speed: share of ok rows and the gain's min, 5 %, 50 %, 95 % percentiles, max.
+
+    Vehicles whose row is ``unstable`` have no gain: they are left out of the percentiles and
+    counted in ``unstable`` (present only when some are); the percentiles are ``null`` when
+    every vehicle is unstable at that speed.
+    """
     out = {}
     for j, v in enumerate(result.speeds):
         ok = np.array([s == "ok" for s in result.status[:, j]])
-        k = result.K_dtheta[:, j]
-        q = np.percentile(k, [0, 5, 50, 95, 100]) if k.size else np.zeros(5)
-        out[speed_label(v)] = {"ok_fraction": float(np.mean(ok)) if ok.size else 0.0,
-                               "K_dtheta_min": float(q[0]), "K_dtheta_p05": float(q[1]),
-                               "K_dtheta_median": float(q[2]), "K_dtheta_p95": float(q[3]),
-                               "K_dtheta_max": float(q[4])}
+        stable = np.array([s != "unstable" for s in result.status[:, j]], dtype=bool)
+        k = result.K_dtheta[:, j][stable] if stable.size else result.K_dtheta[:, j]
+        q: list[float | None] = ([float(x) for x in np.percentile(k, [0, 5, 50, 95, 100])]
+                                 if k.size else [None] * 5 if stable.size else [0.0] * 5)
+        row: dict[str, Any] = {"ok_fraction": float(np.mean(ok)) if ok.size else 0.0,
+                               "K_dtheta_min": q[0], "K_dtheta_p05": q[1],
+                               "K_dtheta_median": q[2], "K_dtheta_p95": q[3],
+                               "K_dtheta_max": q[4]}
+        if int((~stable).sum()):
+            row["unstable"] = int((~stable).sum())
+        out[speed_label(v)] = row
     return out
