@@ -75,23 +75,23 @@ def test_staged_output_publishes_all_or_nothing(tmp_path):
     out = tmp_path / "out"
     with pytest.raises(RuntimeError):
         with staged_output(out) as stage:
-            (stage / "a.csv").write_text("half")
+            (stage / "schedule.csv").write_text("half")
             raise RuntimeError("writer failed")
     assert not out.exists()
     assert list(tmp_path.iterdir()) == []        # no staging directory left behind
     with staged_output(out) as stage:
-        (stage / "a.csv").write_text("one")
-    assert (out / "a.csv").read_text() == "one"
-    (out / "old.txt").write_text("a file of an earlier run")
+        (stage / "schedule.csv").write_text("one")
+    assert (out / "schedule.csv").read_text() == "one"
+    (out / "bode_010kmh.png").write_text("a file of an earlier run")
     with pytest.raises(RuntimeError):
         with staged_output(out) as stage:
-            (stage / "a.csv").write_text("two")
+            (stage / "schedule.csv").write_text("two")
             raise RuntimeError
-    assert (out / "a.csv").read_text() == "one"
+    assert (out / "schedule.csv").read_text() == "one"
     with staged_output(out) as stage:
-        (stage / "a.csv").write_text("three")
-    assert (out / "a.csv").read_text() == "three"
-    assert not (out / "old.txt").exists()        # every file of a folder is from one run
+        (stage / "schedule.csv").write_text("three")
+    assert (out / "schedule.csv").read_text() == "three"
+    assert not (out / "bode_010kmh.png").exists()        # every file of a folder is from one run
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
 
 
