@@ -7,11 +7,20 @@ python-control system (:func:`tiltgain.linear.vehicle_system.closed_loop`) and i
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from ..config import Config
-from ..linear.vehicle_system import closed_loop
+from ..linear.controller import ControllerGains, GainTable, front_steer_per_demand
+from ..linear.vehicle_system import closed_loop, plant_response, vehicle_blocks
+from ..units import kmh_to_ms
+from .between import BetweenCheck, dense_speeds_kmh, in_ok_span, table_as_written, written
+from .optimiser import criterion_bounds, worst_rise
 from .sweep import frequency_grid
+
+__all__ = ["closed_loop_ay", "criterion_excess_db", "brute_force_gain",
+           "interpolated_rise_per_speed", "between_check_per_speed"]
 
 
 def closed_loop_ay(config: Config, speed: float, gain: float, freq_hz: np.ndarray):
@@ -96,3 +105,50 @@ def brute_force_gain(config: Config, speed: float, step: float = 0.01,
     res = minimize_scalar(excess, bounds=(lo, hi), method="bounded",
                           options={"xatol": xtol})
     return float(res.x), False
+
+
+def interpolated_rise_per_speed(config: Config, table: GainTable, speed: float,
+                                freq_hz: np.ndarray) -> tuple[float, float]:
+    """The between-breakpoints level at one speed as the check computed it before batching.
+
+    Kept verbatim as the reference of :func:`tiltgain.design.between.interpolated_rise` and of
+    the batched check: the blocks at ``speed`` [m/s] (with their pole checks), the plant, the
+    closed loop with the table's three gains, and the criterion's worst ratio [dB] with the
+    steady-state ay/ayd [1].
+    """
+    g = table.at(speed)
+    blocks = vehicle_blocks(config.vehicle, speed)
+    s = np.concatenate([[0.0], 2j * np.pi * np.asarray(freq_hz, dtype=float)])
+    p = plant_response(blocks, s)
+    t = blocks.tilt.response(s)
+    steer_per_gain = front_steer_per_demand(ControllerGains(0.0, g.K_theta_d, 1.0), t)
+    ay_dtc = p[:, 0, 0] * g.K_delta_d + p[:, 0, 1] * g.K_theta_d
+    ay_per_gain = p[:, 0, 0] * steer_per_gain
+    steady = float(ay_dtc[0].real)
+    bounds = criterion_bounds(config.sweep.criterion, ay_dtc[1:], ay_per_gain[1:], steady)
+    rise, _ = worst_rise(bounds, g.K_dtheta)
+    return rise, steady
+
+
+def between_check_per_speed(config: Config, rows: Sequence, freq_hz: np.ndarray,
+                            step_kmh: float = 1.0, added_kmh: Sequence[float] = ()
+                            ) -> BetweenCheck:
+    """:func:`tiltgain.design.between.between_check` one speed at a time (the slow reference).
+
+    Builds the model blocks and the closed loop at every dense speed with
+    :func:`interpolated_rise_per_speed`, as the check did before it was batched; the fast
+    check must give the same levels within rounding and the same reported figures.
+    """
+    table = table_as_written(rows)
+    bp = np.array([written(r.speed_kmh) for r in rows])
+    ok = np.array([r.status == "ok" for r in rows])
+    speeds = dense_speeds_kmh(bp, step_kmh)
+    rise = np.empty(len(speeds))
+    steady = np.empty(len(speeds))
+    for k, v in enumerate(speeds):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            rise[k], steady[k] = interpolated_rise_per_speed(config, table,
+                                                             float(kmh_to_ms(v)), freq_hz)
+    return BetweenCheck(step_kmh=float(step_kmh), speeds_kmh=speeds, rise_db=rise,
+                        steady_state=steady, in_ok_span=in_ok_span(bp, ok, speeds),
+                        tol_db=config.sweep.tol, added_kmh=tuple(float(v) for v in added_kmh))

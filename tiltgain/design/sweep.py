@@ -31,7 +31,7 @@ import numpy as np
 
 from ..config import Config
 from ..errors import ModelError
-from ..linear.vehicle_system import VehicleResponse, vehicle_response
+from ..linear.vehicle_system import VehicleResponse, vehicle_response, vehicle_responses
 from ..units import kmh_to_ms, ms_to_kmh
 from .between import BetweenCheck, between_check
 from .optimiser import GainChoice, criterion_bounds, minimum_gain, worst_rise
@@ -356,8 +356,8 @@ def _reports(config: Config, row: ScheduleRow, choice: GainChoice, freq: np.ndar
 
 
 def apply_policy(config: Config, designed: list[tuple[ScheduleRow, GainChoice,
-                                                        VehicleResponse]]
-                 ) -> list[ScheduleRow]:
+                                                        VehicleResponse]],
+                 dtc: dict[float, VehicleResponse] | None = None) -> list[ScheduleRow]:
     """Decide the rows that do not meet the criterion by the ``sweep.infeasible`` policy.
 
     Parameters
@@ -366,6 +366,8 @@ def apply_policy(config: Config, designed: list[tuple[ScheduleRow, GainChoice,
     designed : list of (ScheduleRow, GainChoice, VehicleResponse)
         The optimiser's rows (status ok or infeasible) in increasing speed, with their
         choices and responses.
+    dtc : dict, optional
+        The paper's DTC response (:func:`dtc_response`) by speed [m/s], where already computed.
 
     Returns
     -------
@@ -387,7 +389,8 @@ def apply_policy(config: Config, designed: list[tuple[ScheduleRow, GainChoice,
             bounds = criterion_bounds(s.criterion, response.ay_dtc, response.ay_per_gain,
                                       response.ay_steady)
             rise, _ = worst_rise(bounds, anchor.K_dtheta)
-            out.append(_measured_row(config, response, anchor.K_dtheta, "held", rise))
+            out.append(_measured_row(config, response, anchor.K_dtheta, "held", rise,
+                                     None if dtc is None else dtc.get(response.speed)))
         else:
             out.append(row)             # "infeasible": fail, or nothing to hold
     return out
@@ -424,19 +427,27 @@ def sweep(config: Config, check_step_kmh: float = 1.0, refine: bool = False,
     s = config.sweep
     freq = frequency_grid(s.band, s.points_per_decade)
     designed: dict[float, tuple[ScheduleRow, GainChoice, VehicleResponse]] = {}
+    dtcs: dict[float, VehicleResponse] = {}
+    same_law = config.vehicle.controller.steer_demand == DTC_LAW
 
     def design(speeds_ms) -> None:
         for speed in speeds_ms:
             if speed not in designed:
-                response = vehicle_response(config.vehicle, speed, freq)
-                row, choice = evaluate_row(config, response)
+                # The schedule's law and the paper's DTC share one plant evaluation.
+                if same_law:
+                    response = dtc = vehicle_response(config.vehicle, speed, freq)
+                else:
+                    response, dtc = vehicle_responses(config.vehicle, speed, freq,
+                                                      (None, DTC_LAW))
+                row, choice = evaluate_row(config, response, dtc)
                 designed[speed] = (row, choice, response)
+                dtcs[speed] = dtc
 
     design(s.speeds_ms)
     added: list[float] = []
     while True:
         ordered = [designed[v] for v in sorted(designed)]
-        rows = apply_policy(config, ordered)
+        rows = apply_policy(config, ordered, dtcs)
         check = (between_check(config, rows, freq, check_step_kmh, added)
                  if check_step_kmh > 0 and len(rows) > 1 else None)
         if not refine or check is None or check.passes or len(rows) >= max_rows:

@@ -214,27 +214,53 @@ def vehicle_response(v: VehicleParams, speed: float, freq_hz, law: str | None = 
     -------
     VehicleResponse
     """
+    return vehicle_responses(v, speed, freq_hz, (law,))[0]
+
+
+def vehicle_responses(v: VehicleParams, speed: float, freq_hz,
+                      laws: tuple[str | None, ...]) -> tuple[VehicleResponse, ...]:
+    """:func:`vehicle_response` under several steer demand laws from one plant evaluation.
+
+    The blocks and P11..P22 are built once; each law only changes Kδd and Kθd. Every result
+    equals ``vehicle_response(v, speed, freq_hz, law)`` bit for bit.
+
+    Parameters
+    ----------
+    v : VehicleParams
+    speed : float
+        Forward speed V [m/s].
+    freq_hz : array_like
+        Frequencies [Hz].
+    laws : tuple of {"kinematic", "compensated", None}
+        None is the vehicle file's law.
+    """
     blocks = vehicle_blocks(v, speed)
-    with np.errstate(all="ignore"):
-        gains = demand_gains(v, speed, law)
-    _check_finite("steer demand law", np.array([gains.K_delta_d, gains.K_theta_d]), speed)
     freq_hz = np.asarray(freq_hz, dtype=float)
     s = np.concatenate([[0.0], 2j * np.pi * freq_hz])
-    p = plant_response(blocks, s, speed)
-    t = blocks.tilt.response(s)
-    kt = gains.K_theta_d
-    # Eq 58 is affine in Kδθ: δf/ayd = Kδd + Kδθ·(−Kθd·(1 − T)).
-    steer_per_gain = front_steer_per_demand(ControllerGains(0.0, kt, 1.0), t)
-    ay_dtc = p[:, 0, 0] * gains.K_delta_d + p[:, 0, 1] * kt
-    ay_per_gain = p[:, 0, 0] * steer_per_gain
-    dfz_dtc = p[:, 1, 0] * gains.K_delta_d + p[:, 1, 1] * kt
-    dfz_per_gain = p[:, 1, 0] * steer_per_gain
-    _check_finite("closed loop", np.concatenate([ay_dtc, ay_per_gain, dfz_dtc,
-                                                 dfz_per_gain]), speed)
-    return VehicleResponse(speed=float(speed), freq_hz=freq_hz, gains=gains,
-                           ay_dtc=ay_dtc[1:], ay_per_gain=ay_per_gain[1:],
-                           dfz_dtc=dfz_dtc[1:], dfz_per_gain=dfz_per_gain[1:],
-                           ay_steady=float(ay_dtc[0].real), dfz_steady=float(dfz_dtc[0].real))
+    p = t = None
+    out = []
+    for law in laws:
+        with np.errstate(all="ignore"):
+            gains = demand_gains(v, speed, law)
+        _check_finite("steer demand law", np.array([gains.K_delta_d, gains.K_theta_d]), speed)
+        if p is None or t is None:
+            p = plant_response(blocks, s, speed)
+            t = blocks.tilt.response(s)
+        kt = gains.K_theta_d
+        # Eq 58 is affine in Kδθ: δf/ayd = Kδd + Kδθ·(−Kθd·(1 − T)).
+        steer_per_gain = front_steer_per_demand(ControllerGains(0.0, kt, 1.0), t)
+        ay_dtc = p[:, 0, 0] * gains.K_delta_d + p[:, 0, 1] * kt
+        ay_per_gain = p[:, 0, 0] * steer_per_gain
+        dfz_dtc = p[:, 1, 0] * gains.K_delta_d + p[:, 1, 1] * kt
+        dfz_per_gain = p[:, 1, 0] * steer_per_gain
+        _check_finite("closed loop", np.concatenate([ay_dtc, ay_per_gain, dfz_dtc,
+                                                     dfz_per_gain]), speed)
+        out.append(VehicleResponse(speed=float(speed), freq_hz=freq_hz, gains=gains,
+                                   ay_dtc=ay_dtc[1:], ay_per_gain=ay_per_gain[1:],
+                                   dfz_dtc=dfz_dtc[1:], dfz_per_gain=dfz_per_gain[1:],
+                                   ay_steady=float(ay_dtc[0].real),
+                                   dfz_steady=float(dfz_dtc[0].real)))
+    return tuple(out)
 
 
 def plant(v: VehicleParams, speed: float):
