@@ -78,7 +78,7 @@ def schedule_figure(schedule: Schedule):
 
 
 def _bode_axes():
-    from matplotlib.ticker import FuncFormatter
+    from matplotlib.ticker import FuncFormatter, NullLocator
 
     fig = _figure(9.0, 6.0, left=0.08, right=0.98, bottom=0.09, top=0.92, wspace=0.25,
                   hspace=0.1)
@@ -94,6 +94,9 @@ def _bode_axes():
             # Plain numbers (0.01, 0.1, 1, 10) instead of mathtext powers of ten: the same
             # information, and far cheaper to draw for a dozen figures.
             ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x:g}"))
+            # No minor ticks: the decade grid lines and labels carry the scale, and the
+            # ~100 minor tick artists of four log axes were most of the drawing time.
+            ax.xaxis.set_minor_locator(NullLocator())
             ax.grid(True, which="major", alpha=0.3)
     return fig, axes
 
@@ -155,6 +158,100 @@ def bode_figures(items):
             fig, axes = _bode_axes()
         _draw_bode(fig, axes, data, title)
         yield fig
+
+
+def _padded(lo: float, hi: float) -> tuple[float, float]:
+    """Limits with matplotlib's default 5 % margins (``axes.ymargin``)."""
+    pad = 0.05 * (hi - lo) if hi > lo else max(abs(lo), 1.0) * 0.05
+    return lo - pad, hi + pad
+
+
+def save_bode_series(items, targets) -> None:
+    """Write one Bode PNG per ``(data, title)`` with one set of axes drawn once.
+
+    Every figure of the series has the same axis limits (the range of all speeds, so that the
+    figures compare at a glance) and so the same frame, ticks, labels, grid and shaded band.
+    These are rendered once; for each speed only the lines, the legend and the title are drawn
+    over a copy of that background, and the canvas is written as an opaque RGB PNG (the
+    figures have no transparency; byte-identical reruns). Drawing the axes and their ticks is
+    what costs time in matplotlib, a dozen times over for a sweep (``bode_figures`` redraws
+    everything for each figure).
+
+    Parameters
+    ----------
+    items : sequence of (BodeData, str)
+        All on the same frequency grid, band and number of gains.
+    targets : sequence of (path, metadata)
+        Where to write each figure and its PNG text chunks (see :func:`save`).
+    """
+    items = list(items)
+    targets = list(targets)
+    if not items:
+        return
+    first = items[0][0]
+    if any(d.freq_hz.shape != first.freq_hz.shape or not np.array_equal(d.freq_hz, first.freq_hz)
+           or d.band != first.band or len(d.gains) != len(first.gains) for d, _ in items):
+        for fig, (path, meta) in zip(bode_figures(items), targets, strict=True):
+            save(fig, path, meta)
+        return
+    fig, axes = _bode_axes()
+    f = first.freq_hz
+    values = [[(d.magnitude_db(h), d.phase_deg(h)) for h in (d.ay, d.dfz)] for d, _ in items]
+    lines = {}
+    for col in range(2):
+        for row in range(2):
+            ax = axes[row, col]
+            ax.axvspan(*first.band, color="0.92", zorder=0)
+            stack = np.concatenate([np.ravel(v[col][row]) for v in values])
+            stack = stack[np.isfinite(stack)]
+            lo, hi = (float(np.min(stack)), float(np.max(stack))) if stack.size else (0.0, 1.0)
+            lines[row, col] = [ax.plot(f, values[0][col][row][k], color=f"C{k}",
+                                       animated=True)[0] for k in range(len(first.gains))]
+            ax.relim()
+            ax.autoscale_view(scaley=False)
+            lo, hi = _padded(lo, hi)
+            if (row, col) == (0, 0):
+                hi += 0.3 * (hi - lo)  # headroom for the legend, clear of every curve
+            ax.set_ylim(lo, hi)
+    # In the headroom of the ay magnitude axes, above every curve of every speed.
+    legend = axes[0, 0].legend(handles=lines[0, 0], fontsize=7, loc="upper left")
+    legend.set_animated(True)
+    text = fig.suptitle("", fontsize=10)
+    text.set_animated(True)
+    canvas = fig.canvas
+    canvas.draw()
+    background = canvas.copy_from_bbox(fig.bbox)
+    for (data, title), v, (path, metadata) in zip(items, values, targets, strict=True):
+        canvas.restore_region(background)
+        for (row, col), group in lines.items():
+            for k, line in enumerate(group):
+                line.set_ydata(v[col][row][k])
+                axes[row, col].draw_artist(line)
+        for k, label in enumerate(legend.get_texts()):
+            label.set_text(_gain_label(data, k))
+        axes[0, 0].draw_artist(legend)
+        text.set_text(title or f"{ms_to_kmh(data.speed):g} km/h (shaded: criterion band)")
+        fig.draw_artist(text)
+        _write_png(canvas, path, metadata)
+
+
+_PNG_LEVEL = 3
+"""zlib level of the series' PNGs: as fast as level 1 here and 2 % larger than level 6."""
+
+
+def _write_png(canvas, path: str | Path, metadata: dict[str, str] | None) -> None:
+    """The canvas as an opaque RGB PNG with text chunks ``metadata`` (deterministic)."""
+    from PIL import Image
+    from PIL.PngImagePlugin import PngInfo
+
+    width, height = canvas.get_width_height()
+    image = Image.frombuffer("RGBA", (width, height), canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
+    info = PngInfo()
+    for key, value in (metadata or {}).items():
+        info.add_text(key, value)
+    dpi = canvas.figure.dpi
+    image.convert("RGB").save(path, format="png", pnginfo=info, dpi=(dpi, dpi),
+                              compress_level=_PNG_LEVEL)
 
 
 def save(fig, path: str | Path, metadata: dict[str, str] | None = None) -> None:

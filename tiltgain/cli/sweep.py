@@ -138,7 +138,7 @@ def _plots(schedule: Any, stage: Path) -> list[str]:
     from ..design.bode import bode_data, with_dtc
     from ..io.provenance import png_metadata
     from ..io.tables import bode_plot_name
-    from ..plots import bode_figures, save, schedule_figure
+    from ..plots import save, save_bode_series, schedule_figure
 
     cfg = schedule.config
     save(schedule_figure(schedule), stage / "schedule.png", png_metadata(cfg, "schedule"))
@@ -147,8 +147,10 @@ def _plots(schedule: Any, stage: Path) -> list[str]:
     items = ((with_dtc(cfg, bode_data(cfg, row.speed_ms, (0.0, row.K_dtheta))),
               f"{row.speed_kmh:g} km/h, {law} steer demand: DTC (δf = Rw·δw) and the scheduled "
               f"gain ({row.status}); shaded: criterion band") for row in schedule.rows)
-    for row, fig in zip(schedule.rows, bode_figures(items), strict=True):
+    targets = []
+    for row in schedule.rows:
         name = bode_plot_name(row.speed_ms)
-        save(fig, stage / name, png_metadata(cfg, f"bode {row.speed_kmh:g} km/h"))
+        targets.append((stage / name, png_metadata(cfg, f"bode {row.speed_kmh:g} km/h")))
         names.append(name)
+    save_bode_series(items, targets)
     return names
