@@ -213,23 +213,33 @@ def save_bode_series(items, targets) -> None:
             if (row, col) == (0, 0):
                 hi += 0.3 * (hi - lo)  # headroom for the legend, clear of every curve
             ax.set_ylim(lo, hi)
-    # In the headroom of the ay magnitude axes, above every curve of every speed.
-    legend = axes[0, 0].legend(handles=lines[0, 0], fontsize=7, loc="upper left")
-    legend.set_animated(True)
+    # In the headroom of the ay magnitude axes, above every curve of every speed. The legend
+    # is part of the background, sized for the longest label of each line; labels that
+    # differ between speeds are left unpainted there and drawn per speed.
+    labels = [[_gain_label(d, k) for k in range(len(first.gains))] for d, _ in items]
+    widest = [max((lab[k] for lab in labels), key=len) for k in range(len(first.gains))]
+    legend = axes[0, 0].legend(handles=lines[0, 0], labels=widest, fontsize=7, loc="upper left")
+    texts = legend.get_texts()
+    varying = [k for k in range(len(widest)) if len({lab[k] for lab in labels}) > 1]
+    for k in varying:
+        texts[k].set_alpha(0.0)
     text = fig.suptitle("", fontsize=10)
     text.set_animated(True)
     canvas = fig.canvas
     canvas.draw()
     background = canvas.copy_from_bbox(fig.bbox)
-    for (data, title), v, (path, metadata) in zip(items, values, targets, strict=True):
+    for k in varying:
+        texts[k].set_alpha(None)
+    for (data, title), v, lab, (path, metadata) in zip(items, values, labels, targets,
+                                                      strict=True):
         canvas.restore_region(background)
         for (row, col), group in lines.items():
             for k, line in enumerate(group):
                 line.set_ydata(v[col][row][k])
                 axes[row, col].draw_artist(line)
-        for k, label in enumerate(legend.get_texts()):
-            label.set_text(_gain_label(data, k))
-        axes[0, 0].draw_artist(legend)
+        for k in varying:
+            texts[k].set_text(lab[k])
+            axes[0, 0].draw_artist(texts[k])
         text.set_text(title or f"{ms_to_kmh(data.speed):g} km/h (shaded: criterion band)")
         fig.draw_artist(text)
         _write_png(canvas, path, metadata)
