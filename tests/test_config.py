@@ -193,3 +193,10 @@ def test_every_key_is_documented_and_in_the_bundled_file(clever_path):
         assert f"\n{section}:" in text
         for f in dataclasses.fields(cls):
             assert f"`{section}.{f.name}`" in doc, f"{section}.{f.name} missing from the docs"
+
+
+@pytest.mark.parametrize("text", ["[0.02 Hz, 5 Hz]", "0.02, 5", "0.02 Hz 5 Hz"])
+def test_a_band_given_with_set_reads_as_the_file_writes_it(clever_path, text):
+    """``--set sweep.plot_band=...`` takes the form the file uses, with or without brackets."""
+    cfg = load_config(clever_path, [Override("sweep.plot_band", text)])
+    assert cfg.sweep.plot_band == (0.02, 5.0)

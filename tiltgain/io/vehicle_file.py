@@ -100,7 +100,7 @@ def _parse_speeds(raw: Any, bare_ok: bool) -> tuple[tuple[float, ...] | None, st
 def _parse_band(raw: Any, bare_ok: bool) -> tuple[tuple[float, float] | None, str | None]:
     usage = "expected two frequencies, e.g. [0.01 Hz, 2 Hz]"
     if isinstance(raw, str):
-        raw = raw.replace(",", " ").replace("Hz", " Hz ").split()
+        raw = raw.strip().strip("[]").replace(",", " ").replace("Hz", " Hz ").split()
         raw = [p for p in raw if p != "Hz"]
         bare_ok = True
     if not isinstance(raw, (list, tuple)) or len(raw) != 2:
