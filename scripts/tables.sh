@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The committed look-up tables of the bundled vehicle files: tables/<name>/schedule.csv with its
 # sidecar schedule.meta.json, schedule.h and schedule.json (sweep's default formats, no plots),
-# for configs/clever.yaml and every configs/variants/*.yaml.
+# for configs/clever.yaml, the paper preset configs/clever-paper.yaml and every
+# configs/variants/*.yaml.
 #
 #   scripts/tables.sh           check them: `tiltgain check` on each (exit 1 on drift or stale)
 #   scripts/tables.sh update    regenerate them all (after a deliberate change of the model,
@@ -15,7 +16,7 @@ shopt -s nullglob
 cd "$(dirname "$0")/.."
 tiltgain=${TILTGAIN:-.venv/bin/tiltgain}
 mode=${1:-check}
-configs=(configs/clever.yaml configs/variants/*.yaml)
+configs=(configs/clever.yaml configs/clever-paper.yaml configs/variants/*.yaml)
 case "$mode" in
   update)
     keep=()

@@ -19,7 +19,8 @@ CLEVER = ROOT / "configs" / "clever.yaml"
 
 
 TABLES = ROOT / "tables"
-BUNDLED = [CLEVER, *sorted((ROOT / "configs" / "variants").glob("*.yaml"))]
+BUNDLED = [CLEVER, ROOT / "configs" / "clever-paper.yaml",
+           *sorted((ROOT / "configs" / "variants").glob("*.yaml"))]
 
 
 def check(*args):
