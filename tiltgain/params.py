@@ -112,12 +112,8 @@ BAND_RANGE_HZ = (1e-4, 1e3)
 """Frequencies a criterion band or a Bode plot may span [Hz]."""
 
 
-FINITE = Bound()
-"""Any finite number."""
 POSITIVE = Bound(low=0.0, low_open=True, text="> 0")
-NON_NEGATIVE = Bound(low=0.0, text=">= 0")
-NON_POSITIVE = Bound(high=0.0, text="<= 0")
-BELOW_ONE = Bound(high=1.0, high_open=True, text="< 1")
+"""Any number > 0 (the default of a field that declares no range)."""
 
 
 def abs_below(limit: float) -> Bound:

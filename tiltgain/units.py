@@ -14,7 +14,7 @@ if TYPE_CHECKING:
     import numpy as np
 
 _Speed = TypeVar("_Speed", float, "np.ndarray")
-__all__ = ["KMH_PER_MS", "kmh_to_ms", "ms_to_kmh", "deg_to_rad", "rad_to_deg"]
+__all__ = ["KMH_PER_MS", "kmh_to_ms", "ms_to_kmh", "deg_to_rad"]
 
 KMH_PER_MS = 3.6
 """km/h in one m/s."""
@@ -33,8 +33,3 @@ def ms_to_kmh(speed: _Speed) -> _Speed:
 def deg_to_rad(angle_deg: float) -> float:
     """Angle [deg] -> angle [rad]."""
     return math.radians(angle_deg)
-
-
-def rad_to_deg(angle: float) -> float:
-    """Angle [rad] -> angle [deg]."""
-    return math.degrees(angle)

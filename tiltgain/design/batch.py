@@ -33,7 +33,7 @@ import numpy as np
 
 from ..config import Config
 from ..linear.batch import BatchResponse, ParamSet, batch_response
-from .optimiser import Bounds, GainChoice, _roots
+from .optimiser import Bounds, GainChoice, smallest_from_quadratic
 from .sweep import frequency_grid
 
 __all__ = ["BatchSweep", "STATUS", "POLICY_NONE", "hold_anchors", "batch_sweep",
@@ -379,47 +379,7 @@ class _Cached:
         beta = self.nab - c2 * self.dab
         gamma = self.na2 - c2 * self.da2
         scale = self.nb2 + c2 * self.db2
-        return _smallest_from(alpha, beta, gamma, scale, k_max)
-
-
-def _smallest_from(alpha, beta, gamma, scale, k_max: float) -> float | None:
-    """The body of ``smallest_admissible_gain`` after ``_quadratic`` (kept identical)."""
-    linear = np.abs(alpha) <= 1e-12 * scale
-    lo, hi = 0.0, float(k_max)
-    lin_b, lin_g = beta[linear], gamma[linear]
-    if ((lin_b == 0) & (lin_g > 0)).any():
-        return None
-    with np.errstate(divide="ignore", invalid="ignore"):
-        cut = -lin_g / (2.0 * lin_b)
-    if (lin_b > 0).any():
-        hi = min(hi, float(np.min(cut[lin_b > 0])))
-    if (lin_b < 0).any():
-        lo = max(lo, float(np.max(cut[lin_b < 0])))
-    disc = beta * beta - alpha * gamma
-    up = (alpha > 0) & ~linear
-    if (disc[up] < 0).any():
-        return None
-    r1, r2 = _roots(alpha[up], beta[up], gamma[up], disc[up])
-    if r1.size:
-        lo = max(lo, float(r1.max()))
-        hi = min(hi, float(r2.min()))
-    if lo > hi:
-        return None
-    down = (alpha < 0) & ~linear & (disc > 0)
-    if down.any():
-        s1, s2 = _roots(alpha[down], beta[down], gamma[down], disc[down])
-        keep = s2 > lo
-        s1, s2 = s1[keep], s2[keep]
-        if s1.size:
-            order = np.argsort(s1, kind="stable")
-            s1, s2 = s1[order], np.maximum.accumulate(s2[order])
-            starts = np.concatenate([[True], s1[1:] >= s2[:-1]])
-            first = np.flatnonzero(starts)
-            last = np.concatenate([first[1:] - 1, [len(s1) - 1]])
-            k = np.searchsorted(s1[first], lo, side="left") - 1
-            if k >= 0 and s1[first[k]] < lo < s2[last[k]]:
-                lo = float(s2[last[k]])
-    return lo if lo <= hi else None
+        return smallest_from_quadratic(alpha, beta, gamma, scale, k_max)
 
 
 BLOCK = 32

@@ -120,6 +120,16 @@ def smallest_admissible_gain(b: Bounds, level: float, k_max: float) -> float | N
         Exact up to floating-point rounding of the roots.
     """
     alpha, beta, gamma, scale = _quadratic(b, level)
+    return smallest_from_quadratic(alpha, beta, gamma, scale, k_max)
+
+
+def smallest_from_quadratic(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray,
+                            scale: np.ndarray, k_max: float) -> float | None:
+    """The smallest K in [0, k_max] with ``α·K² + 2β·K + γ <= 0`` for every bound, or None.
+
+    The exact solution behind :func:`smallest_admissible_gain` (and the batched core):
+    ``scale`` sets when α counts as zero. Parameters are arrays of one value per bound.
+    """
     linear = np.abs(alpha) <= 1e-12 * scale
     lo, hi = 0.0, float(k_max)
 
