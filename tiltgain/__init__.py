@@ -7,6 +7,11 @@ The public API is imported lazily so that ``tiltgain --help`` stays fast::
 
     from tiltgain import load_config, sweep
     schedule = sweep(load_config("configs/clever.yaml"))
+
+Besides the model and the optimiser, each job of the command line is one function of
+:mod:`tiltgain.workflows` that reads the files, computes and writes an output folder, e.g.
+``write_sweep("configs/clever.yaml", "out")`` or ``check_tables("configs/clever.yaml",
+"tables/clever").ok``.
 """
 
 from __future__ import annotations
@@ -14,8 +19,8 @@ from __future__ import annotations
 __version__ = "0.1.0"
 
 _API = {
-    "load_config": "tiltgain.io.vehicle_file",
-    "parse_config": "tiltgain.io.vehicle_file",
+    "load_config": "tiltgain.io.inputs.vehicle_file",
+    "parse_config": "tiltgain.io.inputs.vehicle_file",
     "Override": "tiltgain.config",
     "Config": "tiltgain.config",
     "sweep": "tiltgain.design.sweep",
@@ -32,17 +37,31 @@ _API = {
     "ControllerGains": "tiltgain.linear.controller",
     "GainTable": "tiltgain.linear.controller",
     "bode_data": "tiltgain.design.bode",
-    "load_manoeuvre": "tiltgain.io.manoeuvre_file",
+    "load_manoeuvre": "tiltgain.io.inputs.manoeuvre_file",
+    "load_study": "tiltgain.io.inputs.study_file",
     "controller_settings": "tiltgain.nonlinear.runs",
     "run_manoeuvre": "tiltgain.nonlinear.runs",
     "manoeuvre_metrics": "tiltgain.nonlinear.metrics",
     "compare_models": "tiltgain.nonlinear.compare",
-    "read_schedule_csv": "tiltgain.io.schedule_file",
+    "read_schedule_csv": "tiltgain.io.inputs.schedule_file",
+    "validate_vehicle": "tiltgain.workflows.vehicle",
+    "show_vehicle": "tiltgain.workflows.vehicle",
+    "write_sweep": "tiltgain.workflows.sweep",
+    "write_bode": "tiltgain.workflows.bode",
+    "write_simulation": "tiltgain.workflows.simulate",
+    "write_model_comparison": "tiltgain.workflows.compare_models",
+    "write_comparison": "tiltgain.workflows.compare",
+    "check_tables": "tiltgain.workflows.check",
+    "write_sensitivity": "tiltgain.workflows.sensitivity",
+    "write_study": "tiltgain.workflows.study",
+    "run_study": "tiltgain.workflows.study_executor",
     "kmh_to_ms": "tiltgain.units",
     "ms_to_kmh": "tiltgain.units",
     "TiltgainError": "tiltgain.errors",
     "InputError": "tiltgain.errors",
     "ConfigError": "tiltgain.errors",
+    "OutputError": "tiltgain.errors",
+    "EnvironmentSetupError": "tiltgain.errors",
     "ModelError": "tiltgain.errors",
     "SolverError": "tiltgain.errors",
 }
@@ -50,7 +69,7 @@ _API = {
 __all__ = ["__version__", *_API]
 
 
-def __getattr__(name: str):
+def __getattr__(name: str) -> object:
     if name in _API:
         import importlib
 
@@ -60,5 +79,5 @@ def __getattr__(name: str):
     raise AttributeError(f"module 'tiltgain' has no attribute {name!r}")
 
 
-def __dir__():
+def __dir__() -> list[str]:
     return sorted(__all__)

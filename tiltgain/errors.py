@@ -4,8 +4,11 @@ Every failure the package foresees raises a :class:`TiltgainError` worded as one
 branches are the two kinds of failure a user meets, and the command line turns each into its
 exit code (the table is in :mod:`tiltgain.cli.exit_codes`):
 
-- :class:`InputError` (and :class:`ConfigError`): the input is at fault — a vehicle or
-  manoeuvre file, an option, an output folder. Exit code 2.
+- :class:`InputError`: the input is at fault. Exit code 2. Its members say which input:
+  :class:`ConfigError` a file (vehicle, manoeuvre, study, schedule, a committed table), an
+  option or an override; :class:`OutputError` an output folder or file that cannot be used or
+  written; :class:`EnvironmentSetupError` what the command runs in (an environment variable,
+  an optional package that is not installed, a cluster that cannot be reached).
 - :class:`ModelError` (and :class:`SolverError`): the input was accepted but the model or a
   solver cannot give an answer — an unstable linear model, an integrator that fails. Exit
   code 3.
@@ -15,7 +18,8 @@ Nothing in the package prints; the command line is the only place that shows err
 
 from __future__ import annotations
 
-__all__ = ["TiltgainError", "InputError", "ConfigError", "ModelError", "SolverError"]
+__all__ = ["TiltgainError", "InputError", "ConfigError", "OutputError", "EnvironmentSetupError",
+           "ModelError", "SolverError"]
 
 
 class TiltgainError(Exception):
@@ -46,6 +50,31 @@ class ConfigError(InputError):
         self.problem = _clip(problem, 500)
         where = f"{self.source}: {self.key}" if self.key else self.source
         super().__init__(f"{where}: {self.problem}")
+
+
+class OutputError(InputError):
+    """An output folder or file that cannot be used or written (``--out``, ``--report``, a
+    committed table that ``check --update`` rewrites).
+
+    Parameters
+    ----------
+    where : str
+        The option and the folder or file, e.g. ``"--out results"``, or the file's path.
+    problem : str
+        What is wrong, e.g. ``"exists and is not a folder"``.
+    """
+
+    def __init__(self, where: str, problem: str):
+        self.where = _clip(where, 200)
+        self.problem = _clip(problem, 500)
+        super().__init__(f"{self.where}: {self.problem}")
+
+
+class EnvironmentSetupError(InputError):
+    """What a command runs in cannot be used: an environment variable with a bad value
+    (``TILTGAIN_TIME_LIMIT``), an optional package that is not installed (``--scheduler``
+    without ``tiltgain[dask]``), a scheduler that cannot be reached. The message names the
+    variable or option first."""
 
 
 def _clip(text: object, limit: int) -> str:

@@ -3,57 +3,72 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any, Optional
+from typing import Annotated, Optional
 
 import typer
 
 from ..config import Override
 from ..units import kmh_to_ms
-from .options import ConfigArg, check_gains, check_out_first, check_speed, load, with_overrides
+from .options import (
+    ActuatorOpt,
+    BandOpt,
+    ConfigArg,
+    CriterionOpt,
+    FreqRangeOpt,
+    KMaxOpt,
+    OutOpt,
+    PointsPerDecadeOpt,
+    SetOpt,
+    SteerDemandOpt,
+    TolDbOpt,
+    check_gains,
+    check_out,
+    check_speed,
+    naming_vehicle_file,
+    overrides,
+)
 
 HELP = ("Bode diagrams of ay/ayd and ΔFz/ayd at one speed for one or more steering gains "
         "(the paper's figures 20-23). Writes bode.png and bode.csv (freq_hz, gain, ay_mag_db, "
         "ay_phase_deg, dfz_mag_db, dfz_phase_deg).\n\nExit codes: 0 done; 2 bad input; 3 "
         "model failure.")
 
+SpeedOpt = Annotated[float, typer.Option("--speed", metavar="KMH", help="Speed [km/h].",
+                                         show_default=False)]
+GainOpt = Annotated[Optional[list[float]], typer.Option(
+    "--gain", metavar="K", help="Steering gain Kδθ [rad/rad]; repeat for several lines. "
+                                "[default: 0 and the optimiser's gain at this speed]")]
+NoPlotsOpt = Annotated[bool, typer.Option("--no-plots", help="Write bode.csv only.")]
 
-@with_overrides("freq_range", "steer_demand", "criterion", "band", "tol_db", "k_max",
-                "points_per_decade", "actuator", "set_")
+
 def command(
     config: ConfigArg,
-    speed: Annotated[float, typer.Option("--speed", metavar="KMH", help="Speed [km/h].",
-                                         show_default=False)],
-    gain: Annotated[Optional[list[float]], typer.Option(
-        "--gain", metavar="K", help="Steering gain Kδθ [rad/rad]; repeat for several lines. "
-                                    "[default: 0 and the optimiser's gain at this speed]")] = None,
-    out: Annotated[Path, typer.Option("--out", "-o", help="Output directory.")] = Path(
-        "tiltgain-bode"),
-    no_plots: Annotated[bool, typer.Option("--no-plots", help="Write bode.csv only.")] = False,
-    overrides: Any = None,
+    speed: SpeedOpt,
+    gain: GainOpt = None,
+    out: OutOpt = Path("tiltgain-bode"),
+    no_plots: NoPlotsOpt = False,
+    freq_range: FreqRangeOpt = None,
+    steer_demand: SteerDemandOpt = None,
+    criterion: CriterionOpt = None,
+    band: BandOpt = None,
+    tol_db: TolDbOpt = None,
+    k_max: KMaxOpt = None,
+    points_per_decade: PointsPerDecadeOpt = None,
+    actuator: ActuatorOpt = None,
+    set_: SetOpt = None,
 ) -> None:
     """Write Bode data and plot at one speed."""
+    from ..workflows.bode import write_bode
+
+    given = overrides(set_, freq_range=freq_range, steer_demand=steer_demand,
+                      criterion=criterion, band=band, tol_db=tol_db, k_max=k_max,
+                      points_per_decade=points_per_decade, actuator=actuator)
     check_speed(speed)
     check_gains(gain)
-    out = check_out_first(out)
-    cfg = load(config, [*overrides, Override("sweep.speeds", f"{speed!r}", "--speed")])
-    from ..design.bode import bode_data, default_gains
-    from ..io.staging import staged_output, write_text
-    from ..io.tables import bode_csv
-
-    v = kmh_to_ms(speed)
-    gains = list(gain) if gain else list(default_gains(cfg, v))
-    data = bode_data(cfg, v, gains)
-    with staged_output(out) as stage:
-        write_text(stage / "bode.csv", bode_csv(cfg, data))
-        names = ["bode.csv"]
-        if not no_plots:
-            from ..io.provenance import png_metadata
-            from ..plots import bode_figure, save
-
-            law = cfg.vehicle.controller.steer_demand
-            save(bode_figure(data, f"{cfg.name}: {speed:g} km/h, {law} steer demand "
-                                   "(shaded: criterion band)"),
-                 stage / "bode.png", png_metadata(cfg, f"bode {speed:g} km/h"))
-            names.append("bode.png")
-    typer.echo(f"wrote {', '.join(str(out / n) for n in names)} "
-               f"(gains {', '.join(f'{k:.4g}' for k in gains)})")
+    check_out(out)
+    at_speed = [*given, Override("sweep.speeds", f"{speed!r}", "--speed")]
+    with naming_vehicle_file(config, given):
+        run = write_bode(config, kmh_to_ms(speed), out, overrides=at_speed, gains=gain,
+                         plots=not no_plots)
+    typer.echo(f"wrote {', '.join(str(run.out / n) for n in run.written)} "
+               f"(gains {', '.join(f'{k:.4g}' for k in run.gains)})")

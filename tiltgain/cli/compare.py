@@ -3,11 +3,27 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated
 
 import typer
 
-from .options import DESIGN, NoPlotsOpt, QuietOpt, load, with_overrides
+from .options import (
+    ActuatorOpt,
+    BandOpt,
+    CriterionOpt,
+    InfeasibleOpt,
+    KMaxOpt,
+    NoPlotsOpt,
+    OutOpt,
+    PointsPerDecadeOpt,
+    QuietOpt,
+    SetOpt,
+    SpeedsOpt,
+    SteerDemandOpt,
+    TolDbOpt,
+    overrides,
+)
+from .progress import Progress
 from .report import files_written
 
 HELP = ("Compare a base vehicle file with one or more variants: the parameters that differ "
@@ -20,58 +36,39 @@ HELP = ("Compare a base vehicle file with one or more variants: the parameters t
         "Progress is shown on stderr on a terminal (not when CI is set).\n\nExit codes: 0 "
         "done; 2 bad input; 3 model failure.")
 
-PLOT_NAMES = ("compare_k_dtheta.png", "compare_dfz.png")
+BaseArg = Annotated[Path, typer.Argument(metavar="BASE", help="The base vehicle file, e.g. "
+                                         "configs/clever.yaml.", show_default=False)]
+VariantsArg = Annotated[list[Path], typer.Argument(
+    metavar="VARIANT...", help="One or more variant vehicle files, e.g. "
+                               "configs/variants/*.yaml.", show_default=False)]
 
 
-def labels_for(paths: list[Path]) -> list[str]:
-    """A short name per file: its stem, or the path as given where stems repeat."""
-    stems = [p.stem for p in paths]
-    return [s if stems.count(s) == 1 else str(p) for s, p in zip(stems, paths, strict=True)]
-
-
-@with_overrides(*DESIGN)
 def command(
-    base: Annotated[Path, typer.Argument(metavar="BASE", help="The base vehicle file, e.g. "
-                                         "configs/clever.yaml.", show_default=False)],
-    variants: Annotated[list[Path], typer.Argument(
-        metavar="VARIANT...", help="One or more variant vehicle files, e.g. "
-                                   "configs/variants/*.yaml.", show_default=False)],
-    out: Annotated[Path, typer.Option("--out", "-o", help="Output directory (created if "
-                                      "needed; files in it are replaced).")] = Path("compare"),
+    base: BaseArg,
+    variants: VariantsArg,
+    out: OutOpt = Path("compare"),
     no_plots: NoPlotsOpt = False,
     quiet: QuietOpt = False,
-    overrides: Any = None,
+    steer_demand: SteerDemandOpt = None,
+    criterion: CriterionOpt = None,
+    band: BandOpt = None,
+    speeds: SpeedsOpt = None,
+    tol_db: TolDbOpt = None,
+    k_max: KMaxOpt = None,
+    infeasible: InfeasibleOpt = None,
+    points_per_decade: PointsPerDecadeOpt = None,
+    actuator: ActuatorOpt = None,
+    set_: SetOpt = None,
 ) -> None:
     """Sweep every file and write the comparison."""
-    paths = [base, *variants]
-    configs = [load(p, overrides) for p in paths]
-    from ..design.sweep import sweep
-    from ..design.variants import compare_schedules
-    from ..io import variants_report as report
-    from ..io.staging import staged_output, write_text
-    from .progress import Progress
+    from ..workflows.compare import write_comparison
 
-    labels = labels_for(paths)
-    schedules = []
-    with Progress(len(configs)) as progress:
-        for i, (label, cfg) in enumerate(zip(labels, configs, strict=True), start=1):
-            progress.step(i, f"sweeping {label}")
-            schedules.append(sweep(cfg))
-    comparison = compare_schedules(schedules[0], schedules[1:], labels)
-    markdown = report.variants_markdown(comparison)
-    written = []
-    with staged_output(out) as stage:
-        for kind, writer in (("md", report.variants_markdown), ("csv", report.variants_csv),
-                             ("json", report.variants_json)):
-            text = markdown if kind == "md" else writer(comparison)
-            write_text(stage / report.FILE_NAMES[kind], text)
-            written.append(report.FILE_NAMES[kind])
-        if not no_plots:
-            from ..plots import save, variants_dfz_figure, variants_gain_figure
-
-            save(variants_gain_figure(comparison), stage / PLOT_NAMES[0])
-            save(variants_dfz_figure(comparison), stage / PLOT_NAMES[1])
-            written += PLOT_NAMES
+    given = overrides(set_, steer_demand=steer_demand, criterion=criterion, band=band,
+                      speeds=speeds, tol_db=tol_db, k_max=k_max, infeasible=infeasible,
+                      points_per_decade=points_per_decade, actuator=actuator)
+    with Progress() as progress:
+        run = write_comparison(base, variants, out, overrides=given, plots=not no_plots,
+                               progress=progress)
     if not quiet:
-        typer.echo(markdown, nl=False)
-        typer.echo(f"wrote {files_written(out, written)}")
+        typer.echo(run.markdown, nl=False)
+        typer.echo(f"wrote {files_written(run.out, run.written)}")

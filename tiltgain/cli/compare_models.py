@@ -4,54 +4,64 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated
 
 import typer
 
 from ..errors import ConfigError
-from ..units import deg_to_rad, kmh_to_ms
+from ..units import kmh_to_ms
 from .options import (
+    ActuatorOpt,
     ConfigArg,
+    NoPlotsOpt,
+    OutOpt,
     QuietOpt,
-    check_out_first,
+    SetOpt,
+    SteerDemandOpt,
+    check_out,
     check_speed,
-    load,
+    naming_vehicle_file,
+    overrides,
     time_limit,
-    with_overrides,
 )
 from .report import comparison_table
 
 HELP = ("The paper's section 5: three chirps (±45° at the steering wheel, ±10° of tilt "
         "demand, and the two combined under DTC) through the linear and the non-linear model "
-        "at one speed. Writes compare.csv, fit.json (normalised RMS errors), overlay plots "
-        "chirp_*.png (figures 14-19), fit_*.png, and tilt_fit.png: the non-linear tilt "
-        "response against the first-order lag of eq 57 and the best-fitting one (figure 12)."
-        "\n\nExit codes: 0 done; 2 bad input; 3 model or integrator failure.")
+        "at one speed. Writes chirps.csv (both models' responses), fit.json (normalised RMS "
+        "errors), overlay plots chirp_*.png (figures 14-19), fit_*.png, and tilt_fit.png: the "
+        "non-linear tilt response against the first-order lag of eq 57 and the best-fitting "
+        "one (figure 12).\n\nExit codes: 0 done; 2 bad input; 3 model or integrator failure.")
+
+SpeedOpt = Annotated[float, typer.Option("--speed", metavar="KMH",
+                                         help="Forward speed [km/h].")]
+F0Opt = Annotated[float, typer.Option("--f0", metavar="HZ", help="Start of the sweep [Hz].")]
+F1Opt = Annotated[float, typer.Option("--f1", metavar="HZ", help="End of the sweep [Hz].")]
+LengthOpt = Annotated[float, typer.Option("--length", metavar="S",
+                                          help="Duration of the sweep [s].")]
+ScaleOpt = Annotated[float, typer.Option(
+    "--scale", metavar="FACTOR", help="Multiply both chirp amplitudes (45° and 10°).")]
 
 
-@with_overrides("steer_demand", "actuator", "set_")
 def command(
     config: ConfigArg,
-    speed: Annotated[float, typer.Option("--speed", metavar="KMH",
-                                         help="Forward speed [km/h].")] = 30.0,
-    f0: Annotated[float, typer.Option("--f0", metavar="HZ", help="Start of the sweep [Hz].")]
-    = 0.1,
-    f1: Annotated[float, typer.Option("--f1", metavar="HZ", help="End of the sweep [Hz].")]
-    = 2.0,
-    length: Annotated[float, typer.Option("--length", metavar="S",
-                                          help="Duration of the sweep [s].")] = 10.0,
-    scale: Annotated[float, typer.Option(
-        "--scale", metavar="FACTOR", help="Multiply both chirp amplitudes (45° and 10°).")]
-    = 1.0,
-    out: Annotated[Path, typer.Option("--out", "-o", help="Output directory.")] = Path(
-        "tiltgain-compare"),
-    no_plots: Annotated[bool, typer.Option("--no-plots", help="Skip the PNG plots.")] = False,
+    speed: SpeedOpt = 30.0,
+    f0: F0Opt = 0.1,
+    f1: F1Opt = 2.0,
+    length: LengthOpt = 10.0,
+    scale: ScaleOpt = 1.0,
+    out: OutOpt = Path("tiltgain-compare"),
+    no_plots: NoPlotsOpt = False,
     quiet: QuietOpt = False,
-    overrides: Any = None,
+    steer_demand: SteerDemandOpt = None,
+    actuator: ActuatorOpt = None,
+    set_: SetOpt = None,
 ) -> None:
     """Compare the linear and non-linear models."""
-    from ..io.manoeuvre_file import DURATION_RANGE, FREQUENCY_RANGE
+    from ..io.inputs.manoeuvre_file import DURATION_RANGE, FREQUENCY_RANGE
+    from ..workflows.compare_models import write_model_comparison
 
+    given = overrides(set_, steer_demand=steer_demand, actuator=actuator)
     check_speed(speed)
     for name, value, bound, unit in (("--f0", f0, FREQUENCY_RANGE, "Hz"),
                                      ("--f1", f1, FREQUENCY_RANGE, "Hz"),
@@ -61,48 +71,11 @@ def command(
             raise ConfigError(name, "", problem)
     if not (math.isfinite(scale) and 0.01 <= scale <= 10):
         raise ConfigError("--scale", "", f"must be in [0.01, 10], got {scale:.6g}")
-    out = check_out_first(out)
-    limit = time_limit()
-    cfg = load(config, overrides)
-    from ..nonlinear.limits import check_run
-
-    check_run(cfg.vehicle.nonlinear, length, source="--length")
-    check_run(cfg.vehicle.nonlinear, length, max(f0, f1), source="--f0/--f1", key="")
-    from ..io.staging import staged_output, write_text
-    from ..io.tables import compare_csv, fit_json
-    from ..nonlinear.compare import compare_models
-
-    comparison = compare_models(cfg, kmh_to_ms(speed), f0=f0, f1=f1, length=length,
-                                steer_amplitude=scale * deg_to_rad(45.0),
-                                tilt_amplitude=scale * deg_to_rad(10.0),
-                                time_limit=limit)
-    with staged_output(out) as stage:
-        write_text(stage / "compare.csv", compare_csv(cfg, comparison))
-        write_text(stage / "fit.json", fit_json(cfg, comparison))
-        names = ["compare.csv", "fit.json"]
-        if not no_plots:
-            names += _plots(cfg, comparison, stage)
+    check_out(out)
+    with naming_vehicle_file(config, given):
+        run = write_model_comparison(config, kmh_to_ms(speed), out, overrides=given, f0=f0,
+                                     f1=f1, length=length, scale=scale, plots=not no_plots,
+                                     time_limit=time_limit())
     if not quiet:
-        typer.echo(comparison_table(cfg, comparison))
-        typer.echo(f"wrote {', '.join(str(out / n) for n in names)}")
-
-
-def _plots(cfg: Any, comparison: Any, stage: Path) -> list[str]:
-    from ..io.provenance import png_metadata
-    from ..plots import chirp_figure, fit_figure, save, tilt_fit_figure
-
-    meta = png_metadata(cfg)
-
-    names = []
-    for case in comparison.cases:
-        save(chirp_figure(case), stage / f"chirp_{case.name}.png", meta)
-        names.append(f"chirp_{case.name}.png")
-    for output, label, name in (("a_y", "ay [m/s²]", "fit_ay.png"),
-                                ("dF_z", "ΔFz [N]", "fit_dfz.png")):
-        save(fit_figure(comparison.cases, output, label), stage / name, meta)
-        names.append(name)
-    fit = comparison.tilt_fit
-    save(tilt_fit_figure(comparison.case("tilt"), fit.tau_eq57, fit.tau_best, fit.fit),
-         stage / "tilt_fit.png", meta)
-    names.append("tilt_fit.png")
-    return names
+        typer.echo(comparison_table(run.config, run.comparison))
+        typer.echo(f"wrote {', '.join(str(run.out / n) for n in run.written)}")

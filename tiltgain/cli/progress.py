@@ -1,7 +1,10 @@
 """Progress of long work on standard error: shown on a terminal, silent otherwise.
 
-Silent when standard error is not a TTY or the environment variable ``CI`` is set (and not
-``0``/``false``), so logs and captured output stay clean.
+The one progress display of the command line (``compare`` sweeping its files, ``study`` its
+chunks). Silent when standard error is not a terminal or the environment variable ``CI`` is
+set (to anything but ``0``, ``false`` or ``no``), so logs and captured output stay clean.
+A :class:`Progress` is the callback the workflows take
+(:data:`tiltgain.workflows.progress.ProgressCallback`).
 """
 
 from __future__ import annotations
@@ -24,26 +27,25 @@ def progress_wanted() -> bool:
 
 
 class Progress:
-    """``[i/n] what`` on one line of stderr, rewritten in place; cleared at the end.
+    """``[step/total] what`` on one line of stderr, rewritten in place; cleared at the end.
+
+    Use it as a context manager and pass it as the workflow's ``progress`` callback.
 
     Parameters
     ----------
-    total : int
-        Number of steps.
     enabled : bool, optional
         Show it; by default :func:`progress_wanted`.
     """
 
-    def __init__(self, total: int, enabled: bool | None = None):
-        self.total = total
+    def __init__(self, enabled: bool | None = None):
         self.enabled = progress_wanted() if enabled is None else enabled
         self._width = 0
 
-    def step(self, index: int, what: str) -> None:
-        """Announce step ``index`` (1-based)."""
+    def __call__(self, step: int, total: int, what: str) -> None:
+        """Show that step ``step`` of ``total`` is done or under way, and what it is."""
         if not self.enabled:
             return
-        text = f"[{index}/{self.total}] {what}"
+        text = f"[{step}/{total}] {what}"
         sys.stderr.write("\r" + text.ljust(self._width))
         sys.stderr.flush()
         self._width = max(self._width, len(text))

@@ -1,6 +1,7 @@
-"""What the commands print on the terminal: tables of results and the list of files written.
+"""What the commands print on the terminal: tables of results, notes and the files written.
 
-Every function returns text; the commands echo it. Nothing here computes a result.
+Every function returns text; the commands echo it. Nothing here computes a result: each
+works on what a workflow returned (:mod:`tiltgain.workflows`).
 """
 
 from __future__ import annotations
@@ -13,7 +14,8 @@ from typing import Any
 from ..units import ms_to_kmh
 
 __all__ = ["schedule_table", "metrics_table", "roll_over_notes", "comparison_table",
-           "files_written", "robust_table"]
+           "files_written", "robust_table", "undecided_text", "strict_failure",
+           "outside_schedule_note", "sensitivity_table", "sensitivity_notes", "study_table"]
 
 
 def files_written(out: Path, names: Sequence[str]) -> str:
@@ -120,4 +122,107 @@ def robust_table(robust: Any) -> str:
                  if r.table_status != r.status else "")
         lines.append(f"{r.speed_kmh:>7g}  {r.gain:>9.4f} {r.nominal_gain:>9.4f}  "
                      f"{r.status:<10}  #{r.limiting_vehicle} {r.limiting_label}{table}")
+    return "\n".join(lines)
+
+
+def undecided_text(schedule: Any) -> str:
+    """Why rows are left undecided (exit 1): the policy fails them, or there is nothing to hold."""
+    n, total = len(schedule.undecided), len(schedule.rows)
+    if schedule.config.sweep.infeasible == "hold":
+        why = ("no speed of the table meets it, so there is no gain to hold (--infeasible "
+               "least-rise keeps the least-rise gains)")
+    else:
+        why = "sweep.infeasible is 'fail' (--infeasible hold or least-rise decides them)"
+    return f"{n} of {total} speeds have no gain that meets the criterion and {why}"
+
+
+def strict_failure(schedule: Any) -> str | None:
+    """What ``sweep --strict`` fails on: rows that do not meet the criterion, or the
+    interpolated schedule failing between rows that do; None when it passes."""
+    between_fails = schedule.check is not None and not schedule.check.passes
+    if schedule.all_ok and not between_fails:
+        return None
+    bad = sum(r.status != "ok" for r in schedule.rows)
+    what = f"{bad} of {len(schedule.rows)} speeds do not meet the criterion"
+    if between_fails:
+        what += "; the interpolated schedule fails between rows that meet it"
+    return what
+
+
+def outside_schedule_note(table: Any, speed_kmh: float) -> str | None:
+    """The note when ``--speed`` [km/h] lies outside a schedule's speeds (the end rows' gains
+    are used, held constant as the C header does); None inside."""
+    lo, hi = (round(ms_to_kmh(float(x)), 6) for x in (table.speeds[0], table.speeds[-1]))
+    if lo <= speed_kmh <= hi:
+        return None
+    end = "first" if speed_kmh < lo else "last"
+    return (f"--speed {speed_kmh:g} km/h is outside the schedule's speeds ({lo:g}-{hi:g} "
+            f"km/h): the gains of its {end} row are used, held constant as the C header does")
+
+
+def sensitivity_table(sens: Any, top: int) -> str:
+    """The ``top`` most influential parameters' elasticities [%/%] at each speed."""
+    speeds = [ms_to_kmh(v) for v in sens.speeds]
+    lines = [f"{sens.config.name}: elasticity of K_dtheta [%/%] (* assumed value)",
+             f"{'parameter':<24}" + "".join(f"{v:>7g}" for v in speeds)]
+    for p in range(min(top, len(sens.keys))):
+        mark = "*" if sens.assumed[p] else " "
+        lines.append(f"{mark}{sens.keys[p]:<23}" + "".join(
+            f"{(x if abs(x) >= 0.005 else 0.0):>7.2f}" for x in sens.elasticity[p]))
+    zero = sum(1 for x in sens.influence if x == 0)
+    lines.append(f"({len(sens.keys) - min(top, len(sens.keys))} more in the table; {zero} "
+                 "parameters have no effect on the linear gain)")
+    return "\n".join(lines)
+
+
+def sensitivity_notes(sens: Any) -> list[str]:
+    """Notes on the cells where the two step sizes disagree or a perturbed vehicle is
+    unstable."""
+    notes = []
+    bad = sens.disagreements()
+    if bad:
+        where = ", ".join(f"{k} at {ms_to_kmh(v):g} km/h" for k, v, _, _ in bad[:6])
+        more = f" and {len(bad) - 6} more" if len(bad) > 6 else ""
+        notes.append(f"the two step sizes disagree for {where}{more} (the gain is not "
+                     "smooth there: its limiting frequency jumps, or the row is infeasible)")
+    unstable = sens.unstable_cells()
+    if unstable:
+        where = ", ".join(f"{k} at {ms_to_kmh(v):g} km/h" for k, v in unstable[:6])
+        more = f" and {len(unstable) - 6} more" if len(unstable) > 6 else ""
+        notes.append(f"a perturbed vehicle's linear model is unstable for {where}{more}: "
+                     "no elasticity there (left empty in the tables)")
+    return notes
+
+
+def study_table(run: Any) -> str:
+    """A study's summary: vehicles and chunks, per speed the ok share and the gain's spread
+    over the stable vehicles, and each check's outcome."""
+    import numpy as np
+
+    result, samples = run.result, run.samples
+    lines = [f"{run.spec.name}: {samples.size} vehicles ({run.spec.method}), {run.chunks} "
+             "chunks" + (f", {run.found} found finished" if run.found else ""),
+             f"{'speed':>7}  {'ok':>6}  {'K_dtheta: min':>13} {'median':>8} {'max':>8}"]
+    for j, v in enumerate(result.speeds):
+        # an unstable vehicle has no gain: left out of min/median/max, and counted
+        stable = result.status[:, j] != "unstable"
+        k = result.K_dtheta[stable, j]
+        ok = float(np.mean(result.status[:, j] == "ok"))
+        left = int((~stable).sum())
+        note = f"  ({left} unstable left out)" if left else ""
+        if k.size:
+            lines.append(f"{ms_to_kmh(v):>7g}  {100 * ok:>5.1f}%  {k.min():>13.4f} "
+                         f"{np.median(k):>8.4f} {k.max():>8.4f}{note}")
+        else:
+            lines.append(f"{ms_to_kmh(v):>7g}  {100 * ok:>5.1f}%  {'-':>13} {'-':>8} "
+                         f"{'-':>8}{note}")
+    for c, label in enumerate(result.checks):
+        assert result.metrics is not None
+        m = result.metrics[:, c]
+        ran = m[:, 3] >= 0
+        lines.append(f"check {label}: "
+                     f"{100 * float(np.mean(m[ran, 3])) if ran.any() else 0:.1f}% lift a wheel, "
+                     f"{100 * float(np.mean(m[ran, 4])) if ran.any() else 0:.1f}% roll over, "
+                     f"peak ay {np.median(m[ran, 0]) if ran.any() else 0:.2f} m/s^2 (median)"
+                     + (f"; {int((~ran).sum())} runs failed" if (~ran).any() else ""))
     return "\n".join(lines)

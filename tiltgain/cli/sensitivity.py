@@ -3,11 +3,29 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated
 
 import typer
 
-from .options import DESIGN, ConfigArg, NoPlotsOpt, QuietOpt, load, with_overrides
+from .options import (
+    ActuatorOpt,
+    BandOpt,
+    ConfigArg,
+    CriterionOpt,
+    InfeasibleOpt,
+    KMaxOpt,
+    NoPlotsOpt,
+    OutOpt,
+    PointsPerDecadeOpt,
+    QuietOpt,
+    SetOpt,
+    SpeedsOpt,
+    SteerDemandOpt,
+    TolDbOpt,
+    naming_vehicle_file,
+    overrides,
+)
+from .report import sensitivity_notes, sensitivity_table
 
 HELP = ("Elasticity of the scheduled gain Kδθ to every numeric vehicle parameter at every "
         "speed: the percent change of the gain per percent change of the parameter, from the "
@@ -19,59 +37,38 @@ HELP = ("Elasticity of the scheduled gain Kδθ to every numeric vehicle paramet
         "listed).\n\nExit codes: 0 done; 2 bad input; 3 model failure (the vehicle's "
         "linear model is unstable at a speed).")
 
+TopOpt = Annotated[int, typer.Option("--top", metavar="N", min=1,
+                                     help="Parameters to print and plot.")]
 
-@with_overrides(*DESIGN)
+
 def command(
     config: ConfigArg,
-    out: Annotated[Path, typer.Option("--out", "-o", help="Output directory (created if "
-                                      "needed; files in it are replaced).")] = Path(
-        "tiltgain-sensitivity"),
-    top: Annotated[int, typer.Option("--top", metavar="N", min=1,
-                                     help="Parameters to print and plot.")] = 15,
+    out: OutOpt = Path("tiltgain-sensitivity"),
+    top: TopOpt = 15,
     no_plots: NoPlotsOpt = False,
     quiet: QuietOpt = False,
-    overrides: Any = None,
+    steer_demand: SteerDemandOpt = None,
+    criterion: CriterionOpt = None,
+    band: BandOpt = None,
+    speeds: SpeedsOpt = None,
+    tol_db: TolDbOpt = None,
+    k_max: KMaxOpt = None,
+    infeasible: InfeasibleOpt = None,
+    points_per_decade: PointsPerDecadeOpt = None,
+    actuator: ActuatorOpt = None,
+    set_: SetOpt = None,
 ) -> None:
     """Compute and write the elasticities."""
-    cfg = load(config, overrides)
-    from ..design.sensitivity import sensitivity
-    from ..io.scale_tables import sensitivity_csv, sensitivity_json
-    from ..io.staging import staged_output, write_text
-    from ..units import ms_to_kmh
+    from ..workflows.sensitivity import write_sensitivity
 
-    sens = sensitivity(cfg)
-    names = ["sensitivity.csv", "sensitivity.json"]
-    with staged_output(out) as stage:
-        write_text(stage / names[0], sensitivity_csv(sens))
-        write_text(stage / names[1], sensitivity_json(sens))
-        if not no_plots:
-            from ..plots import save, sensitivity_figure
-
-            save(sensitivity_figure(sens, top=max(top, 25)), stage / "sensitivity.png")
-            names.append("sensitivity.png")
+    given = overrides(set_, steer_demand=steer_demand, criterion=criterion, band=band,
+                      speeds=speeds, tol_db=tol_db, k_max=k_max, infeasible=infeasible,
+                      points_per_decade=points_per_decade, actuator=actuator)
+    with naming_vehicle_file(config, given):
+        run = write_sensitivity(config, out, overrides=given, plots=not no_plots, top=top)
     if quiet:
         return
-    speeds = [ms_to_kmh(v) for v in sens.speeds]
-    typer.echo(f"{cfg.name}: elasticity of K_dtheta [%/%] (* assumed value)")
-    typer.echo(f"{'parameter':<24}" + "".join(f"{v:>7g}" for v in speeds))
-    for p in range(min(top, len(sens.keys))):
-        mark = "*" if sens.assumed[p] else " "
-        typer.echo(f"{mark}{sens.keys[p]:<23}" + "".join(
-            f"{(x if abs(x) >= 0.005 else 0.0):>7.2f}" for x in sens.elasticity[p]))
-    zero = sum(1 for x in sens.influence if x == 0)
-    typer.echo(f"({len(sens.keys) - min(top, len(sens.keys))} more in the table; {zero} "
-               "parameters have no effect on the linear gain)")
-    bad = sens.disagreements()
-    if bad:
-        where = ", ".join(f"{k} at {ms_to_kmh(v):g} km/h" for k, v, _, _ in bad[:6])
-        more = f" and {len(bad) - 6} more" if len(bad) > 6 else ""
-        typer.echo(f"note: the two step sizes disagree for {where}{more} (the gain is not "
-                   "smooth there: its limiting frequency jumps, or the row is infeasible)",
-                   err=True)
-    unstable = sens.unstable_cells()
-    if unstable:
-        where = ", ".join(f"{k} at {ms_to_kmh(v):g} km/h" for k, v in unstable[:6])
-        more = f" and {len(unstable) - 6} more" if len(unstable) > 6 else ""
-        typer.echo(f"note: a perturbed vehicle's linear model is unstable for {where}{more}: "
-                   "no elasticity there (left empty in the tables)", err=True)
-    typer.echo(f"wrote {', '.join(str(out / n) for n in names)}")
+    typer.echo(sensitivity_table(run.sensitivity, top))
+    for note in sensitivity_notes(run.sensitivity):
+        typer.echo(f"note: {note}", err=True)
+    typer.echo(f"wrote {', '.join(str(run.out / n) for n in run.written)}")

@@ -2,11 +2,23 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import typer
 
-from .options import DESIGN, ConfigArg, with_overrides
+from .options import (
+    ActuatorOpt,
+    BandOpt,
+    ConfigArg,
+    CriterionOpt,
+    InfeasibleOpt,
+    KMaxOpt,
+    PointsPerDecadeOpt,
+    SetOpt,
+    SpeedsOpt,
+    SteerDemandOpt,
+    TolDbOpt,
+    naming_vehicle_file,
+    overrides,
+)
 
 HELP = ("Print the resolved vehicle file: the file with every base it extends merged in, each "
         "value with the file and line it came from (or the option that set it) and 'assumed' "
@@ -16,11 +28,25 @@ HELP = ("Print the resolved vehicle file: the file with every base it extends me
         "2 bad input.")
 
 
-@with_overrides(*DESIGN)
-def command(config: ConfigArg, overrides: Any = None) -> None:
+def command(
+    config: ConfigArg,
+    steer_demand: SteerDemandOpt = None,
+    criterion: CriterionOpt = None,
+    band: BandOpt = None,
+    speeds: SpeedsOpt = None,
+    tol_db: TolDbOpt = None,
+    k_max: KMaxOpt = None,
+    infeasible: InfeasibleOpt = None,
+    points_per_decade: PointsPerDecadeOpt = None,
+    actuator: ActuatorOpt = None,
+    set_: SetOpt = None,
+) -> None:
     """Print the resolved vehicle file."""
-    from ..io.resolved_file import resolved_vehicle_text
-    from ..io.vehicle_file import load_config, read_vehicle_file
+    from ..workflows.vehicle import show_vehicle
 
-    cfg = load_config(config, overrides)
-    typer.echo(resolved_vehicle_text(read_vehicle_file(config), cfg), nl=False)
+    given = overrides(set_, steer_demand=steer_demand, criterion=criterion, band=band,
+                      speeds=speeds, tol_db=tol_db, k_max=k_max, infeasible=infeasible,
+                      points_per_decade=points_per_decade, actuator=actuator)
+    with naming_vehicle_file(config, given):
+        text = show_vehicle(config, given)
+    typer.echo(text, nl=False)

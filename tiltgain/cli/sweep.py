@@ -2,27 +2,39 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
-from typing import Annotated, Any, Optional
+from typing import TYPE_CHECKING, Annotated, Optional
 
 import typer
 
 from ..errors import ConfigError
 from .exit_codes import ExitCode
 from .options import (
-    DESIGN,
+    ActuatorOpt,
+    BandOpt,
     ConfigArg,
+    CriterionOpt,
+    InfeasibleOpt,
+    KMaxOpt,
     NoPlotsOpt,
+    OutOpt,
+    PointsPerDecadeOpt,
     QuietOpt,
+    SetOpt,
+    SpeedsOpt,
+    SteerDemandOpt,
+    TolDbOpt,
     check_calibration_options,
-    check_out_first,
-    design_schedule,
-    load,
+    check_out,
+    naming_vehicle_file,
+    overrides,
     parse_formats,
-    undecided_text,
-    with_overrides,
 )
-from .report import files_written, robust_table, schedule_table
+from .report import files_written, robust_table, schedule_table, strict_failure, undecided_text
+
+if TYPE_CHECKING:
+    from ..workflows.sweep import SweepRun
 
 HELP = ("Find the minimum steering gain Kδθ at each speed and write the look-up table.\n\n"
         "Writes schedule.csv (+ schedule.meta.json), schedule.h (C99/C++11) and schedule.json "
@@ -36,119 +48,96 @@ HELP = ("Find the minimum steering gain Kδθ at each speed and write the look-u
         "a row does not meet the criterion, or when a row is left undecided (--infeasible "
         "fail: no table is written); 2 bad input; 3 model failure.")
 
+FormatOpt = Annotated[Optional[list[str]], typer.Option(
+    "--format", "-f", metavar="csv,h,json,c,dcm,cdfx,a2l",
+    help="Tables to write: csv, h (C header), json, c (schedule_cal.c/.h pair), dcm, "
+         "cdfx, a2l; repeat or separate with commas. [default: csv,h,json]")]
+StrictOpt = Annotated[bool, typer.Option(
+    "--strict", help="Exit with code 1 when any row does not meet the criterion, or the "
+                     "interpolated schedule fails between rows that do.")]
+CheckStepOpt = Annotated[float, typer.Option(
+    "--check-step", metavar="KMH",
+    help="Spacing of the check between breakpoints [km/h], 0.05-1000; 0 skips it.")]
+RefineOpt = Annotated[bool, typer.Option(
+    "--refine", help="Add breakpoints where the interpolated schedule fails the "
+                     "criterion, until it passes or the table has --max-rows rows.")]
+MaxRowsOpt = Annotated[int, typer.Option("--max-rows", metavar="N",
+                                         help="Most rows --refine may make.")]
+CalPrefixOpt = Annotated[str, typer.Option(
+    "--cal-prefix", metavar="PREFIX",
+    help="Prefix of the names in schedule.dcm, .cdfx and .a2l.")]
+NanRowOpt = Annotated[str, typer.Option(
+    "--nan-row", metavar="highest|lowest",
+    help="Row the C look-ups return for a NaN speed (the TILTGAIN_NAN_ROW default): "
+         "'highest' speed, which steers least per unit demand, or 'lowest'.")]
+RobustOpt = Annotated[Optional[Path], typer.Option(
+    "--robust", metavar="STUDY.yaml",
+    help="Design one gain per speed that meets the criterion for the vehicle and every "
+         "vehicle the study file samples (the nominal demand gains on all of them); also "
+         "writes robust.csv and robust.json naming the vehicle that limits each speed.",
+    show_default=False)]
 
-@with_overrides(*DESIGN)
+
 def command(
     config: ConfigArg,
-    out: Annotated[Path, typer.Option("--out", "-o", help="Output directory (created if "
-                                      "needed; replaced as a whole when the run succeeds).")
-         ] = Path("tiltgain-out"),
-    formats: Annotated[Optional[list[str]], typer.Option(
-        "--format", "-f", metavar="csv,h,json,c,dcm,cdfx,a2l",
-        help="Tables to write: csv, h (C header), json, c (schedule_cal.c/.h pair), dcm, "
-             "cdfx, a2l; repeat or separate with commas. [default: csv,h,json]")] = None,
+    out: OutOpt = Path("tiltgain-out"),
+    formats: FormatOpt = None,
     no_plots: NoPlotsOpt = False,
-    strict: Annotated[bool, typer.Option(
-        "--strict", help="Exit with code 1 when any row does not meet the criterion, or the "
-                         "interpolated schedule fails between rows that do.")] = False,
-    check_step: Annotated[float, typer.Option(
-        "--check-step", metavar="KMH",
-        help="Spacing of the check between breakpoints [km/h], 0.05-1000; 0 skips it.")] = 1.0,
-    refine: Annotated[bool, typer.Option(
-        "--refine", help="Add breakpoints where the interpolated schedule fails the "
-                         "criterion, until it passes or the table has --max-rows rows.")] = False,
-    max_rows: Annotated[int, typer.Option(
-        "--max-rows", metavar="N", help="Most rows --refine may make.")] = 64,
-    cal_prefix: Annotated[str, typer.Option(
-        "--cal-prefix", metavar="PREFIX",
-        help="Prefix of the names in schedule.dcm, .cdfx and .a2l.")] = "tiltgain_",
-    nan_row: Annotated[str, typer.Option(
-        "--nan-row", metavar="highest|lowest",
-        help="Row the C look-ups return for a NaN speed (the TILTGAIN_NAN_ROW default): "
-             "'highest' speed, which steers least per unit demand, or 'lowest'.")] = "highest",
+    strict: StrictOpt = False,
+    check_step: CheckStepOpt = 1.0,
+    refine: RefineOpt = False,
+    max_rows: MaxRowsOpt = 64,
+    cal_prefix: CalPrefixOpt = "tiltgain_",
+    nan_row: NanRowOpt = "highest",
     quiet: QuietOpt = False,
-    robust: Annotated[Optional[Path], typer.Option(
-        "--robust", metavar="STUDY.yaml",
-        help="Design one gain per speed that meets the criterion for the vehicle and every "
-             "vehicle the study file samples (the nominal demand gains on all of them); also "
-             "writes robust.csv and robust.json naming the vehicle that limits each speed.",
-        show_default=False)] = None,
-    overrides: Any = None,
+    robust: RobustOpt = None,
+    steer_demand: SteerDemandOpt = None,
+    criterion: CriterionOpt = None,
+    band: BandOpt = None,
+    speeds: SpeedsOpt = None,
+    tol_db: TolDbOpt = None,
+    k_max: KMaxOpt = None,
+    infeasible: InfeasibleOpt = None,
+    points_per_decade: PointsPerDecadeOpt = None,
+    actuator: ActuatorOpt = None,
+    set_: SetOpt = None,
 ) -> None:
     """Run the sweep and write the tables and plots."""
-    import math
+    from ..io.formats.tables import DEFAULT_FORMATS, FORMATS
+    from ..workflows.sweep import write_sweep
 
-    from ..io.tables import DEFAULT_FORMATS, FORMATS, outputs
-
+    given = overrides(set_, steer_demand=steer_demand, criterion=criterion, band=band,
+                      speeds=speeds, tol_db=tol_db, k_max=k_max, infeasible=infeasible,
+                      points_per_decade=points_per_decade, actuator=actuator)
     chosen = parse_formats(formats, FORMATS) if formats else list(DEFAULT_FORMATS)
-    out = check_out_first(out)
+    check_out(out)
     if not (math.isfinite(check_step) and (check_step == 0 or 0.05 <= check_step <= 1000)):
         raise ConfigError("--check-step", "", "must be 0 (no check) or 0.05-1000 km/h, got "
                           f"{check_step:g}")
     if max_rows < 2 or max_rows > 10000:
         raise ConfigError("--max-rows", "", f"must be between 2 and 10000, got {max_rows}")
     check_calibration_options(cal_prefix, nan_row)
-    cfg = load(config, overrides)
-    from ..io.staging import staged_output, write_text
-
-    schedule, rb = design_schedule(cfg, robust, check_step_kmh=check_step, refine=refine,
-                                   max_rows=max_rows)
-    if schedule.undecided:
-        if not quiet:
-            typer.echo(schedule_table(schedule))
-            for report in schedule.reports:
-                typer.echo(f"note: {report}", err=True)
-        typer.echo(f"tiltgain: {undecided_text(schedule)}; no table written", err=True)
+    with naming_vehicle_file(config, given):
+        run = write_sweep(config, out, overrides=given, formats=chosen, plots=not no_plots,
+                          check_step_kmh=check_step, refine=refine, max_rows=max_rows,
+                          cal_prefix=cal_prefix, nan_row=nan_row, robust_study=robust)
+    if not quiet or run.schedule.undecided:
+        _report(run, quiet)
+    failure = strict_failure(run.schedule)
+    if strict and failure:
+        typer.echo(f"tiltgain: --strict: {failure}", err=True)
         raise typer.Exit(ExitCode.NOT_MET)
-    written = []
-    with staged_output(out) as stage:
-        for fmt in chosen:
-            for name, text in outputs(schedule, fmt, cal_prefix, nan_row):
-                write_text(stage / name, text)
-                written.append(name)
-        if rb is not None:
-            from ..io.scale_tables import robust_csv, robust_json
 
-            write_text(stage / "robust.csv", robust_csv(rb))
-            write_text(stage / "robust.json", robust_json(rb))
-            written += ["robust.csv", "robust.json"]
-        if not no_plots:
-            written += _plots(schedule, stage)
+
+def _report(run: SweepRun, quiet: bool) -> None:
+    """The schedule, the robust table, the notes and the files written (or why none were)."""
     if not quiet:
-        typer.echo(schedule_table(schedule))
-        if rb is not None:
-            typer.echo(robust_table(rb))
-        for report in schedule.reports:
+        typer.echo(schedule_table(run.schedule))
+        if run.robust is not None and not run.schedule.undecided:
+            typer.echo(robust_table(run.robust))
+        for report in run.schedule.reports:
             typer.echo(f"note: {report}", err=True)
-        typer.echo(f"wrote {files_written(out, written)}")
-    between_fails = schedule.check is not None and not schedule.check.passes
-    if strict and (not schedule.all_ok or between_fails):
-        bad = sum(r.status != "ok" for r in schedule.rows)
-        what = f"{bad} of {len(schedule.rows)} speeds do not meet the criterion"
-        if between_fails:
-            what += "; the interpolated schedule fails between rows that meet it"
-        typer.echo(f"tiltgain: --strict: {what}", err=True)
+    if run.schedule.undecided:
+        typer.echo(f"tiltgain: {undecided_text(run.schedule)}; no table written", err=True)
         raise typer.Exit(ExitCode.NOT_MET)
-
-
-def _plots(schedule: Any, stage: Path) -> list[str]:
-    """schedule.png and one Bode plot per speed, into ``stage``."""
-    from ..design.bode import bode_data, with_dtc
-    from ..io.provenance import png_metadata
-    from ..io.tables import bode_plot_name
-    from ..plots import save, save_bode_series, schedule_figure
-
-    cfg = schedule.config
-    save(schedule_figure(schedule), stage / "schedule.png", png_metadata(cfg, "schedule"))
-    names = ["schedule.png"]
-    law = cfg.vehicle.controller.steer_demand
-    items = ((with_dtc(cfg, bode_data(cfg, row.speed_ms, (0.0, row.K_dtheta))),
-              f"{row.speed_kmh:g} km/h, {law} steer demand: DTC (δf = Rw·δw) and the scheduled "
-              f"gain ({row.status}); shaded: criterion band") for row in schedule.rows)
-    targets = []
-    for row in schedule.rows:
-        name = bode_plot_name(row.speed_ms)
-        targets.append((stage / name, png_metadata(cfg, f"bode {row.speed_kmh:g} km/h")))
-        names.append(name)
-    save_bode_series(items, targets)
-    return names
+    typer.echo(f"wrote {files_written(run.out, run.written)}")

@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
 import typer
 
-from .options import ConfigArg, load, with_overrides
+from .options import ConfigArg, SetOpt, naming_vehicle_file, overrides
 
 HELP = ("Check a vehicle file and stop: every key present, known, typed, finite and physical, "
         "and the linear model stable at every speed of the sweep. Prints the assumed values "
@@ -15,14 +14,13 @@ HELP = ("Check a vehicle file and stop: every key present, known, typed, finite 
         "key and problem); 3 the linear model is unstable at a speed.")
 
 
-@with_overrides("set_")
-def command(config: ConfigArg, overrides: Any = None) -> None:
+def command(config: ConfigArg, set_: SetOpt = None) -> None:
     """Check a vehicle file."""
-    from ..linear.vehicle_system import vehicle_blocks
+    from ..workflows.vehicle import validate_vehicle
 
-    cfg = load(config, overrides)
-    for speed in cfg.sweep.speeds_ms:
-        vehicle_blocks(cfg.vehicle, speed)
+    given = overrides(set_)
+    with naming_vehicle_file(config, given):
+        cfg = validate_vehicle(config, given)
     typer.echo(f"{Path(config)}: ok ({cfg.name}; {len(cfg.sweep.speeds)} speeds)")
     for key, reason in cfg.assumptions.items():
         typer.echo(f"  assumed {key}: {reason}")

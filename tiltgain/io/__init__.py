@@ -1,7 +1,21 @@
-"""File formats: everything tiltgain reads and writes, and nothing else.
+"""Files: everything tiltgain reads and writes, and nothing else (no computing, no running).
 
-Readers: :mod:`.yaml_reader` (YAML with line numbers), :mod:`.quantities` (numbers with
-units), :mod:`.vehicle_file`, :mod:`.manoeuvre_file`, :mod:`.schedule_file`. Writers:
-:mod:`.tables` (CSV, C header, JSON), :mod:`.provenance` (what made an output) and
-:mod:`.staging` (all-or-nothing output folders).
+Four sub-packages, one job each:
+
+- :mod:`.inputs`: the files a user writes, read and checked: YAML with line numbers, numbers
+  with units, the vehicle file with its ``extends:`` chain (and as resolved text for
+  ``show``), manoeuvre files, study files, a ``schedule.csv`` read back for ``simulate``, and
+  the committed tables ``check`` compares;
+- :mod:`.formats`: the look-up table's formats (CSV with its sidecar, JSON, C header and
+  calibration pair, DCM, CDFX, A2L), the provenance every output carries, the text
+  conventions of every number, and the values read back out of a committed table;
+- :mod:`.reports`: the other files the commands write: check's report, compare's tables,
+  the data of bode, simulate and compare-models, the sensitivity, robust and study tables;
+- :mod:`.staging`: output folders that are whole or absent, atomic single-file replaces, and
+  a study's chunk cache.
+
+``inputs`` and ``reports`` build on ``formats`` (the provenance they read or write); neither
+imports the other, ``formats`` imports neither, and ``staging`` knows no format. The
+contracts in ``pyproject.toml`` (``lint-imports``) enforce this. The workflows
+(:mod:`tiltgain.workflows`) are what put files and computations together.
 """

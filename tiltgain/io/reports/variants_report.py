@@ -10,12 +10,10 @@ between runs is written.
 
 from __future__ import annotations
 
-from typing import Any
-
-from .. import __version__
-from ..design.variants import FileAtSpeed, VariantComparison
-from .provenance import chain_names
-from .tables import json_text, number
+from ... import __version__
+from ...design.variants import FileAtSpeed, VariantComparison
+from ..formats.provenance import chain_names
+from ..formats.text import json_text, number
 
 __all__ = ["FILE_NAMES", "variants_markdown", "variants_csv", "variants_json", "VARIANT_COLUMNS"]
 
@@ -29,7 +27,7 @@ VARIANT_COLUMNS: dict[str, str] = {
 """Columns of compare.csv and their units (``d_``: minus the base's value at that speed)."""
 
 
-def _value(value: Any) -> str:
+def _value(value: object) -> str:
     if isinstance(value, (list, tuple)):
         return ", ".join(_value(v) for v in value)
     if isinstance(value, float):

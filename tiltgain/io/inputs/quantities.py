@@ -10,7 +10,7 @@ import math
 import re
 from typing import Any
 
-from ..params import Bound
+from ...params import Bound
 from .yaml_reader import shorten
 
 __all__ = ["format_value", "parse_quantity", "parse_number", "parse_bounded"]

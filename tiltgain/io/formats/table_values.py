@@ -1,14 +1,15 @@
 """Reading the values back out of a committed look-up table, one extractor per format.
 
-``tiltgain check`` renders a fresh table with the writers of each format present
-(:func:`tiltgain.io.tables.outputs`) and reads both the committed files and the fresh texts
-with the same extractor, so a table is compared value by value whatever its layout. Each
-format registers one extractor in :data:`EXTRACTORS` (``register_extractor``): csv, h, json,
-c (the schedule_cal.h/.c pair read as one text), dcm and cdfx. A format without an extractor
-(a2l, whose fragment holds no values) falls back to :func:`extract_numbers`, which compares
+``tiltgain check`` (:func:`tiltgain.workflows.check.check_tables`) renders the fresh files of
+each format present with :func:`tiltgain.io.formats.tables.outputs` and reads the committed
+files and the fresh texts with the same extractor, so that both sides are read alike
+(the same columns, the same 6 significant digits) and compared value by value whatever the
+layout. Each format has one extractor in :data:`EXTRACTORS`: csv, h, json, c (the
+schedule_cal.h/.c pair read as one text), dcm and cdfx. A format without one (a2l, whose
+fragment holds no values of its own) falls back to :func:`extract_numbers`, which compares
 every number of the file in order.
 
-A format may write several files (:data:`~tiltgain.io.tables.FORMAT_FILES`);
+A format may write several files (:data:`~tiltgain.io.formats.tables.FORMAT_FILES`);
 :func:`extract_files` reads them together: schedule.csv's provenance and table-level values
 come from its sidecar schedule.meta.json, the C pair's macros from schedule_cal.h.
 
@@ -30,15 +31,15 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from ..design.drift import TABLE_ROW
-from ..design.sweep import COLUMNS
-from ..errors import ConfigError
-from .tables import FILE_NAMES, FORMAT_FILES, number
+from ...design.drift import TABLE_ROW
+from ...design.sweep import COLUMNS
+from ...errors import ConfigError
+from .tables import FILE_NAMES, FORMAT_FILES
+from .text import number
 
-__all__ = ["TableValues", "EXTRACTORS", "register_extractor", "extract", "extract_files",
-           "format_of", "extract_csv", "extract_meta", "extract_header", "extract_json",
-           "extract_dcm", "extract_cdfx", "extract_numbers", "parse_overrides",
-           "overrides_text"]
+__all__ = ["TableValues", "EXTRACTORS", "extract", "extract_files", "format_of",
+           "extract_csv", "extract_meta", "extract_header", "extract_json", "extract_dcm",
+           "extract_cdfx", "extract_numbers", "parse_overrides"]
 
 _CONFIG_DIGEST = re.compile(r"config[ _]sha256\W{0,4}([0-9a-f]{64})")
 _DIGEST = re.compile(r"sha256\W{0,4}([0-9a-f]{64})")
@@ -77,7 +78,8 @@ _OVERRIDES_LINE = re.compile(r"^\W{0,3}overrides:\s*(.*?)\s*(?:\*/|-->)?\s*$", r
 
 
 def parse_overrides(text: str) -> dict[str, str]:
-    """``key=value, key=value`` (or ``none``) as written by the tables -> ``{key: value}``."""
+    """``key=value, key=value`` (or ``none``) as
+    :func:`~tiltgain.io.formats.provenance.overrides_text` writes it -> ``{key: value}``."""
     text = text.strip()
     if not text or text == "none":
         return {}
@@ -86,15 +88,6 @@ def parse_overrides(text: str) -> dict[str, str]:
         key, _, value = item.partition("=")
         out[key.strip()] = value.strip()
     return out
-
-
-def overrides_text(overrides: Mapping[str, str] | None) -> str:
-    """``{key: value}`` as the tables write it: ``key=value, ...`` sorted, or ``none``."""
-    if overrides is None:
-        return "(not recorded)"
-    if not overrides:
-        return "none"
-    return ", ".join(f"{k}={v}" for k, v in sorted(overrides.items()))
 
 
 def _line_overrides(text: str) -> dict[str, str] | None:
@@ -396,12 +389,7 @@ def extract_numbers(text: str, source: str, fmt: str = "?") -> TableValues:
 EXTRACTORS: dict[str, Extractor] = {"csv": extract_csv, "h": extract_header,
                                     "json": extract_json, "c": extract_header,
                                     "dcm": extract_dcm, "cdfx": extract_cdfx}
-"""Format name (as in :data:`tiltgain.io.tables.FILE_NAMES`) -> its extractor."""
-
-
-def register_extractor(fmt: str, extractor: Extractor) -> None:
-    """Register the extractor of a table format (e.g. ``register_extractor("dcm", ...)``)."""
-    EXTRACTORS[fmt] = extractor
+"""Format name (as in :data:`tiltgain.io.formats.tables.FILE_NAMES`) -> its extractor."""
 
 
 def extract(fmt: str, text: str, source: str) -> TableValues:
@@ -415,7 +403,7 @@ def extract(fmt: str, text: str, source: str) -> TableValues:
 def extract_files(fmt: str, files: Mapping[str, str], source: str) -> TableValues:
     """The values of the files of one format, ``{file name: text}`` (FORMAT_FILES[fmt]).
 
-    The main file (:data:`~tiltgain.io.tables.FILE_NAMES`) must be there; the others are
+    The main file (:data:`~tiltgain.io.formats.tables.FILE_NAMES`) must be there; the others are
     read when present: schedule.meta.json gives schedule.csv its provenance and the values
     of the whole table; schedule_cal.h is read before schedule_cal.c (its macros and row
     comments).

@@ -23,12 +23,14 @@ and float rather than m/s and double).
 
 from __future__ import annotations
 
-from .. import __version__
-from ..design.sweep import STATUS_CODES, Schedule
+from ... import __version__
+from ...design.sweep import STATUS_CODES, Schedule
 from .provenance import overrides_text
-from .tables import c_float, check_decided, number, summary_line
+from .schedule_files import check_decided, summary_line
+from .text import number
 
-__all__ = ["header_only", "calibration_pair", "GAIN_ARRAYS", "CAL_FILE_NAMES", "NAN_ROWS"]
+__all__ = ["header_only", "calibration_pair", "c_float", "GAIN_ARRAYS", "CAL_FILE_NAMES",
+           "NAN_ROWS"]
 
 GAIN_ARRAYS = (("k_dtheta", "K_dtheta", "rad/rad", "steering gain K_dtheta"),
                ("k_delta_d", "K_delta_d", "rad/(m/s^2)", "steer demand gain K_delta_d"),
@@ -36,6 +38,14 @@ GAIN_ARRAYS = (("k_dtheta", "K_dtheta", "rad/rad", "steering gain K_dtheta"),
 """(C name after ``tiltgain_``, row attribute, unit, meaning) of each gain table."""
 
 CAL_FILE_NAMES = ("schedule_cal.h", "schedule_cal.c")
+
+
+def c_float(x: float) -> str:
+    """A float as a C literal with the tables' 6 significant digits: ``0.391807f``."""
+    text = number(x)
+    if not any(ch in text for ch in ".e"):
+        text += ".0"
+    return text + "f"
 
 
 def _speeds(schedule: Schedule) -> list[float]:
@@ -87,7 +97,7 @@ def _macros(schedule: Schedule, nan_row: str = "highest") -> list[str]:
         " * first 32 bits for a cheap run-time check. */",
         f'#define TILTGAIN_CONFIG_SHA256 "{digest}"',
         f"#define TILTGAIN_CONFIG_SHA256_U32 0x{digest[:8]}UL",
-        f'#define TILTGAIN_OVERRIDES "{_c_string(overrides_text(schedule.config))}"',
+        f'#define TILTGAIN_OVERRIDES "{_c_string(overrides_text(schedule.config.overrides))}"',
         "",
         f"#define TILTGAIN_N {len(schedule.rows)}",
         "/* Row status codes of tiltgain_status[]. */",

@@ -26,11 +26,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import Config
-from ..errors import ConfigError
-from ..linear.controller import GainTable
-from ..params import MAX_SPEEDS, SPEED_RANGE_KMH, SweepSettings
-from ..units import kmh_to_ms
+from ...config import Config
+from ...errors import ConfigError
+from ...linear.controller import GainTable
+from ...params import MAX_SPEEDS, SPEED_RANGE_KMH, SweepSettings
+from ...units import kmh_to_ms
 from .yaml_reader import read_text_file, shorten
 
 __all__ = ["STATUSES", "read_schedule_csv", "meta_path", "table_digest", "check_digest"]
@@ -45,8 +45,9 @@ def table_digest(comment: str) -> str | None:
     """The vehicle file's digest written in a table's provenance line, or None.
 
     The line (the ``summary`` of ``schedule.meta.json``, or the comment line of an older table)
-    is written by :func:`tiltgain.io.provenance.provenance_line` (``tiltgain <version>; config
-    sha256 <64 hex digits>; ...``); this is the one place that reads it back.
+    is written by :func:`tiltgain.io.formats.provenance.provenance_line` (``tiltgain
+    <version>; config sha256 <64 hex digits>; ...``); this is the one place that reads it
+    back.
     """
     m = _DIGEST.search(comment)
     return m.group(1) if m else None
@@ -82,7 +83,7 @@ def check_digest(table: GainTable, config: Config, config_source: str) -> None:
     meta = _sidecar(Path(table.source))
     recorded_table = meta.get("table_sha256")
     if isinstance(recorded_table, str):
-        from .tables import table_sha256
+        from ..formats.provenance import table_sha256
 
         actual = table_sha256(read_text_file(table.source, "schedule.csv"))
         if actual != recorded_table:

@@ -1,7 +1,7 @@
 """Read and validate a manoeuvre file (YAML) into a :class:`~.nonlinear.manoeuvre.Manoeuvre`.
 
-The file follows the rules of the vehicle file (:mod:`tiltgain.io.vehicle_file`): every key of
-the signal type is required and no other key is allowed, every value carries its unit spelled
+The file follows the rules of the vehicle file (:mod:`tiltgain.io.inputs.vehicle_file`): every
+key of the signal type is required and no other key is allowed, every value carries its unit spelled
 exactly as declared (nothing is converted), values are finite, duplicate keys are refused, and
 every problem raises a one-line :class:`~tiltgain.errors.ConfigError` naming the file (and
 line), the dotted key and what is wrong. ``docs/manoeuvres.md`` describes the format and the
@@ -13,8 +13,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from ..errors import ConfigError
-from ..nonlinear.manoeuvre import (
+from ...errors import ConfigError
+from ...nonlinear.manoeuvre import (
     INPUT_DOCS,
     INPUTS,
     ChirpSignal,
@@ -24,7 +24,7 @@ from ..nonlinear.manoeuvre import (
     SineSignal,
     StepSignal,
 )
-from ..params import Bound, between
+from ...params import Bound, between
 from .quantities import format_value, parse_bounded, parse_quantity
 from .yaml_reader import read_yaml, shorten, where_in
 
@@ -209,8 +209,8 @@ def parse_manoeuvre(data: Any, source: str) -> Manoeuvre:
     Parameters
     ----------
     data : mapping
-        The file's content (mappings from :func:`~tiltgain.io.yaml_reader.read_yaml` carry the
-        line of each key, which then appears in error messages).
+        The file's content (mappings from :func:`~tiltgain.io.inputs.yaml_reader.read_yaml`
+        carry the line of each key, which then appears in error messages).
     source : str
         Name of the file, used in error messages.
 

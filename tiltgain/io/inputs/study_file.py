@@ -27,11 +27,11 @@ import dataclasses
 from pathlib import Path
 from typing import Any
 
-from ..config import Config
-from ..design.sampling import METHODS, Check, Distribution, StudySpec
-from ..errors import ConfigError
-from ..params import SECTIONS
-from ..units import kmh_to_ms
+from ...config import Config
+from ...design.sampling import METHODS, Check, Distribution, StudySpec
+from ...errors import ConfigError
+from ...params import SECTIONS
+from ...units import kmh_to_ms
 from .quantities import format_value, parse_quantity
 from .vehicle_file import load_config
 from .yaml_reader import read_yaml, where_in

@@ -1,9 +1,10 @@
 """Run a study's chunks: in this process, on local cores, or on a Dask cluster; resume.
 
-Every finished chunk is saved at once as ``<cache>/<chunk key>.npz`` (written to a temporary
-name and renamed, so a file that exists is complete). A rerun of the same study finds the
-chunks already done by their content address (study digest + vehicle digests) and runs only
-the rest, whichever executor ran them before.
+The study is cut into chunks (:func:`tiltgain.design.study.plan`); each runs through the
+batched sweep (:func:`tiltgain.design.study.run_chunk`) and the study's non-linear checks
+(:func:`run_chunk_checked`). Finished chunks are kept in a
+:class:`~tiltgain.io.staging.chunk_cache.ChunkCache` by their content address, so a rerun of
+the same study runs only the chunks not already done, whichever executor ran them before.
 
 ``dask.distributed`` is imported only when a scheduler address is given (the optional extra
 ``pip install 'tiltgain[dask]'``).
@@ -12,18 +13,26 @@ the rest, whichever executor ran them before.
 from __future__ import annotations
 
 import os
-import sys
-import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from concurrent.futures import Future
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ..design.sampling import Samples, StudySpec
 from ..design.study import CHUNK_SIZE, Chunk, ChunkResult, StudyResult, assemble, plan, run_chunk
-from ..errors import ConfigError, InputError
+from ..errors import EnvironmentSetupError
+from ..io.staging.chunk_cache import ChunkCache
+from .progress import ProgressCallback
 
-__all__ = ["run_study", "default_jobs", "Progress", "run_chunk_checked"]
+__all__ = ["run_study", "default_jobs", "run_chunk_checked"]
+
+ChunkArgs = tuple[StudySpec, tuple[str, ...], np.ndarray, np.ndarray]
+"""The arguments of :func:`run_chunk_checked` for one chunk."""
+
+Work = Sequence[tuple[int, ChunkArgs]]
+Finish = Callable[[int, ChunkResult], None]
 
 
 def default_jobs() -> int:
@@ -32,40 +41,6 @@ def default_jobs() -> int:
         return max(len(os.sched_getaffinity(0)), 1)
     except AttributeError:  # pragma: no cover - not Linux
         return max(os.cpu_count() or 1, 1)
-
-
-class Progress:
-    """A one-line progress bar on a terminal's standard error; silent elsewhere (CI, pipes).
-
-    Parameters
-    ----------
-    total : int
-        Chunks in the study.
-    enabled : bool or None
-        None: on when standard error is a terminal and ``CI`` is not set.
-    """
-
-    def __init__(self, total: int, enabled: bool | None = None, stream=None):
-        self.stream = stream or sys.stderr
-        if enabled is None:
-            enabled = bool(getattr(self.stream, "isatty", lambda: False)()) and not \
-                os.environ.get("CI")
-        self.enabled = enabled and total > 0
-        self.total, self.done = total, 0
-
-    def step(self, n: int = 1) -> None:
-        self.done += n
-        if self.enabled:
-            width = 30
-            filled = int(width * self.done / self.total)
-            self.stream.write(f"\r[{'#' * filled}{'.' * (width - filled)}] "
-                              f"{self.done}/{self.total} chunks")
-            self.stream.flush()
-
-    def close(self) -> None:
-        if self.enabled:
-            self.stream.write("\n")
-            self.stream.flush()
 
 
 def run_chunk_checked(spec: StudySpec, keys: tuple[str, ...], values: np.ndarray,
@@ -121,37 +96,9 @@ def run_chunk_checked(spec: StudySpec, keys: tuple[str, ...], values: np.ndarray
     return dataclasses.replace(res, metrics=out)
 
 
-def _save(path: Path, result: ChunkResult) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=".chunk-", suffix=".npz", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            extra = {} if result.metrics is None else {"metrics": result.metrics}
-            np.savez(fh, K_dtheta=result.K_dtheta, status=result.status,
-                     excess_db=result.excess_db, dfz_ratio=result.dfz_ratio, **extra)  # type: ignore[arg-type]
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def _load(path: Path, n: int, S: int, checks: int) -> ChunkResult | None:
-    try:
-        with np.load(path) as z:
-            r = ChunkResult(K_dtheta=z["K_dtheta"], status=z["status"],
-                            excess_db=z["excess_db"], dfz_ratio=z["dfz_ratio"],
-                            metrics=z["metrics"] if "metrics" in z.files else None)
-    except (OSError, ValueError, KeyError, EOFError):
-        return None  # unreadable: run it again
-    if r.K_dtheta.shape != (n, S):
-        return None
-    if checks and (r.metrics is None or r.metrics.shape[:2] != (n, checks)):
-        return None
-    return r
-
-
 def run_study(spec: StudySpec, samples: Samples, *, jobs: int | None = None,
               scheduler: str | None = None, chunk_size: int = CHUNK_SIZE,
-              cache: Path | None = None, on_chunk: Callable[[int], None] | None = None,
+              cache: Path | None = None, progress: ProgressCallback | None = None,
               ) -> tuple[StudyResult, int]:
     """Run every chunk not already in ``cache``, and assemble the study.
 
@@ -168,8 +115,9 @@ def run_study(spec: StudySpec, samples: Samples, *, jobs: int | None = None,
         Vehicles per chunk (part of each chunk's address).
     cache : Path, optional
         Folder of finished chunks (created); None: nothing saved.
-    on_chunk : callable, optional
-        Called with the number of chunks finished (or found) each time.
+    progress : callable, optional
+        Called as ``progress(done, total, "chunks")`` with the chunks finished (or found)
+        so far, each time that number grows.
 
     Returns
     -------
@@ -179,28 +127,26 @@ def run_study(spec: StudySpec, samples: Samples, *, jobs: int | None = None,
     chunks = plan(spec, samples, chunk_size)
     S = len(spec.base.sweep.speeds)
     results: list[ChunkResult | None] = [None] * len(chunks)
-    if cache is not None:
-        try:
-            cache.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise ConfigError(str(cache), "", f"cannot create ({exc.strerror})") from None
+    store = ChunkCache(cache) if cache is not None else None
+    if store is not None:
+        store.open()
         for i, c in enumerate(chunks):
-            path = cache / f"{c.key}.npz"
-            if path.exists():
-                results[i] = _load(path, c.stop - c.start, S, len(spec.checks))
+            results[i] = store.load(c.key, c.stop - c.start, S, len(spec.checks))
     found = sum(r is not None for r in results)
-    if on_chunk and found:
-        on_chunk(found)
+    done = [found]
+    if progress and found:
+        progress(found, len(chunks), "chunks")
     todo = [i for i, r in enumerate(results) if r is None]
 
     def finish(i: int, result: ChunkResult) -> None:
         results[i] = result
-        if cache is not None:
-            _save(cache / f"{chunks[i].key}.npz", result)
-        if on_chunk:
-            on_chunk(1)
+        if store is not None:
+            store.save(chunks[i].key, result)
+        done[0] += 1
+        if progress:
+            progress(done[0], len(chunks), "chunks")
 
-    def args(c: Chunk):
+    def args(c: Chunk) -> ChunkArgs:
         return (spec, samples.keys, samples.values[c.start:c.stop],
                 samples.variant[c.start:c.stop])
 
@@ -214,16 +160,17 @@ def run_study(spec: StudySpec, samples: Samples, *, jobs: int | None = None,
                     finish(i, run_chunk_checked(*args(chunks[i])))
             else:
                 _run_local(min(jobs, len(todo)), [(i, args(chunks[i])) for i in todo], finish)
-    done = [r for r in results if r is not None]
-    assert len(done) == len(chunks)
-    return assemble(spec, samples, chunks, done), found
+    finished = [r for r in results if r is not None]
+    assert len(finished) == len(chunks)
+    return assemble(spec, samples, chunks, finished), found
 
 
-def _run_local(jobs: int, work, finish) -> None:
+def _run_local(jobs: int, work: Work, finish: Finish) -> None:
     import concurrent.futures as cf
 
     with cf.ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures = {pool.submit(run_chunk_checked, *a): i for i, a in work}
+        futures: dict[Future[ChunkResult], int] = {
+            pool.submit(run_chunk_checked, *a): i for i, a in work}
         try:
             for fut in cf.as_completed(futures):
                 finish(futures[fut], fut.result())
@@ -233,21 +180,23 @@ def _run_local(jobs: int, work, finish) -> None:
             raise
 
 
-def _run_dask(address: str, work, finish) -> None:
+def _run_dask(address: str, work: Work, finish: Finish) -> None:
     try:
         from dask.distributed import Client, as_completed
     except ImportError:
-        raise InputError("--scheduler needs dask.distributed: pip install 'tiltgain[dask]'") \
-            from None
+        raise EnvironmentSetupError("--scheduler needs dask.distributed: pip install "
+                                    "'tiltgain[dask]'") from None
     try:
         client = Client(address, timeout=10)
     except (OSError, TimeoutError) as exc:
-        raise InputError(f"--scheduler {address}: cannot connect ({exc})") from None
+        raise EnvironmentSetupError(f"--scheduler {address}: cannot connect ({exc})") \
+            from None
     try:
         spec = work[0][1][0]
         spec_future = client.scatter(spec, broadcast=True)
-        futures = {client.submit(run_chunk_checked, spec_future, *a[1:], pure=False): i
-                   for i, a in work}
+        futures: dict[Any, int] = {
+            client.submit(run_chunk_checked, spec_future, *a[1:], pure=False): i
+            for i, a in work}
         for fut in as_completed(list(futures)):
             finish(futures[fut], fut.result())
     finally:

@@ -12,11 +12,11 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
-from ..config import Config
-from ..params import SECTIONS
-from .provenance import provenance_line
+from ...config import Config
+from ...params import SECTIONS
+from ..formats.provenance import provenance_line
+from .extends import ResolvedFile
 from .quantities import format_value
-from .vehicle_file import ResolvedFile
 
 __all__ = ["resolved_vehicle_text"]
 

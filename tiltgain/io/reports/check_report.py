@@ -5,10 +5,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from .. import __version__
-from ..design.drift import TableDrift
-from .table_values import TableValues, overrides_text
-from .tables import number
+from ... import __version__
+from ...design.drift import TableDrift
+from ..formats.provenance import overrides_text
+from ..formats.table_values import TableValues
+from ..formats.text import number
 
 __all__ = ["FileCheck", "check_text", "check_markdown"]
 

@@ -4,26 +4,35 @@ Every output carries it: the first keys of a JSON document, a comment line of a 
 sidecar ``schedule.meta.json`` of ``schedule.csv``, macros of the C header, the history entry
 of a calibration file and the text chunks of a PNG. The digest is that of the vehicle file
 (:meth:`~tiltgain.config.Config.digest`, the same whichever command reads the file); the values
-a command overrides are recorded beside it.
+a command overrides are recorded beside it, written by the one formatter
+:func:`overrides_text` (and read back by
+:func:`tiltgain.io.formats.table_values.parse_overrides`).
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
+from collections.abc import Mapping
 from pathlib import PurePath
 from typing import Any
 
-from .. import __version__
-from ..config import Config
+from ... import __version__
+from ...config import Config
 
-__all__ = ["provenance_line", "overrides_text", "document", "chain_names", "png_metadata"]
+__all__ = ["provenance_line", "overrides_text", "document", "chain_names", "png_metadata",
+           "table_sha256"]
 
 
-def overrides_text(config: Config) -> str:
-    """``key=value, key=value`` for the command-line overrides, or ``"none"``."""
-    if not config.overrides:
+def overrides_text(overrides: Mapping[str, str] | None) -> str:
+    """Command-line overrides as every output writes them: ``key=value, key=value`` sorted by
+    key, ``none`` when there are none, and ``(not recorded)`` for None (a table that does not
+    say)."""
+    if overrides is None:
+        return "(not recorded)"
+    if not overrides:
         return "none"
-    return ", ".join(f"{k}={v}" for k, v in sorted(config.overrides.items()))
+    return ", ".join(f"{k}={v}" for k, v in sorted(overrides.items()))
 
 
 def provenance_line(config: Config, *details: str) -> str:
@@ -33,7 +42,7 @@ def provenance_line(config: Config, *details: str) -> str:
     vehicle's name.
     """
     name = " ".join(config.name.split())
-    extra = (f"overrides {overrides_text(config)}",) if config.overrides else ()
+    extra = (f"overrides {overrides_text(config.overrides)}",) if config.overrides else ()
     return "; ".join((f"tiltgain {__version__}", f"config sha256 {config.digest()}", name,
                       *extra, *details))
 
@@ -72,3 +81,10 @@ def png_metadata(config: Config, title: str = "") -> dict[str, str]:
     if title:
         meta["Title"] = title
     return meta
+
+
+def table_sha256(text: str) -> str:
+    """SHA-256 of a table's text as written (UTF-8, Unix newlines), as the sidecar records
+    it in ``table_sha256`` (read back by
+    :func:`tiltgain.io.inputs.schedule_file.check_digest`)."""
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()

@@ -17,7 +17,7 @@ import stat
 from pathlib import Path
 from typing import Any
 
-from ..errors import ConfigError
+from ...errors import ConfigError
 
 __all__ = ["MAX_BYTES", "MAX_DEPTH", "read_yaml", "read_text_file", "shorten", "where_in"]
 

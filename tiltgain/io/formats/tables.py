@@ -1,0 +1,64 @@
+"""The look-up table's formats put together: their names, their files and :func:`outputs`.
+
+Each format's layout is in one module: plain CSV with its sidecar and JSON in
+:mod:`.schedule_files`, the C header and the calibration pair in :mod:`.c_header`, DCM, CDFX
+and A2L in :mod:`.calibration`. This module is the only one that knows them all; the
+commands write what :func:`outputs` returns, and ``tiltgain check`` reads the same files
+back with :mod:`.table_values`.
+"""
+
+from __future__ import annotations
+
+from ...design.sweep import Schedule
+from . import c_header, calibration
+from .schedule_files import schedule_csv, schedule_json, schedule_meta_json
+
+__all__ = ["FORMATS", "DEFAULT_FORMATS", "FILE_NAMES", "FORMAT_FILES", "outputs"]
+
+FORMATS = ("csv", "h", "json", "c", "dcm", "cdfx", "a2l")
+"""Table formats ``tiltgain sweep --format`` can pick."""
+
+DEFAULT_FORMATS = ("csv", "h", "json")
+"""What ``tiltgain sweep`` writes without ``--format``."""
+
+FILE_NAMES = {"csv": "schedule.csv", "h": "schedule.h", "json": "schedule.json",
+              "c": "schedule_cal.c", "dcm": "schedule.dcm", "cdfx": "schedule.cdfx",
+              "a2l": "schedule.a2l"}
+"""The main file of each format (``csv`` also writes schedule.meta.json, ``c`` also
+schedule_cal.h)."""
+
+FORMAT_FILES: dict[str, tuple[str, ...]] = {
+    "csv": ("schedule.csv", "schedule.meta.json"), "h": ("schedule.h",),
+    "json": ("schedule.json",), "c": c_header.CAL_FILE_NAMES,
+    "dcm": ("schedule.dcm",), "cdfx": ("schedule.cdfx",), "a2l": ("schedule.a2l",)}
+"""Every file each format writes, in the order :func:`outputs` returns them (the main file,
+:data:`FILE_NAMES`, is one of them)."""
+
+
+def outputs(schedule: Schedule, fmt: str, prefix: str = "tiltgain_",
+            nan_row: str = "highest") -> list[tuple[str, str]]:
+    """The files of one format: ``[(file name, text), ...]``, in :data:`FORMAT_FILES` order.
+
+    Parameters
+    ----------
+    schedule : Schedule
+    fmt : str
+        One of :data:`FORMATS`.
+    prefix : str
+        Prefix of the names in the calibration files (dcm, cdfx, a2l).
+    nan_row : {"highest", "lowest"}
+        Default row of a NaN speed in the C outputs (h, c).
+    """
+    if fmt == "csv":
+        return [("schedule.csv", schedule_csv(schedule)),
+                ("schedule.meta.json", schedule_meta_json(schedule))]
+    if fmt == "h":
+        return [(FILE_NAMES[fmt], c_header.header_only(schedule, nan_row=nan_row))]
+    if fmt == "json":
+        return [(FILE_NAMES[fmt], schedule_json(schedule))]
+    if fmt == "c":
+        header, source = c_header.calibration_pair(schedule, nan_row=nan_row)
+        return [(c_header.CAL_FILE_NAMES[0], header), (c_header.CAL_FILE_NAMES[1], source)]
+    writer = {"dcm": calibration.schedule_dcm, "cdfx": calibration.schedule_cdfx,
+              "a2l": calibration.schedule_a2l}[fmt]
+    return [(FILE_NAMES[fmt], writer(schedule, prefix))]

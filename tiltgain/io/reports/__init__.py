@@ -1,0 +1,10 @@
+"""Reports: every file a command writes other than the look-up table, as text.
+
+:mod:`.check_report` (``check``'s terminal text and Markdown), :mod:`.variants_report`
+(``compare``: compare.md, compare.csv, compare.json), :mod:`.bode_table` (``bode``:
+bode.csv), :mod:`.simulation_files` (``simulate``: timeseries.csv, metrics.json),
+:mod:`.model_comparison` (``compare-models``: chirps.csv, fit.json), and the tables at scale:
+:mod:`.sensitivity_tables`, :mod:`.robust_tables`, :mod:`.study_tables` (with the column
+names they share, :mod:`.columns`). Each writer returns the text of one file; the workflows
+put it into an output folder.
+"""

@@ -1,0 +1,34 @@
+"""Column names and units shared by the tables of the studies at scale (sensitivity, robust
+schedules, studies): the speed suffix of a column and the unit and symbol of a parameter."""
+
+from __future__ import annotations
+
+import dataclasses
+
+from ...params import SECTIONS
+from ...units import ms_to_kmh
+
+__all__ = ["speed_label", "param_unit", "param_symbol"]
+
+
+def speed_label(speed: float) -> str:
+    """Column suffix of a speed [m/s]: ``030kmh`` (``12p5kmh`` for 12.5 km/h)."""
+    return f"{round(ms_to_kmh(speed), 9):g}".replace(".", "p").zfill(3) + "kmh"
+
+
+def _metadata(key: str, item: str) -> str:
+    section, name = key.split(".")
+    for f in dataclasses.fields(SECTIONS[section]):
+        if f.name == name:
+            return str(f.metadata.get(item, ""))
+    return ""
+
+
+def param_unit(key: str) -> str:
+    """Unit of a dotted vehicle parameter as the file spells it (``""`` if plain)."""
+    return _metadata(key, "unit")
+
+
+def param_symbol(key: str) -> str:
+    """The paper's symbol of a dotted vehicle parameter (``""`` if it has none)."""
+    return _metadata(key, "symbol")

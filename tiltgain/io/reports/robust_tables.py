@@ -1,0 +1,53 @@
+"""The files ``sweep --robust`` writes beside the usual tables: robust.csv and robust.json.
+
+Per speed: the one gain that meets the criterion for every vehicle of the study, its status,
+the vehicle that limits it, and what the look-up table holds there.
+"""
+
+from __future__ import annotations
+
+from ...design.robust import Robust
+from ..formats.provenance import document, provenance_line
+from ..formats.text import json_text, number
+
+__all__ = ["FILE_NAMES", "ROBUST_COLUMNS", "robust_csv", "robust_json", "robust_outputs"]
+
+FILE_NAMES = ("robust.csv", "robust.json")
+
+ROBUST_COLUMNS = ("speed_kmh", "K_dtheta", "status", "limiting_vehicle", "limiting_label",
+                  "criterion_excess_db", "nominal_K_dtheta", "table_K_dtheta", "table_status")
+"""Columns of robust.csv (units: km/h, rad/rad, -, -, -, dB, rad/rad, rad/rad, -)."""
+
+
+def robust_csv(robust: Robust) -> str:
+    """Per speed: the common gain, its status and the vehicle that limits it, and what the
+    table holds there (the ``sweep.infeasible`` policy's gain and status)."""
+    c = robust.schedule.config
+    head = provenance_line(c, f"robust schedule over {robust.n_vehicles} vehicles of study "
+                              f"sha256 {robust.study_digest}",
+                           f"criterion {c.sweep.criterion}, tol {number(c.sweep.tol)} dB")
+    lines = [f"# {head}", ",".join(ROBUST_COLUMNS)]
+    for r in robust.rows:
+        lines.append(",".join([number(r.speed_kmh), number(r.gain), r.status,
+                               str(r.limiting_vehicle), r.limiting_label,
+                               number(r.excess_db), number(r.nominal_gain),
+                               number(r.table_gain), r.table_status]))
+    return "\n".join(lines) + "\n"
+
+
+def robust_json(robust: Robust) -> str:
+    """The robust rows and the study's vehicles' labels."""
+    doc = {**document(robust.schedule.config), "study_sha256": robust.study_digest,
+           "vehicles": robust.n_vehicles,
+           "demand_gains": "the nominal vehicle's, applied to every sampled vehicle",
+           "rows": [{"speed_kmh": r.speed_kmh, "K_dtheta": r.gain, "status": r.status,
+                     "limiting_vehicle": r.limiting_vehicle,
+                     "limiting_label": r.limiting_label, "criterion_excess_db": r.excess_db,
+                     "nominal_K_dtheta": r.nominal_gain, "table_K_dtheta": r.table_gain,
+                     "table_status": r.table_status} for r in robust.rows]}
+    return json_text(doc)
+
+
+def robust_outputs(robust: Robust) -> list[tuple[str, str]]:
+    """``[(file name, text), ...]`` of robust.csv and robust.json."""
+    return [(FILE_NAMES[0], robust_csv(robust)), (FILE_NAMES[1], robust_json(robust))]

@@ -1,0 +1,82 @@
+"""The files of ``tiltgain sensitivity``: sensitivity.csv and sensitivity.json.
+
+Same conventions as every table: 6 significant digits, a provenance comment line (CSV) or
+provenance keys (JSON), no NaN or inf anywhere (a cell without a value is empty, or null).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...design.sensitivity import Sensitivity
+from ...units import ms_to_kmh
+from ..formats.provenance import document, provenance_line
+from ..formats.text import json_text, number
+from .columns import param_symbol, param_unit, speed_label
+
+__all__ = ["sensitivity_csv", "sensitivity_json"]
+
+
+def _unstable(sens: Sensitivity) -> np.ndarray:
+    """Where a perturbed vehicle is unstable (no elasticity), shape (P, S)."""
+    if sens.unstable is None:
+        return np.zeros(sens.elasticity.shape, dtype=bool)
+    return sens.unstable
+
+
+def sensitivity_csv(sens: Sensitivity) -> str:
+    """One row per parameter (sorted by influence), elasticity [%/%] at each speed.
+
+    Columns: ``parameter, symbol, unit, value, assumed, influence, e_<speed>..., disagree``;
+    ``disagree`` lists the speeds [km/h] where the two step sizes disagree (``;``-separated).
+    A cell is empty where a perturbed vehicle's linear model is unstable (no derivative).
+    """
+    c = sens.config
+    head = provenance_line(c, f"elasticity of K_dtheta [%/%], central differences at relative "
+                              f"steps {number(sens.steps[0])} (reported) and "
+                              f"{number(sens.steps[1])} (check)",
+                           f"criterion {c.sweep.criterion}")
+    cols = ["parameter", "symbol", "unit", "value", "assumed", "influence",
+            *(f"e_{speed_label(v)}" for v in sens.speeds), "disagree"]
+    lines = [f"# {head}", ",".join(cols)]
+    unstable = _unstable(sens)
+    for p, key in enumerate(sens.keys):
+        bad = ";".join(f"{ms_to_kmh(v):g}" for v, ok, u in zip(sens.speeds, sens.agree[p],
+                                                               unstable[p], strict=True)
+                       if not ok and not u)
+        lines.append(",".join([key, param_symbol(key), param_unit(key),
+                               number(sens.values[p]), "yes" if sens.assumed[p] else "no",
+                               number(sens.influence[p]),
+                               *("" if u else number(x)
+                                 for x, u in zip(sens.elasticity[p], unstable[p], strict=True)),
+                               bad]))
+    return "\n".join(lines) + "\n"
+
+
+def _cells(values: np.ndarray, unstable: np.ndarray) -> list[float | None]:
+    return [None if u else float(x) for x, u in zip(values, unstable, strict=True)]
+
+
+def sensitivity_json(sens: Sensitivity) -> str:
+    """Everything of :class:`~tiltgain.design.sensitivity.Sensitivity`, with both steps;
+    ``null`` (and the speed in the parameter's ``unstable_kmh``) where a perturbed vehicle
+    is unstable."""
+    unstable = _unstable(sens)
+    doc = {**document(sens.config),
+           "quantity": "elasticity of K_dtheta: percent change of the gain per percent change "
+                       "of the parameter",
+           "steps": list(sens.steps),
+           "speeds_kmh": [round(ms_to_kmh(v), 9) for v in sens.speeds],
+           "K_dtheta": [float(x) for x in sens.gain],
+           "status": list(sens.status),
+           "parameters": [{"key": k, "symbol": param_symbol(k), "unit": param_unit(k),
+                           "value": float(sens.values[p]), "assumed": bool(sens.assumed[p]),
+                           "influence": float(sens.influence[p]),
+                           "elasticity": _cells(sens.elasticity[p], unstable[p]),
+                           "elasticity_check": _cells(sens.elasticity_check[p], unstable[p]),
+                           "agree": [bool(x) for x in sens.agree[p]],
+                           **({"unstable_kmh": [round(ms_to_kmh(v), 9) for v, u in
+                                                zip(sens.speeds, unstable[p], strict=True)
+                                                if u]} if unstable[p].any() else {})}
+                          for p, k in enumerate(sens.keys)]}
+    return json_text(doc)

@@ -1,0 +1,64 @@
+"""The files of ``tiltgain simulate``: timeseries.csv and metrics.json."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from ...config import Config
+from ...linear.controller import GainTable
+from ...nonlinear.manoeuvre import Manoeuvre
+from ...nonlinear.metrics import Metrics
+from ...nonlinear.trajectory import Trajectory
+from ...units import ms_to_kmh
+from ..formats.provenance import document, provenance_line
+from ..formats.text import json_text, number
+
+__all__ = ["TIMESERIES_COLUMNS", "timeseries_csv", "metrics_json"]
+
+TIMESERIES_COLUMNS: dict[str, str] = {
+    "run": "", "K_dtheta": "rad/rad", "time": "s", "delta_w": "rad", "a_yd": "m/s^2",
+    "delta_d": "rad", "delta_f": "rad", "theta_d": "rad", "theta": "rad", "phi": "rad",
+    "a_y": "m/s^2", "F_z_front": "N", "F_z_left": "N", "F_z_right": "N", "dF_z": "N",
+    "x_v": "1", "dP_L": "Pa", "power": "W",
+}
+"""Columns of timeseries.csv and their units (``run`` numbers the runs from 1)."""
+
+
+def timeseries_csv(config: Config, manoeuvre: Manoeuvre, speed: float,
+                   runs: Sequence[Trajectory]) -> str:
+    """Time histories of several runs at ``speed`` [m/s], one block of rows per run, as CSV."""
+    header = provenance_line(config, f"manoeuvre {manoeuvre.name}",
+                             f"{ms_to_kmh(speed):g} km/h",
+                             f"steer demand {config.vehicle.controller.steer_demand}")
+    lines = [f"# {header}",
+             "# " + "; ".join(f"{k} [{u}]" for k, u in TIMESERIES_COLUMNS.items() if u),
+             ",".join(TIMESERIES_COLUMNS)]
+    series = ["t" if name == "time" else name for name in list(TIMESERIES_COLUMNS)[2:]]
+    for i, run in enumerate(runs, start=1):
+        columns = [getattr(run, name) for name in series]
+        prefix = f"{i},{number(run.gains.K_dtheta)},"
+        for row in zip(*columns, strict=True):
+            lines.append(prefix + ",".join(number(x) for x in row))
+    return "\n".join(lines) + "\n"
+
+
+def metrics_json(config: Config, manoeuvre: Manoeuvre, speed: float, table: GainTable | None,
+                 metrics: Sequence[Metrics]) -> str:
+    """metrics.json of ``tiltgain simulate``: the manoeuvre, the schedule used, each run's metrics.
+
+    Parameters
+    ----------
+    config : Config
+    manoeuvre : Manoeuvre
+    speed : float
+        Forward speed [m/s].
+    table : GainTable or None
+        The schedule the runs read their gains from, if any.
+    metrics : list of Metrics
+    """
+    doc = {**document(config), "manoeuvre": manoeuvre.to_dict(), "speed_kmh": ms_to_kmh(speed),
+           "steer_demand": config.vehicle.controller.steer_demand,
+           "schedule": None if table is None else {"file": table.source,
+                                                   "comment": table.provenance},
+           "units": Metrics.units(), "runs": [m.to_dict() for m in metrics]}
+    return json_text(doc)

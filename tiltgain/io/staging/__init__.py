@@ -1,0 +1,22 @@
+"""Staging: output folders that are whole or absent, single files replaced atomically, and the
+chunk cache of a study.
+
+- :mod:`.output_folder`: the ``--out`` folder checked before anything is computed, and the
+  rule of which folders tiltgain may replace (:func:`check_out`);
+- :mod:`.publish`: the staging folder and its atomic publish step (:func:`staged_output`);
+- :mod:`.files`: one file written (:func:`write_text`) or replaced atomically
+  (:func:`replace_file`, for ``check --update``);
+- :mod:`.chunk_cache`: the finished chunks a study keeps to resume (:class:`ChunkCache`).
+
+Nothing here knows a file format: the writers of :mod:`tiltgain.io.formats` and
+:mod:`tiltgain.io.reports` give the texts, the workflows put them here.
+"""
+
+from __future__ import annotations
+
+from .files import replace_file, write_text
+from .output_folder import OUTPUT_FOLDERS, OUTPUT_NAMES, OUTPUT_SUFFIXES, check_out
+from .publish import staged_output
+
+__all__ = ["OUTPUT_SUFFIXES", "OUTPUT_NAMES", "OUTPUT_FOLDERS", "check_out", "staged_output",
+           "write_text", "replace_file"]

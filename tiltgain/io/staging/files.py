@@ -1,0 +1,39 @@
+"""Writing one file: UTF-8 text with Unix newlines, and an atomic replace of a single file."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+from ...errors import OutputError
+
+__all__ = ["write_text", "replace_file"]
+
+
+def write_text(path: Path, text: str) -> None:
+    """Write text as UTF-8 with Unix newlines."""
+    with open(path, "w", encoding="utf-8", newline="\n") as fh:
+        fh.write(text)
+
+
+def replace_file(path: str | Path, text: str) -> None:
+    """Replace one file's text atomically (write a sibling, then rename it over the file).
+
+    Raises
+    ------
+    OutputError
+        Naming the file, when it cannot be written.
+    """
+    path = Path(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.partial-", dir=path.parent)
+        os.close(fd)
+        write_text(Path(tmp), text)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, path)
+    except OSError as exc:
+        raise OutputError(str(path), f"cannot be written ({exc.strerror})") from None

@@ -1,0 +1,183 @@
+"""Output folders that are whole or absent: write into a staging folder, publish it by renaming.
+
+A command checks its ``--out`` folder (:func:`~.output_folder.check_out`) before it computes
+anything, then writes every file into a fresh staging folder next to it
+(:func:`staged_output`) and, when all files are written, publishes the staging folder as a
+whole:
+
+1. the staging folder and the previous output folder are swapped in one atomic step
+   (Linux ``renameat2(RENAME_EXCHANGE)``, :func:`exchange`); where that is not available,
+   the previous folder is renamed to ``.OUT.old-<pid>-<random>``, the staging folder to
+   ``OUT``, and on failure the previous folder is renamed back;
+2. the previous folder, now under the hidden name, is removed.
+
+So a reader sees the previous complete folder or the new complete one, never a mix, and no
+file of an earlier run survives in the new folder. A run killed part-way leaves hidden
+``.OUT.partial-<pid>-*`` or ``.OUT.old-<pid>-*`` folders; the next run that writes to ``OUT``
+removes those of processes that no longer run, and puts a previous folder back in place if a
+kill fell between the two renames of the fallback. ``docs/outputs.md`` ("Reliability")
+describes this for users. (The tests reach the fallback and the publish step by patching
+:func:`exchange` and :func:`publish` from outside.)
+"""
+
+from __future__ import annotations
+
+import errno
+import os
+import re
+import shutil
+import signal
+import uuid
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+from .output_folder import check_out, out_error
+
+__all__ = ["staged_output", "publish", "exchange"]
+
+_STALE = re.compile(r"^\.(?P<name>.+)\.(?P<kind>partial|old)-(?P<pid>\d+)-[0-9a-f]+$")
+
+
+def _alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:
+        return True  # exists but not ours
+    return True
+
+
+def _clean_stale(out_dir: Path) -> None:
+    """Remove staging folders of killed runs; put back a previous folder a kill left aside."""
+    parent = out_dir.parent
+    try:
+        entries = sorted(parent.iterdir())
+    except OSError:
+        return
+    olds = []
+    for item in entries:
+        m = _STALE.match(item.name)
+        if m is None or m.group("name") != out_dir.name or _alive(int(m.group("pid"))):
+            continue
+        if m.group("kind") == "old":
+            olds.append(item)
+        else:
+            shutil.rmtree(item, ignore_errors=True)
+    for item in olds:
+        if not out_dir.exists():
+            try:
+                os.rename(item, out_dir)     # the new folder never came in: keep the old one
+                continue
+            except OSError:
+                pass
+        shutil.rmtree(item, ignore_errors=True)
+
+
+def _hidden(out_dir: Path, kind: str) -> Path:
+    return out_dir.parent / f".{out_dir.name}.{kind}-{os.getpid()}-{uuid.uuid4().hex[:12]}"
+
+
+def exchange(a: Path, b: Path) -> bool:
+    """Swap two paths atomically (Linux renameat2); False when the system cannot."""
+    try:
+        import ctypes
+        import ctypes.util
+
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or None, use_errno=True)
+        renameat2 = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    at_fdcwd, rename_exchange = -100, 2
+    rc = renameat2(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange)
+    if rc == 0:
+        return True
+    err = ctypes.get_errno()
+    if err in (errno.ENOSYS, errno.EINVAL, errno.ENOTSUP):
+        return False
+    raise OSError(err, os.strerror(err), str(b))
+
+
+def publish(stage: Path, out_dir: Path) -> None:
+    """Put the complete ``stage`` in place of ``out_dir`` (see the module docstring)."""
+    if not out_dir.exists():
+        os.rename(stage, out_dir)
+        return
+    old = _hidden(out_dir, "old")
+    if exchange(stage, out_dir):
+        os.rename(stage, old)            # stage now holds the previous folder
+    else:
+        os.rename(out_dir, old)
+        try:
+            os.rename(stage, out_dir)
+        except BaseException:
+            os.rename(old, out_dir)
+            raise
+    shutil.rmtree(old, ignore_errors=True)
+
+
+@contextmanager
+def _signals_held() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM back until the block ends, then act on them.
+
+    Python runs signal handlers in the main thread only, whichever thread the signal reached,
+    so a handler that only records the signal defers it reliably (off the main thread
+    nothing can be installed, and the block runs unprotected).
+    """
+    pending: list[int] = []
+    held = (signal.SIGINT, signal.SIGTERM)
+    try:
+        previous = {sig: signal.signal(sig, lambda signum, frame: pending.append(signum))
+                    for sig in held}
+    except ValueError:           # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    if signal.SIGTERM in pending:
+        os.kill(os.getpid(), signal.SIGTERM)
+    if signal.SIGINT in pending:
+        raise KeyboardInterrupt
+
+
+@contextmanager
+def staged_output(out_dir: str | Path) -> Iterator[Path]:
+    """Write into a staging folder; publish it as ``out_dir`` only if all went well.
+
+    Yields a fresh folder next to ``out_dir``. When the block ends normally the folder
+    replaces ``out_dir`` as a whole (see the module docstring); on any exception, or an
+    interrupt before the publish step, it is removed and ``out_dir`` is left as it was.
+    Interrupts (SIGINT, SIGTERM) are held back during the publish step itself and acted on
+    once the new folder is in.
+
+    Raises
+    ------
+    OutputError
+        If ``out_dir`` cannot be used (:func:`~.output_folder.check_out`) or written.
+    """
+    out_dir = check_out(out_dir)
+    _clean_stale(out_dir)
+    try:
+        out_dir.parent.mkdir(parents=True, exist_ok=True)
+        stage = _hidden(out_dir, "partial")
+        stage.mkdir()
+    except OSError as exc:
+        raise out_error(out_dir, f"cannot create ({exc.strerror or exc})") from None
+    try:
+        yield stage
+        with _signals_held():
+            check_out(out_dir)           # still usable after the computation
+            try:
+                publish(stage, out_dir)
+            except OSError as exc:
+                raise out_error(out_dir, f"cannot be replaced ({exc.strerror or exc})") \
+                    from None
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise

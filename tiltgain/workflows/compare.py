@@ -1,0 +1,92 @@
+"""A base vehicle file against its variants, written out: ``tiltgain compare``.
+
+:func:`write_comparison` validates every file first, sweeps each with the same design
+options, sets the schedules side by side (:func:`tiltgain.design.variants.compare_schedules`)
+and publishes compare.md, compare.csv, compare.json and two overlay plots together.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..config import Override
+from ..design.variants import VariantComparison
+from ..io.inputs.vehicle_file import load_config
+from ..io.staging import check_out, staged_output, write_text
+from .progress import ProgressCallback
+
+__all__ = ["ComparisonRun", "PLOT_NAMES", "labels_for", "write_comparison"]
+
+PLOT_NAMES = ("compare_k_dtheta.png", "compare_dfz.png")
+"""The plots of ``tiltgain compare``: Kδθ and peak |ΔFz/ayd| against speed, one line per
+file."""
+
+
+@dataclass(frozen=True)
+class ComparisonRun:
+    """What :func:`write_comparison` did: the comparison, its Markdown (compare.md), the
+    output folder and the names of the files written."""
+
+    comparison: VariantComparison
+    markdown: str
+    out: Path
+    written: tuple[str, ...]
+
+
+def labels_for(paths: Sequence[Path]) -> list[str]:
+    """A short name per file: its stem, or the path as given where stems repeat."""
+    stems = [p.stem for p in paths]
+    return [s if stems.count(s) == 1 else str(p) for s, p in zip(stems, paths, strict=True)]
+
+
+def write_comparison(base: str | Path, variants: Sequence[str | Path], out: str | Path, *,
+                     overrides: Sequence[Override] = (), plots: bool = True,
+                     progress: ProgressCallback | None = None) -> ComparisonRun:
+    """Sweep ``base`` and each of ``variants`` and write the comparison into ``out``.
+
+    Parameters
+    ----------
+    base : str or Path
+        The base vehicle file.
+    variants : sequence of str or Path
+        The variant vehicle files (any files, usually ``extends: base``).
+    out : str or Path
+        The output folder (checked first, replaced as a whole).
+    overrides : sequence of Override
+        Applied to every file.
+    plots : bool
+        Write the two overlay plots too.
+    progress : callable, optional
+        Called as ``progress(i, n, "sweeping <label>")`` before each sweep.
+    """
+    from ..design.sweep import sweep
+    from ..design.variants import compare_schedules
+    from ..io.reports import variants_report as report
+
+    out = check_out(out)
+    paths = [Path(base), *(Path(v) for v in variants)]
+    configs = [load_config(p, overrides) for p in paths]
+    labels = labels_for(paths)
+    schedules = []
+    for i, (label, cfg) in enumerate(zip(labels, configs, strict=True), start=1):
+        if progress:
+            progress(i, len(configs), f"sweeping {label}")
+        schedules.append(sweep(cfg))
+    comparison = compare_schedules(schedules[0], schedules[1:], labels)
+    markdown = report.variants_markdown(comparison)
+    texts = {"md": markdown, "csv": report.variants_csv(comparison),
+             "json": report.variants_json(comparison)}
+    written = []
+    with staged_output(out) as stage:
+        for kind, text in texts.items():
+            write_text(stage / report.FILE_NAMES[kind], text)
+            written.append(report.FILE_NAMES[kind])
+        if plots:
+            from ..plots import save, variants_dfz_figure, variants_gain_figure
+
+            save(variants_gain_figure(comparison), stage / PLOT_NAMES[0])
+            save(variants_dfz_figure(comparison), stage / PLOT_NAMES[1])
+            written += PLOT_NAMES
+    return ComparisonRun(comparison, markdown, out, tuple(written))

@@ -1,0 +1,107 @@
+"""The paper's section 5 written out: three chirps through the linear and non-linear models.
+
+:func:`write_model_comparison` is what ``tiltgain compare-models`` runs: the chirps (±45° at
+the steering wheel, ±10° of tilt demand, and the two combined under DTC) through both models
+at one speed (:func:`tiltgain.nonlinear.compare.compare_models`), then chirps.csv, fit.json
+and the overlay plots published together.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..config import Config, Override
+from ..io.inputs.vehicle_file import load_config
+from ..io.staging import check_out, staged_output, write_text
+from ..nonlinear.compare import ModelComparison
+from ..units import deg_to_rad
+
+__all__ = ["ModelComparisonRun", "write_model_comparison", "STEER_AMPLITUDE_DEG",
+           "TILT_AMPLITUDE_DEG"]
+
+STEER_AMPLITUDE_DEG = 45.0
+"""Amplitude of the steering-wheel chirp at ``scale`` 1 [deg] (the paper's section 5)."""
+
+TILT_AMPLITUDE_DEG = 10.0
+"""Amplitude of the tilt-demand chirp at ``scale`` 1 [deg]."""
+
+
+@dataclass(frozen=True)
+class ModelComparisonRun:
+    """What :func:`write_model_comparison` did: the configuration, the comparison, the output
+    folder and the names of the files written."""
+
+    config: Config
+    comparison: ModelComparison
+    out: Path
+    written: tuple[str, ...]
+
+
+def write_model_comparison(config: str | Path, speed: float, out: str | Path, *,
+                           overrides: Sequence[Override] = (), f0: float = 0.1,
+                           f1: float = 2.0, length: float = 10.0, scale: float = 1.0,
+                           plots: bool = True, time_limit: float | None = None,
+                           ) -> ModelComparisonRun:
+    """Compare the linear and the non-linear model at ``speed`` [m/s], into ``out``.
+
+    Parameters
+    ----------
+    config : str or Path
+        The vehicle file.
+    speed : float
+        Forward speed [m/s].
+    out : str or Path
+        The output folder (checked first, replaced as a whole).
+    overrides : sequence of Override
+    f0, f1 : float
+        Start and end of each chirp [Hz].
+    length : float
+        Duration of each chirp [s].
+    scale : float
+        Factor on both chirp amplitudes (45° and 10°).
+    plots : bool
+        Write the chirp_*.png, fit_*.png and tilt_fit.png plots too.
+    time_limit : float, optional
+        Longest wall-clock time of each integration [s].
+    """
+    from ..io.reports.model_comparison import FILE_NAMES, chirps_csv, fit_json
+    from ..nonlinear.compare import compare_models
+    from ..nonlinear.limits import check_run
+
+    out = check_out(out)
+    cfg = load_config(config, overrides)
+    check_run(cfg.vehicle.nonlinear, length, source="--length")
+    check_run(cfg.vehicle.nonlinear, length, max(f0, f1), source="--f0/--f1", key="")
+    comparison = compare_models(cfg, speed, f0=f0, f1=f1, length=length,
+                                steer_amplitude=scale * deg_to_rad(STEER_AMPLITUDE_DEG),
+                                tilt_amplitude=scale * deg_to_rad(TILT_AMPLITUDE_DEG),
+                                time_limit=time_limit)
+    with staged_output(out) as stage:
+        write_text(stage / FILE_NAMES["csv"], chirps_csv(cfg, comparison))
+        write_text(stage / FILE_NAMES["json"], fit_json(cfg, comparison))
+        names = [FILE_NAMES["csv"], FILE_NAMES["json"]]
+        if plots:
+            names += _plots(cfg, comparison, stage)
+    return ModelComparisonRun(cfg, comparison, out, tuple(names))
+
+
+def _plots(cfg: Config, comparison: ModelComparison, stage: Path) -> list[str]:
+    from ..io.formats.provenance import png_metadata
+    from ..plots import chirp_figure, fit_figure, save, tilt_fit_figure
+
+    meta = png_metadata(cfg)
+    names = []
+    for case in comparison.cases:
+        save(chirp_figure(case), stage / f"chirp_{case.name}.png", meta)
+        names.append(f"chirp_{case.name}.png")
+    for output, label, name in (("a_y", "ay [m/s²]", "fit_ay.png"),
+                                ("dF_z", "ΔFz [N]", "fit_dfz.png")):
+        save(fit_figure(comparison.cases, output, label), stage / name, meta)
+        names.append(name)
+    fit = comparison.tilt_fit
+    save(tilt_fit_figure(comparison.case("tilt"), fit.tau_eq57, fit.tau_best, fit.fit),
+         stage / "tilt_fit.png", meta)
+    names.append("tilt_fit.png")
+    return names

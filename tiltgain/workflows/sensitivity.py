@@ -1,0 +1,68 @@
+"""Elasticities of the scheduled gain to every vehicle parameter, written out.
+
+:func:`write_sensitivity` is what ``tiltgain sensitivity`` runs: the elasticities from the
+exact solver (:func:`tiltgain.design.sensitivity.sensitivity`), then sensitivity.csv,
+sensitivity.json and a heat-map published together.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..config import Config, Override
+from ..design.sensitivity import Sensitivity
+from ..io.inputs.vehicle_file import load_config
+from ..io.staging import check_out, staged_output, write_text
+
+__all__ = ["SensitivityRun", "write_sensitivity"]
+
+PLOT_ROWS = 25
+"""Fewest parameters the heat-map shows (more when the caller asks for more)."""
+
+
+@dataclass(frozen=True)
+class SensitivityRun:
+    """What :func:`write_sensitivity` did: the configuration, the elasticities, the output
+    folder and the names of the files written."""
+
+    config: Config
+    sensitivity: Sensitivity
+    out: Path
+    written: tuple[str, ...]
+
+
+def write_sensitivity(config: str | Path, out: str | Path, *,
+                      overrides: Sequence[Override] = (), plots: bool = True,
+                      top: int = 15) -> SensitivityRun:
+    """Elasticity of Kδθ to every numeric parameter at every speed, into ``out``.
+
+    Parameters
+    ----------
+    config : str or Path
+        The vehicle file.
+    out : str or Path
+        The output folder (checked first, replaced as a whole).
+    overrides : sequence of Override
+    plots : bool
+        Write sensitivity.png (a heat-map) too.
+    top : int
+        Parameters the heat-map shows at least (it shows at least :data:`PLOT_ROWS`).
+    """
+    from ..design.sensitivity import sensitivity
+    from ..io.reports.sensitivity_tables import sensitivity_csv, sensitivity_json
+
+    out = check_out(out)
+    cfg = load_config(config, overrides)
+    sens = sensitivity(cfg)
+    names = ["sensitivity.csv", "sensitivity.json"]
+    with staged_output(out) as stage:
+        write_text(stage / names[0], sensitivity_csv(sens))
+        write_text(stage / names[1], sensitivity_json(sens))
+        if plots:
+            from ..plots import save, sensitivity_figure
+
+            save(sensitivity_figure(sens, top=max(top, PLOT_ROWS)), stage / "sensitivity.png")
+            names.append("sensitivity.png")
+    return SensitivityRun(cfg, sens, out, tuple(names))

@@ -1,0 +1,123 @@
+"""A manoeuvre through the non-linear model, over a schedule and fixed gains, written out.
+
+:func:`write_simulation` is what ``tiltgain simulate`` runs: the vehicle and manoeuvre files
+read and bounded, the schedule read back and matched to the vehicle (its digest), one run per
+controller setting (the schedule's gains at the speed, then each fixed gain), the metrics of
+each run, and timeseries.csv, metrics.json and simulation.png published together.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..config import Config, Override
+from ..io.inputs.vehicle_file import load_config
+from ..io.staging import check_out, staged_output, write_text
+from ..linear.controller import GainTable
+from ..nonlinear.manoeuvre import Manoeuvre
+from ..nonlinear.metrics import Metrics
+from ..nonlinear.trajectory import Trajectory
+from ..units import ms_to_kmh
+
+__all__ = ["SimulationRun", "write_simulation"]
+
+
+@dataclass(frozen=True)
+class SimulationRun:
+    """What :func:`write_simulation` did.
+
+    Attributes
+    ----------
+    config : Config
+    manoeuvre : Manoeuvre
+        As run (scaled).
+    speed : float
+        Forward speed [m/s].
+    table : GainTable or None
+        The schedule read back, if one was given.
+    runs : tuple of Trajectory
+        One per setting: the schedule's first, then each fixed gain.
+    metrics : tuple of Metrics
+        One per run.
+    out : Path
+    written : tuple of str
+    """
+
+    config: Config
+    manoeuvre: Manoeuvre
+    speed: float
+    table: GainTable | None
+    runs: tuple[Trajectory, ...]
+    metrics: tuple[Metrics, ...]
+    out: Path
+    written: tuple[str, ...]
+
+
+def write_simulation(config: str | Path, manoeuvre: str | Path, speed: float,
+                     out: str | Path, *, overrides: Sequence[Override] = (),
+                     gains: Sequence[float] = (), schedule: str | Path | None = None,
+                     ignore_digest: bool = False, scale: float = 1.0, plots: bool = True,
+                     time_limit: float | None = None) -> SimulationRun:
+    """Run a manoeuvre file through the non-linear model for each setting, into ``out``.
+
+    Parameters
+    ----------
+    config : str or Path
+        The vehicle file.
+    manoeuvre : str or Path
+        The manoeuvre file.
+    speed : float
+        Forward speed [m/s], held constant.
+    out : str or Path
+        The output folder (checked first, replaced as a whole).
+    overrides : sequence of Override
+    gains : sequence of float
+        Fixed steering gains Kδθ [rad/rad]; Kδd and Kθd follow the steer demand law.
+    schedule : str or Path, optional
+        A schedule.csv written by ``tiltgain sweep``, interpolated at ``speed``.
+    ignore_digest : bool
+        Use a schedule made for another vehicle.
+    scale : float
+        Factor on the manoeuvre's amplitude (negative: the other way).
+    plots : bool
+        Write simulation.png too.
+    time_limit : float, optional
+        Longest wall-clock time of each integration [s].
+    """
+    from ..io.inputs.manoeuvre_file import check_scaled, load_manoeuvre
+    from ..io.inputs.schedule_file import check_digest, read_schedule_csv
+    from ..io.reports.simulation_files import metrics_json, timeseries_csv
+    from ..nonlinear.limits import check_run
+    from ..nonlinear.metrics import manoeuvre_metrics
+    from ..nonlinear.runs import controller_settings, run_manoeuvre
+
+    out = check_out(out)
+    cfg = load_config(config, overrides)
+    man = load_manoeuvre(manoeuvre)
+    check_run(cfg.vehicle.nonlinear, man.duration, man.max_frequency(), man.source)
+    if scale != 1.0:
+        check_scaled(man, scale, "--scale")
+        man = man.scaled(scale)
+    table = read_schedule_csv(schedule) if schedule is not None else None
+    if table is not None and not ignore_digest:
+        check_digest(table, cfg, str(config))
+    settings = controller_settings(cfg, speed, gains, table)
+    runs = run_manoeuvre(cfg, man, speed, settings, time_limit=time_limit)
+    metrics = [manoeuvre_metrics(run, man) for run in runs]
+    with staged_output(out) as stage:
+        write_text(stage / "timeseries.csv", timeseries_csv(cfg, man, speed, runs))
+        write_text(stage / "metrics.json", metrics_json(cfg, man, speed, table, metrics))
+        names = ["timeseries.csv", "metrics.json"]
+        if plots:
+            from ..io.formats.provenance import png_metadata
+            from ..plots import save, simulation_figure
+
+            law = cfg.vehicle.controller.steer_demand
+            save(simulation_figure(runs, f"{cfg.name}\n{man.name}, {ms_to_kmh(speed):g} km/h; "
+                                         f"--gain runs: {law} steer demand"),
+                 stage / "simulation.png", png_metadata(cfg, "simulation"))
+            names.append("simulation.png")
+    return SimulationRun(cfg, man, speed, table, tuple(runs), tuple(metrics), out,
+                         tuple(names))

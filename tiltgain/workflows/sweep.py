@@ -1,0 +1,154 @@
+"""The sweep written out: the schedule of a vehicle file as look-up tables and plots.
+
+:func:`write_sweep` is what ``tiltgain sweep`` runs: the vehicle file validated, the schedule
+designed (the sweep, or with a study file the robust schedule over its vehicles), then every
+table format asked for, the robust tables and the plots, published together into one output
+folder (:func:`tiltgain.io.staging.staged_output`). A schedule that leaves rows undecided is
+not written at all.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..config import Config, Override
+from ..design.robust import Robust
+from ..design.sweep import Schedule
+from ..io.formats.tables import DEFAULT_FORMATS, outputs
+from ..io.inputs.vehicle_file import load_config
+from ..io.staging import check_out, staged_output, write_text
+
+__all__ = ["SweepRun", "design_schedule", "write_sweep"]
+
+
+@dataclass(frozen=True)
+class SweepRun:
+    """What :func:`write_sweep` did.
+
+    Attributes
+    ----------
+    schedule : Schedule
+        The schedule (the robust one with ``robust_study``).
+    robust : Robust or None
+        The robust design, with the vehicle that limits each speed.
+    out : Path
+        The output folder.
+    written : tuple of str
+        The names of the files written, in order; empty when the schedule leaves rows
+        undecided (``schedule.undecided``): then nothing is written.
+    """
+
+    schedule: Schedule
+    robust: Robust | None
+    out: Path
+    written: tuple[str, ...]
+
+
+def design_schedule(config: Config, robust_study: str | Path | None = None, *,
+                    check_step_kmh: float = 1.0, refine: bool = False,
+                    max_rows: int = 64) -> tuple[Schedule, Robust | None]:
+    """The schedule a command writes or checks: the sweep, or the robust one over a study.
+
+    Parameters
+    ----------
+    config : Config
+    robust_study : str or Path, optional
+        A study file: design one gain per speed that meets the criterion for the vehicle and
+        every vehicle the study samples (:func:`tiltgain.design.robust.robust_schedule`).
+    check_step_kmh, refine, max_rows
+        The check between breakpoints of :func:`tiltgain.design.sweep.sweep` (not used with
+        ``robust_study``).
+
+    Returns
+    -------
+    (Schedule, Robust or None)
+    """
+    if robust_study is not None:
+        from ..design.robust import robust_schedule
+        from ..io.inputs.study_file import load_study
+
+        rb = robust_schedule(config, load_study(robust_study, base=config))
+        return rb.schedule, rb
+    from ..design.sweep import sweep
+
+    return sweep(config, check_step_kmh=check_step_kmh, refine=refine, max_rows=max_rows), None
+
+
+def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Override] = (),
+                formats: Sequence[str] = DEFAULT_FORMATS, plots: bool = True,
+                check_step_kmh: float = 1.0, refine: bool = False, max_rows: int = 64,
+                cal_prefix: str = "tiltgain_", nan_row: str = "highest",
+                robust_study: str | Path | None = None) -> SweepRun:
+    """Sweep a vehicle file and write its look-up tables and plots into ``out``.
+
+    Parameters
+    ----------
+    config : str or Path
+        The vehicle file.
+    out : str or Path
+        The output folder, checked before anything is computed and replaced as a whole.
+    overrides : sequence of Override
+        Values replacing the file's.
+    formats : sequence of str
+        Table formats (:data:`tiltgain.io.formats.tables.FORMATS`), in the order written.
+    plots : bool
+        Write schedule.png and one Bode plot per speed.
+    check_step_kmh, refine, max_rows
+        The check between breakpoints (:func:`tiltgain.design.sweep.sweep`).
+    cal_prefix : str
+        Prefix of the names in the calibration files.
+    nan_row : {"highest", "lowest"}
+        Row of a NaN speed in the C outputs.
+    robust_study : str or Path, optional
+        A study file: write the robust schedule over its vehicles, and robust.csv/.json.
+
+    Raises
+    ------
+    TiltgainError
+        ConfigError or OutputError (bad input, nothing written), ModelError (a model
+        failure, nothing written).
+    """
+    out = check_out(out)
+    cfg = load_config(config, overrides)
+    schedule, rb = design_schedule(cfg, robust_study, check_step_kmh=check_step_kmh,
+                                   refine=refine, max_rows=max_rows)
+    if schedule.undecided:
+        return SweepRun(schedule, rb, out, ())
+    written: list[str] = []
+    with staged_output(out) as stage:
+        files = [file for fmt in formats for file in outputs(schedule, fmt, cal_prefix, nan_row)]
+        if rb is not None:
+            from ..io.reports.robust_tables import robust_outputs
+
+            files += robust_outputs(rb)
+        for name, text in files:
+            write_text(stage / name, text)
+            written.append(name)
+        if plots:
+            written += _plots(schedule, stage)
+    return SweepRun(schedule, rb, out, tuple(written))
+
+
+def _plots(schedule: Schedule, stage: Path) -> list[str]:
+    """schedule.png and one Bode plot per speed, into ``stage``."""
+    from ..design.bode import bode_data, with_dtc
+    from ..io.formats.provenance import png_metadata
+    from ..io.reports.bode_table import bode_plot_name
+    from ..plots import save, save_bode_series, schedule_figure
+
+    cfg = schedule.config
+    save(schedule_figure(schedule), stage / "schedule.png", png_metadata(cfg, "schedule"))
+    names = ["schedule.png"]
+    law = cfg.vehicle.controller.steer_demand
+    items = ((with_dtc(cfg, bode_data(cfg, row.speed_ms, (0.0, row.K_dtheta))),
+              f"{row.speed_kmh:g} km/h, {law} steer demand: DTC (δf = Rw·δw) and the scheduled "
+              f"gain ({row.status}); shaded: criterion band") for row in schedule.rows)
+    targets = []
+    for row in schedule.rows:
+        name = bode_plot_name(row.speed_ms)
+        targets.append((stage / name, png_metadata(cfg, f"bode {row.speed_kmh:g} km/h")))
+        names.append(name)
+    save_bode_series(items, targets)
+    return names
