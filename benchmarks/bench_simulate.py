@@ -23,8 +23,7 @@ MANOEUVRES = ROOT / "configs" / "manoeuvres"
 
 
 def main() -> None:
-    from tiltgain import load_config
-    from tiltgain.io.manoeuvre_file import load_manoeuvre
+    from tiltgain import load_config, load_manoeuvre
     from tiltgain.nonlinear.runs import controller_settings, run_manoeuvre
     from tiltgain.units import kmh_to_ms
 

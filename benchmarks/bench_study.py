@@ -31,9 +31,8 @@ def timed(func, *args, **kwargs) -> float:
 
 
 def main() -> None:
+    from tiltgain import load_study, run_study
     from tiltgain.design.sampling import sample
-    from tiltgain.io.study_file import load_study
-    from tiltgain.io.study_run import run_study
 
     spec = load_study(STUDY)
     small = dataclasses.replace(spec, samples=2000)

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from tiltgain.config import Override
-from tiltgain.io.vehicle_file import load_config
+from tiltgain.io.inputs.vehicle_file import load_config
 
 _CLEVER = Path(__file__).resolve().parents[1] / "configs" / "clever.yaml"
 

@@ -12,7 +12,7 @@ from tiltgain.config import Override
 from tiltgain.design.batch import batch_sweep, monotone_gain
 from tiltgain.design.optimiser import criterion_bounds, minimum_gain
 from tiltgain.design.sweep import frequency_grid, sweep
-from tiltgain.io.vehicle_file import load_config
+from tiltgain.io.inputs.vehicle_file import load_config
 from tiltgain.linear.batch import ParamSet, batch_response, poly_at_jw
 from tiltgain.linear.vehicle_system import vehicle_response
 

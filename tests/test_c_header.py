@@ -16,9 +16,9 @@ import pytest
 from tiltgain.config import Override
 from tiltgain.design.between import table_as_written
 from tiltgain.design.sweep import sweep
-from tiltgain.io.c_header import CAL_FILE_NAMES, calibration_pair, header_only
-from tiltgain.io.tables import schedule_header
-from tiltgain.io.vehicle_file import load_config
+from tiltgain.io.formats.c_header import CAL_FILE_NAMES, calibration_pair, header_only
+from tiltgain.io.formats.c_header import header_only as schedule_header
+from tiltgain.io.inputs.vehicle_file import load_config
 from tiltgain.units import kmh_to_ms
 
 CLEVER = Path(__file__).resolve().parents[1] / "configs" / "clever.yaml"

@@ -11,8 +11,13 @@ from typer.testing import CliRunner
 
 from tiltgain.cli.app import app
 from tiltgain.design.drift import Tolerance, compare_tables, tolerance_for
-from tiltgain.io.table_values import extract, extract_files, extract_numbers, parse_overrides
-from tiltgain.io.vehicle_file import load_config
+from tiltgain.io.formats.table_values import (
+    extract,
+    extract_files,
+    extract_numbers,
+    parse_overrides,
+)
+from tiltgain.io.inputs.vehicle_file import load_config
 
 ROOT = Path(__file__).resolve().parents[1]
 CLEVER = ROOT / "configs" / "clever.yaml"
@@ -364,7 +369,7 @@ def test_columns_on_one_side_only_are_noted_not_failed():
 
 
 def test_extractors_agree_between_formats(tmp_path):
-    from tiltgain.io.tables import FORMAT_FILES
+    from tiltgain.io.formats.tables import FORMAT_FILES
 
     out = sweep_all_formats(tmp_path / "all", "--set", "lateral.sigma_r=0.3 m")
     values = {fmt: extract_files(fmt, {n: (out / n).read_text() for n in names}, fmt)
@@ -388,10 +393,14 @@ def test_extractors_agree_between_formats(tmp_path):
 
 
 def test_overrides_text_round_trip():
+    from tiltgain.io.formats.provenance import overrides_text
+
     text = "lateral.sigma_r=0.3 m, sweep.band=0.01, 2, sweep.speeds=10,20"
-    assert parse_overrides(text) == {"lateral.sigma_r": "0.3 m", "sweep.band": "0.01, 2",
-                                     "sweep.speeds": "10,20"}
-    assert parse_overrides("none") == {}
+    values = {"lateral.sigma_r": "0.3 m", "sweep.band": "0.01, 2", "sweep.speeds": "10,20"}
+    assert parse_overrides(text) == values
+    assert overrides_text(dict(reversed(values.items()))) == text     # sorted by key
+    assert parse_overrides(overrides_text({})) == {} and overrides_text({}) == "none"
+    assert overrides_text(None) == "(not recorded)"
 
 
 def test_fallback_extractor_compares_every_number():

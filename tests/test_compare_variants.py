@@ -14,7 +14,7 @@ from tiltgain.cli.app import app
 from tiltgain.config import Override
 from tiltgain.design.sweep import sweep
 from tiltgain.design.variants import compare_schedules, parameter_changes, percent_change
-from tiltgain.io.vehicle_file import load_config
+from tiltgain.io.inputs.vehicle_file import load_config
 
 ROOT = Path(__file__).resolve().parents[1]
 CLEVER = ROOT / "configs" / "clever.yaml"
@@ -158,9 +158,10 @@ def test_progress_only_on_a_terminal_without_ci(monkeypatch, capsys):
     monkeypatch.setattr(progress.sys, "stderr", Tty())
     monkeypatch.delenv("CI", raising=False)
     assert progress.progress_wanted()
-    with progress.Progress(2) as p:
-        p.step(1, "sweeping a")
+    with progress.Progress() as p:
+        p(1, 2, "sweeping a")
     assert "[1/2] sweeping a" in progress.sys.stderr.getvalue()
+    assert progress.sys.stderr.getvalue().endswith("\r")      # the line is cleared at the end
     monkeypatch.setenv("CI", "true")
     assert not progress.progress_wanted()
     monkeypatch.setattr(progress.sys, "stderr", io.StringIO())
@@ -169,7 +170,7 @@ def test_progress_only_on_a_terminal_without_ci(monkeypatch, capsys):
 
 
 def test_files_with_different_speeds():
-    from tiltgain.io.variants_report import variants_csv, variants_json, variants_markdown
+    from tiltgain.io.reports.variants_report import variants_csv, variants_json, variants_markdown
 
     base = sweep(load_config(CLEVER, [Override("sweep.speeds", "30,60")]))
     other = sweep(load_config(TYRES, [Override("sweep.speeds", "60,90")]))

@@ -9,7 +9,7 @@ import pytest
 
 from tiltgain.config import Override
 from tiltgain.errors import ConfigError, ModelError
-from tiltgain.io.vehicle_file import load_config, parse_config
+from tiltgain.io.inputs.vehicle_file import load_config, parse_config
 from tiltgain.linear.vehicle_system import vehicle_blocks
 
 

@@ -29,9 +29,10 @@ from hypothesis import strategies as st  # noqa: E402
 
 from tiltgain.config import Override  # noqa: E402
 from tiltgain.errors import ConfigError, ModelError  # noqa: E402
-from tiltgain.io.manoeuvre_file import load_manoeuvre  # noqa: E402
-from tiltgain.io.tables import schedule_csv, schedule_header, schedule_json  # noqa: E402
-from tiltgain.io.vehicle_file import load_config  # noqa: E402
+from tiltgain.io.formats.c_header import header_only as schedule_header  # noqa: E402
+from tiltgain.io.formats.schedule_files import schedule_csv, schedule_json  # noqa: E402
+from tiltgain.io.inputs.manoeuvre_file import load_manoeuvre  # noqa: E402
+from tiltgain.io.inputs.vehicle_file import load_config  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 CLEVER = ROOT / "configs" / "clever.yaml"

@@ -11,7 +11,7 @@ import pytest
 from scipy.optimize import brentq
 
 from tiltgain.errors import ConfigError
-from tiltgain.io.manoeuvre_file import load_manoeuvre, parse_manoeuvre
+from tiltgain.io.inputs.manoeuvre_file import load_manoeuvre, parse_manoeuvre
 from tiltgain.linear.controller import lateral_acceleration_demand
 from tiltgain.nonlinear.manoeuvre import ChirpSignal, PiecewiseSignal, SineSignal, StepSignal
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tiltgain.io.vehicle_file import load_config
+from tiltgain.io.inputs.vehicle_file import load_config
 from tiltgain.linear.controller import controller_gains
 from tiltgain.linear.lateral_dynamics import understeer_gradient
 from tiltgain.linear.tilt_actuator import tilt_time_constant
@@ -216,7 +216,7 @@ that the test measures the model, not the search."""
 @pytest.fixture(scope="module")
 def figure_of_eight():
     """DTC and SDTC Kδθ = 0.4 on the pinned figure of eight, paper preset, 30 km/h."""
-    from tiltgain.io.manoeuvre_file import load_manoeuvre
+    from tiltgain.io.inputs.manoeuvre_file import load_manoeuvre
 
     cfg = load_config(PAPER_PRESET)
     v = cfg.vehicle

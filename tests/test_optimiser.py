@@ -15,7 +15,7 @@ from tiltgain.design.optimiser import (
     worst_rise,
 )
 from tiltgain.design.sweep import frequency_grid, sweep
-from tiltgain.io.vehicle_file import load_config
+from tiltgain.io.inputs.vehicle_file import load_config
 from tiltgain.linear.vehicle_system import vehicle_response
 
 

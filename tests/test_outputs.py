@@ -11,9 +11,10 @@ import pytest
 
 from tiltgain.config import Override
 from tiltgain.design.sweep import COLUMNS, sweep
+from tiltgain.io.formats.c_header import header_only as schedule_header
+from tiltgain.io.formats.schedule_files import schedule_csv, schedule_json, schedule_meta_json
+from tiltgain.io.inputs.vehicle_file import load_config
 from tiltgain.io.staging import staged_output
-from tiltgain.io.tables import schedule_csv, schedule_header, schedule_json, schedule_meta_json
-from tiltgain.io.vehicle_file import load_config
 
 GOLDEN = Path(__file__).parent / "golden"
 

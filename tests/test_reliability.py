@@ -20,14 +20,18 @@ import numpy as np
 import pytest
 
 from tiltgain.config import Override
-from tiltgain.errors import ConfigError, ModelError, SolverError
-from tiltgain.io import staging
-from tiltgain.io.manoeuvre_file import load_manoeuvre
-from tiltgain.io.schedule_file import check_digest, meta_path, read_schedule_csv, table_digest
-from tiltgain.io.staging import check_out, staged_output
-from tiltgain.io.tables import number
-from tiltgain.io.vehicle_file import load_config
-from tiltgain.io.yaml_reader import MAX_BYTES, read_yaml, shorten
+from tiltgain.errors import ConfigError, ModelError, OutputError, SolverError
+from tiltgain.io.formats.text import number
+from tiltgain.io.inputs.manoeuvre_file import load_manoeuvre
+from tiltgain.io.inputs.schedule_file import (
+    check_digest,
+    meta_path,
+    read_schedule_csv,
+    table_digest,
+)
+from tiltgain.io.inputs.vehicle_file import load_config
+from tiltgain.io.inputs.yaml_reader import MAX_BYTES, read_yaml, shorten
+from tiltgain.io.staging import check_out, publish, staged_output
 
 ROOT = Path(__file__).resolve().parents[1]
 CLEVER = ROOT / "configs" / "clever.yaml"
@@ -70,7 +74,7 @@ def test_a_failed_rename_rolls_back_to_the_old_folder(tmp_path, monkeypatch, exc
     out = tmp_path / "out"
     _fill(out, **{"schedule.csv": "old"})
     if not exchange:
-        monkeypatch.setenv("TILTGAIN_NO_EXCHANGE", "1")
+        monkeypatch.setattr(publish, "exchange", lambda a, b: False)
     real_rename = os.rename
 
     def failing(src, dst):
@@ -78,11 +82,11 @@ def test_a_failed_rename_rolls_back_to_the_old_folder(tmp_path, monkeypatch, exc
             raise OSError(28, "No space left on device")
         return real_rename(src, dst)
 
-    monkeypatch.setattr(staging.os, "rename", failing)
+    monkeypatch.setattr(publish.os, "rename", failing)
     if exchange:
-        monkeypatch.setattr(staging, "_exchange", lambda a, b: (_ for _ in ()).throw(
+        monkeypatch.setattr(publish, "exchange", lambda a, b: (_ for _ in ()).throw(
             OSError(28, "No space left on device")))
-    with pytest.raises(ConfigError, match="cannot be replaced"):
+    with pytest.raises(OutputError, match="cannot be replaced"):
         with staged_output(out) as stage:
             (stage / "schedule.csv").write_text("new")
     assert (out / "schedule.csv").read_text() == "old"
@@ -111,7 +115,7 @@ def test_stale_staging_folders_are_removed_and_a_left_aside_folder_restored(tmp_
 def test_unusable_out_is_refused_before_anything_is_computed(cli, tmp_path, setup, words):
     out = tmp_path / "out"
     setup(out)
-    with pytest.raises(ConfigError, match=words):
+    with pytest.raises(OutputError, match=words):
         check_out(out)
     line = one_line_error(cli("sweep", CLEVER, "--out", out, "--no-plots"))
     assert f"--out {out}" in line and words in line
@@ -120,7 +124,7 @@ def test_unusable_out_is_refused_before_anything_is_computed(cli, tmp_path, setu
 def test_out_may_not_be_the_current_folder(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     for name in (".", ".."):
-        with pytest.raises(ConfigError, match="current folder"):
+        with pytest.raises(OutputError, match="current folder"):
             check_out(name)
 
 
@@ -134,9 +138,46 @@ def test_a_symlink_to_a_folder_is_followed(tmp_path):
     assert link.is_symlink() and (target / "schedule.csv").read_text() == "new"
 
 
+_PAUSED_SWEEP = """
+import os, sys, time
+from tiltgain.io.staging import publish
+
+where, seconds, exchange = sys.argv[1], float(sys.argv[2]), sys.argv[3] == "1"
+if not exchange:
+    publish.exchange = lambda a, b: False
+if where == "before":                     # staging complete, nothing renamed yet
+    real_publish = publish.publish
+
+    def paused(stage, out_dir):
+        time.sleep(seconds)
+        real_publish(stage, out_dir)
+
+    publish.publish = paused
+else:                                     # "between": the old folder moved aside, new not in
+    real_rename = os.rename
+
+    def paused_rename(src, dst):
+        real_rename(src, dst)
+        if ".old-" in os.fspath(dst):
+            time.sleep(seconds)
+
+    publish.os.rename = paused_rename
+from tiltgain.cli import run
+
+sys.argv = ["tiltgain", *sys.argv[4:]]
+run()
+"""
+"""A sweep whose publish step pauses, for the tests that kill it there: the hooks are
+patched in from outside (staging has none of its own)."""
+
+
+def _sweep_args(out: Path, speeds: str) -> list[str]:
+    return ["sweep", str(CLEVER), "--speeds", speeds, "--no-plots", "--format", "csv",
+            "--points-per-decade", "10", "--out", str(out)]
+
+
 def _sweep_cmd(out: Path, speeds: str) -> list[str]:
-    return [sys.executable, "-m", "tiltgain", "sweep", str(CLEVER), "--speeds", speeds,
-            "--no-plots", "--format", "csv", "--points-per-decade", "10", "--out", str(out)]
+    return [sys.executable, "-m", "tiltgain", *_sweep_args(out, speeds)]
 
 
 def _speeds_in(out: Path) -> list[str]:
@@ -144,13 +185,13 @@ def _speeds_in(out: Path) -> list[str]:
     return [line.split(",")[0] for line in lines[1:]]
 
 
-def _kill_at_publish(tmp_path: Path, where: str, sig: int, env_extra=None, pause=30):
+def _kill_at_publish(tmp_path: Path, where: str, sig: int, exchange: bool = True, pause=30):
     """Run a sweep that pauses inside its publish step and send it ``sig`` there."""
     out = tmp_path / "out"
     subprocess.run(_sweep_cmd(out, "30"), check=True, capture_output=True, timeout=120)
-    env = dict(os.environ, TILTGAIN_TEST_PUBLISH_PAUSE=f"{where}:{pause}", **(env_extra or {}))
-    proc = subprocess.Popen(_sweep_cmd(out, "30,60"), env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+    cmd = [sys.executable, "-c", _PAUSED_SWEEP, where, str(pause), "1" if exchange else "0",
+           *_sweep_args(out, "30,60")]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
     marker = ".out.old-" if where == "between" else ".out.partial-"
     while time.monotonic() < deadline:
@@ -179,8 +220,7 @@ def test_sigkill_at_the_publish_step_leaves_the_old_folder_whole(tmp_path):
 
 
 def test_sigkill_between_the_renames_of_the_fallback_is_recovered(tmp_path):
-    out, code, _ = _kill_at_publish(tmp_path, "between", signal.SIGKILL,
-                                    {"TILTGAIN_NO_EXCHANGE": "1"})
+    out, code, _ = _kill_at_publish(tmp_path, "between", signal.SIGKILL, exchange=False)
     assert code == -signal.SIGKILL
     assert not out.exists()                               # absent, never mixed
     with pytest.raises(RuntimeError):                     # any later run puts it back

@@ -16,7 +16,7 @@ from tiltgain.design.robust import robust_schedule, vehicle_groups
 from tiltgain.design.sampling import Distribution, StudySpec, sample
 from tiltgain.design.sweep import frequency_grid
 from tiltgain.errors import ConfigError
-from tiltgain.io.study_file import load_study
+from tiltgain.io.inputs.study_file import load_study
 from tiltgain.linear.batch import ParamSet, batch_response
 from tiltgain.linear.controller import demand_gains
 

@@ -19,11 +19,11 @@ from tiltgain.config import Override
 from tiltgain.design.between import interpolated_rise
 from tiltgain.design.brute_force import criterion_excess_db
 from tiltgain.design.sweep import COLUMNS, frequency_grid, sweep
-from tiltgain.io.c_header import calibration_pair
-from tiltgain.io.calibration import curves, schedule_a2l, schedule_cdfx, schedule_dcm
-from tiltgain.io.schedule_file import read_schedule_csv
-from tiltgain.io.tables import schedule_csv, schedule_json, schedule_meta_json
-from tiltgain.io.vehicle_file import load_config
+from tiltgain.io.formats.c_header import calibration_pair
+from tiltgain.io.formats.calibration import curves, schedule_a2l, schedule_cdfx, schedule_dcm
+from tiltgain.io.formats.schedule_files import schedule_csv, schedule_json, schedule_meta_json
+from tiltgain.io.inputs.schedule_file import read_schedule_csv
+from tiltgain.io.inputs.vehicle_file import load_config
 from tiltgain.linear.controller import GainTable, demand_gains
 from tiltgain.linear.vehicle_system import vehicle_response
 

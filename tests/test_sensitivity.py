@@ -11,7 +11,7 @@ import pytest
 from tiltgain.config import Override
 from tiltgain.design.sensitivity import sensitivity
 from tiltgain.design.sweep import sweep
-from tiltgain.io.vehicle_file import load_config
+from tiltgain.io.inputs.vehicle_file import load_config
 
 CLEVER = Path(__file__).resolve().parents[1] / "configs" / "clever.yaml"
 
@@ -129,7 +129,7 @@ def test_unstable_perturbed_vehicle_is_reported_not_counted_as_zero(tmp_path):
     assert not s.unstable[s.keys.index("lateral.m")].any()
     assert s.unstable_cells() == [("lateral.sigma_r", float(s.speeds[0]))]
     assert all(k != "lateral.sigma_r" or v != s.speeds[0] for k, v, _, _ in s.disagreements())
-    from tiltgain.io.scale_tables import sensitivity_csv, sensitivity_json
+    from tiltgain.io.reports.sensitivity_tables import sensitivity_csv, sensitivity_json
 
     lines = sensitivity_csv(s).splitlines()
     cols = lines[1].split(",")

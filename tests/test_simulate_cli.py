@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from tiltgain.io.tables import TIMESERIES_COLUMNS
+from tiltgain.io.reports.simulation_files import TIMESERIES_COLUMNS
 
 MANOEUVRES = Path(__file__).resolve().parents[1] / "configs" / "manoeuvres"
 
@@ -98,7 +98,7 @@ def test_compare_models_writes_the_fits(clever_path, cli, tmp_path):
     result = cli("compare-models", clever_path, "--out", out, "--length", 5)
     assert result.exit_code == 0, result.output
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["chirp_combined.png", "chirp_steer.png", "chirp_tilt.png", "compare.csv",
+    assert names == ["chirp_combined.png", "chirp_steer.png", "chirp_tilt.png", "chirps.csv",
                      "fit.json", "fit_ay.png", "fit_dfz.png", "tilt_fit.png"]
     doc = json.loads((out / "fit.json").read_text())
     assert set(doc["nrms"]) == {"steer", "tilt", "combined"}

@@ -16,9 +16,9 @@ from tiltgain.design.batch import batch_sweep
 from tiltgain.design.sampling import sample
 from tiltgain.design.study import plan
 from tiltgain.design.sweep import sweep
-from tiltgain.io.study_file import load_study
-from tiltgain.io.study_run import run_study
-from tiltgain.io.vehicle_file import load_config
+from tiltgain.io.inputs.study_file import load_study
+from tiltgain.io.inputs.vehicle_file import load_config
+from tiltgain.workflows.study_executor import run_study
 
 CLEVER = Path(__file__).resolve().parents[1] / "configs" / "clever.yaml"
 
@@ -105,9 +105,9 @@ def test_resume_runs_only_the_missing_chunks(study_file, tmp_path):
     files[2].write_bytes(b"truncated")  # a damaged chunk is run again
     calls = []
     again, found = run_study(spec, s, jobs=1, chunk_size=10, cache=cache,
-                             on_chunk=calls.append)
+                             progress=lambda done, total, what: calls.append(done))
     assert found == 2
-    assert sum(calls) == 4
+    assert calls == [2, 3, 4]           # the two found first, then the two run again
     same(first, again)
 
 
@@ -177,34 +177,22 @@ def test_variants_are_a_sampled_dimension(tmp_path):
     assert not np.array_equal(result.K_dtheta[a], result.K_dtheta[b])
 
 
-def test_progress_bar_only_on_a_terminal(monkeypatch):
-    import io
-
-    from tiltgain.io.study_run import Progress
-
-    class Tty(io.StringIO):
-        def isatty(self):
-            return True
-
-    monkeypatch.delenv("CI", raising=False)
-    pipe, tty = io.StringIO(), Tty()
-    for stream in (pipe, tty):
-        bar = Progress(4, stream=stream)
-        bar.step(3)
-        bar.step()
-        bar.close()
-    assert pipe.getvalue() == ""
-    assert tty.getvalue().endswith("4/4 chunks\n")
-    monkeypatch.setenv("CI", "1")
-    quiet = Tty()
-    bar = Progress(4, stream=quiet)
-    bar.step(4)
-    assert quiet.getvalue() == ""
+def test_progress_counts_every_chunk_and_the_ones_found(study_file, tmp_path):
+    spec = dataclasses.replace(load_study(study_file), samples=20)
+    s = sample(spec)
+    calls: list[tuple[int, int, str]] = []
+    run_study(spec, s, jobs=1, chunk_size=8, cache=tmp_path / "c",
+              progress=lambda *a: calls.append(a))
+    assert calls == [(1, 3, "chunks"), (2, 3, "chunks"), (3, 3, "chunks")]
+    calls.clear()
+    run_study(spec, s, jobs=1, chunk_size=8, cache=tmp_path / "c",
+              progress=lambda *a: calls.append(a))
+    assert calls == [(3, 3, "chunks")]          # every chunk found finished, none run
 
 
 def test_nonlinear_checks_equal_a_direct_simulation(tmp_path):
     from tiltgain.design.study import METRICS
-    from tiltgain.io.manoeuvre_file import load_manoeuvre
+    from tiltgain.io.inputs.manoeuvre_file import load_manoeuvre
     from tiltgain.linear.controller import controller_gains
     from tiltgain.nonlinear.metrics import manoeuvre_metrics
     from tiltgain.nonlinear.runs import ControllerSetting, run_manoeuvre

@@ -9,7 +9,8 @@ import pytest
 
 from tiltgain.config import Override
 from tiltgain.errors import ConfigError
-from tiltgain.io.vehicle_file import load_config, read_vehicle_file
+from tiltgain.io.inputs.extends import read_vehicle_file
+from tiltgain.io.inputs.vehicle_file import load_config
 
 ROOT = Path(__file__).resolve().parents[1]
 CLEVER = ROOT / "configs" / "clever.yaml"
@@ -224,7 +225,7 @@ def test_neutral_rear_steer_makes_the_understeer_gradient_zero():
 
 def test_json_output_records_the_chain(tmp_path):
     from tiltgain.design.sweep import sweep
-    from tiltgain.io.tables import schedule_json
+    from tiltgain.io.formats.schedule_files import schedule_json
 
     path = ROOT / "configs" / "variants" / "rear-tyres.yaml"
     cfg = load_config(path, [Override("sweep.speeds", "30 km/h")])

@@ -17,8 +17,7 @@ from pathlib import Path
 import numpy as np
 import scipy.integrate
 
-from tiltgain import load_config
-from tiltgain.io.manoeuvre_file import load_manoeuvre
+from tiltgain import load_config, load_manoeuvre
 from tiltgain.nonlinear.runs import controller_settings, run_manoeuvre
 
 ROOT = Path(__file__).resolve().parents[2]

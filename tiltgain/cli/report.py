@@ -9,9 +9,19 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 from ..units import ms_to_kmh
+
+if TYPE_CHECKING:  # the commands import this module before numpy: types only
+    from ..config import Config
+    from ..design.robust import Robust
+    from ..design.sensitivity import Sensitivity
+    from ..design.sweep import Schedule
+    from ..linear.controller import GainTable
+    from ..nonlinear.compare import ModelComparison
+    from ..nonlinear.metrics import Metrics
+    from ..workflows.study import StudyRun
 
 __all__ = ["schedule_table", "metrics_table", "roll_over_notes", "comparison_table",
            "files_written", "robust_table", "undecided_text", "strict_failure",
@@ -28,7 +38,7 @@ def files_written(out: Path, names: Sequence[str]) -> str:
     return text
 
 
-def schedule_table(schedule: Any) -> str:
+def schedule_table(schedule: Schedule) -> str:
     """The sweep's table: speed, Kδθ, status, criterion excess and peak load transfer of DTC
     and SDTC."""
     from ..design.sweep import DTC_DESCRIPTION
@@ -58,13 +68,13 @@ def schedule_table(schedule: Any) -> str:
     return "\n".join(lines)
 
 
-def _lift_text(m: Any) -> str:
+def _lift_text(m: Metrics) -> str:
     if m.rolled_over:
         return "ROLLED"
     return "yes" if m.wheel_lifted else "no"
 
 
-def metrics_table(name: str, speed: float, metrics: Sequence[Any]) -> str:
+def metrics_table(name: str, speed: float, metrics: Sequence[Metrics]) -> str:
     """One line of metrics per run of a manoeuvre at ``speed`` [m/s]."""
 
     def show(x: float | None, fmt: str) -> str:
@@ -83,14 +93,14 @@ def metrics_table(name: str, speed: float, metrics: Sequence[Any]) -> str:
     return "\n".join(lines)
 
 
-def roll_over_notes(metrics: Sequence[Any]) -> list[str]:
+def roll_over_notes(metrics: Sequence[Metrics]) -> list[str]:
     """A note for every run that rolled over."""
     return [f"{m.label}: the vehicle rolls over at {m.roll_over_time_s:.2f} s (the rear module "
             "passed its stability angle); the run stops there"
             for m in metrics if m.rolled_over]
 
 
-def comparison_table(config: Any, comparison: Any) -> str:
+def comparison_table(config: Config, comparison: ModelComparison) -> str:
     """Normalised RMS errors of the three chirps and the tilt-lag fit."""
     c = comparison
     lines = [f"{config.name}: linear against non-linear model at {ms_to_kmh(c.speed):g} km/h "
@@ -110,7 +120,7 @@ def comparison_table(config: Any, comparison: Any) -> str:
     return "\n".join(lines)
 
 
-def robust_table(robust: Any) -> str:
+def robust_table(robust: Robust) -> str:
     """Per speed of a robust schedule: the common gain, the nominal one and the limiting
     vehicle."""
     lines = [f"robust over {robust.n_vehicles} vehicles (the nominal one and the study's "
@@ -125,7 +135,7 @@ def robust_table(robust: Any) -> str:
     return "\n".join(lines)
 
 
-def undecided_text(schedule: Any) -> str:
+def undecided_text(schedule: Schedule) -> str:
     """Why rows are left undecided (exit 1): the policy fails them, or there is nothing to hold."""
     n, total = len(schedule.undecided), len(schedule.rows)
     if schedule.config.sweep.infeasible == "hold":
@@ -136,7 +146,7 @@ def undecided_text(schedule: Any) -> str:
     return f"{n} of {total} speeds have no gain that meets the criterion and {why}"
 
 
-def strict_failure(schedule: Any) -> str | None:
+def strict_failure(schedule: Schedule) -> str | None:
     """What ``sweep --strict`` fails on: rows that do not meet the criterion, or the
     interpolated schedule failing between rows that do; None when it passes."""
     between_fails = schedule.check is not None and not schedule.check.passes
@@ -149,7 +159,7 @@ def strict_failure(schedule: Any) -> str | None:
     return what
 
 
-def outside_schedule_note(table: Any, speed_kmh: float) -> str | None:
+def outside_schedule_note(table: GainTable, speed_kmh: float) -> str | None:
     """The note when ``--speed`` [km/h] lies outside a schedule's speeds (the end rows' gains
     are used, held constant as the C header does); None inside."""
     lo, hi = (round(ms_to_kmh(float(x)), 6) for x in (table.speeds[0], table.speeds[-1]))
@@ -160,7 +170,7 @@ def outside_schedule_note(table: Any, speed_kmh: float) -> str | None:
             f"km/h): the gains of its {end} row are used, held constant as the C header does")
 
 
-def sensitivity_table(sens: Any, top: int) -> str:
+def sensitivity_table(sens: Sensitivity, top: int) -> str:
     """The ``top`` most influential parameters' elasticities [%/%] at each speed."""
     speeds = [ms_to_kmh(v) for v in sens.speeds]
     lines = [f"{sens.config.name}: elasticity of K_dtheta [%/%] (* assumed value)",
@@ -175,7 +185,7 @@ def sensitivity_table(sens: Any, top: int) -> str:
     return "\n".join(lines)
 
 
-def sensitivity_notes(sens: Any) -> list[str]:
+def sensitivity_notes(sens: Sensitivity) -> list[str]:
     """Notes on the cells where the two step sizes disagree or a perturbed vehicle is
     unstable."""
     notes = []
@@ -194,7 +204,7 @@ def sensitivity_notes(sens: Any) -> list[str]:
     return notes
 
 
-def study_table(run: Any) -> str:
+def study_table(run: StudyRun) -> str:
     """A study's summary: vehicles and chunks, per speed the ok share and the gain's spread
     over the stable vehicles, and each check's outcome."""
     import numpy as np

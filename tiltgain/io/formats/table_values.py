@@ -30,6 +30,7 @@ import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 from ...design.drift import TABLE_ROW
 from ...design.sweep import COLUMNS
@@ -166,7 +167,7 @@ def extract_csv(text: str, source: str) -> TableValues:
     return TableValues("csv", digest, version, rows, overrides)
 
 
-def _load_json(text: str, source: str) -> dict:
+def _load_json(text: str, source: str) -> dict[str, Any]:
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:

@@ -24,7 +24,7 @@ __all__ = ["ResolvedFile", "read_vehicle_file"]
 
 
 
-class _Merged(dict):
+class _Merged(dict[str, Any]):
     """A mapping merged from several files: the line and the file of each key."""
 
     lines: dict[str, int]

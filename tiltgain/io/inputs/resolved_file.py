@@ -32,9 +32,8 @@ def _yaml_value(value: Any) -> str:
             return [plain(x) for x in v]
         return v
 
-    text = yaml.safe_dump(plain(value), default_flow_style=True, sort_keys=False,
-                          allow_unicode=True, width=10**6)
-    text = text.strip()
+    text = str(yaml.safe_dump(plain(value), default_flow_style=True, sort_keys=False,
+                              allow_unicode=True, width=10**6)).strip()
     if text.endswith("\n..."):
         text = text[: -len("\n...")]
     elif text.endswith("..."):
@@ -52,7 +51,7 @@ def _exact(x: float) -> str:
     return text if float(text) == float(x) else repr(float(x))
 
 
-def _option_value(field: dataclasses.Field, value: Any) -> str:
+def _option_value(field: dataclasses.Field[Any], value: Any) -> str:
     """A value given on the command line, written back with its unit (exactly)."""
     meta = field.metadata
     kind = meta["kind"]

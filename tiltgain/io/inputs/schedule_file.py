@@ -23,6 +23,7 @@ import io
 import json
 import re
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -178,7 +179,7 @@ def meta_path(path: str | Path) -> Path:
     return p.with_name(p.stem + ".meta.json")
 
 
-def _sidecar(path: Path) -> dict:
+def _sidecar(path: Path) -> dict[str, Any]:
     """The sidecar ``schedule.meta.json`` of a table as a mapping (empty when there is none)."""
     try:
         doc = json.loads(read_text_file(meta_path(path), "schedule.meta.json"))

@@ -43,7 +43,7 @@ KEYS = ("name", "vehicle", "method", "samples", "seed", "grid_points", "paramete
         "checks")
 
 
-def _field(key: str) -> dataclasses.Field | None:
+def _field(key: str) -> dataclasses.Field[Any] | None:
     section, _, name = key.partition(".")
     if section not in SECTIONS or section == "sweep":
         return None

@@ -120,7 +120,7 @@ def _parse_band(raw: Any, bare_ok: bool) -> tuple[tuple[float, float] | None, st
     return (lo, hi), None
 
 
-def _parse_value(field: dataclasses.Field, raw: Any, bare_ok: bool) -> tuple[Any, str | None]:
+def _parse_value(field: dataclasses.Field[Any], raw: Any, bare_ok: bool) -> tuple[Any, str | None]:
     """Parse one value according to the field's metadata; returns (value, problem)."""
     meta = field.metadata
     kind = meta["kind"]
@@ -269,7 +269,7 @@ def parse_config(data: Any, source: str, overrides: Iterable[Override] = ()) -> 
                   file_digest=values_digest(own))
 
 
-def _missing_text(f: dataclasses.Field) -> str:
+def _missing_text(f: dataclasses.Field[Any]) -> str:
     meta = f.metadata
     unit = f" [{meta['unit']}]" if meta.get("unit") else ""
     symbol = f"{meta['symbol']}, " if meta.get("symbol") else ""

@@ -72,19 +72,19 @@ def shorten(value: Any, limit: int = _SHOW) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
-class _Mapping(dict):
+class _Mapping(dict[str, Any]):
     """A YAML mapping that remembers the line of each key (1-based)."""
 
     lines: dict[str, int]
 
 
-def _yaml_loader():
+def _yaml_loader() -> Any:
     import yaml
 
     class Loader(yaml.SafeLoader):
         _depth = 0
 
-        def compose_node(self, parent, index):
+        def compose_node(self, parent: Any, index: Any) -> Any:
             if self.check_event(yaml.AliasEvent):
                 event = self.peek_event()
                 raise yaml.composer.ComposerError(
@@ -100,7 +100,7 @@ def _yaml_loader():
             finally:
                 self._depth -= 1
 
-    def construct_mapping(loader, node, deep=False):
+    def construct_mapping(loader: Any, node: Any, deep: bool = False) -> _Mapping:
         loader.flatten_mapping(node)
         out = _Mapping()
         out.lines = {}

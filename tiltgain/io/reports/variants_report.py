@@ -10,6 +10,8 @@ between runs is written.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from ... import __version__
 from ...design.variants import FileAtSpeed, VariantComparison
 from ..formats.provenance import chain_names
@@ -92,7 +94,8 @@ def variants_markdown(c: VariantComparison) -> str:
         lines.append("None: the files resolve to the same values.")
     lines.append("")
 
-    def table(title: str, unit: str, attr: str, digits: int, diff_of, worst: bool) -> None:
+    def table(title: str, unit: str, attr: str, digits: int,
+              diff_of: Callable[[FileAtSpeed], str], worst: bool) -> None:
         lines.append(f"#### {title} [{unit}]")
         lines.append("")
         head = "| speed [km/h] | " + " | ".join(labels) + (" | worst |" if worst else " |")

@@ -1,0 +1,124 @@
+"""The workflows (tiltgain.workflows): the jobs of the command line as plain functions.
+
+The command line only parses options, calls one workflow and reports, so the same call from
+Python writes the same bytes; the workflows read each input once and raise the error family's
+member that names what is at fault.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+import tiltgain
+from tiltgain.errors import ConfigError, EnvironmentSetupError, InputError, OutputError
+
+ROOT = Path(__file__).resolve().parents[1]
+CLEVER = ROOT / "configs" / "clever.yaml"
+VARIANT = ROOT / "configs" / "variants" / "heavier-driver.yaml"
+
+
+def _files(folder: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+def test_python_api_writes_the_bytes_of_the_command_line(cli, tmp_path):
+    args = ["--speeds", "20,30,60", "--format", "csv,h,json,dcm", "--no-plots"]
+    assert cli("sweep", CLEVER, *args, "--out", tmp_path / "cli").exit_code == 0
+    run = tiltgain.write_sweep(CLEVER, tmp_path / "api", formats=("csv", "h", "json", "dcm"),
+                               plots=False,
+                               overrides=[tiltgain.Override("sweep.speeds", "20,30,60",
+                                                            "--speeds")])
+    assert run.written == ("schedule.csv", "schedule.meta.json", "schedule.h",
+                           "schedule.json", "schedule.dcm")
+    assert _files(tmp_path / "api") == _files(tmp_path / "cli")
+    assert [r.status for r in run.schedule.rows] == ["held", "ok", "ok"]
+
+
+def test_an_undecided_schedule_writes_nothing(tmp_path):
+    run = tiltgain.write_sweep(CLEVER, tmp_path / "out", plots=False,
+                               overrides=[tiltgain.Override("sweep.infeasible", "fail")])
+    assert run.schedule.undecided and run.written == ()
+    assert not (tmp_path / "out").exists()
+
+
+def test_check_reads_the_vehicle_file_once(tmp_path, monkeypatch):
+    from tiltgain.io.inputs import extends
+
+    made = tmp_path / "made"
+    given = [tiltgain.Override("lateral.sigma_r", "0.3", "--set"),
+             tiltgain.Override("sweep.speeds", "30,60", "--speeds")]
+    assert tiltgain.check_tables(CLEVER, made, overrides=given, update=True).ok
+    reads: list[Path] = []
+    real = extends.read_yaml
+    monkeypatch.setattr(extends, "read_yaml", lambda path: reads.append(path) or real(path))
+    # the same values written another way: every format compares its recorded overrides
+    # with this check's, and none is stale
+    result = tiltgain.check_tables(CLEVER, made, overrides=[
+        tiltgain.Override("lateral.sigma_r", "0.3 m", "--set"),
+        tiltgain.Override("sweep.speeds", "30:60:30", "--speeds")])
+    assert result.ok and len(result.checks) == 3
+    assert all(c.equivalent_overrides for c in result.checks)
+    assert reads == [CLEVER]
+
+
+def test_check_of_the_committed_tables_from_python():
+    result = tiltgain.check_tables(CLEVER, ROOT / "tables" / "clever")
+    assert result.ok, [c.path for c in result.failed]
+    assert [fmt for fmt, _ in result.files] == ["csv", "h", "json"]
+
+
+def test_output_problems_are_output_errors_exit_2(cli, tmp_path):
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(OutputError, match="exists and is not a folder"):
+        tiltgain.write_sweep(CLEVER, tmp_path / "file", plots=False)
+    assert issubclass(OutputError, InputError) and not issubclass(OutputError, ConfigError)
+    # --report into a path under a file: one line naming --report, exit 2
+    result = cli("check", CLEVER, "--against", ROOT / "tables" / "clever", "--report",
+                 tmp_path / "file" / "report.md")
+    assert result.exit_code == 2, result.output
+    assert f"tiltgain: error: --report {tmp_path / 'file' / 'report.md'}: cannot be " \
+           "written" in result.output
+    with pytest.raises(OutputError, match="cannot be written"):
+        tiltgain.check_tables(CLEVER, tmp_path / "file" / "tables", update=True)
+
+
+def test_a_bad_environment_variable_is_an_environment_error_exit_2(cli, tmp_path,
+                                                                   monkeypatch):
+    from tiltgain.cli.options import time_limit
+
+    monkeypatch.setenv("TILTGAIN_TIME_LIMIT", "soon")
+    with pytest.raises(EnvironmentSetupError, match="TILTGAIN_TIME_LIMIT: must be a number"):
+        time_limit()
+    result = cli("simulate", CLEVER, ROOT / "configs" / "manoeuvres" / "step-ayd.yaml",
+                 "--speed", 30, "--gain", 0.4, "--out", tmp_path / "o")
+    assert result.exit_code == 2
+    assert "tiltgain: error: TILTGAIN_TIME_LIMIT: must be a number of seconds > 0, got " \
+           "'soon'" in result.output
+    assert not (tmp_path / "o").exists()
+
+
+def test_compare_checks_its_output_folder_before_sweeping(tmp_path, monkeypatch):
+    from tiltgain.design import sweep as sweep_module
+
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "notes.docx").write_text("mine")
+    monkeypatch.setattr(sweep_module, "sweep", lambda *a, **k: pytest.fail("swept"))
+    with pytest.raises(OutputError, match="notes.docx"):
+        tiltgain.write_comparison(CLEVER, [VARIANT], tmp_path / "out", plots=False)
+
+
+def test_compare_and_compare_models_write_different_file_names():
+    from tiltgain.io.reports import model_comparison, variants_report
+
+    assert not set(model_comparison.FILE_NAMES.values()) & set(
+        variants_report.FILE_NAMES.values())
+
+
+def test_the_python_api_names_every_workflow():
+    for name in ("validate_vehicle", "show_vehicle", "write_sweep", "write_bode",
+                 "write_simulation", "write_model_comparison", "write_comparison",
+                 "check_tables", "write_sensitivity", "write_study", "run_study"):
+        assert callable(getattr(tiltgain, name)), name
+        assert name in dir(tiltgain)
