@@ -2,7 +2,8 @@
 
 A :class:`Config` is what every computation takes: the model parameters [SI], the sweep
 settings, the assumed values with their reasons and the command-line overrides. It is built by
-:func:`tiltgain.io.vehicle_file.load_config` (which reads YAML); this module does no I/O.
+:func:`tiltgain.io.inputs.vehicle_file.load_config` (which reads YAML); this module does no
+I/O.
 """
 
 from __future__ import annotations

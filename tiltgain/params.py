@@ -1,8 +1,8 @@
 """Typed, validated vehicle parameters and run settings, in SI units.
 
 The vehicle file (``configs/*.yaml``) mirrors these dataclasses section by section and key by
-key; :mod:`tiltgain.io.vehicle_file` reads it, checks every value against the metadata declared
-here and builds the objects. Nothing in this module does I/O.
+key; :mod:`tiltgain.io.inputs.vehicle_file` reads it, checks every value against the metadata
+declared here and builds the objects. Nothing in this module does I/O.
 
 Each field's metadata gives
 

@@ -5,7 +5,8 @@ code  meaning
 ====  =========================================================================================
 0     success
 1     the run completed but failed what it was asked to meet (``--strict``; ``check``)
-2     bad input: a file, a key, an option or an output folder; one line names it
+2     bad input: a file, a key, an option, an output folder or the environment (an
+      environment variable, an optional package, a scheduler); one line names it
 3     a model or solver failure, or an internal error; one line names what failed
 130   interrupted (Ctrl-C); the output folder is whole: the previous one, or the new one
       if the interrupt came while it was being published
@@ -35,7 +36,10 @@ class ExitCode(IntEnum):
 
 
 def exit_code_for(error: BaseException) -> ExitCode:
-    """The exit code of an exception that reached the command line."""
+    """The exit code of an exception that reached the command line: every
+    :class:`~tiltgain.errors.InputError` (``ConfigError``, ``OutputError``,
+    ``EnvironmentSetupError``) is bad input, every :class:`~tiltgain.errors.ModelError` a
+    failure."""
     if isinstance(error, InputError):
         return ExitCode.BAD_INPUT
     if isinstance(error, ModelError):

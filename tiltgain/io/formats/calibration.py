@@ -30,10 +30,9 @@ from .provenance import overrides_text
 from .schedule_files import check_decided, summary_line
 from .text import number
 
-__all__ = ["curves", "schedule_dcm", "schedule_cdfx", "schedule_a2l", "A2L_RECORD_LAYOUTS"]
+__all__ = ["curves", "schedule_dcm", "schedule_cdfx", "schedule_a2l"]
 
 _STATUS_TEXT = "row status: 0 ok, 1 held, 2 least-rise"
-A2L_RECORD_LAYOUTS = ("RL_AXIS_FLOAT32", "RL_CURVE_FLOAT32", "RL_CURVE_UBYTE")
 
 
 def curves(schedule: Schedule) -> list[tuple[str, str, str, list[str]]]:
