@@ -29,18 +29,23 @@ from .options import (
 )
 from .report import undecided_text
 
-HELP = ("Recompute the look-up table of a vehicle file in memory and compare it with committed "
+HELP = ("Recompute the look-up table of a vehicle file and compare it with committed "
         "outputs: every table format present in DIR (schedule.csv with its sidecar "
         "schedule.meta.json, schedule.h, schedule.json, schedule_cal.c/.h, schedule.dcm, "
-        "schedule.cdfx, schedule.a2l), or one FILE. A value passes when |new - committed| <= "
-        "atol*scale + rtol*|committed|, scale being the column's largest committed magnitude; "
-        "each column has its default tolerances (docs/ci.md). A table is stale when it was "
-        "made from another vehicle file (its config sha256) or with other command-line "
-        "overrides than this check's (--set, --speeds, ...): both digests and both sets of "
-        "overrides are shown. A table written by another tiltgain version is not a failure by "
-        "itself. Give the same design options as when the table was made.\n\nExit codes: 0 "
-        "the tables agree (or --update rewrote them); 1 drift or stale (each speed and column "
-        "that moved is listed), or the sweep leaves rows undecided; 2 bad input; 3 model "
+        "schedule.cdfx, schedule.a2l), or one FILE.\n\nBy default the check is exact: each "
+        "table is written again with the settings it records (formats, --refine, "
+        "--check-step, --max-rows, --nan-row, --c-prefix, --cal-prefix) and every file is "
+        "compared byte for byte; each difference is listed with its file, line and both "
+        "values, and a missing file fails. --tolerance compares values instead, each within "
+        "its column's tolerance (|new - committed| <= atol*scale + rtol*|committed|, scale "
+        "being the column's largest committed magnitude; docs/ci.md), for tables written by "
+        "another tiltgain version; the report says so. A table is stale when it was made "
+        "from another vehicle file (its config sha256), with other command-line overrides "
+        "than this check's (--set, --speeds, ...) or with other settings than the ones given "
+        "here: both are shown. Give the same design options as when the table was made.\n\n"
+        "Exit codes: 0 the tables agree (or --update rewrote them); 1 a difference, drift or "
+        "stale table, or the sweep leaves rows undecided; 2 bad input (also a committed file "
+        "that is not a well-formed tiltgain table, named with its line and column); 3 model "
         "failure. Tables written by `sweep --robust STUDY.yaml` are checked with the same "
         "--robust STUDY.yaml.")
 
@@ -48,26 +53,48 @@ AgainstOpt = Annotated[Path, typer.Option(
     "--against", metavar="DIR|FILE", help="The committed table(s): a folder holding "
     "tiltgain's table files (every format present is checked), or one such file.",
     show_default=False)]
+ToleranceOpt = Annotated[bool, typer.Option(
+    "--tolerance", help="Compare values with each column's tolerance (docs/ci.md) instead of "
+                        "the files byte for byte: for tables written by another tiltgain "
+                        "version. Other text that differs (code, comments) is reported, not "
+                        "failed.")]
 RtolOpt = Annotated[Optional[float], typer.Option(
     "--rtol", metavar="R", help="Relative tolerance for every numeric column, replacing "
-                                "each column's default (docs/ci.md).")]
+                                "each column's default (implies --tolerance).")]
 AtolOpt = Annotated[Optional[float], typer.Option(
     "--atol", metavar="A", help="Absolute tolerance as a fraction of each column's "
-                                "largest committed magnitude, replacing the defaults.")]
+                                "largest committed magnitude, replacing the defaults "
+                                "(implies --tolerance).")]
 ReportOpt = Annotated[Optional[Path], typer.Option(
     "--report", metavar="FILE", help="Also write the result as Markdown (for a pull "
                                      "request or a CI summary).")]
 UpdateOpt = Annotated[bool, typer.Option(
     "--update", help="Rewrite the committed files with the new tables instead of "
                      "checking them: every file of every format present (schedule.csv "
-                     "with schedule.meta.json, ...); csv, h and json into an empty or new "
-                     "folder.")]
-CalPrefixOpt = Annotated[str, typer.Option(
+                     "with schedule.meta.json, ...), with the settings they record (a "
+                     "refined table is refined again) replaced by the ones given; csv, h and "
+                     "json into an empty or new folder.")]
+CPrefixOpt = Annotated[Optional[str], typer.Option(
+    "--c-prefix", metavar="PREFIX",
+    help="Prefix of the C identifiers [default: as the table records].", show_default=False)]
+CalPrefixOpt = Annotated[Optional[str], typer.Option(
     "--cal-prefix", metavar="PREFIX",
-    help="Prefix of the names in schedule.dcm, .cdfx and .a2l (as given to sweep).")]
-NanRowOpt = Annotated[str, typer.Option(
+    help="Prefix of the names in schedule.dcm, .cdfx and .a2l [default: as the table "
+         "records].", show_default=False)]
+NanRowOpt = Annotated[Optional[str], typer.Option(
     "--nan-row", metavar="highest|lowest",
-    help="Row of a NaN speed in the C outputs (as given to sweep).")]
+    help="Row of a NaN speed in the C outputs [default: as the table records].",
+    show_default=False)]
+RefineOpt = Annotated[Optional[bool], typer.Option(
+    "--refine/--no-refine", help="Whether the table was refined (sweep --refine) "
+                                 "[default: as the table records].", show_default=False)]
+CheckStepOpt = Annotated[Optional[float], typer.Option(
+    "--check-step", metavar="KMH", help="Spacing of the check between breakpoints [km/h] "
+                                        "[default: as the table records].",
+    show_default=False)]
+MaxRowsOpt = Annotated[Optional[int], typer.Option(
+    "--max-rows", metavar="N", help="Most rows --refine may make [default: as the table "
+                                    "records].", show_default=False)]
 RobustOpt = Annotated[Optional[Path], typer.Option(
     "--robust", metavar="STUDY.yaml",
     help="The tables were written by `sweep --robust STUDY.yaml`: recompute the robust "
@@ -84,12 +111,17 @@ def _tolerance(value: Optional[float], flag: str) -> Optional[float]:
 def command(
     config: ConfigArg,
     against: AgainstOpt,
+    tolerance: ToleranceOpt = False,
     rtol: RtolOpt = None,
     atol: AtolOpt = None,
     report: ReportOpt = None,
     update: UpdateOpt = False,
-    cal_prefix: CalPrefixOpt = "tiltgain_",
-    nan_row: NanRowOpt = "highest",
+    c_prefix: CPrefixOpt = None,
+    cal_prefix: CalPrefixOpt = None,
+    nan_row: NanRowOpt = None,
+    refine: RefineOpt = None,
+    check_step: CheckStepOpt = None,
+    max_rows: MaxRowsOpt = None,
     robust: RobustOpt = None,
     quiet: QuietOpt = False,
     steer_demand: SteerDemandOpt = None,
@@ -111,11 +143,19 @@ def command(
                       speeds=speeds, tol_db=tol_db, k_max=k_max, infeasible=infeasible,
                       points_per_decade=points_per_decade, actuator=actuator)
     rtol, atol = _tolerance(rtol, "--rtol"), _tolerance(atol, "--atol")
-    check_calibration_options(cal_prefix, nan_row)
+    check_calibration_options(cal_prefix, nan_row, c_prefix)
+    if check_step is not None and not (math.isfinite(check_step)
+                                       and (check_step == 0 or 0.05 <= check_step <= 1000)):
+        raise ConfigError("--check-step", "", "must be 0 (no check) or 0.05-1000 km/h, got "
+                          f"{check_step:g}")
+    if max_rows is not None and not 2 <= max_rows <= 10000:
+        raise ConfigError("--max-rows", "", f"must be between 2 and 10000, got {max_rows}")
+    settings = {"c_prefix": c_prefix, "cal_prefix": cal_prefix, "nan_row": nan_row,
+                "refine": refine, "check_step_kmh": check_step, "max_rows": max_rows}
     with naming_vehicle_file(config, given):
-        result = check_tables(config, against, overrides=given, rtol=rtol, atol=atol,
-                              update=update, report=report, cal_prefix=cal_prefix,
-                              nan_row=nan_row, robust_study=robust)
+        result = check_tables(config, against, overrides=given, tolerance=tolerance,
+                              rtol=rtol, atol=atol, update=update, report=report,
+                              settings=settings, robust_study=robust)
     if result.undecided:
         typer.echo(f"tiltgain: check: {undecided_text(result.schedule)}; there is no table to "
                    "compare", err=True)

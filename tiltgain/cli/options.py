@@ -192,15 +192,22 @@ def check_gains(gains: Optional[list[float]], option: str = "--gain") -> None:
             raise ConfigError(option, "", f"must be 0 or {bound.text} rad/rad, got {k:.6g}")
 
 
-def check_calibration_options(cal_prefix: str, nan_row: str) -> None:
-    """``--cal-prefix`` must be a C identifier prefix; ``--nan-row`` highest or lowest."""
+def check_calibration_options(cal_prefix: Optional[str], nan_row: Optional[str],
+                              c_prefix: Optional[str] = None) -> None:
+    """``--c-prefix`` and ``--cal-prefix`` must be C identifier prefixes
+    (:data:`tiltgain.io.formats.provenance.C_PREFIX_PATTERN`); ``--nan-row`` highest or
+    lowest. None: not given."""
     import re
 
-    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]{0,40}", cal_prefix):
-        raise ConfigError("--cal-prefix", "", "must be a C identifier prefix (letters, digits, "
-                          f"'_'; not starting with a digit), got {cal_prefix!r}")
-    if nan_row not in ("highest", "lowest"):
-        raise ConfigError("--nan-row", "", f"must be highest or lowest, got {nan_row!r}")
+    from ..io.formats.provenance import C_PREFIX_PATTERN
+
+    for flag, value in (("--c-prefix", c_prefix), ("--cal-prefix", cal_prefix)):
+        if value is not None and not re.fullmatch(C_PREFIX_PATTERN, value):
+            raise ConfigError(flag, "", "must be a C identifier prefix: a letter, then "
+                              "letters, digits or '_', ending in '_', at most 16 characters "
+                              f"(e.g. clever_), got {value[:40]!r}")
+    if nan_row is not None and nan_row not in ("highest", "lowest"):
+        raise ConfigError("--nan-row", "", f"must be highest or lowest, got {nan_row[:40]!r}")
 
 
 def check_out(out: Path) -> Path:

@@ -63,9 +63,17 @@ RefineOpt = Annotated[bool, typer.Option(
                      "criterion, until it passes or the table has --max-rows rows.")]
 MaxRowsOpt = Annotated[int, typer.Option("--max-rows", metavar="N",
                                          help="Most rows --refine may make.")]
-CalPrefixOpt = Annotated[str, typer.Option(
+CPrefixOpt = Annotated[Optional[str], typer.Option(
+    "--c-prefix", metavar="PREFIX",
+    help="Prefix of every C identifier, macro (in upper case) and include guard of "
+         "schedule.h and schedule_cal.c/.h, so that two schedules link into one program: "
+         "a letter, then letters, digits or '_', ending in '_', at most 16 characters. "
+         "[default: from the vehicle file's name, clever.yaml -> clever_]",
+    show_default=False)]
+CalPrefixOpt = Annotated[Optional[str], typer.Option(
     "--cal-prefix", metavar="PREFIX",
-    help="Prefix of the names in schedule.dcm, .cdfx and .a2l.")]
+    help="Prefix of the names in schedule.dcm, .cdfx and .a2l. [default: the C prefix, so "
+         "that they are the C symbols]", show_default=False)]
 NanRowOpt = Annotated[str, typer.Option(
     "--nan-row", metavar="highest|lowest",
     help="Row the C look-ups return for a NaN speed (the TILTGAIN_NAN_ROW default): "
@@ -87,7 +95,8 @@ def command(
     check_step: CheckStepOpt = 1.0,
     refine: RefineOpt = False,
     max_rows: MaxRowsOpt = 64,
-    cal_prefix: CalPrefixOpt = "tiltgain_",
+    c_prefix: CPrefixOpt = None,
+    cal_prefix: CalPrefixOpt = None,
     nan_row: NanRowOpt = "highest",
     quiet: QuietOpt = False,
     robust: RobustOpt = None,
@@ -116,11 +125,12 @@ def command(
                           f"{check_step:g}")
     if max_rows < 2 or max_rows > 10000:
         raise ConfigError("--max-rows", "", f"must be between 2 and 10000, got {max_rows}")
-    check_calibration_options(cal_prefix, nan_row)
+    check_calibration_options(cal_prefix, nan_row, c_prefix)
     with naming_vehicle_file(config, given):
         run = write_sweep(config, out, overrides=given, formats=chosen, plots=not no_plots,
                           check_step_kmh=check_step, refine=refine, max_rows=max_rows,
-                          cal_prefix=cal_prefix, nan_row=nan_row, robust_study=robust)
+                          c_prefix=c_prefix, cal_prefix=cal_prefix, nan_row=nan_row,
+                          robust_study=robust)
     if not quiet or run.schedule.undecided:
         _report(run, quiet)
     failure = strict_failure(run.schedule)

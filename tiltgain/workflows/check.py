@@ -1,29 +1,48 @@
 """Committed look-up tables checked against a fresh design: ``tiltgain check``.
 
-:func:`check_tables` reads the vehicle file once, designs the schedule (the sweep, or the
-robust one over a study), renders each committed format's files once and then either
-rewrites the committed files with them (``update``) or compares them value by value: the
-committed files and the fresh texts are read by the same extractor
-(:mod:`tiltgain.io.formats.table_values`), so both sides hold the same columns at the same
-digits, and each column's tolerance applies (:func:`tiltgain.design.drift.compare_tables`).
-A table made from another vehicle file, or with other overrides, is stale; overrides written
-differently that resolve to the same values (``0.3`` and ``0.3 m``) are not.
+:func:`check_tables` reads the vehicle file once and each committed table's provenance
+(:mod:`tiltgain.io.formats.table_values`): the digest of the vehicle file it was made from,
+the overrides and the **settings** it was written with (formats, ``--refine``,
+``--check-step``, ``--max-rows``, ``--nan-row``, the C and calibration prefixes, the robust
+study). It designs the schedule again with those settings (the sweep, refined again if the
+table was; or the robust schedule over a study), writes every committed format's files again
+and then either rewrites the committed files with them (``update``) or compares them:
+
+* by default **byte for byte**, every file of every format (the CSV's sidecar and the C pair's
+  header included), naming the file, the line and both values of every difference: any edit
+  of a value (one ULP of a float literal, the last digit), of generated code or of the layout
+  fails; a missing file fails;
+* with ``tolerance``, value by value: both sides read by the same extractor, each column's
+  tolerance (:func:`tiltgain.design.drift.compare_tables`), for tables written by another
+  tool version; other text that differs is reported, not failed.
+
+A table made from another vehicle file, with other overrides, or with other settings than
+the ones this check is given explicitly, is stale; overrides written differently that resolve
+to the same values (``0.3`` and ``0.3 m``) are not.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 from ..config import Config, Override
+from ..design.robust import Robust
 from ..design.sweep import Schedule
 from ..errors import ConfigError, OutputError
+from ..io.formats.provenance import TableSettings, default_c_prefix
 from ..io.inputs.extends import ResolvedFile, read_vehicle_file
 from ..io.inputs.vehicle_file import config_from_file
 from ..io.reports.check_report import FileCheck
 
-__all__ = ["TableCheck", "check_tables"]
+__all__ = ["TableCheck", "check_tables", "SETTING_OPTIONS"]
+
+SETTING_OPTIONS = ("check_step_kmh", "refine", "max_rows", "nan_row", "c_prefix",
+                   "cal_prefix")
+"""The settings ``check`` may be given (``--check-step``, ``--refine``, ...); a table
+recording other values is stale (with ``update``, it is written with the given ones)."""
 
 
 @dataclass(frozen=True)
@@ -35,13 +54,15 @@ class TableCheck:
     config : Config
         The vehicle file with this check's overrides.
     schedule : Schedule
-        The fresh schedule.
+        The fresh schedule (of the first committed table's settings).
     files : tuple of (str, Path)
         The (format, main file) of each committed table.
     checks : tuple of FileCheck
         One per committed table (empty with ``update`` or when rows are undecided).
     updated : tuple of Path
         The files rewritten with ``update``.
+    tolerance : bool
+        Values were compared with tolerances, not byte for byte.
     """
 
     config: Config
@@ -49,6 +70,7 @@ class TableCheck:
     files: tuple[tuple[str, Path], ...]
     checks: tuple[FileCheck, ...] = ()
     updated: tuple[Path, ...] = ()
+    tolerance: bool = False
 
     @property
     def undecided(self) -> bool:
@@ -57,7 +79,7 @@ class TableCheck:
 
     @property
     def failed(self) -> tuple[FileCheck, ...]:
-        """The tables that are stale or drifted."""
+        """The tables that are stale, differ or drifted."""
         return tuple(c for c in self.checks if not c.ok)
 
     @property
@@ -89,11 +111,40 @@ class _SameValues:
         return self.known[key]
 
 
+def _settings_for(recorded: TableSettings | None, given: Mapping[str, Any], present: list[str],
+                  config_source: str, study: str | None
+                  ) -> tuple[TableSettings, tuple[tuple[str, str, str], ...]]:
+    """The settings to write a table with: the recorded ones (or this version's defaults for
+    a table that records none), replaced by the given ones; and the given ones that differ
+    from the recorded (option, recorded, given)."""
+    if recorded is None:
+        prefix = default_c_prefix(config_source)
+        base = TableSettings(formats=tuple(present), c_prefix=prefix, cal_prefix=prefix)
+    else:
+        base = recorded
+    changed = {k: v for k, v in given.items() if v is not None}
+    if "c_prefix" in changed and "cal_prefix" not in changed and recorded is None:
+        changed["cal_prefix"] = changed["c_prefix"]
+    settings = replace(base, **changed, robust_study_sha256=study)
+    differ: list[tuple[str, str, str]] = []
+    if recorded is not None:
+        import dataclasses
+
+        for f in dataclasses.fields(TableSettings):
+            if f.name in changed and getattr(recorded, f.name) != changed[f.name]:
+                differ.append((f.metadata["option"], str(getattr(recorded, f.name)),
+                               str(changed[f.name])))
+        if recorded.robust_study_sha256 != study:
+            differ.append(("--robust", f"sha256:{recorded.robust_study_sha256}"
+                           if recorded.robust_study_sha256 else "(none)",
+                           f"sha256:{study}" if study else "(none)"))
+    return settings, tuple(differ)
+
+
 def check_tables(config: str | Path, against: str | Path, *,
-                 overrides: Sequence[Override] = (), rtol: float | None = None,
-                 atol: float | None = None, update: bool = False,
-                 report: str | Path | None = None, cal_prefix: str = "tiltgain_",
-                 nan_row: str = "highest",
+                 overrides: Sequence[Override] = (), tolerance: bool = False,
+                 rtol: float | None = None, atol: float | None = None, update: bool = False,
+                 report: str | Path | None = None, settings: Mapping[str, Any] | None = None,
                  robust_study: str | Path | None = None) -> TableCheck:
     """Check (or with ``update`` rewrite) the committed tables in ``against``.
 
@@ -105,15 +156,20 @@ def check_tables(config: str | Path, against: str | Path, *,
         A folder of committed tables (every format present is checked) or one table file.
     overrides : sequence of Override
         The design options the tables were made with.
+    tolerance : bool
+        Compare values with each column's tolerance instead of the files byte for byte
+        (for tables written by another tiltgain version); ``rtol``/``atol`` imply it.
     rtol, atol : float, optional
         Tolerances replacing every column's defaults (:func:`tiltgain.design.drift.tolerance_for`).
     update : bool
         Rewrite every file of every format present (csv, h and json into an empty or new
-        folder), each on its own, instead of checking.
+        folder), each on its own, with the recorded settings (replaced by ``settings``),
+        instead of checking.
     report : str or Path, optional
         Also write the result as Markdown there.
-    cal_prefix, nan_row
-        As given to ``tiltgain sweep`` for the calibration and C files.
+    settings : mapping, optional
+        Settings given explicitly (:data:`SETTING_OPTIONS`: ``{"nan_row": "lowest", ...}``;
+        None values are not given): a table recording others is stale.
     robust_study : str or Path, optional
         The tables are a robust schedule over this study's vehicles (``sweep --robust``).
 
@@ -122,50 +178,110 @@ def check_tables(config: str | Path, against: str | Path, *,
     ConfigError, OutputError, ModelError
     """
     from ..design.drift import compare_tables
-    from ..io.formats.table_values import extract_files
-    from ..io.formats.tables import outputs
+    from ..io.formats.table_values import extract_files, line_differences, masked_text
+    from ..io.formats.tables import FILE_NAMES, FORMAT_FILES, outputs
     from ..io.inputs.committed_tables import committed_files, read_committed
     from ..io.staging import replace_file
-    from .sweep import design_schedule
 
+    given = dict(settings or {})
+    unknown = set(given) - set(SETTING_OPTIONS)
+    if unknown:
+        raise ValueError(f"unknown settings {sorted(unknown)}")
+    tolerance = tolerance or rtol is not None or atol is not None
     against = Path(against)
     resolved = read_vehicle_file(config)
     cfg = config_from_file(resolved, str(config), overrides)
     files = tuple(committed_files(against, update))
-    schedule, rb = design_schedule(cfg, robust_study)
-    if schedule.undecided:
-        return TableCheck(cfg, schedule, files)
-    fresh = {fmt: outputs(schedule, fmt, cal_prefix, nan_row) for fmt, _ in files}
+    present = [fmt for fmt, _ in files]
+    committed: dict[str, tuple[dict[str, str], tuple[str, ...], Any]] = {}
+    for fmt, path in files:
+        if update and not path.is_file():
+            committed[fmt] = ({}, (), None)
+            continue
+        texts, missing = read_committed(fmt, path)
+        try:
+            committed[fmt] = (texts, missing, extract_files(fmt, texts, str(path)))
+        except ConfigError:
+            if not update:
+                raise
+            committed[fmt] = (texts, missing, None)   # rewritten with the defaults
+    designs: dict[tuple[Any, ...], tuple[Schedule, Robust | None]] = {}
+    study_digest: str | None = None
+    fresh: dict[str, list[tuple[str, str]]] = {}
+    plan: dict[str, tuple[TableSettings, tuple[tuple[str, str, str], ...], Schedule]] = {}
+    for fmt, _path in files:
+        values = committed[fmt][2]
+        recorded = None if values is None else values.settings
+        settings_, differ = _settings_for(recorded, given, present, str(config), study_digest)
+        key = (settings_.check_step_kmh, settings_.refine, settings_.max_rows)
+        if key not in designs:
+            designs[key] = _design(cfg, robust_study, settings_)
+        schedule, rb = designs[key]
+        if rb is not None and study_digest is None:
+            study_digest = rb.study_digest
+            settings_, differ = _settings_for(recorded, given, present, str(config),
+                                              study_digest)
+        if schedule.undecided:
+            return TableCheck(cfg, schedule, files, tolerance=tolerance)
+        fresh[fmt] = outputs(schedule, fmt, settings_)
+        plan[fmt] = (settings_, differ, schedule)
+    first_schedule, first_rb = next(iter(designs.values()))
     if update:
         # Each file is replaced on its own (write a sibling, rename it over the file): other
         # files in the folder, and the formats not asked for, are left alone.
         folder = files[0][1].parent
-        texts = [(name, text) for fmt, _ in files for name, text in fresh[fmt]]
-        if rb is not None:
+        written = [(name, text) for fmt, _ in files for name, text in fresh[fmt]]
+        if first_rb is not None:
             from ..io.reports.robust_tables import robust_outputs
 
-            texts += robust_outputs(rb)
-        for name, text in texts:
+            written += robust_outputs(first_rb)
+        for name, text in written:
             replace_file(folder / name, text)
-        return TableCheck(cfg, schedule, files,
-                          updated=tuple(folder / name for name, _ in texts))
+        return TableCheck(cfg, first_schedule, files,
+                          updated=tuple(folder / name for name, _ in written))
     same_values = _SameValues(resolved, str(config), cfg.resolved_digest())
     checks = []
     for fmt, path in files:
-        texts_of, missing = read_committed(fmt, path)
-        committed = extract_files(fmt, texts_of, str(path))
-        new = extract_files(fmt, dict(fresh[fmt]), f"new {fmt} table")
-        equivalent = (committed.overrides is not None and committed.overrides != cfg.overrides
-                      and same_values(committed.overrides))
-        # the digest as the format's writer records it now (the same place as the committed)
-        checks.append(FileCheck(str(path), committed,
-                                compare_tables(committed.rows, new.rows, rtol, atol),
-                                new.digest or cfg.digest(), dict(cfg.overrides),
-                                equivalent, missing))
-    result = TableCheck(cfg, schedule, files, tuple(checks))
+        texts_of, missing, values = committed[fmt]
+        settings_, differ, _schedule = plan[fmt]
+        new_texts = dict(fresh[fmt])
+        new = extract_files(fmt, new_texts, f"new {fmt} table")
+        equivalent = (values.overrides is not None and values.overrides != cfg.overrides
+                      and same_values(values.overrides))
+        differences: dict[str, tuple[Any, ...]] = {}
+        for name in FORMAT_FILES[fmt]:
+            if name in texts_of:
+                if tolerance:
+                    found = masked_text(texts_of[name]) != masked_text(new_texts[name])
+                    lines = (line_differences("\n".join(masked_text(texts_of[name])),
+                                              "\n".join(masked_text(new_texts[name])), name)
+                             if found else [])
+                else:
+                    lines = line_differences(texts_of[name], new_texts[name], name)
+                if lines:
+                    differences[str(path.with_name(name))] = tuple(lines)
+        absent: tuple[str, ...] = ()
+        if against.is_dir() and values.settings is not None:
+            absent = tuple(FILE_NAMES[f] for f in values.settings.formats
+                           if f in FILE_NAMES and f not in present)
+        drift = compare_tables(values.rows, new.rows, rtol, atol) if tolerance else None
+        checks.append(FileCheck(str(path), values, drift, new.digest or cfg.digest(),
+                                dict(cfg.overrides), equivalent, missing,
+                                differences=differences, settings_differ=differ,
+                                tolerance=tolerance, absent_formats=absent,
+                                settings=settings_))
+    result = TableCheck(cfg, first_schedule, files, tuple(checks), tolerance=tolerance)
     if report is not None:
         _write_report(Path(report), str(config), str(against), result)
     return result
+
+
+def _design(config: Config, robust_study: str | Path | None, settings: TableSettings
+            ) -> tuple[Schedule, Robust | None]:
+    from .sweep import design_schedule
+
+    return design_schedule(config, robust_study, check_step_kmh=settings.check_step_kmh,
+                           refine=settings.refine, max_rows=settings.max_rows)
 
 
 def _write_report(report: Path, config: str, against: str, result: TableCheck) -> None:

@@ -16,6 +16,7 @@ from pathlib import Path
 from ..config import Config, Override
 from ..design.robust import Robust
 from ..design.sweep import Schedule
+from ..io.formats.provenance import TableSettings, default_c_prefix
 from ..io.formats.tables import DEFAULT_FORMATS, outputs
 from ..io.inputs.vehicle_file import load_config
 from ..io.staging import check_out, staged_output, write_text
@@ -79,8 +80,8 @@ def design_schedule(config: Config, robust_study: str | Path | None = None, *,
 def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Override] = (),
                 formats: Sequence[str] = DEFAULT_FORMATS, plots: bool = True,
                 check_step_kmh: float = 1.0, refine: bool = False, max_rows: int = 64,
-                cal_prefix: str = "tiltgain_", nan_row: str = "highest",
-                robust_study: str | Path | None = None) -> SweepRun:
+                c_prefix: str | None = None, cal_prefix: str | None = None,
+                nan_row: str = "highest", robust_study: str | Path | None = None) -> SweepRun:
     """Sweep a vehicle file and write its look-up tables and plots into ``out``.
 
     Parameters
@@ -97,8 +98,12 @@ def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Over
         Write schedule.png and one Bode plot per speed.
     check_step_kmh, refine, max_rows
         The check between breakpoints (:func:`tiltgain.design.sweep.sweep`).
-    cal_prefix : str
-        Prefix of the names in the calibration files.
+    c_prefix : str, optional
+        Prefix of every C identifier, macro and include guard; by default from the vehicle
+        file's name (:func:`tiltgain.io.formats.provenance.default_c_prefix`).
+    cal_prefix : str, optional
+        Prefix of the names in the calibration files (DCM, CDFX, A2L); by default
+        ``c_prefix``, so that they are the C symbols.
     nan_row : {"highest", "lowest"}
         Row of a NaN speed in the C outputs.
     robust_study : str or Path, optional
@@ -117,8 +122,13 @@ def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Over
     if schedule.undecided:
         return SweepRun(schedule, rb, out, ())
     written: list[str] = []
+    c_prefix = c_prefix or default_c_prefix(str(config))
+    settings = TableSettings(formats=tuple(formats), check_step_kmh=float(check_step_kmh),
+                             refine=refine, max_rows=max_rows, nan_row=nan_row,
+                             c_prefix=c_prefix, cal_prefix=cal_prefix or c_prefix,
+                             robust_study_sha256=None if rb is None else rb.study_digest)
     with staged_output(out) as stage:
-        files = [file for fmt in formats for file in outputs(schedule, fmt, cal_prefix, nan_row)]
+        files = [file for fmt in formats for file in outputs(schedule, fmt, settings)]
         if rb is not None:
             from ..io.reports.robust_tables import robust_outputs
 

@@ -1,303 +1,492 @@
 """The look-up table as C: a header-only form and a ``.c``/``.h`` pair for calibration tools.
 
-Both forms hold the same tables and the same arithmetic, C99 and C++11 clean:
+Both forms hold the same tables and the same arithmetic, C99/C11 and C++11/C++17 clean, and
+need no hosted header: only ``<stdbool.h>``, ``<stdint.h>`` and ``<float.h>``, which every
+freestanding implementation has (no ``<string.h>``, no library call, so ``-ffreestanding
+-nostdlib`` builds them). Every C identifier, macro and include guard starts with the C prefix
+(``--c-prefix``, by default from the vehicle file's name: ``clever_k_dtheta_at``,
+``CLEVER_N``), so that two schedules live in one program. Written below as ``p_``/``P_``:
 
 * breakpoint speeds [km/h] (need not be evenly spaced), the three gains, a per-row status
-  (``TILTGAIN_STATUS_*``) and the reciprocal of each breakpoint spacing, so that a look-up
+  (``P_STATUS_*``) and the reciprocal of each breakpoint spacing, so that a look-up
   multiplies and never divides;
-* ``TILTGAIN_VERSION``, ``TILTGAIN_CONFIG_SHA256`` (the vehicle file's digest) and
-  ``TILTGAIN_OVERRIDES`` (what the command line changed) as macros;
+* ``P_VERSION``, ``P_CONFIG_SHA256`` (the vehicle file's digest), ``P_OVERRIDES`` (what the
+  command line changed) and ``P_TABLE_ID`` (the digest of the table's values, the A2L's EPK)
+  as macros;
 * a fault policy that does not depend on floating-point comparisons with NaN: the speed's bits
-  are copied into a ``uint32_t`` (``memcpy``) and tested, so the policy holds under
-  ``-ffast-math``/``-ffinite-math-only``. NaN gives row ``TILTGAIN_NAN_ROW`` — by default the
-  last (highest-speed) row, which steers least per unit demand; ``+inf`` and speeds above the
-  last breakpoint give the last row; ``-inf`` and speeds below the first give the first row.
+  are read through a union (``__builtin_bit_cast`` in C++ where the compiler has it) and
+  tested, so the policy holds under ``-ffast-math``/``-ffinite-math-only``. NaN gives row
+  ``P_NAN_ROW`` — by default the last (highest-speed) row, which steers least per unit
+  demand; ``+inf`` and speeds above the last breakpoint give the last row; ``-inf`` and
+  speeds below the first give the first row.
+
+The interpolation starts from the nearer breakpoint (``a + (b - a)·w`` or ``b - (b - a)·w``,
+``w <= 1/2``), which bounds its error to 3 float ULP in general and 2 where neighbouring values
+are within a factor 4; at a breakpoint it returns the table's value exactly. It is that of
+:meth:`tiltgain.linear.controller.GainTable.at` (in km/h and float rather than m/s and
+double).
 
 The header-only form (``schedule.h``) declares everything ``static`` in every translation unit.
 The pair (``schedule_cal.h`` + ``schedule_cal.c``) defines the tables once with external
-linkage, ``const`` by default or ``volatile const`` (``-DTILTGAIN_CAL_QUALIFIER="volatile
-const"``) for calibration on the target; the A2L fragment of :mod:`.calibration` names these
-symbols. The interpolation is that of :meth:`tiltgain.linear.controller.GainTable.at` (in km/h
-and float rather than m/s and double).
+linkage: the gains ``P_CAL_QUALIFIER`` (``const`` by default, ``volatile const`` for
+calibration on the target) in the memory section ``P_CAL_SECTION`` names, the speeds, their
+reciprocal spacings and the statuses plain ``const`` (fixed: regenerate to change them). The
+A2L of :mod:`.calibration` names these symbols. Every number is written by
+:func:`~.text.c_float` or :func:`~.text.c_int`; every text from the vehicle file by
+:func:`~.text.c_comment_text` or :func:`~.text.c_string`.
 """
 
 from __future__ import annotations
 
+import hashlib
+
+import numpy as np
+
 from ... import __version__
 from ...design.sweep import STATUS_CODES, Schedule
-from .provenance import overrides_text
+from .provenance import TableSettings, overrides_text, settings_text
 from .schedule_files import check_decided, summary_line
-from .text import number
+from .text import c_comment_text, c_float, c_int, c_string, float_text
 
-__all__ = ["header_only", "calibration_pair", "c_float", "GAIN_ARRAYS", "CAL_FILE_NAMES",
-           "NAN_ROWS"]
+__all__ = ["header_only", "calibration_pair", "GAIN_ARRAYS", "CAL_FILE_NAMES", "NAN_ROWS",
+           "table_id", "breakpoints"]
 
 GAIN_ARRAYS = (("k_dtheta", "K_dtheta", "rad/rad", "steering gain K_dtheta"),
                ("k_delta_d", "K_delta_d", "rad/(m/s^2)", "steer demand gain K_delta_d"),
                ("k_theta_d", "K_theta_d", "rad/(m/s^2)", "tilt demand gain K_theta_d"))
-"""(C name after ``tiltgain_``, row attribute, unit, meaning) of each gain table."""
+"""(C name after the prefix, row attribute, unit, meaning) of each gain table."""
 
 CAL_FILE_NAMES = ("schedule_cal.h", "schedule_cal.c")
-
-
-def c_float(x: float) -> str:
-    """A float as a C literal with the tables' 6 significant digits: ``0.391807f``."""
-    text = number(x)
-    if not any(ch in text for ch in ".e"):
-        text += ".0"
-    return text + "f"
-
-
-def _speeds(schedule: Schedule) -> list[float]:
-    return [float(number(r.speed_kmh)) for r in schedule.rows]
-
-
-def _inverse_spacing(schedule: Schedule) -> str:
-    v = _speeds(schedule)
-    inv = [1.0 / (b - a) for a, b in zip(v, v[1:], strict=False)] + [0.0]
-    return ", ".join(f"{x:.9g}f" if x else "0.0f" for x in inv)
-
-
-def _comment(schedule: Schedule, form: str) -> list[str]:
-    rows = "\n".join(f" *   {number(r.speed_kmh):>6} km/h  K_dtheta {number(r.K_dtheta):>9}  "
-                     f"{r.status}" for r in schedule.rows)
-    return [
-        f"/* Generated by {summary_line(schedule)}.",
-        " * Do not edit: regenerate with `tiltgain sweep`.",
-        f" * Form: {form}.",
-        " *",
-        " * Rows (status: ok meets the criterion; held has the gain of the nearest speed that",
-        " * meets it; least-rise has the gain of least worst rise; see docs/outputs.md):",
-        rows,
-        " *",
-        " * tiltgain_<gain>_at(speed_kmh) interpolates linearly between breakpoints (uneven",
-        " * spacing allowed) with precomputed reciprocal spacings: no division per call.",
-        " * Out of range and faults, decided from the float's bits (no NaN comparisons, so",
-        " * the policy holds under -ffast-math):",
-        " *   below the first breakpoint, negative or -inf: the first row;",
-        " *   above the last breakpoint or +inf: the last row;",
-        " *   NaN: row TILTGAIN_NAN_ROW, by default the last row (the highest speed, which",
-        " *   steers least per unit demand); define TILTGAIN_NAN_ROW to choose another.",
-        " * tiltgain_speed_is_finite(speed_kmh) is 0 for NaN and +-inf, for the caller's fault",
-        " * handling; tiltgain_status_at(speed_kmh) is the worst status of the rows a look-up",
-        " * used (TILTGAIN_STATUS_*).",
-        " */",
-    ]
-
 
 NAN_ROWS = ("highest", "lowest")
 """Default row of a NaN speed: the highest-speed row (safe default) or the lowest."""
 
 
-def _macros(schedule: Schedule, nan_row: str = "highest") -> list[str]:
+def breakpoints(schedule: Schedule) -> list[float]:
+    """The breakpoint speeds [km/h] as every table writes them (6 significant digits)."""
+    return [float(float_text(r.speed_kmh)) for r in schedule.rows]
+
+
+def _inverse_spacings(speeds: list[float]) -> list[float]:
+    """float32(1 / (v[i+1] - v[i])) of the float32 speeds, computed in double; 0 last."""
+    v = [float(np.float32(x)) for x in speeds]
+    return [float(np.float32(1.0 / (b - a))) for a, b in zip(v, v[1:], strict=False)] + [0.0]
+
+
+def table_id(schedule: Schedule) -> str:
+    """The table's identity: the first 16 hex digits of the SHA-256 of its values as written
+    (speeds, gains, statuses). The C pair's ``P_TABLE_ID`` and ``p_epk`` and the A2L's
+    ``EPK`` hold it, so that a calibration tool can tell the data set in the ECU."""
+    text = ";".join(",".join([float_text(r.speed_kmh), float_text(r.K_dtheta),
+                              float_text(r.K_delta_d), float_text(r.K_theta_d), r.status])
+                    for r in schedule.rows)
+    return hashlib.sha256(text.encode("ascii")).hexdigest()[:16]
+
+
+def _comment(schedule: Schedule, form: str, settings: TableSettings) -> list[str]:
+    p = settings.c_prefix
+    rows = [f" *   {float_text(r.speed_kmh):>7} km/h  K_dtheta {float_text(r.K_dtheta):>9}  "
+            f"{r.status}" for r in schedule.rows]
+    return [
+        f"/* Generated by {c_comment_text(summary_line(schedule))}.",
+        f" * settings: {c_comment_text(settings_text(settings))}",
+        " * Do not edit: regenerate with `tiltgain sweep`.",
+        f" * Form: {form}.",
+        " *",
+        " * Rows (status: ok meets the criterion; held has the gain of the nearest speed that",
+        " * meets it; least-rise has the gain of least worst rise; see docs/outputs.md):",
+        *rows,
+        " *",
+        f" * {p}<gain>_at(speed_kmh) interpolates linearly between breakpoints (uneven",
+        " * spacing allowed) from the nearer breakpoint, with precomputed reciprocal spacings:",
+        " * no division per call; at a breakpoint it gives the table's value exactly.",
+        " * Out of range and faults, decided from the float's bits (no NaN comparisons, so",
+        " * the policy holds under -ffast-math):",
+        " *   below the first breakpoint, negative or -inf: the first row;",
+        " *   above the last breakpoint or +inf: the last row;",
+        f" *   NaN: row {p.upper()}NAN_ROW, by default the last row (the highest speed, which",
+        f" *   steers least per unit demand); define {p.upper()}NAN_ROW to choose another.",
+        f" * {p}speed_is_finite(speed_kmh) is false for NaN and +-inf, for the caller's",
+        f" * fault handling; {p}status_at(speed_kmh) is the worst status of the rows a",
+        f" * look-up used ({p.upper()}STATUS_*).",
+        " * Needs only <stdbool.h>, <stdint.h> and <float.h> (freestanding); MISRA C:2012",
+        " * deviations are listed in tiltgain's docs/outputs.md.",
+        " */",
+    ]
+
+
+def _macros(schedule: Schedule, settings: TableSettings) -> list[str]:
+    P = settings.c_prefix.upper()
     digest = schedule.config.digest()
+    nan_row = settings.nan_row
+    n = len(schedule.rows)
     out = [
-        f'#define TILTGAIN_VERSION "{__version__}"',
+        "/* IEEE 754 binary32 is what the bit tests and the literals assume. */",
+        "#if (FLT_RADIX != 2) || (FLT_MANT_DIG != 24) || (FLT_MAX_EXP != 128)",
+        f'#error "{P}: this table needs float to be IEEE 754 binary32"',
+        "#endif",
+        "",
+        f'#define {P}VERSION "{c_string(__version__)}"',
         "/* SHA-256 of the vehicle file's values (before command-line overrides), and its",
         " * first 32 bits for a cheap run-time check. */",
-        f'#define TILTGAIN_CONFIG_SHA256 "{digest}"',
-        f"#define TILTGAIN_CONFIG_SHA256_U32 0x{digest[:8]}UL",
-        f'#define TILTGAIN_OVERRIDES "{_c_string(overrides_text(schedule.config.overrides))}"',
+        f'#define {P}CONFIG_SHA256 "{digest}"',
+        f"#define {P}CONFIG_SHA256_U32 {c_int(int(digest[:8], 16), hexadecimal=True)}",
+        f'#define {P}OVERRIDES "{c_string(overrides_text(schedule.config.overrides))}"',
+        "/* Identity of the table's values (the A2L's EPK). */",
+        f'#define {P}TABLE_ID "{table_id(schedule)}"',
         "",
-        f"#define TILTGAIN_N {len(schedule.rows)}",
-        "/* Row status codes of tiltgain_status[]. */",
+        f"#define {P}N {c_int(n)}",
+        f"/* Row status codes of {settings.c_prefix}status[]. */",
     ]
     for name, code in STATUS_CODES.items():
         if name != "infeasible":
-            out.append(f"#define TILTGAIN_STATUS_{name.upper().replace('-', '_')} {code}")
+            out.append(f"#define {P}STATUS_{name.upper().replace('-', '_')} "
+                       f"((uint8_t){c_int(code, unsigned=True)})")
     out += [
         "/* 1 when every row met the criterion, 0 when some row is held or least-rise. */",
-        f"#define TILTGAIN_ALL_OK {1 if schedule.all_ok else 0}",
+        f"#define {P}ALL_OK {c_int(1 if schedule.all_ok else 0)}",
         "",
-        "/* Row returned for a NaN speed (written with --nan-row "
-        f"{nan_row}: the {'last, highest' if nan_row == 'highest' else 'first, lowest'}"
-        "-speed row). */",
-        "#ifndef TILTGAIN_NAN_ROW",
-        "#define TILTGAIN_NAN_ROW (TILTGAIN_N - 1)" if nan_row == "highest"
-        else "#define TILTGAIN_NAN_ROW 0",
+        f"/* Row returned for a NaN speed (written with --nan-row {nan_row}: the "
+        f"{'last, highest' if nan_row == 'highest' else 'first, lowest'}-speed row). */",
+        f"#ifndef {P}NAN_ROW",
+        f"#define {P}NAN_ROW ({P}N - 1)" if nan_row == "highest" else f"#define {P}NAN_ROW 0",
         "#endif",
-        "#if (TILTGAIN_NAN_ROW) < 0 || (TILTGAIN_NAN_ROW) >= TILTGAIN_N",
-        '#error "TILTGAIN_NAN_ROW must be a row index from 0 to TILTGAIN_N - 1"',
+        f"#if ({P}NAN_ROW) < 0 || ({P}NAN_ROW) >= {P}N",
+        f'#error "{P}NAN_ROW must be a row index from 0 to {P}N - 1"',
         "#endif",
+        "",
+        "/* Fields of an IEEE 754 binary32, for the fault tests on a speed's bits. */",
+        f"#define {P}F32_SIGN_ ((uint32_t){c_int(0x80000000, hexadecimal=True)})",
+        f"#define {P}F32_EXPONENT_ ((uint32_t){c_int(0x7F800000, hexadecimal=True)})",
+        f"#define {P}F32_FRACTION_ ((uint32_t){c_int(0x007FFFFF, hexadecimal=True)})",
+        "/* Classes of a speed. */",
+        f"#define {P}FINITE_ 0",
+        f"#define {P}NAN_ 1",
+        f"#define {P}POS_INF_ 2",
+        f"#define {P}NEG_INF_ 3",
         "",
     ]
     return out
 
 
-def _c_string(text: str) -> str:
-    return text.replace("\\", "\\\\").replace('"', '\\"')
+def _typedef(p: str) -> list[str]:
+    return ["/* The float type of the tables (MISRA C:2012 Dir 4.6). */",
+            f"typedef float {p}float32_t;", ""]
 
 
-def _tables(schedule: Schedule, storage: str) -> list[str]:
-    """Array definitions; ``storage`` is e.g. ``"static const"`` or the calibration qualifier."""
+def _arrays(schedule: Schedule, p: str, fixed: str, cal: str) -> list[str]:
+    """Array definitions: ``fixed`` qualifies the speeds, spacings and statuses, ``cal`` the
+    gains (``static const`` both in the header-only form)."""
+    P = p.upper()
     rows = schedule.rows
-    out = ["/* [km/h] breakpoint speeds, strictly increasing */",
-           f"{storage} float tiltgain_speed_kmh[TILTGAIN_N] = "
-           f"{{{', '.join(c_float(v) for v in _speeds(schedule))}}};",
-           "/* [h/km] 1/(speed[i+1] - speed[i]); the last entry is unused. Derived from the",
-           " * speeds: regenerate the table when the speeds change. */",
-           f"{storage} float tiltgain_inv_dspeed_kmh[TILTGAIN_N] = "
-           f"{{{_inverse_spacing(schedule)}}};"]
+    speeds = breakpoints(schedule)
+    out = ["/* [km/h] breakpoint speeds, strictly increasing. Fixed: the reciprocal spacings",
+           " * below derive from them (regenerate the table to change them). */",
+           f"{fixed} {p}float32_t {p}speed_kmh[{P}N] = "
+           f"{{{', '.join(c_float(v) for v in speeds)}}};",
+           "/* [h/km] 1/(speed[i+1] - speed[i]) as float; the last entry is unused. */",
+           f"{fixed} {p}float32_t {p}inv_dspeed_kmh[{P}N] = "
+           f"{{{', '.join(c_float(x, digits=9) for x in _inverse_spacings(speeds))}}};",
+           f"/* {P}STATUS_* of each row */",
+           f"{fixed} uint8_t {p}status[{P}N] = "
+           f"{{{', '.join(c_int(STATUS_CODES[r.status], unsigned=True) for r in rows)}}};"]
     for name, attr, unit, what in GAIN_ARRAYS:
         values = ", ".join(c_float(getattr(r, attr)) for r in rows)
-        out += [f"/* [{unit}] {what} */",
-                f"{storage} float tiltgain_{name}[TILTGAIN_N] = {{{values}}};"]
-    codes = ", ".join(str(STATUS_CODES[r.status]) for r in rows)
-    out += ["/* TILTGAIN_STATUS_* of each row */",
-            f"{storage} unsigned char tiltgain_status[TILTGAIN_N] = {{{codes}}};", ""]
-    return out
+        out += [f"/* [{unit}] {what} */", f"{cal} {p}float32_t {p}{name}[{P}N] = {{{values}}};"]
+    return out + [""]
 
 
-def _functions(linkage: str, qualifier: str) -> list[str]:
-    """The look-up functions; ``linkage`` is ``"static inline"`` or ``""`` (external)."""
-    static = "static inline" if linkage else "static"
-    pre = f"{linkage} " if linkage else ""
+def _functions(schedule: Schedule, p: str, static: str, public: str, table_qualifier: str,
+               ) -> list[str]:
+    """The look-up functions: ``static`` qualifies the helpers, ``public`` the interface
+    (``static inline`` both in the header-only form; ``static`` and nothing in the pair)."""
+    P = p.upper()
+    pre = f"{public} " if public else ""
     out = [
-        "/* 0 for a finite speed, 1 NaN, 2 +inf, 3 -inf: from the bits, not by comparison. */",
-        f"{static} int tiltgain_class_(float speed_kmh)",
+        "/* The bits of a float: through a union in C (C99 6.5.2.3, a documented deviation from",
+        " * MISRA C:2012 rule 19.2), with __builtin_bit_cast in C++ where the compiler has it. */",
+        f"{static} uint32_t {p}bits_({p}float32_t x)",
         "{",
-        "    uint32_t bits;",
-        "    memcpy(&bits, &speed_kmh, sizeof bits);",
-        "    if ((bits & 0x7f800000u) != 0x7f800000u) {",
-        "        return 0;",
-        "    }",
-        "    if ((bits & 0x007fffffu) != 0u) {",
-        "        return 1;",
-        "    }",
-        "    return (bits & 0x80000000u) != 0u ? 3 : 2;",
+        f"#if defined(__cplusplus) && defined({P}HAVE_BIT_CAST_)",
+        "    return __builtin_bit_cast(uint32_t, x);",
+        "#else",
+        f"    union {{ {p}float32_t f; uint32_t u; }} pun;",
+        "    pun.f = x;",
+        "    return pun.u;",
+        "#endif",
         "}",
         "",
-        "/* The row a look-up starts from and the fraction towards the next row. */",
-        f"{static} int tiltgain_locate_(float speed_kmh, float *fraction)",
+        f"/* {P}FINITE_, {P}NAN_, {P}POS_INF_ or {P}NEG_INF_, from the bits. */",
+        f"{static} int32_t {p}class_({p}float32_t speed_kmh)",
         "{",
-        "    int i = 0;",
-        "    *fraction = 0.0f;",
-        "    switch (tiltgain_class_(speed_kmh)) {",
-        "    case 1:",
-        "        return TILTGAIN_NAN_ROW;",
-        "    case 2:",
-        "        return TILTGAIN_N - 1;",
-        "    case 3:",
-        "        return 0;",
-        "    default:",
-        "        break;",
+        f"    uint32_t bits = {p}bits_(speed_kmh);",
+        f"    int32_t result = {P}FINITE_;",
+        f"    if ((bits & {P}F32_EXPONENT_) == {P}F32_EXPONENT_) {{",
+        f"        if ((bits & {P}F32_FRACTION_) != 0U) {{",
+        f"            result = {P}NAN_;",
+        f"        }} else if ((bits & {P}F32_SIGN_) != 0U) {{",
+        f"            result = {P}NEG_INF_;",
+        "        } else {",
+        f"            result = {P}POS_INF_;",
+        "        }",
         "    }",
-        "    if (speed_kmh <= tiltgain_speed_kmh[0]) {",
-        "        return 0;",
-        "    }",
-        "    if (speed_kmh >= tiltgain_speed_kmh[TILTGAIN_N - 1]) {",
-        "        return TILTGAIN_N - 1;",
-        "    }",
-        "    while (i < TILTGAIN_N - 2 && speed_kmh > tiltgain_speed_kmh[i + 1]) {",
-        "        ++i;",
-        "    }",
-        "    *fraction = (speed_kmh - tiltgain_speed_kmh[i]) * tiltgain_inv_dspeed_kmh[i];",
-        "    return i;",
+        "    return result;",
         "}",
         "",
-        f"{static} float tiltgain_interp_({qualifier} float *table, float speed_kmh)",
+    ]
+    if len(schedule.rows) == 1:
+        out += [
+            "/* One row: every look-up gives it. */",
+            f"{static} {p}float32_t {p}interp_({table_qualifier} {p}float32_t table[],",
+            f"    {p}float32_t speed_kmh)",
+            "{",
+            "    (void)speed_kmh;",
+            "    return table[0];",
+            "}",
+            "",
+            f"/* The worst {P}STATUS_* of the rows a look-up at speed_kmh uses. */",
+            f"{pre}uint8_t {p}status_at({p}float32_t speed_kmh)",
+            "{",
+            "    (void)speed_kmh;",
+            f"    return {p}status[0];",
+            "}",
+            "",
+        ]
+    else:
+        out += [
+            "/* The segment [v[i], v[i + 1]] a look-up uses (0 <= i <= N - 2), the weight w of",
+            " * the far breakpoint measured from the nearer one (0 <= w <= 1/2) and which is",
+            " * nearer (*upper: v[i + 1]); w = 0 at a breakpoint and outside the table. */",
+            f"{static} int32_t {p}segment_({p}float32_t speed_kmh, {p}float32_t *weight, "
+            "bool *upper)",
+            "{",
+            "    int32_t i = 0;",
+            f"    int32_t speed_class = {p}class_(speed_kmh);",
+            "    *weight = 0.0f;",
+            "    *upper = false;",
+            f"    if (speed_class == {P}NAN_) {{",
+            f"        if (({P}NAN_ROW) == ({P}N - 1)) {{",
+            f"            i = {P}N - 2;",
+            "            *upper = true;",
+            "        } else {",
+            f"            i = {P}NAN_ROW;",
+            "        }",
+            f"    }} else if (speed_class == {P}POS_INF_) {{",
+            f"        i = {P}N - 2;",
+            "        *upper = true;",
+            f"    }} else if (speed_class == {P}NEG_INF_) {{",
+            "        i = 0;",
+            f"    }} else if (speed_kmh <= {p}speed_kmh[0]) {{",
+            "        i = 0;",
+            f"    }} else if (speed_kmh >= {p}speed_kmh[{P}N - 1]) {{",
+            f"        i = {P}N - 2;",
+            "        *upper = true;",
+            "    } else {",
+            f"        {p}float32_t below;",
+            f"        {p}float32_t above;",
+            f"        for (i = 0; i < ({P}N - 2); ++i) {{",
+            f"            if (speed_kmh < {p}speed_kmh[i + 1]) {{",
+            "                break;",
+            "            }",
+            "        }",
+            f"        below = speed_kmh - {p}speed_kmh[i];",
+            f"        above = {p}speed_kmh[i + 1] - speed_kmh;",
+            "        if (below <= above) {",
+            f"            *weight = below * {p}inv_dspeed_kmh[i];",
+            "        } else {",
+            f"            *weight = above * {p}inv_dspeed_kmh[i];",
+            "            *upper = true;",
+            "        }",
+            "    }",
+            "    return i;",
+            "}",
+            "",
+            "/* table[] interpolated at speed_kmh, from the nearer breakpoint. */",
+            f"{static} {p}float32_t {p}interp_({table_qualifier} {p}float32_t table[],",
+            f"    {p}float32_t speed_kmh)",
+            "{",
+            f"    {p}float32_t weight;",
+            "    bool upper;",
+            f"    int32_t i = {p}segment_(speed_kmh, &weight, &upper);",
+            f"    {p}float32_t a = table[i];",
+            f"    {p}float32_t b = table[i + 1];",
+            f"    {p}float32_t result;",
+            "    if (weight <= 0.0f) {",
+            "        if (upper) {",
+            "            result = b;",
+            "        } else {",
+            "            result = a;",
+            "        }",
+            "    } else if (upper) {",
+            "        result = b - ((b - a) * weight);",
+            "    } else {",
+            "        result = a + ((b - a) * weight);",
+            "    }",
+            "    return result;",
+            "}",
+            "",
+            f"/* The worst {P}STATUS_* of the rows a look-up at speed_kmh uses. */",
+            f"{pre}uint8_t {p}status_at({p}float32_t speed_kmh)",
+            "{",
+            f"    {p}float32_t weight;",
+            "    bool upper;",
+            f"    int32_t i = {p}segment_(speed_kmh, &weight, &upper);",
+            f"    uint8_t first = {p}status[i];",
+            f"    uint8_t second = {p}status[i + 1];",
+            "    uint8_t result;",
+            "    if (weight > 0.0f) {",
+            "        if (second > first) {",
+            "            result = second;",
+            "        } else {",
+            "            result = first;",
+            "        }",
+            "    } else if (upper) {",
+            "        result = second;",
+            "    } else {",
+            "        result = first;",
+            "    }",
+            "    return result;",
+            "}",
+            "",
+        ]
+    out += [
+        "/* true when speed_kmh is a finite number, false for NaN and +-inf. */",
+        f"{pre}bool {p}speed_is_finite({p}float32_t speed_kmh)",
         "{",
-        "    float t;",
-        "    int i = tiltgain_locate_(speed_kmh, &t);",
-        "    if (t <= 0.0f) {",
-        "        return table[i];",
-        "    }",
-        "    return table[i] + (table[i + 1] - table[i]) * t;",
-        "}",
-        "",
-        "/* 1 when speed_kmh is a finite number, 0 for NaN and +-inf. */",
-        f"{pre}int tiltgain_speed_is_finite(float speed_kmh)",
-        "{",
-        "    return tiltgain_class_(speed_kmh) == 0;",
-        "}",
-        "",
-        "/* The worst TILTGAIN_STATUS_* of the rows a look-up at speed_kmh uses. */",
-        f"{pre}unsigned char tiltgain_status_at(float speed_kmh)",
-        "{",
-        "    float t;",
-        "    int i = tiltgain_locate_(speed_kmh, &t);",
-        "    if (t > 0.0f && tiltgain_status[i + 1] > tiltgain_status[i]) {",
-        "        return tiltgain_status[i + 1];",
-        "    }",
-        "    return tiltgain_status[i];",
+        f"    return {p}class_(speed_kmh) == {P}FINITE_;",
         "}",
         "",
     ]
     for name, _, unit, what in GAIN_ARRAYS:
         out += [f"/* {what} [{unit}] at speed_kmh [km/h]. */",
-                f"{pre}float tiltgain_{name}_at(float speed_kmh)",
+                f"{pre}{p}float32_t {p}{name}_at({p}float32_t speed_kmh)",
                 "{",
-                f"    return tiltgain_interp_(tiltgain_{name}, speed_kmh);",
+                f"    return {p}interp_({p}{name}, speed_kmh);",
                 "}",
                 ""]
     return out
 
 
-def _check_nan_row(nan_row: str) -> None:
-    if nan_row not in NAN_ROWS:
-        raise ValueError(f"nan_row must be one of {NAN_ROWS}, got {nan_row!r}")
+def _bit_cast_probe(P: str) -> list[str]:
+    return ["/* C++: __builtin_bit_cast where the compiler has it (GCC 11, Clang 9). */",
+            "#if defined(__cplusplus) && defined(__has_builtin)",
+            "#if __has_builtin(__builtin_bit_cast)",
+            f"#define {P}HAVE_BIT_CAST_ 1",
+            "#endif",
+            "#endif",
+            ""]
 
 
-def header_only(schedule: Schedule, guard: str = "TILTGAIN_SCHEDULE_H",
-                nan_row: str = "highest") -> str:
-    """The table as one C99/C++11 header: static tables and static inline look-ups.
+def _settings(settings: TableSettings | None, nan_row: str | None) -> TableSettings:
+    settings = settings or TableSettings()
+    if nan_row is not None:
+        from dataclasses import replace
+
+        settings = replace(settings, nan_row=nan_row)
+    if settings.nan_row not in NAN_ROWS:
+        raise ValueError(f"nan_row must be one of {NAN_ROWS}, got {settings.nan_row!r}")
+    return settings
+
+
+_INCLUDES = ["#include <stdbool.h>", "#include <stdint.h>", "#include <float.h>", ""]
+
+
+def header_only(schedule: Schedule, settings: TableSettings | None = None, *,
+                nan_row: str | None = None) -> str:
+    """The table as one C header: static tables and static inline look-ups.
 
     Parameters
     ----------
     schedule : Schedule
-    guard : str
-        Include guard macro.
-    nan_row : {"highest", "lowest"}
-        The default of ``TILTGAIN_NAN_ROW`` (the row a NaN speed gives).
+    settings : TableSettings, optional
+        The C prefix (``c_prefix``) and the default of ``P_NAN_ROW`` (``nan_row``), and what
+        the header records of the rest.
+    nan_row : {"highest", "lowest"}, optional
+        Replaces ``settings.nan_row``.
     """
     check_decided(schedule)
-    _check_nan_row(nan_row)
-    out = [*_comment(schedule, "header only (static tables in every translation unit)"),
-           f"#ifndef {guard}", f"#define {guard}", "",
-           "#include <stdint.h>", "#include <string.h>", "",
-           *_macros(schedule, nan_row), *_tables(schedule, "static const"),
-           *_functions("static inline", "const"), f"#endif /* {guard} */", ""]
+    settings = _settings(settings, nan_row)
+    p = settings.c_prefix
+    P = p.upper()
+    guard = f"{P}SCHEDULE_H"
+    out = [*_comment(schedule, "header only (static tables in every translation unit)",
+                     settings),
+           f"#ifndef {guard}", f"#define {guard}", "", *_INCLUDES,
+           *_macros(schedule, settings), *_bit_cast_probe(P), *_typedef(p),
+           *_arrays(schedule, p, "static const", "static const"),
+           *_functions(schedule, p, "static inline", "static inline", "const"),
+           f"#endif /* {guard} */", ""]
     return "\n".join(out)
 
 
-def calibration_pair(schedule: Schedule, header_name: str = CAL_FILE_NAMES[0],
-                     nan_row: str = "highest") -> tuple[str, str]:
+def calibration_pair(schedule: Schedule, settings: TableSettings | None = None, *,
+                     nan_row: str | None = None) -> tuple[str, str]:
     """The table as ``schedule_cal.h`` and ``schedule_cal.c``: tables with external linkage.
+
+    The gains are ``P_CAL_QUALIFIER`` (``const`` unless defined otherwise, e.g. ``volatile
+    const``) and placed with ``P_CAL_SECTION`` (empty unless defined, e.g.
+    ``__attribute__((section(".calib")))``); ``P_CAL_MEMMAP``, when defined, names a header
+    included before and after them with ``P_START_SEC_CALIB``/``P_STOP_SEC_CALIB`` defined
+    (the AUTOSAR MemMap idiom). The speeds, spacings and statuses are ``const``.
 
     Parameters
     ----------
     schedule : Schedule
-    header_name : str
-        The header's file name, included by the source.
-    nan_row : {"highest", "lowest"}
-        The default of ``TILTGAIN_NAN_ROW``.
+    settings : TableSettings, optional
+        As :func:`header_only`.
+    nan_row : {"highest", "lowest"}, optional
+        Replaces ``settings.nan_row``.
 
     Returns
     -------
     (header, source) : tuple of str
     """
     check_decided(schedule)
-    _check_nan_row(nan_row)
-    guard = "TILTGAIN_SCHEDULE_CAL_H"
-    form = ("calibration pair (schedule_cal.h declares, schedule_cal.c defines the tables "
-            "once with external linkage)")
-    qual = "TILTGAIN_CAL_QUALIFIER"
-    decl = [f"extern {qual} float tiltgain_speed_kmh[TILTGAIN_N];",
-            f"extern {qual} float tiltgain_inv_dspeed_kmh[TILTGAIN_N];"]
-    decl += [f"extern {qual} float tiltgain_{name}[TILTGAIN_N];" for name, *_ in GAIN_ARRAYS]
-    decl += [f"extern {qual} unsigned char tiltgain_status[TILTGAIN_N];", "",
-             "int tiltgain_speed_is_finite(float speed_kmh);",
-             "unsigned char tiltgain_status_at(float speed_kmh);"]
-    decl += [f"float tiltgain_{name}_at(float speed_kmh);" for name, *_ in GAIN_ARRAYS]
-    header = [*_comment(schedule, form), f"#ifndef {guard}", f"#define {guard}", "",
-              *_macros(schedule, nan_row),
-              "/* Qualifier of the tables: const (flash) by default; define it as",
+    settings = _settings(settings, nan_row)
+    p = settings.c_prefix
+    P = p.upper()
+    guard = f"{P}SCHEDULE_CAL_H"
+    form = (f"calibration pair ({CAL_FILE_NAMES[0]} declares, {CAL_FILE_NAMES[1]} defines the "
+            "tables once with external linkage)")
+    qual = f"{P}CAL_QUALIFIER"
+    decl = [f"extern const {p}float32_t {p}speed_kmh[{P}N];",
+            f"extern const {p}float32_t {p}inv_dspeed_kmh[{P}N];",
+            f"extern const uint8_t {p}status[{P}N];"]
+    decl += [f"extern {qual} {p}float32_t {p}{name}[{P}N];" for name, *_ in GAIN_ARRAYS]
+    decl += [f"extern {qual} char {p}epk[{len(_epk(schedule)) + 1}];", "",
+             f"bool {p}speed_is_finite({p}float32_t speed_kmh);",
+             f"uint8_t {p}status_at({p}float32_t speed_kmh);"]
+    decl += [f"{p}float32_t {p}{name}_at({p}float32_t speed_kmh);" for name, *_ in GAIN_ARRAYS]
+    header = [*_comment(schedule, form, settings), f"#ifndef {guard}", f"#define {guard}", "",
+              *_INCLUDES, *_macros(schedule, settings),
+              "/* Qualifier of the gain tables: const (flash) by default; define it as",
               " * \"volatile const\" when a calibration tool changes them on the target. */",
-              f"#ifndef {qual}", f"#define {qual} const", "#endif", "",
+              f"#ifndef {qual}", f"#define {qual} const", "#endif",
+              "/* Memory section of the gain tables, e.g. __attribute__((section(\".calib\")));",
+              f" * empty by default. Or define {P}CAL_MEMMAP as a header to include around them",
+              f" * with {P}START_SEC_CALIB, then {P}STOP_SEC_CALIB defined (AUTOSAR MemMap). */",
+              f"#ifndef {P}CAL_SECTION", f"#define {P}CAL_SECTION", "#endif", "",
+              *_typedef(p),
               "#ifdef __cplusplus", 'extern "C" {', "#endif", "", *decl, "",
               "#ifdef __cplusplus", "}", "#endif", "", f"#endif /* {guard} */", ""]
-    source = [f"/* Generated by {summary_line(schedule)}.",
-              f" * Tables and look-ups of {header_name}; do not edit. */",
-              f'#include "{header_name}"', "", "#include <stdint.h>", "#include <string.h>", "",
-              *_tables(schedule, qual), *_functions("", qual)]
+    arrays = _arrays(schedule, p, "const", f"{P}CAL_SECTION {qual}")
+    gains_at = next(i for i, line in enumerate(arrays) if line.startswith("/* [rad"))
+    epk = f'{P}CAL_SECTION {qual} char {p}epk[{len(_epk(schedule)) + 1}] = "{_epk(schedule)}";'
+    memmap_start = [f"#ifdef {P}CAL_MEMMAP", f"#define {P}START_SEC_CALIB",
+                    f"#include {P}CAL_MEMMAP", f"#undef {P}START_SEC_CALIB", "#endif"]
+    memmap_stop = [f"#ifdef {P}CAL_MEMMAP", f"#define {P}STOP_SEC_CALIB",
+                   f"#include {P}CAL_MEMMAP", f"#undef {P}STOP_SEC_CALIB", "#endif"]
+    arrays = [*arrays[:gains_at], *memmap_start,
+              "/* Calibration identifier (the A2L's EPK): tool, version and table id. */", epk,
+              *arrays[gains_at:-1], *memmap_stop, ""]
+    source = [f"/* Generated by {c_comment_text(summary_line(schedule))}.",
+              f" * settings: {c_comment_text(settings_text(settings))}",
+              f" * Tables and look-ups of {CAL_FILE_NAMES[0]}; do not edit. */",
+              f'#include "{CAL_FILE_NAMES[0]}"', "", *_bit_cast_probe(P),
+              *arrays, *_functions(schedule, p, "static", "", qual)]
     return "\n".join(header), "\n".join(source)
+
+
+def _epk(schedule: Schedule) -> str:
+    """The calibration identifier string: ``tiltgain <version> <table id>`` (ASCII)."""
+    return f"tiltgain {c_string(__version__)} {table_id(schedule)}"

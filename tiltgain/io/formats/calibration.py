@@ -1,76 +1,95 @@
-"""Calibration exchange formats: DCM, CDFX (ASAM CDF 2.0) and an A2L fragment.
+"""Calibration exchange formats: DCM, CDFX (ASAM CDF 2.0) and A2L (ASAM MCD-2 MC).
 
 Calibration tools (INCA, CANape, MATLAB/Simulink) exchange 1-D curves with a shared axis. All
-three files describe the same objects, named ``<prefix><name>`` (prefix ``tiltgain_`` by
-default, so the names equal the C symbols of ``schedule_cal.c``):
+three files describe the same objects, named ``<cal prefix><name>`` (the calibration prefix
+``--cal-prefix``, by default the C prefix, so that the names equal the C symbols of
+``schedule_cal.c``):
 
 ``speed_kmh``
     the breakpoint speeds [km/h], one axis shared by every curve (DCM
     ``STUETZSTELLENVERTEILUNG``, CDF ``COM_AXIS`` instance, A2L ``AXIS_PTS``); the
-    breakpoints need not be evenly spaced;
+    breakpoints need not be evenly spaced. The axis is fixed (``READ_ONLY`` in the A2L, plain
+    ``const`` in C): the C look-ups hold reciprocal spacings derived from it;
 ``k_dtheta``, ``k_delta_d``, ``k_theta_d``
     the three gains as curves over that axis (DCM ``GRUPPENKENNLINIE``, CDF ``CURVE``
     with a ``COM_AXIS`` reference, A2L ``CHARACTERISTIC … CURVE`` with ``AXIS_DESCR COM_AXIS``);
 ``status``
-    the row status codes (0 ok, 1 held, 2 least-rise) as a curve of the same kind.
+    the row status codes (0 ok, 1 held, 2 least-rise) as a curve of the same kind, a number
+    in every file (``IDENTICAL`` conversion in the A2L), read-only.
 
-Values are written with the tables' 6 significant digits. Provenance (tool, version, the vehicle
-file's digest, overrides) is in the DCM's comment header, the CDF ``SW-CS-HISTORY`` entry of
-every instance and the A2L's leading comment. Nothing varies between runs (no date).
+Numbers are written by :func:`~.text.float_text`. Provenance (tool, version, the vehicle file's
+digest, overrides, the settings) is in the DCM's comment header, the CDF comment and the
+``SW-CS-HISTORY`` entry of every instance and the A2L's leading comment; text from the vehicle
+file only through the escapers of :mod:`.text`. Nothing varies between runs: the CDF ``DATE``
+is the fixed :data:`CDF_DATE`, its user ``CSUS`` the tool.
 """
 
 from __future__ import annotations
 
-from xml.sax.saxutils import escape
+import math
 
 from ... import __version__
 from ...design.sweep import STATUS_CODES, Schedule
-from .c_header import GAIN_ARRAYS
-from .provenance import overrides_text
+from ...params import SPEED_RANGE_KMH
+from .c_header import GAIN_ARRAYS, breakpoints, table_id
+from .provenance import TableSettings, overrides_text, settings_text
 from .schedule_files import check_decided, summary_line
-from .text import number
+from .text import a2l_string, c_comment_text, dcm_text, float_text, xml_comment, xml_text
 
-__all__ = ["curves", "schedule_dcm", "schedule_cdfx", "schedule_a2l"]
+__all__ = ["curves", "schedule_dcm", "schedule_cdfx", "schedule_a2l", "CDF_DATE",
+           "display_format"]
 
 _STATUS_TEXT = "row status: 0 ok, 1 held, 2 least-rise"
+
+CDF_DATE = "2026-12-17"
+"""The ``DATE`` of every CDF ``CS-ENTRY`` (required by CDF 2.0): the date of this table format,
+fixed so that the file is the same on every run and machine."""
 
 
 def curves(schedule: Schedule) -> list[tuple[str, str, str, list[str]]]:
     """``(name, long name, unit, [values as written])`` of each curve, status last."""
     rows = schedule.rows
-    out = [(name, what, unit, [number(getattr(r, attr)) for r in rows])
+    out = [(name, what, unit, [float_text(getattr(r, attr)) for r in rows])
            for name, attr, unit, what in GAIN_ARRAYS]
     out.append(("status", _STATUS_TEXT, "", [str(STATUS_CODES[r.status]) for r in rows]))
     return out
 
 
 def _axis(schedule: Schedule) -> list[str]:
-    return [number(r.speed_kmh) for r in schedule.rows]
+    return [float_text(v) for v in breakpoints(schedule)]
 
 
 def _chunks(values: list[str], n: int = 6) -> list[list[str]]:
     return [values[i:i + n] for i in range(0, len(values), n)]
 
 
-def schedule_dcm(schedule: Schedule, prefix: str = "tiltgain_") -> str:
+def _settings(settings: TableSettings | None) -> TableSettings:
+    return settings or TableSettings()
+
+
+def schedule_dcm(schedule: Schedule, settings: TableSettings | None = None) -> str:
     """The table as DCM (``KONSERVIERUNG_FORMAT 2.0``): one shared axis, one curve per gain.
 
     The axis is a ``STUETZSTELLENVERTEILUNG``; each curve a ``GRUPPENKENNLINIE`` whose
     ``*SSTX`` comment names the axis and whose ``ST/X`` repeats its values (as tools write
-    them), with ``LANGNAME``, ``FUNKTION``, ``EINHEIT_X`` and ``EINHEIT_W``.
+    them), with ``LANGNAME``, ``FUNKTION`` (the A2L's ``FUNCTION``), ``EINHEIT_X`` and
+    ``EINHEIT_W``.
     """
     check_decided(schedule)
+    s = _settings(settings)
+    prefix = s.cal_prefix
     axis = _axis(schedule)
     n = len(axis)
     fn = f"{prefix}schedule"
-    out = [f"* {summary_line(schedule)}",
-           f"* overrides: {overrides_text(schedule.config.overrides)}",
+    out = [f"* {dcm_text(summary_line(schedule))}",
+           f"* overrides: {dcm_text(overrides_text(schedule.config.overrides))}",
+           f"* settings: {dcm_text(settings_text(s))}",
            "* Generated by tiltgain sweep --format dcm; do not edit: regenerate.",
            "",
            "KONSERVIERUNG_FORMAT 2.0",
            "",
            "FUNKTIONEN",
-           f'  FKT {fn} "{__version__}" "SDTC gain schedule (tiltgain)"',
+           f'  FKT {fn} "{dcm_text(__version__)}" "SDTC gain schedule (tiltgain)"',
            "END",
            "",
            f"STUETZSTELLENVERTEILUNG {prefix}speed_kmh {n}",
@@ -94,12 +113,14 @@ def schedule_dcm(schedule: Schedule, prefix: str = "tiltgain_") -> str:
 
 def _history(schedule: Schedule, indent: str) -> list[str]:
     c = schedule.config
-    remark = escape(summary_line(schedule) + ("" if c.overrides else "; overrides none"))
+    remark = xml_text(summary_line(schedule) + ("" if c.overrides else "; overrides none"))
     return [f"{indent}<SW-CS-HISTORY>",
             f"{indent}  <CS-ENTRY>",
             f"{indent}    <STATE>{'checked' if schedule.all_ok else 'prelimcalibrated'}</STATE>",
+            f"{indent}    <DATE>{CDF_DATE}</DATE>",
+            f"{indent}    <CSUS>tiltgain</CSUS>",
             f"{indent}    <CSTO>tiltgain</CSTO>",
-            f"{indent}    <CSTV>{escape(__version__)}</CSTV>",
+            f"{indent}    <CSTV>{xml_text(__version__)}</CSTV>",
             f"{indent}    <CSDI>config sha256 {c.digest()}</CSDI>",
             f"{indent}    <REMARK><P>{remark}</P></REMARK>",
             f"{indent}  </CS-ENTRY>",
@@ -113,22 +134,27 @@ def _values(values: list[str], indent: str) -> list[str]:
             + [f"{indent}</SW-VALUES-PHYS>"])
 
 
-def schedule_cdfx(schedule: Schedule, prefix: str = "tiltgain_") -> str:
-    """The table as CDFX (ASAM CDF 2.0 XML).
+def schedule_cdfx(schedule: Schedule, settings: TableSettings | None = None) -> str:
+    """The table as CDFX (ASAM CDF 2.0 XML), valid against the ASAM CDF 2.0.0 DTD and XSD.
 
     One ``SW-INSTANCE`` of category ``COM_AXIS`` holds the speeds; each gain is an
     ``SW-INSTANCE`` of category ``CURVE`` whose ``SW-AXIS-CONT`` of category ``COM_AXIS``
-    refers to it (``SW-INSTANCE-REF``) and repeats its values. Every instance has an
-    ``SW-CS-HISTORY`` entry with the tool (``CSTO``), its version (``CSTV``) and the vehicle
-    file's digest (``CSDI``).
+    refers to it (``SW-INSTANCE-REF``) and repeats its values. The ``SDGS`` of ``MSRSW`` (special
+data ``GID="tiltgain"``) record the vehicle file's digest, the overrides and the settings.
+Every instance has an
+    ``SW-CS-HISTORY`` entry with the required ``STATE``, ``DATE`` and ``CSUS``, then the tool
+    (``CSTO``), its version (``CSTV``), the vehicle file's digest (``CSDI``) and the summary
+    (``REMARK``).
     """
     check_decided(schedule)
+    s = _settings(settings)
+    prefix = s.cal_prefix
     axis = _axis(schedule)
     i6, i8, i10 = " " * 12, " " * 14, " " * 16
     out = ['<?xml version="1.0" encoding="UTF-8"?>',
            '<!DOCTYPE MSRSW PUBLIC "-//ASAM//DTD CALIBRATION DATA FORMAT:V2.0.0:LAI:IAI:XML:'
            'CDF200.XSD//EN" "cdf_v2.0.0.sl.dtd">',
-           f"<!-- {escape(summary_line(schedule)).replace('--', '- -')} -->",
+           f"<!-- {xml_comment(summary_line(schedule))} -->",
            "<MSRSW>",
            f"  <SHORT-NAME>{prefix}schedule</SHORT-NAME>",
            "  <CATEGORY>CDF20</CATEGORY>",
@@ -152,10 +178,10 @@ def schedule_cdfx(schedule: Schedule, prefix: str = "tiltgain_") -> str:
     for name, what, unit, values in curves(schedule):
         out += [f"{i6[:-2]}<SW-INSTANCE>",
                 f"{i6}<SHORT-NAME>{prefix}{name}</SHORT-NAME>",
-                f"{i6}<LONG-NAME>{escape(what)}</LONG-NAME>",
+                f"{i6}<LONG-NAME>{xml_text(what)}</LONG-NAME>",
                 f"{i6}<CATEGORY>CURVE</CATEGORY>",
                 f"{i6}<SW-VALUE-CONT>",
-                f"{i8}<UNIT-DISPLAY-NAME>{escape(unit)}</UNIT-DISPLAY-NAME>",
+                f"{i8}<UNIT-DISPLAY-NAME>{xml_text(unit)}</UNIT-DISPLAY-NAME>",
                 *_values(values, i8),
                 f"{i6}</SW-VALUE-CONT>",
                 f"{i6}<SW-AXIS-CONTS>",
@@ -172,79 +198,126 @@ def schedule_cdfx(schedule: Schedule, prefix: str = "tiltgain_") -> str:
             "      </SW-INSTANCE-SPEC>",
             "    </SW-SYSTEM>",
             "  </SW-SYSTEMS>",
+            "  <SDGS>",
+            '    <SDG GID="tiltgain">',
+            f'      <SD GID="config_sha256">{schedule.config.digest()}</SD>',
+            f'      <SD GID="overrides">{xml_text(overrides_text(schedule.config.overrides))}'
+            "</SD>",
+            f'      <SD GID="settings">{xml_text(settings_text(s))}</SD>',
+            "    </SDG>",
+            "  </SDGS>",
             "</MSRSW>", ""]
     return "\n".join(out)
 
 
+def display_format(values: list[float], digits: int = 6) -> str:
+    """The A2L display format ``"%Length.Layout"`` that shows ``digits`` significant digits of
+    the smallest non-zero magnitude among ``values`` and the integer digits of the largest
+    (``"%9.6"`` for 10..120, ``"%11.9"`` for a smallest value of 0.00263)."""
+    magnitudes = [abs(v) for v in values if v != 0 and math.isfinite(v)]
+    smallest = min(magnitudes, default=1.0)
+    largest = max(magnitudes, default=1.0)
+    decimals = max(0, digits - 1 - math.floor(math.log10(smallest)))
+    integer = max(1, math.floor(math.log10(largest)) + 1)
+    return f"%{integer + decimals + 2}.{decimals}"
+
+
 def _limits(values: list[str], upper: float | None = None) -> tuple[str, str]:
-    """Placeholder calibration limits: [min(0, values), max(2·values)] unless given."""
+    """Calibration limits of a gain: 0 (gains are never negative) to ``upper`` (k_max for
+    Kδθ) or twice the table's largest value (a calibration may double a demand gain)."""
     xs = [float(v) for v in values]
-    lo = min(0.0, min(xs))
-    hi = upper if upper is not None else max(2.0 * max(xs), 1.0)
-    return number(lo), number(hi)
+    hi = upper if upper is not None else 2.0 * max(max(xs), 0.0)
+    return float_text(min(0.0, min(xs))), float_text(hi if hi > 0 else 1.0)
 
 
-def schedule_a2l(schedule: Schedule, prefix: str = "tiltgain_") -> str:
-    """An A2L (ASAM MCD-2 MC) fragment describing the tables of ``schedule_cal.c``.
+def schedule_a2l(schedule: Schedule, settings: TableSettings | None = None) -> str:
+    """A complete A2L file (ASAP2 1.71) describing the tables of ``schedule_cal.c``.
 
-    ``RECORD_LAYOUT``, ``COMPU_METHOD`` (identity ``RAT_FUNC``, a ``TAB_VERB`` for the
-    status), one ``AXIS_PTS`` for the speeds and a ``CHARACTERISTIC … CURVE`` per gain with
-    ``AXIS_DESCR COM_AXIS``/``AXIS_PTS_REF``. Addresses are placeholders (``0x0``): each
-    object has a ``SYMBOL_LINK`` to its C symbol so that an address tool fills them from the
-    ELF. The axis is ``READ_ONLY``: the C tables hold reciprocal spacings derived from it.
-    Paste the fragment into the ``MODULE`` of the ECU's A2L.
+    ``PROJECT``/``MODULE`` with ``MOD_COMMON`` (little-endian, float alignment 4) and
+    ``MOD_PAR`` (the ``EPK`` calibration identifier, the string ``<c prefix>epk`` of
+    schedule_cal.c), ``RECORD_LAYOUT``, ``COMPU_METHOD`` (``IDENTICAL``, with a display
+    format showing 6 significant digits), one ``AXIS_PTS`` for the speeds (``READ_ONLY``), a
+    ``CHARACTERISTIC … CURVE`` per gain with ``AXIS_DESCR COM_AXIS``/``AXIS_PTS_REF``, the
+    status curve (``READ_ONLY``) and a ``FUNCTION`` (the DCM's ``FUNKTION``) listing them.
+    Addresses are 0: each object has a ``SYMBOL_LINK`` to its C symbol, from which an address
+    tool fills them in from the linked ELF (``ADDR_EPK`` too, from ``<c prefix>epk``).
     """
     check_decided(schedule)
+    s = _settings(settings)
+    prefix, cp = s.cal_prefix, s.c_prefix
     c = schedule.config
     n = len(schedule.rows)
     axis = _axis(schedule)
-    ax_lo, ax_hi = number(0.0), number(max(400.0, 2.0 * float(axis[-1])))
-    cm = {"km/h": f"{prefix}CM_KMH", "rad/rad": f"{prefix}CM_RAD_PER_RAD",
-          "rad/(m/s^2)": f"{prefix}CM_RAD_PER_MPS2"}
-    out = [f"/* {summary_line(schedule)} */",
-           f"/* overrides: {overrides_text(c.overrides)} */",
-           "/* A2L fragment for schedule_cal.c (tiltgain sweep --format a2l,c): paste into the",
-           " * MODULE of the ECU description. Addresses are placeholders (0x0); SYMBOL_LINK",
-           " * names the C symbol of each object, from which an address tool fills them in.",
-           " * Limits are placeholders too: review them before calibrating. */",
+    ax_lo, ax_hi = float_text(0.0), float_text(SPEED_RANGE_KMH[1])
+    gain_values = {unit: [float(v) for name, _, u, vals in curves(schedule) if u == unit
+                          for v in vals] for unit in ("rad/rad", "rad/(m/s^2)")}
+    cm = {"km/h": (f"{prefix}CM_KMH", [float(v) for v in axis] + [SPEED_RANGE_KMH[1]]),
+          "rad/rad": (f"{prefix}CM_RAD_PER_RAD", gain_values["rad/rad"]),
+          "rad/(m/s^2)": (f"{prefix}CM_RAD_PER_MPS2", gain_values["rad/(m/s^2)"])}
+    epk = f"tiltgain {__version__} {table_id(schedule)}"
+    out = [f"/* {c_comment_text(summary_line(schedule))} */",
+           f"/* overrides: {c_comment_text(overrides_text(c.overrides))} */",
+           f"/* settings: {c_comment_text(settings_text(s))} */",
+           "/* A2L for schedule_cal.c (tiltgain sweep --format a2l,c). Addresses are 0:",
+           " * SYMBOL_LINK names the C symbol of each object, from which an address tool",
+           f" * fills them in from the linked ELF; set ADDR_EPK to the address of {cp}epk. */",
+           "",
+           "ASAP2_VERSION 1 71",
+           f'/begin PROJECT {prefix}project "{a2l_string(c.name)}"',
+           f'  /begin MODULE {prefix}schedule "SDTC gain schedule (tiltgain)"',
+           '    /begin MOD_COMMON "little-endian, 32-bit floats"',
+           "      BYTE_ORDER MSB_LAST",
+           "      ALIGNMENT_FLOAT32_IEEE 4",
+           "    /end MOD_COMMON",
+           '    /begin MOD_PAR "calibration identifier: tool, version and table id"',
+           f'      EPK "{a2l_string(epk)}"',
+           "      ADDR_EPK 0x0",
+           "    /end MOD_PAR",
            ""]
     for layout, kind, dtype in ((f"{prefix}RL_AXIS_FLOAT32", "AXIS_PTS_X", "FLOAT32_IEEE"),
                                 (f"{prefix}RL_CURVE_FLOAT32", "FNC_VALUES", "FLOAT32_IEEE"),
                                 (f"{prefix}RL_CURVE_UBYTE", "FNC_VALUES", "UBYTE")):
         rule = "INDEX_INCR DIRECT" if kind == "AXIS_PTS_X" else "COLUMN_DIR DIRECT"
-        out += [f"/begin RECORD_LAYOUT {layout}",
-                f"  {kind} 1 {dtype} {rule}",
-                "/end RECORD_LAYOUT", ""]
-    for unit, name in cm.items():
-        out += [f'/begin COMPU_METHOD {name} "identity, {unit}" RAT_FUNC "%10.6" "{unit}"',
-                "  COEFFS 0 1 0 0 0 1",
-                "/end COMPU_METHOD", ""]
-    out += [f'/begin COMPU_METHOD {prefix}CM_STATUS "{_STATUS_TEXT}" TAB_VERB "%3.0" ""',
-            f"  COMPU_TAB_REF {prefix}VT_STATUS",
-            "/end COMPU_METHOD", "",
-            f'/begin COMPU_VTAB {prefix}VT_STATUS "{_STATUS_TEXT}" TAB_VERB 3',
-            '  0 "ok" 1 "held" 2 "least-rise"',
-            "/end COMPU_VTAB", "",
-            f'/begin AXIS_PTS {prefix}speed_kmh "breakpoint speeds of the gain schedule" 0x0 '
-            f"NO_INPUT_QUANTITY {prefix}RL_AXIS_FLOAT32 0 {cm['km/h']} {n} {ax_lo} {ax_hi}",
-            "  READ_ONLY",
-            '  SYMBOL_LINK "tiltgain_speed_kmh" 0',
-            "/end AXIS_PTS", ""]
+        out += [f"    /begin RECORD_LAYOUT {layout}",
+                f"      {kind} 1 {dtype} {rule}",
+                "    /end RECORD_LAYOUT", ""]
+    for unit, (name, scale) in cm.items():
+        out += [f'    /begin COMPU_METHOD {name} "identity, {unit}" IDENTICAL '
+                f'"{display_format(scale)}" "{unit}"',
+                "    /end COMPU_METHOD", ""]
+    out += [f'    /begin COMPU_METHOD {prefix}CM_STATUS "{_STATUS_TEXT}" IDENTICAL "%1.0" ""',
+            "    /end COMPU_METHOD", "",
+            f'    /begin AXIS_PTS {prefix}speed_kmh "breakpoint speeds of the gain schedule" '
+            f"0x0 NO_INPUT_QUANTITY {prefix}RL_AXIS_FLOAT32 0 {cm['km/h'][0]} {n} {ax_lo} "
+            f"{ax_hi}",
+            "      READ_ONLY",
+            f'      SYMBOL_LINK "{cp}speed_kmh" 0',
+            "    /end AXIS_PTS", ""]
     k_max = c.sweep.k_max
+    names = [f"{prefix}speed_kmh"]
     for name, what, unit, values in curves(schedule):
         if name == "status":
-            layout, conv, (lo, hi) = f"{prefix}RL_CURVE_UBYTE", f"{prefix}CM_STATUS", ("0", "2")
+            layout, conv, (lo, hi) = (f"{prefix}RL_CURVE_UBYTE", f"{prefix}CM_STATUS",
+                                      ("0", "2"))
         else:
-            layout, conv = f"{prefix}RL_CURVE_FLOAT32", cm[unit]
+            layout, conv = f"{prefix}RL_CURVE_FLOAT32", cm[unit][0]
             lo, hi = _limits(values, k_max if name == "k_dtheta" else None)
-        out += [f'/begin CHARACTERISTIC {prefix}{name} "{what}" CURVE 0x0 {layout} 0 {conv} '
-                f"{lo} {hi}",
-                f"  /begin AXIS_DESCR COM_AXIS NO_INPUT_QUANTITY {cm['km/h']} {n} {ax_lo} "
-                f"{ax_hi}",
-                f"    AXIS_PTS_REF {prefix}speed_kmh",
-                "  /end AXIS_DESCR"]
+        names.append(f"{prefix}{name}")
+        out += [f'    /begin CHARACTERISTIC {prefix}{name} "{what}" CURVE 0x0 {layout} 0 '
+                f"{conv} {lo} {hi}",
+                f"      /begin AXIS_DESCR COM_AXIS NO_INPUT_QUANTITY {cm['km/h'][0]} {n} "
+                f"{ax_lo} {ax_hi}",
+                f"        AXIS_PTS_REF {prefix}speed_kmh",
+                "      /end AXIS_DESCR"]
         if name == "status":
-            out.append("  READ_ONLY")
-        out += [f'  SYMBOL_LINK "tiltgain_{name}" 0',
-                "/end CHARACTERISTIC", ""]
+            out.append("      READ_ONLY")
+        out += [f'      SYMBOL_LINK "{cp}{name}" 0',
+                "    /end CHARACTERISTIC", ""]
+    out += [f'    /begin FUNCTION {prefix}schedule "SDTC gain schedule (tiltgain)"',
+            "      /begin DEF_CHARACTERISTIC",
+            *(f"        {name}" for name in names),
+            "      /end DEF_CHARACTERISTIC",
+            "    /end FUNCTION",
+            "  /end MODULE",
+            "/end PROJECT", ""]
     return "\n".join(out)

@@ -11,9 +11,12 @@ a command overrides are recorded beside it, written by the one formatter
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import os
+import re
 from collections.abc import Mapping
+from dataclasses import dataclass, field
 from pathlib import PurePath
 from typing import Any
 
@@ -21,7 +24,141 @@ from ... import __version__
 from ...config import Config
 
 __all__ = ["provenance_line", "overrides_text", "document", "chain_names", "png_metadata",
-           "table_sha256"]
+           "table_sha256", "TableSettings", "settings_text", "parse_settings",
+           "default_c_prefix", "C_PREFIX_PATTERN", "csv_sidecar"]
+
+C_PREFIX_PATTERN = r"[A-Za-z][A-Za-z0-9_]{0,14}_"
+"""A ``--c-prefix``/``--cal-prefix``: a letter, then letters, digits or ``_``, ending in ``_``,
+at most 16 characters, so that every C identifier it makes (the longest suffix is 14
+characters) stays within the 31 significant characters C99 guarantees for external names
+(MISRA C:2012 rule 5.1) and never starts with ``_`` (reserved identifiers)."""
+
+
+def default_c_prefix(source: str) -> str:
+    """The default C prefix of a vehicle file: its file name without ``.yaml``, lower case,
+    every other character than a letter or digit as ``_`` (``clever-paper.yaml`` ->
+    ``clever_paper_``), a leading ``t`` when it does not start with a letter, shortened to
+    :data:`C_PREFIX_PATTERN`'s 16 characters."""
+    stem = PurePath(source).name
+    for suffix in (".yaml", ".yml"):
+        stem = stem.removesuffix(suffix)
+    stem = re.sub(r"[^a-z0-9]+", "_", stem.lower()).strip("_")
+    if not stem or not stem[0].isalpha():
+        stem = "t" + stem
+    return stem[:15].rstrip("_") + "_"
+
+
+@dataclass(frozen=True)
+class TableSettings:
+    """How a look-up table was written, beyond its vehicle file and overrides: the settings
+    ``tiltgain check`` needs to write the same files again.
+
+    Every table file records them (:func:`settings_text`; ``settings`` in the JSON files) and
+    ``check`` reads them back (:func:`parse_settings`). Each field is one option of
+    ``tiltgain sweep`` (its ``option`` metadata); adding a setting is one field.
+    """
+
+    formats: tuple[str, ...] = field(default=("csv", "h", "json"),
+                                     metadata={"option": "--format"})
+    check_step_kmh: float = field(default=1.0, metadata={"option": "--check-step"})
+    refine: bool = field(default=False, metadata={"option": "--refine"})
+    max_rows: int = field(default=64, metadata={"option": "--max-rows"})
+    nan_row: str = field(default="highest", metadata={"option": "--nan-row"})
+    c_prefix: str = field(default="tiltgain_", metadata={"option": "--c-prefix"})
+    cal_prefix: str = field(default="tiltgain_", metadata={"option": "--cal-prefix"})
+    robust_study_sha256: str | None = field(default=None, metadata={"option": "--robust"})
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{field: value}`` as the JSON files record it (formats as a list)."""
+        return {f.name: list(v) if isinstance(v := getattr(self, f.name), tuple) else v
+                for f in dataclasses.fields(self)}
+
+    @property
+    def design(self) -> tuple[float, bool, int, str | None]:
+        """The settings that change the schedule itself (not only how it is written)."""
+        return (self.check_step_kmh, self.refine, self.max_rows, self.robust_study_sha256)
+
+
+def _option_value(value: Any) -> str | None:
+    if isinstance(value, bool):
+        return None
+    if isinstance(value, tuple):
+        return ",".join(value)
+    if isinstance(value, float):
+        return f"{value:g}"
+    return str(value)
+
+
+def settings_text(settings: TableSettings) -> str:
+    """The settings as the options of ``tiltgain sweep`` that give them, on one line:
+    ``--format csv,h,json --check-step 1 --max-rows 64 --nan-row highest --c-prefix clever_
+    --cal-prefix clever_`` (``--refine`` when set; ``--robust sha256:<study digest>``)."""
+    parts = []
+    for f in dataclasses.fields(settings):
+        value = getattr(settings, f.name)
+        if value is None or value is False:
+            continue
+        text = _option_value(value)
+        if f.name == "robust_study_sha256":
+            text = f"sha256:{value}"
+        parts.append(f.metadata["option"] if text is None else f"{f.metadata['option']} {text}")
+    return " ".join(parts)
+
+
+_SETTINGS_LINE = re.compile(r"^[^\n]*?\bsettings: (--[^\n]*?)\s*(?:\*/|-->)?\s*$", re.M)
+
+
+def parse_settings(text: str) -> TableSettings | None:
+    """The settings a table file records: its ``settings: --format ...`` line (written by
+    :func:`settings_text`), or None when it has none (a table of an earlier version).
+
+    Raises
+    ------
+    ValueError
+        When the line is there but does not parse (an unknown option, a bad value).
+    """
+    match = _SETTINGS_LINE.search(text)
+    if match is None:
+        return None
+    return settings_from_options(match.group(1).split())
+
+
+def settings_from_options(tokens: list[str]) -> TableSettings:
+    """:class:`TableSettings` from the tokens of :func:`settings_text` (ValueError if bad)."""
+    by_option = {f.metadata["option"]: f for f in dataclasses.fields(TableSettings)}
+    values: dict[str, Any] = {f.name: False for f in by_option.values() if f.type == "bool"}
+    i = 0
+    while i < len(tokens):
+        f = by_option.get(tokens[i])
+        if f is None:
+            raise ValueError(f"unknown setting {tokens[i]!r}")
+        if f.type == "bool":
+            values[f.name] = True
+            i += 1
+            continue
+        if i + 1 >= len(tokens):
+            raise ValueError(f"{tokens[i]} has no value")
+        raw = tokens[i + 1]
+        i += 2
+        if f.name == "formats":
+            values[f.name] = tuple(raw.split(","))
+        elif f.name == "robust_study_sha256":
+            if not re.fullmatch(r"sha256:[0-9a-f]{64}", raw):
+                raise ValueError(f"--robust must be sha256:<64 hex digits>, got {raw!r}")
+            values[f.name] = raw.removeprefix("sha256:")
+        elif f.type == "int":
+            if not re.fullmatch(r"[0-9]{1,6}", raw):
+                raise ValueError(f"{f.metadata['option']} must be an integer, got {raw!r}")
+            values[f.name] = int(raw)
+        elif f.type == "float":
+            if not re.fullmatch(r"[0-9]{1,6}(?:\.[0-9]{1,9})?", raw):
+                raise ValueError(f"{f.metadata['option']} must be a number, got {raw!r}")
+            values[f.name] = float(raw)
+        else:
+            if not re.fullmatch(r"[A-Za-z0-9_]{1,40}", raw):
+                raise ValueError(f"{f.metadata['option']}: bad value {raw!r}")
+            values[f.name] = raw
+    return TableSettings(**values)
 
 
 def overrides_text(overrides: Mapping[str, str] | None) -> str:
@@ -81,6 +218,16 @@ def png_metadata(config: Config, title: str = "") -> dict[str, str]:
     if title:
         meta["Title"] = title
     return meta
+
+
+def csv_sidecar(config: Config, table: str, text: str, columns: Mapping[str, str],
+                **extra: Any) -> dict[str, Any]:
+    """The sidecar ``<name>.meta.json`` of a data CSV, as a document: the provenance keys
+    (:func:`document`), the table's name and SHA-256 (:func:`table_sha256`), ``extra`` and the
+    unit of every column. Every CSV tiltgain writes has one header line and nothing else; what
+    made it is here."""
+    return {**document(config), "table": table, "table_sha256": table_sha256(text), **extra,
+            "columns": dict(columns)}
 
 
 def table_sha256(text: str) -> str:

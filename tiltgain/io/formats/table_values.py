@@ -1,27 +1,34 @@
-"""Reading the values back out of a committed look-up table, one extractor per format.
+"""Reading committed look-up tables back for ``tiltgain check``: provenance, values, differences.
 
-``tiltgain check`` (:func:`tiltgain.workflows.check.check_tables`) renders the fresh files of
-each format present with :func:`tiltgain.io.formats.tables.outputs` and reads the committed
-files and the fresh texts with the same extractor, so that both sides are read alike
-(the same columns, the same 6 significant digits) and compared value by value whatever the
-layout. Each format has one extractor in :data:`EXTRACTORS`: csv, h, json, c (the
-schedule_cal.h/.c pair read as one text), dcm and cdfx. A format without one (a2l, whose
-fragment holds no values of its own) falls back to :func:`extract_numbers`, which compares
-every number of the file in order.
+``tiltgain check`` (:func:`tiltgain.workflows.check.check_tables`) writes each committed
+format's files again with the settings the table records and compares them **byte for byte**
+(:func:`line_differences` names the line and both values of every difference). With
+``--tolerance`` it compares values instead: the committed files and the fresh texts are read by
+the same extractor, so both sides hold the same columns at the same digits. Either way each
+committed file is read here first: its provenance (digest, version, overrides, settings) says
+whether the table is stale and how to write it again.
 
-A format may write several files (:data:`~tiltgain.io.formats.tables.FORMAT_FILES`);
+Each format has one extractor in :data:`EXTRACTORS`: csv, h, json, c (the schedule_cal.h/.c
+pair read as one text), dcm, cdfx and a2l (every number in order: the A2L's values are limits
+and sizes). A format may write several files (:data:`~tiltgain.io.formats.tables.FORMAT_FILES`);
 :func:`extract_files` reads them together: schedule.csv's provenance and table-level values
 come from its sidecar schedule.meta.json, the C pair's macros from schedule_cal.h.
 
+Every reader is strict, because a committed file is input: a number must be a plain decimal
+literal (``1_000``, ``0x1p3``, ``1.5.5`` are refused) of at most :data:`MAX_NUMBER_CHARS`
+characters and finite, a macro's value a C literal, a JSON number bounded the same way; a bad
+one is a ConfigError (exit 2) naming ``file:line:column``, never an internal error.
+
 Every extractor returns a :class:`TableValues`: the digest of the vehicle file the table was
-made from, the command-line overrides it was made with (both from its provenance), the tool
-version, and ``{row: {column: value}}`` with rows keyed by speed [km/h] as the table prints
-it, plus a ``"(table)"`` row for values of the whole table.
+made from, the command-line overrides and the settings it was made with, the tool version, and
+``{row: {column: value}}`` with rows keyed by speed [km/h] as the table prints it, plus a
+``"(table)"`` row for values of the whole table.
 """
 
 from __future__ import annotations
 
 import csv
+import difflib
 import html
 import io
 import json
@@ -35,16 +42,22 @@ from typing import Any
 from ...design.drift import TABLE_ROW
 from ...design.sweep import COLUMNS
 from ...errors import ConfigError
+from .provenance import TableSettings, parse_settings, settings_from_options
 from .tables import FILE_NAMES, FORMAT_FILES
-from .text import number
+from .text import float_text
 
 __all__ = ["TableValues", "EXTRACTORS", "extract", "extract_files", "format_of",
            "extract_csv", "extract_meta", "extract_header", "extract_json", "extract_dcm",
-           "extract_cdfx", "extract_numbers", "parse_overrides"]
+           "extract_cdfx", "extract_numbers", "parse_overrides", "parse_number",
+           "MAX_NUMBER_CHARS", "LineDifference", "line_differences", "masked_text"]
+
+MAX_NUMBER_CHARS = 40
+"""The longest number a committed table may hold (tiltgain writes at most 16 characters)."""
 
 _CONFIG_DIGEST = re.compile(r"config[ _]sha256\W{0,4}([0-9a-f]{64})")
 _DIGEST = re.compile(r"sha256\W{0,4}([0-9a-f]{64})")
 _VERSION = re.compile(r"tiltgain[\s\"':,]+(?:version[\s\"':]+)?v?(\d+\.\d+[\w.+-]*)")
+_DECIMAL = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?")
 
 
 @dataclass(frozen=True)
@@ -61,6 +74,11 @@ class TableValues:
         Version of the tool that wrote it, if the file says.
     rows : dict
         ``{row key: {column: value}}``; numbers as float, the rest as text.
+    overrides : dict or None
+        The command-line overrides it was made with (``{}``: none), None if it does not say.
+    settings : TableSettings or None
+        The settings it was written with (formats, prefixes, NaN row, refine, ...), None if
+        it does not say (a table of an earlier version).
     """
 
     format: str
@@ -68,13 +86,47 @@ class TableValues:
     version: str | None
     rows: dict[str, dict[str, float | str]] = field(default_factory=dict)
     overrides: dict[str, str] | None = None
-    """The command-line overrides it was made with (``{}``: none), None if it does not say."""
+    settings: TableSettings | None = None
 
 
 Extractor = Callable[[str, str], TableValues]
 
+
+def _position(text: str, offset: int) -> tuple[int, int]:
+    line = text.count("\n", 0, offset) + 1
+    return line, offset - (text.rfind("\n", 0, offset) + 1) + 1
+
+
+def _at(source: str, text: str, offset: int) -> str:
+    line, col = _position(text, offset)
+    return f"{source}:{line}:{col}"
+
+
+def parse_number(token: str, where: str, what: str = "") -> float:
+    """A number of a committed table: a plain decimal literal (sign, digits, point, exponent;
+    no ``_``, no hexadecimal, no ``inf``/``nan``) of at most :data:`MAX_NUMBER_CHARS`
+    characters, finite as a double.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``where`` (``file:line:column``) and ``what``.
+    """
+    shown = token if len(token) <= 24 else token[:21] + "..."
+    if len(token) > MAX_NUMBER_CHARS:
+        raise ConfigError(where, what, f"a number of {len(token)} characters ({shown}); a "
+                          f"table's numbers have at most {MAX_NUMBER_CHARS}")
+    if not _DECIMAL.fullmatch(token):
+        raise ConfigError(where, what, f"{shown!r} is not a number (a decimal literal such "
+                          "as 0.391807 or 1e-05)")
+    value = float(token)
+    if not math.isfinite(value):
+        raise ConfigError(where, what, f"{shown} is out of range (not a finite number); "
+                          "tiltgain never writes one")
+    return value
+
+
 _OVERRIDE_SPLIT = re.compile(r",\s+(?=[A-Za-z_]\w*\.\w+=)")
-_OVERRIDES_MACRO = re.compile(r'^#define\s+TILTGAIN_OVERRIDES\s+"((?:[^"\\]|\\.)*)"', re.M)
 _OVERRIDES_LINE = re.compile(r"^\W{0,3}overrides:\s*(.*?)\s*(?:\*/|-->)?\s*$", re.M)
 
 
@@ -91,15 +143,38 @@ def parse_overrides(text: str) -> dict[str, str]:
     return out
 
 
+def _c_unescape(body: str) -> str:
+    """The text of a C string literal's body as :func:`~.text.c_string` writes it."""
+    raw = bytearray()
+    i = 0
+    while i < len(body):
+        ch = body[i]
+        if ch == "\\" and i + 1 < len(body):
+            octal = re.match(r"[0-7]{1,3}", body[i + 1:])
+            if octal:
+                raw.append(int(octal.group(0), 8) & 0xFF)
+                i += 1 + len(octal.group(0))
+                continue
+            raw += body[i + 1].encode("utf-8")
+            i += 2
+            continue
+        raw += ch.encode("utf-8")
+        i += 1
+    return raw.decode("utf-8", errors="replace")
+
+
+_OVERRIDES_MACRO = re.compile(r'^#define\s+\w*OVERRIDES\s+"((?:[^"\\]|\\.)*)"', re.M)
+
+
 def _line_overrides(text: str) -> dict[str, str] | None:
-    """The overrides a text table records: its TILTGAIN_OVERRIDES macro, an ``overrides:``
+    """The overrides a text table records: its ``<P>OVERRIDES`` macro, an ``overrides:``
     comment line, or the ``overrides ...`` item of its provenance line (absent there: none)."""
     macro = _OVERRIDES_MACRO.search(text)
     if macro:
-        return parse_overrides(re.sub(r"\\(.)", r"\1", macro.group(1)))
+        return parse_overrides(_c_unescape(macro.group(1)))
     line = _OVERRIDES_LINE.search(text)
     if line:
-        return parse_overrides(line.group(1))
+        return parse_overrides(html.unescape(line.group(1)))
     for candidate in text.splitlines():
         if _CONFIG_DIGEST.search(candidate):
             for item in html.unescape(candidate).split("; "):
@@ -107,6 +182,14 @@ def _line_overrides(text: str) -> dict[str, str] | None:
                     return parse_overrides(item.removeprefix("overrides ").rstrip(". "))
             return {}
     return None
+
+
+def _text_settings(text: str, source: str) -> TableSettings | None:
+    try:
+        return parse_settings(text)
+    except ValueError as exc:
+        offset = text.find("settings: --")
+        raise ConfigError(_at(source, text, max(offset, 0)), "settings", str(exc)) from None
 
 
 def _provenance(text: str) -> tuple[str | None, str | None]:
@@ -122,84 +205,110 @@ def _json_overrides(doc: Mapping[str, object]) -> dict[str, str] | None:
     return None
 
 
-def _value(text: str) -> float | str:
+def _json_settings(doc: Mapping[str, object], source: str) -> TableSettings | None:
+    value = doc.get("settings")
+    if value is None:
+        return None
+    if not isinstance(value, str):
+        raise ConfigError(source, "settings", "must be the options text tiltgain writes")
     try:
-        return float(text)
-    except ValueError:
-        return text.strip()
+        return settings_from_options(value.split())
+    except ValueError as exc:
+        raise ConfigError(source, "settings", str(exc)) from None
 
 
 def _row_key(value: float | str) -> str:
-    if isinstance(value, float) and not math.isfinite(value):
-        return str(value)  # refused by _check_finite, which names the file and column
-    return number(value) if isinstance(value, float) else str(value)
-
-
-def _check_finite(values: TableValues, source: str) -> TableValues:
-    """Refuse a table holding NaN or inf: tiltgain never writes one, so the file was edited
-    (or is not tiltgain's); exit 2 naming the file, the row and the column."""
-    for key, row in values.rows.items():
-        for column, value in row.items():
-            if isinstance(value, float) and not math.isfinite(value):
-                where = "" if key == TABLE_ROW or key.startswith("(") else f"row {key} km/h: "
-                raise ConfigError(source, column, f"{where}holds a non-finite value "
-                                  f"({value}); tiltgain never writes one")
-    return values
+    return float_text(value) if isinstance(value, float) else str(value)
 
 
 def extract_csv(text: str, source: str) -> TableValues:
     """schedule.csv: a header, one row per speed (``speed_kmh``).
 
     Plain CSV holds no provenance (that is in the sidecar, :func:`extract_meta`); a file of
-    an earlier version with ``#`` comment lines gives it from them.
+    an earlier version with ``#`` comment lines gives it from them. A field that starts like
+    a number (a digit, a sign or a point) must be one (:func:`parse_number`).
     """
     comments = "\n".join(line for line in text.splitlines() if line.startswith("#"))
     digest, version = _provenance(comments)
     overrides = _line_overrides(comments) if comments else None
-    body = [line for line in text.splitlines() if line and not line.startswith("#")]
-    reader = csv.DictReader(io.StringIO("\n".join(body)))
-    if not reader.fieldnames or "speed_kmh" not in reader.fieldnames:
+    lines = text.splitlines()
+    numbers = [i + 1 for i, line in enumerate(lines) if line and not line.startswith("#")]
+    body = [lines[i - 1] for i in numbers]
+    reader = csv.reader(io.StringIO("\n".join(body)))
+    header = next(reader, None)
+    if not header or "speed_kmh" not in header:
         raise ConfigError(source, "", "not a tiltgain table: no speed_kmh column")
     rows: dict[str, dict[str, float | str]] = {}
-    for record in reader:
-        values = {k: _value(v or "") for k, v in record.items() if k is not None}
+    for k, record in enumerate(reader, start=1):
+        line = numbers[k] if k < len(numbers) else numbers[-1]
+        values: dict[str, float | str] = {}
+        col = 1
+        for name, cell in zip(header, record, strict=False):
+            if cell[:1].isdigit() or cell[:1] in "+-.":
+                values[name] = parse_number(cell, f"{source}:{line}:{col}", name)
+            else:
+                values[name] = cell.strip()
+            col += len(cell) + 1
+        if "speed_kmh" not in values:
+            raise ConfigError(f"{source}:{line}", "speed_kmh", "missing")
         rows[_row_key(values["speed_kmh"])] = values
     return TableValues("csv", digest, version, rows, overrides)
 
 
+_JSON_TOKEN = re.compile(r'"(?:[^"\\]|\\.)*"|-?\d[0-9.eE+-]*|-?\.\d[0-9.eE+-]*|NaN|-?Infinity')
+
+
 def _load_json(text: str, source: str) -> dict[str, Any]:
+    """A JSON object whose every number is bounded (:func:`parse_number`), no NaN/Infinity."""
+    for match in _JSON_TOKEN.finditer(text):
+        token = match.group(0)
+        if token.startswith('"'):
+            continue
+        parse_number(token, _at(source, text, match.start()))
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise ConfigError(f"{source}:{exc.lineno}", "", f"not valid JSON: {exc.msg}") from None
+        raise ConfigError(f"{source}:{exc.lineno}:{exc.colno}", "", f"not valid JSON: {exc.msg}"
+                          ) from None
+    except (ValueError, RecursionError) as exc:
+        raise ConfigError(source, "", f"not valid JSON: {str(exc)[:120]}") from None
     if not isinstance(doc, dict):
         raise ConfigError(source, "", "not a tiltgain file: not a JSON object")
     return doc
 
 
 def _table_level(doc: Mapping[str, object]) -> dict[str, float | str]:
-    """Values of the whole table in a JSON document (schedule.json or its CSV's sidecar)."""
+    """Values of the whole table in a JSON document (schedule.json or its CSV's sidecar):
+    every number, text or bool at the top level and in ``between_breakpoints`` (as
+    ``between_breakpoints.<key>``), and the status counts; the provenance keys aside."""
+    skip = {"tool", "version", "config_sha256", "vehicle", "resolved_sha256", "vehicle_sha256",
+            "table", "table_sha256", "summary", "settings", "rows"}
     out: dict[str, float | str] = {}
-    for key in ("all_ok", "frequencies", "infeasible_policy"):
-        value = doc.get(key)
-        if isinstance(value, (int, float)):
-            out[key] = float(value)
-        elif isinstance(value, str):
-            out[key] = value
+
+    def take(prefix: str, body: Mapping[str, object]) -> None:
+        for key, value in body.items():
+            if key in skip and not prefix:
+                continue
+            if isinstance(value, bool):
+                out[prefix + key] = str(value)
+            elif isinstance(value, (int, float)):
+                out[prefix + key] = float(value)
+            elif isinstance(value, str):
+                out[prefix + key] = value
+
+    take("", doc)
     between = doc.get("between_breakpoints")
-    if isinstance(between, dict) and isinstance(between.get("passes"), bool):
-        out["between_breakpoints.passes"] = str(between["passes"])
+    if isinstance(between, dict):
+        take("between_breakpoints.", between)
     statuses = doc.get("statuses")
     if isinstance(statuses, dict):
-        out.update({f"statuses.{k}": float(v) for k, v in sorted(statuses.items())
-                    if isinstance(v, (int, float))})
+        take("statuses.", dict(sorted(statuses.items())))
     return out
 
 
 def extract_meta(text: str, source: str) -> TableValues:
     """schedule.meta.json, the sidecar of schedule.csv: its provenance (digest, version,
-    overrides) and the values of the whole table (all_ok, the policy, the status counts,
-    whether the check between breakpoints passes) as the ``"(table)"`` row."""
+    overrides, settings) and the values of the whole table as the ``"(table)"`` row."""
     doc = _load_json(text, source)
     if "config_sha256" not in doc:
         raise ConfigError(source, "config_sha256", "missing: not the sidecar of a tiltgain "
@@ -208,65 +317,104 @@ def extract_meta(text: str, source: str) -> TableValues:
     table = _table_level(doc)
     return TableValues("csv", digest if isinstance(digest, str) else None,
                        version if isinstance(version, str) else None,
-                       {TABLE_ROW: table} if table else {}, _json_overrides(doc))
+                       {TABLE_ROW: table} if table else {}, _json_overrides(doc),
+                       _json_settings(doc, source))
 
 
-_ARRAY = re.compile(r"(?:static\s+const|TILTGAIN_CAL_QUALIFIER)\s+(?:unsigned\s+)?\w+\s+(\w+)"
-                    r"\s*\[[^\]]*\]\s*=\s*\{([^}]*)\}", re.S)
-_DEFINE = re.compile(r"^#define\s+(\w+)\s+(-?[\d.eE+-]+)\s*$", re.M)
-_STATUS = re.compile(r"^\s*\*\s+(-?[\d.eE+-]+)\s+km/h\s+K_dtheta\s+\S+\s+(\S+)\s*$", re.M)
+_ARRAY = re.compile(r"^(?:static\s+const|const|\w+CAL_SECTION\s+\w+CAL_QUALIFIER)\s+"
+                    r"(?:unsigned\s+)?\w+\s+(\w+)\s*\[[^\]]*\]\s*=\s*\{([^}]*)\}", re.M | re.S)
+_DEFINE = re.compile(r"^[ \t]*#[ \t]*define[ \t]+(\w+)[ \t]+([^\n]*?)[ \t]*$", re.M)
+_C_INTEGER = re.compile(r"(?:0[xX][0-9a-fA-F]{1,16}|[0-9]{1,20})[uU]?[lL]{0,2}")
+_C_CAST = re.compile(r"\(\(\w+\)([^()]*)\)")
+_C_ITEM = re.compile(r"[^,\s][^,]*")
+_STATUS = re.compile(r"^\s*\*\s+(\S+)\s+km/h\s+K_dtheta\s+\S+\s+(\S+)\s*$", re.M)
 _C_NAMES = {name.lower(): name for name in COLUMNS}
 
 
-def extract_header(text: str, source: str) -> TableValues:
-    """schedule.h: the ``static const`` arrays, the ``#define``s and the row comments.
+def _c_number(token: str, where: str, what: str) -> float:
+    """A C literal as the C files write it: a float with ``f``, an integer with ``U``/``UL``,
+    hexadecimal ``0x..UL``; anything else that starts like a number is refused."""
+    body = token
+    cast = _C_CAST.fullmatch(body)
+    if cast:
+        body = cast.group(1)
+    if _C_INTEGER.fullmatch(body) and len(body) <= MAX_NUMBER_CHARS:
+        return float(int(body.rstrip("uUlL"), 0))
+    return parse_number(body[:-1] if body[-1:] in "fF" else body, where, what)
 
-    Also the calibration pair (format ``c``): schedule_cal.h followed by schedule_cal.c, whose
-    arrays are ``TILTGAIN_CAL_QUALIFIER`` ones. An array ``tiltgain_k_dtheta`` is the column
-    ``K_dtheta`` (the table's column of that name, case aside); ``tiltgain_status`` is
-    ``status_code``; arrays of other names keep their name. Rows are keyed by the
-    ``..._speed_kmh`` array; the status comes from the comment listing the rows.
+
+def _looks_numeric(value: str) -> bool:
+    return bool(value) and (value[0].isdigit() or value[0] == "." or value.startswith("((")
+                            or (value[0] in "+-" and value[1:2].isdigit()))
+
+
+def extract_header(text: str, source: str) -> TableValues:
+    """schedule.h: the arrays, the numeric ``#define``s and the row comments.
+
+    Also the calibration pair (format ``c``): schedule_cal.h followed by schedule_cal.c. An
+    array ``<prefix>k_dtheta`` is the column ``K_dtheta`` (the table's column of that name,
+    case aside); ``<prefix>status`` is ``status_code``; arrays of other names keep their name
+    after the prefix. Rows are keyed by the ``<prefix>speed_kmh`` array; the status comes from
+    the comment listing the rows. A ``#define`` whose value starts like a number must be a C
+    literal (``#define P_STATUS_HELD 1.5.5`` is refused, naming the line and column).
     """
     digest, version = _provenance(text)
+    settings = _text_settings(text, source)
     arrays: dict[str, list[float]] = {}
-    for name, body in _ARRAY.findall(text):
-        items = [item.strip().rstrip("fF") for item in body.split(",") if item.strip()]
-        try:
-            values = [float(x) for x in items]
-        except ValueError:
-            raise ConfigError(source, name, "holds a value that is not a number") from None
-        column = name.removeprefix("tiltgain_")
+    prefix = None
+    for match in _ARRAY.finditer(text):
+        name, body = match.group(1), match.group(2)
+        if prefix is None and name.endswith("speed_kmh"):
+            prefix = name.removesuffix("speed_kmh")
+        values = []
+        start = match.start(2)
+        for item in _C_ITEM.finditer(body):
+            token = item.group(0).strip()
+            values.append(_c_number(token, _at(source, text, start + item.start()), name))
+        arrays[name] = values
+    if prefix is None:
+        raise ConfigError(source, "", "not a tiltgain header: no ..speed_kmh array")
+    columns: dict[str, list[float]] = {}
+    for name, values in arrays.items():
+        column = name.removeprefix(prefix)
         column = "status_code" if column == "status" else _C_NAMES.get(column.lower(), column)
-        arrays[column] = values
-    if "speed_kmh" not in arrays:
-        raise ConfigError(source, "", "not a tiltgain header: no tiltgain_speed_kmh array")
-    speeds = arrays["speed_kmh"]
+        columns[column] = values
+    speeds = columns["speed_kmh"]
     rows: dict[str, dict[str, float | str]] = {_row_key(v): {} for v in speeds}
     keys = list(rows)
-    for column, values in arrays.items():
+    for column, values in columns.items():
         if len(values) != len(speeds):
             raise ConfigError(source, column, f"has {len(values)} values for {len(speeds)} "
                               "speeds")
         for key, value in zip(keys, values, strict=True):
             rows[key][column] = value
-    for speed, status in _STATUS.findall(text):
-        key = _row_key(float(speed))
+    for match in _STATUS.finditer(text):
+        speed = parse_number(match.group(1), _at(source, text, match.start(1)), "row comment")
+        key = _row_key(speed)
         if key in rows:
-            rows[key]["status"] = status
-    table = {name: float(value) for name, value in _DEFINE.findall(text)}
+            rows[key]["status"] = match.group(2)
+    table: dict[str, float | str] = {}
+    macro_prefix = prefix.upper()
+    for match in _DEFINE.finditer(text):
+        name, literal = match.group(1), match.group(2)
+        if _looks_numeric(literal):
+            number = _c_number(literal, _at(source, text, match.start(2)), name)
+            table[name.removeprefix(macro_prefix)] = number
     if table:
-        rows[TABLE_ROW] = dict(table)
-    return TableValues("h", digest, version, rows, _line_overrides(text))
+        rows[TABLE_ROW] = table
+    return TableValues("h", digest, version, rows, _line_overrides(text), settings)
 
 
 def extract_json(text: str, source: str) -> TableValues:
-    """schedule.json: its ``rows`` (keyed by ``speed_kmh``) and the top-level ``all_ok``."""
+    """schedule.json: its ``rows`` (keyed by ``speed_kmh``) and the values of the whole
+    table (:func:`_table_level`)."""
     doc = _load_json(text, source)
     if not isinstance(doc.get("rows"), list):
         raise ConfigError(source, "rows", "not a tiltgain table: no list of rows")
     rows: dict[str, dict[str, float | str]] = {}
     for i, record in enumerate(doc["rows"]):
-        if not isinstance(record, dict) or "speed_kmh" not in record:
+        if not isinstance(record, dict) or not isinstance(record.get("speed_kmh"),
+                                                          (int, float)):
             raise ConfigError(source, f"rows[{i}]", "has no speed_kmh")
         values: dict[str, float | str] = {}
         for k, v in record.items():
@@ -284,7 +432,7 @@ def extract_json(text: str, source: str) -> TableValues:
     version = doc.get("version")
     return TableValues("json", digest if isinstance(digest, str) else None,
                        version if isinstance(version, str) else None, rows,
-                       _json_overrides(doc))
+                       _json_overrides(doc), _json_settings(doc, source))
 
 
 def _curve_rows(axis: list[float], curves: Mapping[str, list[float]], prefix: str,
@@ -304,6 +452,7 @@ def _curve_rows(axis: list[float], curves: Mapping[str, list[float]], prefix: st
 
 _DCM_BLOCK = re.compile(r"^(STUETZSTELLENVERTEILUNG|GRUPPENKENNLINIE|KENNLINIE)\s+(\S+)[^\n]*\n"
                         r"(.*?)^END\s*$", re.M | re.S)
+_DCM_VALUES = re.compile(r"^[ \t]*(ST/X|WERT)[ \t]+([^\n]*)$", re.M)
 
 
 def extract_dcm(text: str, source: str) -> TableValues:
@@ -313,16 +462,14 @@ def extract_dcm(text: str, source: str) -> TableValues:
     axis: list[float] | None = None
     prefix = ""
     curves: dict[str, list[float]] = {}
-    for kind, name, body in _DCM_BLOCK.findall(text):
+    for block in _DCM_BLOCK.finditer(text):
+        kind, name = block.group(1), block.group(2)
         numbers: dict[str, list[float]] = {"ST/X": [], "WERT": []}
-        for line in body.splitlines():
-            head, _, rest = line.strip().partition(" ")
-            if head in numbers:
-                try:
-                    numbers[head] += [float(x) for x in rest.split()]
-                except ValueError:
-                    raise ConfigError(source, name, "holds a value that is not a number") \
-                        from None
+        base = block.start(3)
+        for line in _DCM_VALUES.finditer(block.group(3)):
+            for token in re.finditer(r"\S+", line.group(2)):
+                where = _at(source, text, base + line.start(2) + token.start())
+                numbers[line.group(1)].append(parse_number(token.group(0), where, name))
         if kind == "STUETZSTELLENVERTEILUNG":
             if name.endswith("speed_kmh"):
                 axis, prefix = numbers["ST/X"], name.removesuffix("speed_kmh")
@@ -331,7 +478,10 @@ def extract_dcm(text: str, source: str) -> TableValues:
     if axis is None:
         raise ConfigError(source, "", "not a tiltgain DCM: no ...speed_kmh axis")
     return TableValues("dcm", digest, version, _curve_rows(axis, curves, prefix, source),
-                       _line_overrides(text))
+                       _line_overrides(text), _text_settings(text, source))
+
+
+_XML_V = re.compile(r"<V>([^<]*)</V>")
 
 
 def extract_cdfx(text: str, source: str) -> TableValues:
@@ -340,6 +490,8 @@ def extract_cdfx(text: str, source: str) -> TableValues:
     import xml.etree.ElementTree as ET
 
     digest, version = _provenance(text)
+    for match in _XML_V.finditer(text):
+        parse_number(match.group(1).strip(), _at(source, text, match.start(1)), "V")
     try:
         root = ET.fromstring(text)
     except ET.ParseError as exc:
@@ -351,45 +503,65 @@ def extract_cdfx(text: str, source: str) -> TableValues:
         name = (inst.findtext("SHORT-NAME") or "").strip()
         category = (inst.findtext("CATEGORY") or "").strip()
         cont = inst.find("SW-VALUE-CONT/SW-VALUES-PHYS")
-        try:
-            values = [float((v.text or "").strip()) for v in cont.iter("V")] \
-                if cont is not None else []
-        except ValueError:
-            raise ConfigError(source, name, "holds a value that is not a number") from None
+        values = [float((v.text or "").strip()) for v in cont.iter("V")] \
+            if cont is not None else []
         if category == "COM_AXIS" and name.endswith("speed_kmh"):
             axis, prefix = values, name.removesuffix("speed_kmh")
         elif category == "CURVE":
             curves[name] = values
     if axis is None:
         raise ConfigError(source, "", "not a tiltgain CDFX: no ...speed_kmh COM_AXIS")
+    special = {sd.get("GID"): (sd.text or "").strip() for sd in root.iter("SD")}
+    overrides = (parse_overrides(special["overrides"]) if "overrides" in special
+                 else _line_overrides(text))
+    settings = None
+    if "settings" in special:
+        try:
+            settings = settings_from_options(special["settings"].split())
+        except ValueError as exc:
+            raise ConfigError(_at(source, text, text.find('GID="settings"')), "settings",
+                              str(exc)) from None
     return TableValues("cdfx", digest, version, _curve_rows(axis, curves, prefix, source),
-                       _line_overrides(text))
+                       overrides, settings)
 
 
-_NUMBER = re.compile(r"(?<![\w.])[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?(?![\w.])")
+_A2L_TOKEN = re.compile(r'/\*.*?\*/|"(?:[^"\\]|\\.)*"|[^\s"/]+|/', re.S)
 
 
 def extract_numbers(text: str, source: str, fmt: str = "?") -> TableValues:
-    """Any text: every number, in order, outside the lines naming the tool or the digest.
+    """Any text (the A2L): every number, in order, outside comments and strings.
 
-    The fallback for a format without its own extractor: the values are keyed by their place
-    (``"number 17"``) in one row; it compares the table but cannot name speeds and columns.
+    The values are keyed by their place (``"number 17"``) in one row; it compares the table
+    but cannot name speeds and columns. A word that starts with a digit must be a number
+    (decimal, or hexadecimal ``0x..`` as A2L addresses are).
     """
     digest, version = _provenance(text)
     values: dict[str, float | str] = {}
     count = 0
-    for line in text.splitlines():
-        if "sha256" in line or "tiltgain " in line or "overrides" in line:
+    for match in _A2L_TOKEN.finditer(text):
+        token = match.group(0)
+        if token.startswith(("/*", '"')) or not (token[0].isdigit() or token[0] in "+-."):
             continue
-        for match in _NUMBER.finditer(line):
-            count += 1
-            values[f"number {count}"] = float(match.group(0))
-    return TableValues(fmt, digest, version, {"(all numbers)": values}, _line_overrides(text))
+        if token in ("+", "-", "."):
+            continue
+        count += 1
+        where = _at(source, text, match.start())
+        if re.fullmatch(r"0[xX][0-9a-fA-F]{1,16}", token):
+            values[f"number {count}"] = float(int(token, 16))
+        else:
+            values[f"number {count}"] = parse_number(token, where)
+    return TableValues(fmt, digest, version, {"(all numbers)": values}, _line_overrides(text),
+                       _text_settings(text, source))
+
+
+def _extract_a2l(text: str, source: str) -> TableValues:
+    return extract_numbers(text, source, "a2l")
 
 
 EXTRACTORS: dict[str, Extractor] = {"csv": extract_csv, "h": extract_header,
                                     "json": extract_json, "c": extract_header,
-                                    "dcm": extract_dcm, "cdfx": extract_cdfx}
+                                    "dcm": extract_dcm, "cdfx": extract_cdfx,
+                                    "a2l": _extract_a2l}
 """Format name (as in :data:`tiltgain.io.formats.tables.FILE_NAMES`) -> its extractor."""
 
 
@@ -397,8 +569,8 @@ def extract(fmt: str, text: str, source: str) -> TableValues:
     """The values of a table file of format ``fmt`` (fallback: :func:`extract_numbers`)."""
     extractor = EXTRACTORS.get(fmt)
     if extractor is None:
-        return _check_finite(extract_numbers(text, source, fmt), source)
-    return _check_finite(extractor(text, source), source)
+        return extract_numbers(text, source, fmt)
+    return replace(extractor(text, source), format=fmt)
 
 
 def extract_files(fmt: str, files: Mapping[str, str], source: str) -> TableValues:
@@ -412,18 +584,18 @@ def extract_files(fmt: str, files: Mapping[str, str], source: str) -> TableValue
     main = FILE_NAMES[fmt]
     text = files[main]
     if fmt == "c" and "schedule_cal.h" in files:
-        text = files["schedule_cal.h"] + "\n" + text
+        values = extract(fmt, files["schedule_cal.h"] + "\n" + text, source)
+        return values
     values = extract(fmt, text, source)
     if fmt == "csv" and "schedule.meta.json" in files:
         meta_source = str(Path(source).with_name("schedule.meta.json")) \
             if source.endswith(main) else f"{source} sidecar"
-        meta = _check_finite(extract_meta(files["schedule.meta.json"], meta_source),
-                             meta_source)
+        meta = extract_meta(files["schedule.meta.json"], meta_source)
         rows = dict(values.rows)
         if meta.rows:
             rows[TABLE_ROW] = {**rows.get(TABLE_ROW, {}), **meta.rows[TABLE_ROW]}
         values = replace(values, digest=meta.digest, version=meta.version,
-                         overrides=meta.overrides, rows=rows)
+                         overrides=meta.overrides, rows=rows, settings=meta.settings)
     return values
 
 
@@ -436,3 +608,86 @@ def format_of(path: str | Path) -> str | None:
             return fmt
     suffix = Path(path).suffix.lstrip(".").lower()
     return suffix if suffix in FILE_NAMES else None
+
+
+@dataclass(frozen=True)
+class LineDifference:
+    """One line where a committed file and the file written again differ.
+
+    Attributes
+    ----------
+    line : int
+        The line number in the committed file (in the new file for a line only there).
+    committed, new : str or None
+        The two lines (None: the line is only in the other file).
+    values : tuple of (str, str)
+        The differing words or numbers of the two lines, committed first.
+    where : str
+        What the line holds where it can be named (``column K_dtheta, speed_kmh 30.0`` in a
+        CSV), else empty.
+    """
+
+    line: int
+    committed: str | None
+    new: str | None
+    values: tuple[tuple[str, str], ...] = ()
+    where: str = ""
+
+
+_WORD = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?[fFuUlL]*|\w+|\s+|.")
+
+
+def _word_pairs(a: str, b: str) -> tuple[tuple[str, str], ...]:
+    wa, wb = _WORD.findall(a), _WORD.findall(b)
+    out = []
+    for op, i1, i2, j1, j2 in difflib.SequenceMatcher(None, wa, wb, autojunk=False).get_opcodes():
+        if op != "equal":
+            out.append(("".join(wa[i1:i2]).strip(), "".join(wb[j1:j2]).strip()))
+    return tuple(out)
+
+
+def _csv_where(header: list[str], a: str, b: str) -> tuple[str, tuple[tuple[str, str], ...]]:
+    fa, fb = next(csv.reader([a]), []), next(csv.reader([b]), [])
+    if len(fa) != len(header) or len(fb) != len(header):
+        return "", _word_pairs(a, b)
+    cols = [(h, x, y) for h, x, y in zip(header, fa, fb, strict=True) if x != y]
+    row = f"speed_kmh {fa[0]}" if header and header[0] == "speed_kmh" else f"row {fa[0]}"
+    return (f"{', '.join(h for h, _, _ in cols)} at {row}",
+            tuple((x, y) for _, x, y in cols))
+
+
+def line_differences(committed: str, new: str, name: str = "") -> list[LineDifference]:
+    """Every line where ``committed`` and ``new`` differ, in order, with the differing words
+    or numbers of each (a CSV's also with their column and row). Line endings count: a file
+    with CRLF differs on every line."""
+    a, b = committed.split("\n"), new.split("\n")
+    header = next(csv.reader([b[0]]), []) if name.endswith(".csv") and b else None
+    out: list[LineDifference] = []
+    matcher = difflib.SequenceMatcher(None, a, b, autojunk=False)
+    for op, i1, i2, j1, j2 in matcher.get_opcodes():
+        if op == "equal":
+            continue
+        pairs = list(zip(range(i1, i2), range(j1, j2), strict=False))
+        for i, j in pairs:
+            if header is not None and i > 0 and j > 0:
+                where, values = _csv_where(header, a[i], b[j])
+            else:
+                where, values = "", _word_pairs(a[i], b[j])
+            out.append(LineDifference(i + 1, a[i], b[j], values, where))
+        for i in range(i1 + len(pairs), i2):
+            out.append(LineDifference(i + 1, a[i], None))
+        for j in range(j1 + len(pairs), j2):
+            out.append(LineDifference(j + 1, None, b[j]))
+    return out
+
+
+def masked_text(text: str) -> list[str]:
+    """The lines of a text with every number replaced by ``#`` and the lines naming the tool
+    version, a digest or the overrides left out: what ``check --tolerance`` compares beside
+    the values (a change of code or layout)."""
+    out = []
+    for line in text.splitlines():
+        if "sha256" in line or "tiltgain " in line or "overrides" in line or "VERSION" in line:
+            continue
+        out.append(re.sub(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?", "#", line))
+    return out

@@ -9,8 +9,11 @@ back with :mod:`.table_values`.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from ...design.sweep import Schedule
 from . import c_header, calibration
+from .provenance import TableSettings
 from .schedule_files import schedule_csv, schedule_json, schedule_meta_json
 
 __all__ = ["FORMATS", "DEFAULT_FORMATS", "FILE_NAMES", "FORMAT_FILES", "outputs"]
@@ -35,8 +38,8 @@ FORMAT_FILES: dict[str, tuple[str, ...]] = {
 :data:`FILE_NAMES`, is one of them)."""
 
 
-def outputs(schedule: Schedule, fmt: str, prefix: str = "tiltgain_",
-            nan_row: str = "highest") -> list[tuple[str, str]]:
+def outputs(schedule: Schedule, fmt: str, settings: TableSettings | None = None,
+            ) -> list[tuple[str, str]]:
     """The files of one format: ``[(file name, text), ...]``, in :data:`FORMAT_FILES` order.
 
     Parameters
@@ -44,21 +47,24 @@ def outputs(schedule: Schedule, fmt: str, prefix: str = "tiltgain_",
     schedule : Schedule
     fmt : str
         One of :data:`FORMATS`.
-    prefix : str
-        Prefix of the names in the calibration files (dcm, cdfx, a2l).
-    nan_row : {"highest", "lowest"}
-        Default row of a NaN speed in the C outputs (h, c).
+    settings : TableSettings, optional
+        How the table is written (the C prefix, the calibration prefix, the NaN row) and what
+        every file records of the settings that made it (``tiltgain check`` reads them back);
+        the defaults of ``tiltgain sweep`` with prefix ``tiltgain_`` when not given.
     """
+    s = settings or TableSettings()
+    if fmt not in s.formats:
+        s = replace(s, formats=(*s.formats, fmt))
     if fmt == "csv":
         return [("schedule.csv", schedule_csv(schedule)),
-                ("schedule.meta.json", schedule_meta_json(schedule))]
+                ("schedule.meta.json", schedule_meta_json(schedule, s))]
     if fmt == "h":
-        return [(FILE_NAMES[fmt], c_header.header_only(schedule, nan_row=nan_row))]
+        return [(FILE_NAMES[fmt], c_header.header_only(schedule, s))]
     if fmt == "json":
-        return [(FILE_NAMES[fmt], schedule_json(schedule))]
+        return [(FILE_NAMES[fmt], schedule_json(schedule, s))]
     if fmt == "c":
-        header, source = c_header.calibration_pair(schedule, nan_row=nan_row)
+        header, source = c_header.calibration_pair(schedule, s)
         return [(c_header.CAL_FILE_NAMES[0], header), (c_header.CAL_FILE_NAMES[1], source)]
     writer = {"dcm": calibration.schedule_dcm, "cdfx": calibration.schedule_cdfx,
               "a2l": calibration.schedule_a2l}[fmt]
-    return [(FILE_NAMES[fmt], writer(schedule, prefix))]
+    return [(FILE_NAMES[fmt], writer(schedule, s))]

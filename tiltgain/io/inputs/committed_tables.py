@@ -13,7 +13,10 @@ from ...errors import ConfigError
 from ..formats.table_values import format_of
 from ..formats.tables import DEFAULT_FORMATS, FILE_NAMES, FORMAT_FILES
 
-__all__ = ["committed_files", "read_committed"]
+__all__ = ["committed_files", "read_committed", "MAX_TABLE_BYTES"]
+
+MAX_TABLE_BYTES = 8 * 1024 * 1024
+"""The largest committed table file ``check`` reads."""
 
 
 def committed_files(against: Path, update: bool) -> list[tuple[str, Path]]:
@@ -61,7 +64,11 @@ def read_committed(fmt: str, main: Path) -> tuple[dict[str, str], tuple[str, ...
             missing.append(name)
             continue
         try:
-            texts[name] = path.read_text(encoding="utf-8")
+            if path.stat().st_size > MAX_TABLE_BYTES:
+                raise ConfigError(str(path), "", f"is {path.stat().st_size} bytes; a committed "
+                                  f"table has at most {MAX_TABLE_BYTES}")
+            # bytes as they are (no newline translation): check compares them exactly
+            texts[name] = path.read_bytes().decode("utf-8")
         except (OSError, UnicodeDecodeError) as exc:
             raise ConfigError(str(path), "", f"cannot be read ({exc})") from None
     return texts, tuple(missing)

@@ -53,6 +53,9 @@ from .yaml_reader import shorten, where_in
 
 __all__ = ["load_config", "config_from_file", "parse_config", "parse_set_option"]
 
+MAX_NAME_LENGTH = 200
+"""The longest vehicle ``name`` (it is in every output's provenance)."""
+
 
 def _parse_speeds(raw: Any, bare_ok: bool) -> tuple[tuple[float, ...] | None, str | None]:
     usage = "expected 'start:stop:step km/h' (e.g. '10:120:10 km/h') or 'v1, v2, ... km/h'"
@@ -221,6 +224,13 @@ def parse_config(data: Any, source: str, overrides: Iterable[Override] = ()) -> 
     name = data["name"]
     if not isinstance(name, str) or not name.strip():
         raise ConfigError(where_in(source, data, "name"), "name", "must be a non-empty text")
+    if len(name.strip()) > MAX_NAME_LENGTH or not name.strip().isprintable():
+        # every output carries the name: printable text of bounded length (each writer
+        # escapes it for its format as well)
+        raise ConfigError(where_in(source, data, "name"), "name",
+                          f"must be printable text of at most {MAX_NAME_LENGTH} characters "
+                          "(no control characters, line breaks or invisible format "
+                          f"characters), got {len(name)} characters")
 
     assumptions: dict[str, str] = {}
     applied: dict[str, str] = {}

@@ -2,30 +2,33 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 from ... import __version__
 from ...design.drift import TableDrift
-from ..formats.provenance import overrides_text
-from ..formats.table_values import TableValues
+from ..formats.provenance import TableSettings, overrides_text, settings_text
+from ..formats.table_values import LineDifference, TableValues
 from ..formats.text import number
 
-__all__ = ["FileCheck", "check_text", "check_markdown"]
+__all__ = ["FileCheck", "check_text", "check_markdown", "MAX_LINES_SHOWN"]
+
+MAX_LINES_SHOWN = 20
+"""Differing lines listed per file (the count of the others is given)."""
 
 
 @dataclass(frozen=True)
 class FileCheck:
-    """One committed table file checked against a fresh one.
+    """One committed table checked against the same table written again.
 
     Attributes
     ----------
     path : str
-        The committed file.
+        The committed file (the format's main file).
     committed : TableValues
         What it holds.
-    drift : TableDrift
-        The values that moved.
+    drift : TableDrift or None
+        With ``tolerance``: the values that moved beyond their tolerance; None otherwise.
     digest : str
         Digest of the vehicle file checked against (before overrides, as the tables record
         it).
@@ -36,15 +39,31 @@ class FileCheck:
         (``0.3`` and ``0.3 m``): not stale.
     missing : tuple of str
         Files of the format not found beside the main one (e.g. schedule.meta.json).
+    differences : dict
+        ``{file: (LineDifference, ...)}``: the lines that differ from the file written again
+        (without ``tolerance``: every byte; with it: the text around the values).
+    settings_differ : tuple of (option, recorded, given)
+        Settings given to the check that the table was not written with.
+    tolerance : bool
+        Values were compared with tolerances (``--tolerance``).
+    absent_formats : tuple of str
+        Main files of formats the table says it was written with that are not in the folder.
+    settings : TableSettings or None
+        The settings the table was written again with.
     """
 
     path: str
     committed: TableValues
-    drift: TableDrift
+    drift: TableDrift | None
     digest: str
     overrides: dict[str, str] = field(default_factory=dict)
     equivalent_overrides: bool = False
     missing: tuple[str, ...] = ()
+    differences: Mapping[str, tuple[LineDifference, ...]] = field(default_factory=dict)
+    settings_differ: tuple[tuple[str, str, str], ...] = ()
+    tolerance: bool = False
+    absent_formats: tuple[str, ...] = ()
+    settings: TableSettings | None = None
 
     @property
     def stale_digest(self) -> bool:
@@ -59,36 +78,73 @@ class FileCheck:
                 and not self.equivalent_overrides)
 
     @property
+    def stale_settings(self) -> bool:
+        """True when the check was given settings the table was not written with."""
+        return bool(self.settings_differ)
+
+    @property
     def stale(self) -> bool:
-        """True when the table was made from other inputs: another vehicle file or other
-        overrides."""
-        return self.stale_digest or self.stale_overrides
+        """True when the table was made from other inputs: another vehicle file, other
+        overrides or other settings."""
+        return self.stale_digest or self.stale_overrides or self.stale_settings
+
+    @property
+    def differs(self) -> bool:
+        """True when a file is not what the writers give again (byte for byte without
+        ``tolerance``), or a file of the format or of a recorded format is missing."""
+        if self.tolerance:
+            return False
+        return bool(self.differences) or bool(self.missing) or bool(self.absent_formats)
 
     @property
     def ok(self) -> bool:
-        """True when the table is neither stale nor moved beyond tolerance."""
-        return self.drift.ok and not self.stale
+        """True when the table is not stale, no file differs and (with ``tolerance``) no
+        value moved beyond its tolerance."""
+        drift_ok = self.drift is None or self.drift.ok
+        return drift_ok and not self.stale and not self.differs
 
     def notes(self) -> list[str]:
         """Remarks that are not failures: another tool version, a changed layout."""
         out = []
         if self.committed.version and self.committed.version != __version__:
             out.append(f"written by tiltgain {self.committed.version}, checked with "
-                       f"{__version__} (a new version alone is not a failure)")
-        for name in self.missing:
-            out.append(f"{name} is missing (this format writes it; --update writes it)")
+                       f"{__version__}" + (" (a new version alone is not a failure with "
+                                           "--tolerance)" if self.tolerance else ""))
+        if self.tolerance:
+            for name in self.missing:
+                out.append(f"{name} is missing (this format writes it; --update writes it)")
+            lines = sum(len(v) for v in self.differences.values())
+            if lines:
+                out.append(f"{lines} line{'s' if lines != 1 else ''} differ in other text than "
+                           "the values (generated code, comments or layout): a check without "
+                           "--tolerance fails on them")
         if self.committed.digest is None:
             out.append("names no config digest: cannot tell whether it is stale")
         elif self.committed.overrides is None:
             out.append("names no overrides: stale is judged by the config digest alone")
+        if self.committed.settings is None:
+            out.append("records no settings (an earlier version): written again with this "
+                       "version's defaults and the options given")
         if self.equivalent_overrides:
             out.append(f"made with overrides {overrides_text(self.committed.overrides)}, "
                        f"checked with {overrides_text(self.overrides)}: the same values")
-        if self.drift.only_committed:
+        if self.drift is not None and self.drift.only_committed:
             out.append("not compared, only in the committed table: "
                        + ", ".join(self.drift.only_committed))
-        if self.drift.only_new:
+        if self.drift is not None and self.drift.only_new:
             out.append("not compared, only in the new table: " + ", ".join(self.drift.only_new))
+        return out
+
+    def failures(self) -> list[str]:
+        """The reasons it fails besides stale and the listed differences."""
+        out = []
+        if not self.tolerance:
+            for name in self.missing:
+                out.append(f"{name} is missing (this format writes it; --update writes it)")
+        for name in self.absent_formats:
+            out.append(f"{name} is missing: the table was written with --format "
+                       f"{','.join(self.committed.settings.formats)}"
+                       if self.committed.settings else f"{name} is missing")
         return out
 
 
@@ -98,37 +154,94 @@ def _v(x: float | str | None) -> str:
     return number(x) if isinstance(x, float) else str(x)
 
 
+def _count(n: int, what: str) -> str:
+    return f"{n} {what}{'s' if n != 1 else ''}"
+
+
 def _status(check: FileCheck) -> str:
     parts = []
     if check.stale:
         parts.append("STALE")
-    if not check.drift.ok:
-        n = len(check.drift.drifts)
-        parts.append(f"DRIFT: {n} value{'s' if n != 1 else ''} beyond tolerance")
+    if check.differs:
+        lines = sum(len(v) for v in check.differences.values())
+        files = len(check.differences)
+        bits = ([f"{_count(lines, 'line')} in {_count(files, 'file')}"] if lines else [])
+        bits += [f"{n} missing" for n in (len(check.missing) + len(check.absent_formats),) if n]
+        parts.append("DIFFERS: " + ", ".join(bits))
+    if check.drift is not None and not check.drift.ok:
+        parts.append(f"DRIFT: {_count(len(check.drift.drifts), 'value')} beyond tolerance")
     if not parts:
-        return (f"ok ({check.drift.rows} rows, {check.drift.compared} values within "
-                "tolerance)")
+        if check.tolerance and check.drift is not None:
+            return (f"ok within tolerance ({check.drift.rows} rows, {check.drift.compared} "
+                    "values)")
+        return "ok (identical, byte for byte)"
     return "; ".join(parts)
 
 
 def _stale_text(check: FileCheck) -> str:
-    what = " and ".join(w for w, bad in (("the vehicle file", check.stale_digest),
-                                         ("the overrides", check.stale_overrides)) if bad)
-    return (f"{what} differ{'s' if what == 'the vehicle file' else ''}: made from config "
-            f"sha256 {check.committed.digest} with overrides "
-            f"{overrides_text(check.committed.overrides)}, but this check gives config sha256 "
-            f"{check.digest} with overrides {overrides_text(check.overrides)}: regenerate it "
-            "(tiltgain check ... --update, with the same options)")
+    bits = []
+    if check.stale_digest or check.stale_overrides:
+        what = " and ".join(w for w, bad in (("the vehicle file", check.stale_digest),
+                                             ("the overrides", check.stale_overrides)) if bad)
+        bits.append(f"{what} differ{'s' if what == 'the vehicle file' else ''}: made from "
+                    f"config sha256 {check.committed.digest} with overrides "
+                    f"{overrides_text(check.committed.overrides)}, but this check gives config "
+                    f"sha256 {check.digest} with overrides {overrides_text(check.overrides)}")
+    if check.stale_settings:
+        bits.append("the settings differ: made with " + ", ".join(
+            f"{o} {r}" for o, r, _ in check.settings_differ) + ", but this check gives "
+            + ", ".join(f"{o} {g}" for o, _, g in check.settings_differ))
+    return "; ".join(bits) + ": regenerate it (tiltgain check ... --update, with the same options)"
+
+
+def _clip(text: str, n: int = 100) -> str:
+    return text if len(text) <= n else text[:n - 3] + "..."
+
+
+def _difference_text(d: LineDifference) -> str:
+    if d.committed is None:
+        return f"only in the new file: {_clip(d.new or '')!r}"
+    if d.new is None:
+        return f"only in the committed file: {_clip(d.committed)!r}"
+    shown = [(a, b) for a, b in d.values if a or b]
+    where = f"{d.where}: " if d.where else ""
+    if shown and len(shown) <= 4 and all(len(a) <= 40 and len(b) <= 40 for a, b in shown):
+        return where + "; ".join(f"committed {a or '(nothing)'}, new {b or '(nothing)'}"
+                                 for a, b in shown)
+    return f"{where}committed {_clip(d.committed)!r}, new {_clip(d.new)!r}"
+
+
+def _difference_lines(check: FileCheck) -> list[tuple[str, str]]:
+    """``(file:line, text)`` of the differences shown, with a count of the rest."""
+    out = []
+    for path, lines in check.differences.items():
+        for d in lines[:MAX_LINES_SHOWN]:
+            out.append((f"{path}:{d.line}", _difference_text(d)))
+        if len(lines) > MAX_LINES_SHOWN:
+            out.append((path, f"... and {len(lines) - MAX_LINES_SHOWN} more lines"))
+    return out
+
+
+def _mode_line(checks: Sequence[FileCheck]) -> str:
+    if any(c.tolerance for c in checks):
+        return ("compared with tolerances (--tolerance): each value within its column's "
+                "tolerance passes (docs/ci.md); this is not a byte-for-byte check")
+    return "compared byte for byte with the files written again with the recorded settings"
 
 
 def check_text(config: str, checks: Sequence[FileCheck]) -> str:
-    """What ``tiltgain check`` prints: one line per file, the drifted values, the notes."""
-    lines = []
+    """What ``tiltgain check`` prints: one line per table, the differences, the notes."""
+    lines = [f"check {config}: {_mode_line(checks)}"]
     for c in checks:
         lines.append(f"{c.path}: {_status(c)}")
         if c.stale:
             lines.append(f"  stale: {_stale_text(c)}")
-        if c.drift.drifts:
+        for failure in c.failures():
+            lines.append(f"  {failure}")
+        if not c.tolerance:
+            for where, text in _difference_lines(c):
+                lines.append(f"  {where}: {text}")
+        if c.drift is not None and c.drift.drifts:
             lines.append(f"  {'speed [km/h]':>12}  {'column':<22} {'committed':>12} "
                          f"{'new':>12} {'difference':>12} {'tolerance':>10}")
             for d in c.drift.drifts:
@@ -141,7 +254,8 @@ def check_text(config: str, checks: Sequence[FileCheck]) -> str:
     bad = [c for c in checks if not c.ok]
     lines.append(f"check {config}: " + ("ok" if not bad else
                                          f"{len(bad)} of {len(checks)} tables fail")
-                 + f" ({len(checks)} file{'s' if len(checks) != 1 else ''})")
+                 + f" ({_count(len(checks), 'table')}"
+                 + (", with tolerances" if any(c.tolerance for c in checks) else "") + ")")
     return "\n".join(lines) + "\n"
 
 
@@ -150,7 +264,7 @@ def check_markdown(config: str, against: str, checks: Sequence[FileCheck]) -> st
     bad = [c for c in checks if not c.ok]
     verdict = "✅ all tables agree" if not bad else f"❌ {len(bad)} of {len(checks)} tables fail"
     lines = [f"### tiltgain check: `{config}` against `{against}`", "",
-             f"{verdict} (tiltgain {__version__}).", "",
+             f"{verdict} (tiltgain {__version__}; {_mode_line(checks)}).", "",
              "| file | result |", "|---|---|"]
     for c in checks:
         lines.append(f"| `{c.path}` | {_status(c)} |")
@@ -160,10 +274,23 @@ def check_markdown(config: str, against: str, checks: Sequence[FileCheck]) -> st
             continue
         lines.append(f"#### `{c.path}`")
         lines.append("")
+        if c.settings is not None:
+            lines.append(f"Written again with `{settings_text(c.settings)}`.")
+            lines.append("")
         if c.stale:
             lines.append(f"Stale: {_stale_text(c)}.")
             lines.append("")
-        if c.drift.drifts:
+        for failure in c.failures():
+            lines.append(f"- {failure}")
+        shown = _difference_lines(c) if not c.tolerance else []
+        if shown:
+            lines.append("| where | difference |")
+            lines.append("|---|---|")
+            for where, text in shown:
+                cell = text.replace("|", "\\|")
+                lines.append(f"| `{where}` | {cell} |")
+            lines.append("")
+        if c.drift is not None and c.drift.drifts:
             lines.append("| speed [km/h] | column | committed | new | difference | tolerance |")
             lines.append("|---:|---|---:|---:|---:|---:|")
             for d in c.drift.drifts:
