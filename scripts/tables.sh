@@ -16,6 +16,7 @@ shopt -s nullglob
 cd "$(dirname "$0")/.."
 tiltgain=${TILTGAIN:-.venv/bin/tiltgain}
 mode=${1:-check}
+formats=csv,h,json,c,dcm,cdfx,a2l
 configs=(configs/clever.yaml configs/clever-paper.yaml configs/variants/*.yaml)
 case "$mode" in
   update)
@@ -23,7 +24,7 @@ case "$mode" in
     for config in "${configs[@]}"; do
       name=$(basename "$config" .yaml)
       keep+=("$name")
-      "$tiltgain" sweep "$config" --out "tables/$name" --no-plots -q
+      "$tiltgain" sweep "$config" --out "tables/$name" --format "$formats" --no-plots -q
       echo "tables/$name: regenerated from $config"
     done
     for dir in tables/*/; do

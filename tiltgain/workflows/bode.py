@@ -48,15 +48,17 @@ def write_bode(config: str | Path, speed: float, out: str | Path, *,
         Write bode.png too.
     """
     from ..design.bode import bode_data, default_gains
-    from ..io.reports.bode_table import bode_csv
+    from ..io.reports.bode_table import bode_outputs
 
     out = check_out(out)
     cfg = load_config(config, overrides)
     chosen = tuple(gains) if gains else tuple(default_gains(cfg, speed))
     data = bode_data(cfg, speed, list(chosen))
     with staged_output(out) as stage:
-        write_text(stage / "bode.csv", bode_csv(cfg, data))
-        names = ["bode.csv"]
+        names = []
+        for name, text in bode_outputs(cfg, data):
+            write_text(stage / name, text)
+            names.append(name)
         if plots:
             from ..io.formats.provenance import png_metadata
             from ..plots import bode_figure, save

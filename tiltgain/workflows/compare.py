@@ -77,6 +77,7 @@ def write_comparison(base: str | Path, variants: Sequence[str | Path], out: str 
     comparison = compare_schedules(schedules[0], schedules[1:], labels)
     markdown = report.variants_markdown(comparison)
     texts = {"md": markdown, "csv": report.variants_csv(comparison),
+             "meta": report.variants_meta_json(comparison),
              "json": report.variants_json(comparison)}
     written = []
     with staged_output(out) as stage:

@@ -66,7 +66,7 @@ def write_model_comparison(config: str | Path, speed: float, out: str | Path, *,
     time_limit : float, optional
         Longest wall-clock time of each integration [s].
     """
-    from ..io.reports.model_comparison import FILE_NAMES, chirps_csv, fit_json
+    from ..io.reports.model_comparison import comparison_outputs
     from ..nonlinear.compare import compare_models
     from ..nonlinear.limits import check_run
 
@@ -79,9 +79,10 @@ def write_model_comparison(config: str | Path, speed: float, out: str | Path, *,
                                 tilt_amplitude=scale * deg_to_rad(TILT_AMPLITUDE_DEG),
                                 time_limit=time_limit)
     with staged_output(out) as stage:
-        write_text(stage / FILE_NAMES["csv"], chirps_csv(cfg, comparison))
-        write_text(stage / FILE_NAMES["json"], fit_json(cfg, comparison))
-        names = [FILE_NAMES["csv"], FILE_NAMES["json"]]
+        names = []
+        for name, text in comparison_outputs(cfg, comparison):
+            write_text(stage / name, text)
+            names.append(name)
         if plots:
             names += _plots(cfg, comparison, stage)
     return ModelComparisonRun(cfg, comparison, out, tuple(names))

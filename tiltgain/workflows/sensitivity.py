@@ -51,15 +51,16 @@ def write_sensitivity(config: str | Path, out: str | Path, *,
         Parameters the heat-map shows at least (it shows at least :data:`PLOT_ROWS`).
     """
     from ..design.sensitivity import sensitivity
-    from ..io.reports.sensitivity_tables import sensitivity_csv, sensitivity_json
+    from ..io.reports.sensitivity_tables import sensitivity_outputs
 
     out = check_out(out)
     cfg = load_config(config, overrides)
     sens = sensitivity(cfg)
-    names = ["sensitivity.csv", "sensitivity.json"]
+    names = []
     with staged_output(out) as stage:
-        write_text(stage / names[0], sensitivity_csv(sens))
-        write_text(stage / names[1], sensitivity_json(sens))
+        for name, text in sensitivity_outputs(sens):
+            write_text(stage / name, text)
+            names.append(name)
         if plots:
             from ..plots import save, sensitivity_figure
 

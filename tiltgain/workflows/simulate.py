@@ -88,7 +88,7 @@ def write_simulation(config: str | Path, manoeuvre: str | Path, speed: float,
     """
     from ..io.inputs.manoeuvre_file import check_scaled, load_manoeuvre
     from ..io.inputs.schedule_file import check_digest, read_schedule_csv
-    from ..io.reports.simulation_files import metrics_json, timeseries_csv
+    from ..io.reports.simulation_files import simulation_outputs
     from ..nonlinear.limits import check_run
     from ..nonlinear.metrics import manoeuvre_metrics
     from ..nonlinear.runs import controller_settings, run_manoeuvre
@@ -107,9 +107,10 @@ def write_simulation(config: str | Path, manoeuvre: str | Path, speed: float,
     runs = run_manoeuvre(cfg, man, speed, settings, time_limit=time_limit)
     metrics = [manoeuvre_metrics(run, man) for run in runs]
     with staged_output(out) as stage:
-        write_text(stage / "timeseries.csv", timeseries_csv(cfg, man, speed, runs))
-        write_text(stage / "metrics.json", metrics_json(cfg, man, speed, table, metrics))
-        names = ["timeseries.csv", "metrics.json"]
+        names = []
+        for name, text in simulation_outputs(cfg, man, speed, runs, table, metrics):
+            write_text(stage / name, text)
+            names.append(name)
         if plots:
             from ..io.formats.provenance import png_metadata
             from ..plots import save, simulation_figure

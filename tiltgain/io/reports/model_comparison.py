@@ -13,31 +13,53 @@ import math
 from ...config import Config
 from ...nonlinear.compare import ModelComparison
 from ...units import ms_to_kmh
-from ..formats.provenance import document, provenance_line
-from ..formats.text import json_text, number
+from ..formats.provenance import csv_sidecar, document, provenance_line
+from ..formats.text import float_text, json_text
 
-__all__ = ["FILE_NAMES", "CHIRP_COLUMNS", "chirps_csv", "fit_json"]
+__all__ = ["FILE_NAMES", "CHIRP_COLUMNS", "chirps_csv", "chirps_meta_json", "fit_json",
+           "comparison_outputs"]
 
-FILE_NAMES = {"csv": "chirps.csv", "json": "fit.json"}
+FILE_NAMES = {"csv": "chirps.csv", "meta": "chirps.meta.json", "json": "fit.json"}
 """The data files ``tiltgain compare-models`` writes (its plots are named by the command)."""
 
-CHIRP_COLUMNS = ("case", "t", "delta_f", "theta_d", "a_y_linear", "a_y_nonlinear",
-                 "dF_z_linear", "dF_z_nonlinear", "theta_linear", "theta_nonlinear")
-"""Columns of chirps.csv (units: s, rad, rad, m/s², m/s², N, N, rad, rad)."""
+CHIRP_COLUMNS: dict[str, str] = {
+    "case": "", "t": "s", "delta_f": "rad", "theta_d": "rad", "a_y_linear": "m/s^2",
+    "a_y_nonlinear": "m/s^2", "dF_z_linear": "N", "dF_z_nonlinear": "N", "theta_linear": "rad",
+    "theta_nonlinear": "rad"}
+"""Columns of chirps.csv and their units."""
 
 
 def chirps_csv(config: Config, comparison: ModelComparison) -> str:
-    """Linear and non-linear responses of each chirp, one block per chirp, as CSV."""
+    """Linear and non-linear responses of each chirp, one block per chirp, as plain CSV (one
+    header line, numbers in float form; the provenance is in chirps.meta.json)."""
     c = comparison
-    header = provenance_line(config, f"{ms_to_kmh(c.speed):g} km/h",
-                             f"chirps {c.f0:g}-{c.f1:g} Hz over {c.length:g} s")
-    lines = [f"# {header}", ",".join(CHIRP_COLUMNS)]
+    lines = [",".join(CHIRP_COLUMNS)]
+    names = list(CHIRP_COLUMNS)[1:]
     for case in c.cases:
         lin, nl = case.linear, case.nonlinear
         for row in zip(lin.t, case.delta_f, case.theta_d, lin.a_y, nl.a_y, lin.dF_z, nl.dF_z,
                        lin.theta, nl.theta, strict=True):
-            lines.append(case.name + "," + ",".join(number(x) for x in row))
+            lines.append(case.name + "," + ",".join(float_text(x, n) for x, n in
+                                                    zip(row, names, strict=True)))
     return "\n".join(lines) + "\n"
+
+
+def chirps_meta_json(config: Config, comparison: ModelComparison) -> str:
+    """chirps.meta.json, the sidecar of chirps.csv: what made it and the units."""
+    c = comparison
+    summary = provenance_line(config, f"{ms_to_kmh(c.speed):g} km/h",
+                              f"chirps {c.f0:g}-{c.f1:g} Hz over {c.length:g} s")
+    doc = csv_sidecar(config, FILE_NAMES["csv"], chirps_csv(config, comparison), CHIRP_COLUMNS,
+                      summary=summary, speed_kmh=ms_to_kmh(c.speed), sweep_hz=[c.f0, c.f1],
+                      length_s=c.length)
+    return json_text(doc)
+
+
+def comparison_outputs(config: Config, comparison: ModelComparison) -> list[tuple[str, str]]:
+    """``[(file name, text), ...]``: chirps.csv, its sidecar and fit.json."""
+    return [(FILE_NAMES["csv"], chirps_csv(config, comparison)),
+            (FILE_NAMES["meta"], chirps_meta_json(config, comparison)),
+            (FILE_NAMES["json"], fit_json(config, comparison))]
 
 
 def fit_json(config: Config, comparison: ModelComparison) -> str:

@@ -7,32 +7,45 @@ the vehicle that limits it, and what the look-up table holds there.
 from __future__ import annotations
 
 from ...design.robust import Robust
-from ..formats.provenance import document, provenance_line
-from ..formats.text import json_text, number
+from ..formats.provenance import csv_sidecar, document, provenance_line
+from ..formats.text import float_text, json_text, number
 
-__all__ = ["FILE_NAMES", "ROBUST_COLUMNS", "robust_csv", "robust_json", "robust_outputs"]
+__all__ = ["FILE_NAMES", "ROBUST_COLUMNS", "robust_csv", "robust_meta_json", "robust_json",
+           "robust_outputs"]
 
-FILE_NAMES = ("robust.csv", "robust.json")
+FILE_NAMES = ("robust.csv", "robust.meta.json", "robust.json")
 
-ROBUST_COLUMNS = ("speed_kmh", "K_dtheta", "status", "limiting_vehicle", "limiting_label",
-                  "criterion_excess_db", "nominal_K_dtheta", "table_K_dtheta", "table_status")
-"""Columns of robust.csv (units: km/h, rad/rad, -, -, -, dB, rad/rad, rad/rad, -)."""
+ROBUST_COLUMNS: dict[str, str] = {
+    "speed_kmh": "km/h", "K_dtheta": "rad/rad", "status": "", "limiting_vehicle": "",
+    "limiting_label": "", "criterion_excess_db": "dB", "nominal_K_dtheta": "rad/rad",
+    "table_K_dtheta": "rad/rad", "table_status": ""}
+"""Columns of robust.csv and their units (``limiting_vehicle``: the study's vehicle number,
+an integer)."""
 
 
 def robust_csv(robust: Robust) -> str:
     """Per speed: the common gain, its status and the vehicle that limits it, and what the
-    table holds there (the ``sweep.infeasible`` policy's gain and status)."""
-    c = robust.schedule.config
-    head = provenance_line(c, f"robust schedule over {robust.n_vehicles} vehicles of study "
-                              f"sha256 {robust.study_digest}",
-                           f"criterion {c.sweep.criterion}, tol {number(c.sweep.tol)} dB")
-    lines = [f"# {head}", ",".join(ROBUST_COLUMNS)]
+    table holds there (the ``sweep.infeasible`` policy's gain and status); plain CSV, its
+    provenance in robust.meta.json."""
+    lines = [",".join(ROBUST_COLUMNS)]
     for r in robust.rows:
-        lines.append(",".join([number(r.speed_kmh), number(r.gain), r.status,
+        lines.append(",".join([float_text(r.speed_kmh), float_text(r.gain), r.status,
                                str(r.limiting_vehicle), r.limiting_label,
-                               number(r.excess_db), number(r.nominal_gain),
-                               number(r.table_gain), r.table_status]))
+                               float_text(r.excess_db, "criterion_excess_db"),
+                               float_text(r.nominal_gain), float_text(r.table_gain),
+                               r.table_status]))
     return "\n".join(lines) + "\n"
+
+
+def robust_meta_json(robust: Robust) -> str:
+    """robust.meta.json, the sidecar of robust.csv: what made it and the units."""
+    c = robust.schedule.config
+    summary = provenance_line(c, f"robust schedule over {robust.n_vehicles} vehicles of study "
+                                 f"sha256 {robust.study_digest}",
+                              f"criterion {c.sweep.criterion}, tol {number(c.sweep.tol)} dB")
+    doc = csv_sidecar(c, FILE_NAMES[0], robust_csv(robust), ROBUST_COLUMNS, summary=summary,
+                      study_sha256=robust.study_digest, vehicles=robust.n_vehicles)
+    return json_text(doc)
 
 
 def robust_json(robust: Robust) -> str:
@@ -49,5 +62,6 @@ def robust_json(robust: Robust) -> str:
 
 
 def robust_outputs(robust: Robust) -> list[tuple[str, str]]:
-    """``[(file name, text), ...]`` of robust.csv and robust.json."""
-    return [(FILE_NAMES[0], robust_csv(robust)), (FILE_NAMES[1], robust_json(robust))]
+    """``[(file name, text), ...]`` of robust.csv, its sidecar and robust.json."""
+    return [(FILE_NAMES[0], robust_csv(robust)), (FILE_NAMES[1], robust_meta_json(robust)),
+            (FILE_NAMES[2], robust_json(robust))]

@@ -1,7 +1,8 @@
 """The files of ``tiltgain sensitivity``: sensitivity.csv and sensitivity.json.
 
-Same conventions as every table: 6 significant digits, a provenance comment line (CSV) or
-provenance keys (JSON), no NaN or inf anywhere (a cell without a value is empty, or null).
+Same conventions as every table: 6 significant digits, the CSV plain (one header line, numbers
+in float form) with its provenance in the sidecar sensitivity.meta.json, provenance keys in the
+JSON, no NaN or inf anywhere (a cell without a value is empty, or null).
 """
 
 from __future__ import annotations
@@ -10,11 +11,12 @@ import numpy as np
 
 from ...design.sensitivity import Sensitivity
 from ...units import ms_to_kmh
-from ..formats.provenance import document, provenance_line
-from ..formats.text import json_text, number
+from ..formats.provenance import csv_sidecar, document, provenance_line
+from ..formats.text import float_text, json_text, number
 from .columns import param_symbol, param_unit, speed_label
 
-__all__ = ["sensitivity_csv", "sensitivity_json"]
+__all__ = ["sensitivity_csv", "sensitivity_meta_json", "sensitivity_json",
+           "sensitivity_outputs"]
 
 
 def _unstable(sens: Sensitivity) -> np.ndarray:
@@ -28,29 +30,49 @@ def sensitivity_csv(sens: Sensitivity) -> str:
     """One row per parameter (sorted by influence), elasticity [%/%] at each speed.
 
     Columns: ``parameter, symbol, unit, value, assumed, influence, e_<speed>..., disagree``;
-    ``disagree`` lists the speeds [km/h] where the two step sizes disagree (``;``-separated).
+    ``disagree`` lists the speeds where the two step sizes disagree as text (``020kmh;030kmh``,
+    as the column names), so that the column is text in every file.
     A cell is empty where a perturbed vehicle's linear model is unstable (no derivative).
     """
-    c = sens.config
-    head = provenance_line(c, f"elasticity of K_dtheta [%/%], central differences at relative "
-                              f"steps {number(sens.steps[0])} (reported) and "
-                              f"{number(sens.steps[1])} (check)",
-                           f"criterion {c.sweep.criterion}")
-    cols = ["parameter", "symbol", "unit", "value", "assumed", "influence",
-            *(f"e_{speed_label(v)}" for v in sens.speeds), "disagree"]
-    lines = [f"# {head}", ",".join(cols)]
+    lines = [",".join(_columns(sens))]
     unstable = _unstable(sens)
     for p, key in enumerate(sens.keys):
-        bad = ";".join(f"{ms_to_kmh(v):g}" for v, ok, u in zip(sens.speeds, sens.agree[p],
-                                                               unstable[p], strict=True)
+        bad = ";".join(speed_label(v) for v, ok, u in zip(sens.speeds, sens.agree[p],
+                                                          unstable[p], strict=True)
                        if not ok and not u)
         lines.append(",".join([key, param_symbol(key), param_unit(key),
-                               number(sens.values[p]), "yes" if sens.assumed[p] else "no",
-                               number(sens.influence[p]),
-                               *("" if u else number(x)
+                               float_text(sens.values[p]), "yes" if sens.assumed[p] else "no",
+                               float_text(sens.influence[p]),
+                               *("" if u else float_text(x)
                                  for x, u in zip(sens.elasticity[p], unstable[p], strict=True)),
                                bad]))
     return "\n".join(lines) + "\n"
+
+
+def _columns(sens: Sensitivity) -> list[str]:
+    return ["parameter", "symbol", "unit", "value", "assumed", "influence",
+            *(f"e_{speed_label(v)}" for v in sens.speeds), "disagree"]
+
+
+def sensitivity_meta_json(sens: Sensitivity) -> str:
+    """sensitivity.meta.json, the sidecar of sensitivity.csv: what made it and the units."""
+    c = sens.config
+    summary = provenance_line(c, f"elasticity of K_dtheta [%/%], central differences at "
+                                 f"relative steps {number(sens.steps[0])} (reported) and "
+                                 f"{number(sens.steps[1])} (check)",
+                              f"criterion {c.sweep.criterion}")
+    units = {k: ("%/%" if k.startswith("e_") else "") for k in _columns(sens)}
+    units["value"] = "SI, the unit column"
+    doc = csv_sidecar(c, "sensitivity.csv", sensitivity_csv(sens), units, summary=summary,
+                      steps=list(sens.steps))
+    return json_text(doc)
+
+
+def sensitivity_outputs(sens: Sensitivity) -> list[tuple[str, str]]:
+    """``[(file name, text), ...]``: sensitivity.csv, its sidecar and sensitivity.json."""
+    return [("sensitivity.csv", sensitivity_csv(sens)),
+            ("sensitivity.meta.json", sensitivity_meta_json(sens)),
+            ("sensitivity.json", sensitivity_json(sens))]
 
 
 def _cells(values: np.ndarray, unstable: np.ndarray) -> list[float | None]:

@@ -10,10 +10,11 @@ from ...nonlinear.manoeuvre import Manoeuvre
 from ...nonlinear.metrics import Metrics
 from ...nonlinear.trajectory import Trajectory
 from ...units import ms_to_kmh
-from ..formats.provenance import document, provenance_line
-from ..formats.text import json_text, number
+from ..formats.provenance import csv_sidecar, document, provenance_line
+from ..formats.text import float_text, json_text
 
-__all__ = ["TIMESERIES_COLUMNS", "timeseries_csv", "metrics_json"]
+__all__ = ["TIMESERIES_COLUMNS", "timeseries_csv", "timeseries_meta_json", "metrics_json",
+           "simulation_outputs"]
 
 TIMESERIES_COLUMNS: dict[str, str] = {
     "run": "", "K_dtheta": "rad/rad", "time": "s", "delta_w": "rad", "a_yd": "m/s^2",
@@ -26,20 +27,40 @@ TIMESERIES_COLUMNS: dict[str, str] = {
 
 def timeseries_csv(config: Config, manoeuvre: Manoeuvre, speed: float,
                    runs: Sequence[Trajectory]) -> str:
-    """Time histories of several runs at ``speed`` [m/s], one block of rows per run, as CSV."""
-    header = provenance_line(config, f"manoeuvre {manoeuvre.name}",
-                             f"{ms_to_kmh(speed):g} km/h",
-                             f"steer demand {config.vehicle.controller.steer_demand}")
-    lines = [f"# {header}",
-             "# " + "; ".join(f"{k} [{u}]" for k, u in TIMESERIES_COLUMNS.items() if u),
-             ",".join(TIMESERIES_COLUMNS)]
-    series = ["t" if name == "time" else name for name in list(TIMESERIES_COLUMNS)[2:]]
+    """Time histories of several runs at ``speed`` [m/s], one block of rows per run, as plain
+    CSV: one header line, ``run`` an integer (1, 2, ...), every other number in float form.
+    Its provenance and units are in timeseries.meta.json (:func:`timeseries_meta_json`)."""
+    lines = [",".join(TIMESERIES_COLUMNS)]
+    names = list(TIMESERIES_COLUMNS)[2:]
+    series = ["t" if name == "time" else name for name in names]
     for i, run in enumerate(runs, start=1):
         columns = [getattr(run, name) for name in series]
-        prefix = f"{i},{number(run.gains.K_dtheta)},"
+        prefix = f"{i},{float_text(run.gains.K_dtheta)},"
         for row in zip(*columns, strict=True):
-            lines.append(prefix + ",".join(number(x) for x in row))
+            lines.append(prefix + ",".join(float_text(x, n) for x, n in zip(row, names,
+                                                                          strict=True)))
     return "\n".join(lines) + "\n"
+
+
+def timeseries_meta_json(config: Config, manoeuvre: Manoeuvre, speed: float,
+                         runs: Sequence[Trajectory]) -> str:
+    """timeseries.meta.json, the sidecar of timeseries.csv: what made it and the units."""
+    law = config.vehicle.controller.steer_demand
+    summary = provenance_line(config, f"manoeuvre {manoeuvre.name}",
+                              f"{ms_to_kmh(speed):g} km/h", f"steer demand {law}")
+    doc = csv_sidecar(config, "timeseries.csv", timeseries_csv(config, manoeuvre, speed, runs),
+                      TIMESERIES_COLUMNS, summary=summary, manoeuvre=manoeuvre.name,
+                      speed_kmh=ms_to_kmh(speed), steer_demand=law, runs=len(runs))
+    return json_text(doc)
+
+
+def simulation_outputs(config: Config, manoeuvre: Manoeuvre, speed: float,
+                       runs: Sequence[Trajectory], table: GainTable | None,
+                       metrics: Sequence[Metrics]) -> list[tuple[str, str]]:
+    """``[(file name, text), ...]``: timeseries.csv, its sidecar and metrics.json."""
+    return [("timeseries.csv", timeseries_csv(config, manoeuvre, speed, runs)),
+            ("timeseries.meta.json", timeseries_meta_json(config, manoeuvre, speed, runs)),
+            ("metrics.json", metrics_json(config, manoeuvre, speed, table, metrics))]
 
 
 def metrics_json(config: Config, manoeuvre: Manoeuvre, speed: float, table: GainTable | None,

@@ -14,12 +14,14 @@ from collections.abc import Callable
 
 from ... import __version__
 from ...design.variants import FileAtSpeed, VariantComparison
-from ..formats.provenance import chain_names
-from ..formats.text import json_text, number
+from ..formats.provenance import chain_names, table_sha256
+from ..formats.text import float_text, json_text, number
 
-__all__ = ["FILE_NAMES", "variants_markdown", "variants_csv", "variants_json", "VARIANT_COLUMNS"]
+__all__ = ["FILE_NAMES", "variants_markdown", "variants_csv", "variants_meta_json",
+           "variants_json", "VARIANT_COLUMNS"]
 
-FILE_NAMES = {"md": "compare.md", "csv": "compare.csv", "json": "compare.json"}
+FILE_NAMES = {"md": "compare.md", "csv": "compare.csv", "meta": "compare.meta.json",
+              "json": "compare.json"}
 
 VARIANT_COLUMNS: dict[str, str] = {
     "speed_kmh": "km/h", "file": "", "K_dtheta": "rad/rad", "d_K_dtheta": "rad/rad",
@@ -127,25 +129,35 @@ def variants_markdown(c: VariantComparison) -> str:
 
 
 def variants_csv(c: VariantComparison) -> str:
-    """compare.csv: one row per speed and file (``d_`` columns: minus the base's value)."""
-    names = "; ".join(f"{label} = {s.config.name} (sha256 {s.config.digest()})"
-                      for label, s in zip(c.labels, c.schedules, strict=True))
-    lines = [f"# tiltgain {__version__}; compare; {' '.join(names.split())}",
-             ",".join(VARIANT_COLUMNS)]
+    """compare.csv: one row per speed and file (``d_`` columns: minus the base's value); plain
+    CSV (one header line, numbers in float form, empty where there is no base value), its
+    provenance in compare.meta.json."""
+    lines = [",".join(VARIANT_COLUMNS)]
 
-    def num(x: float | None) -> str:
-        return "" if x is None else number(x)
+    def num(x: float | None, name: str = "") -> str:
+        return "" if x is None else float_text(x, name)
 
     for s in c.speeds:
         for i, e in enumerate(s.files):
             if e is None:
                 continue
             lines.append(",".join([
-                number(s.speed_kmh), c.labels[i], number(e.K_dtheta), num(e.d_K_dtheta),
-                e.status, number(e.dfz_peak), num(e.d_dfz_peak), num(e.d_dfz_peak_pct),
-                number(e.ay_peak_rise_db), num(e.d_ay_peak_rise_db),
-                "yes" if i == s.worst else "no"]))
+                float_text(s.speed_kmh), c.labels[i], float_text(e.K_dtheta),
+                num(e.d_K_dtheta), e.status, float_text(e.dfz_peak), num(e.d_dfz_peak),
+                num(e.d_dfz_peak_pct), float_text(e.ay_peak_rise_db, "ay_peak_rise_db"),
+                num(e.d_ay_peak_rise_db, "d_ay_peak_rise_db"), "yes" if i == s.worst else "no"]))
     return "\n".join(lines) + "\n"
+
+
+def variants_meta_json(c: VariantComparison) -> str:
+    """compare.meta.json, the sidecar of compare.csv: the files compared and the units."""
+    files = [{"label": label, "vehicle": s.config.name, "chain": chain_names(s.config),
+              "config_sha256": s.config.digest()}
+             for label, s in zip(c.labels, c.schedules, strict=True)]
+    doc = {"tool": "tiltgain", "version": __version__, "base": c.labels[0], "files": files,
+           "table": FILE_NAMES["csv"], "table_sha256": table_sha256(variants_csv(c)),
+           "columns": VARIANT_COLUMNS}
+    return json_text(doc)
 
 
 def variants_json(c: VariantComparison) -> str:

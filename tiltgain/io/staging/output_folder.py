@@ -22,8 +22,8 @@ OUTPUT_SUFFIXES = (".csv", ".json", ".h", ".c", ".png", ".txt", ".md", ".dcm", "
                    ".a2l")
 """Suffixes of the files an output folder may hold for tiltgain to replace it."""
 
-OUTPUT_NAMES = ("schedule.*", "schedule_cal.*", "bode.*", "bode_*kmh.png", "timeseries.csv",
-                "metrics.json", "simulation.png", "compare.*", "compare_*.png", "chirps.csv",
+OUTPUT_NAMES = ("schedule.*", "schedule_cal.*", "bode.*", "bode_*kmh.png", "timeseries.*",
+                "metrics.json", "simulation.png", "compare.*", "compare_*.png", "chirps.*",
                 "fit.json", "fit_*.png", "chirp_*.png", "tilt_fit.png", "robust.*",
                 "sensitivity.*", "study.*", "checks.png")
 """Names (glob patterns) of the files tiltgain writes; an output folder holds nothing else.
