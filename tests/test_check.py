@@ -50,9 +50,9 @@ def edit(path, old, new, count=1):
 def test_committed_tables_agree(config):
     result = check(config, "--against", TABLES / config.stem)
     assert result.exit_code == 0, result.output
-    for name in ("schedule.csv", "schedule.h", "schedule.json"):
-        assert re.search(rf"{name}: ok \(\d+ rows, \d+ values within tolerance\)",
-                         result.output), name
+    for name in ("schedule.csv", "schedule.h", "schedule.json", "schedule_cal.c",
+                 "schedule.dcm", "schedule.cdfx", "schedule.a2l"):
+        assert f"{name}: ok (identical, byte for byte)" in result.output, name
 
 
 def test_every_bundled_vehicle_file_has_committed_tables():
@@ -68,39 +68,172 @@ def column(path, name):
         return {r["speed_kmh"]: r[name] for r in csv_module.DictReader(fh)}
 
 
-def test_value_beyond_tolerance_is_drift_with_the_row_listed(copy, tmp_path):
+def next_float32(text):
+    """The float32 one ULP above the C literal ``text`` (``0.391807f``), as a 9-digit literal."""
+    import numpy as np
+
+    value = np.float32(float(text.rstrip("f")))
+    return f"{float(np.nextafter(value, np.float32(1.0))):.9g}f"
+
+
+# One edit of a value per committed file: (file, old, new). In the C files one float ULP; in
+# the text formats the last printed digit.
+VALUE_EDITS = [
+    ("schedule.csv", "\n30.0,8.33333,0.391807,", "\n30.0,8.33333,0.391808,"),
+    ("schedule.meta.json", '"worst_excess_db": 14.8753', '"worst_excess_db": 14.8754'),
+    ("schedule.json", '"K_dtheta": 0.268245', '"K_dtheta": 0.268246'),
+    ("schedule.h", "0.268245f", next_float32("0.268245f")),
+    ("schedule_cal.c", "0.268245f", next_float32("0.268245f")),
+    ("schedule_cal.h", "#define CLEVER_ALL_OK 0", "#define CLEVER_ALL_OK 1"),
+    ("schedule.dcm", "0.268245", "0.268246"),
+    ("schedule.cdfx", "<V>0.268245</V>", "<V>0.268246</V>"),
+    ("schedule.a2l", "clever_CM_RAD_PER_RAD 0.0 1.0", "clever_CM_RAD_PER_RAD 0.0 1.00001"),
+]
+
+
+@pytest.mark.parametrize("name, old, new", VALUE_EDITS, ids=[e[0] for e in VALUE_EDITS])
+def test_one_ulp_or_last_digit_edit_of_any_value_fails_naming_line_and_values(copy, name, old,
+                                                                               new):
+    path = copy / name
+    edit(path, old, new)
+    text = path.read_text(encoding="utf-8")
+    line = text[:text.index(new.lstrip("\n"))].count("\n") + 1
+    result = check(CLEVER, "--against", copy)
+    assert result.exit_code == 1, result.output
+    report = next(t for t in result.output.splitlines() if f"{path}:{line}:" in t)
+    a = old.strip().split(",")[2] if name == "schedule.csv" else old.split()[-1]
+    b = new.strip().split(",")[2] if name == "schedule.csv" else new.split()[-1]
+    a, b = (x.removeprefix("<V>").removesuffix("</V>") for x in (a, b))
+    assert f"committed {b}, new {a}" in report       # the edited value, the value written again
+    if name == "schedule.csv":
+        assert "K_dtheta at speed_kmh 30.0: committed 0.391808, new 0.391807" in report
+    assert "1 of 7 tables fail" in result.output
+
+
+CODE_EDITS = [
+    ("schedule.h", "result = a + ((b - a) * weight);", "result = a;"),
+    ("schedule.h", "if ((bits & CLEVER_F32_FRACTION_) != 0U) {",
+     "if ((bits & CLEVER_F32_FRACTION_) == 0U) {"),
+    ("schedule_cal.c", "return i;", "return 0;"),
+    ("schedule.a2l", "FNC_VALUES 1 FLOAT32_IEEE", "FNC_VALUES 1 FLOAT64_IEEE"),
+    ("schedule.a2l", "FNC_VALUES 1 UBYTE", "FNC_VALUES 1 SBYTE"),
+    ("schedule.a2l", "FNC_VALUES 1 FLOAT32_IEEE COLUMN_DIR", "FNC_VALUES 1 FLOAT32_IEEE ROW_DIR"),
+    ("schedule.a2l", 'SYMBOL_LINK "clever_k_dtheta" 0', 'SYMBOL_LINK "clever_k_delta_d" 0'),
+    ("schedule.a2l", "      READ_ONLY\n", ""),
+    ("schedule.cdfx", "<CATEGORY>CURVE</CATEGORY>", "<CATEGORY>VAL_BLK</CATEGORY>"),
+    ("schedule.dcm", "  FUNKTION clever_schedule\n", ""),
+]
+
+
+@pytest.mark.parametrize("name, old, new", CODE_EDITS,
+                         ids=[f"{e[0]}-{i}" for i, e in enumerate(CODE_EDITS)])
+def test_any_change_of_generated_code_or_layout_fails(copy, name, old, new):
+    edit(copy / name, old, new)
+    result = check(CLEVER, "--against", copy)
+    assert result.exit_code == 1, result.output
+    assert f"{copy / name}:" in result.output
+    assert "DIFFERS" in result.output
+
+
+def test_committed_tables_pass_byte_for_byte_on_a_rerun(copy, tmp_path):
+    result = check(CLEVER, "--against", copy)
+    assert result.exit_code == 0, result.output
+    assert "compared byte for byte" in result.output
+    assert result.output.count("ok (identical, byte for byte)") == 7
+    # and the files are what sweep writes with the settings they record
+    out = tmp_path / "again"
+    result = CliRunner().invoke(app, ["sweep", str(CLEVER), "--out", str(out), "--no-plots",
+                                      "-q", "--format", "csv,h,json,c,dcm,cdfx,a2l"])
+    assert result.exit_code == 0, result.output
+    for path in copy.iterdir():
+        assert (out / path.name).read_bytes() == path.read_bytes(), path.name
+
+
+def test_line_endings_and_a_missing_file_fail(copy):
+    path = copy / "schedule.json"
+    path.write_bytes(path.read_bytes().replace(b"\n", b"\r\n"))
+    (copy / "schedule_cal.h").unlink()
+    result = check(CLEVER, "--against", copy)
+    assert result.exit_code == 1
+    assert "schedule_cal.h is missing" in result.output
+    assert "schedule.json: DIFFERS" in result.output
+
+
+def test_a_recorded_format_whose_file_is_gone_fails(copy):
+    (copy / "schedule.h").unlink()
+    result = check(CLEVER, "--against", copy)
+    assert result.exit_code == 1
+    assert "schedule.h is missing: the table was written with --format " \
+           "csv,h,json,c,dcm,cdfx,a2l" in result.output
+
+
+@pytest.mark.parametrize("option, value, recorded", [("--nan-row", "lowest", "highest"),
+                                                     ("--cal-prefix", "ecu_", "clever_"),
+                                                     ("--c-prefix", "other_", "clever_"),
+                                                     ("--check-step", "0.5", "1"),
+                                                     ("--refine", None, "")])
+def test_other_settings_than_recorded_make_the_table_stale(copy, option, value, recorded):
+    result = check(CLEVER, "--against", copy, option, *([value] if value else []))
+    assert result.exit_code == 1, result.output
+    assert "STALE" in result.output
+    assert "the settings differ: made with" in result.output
+    assert option in result.output
+
+
+def test_refined_table_is_checked_and_updated_refined(tmp_path):
+    out = tmp_path / "refined"
+    options = ["--criterion", "monotone", "--speeds", "30,120"]
+    result = CliRunner().invoke(app, ["sweep", str(CLEVER), *options, "--refine", "--out",
+                                      str(out), "--no-plots", "-q"])
+    assert result.exit_code == 0, result.output
+    meta = (out / "schedule.meta.json").read_text(encoding="utf-8")
+    assert "--refine" in meta and '"refined_rows_kmh": [\n      109.0' in meta
+    rows = len((out / "schedule.csv").read_text().splitlines()) - 1
+    assert rows > 2
+    assert check(CLEVER, "--against", out, *options).exit_code == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    edit(out / "schedule.csv", "\n120.0,", "\n120.0,1")   # any damage
+    (out / "schedule.h").unlink()
+    result = check(CLEVER, "--against", out, *options, "--update")
+    assert result.exit_code == 0, result.output
+    after = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert after["schedule.csv"] == before["schedule.csv"]      # refined again, not 2 rows
+    assert "schedule.h" not in after                             # only the formats present
+
+
+def test_tolerance_compares_values_and_says_so(copy, tmp_path):
+    edit(copy / "schedule.csv", "\n30.0,8.33333,0.391807,", "\n30.0,8.33333,0.39182,")
+    edit(copy / "schedule.h", "result = a + ((b - a) * weight);", "result = a;")
+    exact = check(CLEVER, "--against", copy)
+    assert exact.exit_code == 1
+    report = tmp_path / "report.md"
+    result = check(CLEVER, "--against", copy, "--tolerance", "--report", report)
+    assert result.exit_code == 0, result.output
+    assert "compared with tolerances (--tolerance)" in result.output
+    assert "ok within tolerance" in result.output
+    assert "1 line differ in other text than the values" in result.output
+    assert "--tolerance" in report.read_text(encoding="utf-8")
+
+
+def test_tolerance_lists_the_value_beyond_it_with_row_and_column(copy, tmp_path):
     csv = copy / "schedule.csv"
     k = column(csv, "K_dtheta")
-    assert k["30"] == "0.391807"
-    scale = max(abs(float(v)) for v in k.values())   # the column's largest committed value
-    edit(csv, "\n30,8.33333,0.391807,", "\n30,8.33333,0.3925,")
+    scale = max(abs(float(v)) for v in k.values())
+    edit(csv, "\n30.0,8.33333,0.391807,", "\n30.0,8.33333,0.3925,")
     scale = max(scale, 0.3925)
     report = tmp_path / "report.md"
-    result = check(CLEVER, "--against", copy, "--report", report)
+    result = check(CLEVER, "--against", copy, "--tolerance", "--report", report)
     assert result.exit_code == 1, result.output
     assert "schedule.csv: DRIFT: 1 value beyond tolerance" in result.output
     row = next(t for t in result.output.splitlines() if "K_dtheta" in t and "0.3925" in t)
     fields = row.split()
-    assert fields[:4] == ["30", "K_dtheta", "0.3925", "0.391807"]
+    assert fields[:4] == ["30.0", "K_dtheta", "0.3925", "0.391807"]
     assert float(fields[4]) == pytest.approx(0.391807 - 0.3925, abs=1e-9)
-    # tolerance of K_dtheta: 1e-4 of the column's largest committed value + 1e-4 of 0.3925
     assert float(fields[5]) == pytest.approx(1e-4 * scale + 1e-4 * 0.3925, rel=1e-2)
-    assert abs(float(fields[4])) > float(fields[5])
-    assert "schedule.h: ok" in result.output and "schedule.json: ok" in result.output
     md = report.read_text(encoding="utf-8")
-    assert "| 30 | `K_dtheta` | 0.3925 | 0.391807 |" in md
-    assert "❌ 1 of 3 tables fail" in md
-
-
-def test_value_within_tolerance_passes(copy):
-    edit(copy / "schedule.csv", "\n30,8.33333,0.391807,", "\n30,8.33333,0.39182,")
-    edit(copy / "schedule.h", "0.391807f", "0.39179f")
-    result = check(CLEVER, "--against", copy)
-    assert result.exit_code == 0, result.output
-
-
-def test_tolerance_options_replace_the_defaults(copy):
-    edit(copy / "schedule.csv", "\n30,8.33333,0.391807,", "\n30,8.33333,0.3925,")
+    assert "| 30.0 | `K_dtheta` | 0.3925 | 0.391807 |" in md
+    assert "❌ 1 of 7 tables fail" in md
+    # --rtol/--atol replace the defaults and imply --tolerance
     assert check(CLEVER, "--against", copy, "--rtol", "0.01").exit_code == 0
     assert check(CLEVER, "--against", copy, "--rtol", "0", "--atol", "0").exit_code == 1
     assert check(CLEVER, "--against", copy, "--rtol", "-1").exit_code == 2
@@ -117,31 +250,37 @@ def edit_header_array(path, array, index, value):
                     encoding="utf-8")
 
 
-def test_drift_in_the_header_and_json(copy):
+def test_tolerance_names_drift_in_every_format(copy):
     import json
 
     speeds = list(column(copy / "schedule.csv", "K_dtheta"))
-    i30 = speeds.index("30")
-    edit_header_array(copy / "schedule.h", "tiltgain_k_dtheta", i30, "0.45f")
+    i30 = speeds.index("30.0")
+    edit_header_array(copy / "schedule.h", "clever_k_dtheta", i30, "0.45f")
     doc = json.loads((copy / "schedule.json").read_text(encoding="utf-8"))
-    assert doc["rows"][i30]["speed_kmh"] == 30 and doc["rows"][i30]["status"] == "ok"
     doc["rows"][i30]["status"] = "least-rise"
     (copy / "schedule.json").write_text(json.dumps(doc), encoding="utf-8")  # another layout
-    result = check(CLEVER, "--against", copy)
+    for name, old, new in [("schedule.dcm", "0.391807   0.268245", "0.3925   0.268245"),
+                           ("schedule.cdfx", "<V>0.268245</V>", "<V>0.2695</V>")]:
+        edit(copy / name, old, new)
+    result = check(CLEVER, "--against", copy, "--tolerance")
     assert result.exit_code == 1
     h_row = next(t for t in result.output.splitlines() if "0.45" in t)
-    assert h_row.split()[:4] == ["30", "K_dtheta", "0.45", "0.391807"]
-    assert re.search(r"30\s+status\s+least-rise\s+ok", result.output)
-    assert "schedule.csv: ok" in result.output
+    assert h_row.split()[:4] == ["30.0", "K_dtheta", "0.45", "0.391807"]
+    assert re.search(r"30.0\s+status\s+least-rise\s+ok", result.output)
+    assert re.search(r"30.0\s+K_dtheta\s+0.3925\s+0.391807", result.output)   # the DCM
+    assert re.search(r"40.0\s+K_dtheta\s+0.2695\s+0.268245", result.output)   # the CDFX
+    assert "schedule.csv: ok within tolerance" in result.output
 
 
-def test_missing_row_is_drift(copy):
+def test_missing_row_is_a_difference(copy):
     csv = copy / "schedule.csv"
-    lines = [t for t in csv.read_text().splitlines() if not t.startswith("120,")]
+    lines = [t for t in csv.read_text().splitlines() if not t.startswith("120.0,")]
     csv.write_text("\n".join(lines) + "\n")
     result = check(CLEVER, "--against", copy / "schedule.csv")
     assert result.exit_code == 1
-    assert re.search(r"120\s+\(row\)\s+\(missing\)\s+present", result.output)
+    assert re.search(r"schedule.csv:13: only in the new file: '120.0,", result.output)
+    result = check(CLEVER, "--against", copy / "schedule.csv", "--tolerance")
+    assert re.search(r"120.0\s+\(row\)\s+\(missing\)\s+present", result.output)
 
 
 def test_table_of_another_vehicle_file_is_stale(copy):
@@ -155,11 +294,11 @@ def test_table_of_another_vehicle_file_is_stale(copy):
 
 
 def test_other_overrides_make_the_table_stale(copy):
-    # the digest is the vehicle file's (the same); the overrides beside it differ
     digest = load_config(CLEVER).digest()
     result = check(CLEVER, "--against", copy, "--set", "lateral.sigma_r=0.3")
     assert result.exit_code == 1
-    for name in ("schedule.csv", "schedule.h", "schedule.json"):
+    for name in ("schedule.csv", "schedule.h", "schedule.json", "schedule_cal.c",
+                 "schedule.dcm", "schedule.cdfx", "schedule.a2l"):
         assert f"{name}: STALE" in result.output, name
     assert (f"the overrides differ: made from config sha256 {digest} with overrides none, but "
             f"this check gives config sha256 {digest} with overrides lateral.sigma_r=0.3") \
@@ -170,17 +309,16 @@ def test_tables_made_with_overrides(tmp_path):
     made = tmp_path / "made"
     assert check(CLEVER, "--against", made, "--update", "--set", "lateral.sigma_r=0.3",
                  "--speeds", "30,60").exit_code == 0
-    # the same options: ok
     result = check(CLEVER, "--against", made, "--set", "lateral.sigma_r=0.3",
                    "--speeds", "30,60")
     assert result.exit_code == 0, result.output
-    # the same values written another way: not stale, noted
+    # the same values written another way: not stale, noted, but the overrides recorded in
+    # the files differ, so an exact check fails on those lines; --tolerance passes
     result = check(CLEVER, "--against", made, "--set", "lateral.sigma_r=0.3 m",
-                   "--speeds", "30:60:30")
+                   "--speeds", "30:60:30", "--tolerance")
     assert result.exit_code == 0, result.output
     assert "checked with lateral.sigma_r=0.3 m, sweep.speeds=30:60:30: the same values" \
         in result.output
-    # without them: stale, both override sets named (the values differ too)
     result = check(CLEVER, "--against", made, "--speeds", "30,60")
     assert result.exit_code == 1
     assert "with overrides lateral.sigma_r=0.3, sweep.speeds=30,60, but this check gives " \
@@ -188,15 +326,14 @@ def test_tables_made_with_overrides(tmp_path):
     assert result.output.count("STALE") == 3
 
 
-def test_new_tool_version_alone_does_not_fail(copy):
-    edit(copy / "schedule.h", "tiltgain 0.1.0;", "tiltgain 0.0.9;")
-    edit(copy / "schedule.h", 'TILTGAIN_VERSION "0.1.0"', 'TILTGAIN_VERSION "0.0.9"')
+def test_another_tool_version_fails_exactly_and_passes_with_tolerance(copy):
     for name in ("schedule.json", "schedule.meta.json"):
         edit(copy / name, '"version": "0.1.0"', '"version": "0.0.9"')
-    edit(copy / "schedule.meta.json", "tiltgain 0.1.0;", "tiltgain 0.0.9;")
     result = check(CLEVER, "--against", copy)
+    assert result.exit_code == 1
+    result = check(CLEVER, "--against", copy, "--tolerance")
     assert result.exit_code == 0, result.output
-    assert result.output.count("written by tiltgain 0.0.9") == 3
+    assert result.output.count("written by tiltgain 0.0.9") == 2
 
 
 def test_csv_provenance_is_read_from_its_sidecar(copy):
@@ -213,20 +350,25 @@ def test_csv_provenance_is_read_from_its_sidecar(copy):
 def test_sidecar_values_are_checked(copy):
     edit(copy / "schedule.meta.json", '"held": 2', '"held": 3')
     result = check(CLEVER, "--against", copy)
+    assert result.exit_code == 1 and "committed 3, new 2" in result.output
+    result = check(CLEVER, "--against", copy, "--tolerance")
     assert result.exit_code == 1
     assert re.search(r"\(table\)\s+statuses\.held\s+3\s+2", result.output)
 
 
-def test_missing_sidecar_is_noted_not_failed(copy):
+def test_missing_sidecar_fails_exactly_and_update_writes_it(copy):
     (copy / "schedule.meta.json").unlink()
     result = check(CLEVER, "--against", copy / "schedule.csv")
-    assert result.exit_code == 0, result.output
+    assert result.exit_code == 1
     assert "schedule.meta.json is missing" in result.output
+    result = check(CLEVER, "--against", copy / "schedule.csv", "--tolerance")
+    assert result.exit_code == 0, result.output
     assert "names no config digest" in result.output
-    # --update writes every file of the format, the sidecar too
+    # --update writes every file of the format, the sidecar too (with the settings of a
+    # table that records none: this version's defaults, --format csv)
     assert check(CLEVER, "--against", copy / "schedule.csv", "--update", "-q").exit_code == 0
-    assert (copy / "schedule.meta.json").read_bytes() == \
-        (TABLES / "clever" / "schedule.meta.json").read_bytes()
+    assert '"settings": "--format csv ' in (copy / "schedule.meta.json").read_text()
+    assert check(CLEVER, "--against", copy / "schedule.csv").exit_code == 0
 
 
 def test_sidecar_given_stands_for_its_csv(copy):
@@ -241,10 +383,10 @@ def test_old_csv_with_a_comment_line_gives_its_provenance(copy):
     csv = copy / "schedule.csv"
     csv.write_text(f"# tiltgain 0.0.9; config sha256 {digest}; CLEVER\n" + csv.read_text(),
                    encoding="utf-8")
-    result = check(CLEVER, "--against", csv)
+    result = check(CLEVER, "--against", csv, "--tolerance")
     assert result.exit_code == 0, result.output
     assert "written by tiltgain 0.0.9" in result.output
-    result = check(CLEVER, "--against", csv, "--set", "lateral.sigma_r=0.3")
+    result = check(CLEVER, "--against", csv, "--set", "lateral.sigma_r=0.3", "--tolerance")
     assert result.exit_code == 1 and "the overrides differ" in result.output
 
 
@@ -255,15 +397,14 @@ def test_undecided_rows_are_exit_1(copy):
 
 
 def test_update_rewrites_the_committed_files(copy, tmp_path):
-    edit(copy / "schedule.csv", "\n30,8.33333,0.391807,", "\n30,8.33333,0.3925,")
+    edit(copy / "schedule.csv", "\n30.0,8.33333,0.391807,", "\n30.0,8.33333,0.3925,")
     edit(copy / "schedule.meta.json", '"held": 2', '"held": 3')
     (copy / "schedule.json").unlink()
     result = check(CLEVER, "--against", copy, "--update")
     assert result.exit_code == 0, result.output
-    assert sorted(p.name for p in copy.iterdir()) == ["schedule.csv", "schedule.h",
-                                                      "schedule.meta.json"]
     for name in ("schedule.csv", "schedule.meta.json", "schedule.h"):
         assert (copy / name).read_bytes() == (TABLES / "clever" / name).read_bytes()
+    assert not (copy / "schedule.json").exists()
     fresh = tmp_path / "new" / "tables"
     assert check(CLEVER, "--against", fresh, "--update", "-q").exit_code == 0
     assert sorted(p.name for p in fresh.iterdir()) == ["schedule.csv", "schedule.h",
@@ -279,41 +420,41 @@ def sweep_all_formats(out, *options):
     return out
 
 
-def test_every_format_is_checked_and_updated(tmp_path):
-    out = sweep_all_formats(tmp_path / "all")
-    result = check(CLEVER, "--against", out)
-    assert result.exit_code == 0, result.output
-    for name in ("schedule.csv", "schedule.h", "schedule.json", "schedule_cal.c",
-                 "schedule.dcm", "schedule.cdfx", "schedule.a2l"):
-        assert re.search(rf"{name}: ok \(\d+ rows", result.output), name
-    before = {p.name: p.read_bytes() for p in out.iterdir()}
-    for p in out.iterdir():
-        p.write_text(p.read_text().replace("0.391807", "0.3925"), encoding="utf-8")
-    result = check(CLEVER, "--against", out)
-    assert result.exit_code == 1
-    assert "6 of 7 tables fail" in result.output   # the A2L fragment holds no values
-    assert "schedule.a2l: ok" in result.output
-    assert check(CLEVER, "--against", out, "--update", "-q").exit_code == 0
-    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+MALFORMED = [
+    ("schedule.json", '"K_dtheta": 0.268245', '"K_dtheta": ' + "1" * 4400, "schedule.json:"),
+    ("schedule.json", '"K_dtheta": 0.268245', '"K_dtheta": 1e999', "out of range"),
+    ("schedule.json", '"K_dtheta": 0.268245', '"K_dtheta": NaN', "not a number"),
+    ("schedule.h", "#define CLEVER_STATUS_HELD ((uint8_t)1U)",
+     "#define CLEVER_STATUS_HELD 1.5.5", "CLEVER_STATUS_HELD"),
+    ("schedule.h", "0.268245f", "0.268_245f", "clever_k_dtheta"),
+    ("schedule.h", "0.268245f", "nanf", "clever_k_dtheta"),
+    ("schedule.csv", "\n30.0,8.33333,0.391807,", "\n30.0,8.33333,0.391_807,", "K_dtheta"),
+    ("schedule.csv", "\n30.0,8.33333,0.391807,", "\n30.0,8.33333,inf,", "K_dtheta"),
+    ("schedule.csv", "\n30.0,8.33333,0.391807,", "\n30.0,8.33333,-nan,", "K_dtheta"),
+    ("schedule.dcm", "0.268245", "0x1p3", "not a number"),
+    ("schedule.cdfx", "<V>0.268245</V>", "<V>1" + "0" * 50 + "</V>", "characters"),
+    ("schedule.a2l", "clever_CM_RAD_PER_RAD 0.0 1.0", "clever_CM_RAD_PER_RAD 0.0 1_0",
+     "not a number"),
+    ("schedule.meta.json", '"settings": "--format', '"settings": "--frobnicate', "settings"),
+]
 
 
-@pytest.mark.parametrize("name, old, new", [
-    ("schedule_cal.c", "0.391807f", "0.3925f"),
-    ("schedule.dcm", "0.391807", "0.3925"),
-    ("schedule.cdfx", "<V>0.391807</V>", "<V>0.3925</V>"),
-])
-def test_drift_in_the_calibration_formats_names_the_row(tmp_path, name, old, new):
-    out = sweep_all_formats(tmp_path / "all", "--format", "csv," + {
-        "schedule_cal.c": "c", "schedule.dcm": "dcm", "schedule.cdfx": "cdfx"}[name])
-    text = (out / name).read_text(encoding="utf-8")
-    first = text.index(old)
-    # the third 0.391807 of the K_dtheta curve is the 30 km/h row (10 and 20 are held)
-    third = text.index(old, text.index(old, first + 1) + 1)
-    (out / name).write_text(text[:third] + new + text[third + len(old):], encoding="utf-8")
-    result = check(CLEVER, "--against", out / name)
-    assert result.exit_code == 1
-    row = next(t for t in result.output.splitlines() if "0.3925" in t)
-    assert row.split()[:4] == ["30", "K_dtheta", "0.3925", "0.391807"]
+@pytest.mark.parametrize("name, old, new, message", MALFORMED,
+                         ids=[f"{m[0]}-{i}" for i, m in enumerate(MALFORMED)])
+def test_malformed_committed_table_is_exit_2_naming_file_line_and_column(copy, name, old, new,
+                                                                         message):
+    path = copy / name
+    edit(path, old, new)
+    text = path.read_text(encoding="utf-8")
+    offset = text.index(new.strip("\n").split(",")[-2] if name == "schedule.csv" else new)
+    line = text.count("\n", 0, offset) + 1
+    result = check(CLEVER, "--against", copy)
+    assert result.exit_code == 2, result.output
+    lines = [t for t in result.output.splitlines() if t.strip()]
+    assert len(lines) == 1, result.output                        # one line, no traceback
+    assert f"{path}:{line}:" in lines[0], lines[0]
+    assert message in lines[0]
+    assert str(CLEVER) not in lines[0]
 
 
 @pytest.mark.parametrize("setup, message", [
@@ -369,27 +510,32 @@ def test_columns_on_one_side_only_are_noted_not_failed():
 
 
 def test_extractors_agree_between_formats(tmp_path):
+    from tiltgain.io.formats.provenance import TableSettings
     from tiltgain.io.formats.tables import FORMAT_FILES
 
-    out = sweep_all_formats(tmp_path / "all", "--set", "lateral.sigma_r=0.3 m")
+    out = sweep_all_formats(tmp_path / "all", "--set", "lateral.sigma_r=0.3 m", "--nan-row",
+                            "lowest", "--c-prefix", "cl_", "--cal-prefix", "ecu_")
     values = {fmt: extract_files(fmt, {n: (out / n).read_text() for n in names}, fmt)
               for fmt, names in FORMAT_FILES.items()}
     digest = load_config(CLEVER).digest()
     k = column(out / "schedule.csv", "K_dtheta")
     status = column(out / "schedule.csv", "status")
-    assert status["10"] == "held" and status["30"] == "ok"
+    assert status["10.0"] == "held" and status["30.0"] == "ok"
+    settings = TableSettings(formats=("csv", "h", "json", "c", "dcm", "cdfx", "a2l"),
+                             nan_row="lowest", c_prefix="cl_", cal_prefix="ecu_")
     for fmt, v in values.items():
         assert v.digest == digest, fmt
         assert v.version == "0.1.0", fmt
         assert v.overrides == {"lateral.sigma_r": "0.3 m"}, fmt
-        if fmt == "a2l":   # the A2L fragment describes the tables; it holds no values
+        assert v.settings == settings, fmt
+        if fmt == "a2l":   # the A2L describes the tables; its numbers are limits and sizes
             continue
-        for speed in ("10", "30", "120"):
+        for speed in ("10.0", "30.0", "120.0"):
             assert v.rows[speed]["K_dtheta"] == pytest.approx(float(k[speed]), rel=1e-6), fmt
-        if fmt in ("c", "dcm", "cdfx"):
-            assert v.rows["10"]["status_code"] == 1 and v.rows["30"]["status_code"] == 0, fmt
+        if fmt in ("csv", "c", "dcm", "cdfx", "json"):
+            assert v.rows["10.0"]["status_code"] == 1 and v.rows["30.0"]["status_code"] == 0, fmt
         if fmt in ("csv", "h", "json", "c"):
-            assert v.rows["10"]["status"] == "held" and v.rows["30"]["status"] == "ok", fmt
+            assert v.rows["10.0"]["status"] == "held" and v.rows["30.0"]["status"] == "ok", fmt
 
 
 def test_overrides_text_round_trip():
@@ -404,7 +550,7 @@ def test_overrides_text_round_trip():
 
 
 def test_fallback_extractor_compares_every_number():
-    a = "# tiltgain 0.1.0; config sha256 " + "0" * 64 + "\nK = 0.3918 1.5e-3 -2\n"
+    a = "/* tiltgain 0.1.0; config sha256 " + "0" * 64 + " */\nK = 0.3918 1.5e-3 -2 0x10\n"
     b = a.replace("1.5e-3", "1.6e-3")
     va, vb = extract_numbers(a, "a", "dcm"), extract_numbers(b, "b", "dcm")
     assert va.digest == "0" * 64
@@ -419,7 +565,8 @@ def test_help_of_the_new_commands():
         result = CliRunner().invoke(app, [command, "--help"])
         assert result.exit_code == 0
     check_help = CliRunner().invoke(app, ["check", "--help"]).output
-    for option in ("--against", "--rtol", "--atol", "--report", "--update", "--set"):
+    for option in ("--against", "--tolerance", "--rtol", "--atol", "--report", "--update",
+                   "--set", "--refine", "--nan-row", "--c-prefix", "--cal-prefix"):
         assert option in check_help
 
 
@@ -443,45 +590,28 @@ def test_unknown_option_is_bad_input_exit_2():
     assert proc.returncode == 2 and "--against" in proc.stderr
 
 
-@pytest.mark.parametrize("name, value", [("schedule.csv", "nan"), ("schedule.csv", "inf"),
-                                         ("schedule.csv", "-inf"), ("schedule.json", "NaN"),
-                                         ("schedule.h", "nan")])
-def test_non_finite_committed_value_is_exit_2_naming_the_table(copy, name, value):
-    # adversarial report 4: a NaN/inf in a committed table was exit 3 blaming the vehicle file
-    path = copy / name
-    text = path.read_text(encoding="utf-8")
-    if name == "schedule.csv":
-        lines = text.splitlines(keepends=True)
-        lines[3] = lines[3].replace("0.391807", value, 1)  # the 30 km/h row's K_dtheta
-        path.write_text("".join(lines), encoding="utf-8")
-    elif name == "schedule.json":
-        import json
-
-        doc = json.loads(text)
-        doc["rows"][2]["K_dtheta"] = float("nan")
-        path.write_text(json.dumps(doc), encoding="utf-8")
-    else:
-        edit_header_array(path, "tiltgain_k_dtheta", 2, value)
-    result = check(CLEVER, "--against", copy)
-    assert result.exit_code == 2, result.output
-    assert str(path) in result.output
-    assert "K_dtheta" in result.output and "non-finite" in result.output
-    assert "30 km/h" in result.output
-    assert str(CLEVER) not in result.output
-
-
-def test_the_csv_hash_in_the_sidecar_is_not_drift_by_itself(copy):
-    # the sidecar's table_sha256 (checked by simulate --schedule) is not compared by check:
-    # a CSV whose values moved within tolerance has another hash but has not drifted
+def test_the_csv_hash_in_the_sidecar_is_what_simulate_checks(copy):
+    # the sidecar's table_sha256 (checked by simulate --schedule) is part of the sidecar: an
+    # exact check fails on it like on any byte; with --tolerance it is not a value
     import json
 
-    assert "table_sha256" in json.loads((copy / "schedule.meta.json").read_text())
-    edit(copy / "schedule.csv", "0.268245", "0.268246")
-    assert check(CLEVER, "--against", copy).exit_code == 0
     doc = json.loads((copy / "schedule.meta.json").read_text())
+    assert "table_sha256" in doc
     doc["table_sha256"] = "0" * 64
-    (copy / "schedule.meta.json").write_text(json.dumps(doc), encoding="utf-8")
-    assert check(CLEVER, "--against", copy).exit_code == 0
-    del doc["table_sha256"]  # a sidecar of an earlier version
-    (copy / "schedule.meta.json").write_text(json.dumps(doc), encoding="utf-8")
-    assert check(CLEVER, "--against", copy).exit_code == 0
+    (copy / "schedule.meta.json").write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
+    assert check(CLEVER, "--against", copy).exit_code == 1
+    assert check(CLEVER, "--against", copy, "--tolerance").exit_code == 0
+
+
+def test_line_differences_name_the_line_and_both_values():
+    from tiltgain.io.formats.table_values import line_differences
+
+    a = "speed_kmh,K\n10.0,0.5\n20.0,0.25\n"
+    b = "speed_kmh,K\n10.0,0.5\n20.0,0.26\n30.0,0.1\n"
+    d = line_differences(a, b, "t.csv")
+    assert [(x.line, x.values, x.where) for x in d[:1]] == [(3, (("0.25", "0.26"),),
+                                                            "K at speed_kmh 20.0")]
+    assert d[1].committed is None and d[1].new == "30.0,0.1"
+    assert line_differences("x = 1.5f;", "x = 1.50000012f;")[0].values == \
+        (("1.5f", "1.50000012f"),)
+    assert line_differences("a\n", "a\r\n")          # a line ending is a difference

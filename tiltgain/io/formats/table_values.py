@@ -205,20 +205,31 @@ def _json_overrides(doc: Mapping[str, object]) -> dict[str, str] | None:
     return None
 
 
-def _json_settings(doc: Mapping[str, object], source: str) -> TableSettings | None:
+def _json_settings(doc: Mapping[str, object], text: str, source: str
+                   ) -> TableSettings | None:
     value = doc.get("settings")
     if value is None:
         return None
+    where = _at(source, text, max(text.find('"settings"'), 0))
     if not isinstance(value, str):
-        raise ConfigError(source, "settings", "must be the options text tiltgain writes")
+        raise ConfigError(where, "settings", "must be the options text tiltgain writes")
     try:
         return settings_from_options(value.split())
     except ValueError as exc:
-        raise ConfigError(source, "settings", str(exc)) from None
+        raise ConfigError(where, "settings", str(exc)) from None
 
 
 def _row_key(value: float | str) -> str:
     return float_text(value) if isinstance(value, float) else str(value)
+
+
+def _float_like(cell: str) -> bool:
+    """True when Python would read the text as a float (``inf``, ``nan``, ``1_0``)."""
+    try:
+        float(cell)
+    except ValueError:
+        return False
+    return True
 
 
 def extract_csv(text: str, source: str) -> TableValues:
@@ -244,7 +255,7 @@ def extract_csv(text: str, source: str) -> TableValues:
         values: dict[str, float | str] = {}
         col = 1
         for name, cell in zip(header, record, strict=False):
-            if cell[:1].isdigit() or cell[:1] in "+-.":
+            if cell[:1].isdigit() or cell[:1] in "+-." or _float_like(cell):
                 values[name] = parse_number(cell, f"{source}:{line}:{col}", name)
             else:
                 values[name] = cell.strip()
@@ -318,7 +329,7 @@ def extract_meta(text: str, source: str) -> TableValues:
     return TableValues("csv", digest if isinstance(digest, str) else None,
                        version if isinstance(version, str) else None,
                        {TABLE_ROW: table} if table else {}, _json_overrides(doc),
-                       _json_settings(doc, source))
+                       _json_settings(doc, text, source))
 
 
 _ARRAY = re.compile(r"^(?:static\s+const|const|\w+CAL_SECTION\s+\w+CAL_QUALIFIER)\s+"
@@ -432,7 +443,7 @@ def extract_json(text: str, source: str) -> TableValues:
     version = doc.get("version")
     return TableValues("json", digest if isinstance(digest, str) else None,
                        version if isinstance(version, str) else None, rows,
-                       _json_overrides(doc), _json_settings(doc, source))
+                       _json_overrides(doc), _json_settings(doc, text, source))
 
 
 def _curve_rows(axis: list[float], curves: Mapping[str, list[float]], prefix: str,
@@ -525,7 +536,7 @@ def extract_cdfx(text: str, source: str) -> TableValues:
                        overrides, settings)
 
 
-_A2L_TOKEN = re.compile(r'/\*.*?\*/|"(?:[^"\\]|\\.)*"|[^\s"/]+|/', re.S)
+_A2L_TOKEN = re.compile(r'/\*.*?\*/|"(?:[^"\\]|\\.)*"|[^\s"/;,=()\[\]{}]+|\S', re.S)
 
 
 def extract_numbers(text: str, source: str, fmt: str = "?") -> TableValues:
@@ -538,9 +549,13 @@ def extract_numbers(text: str, source: str, fmt: str = "?") -> TableValues:
     digest, version = _provenance(text)
     values: dict[str, float | str] = {}
     count = 0
+    skip = [(m.start(), m.end()) for m in re.finditer(r"^[^\n]*(?:sha256|tiltgain |overrides|"
+                                                      r"settings: )[^\n]*$", text, re.M)]
     for match in _A2L_TOKEN.finditer(text):
         token = match.group(0)
         if token.startswith(("/*", '"')) or not (token[0].isdigit() or token[0] in "+-."):
+            continue
+        if any(a <= match.start() < b for a, b in skip):
             continue
         if token in ("+", "-", "."):
             continue
