@@ -56,7 +56,7 @@ def test_sweep_format_and_no_plots_and_options(clever_path, cli, tmp_path):
     assert "criterion below-demand, tol 0.1 dB, band 0.01-1.5 Hz" in meta["summary"]
     assert meta["overrides"]["lateral.sigma_r"] == "0.35"
     rows = list(csv.DictReader(io.StringIO((out / "schedule.csv").read_text())))
-    assert [r["speed_kmh"] for r in rows] == ["30", "60"]
+    assert [r["speed_kmh"] for r in rows] == ["30.0", "60.0"]
 
 
 def test_reruns_are_byte_identical(clever_path, cli, tmp_path):
@@ -120,9 +120,11 @@ def test_bode_writes_csv_and_png(clever_path, cli, tmp_path):
     assert result.exit_code == 0, result.output
     assert (out / "bode.png").read_bytes()[:4] == b"\x89PNG"
     lines = (out / "bode.csv").read_text().splitlines()
-    assert lines[0].startswith("# tiltgain")
-    assert lines[1] == "freq_hz,gain,ay_mag_db,ay_phase_deg,dfz_mag_db,dfz_phase_deg"
-    rows = list(csv.DictReader(io.StringIO("\n".join(lines[1:]))))
+    assert lines[0] == "freq_hz,gain,ay_mag_db,ay_phase_deg,dfz_mag_db,dfz_phase_deg"
+    meta = json.loads((out / "bode.meta.json").read_text())
+    assert meta["table"] == "bode.csv" and meta["columns"]["ay_mag_db"] == "dB"
+    assert meta["speed_kmh"] == 30.0 and meta["gains"] == [0.0, 0.2, 0.4]
+    rows = list(csv.DictReader(io.StringIO("\n".join(lines))))
     assert sorted({float(r["gain"]) for r in rows}) == [0.0, 0.2, 0.4]
     freqs = sorted({float(r["freq_hz"]) for r in rows})
     assert freqs[0] == pytest.approx(0.01) and freqs[-1] == pytest.approx(10.0)

@@ -42,8 +42,8 @@ def run(tmp_path_factory):
 def test_writes_markdown_csv_json_and_plots(run):
     out, output = run
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["compare.csv", "compare.json", "compare.md", "compare_dfz.png",
-                     "compare_k_dtheta.png"]
+    assert names == ["compare.csv", "compare.json", "compare.md", "compare.meta.json",
+                     "compare_dfz.png", "compare_k_dtheta.png"]
     for png in out.glob("*.png"):
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     md = (out / "compare.md").read_text(encoding="utf-8")
@@ -102,12 +102,14 @@ def test_speed_table_matches_separate_sweeps(run):
 def test_csv_has_a_row_per_speed_and_file(run):
     out, _ = run
     text = (out / "compare.csv").read_text(encoding="utf-8")
-    assert text.startswith("# tiltgain ")
-    rows = list(csv.DictReader(io.StringIO("\n".join(text.splitlines()[1:]))))
+    assert text.startswith("speed_kmh,file,")
+    meta = json.loads((out / "compare.meta.json").read_text(encoding="utf-8"))
+    assert meta["table"] == "compare.csv" and meta["columns"]["K_dtheta"] == "rad/rad"
+    rows = list(csv.DictReader(io.StringIO(text)))
     assert len(rows) == 3 * 3
     assert {r["file"] for r in rows} == {"clever", "rear-tyres", "softer-rear-suspension"}
     assert sum(r["worst"] == "yes" for r in rows) == 3
-    assert all(r["d_K_dtheta"] == "0" for r in rows if r["file"] == "clever")
+    assert all(r["d_K_dtheta"] == "0.0" for r in rows if r["file"] == "clever")
     for r in rows:
         for value in r.values():
             assert value.lower() not in ("nan", "inf", "-inf")
@@ -187,4 +189,4 @@ def test_files_with_different_speeds():
     doc = json.loads(variants_json(c))
     assert list(doc["speeds"][2]["files"]) == ["rear-tyres"]
     assert doc["speeds"][2]["files"]["rear-tyres"]["d_K_dtheta"] is None
-    assert len(variants_csv(c).splitlines()) == 2 + 4
+    assert len(variants_csv(c).splitlines()) == 1 + 4

@@ -33,7 +33,8 @@ def test_csv_has_the_columns_units_doc_and_sidecar(schedule):
     required = ["speed_kmh", "speed_ms", "K_dtheta", "K_delta_d", "K_theta_d", "status",
                 "ay_peak_rise_db", "ay_peak_freq_hz", "dfz_peak_dtc", "dfz_peak",
                 "dfz_peak_freq_hz"]
-    assert list(rows[0]) == list(COLUMNS)
+    assert list(rows[0]) == [*COLUMNS[:6], "status_code", *COLUMNS[6:]]
+    assert {r["status_code"] for r in rows} == {"0", "1"}
     assert set(required) <= set(rows[0])
     assert [float(r["speed_kmh"]) for r in rows] == list(range(10, 121, 10))
     assert {r["status"] for r in rows} == {"ok", "held"}

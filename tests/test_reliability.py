@@ -182,7 +182,7 @@ def _sweep_cmd(out: Path, speeds: str) -> list[str]:
 
 def _speeds_in(out: Path) -> list[str]:
     lines = (out / "schedule.csv").read_text().splitlines()   # a header line, then rows
-    return [line.split(",")[0] for line in lines[1:]]
+    return [f"{float(line.split(',')[0]):g}" for line in lines[1:]]
 
 
 def _kill_at_publish(tmp_path: Path, where: str, sig: int, exchange: bool = True, pause=30):
@@ -480,11 +480,11 @@ def test_a_csv_that_does_not_match_its_sidecar_is_refused_unless_asked(cli, tmp_
         shutil.copy(ROOT / "tables" / "neutral-rear-steer" / "schedule.csv", csv_path)
     else:
         lines = csv_path.read_text(encoding="utf-8").splitlines(keepends=True)
-        assert lines[3].startswith("30,")
+        assert lines[3].startswith("30.0,")
         if tamper == "row-deleted":
             del lines[3]
         else:
-            lines[3] = "35," + lines[3][3:]
+            lines[3] = "35.0," + lines[3][5:]
         csv_path.write_text("".join(lines), encoding="utf-8")
     args = ["simulate", CLEVER, MANOEUVRES / "step-ayd.yaml", "--speed", 30, "--schedule",
             csv_path, "--out", tmp_path / "o", "--no-plots"]

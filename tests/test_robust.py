@@ -144,7 +144,8 @@ def test_sweep_robust_writes_the_usual_tables_and_robust_csv(tmp_path):
     assert result.exit_code == 0, result.output
     assert {"schedule.csv", "schedule.h", "schedule.json", "robust.csv", "robust.json"} <= {
         p.name for p in out.iterdir()}
-    robust = list(csv.DictReader((out / "robust.csv").read_text().splitlines()[1:]))
+    robust = list(csv.DictReader((out / "robust.csv").read_text().splitlines()))
+    assert (out / "robust.meta.json").is_file()
     assert len(robust) == 12
     schedule = list(csv.DictReader((out / "schedule.csv").read_text().splitlines()))
     # The table holds the policy's decision (hold: the nearest speed's common gain) ...

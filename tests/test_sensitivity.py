@@ -90,7 +90,8 @@ def test_command_writes_table_json_and_heat_map(tmp_path):
     result = run("sensitivity", str(CLEVER), "--out", str(out))
     assert result.exit_code == 0, result.output
     csv = (out / "sensitivity.csv").read_text()
-    assert csv.splitlines()[1].startswith("parameter,symbol,unit,value,assumed,influence,e_010kmh")
+    assert csv.splitlines()[0].startswith("parameter,symbol,unit,value,assumed,influence,e_010kmh")
+    assert (out / "sensitivity.meta.json").is_file()
     cells = [c for line in csv.splitlines()[2:] for c in line.split(",")]
     assert not {"nan", "inf", "-inf"} & set(cells)
     doc = json.loads((out / "sensitivity.json").read_text())
@@ -132,7 +133,7 @@ def test_unstable_perturbed_vehicle_is_reported_not_counted_as_zero(tmp_path):
     from tiltgain.io.reports.sensitivity_tables import sensitivity_csv, sensitivity_json
 
     lines = sensitivity_csv(s).splitlines()
-    cols = lines[1].split(",")
+    cols = lines[0].split(",")
     cells = dict(zip(cols, next(x for x in lines if x.startswith("lateral.sigma_r,"))
                      .split(","), strict=True))
     assert cells["e_010kmh"] == ""

@@ -29,15 +29,17 @@ def test_simulate_writes_timeseries_metrics_and_plot(clever_path, cli, tmp_path,
                  "--schedule", schedule_csv, "--gain", 0, "--out", out)
     assert result.exit_code == 0, result.output
     assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "simulation.png",
-                                                      "timeseries.csv"]
+                                                      "timeseries.csv", "timeseries.meta.json"]
+    meta = json.loads((out / "timeseries.meta.json").read_text())
+    assert meta["columns"] == dict(TIMESERIES_COLUMNS) and meta["runs"] == 2
     doc = json.loads((out / "metrics.json").read_text())
     labels = [r["label"] for r in doc["runs"]]
     assert labels == ["schedule: K_dtheta = 0.3918", "K_dtheta = 0"]
     assert doc["runs"][0]["k_dtheta"] == pytest.approx(0.391807, rel=1e-5)
     assert set(doc["units"]) == set(doc["runs"][0])
     text = (out / "timeseries.csv").read_text()
-    lines = [line for line in text.splitlines() if not line.startswith("#")]
-    rows = list(csv.DictReader(io.StringIO("\n".join(lines))))
+    assert not text.startswith("#")
+    rows = list(csv.DictReader(io.StringIO(text)))
     assert list(rows[0]) == list(TIMESERIES_COLUMNS)
     assert {r["run"] for r in rows} == {"1", "2"}
     per_run = {k: sum(r["run"] == k for r in rows) for k in ("1", "2")}
@@ -99,7 +101,8 @@ def test_compare_models_writes_the_fits(clever_path, cli, tmp_path):
     assert result.exit_code == 0, result.output
     names = sorted(p.name for p in out.iterdir())
     assert names == ["chirp_combined.png", "chirp_steer.png", "chirp_tilt.png", "chirps.csv",
-                     "fit.json", "fit_ay.png", "fit_dfz.png", "tilt_fit.png"]
+                     "chirps.meta.json", "fit.json", "fit_ay.png", "fit_dfz.png",
+                     "tilt_fit.png"]
     doc = json.loads((out / "fit.json").read_text())
     assert set(doc["nrms"]) == {"steer", "tilt", "combined"}
     assert doc["nrms"]["steer"]["theta"] is None     # no tilt to compare under a steer input

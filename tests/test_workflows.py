@@ -54,8 +54,9 @@ def test_check_reads_the_vehicle_file_once(tmp_path, monkeypatch):
     real = extends.read_yaml
     monkeypatch.setattr(extends, "read_yaml", lambda path: reads.append(path) or real(path))
     # the same values written another way: every format compares its recorded overrides
-    # with this check's, and none is stale
-    result = tiltgain.check_tables(CLEVER, made, overrides=[
+    # with this check's, and none is stale (with tolerances: the files record the overrides
+    # as they were written, so their bytes differ)
+    result = tiltgain.check_tables(CLEVER, made, tolerance=True, overrides=[
         tiltgain.Override("lateral.sigma_r", "0.3 m", "--set"),
         tiltgain.Override("sweep.speeds", "30:60:30", "--speeds")])
     assert result.ok and len(result.checks) == 3
@@ -66,7 +67,7 @@ def test_check_reads_the_vehicle_file_once(tmp_path, monkeypatch):
 def test_check_of_the_committed_tables_from_python():
     result = tiltgain.check_tables(CLEVER, ROOT / "tables" / "clever")
     assert result.ok, [c.path for c in result.failed]
-    assert [fmt for fmt, _ in result.files] == ["csv", "h", "json"]
+    assert [fmt for fmt, _ in result.files] == ["csv", "h", "json", "c", "dcm", "cdfx", "a2l"]
 
 
 def test_output_problems_are_output_errors_exit_2(cli, tmp_path):
