@@ -141,7 +141,7 @@ def _macros(schedule: Schedule, settings: TableSettings) -> list[str]:
     for name, code in STATUS_CODES.items():
         if name != "infeasible":
             out.append(f"#define {P}STATUS_{name.upper().replace('-', '_')} "
-                       f"((uint8_t){c_int(code, unsigned=True)})")
+                       f"{c_int(code, unsigned=True)}")
     out += [
         "/* 1 when every row met the criterion, 0 when some row is held or least-rise. */",
         f"#define {P}ALL_OK {c_int(1 if schedule.all_ok else 0)}",
@@ -156,9 +156,9 @@ def _macros(schedule: Schedule, settings: TableSettings) -> list[str]:
         "#endif",
         "",
         "/* Fields of an IEEE 754 binary32, for the fault tests on a speed's bits. */",
-        f"#define {P}F32_SIGN_ ((uint32_t){c_int(0x80000000, hexadecimal=True)})",
-        f"#define {P}F32_EXPONENT_ ((uint32_t){c_int(0x7F800000, hexadecimal=True)})",
-        f"#define {P}F32_FRACTION_ ((uint32_t){c_int(0x007FFFFF, hexadecimal=True)})",
+        f"#define {P}F32_SIGN_ {c_int(0x80000000, hexadecimal=True)}",
+        f"#define {P}F32_EXPONENT_ {c_int(0x7F800000, hexadecimal=True)}",
+        f"#define {P}F32_FRACTION_ {c_int(0x007FFFFF, hexadecimal=True)}",
         "/* Classes of a speed. */",
         f"#define {P}FINITE_ 0",
         f"#define {P}NAN_ 1",
@@ -427,7 +427,7 @@ def calibration_pair(schedule: Schedule, settings: TableSettings | None = None, 
     const``) and placed with ``P_CAL_SECTION`` (empty unless defined, e.g.
     ``__attribute__((section(".calib")))``); ``P_CAL_MEMMAP``, when defined, names a header
     included before and after them with ``P_START_SEC_CALIB``/``P_STOP_SEC_CALIB`` defined
-    (the AUTOSAR MemMap idiom). The speeds, spacings and statuses are ``const``.
+    (the AUTOSAR MemMap idiom: that header undefines them). The speeds, spacings and statuses are ``const``.
 
     Parameters
     ----------
@@ -472,10 +472,11 @@ def calibration_pair(schedule: Schedule, settings: TableSettings | None = None, 
     arrays = _arrays(schedule, p, "const", f"{P}CAL_SECTION {qual}")
     gains_at = next(i for i, line in enumerate(arrays) if line.startswith("/* [rad"))
     epk = f'{P}CAL_SECTION {qual} char {p}epk[{len(_epk(schedule)) + 1}] = "{_epk(schedule)}";'
+    # the AUTOSAR MemMap idiom: the mapping header undefines the START/STOP macro itself
     memmap_start = [f"#ifdef {P}CAL_MEMMAP", f"#define {P}START_SEC_CALIB",
-                    f"#include {P}CAL_MEMMAP", f"#undef {P}START_SEC_CALIB", "#endif"]
+                    f"#include {P}CAL_MEMMAP", "#endif"]
     memmap_stop = [f"#ifdef {P}CAL_MEMMAP", f"#define {P}STOP_SEC_CALIB",
-                   f"#include {P}CAL_MEMMAP", f"#undef {P}STOP_SEC_CALIB", "#endif"]
+                   f"#include {P}CAL_MEMMAP", "#endif"]
     arrays = [*arrays[:gains_at], *memmap_start,
               "/* Calibration identifier (the A2L's EPK): tool, version and table id. */", epk,
               *arrays[gains_at:-1], *memmap_stop, ""]

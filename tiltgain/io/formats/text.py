@@ -144,11 +144,12 @@ def c_float(x: float, name: str | None = None, digits: int = SIGNIFICANT_DIGITS)
 
 def c_int(n: int, unsigned: bool = False, hexadecimal: bool = False) -> str:
     """An integer as a C literal: ``12``, with ``unsigned`` ``12U`` (MISRA C:2012 rule 7.2),
-    hexadecimal ``0x...UL``."""
+    ``hexadecimal`` ``0x7F800000U`` (unsigned; a 32-bit value is unsigned long where int
+    has 16 bits, by C's own rule for hexadecimal constants)."""
     if isinstance(n, bool) or not isinstance(n, int):
         raise TypeError(f"c_int takes an int, got {n!r}")
     if hexadecimal:
-        return f"0x{n:08X}UL"
+        return f"0x{n:08X}U"
     return f"{n}U" if unsigned else str(n)
 
 
