@@ -102,14 +102,14 @@ def test_speed_table_matches_separate_sweeps(run):
 def test_csv_has_a_row_per_speed_and_file(run):
     out, _ = run
     text = (out / "compare.csv").read_text(encoding="utf-8")
-    assert text.startswith("speed_kmh,file,")
+    assert text.startswith("speed_kmh,label,")
     meta = json.loads((out / "compare.meta.json").read_text(encoding="utf-8"))
     assert meta["table"] == "compare.csv" and meta["columns"]["K_dtheta"] == "rad/rad"
     rows = list(csv.DictReader(io.StringIO(text)))
     assert len(rows) == 3 * 3
-    assert {r["file"] for r in rows} == {"clever", "rear-tyres", "softer-rear-suspension"}
+    assert {r["label"] for r in rows} == {"clever", "rear-tyres", "softer-rear-suspension"}
     assert sum(r["worst"] == "yes" for r in rows) == 3
-    assert all(r["d_K_dtheta"] == "0.0" for r in rows if r["file"] == "clever")
+    assert all(r["d_K_dtheta"] == "0.0" for r in rows if r["label"] == "clever")
     for r in rows:
         for value in r.values():
             assert value.lower() not in ("nan", "inf", "-inf")

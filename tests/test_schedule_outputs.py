@@ -6,10 +6,8 @@ from __future__ import annotations
 import csv
 import io
 import json
-import logging
 import re
 import struct
-import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
@@ -18,9 +16,7 @@ import pytest
 from tiltgain.config import Override
 from tiltgain.design.between import interpolated_rise
 from tiltgain.design.brute_force import criterion_excess_db
-from tiltgain.design.sweep import COLUMNS, frequency_grid, sweep
-from tiltgain.io.formats.c_header import calibration_pair
-from tiltgain.io.formats.calibration import curves, schedule_a2l, schedule_cdfx, schedule_dcm
+from tiltgain.design.sweep import frequency_grid, sweep
 from tiltgain.io.formats.schedule_files import schedule_csv, schedule_json, schedule_meta_json
 from tiltgain.io.inputs.schedule_file import read_schedule_csv
 from tiltgain.io.inputs.vehicle_file import load_config
@@ -105,25 +101,6 @@ def test_terminal_table_shows_status_and_the_check(cli, tmp_path):
 # ---------------------------------------------------------------------------------------------
 # 4. Tables any reader loads with its defaults.
 
-def test_csv_loads_with_every_readers_defaults(schedule, tmp_path):
-    path = tmp_path / "schedule.csv"
-    path.write_text(schedule_csv(schedule), encoding="utf-8")
-    data = np.genfromtxt(path, delimiter=",", names=True)
-    assert data.dtype.names == COLUMNS
-    np.testing.assert_allclose(data["K_dtheta"], schedule.column("K_dtheta"), rtol=1e-5)
-    with path.open(newline="", encoding="utf-8") as f:
-        rows = list(csv.DictReader(f))
-    assert [float(r["speed_kmh"]) for r in rows] == list(range(10, 121, 10))
-    try:
-        import pandas
-    except ImportError:
-        pandas = None
-    if pandas is not None:
-        frame = pandas.read_csv(path)
-        assert list(frame.columns) == list(COLUMNS)
-        assert list(frame["status"][:3]) == ["held", "held", "ok"]
-
-
 def test_schedule_reader_takes_provenance_from_the_sidecar_or_old_comment(schedule, tmp_path):
     new = tmp_path / "new" / "schedule.csv"
     new.parent.mkdir()
@@ -188,93 +165,7 @@ def test_sweep_and_bode_write_the_same_digest(cli, tmp_path):
 
 
 # ---------------------------------------------------------------------------------------------
-# 3. Calibration formats.
-
-def _dcm(tmp_path, sched, prefix="tiltgain_"):
-    from dcmReader.dcm_reader import DcmReader
-
-    path = tmp_path / "schedule.dcm"
-    path.write_text(schedule_dcm(sched, prefix), encoding="utf-8")
-    logging.getLogger("dcmReader.dcm_reader").setLevel(logging.WARNING)
-    reader = DcmReader()
-    reader.read(str(path))
-    return reader
-
-
-@pytest.mark.parametrize("which", ["schedule", "uneven"])
-def test_dcm_round_trips_through_dcmreader(tmp_path, request, which):
-    pytest.importorskip("dcmReader")
-    sched = request.getfixturevalue(which)
-    reader = _dcm(tmp_path, sched, prefix="SDTC_")
-    speeds = [r.speed_kmh for r in sched.rows]
-    (axis,) = reader.get_distributions()
-    assert axis.name == "SDTC_speed_kmh" and axis.unit_x == "km/h"
-    assert axis.values == pytest.approx(speeds, rel=1e-6)
-    lines = {c.name: c for c in reader.get_group_characteristic_lines()}
-    expected = {"k_dtheta": "K_dtheta", "k_delta_d": "K_delta_d", "k_theta_d": "K_theta_d"}
-    assert set(lines) == {f"SDTC_{n}" for n in [*expected, "status"]}
-    for name, attr in expected.items():
-        line = lines[f"SDTC_{name}"]
-        assert line.x_mapping == "SDTC_speed_kmh"
-        assert line.unit_x == "km/h" and line.unit_values in ("rad/rad", "rad/(m/s^2)")
-        assert line.description
-        assert list(line.values) == pytest.approx(speeds, rel=1e-6)
-        for got, row in zip(line.values.values(), sched.rows, strict=True):
-            assert got == pytest.approx(getattr(row, attr), rel=1e-5)
-    codes = {"ok": 0, "held": 1, "least-rise": 2}
-    assert list(lines["SDTC_status"].values.values()) == [codes[r.status] for r in sched.rows]
-
-
-def test_cdfx_structure(schedule, uneven):
-    for sched in (schedule, uneven):
-        root = ET.fromstring(schedule_cdfx(sched))
-        assert root.tag == "MSRSW" and root.findtext("CATEGORY") == "CDF20"
-        instances = root.findall("./SW-SYSTEMS/SW-SYSTEM/SW-INSTANCE-SPEC/SW-INSTANCE-TREE/"
-                                 "SW-INSTANCE")
-        by_name = {i.findtext("SHORT-NAME"): i for i in instances}
-        axis = by_name["tiltgain_speed_kmh"]
-        assert axis.findtext("CATEGORY") == "COM_AXIS"
-        values = [float(v.text) for v in axis.findall("./SW-VALUE-CONT/SW-VALUES-PHYS/V")]
-        assert values == pytest.approx([r.speed_kmh for r in sched.rows], rel=1e-6)
-        assert axis.findtext("./SW-VALUE-CONT/SW-ARRAYSIZE/V") == str(len(sched.rows))
-        for name, _, unit, written in curves(sched):
-            inst = by_name[f"tiltgain_{name}"]
-            assert inst.findtext("CATEGORY") == "CURVE"
-            assert inst.findtext("./SW-VALUE-CONT/UNIT-DISPLAY-NAME") == unit
-            got = [v.text for v in inst.findall("./SW-VALUE-CONT/SW-VALUES-PHYS/V")]
-            assert got == written
-            ax = inst.find("./SW-AXIS-CONTS/SW-AXIS-CONT")
-            assert ax.findtext("CATEGORY") == "COM_AXIS"
-            assert ax.findtext("SW-INSTANCE-REF") == "tiltgain_speed_kmh"
-        for inst in instances:
-            entry = inst.find("./SW-CS-HISTORY/CS-ENTRY")
-            assert entry.findtext("CSTO") == "tiltgain"
-            assert entry.findtext("CSTV")
-            assert entry.findtext("CSDI") == f"config sha256 {sched.config.digest()}"
-
-
-def test_a2l_is_balanced_and_names_the_c_symbols(schedule):
-    text = schedule_a2l(schedule, prefix="CLV_")
-    stack = []
-    for line in text.splitlines():
-        line = re.sub(r"/\*.*?\*/", "", line).strip()
-        if m := re.match(r"/begin\s+(\w+)", line):
-            stack.append(m.group(1))
-        elif m := re.match(r"/end\s+(\w+)", line):
-            assert stack and stack.pop() == m.group(1), line
-    assert not stack
-    for keyword in ("CHARACTERISTIC", "AXIS_PTS", "RECORD_LAYOUT", "COMPU_METHOD"):
-        assert f"/begin {keyword} " in text
-    assert re.search(r"/begin CHARACTERISTIC CLV_k_dtheta \"[^\"]+\" CURVE 0x0 ", text)
-    assert "AXIS_PTS_REF CLV_speed_kmh" in text
-    _, source = calibration_pair(schedule)
-    defined = set(re.findall(r"^TILTGAIN_CAL_QUALIFIER (?:float|unsigned char) (\w+)\[",
-                             source, flags=re.M))
-    linked = set(re.findall(r'SYMBOL_LINK "(\w+)" 0', text))
-    assert linked and linked <= defined
-    assert {"tiltgain_speed_kmh", "tiltgain_k_dtheta", "tiltgain_k_delta_d",
-            "tiltgain_k_theta_d", "tiltgain_status"} == linked
-
+# 3. Calibration formats (read by their validators in test_calibration_formats.py).
 
 def test_sweep_writes_the_calibration_formats(cli, tmp_path):
     out = tmp_path / "cal"
@@ -285,8 +176,13 @@ def test_sweep_writes_the_calibration_formats(cli, tmp_path):
                                                      "schedule.dcm", "schedule_cal.c",
                                                      "schedule_cal.h"]
     assert "GRUPPENKENNLINIE SDTC_k_dtheta 12" in (out / "schedule.dcm").read_text()
-    bad = cli("sweep", CLEVER, "--out", tmp_path / "x", "--cal-prefix", "9x")
-    assert bad.exit_code == 2 and "--cal-prefix" in bad.output
+    # the C symbols take the C prefix, by default from the vehicle file's name
+    assert "clever_k_dtheta_at(" in (out / "schedule_cal.h").read_text()
+    assert 'SYMBOL_LINK "clever_k_dtheta" 0' in (out / "schedule.a2l").read_text()
+    for option, value in (("--cal-prefix", "9x"), ("--c-prefix", "_x_"), ("--c-prefix", "x"),
+                          ("--c-prefix", "a" * 17 + "_")):
+        bad = cli("sweep", CLEVER, "--out", tmp_path / "x", option, value)
+        assert bad.exit_code == 2 and option in bad.output, (option, value)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -24,7 +24,7 @@ FILE_NAMES = {"md": "compare.md", "csv": "compare.csv", "meta": "compare.meta.js
               "json": "compare.json"}
 
 VARIANT_COLUMNS: dict[str, str] = {
-    "speed_kmh": "km/h", "file": "", "K_dtheta": "rad/rad", "d_K_dtheta": "rad/rad",
+    "speed_kmh": "km/h", "label": "", "K_dtheta": "rad/rad", "d_K_dtheta": "rad/rad",
     "status": "", "dfz_peak": "N/(m/s^2)", "d_dfz_peak": "N/(m/s^2)",
     "d_dfz_peak_pct": "%", "ay_peak_rise_db": "dB", "d_ay_peak_rise_db": "dB", "worst": "",
 }

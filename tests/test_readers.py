@@ -1,0 +1,176 @@
+"""Every CSV tiltgain writes, read with the readers' defaults: csv, numpy, pandas, polars.
+
+Each has one header row and no comment line (its provenance is in ``<name>.meta.json``),
+numbers in float form (so a column has one type in every file and tables concatenate), the
+status as text beside a numeric code. The README's reader examples run here as written.
+pandas and polars are in the test extra; where one is not installed its part is skipped with
+the reason.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from tiltgain.cli.app import app
+
+ROOT = Path(__file__).resolve().parents[1]
+CLEVER = ROOT / "configs" / "clever.yaml"
+MANOEUVRES = ROOT / "configs" / "manoeuvres"
+
+
+def run(*args):
+    result = CliRunner().invoke(app, [str(a) for a in args])
+    assert result.exit_code == 0, result.output
+    return result
+
+
+@pytest.fixture(scope="module")
+def outputs(tmp_path_factory):
+    """One folder per command, on small settings: {csv name: path}."""
+    base = tmp_path_factory.mktemp("readers")
+    run("sweep", CLEVER, "--out", base / "sweep", "--no-plots", "-q")
+    run("sweep", CLEVER, "--out", base / "sweep2", "--no-plots", "-q", "--speeds",
+        "30,45,60", "--infeasible", "least-rise")
+    run("bode", CLEVER, "--speed", 30, "--gain", 0, "--gain", 0.4, "--out", base / "bode",
+        "--no-plots")
+    run("simulate", CLEVER, MANOEUVRES / "step-ayd.yaml", "--speed", 30, "--gain", 0,
+        "--gain", 0.4, "--out", base / "sim", "--no-plots", "-q")
+    run("sensitivity", CLEVER, "--out", base / "sens", "--no-plots", "-q", "--speeds", "30,60")
+    run("compare", CLEVER, ROOT / "configs" / "variants" / "rear-tyres.yaml", "--out",
+        base / "cmp", "--no-plots", "-q", "--speeds", "30,60")
+    study = base / "study.yaml"
+    study.write_text(f"name: t\nvehicle: {CLEVER}\nmethod: lhs\nsamples: 4\nseed: 1\n"
+                     "parameters:\n  lateral.sigma_f: {uniform: [0.15 m, 0.25 m]}\n",
+                     encoding="utf-8")
+    run("sweep", CLEVER, "--robust", study, "--out", base / "robust", "--no-plots", "-q",
+        "--speeds", "30,60")
+    return {"schedule": base / "sweep" / "schedule.csv",
+            "schedule2": base / "sweep2" / "schedule.csv",
+            "bode": base / "bode" / "bode.csv", "timeseries": base / "sim" / "timeseries.csv",
+            "sensitivity": base / "sens" / "sensitivity.csv",
+            "compare": base / "cmp" / "compare.csv", "robust": base / "robust" / "robust.csv"}
+
+
+CSVS = ["schedule", "bode", "timeseries", "sensitivity", "compare", "robust"]
+TEXT_COLUMNS = {"status", "label", "worst", "parameter", "symbol", "unit", "assumed",
+                "disagree", "limiting_label", "table_status"}
+INTEGER_COLUMNS = {"status_code", "run", "limiting_vehicle"}
+
+
+@pytest.mark.parametrize("name", CSVS)
+def test_one_header_row_no_comment_and_a_sidecar(outputs, name):
+    path = outputs[name]
+    text = path.read_text(encoding="utf-8")
+    assert not any(line.startswith("#") for line in text.splitlines())
+    with path.open(newline="", encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    assert rows and None not in rows[0]
+    meta = json.loads(path.with_name(path.stem + ".meta.json").read_text(encoding="utf-8"))
+    assert meta["table"] == path.name
+    assert list(meta["columns"]) == list(rows[0])
+    assert meta["config_sha256"] if "config_sha256" in meta else meta["files"]
+    import hashlib
+
+    assert meta["table_sha256"] == hashlib.sha256(text.encode("utf-8")).hexdigest()
+    # every number is in float form, except the integer counters
+    for column in rows[0]:
+        for r in rows:
+            cell = r[column]
+            if cell == "" or column in TEXT_COLUMNS:
+                continue
+            if column in INTEGER_COLUMNS:
+                assert re.fullmatch(r"\d+", cell), (column, cell)
+            else:
+                assert re.fullmatch(r"-?\d+\.\d*(e[-+]\d+)?|-?\d(\.\d+)?e[-+]\d+", cell), \
+                    (column, cell)
+
+
+@pytest.mark.parametrize("name", CSVS)
+def test_numpy_genfromtxt_with_names(outputs, name):
+    data = np.genfromtxt(outputs[name], delimiter=",", names=True, dtype=None,
+                         encoding="utf-8")
+    with outputs[name].open(newline="", encoding="utf-8") as f:
+        header = next(csv.reader(f))
+    assert list(data.dtype.names) == header
+    for column in header:
+        kind = data.dtype[column].kind
+        if column in TEXT_COLUMNS:
+            continue
+        assert kind in "fiub" or (kind == "U" and column not in INTEGER_COLUMNS
+                                  and name == "compare"), (column, kind)
+    if name == "schedule":
+        assert data["status"][:3].tolist() == ["held", "held", "ok"]
+        assert data["status_code"][:3].tolist() == [1, 1, 0]
+        assert data.dtype["K_dtheta"].kind == "f" and data.dtype["speed_kmh"].kind == "f"
+    # the default (dtype=float) reads every number, the text columns as NaN
+    plain = np.genfromtxt(outputs[name], delimiter=",", names=True)
+    assert np.isfinite(plain[header[-1] if name == "schedule" else header[0]]).all() or \
+        name in ("compare", "sensitivity", "robust")
+
+
+@pytest.mark.parametrize("name", CSVS)
+def test_pandas_reads_floats(outputs, name):
+    pandas = pytest.importorskip("pandas", reason="pandas is not installed "
+                                 "(pip install '.[test]')")
+    frame = pandas.read_csv(outputs[name])
+    for column in frame.columns:
+        if column in TEXT_COLUMNS or column in INTEGER_COLUMNS:
+            continue
+        assert frame[column].dtype.kind == "f", (name, column, frame[column].dtype)
+
+
+def test_polars_concatenates_tables_of_different_vehicles_and_grids(outputs):
+    polars = pytest.importorskip("polars", reason="polars is not installed "
+                                 "(pip install '.[test]')")
+    # issue 16 item 9: criterion_excess_db was Int64 in one table and Float64 in another
+    frames = [polars.read_csv(outputs[k]) for k in ("schedule", "schedule2")]
+    frames.append(polars.read_csv(ROOT / "tables" / "neutral-rear-steer" / "schedule.csv"))
+    both = polars.concat(frames)
+    assert both.height == sum(f.height for f in frames)
+    assert both.schema["criterion_excess_db"] == polars.Float64
+    assert both.schema["status"] == polars.String and both.schema["status_code"] == polars.Int64
+    for name in CSVS:
+        frame = polars.read_csv(outputs[name])
+        for column, dtype in frame.schema.items():
+            if column not in TEXT_COLUMNS and column not in INTEGER_COLUMNS:
+                assert dtype == polars.Float64, (name, column, dtype)
+
+
+def _readme_blocks() -> list[str]:
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    part = text.split("Any reader loads it with its defaults")[1].split("- `schedule.h`")[0]
+    return [re.sub(r"^  ", "", b, flags=re.M) for b in re.findall(r"```python\n(.*?)```",
+                                                                  part, flags=re.S)]
+
+
+def test_the_readme_reader_examples_run(outputs, tmp_path, monkeypatch):
+    blocks = _readme_blocks()
+    assert len(blocks) == 3
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out-all").mkdir()
+    for folder in ("out", "out-all"):
+        for f in outputs["schedule"].parent.iterdir():
+            (tmp_path / folder / f.name).write_bytes(f.read_bytes())
+    monkeypatch.chdir(tmp_path)
+    ran = []
+    for block in blocks:
+        module = re.search(r"^import (pandas|polars)", block, flags=re.M)
+        if module:
+            try:
+                __import__(module.group(1))
+            except ImportError:
+                continue
+        namespace: dict = {}
+        exec(compile(block, "README.md", "exec"), namespace)
+        ran.append(namespace)
+    assert float(ran[0]["k_30"][0]) == pytest.approx(0.391807)
+    assert ran[0]["rows"][2]["status"] == "ok"
+    assert os.getcwd() == str(tmp_path)
