@@ -313,7 +313,7 @@ def test_cdfx_structure_rules(any_schedule):
     axis = by_name["SDTC_speed_kmh"]
     assert axis.findtext("CATEGORY") == "COM_AXIS"
     n = str(len(any_schedule.rows))
-    for name, _, unit, written in curves(any_schedule):
+    for name, _, _unit, written in curves(any_schedule):
         inst = by_name[f"SDTC_{name}"]
         assert inst.findtext("CATEGORY") == "CURVE"
         assert inst.findtext("./SW-VALUE-CONT/SW-ARRAYSIZE/V") == n

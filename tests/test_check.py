@@ -424,7 +424,7 @@ MALFORMED = [
     ("schedule.json", '"K_dtheta": 0.268245', '"K_dtheta": ' + "1" * 4400, "schedule.json:"),
     ("schedule.json", '"K_dtheta": 0.268245', '"K_dtheta": 1e999', "out of range"),
     ("schedule.json", '"K_dtheta": 0.268245', '"K_dtheta": NaN', "not a number"),
-    ("schedule.h", "#define CLEVER_STATUS_HELD ((uint8_t)1U)",
+    ("schedule.h", "#define CLEVER_STATUS_HELD 1U",
      "#define CLEVER_STATUS_HELD 1.5.5", "CLEVER_STATUS_HELD"),
     ("schedule.h", "0.268245f", "0.268_245f", "clever_k_dtheta"),
     ("schedule.h", "0.268245f", "nanf", "clever_k_dtheta"),

@@ -38,7 +38,8 @@ def vehicle_file(tmp_path: Path, name: str) -> Path:
     text = CLEVER.read_text(encoding="utf-8")
     path = tmp_path / "hostile.yaml"
     path.write_text(text.replace("name: CLEVER (Berote, Darling & Plummer 2011, Table 1)",
-                                 f"name: {json.dumps(name, ensure_ascii=False)}", 1), encoding="utf-8")
+                                 f"name: {json.dumps(name, ensure_ascii=False)}", 1),
+                    encoding="utf-8")
     return path
 
 

@@ -201,11 +201,14 @@ def check_calibration_options(cal_prefix: Optional[str], nan_row: Optional[str],
 
     from ..io.formats.provenance import C_PREFIX_PATTERN
 
-    for flag, value in (("--c-prefix", c_prefix), ("--cal-prefix", cal_prefix)):
-        if value is not None and not re.fullmatch(C_PREFIX_PATTERN, value):
-            raise ConfigError(flag, "", "must be a C identifier prefix: a letter, then "
-                              "letters, digits or '_', ending in '_', at most 16 characters "
-                              f"(e.g. clever_), got {value[:40]!r}")
+    if c_prefix is not None and not re.fullmatch(C_PREFIX_PATTERN, c_prefix):
+        raise ConfigError("--c-prefix", "", "must be a C identifier prefix: a letter, then "
+                          "letters, digits or '_', ending in '_', at most 16 characters "
+                          f"(e.g. clever_), got {c_prefix[:40]!r}")
+    if cal_prefix is not None and not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]{0,40}", cal_prefix):
+        raise ConfigError("--cal-prefix", "", "must be the start of an identifier: a letter, "
+                          "then letters, digits or '_', at most 41 characters, got "
+                          f"{cal_prefix[:40]!r}")
     if nan_row is not None and nan_row not in ("highest", "lowest"):
         raise ConfigError("--nan-row", "", f"must be highest or lowest, got {nan_row[:40]!r}")
 

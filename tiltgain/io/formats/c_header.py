@@ -427,7 +427,8 @@ def calibration_pair(schedule: Schedule, settings: TableSettings | None = None, 
     const``) and placed with ``P_CAL_SECTION`` (empty unless defined, e.g.
     ``__attribute__((section(".calib")))``); ``P_CAL_MEMMAP``, when defined, names a header
     included before and after them with ``P_START_SEC_CALIB``/``P_STOP_SEC_CALIB`` defined
-    (the AUTOSAR MemMap idiom: that header undefines them). The speeds, spacings and statuses are ``const``.
+    (the AUTOSAR MemMap idiom: that header undefines them). The speeds, spacings and
+    statuses are ``const``.
 
     Parameters
     ----------

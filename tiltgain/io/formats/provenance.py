@@ -155,7 +155,7 @@ def settings_from_options(tokens: list[str]) -> TableSettings:
                 raise ValueError(f"{f.metadata['option']} must be a number, got {raw!r}")
             values[f.name] = float(raw)
         else:
-            if not re.fullmatch(r"[A-Za-z0-9_]{1,40}", raw):
+            if not re.fullmatch(r"[A-Za-z0-9_]{1,41}", raw):
                 raise ValueError(f"{f.metadata['option']}: bad value {raw!r}")
             values[f.name] = raw
     return TableSettings(**values)
