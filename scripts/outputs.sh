@@ -36,6 +36,7 @@ run sweep-monotone sweep configs/clever.yaml --criterion monotone --no-plots --o
 run sweep-below sweep configs/clever.yaml --criterion below-demand --no-plots --out "$rel/sweep-below"
 run sweep-fine sweep configs/clever.yaml --speeds 18:31:1 --no-plots --out "$rel/sweep-fine"
 run sweep-full sweep configs/clever.yaml --actuator full --no-plots --out "$rel/sweep-full"
+run sweep-refine sweep configs/clever.yaml --criterion monotone --speeds 30,120 --refine --format csv,h,json,c,dcm,cdfx,a2l --no-plots --out "$rel/sweep-refine"
 run sweep-robust sweep configs/clever.yaml --robust configs/studies/clever-spread.yaml --no-plots --out "$rel/sweep-robust"
 run bode bode configs/clever.yaml --speed 30 --gain 0 --gain 0.2 --gain 0.4 --out "$rel/bode"
 run bode-default bode configs/clever.yaml --speed 60 --out "$rel/bode-default"
@@ -48,6 +49,8 @@ run compare-models compare-models configs/clever.yaml --out "$rel/compare-models
 run compare compare configs/clever.yaml configs/variants/*.yaml --out "$rel/compare"
 run check check configs/clever.yaml --against tables/clever
 run check-paper check configs/clever-paper.yaml --against tables/clever-paper
+run check-refine check configs/clever.yaml --criterion monotone --speeds 30,120 --against "$rel/sweep-refine"
+run check-tolerance check configs/clever.yaml --against tables/clever --tolerance
 run sensitivity sensitivity configs/clever.yaml --out "$rel/sensitivity"
 run study study configs/studies/clever-spread.yaml --jobs 1 --out "$rel/study"
 # the folder's own path, as printed and as recorded (simulate --schedule), made independent of

@@ -1,16 +1,17 @@
 #!/usr/bin/env bash
-# The committed look-up tables of the bundled vehicle files: tables/<name>/schedule.csv with its
-# sidecar schedule.meta.json, schedule.h and schedule.json (sweep's default formats, no plots),
-# for configs/clever.yaml, the paper preset configs/clever-paper.yaml and every
-# configs/variants/*.yaml.
+# The committed look-up tables of the bundled vehicle files, in every format (schedule.csv with
+# its sidecar schedule.meta.json, schedule.h, schedule.json, schedule_cal.h/.c, schedule.dcm,
+# schedule.cdfx, schedule.a2l; no plots), for configs/clever.yaml, the paper preset
+# configs/clever-paper.yaml and every configs/variants/*.yaml.
 #
-#   scripts/tables.sh           check them: `tiltgain check` on each (exit 1 on drift or stale)
+#   scripts/tables.sh           check them: `tiltgain check` on each, byte for byte (exit 1 on
+#                               any difference or a stale table)
 #   scripts/tables.sh update    regenerate them all (after a deliberate change of the model,
 #                               a vehicle file or a table format), then review `git diff tables/`
 #
-# Regeneration runs `tiltgain sweep --no-plots`, so it writes sweep's default formats (csv with
-# its sidecar, h, json), and it removes the tables of vehicle files that are
-# gone. The tiltgain used is .venv/bin/tiltgain, or $TILTGAIN.
+# Regeneration runs `tiltgain sweep --format csv,h,json,c,dcm,cdfx,a2l --no-plots` (each file's
+# C prefix from its name) and removes the tables of vehicle files that are gone. The tiltgain
+# used is .venv/bin/tiltgain, or $TILTGAIN.
 set -euo pipefail
 shopt -s nullglob
 cd "$(dirname "$0")/.."

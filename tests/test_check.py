@@ -106,7 +106,7 @@ def test_one_ulp_or_last_digit_edit_of_any_value_fails_naming_line_and_values(co
     a, b = (x.removeprefix("<V>").removesuffix("</V>") for x in (a, b))
     assert f"committed {b}, new {a}" in report       # the edited value, the value written again
     if name == "schedule.csv":
-        assert "K_dtheta at speed_kmh 30.0: committed 0.391808, new 0.391807" in report
+        assert "at speed_kmh 30.0: K_dtheta: committed 0.391808, new 0.391807" in report
     assert "1 of 7 tables fail" in result.output
 
 
@@ -609,8 +609,8 @@ def test_line_differences_name_the_line_and_both_values():
     a = "speed_kmh,K\n10.0,0.5\n20.0,0.25\n"
     b = "speed_kmh,K\n10.0,0.5\n20.0,0.26\n30.0,0.1\n"
     d = line_differences(a, b, "t.csv")
-    assert [(x.line, x.values, x.where) for x in d[:1]] == [(3, (("0.25", "0.26"),),
-                                                            "K at speed_kmh 20.0")]
+    assert [(x.line, x.values, x.where, x.columns) for x in d[:1]] == [
+        (3, (("0.25", "0.26"),), "speed_kmh 20.0", ("K",))]
     assert d[1].committed is None and d[1].new == "30.0,0.1"
     assert line_differences("x = 1.5f;", "x = 1.50000012f;")[0].values == \
         (("1.5f", "1.50000012f"),)

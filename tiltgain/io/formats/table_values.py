@@ -638,8 +638,9 @@ class LineDifference:
     values : tuple of (str, str)
         The differing words or numbers of the two lines, committed first.
     where : str
-        What the line holds where it can be named (``column K_dtheta, speed_kmh 30.0`` in a
-        CSV), else empty.
+        The row where it can be named (``speed_kmh 30.0`` in a CSV), else empty.
+    columns : tuple of str
+        The column of each of ``values`` where it can be named (a CSV), else empty.
     """
 
     line: int
@@ -647,6 +648,7 @@ class LineDifference:
     new: str | None
     values: tuple[tuple[str, str], ...] = ()
     where: str = ""
+    columns: tuple[str, ...] = ()
 
 
 _WORD = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?[fFuUlL]*|\w+|\s+|.")
@@ -661,14 +663,14 @@ def _word_pairs(a: str, b: str) -> tuple[tuple[str, str], ...]:
     return tuple(out)
 
 
-def _csv_where(header: list[str], a: str, b: str) -> tuple[str, tuple[tuple[str, str], ...]]:
+def _csv_difference(header: list[str], n: int, a: str, b: str) -> LineDifference:
     fa, fb = next(csv.reader([a]), []), next(csv.reader([b]), [])
     if len(fa) != len(header) or len(fb) != len(header):
-        return "", _word_pairs(a, b)
+        return LineDifference(n, a, b, _word_pairs(a, b))
     cols = [(h, x, y) for h, x, y in zip(header, fa, fb, strict=True) if x != y]
     row = f"speed_kmh {fa[0]}" if header and header[0] == "speed_kmh" else f"row {fa[0]}"
-    return (f"{', '.join(h for h, _, _ in cols)} at {row}",
-            tuple((x, y) for _, x, y in cols))
+    return LineDifference(n, a, b, tuple((x, y) for _, x, y in cols), row,
+                          tuple(h for h, _, _ in cols))
 
 
 def line_differences(committed: str, new: str, name: str = "") -> list[LineDifference]:
@@ -685,10 +687,9 @@ def line_differences(committed: str, new: str, name: str = "") -> list[LineDiffe
         pairs = list(zip(range(i1, i2), range(j1, j2), strict=False))
         for i, j in pairs:
             if header is not None and i > 0 and j > 0:
-                where, values = _csv_where(header, a[i], b[j])
+                out.append(_csv_difference(header, i + 1, a[i], b[j]))
             else:
-                where, values = "", _word_pairs(a[i], b[j])
-            out.append(LineDifference(i + 1, a[i], b[j], values, where))
+                out.append(LineDifference(i + 1, a[i], b[j], _word_pairs(a[i], b[j])))
         for i in range(i1 + len(pairs), i2):
             out.append(LineDifference(i + 1, a[i], None))
         for j in range(j1 + len(pairs), j2):

@@ -203,12 +203,16 @@ def _difference_text(d: LineDifference) -> str:
         return f"only in the new file: {_clip(d.new or '')!r}"
     if d.new is None:
         return f"only in the committed file: {_clip(d.committed)!r}"
-    shown = [(a, b) for a, b in d.values if a or b]
-    where = f"{d.where}: " if d.where else ""
-    if shown and len(shown) <= 4 and all(len(a) <= 40 and len(b) <= 40 for a, b in shown):
-        return where + "; ".join(f"committed {a or '(nothing)'}, new {b or '(nothing)'}"
-                                 for a, b in shown)
-    return f"{where}committed {_clip(d.committed)!r}, new {_clip(d.new)!r}"
+    if d.columns:
+        shown = [f"{c}: committed {a}, new {b}" for c, (a, b) in zip(d.columns, d.values,
+                                                                      strict=True)]
+        more = f" (and {len(shown) - 3} more columns)" if len(shown) > 3 else ""
+        return f"at {d.where}: " + "; ".join(shown[:3]) + more
+    pairs = [(a, b) for a, b in d.values if a or b]
+    if pairs and len(pairs) <= 4 and all(len(a) <= 40 and len(b) <= 40 for a, b in pairs):
+        return "; ".join(f"committed {a or '(nothing)'}, new {b or '(nothing)'}"
+                         for a, b in pairs)
+    return f"committed {_clip(d.committed)!r}, new {_clip(d.new)!r}"
 
 
 def _difference_lines(check: FileCheck) -> list[tuple[str, str]]:
