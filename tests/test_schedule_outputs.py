@@ -148,10 +148,12 @@ def test_sweep_and_bode_write_the_same_digest(cli, tmp_path):
     meta = json.loads((tmp_path / "s" / "schedule.meta.json").read_text())
     assert doc["config_sha256"] == meta["config_sha256"] == digest
     assert doc["overrides"] == {"sweep.speeds": "30,60"}
-    bode_line = (tmp_path / "b" / "bode.csv").read_text().splitlines()[0]
-    assert f"config sha256 {digest};" in bode_line and "overrides sweep.speeds=" in bode_line
-    assert f'#define TILTGAIN_CONFIG_SHA256 "{digest}"' in (tmp_path / "s" / "schedule.h"
-                                                           ).read_text()
+    bode_meta = json.loads((tmp_path / "b" / "bode.meta.json").read_text())
+    assert bode_meta["config_sha256"] == digest
+    assert f"config sha256 {digest};" in bode_meta["summary"]
+    assert "overrides sweep.speeds=" in bode_meta["summary"]
+    assert f'#define CLEVER_CONFIG_SHA256 "{digest}"' in (tmp_path / "s" / "schedule.h"
+                                                         ).read_text()
     # PNGs carry it in their text chunks, and stay byte-identical between runs.
     for png in [tmp_path / "b" / "bode.png", tmp_path / "s" / "schedule.png",
                 tmp_path / "s" / "bode_030kmh.png"]:
