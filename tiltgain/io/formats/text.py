@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -175,33 +176,24 @@ def c_comment_text(text: str) -> str:
     return text
 
 
+def _escaped(text: str, special: str, other: Callable[[str], str]) -> str:
+    """Printable ASCII as it is, the ``special`` characters after a backslash, every other
+    character as ``other(ch)``."""
+    return "".join("\\" + ch if ch in special else ch if 0x20 <= ord(ch) < 0x7F else other(ch)
+                   for ch in text)
+
+
 def c_string(text: str) -> str:
     """The inside of a C string literal: backslash, quote and ``?`` escaped (no trigraph),
     everything but printable ASCII as 3-digit octal escapes of its UTF-8 bytes (octal, not
     hexadecimal: a hexadecimal escape would swallow the digits after it)."""
-    out = []
-    for ch in text:
-        if ch in '\\"?':
-            out.append("\\" + ch)
-        elif 0x20 <= ord(ch) < 0x7F:
-            out.append(ch)
-        else:
-            out.extend(f"\\{b:03o}" for b in ch.encode("utf-8"))
-    return "".join(out)
+    return _escaped(text, '\\"?', lambda ch: "".join(f"\\{b:03o}" for b in ch.encode("utf-8")))
 
 
 def a2l_string(text: str) -> str:
     """The inside of an A2L (ASAP2) string: printable ASCII, backslash and quote escaped
     (``\\\\``, ``\\"``), other characters as ``?`` (ASAP2 strings have no escape for them)."""
-    out = []
-    for ch in text:
-        if ch in '\\"':
-            out.append("\\" + ch)
-        elif 0x20 <= ord(ch) < 0x7F:
-            out.append(ch)
-        else:
-            out.append("?")
-    return "".join(out)
+    return _escaped(text, '\\"', lambda ch: "?")
 
 
 def xml_text(text: str) -> str:
