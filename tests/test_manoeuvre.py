@@ -443,3 +443,20 @@ def test_missing_key_says_what_it_means_with_the_inputs_unit():
     data["input"] = "steering_wheel"
     with pytest.raises(ConfigError, match=r"\[rad\]\)$"):
         parse_manoeuvre(data, "mem")
+
+
+def test_a_piecewise_profile_at_any_time_is_numpys_interpolation():
+    """The scalar profile the integrator calls is checked against numpy.interp."""
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        times = np.cumsum(rng.uniform(0.01, 1.0, 6)) + rng.choice([0.0, 0.5])
+        if rng.uniform() < 0.3:
+            times[0] = 0.0
+        values = rng.normal(0, 3, 6)
+        values[0] = 0.0 if times[0] > 0 else values[0]
+        sig = PiecewiseSignal(tuple(zip(times.tolist(), values.tolist(), strict=True)))
+        t = np.concatenate([rng.uniform(-0.5, times[-1] + 1.0, 200), times])
+        expected = np.where(t < times[0], 0.0, np.interp(t, times, values))
+        np.testing.assert_allclose([sig.at(float(x)) for x in t], expected, rtol=1e-15,
+                                   atol=1e-15)
+        np.testing.assert_array_equal(sig.value(t), [sig.at(float(x)) for x in t])

@@ -256,3 +256,24 @@ def test_sdtc_cuts_the_load_transfer_of_the_figure_of_eight_at_the_brink(figure_
     # transfer is the same for both controllers.
     assert excess_ratio == pytest.approx(0.200, abs=0.03)
     assert peak_ratio == pytest.approx(0.340, abs=0.03)
+
+
+def test_first_order_fit_finds_scipys_bounded_minimum():
+    """The golden-section search of first_order_fit against scipy's bounded Brent method on
+    the same error, for a lag and a lag with a resonance on top."""
+    from scipy.optimize import minimize_scalar
+
+    from tiltgain.nonlinear.compare import first_order_fit, lag_response
+
+    t = np.linspace(0.0, 10.0, 2001)
+    demand = ChirpSignal(0.17, 0.1, 2.0, 0.0, 10.0).value(t)
+    for response in (lag_response(t, demand, 0.31),
+                     lag_response(t, demand, 0.2) * (1 + 0.2 * np.sin(2 * np.pi * 5 * t))):
+        tau, error, fit = first_order_fit(t, demand, response)
+        res = minimize_scalar(lambda x, r=response: nrms(lag_response(t, demand, math.exp(x)),
+                                                         r),
+                              bounds=(math.log(0.005), math.log(5.0)), method="bounded",
+                              options={"xatol": 1e-9})
+        assert tau == pytest.approx(math.exp(res.x), rel=1e-5)
+        assert error == pytest.approx(res.fun, rel=1e-6, abs=1e-6)
+        np.testing.assert_array_equal(fit, lag_response(t, demand, tau))

@@ -1,12 +1,17 @@
-"""RK45 against LSODA for the non-linear model: error against a tight reference, and time.
+"""The non-linear model's integration: error against a tight reference, and time.
 
-Reproduces the table of docs/nonlinear.md (section "Integration"):
+Reproduces the accuracy table of docs/nonlinear.md (section "Integration"):
 
     python docs/scripts/integrator_accuracy.py
 
-The model chooses its integrator inside ``tiltgain.nonlinear.vehicle.simulate``; this script
-replaces scipy's ``solve_ivp`` by a wrapper that overrides the method and tolerances, so that
-the same runs go through each integrator. Times are wall times on whatever machine runs it.
+For each bundled manoeuvre at Kδθ = 0.4, at 30 km/h and at 108 km/h, three runs of the same
+equations: the tight reference (the reference right-hand side of
+``tiltgain.nonlinear.reference`` through scipy's DOP853 at rtol 1e-11, atol 1e-12), the
+reference as the model was integrated before (scipy's LSODA, ``reference_simulate``), and
+``tiltgain.nonlinear.vehicle.simulate`` (the fast right-hand side through the pure-Python
+Dormand-Prince integrator). Errors are the largest difference of ay, θ and ΔFz over the run,
+relative to the reference's peak; times are the best of 3 per 4 s simulated, on whatever
+machine runs it.
 """
 
 from __future__ import annotations
@@ -15,47 +20,67 @@ import time
 from pathlib import Path
 
 import numpy as np
-import scipy.integrate
 
 from tiltgain import load_config
 from tiltgain.io.manoeuvre_file import load_manoeuvre
-from tiltgain.nonlinear.runs import controller_settings, run_manoeuvre
+from tiltgain.nonlinear.commands import sdtc_command
+from tiltgain.nonlinear.reference import reference_simulate
+from tiltgain.nonlinear.runs import controller_settings
+from tiltgain.nonlinear.vehicle import simulate
+from tiltgain.units import kmh_to_ms
 
 ROOT = Path(__file__).resolve().parents[2]
-_SOLVE_IVP = scipy.integrate.solve_ivp
-OVERRIDE: dict = {}
+OUTPUTS = ("a_y", "theta", "dF_z")
+TIGHT = {"method": "DOP853", "tolerances": (1e-11, 1e-12)}
 
 
-def _solve_ivp(*args, **kwargs):
-    kwargs.update(OVERRIDE)
-    return _SOLVE_IVP(*args, **kwargs)
+def errors(run, ref) -> list[float]:
+    """Largest |run − ref| over the time both exist, relative to ref's peak, per output."""
+    n = min(len(run.t), len(ref.t))
+    return [float(np.max(np.abs(getattr(run, k)[:n] - getattr(ref, k)[:n]))
+                  / np.max(np.abs(getattr(ref, k)[:n]))) for k in OUTPUTS]
+
+
+def best_time(func, simulated: float) -> float:
+    """Best of 3 wall times of ``func()`` per 4 s simulated [s]."""
+    times = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        func()
+        times.append(time.perf_counter() - t0)
+    return min(times) * 4.0 / simulated
 
 
 def main() -> None:
-    scipy.integrate.solve_ivp = _solve_ivp
     cfg = load_config(ROOT / "configs" / "clever.yaml")
-    print(f"{'manoeuvre':<16} {'integrator':<6} {'time per 4 s':>12}  "
-          "max error / peak: ay, theta, dFz")
-    for name in ("step-ayd", "severe-step", "sine-ayd", "figure-of-eight"):
-        man = load_manoeuvre(ROOT / "configs" / "manoeuvres" / f"{name}.yaml")
-        settings = controller_settings(cfg, 30.0, [0.4])
-        OVERRIDE.clear()
-        OVERRIDE.update(method="DOP853", rtol=1e-11, atol=1e-12)
-        ref = run_manoeuvre(cfg, man, 30.0, settings)[0]
-        for method in ("RK45", "LSODA"):
-            OVERRIDE.clear()
-            OVERRIDE.update(method=method)
-            run_manoeuvre(cfg, man, 30.0, settings)
-            t0 = time.perf_counter()
-            for _ in range(3):
-                run = run_manoeuvre(cfg, man, 30.0, settings)[0]
-            wall = (time.perf_counter() - t0) / 3
-            n = min(len(run.t), len(ref.t))
-            errors = [float(np.max(np.abs(getattr(run, k)[:n] - getattr(ref, k)[:n]))
-                            / np.max(np.abs(getattr(ref, k)[:n]))) for k in ("a_y", "theta",
-                                                                             "dF_z")]
-            print(f"{name:<16} {method:<6} {wall * 4 / float(run.t[-1]):10.3f} s  "
-                  + " ".join(f"{e:.1e}" for e in errors))
+    v = cfg.vehicle
+    print(f"{'manoeuvre':<16} {'km/h':>4}  {'LSODA (before): error ay / θ / ΔFz':<36} "
+          f"{'time':>7}   {'Dormand-Prince (now)':<26} {'time':>7}   now − before")
+    for kmh in (30.0, 108.0):
+        speed = kmh_to_ms(kmh)
+        for name in ("step-ayd", "severe-step", "sine-ayd", "figure-of-eight"):
+            man = load_manoeuvre(ROOT / "configs" / "manoeuvres" / f"{name}.yaml")
+            gains = controller_settings(cfg, speed, [0.4])[0].gains
+            steering = man.input == "steering_wheel"
+
+            def old(man=man, gains=gains, speed=speed, steering=steering, **how):
+                command = sdtc_command(v, speed, gains, man.signal.at, steering)
+                return reference_simulate(v, speed, command, man.duration, man.breakpoints(),
+                                          gains=gains, **how)
+
+            def new(man=man, gains=gains, speed=speed, steering=steering):
+                command = sdtc_command(v, speed, gains, man.signal.at, steering)
+                return simulate(v, speed, command, man.duration, man.breakpoints(),
+                                gains=gains)
+
+            tight = old(**TIGHT)
+            before, now = old(), new()
+            simulated = float(now.t[-1])
+            t_before, t_now = best_time(old, simulated), best_time(new, simulated)
+            e_before, e_now, diff = errors(before, tight), errors(now, tight), errors(now, before)
+            print(f"{name:<16} {kmh:>4g}  {' / '.join(f'{e:.1e}' for e in e_before):<36} "
+                  f"{t_before:6.3f}s   {' / '.join(f'{e:.1e}' for e in e_now):<26} "
+                  f"{t_now:6.3f}s   {' / '.join(f'{e:.1e}' for e in diff)}")
 
 
 if __name__ == "__main__":

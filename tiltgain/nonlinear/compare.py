@@ -21,6 +21,7 @@ the sweep at a zero crossing). The fit of each output is the normalised RMS erro
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,8 +34,8 @@ from .manoeuvre import ChirpSignal
 from .trajectory import Trajectory
 from .vehicle import open_loop_command, simulate
 
-__all__ = ["OUTPUTS", "ChirpComparison", "TiltFit", "ModelComparison", "compare_models",
-           "first_order_fit", "lag_response", "nrms"]
+__all__ = ["OUTPUTS", "FIT_RANGE", "ChirpComparison", "TiltFit", "ModelComparison",
+           "compare_models", "first_order_fit", "lag_response", "nrms"]
 
 DTC_LAW = "kinematic"
 """The paper's DTC steers by eq 6, δd = L·ayd/V², i.e. δf = Rw·δw (as design.sweep.DTC_LAW)."""
@@ -141,9 +142,17 @@ def lag_response(t: np.ndarray, demand: np.ndarray, tau: float) -> np.ndarray:
     return np.fft.irfft(np.fft.rfft(demand, size) / (1.0 + tau * s), size)[: t.size]
 
 
+FIT_RANGE = (0.005, 5.0)
+"""Time constants searched by :func:`first_order_fit` [s]."""
+
+
 def first_order_fit(t: np.ndarray, demand: np.ndarray, response: np.ndarray,
                     ) -> tuple[float, float, np.ndarray]:
     """The lag 1/(1 + τs) that best fits ``response`` to ``demand`` (least squares).
+
+    The error is taken on 41 time constants spaced evenly in log τ over :data:`FIT_RANGE`,
+    and the best of them refined by golden-section search in log τ to 1e-6 (no scipy: its
+    optimiser's import would cost more than the search).
 
     Returns
     -------
@@ -154,16 +163,36 @@ def first_order_fit(t: np.ndarray, demand: np.ndarray, response: np.ndarray,
     fit : ndarray
         The fitted response.
     """
-    from scipy.optimize import minimize_scalar
-
     def error(log_tau: float) -> float:
         return nrms(lag_response(t, demand, math.exp(log_tau)), response)
 
-    res = minimize_scalar(error, bounds=(math.log(0.005), math.log(5.0)), method="bounded",
-                          options={"xatol": 1e-6})
-    tau = float(math.exp(res.x))
+    lo, hi = math.log(FIT_RANGE[0]), math.log(FIT_RANGE[1])
+    grid = [lo + (hi - lo) * k / 40 for k in range(41)]
+    errors = [error(x) for x in grid]
+    best = min(range(41), key=lambda k: (not errors[k] < math.inf, errors[k]))
+    a, b = grid[max(best - 1, 0)], grid[min(best + 1, 40)]
+    ratio = (math.sqrt(5.0) - 1.0) / 2.0
+    c, d = b - ratio * (b - a), a + ratio * (b - a)
+    e_c, e_d = error(c), error(d)
+    while b - a > 1e-6:
+        if e_c < e_d:
+            b, d, e_d = d, c, e_c
+            c = b - ratio * (b - a)
+            e_c = error(c)
+        else:
+            a, c, e_c = c, d, e_d
+            d = a + ratio * (b - a)
+            e_d = error(d)
+    tau = float(math.exp(0.5 * (a + b)))
     fit = lag_response(t, demand, tau)
     return tau, nrms(fit, response), fit
+
+
+def _scaled(at: Callable[[float], float], factor: float) -> Callable[[float], float]:
+    """``factor·at(t)``, or 0 when the factor is 0."""
+    if not factor:
+        return lambda t: 0.0
+    return lambda t: factor * at(t)
 
 
 def nrms(nonlinear: np.ndarray, linear: np.ndarray) -> float:
@@ -206,27 +235,25 @@ def compare_models(config: Config, speed: float, f0: float = 0.1, f1: float = 2.
     gains = demand_gains(v, speed, DTC_LAW)
     to_ayd = float(lateral_acceleration_demand(1.0, speed, v))
 
-    wheel = ChirpSignal(steer_amplitude, f0, f1, 0.0, length).value
-    tilt = ChirpSignal(tilt_amplitude, f0, f1, 0.0, length).value
-
+    wheel = ChirpSignal(steer_amplitude, f0, f1, 0.0, length)
+    tilt = ChirpSignal(tilt_amplitude, f0, f1, 0.0, length)
+    # Each chirp drives δf and θd in proportion to one signal: (signal, δf/signal, θd/signal).
     cases = (
         ("steer", f"steering wheel ±{math.degrees(steer_amplitude):.3g}° (δf = Rw·δw), no "
-                  "tilt demand (figures 14-15)",
-         lambda tt: v.controller.R_w * wheel(tt), lambda tt: 0.0 * tt),
+                  "tilt demand (figures 14-15)", wheel, v.controller.R_w, 0.0),
         ("tilt", f"tilt demand ±{math.degrees(tilt_amplitude):.3g}°, front wheel straight "
-                 "(figures 12, 16-17)",
-         lambda tt: 0.0 * tt, tilt),
+                 "(figures 12, 16-17)", tilt, 0.0, 1.0),
         ("combined", f"steering wheel ±{math.degrees(steer_amplitude):.3g}° through eq 5 and "
                      "the kinematic law of eq 6: DTC, δf = Rw·δw (figures 18-19)",
-         lambda tt: gains.K_delta_d * to_ayd * wheel(tt),
-         lambda tt: gains.K_theta_d * to_ayd * wheel(tt)),
+         wheel, gains.K_delta_d * to_ayd, gains.K_theta_d * to_ayd),
     )
     out = []
-    for name, title, steer_fn, tilt_fn in cases:
-        delta_f, theta_d = steer_fn(t), tilt_fn(t)
+    for name, title, signal, to_steer, to_tilt in cases:
+        x = signal.value(t)
+        delta_f = to_steer * x if to_steer else np.zeros(t.size)
+        theta_d = to_tilt * x if to_tilt else np.zeros(t.size)
         lin = linear_time_response(v, speed, t, delta_f=delta_f, theta_d=theta_d)
-        # The signal functions take floats and arrays alike.
-        command = open_loop_command(steer_fn, tilt_fn)  # type: ignore[arg-type]
+        command = open_loop_command(_scaled(signal.at, to_steer), _scaled(signal.at, to_tilt))
         traj = simulate(v, speed, command, length, label=name,
                         context=f"compare-models, {name} chirp", time_limit=time_limit)
         n = len(traj.t)          # shorter than t when the vehicle rolled over

@@ -11,23 +11,66 @@ Chamber pressures follow oil compressibility in volumes that change with the pis
 with ``V1,2 = Vt/2 ± Ap·xp``. ``Q_leak = −Kc·(P1 − P2)`` is a cross-port leakage with the
 linear model's pressure gain Kc, so that at rest the valve has the same Kc as the linear model
 (the orifice alone has none with a closed spool). Tank pressure is 0.
+
+:func:`valve` and :func:`chambers` build the laws once from the parameters, as closures over
+plain floats for the integrator's inner loop; :func:`valve_flows` and :func:`chamber_rates` are
+the same laws called with the parameters.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 from ..params import HydraulicParams
 
+__all__ = ["ValveLaw", "ChamberLaw", "valve", "valve_flows", "chambers", "chamber_rates",
+           "null_flow_gain"]
 
-def orifice(dp: float, transition: float) -> float:
-    """√Δp with its sign, laminar below ``transition`` [Pa]: Δp/√(|Δp| + transition) [√Pa]."""
-    return dp / math.sqrt(abs(dp) + transition)
+ValveLaw = Callable[[float, float, float], tuple[float, float, float]]
+"""``flows(x_v [1], P1 [Pa], P2 [Pa]) -> (Q1, Q2, Qs)`` [m³/s]."""
+ChamberLaw = Callable[[float, float, float, float, float, float], tuple[float, float]]
+"""``rates(Q1, Q2 [m³/s], P1, P2 [Pa], xp [m], xp' [m/s]) -> (P1', P2')`` [Pa/s]."""
+
+
+def valve(h: HydraulicParams, transition: float) -> ValveLaw:
+    """The four-way valve's flows as a function of the spool and the chamber pressures.
+
+    Parameters
+    ----------
+    h : HydraulicParams
+    transition : float
+        Laminar transition pressure drop [Pa].
+
+    Returns
+    -------
+    callable
+        ``flows(x_v, p1, p2) -> (q1, q2, q_s)``: spool position (fraction of full opening,
+        already limited to [−1, 1]) and chamber pressures [Pa] to the flow into chamber 1, out
+        of chamber 2 and drawn from the supply [m³/s] (into chamber 1 for xv >= 0, into
+        chamber 2 otherwise).
+
+    Each metering edge passes ``Ce·xv·Δp/√(|Δp| + p_t)``: eq 38's √Δp with its sign, laminar
+    below the transition pressure drop p_t.
+    """
+    c_e, p_s, p_t = h.C_e, h.P_s, transition
+    sqrt = math.sqrt
+
+    def flows(x_v: float, p1: float, p2: float) -> tuple[float, float, float]:
+        if x_v >= 0.0:
+            dp_in, dp_out = p_s - p1, p2                    # supply -> 1, 2 -> tank
+        else:
+            dp_in, dp_out = p1, p_s - p2                    # 1 -> tank, supply -> 2
+        q1 = c_e * x_v * (dp_in / sqrt(abs(dp_in) + p_t))
+        q2 = c_e * x_v * (dp_out / sqrt(abs(dp_out) + p_t))
+        return q1, q2, (q1 if x_v >= 0.0 else -q2)
+
+    return flows
 
 
 def valve_flows(h: HydraulicParams, x_v: float, p1: float, p2: float, transition: float,
                 ) -> tuple[float, float]:
-    """Flows through the valve [m³/s].
+    """Flows through the valve [m³/s] (:func:`valve` called once).
 
     Parameters
     ----------
@@ -46,21 +89,44 @@ def valve_flows(h: HydraulicParams, x_v: float, p1: float, p2: float, transition
     q2 : float
         Out of chamber 2.
     """
-    if x_v >= 0.0:
-        return (h.C_e * x_v * orifice(h.P_s - p1, transition),
-                h.C_e * x_v * orifice(p2, transition))
-    return (h.C_e * x_v * orifice(p1, transition),
-            h.C_e * x_v * orifice(h.P_s - p2, transition))
+    q1, q2, _ = valve(h, transition)(x_v, p1, p2)
+    return q1, q2
 
 
-def supply_flow(x_v: float, q1: float, q2: float) -> float:
-    """Flow drawn from the supply [m³/s]: into chamber 1 (xv > 0) or chamber 2 (xv < 0)."""
-    return q1 if x_v >= 0.0 else -q2
+def chambers(h: HydraulicParams) -> ChamberLaw:
+    """P1' and P2' (eqs 42-49 with the leakage above) as a function of flows and piston.
+
+    Parameters
+    ----------
+    h : HydraulicParams
+
+    Returns
+    -------
+    callable
+        ``rates(q1, q2, p1, p2, x_p, v_p) -> (dp1, dp2)``: valve flows into chamber 1 and out
+        of chamber 2 [m³/s], chamber pressures [Pa], piston position [m] and velocity [m/s]
+        to the pressure rates [Pa/s].
+    """
+    k_c, a_p, beta = h.K_c, h.A_p, h.beta_e
+    v0 = 0.5 * h.V_t
+    floor = 0.02 * v0    # the end stops: a chamber never empties
+
+    def rates(q1: float, q2: float, p1: float, p2: float, x_p: float, v_p: float,
+              ) -> tuple[float, float]:
+        leak = -k_c * (p1 - p2)
+        v1 = v0 + a_p * x_p
+        v2 = v0 - a_p * x_p
+        v1 = floor if floor > v1 else v1
+        v2 = floor if floor > v2 else v2
+        swept = a_p * v_p
+        return beta / v1 * (q1 - swept - leak), beta / v2 * (swept - q2 + leak)
+
+    return rates
 
 
 def chamber_rates(h: HydraulicParams, q1: float, q2: float, p1: float, p2: float, x_p: float,
                   v_p: float) -> tuple[float, float]:
-    """P1' and P2' [Pa/s] (eqs 42-49 with the leakage above).
+    """P1' and P2' [Pa/s] (eqs 42-49 with the leakage above; :func:`chambers` called once).
 
     Parameters
     ----------
@@ -72,15 +138,9 @@ def chamber_rates(h: HydraulicParams, q1: float, q2: float, p1: float, p2: float
     x_p, v_p : float
         Piston position [m] and velocity [m/s].
     """
-    leak = -h.K_c * (p1 - p2)
-    v0 = 0.5 * h.V_t
-    floor = 0.02 * v0    # the end stops: a chamber never empties
-    v1 = max(v0 + h.A_p * x_p, floor)
-    v2 = max(v0 - h.A_p * x_p, floor)
-    swept = h.A_p * v_p
-    return h.beta_e / v1 * (q1 - swept - leak), h.beta_e / v2 * (swept - q2 + leak)
+    return chambers(h)(q1, q2, p1, p2, x_p, v_p)
 
 
 def null_flow_gain(h: HydraulicParams, transition: float) -> float:
     """dQL/dxv at rest (xv = 0, P1 = P2 = Ps/2) [m³/s]: the Kq a linearisation here would use."""
-    return h.C_e * orifice(0.5 * h.P_s, transition)
+    return valve(h, transition)(1.0, 0.5 * h.P_s, 0.5 * h.P_s)[0]

@@ -8,12 +8,18 @@ Manoeuvre files are read by :mod:`tiltgain.io.manoeuvre_file`; this module does 
 
 Time ``t`` [s] counts from the start of the run. Every signal is 0 before it starts and
 right-continuous where it jumps (an ideal step has its amplitude at ``t = start``).
+
+Each signal is defined once, by its ``at(t)`` over plain floats (the integrator's right-hand
+side calls it thousands of times a run); ``value(t)`` samples that at an array of times.
 """
 
 from __future__ import annotations
 
+import bisect
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
+from functools import cached_property
 from typing import Any, ClassVar
 
 import numpy as np
@@ -28,6 +34,13 @@ INPUT_DOCS = {"a_yd": "lateral acceleration demand", "steering_wheel": "steering
 
 # --------------------------------------------------------------------------------------------
 # Signals: pure functions of time, in the unit of the input.
+
+
+def _sampled(at: Callable[[float], float], t: Any) -> np.ndarray:
+    """``at`` at every element of ``t`` [s], in the shape of ``t`` (0-d for a scalar)."""
+    t = np.asarray(t, dtype=float)
+    return np.fromiter((at(x) for x in t.ravel().tolist()), dtype=float,
+                       count=t.size).reshape(t.shape)
 
 
 @dataclass(frozen=True)
@@ -49,11 +62,16 @@ class StepSignal:
     rise: float
     type: ClassVar[str] = "step"
 
+    def at(self, t: float) -> float:
+        """The demand at time ``t`` [s]."""
+        if self.rise == 0:
+            return self.amplitude if t >= self.start else 0.0
+        x = (t - self.start) / self.rise
+        return self.amplitude * (0.0 if x < 0.0 else (1.0 if x > 1.0 else x))
+
     def value(self, t: np.ndarray) -> np.ndarray:
         """The demand at times ``t`` [s]."""
-        if self.rise == 0:
-            return np.where(t >= self.start, self.amplitude, 0.0)
-        return self.amplitude * np.clip((t - self.start) / self.rise, 0.0, 1.0)
+        return _sampled(self.at, t)
 
     def breakpoints(self) -> tuple[float, ...]:
         """Times where the value or its slope jumps [s]."""
@@ -103,10 +121,26 @@ class PiecewiseSignal:
         """Values of the points [m/s² or rad]."""
         return np.array([p[1] for p in self.points])
 
+    @cached_property
+    def _knots(self) -> tuple[list[float], list[float]]:
+        return [float(p[0]) for p in self.points], [float(p[1]) for p in self.points]
+
+    def at(self, t: float) -> float:
+        """The demand at time ``t`` [s] (linear between points, as ``numpy.interp``)."""
+        times, values = self._knots
+        if t < times[0]:
+            return 0.0
+        j = bisect.bisect_right(times, t) - 1
+        if j >= len(times) - 1:
+            return values[-1]
+        if t == times[j]:
+            return values[j]
+        slope = (values[j + 1] - values[j]) / (times[j + 1] - times[j])
+        return slope * (t - times[j]) + values[j]
+
     def value(self, t: np.ndarray) -> np.ndarray:
         """The demand at times ``t`` [s]."""
-        times = self.times
-        return np.where(t < times[0], 0.0, np.interp(t, times, self.values))
+        return _sampled(self.at, t)
 
     def breakpoints(self) -> tuple[float, ...]:
         """Times where the value or its slope jumps [s]: every point."""
@@ -151,10 +185,14 @@ class SineSignal:
     start: float
     type: ClassVar[str] = "sine"
 
+    def at(self, t: float) -> float:
+        """The demand at time ``t`` [s]."""
+        tau = t - self.start
+        return self.amplitude * math.sin(2 * math.pi * self.frequency * tau) if tau >= 0 else 0.0
+
     def value(self, t: np.ndarray) -> np.ndarray:
         """The demand at times ``t`` [s]."""
-        tau = t - self.start
-        return np.where(tau >= 0, self.amplitude * np.sin(2 * np.pi * self.frequency * tau), 0.0)
+        return _sampled(self.at, t)
 
     def breakpoints(self) -> tuple[float, ...]:
         """Times where the value or its slope jumps [s]: the start."""
@@ -204,8 +242,9 @@ class ChirpSignal:
     length: float
     type: ClassVar[str] = "chirp"
 
-    def phase(self, t: np.ndarray) -> np.ndarray:
-        """Phase of the sweep in cycles, ``f0·τ + (f1 − f0)·τ²/(2·length)`` [1] (any τ)."""
+    def phase(self, t: Any) -> Any:
+        """Phase of the sweep in cycles, ``f0·τ + (f1 − f0)·τ²/(2·length)`` [1] (any τ; a float
+        or an array)."""
         tau = t - self.start
         return self.f0 * tau + (self.f1 - self.f0) * tau**2 / (2 * self.length)
 
@@ -215,11 +254,16 @@ class ChirpSignal:
         f = self.f0 + (self.f1 - self.f0) * tau / self.length
         return np.where((tau >= 0) & (tau <= self.length), f, np.nan)
 
+    def at(self, t: float) -> float:
+        """The demand at time ``t`` [s]."""
+        tau = t - self.start
+        if 0 <= tau <= self.length:
+            return self.amplitude * math.sin(2 * math.pi * self.phase(t))
+        return 0.0
+
     def value(self, t: np.ndarray) -> np.ndarray:
         """The demand at times ``t`` [s]."""
-        tau = t - self.start
-        inside = (tau >= 0) & (tau <= self.length)
-        return np.where(inside, self.amplitude * np.sin(2 * np.pi * self.phase(t)), 0.0)
+        return _sampled(self.at, t)
 
     def breakpoints(self) -> tuple[float, ...]:
         """Times where the value or its slope jumps [s]: start and end of the sweep."""
@@ -296,11 +340,11 @@ class Manoeuvre:
         ndarray
             Same shape as ``t`` (0-d for a scalar), dtype float.
         """
-        return np.asarray(self.signal.value(np.asarray(t, dtype=float)), dtype=float)
+        return self.signal.value(np.asarray(t, dtype=float))
 
     def value_at(self, t: float) -> float:
         """The demand at one time ``t`` [s], as a float (for an ODE right-hand side)."""
-        return float(self.value(t))
+        return self.signal.at(t)
 
     def breakpoints(self) -> tuple[float, ...]:
         """Times in (0, duration) where the demand or its slope jumps [s], sorted.

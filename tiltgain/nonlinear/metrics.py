@@ -155,7 +155,7 @@ def window_mean(t: np.ndarray, y: np.ndarray, width: float) -> float:
     span = tt[-1] - tt[0]
     if span <= 0:
         return float(y[-1])
-    return trapezoid(tt, yy) / span
+    return float(trapezoid(tt, yy) / span)
 
 
 def overshoot_pct(y: np.ndarray, final: float, direction: float) -> float | None:

@@ -83,7 +83,7 @@ def run_manoeuvre(config: Config, manoeuvre: Manoeuvre, speed: float,
     steering = manoeuvre.input == "steering_wheel"
     runs = []
     for setting in settings:
-        command = sdtc_command(config.vehicle, speed, setting.gains, manoeuvre.value_at,
+        command = sdtc_command(config.vehicle, speed, setting.gains, manoeuvre.signal.at,
                                steering)
         runs.append(simulate(config.vehicle, speed, command, manoeuvre.duration,
                              manoeuvre.breakpoints(), setting.label, setting.gains,

@@ -25,29 +25,36 @@ to the linear model with the tyre and valve gains it has at rest (:func:`linear_
 
 State vector: v [m/s], r [rad/s], α'f, α'r [rad], θ [rad], θ' [rad/s], P1, P2 [Pa],
 φ [rad], φ' [rad/s], zh [m] (rear heave, down), zh' [m/s].
+
+The equations are written once, in :meth:`NonlinearVehicle.equations`: a closure over plain
+floats that gives the state derivative and the algebraic outputs together (numpy's per-call
+overhead would cost more than the arithmetic of twelve states). :func:`simulate` integrates it
+with :mod:`tiltgain.nonlinear.integrator`. The implementation it replaced (commit eb404fb) is
+kept, for tests and benchmarks only, in :mod:`tiltgain.nonlinear.reference`.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Sequence
 
 import numpy as np
 
 from ..errors import SolverError
 from ..linear.cabin_moment import gravity_tilt_stiffness, tilt_geometry
-from ..linear.controller import ControllerGains, front_steer, lateral_acceleration_demand
+from ..linear.controller import ControllerGains
 from ..linear.suspension import bearing_reaction_mass, rear_cog_above_bearing
 from ..params import VehicleParams
 from ..units import ms_to_kmh
-from .hydraulics import chamber_rates, null_flow_gain, supply_flow, valve_flows
+from .commands import Command, Demands, open_loop_command, sdtc_command
+from .hydraulics import chambers, null_flow_gain, valve
+from .integrator import Fun, IntegrationError, integrate
 from .trajectory import Trajectory
-from .tyres import front_side_force, rear_cornering_stiffness, rear_side_force, rear_stiffness_scale
+from .tyres import front_tyre, rear_cornering_stiffness, rear_stiffness_scale, rear_tyre
 
-__all__ = ["State", "N_STATES", "Demands", "Command", "sdtc_command", "open_loop_command",
-           "NonlinearVehicle", "simulate", "linear_equivalent"]
+__all__ = ["State", "N_STATES", "OUTPUTS", "Demands", "Command", "sdtc_command",
+           "open_loop_command", "NonlinearVehicle", "simulate", "linear_equivalent"]
 
 
 class State:
@@ -69,74 +76,15 @@ class State:
 
 N_STATES = 12
 
+OUTPUTS = ("delta_w", "a_yd", "delta_d", "delta_f", "theta_d", "a_y", "F_z_left",
+           "F_z_right", "F_z_left_free", "F_z_right_free", "x_v", "dP_L", "power", "Q_s", "M_x")
+"""The algebraic outputs :meth:`NonlinearVehicle.equations` gives after the 12 derivatives:
+the demands (:class:`Demands`), ay [m/s²], rear loads clipped and free [N], spool xv [1],
+ΔPL [Pa], actuator power [W], supply flow [m³/s] and the cabin's roll moment Mx [N·m]."""
 
-@dataclass(frozen=True)
-class Demands:
-    """What the controller (or an open-loop test signal) asks for at one instant.
-
-    Attributes
-    ----------
-    delta_w : float
-        Steering-wheel angle [rad].
-    a_yd : float
-        Lateral acceleration demand [m/s²].
-    delta_d : float
-        Steer demand [rad].
-    delta_f : float
-        Front steer applied [rad].
-    theta_d : float
-        Tilt demand [rad].
-    """
-
-    delta_w: float
-    a_yd: float
-    delta_d: float
-    delta_f: float
-    theta_d: float
-
-
-Command = Callable[[float, float], Demands]
-"""A control law: ``command(t [s], θ [rad]) -> Demands``."""
-
-
-def sdtc_command(v: VehicleParams, speed: float, gains: ControllerGains,
-                 demand: Callable[[float], float], demand_is_steering_wheel: bool) -> Command:
-    """The SDTC controller of figure 3 driven by a demand signal.
-
-    Parameters
-    ----------
-    v : VehicleParams
-    speed : float
-        Forward speed [m/s].
-    gains : ControllerGains
-    demand : callable
-        ``demand(t)``: ayd [m/s²], or the steering-wheel angle [rad] if
-        ``demand_is_steering_wheel`` (then ayd follows from eq 5).
-    demand_is_steering_wheel : bool
-    """
-    to_ayd = float(lateral_acceleration_demand(1.0, speed, v))
-
-    def command(t: float, theta: float) -> Demands:
-        value = float(demand(t))
-        if demand_is_steering_wheel:
-            delta_w, a_yd = value, value * to_ayd
-        else:
-            delta_w, a_yd = value / to_ayd, value
-        delta_d, theta_d, delta_f = front_steer(gains, a_yd, theta)
-        return Demands(delta_w, a_yd, delta_d, delta_f, theta_d)
-
-    return command
-
-
-def open_loop_command(delta_f: Callable[[float], float], theta_d: Callable[[float], float],
-                      ) -> Command:
-    """Front steer and tilt demand given directly (the inputs of eq 59; no controller)."""
-
-    def command(t: float, theta: float) -> Demands:
-        d, td = float(delta_f(t)), float(theta_d(t))
-        return Demands(0.0, 0.0, d, d, td)
-
-    return command
+STATE_SCALE = (1.0, 1.0, 0.1, 0.1, 1.0, 1.0, math.nan, math.nan, 0.1, 1.0, 0.01, 0.1)
+"""Size of each state for the absolute tolerance, ``nonlinear.rtol·1e-3·scale`` (the
+pressures' is the supply pressure)."""
 
 
 class NonlinearVehicle:
@@ -177,104 +125,160 @@ class NonlinearVehicle:
         self.transition = v.nonlinear.orifice_transition
 
     # ----------------------------------------------------------------------------------------
-    def initial_state(self) -> np.ndarray:
+    def initial_state(self) -> list[float]:
         """At rest, straight ahead: chambers at half the supply pressure."""
-        y = np.zeros(N_STATES)
+        y = [0.0] * N_STATES
         y[State.P1] = y[State.P2] = 0.5 * self.params.hydraulics.P_s
         return y
 
-    def evaluate(self, t: float, y, command: Command):
-        """State derivative and every algebraic quantity at (t, y).
+    def absolute_tolerance(self) -> list[float]:
+        """``nonlinear.rtol·1e-3`` times the size of each state (:data:`STATE_SCALE`)."""
+        p_s = self.params.hydraulics.P_s
+        rtol = self.params.nonlinear.rtol
+        return [rtol * 1e-3 * (p_s if math.isnan(s) else s) for s in STATE_SCALE]
+
+    def equations(self, command: Command) -> Fun:
+        """The equations of motion under a control law.
+
+        Returns
+        -------
+        callable
+            ``f(t, y) -> list``: the 12 state derivatives, then the outputs named by
+            :data:`OUTPUTS`, at time t [s] and state y.
+        """
+        p = self.params
+        lat, hyd, sus = p.lateral, p.hydraulics, p.suspension
+        u = self.speed
+        a, b, m, i_z, k_dr = lat.a, lat.b, lat.m, lat.I_z, lat.K_delta_r
+        lag_f = u / lat.sigma_f if lat.sigma_f > 0 else 0.0    # u/σ of eq 18 [1/s]
+        lag_r = u / lat.sigma_r if lat.sigma_r > 0 else 0.0
+        k_xv, a_p, b_p, b_theta, m_t = hyd.K_xv, hyd.A_p, hyd.B_p, hyd.b_theta, hyd.M_t
+        i_c, k_s, k_r_phi = sus.I_c, sus.K_s, sus.K_r_phi
+        loaded_inertia = sus.I_c + hyd.M_t / hyd.b_theta ** 2
+        half = 0.5 * p.cabin.T
+        rear_load, front_load = self.rear_load, self.front_load
+        both_rear = 2.0 * rear_load
+        c_comp, c_reb = self.c_compression, self.c_rebound
+        k_g, arm_cabin, arm_front = self.k_gravity, self.arm_cabin, self.arm_front
+        rzgh = self.rz * self.g * self.h_rt
+        rear_ay = self.rz * self.h_rt - self.rear_arm
+        roll_inertia, heave_mass, loaded = self.roll_inertia, self.heave_mass, self.loaded
+        front, rear = front_tyre(p.front_tyre), rear_tyre(p.rear_tyre, self.rear_scale)
+        flows, rates = valve(hyd, self.transition), chambers(hyd)
+        sin, cos, atan2 = math.sin, math.cos, math.atan2
+
+        def f(t: float, y: Sequence[float]) -> list[float]:
+            v, r, a_f, a_r, th, th_d, p1, p2, phi, phi_d, z_h, z_h_d = y
+            delta_w, a_yd, delta_d, delta_f, theta_d = command(t, th)
+            x_v = k_xv * (theta_d - th)
+            x_v = 1.0 if x_v > 1.0 else (-1.0 if x_v < -1.0 else x_v)
+
+            # Tyre slip (eqs 9-10, non-linear) and relaxation (eq 18).
+            slip_f = delta_f - atan2(v + a * r, u)
+            slip_r = k_dr * th - atan2(v - b * r, u)
+            if lag_f:
+                da_f = lag_f * (slip_f - a_f)
+            else:
+                a_f, da_f = slip_f, 0.0
+            if lag_r:
+                da_r = lag_r * (slip_r - a_r)
+            else:
+                a_r, da_r = slip_r, 0.0
+
+            # Rear wheel loads from the suspension: compression of each side from heave and
+            # roll (the right side compresses when φ > 0), damped by direction of travel.
+            sin_phi, cos_phi = sin(phi), cos(phi)
+            roll = half * sin_phi
+            roll_d = half * cos_phi * phi_d
+            z_r, z_r_d = z_h + roll, z_h_d + roll_d
+            z_l, z_l_d = z_h - roll, z_h_d - roll_d
+            c_r = c_comp if z_r_d > 0 else c_reb
+            c_l = c_comp if z_l_d > 0 else c_reb
+            right_free = rear_load + k_s * z_r + c_r * z_r_d
+            left_free = rear_load + k_s * z_l + c_l * z_l_d
+            right = right_free if right_free > 0 else 0.0
+            left = left_free if left_free > 0 else 0.0
+
+            # Side forces, lateral and yaw motion (eqs 7-8 with eqs 65-81).
+            f_front_y = front(a_f, th, front_load) * cos(delta_f)
+            f_rear = rear(a_r, phi, left) + rear(a_r, phi, right)
+            a_y = (f_front_y + f_rear) / m
+            dv = a_y - u * r
+            dr = (a * f_front_y - b * f_rear) / i_z
+
+            # Cabin about the tilt axis (eq 21 at large angles) and the piston (eq 51).
+            m_ext = k_g * sin(th) - a_y * (arm_cabin * cos(th) + arm_front)
+            x_p, v_p = th / b_theta, th_d / b_theta
+            force = a_p * (p1 - p2) - b_p * v_p
+            if loaded:
+                dd_th = (force / b_theta + m_ext) / loaded_inertia
+            else:
+                dd_th = b_theta * force / m_t
+            m_x = i_c * dd_th - m_ext
+            q1, q2, q_s = flows(x_v, p1, p2)
+            dp1, dp2 = rates(q1, q2, p1, p2, x_p, v_p)
+
+            # Rear-module roll (eq 34 at large angles), suspension moment from the wheel loads.
+            moment = half * cos_phi * ((left - rear_load) - (right - rear_load))
+            dd_phi = (moment - k_r_phi * phi - rzgh * sin_phi + rear_ay * a_y * cos_phi
+                      - m_x + k_g * sin_phi) / roll_inertia
+
+            # Heave: the rear suspension carries the rear axle's share of the weight,
+            # M·g = 2·Fz0.
+            dd_z = (both_rear - left - right) / heave_mass
+
+            return [dv, dr, da_f, da_r, th_d, dd_th, dp1, dp2, phi_d, dd_phi, z_h_d, dd_z,
+                    delta_w, a_yd, delta_d, delta_f, theta_d, a_y, left, right,
+                    left_free, right_free, x_v, p1 - p2, a_p * (p1 - p2) * v_p,
+                    q_s, m_x]
+
+        return f
+
+    def evaluate(self, t: float, y: Sequence[float], command: Command,
+                 ) -> tuple[list[float], dict[str, float]]:
+        """State derivative and every algebraic quantity at (t, y) (:meth:`equations` once).
 
         Returns
         -------
         dy : list of float
         out : dict
-            Demands, ay, loads (clipped and free), ΔFz, xv, ΔPL, actuator power, Mx.
+            :data:`OUTPUTS` by name.
         """
-        p = self.params
-        lat, hyd, sus = p.lateral, p.hydraulics, p.suspension
-        v, r, a_f, a_r, th, th_d, p1, p2, phi, phi_d, z_h, z_h_d = y
-        u = self.speed
-        dem = command(t, th)
-        x_v = hyd.K_xv * (dem.theta_d - th)
-        x_v = 1.0 if x_v > 1.0 else (-1.0 if x_v < -1.0 else x_v)
-
-        # Tyre slip (eqs 9-10, non-linear) and relaxation (eq 18).
-        slip_f = dem.delta_f - math.atan2(v + lat.a * r, u)
-        slip_r = lat.K_delta_r * th - math.atan2(v - lat.b * r, u)
-        if lat.sigma_f > 0:
-            da_f = u / lat.sigma_f * (slip_f - a_f)
-        else:
-            a_f, da_f = slip_f, 0.0
-        if lat.sigma_r > 0:
-            da_r = u / lat.sigma_r * (slip_r - a_r)
-        else:
-            a_r, da_r = slip_r, 0.0
-
-        # Rear wheel loads from the suspension: compression of each side from heave and roll
-        # (the right side compresses when φ > 0), damped by direction of travel.
-        half = 0.5 * p.cabin.T
-        roll = half * math.sin(phi)
-        roll_d = half * math.cos(phi) * phi_d
-        z_r, z_r_d = z_h + roll, z_h_d + roll_d
-        z_l, z_l_d = z_h - roll, z_h_d - roll_d
-        c_r = self.c_compression if z_r_d > 0 else self.c_rebound
-        c_l = self.c_compression if z_l_d > 0 else self.c_rebound
-        right_free = self.rear_load + sus.K_s * z_r + c_r * z_r_d
-        left_free = self.rear_load + sus.K_s * z_l + c_l * z_l_d
-        right = right_free if right_free > 0 else 0.0
-        left = left_free if left_free > 0 else 0.0
-
-        # Side forces, lateral and yaw motion (eqs 7-8 with eqs 65-81).
-        f_front = front_side_force(p.front_tyre, a_f, th, self.front_load)
-        f_left = rear_side_force(p.rear_tyre, a_r, phi, left, self.rear_scale)
-        f_right = rear_side_force(p.rear_tyre, a_r, phi, right, self.rear_scale)
-        f_front_y = f_front * math.cos(dem.delta_f)
-        f_rear = f_left + f_right
-        a_y = (f_front_y + f_rear) / lat.m
-        dv = a_y - u * r
-        dr = (lat.a * f_front_y - lat.b * f_rear) / lat.I_z
-
-        # Cabin about the tilt axis (eq 21 at large angles) and the piston (eq 51).
-        g = self.g
-        m_ext = (self.k_gravity * math.sin(th)
-                 - a_y * (self.arm_cabin * math.cos(th) + self.arm_front))
-        x_p, v_p = th / hyd.b_theta, th_d / hyd.b_theta
-        force = hyd.A_p * (p1 - p2) - hyd.B_p * v_p
-        if self.loaded:
-            dd_th = (force / hyd.b_theta + m_ext) / (sus.I_c + hyd.M_t / hyd.b_theta ** 2)
-        else:
-            dd_th = hyd.b_theta * force / hyd.M_t
-        m_x = sus.I_c * dd_th - m_ext
-        q1, q2 = valve_flows(hyd, x_v, p1, p2, self.transition)
-        dp1, dp2 = chamber_rates(hyd, q1, q2, p1, p2, x_p, v_p)
-
-        # Rear-module roll (eq 34 at large angles), suspension moment from the wheel loads.
-        moment = half * math.cos(phi) * ((left - self.rear_load) - (right - self.rear_load))
-        dd_phi = (moment - sus.K_r_phi * phi
-                  - self.rz * g * self.h_rt * math.sin(phi)
-                  + (self.rz * self.h_rt - self.rear_arm) * a_y * math.cos(phi)
-                  - m_x + self.k_gravity * math.sin(phi)) / self.roll_inertia
-
-        # Heave: the rear suspension carries the rear axle's share of the weight, M·g = 2·Fz0.
-        dd_z = (2.0 * self.rear_load - left - right) / self.heave_mass
-
-        dy = [dv, dr, da_f, da_r, th_d, dd_th, dp1, dp2, phi_d, dd_phi, z_h_d, dd_z]
-        out = {"demands": dem, "a_y": a_y, "F_z_left": left, "F_z_right": right,
-               "F_z_left_free": left_free, "F_z_right_free": right_free,
-               "x_v": x_v, "dP_L": p1 - p2, "power": hyd.A_p * (p1 - p2) * v_p,
-               "Q_s": supply_flow(x_v, q1, q2), "M_x": m_x}
-        return dy, out
+        full = self.equations(command)(t, [float(x) for x in y])
+        return list(full[:N_STATES]), dict(zip(OUTPUTS, full[N_STATES:], strict=True))
 
 
-class _Stop(Exception):
-    """Raised inside the right-hand side to stop an integration (time limit, non-finite)."""
+class _Samples:
+    """Collects the samples of a run into arrays, a block at a time."""
+
+    BLOCK = 4096
+
+    def __init__(self, n: int):
+        self.states = np.empty((n, N_STATES))
+        self.outputs = np.empty((n, len(OUTPUTS)))
+        self.count = 0
+        self._y: list[list[float]] = []
+        self._f: list[Sequence[float]] = []
+
+    def __call__(self, y: list[float], f: Sequence[float]) -> None:
+        self._y.append(y)
+        self._f.append(f)
+        if len(self._y) == self.BLOCK:
+            self.flush()
+
+    def flush(self) -> None:
+        if self._y:
+            k, end = self.count, self.count + len(self._y)
+            self.states[k:end] = self._y
+            self.outputs[k:end] = np.array(self._f)[:, N_STATES:]
+            self.count = end
+            self._y, self._f = [], []
 
 
 def simulate(v: VehicleParams, speed: float, command: Command, duration: float,
-             breakpoints=(), label: str = "", gains: ControllerGains | None = None,
-             context: str = "", time_limit: float | None = None) -> Trajectory:
+             breakpoints: Sequence[float] = (), label: str = "",
+             gains: ControllerGains | None = None, context: str = "",
+             time_limit: float | None = None) -> Trajectory:
     """Integrate the non-linear model from rest.
 
     Parameters
@@ -301,7 +305,7 @@ def simulate(v: VehicleParams, speed: float, command: Command, duration: float,
     Returns
     -------
     Trajectory
-        Sampled at ``nonlinear.sample_rate``.
+        Sampled at ``nonlinear.sample_rate``; every sample is an integrator step's end point.
 
     Raises
     ------
@@ -313,98 +317,81 @@ def simulate(v: VehicleParams, speed: float, command: Command, duration: float,
     """
     import time
 
-    from scipy.integrate import solve_ivp
-
     from .limits import TIME_LIMIT_S, check_run
 
     opts = v.nonlinear
     check_run(opts, duration, source=context or "simulate")
     model = NonlinearVehicle(v, speed)
+    fun = model.equations(command)
     limit = TIME_LIMIT_S if time_limit is None else float(time_limit)
     deadline = time.monotonic() + limit
     where = ", ".join(x for x in (context, f"{ms_to_kmh(speed):g} km/h", label) if x)
-    calls = [0]
     n = int(round(duration * opts.sample_rate)) + 1
     t_out = np.linspace(0.0, duration, n)
+    times = t_out.tolist()
     edges = sorted({0.0, float(duration), *(float(b) for b in breakpoints
                                              if 0.0 < b < duration)})
-    scale = np.array([1.0, 1.0, 0.1, 0.1, 1.0, 1.0, v.hydraulics.P_s, v.hydraulics.P_s,
-                      0.1, 1.0, 0.01, 0.1])
-    atol = opts.rtol * 1e-3 * scale
-    # LSODA for both actuator models: on the loaded model it is 1.6-2.1 times faster than
-    # RK45 at the same rtol and max_step, and closer to a tight reference (docs/nonlinear.md).
-    method = "LSODA"
+    atol = model.absolute_tolerance()
+    angle = model.roll_over_angle
 
-    def rhs(t, y):
-        dy = model.evaluate(t, y, command)[0]
-        calls[0] += 1
-        if calls[0] % 256 == 0 and time.monotonic() > deadline:
-            raise _Stop(f"{where}: the integration took longer than {limit:g} s (wall clock) "
-                        f"and was stopped at t = {t:.4g} s of {duration:g} s; the model is "
-                        f"too stiff for nonlinear.max_step = {opts.max_step:g} s and "
-                        f"nonlinear.rtol = {opts.rtol:g}, or the run is too long")
-        if not all(math.isfinite(x) for x in dy):
-            raise _Stop(f"{where}: the non-linear model gave a non-finite state derivative at "
-                        f"t = {t:.4g} s (the vehicle file's values drive it out of range)")
-        return dy
+    def rolled_over(y: list[float]) -> float:
+        return angle - abs(y[State.PHI])
 
-    def rolled_over(t, y):
-        return model.roll_over_angle - abs(y[State.PHI])
-
-    rolled_over.terminal = True  # type: ignore[attr-defined]  # read by solve_ivp
-
+    samples = _Samples(n)
     y = model.initial_state()
-    states = np.empty((n, N_STATES))
-    states[0] = y
+    f = fun(0.0, y)
+    samples(y, f)
+    k = 1                                     # the next sample to take
     stop = None
     for t0, t1 in zip(edges[:-1], edges[1:], strict=True):
-        inside = (t_out > t0) & (t_out <= t1)
-        t_eval = t_out[inside]
-        if not t_eval.size or t_eval[-1] != t1:
-            t_eval = np.append(t_eval, t1)     # the segment's end state starts the next one
+        j = k
+        while j < n and times[j] < t1:
+            j += 1
         try:
-            with np.errstate(all="ignore"):
-                sol = solve_ivp(rhs, (t0, t1), y, method=method, t_eval=t_eval,
-                                events=rolled_over, rtol=opts.rtol, atol=atol,
-                                max_step=opts.max_step)
-        except _Stop as exc:
-            raise SolverError(str(exc)) from None
-        except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+            seg = integrate(fun, t0, y, t1, times[k:j], samples, opts.rtol, atol,
+                            opts.max_step, event=rolled_over, deadline=deadline, f0=f)
+            if seg.event_at is not None:      # rolled over: the run ends here
+                stop = seg.event_at
+                break
+            y, k = seg.y, j
+            f = fun(t1, y)                    # the demand from t1 on (right-continuous)
+        except IntegrationError as exc:
+            raise SolverError(_failure(exc, where, t0, t1, duration, limit, opts)) from None
+        except (ValueError, ArithmeticError) as exc:
             raise SolverError(f"{where}: the integrator failed between {t0:g} and {t1:g} s "
                               f"({type(exc).__name__}: {str(exc)[:120]})") from None
-        if not sol.success:
-            raise SolverError(f"{where}: the non-linear model failed to integrate between "
-                              f"{t0:g} and {t1:g} s: {sol.message} (nonlinear.max_step = "
-                              f"{opts.max_step:g} s, nonlinear.rtol = {opts.rtol:g})")
-        got = min(int(inside.sum()), sol.y.shape[1])
-        states[np.flatnonzero(inside)[:got]] = sol.y[:, :got].T
-        if sol.status == 1:                    # rolled over: the run ends here
-            stop = float(sol.t_events[0][0])
-            keep = t_out <= stop
-            return _trajectory(model, command, t_out[keep], states[keep], label, gains, stop)
-        y = sol.y[:, -1]
-    return _trajectory(model, command, t_out, states, label, gains, stop)
+        if k < n and times[k] == t1:
+            samples(y, f)
+            k += 1
+    samples.flush()
+    count = samples.count
+    return _trajectory(model, t_out[:count], samples.states[:count],
+                       samples.outputs[:count], label, gains, stop)
 
 
-def _trajectory(model: NonlinearVehicle, command: Command, t: np.ndarray, states: np.ndarray,
-                label: str, gains: ControllerGains | None, rolled_over_at: float | None,
-                ) -> Trajectory:
-    names = ("delta_w", "a_yd", "delta_d", "delta_f", "theta_d")
-    series = {k: np.empty(len(t)) for k in (*names, "a_y", "F_z_left", "F_z_right",
-                                            "F_z_left_free", "F_z_right_free", "x_v", "dP_L",
-                                            "power", "Q_s")}
-    for i, (ti, yi) in enumerate(zip(t, states, strict=True)):
-        _, out = model.evaluate(float(ti), yi, command)
-        dem = out.pop("demands")
-        out.pop("M_x")
-        for k in names:
-            series[k][i] = getattr(dem, k)
-        for k, value in out.items():
-            series[k][i] = value
-    gains = gains or ControllerGains(0.0, 0.0, 0.0)
-    return Trajectory(label=label, gains=gains, speed=model.speed,
-                      supply_pressure=model.params.hydraulics.P_s,
-                      rolled_over_at=rolled_over_at, t=t,
+def _failure(exc: IntegrationError, where: str, t0: float, t1: float, duration: float,
+             limit: float, opts: object) -> str:
+    step = f"nonlinear.max_step = {opts.max_step:g} s"  # type: ignore[attr-defined]
+    rtol = f"nonlinear.rtol = {opts.rtol:g}"  # type: ignore[attr-defined]
+    if exc.reason == "time":
+        return (f"{where}: the integration took longer than {limit:g} s (wall clock) and was "
+                f"stopped at t = {exc.t:.4g} s of {duration:g} s; the model is too stiff for "
+                f"{step} and {rtol}, or the run is too long")
+    if exc.reason == "non-finite":
+        return (f"{where}: the non-linear model gave a non-finite state derivative at "
+                f"t = {exc.t:.4g} s (the vehicle file's values drive it out of range)")
+    return (f"{where}: the non-linear model failed to integrate between {t0:g} and {t1:g} s: "
+            f"the step size fell below the resolution of t at t = {exc.t:.4g} s ({step}, "
+            f"{rtol})")
+
+
+def _trajectory(model: NonlinearVehicle, t: np.ndarray, states: np.ndarray,
+                outputs: np.ndarray, label: str, gains: ControllerGains | None,
+                rolled_over_at: float | None) -> Trajectory:
+    series = {name: outputs[:, i].copy() for i, name in enumerate(OUTPUTS) if name != "M_x"}
+    return Trajectory(label=label, gains=gains or ControllerGains(0.0, 0.0, 0.0),
+                      speed=model.speed, supply_pressure=model.params.hydraulics.P_s,
+                      rolled_over_at=rolled_over_at, t=t.copy(),
                       theta=states[:, State.THETA].copy(), phi=states[:, State.PHI].copy(),
                       F_z_front=np.full(len(t), model.front_load),
                       dF_z=0.5 * (series["F_z_left"] - series["F_z_right"]), **series)
