@@ -1,0 +1,156 @@
+"""The canvas every figure is drawn on, and the PNG writers.
+
+matplotlib is imported here (and in the figure modules) only inside functions, through its
+object API (no pyplot, no global state), with the Agg canvas: importing :mod:`tiltgain.plots`
+costs nothing until a figure is drawn. PNGs are deterministic: the same figure gives the same
+bytes, whether it is encoded here or by :class:`PngWriter` on its thread.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+__all__ = ["DPI", "new_figure", "save", "write_png", "padded", "PngWriter"]
+
+DPI = 110
+"""Resolution of every figure [dots per inch]."""
+
+PNG_LEVEL = 3
+"""zlib level of the series' RGB PNGs: as fast as level 1 here and 2 % larger than level 6."""
+
+
+def new_figure(width: float, height: float, **margins: float) -> Any:
+    """An empty figure of ``width`` × ``height`` inches on an Agg canvas, with fixed margins.
+
+    Fixed margins rather than a layout engine: constrained layout costs more than the drawing
+    itself, and these figures have a fixed arrangement.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width, height), dpi=DPI)
+    fig.subplots_adjust(**margins)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def padded(lo: float, hi: float) -> tuple[float, float]:
+    """Limits with matplotlib's default 5 % margins (``axes.ymargin``)."""
+    pad = 0.05 * (hi - lo) if hi > lo else max(abs(lo), 1.0) * 0.05
+    return lo - pad, hi + pad
+
+
+def _savefig_metadata(metadata: dict[str, str] | None) -> dict[str, str | None]:
+    # matplotlib's own ``Software`` entry (its version) is dropped unless given, so that equal
+    # inputs give byte-identical files.
+    meta: dict[str, str | None] = {"Software": None}
+    meta.update(metadata or {})
+    return meta
+
+
+def save(fig: Any, path: str | Path, metadata: dict[str, str] | None = None) -> None:
+    """Write a figure as PNG.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    path : str or Path
+    metadata : dict, optional
+        PNG text chunks (e.g. :func:`tiltgain.io.provenance.png_metadata`: tool, version and
+        the vehicle file's digest). matplotlib's own ``Software`` entry (its version) is
+        dropped unless given here, so that equal inputs give byte-identical files.
+    """
+    fig.savefig(path, format="png", metadata=_savefig_metadata(metadata))
+
+
+def _rgb_png(size: tuple[int, int], rgba: bytes, dpi: float, path: str | Path,
+             metadata: dict[str, str] | None) -> None:
+    from PIL import Image
+    from PIL.PngImagePlugin import PngInfo
+
+    image = Image.frombuffer("RGBA", size, rgba, "raw", "RGBA", 0, 1)
+    info = PngInfo()
+    for key, value in (metadata or {}).items():
+        info.add_text(key, value)
+    image.convert("RGB").save(path, format="png", pnginfo=info, dpi=(dpi, dpi),
+                              compress_level=PNG_LEVEL)
+
+
+def write_png(canvas: Any, path: str | Path, metadata: dict[str, str] | None) -> None:
+    """The canvas as it is now as an opaque RGB PNG with text chunks ``metadata``."""
+    _rgb_png(canvas.get_width_height(), bytes(canvas.buffer_rgba()), canvas.figure.dpi, path,
+             metadata)
+
+
+class PngWriter:
+    """Encodes PNGs on one worker thread while the caller draws the next figure.
+
+    Drawing stays on the caller's thread (matplotlib is not thread-safe); what is handed over
+    is a copy of the finished canvas, so the figure may be changed at once. zlib releases the
+    GIL, so encoding runs beside the drawing. The files are the same bytes as :func:`save`
+    and :func:`write_png` write. Use as a context manager: leaving it waits for every file and
+    raises the first error of any.
+    """
+
+    def __init__(self) -> None:
+        self._jobs: list[Callable[[], None]] = []
+        self._error: BaseException | None = None
+        self._ready = threading.Condition()
+        self._closed = False
+        self._thread = threading.Thread(target=self._run, name="tiltgain-png", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while True:
+            with self._ready:
+                while not self._jobs and not self._closed:
+                    self._ready.wait()
+                if not self._jobs:
+                    return
+                job = self._jobs.pop(0)
+            try:
+                if self._error is None:
+                    job()
+            except BaseException as exc:   # handed to the caller by close()
+                self._error = exc
+
+    def _submit(self, job: Callable[[], None]) -> None:
+        with self._ready:
+            self._jobs.append(job)
+            self._ready.notify()
+
+    def save(self, fig: Any, path: str | Path, metadata: dict[str, str] | None = None) -> None:
+        """As :func:`save`: draws now, encodes on the thread."""
+        from matplotlib.image import imsave
+
+        canvas = fig.canvas
+        canvas.draw()
+        pixels = memoryview(bytes(canvas.buffer_rgba())).cast(
+            "B", (*reversed(canvas.get_width_height()), 4))
+        meta: Any = _savefig_metadata(metadata)      # None drops matplotlib's entry
+        dpi = fig.dpi
+        self._submit(lambda: imsave(path, pixels, format="png", origin="upper", dpi=dpi,
+                                    metadata=meta))
+
+    def write(self, canvas: Any, path: str | Path, metadata: dict[str, str] | None) -> None:
+        """As :func:`write_png`: copies the canvas now, encodes on the thread."""
+        size, rgba, dpi = canvas.get_width_height(), bytes(canvas.buffer_rgba()), canvas.figure.dpi
+        self._submit(lambda: _rgb_png(size, rgba, dpi, path, metadata))
+
+    def close(self) -> None:
+        """Wait for every file; raise the first error of any."""
+        with self._ready:
+            self._closed = True
+            self._ready.notify()
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+
+    def __enter__(self) -> PngWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

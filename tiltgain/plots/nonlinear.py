@@ -1,0 +1,149 @@
+"""Figures of the non-linear model: a manoeuvre's time histories (paper figures 24-31) and
+the linear-against-non-linear chirps of section 5 (figures 12, 14-19).
+
+Drawing only: every function takes the runs and comparisons :mod:`tiltgain.nonlinear` made.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ._canvas import new_figure
+
+if TYPE_CHECKING:
+    from ..nonlinear.compare import ChirpComparison
+    from ..nonlinear.trajectory import Trajectory
+
+__all__ = ["simulation_figure", "chirp_figure", "tilt_fit_figure", "fit_figure"]
+
+
+def simulation_figure(runs: Sequence[Trajectory], title: str = "") -> Any:
+    """Steer, lateral acceleration, tilt and inner rear-wheel load against time, one line per
+    run (the paper's figures 24-31). Demands dashed, lifted spans marked.
+
+    Parameters
+    ----------
+    runs : sequence of Trajectory
+    title : str, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig = new_figure(8.0, 9.0, left=0.11, right=0.97, bottom=0.06, top=0.94, hspace=0.12)
+    axes = fig.subplots(4, 1, sharex=True)
+    first = runs[0]
+    axes[0].plot(first.t, np.degrees(first.delta_d), "k--", lw=1, label="demand δd")
+    axes[1].plot(first.t, first.a_yd, "k--", lw=1, label="demand ayd")
+    for k, run in enumerate(runs):
+        color = f"C{k}"
+        axes[0].plot(run.t, np.degrees(run.delta_f), color=color, label=run.label)
+        axes[1].plot(run.t, run.a_y, color=color, label=run.label)
+        axes[2].plot(run.t, np.degrees(run.theta_d), "--", color=color, lw=1)
+        axes[2].plot(run.t, np.degrees(run.theta), color=color, label=run.label)
+        inner = np.minimum(run.F_z_left, run.F_z_right)
+        axes[3].plot(run.t, inner, color=color, label=run.label)
+        lifted = run.lifted_left | run.lifted_right
+        if np.any(lifted):
+            axes[3].fill_between(run.t, 0, 1, where=lifted, color=color, alpha=0.15,
+                                 transform=axes[3].get_xaxis_transform(), lw=0)
+        if run.rolled_over_at is not None:
+            for ax in axes:
+                ax.axvline(run.rolled_over_at, color=color, ls=":", lw=1.2)
+            axes[3].annotate("rolls over", (run.rolled_over_at, 0.9), color=color, fontsize=7,
+                             xycoords=("data", "axes fraction"), rotation=90, ha="right")
+    labels = ("front wheel steer δf [deg]", "lateral acceleration ay [m/s²]",
+              "tilt θ [deg] (demand dashed)", "inner rear wheel load [N] (shaded: lifted)")
+    for ax, label in zip(axes, labels, strict=True):
+        ax.set_ylabel(label, fontsize=8)
+        ax.grid(True, alpha=0.3)
+    axes[3].set_ylim(bottom=0)
+    axes[3].set_xlabel("time [s]")
+    axes[0].legend(fontsize=7, loc="best")
+    fig.suptitle(title, fontsize=9)
+    return fig
+
+
+def chirp_figure(case: ChirpComparison) -> Any:
+    """Lateral acceleration and load transfer of both models for one chirp (figures 14-19).
+
+    Parameters
+    ----------
+    case : tiltgain.nonlinear.compare.ChirpComparison
+    """
+    fig = new_figure(8.0, 5.5, left=0.1, right=0.97, bottom=0.09, top=0.9, hspace=0.12)
+    axes = fig.subplots(2, 1, sharex=True)
+    for ax, name, label in ((axes[0], "a_y", "lateral acceleration [m/s²]"),
+                            (axes[1], "dF_z", "load transfer ΔFz [N]")):
+        ax.plot(case.nonlinear.t, getattr(case.nonlinear, name), color="C1", label="non-linear")
+        ax.plot(case.linear.t, getattr(case.linear, name), color="C0", label="linear")
+        ax.set_ylabel(label)
+        ax.set_title(f"normalised RMS error {case.nrms[name]:.3f}", fontsize=8, loc="right")
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=8)
+    axes[1].set_xlabel("time [s]")
+    fig.suptitle(f"chirp: {case.title}", fontsize=9)
+    return fig
+
+
+def tilt_fit_figure(case: ChirpComparison, tau: float, fitted_tau: float, fit: np.ndarray,
+                    ) -> Any:
+    """Tilt angle of the non-linear hydraulics against first-order lags (figure 12).
+
+    Parameters
+    ----------
+    case : tiltgain.nonlinear.compare.ChirpComparison
+        The tilt-demand chirp.
+    tau : float
+        The linear model's time constant (eq 57) [s].
+    fitted_tau : float
+        The best-fitting time constant [s].
+    fit : ndarray
+        The best-fitting first-order response [rad].
+    """
+    fig = new_figure(8.0, 4.0, left=0.1, right=0.97, bottom=0.12, top=0.88)
+    ax = fig.subplots()
+    t = case.linear.t
+    ax.plot(t, np.degrees(case.theta_d), "k:", lw=1, label="demand θd")
+    ax.plot(case.nonlinear.t, np.degrees(case.nonlinear.theta), color="C1",
+            label="non-linear hydraulics")
+    ax.plot(t, np.degrees(case.linear.theta), color="C0",
+            label=f"linear model (τ = {tau:.3f} s, NRMS {case.nrms['theta']:.3f})")
+    ax.plot(t, np.degrees(fit), "--", color="C2", label=f"best first-order fit (τ = "
+                                                         f"{fitted_tau:.3f} s)")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("tilt angle θ [deg]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, loc="lower left")
+    fig.suptitle("tilt response to a tilt-demand chirp (figure 12)", fontsize=9)
+    return fig
+
+
+def fit_figure(cases: Sequence[ChirpComparison], output: str, label: str) -> Any:
+    """Non-linear against linear output for every chirp, with the normalised RMS error.
+
+    Parameters
+    ----------
+    cases : sequence of ChirpComparison
+    output : str
+        ``"a_y"``, ``"dF_z"`` or ``"theta"``.
+    label : str
+        Axis label with unit.
+    """
+    fig = new_figure(4.0 * len(cases), 4.2, left=0.07, right=0.98, bottom=0.13, top=0.85,
+                     wspace=0.3)
+    axes = np.atleast_1d(fig.subplots(1, len(cases)))
+    for ax, case in zip(axes, cases, strict=True):
+        lin, nl = getattr(case.linear, output), getattr(case.nonlinear, output)
+        ax.plot(lin, nl, ".", ms=1.5, color="C1")
+        span = max(np.abs(lin).max(), np.abs(nl).max(), 1e-12)
+        ax.plot([-span, span], [-span, span], "k-", lw=0.8)
+        ax.set_title(f"{case.name}: NRMS {case.nrms[output]:.3f}", fontsize=9)
+        ax.set_xlabel(f"linear {label}", fontsize=8)
+        ax.set_ylabel(f"non-linear {label}", fontsize=8)
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(f"fit of {label}: points on the diagonal agree", fontsize=9)
+    return fig

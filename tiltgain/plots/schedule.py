@@ -1,0 +1,256 @@
+"""Figures of the sweep: the schedule (paper figure 32) and Bode diagrams (figures 20-23).
+
+Drawing only: every function takes data computed elsewhere (:mod:`tiltgain.design`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..units import ms_to_kmh
+from ._canvas import PngWriter, new_figure, padded
+
+if TYPE_CHECKING:
+    from ..design.bode import BodeData
+    from ..design.sweep import Schedule
+
+__all__ = ["schedule_figure", "bode_figure", "bode_figures", "save_bode_series"]
+
+
+def _gain_label(data: BodeData, k: int) -> str:
+    return data.labels[k] if data.labels else f"Kδθ = {data.gains[k]:.3g}"
+
+
+def schedule_figure(schedule: Schedule):
+    """Kδθ against speed (figure 32) above the peak load transfer of DTC and of the schedule.
+
+    Parameters
+    ----------
+    schedule : Schedule
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    c = schedule.config
+    v = schedule.column("speed_kmh")
+    k = schedule.column("K_dtheta")
+    status = np.array([r.status for r in schedule.rows])
+    fig = new_figure(6.4, 6.0, left=0.12, right=0.97, bottom=0.09, top=0.9, hspace=0.12)
+    ax_k, ax_f = fig.subplots(2, 1, sharex=True)
+    ax_k.plot(v, k, color="C0", lw=1.5)
+    styles = {"ok": ("o", "C0", None, "ok: meets the criterion"),
+              "held": ("s", "C4", "white", "held: gain of the nearest speed that meets it"),
+              "least-rise": ("v", "C3", "white", "least-rise: least worst rise"),
+              "infeasible": ("x", "C3", None, "infeasible: undecided")}
+    for name, (marker, color, face, label) in styles.items():
+        pick = status == name
+        if np.any(pick):
+            ax_k.plot(v[pick], k[pick], marker, color=color, mfc=face or color, label=label)
+    ax_k.set_ylabel("steering gain Kδθ [rad/rad]")
+    ax_k.set_title(f"{c.name}\n{c.sweep.criterion} criterion, "
+                   f"{c.vehicle.controller.steer_demand} steer demand, "
+                   f"{c.sweep.band[0]:g}-{c.sweep.band[1]:g} Hz", fontsize=9)
+    ax_k.grid(True, alpha=0.3)
+    ax_k.legend(fontsize=8)
+    ax_f.plot(v, schedule.column("dfz_peak_dtc"), "s-", color="C1",
+              label="DTC: δf = Rw·δw (kinematic law), Kδθ = 0")
+    ax_f.plot(v, schedule.column("dfz_peak"), "o-", color="C0",
+              label=f"SDTC: {c.vehicle.controller.steer_demand} law, scheduled Kδθ")
+    ax_f.set_xlabel("speed [km/h]")
+    ax_f.set_ylabel("peak |ΔFz/ayd| [N/(m/s²)]")
+    ax_f.set_ylim(bottom=0)
+    ax_f.grid(True, alpha=0.3)
+    ax_f.legend(fontsize=8)
+    return fig
+
+
+def _bode_axes():
+    from matplotlib.ticker import FuncFormatter, NullLocator
+
+    fig = new_figure(9.0, 6.0, left=0.08, right=0.98, bottom=0.09, top=0.92, wspace=0.25,
+                     hspace=0.1)
+    axes = fig.subplots(2, 2, sharex=True)
+    labels = (("|ay/ayd| [dB]", "phase of ay/ayd [deg]"),
+              ("|ΔFz/ayd| [dB re 1 N/(m/s²)]", "phase of ΔFz/ayd [deg]"))
+    for col, (mag_label, phase_label) in enumerate(labels):
+        axes[0, col].set_ylabel(mag_label)
+        axes[1, col].set_ylabel(phase_label)
+        axes[1, col].set_xlabel("frequency [Hz]")
+        for ax in axes[:, col]:
+            ax.set_xscale("log")
+            # Plain numbers (0.01, 0.1, 1, 10) instead of mathtext powers of ten: the same
+            # information, and far cheaper to draw for a dozen figures.
+            ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x:g}"))
+            # No minor ticks: the decade grid lines and labels carry the scale, and the
+            # ~100 minor tick artists of four log axes were most of the drawing time.
+            ax.xaxis.set_minor_locator(NullLocator())
+            ax.grid(True, which="major", alpha=0.3)
+    return fig, axes
+
+
+def _draw_bode(fig, axes, data: BodeData, title: str) -> None:
+    f = data.freq_hz
+    for col, h in enumerate((data.ay, data.dfz)):
+        mag, phase = data.magnitude_db(h), data.phase_deg(h)
+        for row, values in enumerate((mag, phase)):
+            ax = axes[row, col]
+            for line in list(ax.lines):
+                line.remove()
+            for patch in list(ax.patches):
+                patch.remove()
+            ax.axvspan(*data.band, color="0.92", zorder=0)
+            for k in range(len(data.gains)):
+                ax.plot(f, values[k], color=f"C{k}", label=_gain_label(data, k))
+            ax.relim()
+            ax.autoscale_view()
+    axes[0, 0].legend(fontsize=8, loc="best")
+    fig.suptitle(title or f"{ms_to_kmh(data.speed):g} km/h (shaded: criterion band)",
+                 fontsize=10)
+
+
+def bode_figure(data: BodeData, title: str = ""):
+    """Magnitude and phase of ay/ayd and ΔFz/ayd, one line per gain (figures 20-23).
+
+    Parameters
+    ----------
+    data : BodeData
+    title : str, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig, axes = _bode_axes()
+    _draw_bode(fig, axes, data, title)
+    return fig
+
+
+def bode_figures(items):
+    """Yield a Bode figure for each ``(data, title)``, redrawing one figure in place.
+
+    Faster than :func:`bode_figure` for many speeds (the axes and ticks are built once);
+    save or copy each figure before asking for the next.
+
+    Parameters
+    ----------
+    items : iterable of (BodeData, str)
+
+    Yields
+    ------
+    matplotlib.figure.Figure
+    """
+    fig = axes = None
+    for data, title in items:
+        if fig is None:
+            fig, axes = _bode_axes()
+        _draw_bode(fig, axes, data, title)
+        yield fig
+
+
+def save_bode_series(items: Iterable[tuple[BodeData, str]],
+                     targets: Iterable[tuple[str | Path, dict[str, str] | None]],
+                     subtitle: str = "") -> None:
+    """Write one Bode PNG per ``(data, title)`` with one set of axes drawn once.
+
+    Every figure of the series has the same axis limits (the range of all speeds, so that the
+    figures compare at a glance) and so the same frame, ticks, labels, grid and shaded band.
+    These are rendered once; for each speed only the lines, the legend and the title are drawn
+    over a copy of that background, and the canvas is written as an opaque RGB PNG (the
+    figures have no transparency; byte-identical reruns). Drawing the axes and their ticks is
+    what costs time in matplotlib, a dozen times over for a sweep (``bode_figures`` redraws
+    everything for each figure). Text is costly too: what the figures share, ``subtitle``, is
+    drawn once with the background, under each figure's own (short) title. Each PNG is encoded
+    on a :class:`~tiltgain.plots._canvas.PngWriter` thread while the next figure is drawn.
+
+    Parameters
+    ----------
+    items : sequence of (BodeData, str)
+        All on the same frequency grid, band and number of gains.
+    targets : sequence of (path, metadata)
+        Where to write each figure and its PNG text chunks (see :func:`save`).
+    subtitle : str, optional
+        A second line of title, the same on every figure.
+    """
+    items = list(items)
+    targets = list(targets)
+    if not items:
+        return
+    first = items[0][0]
+    if any(d.freq_hz.shape != first.freq_hz.shape or not np.array_equal(d.freq_hz, first.freq_hz)
+           or d.band != first.band or len(d.gains) != len(first.gains) for d, _ in items):
+        with PngWriter() as png:
+            for fig, (path, meta) in zip(bode_figures(items), targets, strict=True):
+                sub = _subtitle(fig, subtitle)
+                png.save(fig, path, meta)
+                if sub is not None:
+                    sub.remove()
+        return
+    fig, axes = _bode_axes()
+    f = first.freq_hz
+    values = [[(d.magnitude_db(h), d.phase_deg(h)) for h in (d.ay, d.dfz)] for d, _ in items]
+    lines = {}
+    for col in range(2):
+        for row in range(2):
+            ax = axes[row, col]
+            ax.axvspan(*first.band, color="0.92", zorder=0)
+            stack = np.concatenate([np.ravel(v[col][row]) for v in values])
+            stack = stack[np.isfinite(stack)]
+            lo, hi = (float(np.min(stack)), float(np.max(stack))) if stack.size else (0.0, 1.0)
+            lines[row, col] = [ax.plot(f, values[0][col][row][k], color=f"C{k}",
+                                       animated=True)[0] for k in range(len(first.gains))]
+            ax.relim()
+            ax.autoscale_view(scaley=False)
+            lo, hi = padded(lo, hi)
+            if (row, col) == (0, 0):
+                hi += 0.3 * (hi - lo)  # headroom for the legend, clear of every curve
+            ax.set_ylim(lo, hi)
+    # In the headroom of the ay magnitude axes, above every curve of every speed. The legend
+    # is part of the background, sized for the longest label of each line; labels that
+    # differ between speeds are left unpainted there and drawn per speed.
+    labels = [[_gain_label(d, k) for k in range(len(first.gains))] for d, _ in items]
+    widest = [max((lab[k] for lab in labels), key=len) for k in range(len(first.gains))]
+    legend = axes[0, 0].legend(handles=lines[0, 0], labels=widest, fontsize=7, loc="upper left")
+    texts = legend.get_texts()
+    varying = [k for k in range(len(widest)) if len({lab[k] for lab in labels}) > 1]
+    for k in varying:
+        texts[k].set_alpha(0.0)
+    text = fig.suptitle("", fontsize=10)
+    text.set_animated(True)
+    _subtitle(fig, subtitle)
+    canvas = fig.canvas
+    canvas.draw()
+    background = canvas.copy_from_bbox(fig.bbox)
+    for k in varying:
+        texts[k].set_alpha(None)
+    with PngWriter() as png:
+        for (data, title), v, lab, (path, metadata) in zip(items, values, labels, targets,
+                                                          strict=True):
+            _draw_speed(fig, axes, lines, texts, varying, text, background, data, title, v,
+                        lab)
+            png.write(canvas, path, metadata)
+
+
+def _subtitle(fig: Any, text: str) -> Any:
+    """``text`` under the figure's title (in the top margin), or None if empty."""
+    return fig.text(0.5, 0.952, text, ha="center", va="top", fontsize=8) if text else None
+
+
+def _draw_speed(fig: Any, axes: Any, lines: dict[tuple[int, int], list[Any]], texts: list[Any],
+                varying: list[int], text: Any, background: Any, data: BodeData, title: str,
+                v: Any, lab: list[str]) -> None:
+    """One speed's lines, varying legend labels and title over the series' background."""
+    fig.canvas.restore_region(background)
+    for (row, col), group in lines.items():
+        for k, line in enumerate(group):
+            line.set_ydata(v[col][row][k])
+            axes[row, col].draw_artist(line)
+    for k in varying:
+        texts[k].set_text(lab[k])
+        axes[0, 0].draw_artist(texts[k])
+    text.set_text(title or f"{ms_to_kmh(data.speed):g} km/h (shaded: criterion band)")
+    fig.draw_artist(text)
