@@ -1,15 +1,71 @@
-"""Shared by the benchmark scripts."""
+"""Shared by the benchmark scripts: wall times as best and median of n runs, and targets."""
 
 from __future__ import annotations
 
+import os
+import statistics
+import subprocess
+import sys
 import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
 
 
-def best_of(n: int, func) -> float:
-    """Smallest wall time of n calls of ``func`` [s]."""
+@dataclass(frozen=True)
+class Timing:
+    """Wall times of repeated runs [s]."""
+
+    times: tuple[float, ...]
+
+    @property
+    def best(self) -> float:
+        return min(self.times)
+
+    @property
+    def median(self) -> float:
+        return statistics.median(self.times)
+
+    def __str__(self) -> str:
+        return f"best {_s(self.best)}, median {_s(self.median)}"
+
+
+def _s(x: float) -> str:
+    return f"{x * 1e3:.1f} ms" if x < 0.1 else f"{x:.3f} s"
+
+
+def timing(n: int, func: Callable[[], Any]) -> Timing:
+    """Wall times of n calls of ``func``."""
     times = []
     for _ in range(n):
         t0 = time.perf_counter()
         func()
         times.append(time.perf_counter() - t0)
-    return min(times)
+    return Timing(tuple(times))
+
+
+def best_of(n: int, func: Callable[[], Any]) -> float:
+    """Smallest wall time of n calls of ``func`` [s]."""
+    return timing(n, func).best
+
+
+def process_timing(n: int, args: Sequence[str], env: dict[str, str] | None = None) -> Timing:
+    """Wall times of n runs of ``python -m tiltgain ARGS`` as whole processes (output hidden)."""
+    full_env = {**os.environ, **(env or {})}
+    return timing(n, lambda: subprocess.run([sys.executable, "-m", "tiltgain", *args],
+                                            check=True, env=full_env,
+                                            stdout=subprocess.DEVNULL))
+
+
+def target_line(label: str, measured: Timing, target: float, extra: str = "") -> str:
+    """One line: what, best and median, the target and whether the best meets it."""
+    verdict = "met" if measured.best <= target else f"NOT met by {_s(measured.best - target)}"
+    return (f"{label:<58} {measured!s:<32} target <= {_s(target)}: {verdict}"
+            + (f"   {extra}" if extra else ""))
+
+
+def load_line() -> str:
+    """The machine's load averages, to say whether the figures are quotable (below ~1)."""
+    one, five, fifteen = os.getloadavg()
+    note = "" if one < 1.0 else "   (loaded: do not quote these figures)"
+    return f"load average {one:.2f} {five:.2f} {fifteen:.2f}, {os.cpu_count()} cores{note}"

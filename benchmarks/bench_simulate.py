@@ -1,54 +1,104 @@
-"""Time the non-linear model on a 4 s manoeuvre (target: <= 1 s wall on these machines).
+"""Time the non-linear model and the commands that run it, against their targets.
 
 Run from the repository root after installing the project:
 
     python benchmarks/bench_simulate.py
 
-Prints the figures and their ratio to the speed target of the non-linear model; it asserts
-nothing.
+Prints, with best and median of 5 (this machine; quote figures only from a quiet one, load
+below about 1, which the first line reports):
+
+- the 4 s step-ayd manoeuvre in-process (target <= 0.05 s), beside the implementation it
+  replaced (``tiltgain.nonlinear.reference``: the old right-hand side through scipy's LSODA,
+  the honest baseline), with the largest difference of the two runs against the tolerance of
+  docs/nonlinear.md;
+- the other bundled manoeuvres, both ways;
+- one study ``checks:`` entry (a simulation and its metrics, as a study runs it per vehicle);
+- ``tiltgain simulate`` step-ayd with plots (target <= 1 s) and ``tiltgain compare-models``
+  (target <= 1.5 s) as whole processes, also with the figures drawn in the same process
+  (``TILTGAIN_PLOT_WORKER=0``) to show what the drawing child gains.
+
+It asserts nothing.
 """
 
 from __future__ import annotations
 
-import subprocess
-import sys
 import tempfile
 from pathlib import Path
 
-from _timing import best_of
+import numpy as np
+from _timing import load_line, process_timing, target_line, timing
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs" / "clever.yaml"
 MANOEUVRES = ROOT / "configs" / "manoeuvres"
+TOLERANCE = 3e-5
+"""Largest difference from the reference run relative to the peak (docs/nonlinear.md)."""
+
+
+def worst_difference(run, ref) -> float:
+    n = min(len(run.t), len(ref.t))
+    return max(float(np.max(np.abs(getattr(run, k)[:n] - getattr(ref, k)[:n]))
+                     / np.max(np.abs(getattr(ref, k)[:n]))) for k in ("a_y", "theta", "dF_z"))
 
 
 def main() -> None:
     from tiltgain import load_config
     from tiltgain.io.manoeuvre_file import load_manoeuvre
+    from tiltgain.nonlinear.commands import sdtc_command
+    from tiltgain.nonlinear.metrics import manoeuvre_metrics
+    from tiltgain.nonlinear.reference import reference_simulate
     from tiltgain.nonlinear.runs import controller_settings, run_manoeuvre
     from tiltgain.units import kmh_to_ms
 
-
+    print(load_line())
     cfg = load_config(CONFIG)
-    print(f"{'manoeuvre at 30 km/h, one gain, in-process, best of 5':<64} wall [s]  "
-          "of 1 s target")
-    for name, gain in (("step-ayd", 0.0), ("step-ayd", 0.4), ("severe-step", 0.4),
-                       ("sine-ayd", 0.4), ("figure-of-eight", 0.4)):
+    v, speed = cfg.vehicle, kmh_to_ms(30.0)
+    print("manoeuvres at 30 km/h, one gain, in-process (5 runs each)")
+    for k, (name, gain) in enumerate((("step-ayd", 0.4), ("step-ayd", 0.0),
+                                      ("severe-step", 0.4), ("sine-ayd", 0.4),
+                                      ("figure-of-eight", 0.4))):
         man = load_manoeuvre(MANOEUVRES / f"{name}.yaml")
-        settings = controller_settings(cfg, kmh_to_ms(30.0), [gain])
-        run = run_manoeuvre(cfg, man, kmh_to_ms(30.0), settings)[0]   # warm-up
-        wall = best_of(5, lambda m=man, s=settings: run_manoeuvre(cfg, m, kmh_to_ms(30.0), s))
-        simulated = float(run.t[-1])
+        settings = controller_settings(cfg, speed, [gain])
+        steering = man.input == "steering_wheel"
+        command = sdtc_command(v, speed, settings[0].gains, man.signal.at, steering)
+
+        def fast(man=man, settings=settings):
+            return run_manoeuvre(cfg, man, speed, settings)[0]
+
+        def before(man=man, command=command, settings=settings):
+            return reference_simulate(v, speed, command, man.duration, man.breakpoints(),
+                                      gains=settings[0].gains)
+
+        run, ref = fast(), before()          # warm-up (the reference imports scipy)
+        now, old = timing(5, fast), timing(5, before)
         ended = "" if run.rolled_over_at is None else ", rolls over"
-        label = f"{name}, K_dtheta = {gain:g} ({simulated:.2f} s simulated{ended})"
-        print(f"{label:<64} {wall:8.3f}  {wall * 4.0 / simulated:.2f} (per 4 s)")
+        label = f"{name}, K_dtheta = {gain:g} ({float(run.t[-1]):.2f} s simulated{ended})"
+        diff = worst_difference(run, ref)
+        extra = (f"before {old.best * 1e3:.1f} ms ({old.best / now.best:.1f}x); difference "
+                 f"{diff:.1e} of peak (tolerance {TOLERANCE:g})")
+        if k == 0:
+            print(target_line(label, now, 0.05, extra))
+        else:
+            print(f"{label:<58} {now!s:<32} {extra}")
+
+    check = load_manoeuvre(MANOEUVRES / "step-ayd.yaml")
+    settings = controller_settings(cfg, speed, [0.4])
+    per_check = timing(5, lambda: manoeuvre_metrics(
+        run_manoeuvre(cfg, check, speed, settings)[0], check))
+    print(f"{'one study check (step-ayd at 30 km/h and its metrics):':<58} {per_check}")
+
     with tempfile.TemporaryDirectory() as tmp:
-        cmd = [sys.executable, "-m", "tiltgain", "simulate", str(CONFIG),
-               str(MANOEUVRES / "step-ayd.yaml"), "--speed", "30", "--gain", "0", "--gain",
-               "0.4", "--out", f"{tmp}/sim", "-q"]
-        wall = best_of(3, lambda: subprocess.run(cmd, check=True))
-    print(f"{'`tiltgain simulate` step-ayd, two gains, plots, whole process (best of 3)':<64} "
-          f"{wall:8.3f}")
+        sim = ["simulate", str(CONFIG), str(MANOEUVRES / "step-ayd.yaml"), "--speed", "30",
+               "--gain", "0", "--gain", "0.4", "--out", f"{tmp}/sim", "-q"]
+        cmp = ["compare-models", str(CONFIG), "--out", f"{tmp}/cmp", "-q"]
+        for label, args, target in (
+                ("`tiltgain simulate` step-ayd, two gains, plots", sim, 1.0),
+                ("`tiltgain compare-models`, plots", cmp, 1.5)):
+            process_timing(1, args)          # warm-up: file caches
+            print(target_line(f"{label}, whole process", process_timing(5, args), target))
+            same = process_timing(5, args, {"TILTGAIN_PLOT_WORKER": "0"})
+            print(f"{'  the same, drawn in the same process:':<58} {same}")
+    print(load_line())
 
 
 if __name__ == "__main__":

@@ -63,6 +63,9 @@ def command(
         raise ConfigError("--scale", "", f"must be in [0.01, 10], got {scale:.6g}")
     out = check_out_first(out)
     limit = time_limit()
+    from ..plots.worker import plot_worker
+
+    plotter = None if no_plots else plot_worker()   # imports matplotlib while the runs compute
     cfg = load(config, overrides)
     from ..nonlinear.limits import check_run
 
@@ -80,29 +83,26 @@ def command(
         write_text(stage / "compare.csv", compare_csv(cfg, comparison))
         write_text(stage / "fit.json", fit_json(cfg, comparison))
         names = ["compare.csv", "fit.json"]
-        if not no_plots:
-            names += _plots(cfg, comparison, stage)
+        if plotter is not None:
+            names += _plots(cfg, comparison, stage, plotter)
     if not quiet:
         typer.echo(comparison_table(cfg, comparison))
         typer.echo(f"wrote {', '.join(str(out / n) for n in names)}")
 
 
-def _plots(cfg: Any, comparison: Any, stage: Path) -> list[str]:
+def _plots(cfg: Any, comparison: Any, stage: Path, plotter: Any) -> list[str]:
     from ..io.provenance import png_metadata
-    from ..plots import chirp_figure, fit_figure, save, tilt_fit_figure
+    from ..plots import chirp_figure, fit_figure, save_figures, tilt_fit_figure
 
     meta = png_metadata(cfg)
-
-    names = []
-    for case in comparison.cases:
-        save(chirp_figure(case), stage / f"chirp_{case.name}.png", meta)
-        names.append(f"chirp_{case.name}.png")
+    figures: list[Any] = [(chirp_figure, (case,), stage / f"chirp_{case.name}.png", meta)
+                          for case in comparison.cases]
     for output, label, name in (("a_y", "ay [m/s²]", "fit_ay.png"),
                                 ("dF_z", "ΔFz [N]", "fit_dfz.png")):
-        save(fit_figure(comparison.cases, output, label), stage / name, meta)
-        names.append(name)
+        figures.append((fit_figure, (comparison.cases, output, label), stage / name, meta))
     fit = comparison.tilt_fit
-    save(tilt_fit_figure(comparison.case("tilt"), fit.tau_eq57, fit.tau_best, fit.fit),
-         stage / "tilt_fit.png", meta)
-    names.append("tilt_fit.png")
-    return names
+    figures.append((tilt_fit_figure, (comparison.case("tilt"), fit.tau_eq57, fit.tau_best,
+                                      fit.fit), stage / "tilt_fit.png", meta))
+    plotter.submit(save_figures, figures)
+    plotter.finish()
+    return [path.name for _, _, path, _ in figures]

@@ -69,6 +69,9 @@ def command(
     check_gains(gain)
     out = check_out_first(out)
     limit = time_limit()
+    from ..plots.worker import plot_worker
+
+    plotter = None if no_plots else plot_worker()   # imports matplotlib while the run computes
     cfg = load(config, overrides)
     from ..io.manoeuvre_file import check_scaled, load_manoeuvre
     from ..io.schedule_file import check_digest, read_schedule_csv
@@ -103,13 +106,15 @@ def command(
         write_text(stage / "timeseries.csv", timeseries_csv(cfg, man, v, runs))
         write_text(stage / "metrics.json", metrics_json(cfg, man, v, table, metrics))
         names = ["timeseries.csv", "metrics.json"]
-        if not no_plots:
+        if plotter is not None:
             from ..io.provenance import png_metadata
-            from ..plots import save, simulation_figure
+            from ..plots import save_figures, simulation_figure
 
-            save(simulation_figure(runs, f"{cfg.name}\n{man.name}, {speed:g} km/h; --gain runs: "
-                                         f"{law} steer demand"),
-                 stage / "simulation.png", png_metadata(cfg, "simulation"))
+            title = f"{cfg.name}\n{man.name}, {speed:g} km/h; --gain runs: {law} steer demand"
+            plotter.submit(save_figures, [(simulation_figure, (runs, title),
+                                           stage / "simulation.png",
+                                           png_metadata(cfg, "simulation"))])
+            plotter.finish()
             names.append("simulation.png")
     for note in notes:
         typer.echo(f"note: {note}", err=True)

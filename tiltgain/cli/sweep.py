@@ -88,6 +88,9 @@ def command(
     if max_rows < 2 or max_rows > 10000:
         raise ConfigError("--max-rows", "", f"must be between 2 and 10000, got {max_rows}")
     check_calibration_options(cal_prefix, nan_row)
+    from ..plots.worker import plot_worker
+
+    plotter = None if no_plots else plot_worker()   # imports matplotlib while the sweep runs
     cfg = load(config, overrides)
     from ..io.staging import staged_output, write_text
 
@@ -112,8 +115,8 @@ def command(
             write_text(stage / "robust.csv", robust_csv(rb))
             write_text(stage / "robust.json", robust_json(rb))
             written += ["robust.csv", "robust.json"]
-        if not no_plots:
-            written += _plots(schedule, stage)
+        if plotter is not None:
+            written += _plots(schedule, stage, plotter)
     if not quiet:
         typer.echo(schedule_table(schedule))
         if rb is not None:
@@ -131,24 +134,27 @@ def command(
         raise typer.Exit(ExitCode.NOT_MET)
 
 
-def _plots(schedule: Any, stage: Path) -> list[str]:
+def _plots(schedule: Any, stage: Path, plotter: Any) -> list[str]:
     """schedule.png and one Bode plot per speed, into ``stage``."""
     from ..design.bode import bode_data, with_dtc
     from ..io.provenance import png_metadata
     from ..io.tables import bode_plot_name
-    from ..plots import save, save_bode_series, schedule_figure
+    from ..plots import save_bode_series, save_figures, schedule_figure
 
     cfg = schedule.config
-    save(schedule_figure(schedule), stage / "schedule.png", png_metadata(cfg, "schedule"))
+    plotter.submit(save_figures, [(schedule_figure, (schedule,), stage / "schedule.png",
+                                   png_metadata(cfg, "schedule"))])
     names = ["schedule.png"]
     law = cfg.vehicle.controller.steer_demand
-    items = ((with_dtc(cfg, bode_data(cfg, row.speed_ms, (0.0, row.K_dtheta))),
-              f"{row.speed_kmh:g} km/h, {law} steer demand: DTC (δf = Rw·δw) and the scheduled "
-              f"gain ({row.status}); shaded: criterion band") for row in schedule.rows)
+    items = [(with_dtc(cfg, bode_data(cfg, row.speed_ms, (0.0, row.K_dtheta))),
+              f"{row.speed_kmh:g} km/h: DTC and the scheduled gain ({row.status})")
+             for row in schedule.rows]
     targets = []
     for row in schedule.rows:
         name = bode_plot_name(row.speed_ms)
         targets.append((stage / name, png_metadata(cfg, f"bode {row.speed_kmh:g} km/h")))
         names.append(name)
-    save_bode_series(items, targets)
+    plotter.submit(save_bode_series, items, targets,
+                   f"{law} steer demand; shaded: criterion band")
+    plotter.finish()
     return names

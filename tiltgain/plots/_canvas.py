@@ -9,11 +9,14 @@ bytes, whether it is encoded here or by :class:`PngWriter` on its thread.
 from __future__ import annotations
 
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
-__all__ = ["DPI", "new_figure", "save", "write_png", "padded", "PngWriter"]
+__all__ = ["DPI", "new_figure", "save", "save_figures", "write_png", "padded", "PngWriter"]
+
+FigureSpec = tuple[Callable[..., Any], tuple[Any, ...], "str | Path", "dict[str, str] | None"]
+"""``(draw, args, path, metadata)``: ``draw(*args)`` makes the figure written to ``path``."""
 
 DPI = 110
 """Resolution of every figure [dots per inch]."""
@@ -154,3 +157,23 @@ class PngWriter:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def save_figures(specs: Iterable[FigureSpec], png: PngWriter | None = None) -> None:
+    """Draw each figure and write it as :func:`save` would, encoding on a :class:`PngWriter`.
+
+    Parameters
+    ----------
+    specs : iterable of (draw, args, path, metadata)
+        ``draw(*args)`` returns the figure to write to ``path`` with PNG text ``metadata``.
+    png : PngWriter, optional
+        The writer to use (its caller closes it); a new one, closed on return, by default.
+    """
+    own = png is None
+    writer = PngWriter() if png is None else png
+    try:
+        for draw, args, path, metadata in specs:
+            writer.save(draw(*args), path, metadata)
+    finally:
+        if own:
+            writer.close()

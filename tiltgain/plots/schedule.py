@@ -5,7 +5,8 @@ Drawing only: every function takes data computed elsewhere (:mod:`tiltgain.desig
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+import contextlib
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -154,7 +155,7 @@ def bode_figures(items):
 
 def save_bode_series(items: Iterable[tuple[BodeData, str]],
                      targets: Iterable[tuple[str | Path, dict[str, str] | None]],
-                     subtitle: str = "") -> None:
+                     subtitle: str = "", png: PngWriter | None = None) -> None:
     """Write one Bode PNG per ``(data, title)`` with one set of axes drawn once.
 
     Every figure of the series has the same axis limits (the range of all speeds, so that the
@@ -175,6 +176,8 @@ def save_bode_series(items: Iterable[tuple[BodeData, str]],
         Where to write each figure and its PNG text chunks (see :func:`save`).
     subtitle : str, optional
         A second line of title, the same on every figure.
+    png : PngWriter, optional
+        The writer to encode on (its caller closes it); a new one by default.
     """
     items = list(items)
     targets = list(targets)
@@ -183,10 +186,10 @@ def save_bode_series(items: Iterable[tuple[BodeData, str]],
     first = items[0][0]
     if any(d.freq_hz.shape != first.freq_hz.shape or not np.array_equal(d.freq_hz, first.freq_hz)
            or d.band != first.band or len(d.gains) != len(first.gains) for d, _ in items):
-        with PngWriter() as png:
+        with _writer(png) as writer:
             for fig, (path, meta) in zip(bode_figures(items), targets, strict=True):
                 sub = _subtitle(fig, subtitle)
-                png.save(fig, path, meta)
+                writer.save(fig, path, meta)
                 if sub is not None:
                     sub.remove()
         return
@@ -227,12 +230,22 @@ def save_bode_series(items: Iterable[tuple[BodeData, str]],
     background = canvas.copy_from_bbox(fig.bbox)
     for k in varying:
         texts[k].set_alpha(None)
-    with PngWriter() as png:
+    with _writer(png) as writer:
         for (data, title), v, lab, (path, metadata) in zip(items, values, labels, targets,
                                                           strict=True):
             _draw_speed(fig, axes, lines, texts, varying, text, background, data, title, v,
                         lab)
-            png.write(canvas, path, metadata)
+            writer.write(canvas, path, metadata)
+
+
+@contextlib.contextmanager
+def _writer(png: PngWriter | None) -> Iterator[PngWriter]:
+    """``png``, or a new writer closed on leaving."""
+    if png is not None:
+        yield png
+        return
+    with PngWriter() as writer:
+        yield writer
 
 
 def _subtitle(fig: Any, text: str) -> Any:

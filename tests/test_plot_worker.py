@@ -1,0 +1,101 @@
+"""Drawing in a child process, PNG encoding on a thread, and what the commands import."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from tiltgain import load_config
+from tiltgain.design.bode import bode_data, with_dtc
+
+ROOT = Path(__file__).resolve().parents[1]
+CLEVER = ROOT / "configs" / "clever.yaml"
+
+
+@pytest.fixture(scope="module")
+def sweep_data():
+    from tiltgain import sweep
+
+    cfg = load_config(CLEVER)
+    schedule = sweep(cfg)
+    items = [(with_dtc(cfg, bode_data(cfg, row.speed_ms, (0.0, row.K_dtheta))),
+              f"{row.speed_kmh:g} km/h ({row.status})") for row in schedule.rows[:3]]
+    return schedule, items
+
+
+def _draw_all(worker, folder: Path, schedule, items) -> dict[str, bytes]:
+    from tiltgain.plots import save_bode_series, save_figures, schedule_figure
+
+    folder.mkdir()
+    worker.submit(save_figures, [(schedule_figure, (schedule,), folder / "schedule.png",
+                                  {"Source": "test"})])
+    worker.submit(save_bode_series, items, [(folder / f"{k}.png", {"k": str(k)})
+                                            for k in range(len(items))], "the same on all")
+    worker.finish()
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+def test_the_child_process_writes_the_same_bytes_as_one_process(sweep_data, tmp_path,
+                                                                 monkeypatch):
+    from tiltgain.plots.worker import PlotWorker, plot_worker
+
+    schedule, items = sweep_data
+    forked = PlotWorker()
+    monkeypatch.setenv("TILTGAIN_PLOT_WORKER", "0")
+    here = plot_worker()
+    assert not isinstance(here, PlotWorker)
+    a = _draw_all(forked, tmp_path / "a", schedule, items)
+    b = _draw_all(here, tmp_path / "b", schedule, items)
+    assert a == b and len(a) == 4
+
+
+def test_the_thread_writer_writes_what_savefig_writes(sweep_data, tmp_path):
+    from tiltgain.plots import PngWriter, save, schedule_figure
+
+    schedule, _ = sweep_data
+    save(schedule_figure(schedule), tmp_path / "direct.png", {"Source": "x"})
+    with PngWriter() as png:
+        png.save(schedule_figure(schedule), tmp_path / "thread.png", {"Source": "x"})
+    assert (tmp_path / "direct.png").read_bytes() == (tmp_path / "thread.png").read_bytes()
+
+
+def test_an_error_in_the_child_is_raised_in_the_parent(sweep_data, tmp_path):
+    from tiltgain.plots import save_figures, schedule_figure
+    from tiltgain.plots.worker import PlotWorker
+
+    schedule, _ = sweep_data
+    worker = PlotWorker()
+    worker.submit(save_figures, [(schedule_figure, (schedule,),
+                                  tmp_path / "missing" / "schedule.png", None)])
+    with pytest.raises(FileNotFoundError):
+        worker.finish()
+
+
+def _imported(*args: str) -> set[str]:
+    """Modules a tiltgain process imports (its own and any child's), by ``-X importtime``."""
+    proc = subprocess.run([sys.executable, "-X", "importtime", "-m", "tiltgain", *args],
+                          capture_output=True, text=True, timeout=120, cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return {line.rsplit("|", 1)[-1].strip() for line in proc.stderr.splitlines()
+            if line.startswith("import time:")}
+
+
+@pytest.mark.parametrize("args", [["--help"], ["validate", str(CLEVER)],
+                                  ["simulate", "--help"]])
+def test_help_and_validate_import_neither_matplotlib_nor_scipy_integrate(args):
+    modules = _imported(*args)
+    assert "matplotlib" not in modules and "scipy.integrate" not in modules, args
+
+
+def test_simulate_and_compare_models_import_no_scipy_integrate(tmp_path):
+    man = ROOT / "configs" / "manoeuvres" / "step-ayd.yaml"
+    modules = _imported("simulate", str(CLEVER), str(man), "--speed", "30", "--gain", "0.4",
+                        "--out", str(tmp_path / "s"), "-q", "--no-plots")
+    assert not {m for m in modules if m.startswith(("scipy", "matplotlib", "control"))}
+    modules = _imported("compare-models", str(CLEVER), "--length", "2", "--out",
+                        str(tmp_path / "c"), "-q")
+    assert "matplotlib" in modules          # drawn, in the child
+    assert not {m for m in modules if m.startswith(("scipy", "control"))}
