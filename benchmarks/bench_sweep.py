@@ -5,8 +5,10 @@ Run from the repository root after installing the project:
     python benchmarks/bench_sweep.py
 
 Prints the figures and their ratios against the speed targets of the sweep (the in-process
-sweep, its speed-up over python-control, `tiltgain --help`, the whole command); it asserts
-nothing.
+sweep, its speed-up over python-control, `tiltgain --help`, the whole command with its plots,
+best and median of 5, and the same with the figures drawn in the same process); it asserts
+nothing. Quote the whole-process figures only from a quiet machine (the first and last lines
+give the load).
 """
 
 from __future__ import annotations
@@ -18,15 +20,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from _timing import best_of
+from _timing import best_of, load_line, process_timing, target_line, timing
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs" / "clever.yaml"
-
-
-def command(*args: str) -> None:
-    subprocess.run([sys.executable, "-m", "tiltgain", *args], check=True,
-                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
 def main() -> None:
@@ -53,12 +50,15 @@ def main() -> None:
     script = Path(sys.executable).with_name("tiltgain")
     exe = str(script) if script.exists() else shutil.which("tiltgain")
     help_cmd = [exe, "--help"] if exe else [sys.executable, "-m", "tiltgain", "--help"]
-    help_time = best_of(5, lambda: subprocess.run(help_cmd, check=True,
-                                                  stdout=subprocess.DEVNULL))
+    help_time = timing(5, lambda: subprocess.run(help_cmd, check=True,
+                                                 stdout=subprocess.DEVNULL))
     with tempfile.TemporaryDirectory() as tmp:
-        full = best_of(3, lambda: command("sweep", str(CONFIG), "--out", f"{tmp}/out", "-q"))
-        tables = best_of(3, lambda: command("sweep", str(CONFIG), "--out", f"{tmp}/t", "-q",
-                                            "--no-plots"))
+        plots = ["sweep", str(CONFIG), "--out", f"{tmp}/out", "-q"]
+        process_timing(1, plots)         # warm-up: file caches
+        full = process_timing(5, plots)
+        inline = process_timing(5, plots, {"TILTGAIN_PLOT_WORKER": "0"})
+        tables = process_timing(5, ["sweep", str(CONFIG), "--out", f"{tmp}/t", "-q",
+                                    "--no-plots"])
 
     n = len(speeds)
     print(f"{f'default sweep, {n} speeds, in-process (best of 20):':<52} {1e3 * fast:8.2f} ms  "
@@ -69,11 +69,12 @@ def main() -> None:
     print(f"{'brute-force python-control scan, same speeds:':<52} {slow:8.2f} s")
     print(f"{'speed-up of the sweep over the scan:':<52} {slow / fast:8.0f} x   "
           f"target >= 100 x    ({slow / fast / 100:.1f} times the target)")
-    label = f"`{' '.join(Path(c).name for c in help_cmd)}`, whole process (best of 5):"
-    print(f"{label:<52} {help_time:8.3f} s   target <= 0.5 s   ({help_time / 0.5:.2f} of target)")
-    print(f"{'`tiltgain sweep` with plots, whole process (best of 3):':<52} {full:8.2f} s   "
-          f"target <= 1.5 s   ({full / 1.5:.2f} of target)")
-    print(f"{'`tiltgain sweep --no-plots`, whole process (best of 3):':<52} {tables:8.2f} s")
+    print(load_line())
+    label = f"`{' '.join(Path(c).name for c in help_cmd)}`, whole process"
+    print(target_line(label, help_time, 0.15))
+    print(target_line("`tiltgain sweep` with plots, whole process", full, 1.2))
+    print(f"{'  the same, drawn in the same process:':<58} {inline}")
+    print(f"{'`tiltgain sweep --no-plots`, whole process:':<58} {tables}")
 
 
 if __name__ == "__main__":

@@ -102,3 +102,18 @@ def test_the_stiff_unloaded_actuator_is_integrated_as_accurately(variant):
     fast, before = _worst(run, tight, names), _worst(lsoda, tight, names)
     assert max(fast.values()) < TOLERANCE, fast
     assert all(fast[k] <= before[k] for k in names), (fast, before)
+
+
+@pytest.mark.parametrize("name", ["step-ayd", "sine-ayd", "step-steering"])
+def test_the_vehicle_at_rest_before_the_manoeuvre_is_not_integrated_but_the_same(clever, name):
+    """rest_until fills in the time before the manoeuvre starts: bit for bit what integrating
+    it gives (every stage derivative is zero there)."""
+    v = clever.vehicle
+    man = load_manoeuvre(MANOEUVRES / f"{name}.yaml")
+    assert man.start() == 0.5
+    gains = controller_gains(v, V30, 0.4)
+    command = sdtc_command(v, V30, gains, man.signal.at, man.input == "steering_wheel")
+    a = simulate(v, V30, command, man.duration, man.breakpoints())
+    b = simulate(v, V30, command, man.duration, man.breakpoints(), rest_until=man.start())
+    for k in a.series_names():
+        np.testing.assert_array_equal(getattr(a, k), getattr(b, k), err_msg=k)

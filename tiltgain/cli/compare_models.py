@@ -103,6 +103,6 @@ def _plots(cfg: Any, comparison: Any, stage: Path, plotter: Any) -> list[str]:
     fit = comparison.tilt_fit
     figures.append((tilt_fit_figure, (comparison.case("tilt"), fit.tau_eq57, fit.tau_best,
                                       fit.fit), stage / "tilt_fit.png", meta))
-    plotter.submit(save_figures, figures)
+    plotter.submit(save_figures, figures, True)        # opaque RGB PNGs
     plotter.finish()
     return [path.name for _, _, path, _ in figures]

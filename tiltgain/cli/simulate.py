@@ -113,7 +113,8 @@ def command(
             title = f"{cfg.name}\n{man.name}, {speed:g} km/h; --gain runs: {law} steer demand"
             plotter.submit(save_figures, [(simulation_figure, (runs, title),
                                            stage / "simulation.png",
-                                           png_metadata(cfg, "simulation"))])
+                                           png_metadata(cfg, "simulation"))],
+                           True)                 # opaque RGB PNG
             plotter.finish()
             names.append("simulation.png")
     for note in notes:

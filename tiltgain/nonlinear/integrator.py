@@ -269,8 +269,7 @@ def integrate(fun: Fun, t0: float, y0: Sequence[float], t_end: float,
             if deadline is not None and steps % _CHECK_EVERY == 0 and time.monotonic() > deadline:
                 raise IntegrationError("time", t)
             min_step = 10 * (math.nextafter(t, math.inf) - t)
-            h_abs = min(h_abs, max_step)
-            h_abs = max(h_abs, min_step)
+            h_abs = max_step if h_abs > max_step else (min_step if h_abs < min_step else h_abs)
             rejected = False
             trials_finite = True
             while True:
@@ -292,10 +291,11 @@ def integrate(fun: Fun, t0: float, y0: Sequence[float], t_end: float,
                     norm = math.nan
                 evaluations += 6
                 if norm < 1.0:
-                    factor = _MAX_FACTOR if norm == 0.0 else min(_MAX_FACTOR,
-                                                                 _SAFETY * norm ** _EXPONENT)
-                    if rejected:
-                        factor = min(1.0, factor)
+                    factor = _SAFETY * norm ** _EXPONENT if norm else _MAX_FACTOR
+                    if factor > _MAX_FACTOR:
+                        factor = _MAX_FACTOR
+                    if rejected and factor > 1.0:
+                        factor = 1.0
                     h_next = h * factor
                     # A step shortened to land on a sample says nothing against the step
                     # the controller had proposed.

@@ -355,6 +355,11 @@ class Manoeuvre:
         return tuple(sorted({float(b) for b in self.signal.breakpoints()
                              if 0 < b < self.duration}))
 
+    def start(self) -> float:
+        """Time the demand leaves 0 [s]: it is 0 at every earlier time (the step's start, the
+        first point of a profile, the start of a sine or chirp), clipped to the run."""
+        return float(min(max(min(self.signal.breakpoints()), 0.0), self.duration))
+
     def max_frequency(self) -> float:
         """Highest frequency of the demand [Hz]: a sine's, a chirp's larger end, else 0."""
         sig = self.signal

@@ -88,5 +88,5 @@ def run_manoeuvre(config: Config, manoeuvre: Manoeuvre, speed: float,
         runs.append(simulate(config.vehicle, speed, command, manoeuvre.duration,
                              manoeuvre.breakpoints(), setting.label, setting.gains,
                              context=f"{config.source} with {manoeuvre.source}",
-                             time_limit=time_limit))
+                             time_limit=time_limit, rest_until=manoeuvre.start()))
     return runs

@@ -209,7 +209,8 @@ class NonlinearVehicle:
             # Cabin about the tilt axis (eq 21 at large angles) and the piston (eq 51).
             m_ext = k_g * sin(th) - a_y * (arm_cabin * cos(th) + arm_front)
             x_p, v_p = th / b_theta, th_d / b_theta
-            force = a_p * (p1 - p2) - b_p * v_p
+            d_p = p1 - p2
+            force = a_p * d_p - b_p * v_p
             if loaded:
                 dd_th = (force / b_theta + m_ext) / loaded_inertia
             else:
@@ -229,7 +230,7 @@ class NonlinearVehicle:
 
             return [dv, dr, da_f, da_r, th_d, dd_th, dp1, dp2, phi_d, dd_phi, z_h_d, dd_z,
                     delta_w, a_yd, delta_d, delta_f, theta_d, a_y, left, right,
-                    left_free, right_free, x_v, p1 - p2, a_p * (p1 - p2) * v_p,
+                    left_free, right_free, x_v, d_p, a_p * d_p * v_p,
                     q_s, m_x]
 
         return f
@@ -278,7 +279,7 @@ class _Samples:
 def simulate(v: VehicleParams, speed: float, command: Command, duration: float,
              breakpoints: Sequence[float] = (), label: str = "",
              gains: ControllerGains | None = None, context: str = "",
-             time_limit: float | None = None) -> Trajectory:
+             time_limit: float | None = None, rest_until: float = 0.0) -> Trajectory:
     """Integrate the non-linear model from rest.
 
     Parameters
@@ -301,6 +302,12 @@ def simulate(v: VehicleParams, speed: float, command: Command, duration: float,
     time_limit : float, optional
         Longest wall-clock time of the integration [s]; default
         :data:`~tiltgain.nonlinear.limits.TIME_LIMIT_S`.
+    rest_until : float
+        The caller's word that the command gives the same demands at every time before this
+        one [s] (a manoeuvre that has not started; should be a breakpoint). If the state
+        derivative at rest is exactly zero then, the vehicle stays exactly at rest until that
+        time and those segments are filled in without integrating them: the same samples as
+        integrating them (every stage derivative would be zero), without the cost.
 
     Returns
     -------
@@ -343,17 +350,24 @@ def simulate(v: VehicleParams, speed: float, command: Command, duration: float,
     samples(y, f)
     k = 1                                     # the next sample to take
     stop = None
+    at_rest = not any(f[:N_STATES])           # exactly zero: an equilibrium
     for t0, t1 in zip(edges[:-1], edges[1:], strict=True):
         j = k
         while j < n and times[j] < t1:
             j += 1
+        at_rest = at_rest and t1 <= rest_until
         try:
-            seg = integrate(fun, t0, y, t1, times[k:j], samples, opts.rtol, atol,
-                            opts.max_step, event=rolled_over, deadline=deadline, f0=f)
-            if seg.event_at is not None:      # rolled over: the run ends here
-                stop = seg.event_at
-                break
-            y, k = seg.y, j
+            if at_rest:                       # not started yet: nothing moves
+                for _ in range(k, j):
+                    samples(y, f)
+            else:
+                seg = integrate(fun, t0, y, t1, times[k:j], samples, opts.rtol, atol,
+                                opts.max_step, event=rolled_over, deadline=deadline, f0=f)
+                if seg.event_at is not None:  # rolled over: the run ends here
+                    stop = seg.event_at
+                    break
+                y = seg.y
+            k = j
             f = fun(t1, y)                    # the demand from t1 on (right-continuous)
         except IntegrationError as exc:
             raise SolverError(_failure(exc, where, t0, t1, duration, limit, opts)) from None

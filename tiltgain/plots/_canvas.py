@@ -159,13 +159,17 @@ class PngWriter:
         self.close()
 
 
-def save_figures(specs: Iterable[FigureSpec], png: PngWriter | None = None) -> None:
-    """Draw each figure and write it as :func:`save` would, encoding on a :class:`PngWriter`.
+def save_figures(specs: Iterable[FigureSpec], opaque: bool = False,
+                 png: PngWriter | None = None) -> None:
+    """Draw each figure and write it, encoding on a :class:`PngWriter`.
 
     Parameters
     ----------
     specs : iterable of (draw, args, path, metadata)
         ``draw(*args)`` returns the figure to write to ``path`` with PNG text ``metadata``.
+    opaque : bool
+        Write opaque RGB PNGs as :func:`write_png` does (zlib level :data:`PNG_LEVEL`, faster
+        to encode) instead of the RGBA PNGs of :func:`save`.
     png : PngWriter, optional
         The writer to use (its caller closes it); a new one, closed on return, by default.
     """
@@ -173,7 +177,12 @@ def save_figures(specs: Iterable[FigureSpec], png: PngWriter | None = None) -> N
     writer = PngWriter() if png is None else png
     try:
         for draw, args, path, metadata in specs:
-            writer.save(draw(*args), path, metadata)
+            fig = draw(*args)
+            if opaque:
+                fig.canvas.draw()
+                writer.write(fig.canvas, path, metadata)
+            else:
+                writer.save(fig, path, metadata)
     finally:
         if own:
             writer.close()

@@ -81,7 +81,8 @@ def chirp_figure(case: ChirpComparison) -> Any:
         ax.plot(case.nonlinear.t, getattr(case.nonlinear, name), color="C1", label="non-linear")
         ax.plot(case.linear.t, getattr(case.linear, name), color="C0", label="linear")
         ax.set_ylabel(label)
-        ax.set_title(f"normalised RMS error {case.nrms[name]:.3f}", fontsize=8, loc="right")
+        ax.set_title(f"normalised RMS error {case.nrms[name]:.3f}", fontsize=8, loc="right",
+                     y=1.0)   # fixed: nothing is drawn above the axes, and placing it costs
         ax.grid(True, alpha=0.3)
     axes[0].legend(fontsize=8)
     axes[1].set_xlabel("time [s]")
@@ -141,7 +142,7 @@ def fit_figure(cases: Sequence[ChirpComparison], output: str, label: str) -> Any
         ax.plot(lin, nl, ".", ms=1.5, color="C1")
         span = max(np.abs(lin).max(), np.abs(nl).max(), 1e-12)
         ax.plot([-span, span], [-span, span], "k-", lw=0.8)
-        ax.set_title(f"{case.name}: NRMS {case.nrms[output]:.3f}", fontsize=9)
+        ax.set_title(f"{case.name}: NRMS {case.nrms[output]:.3f}", fontsize=9, y=1.0)
         ax.set_xlabel(f"linear {label}", fontsize=8)
         ax.set_ylabel(f"non-linear {label}", fontsize=8)
         ax.grid(True, alpha=0.3)
