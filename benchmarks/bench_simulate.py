@@ -31,7 +31,7 @@ from _timing import load_line, process_timing, target_line, timing
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs" / "clever.yaml"
 MANOEUVRES = ROOT / "configs" / "manoeuvres"
-TOLERANCE = 3e-5
+TOLERANCE = 5e-5
 """Largest difference from the reference run relative to the peak (docs/nonlinear.md)."""
 
 
@@ -42,8 +42,7 @@ def worst_difference(run, ref) -> float:
 
 
 def main() -> None:
-    from tiltgain import load_config
-    from tiltgain.io.manoeuvre_file import load_manoeuvre
+    from tiltgain import load_config, load_manoeuvre
     from tiltgain.nonlinear.commands import sdtc_command
     from tiltgain.nonlinear.metrics import manoeuvre_metrics
     from tiltgain.nonlinear.reference import reference_simulate

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tiltgain.io.manoeuvre_file import load_manoeuvre
+from tiltgain import load_manoeuvre
 from tiltgain.linear.controller import controller_gains
 from tiltgain.nonlinear.commands import open_loop_command, sdtc_command
 from tiltgain.nonlinear.reference import ReferenceVehicle, reference_simulate
@@ -22,9 +22,11 @@ from tiltgain.nonlinear.vehicle import N_STATES, OUTPUTS, NonlinearVehicle, simu
 MANOEUVRES = Path(__file__).resolve().parents[1] / "configs" / "manoeuvres"
 V30 = 30 / 3.6
 
-TOLERANCE = 3e-5
-"""Largest difference of a trajectory from the reference's, relative to its peak: the errors
-of either integrator against a tight one are at most 2e-5 (docs/nonlinear.md)."""
+TOLERANCE = 5e-5
+"""Largest difference of a trajectory (ay, θ, φ, ΔFz, loads, spool, steer) from the
+reference's, relative to its peak: against a tight integration the new runs are within 4e-5
+on every bundled manoeuvre (the sines and chirps; 1e-6 on the steps), the old within 2e-6
+(docs/nonlinear.md)."""
 
 SCALE = np.array([0.5, 0.5, 0.05, 0.05, 0.3, 2.0, 2e6, 2e6, 0.2, 1.0, 0.02, 0.2])
 """Spread of the random states: beyond the bundled runs (saturating tyres, a lifted wheel, a
@@ -70,6 +72,7 @@ def _worst(run, ref, names=("a_y", "theta", "dF_z", "phi", "F_z_left", "x_v", "d
 @pytest.mark.slow
 @pytest.mark.parametrize("name, gain", [("step-ayd", 0.4), ("step-ayd", 0.0),
                                         ("severe-step", 0.4), ("sine-ayd", 0.4),
+                                        ("sine-ayd", 0.0), ("chirp-steering", 0.4),
                                         ("figure-of-eight", 0.2), ("step-steering", 0.4)])
 def test_trajectories_agree_with_the_reference_within_the_integrators_accuracy(clever, name,
                                                                                  gain):
@@ -77,7 +80,8 @@ def test_trajectories_agree_with_the_reference_within_the_integrators_accuracy(c
     man = load_manoeuvre(MANOEUVRES / f"{name}.yaml")
     gains = controller_gains(v, V30, gain)
     command = sdtc_command(v, V30, gains, man.signal.at, man.input == "steering_wheel")
-    run = simulate(v, V30, command, man.duration, man.breakpoints(), gains=gains)
+    run = simulate(v, V30, command, man.duration, man.breakpoints(), gains=gains,
+                   rest_until=man.start())
     ref = reference_simulate(v, V30, command, man.duration, man.breakpoints(), gains=gains)
     assert (run.rolled_over_at is None) == (ref.rolled_over_at is None)
     if ref.rolled_over_at is not None:

@@ -21,8 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tiltgain import load_config
-from tiltgain.io.manoeuvre_file import load_manoeuvre
+from tiltgain import load_config, load_manoeuvre
 from tiltgain.nonlinear.commands import sdtc_command
 from tiltgain.nonlinear.reference import reference_simulate
 from tiltgain.nonlinear.runs import controller_settings

@@ -18,9 +18,10 @@ Two differences from ``solve_ivp``:
   ``len(y)`` entries are dy/dt; any further entries (algebraic outputs of the model) are ignored
   by the method and handed back at the samples.
 
-A segment is integrated on [t0, t_end): the last stage of a step that ends on ``t_end`` is
-evaluated at the float just below it, so that an input that jumps at ``t_end`` (a breakpoint
-of the manoeuvre, where the caller restarts) does not leak into the segment.
+A segment is integrated on [t0, t_end): the two stages at the end of a step that ends on
+``t_end`` (the method's sixth and seventh) are evaluated at the float just below it, so that an
+input that jumps at ``t_end`` (a breakpoint of the manoeuvre, where the caller restarts) does
+not leak into the segment.
 """
 
 from __future__ import annotations
