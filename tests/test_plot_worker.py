@@ -52,6 +52,26 @@ def test_the_child_process_writes_the_same_bytes_as_one_process(sweep_data, tmp_
     assert a == b and len(a) == 4
 
 
+def test_two_processes_share_the_sweep_and_write_the_same_bytes(sweep_data, tmp_path,
+                                                               monkeypatch):
+    from tiltgain.plots import submit_sweep_figures
+    from tiltgain.plots.worker import PlotWorker, plot_worker
+
+    schedule, items = sweep_data
+
+    def draw(worker, folder: Path) -> dict[str, bytes]:
+        folder.mkdir()
+        submit_sweep_figures(worker, schedule, (folder / "schedule.png", None), items,
+                             [(folder / f"{k}.png", None) for k in range(len(items))], "sub")
+        worker.finish()
+        return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+    two = PlotWorker(2)
+    assert two.processes == 2
+    monkeypatch.setenv("TILTGAIN_PLOT_WORKER", "0")
+    assert draw(two, tmp_path / "two") == draw(plot_worker(2), tmp_path / "one")
+
+
 def test_the_thread_writer_writes_what_savefig_writes(sweep_data, tmp_path):
     from tiltgain.plots import PngWriter, save, schedule_figure
 

@@ -65,7 +65,7 @@ def command(
     limit = time_limit()
     from ..plots.worker import plot_worker
 
-    plotter = None if no_plots else plot_worker()   # imports matplotlib while the runs compute
+    plotter = None if no_plots else plot_worker(2)  # import matplotlib while the runs compute
     cfg = load(config, overrides)
     from ..nonlinear.limits import check_run
 
@@ -92,7 +92,8 @@ def command(
 
 def _plots(cfg: Any, comparison: Any, stage: Path, plotter: Any) -> list[str]:
     from ..io.provenance import png_metadata
-    from ..plots import chirp_figure, fit_figure, save_figures, tilt_fit_figure
+    from ..plots import chirp_figure, fit_figure, tilt_fit_figure
+    from ..plots.worker import share_figures
 
     meta = png_metadata(cfg)
     figures: list[Any] = [(chirp_figure, (case,), stage / f"chirp_{case.name}.png", meta)
@@ -103,6 +104,6 @@ def _plots(cfg: Any, comparison: Any, stage: Path, plotter: Any) -> list[str]:
     fit = comparison.tilt_fit
     figures.append((tilt_fit_figure, (comparison.case("tilt"), fit.tau_eq57, fit.tau_best,
                                       fit.fit), stage / "tilt_fit.png", meta))
-    plotter.submit(save_figures, figures, True)        # opaque RGB PNGs
+    share_figures(plotter, figures, True)        # opaque RGB PNGs, over both processes
     plotter.finish()
     return [path.name for _, _, path, _ in figures]

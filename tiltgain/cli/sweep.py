@@ -90,7 +90,7 @@ def command(
     check_calibration_options(cal_prefix, nan_row)
     from ..plots.worker import plot_worker
 
-    plotter = None if no_plots else plot_worker()   # imports matplotlib while the sweep runs
+    plotter = None if no_plots else plot_worker(2)  # import matplotlib while the sweep runs
     cfg = load(config, overrides)
     from ..io.staging import staged_output, write_text
 
@@ -139,22 +139,22 @@ def _plots(schedule: Any, stage: Path, plotter: Any) -> list[str]:
     from ..design.bode import bode_data, with_dtc
     from ..io.provenance import png_metadata
     from ..io.tables import bode_plot_name
-    from ..plots import save_bode_series, save_figures, schedule_figure
+    from ..plots import submit_sweep_figures
 
     cfg = schedule.config
-    plotter.submit(save_figures, [(schedule_figure, (schedule,), stage / "schedule.png",
-                                   png_metadata(cfg, "schedule"))])
     names = ["schedule.png"]
     law = cfg.vehicle.controller.steer_demand
     items = [(with_dtc(cfg, bode_data(cfg, row.speed_ms, (0.0, row.K_dtheta))),
-              f"{row.speed_kmh:g} km/h: DTC and the scheduled gain ({row.status})")
+              f"{row.speed_kmh:g} km/h ({row.status})")
              for row in schedule.rows]
     targets = []
     for row in schedule.rows:
         name = bode_plot_name(row.speed_ms)
         targets.append((stage / name, png_metadata(cfg, f"bode {row.speed_kmh:g} km/h")))
         names.append(name)
-    plotter.submit(save_bode_series, items, targets,
-                   f"{law} steer demand; shaded: criterion band")
+    submit_sweep_figures(plotter, schedule, (stage / "schedule.png",
+                                             png_metadata(cfg, "schedule")),
+                         items, targets, f"DTC and the scheduled gain, {law} steer demand; "
+                                         "shaded: criterion band")
     plotter.finish()
     return names

@@ -17,7 +17,13 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from ._canvas import PngWriter, save, save_figures
     from .nonlinear import chirp_figure, fit_figure, simulation_figure, tilt_fit_figure
-    from .schedule import bode_figure, bode_figures, save_bode_series, schedule_figure
+    from .schedule import (
+        bode_figure,
+        bode_figures,
+        save_bode_series,
+        schedule_figure,
+        submit_sweep_figures,
+    )
     from .studies import (
         checks_figure,
         sensitivity_figure,
@@ -29,7 +35,7 @@ if TYPE_CHECKING:
 _WHERE = {
     "PngWriter": "_canvas", "save": "_canvas", "save_figures": "_canvas",
     "schedule_figure": "schedule", "bode_figure": "schedule", "bode_figures": "schedule",
-    "save_bode_series": "schedule",
+    "save_bode_series": "schedule", "submit_sweep_figures": "schedule",
     "simulation_figure": "nonlinear", "chirp_figure": "nonlinear",
     "tilt_fit_figure": "nonlinear", "fit_figure": "nonlinear",
     "variants_gain_figure": "studies", "variants_dfz_figure": "studies",
@@ -37,9 +43,9 @@ _WHERE = {
 }
 
 __all__ = ["PngWriter", "save", "save_figures", "schedule_figure", "bode_figure", "bode_figures",
-           "save_bode_series", "simulation_figure", "chirp_figure", "tilt_fit_figure",
-           "fit_figure", "variants_gain_figure", "variants_dfz_figure", "sensitivity_figure",
-           "study_figure", "checks_figure"]
+           "save_bode_series", "submit_sweep_figures", "simulation_figure", "chirp_figure",
+           "tilt_fit_figure", "fit_figure", "variants_gain_figure", "variants_dfz_figure",
+           "sensitivity_figure", "study_figure", "checks_figure"]
 
 
 def __getattr__(name: str) -> Any:

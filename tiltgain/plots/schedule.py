@@ -6,7 +6,7 @@ Drawing only: every function takes data computed elsewhere (:mod:`tiltgain.desig
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -19,7 +19,8 @@ if TYPE_CHECKING:
     from ..design.bode import BodeData
     from ..design.sweep import Schedule
 
-__all__ = ["schedule_figure", "bode_figure", "bode_figures", "save_bode_series"]
+__all__ = ["schedule_figure", "bode_figure", "bode_figures", "save_bode_series",
+           "submit_sweep_figures"]
 
 
 def _gain_label(data: BodeData, k: int) -> str:
@@ -154,7 +155,7 @@ def bode_figures(items):
 
 
 def save_bode_series(items: Iterable[tuple[BodeData, str]],
-                     targets: Iterable[tuple[str | Path, dict[str, str] | None]],
+                     targets: Iterable[tuple[str | Path, dict[str, str] | None] | None],
                      subtitle: str = "", png: PngWriter | None = None) -> None:
     """Write one Bode PNG per ``(data, title)`` with one set of axes drawn once.
 
@@ -172,8 +173,10 @@ def save_bode_series(items: Iterable[tuple[BodeData, str]],
     ----------
     items : sequence of (BodeData, str)
         All on the same frequency grid, band and number of gains.
-    targets : sequence of (path, metadata)
-        Where to write each figure and its PNG text chunks (see :func:`save`).
+    targets : sequence of (path, metadata) or None
+        Where to write each figure and its PNG text chunks (see :func:`save`); None leaves
+        that figure out (another process draws it: the limits are those of all items, so
+        the figures are the same as drawn in one).
     subtitle : str, optional
         A second line of title, the same on every figure.
     png : PngWriter, optional
@@ -187,7 +190,10 @@ def save_bode_series(items: Iterable[tuple[BodeData, str]],
     if any(d.freq_hz.shape != first.freq_hz.shape or not np.array_equal(d.freq_hz, first.freq_hz)
            or d.band != first.band or len(d.gains) != len(first.gains) for d, _ in items):
         with _writer(png) as writer:
-            for fig, (path, meta) in zip(bode_figures(items), targets, strict=True):
+            chosen = [(item, target) for item, target in zip(items, targets, strict=True)
+                      if target is not None]
+            for fig, (_, (path, meta)) in zip(bode_figures([c[0] for c in chosen]), chosen,
+                                             strict=True):
                 sub = _subtitle(fig, subtitle)
                 writer.save(fig, path, meta)
                 if sub is not None:
@@ -231,11 +237,12 @@ def save_bode_series(items: Iterable[tuple[BodeData, str]],
     for k in varying:
         texts[k].set_alpha(None)
     with _writer(png) as writer:
-        for (data, title), v, lab, (path, metadata) in zip(items, values, labels, targets,
-                                                          strict=True):
+        for (data, title), v, lab, target in zip(items, values, labels, targets, strict=True):
+            if target is None:
+                continue
             _draw_speed(fig, axes, lines, texts, varying, text, background, data, title, v,
                         lab)
-            writer.write(canvas, path, metadata)
+            writer.write(canvas, *target)
 
 
 @contextlib.contextmanager
@@ -267,3 +274,28 @@ def _draw_speed(fig: Any, axes: Any, lines: dict[tuple[int, int], list[Any]], te
         axes[0, 0].draw_artist(texts[k])
     text.set_text(title or f"{ms_to_kmh(data.speed):g} km/h (shaded: criterion band)")
     fig.draw_artist(text)
+
+
+def submit_sweep_figures(plotter: Any, schedule: Schedule,
+                         schedule_target: tuple[str | Path, dict[str, str] | None],
+                         items: Sequence[tuple[BodeData, str]],
+                         targets: Sequence[tuple[str | Path, dict[str, str] | None]],
+                         subtitle: str = "") -> None:
+    """Have a :class:`~tiltgain.plots.worker.PlotWorker` draw the sweep's figures: the schedule
+    (:func:`schedule_figure`) and the Bode series (:func:`save_bode_series`).
+
+    With two processes the first draws the schedule and a third of the speeds, the second the
+    rest (each renders the series' background once; the limits are those of every speed, so
+    the files are those one process writes).
+    """
+    from ._canvas import save_figures
+
+    plotter.submit(save_figures, [(schedule_figure, (schedule,), *schedule_target)], process=0)
+    if plotter.processes < 2:
+        plotter.submit(save_bode_series, list(items), list(targets), subtitle, process=0)
+        return
+    first = len(items) // 3
+    for k, keep in enumerate((range(first), range(first, len(items)))):
+        plotter.submit(save_bode_series, list(items),
+                       [t if i in keep else None for i, t in enumerate(targets)], subtitle,
+                       process=k)

@@ -23,7 +23,7 @@ import signal
 from collections.abc import Callable
 from typing import Any
 
-__all__ = ["PlotWorker", "plot_worker"]
+__all__ = ["PlotWorker", "plot_worker", "share_figures"]
 
 Job = tuple[Callable[..., Any], tuple[Any, ...]]
 
@@ -71,61 +71,90 @@ def _serve(conn: Any) -> None:
     conn.close()
 
 
+class _Child:
+    """One forked child and the pipe to it."""
+
+    def __init__(self, ctx: Any, index: int) -> None:
+        self.conn, child = ctx.Pipe()
+        self.process = ctx.Process(target=_serve, args=(child,), name=f"tiltgain-plots-{index}",
+                                   daemon=True)
+        self.process.start()
+        child.close()
+
+
 class PlotWorker:
-    """A child process that draws what it is sent (see the module docstring).
+    """Child processes that draw what they are sent (see the module docstring).
 
     Use :func:`plot_worker` to make one.
+
+    Parameters
+    ----------
+    processes : int
+        How many children; a job goes to the one :meth:`submit` names.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, processes: int = 1) -> None:
         import multiprocessing
 
         ctx = multiprocessing.get_context("fork")
-        self._conn, child = ctx.Pipe()
-        self._process = ctx.Process(target=_serve, args=(child,), name="tiltgain-plots",
-                                    daemon=True)
-        self._process.start()
-        child.close()
+        self._children = [_Child(ctx, k) for k in range(max(1, processes))]
         self._done = False
 
-    def submit(self, func: Callable[..., Any], *args: Any) -> None:
-        """Run ``func(*args, png=writer)`` in the child, after the jobs sent before."""
-        self._conn.send((func, args))
+    @property
+    def processes(self) -> int:
+        """How many children draw."""
+        return len(self._children)
+
+    def submit(self, func: Callable[..., Any], *args: Any, process: int = 0) -> None:
+        """Run ``func(*args, png=writer)`` in child ``process`` (modulo their number), after
+        the jobs sent to it before."""
+        self._children[process % len(self._children)].conn.send((func, args))
 
     def finish(self) -> None:
         """Wait for every job; raise the first error one of them raised."""
         if self._done:
             return
         self._done = True
-        try:
-            self._conn.send(None)
-            error = self._conn.recv()
-        except (EOFError, OSError):
-            self._process.join()
-            raise RuntimeError(f"the drawing process ended unexpectedly (exit code "
-                               f"{self._process.exitcode})") from None
-        finally:
-            self._conn.close()
-        self._process.join()
-        if error is not None:
-            raise error
+        errors: list[BaseException] = []
+        for child in self._children:
+            try:
+                child.conn.send(None)
+            except OSError:
+                pass
+        for child in self._children:
+            try:
+                error = child.conn.recv()
+            except (EOFError, OSError):
+                child.process.join()
+                error = RuntimeError(f"the drawing process ended unexpectedly (exit code "
+                                     f"{child.process.exitcode})")
+            finally:
+                child.conn.close()
+            child.process.join()
+            if error is not None:
+                errors.append(error)
+        if errors:
+            raise errors[0]
 
     def close(self) -> None:
-        """End the child without waiting for its jobs (after an error of the parent)."""
+        """End the children without waiting for their jobs (after an error of the parent)."""
         if not self._done:
             self._done = True
-            self._conn.close()
-            self._process.terminate()
-            self._process.join()
+            for child in self._children:
+                child.conn.close()
+                child.process.terminate()
+                child.process.join()
 
 
 class _InProcess:
     """The stand-in where there is no ``fork``: jobs run in this process at :meth:`finish`."""
 
+    processes = 1
+
     def __init__(self) -> None:
         self._jobs: list[Job] = []
 
-    def submit(self, func: Callable[..., Any], *args: Any) -> None:
+    def submit(self, func: Callable[..., Any], *args: Any, process: int = 0) -> None:
         self._jobs.append((func, args))
 
     def finish(self) -> None:
@@ -140,12 +169,30 @@ class _InProcess:
         self._jobs = []
 
 
-def plot_worker() -> PlotWorker | _InProcess:
-    """A :class:`PlotWorker`, started now, or the in-process stand-in (no ``fork``, or
+def plot_worker(processes: int = 1) -> PlotWorker | _InProcess:
+    """A :class:`PlotWorker` of ``processes`` children (at most the cores this process may
+    use), started now, or the in-process stand-in (no ``fork``, or
     ``TILTGAIN_PLOT_WORKER=0``)."""
     import multiprocessing
 
     if (os.environ.get("TILTGAIN_PLOT_WORKER", "1") == "0"
             or "fork" not in multiprocessing.get_all_start_methods()):
         return _InProcess()
-    return PlotWorker()
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return PlotWorker(max(1, min(processes, cores or 1)))
+
+
+def share_figures(plotter: PlotWorker | _InProcess, specs: list[Any], opaque: bool = False,
+                  ) -> None:
+    """Submit :func:`~tiltgain.plots.save_figures` jobs for ``specs``, split in contiguous
+    parts of nearly equal length over the plotter's processes."""
+    from ._canvas import save_figures
+
+    parts = plotter.processes
+    size, extra = divmod(len(specs), parts)
+    start = 0
+    for k in range(parts):
+        end = start + size + (k < extra)
+        if end > start:
+            plotter.submit(save_figures, specs[start:end], opaque, process=k)
+        start = end
