@@ -173,12 +173,6 @@ class ReferenceVehicle(NonlinearVehicle):
     """:class:`~tiltgain.nonlinear.vehicle.NonlinearVehicle`'s constants with the old
     right-hand side."""
 
-    def initial_state(self) -> np.ndarray:  # type: ignore[override]
-        """At rest, straight ahead: chambers at half the supply pressure."""
-        y = np.zeros(N_STATES)
-        y[State.P1] = y[State.P2] = 0.5 * self.params.hydraulics.P_s
-        return y
-
     def evaluate(self, t: float, y: Any, command: Command,
                  ) -> tuple[list[float], dict[str, Any]]:
         """State derivative and every algebraic quantity at (t, y).

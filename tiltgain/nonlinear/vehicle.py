@@ -125,9 +125,9 @@ class NonlinearVehicle:
         self.transition = v.nonlinear.orifice_transition
 
     # ----------------------------------------------------------------------------------------
-    def initial_state(self) -> list[float]:
+    def initial_state(self) -> np.ndarray:
         """At rest, straight ahead: chambers at half the supply pressure."""
-        y = [0.0] * N_STATES
+        y = np.zeros(N_STATES)
         y[State.P1] = y[State.P2] = 0.5 * self.params.hydraulics.P_s
         return y
 
@@ -345,7 +345,7 @@ def simulate(v: VehicleParams, speed: float, command: Command, duration: float,
         return angle - abs(y[State.PHI])
 
     samples = _Samples(n)
-    y = model.initial_state()
+    y = model.initial_state().tolist()
     f = fun(0.0, y)
     samples(y, f)
     k = 1                                     # the next sample to take
