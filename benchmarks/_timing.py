@@ -49,6 +49,18 @@ def best_of(n: int, func: Callable[[], Any]) -> float:
     return timing(n, func).best
 
 
+BASELINE_ENV = "BASELINE_SRC"
+"""A folder holding an older ``tiltgain`` package (``git archive eb404fb tiltgain configs |
+tar -x -C /tmp/base``): when set, the benchmarks also time it as the baseline, in the same
+run, with the same Python and packages."""
+
+
+def baseline_env() -> dict[str, str] | None:
+    """The environment that runs the baseline package, or None when none is given."""
+    src = os.environ.get(BASELINE_ENV)
+    return {"PYTHONPATH": src} if src else None
+
+
 def process_timing(n: int, args: Sequence[str], env: dict[str, str] | None = None) -> Timing:
     """Wall times of n runs of ``python -m tiltgain ARGS`` as whole processes (output hidden)."""
     full_env = {**os.environ, **(env or {})}

@@ -17,6 +17,8 @@ below about 1, which the first line reports):
   (target <= 1.5 s) as whole processes, also with the figures drawn in the same process
   (``TILTGAIN_PLOT_WORKER=0``) to show what the drawing child gains.
 
+With ``BASELINE_SRC`` set to a folder holding the code before (``git archive eb404fb tiltgain
+configs | tar -x -C /tmp/base``), the whole processes are also timed on it, in the same run.
 It asserts nothing.
 """
 
@@ -26,7 +28,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-from _timing import load_line, process_timing, target_line, timing
+from _timing import baseline_env, load_line, process_timing, target_line, timing
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs" / "clever.yaml"
@@ -97,6 +99,11 @@ def main() -> None:
             print(target_line(f"{label}, whole process", process_timing(5, args), target))
             same = process_timing(5, args, {"TILTGAIN_PLOT_WORKER": "0"})
             print(f"{'  the same, drawn in the same process:':<58} {same}")
+            base = baseline_env()
+            if base:
+                before = process_timing(5, [a.replace(str(ROOT), base["PYTHONPATH"])
+                                            for a in args], base)
+                print(f"{'  the same, the baseline (BASELINE_SRC):':<58} {before}")
     print(load_line())
 
 

@@ -8,7 +8,8 @@ Prints the figures and their ratios against the speed targets of the sweep (the 
 sweep, its speed-up over python-control, `tiltgain --help`, the whole command with its plots,
 best and median of 5, and the same with the figures drawn in the same process); it asserts
 nothing. Quote the whole-process figures only from a quiet machine (the first and last lines
-give the load).
+give the load). With ``BASELINE_SRC`` set to a folder holding the code before (``git archive
+eb404fb tiltgain configs | tar -x -C /tmp/base``), `--help` and the sweep are also timed on it.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from _timing import best_of, load_line, process_timing, target_line, timing
+from _timing import baseline_env, best_of, load_line, process_timing, target_line, timing
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs" / "clever.yaml"
@@ -59,6 +60,12 @@ def main() -> None:
         inline = process_timing(5, plots, {"TILTGAIN_PLOT_WORKER": "0"})
         tables = process_timing(5, ["sweep", str(CONFIG), "--out", f"{tmp}/t", "-q",
                                     "--no-plots"])
+        base = baseline_env()
+        if base:
+            old_help = process_timing(5, ["--help"], base)
+            old_full = process_timing(5, ["sweep", str(Path(base["PYTHONPATH"]) / "configs"
+                                                       / "clever.yaml"), "--out",
+                                          f"{tmp}/old", "-q"], base)
 
     n = len(speeds)
     print(f"{f'default sweep, {n} speeds, in-process (best of 20):':<52} {1e3 * fast:8.2f} ms  "
@@ -75,6 +82,9 @@ def main() -> None:
     print(target_line("`tiltgain sweep` with plots, whole process", full, 1.2))
     print(f"{'  the same, drawn in the same process:':<58} {inline}")
     print(f"{'`tiltgain sweep --no-plots`, whole process:':<58} {tables}")
+    if base:
+        print(f"{'`--help` on the baseline (BASELINE_SRC):':<58} {old_help}")
+        print(f"{'`tiltgain sweep` with plots on the baseline:':<58} {old_full}")
 
 
 if __name__ == "__main__":

@@ -119,3 +119,22 @@ def test_simulate_and_compare_models_import_no_scipy_integrate(tmp_path):
                         str(tmp_path / "c"), "-q")
     assert "matplotlib" in modules          # drawn, in the child
     assert not {m for m in modules if m.startswith(("scipy", "control"))}
+
+
+def test_a_figure_drawn_before_its_folder_is_known_is_written_there(sweep_data, tmp_path):
+    from tiltgain.plots import save_figures, schedule_figure
+    from tiltgain.plots._canvas import InFolder
+    from tiltgain.plots.worker import PlotWorker
+
+    schedule, _ = sweep_data
+    worker = PlotWorker(2)
+    worker.submit(save_figures, [(schedule_figure, (schedule,), InFolder("a.png"), None)],
+                  process=1)
+    save_figures([(schedule_figure, (schedule,), tmp_path / "direct.png", None)])
+    (tmp_path / "late").mkdir()
+    worker.finish(tmp_path / "late")
+    assert (tmp_path / "late" / "a.png").read_bytes() == (tmp_path / "direct.png").read_bytes()
+    worker = PlotWorker()
+    worker.submit(save_figures, [(schedule_figure, (schedule,), InFolder("b.png"), None)])
+    with pytest.raises(RuntimeError, match="no folder was given for b.png"):
+        worker.finish()

@@ -78,7 +78,7 @@ def command(
     comparison = compare_models(cfg, kmh_to_ms(speed), f0=f0, f1=f1, length=length,
                                 steer_amplitude=scale * deg_to_rad(45.0),
                                 tilt_amplitude=scale * deg_to_rad(10.0),
-                                time_limit=limit)
+                                time_limit=limit, on_case=_chirp_plot(cfg, plotter))
     with staged_output(out) as stage:
         write_text(stage / "compare.csv", compare_csv(cfg, comparison))
         write_text(stage / "fit.json", fit_json(cfg, comparison))
@@ -90,20 +90,40 @@ def command(
         typer.echo(f"wrote {', '.join(str(out / n) for n in names)}")
 
 
-def _plots(cfg: Any, comparison: Any, stage: Path, plotter: Any) -> list[str]:
+def _chirp_plot(cfg: Any, plotter: Any) -> Any:
+    """What draws each chirp's figure as soon as it is computed (in the first drawing
+    process; the file goes into the output folder once it is staged), or None."""
+    if plotter is None:
+        return None
     from ..io.provenance import png_metadata
-    from ..plots import chirp_figure, fit_figure, tilt_fit_figure
-    from ..plots.worker import share_figures
+    from ..plots import chirp_figure, save_figures
+    from ..plots._canvas import InFolder
 
     meta = png_metadata(cfg)
-    figures: list[Any] = [(chirp_figure, (case,), stage / f"chirp_{case.name}.png", meta)
-                          for case in comparison.cases]
+
+    def submit(case: Any) -> None:
+        plotter.submit(save_figures, [(chirp_figure, (case,), InFolder(f"chirp_{case.name}.png"),
+                                       meta)], True, process=0)
+
+    return submit
+
+
+def _plots(cfg: Any, comparison: Any, stage: Path, plotter: Any) -> list[str]:
+    """The fit and tilt-fit figures (the chirps' are under way), in the second drawing
+    process; waits for every file."""
+    from ..io.provenance import png_metadata
+    from ..plots import fit_figure, save_figures, tilt_fit_figure
+    from ..plots._canvas import InFolder
+
+    meta = png_metadata(cfg)
+    figures: list[Any] = []
     for output, label, name in (("a_y", "ay [m/s²]", "fit_ay.png"),
                                 ("dF_z", "ΔFz [N]", "fit_dfz.png")):
-        figures.append((fit_figure, (comparison.cases, output, label), stage / name, meta))
+        figures.append((fit_figure, (comparison.cases, output, label), InFolder(name), meta))
     fit = comparison.tilt_fit
     figures.append((tilt_fit_figure, (comparison.case("tilt"), fit.tau_eq57, fit.tau_best,
-                                      fit.fit), stage / "tilt_fit.png", meta))
-    share_figures(plotter, figures, True)        # opaque RGB PNGs, over both processes
-    plotter.finish()
-    return [path.name for _, _, path, _ in figures]
+                                      fit.fit), InFolder("tilt_fit.png"), meta))
+    plotter.submit(save_figures, figures, True, process=1)      # opaque RGB PNGs
+    plotter.finish(stage)
+    return [f"chirp_{case.name}.png" for case in comparison.cases] + [
+        str(name) for _, _, name, _ in figures]

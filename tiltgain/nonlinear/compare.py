@@ -206,7 +206,9 @@ def nrms(nonlinear: np.ndarray, linear: np.ndarray) -> float:
 def compare_models(config: Config, speed: float, f0: float = 0.1, f1: float = 2.0,
                    length: float = 10.0, steer_amplitude: float = math.radians(45.0),
                    tilt_amplitude: float = math.radians(10.0),
-                   time_limit: float | None = None) -> ModelComparison:
+                   time_limit: float | None = None,
+                   on_case: Callable[[ChirpComparison], None] | None = None,
+                   ) -> ModelComparison:
     """Run the three chirps of section 5 through the linear and the non-linear model.
 
     Parameters
@@ -224,6 +226,9 @@ def compare_models(config: Config, speed: float, f0: float = 0.1, f1: float = 2.
         Tilt-demand amplitude [rad] (paper: 10°).
     time_limit : float, optional
         Longest wall-clock time of each integration [s].
+    on_case : callable, optional
+        Called with each chirp as soon as both models have run it (``steer``, ``tilt``,
+        ``combined``), e.g. to start drawing it while the next one computes.
 
     Returns
     -------
@@ -264,6 +269,8 @@ def compare_models(config: Config, speed: float, f0: float = 0.1, f1: float = 2.
         out.append(ChirpComparison(name=name, title=title, linear=lin, nonlinear=traj,
                                    delta_f=delta_f, theta_d=theta_d, nrms=errors,
                                    rolled_over_at=traj.rolled_over_at))
+        if on_case is not None:
+            on_case(out[-1])
     tilt_case = out[1]
     if len(tilt_case.linear.t) >= 3:
         tau_best, nrms_best, fit = first_order_fit(tilt_case.linear.t, tilt_case.theta_d,

@@ -8,12 +8,14 @@ bytes, whether it is encoded here or by :class:`PngWriter` on its thread.
 
 from __future__ import annotations
 
+import io
 import threading
 from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
-__all__ = ["DPI", "new_figure", "save", "save_figures", "write_png", "padded", "PngWriter"]
+__all__ = ["DPI", "new_figure", "save", "save_figures", "write_png", "padded", "PngWriter",
+           "InFolder"]
 
 FigureSpec = tuple[Callable[..., Any], tuple[Any, ...], "str | Path", "dict[str, str] | None"]
 """``(draw, args, path, metadata)``: ``draw(*args)`` makes the figure written to ``path``."""
@@ -69,7 +71,7 @@ def save(fig: Any, path: str | Path, metadata: dict[str, str] | None = None) -> 
     fig.savefig(path, format="png", metadata=_savefig_metadata(metadata))
 
 
-def _rgb_png(size: tuple[int, int], rgba: bytes, dpi: float, path: str | Path,
+def _rgb_png(size: tuple[int, int], rgba: bytes, dpi: float, path: Any,
              metadata: dict[str, str] | None) -> None:
     from PIL import Image
     from PIL.PngImagePlugin import PngInfo
@@ -88,6 +90,12 @@ def write_png(canvas: Any, path: str | Path, metadata: dict[str, str] | None) ->
              metadata)
 
 
+class InFolder(str):
+    """A file name whose folder is not known yet: a :class:`PngWriter` encodes the figure at
+    once and writes it into the folder :meth:`PngWriter.set_folder` names (e.g. an output
+    folder staged only after the computation that feeds the figure)."""
+
+
 class PngWriter:
     """Encodes PNGs on one worker thread while the caller draws the next figure.
 
@@ -101,6 +109,8 @@ class PngWriter:
     def __init__(self) -> None:
         self._jobs: list[Callable[[], None]] = []
         self._error: BaseException | None = None
+        self._folder: Path | None = None
+        self._held: list[tuple[str, bytes]] = []
         self._ready = threading.Condition()
         self._closed = False
         self._thread = threading.Thread(target=self._run, name="tiltgain-png", daemon=True)
@@ -125,6 +135,28 @@ class PngWriter:
             self._jobs.append(job)
             self._ready.notify()
 
+    def _emit(self, path: str | Path, encode: Callable[[Any], None]) -> None:
+        """On the thread: encode into ``path``, or hold the bytes of an :class:`InFolder`
+        name until the folder is known."""
+        if not isinstance(path, InFolder):
+            encode(path)
+        elif self._folder is not None:
+            encode(self._folder / path)
+        else:
+            buffer = io.BytesIO()
+            encode(buffer)
+            self._held.append((path, buffer.getvalue()))
+
+    def set_folder(self, folder: str | Path) -> None:
+        """Where :class:`InFolder` names go: those held are written, later ones at once."""
+        def job() -> None:
+            self._folder = Path(folder)
+            for name, data in self._held:
+                (self._folder / name).write_bytes(data)
+            self._held = []
+
+        self._submit(job)
+
     def save(self, fig: Any, path: str | Path, metadata: dict[str, str] | None = None) -> None:
         """As :func:`save`: draws now, encodes on the thread."""
         from matplotlib.image import imsave
@@ -135,13 +167,14 @@ class PngWriter:
             "B", (*reversed(canvas.get_width_height()), 4))
         meta: Any = _savefig_metadata(metadata)      # None drops matplotlib's entry
         dpi = fig.dpi
-        self._submit(lambda: imsave(path, pixels, format="png", origin="upper", dpi=dpi,
-                                    metadata=meta))
+        self._submit(lambda: self._emit(path, lambda out: imsave(
+            out, pixels, format="png", origin="upper", dpi=dpi, metadata=meta)))
 
     def write(self, canvas: Any, path: str | Path, metadata: dict[str, str] | None) -> None:
         """As :func:`write_png`: copies the canvas now, encodes on the thread."""
         size, rgba, dpi = canvas.get_width_height(), bytes(canvas.buffer_rgba()), canvas.figure.dpi
-        self._submit(lambda: _rgb_png(size, rgba, dpi, path, metadata))
+        self._submit(lambda: self._emit(path, lambda out: _rgb_png(size, rgba, dpi, out,
+                                                                     metadata)))
 
     def close(self) -> None:
         """Wait for every file; raise the first error of any."""
@@ -151,6 +184,8 @@ class PngWriter:
         self._thread.join()
         if self._error is not None:
             raise self._error
+        if self._held:
+            raise RuntimeError(f"no folder was given for {', '.join(n for n, _ in self._held)}")
 
     def __enter__(self) -> PngWriter:
         return self

@@ -21,6 +21,7 @@ from __future__ import annotations
 import os
 import signal
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 __all__ = ["PlotWorker", "plot_worker", "share_figures"]
@@ -54,6 +55,9 @@ def _serve(conn: Any) -> None:
             return
         if job is None:
             break
+        if job[0] == "folder":
+            png.set_folder(job[1])
+            continue
         if error is None:
             func, args = job
             try:
@@ -110,14 +114,22 @@ class PlotWorker:
         the jobs sent to it before."""
         self._children[process % len(self._children)].conn.send((func, args))
 
-    def finish(self) -> None:
-        """Wait for every job; raise the first error one of them raised."""
+    def finish(self, folder: str | Path | None = None) -> None:
+        """Wait for every job; raise the first error one of them raised.
+
+        Parameters
+        ----------
+        folder : path, optional
+            Where the jobs' :class:`~tiltgain.plots._canvas.InFolder` names are written.
+        """
         if self._done:
             return
         self._done = True
         errors: list[BaseException] = []
         for child in self._children:
             try:
+                if folder is not None:
+                    child.conn.send(("folder", str(folder)))
                 child.conn.send(None)
             except OSError:
                 pass
@@ -157,13 +169,15 @@ class _InProcess:
     def submit(self, func: Callable[..., Any], *args: Any, process: int = 0) -> None:
         self._jobs.append((func, args))
 
-    def finish(self) -> None:
+    def finish(self, folder: str | Path | None = None) -> None:
         from ._canvas import PngWriter
 
         jobs, self._jobs = self._jobs, []
         with PngWriter() as png:
             for func, args in jobs:
                 func(*args, png=png)
+            if folder is not None:
+                png.set_folder(folder)
 
     def close(self) -> None:
         self._jobs = []
