@@ -1,19 +1,23 @@
-"""Drawing in a child process, beside the computation that feeds it.
+"""Drawing in child processes, beside the computation that feeds them.
 
 Importing matplotlib takes about 0.4 s, as long as a whole sweep or simulation: a command that
-will draw starts a :class:`PlotWorker` first, a child process (forked, so it starts at once)
-that imports matplotlib while the parent computes, then draws and writes the figures it is
-sent. The figures are drawn by the same functions as in one process, so the files are the same
-bytes. Where ``fork`` is not available, or ``TILTGAIN_PLOT_WORKER=0``, :func:`plot_worker`
-gives a stand-in that draws in the calling process when :meth:`PlotWorker.finish` is called.
+will draw starts a :class:`PlotWorker` first, one or two child processes (forked, so they
+start at once) that import matplotlib while the parent computes, then draw and write the
+figures they are sent, on both cores. The figures are drawn by the same functions as in one
+process, so the files are the same bytes. Where ``fork`` is not available, or
+``TILTGAIN_PLOT_WORKER=0``, :func:`plot_worker` gives a stand-in that draws in the calling
+process when :meth:`PlotWorker.finish` is called.
 
 Each job is a module-level function of :mod:`tiltgain.plots` that takes a ``png`` writer
 (:func:`~tiltgain.plots.save_figures`, :func:`~tiltgain.plots.save_bode_series`) and its
-arguments (data: schedules, Bode data, trajectories), pickled to the child; the jobs share
-one :class:`~tiltgain.plots.PngWriter`, so that a file is encoded while the next is drawn.
-:meth:`PlotWorker.finish` waits for every file and raises, in the parent, the first error a
-job raised. The child ignores Ctrl-C (the parent handles it and ends the child) and ends by
-itself when the parent goes away.
+arguments (data: schedules, Bode data, trajectories), pickled to the child it is addressed to;
+a child's jobs share one :class:`~tiltgain.plots.PngWriter`, so that a file is encoded while
+the next is drawn. A job may be sent before its output folder exists (an
+:class:`~tiltgain.plots._canvas.InFolder` name: the figure is drawn at once, written into the
+folder given to :meth:`PlotWorker.finish`), so that drawing overlaps the computation of the
+next figure's data. :meth:`PlotWorker.finish` waits for every file and raises, in the parent,
+the first error a job raised. A child ignores Ctrl-C (the parent handles it and ends the
+children) and ends by itself when the parent goes away.
 """
 
 from __future__ import annotations
@@ -24,7 +28,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-__all__ = ["PlotWorker", "plot_worker", "share_figures"]
+__all__ = ["PlotWorker", "plot_worker"]
 
 Job = tuple[Callable[..., Any], tuple[Any, ...]]
 
@@ -195,18 +199,3 @@ def plot_worker(processes: int = 1) -> PlotWorker | _InProcess:
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     return PlotWorker(max(1, min(processes, cores or 1)))
 
-
-def share_figures(plotter: PlotWorker | _InProcess, specs: list[Any], opaque: bool = False,
-                  ) -> None:
-    """Submit :func:`~tiltgain.plots.save_figures` jobs for ``specs``, split in contiguous
-    parts of nearly equal length over the plotter's processes."""
-    from ._canvas import save_figures
-
-    parts = plotter.processes
-    size, extra = divmod(len(specs), parts)
-    start = 0
-    for k in range(parts):
-        end = start + size + (k < extra)
-        if end > start:
-            plotter.submit(save_figures, specs[start:end], opaque, process=k)
-        start = end
