@@ -6,6 +6,7 @@ import os
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -62,10 +63,12 @@ def baseline_env() -> dict[str, str] | None:
 
 
 def process_timing(n: int, args: Sequence[str], env: dict[str, str] | None = None) -> Timing:
-    """Wall times of n runs of ``python -m tiltgain ARGS`` as whole processes (output hidden)."""
+    """Wall times of n runs of ``python -m tiltgain ARGS`` as whole processes (output hidden),
+    started in the temporary folder: ``-m`` puts the working directory first on the path, which
+    must not be a checkout (so that ``PYTHONPATH`` chooses the package)."""
     full_env = {**os.environ, **(env or {})}
     return timing(n, lambda: subprocess.run([sys.executable, "-m", "tiltgain", *args],
-                                            check=True, env=full_env,
+                                            check=True, env=full_env, cwd=tempfile.gettempdir(),
                                             stdout=subprocess.DEVNULL))
 
 
