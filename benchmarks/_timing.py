@@ -72,6 +72,18 @@ def process_timing(n: int, args: Sequence[str], env: dict[str, str] | None = Non
                                             stdout=subprocess.DEVNULL))
 
 
+def interleaved_process_timings(n: int, variants: dict[str, tuple[Sequence[str],
+                                                                   dict[str, str] | None]],
+                                ) -> dict[str, Timing]:
+    """n whole-process runs of each variant (``label: (args, env)``), taken in turn, so that
+    a change of the machine's load falls on every variant alike."""
+    times: dict[str, list[float]] = {label: [] for label in variants}
+    for _ in range(n):
+        for label, (args, env) in variants.items():
+            times[label].append(process_timing(1, args, env).best)
+    return {label: Timing(tuple(t)) for label, t in times.items()}
+
+
 def target_line(label: str, measured: Timing, target: float, extra: str = "") -> str:
     """One line: what, best and median, the target and whether the best meets it."""
     verdict = "met" if measured.best <= target else f"NOT met by {_s(measured.best - target)}"

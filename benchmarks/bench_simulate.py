@@ -28,7 +28,14 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-from _timing import baseline_env, load_line, process_timing, target_line, timing
+from _timing import (
+    baseline_env,
+    interleaved_process_timings,
+    load_line,
+    process_timing,
+    target_line,
+    timing,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs" / "clever.yaml"
@@ -92,18 +99,21 @@ def main() -> None:
         sim = ["simulate", str(CONFIG), str(MANOEUVRES / "step-ayd.yaml"), "--speed", "30",
                "--gain", "0", "--gain", "0.4", "--out", f"{tmp}/sim", "-q"]
         cmp = ["compare-models", str(CONFIG), "--out", f"{tmp}/cmp", "-q"]
+        base = baseline_env()
         for label, args, target in (
                 ("`tiltgain simulate` step-ayd, two gains, plots", sim, 1.0),
                 ("`tiltgain compare-models`, plots", cmp, 1.5)):
             process_timing(1, args)          # warm-up: file caches
-            print(target_line(f"{label}, whole process", process_timing(5, args), target))
-            same = process_timing(5, args, {"TILTGAIN_PLOT_WORKER": "0"})
-            print(f"{'  the same, drawn in the same process:':<58} {same}")
-            base = baseline_env()
+            variants = {"now": (args, None), "inline": (args, {"TILTGAIN_PLOT_WORKER": "0"})}
             if base:
-                before = process_timing(5, [a.replace(str(ROOT), base["PYTHONPATH"])
-                                            for a in args], base)
-                print(f"{'  the same, the baseline (BASELINE_SRC):':<58} {before}")
+                variants["before"] = ([a.replace(str(ROOT), base["PYTHONPATH"]) for a in args],
+                                      base)
+            got = interleaved_process_timings(5, variants)
+            print(target_line(f"{label}, whole process", got["now"], target))
+            print(f"{'  the same, drawn in the same process:':<58} {got['inline']}")
+            if base:
+                print(f"{'  the same, the baseline (BASELINE_SRC):':<58} {got['before']}   "
+                      f"({got['before'].best / got['now'].best:.1f}x)")
     print(load_line())
 
 

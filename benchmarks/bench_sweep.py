@@ -21,7 +21,15 @@ import tempfile
 import time
 from pathlib import Path
 
-from _timing import baseline_env, best_of, load_line, process_timing, target_line, timing
+from _timing import (
+    baseline_env,
+    best_of,
+    interleaved_process_timings,
+    load_line,
+    process_timing,
+    target_line,
+    timing,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs" / "clever.yaml"
@@ -56,16 +64,16 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         plots = ["sweep", str(CONFIG), "--out", f"{tmp}/out", "-q"]
         process_timing(1, plots)         # warm-up: file caches
-        full = process_timing(5, plots)
-        inline = process_timing(5, plots, {"TILTGAIN_PLOT_WORKER": "0"})
-        tables = process_timing(5, ["sweep", str(CONFIG), "--out", f"{tmp}/t", "-q",
-                                    "--no-plots"])
+        variants = {"now": (plots, None), "inline": (plots, {"TILTGAIN_PLOT_WORKER": "0"}),
+                    "tables": (["sweep", str(CONFIG), "--out", f"{tmp}/t", "-q", "--no-plots"],
+                               None)}
         base = baseline_env()
         if base:
-            old_help = process_timing(5, ["--help"], base)
-            old_full = process_timing(5, ["sweep", str(Path(base["PYTHONPATH"]) / "configs"
-                                                       / "clever.yaml"), "--out",
-                                          f"{tmp}/old", "-q"], base)
+            variants["help before"] = (["--help"], base)
+            variants["before"] = (["sweep", str(Path(base["PYTHONPATH"]) / "configs"
+                                            / "clever.yaml"), "--out", f"{tmp}/old", "-q"], base)
+        got = interleaved_process_timings(5, variants)
+        full, inline, tables = got["now"], got["inline"], got["tables"]
 
     n = len(speeds)
     print(f"{f'default sweep, {n} speeds, in-process (best of 20):':<52} {1e3 * fast:8.2f} ms  "
@@ -83,8 +91,9 @@ def main() -> None:
     print(f"{'  the same, drawn in the same process:':<58} {inline}")
     print(f"{'`tiltgain sweep --no-plots`, whole process:':<58} {tables}")
     if base:
-        print(f"{'`--help` on the baseline (BASELINE_SRC):':<58} {old_help}")
-        print(f"{'`tiltgain sweep` with plots on the baseline:':<58} {old_full}")
+        print(f"{'`--help` on the baseline (BASELINE_SRC):':<58} {got['help before']}")
+        print(f"{'`tiltgain sweep` with plots on the baseline:':<58} {got['before']}   "
+              f"({got['before'].best / full.best:.1f}x)")
 
 
 if __name__ == "__main__":
