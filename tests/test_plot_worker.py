@@ -138,3 +138,25 @@ def test_a_figure_drawn_before_its_folder_is_known_is_written_there(sweep_data, 
     worker.submit(save_figures, [(schedule_figure, (schedule,), InFolder("b.png"), None)])
     with pytest.raises(RuntimeError, match="no folder was given for b.png"):
         worker.finish()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("args", [
+    ["sweep", str(CLEVER)],
+    ["compare-models", str(CLEVER), "--length", "4"],
+    ["simulate", str(CLEVER), str(ROOT / "configs" / "manoeuvres" / "step-ayd.yaml"),
+     "--speed", "30", "--gain", "0.4"]])
+def test_commands_draw_the_same_bytes_in_child_processes_as_in_one(tmp_path, args):
+    """Whole processes: the children import matplotlib their own (faster) way and share the
+    figures; what they write equals what one process draws."""
+    import os
+
+    files = {}
+    for mode in ("1", "0"):
+        out = tmp_path / mode
+        subprocess.run([sys.executable, "-m", "tiltgain", *args, "--out", str(out), "-q"],
+                       check=True, cwd=tmp_path, timeout=120,
+                       env={**os.environ, "TILTGAIN_PLOT_WORKER": mode})
+        files[mode] = {p.name: p.read_bytes() for p in sorted(out.iterdir())}
+    assert files["1"] == files["0"]
+    assert any(name.endswith(".png") for name in files["1"])
