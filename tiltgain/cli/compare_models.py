@@ -120,10 +120,12 @@ def _plots(cfg: Any, comparison: Any, stage: Path, plotter: Any) -> list[str]:
     for output, label, name in (("a_y", "ay [m/s²]", "fit_ay.png"),
                                 ("dF_z", "ΔFz [N]", "fit_dfz.png")):
         figures.append((fit_figure, (comparison.cases, output, label), InFolder(name), meta))
-    fit = comparison.tilt_fit
-    figures.append((tilt_fit_figure, (comparison.case("tilt"), fit.tau_eq57, fit.tau_best,
-                                      fit.fit), InFolder("tilt_fit.png"), meta))
     plotter.submit(save_figures, figures, True, process=1)      # opaque RGB PNGs
+    fit = comparison.tilt_fit
+    tilt = (tilt_fit_figure, (comparison.case("tilt"), fit.tau_eq57, fit.tau_best, fit.fit),
+            InFolder("tilt_fit.png"), meta)
+    plotter.submit(save_figures, [tilt], True, process=0)       # after the chirps
+    figures.append(tilt)
     plotter.finish(stage)
     return [f"chirp_{case.name}.png" for case in comparison.cases] + [
         str(name) for _, _, name, _ in figures]

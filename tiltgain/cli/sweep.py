@@ -78,6 +78,9 @@ def command(
     """Run the sweep and write the tables and plots."""
     import math
 
+    from ..plots.worker import plot_worker
+
+    plotter = None if no_plots else plot_worker(2)  # import matplotlib while the sweep runs
     from ..io.tables import DEFAULT_FORMATS, FORMATS, outputs
 
     chosen = parse_formats(formats, FORMATS) if formats else list(DEFAULT_FORMATS)
@@ -88,9 +91,6 @@ def command(
     if max_rows < 2 or max_rows > 10000:
         raise ConfigError("--max-rows", "", f"must be between 2 and 10000, got {max_rows}")
     check_calibration_options(cal_prefix, nan_row)
-    from ..plots.worker import plot_worker
-
-    plotter = None if no_plots else plot_worker(2)  # import matplotlib while the sweep runs
     cfg = load(config, overrides)
     from ..io.staging import staged_output, write_text
 
