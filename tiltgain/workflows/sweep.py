@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..config import Config, Override
 from ..design.robust import Robust
@@ -20,6 +21,9 @@ from ..io.formats.provenance import TableSettings, default_c_prefix
 from ..io.formats.tables import DEFAULT_FORMATS, outputs
 from ..io.inputs.vehicle_file import load_config
 from ..io.staging import check_out, staged_output, write_text
+
+if TYPE_CHECKING:
+    from ..plots.worker import InProcessPlotter, PlotWorker
 
 __all__ = ["SweepRun", "design_schedule", "write_sweep"]
 
@@ -116,6 +120,29 @@ def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Over
         failure, nothing written).
     """
     out = check_out(out)
+    plotter = _start_plotter(2) if plots else None   # imports matplotlib while the sweep runs
+    try:
+        return _write_sweep(config, out, overrides, formats, plotter, check_step_kmh, refine,
+                            max_rows, c_prefix, cal_prefix, nan_row, robust_study)
+    finally:
+        if plotter is not None:
+            plotter.close()
+
+
+def _start_plotter(processes: int) -> PlotWorker | InProcessPlotter:
+    """Children that import matplotlib and draw while this process computes
+    (:mod:`tiltgain.plots.worker`)."""
+    from ..plots.worker import plot_worker
+
+    return plot_worker(processes)
+
+
+def _write_sweep(config: str | Path, out: Path, overrides: Sequence[Override],
+                 formats: Sequence[str], plotter: PlotWorker | InProcessPlotter | None,
+                 check_step_kmh: float, refine: bool, max_rows: int, c_prefix: str | None,
+                 cal_prefix: str | None, nan_row: str,
+                 robust_study: str | Path | None) -> SweepRun:
+    """:func:`write_sweep` once ``out`` is checked and the drawing children started."""
     cfg = load_config(config, overrides)
     schedule, rb = design_schedule(cfg, robust_study, check_step_kmh=check_step_kmh,
                                    refine=refine, max_rows=max_rows)
@@ -136,29 +163,33 @@ def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Over
         for name, text in files:
             write_text(stage / name, text)
             written.append(name)
-        if plots:
-            written += _plots(schedule, stage)
+        if plotter is not None:
+            written += _plots(schedule, stage, plotter)
     return SweepRun(schedule, rb, out, tuple(written))
 
 
-def _plots(schedule: Schedule, stage: Path) -> list[str]:
-    """schedule.png and one Bode plot per speed, into ``stage``."""
+def _plots(schedule: Schedule, stage: Path,
+           plotter: PlotWorker | InProcessPlotter) -> list[str]:
+    """schedule.png and one Bode plot per speed, into ``stage``, drawn by ``plotter``'s
+    children; waits for every file."""
     from ..design.bode import bode_data, with_dtc
     from ..io.formats.provenance import png_metadata
     from ..io.reports.bode_table import bode_plot_name
-    from ..plots import save, save_bode_series, schedule_figure
+    from ..plots import submit_sweep_figures
 
     cfg = schedule.config
-    save(schedule_figure(schedule), stage / "schedule.png", png_metadata(cfg, "schedule"))
     names = ["schedule.png"]
     law = cfg.vehicle.controller.steer_demand
-    items = ((with_dtc(cfg, bode_data(cfg, row.speed_ms, (0.0, row.K_dtheta))),
-              f"{row.speed_kmh:g} km/h, {law} steer demand: DTC (δf = Rw·δw) and the scheduled "
-              f"gain ({row.status}); shaded: criterion band") for row in schedule.rows)
+    items = [(with_dtc(cfg, bode_data(cfg, row.speed_ms, (0.0, row.K_dtheta))),
+              f"{row.speed_kmh:g} km/h ({row.status})") for row in schedule.rows]
     targets = []
     for row in schedule.rows:
         name = bode_plot_name(row.speed_ms)
         targets.append((stage / name, png_metadata(cfg, f"bode {row.speed_kmh:g} km/h")))
         names.append(name)
-    save_bode_series(items, targets)
+    submit_sweep_figures(plotter, schedule, (stage / "schedule.png",
+                                             png_metadata(cfg, "schedule")),
+                         items, targets, f"DTC and the scheduled gain, {law} steer demand; "
+                                         "shaded: criterion band")
+    plotter.finish()
     return names

@@ -1,0 +1,162 @@
+"""Drawing in a child process, PNG encoding on a thread, and what the commands import."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from tiltgain import load_config
+from tiltgain.design.bode import bode_data, with_dtc
+
+ROOT = Path(__file__).resolve().parents[1]
+CLEVER = ROOT / "configs" / "clever.yaml"
+
+
+@pytest.fixture(scope="module")
+def sweep_data():
+    from tiltgain import sweep
+
+    cfg = load_config(CLEVER)
+    schedule = sweep(cfg)
+    items = [(with_dtc(cfg, bode_data(cfg, row.speed_ms, (0.0, row.K_dtheta))),
+              f"{row.speed_kmh:g} km/h ({row.status})") for row in schedule.rows[:3]]
+    return schedule, items
+
+
+def _draw_all(worker, folder: Path, schedule, items) -> dict[str, bytes]:
+    from tiltgain.plots import save_bode_series, save_figures, schedule_figure
+
+    folder.mkdir()
+    worker.submit(save_figures, [(schedule_figure, (schedule,), folder / "schedule.png",
+                                  {"Source": "test"})])
+    worker.submit(save_bode_series, items, [(folder / f"{k}.png", {"k": str(k)})
+                                            for k in range(len(items))], "the same on all")
+    worker.finish()
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+def test_the_child_process_writes_the_same_bytes_as_one_process(sweep_data, tmp_path,
+                                                                 monkeypatch):
+    from tiltgain.plots.worker import PlotWorker, plot_worker
+
+    schedule, items = sweep_data
+    forked = PlotWorker()
+    monkeypatch.setenv("TILTGAIN_PLOT_WORKER", "0")
+    here = plot_worker()
+    assert not isinstance(here, PlotWorker)
+    a = _draw_all(forked, tmp_path / "a", schedule, items)
+    b = _draw_all(here, tmp_path / "b", schedule, items)
+    assert a == b and len(a) == 4
+
+
+def test_two_processes_share_the_sweep_and_write_the_same_bytes(sweep_data, tmp_path,
+                                                               monkeypatch):
+    from tiltgain.plots import submit_sweep_figures
+    from tiltgain.plots.worker import PlotWorker, plot_worker
+
+    schedule, items = sweep_data
+
+    def draw(worker, folder: Path) -> dict[str, bytes]:
+        folder.mkdir()
+        submit_sweep_figures(worker, schedule, (folder / "schedule.png", None), items,
+                             [(folder / f"{k}.png", None) for k in range(len(items))], "sub")
+        worker.finish()
+        return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+    two = PlotWorker(2)
+    assert two.processes == 2
+    monkeypatch.setenv("TILTGAIN_PLOT_WORKER", "0")
+    assert draw(two, tmp_path / "two") == draw(plot_worker(2), tmp_path / "one")
+
+
+def test_the_thread_writer_writes_what_savefig_writes(sweep_data, tmp_path):
+    from tiltgain.plots import PngWriter, save, schedule_figure
+
+    schedule, _ = sweep_data
+    save(schedule_figure(schedule), tmp_path / "direct.png", {"Source": "x"})
+    with PngWriter() as png:
+        png.save(schedule_figure(schedule), tmp_path / "thread.png", {"Source": "x"})
+    assert (tmp_path / "direct.png").read_bytes() == (tmp_path / "thread.png").read_bytes()
+
+
+def test_an_error_in_the_child_is_raised_in_the_parent(sweep_data, tmp_path):
+    from tiltgain.plots import save_figures, schedule_figure
+    from tiltgain.plots.worker import PlotWorker
+
+    schedule, _ = sweep_data
+    worker = PlotWorker()
+    worker.submit(save_figures, [(schedule_figure, (schedule,),
+                                  tmp_path / "missing" / "schedule.png", None)])
+    with pytest.raises(FileNotFoundError):
+        worker.finish()
+
+
+def _imported(*args: str) -> set[str]:
+    """Modules a tiltgain process imports (its own and any child's), by ``-X importtime``."""
+    proc = subprocess.run([sys.executable, "-X", "importtime", "-m", "tiltgain", *args],
+                          capture_output=True, text=True, timeout=120, cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return {line.rsplit("|", 1)[-1].strip() for line in proc.stderr.splitlines()
+            if line.startswith("import time:")}
+
+
+@pytest.mark.parametrize("args", [["--help"], ["validate", str(CLEVER)],
+                                  ["simulate", "--help"]])
+def test_help_and_validate_import_neither_matplotlib_nor_scipy_integrate(args):
+    modules = _imported(*args)
+    assert "matplotlib" not in modules and "scipy.integrate" not in modules, args
+
+
+def test_simulate_and_compare_models_import_no_scipy_integrate(tmp_path):
+    man = ROOT / "configs" / "manoeuvres" / "step-ayd.yaml"
+    modules = _imported("simulate", str(CLEVER), str(man), "--speed", "30", "--gain", "0.4",
+                        "--out", str(tmp_path / "s"), "-q", "--no-plots")
+    assert not {m for m in modules if m.startswith(("scipy", "matplotlib", "control"))}
+    modules = _imported("compare-models", str(CLEVER), "--length", "2", "--out",
+                        str(tmp_path / "c"), "-q")
+    assert "matplotlib" in modules          # drawn, in the child
+    assert not {m for m in modules if m.startswith(("scipy", "control"))}
+
+
+def test_a_figure_drawn_before_its_folder_is_known_is_written_there(sweep_data, tmp_path):
+    from tiltgain.plots import save_figures, schedule_figure
+    from tiltgain.plots._canvas import InFolder
+    from tiltgain.plots.worker import PlotWorker
+
+    schedule, _ = sweep_data
+    worker = PlotWorker(2)
+    worker.submit(save_figures, [(schedule_figure, (schedule,), InFolder("a.png"), None)],
+                  process=1)
+    save_figures([(schedule_figure, (schedule,), tmp_path / "direct.png", None)])
+    (tmp_path / "late").mkdir()
+    worker.finish(tmp_path / "late")
+    assert (tmp_path / "late" / "a.png").read_bytes() == (tmp_path / "direct.png").read_bytes()
+    worker = PlotWorker()
+    worker.submit(save_figures, [(schedule_figure, (schedule,), InFolder("b.png"), None)])
+    with pytest.raises(RuntimeError, match="no folder was given for b.png"):
+        worker.finish()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("args", [
+    ["sweep", str(CLEVER)],
+    ["compare-models", str(CLEVER), "--length", "4"],
+    ["simulate", str(CLEVER), str(ROOT / "configs" / "manoeuvres" / "step-ayd.yaml"),
+     "--speed", "30", "--gain", "0.4"]])
+def test_commands_draw_the_same_bytes_in_child_processes_as_in_one(tmp_path, args):
+    """Whole processes: the children import matplotlib their own (faster) way and share the
+    figures; what they write equals what one process draws."""
+    import os
+
+    files = {}
+    for mode in ("1", "0"):
+        out = tmp_path / mode
+        subprocess.run([sys.executable, "-m", "tiltgain", *args, "--out", str(out), "-q"],
+                       check=True, cwd=tmp_path, timeout=120,
+                       env={**os.environ, "TILTGAIN_PLOT_WORKER": mode})
+        files[mode] = {p.name: p.read_bytes() for p in sorted(out.iterdir())}
+    assert files["1"] == files["0"]
+    assert any(name.endswith(".png") for name in files["1"])
