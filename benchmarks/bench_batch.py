@@ -27,7 +27,7 @@ CONFIG = ROOT / "configs" / "clever.yaml"
 
 
 def variants(cfg, n: int, seed: int = 1):
-    from tiltgain.linear.batch import ParamSet
+    from tiltgain.linear.param_set import ParamSet
 
     rng = np.random.default_rng(seed)
     return ParamSet.from_values(cfg.vehicle, {

@@ -1,4 +1,7 @@
-"""The batched core against the scalar path (issue 11): same responses, same gains."""
+"""The one batched core (issue 14): N vehicles × S speeds in one pass, against references that
+share none of its code: python-control's evaluation of the same model, the single-row exact
+solver on all bounds (:func:`tiltgain.design.optimiser.minimum_gain`), the policy rules written
+out here, and the roots of the denominators."""
 
 from __future__ import annotations
 
@@ -9,12 +12,15 @@ import numpy as np
 import pytest
 
 from tiltgain.config import Override
-from tiltgain.design.batch import batch_sweep, monotone_gain
-from tiltgain.design.optimiser import criterion_bounds, minimum_gain
+from tiltgain.design.batch import batch_sweep
+from tiltgain.design.brute_force import closed_loop_ay
+from tiltgain.design.monotone import _Cached, monotone_gain
+from tiltgain.design.optimiser import criterion_bounds, minimum_gain, smallest_admissible_gain
 from tiltgain.design.sweep import frequency_grid, sweep
 from tiltgain.io.vehicle_file import load_config
-from tiltgain.linear.batch import ParamSet, batch_response, poly_at_jw
-from tiltgain.linear.vehicle_system import vehicle_response
+from tiltgain.linear.param_set import ParamSet
+from tiltgain.linear.rational import hurwitz, poly_at_jw
+from tiltgain.linear.response import closed_loop_response, vehicle_response
 
 CLEVER = Path(__file__).resolve().parents[1] / "configs" / "clever.yaml"
 
@@ -38,64 +44,128 @@ def test_poly_at_jw_is_polyval():
         c = rng.normal(size=(3, d + 1))
         want = np.array([np.polyval(row, 1j * omega) for row in c])
         assert np.allclose(poly_at_jw(c, omega), want, rtol=1e-13, atol=1e-13)
+        padded = np.concatenate([np.zeros((3, 2)), c], axis=1)   # leading zeros change nothing
+        assert np.array_equal(poly_at_jw(padded, omega), poly_at_jw(c, omega))
+
+
+def random_polynomial(rng, d):
+    """Real polynomial of degree d from random roots (pairs of complex ones), scaled."""
+    roots = []
+    while len(roots) < d:
+        if d - len(roots) >= 2 and rng.random() < 0.5:
+            z = complex(rng.normal(-0.5, 1.0), rng.uniform(0.1, 3.0))
+            roots += [z, z.conjugate()]
+        else:
+            roots.append(rng.normal(-0.5, 1.0))
+    return rng.uniform(0.5, 3.0) * np.real(np.poly(roots)), max(np.real(roots))
+
+
+def test_routh_hurwitz_agrees_with_the_roots():
+    rng = np.random.default_rng(5)
+    for d in range(1, 8):
+        polys, worst = zip(*(random_polynomial(rng, d) for _ in range(300)), strict=True)
+        stable = np.array(worst) < 0
+        assert stable.any() and (~stable).any()
+        np.testing.assert_array_equal(hurwitz(np.array(polys)), stable)
+        np.testing.assert_array_equal(hurwitz(-np.array(polys)), stable)  # sign of the lead
+    assert not hurwitz([1.0, 0.0, 1.0])          # poles on the imaginary axis
+    assert not hurwitz([1.0, 1.0, 0.0])          # a pole at 0
+    assert hurwitz([0.0, 0.0, 2.0, 1.0])         # padding is skipped
+    assert not hurwitz([1.0, np.nan, 1.0])
 
 
 @pytest.mark.parametrize("actuator", ["first-order", "full"])
 @pytest.mark.parametrize("law", ["compensated", "kinematic"])
-def test_responses_equal_the_scalar_model(clever, actuator, law):
+def test_vehicles_in_one_pass_equal_each_vehicle_alone(clever, actuator, law):
+    """A ParamSet of vehicles with different lag patterns, every speed at once, against the
+    one-vehicle, one-speed view (:func:`vehicle_response`) of each."""
     cfg = with_choices(clever, actuator, law)
     freq = frequency_grid(cfg.sweep.band, 50)
-    r = batch_response(ParamSet.single(cfg.vehicle), cfg.sweep.speeds_ms, freq)
+    p = ParamSet.from_values(cfg.vehicle, {"lateral.sigma_f": [0.2, 0.0, 0.15],
+                                           "lateral.sigma_r": [0.4, 0.3, 0.0],
+                                           "lateral.m": [408, 400, 420]})
+    r = closed_loop_response(p, cfg.sweep.speeds_ms, freq)
     assert r.stable.all()
-    for j, speed in enumerate(cfg.sweep.speeds_ms):
-        ref = vehicle_response(cfg.vehicle, speed, freq)
-        for name in ("ay_dtc", "ay_per_gain", "dfz_dtc", "dfz_per_gain"):
-            want = getattr(ref, name)
-            got = getattr(r, name)[0, j]
-            assert np.max(np.abs(got - want)) <= 1e-12 * np.max(np.abs(want)), name
-        assert r.ay_steady[0, j] == pytest.approx(ref.ay_steady, rel=1e-12)
-        assert r.dfz_steady[0, j] == pytest.approx(ref.dfz_steady, rel=1e-12)
-        assert r.K_delta_d[0, j] == pytest.approx(ref.gains.K_delta_d, rel=1e-12)
+    for i in range(p.size):
+        for j, speed in enumerate(cfg.sweep.speeds_ms):
+            ref = vehicle_response(p.vehicle(i), speed, freq)
+            for name in ("ay_dtc", "ay_per_gain", "dfz_dtc", "dfz_per_gain"):
+                want = getattr(ref, name)
+                got = getattr(r, name)[i, j]
+                assert np.max(np.abs(got - want)) <= 1e-12 * np.max(np.abs(want)), name
+            assert r.ay_steady[i, j] == pytest.approx(ref.ay_steady, rel=1e-12)
+            assert r.dfz_steady[i, j] == pytest.approx(ref.dfz_steady, rel=1e-12)
+            assert r.K_delta_d[i, j] == pytest.approx(ref.gains.K_delta_d, rel=1e-12)
 
 
-# The least-rise gain of a row that misses the criterion sits at a flat minimax: the level
-# bisection stops at a relative 1e-13 and the last interval is solved with different
-# rounding (interval roots vs the scalar quadratic), which moves that gain by up to ~2e-9.
-LEAST_RISE_GAIN_TOL = 1e-8
+# The least-rise gain of a row that misses the criterion sits at a flat minimax, where
+# different arithmetic (python-control's evaluation here) moves it by up to ~1e-7.
+LEAST_RISE_GAIN_TOL = 1e-6
 
 
-def assert_same_as_scalar(cfg, b, i=0):
-    sc = sweep(cfg)
-    status = [row.status for row in sc.rows]
-    assert list(b.status_text()[i]) == status
-    decided = np.array([st in ("ok", "held") for st in status])
-    diff = np.abs(b.K_dtheta[i] - sc.column("K_dtheta"))
-    assert np.max(diff[decided], initial=0.0) <= GAIN_TOL
-    assert np.max(diff[~decided], initial=0.0) <= LEAST_RISE_GAIN_TOL
-    assert np.max(np.abs(b.criterion_excess_db[i] - sc.column("criterion_excess_db"))) <= 2e-6
-    dfz, want = b.dfz_peak[i], sc.column("dfz_peak")
-    assert np.allclose(dfz[decided], want[decided], rtol=1e-9)
-    assert np.allclose(dfz[~decided], want[~decided], rtol=LEAST_RISE_GAIN_TOL)
-    assert np.allclose(b.dfz_peak_dtc[i], sc.column("dfz_peak_dtc"), rtol=1e-9)
-    assert np.allclose(b.K_delta_d[i], sc.column("K_delta_d"), rtol=1e-12)
+def reference_rows(cfg):
+    """Every row by the definitions: ay/ayd from python-control at Kδθ = 0 and 1 (the response
+    is affine in Kδθ), the single-row exact solver on all the criterion's bounds, the status
+    and the policy as the vehicle file's docs state them (nearest ok speed, ties to the higher
+    speed)."""
+    s = cfg.sweep
+    freq = frequency_grid(s.band, s.points_per_decade)
+    rows = []
+    for speed in s.speeds_ms:
+        h0, steady = closed_loop_ay(cfg, speed, 0.0, freq)
+        h1, _ = closed_loop_ay(cfg, speed, 1.0, freq)
+        choice = minimum_gain(criterion_bounds(s.criterion, h0, h1 - h0, steady), s.tol, s.k_max)
+        rows.append([speed, choice.gain, "ok" if choice.feasible and steady > 0 else "infeasible",
+                     choice.feasible])
+    ok = [(v, g) for v, g, st, _ in rows if st == "ok"]
+    for row in rows:
+        if row[2] == "ok":
+            continue
+        if s.infeasible == "least-rise":
+            row[2] = "least-rise"
+        elif s.infeasible == "hold" and ok:
+            row[1] = min(ok, key=lambda o: (abs(o[0] - row[0]), -o[0]))[1]
+            row[2] = "held"
+    return rows
+
+
+def assert_rows_are_the_definitions(cfg, b=None, i=0):
+    b = b or batch_sweep(cfg)
+    rows = reference_rows(cfg)
+    assert list(b.status_text()[i]) == [r[2] for r in rows]
+    for j, (_, gain, status, feasible) in enumerate(rows):
+        tol = GAIN_TOL if feasible or status == "held" else LEAST_RISE_GAIN_TOL
+        assert b.K_dtheta[i, j] == pytest.approx(gain, abs=tol), (j, status)
 
 
 @pytest.mark.parametrize("criterion", ["no-rise", "below-demand", "monotone"])
-def test_bundled_file_same_gains_as_the_scalar_sweep(criterion):
+def test_bundled_file_rows_are_the_definitions(criterion):
     cfg = load_config(CLEVER, [Override("sweep.criterion", criterion)])
-    assert_same_as_scalar(cfg, batch_sweep(cfg))
+    assert_rows_are_the_definitions(cfg)
 
 
 @pytest.mark.parametrize("criterion", ["no-rise", "monotone"])
 @pytest.mark.parametrize("policy", ["least-rise", "fail"])
-def test_every_infeasible_policy_same_rows_as_the_scalar_sweep(criterion, policy):
+def test_every_infeasible_policy_gives_the_defined_rows(criterion, policy):
     # hold is the bundled file's policy (tested above); fail leaves the optimiser's
     # least-rise gain with status infeasible, least-rise marks it.
     cfg = load_config(CLEVER, [Override("sweep.criterion", criterion),
                                Override("sweep.infeasible", policy)])
     b = batch_sweep(cfg)
-    assert_same_as_scalar(cfg, b)
+    assert_rows_are_the_definitions(cfg, b)
     assert (b.status_text()[0] != "ok").any()
+
+
+def test_kinematic_law_and_full_actuator(kinematic):
+    assert_rows_are_the_definitions(with_choices(kinematic, actuator="full"))
+
+
+def test_sweep_rows_carry_the_batch_results(clever):
+    """``sweep`` is the batch with one vehicle: the same gains, statuses, excesses, peaks."""
+    sc, b = sweep(clever, check_step_kmh=0), batch_sweep(clever)
+    assert [r.status for r in sc.rows] == list(b.status_text()[0])
+    for name in ("K_dtheta", "criterion_excess_db", "dfz_peak", "dfz_peak_dtc", "K_delta_d"):
+        np.testing.assert_array_equal(sc.column(name), getattr(b, name)[0], err_msg=name)
 
 
 def test_dtc_figures_are_the_kinematic_law_at_zero_gain(clever):
@@ -104,11 +174,6 @@ def test_dtc_figures_are_the_kinematic_law_at_zero_gain(clever):
     b = batch_sweep(clever)
     kin = batch_sweep(with_choices(clever, law="kinematic"))
     assert np.allclose(b.dfz_peak_dtc, kin.dfz_peak_dtc, rtol=1e-12)
-
-
-def test_kinematic_law_and_full_actuator(kinematic):
-    cfg = with_choices(kinematic, actuator="full")
-    assert_same_as_scalar(cfg, batch_sweep(cfg))
 
 
 RANGES = {"lateral.sigma_f": (0.0, 0.3), "lateral.sigma_r": (0.0, 0.6),
@@ -124,9 +189,9 @@ def random_params(cfg, rng, n):
     return ParamSet.from_values(cfg.vehicle, values)
 
 
-@pytest.mark.slow  # 12 random variants through both paths: about 6 s
+@pytest.mark.slow  # 12 random variants through python-control: about 10 s
 @pytest.mark.parametrize("criterion", ["no-rise", "monotone"])
-def test_random_variants_same_gains_as_the_scalar_sweep(criterion):
+def test_random_variants_rows_are_the_definitions(criterion):
     cfg = load_config(CLEVER, [Override("sweep.criterion", criterion),
                                Override("sweep.speeds", "10:120:22")])
     rng = np.random.default_rng(11)
@@ -134,7 +199,9 @@ def test_random_variants_same_gains_as_the_scalar_sweep(criterion):
     b = batch_sweep(cfg, p, block=5)
     for i in range(p.size):
         one = dataclasses.replace(cfg, vehicle=p.vehicle(i))
-        assert_same_as_scalar(one, b, i)
+        assert_rows_are_the_definitions(one, b, i)
+        alone = batch_sweep(one)   # batching changes no row, bit for bit
+        np.testing.assert_array_equal(b.K_dtheta[i], alone.K_dtheta[0])
 
 
 def test_results_do_not_depend_on_the_block_size(clever):
@@ -169,10 +236,7 @@ def test_monotone_subset_solver_equals_all_pairs(seed):
 
 
 @pytest.mark.parametrize("seed", range(4))
-def test_cached_pair_solver_is_bit_identical_to_the_scalar_one(seed):
-    from tiltgain.design.batch import _Cached
-    from tiltgain.design.optimiser import smallest_admissible_gain
-
+def test_cached_pair_solver_is_bit_identical_to_the_single_row_one(seed):
     rng = np.random.default_rng(70 + seed)
     cfg = load_config(CLEVER, [Override("lateral.sigma_f", str(rng.uniform(0.1, 0.3)))])
     r = vehicle_response(cfg.vehicle, rng.uniform(8, 60) / 3.6, np.logspace(-2, 0.3, 40))

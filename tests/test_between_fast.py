@@ -1,9 +1,10 @@
-"""The batched check between breakpoints against the per-speed computation it replaced.
+"""The batched check between breakpoints against an independent per-speed computation.
 
-Reference: :func:`tiltgain.design.brute_force.between_check_per_speed`, the check as it was
-before batching (blocks, plant and closed loop built at every dense speed). Tolerances: the
-levels agree within 1e-9 dB (measured: below 2e-12 dB), the steady states within 1e-12
-relative, and every reported figure (``to_dict``, what the JSON files hold) exactly.
+Reference: :func:`tiltgain.design.brute_force.between_check_per_speed`, python-control's
+closed loop with the table's interpolated gains at every dense speed, the criterion from its
+definition. Tolerances: the levels agree within 1e-9 dB (measured: below 1e-11 dB), the steady
+states within 1e-12 relative, pass or fail at every speed exactly, and every reported figure
+(``to_dict``, what the JSON files hold) within the same tolerances.
 """
 
 from __future__ import annotations
@@ -15,15 +16,8 @@ import pytest
 
 from tiltgain import load_config, sweep
 from tiltgain.config import Override
-from tiltgain.design.between import (
-    _exact_rise,
-    _s_grid,
-    between_check,
-    interpolated_rise,
-    table_as_written,
-)
+from tiltgain.design.between import between_check, interpolated_rise, table_as_written
 from tiltgain.design.brute_force import between_check_per_speed, interpolated_rise_per_speed
-from tiltgain.linear.tilt_actuator import tilt_actuator
 from tiltgain.units import kmh_to_ms
 
 CLEVER = Path(__file__).resolve().parents[1] / "configs" / "clever.yaml"
@@ -54,24 +48,36 @@ def test_batched_check_equals_the_per_speed_check(name):
     assert np.max(np.abs(fast.rise_db[finite] - slow.rise_db[finite])) <= 1e-9
     np.testing.assert_allclose(fast.steady_state, slow.steady_state, rtol=1e-12, atol=0)
     np.testing.assert_array_equal(fast.failing, slow.failing)
-    assert fast.to_dict() == slow.to_dict()
+    assert_same_report(fast.to_dict(), slow.to_dict())
 
 
-def test_the_recomputed_speeds_are_the_per_speed_levels_bit_for_bit():
+def assert_same_report(fast, slow):
+    assert fast.keys() == slow.keys()
+    for key, want in slow.items():
+        if isinstance(want, float) and not isinstance(want, bool):
+            assert fast[key] == pytest.approx(want, rel=1e-12, abs=1e-9), key
+        else:
+            assert fast[key] == want, key
+
+
+def test_one_speed_is_the_batched_level():
     cfg = load_config(CLEVER)
     schedule = sweep(cfg, check_step_kmh=0)
     table = table_as_written(schedule.rows)
     freq = schedule.freq_hz
-    t = tilt_actuator(cfg.vehicle.hydraulics, cfg.vehicle.model).response(_s_grid(freq))
+    check = between_check(cfg, schedule.rows, freq, 0.5)
     for kmh in (10.0, 16.0, 23.5, 50.0, 70.0, 119.0):
+        k = int(np.flatnonzero(check.speeds_kmh == kmh)[0])
         v = float(kmh_to_ms(kmh))
+        got = interpolated_rise(cfg, table, v, freq)
+        assert got == (check.rise_db[k], check.steady_state[k])   # a speed alone = in the batch
         ref = interpolated_rise_per_speed(cfg, table, v, freq)
-        assert interpolated_rise(cfg, table, v, freq) == ref
-        assert _exact_rise(cfg, table, v, freq, t) == ref
+        assert got == pytest.approx(ref, rel=1e-12, abs=1e-9)
 
 
 def test_sweep_reports_the_same_check_as_the_per_speed_one():
     cfg = load_config(CLEVER)
     schedule = sweep(cfg)
     slow = between_check_per_speed(cfg, schedule.rows, schedule.freq_hz, 1.0)
-    assert schedule.check is not None and schedule.check.to_dict() == slow.to_dict()
+    assert schedule.check is not None
+    assert_same_report(schedule.check.to_dict(), slow.to_dict())

@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from tiltgain.linear.cabin_moment import cabin_moment, tilt_geometry
 from tiltgain.linear.controller import demand_gains
 from tiltgain.linear.lateral_dynamics import lateral_dynamics, understeer_gradient
+from tiltgain.linear.response import vehicle_response
 from tiltgain.linear.suspension import rear_suspension
-from tiltgain.linear.tilt_actuator import tilt_actuator, tilt_time_constant, valve_actuator
-from tiltgain.linear.vehicle_system import vehicle_response
+from tiltgain.linear.tilt_actuator import tilt_servo, tilt_time_constant, valve_actuator
 
 G = 9.81
 SPEEDS_KMH = (10, 20, 30, 57, 80, 120)
@@ -97,7 +99,7 @@ def test_lateral_dc_gains_match_the_steady_bicycle(clever):
     lat = clever.vehicle.lateral
     for kmh in SPEEDS_KMH:
         v = kmh / 3.6
-        g1, g2 = lateral_dynamics(lat, v).dc_gain()[0]
+        g1, g2 = lateral_dynamics(lat, v).dc_gain()
         den = lat.L / v**2 + understeer_gradient(lat)
         assert g1 == pytest.approx(1 / den, rel=1e-10)
         assert g2 == pytest.approx(-(lat.K_delta_r - lat.C_theta_f / lat.C_alpha_f) / den,
@@ -111,7 +113,7 @@ def test_lateral_poles_without_tyre_lag_are_the_bicycle_poles(variant):
     for kmh in (20, 60, 120):
         v = kmh / 3.6
         sys = lateral_dynamics(lat, v)
-        assert sys.A.shape == (2, 2)
+        assert np.count_nonzero(np.trim_zeros(sys.den, "f")) == 3    # two states
         # Characteristic polynomial of the two-state bicycle model (eqs 11-12).
         c1 = (cf + cr) / (m * v) + (a * a * cf + b * b * cr) / (iz * v)
         c0 = cf * cr * lat.L**2 / (m * iz * v * v) + (b * cr - a * cf) / iz
@@ -120,24 +122,26 @@ def test_lateral_poles_without_tyre_lag_are_the_bicycle_poles(variant):
 
 
 def test_tyre_lag_adds_one_state_per_axle_and_tends_to_no_lag(variant, clever):
-    lat = clever.vehicle.lateral
-    assert lateral_dynamics(lat, 10.0).A.shape == (4, 4)
-    only_front = variant(**{"lateral.sigma_r": "0"}).vehicle.lateral
-    assert lateral_dynamics(only_front, 10.0).A.shape == (3, 3)   # the paper's "third order"
-    s = 2j * np.pi * np.array([0.1, 1.0, 3.0])
+    def order(lat):
+        return np.trim_zeros(lateral_dynamics(lat, 10.0).den, "f").size - 1
+
+    assert order(clever.vehicle.lateral) == 4
+    assert order(variant(**{"lateral.sigma_r": "0"}).vehicle.lateral) == 3  # "third order"
+    omega = 2 * np.pi * np.array([0.1, 1.0, 3.0])
     no_lag = variant(**{"lateral.sigma_f": "0", "lateral.sigma_r": "0"}).vehicle.lateral
     tiny = variant(**{"lateral.sigma_f": "1e-7", "lateral.sigma_r": "1e-7"}).vehicle.lateral
-    np.testing.assert_allclose(lateral_dynamics(tiny, 10.0).response(s),
-                               lateral_dynamics(no_lag, 10.0).response(s), rtol=1e-5)
+    np.testing.assert_allclose(lateral_dynamics(tiny, 10.0).at(omega),
+                               lateral_dynamics(no_lag, 10.0).at(omega), rtol=1e-5)
 
 
 def test_lateral_high_frequency_limit_is_the_camber_thrust(clever):
     """Far above the tyre lag the slip force only integrates: ay/δf -> (V/σf)·(Cαf/m)/s,
     while the unlagged camber thrust stays: ay/θ -> Cθf/m."""
     lat = clever.vehicle.lateral
-    s = 2j * np.pi * 1e5
-    h = lateral_dynamics(lat, 10.0).response(np.array([s]))[0, 0]
-    assert h[0] * s == pytest.approx(10.0 / lat.sigma_f * lat.C_alpha_f / lat.m, rel=1e-3)
+    omega = 2 * np.pi * 1e5
+    h = lateral_dynamics(lat, 10.0).at(np.array([omega]))[:, 0]
+    assert h[0] * 1j * omega == pytest.approx(10.0 / lat.sigma_f * lat.C_alpha_f / lat.m,
+                                              rel=1e-3)
     assert h[1] == pytest.approx(lat.C_theta_f / lat.m, rel=1e-3)
 
 
@@ -177,7 +181,7 @@ def test_suspension_poles_and_static_gains_by_hand(clever):
     assert 1.0 < wn < 1.3   # the roll mode behind the paper's 1-2 Hz load-transfer peak
     # Static: φ = (ay·b_ay − Mx/I)/(stiffness/I); ΔFz = −Ks·T/2·φ.
     b_ay = (250 - bm / 2.4) * h_rt - 1.56 / 2.4 * 408 * 0.54
-    g5, g6 = s.dc_gain()[0]
+    g5, g6 = s.dc_gain()
     assert g5 == pytest.approx(-0.84 / 2 * 21e3 * b_ay / stiffness, rel=1e-10)
     assert g6 == pytest.approx(0.84 / 2 * 21e3 / stiffness, rel=1e-10)
 
@@ -204,7 +208,7 @@ def test_full_hydraulics_eq_54_56(variant, clever):
     np.testing.assert_allclose(poles, np.sort_complex(np.concatenate([[0.0], pair])),
                                rtol=1e-9, atol=1e-9)
     # Closed loop: unit gain, a dominant pole close to −1/τ, the resonance far above.
-    t = tilt_actuator(h, full)
+    t = tilt_servo(dataclasses.replace(clever.vehicle, model=full))
     assert t.dc_gain() == pytest.approx(1.0, rel=1e-12)
     dominant = max(t.poles(), key=lambda p: p.real)
     assert dominant.real == pytest.approx(-1 / tilt_time_constant(h), rel=0.01)

@@ -17,8 +17,9 @@ from tiltgain.design.sampling import Distribution, StudySpec, sample
 from tiltgain.design.sweep import frequency_grid
 from tiltgain.errors import ConfigError
 from tiltgain.io.study_file import load_study
-from tiltgain.linear.batch import ParamSet, batch_response
 from tiltgain.linear.controller import demand_gains
+from tiltgain.linear.param_set import ParamSet
+from tiltgain.linear.response import closed_loop_response
 
 CLEVER = Path(__file__).resolve().parents[1] / "configs" / "clever.yaml"
 
@@ -51,7 +52,7 @@ def nominal_demand(clever):
 def test_common_gain_is_the_largest_of_the_vehicles_own_gains(clever, spec, robust):
     # For no-rise every admissible set is an interval: where they overlap, the smallest
     # common gain is the largest of the smallest gains, set by the limiting vehicle.
-    own = batch_sweep(clever, all_vehicles(clever, spec), demand=nominal_demand(clever))
+    own = batch_sweep(clever, all_vehicles(clever, spec), demand_gains=nominal_demand(clever))
     for j, row in enumerate(robust.rows):
         if row.status != "ok":
             continue
@@ -64,8 +65,8 @@ def worst_ratio(clever, spec, speed_index, gains):
     freq = frequency_grid(clever.sweep.band, clever.sweep.points_per_decade)
     kdd, ktd = nominal_demand(clever)
     j = speed_index
-    r = batch_response(all_vehicles(clever, spec), [clever.sweep.speeds_ms[j]], freq,
-                       demand=(kdd[j:j + 1], ktd[j:j + 1]), with_dfz=False)
+    r = closed_loop_response(all_vehicles(clever, spec), [clever.sweep.speeds_ms[j]], freq,
+                       demand_gains=(kdd[j:j + 1], ktd[j:j + 1]), with_dfz=False)
     h = r.ay_dtc[:, 0, None, :] + np.asarray(gains)[None, :, None] * r.ay_per_gain[:, 0, None, :]
     return np.max(np.abs(h) / np.abs(r.ay_steady[:, 0])[:, None, None], axis=(0, 2))
 
@@ -220,8 +221,8 @@ def test_monotone_common_gain_equals_all_pairs_of_all_vehicles(clever, spec, tol
     kdd, ktd = nominal_demand(clever)
     p = all_vehicles(clever, spec).take(np.arange(5))
     for j in (1, 2, 5):
-        r = batch_response(p, [clever.sweep.speeds_ms[j]], freq,
-                           demand=(kdd[j:j + 1], ktd[j:j + 1]), with_dfz=False)
+        r = closed_loop_response(p, [clever.sweep.speeds_ms[j]], freq,
+                           demand_gains=(kdd[j:j + 1], ktd[j:j + 1]), with_dfz=False)
         a, b = r.ay_dtc[:, 0], r.ay_per_gain[:, 0]
         ii, jj = np.triu_indices(freq.size, k=1)
         vv = np.repeat(np.arange(p.size), ii.size)
@@ -244,14 +245,14 @@ def test_robust_monotone_runs(clever, spec):
 
 @pytest.mark.parametrize("tol", [0.0, 0.5])
 def test_blockwise_common_gain_equals_the_solver_on_all_bounds_at_once(clever, spec, tol):
-    from tiltgain.design.batch import batch_minimum_gain
+    from tiltgain.design.intervals import batch_minimum_gain
     from tiltgain.design.robust import common_gain
 
     freq = frequency_grid(clever.sweep.band, 40)
     kdd, ktd = nominal_demand(clever)
     for j in (0, 1, 2, 6):
-        r = batch_response(all_vehicles(clever, spec), [clever.sweep.speeds_ms[j]], freq,
-                           demand=(kdd[j:j + 1], ktd[j:j + 1]), with_dfz=False)
+        r = closed_loop_response(all_vehicles(clever, spec), [clever.sweep.speeds_ms[j]], freq,
+                           demand_gains=(kdd[j:j + 1], ktd[j:j + 1]), with_dfz=False)
         scale = 1.0 / np.abs(r.ay_steady[:, 0])[:, None]
         a, b = r.ay_dtc[:, 0] * scale, r.ay_per_gain[:, 0] * scale
         g, f, rise, index = batch_minimum_gain(a.reshape(1, -1), b.reshape(1, -1), np.ones(1),

@@ -25,7 +25,7 @@ from tiltgain.io.schedule_file import read_schedule_csv
 from tiltgain.io.tables import schedule_csv, schedule_json, schedule_meta_json
 from tiltgain.io.vehicle_file import load_config
 from tiltgain.linear.controller import GainTable, demand_gains
-from tiltgain.linear.vehicle_system import vehicle_response
+from tiltgain.linear.response import vehicle_response
 
 CLEVER = Path(__file__).resolve().parents[1] / "configs" / "clever.yaml"
 

@@ -47,7 +47,7 @@ def test_rows_equal_each_vehicle_swept_alone(study_file):
     s = sample(spec)
     result, _ = run_study(spec, s, jobs=1, chunk_size=16)
     for i in (0, 17, 39):
-        from tiltgain.linear.batch import ParamSet
+        from tiltgain.linear.param_set import ParamSet
 
         one = batch_sweep(spec.base, ParamSet.from_values(
             spec.base.vehicle, {k: [s.values[i, j]] for j, k in enumerate(s.keys)}))

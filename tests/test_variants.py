@@ -209,7 +209,7 @@ def test_neutral_rear_steer_makes_the_understeer_gradient_zero():
     # ay/ayd = (L/V^2 - (Kdr - Ctf/Caf) Ktheta/g) / (L/V^2 + Kus))
     import numpy as np
 
-    from tiltgain.linear.vehicle_system import vehicle_response
+    from tiltgain.linear.response import vehicle_response
 
     kin = load_config(ROOT / "configs" / "variants" / "neutral-rear-steer.yaml",
                       [Override("controller.steer_demand", "kinematic")])

@@ -22,11 +22,11 @@ _API = {
     "Schedule": "tiltgain.design.sweep",
     "ScheduleRow": "tiltgain.design.sweep",
     "frequency_grid": "tiltgain.design.sweep",
-    "vehicle_response": "tiltgain.linear.vehicle_system",
-    "VehicleResponse": "tiltgain.linear.vehicle_system",
+    "vehicle_response": "tiltgain.linear.response",
+    "VehicleResponse": "tiltgain.linear.response",
     "vehicle_blocks": "tiltgain.linear.vehicle_system",
-    "plant": "tiltgain.linear.vehicle_system",
-    "closed_loop": "tiltgain.linear.vehicle_system",
+    "plant": "tiltgain.linear.lti",
+    "closed_loop": "tiltgain.linear.lti",
     "demand_gains": "tiltgain.linear.controller",
     "controller_gains": "tiltgain.linear.controller",
     "ControllerGains": "tiltgain.linear.controller",
@@ -50,7 +50,7 @@ _API = {
 __all__ = ["__version__", *_API]
 
 
-def __getattr__(name: str):
+def __getattr__(name: str) -> object:
     if name in _API:
         import importlib
 
@@ -60,5 +60,5 @@ def __getattr__(name: str):
     raise AttributeError(f"module 'tiltgain' has no attribute {name!r}")
 
 
-def __dir__():
+def __dir__() -> list[str]:
     return sorted(__all__)

@@ -21,8 +21,8 @@ import numpy as np
 from tiltgain import Override, compare_models, load_config, load_manoeuvre, manoeuvre_metrics, sweep
 from tiltgain.design.sweep import DTC_LAW, dtc_response, frequency_grid
 from tiltgain.linear.controller import controller_gains
+from tiltgain.linear.response import vehicle_response
 from tiltgain.linear.tilt_actuator import tilt_time_constant
-from tiltgain.linear.vehicle_system import vehicle_response
 from tiltgain.nonlinear.runs import ControllerSetting, run_manoeuvre
 from tiltgain.nonlinear.vehicle import NonlinearVehicle
 

@@ -19,8 +19,9 @@ import numpy as np
 from tiltgain import Override, load_config
 from tiltgain.design.sweep import frequency_grid, gain_choice
 from tiltgain.linear.lateral_dynamics import lateral_dynamics
+from tiltgain.linear.response import vehicle_response
 from tiltgain.linear.tilt_actuator import tilt_time_constant
-from tiltgain.linear.vehicle_system import vehicle_blocks, vehicle_response
+from tiltgain.linear.vehicle_system import vehicle_blocks
 
 CONFIG = Path(__file__).resolve().parents[2] / "configs" / "clever.yaml"
 
@@ -62,9 +63,9 @@ def low_speed(cfg) -> None:
                      for k in (0.0, 0.45, 1.0)}
             worst = int(np.argmax(np.abs(r.ay(0.0))))   # where DTC peaks
             b = vehicle_blocks(cfg.vehicle, v)
-            sj = np.array([0.0, 2j * math.pi * freq[worst]])
-            g = b.lateral.response(sj)[:, 0, :]
-            t = b.tilt.response(sj)
+            omega = np.array([0.0, 2 * math.pi * freq[worst]])
+            g = b.lateral.at(omega).T   # [frequency, (G1, G2)]
+            t = b.tilt.at(omega)
             kd, kt = r.gains.K_delta_d, r.gains.K_theta_d
             steer_path = abs(g[1, 0] * kd)
             tilt_path = abs(t[1] * g[1, 1] * kt)

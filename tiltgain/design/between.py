@@ -6,7 +6,9 @@ ends (:meth:`tiltgain.linear.controller.GainTable.at`, the same arithmetic as th
 Kδd and Kθd are all interpolated, and the response at an intermediate speed with interpolated
 gains may exceed the criterion. :func:`between_check` evaluates the criterion at every speed of
 a dense grid (default every 1 km/h) with the interpolated gains, from the table's values as
-written (6 significant digits).
+written (6 significant digits), in one numpy pass over all the speeds: the plant comes from the
+same evaluation of the linear model as the sweep's rows (:class:`Plant`), combined with each
+speed's interpolated demand gains (:meth:`~tiltgain.linear.response.OpenLoop.closed_loop`).
 
 Nothing here does I/O; :func:`tiltgain.design.sweep.sweep` runs the check after every sweep
 and, with ``refine``, adds breakpoints where it fails.
@@ -16,20 +18,23 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from ..config import Config
-from ..linear.batch import ParamSet, batch_response
-from ..linear.controller import ControllerGains, GainTable, front_steer_per_demand
-from ..linear.lateral_dynamics import lateral_dynamics
-from ..linear.tilt_actuator import tilt_actuator
-from ..linear.vehicle_system import plant_response, vehicle_blocks
-from ..units import kmh_to_ms
-from .optimiser import criterion_bounds, worst_rise
+from ..linear.controller import GainTable
+from ..linear.param_set import FloatArray, ParamSet
+from ..linear.rational import BoolArray
+from ..linear.response import OpenLoop, check_open_loop, open_loop
+from ..linear.vehicle_system import check_blocks, model_blocks
+from ..units import kmh_to_ms, ms_to_kmh
+from .schedule import ScheduleRow
 
-__all__ = ["SLACK_DB", "BetweenCheck", "written", "table_as_written", "dense_speeds_kmh",
-           "interpolated_rise", "in_ok_span", "POLISH_DB", "between_check"]
+__all__ = ["SLACK_DB", "BetweenCheck", "Plant", "written", "table_as_written",
+           "dense_speeds_kmh", "check_speeds_ms", "interpolated_rise", "in_ok_span",
+           "between_check", "check_note"]
 
 SLACK_DB = 1e-3
 """How far above the tolerance [dB] the interpolated schedule may be and still pass.
@@ -39,12 +44,47 @@ a breakpoint the written gain may sit up to ~1e-6 dB on the wrong side of the ex
 1e-3 dB is far below anything measurable and far above that rounding."""
 
 
+class Plant:
+    """One vehicle's open loop (:func:`~tiltgain.linear.response.open_loop`) at every speed
+    asked for: one evaluation of the linear model for all of them, and one more only when a
+    speed outside them is asked for.
+
+    Parameters
+    ----------
+    params : ParamSet
+        One vehicle.
+    freq_hz : ndarray
+        The criterion grid [Hz].
+    speeds : array_like
+        Forward speeds [m/s] to evaluate at once.
+    """
+
+    def __init__(self, params: ParamSet, freq_hz: FloatArray, speeds: npt.ArrayLike):
+        self.params, self.freq_hz = params, freq_hz
+        self._speeds: FloatArray = np.zeros(0)
+        self._evaluate(np.asarray(speeds, dtype=float))
+
+    def _evaluate(self, speeds: FloatArray) -> None:
+        self._speeds = np.unique(np.concatenate([self._speeds, speeds]))
+        self._open = open_loop(model_blocks(self.params, self._speeds), self.freq_hz)
+
+    def at(self, speeds: npt.ArrayLike) -> OpenLoop:
+        """The open loop at ``speeds`` [m/s] (in the order given)."""
+        v = np.asarray(speeds, dtype=float).reshape(-1)
+        idx = np.searchsorted(self._speeds, v)
+        near = np.minimum(idx, self._speeds.size - 1)
+        if not np.all((idx < self._speeds.size) & (self._speeds[near] == v)):
+            self._evaluate(v)
+            idx = np.searchsorted(self._speeds, v)
+        return self._open.take(idx)
+
+
 def written(x: float) -> float:
     """A value as the tables write it: 6 significant digits (see ``tiltgain.io.tables``)."""
     return float(f"{float(x):.6g}")
 
 
-def table_as_written(rows: Sequence) -> GainTable:
+def table_as_written(rows: Sequence[ScheduleRow]) -> GainTable:
     """The GainTable a controller would load from these schedule rows (6-digit values).
 
     Parameters
@@ -59,7 +99,8 @@ def table_as_written(rows: Sequence) -> GainTable:
                      status=tuple(r.status for r in rows))
 
 
-def dense_speeds_kmh(breakpoints_kmh: Sequence[float] | np.ndarray, step_kmh: float) -> np.ndarray:
+def dense_speeds_kmh(breakpoints_kmh: Sequence[float] | FloatArray, step_kmh: float,
+                     ) -> FloatArray:
     """Every ``step_kmh`` from the first to the last breakpoint [km/h], breakpoints included."""
     lo, hi = float(breakpoints_kmh[0]), float(breakpoints_kmh[-1])
     n = int(np.floor((hi - lo) / step_kmh + 1e-9)) + 1
@@ -68,69 +109,58 @@ def dense_speeds_kmh(breakpoints_kmh: Sequence[float] | np.ndarray, step_kmh: fl
     return np.array(sorted(grid))
 
 
-def interpolated_rise(config: Config, table: GainTable, speed: float,
-                      freq_hz: np.ndarray) -> tuple[float, float]:
-    """Worst ratio of the criterion [dB] and steady-state ay/ayd [1] with the table's gains.
-
-    The closed loop of eq 58 with all three gains read from ``table`` at ``speed`` (not the
-    steer demand law's Kδd at that speed): ``δf/ayd = Kδd − Kδθ·Kθd·(1 − T)`` and
-    ``ay/ayd = P11·δf/ayd + P12·Kθd`` (eqs 59-63). One speed at a time: the blocks are built
-    and checked (ModelError where one is unstable), then the plant is evaluated.
-
-    Parameters
-    ----------
-    config : Config
-    table : GainTable
-    speed : float
-        Forward speed [m/s].
-    freq_hz : ndarray
-        The criterion's frequency grid [Hz].
-
-    Returns
-    -------
-    rise_db : float
-        Worst ratio over the criterion's bounds [dB] (as ``criterion_excess_db`` of a row);
-        the criterion holds within ``tol`` when it is <= tol.
-    steady : float
-        Steady-state ay/ayd [1].
-    """
-    blocks = vehicle_blocks(config.vehicle, speed)
-    s = _s_grid(freq_hz)
-    p = plant_response(blocks, s)
-    return _rise_from_plant(config, table, speed, p[:, 0, 0], p[:, 0, 1],
-                            blocks.tilt.response(s))
+def check_speeds_ms(design_ms: FloatArray, step_kmh: float) -> FloatArray:
+    """The dense speeds [m/s] the check will use for a table at ``design_ms`` [m/s]."""
+    bp = np.array([written(round(ms_to_kmh(float(v)), 9)) for v in design_ms])
+    return np.asarray(kmh_to_ms(dense_speeds_kmh(bp, step_kmh)))
 
 
-def _s_grid(freq_hz: np.ndarray) -> np.ndarray:
-    """s = 0 followed by jω on the grid [1/s]."""
-    return np.concatenate([[0.0], 2j * np.pi * np.asarray(freq_hz, dtype=float)])
-
-
-def _rise_from_plant(config: Config, table: GainTable, speed: float, p11: np.ndarray,
-                     p12: np.ndarray, t: np.ndarray) -> tuple[float, float]:
-    """:func:`interpolated_rise` from P11, P12 and T on :func:`_s_grid` (s = 0 first)."""
-    g = table.at(speed)
-    steer_per_gain = front_steer_per_demand(ControllerGains(0.0, g.K_theta_d, 1.0), t)
-    ay_dtc = p11 * g.K_delta_d + p12 * g.K_theta_d
-    ay_per_gain = p11 * steer_per_gain
-    steady = float(ay_dtc[0].real)
-    bounds = criterion_bounds(config.sweep.criterion, ay_dtc[1:], ay_per_gain[1:], steady)
-    rise, _ = worst_rise(bounds, g.K_dtheta)
+def _levels(config: Config, table: GainTable, ol: OpenLoop, speeds_ms: FloatArray,
+            ) -> tuple[FloatArray, FloatArray]:
+    """The criterion's worst ratio [dB] and the steady-state ay/ayd at every speed, with the
+    table's three gains interpolated there (eqs 58-63), from the open loop at those speeds."""
+    kd = np.interp(speeds_ms, table.speeds, table.K_dtheta)
+    kdd = np.interp(speeds_ms, table.speeds, table.K_delta_d)
+    ktd = np.interp(speeds_ms, table.speeds, table.K_theta_d)
+    with np.errstate(all="ignore"):
+        cl = ol.closed_loop(kdd[None, :], ktd[None, :], with_dfz=False)
+        h = cl.ay_dtc[0] + kd[:, None] * cl.ay_per_gain[0]  # (S, F), ay/ayd at each speed's gain
+        steady = cl.ay_steady[0]
+        mag = np.abs(h)
+        criterion = config.sweep.criterion
+        if criterion in ("no-rise", "below-demand"):
+            num = mag
+            den = (np.abs(steady) if criterion == "no-rise" else np.ones_like(steady))[:, None]
+        elif criterion == "monotone":
+            # Worst |H(f_j)|/|H(f_i)| over i < j: the smallest |H| below each f_j.
+            num = mag[:, 1:]
+            den = np.minimum.accumulate(mag, axis=1)[:, :-1]
+        else:
+            raise ValueError(f"unknown criterion {criterion!r}")
+        ratio = np.where(den > 0, num / den, np.where(num > 0, np.inf, 1.0))  # as Bounds.ratio
+        rise = 20.0 * np.log10(np.max(ratio, axis=1))
     return rise, steady
 
 
-def _exact_rise(config: Config, table: GainTable, speed: float, freq_hz: np.ndarray,
-                t: np.ndarray) -> tuple[float, float]:
-    """:func:`interpolated_rise` bit for bit, at a speed already known to be stable.
+def interpolated_rise(config: Config, table: GainTable, speed: float,
+                      freq_hz: FloatArray) -> tuple[float, float]:
+    """Worst ratio of the criterion [dB] and steady-state ay/ayd [1] with the table's gains.
 
-    Only the lateral dynamics depend on speed; P11 = G1 and P12 = T·G2 are computed as
-    :func:`~tiltgain.linear.vehicle_system.plant_response` computes them, with T (``t``, on
-    :func:`_s_grid`) evaluated once for all speeds. The pole checks and the blocks that do not
-    reach ay are skipped.
+    The closed loop of eq 58 with all three gains read from ``table`` at ``speed`` [m/s] (not
+    the steer demand law's Kδd at that speed): ``δf/ayd = Kδd − Kδθ·Kθd·(1 − T)`` and
+    ``ay/ayd = P11·δf/ayd + P12·Kθd`` (eqs 59-63), on the criterion's grid ``freq_hz`` [Hz].
+
+    Raises
+    ------
+    ModelError
+        If a block is unstable at ``speed``.
     """
-    with np.errstate(all="ignore"):
-        lat = lateral_dynamics(config.vehicle.lateral, speed).response(_s_grid(freq_hz))[:, 0, :]
-    return _rise_from_plant(config, table, speed, lat[:, 0], t * lat[:, 1], t)
+    v = np.array([float(speed)])
+    ol = Plant(ParamSet.single(config.vehicle), freq_hz, v).at(v)
+    check_blocks(ol.blocks)
+    check_open_loop(ol)
+    rise, steady = _levels(config, table, ol, v)
+    return float(rise[0]), float(steady[0])
 
 
 @dataclass(frozen=True)
@@ -159,15 +189,15 @@ class BetweenCheck:
     """
 
     step_kmh: float
-    speeds_kmh: np.ndarray
-    rise_db: np.ndarray
-    steady_state: np.ndarray
-    in_ok_span: np.ndarray
+    speeds_kmh: FloatArray
+    rise_db: FloatArray
+    steady_state: FloatArray
+    in_ok_span: BoolArray
     tol_db: float
     slack_db: float = SLACK_DB
     added_kmh: tuple[float, ...] = ()
 
-    def _worst(self, mask: np.ndarray) -> tuple[float | None, float | None]:
+    def _worst(self, mask: BoolArray) -> tuple[float | None, float | None]:
         values = np.where(mask & np.isfinite(self.rise_db), self.rise_db, -np.inf)
         if not np.any(np.isfinite(values)):
             return None, None
@@ -185,7 +215,7 @@ class BetweenCheck:
         return self._worst(self.in_ok_span)
 
     @property
-    def failing(self) -> np.ndarray:
+    def failing(self) -> BoolArray:
         """Where the criterion fails (rise above tol + slack, or not finite)."""
         finite = np.isfinite(self.rise_db)
         return ~finite | (np.where(finite, self.rise_db, 0.0) > self.tol_db + self.slack_db)
@@ -195,7 +225,7 @@ class BetweenCheck:
         """True when the criterion holds at every checked speed between ok breakpoints."""
         return not bool(np.any(self.failing & self.in_ok_span))
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """Plain data for the JSON outputs (speeds [km/h], levels [dB])."""
         speed, rise = self.worst
         ok_speed, ok_rise = self.worst_in_ok_spans
@@ -211,7 +241,8 @@ class BetweenCheck:
                 "passes": self.passes, "refined_rows_kmh": list(self.added_kmh)}
 
 
-def in_ok_span(breakpoints_kmh: np.ndarray, ok: np.ndarray, speeds_kmh: np.ndarray) -> np.ndarray:
+def in_ok_span(breakpoints_kmh: FloatArray, ok: BoolArray, speeds_kmh: FloatArray,
+               ) -> BoolArray:
     """True where a dense speed is an ok breakpoint or lies between two ok breakpoints.
 
     Parameters
@@ -233,75 +264,9 @@ def in_ok_span(breakpoints_kmh: np.ndarray, ok: np.ndarray, speeds_kmh: np.ndarr
     return out
 
 
-def _dense_levels(config: Config, table: GainTable, speeds_ms: np.ndarray,
-                  freq_hz: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The criterion's worst ratio [dB] and steady-state ay/ayd at every speed in one pass.
-
-    The same closed loop as :func:`interpolated_rise` (eqs 58-63 with the table's three gains),
-    evaluated for all speeds at once by :func:`tiltgain.linear.batch.batch_response` with the
-    interpolated Kδd, Kθd as fixed demand gains. It agrees with :func:`interpolated_rise` to
-    rounding (the polynomial evaluation of the batch against the scalar path's linear solves).
-
-    Returns
-    -------
-    rise_db, steady : ndarray
-        Shape (S,).
-    good : ndarray of bool
-        Where the batch says every block is stable and the values are finite; elsewhere the
-        caller uses :func:`interpolated_rise` (which raises ModelError for an unstable block).
-    """
-    kd = np.interp(speeds_ms, table.speeds, table.K_dtheta)
-    kdd = np.interp(speeds_ms, table.speeds, table.K_delta_d)
-    ktd = np.interp(speeds_ms, table.speeds, table.K_theta_d)
-    with np.errstate(all="ignore"):
-        r = batch_response(ParamSet.single(config.vehicle), speeds_ms, freq_hz,
-                           demand=(kdd, ktd), with_dfz=False)
-        h = r.ay_dtc[0] + kd[:, None] * r.ay_per_gain[0]  # (S, F), ay/ayd at each speed's gain
-        steady = r.ay_steady[0]
-        mag = np.abs(h)
-        criterion = config.sweep.criterion
-        if criterion in ("no-rise", "below-demand"):
-            num = mag
-            den = (np.abs(steady) if criterion == "no-rise" else np.ones_like(steady))[:, None]
-        elif criterion == "monotone":
-            # Worst |H(f_j)|/|H(f_i)| over i < j: the smallest |H| below each f_j.
-            num = mag[:, 1:]
-            den = np.minimum.accumulate(mag, axis=1)[:, :-1]
-        else:
-            raise ValueError(f"unknown criterion {criterion!r}")
-        ratio = np.where(den > 0, num / den, np.where(num > 0, np.inf, 1.0))  # as Bounds.ratio
-        rise = 20.0 * np.log10(np.max(ratio, axis=1))
-    good = r.stable[0] & np.all(np.isfinite(h), axis=1) & np.isfinite(steady)
-    return rise, steady, good
-
-
-POLISH_DB = 1e-9
-"""Band [dB] around the reported extremes and the pass threshold inside which the dense grid's
-levels are recomputed by :func:`interpolated_rise` (per speed).
-
-Numerical: the one-pass levels of :func:`_dense_levels` differ from the per-speed ones by
-rounding (below 1e-11 dB on the bundled file, ``tests/test_schedule_outputs.py``); recomputing
-the few candidates makes every reported figure (worst speeds and levels, steady-state range,
-pass or fail) exactly what the per-speed computation gives."""
-
-
-def _candidates(rise: np.ndarray, steady: np.ndarray, in_ok: np.ndarray,
-                threshold: float) -> np.ndarray:
-    """Speeds whose level could decide a reported figure, as a boolean mask."""
-    finite = np.isfinite(rise)
-    pick = ~finite | (np.abs(np.where(finite, rise, 0.0) - threshold) <= POLISH_DB)
-    for mask in (finite, finite & in_ok):
-        if np.any(mask):
-            top = np.max(rise[mask])
-            pick |= mask & (rise >= top - POLISH_DB)
-    scale = POLISH_DB * max(1.0, float(np.max(np.abs(steady))))
-    pick |= np.abs(steady - np.min(steady)) <= scale
-    pick |= np.abs(steady - np.max(steady)) <= scale
-    return pick
-
-
-def between_check(config: Config, rows: Sequence, freq_hz: np.ndarray, step_kmh: float = 1.0,
-                  added_kmh: Sequence[float] = ()) -> BetweenCheck:
+def between_check(config: Config, rows: Sequence[ScheduleRow], freq_hz: FloatArray,
+                  step_kmh: float = 1.0, added_kmh: Sequence[float] = (),
+                  plant: Plant | None = None) -> BetweenCheck:
     """Check the interpolated schedule against the criterion every ``step_kmh`` [km/h].
 
     Parameters
@@ -316,43 +281,60 @@ def between_check(config: Config, rows: Sequence, freq_hz: np.ndarray, step_kmh:
         Grid spacing [km/h], > 0.
     added_kmh : sequence of float
         Breakpoints added by refinement, recorded in the result.
+    plant : Plant, optional
+        The vehicle's plant, already evaluated at the dense speeds (the sweep's); evaluated
+        here when not given.
 
     Returns
     -------
     BetweenCheck
 
-    Notes
-    -----
-    The levels of all speeds come from one batched evaluation (:func:`_dense_levels`); the
-    speeds near a reported extreme or the pass threshold (:data:`POLISH_DB`) are recomputed
-    with the per-speed arithmetic of :func:`interpolated_rise` (and any speed the batch calls
-    unstable or non-finite with :func:`interpolated_rise` itself, which raises ModelError where
-    a block is unstable), so the reported figures
-    equal those of the per-speed computation
-    (:func:`tiltgain.design.brute_force.between_check_per_speed`).
+    Raises
+    ------
+    ModelError
+        If the linear model is unstable (or not finite) at a dense speed.
     """
     table = table_as_written(rows)
     bp = np.array([written(r.speed_kmh) for r in rows])
     ok = np.array([r.status == "ok" for r in rows])
     speeds = dense_speeds_kmh(bp, step_kmh)
-    in_ok = in_ok_span(bp, ok, speeds)
-    speeds_ms = kmh_to_ms(speeds)
-    rise, steady, good = _dense_levels(config, table, speeds_ms, freq_hz)
-    redo = ~good
-    if np.any(good):
-        redo |= _candidates(np.where(good, rise, -np.inf), np.where(good, steady, steady[good][0]),
-                            in_ok & good, config.sweep.tol + SLACK_DB)
-    t = None
-    for k in np.flatnonzero(redo):
-        speed = float(speeds_ms[k])
-        with np.errstate(divide="ignore", invalid="ignore"):
-            if good[k]:
-                if t is None:
-                    t = tilt_actuator(config.vehicle.hydraulics,
-                                      config.vehicle.model).response(_s_grid(freq_hz))
-                rise[k], steady[k] = _exact_rise(config, table, speed, freq_hz, t)
-            else:
-                rise[k], steady[k] = interpolated_rise(config, table, speed, freq_hz)
+    speeds_ms = np.asarray(kmh_to_ms(speeds))
+    if plant is None:
+        plant = Plant(ParamSet.single(config.vehicle), freq_hz, speeds_ms)
+    ol = plant.at(speeds_ms)
+    check_blocks(ol.blocks)
+    check_open_loop(ol)
+    rise, steady = _levels(config, table, ol, speeds_ms)
     return BetweenCheck(step_kmh=float(step_kmh), speeds_kmh=speeds, rise_db=rise,
-                        steady_state=steady, in_ok_span=in_ok, tol_db=config.sweep.tol,
-                        added_kmh=tuple(float(v) for v in added_kmh))
+                        steady_state=steady, in_ok_span=in_ok_span(bp, ok, speeds),
+                        tol_db=config.sweep.tol, added_kmh=tuple(float(v) for v in added_kmh))
+
+
+def check_note(config: Config, check: BetweenCheck, refine: bool, n_rows: int,
+               max_rows: int) -> str:
+    """The sweep's note on the check between breakpoints (one line)."""
+    s = config.sweep
+    speed, rise = check.worst
+    text = (f"between breakpoints (every {check.step_kmh:g} km/h, gains interpolated as the "
+            f"controller does): ")
+    if speed is None or rise is None:
+        return text + "no finite level of the criterion"
+    text += f"worst excess {rise - s.tol:.3g} dB over the {s.criterion} criterion at {speed:g} km/h"
+    ok_speed, ok_rise = check.worst_in_ok_spans
+    if ok_speed is not None and ok_rise is not None and (ok_speed != speed):
+        text += f"; between rows that meet it, {ok_rise - s.tol:.3g} dB at {ok_speed:g} km/h"
+    if check.passes:
+        text += "; passes between rows that meet it"
+    else:
+        n = int(np.sum(check.failing & check.in_ok_span))
+        text += f"; fails at {n} speeds between rows that meet it"
+        text += (f" (refinement stopped at {n_rows} rows, --max-rows {max_rows})" if refine
+                 else " (--refine adds breakpoints there)")
+    if check.added_kmh:
+        text += f"; --refine added {', '.join(f'{v:g}' for v in check.added_kmh)} km/h"
+    lo, hi = float(np.min(check.steady_state)), float(np.max(check.steady_state))
+    if hi > 1.05 or lo < 0.95:
+        k = int(np.argmax(np.abs(check.steady_state - 1.0)))
+        text += (f"; with the interpolated Kδd the steady-state ay/ayd spans {lo:.3g}-{hi:.3g} "
+                 f"(furthest from 1 at {check.speeds_kmh[k]:g} km/h)")
+    return text

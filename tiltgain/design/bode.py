@@ -5,13 +5,15 @@ Computing only; :mod:`tiltgain.plots` draws it and :mod:`tiltgain.io.tables` tab
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from ..config import Config
 from ..errors import ModelError
-from ..linear.vehicle_system import vehicle_response
+from ..linear.response import vehicle_response
 from ..units import ms_to_kmh
 from .sweep import DTC_LAW, frequency_grid, gain_choice
 
@@ -64,16 +66,16 @@ class BodeData:
     @staticmethod
     def magnitude_db(h: np.ndarray) -> np.ndarray:
         """20·log10|h| [dB]."""
-        return 20.0 * np.log10(np.abs(h))
+        return np.asarray(20.0 * np.log10(np.abs(h)), dtype=float)
 
     @staticmethod
     def phase_deg(h: np.ndarray) -> np.ndarray:
         """Phase unwrapped along frequency, starting in (−180, 180] [deg]."""
-        return np.degrees(np.unwrap(np.angle(h), axis=-1))
+        return np.asarray(np.degrees(np.unwrap(np.angle(h), axis=-1)), dtype=float)
 
 
-def bode_data(config: Config, speed: float, gains, freq_hz=None, law: str | None = None,
-              ) -> BodeData:
+def bode_data(config: Config, speed: float, gains: Iterable[float],
+              freq_hz: npt.ArrayLike | None = None, law: str | None = None) -> BodeData:
     """ay/ayd and ΔFz/ayd at one speed for each gain, under one steer demand law.
 
     Parameters

@@ -1,8 +1,12 @@
 """Slow, obvious implementations that the fast code is checked against (tests, benchmarks).
 
-Nothing here exploits the affine structure of the closed loop: every gain gets its own
-python-control system (:func:`tiltgain.linear.vehicle_system.closed_loop`) and its own
-``control.frequency_response``; the gain is found by scanning and then bisecting.
+Nothing here exploits the affine structure of the closed loop or uses the fast core (the
+Horner evaluator of :mod:`tiltgain.linear.rational`, the closed loop of
+:mod:`tiltgain.linear.response`, the optimisers of :mod:`tiltgain.design`): every gain gets its
+own python-control system (:func:`tiltgain.linear.lti.closed_loop`, built from the blocks'
+coefficients with python-control's own algebra) and its own ``control.frequency_response``;
+the gain is found by scanning and then bisecting, and each criterion is evaluated straight
+from its definition.
 """
 
 from __future__ import annotations
@@ -10,20 +14,23 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+import numpy.typing as npt
 
 from ..config import Config
-from ..linear.controller import ControllerGains, GainTable, front_steer_per_demand
-from ..linear.vehicle_system import closed_loop, plant_response, vehicle_blocks
+from ..linear.controller import ControllerGains, GainTable
+from ..linear.lti import closed_loop
+from ..linear.param_set import FloatArray
+from ..linear.rational import ComplexArray
 from ..units import kmh_to_ms
 from .between import BetweenCheck, dense_speeds_kmh, in_ok_span, table_as_written, written
-from .optimiser import criterion_bounds, worst_rise
-from .sweep import frequency_grid
+from .schedule import ScheduleRow, frequency_grid
 
 __all__ = ["closed_loop_ay", "criterion_excess_db", "brute_force_gain",
            "interpolated_rise_per_speed", "between_check_per_speed"]
 
 
-def closed_loop_ay(config: Config, speed: float, gain: float, freq_hz: np.ndarray):
+def closed_loop_ay(config: Config, speed: float, gain: float, freq_hz: npt.ArrayLike,
+                   gains: ControllerGains | None = None) -> tuple[ComplexArray, float]:
     """ay/ayd on ``freq_hz`` and at s = 0 from python-control, for one gain.
 
     Returns
@@ -35,12 +42,14 @@ def closed_loop_ay(config: Config, speed: float, gain: float, freq_hz: np.ndarra
     """
     import control
 
-    sys = closed_loop(config.vehicle, speed, gain)
-    resp = control.frequency_response(sys, 2 * np.pi * np.asarray(freq_hz)).complex
-    return resp[0, 0], float(np.real(sys.dcgain()[0, 0]))
+    sys = closed_loop(config.vehicle, speed, gain, gains=gains, with_dfz=False)
+    resp = control.frequency_response(sys, 2 * np.pi * np.asarray(freq_hz), squeeze=False)
+    return (np.asarray(resp.complex).reshape(-1),
+            float(np.real(np.asarray(sys.dcgain())).reshape(-1)[0]))
 
 
-def criterion_excess_db(criterion: str, h: np.ndarray, steady: float, tol_db: float) -> float:
+def criterion_excess_db(criterion: str, h: ComplexArray, steady: float, tol_db: float,
+                        ) -> float:
     """How far a response exceeds a criterion [dB], straight from the definition."""
     mag = np.abs(h)
     if criterion == "no-rise":
@@ -51,7 +60,7 @@ def criterion_excess_db(criterion: str, h: np.ndarray, steady: float, tol_db: fl
         worst = max(float((mag[j] / mag[:j]).max()) for j in range(1, len(mag)))
     else:
         raise ValueError(criterion)
-    return 20.0 * np.log10(worst) - tol_db
+    return float(20.0 * np.log10(worst) - tol_db)
 
 
 def brute_force_gain(config: Config, speed: float, step: float = 0.01,
@@ -108,36 +117,25 @@ def brute_force_gain(config: Config, speed: float, step: float = 0.01,
 
 
 def interpolated_rise_per_speed(config: Config, table: GainTable, speed: float,
-                                freq_hz: np.ndarray) -> tuple[float, float]:
-    """The between-breakpoints level at one speed as the check computed it before batching.
+                                freq_hz: FloatArray) -> tuple[float, float]:
+    """The between-breakpoints level at one speed from python-control.
 
-    Kept verbatim as the reference of :func:`tiltgain.design.between.interpolated_rise` and of
-    the batched check: the blocks at ``speed`` [m/s] (with their pole checks), the plant, the
-    closed loop with the table's three gains, and the criterion's worst ratio [dB] with the
-    steady-state ay/ayd [1].
+    The closed loop of eqs 58-64 with the table's three gains interpolated at ``speed`` [m/s]
+    (:meth:`~tiltgain.linear.controller.GainTable.at`), as a python-control system; the
+    criterion's worst ratio [dB] straight from its definition and the steady-state ay/ayd [1]
+    from ``dcgain``. Raises ModelError where a block is unstable.
     """
     g = table.at(speed)
-    blocks = vehicle_blocks(config.vehicle, speed)
-    s = np.concatenate([[0.0], 2j * np.pi * np.asarray(freq_hz, dtype=float)])
-    p = plant_response(blocks, s)
-    t = blocks.tilt.response(s)
-    steer_per_gain = front_steer_per_demand(ControllerGains(0.0, g.K_theta_d, 1.0), t)
-    ay_dtc = p[:, 0, 0] * g.K_delta_d + p[:, 0, 1] * g.K_theta_d
-    ay_per_gain = p[:, 0, 0] * steer_per_gain
-    steady = float(ay_dtc[0].real)
-    bounds = criterion_bounds(config.sweep.criterion, ay_dtc[1:], ay_per_gain[1:], steady)
-    rise, _ = worst_rise(bounds, g.K_dtheta)
-    return rise, steady
+    h, steady = closed_loop_ay(config, speed, g.K_dtheta, freq_hz, gains=g)
+    return criterion_excess_db(config.sweep.criterion, h, steady, 0.0), steady
 
 
-def between_check_per_speed(config: Config, rows: Sequence, freq_hz: np.ndarray,
-                            step_kmh: float = 1.0, added_kmh: Sequence[float] = ()
+def between_check_per_speed(config: Config, rows: Sequence[ScheduleRow], freq_hz: FloatArray,
+                            step_kmh: float = 1.0, added_kmh: Sequence[float] = (),
                             ) -> BetweenCheck:
-    """:func:`tiltgain.design.between.between_check` one speed at a time (the slow reference).
+    """:func:`tiltgain.design.between.between_check` one speed at a time with python-control.
 
-    Builds the model blocks and the closed loop at every dense speed with
-    :func:`interpolated_rise_per_speed`, as the check did before it was batched; the fast
-    check must give the same levels within rounding and the same reported figures.
+    The fast check must give the same levels within rounding and the same reported figures.
     """
     table = table_as_written(rows)
     bp = np.array([written(r.speed_kmh) for r in rows])

@@ -14,18 +14,34 @@ pass over the excluded intervals. No scan, no tolerance-driven search.
 
 When no K in [0, k_max] is admissible, the gain that minimises the worst rise is wanted. The
 admissible set grows with c, so the least c at which it is non-empty is found by bisection on
-c (to a relative 1e-13), each step being the exact test above; the gain is the smallest
-admissible one at that level. For ``no-rise`` and ``below-demand`` the worst rise is convex in
-K, so this is the global minimiser.
+c (to a relative 1e-13, :func:`bisect_levels`, the one bisection of the package), each step
+being the exact test above; the gain is the smallest admissible one at that level. For
+``no-rise`` and ``below-demand`` the worst rise is convex in K, so this is the global
+minimiser.
+
+This module holds the definitions on explicit bounds, one set at a time; the batched forms for
+many rows are :mod:`.intervals` (reference bounds) and :mod:`.monotone` (pair bounds).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
+from ..linear.param_set import FloatArray
+from ..linear.rational import BoolArray, ComplexArray
 from ..params import CRITERIA
+
+__all__ = ["Bounds", "criterion_bounds", "smallest_admissible_gain", "smallest_from_quadratic",
+           "GainChoice", "worst_rise", "bisect_levels", "minimum_gain", "LEVEL_RTOL"]
+
+IntArray = npt.NDArray[np.intp]
+
+LEVEL_RTOL = 1e-13
+"""Relative width [1] at which the bisection on the level c stops."""
 
 
 @dataclass(frozen=True)
@@ -40,13 +56,13 @@ class Bounds:
         Grid index of the frequency each bound constrains (its numerator's), for reports.
     """
 
-    n_a: np.ndarray
-    n_b: np.ndarray
-    d_a: np.ndarray
-    d_b: np.ndarray
-    index: np.ndarray
+    n_a: ComplexArray
+    n_b: ComplexArray
+    d_a: ComplexArray
+    d_b: ComplexArray
+    index: IntArray
 
-    def ratio(self, gain: float) -> np.ndarray:
+    def ratio(self, gain: float) -> FloatArray:
         """|n_a + K·n_b| / |d_a + K·d_b| for every bound (inf where the reference is 0)."""
         num = np.abs(self.n_a + gain * self.n_b)
         den = np.abs(self.d_a + gain * self.d_b)
@@ -55,7 +71,7 @@ class Bounds:
         return np.where(den > 0, out, np.where(num > 0, np.inf, 1.0))
 
 
-def criterion_bounds(criterion: str, h_dtc: np.ndarray, h_per_gain: np.ndarray,
+def criterion_bounds(criterion: str, h_dtc: ComplexArray, h_per_gain: ComplexArray,
                      steady: float) -> Bounds:
     """The bounds that express a criterion for ``H(K) = h_dtc + K·h_per_gain``.
 
@@ -84,7 +100,8 @@ def criterion_bounds(criterion: str, h_dtc: np.ndarray, h_per_gain: np.ndarray,
     raise ValueError(f"unknown criterion {criterion!r}; expected one of {CRITERIA}")
 
 
-def _quadratic(b: Bounds, level: float):
+def _quadratic(b: Bounds, level: float) -> tuple[FloatArray, FloatArray, FloatArray,
+                                                 FloatArray]:
     """Coefficients of α·K² + 2β·K + γ <= 0 for every bound."""
     c2 = level * level
     alpha = np.abs(b.n_b) ** 2 - c2 * np.abs(b.d_b) ** 2
@@ -94,7 +111,8 @@ def _quadratic(b: Bounds, level: float):
     return alpha, beta, gamma, scale
 
 
-def _roots(alpha, beta, gamma, disc):
+def _roots(alpha: FloatArray, beta: FloatArray, gamma: FloatArray, disc: FloatArray,
+           ) -> tuple[FloatArray, FloatArray]:
     """Both roots of α·K² + 2β·K + γ (α != 0, disc = β² − αγ >= 0), smaller first."""
     q = -(beta + np.copysign(np.sqrt(disc), beta))  # no cancellation between β and √disc
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -123,8 +141,8 @@ def smallest_admissible_gain(b: Bounds, level: float, k_max: float) -> float | N
     return smallest_from_quadratic(alpha, beta, gamma, scale, k_max)
 
 
-def smallest_from_quadratic(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray,
-                            scale: np.ndarray, k_max: float) -> float | None:
+def smallest_from_quadratic(alpha: FloatArray, beta: FloatArray, gamma: FloatArray,
+                            scale: FloatArray, k_max: float) -> float | None:
     """The smallest K in [0, k_max] with ``α·K² + 2β·K + γ <= 0`` for every bound, or None.
 
     The exact solution behind :func:`smallest_admissible_gain` (and the batched core):
@@ -205,6 +223,39 @@ def worst_rise(b: Bounds, gain: float) -> tuple[float, int]:
         return float(20.0 * np.log10(ratio[k])), int(b.index[k])
 
 
+def bisect_levels(lo: FloatArray, hi: FloatArray,
+                  admissible: Callable[[IntArray, FloatArray], BoolArray]) -> FloatArray:
+    """The least admissible level c of many rows, by geometric bisection.
+
+    Each row's bracket [lo, hi] (lo inadmissible, hi admissible) is halved in log c until
+    ``hi <= lo·(1 + LEVEL_RTOL)`` (at most 200 steps); rows stop on their own.
+
+    Parameters
+    ----------
+    lo, hi : ndarray
+        Brackets, shape (R,); rows with a non-finite ``hi`` are not searched.
+    admissible : callable
+        ``admissible(rows, levels)``: whether some gain meets the bounds of each of ``rows``
+        (indices, increasing) at its level; it may keep state (pruned bounds).
+
+    Returns
+    -------
+    ndarray
+        The upper ends ``hi`` (admissible), shape (R,).
+    """
+    lo, hi = np.array(lo, dtype=float), np.array(hi, dtype=float)
+    active = np.flatnonzero(np.isfinite(hi))
+    for _ in range(200):
+        active = active[~(hi[active] <= lo[active] * (1.0 + LEVEL_RTOL))]
+        if not active.size:
+            break
+        mid = np.sqrt(lo[active] * hi[active])
+        ok = admissible(active, mid)
+        lo[active] = np.where(ok, lo[active], mid)
+        hi[active] = np.where(ok, mid, hi[active])
+    return hi
+
+
 def minimum_gain(b: Bounds, tol_db: float, k_max: float) -> GainChoice:
     """The smallest Kδθ in [0, k_max] meeting the bounds within ``tol_db``.
 
@@ -233,16 +284,12 @@ def minimum_gain(b: Bounds, tol_db: float, k_max: float) -> GainChoice:
     if not np.isfinite(hi):
         rise, index = worst_rise(b, 0.0)
         return GainChoice(gain=0.0, feasible=False, rise_db=rise, rise_index=index)
-    lo = level
-    for _ in range(200):
-        if hi <= lo * (1.0 + 1e-13):
-            break
-        mid = np.sqrt(lo * hi)
-        if smallest_admissible_gain(b, mid, k_max) is None:
-            lo = mid
-        else:
-            hi = mid
-    gain = smallest_admissible_gain(b, hi, k_max)
-    gain = 0.0 if gain is None else gain  # pragma: no cover - hi is admissible by construction
+
+    def admissible(_: IntArray, mid: FloatArray) -> BoolArray:
+        return np.array([smallest_admissible_gain(b, float(mid[0]), k_max) is not None])
+
+    top = float(bisect_levels(np.array([level]), np.array([hi]), admissible)[0])
+    found = smallest_admissible_gain(b, top, k_max)
+    gain = 0.0 if found is None else found  # hi is admissible by construction
     rise, index = worst_rise(b, gain)
     return GainChoice(gain=gain, feasible=False, rise_db=rise, rise_index=index)

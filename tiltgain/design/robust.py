@@ -8,32 +8,39 @@ reference.
 Each vehicle's admissible set of Kδθ is given by its bounds (:mod:`.optimiser`); the set of
 gains admissible for all vehicles is their intersection, which is the admissible set of the
 union of all bounds. The smallest common gain is therefore found exactly by the same solver
-on the stacked bounds of all vehicles (one row of N·F bounds per speed, :func:`.batch.
-batch_minimum_gain`); where the intersection is empty the same solver gives the gain that
-minimises the worst excess over all vehicles, and the row is marked infeasible. The vehicle
-whose bound is the worst at the chosen gain limits that speed.
+on the stacked bounds of all vehicles (one row of N·F bounds per speed,
+:func:`.intervals.batch_minimum_gain`); where the intersection is empty the same solver gives
+the gain that minimises the worst excess over all vehicles, and the row is marked infeasible.
+The vehicle whose bound is the worst at the chosen gain limits that speed.
 
-``monotone`` works on subsets of every vehicle's pair bounds, grown until the candidate meets
-all pairs of all vehicles (:func:`common_monotone_gain`).
+``monotone`` uses the one pair-subset solver (:func:`.monotone.monotone_gain`) on all
+vehicles' responses jointly: subsets of every vehicle's pair bounds, grown until the
+candidate meets all pairs of all vehicles.
 """
 
 from __future__ import annotations
 
-import dataclasses
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..config import Config
 from ..errors import ConfigError
-from ..linear.batch import ParamSet, batch_response
 from ..linear.controller import demand_gains
-from ..linear.vehicle_system import vehicle_response
+from ..linear.param_set import FloatArray, ParamSet
+from ..linear.rational import BoolArray, ComplexArray
+from ..linear.response import closed_loop_response
+from ..linear.vehicle_system import check_blocks
 from ..units import ms_to_kmh
-from .batch import _bisect_level, _Cached, _coefficients, _interval_range, batch_minimum_gain
-from .optimiser import Bounds, GainChoice
+from .batch import Rows, closed_loops, optimise_rows, search_least_rise, search_reference
+from .between import Plant
+from .intervals import batch_minimum_gain, interval_range, level_free
+from .monotone import monotone_gain
+from .optimiser import IntArray
+from .rows import schedule_rows
 from .sampling import Samples, StudySpec, sample
-from .sweep import Schedule, frequency_grid, measure_row
+from .schedule import Schedule, ScheduleRow, frequency_grid
 
 __all__ = ["RobustRow", "Robust", "robust_schedule", "vehicle_groups", "common_gain",
            "common_monotone_gain", "worst_at"]
@@ -101,7 +108,8 @@ class Robust:
     study_digest: str
 
 
-def vehicle_groups(spec: StudySpec, samples: Samples, index: np.ndarray | None = None):
+def vehicle_groups(spec: StudySpec, samples: Samples, index: IntArray | None = None,
+                   ) -> Iterator[tuple[IntArray, ParamSet]]:
     """The samples (or those at ``index``) as ParamSets, one per variant.
 
     Yields
@@ -119,7 +127,7 @@ def vehicle_groups(spec: StudySpec, samples: Samples, index: np.ndarray | None =
             base.vehicle, {}, pos.size)
 
 
-def common_gain(a: np.ndarray, b: np.ndarray, tol_db: float, k_max: float,
+def common_gain(a: ComplexArray, b: ComplexArray, tol_db: float, k_max: float,
                 rows: int = 256) -> tuple[float, bool, float, int]:
     """The smallest K meeting ``|a + K·b| <= c`` for every row and column, c = 10^(tol/20).
 
@@ -129,7 +137,7 @@ def common_gain(a: np.ndarray, b: np.ndarray, tol_db: float, k_max: float,
     the bounds that cannot bind at the minimax level are dropped first (those whose largest
     ratio on [0, k_max] is below the largest of the bounds' own minima, which is a lower
     bound of that level; the solver then tests the same levels with the same outcome) and
-    :func:`~tiltgain.design.batch.batch_minimum_gain` runs on the rest.
+    :func:`~tiltgain.design.intervals.batch_minimum_gain` runs on the rest.
 
     Parameters
     ----------
@@ -152,15 +160,15 @@ def common_gain(a: np.ndarray, b: np.ndarray, tol_db: float, k_max: float,
     blocks = [slice(i, min(i + rows, V)) for i in range(0, V, rows)]
     lo, hi = 0.0, float(k_max)
     for blk in blocks:
-        al, be, na = (x.reshape(1, -1) for x in _coefficients(a[blk], b[blk]))
-        k1, k2 = _interval_range(al, be, na, one, np.full(1, level), float(k_max))
+        al, be, na = (x.reshape(1, -1) for x in level_free(a[blk], b[blk]))
+        k1, k2 = interval_range(al, be, na, one, np.full(1, level), float(k_max))
         lo, hi = max(lo, float(k1[0])), min(hi, float(k2[0]))
     if lo <= hi:
         gain, feasible = lo, True
     else:
         floor = 0.0
         for blk in blocks:
-            al, be, _ = _coefficients(a[blk], b[blk])
+            al, be, _ = level_free(a[blk], b[blk])
             with np.errstate(divide="ignore", invalid="ignore"):
                 kstar = np.clip(np.where(al > 0, -be / al, 0.0), 0.0, float(k_max))
             floor = max(floor, float(np.max(np.abs(a[blk] + kstar * b[blk]))))
@@ -184,65 +192,17 @@ def common_gain(a: np.ndarray, b: np.ndarray, tol_db: float, k_max: float,
     return gain, feasible, rise, row
 
 
-def common_monotone_gain(a: np.ndarray, b: np.ndarray, tol_db: float, k_max: float,
-                         start: int = 8) -> tuple[float, bool, float, int]:
+def common_monotone_gain(a: ComplexArray, b: ComplexArray, tol_db: float, k_max: float,
+                         ) -> tuple[float, bool, float, int]:
     """The smallest K for which ``|H_v(f_j)| <= c·|H_v(f_i)|`` for every vehicle v and every
     pair f_i < f_j, with ``H_v = a[v] + K·b[v]`` (the ``monotone`` criterion of all rows).
-
-    As :func:`~tiltgain.design.batch.monotone_gain` for one vehicle: solved on a subset of
-    the pairs of every vehicle, each candidate checked against all pairs of all vehicles with
-    a running minimum along frequency, violated pairs added until none is; exact.
 
     Returns
     -------
     (gain, feasible, rise_db, row)
     """
-    V, F = a.shape
-    if V == 0 or F < 2:
-        return 0.0, V > 0, 0.0, 0
-    level = 10.0 ** (tol_db / 20.0)
-    idx = np.arange(F)
-    step = max(F // start, 1)
-    coarse = [(i, j) for i in range(0, F, step) for j in range(i + step, F, step)]
-    base = np.array(sorted({(i, i + 1) for i in range(F - 1)} | set(coarse)), dtype=np.int64)
-    vv = np.repeat(np.arange(V, dtype=np.int64), len(base))
-    codes = np.unique((vv * F + np.tile(base[:, 0], V)) * F + np.tile(base[:, 1], V))
-
-    def worst_pairs(gain: float):
-        mag = np.abs(a + gain * b)
-        run_min = np.minimum.accumulate(mag, axis=1)
-        arg = np.maximum.accumulate(np.where(mag == run_min, idx, 0), axis=1)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = np.where(run_min[:, :-1] > 0, mag[:, 1:] / run_min[:, :-1],
-                             np.where(mag[:, 1:] > 0, np.inf, 1.0))
-        return ratio, arg[:, :-1]
-
-    hi0 = float(np.max(worst_pairs(0.0)[0]))
-    while True:
-        v, rest = np.divmod(codes, F * F)
-        i, j = np.divmod(rest, F)
-        sub = _Cached(Bounds(a[v, j], b[v, j], a[v, i], b[v, i], j))
-        c = level
-        found = sub.smallest(level, k_max)
-        feasible = found is not None
-        gain = 0.0 if found is None else found
-        if not feasible:
-            if not np.isfinite(hi0):
-                gain, c = 0.0, np.inf
-            else:
-                c = _bisect_level(sub, level, hi0, k_max)
-                found = sub.smallest(c, k_max)
-                gain = 0.0 if found is None else found
-        ratio, partner = worst_pairs(gain)
-        bad_v, bad_j = np.nonzero(ratio > c * (1.0 + 1e-12))
-        new = (bad_v.astype(np.int64) * F + partner[bad_v, bad_j]) * F + bad_j + 1
-        new = np.setdiff1d(new, codes)
-        if new.size == 0:
-            k = int(np.argmax(ratio))
-            with np.errstate(divide="ignore"):
-                rise = float(20.0 * np.log10(ratio.flat[k]))
-            return gain, feasible, rise, k // (F - 1)
-        codes = np.union1d(codes, new)
+    m = monotone_gain(a, b, tol_db, k_max, start=8)
+    return m.gain, m.feasible, m.rise_db, m.row
 
 
 def _label(samples: Samples, i: int) -> str:
@@ -255,11 +215,12 @@ def _label(samples: Samples, i: int) -> str:
 
 
 def _stacked(config: Config, spec: StudySpec, samples: Samples, speed: float,
-             freq: np.ndarray, block: int):
+             freq: FloatArray, block: int,
+             ) -> tuple[ComplexArray, ComplexArray, FloatArray, BoolArray]:
     """ay/ayd parts, steady state and stability of every vehicle at one speed, under the
     nominal demand gains: (n_a, n_b, ay_steady, stable), vehicle 0 the nominal one."""
     dg = demand_gains(config.vehicle, speed)
-    demand = (np.array([dg.K_delta_d]), np.array([dg.K_theta_d]))
+    fixed = (np.array([dg.K_delta_d]), np.array([dg.K_theta_d]))
     parts_a, parts_b, steady, stable = [], [], [], []
     groups = [(np.array([0]), ParamSet.single(config.vehicle))]
     for pos, p in vehicle_groups(spec, samples):
@@ -268,7 +229,7 @@ def _stacked(config: Config, spec: StudySpec, samples: Samples, speed: float,
     for _, p in groups:
         for start in range(0, p.size, block):
             sub = p.take(np.arange(start, min(start + block, p.size)))
-            r = batch_response(sub, [speed], freq, demand=demand, with_dfz=False)
+            r = closed_loop_response(sub, [speed], freq, demand_gains=fixed, with_dfz=False)
             parts_a.append(r.ay_dtc[:, 0])
             parts_b.append(r.ay_per_gain[:, 0])
             steady.append(r.ay_steady[:, 0])
@@ -278,7 +239,8 @@ def _stacked(config: Config, spec: StudySpec, samples: Samples, speed: float,
             np.concatenate(steady)[back], np.concatenate(stable)[back])
 
 
-def worst_at(a: np.ndarray, b: np.ndarray, gain: float, monotone: bool) -> tuple[float, int]:
+def worst_at(a: ComplexArray, b: ComplexArray, gain: float, monotone: bool,
+             ) -> tuple[float, int]:
     """The worst ratio [dB] over every vehicle's bounds at ``gain``, and its row.
 
     Parameters
@@ -306,14 +268,14 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
     """The smallest gain at each speed that meets the criterion for every vehicle.
 
     Speeds with no common gain (or with a vehicle that turns against the demand or is
-    unstable) are decided in the table by ``sweep.infeasible``, as :func:`.sweep.apply_policy`
-    decides a single vehicle's rows: ``hold`` gives them the common gain of the nearest speed
-    that has one (status ``held``; the table's ``criterion_excess_db`` is the worst over all
-    vehicles at that gain), ``least-rise`` the common gain of least worst excess, ``fail`` (or
-    ``hold`` with no such speed) leaves them ``infeasible`` (no table is written). The
-    :class:`RobustRow` keeps the per-speed truth: the least worst common gain, status
-    ``infeasible``, its limiting vehicle; ``table_gain`` and ``table_status`` say what the
-    table holds.
+    unstable) are decided in the table by ``sweep.infeasible``, as
+    :func:`tiltgain.design.sweep.sweep` decides a single vehicle's rows: ``hold`` gives them
+    the common gain of the nearest speed that has one (status ``held``; the table's
+    ``criterion_excess_db`` is the worst over all vehicles at that gain), ``least-rise`` the
+    common gain of least worst excess, ``fail`` (or ``hold`` with no such speed) leaves them
+    ``infeasible`` (no table is written). The :class:`RobustRow` keeps the per-speed truth: the
+    least worst common gain, status ``infeasible``, its limiting vehicle; ``table_gain`` and
+    ``table_status`` say what the table holds.
 
     Parameters
     ----------
@@ -337,16 +299,17 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
     freq = frequency_grid(s.band, s.points_per_decade)
     n_vehicles = samples.size + 1
     monotone = s.criterion == "monotone"
-    found, reports = [], []
+    found, reports, stacked = [], [], {}
     for speed in s.speeds_ms:
         n_a, n_b, ay0, ok_model = _stacked(config, spec, samples, speed, freq, block)
         ref = np.abs(ay0) if s.criterion == "no-rise" else np.ones(n_vehicles)
         use = ok_model & (ref > 0)
         # Each vehicle's bounds |n_a + K·n_b| <= c·ref_v, divided by ref_v, stacked.
         scale = 1.0 / ref[use][:, None]
+        a, b = n_a[use] * scale, n_b[use] * scale
+        stacked[speed] = (a, b)
         solve = common_monotone_gain if monotone else common_gain
-        gain, feasible, rise, worst = solve(n_a[use] * scale, n_b[use] * scale, s.tol,
-                                            s.k_max)
+        gain, feasible, rise, worst = solve(a, b, s.tol, s.k_max)
         limiting = int(np.flatnonzero(use)[worst]) if use.any() else 0
         kmh = round(ms_to_kmh(speed), 9)
         steady_bad = np.flatnonzero(ok_model & (ay0 <= 0))
@@ -370,18 +333,14 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
     # The sweep.infeasible policy over the speeds (nearest ok speed; a tie: the higher one).
     ok_speeds = [(sp, g) for sp, _, g, _, _, _, st in found if st == "ok"]
     rows, table = [], []
-    for speed, kmh, gain, feasible, rise, limiting, status in found:
+    for speed, kmh, gain, _, rise, limiting, status in found:
         t_gain, t_status, t_rise = gain, status, rise
         if status != "ok":
             if s.infeasible == "least-rise":
                 t_status = "least-rise"
             elif s.infeasible == "hold" and ok_speeds:
                 _, t_gain = min(ok_speeds, key=lambda o: (abs(o[0] - speed), -o[0]))
-                n_a, n_b, ay0, ok_model = _stacked(config, spec, samples, speed, freq, block)
-                ref = np.abs(ay0) if s.criterion == "no-rise" else np.ones(n_vehicles)
-                use = ok_model & (ref > 0)
-                scale = 1.0 / ref[use][:, None]
-                t_rise, _ = worst_at(n_a[use] * scale, n_b[use] * scale, t_gain, monotone)
+                t_rise, _ = worst_at(*stacked[speed], t_gain, monotone)
                 t_status = "held"
                 reports.append(f"{kmh:g} km/h: held (sweep.infeasible = hold) at the common "
                                f"gain {t_gain:.4g} of the nearest speed that has one; the "
@@ -391,21 +350,38 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
                 why = ("no speed has a common gain, so there is none to hold"
                        if s.infeasible == "hold" else "sweep.infeasible = fail")
                 reports.append(f"{kmh:g} km/h: left undecided ({why}); no table is written")
-        response = vehicle_response(config.vehicle, speed, freq)
-        nominal = measure_row(config, response, _nominal_choice(config, response))
-        at_gain = measure_row(config, response, GainChoice(t_gain, feasible, t_rise, 0))
-        table.append(dataclasses.replace(at_gain, status=t_status))
-        rows.append(RobustRow(speed_kmh=kmh, gain=gain, status=status,
-                              limiting_vehicle=limiting,
-                              limiting_label=_label(samples, limiting),
-                              excess_db=round(rise, 6) + 0.0, nominal_gain=nominal.K_dtheta,
-                              table_gain=t_gain, table_status=t_status))
-    schedule = Schedule(config=config, freq_hz=freq, rows=tuple(table), reports=tuple(reports))
-    return Robust(schedule=schedule, rows=tuple(rows), n_vehicles=n_vehicles,
+        table.append((t_gain, t_status, t_rise))
+        rows.append((speed, kmh, gain, status, limiting, rise))
+    nominal, schedule_rows_ = _nominal_rows(config, freq, table)
+    out = tuple(RobustRow(speed_kmh=kmh, gain=gain, status=status, limiting_vehicle=limiting,
+                          limiting_label=_label(samples, limiting),
+                          excess_db=round(rise, 6) + 0.0, nominal_gain=float(nominal[j]),
+                          table_gain=table[j][0], table_status=table[j][1])
+                for j, (_, kmh, gain, status, limiting, rise) in enumerate(rows))
+    schedule = Schedule(config=config, freq_hz=freq, rows=tuple(schedule_rows_),
+                        reports=tuple(reports))
+    return Robust(schedule=schedule, rows=out, n_vehicles=n_vehicles,
                   study_digest=spec.digest())
 
 
-def _nominal_choice(config: Config, response) -> GainChoice:
-    from .sweep import gain_choice
-
-    return gain_choice(config, response)
+def _nominal_rows(config: Config, freq: FloatArray,
+                  table: list[tuple[float, str, float]],
+                  ) -> tuple[FloatArray, list[ScheduleRow]]:
+    """The nominal vehicle's own minimum gains (its least-rise gain where it has none) and
+    the table's rows: the nominal vehicle at the robust gains, statuses and excesses."""
+    s = config.sweep
+    speeds = np.asarray(s.speeds_ms, dtype=float)
+    plant = Plant(ParamSet.single(config.vehicle), freq, speeds)
+    ol = plant.at(speeds)
+    check_blocks(ol.blocks)  # the nominal vehicle's model must be usable, as in a sweep
+    cl, dtc = closed_loops(config, ol, plant.params)
+    r = Rows.of(cl, ol.stable, speeds)
+    d = optimise_rows(config, r)
+    need = np.asarray(~d.feasible & r.stable)
+    if s.criterion == "monotone":
+        search_least_rise(config, r, d, need)
+    else:
+        search_reference(config, [(r, d, np.flatnonzero(need))])
+    rows = schedule_rows(speeds, freq, cl, dtc, [g for g, _, _ in table],
+                         [st for _, st, _ in table], [e for _, _, e in table])
+    return d.gain, rows

@@ -63,7 +63,7 @@ class Distribution:
         from scipy.stats import norm
 
         lo, hi = norm.cdf(-TRUNCATE_SD), norm.cdf(TRUNCATE_SD)
-        return self.a + self.b * norm.ppf(lo + u * (hi - lo))
+        return np.asarray(self.a + self.b * norm.ppf(lo + u * (hi - lo)), dtype=float)
 
     def levels(self, n: int) -> np.ndarray:
         """``n`` grid levels: equally spaced ends included (uniform), quantiles (normal)."""
@@ -198,13 +198,13 @@ def _unit_points(method: str, n: int, d: int, seed: int) -> np.ndarray:
     from scipy.stats import qmc
 
     if method == "lhs":
-        return qmc.LatinHypercube(d=d, seed=seed).random(n)
+        return np.asarray(qmc.LatinHypercube(d=d, seed=seed).random(n), dtype=float)
     if method == "sobol":
         import warnings
 
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # "balance properties" for n not a power of 2
-            return qmc.Sobol(d=d, scramble=True, seed=seed).random(n)
+            return np.asarray(qmc.Sobol(d=d, scramble=True, seed=seed).random(n), dtype=float)
     raise ValueError(f"unknown sampling method {method!r}; expected one of {METHODS}")
 
 

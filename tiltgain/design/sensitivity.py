@@ -34,10 +34,10 @@ import numpy as np
 
 from ..config import Config
 from ..errors import ModelError
-from ..linear.batch import ParamSet, numeric_keys
+from ..linear.param_set import ParamSet, numeric_keys
 from ..linear.vehicle_system import vehicle_blocks
 from ..units import ms_to_kmh
-from .batch import batch_sweep
+from .batch import UNSTABLE, batch_sweep
 
 __all__ = ["Sensitivity", "sensitivity", "STEPS"]
 
@@ -153,7 +153,7 @@ def sensitivity(config: Config, keys: tuple[str, ...] | None = None,
     res = batch_sweep(config, ParamSet.from_values(config.vehicle, columns),
                       policy="least-rise")
     k0 = res.K_dtheta[0]
-    bad = np.flatnonzero(res.status[0] == 2)
+    bad = np.flatnonzero(res.status[0] == UNSTABLE)
     if bad.size:  # the batch solver's own test of the nominal vehicle (the blocks passed)
         raise ModelError(f"at {ms_to_kmh(res.speeds[bad[0]]):g} km/h the linear model of the "
                          "vehicle is unstable; the elasticities cannot be computed there")
@@ -166,9 +166,9 @@ def sensitivity(config: Config, keys: tuple[str, ...] | None = None,
     zero = (values == 0)[:, None, None] | (k0 == 0)[None, None, :]
     # Rounded to 1e-6 %/%: rounding noise of the solver (1e-11) reads as 0.
     e = np.round(np.where(zero | ~np.isfinite(e), 0.0, e), 6) + 0.0
-    # A perturbed vehicle that is unstable (status 2) gives no derivative: a placeholder 0,
+    # A perturbed vehicle that is unstable gives no derivative: a placeholder 0,
     # marked unstable (the tables leave it empty), never counted as agreeing.
-    unstable = np.any(status == 2, axis=(1, 2))
+    unstable = np.any(status == UNSTABLE, axis=(1, 2))
     e[:, 0] = np.where(unstable, 0.0, e[:, 0])
     e[:, 1] = np.where(unstable, 0.0, e[:, 1])
     e1, e2 = e[:, 0], e[:, 1]

@@ -22,9 +22,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..linear.batch import ParamSet
-from .batch import STATUS, batch_sweep
+from ..linear.param_set import ParamSet
+from .batch import batch_sweep
 from .sampling import Samples, StudySpec
+from .schedule import STATUSES
 
 __all__ = ["Chunk", "ChunkResult", "StudyResult", "CHUNK_SIZE", "CHUNK_FORMAT", "METRICS", "plan",
            "run_chunk", "assemble"]
@@ -89,7 +90,7 @@ class StudyResult:
         [rad/rad], shape (N, S).
     status : ndarray of str
         ``ok``, ``held``, ``least-rise``, ``infeasible`` or ``unstable`` (see
-        :data:`~tiltgain.design.batch.STATUS`), shape (N, S).
+        :data:`~tiltgain.design.schedule.STATUSES`), shape (N, S).
     excess_db : ndarray
         Excess over the criterion at the chosen gain [dB], shape (N, S).
     dfz_ratio : ndarray
@@ -117,10 +118,11 @@ class StudyResult:
     metrics: np.ndarray | None = None
 
 
-CHUNK_FORMAT = "2"
+CHUNK_FORMAT = "3"
 """Version of what a chunk holds, part of its key: 2 = statuses held/least-rise by
-``sweep.infeasible`` and load-transfer ratios against the paper's DTC (chunks saved by
-earlier versions are not reused)."""
+``sweep.infeasible`` and load-transfer ratios against the paper's DTC; 3 = status codes are
+indices into :data:`~tiltgain.design.schedule.STATUSES` (chunks saved by earlier versions are
+not reused)."""
 
 
 def plan(spec: StudySpec, samples: Samples, size: int = CHUNK_SIZE) -> list[Chunk]:
@@ -178,13 +180,13 @@ def assemble(spec: StudySpec, samples: Samples, chunks: list[Chunk],
     """The study's result from its chunks' results (in the order of ``chunks``)."""
     S = len(spec.base.sweep.speeds)
 
-    def cat(name: str, dtype) -> np.ndarray:
+    def cat(name: str, dtype: type) -> np.ndarray:
         if not results:
             return np.zeros((0, S), dtype=dtype)
         return np.concatenate([getattr(r, name) for r in results], axis=0).astype(dtype)
 
     assert sum(c.stop - c.start for c in chunks) == samples.size
-    status = np.asarray(STATUS, dtype=object)[cat("status", int)]
+    status = np.asarray(STATUSES, dtype=object)[cat("status", int)]
     n_checks = len(spec.checks)
     parts = [r.metrics if r.metrics is not None else
              np.zeros((r.K_dtheta.shape[0], 0, len(METRICS))) for r in results]

@@ -80,8 +80,8 @@ def run_chunk_checked(spec: StudySpec, keys: tuple[str, ...], values: np.ndarray
 
     from ..design.study import METRICS
     from ..errors import TiltgainError
-    from ..linear.batch import ParamSet
     from ..linear.controller import GainTable, controller_gains, demand_gains
+    from ..linear.param_set import ParamSet
     from ..nonlinear.metrics import manoeuvre_metrics
     from ..nonlinear.runs import ControllerSetting, run_manoeuvre
 

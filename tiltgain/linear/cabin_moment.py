@@ -13,58 +13,70 @@ The lateral offsets per unit tilt come from the inclined axis (eqs 26-27):
 ``yf = (hθ + ξ·l)·θ`` (front contact patch) and ``yc = (hc − hθ − lc·ξ)·θ`` (cabin CoG),
 ``yfc = yf + yc``. Heights (eqs 28-29, linearised): ``zc = hc``, ``zθ = hθ``,
 ``zcθ = zc − zθ`` (docs/model.md gives the reading of the garbled eq 28).
+
+Each function takes one vehicle (:class:`~tiltgain.params.VehicleParams`: floats) or N
+vehicles (:class:`~tiltgain.linear.param_set.ParamSet`: arrays of shape (N, 1)).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-
-import numpy as np
+from typing import Any, Generic, TypeVar, overload
 
 from ..params import VehicleParams
-from .lti import Rational, constant
+from .param_set import FloatArray, ParamSet
+from .rational import Rational, coefficients
+
+__all__ = ["TiltGeometry", "tilt_geometry", "gravity_tilt_stiffness", "cabin_moment"]
+
+Value = TypeVar("Value", float, FloatArray)
 
 
 @dataclass(frozen=True)
-class TiltGeometry:
+class TiltGeometry(Generic[Value]):
     """Linearised geometry of the tilting cabin (eqs 26-29).
 
     Attributes
     ----------
-    y_f : float
+    y_f : float or ndarray
         Lateral shift of the front contact patch per unit tilt, hθ + ξ·l [m/rad].
-    y_c : float
+    y_c : float or ndarray
         Lateral shift of the cabin CoG per unit tilt, hc − hθ − lc·ξ [m/rad].
-    y_fc : float
+    y_fc : float or ndarray
         y_f + y_c [m/rad].
-    z_c : float
+    z_c : float or ndarray
         Height of the cabin CoG, eq 28 at θ = 0 [m].
-    z_theta : float
+    z_theta : float or ndarray
         Height of the tilt bearing, eq 29 [m].
     """
 
-    y_f: float
-    y_c: float
-    y_fc: float
-    z_c: float
-    z_theta: float
+    y_f: Value
+    y_c: Value
+    y_fc: Value
+    z_c: Value
+    z_theta: Value
 
     @property
-    def z_c_theta(self) -> float:
+    def z_c_theta(self) -> Value:
         """zcθ = zc − zθ [m]."""
         return self.z_c - self.z_theta
 
 
-def tilt_geometry(v: VehicleParams) -> TiltGeometry:
+@overload
+def tilt_geometry(v: VehicleParams) -> TiltGeometry[float]: ...
+@overload
+def tilt_geometry(v: ParamSet) -> TiltGeometry[FloatArray]: ...
+def tilt_geometry(v: VehicleParams | ParamSet) -> TiltGeometry[Any]:
     """Eqs 26-29 from the cabin parameters.
 
     Parameters
     ----------
-    v : VehicleParams
+    v : VehicleParams or ParamSet
 
     Returns
     -------
     TiltGeometry
+        Floats for a vehicle, arrays of shape (N, 1) for a ParamSet.
     """
     c = v.cabin
     y_f = c.h_theta + c.xi * c.l
@@ -76,7 +88,11 @@ def tilt_geometry(v: VehicleParams) -> TiltGeometry:
     return TiltGeometry(y_f=y_f, y_c=y_c, y_fc=y_f + y_c, z_c=z_c, z_theta=z_theta)
 
 
-def gravity_tilt_stiffness(v: VehicleParams) -> float:
+@overload
+def gravity_tilt_stiffness(v: VehicleParams) -> float: ...
+@overload
+def gravity_tilt_stiffness(v: ParamSet) -> FloatArray: ...
+def gravity_tilt_stiffness(v: VehicleParams | ParamSet) -> float | FloatArray:
     """(b·m·yfc + (mc·L − b·m)·yc)·g/L, the gravity term of G3 [N·m/rad].
 
     Positive: gravity tips the tilted cabin further over, so the actuator must hold it. The
@@ -88,12 +104,12 @@ def gravity_tilt_stiffness(v: VehicleParams) -> float:
     return (bm * geo.y_fc + (c.m_c * lat.L - bm) * geo.y_c) * v.model.g / lat.L
 
 
-def cabin_moment(v: VehicleParams) -> tuple[Rational, Rational]:
+def cabin_moment(v: VehicleParams | ParamSet) -> tuple[Rational, Rational]:
     """G3 = Mx/θ (eq 31) and G4 = Mx/ay (eq 32).
 
     Parameters
     ----------
-    v : VehicleParams
+    v : VehicleParams or ParamSet
 
     Returns
     -------
@@ -105,7 +121,7 @@ def cabin_moment(v: VehicleParams) -> tuple[Rational, Rational]:
     lat, c = v.lateral, v.cabin
     geo = tilt_geometry(v)
     bm = lat.b * lat.m
-    g3 = Rational(np.array([v.suspension.I_c, 0.0, -gravity_tilt_stiffness(v)]),
-                  np.array([1.0]))
-    g4 = constant(((c.m_c * lat.L - bm) * geo.z_c_theta + bm * geo.z_c) / lat.L)
-    return g3, g4
+    k = gravity_tilt_stiffness(v)
+    g3 = Rational(coefficients(v.suspension.I_c, 0.0, -k), coefficients(1.0))
+    g4 = ((c.m_c * lat.L - bm) * geo.z_c_theta + bm * geo.z_c) / lat.L
+    return g3, Rational(coefficients(g4), coefficients(1.0))

@@ -23,15 +23,18 @@ Steer demand laws
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, overload
 
 import numpy as np
+import numpy.typing as npt
 
 from ..params import VehicleParams
 from .lateral_dynamics import lateral_dynamics
+from .param_set import FloatArray, ParamSet
 
-__all__ = ["ControllerGains", "GainTable", "lateral_acceleration_demand", "demand_gains",
-           "controller_gains", "front_steer", "front_steer_per_demand"]
+__all__ = ["ControllerGains", "GainTable", "lateral_acceleration_demand", "tilt_demand_gain",
+           "steer_demand_gain", "demand_gains", "controller_gains", "front_steer",
+           "front_steer_per_demand"]
 
 
 @dataclass(frozen=True)
@@ -57,7 +60,13 @@ class ControllerGains:
         return ControllerGains(self.K_delta_d, self.K_theta_d, float(K_dtheta))
 
 
-def lateral_acceleration_demand(delta_w, speed: float, v: VehicleParams):
+@overload
+def lateral_acceleration_demand(delta_w: float, speed: float, v: VehicleParams) -> float: ...
+@overload
+def lateral_acceleration_demand(delta_w: npt.NDArray[Any], speed: float, v: VehicleParams,
+                                ) -> FloatArray: ...
+def lateral_acceleration_demand(delta_w: float | npt.NDArray[Any], speed: float,
+                                v: VehicleParams) -> float | FloatArray:
     """Eq 5: ayd = δw·Rw·V²/L [m/s²].
 
     Parameters
@@ -68,7 +77,37 @@ def lateral_acceleration_demand(delta_w, speed: float, v: VehicleParams):
         Forward speed V [m/s].
     v : VehicleParams
     """
-    return np.asarray(delta_w) * v.controller.R_w * speed ** 2 / v.lateral.L
+    out: float | FloatArray = np.asarray(delta_w) * v.controller.R_w * speed ** 2 / v.lateral.L
+    return out
+
+
+def tilt_demand_gain(v: VehicleParams | ParamSet) -> float | FloatArray:
+    """Kθd = Kθ/g of eq 6 [rad/(m/s²)], whatever the steer demand law."""
+    return v.controller.K_theta / v.model.g
+
+
+def steer_demand_gain(law: str, v: VehicleParams | ParamSet, speed: float | FloatArray,
+                      lateral_dc: FloatArray | None = None) -> float | FloatArray:
+    """Kδd of a steer demand law [rad/(m/s²)] at ``speed`` [m/s].
+
+    Parameters
+    ----------
+    law : {"kinematic", "compensated"}
+    v : VehicleParams or ParamSet
+    speed : float or ndarray
+        Forward speed [m/s] (shape (S,) with a ParamSet: the result is (N, S)).
+    lateral_dc : ndarray, optional
+        G1(0), G2(0) of the lateral dynamics at ``speed`` (last axis), needed by
+        ``compensated``; computed when not given.
+    """
+    if law == "kinematic":
+        return v.lateral.L / speed ** 2                                       # eq 6
+    if law == "compensated":
+        if lateral_dc is None:
+            lateral_dc = lateral_dynamics(v.lateral, speed).dc_gain()
+        g1_0, g2_0 = lateral_dc[..., 0], lateral_dc[..., 1]
+        return (1.0 - g2_0 * tilt_demand_gain(v)) / g1_0
+    raise ValueError(f"unknown steer demand law {law!r}")
 
 
 def demand_gains(v: VehicleParams, speed: float, law: str | None = None) -> ControllerGains:
@@ -87,14 +126,8 @@ def demand_gains(v: VehicleParams, speed: float, law: str | None = None) -> Cont
     ControllerGains
     """
     law = law or v.controller.steer_demand
-    k_theta_d = v.controller.K_theta / v.model.g
-    if law == "kinematic":
-        return ControllerGains(K_delta_d=v.lateral.L / speed ** 2, K_theta_d=k_theta_d)
-    if law == "compensated":
-        g1_0, g2_0 = lateral_dynamics(v.lateral, speed).dc_gain()[0]
-        return ControllerGains(K_delta_d=float((1.0 - g2_0 * k_theta_d) / g1_0),
-                               K_theta_d=k_theta_d)
-    raise ValueError(f"unknown steer demand law {law!r}")
+    return ControllerGains(K_delta_d=float(steer_demand_gain(law, v, speed)),
+                           K_theta_d=float(tilt_demand_gain(v)))
 
 
 def controller_gains(v: VehicleParams, speed: float, K_dtheta: float,

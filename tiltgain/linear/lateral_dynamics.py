@@ -12,80 +12,93 @@ eqs 9-10 with the rear steer δr = Kδr·θ of eq 11::
 
     αf = δf − (v + a·r)/V,      αr = Kδr·θ − (v − b·r)/V
 
-With both relaxation lengths set, G1 and G2 are fourth order; with σr = 0 they are third order
-(docs/model.md explains the choice).
+The lag of eq 18 is ``α' = α/P`` with ``P = 1 + τ·s``, τ = σ/V, so the axle's cornering
+stiffness becomes ``cf/Pf`` (cf = Cαf) and ``cr/Pr`` (cr = 2·Cαr). Eliminating v and r from
+eqs 11-12 (m·(v' + V·r) = Fyf + Fyr, Iz·r' = a·Fyf − b·Fyr) and multiplying through by
+Pf·Pr gives eq 19 in closed form, with L = a + b (only a and b enter eqs 9-12)::
+
+    Δ(s)  = m·Iz·Pf·Pr·s² + (s/V)·[(m·a² + Iz)·cf·Pr + (m·b² + Iz)·cr·Pf]
+            + cf·cr·L²/V² − m·(a·cf·Pr − b·cr·Pf)
+    G1·Δ  = cf·(Iz·Pr·s² + (L·b·cr/V)·s + L·cr)
+    G2·Δ  = Iz·s²·(Cθf·Pf·Pr + cr·Kδr·Pf) + (L·cr/V)·s·(a·cf·Kδr + b·Cθf·Pf)
+            + L·cr·(Cθf·Pf − Kδr·cf)
+
+With both relaxation lengths set, G1 and G2 are fourth order; with σr = 0 (τr = 0) third
+order, as the paper's "third order transfer functions"; with neither, the two-state bicycle
+(docs/model.md explains the choice). The coefficients are sums of products of the parameters,
+with no cancellation as σ → 0 (the leading ones tend to 0 and the lower order is reached
+continuously), so the evaluation keeps its precision for any relaxation length. At s = 0,
+``G1(0) = 1/(L/V² + K)`` and ``G2(0) = −(Kδr − Cθf/Cαf)·G1(0)`` with K the
+:func:`understeer_gradient`.
+
+The block is written once, for one vehicle (floats) or for N vehicles (a
+:class:`~tiltgain.linear.param_set.ParamSet` section, arrays of shape (N, 1)) at one speed or
+at S speeds (shape (S,)).
 """
 
 from __future__ import annotations
 
+from typing import overload
+
 import numpy as np
 
 from ..params import LateralParams
-from .lti import StateSpace
+from .param_set import FloatArray, SectionValues
+from .rational import RationalRow, coefficients
+
+__all__ = ["lateral_dynamics", "understeer_gradient"]
+
+Lateral = LateralParams | SectionValues
+"""The lateral parameters of one vehicle (floats) or of N vehicles (arrays (N, 1))."""
 
 
-def lateral_dynamics(p: LateralParams, speed: float) -> StateSpace:
-    """State-space model of eqs 11-18 at one forward speed.
+def lateral_dynamics(p: Lateral, speed: float | FloatArray) -> RationalRow:
+    """G1 = ay/δf and G2 = ay/θ (eq 19) over their common denominator Δ(s).
 
     Parameters
     ----------
-    p : LateralParams
-        Lateral parameters [SI].
-    speed : float
-        Forward speed V [m/s], > 0.
+    p : LateralParams or SectionValues
+        One vehicle's lateral parameters (floats), or N vehicles' (arrays of shape (N, 1)).
+    speed : float or ndarray
+        Forward speed V [m/s] (> 0), or speeds of shape (S,).
 
     Returns
     -------
-    StateSpace
-        Inputs ``("delta_f", "theta")`` [rad], output ``("a_y",)`` [m/s²].
+    RationalRow
+        Numerators of shape (..., 2, 5) (G1 first) and the denominator (..., 5), highest
+        power first [m/s² per rad]; leading axes () for one vehicle at one speed, (N, S) for
+        arrays. Without a relaxation length the leading coefficients are 0.
     """
-    V = float(speed)
-    lagged = [sigma > 0 for sigma in (p.sigma_f, p.sigma_r)]
-    n = 2 + sum(lagged)
-    # Geometric slip angle of each axle as a row over states (x) and inputs (u = [δf, θ]).
-    slip_x = np.zeros((2, n))
-    slip_u = np.zeros((2, 2))
-    slip_x[0, :2] = [-1.0 / V, -p.a / V]
-    slip_u[0] = [1.0, 0.0]
-    slip_x[1, :2] = [-1.0 / V, p.b / V]
-    slip_u[1] = [0.0, p.K_delta_r]
-
-    A = np.zeros((n, n))
-    B = np.zeros((n, 2))
-    # The slip angle that makes the force: the lag state where there is one, else α itself.
-    force_x = slip_x.copy()
-    force_u = slip_u.copy()
-    k = 2
-    for axle, sigma in enumerate((p.sigma_f, p.sigma_r)):
-        if sigma > 0:
-            rate = V / sigma  # [1/s], eq 18: α'/α = (V/σ)/(s + V/σ)
-            A[k] = rate * slip_x[axle]
-            A[k, k] -= rate
-            B[k] = rate * slip_u[axle]
-            force_x[axle] = 0.0
-            force_x[axle, k] = 1.0
-            force_u[axle] = 0.0
-            k += 1
-
-    stiffness = np.array([p.C_alpha_f, 2.0 * p.C_alpha_r])
-    camber_u = np.array([0.0, p.C_theta_f])
-    # Axle forces Fyf, Fyr as rows over x and u.
-    fy_x = stiffness[:, None] * force_x
-    fy_u = stiffness[:, None] * force_u
-    fy_u[0] += camber_u
-
-    total_x, total_u = fy_x.sum(axis=0), fy_u.sum(axis=0)
-    A[0] = total_x / p.m
-    A[0, 1] -= V  # v' = (Fyf + Fyr)/m − V r   (eq 11)
-    B[0] = total_u / p.m
-    A[1] = (p.a * fy_x[0] - p.b * fy_x[1]) / p.I_z  # eq 12
-    B[1] = (p.a * fy_u[0] - p.b * fy_u[1]) / p.I_z
-    C = (total_x / p.m)[None, :]  # ay = (Fyf + Fyr)/m   (eq 14)
-    D = (total_u / p.m)[None, :]
-    return StateSpace(A, B, C, D, inputs=("delta_f", "theta"), outputs=("a_y",))
+    V = np.asarray(speed, dtype=float)
+    cf, cr, ct, k = p.C_alpha_f, 2.0 * p.C_alpha_r, p.C_theta_f, p.K_delta_r
+    a, b, m, iz = p.a, p.b, p.m, p.I_z
+    L = a + b                    # the axle distance of eqs 9-12 (the file's L is checked equal)
+    tf, tr = p.sigma_f / V, p.sigma_r / V                  # τ = σ/V [s], eq 18
+    front, rear = (m * a * a + iz) * cf, (m * b * b + iz) * cr
+    den = coefficients(m * iz * tf * tr,
+                       m * iz * (tf + tr),
+                       m * iz + (front * tr + rear * tf) / V,
+                       (front + rear) / V - m * (a * cf * tr - b * cr * tf),
+                       cf * cr * L * L / (V * V) - m * (a * cf - b * cr))
+    g1 = coefficients(0.0,
+                      cf * iz * tr,
+                      cf * iz,
+                      cf * L * b * cr / V,
+                      cf * L * cr)
+    lc = L * cr
+    g2 = coefficients(iz * ct * tf * tr,
+                      iz * (ct * (tf + tr) + cr * k * tf),
+                      iz * (ct + cr * k) + lc * b * ct * tf / V,
+                      lc * (a * cf * k + b * ct) / V + lc * ct * tf,
+                      lc * (ct - k * cf))
+    return RationalRow(np.stack(np.broadcast_arrays(g1, g2), axis=-2), den)
 
 
-def understeer_gradient(p: LateralParams) -> float:
+@overload
+def understeer_gradient(p: LateralParams) -> float: ...
+@overload
+def understeer_gradient(p: SectionValues) -> FloatArray: ...
+def understeer_gradient(p: Lateral) -> float | FloatArray:
     """Steady-state understeer term m·(b/Cαf − a/(2·Cαr))/L [rad/(m/s²)].
 
     The steady state of eqs 11-12 is ``ay·(L/V² + K) = δf − (Kδr − Cθf/Cαf)·θ`` with K this

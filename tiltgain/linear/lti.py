@@ -1,99 +1,112 @@
-"""Small linear-system containers evaluated with numpy, convertible to python-control.
+"""The linear model as python-control systems, built from the blocks' own coefficients.
 
-The model blocks of the paper are built as :class:`StateSpace` (proper blocks with states) or
-:class:`Rational` (polynomial ratios, which may be improper like the cabin moment G3). Both
-evaluate their frequency response directly with numpy, which is what the sweep uses, and both
-convert to python-control objects (``to_control``), which is what the cross-checks and the
-public ``closed_loop`` use. python-control is imported only inside ``to_control``.
+:func:`plant` (eq 59) and :func:`closed_loop` (eqs 58-64) take the coefficients of
+:func:`~tiltgain.linear.vehicle_system.vehicle_blocks` and combine them with python-control's
+own transfer-function algebra, following the equations literally; python-control then
+evaluates them independently of :mod:`tiltgain.linear.rational` (what users, the slow
+reference :mod:`tiltgain.design.brute_force` and the cross-checks use). python-control is
+imported only here, inside the functions.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from ..params import VehicleParams
+from .controller import ControllerGains, demand_gains, front_steer_per_demand
+from .rational import Rational
+from .vehicle_system import vehicle_blocks
 
-@dataclass(frozen=True)
-class StateSpace:
-    """x' = A x + B u, y = C x + D u.
+__all__ = ["to_control", "plant", "closed_loop"]
 
-    Attributes
+
+def to_control(r: Rational) -> Any:
+    """One transfer function (coefficients without leading axes) as ``control.tf``."""
+    import control
+
+    return control.tf(np.trim_zeros(r.num, "f") if np.any(r.num) else r.num[-1:],
+                      np.trim_zeros(r.den, "f"))
+
+
+def _blocks(v: VehicleParams, speed: float) -> dict[str, Any]:
+    """The blocks at ``speed`` as python-control transfer functions."""
+    b = vehicle_blocks(v, speed)
+    return {"g1": to_control(b.lateral[0]), "g2": to_control(b.lateral[1]),
+            "g3": to_control(b.g3), "g4": to_control(b.g4),
+            "g5": to_control(b.suspension[0]), "g6": to_control(b.suspension[1]),
+            "t": to_control(b.tilt)}
+
+
+def _plant(g: dict[str, Any]) -> tuple[tuple[Any, Any], tuple[Any, Any]]:
+    p11 = g["g1"]                                                            # eq 60
+    p12 = g["t"] * g["g2"]                                                   # eq 61
+    p21 = g["g1"] * g["g5"] + g["g1"] * g["g4"] * g["g6"]                    # eq 62
+    p22 = (g["t"] * g["g2"] * g["g4"] * g["g6"] + g["t"] * g["g3"] * g["g6"]
+           + g["t"] * g["g2"] * g["g5"])                                     # eq 63
+    return (p11, p12), (p21, p22)
+
+
+def plant(v: VehicleParams, speed: float) -> Any:
+    """The transfer matrix of eq 59 as a python-control system.
+
+    Parameters
     ----------
-    A, B, C, D : ndarray
-        Real matrices of shapes (n, n), (n, m), (p, n), (p, m).
-    inputs, outputs : tuple of str
-        Signal names, used when converting to python-control.
+    v : VehicleParams
+    speed : float
+        Forward speed V [m/s].
+
+    Returns
+    -------
+    control.TransferFunction
+        Inputs ``delta_f`` [rad], ``theta_d`` [rad]; outputs ``a_y`` [m/s²], ``dF_z`` [N].
+
+    Raises
+    ------
+    ModelError
+        If a block is unstable at ``speed``.
     """
+    import control
 
-    A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-    D: np.ndarray
-    inputs: tuple[str, ...]
-    outputs: tuple[str, ...]
-
-    def response(self, s: np.ndarray) -> np.ndarray:
-        """Transfer matrix at complex frequencies ``s``; shape (len(s), p, m)."""
-        s = np.asarray(s, dtype=complex).reshape(-1)
-        n = self.A.shape[0]
-        if n == 0:
-            return np.broadcast_to(self.D, (s.size, *self.D.shape)).astype(complex)
-        lhs = s[:, None, None] * np.eye(n) - self.A
-        rhs = np.broadcast_to(self.B, (s.size, *self.B.shape))
-        return self.C @ np.linalg.solve(lhs, rhs) + self.D
-
-    def dc_gain(self) -> np.ndarray:
-        """Steady-state gain -C A^-1 B + D; shape (p, m)."""
-        if self.A.shape[0] == 0:
-            return self.D.copy()
-        return self.D - self.C @ np.linalg.solve(self.A, self.B)
-
-    def poles(self) -> np.ndarray:
-        """Eigenvalues of A [1/s]."""
-        return np.linalg.eigvals(self.A)
-
-    def to_control(self):
-        """The same system as a ``control.StateSpace`` with named signals."""
-        import control
-
-        return control.ss(self.A, self.B, self.C, self.D, inputs=list(self.inputs),
-                          outputs=list(self.outputs))
+    (p11, p12), (p21, p22) = _plant(_blocks(v, speed))
+    return control.combine_tf([[p11, p12], [p21, p22]], inputs=["delta_f", "theta_d"],
+                              outputs=["a_y", "dF_z"])
 
 
-@dataclass(frozen=True)
-class Rational:
-    """A single-input single-output ratio of polynomials num(s)/den(s).
+def closed_loop(v: VehicleParams, speed: float, K_dtheta: float, law: str | None = None,
+                gains: ControllerGains | None = None, with_dfz: bool = True) -> Any:
+    """Closed-loop ay/ayd and ΔFz/ayd (eqs 58-64) as a python-control system.
 
-    Attributes
+    Parameters
     ----------
-    num, den : ndarray
-        Real coefficients, highest power first (numpy ``polyval`` order).
+    v : VehicleParams
+    speed : float
+        Forward speed V [m/s].
+    K_dtheta : float
+        Steering gain Kδθ [rad/rad]; 0 is direct tilt control.
+    law : {"kinematic", "compensated"}, optional
+        Steer demand law; defaults to the vehicle file's.
+    gains : ControllerGains, optional
+        Demand gains Kδd, Kθd to use instead of the law's (a table's, say).
+    with_dfz : bool
+        Also the ΔFz output (else ay alone).
+
+    Returns
+    -------
+    control.TransferFunction
+        Input ``a_yd`` [m/s²]; outputs ``a_y`` [m/s²] and ``dF_z`` [N].
     """
+    import control
 
-    num: np.ndarray
-    den: np.ndarray
-
-    def response(self, s: np.ndarray) -> np.ndarray:
-        """Value at complex frequencies ``s``; shape (len(s),)."""
-        s = np.asarray(s, dtype=complex).reshape(-1)
-        return np.polyval(self.num, s) / np.polyval(self.den, s)
-
-    def dc_gain(self) -> float:
-        """Value at s = 0 (the ratio of the constant coefficients)."""
-        return float(self.num[-1] / self.den[-1])
-
-    def poles(self) -> np.ndarray:
-        """Roots of the denominator [1/s]."""
-        return np.roots(self.den)
-
-    def to_control(self):
-        """The same ratio as a ``control.TransferFunction`` (improper ratios allowed)."""
-        import control
-
-        return control.tf(self.num, self.den)
-
-
-def constant(value: float) -> Rational:
-    """A static gain as a :class:`Rational`."""
-    return Rational(np.array([float(value)]), np.array([1.0]))
+    g = _blocks(v, speed)
+    gains = (gains or demand_gains(v, speed, law)).with_steering_gain(K_dtheta)
+    # Eq 58 (δf/ayd = Kδd·G11) and eq 64 (θd = Kθd·ayd), as transfer functions.
+    steer = front_steer_per_demand(gains, g["t"])
+    if not with_dfz:
+        ay = g["g1"] * steer + g["t"] * g["g2"] * gains.K_theta_d
+        return control.combine_tf([[ay]], inputs=["a_yd"], outputs=["a_y"])
+    (p11, p12), (p21, p22) = _plant(g)
+    ay = p11 * steer + p12 * gains.K_theta_d
+    dfz = p21 * steer + p22 * gains.K_theta_d
+    return control.combine_tf([[ay], [dfz]], inputs=["a_yd"], outputs=["a_y", "dF_z"])

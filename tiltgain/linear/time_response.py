@@ -1,11 +1,12 @@
 """Time responses of the linear model, for comparison with the non-linear one.
 
 The linear model's transfer functions are known exactly at any frequency
-(:func:`tiltgain.linear.vehicle_system.plant_response`), so the response to a sampled input
-from rest is computed by FFT: input spectrum times frequency response, with zero padding (at
-least three times the record) so that the periodic wrap-around of the FFT is negligible for the
-stable model. This avoids converting the high-order transfer functions (up to order 30) to state
-space. Inputs are sampled uniformly and start from rest.
+(:func:`tiltgain.linear.vehicle_system.plant_response`, from the blocks' coefficients), so
+the response to a sampled input from rest is computed by FFT: input spectrum times frequency
+response, with zero padding (at least three times the record) so that the periodic
+wrap-around of the FFT is negligible for the stable model. This avoids converting the
+high-order transfer functions (up to order 30) to state space. Inputs are sampled uniformly
+and start from rest.
 """
 
 from __future__ import annotations
@@ -13,10 +14,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from ..params import VehicleParams
 from .controller import controller_gains, front_steer_per_demand
+from .param_set import FloatArray
+from .rational import ComplexArray
 from .vehicle_system import plant_response, vehicle_blocks
+
+__all__ = ["LinearTimeResponse", "padded_length", "linear_time_response"]
 
 
 @dataclass(frozen=True)
@@ -35,10 +41,10 @@ class LinearTimeResponse:
         Cabin tilt [rad].
     """
 
-    t: np.ndarray
-    a_y: np.ndarray
-    dF_z: np.ndarray
-    theta: np.ndarray
+    t: FloatArray
+    a_y: FloatArray
+    dF_z: FloatArray
+    theta: FloatArray
 
 
 def padded_length(n: int) -> int:
@@ -49,9 +55,11 @@ def padded_length(n: int) -> int:
     return size
 
 
-def linear_time_response(v: VehicleParams, speed: float, t, delta_f=None, theta_d=None,
-                         a_yd=None, K_dtheta: float = 0.0, law: str | None = None,
-                         ) -> LinearTimeResponse:
+def linear_time_response(v: VehicleParams, speed: float, t: npt.ArrayLike,
+                         delta_f: npt.ArrayLike | None = None,
+                         theta_d: npt.ArrayLike | None = None,
+                         a_yd: npt.ArrayLike | None = None, K_dtheta: float = 0.0,
+                         law: str | None = None) -> LinearTimeResponse:
     """Response of the linear model from rest to sampled inputs.
 
     Give either the plant inputs ``delta_f`` [rad] and ``theta_d`` [rad] (eq 59, no controller;
@@ -70,15 +78,14 @@ def linear_time_response(v: VehicleParams, speed: float, t, delta_f=None, theta_
     -------
     LinearTimeResponse
     """
-    t = np.asarray(t, dtype=float)
-    n = t.size
-    dt = t[1] - t[0]
+    time = np.asarray(t, dtype=float)
+    n = time.size
+    dt = time[1] - time[0]
     size = padded_length(n)
     freq = np.fft.rfftfreq(size, dt)
     blocks = vehicle_blocks(v, speed)
-    s = 2j * np.pi * freq
-    p = plant_response(blocks, s)
-    tilt = blocks.tilt.response(s)
+    p = plant_response(blocks, freq)
+    tilt = blocks.tilt.at(2.0 * np.pi * freq)
     if a_yd is not None:
         gains = controller_gains(v, speed, K_dtheta, law)
         u = np.fft.rfft(np.asarray(a_yd, dtype=float), size)
@@ -89,11 +96,11 @@ def linear_time_response(v: VehicleParams, speed: float, t, delta_f=None, theta_
         steer = np.fft.rfft(zero if delta_f is None else np.asarray(delta_f, float), size)
         tilt_demand = np.fft.rfft(zero if theta_d is None else np.asarray(theta_d, float), size)
 
-    def back(spectrum):
-        return np.fft.irfft(spectrum, size)[:n]
+    def back(spectrum: ComplexArray) -> FloatArray:
+        return np.asarray(np.fft.irfft(spectrum, size)[:n], dtype=float)
 
     return LinearTimeResponse(
-        t=t,
+        t=time,
         a_y=back(p[:, 0, 0] * steer + p[:, 0, 1] * tilt_demand),
         dF_z=back(p[:, 1, 0] * steer + p[:, 1, 1] * tilt_demand),
         theta=back(tilt * tilt_demand))

@@ -1,0 +1,234 @@
+"""The exact minimum gain of many rows of reference bounds at once (``no-rise``, ``below-demand``).
+
+Same mathematics as :mod:`.optimiser`, row by row the same floating-point operations, applied
+to all rows (vehicles × speeds, or all vehicles' bounds stacked) at once:
+
+* ``no-rise`` and ``below-demand`` bound ``|n_a + K·n_b| <= c·ref`` with a constant reference,
+  so α = |n_b|² >= 0 and every bound is an interval of K (or nothing). The admissible set of a
+  row is the intersection ``[max(0, max r1), min(k_max, min r2)]``: a max and a min over the
+  frequency axis, for every row at once (:func:`interval_range`).
+* Rows with no admissible gain are bisected on the level c (:func:`~.optimiser.
+  bisect_levels`), testing the same levels as the single-row path, so the answer is the same.
+  Bounds that cannot bind are pruned on the way (:class:`_PrunedIntervals`): the admissible
+  set shrinks with c, so every level still searched has its admissible gains inside
+  [klo, khi], the set at the current upper level; the ratio of one bound is convex in K, so a
+  bound whose ratio at both ends of [klo, khi] is below the lower level holds at every level
+  still searched and is dropped. A floor under the minimax level (the largest of the bounds'
+  own minima over [0, k_max]) prunes most bounds at the first step. After a dozen steps one or
+  two bounds per row remain.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from ..linear.param_set import FloatArray
+from ..linear.rational import BoolArray, ComplexArray
+from .optimiser import IntArray, bisect_levels
+
+__all__ = ["level_free", "interval_range", "interval_bounds", "ratio", "batch_minimum_gain",
+           "least_rise_gains"]
+
+
+def level_free(n_a: ComplexArray, n_b: ComplexArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """|n_b|², Re(n_a·conj(n_b)) and |n_a|²: the level-free parts of α, β, γ.
+
+    Computed with the same numpy operations as :func:`tiltgain.design.optimiser._quadratic`,
+    so that every row follows the single-row path bit for bit.
+    """
+    return np.abs(n_b) ** 2, (n_a * np.conj(n_b)).real, np.abs(n_a) ** 2
+
+
+def interval_range(alpha: FloatArray, beta: FloatArray, na2: FloatArray, ref2: FloatArray,
+                   level: FloatArray, k_max: float, k_min: float = 0.0,
+                   ) -> tuple[FloatArray, FloatArray]:
+    """[lo, hi] of the admissible gains of each row (lo > hi: empty), within [k_min, k_max].
+
+    Parameters
+    ----------
+    alpha, beta, na2 : ndarray
+        :func:`level_free` parts, shape (R, F).
+    ref2 : ndarray
+        Squared reference of each row, shape (R,).
+    level : ndarray
+        c of each row, shape (R,).
+    """
+    c2 = level * level
+    gamma = na2 - (c2 * ref2)[:, None]
+    linear = alpha <= 0.0  # |α| <= 1e-12·scale with scale = α: only α = 0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        disc = beta * beta - alpha * gamma
+        bad = np.any(np.where(linear, gamma > 0, disc < 0), axis=1)
+        root = np.sqrt(np.where(linear, 0.0, np.maximum(disc, 0.0)))
+        q = -(beta + np.copysign(root, beta))
+        r1 = q / alpha
+        r2 = np.where(q != 0, gamma / q, 0.0)
+    lo_r = np.where(linear, -np.inf, np.minimum(r1, r2))
+    hi_r = np.where(linear, np.inf, np.maximum(r1, r2))
+    lo = np.maximum(k_min, np.max(lo_r, axis=1))
+    hi = np.minimum(k_max, np.min(hi_r, axis=1))
+    return lo, np.where(bad, -np.inf, hi)
+
+
+def interval_bounds(n_a: ComplexArray, n_b: ComplexArray, ref: npt.ArrayLike,
+                    level: npt.ArrayLike, k_max: float) -> tuple[FloatArray, BoolArray]:
+    """The smallest admissible gain of many rows of reference bounds at once.
+
+    Parameters
+    ----------
+    n_a, n_b : ndarray
+        Complex, shape (R, F): ``H = n_a + K·n_b`` at F frequencies for R rows.
+    ref : array_like
+        The reference |H| may not exceed, shape (R,).
+    level : array_like
+        c of each row (> 0), shape (R,).
+    k_max : float
+
+    Returns
+    -------
+    gain : ndarray
+        The smallest admissible K of each row (meaningless where not feasible), shape (R,).
+    feasible : ndarray of bool
+        Shape (R,).
+    """
+    alpha, beta, na2 = level_free(n_a, n_b)
+    lo, hi = interval_range(alpha, beta, na2, np.abs(np.asarray(ref)) ** 2,
+                            np.asarray(level, dtype=float), k_max)
+    return lo, lo <= hi
+
+
+def ratio(n_a: ComplexArray, n_b: ComplexArray, ref: npt.ArrayLike, gain: npt.ArrayLike,
+          ) -> FloatArray:
+    """|n_a + K·n_b|/ref per bound (a gain per row), with the single-row conventions."""
+    h = n_a + np.asarray(gain)[:, None] * n_b
+    num = np.abs(h)
+    den = np.abs(np.asarray(ref))[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = num / den
+    return np.asarray(np.where(den > 0, out, np.where(num > 0, np.inf, 1.0)))
+
+
+def batch_minimum_gain(n_a: ComplexArray, n_b: ComplexArray, ref: FloatArray, tol_db: float,
+                       k_max: float) -> tuple[FloatArray, BoolArray, FloatArray, IntArray]:
+    """:func:`tiltgain.design.optimiser.minimum_gain` of reference bounds, for R rows at once.
+
+    Parameters
+    ----------
+    n_a, n_b : ndarray
+        Complex, shape (R, F).
+    ref : ndarray
+        Shape (R,), > 0.
+    tol_db, k_max : float
+
+    Returns
+    -------
+    gain, feasible, rise_db, rise_index : ndarray
+        Shape (R,) each; where not feasible, the gain of least worst ratio.
+    """
+    R = n_a.shape[0]
+    level = 10.0 ** (tol_db / 20.0)
+    alpha, beta, na2 = level_free(n_a, n_b)
+    ref2 = np.abs(ref) ** 2
+    lo, hi = interval_range(alpha, beta, na2, ref2, np.full(R, level), k_max)
+    gain, feasible = lo, lo <= hi
+    bad = np.flatnonzero(~feasible)
+    if bad.size:
+        gain[bad] = least_rise_gains(n_a[bad], n_b[bad], ref[bad], alpha[bad], beta[bad],
+                                     na2[bad], level, k_max)
+    worst = ratio(n_a, n_b, ref, gain)
+    index = np.argmax(worst, axis=1)
+    with np.errstate(divide="ignore"):
+        rise = 20.0 * np.log10(worst[np.arange(R), index])
+    return gain, feasible, rise, index
+
+
+def least_rise_gains(a: ComplexArray, b: ComplexArray, r: FloatArray, al: FloatArray,
+                     be: FloatArray, na: FloatArray, level: float, k_max: float) -> FloatArray:
+    """The gain of least worst ratio of rows that have no admissible gain at ``level``."""
+    n = a.shape[0]
+    r2 = np.abs(r) ** 2
+    hi = np.max(ratio(a, b, r, np.zeros(n)), axis=1)
+    finite = np.isfinite(hi)
+    # A floor under the minimax level: each bound alone cannot go below its own minimum over
+    # [0, k_max] (at K = −β/α, clipped). Levels below it (less a margin far above rounding)
+    # are inadmissible without a test, and bounds under it can be dropped at once. The levels
+    # tested, and so the answer, stay those of the single-row path.
+    with np.errstate(divide="ignore", invalid="ignore"):
+        kstar = np.clip(np.where(al > 0, -be / al, 0.0), 0.0, float(k_max))
+    floor = np.max(np.abs(a + kstar * b), axis=1) / np.abs(r)
+    floor = np.where(np.isfinite(floor), floor * (1.0 - 1e-9), 0.0)
+    test = _PrunedIntervals(a, b, r, al, be, na, r2, floor, np.flatnonzero(finite), level,
+                            k_max)
+    top = bisect_levels(np.full(n, level), np.where(finite, hi, np.inf), test)
+    top = np.where(finite, top, level)
+    g, k2 = interval_range(al, be, na, r2, top, k_max)
+    return np.asarray(np.where((g <= k2) & finite, g, 0.0))
+
+
+class _PrunedIntervals:
+    """The admissibility test of :func:`least_rise_gains` on pruned bound sets.
+
+    Holds ``klo``, ``khi`` (the admissible set at each row's current upper level) and the kept
+    bounds as a flat list of (row, column) entries sorted by row, so that every row keeps
+    exactly the bounds it needs; per-row results are ``reduceat`` reductions. Once dropped, a
+    bound stays dropped: the lower level only rises and [klo, khi] only shrinks.
+    """
+
+    def __init__(self, a: ComplexArray, b: ComplexArray, r: FloatArray, al: FloatArray,
+                 be: FloatArray, na: FloatArray, r2: FloatArray, floor: FloatArray,
+                 active: IntArray, level: float, k_max: float):
+        F = a.shape[1]
+        self.r, self.r2, self.floor = r, r2, floor
+        self.klo = np.zeros(a.shape[0])
+        self.khi = np.full(a.shape[0], float(k_max))
+        self.lo = np.full(a.shape[0], level)  # mirrors the bisection's lower levels
+        self.rid = np.repeat(active, F)        # entry -> row
+        col = np.tile(np.arange(F), active.size)
+        self.fa, self.fb = a[self.rid, col], b[self.rid, col]
+        self.fal, self.fbe, self.fna = al[self.rid, col], be[self.rid, col], na[self.rid, col]
+        self.calls = 0
+
+    def _keep(self, keep: BoolArray) -> None:
+        self.rid = self.rid[keep]
+        self.fa, self.fb = self.fa[keep], self.fb[keep]
+        self.fal, self.fbe, self.fna = self.fal[keep], self.fbe[keep], self.fna[keep]
+
+    def __call__(self, active: IntArray, mid: FloatArray) -> BoolArray:
+        it, self.calls = self.calls, self.calls + 1
+        is_active = np.zeros(self.klo.size, dtype=bool)
+        is_active[active] = True
+        if not np.all(is_active[self.rid]):
+            self._keep(is_active[self.rid])
+        pos = np.searchsorted(active, self.rid)          # entry -> position in ``active``
+        starts = np.flatnonzero(np.concatenate([[True], pos[1:] != pos[:-1]]))
+        if self.rid.size > 4 * active.size or it % 4 == 0:
+            ref = np.abs(self.r[active])[pos]
+            top = np.maximum(np.abs(self.fa + self.klo[active][pos] * self.fb),
+                             np.abs(self.fa + self.khi[active][pos] * self.fb)) / ref
+            best = np.maximum.reduceat(top, starts)
+            need = (top >= np.maximum(self.lo[active], self.floor[active])[pos]) | (
+                top == best[pos])
+            self._keep(need)
+            pos = pos[need]
+            starts = np.flatnonzero(np.concatenate([[True], pos[1:] != pos[:-1]]))
+        c2 = (mid * mid)[pos]
+        gamma = self.fna - c2 * self.r2[active][pos]
+        linear = self.fal <= 0.0
+        with np.errstate(invalid="ignore", divide="ignore"):
+            disc = self.fbe * self.fbe - self.fal * gamma
+            bad = np.where(linear, gamma > 0, disc < 0)
+            root = np.sqrt(np.where(linear, 0.0, np.maximum(disc, 0.0)))
+            q = -(self.fbe + np.copysign(root, self.fbe))
+            r1 = q / self.fal
+            r2_ = np.where(q != 0, gamma / q, 0.0)
+        lo_e = np.where(linear, -np.inf, np.minimum(r1, r2_))
+        hi_e = np.where(linear, np.inf, np.maximum(r1, r2_))
+        k1 = np.maximum(self.klo[active], np.maximum.reduceat(lo_e, starts))
+        k2 = np.minimum(self.khi[active], np.minimum.reduceat(hi_e, starts))
+        k2 = np.where(np.logical_or.reduceat(bad, starts), -np.inf, k2)
+        ok = (k1 <= k2) & (mid >= self.floor[active])
+        self.lo[active] = np.where(ok, self.lo[active], mid)
+        self.klo[active] = np.where(ok, k1, self.klo[active])
+        self.khi[active] = np.where(ok, k2, self.khi[active])
+        return np.asarray(ok)

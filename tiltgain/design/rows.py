@@ -1,0 +1,87 @@
+"""The table rows of one vehicle from its closed loop: gains, statuses and the figures.
+
+At each speed a :class:`~tiltgain.design.schedule.ScheduleRow` holds the chosen gain, the
+demand gains, the status, and the peaks of |ay/ayd| and |ΔFz/ayd| over the criterion grid at
+that gain and for the paper's DTC (kinematic law, Kδθ = 0), with the frequencies where they
+occur. All speeds are measured in one numpy pass. No I/O.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import numpy.typing as npt
+
+from ..linear.param_set import FloatArray
+from ..linear.rational import ComplexArray
+from ..linear.response import ClosedLoop
+from ..units import ms_to_kmh
+from .schedule import ScheduleRow, check_row, level_db
+
+__all__ = ["schedule_rows"]
+
+
+def _peaks(values: FloatArray, freq: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The largest value of each row over the grid and its frequency [Hz]."""
+    k = np.argmax(values, axis=-1)
+    return np.take_along_axis(values, k[..., None], axis=-1)[..., 0], freq[k]
+
+
+def _rise_db(h: ComplexArray, steady: FloatArray) -> FloatArray:
+    """20·log10|h| above 20·log10|steady| [dB], per frequency."""
+    with np.errstate(divide="ignore"):
+        return np.asarray(20.0 * np.log10(np.abs(h)) - 20.0 * np.log10(np.abs(steady))[..., None])
+
+
+def schedule_rows(speeds: FloatArray, freq: FloatArray, cl: ClosedLoop, dtc: ClosedLoop,
+                  gains: npt.ArrayLike, statuses: Sequence[str],
+                  excess_db: npt.ArrayLike) -> list[ScheduleRow]:
+    """One row per speed of one vehicle.
+
+    Parameters
+    ----------
+    speeds : ndarray
+        [m/s], shape (S,).
+    freq : ndarray
+        The criterion grid [Hz], shape (F,).
+    cl, dtc : ClosedLoop
+        The schedule's closed loop and the paper's DTC, leading shape (1, S) or (S,), with ΔFz.
+    gains : array_like
+        Chosen Kδθ [rad/rad], shape (S,).
+    statuses : sequence of str
+    excess_db : array_like
+        The criterion's worst ratio at the chosen gain [dB], shape (S,).
+
+    Raises
+    ------
+    ModelError
+        If a row holds a non-finite number (naming the speed and the column).
+    """
+    S = speeds.size
+    assert cl.dfz_dtc is not None and cl.dfz_per_gain is not None and dtc.dfz_dtc is not None
+    k = np.asarray(gains, dtype=float).reshape(S)
+    a, b = cl.ay_dtc.reshape(S, -1), cl.ay_per_gain.reshape(S, -1)
+    steady = cl.ay_steady.reshape(S)
+    rise, f_rise = _peaks(_rise_db(a + k[:, None] * b, steady), freq)
+    rise_dtc, f_rise_dtc = _peaks(_rise_db(dtc.ay_dtc.reshape(S, -1), dtc.ay_steady.reshape(S)),
+                                  freq)
+    dfz, f_dfz = _peaks(np.abs(cl.dfz_dtc.reshape(S, -1) + k[:, None]
+                               * cl.dfz_per_gain.reshape(S, -1)), freq)
+    dfz_dtc, f_dfz_dtc = _peaks(np.abs(dtc.dfz_dtc.reshape(S, -1)), freq)
+    kdd, ktd = cl.K_delta_d.reshape(S), cl.K_theta_d.reshape(S)
+    excess = np.asarray(excess_db, dtype=float).reshape(S)
+    out = []
+    for j in range(S):
+        row = ScheduleRow(
+            speed_kmh=round(ms_to_kmh(float(speeds[j])), 9), speed_ms=float(speeds[j]),
+            K_dtheta=float(k[j]), K_delta_d=float(kdd[j]), K_theta_d=float(ktd[j]),
+            status=statuses[j], ay_steady_state=float(steady[j]),
+            ay_peak_rise_dtc_db=level_db(rise_dtc[j]), ay_peak_freq_dtc_hz=float(f_rise_dtc[j]),
+            ay_peak_rise_db=level_db(rise[j]), ay_peak_freq_hz=float(f_rise[j]),
+            criterion_excess_db=level_db(excess[j]),
+            dfz_peak_dtc=float(dfz_dtc[j]), dfz_peak_freq_dtc_hz=float(f_dfz_dtc[j]),
+            dfz_peak=float(dfz[j]), dfz_peak_freq_hz=float(f_dfz[j]))
+        check_row(row)
+        out.append(row)
+    return out
