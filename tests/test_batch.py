@@ -245,3 +245,18 @@ def test_cached_pair_solver_is_bit_identical_to_the_single_row_one(seed):
         cached = _Cached(b)
         for level in (1.0, 1.001, 1.05, 1.3, 3.0):
             assert cached.smallest(level, 1.0) == smallest_admissible_gain(b, level, 1.0)
+
+
+def test_least_rise_search_in_python_floats_is_the_numpy_one(monkeypatch):
+    """The few-bounds level test of the least-rise search (Python floats) gives the numpy
+    path's answer bit for bit."""
+    import tiltgain.design.intervals as intervals
+
+    cfg = load_config(CLEVER, [Override("sweep.speeds", "5:30:5")])
+    p = random_params(cfg, np.random.default_rng(8), 6)
+    fast = batch_sweep(cfg, p, policy="least-rise")
+    monkeypatch.setattr(intervals, "_SMALL", -1)
+    slow = batch_sweep(cfg, p, policy="least-rise")
+    assert (fast.status_text() == "least-rise").sum() >= 6
+    np.testing.assert_array_equal(fast.K_dtheta, slow.K_dtheta)
+    np.testing.assert_array_equal(fast.criterion_excess_db, slow.criterion_excess_db)

@@ -28,7 +28,7 @@ from ..linear.controller import GainTable
 from ..linear.param_set import FloatArray, ParamSet
 from ..linear.rational import BoolArray
 from ..linear.response import OpenLoop, check_open_loop, open_loop
-from ..linear.vehicle_system import check_blocks, model_blocks
+from ..linear.vehicle_system import model_blocks
 from ..units import kmh_to_ms, ms_to_kmh
 from .schedule import ScheduleRow
 
@@ -76,6 +76,8 @@ class Plant:
         if not np.all((idx < self._speeds.size) & (self._speeds[near] == v)):
             self._evaluate(v)
             idx = np.searchsorted(self._speeds, v)
+        if idx.size == self._speeds.size and np.array_equal(idx, np.arange(idx.size)):
+            return self._open
         return self._open.take(idx)
 
 
@@ -157,7 +159,6 @@ def interpolated_rise(config: Config, table: GainTable, speed: float,
     """
     v = np.array([float(speed)])
     ol = Plant(ParamSet.single(config.vehicle), freq_hz, v).at(v)
-    check_blocks(ol.blocks)
     check_open_loop(ol)
     rise, steady = _levels(config, table, ol, v)
     return float(rise[0]), float(steady[0])
@@ -254,14 +255,13 @@ def in_ok_span(breakpoints_kmh: FloatArray, ok: BoolArray, speeds_kmh: FloatArra
     speeds_kmh : ndarray
         The dense speeds [km/h].
     """
-    out = np.empty(len(speeds_kmh), dtype=bool)
-    for k, v in enumerate(speeds_kmh):
-        i = int(np.searchsorted(breakpoints_kmh, v, side="left"))
-        if i < len(breakpoints_kmh) and abs(breakpoints_kmh[i] - v) <= 1e-9:
-            out[k] = bool(ok[i])
-        else:
-            out[k] = bool(0 < i < len(breakpoints_kmh) and ok[i - 1] and ok[i])
-    return out
+    bp, ok, v = np.asarray(breakpoints_kmh), np.asarray(ok, dtype=bool), np.asarray(speeds_kmh)
+    n = bp.size
+    i = np.searchsorted(bp, v, side="left")
+    at = (i < n) & (np.abs(bp[np.minimum(i, n - 1)] - v) <= 1e-9)
+    inside = (i > 0) & (i < n)
+    between = inside & ok[np.maximum(i - 1, 0)] & ok[np.minimum(i, n - 1)]
+    return np.asarray(np.where(at, ok[np.minimum(i, n - 1)], between))
 
 
 def between_check(config: Config, rows: Sequence[ScheduleRow], freq_hz: FloatArray,
@@ -302,7 +302,6 @@ def between_check(config: Config, rows: Sequence[ScheduleRow], freq_hz: FloatArr
     if plant is None:
         plant = Plant(ParamSet.single(config.vehicle), freq_hz, speeds_ms)
     ol = plant.at(speeds_ms)
-    check_blocks(ol.blocks)
     check_open_loop(ol)
     rise, steady = _levels(config, table, ol, speeds_ms)
     return BetweenCheck(step_kmh=float(step_kmh), speeds_kmh=speeds, rise_db=rise,

@@ -20,6 +20,8 @@ to all rows (vehicles × speeds, or all vehicles' bounds stacked) at once:
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import numpy.typing as npt
 
@@ -200,9 +202,12 @@ class _PrunedIntervals:
         is_active[active] = True
         if not np.all(is_active[self.rid]):
             self._keep(is_active[self.rid])
+        prune = self.rid.size > 4 * active.size or it % 4 == 0
+        if not prune and self.rid.size <= _SMALL:
+            return self._few(active, mid)
         pos = np.searchsorted(active, self.rid)          # entry -> position in ``active``
         starts = np.flatnonzero(np.concatenate([[True], pos[1:] != pos[:-1]]))
-        if self.rid.size > 4 * active.size or it % 4 == 0:
+        if prune:
             ref = np.abs(self.r[active])[pos]
             top = np.maximum(np.abs(self.fa + self.klo[active][pos] * self.fb),
                              np.abs(self.fa + self.khi[active][pos] * self.fb)) / ref
@@ -232,3 +237,58 @@ class _PrunedIntervals:
         self.klo[active] = np.where(ok, k1, self.klo[active])
         self.khi[active] = np.where(ok, k2, self.khi[active])
         return np.asarray(ok)
+
+    def _few(self, active: IntArray, mid: FloatArray) -> BoolArray:
+        """The level test of :meth:`__call__` in Python floats, for a few kept bounds.
+
+        The same IEEE operations in the same order (numpy's NaN rules for minimum and
+        maximum kept), so the same outcome bit for bit, without numpy's per-call cost.
+        """
+        level = dict(zip(active.tolist(), mid.tolist(), strict=True))
+        lo_r: dict[int, float] = {}
+        hi_r: dict[int, float] = {}
+        bad_r: dict[int, bool] = {}
+        for row, al, be, na in zip(self.rid.tolist(), self.fal.tolist(), self.fbe.tolist(),
+                                   self.fna.tolist(), strict=True):
+            c = level[row]
+            gamma = na - (c * c) * float(self.r2[row])
+            if al <= 0.0:
+                bad, lo_e, hi_e = gamma > 0, -math.inf, math.inf
+            else:
+                disc = be * be - al * gamma
+                bad = disc < 0
+                root = math.sqrt(_max(disc, 0.0))
+                q = -(be + math.copysign(root, be))
+                r1 = q / al
+                r2 = gamma / q if q != 0 else 0.0
+                lo_e, hi_e = _min(r1, r2), _max(r1, r2)
+            if row in lo_r:
+                lo_r[row], hi_r[row] = _max(lo_r[row], lo_e), _min(hi_r[row], hi_e)
+                bad_r[row] = bad_r[row] or bad
+            else:
+                lo_r[row], hi_r[row], bad_r[row] = lo_e, hi_e, bad
+        ok = np.zeros(active.size, dtype=bool)
+        for k, row in enumerate(active.tolist()):
+            k1 = _max(float(self.klo[row]), lo_r[row])
+            k2 = -math.inf if bad_r[row] else _min(float(self.khi[row]), hi_r[row])
+            good = k1 <= k2 and level[row] >= float(self.floor[row])
+            ok[k] = good
+            if good:
+                self.klo[row], self.khi[row] = k1, k2
+            else:
+                self.lo[row] = level[row]
+        return ok
+
+
+_SMALL = 64
+"""Kept bounds below which the level test runs in Python floats (:meth:`_PrunedIntervals._few`)."""
+
+
+def _max(a: float, b: float) -> float:
+    """numpy.maximum of two floats (NaN propagates from either)."""
+    return a if (a >= b or a != a) else b
+
+
+def _min(a: float, b: float) -> float:
+    """numpy.minimum of two floats (NaN propagates from either)."""
+    return a if (a <= b or a != a) else b

@@ -30,8 +30,7 @@ from ..errors import ConfigError
 from ..linear.controller import demand_gains
 from ..linear.param_set import FloatArray, ParamSet
 from ..linear.rational import BoolArray, ComplexArray
-from ..linear.response import closed_loop_response
-from ..linear.vehicle_system import check_blocks
+from ..linear.response import check_open_loop, closed_loop_response
 from ..units import ms_to_kmh
 from .batch import Rows, closed_loops, optimise_rows, search_least_rise, search_reference
 from .between import Plant
@@ -373,7 +372,7 @@ def _nominal_rows(config: Config, freq: FloatArray,
     speeds = np.asarray(s.speeds_ms, dtype=float)
     plant = Plant(ParamSet.single(config.vehicle), freq, speeds)
     ol = plant.at(speeds)
-    check_blocks(ol.blocks)  # the nominal vehicle's model must be usable, as in a sweep
+    check_open_loop(ol)  # the nominal vehicle's model must be usable, as in a sweep
     cl, dtc = closed_loops(config, ol, plant.params)
     r = Rows.of(cl, ol.stable, speeds)
     d = optimise_rows(config, r)

@@ -33,8 +33,13 @@ import numpy.typing as npt
 
 from ..config import Config
 from ..linear.param_set import FloatArray, ParamSet
-from ..linear.response import VehicleResponse, check_closed_loop, vehicle_response
-from ..linear.vehicle_system import check_blocks, check_finite
+from ..linear.response import (
+    VehicleResponse,
+    check_closed_loop,
+    check_open_loop,
+    vehicle_response,
+)
+from ..linear.vehicle_system import check_finite
 from ..units import kmh_to_ms
 from .batch import (
     Decided,
@@ -214,7 +219,7 @@ def sweep(config: Config, check_step_kmh: float = 1.0, refine: bool = False,
     dense = check_speeds_ms(design, check_step_kmh) if checking else np.zeros(0)
     plant = Plant(ParamSet.single(config.vehicle), freq, np.concatenate([design, dense]))
     # Stability in the order the speeds were given, then between the breakpoints.
-    check_blocks(plant.at(given).blocks)
+    check_open_loop(plant.at(given))
     added: list[float] = []
     while True:
         rows, reports = _design(config, plant, design)

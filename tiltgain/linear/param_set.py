@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -70,7 +71,9 @@ class SectionValues:
         key = f"{self._section}.{name}"
         if key not in _NUMERIC:
             raise AttributeError(f"{key!r} is not a numeric vehicle parameter")
-        return self._params.get(key)[:, None]
+        col = self._params.column(key)
+        self.__dict__[name] = col  # found without __getattr__ from now on
+        return col
 
 
 @dataclass(frozen=True)
@@ -91,6 +94,8 @@ class ParamSet:
     base: VehicleParams
     values: Mapping[str, FloatArray]
     size: int
+    _columns: dict[str, FloatArray] = field(default_factory=dict, init=False, repr=False,
+                                            compare=False)
 
     @classmethod
     def single(cls, vehicle: VehicleParams) -> ParamSet:
@@ -115,6 +120,15 @@ class ParamSet:
             return self.values[key]
         return np.full(self.size, float(_lookup(self.base, key)))
 
+    def column(self, key: str) -> FloatArray:
+        """:meth:`get` as a read-only column of shape (N, 1), made once per key."""
+        col = self._columns.get(key)
+        if col is None:
+            col = self.get(key)[:, None]
+            col.flags.writeable = False
+            self._columns[key] = col
+        return col
+
     def vehicle(self, i: int) -> VehicleParams:
         """Vehicle ``i`` as a :class:`VehicleParams`."""
         v = self.base
@@ -133,32 +147,32 @@ class ParamSet:
         return ParamSet(self.base, {k: v[index] for k, v in self.values.items()}, index.size)
 
     # The sections, read like a VehicleParams' (arrays of shape (N, 1)).
-    @property
+    @cached_property
     def lateral(self) -> SectionValues:
         """Lateral parameters (section 3.1) [SI], each of shape (N, 1)."""
         return SectionValues(self, "lateral")
 
-    @property
+    @cached_property
     def cabin(self) -> SectionValues:
         """Cabin and tilt-axis parameters (section 3.2) [SI], each of shape (N, 1)."""
         return SectionValues(self, "cabin")
 
-    @property
+    @cached_property
     def suspension(self) -> SectionValues:
         """Rear suspension parameters (section 3.3) [SI], each of shape (N, 1)."""
         return SectionValues(self, "suspension")
 
-    @property
+    @cached_property
     def hydraulics(self) -> SectionValues:
         """Valve and actuator parameters (section 3.4) [SI], each of shape (N, 1)."""
         return SectionValues(self, "hydraulics")
 
-    @property
+    @cached_property
     def controller(self) -> SectionValues:
         """Controller parameters (eqs 5-6) [SI], each of shape (N, 1)."""
         return SectionValues(self, "controller")
 
-    @property
+    @cached_property
     def model(self) -> SectionValues:
         """Numeric model options (g) [SI], each of shape (N, 1)."""
         return SectionValues(self, "model")

@@ -135,8 +135,15 @@ class RationalRow:
 
     def at(self, omega: npt.ArrayLike) -> ComplexArray:
         """Values at s = jω, shape (..., m, F): every numerator times 1/den(jω)."""
-        inv = 1.0 / poly_at_jw(self.den, omega)
-        return poly_at_jw(self.nums, omega) * inv[..., None, :]
+        nums, den = self.nums, self.den
+        if nums.shape[-1] == den.shape[-1] and nums.shape[:-2] == den.shape[:-1]:
+            both = poly_at_jw(np.concatenate([nums, den[..., None, :]], axis=-2), omega)
+            inv = 1.0 / both[..., -1, :]
+            out: ComplexArray = both[..., :-1, :]
+            out *= inv[..., None, :]
+            return out
+        inv = 1.0 / poly_at_jw(den, omega)
+        return poly_at_jw(nums, omega) * inv[..., None, :]
 
     def dc_gain(self) -> FloatArray:
         """Values at s = 0 (ratios of the constant coefficients), shape (..., m)."""

@@ -91,10 +91,11 @@ class OpenLoop:
         ``a = G5 + G4·G6`` and ``T·G3·G6`` (what ΔFz needs), shape (..., F).
     load_dc, tilt_load_dc : ndarray or None
         Their values at s = 0.
-    stable : ndarray of bool
-        Every block stable, shape (...).
-    finite : dict
-        Block label -> where its response is finite on the whole grid, shape (...).
+    ok : dict
+        Block label -> where the block is stable (:func:`~tiltgain.linear.vehicle_system.
+        stability`), shape (...).
+    sus, g3, g4 : ndarray or None
+        G5, G6 (shape (..., 2, F)), G3 and G4 on the grid (kept for the finiteness test).
     """
 
     blocks: Blocks
@@ -107,8 +108,26 @@ class OpenLoop:
     tilt_load: ComplexArray | None
     load_dc: FloatArray | None
     tilt_load_dc: FloatArray | None
-    stable: BoolArray
-    finite: dict[str, BoolArray]
+    ok: dict[str, BoolArray]
+    sus: ComplexArray | None = None
+    g3: ComplexArray | None = None
+    g4: ComplexArray | None = None
+
+    def finite(self) -> dict[str, BoolArray]:
+        """Block label -> where its response is finite on the whole grid, shape (...)."""
+        shape = self.g1.shape[:-1]
+        with np.errstate(invalid="ignore"):
+            out = {"lateral dynamics": _finite(self.g1, shape, 1) & _finite(self.g2t, shape, 1),
+                   "tilt position loop": _finite(self.t, shape, 1)}
+        if self.sus is not None and self.g3 is not None and self.g4 is not None:
+            out["rear suspension roll"] = _finite(self.sus, shape, 2)
+            out["cabin moment"] = _finite(self.g3, shape, 1) & _finite(self.g4, shape, 1)
+        return out
+
+    @property
+    def stable(self) -> BoolArray:
+        """Every block stable, shape (...)."""
+        return np.asarray(np.all(np.stack(list(self.ok.values())), axis=0))
 
     @property
     def speeds(self) -> FloatArray:
@@ -128,8 +147,9 @@ class OpenLoop:
                         g1=pick(self.g1, 1), g2t=pick(self.g2t, 1), t=pick(self.t, 1),
                         lateral_dc=pick(self.lateral_dc, 1), load=self.load,
                         tilt_load=self.tilt_load, load_dc=self.load_dc,
-                        tilt_load_dc=self.tilt_load_dc, stable=pick(self.stable, 0),
-                        finite={k: pick(v, 0) for k, v in self.finite.items()})
+                        tilt_load_dc=self.tilt_load_dc,
+                        ok={k: pick(v, 0) for k, v in self.ok.items()}, sus=self.sus,
+                        g3=self.g3, g4=self.g4)
 
     def closed_loop(self, K_delta_d: npt.ArrayLike, K_theta_d: npt.ArrayLike,
                     with_dfz: bool = True) -> ClosedLoop:
@@ -152,22 +172,15 @@ class OpenLoop:
                           self.load * ay_per_gain, dfz_steady)
 
 
-def open_loop(blocks: Blocks, freq_hz: npt.ArrayLike, with_dfz: bool = True,
-              stable: BoolArray | None = None) -> OpenLoop:
-    """Evaluate the blocks on a frequency grid [Hz] (one pass for every vehicle and speed).
-
-    ``stable``: the blocks' :func:`~tiltgain.linear.vehicle_system.stability`, if known.
-    """
+def open_loop(blocks: Blocks, freq_hz: npt.ArrayLike, with_dfz: bool = True) -> OpenLoop:
+    """Evaluate the blocks on a frequency grid [Hz] (one pass for every vehicle and speed)."""
     freq = np.asarray(freq_hz, dtype=float).reshape(-1)
     omega = 2.0 * np.pi * freq
-    shape = blocks.lateral.den.shape[:-1]
     with np.errstate(all="ignore"):
         lat = blocks.lateral.at(omega)
         t = blocks.tilt.at(omega)
         g1, g2t = lat[..., 0, :], lat[..., 1, :] * t
-        finite = {"lateral dynamics": _finite(lat, shape, 2),
-                  "tilt position loop": _finite(t, shape, 1)}
-        load = tilt_load = load_dc = tilt_load_dc = None
+        load = tilt_load = load_dc = tilt_load_dc = sus = g3 = g4 = None
         if with_dfz:
             sus = blocks.suspension.at(omega)
             g3, g4 = blocks.g3.at(omega), blocks.g4.at(omega)
@@ -177,13 +190,10 @@ def open_loop(blocks: Blocks, freq_hz: npt.ArrayLike, with_dfz: bool = True,
             sus_dc = blocks.suspension.dc_gain()
             load_dc = sus_dc[..., 0] + blocks.g4.dc_gain() * sus_dc[..., 1]
             tilt_load_dc = blocks.g3.dc_gain() * sus_dc[..., 1]
-            finite["rear suspension roll"] = _finite(sus, shape, 2)
-            finite["cabin moment"] = _finite(g3, shape, 1) & _finite(g4, shape, 1)
-    if stable is None:
-        stable = np.all(np.stack(list(stability(blocks).values())), axis=0)
     return OpenLoop(blocks=blocks, freq_hz=freq, g1=g1, g2t=g2t, t=t,
                     lateral_dc=blocks.lateral.dc_gain(), load=load, tilt_load=tilt_load,
-                    load_dc=load_dc, tilt_load_dc=tilt_load_dc, stable=stable, finite=finite)
+                    load_dc=load_dc, tilt_load_dc=tilt_load_dc, ok=stability(blocks),
+                    sus=sus, g3=g3, g4=g4)
 
 
 def _finite(values: ComplexArray, shape: tuple[int, ...], axes: int) -> BoolArray:
@@ -348,7 +358,6 @@ def vehicle_responses(v: VehicleParams, speed: float, freq_hz: npt.ArrayLike,
     ``laws``: each ``"kinematic"``, ``"compensated"`` or None (the vehicle file's law).
     """
     blocks = model_blocks(v, float(speed))
-    check_blocks(blocks)
     ol = open_loop(blocks, freq_hz)
     check_open_loop(ol)
     out = []
@@ -370,11 +379,14 @@ def vehicle_responses(v: VehicleParams, speed: float, freq_hz: npt.ArrayLike,
 
 
 def check_open_loop(ol: OpenLoop) -> None:
-    """Raise ModelError naming the block and the first speed where the plant is not finite."""
+    """Raise ModelError at the first speed (of one vehicle) where a block is unstable or the
+    plant is not finite, naming the block."""
+    check_blocks(ol.blocks, ol.ok)
+    finite = ol.finite()
     for label in ("lateral dynamics", "rear suspension roll", "cabin moment",
                   "tilt position loop"):
-        if label in ol.finite:
-            check_finite(label, ~ol.finite[label], ol.blocks.speeds, mask=True)
+        if label in finite:
+            check_finite(label, ~finite[label], ol.blocks.speeds, mask=True)
 
 
 def check_closed_loop(cl: ClosedLoop, speeds: npt.ArrayLike) -> None:

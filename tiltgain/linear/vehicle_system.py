@@ -127,15 +127,16 @@ def stability(blocks: Blocks) -> dict[str, BoolArray]:
     return out
 
 
-def check_blocks(blocks: Blocks, order: npt.ArrayLike | None = None) -> None:
+def check_blocks(blocks: Blocks, ok: dict[str, BoolArray] | None = None) -> None:
     """Raise ModelError at the first speed where a block of one vehicle is unstable.
 
     Parameters
     ----------
     blocks : Blocks
-        One vehicle's blocks (leading axes (), (S,) or (1, S)).
-    order : array_like of int, optional
-        The order in which the speeds are checked (default: as given).
+        One vehicle's blocks (leading axes (), (S,) or (1, S)); the speeds are checked in
+        their order.
+    ok : dict, optional
+        Their :func:`stability`, if known.
 
     Raises
     ------
@@ -144,17 +145,14 @@ def check_blocks(blocks: Blocks, order: npt.ArrayLike | None = None) -> None:
         of an unstable system says nothing about the vehicle.
     """
     speeds = np.atleast_1d(blocks.speeds)
-    for j in (np.arange(speeds.size) if order is None else np.asarray(order, dtype=int)):
-        speed = float(speeds[j])
-        if not speed > 0:
-            raise ModelError(f"speed must be > 0 m/s, got {speed:g}")
-    ok = {k: np.reshape(v, -1) for k, v in stability(blocks).items()}
-    bad = ~np.all(np.stack(list(ok.values())), axis=0)
-    if not np.any(bad):
-        return
-    for j in (np.arange(speeds.size) if order is None else np.asarray(order, dtype=int)):
-        if bad[j]:
-            _raise_unstable(blocks, ok, int(j), float(speeds[j]))
+    if not np.all(speeds > 0):
+        speed = float(speeds[np.flatnonzero(~(speeds > 0))[0]])
+        raise ModelError(f"speed must be > 0 m/s, got {speed:g}")
+    masks = {k: np.reshape(v, -1) for k, v in (ok or stability(blocks)).items()}
+    bad = ~np.all(np.stack(list(masks.values())), axis=0)
+    if np.any(bad):
+        j = int(np.flatnonzero(bad)[0])
+        _raise_unstable(blocks, masks, j, float(speeds[j]))
 
 
 def _raise_unstable(blocks: Blocks, ok: dict[str, BoolArray], j: int, speed: float) -> None:
