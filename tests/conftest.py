@@ -5,7 +5,9 @@ Tests take these as fixtures; nothing is imported from this module (pytest loads
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
+from typing import NamedTuple
 
 import pytest
 
@@ -13,6 +15,25 @@ from tiltgain.config import Override
 from tiltgain.io.vehicle_file import load_config
 
 _CLEVER = Path(__file__).resolve().parents[1] / "configs" / "clever.yaml"
+_GOLDEN_NUMBERS = Path(__file__).resolve().parent / "golden" / "numbers.json"
+
+
+class Golden(NamedTuple):
+    """A number the tool produced, pinned: its value and the tolerance the tests allow."""
+
+    value: float
+    tolerance: float
+
+    def approx(self):
+        return pytest.approx(self.value, abs=self.tolerance)
+
+
+@pytest.fixture(scope="session")
+def golden():
+    """The pinned numbers of tests/golden/numbers.json by name (how each was obtained, how to
+    regenerate them: tests/golden/README.md): ``golden["clever_k_dtheta_30kmh"].value``."""
+    data = json.loads(_GOLDEN_NUMBERS.read_text(encoding="utf-8"))
+    return {name: Golden(float(d["value"]), float(d["tolerance"])) for name, d in data.items()}
 
 
 @pytest.fixture(scope="session")

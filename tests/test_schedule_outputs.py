@@ -17,7 +17,7 @@ import pytest
 
 from tiltgain.config import Override
 from tiltgain.design.between import interpolated_rise
-from tiltgain.design.brute_force import criterion_excess_db
+from tiltgain.design.brute_force import closed_loop_ay, criterion_excess_db
 from tiltgain.design.sweep import COLUMNS, frequency_grid, sweep
 from tiltgain.io.c_header import calibration_pair
 from tiltgain.io.calibration import curves, schedule_a2l, schedule_cdfx, schedule_dcm
@@ -42,39 +42,56 @@ def uneven():
 # ---------------------------------------------------------------------------------------------
 # 1. Every row is a decision.
 
-def test_default_holds_the_low_speed_rows_at_the_30_kmh_gain(schedule):
+def test_default_holds_the_low_speed_rows_at_the_30_kmh_gain(schedule, golden):
     rows = {r.speed_kmh: r for r in schedule.rows}
     k_max = schedule.config.sweep.k_max
     assert rows[10].status == rows[20].status == "held"
     assert rows[10].K_dtheta == rows[20].K_dtheta == rows[30].K_dtheta
     assert rows[30].status == "ok"
     assert all(r.K_dtheta < 0.5 * k_max for r in schedule.rows)      # no k_max row
-    # The remaining excess is that of the held gain, computed independently.
+    # The remaining excess is that of the held gain, computed independently (python-control).
     cfg = schedule.config
     for kmh in (10, 20):
-        r = vehicle_response(cfg.vehicle, rows[kmh].speed_ms, schedule.freq_hz)
-        excess = criterion_excess_db("no-rise", r.ay(rows[kmh].K_dtheta), r.ay_steady, 0.0)
+        excess = python_control_excess(cfg, rows[kmh].speed_ms, rows[kmh].K_dtheta,
+                                       schedule.freq_hz)
         assert rows[kmh].criterion_excess_db == pytest.approx(excess, abs=1e-5)
+        assert rows[kmh].criterion_excess_db == golden[f"clever_excess_{kmh}kmh_db"].approx()
         assert excess > 1.0
     assert any("10 km/h: held" in text for text in schedule.reports)
 
 
-def test_no_k_max_row_in_any_table(schedule):
+def python_control_excess(cfg, speed, gain, freq):
+    """The criterion's excess [dB] at ``gain`` from python-control (independent of the core)."""
+    h, steady = closed_loop_ay(cfg, speed, gain, freq)
+    return criterion_excess_db(cfg.sweep.criterion, h, steady, cfg.sweep.tol)
+
+
+def test_no_k_max_row_in_any_table(schedule, golden):
+    k30 = golden["clever_k_dtheta_30kmh"]
     doc = json.loads(schedule_json(schedule))
     assert {r["status"] for r in doc["rows"]} == {"ok", "held"}
-    assert max(r["K_dtheta"] for r in doc["rows"]) == pytest.approx(0.391807)
+    assert max(r["K_dtheta"] for r in doc["rows"]) == k30.approx()
     csv_rows = list(csv.DictReader(io.StringIO(schedule_csv(schedule))))
     assert [r["status"] for r in csv_rows[:3]] == ["held", "held", "ok"]
-    assert csv_rows[0]["K_dtheta"] == csv_rows[2]["K_dtheta"] == "0.391807"
+    assert csv_rows[0]["K_dtheta"] == csv_rows[2]["K_dtheta"] == f"{k30.value:.6g}"
+    # Independent: python-control's closed loop meets the criterion at the golden gain and
+    # misses it 1e-4 below, so it is the minimum gain to 1e-4.
+    v30 = 30 / 3.6
+    assert python_control_excess(schedule.config, v30, k30.value, schedule.freq_hz) <= 1e-5
+    assert python_control_excess(schedule.config, v30, k30.value - 1e-4, schedule.freq_hz) > 0
 
 
-def test_least_rise_is_todays_gain_and_says_so():
+def test_least_rise_is_todays_gain_and_says_so(golden):
     sched = sweep(load_config(CLEVER, [Override("sweep.infeasible", "least-rise")]))
     rows = {r.speed_kmh: r for r in sched.rows}
+    k20 = golden["clever_least_rise_20kmh"]
     assert rows[10].status == "least-rise" and rows[10].K_dtheta == pytest.approx(1.0)
-    assert rows[20].status == "least-rise" and rows[20].K_dtheta == pytest.approx(0.999353,
-                                                                                   abs=1e-5)
+    assert rows[20].status == "least-rise" and rows[20].K_dtheta == k20.approx()
     assert rows[30].status == "ok"
+    # Independent: python-control finds no smaller worst rise 2e-3 either side.
+    at = [python_control_excess(sched.config, rows[20].speed_ms, k, sched.freq_hz)
+          for k in (k20.value - 2e-3, k20.value, k20.value + 2e-3)]
+    assert at[1] <= min(at[0], at[2]) + 1e-9
 
 
 def test_fail_exits_1_and_writes_nothing(cli, tmp_path):
@@ -95,10 +112,11 @@ def test_hold_with_nothing_to_hold_fails_too(cli, tmp_path):
     assert "no speed meets the criterion" in result.output
 
 
-def test_terminal_table_shows_status_and_the_check(cli, tmp_path):
+def test_terminal_table_shows_status_and_the_check(cli, tmp_path, golden):
     result = cli("sweep", CLEVER, "--out", tmp_path / "o", "--no-plots")
     assert result.exit_code == 0, result.output
-    assert re.search(r"\n\s+10\s+0\.3918\s+held\s+14\.875", result.output)
+    k30, excess = golden["clever_k_dtheta_30kmh"].value, golden["clever_excess_10kmh_db"].value
+    assert re.search(rf"\n\s+10\s+{k30:.4f}\s+held\s+{excess:.3f}", result.output)
     assert "between breakpoints (every 1 km/h)" in result.output
 
 
@@ -310,13 +328,18 @@ def test_interpolated_rise_agrees_with_the_sweeps_response():
                                                          0.0), abs=1e-9)
 
 
-def test_check_runs_by_default_and_is_in_the_json(schedule, tmp_path):
+def test_check_runs_by_default_and_is_in_the_json(schedule, tmp_path, golden):
     check = schedule.check
     assert check is not None and check.step_kmh == 1.0
     assert len(check.speeds_kmh) == 111
     doc = json.loads(schedule_json(schedule))["between_breakpoints"]
     assert doc["worst_speed_kmh"] == 10.0                     # the held row
-    assert doc["worst_excess_db"] == pytest.approx(14.8753, abs=1e-3)
+    excess = golden["clever_excess_10kmh_db"]
+    assert doc["worst_excess_db"] == excess.approx()
+    # Independent: python-control at 10 km/h with the held gain as the table writes it.
+    held = golden["clever_k_dtheta_30kmh"].value
+    assert python_control_excess(schedule.config, 10 / 3.6, held, schedule.freq_hz) == \
+        pytest.approx(excess.value, abs=excess.tolerance)
     assert doc["passes"] is True
     assert doc["worst_excess_between_ok_rows_db"] <= 1e-3
     # At the breakpoints the check reproduces the rows' own excess.

@@ -115,9 +115,32 @@ def test_unstable_nominal_vehicle_is_exit_3_naming_speed_and_block(tmp_path):
     assert not out.exists()
 
 
-# σr just below the value where the lateral dynamics turns unstable at 10 km/h (2.34794 m,
-# bisected with vehicle_blocks): the nominal vehicle is stable, σr·(1 + 1e-3) is not.
+# σr just below the value where the lateral dynamics turns unstable at 10 km/h (the golden
+# clever_sigma_r_limit_10kmh_m): the nominal vehicle is stable, σr·(1 + 1e-3) is not.
 EDGE_SIGMA_R = "2.3468 m"
+
+
+def lateral_poles_by_hand(cfg, speed):
+    """Eigenvalues of eqs 11-18 with both tyre lags, the matrix written out here."""
+    lat = cfg.vehicle.lateral
+    m, iz, a, b = lat.m, lat.I_z, lat.a, lat.b
+    cf, cr, rf, rr = lat.C_alpha_f, 2 * lat.C_alpha_r, speed / lat.sigma_f, speed / lat.sigma_r
+    # states v, r, α'f, α'r; αf = δf − (v + a·r)/V, αr = Kδr·θ − (v − b·r)/V, α' = α/(1 + σs/V)
+    A = np.array([[0, -speed, cf / m, cr / m],
+                  [0, 0, a * cf / iz, -b * cr / iz],
+                  [-rf / speed, -rf * a / speed, -rf, 0],
+                  [-rr / speed, rr * b / speed, 0, -rr]])
+    return np.linalg.eigvals(A)
+
+
+def test_the_sigma_r_limit_is_where_a_lateral_pole_crosses(golden):
+    limit = golden["clever_sigma_r_limit_10kmh_m"]
+    step = 2 * limit.tolerance
+    for sigma, sign in ((limit.value - step, -1), (limit.value + step, 1)):
+        cfg = load_config(CLEVER, [Override("lateral.sigma_r", repr(sigma))])
+        assert np.sign(max(lateral_poles_by_hand(cfg, 10 / 3.6).real)) == sign
+    assert float(EDGE_SIGMA_R.split()[0]) * (1 + 1e-3) > limit.value > float(
+        EDGE_SIGMA_R.split()[0])
 
 
 def test_unstable_perturbed_vehicle_is_reported_not_counted_as_zero(tmp_path):
