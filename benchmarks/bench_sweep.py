@@ -1,16 +1,18 @@
 """Time the default sweep against the brute-force python-control scan, and the command line.
 
-Run from the repository root after installing the project:
+Run from the repository root after installing the project, on a quiet machine:
 
     python benchmarks/bench_sweep.py
 
-Prints the figures and their ratios against the speed targets of the sweep (the in-process
-sweep, its speed-up over python-control, `tiltgain --help`, the whole command); it asserts
-nothing.
+Prints measured figures (best and median) and their ratios against the speed targets of
+issue 14 (the in-process sweep with the check between breakpoints, its speed-up over the
+python-control scan of ``design/brute_force.py`` measured in the same run) and issue 18 (the
+whole ``tiltgain sweep`` command with plots); asserts nothing.
 """
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import sys
@@ -18,10 +20,15 @@ import tempfile
 import time
 from pathlib import Path
 
-from _timing import best_of
+from _timing import best_and_median, load_line
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs" / "clever.yaml"
+
+SWEEP_TARGET_S = 0.003
+SPEEDUP_TARGET = 4000
+HELP_TARGET_S = 0.5
+COMMAND_TARGET_S = 1.2   # issue 18
 
 
 def command(*args: str) -> None:
@@ -31,19 +38,19 @@ def command(*args: str) -> None:
 
 def main() -> None:
     from tiltgain import load_config, sweep
-    from tiltgain.design.brute_force import brute_force_gain
+    from tiltgain.design.between import between_check
+    from tiltgain.design.brute_force import between_check_per_speed, brute_force_gain
 
-
+    print(load_line())
     cfg = load_config(CONFIG)
     sweep(cfg)  # warm-up: first calls pay numpy's lazy initialisation
-    fast = best_of(20, lambda: sweep(cfg))
-    no_check = best_of(20, lambda: sweep(cfg, check_step_kmh=0))
-    from tiltgain.design.between import between_check
-    from tiltgain.design.brute_force import between_check_per_speed
+    fast, fast_med = best_and_median(20, lambda: sweep(cfg))
+    no_check, no_check_med = best_and_median(20, lambda: sweep(cfg, check_step_kmh=0))
     schedule = sweep(cfg)
-    check = best_of(20, lambda: between_check(cfg, schedule.rows, schedule.freq_hz))
-    check_slow = best_of(3, lambda: between_check_per_speed(cfg, schedule.rows,
-                                                            schedule.freq_hz))
+    check, check_med = best_and_median(20, lambda: between_check(cfg, schedule.rows,
+                                                                 schedule.freq_hz))
+    check_slow, _ = best_and_median(1, lambda: between_check_per_speed(cfg, schedule.rows,
+                                                                       schedule.freq_hz))
     speeds = cfg.sweep.speeds_ms
     t0 = time.perf_counter()
     for v in speeds:
@@ -53,27 +60,37 @@ def main() -> None:
     script = Path(sys.executable).with_name("tiltgain")
     exe = str(script) if script.exists() else shutil.which("tiltgain")
     help_cmd = [exe, "--help"] if exe else [sys.executable, "-m", "tiltgain", "--help"]
-    help_time = best_of(5, lambda: subprocess.run(help_cmd, check=True,
-                                                  stdout=subprocess.DEVNULL))
+    help_time, help_med = best_and_median(5, lambda: subprocess.run(
+        help_cmd, check=True, stdout=subprocess.DEVNULL))
     with tempfile.TemporaryDirectory() as tmp:
-        full = best_of(3, lambda: command("sweep", str(CONFIG), "--out", f"{tmp}/out", "-q"))
-        tables = best_of(3, lambda: command("sweep", str(CONFIG), "--out", f"{tmp}/t", "-q",
-                                            "--no-plots"))
+        full, full_med = best_and_median(3, lambda: command("sweep", str(CONFIG), "--out",
+                                                            f"{tmp}/out", "-q"))
+        tables, tables_med = best_and_median(3, lambda: command("sweep", str(CONFIG), "--out",
+                                                                f"{tmp}/t", "-q", "--no-plots"))
 
     n = len(speeds)
-    print(f"{f'default sweep, {n} speeds, in-process (best of 20):':<52} {1e3 * fast:8.2f} ms  "
-          f"target <= 20 ms    ({fast / 0.020:.2f} of target)")
-    print(f"{'the same without the check between breakpoints:':<52} {1e3 * no_check:8.2f} ms")
-    print(f"{'check between breakpoints (111 speeds), batched:':<52} {1e3 * check:8.2f} ms  "
-          f"per-speed reference {1e3 * check_slow:.1f} ms ({check_slow / check:.0f} x)")
-    print(f"{'brute-force python-control scan, same speeds:':<52} {slow:8.2f} s")
-    print(f"{'speed-up of the sweep over the scan:':<52} {slow / fast:8.0f} x   "
-          f"target >= 100 x    ({slow / fast / 100:.1f} times the target)")
-    label = f"`{' '.join(Path(c).name for c in help_cmd)}`, whole process (best of 5):"
-    print(f"{label:<52} {help_time:8.3f} s   target <= 0.5 s   ({help_time / 0.5:.2f} of target)")
-    print(f"{'`tiltgain sweep` with plots, whole process (best of 3):':<52} {full:8.2f} s   "
-          f"target <= 1.5 s   ({full / 1.5:.2f} of target)")
-    print(f"{'`tiltgain sweep --no-plots`, whole process (best of 3):':<52} {tables:8.2f} s")
+    w = 58
+    print(f"{f'default sweep(), {n} speeds, with the check (best / median of 20):':<{w}} "
+          f"{1e3 * fast:7.2f} / {1e3 * fast_med:.2f} ms   target <= {1e3 * SWEEP_TARGET_S:g} ms "
+          f"({fast / SWEEP_TARGET_S:.2f} of target)")
+    print(f"{'  without the check between breakpoints:':<{w}} "
+          f"{1e3 * no_check:7.2f} / {1e3 * no_check_med:.2f} ms")
+    print(f"{'  the check alone (111 speeds, one batched pass):':<{w}} "
+          f"{1e3 * check:7.2f} / {1e3 * check_med:.2f} ms   python-control per speed "
+          f"{check_slow:.2f} s ({check_slow / check:.0f} x)")
+    print(f"{'brute-force python-control scan, same speeds (once):':<{w}} {slow:7.2f} s")
+    print(f"{'speed-up of sweep() over the scan (best):':<{w}} {slow / fast:7.0f} x   "
+          f"target >= {SPEEDUP_TARGET} x   ({slow / fast / SPEEDUP_TARGET:.2f} of target)")
+    label = f"`{' '.join(Path(c).name for c in help_cmd)}`, whole process (best / median of 5):"
+    print(f"{label:<{w}} {help_time:7.3f} / {help_med:.3f} s   target <= {HELP_TARGET_S:g} s   "
+          f"({help_time / HELP_TARGET_S:.2f} of target)")
+    print(f"{'`tiltgain sweep` with plots, whole process (best / median of 3):':<{w}} "
+          f"{full:7.2f} / {full_med:.2f} s   target <= {COMMAND_TARGET_S:g} s   "
+          f"({full / COMMAND_TARGET_S:.2f} of target; issue 18)")
+    print(f"{'`tiltgain sweep --no-plots`, whole process (best / median of 3):':<{w}} "
+          f"{tables:7.2f} / {tables_med:.2f} s")
+    if os.environ.get("OMP_NUM_THREADS") != "1":
+        print("(OMP_NUM_THREADS is not 1: numpy may use several cores)")
 
 
 if __name__ == "__main__":

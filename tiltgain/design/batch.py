@@ -293,7 +293,8 @@ def closed_loops(config: Config, ol: OpenLoop, params: ParamSet,
         cl = ol.closed_loop(kdd, ktd, with_dfz)
         if fixed is None and law == DTC_LAW:
             return cl, cl
-        return cl, ol.closed_loop(*demand(params, speeds, DTC_LAW, ol.lateral_dc), with_dfz)
+        return cl, ol.closed_loop(*demand(params, speeds, DTC_LAW, ol.lateral_dc), with_dfz,
+                                  with_gain=False)
 
 
 def batch_sweep(config: Config, params: ParamSet | None = None,

@@ -152,24 +152,43 @@ class OpenLoop:
                         g3=self.g3, g4=self.g4)
 
     def closed_loop(self, K_delta_d: npt.ArrayLike, K_theta_d: npt.ArrayLike,
-                    with_dfz: bool = True) -> ClosedLoop:
-        """The closed loop of eq 64 with demand gains of the open loop's leading shape."""
+                    with_dfz: bool = True, with_gain: bool = True) -> ClosedLoop:
+        """The closed loop of eq 64 with demand gains of the open loop's leading shape.
+
+        ``with_gain=False`` gives only the Kδθ = 0 parts (``*_per_gain`` are empty arrays):
+        what the paper's DTC needs.
+        """
         kdd = np.asarray(K_delta_d, dtype=float)
         ktd = np.asarray(K_theta_d, dtype=float)
         kdd3, ktd3 = kdd[..., None], ktd[..., None]
         ay_dtc = self.g1 * kdd3
-        ay_dtc += self.g2t * ktd3                        # P11·Kδd + P12·Kθd
-        steer_per_gain = (self.t - 1.0) * ktd3           # eq 58: −Kθd·(1 − T) per unit Kδθ
-        ay_per_gain = self.g1 * steer_per_gain
+        scratch = self.g2t * ktd3
+        ay_dtc += scratch                                # P11·Kδd + P12·Kθd
+        empty = np.zeros((0,), dtype=complex)
+        ay_per_gain = empty
+        if with_gain:
+            # eq 58: −Kθd·(1 − T) per unit Kδθ, times P11 (in place: the same products)
+            ay_per_gain = (self.t - 1.0) * ktd3
+            if ay_per_gain.shape != self.g1.shape:
+                ay_per_gain = np.broadcast_to(ay_per_gain, np.broadcast_shapes(
+                    ay_per_gain.shape, self.g1.shape)).copy()
+            np.multiply(self.g1, ay_per_gain, out=ay_per_gain)
         ay_steady = self.lateral_dc[..., 0] * kdd + self.lateral_dc[..., 1] * ktd
         if not with_dfz or self.load is None or self.tilt_load is None:
             return ClosedLoop(kdd, ktd, ay_dtc, ay_per_gain, ay_steady)
         assert self.load_dc is not None and self.tilt_load_dc is not None
         dfz_dtc = self.load * ay_dtc
-        dfz_dtc += self.tilt_load * ktd3
+        if scratch.shape == dfz_dtc.shape:
+            np.multiply(self.tilt_load, ktd3, out=scratch)
+            dfz_dtc += scratch
+        else:
+            dfz_dtc += self.tilt_load * ktd3
         dfz_steady = self.load_dc * ay_steady + self.tilt_load_dc * ktd
-        return ClosedLoop(kdd, ktd, ay_dtc, ay_per_gain, ay_steady, dfz_dtc,
-                          self.load * ay_per_gain, dfz_steady)
+        dfz_per_gain = empty
+        if with_gain:
+            dfz_per_gain = self.load * ay_per_gain
+        return ClosedLoop(kdd, ktd, ay_dtc, ay_per_gain, ay_steady, dfz_dtc, dfz_per_gain,
+                          dfz_steady)
 
 
 def open_loop(blocks: Blocks, freq_hz: npt.ArrayLike, with_dfz: bool = True) -> OpenLoop:
@@ -391,7 +410,6 @@ def check_open_loop(ol: OpenLoop) -> None:
 
 def check_closed_loop(cl: ClosedLoop, speeds: npt.ArrayLike) -> None:
     """Raise ModelError naming the first speed where the closed loop is not finite."""
-    parts = [cl.ay_dtc, cl.ay_per_gain]
-    if cl.dfz_dtc is not None and cl.dfz_per_gain is not None:
-        parts += [cl.dfz_dtc, cl.dfz_per_gain]
+    parts = [x for x in (cl.ay_dtc, cl.ay_per_gain, cl.dfz_dtc, cl.dfz_per_gain)
+             if x is not None and x.size]
     check_finite("closed loop", np.stack(np.broadcast_arrays(*parts), axis=-2), speeds)
