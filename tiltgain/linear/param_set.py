@@ -124,7 +124,10 @@ class ParamSet:
         """:meth:`get` as a read-only column of shape (N, 1), made once per key."""
         col = self._columns.get(key)
         if col is None:
-            col = self.get(key)[:, None]
+            if key in self.values:
+                col = self.values[key][:, None]
+            else:
+                col = np.full((self.size, 1), float(_lookup(self.base, key)))
             col.flags.writeable = False
             self._columns[key] = col
         return col

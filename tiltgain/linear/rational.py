@@ -38,8 +38,11 @@ def coefficients(*terms: Any) -> FloatArray:
     The terms are broadcast to one shape and stacked along a new last axis: ``coefficients(
     a, 0.0, b)`` is ``a·s² + b`` for every element of the arrays ``a`` and ``b``.
     """
-    arrays = np.broadcast_arrays(*(np.asarray(t, dtype=float) for t in terms))
-    return np.stack(arrays, axis=-1)
+    arrays = [np.asarray(t, dtype=float) for t in terms]
+    out = np.empty((*np.broadcast_shapes(*(a.shape for a in arrays)), len(arrays)))
+    for k, a in enumerate(arrays):
+        out[..., k] = a
+    return out
 
 
 def _horner_real(coefs: list[FloatArray], x: FloatArray) -> FloatArray:
@@ -201,6 +204,9 @@ def hurwitz(den: npt.ArrayLike) -> BoolArray:
     """
     c = np.asarray(den, dtype=float)
     finite = np.all(np.isfinite(c), axis=-1)
+    if c.shape[-1] > 1 and np.all(finite) and np.all(c[..., 0] != 0):
+        with np.errstate(all="ignore"):  # no padding: one degree for all
+            return _routh(c * np.sign(c[..., :1]))
     c = np.where(finite[..., None], c, 0.0)
     lead = np.argmax(c != 0.0, axis=-1)  # leading zeros per polynomial
     out = np.zeros(c.shape[:-1], dtype=bool)
