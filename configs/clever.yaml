@@ -173,9 +173,11 @@ sweep:                                     # section 7, figure 32
   infeasible:                              # rows where no gain meets the criterion (docs/vehicle-file.md)
     value: hold
     assumed: >-
-      not in the paper; below 30 km/h no gain meets no-rise, and the paper's schedule levels
-      off towards low speed, so such rows take the gain of the nearest speed that meets it
-      rather than the least-rise gain (which is k_max at 10 km/h)
+      not in the paper; below V* (about 21 km/h) no gain meets no-rise, and the paper's
+      schedule levels off towards low speed (figure 32), so such rows are held at K*, the gain
+      at the feasibility boundary V* (the lowest speed where some gain meets the criterion):
+      a gain set by the vehicle and the criterion, not by the table's speeds, and continuous
+      with the schedule from V* up (docs/model.md)
   warn_steady_state:
     value: 0.5
     assumed: a steady-state ay/ayd below 0.5 (-6 dB) is reported as far below the demand

@@ -13,6 +13,7 @@ import pytest
 
 from tiltgain.config import Override
 from tiltgain.design.batch import batch_sweep
+from tiltgain.design.boundary import TOLERANCE_KMH
 from tiltgain.design.brute_force import closed_loop_ay
 from tiltgain.design.monotone import _Cached, monotone_gain
 from tiltgain.design.optimiser import criterion_bounds, minimum_gain, smallest_admissible_gain
@@ -99,42 +100,61 @@ def test_vehicles_in_one_pass_equal_each_vehicle_alone(clever, actuator, law):
 
 
 # The least-rise gain of a row that misses the criterion sits at a flat minimax, where
-# different arithmetic (python-control's evaluation here) moves it by up to ~1e-7.
-LEAST_RISE_GAIN_TOL = 1e-6
+# different arithmetic (python-control's evaluation here) moves it by up to ~1e-7 (no-rise) and
+# ~1.3e-6 (monotone: the level bisection stops at a relative 1e-13, and near a smooth minimum
+# the gain moves as the square root of the level); so does the gain held at a feasibility
+# boundary (the least-rise gain there).
+LEAST_RISE_GAIN_TOL = 1e-5
 
 
-def reference_rows(cfg):
+def reference_rows(cfg, boundaries):
     """Every row by the definitions: ay/ayd from python-control at Kδθ = 0 and 1 (the response
     is affine in Kδθ), the single-row exact solver on all the criterion's bounds, the status
-    and the policy as the vehicle file's docs state them (nearest ok speed, ties to the higher
-    speed)."""
+    and the policy as the vehicle file's docs state them: a held row takes the least-rise gain
+    at the nearest feasibility boundary on its side. The boundaries are the core's, each
+    checked here by the definitions: ok at its feasible end, not ok two tolerances beyond."""
     s = cfg.sweep
     freq = frequency_grid(s.band, s.points_per_decade)
-    rows = []
-    for speed in s.speeds_ms:
+
+    def definition(speed, tol_db):
         h0, steady = closed_loop_ay(cfg, speed, 0.0, freq)
         h1, _ = closed_loop_ay(cfg, speed, 1.0, freq)
-        choice = minimum_gain(criterion_bounds(s.criterion, h0, h1 - h0, steady), s.tol, s.k_max)
+        choice = minimum_gain(criterion_bounds(s.criterion, h0, h1 - h0, steady), tol_db,
+                              s.k_max)
+        return choice, steady
+
+    for b in boundaries:
+        beyond = b.speed_kmh + (-2 if b.infeasible_side == "below" else 2) * TOLERANCE_KMH
+        at, steady = definition(b.speed_kmh / 3.6, s.tol)
+        assert at.feasible and steady > 0
+        past, steady_past = definition(beyond / 3.6, s.tol)
+        assert not (past.feasible and steady_past > 0)
+        minimax = definition(b.speed_kmh / 3.6, -200.0)[0].gain
+        assert minimax == pytest.approx(b.gain, abs=LEAST_RISE_GAIN_TOL)
+    rows = []
+    for speed in s.speeds_ms:
+        choice, steady = definition(speed, s.tol)
         rows.append([speed, choice.gain, "ok" if choice.feasible and steady > 0 else "infeasible",
                      choice.feasible])
-    ok = [(v, g) for v, g, st, _ in rows if st == "ok"]
     for row in rows:
         if row[2] == "ok":
             continue
+        kmh = row[0] * 3.6
+        near = [(abs(b.speed_kmh - kmh), b.gain) for b in boundaries
+                if (b.infeasible_side == "below") == (kmh < b.speed_kmh)]
         if s.infeasible == "least-rise":
             row[2] = "least-rise"
-        elif s.infeasible == "hold" and ok:
-            row[1] = min(ok, key=lambda o: (abs(o[0] - row[0]), -o[0]))[1]
-            row[2] = "held"
+        elif s.infeasible == "hold" and near:
+            row[1], row[2] = min(near)[1], "held"
     return rows
 
 
 def assert_rows_are_the_definitions(cfg, b=None, i=0):
     b = b or batch_sweep(cfg)
-    rows = reference_rows(cfg)
+    rows = reference_rows(cfg, sweep(cfg, check_step_kmh=0).boundaries)
     assert list(b.status_text()[i]) == [r[2] for r in rows]
     for j, (_, gain, status, feasible) in enumerate(rows):
-        tol = GAIN_TOL if feasible or status == "held" else LEAST_RISE_GAIN_TOL
+        tol = GAIN_TOL if feasible and status != "held" else LEAST_RISE_GAIN_TOL
         assert b.K_dtheta[i, j] == pytest.approx(gain, abs=tol), (j, status)
 
 

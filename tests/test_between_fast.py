@@ -51,13 +51,20 @@ def test_batched_check_equals_the_per_speed_check(name):
     assert_same_report(fast.to_dict(), slow.to_dict())
 
 
-def assert_same_report(fast, slow):
-    assert fast.keys() == slow.keys()
-    for key, want in slow.items():
-        if isinstance(want, float) and not isinstance(want, bool):
-            assert fast[key] == pytest.approx(want, rel=1e-12, abs=1e-9), key
-        else:
-            assert fast[key] == want, key
+def assert_same_report(fast, slow, where="check"):
+    """Equal reports: the same keys, texts and flags, floats within the levels' tolerance."""
+    if isinstance(slow, dict):
+        assert fast.keys() == slow.keys(), where
+        for key, want in slow.items():
+            assert_same_report(fast[key], want, f"{where}.{key}")
+    elif isinstance(slow, list):
+        assert len(fast) == len(slow), where
+        for k, (a, b) in enumerate(zip(fast, slow, strict=True)):
+            assert_same_report(a, b, f"{where}[{k}]")
+    elif isinstance(slow, float):
+        assert fast == pytest.approx(slow, rel=1e-12, abs=1e-9), where
+    else:
+        assert fast == slow, where
 
 
 def test_one_speed_is_the_batched_level():

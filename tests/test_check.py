@@ -301,10 +301,9 @@ def test_drift_in_the_calibration_formats_names_the_row(tmp_path, name, old, new
     out = sweep_all_formats(tmp_path / "all", "--format", "csv," + {
         "schedule_cal.c": "c", "schedule.dcm": "dcm", "schedule.cdfx": "cdfx"}[name])
     text = (out / name).read_text(encoding="utf-8")
+    # the first 0.391807 of the K_dtheta curve is the 30 km/h row (10 and 20 are held at K*)
     first = text.index(old)
-    # the third 0.391807 of the K_dtheta curve is the 30 km/h row (10 and 20 are held)
-    third = text.index(old, text.index(old, first + 1) + 1)
-    (out / name).write_text(text[:third] + new + text[third + len(old):], encoding="utf-8")
+    (out / name).write_text(text[:first] + new + text[first + len(old):], encoding="utf-8")
     result = check(CLEVER, "--against", out / name)
     assert result.exit_code == 1
     row = next(t for t in result.output.splitlines() if "0.3925" in t)

@@ -42,13 +42,17 @@ def uneven():
 # ---------------------------------------------------------------------------------------------
 # 1. Every row is a decision.
 
-def test_default_holds_the_low_speed_rows_at_the_30_kmh_gain(schedule, golden):
+def test_default_holds_the_low_speed_rows_at_the_gain_at_v_star(schedule, golden):
     rows = {r.speed_kmh: r for r in schedule.rows}
     k_max = schedule.config.sweep.k_max
+    star = schedule.boundary
+    assert star is not None and star.infeasible_side == "below"
+    assert star.speed_kmh == golden["clever_v_star_kmh"].approx()
+    assert star.gain == golden["clever_k_star"].approx()
     assert rows[10].status == rows[20].status == "held"
-    assert rows[10].K_dtheta == rows[20].K_dtheta == rows[30].K_dtheta
+    assert rows[10].K_dtheta == rows[20].K_dtheta == star.gain   # not the 30 km/h gain
     assert rows[30].status == "ok"
-    assert all(r.K_dtheta < 0.5 * k_max for r in schedule.rows)      # no k_max row
+    assert all(r.K_dtheta < k_max * (1 - 1e-6) for r in schedule.rows)      # no k_max row
     # The remaining excess is that of the held gain, computed independently (python-control).
     cfg = schedule.config
     for kmh in (10, 20):
@@ -56,8 +60,8 @@ def test_default_holds_the_low_speed_rows_at_the_30_kmh_gain(schedule, golden):
                                        schedule.freq_hz)
         assert rows[kmh].criterion_excess_db == pytest.approx(excess, abs=1e-5)
         assert rows[kmh].criterion_excess_db == golden[f"clever_excess_{kmh}kmh_db"].approx()
-        assert excess > 1.0
-    assert any("10 km/h: held" in text for text in schedule.reports)
+        assert excess > 0.1
+    assert any("10 km/h: held" in text and "V* =" in text for text in schedule.reports)
 
 
 def python_control_excess(cfg, speed, gain, freq):
@@ -67,13 +71,14 @@ def python_control_excess(cfg, speed, gain, freq):
 
 
 def test_no_k_max_row_in_any_table(schedule, golden):
-    k30 = golden["clever_k_dtheta_30kmh"]
+    k30, k_star = golden["clever_k_dtheta_30kmh"], golden["clever_k_star"]
     doc = json.loads(schedule_json(schedule))
     assert {r["status"] for r in doc["rows"]} == {"ok", "held"}
-    assert max(r["K_dtheta"] for r in doc["rows"]) == k30.approx()
+    assert max(r["K_dtheta"] for r in doc["rows"]) == k_star.approx()     # below k_max = 1
     csv_rows = list(csv.DictReader(io.StringIO(schedule_csv(schedule))))
     assert [r["status"] for r in csv_rows[:3]] == ["held", "held", "ok"]
-    assert csv_rows[0]["K_dtheta"] == csv_rows[2]["K_dtheta"] == f"{k30.value:.6g}"
+    assert csv_rows[0]["K_dtheta"] == csv_rows[1]["K_dtheta"] == f"{k_star.value:.6g}"
+    assert csv_rows[2]["K_dtheta"] == f"{k30.value:.6g}"
     # Independent: python-control's closed loop meets the criterion at the golden gain and
     # misses it 1e-4 below, so it is the minimum gain to 1e-4.
     v30 = 30 / 3.6
@@ -115,8 +120,8 @@ def test_hold_with_nothing_to_hold_fails_too(cli, tmp_path):
 def test_terminal_table_shows_status_and_the_check(cli, tmp_path, golden):
     result = cli("sweep", CLEVER, "--out", tmp_path / "o", "--no-plots")
     assert result.exit_code == 0, result.output
-    k30, excess = golden["clever_k_dtheta_30kmh"].value, golden["clever_excess_10kmh_db"].value
-    assert re.search(rf"\n\s+10\s+{k30:.4f}\s+held\s+{excess:.3f}", result.output)
+    k_star, excess = golden["clever_k_star"].value, golden["clever_excess_10kmh_db"].value
+    assert re.search(rf"\n\s+10\s+{k_star:.4f}\s+held\s+{excess:.3f}", result.output)
     assert "between breakpoints (every 1 km/h)" in result.output
 
 
@@ -336,8 +341,8 @@ def test_check_runs_by_default_and_is_in_the_json(schedule, tmp_path, golden):
     assert doc["worst_speed_kmh"] == 10.0                     # the held row
     excess = golden["clever_excess_10kmh_db"]
     assert doc["worst_excess_db"] == excess.approx()
-    # Independent: python-control at 10 km/h with the held gain as the table writes it.
-    held = golden["clever_k_dtheta_30kmh"].value
+    # Independent: python-control at 10 km/h with the held gain (K*) as the table writes it.
+    held = golden["clever_k_star"].value
     assert python_control_excess(schedule.config, 10 / 3.6, held, schedule.freq_hz) == \
         pytest.approx(excess.value, abs=excess.tolerance)
     assert doc["passes"] is True

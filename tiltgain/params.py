@@ -345,7 +345,8 @@ class SweepSettings:
                       between(0.001, 100))
     infeasible: str = _choice(INFEASIBLE_POLICIES,
                               "rows where no gain in 0..k_max meets the criterion: 'hold' the "
-                              "gain of the nearest speed that meets it (status held), take the "
+                              "gain at the feasibility boundary on their side (K* at V*, the "
+                              "lowest speed where a gain meets it; status held), take the "
                               "'least-rise' gain (status least-rise), or 'fail' the sweep")
     # mypy reads the _q/_choice/_n fields above as having defaults (they return Any, as
     # dataclasses.field does); at run time none has one, so the order below is valid.

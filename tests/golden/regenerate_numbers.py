@@ -41,21 +41,35 @@ def sigma_r_limit(kmh: float = 10.0) -> float:
 
 
 def main() -> None:
-    rows = {r.speed_kmh: r for r in sweep(load_config(CLEVER)).rows}
+    schedule = sweep(load_config(CLEVER))
+    rows = {r.speed_kmh: r for r in schedule.rows}
+    star = schedule.boundary
+    assert star is not None
     least = {r.speed_kmh: r for r in sweep(load_config(
         CLEVER, [Override("sweep.infeasible", "least-rise")])).rows}
     sweep_cmd = "tiltgain sweep configs/clever.yaml"
     numbers = {
         "clever_k_dtheta_30kmh": {
             "value": written(rows[30].K_dtheta), "tolerance": 5e-7,
-            "source": f"{sweep_cmd}: schedule.csv, K_dtheta [rad/rad] at 30 km/h (also the held "
-                      "gain of 10 and 20 km/h)",
+            "source": f"{sweep_cmd}: schedule.csv, K_dtheta [rad/rad] at 30 km/h",
             "independent check": "python-control closed loop: the criterion holds there and "
                                  "fails 1e-4 below (tests/test_schedule_outputs.py)"},
+        "clever_v_star_kmh": {
+            "value": written(star.speed_kmh), "tolerance": 3e-4,
+            "source": f"{sweep_cmd}: the feasibility boundary V* [km/h] (Schedule.boundary), "
+                      "the same on every grid",
+            "independent check": "plain bisection on speed with python-control and the exact "
+                                 "solver's definition (design/brute_force.py "
+                                 "boundary_by_bisection; tests/test_boundary.py)"},
+        "clever_k_star": {
+            "value": written(star.gain), "tolerance": 1e-5,
+            "source": f"{sweep_cmd}: K* [rad/rad], the least-rise gain at V*, held at 10 and "
+                      "20 km/h",
+            "independent check": "as clever_v_star_kmh"},
         "clever_excess_10kmh_db": {
             "value": written(rows[10].criterion_excess_db), "tolerance": 1e-4,
-            "source": f"{sweep_cmd}: criterion_excess_db [dB] of the held 10 km/h row, the "
-                      "check's worst speed",
+            "source": f"{sweep_cmd}: criterion_excess_db [dB] of the 10 km/h row, held at K*, "
+                      "the check's worst speed",
             "independent check": "python-control closed loop at the held gain, criterion from "
                                  "its definition (tests/test_schedule_outputs.py)"},
         "clever_excess_20kmh_db": {

@@ -45,12 +45,7 @@ def schedule_table(schedule: Any) -> str:
                      f"{r.dfz_peak_dtc:>9.1f} {r.dfz_peak:>9.1f} {r.load_transfer_ratio:>7.3f}")
     check = getattr(schedule, "check", None)
     if check is not None:
-        speed, rise = check.worst
-        if speed is not None and rise is not None:
-            lines.append(f"between breakpoints (every {check.step_kmh:g} km/h): worst excess "
-                         f"{max(rise - c.sweep.tol, 0.0):.3f} dB at {speed:g} km/h; "
-                         + ("passes" if check.passes else "FAILS")
-                         + " between rows that are ok")
+        lines.append(f"between breakpoints (every {check.step_kmh:g} km/h): {check.summary()}")
     lines.append(f"{DTC_DESCRIPTION}; SDTC: {c.vehicle.controller.steer_demand} steer demand "
                  "with the scheduled Kδθ")
     return "\n".join(lines)

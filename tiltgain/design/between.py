@@ -16,6 +16,7 @@ and, with ``refine``, adds breakpoints where it fails.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -30,7 +31,10 @@ from ..linear.rational import BoolArray
 from ..linear.response import OpenLoop, check_open_loop, open_loop
 from ..linear.vehicle_system import model_blocks
 from ..units import kmh_to_ms, ms_to_kmh
+from .optimiser import IntArray
+from .rowsolve import Rows, optimise_rows
 from .schedule import ScheduleRow
+from .stretches import Stretch, failing_stretches, ranges_text, runs
 
 __all__ = ["SLACK_DB", "BetweenCheck", "Plant", "written", "table_as_written",
            "dense_speeds_kmh", "check_speeds_ms", "interpolated_rise", "in_ok_span",
@@ -118,9 +122,10 @@ def check_speeds_ms(design_ms: FloatArray, step_kmh: float) -> FloatArray:
 
 
 def _levels(config: Config, table: GainTable, ol: OpenLoop, speeds_ms: FloatArray,
-            ) -> tuple[FloatArray, FloatArray]:
+            ) -> tuple[FloatArray, FloatArray, Rows, FloatArray]:
     """The criterion's worst ratio [dB] and the steady-state ay/ayd at every speed, with the
-    table's three gains interpolated there (eqs 58-63), from the open loop at those speeds."""
+    table's three gains interpolated there (eqs 58-63), from the open loop at those speeds;
+    with the rows of ay/ayd (affine in Kδθ) and the interpolated Kδθ, for the causes."""
     kd = np.interp(speeds_ms, table.speeds, table.K_dtheta)
     kdd = np.interp(speeds_ms, table.speeds, table.K_delta_d)
     ktd = np.interp(speeds_ms, table.speeds, table.K_theta_d)
@@ -141,7 +146,7 @@ def _levels(config: Config, table: GainTable, ol: OpenLoop, speeds_ms: FloatArra
             raise ValueError(f"unknown criterion {criterion!r}")
         ratio = np.where(den > 0, num / den, np.where(num > 0, np.inf, 1.0))  # as Bounds.ratio
         rise = 20.0 * np.log10(np.max(ratio, axis=1))
-    return rise, steady
+    return rise, steady, Rows.of(cl, ol.stable), kd
 
 
 def interpolated_rise(config: Config, table: GainTable, speed: float,
@@ -160,7 +165,7 @@ def interpolated_rise(config: Config, table: GainTable, speed: float,
     v = np.array([float(speed)])
     ol = Plant(ParamSet.single(config.vehicle), freq_hz, v).at(v)
     check_open_loop(ol)
-    rise, steady = _levels(config, table, ol, v)
+    rise, steady, _, _ = _levels(config, table, ol, v)
     return float(rise[0]), float(steady[0])
 
 
@@ -187,6 +192,9 @@ class BetweenCheck:
         rise_db <= tol_db + slack_db.
     added_kmh : tuple of float
         Breakpoints ``refine`` added [km/h].
+    cause : ndarray of int or None
+        Why each failing speed fails: an index into :data:`~.stretches.CAUSES` (-1 where it
+        passes).
     """
 
     step_kmh: float
@@ -197,6 +205,28 @@ class BetweenCheck:
     tol_db: float
     slack_db: float = SLACK_DB
     added_kmh: tuple[float, ...] = ()
+    cause: IntArray | None = None
+
+    @property
+    def stretches(self) -> tuple[Stretch, ...]:
+        """Every run of failing speeds, rows ok or not, with its cause and worst excess."""
+        cause = (self.cause if self.cause is not None
+                 else np.zeros(len(self.speeds_kmh), dtype=np.intp))
+        return failing_stretches(self.speeds_kmh, self.rise_db, self.failing, cause,
+                                 self.tol_db)
+
+    def summary(self) -> str:
+        """One line: the worst excess, and the speed ranges where it fails and passes."""
+        speed, rise = self.worst
+        text = ("no finite level of the criterion" if speed is None or rise is None
+                else f"worst excess {max(rise - self.tol_db, 0.0):.3f} dB at {speed:g} km/h")
+        fails = ranges_text(self.speeds_kmh, self.failing)
+        passes = ranges_text(self.speeds_kmh, ~self.failing)
+        if fails:
+            text += "; fails " + ", ".join(fails)
+        if passes:
+            text += "; passes " + ", ".join(passes)
+        return text
 
     def _worst(self, mask: BoolArray) -> tuple[float | None, float | None]:
         values = np.where(mask & np.isfinite(self.rise_db), self.rise_db, -np.inf)
@@ -239,7 +269,10 @@ class BetweenCheck:
                 "failing_speeds_between_ok_rows": int(np.sum(self.failing & self.in_ok_span)),
                 "min_steady_state": float(np.min(self.steady_state)),
                 "max_steady_state": float(np.max(self.steady_state)),
-                "passes": self.passes, "refined_rows_kmh": list(self.added_kmh)}
+                "passes": self.passes, "refined_rows_kmh": list(self.added_kmh),
+                "failing_stretches": [x.to_dict() for x in self.stretches],
+                "passing_kmh": [[float(self.speeds_kmh[a]), float(self.speeds_kmh[b])]
+                                for a, b in runs(~self.failing)]}
 
 
 def in_ok_span(breakpoints_kmh: FloatArray, ok: BoolArray, speeds_kmh: FloatArray,
@@ -303,30 +336,50 @@ def between_check(config: Config, rows: Sequence[ScheduleRow], freq_hz: FloatArr
         plant = Plant(ParamSet.single(config.vehicle), freq_hz, speeds_ms)
     ol = plant.at(speeds_ms)
     check_open_loop(ol)
-    rise, steady = _levels(config, table, ol, speeds_ms)
-    return BetweenCheck(step_kmh=float(step_kmh), speeds_kmh=speeds, rise_db=rise,
-                        steady_state=steady, in_ok_span=in_ok_span(bp, ok, speeds),
-                        tol_db=config.sweep.tol, added_kmh=tuple(float(v) for v in added_kmh))
+    rise, steady, rows_, kd = _levels(config, table, ol, speeds_ms)
+    check = BetweenCheck(step_kmh=float(step_kmh), speeds_kmh=speeds, rise_db=rise,
+                         steady_state=steady, in_ok_span=in_ok_span(bp, ok, speeds),
+                         tol_db=config.sweep.tol,
+                         added_kmh=tuple(float(v) for v in added_kmh))
+    return dataclasses.replace(check, cause=_causes(config, check, rows_, kd))
+
+
+def _causes(config: Config, check: BetweenCheck, rows: Rows, kd: FloatArray) -> IntArray:
+    """The cause of each failing speed (:data:`~.stretches.CAUSES`), -1 where it passes."""
+    cause = np.full(len(check.speeds_kmh), -1)
+    bad = np.flatnonzero(check.failing)
+    if not bad.size:
+        return cause
+    sub = Rows(rows.a[bad], rows.b[bad], rows.steady[bad], rows.stable[bad], (1, bad.size))
+    d = optimise_rows(config, sub)
+    finite = np.isfinite(check.rise_db[bad])
+    code = np.where(d.feasible, np.where(kd[bad] < d.gain, 1, 2), 0)
+    code = np.where(sub.steady <= 0, 3, code)
+    cause[bad] = np.where(finite, code, 4)
+    return cause
 
 
 def check_note(config: Config, check: BetweenCheck, refine: bool, n_rows: int,
                max_rows: int) -> str:
-    """The sweep's note on the check between breakpoints (one line)."""
+    """The sweep's note on the check between breakpoints (one line): every speed range where
+    the interpolated schedule misses the criterion, with its cause and worst excess, and the
+    ranges where it passes (never "passes" over a range that fails)."""
     s = config.sweep
-    speed, rise = check.worst
     text = (f"between breakpoints (every {check.step_kmh:g} km/h, gains interpolated as the "
-            f"controller does): ")
-    if speed is None or rise is None:
-        return text + "no finite level of the criterion"
-    text += f"worst excess {rise - s.tol:.3g} dB over the {s.criterion} criterion at {speed:g} km/h"
-    ok_speed, ok_rise = check.worst_in_ok_spans
-    if ok_speed is not None and ok_rise is not None and (ok_speed != speed):
-        text += f"; between rows that meet it, {ok_rise - s.tol:.3g} dB at {ok_speed:g} km/h"
-    if check.passes:
-        text += "; passes between rows that meet it"
+            f"controller does): the {s.criterion} criterion ")
+    stretches = check.stretches
+    passes = ranges_text(check.speeds_kmh, ~check.failing)
+    if stretches:
+        text += "fails " + " and ".join(x.phrase() for x in stretches)
+        text += ("; passes " + ", ".join(passes)) if passes else ""
     else:
+        speed, rise = check.worst
+        text += "passes " + ", ".join(passes)
+        if speed is not None and rise is not None:
+            text += f" (worst excess {rise - s.tol:.3g} dB at {speed:g} km/h)"
+    if not check.passes:
         n = int(np.sum(check.failing & check.in_ok_span))
-        text += f"; fails at {n} speeds between rows that meet it"
+        text += f"; {n} failing speeds lie between rows that meet it"
         text += (f" (refinement stopped at {n_rows} rows, --max-rows {max_rows})" if refine
                  else " (--refine adds breakpoints there)")
     if check.added_kmh:

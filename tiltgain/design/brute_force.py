@@ -11,6 +11,7 @@ from its definition.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 
 import numpy as np
@@ -23,10 +24,11 @@ from ..linear.param_set import FloatArray
 from ..linear.rational import ComplexArray
 from ..units import kmh_to_ms
 from .between import BetweenCheck, dense_speeds_kmh, in_ok_span, table_as_written, written
+from .optimiser import criterion_bounds, smallest_admissible_gain
 from .schedule import ScheduleRow, frequency_grid
 
 __all__ = ["closed_loop_ay", "criterion_excess_db", "brute_force_gain",
-           "interpolated_rise_per_speed", "between_check_per_speed"]
+           "interpolated_rise_per_speed", "between_check_per_speed", "boundary_by_bisection"]
 
 
 def closed_loop_ay(config: Config, speed: float, gain: float, freq_hz: npt.ArrayLike,
@@ -147,6 +149,78 @@ def between_check_per_speed(config: Config, rows: Sequence[ScheduleRow], freq_hz
         with np.errstate(divide="ignore", invalid="ignore"):
             rise[k], steady[k] = interpolated_rise_per_speed(config, table,
                                                              float(kmh_to_ms(v)), freq_hz)
-    return BetweenCheck(step_kmh=float(step_kmh), speeds_kmh=speeds, rise_db=rise,
-                        steady_state=steady, in_ok_span=in_ok_span(bp, ok, speeds),
-                        tol_db=config.sweep.tol, added_kmh=tuple(float(v) for v in added_kmh))
+    check = BetweenCheck(step_kmh=float(step_kmh), speeds_kmh=speeds, rise_db=rise,
+                         steady_state=steady, in_ok_span=in_ok_span(bp, ok, speeds),
+                         tol_db=config.sweep.tol, added_kmh=tuple(float(v) for v in added_kmh))
+    cause = np.full(len(speeds), -1, dtype=np.intp)
+    for j in np.flatnonzero(check.failing):
+        cause[j] = _cause(config, table, float(kmh_to_ms(speeds[j])), freq_hz, rise[j],
+                          steady[j])
+    return dataclasses.replace(check, cause=cause)
+
+
+def _cause(config: Config, table: GainTable, speed: float, freq_hz: FloatArray, rise: float,
+           steady: float) -> int:
+    """Why the interpolated schedule fails at ``speed`` (an index into ``stretches.CAUSES``):
+    python-control's closed loop with the table's demand gains at Kδθ = 0 and 1 (the loop is
+    affine in Kδθ, which ``tests/test_vehicle_system.py`` checks), all the criterion's bounds,
+    and the exact solver's definition on them (itself checked against fine scans)."""
+    if not np.isfinite(rise):
+        return 4
+    if steady <= 0:
+        return 3
+    s = config.sweep
+    g = table.at(speed)
+    h0, _ = closed_loop_ay(config, speed, 0.0, freq_hz, gains=g)
+    h1, _ = closed_loop_ay(config, speed, 1.0, freq_hz, gains=g)
+    least = smallest_admissible_gain(criterion_bounds(s.criterion, h0, h1 - h0, steady),
+                                     10.0 ** (s.tol / 20.0), s.k_max)
+    if least is None:
+        return 0
+    return 1 if g.K_dtheta < least else 2
+
+
+def _ok_by_definition(config: Config, speed: float) -> bool:
+    """Some gain in 0..k_max meets the criterion at ``speed`` [m/s] and the steady state is
+    positive: python-control's responses at Kδθ = 0 and 1, the exact solver's definition on
+    all the criterion's bounds."""
+    s = config.sweep
+    freq = frequency_grid(s.band, s.points_per_decade)
+    h0, steady = closed_loop_ay(config, speed, 0.0, freq)
+    h1, _ = closed_loop_ay(config, speed, 1.0, freq)
+    found = smallest_admissible_gain(criterion_bounds(s.criterion, h0, h1 - h0, steady),
+                                     10.0 ** (s.tol / 20.0), s.k_max)
+    return found is not None and steady > 0
+
+
+def boundary_by_bisection(config: Config, ok_kmh: float, toward_kmh: float,
+                          tol_kmh: float = 1e-5) -> tuple[float, float]:
+    """The feasibility boundary next to an ok speed, by plain bisection with python-control.
+
+    From the ok speed ``ok_kmh`` towards ``toward_kmh`` [km/h], whole km/h are tested until one
+    is not ok; that step is halved until narrower than ``tol_kmh``. Returns the feasible end
+    [km/h] and the least-rise (minimax) gain there [rad/rad] (the exact solver's definition on
+    python-control's responses). The reference of :mod:`tiltgain.design.boundary`.
+    """
+    import math
+
+    from .optimiser import minimum_gain
+
+    step = -1.0 if toward_kmh < ok_kmh else 1.0
+    good = float(math.ceil(ok_kmh) if step < 0 else math.floor(ok_kmh))
+    bad = good + step
+    while _ok_by_definition(config, float(kmh_to_ms(bad))):
+        good, bad = bad, bad + step
+    while abs(good - bad) > tol_kmh:
+        mid = 0.5 * (good + bad)
+        if _ok_by_definition(config, float(kmh_to_ms(mid))):
+            good = mid
+        else:
+            bad = mid
+    s = config.sweep
+    freq = frequency_grid(s.band, s.points_per_decade)
+    speed = float(kmh_to_ms(good))
+    h0, steady = closed_loop_ay(config, speed, 0.0, freq)
+    h1, _ = closed_loop_ay(config, speed, 1.0, freq)
+    choice = minimum_gain(criterion_bounds(s.criterion, h0, h1 - h0, steady), -200.0, s.k_max)
+    return good, choice.gain

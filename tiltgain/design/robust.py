@@ -32,12 +32,12 @@ from ..linear.param_set import FloatArray, ParamSet
 from ..linear.rational import BoolArray, ComplexArray
 from ..linear.response import check_open_loop, closed_loop_response
 from ..units import ms_to_kmh
-from .batch import Rows, closed_loops, optimise_rows, search_least_rise, search_reference
 from .between import Plant
 from .intervals import batch_minimum_gain, interval_range, level_free
 from .monotone import monotone_gain
 from .optimiser import IntArray
 from .rows import schedule_rows
+from .rowsolve import Rows, closed_loops, optimise_rows, search_least_rise, search_reference
 from .sampling import Samples, StudySpec, sample
 from .schedule import Schedule, ScheduleRow, frequency_grid
 
@@ -267,9 +267,10 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
     """The smallest gain at each speed that meets the criterion for every vehicle.
 
     Speeds with no common gain (or with a vehicle that turns against the demand or is
-    unstable) are decided in the table by ``sweep.infeasible``, as
-    :func:`tiltgain.design.sweep.sweep` decides a single vehicle's rows: ``hold`` gives them
-    the common gain of the nearest speed that has one (status ``held``; the table's
+    unstable) are decided in the table by ``sweep.infeasible``: ``hold`` gives them the
+    common gain of the nearest speed that has one (unlike one vehicle's sweep, which holds at
+    the feasibility boundary: a common boundary would need a bisection on speed over every
+    vehicle) (status ``held``; the table's
     ``criterion_excess_db`` is the worst over all vehicles at that gain), ``least-rise`` the
     common gain of least worst excess, ``fail`` (or ``hold`` with no such speed) leaves them
     ``infeasible`` (no table is written). The :class:`RobustRow` keeps the per-speed truth: the
@@ -374,7 +375,7 @@ def _nominal_rows(config: Config, freq: FloatArray,
     ol = plant.at(speeds)
     check_open_loop(ol)  # the nominal vehicle's model must be usable, as in a sweep
     cl, dtc = closed_loops(config, ol, plant.params)
-    r = Rows.of(cl, ol.stable, speeds)
+    r = Rows.of(cl, ol.stable)
     d = optimise_rows(config, r)
     need = np.asarray(~d.feasible & r.stable)
     if s.criterion == "monotone":

@@ -19,6 +19,7 @@ from ..linear.param_set import FloatArray
 
 if TYPE_CHECKING:
     from .between import BetweenCheck
+    from .boundary import Boundary
 
 __all__ = ["STATUSES", "ROW_STATUSES", "STATUS_CODES", "DTC_LAW", "DTC_DESCRIPTION", "ScheduleRow",
            "COLUMNS", "COLUMN_UNITS", "Schedule", "frequency_grid", "check_row", "level_db"]
@@ -137,6 +138,10 @@ class Schedule:
         the criterion and what the policy did, the check between breakpoints.
     check : BetweenCheck or None
         The criterion on a dense speed grid with the interpolated schedule.
+    boundaries : tuple of Boundary
+        The feasibility boundaries next to the rows (:mod:`tiltgain.design.boundary`), in
+        increasing speed: where some gain starts or stops meeting the criterion, and the gain
+        there; :attr:`boundary` is V*.
     """
 
     config: Config
@@ -144,6 +149,15 @@ class Schedule:
     rows: tuple[ScheduleRow, ...]
     reports: tuple[str, ...]
     check: BetweenCheck | None = None
+    boundaries: tuple[Boundary, ...] = ()
+
+    @property
+    def boundary(self) -> Boundary | None:
+        """V* and K*: the lowest speed from which some gain in 0..k_max meets the criterion
+        (the lowest lower boundary), or None (no row meets it, or it is met down to the lowest
+        speed of the tool's range)."""
+        lower = [b for b in self.boundaries if b.infeasible_side == "below"]
+        return lower[0] if lower else None
 
     @property
     def all_ok(self) -> bool:

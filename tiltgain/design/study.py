@@ -9,7 +9,7 @@ deterministic row by row).
 
 Each vehicle is swept with its own demand law, as ``tiltgain sweep`` would sweep its file,
 and its rows that miss the criterion are decided by the base file's ``sweep.infeasible``
-(``held`` at the vehicle's nearest ok speed, ``least-rise``, or left ``infeasible`` under
+(``held`` at the vehicle's feasibility boundary, ``least-rise``, or left ``infeasible`` under
 ``fail``: a study writes no schedule, so such rows are reported, not refused). The load-
 transfer ratio is against the paper's DTC (kinematic law, Kδθ = 0), as in ``tiltgain sweep``.
 Nothing here reads or writes files.
@@ -118,11 +118,11 @@ class StudyResult:
     metrics: np.ndarray | None = None
 
 
-CHUNK_FORMAT = "3"
+CHUNK_FORMAT = "4"
 """Version of what a chunk holds, part of its key: 2 = statuses held/least-rise by
 ``sweep.infeasible`` and load-transfer ratios against the paper's DTC; 3 = status codes are
-indices into :data:`~tiltgain.design.schedule.STATUSES` (chunks saved by earlier versions are
-not reused)."""
+indices into :data:`~tiltgain.design.schedule.STATUSES`; 4 = held rows at the feasibility
+boundary's gain (chunks saved by earlier versions are not reused)."""
 
 
 def plan(spec: StudySpec, samples: Samples, size: int = CHUNK_SIZE) -> list[Chunk]:

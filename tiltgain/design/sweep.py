@@ -13,20 +13,26 @@ Every row is a decision. Where no gain in 0..k_max meets the criterion (or the s
 is wrong), the vehicle file's ``sweep.infeasible`` policy decides (:data:`STATUSES`):
 
 ``hold`` (default)
-    the gain of the nearest speed that meets the criterion — the paper's schedule levels off
-    towards low speed (figure 32) — status ``held``; the excess that remains at that gain is
-    in ``criterion_excess_db``;
+    the gain at the feasibility boundary on the row's side (:mod:`.boundary`: K*, the
+    least-rise gain at V*, the lowest speed where some gain meets the criterion) — the paper's
+    schedule levels off towards low speed (figure 32), and this level is set by the vehicle
+    and the criterion, not by the table's speeds — status ``held``; the excess that remains
+    at that gain is in ``criterion_excess_db``;
 ``least-rise``
     the gain that minimises the worst rise (often k_max), status ``least-rise``;
 ``fail``
     the row is ``infeasible`` and the command writes no table (exit 1).
 
-A row is also ``infeasible`` under ``hold`` when no speed meets the criterion. After the rows,
-the interpolated schedule is checked on a dense speed grid (:mod:`.between`); with
-``refine`` breakpoints are added where it fails.
+A row is also ``infeasible`` under ``hold`` when no speed meets the criterion. The Schedule
+carries the boundaries found (V* and K* as :attr:`~.schedule.Schedule.boundary`). After the
+rows, the interpolated schedule is checked on a dense speed grid (:mod:`.between`), which
+names every stretch that fails; with ``refine`` a breakpoint is put at V* and more are added
+where the check fails between ok rows.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import numpy.typing as npt
@@ -40,21 +46,23 @@ from ..linear.response import (
     vehicle_response,
 )
 from ..linear.vehicle_system import check_finite
-from ..units import kmh_to_ms
-from .batch import (
-    Decided,
-    Rows,
-    closed_loops,
-    decide,
-    optimise_rows,
-    search_least_rise,
-    search_reference,
-)
+from ..units import kmh_to_ms, ms_to_kmh
+from .batch import decide, hold_gains
 from .between import BetweenCheck, Plant, between_check, check_note, check_speeds_ms
+from .boundary import LATTICE_KMH, TOLERANCE_KMH, Boundary, find_boundaries
 from .intervals import batch_minimum_gain
 from .monotone import monotone_gain
 from .optimiser import GainChoice
 from .rows import schedule_rows
+from .rowsolve import (
+    OK,
+    Decided,
+    Rows,
+    closed_loops,
+    optimise_rows,
+    search_least_rise,
+    search_reference,
+)
 from .schedule import (
     COLUMN_UNITS,
     COLUMNS,
@@ -69,7 +77,7 @@ from .schedule import (
 
 __all__ = ["ScheduleRow", "Schedule", "COLUMNS", "COLUMN_UNITS", "STATUSES", "STATUS_CODES",
            "DTC_LAW", "DTC_DESCRIPTION", "frequency_grid", "gain_choice", "dtc_response",
-           "sweep"]
+           "boundary_note", "sweep"]
 
 
 def gain_choice(config: Config, response: VehicleResponse) -> GainChoice:
@@ -90,7 +98,7 @@ def gain_choice(config: Config, response: VehicleResponse) -> GainChoice:
     s = config.sweep
     rows = Rows(a=response.ay_dtc[None], b=response.ay_per_gain[None],
                 steady=np.array([response.ay_steady]), stable=np.ones(1, dtype=bool),
-                shape=(1, 1), speeds=np.array([response.speed]))
+                shape=(1, 1))
     d = optimise_rows(config, rows)
     if d.feasible[0]:
         return GainChoice(float(d.gain[0]), True, float(d.rise_db[0]), int(d.rise_index[0]))
@@ -120,12 +128,26 @@ def dtc_response(config: Config, speed: float, freq_hz: npt.ArrayLike) -> Vehicl
     return vehicle_response(config.vehicle, speed, freq_hz, law=DTC_LAW)
 
 
+def _boundary_for(row: ScheduleRow, boundaries: tuple[Boundary, ...]) -> Boundary | None:
+    """The nearest boundary whose infeasible side holds the row (the one ``hold`` uses)."""
+    near = [(abs(b.speed_kmh - row.speed_kmh), -b.speed_kmh, k) for k, b in enumerate(boundaries)
+            if (b.infeasible_side == "below") == (row.speed_kmh < b.speed_kmh)]
+    return boundaries[min(near)[2]] if near else None
+
+
+def _side(b: Boundary) -> str:
+    v = f"{b.speed_kmh:.6g} km/h"
+    return (f"below the feasibility boundary V* = {v}" if b.infeasible_side == "below"
+            else f"above the feasibility boundary at {v}")
+
+
 def _reports(config: Config, row: ScheduleRow, d: Decided, j: int, freq: FloatArray,
-             ) -> list[str]:
+             boundaries: tuple[Boundary, ...]) -> list[str]:
     s, law = config.sweep, config.vehicle.controller.steer_demand
     kmh = f"{row.speed_kmh:g} km/h"
     out = []
     ratio = row.ay_steady_state
+    b = _boundary_for(row, boundaries)
     if ratio <= 0:
         out.append(f"{kmh}: in a steady turn the vehicle turns against the demand (steady-state "
                    f"ay/ayd = {ratio:+.3f}) with the {law} steer demand law; no steering gain "
@@ -136,29 +158,55 @@ def _reports(config: Config, row: ScheduleRow, d: Decided, j: int, freq: FloatAr
                    f"demanded lateral acceleration (ay/ayd = {ratio:.3f}, "
                    f"{20 * np.log10(ratio):.1f} dB) with the {law} steer demand law")
     if not d.feasible[j] and ratio > 0:
-        gain = float(d.opt_gain[j])
-        best = (f"the least-rise gain is the limit k_max = {s.k_max:g}, which"
-                if gain >= s.k_max * (1 - 1e-9) else f"the least-rise gain, {gain:.4g},")
-        out.append(f"{kmh}: no steering gain in 0..{s.k_max:g} meets the {s.criterion} criterion "
-                   f"within {s.tol:g} dB; {best} still exceeds it by "
-                   f"{float(d.opt_rise_db[j]) - s.tol:.3g} dB at {freq[d.opt_index[j]]:.3g} Hz")
-    if row.status == "held":
-        out.append(f"{kmh}: held (sweep.infeasible = hold) at the gain {row.K_dtheta:.4g} of the "
-                   f"nearest speed that meets the criterion; the criterion is exceeded there by "
+        text = (f"{kmh}: no steering gain in 0..{s.k_max:g} meets the {s.criterion} criterion "
+                f"within {s.tol:g} dB")
+        if b is not None:
+            text += f" ({_side(b)})"
+        if d.searched[j]:
+            gain = float(d.opt_gain[j])
+            best = (f"the least-rise gain is the limit k_max = {s.k_max:g}, which"
+                    if gain >= s.k_max * (1 - 1e-9) else f"the least-rise gain, {gain:.4g},")
+            text += (f"; {best} still exceeds it by {float(d.opt_rise_db[j]) - s.tol:.3g} dB at "
+                     f"{freq[d.opt_index[j]]:.3g} Hz")
+        out.append(text)
+    if row.status == "held" and b is not None:
+        where = "V* =" if b.infeasible_side == "below" else "the feasibility boundary at"
+        out.append(f"{kmh}: held (sweep.infeasible = hold) at {b.gain:.4g}, the gain at {where} "
+                   f"{b.speed_kmh:.6g} km/h (the least-rise gain there, where it just meets "
+                   f"the criterion); the criterion is exceeded at {kmh} by "
                    f"{row.criterion_excess_db - s.tol:.3g} dB")
     elif row.status == "least-rise":
         out.append(f"{kmh}: the least-rise gain {row.K_dtheta:.4g} is in the table "
                    "(sweep.infeasible = least-rise)")
     elif row.status == "infeasible":
-        why = ("no speed meets the criterion, so there is no gain to hold"
-               if s.infeasible == "hold" else "sweep.infeasible = fail")
+        why = "sweep.infeasible = fail"
+        if s.infeasible == "hold":
+            why = ("no speed meets the criterion, so there is no gain to hold" if not boundaries
+                   else f"no feasibility boundary on its side within the {LATTICE_KMH:g} km/h "
+                        "lattice, so there is no gain to hold")
         out.append(f"{kmh}: left undecided ({why}); no table is written")
     return out
 
 
+def boundary_note(config: Config, boundaries: tuple[Boundary, ...]) -> str | None:
+    """The sweep's note on V* (and any other feasibility boundary), one line."""
+    if not boundaries:
+        return None
+    s = config.sweep
+    parts = []
+    for b in boundaries:
+        name = "V* = " if b.infeasible_side == "below" and b is boundaries[0] else ""
+        what = "from" if b.infeasible_side == "below" else "up to"
+        parts.append(f"{what} {name}{b.speed_kmh:.6g} km/h (Kδθ = {b.gain:.4g} there)")
+    return (f"feasibility boundary: some gain in 0..{s.k_max:g} meets the {s.criterion} "
+            f"criterion " + ", ".join(parts) + f"; found on the {LATTICE_KMH:g} km/h lattice "
+            f"to {TOLERANCE_KMH:.2g} km/h, whatever the table's speeds")
+
+
 def _design(config: Config, plant: Plant, speeds: FloatArray,
-            ) -> tuple[list[ScheduleRow], list[str]]:
-    """The rows at ``speeds`` [m/s] (increasing) and their reports, from the plant."""
+            ) -> tuple[list[ScheduleRow], list[str], tuple[Boundary, ...]]:
+    """The rows at ``speeds`` [m/s] (increasing), their reports and the feasibility
+    boundaries next to them, from the plant."""
     s = config.sweep
     ol = plant.at(speeds)
     cl, dtc = closed_loops(config, ol, plant.params)
@@ -166,21 +214,27 @@ def _design(config: Config, plant: Plant, speeds: FloatArray,
         check_finite("steer demand law", np.stack([part.K_delta_d[0], part.K_theta_d[0]], -1),
                      speeds)
         check_closed_loop(part, speeds)
-    rows = Rows.of(cl, ol.stable, speeds)
+    rows = Rows.of(cl, ol.stable)
     d = optimise_rows(config, rows)
-    need = decide(config, rows, d, s.infeasible)
-    # The reports name the least-rise gain of every row that misses the criterion.
-    explain = need | ((d.status == STATUS_CODES["held"]) & ~d.feasible)
+    kmh = [round(float(ms_to_kmh(v)), 9) for v in speeds]
+    status = d.status.reshape(rows.shape)
+    boundaries = find_boundaries(config, plant.params, kmh, status == OK,
+                                 below_table=True)[0]
+    held = hold_gains(kmh, status, [boundaries]) if s.infeasible == "hold" else None
+    need = decide(config, rows, d, s.infeasible, held)
     if s.criterion == "monotone":
-        search_least_rise(config, rows, d, explain)
+        search_least_rise(config, rows, d, need)
     else:
-        search_reference(config, [(rows, d, np.flatnonzero(explain))])
+        search_reference(config, [(rows, d, np.flatnonzero(need))])
     statuses = [STATUSES[c] for c in d.status]
     out = schedule_rows(speeds, plant.freq_hz, cl, dtc, d.gain, statuses, d.rise_db)
     reports = []
     for j, row in enumerate(out):
-        reports.extend(_reports(config, row, d, j, plant.freq_hz))
-    return out, reports
+        reports.extend(_reports(config, row, d, j, plant.freq_hz, boundaries))
+    note = boundary_note(config, boundaries)
+    if note:
+        reports.append(note)
+    return out, reports, boundaries
 
 
 def sweep(config: Config, check_step_kmh: float = 1.0, refine: bool = False,
@@ -196,7 +250,8 @@ def sweep(config: Config, check_step_kmh: float = 1.0, refine: bool = False,
     check_step_kmh : float, optional
         Spacing of the speed grid of the check between breakpoints [km/h]; 0 skips it.
     refine : bool, optional
-        Add breakpoints where the interpolated schedule fails the criterion between rows that
+        Put a breakpoint at V* (when it lies between the table's speeds), then add
+        breakpoints where the interpolated schedule fails the criterion between rows that
         are ok, until it passes (within tol + :data:`~.between.SLACK_DB`) or the table has
         ``max_rows`` rows.
     max_rows : int, optional
@@ -221,8 +276,16 @@ def sweep(config: Config, check_step_kmh: float = 1.0, refine: bool = False,
     # Stability in the order the speeds were given, then between the breakpoints.
     check_open_loop(plant.at(given))
     added: list[float] = []
+    rows, reports, boundaries = _design(config, plant, design)
+    star = boundaries[0] if boundaries and boundaries[0].infeasible_side == "below" else None
+    if refine and star is not None and len(rows) < max_rows:
+        at = _written_up(star.speed_kmh)
+        if rows[0].speed_kmh < at < rows[-1].speed_kmh and all(
+                abs(r.speed_kmh - at) > 1e-9 for r in rows):
+            added.append(at)
+            design = np.unique(np.concatenate([design, kmh_to_ms(np.array([at]))]))
+            rows, reports, boundaries = _design(config, plant, design)
     while True:
-        rows, reports = _design(config, plant, design)
         check = (between_check(config, rows, freq, check_step_kmh, added, plant)
                  if checking else None)
         if not refine or check is None or check.passes or len(rows) >= max_rows:
@@ -232,10 +295,20 @@ def sweep(config: Config, check_step_kmh: float = 1.0, refine: bool = False,
             break
         added.extend(new)
         design = np.unique(np.concatenate([design, kmh_to_ms(np.array(new))]))
+        rows, reports, boundaries = _design(config, plant, design)
     if check is not None:
         reports.append(check_note(config, check, refine, len(rows), max_rows))
     return Schedule(config=config, freq_hz=freq, rows=tuple(rows), reports=tuple(reports),
-                    check=check)
+                    check=check, boundaries=boundaries)
+
+
+def _written_up(kmh: float) -> float:
+    """The smallest speed the tables write (6 significant digits) that is >= ``kmh``."""
+    x = float(f"{kmh:.6g}")
+    if x >= kmh:
+        return x
+    step = 10.0 ** (math.floor(math.log10(abs(kmh))) - 5)
+    return float(f"{x + step:.6g}")
 
 
 def _refinement_speeds(check: BetweenCheck, rows: list[ScheduleRow], room: int) -> list[float]:

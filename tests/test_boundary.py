@@ -1,0 +1,137 @@
+"""Issue 20: the feasibility boundary V* and K*, a hold that does not depend on the speed grid,
+--refine at V*, and a check between breakpoints that names every stretch that fails."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tiltgain.config import Override
+from tiltgain.design.boundary import LATTICE_KMH, TOLERANCE_KMH
+from tiltgain.design.brute_force import boundary_by_bisection
+from tiltgain.design.stretches import CAUSES
+from tiltgain.design.sweep import sweep
+from tiltgain.io.tables import schedule_json
+from tiltgain.io.vehicle_file import load_config
+
+CLEVER = Path(__file__).resolve().parents[1] / "configs" / "clever.yaml"
+
+
+@pytest.fixture(scope="module")
+def grids():
+    """The default file swept on 10, 5, 2 and 1 km/h grids."""
+    return {step: sweep(load_config(CLEVER, [Override("sweep.speeds", f"10:120:{step}")]))
+            for step in (10, 5, 2, 1)}
+
+
+def test_held_gains_and_v_star_do_not_depend_on_the_grid(grids):
+    stars = {step: s.boundary for step, s in grids.items()}
+    assert all(b is not None for b in stars.values())
+    ref = stars[10]
+    for step, s in grids.items():
+        held = [r.K_dtheta for r in s.rows if r.status == "held"]
+        assert held and all(k == pytest.approx(ref.gain, abs=1e-6) for k in held), step
+        assert stars[step].speed_kmh == pytest.approx(ref.speed_kmh, abs=1e-9), step
+        # below V* every row is held, from V* up every row is ok
+        for r in s.rows:
+            assert (r.status == "held") == (r.speed_kmh < ref.speed_kmh), (step, r.speed_kmh)
+    # The rows from V* up are unchanged: every speed two grids share has the same row.
+    for step in (5, 2, 1):
+        rows = {r.speed_kmh: r for r in grids[step].rows}
+        for r in grids[10].rows:
+            if r.speed_kmh > ref.speed_kmh:
+                assert rows[r.speed_kmh] == r, (step, r.speed_kmh)
+
+
+def test_v_star_and_k_star_equal_a_plain_bisection_with_python_control(grids, golden):
+    star = grids[10].boundary
+    speed, gain = boundary_by_bisection(grids[10].config, 30.0, 20.0)
+    assert star.speed_kmh == pytest.approx(speed, abs=TOLERANCE_KMH + 1e-5)
+    assert star.gain == pytest.approx(gain, abs=1e-5)
+    assert star.speed_kmh == golden["clever_v_star_kmh"].approx()
+    assert star.gain == golden["clever_k_star"].approx()
+    assert 20 < star.speed_kmh < 21 and TOLERANCE_KMH < 1e-3 and LATTICE_KMH == 1.0
+    assert star.excess_db <= 0.0                   # K* meets the criterion at V*
+    doc = star.to_dict()
+    assert doc["speed_kmh"] == star.speed_kmh and doc["K_dtheta"] == star.gain
+    assert doc["infeasible_side"] == "below" and doc["tolerance_kmh"] == TOLERANCE_KMH
+
+
+def test_a_table_that_starts_above_v_star_still_finds_it(grids):
+    s = sweep(load_config(CLEVER, [Override("sweep.speeds", "30:120:10")]))
+    assert all(r.status == "ok" for r in s.rows)
+    assert s.boundary == grids[10].boundary
+
+
+def test_the_kinematic_law_has_an_upper_boundary_too():
+    s = sweep(load_config(CLEVER, [Override("controller.steer_demand", "kinematic")]))
+    lower, upper = s.boundaries
+    assert lower.infeasible_side == "below" and upper.infeasible_side == "above"
+    assert lower.speed_kmh < 30 and 50 < upper.speed_kmh < 57.4   # ay/ayd(0) = 0 at 57.4
+    for r in s.rows:
+        if r.speed_kmh < lower.speed_kmh:
+            assert r.status == "held" and r.K_dtheta == lower.gain
+        elif r.speed_kmh > upper.speed_kmh:
+            assert r.status == "held" and r.K_dtheta == upper.gain
+        else:
+            assert r.status == "ok"
+    speed, gain = boundary_by_bisection(s.config, 50.0, 60.0)
+    assert upper.speed_kmh == pytest.approx(speed, abs=TOLERANCE_KMH + 1e-5)
+    assert upper.gain == pytest.approx(gain, abs=1e-5)
+
+
+def test_refine_puts_a_breakpoint_at_v_star(grids):
+    star = grids[10].boundary
+    s = sweep(grids[10].config, refine=True, max_rows=20)
+    at = [r for r in s.rows if abs(r.speed_kmh - star.speed_kmh) < 1e-3]
+    assert len(at) == 1 and at[0].status == "ok" and at[0].speed_kmh >= star.speed_kmh
+    assert at[0].speed_kmh in s.check.added_kmh
+    assert at[0].K_dtheta == pytest.approx(star.gain, abs=0.05)
+    assert s.boundary == star                      # the new row does not move V*
+
+
+def test_the_check_names_every_stretch_that_fails(grids):
+    s = grids[10]
+    check = s.check
+    stretches = check.stretches
+    assert [x.cause for x in stretches] == [CAUSES[0], CAUSES[1]]
+    low, mid = stretches
+    assert (low.from_kmh, low.to_kmh, low.worst_kmh) == (10.0, 20.0, 10.0)
+    assert (mid.from_kmh, mid.to_kmh) == (21.0, 21.0)   # 20-21: below the minimum gain
+    # Every failing speed is in a stretch, every stretch speed fails.
+    covered = np.zeros(len(check.speeds_kmh), dtype=bool)
+    for x in stretches:
+        covered |= (check.speeds_kmh >= x.from_kmh) & (check.speeds_kmh <= x.to_kmh)
+    np.testing.assert_array_equal(covered, check.failing)
+    doc = json.loads(schedule_json(s))["between_breakpoints"]
+    assert [x["cause"] for x in doc["failing_stretches"]] == [CAUSES[0], CAUSES[1]]
+    assert doc["passing_kmh"] == [[22.0, 120.0]]
+    note = s.reports[-1]
+    assert "fails 10-20 km/h (no gain meets the criterion" in note
+    assert "21 km/h (below the minimum gain" in note
+
+
+@pytest.mark.parametrize("overrides", [[], [Override("controller.steer_demand", "kinematic")],
+                                       [Override("sweep.criterion", "monotone")]])
+def test_no_summary_says_passes_over_a_speed_that_fails(overrides):
+    s = sweep(load_config(CLEVER, overrides))
+    check = s.check
+    for text in (s.reports[-1], check.summary()):
+        passes = text.split("passes ", 1)[1].split(";")[0].split(" (")[0] if "passes " in text \
+            else ""
+        for lo, hi in re.findall(r"(\d+(?:\.\d+)?)(?:-(\d+(?:\.\d+)?))? km/h", passes):
+            inside = (check.speeds_kmh >= float(lo)) & (check.speeds_kmh <= float(hi or lo))
+            assert not np.any(check.failing & inside), (text, lo, hi)
+
+
+def test_terminal_summary_names_where_it_fails(cli, tmp_path):
+    result = cli("sweep", CLEVER, "--out", tmp_path / "o", "--no-plots")
+    assert result.exit_code == 0, result.output
+    assert re.search(r"between breakpoints \(every 1 km/h\): worst excess [\d.]+ dB at 10 km/h; "
+                     r"fails 10-21 km/h; passes 22-120 km/h", result.output)
+    assert "feasibility boundary: some gain in 0..1 meets the no-rise criterion from V* = 20.9" \
+        in result.output

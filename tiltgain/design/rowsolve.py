@@ -1,0 +1,200 @@
+"""Rows of the criterion and the optimiser's answer for each: the steps every sweep shares.
+
+A row is one (vehicle, speed): the closed-loop ay/ayd ``H = a + K·b`` on the criterion grid.
+:func:`optimise_rows` finds every row's minimum gain exactly without the least-rise search;
+:func:`search_least_rise` and :func:`search_reference` find the least-rise gain of the rows that
+need it (``monotone`` row by row, the reference criteria all rows of all blocks in one
+bisection); :func:`held_rise` measures rows at given gains. :func:`closed_loops` gives a
+schedule's closed loop and the paper's DTC from one open loop. Statuses are indices into
+:data:`tiltgain.design.schedule.STATUSES`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+
+from ..config import Config
+from ..linear.param_set import FloatArray, ParamSet
+from ..linear.rational import BoolArray, ComplexArray
+from ..linear.response import ClosedLoop, OpenLoop, demand
+from .intervals import batch_minimum_gain, interval_range, level_free, ratio
+from .monotone import monotone_gain, monotone_worst
+from .optimiser import IntArray
+from .schedule import DTC_LAW, STATUS_CODES, STATUSES
+
+__all__ = ["OK", "HELD", "LEAST_RISE", "INFEASIBLE", "UNSTABLE", "Rows", "Decided",
+           "optimise_rows", "held_rise", "search_least_rise", "search_reference",
+           "closed_loops"]
+
+OK, HELD, LEAST_RISE, INFEASIBLE = (STATUS_CODES[s] for s in
+                                    ("ok", "held", "least-rise", "infeasible"))
+UNSTABLE = STATUSES.index("unstable")
+
+
+@dataclass(frozen=True)
+class Rows:
+    """The criterion's response of R = N·S rows: ``H = a + K·b`` on the grid.
+
+    Attributes
+    ----------
+    a, b : ndarray
+        Complex, shape (R, F).
+    steady : ndarray
+        H at s = 0, shape (R,).
+    stable : ndarray of bool
+        Shape (R,).
+    shape : tuple of int
+        (N, S).
+    """
+
+    a: ComplexArray
+    b: ComplexArray
+    steady: FloatArray
+    stable: BoolArray
+    shape: tuple[int, int]
+
+    @classmethod
+    def of(cls, cl: ClosedLoop, stable: BoolArray) -> Rows:
+        N, S, F = np.broadcast_shapes(cl.ay_dtc.shape, cl.ay_per_gain.shape)
+        return cls(cl.ay_dtc.reshape(N * S, F), cl.ay_per_gain.reshape(N * S, F),
+                   cl.ay_steady.reshape(-1), np.broadcast_to(stable, (N, S)).reshape(-1),
+                   (N, S))
+
+    def reference(self, criterion: str, rows: npt.ArrayLike) -> FloatArray:
+        """The bound's reference |H| may not exceed, for reference criteria."""
+        rows = np.asarray(rows)
+        return (np.abs(self.steady[rows]) if criterion == "no-rise"
+                else np.ones(rows.size))
+
+
+@dataclass
+class Decided:
+    """The optimiser's answer and the policy's decision for R rows (flat arrays).
+
+    ``gain``, ``status``, ``rise_db`` and ``rise_index`` are what the table holds; ``feasible``,
+    ``opt_gain``, ``opt_rise_db`` and ``opt_index`` the optimiser's own answer (its least-rise
+    gain where not feasible, if it was searched: ``searched``).
+    """
+
+    gain: FloatArray
+    status: IntArray
+    rise_db: FloatArray
+    rise_index: IntArray
+    feasible: BoolArray
+    opt_gain: FloatArray
+    opt_rise_db: FloatArray
+    opt_index: IntArray
+    searched: BoolArray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+
+
+def optimise_rows(config: Config, rows: Rows) -> Decided:
+    """Step 1: each stable row's minimum gain, without the least-rise search.
+
+    Rows with no admissible gain answer gain 0 (their worst ratio there), not feasible.
+    """
+    s = config.sweep
+    R = rows.steady.size
+    gain, rise = np.zeros(R), np.zeros(R)
+    feasible = np.zeros(R, dtype=bool)
+    index = np.zeros(R, dtype=np.intp)
+    idx = np.flatnonzero(rows.stable)
+    if s.criterion in ("no-rise", "below-demand"):
+        ref = rows.reference(s.criterion, idx)
+        sub = slice(None) if idx.size == R else idx
+        a, b = rows.a[sub], rows.b[sub]
+        alpha, beta, na2 = level_free(a, b)
+        lo, hi = interval_range(alpha, beta, na2, ref ** 2,
+                                np.full(idx.size, 10.0 ** (s.tol / 20.0)), s.k_max)
+        f = lo <= hi
+        g = np.where(f, lo, 0.0)
+        worst = ratio(a, b, ref, g)
+        ix = np.argmax(worst, axis=1)
+        with np.errstate(divide="ignore"):
+            ri = 20.0 * np.log10(worst[np.arange(idx.size), ix])
+        gain[idx], feasible[idx], rise[idx], index[idx] = g, f, ri, ix
+    elif s.criterion == "monotone":
+        for k in idx:
+            m = monotone_gain(rows.a[k], rows.b[k], s.tol, s.k_max, least_rise=False)
+            gain[k], feasible[k], rise[k], index[k] = m.gain, m.feasible, m.rise_db, m.rise_index
+    else:  # pragma: no cover - validated by the vehicle file
+        raise ValueError(f"unknown criterion {s.criterion!r}")
+    status = np.where(rows.stable, np.where(feasible & (rows.steady > 0), OK, INFEASIBLE),
+                      UNSTABLE)
+    return Decided(gain=gain, status=status, rise_db=rise, rise_index=index, feasible=feasible,
+                   opt_gain=gain.copy(), opt_rise_db=rise.copy(), opt_index=index.copy(),
+                   searched=np.zeros(R, dtype=bool))
+
+
+def held_rise(config: Config, rows: Rows, d: Decided, held: IntArray,
+              gains: FloatArray) -> None:
+    """Give the rows ``held`` the table gains ``gains`` (status held) and measure the worst
+    ratio of the criterion there (in place)."""
+    s = config.sweep
+    d.gain[held] = gains
+    d.status[held] = HELD
+    if s.criterion == "monotone":
+        d.rise_db[held], d.rise_index[held] = monotone_worst(rows.a[held], rows.b[held],
+                                                             d.gain[held])
+    else:
+        worst = ratio(rows.a[held], rows.b[held], rows.reference(s.criterion, held),
+                      d.gain[held])
+        ix = np.argmax(worst, axis=1)
+        with np.errstate(divide="ignore"):
+            d.rise_db[held] = 20.0 * np.log10(worst[np.arange(held.size), ix])
+        d.rise_index[held] = ix
+
+
+def search_least_rise(config: Config, rows: Rows, d: Decided, need: BoolArray) -> None:
+    """Step 3 for one block: the least-rise gain of the rows in ``need`` (monotone only; the
+    reference criteria are searched across blocks by :func:`search_reference`)."""
+    s = config.sweep
+    for k in np.flatnonzero(need):
+        m = monotone_gain(rows.a[k], rows.b[k], s.tol, s.k_max)
+        d.opt_gain[k], d.opt_rise_db[k], d.opt_index[k] = m.gain, m.rise_db, m.rise_index
+        d.searched[k] = True
+        if d.status[k] != HELD:
+            d.gain[k], d.rise_db[k], d.rise_index[k] = m.gain, m.rise_db, m.rise_index
+
+
+def search_reference(config: Config, pending: list[tuple[Rows, Decided, IntArray]]) -> None:
+    """Step 3 for reference criteria: every pending row of every block in one bisection."""
+    s = config.sweep
+    parts = [(r.a[k], r.b[k], r.reference(s.criterion, k)) for r, _, k in pending if k.size]
+    if not parts:
+        return
+    a, b, ref = (np.concatenate(x) for x in zip(*parts, strict=True))
+    g, _, rise, index = batch_minimum_gain(a, b, ref, s.tol, s.k_max)
+    start = 0
+    for _, d, k in pending:
+        sl = slice(start, start + k.size)
+        start += k.size
+        d.opt_gain[k], d.opt_rise_db[k], d.opt_index[k] = g[sl], rise[sl], index[sl]
+        d.searched[k] = True
+        table = k[d.status[k] != HELD]
+        keep = d.status[k] != HELD
+        d.gain[table], d.rise_db[table], d.rise_index[table] = (g[sl][keep], rise[sl][keep],
+                                                                index[sl][keep])
+
+
+def closed_loops(config: Config, ol: OpenLoop, params: ParamSet,
+                 fixed: tuple[npt.ArrayLike, npt.ArrayLike] | None = None,
+                 with_dfz: bool = True) -> tuple[ClosedLoop, ClosedLoop]:
+    """The schedule's closed loop (its law, or ``fixed`` demand gains per speed) and the paper's
+    DTC (kinematic law, each vehicle's own Kθd, read at Kδθ = 0) from one open loop."""
+    speeds = ol.speeds
+    N, S = params.size, speeds.size
+    law = params.base.controller.steer_demand
+    with np.errstate(all="ignore"):
+        if fixed is None:
+            kdd, ktd = demand(params, speeds, law, ol.lateral_dc)
+        else:
+            kdd = np.broadcast_to(np.asarray(fixed[0], dtype=float)[None, :], (N, S)).copy()
+            ktd = np.broadcast_to(np.asarray(fixed[1], dtype=float)[None, :], (N, S)).copy()
+        cl = ol.closed_loop(kdd, ktd, with_dfz)
+        if fixed is None and law == DTC_LAW:
+            return cl, cl
+        return cl, ol.closed_loop(*demand(params, speeds, DTC_LAW, ol.lateral_dc), with_dfz,
+                                  with_gain=False)
