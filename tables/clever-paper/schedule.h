@@ -4,18 +4,18 @@
  *
  * Rows (status: ok meets the criterion; held has the gain of the nearest speed that
  * meets it; least-rise has the gain of least worst rise; see docs/outputs.md):
- *       10 km/h  K_dtheta  0.385192  held
- *       20 km/h  K_dtheta  0.385192  held
+ *       10 km/h  K_dtheta  0.721491  held
+ *       20 km/h  K_dtheta  0.721491  held
  *       30 km/h  K_dtheta  0.385192  ok
  *       40 km/h  K_dtheta  0.270456  ok
  *       50 km/h  K_dtheta  0.253406  ok
- *       60 km/h  K_dtheta  0.253406  held
- *       70 km/h  K_dtheta  0.253406  held
- *       80 km/h  K_dtheta  0.253406  held
- *       90 km/h  K_dtheta  0.253406  held
- *      100 km/h  K_dtheta  0.253406  held
- *      110 km/h  K_dtheta  0.253406  held
- *      120 km/h  K_dtheta  0.253406  held
+ *       60 km/h  K_dtheta  0.257856  held
+ *       70 km/h  K_dtheta  0.257856  held
+ *       80 km/h  K_dtheta  0.257856  held
+ *       90 km/h  K_dtheta  0.257856  held
+ *      100 km/h  K_dtheta  0.257856  held
+ *      110 km/h  K_dtheta  0.257856  held
+ *      120 km/h  K_dtheta  0.257856  held
  *
  * tiltgain_<gain>_at(speed_kmh) interpolates linearly between breakpoints (uneven
  * spacing allowed) with precomputed reciprocal spacings: no division per call.
@@ -64,7 +64,7 @@ static const float tiltgain_speed_kmh[TILTGAIN_N] = {10.0f, 20.0f, 30.0f, 40.0f,
  * speeds: regenerate the table when the speeds change. */
 static const float tiltgain_inv_dspeed_kmh[TILTGAIN_N] = {0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.0f};
 /* [rad/rad] steering gain K_dtheta */
-static const float tiltgain_k_dtheta[TILTGAIN_N] = {0.385192f, 0.385192f, 0.385192f, 0.270456f, 0.253406f, 0.253406f, 0.253406f, 0.253406f, 0.253406f, 0.253406f, 0.253406f, 0.253406f};
+static const float tiltgain_k_dtheta[TILTGAIN_N] = {0.721491f, 0.721491f, 0.385192f, 0.270456f, 0.253406f, 0.257856f, 0.257856f, 0.257856f, 0.257856f, 0.257856f, 0.257856f, 0.257856f};
 /* [rad/(m/s^2)] steer demand gain K_delta_d */
 static const float tiltgain_k_delta_d[TILTGAIN_N] = {0.31104f, 0.07776f, 0.03456f, 0.01944f, 0.0124416f, 0.00864f, 0.00634776f, 0.00486f, 0.00384f, 0.0031104f, 0.00257058f, 0.00216f};
 /* [rad/(m/s^2)] tilt demand gain K_theta_d */

@@ -4,8 +4,8 @@
  *
  * Rows (status: ok meets the criterion; held has the gain of the nearest speed that
  * meets it; least-rise has the gain of least worst rise; see docs/outputs.md):
- *       10 km/h  K_dtheta  0.393892  held
- *       20 km/h  K_dtheta  0.393892  held
+ *       10 km/h  K_dtheta   0.93348  held
+ *       20 km/h  K_dtheta   0.93348  held
  *       30 km/h  K_dtheta  0.393892  ok
  *       40 km/h  K_dtheta  0.269821  ok
  *       50 km/h  K_dtheta  0.215092  ok
@@ -64,7 +64,7 @@ static const float tiltgain_speed_kmh[TILTGAIN_N] = {10.0f, 20.0f, 30.0f, 40.0f,
  * speeds: regenerate the table when the speeds change. */
 static const float tiltgain_inv_dspeed_kmh[TILTGAIN_N] = {0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.0f};
 /* [rad/rad] steering gain K_dtheta */
-static const float tiltgain_k_dtheta[TILTGAIN_N] = {0.393892f, 0.393892f, 0.393892f, 0.269821f, 0.215092f, 0.184579f, 0.165428f, 0.152462f, 0.143998f, 0.138541f, 0.134962f, 0.13261f};
+static const float tiltgain_k_dtheta[TILTGAIN_N] = {0.93348f, 0.93348f, 0.393892f, 0.269821f, 0.215092f, 0.184579f, 0.165428f, 0.152462f, 0.143998f, 0.138541f, 0.134962f, 0.13261f};
 /* [rad/(m/s^2)] steer demand gain K_delta_d */
 static const float tiltgain_k_delta_d[TILTGAIN_N] = {0.323255f, 0.0899752f, 0.0467752f, 0.0316552f, 0.0246568f, 0.0208552f, 0.0185629f, 0.0170752f, 0.0160552f, 0.0153256f, 0.0147858f, 0.0143752f};
 /* [rad/(m/s^2)] tilt demand gain K_theta_d */

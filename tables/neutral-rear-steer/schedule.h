@@ -4,7 +4,7 @@
  *
  * Rows (status: ok meets the criterion; held has the gain of the nearest speed that
  * meets it; least-rise has the gain of least worst rise; see docs/outputs.md):
- *       10 km/h  K_dtheta  0.606258  held
+ *       10 km/h  K_dtheta         1  held
  *       20 km/h  K_dtheta  0.606258  ok
  *       30 km/h  K_dtheta  0.133961  ok
  *       40 km/h  K_dtheta 0.0481685  ok
@@ -64,7 +64,7 @@ static const float tiltgain_speed_kmh[TILTGAIN_N] = {10.0f, 20.0f, 30.0f, 40.0f,
  * speeds: regenerate the table when the speeds change. */
 static const float tiltgain_inv_dspeed_kmh[TILTGAIN_N] = {0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.0f};
 /* [rad/rad] steering gain K_dtheta */
-static const float tiltgain_k_dtheta[TILTGAIN_N] = {0.606258f, 0.606258f, 0.133961f, 0.0481685f, 0.0243322f, 0.0118181f, 0.00440379f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
+static const float tiltgain_k_dtheta[TILTGAIN_N] = {1.0f, 0.606258f, 0.133961f, 0.0481685f, 0.0243322f, 0.0118181f, 0.00440379f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
 /* [rad/(m/s^2)] steer demand gain K_delta_d */
 static const float tiltgain_k_delta_d[TILTGAIN_N] = {0.31104f, 0.0777596f, 0.0345596f, 0.0194396f, 0.0124412f, 0.00863957f, 0.00634733f, 0.00485957f, 0.00383957f, 0.00310997f, 0.00257015f, 0.00215957f};
 /* [rad/(m/s^2)] tilt demand gain K_theta_d */

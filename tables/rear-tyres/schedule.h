@@ -4,8 +4,8 @@
  *
  * Rows (status: ok meets the criterion; held has the gain of the nearest speed that
  * meets it; least-rise has the gain of least worst rise; see docs/outputs.md):
- *       10 km/h  K_dtheta  0.412144  held
- *       20 km/h  K_dtheta  0.412144  held
+ *       10 km/h  K_dtheta  0.930037  held
+ *       20 km/h  K_dtheta  0.930037  held
  *       30 km/h  K_dtheta  0.412144  ok
  *       40 km/h  K_dtheta  0.274639  ok
  *       50 km/h  K_dtheta  0.220141  ok
@@ -64,7 +64,7 @@ static const float tiltgain_speed_kmh[TILTGAIN_N] = {10.0f, 20.0f, 30.0f, 40.0f,
  * speeds: regenerate the table when the speeds change. */
 static const float tiltgain_inv_dspeed_kmh[TILTGAIN_N] = {0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.0f};
 /* [rad/rad] steering gain K_dtheta */
-static const float tiltgain_k_dtheta[TILTGAIN_N] = {0.412144f, 0.412144f, 0.412144f, 0.274639f, 0.220141f, 0.189328f, 0.170832f, 0.160198f, 0.153983f, 0.150404f, 0.148491f, 0.147694f};
+static const float tiltgain_k_dtheta[TILTGAIN_N] = {0.930037f, 0.930037f, 0.412144f, 0.274639f, 0.220141f, 0.189328f, 0.170832f, 0.160198f, 0.153983f, 0.150404f, 0.148491f, 0.147694f};
 /* [rad/(m/s^2)] steer demand gain K_delta_d */
 static const float tiltgain_k_delta_d[TILTGAIN_N] = {0.324366f, 0.0910861f, 0.0478861f, 0.0327661f, 0.0257677f, 0.0219661f, 0.0196739f, 0.0181861f, 0.0171661f, 0.0164365f, 0.0158967f, 0.0154861f};
 /* [rad/(m/s^2)] tilt demand gain K_theta_d */

@@ -4,7 +4,7 @@
  *
  * Rows (status: ok meets the criterion; held has the gain of the nearest speed that
  * meets it; least-rise has the gain of least worst rise; see docs/outputs.md):
- *       10 km/h  K_dtheta  0.586475  held
+ *       10 km/h  K_dtheta         1  held
  *       20 km/h  K_dtheta  0.586475  ok
  *       30 km/h  K_dtheta  0.209784  ok
  *       40 km/h  K_dtheta  0.144363  ok
@@ -64,7 +64,7 @@ static const float tiltgain_speed_kmh[TILTGAIN_N] = {10.0f, 20.0f, 30.0f, 40.0f,
  * speeds: regenerate the table when the speeds change. */
 static const float tiltgain_inv_dspeed_kmh[TILTGAIN_N] = {0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.0f};
 /* [rad/rad] steering gain K_dtheta */
-static const float tiltgain_k_dtheta[TILTGAIN_N] = {0.586475f, 0.586475f, 0.209784f, 0.144363f, 0.132228f, 0.124576f, 0.119323f, 0.115503f, 0.112608f, 0.110342f, 0.108522f, 0.10703f};
+static const float tiltgain_k_dtheta[TILTGAIN_N] = {1.0f, 0.586475f, 0.209784f, 0.144363f, 0.132228f, 0.124576f, 0.119323f, 0.115503f, 0.112608f, 0.110342f, 0.108522f, 0.10703f};
 /* [rad/(m/s^2)] steer demand gain K_delta_d */
 static const float tiltgain_k_delta_d[TILTGAIN_N] = {0.32255f, 0.0892703f, 0.0460703f, 0.0309503f, 0.0239519f, 0.0201503f, 0.017858f, 0.0163703f, 0.0153503f, 0.0146207f, 0.0140809f, 0.0136703f};
 /* [rad/(m/s^2)] tilt demand gain K_theta_d */
