@@ -103,8 +103,25 @@ def test_vehicles_in_one_pass_equal_each_vehicle_alone(clever, actuator, law):
 # different arithmetic (python-control's evaluation here) moves it by up to ~1e-7 (no-rise) and
 # ~1.3e-6 (monotone: the level bisection stops at a relative 1e-13, and near a smooth minimum
 # the gain moves as the square root of the level); so does the gain held at a feasibility
-# boundary (the least-rise gain there).
+# boundary (the least-rise gain there, the middle of the admissible gains at the least level
+# for a reference criterion: checked against a golden-section search of the worst ratio,
+# which is convex in K for them).
 LEAST_RISE_GAIN_TOL = 1e-5
+
+
+def golden_section_minimax(bounds, k_max):
+    """The gain in [0, k_max] of least worst ratio of reference bounds, by golden-section
+    search (the worst ratio is a maximum of convex functions of K)."""
+    worst = lambda k: float(np.max(bounds.ratio(k)))  # noqa: E731
+    lo, hi = 0.0, float(k_max)
+    g = (5 ** 0.5 - 1) / 2
+    for _ in range(120):
+        a, b = hi - g * (hi - lo), lo + g * (hi - lo)
+        if worst(a) <= worst(b):
+            hi = b
+        else:
+            lo = a
+    return 0.5 * (lo + hi)
 
 
 def reference_rows(cfg, boundaries):
@@ -123,14 +140,21 @@ def reference_rows(cfg, boundaries):
                               s.k_max)
         return choice, steady
 
+    def minimax(speed):
+        if s.criterion == "monotone":
+            return definition(speed, -200.0)[0].gain
+        h0, steady = closed_loop_ay(cfg, speed, 0.0, freq)
+        h1, _ = closed_loop_ay(cfg, speed, 1.0, freq)
+        return golden_section_minimax(criterion_bounds(s.criterion, h0, h1 - h0, steady),
+                                      s.k_max)
+
     for b in boundaries:
         beyond = b.speed_kmh + (-2 if b.infeasible_side == "below" else 2) * TOLERANCE_KMH
         at, steady = definition(b.speed_kmh / 3.6, s.tol)
         assert at.feasible and steady > 0
         past, steady_past = definition(beyond / 3.6, s.tol)
         assert not (past.feasible and steady_past > 0)
-        minimax = definition(b.speed_kmh / 3.6, -200.0)[0].gain
-        assert minimax == pytest.approx(b.gain, abs=LEAST_RISE_GAIN_TOL)
+        assert minimax(b.speed_kmh / 3.6) == pytest.approx(b.gain, abs=LEAST_RISE_GAIN_TOL)
     rows = []
     for speed in s.speeds_ms:
         choice, steady = definition(speed, s.tol)

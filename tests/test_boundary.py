@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from tiltgain.config import Override
-from tiltgain.design.boundary import LATTICE_KMH, TOLERANCE_KMH
+from tiltgain.design.boundary import TOLERANCE_KMH
 from tiltgain.design.brute_force import boundary_by_bisection
 from tiltgain.design.stretches import CAUSES
 from tiltgain.design.sweep import sweep
@@ -54,7 +54,8 @@ def test_v_star_and_k_star_equal_a_plain_bisection_with_python_control(grids, go
     assert star.gain == pytest.approx(gain, abs=1e-5)
     assert star.speed_kmh == golden["clever_v_star_kmh"].approx()
     assert star.gain == golden["clever_k_star"].approx()
-    assert 20 < star.speed_kmh < 21 and TOLERANCE_KMH < 1e-3 and LATTICE_KMH == 1.0
+    assert 20 < star.speed_kmh < 21 and TOLERANCE_KMH == 2.0 ** -12
+    assert (star.speed_kmh / TOLERANCE_KMH).is_integer()   # on the lattice, so grid-free
     assert star.excess_db <= 0.0                   # K* meets the criterion at V*
     doc = star.to_dict()
     assert doc["speed_kmh"] == star.speed_kmh and doc["K_dtheta"] == star.gain

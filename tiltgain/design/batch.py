@@ -182,26 +182,32 @@ def batch_sweep(config: Config, params: ParamSet | None = None,
     freq = frequency_grid(s.band, s.points_per_decade)
     speeds = np.asarray(s.speeds_ms, dtype=float)
     kmh = [round(float(ms_to_kmh(x)), 9) for x in speeds]
-    parts, pending = [], []
+    parts = []
     for i in range(0, params.size, block):
         p = params.take(np.arange(i, min(i + block, params.size))) if params.size > block \
             else params
         ol = open_loop(model_blocks(p, speeds), freq, with_dfz)
         cl, dtc = closed_loops(config, ol, p, demand_gains, with_dfz)
         rows = Rows.of(cl, ol.stable)
-        d = optimise_rows(config, rows)
-        held = None
-        status = d.status.reshape(rows.shape)
-        if policy == "hold" and demand_gains is None and np.any(status == INFEASIBLE):
+        parts.append((rows, optimise_rows(config, rows), cl, dtc, ol.stable))
+    held: FloatArray | None = None
+    if policy == "hold" and demand_gains is None:
+        status = np.concatenate([d.status.reshape(rows.shape) for rows, d, *_ in parts])
+        if np.any(status == INFEASIBLE):   # every vehicle's boundaries in one search
             ok = status == OK
             need = np.any(status == INFEASIBLE, axis=1) & np.any(ok, axis=1)
-            held = hold_gains(kmh, status, find_boundaries(config, p, kmh, ok, need))
-        need_lr = decide(config, rows, d, policy, held)
+            held = hold_gains(kmh, status, find_boundaries(config, params, kmh, ok, need))
+    pending = []
+    start = 0
+    for rows, d, *_ in parts:
+        n = rows.shape[0]
+        need_lr = decide(config, rows, d, policy,
+                         None if held is None else held[start:start + n])
+        start += n
         if s.criterion == "monotone":
             search_least_rise(config, rows, d, need_lr)
         else:
             pending.append((rows, d, np.flatnonzero(need_lr)))
-        parts.append((rows, d, cl, dtc, ol.stable))
     search_reference(config, pending)
     out = [_block_result(rows, d, cl, dtc, stable) for rows, d, cl, dtc, stable in parts]
     fields = {name: np.concatenate([getattr(o, name) for o in out], axis=0)

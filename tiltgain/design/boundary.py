@@ -3,21 +3,22 @@ criterion, and the gain there.
 
 At a speed V the criterion can be met when some Kδθ in [0, k_max] meets it and the
 steady-state ay/ayd is positive (the row would be ``ok``). For the bundled vehicle this holds
-from about 20.4 km/h up: below, the steer path's rise towards 2 Hz is more than any steering
+from V* = 20.956 km/h up: below, the steer path's rise towards 2 Hz is more than any steering
 gain can remove (docs/model.md). The **feasibility boundary** V* is the lowest speed where it
 holds, and K* the gain there; rows below V* are held at K* under ``sweep.infeasible = hold``
-(docs/vehicle-file.md gives the reasons for this choice).
+(docs/model.md gives the reasons for this choice).
 
-Found without any dependence on the table's speeds: on the lattice of every
-:data:`LATTICE_KMH` km/h (1, 2, 3, ... km/h), the lattice points from the nearest ok row
-towards the infeasible side are evaluated until one is infeasible; that lattice step is then
-cut :data:`PASSES` times into :data:`SECTIONS` parts, each cut one batched evaluation of the
-exact optimiser at every interior point. The bracket and every speed evaluated depend only on
-the vehicle and the criterion, so V* and K* are the same, bit for bit, for every table that
-has an ok row on the feasible side; V* is the feasible end of the final bracket, within
-:data:`TOLERANCE_KMH` of the true boundary (if feasibility changes once in that lattice step).
-K* is the least-rise (minimax) gain at V*: where the admissible gains shrink to one point at
-the boundary, the gain at its centre, which moves continuously with V.
+Found by bisection on speed with the exact optimiser, on a fixed lattice: every speed tried
+is a multiple of :data:`TOLERANCE_KMH` (2⁻¹² km/h), the search starts from an ok row and a
+neighbouring row that is not ok (or, below the table, the lowest speed of the tool's range)
+and narrows the bracket to one lattice step. Each pass tries several speeds of every bracket
+in one batched evaluation (:data:`CELLS_PER_PASS`: sections for one vehicle, plain
+bisection for many). Where feasibility changes once between the two rows the final lattice
+step is the one where it changes, whatever the rows, the passes or the other vehicles
+evaluated with it: V* and K* are the same, bit for bit, on every speed grid. V* is the feasible
+end of that step, within :data:`TOLERANCE_KMH` of the true boundary. K* is the least-rise
+(minimax) gain at V*: where the admissible gains shrink to one point at the boundary, the gain
+at its centre, which moves continuously with V.
 
 The same search gives an upper boundary where the criterion stops being met at higher speed
 (the kinematic law's steady state turns against the demand near 57 km/h), and both ends of any
@@ -40,26 +41,27 @@ from ..linear.response import demand, open_loop
 from ..linear.vehicle_system import model_blocks
 from ..params import SPEED_RANGE_KMH
 from ..units import kmh_to_ms
-from .intervals import batch_minimum_gain
+from .intervals import batch_minimum_gain, interval_range, least_rise_gains, level_free, ratio
 from .monotone import monotone_gain
-from .rowsolve import OK, Rows, optimise_rows
+from .optimiser import IntArray
+from .rowsolve import Rows, binding_rows, feasible_rows
 from .schedule import frequency_grid, level_db
 
-__all__ = ["LATTICE_KMH", "SECTIONS", "PASSES", "TOLERANCE_KMH", "Boundary", "feasible_at",
+__all__ = ["TOLERANCE_KMH", "CELLS_PER_PASS", "SPEEDS_PER_BRACKET", "Boundary", "feasible_at",
            "find_boundaries"]
 
-LATTICE_KMH = 1.0
-"""Spacing of the fixed speed lattice the search starts from [km/h] (an assumption: a
-feasible or infeasible stretch narrower than this between two ok rows can be missed)."""
+TOLERANCE_KMH = 2.0 ** -12
+"""The lattice every speed tried lies on, and the width of the final bracket [km/h]: V* is
+within it of the true boundary (2.4e-4 km/h)."""
 
-SECTIONS = 64
-"""Parts each bracket is cut into per pass (one batched evaluation of SECTIONS − 1 speeds)."""
+CELLS_PER_PASS = 4096
+"""Speeds × frequencies tried per pass over all brackets (at least one speed per bracket, at
+most :data:`SPEEDS_PER_BRACKET`): 17 speeds of one bracket on the whole default grid of 232
+frequencies, bisection for many vehicles."""
 
-PASSES = 2
-"""Cuts of the lattice step."""
-
-TOLERANCE_KMH = LATTICE_KMH / SECTIONS ** PASSES
-"""Width of the final bracket [km/h]: V* is within it of the true boundary (2.4e-4 km/h)."""
+SPEEDS_PER_BRACKET = 127
+"""At most this many speeds of one bracket per pass (7 bits of V*): on the few frequencies
+that decide a bracket the cost of a pass is then still mostly its fixed part."""
 
 _MINIMAX_DB = -200.0
 """A level below any row's minimax, so that the least-rise search finds the minimax of a row
@@ -101,37 +103,35 @@ class Boundary:
         """Plain data for the JSON outputs (speeds [km/h], gain [rad/rad], excess [dB])."""
         return {"speed_kmh": self.speed_kmh, "infeasible_side": self.infeasible_side,
                 "K_dtheta": self.gain, "criterion_excess_db": self.excess_db,
-                "tolerance_kmh": TOLERANCE_KMH, "lattice_kmh": LATTICE_KMH}
+                "tolerance_kmh": TOLERANCE_KMH}
 
 
-def feasible_at(config: Config, params: ParamSet, speeds_kmh: FloatArray) -> BoolArray:
+def feasible_at(config: Config, params: ParamSet, speeds_kmh: FloatArray,
+                freq_hz: FloatArray | None = None) -> BoolArray:
     """Whether each row would be ``ok``: vehicle ``i`` of ``params`` at ``speeds_kmh[i, j]``.
 
     Parameters
     ----------
     speeds_kmh : ndarray
         Shape (N, M) [km/h], one row of speeds per vehicle of ``params``.
+    freq_hz : ndarray, optional
+        The criterion grid (default :func:`~.schedule.frequency_grid` of the sweep's
+        settings; on part of it the answer is necessary, not sufficient).
     """
     s = config.sweep
-    freq = frequency_grid(s.band, s.points_per_decade)
+    freq = frequency_grid(s.band, s.points_per_decade) if freq_hz is None else freq_hz
+    return feasible_rows(config, _rows(params, speeds_kmh, freq)).reshape(np.shape(speeds_kmh))
+
+
+def _rows(params: ParamSet, speeds_kmh: FloatArray, freq: FloatArray) -> Rows:
+    """The criterion's rows of vehicle ``i`` at ``speeds_kmh[i, j]`` with the law's own demand
+    gains, on ``freq`` [Hz]."""
     v = np.asarray(kmh_to_ms(speeds_kmh), dtype=float)
     ol = open_loop(model_blocks(params, v), freq, with_dfz=False)
-    law = params.base.controller.steer_demand
     with np.errstate(all="ignore"):
-        cl = ol.closed_loop(*demand(params, v, law, ol.lateral_dc), with_dfz=False)
-    rows = Rows.of(cl, ol.stable)
-    return np.asarray(optimise_rows(config, rows).status == OK).reshape(v.shape)
-
-
-@dataclass
-class _Search:
-    """One bracket being cut: vehicle ``vehicle``, lattice step [lo, hi] [km/h], feasible on
-    the ``feasible_high`` side."""
-
-    vehicle: int
-    lo: float
-    hi: float
-    feasible_high: bool
+        cl = ol.closed_loop(*demand(params, v, params.base.controller.steer_demand,
+                                    ol.lateral_dc), with_dfz=False)
+    return Rows.of(cl, ol.stable)
 
 
 def find_boundaries(config: Config, params: ParamSet, rows_kmh: Sequence[float],
@@ -158,121 +158,192 @@ def find_boundaries(config: Config, params: ParamSet, rows_kmh: Sequence[float],
     -------
     list of tuple of Boundary
         Per vehicle, its boundaries in increasing speed: one between every ok row and a
-        neighbouring row that is not ok, and with ``below_table`` V* below an ok lowest row.
+        neighbouring row that is not ok, and with ``below_table`` V* below an ok lowest row
+        (unless the vehicle is ok down there).
+
+    Notes
+    -----
+    For a reference criterion the passes after the first try the speeds on the frequencies
+    that decided every infeasible speed met so far (:func:`~.intervals.binding_bounds`):
+    a speed infeasible there is infeasible on the whole grid, so only the feasible end of each
+    final bracket is checked on the whole grid (with K*, in one pass); where it fails there,
+    its deciding frequencies join the others and the search goes on from it. The brackets, and
+    so V* and K*, are those of the search on the whole grid.
     """
     v = np.asarray(rows_kmh, dtype=float)
     N = params.size
     todo = np.ones(N, dtype=bool) if between is None else np.asarray(between, dtype=bool)
-    scans: list[tuple[int, FloatArray, bool]] = []   # vehicle, lattice points from the ok side
+    found: list[tuple[int, int, int, bool]] = []   # vehicle, bad, good, bad end untested
     for i in np.flatnonzero(todo):
         row_ok = ok[i]
-        for j in range(v.size):
-            if not row_ok[j]:
-                continue
-            if j > 0 and not row_ok[j - 1]:       # infeasible just below this ok row
-                scans.append((int(i), _lattice(v[j], v[j - 1]), True))
-            if j + 1 < v.size and not row_ok[j + 1]:  # infeasible just above
-                scans.append((int(i), _lattice(v[j], v[j + 1]), False))
-        if below_table and v.size and row_ok[0]:
-            scans.append((int(i), _lattice(v[0], SPEED_RANGE_KMH[0]), True))
-    searches = _brackets(config, params, scans)
-    for _ in range(PASSES):
-        _cut(config, params, searches)
-    found = _boundaries(config, params, searches)
+        for j in np.flatnonzero(row_ok):
+            if j > 0 and not row_ok[j - 1]:             # infeasible just below this ok row
+                found.append((int(i), _step(v[j - 1], math.floor), _step(v[j], math.ceil),
+                              False))
+            if j + 1 < v.size and not row_ok[j + 1]:     # infeasible just above
+                found.append((int(i), _step(v[j + 1], math.ceil), _step(v[j], math.floor),
+                              False))
+        if below_table and v.size and row_ok[0] and v[0] > SPEED_RANGE_KMH[0]:
+            found.append((int(i), _step(SPEED_RANGE_KMH[0], math.ceil),
+                          _step(v[0], math.ceil), True))
     out: list[list[Boundary]] = [[] for _ in range(N)]
-    for vehicle, b in found:
-        if b not in out[vehicle]:
-            out[vehicle].append(b)
+    if found:
+        vehicle = np.array([f[0] for f in found])
+        search = _Searches(config, params if np.array_equal(vehicle, np.arange(N))
+                           else params.take(vehicle),
+                           *(np.array(c) for c in zip(*found, strict=True)))
+        for k, b in search.run():
+            if b not in out[vehicle[k]]:
+                out[vehicle[k]].append(b)
     return [tuple(sorted(b, key=lambda x: x.speed_kmh)) for b in out]
 
 
-def _lattice(from_kmh: float, to_kmh: float) -> FloatArray:
-    """The lattice points from the ok row ``from_kmh`` towards ``to_kmh``, in that order
-    [km/h]: starting at the lattice point at or beyond the ok row on its own (feasible) side,
-    ending at the one at or beyond ``to_kmh`` (within the tool's speed range)."""
-    lo, hi = (math.ceil(SPEED_RANGE_KMH[0] / LATTICE_KMH),
-              math.floor(SPEED_RANGE_KMH[1] / LATTICE_KMH))
-    if to_kmh < from_kmh:
-        start = min(math.ceil(from_kmh / LATTICE_KMH), hi)
-        stop = max(math.floor(to_kmh / LATTICE_KMH), lo)
-        return np.asarray(np.arange(start, stop - 1, -1) * LATTICE_KMH, dtype=float)
-    start = max(math.floor(from_kmh / LATTICE_KMH), lo)
-    stop = min(math.ceil(to_kmh / LATTICE_KMH), hi)
-    return np.asarray(np.arange(start, stop + 1) * LATTICE_KMH, dtype=float)
+def _step(kmh: float, rounding: Any) -> int:
+    """A speed [km/h] as lattice steps, rounded outwards from the bracket."""
+    return int(rounding(kmh / TOLERANCE_KMH))
 
 
-def _evaluate(config: Config, params: ParamSet, vehicles: list[int],
-              speeds: list[FloatArray]) -> list[BoolArray]:
-    """:func:`feasible_at` for several (vehicle, speeds) at once (padded to one length)."""
-    if not vehicles:
-        return []
-    width = max(x.size for x in speeds)
-    grid = np.array([np.concatenate([x, np.full(width - x.size, x[-1])]) for x in speeds])
-    ok = feasible_at(config, params.take(np.array(vehicles)), grid)
-    return [ok[k, :x.size] for k, x in enumerate(speeds)]
+class _Searches:
+    """The brackets of one boundary search, one per row of ``params`` (its vehicles, one
+    row per bracket), in lattice steps: not ok at ``bad`` (still to be tested where
+    ``test``: the end of the tool's speed range), ok at ``good`` on the columns of the
+    criterion grid tried so far, and on the whole grid at ``sure``."""
+
+    def __init__(self, config: Config, params: ParamSet, _vehicle: IntArray, bad: IntArray,
+                 good: IntArray, test: BoolArray):
+        s = config.sweep
+        self.config, self.params = config, params
+        self.freq = frequency_grid(s.band, s.points_per_decade)
+        self.bad, self.good = bad.astype(np.int64), good.astype(np.int64)
+        self.sure = self.good.copy()
+        self.test = test.astype(bool)
+        self.up = self.good > self.bad                 # infeasible below: a lower boundary
+        self.dropped = np.zeros(bad.size, dtype=bool)  # feasible down to the range's end
+        self.finished = np.zeros(bad.size, dtype=bool)  # its boundary found
+        reference = s.criterion in ("no-rise", "below-demand")
+        self.columns: set[int] | None = set() if reference else None
+
+    @property
+    def live(self) -> BoolArray:
+        return np.asarray(((np.abs(self.good - self.bad) > 1) | self.test) & ~self.dropped)
+
+    def run(self) -> list[tuple[int, Boundary]]:
+        """Narrow, verify and narrow again until every bracket is one lattice step."""
+        first, out = True, list[tuple[int, Boundary]]()
+        while True:
+            while np.any(self.live):
+                self._narrow(first)
+                first = False
+            idx = np.flatnonzero(~self.finished & ~self.dropped)
+            rows, k = self._verify()
+            if k.size:
+                out.extend(zip(idx[k].tolist(), _boundaries(self.config, rows, k, idx[k], self),
+                               strict=True))
+            if not np.any(self.live):
+                return out
+
+    def _narrow(self, first: bool) -> None:
+        """One pass: speeds inside every open bracket (and, the first time, its bad end) in
+        one batched evaluation, on the whole grid the first time (or for ``monotone``)."""
+        live = self.live
+        whole = first or self.columns is None
+        width = self.freq.size if whole or self.columns is None else max(1, len(self.columns))
+        inner = min(SPEEDS_PER_BRACKET,
+                    max(1, CELLS_PER_PASS // (width * int(np.count_nonzero(live)))))
+        gap = np.abs(self.good - self.bad)
+        sign = np.where(self.up, 1, -1)
+        step = gap[:, None] * np.arange(1, inner + 1) // (inner + 1)
+        if first:
+            step = np.concatenate([np.zeros((gap.size, 1), dtype=np.int64), step], axis=1)
+        points = np.where(live[:, None], self.bad[:, None] + sign[:, None] * step,
+                          self.good[:, None])
+        ok = self._feasible(points, whole)
+        # distances from the feasible end: the nearest infeasible point is the new bad end
+        dist = np.abs(self.good[:, None] - points)
+        bad_d = np.min(np.where(ok, np.iinfo(np.int64).max, dist), axis=1)
+        none = bad_d == np.iinfo(np.int64).max
+        self.dropped |= live & self.test & none
+        bad_d = np.where(none, gap, bad_d)
+        good_d = np.max(np.where(ok & (dist < bad_d[:, None]), dist, 0), axis=1)
+        move = live & ~self.dropped
+        new_good = self.good - sign * good_d
+        if whole:
+            self.sure = np.where(move & (good_d > 0), new_good, self.sure)
+        self.bad = np.where(move, self.good - sign * bad_d, self.bad)
+        self.good = np.where(move, new_good, self.good)
+        self.test &= ~move
+
+    def _feasible(self, points: IntArray, whole: bool) -> BoolArray:
+        """Feasibility at the lattice points (one row per bracket), on the whole grid (its
+        deciding columns kept for later passes) or on those columns."""
+        cols = None if whole or self.columns is None else np.array(sorted(self.columns))
+        freq = self.freq if cols is None else self.freq[cols]
+        speeds = np.asarray(points * TOLERANCE_KMH, dtype=float)
+        ok, binding = binding_rows(self.config, _rows(self.params, speeds, freq))
+        if cols is None:
+            self._learn(binding, ok)
+        return ok.reshape(points.shape)
+
+    def _learn(self, binding: IntArray, ok: BoolArray) -> None:
+        """Keep the columns that decided the speeds found infeasible on the whole grid."""
+        if self.columns is not None:
+            self.columns.update(np.unique(binding[~ok]).tolist())
+            self.columns.discard(-1)
+
+    def _verify(self) -> tuple[Rows, IntArray]:
+        """Every closed bracket's feasible end on the whole grid: the rows there (one per
+        bracket verified) and the brackets whose end holds (or is the sure one); the others
+        open again from it."""
+        idx = np.flatnonzero(~self.finished & ~self.dropped)
+        params = self.params if idx.size == self.params.size else self.params.take(idx)
+        speeds = np.asarray(self.good[idx, None] * TOLERANCE_KMH, dtype=float)
+        rows = _rows(params, speeds, self.freq)
+        ok, binding = binding_rows(self.config, rows)
+        self._learn(binding, ok)
+        fails = ~ok & (self.good[idx] != self.sure[idx])
+        again = idx[fails]
+        self.bad[again], self.good[again] = self.good[again], self.sure[again]
+        self.finished[idx[~fails]] = True
+        return rows, np.flatnonzero(~fails)
 
 
-def _brackets(config: Config, params: ParamSet,
-              scans: list[tuple[int, FloatArray, bool]]) -> list[_Search]:
-    """The lattice step of each scan where feasibility changes (the first infeasible point
-    from the ok side and the lattice point before it)."""
-    scans = [s for s in scans if s[1].size >= 2]
-    oks = _evaluate(config, params, [s[0] for s in scans], [s[1] for s in scans])
-    out = []
-    for (i, points, downward), feasible in zip(scans, oks, strict=True):
-        bad = np.flatnonzero(~feasible)
-        if not bad.size or bad[0] == 0:
-            continue  # feasible all the way (or the ok row's lattice point is not)
-        k = int(bad[0])
-        a, b = float(points[k]), float(points[k - 1])  # infeasible, feasible
-        out.append(_Search(i, min(a, b), max(a, b), feasible_high=downward))
-    return out
-
-
-def _cut(config: Config, params: ParamSet, searches: list[_Search]) -> None:
-    """One pass: every bracket cut into SECTIONS parts, all interior speeds in one batch."""
-    inner = [np.array([s.lo + (s.hi - s.lo) * k / SECTIONS for k in range(1, SECTIONS)])
-             for s in searches]
-    oks = _evaluate(config, params, [s.vehicle for s in searches], inner)
-    for s, points, feasible in zip(searches, inner, oks, strict=True):
-        edges = np.concatenate([[s.lo], points, [s.hi]])
-        ok = np.concatenate([[not s.feasible_high], feasible, [s.feasible_high]])
-        if s.feasible_high:   # the last infeasible point below the feasible run at the top
-            k = int(np.flatnonzero(~ok)[-1])
-            s.lo, s.hi = float(edges[k]), float(edges[k + 1])
-        else:                 # the first infeasible point above the feasible run at the bottom
-            k = int(np.flatnonzero(~ok)[0])
-            s.lo, s.hi = float(edges[k - 1]), float(edges[k])
-
-
-def _boundaries(config: Config, params: ParamSet,
-                searches: list[_Search]) -> list[tuple[int, Boundary]]:
-    """The minimax gain at the feasible end of every final bracket."""
-    if not searches:
-        return []
+def _minimax(config: Config, rows: Rows, idx: IntArray) -> tuple[FloatArray, FloatArray]:
+    """The least-rise gain and its worst ratio [dB] of the rows ``idx``, which meet a
+    reference criterion: searched from their admissible gains at the tolerance down, the
+    middle of the admissible gains at the least level."""
     s = config.sweep
-    ends = np.array([[x.hi if x.feasible_high else x.lo] for x in searches])
-    sub = params.take(np.array([x.vehicle for x in searches]))
-    freq = frequency_grid(s.band, s.points_per_decade)
-    v = np.asarray(kmh_to_ms(ends), dtype=float)
-    ol = open_loop(model_blocks(sub, v), freq, with_dfz=False)
-    with np.errstate(all="ignore"):
-        cl = ol.closed_loop(*demand(sub, v, sub.base.controller.steer_demand, ol.lateral_dc),
-                            with_dfz=False)
-    rows = Rows.of(cl, ol.stable)
+    a, b = rows.a[idx], rows.b[idx]
+    ref = rows.reference(s.criterion, idx)
+    alpha, beta, na2 = level_free(a, b)
+    level = 10.0 ** (s.tol / 20.0)
+    lo, hi = interval_range(alpha, beta, na2, ref ** 2, np.full(idx.size, level), s.k_max)
+    gains = np.zeros(idx.size)
+    m, rest = np.flatnonzero(lo <= hi), np.flatnonzero(~(lo <= hi))
+    if m.size:
+        gains[m] = least_rise_gains(a[m], b[m], ref[m], alpha[m], beta[m], na2[m],
+                                    10.0 ** (_MINIMAX_DB / 20.0), s.k_max,
+                                    known=(level, lo[m], hi[m]), centre=True)
+    if rest.size:  # an end kept because it is the ok row itself (not on the lattice)
+        gains[rest] = batch_minimum_gain(a[rest], b[rest], ref[rest], _MINIMAX_DB,
+                                         s.k_max)[0]
+    worst = np.max(ratio(a, b, ref, gains), axis=1)
+    with np.errstate(divide="ignore"):
+        return gains, 20.0 * np.log10(worst)
+
+
+def _boundaries(config: Config, rows: Rows, idx: IntArray, brackets: IntArray,
+                search: _Searches) -> list[Boundary]:
+    """The boundaries of the ``brackets`` of ``search`` (the rows ``idx`` of ``rows``, at
+    their feasible ends): K* there."""
+    s = config.sweep
     if s.criterion == "monotone":
-        found = [monotone_gain(rows.a[k], rows.b[k], _MINIMAX_DB, s.k_max)
-                 for k in range(len(searches))]
+        found = [monotone_gain(rows.a[k], rows.b[k], _MINIMAX_DB, s.k_max) for k in idx]
         gains = np.array([m.gain for m in found])
         worst = np.array([m.rise_db for m in found])
     else:
-        gains, _, worst, _ = batch_minimum_gain(rows.a, rows.b, rows.reference(
-            s.criterion, np.arange(len(searches))), _MINIMAX_DB, s.k_max)
-    out = []
-    for k, x in enumerate(searches):
-        speed, other = (x.hi, x.lo) if x.feasible_high else (x.lo, x.hi)
-        out.append((x.vehicle, Boundary(
-            speed_kmh=speed, other_kmh=other, gain=float(gains[k]),
-            excess_db=level_db(float(worst[k]) - s.tol),
-            infeasible_side="below" if x.feasible_high else "above")))
-    return out
+        gains, worst = _minimax(config, rows, idx)
+    return [Boundary(speed_kmh=float(search.good[k]) * TOLERANCE_KMH,
+                     other_kmh=float(search.bad[k]) * TOLERANCE_KMH,
+                     gain=float(gains[j]), excess_db=level_db(float(worst[j]) - s.tol),
+                     infeasible_side="below" if search.up[k] else "above")
+            for j, k in enumerate(brackets)]

@@ -29,8 +29,8 @@ from ..linear.param_set import FloatArray
 from ..linear.rational import BoolArray, ComplexArray
 from .optimiser import IntArray, bisect_levels
 
-__all__ = ["level_free", "interval_range", "interval_bounds", "ratio", "batch_minimum_gain",
-           "least_rise_gains"]
+__all__ = ["level_free", "interval_range", "binding_bounds", "interval_bounds", "ratio",
+           "batch_minimum_gain", "least_rise_gains"]
 
 
 def level_free(n_a: ComplexArray, n_b: ComplexArray) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -56,21 +56,42 @@ def interval_range(alpha: FloatArray, beta: FloatArray, na2: FloatArray, ref2: F
     level : ndarray
         c of each row, shape (R,).
     """
+    lo_r, hi_r, bad = _bound_intervals(alpha, beta, na2, ref2, level)
+    lo = np.maximum(k_min, np.max(lo_r, axis=1))
+    hi = np.minimum(k_max, np.min(hi_r, axis=1))
+    return lo, np.where(np.any(bad, axis=1), -np.inf, hi)
+
+
+def binding_bounds(alpha: FloatArray, beta: FloatArray, na2: FloatArray, ref2: FloatArray,
+                   level: FloatArray, k_max: float) -> tuple[FloatArray, FloatArray, IntArray]:
+    """:func:`interval_range` and, per row, the bounds that decide it: the columns of the
+    largest lower end, of the smallest upper end and of a bound no gain meets (column 0 if
+    none), shape (R, 3). An empty set stays empty on any set of columns holding these."""
+    lo_r, hi_r, bad = _bound_intervals(alpha, beta, na2, ref2, level)
+    i_lo, i_hi, i_bad = np.argmax(lo_r, axis=1), np.argmin(hi_r, axis=1), np.argmax(bad, axis=1)
+    rows = np.arange(lo_r.shape[0])
+    lo = np.maximum(0.0, lo_r[rows, i_lo])
+    hi = np.minimum(k_max, hi_r[rows, i_hi])
+    return lo, np.where(bad[rows, i_bad], -np.inf, hi), np.stack([i_lo, i_hi, i_bad], axis=1)
+
+
+def _bound_intervals(alpha: FloatArray, beta: FloatArray, na2: FloatArray, ref2: FloatArray,
+                     level: FloatArray) -> tuple[FloatArray, FloatArray, BoolArray]:
+    """Each bound's interval of gains [lo_r, hi_r] at the level (shape (R, F) each) and
+    where no gain meets it."""
     c2 = level * level
     gamma = na2 - (c2 * ref2)[:, None]
     linear = alpha <= 0.0  # |α| <= 1e-12·scale with scale = α: only α = 0
     with np.errstate(invalid="ignore", divide="ignore"):
         disc = beta * beta - alpha * gamma
-        bad = np.any(np.where(linear, gamma > 0, disc < 0), axis=1)
+        bad = np.where(linear, gamma > 0, disc < 0)
         root = np.sqrt(np.where(linear, 0.0, np.maximum(disc, 0.0)))
         q = -(beta + np.copysign(root, beta))
         r1 = q / alpha
         r2 = np.where(q != 0, gamma / q, 0.0)
     lo_r = np.where(linear, -np.inf, np.minimum(r1, r2))
     hi_r = np.where(linear, np.inf, np.maximum(r1, r2))
-    lo = np.maximum(k_min, np.max(lo_r, axis=1))
-    hi = np.minimum(k_max, np.min(hi_r, axis=1))
-    return lo, np.where(bad, -np.inf, hi)
+    return lo_r, hi_r, bad
 
 
 def interval_bounds(n_a: ComplexArray, n_b: ComplexArray, ref: npt.ArrayLike,
@@ -146,11 +167,23 @@ def batch_minimum_gain(n_a: ComplexArray, n_b: ComplexArray, ref: FloatArray, to
 
 
 def least_rise_gains(a: ComplexArray, b: ComplexArray, r: FloatArray, al: FloatArray,
-                     be: FloatArray, na: FloatArray, level: float, k_max: float) -> FloatArray:
-    """The gain of least worst ratio of rows that have no admissible gain at ``level``."""
+                     be: FloatArray, na: FloatArray, level: float, k_max: float,
+                     known: tuple[float, FloatArray, FloatArray] | None = None,
+                     centre: bool = False) -> FloatArray:
+    """The gain of least worst ratio of rows that have no admissible gain at ``level``: the
+    smallest admissible gain at the least admissible level found, or with ``centre`` the
+    middle of the admissible gains there (which, unlike the smallest, moves only as much as
+    the level within the bisection's tolerance).
+
+    ``known = (top, klo, khi)``: every row has the admissible gains [klo, khi] at the level
+    ``top`` (> ``level``); the search starts from there (the minimax lies in [klo, khi]), and
+    from the floor below instead of ``level`` (what the boundary search's K* needs: a row
+    that just meets the criterion).
+    """
     n = a.shape[0]
     r2 = np.abs(r) ** 2
-    hi = np.max(ratio(a, b, r, np.zeros(n)), axis=1)
+    hi = (np.max(ratio(a, b, r, np.zeros(n)), axis=1) if known is None
+          else np.full(n, known[0]))
     finite = np.isfinite(hi)
     # A floor under the minimax level: each bound alone cannot go below its own minimum over
     # [0, k_max] (at K = −β/α, clipped). Levels below it (less a margin far above rounding)
@@ -162,9 +195,16 @@ def least_rise_gains(a: ComplexArray, b: ComplexArray, r: FloatArray, al: FloatA
     floor = np.where(np.isfinite(floor), floor * (1.0 - 1e-9), 0.0)
     test = _PrunedIntervals(a, b, r, al, be, na, r2, floor, np.flatnonzero(finite), level,
                             k_max)
-    top = bisect_levels(np.full(n, level), np.where(finite, hi, np.inf), test)
+    low = np.full(n, level)
+    if known is not None:
+        test.klo, test.khi = np.array(known[1], dtype=float), np.array(known[2], dtype=float)
+        low = np.clip(floor, level, hi)
+        test.lo = low.copy()
+    top = bisect_levels(low, np.where(finite, hi, np.inf), test)
     top = np.where(finite, top, level)
     g, k2 = interval_range(al, be, na, r2, top, k_max)
+    if centre:
+        g = np.where(g <= k2, 0.5 * (g + k2), g)
     return np.asarray(np.where((g <= k2) & finite, g, 0.0))
 
 

@@ -20,14 +20,14 @@ from ..config import Config
 from ..linear.param_set import FloatArray, ParamSet
 from ..linear.rational import BoolArray, ComplexArray
 from ..linear.response import ClosedLoop, OpenLoop, demand
-from .intervals import batch_minimum_gain, interval_range, level_free, ratio
+from .intervals import batch_minimum_gain, binding_bounds, interval_range, level_free, ratio
 from .monotone import monotone_gain, monotone_worst
 from .optimiser import IntArray
 from .schedule import DTC_LAW, STATUS_CODES, STATUSES
 
 __all__ = ["OK", "HELD", "LEAST_RISE", "INFEASIBLE", "UNSTABLE", "Rows", "Decided",
-           "optimise_rows", "held_rise", "search_least_rise", "search_reference",
-           "closed_loops"]
+           "optimise_rows", "feasible_rows", "binding_rows", "held_rise", "search_least_rise",
+           "search_reference", "closed_loops"]
 
 OK, HELD, LEAST_RISE, INFEASIBLE = (STATUS_CODES[s] for s in
                                     ("ok", "held", "least-rise", "infeasible"))
@@ -102,12 +102,7 @@ def optimise_rows(config: Config, rows: Rows) -> Decided:
     index = np.zeros(R, dtype=np.intp)
     idx = np.flatnonzero(rows.stable)
     if s.criterion in ("no-rise", "below-demand"):
-        ref = rows.reference(s.criterion, idx)
-        sub = slice(None) if idx.size == R else idx
-        a, b = rows.a[sub], rows.b[sub]
-        alpha, beta, na2 = level_free(a, b)
-        lo, hi = interval_range(alpha, beta, na2, ref ** 2,
-                                np.full(idx.size, 10.0 ** (s.tol / 20.0)), s.k_max)
+        a, b, ref, lo, hi = _admissible(config, rows, idx)
         f = lo <= hi
         g = np.where(f, lo, 0.0)
         worst = ratio(a, b, ref, g)
@@ -126,6 +121,49 @@ def optimise_rows(config: Config, rows: Rows) -> Decided:
     return Decided(gain=gain, status=status, rise_db=rise, rise_index=index, feasible=feasible,
                    opt_gain=gain.copy(), opt_rise_db=rise.copy(), opt_index=index.copy(),
                    searched=np.zeros(R, dtype=bool))
+
+
+def feasible_rows(config: Config, rows: Rows) -> BoolArray:
+    """Which rows would be ``ok`` (stable, a steady state of the demand's sign and some gain
+    in 0..k_max that meets the criterion), without their gains: :func:`optimise_rows`'s status
+    test alone, what the boundary search repeats."""
+    return binding_rows(config, rows)[0]
+
+
+def binding_rows(config: Config, rows: Rows) -> tuple[BoolArray, IntArray]:
+    """:func:`feasible_rows` and, for a reference criterion, the columns of the bounds that
+    decide each row (:func:`~.intervals.binding_bounds`; -1 where the row is not tested or
+    the criterion is ``monotone``), shape (R, 3)."""
+    s = config.sweep
+    out = np.zeros(rows.steady.size, dtype=bool)
+    binding = np.full((rows.steady.size, 3), -1, dtype=np.intp)
+    idx = np.flatnonzero(rows.stable & (rows.steady > 0))
+    if s.criterion in ("no-rise", "below-demand"):
+        ref = rows.reference(s.criterion, idx)
+        alpha, beta, na2 = level_free(rows.a[idx], rows.b[idx])
+        lo, hi, binding[idx] = binding_bounds(alpha, beta, na2, ref ** 2,
+                                              np.full(idx.size, 10.0 ** (s.tol / 20.0)),
+                                              s.k_max)
+        out[idx] = lo <= hi
+    else:
+        for k in idx:
+            out[k] = monotone_gain(rows.a[k], rows.b[k], s.tol, s.k_max,
+                                   least_rise=False).feasible
+    return out, binding
+
+
+def _admissible(config: Config, rows: Rows, idx: IntArray,
+                ) -> tuple[ComplexArray, ComplexArray, FloatArray, FloatArray, FloatArray]:
+    """The rows ``idx``'s a, b, reference and admissible [lo, hi] at the level tol (a
+    reference criterion)."""
+    s = config.sweep
+    ref = rows.reference(s.criterion, idx)
+    sub = slice(None) if idx.size == rows.steady.size else idx
+    a, b = rows.a[sub], rows.b[sub]
+    alpha, beta, na2 = level_free(a, b)
+    lo, hi = interval_range(alpha, beta, na2, ref ** 2,
+                            np.full(idx.size, 10.0 ** (s.tol / 20.0)), s.k_max)
+    return a, b, ref, lo, hi
 
 
 def held_rise(config: Config, rows: Rows, d: Decided, held: IntArray,

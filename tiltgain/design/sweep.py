@@ -49,7 +49,7 @@ from ..linear.vehicle_system import check_finite
 from ..units import kmh_to_ms, ms_to_kmh
 from .batch import decide, hold_gains
 from .between import BetweenCheck, Plant, between_check, check_note, check_speeds_ms
-from .boundary import LATTICE_KMH, TOLERANCE_KMH, Boundary, find_boundaries
+from .boundary import TOLERANCE_KMH, Boundary, find_boundaries
 from .intervals import batch_minimum_gain
 from .monotone import monotone_gain
 from .optimiser import GainChoice
@@ -181,9 +181,7 @@ def _reports(config: Config, row: ScheduleRow, d: Decided, j: int, freq: FloatAr
     elif row.status == "infeasible":
         why = "sweep.infeasible = fail"
         if s.infeasible == "hold":
-            why = ("no speed meets the criterion, so there is no gain to hold" if not boundaries
-                   else f"no feasibility boundary on its side within the {LATTICE_KMH:g} km/h "
-                        "lattice, so there is no gain to hold")
+            why = "no speed meets the criterion, so there is no gain to hold"
         out.append(f"{kmh}: left undecided ({why}); no table is written")
     return out
 
@@ -199,8 +197,8 @@ def boundary_note(config: Config, boundaries: tuple[Boundary, ...]) -> str | Non
         what = "from" if b.infeasible_side == "below" else "up to"
         parts.append(f"{what} {name}{b.speed_kmh:.6g} km/h (Kδθ = {b.gain:.4g} there)")
     return (f"feasibility boundary: some gain in 0..{s.k_max:g} meets the {s.criterion} "
-            f"criterion " + ", ".join(parts) + f"; found on the {LATTICE_KMH:g} km/h lattice "
-            f"to {TOLERANCE_KMH:.2g} km/h, whatever the table's speeds")
+            f"criterion " + ", ".join(parts) + f"; found by bisection on speed to "
+            f"{TOLERANCE_KMH:.2g} km/h, whatever the table's speeds")
 
 
 def _design(config: Config, plant: Plant, speeds: FloatArray,

@@ -14,15 +14,17 @@ ParamSet share the base's. Nothing here reads files. All quantities SI.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 import numpy.typing as npt
 
 from ..params import SECTIONS, VehicleParams
+
+_T = TypeVar("_T")
 
 __all__ = ["FloatArray", "ParamSet", "SectionValues", "numeric_keys"]
 
@@ -96,6 +98,8 @@ class ParamSet:
     size: int
     _columns: dict[str, FloatArray] = field(default_factory=dict, init=False, repr=False,
                                             compare=False)
+    _derived: dict[str, Any] = field(default_factory=dict, init=False, repr=False,
+                                     compare=False)
 
     @classmethod
     def single(cls, vehicle: VehicleParams) -> ParamSet:
@@ -131,6 +135,14 @@ class ParamSet:
             col.flags.writeable = False
             self._columns[key] = col
         return col
+
+    def derived(self, key: str, make: Callable[[], _T]) -> _T:
+        """``make()``, computed once per ParamSet and ``key``: for what depends on the
+        parameters only (e.g. the blocks of section 3 that do not depend on speed)."""
+        if key not in self._derived:
+            self._derived[key] = make()
+        out: _T = self._derived[key]
+        return out
 
     def vehicle(self, i: int) -> VehicleParams:
         """Vehicle ``i`` as a :class:`VehicleParams`."""

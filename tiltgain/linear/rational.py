@@ -114,8 +114,9 @@ class Rational:
         return np.asarray(np.roots(np.trim_zeros(self.den, "f")), dtype=complex)
 
     def stable(self) -> BoolArray:
-        """Routh-Hurwitz on the denominators: True where every pole has Re < 0."""
-        return hurwitz(self.den)
+        """Routh-Hurwitz on the denominators: True where every pole has Re < 0 (computed
+        once per object)."""
+        return _stable(self)
 
 
 @dataclass(frozen=True)
@@ -157,12 +158,21 @@ class RationalRow:
         return Rational(self.nums[..., k, :], self.den)
 
     def stable(self) -> BoolArray:
-        """Routh-Hurwitz on the common denominator."""
-        return hurwitz(self.den)
+        """Routh-Hurwitz on the common denominator (computed once per object)."""
+        return _stable(self)
 
     def poles(self) -> npt.NDArray[np.complex128]:
         """Roots of a single denominator [1/s] (no leading axes)."""
         return np.asarray(np.roots(np.trim_zeros(self.den, "f")), dtype=complex)
+
+
+def _stable(tf: Rational | RationalRow) -> BoolArray:
+    """:func:`hurwitz` of a transfer function's denominator, kept on the (frozen) object."""
+    out: BoolArray | None = tf.__dict__.get("_stable")
+    if out is None:
+        out = hurwitz(tf.den)
+        tf.__dict__["_stable"] = out
+    return out
 
 
 def _routh(a: FloatArray) -> BoolArray:

@@ -100,10 +100,23 @@ def model_blocks(v: VehicleParams | ParamSet, speeds: float | npt.ArrayLike) -> 
         Forward speed(s) V [m/s].
     """
     V = np.asarray(speeds, dtype=float)
-    g3, g4 = cabin_moment(v)
+    if isinstance(v, ParamSet):
+        g3, g4, sus, tilt, k_roll = v.derived("blocks without speed",
+                                              lambda: _without_speed(v))
+    else:
+        g3, g4, sus, tilt, k_roll = _without_speed(v)
     return Blocks(speeds=V, lateral=lateral_dynamics(v.lateral, V), g3=g3, g4=g4,
-                  suspension=rear_suspension(v), tilt=tilt_servo(v),
-                  roll_stiffness=np.asarray(roll_stiffness(v), dtype=float))
+                  suspension=sus, tilt=tilt, roll_stiffness=k_roll)
+
+
+def _without_speed(v: VehicleParams | ParamSet,
+                   ) -> tuple[Rational, Rational, RationalRow, Rational, FloatArray]:
+    """The blocks that do not depend on speed (made once per ParamSet by
+    :func:`model_blocks`; a tilt-servo model that depended on speed would move to the
+    lateral block's side)."""
+    g3, g4 = cabin_moment(v)
+    return (g3, g4, rear_suspension(v), tilt_servo(v),
+            np.asarray(roll_stiffness(v), dtype=float))
 
 
 _STABILITY = (("lateral dynamics", "lateral"), ("rear suspension roll", "suspension"),
