@@ -222,6 +222,7 @@ class _Searches:
         self.finished = np.zeros(bad.size, dtype=bool)  # its boundary found
         reference = s.criterion in ("no-rise", "below-demand")
         self.columns: set[int] | None = set() if reference else None
+        self._subset: tuple[bytes, ParamSet] = (b"", params)
 
     @property
     def live(self) -> BoolArray:
@@ -257,7 +258,8 @@ class _Searches:
             step = np.concatenate([np.zeros((gap.size, 1), dtype=np.int64), step], axis=1)
         points = np.where(live[:, None], self.bad[:, None] + sign[:, None] * step,
                           self.good[:, None])
-        ok = self._feasible(points, whole)
+        ok = np.ones(points.shape, dtype=bool)
+        ok[live] = self._feasible(np.flatnonzero(live), points[live], whole)
         # distances from the feasible end: the nearest infeasible point is the new bad end
         dist = np.abs(self.good[:, None] - points)
         bad_d = np.min(np.where(ok, np.iinfo(np.int64).max, dist), axis=1)
@@ -273,13 +275,23 @@ class _Searches:
         self.good = np.where(move, new_good, self.good)
         self.test &= ~move
 
-    def _feasible(self, points: IntArray, whole: bool) -> BoolArray:
-        """Feasibility at the lattice points (one row per bracket), on the whole grid (its
-        deciding columns kept for later passes) or on those columns."""
+    def _vehicles(self, idx: IntArray) -> ParamSet:
+        """The rows ``idx`` of the searched vehicles (the last subset kept: its blocks that do
+        not depend on speed are made once)."""
+        if idx.size == self.params.size:
+            return self.params
+        key = idx.tobytes()
+        if self._subset[0] != key:
+            self._subset = (key, self.params.take(idx))
+        return self._subset[1]
+
+    def _feasible(self, idx: IntArray, points: IntArray, whole: bool) -> BoolArray:
+        """Feasibility at the lattice points of brackets ``idx`` (one row each), on the whole
+        grid (its deciding columns kept for later passes) or on those columns."""
         cols = None if whole or self.columns is None else np.array(sorted(self.columns))
         freq = self.freq if cols is None else self.freq[cols]
         speeds = np.asarray(points * TOLERANCE_KMH, dtype=float)
-        ok, binding = binding_rows(self.config, _rows(self.params, speeds, freq))
+        ok, binding = binding_rows(self.config, _rows(self._vehicles(idx), speeds, freq))
         if cols is None:
             self._learn(binding, ok)
         return ok.reshape(points.shape)
@@ -295,9 +307,8 @@ class _Searches:
         bracket verified) and the brackets whose end holds (or is the sure one); the others
         open again from it."""
         idx = np.flatnonzero(~self.finished & ~self.dropped)
-        params = self.params if idx.size == self.params.size else self.params.take(idx)
         speeds = np.asarray(self.good[idx, None] * TOLERANCE_KMH, dtype=float)
-        rows = _rows(params, speeds, self.freq)
+        rows = _rows(self._vehicles(idx), speeds, self.freq)
         ok, binding = binding_rows(self.config, rows)
         self._learn(binding, ok)
         fails = ~ok & (self.good[idx] != self.sure[idx])
