@@ -5,8 +5,8 @@
  *
  * Rows (status: ok meets the criterion; held has the gain of the nearest speed that
  * meets it; least-rise has the gain of least worst rise; see docs/outputs.md):
- *      10.0 km/h  K_dtheta  0.391807  held
- *      20.0 km/h  K_dtheta  0.391807  held
+ *      10.0 km/h  K_dtheta  0.934857  held
+ *      20.0 km/h  K_dtheta  0.934857  held
  *      30.0 km/h  K_dtheta  0.391807  ok
  *      40.0 km/h  K_dtheta  0.268245  ok
  *      50.0 km/h  K_dtheta  0.214355  ok
@@ -52,7 +52,7 @@
 #define CLEVER_CONFIG_SHA256_U32 0xD208AA86U
 #define CLEVER_OVERRIDES "none"
 /* Identity of the table's values (the A2L's EPK). */
-#define CLEVER_TABLE_ID "17da12390fd7a3c6"
+#define CLEVER_TABLE_ID "30634a0ebef158ea"
 
 #define CLEVER_N 12
 /* Row status codes of clever_status[]. */
@@ -98,7 +98,7 @@ static const clever_float32_t clever_inv_dspeed_kmh[CLEVER_N] = {0.100000001f, 0
 /* CLEVER_STATUS_* of each row */
 static const uint8_t clever_status[CLEVER_N] = {1U, 1U, 0U, 0U, 0U, 0U, 0U, 0U, 0U, 0U, 0U, 0U};
 /* [rad/rad] steering gain K_dtheta */
-static const clever_float32_t clever_k_dtheta[CLEVER_N] = {0.391807f, 0.391807f, 0.391807f, 0.268245f, 0.214355f, 0.184034f, 0.164894f, 0.151864f, 0.14314f, 0.13741f, 0.13358f, 0.131012f};
+static const clever_float32_t clever_k_dtheta[CLEVER_N] = {0.934857f, 0.934857f, 0.391807f, 0.268245f, 0.214355f, 0.184034f, 0.164894f, 0.151864f, 0.14314f, 0.13741f, 0.13358f, 0.131012f};
 /* [rad/(m/s^2)] steer demand gain K_delta_d */
 static const clever_float32_t clever_k_delta_d[CLEVER_N] = {0.32255f, 0.0892703f, 0.0460703f, 0.0309503f, 0.0239519f, 0.0201503f, 0.017858f, 0.0163703f, 0.0153503f, 0.0146207f, 0.0140809f, 0.0136703f};
 /* [rad/(m/s^2)] tilt demand gain K_theta_d */

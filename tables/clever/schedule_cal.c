@@ -22,9 +22,9 @@ const uint8_t clever_status[CLEVER_N] = {1U, 1U, 0U, 0U, 0U, 0U, 0U, 0U, 0U, 0U,
 #include CLEVER_CAL_MEMMAP
 #endif
 /* Calibration identifier (the A2L's EPK): tool, version and table id. */
-CLEVER_CAL_SECTION CLEVER_CAL_QUALIFIER char clever_epk[32] = "tiltgain 0.1.0 17da12390fd7a3c6";
+CLEVER_CAL_SECTION CLEVER_CAL_QUALIFIER char clever_epk[32] = "tiltgain 0.1.0 30634a0ebef158ea";
 /* [rad/rad] steering gain K_dtheta */
-CLEVER_CAL_SECTION CLEVER_CAL_QUALIFIER clever_float32_t clever_k_dtheta[CLEVER_N] = {0.391807f, 0.391807f, 0.391807f, 0.268245f, 0.214355f, 0.184034f, 0.164894f, 0.151864f, 0.14314f, 0.13741f, 0.13358f, 0.131012f};
+CLEVER_CAL_SECTION CLEVER_CAL_QUALIFIER clever_float32_t clever_k_dtheta[CLEVER_N] = {0.934857f, 0.934857f, 0.391807f, 0.268245f, 0.214355f, 0.184034f, 0.164894f, 0.151864f, 0.14314f, 0.13741f, 0.13358f, 0.131012f};
 /* [rad/(m/s^2)] steer demand gain K_delta_d */
 CLEVER_CAL_SECTION CLEVER_CAL_QUALIFIER clever_float32_t clever_k_delta_d[CLEVER_N] = {0.32255f, 0.0892703f, 0.0460703f, 0.0309503f, 0.0239519f, 0.0201503f, 0.017858f, 0.0163703f, 0.0153503f, 0.0146207f, 0.0140809f, 0.0136703f};
 /* [rad/(m/s^2)] tilt demand gain K_theta_d */

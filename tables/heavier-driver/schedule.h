@@ -5,8 +5,8 @@
  *
  * Rows (status: ok meets the criterion; held has the gain of the nearest speed that
  * meets it; least-rise has the gain of least worst rise; see docs/outputs.md):
- *      10.0 km/h  K_dtheta  0.393892  held
- *      20.0 km/h  K_dtheta  0.393892  held
+ *      10.0 km/h  K_dtheta   0.93348  held
+ *      20.0 km/h  K_dtheta   0.93348  held
  *      30.0 km/h  K_dtheta  0.393892  ok
  *      40.0 km/h  K_dtheta  0.269821  ok
  *      50.0 km/h  K_dtheta  0.215092  ok
@@ -52,7 +52,7 @@
 #define HEAVIER_DRIVER_CONFIG_SHA256_U32 0xBC3F0797U
 #define HEAVIER_DRIVER_OVERRIDES "none"
 /* Identity of the table's values (the A2L's EPK). */
-#define HEAVIER_DRIVER_TABLE_ID "f5b880a25893fd54"
+#define HEAVIER_DRIVER_TABLE_ID "90e3931f08010491"
 
 #define HEAVIER_DRIVER_N 12
 /* Row status codes of heavier_driver_status[]. */
@@ -98,7 +98,7 @@ static const heavier_driver_float32_t heavier_driver_inv_dspeed_kmh[HEAVIER_DRIV
 /* HEAVIER_DRIVER_STATUS_* of each row */
 static const uint8_t heavier_driver_status[HEAVIER_DRIVER_N] = {1U, 1U, 0U, 0U, 0U, 0U, 0U, 0U, 0U, 0U, 0U, 0U};
 /* [rad/rad] steering gain K_dtheta */
-static const heavier_driver_float32_t heavier_driver_k_dtheta[HEAVIER_DRIVER_N] = {0.393892f, 0.393892f, 0.393892f, 0.269821f, 0.215092f, 0.184579f, 0.165428f, 0.152462f, 0.143998f, 0.138541f, 0.134962f, 0.13261f};
+static const heavier_driver_float32_t heavier_driver_k_dtheta[HEAVIER_DRIVER_N] = {0.93348f, 0.93348f, 0.393892f, 0.269821f, 0.215092f, 0.184579f, 0.165428f, 0.152462f, 0.143998f, 0.138541f, 0.134962f, 0.13261f};
 /* [rad/(m/s^2)] steer demand gain K_delta_d */
 static const heavier_driver_float32_t heavier_driver_k_delta_d[HEAVIER_DRIVER_N] = {0.323255f, 0.0899752f, 0.0467752f, 0.0316552f, 0.0246568f, 0.0208552f, 0.0185629f, 0.0170752f, 0.0160552f, 0.0153256f, 0.0147858f, 0.0143752f};
 /* [rad/(m/s^2)] tilt demand gain K_theta_d */

@@ -5,8 +5,8 @@
  *
  * Rows (status: ok meets the criterion; held has the gain of the nearest speed that
  * meets it; least-rise has the gain of least worst rise; see docs/outputs.md):
- *      10.0 km/h  K_dtheta  0.393892  held
- *      20.0 km/h  K_dtheta  0.393892  held
+ *      10.0 km/h  K_dtheta   0.93348  held
+ *      20.0 km/h  K_dtheta   0.93348  held
  *      30.0 km/h  K_dtheta  0.393892  ok
  *      40.0 km/h  K_dtheta  0.269821  ok
  *      50.0 km/h  K_dtheta  0.215092  ok
@@ -52,7 +52,7 @@
 #define HEAVIER_DRIVER_CONFIG_SHA256_U32 0xBC3F0797U
 #define HEAVIER_DRIVER_OVERRIDES "none"
 /* Identity of the table's values (the A2L's EPK). */
-#define HEAVIER_DRIVER_TABLE_ID "f5b880a25893fd54"
+#define HEAVIER_DRIVER_TABLE_ID "90e3931f08010491"
 
 #define HEAVIER_DRIVER_N 12
 /* Row status codes of heavier_driver_status[]. */

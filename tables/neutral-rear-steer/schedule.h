@@ -5,7 +5,7 @@
  *
  * Rows (status: ok meets the criterion; held has the gain of the nearest speed that
  * meets it; least-rise has the gain of least worst rise; see docs/outputs.md):
- *      10.0 km/h  K_dtheta  0.606258  held
+ *      10.0 km/h  K_dtheta       1.0  held
  *      20.0 km/h  K_dtheta  0.606258  ok
  *      30.0 km/h  K_dtheta  0.133961  ok
  *      40.0 km/h  K_dtheta 0.0481685  ok
@@ -52,7 +52,7 @@
 #define NEUTRAL_REAR_ST_CONFIG_SHA256_U32 0x22768222U
 #define NEUTRAL_REAR_ST_OVERRIDES "none"
 /* Identity of the table's values (the A2L's EPK). */
-#define NEUTRAL_REAR_ST_TABLE_ID "8c7932c86db41c76"
+#define NEUTRAL_REAR_ST_TABLE_ID "5fa21cb97bab1110"
 
 #define NEUTRAL_REAR_ST_N 12
 /* Row status codes of neutral_rear_st_status[]. */
@@ -98,7 +98,7 @@ static const neutral_rear_st_float32_t neutral_rear_st_inv_dspeed_kmh[NEUTRAL_RE
 /* NEUTRAL_REAR_ST_STATUS_* of each row */
 static const uint8_t neutral_rear_st_status[NEUTRAL_REAR_ST_N] = {1U, 0U, 0U, 0U, 0U, 0U, 0U, 0U, 0U, 0U, 0U, 0U};
 /* [rad/rad] steering gain K_dtheta */
-static const neutral_rear_st_float32_t neutral_rear_st_k_dtheta[NEUTRAL_REAR_ST_N] = {0.606258f, 0.606258f, 0.133961f, 0.0481685f, 0.0243322f, 0.0118181f, 0.00440379f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
+static const neutral_rear_st_float32_t neutral_rear_st_k_dtheta[NEUTRAL_REAR_ST_N] = {1.0f, 0.606258f, 0.133961f, 0.0481685f, 0.0243322f, 0.0118181f, 0.00440379f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
 /* [rad/(m/s^2)] steer demand gain K_delta_d */
 static const neutral_rear_st_float32_t neutral_rear_st_k_delta_d[NEUTRAL_REAR_ST_N] = {0.31104f, 0.0777596f, 0.0345596f, 0.0194396f, 0.0124412f, 0.00863957f, 0.00634733f, 0.00485957f, 0.00383957f, 0.00310997f, 0.00257015f, 0.00215957f};
 /* [rad/(m/s^2)] tilt demand gain K_theta_d */

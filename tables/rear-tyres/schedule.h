@@ -5,8 +5,8 @@
  *
  * Rows (status: ok meets the criterion; held has the gain of the nearest speed that
  * meets it; least-rise has the gain of least worst rise; see docs/outputs.md):
- *      10.0 km/h  K_dtheta  0.412144  held
- *      20.0 km/h  K_dtheta  0.412144  held
+ *      10.0 km/h  K_dtheta  0.930037  held
+ *      20.0 km/h  K_dtheta  0.930037  held
  *      30.0 km/h  K_dtheta  0.412144  ok
  *      40.0 km/h  K_dtheta  0.274639  ok
  *      50.0 km/h  K_dtheta  0.220141  ok
@@ -52,7 +52,7 @@
 #define REAR_TYRES_CONFIG_SHA256_U32 0x82E7DFC9U
 #define REAR_TYRES_OVERRIDES "none"
 /* Identity of the table's values (the A2L's EPK). */
-#define REAR_TYRES_TABLE_ID "1cfa3348faa82d14"
+#define REAR_TYRES_TABLE_ID "016c1b032fe4ea56"
 
 #define REAR_TYRES_N 12
 /* Row status codes of rear_tyres_status[]. */
@@ -98,7 +98,7 @@ static const rear_tyres_float32_t rear_tyres_inv_dspeed_kmh[REAR_TYRES_N] = {0.1
 /* REAR_TYRES_STATUS_* of each row */
 static const uint8_t rear_tyres_status[REAR_TYRES_N] = {1U, 1U, 0U, 0U, 0U, 0U, 0U, 0U, 0U, 0U, 0U, 0U};
 /* [rad/rad] steering gain K_dtheta */
-static const rear_tyres_float32_t rear_tyres_k_dtheta[REAR_TYRES_N] = {0.412144f, 0.412144f, 0.412144f, 0.274639f, 0.220141f, 0.189328f, 0.170832f, 0.160198f, 0.153983f, 0.150404f, 0.148491f, 0.147694f};
+static const rear_tyres_float32_t rear_tyres_k_dtheta[REAR_TYRES_N] = {0.930037f, 0.930037f, 0.412144f, 0.274639f, 0.220141f, 0.189328f, 0.170832f, 0.160198f, 0.153983f, 0.150404f, 0.148491f, 0.147694f};
 /* [rad/(m/s^2)] steer demand gain K_delta_d */
 static const rear_tyres_float32_t rear_tyres_k_delta_d[REAR_TYRES_N] = {0.324366f, 0.0910861f, 0.0478861f, 0.0327661f, 0.0257677f, 0.0219661f, 0.0196739f, 0.0181861f, 0.0171661f, 0.0164365f, 0.0158967f, 0.0154861f};
 /* [rad/(m/s^2)] tilt demand gain K_theta_d */

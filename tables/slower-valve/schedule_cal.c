@@ -22,9 +22,9 @@ const uint8_t slower_valve_status[SLOWER_VALVE_N] = {1U, 0U, 0U, 0U, 0U, 0U, 0U,
 #include SLOWER_VALVE_CAL_MEMMAP
 #endif
 /* Calibration identifier (the A2L's EPK): tool, version and table id. */
-SLOWER_VALVE_CAL_SECTION SLOWER_VALVE_CAL_QUALIFIER char slower_valve_epk[32] = "tiltgain 0.1.0 db7c7cb8bc65a9d5";
+SLOWER_VALVE_CAL_SECTION SLOWER_VALVE_CAL_QUALIFIER char slower_valve_epk[32] = "tiltgain 0.1.0 d99d6cee70e0be6c";
 /* [rad/rad] steering gain K_dtheta */
-SLOWER_VALVE_CAL_SECTION SLOWER_VALVE_CAL_QUALIFIER slower_valve_float32_t slower_valve_k_dtheta[SLOWER_VALVE_N] = {0.586475f, 0.586475f, 0.209784f, 0.144363f, 0.132228f, 0.124576f, 0.119323f, 0.115503f, 0.112608f, 0.110342f, 0.108522f, 0.10703f};
+SLOWER_VALVE_CAL_SECTION SLOWER_VALVE_CAL_QUALIFIER slower_valve_float32_t slower_valve_k_dtheta[SLOWER_VALVE_N] = {1.0f, 0.586475f, 0.209784f, 0.144363f, 0.132228f, 0.124576f, 0.119323f, 0.115503f, 0.112608f, 0.110342f, 0.108522f, 0.10703f};
 /* [rad/(m/s^2)] steer demand gain K_delta_d */
 SLOWER_VALVE_CAL_SECTION SLOWER_VALVE_CAL_QUALIFIER slower_valve_float32_t slower_valve_k_delta_d[SLOWER_VALVE_N] = {0.32255f, 0.0892703f, 0.0460703f, 0.0309503f, 0.0239519f, 0.0201503f, 0.017858f, 0.0163703f, 0.0153503f, 0.0146207f, 0.0140809f, 0.0136703f};
 /* [rad/(m/s^2)] tilt demand gain K_theta_d */

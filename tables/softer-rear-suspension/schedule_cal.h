@@ -5,8 +5,8 @@
  *
  * Rows (status: ok meets the criterion; held has the gain of the nearest speed that
  * meets it; least-rise has the gain of least worst rise; see docs/outputs.md):
- *      10.0 km/h  K_dtheta  0.391807  held
- *      20.0 km/h  K_dtheta  0.391807  held
+ *      10.0 km/h  K_dtheta  0.934857  held
+ *      20.0 km/h  K_dtheta  0.934857  held
  *      30.0 km/h  K_dtheta  0.391807  ok
  *      40.0 km/h  K_dtheta  0.268245  ok
  *      50.0 km/h  K_dtheta  0.214355  ok
@@ -52,7 +52,7 @@
 #define SOFTER_REAR_SUS_CONFIG_SHA256_U32 0x7D8AEE60U
 #define SOFTER_REAR_SUS_OVERRIDES "none"
 /* Identity of the table's values (the A2L's EPK). */
-#define SOFTER_REAR_SUS_TABLE_ID "17da12390fd7a3c6"
+#define SOFTER_REAR_SUS_TABLE_ID "30634a0ebef158ea"
 
 #define SOFTER_REAR_SUS_N 12
 /* Row status codes of softer_rear_sus_status[]. */

@@ -1,29 +1,38 @@
 """Slow, obvious implementations that the fast code is checked against (tests, benchmarks).
 
-Nothing here exploits the affine structure of the closed loop: every gain gets its own
-python-control system (:func:`tiltgain.linear.vehicle_system.closed_loop`) and its own
-``control.frequency_response``; the gain is found by scanning and then bisecting.
+Nothing here exploits the affine structure of the closed loop or uses the fast core (the
+Horner evaluator of :mod:`tiltgain.linear.rational`, the closed loop of
+:mod:`tiltgain.linear.response`, the optimisers of :mod:`tiltgain.design`): every gain gets its
+own python-control system (:func:`tiltgain.linear.lti.closed_loop`, built from the blocks'
+coefficients with python-control's own algebra) and its own ``control.frequency_response``;
+the gain is found by scanning and then bisecting, and each criterion is evaluated straight
+from its definition.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 
 import numpy as np
+import numpy.typing as npt
 
 from ..config import Config
-from ..linear.controller import ControllerGains, GainTable, front_steer_per_demand
-from ..linear.vehicle_system import closed_loop, plant_response, vehicle_blocks
+from ..linear.controller import ControllerGains, GainTable
+from ..linear.lti import closed_loop
+from ..linear.param_set import FloatArray
+from ..linear.rational import ComplexArray
 from ..units import kmh_to_ms
 from .between import BetweenCheck, dense_speeds_kmh, in_ok_span, table_as_written, written
-from .optimiser import criterion_bounds, worst_rise
-from .sweep import frequency_grid
+from .optimiser import criterion_bounds, smallest_admissible_gain
+from .schedule import ScheduleRow, frequency_grid
 
 __all__ = ["closed_loop_ay", "criterion_excess_db", "brute_force_gain",
-           "interpolated_rise_per_speed", "between_check_per_speed"]
+           "interpolated_rise_per_speed", "between_check_per_speed", "boundary_by_bisection"]
 
 
-def closed_loop_ay(config: Config, speed: float, gain: float, freq_hz: np.ndarray):
+def closed_loop_ay(config: Config, speed: float, gain: float, freq_hz: npt.ArrayLike,
+                   gains: ControllerGains | None = None) -> tuple[ComplexArray, float]:
     """ay/ayd on ``freq_hz`` and at s = 0 from python-control, for one gain.
 
     Returns
@@ -35,12 +44,14 @@ def closed_loop_ay(config: Config, speed: float, gain: float, freq_hz: np.ndarra
     """
     import control
 
-    sys = closed_loop(config.vehicle, speed, gain)
-    resp = control.frequency_response(sys, 2 * np.pi * np.asarray(freq_hz)).complex
-    return resp[0, 0], float(np.real(sys.dcgain()[0, 0]))
+    sys = closed_loop(config.vehicle, speed, gain, gains=gains, with_dfz=False)
+    resp = control.frequency_response(sys, 2 * np.pi * np.asarray(freq_hz), squeeze=False)
+    return (np.asarray(resp.complex).reshape(-1),
+            float(np.real(np.asarray(sys.dcgain())).reshape(-1)[0]))
 
 
-def criterion_excess_db(criterion: str, h: np.ndarray, steady: float, tol_db: float) -> float:
+def criterion_excess_db(criterion: str, h: ComplexArray, steady: float, tol_db: float,
+                        ) -> float:
     """How far a response exceeds a criterion [dB], straight from the definition."""
     mag = np.abs(h)
     if criterion == "no-rise":
@@ -51,7 +62,7 @@ def criterion_excess_db(criterion: str, h: np.ndarray, steady: float, tol_db: fl
         worst = max(float((mag[j] / mag[:j]).max()) for j in range(1, len(mag)))
     else:
         raise ValueError(criterion)
-    return 20.0 * np.log10(worst) - tol_db
+    return float(20.0 * np.log10(worst) - tol_db)
 
 
 def brute_force_gain(config: Config, speed: float, step: float = 0.01,
@@ -108,36 +119,25 @@ def brute_force_gain(config: Config, speed: float, step: float = 0.01,
 
 
 def interpolated_rise_per_speed(config: Config, table: GainTable, speed: float,
-                                freq_hz: np.ndarray) -> tuple[float, float]:
-    """The between-breakpoints level at one speed as the check computed it before batching.
+                                freq_hz: FloatArray) -> tuple[float, float]:
+    """The between-breakpoints level at one speed from python-control.
 
-    Kept verbatim as the reference of :func:`tiltgain.design.between.interpolated_rise` and of
-    the batched check: the blocks at ``speed`` [m/s] (with their pole checks), the plant, the
-    closed loop with the table's three gains, and the criterion's worst ratio [dB] with the
-    steady-state ay/ayd [1].
+    The closed loop of eqs 58-64 with the table's three gains interpolated at ``speed`` [m/s]
+    (:meth:`~tiltgain.linear.controller.GainTable.at`), as a python-control system; the
+    criterion's worst ratio [dB] straight from its definition and the steady-state ay/ayd [1]
+    from ``dcgain``. Raises ModelError where a block is unstable.
     """
     g = table.at(speed)
-    blocks = vehicle_blocks(config.vehicle, speed)
-    s = np.concatenate([[0.0], 2j * np.pi * np.asarray(freq_hz, dtype=float)])
-    p = plant_response(blocks, s)
-    t = blocks.tilt.response(s)
-    steer_per_gain = front_steer_per_demand(ControllerGains(0.0, g.K_theta_d, 1.0), t)
-    ay_dtc = p[:, 0, 0] * g.K_delta_d + p[:, 0, 1] * g.K_theta_d
-    ay_per_gain = p[:, 0, 0] * steer_per_gain
-    steady = float(ay_dtc[0].real)
-    bounds = criterion_bounds(config.sweep.criterion, ay_dtc[1:], ay_per_gain[1:], steady)
-    rise, _ = worst_rise(bounds, g.K_dtheta)
-    return rise, steady
+    h, steady = closed_loop_ay(config, speed, g.K_dtheta, freq_hz, gains=g)
+    return criterion_excess_db(config.sweep.criterion, h, steady, 0.0), steady
 
 
-def between_check_per_speed(config: Config, rows: Sequence, freq_hz: np.ndarray,
-                            step_kmh: float = 1.0, added_kmh: Sequence[float] = ()
+def between_check_per_speed(config: Config, rows: Sequence[ScheduleRow], freq_hz: FloatArray,
+                            step_kmh: float = 1.0, added_kmh: Sequence[float] = (),
                             ) -> BetweenCheck:
-    """:func:`tiltgain.design.between.between_check` one speed at a time (the slow reference).
+    """:func:`tiltgain.design.between.between_check` one speed at a time with python-control.
 
-    Builds the model blocks and the closed loop at every dense speed with
-    :func:`interpolated_rise_per_speed`, as the check did before it was batched; the fast
-    check must give the same levels within rounding and the same reported figures.
+    The fast check must give the same levels within rounding and the same reported figures.
     """
     table = table_as_written(rows)
     bp = np.array([written(r.speed_kmh) for r in rows])
@@ -149,6 +149,78 @@ def between_check_per_speed(config: Config, rows: Sequence, freq_hz: np.ndarray,
         with np.errstate(divide="ignore", invalid="ignore"):
             rise[k], steady[k] = interpolated_rise_per_speed(config, table,
                                                              float(kmh_to_ms(v)), freq_hz)
-    return BetweenCheck(step_kmh=float(step_kmh), speeds_kmh=speeds, rise_db=rise,
-                        steady_state=steady, in_ok_span=in_ok_span(bp, ok, speeds),
-                        tol_db=config.sweep.tol, added_kmh=tuple(float(v) for v in added_kmh))
+    check = BetweenCheck(step_kmh=float(step_kmh), speeds_kmh=speeds, rise_db=rise,
+                         steady_state=steady, in_ok_span=in_ok_span(bp, ok, speeds),
+                         tol_db=config.sweep.tol, added_kmh=tuple(float(v) for v in added_kmh))
+    cause = np.full(len(speeds), -1, dtype=np.intp)
+    for j in np.flatnonzero(check.failing):
+        cause[j] = _cause(config, table, float(kmh_to_ms(speeds[j])), freq_hz, rise[j],
+                          steady[j])
+    return dataclasses.replace(check, cause=cause)
+
+
+def _cause(config: Config, table: GainTable, speed: float, freq_hz: FloatArray, rise: float,
+           steady: float) -> int:
+    """Why the interpolated schedule fails at ``speed`` (an index into ``stretches.CAUSES``):
+    python-control's closed loop with the table's demand gains at Kδθ = 0 and 1 (the loop is
+    affine in Kδθ, which ``tests/test_vehicle_system.py`` checks), all the criterion's bounds,
+    and the exact solver's definition on them (itself checked against fine scans)."""
+    if not np.isfinite(rise):
+        return 4
+    if steady <= 0:
+        return 3
+    s = config.sweep
+    g = table.at(speed)
+    h0, _ = closed_loop_ay(config, speed, 0.0, freq_hz, gains=g)
+    h1, _ = closed_loop_ay(config, speed, 1.0, freq_hz, gains=g)
+    least = smallest_admissible_gain(criterion_bounds(s.criterion, h0, h1 - h0, steady),
+                                     10.0 ** (s.tol / 20.0), s.k_max)
+    if least is None:
+        return 0
+    return 1 if g.K_dtheta < least else 2
+
+
+def _ok_by_definition(config: Config, speed: float) -> bool:
+    """Some gain in 0..k_max meets the criterion at ``speed`` [m/s] and the steady state is
+    positive: python-control's responses at Kδθ = 0 and 1, the exact solver's definition on
+    all the criterion's bounds."""
+    s = config.sweep
+    freq = frequency_grid(s.band, s.points_per_decade)
+    h0, steady = closed_loop_ay(config, speed, 0.0, freq)
+    h1, _ = closed_loop_ay(config, speed, 1.0, freq)
+    found = smallest_admissible_gain(criterion_bounds(s.criterion, h0, h1 - h0, steady),
+                                     10.0 ** (s.tol / 20.0), s.k_max)
+    return found is not None and steady > 0
+
+
+def boundary_by_bisection(config: Config, ok_kmh: float, toward_kmh: float,
+                          tol_kmh: float = 1e-5) -> tuple[float, float]:
+    """The feasibility boundary next to an ok speed, by plain bisection with python-control.
+
+    From the ok speed ``ok_kmh`` towards ``toward_kmh`` [km/h], whole km/h are tested until one
+    is not ok; that step is halved until narrower than ``tol_kmh``. Returns the feasible end
+    [km/h] and the least-rise (minimax) gain there [rad/rad] (the exact solver's definition on
+    python-control's responses). The reference of :mod:`tiltgain.design.boundary`.
+    """
+    import math
+
+    from .optimiser import minimum_gain
+
+    step = -1.0 if toward_kmh < ok_kmh else 1.0
+    good = float(math.ceil(ok_kmh) if step < 0 else math.floor(ok_kmh))
+    bad = good + step
+    while _ok_by_definition(config, float(kmh_to_ms(bad))):
+        good, bad = bad, bad + step
+    while abs(good - bad) > tol_kmh:
+        mid = 0.5 * (good + bad)
+        if _ok_by_definition(config, float(kmh_to_ms(mid))):
+            good = mid
+        else:
+            bad = mid
+    s = config.sweep
+    freq = frequency_grid(s.band, s.points_per_decade)
+    speed = float(kmh_to_ms(good))
+    h0, steady = closed_loop_ay(config, speed, 0.0, freq)
+    h1, _ = closed_loop_ay(config, speed, 1.0, freq)
+    choice = minimum_gain(criterion_bounds(s.criterion, h0, h1 - h0, steady), -200.0, s.k_max)
+    return good, choice.gain
