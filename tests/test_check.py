@@ -80,7 +80,7 @@ def next_float32(text):
 # the text formats the last printed digit.
 VALUE_EDITS = [
     ("schedule.csv", "\n30.0,8.33333,0.391807,", "\n30.0,8.33333,0.391808,"),
-    ("schedule.meta.json", '"worst_excess_db": 13.341,', '"worst_excess_db": 13.3411,'),
+    ("schedule.meta.json", '"worst_excess_db": 13.341', '"worst_excess_db": 13.3411'),
     ("schedule.json", '"K_dtheta": 0.268245', '"K_dtheta": 0.268246'),
     ("schedule.h", "0.268245f", next_float32("0.268245f")),
     ("schedule_cal.c", "0.268245f", next_float32("0.268245f")),
