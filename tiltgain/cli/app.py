@@ -22,6 +22,7 @@ from . import (
     check,
     compare,
     compare_models,
+    design_report,
     sensitivity,
     show,
     simulate,
@@ -142,6 +143,7 @@ app.command("compare", help=compare.HELP)(compare.command)
 app.command("check", help=check.HELP)(check.command)
 app.command("sensitivity", help=sensitivity.HELP)(sensitivity.command)
 app.command("study", help=study.HELP)(study.command)
+app.command("report", help=design_report.HELP)(design_report.command)
 
 
 def run() -> None:

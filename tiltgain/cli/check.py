@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated, Any, Optional
 
 import typer
 
+from ..config import Override
 from ..errors import ConfigError
 from .exit_codes import ExitCode
 from .options import (
@@ -66,8 +68,9 @@ AtolOpt = Annotated[Optional[float], typer.Option(
                                 "largest committed magnitude, replacing the defaults "
                                 "(implies --tolerance).")]
 ReportOpt = Annotated[Optional[Path], typer.Option(
-    "--report", metavar="FILE", help="Also write the result as Markdown (for a pull "
-                                     "request or a CI summary).")]
+    "--report", metavar="FILE", help="Also write the result: Markdown (for a pull request "
+                                     "or $GITHUB_STEP_SUMMARY), or one self-contained HTML "
+                                     "page when FILE ends in .html.")]
 UpdateOpt = Annotated[bool, typer.Option(
     "--update", help="Rewrite the committed files with the new tables instead of "
                      "checking them: every file of every format present (schedule.csv "
@@ -106,6 +109,38 @@ def _tolerance(value: Optional[float], flag: str) -> Optional[float]:
     if value is not None and not (math.isfinite(value) and value >= 0):
         raise ConfigError(flag, "", f"must be a finite number >= 0, got {value:g}")
     return value
+
+
+_SETTING_FLAGS = {"c_prefix": "--c-prefix", "cal_prefix": "--cal-prefix",
+                  "nan_row": "--nan-row", "check_step_kmh": "--check-step",
+                  "max_rows": "--max-rows"}
+
+
+def update_command(config: Path, against: Path, given: Sequence[Override],
+                   settings: Mapping[str, Any], robust: Optional[Path]) -> str:
+    """The command line that rewrites the committed tables with this check's options
+    (``tiltgain check CONFIG --against DIR [options] --update``), quoted for a POSIX shell."""
+    import shlex
+
+    args = ["tiltgain", "check", str(config), "--against", str(against)]
+    for o in given:
+        if o.origin == "--band":
+            args += ["--band", *(str(v) for v in o.value)]
+        elif o.origin.startswith("--") and o.origin != "--set":
+            args += [o.origin, str(o.value)]
+        else:
+            args += ["--set", f"{o.key}={o.value}"]
+    for key, value in settings.items():
+        if value is None:
+            continue
+        if key == "refine":
+            args.append("--refine" if value else "--no-refine")
+        else:
+            args += [_SETTING_FLAGS[key], f"{value:g}" if isinstance(value, float)
+                     else str(value)]
+    if robust is not None:
+        args += ["--robust", str(robust)]
+    return shlex.join([*args, "--update"])
 
 
 def command(
@@ -152,10 +187,12 @@ def command(
         raise ConfigError("--max-rows", "", f"must be between 2 and 10000, got {max_rows}")
     settings = {"c_prefix": c_prefix, "cal_prefix": cal_prefix, "nan_row": nan_row,
                 "refine": refine, "check_step_kmh": check_step, "max_rows": max_rows}
+    command_line = update_command(config, against, given, settings, robust)
     with naming_vehicle_file(config, given):
         result = check_tables(config, against, overrides=given, tolerance=tolerance,
                               rtol=rtol, atol=atol, update=update, report=report,
-                              settings=settings, robust_study=robust)
+                              settings=settings, robust_study=robust,
+                              update_command=command_line)
     if result.undecided:
         typer.echo(f"tiltgain: check: {undecided_text(result.schedule)}; there is no table to "
                    "compare", err=True)
@@ -165,9 +202,9 @@ def command(
             typer.echo(f"updated {', '.join(str(p) for p in result.updated)} from {config}")
         return
     if not quiet or result.failed:
-        typer.echo(check_text(str(config), result.checks), nl=False)
+        typer.echo(check_text(str(config), result.checks, command_line), nl=False)
     if result.failed:
         stale = sum(c.stale for c in result.failed)
         typer.echo(f"tiltgain: check: {len(result.failed)} of {len(result.checks)} tables fail "
-                   f"({stale} stale); see above", err=True)
+                   f"({stale} stale); see above; update with: {command_line}", err=True)
         raise typer.Exit(ExitCode.NOT_MET)

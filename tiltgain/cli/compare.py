@@ -17,6 +17,7 @@ from .options import (
     OutOpt,
     PointsPerDecadeOpt,
     QuietOpt,
+    ReportPageOpt,
     SetOpt,
     SpeedsOpt,
     SteerDemandOpt,
@@ -48,6 +49,7 @@ def command(
     variants: VariantsArg,
     out: OutOpt = Path("compare"),
     no_plots: NoPlotsOpt = False,
+    report: ReportPageOpt = False,
     quiet: QuietOpt = False,
     steer_demand: SteerDemandOpt = None,
     criterion: CriterionOpt = None,
@@ -68,7 +70,7 @@ def command(
                       points_per_decade=points_per_decade, actuator=actuator)
     with Progress() as progress:
         run = write_comparison(base, variants, out, overrides=given, plots=not no_plots,
-                               progress=progress)
+                               progress=progress, report=report)
     if not quiet:
         typer.echo(run.markdown, nl=False)
         typer.echo(f"wrote {files_written(run.out, run.written)}")

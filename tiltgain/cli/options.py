@@ -38,6 +38,10 @@ OutOpt = Annotated[Path, typer.Option(
                         "run succeeds).")]
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing but errors.")]
 NoPlotsOpt = Annotated[bool, typer.Option("--no-plots", help="Skip the PNG plots.")]
+ReportPageOpt = Annotated[bool, typer.Option(
+    "--report", help="Also write report.html (one self-contained page for a reviewer, plots "
+                     "inline) and report.md (its Markdown, for $GITHUB_STEP_SUMMARY) into the "
+                     "output folder, as `tiltgain report` does.")]
 # The options that override one key of the vehicle file each.
 SteerDemandOpt = Annotated[Optional[str], typer.Option(
     "--steer-demand", metavar="|".join(STEER_DEMAND_LAWS),

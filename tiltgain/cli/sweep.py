@@ -21,6 +21,7 @@ from .options import (
     OutOpt,
     PointsPerDecadeOpt,
     QuietOpt,
+    ReportPageOpt,
     SetOpt,
     SpeedsOpt,
     SteerDemandOpt,
@@ -91,6 +92,7 @@ def command(
     out: OutOpt = Path("tiltgain-out"),
     formats: FormatOpt = None,
     no_plots: NoPlotsOpt = False,
+    report: ReportPageOpt = False,
     strict: StrictOpt = False,
     check_step: CheckStepOpt = 1.0,
     refine: RefineOpt = False,
@@ -130,7 +132,7 @@ def command(
         run = write_sweep(config, out, overrides=given, formats=chosen, plots=not no_plots,
                           check_step_kmh=check_step, refine=refine, max_rows=max_rows,
                           c_prefix=c_prefix, cal_prefix=cal_prefix, nan_row=nan_row,
-                          robust_study=robust)
+                          robust_study=robust, report=report)
     if not quiet or run.schedule.undecided:
         _report(run, quiet)
     failure = strict_failure(run.schedule)

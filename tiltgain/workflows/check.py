@@ -145,7 +145,8 @@ def check_tables(config: str | Path, against: str | Path, *,
                  overrides: Sequence[Override] = (), tolerance: bool = False,
                  rtol: float | None = None, atol: float | None = None, update: bool = False,
                  report: str | Path | None = None, settings: Mapping[str, Any] | None = None,
-                 robust_study: str | Path | None = None) -> TableCheck:
+                 robust_study: str | Path | None = None,
+                 update_command: str | None = None) -> TableCheck:
     """Check (or with ``update`` rewrite) the committed tables in ``against``.
 
     Parameters
@@ -166,12 +167,15 @@ def check_tables(config: str | Path, against: str | Path, *,
         folder), each on its own, with the recorded settings (replaced by ``settings``),
         instead of checking.
     report : str or Path, optional
-        Also write the result as Markdown there.
+        Also write the result there: one self-contained HTML page for a ``.html``/``.htm``
+        name, else Markdown (:func:`tiltgain.io.reports.check_report.check_page`).
     settings : mapping, optional
         Settings given explicitly (:data:`SETTING_OPTIONS`: ``{"nan_row": "lowest", ...}``;
         None values are not given): a table recording others is stale.
     robust_study : str or Path, optional
         The tables are a robust schedule over this study's vehicles (``sweep --robust``).
+    update_command : str, optional
+        The command line that updates the tables, shown first in the report when it fails.
 
     Raises
     ------
@@ -272,7 +276,7 @@ def check_tables(config: str | Path, against: str | Path, *,
                                 settings=settings_))
     result = TableCheck(cfg, first_schedule, files, tuple(checks), tolerance=tolerance)
     if report is not None:
-        _write_report(Path(report), str(config), str(against), result)
+        _write_report(Path(report), str(config), str(against), result, update_command)
     return result
 
 
@@ -284,13 +288,15 @@ def _design(config: Config, robust_study: str | Path | None, settings: TableSett
                            refine=settings.refine, max_rows=settings.max_rows)
 
 
-def _write_report(report: Path, config: str, against: str, result: TableCheck) -> None:
-    from ..io.reports.check_report import check_markdown
+def _write_report(report: Path, config: str, against: str, result: TableCheck,
+                  update_command: str | None = None) -> None:
+    from ..io.reports.check_report import check_html, check_markdown
     from ..io.staging import write_text
 
+    render = check_html if report.suffix.lower() in (".html", ".htm") else check_markdown
     try:
         report.parent.mkdir(parents=True, exist_ok=True)
-        write_text(report, check_markdown(config, against, result.checks))
+        write_text(report, render(config, against, result.checks, update_command))
     except OSError as exc:
         raise OutputError(f"--report {report}", f"cannot be written ({exc.strerror})") \
             from None

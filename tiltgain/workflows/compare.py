@@ -43,7 +43,8 @@ def labels_for(paths: Sequence[Path]) -> list[str]:
 
 def write_comparison(base: str | Path, variants: Sequence[str | Path], out: str | Path, *,
                      overrides: Sequence[Override] = (), plots: bool = True,
-                     progress: ProgressCallback | None = None) -> ComparisonRun:
+                     progress: ProgressCallback | None = None,
+                     report: bool = False) -> ComparisonRun:
     """Sweep ``base`` and each of ``variants`` and write the comparison into ``out``.
 
     Parameters
@@ -60,10 +61,13 @@ def write_comparison(base: str | Path, variants: Sequence[str | Path], out: str 
         Write the two overlay plots too.
     progress : callable, optional
         Called as ``progress(i, n, "sweeping <label>")`` before each sweep.
+    report : bool
+        Also write report.html and report.md (:mod:`tiltgain.workflows.report`), made from
+        compare.json and the plots as published.
     """
     from ..design.sweep import sweep
     from ..design.variants import compare_schedules
-    from ..io.reports import variants_report as report
+    from ..io.reports import variants_report as writers
 
     out = check_out(out)
     paths = [Path(base), *(Path(v) for v in variants)]
@@ -75,19 +79,25 @@ def write_comparison(base: str | Path, variants: Sequence[str | Path], out: str 
             progress(i, len(configs), f"sweeping {label}")
         schedules.append(sweep(cfg))
     comparison = compare_schedules(schedules[0], schedules[1:], labels)
-    markdown = report.variants_markdown(comparison)
-    texts = {"md": markdown, "csv": report.variants_csv(comparison),
-             "meta": report.variants_meta_json(comparison),
-             "json": report.variants_json(comparison)}
+    markdown = writers.variants_markdown(comparison)
+    texts = {"md": markdown, "csv": writers.variants_csv(comparison),
+             "meta": writers.variants_meta_json(comparison),
+             "json": writers.variants_json(comparison)}
     written = []
     with staged_output(out) as stage:
         for kind, text in texts.items():
-            write_text(stage / report.FILE_NAMES[kind], text)
-            written.append(report.FILE_NAMES[kind])
+            write_text(stage / writers.FILE_NAMES[kind], text)
+            written.append(writers.FILE_NAMES[kind])
         if plots:
             from ..plots import save, variants_dfz_figure, variants_gain_figure
 
             save(variants_gain_figure(comparison), stage / PLOT_NAMES[0])
             save(variants_dfz_figure(comparison), stage / PLOT_NAMES[1])
             written += PLOT_NAMES
+        if report:
+            from .report import report_files
+
+            for name, text in report_files(stage):
+                write_text(stage / name, text)
+                written.append(name)
     return ComparisonRun(comparison, markdown, out, tuple(written))

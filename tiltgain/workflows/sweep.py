@@ -85,7 +85,8 @@ def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Over
                 formats: Sequence[str] = DEFAULT_FORMATS, plots: bool = True,
                 check_step_kmh: float = 1.0, refine: bool = False, max_rows: int = 64,
                 c_prefix: str | None = None, cal_prefix: str | None = None,
-                nan_row: str = "highest", robust_study: str | Path | None = None) -> SweepRun:
+                nan_row: str = "highest", robust_study: str | Path | None = None,
+                report: bool = False) -> SweepRun:
     """Sweep a vehicle file and write its look-up tables and plots into ``out``.
 
     Parameters
@@ -112,6 +113,10 @@ def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Over
         Row of a NaN speed in the C outputs.
     robust_study : str or Path, optional
         A study file: write the robust schedule over its vehicles, and robust.csv/.json.
+    report : bool
+        Also write report.html and report.md (:mod:`tiltgain.workflows.report`), made from
+        the files of the folder as published (schedule.json's text where ``formats`` has no
+        json).
 
     Raises
     ------
@@ -123,7 +128,7 @@ def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Over
     plotter = _start_plotter(2) if plots else None   # imports matplotlib while the sweep runs
     try:
         return _write_sweep(config, out, overrides, formats, plotter, check_step_kmh, refine,
-                            max_rows, c_prefix, cal_prefix, nan_row, robust_study)
+                            max_rows, c_prefix, cal_prefix, nan_row, robust_study, report)
     finally:
         if plotter is not None:
             plotter.close()
@@ -141,7 +146,7 @@ def _write_sweep(config: str | Path, out: Path, overrides: Sequence[Override],
                  formats: Sequence[str], plotter: PlotWorker | InProcessPlotter | None,
                  check_step_kmh: float, refine: bool, max_rows: int, c_prefix: str | None,
                  cal_prefix: str | None, nan_row: str,
-                 robust_study: str | Path | None) -> SweepRun:
+                 robust_study: str | Path | None, report: bool = False) -> SweepRun:
     """:func:`write_sweep` once ``out`` is checked and the drawing children started."""
     cfg = load_config(config, overrides)
     schedule, rb = design_schedule(cfg, robust_study, check_step_kmh=check_step_kmh,
@@ -165,6 +170,14 @@ def _write_sweep(config: str | Path, out: Path, overrides: Sequence[Override],
             written.append(name)
         if plotter is not None:
             written += _plots(schedule, stage, plotter)
+        if report:
+            from .report import report_files
+
+            texts = {name: text for fmt in ("json", "csv") if fmt not in formats
+                     for name, text in outputs(schedule, fmt, settings)}
+            for name, text in report_files(stage, texts):
+                write_text(stage / name, text)
+                written.append(name)
     return SweepRun(schedule, rb, out, tuple(written))
 
 

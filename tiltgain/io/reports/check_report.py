@@ -10,8 +10,10 @@ from ...design.drift import TableDrift
 from ..formats.provenance import TableSettings, overrides_text, settings_text
 from ..formats.table_values import LineDifference, TableValues
 from ..formats.text import number
+from .page import Cell, Page, Section, Table, page_html, page_markdown
 
-__all__ = ["FileCheck", "check_text", "check_markdown", "MAX_LINES_SHOWN"]
+__all__ = ["FileCheck", "check_text", "check_markdown", "check_html", "check_page", "headline",
+           "MAX_LINES_SHOWN"]
 
 MAX_LINES_SHOWN = 20
 """Differing lines listed per file (the count of the others is given)."""
@@ -233,9 +235,79 @@ def _mode_line(checks: Sequence[FileCheck]) -> str:
     return "compared byte for byte with the files written again with the recorded settings"
 
 
-def check_text(config: str, checks: Sequence[FileCheck]) -> str:
-    """What ``tiltgain check`` prints: one line per table, the differences, the notes."""
-    lines = [f"check {config}: {_mode_line(checks)}"]
+def _short(digest: str | None) -> str:
+    return "(none)" if digest is None else digest[:12]
+
+
+def _changed_values(check: FileCheck) -> list[tuple[str, str, str, str]]:
+    """``(speed, column, committed, new)`` of every value that changed in a table's rows:
+    the drifts with ``tolerance``, else the differing cells of the CSV's rows (other formats
+    name no column)."""
+    if check.drift is not None:
+        return [(d.row, d.column, _v(d.committed), _v(d.new)) for d in check.drift.drifts]
+    out = []
+    for lines in check.differences.values():
+        for d in lines:
+            if d.columns and d.where:
+                speed = d.where.split()[-1]
+                out += [(speed, c, a, b) for c, (a, b) in zip(d.columns, d.values,
+                                                               strict=True)]
+    return out
+
+
+def headline(config: str, checks: Sequence[FileCheck], update: str | None = None
+             ) -> list[str]:
+    """The first lines of a failed check: what changed (the inputs, then the values) and the
+    command that updates the tables; empty when every table agrees."""
+    bad = [c for c in checks if not c.ok]
+    if not bad:
+        return []
+    lines = []
+    n = f"{len(bad)} of {_count(len(checks), 'table')}"
+    digest = [c for c in bad if c.stale_digest]
+    if digest:
+        pairs = sorted({(_short(c.committed.digest), _short(c.digest)) for c in digest})
+        lines.append(f"check {config}: {len(digest)} of {_count(len(checks), 'table')} "
+                     "stale: the vehicle file changed: made from config sha256 "
+                     + ", ".join(f"{a}..., now {b}..." for a, b in pairs))
+    over = [c for c in bad if c.stale_overrides]
+    if over:
+        c = over[0]
+        lines.append(f"check {config}: {len(over)} of {_count(len(checks), 'table')} stale: "
+                     f"the overrides changed: made with {overrides_text(c.committed.overrides)}"
+                     f", now {overrides_text(c.overrides)}")
+    sett = [c for c in bad if c.stale_settings]
+    if sett:
+        c = sett[0]
+        lines.append(f"check {config}: {len(sett)} of {_count(len(checks), 'table')} stale: "
+                     "the settings changed: made with "
+                     + ", ".join(f"{o} {r}" for o, r, _ in c.settings_differ) + ", now "
+                     + ", ".join(f"{o} {g}" for o, _, g in c.settings_differ))
+    changed = next((v for v in (_changed_values(c) for c in bad) if v), [])
+    if changed:
+        speeds = list(dict.fromkeys(s for s, _, _, _ in changed))
+        columns = list(dict.fromkeys(col for _, col, _, _ in changed))
+        shown = ", ".join(columns[:4]) + (f" and {len(columns) - 4} more" if len(columns) > 4
+                                          else "")
+        lines.append(f"  values changed at {_count(len(speeds), 'speed')} "
+                     f"({speeds[0]}-{speeds[-1]} km/h): {shown}")
+    elif not lines:
+        lines.append(f"check {config}: {n} fail: {_status(bad[0])}")
+    other = [c for c in bad if not c.stale]
+    if other and (digest or over or sett):
+        lines.append(f"  and {len(other)} not stale fail: {_status(other[0])}")
+    lines.append(f"  {_UPDATE}"
+                 + (update or "tiltgain check CONFIG --against DIR --update (with the same "
+                              "options)"))
+    return lines
+
+
+def check_text(config: str, checks: Sequence[FileCheck], update: str | None = None) -> str:
+    """What ``tiltgain check`` prints: when it fails, first what changed and the command that
+    updates (:func:`headline`); then one line per table, the differences, the notes."""
+    first = headline(config, checks, update)
+    lines = [*first, "details:"] if first else []
+    lines.append(f"check {config}: {_mode_line(checks)}")
     for c in checks:
         lines.append(f"{c.path}: {_status(c)}")
         if c.stale:
@@ -263,48 +335,92 @@ def check_text(config: str, checks: Sequence[FileCheck]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def check_markdown(config: str, against: str, checks: Sequence[FileCheck]) -> str:
-    """The same as Markdown, for a pull request or a CI summary."""
+def check_page(config: str, against: str, checks: Sequence[FileCheck],
+               update: str | None = None) -> Page:
+    """The check as a report page (:mod:`.page`): the verdict, what changed and the command
+    that updates, what changed per speed, then per table its result, the settings it was
+    written again with, and every difference."""
     bad = [c for c in checks if not c.ok]
-    verdict = "✅ all tables agree" if not bad else f"❌ {len(bad)} of {len(checks)} tables fail"
-    lines = [f"### tiltgain check: `{config}` against `{against}`", "",
-             f"{verdict} (tiltgain {__version__}; {_mode_line(checks)}).", "",
-             "| file | result |", "|---|---|"]
-    for c in checks:
-        lines.append(f"| `{c.path}` | {_status(c)} |")
-    lines.append("")
-    for c in checks:
+    verdict = ("all tables agree" if not bad else f"{len(bad)} of {len(checks)} tables fail")
+    first = headline(config, checks, update)
+    summary = Section("summary", "Result", [
+        f"tiltgain {__version__}; {_mode_line(checks)}.",
+        *(_code_command(line.strip()) for line in first)],
+        tables=[Table("tables", (("file", "file"), ("result", "result")),
+                      [[Cell(f"`{c.path}`", c.path), Cell(_status(c),
+                                                          css="" if c.ok else "fail")]
+                       for c in checks])])
+    sections = [summary]
+    changed = next((v for v in (_changed_values(c) for c in bad) if v), [])
+    if changed:
+        sections.append(Section("changed", "What changed, per speed", [
+            "The values of the committed table and of the table written again, per speed "
+            "and column."], tables=[Table(
+                "changed", (("speed_kmh", "speed [km/h]"), ("column", "column"),
+                            ("committed", "committed"), ("new", "new")),
+                [[Cell(s, _maybe_number(s)), Cell(f"`{col}`", col),
+                  Cell(a, _maybe_number(a)), Cell(b, _maybe_number(b))]
+                 for s, col, a, b in changed],
+                frozenset({"speed_kmh", "committed", "new"}))]))
+    for i, c in enumerate(checks):
         if c.ok and not c.notes():
             continue
-        lines.append(f"#### `{c.path}`")
-        lines.append("")
+        paragraphs = []
         if c.settings is not None:
-            lines.append(f"Written again with `{settings_text(c.settings)}`.")
-            lines.append("")
+            paragraphs.append(f"Written again with `{settings_text(c.settings)}`.")
         if c.stale:
-            lines.append(f"Stale: {_stale_text(c)}.")
-            lines.append("")
-        for failure in c.failures():
-            lines.append(f"- {failure}")
+            paragraphs.append(f"Stale: {_stale_text(c)}.")
+        tables = []
         shown = _difference_lines(c) if not c.tolerance else []
         if shown:
-            lines.append("| where | difference |")
-            lines.append("|---|---|")
-            for where, text in shown:
-                cell = text.replace("|", "\\|")
-                lines.append(f"| `{where}` | {cell} |")
-            lines.append("")
+            tables.append(Table(f"differences-{i}", (("where", "where"),
+                                                     ("difference", "difference")),
+                                [[Cell(f"`{w}`", w), Cell(t)] for w, t in shown]))
         if c.drift is not None and c.drift.drifts:
-            lines.append("| speed [km/h] | column | committed | new | difference | tolerance |")
-            lines.append("|---:|---|---:|---:|---:|---:|")
+            rows = []
             for d in c.drift.drifts:
                 diff = "" if d.difference is None else f"{d.difference:.4g}"
                 tol = "" if d.tolerance is None else f"{d.tolerance:.3g}"
-                lines.append(f"| {d.row} | `{d.column}` | {_v(d.committed)} | {_v(d.new)} | "
-                             f"{diff} | {tol} |")
-            lines.append("")
-        for note in c.notes():
-            lines.append(f"- {note}")
-        if c.notes():
-            lines.append("")
-    return "\n".join(lines).rstrip("\n") + "\n"
+                rows.append([Cell(d.row, _maybe_number(d.row)), Cell(f"`{d.column}`", d.column),
+                             Cell(_v(d.committed), _maybe_number(d.committed)),
+                             Cell(_v(d.new), _maybe_number(d.new)),
+                             Cell(diff, d.difference), Cell(tol, d.tolerance)])
+            tables.append(Table(f"drift-{i}", (
+                ("speed_kmh", "speed [km/h]"), ("column", "column"),
+                ("committed", "committed"), ("new", "new"), ("difference", "difference"),
+                ("tolerance", "tolerance")), rows,
+                frozenset({"speed_kmh", "committed", "new", "difference", "tolerance"})))
+        items = [*c.failures(), *c.notes()]
+        sections.append(Section(f"table-{i}", f"{c.path}", paragraphs, items, tables))
+    return Page(f"tiltgain check: `{config}` against `{against}`", verdict, not bad, sections)
+
+
+_UPDATE = "update the committed tables with: "
+
+
+def _code_command(line: str) -> str:
+    """A headline line for the page: the update command as code."""
+    if line.startswith(_UPDATE):
+        return f"Update the committed tables with: `{line[len(_UPDATE):]}`"
+    return line
+
+
+def _maybe_number(x: object) -> float | None:
+    if isinstance(x, (int, float)) and not isinstance(x, bool):
+        return x
+    try:
+        return float(str(x))
+    except ValueError:
+        return None
+
+
+def check_markdown(config: str, against: str, checks: Sequence[FileCheck],
+                   update: str | None = None) -> str:
+    """The check as Markdown (:func:`check_page`), for a pull request or a CI summary."""
+    return page_markdown(check_page(config, against, checks, update))
+
+
+def check_html(config: str, against: str, checks: Sequence[FileCheck],
+               update: str | None = None) -> str:
+    """The check as one self-contained HTML page (:func:`check_page`)."""
+    return page_html(check_page(config, against, checks, update))

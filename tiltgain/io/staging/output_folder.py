@@ -19,13 +19,13 @@ from ...errors import OutputError
 __all__ = ["OUTPUT_SUFFIXES", "OUTPUT_NAMES", "OUTPUT_FOLDERS", "check_out", "out_error"]
 
 OUTPUT_SUFFIXES = (".csv", ".json", ".h", ".c", ".png", ".txt", ".md", ".dcm", ".cdfx",
-                   ".a2l")
+                   ".a2l", ".html")
 """Suffixes of the files an output folder may hold for tiltgain to replace it."""
 
 OUTPUT_NAMES = ("schedule.*", "schedule_cal.*", "bode.*", "bode_*kmh.png", "timeseries.*",
                 "metrics.json", "simulation.png", "compare.*", "compare_*.png", "chirps.*",
                 "fit.json", "fit_*.png", "chirp_*.png", "tilt_fit.png", "robust.*",
-                "sensitivity.*", "study.*", "checks.png")
+                "sensitivity.*", "study.*", "checks.png", "report.html", "report.md")
 """Names (glob patterns) of the files tiltgain writes; an output folder holds nothing else.
 (``compare.*`` also covers the ``compare.csv`` that ``compare-models`` wrote before its table
 was named ``chirps.csv``.)"""

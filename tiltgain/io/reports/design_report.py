@@ -1,0 +1,455 @@
+"""The design report: what a command wrote, as one page (:mod:`.page`) for a reviewer.
+
+Each builder reads the documents a workflow wrote and returns a :class:`~.page.Page`; it
+computes nothing (every number shown is one the documents hold, formatted):
+
+* :func:`sweep_page`: a sweep's output folder (schedule.json, its sidecar schedule.meta.json,
+  robust.json of a robust schedule, schedule.png and the Bode plots): the schedule with the
+  status of every row, the check between breakpoints and its failing stretches, the
+  feasibility boundary V*, the load transfer of DTC against SDTC, the Bode plots, the vehicle's
+  parameters and the provenance (tool version, digests, settings);
+* :func:`compare_page`: a ``compare`` folder (compare.json and its two plots): the files with
+  the sweep settings of every one, the parameters that differ, and per speed the gain, the
+  load transfer and the ay rise of every file against the base. compare.md is its Markdown;
+* :func:`check_page`: the result of ``check`` (one :class:`~.check_report.FileCheck` per
+  committed table): what changed, the command that updates, then per table the settings it
+  was written again with and every difference. ``check --report`` writes its Markdown or HTML.
+
+:func:`report_texts` renders a page as the two files: ``report.html`` (self-contained) and
+``report.md`` (for ``$GITHUB_STEP_SUMMARY``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from typing import Any
+
+from ... import __version__
+from ...units import kmh_to_ms
+from ..formats.text import number
+from .bode_table import bode_plot_name
+from .page import Cell, Image, Page, Section, Table, page_html, page_markdown
+
+__all__ = ["REPORT_NAMES", "sweep_page", "compare_page", "report_texts", "SCHEDULE_COLUMNS",
+           "LOAD_TRANSFER_COLUMNS", "STRETCH_COLUMNS"]
+
+REPORT_NAMES = {"html": "report.html", "md": "report.md"}
+"""The files of a report in an output folder."""
+
+SCHEDULE_COLUMNS: tuple[tuple[str, str], ...] = (
+    ("speed_kmh", "speed [km/h]"), ("K_dtheta", "Kδθ [rad/rad]"),
+    ("K_delta_d", "Kδd [rad/(m/s²)]"), ("K_theta_d", "Kθd [rad/(m/s²)]"),
+    ("status", "status"), ("criterion_excess_db", "criterion excess [dB]"),
+    ("ay_peak_rise_db", "ay rise [dB]"), ("ay_peak_freq_hz", "at [Hz]"),
+    ("ay_steady_state", "steady-state ay/ayd"))
+"""The schedule table of the sweep report: (schedule.json key, heading)."""
+
+LOAD_TRANSFER_COLUMNS: tuple[tuple[str, str], ...] = (
+    ("speed_kmh", "speed [km/h]"), ("status", "status"),
+    ("dfz_peak_dtc", "DTC peak |ΔFz/ayd| [N/(m/s²)]"), ("dfz_peak_freq_dtc_hz", "at [Hz]"),
+    ("dfz_peak", "SDTC peak |ΔFz/ayd| [N/(m/s²)]"), ("dfz_peak_freq_hz", "at [Hz]"),
+    ("ay_peak_rise_dtc_db", "DTC ay rise [dB]"), ("ay_peak_rise_db", "SDTC ay rise [dB]"))
+"""The load-transfer table (DTC against SDTC at the scheduled gain)."""
+
+STRETCH_COLUMNS: tuple[tuple[str, str], ...] = (
+    ("from_kmh", "from [km/h]"), ("to_kmh", "to [km/h]"),
+    ("worst_speed_kmh", "worst at [km/h]"), ("worst_excess_db", "worst excess [dB]"),
+    ("cause", "cause"))
+"""The failing stretches of the check between breakpoints."""
+
+
+def _text(value: Any) -> str:
+    if value is None:
+        return "–"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        return number(value)
+    if isinstance(value, (list, tuple)):
+        return ", ".join(_text(v) for v in value)
+    if isinstance(value, dict):
+        return ", ".join(f"{k}={_text(v)}" for k, v in value.items()) or "none"
+    return str(value)
+
+
+def _cell(value: Any) -> Cell:
+    """A cell showing a JSON value; numbers carry it exactly."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return Cell(_text(value), value)
+    return Cell(_text(value))
+
+
+def _numeric(rows: Iterable[Mapping[str, Any]], keys: Iterable[str]) -> frozenset[str]:
+    rows = list(rows)
+    return frozenset(k for k in keys
+                     if any(isinstance(r.get(k), (int, float))
+                            and not isinstance(r.get(k), bool) for r in rows))
+
+
+def _record_table(id_: str, columns: Sequence[tuple[str, str]],
+                  rows: Sequence[Mapping[str, Any]], caption: str = "",
+                  status_key: str | None = "status") -> Table:
+    """A table of JSON records, one row each, one column per ``(key, heading)``."""
+    keys = [k for k, _ in columns]
+    css = [f"status-{r.get(status_key)}" if status_key and r.get(status_key) else ""
+           for r in rows]
+    return Table(id_, columns, [[_cell(r.get(k)) for k in keys] for r in rows],
+                 _numeric(rows, keys), caption, css)
+
+
+def _pairs_table(id_: str, pairs: Sequence[tuple[str, Any]], caption: str = "") -> Table:
+    """A two-column table: what, value."""
+    rows = [[Cell(what), _cell(value)] for what, value in pairs]
+    return Table(id_, (("item", "item"), ("value", "value")), rows, frozenset(), caption)
+
+
+def _span(lo: Any, hi: Any) -> str:
+    """``10-20 km/h``, or ``21 km/h`` for a stretch of one speed."""
+    return f"{_text(lo)} km/h" if lo == hi else f"{_text(lo)}-{_text(hi)} km/h"
+
+
+def _code(value: Any) -> str:
+    return f"`{value}`" if value not in (None, "") else "–"
+
+
+# ---------------------------------------------------------------------------------------------
+# sweep
+
+
+def _boundary_section(doc: Mapping[str, Any]) -> Section:
+    """V* and K*: the structured field where schedule.json has one, and the sweep's notes on
+    the boundary."""
+    tables = []
+    for key, value in doc.items():
+        if "boundar" in key and key != "between_breakpoints" and isinstance(value, Mapping):
+            flat = [(k, v) for k, v in value.items() if not isinstance(v, (Mapping, list))]
+            tables.append(_pairs_table(f"boundary-{key}", flat, f"`{key}` in schedule.json"))
+        elif "boundar" in key and key != "between_breakpoints" and isinstance(value, list):
+            records = [v for v in value if isinstance(v, Mapping)]
+            if records:
+                cols = list(dict.fromkeys(k for r in records for k in r))
+                tables.append(_record_table(f"boundary-{key}", [(c, c) for c in cols],
+                                            records, f"`{key}` in schedule.json", None))
+    notes = [r for r in doc.get("reports", ()) if "feasibility boundary" in r or "V*" in r]
+    notes = [r for r in notes if r.startswith("feasibility boundary")] or notes[:1]
+    paragraphs = notes or ["The sweep reports no feasibility boundary: some gain meets the "
+                           "criterion at every speed of the table."]
+    return Section("boundary", "Feasibility boundary V*", paragraphs, tables=tables)
+
+
+def _between_sections(doc: Mapping[str, Any]) -> list[Section]:
+    bb = doc.get("between_breakpoints")
+    if not isinstance(bb, Mapping):
+        return [Section("between", "Between breakpoints",
+                        ["The schedule was not checked between breakpoints (--check-step 0)."])]
+    verdict = ("passes between the rows that meet the criterion" if bb.get("passes")
+               else "FAILS between rows that meet the criterion")
+    paragraphs = [f"The schedule, interpolated as the controller does, checked every "
+                  f"{_text(bb.get('step_kmh'))} km/h ({_text(bb.get('speeds_checked'))} "
+                  f"speeds): it {verdict}; worst excess {_text(bb.get('worst_excess_db'))} dB "
+                  f"at {_text(bb.get('worst_speed_kmh'))} km/h."]
+    passing = bb.get("passing_kmh") or []
+    items = [f"passes {_span(a, b)}" for a, b in passing]
+    scalars = [(k, v) for k, v in bb.items() if not isinstance(v, (Mapping, list))]
+    refined = bb.get("refined_rows_kmh") or []
+    scalars.append(("refined_rows_kmh", refined if refined else "none"))
+    tables = []
+    stretches = bb.get("failing_stretches") or []
+    if stretches:
+        tables.append(_record_table("failing-stretches", STRETCH_COLUMNS, stretches,
+                                    "Failing stretches", None))
+    else:
+        paragraphs.append("No stretch fails.")
+    return [Section("between", "Between breakpoints", paragraphs, items, tables),
+            Section("between-details", "Between breakpoints: every figure", tables=[
+                _pairs_table("between-summary", scalars,
+                             "`between_breakpoints` in schedule.json")], markdown=False)]
+
+
+def _provenance_pairs(doc: Mapping[str, Any], meta: Mapping[str, Any] | None,
+                      files: Sequence[str]) -> list[tuple[str, Any]]:
+    pairs: list[tuple[str, Any]] = [
+        ("tool", f"{doc.get('tool')} {doc.get('version')}"),
+        ("vehicle", doc.get("vehicle")),
+        ("extends chain", " → ".join(doc.get("chain", ()))),
+        ("config sha256 (the vehicle file, before overrides)", _code(doc.get("config_sha256"))),
+        ("resolved sha256 (with the overrides)", _code(doc.get("resolved_sha256"))),
+        ("overrides", doc.get("overrides") or "none"),
+        ("settings", _code(doc.get("settings"))),
+        ("steer demand", doc.get("steer_demand")),
+        ("rows that miss the criterion (sweep.infeasible)", doc.get("infeasible_policy")),
+        ("frequencies", doc.get("frequencies")),
+    ]
+    if meta:
+        pairs += [("design", meta.get("summary")),
+                  ("schedule.csv sha256", _code(meta.get("table_sha256"))),
+                  ("vehicle file bytes sha256", _code(meta.get("vehicle_sha256")))]
+    pngs = [f for f in files if f.endswith(".png")]
+    pairs.append(("read from", ", ".join([f for f in files if not f.endswith(".png")]
+                                         + ([f"{len(pngs)} PNGs"] if pngs else []))))
+    pairs.append(("report written by", f"tiltgain {__version__}"))
+    return pairs
+
+
+def _parameter_rows(doc: Mapping[str, Any]) -> tuple[list[list[Cell]], list[str]]:
+    assumed = doc.get("assumptions", {})
+    rows, css = [], []
+    for section, values in doc.get("parameters", {}).items():
+        for name, entry in values.items():
+            key = f"{section}.{name}"
+            value = entry.get("value") if isinstance(entry, Mapping) else entry
+            unit = entry.get("unit", "") if isinstance(entry, Mapping) else ""
+            reason = assumed.get(key, "")
+            rows.append([Cell(f"`{key}`", key), _cell(value), Cell(unit),
+                         Cell("assumed: " + reason if reason else "")])
+            css.append("assumed" if reason else "")
+    return rows, css
+
+
+def _bode_images(rows: Sequence[Mapping[str, Any]], images: Mapping[str, bytes]
+                 ) -> list[Image]:
+    out = []
+    for r in rows:
+        name = bode_plot_name(kmh_to_ms(r["speed_kmh"]))
+        if name in images:
+            out.append(Image(name, images[name], f"{_text(r['speed_kmh'])} km/h "
+                                                 f"({r.get('status')}): {name}"))
+    return out
+
+
+def sweep_page(doc: Mapping[str, Any], meta: Mapping[str, Any] | None = None,
+               images: Mapping[str, bytes] | None = None,
+               robust: Mapping[str, Any] | None = None,
+               files: Sequence[str] = ("schedule.json",)) -> Page:
+    """The report of a sweep.
+
+    Parameters
+    ----------
+    doc : mapping
+        schedule.json, parsed.
+    meta : mapping, optional
+        schedule.meta.json, parsed (the schedule.csv sidecar).
+    images : mapping, optional
+        ``{file name: PNG bytes}``: schedule.png and the ``bode_*kmh.png`` of the folder.
+    robust : mapping, optional
+        robust.json of a robust schedule.
+    files : sequence of str
+        The files the report was made from (named in the provenance).
+    """
+    images = images or {}
+    rows = doc.get("rows", [])
+    counts: dict[str, int] = {}
+    for r in rows:
+        counts[r["status"]] = counts.get(r["status"], 0) + 1
+    bb = doc.get("between_breakpoints")
+    between_ok = not isinstance(bb, Mapping) or bool(bb.get("passes"))
+    stretches = bb.get("failing_stretches", []) if isinstance(bb, Mapping) else []
+    status_text = ", ".join(f"{n} {s}" for s, n in counts.items())
+    where = ", ".join(_span(st["from_kmh"], st["to_kmh"]) for st in stretches)
+    verdict = (f"{len(rows)} rows: {status_text}; between breakpoints: "
+               + ("passes between the rows that meet the criterion" if between_ok
+                  else "FAILS between rows that meet the criterion")
+               + (f"; fails {where}" if stretches else "; no stretch fails"))
+    schedule_images = [Image("schedule.png", images["schedule.png"],
+                             "Kδθ against speed (schedule.png)")] \
+        if "schedule.png" in images else []
+    sections = [
+        Section("schedule", "Schedule",
+                [f"The steering gain Kδθ per speed, the {doc.get('steer_demand')} steer "
+                 f"demand's gains Kδd and Kθd, and whether each row meets the criterion: "
+                 f"`ok`, or decided by sweep.infeasible = {doc.get('infeasible_policy')} "
+                 "(`held`, `least-rise`). Click a heading to sort."],
+                tables=[_record_table("schedule", SCHEDULE_COLUMNS, rows)],
+                images=schedule_images),
+        _boundary_section(doc),
+    ]
+    sections += _between_sections(doc)
+    dtc = doc.get("dtc", {})
+    sections.append(Section(
+        "load-transfer", "Load transfer: DTC against SDTC",
+        [f"Peak lateral load transfer per unit demand |ΔFz/ayd| and the rise of |ay/ayd|: "
+         f"{dtc.get('meaning', 'DTC')}; SDTC: {doc.get('steer_demand')} steer demand with the "
+         "scheduled Kδθ."],
+        tables=[_record_table("load-transfer", LOAD_TRANSFER_COLUMNS, rows)]))
+    if robust is not None:
+        cols = (("speed_kmh", "speed [km/h]"), ("K_dtheta", "robust Kδθ [rad/rad]"),
+                ("nominal_K_dtheta", "nominal Kδθ [rad/rad]"), ("status", "status"),
+                ("criterion_excess_db", "excess [dB]"),
+                ("limiting_vehicle", "limiting vehicle"), ("limiting_label", "its values"),
+                ("table_K_dtheta", "table Kδθ [rad/rad]"), ("table_status", "table status"))
+        sections.append(Section(
+            "robust", "Robust schedule",
+            [f"One gain per speed for {_text(robust.get('vehicles'))} vehicles (study sha256 "
+             f"{_code(robust.get('study_sha256'))}), with the vehicle that limits it."],
+            tables=[_record_table("robust", cols, robust.get("rows", []))]))
+    bode = _bode_images(rows, images)
+    sections.append(Section(
+        "bode", "Bode plots",
+        [f"|ay/ayd| and |ΔFz/ayd| of DTC and of the scheduled gain at {len(bode)} speeds."
+         if bode else "No Bode plots in the folder (sweep --no-plots)."],
+        images=bode))
+    notes = list(doc.get("notes", ())) + list(doc.get("reports", ()))
+    if notes:
+        sections.append(Section("notes", "Notes of the sweep", items=notes, markdown=False))
+    param_rows, param_css = _parameter_rows(doc)
+    if param_rows:
+        sections.append(Section(
+            "parameters", "Vehicle parameters",
+            ["The resolved values the schedule was designed with (SI units as the file "
+             "spells them); values not in the paper's Table 1 are marked assumed, with the "
+             "reason."],
+            tables=[Table("parameters", (("key", "key"), ("value", "value"),
+                                         ("unit", "unit"), ("assumed", "assumed")),
+                          param_rows, frozenset({"value"}), "", param_css)],
+            markdown=False))
+    sections.append(Section("provenance", "Provenance",
+                            tables=[_pairs_table("provenance",
+                                                 _provenance_pairs(doc, meta, files))]))
+    title = f"tiltgain sweep: {doc.get('vehicle')}"
+    return Page(title, verdict, bool(doc.get("all_ok")) and between_ok, sections,
+                f"Written by tiltgain {__version__}; every figure is read from the folder's "
+                "files (Provenance), none computed by the report.")
+
+
+# ---------------------------------------------------------------------------------------------
+# compare
+
+
+def _signed(x: float | None, digits: int) -> str:
+    if x is None:
+        return "–"
+    text = f"{x:+.{digits}f}"
+    return "0" if float(text) == 0 else text
+
+
+def _fixed(x: float, digits: int) -> str:
+    """``x`` with ``digits`` decimals, never ``-0.00``."""
+    return f"{round(x, digits) + 0.0:.{digits}f}"
+
+
+def _pct(x: float | None) -> str:
+    return "" if x is None else f" ({x:+.1f}%)"
+
+
+def _settings_text(s: Mapping[str, Any] | None) -> str:
+    if not s:
+        return "(not recorded)"
+    band = s.get("band_hz", ())
+    return (f"{s.get('criterion')} criterion, tol {_text(s.get('tol_db'))} dB, "
+            f"{s.get('steer_demand')} steer demand, {s.get('actuator')} actuator, "
+            f"{_text(band[0]) if band else '?'}-{_text(band[1]) if band else '?'} Hz, "
+            f"k_max {_text(s.get('k_max'))}, infeasible {s.get('infeasible')}, speeds "
+            f"{_text(s.get('speeds_kmh'))} km/h")
+
+
+def compare_page(doc: Mapping[str, Any], images: Mapping[str, bytes] | None = None,
+                 files: Sequence[str] = ("compare.json",)) -> Page:
+    """The report of ``compare``, from compare.json (and its plots); compare.md is its
+    Markdown."""
+    images = images or {}
+    labels = [f["label"] for f in doc["files"]]
+    base = labels[0]
+    file_rows = []
+    settings = [f.get("sweep") for f in doc["files"]]
+    for i, f in enumerate(doc["files"]):
+        chain = " → ".join(f"`{n}`" for n in f.get("chain", ()))
+        file_rows.append([Cell("base" if i == 0 else "variant"), Cell(f["label"]),
+                          Cell(f.get("vehicle", "")), Cell(chain),
+                          Cell(f"`{f['config_sha256'][:12]}`", f["config_sha256"]),
+                          Cell(_settings_text(f.get("sweep")) if i == 0
+                               or f.get("sweep") != settings[0] else "as the base")])
+    same = all(s == settings[0] for s in settings)
+    paragraphs = [("Every file was swept with the same settings: "
+                   + _settings_text(settings[0]) + "." if same else
+                   "The files were swept with different settings (each row gives its own): "
+                   "their gains differ by these too.")
+                  + f" tiltgain {doc.get('version')}."]
+    sections = [Section("files", "Files compared", paragraphs, tables=[Table(
+        "files", (("role", "role"), ("label", "label"), ("vehicle", "vehicle"),
+                  ("chain", "extends chain"), ("config_sha256", "config sha256"),
+                  ("sweep", "sweep settings")), file_rows)])]
+
+    params = doc.get("parameters", [])
+    if params:
+        rows = []
+        for p in params:
+            cells = [Cell(f"`{p['key']}`", p["key"]), Cell(p.get("unit", "")),
+                     _value_cell(p["base"], None, False)]
+            for label in labels[1:]:
+                v = p["variants"][label]
+                cells.append(_value_cell(v["value"], v["change_pct"], v["value"] == p["base"]))
+            rows.append(cells)
+        table = Table("parameters", (("key", "key"), ("unit", "unit"),
+                                     *((label, label) for label in labels)), rows,
+                      frozenset(labels))
+        sections.append(Section("parameters", "Parameters that differ", tables=[table]))
+    else:
+        sections.append(Section("parameters", "Parameters that differ",
+                                ["None: the files resolve to the same values."]))
+
+    def per_speed(id_: str, title: str, attr: str, digits: int,
+                  diff: Callable[[Mapping[str, Any]], str], worst: str | None) -> Section:
+        cols = [("speed_kmh", "speed [km/h]"), *((label, label) for label in labels)]
+        if worst:
+            cols.append(("worst", worst))
+        rows = []
+        for s in doc["speeds"]:
+            cells = [Cell(_text(s["speed_kmh"]), s["speed_kmh"])]
+            for i, label in enumerate(labels):
+                e = s["files"].get(label)
+                if e is None:
+                    cells.append(Cell("–"))
+                    continue
+                mark = "" if e["status"] == "ok" else " ✗"
+                value = _fixed(e[attr], digits)
+                text = f"{value}{mark}" if i == 0 else f"{value}{mark} ({diff(e)})"
+                cells.append(Cell(text, e[attr], "" if e["status"] == "ok" else "bad"))
+            if worst:
+                cells.append(Cell(s["worst"]))
+            rows.append(cells)
+        numeric = frozenset(["speed_kmh", *labels])
+        return Section(id_, title, tables=[Table(id_, cols, rows, numeric)])
+
+    sections.append(per_speed("gain", "Steering gain Kδθ [rad/rad]", "K_dtheta", 4,
+                              lambda e: _signed(e["d_K_dtheta"], 4), None))
+    sections.append(per_speed(
+        "load-transfer", "Peak load transfer |ΔFz/ayd| at the scheduled gain [N/(m/s²)]",
+        "dfz_peak", 1, lambda e: _signed(e["d_dfz_peak"], 1)
+        + _pct(e["d_dfz_peak_pct"]).replace(" (", ", ").rstrip(")"),
+        "worst (load transfer)"))
+    sections.append(per_speed("ay-rise", "Peak rise of |ay/ayd| at the scheduled gain [dB]",
+                              "ay_peak_rise_db", 2,
+                              lambda e: _signed(e["d_ay_peak_rise_db"], 2), None))
+    counts = ", ".join(f"{k} {n}" for k, n in doc.get("worst_counts", {}).items() if n)
+    sections.append(Section("legend", "How to read the tables", [
+        "✗: the row does not meet the criterion (no gain up to k_max does; the value is the "
+        "gain the sweep.infeasible policy chose). In brackets: difference from the base "
+        f"({base}) at that speed. Worst (load transfer): a row that misses the criterion "
+        "first, then the largest peak |ΔFz/ayd|, then the largest ay rise; speeds at which "
+        f"each file is the worst: {counts}."]))
+    plots = [Image(n, images[n], c) for n, c in
+             (("compare_k_dtheta.png", "Kδθ against speed, one line per file"),
+              ("compare_dfz.png", "Peak |ΔFz/ayd| against speed, one line per file"))
+             if n in images]
+    if plots:
+        sections.append(Section("plots", "Plots", images=plots))
+    title = f"tiltgain compare: {base} against {', '.join(labels[1:])}"
+    missing = sum(1 for s in doc["speeds"] for e in s["files"].values() if e["status"] != "ok")
+    verdict = (f"{len(labels)} files at {len(doc['speeds'])} speeds; "
+               + (f"{missing} rows miss the criterion (✗)" if missing
+                  else "every row meets the criterion"))
+    return Page(title, verdict, missing == 0, sections,
+                f"Written by tiltgain {__version__} from {', '.join(files)}.")
+
+
+def _value_cell(value: Any, pct: float | None, same: bool) -> Cell:
+    if same:
+        return Cell("=", value if isinstance(value, (int, float)) else None)
+    text = _text(value) + _pct(pct)
+    return Cell(text, value if isinstance(value, (int, float)) and not isinstance(value, bool)
+                else None)
+
+
+def report_texts(page: Page) -> list[tuple[str, str]]:
+    """``[(report.html, text), (report.md, text)]`` of a page."""
+    return [(REPORT_NAMES["html"], page_html(page)), (REPORT_NAMES["md"], page_markdown(page))]

@@ -1,0 +1,94 @@
+"""The design report of an output folder: ``tiltgain report``, ``sweep --report`` and
+``compare --report``.
+
+:func:`folder_page` reads what ``sweep`` or ``compare`` wrote into a folder
+(:func:`tiltgain.io.inputs.output_folder.read_output_folder`) and builds its page
+(:mod:`tiltgain.io.reports.design_report`); :func:`write_report` renders it as report.html
+(self-contained) and report.md (for ``$GITHUB_STEP_SUMMARY``). ``sweep --report`` and
+``compare --report`` call :func:`report_files` on their staging folder, so the report is
+published with the rest of the folder, made from the very files published with it. Nothing
+here computes a result.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..io.inputs.output_folder import read_output_folder
+from ..io.reports.design_report import REPORT_NAMES, compare_page, report_texts, sweep_page
+from ..io.reports.page import Page, page_html, page_markdown
+
+__all__ = ["ReportRun", "folder_page", "report_files", "write_report"]
+
+
+@dataclass(frozen=True)
+class ReportRun:
+    """What :func:`write_report` did: the page and the files written (None: not asked)."""
+
+    page: Page
+    html: Path | None
+    markdown: Path | None
+    kind: str
+
+
+def _page(folder: Path, texts: Mapping[str, str] | None) -> tuple[Page, str]:
+    read = read_output_folder(folder, texts)
+    docs = read.documents
+    if read.kind == "sweep":
+        page = sweep_page(docs["schedule.json"], docs.get("schedule.meta.json"), read.images,
+                          docs.get("robust.json"), read.files)
+    else:
+        page = compare_page(docs["compare.json"], read.images, read.files)
+    return page, read.kind
+
+
+def folder_page(folder: str | Path, texts: Mapping[str, str] | None = None) -> Page:
+    """The report page of a ``sweep`` or ``compare`` output folder.
+
+    Parameters
+    ----------
+    folder : str or Path
+    texts : mapping, optional
+        Documents not in the folder, by name (:func:`read_output_folder`).
+
+    Raises
+    ------
+    ConfigError
+        Not such a folder, or a document that is not tiltgain's.
+    """
+    return _page(Path(folder), texts)[0]
+
+
+def report_files(folder: Path, texts: Mapping[str, str] | None = None
+                 ) -> list[tuple[str, str]]:
+    """``[(report.html, text), (report.md, text)]`` of ``folder`` (a staging folder)."""
+    return report_texts(folder_page(folder, texts))
+
+
+def write_report(folder: str | Path, html: str | Path | None = None,
+                 markdown: str | Path | None = None) -> ReportRun:
+    """Write the report of an output folder.
+
+    Parameters
+    ----------
+    folder : str or Path
+        The output folder of ``sweep`` or ``compare``.
+    html, markdown : str or Path, optional
+        Where to write report.html and report.md; by default both into ``folder``. Each
+        file is replaced atomically (the folder's other files are left alone).
+
+    Raises
+    ------
+    ConfigError, OutputError
+    """
+    from ..io.staging import replace_file
+
+    folder = Path(folder)
+    page, kind = _page(folder, None)
+    html_path = Path(html) if html is not None else folder / REPORT_NAMES["html"]
+    md_path = Path(markdown) if markdown is not None else folder / REPORT_NAMES["md"]
+    replace_file(html_path, page_html(page))
+    replace_file(md_path, page_markdown(page))
+    return ReportRun(page, html_path, md_path, kind)
