@@ -28,6 +28,7 @@ from . import (
     simulate,
     study,
     sweep,
+    tables,
     validate,
 )
 from .exit_codes import ExitCode, exit_code_for
@@ -144,6 +145,7 @@ app.command("check", help=check.HELP)(check.command)
 app.command("sensitivity", help=sensitivity.HELP)(sensitivity.command)
 app.command("study", help=study.HELP)(study.command)
 app.command("report", help=design_report.HELP)(design_report.command)
+app.command("tables", help=tables.HELP)(tables.command)
 
 
 def run() -> None:
