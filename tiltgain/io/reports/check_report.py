@@ -283,19 +283,22 @@ def headline(config: str, checks: Sequence[FileCheck], update: str | None = None
                      "the settings changed: made with "
                      + ", ".join(f"{o} {r}" for o, r, _ in c.settings_differ) + ", now "
                      + ", ".join(f"{o} {g}" for o, _, g in c.settings_differ))
+    other = [c for c in bad if not c.stale]
+    if not lines:
+        lines.append(f"check {config}: {n} fail: {_status(bad[0])}"
+                     + (f" ({bad[0].path})" if len(checks) > 1 else ""))
+    elif other:
+        lines.append(f"  and {len(other)} not stale fail{'s' if len(other) == 1 else ''}: "
+                     f"{_status(other[0])}")
     changed = next((v for v in (_changed_values(c) for c in bad) if v), [])
     if changed:
         speeds = list(dict.fromkeys(s for s, _, _, _ in changed))
         columns = list(dict.fromkeys(col for _, col, _, _ in changed))
         shown = ", ".join(columns[:4]) + (f" and {len(columns) - 4} more" if len(columns) > 4
                                           else "")
-        lines.append(f"  values changed at {_count(len(speeds), 'speed')} "
-                     f"({speeds[0]}-{speeds[-1]} km/h): {shown}")
-    elif not lines:
-        lines.append(f"check {config}: {n} fail: {_status(bad[0])}")
-    other = [c for c in bad if not c.stale]
-    if other and (digest or over or sett):
-        lines.append(f"  and {len(other)} not stale fail: {_status(other[0])}")
+        where = speeds[0] if len(speeds) == 1 else f"{speeds[0]}-{speeds[-1]}"
+        lines.append(f"  values changed at {_count(len(speeds), 'speed')} ({where} km/h): "
+                     f"{shown}")
     lines.append(f"  {_UPDATE}"
                  + (update or "tiltgain check CONFIG --against DIR --update (with the same "
                               "options)"))
