@@ -328,3 +328,28 @@ def test_renders_in_a_headless_browser_without_console_errors(swept, tmp_path):
     dom = Parsed(run.stdout)
     assert "schedule" in dom.tables
     assert run.stdout.count('tabindex="0"') >= len(dom.tables["schedule"]["keys"])
+
+
+def test_study_report_summary_is_the_json(tmp_path):
+    study = tmp_path / "study.yaml"
+    study.write_text(f"name: small\nvehicle: {CLEVER}\nmethod: sobol\nsamples: 16\nseed: 7\n"
+                     "parameters:\n  lateral.sigma_f: {uniform: [0.1 m, 0.25 m]}\n"
+                     "  hydraulics.K_xv: {normal: [0.8 1/rad, 0.05 1/rad]}\n",
+                     encoding="utf-8")
+    out = tmp_path / "st"
+    result = cli("study", study, "--out", out, "--jobs", "1", "--report", "-q")
+    assert result.exit_code == 0, result.output
+    doc = json.loads((out / "study.json").read_text(encoding="utf-8"))
+    text = (out / "report.html").read_text(encoding="utf-8")
+    page = Parsed(text)
+    _self_contained(page, text)
+    records = [{"speed_kmh": v, **doc["summary"][k]}
+               for k, v in zip(doc["summary"], doc["speeds_kmh"], strict=True)]
+    assert _table_equals_json(page.tables["study"], records) == 7 * len(records)
+    assert [img["data-name"] for img in page.images] == ["study.png"]
+    assert _png_from(page.images[0]) == (out / "study.png").read_bytes()
+    _decodes(_png_from(page.images[0]))
+    assert doc["study_sha256"] in text
+    again = cli("report", out, "--html", tmp_path / "r.html", "--markdown", tmp_path / "r.md")
+    assert again.exit_code == 0
+    assert (tmp_path / "r.html").read_bytes() == (out / "report.html").read_bytes()

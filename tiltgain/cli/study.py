@@ -7,7 +7,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from .options import NoPlotsOpt, OutOpt, QuietOpt
+from .options import NoPlotsOpt, OutOpt, QuietOpt, ReportPageOpt
 from .progress import Progress
 from .report import study_table
 
@@ -44,6 +44,7 @@ def command(
     scheduler: SchedulerOpt = None,
     chunk_size: ChunkSizeOpt = 250,
     no_plots: NoPlotsOpt = False,
+    report: ReportPageOpt = False,
     quiet: QuietOpt = False,
 ) -> None:
     """Run the study and write its results table."""
@@ -51,7 +52,7 @@ def command(
 
     with Progress(enabled=None if not quiet else False) as progress:
         run = write_study(study, out, jobs=jobs, scheduler=scheduler, chunk_size=chunk_size,
-                          plots=not no_plots, progress=progress)
+                          plots=not no_plots, progress=progress, report=report)
     if quiet:
         return
     typer.echo(study_table(run))

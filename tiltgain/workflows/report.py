@@ -1,8 +1,9 @@
-"""The design report of an output folder: ``tiltgain report``, ``sweep --report`` and
-``compare --report``.
+"""The design report of an output folder: ``tiltgain report``, ``sweep --report``,
+``compare --report`` and ``study --report``.
 
 :func:`folder_page` reads what ``sweep`` or ``compare`` wrote into a folder
-(:func:`tiltgain.io.inputs.output_folder.read_output_folder`) and builds its page
+(or ``study``; :func:`tiltgain.io.inputs.output_folder.read_output_folder`) and builds its
+page
 (:mod:`tiltgain.io.reports.design_report`); :func:`write_report` renders it as report.html
 (self-contained) and report.md (for ``$GITHUB_STEP_SUMMARY``). ``sweep --report`` and
 ``compare --report`` call :func:`report_files` on their staging folder, so the report is
@@ -17,7 +18,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..io.inputs.output_folder import read_output_folder
-from ..io.reports.design_report import REPORT_NAMES, compare_page, report_texts, sweep_page
+from ..io.reports.design_report import (
+    REPORT_NAMES,
+    compare_page,
+    report_texts,
+    study_page,
+    sweep_page,
+)
 from ..io.reports.page import Page, page_html, page_markdown
 
 __all__ = ["ReportRun", "folder_page", "report_files", "write_report"]
@@ -39,8 +46,10 @@ def _page(folder: Path, texts: Mapping[str, str] | None) -> tuple[Page, str]:
     if read.kind == "sweep":
         page = sweep_page(docs["schedule.json"], docs.get("schedule.meta.json"), read.images,
                           docs.get("robust.json"), read.files)
-    else:
+    elif read.kind == "compare":
         page = compare_page(docs["compare.json"], read.images, read.files)
+    else:
+        page = study_page(docs["study.json"], read.images, read.files)
     return page, read.kind
 
 

@@ -58,7 +58,8 @@ class StudyRun:
 
 def write_study(study: str | Path, out: str | Path, *, jobs: int | None = None,
                 scheduler: str | None = None, chunk_size: int = CHUNK_SIZE,
-                plots: bool = True, progress: ProgressCallback | None = None) -> StudyRun:
+                plots: bool = True, progress: ProgressCallback | None = None,
+                report: bool = False) -> StudyRun:
     """Run the study of ``study`` and write its results table into ``out``.
 
     Parameters
@@ -78,6 +79,8 @@ def write_study(study: str | Path, out: str | Path, *, jobs: int | None = None,
         Write study.png (gain bands) and, with checks, checks.png too.
     progress : callable, optional
         Called as ``progress(done, total, "chunks")``.
+    report : bool
+        Also write report.html and report.md (:mod:`tiltgain.workflows.report`).
     """
     from ..design.sampling import sample
     from ..io.inputs.study_file import load_study
@@ -107,6 +110,12 @@ def write_study(study: str | Path, out: str | Path, *, jobs: int | None = None,
 
                 save(checks_figure(result), stage / "checks.png")
                 names.append("checks.png")
+        if report:
+            from .report import report_files
+
+            for name, text in report_files(stage):
+                write_text(stage / name, text)
+                names.append(name)
     return StudyRun(spec, samples, result, chunks, found, out, tuple(names))
 
 

@@ -1,7 +1,9 @@
-"""An output folder of ``sweep`` or ``compare`` read back, for its report (``tiltgain report``).
+"""An output folder of ``sweep``, ``compare`` or ``study`` read back, for its report
+(``tiltgain report``).
 
 :func:`read_output_folder` reads the documents the command wrote (schedule.json with its
-sidecar schedule.meta.json and robust.json, or compare.json) and the PNGs beside them, and
+sidecar schedule.meta.json and robust.json, compare.json, or study.json) and the PNGs beside
+them, and
 checks that they are tiltgain's; each problem is one line naming the file
 (:class:`~tiltgain.errors.ConfigError`).
 """
@@ -18,15 +20,16 @@ from ...errors import ConfigError
 
 __all__ = ["OutputFolder", "read_output_folder", "KINDS"]
 
-KINDS = {"sweep": "schedule.json", "compare": "compare.json"}
+KINDS = {"sweep": "schedule.json", "compare": "compare.json", "study": "study.json"}
 """The kind of an output folder by the document that names it."""
 
 _DOCUMENTS = {"sweep": ("schedule.json", "schedule.meta.json", "robust.json"),
-              "compare": ("compare.json",)}
-_IMAGES = {"sweep": ("schedule.png", "bode_*kmh.png"), "compare": ("compare_*.png",)}
+              "compare": ("compare.json",), "study": ("study.json",)}
+_IMAGES = {"sweep": ("schedule.png", "bode_*kmh.png"), "compare": ("compare_*.png",),
+           "study": ("study.png", "checks.png")}
 
-MAX_DOCUMENT_BYTES = 64 * 2 ** 20
-"""Largest JSON document read (a sweep of 10 000 rows is about 10 MB)."""
+MAX_DOCUMENT_BYTES = 256 * 2 ** 20
+"""Largest JSON document read (a study of 10 000 vehicles writes 4.8 MB of study.json)."""
 
 
 @dataclass(frozen=True)
@@ -35,7 +38,7 @@ class OutputFolder:
 
     Attributes
     ----------
-    kind : {"sweep", "compare"}
+    kind : {"sweep", "compare", "study"}
     documents : dict
         ``{file name: parsed JSON}`` of the documents present.
     images : dict
@@ -88,10 +91,11 @@ def read_output_folder(folder: str | Path, texts: Mapping[str, str] | None = Non
     kinds = [k for k, name in KINDS.items() if name in texts or (folder / name).is_file()]
     if not kinds:
         raise ConfigError(str(folder), "", "holds neither schedule.json (`tiltgain sweep`; "
-                                           "its default --format writes it) nor "
-                                           "compare.json (`tiltgain compare`)")
+                                           "its default --format writes it), compare.json "
+                                           "(`tiltgain compare`) nor study.json (`tiltgain "
+                                           "study`)")
     if len(kinds) > 1:
-        raise ConfigError(str(folder), "", "holds both schedule.json and compare.json: "
+        raise ConfigError(str(folder), "", f"holds {' and '.join(KINDS[k] for k in kinds)}: "
                                            "not one command's output folder")
     kind = kinds[0]
     documents: dict[str, Any] = {}

@@ -30,8 +30,8 @@ from ..formats.text import number
 from .bode_table import bode_plot_name
 from .page import Cell, Image, Page, Section, Table, page_html, page_markdown
 
-__all__ = ["REPORT_NAMES", "sweep_page", "compare_page", "report_texts", "SCHEDULE_COLUMNS",
-           "LOAD_TRANSFER_COLUMNS", "STRETCH_COLUMNS"]
+__all__ = ["REPORT_NAMES", "sweep_page", "compare_page", "study_page", "report_texts",
+           "SCHEDULE_COLUMNS", "LOAD_TRANSFER_COLUMNS", "STRETCH_COLUMNS", "STUDY_COLUMNS"]
 
 REPORT_NAMES = {"html": "report.html", "md": "report.md"}
 """The files of a report in an output folder."""
@@ -439,6 +439,56 @@ def compare_page(doc: Mapping[str, Any], images: Mapping[str, bytes] | None = No
                + (f"{missing} rows miss the criterion (✗)" if missing
                   else "every row meets the criterion"))
     return Page(title, verdict, missing == 0, sections,
+                f"Written by tiltgain {__version__} from {', '.join(files)}.")
+
+
+# ---------------------------------------------------------------------------------------------
+# study
+
+
+STUDY_COLUMNS: tuple[tuple[str, str], ...] = (
+    ("speed_kmh", "speed [km/h]"), ("ok_fraction", "share ok"),
+    ("K_dtheta_min", "Kδθ min"), ("K_dtheta_p05", "5 %"), ("K_dtheta_median", "median"),
+    ("K_dtheta_p95", "95 %"), ("K_dtheta_max", "max"))
+"""The per-speed summary of a study (study.json ``summary``; Kδθ in rad/rad)."""
+
+
+def study_page(doc: Mapping[str, Any], images: Mapping[str, bytes] | None = None,
+               files: Sequence[str] = ("study.json",)) -> Page:
+    """The report of ``study``, from study.json's summary (and study.png, checks.png)."""
+    images = images or {}
+    speeds = doc.get("speeds_kmh", [])
+    summary = doc.get("summary", {})
+    records = []
+    for key, speed in zip(summary, speeds, strict=False):
+        records.append({"speed_kmh": speed, **summary[key]})
+    table = _record_table("study", STUDY_COLUMNS, records, "Kδθ [rad/rad] over the stable "
+                          "vehicles; share ok: the vehicles whose row meets the criterion",
+                          None)
+    units = doc.get("parameter_units", {})
+    params = Table("sampled", (("key", "parameter"), ("unit", "unit")),
+                   [[Cell(f"`{k}`", k), Cell(u)] for k, u in units.items()])
+    plots = [Image(n, images[n], c) for n, c in
+             (("study.png", "Kδθ against speed: the spread over the vehicles"),
+              ("checks.png", "The non-linear checks"))
+             if n in images]
+    prov = [("tool", f"{doc.get('tool')} {doc.get('version')}"),
+            ("study", doc.get("study")), ("study sha256", _code(doc.get("study_sha256"))),
+            ("method", doc.get("method")), ("vehicles sampled", doc.get("vehicles")),
+            ("base vehicle", doc.get("vehicle")),
+            ("extends chain", " → ".join(doc.get("chain", ()))),
+            ("config sha256", _code(doc.get("config_sha256"))),
+            ("overrides", doc.get("overrides") or "none"), ("read from", ", ".join(files))]
+    lowest = min((r["ok_fraction"] for r in records), default=1.0)
+    sections = [
+        Section("summary", "Per speed", tables=[table]),
+        Section("sampled", "Parameters sampled", tables=[params]),
+        *([Section("plots", "Plots", images=plots)] if plots else []),
+        Section("provenance", "Provenance", tables=[_pairs_table("provenance", prov)])]
+    verdict = (f"{_text(doc.get('vehicles'))} vehicles ({doc.get('method')}) at "
+               f"{len(records)} speeds; the share of vehicles whose row meets the criterion "
+               f"is {_text(lowest)} at the worst speed")
+    return Page(f"tiltgain study: {doc.get('study')}", verdict, lowest == 1.0, sections,
                 f"Written by tiltgain {__version__} from {', '.join(files)}.")
 
 
