@@ -353,3 +353,19 @@ def test_study_report_summary_is_the_json(tmp_path):
     again = cli("report", out, "--html", tmp_path / "r.html", "--markdown", tmp_path / "r.md")
     assert again.exit_code == 0
     assert (tmp_path / "r.html").read_bytes() == (out / "report.html").read_bytes()
+
+
+def test_boundary_fields_of_schedule_json_are_shown_whatever_their_layout(swept):
+    """V* and K* as structured fields (a mapping or top-level numbers) reach the page's
+    boundary section exactly."""
+    from tiltgain.io.reports.design_report import sweep_page
+    from tiltgain.io.reports.page import page_html
+
+    doc = json.loads((swept / "schedule.json").read_text(encoding="utf-8"))
+    doc["feasibility_boundary"] = {"V_star_kmh": 20.9561, "K_star": 0.934857}
+    doc["V_star_kmh"] = 20.9561
+    page = Parsed(page_html(sweep_page(doc)))
+    table = page.tables["boundary-feasibility_boundary"]
+    assert {r[0]["text"]: float(r[1]["value"]) for r in table["rows"]} == {
+        "V_star_kmh": 20.9561, "K_star": 0.934857}
+    assert float(page.tables["boundary"]["rows"][0][1]["value"]) == 20.9561

@@ -21,6 +21,7 @@ computes nothing (every number shown is one the documents hold, formatted):
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
@@ -116,20 +117,31 @@ def _code(value: Any) -> str:
 # sweep
 
 
+_BOUNDARY_KEY = re.compile(r"boundar|v_star|k_star|vstar|kstar", re.IGNORECASE)
+"""Keys of schedule.json that hold the feasibility boundary (V*, K*), whatever their layout."""
+
+
 def _boundary_section(doc: Mapping[str, Any]) -> Section:
     """V* and K*: the structured field where schedule.json has one, and the sweep's notes on
     the boundary."""
     tables = []
+    scalars = []
     for key, value in doc.items():
-        if "boundar" in key and key != "between_breakpoints" and isinstance(value, Mapping):
+        if not _BOUNDARY_KEY.search(key) or key == "between_breakpoints":
+            continue
+        if isinstance(value, Mapping):
             flat = [(k, v) for k, v in value.items() if not isinstance(v, (Mapping, list))]
             tables.append(_pairs_table(f"boundary-{key}", flat, f"`{key}` in schedule.json"))
-        elif "boundar" in key and key != "between_breakpoints" and isinstance(value, list):
+        elif isinstance(value, list):
             records = [v for v in value if isinstance(v, Mapping)]
             if records:
                 cols = list(dict.fromkeys(k for r in records for k in r))
                 tables.append(_record_table(f"boundary-{key}", [(c, c) for c in cols],
                                             records, f"`{key}` in schedule.json", None))
+        else:
+            scalars.append((key, value))
+    if scalars:
+        tables.insert(0, _pairs_table("boundary", scalars, "in schedule.json"))
     notes = [r for r in doc.get("reports", ()) if "feasibility boundary" in r or "V*" in r]
     notes = [r for r in notes if r.startswith("feasibility boundary")] or notes[:1]
     paragraphs = notes or ["The sweep reports no feasibility boundary: some gain meets the "
