@@ -15,6 +15,10 @@ jobs:
   (``compare-models``);
 - :mod:`.compare`: :func:`~.compare.write_comparison` (``compare``);
 - :mod:`.check`: :func:`~.check.check_tables` (``check``);
+- :mod:`.tables`: :func:`~.tables.check_all` (``tables``: many vehicle files, the GitHub
+  Action and the pre-commit hook);
+- :mod:`.report`: :func:`~.report.write_report` (``report``; ``--report`` of sweep, compare
+  and study);
 - :mod:`.sensitivity`: :func:`~.sensitivity.write_sensitivity` (``sensitivity``);
 - :mod:`.study`: :func:`~.study.write_study` (``study``), with :mod:`.study_executor`,
   which runs a study's chunks in this process, on local cores or on a Dask cluster

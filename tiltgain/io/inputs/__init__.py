@@ -6,5 +6,6 @@ units), :mod:`.extends` (a vehicle file's ``extends:`` chain merged), :mod:`.veh
 (the merged file validated into a :class:`~tiltgain.config.Config`), :mod:`.resolved_file`
 (the resolved vehicle file as text, for ``show``), :mod:`.manoeuvre_file`,
 :mod:`.study_file`, :mod:`.schedule_file` (``schedule.csv`` read back with its digest check)
-and :mod:`.committed_tables` (the committed tables ``check`` compares).
+:mod:`.committed_tables` (the committed tables ``check`` compares) and :mod:`.output_folder`
+(an output folder read back for its report).
 """
