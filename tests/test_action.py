@@ -375,3 +375,21 @@ def test_pre_commit_try_repo(tmp_path):
                             env=env, capture_output=True, text=True, timeout=1200)
     assert failed.returncode == 1
     assert "stale: the vehicle file changed" in failed.stdout
+
+
+def test_tables_refuses_to_check_nothing(tmp_path):
+    """A wrong tables folder or pattern is exit 2, not a check of nothing that passes; with
+    changed files that touch no vehicle file, nothing to check is fine (a commit of other
+    files)."""
+    repo = _scratch(tmp_path)
+
+    def tables(*args: str) -> subprocess.CompletedProcess:
+        return subprocess.run([str(TILTGAIN), "tables", *args], cwd=repo, capture_output=True,
+                              text=True)
+
+    assert tables("--tables", "nope").returncode == 2
+    (repo / "tables").mkdir()
+    empty = tables()
+    assert empty.returncode == 2 and "holds the tables of no YAML file" in empty.stderr
+    assert tables("--vehicles", "nothing/*.yaml").returncode == 2
+    assert tables("README.md").returncode == 0

@@ -50,13 +50,19 @@ def command(files: FilesArg = None, tables: TablesOpt = Path("tables"),
             tolerance: ToleranceOpt = False, summary: SummaryOpt = None,
             quiet: QuietOpt = False) -> None:
     """Check or update the committed tables of many vehicle files."""
-    from ..errors import OutputError
+    from ..errors import ConfigError, OutputError
     from ..io.reports.check_report import check_text
     from ..io.reports.tables_report import VehicleResult, tables_markdown
     from ..workflows.tables import check_all, vehicles_to_check
 
-    pairs = vehicles_to_check(tables, vehicles or (),
-                              None if files is None or not files else files)
+    if not vehicles and not tables.is_dir():
+        raise ConfigError(f"--tables {tables}", "", "no such folder (give --vehicles to "
+                                                    "write new tables with --update)")
+    pairs = vehicles_to_check(tables, vehicles or (), files or None)
+    if not files and not pairs:
+        raise ConfigError(f"--tables {tables}", "", "holds the tables of no YAML file below "
+                                                    "the current folder (name them with "
+                                                    "--vehicles)")
     run = check_all(pairs, update=update, tolerance=tolerance)
     for e in run.entries:
         if e.problem:
