@@ -55,6 +55,7 @@ def schedule_table(schedule: Schedule) -> str:
         excess = max(r.criterion_excess_db - c.sweep.tol, 0.0)
         lines.append(f"{r.speed_kmh:>7g}  {r.K_dtheta:>9.4f}  {r.status:<10}  {excess:>7.3f}  "
                      f"{r.dfz_peak_dtc:>9.1f} {r.dfz_peak:>9.1f} {r.load_transfer_ratio:>7.3f}")
+    lines.append(schedule.feasible_from.text())
     check = getattr(schedule, "check", None)
     if check is not None:
         lines.append(f"between breakpoints (every {check.step_kmh:g} km/h): {check.summary()}")

@@ -58,17 +58,26 @@ DEFAULT_TOLERANCES: dict[str, Tolerance] = {
     "ay_steady_state": _GAINS,
     "dfz_peak_dtc": _DEFAULT,
     "dfz_peak": _DEFAULT,
+    "feasible_from_kmh": Tolerance(rtol=1e-4, atol=0.0),
+    "feasible_from_k_dtheta": _GAINS,
 }
 """Default tolerance of the table's columns. Columns not listed: names ending in ``_db`` take
 rtol 1e-3, atol 1e-3 of max(scale, 1 dB); in ``_hz`` rtol 0.05 (two steps of the 100 per decade
-frequency grid: a peak's frequency moves by grid steps); any other rtol 1e-4, atol 1e-4."""
+frequency grid: a peak's frequency moves by grid steps); any other rtol 1e-4, atol 1e-4. A
+value of the whole table is looked up by its last dotted part, case aside
+(``feasibility_boundary.feasible_from_kmh``, the header's ``FEASIBLE_FROM_KMH``): the
+feasibility boundary V* within rtol 1e-4 (2e-3 km/h at 21 km/h, 9 steps of its bisection),
+K* as a gain."""
 
 
 def tolerance_for(column: str, rtol: float | None = None,
                   atol: float | None = None) -> Tolerance:
     """The tolerance of ``column``: its default, with ``rtol``/``atol`` replaced if given."""
+    last = column.rsplit(".", 1)[-1].lower()
     if column in DEFAULT_TOLERANCES:
         tol = DEFAULT_TOLERANCES[column]
+    elif last in DEFAULT_TOLERANCES:
+        tol = DEFAULT_TOLERANCES[last]
     elif column.endswith("_db"):
         tol = _LEVELS
     elif column.endswith("_hz"):

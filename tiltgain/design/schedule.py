@@ -19,7 +19,7 @@ from ..linear.param_set import FloatArray
 
 if TYPE_CHECKING:
     from .between import BetweenCheck
-    from .boundary import Boundary
+    from .boundary import Boundary, FeasibleFrom
 
 __all__ = ["STATUSES", "ROW_STATUSES", "STATUS_CODES", "DTC_LAW", "DTC_DESCRIPTION", "ScheduleRow",
            "COLUMNS", "COLUMN_UNITS", "Schedule", "frequency_grid", "check_row", "level_db"]
@@ -142,6 +142,8 @@ class Schedule:
         The feasibility boundaries next to the rows (:mod:`tiltgain.design.boundary`), in
         increasing speed: where some gain starts or stops meeting the criterion, and the gain
         there; :attr:`boundary` is V*.
+    boundaries_searched : bool
+        Whether ``boundaries`` were searched (a sweep's schedule; not a robust one's).
     """
 
     config: Config
@@ -150,6 +152,17 @@ class Schedule:
     reports: tuple[str, ...]
     check: BetweenCheck | None = None
     boundaries: tuple[Boundary, ...] = ()
+    boundaries_searched: bool = False
+
+    @property
+    def feasible_from(self) -> FeasibleFrom:
+        """V* and K* as every output writes them (:func:`~.boundary.feasible_from`), with
+        the 'none' cases."""
+        from .boundary import feasible_from
+
+        return feasible_from(self.config, [r.speed_kmh for r in self.rows],
+                             [r.status == "ok" for r in self.rows], self.boundaries,
+                             self.boundaries_searched)
 
     @property
     def boundary(self) -> Boundary | None:

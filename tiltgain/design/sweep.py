@@ -24,7 +24,8 @@ is wrong), the vehicle file's ``sweep.infeasible`` policy decides (:data:`STATUS
     the row is ``infeasible`` and the command writes no table (exit 1).
 
 A row is also ``infeasible`` under ``hold`` when no speed meets the criterion. The Schedule
-carries the boundaries found (V* and K* as :attr:`~.schedule.Schedule.boundary`). After the
+carries the boundaries found (V* and K* as :attr:`~.schedule.Schedule.boundary`, and with the
+'none' cases as :attr:`~.schedule.Schedule.feasible_from`, what every output writes). After the
 rows, the interpolated schedule is checked on a dense speed grid (:mod:`.between`), which
 names every stretch that fails; with ``refine`` a breakpoint is put at V* and more are added
 where the check fails between ok rows.
@@ -49,7 +50,7 @@ from ..linear.vehicle_system import check_finite
 from ..units import kmh_to_ms, ms_to_kmh
 from .batch import decide, hold_gains
 from .between import BetweenCheck, Plant, between_check, check_note, check_speeds_ms
-from .boundary import TOLERANCE_KMH, Boundary, find_boundaries
+from .boundary import Boundary, find_boundaries
 from .intervals import batch_minimum_gain
 from .monotone import monotone_gain
 from .optimiser import GainChoice
@@ -77,7 +78,7 @@ from .schedule import (
 
 __all__ = ["ScheduleRow", "Schedule", "COLUMNS", "COLUMN_UNITS", "STATUSES", "STATUS_CODES",
            "DTC_LAW", "DTC_DESCRIPTION", "frequency_grid", "gain_choice", "dtc_response",
-           "boundary_note", "sweep"]
+           "sweep"]
 
 
 def gain_choice(config: Config, response: VehicleResponse) -> GainChoice:
@@ -186,21 +187,6 @@ def _reports(config: Config, row: ScheduleRow, d: Decided, j: int, freq: FloatAr
     return out
 
 
-def boundary_note(config: Config, boundaries: tuple[Boundary, ...]) -> str | None:
-    """The sweep's note on V* (and any other feasibility boundary), one line."""
-    if not boundaries:
-        return None
-    s = config.sweep
-    parts = []
-    for b in boundaries:
-        name = "V* = " if b.infeasible_side == "below" and b is boundaries[0] else ""
-        what = "from" if b.infeasible_side == "below" else "up to"
-        parts.append(f"{what} {name}{b.speed_kmh:.6g} km/h (Kδθ = {b.gain:.4g} there)")
-    return (f"feasibility boundary: some gain in 0..{s.k_max:g} meets the {s.criterion} "
-            f"criterion " + ", ".join(parts) + f"; found by bisection on speed to "
-            f"{TOLERANCE_KMH:.2g} km/h, whatever the table's speeds")
-
-
 def _design(config: Config, plant: Plant, speeds: FloatArray,
             ) -> tuple[list[ScheduleRow], list[str], tuple[Boundary, ...]]:
     """The rows at ``speeds`` [m/s] (increasing), their reports and the feasibility
@@ -229,9 +215,6 @@ def _design(config: Config, plant: Plant, speeds: FloatArray,
     reports = []
     for j, row in enumerate(out):
         reports.extend(_reports(config, row, d, j, plant.freq_hz, boundaries))
-    note = boundary_note(config, boundaries)
-    if note:
-        reports.append(note)
     return out, reports, boundaries
 
 
@@ -297,7 +280,7 @@ def sweep(config: Config, check_step_kmh: float = 1.0, refine: bool = False,
     if check is not None:
         reports.append(check_note(config, check, refine, len(rows), max_rows))
     return Schedule(config=config, freq_hz=freq, rows=tuple(rows), reports=tuple(reports),
-                    check=check, boundaries=boundaries)
+                    check=check, boundaries=boundaries, boundaries_searched=True)
 
 
 def _written_up(kmh: float) -> float:

@@ -269,7 +269,7 @@ def check_tables(config: str | Path, against: str | Path, *,
                                 dict(cfg.overrides), equivalent, missing,
                                 differences=differences, settings_differ=differ,
                                 tolerance=tolerance, absent_formats=absent,
-                                settings=settings_))
+                                settings=settings_, new=new))
     result = TableCheck(cfg, first_schedule, files, tuple(checks), tolerance=tolerance)
     if report is not None:
         _write_report(Path(report), str(config), str(against), result)

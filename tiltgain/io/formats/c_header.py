@@ -43,6 +43,7 @@ import hashlib
 import numpy as np
 
 from ... import __version__
+from ...design.boundary import FEASIBILITY_STATES
 from ...design.sweep import STATUS_CODES, Schedule
 from .provenance import TableSettings, overrides_text, settings_text
 from .schedule_files import check_decided, summary_line
@@ -93,9 +94,12 @@ def _comment(schedule: Schedule, form: str, settings: TableSettings) -> list[str
         " * Do not edit: regenerate with `tiltgain sweep`.",
         f" * Form: {form}.",
         " *",
-        " * Rows (status: ok meets the criterion; held has the gain of the nearest speed that",
-        " * meets it; least-rise has the gain of least worst rise; see docs/outputs.md):",
+        " * Rows (status: ok meets the criterion; held has K*, the gain at the feasibility",
+        " * boundary on its side; least-rise has the gain of least worst rise; see",
+        " * docs/outputs.md):",
         *rows,
+        " *",
+        *_wrapped(c_comment_text(schedule.feasible_from.text()), " * "),
         " *",
         f" * {p}<gain>_at(speed_kmh) interpolates linearly between breakpoints (uneven",
         " * spacing allowed) from the nearer breakpoint, with precomputed reciprocal spacings:",
@@ -113,6 +117,41 @@ def _comment(schedule: Schedule, form: str, settings: TableSettings) -> list[str
         " * deviations are listed in tiltgain's docs/outputs.md.",
         " */",
     ]
+
+
+def _wrapped(text: str, lead: str, width: int = 92) -> list[str]:
+    """``text`` as comment lines of at most ``width`` characters, each starting with
+    ``lead`` (broken at spaces)."""
+    import textwrap
+
+    return [lead + line for line in textwrap.wrap(text, width - len(lead),
+                                                  break_long_words=False,
+                                                  break_on_hyphens=False)]
+
+
+def _feasibility_macros(schedule: Schedule, P: str) -> list[str]:
+    """The feasibility boundary as macros: ``P_FEASIBLE_FROM_STATE`` (one of the
+    ``P_FEASIBLE_FROM_<state>`` codes of :data:`FEASIBILITY_STATES`) always,
+    ``P_FEASIBLE_FROM_KMH`` (V*) and ``P_FEASIBLE_FROM_K_DTHETA`` (K*) only when V* was
+    found, ``P_FEASIBLE_FROM_TOL_KMH``."""
+    f = schedule.feasible_from
+    lines = _wrapped(
+        "Feasibility boundary (docs/outputs.md): V* [km/h], the lowest speed at which some "
+        "K_dtheta in 0..k_max meets the criterion, found by bisection on speed to "
+        f"{P}FEASIBLE_FROM_TOL_KMH, and K* [rad/rad], the gain there (held rows below V* take "
+        f"it). {P}FEASIBLE_FROM_KMH and {P}FEASIBLE_FROM_K_DTHETA are defined only when "
+        f"{P}FEASIBLE_FROM_STATE is {P}FEASIBLE_FROM_FOUND.", " * ")
+    out = ["/*" + lines[0][2:], *lines[1:-1], lines[-1] + " */"] if len(lines) > 1 \
+        else ["/*" + lines[0][2:] + " */"]
+    for k, state in enumerate(FEASIBILITY_STATES):
+        out.append(f"#define {P}FEASIBLE_FROM_{state.upper().replace('-', '_')} "
+                   f"{c_int(k, unsigned=True)}")
+    out.append(f"#define {P}FEASIBLE_FROM_STATE {c_int(f.state_code, unsigned=True)}")
+    if f.speed_kmh is not None and f.gain is not None:
+        out += [f"#define {P}FEASIBLE_FROM_KMH {c_float(f.speed_kmh)}",
+                f"#define {P}FEASIBLE_FROM_K_DTHETA {c_float(f.gain)}"]
+    out.append(f"#define {P}FEASIBLE_FROM_TOL_KMH {c_float(f.tolerance_kmh)}")
+    return out
 
 
 def _macros(schedule: Schedule, settings: TableSettings) -> list[str]:
@@ -145,6 +184,7 @@ def _macros(schedule: Schedule, settings: TableSettings) -> list[str]:
     out += [
         "/* 1 when every row met the criterion, 0 when some row is held or least-rise. */",
         f"#define {P}ALL_OK {c_int(1 if schedule.all_ok else 0)}",
+        *_feasibility_macros(schedule, P),
         "",
         f"/* Row returned for a NaN speed (written with --nan-row {nan_row}: the "
         f"{'last, highest' if nan_row == 'highest' else 'first, lowest'}-speed row). */",

@@ -97,6 +97,7 @@ def schedule_meta_json(schedule: Schedule, settings: TableSettings | None = None
                       all_ok=schedule.all_ok, rows=len(schedule.rows),
                       statuses={r.status: sum(x.status == r.status for x in schedule.rows)
                                 for r in schedule.rows},
+                      feasibility_boundary=schedule.feasible_from.to_dict(),
                       between_breakpoints=_check_doc(schedule))
     return json_text(doc)
 
@@ -122,6 +123,7 @@ def schedule_json(schedule: Schedule, settings: TableSettings | None = None) -> 
         "dtc": {"steer_demand": DTC_LAW, "K_dtheta": 0.0, "meaning": DTC_DESCRIPTION},
         "all_ok": schedule.all_ok,
         "infeasible_policy": c.sweep.infeasible,
+        "feasibility_boundary": schedule.feasible_from.to_dict(),
         "between_breakpoints": _check_doc(schedule),
         "columns": CSV_UNITS,
         "rows": [{**{k: getattr(row, k) for k in COLUMNS},

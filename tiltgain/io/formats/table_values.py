@@ -39,6 +39,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from ...design.boundary import FEASIBILITY_STATES
 from ...design.drift import TABLE_ROW
 from ...design.sweep import COLUMNS
 from ...errors import ConfigError
@@ -49,7 +50,8 @@ from .text import float_text
 __all__ = ["TableValues", "EXTRACTORS", "extract", "extract_files", "format_of",
            "extract_csv", "extract_meta", "extract_header", "extract_json", "extract_dcm",
            "extract_cdfx", "extract_numbers", "parse_overrides", "parse_number",
-           "MAX_NUMBER_CHARS", "LineDifference", "line_differences", "masked_text"]
+           "MAX_NUMBER_CHARS", "LineDifference", "line_differences", "masked_text",
+           "feasible_from_values"]
 
 MAX_NUMBER_CHARS = 40
 """The longest number a committed table may hold (tiltgain writes at most 16 characters)."""
@@ -308,6 +310,10 @@ def _table_level(doc: Mapping[str, object]) -> dict[str, float | str]:
                 out[prefix + key] = value
 
     take("", doc)
+    boundary = doc.get("feasibility_boundary")
+    if isinstance(boundary, dict):
+        take("feasibility_boundary.", {k: "none" if v is None else v
+                                       for k, v in boundary.items()})
     between = doc.get("between_breakpoints")
     if isinstance(between, dict):
         take("between_breakpoints.", between)
@@ -315,6 +321,48 @@ def _table_level(doc: Mapping[str, object]) -> dict[str, float | str]:
     if isinstance(statuses, dict):
         take("statuses.", dict(sorted(statuses.items())))
     return out
+
+
+_BOUNDARY_LINE = re.compile(r"feasibility boundary: V\* (?:= ([^\s,]+) km/h, K\* = ([^\s,(]+)|"
+                            r"(none \(some|none \(no|not searched))")
+_BOUNDARY_STATES = {"none (some": "met-at-lowest-speed", "none (no": "not-met",
+                    "not searched": "not-searched"}
+
+
+def _boundary_from_text(text: str, source: str) -> dict[str, float | str]:
+    """V* and K* from the feasibility boundary's comment line
+    (:meth:`~tiltgain.design.boundary.FeasibleFrom.text`) of a DCM, CDFX or A2L:
+    ``{"feasible_from_kmh": V*, "feasible_from_K_dtheta": K*}``, or V* as the state where
+    there is none; empty when the file has no such line (an earlier version)."""
+    match = _BOUNDARY_LINE.search(text)
+    if match is None:
+        return {}
+    if match.group(3):
+        return {"feasible_from_kmh": _BOUNDARY_STATES[match.group(3)]}
+    return {"feasible_from_kmh": parse_number(match.group(1), _at(source, text, match.start(1)),
+                                              "V*"),
+            "feasible_from_K_dtheta": parse_number(match.group(2),
+                                                   _at(source, text, match.start(2)), "K*")}
+
+
+def feasible_from_values(values: TableValues) -> tuple[float | str | None, float | str | None]:
+    """(V*, K*) as a table records them: numbers where V* was found, the state
+    (:data:`~tiltgain.design.boundary.FEASIBILITY_STATES`) as both where there is none, None
+    where the table records nothing (a table of an earlier version)."""
+    table = values.rows.get(TABLE_ROW, {})
+    found: dict[str, float | str] = {}
+    for key, value in table.items():
+        found.setdefault(key.rsplit(".", 1)[-1].lower(), value)
+    speed, gain = found.get("feasible_from_kmh"), found.get("feasible_from_k_dtheta")
+    state = found.get("feasible_from_state", found.get("state",
+                                                       found.get("feasibility_state")))
+    if isinstance(state, float) and state.is_integer() and 0 <= state < len(FEASIBILITY_STATES):
+        state = FEASIBILITY_STATES[int(state)]
+    if speed is None and isinstance(state, str):
+        return state, state
+    if isinstance(speed, str):
+        return speed, speed
+    return speed, gain
 
 
 def extract_meta(text: str, source: str) -> TableValues:
@@ -488,8 +536,12 @@ def extract_dcm(text: str, source: str) -> TableValues:
             curves[name] = numbers["WERT"]
     if axis is None:
         raise ConfigError(source, "", "not a tiltgain DCM: no ...speed_kmh axis")
-    return TableValues("dcm", digest, version, _curve_rows(axis, curves, prefix, source),
-                       _line_overrides(text), _text_settings(text, source))
+    rows = _curve_rows(axis, curves, prefix, source)
+    boundary = _boundary_from_text(text, source)
+    if boundary:
+        rows[TABLE_ROW] = boundary
+    return TableValues("dcm", digest, version, rows, _line_overrides(text),
+                       _text_settings(text, source))
 
 
 _XML_V = re.compile(r"<V>([^<]*)</V>")
@@ -532,8 +584,17 @@ def extract_cdfx(text: str, source: str) -> TableValues:
         except ValueError as exc:
             raise ConfigError(_at(source, text, text.find('GID="settings"')), "settings",
                               str(exc)) from None
-    return TableValues("cdfx", digest, version, _curve_rows(axis, curves, prefix, source),
-                       overrides, settings)
+    rows = _curve_rows(axis, curves, prefix, source)
+    boundary: dict[str, float | str] = {}
+    for gid in ("feasibility_state", "feasible_from_kmh", "feasible_from_K_dtheta",
+                "feasible_from_tolerance_kmh"):
+        if gid in special:
+            where = _at(source, text, text.find(f'GID="{gid}"'))
+            boundary[gid] = (special[gid] if gid == "feasibility_state"
+                             else parse_number(special[gid], where, gid))
+    if boundary:
+        rows[TABLE_ROW] = boundary
+    return TableValues("cdfx", digest, version, rows, overrides, settings)
 
 
 _A2L_TOKEN = re.compile(r'/\*.*?\*/|"(?:[^"\\]|\\.)*"|[^\s"/;,=()\[\]{}]+|\S', re.S)
@@ -565,7 +626,11 @@ def extract_numbers(text: str, source: str, fmt: str = "?") -> TableValues:
             values[f"number {count}"] = float(int(token, 16))
         else:
             values[f"number {count}"] = parse_number(token, where)
-    return TableValues(fmt, digest, version, {"(all numbers)": values}, _line_overrides(text),
+    rows: dict[str, dict[str, float | str]] = {"(all numbers)": values}
+    boundary = _boundary_from_text(text, source)
+    if boundary:
+        rows[TABLE_ROW] = boundary
+    return TableValues(fmt, digest, version, rows, _line_overrides(text),
                        _text_settings(text, source))
 
 

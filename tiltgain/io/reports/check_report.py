@@ -6,9 +6,9 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 from ... import __version__
-from ...design.drift import TableDrift
+from ...design.drift import TABLE_ROW, TableDrift
 from ..formats.provenance import TableSettings, overrides_text, settings_text
-from ..formats.table_values import LineDifference, TableValues
+from ..formats.table_values import LineDifference, TableValues, feasible_from_values
 from ..formats.text import number
 
 __all__ = ["FileCheck", "check_text", "check_markdown", "MAX_LINES_SHOWN"]
@@ -50,6 +50,8 @@ class FileCheck:
         Main files of formats the table says it was written with that are not in the folder.
     settings : TableSettings or None
         The settings the table was written again with.
+    new : TableValues or None
+        What the table written again holds (for naming what changed: V*, held gains).
     """
 
     path: str
@@ -64,6 +66,7 @@ class FileCheck:
     tolerance: bool = False
     absent_formats: tuple[str, ...] = ()
     settings: TableSettings | None = None
+    new: TableValues | None = None
 
     @property
     def stale_digest(self) -> bool:
@@ -135,9 +138,49 @@ class FileCheck:
             out.append("not compared, only in the new table: " + ", ".join(self.drift.only_new))
         return out
 
+    def _moved(self, row: str, column: str, committed: object, new: object) -> bool:
+        """Whether a value changed: exactly, or with ``tolerance`` beyond its tolerance."""
+        if self.drift is None:
+            return committed != new
+        return any(d.row == row and d.column.rsplit(".", 1)[-1].lower() == column.lower()
+                   for d in self.drift.drifts)
+
+    def boundary_changes(self) -> list[str]:
+        """What changed of the feasibility boundary V* (and its gain K*) and of the held
+        gains, committed → new: exact by default, beyond tolerance with ``tolerance``."""
+        if self.new is None:
+            return []
+        out = []
+        (v_old, k_old), (v_new, k_new) = (feasible_from_values(self.committed),
+                                          feasible_from_values(self.new))
+        if v_old is None and v_new is not None:
+            out.append(f"V* is not recorded in the committed table (written before tiltgain "
+                       f"recorded the feasibility boundary); the new table has V* = "
+                       f"{_kmh(v_new)}")
+        elif v_old is not None and (self._moved(TABLE_ROW, "feasible_from_kmh", v_old, v_new)
+                                    or (isinstance(v_old, str) != isinstance(v_new, str))):
+            out.append(f"V* (the feasibility boundary) changed: {_kmh(v_old)} → "
+                       f"{_kmh(v_new)} (K* {_v(k_old)} → {_v(k_new)})")
+        elif v_old is not None and self._moved(TABLE_ROW, "feasible_from_K_dtheta", k_old,
+                                               k_new):
+            out.append(f"K* (the gain at V* = {_kmh(v_new)}) changed: {_v(k_old)} → "
+                       f"{_v(k_new)}")
+        held = []
+        for key, row in self.committed.rows.items():
+            other = self.new.rows.get(key)
+            if key == TABLE_ROW or other is None or not (_held(row) or _held(other)):
+                continue
+            a, b = row.get("K_dtheta"), other.get("K_dtheta")
+            if a is not None and self._moved(key, "K_dtheta", a, b):
+                held.append(f"{key} km/h {_v(a)} → {_v(b)}")
+        if held:
+            out.append("held gains changed (rows that no gain meets the criterion at, held at "
+                       "the feasibility boundary's gain): " + ", ".join(held))
+        return out
+
     def failures(self) -> list[str]:
         """The reasons it fails besides stale and the listed differences."""
-        out = []
+        out = self.boundary_changes() if (self.stale or self.differs or not self.ok) else []
         if not self.tolerance:
             for name in self.missing:
                 out.append(f"{name} is missing (this format writes it; --update writes it)")
@@ -146,6 +189,18 @@ class FileCheck:
                        f"{','.join(self.committed.settings.formats)}"
                        if self.committed.settings else f"{name} is missing")
         return out
+
+
+def _held(row: Mapping[str, float | str]) -> bool:
+    """Whether a table row is held (its status text, or its status code 1)."""
+    return row.get("status") == "held" or row.get("status_code") == 1.0
+
+
+def _kmh(x: float | str | None) -> str:
+    """V* as a message names it: ``20.9561 km/h``, or its state where there is none."""
+    if isinstance(x, float):
+        return f"{number(x)} km/h"
+    return "none" if x is None else f"none ({x})"
 
 
 def _v(x: float | str | None) -> str:

@@ -3,7 +3,10 @@
 ``compare.md`` is ready to paste into a pull request (GitHub-flavoured Markdown tables): the
 parameters that differ, then at each speed the steering gain Kδθ, the peak load transfer
 |ΔFz/ayd| and the rise of |ay/ayd| of every file with its difference from the base, and the
-worst file. ``compare.csv`` has one row per speed and file; ``compare.json`` holds everything.
+worst file; then per file its feasibility boundary V* and K* and every stretch where its
+interpolated schedule fails the criterion between breakpoints (also in compare.json, per
+file: ``feasibility_boundary`` and ``between_breakpoints.failing_stretches``).
+``compare.csv`` has one row per speed and file; ``compare.json`` holds everything.
 Numbers in the CSV and JSON have 6 significant digits (as the tables); nothing that varies
 between runs is written.
 """
@@ -13,6 +16,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from ... import __version__
+from ...design.sweep import Schedule
 from ...design.variants import FileAtSpeed, VariantComparison
 from ..formats.provenance import chain_names, table_sha256
 from ..formats.text import float_text, json_text, number
@@ -73,6 +77,40 @@ def _cell(entry: FileAtSpeed | None, value: str, diff: str, is_base: bool) -> st
     return f"{value}{mark}" if is_base else f"{value}{mark} ({diff})"
 
 
+def _v_star(s: Schedule) -> tuple[str, str]:
+    """V* [km/h] and K* as compare.md shows them, or the state where there is none."""
+    f = s.feasible_from
+    if f.speed_kmh is None or f.gain is None:
+        return f"none ({f.state})", "–"
+    return number(f.speed_kmh), number(f.gain)
+
+
+def _between_text(s: Schedule) -> str:
+    """Where the interpolated schedule fails between breakpoints, stretch by stretch."""
+    if s.check is None:
+        return "not checked"
+    stretches = s.check.stretches
+    if not stretches:
+        return f"passes {s.config.sweep.criterion} at every checked speed"
+    return "; ".join(x.text() for x in stretches)
+
+
+def _boundary_section(c: VariantComparison) -> list[str]:
+    """Per file: V* and K*, and every stretch where the interpolated schedule fails."""
+    lines = ["#### Feasibility boundary and the check between breakpoints", "",
+             "| file | V* [km/h] | K* [rad/rad] | fails between breakpoints (every "
+             f"{_step(c)} km/h) |", "|---|---:|---:|---|"]
+    for label, s in zip(c.labels, c.schedules, strict=True):
+        v, k = _v_star(s)
+        lines.append(f"| {label} | {v} | {k} | {_between_text(s).replace('|', '/')} |")
+    return [*lines, ""]
+
+
+def _step(c: VariantComparison) -> str:
+    steps = sorted({s.check.step_kmh for s in c.schedules if s.check is not None})
+    return "/".join(f"{x:g}" for x in steps) or "–"
+
+
 def variants_markdown(c: VariantComparison) -> str:
     """compare.md: the parameters that differ and the per-speed tables, as Markdown."""
     labels = c.labels
@@ -125,7 +163,8 @@ def variants_markdown(c: VariantComparison) -> str:
                  "the base at that speed. Worst: a row that misses the criterion first, then the "
                  "largest peak |ΔFz/ayd|, then the "
                  f"largest ay rise. Speeds at which each file is the worst: {counts}.")
-    return "\n".join(lines) + "\n"
+    lines += ["", *_boundary_section(c)]
+    return "\n".join(lines).rstrip("\n") + "\n"
 
 
 def variants_csv(c: VariantComparison) -> str:
@@ -163,7 +202,11 @@ def variants_meta_json(c: VariantComparison) -> str:
 def variants_json(c: VariantComparison) -> str:
     """compare.json: the files, the parameters that differ and every speed of every file."""
     files = [{"label": label, "vehicle": s.config.name, "chain": chain_names(s.config),
-              "config_sha256": s.config.digest()}
+              "config_sha256": s.config.digest(),
+              "feasibility_boundary": s.feasible_from.to_dict(),
+              "between_breakpoints": None if s.check is None else {
+                  "step_kmh": s.check.step_kmh,
+                  "failing_stretches": [x.to_dict() for x in s.check.stretches]}}
              for label, s in zip(c.labels, c.schedules, strict=True)]
     parameters = [{"key": p.key, "unit": p.unit, "base": p.base,
                    "variants": {label: {"value": v, "change_pct": pct}
