@@ -134,5 +134,5 @@ def test_terminal_summary_names_where_it_fails(cli, tmp_path):
     assert result.exit_code == 0, result.output
     assert re.search(r"between breakpoints \(every 1 km/h\): worst excess [\d.]+ dB at 10 km/h; "
                      r"fails 10-21 km/h; passes 22-120 km/h", result.output)
-    assert "feasibility boundary: some gain in 0..1 meets the no-rise criterion from V* = 20.9" \
-        in result.output
+    assert re.search(r"^feasibility boundary: V\* = 20\.9\d* km/h, K\* = 0\.93\d* ", result.output,
+                     re.M)

@@ -3,8 +3,9 @@
  * Do not edit: regenerate with `tiltgain sweep`.
  * Form: calibration pair (schedule_cal.h declares, schedule_cal.c defines the tables once with external linkage).
  *
- * Rows (status: ok meets the criterion; held has the gain of the nearest speed that
- * meets it; least-rise has the gain of least worst rise; see docs/outputs.md):
+ * Rows (status: ok meets the criterion; held has K*, the gain at the feasibility
+ * boundary on its side; least-rise has the gain of least worst rise; see
+ * docs/outputs.md):
  *      10.0 km/h  K_dtheta  0.721491  held
  *      20.0 km/h  K_dtheta  0.721491  held
  *      30.0 km/h  K_dtheta  0.385192  ok
@@ -17,6 +18,10 @@
  *     100.0 km/h  K_dtheta  0.257856  held
  *     110.0 km/h  K_dtheta  0.257856  held
  *     120.0 km/h  K_dtheta  0.257856  held
+ *
+ * feasibility boundary: V* = 22.8169 km/h, K* = 0.721491 (some K_dtheta in 0..1 meets the
+ * no-rise criterion just above V*, none just below; bisection on speed to 0.000244 km/h);
+ * it is met up to 52.1238 km/h (K_dtheta 0.257856 there)
  *
  * clever_paper_<gain>_at(speed_kmh) interpolates linearly between breakpoints (uneven
  * spacing allowed) from the nearer breakpoint, with precomputed reciprocal spacings:
@@ -61,6 +66,19 @@
 #define CLEVER_PAPER_STATUS_LEAST_RISE 2U
 /* 1 when every row met the criterion, 0 when some row is held or least-rise. */
 #define CLEVER_PAPER_ALL_OK 0
+/* Feasibility boundary (docs/outputs.md): V* [km/h], the lowest speed at which some
+ * K_dtheta in 0..k_max meets the criterion, found by bisection on speed to
+ * CLEVER_PAPER_FEASIBLE_FROM_TOL_KMH, and K* [rad/rad], the gain there (held rows below V*
+ * take it). CLEVER_PAPER_FEASIBLE_FROM_KMH and CLEVER_PAPER_FEASIBLE_FROM_K_DTHETA are
+ * defined only when CLEVER_PAPER_FEASIBLE_FROM_STATE is CLEVER_PAPER_FEASIBLE_FROM_FOUND. */
+#define CLEVER_PAPER_FEASIBLE_FROM_FOUND 0U
+#define CLEVER_PAPER_FEASIBLE_FROM_MET_AT_LOWEST_SPEED 1U
+#define CLEVER_PAPER_FEASIBLE_FROM_NOT_MET 2U
+#define CLEVER_PAPER_FEASIBLE_FROM_NOT_SEARCHED 3U
+#define CLEVER_PAPER_FEASIBLE_FROM_STATE 0U
+#define CLEVER_PAPER_FEASIBLE_FROM_KMH 22.8169f
+#define CLEVER_PAPER_FEASIBLE_FROM_K_DTHETA 0.721491f
+#define CLEVER_PAPER_FEASIBLE_FROM_TOL_KMH 0.000244141f
 
 /* Row returned for a NaN speed (written with --nan-row highest: the last, highest-speed row). */
 #ifndef CLEVER_PAPER_NAN_ROW

@@ -3,8 +3,9 @@
  * Do not edit: regenerate with `tiltgain sweep`.
  * Form: header only (static tables in every translation unit).
  *
- * Rows (status: ok meets the criterion; held has the gain of the nearest speed that
- * meets it; least-rise has the gain of least worst rise; see docs/outputs.md):
+ * Rows (status: ok meets the criterion; held has K*, the gain at the feasibility
+ * boundary on its side; least-rise has the gain of least worst rise; see
+ * docs/outputs.md):
  *      10.0 km/h  K_dtheta       1.0  held
  *      20.0 km/h  K_dtheta  0.606258  ok
  *      30.0 km/h  K_dtheta  0.133961  ok
@@ -17,6 +18,9 @@
  *     100.0 km/h  K_dtheta       0.0  ok
  *     110.0 km/h  K_dtheta       0.0  ok
  *     120.0 km/h  K_dtheta       0.0  ok
+ *
+ * feasibility boundary: V* = 17.2385 km/h, K* = 1 (some K_dtheta in 0..1 meets the no-rise
+ * criterion just above V*, none just below; bisection on speed to 0.000244 km/h)
  *
  * neutral_rear_st_<gain>_at(speed_kmh) interpolates linearly between breakpoints (uneven
  * spacing allowed) from the nearer breakpoint, with precomputed reciprocal spacings:
@@ -61,6 +65,20 @@
 #define NEUTRAL_REAR_ST_STATUS_LEAST_RISE 2U
 /* 1 when every row met the criterion, 0 when some row is held or least-rise. */
 #define NEUTRAL_REAR_ST_ALL_OK 0
+/* Feasibility boundary (docs/outputs.md): V* [km/h], the lowest speed at which some
+ * K_dtheta in 0..k_max meets the criterion, found by bisection on speed to
+ * NEUTRAL_REAR_ST_FEASIBLE_FROM_TOL_KMH, and K* [rad/rad], the gain there (held rows below
+ * V* take it). NEUTRAL_REAR_ST_FEASIBLE_FROM_KMH and NEUTRAL_REAR_ST_FEASIBLE_FROM_K_DTHETA
+ * are defined only when NEUTRAL_REAR_ST_FEASIBLE_FROM_STATE is
+ * NEUTRAL_REAR_ST_FEASIBLE_FROM_FOUND. */
+#define NEUTRAL_REAR_ST_FEASIBLE_FROM_FOUND 0U
+#define NEUTRAL_REAR_ST_FEASIBLE_FROM_MET_AT_LOWEST_SPEED 1U
+#define NEUTRAL_REAR_ST_FEASIBLE_FROM_NOT_MET 2U
+#define NEUTRAL_REAR_ST_FEASIBLE_FROM_NOT_SEARCHED 3U
+#define NEUTRAL_REAR_ST_FEASIBLE_FROM_STATE 0U
+#define NEUTRAL_REAR_ST_FEASIBLE_FROM_KMH 17.2385f
+#define NEUTRAL_REAR_ST_FEASIBLE_FROM_K_DTHETA 1.0f
+#define NEUTRAL_REAR_ST_FEASIBLE_FROM_TOL_KMH 0.000244141f
 
 /* Row returned for a NaN speed (written with --nan-row highest: the last, highest-speed row). */
 #ifndef NEUTRAL_REAR_ST_NAN_ROW

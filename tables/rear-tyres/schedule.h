@@ -3,8 +3,9 @@
  * Do not edit: regenerate with `tiltgain sweep`.
  * Form: header only (static tables in every translation unit).
  *
- * Rows (status: ok meets the criterion; held has the gain of the nearest speed that
- * meets it; least-rise has the gain of least worst rise; see docs/outputs.md):
+ * Rows (status: ok meets the criterion; held has K*, the gain at the feasibility
+ * boundary on its side; least-rise has the gain of least worst rise; see
+ * docs/outputs.md):
  *      10.0 km/h  K_dtheta  0.930037  held
  *      20.0 km/h  K_dtheta  0.930037  held
  *      30.0 km/h  K_dtheta  0.412144  ok
@@ -17,6 +18,9 @@
  *     100.0 km/h  K_dtheta  0.150404  ok
  *     110.0 km/h  K_dtheta  0.148491  ok
  *     120.0 km/h  K_dtheta  0.147694  ok
+ *
+ * feasibility boundary: V* = 21.2239 km/h, K* = 0.930037 (some K_dtheta in 0..1 meets the
+ * no-rise criterion just above V*, none just below; bisection on speed to 0.000244 km/h)
  *
  * rear_tyres_<gain>_at(speed_kmh) interpolates linearly between breakpoints (uneven
  * spacing allowed) from the nearer breakpoint, with precomputed reciprocal spacings:
@@ -61,6 +65,19 @@
 #define REAR_TYRES_STATUS_LEAST_RISE 2U
 /* 1 when every row met the criterion, 0 when some row is held or least-rise. */
 #define REAR_TYRES_ALL_OK 0
+/* Feasibility boundary (docs/outputs.md): V* [km/h], the lowest speed at which some
+ * K_dtheta in 0..k_max meets the criterion, found by bisection on speed to
+ * REAR_TYRES_FEASIBLE_FROM_TOL_KMH, and K* [rad/rad], the gain there (held rows below V*
+ * take it). REAR_TYRES_FEASIBLE_FROM_KMH and REAR_TYRES_FEASIBLE_FROM_K_DTHETA are defined
+ * only when REAR_TYRES_FEASIBLE_FROM_STATE is REAR_TYRES_FEASIBLE_FROM_FOUND. */
+#define REAR_TYRES_FEASIBLE_FROM_FOUND 0U
+#define REAR_TYRES_FEASIBLE_FROM_MET_AT_LOWEST_SPEED 1U
+#define REAR_TYRES_FEASIBLE_FROM_NOT_MET 2U
+#define REAR_TYRES_FEASIBLE_FROM_NOT_SEARCHED 3U
+#define REAR_TYRES_FEASIBLE_FROM_STATE 0U
+#define REAR_TYRES_FEASIBLE_FROM_KMH 21.2239f
+#define REAR_TYRES_FEASIBLE_FROM_K_DTHETA 0.930037f
+#define REAR_TYRES_FEASIBLE_FROM_TOL_KMH 0.000244141f
 
 /* Row returned for a NaN speed (written with --nan-row highest: the last, highest-speed row). */
 #ifndef REAR_TYRES_NAN_ROW

@@ -3,8 +3,9 @@
  * Do not edit: regenerate with `tiltgain sweep`.
  * Form: calibration pair (schedule_cal.h declares, schedule_cal.c defines the tables once with external linkage).
  *
- * Rows (status: ok meets the criterion; held has the gain of the nearest speed that
- * meets it; least-rise has the gain of least worst rise; see docs/outputs.md):
+ * Rows (status: ok meets the criterion; held has K*, the gain at the feasibility
+ * boundary on its side; least-rise has the gain of least worst rise; see
+ * docs/outputs.md):
  *      10.0 km/h  K_dtheta  0.934857  held
  *      20.0 km/h  K_dtheta  0.934857  held
  *      30.0 km/h  K_dtheta  0.391807  ok
@@ -17,6 +18,9 @@
  *     100.0 km/h  K_dtheta   0.13741  ok
  *     110.0 km/h  K_dtheta   0.13358  ok
  *     120.0 km/h  K_dtheta  0.131012  ok
+ *
+ * feasibility boundary: V* = 20.9561 km/h, K* = 0.934857 (some K_dtheta in 0..1 meets the
+ * no-rise criterion just above V*, none just below; bisection on speed to 0.000244 km/h)
  *
  * softer_rear_sus_<gain>_at(speed_kmh) interpolates linearly between breakpoints (uneven
  * spacing allowed) from the nearer breakpoint, with precomputed reciprocal spacings:
@@ -61,6 +65,20 @@
 #define SOFTER_REAR_SUS_STATUS_LEAST_RISE 2U
 /* 1 when every row met the criterion, 0 when some row is held or least-rise. */
 #define SOFTER_REAR_SUS_ALL_OK 0
+/* Feasibility boundary (docs/outputs.md): V* [km/h], the lowest speed at which some
+ * K_dtheta in 0..k_max meets the criterion, found by bisection on speed to
+ * SOFTER_REAR_SUS_FEASIBLE_FROM_TOL_KMH, and K* [rad/rad], the gain there (held rows below
+ * V* take it). SOFTER_REAR_SUS_FEASIBLE_FROM_KMH and SOFTER_REAR_SUS_FEASIBLE_FROM_K_DTHETA
+ * are defined only when SOFTER_REAR_SUS_FEASIBLE_FROM_STATE is
+ * SOFTER_REAR_SUS_FEASIBLE_FROM_FOUND. */
+#define SOFTER_REAR_SUS_FEASIBLE_FROM_FOUND 0U
+#define SOFTER_REAR_SUS_FEASIBLE_FROM_MET_AT_LOWEST_SPEED 1U
+#define SOFTER_REAR_SUS_FEASIBLE_FROM_NOT_MET 2U
+#define SOFTER_REAR_SUS_FEASIBLE_FROM_NOT_SEARCHED 3U
+#define SOFTER_REAR_SUS_FEASIBLE_FROM_STATE 0U
+#define SOFTER_REAR_SUS_FEASIBLE_FROM_KMH 20.9561f
+#define SOFTER_REAR_SUS_FEASIBLE_FROM_K_DTHETA 0.934857f
+#define SOFTER_REAR_SUS_FEASIBLE_FROM_TOL_KMH 0.000244141f
 
 /* Row returned for a NaN speed (written with --nan-row highest: the last, highest-speed row). */
 #ifndef SOFTER_REAR_SUS_NAN_ROW
