@@ -167,10 +167,13 @@ class Schedule:
     @property
     def boundary(self) -> Boundary | None:
         """V* and K*: the lowest speed from which some gain in 0..k_max meets the criterion
-        (the lowest lower boundary), or None (no row meets it, or it is met down to the lowest
-        speed of the tool's range)."""
+        (the lowest lower boundary, below every ok row), or None (no row meets it, it is met
+        down to the lowest speed searched, or nothing was searched): :attr:`feasible_from`'s
+        boundary."""
         lower = [b for b in self.boundaries if b.infeasible_side == "below"]
-        return lower[0] if lower else None
+        if not lower or self.feasible_from.state != "found":
+            return None
+        return lower[0]
 
     @property
     def all_ok(self) -> bool:

@@ -84,6 +84,14 @@ def table_id(schedule: Schedule) -> str:
     return hashlib.sha256(text.encode("ascii")).hexdigest()[:16]
 
 
+_HELD_K_STAR = (" * Rows (status: ok meets the criterion; held has K*, the gain at the feasibility",
+                " * boundary on its side; least-rise has the gain of least worst rise; see",
+                " * docs/outputs.md):")
+_HELD_NEAREST = (" * Rows (status: ok meets the criterion; held has the gain of the nearest speed "
+                 "that",
+                 " * meets it; least-rise has the gain of least worst rise; see docs/outputs.md):")
+
+
 def _comment(schedule: Schedule, form: str, settings: TableSettings) -> list[str]:
     p = settings.c_prefix
     rows = [f" *   {float_text(r.speed_kmh):>7} km/h  K_dtheta {float_text(r.K_dtheta):>9}  "
@@ -94,9 +102,7 @@ def _comment(schedule: Schedule, form: str, settings: TableSettings) -> list[str
         " * Do not edit: regenerate with `tiltgain sweep`.",
         f" * Form: {form}.",
         " *",
-        " * Rows (status: ok meets the criterion; held has K*, the gain at the feasibility",
-        " * boundary on its side; least-rise has the gain of least worst rise; see",
-        " * docs/outputs.md):",
+        *(_HELD_K_STAR if schedule.boundaries_searched else _HELD_NEAREST),
         *rows,
         " *",
         *_wrapped(c_comment_text(schedule.feasible_from.text()), " * "),
