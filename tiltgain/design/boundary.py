@@ -140,7 +140,8 @@ class FeasibleFrom:
     tolerance_kmh : float
         The bisection's final bracket [km/h] (:data:`TOLERANCE_KMH`).
     lowest_kmh, highest_kmh : float
-        The lowest speed searched and the table's highest speed [km/h].
+        The lowest speed searched and the table's highest speed [km/h] (JSON
+        ``searched_from_kmh``, None where nothing was searched, and ``table_to_kmh``).
     criterion : str
     k_max : float
         The gain range searched is 0..k_max [rad/rad].
@@ -199,7 +200,8 @@ class FeasibleFrom:
         """Plain data for the JSON outputs (None where there is no value)."""
         return {"state": self.state, "feasible_from_kmh": self.speed_kmh,
                 "feasible_from_K_dtheta": self.gain, "tolerance_kmh": self.tolerance_kmh,
-                "searched_from_kmh": self.lowest_kmh, "table_to_kmh": self.highest_kmh,
+                "searched_from_kmh": None if self.state == "not-searched" else self.lowest_kmh,
+                "table_to_kmh": self.highest_kmh,
                 "boundaries": [b.to_dict() for b in self.boundaries], "text": self.text()}
 
 
