@@ -13,8 +13,8 @@ import pytest
 
 from tiltgain.config import Override
 from tiltgain.design.batch import batch_sweep
-from tiltgain.design.boundary import TOLERANCE_KMH
 from tiltgain.design.brute_force import closed_loop_ay
+from tiltgain.design.feasibility import TOLERANCE_KMH
 from tiltgain.design.monotone import _Cached, monotone_gain
 from tiltgain.design.optimiser import criterion_bounds, minimum_gain, smallest_admissible_gain
 from tiltgain.design.sweep import frequency_grid, sweep

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from tiltgain.config import Override
-from tiltgain.design.boundary import TOLERANCE_KMH
 from tiltgain.design.brute_force import boundary_by_bisection
+from tiltgain.design.feasibility import TOLERANCE_KMH
 from tiltgain.design.stretches import CAUSES
 from tiltgain.design.sweep import sweep
 from tiltgain.io.formats.schedule_files import schedule_json

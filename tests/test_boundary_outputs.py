@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 from tiltgain.config import Override
-from tiltgain.design.boundary import FEASIBILITY_STATES, TOLERANCE_KMH, Boundary, feasible_from
+from tiltgain.design.feasibility import FEASIBILITY_STATES, TOLERANCE_KMH, Boundary, feasible_from
 from tiltgain.design.sweep import sweep
 from tiltgain.io.formats.provenance import TableSettings
 from tiltgain.io.formats.tables import FORMATS, outputs

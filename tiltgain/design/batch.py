@@ -32,7 +32,8 @@ from ..linear.rational import BoolArray
 from ..linear.response import ClosedLoop, open_loop
 from ..linear.vehicle_system import model_blocks
 from ..units import ms_to_kmh
-from .boundary import Boundary, find_boundaries
+from .boundary import find_boundaries
+from .feasibility import Boundary
 from .optimiser import IntArray
 from .rowsolve import (
     INFEASIBLE,

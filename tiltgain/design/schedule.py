@@ -19,7 +19,7 @@ from ..linear.param_set import FloatArray
 
 if TYPE_CHECKING:
     from .between import BetweenCheck
-    from .boundary import Boundary, FeasibleFrom
+    from .feasibility import Boundary, FeasibleFrom
 
 __all__ = ["STATUSES", "ROW_STATUSES", "STATUS_CODES", "DTC_LAW", "DTC_DESCRIPTION", "ScheduleRow",
            "COLUMNS", "COLUMN_UNITS", "Schedule", "frequency_grid", "check_row", "level_db"]
@@ -156,9 +156,9 @@ class Schedule:
 
     @property
     def feasible_from(self) -> FeasibleFrom:
-        """V* and K* as every output writes them (:func:`~.boundary.feasible_from`), with
+        """V* and K* as every output writes them (:func:`~.feasibility.feasible_from`), with
         the 'none' cases."""
-        from .boundary import feasible_from
+        from .feasibility import feasible_from
 
         return feasible_from(self.config, [r.speed_kmh for r in self.rows],
                              [r.status == "ok" for r in self.rows], self.boundaries,

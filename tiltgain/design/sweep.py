@@ -50,7 +50,8 @@ from ..linear.vehicle_system import check_finite
 from ..units import kmh_to_ms, ms_to_kmh
 from .batch import decide, hold_gains
 from .between import BetweenCheck, Plant, between_check, check_note, check_speeds_ms
-from .boundary import Boundary, find_boundaries
+from .boundary import find_boundaries
+from .feasibility import Boundary
 from .intervals import batch_minimum_gain
 from .monotone import monotone_gain
 from .optimiser import GainChoice

@@ -20,7 +20,7 @@ three files describe the same objects, named ``<cal prefix><name>`` (the calibra
 Numbers are written by :func:`~.text.float_text`. Provenance (tool, version, the vehicle file's
 digest, overrides, the settings) is in the DCM's comment header, the CDF comment and the
 ``SW-CS-HISTORY`` entry of every instance and the A2L's leading comment, and so is the
-feasibility boundary's line (V* and K*, :meth:`~tiltgain.design.boundary.FeasibleFrom.text`;
+feasibility boundary's line (V* and K*, :meth:`~tiltgain.design.feasibility.FeasibleFrom.text`;
 also special data in the CDF); text from the vehicle
 file only through the escapers of :mod:`.text`. Nothing varies between runs: the CDF ``DATE``
 is the fixed :data:`CDF_DATE`, its user ``CSUS`` the tool.
@@ -33,7 +33,8 @@ import math
 from ... import __version__
 from ...design.sweep import STATUS_CODES, Schedule
 from ...params import SPEED_RANGE_KMH
-from .c_header import GAIN_ARRAYS, breakpoints, table_id
+from .c_header import breakpoints, table_id
+from .c_lookup import GAIN_ARRAYS
 from .provenance import TableSettings, overrides_text, settings_text
 from .schedule_files import check_decided, summary_line
 from .text import a2l_string, c_comment_text, dcm_text, float_text, xml_comment, xml_text

@@ -39,8 +39,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from ...design.boundary import FEASIBILITY_STATES
 from ...design.drift import TABLE_ROW
+from ...design.feasibility import FEASIBILITY_STATES
 from ...design.sweep import COLUMNS
 from ...errors import ConfigError
 from .provenance import TableSettings, parse_settings, settings_from_options
@@ -331,7 +331,7 @@ _BOUNDARY_STATES = {"none (some": "met-at-lowest-speed", "none (no": "not-met",
 
 def _boundary_from_text(text: str, source: str) -> dict[str, float | str]:
     """V* and K* from the feasibility boundary's comment line
-    (:meth:`~tiltgain.design.boundary.FeasibleFrom.text`) of a DCM, CDFX or A2L:
+    (:meth:`~tiltgain.design.feasibility.FeasibleFrom.text`) of a DCM, CDFX or A2L:
     ``{"feasible_from_kmh": V*, "feasible_from_K_dtheta": K*}``, or V* as the state where
     there is none; empty when the file has no such line (an earlier version)."""
     match = _BOUNDARY_LINE.search(text)
@@ -347,7 +347,7 @@ def _boundary_from_text(text: str, source: str) -> dict[str, float | str]:
 
 def feasible_from_values(values: TableValues) -> tuple[float | str | None, float | str | None]:
     """(V*, K*) as a table records them: numbers where V* was found, the state
-    (:data:`~tiltgain.design.boundary.FEASIBILITY_STATES`) as both where there is none, None
+    (:data:`~tiltgain.design.feasibility.FEASIBILITY_STATES`) as both where there is none, None
     where the table records nothing (a table of an earlier version)."""
     table = values.rows.get(TABLE_ROW, {})
     found: dict[str, float | str] = {}
