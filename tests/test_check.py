@@ -414,7 +414,7 @@ def test_update_rewrites_the_committed_files(copy, tmp_path):
 
 def sweep_all_formats(out, *options):
     result = CliRunner().invoke(app, ["sweep", str(CLEVER), "--out", str(out), "--no-plots",
-                                      "-q", "--format", "csv,h,json,c,dcm,cdfx,a2l",
+                                      "-q", "--format", "csv,h,json,c,dcm,cdfx,a2l,mat",
                                       *options])
     assert result.exit_code == 0, result.output
     return out
@@ -515,13 +515,14 @@ def test_extractors_agree_between_formats(tmp_path):
 
     out = sweep_all_formats(tmp_path / "all", "--set", "lateral.sigma_r=0.3 m", "--nan-row",
                             "lowest", "--c-prefix", "cl_", "--cal-prefix", "ecu_")
-    values = {fmt: extract_files(fmt, {n: (out / n).read_text() for n in names}, fmt)
+    values = {fmt: extract_files(fmt, {n: (out / n).read_bytes() if n.endswith(".mat")
+                                       else (out / n).read_text() for n in names}, fmt)
               for fmt, names in FORMAT_FILES.items()}
     digest = load_config(CLEVER).digest()
     k = column(out / "schedule.csv", "K_dtheta")
     status = column(out / "schedule.csv", "status")
     assert status["10.0"] == "held" and status["30.0"] == "ok"
-    settings = TableSettings(formats=("csv", "h", "json", "c", "dcm", "cdfx", "a2l"),
+    settings = TableSettings(formats=("csv", "h", "json", "c", "dcm", "cdfx", "a2l", "mat"),
                              nan_row="lowest", c_prefix="cl_", cal_prefix="ecu_")
     for fmt, v in values.items():
         assert v.digest == digest, fmt
@@ -532,9 +533,9 @@ def test_extractors_agree_between_formats(tmp_path):
             continue
         for speed in ("10.0", "30.0", "120.0"):
             assert v.rows[speed]["K_dtheta"] == pytest.approx(float(k[speed]), rel=1e-6), fmt
-        if fmt in ("csv", "c", "dcm", "cdfx", "json"):
+        if fmt in ("csv", "c", "dcm", "cdfx", "json", "mat"):
             assert v.rows["10.0"]["status_code"] == 1 and v.rows["30.0"]["status_code"] == 0, fmt
-        if fmt in ("csv", "h", "json", "c"):
+        if fmt in ("csv", "h", "json", "c", "mat"):
             assert v.rows["10.0"]["status"] == "held" and v.rows["30.0"]["status"] == "ok", fmt
 
 

@@ -85,10 +85,15 @@ def test_no_name_changes_generated_code_or_breaks_a_file(schedule, benign, tmp_p
     assert "config sha256" in remark
     for n in ("schedule.json", "schedule.meta.json"):
         assert json.loads(files[n])["vehicle"] == name             # JSON keeps it exactly
+    from tiltgain.io.formats.matlab import read_mat
+
+    if name in PRINTABLE:       # MAT char arrays cannot hold NUL (a space when read back)
+        assert read_mat(files["schedule.mat"])["provenance"]["vehicle"] == name
     cc = shutil.which("gcc")
     if cc:
         for n, text in files.items():
-            (tmp_path / n).write_text(text, encoding="utf-8")
+            if isinstance(text, str):
+                (tmp_path / n).write_text(text, encoding="utf-8")
         main = tmp_path / "main.c"
         main.write_text('#include "schedule.h"\nint main(void)\n{\n'
                         "    return clever_k_dtheta_at(30.0f) > 0.0f ? 0 : 1;\n}\n")

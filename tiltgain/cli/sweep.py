@@ -39,7 +39,8 @@ if TYPE_CHECKING:
 HELP = ("Find the minimum steering gain Kδθ at each speed and write the look-up table.\n\n"
         "Writes schedule.csv (+ schedule.meta.json), schedule.h (C99/C++11) and schedule.json "
         "and, on request (--format), schedule_cal.c/.h (tables a calibration tool can "
-        "address), schedule.dcm, schedule.cdfx and schedule.a2l; unless --no-plots, "
+        "address), schedule.dcm, schedule.cdfx, schedule.a2l and schedule.mat "
+        "(MATLAB/Simulink: 1-D Lookup Table structs); unless --no-plots, "
         "schedule.png (Kδθ against speed, the paper's figure 32) and bode_<speed>kmh.png "
         "(figures 22-23). Rows where no gain meets the criterion are decided by "
         "--infeasible (sweep.infeasible). After the sweep the interpolated schedule is "
@@ -49,9 +50,10 @@ HELP = ("Find the minimum steering gain Kδθ at each speed and write the look-u
         "fail: no table is written); 2 bad input; 3 model failure.")
 
 FormatOpt = Annotated[Optional[list[str]], typer.Option(
-    "--format", "-f", metavar="csv,h,json,c,dcm,cdfx,a2l",
+    "--format", "-f", metavar="csv,h,json,c,dcm,cdfx,a2l,mat",
     help="Tables to write: csv, h (C header), json, c (schedule_cal.c/.h pair), dcm, "
-         "cdfx, a2l; repeat or separate with commas. [default: csv,h,json]")]
+         "cdfx, a2l, mat (MATLAB/Simulink MAT-file, Simulink.LookupTable layout); repeat or "
+         "separate with commas. [default: csv,h,json]")]
 StrictOpt = Annotated[bool, typer.Option(
     "--strict", help="Exit with code 1 when any row does not meet the criterion, or the "
                      "interpolated schedule fails between rows that do.")]

@@ -178,7 +178,7 @@ def check_tables(config: str | Path, against: str | Path, *,
     ConfigError, OutputError, ModelError
     """
     from ..design.drift import compare_tables
-    from ..io.formats.table_values import extract_files, line_differences, masked_text
+    from ..io.formats.table_values import extract_files, file_differences
     from ..io.formats.tables import FILE_NAMES, FORMAT_FILES, outputs
     from ..io.inputs.committed_tables import committed_files, read_committed
     from ..io.staging import replace_file
@@ -193,7 +193,7 @@ def check_tables(config: str | Path, against: str | Path, *,
     cfg = config_from_file(resolved, str(config), overrides)
     files = tuple(committed_files(against, update))
     present = [fmt for fmt, _ in files]
-    committed: dict[str, tuple[dict[str, str], tuple[str, ...], Any]] = {}
+    committed: dict[str, tuple[dict[str, str | bytes], tuple[str, ...], Any]] = {}
     for fmt, path in files:
         if update and not path.is_file():
             committed[fmt] = ({}, (), None)
@@ -207,7 +207,7 @@ def check_tables(config: str | Path, against: str | Path, *,
             committed[fmt] = (texts, missing, None)   # rewritten with the defaults
     designs: dict[tuple[Any, ...], tuple[Schedule, Robust | None]] = {}
     study_digest: str | None = None
-    fresh: dict[str, list[tuple[str, str]]] = {}
+    fresh: dict[str, list[tuple[str, str | bytes]]] = {}
     plan: dict[str, tuple[TableSettings, tuple[tuple[str, str, str], ...], Schedule]] = {}
     for fmt, _path in files:
         values = committed[fmt][2]
@@ -251,13 +251,7 @@ def check_tables(config: str | Path, against: str | Path, *,
         differences: dict[str, tuple[Any, ...]] = {}
         for name in FORMAT_FILES[fmt]:
             if name in texts_of:
-                if tolerance:
-                    found = masked_text(texts_of[name]) != masked_text(new_texts[name])
-                    lines = (line_differences("\n".join(masked_text(texts_of[name])),
-                                              "\n".join(masked_text(new_texts[name])), name)
-                             if found else [])
-                else:
-                    lines = line_differences(texts_of[name], new_texts[name], name)
+                lines = file_differences(texts_of[name], new_texts[name], name, tolerance)
                 if lines:
                     differences[str(path.with_name(name))] = tuple(lines)
         absent: tuple[str, ...] = ()

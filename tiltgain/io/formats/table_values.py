@@ -39,17 +39,21 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ...design.drift import TABLE_ROW
 from ...design.sweep import COLUMNS
 from ...errors import ConfigError
+from .matlab import mat_lines, read_mat
 from .provenance import TableSettings, parse_settings, settings_from_options
 from .tables import FILE_NAMES, FORMAT_FILES
 from .text import float_text
 
 __all__ = ["TableValues", "EXTRACTORS", "extract", "extract_files", "format_of",
            "extract_csv", "extract_meta", "extract_header", "extract_json", "extract_dcm",
-           "extract_cdfx", "extract_numbers", "parse_overrides", "parse_number",
-           "MAX_NUMBER_CHARS", "LineDifference", "line_differences", "masked_text"]
+           "extract_cdfx", "extract_numbers", "extract_mat", "parse_overrides", "parse_number",
+           "MAX_NUMBER_CHARS", "LineDifference", "line_differences", "masked_text",
+           "file_differences"]
 
 MAX_NUMBER_CHARS = 40
 """The longest number a committed table may hold (tiltgain writes at most 16 characters)."""
@@ -569,6 +573,68 @@ def extract_numbers(text: str, source: str, fmt: str = "?") -> TableValues:
                        _text_settings(text, source))
 
 
+def extract_mat(data: bytes, source: str) -> TableValues:
+    """schedule.mat (:mod:`.matlab`): the columns of its ``schedule`` struct (rows keyed by
+    ``speed_kmh``), its provenance, and the breakpoints and values of the
+    ``Simulink.LookupTable``-style structs of the gains as the columns
+    ``K_dtheta.Breakpoints.Value``, ``K_dtheta.Table.Value``, ... (so that an edit of either
+    copy is found)."""
+    try:
+        doc = read_mat(data)
+    except ValueError as exc:
+        raise ConfigError(source, "", str(exc)) from None
+    table, prov = doc.get("schedule"), doc.get("provenance")
+    if not isinstance(table, dict) or not isinstance(prov, dict) or "speed_kmh" not in table:
+        raise ConfigError(source, "", "not a tiltgain MAT-file: no schedule.speed_kmh and "
+                          "provenance")
+
+    def column(name: str, value: Any) -> list[float | str]:
+        if isinstance(value, list) or isinstance(value, str):
+            items = [value] if isinstance(value, str) else value
+            return [str(v) for v in items]
+        array = np.atleast_1d(np.asarray(value, dtype=float)).ravel()
+        if not np.all(np.isfinite(array)):
+            raise ConfigError(source, f"schedule.{name}", "holds a number that is not finite")
+        return [float(v) for v in array]
+
+    columns = {name: column(name, value) for name, value in table.items()}
+    speeds = columns["speed_kmh"]
+    rows: dict[str, dict[str, float | str]] = {_row_key(v): {} for v in speeds}
+    for name, values in columns.items():
+        if len(values) != len(speeds):
+            raise ConfigError(source, f"schedule.{name}", f"has {len(values)} values for "
+                              f"{len(speeds)} speeds")
+        for key, value in zip(rows, values, strict=True):
+            rows[key][name] = value
+    for name, lookup in doc.items():
+        if isinstance(lookup, dict) and "Table" in lookup and "Breakpoints" in lookup:
+            for part in ("Breakpoints", "Table"):
+                body = lookup[part]
+                got = column(name, body.get("Value") if isinstance(body, dict) else [])
+                if len(got) != len(speeds):
+                    raise ConfigError(source, f"{name}.{part}.Value", f"has {len(got)} "
+                                      f"values for {len(speeds)} speeds")
+                for key, value in zip(rows, got, strict=True):
+                    rows[key][f"{name}.{part}.Value"] = value
+    text = {k: v for k, v in prov.items() if isinstance(v, str)}
+    settings = None
+    if "settings" in text:
+        try:
+            settings = settings_from_options(text["settings"].split())
+        except ValueError as exc:
+            raise ConfigError(source, "provenance.settings", str(exc)) from None
+    overrides = parse_overrides(text["overrides"]) if "overrides" in text else None
+    level: dict[str, float | str] = {k: float(v) for k, v in prov.items()
+                                     if isinstance(v, float)}
+    statuses = prov.get("statuses")
+    if isinstance(statuses, dict):
+        level.update({f"statuses.{k}": float(v) for k, v in sorted(statuses.items())})
+    if level:
+        rows[TABLE_ROW] = level
+    return TableValues("mat", text.get("config_sha256"), text.get("version"), rows, overrides,
+                       settings)
+
+
 def _extract_a2l(text: str, source: str) -> TableValues:
     return extract_numbers(text, source, "a2l")
 
@@ -588,8 +654,9 @@ def extract(fmt: str, text: str, source: str) -> TableValues:
     return replace(extractor(text, source), format=fmt)
 
 
-def extract_files(fmt: str, files: Mapping[str, str], source: str) -> TableValues:
-    """The values of the files of one format, ``{file name: text}`` (FORMAT_FILES[fmt]).
+def extract_files(fmt: str, files: Mapping[str, str | bytes], source: str) -> TableValues:
+    """The values of the files of one format, ``{file name: text}`` (FORMAT_FILES[fmt]; the
+    MAT-file's bytes).
 
     The main file (:data:`~tiltgain.io.formats.tables.FILE_NAMES`) must be there; the others are
     read when present: schedule.meta.json gives schedule.csv its provenance and the values
@@ -597,15 +664,20 @@ def extract_files(fmt: str, files: Mapping[str, str], source: str) -> TableValue
     comments).
     """
     main = FILE_NAMES[fmt]
-    text = files[main]
-    if fmt == "c" and "schedule_cal.h" in files:
-        values = extract(fmt, files["schedule_cal.h"] + "\n" + text, source)
+    data = files[main]
+    if isinstance(data, bytes):
+        if fmt != "mat":
+            raise ConfigError(source, "", f"is binary; a {fmt} table is text")
+        return extract_mat(data, source)
+    text = data
+    if fmt == "c" and isinstance(header := files.get("schedule_cal.h"), str):
+        values = extract(fmt, header + "\n" + text, source)
         return values
     values = extract(fmt, text, source)
-    if fmt == "csv" and "schedule.meta.json" in files:
+    if fmt == "csv" and isinstance(sidecar := files.get("schedule.meta.json"), str):
         meta_source = str(Path(source).with_name("schedule.meta.json")) \
             if source.endswith(main) else f"{source} sidecar"
-        meta = extract_meta(files["schedule.meta.json"], meta_source)
+        meta = extract_meta(sidecar, meta_source)
         rows = dict(values.rows)
         if meta.rows:
             rows[TABLE_ROW] = {**rows.get(TABLE_ROW, {}), **meta.rows[TABLE_ROW]}
@@ -707,3 +779,56 @@ def masked_text(text: str) -> list[str]:
             continue
         out.append(re.sub(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?", "#", line))
     return out
+
+
+def _named(d: LineDifference) -> LineDifference:
+    """A difference of two :func:`~.matlab.mat_lines` lines of one variable, named by it."""
+    if d.committed is None or d.new is None:
+        return d
+    path, _, a = d.committed.partition(" = ")
+    other, _, b = d.new.partition(" = ")
+    if path != other or not a or not b:
+        return d
+    return replace(d, values=((a, b),), where=path, columns=("value",))
+
+
+def file_differences(committed: str | bytes, new: str | bytes, name: str,
+                     tolerance: bool = False) -> list[LineDifference]:
+    """How a committed file differs from the file written again (empty: it does not).
+
+    Text: every line that differs (:func:`line_differences`); with ``tolerance`` only the
+    text beside the numbers (:func:`masked_text`). A MAT-file (bytes) must be the same bytes;
+    where it is not, the values that differ are named, one line per value
+    (:func:`~.matlab.mat_lines`: ``schedule.K_dtheta(3) = 0.391807``), or the whole file when
+    only its bytes differ; with ``tolerance`` only its layout (the names, types and sizes of
+    its variables) is compared, the values by their columns' tolerances.
+    """
+    if isinstance(committed, bytes) or isinstance(new, bytes):
+        a = committed if isinstance(committed, bytes) else committed.encode("utf-8")
+        b = new if isinstance(new, bytes) else new.encode("utf-8")
+        if a == b:
+            return []
+        try:
+            lines_a, lines_b = mat_lines(a), mat_lines(b)
+        except ValueError as exc:
+            return [LineDifference(1, f"(not a MAT-file: {exc})", "(the MAT-file tiltgain "
+                                   "writes)")]
+        if tolerance:
+            lines_a = [line for line in lines_a if " = " not in line or "(" not in line]
+            lines_b = [line for line in lines_b if " = " not in line or "(" not in line]
+            lines_a = [line for line in lines_a if not line.startswith(("provenance.",
+                                                                        "header"))]
+            lines_b = [line for line in lines_b if not line.startswith(("provenance.",
+                                                                        "header"))]
+        found = [_named(d) for d in line_differences("\n".join(lines_a), "\n".join(lines_b),
+                                                     name)]
+        if found or tolerance:
+            return found
+        return [LineDifference(1, f"({len(a)} bytes)", f"({len(b)} bytes: the same values, "
+                               "other bytes)")]
+    if tolerance:
+        if masked_text(committed) == masked_text(new):
+            return []
+        return line_differences("\n".join(masked_text(committed)),
+                                "\n".join(masked_text(new)), name)
+    return line_differences(committed, new, name)

@@ -2,9 +2,9 @@
 
 Each format's layout is in one module: plain CSV with its sidecar and JSON in
 :mod:`.schedule_files`, the C header and the calibration pair in :mod:`.c_header`, DCM, CDFX
-and A2L in :mod:`.calibration`. This module is the only one that knows them all; the
-commands write what :func:`outputs` returns, and ``tiltgain check`` reads the same files
-back with :mod:`.table_values`.
+and A2L in :mod:`.calibration`, the MAT-file for MATLAB/Simulink in :mod:`.matlab`. This
+module is the only one that knows them all; the commands write what :func:`outputs` returns,
+and ``tiltgain check`` reads the same files back with :mod:`.table_values`.
 """
 
 from __future__ import annotations
@@ -12,13 +12,13 @@ from __future__ import annotations
 from dataclasses import replace
 
 from ...design.sweep import Schedule
-from . import c_header, calibration
+from . import c_header, calibration, matlab
 from .provenance import TableSettings
 from .schedule_files import schedule_csv, schedule_json, schedule_meta_json
 
 __all__ = ["FORMATS", "DEFAULT_FORMATS", "FILE_NAMES", "FORMAT_FILES", "outputs"]
 
-FORMATS = ("csv", "h", "json", "c", "dcm", "cdfx", "a2l")
+FORMATS = ("csv", "h", "json", "c", "dcm", "cdfx", "a2l", "mat")
 """Table formats ``tiltgain sweep --format`` can pick."""
 
 DEFAULT_FORMATS = ("csv", "h", "json")
@@ -26,21 +26,23 @@ DEFAULT_FORMATS = ("csv", "h", "json")
 
 FILE_NAMES = {"csv": "schedule.csv", "h": "schedule.h", "json": "schedule.json",
               "c": "schedule_cal.c", "dcm": "schedule.dcm", "cdfx": "schedule.cdfx",
-              "a2l": "schedule.a2l"}
+              "a2l": "schedule.a2l", "mat": "schedule.mat"}
 """The main file of each format (``csv`` also writes schedule.meta.json, ``c`` also
 schedule_cal.h)."""
 
 FORMAT_FILES: dict[str, tuple[str, ...]] = {
     "csv": ("schedule.csv", "schedule.meta.json"), "h": ("schedule.h",),
     "json": ("schedule.json",), "c": c_header.CAL_FILE_NAMES,
-    "dcm": ("schedule.dcm",), "cdfx": ("schedule.cdfx",), "a2l": ("schedule.a2l",)}
+    "dcm": ("schedule.dcm",), "cdfx": ("schedule.cdfx",), "a2l": ("schedule.a2l",),
+    "mat": ("schedule.mat",)}
 """Every file each format writes, in the order :func:`outputs` returns them (the main file,
 :data:`FILE_NAMES`, is one of them)."""
 
 
 def outputs(schedule: Schedule, fmt: str, settings: TableSettings | None = None,
-            ) -> list[tuple[str, str]]:
-    """The files of one format: ``[(file name, text), ...]``, in :data:`FORMAT_FILES` order.
+            ) -> list[tuple[str, str | bytes]]:
+    """The files of one format: ``[(file name, text), ...]``, in :data:`FORMAT_FILES` order
+    (the MAT-file, :mod:`.matlab`, as bytes; every other file as text).
 
     Parameters
     ----------
@@ -65,6 +67,8 @@ def outputs(schedule: Schedule, fmt: str, settings: TableSettings | None = None,
     if fmt == "c":
         header, source = c_header.calibration_pair(schedule, s)
         return [(c_header.CAL_FILE_NAMES[0], header), (c_header.CAL_FILE_NAMES[1], source)]
+    if fmt == "mat":
+        return [(FILE_NAMES[fmt], matlab.schedule_mat(schedule, s))]
     writer = {"dcm": calibration.schedule_dcm, "cdfx": calibration.schedule_cdfx,
               "a2l": calibration.schedule_a2l}[fmt]
     return [(FILE_NAMES[fmt], writer(schedule, s))]

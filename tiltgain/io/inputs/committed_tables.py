@@ -50,13 +50,14 @@ def committed_files(against: Path, update: bool) -> list[tuple[str, Path]]:
                       f"{', '.join(FILE_NAMES.values())}); write them with --update")
 
 
-def read_committed(fmt: str, main: Path) -> tuple[dict[str, str], tuple[str, ...]]:
-    """The texts of the committed files of one format beside ``main``, and the names missing.
+def read_committed(fmt: str, main: Path) -> tuple[dict[str, str | bytes], tuple[str, ...]]:
+    """The texts of the committed files of one format beside ``main`` (a MAT-file's bytes),
+    and the names missing.
 
     The main file must be readable (else ConfigError); a missing companion (schedule.meta.json,
     schedule_cal.h) is only reported.
     """
-    texts: dict[str, str] = {}
+    texts: dict[str, str | bytes] = {}
     missing = []
     for name in FORMAT_FILES[fmt]:
         path = main.with_name(name)
@@ -68,7 +69,8 @@ def read_committed(fmt: str, main: Path) -> tuple[dict[str, str], tuple[str, ...
                 raise ConfigError(str(path), "", f"is {path.stat().st_size} bytes; a committed "
                                   f"table has at most {MAX_TABLE_BYTES}")
             # bytes as they are (no newline translation): check compares them exactly
-            texts[name] = path.read_bytes().decode("utf-8")
+            data = path.read_bytes()
+            texts[name] = data if name.endswith(".mat") else data.decode("utf-8")
         except (OSError, UnicodeDecodeError) as exc:
             raise ConfigError(str(path), "", f"cannot be read ({exc})") from None
     return texts, tuple(missing)

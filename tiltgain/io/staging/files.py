@@ -1,4 +1,5 @@
-"""Writing one file: UTF-8 text with Unix newlines, and an atomic replace of a single file."""
+"""Writing one file: UTF-8 text with Unix newlines (or bytes as they are: a MAT-file), and an
+atomic replace of a single file."""
 
 from __future__ import annotations
 
@@ -11,14 +12,19 @@ from ...errors import OutputError
 __all__ = ["write_text", "replace_file"]
 
 
-def write_text(path: Path, text: str) -> None:
-    """Write text as UTF-8 with Unix newlines."""
+def write_text(path: Path, text: str | bytes) -> None:
+    """Write text as UTF-8 with Unix newlines; bytes (a binary file) as they are."""
+    if isinstance(text, bytes):
+        with open(path, "wb") as fb:
+            fb.write(text)
+        return
     with open(path, "w", encoding="utf-8", newline="\n") as fh:
         fh.write(text)
 
 
-def replace_file(path: str | Path, text: str) -> None:
-    """Replace one file's text atomically (write a sibling, then rename it over the file).
+def replace_file(path: str | Path, text: str | bytes) -> None:
+    """Replace one file's text (or bytes) atomically (write a sibling, then rename it over
+    the file).
 
     Raises
     ------

@@ -19,7 +19,7 @@ from ...errors import OutputError
 __all__ = ["OUTPUT_SUFFIXES", "OUTPUT_NAMES", "OUTPUT_FOLDERS", "check_out", "out_error"]
 
 OUTPUT_SUFFIXES = (".csv", ".json", ".h", ".c", ".png", ".txt", ".md", ".dcm", ".cdfx",
-                   ".a2l")
+                   ".a2l", ".mat")
 """Suffixes of the files an output folder may hold for tiltgain to replace it."""
 
 OUTPUT_NAMES = ("schedule.*", "schedule_cal.*", "bode.*", "bode_*kmh.png", "timeseries.*",

@@ -1,0 +1,234 @@
+"""MAT-files for MATLAB and Simulink: the look-up table (``schedule.mat``) and the linear
+model at a speed (``bode.mat``), written with :func:`scipy.io.savemat` (MAT 5, which MATLAB,
+Simulink and GNU Octave load).
+
+``schedule.mat`` holds each gain as a struct in the layout of a ``Simulink.LookupTable``
+object for a 1-D Lookup Table block (:data:`LOOKUP_GAINS`)::
+
+    K_dtheta.Table.Value          1xN double   the gain at each breakpoint [rad/rad]
+    K_dtheta.Table.Unit / .FieldName / .Description / .DataType
+    K_dtheta.Breakpoints.Value    1xN double   the speeds [km/h], strictly increasing
+    K_dtheta.Breakpoints.Unit / .FieldName / .Description / .DataType
+    K_dtheta.BreakpointsSpecification  'Explicit values'
+    K_dtheta.InterpMethod         'Linear point-slope'   (the block's settings that give
+    K_dtheta.ExtrapMethod         'Clip'                  the C header's look-up)
+
+with every column of the table in ``schedule`` (``schedule.status`` a cell array of text,
+``schedule.status_code`` 0 ok, 1 held, 2 least-rise), the unit of each in ``units`` and the
+provenance in ``provenance`` (tool, version, config_sha256, vehicle, overrides, settings, ...;
+``tiltgain check`` reads them back). ``docs/outputs.md`` shows how a block is set up from it.
+
+**Same bytes every run.** ``savemat`` writes a 116-byte header text with the date; it is
+replaced by :data:`HEADER_TEXT`, and every number is rounded as in every other data file
+(:func:`~.text.rounded`), so equal inputs give byte-identical files on every machine
+(little-endian, as every machine tiltgain runs on). scipy is imported only in these functions.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from ... import __version__
+from ...design.sweep import COLUMN_UNITS, COLUMNS, STATUS_CODES, Schedule
+from .provenance import TableSettings, chain_names, overrides_text, settings_text
+from .schedule_files import check_decided, summary_line
+from .text import rounded
+
+__all__ = ["HEADER_TEXT", "LOOKUP_GAINS", "mat_bytes", "schedule_mat", "state_space_mat",
+           "read_mat", "mat_lines"]
+
+HEADER_TEXT = "MATLAB 5.0 MAT-file, written by tiltgain (no time stamp: equal inputs, " \
+              "equal bytes)"
+"""The header text of every MAT-file tiltgain writes (in place of savemat's, which has the
+date); padded with spaces to the format's 116 bytes."""
+
+LOOKUP_GAINS = {
+    "K_dtheta": "steering gain Kdtheta: front steer per tilt error (eq 58)",
+    "K_delta_d": "steer demand gain Kdeltad = delta_d/ayd of the steer demand law",
+    "K_theta_d": "tilt demand gain Kthetad = theta_d/ayd (eq 64)",
+}
+"""The gains written as ``Simulink.LookupTable``-style structs, with their descriptions."""
+
+_HEADER_BYTES = 116
+
+
+def mat_bytes(variables: Mapping[str, Any]) -> bytes:
+    """``variables`` as the bytes of a MAT 5 file with the fixed header :data:`HEADER_TEXT`.
+
+    Dicts are structs, lists of text cell arrays, text char arrays, numbers and 1-D arrays
+    1xN doubles (``oned_as="row"``); nothing is compressed.
+    """
+    import scipy.io
+
+    buffer = io.BytesIO()
+    scipy.io.savemat(buffer, dict(variables), format="5", long_field_names=True,
+                     do_compression=False, oned_as="row")
+    data = bytearray(buffer.getvalue())
+    header = HEADER_TEXT.encode("ascii").ljust(_HEADER_BYTES, b" ")
+    data[:_HEADER_BYTES] = header
+    return bytes(data)
+
+
+def _cell(items: Sequence[str]) -> np.ndarray:
+    """Text items as a 1xN cell array (an object array savemat writes as a cell)."""
+    out = np.empty((1, len(items)), dtype=object)
+    for i, item in enumerate(items):
+        out[0, i] = str(item)
+    return out
+
+
+def _vector(values: Sequence[float], name: str) -> np.ndarray:
+    return np.array([rounded(float(v), name) for v in values], dtype=float)
+
+
+def _lookup(schedule: Schedule, name: str, description: str) -> dict[str, Any]:
+    speeds = [r.speed_kmh for r in schedule.rows]
+    return {
+        "Table": {"Value": _vector([getattr(r, name) for r in schedule.rows], name),
+                  "Unit": COLUMN_UNITS[name], "FieldName": name, "Description": description,
+                  "DataType": "double"},
+        "Breakpoints": {"Value": _vector(speeds, "speed_kmh"), "Unit": "km/h",
+                        "FieldName": "speed_kmh", "Description": "forward speed",
+                        "DataType": "double"},
+        "BreakpointsSpecification": "Explicit values",
+        "InterpMethod": "Linear point-slope",
+        "ExtrapMethod": "Clip",
+    }
+
+
+def _provenance(schedule: Schedule, settings: TableSettings) -> dict[str, Any]:
+    c = schedule.config
+    statuses: dict[str, int] = {}
+    for r in schedule.rows:
+        statuses[r.status] = statuses.get(r.status, 0) + 1
+    check = None if schedule.check is None else schedule.check.to_dict()
+    return {
+        "tool": "tiltgain", "version": __version__, "config_sha256": c.digest(),
+        "vehicle": c.name, "chain": _cell(chain_names(c)),
+        "overrides": overrides_text(dict(c.overrides)),
+        "vehicle_sha256": c.vehicle_digest(), "resolved_sha256": c.resolved_digest(),
+        "settings": settings_text(settings), "summary": summary_line(schedule),
+        "steer_demand": c.vehicle.controller.steer_demand,
+        "infeasible_policy": c.sweep.infeasible, "all_ok": float(schedule.all_ok),
+        "rows": float(len(schedule.rows)),
+        "statuses": {k: float(v) for k, v in sorted(statuses.items())},
+        # the check between breakpoints as the JSON files write it (text: a struct would
+        # need a field per stretch)
+        "between_breakpoints": "null" if check is None else _json(check),
+    }
+
+
+def _json(doc: Any) -> str:
+    from .text import json_text
+
+    return json_text(doc).strip()
+
+
+def schedule_mat(schedule: Schedule, settings: TableSettings | None = None) -> bytes:
+    """``schedule.mat``: the look-up table for MATLAB and Simulink (the module docstring)."""
+    check_decided(schedule)
+    s = settings or TableSettings()
+    table: dict[str, Any] = {}
+    for name in COLUMNS:
+        if name == "status":
+            table["status"] = _cell([r.status for r in schedule.rows])
+            table["status_code"] = np.array([float(STATUS_CODES[r.status])
+                                             for r in schedule.rows])
+        else:
+            table[name] = _vector([getattr(r, name) for r in schedule.rows], name)
+    units = {name: COLUMN_UNITS.get(name, "") for name in table}
+    units["status_code"] = "0 ok, 1 held, 2 least-rise"
+    variables: dict[str, Any] = {name: _lookup(schedule, name, text)
+                                 for name, text in LOOKUP_GAINS.items()}
+    variables.update(schedule=table, units=units, provenance=_provenance(schedule, s))
+    return mat_bytes(variables)
+
+
+def state_space_mat(systems: Mapping[str, Mapping[str, Any]],
+                    provenance: Mapping[str, Any]) -> bytes:
+    """A MAT-file of state-space systems: each ``{name: {"A", "B", "C", "D", "StateName",
+    "InputName", "OutputName", ...}}`` a struct (``ss(s.A, s.B, s.C, s.D, 'StateName',
+    s.StateName, ...)`` in MATLAB), and ``provenance``.
+
+    Matrices are written as given (2-D doubles, full precision: they are the model, not a
+    table); lists of text as cell arrays.
+    """
+    variables: dict[str, Any] = {}
+    for name, system in systems.items():
+        body: dict[str, Any] = {}
+        for key, value in system.items():
+            if isinstance(value, (list, tuple)) and all(isinstance(v, str) for v in value):
+                body[key] = _cell(list(value))
+            elif isinstance(value, np.ndarray) and value.ndim == 2:
+                body[key] = np.asarray(value, dtype=float)
+            else:
+                body[key] = value
+        variables[name] = body
+    variables["provenance"] = dict(provenance)
+    return mat_bytes(variables)
+
+
+def read_mat(data: bytes) -> dict[str, Any]:
+    """A MAT-file's variables as plain Python: structs as dicts, cell arrays of text as
+    lists, char arrays as str, numeric arrays as ndarray (a 1xN vector as shape (N,), a
+    1x1 as float). Raises ValueError when the bytes are not a MAT-file."""
+    import scipy.io
+
+    try:
+        raw = scipy.io.loadmat(io.BytesIO(data), simplify_cells=True, mat_dtype=True)
+    except Exception as exc:  # noqa: BLE001 - scipy raises many kinds on a broken file
+        raise ValueError(f"not a MAT-file scipy can read ({type(exc).__name__}: "
+                         f"{str(exc)[:120]})") from None
+    return {k: _plain(v) for k, v in raw.items() if not k.startswith("__")}
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, np.ndarray):
+        if value.dtype == object:
+            return [_plain(v) for v in value.ravel()]
+        if value.dtype.kind in "US":
+            return str(value)
+        if value.ndim == 0:
+            return float(value)
+        return value
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def mat_lines(data: bytes) -> list[str]:
+    """Every value of a MAT-file as one line each, ``path = value`` in file order (a vector
+    one line per element, ``schedule.K_dtheta(3) = 0.391807``; numbers in full precision),
+    after a line with the header text: what ``tiltgain check`` compares and names when two
+    MAT-files differ."""
+    lines = [f"header = {data[:_HEADER_BYTES].decode('latin-1').rstrip()}"]
+
+    def walk(path: str, value: Any) -> None:
+        if isinstance(value, dict):
+            for key, item in value.items():
+                walk(f"{path}.{key}" if path else key, item)
+        elif isinstance(value, list):
+            for i, item in enumerate(value, start=1):
+                walk(f"{path}{{{i}}}", item)
+        elif isinstance(value, np.ndarray):
+            shape = "x".join(str(n) for n in value.shape)
+            lines.append(f"{path} : {value.dtype} {shape}")
+            flat = value.ravel(order="F")
+            for i, item in enumerate(flat, start=1):
+                lines.append(f"{path}({i}) = {float(item)!r}")
+        elif isinstance(value, float):
+            lines.append(f"{path} = {value!r}")
+        else:
+            lines.append(f"{path} = {json.dumps(value, ensure_ascii=False)}")
+
+    walk("", read_mat(data))
+    return lines
