@@ -1,4 +1,5 @@
-"""Bode data at one speed written out: bode.csv and bode.png (the paper's figures 20-23)."""
+"""Bode data at one speed written out: bode.csv and bode.png (the paper's figures 20-23), and
+on request bode.mat, the linear model at that speed as state-space matrices."""
 
 from __future__ import annotations
 
@@ -12,7 +13,11 @@ from ..io.inputs.vehicle_file import load_config
 from ..io.staging import check_out, staged_output, write_text
 from ..units import ms_to_kmh
 
-__all__ = ["BodeRun", "write_bode"]
+__all__ = ["BodeRun", "write_bode", "BODE_FORMATS"]
+
+BODE_FORMATS = ("csv", "mat")
+"""What ``tiltgain bode --format`` can pick: ``csv`` (bode.csv and bode.meta.json, the
+default) and ``mat`` (bode.mat: :func:`tiltgain.io.reports.bode_table.bode_mat`)."""
 
 
 @dataclass(frozen=True)
@@ -29,7 +34,7 @@ class BodeRun:
 
 def write_bode(config: str | Path, speed: float, out: str | Path, *,
                overrides: Sequence[Override] = (), gains: Sequence[float] | None = None,
-               plots: bool = True) -> BodeRun:
+               plots: bool = True, formats: Sequence[str] = ("csv",)) -> BodeRun:
     """Bode data of ay/ayd and ΔFz/ayd at ``speed`` [m/s] for ``gains``, into ``out``.
 
     Parameters
@@ -46,6 +51,8 @@ def write_bode(config: str | Path, speed: float, out: str | Path, *,
         (:func:`tiltgain.design.bode.default_gains`).
     plots : bool
         Write bode.png too.
+    formats : sequence of str
+        :data:`BODE_FORMATS` to write.
     """
     from ..design.bode import bode_data, default_gains
     from ..io.reports.bode_table import bode_outputs
@@ -54,9 +61,14 @@ def write_bode(config: str | Path, speed: float, out: str | Path, *,
     cfg = load_config(config, overrides)
     chosen = tuple(gains) if gains else tuple(default_gains(cfg, speed))
     data = bode_data(cfg, speed, list(chosen))
+    files: list[tuple[str, str | bytes]] = []
+    if "csv" in formats:
+        files += bode_outputs(cfg, data)
+    if "mat" in formats:
+        files.append(("bode.mat", _state_space_file(cfg, data)))
     with staged_output(out) as stage:
         names = []
-        for name, text in bode_outputs(cfg, data):
+        for name, text in files:
             write_text(stage / name, text)
             names.append(name)
         if plots:
@@ -70,3 +82,17 @@ def write_bode(config: str | Path, speed: float, out: str | Path, *,
                  stage / "bode.png", png_metadata(cfg, f"bode {kmh:g} km/h"))
             names.append("bode.png")
     return BodeRun(cfg, data, chosen, out, tuple(names))
+
+
+def _state_space_file(cfg: Config, data: BodeData) -> bytes:
+    """bode.mat: the plant and the closed loop of every gain of ``data`` as state space."""
+    from ..io.reports.bode_table import bode_mat
+    from ..linear import state_space
+    from ..linear.controller import controller_gains
+
+    v = cfg.vehicle
+    loops = []
+    for gain in data.gains:
+        gains = controller_gains(v, data.speed, gain)
+        loops.append((state_space.closed_loop(v, data.speed, gains), gains))
+    return bode_mat(cfg, data, state_space.plant(v, data.speed), loops)

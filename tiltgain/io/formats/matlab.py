@@ -39,8 +39,8 @@ from .provenance import TableSettings, chain_names, overrides_text, settings_tex
 from .schedule_files import check_decided, summary_line
 from .text import rounded
 
-__all__ = ["HEADER_TEXT", "LOOKUP_GAINS", "mat_bytes", "schedule_mat", "state_space_mat",
-           "read_mat", "mat_lines"]
+__all__ = ["HEADER_TEXT", "LOOKUP_GAINS", "MATRIX_DIGITS", "mat_bytes", "schedule_mat",
+           "state_space_mat", "read_mat", "mat_lines"]
 
 HEADER_TEXT = "MATLAB 5.0 MAT-file, written by tiltgain (no time stamp: equal inputs, " \
               "equal bytes)"
@@ -53,6 +53,9 @@ LOOKUP_GAINS = {
     "K_theta_d": "tilt demand gain Kthetad = theta_d/ayd (eq 64)",
 }
 """The gains written as ``Simulink.LookupTable``-style structs, with their descriptions."""
+
+MATRIX_DIGITS = 12
+"""Significant digits of the state-space matrices of bode.mat."""
 
 _HEADER_BYTES = 116
 
@@ -155,22 +158,35 @@ def state_space_mat(systems: Mapping[str, Mapping[str, Any]],
     "InputName", "OutputName", ...}}`` a struct (``ss(s.A, s.B, s.C, s.D, 'StateName',
     s.StateName, ...)`` in MATLAB), and ``provenance``.
 
-    Matrices are written as given (2-D doubles, full precision: they are the model, not a
-    table); lists of text as cell arrays.
+    Matrices are written as 2-D doubles rounded to :data:`MATRIX_DIGITS` significant digits
+    (the model to far beyond its parameters' accuracy, and last-bit noise of another
+    machine's arithmetic does not reach the file); lists of text as cell arrays.
     """
-    variables: dict[str, Any] = {}
-    for name, system in systems.items():
-        body: dict[str, Any] = {}
-        for key, value in system.items():
+    def struct(body: Mapping[str, Any]) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for key, value in body.items():
             if isinstance(value, (list, tuple)) and all(isinstance(v, str) for v in value):
-                body[key] = _cell(list(value))
-            elif isinstance(value, np.ndarray) and value.ndim == 2:
-                body[key] = np.asarray(value, dtype=float)
+                out[key] = _cell(list(value))
+            elif isinstance(value, np.ndarray):
+                matrix = np.atleast_2d(np.asarray(value, dtype=float))
+                out[key] = np.array([[_significant(x) for x in r] for r in matrix],
+                                    dtype=float).reshape(matrix.shape)
+            elif isinstance(value, (int, float)) and not isinstance(value, bool):
+                out[key] = _significant(float(value))
             else:
-                body[key] = value
-        variables[name] = body
-    variables["provenance"] = dict(provenance)
+                out[key] = value
+        return out
+
+    variables = {name: struct(system) for name, system in systems.items()}
+    variables["provenance"] = struct(provenance)
     return mat_bytes(variables)
+
+
+def _significant(x: float) -> float:
+    if not np.isfinite(x):
+        rounded(x)                       # raises: no NaN or inf reaches a file
+    value = float(f"{x:.{MATRIX_DIGITS}g}")
+    return 0.0 if value == 0 else value
 
 
 def read_mat(data: bytes) -> dict[str, Any]:

@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 from ...config import Config
-from ...design.bode import BodeData
+from ...design.bode import BodeData, line_label
+from ...linear.controller import ControllerGains
+from ...linear.state_space import SIGNAL_UNITS, StateSpace
 from ...units import ms_to_kmh
-from ..formats.provenance import csv_sidecar, provenance_line
+from ..formats.provenance import chain_names, csv_sidecar, overrides_text, provenance_line
 from ..formats.text import float_text, json_text
 
-__all__ = ["BODE_COLUMNS", "bode_csv", "bode_meta_json", "bode_outputs", "bode_plot_name"]
+__all__ = ["BODE_COLUMNS", "bode_csv", "bode_meta_json", "bode_outputs", "bode_plot_name",
+           "bode_mat"]
 
 BODE_COLUMNS: dict[str, str] = {"freq_hz": "Hz", "gain": "rad/rad", "ay_mag_db": "dB",
                                 "ay_phase_deg": "deg", "dfz_mag_db": "dB re 1 N/(m/s^2)",
@@ -45,6 +50,44 @@ def bode_meta_json(config: Config, data: BodeData) -> str:
 def bode_outputs(config: Config, data: BodeData) -> list[tuple[str, str]]:
     """``[(file name, text), ...]``: bode.csv and its sidecar bode.meta.json."""
     return [("bode.csv", bode_csv(config, data)), ("bode.meta.json", bode_meta_json(config, data))]
+
+
+def _system(system: StateSpace, **extra: object) -> dict[str, object]:
+    return {"A": system.A, "B": system.B, "C": system.C, "D": system.D,
+            "StateName": list(system.states), "InputName": list(system.inputs),
+            "OutputName": list(system.outputs),
+            "InputUnit": [SIGNAL_UNITS[n] for n in system.inputs],
+            "OutputUnit": [SIGNAL_UNITS[n] for n in system.outputs], "TimeUnit": "seconds",
+            **extra}
+
+
+def bode_mat(config: Config, data: BodeData, plant: StateSpace,
+             loops: Sequence[tuple[StateSpace, ControllerGains]]) -> bytes:
+    """bode.mat: the linear model at the speed of ``data`` as state-space matrices.
+
+    ``plant`` (eq 59: inputs delta_f, theta_d; outputs a_y, dF_z) and ``closed_loop_<k>``,
+    one per gain of ``data`` in its order (``loops``: the system and the controller's gains;
+    input a_yd; with its ``K_dtheta``, ``K_delta_d``,
+    ``K_theta_d`` and ``Label``), each a struct of A, B, C, D, StateName, InputName,
+    OutputName, InputUnit, OutputUnit, TimeUnit (``ss(s.plant.A, s.plant.B, s.plant.C,
+    s.plant.D, 'StateName', s.plant.StateName, ...)`` in MATLAB); and ``provenance``.
+    """
+    from ..formats.matlab import state_space_mat
+
+    law = config.vehicle.controller.steer_demand
+    systems = {"plant": _system(plant, speed_kmh=ms_to_kmh(data.speed))}
+    for k, (gain, (loop, gains)) in enumerate(zip(data.gains, loops, strict=True), start=1):
+        systems[f"closed_loop_{k}"] = _system(
+            loop, speed_kmh=ms_to_kmh(data.speed), K_dtheta=float(gain),
+            K_delta_d=float(gains.K_delta_d), K_theta_d=float(gains.K_theta_d),
+            Label=data.labels[k - 1] if data.labels else line_label(gain, law))
+    provenance = {"tool": "tiltgain", "summary": provenance_line(
+                      config, f"{ms_to_kmh(data.speed):g} km/h", f"steer demand {law}"),
+                  "config_sha256": config.digest(), "vehicle": config.name,
+                  "chain": chain_names(config), "overrides": overrides_text(config.overrides),
+                  "steer_demand": law, "actuator": config.vehicle.model.actuator,
+                  "speed_kmh": ms_to_kmh(data.speed)}
+    return state_space_mat(systems, provenance)
 
 
 def bode_plot_name(speed: float) -> str:
