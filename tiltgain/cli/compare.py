@@ -66,7 +66,7 @@ def command(
     given = overrides(set_, steer_demand=steer_demand, criterion=criterion, band=band,
                       speeds=speeds, tol_db=tol_db, k_max=k_max, infeasible=infeasible,
                       points_per_decade=points_per_decade, actuator=actuator)
-    with Progress() as progress:
+    with Progress(False if quiet else None) as progress:
         run = write_comparison(base, variants, out, overrides=given, plots=not no_plots,
                                progress=progress)
     if not quiet:

@@ -60,6 +60,7 @@ def command(
     """Compare the linear and non-linear models."""
     from ..io.inputs.manoeuvre_file import DURATION_RANGE, FREQUENCY_RANGE
     from ..workflows.compare_models import write_model_comparison
+    from .progress import Progress
 
     given = overrides(set_, steer_demand=steer_demand, actuator=actuator)
     check_speed(speed)
@@ -72,10 +73,10 @@ def command(
     if not (math.isfinite(scale) and 0.01 <= scale <= 10):
         raise ConfigError("--scale", "", f"must be in [0.01, 10], got {scale:.6g}")
     check_out(out)
-    with naming_vehicle_file(config, given):
+    with naming_vehicle_file(config, given), Progress(False if quiet else None) as progress:
         run = write_model_comparison(config, kmh_to_ms(speed), out, overrides=given, f0=f0,
                                      f1=f1, length=length, scale=scale, plots=not no_plots,
-                                     time_limit=time_limit())
+                                     time_limit=time_limit(), progress=progress)
     if not quiet:
         typer.echo(comparison_table(run.config, run.comparison))
         typer.echo(f"wrote {', '.join(str(run.out / n) for n in run.written)}")

@@ -1,8 +1,10 @@
 """Progress of long work on standard error: shown on a terminal, silent otherwise.
 
-The one progress display of the command line (``compare`` sweeping its files, ``study`` its
-chunks). Silent when standard error is not a terminal or the environment variable ``CI`` is
-set (to anything but ``0``, ``false`` or ``no``), so logs and captured output stay clean.
+The one progress display of the command line: ``sweep`` (designing, drawing; a robust design
+per speed), ``sensitivity``, ``compare`` (each file), ``compare-models`` (each chirp),
+``simulate`` (each run) and ``study`` (its chunks). Silent when standard error is not a
+terminal, the environment variable ``CI`` is set (to anything but ``0``, ``false`` or ``no``)
+or the command is given ``-q``, so logs and captured output stay clean.
 A :class:`Progress` is the callback the workflows take
 (:data:`tiltgain.workflows.progress.ProgressCallback`).
 """

@@ -60,12 +60,14 @@ def command(
 ) -> None:
     """Compute and write the elasticities."""
     from ..workflows.sensitivity import write_sensitivity
+    from .progress import Progress
 
     given = overrides(set_, steer_demand=steer_demand, criterion=criterion, band=band,
                       speeds=speeds, tol_db=tol_db, k_max=k_max, infeasible=infeasible,
                       points_per_decade=points_per_decade, actuator=actuator)
-    with naming_vehicle_file(config, given):
-        run = write_sensitivity(config, out, overrides=given, plots=not no_plots, top=top)
+    with naming_vehicle_file(config, given), Progress(False if quiet else None) as progress:
+        run = write_sensitivity(config, out, overrides=given, plots=not no_plots, top=top,
+                                progress=progress)
     if quiet:
         return
     typer.echo(sensitivity_table(run.sensitivity, top))

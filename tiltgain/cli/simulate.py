@@ -83,10 +83,13 @@ def command(
                                         "--gain K")
     check_gains(gain)
     check_out(out)
-    with naming_vehicle_file(config, given):
+    from .progress import Progress
+
+    with naming_vehicle_file(config, given), Progress(False if quiet else None) as progress:
         run = write_simulation(config, manoeuvre, kmh_to_ms(speed), out, overrides=given,
                                gains=gain or (), schedule=schedule, ignore_digest=ignore_digest,
-                               scale=scale, plots=not no_plots, time_limit=time_limit())
+                               scale=scale, plots=not no_plots, time_limit=time_limit(),
+                               progress=progress)
     note = None if run.table is None else outside_schedule_note(run.table, speed)
     if note:
         typer.echo(f"note: {note}", err=True)

@@ -42,7 +42,8 @@ HELP = ("Find the minimum steering gain Kδθ at each speed and write the look-u
         "address), schedule.dcm, schedule.cdfx, schedule.a2l and schedule.mat "
         "(MATLAB/Simulink: 1-D Lookup Table structs); unless --no-plots, "
         "schedule.png (Kδθ against speed, the paper's figure 32) and bode_<speed>kmh.png "
-        "(figures 22-23). Rows where no gain meets the criterion are decided by "
+        "(figures 22-23) for at most 13 speeds spread over the table (--bode). Rows where "
+        "no gain meets the criterion are decided by "
         "--infeasible (sweep.infeasible). After the sweep the interpolated schedule is "
         "checked every --check-step km/h; --refine adds breakpoints where it fails. All "
         "outputs appear together or not at all.\n\nExit codes: 0 done; 1 with --strict when "
@@ -80,6 +81,10 @@ NanRowOpt = Annotated[str, typer.Option(
     "--nan-row", metavar="highest|lowest",
     help="Row the C look-ups return for a NaN speed (the TILTGAIN_NAN_ROW default): "
          "'highest' speed, which steers least per unit demand, or 'lowest'.")]
+BodeOpt = Annotated[str, typer.Option(
+    "--bode", metavar="N|all",
+    help="Bode plots to draw (bode_<speed>kmh.png): at most N, spread over the table's speeds "
+         "(the first and the last among them), or 'all', one per speed; 0 draws none.")]
 RobustOpt = Annotated[Optional[Path], typer.Option(
     "--robust", metavar="STUDY.yaml",
     help="Design one gain per speed that meets the criterion for the vehicle and every "
@@ -101,6 +106,7 @@ def command(
     cal_prefix: CalPrefixOpt = None,
     nan_row: NanRowOpt = "highest",
     quiet: QuietOpt = False,
+    bode: BodeOpt = "13",
     robust: RobustOpt = None,
     steer_demand: SteerDemandOpt = None,
     criterion: CriterionOpt = None,
@@ -116,6 +122,7 @@ def command(
     """Run the sweep and write the tables and plots."""
     from ..io.formats.tables import DEFAULT_FORMATS, FORMATS
     from ..workflows.sweep import write_sweep
+    from .progress import Progress
 
     given = overrides(set_, steer_demand=steer_demand, criterion=criterion, band=band,
                       speeds=speeds, tol_db=tol_db, k_max=k_max, infeasible=infeasible,
@@ -128,17 +135,29 @@ def command(
     if max_rows < 2 or max_rows > 10000:
         raise ConfigError("--max-rows", "", f"must be between 2 and 10000, got {max_rows}")
     check_calibration_options(cal_prefix, nan_row, c_prefix)
-    with naming_vehicle_file(config, given):
+    bode_plots = _bode_plots(bode)
+    with naming_vehicle_file(config, given), Progress(False if quiet else None) as progress:
         run = write_sweep(config, out, overrides=given, formats=chosen, plots=not no_plots,
                           check_step_kmh=check_step, refine=refine, max_rows=max_rows,
                           c_prefix=c_prefix, cal_prefix=cal_prefix, nan_row=nan_row,
-                          robust_study=robust)
+                          robust_study=robust, bode_plots=bode_plots, progress=progress)
     if not quiet or run.schedule.undecided:
         _report(run, quiet)
     failure = strict_failure(run.schedule)
     if strict and failure:
         typer.echo(f"tiltgain: --strict: {failure}", err=True)
         raise typer.Exit(ExitCode.NOT_MET)
+
+
+def _bode_plots(text: str) -> int | None:
+    """``--bode``: a count >= 0, or None for ``all``; else exit 2 naming the option."""
+    value = text.strip().lower()
+    if value == "all":
+        return None
+    if not value.isdigit() or len(value) > 6:
+        raise ConfigError("--bode", "", f"must be a number of plots (0 or more) or 'all', "
+                          f"got {text[:40]!r}")
+    return int(value)
 
 
 def _report(run: SweepRun, quiet: bool) -> None:
@@ -153,3 +172,8 @@ def _report(run: SweepRun, quiet: bool) -> None:
         typer.echo(f"tiltgain: {undecided_text(run.schedule)}; no table written", err=True)
         raise typer.Exit(ExitCode.NOT_MET)
     typer.echo(f"wrote {files_written(run.out, run.written)}")
+    n = len(run.schedule.rows)
+    if run.written and "schedule.png" in run.written and len(run.bode_speeds) < n:
+        shown = ", ".join(f"{v:g}" for v in run.bode_speeds) or "none"
+        typer.echo(f"Bode plots for {len(run.bode_speeds)} of {n} speeds ({shown} km/h); "
+                   "--bode all draws one per speed")

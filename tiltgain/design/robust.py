@@ -20,7 +20,7 @@ candidate meets all pairs of all vehicles.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -263,7 +263,8 @@ def worst_at(a: ComplexArray, b: ComplexArray, gain: float, monotone: bool,
 
 
 def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = None,
-                    block: int = 256) -> Robust:
+                    block: int = 256,
+                    progress: Callable[[int, int, str], None] | None = None) -> Robust:
     """The smallest gain at each speed that meets the criterion for every vehicle.
 
     Speeds with no common gain (or with a vehicle that turns against the demand or is
@@ -287,6 +288,8 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
         Precomputed ``sample(spec)``.
     block : int
         Vehicles per numpy pass of the model.
+    progress : callable, optional
+        Called as ``progress(i, n, "<speed> km/h, <vehicles> vehicles")`` before each speed.
 
     Returns
     -------
@@ -300,7 +303,10 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
     n_vehicles = samples.size + 1
     monotone = s.criterion == "monotone"
     found, reports, stacked = [], [], {}
-    for speed in s.speeds_ms:
+    for step, speed in enumerate(s.speeds_ms, start=1):
+        if progress is not None:
+            progress(step, len(s.speeds_ms), f"{ms_to_kmh(speed):g} km/h, {n_vehicles} "
+                     "vehicles")
         n_a, n_b, ay0, ok_model = _stacked(config, spec, samples, speed, freq, block)
         ref = np.abs(ay0) if s.criterion == "no-rise" else np.ones(n_vehicles)
         use = ok_model & (ref > 0)

@@ -208,6 +208,7 @@ def compare_models(config: Config, speed: float, f0: float = 0.1, f1: float = 2.
                    tilt_amplitude: float = math.radians(10.0),
                    time_limit: float | None = None,
                    on_case: Callable[[ChirpComparison], None] | None = None,
+                   progress: Callable[[int, int, str], None] | None = None,
                    ) -> ModelComparison:
     """Run the three chirps of section 5 through the linear and the non-linear model.
 
@@ -229,6 +230,8 @@ def compare_models(config: Config, speed: float, f0: float = 0.1, f1: float = 2.
     on_case : callable, optional
         Called with each chirp as soon as both models have run it (``steer``, ``tilt``,
         ``combined``), e.g. to start drawing it while the next one computes.
+    progress : callable, optional
+        Called as ``progress(i, 3, "<name> chirp")`` before each chirp.
 
     Returns
     -------
@@ -253,7 +256,9 @@ def compare_models(config: Config, speed: float, f0: float = 0.1, f1: float = 2.
          wheel, gains.K_delta_d * to_ayd, gains.K_theta_d * to_ayd),
     )
     out = []
-    for name, title, signal, to_steer, to_tilt in cases:
+    for step, (name, title, signal, to_steer, to_tilt) in enumerate(cases, start=1):
+        if progress is not None:
+            progress(step, len(cases), f"{name} chirp, both models")
         x = signal.value(t)
         delta_f = to_steer * x if to_steer else np.zeros(t.size)
         theta_d = to_tilt * x if to_tilt else np.zeros(t.size)

@@ -8,7 +8,7 @@ does it.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 from ..config import Config
@@ -61,6 +61,7 @@ def controller_settings(config: Config, speed: float, gains: Iterable[float] = (
 
 def run_manoeuvre(config: Config, manoeuvre: Manoeuvre, speed: float,
                   settings: list[ControllerSetting], time_limit: float | None = None,
+                  progress: Callable[[int, int, str], None] | None = None,
                   ) -> list[Trajectory]:
     """Simulate the manoeuvre once per setting, from rest, at a constant speed.
 
@@ -74,6 +75,8 @@ def run_manoeuvre(config: Config, manoeuvre: Manoeuvre, speed: float,
     time_limit : float, optional
         Longest wall-clock time of each integration [s] (see
         :func:`~tiltgain.nonlinear.vehicle.simulate`).
+    progress : callable, optional
+        Called as ``progress(i, n, "simulating <label>")`` before each run.
 
     Returns
     -------
@@ -82,7 +85,9 @@ def run_manoeuvre(config: Config, manoeuvre: Manoeuvre, speed: float,
     """
     steering = manoeuvre.input == "steering_wheel"
     runs = []
-    for setting in settings:
+    for i, setting in enumerate(settings, start=1):
+        if progress is not None:
+            progress(i, len(settings), f"simulating {setting.label}")
         command = sdtc_command(config.vehicle, speed, setting.gains, manoeuvre.signal.at,
                                steering)
         runs.append(simulate(config.vehicle, speed, command, manoeuvre.duration,

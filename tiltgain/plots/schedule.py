@@ -279,7 +279,7 @@ def _draw_speed(fig: Any, axes: Any, lines: dict[tuple[int, int], list[Any]], te
 def submit_sweep_figures(plotter: Any, schedule: Schedule,
                          schedule_target: tuple[str | Path, dict[str, str] | None],
                          items: Sequence[tuple[BodeData, str]],
-                         targets: Sequence[tuple[str | Path, dict[str, str] | None]],
+                         targets: Sequence[tuple[str | Path, dict[str, str] | None] | None],
                          subtitle: str = "") -> None:
     """Have a :class:`~tiltgain.plots.worker.PlotWorker` draw the sweep's figures: the schedule
     (:func:`schedule_figure`) and the Bode series (:func:`save_bode_series`).

@@ -18,6 +18,7 @@ from ..io.inputs.vehicle_file import load_config
 from ..io.staging import check_out, staged_output, write_text
 from ..nonlinear.compare import ChirpComparison, ModelComparison
 from ..units import deg_to_rad
+from .progress import ProgressCallback
 
 if TYPE_CHECKING:
     from ..plots.worker import InProcessPlotter, PlotWorker
@@ -47,6 +48,7 @@ def write_model_comparison(config: str | Path, speed: float, out: str | Path, *,
                            overrides: Sequence[Override] = (), f0: float = 0.1,
                            f1: float = 2.0, length: float = 10.0, scale: float = 1.0,
                            plots: bool = True, time_limit: float | None = None,
+                           progress: ProgressCallback | None = None,
                            ) -> ModelComparisonRun:
     """Compare the linear and the non-linear model at ``speed`` [m/s], into ``out``.
 
@@ -69,6 +71,8 @@ def write_model_comparison(config: str | Path, speed: float, out: str | Path, *,
         Write the chirp_*.png, fit_*.png and tilt_fit.png plots too.
     time_limit : float, optional
         Longest wall-clock time of each integration [s].
+    progress : callable, optional
+        Called as ``progress(i, 3, "<name> chirp, both models")`` before each chirp.
     """
     out = check_out(out)
     plotter = None
@@ -78,7 +82,7 @@ def write_model_comparison(config: str | Path, speed: float, out: str | Path, *,
         plotter = plot_worker(2)  # imports matplotlib while the runs compute
     try:
         return _write_model_comparison(config, speed, out, overrides, f0, f1, length, scale,
-                                       plotter, time_limit)
+                                       plotter, time_limit, progress)
     finally:
         if plotter is not None:
             plotter.close()
@@ -88,7 +92,8 @@ def _write_model_comparison(config: str | Path, speed: float, out: Path,
                             overrides: Sequence[Override], f0: float, f1: float,
                             length: float, scale: float,
                             plotter: PlotWorker | InProcessPlotter | None,
-                            time_limit: float | None) -> ModelComparisonRun:
+                            time_limit: float | None,
+                            progress: ProgressCallback | None = None) -> ModelComparisonRun:
     """:func:`write_model_comparison` once ``out`` is checked and the drawing children
     started."""
     from ..io.reports.model_comparison import comparison_outputs
@@ -101,7 +106,8 @@ def _write_model_comparison(config: str | Path, speed: float, out: Path,
     comparison = compare_models(cfg, speed, f0=f0, f1=f1, length=length,
                                 steer_amplitude=scale * deg_to_rad(STEER_AMPLITUDE_DEG),
                                 tilt_amplitude=scale * deg_to_rad(TILT_AMPLITUDE_DEG),
-                                time_limit=time_limit, on_case=_chirp_plot(cfg, plotter))
+                                time_limit=time_limit, on_case=_chirp_plot(cfg, plotter),
+                                progress=progress)
     with staged_output(out) as stage:
         names = []
         for name, text in comparison_outputs(cfg, comparison):

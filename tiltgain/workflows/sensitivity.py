@@ -15,6 +15,7 @@ from ..config import Config, Override
 from ..design.sensitivity import Sensitivity
 from ..io.inputs.vehicle_file import load_config
 from ..io.staging import check_out, staged_output, write_text
+from .progress import ProgressCallback
 
 __all__ = ["SensitivityRun", "write_sensitivity"]
 
@@ -35,7 +36,8 @@ class SensitivityRun:
 
 def write_sensitivity(config: str | Path, out: str | Path, *,
                       overrides: Sequence[Override] = (), plots: bool = True,
-                      top: int = 15) -> SensitivityRun:
+                      top: int = 15, progress: ProgressCallback | None = None
+                      ) -> SensitivityRun:
     """Elasticity of Kδθ to every numeric parameter at every speed, into ``out``.
 
     Parameters
@@ -49,12 +51,20 @@ def write_sensitivity(config: str | Path, out: str | Path, *,
         Write sensitivity.png (a heat-map) too.
     top : int
         Parameters the heat-map shows at least (it shows at least :data:`PLOT_ROWS`).
+    progress : callable, optional
+        Called as ``progress(1, 2, "elasticities ...")`` before the one batch of perturbed
+        vehicles, ``progress(2, 2, "drawing sensitivity.png")`` before the plot.
     """
     from ..design.sensitivity import sensitivity
     from ..io.reports.sensitivity_tables import sensitivity_outputs
 
     out = check_out(out)
     cfg = load_config(config, overrides)
+    if progress is not None:
+        from ..linear.param_set import numeric_keys
+
+        progress(1, 2 if plots else 1, f"elasticities of {len(numeric_keys())} parameters at "
+                 f"{len(cfg.sweep.speeds_ms)} speeds ({4 * len(numeric_keys()) + 1} vehicles)")
     sens = sensitivity(cfg)
     names = []
     with staged_output(out) as stage:
@@ -64,6 +74,8 @@ def write_sensitivity(config: str | Path, out: str | Path, *,
         if plots:
             from ..plots import save, sensitivity_figure
 
+            if progress is not None:
+                progress(2, 2, "drawing sensitivity.png")
             save(sensitivity_figure(sens, top=max(top, PLOT_ROWS)), stage / "sensitivity.png")
             names.append("sensitivity.png")
     return SensitivityRun(cfg, sens, out, tuple(names))

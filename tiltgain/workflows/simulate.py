@@ -21,6 +21,7 @@ from ..nonlinear.manoeuvre import Manoeuvre
 from ..nonlinear.metrics import Metrics
 from ..nonlinear.trajectory import Trajectory
 from ..units import ms_to_kmh
+from .progress import ProgressCallback
 
 if TYPE_CHECKING:
     from ..plots.worker import InProcessPlotter, PlotWorker
@@ -63,7 +64,8 @@ def write_simulation(config: str | Path, manoeuvre: str | Path, speed: float,
                      out: str | Path, *, overrides: Sequence[Override] = (),
                      gains: Sequence[float] = (), schedule: str | Path | None = None,
                      ignore_digest: bool = False, scale: float = 1.0, plots: bool = True,
-                     time_limit: float | None = None) -> SimulationRun:
+                     time_limit: float | None = None,
+                     progress: ProgressCallback | None = None) -> SimulationRun:
     """Run a manoeuvre file through the non-linear model for each setting, into ``out``.
 
     Parameters
@@ -89,6 +91,8 @@ def write_simulation(config: str | Path, manoeuvre: str | Path, speed: float,
         Write simulation.png too.
     time_limit : float, optional
         Longest wall-clock time of each integration [s].
+    progress : callable, optional
+        Called as ``progress(i, n, "simulating <setting>")`` before each run.
     """
     out = check_out(out)
     plotter = None
@@ -98,7 +102,7 @@ def write_simulation(config: str | Path, manoeuvre: str | Path, speed: float,
         plotter = plot_worker()   # imports matplotlib while the run computes
     try:
         return _write_simulation(config, manoeuvre, speed, out, overrides, gains, schedule,
-                                 ignore_digest, scale, plotter, time_limit)
+                                 ignore_digest, scale, plotter, time_limit, progress)
     finally:
         if plotter is not None:
             plotter.close()
@@ -108,7 +112,8 @@ def _write_simulation(config: str | Path, manoeuvre: str | Path, speed: float, o
                       overrides: Sequence[Override], gains: Sequence[float],
                       schedule: str | Path | None, ignore_digest: bool, scale: float,
                       plotter: PlotWorker | InProcessPlotter | None,
-                      time_limit: float | None) -> SimulationRun:
+                      time_limit: float | None,
+                      progress: ProgressCallback | None = None) -> SimulationRun:
     """:func:`write_simulation` once ``out`` is checked and the drawing child started."""
     from ..io.inputs.manoeuvre_file import check_scaled, load_manoeuvre
     from ..io.inputs.schedule_file import check_digest, read_schedule_csv
@@ -127,7 +132,7 @@ def _write_simulation(config: str | Path, manoeuvre: str | Path, speed: float, o
     if table is not None and not ignore_digest:
         check_digest(table, cfg, str(config))
     settings = controller_settings(cfg, speed, gains, table)
-    runs = run_manoeuvre(cfg, man, speed, settings, time_limit=time_limit)
+    runs = run_manoeuvre(cfg, man, speed, settings, time_limit=time_limit, progress=progress)
     metrics = [manoeuvre_metrics(run, man) for run in runs]
     with staged_output(out) as stage:
         names = []

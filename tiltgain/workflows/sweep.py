@@ -21,11 +21,29 @@ from ..io.formats.provenance import TableSettings, default_c_prefix
 from ..io.formats.tables import DEFAULT_FORMATS, outputs
 from ..io.inputs.vehicle_file import load_config
 from ..io.staging import check_out, staged_output, write_text
+from .progress import ProgressCallback
 
 if TYPE_CHECKING:
     from ..plots.worker import InProcessPlotter, PlotWorker
 
-__all__ = ["SweepRun", "design_schedule", "write_sweep"]
+__all__ = ["SweepRun", "design_schedule", "write_sweep", "DEFAULT_BODE_PLOTS", "bode_rows"]
+
+DEFAULT_BODE_PLOTS = 13
+"""Most Bode plots ``tiltgain sweep`` draws by default (``--bode N``; ``--bode all``: one
+per speed): the speeds are spread over the table (:func:`bode_rows`)."""
+
+
+def bode_rows(n_rows: int, most: int | None) -> list[int]:
+    """The rows a sweep draws a Bode plot for: all when ``most`` is None or at least
+    ``n_rows``, else ``most`` rows spread evenly over the table, the first and the last among
+    them (0 draws none)."""
+    if most is None or most >= n_rows:
+        return list(range(n_rows))
+    if most <= 0:
+        return []
+    if most == 1:
+        return [0]
+    return sorted({round(k * (n_rows - 1) / (most - 1)) for k in range(most)})
 
 
 @dataclass(frozen=True)
@@ -43,17 +61,21 @@ class SweepRun:
     written : tuple of str
         The names of the files written, in order; empty when the schedule leaves rows
         undecided (``schedule.undecided``): then nothing is written.
+    bode_speeds : tuple of float
+        The speeds [km/h] that have a Bode plot (empty without plots).
     """
 
     schedule: Schedule
     robust: Robust | None
     out: Path
     written: tuple[str, ...]
+    bode_speeds: tuple[float, ...] = ()
 
 
 def design_schedule(config: Config, robust_study: str | Path | None = None, *,
                     check_step_kmh: float = 1.0, refine: bool = False,
-                    max_rows: int = 64) -> tuple[Schedule, Robust | None]:
+                    max_rows: int = 64, progress: ProgressCallback | None = None,
+                    ) -> tuple[Schedule, Robust | None]:
     """The schedule a command writes or checks: the sweep, or the robust one over a study.
 
     Parameters
@@ -65,6 +87,9 @@ def design_schedule(config: Config, robust_study: str | Path | None = None, *,
     check_step_kmh, refine, max_rows
         The check between breakpoints of :func:`tiltgain.design.sweep.sweep` (not used with
         ``robust_study``).
+    progress : callable, optional
+        Called before each speed of a robust design (``"robust: 30 km/h, 1025 vehicles"``);
+        a sweep is one pass.
 
     Returns
     -------
@@ -74,7 +99,12 @@ def design_schedule(config: Config, robust_study: str | Path | None = None, *,
         from ..design.robust import robust_schedule
         from ..io.inputs.study_file import load_study
 
-        rb = robust_schedule(config, load_study(robust_study, base=config))
+        def each(step: int, total: int, what: str) -> None:
+            if progress is not None:
+                progress(step, total, f"robust schedule: {what}")
+
+        rb = robust_schedule(config, load_study(robust_study, base=config),
+                             progress=each if progress is not None else None)
         return rb.schedule, rb
     from ..design.sweep import sweep
 
@@ -85,7 +115,9 @@ def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Over
                 formats: Sequence[str] = DEFAULT_FORMATS, plots: bool = True,
                 check_step_kmh: float = 1.0, refine: bool = False, max_rows: int = 64,
                 c_prefix: str | None = None, cal_prefix: str | None = None,
-                nan_row: str = "highest", robust_study: str | Path | None = None) -> SweepRun:
+                nan_row: str = "highest", robust_study: str | Path | None = None,
+                bode_plots: int | None = DEFAULT_BODE_PLOTS,
+                progress: ProgressCallback | None = None) -> SweepRun:
     """Sweep a vehicle file and write its look-up tables and plots into ``out``.
 
     Parameters
@@ -99,7 +131,7 @@ def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Over
     formats : sequence of str
         Table formats (:data:`tiltgain.io.formats.tables.FORMATS`), in the order written.
     plots : bool
-        Write schedule.png and one Bode plot per speed.
+        Write schedule.png and the Bode plots.
     check_step_kmh, refine, max_rows
         The check between breakpoints (:func:`tiltgain.design.sweep.sweep`).
     c_prefix : str, optional
@@ -112,6 +144,12 @@ def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Over
         Row of a NaN speed in the C outputs.
     robust_study : str or Path, optional
         A study file: write the robust schedule over its vehicles, and robust.csv/.json.
+    bode_plots : int or None
+        Most Bode plots (``bode_<speed>kmh.png``), spread over the speeds
+        (:func:`bode_rows`); None: one per speed.
+    progress : callable, optional
+        Called as the work goes on: ``progress(1, 2, "designing ...")``, then (with plots)
+        ``progress(2, 2, "drawing ...")``; a robust design also per speed.
 
     Raises
     ------
@@ -123,7 +161,8 @@ def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Over
     plotter = _start_plotter(2) if plots else None   # imports matplotlib while the sweep runs
     try:
         return _write_sweep(config, out, overrides, formats, plotter, check_step_kmh, refine,
-                            max_rows, c_prefix, cal_prefix, nan_row, robust_study)
+                            max_rows, c_prefix, cal_prefix, nan_row, robust_study,
+                            bode_plots, progress)
     finally:
         if plotter is not None:
             plotter.close()
@@ -141,11 +180,15 @@ def _write_sweep(config: str | Path, out: Path, overrides: Sequence[Override],
                  formats: Sequence[str], plotter: PlotWorker | InProcessPlotter | None,
                  check_step_kmh: float, refine: bool, max_rows: int, c_prefix: str | None,
                  cal_prefix: str | None, nan_row: str,
-                 robust_study: str | Path | None) -> SweepRun:
+                 robust_study: str | Path | None, bode_plots: int | None = DEFAULT_BODE_PLOTS,
+                 progress: ProgressCallback | None = None) -> SweepRun:
     """:func:`write_sweep` once ``out`` is checked and the drawing children started."""
     cfg = load_config(config, overrides)
+    steps = 2 if plotter is not None else 1
+    if progress is not None and robust_study is None:
+        progress(1, steps, f"designing the schedule at {len(cfg.sweep.speeds_ms)} speeds")
     schedule, rb = design_schedule(cfg, robust_study, check_step_kmh=check_step_kmh,
-                                   refine=refine, max_rows=max_rows)
+                                   refine=refine, max_rows=max_rows, progress=progress)
     if schedule.undecided:
         return SweepRun(schedule, rb, out, ())
     written: list[str] = []
@@ -163,15 +206,21 @@ def _write_sweep(config: str | Path, out: Path, overrides: Sequence[Override],
         for name, text in files:
             write_text(stage / name, text)
             written.append(name)
+        chosen: list[int] = []
         if plotter is not None:
-            written += _plots(schedule, stage, plotter)
-    return SweepRun(schedule, rb, out, tuple(written))
+            chosen = bode_rows(len(schedule.rows), bode_plots)
+            if progress is not None:
+                progress(steps, steps, f"drawing schedule.png and {len(chosen)} Bode plots")
+            written += _plots(schedule, stage, plotter, chosen)
+    return SweepRun(schedule, rb, out, tuple(written),
+                    tuple(schedule.rows[i].speed_kmh for i in chosen))
 
 
-def _plots(schedule: Schedule, stage: Path,
-           plotter: PlotWorker | InProcessPlotter) -> list[str]:
-    """schedule.png and one Bode plot per speed, into ``stage``, drawn by ``plotter``'s
-    children; waits for every file."""
+def _plots(schedule: Schedule, stage: Path, plotter: PlotWorker | InProcessPlotter,
+           chosen: Sequence[int]) -> list[str]:
+    """schedule.png and the Bode plots of the rows ``chosen``, into ``stage``, drawn by
+    ``plotter``'s children; waits for every file. Every Bode plot has the axis limits of all
+    the speeds, whichever are drawn."""
     from ..design.bode import bode_data, with_dtc
     from ..io.formats.provenance import png_metadata
     from ..io.reports.bode_table import bode_plot_name
@@ -182,8 +231,11 @@ def _plots(schedule: Schedule, stage: Path,
     law = cfg.vehicle.controller.steer_demand
     items = [(with_dtc(cfg, bode_data(cfg, row.speed_ms, (0.0, row.K_dtheta))),
               f"{row.speed_kmh:g} km/h ({row.status})") for row in schedule.rows]
-    targets = []
-    for row in schedule.rows:
+    targets: list[tuple[str | Path, dict[str, str] | None] | None] = []
+    for i, row in enumerate(schedule.rows):
+        if i not in chosen:
+            targets.append(None)
+            continue
         name = bode_plot_name(row.speed_ms)
         targets.append((stage / name, png_metadata(cfg, f"bode {row.speed_kmh:g} km/h")))
         names.append(name)
