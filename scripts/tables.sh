@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The committed look-up tables of the bundled vehicle files, in every format (schedule.csv with
 # its sidecar schedule.meta.json, schedule.h, schedule.json, schedule_cal.h/.c, schedule.dcm,
-# schedule.cdfx, schedule.a2l; no plots), for configs/clever.yaml, the paper preset
+# schedule.cdfx, schedule.a2l, schedule.mat; no plots), for configs/clever.yaml, the paper preset
 # configs/clever-paper.yaml and every configs/variants/*.yaml.
 #
 #   scripts/tables.sh           check them: `tiltgain check` on each, byte for byte (exit 1 on
@@ -9,7 +9,7 @@
 #   scripts/tables.sh update    regenerate them all (after a deliberate change of the model,
 #                               a vehicle file or a table format), then review `git diff tables/`
 #
-# Regeneration runs `tiltgain sweep --format csv,h,json,c,dcm,cdfx,a2l --no-plots` (each file's
+# Regeneration runs `tiltgain sweep --format csv,h,json,c,dcm,cdfx,a2l,mat --no-plots` (each file's
 # C prefix from its name) and removes the tables of vehicle files that are gone. The tiltgain
 # used is .venv/bin/tiltgain, or $TILTGAIN.
 set -euo pipefail
@@ -17,7 +17,7 @@ shopt -s nullglob
 cd "$(dirname "$0")/.."
 tiltgain=${TILTGAIN:-.venv/bin/tiltgain}
 mode=${1:-check}
-formats=csv,h,json,c,dcm,cdfx,a2l
+formats=csv,h,json,c,dcm,cdfx,a2l,mat
 configs=(configs/clever.yaml configs/clever-paper.yaml configs/variants/*.yaml)
 case "$mode" in
   update)

@@ -552,12 +552,12 @@ def test_every_grid_compiles_and_interpolates_within_the_bound(tmp_path, grid_li
 @pytest.mark.slow
 @settings(max_examples=4, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
-@given(st.lists(grids(), min_size=6, max_size=10))
-def test_every_grid_under_the_whole_matrix(tmp_path, grid_list):
-    matrix = [(cc, [*_flags(cc, lang), *opt]) for cc, lang in LANGUAGES if shutil.which(cc)
+@given(grid_list=st.lists(grids(), min_size=6, max_size=10))
+@pytest.mark.parametrize("compiler", sorted({cc for cc, _ in LANGUAGES}))
+def test_every_grid_under_the_whole_matrix(tmp_path, compiler, grid_list):
+    path = _need(compiler)            # a missing compiler is a reported skip, not dropped
+    matrix = [(path, [*_flags(cc, lang), *opt]) for cc, lang in LANGUAGES if cc == compiler
               for opt in OPTIMISATIONS]
-    if not matrix:
-        pytest.skip("no C compiler is installed")
     _check_grids(tmp_path, grid_list, matrix)
 
 

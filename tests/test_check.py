@@ -17,6 +17,7 @@ from tiltgain.io.formats.table_values import (
     extract_numbers,
     parse_overrides,
 )
+from tiltgain.io.formats.tables import FORMATS
 from tiltgain.io.inputs.vehicle_file import load_config
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -24,6 +25,7 @@ CLEVER = ROOT / "configs" / "clever.yaml"
 
 
 TABLES = ROOT / "tables"
+N_FORMATS = len(FORMATS)       # the committed tables hold every format (scripts/tables.sh)
 BUNDLED = [CLEVER, ROOT / "configs" / "clever-paper.yaml",
            *sorted((ROOT / "configs" / "variants").glob("*.yaml"))]
 
@@ -107,7 +109,7 @@ def test_one_ulp_or_last_digit_edit_of_any_value_fails_naming_line_and_values(co
     assert f"committed {b}, new {a}" in report       # the edited value, the value written again
     if name == "schedule.csv":
         assert "at speed_kmh 30.0: K_dtheta: committed 0.391808, new 0.391807" in report
-    assert "1 of 7 tables fail" in result.output
+    assert f"1 of {N_FORMATS} tables fail" in result.output
 
 
 CODE_EDITS = [
@@ -139,11 +141,11 @@ def test_committed_tables_pass_byte_for_byte_on_a_rerun(copy, tmp_path):
     result = check(CLEVER, "--against", copy)
     assert result.exit_code == 0, result.output
     assert "compared byte for byte" in result.output
-    assert result.output.count("ok (identical, byte for byte)") == 7
+    assert result.output.count("ok (identical, byte for byte)") == N_FORMATS
     # and the files are what sweep writes with the settings they record
     out = tmp_path / "again"
     result = CliRunner().invoke(app, ["sweep", str(CLEVER), "--out", str(out), "--no-plots",
-                                      "-q", "--format", "csv,h,json,c,dcm,cdfx,a2l"])
+                                      "-q", "--format", ",".join(FORMATS)])
     assert result.exit_code == 0, result.output
     for path in copy.iterdir():
         assert (out / path.name).read_bytes() == path.read_bytes(), path.name
@@ -163,8 +165,8 @@ def test_a_recorded_format_whose_file_is_gone_fails(copy):
     (copy / "schedule.h").unlink()
     result = check(CLEVER, "--against", copy)
     assert result.exit_code == 1
-    assert "schedule.h is missing: the table was written with --format " \
-           "csv,h,json,c,dcm,cdfx,a2l" in result.output
+    assert ("schedule.h is missing: the table was written with --format "
+            + ",".join(FORMATS)) in result.output
 
 
 @pytest.mark.parametrize("option, value, recorded", [("--nan-row", "lowest", "highest"),
@@ -232,7 +234,7 @@ def test_tolerance_lists_the_value_beyond_it_with_row_and_column(copy, tmp_path)
     assert float(fields[5]) == pytest.approx(1e-4 * scale + 1e-4 * 0.3925, rel=1e-2)
     md = report.read_text(encoding="utf-8")
     assert "| 30.0 | `K_dtheta` | 0.3925 | 0.391807 |" in md
-    assert "❌ 1 of 7 tables fail" in md
+    assert f"❌ 1 of {N_FORMATS} tables fail" in md
     # --rtol/--atol replace the defaults and imply --tolerance
     assert check(CLEVER, "--against", copy, "--rtol", "0.01").exit_code == 0
     assert check(CLEVER, "--against", copy, "--rtol", "0", "--atol", "0").exit_code == 1

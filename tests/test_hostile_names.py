@@ -90,6 +90,9 @@ def test_no_name_changes_generated_code_or_breaks_a_file(schedule, benign, tmp_p
     if name in PRINTABLE:       # MAT char arrays cannot hold NUL (a space when read back)
         assert read_mat(files["schedule.mat"])["provenance"]["vehicle"] == name
     cc = shutil.which("gcc")
+    if cc is None:   # reported, not dropped: the files were checked, the code not compiled
+        pytest.skip("gcc is not installed (apt-get install gcc): the generated C was checked "
+                    "but not compiled")
     if cc:
         for n, text in files.items():
             if isinstance(text, str):

@@ -34,8 +34,13 @@ def test_every_source_module_is_in_the_imported_package():
         assert Path(module.__file__).resolve() == package / rel
 
 
-@pytest.mark.skipif(os.environ.get("TILTGAIN_TEST_INSTALLED") != "1",
-                    reason="only under .ci/run, which installs the package non-editable")
+INSTALLED = "site-packages" in Path(tiltgain.__file__).resolve().parts
+
+
+@pytest.mark.skipif(os.environ.get("TILTGAIN_TEST_INSTALLED") != "1" and not INSTALLED,
+                    reason="tiltgain is imported from the source tree (an editable install, "
+                           "as in a developer's .venv); the README's test command and .ci/run "
+                           "install it non-editable, and there this test runs")
 def test_ci_imports_the_installed_package_not_the_source_tree():
     imported = Path(tiltgain.__file__).resolve()
     assert "site-packages" in imported.parts, imported

@@ -62,6 +62,12 @@ class _Edge(TyperGroup):
     def main(self, args: Any = None, prog_name: Any = None,  # type: ignore[override]
              complete_var: Any = None, standalone_mode: bool = True, **extra: Any) -> Any:
         _DEBUG["on"] = False
+        argv = list(sys.argv[1:] if args is None else args)
+        end = argv.index("--") if "--" in argv else len(argv)
+        if "--debug" in argv[:end]:        # --debug anywhere before "--": before or after
+            _DEBUG["on"] = True             # the command name
+            argv = [a for a in argv[:end] if a != "--debug"] + argv[end:]
+        args = argv
         try:
             result = super().main(args, prog_name, complete_var, standalone_mode=False,
                                   **extra)
@@ -126,10 +132,12 @@ def main(
     version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
                                           help="Print the version and exit.")] = False,
     debug: Annotated[bool, typer.Option(
-        "--debug", help="Show the traceback of an error (also TILTGAIN_DEBUG=1).")] = False,
+        "--debug", help="Show the traceback of an error; also after the command name, or "
+                        "TILTGAIN_DEBUG=1.")] = False,
 ) -> None:
     """Gain scheduling of the SDTC tilt controller (Berote, Darling & Plummer 2011)."""
-    _DEBUG["on"] = debug
+    if debug:
+        _DEBUG["on"] = True
 
 
 app.command("validate", help=validate.HELP)(validate.command)

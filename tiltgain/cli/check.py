@@ -167,6 +167,14 @@ def command(
     if not quiet or result.failed:
         typer.echo(check_text(str(config), result.checks), nl=False)
     if result.failed:
+        for c in result.failed:
+            robust_recorded = [r for o, r, g in c.settings_differ
+                               if o == "--robust" and g == "(none)"]
+            if robust_recorded:
+                typer.echo(f"tiltgain: check: hint: {c.path} is a robust schedule (written by "
+                           f"`sweep --robust STUDY.yaml`, study {robust_recorded[0]}): check "
+                           "it with --robust and that study file", err=True)
+                break
         stale = sum(c.stale for c in result.failed)
         typer.echo(f"tiltgain: check: {len(result.failed)} of {len(result.checks)} tables fail "
                    f"({stale} stale); see above", err=True)

@@ -166,7 +166,7 @@ def check_tables(config: str | Path, against: str | Path, *,
         folder), each on its own, with the recorded settings (replaced by ``settings``),
         instead of checking.
     report : str or Path, optional
-        Also write the result as Markdown there.
+        Also write the result as Markdown there (with ``update``, the files rewritten).
     settings : mapping, optional
         Settings given explicitly (:data:`SETTING_OPTIONS`: ``{"nan_row": "lowest", ...}``;
         None values are not given): a table recording others is stale.
@@ -237,8 +237,14 @@ def check_tables(config: str | Path, against: str | Path, *,
             written += robust_outputs(first_rb)
         for name, text in written:
             replace_file(folder / name, text)
-        return TableCheck(cfg, first_schedule, files,
-                          updated=tuple(folder / name for name, _ in written))
+        updated = TableCheck(cfg, first_schedule, files,
+                             updated=tuple(folder / name for name, _ in written))
+        if report is not None:
+            from ..io.reports.check_report import update_markdown
+
+            _write_report(Path(report), update_markdown(
+                str(config), str(against), [str(p) for p in updated.updated]))
+        return updated
     same_values = _SameValues(resolved, str(config), cfg.resolved_digest())
     checks = []
     for fmt, path in files:
@@ -266,7 +272,9 @@ def check_tables(config: str | Path, against: str | Path, *,
                                 settings=settings_))
     result = TableCheck(cfg, first_schedule, files, tuple(checks), tolerance=tolerance)
     if report is not None:
-        _write_report(Path(report), str(config), str(against), result)
+        from ..io.reports.check_report import check_markdown
+
+        _write_report(Path(report), check_markdown(str(config), str(against), result.checks))
     return result
 
 
@@ -278,13 +286,12 @@ def _design(config: Config, robust_study: str | Path | None, settings: TableSett
                            refine=settings.refine, max_rows=settings.max_rows)
 
 
-def _write_report(report: Path, config: str, against: str, result: TableCheck) -> None:
-    from ..io.reports.check_report import check_markdown
+def _write_report(report: Path, text: str) -> None:
     from ..io.staging import write_text
 
     try:
         report.parent.mkdir(parents=True, exist_ok=True)
-        write_text(report, check_markdown(config, against, result.checks))
+        write_text(report, text)
     except OSError as exc:
         raise OutputError(f"--report {report}", f"cannot be written ({exc.strerror})") \
             from None

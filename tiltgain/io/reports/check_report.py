@@ -11,7 +11,7 @@ from ..formats.provenance import TableSettings, overrides_text, settings_text
 from ..formats.table_values import LineDifference, TableValues
 from ..formats.text import number
 
-__all__ = ["FileCheck", "check_text", "check_markdown", "MAX_LINES_SHOWN"]
+__all__ = ["FileCheck", "check_text", "check_markdown", "update_markdown", "MAX_LINES_SHOWN"]
 
 MAX_LINES_SHOWN = 20
 """Differing lines listed per file (the count of the others is given)."""
@@ -308,3 +308,12 @@ def check_markdown(config: str, against: str, checks: Sequence[FileCheck]) -> st
         if c.notes():
             lines.append("")
     return "\n".join(lines).rstrip("\n") + "\n"
+
+
+def update_markdown(config: str, against: str, updated: Sequence[str]) -> str:
+    """What ``tiltgain check --update --report FILE`` writes: the files rewritten."""
+    lines = [f"### tiltgain check --update: `{config}` into `{against}`", "",
+             f"🔄 {len(updated)} files written again (tiltgain {__version__}); review "
+             "`git diff` before committing them.", "", "| file |", "|---|"]
+    lines += [f"| `{name}` |" for name in updated]
+    return "\n".join(lines) + "\n"
