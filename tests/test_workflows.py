@@ -67,7 +67,8 @@ def test_check_reads_the_vehicle_file_once(tmp_path, monkeypatch):
 def test_check_of_the_committed_tables_from_python():
     result = tiltgain.check_tables(CLEVER, ROOT / "tables" / "clever")
     assert result.ok, [c.path for c in result.failed]
-    assert [fmt for fmt, _ in result.files] == ["csv", "h", "json", "c", "dcm", "cdfx", "a2l"]
+    assert [fmt for fmt, _ in result.files] == ["csv", "h", "json", "c", "dcm", "cdfx", "a2l",
+                                                   "mat"]
 
 
 def test_output_problems_are_output_errors_exit_2(cli, tmp_path):

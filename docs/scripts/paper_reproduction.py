@@ -220,7 +220,12 @@ def compute() -> dict:
     variant = {"sigma_r03_dtc_ay_peak_db": linear_results(short)["dtc_ay_peak_db"],
                "sigma_r03_k30": next(r.K_dtheta for r in sweep(short).rows
                                      if r.speed_kmh == 30)}
+    # What `tiltgain sweep` writes (sweep.infeasible: hold, the files' default) for the same
+    # two files: the rows that miss the criterion hold the gain at the feasibility boundary.
+    held = {key: [(r.speed_kmh, r.K_dtheta, r.status) for r in sweep(load_config(path)).rows]
+            for key, path in (("table", PAPER), ("table_default", DEFAULT))}
     res = {"variant": variant, "linear": linear_results(paper), "eight": figure_of_eight(paper),
+           **held,
            "steps": steps(paper), "tilt": tilt_loop(paper),
            "schedule": [(r.speed_kmh, r.K_dtheta, r.status, r.ay_steady_state)
                         for r in sched.rows],
@@ -448,10 +453,10 @@ def figure32(res, path: Path) -> None:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(6.4, 4.2), dpi=110)
+    fig = Figure(figsize=(6.4, 4.9), dpi=110)
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(1, 1, 1)
-    fig.subplots_adjust(left=0.12, right=0.97, bottom=0.12, top=0.9)
+    fig.subplots_adjust(left=0.12, right=0.97, bottom=0.31, top=0.93)
     px, py = zip(*FIG32_READ_OFF, strict=True)
     ax.plot(px, py, "k--", lw=1.5, label="paper, figure 32 (approximate, from the text)")
     for key, style, label in (("schedule", "C0", "paper preset (kinematic law, eq 6)"),
@@ -459,17 +464,23 @@ def figure32(res, path: Path) -> None:
         sp = np.array([r[0] for r in res[key]])
         k = np.array([r[1] for r in res[key]])
         ok = np.array([r[2] == "ok" for r in res[key]])
-        ax.plot(sp, k, "-", color=style, lw=1.2, label=label)
+        ax.plot(sp, k, "-", color=style, lw=1.2,
+                label=f"{label}: optimiser's gain (least-rise where none meets it)")
         ax.plot(sp[ok], k[ok], "o", color=style)
         ax.plot(sp[~ok], k[~ok], "o", mfc="white", color=style)
+        table = [r for r in res["table" + key.removeprefix("schedule")] if r[2] == "held"]
+        if table:
+            ax.plot([r[0] for r in table], [r[1] for r in table], "s", color=style, mfc="none",
+                    ms=8, label=f"{label}: held value `sweep` writes there")
     ax.set_xlabel("speed [km/h]")
     ax.set_ylabel("Kδθ [rad/rad]")
     ax.set_ylim(0.0, 1.05)
     ax.set_xlim(0, 120)
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title("Figure 32: steering gain against speed (open circles: infeasible rows)",
-                 fontsize=9)
+    # below the axes, outside the data
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), frameon=False)
+    ax.set_title("Figure 32: steering gain against speed (open circles: least-rise rows, no "
+                 "gain meets the criterion)", fontsize=8)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, format="png", metadata={"Software": None})
 
@@ -538,11 +549,20 @@ def markdown(res, table: list[Row]) -> str:
         "",
         "![figure 32](figures/figure32.png)",
         "",
-        "The paper preset's schedule: " + ", ".join(
+        "The optimiser's gain at each speed (`--infeasible least-rise`; * marks a least-rise "
+        "row, where no gain meets the criterion), paper preset: " + ", ".join(
             f"{s:g} km/h {k:.3f}{'' if st == 'ok' else '*'}" for s, k, st, _ in res["schedule"])
-        + " (* infeasible). The default file's: " + ", ".join(
+        + ". The default file's: " + ", ".join(
             f"{s:g} km/h {k:.3f}{'' if st == 'ok' else '*'}"
             for s, k, st in res["schedule_default"]) + ".",
+        "",
+        "These are not the tables `tiltgain sweep` writes: by default (`sweep.infeasible: "
+        "hold`) a row that misses the criterion holds the gain at the feasibility boundary "
+        "(status held, the squares). The paper preset's table: " + ", ".join(
+            f"{s:g} km/h {k:.3f}{'' if st == 'ok' else ' ' + st}" for s, k, st in res["table"])
+        + ". The default file's table: " + ", ".join(
+            f"{s:g} km/h {k:.3f}{'' if st == 'ok' else ' ' + st}"
+            for s, k, st in res["table_default"]) + ".",
         "",
         "## Figures 20-23 in numbers",
         "",

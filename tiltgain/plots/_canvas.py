@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 __all__ = ["DPI", "new_figure", "save", "save_figures", "write_png", "padded", "PngWriter",
-           "InFolder"]
+           "InFolder", "wrapped", "CHAR_WIDTH_EM"]
 
 FigureSpec = tuple[Callable[..., Any], tuple[Any, ...], "str | Path", "dict[str, str] | None"]
 """``(draw, args, path, metadata)``: ``draw(*args)`` makes the figure written to ``path``."""
@@ -40,6 +40,21 @@ def new_figure(width: float, height: float, **margins: float) -> Any:
     fig.subplots_adjust(**margins)
     FigureCanvasAgg(fig)
     return fig
+
+
+CHAR_WIDTH_EM = 0.56
+"""Width of an average character of the figures' font (DejaVu Sans) [em], with margin: what
+:func:`wrapped` breaks lines by (tests/test_plot_images.py measures the drawn text)."""
+
+
+def wrapped(text: str, width_in: float, fontsize: float) -> str:
+    """``text`` broken at spaces into lines that fit ``width_in`` inches at ``fontsize``
+    points (each line of ``text`` on its own)."""
+    import textwrap
+
+    chars = max(20, int(width_in * 72.0 / (fontsize * CHAR_WIDTH_EM)))
+    return "\n".join(textwrap.fill(line, chars, break_long_words=False)
+                     for line in text.splitlines() or [""])
 
 
 def padded(lo: float, hi: float) -> tuple[float, float]:

@@ -13,14 +13,14 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..units import ms_to_kmh
-from ._canvas import PngWriter, new_figure, padded
+from ._canvas import PngWriter, new_figure, padded, wrapped
 
 if TYPE_CHECKING:
     from ..design.bode import BodeData
     from ..design.sweep import Schedule
 
 __all__ = ["schedule_figure", "bode_figure", "bode_figures", "save_bode_series",
-           "submit_sweep_figures"]
+           "submit_sweep_figures", "servo_text", "SERVO_MODELS"]
 
 
 def _gain_label(data: BodeData, k: int) -> str:
@@ -42,40 +42,96 @@ def schedule_figure(schedule: Schedule):
     v = schedule.column("speed_kmh")
     k = schedule.column("K_dtheta")
     status = np.array([r.status for r in schedule.rows])
-    fig = new_figure(6.4, 6.0, left=0.12, right=0.97, bottom=0.09, top=0.9, hspace=0.12)
-    ax_k, ax_f = fig.subplots(2, 1, sharex=True)
-    ax_k.plot(v, k, color="C0", lw=1.5)
+    law = c.vehicle.controller.steer_demand
+    title = wrapped(f"{c.name}\n{c.sweep.criterion} criterion, {law} steer demand, "
+                    f"{servo_text(c.vehicle.model.actuator)}, "
+                    f"{c.sweep.band[0]:g}-{c.sweep.band[1]:g} Hz", 6.4 * 0.95, 9)
     styles = {"ok": ("o", "C0", None, "ok: meets the criterion"),
-              "held": ("s", "C4", "white", "held: gain of the nearest speed that meets it"),
+              "held": ("s", "C4", "white", "held: the gain K* at the feasibility boundary V*"),
               "least-rise": ("v", "C3", "white", "least-rise: least worst rise"),
               "infeasible": ("x", "C3", None, "infeasible: undecided")}
-    for name, (marker, color, face, label) in styles.items():
+    shown = [name for name in styles if np.any(status == name)]
+    # Every legend above its axes, outside the data; the title above the first legend.
+    height, row = 6.0, 8 * 1.45 / 72.0
+    title_h = (title.count("\n") + 1) * 9 * 1.3 / 72.0 + 0.1
+    legend_k, legend_f = -(-len(shown) // 2) * row + 0.1, row + 0.1
+    top, bottom, gap = title_h + legend_k, 0.55, legend_f + 0.12
+    axes_h = (height - top - bottom - gap) / 2
+    fig = new_figure(6.4, height, left=0.12, right=0.97, bottom=bottom / height,
+                     top=1.0 - top / height, hspace=gap / axes_h)
+    ax_k, ax_f = fig.subplots(2, 1, sharex=True)
+    ax_k.plot(v, k, color="C0", lw=1.5)
+    for name in shown:
+        marker, color, face, label = styles[name]
         pick = status == name
-        if np.any(pick):
-            ax_k.plot(v[pick], k[pick], marker, color=color, mfc=face or color, label=label)
+        ax_k.plot(v[pick], k[pick], marker, color=color, mfc=face or color, label=label)
     ax_k.set_ylabel("steering gain Kδθ [rad/rad]")
-    ax_k.set_title(f"{c.name}\n{c.sweep.criterion} criterion, "
-                   f"{c.vehicle.controller.steer_demand} steer demand, "
-                   f"{c.sweep.band[0]:g}-{c.sweep.band[1]:g} Hz", fontsize=9)
+    ax_k.set_title(title, fontsize=9, pad=legend_k * 72.0 + 2)
     ax_k.grid(True, alpha=0.3)
-    ax_k.legend(fontsize=8)
+    ax_k.set_ylim(0, 1.08 * float(np.max(k)) if np.max(k) > 0 else 1.0)
+    _legend_above(ax_k)
     ax_f.plot(v, schedule.column("dfz_peak_dtc"), "s-", color="C1",
               label="DTC: δf = Rw·δw (kinematic law), Kδθ = 0")
     ax_f.plot(v, schedule.column("dfz_peak"), "o-", color="C0",
-              label=f"SDTC: {c.vehicle.controller.steer_demand} law, scheduled Kδθ")
+              label=f"SDTC: {law} law, scheduled Kδθ")
     ax_f.set_xlabel("speed [km/h]")
     ax_f.set_ylabel("peak |ΔFz/ayd| [N/(m/s²)]")
     ax_f.set_ylim(bottom=0)
     ax_f.grid(True, alpha=0.3)
-    ax_f.legend(fontsize=8)
+    _legend_above(ax_f)
     return fig
 
 
-def _bode_axes():
+def _legend_above(ax: Any) -> Any:
+    """The axes' legend in two columns just above it, outside the data."""
+    return ax.legend(fontsize=8, loc="lower left", bbox_to_anchor=(0.0, 1.01, 1.0, 0.1),
+                     mode="expand", ncol=2, borderaxespad=0.0, frameon=False)
+
+
+SERVO_MODELS = {"first-order": "first-order tilt servo (eq 57)",
+                "full": "full hydraulic tilt servo (eq 56)"}
+"""How a title names each tilt servo model (``model.actuator``)."""
+
+
+def servo_text(actuator: str) -> str:
+    """The tilt servo model as a title names it (:data:`SERVO_MODELS`, else
+    ``"<actuator> tilt servo"``)."""
+    return SERVO_MODELS.get(actuator, f"{actuator} tilt servo")
+
+
+_LEGEND_FONT = 7
+_BODE_SIZE = (9.0, 6.0)
+
+
+def _legend_rows(n: int) -> tuple[int, int]:
+    """(columns, rows) of the Bode legend below the axes for ``n`` lines."""
+    cols = min(n, 3)
+    return cols, -(-n // cols)
+
+
+def _bode_margins(n_lines: int, title_lines: int) -> dict[str, float]:
+    """Margins of a Bode figure: room below the axes for the legend (outside the data) and
+    above them for the title's lines."""
+    width, height = _BODE_SIZE
+    _, rows = _legend_rows(max(n_lines, 1))
+    bottom = (0.55 + rows * _LEGEND_FONT * 1.5 / 72.0) / height
+    top = 1.0 - (0.12 + title_lines * 10 * 1.3 / 72.0) / height
+    return {"bottom": bottom, "top": top}
+
+
+def _legend_below(fig: Any, handles: Sequence[Any], labels: Sequence[str]) -> Any:
+    """The figure's legend in the bottom margin, under the axes: it covers no curve."""
+    cols, _ = _legend_rows(len(labels))
+    return fig.legend(handles=list(handles), labels=list(labels), loc="lower center",
+                      bbox_to_anchor=(0.5, 0.005), ncol=cols, fontsize=_LEGEND_FONT,
+                      frameon=False)
+
+
+def _bode_axes(n_lines: int = 2, title_lines: int = 1):
     from matplotlib.ticker import FuncFormatter, NullLocator
 
-    fig = new_figure(9.0, 6.0, left=0.08, right=0.98, bottom=0.09, top=0.92, wspace=0.25,
-                     hspace=0.1)
+    fig = new_figure(*_BODE_SIZE, left=0.08, right=0.98, wspace=0.25, hspace=0.1,
+                     **_bode_margins(n_lines, title_lines))
     axes = fig.subplots(2, 2, sharex=True)
     labels = (("|ay/ayd| [dB]", "phase of ay/ayd [deg]"),
               ("|ΔFz/ayd| [dB re 1 N/(m/s²)]", "phase of ΔFz/ayd [deg]"))
@@ -110,9 +166,15 @@ def _draw_bode(fig, axes, data: BodeData, title: str) -> None:
                 ax.plot(f, values[k], color=f"C{k}", label=_gain_label(data, k))
             ax.relim()
             ax.autoscale_view()
-    axes[0, 0].legend(fontsize=8, loc="best")
-    fig.suptitle(title or f"{ms_to_kmh(data.speed):g} km/h (shaded: criterion band)",
-                 fontsize=10)
+    for legend in list(fig.legends):
+        legend.remove()
+    _legend_below(fig, axes[0, 0].lines, [_gain_label(data, k) for k in range(len(data.gains))])
+    fig.suptitle(_bode_title(data, title), fontsize=10)
+
+
+def _bode_title(data: BodeData, title: str) -> str:
+    return wrapped(title or f"{ms_to_kmh(data.speed):g} km/h (shaded: criterion band)",
+                   _BODE_SIZE[0] * 0.95, 10)
 
 
 def bode_figure(data: BodeData, title: str = ""):
@@ -127,7 +189,7 @@ def bode_figure(data: BodeData, title: str = ""):
     -------
     matplotlib.figure.Figure
     """
-    fig, axes = _bode_axes()
+    fig, axes = _bode_axes(len(data.gains), _bode_title(data, title).count("\n") + 1)
     _draw_bode(fig, axes, data, title)
     return fig
 
@@ -149,7 +211,7 @@ def bode_figures(items):
     fig = axes = None
     for data, title in items:
         if fig is None:
-            fig, axes = _bode_axes()
+            fig, axes = _bode_axes(len(data.gains), _bode_title(data, title).count("\n") + 1)
         _draw_bode(fig, axes, data, title)
         yield fig
 
@@ -199,7 +261,8 @@ def save_bode_series(items: Iterable[tuple[BodeData, str]],
                 if sub is not None:
                     sub.remove()
         return
-    fig, axes = _bode_axes()
+    subtitle = wrapped(subtitle, _BODE_SIZE[0] * 0.95, 8) if subtitle else ""
+    fig, axes = _bode_axes(len(first.gains), 1 + (subtitle.count("\n") + 1 if subtitle else 0))
     f = first.freq_hz
     values = [[(d.magnitude_db(h), d.phase_deg(h)) for h in (d.ay, d.dfz)] for d, _ in items]
     lines = {}
@@ -214,16 +277,13 @@ def save_bode_series(items: Iterable[tuple[BodeData, str]],
                                        animated=True)[0] for k in range(len(first.gains))]
             ax.relim()
             ax.autoscale_view(scaley=False)
-            lo, hi = padded(lo, hi)
-            if (row, col) == (0, 0):
-                hi += 0.3 * (hi - lo)  # headroom for the legend, clear of every curve
-            ax.set_ylim(lo, hi)
-    # In the headroom of the ay magnitude axes, above every curve of every speed. The legend
-    # is part of the background, sized for the longest label of each line; labels that
-    # differ between speeds are left unpainted there and drawn per speed.
+            ax.set_ylim(*padded(lo, hi))
+    # Under the axes, outside every curve of every speed. The legend is part of the
+    # background, sized for the longest label of each line; labels that differ between
+    # speeds are left unpainted there and drawn per speed.
     labels = [[_gain_label(d, k) for k in range(len(first.gains))] for d, _ in items]
     widest = [max((lab[k] for lab in labels), key=len) for k in range(len(first.gains))]
-    legend = axes[0, 0].legend(handles=lines[0, 0], labels=widest, fontsize=7, loc="upper left")
+    legend = _legend_below(fig, lines[0, 0], widest)
     texts = legend.get_texts()
     varying = [k for k in range(len(widest)) if len({lab[k] for lab in labels}) > 1]
     for k in varying:
@@ -256,8 +316,11 @@ def _writer(png: PngWriter | None) -> Iterator[PngWriter]:
 
 
 def _subtitle(fig: Any, text: str) -> Any:
-    """``text`` under the figure's title (in the top margin), or None if empty."""
-    return fig.text(0.5, 0.952, text, ha="center", va="top", fontsize=8) if text else None
+    """``text`` under the figure's one-line title (in the top margin), or None if empty."""
+    if not text:
+        return None
+    y = 1.0 - (0.12 + 10 * 1.3 / 72.0) / fig.get_figheight()
+    return fig.text(0.5, y, text, ha="center", va="top", fontsize=8)
 
 
 def _draw_speed(fig: Any, axes: Any, lines: dict[tuple[int, int], list[Any]], texts: list[Any],
@@ -271,7 +334,7 @@ def _draw_speed(fig: Any, axes: Any, lines: dict[tuple[int, int], list[Any]], te
             axes[row, col].draw_artist(line)
     for k in varying:
         texts[k].set_text(lab[k])
-        axes[0, 0].draw_artist(texts[k])
+        fig.draw_artist(texts[k])
     text.set_text(title or f"{ms_to_kmh(data.speed):g} km/h (shaded: criterion band)")
     fig.draw_artist(text)
 

@@ -74,11 +74,13 @@ def write_bode(config: str | Path, speed: float, out: str | Path, *,
         if plots:
             from ..io.formats.provenance import png_metadata
             from ..plots import bode_figure, save
+            from ..plots.schedule import servo_text
 
             kmh = ms_to_kmh(speed)
             law = cfg.vehicle.controller.steer_demand
-            save(bode_figure(data, f"{cfg.name}: {kmh:g} km/h, {law} steer demand "
-                                   "(shaded: criterion band)"),
+            save(bode_figure(data, f"{cfg.name}: {kmh:g} km/h, {law} steer demand, "
+                                   f"{servo_text(cfg.vehicle.model.actuator)} (shaded: "
+                                   "criterion band)"),
                  stage / "bode.png", png_metadata(cfg, f"bode {kmh:g} km/h"))
             names.append("bode.png")
     return BodeRun(cfg, data, chosen, out, tuple(names))

@@ -225,6 +225,7 @@ def _plots(schedule: Schedule, stage: Path, plotter: PlotWorker | InProcessPlott
     from ..io.formats.provenance import png_metadata
     from ..io.reports.bode_table import bode_plot_name
     from ..plots import submit_sweep_figures
+    from ..plots.schedule import servo_text
 
     cfg = schedule.config
     names = ["schedule.png"]
@@ -241,7 +242,8 @@ def _plots(schedule: Schedule, stage: Path, plotter: PlotWorker | InProcessPlott
         names.append(name)
     submit_sweep_figures(plotter, schedule, (stage / "schedule.png",
                                              png_metadata(cfg, "schedule")),
-                         items, targets, f"DTC and the scheduled gain, {law} steer demand; "
-                                         "shaded: criterion band")
+                         items, targets, f"DTC and the scheduled gain, {law} steer demand, "
+                                         f"{servo_text(cfg.vehicle.model.actuator)}; shaded: "
+                                         "criterion band")
     plotter.finish()
     return names
