@@ -136,3 +136,22 @@ def test_images_match_the_baselines(tmp_path, baseline):
     assert expected.is_file(), f"no baseline {expected}: python tests/golden/regenerate_images.py"
     problem = compare_images(str(expected), str(actual), tol=TOLERANCE)
     assert problem is None, problem
+
+
+@pytest.fixture(scope="module")
+def variants(schedule):
+    from tiltgain.design.variants import compare_schedules
+
+    files = sorted((CONFIGS / "variants").glob("*.yaml"))
+    return compare_schedules(schedule, [sweep(load_config(f)) for f in files],
+                             ["clever", *(f.stem for f in files)])
+
+
+@pytest.mark.parametrize("which", ["gain", "dfz"])
+def test_compare_overlays_keep_their_legend_off_the_curves(variants, which):
+    from tiltgain.plots import variants_dfz_figure, variants_gain_figure
+
+    fig = (variants_gain_figure if which == "gain" else variants_dfz_figure)(variants)
+    assert covered_curves(fig) == []
+    assert text_problems(fig) == []
+    assert len(fig.legends[0].get_texts()) == len(variants.labels)

@@ -24,7 +24,11 @@ __all__ = ["variants_gain_figure", "variants_dfz_figure", "sensitivity_figure", 
 
 def _variants_overlay(comparison: VariantComparison, attr: str, ylabel: str, title: str) -> Any:
     """One line per file against speed; hollow markers where a row is infeasible."""
-    fig = new_figure(7.0, 4.6, left=0.1, right=0.97, bottom=0.12, top=0.9)
+    cols = min(len(comparison.labels), 3)
+    rows = -(-len(comparison.labels) // cols)
+    height = 4.6 + rows * 0.17
+    fig = new_figure(7.0, height, left=0.1, right=0.97, bottom=(0.55 + rows * 0.17) / height,
+                     top=1.0 - 0.46 / height)
     ax = fig.subplots()
     for i, label in enumerate(comparison.labels):
         points = [(s.speed_kmh, getattr(f, attr), f.status == "ok")
@@ -42,7 +46,9 @@ def _variants_overlay(comparison: VariantComparison, attr: str, ylabel: str, tit
     ax.set_ylabel(ylabel)
     ax.set_title(title + " (hollow: infeasible)", fontsize=9)
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7)
+    lines = [line for line in ax.lines if not line.get_label().startswith("_")]
+    fig.legend(handles=lines, labels=[line.get_label() for line in lines], loc="lower center",
+               bbox_to_anchor=(0.5, 0.005), ncol=cols, fontsize=7, frameon=False)
     return fig
 
 
