@@ -30,6 +30,7 @@ run show show configs/clever.yaml
 run show-paper show configs/clever-paper.yaml
 run sweep sweep configs/clever.yaml --out "$rel/sweep"
 run sweep-all sweep configs/clever.yaml --format csv,h,json,c,dcm,cdfx,a2l --no-plots --out "$rel/sweep-all"
+run sweep-mat sweep configs/clever.yaml --format mat --no-plots --out "$rel/sweep-mat"
 run sweep-paper sweep configs/clever-paper.yaml --out "$rel/sweep-paper"
 run sweep-least-rise sweep configs/clever.yaml --infeasible least-rise --no-plots --out "$rel/sweep-least-rise"
 run sweep-monotone sweep configs/clever.yaml --criterion monotone --no-plots --out "$rel/sweep-monotone"
@@ -40,6 +41,7 @@ run sweep-refine sweep configs/clever.yaml --criterion monotone --speeds 30,120 
 run sweep-robust sweep configs/clever.yaml --robust configs/studies/clever-spread.yaml --no-plots --out "$rel/sweep-robust"
 run bode bode configs/clever.yaml --speed 30 --gain 0 --gain 0.2 --gain 0.4 --out "$rel/bode"
 run bode-default bode configs/clever.yaml --speed 60 --out "$rel/bode-default"
+run bode-mat bode configs/clever.yaml --speed 30 --gain 0 --gain 0.4 --format csv,mat --no-plots --out "$rel/bode-mat"
 run simulate simulate configs/clever.yaml configs/manoeuvres/figure-of-eight.yaml --speed 30 --schedule "$rel/sweep/schedule.csv" --gain 0 --out "$rel/simulate"
 for m in configs/manoeuvres/*.yaml; do
   name=$(basename "$m" .yaml)

@@ -155,3 +155,18 @@ def test_compare_overlays_keep_their_legend_off_the_curves(variants, which):
     assert covered_curves(fig) == []
     assert text_problems(fig) == []
     assert len(fig.legends[0].get_texts()) == len(variants.labels)
+
+
+@pytest.mark.slow
+def test_simulation_figure_keeps_its_legend_off_the_curves(clever):
+    from tiltgain.io.inputs.manoeuvre_file import load_manoeuvre
+    from tiltgain.nonlinear.runs import controller_settings, run_manoeuvre
+    from tiltgain.plots import simulation_figure
+
+    man = load_manoeuvre(CONFIGS / "manoeuvres" / "step-ayd.yaml")
+    runs = run_manoeuvre(clever, man, 30 / 3.6, controller_settings(clever, 30 / 3.6,
+                                                                    [0.0, 0.2, 0.4], None))
+    fig = simulation_figure(runs, "CLEVER (Berote, Darling & Plummer 2011, Table 1)\n"
+                                  "step-ayd, 30 km/h; --gain runs: compensated steer demand")
+    assert covered_curves(fig) == []
+    assert text_problems(fig) == []

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 __all__ = ["DPI", "new_figure", "save", "save_figures", "write_png", "padded", "PngWriter",
-           "InFolder", "wrapped", "CHAR_WIDTH_EM"]
+           "InFolder", "wrapped", "CHAR_WIDTH_EM", "legend_above"]
 
 FigureSpec = tuple[Callable[..., Any], tuple[Any, ...], "str | Path", "dict[str, str] | None"]
 """``(draw, args, path, metadata)``: ``draw(*args)`` makes the figure written to ``path``."""
@@ -55,6 +55,13 @@ def wrapped(text: str, width_in: float, fontsize: float) -> str:
     chars = max(20, int(width_in * 72.0 / (fontsize * CHAR_WIDTH_EM)))
     return "\n".join(textwrap.fill(line, chars, break_long_words=False)
                      for line in text.splitlines() or [""])
+
+
+def legend_above(ax: Any, ncol: int, fontsize: float = 7, expand: bool = True) -> Any:
+    """The axes' legend just above it, outside the data (the caller leaves room there)."""
+    return ax.legend(fontsize=fontsize, loc="lower left", ncol=ncol, frameon=False,
+                     bbox_to_anchor=(0.0, 1.01, 1.0, 0.1) if expand else (0.0, 1.01),
+                     mode="expand" if expand else None, borderaxespad=0.0)
 
 
 def padded(lo: float, hi: float) -> tuple[float, float]:

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ._canvas import new_figure
+from ._canvas import legend_above, new_figure
 
 if TYPE_CHECKING:
     from ..nonlinear.compare import ChirpComparison
@@ -33,7 +33,11 @@ def simulation_figure(runs: Sequence[Trajectory], title: str = "") -> Any:
     -------
     matplotlib.figure.Figure
     """
-    fig = new_figure(8.0, 9.0, left=0.11, right=0.97, bottom=0.06, top=0.94, hspace=0.12)
+    ncol = min(len(runs) + 1, 3)
+    rows = -(-(len(runs) + 1) // ncol)
+    lines = title.count("\n") + 1 if title else 0
+    top = 1.0 - (0.24 + lines * 9 * 1.35 / 72.0 + rows * 7 * 1.6 / 72.0 + 0.08) / 9.0
+    fig = new_figure(8.0, 9.0, left=0.11, right=0.97, bottom=0.06, top=top, hspace=0.12)
     axes = fig.subplots(4, 1, sharex=True)
     first = runs[0]
     axes[0].plot(first.t, np.degrees(first.delta_d), "k--", lw=1, label="demand δd")
@@ -62,7 +66,7 @@ def simulation_figure(runs: Sequence[Trajectory], title: str = "") -> Any:
         ax.grid(True, alpha=0.3)
     axes[3].set_ylim(bottom=0)
     axes[3].set_xlabel("time [s]")
-    axes[0].legend(fontsize=7, loc="best")
+    legend_above(axes[0], ncol)
     fig.suptitle(title, fontsize=9)
     return fig
 
@@ -84,7 +88,7 @@ def chirp_figure(case: ChirpComparison) -> Any:
         ax.set_title(f"normalised RMS error {case.nrms[name]:.3f}", fontsize=8, loc="right",
                      y=1.0)   # fixed: nothing is drawn above the axes, and placing it costs
         ax.grid(True, alpha=0.3)
-    axes[0].legend(fontsize=8)
+    legend_above(axes[0], 2, fontsize=8, expand=False)     # left of the error on the right
     axes[1].set_xlabel("time [s]")
     fig.suptitle(f"chirp: {case.title}", fontsize=9)
     return fig
@@ -105,7 +109,7 @@ def tilt_fit_figure(case: ChirpComparison, tau: float, fitted_tau: float, fit: n
     fit : ndarray
         The best-fitting first-order response [rad].
     """
-    fig = new_figure(8.0, 4.0, left=0.1, right=0.97, bottom=0.12, top=0.88)
+    fig = new_figure(8.0, 4.4, left=0.1, right=0.97, bottom=0.11, top=1.0 - 0.78 / 4.4)
     ax = fig.subplots()
     t = case.linear.t
     ax.plot(t, np.degrees(case.theta_d), "k:", lw=1, label="demand θd")
@@ -118,7 +122,7 @@ def tilt_fit_figure(case: ChirpComparison, tau: float, fitted_tau: float, fit: n
     ax.set_xlabel("time [s]")
     ax.set_ylabel("tilt angle θ [deg]")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, loc="lower left")
+    legend_above(ax, 2)
     fig.suptitle("tilt response to a tilt-demand chirp (figure 12)", fontsize=9)
     return fig
 
