@@ -166,7 +166,7 @@ def check_tables(config: str | Path, against: str | Path, *,
         folder), each on its own, with the recorded settings (replaced by ``settings``),
         instead of checking.
     report : str or Path, optional
-        Also write the result as Markdown there.
+        Also write the result as Markdown there (with ``update``, the files rewritten).
     settings : mapping, optional
         Settings given explicitly (:data:`SETTING_OPTIONS`: ``{"nan_row": "lowest", ...}``;
         None values are not given): a table recording others is stale.
@@ -178,7 +178,7 @@ def check_tables(config: str | Path, against: str | Path, *,
     ConfigError, OutputError, ModelError
     """
     from ..design.drift import compare_tables
-    from ..io.formats.table_values import extract_files, line_differences, masked_text
+    from ..io.formats.table_values import extract_files, file_differences
     from ..io.formats.tables import FILE_NAMES, FORMAT_FILES, outputs
     from ..io.inputs.committed_tables import committed_files, read_committed
     from ..io.staging import replace_file
@@ -193,7 +193,7 @@ def check_tables(config: str | Path, against: str | Path, *,
     cfg = config_from_file(resolved, str(config), overrides)
     files = tuple(committed_files(against, update))
     present = [fmt for fmt, _ in files]
-    committed: dict[str, tuple[dict[str, str], tuple[str, ...], Any]] = {}
+    committed: dict[str, tuple[dict[str, str | bytes], tuple[str, ...], Any]] = {}
     for fmt, path in files:
         if update and not path.is_file():
             committed[fmt] = ({}, (), None)
@@ -207,7 +207,7 @@ def check_tables(config: str | Path, against: str | Path, *,
             committed[fmt] = (texts, missing, None)   # rewritten with the defaults
     designs: dict[tuple[Any, ...], tuple[Schedule, Robust | None]] = {}
     study_digest: str | None = None
-    fresh: dict[str, list[tuple[str, str]]] = {}
+    fresh: dict[str, list[tuple[str, str | bytes]]] = {}
     plan: dict[str, tuple[TableSettings, tuple[tuple[str, str, str], ...], Schedule]] = {}
     for fmt, _path in files:
         values = committed[fmt][2]
@@ -237,8 +237,14 @@ def check_tables(config: str | Path, against: str | Path, *,
             written += robust_outputs(first_rb)
         for name, text in written:
             replace_file(folder / name, text)
-        return TableCheck(cfg, first_schedule, files,
-                          updated=tuple(folder / name for name, _ in written))
+        updated = TableCheck(cfg, first_schedule, files,
+                             updated=tuple(folder / name for name, _ in written))
+        if report is not None:
+            from ..io.reports.check_report import update_markdown
+
+            _write_report(Path(report), update_markdown(
+                str(config), str(against), [str(p) for p in updated.updated]))
+        return updated
     same_values = _SameValues(resolved, str(config), cfg.resolved_digest())
     checks = []
     for fmt, path in files:
@@ -251,13 +257,7 @@ def check_tables(config: str | Path, against: str | Path, *,
         differences: dict[str, tuple[Any, ...]] = {}
         for name in FORMAT_FILES[fmt]:
             if name in texts_of:
-                if tolerance:
-                    found = masked_text(texts_of[name]) != masked_text(new_texts[name])
-                    lines = (line_differences("\n".join(masked_text(texts_of[name])),
-                                              "\n".join(masked_text(new_texts[name])), name)
-                             if found else [])
-                else:
-                    lines = line_differences(texts_of[name], new_texts[name], name)
+                lines = file_differences(texts_of[name], new_texts[name], name, tolerance)
                 if lines:
                     differences[str(path.with_name(name))] = tuple(lines)
         absent: tuple[str, ...] = ()
@@ -272,7 +272,9 @@ def check_tables(config: str | Path, against: str | Path, *,
                                 settings=settings_, new=new))
     result = TableCheck(cfg, first_schedule, files, tuple(checks), tolerance=tolerance)
     if report is not None:
-        _write_report(Path(report), str(config), str(against), result)
+        from ..io.reports.check_report import check_markdown
+
+        _write_report(Path(report), check_markdown(str(config), str(against), result.checks))
     return result
 
 
@@ -284,13 +286,12 @@ def _design(config: Config, robust_study: str | Path | None, settings: TableSett
                            refine=settings.refine, max_rows=settings.max_rows)
 
 
-def _write_report(report: Path, config: str, against: str, result: TableCheck) -> None:
-    from ..io.reports.check_report import check_markdown
+def _write_report(report: Path, text: str) -> None:
     from ..io.staging import write_text
 
     try:
         report.parent.mkdir(parents=True, exist_ok=True)
-        write_text(report, check_markdown(config, against, result.checks))
+        write_text(report, text)
     except OSError as exc:
         raise OutputError(f"--report {report}", f"cannot be written ({exc.strerror})") \
             from None
