@@ -16,3 +16,17 @@ name: CLEVER, paper preset (Berote, Darling & Plummer 2011, eq 6 kinematic steer
 
 controller:
   steer_demand: kinematic                  # eq 6, the paper's law; fails above ~57 km/h: docs/model.md
+
+# >>> calibrated by docs/scripts/calibrate_preset.py: do not edit by hand
+lateral:
+  tyre_lag: front-only                     # the paper's "third order G1 and G2": docs/model.md
+  sigma_f:
+    value: 0.175 m
+    assumed: >-
+      calibrated (python docs/scripts/calibrate_preset.py): of 4641 grid points, 16 meet all 25 constraints of figures 20-23 and the text under front-only; this one has K_dtheta(30 km/h) nearest 0.4, then the largest margin
+hydraulics:
+  K_xv:
+    value: 0.458256 1/rad
+    assumed: >-
+      tau = 0.23 s of eq 57 with K_q above; calibrated (python docs/scripts/calibrate_preset.py): of 4641 grid points, 16 meet all 25 constraints of figures 20-23 and the text under front-only; this one has K_dtheta(30 km/h) nearest 0.4, then the largest margin
+# <<< calibrated

@@ -32,6 +32,8 @@ lateral:                                   # section 3.1, bicycle model with tyr
     assumed: >-
       not in the paper; small car tyres relax in 0.3-0.6 m. 0.4 m chosen with
       hydraulics.K_xv so that the default sweep gives K_dtheta near the paper's 0.4 at 30 km/h
+  tyre_lag: both-axles                     # eqs 16-17 lag both axles (fourth order); the paper's
+                                           # "third order G1, G2" is front-only: docs/model.md
 
 cabin:                                     # section 3.2, tilt-axis kinematics (eqs 20-33)
   a_c: 1.14 m                              # ac   cabin CoG behind front axle (figure 7)

@@ -33,6 +33,7 @@ from typing import Any
 from .units import kmh_to_ms
 
 STEER_DEMAND_LAWS = ("compensated", "kinematic")
+TYRE_LAG_READINGS = ("both-axles", "front-only", "rear-only")
 ACTUATOR_MODELS = ("first-order", "full")
 CRITERIA = ("no-rise", "monotone", "below-demand")
 ACTUATOR_LOADS = ("cabin", "none")
@@ -161,6 +162,11 @@ class LateralParams:
                         between(0, 5))
     sigma_r: float = _q("m", "σr", "rear tyre relaxation length (eqs 17, 18); 0 = no lag",
                         between(0, 5))
+    tyre_lag: str = _choice(TYRE_LAG_READINGS,
+                            "which axles' slip forces have the relaxation lag of eq 18: "
+                            "'both-axles' reads eqs 16-17 (G1, G2 fourth order); 'front-only' "
+                            "and 'rear-only' read the paper's \"third order transfer functions "
+                            "G1 and G2\" (the other axle's σ is not used)")
 
 
 @dataclass(frozen=True)

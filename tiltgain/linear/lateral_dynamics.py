@@ -23,13 +23,16 @@ Pf·Pr gives eq 19 in closed form, with L = a + b (only a and b enter eqs 9-12):
     G2·Δ  = Iz·s²·(Cθf·Pf·Pr + cr·Kδr·Pf) + (L·cr/V)·s·(a·cf·Kδr + b·Cθf·Pf)
             + L·cr·(Cθf·Pf − Kδr·cf)
 
-With both relaxation lengths set, G1 and G2 are fourth order; with σr = 0 (τr = 0) third
-order, as the paper's "third order transfer functions"; with neither, the two-state bicycle
-(docs/model.md explains the choice). The coefficients are sums of products of the parameters,
-with no cancellation as σ → 0 (the leading ones tend to 0 and the lower order is reached
-continuously), so the evaluation keeps its precision for any relaxation length. At s = 0,
-``G1(0) = 1/(L/V² + K)`` and ``G2(0) = −(Kδr − Cθf/Cαf)·G1(0)`` with K the
-:func:`understeer_gradient`.
+Which axles are lagged is the vehicle file's ``lateral.tyre_lag`` (:func:`relaxation_lengths`,
+the one place that reads it, for this model and the non-linear one): ``both-axles`` (eqs 16-17
+as printed) makes G1 and G2 fourth order; ``front-only`` (τr = 0) or ``rear-only`` (τf = 0)
+third order, the paper's "third order transfer functions G1 and G2"; a relaxation length of 0
+removes that axle's lag as well, and with neither lag the model is the two-state bicycle
+(docs/model.md explains the readings and which one each preset uses). The coefficients are
+sums of products of the parameters, with no cancellation as σ → 0 (the leading ones tend to 0
+and the lower order is reached continuously), so the evaluation keeps its precision for any
+relaxation length. At s = 0, ``G1(0) = 1/(L/V² + K)`` and ``G2(0) = −(Kδr − Cθf/Cαf)·G1(0)``
+with K the :func:`understeer_gradient`.
 
 The block is written once, for one vehicle (floats) or for N vehicles (a
 :class:`~tiltgain.linear.param_set.ParamSet` section, arrays of shape (N, 1)) at one speed or
@@ -38,7 +41,7 @@ at S speeds (shape (S,)).
 
 from __future__ import annotations
 
-from typing import overload
+from typing import TypeVar, overload
 
 import numpy as np
 
@@ -46,10 +49,38 @@ from ..params import LateralParams
 from .param_set import FloatArray, SectionValues
 from .rational import RationalRow, coefficients
 
-__all__ = ["lateral_dynamics", "understeer_gradient"]
+__all__ = ["lateral_dynamics", "relaxation_lengths", "understeer_gradient"]
 
 Lateral = LateralParams | SectionValues
 """The lateral parameters of one vehicle (floats) or of N vehicles (arrays (N, 1))."""
+
+
+@overload
+def relaxation_lengths(p: LateralParams) -> tuple[float, float]: ...
+@overload
+def relaxation_lengths(p: SectionValues) -> tuple[FloatArray, FloatArray]: ...
+def relaxation_lengths(p: Lateral) -> tuple[float, float] | tuple[FloatArray, FloatArray]:
+    """The relaxation lengths (σf, σr) of eq 18 that the models apply [m].
+
+    ``lateral.tyre_lag`` chooses the axles whose slip force is lagged: ``both-axles`` gives
+    the file's σf and σr, ``front-only`` (σf, 0), ``rear-only`` (0, σr). A length of 0 means
+    no lag on that axle (α' = α). The linear model (:func:`lateral_dynamics`) and the
+    non-linear one (:mod:`tiltgain.nonlinear.vehicle`) both take their σ from here.
+    """
+    if isinstance(p, LateralParams):
+        return _lagged(p.tyre_lag, p.sigma_f, p.sigma_r)
+    return _lagged(p.params.base.lateral.tyre_lag, p.sigma_f, p.sigma_r)
+
+
+_S = TypeVar("_S", float, FloatArray)
+
+
+def _lagged(reading: str, front: _S, rear: _S) -> tuple[_S, _S]:
+    if reading == "front-only":
+        return front, 0.0 * rear
+    if reading == "rear-only":
+        return 0.0 * front, rear
+    return front, rear
 
 
 def lateral_dynamics(p: Lateral, speed: float | FloatArray) -> RationalRow:
@@ -73,7 +104,8 @@ def lateral_dynamics(p: Lateral, speed: float | FloatArray) -> RationalRow:
     cf, cr, ct, k = p.C_alpha_f, 2.0 * p.C_alpha_r, p.C_theta_f, p.K_delta_r
     a, b, m, iz = p.a, p.b, p.m, p.I_z
     L = a + b                    # the axle distance of eqs 9-12 (the file's L is checked equal)
-    tf, tr = p.sigma_f / V, p.sigma_r / V                  # τ = σ/V [s], eq 18
+    sigma_f, sigma_r = relaxation_lengths(p)               # lateral.tyre_lag
+    tf, tr = sigma_f / V, sigma_r / V                      # τ = σ/V [s], eq 18
     front, rear = (m * a * a + iz) * cf, (m * b * b + iz) * cr
     den = coefficients(m * iz * tf * tr,
                        m * iz * (tf + tr),

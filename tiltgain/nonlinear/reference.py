@@ -194,12 +194,15 @@ class ReferenceVehicle(NonlinearVehicle):
         # Tyre slip (eqs 9-10, non-linear) and relaxation (eq 18).
         slip_f = dem.delta_f - math.atan2(v + lat.a * r, u)
         slip_r = lat.K_delta_r * th - math.atan2(v - lat.b * r, u)
-        if lat.sigma_f > 0:
-            da_f = u / lat.sigma_f * (slip_f - a_f)
+        # lateral.tyre_lag (added after eb404fb): which axles are lagged, read here on its own
+        sigma_f = 0.0 if lat.tyre_lag == "rear-only" else lat.sigma_f
+        sigma_r = 0.0 if lat.tyre_lag == "front-only" else lat.sigma_r
+        if sigma_f > 0:
+            da_f = u / sigma_f * (slip_f - a_f)
         else:
             a_f, da_f = slip_f, 0.0
-        if lat.sigma_r > 0:
-            da_r = u / lat.sigma_r * (slip_r - a_r)
+        if sigma_r > 0:
+            da_r = u / sigma_r * (slip_r - a_r)
         else:
             a_r, da_r = slip_r, 0.0
 

@@ -44,6 +44,7 @@ import numpy as np
 from ..errors import SolverError
 from ..linear.cabin_moment import gravity_tilt_stiffness, tilt_geometry
 from ..linear.controller import ControllerGains
+from ..linear.lateral_dynamics import relaxation_lengths
 from ..linear.suspension import bearing_reaction_mass, rear_cog_above_bearing
 from ..params import VehicleParams
 from ..units import ms_to_kmh
@@ -150,8 +151,9 @@ class NonlinearVehicle:
         lat, hyd, sus = p.lateral, p.hydraulics, p.suspension
         u = self.speed
         a, b, m, i_z, k_dr = lat.a, lat.b, lat.m, lat.I_z, lat.K_delta_r
-        lag_f = u / lat.sigma_f if lat.sigma_f > 0 else 0.0    # u/σ of eq 18 [1/s]
-        lag_r = u / lat.sigma_r if lat.sigma_r > 0 else 0.0
+        sigma_f, sigma_r = relaxation_lengths(lat)             # lateral.tyre_lag
+        lag_f = u / sigma_f if sigma_f > 0 else 0.0            # u/σ of eq 18 [1/s]
+        lag_r = u / sigma_r if sigma_r > 0 else 0.0
         k_xv, a_p, b_p, b_theta, m_t = hyd.K_xv, hyd.A_p, hyd.B_p, hyd.b_theta, hyd.M_t
         i_c, k_s, k_r_phi = sus.I_c, sus.K_s, sus.K_r_phi
         loaded_inertia = sus.I_c + hyd.M_t / hyd.b_theta ** 2
