@@ -30,13 +30,23 @@ def _script():
 
 
 def _reported() -> dict[str, str]:
-    """key -> verdict ("agree" or "differ") of every row of the committed report."""
+    """key -> verdict ("agree" or "differ") of every row of the committed report (columns: key,
+    result, paper, source, evidence, tool, bounds, verdict, cause)."""
     out = {}
     for line in REPORT.read_text(encoding="utf-8").splitlines():
         cells = [c.strip() for c in re.split(r"(?<!\\)\|", line.strip().strip("|"))]
-        if len(cells) == 8 and re.fullmatch(r"[a-z0-9_.]+", cells[0]) and cells[0] != "key":
-            out[cells[0]] = "agree" if cells[6].startswith("agree") else "differ"
+        if len(cells) == 9 and re.fullmatch(r"[a-z0-9_.]+", cells[0]) and cells[0] != "key":
+            out[cells[0]] = "agree" if cells[7].startswith("agree") else "differ"
     return out
+
+
+def _calibration():
+    spec = importlib.util.spec_from_file_location(
+        "calibrate_preset", ROOT / "docs" / "scripts" / "calibrate_preset.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
 
 
 REPORTED = _reported()
@@ -49,10 +59,39 @@ def test_report_names_its_command_and_has_rows():
     assert (ROOT / "docs" / "figures" / "figure32.png").is_file()
     # The anchors the issue lists are all there.
     for key in ("k30", "f20_dc", "f20_freq", "f21_freq", "f22_k0.4", "f23_k0.4", "f32_low",
-                "f32_high", "f26_counter", "f27_overshoot", "f30_survive", "c15_peak",
-                "c15_excess", "f12_tau"):
+                "f32_high", "f26_counter", "f27_overshoot", "f30_survive", "c15", "f12_tau",
+                "f15_amp", "f17_amp", "f28_range", "f20_phase", "f21_phase", "f22_phase",
+                "f23_phase", "f20_min", "f5_10hz", "s34_pressure"):
         assert key in REPORTED, key
     assert len(AGREE) >= 20
+
+
+def test_summary_line_counts_the_independent_agreements():
+    """The summary line's counts are those of the table's rows, by evidence class."""
+    rows = []
+    for line in REPORT.read_text(encoding="utf-8").splitlines():
+        cells = [c.strip() for c in re.split(r"(?<!\\)\|", line.strip().strip("|"))]
+        if len(cells) == 9 and re.fullmatch(r"[a-z0-9_.]+", cells[0]) and cells[0] != "key":
+            rows.append((cells[4], cells[7].startswith("agree")))
+    assert {e for e, _ in rows} <= {"independent", "calibration target", "by construction"}
+    ind = [a for e, a in rows if e == "independent"]
+    text = REPORT.read_text(encoding="utf-8")
+    assert f"{sum(r[1] for r in rows)} of {len(rows)} rows agree" in text
+    assert f"**{sum(ind)} of the {len(ind)} independent rows agree**" in text
+
+
+@pytest.mark.slow
+def test_evidence_classes_follow_the_calibration(table):
+    """Every constraint the calibration fitted is a calibration target in the report, and no
+    time-domain row is."""
+    script = _script()
+    cal = _calibration()
+    for c in cal.CONSTRAINTS:
+        key = c.key.removesuffix("_lo").removesuffix("_hi")
+        if key in table and key not in script.BY_CONSTRUCTION:
+            assert script.evidence(key) == "calibration target", key
+    for key in ("f14", "f16", "f18", "f26_counter", "f28_range", "c15", "f12_tau"):
+        assert script.evidence(key) == "independent", key
 
 
 @pytest.fixture(scope="module")
