@@ -23,10 +23,10 @@ lateral:
   sigma_f:
     value: 0.175 m
     assumed: >-
-      calibrated (python docs/scripts/calibrate_preset.py): of 4641 grid points, 16 meet all 25 constraints of figures 20-23 and the text under front-only; this one has K_dtheta(30 km/h) nearest 0.4, then the largest margin
+      calibrated (python docs/scripts/calibrate_preset.py): of 4641 grid points, 16 meet all 29 reachable constraints (of 31) of figures 14-23 and the text under front-only; this one has K_dtheta(30 km/h) nearest 0.4, then the largest margin
 hydraulics:
   K_xv:
     value: 0.458256 1/rad
     assumed: >-
-      tau = 0.23 s of eq 57 with K_q above; calibrated (python docs/scripts/calibrate_preset.py): of 4641 grid points, 16 meet all 25 constraints of figures 20-23 and the text under front-only; this one has K_dtheta(30 km/h) nearest 0.4, then the largest margin
+      tau = 0.23 s of eq 57 with K_q above; calibrated (python docs/scripts/calibrate_preset.py): of 4641 grid points, 16 meet all 29 reachable constraints (of 31) of figures 14-23 and the text under front-only; this one has K_dtheta(30 km/h) nearest 0.4, then the largest margin
 # <<< calibrated

@@ -87,13 +87,15 @@ def test_bode_lines_name_what_they_are(clever):
 # One tilt loop in both models.
 
 
-@pytest.mark.parametrize("path", [CLEVER, PAPER])
-def test_linear_flow_gain_is_the_valves_at_rest(path):
+@pytest.mark.parametrize("path, tau", [(CLEVER, 0.2537), (PAPER, 0.23)])
+def test_linear_flow_gain_is_the_valves_at_rest(path, tau):
+    """Kq is the valve's at rest in both files; τ is the default's 0.254 s and the paper
+    preset's calibrated 0.23 s (docs/scripts/calibrate_preset.py, docs/presets.md)."""
     cfg = load_config(path)
     h = cfg.vehicle.hydraulics
     assert h.K_q == pytest.approx(null_flow_gain(h, cfg.vehicle.nonlinear.orifice_transition),
                                   rel=1e-3)
-    assert tilt_time_constant(h) == pytest.approx(0.2537, rel=1e-3)
+    assert tilt_time_constant(h) == pytest.approx(tau, rel=1e-3)
     assert not any("K_q" in note for note in cfg.notes)
 
 

@@ -161,9 +161,16 @@ def test_the_small_grid_has_a_feasible_front_only_point_and_the_chosen_one_meets
     assert np.count_nonzero(feas) >= 1
     i = cal.choose(small)
     assert small.feasible[i] and small.sigma_r[i] == 0 and small.sigma_f[i] > 0
-    for c in cal.CONSTRAINTS:
+    beyond = set()
+    for c, reachable in zip(cal.CONSTRAINTS, small.reachable, strict=True):
         v = float(c.value(small.metrics)[i])
-        assert c.lo <= v <= c.hi, (c.key, v)
+        if reachable:
+            assert c.lo <= v <= c.hi, (c.key, v)
+        else:                      # no point of the grid meets it: reported, not fitted
+            beyond.add(c.key)
+            assert not np.any(small.meets[:, list(cal.CONSTRAINTS).index(c)])
+    # figures 15 and 17's load-transfer axes are beyond σf, σr and τ (docs/presets.md)
+    assert beyond == {"f15_amp", "f17_amp"}
     # the fourth-order reading with the default file's σr = 0.4 m and τ = 0.254 s is not
     # feasible: figure 20's resonance leaves its axis (the issue's finding)
     j = np.flatnonzero((small.sigma_f == 0.2) & (small.sigma_r == 0.4) & (small.tau == 0.254))
@@ -176,7 +183,8 @@ def test_the_scan_marks_a_point_infeasible_when_one_constraint_fails(cal, small)
         v = c.value(small.metrics)
         inside = (v >= c.lo) & (v <= c.hi)
         np.testing.assert_array_equal(small.meets[:, j], inside)
-    assert np.all(small.feasible == small.meets.all(axis=1))
+    assert np.all(small.reachable == small.meets.any(axis=0))
+    assert np.all(small.feasible == small.meets[:, small.reachable].all(axis=1))
     assert np.all(small.margin()[~small.feasible] < 0)
     assert np.all(small.margin()[small.feasible] >= 0)
 
@@ -234,3 +242,19 @@ def test_the_committed_preset_is_the_full_calibrations_result():
 def test_the_default_file_keeps_both_axles(clever):
     assert clever.vehicle.lateral.tyre_lag == "both-axles"
     assert dataclasses.replace(clever.vehicle.lateral).sigma_r == 0.4
+
+
+@pytest.mark.slow
+def test_the_scans_chirp_amplitudes_match_the_linear_time_response(cal):
+    """Figures 14-19 enter the scan as steady-state amplitudes (peak gain over 0.1-2 Hz times the
+    input); the linear model's own time response to compare-models' chirps peaks within 5 %."""
+    from tiltgain import compare_models
+
+    cfg = load_config(PRESET)
+    m = cal.linear_metrics(cal.preset_config(), ParamSet.single(cfg.vehicle))
+    cmp = compare_models(cfg, 30 / 3.6)
+    for case in cmp.cases:
+        for out, attr in (("ay", "a_y"), ("dfz", "dF_z")):
+            peak = float(np.max(np.abs(getattr(case.linear, attr))))
+            assert float(m[f"chirp_{case.name}_{out}"][0]) == pytest.approx(peak, rel=0.05), \
+                (case.name, out)

@@ -693,10 +693,11 @@ def rows(res) -> list[Row]:
         fig = int(key[1:])
         lin_pk, nl_pk = tl[f"peak_{case}_{name}_lin"], tl[f"peak_{case}_{name}_nl"]
         label = "ay" if name == "a_y" else "ΔFz"
+        fmt = ".2f" if name == "a_y" else ".0f"
         out.append(Row(f"{key}_amp", f"{case} chirp: peak |{label}| (fig {fig})",
                        f"within the ±{top:g} {unit} axis", "figure axis",
-                       f"linear {lin_pk:.3g}, non-linear {nl_pk:.3g} {unit} "
-                       f"({100 * (max(lin_pk, nl_pk) / top - 1):+.0f} % of the axis)",
+                       f"linear {lin_pk:{fmt}}, non-linear {nl_pk:{fmt}} {unit} "
+                       f"({100 * max(lin_pk, nl_pk) / top:.0f} % of the axis top)",
                        max(lin_pk, nl_pk), 0.0, top,
                        "more load transfer per input than the paper's vehicle: no reading of "
                        "eqs 30-35 the text supports removes it (\"Readings of eqs 30-35\")"
