@@ -526,9 +526,9 @@ def rows(res) -> list[Row]:
         Row("f24_peak", "figure of eight: peak |ay| of DTC (fig 24)", "within the −4..3 m/s² axis",
             "figure axis", f"DTC {e8['k0_peak_ay']:.2f}, 0.2 {e8['k0.2_peak_ay']:.2f}, "
             f"0.4 {e8['k0.4_peak_ay']:.2f} m/s²", e8["k0_peak_ay"], 0.0, 4.0,
-            f"to reach the brink our DTC needs a ±{e8['amplitude']:.1f} m/s² demand and "
-            f"overshoots to {e8['k0_peak_ay']:.1f} m/s²: our vehicle transfers more load per "
-            "m/s² than the paper's (rows f15_amp, f17_amp, f28_range)"),
+            f"to reach the brink our DTC needs a ±{e8['amplitude']:.1f} m/s² demand, and its ay "
+            f"overshoots to {e8['k0_peak_ay']:.1f} m/s²; the axis (top 3, ticks of 1) puts the "
+            "paper's DTC peak at 2-3 m/s²"),
         Row("f25_safe", "figure of eight: SDTC 0.4 keeps the inner wheel loaded (fig 25)",
             "\"the inner wheel load is still in a safe range\"", "text",
             f"0.2: {e8['k0.2_min_inner']:.0f} N, 0.4: {e8['k0.4_min_inner']:.0f} N "
@@ -576,8 +576,8 @@ def rows(res) -> list[Row]:
             f"0.4 {st['step_k0.4_min_ay']:.2f}..{st['step_k0.4_peak_ay']:.2f} m/s²",
             float(all(-2.0 <= st[f"step_k{k:g}_min_ay"] and st[f"step_k{k:g}_peak_ay"] <= 5.0
                       for k in (0.2, 0.3, 0.4))), 1.0, 1.0,
-            "our ay overshoots the axis: the vehicle transfers more load and overshoots more "
-            "than the paper's"),
+            f"at Kδθ = 0.2 our ay overshoots to {st['step_k0.2_peak_ay']:.1f} m/s² on the "
+            f"{st['step_size']:g} m/s² step, above the axis top"),
         Row("f28_dfz", "step in ayd: load transfer falls with the gain (fig 28)",
             "\"an even smaller load transfer\"", "text",
             f"peak |ΔFz| 0.2 {st['step_k0.2_peak_dfz']:.0f}, 0.3 {st['step_k0.3_peak_dfz']:.0f}, "
@@ -655,9 +655,9 @@ def rows(res) -> list[Row]:
             max(e8["k0_dpl_bar"], e8["k0.4_dpl_bar"], st["step_k0.4_dpl_bar"],
                 st["severe_k0.4_dpl_bar"]), 0.5 * res["paper_dpl_bar"],
             1.5 * res["paper_dpl_bar"],
-            "our runs average a fraction of the implied load pressure: the paper's average "
-            "cannot be that of a valve near its null in these manoeuvres; the preset keeps Kq "
-            "at the null (docs/tilt-loop.md)"),
+            "our runs average a fifth or less of the implied load pressure: the paper's "
+            "averaged operating point is not one these manoeuvres reach in our model; the "
+            "preset keeps Kq at the valve's null (docs/tilt-loop.md)"),
         Row("f12_tau", "figure 12: first-order fit of the non-linear tilt at the paper's ±10°",
             "a good fit with the design's τ", "text",
             f"best τ {tl['tau_best']:.3f} s vs eq 57 {tl['tau_eq57']:.3f} s "
