@@ -205,11 +205,12 @@ def test_valve_saturates_and_pressure_stays_within_supply(clever):
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 PAPER_PRESET = CONFIGS / "clever-paper.yaml"
 
-FIGURE_OF_EIGHT_AMPLITUDE = 3.867
+FIGURE_OF_EIGHT_AMPLITUDE = 4.185
 """±a_yd [m/s²] of configs/manoeuvres/figure-of-eight.yaml's profile that brings the paper's
 DTC (kinematic law, Kδθ = 0) to the brink of lift-off at 30 km/h: its smallest inner-wheel
 load is 65 N, 5 % of the static 1301 N. Found once by bisection in
-docs/scripts/paper_reproduction.py (scale 1.1049 of the file's ±3.5 m/s²) and pinned here, so
+docs/scripts/paper_reproduction.py (scale 1.1957 of the file's ±3.5 m/s², with the paper
+preset's calibrated σf and τ) and pinned here, so
 that the test measures the model, not the search."""
 
 
@@ -251,11 +252,12 @@ def test_sdtc_cuts_the_load_transfer_of_the_figure_of_eight_at_the_brink(figure_
     # SDTC keeps the inner wheel well loaded (the paper: "still in a safe range").
     assert sdtc["min_inner"] > 0.5 * h["static"]
     # The ratios the paper's ≈15 % can mean, each within ±0.03 of what this model gives
-    # (docs/paper-reproduction.md rows c15_peak and c15_excess): the transient excess is
-    # 0.20, near the paper's 0.15; the total peak 0.34, because the steady cornering load
-    # transfer is the same for both controllers.
-    assert excess_ratio == pytest.approx(0.200, abs=0.03)
-    assert peak_ratio == pytest.approx(0.340, abs=0.03)
+    # (docs/paper-reproduction.md row c15: not reproduced): the total peak 0.39, because the
+    # steady cornering load transfer is the same for both controllers; the transient excess
+    # (a metric chosen after the fact, shown, not claimed) 0.25. A regression pin of the
+    # model, not an agreement with the paper.
+    assert excess_ratio == pytest.approx(0.250, abs=0.03)
+    assert peak_ratio == pytest.approx(0.392, abs=0.03)
 
 
 def test_first_order_fit_finds_scipys_bounded_minimum():
