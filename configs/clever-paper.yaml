@@ -24,6 +24,10 @@ lateral:
     value: 0.175 m
     assumed: >-
       calibrated (python docs/scripts/calibrate_preset.py): of 4641 grid points, 16 meet all 29 reachable constraints (of 31) of figures 14-23 and the text under front-only; this one has K_dtheta(30 km/h) nearest 0.4, then the largest margin
+  sigma_r:
+    value: 0.4 m
+    assumed: >-
+      not used under tyre_lag front-only (that axle is not lagged); the default file's value, kept for --set lateral.tyre_lag=both-axles
 hydraulics:
   K_xv:
     value: 0.458256 1/rad

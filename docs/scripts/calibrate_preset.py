@@ -341,20 +341,24 @@ def preset_block(s: Scan, i: int, reading: str = READING) -> str:
            f"{int(s.reachable.sum())} reachable constraints (of {len(CONSTRAINTS)}) of figures "
            f"14-23 and the text under {reading}; this one has K_dtheta(30 km/h) nearest 0.4, "
            "then the largest margin")
-    lines = [
-        BEGIN,
-        "lateral:",
-        f"  tyre_lag: {reading}                     # the paper's \"third order G1 and G2\": "
-        "docs/model.md",
-        "  sigma_f:",
-        f"    value: {s.sigma_f[i]:g} m",
-        f"    assumed: >-\n      {why}",
-        "hydraulics:",
-        "  K_xv:",
-        f"    value: {xv:.6g} 1/rad",
-        f"    assumed: >-\n      tau = {s.tau[i]:g} s of eq 57 with K_q above; {why}",
-        END,
-    ]
+    lagged, unused = {"front-only": ("sigma_f", "sigma_r"), "rear-only": ("sigma_r", "sigma_f"),
+                      "both-axles": (None, None)}[reading]
+    base = load_config(PRESET.parent / "clever.yaml").vehicle.lateral
+    lines = [BEGIN, "lateral:",
+             f"  tyre_lag: {reading}                     # the paper's \"third order G1 and "
+             "G2\": docs/model.md"]
+    for name in ("sigma_f", "sigma_r"):
+        value = s.sigma_f[i] if name == "sigma_f" else s.sigma_r[i]
+        if name == unused:      # keep the default's value, marked as unused
+            lines += [f"  {name}:", f"    value: {getattr(base, name):g} m",
+                      f"    assumed: >-\n      not used under tyre_lag {reading} (that axle is "
+                      "not lagged); the default file's value, kept for --set "
+                      "lateral.tyre_lag=both-axles"]
+        elif name == lagged or lagged is None:
+            lines += [f"  {name}:", f"    value: {value:g} m", f"    assumed: >-\n      {why}"]
+    lines += ["hydraulics:", "  K_xv:", f"    value: {xv:.6g} 1/rad",
+              f"    assumed: >-\n      tau = {s.tau[i]:g} s of eq 57 with K_q above; {why}",
+              END]
     return "\n".join(lines) + "\n"
 
 
