@@ -31,7 +31,8 @@ from tiltgain.io.inputs.schedule_file import (
 )
 from tiltgain.io.inputs.vehicle_file import load_config
 from tiltgain.io.inputs.yaml_reader import MAX_BYTES, read_yaml, shorten
-from tiltgain.io.staging import check_out, publish, staged_output
+from tiltgain.io.staging import MANIFEST, check_out, publish, staged_output
+from tiltgain.io.staging.output_folder import read_manifest
 
 ROOT = Path(__file__).resolve().parents[1]
 CLEVER = ROOT / "configs" / "clever.yaml"
@@ -53,10 +54,15 @@ def one_line_error(result, code=2):
 # Output folders: whole or absent.
 
 
-def _fill(folder: Path, **files: str) -> None:
+def _fill(folder: Path, manifest: bool = True, **files: str) -> None:
+    """A folder holding ``files``; with ``manifest``, recorded as tiltgain's output."""
+    from tiltgain.io.staging.output_folder import write_manifest
+
     folder.mkdir()
     for name, text in files.items():
         (folder / name).write_text(text)
+    if manifest:
+        write_manifest(folder, files)
 
 
 def test_publish_replaces_the_whole_folder(tmp_path):
@@ -64,9 +70,10 @@ def test_publish_replaces_the_whole_folder(tmp_path):
     _fill(out, **{"schedule.csv": "old", "bode_030kmh.png": "old plot of another run"})
     with staged_output(out) as stage:
         (stage / "schedule.csv").write_text("new")
-    assert sorted(p.name for p in out.iterdir()) == ["schedule.csv"]
+    assert sorted(p.name for p in out.iterdir()) == [MANIFEST, "schedule.csv"]
     assert (out / "schedule.csv").read_text() == "new"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+    assert set(read_manifest(out)) == {"schedule.csv"}
 
 
 @pytest.mark.parametrize("exchange", [True, False])
@@ -96,21 +103,31 @@ def test_a_failed_rename_rolls_back_to_the_old_folder(tmp_path, monkeypatch, exc
 def test_stale_staging_folders_are_removed_and_a_left_aside_folder_restored(tmp_path):
     dead = 2 ** 22 + 12345          # above any pid_max default: no such process
     out = tmp_path / "out"
-    (tmp_path / f".out.partial-{dead}-abc123").mkdir()
+    stale = tmp_path / f".out.partial-{dead}-abc123"
+    stale.mkdir()
+    (stale / ".tiltgain-staging").write_text(stale.name)          # the mark of a staging folder
+    unmarked = tmp_path / f".out.partial-{dead}-abc456"           # not made by tiltgain: kept
+    unmarked.mkdir()
+    (unmarked / "mine.txt").write_text("a file of the user's")
     _fill(tmp_path / f".out.old-{dead}-def456", **{"schedule.csv": "old"})
     (tmp_path / ".other.partial-1-abc").mkdir()          # another folder's: kept
     with pytest.raises(RuntimeError):
         with staged_output(out):
             raise RuntimeError("the run failed")
     assert (out / "schedule.csv").read_text() == "old"          # killed between the two renames
-    assert sorted(p.name for p in tmp_path.iterdir()) == [".other.partial-1-abc", "out"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".other.partial-1-abc", unmarked.name,
+                                                          "out"]
 
 
 @pytest.mark.parametrize("setup, words", [
     (lambda p: p.write_text("x"), "exists and is not a folder"),
     (lambda p: p.symlink_to(p.parent / "nowhere"), "does not exist"),
-    (lambda p: _fill(p, **{"notes.docx": "x"}), "which tiltgain does not write"),
-    (lambda p: (p.mkdir(), (p / "schedule.csv").mkdir()), "holds a folder"),
+    (lambda p: _fill(p, manifest=False, **{"notes.docx": "x"}), "no record that tiltgain"),
+    (lambda p: _fill(p, manifest=False, **{"schedule.csv": "x"}), "no record that tiltgain"),
+    (lambda p: (_fill(p, **{"schedule.csv": "x"}), (p / "schedule.txt").write_text("mine")),
+     "which tiltgain did not write there"),
+    (lambda p: (_fill(p, **{"schedule.csv": "x"}), (p / ".tiltgain-chunks").mkdir()),
+     "holds a folder"),
 ])
 def test_unusable_out_is_refused_before_anything_is_computed(cli, tmp_path, setup, words):
     out = tmp_path / "out"
@@ -212,7 +229,8 @@ def test_sigkill_at_the_publish_step_leaves_the_old_folder_whole(tmp_path):
     out, code, _ = _kill_at_publish(tmp_path, "before", signal.SIGKILL)
     assert code == -signal.SIGKILL
     assert _speeds_in(out) == ["30"]                      # the old folder, whole
-    assert sorted(p.name for p in out.iterdir()) == ["schedule.csv", "schedule.meta.json"]
+    assert sorted(p.name for p in out.iterdir()) == [MANIFEST, "schedule.csv",
+                                                     "schedule.meta.json"]
     # the next run removes the killed run's staging folder and publishes its own
     subprocess.run(_sweep_cmd(out, "30,60"), check=True, capture_output=True, timeout=120)
     assert _speeds_in(out) == ["30", "60"]

@@ -2,11 +2,13 @@
 chunk cache of a study.
 
 - :mod:`.output_folder`: the ``--out`` folder checked before anything is computed, and the
-  rule of which folders tiltgain may replace (:func:`check_out`);
+  rule of which folders tiltgain may replace, by the record each run leaves
+  (:func:`check_out`, :data:`MANIFEST`);
 - :mod:`.publish`: the staging folder and its atomic publish step (:func:`staged_output`);
 - :mod:`.files`: one file written (:func:`write_text`) or replaced atomically
   (:func:`replace_file`, for ``check --update``);
-- :mod:`.chunk_cache`: the finished chunks a study keeps to resume (:class:`ChunkCache`).
+- :mod:`.chunk_cache`: the finished chunks a study keeps, outside its output folder
+  (:class:`~.chunk_cache.ChunkCache`).
 
 Nothing here knows a file format: the writers of :mod:`tiltgain.io.formats` and
 :mod:`tiltgain.io.reports` give the texts, the workflows put them here.
@@ -15,8 +17,7 @@ Nothing here knows a file format: the writers of :mod:`tiltgain.io.formats` and
 from __future__ import annotations
 
 from .files import replace_file, write_text
-from .output_folder import OUTPUT_FOLDERS, OUTPUT_NAMES, OUTPUT_SUFFIXES, check_out
+from .output_folder import MANIFEST, check_out
 from .publish import staged_output
 
-__all__ = ["OUTPUT_SUFFIXES", "OUTPUT_NAMES", "OUTPUT_FOLDERS", "check_out", "staged_output",
-           "write_text", "replace_file"]
+__all__ = ["MANIFEST", "check_out", "staged_output", "write_text", "replace_file"]

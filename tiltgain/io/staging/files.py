@@ -7,6 +7,7 @@ import tempfile
 from pathlib import Path
 
 from ...errors import OutputError
+from .output_folder import MANIFEST, read_manifest, write_manifest
 
 __all__ = ["write_text", "replace_file"]
 
@@ -20,6 +21,10 @@ def write_text(path: Path, text: str) -> None:
 def replace_file(path: str | Path, text: str) -> None:
     """Replace one file's text atomically (write a sibling, then rename it over the file).
 
+    When the file's folder is an output folder (it holds a manifest,
+    :data:`~.output_folder.MANIFEST`), the manifest is brought up to date, so that the
+    folder stays one tiltgain may replace (``check --update`` of a committed table).
+
     Raises
     ------
     OutputError
@@ -28,12 +33,19 @@ def replace_file(path: str | Path, text: str) -> None:
     path = Path(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.partial-", dir=path.parent)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name[:200]}.partial-", dir=path.parent)
         os.close(fd)
-        write_text(Path(tmp), text)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
+        try:
+            write_text(Path(tmp), text)
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        recorded = read_manifest(path.parent)
+        if recorded is not None and (path.parent / MANIFEST).is_file():
+            write_manifest(path.parent, [*recorded, path.name])
     except OSError as exc:
         raise OutputError(str(path), f"cannot be written ({exc.strerror})") from None

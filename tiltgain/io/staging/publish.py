@@ -2,22 +2,30 @@
 
 A command checks its ``--out`` folder (:func:`~.output_folder.check_out`) before it computes
 anything, then writes every file into a fresh staging folder next to it
-(:func:`staged_output`) and, when all files are written, publishes the staging folder as a
-whole:
+(:func:`staged_output`) and, when all files are written, records them in the folder's
+manifest (:data:`~.output_folder.MANIFEST`) and publishes the staging folder as a whole:
 
 1. the staging folder and the previous output folder are swapped in one atomic step
    (Linux ``renameat2(RENAME_EXCHANGE)``, :func:`exchange`); where that is not available,
    the previous folder is renamed to ``.OUT.old-<pid>-<random>``, the staging folder to
    ``OUT``, and on failure the previous folder is renamed back;
-2. the previous folder, now under the hidden name, is removed.
+2. the files of the previous folder, now under the hidden name, are removed: those its
+   manifest records, and nothing else (:func:`~.output_folder.remove_recorded`).
 
 So a reader sees the previous complete folder or the new complete one, never a mix, and no
 file of an earlier run survives in the new folder. A run killed part-way leaves hidden
 ``.OUT.partial-<pid>-*`` or ``.OUT.old-<pid>-*`` folders; the next run that writes to ``OUT``
-removes those of processes that no longer run, and puts a previous folder back in place if a
-kill fell between the two renames of the fallback. ``docs/outputs.md`` ("Reliability")
-describes this for users. (The tests reach the fallback and the publish step by patching
-:func:`exchange` and :func:`publish` from outside.)
+removes those of processes that no longer run (a staging folder as a whole only while it
+holds the mark this module puts in every staging folder it makes, otherwise the files its
+manifest records), and puts a previous folder back in place if
+a kill fell between the two renames of the fallback. The hidden names fit any legal ``OUT``
+name (:func:`~.output_folder.sibling_name`).
+
+A write that fails for want of space (a full disk, a quota, a file size limit) or permission
+ends as one :class:`~tiltgain.errors.OutputError` naming ``--out`` and the folder written to,
+and the previous folder is kept. ``docs/outputs.md`` ("Reliability") describes this for users.
+(The tests reach the fallback and the publish step by patching :func:`exchange` and
+:func:`publish` from outside.)
 """
 
 from __future__ import annotations
@@ -32,11 +40,15 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from .output_folder import check_out, out_error
+from .output_folder import MANIFEST, check_out, out_error, remove_recorded, sibling_name, \
+    write_manifest
 
-__all__ = ["staged_output", "publish", "exchange"]
+__all__ = ["staged_output", "publish", "exchange", "write_problem"]
 
-_STALE = re.compile(r"^\.(?P<name>.+)\.(?P<kind>partial|old)-(?P<pid>\d+)-[0-9a-f]+$")
+_STAGING_MARK = ".tiltgain-staging"
+"""A file every staging folder holds until it is published: its text is the folder's name."""
+_NO_SPACE = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
+_NO_PERMISSION = (errno.EACCES, errno.EPERM, errno.EROFS)
 
 
 def _alive(pid: int) -> bool:
@@ -51,22 +63,38 @@ def _alive(pid: int) -> bool:
     return True
 
 
+def _stale_pattern(out_dir: Path) -> re.Pattern[str]:
+    prefix = re.escape(sibling_name(out_dir, ""))   # ".<name>." (or its cut form)
+    return re.compile(rf"^{prefix}(?P<kind>partial|old)-(?P<pid>\d+)-[0-9a-f]+$")
+
+
+def _is_staging(folder: Path) -> bool:
+    try:
+        with open(folder / _STAGING_MARK, encoding="utf-8") as fh:
+            return fh.read(300) == folder.name
+    except (OSError, UnicodeDecodeError):
+        return False
+
+
 def _clean_stale(out_dir: Path) -> None:
     """Remove staging folders of killed runs; put back a previous folder a kill left aside."""
     parent = out_dir.parent
+    stale = _stale_pattern(out_dir)
     try:
         entries = sorted(parent.iterdir())
     except OSError:
         return
     olds = []
     for item in entries:
-        m = _STALE.match(item.name)
-        if m is None or m.group("name") != out_dir.name or _alive(int(m.group("pid"))):
+        m = stale.match(item.name)
+        if m is None or _alive(int(m.group("pid"))) or not item.is_dir() or item.is_symlink():
             continue
         if m.group("kind") == "old":
             olds.append(item)
-        else:
+        elif _is_staging(item):          # killed while writing: every file is its own
             shutil.rmtree(item, ignore_errors=True)
+        else:                            # killed while publishing: what its manifest records
+            remove_recorded(item)
     for item in olds:
         if not out_dir.exists():
             try:
@@ -74,11 +102,12 @@ def _clean_stale(out_dir: Path) -> None:
                 continue
             except OSError:
                 pass
-        shutil.rmtree(item, ignore_errors=True)
+        remove_recorded(item)
 
 
 def _hidden(out_dir: Path, kind: str) -> Path:
-    return out_dir.parent / f".{out_dir.name}.{kind}-{os.getpid()}-{uuid.uuid4().hex[:12]}"
+    return out_dir.parent / sibling_name(out_dir, f"{kind}-{os.getpid()}-"
+                                                  f"{uuid.uuid4().hex[:12]}")
 
 
 def exchange(a: Path, b: Path) -> bool:
@@ -116,7 +145,7 @@ def publish(stage: Path, out_dir: Path) -> None:
         except BaseException:
             os.rename(old, out_dir)
             raise
-    shutil.rmtree(old, ignore_errors=True)
+    remove_recorded(old)
 
 
 @contextmanager
@@ -146,31 +175,59 @@ def _signals_held() -> Iterator[None]:
         raise KeyboardInterrupt
 
 
+def write_problem(exc: OSError, folder: Path) -> str | None:
+    """The words for a write into ``folder`` that failed with ``exc``: no space (a full disk,
+    a quota, a file size limit) or no permission; None for any other error."""
+    if exc.errno in _NO_SPACE:
+        return (f"cannot be written: {exc.strerror or 'no space left'} while writing into "
+                f"{folder} (free some space there, or choose another --out)")
+    if exc.errno in _NO_PERMISSION:
+        return f"cannot be written: {exc.strerror or 'permission denied'} in {folder}"
+    return None
+
+
 @contextmanager
 def staged_output(out_dir: str | Path) -> Iterator[Path]:
     """Write into a staging folder; publish it as ``out_dir`` only if all went well.
 
-    Yields a fresh folder next to ``out_dir``. When the block ends normally the folder
-    replaces ``out_dir`` as a whole (see the module docstring); on any exception, or an
-    interrupt before the publish step, it is removed and ``out_dir`` is left as it was.
-    Interrupts (SIGINT, SIGTERM) are held back during the publish step itself and acted on
-    once the new folder is in.
+    Yields a fresh folder next to ``out_dir``. When the block ends normally every file in it
+    is recorded in its manifest and the folder replaces ``out_dir`` as a whole (see the
+    module docstring); on any exception, or an interrupt before the publish step, it is
+    removed and ``out_dir`` is left as it was. Interrupts (SIGINT, SIGTERM) are held back
+    during the publish step itself and acted on once the new folder is in.
 
     Raises
     ------
     OutputError
-        If ``out_dir`` cannot be used (:func:`~.output_folder.check_out`) or written.
+        If ``out_dir`` cannot be used (:func:`~.output_folder.check_out`) or written (no
+        space or no permission: one line naming the folder; the previous folder is kept).
     """
     out_dir = check_out(out_dir)
     _clean_stale(out_dir)
+    stage = _hidden(out_dir, "partial")
     try:
         out_dir.parent.mkdir(parents=True, exist_ok=True)
-        stage = _hidden(out_dir, "partial")
         stage.mkdir()
+        with open(stage / _STAGING_MARK, "w", encoding="utf-8") as fh:
+            fh.write(stage.name)
     except OSError as exc:
-        raise out_error(out_dir, f"cannot create ({exc.strerror or exc})") from None
+        shutil.rmtree(stage, ignore_errors=True)
+        raise out_error(out_dir, write_problem(exc, out_dir.parent)
+                        or f"cannot create ({exc.strerror or exc})") from None
     try:
-        yield stage
+        try:
+            yield stage
+            names = [p.name for p in stage.iterdir()
+                     if p.name not in (_STAGING_MARK, MANIFEST) and p.is_file()
+                     and not p.is_symlink()]
+            write_manifest(stage, names)
+            os.unlink(stage / _STAGING_MARK)
+        except OSError as exc:
+            problem = write_problem(exc, out_dir.parent)
+            if problem is None:
+                raise
+            raise out_error(out_dir, problem + "; nothing was written, the previous folder "
+                                               "is kept") from None
         with _signals_held():
             check_out(out_dir)           # still usable after the computation
             try:
