@@ -263,7 +263,7 @@ def test_sigint_during_the_publish_step_is_held_until_the_folder_is_in(tmp_path)
 
 @pytest.mark.parametrize("text, words", [
     ("a: " + "[" * 500 + "]" * 500 + "\n", "nested more than 20 levels"),
-    ("a: &x [1, 2]\nb: [*x, *x, *x]\n", "aliases (*x) are not allowed"),
+    ("a: &x [1, 2]\nb: [*x, *x, *x]\n", "aliases (*name) are not allowed"),
     ("a: 1\x07\n", "control character \\x07 (U+0007)"),
     ("a: 1" + "0" * 5000 + "\n", "cannot build"),
     ("a: [1, 2\n", "not valid YAML"),

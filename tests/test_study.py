@@ -14,11 +14,10 @@ from tiltgain.cli import app
 from tiltgain.config import Override
 from tiltgain.design.batch import batch_sweep
 from tiltgain.design.sampling import sample
-from tiltgain.design.study import plan
 from tiltgain.design.sweep import sweep
 from tiltgain.io.inputs.study_file import load_study
 from tiltgain.io.inputs.vehicle_file import load_config
-from tiltgain.workflows.study_executor import run_study
+from tiltgain.workflows.study_executor import chunk_key, run_study
 
 CLEVER = Path(__file__).resolve().parents[1] / "configs" / "clever.yaml"
 
@@ -99,10 +98,13 @@ def test_resume_runs_only_the_missing_chunks(study_file, tmp_path):
     cache = tmp_path / "cache"
     first, found = run_study(spec, s, jobs=1, chunk_size=10, cache=cache)
     assert found == 0
-    files = sorted(cache.glob("*.npz"))
-    assert [f.stem for f in files] == sorted(c.key for c in plan(spec, s, 10))
-    files[1].unlink()  # as if interrupted before this chunk finished
-    files[2].write_bytes(b"truncated")  # a damaged chunk is run again
+    files = sorted(cache.glob("*.chunk"))
+    keys = [chunk_key(spec.digest(), dataclasses.replace(
+        s, values=s.values[a:a + 10], variant=s.variant[a:a + 10], labels=s.labels[a:a + 10],
+        start=a)) for a in range(0, 40, 10)]
+    assert [f.stem for f in files] == sorted(keys)
+    (cache / f"{keys[1]}.chunk").unlink()  # as if interrupted before this chunk finished
+    (cache / f"{keys[2]}.chunk").write_bytes(b"truncated")  # a damaged chunk is run again
     calls = []
     again, found = run_study(spec, s, jobs=1, chunk_size=10, cache=cache,
                              progress=lambda done, total, what: calls.append(done))
@@ -141,13 +143,18 @@ def test_command_writes_csv_json_png_and_reruns_byte_identical(study_file, tmp_p
     assert result.exit_code == 0, result.output
     csv = (out / "study.csv").read_text()
     lines = csv.splitlines()
-    assert len(lines) == 2 + 40
-    assert lines[1].startswith("vehicle,variant,digest,lateral.sigma_f,hydraulics.K_xv")
-    cells = {c for line in lines[2:] for c in line.split(",")}
+    assert len(lines) == 1 + 40            # one header row, no comment line
+    assert lines[0].startswith("vehicle,variant,digest,vehicle_check,vehicle_check_code,"
+                               "all_ok,status_010kmh")
+    cells = {c for line in lines[1:] for c in line.split(",")}
     assert not {"nan", "inf", "-inf"} & cells
     doc = json.loads((out / "study.json").read_text())
     assert doc["vehicles"] == 40 and len(doc["rows"]) == 40
-    assert doc["columns"] == lines[1].split(",")
+    assert doc["columns"] == lines[0].split(",")
+    meta = json.loads((out / "study.meta.json").read_text())
+    import hashlib
+
+    assert meta["table_sha256"] == hashlib.sha256(csv.encode()).hexdigest()
     assert (out / "study.png").exists()
     again = tmp_path / "again"
     runner.invoke(app, ["study", str(study_file), "--out", str(again), "--jobs", "2",
@@ -236,7 +243,7 @@ def test_nonlinear_checks_equal_a_direct_simulation(tmp_path):
     out = tmp_path / "out"
     r = CliRunner().invoke(app, ["study", str(study), "--out", str(out), "--jobs", "1"])
     assert r.exit_code == 0, r.output
-    header = (out / "study.csv").read_text().splitlines()[1].split(",")
+    header = (out / "study.csv").read_text().splitlines()[0].split(",")
     assert header[-len(METRICS) * 2:][:2] == ["peak_ay_step-ayd_30kmh",
                                               "min_inner_load_step-ayd_30kmh"]
     assert (out / "checks.png").exists()
@@ -253,8 +260,8 @@ def test_unstable_vehicles_have_empty_cells_and_are_left_out_of_the_statistics(t
     result = CliRunner().invoke(app, ["study", str(path), "--out", str(out), "--jobs", "1"])
     assert result.exit_code == 0, result.output
     lines = (out / "study.csv").read_text().splitlines()
-    cols = lines[1].split(",")
-    rows = [dict(zip(cols, line.split(","), strict=True)) for line in lines[2:]]
+    cols = lines[0].split(",")
+    rows = [dict(zip(cols, line.split(","), strict=True)) for line in lines[1:]]
     unstable = [r for r in rows if r["status_010kmh"] == "unstable"]
     stable = [r for r in rows if r["status_010kmh"] != "unstable"]
     assert unstable and stable
@@ -265,8 +272,8 @@ def test_unstable_vehicles_have_empty_cells_and_are_left_out_of_the_statistics(t
         assert r["K_dtheta_010kmh"] != "" and r["dfz_ratio_010kmh"] != ""
     gains = sorted(float(r["K_dtheta_010kmh"]) for r in stable)
     doc = json.loads((out / "study.json").read_text())
-    summary = doc["summary"]["010kmh"]
-    assert summary["unstable"] == len(unstable)
+    summary = doc["summary"]["speeds"]["010kmh"]
+    assert summary["counts"]["unstable"] == len(unstable)
     assert summary["K_dtheta_min"] == pytest.approx(gains[0], rel=1e-5)
     assert summary["K_dtheta_max"] == pytest.approx(gains[-1], rel=1e-5)
     assert summary["K_dtheta_median"] == pytest.approx(float(np.median(gains)), rel=1e-5)

@@ -206,33 +206,25 @@ def sensitivity_notes(sens: Sensitivity) -> list[str]:
 
 def study_table(run: StudyRun) -> str:
     """A study's summary: vehicles and chunks, per speed the ok share and the gain's spread
-    over the stable vehicles, and each check's outcome."""
-    import numpy as np
-
-    result, samples = run.result, run.samples
-    lines = [f"{run.spec.name}: {samples.size} vehicles ({run.spec.method}), {run.chunks} "
+    over the vehicles that have a gain, and each check's outcome."""
+    summary = run.summary
+    lines = [f"{run.spec.name}: {summary.vehicles} vehicles ({run.spec.method}), {run.chunks} "
              "chunks" + (f", {run.found} found finished" if run.found else ""),
              f"{'speed':>7}  {'ok':>6}  {'K_dtheta: min':>13} {'median':>8} {'max':>8}"]
-    for j, v in enumerate(result.speeds):
+    for s in summary.speeds:
         # an unstable vehicle has no gain: left out of min/median/max, and counted
-        stable = result.status[:, j] != "unstable"
-        k = result.K_dtheta[stable, j]
-        ok = float(np.mean(result.status[:, j] == "ok"))
-        left = int((~stable).sum())
+        left = s.counts.get("unstable", 0)
         note = f"  ({left} unstable left out)" if left else ""
-        if k.size:
-            lines.append(f"{ms_to_kmh(v):>7g}  {100 * ok:>5.1f}%  {k.min():>13.4f} "
-                         f"{np.median(k):>8.4f} {k.max():>8.4f}{note}")
+        if s.K_dtheta is not None:
+            lo, _, median, _, hi = s.K_dtheta
+            lines.append(f"{ms_to_kmh(s.speed):>7g}  {100 * s.ok_fraction:>5.1f}%  "
+                         f"{lo:>13.4f} {median:>8.4f} {hi:>8.4f}{note}")
         else:
-            lines.append(f"{ms_to_kmh(v):>7g}  {100 * ok:>5.1f}%  {'-':>13} {'-':>8} "
-                         f"{'-':>8}{note}")
-    for c, label in enumerate(result.checks):
-        assert result.metrics is not None
-        m = result.metrics[:, c]
-        ran = m[:, 3] >= 0
-        lines.append(f"check {label}: "
-                     f"{100 * float(np.mean(m[ran, 3])) if ran.any() else 0:.1f}% lift a wheel, "
-                     f"{100 * float(np.mean(m[ran, 4])) if ran.any() else 0:.1f}% roll over, "
-                     f"peak ay {np.median(m[ran, 0]) if ran.any() else 0:.2f} m/s^2 (median)"
-                     + (f"; {int((~ran).sum())} runs failed" if (~ran).any() else ""))
+            lines.append(f"{ms_to_kmh(s.speed):>7g}  {100 * s.ok_fraction:>5.1f}%  "
+                         f"{'-':>13} {'-':>8} {'-':>8}{note}")
+    for c in summary.checks:
+        ay = f"{c.peak_ay_median:.2f}" if c.peak_ay_median is not None else "-"
+        lines.append(f"check {c.label}: {100 * c.lifted_fraction:.1f}% lift a wheel, "
+                     f"{100 * c.rolled_fraction:.1f}% roll over, peak ay {ay} m/s^2 "
+                     "(median)" + (f"; {c.failed} runs failed" if c.failed else ""))
     return "\n".join(lines)

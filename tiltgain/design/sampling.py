@@ -16,8 +16,11 @@ sequence (``scipy.stats.qmc``). For the random methods the variant is one more d
 picked uniformly. The samples depend only on the spec (and the seed), never on how the work
 is split later.
 
-Every vehicle has a digest (SHA-256 of its variant's config digest and its sampled values);
-the study has one too. They address the cached chunks of a resumed study.
+A study of any size is drawn in slices (:class:`Sampler`), each the same bits as the whole
+draw gives there, so sampling streams with the rest of the study. Every vehicle has a digest
+(SHA-256 of its variant's config digest and its sampled values); the study has one too. Every
+sampled vehicle is checked as ``validate`` checks a file (:func:`sample_checks`, the cross-
+checks of :mod:`tiltgain.vehicle_checks`): one that fails is not a vehicle.
 
 Nothing here reads files.
 """
@@ -25,6 +28,7 @@ Nothing here reads files.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 from dataclasses import dataclass, field
@@ -33,10 +37,19 @@ from typing import Any
 import numpy as np
 
 from ..config import Config
+from ..vehicle_checks import KEYS, failed_check, vehicle_values
+from .batch import STATUS
 
-__all__ = ["Distribution", "Check", "StudySpec", "Samples", "METHODS", "sample"]
+__all__ = ["Distribution", "Check", "StudySpec", "Samples", "Sampler", "METHODS", "sample",
+           "sample_checks", "INCONSISTENT", "STUDY_STATUS"]
 
 METHODS = ("grid", "random", "lhs", "sobol")
+INCONSISTENT = "inconsistent"
+"""The status of every speed of a sampled vehicle that fails a vehicle cross-check
+(:func:`sample_checks`): it is not a vehicle, so it has no gain."""
+STUDY_STATUS = (*STATUS, INCONSISTENT)
+"""Statuses of a study's rows: the sweep's (:data:`tiltgain.design.batch.STATUS`, in its
+codes) and :data:`INCONSISTENT` (the next code)."""
 TRUNCATE_SD = 3.0
 """Normal distributions are truncated at mean ± this many standard deviations."""
 
@@ -60,10 +73,10 @@ class Distribution:
         """Map points of [0, 1) to the distribution (inverse CDF)."""
         if self.kind == "uniform":
             return self.a + u * (self.b - self.a)
-        from scipy.stats import norm
+        from scipy.special import ndtr, ndtri  # the normal CDF and its inverse
 
-        lo, hi = norm.cdf(-TRUNCATE_SD), norm.cdf(TRUNCATE_SD)
-        return self.a + self.b * norm.ppf(lo + u * (hi - lo))
+        lo, hi = ndtr(-TRUNCATE_SD), ndtr(TRUNCATE_SD)
+        return self.a + self.b * ndtri(lo + u * (hi - lo))
 
     def levels(self, n: int) -> np.ndarray:
         """``n`` grid levels: equally spaced ends included (uniform), quantiles (normal)."""
@@ -160,86 +173,192 @@ class StudySpec:
         text = json.dumps(doc, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()
 
+    @property
+    def size(self) -> int:
+        """Number of vehicles the study samples (every grid point and variant, or
+        ``samples``)."""
+        if self.method == "grid":
+            return (self.grid_points ** len(self.parameters)) * max(len(self.variants), 1)
+        return self.samples
+
 
 @dataclass(frozen=True)
 class Samples:
-    """The sampled vehicles of a study.
+    """Sampled vehicles of a study (all of them, or a slice of them: :meth:`Sampler.take`).
 
     Attributes
     ----------
     keys : tuple of str
         Sampled parameters.
     values : ndarray
-        Shape (N, len(keys)) [SI].
+        Shape (n, len(keys)) [SI].
     variant : ndarray of int
-        Index into the spec's variants (-1: the base), shape (N,).
+        Index into the spec's variants (-1: the base), shape (n,).
     labels : tuple of str
         Variant label of each vehicle (``"base"``).
-    digests : tuple of str
-        Digest of each vehicle.
+    bases : tuple of str
+        Config digest of each variant (of the base vehicle without variants), the first
+        part of each vehicle's digest.
+    start : int
+        Position of the first of them in the study.
     """
 
     keys: tuple[str, ...]
     values: np.ndarray
     variant: np.ndarray
     labels: tuple[str, ...]
-    digests: tuple[str, ...]
+    bases: tuple[str, ...] = ()
+    start: int = 0
 
     @property
     def size(self) -> int:
         return int(self.variant.size)
 
+    @functools.cached_property
+    def digests(self) -> tuple[str, ...]:
+        """SHA-256 of each vehicle: its variant's config digest, the sampled keys and the
+        values' IEEE-754 bytes (computed when asked for, about 1 µs a vehicle)."""
+        head = [f"{b}|{','.join(self.keys)}|".encode() for b in self.bases or ("",)]
+        rows = np.ascontiguousarray(self.values, dtype="<f8")
+        var = np.maximum(self.variant, 0)
+        return tuple(hashlib.sha256(head[int(v)] + rows[i].tobytes()).hexdigest()
+                     for i, v in enumerate(var.tolist()))
 
-def _unit_points(method: str, n: int, d: int, seed: int) -> np.ndarray:
-    if d == 0:
-        return np.zeros((n, 0))
-    if method == "random":
-        return np.random.default_rng(seed).random((n, d))
-    from scipy.stats import qmc
+    def content_digest(self) -> str:
+        """SHA-256 of every value and variant of these vehicles, in order (what a chunk of
+        them is addressed by)."""
+        h = hashlib.sha256(",".join(self.keys).encode())
+        h.update(np.ascontiguousarray(self.values, dtype="<f8").tobytes())
+        h.update(np.ascontiguousarray(self.variant, dtype="<i8").tobytes())
+        return h.hexdigest()
 
-    if method == "lhs":
-        return qmc.LatinHypercube(d=d, seed=seed).random(n)
-    if method == "sobol":
-        import warnings
 
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # "balance properties" for n not a power of 2
-            return qmc.Sobol(d=d, scramble=True, seed=seed).random(n)
-    raise ValueError(f"unknown sampling method {method!r}; expected one of {METHODS}")
+class Sampler:
+    """The vehicles of a study, drawn in any slice without drawing the others.
+
+    The values of a slice are those the whole draw gives at its positions, bit for bit:
+    ``grid`` by index arithmetic, ``random`` by advancing the generator, ``sobol`` by
+    skipping ahead in the sequence, ``lhs`` from one permutation per parameter (held as
+    int32, 4 bytes per vehicle and parameter) and uniform draws skipped ahead. So a study of
+    10^7 vehicles is sampled chunk by chunk in bounded memory, and the chunks do not depend
+    on how the study is cut.
+
+    Parameters
+    ----------
+    spec : StudySpec
+    """
+
+    def __init__(self, spec: StudySpec):
+        self.spec = spec
+        self.keys = tuple(spec.parameters)
+        self.dists = [spec.parameters[k] for k in self.keys]
+        self.n_var = len(spec.variants)
+        self.size = spec.size
+        self.bases = tuple(c.digest() for _, c in spec.variants) or (spec.base.digest(),)
+        self.dims = len(self.keys) + (1 if self.n_var > 1 else 0)
+        self._perms: np.ndarray | None = None
+        self._sobol: Any = None
+        self._sobol_at = 0
+        if spec.method == "grid":
+            self._axes = [d.levels(spec.grid_points) for d in self.dists]
+            self._shape = (*(a.size for a in self._axes), max(self.n_var, 1))
+        elif spec.method not in ("random", "lhs", "sobol"):
+            raise ValueError(f"unknown sampling method {spec.method!r}; expected one of "
+                             f"{METHODS}")
+
+    def take(self, start: int, stop: int) -> Samples:
+        """The vehicles at positions [start, stop) of the study."""
+        start, stop = max(0, start), min(stop, self.size)
+        n = max(stop - start, 0)
+        if self.spec.method == "grid":
+            idx = np.unravel_index(np.arange(start, stop), self._shape)
+            values = (np.stack([a[i] for a, i in zip(self._axes, idx[:-1], strict=True)],
+                               axis=1) if self.keys else np.zeros((n, 0)))
+            variant = (idx[-1].astype(int) if self.n_var else np.full(n, -1))
+        else:
+            u = self._unit(start, stop)
+            values = (np.stack([d.from_unit(u[:, i]) for i, d in enumerate(self.dists)],
+                               axis=1) if self.keys else np.zeros((n, 0)))
+            if self.n_var > 1:
+                variant = np.minimum((u[:, -1] * self.n_var).astype(int), self.n_var - 1)
+            else:
+                variant = np.full(n, 0 if self.n_var == 1 else -1)
+        labels = tuple("base" if v < 0 else self.spec.variants[v][0] for v in variant.tolist())
+        return Samples(keys=self.keys, values=values, variant=variant, labels=labels,
+                       bases=self.bases, start=start)
+
+    def _unit(self, start: int, stop: int) -> np.ndarray:
+        """Points of [0, 1)^dims at positions [start, stop) of the study's sequence."""
+        n, d, seed = stop - start, self.dims, self.spec.seed
+        if d == 0:
+            return np.zeros((n, 0))
+        method = self.spec.method
+        if method == "random":   # one double per draw: skip start·d draws
+            return _generator(seed, start * d).random((n, d))
+        if method == "sobol":
+            import warnings
+
+            from scipy.stats import qmc
+
+            if self._sobol is None or self._sobol_at != start:
+                self._sobol = qmc.Sobol(d=d, scramble=True, seed=seed)
+                if start:
+                    self._sobol.fast_forward(start)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # "balance properties" for n not a power of 2
+                points: np.ndarray = self._sobol.random(n)
+            self._sobol_at = stop
+            return points
+        # lhs: the uniform draws of all points first (n·d of them), then one shuffle per
+        # parameter, as scipy.stats.qmc.LatinHypercube(d, seed=seed).random(N) does.
+        if self._perms is None:
+            gen = _generator(seed, self.size * d)
+            perms = np.tile(np.arange(1, self.size + 1, dtype=np.int32), (d, 1))
+            for i in range(d):
+                gen.shuffle(perms[i, :])
+            self._perms = perms
+        jitter = _generator(seed, start * d).uniform(size=(n, d))
+        return (self._perms[:, start:stop].T - jitter) / self.size
+
+
+def _generator(seed: int, skip: int) -> np.random.Generator:
+    """``numpy.random.default_rng(seed)`` with its first ``skip`` 64-bit draws skipped (one
+    double is one draw)."""
+    return np.random.Generator(np.random.PCG64(seed).advance(skip))
 
 
 def sample(spec: StudySpec) -> Samples:
-    """The study's vehicles, in a fixed order.
+    """Every vehicle of the study, in a fixed order (:class:`Sampler` draws them in
+    slices).
 
     Returns
     -------
     Samples
     """
-    keys = tuple(spec.parameters)
-    dists = [spec.parameters[k] for k in keys]
-    n_var = len(spec.variants)
-    if spec.method == "grid":
-        axes = [d.levels(spec.grid_points) for d in dists]
-        axes.append(np.arange(n_var) if n_var else np.array([-1]))
-        mesh = np.meshgrid(*axes, indexing="ij")
-        flat = [m.reshape(-1) for m in mesh]
-        values = np.stack(flat[:-1], axis=1) if keys else np.zeros((flat[-1].size, 0))
-        variant = flat[-1].astype(int)
-    else:
-        d = len(keys) + (1 if n_var > 1 else 0)
-        u = _unit_points(spec.method, spec.samples, d, spec.seed)
-        values = np.stack([dist.from_unit(u[:, i]) for i, dist in enumerate(dists)], axis=1) \
-            if keys else np.zeros((spec.samples, 0))
-        if n_var > 1:
-            variant = np.minimum((u[:, -1] * n_var).astype(int), n_var - 1)
-        else:
-            variant = np.full(spec.samples, 0 if n_var == 1 else -1)
-    labels = tuple("base" if v < 0 else spec.variants[v][0] for v in variant)
-    bases = [c.digest() for _, c in spec.variants] or [spec.base.digest()]
-    digests = []
-    for i in range(variant.size):
-        base = bases[max(int(variant[i]), 0)]
-        text = base + "|" + "|".join(f"{k}={values[i, j]!r}" for j, k in enumerate(keys))
-        digests.append(hashlib.sha256(text.encode()).hexdigest())
-    return Samples(keys=keys, values=values, variant=variant, labels=labels,
-                   digests=tuple(digests))
+    return Sampler(spec).take(0, spec.size)
+
+
+def sample_checks(spec: StudySpec, samples: Samples) -> np.ndarray:
+    """The vehicle cross-check each sampled vehicle fails (index into
+    :data:`tiltgain.vehicle_checks.CROSS_CHECKS`), -1 where it is a vehicle.
+
+    Every sample is checked as ``validate`` checks a vehicle file
+    (:func:`tiltgain.vehicle_checks.failed_check`): its variant's values with the sampled
+    ones put in.
+
+    Returns
+    -------
+    ndarray of int8
+        Shape (n,).
+    """
+    out = np.full(samples.size, -1, dtype=np.int8)
+    column = {k: j for j, k in enumerate(samples.keys)}
+    for v in np.unique(samples.variant):
+        pos = np.flatnonzero(samples.variant == v)
+        base = spec.base if v < 0 else spec.variants[int(v)][1]
+        values: dict[str, Any] = vehicle_values(base.vehicle)
+        for key in KEYS:
+            if key in column:
+                values[key] = samples.values[pos, column[key]]
+        out[pos] = np.broadcast_to(failed_check(values), pos.shape)
+    return out

@@ -1,9 +1,8 @@
 """Studies: every sampled vehicle through the sweep, in chunks that can run anywhere.
 
-:func:`plan` cuts the samples into chunks of a fixed size, each addressed by the SHA-256 of
-the study's digest and its vehicles' digests (so a finished chunk is found again whatever ran
-it); :func:`run_chunk` is a pure function of picklable arguments that a process pool or a
-Dask worker calls; :func:`assemble` puts the chunks back in sample order. The results do not
+:func:`run_chunk` sweeps the vehicles of one chunk, a pure function of picklable arguments
+that a process pool or a Dask worker calls (:mod:`tiltgain.workflows.study_executor` cuts
+the study into chunks, addresses them and puts them back in sample order). The results do not
 depend on the chunk size, the number of workers or where a chunk ran (the batched core is
 deterministic row by row).
 
@@ -17,39 +16,20 @@ Nothing here reads or writes files.
 
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..linear.batch import ParamSet
-from .batch import STATUS, batch_sweep
-from .sampling import Samples, StudySpec
+from .batch import batch_sweep
+from .sampling import StudySpec
 
-__all__ = ["Chunk", "ChunkResult", "StudyResult", "CHUNK_SIZE", "CHUNK_FORMAT", "METRICS", "plan",
-           "run_chunk", "assemble"]
+__all__ = ["ChunkResult", "StudyResult", "CHUNK_SIZE", "METRICS", "run_chunk"]
 
 CHUNK_SIZE = 250
 """Vehicles per chunk: about 0.2 s of work on one core, small enough to spread over workers
 and to lose little when a study is interrupted, large enough that the scheduling overhead per
 task (a few ms for a Dask task) stays below 5 %."""
-
-
-@dataclass(frozen=True)
-class Chunk:
-    """A slice of the samples.
-
-    Attributes
-    ----------
-    start, stop : int
-        Sample positions [start, stop).
-    key : str
-        Content address: SHA-256 of the study digest and the vehicles' digests.
-    """
-
-    start: int
-    stop: int
-    key: str
 
 
 METRICS = ("peak_ay", "min_inner_load", "peak_dfz", "wheel_lifted", "rolled_over")
@@ -88,8 +68,8 @@ class StudyResult:
     K_dtheta : ndarray
         [rad/rad], shape (N, S).
     status : ndarray of str
-        ``ok``, ``held``, ``least-rise``, ``infeasible`` or ``unstable`` (see
-        :data:`~tiltgain.design.batch.STATUS`), shape (N, S).
+        ``ok``, ``held``, ``least-rise``, ``infeasible``, ``unstable`` or ``inconsistent``
+        (see :data:`~tiltgain.design.sampling.STUDY_STATUS`), shape (N, S).
     excess_db : ndarray
         Excess over the criterion at the chosen gain [dB], shape (N, S).
     dfz_ratio : ndarray
@@ -115,25 +95,6 @@ class StudyResult:
     dfz_ratio: np.ndarray
     checks: tuple[str, ...] = ()
     metrics: np.ndarray | None = None
-
-
-CHUNK_FORMAT = "2"
-"""Version of what a chunk holds, part of its key: 2 = statuses held/least-rise by
-``sweep.infeasible`` and load-transfer ratios against the paper's DTC (chunks saved by
-earlier versions are not reused)."""
-
-
-def plan(spec: StudySpec, samples: Samples, size: int = CHUNK_SIZE) -> list[Chunk]:
-    """The chunks of a study, in sample order."""
-    digest = spec.digest()
-    out = []
-    for start in range(0, samples.size, size):
-        stop = min(start + size, samples.size)
-        h = hashlib.sha256(f"chunk-format {CHUNK_FORMAT}\n{digest}".encode())
-        for d in samples.digests[start:stop]:
-            h.update(d.encode())
-        out.append(Chunk(start, stop, h.hexdigest()))
-    return out
 
 
 def run_chunk(spec: StudySpec, keys: tuple[str, ...], values: np.ndarray,
@@ -171,29 +132,3 @@ def run_chunk(spec: StudySpec, keys: tuple[str, ...], values: np.ndarray,
             r = np.where(res.dfz_peak_dtc > 0, res.dfz_peak / res.dfz_peak_dtc, 0.0)
         ratio[pos] = np.where(np.isfinite(r), r, 0.0)
     return ChunkResult(K_dtheta=K, status=status, excess_db=excess, dfz_ratio=ratio)
-
-
-def assemble(spec: StudySpec, samples: Samples, chunks: list[Chunk],
-             results: list[ChunkResult]) -> StudyResult:
-    """The study's result from its chunks' results (in the order of ``chunks``)."""
-    S = len(spec.base.sweep.speeds)
-
-    def cat(name: str, dtype) -> np.ndarray:
-        if not results:
-            return np.zeros((0, S), dtype=dtype)
-        return np.concatenate([getattr(r, name) for r in results], axis=0).astype(dtype)
-
-    assert sum(c.stop - c.start for c in chunks) == samples.size
-    status = np.asarray(STATUS, dtype=object)[cat("status", int)]
-    n_checks = len(spec.checks)
-    parts = [r.metrics if r.metrics is not None else
-             np.zeros((r.K_dtheta.shape[0], 0, len(METRICS))) for r in results]
-    metrics = (np.concatenate(parts, axis=0) if parts else
-               np.zeros((0, n_checks, len(METRICS))))
-    return StudyResult(name=spec.name, digest=spec.digest(), method=spec.method,
-                       keys=samples.keys, values=samples.values, variants=samples.labels,
-                       digests=samples.digests,
-                       speeds=np.asarray(spec.base.sweep.speeds_ms, dtype=float),
-                       K_dtheta=cat("K_dtheta", float), status=status.astype(str),
-                       excess_db=cat("excess_db", float), dfz_ratio=cat("dfz_ratio", float),
-                       checks=tuple(c.label for c in spec.checks), metrics=metrics)

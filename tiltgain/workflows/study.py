@@ -1,9 +1,13 @@
 """A study written out: every vehicle a study file samples through the sweep, and its checks.
 
-:func:`write_study` is what ``tiltgain study`` runs: the study file read, its vehicles sampled
-(:func:`tiltgain.design.sampling.sample`), the chunks run or found finished
-(:func:`~.study_executor.run_study`, with the chunk cache in ``OUT/.tiltgain-chunks``), then
-study.csv, study.json and the plots published together.
+:func:`write_study` is what ``tiltgain study`` runs. Before any work: the output folder is
+checked, the ``--scheduler`` address too (and the scheduler must answer), the study file is
+read, and the chunk cache (outside the output folder: ``.OUT.tiltgain-cache`` next to it, or
+``--cache``) is opened and locked. Then the vehicles are sampled, run (or found in the cache)
+and written chunk by chunk, in sample order, straight into the staging folder: study.csv and
+study.json grow as the chunks finish, and nothing holds the whole table. Last come
+study.meta.json (the provenance and the summary), the plots, and the publish step. The cache
+is kept: an unchanged rerun finds every chunk.
 """
 
 from __future__ import annotations
@@ -12,15 +16,23 @@ import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..design.sampling import Samples, StudySpec
+import numpy as np
+
+from ..design.sampling import STUDY_STATUS, StudySpec, sample_checks
 from ..design.study import CHUNK_SIZE, StudyResult
+from ..io.reports.study_tables import StudySummary, StudyTables
 from ..io.staging import check_out, staged_output, write_text
+from ..io.staging.chunk_cache import ChunkCache, default_cache
+from ..io.staging.output_folder import out_error
 from .progress import ProgressCallback
+from .study_executor import SCHEDULER_TIMEOUT, StudyRunner, scheduler_address
 
-__all__ = ["StudyRun", "CACHE_FOLDER", "write_study"]
+__all__ = ["StudyRun", "write_study", "PLOT_VEHICLES"]
 
-CACHE_FOLDER = ".tiltgain-chunks"
-"""The folder of finished chunks inside the output folder."""
+PLOT_VEHICLES = 100_000
+"""Most vehicles study.png and checks.png are drawn from: a larger study is drawn from every
+k-th vehicle (k = ceil(N / PLOT_VEHICLES), said in the title); the tables and the summary
+always cover every vehicle."""
 
 
 @dataclass(frozen=True)
@@ -30,95 +42,166 @@ class StudyRun:
     Attributes
     ----------
     spec : StudySpec
-    samples : Samples
-    result : StudyResult
+    summary : StudySummary
+        Per speed the statuses and the spread of the gain, per check its outcome, and the
+        vehicles that are not vehicles (a failed cross-check).
     chunks : int
         Chunks of the study.
     found : int
         Chunks found finished in the cache (not run again).
+    cache : Path or None
+        The cache folder (kept; delete it to recompute).
+    notes : tuple of str
+        What was mended on the way (a damaged chunk in the cache, run again).
     out : Path
     written : tuple of str
     """
 
     spec: StudySpec
-    samples: Samples
-    result: StudyResult
+    summary: StudySummary
     chunks: int
     found: int
+    cache: Path | None
+    notes: tuple[str, ...]
     out: Path
     written: tuple[str, ...]
 
     @property
     def unstable(self) -> int:
         """Vehicles whose linear model is unstable at some speed (no gain there)."""
-        import numpy as np
+        return self.summary.unstable
 
-        return int(np.any(self.result.status == "unstable", axis=1).sum())
+    @property
+    def inconsistent(self) -> int:
+        """Sampled vehicles that fail a cross-check of the vehicle file (no gains at all)."""
+        return sum(self.summary.inconsistent.values())
 
 
 def write_study(study: str | Path, out: str | Path, *, jobs: int | None = None,
-                scheduler: str | None = None, chunk_size: int = CHUNK_SIZE,
-                plots: bool = True, progress: ProgressCallback | None = None) -> StudyRun:
-    """Run the study of ``study`` and write its results table into ``out``.
+                scheduler: str | None = None,
+                scheduler_timeout: float = SCHEDULER_TIMEOUT,
+                chunk_size: int = CHUNK_SIZE, cache: str | Path | None = None,
+                use_cache: bool = True, plots: bool = True,
+                progress: ProgressCallback | None = None) -> StudyRun:
+    """Run the study of ``study`` and write its results tables into ``out``.
 
     Parameters
     ----------
     study : str or Path
         The study file.
     out : str or Path
-        The output folder (checked first, replaced as a whole); the finished chunks are kept
-        in its :data:`CACHE_FOLDER` so that an interrupted study resumes.
+        The output folder (checked first, replaced as a whole).
     jobs : int, optional
         Local worker processes (default: all cores).
     scheduler : str, optional
         A Dask scheduler's address (``tcp://HOST:PORT``).
+    scheduler_timeout : float
+        Seconds the scheduler has to answer.
     chunk_size : int
         Vehicles per chunk.
+    cache : str or Path, optional
+        The folder of finished chunks (default ``.OUT.tiltgain-cache`` next to ``out``).
+    use_cache : bool
+        False: keep no chunks (nothing resumes).
     plots : bool
         Write study.png (gain bands) and, with checks, checks.png too.
     progress : callable, optional
         Called as ``progress(done, total, "chunks")``.
+
+    Raises
+    ------
+    TiltgainError
+        ConfigError or OutputError or EnvironmentSetupError (bad input: nothing is run or
+        written), ModelError (a failure naming the computation; nothing is written, the
+        finished chunks are kept).
     """
-    from ..design.sampling import sample
     from ..io.inputs.study_file import load_study
-    from ..io.reports.study_tables import study_csv, study_json
-    from .study_executor import run_study
 
     out = check_out(out)
+    address = scheduler_address(scheduler) if scheduler else None
+    if not scheduler_timeout > 0:
+        from ..errors import EnvironmentSetupError
+
+        raise EnvironmentSetupError(f"--scheduler-timeout: must be a number of seconds > 0, "
+                                    f"got {scheduler_timeout:g}")
     spec = load_study(study)
-    samples = sample(spec)
-    chunks = -(-samples.size // chunk_size)
-    result, found = run_study(spec, samples, jobs=jobs, scheduler=scheduler,
-                              chunk_size=chunk_size, cache=out / CACHE_FOLDER,
-                              progress=progress)
-    names = ["study.csv", "study.json"]
-    with staged_output(out) as stage:
-        write_text(stage / names[0], study_csv(result, spec.base))
-        write_text(stage / names[1], study_json(result, spec.base))
-        if plots:
-            from ..plots import save, study_figure
+    store = None
+    if use_cache:
+        folder = Path(cache) if cache is not None else default_cache(out)
+        _check_cache_place(folder, out)
+        store = ChunkCache(folder, "--cache" if cache is not None else "the chunk cache")
+        store.open()
+    try:
+        runner = StudyRunner(spec, jobs=jobs, scheduler=address,
+                             scheduler_timeout=scheduler_timeout, chunk_size=chunk_size,
+                             cache=store, progress=progress)
+        names = ["study.csv", "study.meta.json", "study.json"]
+        with staged_output(out) as stage:
+            tables, summary = _write_tables(spec, runner, stage)
+            if plots:
+                names += _plots(spec, tables, stage)
+    finally:
+        if store is not None:
+            store.close()
+    return StudyRun(spec, summary, runner.chunks, runner.found,
+                    store.folder if store is not None else None, tuple(runner.notes), out,
+                    tuple(names))
 
-            save(study_figure(*_stable_for_plot(result, f"{spec.name}: {samples.size} "
-                                                        f"vehicles ({spec.method})")),
-                 stage / "study.png")
-            names.append("study.png")
-            if result.checks:
-                from ..plots import checks_figure
 
-                save(checks_figure(result), stage / "checks.png")
-                names.append("checks.png")
-    return StudyRun(spec, samples, result, chunks, found, out, tuple(names))
+def _check_cache_place(folder: Path, out: Path) -> None:
+    """The cache may not be the output folder, inside it, or hold it."""
+    import os
+
+    cache, target = Path(os.path.abspath(folder)), Path(os.path.abspath(out))
+    if cache == target or target in cache.parents or cache in target.parents:
+        raise out_error(out, f"and the chunk cache {folder} may not be inside one another "
+                             "(the output folder is replaced as a whole)")
 
 
-def _stable_for_plot(result: StudyResult, title: str) -> tuple[StudyResult, str]:
-    """The result with only the vehicles stable at every speed in its gains (for the gain
-    bands; the ok share still counts every vehicle), and the title saying how many were left
-    out. Unchanged when none is unstable."""
-    import numpy as np
+def _write_tables(spec: StudySpec, runner: StudyRunner,
+                  stage: Path) -> tuple[StudyTables, StudySummary]:
+    with open(stage / "study.csv", "w", encoding="utf-8", newline="\n") as csv, \
+            open(stage / "study.json", "w", encoding="utf-8", newline="\n") as doc:
+        tables = StudyTables(spec, runner.size, csv, doc)
+        for samples, result in runner:
+            tables.write(samples, result, sample_checks(spec, samples))
+        summary = tables.finish()
+    write_text(stage / "study.meta.json", tables.meta(summary))
+    return tables, summary
 
-    stable = ~np.any(result.status == "unstable", axis=1)
-    if stable.all():
-        return result, title
-    left = int((~stable).sum())
-    return (dataclasses.replace(result, K_dtheta=result.K_dtheta[stable]),
-            f"{title}; {left} unstable left out of the gain bands")
+
+def _plots(spec: StudySpec, tables: StudyTables, stage: Path) -> list[str]:
+    """study.png and (with checks) checks.png, drawn from at most :data:`PLOT_VEHICLES`
+    vehicles (every k-th of a larger study)."""
+    from ..plots import save, study_figure
+
+    n = tables.vehicles
+    step = max(-(-n // PLOT_VEHICLES), 1)
+    pick = np.arange(0, n, step)
+    codes = tables.codes[pick]
+    status = np.asarray(STUDY_STATUS)[codes]
+    with_gain = ~np.any(np.isin(status, ("unstable", "inconsistent")), axis=1)
+    title = f"{spec.name}: {n} vehicles ({spec.method})"
+    if step > 1:
+        title += f"; drawn from every {step}th"
+    left = int((~with_gain).sum())
+    if left:
+        title += f"; {left} without a gain at some speed left out of the gain bands"
+    speeds = np.asarray(spec.base.sweep.speeds_ms, dtype=float)
+    result = StudyResult(name=spec.name, digest=spec.digest(), method=spec.method,
+                         keys=tuple(spec.parameters), values=np.zeros((0, 0)), variants=(),
+                         digests=(), speeds=speeds, K_dtheta=tables.gains[pick][with_gain],
+                         status=status, excess_db=np.zeros((0, 0)),
+                         dfz_ratio=np.zeros((0, 0)),
+                         checks=tuple(c.label for c in spec.checks),
+                         metrics=tables.metrics[pick])
+    save(study_figure(result, title), stage / "study.png")
+    names = ["study.png"]
+    if spec.checks:
+        from ..plots import checks_figure
+
+        ran = tables.failed[pick] < 0
+        save(checks_figure(dataclasses.replace(result, metrics=tables.metrics[pick][ran])),
+             stage / "checks.png")
+        names.append("checks.png")
+    return names

@@ -1,38 +1,64 @@
 """Run a study's chunks: in this process, on local cores, or on a Dask cluster; resume.
 
-The study is cut into chunks (:func:`tiltgain.design.study.plan`); each runs through the
-batched sweep (:func:`tiltgain.design.study.run_chunk`) and the study's non-linear checks
-(:func:`run_chunk_checked`). Finished chunks are kept in a
-:class:`~tiltgain.io.staging.chunk_cache.ChunkCache` by their content address, so a rerun of
-the same study runs only the chunks not already done, whichever executor ran them before.
+The study's vehicles are cut into chunks of ``chunk_size`` in sample order and drawn chunk by
+chunk (:class:`~tiltgain.design.sampling.Sampler`), so no step holds every vehicle. Each chunk
+runs through the batched sweep (:func:`tiltgain.design.study.run_chunk`) and the study's
+non-linear checks (:func:`run_chunk_checked`); a sampled vehicle that fails a cross-check of
+the vehicle file (:func:`~tiltgain.design.sampling.sample_checks`) is not swept: its rows get
+the status ``inconsistent``. :class:`StudyRunner` hands the finished chunks back in sample
+order as they finish, with at most a few chunks per worker in flight, so a study of any size
+runs in bounded memory.
+
+Finished chunks are kept in a :class:`~tiltgain.io.staging.chunk_cache.ChunkCache` under
+their content address (:func:`chunk_key`: the study's digest, the chunk's position and the
+digest of its sampled values), so a rerun runs only the chunks not already done, whichever
+executor ran them before. A chunk read back is checked (its digest by the cache, its meaning
+here: statuses, gains in range, shapes); one that fails is run again and said so.
 
 ``dask.distributed`` is imported only when a scheduler address is given (the optional extra
-``pip install 'tiltgain[dask]'``).
+``pip install 'tiltgain[dask]'``); the address is checked first (:func:`scheduler_address`),
+the connection must answer within ``scheduler_timeout``, and a worker lost mid-study is
+replaced by the cluster (its chunks run on the others). A local worker process that dies
+is replaced too (:data:`RESTARTS` times), and the finished chunks stay in the cache.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
 import os
-from collections.abc import Callable, Sequence
+import re
+import threading
+from collections.abc import Callable, Iterator
 from concurrent.futures import Future
-from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
-from ..design.sampling import Samples, StudySpec
-from ..design.study import CHUNK_SIZE, Chunk, ChunkResult, StudyResult, assemble, plan, run_chunk
-from ..errors import EnvironmentSetupError
-from ..io.staging.chunk_cache import ChunkCache
+from .. import __version__
+from ..design.sampling import (
+    INCONSISTENT,
+    STUDY_STATUS,
+    Sampler,
+    Samples,
+    StudySpec,
+    sample_checks,
+)
+from ..design.study import CHUNK_SIZE, METRICS, ChunkResult, StudyResult, run_chunk
+from ..errors import EnvironmentSetupError, ModelError
+from ..io.staging.chunk_cache import CACHE_FORMAT, ChunkCache
 from .progress import ProgressCallback
 
-__all__ = ["run_study", "default_jobs", "run_chunk_checked"]
+__all__ = ["run_study", "default_jobs", "run_chunk_checked", "StudyRunner", "chunk_key",
+           "scheduler_address", "check_chunk", "SCHEDULER_TIMEOUT", "RESTARTS"]
 
-ChunkArgs = tuple[StudySpec, tuple[str, ...], np.ndarray, np.ndarray]
-"""The arguments of :func:`run_chunk_checked` for one chunk."""
-
-Work = Sequence[tuple[int, ChunkArgs]]
-Finish = Callable[[int, ChunkResult], None]
+SCHEDULER_TIMEOUT = 10.0
+"""Seconds a Dask scheduler has to answer (``--scheduler-timeout``)."""
+RESTARTS = 3
+"""How often the local worker processes are started again after one died, before the
+study stops (exit 3; the finished chunks are kept)."""
+_CODE = {name: i for i, name in enumerate(STUDY_STATUS)}
+_NO_GAIN = (_CODE["unstable"], _CODE[INCONSISTENT])
 
 
 def default_jobs() -> int:
@@ -43,161 +69,549 @@ def default_jobs() -> int:
         return max(os.cpu_count() or 1, 1)
 
 
+# --------------------------------------------------------------------------------------------
+# One chunk.
+
+
 def run_chunk_checked(spec: StudySpec, keys: tuple[str, ...], values: np.ndarray,
                       variant: np.ndarray) -> ChunkResult:
-    """:func:`~tiltgain.design.study.run_chunk`, then the study's non-linear checks.
+    """Sweep the vehicles of one chunk and run the study's non-linear checks on them (a pure
+    function of picklable arguments: what a worker runs).
 
-    Each vehicle runs each check's manoeuvre at its speed with a fixed gain or with its own
-    schedule (the sweep's gains at the breakpoint speeds, interpolated as the C header does).
-    A run the model cannot integrate gets metrics 0 and the flags -1 (not run).
+    A vehicle that fails a cross-check is not swept: status ``inconsistent`` at every speed,
+    gains, excesses, ratios and metrics 0 (the tables leave them empty). Each other vehicle
+    runs each check's manoeuvre at its speed with a fixed gain or with its own schedule (the
+    sweep's gains at the breakpoint speeds, interpolated as the C header does). A run the
+    model cannot integrate gets metrics 0 and the flags -1 (not run).
     """
-    import dataclasses
+    n, S = variant.size, len(spec.base.sweep.speeds)
+    failed = sample_checks(spec, Samples(keys, values, variant, ()))
+    ok = np.flatnonzero(failed < 0)
+    if ok.size == n:
+        res = run_chunk(spec, keys, values, variant)
+    else:
+        res = ChunkResult(K_dtheta=np.zeros((n, S)),
+                          status=np.full((n, S), _CODE[INCONSISTENT], dtype=np.int8),
+                          excess_db=np.zeros((n, S)), dfz_ratio=np.zeros((n, S)))
+        if ok.size:
+            part = run_chunk(spec, keys, values[ok], variant[ok])
+            for name in ("K_dtheta", "status", "excess_db", "dfz_ratio"):
+                getattr(res, name)[ok] = getattr(part, name)
+    if not spec.checks:
+        return res
+    out = np.zeros((n, len(spec.checks), len(METRICS)))
+    for k in ok.tolist():
+        out[k] = _checks_of(spec, keys, values[k], int(variant[k]), res.K_dtheta[k])
+    out = np.where(np.isfinite(out), out, 0.0)
+    return dataclasses.replace(res, metrics=out)
 
-    from ..design.study import METRICS
+
+def _checks_of(spec: StudySpec, keys: tuple[str, ...], values: np.ndarray, variant: int,
+               gains: np.ndarray) -> np.ndarray:
+    """The metrics of every check of one vehicle (shape (checks, len(METRICS)))."""
     from ..errors import TiltgainError
     from ..linear.batch import ParamSet
     from ..linear.controller import GainTable, controller_gains, demand_gains
     from ..nonlinear.metrics import manoeuvre_metrics
     from ..nonlinear.runs import ControllerSetting, run_manoeuvre
 
-    res = run_chunk(spec, keys, values, variant)
-    if not spec.checks:
-        return res
-    n = variant.size
-    out = np.zeros((n, len(spec.checks), len(METRICS)))
+    base = spec.base if variant < 0 else spec.variants[variant][1]
+    cols = {key: values[j:j + 1] for j, key in enumerate(keys)}
+    vehicle = ParamSet.from_values(base.vehicle, cols).vehicle(0) if cols else base.vehicle
+    cfg = dataclasses.replace(spec.base, vehicle=vehicle)
     speeds = np.asarray(spec.base.sweep.speeds_ms, dtype=float)
-    for k in range(n):
-        v = int(variant[k])
-        base = spec.base if v < 0 else spec.variants[v][1]
-        cols = {key: values[k:k + 1, j] for j, key in enumerate(keys)}
-        vehicle = ParamSet.from_values(base.vehicle, cols).vehicle(0) if cols else base.vehicle
-        cfg = dataclasses.replace(spec.base, vehicle=vehicle)
-        table = None
-        for c, check in enumerate(spec.checks):
-            if check.gain is not None:
-                gains = controller_gains(vehicle, check.speed, check.gain)
-            else:
-                if table is None:
-                    dem = [demand_gains(vehicle, x) for x in speeds]
-                    table = GainTable(speeds=speeds, K_dtheta=res.K_dtheta[k],
-                                      K_delta_d=np.array([d.K_delta_d for d in dem]),
-                                      K_theta_d=np.array([d.K_theta_d for d in dem]),
-                                      status=tuple("ok" for _ in speeds))
-                gains = table.at(check.speed)
+    out = np.zeros((len(spec.checks), len(METRICS)))
+    table = None
+    for c, check in enumerate(spec.checks):
+        if check.gain is not None:
+            setting = controller_gains(vehicle, check.speed, check.gain)
+        else:
+            if table is None:
+                dem = [demand_gains(vehicle, x) for x in speeds]
+                table = GainTable(speeds=speeds, K_dtheta=gains,
+                                  K_delta_d=np.array([d.K_delta_d for d in dem]),
+                                  K_theta_d=np.array([d.K_theta_d for d in dem]),
+                                  status=tuple("ok" for _ in speeds))
+            setting = table.at(check.speed)
+        try:
+            traj = run_manoeuvre(cfg, check.manoeuvre, check.speed,
+                                 [ControllerSetting(check.label, setting)])[0]
+            m = manoeuvre_metrics(traj, check.manoeuvre)
+            out[c] = [m.peak_ay, m.min_inner_wheel_load, m.peak_dfz, float(m.wheel_lifted),
+                      float(m.rolled_over)]
+        except TiltgainError:
+            out[c] = [0.0, 0.0, 0.0, -1.0, -1.0]
+    return out
+
+
+def chunk_key(spec_digest: str, samples: Samples) -> str:
+    """The content address of a chunk: SHA-256 of the cache format, the tool's version, the
+    study's digest, the chunk's position and the digest of its sampled values."""
+    h = hashlib.sha256(f"{CACHE_FORMAT}\ntiltgain {__version__}\n{spec_digest}\n"
+                       f"{samples.start}+{samples.size}\n".encode())
+    h.update(samples.content_digest().encode())
+    return h.hexdigest()
+
+
+def check_chunk(spec: StudySpec, samples: Samples, result: ChunkResult) -> str | None:
+    """What makes a chunk read back from the cache unusable, or None.
+
+    Its statuses must be codes of :data:`~tiltgain.design.sampling.STUDY_STATUS`, the
+    ``inconsistent`` ones exactly the vehicles that fail a cross-check; every number finite;
+    gains in [0, k_max] (0 where there is none), excesses and ratios >= 0, the check flags
+    -1, 0 or 1.
+    """
+    status = result.status
+    if status.min(initial=0) < 0 or status.max(initial=0) >= len(STUDY_STATUS):
+        return "holds a status code that no study writes"
+    failed = sample_checks(spec, samples) >= 0
+    if not np.array_equal(np.all(status == _CODE[INCONSISTENT], axis=1), failed) or \
+            np.any((status == _CODE[INCONSISTENT]) & ~failed[:, None]):
+        return "marks other vehicles inconsistent than the vehicle checks do"
+    arrays = [result.K_dtheta, result.excess_db, result.dfz_ratio]
+    if result.metrics is not None:
+        arrays.append(result.metrics)
+    if not all(np.all(np.isfinite(a)) for a in arrays):
+        return "holds a number that is not finite"
+    no_gain = np.isin(status, _NO_GAIN)
+    K = result.K_dtheta
+    if np.any(K < 0) or np.any(K > spec.base.sweep.k_max) or np.any(K[no_gain] != 0):
+        return f"holds a gain outside [0, {spec.base.sweep.k_max:g}]"
+    if np.any(result.excess_db < 0) or np.any(result.dfz_ratio < 0):
+        return "holds a negative excess or load-transfer ratio"
+    if result.metrics is not None:
+        flags = result.metrics[:, :, 3:]
+        if not np.all(np.isin(flags, (-1.0, 0.0, 1.0))):
+            return "holds a check flag other than -1, 0 or 1"
+    return None
+
+
+# --------------------------------------------------------------------------------------------
+# The scheduler.
+
+_HOST = re.compile(r"^(\[[0-9A-Fa-f:.]{2,45}\]|[A-Za-z0-9]([A-Za-z0-9.-]{0,251}[A-Za-z0-9])?)$")
+_SCHEMES = {"tls": "tls:// needs the certificates of a secured cluster, which tiltgain "
+                   "does not take",
+            "inproc": "inproc:// reaches a scheduler inside this process only",
+            "ucx": "ucx:// needs UCX, which tiltgain does not install",
+            "ws": "ws:// needs a websocket cluster", "wss": "wss:// needs a websocket cluster"}
+
+
+def scheduler_address(text: str) -> str:
+    """A ``--scheduler`` value checked and written out: ``tcp://HOST:PORT``.
+
+    ``HOST:PORT`` without a scheme means tcp. HOST is a name, an IPv4 address or an IPv6
+    address in brackets; PORT is 1 to 65535.
+
+    Raises
+    ------
+    EnvironmentSetupError
+        Naming ``--scheduler`` and what is wrong (exit 2): an unknown or unsupported scheme,
+        no port, a malformed host or port.
+    """
+    shown = "".join(ch if ch.isprintable() else "?" for ch in str(text))[:80]
+    where = f"--scheduler {shown}"
+    usage = "expected tcp://HOST:PORT, e.g. tcp://10.0.0.5:8786"
+    raw = str(text).strip()
+    scheme, sep, rest = raw.partition("://")
+    if not sep:
+        scheme, rest = "tcp", raw
+    scheme = scheme.lower()
+    if scheme in _SCHEMES:
+        raise EnvironmentSetupError(f"{where}: {_SCHEMES[scheme]}; {usage}")
+    if scheme != "tcp":
+        raise EnvironmentSetupError(f"{where}: unknown scheme '{scheme[:20]}://'; {usage}")
+    host, colon, port = rest.rpartition(":")
+    if not colon or not host:
+        raise EnvironmentSetupError(f"{where}: needs a host and a port; {usage}")
+    if not re.fullmatch(r"[0-9]{1,5}", port) or not 1 <= int(port) <= 65535:
+        raise EnvironmentSetupError(f"{where}: the port must be a number from 1 to 65535; "
+                                    f"{usage}")
+    if not _HOST.match(host):
+        raise EnvironmentSetupError(f"{where}: '{host[:60]}' is not a host name or address; "
+                                    f"{usage}")
+    return f"tcp://{host}:{int(port)}"
+
+
+def _connect(address: str, timeout: float) -> Any:
+    """A Dask client of ``address`` that answered within ``timeout`` seconds.
+
+    The connection is made on a daemon thread that is given up after the timeout, so a port
+    that accepts and never answers cannot hang the study.
+    """
+    try:
+        from dask.distributed import Client
+    except ImportError:
+        raise EnvironmentSetupError("--scheduler needs dask.distributed: pip install "
+                                    "'tiltgain[dask]'") from None
+    box: dict[str, Any] = {}
+
+    def connect() -> None:
+        try:
+            box["client"] = Client(address, timeout=timeout)
+        except BaseException as exc:  # noqa: BLE001 - reported in the caller's thread
+            box["error"] = exc
+
+    thread = threading.Thread(target=connect, name="tiltgain-dask-connect", daemon=True)
+    thread.start()
+    thread.join(timeout + 1.0)
+    if thread.is_alive() or not box:
+        raise EnvironmentSetupError(f"--scheduler {address}: no answer within {timeout:g} s "
+                                    "(is a Dask scheduler listening there? "
+                                    "--scheduler-timeout gives it longer)")
+    error = box.get("error")
+    if isinstance(error, (OSError, TimeoutError)):
+        raise EnvironmentSetupError(f"--scheduler {address}: cannot connect "
+                                    f"({' '.join(str(error).split())[:160]})")
+    if error is not None:
+        raise EnvironmentSetupError(f"--scheduler {address}: did not answer as a Dask "
+                                    f"scheduler ({type(error).__name__}: "
+                                    f"{' '.join(str(error).split())[:100]})")
+    return box["client"]
+
+
+# --------------------------------------------------------------------------------------------
+# Where chunks run.
+
+ChunkArgs = tuple[StudySpec, tuple[str, ...], np.ndarray, np.ndarray]
+
+
+class _Backend(Protocol):
+    workers: int
+
+    def submit(self, i: int, args: ChunkArgs) -> None: ...
+
+    def next_done(self) -> tuple[int, ChunkResult]: ...
+
+    def close(self, wait: bool = True) -> None: ...
+
+
+class _InProcess:
+    """Chunks run one after the other in this process."""
+
+    workers = 1
+
+    def __init__(self, fn: Callable[..., ChunkResult]):
+        self.fn = fn
+        self.queue: list[tuple[int, ChunkArgs]] = []
+
+    def submit(self, i: int, args: ChunkArgs) -> None:
+        self.queue.append((i, args))
+
+    def next_done(self) -> tuple[int, ChunkResult]:
+        i, args = self.queue.pop(0)
+        return i, self.fn(*args)
+
+    def close(self, wait: bool = True) -> None:
+        self.queue.clear()
+
+
+class _LocalPool:
+    """Chunks on local worker processes; a pool whose process died is started again and
+    the chunks in flight are run again (:data:`RESTARTS` times)."""
+
+    def __init__(self, jobs: int, fn: Callable[..., ChunkResult]):
+        self.workers = jobs
+        self.fn = fn
+        self.restarts = 0
+        self.pool = self._start()
+        self.pending: dict[Future[ChunkResult], tuple[int, ChunkArgs]] = {}
+
+    def _start(self) -> Any:
+        import concurrent.futures as cf
+
+        return cf.ProcessPoolExecutor(max_workers=self.workers)
+
+    def submit(self, i: int, args: ChunkArgs) -> None:
+        self.pending[self.pool.submit(self.fn, *args)] = (i, args)
+
+    def next_done(self) -> tuple[int, ChunkResult]:
+        import concurrent.futures as cf
+        from concurrent.futures.process import BrokenProcessPool
+
+        while True:
+            done, _ = cf.wait(list(self.pending), return_when=cf.FIRST_COMPLETED)
+            fut = next(iter(done))
+            i, args = self.pending.pop(fut)
             try:
-                traj = run_manoeuvre(cfg, check.manoeuvre, check.speed,
-                                     [ControllerSetting(check.label, gains)])[0]
-                m = manoeuvre_metrics(traj, check.manoeuvre)
-                out[k, c] = [m.peak_ay, m.min_inner_wheel_load, m.peak_dfz,
-                             float(m.wheel_lifted), float(m.rolled_over)]
-            except TiltgainError:
-                out[k, c] = [0.0, 0.0, 0.0, -1.0, -1.0]
-    out = np.where(np.isfinite(out), out, 0.0)
-    return dataclasses.replace(res, metrics=out)
+                return i, fut.result()
+            except BrokenProcessPool:
+                self.restarts += 1
+                lost = [(i, args), *self.pending.values()]
+                self.pending.clear()
+                self.pool.shutdown(wait=False, cancel_futures=True)
+                if self.restarts > RESTARTS:
+                    first = min(j for j, _ in lost)
+                    raise ModelError(f"study: a local worker process died {self.restarts} "
+                                     f"times (the last time with chunk {first + 1} in "
+                                     "flight; killed by the system, out of memory?); the "
+                                     "chunks finished so far are kept in the cache, run "
+                                     "the study again to resume") from None
+                self.pool = self._start()
+                for j, a in sorted(lost, key=lambda x: x[0]):
+                    self.submit(j, a)
+
+    def close(self, wait: bool = True) -> None:
+        for fut in self.pending:
+            fut.cancel()
+        self.pool.shutdown(wait=wait, cancel_futures=True)
 
 
-def run_study(spec: StudySpec, samples: Samples, *, jobs: int | None = None,
-              scheduler: str | None = None, chunk_size: int = CHUNK_SIZE,
-              cache: Path | None = None, progress: ProgressCallback | None = None,
-              ) -> tuple[StudyResult, int]:
-    """Run every chunk not already in ``cache``, and assemble the study.
+class _Dask:
+    """Chunks on a Dask cluster: the spec is sent once to every worker; a worker lost
+    mid-study is the cluster's to replace (its tasks run again elsewhere)."""
+
+    def __init__(self, client: Any, spec: StudySpec, fn: Callable[..., ChunkResult]):
+        from dask.distributed import wait
+
+        self.client, self.fn, self.wait = client, fn, wait
+        self.workers = max(sum(client.nthreads().values()), 1)
+        self.spec = client.scatter(spec, broadcast=True)
+        self.pending: dict[Any, int] = {}
+
+    def submit(self, i: int, args: ChunkArgs) -> None:
+        fut = self.client.submit(self.fn, self.spec, *args[1:], pure=False)
+        self.pending[fut] = i
+
+    def next_done(self) -> tuple[int, ChunkResult]:
+        from dask.distributed import KilledWorker
+
+        done = self.wait(list(self.pending), return_when="FIRST_COMPLETED").done
+        fut = next(iter(done))
+        i = self.pending.pop(fut)
+        try:
+            return i, fut.result()
+        except KilledWorker as exc:
+            raise ModelError(f"study: chunk {i + 1} killed the Dask workers that ran it "
+                             f"({' '.join(str(exc).split())[:120]}); the chunks finished "
+                             "so far are kept in the cache") from None
+
+    def close(self, wait: bool = True) -> None:
+        for fut in self.pending:
+            fut.cancel()
+        self.client.close()
+
+
+# --------------------------------------------------------------------------------------------
+# The study.
+
+
+class StudyRunner:
+    """The chunks of a study in sample order, run or found in the cache as they are needed.
+
+    Iterating gives ``(samples, result)`` for every chunk in order; at most a few chunks per
+    worker are sampled, in flight or finished but not yet handed on, so memory does not
+    grow with the study.
 
     Parameters
     ----------
     spec : StudySpec
-    samples : Samples
+    samples : Samples, optional
+        The vehicles to run (default: the study's own, drawn chunk by chunk).
     jobs : int, optional
         Local worker processes (default: all cores this process may use); 1 runs in this
         process. Ignored with ``scheduler``.
     scheduler : str, optional
-        Address of a Dask scheduler, e.g. ``tcp://10.0.0.5:8786``.
+        Address of a Dask scheduler (:func:`scheduler_address`).
+    scheduler_timeout : float
+        Seconds the scheduler has to answer.
     chunk_size : int
         Vehicles per chunk (part of each chunk's address).
-    cache : Path, optional
-        Folder of finished chunks (created); None: nothing saved.
+    cache : ChunkCache, optional
+        An open cache; None: nothing is kept.
     progress : callable, optional
-        Called as ``progress(done, total, "chunks")`` with the chunks finished (or found)
-        so far, each time that number grows.
+        Called as ``progress(done, total, "chunks")`` each time that number grows.
+    fn : callable
+        What a worker runs on a chunk (the tests put a failing one in).
+
+    Attributes
+    ----------
+    chunks : int
+    found : int
+        Chunks found finished in the cache.
+    notes : list of str
+        What went wrong and was mended (a damaged chunk run again).
+    """
+
+    def __init__(self, spec: StudySpec, samples: Samples | None = None, *,
+                 jobs: int | None = None, scheduler: str | None = None,
+                 scheduler_timeout: float = SCHEDULER_TIMEOUT, chunk_size: int = CHUNK_SIZE,
+                 cache: ChunkCache | None = None, progress: ProgressCallback | None = None,
+                 fn: Callable[..., ChunkResult] = run_chunk_checked):
+        self.spec = spec
+        self.samples = samples
+        self.size = samples.size if samples is not None else spec.size
+        self.chunk_size = max(int(chunk_size), 1)
+        self.chunks = -(-self.size // self.chunk_size)
+        self.jobs = default_jobs() if jobs is None else max(int(jobs), 1)
+        self.scheduler = scheduler_address(scheduler) if scheduler else None
+        self.scheduler_timeout = scheduler_timeout
+        self.cache = cache
+        self.progress = progress
+        self.fn = fn
+        self.found = 0
+        self.notes: list[str] = []
+        self._client: Any = None
+        if self.scheduler:       # connect before any work: a bad scheduler fails at once
+            self._client = _connect(self.scheduler, scheduler_timeout)
+
+    def _take(self, sampler: Sampler | None, i: int) -> Samples:
+        start, stop = i * self.chunk_size, min((i + 1) * self.chunk_size, self.size)
+        if sampler is not None:
+            return sampler.take(start, stop)
+        assert self.samples is not None
+        s = self.samples
+        return Samples(keys=s.keys, values=s.values[start:stop], variant=s.variant[start:stop],
+                       labels=s.labels[start:stop], bases=s.bases, start=start)
+
+    def _backend(self) -> _Backend:
+        if self._client is not None:
+            client, self._client = self._client, None
+            return _Dask(client, self.spec, self.fn)
+        if self.jobs <= 1 or self.chunks <= 1:
+            return _InProcess(self.fn)
+        return _LocalPool(min(self.jobs, self.chunks), self.fn)
+
+    def __iter__(self) -> Iterator[tuple[Samples, ChunkResult]]:
+        spec, S, C = self.spec, len(self.spec.base.sweep.speeds), len(self.spec.checks)
+        digest = spec.digest()
+        sampler = Sampler(spec) if self.samples is None else None
+        backend: _Backend | None = None
+        ready: dict[int, tuple[Samples, ChunkResult]] = {}    # finished, not yet handed on
+        flying: dict[int, tuple[Samples, str]] = {}           # running
+        done = cursor = nxt = 0
+        failed = True
+        try:
+            while cursor < self.chunks:
+                window = 4 * (backend.workers if backend is not None else self.jobs) + 2
+                before = done
+                while nxt < self.chunks and len(ready) + len(flying) < window:
+                    samples = self._take(sampler, nxt)
+                    key = chunk_key(digest, samples)
+                    result = self._cached(key, samples, S, C, nxt)
+                    if result is not None:
+                        ready[nxt] = (samples, result)
+                        self.found += 1
+                        done += 1
+                    else:
+                        if backend is None:
+                            backend = self._backend()
+                        backend.submit(nxt, (spec, samples.keys, samples.values,
+                                             samples.variant))
+                        flying[nxt] = (samples, key)
+                    nxt += 1
+                if self.progress and done > before:
+                    self.progress(done, self.chunks, "chunks")
+                if cursor in ready:
+                    yield ready.pop(cursor)
+                    cursor += 1
+                    continue
+                assert backend is not None and flying
+                i, result = backend.next_done()
+                samples, key = flying.pop(i)
+                if self.cache is not None:
+                    self.cache.save(key, result)
+                ready[i] = (samples, result)
+                done += 1
+                if self.progress:
+                    self.progress(done, self.chunks, "chunks")
+            failed = False
+        finally:
+            if backend is not None:
+                if failed:
+                    _quietly(lambda: backend.close(wait=False))
+                else:
+                    backend.close()
+            if self._client is not None:
+                _quietly(self._client.close)
+                self._client = None
+
+    def _cached(self, key: str, samples: Samples, speeds: int, checks: int,
+                i: int) -> ChunkResult | None:
+        if self.cache is None or not self.cache.has(key):
+            return None
+        result, problem = self.cache.load(key, samples.size, speeds, checks)
+        if result is not None:
+            problem = check_chunk(self.spec, samples, result)
+        if problem is None:
+            return result
+        self.notes.append(f"chunk {i + 1} of {self.chunks} in the cache "
+                          f"({self.cache.path(key).name[:16]}...) {problem}; it was run again")
+        return None
+
+
+def _quietly(close: Callable[[], None]) -> None:
+    """Close a backend after a failure; a second error while closing would hide the first."""
+    try:
+        close()
+    except Exception:  # noqa: BLE001 - the first error is the one to report
+        pass
+
+
+def run_study(spec: StudySpec, samples: Samples | None = None, *, jobs: int | None = None,
+              scheduler: str | None = None, scheduler_timeout: float = SCHEDULER_TIMEOUT,
+              chunk_size: int = CHUNK_SIZE, cache: Any = None,
+              progress: ProgressCallback | None = None) -> tuple[StudyResult, int]:
+    """Run every chunk not already in ``cache`` and put the study together in memory.
+
+    For studies that fit in memory (tests, the Python API); ``tiltgain study`` streams the
+    chunks to its tables instead (:func:`tiltgain.workflows.study.write_study`).
+
+    Parameters
+    ----------
+    spec : StudySpec
+    samples : Samples, optional
+        Default: the study's own vehicles.
+    jobs, scheduler, scheduler_timeout, chunk_size, progress
+        As :class:`StudyRunner`.
+    cache : Path or ChunkCache, optional
+        Folder of finished chunks (created and locked for the run); None: nothing saved.
 
     Returns
     -------
     (StudyResult, int)
         The result and the number of chunks found in the cache.
     """
-    chunks = plan(spec, samples, chunk_size)
-    S = len(spec.base.sweep.speeds)
-    results: list[ChunkResult | None] = [None] * len(chunks)
-    store = ChunkCache(cache) if cache is not None else None
-    if store is not None:
+    from pathlib import Path
+
+    store = ChunkCache(Path(cache)) if isinstance(cache, (str, Path)) else cache
+    opened = isinstance(cache, (str, Path))
+    if opened:
         store.open()
-        for i, c in enumerate(chunks):
-            results[i] = store.load(c.key, c.stop - c.start, S, len(spec.checks))
-    found = sum(r is not None for r in results)
-    done = [found]
-    if progress and found:
-        progress(found, len(chunks), "chunks")
-    todo = [i for i, r in enumerate(results) if r is None]
-
-    def finish(i: int, result: ChunkResult) -> None:
-        results[i] = result
-        if store is not None:
-            store.save(chunks[i].key, result)
-        done[0] += 1
-        if progress:
-            progress(done[0], len(chunks), "chunks")
-
-    def args(c: Chunk) -> ChunkArgs:
-        return (spec, samples.keys, samples.values[c.start:c.stop],
-                samples.variant[c.start:c.stop])
-
-    if todo:
-        if scheduler:
-            _run_dask(scheduler, [(i, args(chunks[i])) for i in todo], finish)
-        else:
-            jobs = default_jobs() if jobs is None else jobs
-            if jobs <= 1 or len(todo) == 1:
-                for i in todo:
-                    finish(i, run_chunk_checked(*args(chunks[i])))
-            else:
-                _run_local(min(jobs, len(todo)), [(i, args(chunks[i])) for i in todo], finish)
-    finished = [r for r in results if r is not None]
-    assert len(finished) == len(chunks)
-    return assemble(spec, samples, chunks, finished), found
-
-
-def _run_local(jobs: int, work: Work, finish: Finish) -> None:
-    import concurrent.futures as cf
-
-    with cf.ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures: dict[Future[ChunkResult], int] = {
-            pool.submit(run_chunk_checked, *a): i for i, a in work}
-        try:
-            for fut in cf.as_completed(futures):
-                finish(futures[fut], fut.result())
-        except BaseException:
-            for fut in futures:
-                fut.cancel()
-            raise
-
-
-def _run_dask(address: str, work: Work, finish: Finish) -> None:
     try:
-        from dask.distributed import Client, as_completed
-    except ImportError:
-        raise EnvironmentSetupError("--scheduler needs dask.distributed: pip install "
-                                    "'tiltgain[dask]'") from None
-    try:
-        client = Client(address, timeout=10)
-    except (OSError, TimeoutError) as exc:
-        raise EnvironmentSetupError(f"--scheduler {address}: cannot connect ({exc})") \
-            from None
-    try:
-        spec = work[0][1][0]
-        spec_future = client.scatter(spec, broadcast=True)
-        futures: dict[Any, int] = {
-            client.submit(run_chunk_checked, spec_future, *a[1:], pure=False): i
-            for i, a in work}
-        for fut in as_completed(list(futures)):
-            finish(futures[fut], fut.result())
+        runner = StudyRunner(spec, samples, jobs=jobs, scheduler=scheduler,
+                             scheduler_timeout=scheduler_timeout, chunk_size=chunk_size,
+                             cache=store, progress=progress)
+        parts = list(runner)
     finally:
-        client.close()
+        if opened:
+            store.close()
+    return assemble(spec, parts), runner.found
+
+
+def assemble(spec: StudySpec, parts: list[tuple[Samples, ChunkResult]]) -> StudyResult:
+    """The study's result from its chunks (in sample order)."""
+    S = len(spec.base.sweep.speeds)
+    checks = len(spec.checks)
+
+    def cat(name: str, dtype: Any) -> np.ndarray:
+        if not parts:
+            return np.zeros((0, S), dtype=dtype)
+        return np.concatenate([getattr(r, name) for _, r in parts], axis=0).astype(dtype)
+
+    keys = parts[0][0].keys if parts else tuple(spec.parameters)
+    values = (np.concatenate([s.values for s, _ in parts], axis=0) if parts
+              else np.zeros((0, len(keys))))
+    metrics = (np.concatenate([r.metrics if r.metrics is not None else
+                               np.zeros((r.K_dtheta.shape[0], 0, len(METRICS)))
+                               for _, r in parts], axis=0) if parts
+               else np.zeros((0, checks, len(METRICS))))
+    status = np.asarray(STUDY_STATUS, dtype=object)[cat("status", int)]
+    return StudyResult(name=spec.name, digest=spec.digest(), method=spec.method, keys=keys,
+                       values=values,
+                       variants=tuple(x for s, _ in parts for x in s.labels),
+                       digests=tuple(x for s, _ in parts for x in s.digests),
+                       speeds=np.asarray(spec.base.sweep.speeds_ms, dtype=float),
+                       K_dtheta=cat("K_dtheta", float), status=status.astype(str),
+                       excess_db=cat("excess_db", float), dfz_ratio=cat("dfz_ratio", float),
+                       checks=tuple(c.label for c in spec.checks), metrics=metrics)

@@ -11,16 +11,15 @@ variant's file, line and the chain. :mod:`.vehicle_file` then validates the merg
 from __future__ import annotations
 
 import dataclasses
-import os
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
 from ...errors import ConfigError
 from ...params import SECTIONS
-from .yaml_reader import read_yaml, where_in
+from .yaml_reader import key_text, read_yaml, referenced_file, shorten, where_in
 
-__all__ = ["ResolvedFile", "read_vehicle_file"]
+__all__ = ["ResolvedFile", "read_vehicle_file", "MAX_CHAIN"]
 
 
 
@@ -82,48 +81,84 @@ class ResolvedFile:
         return out
 
 
+MAX_CHAIN = 16
+"""Most files in one ``extends:`` chain (the file given and its bases); the bundled variants
+use two."""
+
+
 def _chain_text(chain: Iterable[str]) -> str:
+    chain = list(chain)
+    if len(chain) > 6:
+        chain = [*chain[:3], f"... {len(chain) - 5} more ...", *chain[-2:]]
     return " -> ".join(chain)
 
 
 def read_vehicle_file(path: str | Path) -> ResolvedFile:
     """Read a vehicle file and merge the files it ``extends:`` into one mapping.
 
+    A base is opened only when its name passes
+    :func:`~.yaml_reader.referenced_file` (a ``.yaml``/``.yml`` regular file of at most 1 MB),
+    and used only when its top level is a mapping with tiltgain's keys; no message quotes
+    the content of a file that is not a vehicle file. Absolute and ``../`` names are allowed
+    (variants extend shared files); messages name the resolved path and the chain.
+
     Raises
     ------
     ConfigError
-        On a cycle, a missing base, a key or section the base does not have, or a bad
-        ``extends`` value, naming the file, line and chain.
+        On a cycle, a missing or unusable base, a chain longer than :data:`MAX_CHAIN`, a key
+        or section the base does not have, or a bad ``extends`` value, naming the file, line
+        and chain.
     """
     return _resolve(Path(path), (), ())
 
 
+def _not_vehicle_file(data: Any) -> str | None:
+    """Why ``data`` (a file's content) is not a vehicle file, without quoting it; None if it
+    may be one."""
+    if data is None:
+        return "is empty, not a tiltgain vehicle file"
+    if not isinstance(data, dict):
+        what = {"str": "text", "list": "a list"}.get(type(data).__name__,
+                                                     f"a {type(data).__name__}")
+        return (f"is not a tiltgain vehicle file: its top level is {what}, not a mapping of "
+                "name:, extends: and sections (lateral:, cabin:, ...)")
+    known = {"name", "extends", *SECTIONS}
+    if data and not any(key in known for key in data):
+        return (f"is not a tiltgain vehicle file: none of its {len(data)} top-level keys is "
+                "name:, extends: or a section (lateral:, cabin:, ...)")
+    return None
+
+
 def _resolve(path: Path, below: tuple[str, ...], real: tuple[Path, ...]) -> ResolvedFile:
     source = str(path)
-    data = read_yaml(path)
     chain = (*below, source)
-    if not isinstance(data, dict) or "extends" not in data:
-        if not isinstance(data, dict):
-            return ResolvedFile(data, chain)
+    tail = f" (chain: {_chain_text(chain)})" if below else ""
+    try:
+        data = read_yaml(path)
+    except ConfigError as exc:
+        if not below:
+            raise
+        raise ConfigError(exc.source, exc.key, f"{exc.problem}{tail}") from None
+    problem = _not_vehicle_file(data)
+    if problem:
+        raise ConfigError(source, "", f"{problem}{tail}")
+    if "extends" not in data:
         merged = _merged(data, source)
         for key, value in merged.items():
             if isinstance(value, dict):
                 merged[key] = _merged(value, source)
         return ResolvedFile(merged, chain)
     where = where_in(source, data, "extends")
+    if len(chain) >= MAX_CHAIN:
+        raise ConfigError(where, "extends", f"the chain is longer than {MAX_CHAIN} files "
+                          f"(chain: {_chain_text(chain)} -> ...)")
     text = data["extends"]
-    if not isinstance(text, str) or not text.strip():
-        raise ConfigError(where, "extends", "must name the base vehicle file, relative to this "
-                          f"one (e.g. extends: ../clever.yaml), got {text!r}")
-    base = Path(os.path.normpath(path.parent / text.strip()))
+    base = referenced_file(where, "extends", text, path.parent, _chain_text(chain))
     here = (*real, path.resolve())
-    if base.resolve() in here:
+    resolved = base.resolve()
+    if resolved in here:
         raise ConfigError(where, "extends", "makes a cycle: "
                           f"{_chain_text((*chain, str(base)))}")
-    if not base.is_file():
-        what = "is a directory" if base.is_dir() else "does not exist"
-        raise ConfigError(where, "extends", f"the base {base} {what} "
-                          f"(chain: {_chain_text((*chain, str(base)))})")
     parent = _resolve(base, chain, here)
     return ResolvedFile(_overlay(parent, data, source), parent.chain)
 
@@ -142,7 +177,8 @@ def _overlay(base: ResolvedFile, data: Mapping[str, Any], source: str) -> _Merge
                 merged.lines[key] = getattr(data, "lines", {}).get(key, 0)
                 merged.files[key] = source
                 continue
-            raise ConfigError(where, key, f"the base has no such section (chain: {chain}); a "
+            raise ConfigError(where, key_text(key), f"the base has no such section (chain: "
+                              f"{chain}); a "
                               "variant can only change what its base gives")
         if key == "name" or not isinstance(merged[key], dict):
             merged[key] = value
@@ -151,7 +187,7 @@ def _overlay(base: ResolvedFile, data: Mapping[str, Any], source: str) -> _Merge
             continue
         if not isinstance(value, dict):
             raise ConfigError(where, key, "must be a mapping of the keys the variant changes, "
-                              f"got {value!r}")
+                              f"got {shorten(value)}")
         body = _merged(merged[key], "")
         for sub, raw in value.items():
             if sub not in body:

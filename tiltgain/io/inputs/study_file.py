@@ -24,21 +24,24 @@ Every problem is a one-line ConfigError naming the file, line, key and problem.
 from __future__ import annotations
 
 import dataclasses
+import re
 from pathlib import Path
 from typing import Any
 
 from ...config import Config
 from ...design.sampling import METHODS, Check, Distribution, StudySpec
 from ...errors import ConfigError
-from ...params import SECTIONS
+from ...params import SECTIONS, SPEED_RANGE_KMH, SweepSettings
 from ...units import kmh_to_ms
 from .quantities import format_value, parse_quantity
 from .vehicle_file import load_config
-from .yaml_reader import read_yaml, where_in
+from .yaml_reader import read_yaml, referenced_file, shorten, where_in
 
 __all__ = ["load_study", "MAX_VEHICLES"]
 
 MAX_VEHICLES = 10_000_000
+_GAIN = next(f for f in dataclasses.fields(SweepSettings) if f.name == "k_max").metadata["bound"]
+"""The range a fixed gain of a check may take: 0, or that of ``sweep.k_max`` (as ``--gain``)."""
 KEYS = ("name", "vehicle", "method", "samples", "seed", "grid_points", "parameters", "variants",
         "checks")
 
@@ -57,7 +60,7 @@ def _int(data: Any, key: str, source: str, default: int, low: int, high: int) ->
     raw = data.get(key, default)
     if isinstance(raw, bool) or not isinstance(raw, int) or not low <= raw <= high:
         raise ConfigError(where_in(source, data, key), key,
-                          f"must be a whole number from {low} to {high}, got {raw!r}")
+                          f"must be a whole number from {low} to {high}, got {shorten(raw)}")
     return raw
 
 
@@ -68,10 +71,10 @@ def _distribution(key: str, raw: Any, where: str) -> Distribution:
                           "(write section.key, e.g. lateral.sigma_f)")
     usage = "expected {uniform: [lo, hi]} or {normal: [mean, sd]}, each with the unit"
     if not isinstance(raw, dict) or len(raw) != 1:
-        raise ConfigError(where, f"parameters.{key}", f"{usage}, got {raw!r}")
+        raise ConfigError(where, f"parameters.{key}", f"{usage}, got {shorten(raw)}")
     kind, pair = next(iter(raw.items()))
     if kind not in ("uniform", "normal") or not isinstance(pair, list) or len(pair) != 2:
-        raise ConfigError(where, f"parameters.{key}", f"{usage}, got {raw!r}")
+        raise ConfigError(where, f"parameters.{key}", f"{usage}, got {shorten(raw)}")
     unit = f.metadata.get("unit", "")
     values = []
     for item in pair:
@@ -131,14 +134,12 @@ def load_study(path: str | Path, base: Config | None = None) -> StudySpec:
         if "vehicle" not in data:
             raise ConfigError(source, "vehicle", "missing (the base vehicle file, relative to "
                               "the study file)")
-        if not isinstance(data["vehicle"], str):
-            raise ConfigError(where_in(source, data, "vehicle"), "vehicle",
-                              "must be a file name")
-        base = load_config(here / data["vehicle"])
+        base = load_config(referenced_file(where_in(source, data, "vehicle"), "vehicle",
+                                           data["vehicle"], here))
     method = data.get("method", "sobol")
     if method not in METHODS:
         raise ConfigError(where_in(source, data, "method"), "method",
-                          f"must be one of {', '.join(METHODS)}; got {method!r}")
+                          f"must be one of {', '.join(METHODS)}; got {shorten(method)}")
     samples = _int(data, "samples", source, 1000, 1, MAX_VEHICLES)
     seed = _int(data, "seed", source, 0, 0, 2 ** 32 - 1)
     points = _int(data, "grid_points", source, 3, 1, 1000)
@@ -154,7 +155,8 @@ def load_study(path: str | Path, base: Config | None = None) -> StudySpec:
                           "must be a list of vehicle file names")
     variants = []
     for v in variants_raw:
-        cfg = load_config(here / v)
+        cfg = load_config(referenced_file(where_in(source, data, "variants"), "variants", v,
+                                          here))
         for what, a, b in (("actuator", cfg.vehicle.model.actuator, base.vehicle.model.actuator),
                            ("steer demand law", cfg.vehicle.controller.steer_demand,
                             base.vehicle.controller.steer_demand)):
@@ -190,21 +192,27 @@ def _checks(data: Any, source: str, here: Path) -> tuple[Check, ...]:
         key = f"checks[{n}]"
         if not isinstance(item, dict) or "manoeuvre" not in item or "speed" not in item or \
                 set(item) - {"manoeuvre", "speed", "gain"}:
-            raise ConfigError(where, key, f"{usage}, got {item!r}")
-        if not isinstance(item["manoeuvre"], str):
-            raise ConfigError(where, f"{key}.manoeuvre", "must be a file name")
-        path = here / item["manoeuvre"]
-        man = load_manoeuvre(path)
+            raise ConfigError(where, key, f"{usage}, got {shorten(item)}")
+        man = load_manoeuvre(referenced_file(where, f"{key}.manoeuvre", item["manoeuvre"],
+                                             here))
         kmh, problem = parse_quantity(item["speed"], "km/h", False)
-        if problem or kmh is None or not kmh > 0:
-            raise ConfigError(where, f"{key}.speed", problem or "must be > 0 km/h")
+        lo, hi = SPEED_RANGE_KMH
+        if not problem and kmh is not None and not lo <= kmh <= hi:
+            problem = f"must be in [{lo:g}, {hi:g}] km/h, got {format_value(kmh)} km/h"
+        if problem or kmh is None:
+            raise ConfigError(where, f"{key}.speed", problem or "expected a speed in km/h")
         gain = item.get("gain", "schedule")
         k: float | None = None
         if gain != "schedule":
             k, problem = parse_quantity(gain, "rad/rad", False)
-            if problem or k is None or not k >= 0:
-                raise ConfigError(where, f"{key}.gain", problem or "must be >= 0 rad/rad")
-        label = f"{Path(item['manoeuvre']).stem}_{kmh:g}kmh".replace(".", "p").replace(",", "_")
+            if not problem and k is not None and not (k == 0 or _GAIN.contains(k)):
+                problem = (f"must be 0 or {_GAIN.text} rad/rad (the range of sweep.k_max), "
+                           f"got {format_value(k)} rad/rad")
+            if problem or k is None:
+                raise ConfigError(where, f"{key}.gain", problem or "expected a gain in rad/rad "
+                                  "or 'schedule'")
+        stem = re.sub(r"[^A-Za-z0-9_-]", "_", Path(item["manoeuvre"]).stem)[:40]
+        label = f"{stem}_{kmh:g}kmh".replace(".", "p")
         if k is not None:
             label += f"_k{k:g}".replace(".", "p")
         out.append(Check(label=label, manoeuvre=man, speed=kmh_to_ms(kmh), gain=k))

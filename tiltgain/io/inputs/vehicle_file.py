@@ -47,9 +47,10 @@ from ...params import (
     SweepSettings,
     VehicleParams,
 )
+from ...vehicle_checks import first_problem, vehicle_values
 from .extends import ResolvedFile, read_vehicle_file
 from .quantities import format_value, parse_number, parse_quantity
-from .yaml_reader import shorten, where_in
+from .yaml_reader import key_text, shorten, where_in
 
 __all__ = ["load_config", "config_from_file", "parse_config", "parse_set_option"]
 
@@ -213,7 +214,7 @@ def parse_config(data: Any, source: str, overrides: Iterable[Override] = ()) -> 
     expected = ["name", *SECTIONS]
     for key in data:
         if key not in expected:
-            raise ConfigError(where_in(source, data, key), key,
+            raise ConfigError(where_in(source, data, key), key_text(key),
                               f"unknown section (expected: {', '.join(expected)})")
     for key in expected:
         if key not in data:
@@ -234,7 +235,7 @@ def parse_config(data: Any, source: str, overrides: Iterable[Override] = ()) -> 
         names = [f.name for f in dataclasses.fields(cls)]
         for key in body:
             if key not in names:
-                raise ConfigError(where_in(source, body, key), f"{section}.{key}",
+                raise ConfigError(where_in(source, body, key), f"{section}.{key_text(key)}",
                                   f"unknown key (keys of '{section}': {', '.join(names)})")
         values = {}
         own[section] = {}
@@ -278,7 +279,9 @@ def _missing_text(f: dataclasses.Field[Any]) -> str:
 
 def _cross_checks(vehicle: VehicleParams, sweep: SweepSettings, source: str, data: Any,
                   by_key: Mapping[str, Override]) -> list[str]:
-    """Checks that involve more than one value; returns notes that are not errors."""
+    """Checks that involve more than one value: the vehicle's cross-checks
+    (:mod:`tiltgain.vehicle_checks`, the same that every sampled vehicle of a study meets)
+    and the sweep's grid size; returns notes that are not errors."""
 
     def fail(dotted: str, problem: str) -> None:
         section, key = dotted.split(".")
@@ -287,22 +290,9 @@ def _cross_checks(vehicle: VehicleParams, sweep: SweepSettings, source: str, dat
         raise ConfigError(where, dotted, problem)
 
     lat, cab, hyd = vehicle.lateral, vehicle.cabin, vehicle.hydraulics
-    if abs(lat.a + lat.b - lat.L) > 1e-3 * lat.L:
-        fail("lateral.L", f"must equal a + b = {format_value(lat.a + lat.b)} m, "
-                          f"got {format_value(lat.L)} m")
-    if cab.a_c >= lat.L:
-        fail("cabin.a_c", f"must be less than the wheelbase L = {format_value(lat.L)} m, "
-                          f"got {format_value(cab.a_c)} m")
-    if cab.a_theta >= lat.L:
-        fail("cabin.a_theta", f"must be less than the wheelbase L = {format_value(lat.L)} m, "
-                              f"got {format_value(cab.a_theta)} m")
-    if cab.m_c >= lat.m:
-        fail("cabin.m_c", f"must be less than the total mass m = {format_value(lat.m)} kg, "
-                          f"got {format_value(cab.m_c)} kg")
-    zero_load_gain = hyd.C_e * math.sqrt(hyd.P_s)
-    if hyd.K_q > zero_load_gain * (1 + 1e-9):
-        fail("hydraulics.K_q", f"cannot exceed the zero-load flow gain C_e·√P_s = "
-                               f"{zero_load_gain:.4g} m^3/s, got {hyd.K_q:.4g} m^3/s")
+    failed = first_problem(vehicle_values(vehicle))
+    if failed is not None:
+        fail(*failed)
     for key in ("band", "plot_band"):
         lo, hi = getattr(sweep, key)
         n = math.log10(hi / lo) * sweep.points_per_decade
@@ -321,8 +311,6 @@ def _cross_checks(vehicle: VehicleParams, sweep: SweepSettings, source: str, dat
                      f"small-signal tilt loop is {null_gain / hyd.K_q:.2f}x as fast as the "
                      "linear design's tau (docs/tilt-loop.md)")
     parts = cab.m_c + cab.m_r
-    if abs(parts - lat.m) > 0.1 * lat.m:
-        fail("lateral.m", f"differs from m_c + m_r = {format_value(parts)} kg by more than 10%")
     if abs(parts - lat.m) > 1e-6 * lat.m:
         notes.append(f"lateral.m = {format_value(lat.m)} kg differs from cabin.m_c + "
                      f"cabin.m_r = {format_value(parts)} kg "

@@ -13,13 +13,15 @@ control characters escaped, so every message is one short line.
 from __future__ import annotations
 
 import os
+import re
 import stat
 from pathlib import Path
 from typing import Any
 
 from ...errors import ConfigError
 
-__all__ = ["MAX_BYTES", "MAX_DEPTH", "read_yaml", "read_text_file", "shorten", "where_in"]
+__all__ = ["MAX_BYTES", "MAX_DEPTH", "read_yaml", "read_text_file", "referenced_file",
+           "shorten", "key_text", "where_in"]
 
 MAX_BYTES = 1_000_000
 """Largest file read [bytes]; the bundled vehicle file is under 10 kB."""
@@ -72,6 +74,19 @@ def shorten(value: Any, limit: int = _SHOW) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
+_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_.\-]{0,59}")
+
+
+def key_text(key: Any) -> str:
+    """A key as a message names it: the key itself when it looks like a name (letters, digits,
+    ``_.-``, at most 60), else only what it is, so that no message quotes the content of a
+    file that is not one of tiltgain's (a line of text read as a key)."""
+    if isinstance(key, str) and _NAME.fullmatch(key):
+        return key
+    return "(a key that is not a name)" if isinstance(key, str) else \
+        f"(a key of type {type(key).__name__})"
+
+
 class _Mapping(dict[str, Any]):
     """A YAML mapping that remembers the line of each key (1-based)."""
 
@@ -88,7 +103,7 @@ def _yaml_loader() -> Any:
             if self.check_event(yaml.AliasEvent):
                 event = self.peek_event()
                 raise yaml.composer.ComposerError(
-                    None, None, f"aliases (*{_escape(str(event.anchor))[:40]}) are not allowed "
+                    None, None, "aliases (*name) are not allowed "
                     "in tiltgain files; write the value out", event.start_mark)
             self._depth += 1
             try:
@@ -108,10 +123,11 @@ def _yaml_loader() -> Any:
             key = loader.construct_object(key_node, deep=deep)
             if not isinstance(key, str):
                 raise yaml.constructor.ConstructorError(
-                    None, None, f"key {shorten(key)} is not a name", key_node.start_mark)
+                    None, None, f"a key of type {type(key).__name__} is not a name",
+                    key_node.start_mark)
             if key in out:
                 raise yaml.constructor.ConstructorError(
-                    None, None, f"duplicate key {shorten(key)}", key_node.start_mark)
+                    None, None, f"duplicate key '{key_text(key)}'", key_node.start_mark)
             out[key] = loader.construct_object(value_node, deep=True)
             out.lines[key] = key_node.start_mark.line + 1
         return out
@@ -124,23 +140,34 @@ def read_text_file(path: str | Path, what: str = "file") -> str:
     """The text of a small UTF-8 file, or a one-line :class:`ConfigError`.
 
     Refuses a missing file, a folder, a pipe or device, a file larger than :data:`MAX_BYTES`,
-    a binary file (one holding NUL bytes) and text that is not UTF-8.
+    a binary file (one holding NUL bytes) and text that is not UTF-8. The file is opened
+    without blocking and its type checked on the open descriptor, so a pipe put in its place
+    cannot hang the reader; nothing of a refused file's content is quoted.
     """
     source = str(path)
     try:
-        info = os.stat(path)
-        if stat.S_ISDIR(info.st_mode):
-            raise IsADirectoryError
-        if not stat.S_ISREG(info.st_mode):   # a pipe or a device could block or never end
-            raise ConfigError(source, "", "is not a regular file (a pipe or a device)")
-        with open(path, "rb") as fh:
-            raw = fh.read(MAX_BYTES + 1)
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
     except FileNotFoundError:
         raise ConfigError(source, "", "no such file") from None
     except IsADirectoryError:
         raise ConfigError(source, "", "is a directory, not a file") from None
+    except (OSError, ValueError) as exc:     # ValueError: a NUL in the name
+        raise ConfigError(source, "", f"cannot be read ({_os_problem(exc)})") from None
+    try:
+        info = os.fstat(fd)
+        if stat.S_ISDIR(info.st_mode):
+            raise ConfigError(source, "", "is a directory, not a file")
+        if not stat.S_ISREG(info.st_mode):   # a pipe or a device could block or never end
+            raise ConfigError(source, "", "is not a regular file (a pipe or a device)")
+        if info.st_size > MAX_BYTES:
+            raise ConfigError(source, "", f"is larger than {MAX_BYTES // 1000} kB; a {what} "
+                                          "is a few kB of text")
+        with os.fdopen(fd, "rb", closefd=False) as fh:
+            raw = fh.read(MAX_BYTES + 1)
     except OSError as exc:
-        raise ConfigError(source, "", f"cannot be read ({exc.strerror or exc})") from None
+        raise ConfigError(source, "", f"cannot be read ({_os_problem(exc)})") from None
+    finally:
+        os.close(fd)
     if len(raw) > MAX_BYTES:
         raise ConfigError(source, "", f"is larger than {MAX_BYTES // 1000} kB; a {what} is "
                                       "a few kB of text")
@@ -153,6 +180,75 @@ def read_text_file(path: str | Path, what: str = "file") -> str:
         raise ConfigError(f"{source}:{line}", "", f"is not UTF-8 text (byte 0x"
                           f"{raw[exc.start]:02x} at offset {exc.start})") from None
     return text.removeprefix("\ufeff")
+
+
+def _os_problem(exc: BaseException) -> str:
+    """An operating-system error in words, without the path (the message names it)."""
+    if isinstance(exc, OSError) and exc.strerror:
+        return exc.strerror
+    return "its name holds a NUL character" if isinstance(exc, ValueError) else str(exc)[:80]
+
+
+_QUOTED = re.compile(r"'(?!<[a-z ]+>')[^']{2,}'|\"[^\"]{2,}\"")
+
+
+def _yaml_problem(text: str) -> str:
+    """A YAML parser's problem without the file's content: quoted text (a tag, a token the
+    parser found) is left out, a single character is kept (``found character '\\t'``)."""
+    return _escape(_QUOTED.sub("'...'", text))[:200]
+
+
+def referenced_file(where: str, key: str, text: Any, base: Path, chain: str = "",
+                    suffixes: tuple[str, ...] = (".yaml", ".yml")) -> Path:
+    """A file named inside another (``extends:``, a study's ``vehicle:``, ``variants:``,
+    ``checks:``), checked before it is opened; ``chain`` is the ``extends:`` chain so far,
+    which messages name with this file at its end.
+
+    The name must be text without control characters, each part at most 255 bytes, relative
+    to ``base`` (the folder of the file that names it) or absolute; the file must end in one
+    of ``suffixes`` and be a regular file (not a folder, a pipe or a device). Nothing is
+    opened here, so nothing of a file that is not one of tiltgain's is ever read or quoted.
+
+    Returns the path as it will be opened; every message names it resolved.
+
+    Raises
+    ------
+    ConfigError
+        At ``where`` (``file:line``), naming ``key``, the resolved path and ``chain``.
+    """
+    tail = f" (chain: {chain})" if chain else ""
+    if not isinstance(text, str) or not text.strip():
+        raise ConfigError(where, key, f"must name a {'/'.join(suffixes)} file, relative to "
+                          f"this one, got {shorten(text)}{tail}")
+    name = text.strip()
+    if any(not ch.isprintable() for ch in name):
+        raise ConfigError(where, key, f"the file name {shorten(name)} holds a control "
+                          f"character{tail}")
+    if len(name.encode("utf-8", "surrogatepass")) > 4000 or any(
+            len(part.encode("utf-8", "surrogatepass")) > 255 for part in name.split("/")):
+        raise ConfigError(where, key, f"the file name {shorten(name)} is longer than a file "
+                          f"system allows (255 bytes a part){tail}")
+    path = Path(os.path.normpath(base / name))
+    shown = os.path.abspath(path)
+    tail = f" (chain: {chain} -> {path})" if chain else ""
+    if path.suffix.lower() not in suffixes:
+        raise ConfigError(where, key, f"{shown} is not a {' or '.join(suffixes)} file, so it "
+                          f"is not read{tail}")
+    try:
+        info = os.stat(path)
+    except FileNotFoundError:
+        raise ConfigError(where, key, f"{shown} does not exist{tail}") from None
+    except (OSError, ValueError) as exc:
+        raise ConfigError(where, key, f"{shown} cannot be used ({_os_problem(exc)}){tail}") \
+            from None
+    if stat.S_ISDIR(info.st_mode):
+        raise ConfigError(where, key, f"{shown} is a directory, not a file{tail}")
+    if not stat.S_ISREG(info.st_mode):
+        raise ConfigError(where, key, f"{shown} is not a regular file (a pipe or a "
+                          f"device){tail}")
+    if info.st_size > MAX_BYTES:
+        raise ConfigError(where, key, f"{shown} is larger than {MAX_BYTES // 1000} kB{tail}")
+    return path
 
 
 def read_yaml(path: str | Path) -> Any:
@@ -180,7 +276,7 @@ def read_yaml(path: str | Path) -> Any:
         line = f":{mark.line + 1}" if mark is not None else ""
         problem = getattr(exc, "problem", None) or str(exc)
         raise ConfigError(f"{source}{line}", "",
-                          f"not valid YAML: {_escape(str(problem))[:200]}") from None
+                          f"not valid YAML: {_yaml_problem(str(problem))}") from None
     except RecursionError:  # pragma: no cover - MAX_DEPTH stops it first
         raise ConfigError(source, "", f"nested more than {MAX_DEPTH} levels deep") from None
     except (ValueError, OverflowError, TypeError) as exc:

@@ -40,8 +40,14 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from .output_folder import MANIFEST, check_out, out_error, remove_recorded, sibling_name, \
-    write_manifest
+from .output_folder import (
+    MANIFEST,
+    check_out,
+    out_error,
+    remove_recorded,
+    sibling_name,
+    write_manifest,
+)
 
 __all__ = ["staged_output", "publish", "exchange", "write_problem"]
 
@@ -180,7 +186,7 @@ def write_problem(exc: OSError, folder: Path) -> str | None:
     a quota, a file size limit) or no permission; None for any other error."""
     if exc.errno in _NO_SPACE:
         return (f"cannot be written: {exc.strerror or 'no space left'} while writing into "
-                f"{folder} (free some space there, or choose another --out)")
+                f"{folder} (free some space there)")
     if exc.errno in _NO_PERMISSION:
         return f"cannot be written: {exc.strerror or 'permission denied'} in {folder}"
     return None
