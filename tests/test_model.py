@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -126,7 +128,8 @@ def test_tyre_lag_adds_one_state_per_axle_and_tends_to_no_lag(variant, clever):
     assert lateral_dynamics(only_front, 10.0).A.shape == (3, 3)   # the paper's "third order"
     s = 2j * np.pi * np.array([0.1, 1.0, 3.0])
     no_lag = variant(**{"lateral.sigma_f": "0", "lateral.sigma_r": "0"}).vehicle.lateral
-    tiny = variant(**{"lateral.sigma_f": "1e-7", "lateral.sigma_r": "1e-7"}).vehicle.lateral
+    # below the file's bound (0 or >= 1 mm), so built directly: the model tends to no lag
+    tiny = dataclasses.replace(lat, sigma_f=1e-7, sigma_r=1e-7)
     np.testing.assert_allclose(lateral_dynamics(tiny, 10.0).response(s),
                                lateral_dynamics(no_lag, 10.0).response(s), rtol=1e-5)
 

@@ -82,8 +82,8 @@ def test_staged_output_publishes_all_or_nothing(tmp_path):
     assert list(tmp_path.iterdir()) == []        # no staging directory left behind
     with staged_output(out) as stage:
         (stage / "schedule.csv").write_text("one")
+        (stage / "bode_010kmh.png").write_text("a plot of this run")
     assert (out / "schedule.csv").read_text() == "one"
-    (out / "bode_010kmh.png").write_text("a file of an earlier run")
     with pytest.raises(RuntimeError):
         with staged_output(out) as stage:
             (stage / "schedule.csv").write_text("two")

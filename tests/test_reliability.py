@@ -456,7 +456,10 @@ def _set_cell(lines, row, column, value):
 
 @pytest.mark.parametrize("edit, words", [
     (lambda ls: _set_cell(ls, 0, "K_dtheta", "-0.4"), "K_dtheta: row 1: a steering gain must"),
-    (lambda ls: _set_cell(ls, 0, "K_dtheta", "inf"), "non-finite"),
+    (lambda ls: _set_cell(ls, 0, "K_dtheta", "inf"), "is not a number as tiltgain writes"),
+    (lambda ls: _set_cell(ls, 0, "K_dtheta", "1_0"), "is not a number as tiltgain writes"),
+    (lambda ls: _set_cell(ls, 0, "K_delta_d", " 0.3"), "is not a number as tiltgain writes"),
+    (lambda ls: _set_cell(ls, 0, "speed_kmh", "3" * 400), "is not a number as tiltgain"),
     (lambda ls: _set_cell(ls, 1, "status", "great"), "unknown status 'great'"),
     (lambda ls: _set_cell(ls, 1, "speed_kmh", "1e300"), "speed_kmh"),
 ])
@@ -513,7 +516,7 @@ def test_a_csv_that_does_not_match_its_sidecar_is_refused_unless_asked(cli, tmp_
     assert cli(*args, "--ignore-digest").exit_code == 0
 
 
-def test_the_sidecar_records_the_sha256_of_its_csv_and_old_sidecars_still_work(cli, tmp_path):
+def test_the_sidecar_records_the_sha256_of_its_csv_and_must_hold_it(cli, tmp_path):
     import hashlib
     import json
 
@@ -524,12 +527,20 @@ def test_the_sidecar_records_the_sha256_of_its_csv_and_old_sidecars_still_work(c
                                                  ).hexdigest()
     cfg = load_config(CLEVER)
     check_digest(read_schedule_csv(table / "schedule.csv"), cfg, str(CLEVER))
-    # a sidecar of an earlier version, without the key: matched by the digests alone
-    del doc["table_sha256"]
-    (table / "schedule.meta.json").write_text(json.dumps(doc), encoding="utf-8")
+    # the key is required: deleted, or not 64 hex digits, the table is refused (issue 17)
     lines = (table / "schedule.csv").read_text(encoding="utf-8").splitlines(keepends=True)
     (table / "schedule.csv").write_text("".join(lines[:3] + lines[4:]), encoding="utf-8")
-    check_digest(read_schedule_csv(table / "schedule.csv"), cfg, str(CLEVER))
+    for bad in (None, 12345, "", "x" * 64, doc["table_sha256"].upper()):
+        edited = {k: v for k, v in doc.items() if k != "table_sha256"}
+        if bad is not None:
+            edited["table_sha256"] = bad
+        (table / "schedule.meta.json").write_text(json.dumps(edited), encoding="utf-8")
+        with pytest.raises(ConfigError, match="records no table_sha256"):
+            check_digest(read_schedule_csv(table / "schedule.csv"), cfg, str(CLEVER))
+    for broken in ("", "[]", "{", "1" * 5000):     # a sidecar that is not one
+        (table / "schedule.meta.json").write_text(broken, encoding="utf-8")
+        with pytest.raises(ConfigError, match="is not the JSON sidecar"):
+            check_digest(read_schedule_csv(table / "schedule.csv"), cfg, str(CLEVER))
 
 
 def test_a_binary_schedule_is_exit_2(cli, tmp_path):

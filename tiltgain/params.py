@@ -59,11 +59,15 @@ class Bound:
     low_open: bool = False
     high_open: bool = False
     text: str = "finite"
+    zero: bool = False
+    """True when 0 is allowed besides the interval (0 meaning "absent": no tyre lag)."""
 
     def contains(self, x: float) -> bool:
-        """True when ``x`` is finite and inside the interval."""
+        """True when ``x`` is finite and inside the interval (or 0, where that is allowed)."""
         if not math.isfinite(x):
             return False
+        if self.zero and x == 0:
+            return True
         above = x > self.low if self.low_open else x >= self.low
         below = x < self.high if self.high_open else x <= self.high
         return above and below
@@ -75,22 +79,28 @@ class Bound:
             return f"must be a finite number, got {shown}"
         if self.contains(x):
             return None
-        text = self.text if not unit or not self.text.startswith("in ") else (
+        text = self.text if not unit or not self.text.startswith(("in ", "0 or in ")) else (
             f"{self.text} {unit}")
         if self.text.startswith("|x|"):
             return f"must satisfy {text}, got {shown}"
         return f"must be {text}, got {shown}"
 
 
-def between(low: float, high: float, low_open: bool = False, high_open: bool = False) -> Bound:
-    """The plausible range ``[low, high]`` (ends open where asked), e.g. ``in [0.05, 10]``.
+def between(low: float, high: float, low_open: bool = False, high_open: bool = False,
+            zero: bool = False) -> Bound:
+    """The plausible range ``[low, high]`` (ends open where asked), e.g. ``in [0.05, 10]``;
+    with ``zero``, 0 too (``0 or in [0.001, 5]``: 0 means absent, and the smallest value that
+    is not 0 stays far from the subnormals).
 
     Every parameter has one: wide enough for any real narrow tilting vehicle, narrow enough
     that the numerics stay finite (no subnormal or near-overflow values reach the models).
     """
     text = (f"in {'(' if low_open else '['}{_num(low)}, {_num(high)}"
             f"{')' if high_open else ']'}")
-    return Bound(low=low, high=high, low_open=low_open, high_open=high_open, text=text)
+    if zero:
+        text = f"0 or {text}"
+    return Bound(low=low, high=high, low_open=low_open, high_open=high_open, text=text,
+                 zero=zero)
 
 
 def _num(x: float) -> str:
@@ -158,9 +168,9 @@ class LateralParams:
     L: float = _q("m", "L", "wheelbase", between(0.1, 20))
     m: float = _q("kg", "m", "total vehicle mass", between(10, 1e4))
     sigma_f: float = _q("m", "σf", "front tyre relaxation length (eqs 16, 18); 0 = no lag",
-                        between(0, 5))
+                        between(0.001, 5, zero=True))
     sigma_r: float = _q("m", "σr", "rear tyre relaxation length (eqs 17, 18); 0 = no lag",
-                        between(0, 5))
+                        between(0.001, 5, zero=True))
 
 
 @dataclass(frozen=True)
@@ -169,9 +179,9 @@ class CabinParams:
 
     a_c: float = _q("m", "ac", "longitudinal distance of the cabin CoG behind the front axle "
                     "(figure 7; enters only eq 28, which linearises to zc = hc)",
-                    between(0, 20, low_open=True))
+                    between(0.001, 20))
     a_theta: float = _q("m", "aθ", "longitudinal distance of the tilt bearing behind the front "
-                        "axle (figure 7; enters only eq 28)", between(0, 20, low_open=True))
+                        "axle (figure 7; enters only eq 28)", between(0.001, 20))
     h_c: float = _q("m", "hc", "height of the cabin CoG above the ground", between(0.01, 5))
     h_r: float = _q("m", "hr", "height of the rear module CoG above the ground", between(0.01, 5))
     h_theta: float = _q("m", "hθ", "height of the tilt bearing above the ground", between(0.01, 5))

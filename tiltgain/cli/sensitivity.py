@@ -69,6 +69,6 @@ def command(
     if quiet:
         return
     typer.echo(sensitivity_table(run.sensitivity, top))
-    for note in sensitivity_notes(run.sensitivity):
+    for note in (*run.left_out, *sensitivity_notes(run.sensitivity)):
         typer.echo(f"note: {note}", err=True)
     typer.echo(f"wrote {', '.join(str(run.out / n) for n in run.written)}")

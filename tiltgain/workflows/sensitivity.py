@@ -16,7 +16,7 @@ from ..design.sensitivity import Sensitivity
 from ..io.inputs.vehicle_file import load_config
 from ..io.staging import check_out, staged_output, write_text
 
-__all__ = ["SensitivityRun", "write_sensitivity"]
+__all__ = ["SensitivityRun", "write_sensitivity", "consistent_keys"]
 
 PLOT_ROWS = 25
 """Fewest parameters the heat-map shows (more when the caller asks for more)."""
@@ -25,12 +25,14 @@ PLOT_ROWS = 25
 @dataclass(frozen=True)
 class SensitivityRun:
     """What :func:`write_sensitivity` did: the configuration, the elasticities, the output
-    folder and the names of the files written."""
+    folder, the names of the files written, and the parameters left out because a
+    perturbed vehicle is not a vehicle (:func:`consistent_keys`)."""
 
     config: Config
     sensitivity: Sensitivity
     out: Path
     written: tuple[str, ...]
+    left_out: tuple[str, ...] = ()
 
 
 def write_sensitivity(config: str | Path, out: str | Path, *,
@@ -55,7 +57,8 @@ def write_sensitivity(config: str | Path, out: str | Path, *,
 
     out = check_out(out)
     cfg = load_config(config, overrides)
-    sens = sensitivity(cfg)
+    keys, left_out = consistent_keys(cfg)
+    sens = sensitivity(cfg, keys=keys)
     names = ["sensitivity.csv", "sensitivity.json"]
     with staged_output(out) as stage:
         write_text(stage / names[0], sensitivity_csv(sens))
@@ -65,4 +68,42 @@ def write_sensitivity(config: str | Path, out: str | Path, *,
 
             save(sensitivity_figure(sens, top=max(top, PLOT_ROWS)), stage / "sensitivity.png")
             names.append("sensitivity.png")
-    return SensitivityRun(cfg, sens, out, tuple(names))
+    return SensitivityRun(cfg, sens, out, tuple(names), left_out)
+
+
+def consistent_keys(config: Config) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """The parameters whose perturbed vehicles are all vehicles, and notes on the others.
+
+    Each elasticity is computed from the vehicle with one value changed by the relative
+    steps of :data:`~tiltgain.design.sensitivity.STEPS` (p·(1 ± h)). A perturbed vehicle that
+    fails a cross-check of the vehicle file (:mod:`tiltgain.vehicle_checks`: a file with a
+    + b at the edge of L, m_c just below m) is not a vehicle, so that parameter gets no
+    elasticity: it is left out of the tables, and a note says which check it fails.
+
+    Returns
+    -------
+    (keys, notes)
+    """
+    from ..design.sensitivity import STEPS
+    from ..linear.batch import numeric_keys
+    from ..vehicle_checks import CROSS_CHECKS, KEYS, failed_check, vehicle_values
+
+    values = vehicle_values(config.vehicle)
+    keep, notes = [], []
+    for key in numeric_keys():
+        bad = None
+        if key in KEYS:
+            for h in STEPS:
+                for sign in (1.0, -1.0):
+                    moved = {**values, key: values[key] * (1.0 + sign * h)}
+                    i = int(failed_check(moved))
+                    if i >= 0 and bad is None:
+                        bad = (sign * h, CROSS_CHECKS[i])
+        if bad is None:
+            keep.append(key)
+        else:
+            step, check = bad
+            notes.append(f"{key}: left out: the vehicle with {key} x (1 {'+' if step > 0 else '-'}"
+                         f" {abs(step):g}) fails the vehicle check {check.name} ({check.key}), "
+                         "so it is not a vehicle and there is no elasticity")
+    return tuple(keep), tuple(notes)

@@ -15,12 +15,13 @@ from pathlib import Path
 
 from ..config import Config, Override
 from ..design.robust import Robust
+from ..design.sampling import StudySpec
 from ..design.sweep import Schedule
 from ..io.formats.tables import DEFAULT_FORMATS, outputs
 from ..io.inputs.vehicle_file import load_config
 from ..io.staging import check_out, staged_output, write_text
 
-__all__ = ["SweepRun", "design_schedule", "write_sweep"]
+__all__ = ["SweepRun", "design_schedule", "robust_over_vehicles", "write_sweep"]
 
 
 @dataclass(frozen=True)
@@ -66,14 +67,53 @@ def design_schedule(config: Config, robust_study: str | Path | None = None, *,
     (Schedule, Robust or None)
     """
     if robust_study is not None:
-        from ..design.robust import robust_schedule
         from ..io.inputs.study_file import load_study
 
-        rb = robust_schedule(config, load_study(robust_study, base=config))
+        rb = robust_over_vehicles(config, load_study(robust_study, base=config))
         return rb.schedule, rb
     from ..design.sweep import sweep
 
     return sweep(config, check_step_kmh=check_step_kmh, refine=refine, max_rows=max_rows), None
+
+
+def robust_over_vehicles(config: Config, spec: StudySpec) -> Robust:
+    """The robust schedule over the nominal vehicle and every sampled one that is a vehicle.
+
+    A sample that fails a cross-check of the vehicle file
+    (:func:`~tiltgain.design.sampling.sample_checks`) is not a vehicle: it is left out of the
+    common gain, and a note in the schedule's reports counts them by check and names the
+    first. The limiting vehicles keep their numbers in the study (0 the nominal one, i the
+    sample i − 1).
+    """
+    import dataclasses
+
+    import numpy as np
+
+    from ..design.robust import robust_schedule
+    from ..design.sampling import sample, sample_checks
+    from ..vehicle_checks import CROSS_CHECKS
+
+    samples = sample(spec)
+    failed = sample_checks(spec, samples)
+    kept = np.flatnonzero(failed < 0)
+    if kept.size == samples.size:
+        return robust_schedule(config, spec, samples)
+    subset = dataclasses.replace(samples, values=samples.values[kept],
+                                 variant=samples.variant[kept],
+                                 labels=tuple(samples.labels[i] for i in kept.tolist()))
+    rb = robust_schedule(config, spec, subset)
+    rows = tuple(dataclasses.replace(r, limiting_vehicle=int(kept[r.limiting_vehicle - 1]) + 1)
+                 if r.limiting_vehicle > 0 else r for r in rb.rows)
+    counts = np.bincount(failed[failed >= 0].astype(np.intp), minlength=len(CROSS_CHECKS))
+    which = ", ".join(f"{c.name} {n}" for c, n in zip(CROSS_CHECKS, counts.tolist(),
+                                                      strict=True) if n)
+    first = int(np.flatnonzero(failed >= 0)[0])
+    note = (f"{samples.size - kept.size} of {samples.size} sampled vehicles fail a cross-check "
+            f"of the vehicle file ({which}; first: vehicle {first + 1}, "
+            f"{CROSS_CHECKS[failed[first]].key}): they are not vehicles and are left out of "
+            "the robust schedule")
+    schedule = dataclasses.replace(rb.schedule, reports=(note, *rb.schedule.reports))
+    return dataclasses.replace(rb, schedule=schedule, rows=rows, n_vehicles=kept.size + 1)
 
 
 def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Override] = (),

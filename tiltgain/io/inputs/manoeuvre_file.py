@@ -47,8 +47,11 @@ AMPLITUDE = "amplitude"
 # any manoeuvre of a narrow vehicle, narrow enough that the runs stay bounded and finite.
 DURATION_RANGE = between(0.01, 600)
 """Length of a run or of a chirp [s]."""
-TIME_RANGE = between(0, 600)
-"""Start times, rise times and profile times [s]."""
+TIME_RANGE = between(0.001, 600, zero=True)
+"""Start times, rise times and profile times [s]: 0, or at least 1 ms (a time closer to 0 is
+no different for the vehicle, and subnormal ones stall the integrator)."""
+MIN_SPACING = 0.001
+"""Least time between two points of a profile [s]."""
 FREQUENCY_RANGE = between(0.001, 50)
 """Sine and chirp frequencies [Hz] (a vehicle's dynamics end below 10 Hz)."""
 AMPLITUDE_RANGES = {"a_yd": between(-50, 50), "steering_wheel": between(-20, 20)}
@@ -152,9 +155,10 @@ def _parse_points(source: str, body: Any, input_name: str, duration: float,
                                              f"{format_value(value)} {unit} at "
                                              f"{format_value(time)} s; add a "
                                              f"point [0 s, ...] or make this value 0")
-        if points and not time > points[-1][0]:
-            raise ConfigError(where, dotted, f"time must be after the previous point's "
-                                             f"({format_value(points[-1][0])} s), "
+        if points and not time >= points[-1][0] + MIN_SPACING:
+            raise ConfigError(where, dotted, f"time must be at least "
+                                             f"{format_value(MIN_SPACING)} s after the previous "
+                                             f"point's ({format_value(points[-1][0])} s), "
                                              f"got {format_value(time)} s "
                                              "(times must be strictly increasing)")
         points.append((time, value))

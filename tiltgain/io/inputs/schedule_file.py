@@ -21,6 +21,7 @@ import csv
 import dataclasses
 import io
 import json
+import os
 import re
 from pathlib import Path
 from typing import Any
@@ -40,6 +41,10 @@ _NEEDED = ("speed_kmh", "K_dtheta", "K_delta_d", "K_theta_d", "status")
 STATUSES = ("ok", "held", "least-rise", "infeasible")
 """The status values a table may hold (``infeasible`` only in tables of older versions)."""
 _DIGEST = re.compile(r"config sha256 ([0-9a-f]{64})\b")
+_SHA256 = re.compile(r"[0-9a-f]{64}")
+_NUMBER = re.compile(r"-?(?:[0-9]{1,30}(?:\.[0-9]{0,30})?|\.[0-9]{1,30})(?:[eE][-+]?[0-9]{1,3})?")
+"""A number as tiltgain's tables write one: no ``_`` (Python's float() takes ``1_0`` as 10),
+no spaces, no nan or inf, at most 30 digits on either side of the point."""
 
 
 def table_digest(comment: str) -> str | None:
@@ -71,10 +76,12 @@ def check_digest(table: GainTable, config: Config, config_source: str) -> None:
     config_source : str
         The vehicle file, for the message.
 
-    First, when the sidecar records ``table_sha256`` (tables of this version), the CSV must
-    be the one it describes: the SHA-256 of its text must equal it, so a schedule.csv copied
-    from another table, or edited, beside a right sidecar is refused. Sidecars of earlier
-    versions without the key are matched by the digests alone.
+    First, when there is a sidecar, it must record ``table_sha256`` and the CSV must be the
+    one it describes: the SHA-256 of its text must equal it, so a schedule.csv copied from
+    another table, or edited, beside a right sidecar is refused, and so is one whose sidecar
+    lost the key (or holds something else there). A sidecar that cannot be read is refused
+    too. Only a table of an older version, with its provenance in a comment line and no
+    sidecar, is matched by the digest of that line alone.
 
     Raises
     ------
@@ -83,9 +90,14 @@ def check_digest(table: GainTable, config: Config, config_source: str) -> None:
     """
     meta = _sidecar(Path(table.source))
     recorded_table = meta.get("table_sha256")
-    if isinstance(recorded_table, str):
+    if meta:
         from ..formats.provenance import table_sha256
 
+        if not isinstance(recorded_table, str) or not _SHA256.fullmatch(recorded_table):
+            raise ConfigError(table.source, "", f"its sidecar {meta_path(table.source)} "
+                              "records no table_sha256 (64 hex digits), so the CSV cannot be "
+                              "matched to it (sweep again, or --ignore-digest to use it "
+                              "anyway)")
         actual = table_sha256(read_text_file(table.source, "schedule.csv"))
         if actual != recorded_table:
             raise ConfigError(table.source, "", f"does not match its sidecar "
@@ -143,10 +155,13 @@ def read_schedule_csv(path: str | Path) -> GainTable:
                           "tiltgain sweep)")
     columns = {}
     for name in _NEEDED[:-1]:
-        try:
-            columns[name] = np.array([float(r[name]) for r in rows])
-        except (TypeError, ValueError):
-            raise ConfigError(source, name, "holds a value that is not a number") from None
+        for i, r in enumerate(rows):
+            cell = r[name]
+            if not isinstance(cell, str) or not _NUMBER.fullmatch(cell):
+                raise ConfigError(source, name, f"row {i + 1}: {shorten(cell)} is not a "
+                                  "number as tiltgain writes one (digits, '.', 'e'; no '_', "
+                                  "spaces, nan or inf)")
+        columns[name] = np.array([float(r[name]) for r in rows])
         if not np.all(np.isfinite(columns[name])):
             raise ConfigError(source, name, "holds a non-finite value")
     if np.any(np.diff(columns["speed_kmh"]) <= 0):
@@ -180,15 +195,32 @@ def meta_path(path: str | Path) -> Path:
 
 
 def _sidecar(path: Path) -> dict[str, Any]:
-    """The sidecar ``schedule.meta.json`` of a table as a mapping (empty when there is none)."""
-    try:
-        doc = json.loads(read_text_file(meta_path(path), "schedule.meta.json"))
-    except (ConfigError, ValueError):
+    """The sidecar ``schedule.meta.json`` of a table as a mapping (empty when there is none).
+
+    Raises
+    ------
+    ConfigError
+        When the sidecar exists but is not a JSON mapping (naming it).
+    """
+    meta = meta_path(path)
+    if not os.path.lexists(meta):
         return {}
-    return doc if isinstance(doc, dict) else {}
+    try:
+        doc = json.loads(read_text_file(meta, "schedule.meta.json"))
+    except ValueError:
+        doc = None
+    if not isinstance(doc, dict) or not doc:
+        raise ConfigError(str(meta), "", "is not the JSON sidecar tiltgain writes beside "
+                          "schedule.csv (sweep again, or --ignore-digest to use the table "
+                          "anyway)")
+    return doc
 
 
 def _sidecar_summary(path: Path) -> str:
-    """The provenance line from the sidecar, or ``""`` when there is none."""
-    summary = _sidecar(path).get("summary")
+    """The provenance line from the sidecar, or ``""`` when there is none (or it cannot be
+    read: :func:`check_digest` says so, unless the digests are ignored)."""
+    try:
+        summary = _sidecar(path).get("summary")
+    except ConfigError:
+        return ""
     return summary if isinstance(summary, str) else ""

@@ -189,13 +189,21 @@ def _os_problem(exc: BaseException) -> str:
     return "its name holds a NUL character" if isinstance(exc, ValueError) else str(exc)[:80]
 
 
-_QUOTED = re.compile(r"'(?!<[a-z ]+>')[^']{2,}'|\"[^\"]{2,}\"")
+_QUOTED = re.compile(r"'([^']{2,})'|\"([^\"]{2,})\"")
 
 
 def _yaml_problem(text: str) -> str:
     """A YAML parser's problem without the file's content: quoted text (a tag, a token the
-    parser found) is left out, a single character is kept (``found character '\\t'``)."""
-    return _escape(_QUOTED.sub("'...'", text))[:200]
+    parser found) is left out unless it is a name (``duplicate key 'rise'``) or a token
+    (``'<scalar>'``); a single character is kept (``found character '\\t'``)."""
+
+    def hide(m: re.Match[str]) -> str:
+        inner = m.group(1) or m.group(2) or ""
+        if _NAME.fullmatch(inner) or re.fullmatch(r"<[a-z ]+>", inner):
+            return m.group(0)
+        return "'...'"
+
+    return _escape(_QUOTED.sub(hide, text))[:200]
 
 
 def referenced_file(where: str, key: str, text: Any, base: Path, chain: str = "",
