@@ -260,7 +260,7 @@ def test_update_rewrites_the_committed_files(copy, tmp_path):
     (copy / "schedule.json").unlink()
     result = check(CLEVER, "--against", copy, "--update")
     assert result.exit_code == 0, result.output
-    assert sorted(p.name for p in copy.iterdir()) == ["schedule.csv", "schedule.h",
+    assert sorted(p.name for p in copy.glob("[!.]*")) == ["schedule.csv", "schedule.h",
                                                       "schedule.meta.json"]
     for name in ("schedule.csv", "schedule.meta.json", "schedule.h"):
         assert (copy / name).read_bytes() == (TABLES / "clever" / name).read_bytes()

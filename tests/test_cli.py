@@ -35,7 +35,7 @@ def test_sweep_writes_every_output(clever_path, cli, tmp_path):
     out = tmp_path / "run"
     result = cli("sweep", clever_path, "--out", out)
     assert result.exit_code == 0, result.output
-    names = sorted(p.name for p in out.iterdir() if p.name != ".tiltgain-manifest.json")
+    names = sorted(p.name for p in out.glob("[!.]*"))
     assert names[:3] == ["bode_010kmh.png", "bode_020kmh.png", "bode_030kmh.png"]
     assert {"schedule.csv", "schedule.h", "schedule.json", "schedule.png"} <= set(names)
     assert len([n for n in names if n.startswith("bode_")]) == 12
@@ -51,7 +51,7 @@ def test_sweep_format_and_no_plots_and_options(clever_path, cli, tmp_path):
                  "--speeds", "30,60", "--band", "0.01", "1.5", "--tol-db", "0.1",
                  "--criterion", "below-demand", "--set", "lateral.sigma_r=0.35")
     assert result.exit_code == 0, result.output
-    assert sorted(p.name for p in out.iterdir() if p.name != ".tiltgain-manifest.json") == ["schedule.csv", "schedule.meta.json"]
+    assert sorted(p.name for p in out.glob("[!.]*")) == ["schedule.csv", "schedule.meta.json"]
     meta = json.loads((out / "schedule.meta.json").read_text())
     assert "criterion below-demand, tol 0.1 dB, band 0.01-1.5 Hz" in meta["summary"]
     assert meta["overrides"]["lateral.sigma_r"] == "0.35"

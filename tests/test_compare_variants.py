@@ -41,7 +41,7 @@ def run(tmp_path_factory):
 
 def test_writes_markdown_csv_json_and_plots(run):
     out, output = run
-    names = sorted(p.name for p in out.iterdir() if p.name != ".tiltgain-manifest.json")
+    names = sorted(p.name for p in out.glob("[!.]*"))
     assert names == ["compare.csv", "compare.json", "compare.md", "compare_dfz.png",
                      "compare_k_dtheta.png"]
     for png in out.glob("*.png"):

@@ -281,7 +281,7 @@ def test_sweep_writes_the_calibration_formats(cli, tmp_path):
     result = cli("sweep", CLEVER, "--out", out, "--format", "c,dcm,cdfx,a2l", "--no-plots",
                     "--cal-prefix", "SDTC_", "-q")
     assert result.exit_code == 0, result.output
-    assert sorted(p.name for p in out.iterdir() if p.name != ".tiltgain-manifest.json") == ["schedule.a2l", "schedule.cdfx",
+    assert sorted(p.name for p in out.glob("[!.]*")) == ["schedule.a2l", "schedule.cdfx",
                                                      "schedule.dcm", "schedule_cal.c",
                                                      "schedule_cal.h"]
     assert "GRUPPENKENNLINIE SDTC_k_dtheta 12" in (out / "schedule.dcm").read_text()

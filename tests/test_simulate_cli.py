@@ -28,7 +28,7 @@ def test_simulate_writes_timeseries_metrics_and_plot(clever_path, cli, tmp_path,
     result = cli("simulate", clever_path, MANOEUVRES / "ramp-step-ayd.yaml", "--speed", 30,
                  "--schedule", schedule_csv, "--gain", 0, "--out", out)
     assert result.exit_code == 0, result.output
-    assert sorted(p.name for p in out.iterdir() if p.name != ".tiltgain-manifest.json") == ["metrics.json", "simulation.png",
+    assert sorted(p.name for p in out.glob("[!.]*")) == ["metrics.json", "simulation.png",
                                                       "timeseries.csv"]
     doc = json.loads((out / "metrics.json").read_text())
     labels = [r["label"] for r in doc["runs"]]
@@ -97,7 +97,7 @@ def test_compare_models_writes_the_fits(clever_path, cli, tmp_path):
     out = tmp_path / "cmp"
     result = cli("compare-models", clever_path, "--out", out, "--length", 5)
     assert result.exit_code == 0, result.output
-    names = sorted(p.name for p in out.iterdir() if p.name != ".tiltgain-manifest.json")
+    names = sorted(p.name for p in out.glob("[!.]*"))
     assert names == ["chirp_combined.png", "chirp_steer.png", "chirp_tilt.png", "chirps.csv",
                      "fit.json", "fit_ay.png", "fit_dfz.png", "tilt_fit.png"]
     doc = json.loads((out / "fit.json").read_text())

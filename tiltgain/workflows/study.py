@@ -173,6 +173,8 @@ def _write_tables(spec: StudySpec, runner: StudyRunner,
 def _plots(spec: StudySpec, tables: StudyTables, stage: Path) -> list[str]:
     """study.png and (with checks) checks.png, drawn from at most :data:`PLOT_VEHICLES`
     vehicles (every k-th of a larger study)."""
+    import warnings
+
     from ..plots import save, study_figure
 
     n = tables.vehicles
@@ -195,7 +197,9 @@ def _plots(spec: StudySpec, tables: StudyTables, stage: Path) -> list[str]:
                          dfz_ratio=np.zeros((0, 0)),
                          checks=tuple(c.label for c in spec.checks),
                          metrics=tables.metrics[pick])
-    save(study_figure(result, title), stage / "study.png")
+    with warnings.catch_warnings():     # no vehicle with a gain: no band, nothing to label
+        warnings.filterwarnings("ignore", "No artists with labels", UserWarning)
+        save(study_figure(result, title), stage / "study.png")
     names = ["study.png"]
     if spec.checks:
         from ..plots import checks_figure

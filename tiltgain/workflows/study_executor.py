@@ -352,31 +352,43 @@ class _LocalPool:
                     self.submit(j, a)
 
     def close(self, wait: bool = True) -> None:
+        """End the pool: after the last chunk (``wait``), or at once after a failure or an
+        interrupt, when the worker processes are terminated (a chunk in flight is lost; the
+        finished ones are in the cache)."""
         for fut in self.pending:
             fut.cancel()
-        self.pool.shutdown(wait=wait, cancel_futures=True)
+        if not wait:
+            for proc in list(getattr(self.pool, "_processes", {}).values()):
+                proc.terminate()
+        self.pool.shutdown(wait=True, cancel_futures=True)
 
 
 class _Dask:
-    """Chunks on a Dask cluster: the spec is sent once to every worker; a worker lost
-    mid-study is the cluster's to replace (its tasks run again elsewhere)."""
+    """Chunks on a Dask cluster. Each task carries the study spec (about 8 kB pickled), so a
+    task depends on nothing a worker holds: when a worker is lost mid-study, the cluster runs
+    its chunks again on the others (or on the worker that replaces it)."""
 
     def __init__(self, client: Any, spec: StudySpec, fn: Callable[..., ChunkResult]):
         from dask.distributed import wait
 
         self.client, self.fn, self.wait = client, fn, wait
         self.workers = max(sum(client.nthreads().values()), 1)
-        self.spec = client.scatter(spec, broadcast=True)
         self.pending: dict[Any, int] = {}
 
     def submit(self, i: int, args: ChunkArgs) -> None:
-        fut = self.client.submit(self.fn, self.spec, *args[1:], pure=False)
+        fut = self.client.submit(self.fn, *args, pure=False)
         self.pending[fut] = i
 
     def next_done(self) -> tuple[int, ChunkResult]:
         from dask.distributed import KilledWorker
 
-        done = self.wait(list(self.pending), return_when="FIRST_COMPLETED").done
+        try:
+            done = self.wait(list(self.pending), return_when="FIRST_COMPLETED").done
+        except Exception as exc:  # noqa: BLE001 - cancelled by the cluster, or a lost link
+            raise ModelError(f"study: the Dask cluster dropped the chunks in flight "
+                             f"({type(exc).__name__}: {' '.join(str(exc).split())[:120]}); "
+                             "the chunks finished so far are kept in the cache, run the "
+                             "study again to resume") from None
         fut = next(iter(done))
         i = self.pending.pop(fut)
         try:
@@ -510,7 +522,9 @@ class StudyRunner:
                 i, result = backend.next_done()
                 samples, key = flying.pop(i)
                 if self.cache is not None:
-                    self.cache.save(key, result)
+                    problem = self.cache.save(key, result)
+                    if problem:
+                        self.notes.append(f"chunk {i + 1} of {self.chunks} {problem}")
                 ready[i] = (samples, result)
                 done += 1
                 if self.progress:

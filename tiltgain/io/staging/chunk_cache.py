@@ -257,8 +257,14 @@ class ChunkCache:
                            excess_db=arrays["excess_db"], dfz_ratio=arrays["dfz_ratio"],
                            metrics=arrays.get("metrics")), None
 
-    def save(self, key: str, result: ChunkResult) -> None:
+    def save(self, key: str, result: ChunkResult) -> str | None:
         """Keep a finished chunk: written under a temporary name, then renamed into place.
+
+        Returns
+        -------
+        str or None
+            Why it could not be kept (a folder is in its place, which is never removed), or
+            None.
 
         Raises
         ------
@@ -282,8 +288,11 @@ class ChunkCache:
             os.replace(tmp, self.path(key))
         except OSError as exc:
             tmp.unlink(missing_ok=True)
+            if exc.errno in (errno.EISDIR, errno.ENOTEMPTY, errno.EEXIST):
+                return "could not be kept in the cache (a folder is in its place)"
             raise self._error(write_problem(exc, self.folder)
                               or f"cannot be written ({exc.strerror or exc})") from None
         except BaseException:
             tmp.unlink(missing_ok=True)
             raise
+        return None

@@ -7,7 +7,7 @@ import tempfile
 from pathlib import Path
 
 from ...errors import OutputError
-from .output_folder import MANIFEST, read_manifest, write_manifest
+from .output_folder import read_manifest, write_manifest
 
 __all__ = ["write_text", "replace_file"]
 
@@ -45,7 +45,9 @@ def replace_file(path: str | Path, text: str) -> None:
             Path(tmp).unlink(missing_ok=True)
             raise
         recorded = read_manifest(path.parent)
-        if recorded is not None and (path.parent / MANIFEST).is_file():
-            write_manifest(path.parent, [*recorded, path.name])
+        if recorded is not None:
+            kept = [n for n in recorded if isinstance(n, str) and "/" not in n
+                    and (path.parent / n).is_file() and not (path.parent / n).is_symlink()]
+            write_manifest(path.parent, [*kept, path.name])
     except OSError as exc:
         raise OutputError(str(path), f"cannot be written ({exc.strerror})") from None
