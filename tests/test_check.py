@@ -266,7 +266,7 @@ def test_update_rewrites_the_committed_files(copy, tmp_path):
         assert (copy / name).read_bytes() == (TABLES / "clever" / name).read_bytes()
     fresh = tmp_path / "new" / "tables"
     assert check(CLEVER, "--against", fresh, "--update", "-q").exit_code == 0
-    assert sorted(p.name for p in fresh.iterdir()) == ["schedule.csv", "schedule.h",
+    assert sorted(p.name for p in fresh.glob("[!.]*")) == ["schedule.csv", "schedule.h",
                                                        "schedule.json", "schedule.meta.json"]
     assert check(CLEVER, "--against", fresh).exit_code == 0
 

@@ -23,7 +23,8 @@ def replace_file(path: str | Path, text: str) -> None:
 
     When the file's folder is an output folder (it holds a manifest,
     :data:`~.output_folder.MANIFEST`), the manifest is brought up to date, so that the
-    folder stays one tiltgain may replace (``check --update`` of a committed table).
+    folder stays one tiltgain may replace (``check --update`` of a committed table); a folder
+    that was new or empty gets one.
 
     Raises
     ------
@@ -32,6 +33,7 @@ def replace_file(path: str | Path, text: str) -> None:
     """
     path = Path(path)
     try:
+        fresh = not path.parent.exists() or not any(path.parent.iterdir())
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name[:200]}.partial-", dir=path.parent)
         os.close(fd)
@@ -44,7 +46,7 @@ def replace_file(path: str | Path, text: str) -> None:
         except BaseException:
             Path(tmp).unlink(missing_ok=True)
             raise
-        recorded = read_manifest(path.parent)
+        recorded = {} if fresh else read_manifest(path.parent)
         if recorded is not None:
             kept = [n for n in recorded if isinstance(n, str) and "/" not in n
                     and (path.parent / n).is_file() and not (path.parent / n).is_symlink()]
