@@ -347,3 +347,208 @@ def test_every_parameter_at_the_ends_of_its_range_is_clean(key, value):
     if schedule.undecided:   # no gain to hold at any speed: the CLI exits 1, writes nothing
         return
     _assert_tables_finite(schedule)
+
+
+# --------------------------------------------------------------------------------------------
+# Issue 17: the study file, the chunk reader, the scheduler address, extends: chains and the
+# schedule reader. TILTGAIN_FUZZ_EXAMPLES sets how many examples each tries (default 60).
+
+import os  # noqa: E402
+
+FUZZ17 = settings(max_examples=int(os.environ.get("TILTGAIN_FUZZ_EXAMPLES", "60")),
+                  derandomize=True, database=None, deadline=timedelta(seconds=60),
+                  suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
+                                         HealthCheck.function_scoped_fixture])
+STUDY_TEXT = (f"name: fuzzed study\nvehicle: {CLEVER}\nmethod: sobol\nsamples: 8\nseed: 3\n"
+              "grid_points: 2\nparameters:\n  lateral.sigma_f: {uniform: [0.1 m, 0.25 m]}\n"
+              "  lateral.m: {normal: [408 kg, 7 kg]}\n  cabin.m_c: {uniform: [240 kg, 260 kg]}\n"
+              f"variants: [{CLEVER}]\n"
+              f"checks:\n  - {{manoeuvre: {MANOEUVRES / 'step-ayd.yaml'}, speed: 30 km/h}}\n"
+              f"  - {{manoeuvre: {MANOEUVRES / 'step-ayd.yaml'}, speed: 40 km/h, "
+              "gain: 0.3 rad/rad}\n")
+
+
+@FUZZ17
+@given(content=mutated(STUDY_TEXT))
+def test_mutated_study_files_are_refused_in_one_line_or_run(tmp_path, content):
+    """A mutated study file is refused in one line, or its first vehicles run cleanly: every
+    row a vehicle with finite values, or one that fails a cross-check (no values)."""
+    import dataclasses
+
+    from tiltgain.design.sampling import Sampler, sample_checks
+    from tiltgain.io.inputs.study_file import load_study
+    from tiltgain.workflows.study_executor import check_chunk, run_chunk_checked
+
+    path = _write(tmp_path, "study.yaml", content)
+    try:
+        spec = load_study(path)
+    except ConfigError as exc:
+        _clean_error(exc)
+        return
+    spec = dataclasses.replace(spec, checks=())     # the non-linear runs: test_study.py
+    s = Sampler(spec).take(0, 4)
+    assert s.values.shape == (s.size, len(spec.parameters)) and np.all(np.isfinite(s.values))
+    try:
+        result = run_chunk_checked(spec, s.keys, s.values, s.variant)
+    except ModelError as exc:
+        _clean_error(exc)
+        return
+    assert check_chunk(spec, s, result) is None
+    failed = sample_checks(spec, s)
+    assert np.all((result.status == 5) == (failed >= 0)[:, None])
+
+
+def _chunk_file(tmp_path: Path):
+    """A cache holding one valid chunk of 3 vehicles x 12 speeds x 1 check."""
+    from tiltgain.design.study import ChunkResult
+    from tiltgain.io.staging.chunk_cache import ChunkCache
+
+    rng = np.random.default_rng(0)
+    result = ChunkResult(K_dtheta=rng.random((3, 12)), status=np.zeros((3, 12), dtype=np.int8),
+                         excess_db=rng.random((3, 12)), dfz_ratio=rng.random((3, 12)),
+                         metrics=np.zeros((3, 1, 5)))
+    cache = ChunkCache(tmp_path / "cache")
+    cache.open()
+    cache.save("a" * 64, result)
+    cache.close()
+    return cache, result
+
+
+@FUZZ17
+@given(data=st.data())
+def test_the_chunk_reader_takes_only_an_intact_chunk(tmp_path, data):
+    """A chunk file with bytes flipped, cut, added or replaced is refused with a reason, or
+    (unchanged) read back exactly; the reader never raises."""
+    cache, result = _chunk_file(tmp_path)
+    path = cache.path("a" * 64)
+    raw = path.read_bytes()
+    kind = data.draw(st.sampled_from(["flip", "cut", "add", "random", "header", "same"]))
+    if kind == "flip":
+        i = data.draw(st.integers(0, len(raw) - 1))
+        raw = raw[:i] + bytes([raw[i] ^ data.draw(st.integers(1, 255))]) + raw[i + 1:]
+    elif kind == "cut":
+        raw = raw[:data.draw(st.integers(0, len(raw) - 1))]
+    elif kind == "add":
+        raw = raw + data.draw(st.binary(min_size=1, max_size=50))
+    elif kind == "random":
+        raw = data.draw(st.binary(min_size=0, max_size=len(raw) + 10))
+    elif kind == "header":
+        first, head, body = raw.split(b"\n", 2)
+        raw = first + b"\n" + data.draw(st.binary(max_size=200)).replace(b"\n", b"") + \
+            b"\n" + body
+    path.write_bytes(raw)
+    got, problem = cache.load("a" * 64, 3, 12, 1)
+    if kind == "same" or raw == _chunk_file(tmp_path / "again")[0].path("a" * 64).read_bytes():
+        assert problem is None and np.array_equal(got.K_dtheta, result.K_dtheta)
+    else:
+        assert got is None and problem and "\n" not in problem
+
+
+_ADDRESS = re.compile(r"^tcp://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9.-]+):[0-9]{1,5}$")
+
+
+@FUZZ17
+@given(text=st.one_of(
+    st.text(max_size=80),
+    st.builds(lambda s, h, p: f"{s}{h}:{p}", st.sampled_from(["", "tcp://", "TCP://", "tls://",
+                                                               "http://", "inproc://", "://"]),
+              st.one_of(st.sampled_from(["127.0.0.1", "localhost", "[::1]", "a.b-c", "", "-x",
+                                         "x_y", "[zz]"]), st.text(max_size=20)),
+              st.one_of(st.integers(-5, 70000).map(str), st.text(max_size=8)))))
+def test_a_scheduler_address_is_written_out_or_refused_in_one_line(text):
+    from tiltgain.errors import EnvironmentSetupError
+    from tiltgain.workflows.study_executor import scheduler_address
+
+    try:
+        address = scheduler_address(text)
+    except EnvironmentSetupError as exc:
+        _clean_error(exc)
+        assert str(exc).startswith("--scheduler ")
+        return
+    assert _ADDRESS.match(address), address
+    assert 1 <= int(address.rsplit(":", 1)[1]) <= 65535
+
+
+_SECRET = "s3cret-content-never-shown"
+
+
+@FUZZ17
+@given(data=st.data())
+def test_extends_chains_are_merged_or_refused_naming_the_chain(tmp_path, data):
+    """Random chains of up to five files (vehicle files, variants, text, lists, garbage, a
+    folder, a missing name, cycles): each loads, or is refused in one line that names the
+    chain and never shows a foreign file's content."""
+    import tempfile
+
+    tmp_path = Path(tempfile.mkdtemp(dir=tmp_path))      # one folder per example
+    n = data.draw(st.integers(1, 5))
+    names = [f"f{i}.yaml" for i in range(n)]
+    for i, name in enumerate(names):
+        kind = data.draw(st.sampled_from(["vehicle", "variant", "variant", "text", "list",
+                                          "garbage", "folder", "keys"]))
+        target = data.draw(st.one_of(st.sampled_from(names + ["missing.yaml", "f0.txt", ".",
+                                                              str(CLEVER), "/dev/null"]),
+                                     st.text(max_size=20)))
+        path = tmp_path / name
+        if kind == "vehicle":
+            path.write_text(CLEVER_TEXT, encoding="utf-8")
+        elif kind == "variant":
+            body = data.draw(st.sampled_from(["", "lateral:\n  m: 420 kg\n", "bogus: 1\n",
+                                              "lateral:\n  nope: 1 m\n", "cabin: 3\n"]))
+            path.write_text(f"extends: {json.dumps(target)}\nname: v{i}\n{body}",
+                            encoding="utf-8")
+        elif kind == "text":
+            path.write_text(f"{_SECRET} line one\n", encoding="utf-8")
+        elif kind == "list":
+            path.write_text(f"- {_SECRET}\n", encoding="utf-8")
+        elif kind == "garbage":
+            path.write_bytes(data.draw(st.binary(max_size=60)) + _SECRET.encode())
+        elif kind == "keys":
+            path.write_text(f"{_SECRET}: 1\n", encoding="utf-8")
+        else:
+            path.mkdir()
+    (tmp_path / "f0.txt").write_text(f"{_SECRET}\n", encoding="utf-8")
+    try:
+        load_config(tmp_path / names[-1])
+    except ConfigError as exc:
+        _clean_error(exc)
+        assert _SECRET not in str(exc), str(exc)
+
+
+import json  # noqa: E402
+
+SCHEDULE_CSV = (ROOT / "tables" / "clever" / "schedule.csv").read_text(encoding="utf-8")
+SCHEDULE_META = (ROOT / "tables" / "clever" / "schedule.meta.json").read_text(encoding="utf-8")
+CELLS = st.one_of(st.sampled_from(["", "1_0", "nan", "inf", "-0", "1e309", " 1", "0x10",
+                                   "1" * 400, "ok", "held", "great", "-0.4", "1e-320"]),
+                  floats.map(repr), st.text(max_size=12))
+
+
+@FUZZ17
+@given(data=st.data())
+def test_an_edited_schedule_is_refused_or_read_in_range(tmp_path, data):
+    """Cells of schedule.csv or keys of its sidecar replaced: the table is refused in one line,
+    or read with finite gains in range (and the digest check then refuses any change)."""
+    from tiltgain.io.inputs.schedule_file import check_digest, read_schedule_csv
+
+    lines = SCHEDULE_CSV.splitlines()
+    meta = json.loads(SCHEDULE_META)
+    for _ in range(data.draw(st.integers(1, 3))):
+        if data.draw(st.booleans()):
+            row = data.draw(st.integers(1, len(lines) - 1))
+            cells = lines[row].split(",")
+            cells[data.draw(st.integers(0, len(cells) - 1))] = data.draw(CELLS)
+            lines[row] = ",".join(cells)
+        else:
+            key = data.draw(st.sampled_from(sorted(meta)))
+            meta[key] = data.draw(st.one_of(CELLS, st.integers(), st.none()))
+    (tmp_path / "schedule.csv").write_text("\n".join(lines) + "\n", encoding="utf-8")
+    (tmp_path / "schedule.meta.json").write_text(json.dumps(meta), encoding="utf-8")
+    try:
+        table = read_schedule_csv(tmp_path / "schedule.csv")
+        check_digest(table, load_config(CLEVER), str(CLEVER))
+    except ConfigError as exc:
+        _clean_error(exc)
+        return
+    assert np.all(np.isfinite(table.K_dtheta)) and np.all(table.K_dtheta >= 0)
+    assert (tmp_path / "schedule.csv").read_text(encoding="utf-8") == SCHEDULE_CSV
