@@ -209,8 +209,10 @@ def scheduler_address(text: str) -> str:
         Naming ``--scheduler`` and what is wrong (exit 2): an unknown or unsupported scheme,
         no port, a malformed host or port.
     """
-    shown = "".join(ch if ch.isprintable() else "?" for ch in str(text))[:80]
-    where = f"--scheduler {shown}"
+    def printable(t: str, n: int) -> str:
+        return "".join(ch if ch.isprintable() else "?" for ch in t[:n])
+
+    where = f"--scheduler {printable(str(text), 80)}"
     usage = "expected tcp://HOST:PORT, e.g. tcp://10.0.0.5:8786"
     raw = str(text).strip()
     scheme, sep, rest = raw.partition("://")
@@ -220,7 +222,8 @@ def scheduler_address(text: str) -> str:
     if scheme in _SCHEMES:
         raise EnvironmentSetupError(f"{where}: {_SCHEMES[scheme]}; {usage}")
     if scheme != "tcp":
-        raise EnvironmentSetupError(f"{where}: unknown scheme '{scheme[:20]}://'; {usage}")
+        raise EnvironmentSetupError(f"{where}: unknown scheme '{printable(scheme, 20)}://'; "
+                                    f"{usage}")
     host, colon, port = rest.rpartition(":")
     if not colon or not host:
         raise EnvironmentSetupError(f"{where}: needs a host and a port; {usage}")
@@ -228,8 +231,8 @@ def scheduler_address(text: str) -> str:
         raise EnvironmentSetupError(f"{where}: the port must be a number from 1 to 65535; "
                                     f"{usage}")
     if not _HOST.match(host):
-        raise EnvironmentSetupError(f"{where}: '{host[:60]}' is not a host name or address; "
-                                    f"{usage}")
+        raise EnvironmentSetupError(f"{where}: '{printable(host, 60)}' is not a host name or "
+                                    f"address; {usage}")
     return f"tcp://{host}:{int(port)}"
 
 
