@@ -286,3 +286,49 @@ def test_unstable_vehicles_have_empty_cells_and_are_left_out_of_the_statistics(t
                                     f"{gains[-1]:.4f}"]
     assert "vehicles are unstable at some speed" in result.output
     assert (out / "study.png").exists()
+
+
+@pytest.mark.parametrize("d, seed", [(1, 0), (6, 11), (7, 3), (13, 12345)])
+def test_the_sobol_points_are_scipys_bit_for_bit_at_any_position(d, seed):
+    import warnings
+
+    from scipy.stats import qmc
+
+    from tiltgain.design.sampling import ScrambledSobol
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")          # "balance properties" of 3000 points
+        ref = qmc.Sobol(d=d, scramble=True, seed=seed).random(3000)
+    ours = ScrambledSobol(d, seed)
+    assert np.array_equal(ours.points(0, 3000), ref)
+    assert np.array_equal(ours.points(1234, 2222), ref[1234:2222])
+
+
+@pytest.mark.parametrize("method", ["sobol", "lhs", "random", "grid"])
+def test_a_study_drawn_in_slices_is_the_whole_draw_and_the_earlier_samples(study_file, method):
+    """Sampler slices give the bits of one draw, which are those of scipy's qmc engines and
+    numpy's generator as the samples were drawn before (chunks of earlier runs stay valid)."""
+    import warnings
+
+    from scipy.stats import qmc
+
+    from tiltgain.design.sampling import Sampler
+
+    spec = dataclasses.replace(load_study(study_file), method=method, samples=1001,
+                               grid_points=4)
+    whole = sample(spec)
+    sampler = Sampler(spec)
+    parts = [sampler.take(a, a + 97) for a in range(0, spec.size, 97)]
+    assert np.array_equal(np.concatenate([p.values for p in parts]), whole.values)
+    assert tuple(d for p in parts for d in p.digests) == whole.digests
+    if method == "grid":
+        assert whole.size == 4 ** 3
+        return
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        unit = {"sobol": lambda: qmc.Sobol(d=3, scramble=True, seed=7).random(1001),
+                "lhs": lambda: qmc.LatinHypercube(d=3, seed=7).random(1001),
+                "random": lambda: np.random.default_rng(7).random((1001, 3))}[method]()
+    dists = list(spec.parameters.values())
+    expected = np.stack([dist.from_unit(unit[:, i]) for i, dist in enumerate(dists)], axis=1)
+    assert np.array_equal(whole.values, expected)

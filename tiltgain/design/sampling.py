@@ -40,8 +40,8 @@ from ..config import Config
 from ..vehicle_checks import KEYS, failed_check, vehicle_values
 from .batch import STATUS
 
-__all__ = ["Distribution", "Check", "StudySpec", "Samples", "Sampler", "METHODS", "sample",
-           "sample_checks", "INCONSISTENT", "STUDY_STATUS"]
+__all__ = ["Distribution", "Check", "StudySpec", "Samples", "Sampler", "ScrambledSobol",
+           "METHODS", "sample", "sample_checks", "INCONSISTENT", "STUDY_STATUS"]
 
 METHODS = ("grid", "random", "lhs", "sobol")
 INCONSISTENT = "inconsistent"
@@ -257,8 +257,7 @@ class Sampler:
         self.bases = tuple(c.digest() for _, c in spec.variants) or (spec.base.digest(),)
         self.dims = len(self.keys) + (1 if self.n_var > 1 else 0)
         self._perms: np.ndarray | None = None
-        self._sobol: Any = None
-        self._sobol_at = 0
+        self._sobol: ScrambledSobol | None = None
         if spec.method == "grid":
             self._axes = [d.levels(spec.grid_points) for d in self.dists]
             self._shape = (*(a.size for a in self._axes), max(self.n_var, 1))
@@ -296,18 +295,9 @@ class Sampler:
         if method == "random":   # one double per draw: skip start·d draws
             return _generator(seed, start * d).random((n, d))
         if method == "sobol":
-            import warnings
-
-            from scipy.stats import qmc
-
-            if self._sobol is None or self._sobol_at != start:
-                self._sobol = qmc.Sobol(d=d, scramble=True, seed=seed)
-                if start:
-                    self._sobol.fast_forward(start)
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")  # "balance properties" for n not a power of 2
-                points: np.ndarray = self._sobol.random(n)
-            self._sobol_at = stop
+            if self._sobol is None:
+                self._sobol = ScrambledSobol(d, seed)
+            points: np.ndarray = self._sobol.points(start, stop)
             return points
         # lhs: the uniform draws of all points first (n·d of them), then one shuffle per
         # parameter, as scipy.stats.qmc.LatinHypercube(d, seed=seed).random(N) does.
@@ -319,6 +309,92 @@ class Sampler:
             self._perms = perms
         jitter = _generator(seed, start * d).uniform(size=(n, d))
         return (self._perms[:, start:stop].T - jitter) / self.size
+
+
+class ScrambledSobol:
+    """Points of the scrambled Sobol' sequence of ``scipy.stats.qmc.Sobol(d, scramble=True,
+    seed=seed)``, bit for bit, at any positions, without importing ``scipy.stats``.
+
+    The direction numbers are Joe and Kuo's (new-joe-kuo-6.21201, read from the file scipy
+    ships); the scrambling is scipy's: a random digital shift and a left linear matrix
+    scramble (LMS), both drawn from ``numpy.random.default_rng(seed)`` in scipy's order. The
+    point at position k is ``(shift XOR the direction numbers of the bits of gray(k)) ·
+    2^-30``, so a slice is computed directly (scipy's ``fast_forward`` walks the sequence).
+    ``tests/test_study.py`` compares it with scipy for several dimensions, seeds and slices.
+
+    Parameters
+    ----------
+    d : int
+        Dimension.
+    seed : int
+    """
+
+    BITS = 30
+
+    def __init__(self, d: int, seed: int):
+        bits = self.BITS
+        poly, vinit = _direction_numbers(d)
+        v = np.zeros((d, bits), dtype=np.uint64)
+        v[0, :] = 1
+        for k in range(1, d):
+            p = int(poly[k])
+            m = p.bit_length() - 1
+            v[k, :m] = vinit[k, :m]
+            for j in range(m, bits):
+                new = int(v[k, j - m])
+                for i in range(m):
+                    if (p >> (m - 1 - i)) & 1:
+                        new ^= int(v[k, j - i - 1]) << (i + 1)
+                v[k, j] = new
+        v = v << np.arange(bits - 1, -1, -1, dtype=np.uint64)[None, :]
+        rng = np.random.default_rng(seed)
+        shift_bits = rng.integers(0, 2, size=(d, bits), dtype=np.uint32)
+        self.shift = (shift_bits.astype(np.uint64) << np.arange(bits, dtype=np.uint64)).sum(
+            axis=1)
+        ltm = np.tril(rng.integers(0, 2, size=(d, bits, bits), dtype=np.uint32))
+        ltm[:, np.arange(bits), np.arange(bits)] = 1
+        weights = np.uint64(1) << np.arange(bits - 1, -1, -1, dtype=np.uint64)
+        rows = (ltm.astype(np.uint64) * weights[None, None, :]).sum(axis=2)  # (d, bits)
+        scrambled = np.zeros_like(v)
+        for k in range(d):
+            for j in range(bits):
+                vkj = int(v[k, j])
+                t2 = 0
+                for p in range(bits):
+                    t2 |= (bin(int(rows[k, p]) & vkj).count("1") & 1) << (bits - 1 - p)
+                scrambled[k, j] = t2
+        self.v = scrambled
+
+    def points(self, start: int, stop: int) -> np.ndarray:
+        """The points at positions [start, stop), shape (stop − start, d)."""
+        if stop > 2 ** self.BITS:
+            raise ValueError(f"at most 2^{self.BITS} Sobol' points exist")
+        k = np.arange(start, stop, dtype=np.uint64)
+        gray = k ^ (k >> np.uint64(1))
+        x = np.broadcast_to(self.shift, (k.size, self.shift.size)).copy()
+        for b in range(self.BITS):
+            on = ((gray >> np.uint64(b)) & np.uint64(1)).astype(bool)
+            if on.any():
+                x[on] ^= self.v[:, b]
+        return x.astype(np.float64) * (1.0 / 2 ** self.BITS)
+
+
+def _direction_numbers(d: int) -> tuple[np.ndarray, np.ndarray]:
+    """The first ``d`` primitive polynomials and initial direction numbers of Joe and Kuo,
+    from ``scipy/stats/_sobol_direction_numbers.npz`` (found without importing
+    ``scipy.stats``)."""
+    import importlib.util
+    import os
+
+    spec = importlib.util.find_spec("scipy")
+    folders = list(spec.submodule_search_locations or []) if spec else []
+    for folder in folders:
+        path = os.path.join(folder, "stats", "_sobol_direction_numbers.npz")
+        if os.path.isfile(path):
+            with np.load(path) as data:
+                return data["poly"][:d].astype(np.uint64), data["vinit"][:d].astype(np.uint64)
+    raise RuntimeError("scipy's Sobol' direction numbers (scipy/stats/"
+                       "_sobol_direction_numbers.npz) were not found")  # pragma: no cover
 
 
 def _generator(seed: int, skip: int) -> np.random.Generator:

@@ -50,7 +50,8 @@ from ..io.staging.chunk_cache import CACHE_FORMAT, ChunkCache
 from .progress import ProgressCallback
 
 __all__ = ["run_study", "default_jobs", "run_chunk_checked", "StudyRunner", "chunk_key",
-           "scheduler_address", "check_chunk", "SCHEDULER_TIMEOUT", "RESTARTS"]
+           "scheduler_address", "check_chunk", "tune_allocator", "SCHEDULER_TIMEOUT",
+           "RESTARTS"]
 
 SCHEDULER_TIMEOUT = 10.0
 """Seconds a Dask scheduler has to answer (``--scheduler-timeout``)."""
@@ -276,6 +277,31 @@ def _connect(address: str, timeout: float) -> Any:
 # --------------------------------------------------------------------------------------------
 # Where chunks run.
 
+MMAP_THRESHOLD = 32 * 2 ** 20
+"""glibc's ``M_MMAP_THRESHOLD`` in a worker [bytes]: the model's temporaries (a few MB) come
+from the heap instead of fresh pages mapped and unmapped for each (docs/scale.md)."""
+TRIM_THRESHOLD = 256 * 2 ** 20
+"""glibc's ``M_TRIM_THRESHOLD`` in a worker [bytes]: freed heap memory is kept for the next
+chunk instead of being given back to the system after every temporary."""
+
+
+def tune_allocator() -> bool:
+    """Set glibc's allocator thresholds in this (worker) process, as the environment
+    variables ``MALLOC_MMAP_THRESHOLD_`` and ``MALLOC_TRIM_THRESHOLD_`` would at its start;
+    True when done (False off glibc). Measured in ``benchmarks/bench_study.py``: without
+    it a forked worker takes about a tenth of its time in page faults."""
+    try:
+        import ctypes
+        import ctypes.util
+
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or None)
+        mallopt = libc.mallopt
+    except (OSError, AttributeError):  # pragma: no cover - not glibc
+        return False
+    m_trim_threshold, m_mmap_threshold = -1, -3
+    return bool(mallopt(m_mmap_threshold, MMAP_THRESHOLD)) and \
+        bool(mallopt(m_trim_threshold, TRIM_THRESHOLD))
+
 ChunkArgs = tuple[StudySpec, tuple[str, ...], np.ndarray, np.ndarray]
 
 
@@ -323,7 +349,7 @@ class _LocalPool:
     def _start(self) -> Any:
         import concurrent.futures as cf
 
-        return cf.ProcessPoolExecutor(max_workers=self.workers)
+        return cf.ProcessPoolExecutor(max_workers=self.workers, initializer=tune_allocator)
 
     def submit(self, i: int, args: ChunkArgs) -> None:
         self.pending[self.pool.submit(self.fn, *args)] = (i, args)
