@@ -392,6 +392,17 @@ class _LocalPool:
         self.pool.shutdown(wait=True, cancel_futures=True)
 
 
+_TUNED: list[bool] = []
+
+
+def _on_worker(fn: Callable[..., ChunkResult], *args: Any) -> ChunkResult:
+    """Run a chunk on a Dask worker, the allocator tuned first (once per worker process,
+    also in a worker that replaced a lost one)."""
+    if not _TUNED:
+        _TUNED.append(tune_allocator())
+    return fn(*args)
+
+
 class _Dask:
     """Chunks on a Dask cluster. Each task carries the study spec (about 8 kB pickled), so a
     task depends on nothing a worker holds: when a worker is lost mid-study, the cluster runs
@@ -405,7 +416,7 @@ class _Dask:
         self.pending: dict[Any, int] = {}
 
     def submit(self, i: int, args: ChunkArgs) -> None:
-        fut = self.client.submit(self.fn, *args, pure=False)
+        fut = self.client.submit(_on_worker, self.fn, *args, pure=False)
         self.pending[fut] = i
 
     def next_done(self) -> tuple[int, ChunkResult]:
