@@ -633,3 +633,18 @@ def test_a_subnormal_start_time_is_refused(cli, tmp_path):
     line = one_line(cli("simulate", CLEVER, man, "--speed", "30", "--gain", "0.4", "--out",
                         tmp_path / "o", "--no-plots"))
     assert "signal.start" in line and "0 or in [0.001, 600] s" in line
+
+
+def test_sensitivity_leaves_out_a_parameter_whose_perturbed_vehicle_is_not_one(cli, tmp_path):
+    # a + b = 2.4 m; L within 0.1 % of it, at the edge: a, b or L moved by 1e-3 leave it
+    L = 2.4 / (1 + 0.00099)
+    out = tmp_path / "s"
+    result = cli("sensitivity", CLEVER, "--out", out, "--no-plots", "--speeds", "30,60",
+                 "--set", f"lateral.L={L!r}")
+    assert result.exit_code == 0, result.output
+    left = [x for x in result.output.splitlines() if "left out" in x]
+    assert sorted(x.split("note: ")[1].split(":")[0] for x in left) == [
+        "lateral.L", "lateral.a", "lateral.b"]
+    assert all("L=a+b" in x for x in left)
+    keys = [x.split(",")[0] for x in (out / "sensitivity.csv").read_text().splitlines()]
+    assert "lateral.a" not in keys and "lateral.sigma_f" in keys
