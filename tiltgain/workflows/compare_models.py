@@ -8,15 +8,19 @@ and the overlay plots published together.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..config import Config, Override
 from ..io.inputs.vehicle_file import load_config
 from ..io.staging import check_out, staged_output, write_text
-from ..nonlinear.compare import ModelComparison
+from ..nonlinear.compare import ChirpComparison, ModelComparison
 from ..units import deg_to_rad
+
+if TYPE_CHECKING:
+    from ..plots.worker import InProcessPlotter, PlotWorker
 
 __all__ = ["ModelComparisonRun", "write_model_comparison", "STEER_AMPLITUDE_DEG",
            "TILT_AMPLITUDE_DEG"]
@@ -66,42 +70,86 @@ def write_model_comparison(config: str | Path, speed: float, out: str | Path, *,
     time_limit : float, optional
         Longest wall-clock time of each integration [s].
     """
-    from ..io.reports.model_comparison import FILE_NAMES, chirps_csv, fit_json
+    out = check_out(out)
+    plotter = None
+    if plots:
+        from ..plots.worker import plot_worker
+
+        plotter = plot_worker(2)  # imports matplotlib while the runs compute
+    try:
+        return _write_model_comparison(config, speed, out, overrides, f0, f1, length, scale,
+                                       plotter, time_limit)
+    finally:
+        if plotter is not None:
+            plotter.close()
+
+
+def _write_model_comparison(config: str | Path, speed: float, out: Path,
+                            overrides: Sequence[Override], f0: float, f1: float,
+                            length: float, scale: float,
+                            plotter: PlotWorker | InProcessPlotter | None,
+                            time_limit: float | None) -> ModelComparisonRun:
+    """:func:`write_model_comparison` once ``out`` is checked and the drawing children
+    started."""
+    from ..io.reports.model_comparison import comparison_outputs
     from ..nonlinear.compare import compare_models
     from ..nonlinear.limits import check_run
 
-    out = check_out(out)
     cfg = load_config(config, overrides)
     check_run(cfg.vehicle.nonlinear, length, source="--length")
     check_run(cfg.vehicle.nonlinear, length, max(f0, f1), source="--f0/--f1", key="")
     comparison = compare_models(cfg, speed, f0=f0, f1=f1, length=length,
                                 steer_amplitude=scale * deg_to_rad(STEER_AMPLITUDE_DEG),
                                 tilt_amplitude=scale * deg_to_rad(TILT_AMPLITUDE_DEG),
-                                time_limit=time_limit)
+                                time_limit=time_limit, on_case=_chirp_plot(cfg, plotter))
     with staged_output(out) as stage:
-        write_text(stage / FILE_NAMES["csv"], chirps_csv(cfg, comparison))
-        write_text(stage / FILE_NAMES["json"], fit_json(cfg, comparison))
-        names = [FILE_NAMES["csv"], FILE_NAMES["json"]]
-        if plots:
-            names += _plots(cfg, comparison, stage)
+        names = []
+        for name, text in comparison_outputs(cfg, comparison):
+            write_text(stage / name, text)
+            names.append(name)
+        if plotter is not None:
+            names += _plots(cfg, comparison, stage, plotter)
     return ModelComparisonRun(cfg, comparison, out, tuple(names))
 
 
-def _plots(cfg: Config, comparison: ModelComparison, stage: Path) -> list[str]:
+def _chirp_plot(cfg: Config, plotter: PlotWorker | InProcessPlotter | None,
+                ) -> Callable[[ChirpComparison], None] | None:
+    """What draws each chirp's figure as soon as it is computed (in the first drawing
+    process; the file goes into the output folder once it is staged), or None."""
+    if plotter is None:
+        return None
     from ..io.formats.provenance import png_metadata
-    from ..plots import chirp_figure, fit_figure, save, tilt_fit_figure
+    from ..plots import chirp_figure, save_figures
+    from ..plots._canvas import InFolder
 
     meta = png_metadata(cfg)
-    names = []
-    for case in comparison.cases:
-        save(chirp_figure(case), stage / f"chirp_{case.name}.png", meta)
-        names.append(f"chirp_{case.name}.png")
+
+    def submit(case: ChirpComparison) -> None:
+        plotter.submit(save_figures, [(chirp_figure, (case,), InFolder(f"chirp_{case.name}.png"),
+                                       meta)], True, process=0)
+
+    return submit
+
+
+def _plots(cfg: Config, comparison: ModelComparison, stage: Path,
+           plotter: PlotWorker | InProcessPlotter) -> list[str]:
+    """The fit and tilt-fit figures (the chirps' are under way), in the second drawing
+    process; waits for every file."""
+    from ..io.formats.provenance import png_metadata
+    from ..plots import fit_figure, save_figures, tilt_fit_figure
+    from ..plots._canvas import InFolder
+
+    meta = png_metadata(cfg)
+    figures: list[tuple[object, ...]] = []
     for output, label, name in (("a_y", "ay [m/s²]", "fit_ay.png"),
                                 ("dF_z", "ΔFz [N]", "fit_dfz.png")):
-        save(fit_figure(comparison.cases, output, label), stage / name, meta)
-        names.append(name)
+        figures.append((fit_figure, (comparison.cases, output, label), InFolder(name), meta))
+    plotter.submit(save_figures, figures, True, process=1)      # opaque RGB PNGs
     fit = comparison.tilt_fit
-    save(tilt_fit_figure(comparison.case("tilt"), fit.tau_eq57, fit.tau_best, fit.fit),
-         stage / "tilt_fit.png", meta)
-    names.append("tilt_fit.png")
-    return names
+    tilt = (tilt_fit_figure, (comparison.case("tilt"), fit.tau_eq57, fit.tau_best, fit.fit),
+            InFolder("tilt_fit.png"), meta)
+    plotter.submit(save_figures, [tilt], True, process=0)       # after the chirps
+    figures.append(tilt)
+    plotter.finish(stage)
+    return [f"chirp_{case.name}.png" for case in comparison.cases] + [
+        str(f[2]) for f in figures]

@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..config import Config, Override
 from ..io.inputs.vehicle_file import load_config
@@ -20,6 +21,9 @@ from ..nonlinear.manoeuvre import Manoeuvre
 from ..nonlinear.metrics import Metrics
 from ..nonlinear.trajectory import Trajectory
 from ..units import ms_to_kmh
+
+if TYPE_CHECKING:
+    from ..plots.worker import InProcessPlotter, PlotWorker
 
 __all__ = ["SimulationRun", "write_simulation"]
 
@@ -86,14 +90,33 @@ def write_simulation(config: str | Path, manoeuvre: str | Path, speed: float,
     time_limit : float, optional
         Longest wall-clock time of each integration [s].
     """
+    out = check_out(out)
+    plotter = None
+    if plots:
+        from ..plots.worker import plot_worker
+
+        plotter = plot_worker()   # imports matplotlib while the run computes
+    try:
+        return _write_simulation(config, manoeuvre, speed, out, overrides, gains, schedule,
+                                 ignore_digest, scale, plotter, time_limit)
+    finally:
+        if plotter is not None:
+            plotter.close()
+
+
+def _write_simulation(config: str | Path, manoeuvre: str | Path, speed: float, out: Path,
+                      overrides: Sequence[Override], gains: Sequence[float],
+                      schedule: str | Path | None, ignore_digest: bool, scale: float,
+                      plotter: PlotWorker | InProcessPlotter | None,
+                      time_limit: float | None) -> SimulationRun:
+    """:func:`write_simulation` once ``out`` is checked and the drawing child started."""
     from ..io.inputs.manoeuvre_file import check_scaled, load_manoeuvre
     from ..io.inputs.schedule_file import check_digest, read_schedule_csv
-    from ..io.reports.simulation_files import metrics_json, timeseries_csv
+    from ..io.reports.simulation_files import simulation_outputs
     from ..nonlinear.limits import check_run
     from ..nonlinear.metrics import manoeuvre_metrics
     from ..nonlinear.runs import controller_settings, run_manoeuvre
 
-    out = check_out(out)
     cfg = load_config(config, overrides)
     man = load_manoeuvre(manoeuvre)
     check_run(cfg.vehicle.nonlinear, man.duration, man.max_frequency(), man.source)
@@ -107,17 +130,22 @@ def write_simulation(config: str | Path, manoeuvre: str | Path, speed: float,
     runs = run_manoeuvre(cfg, man, speed, settings, time_limit=time_limit)
     metrics = [manoeuvre_metrics(run, man) for run in runs]
     with staged_output(out) as stage:
-        write_text(stage / "timeseries.csv", timeseries_csv(cfg, man, speed, runs))
-        write_text(stage / "metrics.json", metrics_json(cfg, man, speed, table, metrics))
-        names = ["timeseries.csv", "metrics.json"]
-        if plots:
+        names = []
+        for name, text in simulation_outputs(cfg, man, speed, runs, table, metrics):
+            write_text(stage / name, text)
+            names.append(name)
+        if plotter is not None:
             from ..io.formats.provenance import png_metadata
-            from ..plots import save, simulation_figure
+            from ..plots import save_figures, simulation_figure
 
             law = cfg.vehicle.controller.steer_demand
-            save(simulation_figure(runs, f"{cfg.name}\n{man.name}, {ms_to_kmh(speed):g} km/h; "
-                                         f"--gain runs: {law} steer demand"),
-                 stage / "simulation.png", png_metadata(cfg, "simulation"))
+            title = (f"{cfg.name}\n{man.name}, {ms_to_kmh(speed):g} km/h; --gain runs: {law} "
+                     "steer demand")
+            plotter.submit(save_figures, [(simulation_figure, (runs, title),
+                                           stage / "simulation.png",
+                                           png_metadata(cfg, "simulation"))],
+                           True)                 # opaque RGB PNG
+            plotter.finish()
             names.append("simulation.png")
     return SimulationRun(cfg, man, speed, table, tuple(runs), tuple(metrics), out,
                          tuple(names))

@@ -12,14 +12,19 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..config import Config, Override
 from ..design.robust import Robust
 from ..design.sampling import StudySpec
 from ..design.sweep import Schedule
+from ..io.formats.provenance import TableSettings, default_c_prefix
 from ..io.formats.tables import DEFAULT_FORMATS, outputs
 from ..io.inputs.vehicle_file import load_config
 from ..io.staging import check_out, staged_output, write_text
+
+if TYPE_CHECKING:
+    from ..plots.worker import InProcessPlotter, PlotWorker
 
 __all__ = ["SweepRun", "design_schedule", "robust_over_vehicles", "write_sweep"]
 
@@ -119,8 +124,8 @@ def robust_over_vehicles(config: Config, spec: StudySpec) -> Robust:
 def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Override] = (),
                 formats: Sequence[str] = DEFAULT_FORMATS, plots: bool = True,
                 check_step_kmh: float = 1.0, refine: bool = False, max_rows: int = 64,
-                cal_prefix: str = "tiltgain_", nan_row: str = "highest",
-                robust_study: str | Path | None = None) -> SweepRun:
+                c_prefix: str | None = None, cal_prefix: str | None = None,
+                nan_row: str = "highest", robust_study: str | Path | None = None) -> SweepRun:
     """Sweep a vehicle file and write its look-up tables and plots into ``out``.
 
     Parameters
@@ -137,8 +142,12 @@ def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Over
         Write schedule.png and one Bode plot per speed.
     check_step_kmh, refine, max_rows
         The check between breakpoints (:func:`tiltgain.design.sweep.sweep`).
-    cal_prefix : str
-        Prefix of the names in the calibration files.
+    c_prefix : str, optional
+        Prefix of every C identifier, macro and include guard; by default from the vehicle
+        file's name (:func:`tiltgain.io.formats.provenance.default_c_prefix`).
+    cal_prefix : str, optional
+        Prefix of the names in the calibration files (DCM, CDFX, A2L); by default
+        ``c_prefix``, so that they are the C symbols.
     nan_row : {"highest", "lowest"}
         Row of a NaN speed in the C outputs.
     robust_study : str or Path, optional
@@ -151,14 +160,42 @@ def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Over
         failure, nothing written).
     """
     out = check_out(out)
+    plotter = _start_plotter(2) if plots else None   # imports matplotlib while the sweep runs
+    try:
+        return _write_sweep(config, out, overrides, formats, plotter, check_step_kmh, refine,
+                            max_rows, c_prefix, cal_prefix, nan_row, robust_study)
+    finally:
+        if plotter is not None:
+            plotter.close()
+
+
+def _start_plotter(processes: int) -> PlotWorker | InProcessPlotter:
+    """Children that import matplotlib and draw while this process computes
+    (:mod:`tiltgain.plots.worker`)."""
+    from ..plots.worker import plot_worker
+
+    return plot_worker(processes)
+
+
+def _write_sweep(config: str | Path, out: Path, overrides: Sequence[Override],
+                 formats: Sequence[str], plotter: PlotWorker | InProcessPlotter | None,
+                 check_step_kmh: float, refine: bool, max_rows: int, c_prefix: str | None,
+                 cal_prefix: str | None, nan_row: str,
+                 robust_study: str | Path | None) -> SweepRun:
+    """:func:`write_sweep` once ``out`` is checked and the drawing children started."""
     cfg = load_config(config, overrides)
     schedule, rb = design_schedule(cfg, robust_study, check_step_kmh=check_step_kmh,
                                    refine=refine, max_rows=max_rows)
     if schedule.undecided:
         return SweepRun(schedule, rb, out, ())
     written: list[str] = []
+    c_prefix = c_prefix or default_c_prefix(str(config))
+    settings = TableSettings(formats=tuple(formats), check_step_kmh=float(check_step_kmh),
+                             refine=refine, max_rows=max_rows, nan_row=nan_row,
+                             c_prefix=c_prefix, cal_prefix=cal_prefix or c_prefix,
+                             robust_study_sha256=None if rb is None else rb.study_digest)
     with staged_output(out) as stage:
-        files = [file for fmt in formats for file in outputs(schedule, fmt, cal_prefix, nan_row)]
+        files = [file for fmt in formats for file in outputs(schedule, fmt, settings)]
         if rb is not None:
             from ..io.reports.robust_tables import robust_outputs
 
@@ -166,29 +203,33 @@ def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Over
         for name, text in files:
             write_text(stage / name, text)
             written.append(name)
-        if plots:
-            written += _plots(schedule, stage)
+        if plotter is not None:
+            written += _plots(schedule, stage, plotter)
     return SweepRun(schedule, rb, out, tuple(written))
 
 
-def _plots(schedule: Schedule, stage: Path) -> list[str]:
-    """schedule.png and one Bode plot per speed, into ``stage``."""
+def _plots(schedule: Schedule, stage: Path,
+           plotter: PlotWorker | InProcessPlotter) -> list[str]:
+    """schedule.png and one Bode plot per speed, into ``stage``, drawn by ``plotter``'s
+    children; waits for every file."""
     from ..design.bode import bode_data, with_dtc
     from ..io.formats.provenance import png_metadata
     from ..io.reports.bode_table import bode_plot_name
-    from ..plots import save, save_bode_series, schedule_figure
+    from ..plots import submit_sweep_figures
 
     cfg = schedule.config
-    save(schedule_figure(schedule), stage / "schedule.png", png_metadata(cfg, "schedule"))
     names = ["schedule.png"]
     law = cfg.vehicle.controller.steer_demand
-    items = ((with_dtc(cfg, bode_data(cfg, row.speed_ms, (0.0, row.K_dtheta))),
-              f"{row.speed_kmh:g} km/h, {law} steer demand: DTC (δf = Rw·δw) and the scheduled "
-              f"gain ({row.status}); shaded: criterion band") for row in schedule.rows)
+    items = [(with_dtc(cfg, bode_data(cfg, row.speed_ms, (0.0, row.K_dtheta))),
+              f"{row.speed_kmh:g} km/h ({row.status})") for row in schedule.rows]
     targets = []
     for row in schedule.rows:
         name = bode_plot_name(row.speed_ms)
         targets.append((stage / name, png_metadata(cfg, f"bode {row.speed_kmh:g} km/h")))
         names.append(name)
-    save_bode_series(items, targets)
+    submit_sweep_figures(plotter, schedule, (stage / "schedule.png",
+                                             png_metadata(cfg, "schedule")),
+                         items, targets, f"DTC and the scheduled gain, {law} steer demand; "
+                                         "shaded: criterion band")
+    plotter.finish()
     return names
