@@ -342,7 +342,8 @@ def test_sampled_vehicles_that_fail_the_cross_checks_are_rows_without_gains(cli,
     bad = [r for r, c in zip(rows, checks, strict=True) if c != "ok"]
     good = [r for r, c in zip(rows, checks, strict=True) if c == "ok"]
     doc = json.loads((out / "study.json").read_text())
-    assert doc["summary"]["inconsistent"] == {c: checks.count(c) for c in ("m_c<m", "m=m_c+m_r")}
+    assert doc["statistics"]["inconsistent"] == {c: checks.count(c) for c in ("m_c<m",
+                                                                            "m=m_c+m_r")}
     assert f"{len(bad)} of 16 sampled vehicles fail a cross-check" in result.output
     # the same vehicle through validate: refused there too
     for r in bad[:3]:

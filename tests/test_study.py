@@ -272,7 +272,7 @@ def test_unstable_vehicles_have_empty_cells_and_are_left_out_of_the_statistics(t
         assert r["K_dtheta_010kmh"] != "" and r["dfz_ratio_010kmh"] != ""
     gains = sorted(float(r["K_dtheta_010kmh"]) for r in stable)
     doc = json.loads((out / "study.json").read_text())
-    summary = doc["summary"]["speeds"]["010kmh"]
+    summary = doc["statistics"]["speeds"]["010kmh"]
     assert summary["counts"]["unstable"] == len(unstable)
     assert summary["K_dtheta_min"] == pytest.approx(gains[0], rel=1e-5)
     assert summary["K_dtheta_max"] == pytest.approx(gains[-1], rel=1e-5)
@@ -332,3 +332,31 @@ def test_a_study_drawn_in_slices_is_the_whole_draw_and_the_earlier_samples(study
     dists = list(spec.parameters.values())
     expected = np.stack([dist.from_unit(unit[:, i]) for i, dist in enumerate(dists)], axis=1)
     assert np.array_equal(whole.values, expected)
+
+
+def test_the_fast_cell_writer_writes_what_float_text_writes():
+    """study_tables.float_cells (one % per row) against the formatter of every data file,
+    cell by cell: whole numbers, near-whole ones, negative zero, values below the 1e-6 dB
+    resolution, ties, huge and tiny values, missing cells."""
+    from tiltgain.io.formats.text import float_text
+    from tiltgain.io.reports.study_tables import float_cells
+
+    rng = np.random.default_rng(3)
+    n, m = 2000, 8
+    x = rng.standard_normal((n, m)) * 10.0 ** rng.integers(-12, 9, (n, m))
+    x[rng.random((n, m)) < 0.2] = 0.0
+    x[rng.random((n, m)) < 0.05] = -0.0
+    pick = rng.random((n, m)) < 0.1
+    x[pick] = np.round(x[pick])
+    pick = rng.random((n, m)) < 0.05
+    x[pick] = np.round(x[pick]) + 1e-7
+    pick = rng.random((n, m)) < 0.05
+    x[pick] = rng.choice([1e-10, -1e-10, -4e-7, 5e-7, 4.9999995e-7, 999999.5, 1e6, 2.5e-6,
+                          5e-324, -1.7e308], pick.sum())
+    names = ["a", "b_db", "excess_db_030kmh", "c", "d", "e_db", "K_dtheta", "z"]
+    missing = rng.random((n, m)) < 0.05
+    for empty in ("", "null"):
+        rows = float_cells(x, missing, names, empty)
+        for i in range(n):
+            want = [empty if missing[i, j] else float_text(x[i, j], names[j]) for j in range(m)]
+            assert rows[i].split(",") == want, i

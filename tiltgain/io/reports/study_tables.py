@@ -14,7 +14,7 @@ whole numbers. Numbers have 6 significant digits (``%.6g``); a JSON row holds th
 
 :class:`StudyTables` writes the rows chunk by chunk as a study finishes them, so the tables of
 a study of millions of vehicles are never held in memory; it keeps only each vehicle's gains
-and status codes (and check metrics), which the summary needs (``summary`` comes last in
+and status codes (and check metrics), which the statistics need (``statistics`` comes last in
 study.json, after the rows).
 """
 
@@ -32,7 +32,7 @@ from ...design.study import METRICS, ChunkResult
 from ...units import ms_to_kmh
 from ...vehicle_checks import CROSS_CHECKS
 from ..formats.provenance import document, provenance_line
-from ..formats.text import json_text
+from ..formats.text import float_text, json_text, resolution_for
 from .columns import param_unit, speed_label
 
 __all__ = ["FILE_NAMES", "StudyTables", "StudySummary", "SpeedSummary", "CheckSummary",
@@ -45,27 +45,39 @@ _CHECK_NAMES = ("ok", *(c.name for c in CROSS_CHECKS))
 """The ``vehicle_check`` column: ``ok`` (code 0) or the cross-check failed (code i + 1)."""
 
 
-def study_columns(spec: StudySpec) -> list[str]:
-    """The columns of the study tables, in order."""
+_METRIC_UNITS = {"peak_ay": "m/s^2", "min_inner_load": "N", "peak_dfz": "N",
+                 "wheel_lifted": "", "rolled_over": ""}
+
+
+def study_columns(spec: StudySpec) -> dict[str, str]:
+    """The columns of the study tables, in order, and the unit of each (``""``: text, a
+    code or a number without a unit)."""
     speeds = [speed_label(v) for v in spec.base.sweep.speeds_ms]
-    return ["vehicle", "variant", "digest", "vehicle_check", "vehicle_check_code", "all_ok",
-            *(f"status_{s}" for s in speeds), *(f"status_code_{s}" for s in speeds),
-            *spec.parameters,
-            *(f"K_dtheta_{s}" for s in speeds), *(f"excess_db_{s}" for s in speeds),
-            *(f"dfz_ratio_{s}" for s in speeds),
-            *(f"{m}_{c.label}" for c in spec.checks for m in METRICS)]
+    columns = {name: "" for name in ("vehicle", "variant", "digest", "vehicle_check",
+                                     "vehicle_check_code", "all_ok")}
+    columns.update({f"status_{s}": "" for s in speeds})
+    columns.update({f"status_code_{s}": "" for s in speeds})
+    columns.update({key: param_unit(key) for key in spec.parameters})
+    columns.update({f"K_dtheta_{s}": "rad/rad" for s in speeds})
+    columns.update({f"excess_db_{s}": "dB" for s in speeds})
+    columns.update({f"dfz_ratio_{s}": "1" for s in speeds})
+    columns.update({f"{m}_{c.label}": _METRIC_UNITS[m] for c in spec.checks for m in METRICS})
+    return columns
 
 
 _NUMBER, _INTEGRAL, _MISSING = "%.6g", "%.6g.0", "%.0s"
 
 
-def float_cells(values: np.ndarray, missing: np.ndarray, empty: str = "") -> list[str]:
-    """Each row of ``values`` as the text of its float cells, joined by commas.
+def float_cells(values: np.ndarray, missing: np.ndarray, names: list[str] | None = None,
+                empty: str = "") -> list[str]:
+    """Each row of ``values`` as the text of its float cells, joined by commas: every cell
+    what :func:`tiltgain.io.formats.text.float_text` writes for it (6 significant digits
+    after the resolution of its column, in float form, no negative zero), ``empty`` where
+    ``missing`` is True (``""`` in the CSV, ``null`` in the JSON).
 
-    Every number at 6 significant digits (``%.6g``) and always as a float (``.0`` is put
-    after one that prints as a whole number; no negative zero); where ``missing`` is True the
-    cell is ``empty`` (``""`` in the CSV, ``null`` in the JSON). One ``%`` operation per row,
-    its format picked from the row's pattern of whole and missing cells.
+    The same text as float_text cell by cell (``tests/test_study.py`` compares them), at
+    about a tenth of its cost: one ``%`` operation per row, its format picked from the row's
+    pattern of whole and missing cells.
 
     Parameters
     ----------
@@ -73,10 +85,19 @@ def float_cells(values: np.ndarray, missing: np.ndarray, empty: str = "") -> lis
         Finite where not missing, shape (n, m).
     missing : ndarray of bool
         Shape (n, m).
+    names : list of str, optional
+        The columns' names (those with a resolution, ``*_db``, are rounded to it first).
     empty : str
         The text of a missing cell.
     """
-    v = np.where(missing, 0.0, values) + 0.0          # + 0.0: no negative zero
+    v = np.where(missing, 0.0, values).astype(float)
+    if not np.all(np.isfinite(v)):
+        float_text(float(v[~np.isfinite(v)][0]))           # raises ModelError
+    for j, name in enumerate(names or []):
+        places = resolution_for(name)
+        if places is not None:                              # Python's correct rounding
+            v[:, j] = [round(x, places) for x in v[:, j].tolist()]
+    v = v + 0.0                                             # no negative zero
     whole = (v == np.round(v)) & (np.abs(v) < 1e6)
     # %.6g rounds to 6 digits: a value this close to a whole number may print as one too.
     near = ~whole & ~missing & (np.abs(v) < 1e6) & (np.abs(v - np.round(v)) <= 1e-5 * np.abs(v))
@@ -144,7 +165,7 @@ class StudySummary:
     checks: tuple[CheckSummary, ...]
 
     def as_dict(self) -> dict[str, Any]:
-        """The summary as study.json and study.meta.json hold it."""
+        """The summary as study.json and study.meta.json hold it (``statistics``)."""
         out: dict[str, Any] = {"vehicles": self.vehicles,
                                "inconsistent": dict(self.inconsistent),
                                "unstable": self.unstable, "speeds": {}}
@@ -197,7 +218,9 @@ class StudyTables:
         self.codes = np.zeros((vehicles, S), dtype=np.int8)
         self.failed = np.full(vehicles, -1, dtype=np.int8)
         self.metrics = np.zeros((vehicles, C, len(METRICS)))
-        self.columns = study_columns(spec)
+        self.units = study_columns(spec)
+        self.columns = list(self.units)
+        self._first_float = 6 + 2 * S
         self._csv_sha = hashlib.sha256()
         self._rows = 0
         self._names = np.asarray(STUDY_STATUS)
@@ -248,9 +271,11 @@ class StudyTables:
             parts.append(m)
             missing.append(np.repeat(failed[:, None] >= 0, m.shape[1], axis=1))
         values, gaps = np.concatenate(parts, axis=1), np.concatenate(missing, axis=1)
-        csv_floats = float_cells(values, gaps)
+        names = self.columns[self._first_float:]
+        csv_floats = float_cells(values, gaps, names)
         has_gap = [bool(x) for x in np.any(gaps, axis=1).tolist()]
-        json_floats = (float_cells(values, gaps, "null") if any(has_gap) else csv_floats)
+        json_floats = (float_cells(values, gaps, names, "null") if any(has_gap)
+                       else csv_floats)
         names = self._names[result.status]
         all_ok = ["yes" if x else "no"
                   for x in np.all(result.status == _CODE["ok"], axis=1).tolist()]
@@ -280,7 +305,7 @@ class StudyTables:
         """End study.json (the summary after the rows) and return the summary."""
         assert self._rows == self.vehicles, "every chunk must be written"
         summary = self.summary()
-        tail = json_text({"summary": summary.as_dict()}).rstrip()
+        tail = json_text({"statistics": summary.as_dict()}).rstrip()
         self.json.write("\n  ],\n  " + tail[1:-1].strip() + "\n}\n")
         return summary
 
@@ -321,14 +346,16 @@ class StudyTables:
                             speeds=tuple(speeds), checks=tuple(checks))
 
     def meta(self, summary: StudySummary) -> str:
-        """study.meta.json: the provenance of study.csv, the SHA-256 of its text, the status
-        and check codes, the units of the parameters and the summary."""
+        """study.meta.json, the sidecar of study.csv (the layout of every CSV's sidecar): the
+        provenance, the SHA-256 of the CSV as written, the one-line ``summary`` of what made
+        it, the study's description with the status and check codes, the ``statistics`` and
+        the unit of every column."""
         cfg = self.spec.base
-        return json_text({**document(cfg),
-                          "summary_line": provenance_line(
+        return json_text({**document(cfg), "table": "study.csv",
+                          "table_sha256": self._csv_sha.hexdigest(),
+                          "summary": provenance_line(
                               cfg, f"study {self.spec.name!r} sha256 {self.spec.digest()}",
                               f"{self.vehicles} vehicles, method {self.spec.method}",
                               f"criterion {cfg.sweep.criterion}"),
-                          "table": "study.csv", "table_sha256": self._csv_sha.hexdigest(),
-                          **self._description(), "columns": self.columns,
-                          "summary": summary.as_dict()})
+                          **self._description(), "statistics": summary.as_dict(),
+                          "columns": self.units})
