@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -26,6 +27,9 @@ from ..io.staging.chunk_cache import ChunkCache, default_cache
 from ..io.staging.output_folder import out_error
 from .progress import ProgressCallback
 from .study_executor import SCHEDULER_TIMEOUT, StudyRunner, scheduler_address
+
+if TYPE_CHECKING:
+    from ..plots.worker import InProcessPlotter, PlotWorker
 
 __all__ = ["StudyRun", "write_study", "PLOT_VEHICLES"]
 
@@ -131,16 +135,23 @@ def write_study(study: str | Path, out: str | Path, *, jobs: int | None = None,
         _check_cache_place(folder, out)
         store = ChunkCache(folder, "--cache" if cache is not None else "the chunk cache")
         store.open()
+    plotter = None
     try:
+        if plots:       # a child that imports matplotlib while the chunks run, then draws
+            from ..plots.worker import plot_worker
+
+            plotter = plot_worker(1)
         runner = StudyRunner(spec, jobs=jobs, scheduler=address,
                              scheduler_timeout=scheduler_timeout, chunk_size=chunk_size,
                              cache=store, progress=progress)
         names = ["study.csv", "study.meta.json", "study.json"]
         with staged_output(out) as stage:
             tables, summary = _write_tables(spec, runner, stage)
-            if plots:
-                names += _plots(spec, tables, stage)
+            if plotter is not None:
+                names += _plots(spec, tables, stage, plotter)
     finally:
+        if plotter is not None:
+            plotter.close()
         if store is not None:
             store.close()
     return StudyRun(spec, summary, runner.chunks, runner.found,
@@ -170,12 +181,11 @@ def _write_tables(spec: StudySpec, runner: StudyRunner,
     return tables, summary
 
 
-def _plots(spec: StudySpec, tables: StudyTables, stage: Path) -> list[str]:
-    """study.png and (with checks) checks.png, drawn from at most :data:`PLOT_VEHICLES`
-    vehicles (every k-th of a larger study)."""
-    import warnings
-
-    from ..plots import save, study_figure
+def _plots(spec: StudySpec, tables: StudyTables, stage: Path,
+           plotter: PlotWorker | InProcessPlotter) -> list[str]:
+    """study.png and (with checks) checks.png, drawn by ``plotter`` from at most
+    :data:`PLOT_VEHICLES` vehicles (every k-th of a larger study); waits for the files."""
+    from ..plots import checks_figure, save_figures, study_figure
 
     n = tables.vehicles
     step = max(-(-n // PLOT_VEHICLES), 1)
@@ -197,15 +207,28 @@ def _plots(spec: StudySpec, tables: StudyTables, stage: Path) -> list[str]:
                          dfz_ratio=np.zeros((0, 0)),
                          checks=tuple(c.label for c in spec.checks),
                          metrics=tables.metrics[pick])
-    with warnings.catch_warnings():     # no vehicle with a gain: no band, nothing to label
-        warnings.filterwarnings("ignore", "No artists with labels", UserWarning)
-        save(study_figure(result, title), stage / "study.png")
+    specs: list[tuple[Any, tuple[Any, ...], Path, None]] = [
+        (_quiet_study_figure if not with_gain.any() else study_figure, (result, title),
+         stage / "study.png", None)]
     names = ["study.png"]
     if spec.checks:
-        from ..plots import checks_figure
-
         ran = tables.failed[pick] < 0
-        save(checks_figure(dataclasses.replace(result, metrics=tables.metrics[pick][ran])),
-             stage / "checks.png")
+        specs.append((checks_figure, (dataclasses.replace(result,
+                                                          metrics=tables.metrics[pick][ran]),),
+                      stage / "checks.png", None))
         names.append("checks.png")
+    plotter.submit(save_figures, specs)
+    plotter.finish()
     return names
+
+
+def _quiet_study_figure(result: StudyResult, title: str) -> Any:
+    """study_figure of a study in which no vehicle has a gain: no band, so nothing for the
+    legend (matplotlib's warning about that is not shown)."""
+    import warnings
+
+    from ..plots import study_figure
+
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", "No artists with labels", UserWarning)
+        return study_figure(result, title)
