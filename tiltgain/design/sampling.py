@@ -7,7 +7,8 @@ that replace the base), and distributions for any numeric parameters:
     uniform between lo and hi;
 ``normal(mean, sd)``
     normal, truncated at mean ± 3·sd (so that a few samples in a million do not land on
-    unphysical values; an assumption stated in docs/scale.md).
+    unphysical values; an assumption stated in docs/scale.md), by the inverse CDF of the
+    standard library (``statistics.NormalDist``: Wichura's AS241, accurate to about 1e-16).
 
 Vehicles are sampled on a ``grid`` (every combination of ``grid_points`` levels per
 parameter — equally spaced for uniform, equal-probability quantiles for normal — and every
@@ -73,10 +74,18 @@ class Distribution:
         """Map points of [0, 1) to the distribution (inverse CDF)."""
         if self.kind == "uniform":
             return self.a + u * (self.b - self.a)
-        from scipy.special import ndtr, ndtri  # the normal CDF and its inverse
+        import math
+        import statistics
 
-        lo, hi = ndtr(-TRUNCATE_SD), ndtr(TRUNCATE_SD)
-        return self.a + self.b * ndtri(lo + u * (hi - lo))
+        # The standard normal's CDF at ±3 sd and its inverse: the standard library's (AS241,
+        # Wichura 1988, accurate to about 1e-16; no scipy.special import, 0.3 s).
+        lo = 0.5 * math.erfc(TRUNCATE_SD / math.sqrt(2.0))
+        hi = 0.5 * math.erfc(-TRUNCATE_SD / math.sqrt(2.0))
+        inverse = statistics.NormalDist().inv_cdf
+        p = np.asarray(lo + np.asarray(u, dtype=float) * (hi - lo), dtype=float)
+        z = np.fromiter((inverse(x) for x in p.reshape(-1).tolist()), dtype=float,
+                        count=p.size).reshape(p.shape)
+        return self.a + self.b * z
 
     def levels(self, n: int) -> np.ndarray:
         """``n`` grid levels: equally spaced ends included (uniform), quantiles (normal)."""
