@@ -191,8 +191,10 @@ def _plots(spec: StudySpec, tables: StudyTables, stage: Path,
     step = max(-(-n // PLOT_VEHICLES), 1)
     pick = np.arange(0, n, step)
     codes = tables.codes[pick]
-    status = np.asarray(STUDY_STATUS)[codes]
-    with_gain = ~np.any(np.isin(status, ("unstable", "inconsistent")), axis=1)
+    no_gain = [STUDY_STATUS.index("unstable"), STUDY_STATUS.index("inconsistent")]
+    with_gain = ~np.any(np.isin(codes, no_gain), axis=1)
+    # the figure reads only which rows are ok: two characters a cell, not the longest name
+    status = np.where(codes == STUDY_STATUS.index("ok"), "ok", "no")
     title = f"{spec.name}: {n} vehicles ({spec.method})"
     if step > 1:
         title += f"; drawn from every {step}th"
