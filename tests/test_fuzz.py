@@ -552,3 +552,85 @@ def test_an_edited_schedule_is_refused_or_read_in_range(tmp_path, data):
         return
     assert np.all(np.isfinite(table.K_dtheta)) and np.all(table.K_dtheta >= 0)
     assert (tmp_path / "schedule.csv").read_text(encoding="utf-8") == SCHEDULE_CSV
+
+
+# As real processes (issue 17): every command ends 0, 1, 2 or 3 with one line, never an
+# internal error. TILTGAIN_FUZZ_PROCESSES sets the examples of each (default 6).
+
+FUZZ_PROCESS = settings(max_examples=int(os.environ.get("TILTGAIN_FUZZ_PROCESSES", "6")),
+                        derandomize=True, database=None, deadline=None,
+                        suppress_health_check=[HealthCheck.too_slow,
+                                               HealthCheck.data_too_large,
+                                               HealthCheck.function_scoped_fixture])
+
+
+def _run_clean(args: list[str], timeout: float = 300) -> int:
+    proc = subprocess.run([sys.executable, "-m", "tiltgain", *args], capture_output=True,
+                          text=True, timeout=timeout, errors="replace")
+    assert proc.returncode in (0, 1, 2, 3), proc.stderr
+    assert "Traceback" not in proc.stderr and "internal error" not in proc.stderr, proc.stderr
+    if proc.returncode:
+        lines = proc.stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("tiltgain: error: "), proc.stderr
+    return proc.returncode
+
+
+@pytest.mark.slow
+@FUZZ_PROCESS
+@given(content=mutated(STUDY_TEXT))
+def test_mutated_study_files_as_processes(tmp_path, content):
+    import tempfile
+
+    from hypothesis import assume
+
+    from tiltgain.io.inputs.study_file import load_study
+
+    folder = Path(tempfile.mkdtemp(dir=tmp_path))
+    path = _write(folder, "study.yaml", content)
+    try:
+        assume(load_study(path).size <= 16)      # a bounded run (huge ones are tried above)
+    except ConfigError:
+        pass
+    _run_clean(["study", str(path), "--out", str(folder / "out"), "--jobs", "2",
+                "--chunk-size", "5", "--no-plots", "--cache", str(folder / "cache")])
+
+
+@pytest.mark.slow
+@FUZZ_PROCESS
+@given(data=st.data())
+def test_edited_schedules_as_processes(tmp_path, data):
+    """simulate --schedule with an edited schedule.csv or sidecar."""
+    import tempfile
+
+    folder = Path(tempfile.mkdtemp(dir=tmp_path))
+    lines = SCHEDULE_CSV.splitlines()
+    meta = json.loads(SCHEDULE_META)
+    row = data.draw(st.integers(1, len(lines) - 1))
+    cells = lines[row].split(",")
+    cells[data.draw(st.integers(0, len(cells) - 1))] = data.draw(CELLS)
+    lines[row] = ",".join(cells)
+    if data.draw(st.booleans()):
+        meta[data.draw(st.sampled_from(sorted(meta)))] = data.draw(st.one_of(CELLS,
+                                                                             st.none()))
+    (folder / "schedule.csv").write_text("\n".join(lines) + "\n", encoding="utf-8")
+    (folder / "schedule.meta.json").write_text(json.dumps(meta), encoding="utf-8")
+    short = folder / "step.yaml"
+    short.write_text(MANOEUVRE_TEXTS["step-ayd.yaml"].replace("duration: 4 s", "duration: 1 s"),
+                     encoding="utf-8")
+    _run_clean(["simulate", str(CLEVER), str(short), "--speed", "30", "--schedule",
+                str(folder / "schedule.csv"), "--out", str(folder / "o"), "--no-plots"])
+
+
+@pytest.mark.slow
+@FUZZ_PROCESS
+@given(address=st.one_of(st.text(max_size=40), st.sampled_from(
+    ["tcp://127.0.0.1:9", "127.0.0.1:8786x", "tcp://[::1]:9", "tls://a:1", "x:0"])))
+def test_scheduler_addresses_as_processes(tmp_path, address):
+    assume_text = address.replace("\x00", "")
+    import tempfile
+
+    folder = Path(tempfile.mkdtemp(dir=tmp_path))
+    study = _write(folder, "s.yaml", STUDY_TEXT.split("checks:")[0].encode())
+    code = _run_clean(["study", str(study), "--out", str(folder / "o"), "--scheduler",
+                       assume_text, "--scheduler-timeout", "2", "--no-plots"])
+    assert code == 2

@@ -439,6 +439,7 @@ def test_a_long_extends_chain_is_named_as_such(tmp_path):
 
 @pytest.mark.parametrize("address, words", [
     ("garbage", "needs a host and a port"), ("tcp://", "needs a host and a port"),
+    ("", "needs a host and a port"),
     ("127.0.0.1", "needs a host and a port"), ("http://127.0.0.1:80", "unknown scheme"),
     ("tls://127.0.0.1:8786", "certificates"), ("inproc://x:1", "inside this process"),
     ("ucx://127.0.0.1:13337", "UCX"), ("127.0.0.1:8786x", "port must be a number"),

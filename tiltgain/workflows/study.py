@@ -122,7 +122,7 @@ def write_study(study: str | Path, out: str | Path, *, jobs: int | None = None,
     from ..io.inputs.study_file import load_study
 
     out = check_out(out)
-    address = scheduler_address(scheduler) if scheduler else None
+    address = scheduler_address(scheduler) if scheduler is not None else None
     if not scheduler_timeout > 0:
         from ..errors import EnvironmentSetupError
 

@@ -496,7 +496,7 @@ class StudyRunner:
         self.chunk_size = max(int(chunk_size), 1)
         self.chunks = -(-self.size // self.chunk_size)
         self.jobs = default_jobs() if jobs is None else max(int(jobs), 1)
-        self.scheduler = scheduler_address(scheduler) if scheduler else None
+        self.scheduler = scheduler_address(scheduler) if scheduler is not None else None
         self.scheduler_timeout = scheduler_timeout
         self.cache = cache
         self.progress = progress
