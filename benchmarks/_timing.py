@@ -8,6 +8,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import tracemalloc
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -48,6 +49,23 @@ def timing(n: int, func: Callable[[], Any]) -> Timing:
 def best_of(n: int, func: Callable[[], Any]) -> float:
     """Smallest wall time of n calls of ``func`` [s]."""
     return timing(n, func).best
+
+
+def best_and_median(n: int, func: Callable[[], Any]) -> tuple[float, float]:
+    """Smallest and median wall time of n calls of ``func`` [s]."""
+    t = timing(n, func)
+    return t.best, t.median
+
+
+def peak_memory(func: Callable[[], Any]) -> float:
+    """Peak of the memory Python and numpy allocate during one call of ``func`` [bytes]
+    (tracemalloc, which numpy reports its arrays to)."""
+    tracemalloc.start()
+    try:
+        func()
+        return float(tracemalloc.get_traced_memory()[1])
+    finally:
+        tracemalloc.stop()
 
 
 BASELINE_ENV = "BASELINE_SRC"

@@ -5,18 +5,18 @@
  *
  * Rows (status: ok meets the criterion; held has the gain of the nearest speed that
  * meets it; least-rise has the gain of least worst rise; see docs/outputs.md):
- *      10.0 km/h  K_dtheta  0.385192  held
- *      20.0 km/h  K_dtheta  0.385192  held
+ *      10.0 km/h  K_dtheta  0.721491  held
+ *      20.0 km/h  K_dtheta  0.721491  held
  *      30.0 km/h  K_dtheta  0.385192  ok
  *      40.0 km/h  K_dtheta  0.270456  ok
  *      50.0 km/h  K_dtheta  0.253406  ok
- *      60.0 km/h  K_dtheta  0.253406  held
- *      70.0 km/h  K_dtheta  0.253406  held
- *      80.0 km/h  K_dtheta  0.253406  held
- *      90.0 km/h  K_dtheta  0.253406  held
- *     100.0 km/h  K_dtheta  0.253406  held
- *     110.0 km/h  K_dtheta  0.253406  held
- *     120.0 km/h  K_dtheta  0.253406  held
+ *      60.0 km/h  K_dtheta  0.257856  held
+ *      70.0 km/h  K_dtheta  0.257856  held
+ *      80.0 km/h  K_dtheta  0.257856  held
+ *      90.0 km/h  K_dtheta  0.257856  held
+ *     100.0 km/h  K_dtheta  0.257856  held
+ *     110.0 km/h  K_dtheta  0.257856  held
+ *     120.0 km/h  K_dtheta  0.257856  held
  *
  * clever_paper_<gain>_at(speed_kmh) interpolates linearly between breakpoints (uneven
  * spacing allowed) from the nearer breakpoint, with precomputed reciprocal spacings:
@@ -52,7 +52,7 @@
 #define CLEVER_PAPER_CONFIG_SHA256_U32 0x028EF6CFU
 #define CLEVER_PAPER_OVERRIDES "none"
 /* Identity of the table's values (the A2L's EPK). */
-#define CLEVER_PAPER_TABLE_ID "9b3d3ed939cdf09a"
+#define CLEVER_PAPER_TABLE_ID "f796f4b0d160527a"
 
 #define CLEVER_PAPER_N 12
 /* Row status codes of clever_paper_status[]. */
@@ -98,7 +98,7 @@ static const clever_paper_float32_t clever_paper_inv_dspeed_kmh[CLEVER_PAPER_N] 
 /* CLEVER_PAPER_STATUS_* of each row */
 static const uint8_t clever_paper_status[CLEVER_PAPER_N] = {1U, 1U, 0U, 0U, 0U, 1U, 1U, 1U, 1U, 1U, 1U, 1U};
 /* [rad/rad] steering gain K_dtheta */
-static const clever_paper_float32_t clever_paper_k_dtheta[CLEVER_PAPER_N] = {0.385192f, 0.385192f, 0.385192f, 0.270456f, 0.253406f, 0.253406f, 0.253406f, 0.253406f, 0.253406f, 0.253406f, 0.253406f, 0.253406f};
+static const clever_paper_float32_t clever_paper_k_dtheta[CLEVER_PAPER_N] = {0.721491f, 0.721491f, 0.385192f, 0.270456f, 0.253406f, 0.257856f, 0.257856f, 0.257856f, 0.257856f, 0.257856f, 0.257856f, 0.257856f};
 /* [rad/(m/s^2)] steer demand gain K_delta_d */
 static const clever_paper_float32_t clever_paper_k_delta_d[CLEVER_PAPER_N] = {0.31104f, 0.07776f, 0.03456f, 0.01944f, 0.0124416f, 0.00864f, 0.00634776f, 0.00486f, 0.00384f, 0.0031104f, 0.00257058f, 0.00216f};
 /* [rad/(m/s^2)] tilt demand gain K_theta_d */

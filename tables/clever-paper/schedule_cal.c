@@ -22,9 +22,9 @@ const uint8_t clever_paper_status[CLEVER_PAPER_N] = {1U, 1U, 0U, 0U, 0U, 1U, 1U,
 #include CLEVER_PAPER_CAL_MEMMAP
 #endif
 /* Calibration identifier (the A2L's EPK): tool, version and table id. */
-CLEVER_PAPER_CAL_SECTION CLEVER_PAPER_CAL_QUALIFIER char clever_paper_epk[32] = "tiltgain 0.1.0 9b3d3ed939cdf09a";
+CLEVER_PAPER_CAL_SECTION CLEVER_PAPER_CAL_QUALIFIER char clever_paper_epk[32] = "tiltgain 0.1.0 f796f4b0d160527a";
 /* [rad/rad] steering gain K_dtheta */
-CLEVER_PAPER_CAL_SECTION CLEVER_PAPER_CAL_QUALIFIER clever_paper_float32_t clever_paper_k_dtheta[CLEVER_PAPER_N] = {0.385192f, 0.385192f, 0.385192f, 0.270456f, 0.253406f, 0.253406f, 0.253406f, 0.253406f, 0.253406f, 0.253406f, 0.253406f, 0.253406f};
+CLEVER_PAPER_CAL_SECTION CLEVER_PAPER_CAL_QUALIFIER clever_paper_float32_t clever_paper_k_dtheta[CLEVER_PAPER_N] = {0.721491f, 0.721491f, 0.385192f, 0.270456f, 0.253406f, 0.257856f, 0.257856f, 0.257856f, 0.257856f, 0.257856f, 0.257856f, 0.257856f};
 /* [rad/(m/s^2)] steer demand gain K_delta_d */
 CLEVER_PAPER_CAL_SECTION CLEVER_PAPER_CAL_QUALIFIER clever_paper_float32_t clever_paper_k_delta_d[CLEVER_PAPER_N] = {0.31104f, 0.07776f, 0.03456f, 0.01944f, 0.0124416f, 0.00864f, 0.00634776f, 0.00486f, 0.00384f, 0.0031104f, 0.00257058f, 0.00216f};
 /* [rad/(m/s^2)] tilt demand gain K_theta_d */

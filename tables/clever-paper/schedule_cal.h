@@ -5,18 +5,18 @@
  *
  * Rows (status: ok meets the criterion; held has the gain of the nearest speed that
  * meets it; least-rise has the gain of least worst rise; see docs/outputs.md):
- *      10.0 km/h  K_dtheta  0.385192  held
- *      20.0 km/h  K_dtheta  0.385192  held
+ *      10.0 km/h  K_dtheta  0.721491  held
+ *      20.0 km/h  K_dtheta  0.721491  held
  *      30.0 km/h  K_dtheta  0.385192  ok
  *      40.0 km/h  K_dtheta  0.270456  ok
  *      50.0 km/h  K_dtheta  0.253406  ok
- *      60.0 km/h  K_dtheta  0.253406  held
- *      70.0 km/h  K_dtheta  0.253406  held
- *      80.0 km/h  K_dtheta  0.253406  held
- *      90.0 km/h  K_dtheta  0.253406  held
- *     100.0 km/h  K_dtheta  0.253406  held
- *     110.0 km/h  K_dtheta  0.253406  held
- *     120.0 km/h  K_dtheta  0.253406  held
+ *      60.0 km/h  K_dtheta  0.257856  held
+ *      70.0 km/h  K_dtheta  0.257856  held
+ *      80.0 km/h  K_dtheta  0.257856  held
+ *      90.0 km/h  K_dtheta  0.257856  held
+ *     100.0 km/h  K_dtheta  0.257856  held
+ *     110.0 km/h  K_dtheta  0.257856  held
+ *     120.0 km/h  K_dtheta  0.257856  held
  *
  * clever_paper_<gain>_at(speed_kmh) interpolates linearly between breakpoints (uneven
  * spacing allowed) from the nearer breakpoint, with precomputed reciprocal spacings:
@@ -52,7 +52,7 @@
 #define CLEVER_PAPER_CONFIG_SHA256_U32 0x028EF6CFU
 #define CLEVER_PAPER_OVERRIDES "none"
 /* Identity of the table's values (the A2L's EPK). */
-#define CLEVER_PAPER_TABLE_ID "9b3d3ed939cdf09a"
+#define CLEVER_PAPER_TABLE_ID "f796f4b0d160527a"
 
 #define CLEVER_PAPER_N 12
 /* Row status codes of clever_paper_status[]. */

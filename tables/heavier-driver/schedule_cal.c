@@ -22,9 +22,9 @@ const uint8_t heavier_driver_status[HEAVIER_DRIVER_N] = {1U, 1U, 0U, 0U, 0U, 0U,
 #include HEAVIER_DRIVER_CAL_MEMMAP
 #endif
 /* Calibration identifier (the A2L's EPK): tool, version and table id. */
-HEAVIER_DRIVER_CAL_SECTION HEAVIER_DRIVER_CAL_QUALIFIER char heavier_driver_epk[32] = "tiltgain 0.1.0 f5b880a25893fd54";
+HEAVIER_DRIVER_CAL_SECTION HEAVIER_DRIVER_CAL_QUALIFIER char heavier_driver_epk[32] = "tiltgain 0.1.0 90e3931f08010491";
 /* [rad/rad] steering gain K_dtheta */
-HEAVIER_DRIVER_CAL_SECTION HEAVIER_DRIVER_CAL_QUALIFIER heavier_driver_float32_t heavier_driver_k_dtheta[HEAVIER_DRIVER_N] = {0.393892f, 0.393892f, 0.393892f, 0.269821f, 0.215092f, 0.184579f, 0.165428f, 0.152462f, 0.143998f, 0.138541f, 0.134962f, 0.13261f};
+HEAVIER_DRIVER_CAL_SECTION HEAVIER_DRIVER_CAL_QUALIFIER heavier_driver_float32_t heavier_driver_k_dtheta[HEAVIER_DRIVER_N] = {0.93348f, 0.93348f, 0.393892f, 0.269821f, 0.215092f, 0.184579f, 0.165428f, 0.152462f, 0.143998f, 0.138541f, 0.134962f, 0.13261f};
 /* [rad/(m/s^2)] steer demand gain K_delta_d */
 HEAVIER_DRIVER_CAL_SECTION HEAVIER_DRIVER_CAL_QUALIFIER heavier_driver_float32_t heavier_driver_k_delta_d[HEAVIER_DRIVER_N] = {0.323255f, 0.0899752f, 0.0467752f, 0.0316552f, 0.0246568f, 0.0208552f, 0.0185629f, 0.0170752f, 0.0160552f, 0.0153256f, 0.0147858f, 0.0143752f};
 /* [rad/(m/s^2)] tilt demand gain K_theta_d */

@@ -22,9 +22,9 @@ const uint8_t neutral_rear_st_status[NEUTRAL_REAR_ST_N] = {1U, 0U, 0U, 0U, 0U, 0
 #include NEUTRAL_REAR_ST_CAL_MEMMAP
 #endif
 /* Calibration identifier (the A2L's EPK): tool, version and table id. */
-NEUTRAL_REAR_ST_CAL_SECTION NEUTRAL_REAR_ST_CAL_QUALIFIER char neutral_rear_st_epk[32] = "tiltgain 0.1.0 8c7932c86db41c76";
+NEUTRAL_REAR_ST_CAL_SECTION NEUTRAL_REAR_ST_CAL_QUALIFIER char neutral_rear_st_epk[32] = "tiltgain 0.1.0 5fa21cb97bab1110";
 /* [rad/rad] steering gain K_dtheta */
-NEUTRAL_REAR_ST_CAL_SECTION NEUTRAL_REAR_ST_CAL_QUALIFIER neutral_rear_st_float32_t neutral_rear_st_k_dtheta[NEUTRAL_REAR_ST_N] = {0.606258f, 0.606258f, 0.133961f, 0.0481685f, 0.0243322f, 0.0118181f, 0.00440379f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
+NEUTRAL_REAR_ST_CAL_SECTION NEUTRAL_REAR_ST_CAL_QUALIFIER neutral_rear_st_float32_t neutral_rear_st_k_dtheta[NEUTRAL_REAR_ST_N] = {1.0f, 0.606258f, 0.133961f, 0.0481685f, 0.0243322f, 0.0118181f, 0.00440379f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
 /* [rad/(m/s^2)] steer demand gain K_delta_d */
 NEUTRAL_REAR_ST_CAL_SECTION NEUTRAL_REAR_ST_CAL_QUALIFIER neutral_rear_st_float32_t neutral_rear_st_k_delta_d[NEUTRAL_REAR_ST_N] = {0.31104f, 0.0777596f, 0.0345596f, 0.0194396f, 0.0124412f, 0.00863957f, 0.00634733f, 0.00485957f, 0.00383957f, 0.00310997f, 0.00257015f, 0.00215957f};
 /* [rad/(m/s^2)] tilt demand gain K_theta_d */

@@ -5,7 +5,7 @@
  *
  * Rows (status: ok meets the criterion; held has the gain of the nearest speed that
  * meets it; least-rise has the gain of least worst rise; see docs/outputs.md):
- *      10.0 km/h  K_dtheta  0.606258  held
+ *      10.0 km/h  K_dtheta       1.0  held
  *      20.0 km/h  K_dtheta  0.606258  ok
  *      30.0 km/h  K_dtheta  0.133961  ok
  *      40.0 km/h  K_dtheta 0.0481685  ok
@@ -52,7 +52,7 @@
 #define NEUTRAL_REAR_ST_CONFIG_SHA256_U32 0x22768222U
 #define NEUTRAL_REAR_ST_OVERRIDES "none"
 /* Identity of the table's values (the A2L's EPK). */
-#define NEUTRAL_REAR_ST_TABLE_ID "8c7932c86db41c76"
+#define NEUTRAL_REAR_ST_TABLE_ID "5fa21cb97bab1110"
 
 #define NEUTRAL_REAR_ST_N 12
 /* Row status codes of neutral_rear_st_status[]. */

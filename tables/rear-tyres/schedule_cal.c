@@ -22,9 +22,9 @@ const uint8_t rear_tyres_status[REAR_TYRES_N] = {1U, 1U, 0U, 0U, 0U, 0U, 0U, 0U,
 #include REAR_TYRES_CAL_MEMMAP
 #endif
 /* Calibration identifier (the A2L's EPK): tool, version and table id. */
-REAR_TYRES_CAL_SECTION REAR_TYRES_CAL_QUALIFIER char rear_tyres_epk[32] = "tiltgain 0.1.0 1cfa3348faa82d14";
+REAR_TYRES_CAL_SECTION REAR_TYRES_CAL_QUALIFIER char rear_tyres_epk[32] = "tiltgain 0.1.0 016c1b032fe4ea56";
 /* [rad/rad] steering gain K_dtheta */
-REAR_TYRES_CAL_SECTION REAR_TYRES_CAL_QUALIFIER rear_tyres_float32_t rear_tyres_k_dtheta[REAR_TYRES_N] = {0.412144f, 0.412144f, 0.412144f, 0.274639f, 0.220141f, 0.189328f, 0.170832f, 0.160198f, 0.153983f, 0.150404f, 0.148491f, 0.147694f};
+REAR_TYRES_CAL_SECTION REAR_TYRES_CAL_QUALIFIER rear_tyres_float32_t rear_tyres_k_dtheta[REAR_TYRES_N] = {0.930037f, 0.930037f, 0.412144f, 0.274639f, 0.220141f, 0.189328f, 0.170832f, 0.160198f, 0.153983f, 0.150404f, 0.148491f, 0.147694f};
 /* [rad/(m/s^2)] steer demand gain K_delta_d */
 REAR_TYRES_CAL_SECTION REAR_TYRES_CAL_QUALIFIER rear_tyres_float32_t rear_tyres_k_delta_d[REAR_TYRES_N] = {0.324366f, 0.0910861f, 0.0478861f, 0.0327661f, 0.0257677f, 0.0219661f, 0.0196739f, 0.0181861f, 0.0171661f, 0.0164365f, 0.0158967f, 0.0154861f};
 /* [rad/(m/s^2)] tilt demand gain K_theta_d */

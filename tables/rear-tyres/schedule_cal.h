@@ -5,8 +5,8 @@
  *
  * Rows (status: ok meets the criterion; held has the gain of the nearest speed that
  * meets it; least-rise has the gain of least worst rise; see docs/outputs.md):
- *      10.0 km/h  K_dtheta  0.412144  held
- *      20.0 km/h  K_dtheta  0.412144  held
+ *      10.0 km/h  K_dtheta  0.930037  held
+ *      20.0 km/h  K_dtheta  0.930037  held
  *      30.0 km/h  K_dtheta  0.412144  ok
  *      40.0 km/h  K_dtheta  0.274639  ok
  *      50.0 km/h  K_dtheta  0.220141  ok
@@ -52,7 +52,7 @@
 #define REAR_TYRES_CONFIG_SHA256_U32 0x82E7DFC9U
 #define REAR_TYRES_OVERRIDES "none"
 /* Identity of the table's values (the A2L's EPK). */
-#define REAR_TYRES_TABLE_ID "1cfa3348faa82d14"
+#define REAR_TYRES_TABLE_ID "016c1b032fe4ea56"
 
 #define REAR_TYRES_N 12
 /* Row status codes of rear_tyres_status[]. */

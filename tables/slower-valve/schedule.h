@@ -5,7 +5,7 @@
  *
  * Rows (status: ok meets the criterion; held has the gain of the nearest speed that
  * meets it; least-rise has the gain of least worst rise; see docs/outputs.md):
- *      10.0 km/h  K_dtheta  0.586475  held
+ *      10.0 km/h  K_dtheta       1.0  held
  *      20.0 km/h  K_dtheta  0.586475  ok
  *      30.0 km/h  K_dtheta  0.209784  ok
  *      40.0 km/h  K_dtheta  0.144363  ok
@@ -52,7 +52,7 @@
 #define SLOWER_VALVE_CONFIG_SHA256_U32 0x8577B2F3U
 #define SLOWER_VALVE_OVERRIDES "none"
 /* Identity of the table's values (the A2L's EPK). */
-#define SLOWER_VALVE_TABLE_ID "db7c7cb8bc65a9d5"
+#define SLOWER_VALVE_TABLE_ID "d99d6cee70e0be6c"
 
 #define SLOWER_VALVE_N 12
 /* Row status codes of slower_valve_status[]. */
@@ -98,7 +98,7 @@ static const slower_valve_float32_t slower_valve_inv_dspeed_kmh[SLOWER_VALVE_N] 
 /* SLOWER_VALVE_STATUS_* of each row */
 static const uint8_t slower_valve_status[SLOWER_VALVE_N] = {1U, 0U, 0U, 0U, 0U, 0U, 0U, 0U, 0U, 0U, 0U, 0U};
 /* [rad/rad] steering gain K_dtheta */
-static const slower_valve_float32_t slower_valve_k_dtheta[SLOWER_VALVE_N] = {0.586475f, 0.586475f, 0.209784f, 0.144363f, 0.132228f, 0.124576f, 0.119323f, 0.115503f, 0.112608f, 0.110342f, 0.108522f, 0.10703f};
+static const slower_valve_float32_t slower_valve_k_dtheta[SLOWER_VALVE_N] = {1.0f, 0.586475f, 0.209784f, 0.144363f, 0.132228f, 0.124576f, 0.119323f, 0.115503f, 0.112608f, 0.110342f, 0.108522f, 0.10703f};
 /* [rad/(m/s^2)] steer demand gain K_delta_d */
 static const slower_valve_float32_t slower_valve_k_delta_d[SLOWER_VALVE_N] = {0.32255f, 0.0892703f, 0.0460703f, 0.0309503f, 0.0239519f, 0.0201503f, 0.017858f, 0.0163703f, 0.0153503f, 0.0146207f, 0.0140809f, 0.0136703f};
 /* [rad/(m/s^2)] tilt demand gain K_theta_d */

@@ -5,7 +5,7 @@
  *
  * Rows (status: ok meets the criterion; held has the gain of the nearest speed that
  * meets it; least-rise has the gain of least worst rise; see docs/outputs.md):
- *      10.0 km/h  K_dtheta  0.586475  held
+ *      10.0 km/h  K_dtheta       1.0  held
  *      20.0 km/h  K_dtheta  0.586475  ok
  *      30.0 km/h  K_dtheta  0.209784  ok
  *      40.0 km/h  K_dtheta  0.144363  ok
@@ -52,7 +52,7 @@
 #define SLOWER_VALVE_CONFIG_SHA256_U32 0x8577B2F3U
 #define SLOWER_VALVE_OVERRIDES "none"
 /* Identity of the table's values (the A2L's EPK). */
-#define SLOWER_VALVE_TABLE_ID "db7c7cb8bc65a9d5"
+#define SLOWER_VALVE_TABLE_ID "d99d6cee70e0be6c"
 
 #define SLOWER_VALVE_N 12
 /* Row status codes of slower_valve_status[]. */

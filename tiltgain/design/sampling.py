@@ -39,7 +39,7 @@ import numpy as np
 
 from ..config import Config
 from ..vehicle_checks import KEYS, failed_check, vehicle_values
-from .batch import STATUS
+from .schedule import STATUSES
 
 __all__ = ["Distribution", "Check", "StudySpec", "Samples", "Sampler", "ScrambledSobol",
            "METHODS", "sample", "sample_checks", "INCONSISTENT", "STUDY_STATUS"]
@@ -48,8 +48,8 @@ METHODS = ("grid", "random", "lhs", "sobol")
 INCONSISTENT = "inconsistent"
 """The status of every speed of a sampled vehicle that fails a vehicle cross-check
 (:func:`sample_checks`): it is not a vehicle, so it has no gain."""
-STUDY_STATUS = (*STATUS, INCONSISTENT)
-"""Statuses of a study's rows: the sweep's (:data:`tiltgain.design.batch.STATUS`, in its
+STUDY_STATUS = (*STATUSES, INCONSISTENT)
+"""Statuses of a study's rows: the sweep's (:data:`tiltgain.design.schedule.STATUSES`, in its
 codes) and :data:`INCONSISTENT` (the next code)."""
 TRUNCATE_SD = 3.0
 """Normal distributions are truncated at mean ± this many standard deviations."""
@@ -187,7 +187,7 @@ class StudySpec:
         """Number of vehicles the study samples (every grid point and variant, or
         ``samples``)."""
         if self.method == "grid":
-            return (self.grid_points ** len(self.parameters)) * max(len(self.variants), 1)
+            return int(self.grid_points ** len(self.parameters)) * max(len(self.variants), 1)
         return self.samples
 
 
@@ -385,7 +385,8 @@ class ScrambledSobol:
             on = ((gray >> np.uint64(b)) & np.uint64(1)).astype(bool)
             if on.any():
                 x[on] ^= self.v[:, b]
-        return x.astype(np.float64) * (1.0 / 2 ** self.BITS)
+        out: np.ndarray = x.astype(np.float64) * (1.0 / 2 ** self.BITS)
+        return out
 
 
 def _direction_numbers(d: int) -> tuple[np.ndarray, np.ndarray]:

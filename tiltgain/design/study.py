@@ -8,7 +8,7 @@ deterministic row by row).
 
 Each vehicle is swept with its own demand law, as ``tiltgain sweep`` would sweep its file,
 and its rows that miss the criterion are decided by the base file's ``sweep.infeasible``
-(``held`` at the vehicle's nearest ok speed, ``least-rise``, or left ``infeasible`` under
+(``held`` at the vehicle's feasibility boundary, ``least-rise``, or left ``infeasible`` under
 ``fail``: a study writes no schedule, so such rows are reported, not refused). The load-
 transfer ratio is against the paper's DTC (kinematic law, Kδθ = 0), as in ``tiltgain sweep``.
 Nothing here reads or writes files.
@@ -20,17 +20,25 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..linear.batch import ParamSet
+from ..linear.param_set import ParamSet
 from .batch import batch_sweep
 from .sampling import StudySpec
 
-__all__ = ["ChunkResult", "StudyResult", "CHUNK_SIZE", "METRICS", "run_chunk"]
+__all__ = ["ChunkResult", "StudyResult", "CHUNK_SIZE", "CHUNK_FORMAT", "METRICS", "run_chunk"]
 
 CHUNK_SIZE = 250
 """Vehicles per chunk: about 0.2 s of work on one core, small enough to spread over workers
 and to lose little when a study is interrupted, large enough that the scheduling overhead per
 task (a few ms for a Dask task) stays below 5 %."""
 
+CHUNK_FORMAT = "5"
+"""Version of what a chunk's results mean, part of its key (chunks of other versions are not
+reused): 2 = statuses held/least-rise by ``sweep.infeasible`` and load-transfer ratios against
+the paper's DTC; 3 = status codes are indices into
+:data:`~tiltgain.design.sampling.STUDY_STATUS` (``inconsistent`` for vehicles that fail a
+cross-check); 4 = held rows at the feasibility boundary's gain; 5 = the codes follow
+:data:`~tiltgain.design.schedule.STATUSES` (ok, held, least-rise, infeasible, unstable), then
+``inconsistent``."""
 
 METRICS = ("peak_ay", "min_inner_load", "peak_dfz", "wheel_lifted", "rolled_over")
 """Metrics of each non-linear check: peak |ay| [m/s²], smallest rear wheel load [N], peak

@@ -86,7 +86,7 @@ def consistent_keys(config: Config) -> tuple[tuple[str, ...], tuple[str, ...]]:
     (keys, notes)
     """
     from ..design.sensitivity import STEPS
-    from ..linear.batch import numeric_keys
+    from ..linear.param_set import numeric_keys
     from ..vehicle_checks import CROSS_CHECKS, KEYS, failed_check, vehicle_values
 
     values = vehicle_values(config.vehicle)

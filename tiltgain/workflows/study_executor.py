@@ -44,7 +44,7 @@ from ..design.sampling import (
     StudySpec,
     sample_checks,
 )
-from ..design.study import CHUNK_SIZE, METRICS, ChunkResult, StudyResult, run_chunk
+from ..design.study import CHUNK_FORMAT, CHUNK_SIZE, METRICS, ChunkResult, StudyResult, run_chunk
 from ..errors import EnvironmentSetupError, ModelError
 from ..io.staging.chunk_cache import CACHE_FORMAT, ChunkCache
 from .progress import ProgressCallback
@@ -111,8 +111,8 @@ def _checks_of(spec: StudySpec, keys: tuple[str, ...], values: np.ndarray, varia
                gains: np.ndarray) -> np.ndarray:
     """The metrics of every check of one vehicle (shape (checks, len(METRICS)))."""
     from ..errors import TiltgainError
-    from ..linear.batch import ParamSet
     from ..linear.controller import GainTable, controller_gains, demand_gains
+    from ..linear.param_set import ParamSet
     from ..nonlinear.metrics import manoeuvre_metrics
     from ..nonlinear.runs import ControllerSetting, run_manoeuvre
 
@@ -146,9 +146,11 @@ def _checks_of(spec: StudySpec, keys: tuple[str, ...], values: np.ndarray, varia
 
 
 def chunk_key(spec_digest: str, samples: Samples) -> str:
-    """The content address of a chunk: SHA-256 of the cache format, the tool's version, the
-    study's digest, the chunk's position and the digest of its sampled values."""
-    h = hashlib.sha256(f"{CACHE_FORMAT}\ntiltgain {__version__}\n{spec_digest}\n"
+    """The content address of a chunk: SHA-256 of the cache format, the results' format
+    (:data:`~tiltgain.design.study.CHUNK_FORMAT`), the tool's version, the study's digest, the
+    chunk's position and the digest of its sampled values."""
+    h = hashlib.sha256(f"{CACHE_FORMAT}\nresults {CHUNK_FORMAT}\ntiltgain {__version__}\n"
+                       f"{spec_digest}\n"
                        f"{samples.start}+{samples.size}\n".encode())
     h.update(samples.content_digest().encode())
     return h.hexdigest()
