@@ -12,6 +12,7 @@ from __future__ import annotations
 import fcntl
 import json
 import os
+import re
 import resource
 import shutil
 import signal
@@ -155,6 +156,78 @@ def test_a_second_study_on_the_same_cache_exits_naming_the_first(cli, tmp_path):
         line = one_line(cli("study", study, "--out", tmp_path / "out", "--cache", cache))
     assert "in use by another tiltgain study (pid 4242)" in line
     assert not (tmp_path / "out").exists()
+
+
+def test_the_cache_lock_is_not_held_by_a_forked_child(tmp_path):
+    """A child the study forks (a local worker, the plot child) holds no copy of the lock, so
+    a child that outlives its killed parent never keeps a rerun out."""
+    from tiltgain.io.staging.chunk_cache import ChunkCache
+
+    cache = ChunkCache(tmp_path / "cache")
+    cache.open()
+    read, write = os.pipe()
+    ready_r, ready_w = os.pipe()
+    pid = os.fork()
+    if pid == 0:                                     # the child: waits until told to end
+        os.close(write)
+        os.write(ready_w, b"r")                      # (its fork handlers have run)
+        os.read(read, 1)
+        os._exit(0)
+    try:
+        os.close(read)
+        os.close(ready_w)
+        assert os.read(ready_r, 1) == b"r"
+        cache.close()                                # the parent ends; the child lives on
+        again = ChunkCache(tmp_path / "cache")
+        again.open()                                 # not "in use by another study"
+        again.close()
+    finally:
+        os.close(write)
+        os.close(ready_r)
+        os.waitpid(pid, 0)
+
+
+def _children(pid: int) -> set[int]:
+    found: set[int] = set()
+    for task in Path(f"/proc/{pid}/task").glob("*"):
+        try:
+            found |= {int(x) for x in (task / "children").read_text().split()}
+        except OSError:
+            pass
+    return found
+
+
+def test_a_study_killed_with_its_workers_running_resumes_at_once(tmp_path):
+    """SIGKILL on a study with --jobs 2: its workers cannot be told, so they notice their
+    parent is gone and exit, and a rerun straight after is not locked out: it resumes."""
+    study = study_file(tmp_path, samples=3000)
+    out = tmp_path / "out"
+    args = ["study", str(study), "--out", str(out), "--jobs", "2", "--chunk-size", "100",
+            "--no-plots"]
+    proc = subprocess.Popen([sys.executable, "-m", "tiltgain", *args],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    cache = tmp_path / ".out.tiltgain-cache"
+    deadline = time.monotonic() + 120
+    while not _chunk_files(cache) and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    workers = _children(proc.pid)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert not out.exists()
+    assert workers, "the study ended before it was killed"
+    result = subprocess.run([sys.executable, "-m", "tiltgain", *args], capture_output=True,
+                            text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert re.search(r"30 chunks, [1-9][0-9]? found finished", result.stdout), result.stdout
+    deadline = time.monotonic() + 10
+    while any(Path(f"/proc/{w}").exists() and
+              "zombie" not in Path(f"/proc/{w}/status").read_text(errors="replace")
+              for w in workers if Path(f"/proc/{w}/status").exists()) and \
+            time.monotonic() < deadline:
+        time.sleep(0.1)
+    alive = [w for w in workers if Path(f"/proc/{w}/status").exists() and "zombie" not in
+             Path(f"/proc/{w}/status").read_text(errors="replace")]
+    assert not alive, f"workers {alive} outlived their killed study"
 
 
 def test_a_cache_folder_that_is_not_a_cache_is_refused(cli, tmp_path):

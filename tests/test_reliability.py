@@ -462,6 +462,11 @@ def _set_cell(lines, row, column, value):
     (lambda ls: _set_cell(ls, 0, "speed_kmh", "3" * 400), "is not a number as tiltgain"),
     (lambda ls: _set_cell(ls, 1, "status", "great"), "unknown status 'great'"),
     (lambda ls: _set_cell(ls, 1, "speed_kmh", "1e300"), "speed_kmh"),
+    # columns the reader does not use are read as strictly (issue 17: 1_0 was taken as 10)
+    (lambda ls: _set_cell(ls, 0, "speed_ms", "1_0"), "speed_ms: row 1: '1_0' is not a number"),
+    (lambda ls: _set_cell(ls, 1, "dfz_peak", "nan"), "dfz_peak: row 2: 'nan' is not a number"),
+    (lambda ls: [*ls[:2], ls[2] + ",7"], "row 2: has more cells than the header"),
+    (lambda ls: [*ls[:2], ls[2].rsplit(",", 1)[0]], "row 2: has fewer cells than the header"),
 ])
 def test_bad_schedules_are_refused(tmp_path, small_schedule, edit, words):
     path = _edited_schedule(tmp_path, small_schedule, edit)

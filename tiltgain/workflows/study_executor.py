@@ -304,6 +304,25 @@ def tune_allocator() -> bool:
     return bool(mallopt(m_mmap_threshold, MMAP_THRESHOLD)) and \
         bool(mallopt(m_trim_threshold, TRIM_THRESHOLD))
 
+
+def _local_worker_start(parent: int) -> None:
+    """Start of a local worker process: the allocator tuned (:func:`tune_allocator`), and a
+    watch on the study's process: a worker whose parent is gone (killed with SIGKILL, which
+    it cannot pass on) exits within a second instead of waiting for work that never comes."""
+    import time
+
+    tune_allocator()
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+
+    if os.getppid() != parent:
+        os._exit(1)
+    threading.Thread(target=watch, name="tiltgain-parent-watch", daemon=True).start()
+
+
 ChunkArgs = tuple[StudySpec, tuple[str, ...], np.ndarray, np.ndarray]
 
 
@@ -351,7 +370,8 @@ class _LocalPool:
     def _start(self) -> Any:
         import concurrent.futures as cf
 
-        return cf.ProcessPoolExecutor(max_workers=self.workers, initializer=tune_allocator)
+        return cf.ProcessPoolExecutor(max_workers=self.workers, initializer=_local_worker_start,
+                                      initargs=(os.getpid(),))
 
     def submit(self, i: int, args: ChunkArgs) -> None:
         self.pending[self.pool.submit(self.fn, *args)] = (i, args)

@@ -153,14 +153,20 @@ def read_schedule_csv(path: str | Path) -> GainTable:
     if missing:
         raise ConfigError(source, missing[0], "column missing (expected a schedule.csv from "
                           "tiltgain sweep)")
-    columns = {}
-    for name in _NEEDED[:-1]:
+    for i, r in enumerate(rows):
+        if None in r or any(v is None for v in r.values()):
+            more = "more" if None in r else "fewer"
+            raise ConfigError(source, "", f"row {i + 1}: has {more} cells than the header")
+    numeric = [c for c in rows[0] if isinstance(c, str) and c != "status"]
+    for name in numeric:       # every number of the table, read or not, as tiltgain writes
         for i, r in enumerate(rows):
             cell = r[name]
             if not isinstance(cell, str) or not _NUMBER.fullmatch(cell):
                 raise ConfigError(source, name, f"row {i + 1}: {shorten(cell)} is not a "
                                   "number as tiltgain writes one (digits, '.', 'e'; no '_', "
                                   "spaces, nan or inf)")
+    columns = {}
+    for name in _NEEDED[:-1]:
         columns[name] = np.array([float(r[name]) for r in rows])
         if not np.all(np.isfinite(columns[name])):
             raise ConfigError(source, name, "holds a non-finite value")

@@ -15,7 +15,10 @@ digest; anything else is reported as damaged, and the study runs that chunk agai
 meaning of the values (statuses, gains in range) is checked by the study that reads them.
 
 A study holds an exclusive lock (``fcntl.flock``) on the cache while it runs: a second study
-on the same cache exits at once (exit 2) naming the process that holds it.
+on the same cache exits at once (exit 2) naming the process that holds it. The lock belongs to
+the study's process alone: a child it forks (a local worker, the plot child) closes its copy
+of the lock's descriptor at once, so a child left running after its parent was killed never
+keeps a rerun out.
 """
 
 from __future__ import annotations
@@ -27,7 +30,7 @@ import re
 import stat
 import uuid
 from pathlib import Path
-from typing import IO, Any
+from typing import Any
 
 import numpy as np
 
@@ -37,6 +40,24 @@ from .output_folder import sibling_name
 from .publish import write_problem
 
 __all__ = ["ChunkCache", "default_cache", "CACHE_FORMAT", "CACHEDIR_TAG"]
+
+_HELD: set[int] = set()
+"""Descriptors of the locks this process holds (closed in every child it forks)."""
+
+
+def _close_in_child() -> None:
+    # an flock belongs to the open file description, shared by a forked child's copy of the
+    # descriptor: the child closes its copy, so the lock ends with the study's process
+    for fd in list(_HELD):
+        try:
+            os.close(fd)
+        except OSError:
+            pass
+    _HELD.clear()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_close_in_child)
 
 CACHE_FORMAT = "tiltgain-chunk 3"
 """The first line of every chunk file (the version of the layout below it)."""
@@ -96,7 +117,7 @@ class ChunkCache:
     def __init__(self, folder: Path, option: str = "--cache"):
         self.folder = Path(folder)
         self.option = option
-        self._lock: IO[str] | None = None
+        self._lock: int | None = None
 
     def _error(self, problem: str) -> OutputError:
         text = str(self.folder)
@@ -146,34 +167,34 @@ class ChunkCache:
             import fcntl
         except ImportError:  # pragma: no cover - not POSIX: no lock
             return
-        fh = open(self.folder / "lock", "a+", encoding="utf-8")
+        fd = os.open(self.folder / "lock", os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
         try:
-            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError as exc:
-            fh.seek(0)
-            holder = fh.read(40).strip()
-            fh.close()
+            try:
+                holder = os.pread(fd, 40, 0).decode("ascii", "replace").strip()
+            finally:
+                os.close(fd)
             if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
                 who = f"pid {holder}" if holder.isdigit() else "another process"
                 raise self._error(f"is in use by another tiltgain study ({who}); wait for it "
                                   "to finish, or give this one another --cache") from None
             raise
-        fh.seek(0)
-        fh.truncate()
-        fh.write(f"{os.getpid()}\n")
-        fh.flush()
-        self._lock = fh
+        _HELD.add(fd)
+        self._lock = fd
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
 
     def close(self) -> None:
-        """Release the lock."""
-        if self._lock is not None:
+        """Release the lock (in the process that took it)."""
+        fd, self._lock = self._lock, None
+        if fd is not None and fd in _HELD:
+            _HELD.discard(fd)
             try:
-                self._lock.seek(0)
-                self._lock.truncate()
+                os.ftruncate(fd, 0)
             except OSError:
                 pass
-            self._lock.close()     # closing the file releases the flock
-            self._lock = None
+            os.close(fd)      # closing the last descriptor releases the flock
 
     def _clean_partial(self) -> None:
         """Remove the temporary files of killed studies (their process is gone)."""
