@@ -24,6 +24,7 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from tiltgain.errors import ConfigError
@@ -723,3 +724,37 @@ def test_sensitivity_leaves_out_a_parameter_whose_perturbed_vehicle_is_not_one(c
     assert all("L=a+b" in x for x in left)
     keys = [x.split(",")[0] for x in (out / "sensitivity.csv").read_text().splitlines()]
     assert "lateral.a" not in keys and "lateral.sigma_f" in keys
+    # counted where the tables are described, with the check each fails
+    left_out = {"lateral.L": "L=a+b", "lateral.a": "L=a+b", "lateral.b": "L=a+b"}
+    for name in ("sensitivity.json", "sensitivity.meta.json"):
+        assert json.loads((out / name).read_text())["left_out"] == left_out
+    assert "3 parameters left out" in json.loads(
+        (out / "sensitivity.meta.json").read_text())["summary"]
+
+
+def test_robust_tables_count_the_samples_that_are_not_vehicles(cli, tmp_path):
+    """sweep --robust: the samples that fail a cross-check are left out of the common gain,
+    counted per check in robust.json and its sidecar and said in the schedule's reports."""
+    study = tmp_path / "bad.yaml"
+    study.write_text(f"name: heavy cabins\nvehicle: {CLEVER}\nmethod: sobol\nsamples: 8\n"
+                     "seed: 1\nparameters:\n  cabin.m_c: {uniform: [240 kg, 500 kg]}\n")
+    out = tmp_path / "r"
+    result = cli("sweep", CLEVER, "--robust", study, "--out", out, "--no-plots",
+                 "--speeds", "30,60")
+    assert result.exit_code == 0, result.output
+    from tiltgain.design.sampling import sample, sample_checks
+    from tiltgain.io.inputs.study_file import load_study
+    from tiltgain.vehicle_checks import CROSS_CHECKS
+
+    spec = load_study(study)
+    codes = sample_checks(spec, sample(spec))
+    failed = int(np.count_nonzero(codes >= 0))
+    assert 0 < failed < 8
+    counts = {CROSS_CHECKS[c].name: int(np.count_nonzero(codes == c)) for c in set(codes) if c >= 0}
+    doc = json.loads((out / "robust.json").read_text())
+    assert doc["samples_left_out"] == counts and doc["vehicles"] == 8 - failed + 1
+    meta = json.loads((out / "robust.meta.json").read_text())
+    assert meta["samples_left_out"] == counts
+    assert f"({failed} sampled vehicles left out" in meta["summary"]
+    reports = json.loads((out / "schedule.json").read_text())["reports"]
+    assert reports[0].startswith(f"{failed} of 8 sampled vehicles fail a cross-check")

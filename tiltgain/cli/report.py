@@ -118,8 +118,10 @@ def comparison_table(config: Config, comparison: ModelComparison) -> str:
 def robust_table(robust: Robust) -> str:
     """Per speed of a robust schedule: the common gain, the nominal one and the limiting
     vehicle."""
+    left = sum(n for _, n in robust.left_out)
     lines = [f"robust over {robust.n_vehicles} vehicles (the nominal one and the study's "
-             f"samples; nominal demand gains on all)",
+             f"samples{f' that are vehicles, {left} left out' if left else ''}; nominal demand "
+             "gains on all)",
              f"{'speed':>7}  {'K_dtheta':>8}  {'nominal':>8}  {'status':<10}  limited by",
              f"{'[km/h]':>7}  {'[rad/rad]':>8}  {'[rad/rad]':>8}"]
     for r in robust.rows:

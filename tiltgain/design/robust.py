@@ -99,12 +99,16 @@ class Robust:
     n_vehicles : int
         Vehicles the gains hold for, the nominal one included.
     study_digest : str
+    left_out : tuple of (str, int)
+        Sampled vehicles left out because they fail a cross-check of the vehicle file, counted
+        per check (:data:`tiltgain.vehicle_checks.CROSS_CHECKS` names; empty when none).
     """
 
     schedule: Schedule
     rows: tuple[RobustRow, ...]
     n_vehicles: int
     study_digest: str
+    left_out: tuple[tuple[str, int], ...] = ()
 
 
 def vehicle_groups(spec: StudySpec, samples: Samples, index: IntArray | None = None,

@@ -57,11 +57,11 @@ def write_sensitivity(config: str | Path, out: str | Path, *,
 
     out = check_out(out)
     cfg = load_config(config, overrides)
-    keys, left_out = consistent_keys(cfg)
+    keys, left_out, failed = consistent_keys(cfg)
     sens = sensitivity(cfg, keys=keys)
     names = []
     with staged_output(out) as stage:
-        for name, text in sensitivity_outputs(sens):
+        for name, text in sensitivity_outputs(sens, left_out=failed):
             write_text(stage / name, text)
             names.append(name)
         if plots:
@@ -72,8 +72,10 @@ def write_sensitivity(config: str | Path, out: str | Path, *,
     return SensitivityRun(cfg, sens, out, tuple(names), left_out)
 
 
-def consistent_keys(config: Config) -> tuple[tuple[str, ...], tuple[str, ...]]:
-    """The parameters whose perturbed vehicles are all vehicles, and notes on the others.
+def consistent_keys(config: Config) -> tuple[tuple[str, ...], tuple[str, ...], dict[str, str]]:
+    """The parameters whose perturbed vehicles are all vehicles, notes on the others, and
+    the others with the name of the check their perturbed vehicle fails (what
+    sensitivity.json and its sidecar record as ``left_out``).
 
     Each elasticity is computed from the vehicle with one value changed by the relative
     steps of :data:`~tiltgain.design.sensitivity.STEPS` (p·(1 ± h)). A perturbed vehicle that
@@ -83,14 +85,14 @@ def consistent_keys(config: Config) -> tuple[tuple[str, ...], tuple[str, ...]]:
 
     Returns
     -------
-    (keys, notes)
+    (keys, notes, left_out)
     """
     from ..design.sensitivity import STEPS
     from ..linear.param_set import numeric_keys
     from ..vehicle_checks import CROSS_CHECKS, KEYS, failed_check, vehicle_values
 
     values = vehicle_values(config.vehicle)
-    keep, notes = [], []
+    keep, notes, failed = [], [], {}
     for key in numeric_keys():
         bad = None
         if key in KEYS:
@@ -104,7 +106,8 @@ def consistent_keys(config: Config) -> tuple[tuple[str, ...], tuple[str, ...]]:
             keep.append(key)
         else:
             step, check = bad
+            failed[key] = check.name
             notes.append(f"{key}: left out: the vehicle with {key} x (1 {'+' if step > 0 else '-'}"
                          f" {abs(step):g}) fails the vehicle check {check.name} ({check.key}), "
                          "so it is not a vehicle and there is no elasticity")
-    return tuple(keep), tuple(notes)
+    return tuple(keep), tuple(notes), failed

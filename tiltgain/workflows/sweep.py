@@ -118,7 +118,10 @@ def robust_over_vehicles(config: Config, spec: StudySpec) -> Robust:
             f"{CROSS_CHECKS[failed[first]].key}): they are not vehicles and are left out of "
             "the robust schedule")
     schedule = dataclasses.replace(rb.schedule, reports=(note, *rb.schedule.reports))
-    return dataclasses.replace(rb, schedule=schedule, rows=rows, n_vehicles=kept.size + 1)
+    left_out = tuple((c.name, n) for c, n in zip(CROSS_CHECKS, counts.tolist(), strict=True)
+                     if n)
+    return dataclasses.replace(rb, schedule=schedule, rows=rows, n_vehicles=kept.size + 1,
+                               left_out=left_out)
 
 
 def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Override] = (),

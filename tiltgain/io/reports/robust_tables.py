@@ -37,21 +37,34 @@ def robust_csv(robust: Robust) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _left_out(robust: Robust) -> dict[str, dict[str, int]]:
+    """``samples_left_out``: the sampled vehicles that fail a cross-check, per check (the key
+    only when there are any)."""
+    return {"samples_left_out": dict(robust.left_out)} if robust.left_out else {}
+
+
+def _left_out_text(robust: Robust) -> str:
+    n = sum(k for _, k in robust.left_out)
+    return (f" ({n} sampled vehicles left out: they fail a cross-check of the vehicle file)"
+            if n else "")
+
+
 def robust_meta_json(robust: Robust) -> str:
     """robust.meta.json, the sidecar of robust.csv: what made it and the units."""
     c = robust.schedule.config
     summary = provenance_line(c, f"robust schedule over {robust.n_vehicles} vehicles of study "
-                                 f"sha256 {robust.study_digest}",
+                                 f"sha256 {robust.study_digest}{_left_out_text(robust)}",
                               f"criterion {c.sweep.criterion}, tol {number(c.sweep.tol)} dB")
     doc = csv_sidecar(c, FILE_NAMES[0], robust_csv(robust), ROBUST_COLUMNS, summary=summary,
-                      study_sha256=robust.study_digest, vehicles=robust.n_vehicles)
+                      study_sha256=robust.study_digest, vehicles=robust.n_vehicles,
+                      **_left_out(robust))
     return json_text(doc)
 
 
 def robust_json(robust: Robust) -> str:
     """The robust rows and the study's vehicles' labels."""
     doc = {**document(robust.schedule.config), "study_sha256": robust.study_digest,
-           "vehicles": robust.n_vehicles,
+           "vehicles": robust.n_vehicles, **_left_out(robust),
            "demand_gains": "the nominal vehicle's, applied to every sampled vehicle",
            "rows": [{"speed_kmh": r.speed_kmh, "K_dtheta": r.gain, "status": r.status,
                      "limiting_vehicle": r.limiting_vehicle,

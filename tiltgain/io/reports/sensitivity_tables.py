@@ -7,6 +7,8 @@ JSON, no NaN or inf anywhere (a cell without a value is empty, or null).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 
 from ...design.sensitivity import Sensitivity
@@ -54,32 +56,46 @@ def _columns(sens: Sensitivity) -> list[str]:
             *(f"e_{speed_label(v)}" for v in sens.speeds), "disagree"]
 
 
-def sensitivity_meta_json(sens: Sensitivity) -> str:
-    """sensitivity.meta.json, the sidecar of sensitivity.csv: what made it and the units."""
+def _left_out(left_out: Mapping[str, str]) -> dict[str, dict[str, str]]:
+    """``left_out``: the parameters whose perturbed vehicle fails a cross-check of the
+    vehicle file, with the check's name (the key only when there are any)."""
+    return {"left_out": dict(sorted(left_out.items()))} if left_out else {}
+
+
+def sensitivity_meta_json(sens: Sensitivity, left_out: Mapping[str, str] | None = None) -> str:
+    """sensitivity.meta.json, the sidecar of sensitivity.csv: what made it and the units;
+    ``left_out`` as :func:`sensitivity_outputs` takes it."""
     c = sens.config
+    left_out = left_out or {}
+    left = (f"; {len(left_out)} parameters left out (their perturbed vehicle fails a "
+            "cross-check of the vehicle file)" if left_out else "")
     summary = provenance_line(c, f"elasticity of K_dtheta [%/%], central differences at "
                                  f"relative steps {number(sens.steps[0])} (reported) and "
-                                 f"{number(sens.steps[1])} (check)",
+                                 f"{number(sens.steps[1])} (check){left}",
                               f"criterion {c.sweep.criterion}")
     units = {k: ("%/%" if k.startswith("e_") else "") for k in _columns(sens)}
     units["value"] = "SI, the unit column"
     doc = csv_sidecar(c, "sensitivity.csv", sensitivity_csv(sens), units, summary=summary,
-                      steps=list(sens.steps))
+                      steps=list(sens.steps), **_left_out(left_out))
     return json_text(doc)
 
 
-def sensitivity_outputs(sens: Sensitivity) -> list[tuple[str, str]]:
-    """``[(file name, text), ...]``: sensitivity.csv, its sidecar and sensitivity.json."""
+def sensitivity_outputs(sens: Sensitivity, left_out: Mapping[str, str] | None = None,
+                        ) -> list[tuple[str, str]]:
+    """``[(file name, text), ...]``: sensitivity.csv, its sidecar and sensitivity.json.
+
+    ``left_out`` maps a parameter left out of the tables (its perturbed vehicle is not a
+    vehicle) to the name of the cross-check it fails; both JSON files record it."""
     return [("sensitivity.csv", sensitivity_csv(sens)),
-            ("sensitivity.meta.json", sensitivity_meta_json(sens)),
-            ("sensitivity.json", sensitivity_json(sens))]
+            ("sensitivity.meta.json", sensitivity_meta_json(sens, left_out)),
+            ("sensitivity.json", sensitivity_json(sens, left_out))]
 
 
 def _cells(values: np.ndarray, unstable: np.ndarray) -> list[float | None]:
     return [None if u else float(x) for x, u in zip(values, unstable, strict=True)]
 
 
-def sensitivity_json(sens: Sensitivity) -> str:
+def sensitivity_json(sens: Sensitivity, left_out: Mapping[str, str] | None = None) -> str:
     """Everything of :class:`~tiltgain.design.sensitivity.Sensitivity`, with both steps;
     ``null`` (and the speed in the parameter's ``unstable_kmh``) where a perturbed vehicle
     is unstable."""
@@ -90,7 +106,7 @@ def sensitivity_json(sens: Sensitivity) -> str:
            "steps": list(sens.steps),
            "speeds_kmh": [round(ms_to_kmh(v), 9) for v in sens.speeds],
            "K_dtheta": [float(x) for x in sens.gain],
-           "status": list(sens.status),
+           "status": list(sens.status), **_left_out(left_out or {}),
            "parameters": [{"key": k, "symbol": param_symbol(k), "unit": param_unit(k),
                            "value": float(sens.values[p]), "assumed": bool(sens.assumed[p]),
                            "influence": float(sens.influence[p]),
