@@ -634,3 +634,63 @@ def test_scheduler_addresses_as_processes(tmp_path, address):
     code = _run_clean(["study", str(study), "--out", str(folder / "o"), "--scheduler",
                        assume_text, "--scheduler-timeout", "2", "--no-plots"])
     assert code == 2
+
+
+# The readers of committed tables (tiltgain check): every format's files with numbers replaced
+# by hostile tokens, bytes flipped, lines cut, doubled or dropped.
+
+_TABLES = ROOT / "tables" / "clever"
+_TOKENS = st.one_of(st.sampled_from(["1_0", "nan", "NaN", "inf", "-inf", "1e309", "1e99999",
+                                     "1" * 4400, "0x10", "1.5.5", "", " ", "-", "+", "1e",
+                                     "0.5f", "1U", "1e-320", "\u0661", "\x00", '"', "}", "/*"]),
+                  floats.map(repr), st.text(max_size=10))
+
+
+@FUZZ17
+@given(data=st.data())
+def test_committed_table_readers_read_finite_values_or_refuse_in_one_line(tmp_path, data):
+    """Each format's reader either reads finite numbers from an edited committed table or
+    refuses it with one line (ConfigError, exit 2 in check); never another exception."""
+    import tempfile
+
+    from tiltgain.io.formats.table_values import _DECIMAL, extract_files
+    from tiltgain.io.formats.tables import FILE_NAMES, FORMAT_FILES
+    from tiltgain.io.inputs.committed_tables import read_committed
+
+    folder = Path(tempfile.mkdtemp(dir=tmp_path))
+    fmt = data.draw(st.sampled_from(sorted(FILE_NAMES)))
+    for name in FORMAT_FILES[fmt]:
+        (folder / name).write_bytes((_TABLES / name).read_bytes())
+    name = data.draw(st.sampled_from(FORMAT_FILES[fmt]))
+    raw = (folder / name).read_bytes()
+    for _ in range(data.draw(st.integers(1, 3))):
+        kind = data.draw(st.sampled_from(["number", "number", "number", "flip", "cut",
+                                          "line"]))
+        text = raw.decode("utf-8", "surrogateescape")
+        if kind == "number" and _DECIMAL.search(text):
+            spans = [m.span() for m in _DECIMAL.finditer(text)]
+            i, j = spans[data.draw(st.integers(0, len(spans) - 1))]
+            text = text[:i] + data.draw(_TOKENS) + text[j:]
+        elif kind == "line" and text:
+            lines = text.splitlines(keepends=True)
+            k = data.draw(st.integers(0, len(lines) - 1))
+            op = data.draw(st.sampled_from(["drop", "double"]))
+            lines[k:k + 1] = [] if op == "drop" else [lines[k], lines[k]]
+            text = "".join(lines)
+        raw = text.encode("utf-8", "surrogateescape")
+        if kind == "flip" and raw:
+            i = data.draw(st.integers(0, len(raw) - 1))
+            raw = raw[:i] + bytes([raw[i] ^ data.draw(st.integers(1, 255))]) + raw[i + 1:]
+        elif kind == "cut":
+            raw = raw[:data.draw(st.integers(0, len(raw)))]
+    (folder / name).write_bytes(raw)
+    main = folder / FILE_NAMES[fmt]
+    try:
+        texts, _ = read_committed(fmt, main)
+        values = extract_files(fmt, texts, str(main))
+    except ConfigError as exc:
+        _clean_error(exc)
+        return
+    for row in values.rows.values():
+        for value in row.values():
+            assert isinstance(value, str) or math.isfinite(value), (fmt, row)
