@@ -621,6 +621,54 @@ def test_a_local_worker_that_dies_is_replaced_and_the_study_finishes(tmp_path, m
     _same(expected, got)
 
 
+def _die_from(*args):
+    """A chunk function whose worker dies on every chunk from the vehicle named by
+    TILTGAIN_TEST_DIE_FROM on (a machine that keeps killing the study's workers)."""
+    from tiltgain.workflows.study_executor import run_chunk_checked
+
+    if os.environ.get("TILTGAIN_TEST_DIE_FROM") and \
+            float(args[2][0, 0]) >= float(os.environ["TILTGAIN_TEST_DIE_FROM"]):
+        os._exit(1)
+    return run_chunk_checked(*args)
+
+
+def test_workers_that_keep_dying_stop_the_study_and_a_rerun_resumes(tmp_path, monkeypatch):
+    """Local workers killed on every try of some chunks: after RESTARTS new pools the study
+    stops with one ModelError line (exit 3) saying the finished chunks are kept, and a rerun
+    finds them and computes only the rest; the table equals an undisturbed run's."""
+    from tiltgain.errors import ModelError
+    from tiltgain.io.inputs.study_file import load_study
+    from tiltgain.io.staging.chunk_cache import ChunkCache
+    from tiltgain.workflows.study_executor import StudyRunner, assemble, run_study
+
+    spec = load_study(study_file(tmp_path))
+    expected, _ = run_study(spec, jobs=1, chunk_size=4)
+    # the chunks whose first sigma_f is the largest third die, wherever they run
+    firsts = sorted(float(v) for v in expected.values[::4, 0])
+    monkeypatch.setenv("TILTGAIN_TEST_DIE_FROM", repr(firsts[-2]))
+    cache = ChunkCache(tmp_path / "cache")
+    cache.open()
+    try:
+        with pytest.raises(ModelError) as info:
+            list(StudyRunner(spec, jobs=2, chunk_size=4, cache=cache, fn=_die_from))
+    finally:
+        cache.close()
+    message = str(info.value)
+    assert "\n" not in message and "died" in message and "run the study again" in message
+    kept = len(list((tmp_path / "cache").glob("*.chunk")))
+    assert 0 < kept <= 4                       # 6 chunks, at least the 2 that die not kept
+    monkeypatch.delenv("TILTGAIN_TEST_DIE_FROM")
+    cache = ChunkCache(tmp_path / "cache")
+    cache.open()
+    try:
+        runner = StudyRunner(spec, jobs=2, chunk_size=4, cache=cache)
+        got = assemble(spec, list(runner))
+    finally:
+        cache.close()
+    assert runner.found == kept
+    _same(expected, got)
+
+
 @pytest.mark.slow
 def test_a_dask_worker_lost_mid_study_is_replaced(tmp_path, monkeypatch):
     distributed = pytest.importorskip("dask.distributed")
