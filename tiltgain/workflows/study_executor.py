@@ -270,9 +270,11 @@ def _connect(address: str, timeout: float) -> Any:
         raise EnvironmentSetupError(f"--scheduler {address}: cannot connect "
                                     f"({' '.join(str(error).split())[:160]})")
     if error is not None:
+        # what Dask's reader made of a foreign reply (an HTTP server's made it try to
+        # allocate 3 EiB) says nothing about the service: only that it is not Dask
         raise EnvironmentSetupError(f"--scheduler {address}: did not answer as a Dask "
-                                    f"scheduler ({type(error).__name__}: "
-                                    f"{' '.join(str(error).split())[:100]})")
+                                    "scheduler (its reply is not Dask's protocol; is another "
+                                    "service listening on that port?)")
     return box["client"]
 
 
