@@ -199,23 +199,23 @@ def _children(pid: int) -> set[int]:
 
 
 def test_a_study_killed_with_its_workers_running_resumes_at_once(tmp_path):
-    """SIGKILL on a study with --jobs 2: its workers cannot be told, so they notice their
-    parent is gone and exit, and a rerun straight after is not locked out: it resumes."""
-    study = study_file(tmp_path, samples=3000)
+    """SIGKILL on a study with --jobs 2 and plots: its workers and its plot child cannot be
+    told, so they notice their parent is gone and exit, and a rerun straight after is not
+    locked out: it resumes."""
+    study = study_file(tmp_path, samples=1500)
     out = tmp_path / "out"
-    args = ["study", str(study), "--out", str(out), "--jobs", "2", "--chunk-size", "100",
-            "--no-plots"]
+    args = ["study", str(study), "--out", str(out), "--jobs", "2", "--chunk-size", "50"]
     proc = subprocess.Popen([sys.executable, "-m", "tiltgain", *args],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     cache = tmp_path / ".out.tiltgain-cache"
     deadline = time.monotonic() + 120
     while not _chunk_files(cache) and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.05)
-    workers = _children(proc.pid)
+    workers = _children(proc.pid)              # the plot child and the pool's workers
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     assert not out.exists()
-    assert workers, "the study ended before it was killed"
+    assert len(workers) == 3, f"the study ended before it was killed ({workers})"
     result = subprocess.run([sys.executable, "-m", "tiltgain", *args], capture_output=True,
                             text=True, timeout=300)
     assert result.returncode == 0, result.stderr

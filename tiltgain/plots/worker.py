@@ -61,9 +61,13 @@ def _warm() -> None:
             setattr(artist, hook, original)
 
 
-def _serve(conn: Any) -> None:
-    """The child: warm up, then run jobs until ``None``; send back the first error or None."""
+def _serve(conn: Any, parent: int) -> None:
+    """The child: warm up, then run jobs until ``None``; send back the first error or None.
+    It exits when ``parent`` is gone (killed: the pipe's other end may live on in siblings)."""
+    from ..children import exit_with_parent
+
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    exit_with_parent(parent)
     error: BaseException | None = None
     try:
         _warm()
@@ -104,8 +108,8 @@ class _Child:
 
     def __init__(self, ctx: Any, index: int) -> None:
         self.conn, child = ctx.Pipe()
-        self.process = ctx.Process(target=_serve, args=(child,), name=f"tiltgain-plots-{index}",
-                                   daemon=True)
+        self.process = ctx.Process(target=_serve, args=(child, os.getpid()),
+                                   name=f"tiltgain-plots-{index}", daemon=True)
         self.process.start()
         child.close()
 

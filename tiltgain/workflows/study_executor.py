@@ -311,18 +311,10 @@ def _local_worker_start(parent: int) -> None:
     """Start of a local worker process: the allocator tuned (:func:`tune_allocator`), and a
     watch on the study's process: a worker whose parent is gone (killed with SIGKILL, which
     it cannot pass on) exits within a second instead of waiting for work that never comes."""
-    import time
+    from ..children import exit_with_parent
 
     tune_allocator()
-
-    def watch() -> None:
-        while os.getppid() == parent:
-            time.sleep(0.5)
-        os._exit(1)
-
-    if os.getppid() != parent:
-        os._exit(1)
-    threading.Thread(target=watch, name="tiltgain-parent-watch", daemon=True).start()
+    exit_with_parent(parent)
 
 
 ChunkArgs = tuple[StudySpec, tuple[str, ...], np.ndarray, np.ndarray]
