@@ -742,6 +742,17 @@ def test_a_full_disk_is_one_line_naming_the_folder(tmp_path):
 # Inputs at their edges: no RuntimeWarning, no stalled integrator.
 
 
+@pytest.mark.parametrize("digits", [310, 500, 4000])
+def test_an_integer_beyond_the_float_range_is_exit_2(cli, tmp_path, digits):
+    """A bare YAML integer of hundreds of digits (found by the fuzz pass: an internal error,
+    OverflowError, in the number reader) is refused in one line naming the key."""
+    text = CLEVER.read_text(encoding="utf-8").replace("  m: 408 kg", f"  m: {'1' * digits}")
+    assert text != CLEVER.read_text(encoding="utf-8")
+    path = tmp_path / "v.yaml"
+    path.write_text(text, encoding="utf-8")
+    assert "lateral.m" in one_line(cli("validate", path))
+
+
 @pytest.mark.parametrize("key", ["lateral.sigma_f", "lateral.sigma_r", "cabin.a_c",
                                  "cabin.a_theta"])
 def test_subnormal_lengths_are_refused(cli, key):

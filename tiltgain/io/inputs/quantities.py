@@ -33,8 +33,8 @@ def parse_number(text: Any) -> float | None:
     if isinstance(text, (int, float)):
         try:
             return float(text)
-        except OverflowError:      # an integer beyond the float range
-            return math.copysign(math.inf, text)
+        except OverflowError:      # an integer beyond the float range (copysign would
+            return math.inf if text > 0 else -math.inf   # convert it too, and overflow)
     if isinstance(text, str):
         if len(text) > _LONGEST:
             return None
