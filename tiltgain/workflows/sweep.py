@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 
 from ..config import Config, Override
 from ..design.robust import Robust
+from ..design.sampling import StudySpec
 from ..design.sweep import Schedule
 from ..io.formats.provenance import TableSettings, default_c_prefix
 from ..io.formats.tables import DEFAULT_FORMATS, outputs
@@ -26,7 +27,8 @@ from .progress import ProgressCallback
 if TYPE_CHECKING:
     from ..plots.worker import InProcessPlotter, PlotWorker
 
-__all__ = ["SweepRun", "design_schedule", "write_sweep", "DEFAULT_BODE_PLOTS", "bode_rows"]
+__all__ = ["SweepRun", "design_schedule", "robust_over_vehicles", "write_sweep",
+           "DEFAULT_BODE_PLOTS", "bode_rows"]
 
 DEFAULT_BODE_PLOTS = 13
 """Most Bode plots ``tiltgain sweep`` draws by default (``--bode N``; ``--bode all``: one
@@ -96,19 +98,62 @@ def design_schedule(config: Config, robust_study: str | Path | None = None, *,
     (Schedule, Robust or None)
     """
     if robust_study is not None:
-        from ..design.robust import robust_schedule
         from ..io.inputs.study_file import load_study
 
         def each(step: int, total: int, what: str) -> None:
             if progress is not None:
                 progress(step, total, f"robust schedule: {what}")
 
-        rb = robust_schedule(config, load_study(robust_study, base=config),
-                             progress=each if progress is not None else None)
+        rb = robust_over_vehicles(config, load_study(robust_study, base=config),
+                                  progress=each if progress is not None else None)
         return rb.schedule, rb
     from ..design.sweep import sweep
 
     return sweep(config, check_step_kmh=check_step_kmh, refine=refine, max_rows=max_rows), None
+
+
+def robust_over_vehicles(config: Config, spec: StudySpec,
+                         progress: ProgressCallback | None = None) -> Robust:
+    """The robust schedule over the nominal vehicle and every sampled one that is a vehicle.
+
+    A sample that fails a cross-check of the vehicle file
+    (:func:`~tiltgain.design.sampling.sample_checks`) is not a vehicle: it is left out of the
+    common gain, and a note in the schedule's reports counts them by check and names the
+    first. The limiting vehicles keep their numbers in the study (0 the nominal one, i the
+    sample i − 1).
+    """
+    import dataclasses
+
+    import numpy as np
+
+    from ..design.robust import robust_schedule
+    from ..design.sampling import sample, sample_checks
+    from ..vehicle_checks import CROSS_CHECKS
+
+    samples = sample(spec)
+    failed = sample_checks(spec, samples)
+    kept = np.flatnonzero(failed < 0)
+    if kept.size == samples.size:
+        return robust_schedule(config, spec, samples, progress=progress)
+    subset = dataclasses.replace(samples, values=samples.values[kept],
+                                 variant=samples.variant[kept],
+                                 labels=tuple(samples.labels[i] for i in kept.tolist()))
+    rb = robust_schedule(config, spec, subset, progress=progress)
+    rows = tuple(dataclasses.replace(r, limiting_vehicle=int(kept[r.limiting_vehicle - 1]) + 1)
+                 if r.limiting_vehicle > 0 else r for r in rb.rows)
+    counts = np.bincount(failed[failed >= 0].astype(np.intp), minlength=len(CROSS_CHECKS))
+    which = ", ".join(f"{c.name} {n}" for c, n in zip(CROSS_CHECKS, counts.tolist(),
+                                                      strict=True) if n)
+    first = int(np.flatnonzero(failed >= 0)[0])
+    note = (f"{samples.size - kept.size} of {samples.size} sampled vehicles fail a cross-check "
+            f"of the vehicle file ({which}; first: vehicle {first + 1}, "
+            f"{CROSS_CHECKS[failed[first]].key}): they are not vehicles and are left out of "
+            "the robust schedule")
+    schedule = dataclasses.replace(rb.schedule, reports=(note, *rb.schedule.reports))
+    left_out = tuple((c.name, n) for c, n in zip(CROSS_CHECKS, counts.tolist(), strict=True)
+                     if n)
+    return dataclasses.replace(rb, schedule=schedule, rows=rows, n_vehicles=kept.size + 1,
+                               left_out=left_out)
 
 
 def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Override] = (),
