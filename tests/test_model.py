@@ -129,7 +129,8 @@ def test_tyre_lag_adds_one_state_per_axle_and_tends_to_no_lag(variant, clever):
     assert order(variant(**{"lateral.sigma_r": "0"}).vehicle.lateral) == 3  # "third order"
     omega = 2 * np.pi * np.array([0.1, 1.0, 3.0])
     no_lag = variant(**{"lateral.sigma_f": "0", "lateral.sigma_r": "0"}).vehicle.lateral
-    tiny = variant(**{"lateral.sigma_f": "1e-7", "lateral.sigma_r": "1e-7"}).vehicle.lateral
+    # below the file's bound (0 or >= 1 mm), so built directly: the model tends to no lag
+    tiny = dataclasses.replace(clever.vehicle.lateral, sigma_f=1e-7, sigma_r=1e-7)
     np.testing.assert_allclose(lateral_dynamics(tiny, 10.0).at(omega),
                                lateral_dynamics(no_lag, 10.0).at(omega), rtol=1e-5)
 

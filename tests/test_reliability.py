@@ -31,7 +31,8 @@ from tiltgain.io.inputs.schedule_file import (
 )
 from tiltgain.io.inputs.vehicle_file import load_config
 from tiltgain.io.inputs.yaml_reader import MAX_BYTES, read_yaml, shorten
-from tiltgain.io.staging import check_out, publish, staged_output
+from tiltgain.io.staging import MANIFEST, check_out, publish, staged_output
+from tiltgain.io.staging.output_folder import read_manifest
 
 ROOT = Path(__file__).resolve().parents[1]
 CLEVER = ROOT / "configs" / "clever.yaml"
@@ -53,10 +54,15 @@ def one_line_error(result, code=2):
 # Output folders: whole or absent.
 
 
-def _fill(folder: Path, **files: str) -> None:
+def _fill(folder: Path, manifest: bool = True, **files: str) -> None:
+    """A folder holding ``files``; with ``manifest``, recorded as tiltgain's output."""
+    from tiltgain.io.staging.output_folder import write_manifest
+
     folder.mkdir()
     for name, text in files.items():
         (folder / name).write_text(text)
+    if manifest:
+        write_manifest(folder, files)
 
 
 def test_publish_replaces_the_whole_folder(tmp_path):
@@ -64,9 +70,10 @@ def test_publish_replaces_the_whole_folder(tmp_path):
     _fill(out, **{"schedule.csv": "old", "bode_030kmh.png": "old plot of another run"})
     with staged_output(out) as stage:
         (stage / "schedule.csv").write_text("new")
-    assert sorted(p.name for p in out.iterdir()) == ["schedule.csv"]
+    assert sorted(p.name for p in out.iterdir()) == [MANIFEST, "schedule.csv"]
     assert (out / "schedule.csv").read_text() == "new"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+    assert set(read_manifest(out)) == {"schedule.csv"}
 
 
 @pytest.mark.parametrize("exchange", [True, False])
@@ -96,21 +103,31 @@ def test_a_failed_rename_rolls_back_to_the_old_folder(tmp_path, monkeypatch, exc
 def test_stale_staging_folders_are_removed_and_a_left_aside_folder_restored(tmp_path):
     dead = 2 ** 22 + 12345          # above any pid_max default: no such process
     out = tmp_path / "out"
-    (tmp_path / f".out.partial-{dead}-abc123").mkdir()
+    stale = tmp_path / f".out.partial-{dead}-abc123"
+    stale.mkdir()
+    (stale / ".tiltgain-staging").write_text(stale.name)          # the mark of a staging folder
+    unmarked = tmp_path / f".out.partial-{dead}-abc456"           # not made by tiltgain: kept
+    unmarked.mkdir()
+    (unmarked / "mine.txt").write_text("a file of the user's")
     _fill(tmp_path / f".out.old-{dead}-def456", **{"schedule.csv": "old"})
     (tmp_path / ".other.partial-1-abc").mkdir()          # another folder's: kept
     with pytest.raises(RuntimeError):
         with staged_output(out):
             raise RuntimeError("the run failed")
     assert (out / "schedule.csv").read_text() == "old"          # killed between the two renames
-    assert sorted(p.name for p in tmp_path.iterdir()) == [".other.partial-1-abc", "out"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".other.partial-1-abc", unmarked.name,
+                                                          "out"]
 
 
 @pytest.mark.parametrize("setup, words", [
     (lambda p: p.write_text("x"), "exists and is not a folder"),
     (lambda p: p.symlink_to(p.parent / "nowhere"), "does not exist"),
-    (lambda p: _fill(p, **{"notes.docx": "x"}), "which tiltgain does not write"),
-    (lambda p: (p.mkdir(), (p / "schedule.csv").mkdir()), "holds a folder"),
+    (lambda p: _fill(p, manifest=False, **{"notes.docx": "x"}), "no record that tiltgain"),
+    (lambda p: _fill(p, manifest=False, **{"schedule.csv": "x"}), "no record that tiltgain"),
+    (lambda p: (_fill(p, **{"schedule.csv": "x"}), (p / "schedule.txt").write_text("mine")),
+     "which tiltgain did not write there"),
+    (lambda p: (_fill(p, **{"schedule.csv": "x"}), (p / ".tiltgain-chunks").mkdir()),
+     "holds a folder"),
 ])
 def test_unusable_out_is_refused_before_anything_is_computed(cli, tmp_path, setup, words):
     out = tmp_path / "out"
@@ -212,7 +229,8 @@ def test_sigkill_at_the_publish_step_leaves_the_old_folder_whole(tmp_path):
     out, code, _ = _kill_at_publish(tmp_path, "before", signal.SIGKILL)
     assert code == -signal.SIGKILL
     assert _speeds_in(out) == ["30"]                      # the old folder, whole
-    assert sorted(p.name for p in out.iterdir()) == ["schedule.csv", "schedule.meta.json"]
+    assert sorted(p.name for p in out.iterdir()) == [MANIFEST, "schedule.csv",
+                                                     "schedule.meta.json"]
     # the next run removes the killed run's staging folder and publishes its own
     subprocess.run(_sweep_cmd(out, "30,60"), check=True, capture_output=True, timeout=120)
     assert _speeds_in(out) == ["30", "60"]
@@ -245,7 +263,7 @@ def test_sigint_during_the_publish_step_is_held_until_the_folder_is_in(tmp_path)
 
 @pytest.mark.parametrize("text, words", [
     ("a: " + "[" * 500 + "]" * 500 + "\n", "nested more than 20 levels"),
-    ("a: &x [1, 2]\nb: [*x, *x, *x]\n", "aliases (*x) are not allowed"),
+    ("a: &x [1, 2]\nb: [*x, *x, *x]\n", "aliases (*name) are not allowed"),
     ("a: 1\x07\n", "control character \\x07 (U+0007)"),
     ("a: 1" + "0" * 5000 + "\n", "cannot build"),
     ("a: [1, 2\n", "not valid YAML"),
@@ -438,9 +456,17 @@ def _set_cell(lines, row, column, value):
 
 @pytest.mark.parametrize("edit, words", [
     (lambda ls: _set_cell(ls, 0, "K_dtheta", "-0.4"), "K_dtheta: row 1: a steering gain must"),
-    (lambda ls: _set_cell(ls, 0, "K_dtheta", "inf"), "non-finite"),
+    (lambda ls: _set_cell(ls, 0, "K_dtheta", "inf"), "is not a number as tiltgain writes"),
+    (lambda ls: _set_cell(ls, 0, "K_dtheta", "1_0"), "is not a number as tiltgain writes"),
+    (lambda ls: _set_cell(ls, 0, "K_delta_d", " 0.3"), "is not a number as tiltgain writes"),
+    (lambda ls: _set_cell(ls, 0, "speed_kmh", "3" * 400), "is not a number as tiltgain"),
     (lambda ls: _set_cell(ls, 1, "status", "great"), "unknown status 'great'"),
     (lambda ls: _set_cell(ls, 1, "speed_kmh", "1e300"), "speed_kmh"),
+    # columns the reader does not use are read as strictly (issue 17: 1_0 was taken as 10)
+    (lambda ls: _set_cell(ls, 0, "speed_ms", "1_0"), "speed_ms: row 1: '1_0' is not a number"),
+    (lambda ls: _set_cell(ls, 1, "dfz_peak", "nan"), "dfz_peak: row 2: 'nan' is not a number"),
+    (lambda ls: [*ls[:2], ls[2] + ",7"], "row 2: has more cells than the header"),
+    (lambda ls: [*ls[:2], ls[2].rsplit(",", 1)[0]], "row 2: has fewer cells than the header"),
 ])
 def test_bad_schedules_are_refused(tmp_path, small_schedule, edit, words):
     path = _edited_schedule(tmp_path, small_schedule, edit)
@@ -495,7 +521,7 @@ def test_a_csv_that_does_not_match_its_sidecar_is_refused_unless_asked(cli, tmp_
     assert cli(*args, "--ignore-digest").exit_code == 0
 
 
-def test_the_sidecar_records_the_sha256_of_its_csv_and_old_sidecars_still_work(cli, tmp_path):
+def test_the_sidecar_records_the_sha256_of_its_csv_and_must_hold_it(cli, tmp_path):
     import hashlib
     import json
 
@@ -506,12 +532,20 @@ def test_the_sidecar_records_the_sha256_of_its_csv_and_old_sidecars_still_work(c
                                                  ).hexdigest()
     cfg = load_config(CLEVER)
     check_digest(read_schedule_csv(table / "schedule.csv"), cfg, str(CLEVER))
-    # a sidecar of an earlier version, without the key: matched by the digests alone
-    del doc["table_sha256"]
-    (table / "schedule.meta.json").write_text(json.dumps(doc), encoding="utf-8")
+    # the key is required: deleted, or not 64 hex digits, the table is refused (issue 17)
     lines = (table / "schedule.csv").read_text(encoding="utf-8").splitlines(keepends=True)
     (table / "schedule.csv").write_text("".join(lines[:3] + lines[4:]), encoding="utf-8")
-    check_digest(read_schedule_csv(table / "schedule.csv"), cfg, str(CLEVER))
+    for bad in (None, 12345, "", "x" * 64, doc["table_sha256"].upper()):
+        edited = {k: v for k, v in doc.items() if k != "table_sha256"}
+        if bad is not None:
+            edited["table_sha256"] = bad
+        (table / "schedule.meta.json").write_text(json.dumps(edited), encoding="utf-8")
+        with pytest.raises(ConfigError, match="records no table_sha256"):
+            check_digest(read_schedule_csv(table / "schedule.csv"), cfg, str(CLEVER))
+    for broken in ("", "[]", "{", "1" * 5000):     # a sidecar that is not one
+        (table / "schedule.meta.json").write_text(broken, encoding="utf-8")
+        with pytest.raises(ConfigError, match="is not the JSON sidecar"):
+            check_digest(read_schedule_csv(table / "schedule.csv"), cfg, str(CLEVER))
 
 
 def test_a_binary_schedule_is_exit_2(cli, tmp_path):

@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -41,18 +40,14 @@ from ..linear.response import demand, open_loop
 from ..linear.vehicle_system import model_blocks
 from ..params import SPEED_RANGE_KMH
 from ..units import kmh_to_ms
+from .feasibility import TOLERANCE_KMH, Boundary
 from .intervals import batch_minimum_gain, interval_range, least_rise_gains, level_free, ratio
 from .monotone import monotone_gain
 from .optimiser import IntArray
 from .rowsolve import Rows, binding_rows, feasible_rows
 from .schedule import frequency_grid, level_db
 
-__all__ = ["TOLERANCE_KMH", "CELLS_PER_PASS", "SPEEDS_PER_BRACKET", "Boundary", "feasible_at",
-           "find_boundaries"]
-
-TOLERANCE_KMH = 2.0 ** -12
-"""The lattice every speed tried lies on, and the width of the final bracket [km/h]: V* is
-within it of the true boundary (2.4e-4 km/h)."""
+__all__ = ["CELLS_PER_PASS", "SPEEDS_PER_BRACKET", "feasible_at", "find_boundaries"]
 
 CELLS_PER_PASS = 4096
 """Speeds × frequencies tried per pass over all brackets (at least one speed per bracket, at
@@ -66,44 +61,6 @@ that decide a bracket the cost of a pass is then still mostly its fixed part."""
 _MINIMAX_DB = -200.0
 """A level below any row's minimax, so that the least-rise search finds the minimax of a row
 that meets the criterion (K* at V*)."""
-
-
-@dataclass(frozen=True)
-class Boundary:
-    """One feasibility boundary of one vehicle.
-
-    Attributes
-    ----------
-    speed_kmh : float
-        The feasible end of the final bracket [km/h] (V* for the lowest lower boundary).
-    other_kmh : float
-        The infeasible end [km/h], :data:`TOLERANCE_KMH` away.
-    gain : float
-        The least-rise (minimax) Kδθ at ``speed_kmh`` [rad/rad] (K*): the gain held on the
-        infeasible side.
-    excess_db : float
-        The criterion's worst excess over tol at ``gain`` [dB] (<= 0: it meets the criterion).
-    infeasible_side : str
-        ``"below"``: no gain meets the criterion just below (a lower boundary, V*);
-        ``"above"``: just above.
-    """
-
-    speed_kmh: float
-    other_kmh: float
-    gain: float
-    excess_db: float
-    infeasible_side: str
-
-    @property
-    def speed_ms(self) -> float:
-        """``speed_kmh`` [m/s]."""
-        return float(kmh_to_ms(self.speed_kmh))
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain data for the JSON outputs (speeds [km/h], gain [rad/rad], excess [dB])."""
-        return {"speed_kmh": self.speed_kmh, "infeasible_side": self.infeasible_side,
-                "K_dtheta": self.gain, "criterion_excess_db": self.excess_db,
-                "tolerance_kmh": TOLERANCE_KMH}
 
 
 def feasible_at(config: Config, params: ParamSet, speeds_kmh: FloatArray,

@@ -168,7 +168,8 @@ def check_tables(config: str | Path, against: str | Path, *,
         instead of checking.
     report : str or Path, optional
         Also write the result there: one self-contained HTML page for a ``.html``/``.htm``
-        name, else Markdown (:func:`tiltgain.io.reports.check_report.check_page`).
+        name, else Markdown (:func:`tiltgain.io.reports.check_report.check_page`); with
+        ``update``, the files rewritten, as Markdown.
     settings : mapping, optional
         Settings given explicitly (:data:`SETTING_OPTIONS`: ``{"nan_row": "lowest", ...}``;
         None values are not given): a table recording others is stale.
@@ -182,7 +183,7 @@ def check_tables(config: str | Path, against: str | Path, *,
     ConfigError, OutputError, ModelError
     """
     from ..design.drift import compare_tables
-    from ..io.formats.table_values import extract_files, line_differences, masked_text
+    from ..io.formats.table_values import extract_files, file_differences
     from ..io.formats.tables import FILE_NAMES, FORMAT_FILES, outputs
     from ..io.inputs.committed_tables import committed_files, read_committed
     from ..io.staging import replace_file
@@ -197,7 +198,7 @@ def check_tables(config: str | Path, against: str | Path, *,
     cfg = config_from_file(resolved, str(config), overrides)
     files = tuple(committed_files(against, update))
     present = [fmt for fmt, _ in files]
-    committed: dict[str, tuple[dict[str, str], tuple[str, ...], Any]] = {}
+    committed: dict[str, tuple[dict[str, str | bytes], tuple[str, ...], Any]] = {}
     for fmt, path in files:
         if update and not path.is_file():
             committed[fmt] = ({}, (), None)
@@ -211,7 +212,7 @@ def check_tables(config: str | Path, against: str | Path, *,
             committed[fmt] = (texts, missing, None)   # rewritten with the defaults
     designs: dict[tuple[Any, ...], tuple[Schedule, Robust | None]] = {}
     study_digest: str | None = None
-    fresh: dict[str, list[tuple[str, str]]] = {}
+    fresh: dict[str, list[tuple[str, str | bytes]]] = {}
     plan: dict[str, tuple[TableSettings, tuple[tuple[str, str, str], ...], Schedule]] = {}
     for fmt, _path in files:
         values = committed[fmt][2]
@@ -241,8 +242,14 @@ def check_tables(config: str | Path, against: str | Path, *,
             written += robust_outputs(first_rb)
         for name, text in written:
             replace_file(folder / name, text)
-        return TableCheck(cfg, first_schedule, files,
-                          updated=tuple(folder / name for name, _ in written))
+        updated = TableCheck(cfg, first_schedule, files,
+                             updated=tuple(folder / name for name, _ in written))
+        if report is not None:
+            from ..io.reports.check_report import update_markdown
+
+            _write_report(Path(report), update_markdown(
+                str(config), str(against), [str(p) for p in updated.updated]))
+        return updated
     same_values = _SameValues(resolved, str(config), cfg.resolved_digest())
     checks = []
     for fmt, path in files:
@@ -255,13 +262,7 @@ def check_tables(config: str | Path, against: str | Path, *,
         differences: dict[str, tuple[Any, ...]] = {}
         for name in FORMAT_FILES[fmt]:
             if name in texts_of:
-                if tolerance:
-                    found = masked_text(texts_of[name]) != masked_text(new_texts[name])
-                    lines = (line_differences("\n".join(masked_text(texts_of[name])),
-                                              "\n".join(masked_text(new_texts[name])), name)
-                             if found else [])
-                else:
-                    lines = line_differences(texts_of[name], new_texts[name], name)
+                lines = file_differences(texts_of[name], new_texts[name], name, tolerance)
                 if lines:
                     differences[str(path.with_name(name))] = tuple(lines)
         absent: tuple[str, ...] = ()
@@ -273,10 +274,14 @@ def check_tables(config: str | Path, against: str | Path, *,
                                 dict(cfg.overrides), equivalent, missing,
                                 differences=differences, settings_differ=differ,
                                 tolerance=tolerance, absent_formats=absent,
-                                settings=settings_))
+                                settings=settings_, new=new))
     result = TableCheck(cfg, first_schedule, files, tuple(checks), tolerance=tolerance)
     if report is not None:
-        _write_report(Path(report), str(config), str(against), result, update_command)
+        from ..io.reports.check_report import check_html, check_markdown
+
+        render = check_html if Path(report).suffix.lower() in (".html", ".htm") else check_markdown
+        _write_report(Path(report), render(str(config), str(against), result.checks,
+                                           update_command))
     return result
 
 
@@ -288,15 +293,12 @@ def _design(config: Config, robust_study: str | Path | None, settings: TableSett
                            refine=settings.refine, max_rows=settings.max_rows)
 
 
-def _write_report(report: Path, config: str, against: str, result: TableCheck,
-                  update_command: str | None = None) -> None:
-    from ..io.reports.check_report import check_html, check_markdown
+def _write_report(report: Path, text: str) -> None:
     from ..io.staging import write_text
 
-    render = check_html if report.suffix.lower() in (".html", ".htm") else check_markdown
     try:
         report.parent.mkdir(parents=True, exist_ok=True)
-        write_text(report, render(config, against, result.checks, update_command))
+        write_text(report, text)
     except OSError as exc:
         raise OutputError(f"--report {report}", f"cannot be written ({exc.strerror})") \
             from None

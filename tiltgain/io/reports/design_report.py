@@ -21,7 +21,6 @@ computes nothing (every number shown is one the documents hold, formatted):
 
 from __future__ import annotations
 
-import re
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
@@ -117,36 +116,33 @@ def _code(value: Any) -> str:
 # sweep
 
 
-_BOUNDARY_KEY = re.compile(r"boundar|v_star|k_star|vstar|kstar", re.IGNORECASE)
-"""Keys of schedule.json that hold the feasibility boundary (V*, K*), whatever their layout."""
+def _stretch_text(x: Mapping[str, Any]) -> str:
+    """A failing stretch of schedule.json/compare.json (``failing_stretches``) in words."""
+    a, b = x.get("from_kmh"), x.get("to_kmh")
+    where = f"{_text(a)} km/h" if a == b else f"{_text(a)}-{_text(b)} km/h"
+    if x.get("worst_excess_db") is None:
+        return f"{where}: {x.get('cause', '')}"
+    return (f"{where}: {x.get('cause', '')}, worst {_text(x['worst_excess_db'])} dB at "
+            f"{_text(x.get('worst_speed_kmh'))} km/h")
 
 
 def _boundary_section(doc: Mapping[str, Any]) -> Section:
-    """V* and K*: the structured field where schedule.json has one, and the sweep's notes on
-    the boundary."""
-    tables = []
-    scalars = []
-    for key, value in doc.items():
-        if not _BOUNDARY_KEY.search(key) or key == "between_breakpoints":
-            continue
-        if isinstance(value, Mapping):
-            flat = [(k, v) for k, v in value.items() if not isinstance(v, (Mapping, list))]
-            tables.append(_pairs_table(f"boundary-{key}", flat, f"`{key}` in schedule.json"))
-        elif isinstance(value, list):
-            records = [v for v in value if isinstance(v, Mapping)]
-            if records:
-                cols = list(dict.fromkeys(k for r in records for k in r))
-                tables.append(_record_table(f"boundary-{key}", [(c, c) for c in cols],
-                                            records, f"`{key}` in schedule.json", None))
-        else:
-            scalars.append((key, value))
-    if scalars:
-        tables.insert(0, _pairs_table("boundary", scalars, "in schedule.json"))
-    notes = [r for r in doc.get("reports", ()) if "feasibility boundary" in r or "V*" in r]
-    notes = [r for r in notes if r.startswith("feasibility boundary")] or notes[:1]
-    paragraphs = notes or ["The sweep reports no feasibility boundary: some gain meets the "
-                           "criterion at every speed of the table."]
-    return Section("boundary", "Feasibility boundary V*", paragraphs, tables=tables)
+    """V* and K* from schedule.json's ``feasibility_boundary`` (its one-line text, then its
+    values, then every boundary found)."""
+    fb = doc.get("feasibility_boundary")
+    if not isinstance(fb, Mapping):
+        return Section("boundary", "Feasibility boundary V*",
+                       ["schedule.json records no feasibility boundary (a table of an earlier "
+                        "version)."])
+    scalars = [(k, v) for k, v in fb.items() if k != "text" and not isinstance(v, (Mapping, list))]
+    tables = [_pairs_table("boundary", scalars, "`feasibility_boundary` in schedule.json")]
+    records = [v for v in fb.get("boundaries", ()) if isinstance(v, Mapping)]
+    if records:
+        cols = list(dict.fromkeys(k for r in records for k in r))
+        tables.append(_record_table("boundary-boundaries", [(c, c) for c in cols], records,
+                                    "every boundary found", None))
+    return Section("boundary", "Feasibility boundary V*", [str(fb.get("text", ""))],
+                   tables=tables)
 
 
 def _between_sections(doc: Mapping[str, Any]) -> list[Section]:
@@ -439,6 +435,26 @@ def compare_page(doc: Mapping[str, Any], images: Mapping[str, bytes] | None = No
         f"({base}) at that speed. Worst (load transfer): a row that misses the criterion "
         "first, then the largest peak |ΔFz/ayd|, then the largest ay rise; speeds at which "
         f"each file is the worst: {counts}."]))
+    boundary_rows = []
+    for f in doc["files"]:
+        fb = f.get("feasibility_boundary") or {}
+        bb = f.get("between_breakpoints") or {}
+        stretches = bb.get("failing_stretches")
+        fails = ("not checked" if stretches is None else
+                 "; ".join(_stretch_text(x) for x in stretches) or "none")
+        v, k = fb.get("feasible_from_kmh"), fb.get("feasible_from_K_dtheta")
+        boundary_rows.append([
+            Cell(f["label"]),
+            Cell(_text(v), v) if isinstance(v, (int, float))
+            else Cell(f"none ({fb.get('state', '–')})"),
+            Cell(_text(k), k) if isinstance(k, (int, float)) else Cell("–"),
+            Cell(fails)])
+    sections.append(Section("boundaries", "Feasibility boundary and the check between "
+                            "breakpoints", tables=[Table("boundaries", (
+                                ("label", "file"), ("v_star", "V* [km/h]"),
+                                ("k_star", "K* [rad/rad]"),
+                                ("failing", "fails between breakpoints")), boundary_rows,
+                                frozenset({"v_star", "k_star"}))]))
     plots = [Image(n, images[n], c) for n, c in
              (("compare_k_dtheta.png", "Kδθ against speed, one line per file"),
               ("compare_dfz.png", "Peak |ΔFz/ayd| against speed, one line per file"))

@@ -4,7 +4,10 @@
 Markdown of the comparison's report page (:func:`.design_report.compare_page`, built from
 compare.json): the files with the sweep settings of each, the parameters that differ, then at
 each speed the steering gain Kδθ, the peak load transfer |ΔFz/ayd| (with the file of most load
-transfer) and the rise of |ay/ayd| of every file with its difference from the base.
+transfer) and the rise of |ay/ayd| of every file with its difference from the base; per file its
+feasibility boundary V* and K* and every stretch where its interpolated schedule fails the
+criterion between breakpoints (also in compare.json, per file: ``feasibility_boundary`` and
+``between_breakpoints.failing_stretches``).
 ``compare.csv`` has one row per speed and file; ``compare.json`` holds everything.
 Numbers in the CSV and JSON have 6 significant digits (as the tables); nothing that varies
 between runs is written.
@@ -90,7 +93,11 @@ def variants_meta_json(c: VariantComparison) -> str:
 def variants_json(c: VariantComparison) -> str:
     """compare.json: the files, the parameters that differ and every speed of every file."""
     files = [{"label": label, "vehicle": s.config.name, "chain": chain_names(s.config),
-              "config_sha256": s.config.digest(), "sweep": sweep_settings(s.config)}
+              "config_sha256": s.config.digest(), "sweep": sweep_settings(s.config),
+              "feasibility_boundary": s.feasible_from.to_dict(),
+              "between_breakpoints": None if s.check is None else {
+                  "step_kmh": s.check.step_kmh,
+                  "failing_stretches": [x.to_dict() for x in s.check.stretches]}}
              for label, s in zip(c.labels, c.schedules, strict=True)]
     parameters = [{"key": p.key, "unit": p.unit, "base": p.base,
                    "variants": {label: {"value": v, "change_pct": pct}

@@ -1,4 +1,5 @@
-"""Writing one file: UTF-8 text with Unix newlines, and an atomic replace of a single file."""
+"""Writing one file: UTF-8 text with Unix newlines (or bytes as they are: a MAT-file), and an
+atomic replace of a single file."""
 
 from __future__ import annotations
 
@@ -7,18 +8,29 @@ import tempfile
 from pathlib import Path
 
 from ...errors import OutputError
+from .output_folder import read_manifest, write_manifest
 
 __all__ = ["write_text", "replace_file"]
 
 
-def write_text(path: Path, text: str) -> None:
-    """Write text as UTF-8 with Unix newlines."""
+def write_text(path: Path, text: str | bytes) -> None:
+    """Write text as UTF-8 with Unix newlines; bytes (a binary file) as they are."""
+    if isinstance(text, bytes):
+        with open(path, "wb") as fb:
+            fb.write(text)
+        return
     with open(path, "w", encoding="utf-8", newline="\n") as fh:
         fh.write(text)
 
 
-def replace_file(path: str | Path, text: str) -> None:
-    """Replace one file's text atomically (write a sibling, then rename it over the file).
+def replace_file(path: str | Path, text: str | bytes) -> None:
+    """Replace one file's text (or bytes) atomically (write a sibling, then rename it over
+    the file).
+
+    When the file's folder is an output folder (it holds a manifest,
+    :data:`~.output_folder.MANIFEST`), the manifest is brought up to date, so that the
+    folder stays one tiltgain may replace (``check --update`` of a committed table); a folder
+    that was new or empty gets one.
 
     Raises
     ------
@@ -27,13 +39,23 @@ def replace_file(path: str | Path, text: str) -> None:
     """
     path = Path(path)
     try:
+        fresh = not path.parent.exists() or not any(path.parent.iterdir())
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.partial-", dir=path.parent)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name[:200]}.partial-", dir=path.parent)
         os.close(fd)
-        write_text(Path(tmp), text)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
+        try:
+            write_text(Path(tmp), text)
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        recorded = {} if fresh else read_manifest(path.parent)
+        if recorded is not None:
+            kept = [n for n in recorded if isinstance(n, str) and "/" not in n
+                    and (path.parent / n).is_file() and not (path.parent / n).is_symlink()]
+            write_manifest(path.parent, [*kept, path.name])
     except OSError as exc:
         raise OutputError(str(path), f"cannot be written ({exc.strerror})") from None
