@@ -10,6 +10,7 @@ from the bisection of design/boundary.py), the same on 10, 5, 2 and 1 km/h grids
 from __future__ import annotations
 
 import dataclasses
+import io
 import json
 import re
 import shutil
@@ -19,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import scipy.io
 
 from tiltgain.config import Override
 from tiltgain.design.feasibility import FEASIBILITY_STATES, TOLERANCE_KMH, Boundary, feasible_from
@@ -32,7 +34,7 @@ CLEVER = ROOT / "configs" / "clever.yaml"
 ALL = TableSettings(formats=FORMATS, c_prefix="veh_", cal_prefix="veh_")
 
 
-def _files(schedule, settings=ALL) -> dict[str, str]:
+def _files(schedule, settings=ALL) -> dict[str, str | bytes]:
     return {name: text for fmt in FORMATS for name, text in outputs(schedule, fmt, settings)}
 
 
@@ -61,7 +63,7 @@ int main(void)
     return dict(line.split(" ", 1) for line in out.stdout.splitlines())
 
 
-def _recorded(files: dict[str, str]) -> dict[str, tuple[object, object]]:
+def _recorded(files: dict[str, str | bytes]) -> dict[str, tuple[object, object]]:
     """(V*, K*) as each file records it, read by the consumer's reader."""
     out: dict[str, tuple[object, object]] = {}
     for name in ("schedule.json", "schedule.meta.json"):
@@ -71,6 +73,9 @@ def _recorded(files: dict[str, str]) -> dict[str, tuple[object, object]]:
     out["schedule.cdfx"] = (float(sd["feasible_from_kmh"]) if "feasible_from_kmh" in sd else None,
                             float(sd["feasible_from_K_dtheta"])
                             if "feasible_from_K_dtheta" in sd else None)
+    fb = scipy.io.loadmat(io.BytesIO(files["schedule.mat"]), simplify_cells=True)[
+        "provenance"]["feasibility_boundary"]
+    out["schedule.mat"] = (fb.get("feasible_from_kmh"), fb.get("feasible_from_K_dtheta"))
     for name in ("schedule.dcm", "schedule.a2l"):
         m = re.search(r"feasibility boundary: V\* = (\S+) km/h, K\* = ([^\s(]+)", files[name])
         out[name] = (float(m.group(1)), float(m.group(2))) if m else (None, None)
@@ -97,7 +102,10 @@ def test_every_format_records_the_same_v_star_and_k_star_on_every_grid(grids, tm
         folder = tmp_path / str(step)
         folder.mkdir()
         for name, text in files.items():
-            (folder / name).write_text(text)
+            if isinstance(text, bytes):
+                (folder / name).write_bytes(text)
+            else:
+                (folder / name).write_text(text)
         for header in ("schedule.h", "schedule_cal.h"):
             c = _c_values(folder, header, "veh_")
             assert int(c["state"]) == FEASIBILITY_STATES.index("found")
@@ -138,7 +146,11 @@ def test_the_none_states_are_written_without_a_number(grids, state, tmp_path):
         lines = [x for x in files[name].splitlines() if "feasib" in x.lower()]
         assert lines and not any(re.search(r"\b(nan|inf)\b", x, re.I) for x in lines), name
     for name in files:
-        (tmp_path / name).write_text(files[name])
+        data = files[name]
+        if isinstance(data, bytes):
+            (tmp_path / name).write_bytes(data)
+        else:
+            (tmp_path / name).write_text(data)
     c = _c_values(tmp_path, "schedule.h", "x_")
     assert int(c["state"]) == FEASIBILITY_STATES.index(state) and "v" not in c
     assert "#define X_FEASIBLE_FROM_KMH" not in files["schedule.h"]

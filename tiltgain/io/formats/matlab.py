@@ -123,7 +123,21 @@ def _provenance(schedule: Schedule, settings: TableSettings) -> dict[str, Any]:
         # the check between breakpoints as the JSON files write it (text: a struct would
         # need a field per stretch)
         "between_breakpoints": "null" if check is None else _json(check),
+        "feasibility_boundary": _feasibility(schedule),
     }
+
+
+def _feasibility(schedule: Schedule) -> dict[str, Any]:
+    """V* and K* (:meth:`~tiltgain.design.feasibility.FeasibleFrom.to_dict`): the state, the
+    tolerance and the text always; ``feasible_from_kmh`` [km/h] and ``feasible_from_K_dtheta``
+    [rad/rad] only where V* was found (a MAT-file has no null)."""
+    f = schedule.feasible_from
+    out: dict[str, Any] = {"state": f.state, "state_code": float(f.state_code),
+                           "tolerance_kmh": f.tolerance_kmh, "text": f.text()}
+    if f.state == "found":
+        assert f.speed_kmh is not None and f.gain is not None
+        out.update(feasible_from_kmh=f.speed_kmh, feasible_from_K_dtheta=f.gain)
+    return out
 
 
 def _json(doc: Any) -> str:

@@ -690,9 +690,12 @@ def extract_mat(data: bytes, source: str) -> TableValues:
     overrides = parse_overrides(text["overrides"]) if "overrides" in text else None
     level: dict[str, float | str] = {k: float(v) for k, v in prov.items()
                                      if isinstance(v, float)}
-    statuses = prov.get("statuses")
-    if isinstance(statuses, dict):
-        level.update({f"statuses.{k}": float(v) for k, v in sorted(statuses.items())})
+    for group in ("statuses", "feasibility_boundary"):
+        body = prov.get(group)
+        if isinstance(body, dict):
+            level.update({f"{group}.{k}": v if isinstance(v, str) else float(v)
+                          for k, v in sorted(body.items())
+                          if isinstance(v, str | float | int) and k != "text"})
     if level:
         rows[TABLE_ROW] = level
     return TableValues("mat", text.get("config_sha256"), text.get("version"), rows, overrides,
