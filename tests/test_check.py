@@ -11,12 +11,9 @@ from typer.testing import CliRunner
 
 from tiltgain.cli.app import app
 from tiltgain.design.drift import Tolerance, compare_tables, tolerance_for
-from tiltgain.io.formats.table_values import (
-    extract,
-    extract_files,
-    extract_numbers,
-    parse_overrides,
-)
+from tiltgain.io.formats.calibration_values import extract_numbers
+from tiltgain.io.formats.table_readers import extract, extract_files
+from tiltgain.io.formats.table_values import parse_overrides
 from tiltgain.io.formats.tables import FORMATS
 from tiltgain.io.inputs.vehicle_file import load_config
 
@@ -607,7 +604,7 @@ def test_the_csv_hash_in_the_sidecar_is_what_simulate_checks(copy):
 
 
 def test_line_differences_name_the_line_and_both_values():
-    from tiltgain.io.formats.table_values import line_differences
+    from tiltgain.io.formats.table_differences import line_differences
 
     a = "speed_kmh,K\n10.0,0.5\n20.0,0.25\n"
     b = "speed_kmh,K\n10.0,0.5\n20.0,0.26\n30.0,0.1\n"

@@ -653,7 +653,8 @@ def test_committed_table_readers_read_finite_values_or_refuse_in_one_line(tmp_pa
     refuses it with one line (ConfigError, exit 2 in check); never another exception."""
     import tempfile
 
-    from tiltgain.io.formats.table_values import _DECIMAL, extract_files
+    from tiltgain.io.formats.table_readers import extract_files
+    from tiltgain.io.formats.table_values import _DECIMAL
     from tiltgain.io.formats.tables import FILE_NAMES, FORMAT_FILES
     from tiltgain.io.inputs.committed_tables import read_committed
 

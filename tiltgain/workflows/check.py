@@ -183,7 +183,8 @@ def check_tables(config: str | Path, against: str | Path, *,
     ConfigError, OutputError, ModelError
     """
     from ..design.drift import compare_tables
-    from ..io.formats.table_values import extract_files, file_differences
+    from ..io.formats.table_differences import file_differences
+    from ..io.formats.table_readers import extract_files
     from ..io.formats.tables import FILE_NAMES, FORMAT_FILES, outputs
     from ..io.inputs.committed_tables import committed_files, read_committed
     from ..io.staging import replace_file

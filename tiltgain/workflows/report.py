@@ -18,13 +18,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..io.inputs.output_folder import read_output_folder
-from ..io.reports.design_report import (
-    REPORT_NAMES,
-    compare_page,
-    report_texts,
-    study_page,
-    sweep_page,
-)
+from ..io.reports.compare_report import compare_page
+from ..io.reports.design_report import REPORT_NAMES, report_texts, study_page, sweep_page
 from ..io.reports.page import Page, page_html, page_markdown
 
 __all__ = ["ReportRun", "folder_page", "report_files", "write_report"]

@@ -1,60 +1,46 @@
-"""Reading committed look-up tables back for ``tiltgain check``: provenance, values, differences.
+"""Reading committed look-up tables back for ``tiltgain check``: what a table file holds.
 
 ``tiltgain check`` (:func:`tiltgain.workflows.check.check_tables`) writes each committed
 format's files again with the settings the table records and compares them **byte for byte**
-(:func:`line_differences` names the line and both values of every difference). With
+(:mod:`.table_differences` names the line and both values of every difference). With
 ``--tolerance`` it compares values instead: the committed files and the fresh texts are read by
-the same extractor, so both sides hold the same columns at the same digits. Either way each
-committed file is read here first: its provenance (digest, version, overrides, settings) says
-whether the table is stale and how to write it again.
+the same extractor (:mod:`.table_readers`), so both sides hold the same columns at the same
+digits. Either way each committed file is read first: its provenance (digest, version,
+overrides, settings) says whether the table is stale and how to write it again.
 
-Each format has one extractor in :data:`EXTRACTORS`: csv, h, json, c (the schedule_cal.h/.c
-pair read as one text), dcm, cdfx and a2l (every number in order: the A2L's values are limits
-and sizes). A format may write several files (:data:`~tiltgain.io.formats.tables.FORMAT_FILES`);
-:func:`extract_files` reads them together: schedule.csv's provenance and table-level values
-come from its sidecar schedule.meta.json, the C pair's macros from schedule_cal.h.
+This module holds what every reader shares: :class:`TableValues` (the digest of the vehicle
+file the table was made from, the command-line overrides and the settings it was made with,
+the tool version, and ``{row: {column: value}}`` with rows keyed by speed [km/h] as the table
+prints it, plus a ``"(table)"`` row for values of the whole table), the strict number and
+provenance parsers, and the readers of the text formats (csv, its sidecar, json). The C header,
+DCM, CDFX, A2L and MAT readers are in :mod:`.calibration_values`.
 
 Every reader is strict, because a committed file is input: a number must be a plain decimal
 literal (``1_000``, ``0x1p3``, ``1.5.5`` are refused) of at most :data:`MAX_NUMBER_CHARS`
 characters and finite, a macro's value a C literal, a JSON number bounded the same way; a bad
 one is a ConfigError (exit 2) naming ``file:line:column``, never an internal error.
-
-Every extractor returns a :class:`TableValues`: the digest of the vehicle file the table was
-made from, the command-line overrides and the settings it was made with, the tool version, and
-``{row: {column: value}}`` with rows keyed by speed [km/h] as the table prints it, plus a
-``"(table)"`` row for values of the whole table.
 """
 
 from __future__ import annotations
 
 import csv
-import difflib
 import html
 import io
 import json
 import math
 import re
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field, replace
-from pathlib import Path
+from dataclasses import dataclass, field
 from typing import Any
-
-import numpy as np
 
 from ...design.drift import TABLE_ROW
 from ...design.feasibility import FEASIBILITY_STATES
-from ...design.sweep import COLUMNS
 from ...errors import ConfigError
-from .matlab import mat_lines, read_mat
 from .provenance import TableSettings, parse_settings, settings_from_options
-from .tables import FILE_NAMES, FORMAT_FILES
 from .text import float_text
 
-__all__ = ["TableValues", "EXTRACTORS", "extract", "extract_files", "format_of",
-           "extract_csv", "extract_meta", "extract_header", "extract_json", "extract_dcm",
-           "extract_cdfx", "extract_numbers", "extract_mat", "parse_overrides", "parse_number",
-           "MAX_NUMBER_CHARS", "LineDifference", "line_differences", "masked_text",
-           "file_differences", "feasible_from_values"]
+__all__ = ["TableValues", "Extractor", "MAX_NUMBER_CHARS", "parse_number", "parse_overrides",
+           "extract_csv", "extract_meta", "extract_json", "feasible_from_values"]
 
 MAX_NUMBER_CHARS = 40
 """The longest number a committed table may hold (tiltgain writes at most 16 characters)."""
@@ -383,90 +369,6 @@ def extract_meta(text: str, source: str) -> TableValues:
                        _json_settings(doc, text, source))
 
 
-_ARRAY = re.compile(r"^(?:static\s+const|const|\w+CAL_SECTION\s+\w+CAL_QUALIFIER)\s+"
-                    r"(?:unsigned\s+)?\w+\s+(\w+)\s*\[[^\]]*\]\s*=\s*\{([^}]*)\}", re.M | re.S)
-_DEFINE = re.compile(r"^[ \t]*#[ \t]*define[ \t]+(\w+)[ \t]+([^\n]*?)[ \t]*$", re.M)
-_C_INTEGER = re.compile(r"(?:0[xX][0-9a-fA-F]{1,16}|[0-9]{1,20})[uU]?[lL]{0,2}")
-_C_CAST = re.compile(r"\(\(\w+\)([^()]*)\)")
-_C_ITEM = re.compile(r"[^,\s][^,]*")
-_STATUS = re.compile(r"^\s*\*\s+(\S+)\s+km/h\s+K_dtheta\s+\S+\s+(\S+)\s*$", re.M)
-_C_NAMES = {name.lower(): name for name in COLUMNS}
-
-
-def _c_number(token: str, where: str, what: str) -> float:
-    """A C literal as the C files write it: a float with ``f``, an integer with ``U``/``UL``,
-    hexadecimal ``0x..UL``; anything else that starts like a number is refused."""
-    body = token
-    cast = _C_CAST.fullmatch(body)
-    if cast:
-        body = cast.group(1)
-    if _C_INTEGER.fullmatch(body) and len(body) <= MAX_NUMBER_CHARS:
-        return float(int(body.rstrip("uUlL"), 0))
-    return parse_number(body[:-1] if body[-1:] in "fF" else body, where, what)
-
-
-def _looks_numeric(value: str) -> bool:
-    return bool(value) and (value[0].isdigit() or value[0] == "." or value.startswith("((")
-                            or (value[0] in "+-" and value[1:2].isdigit()))
-
-
-def extract_header(text: str, source: str) -> TableValues:
-    """schedule.h: the arrays, the numeric ``#define``s and the row comments.
-
-    Also the calibration pair (format ``c``): schedule_cal.h followed by schedule_cal.c. An
-    array ``<prefix>k_dtheta`` is the column ``K_dtheta`` (the table's column of that name,
-    case aside); ``<prefix>status`` is ``status_code``; arrays of other names keep their name
-    after the prefix. Rows are keyed by the ``<prefix>speed_kmh`` array; the status comes from
-    the comment listing the rows. A ``#define`` whose value starts like a number must be a C
-    literal (``#define P_STATUS_HELD 1.5.5`` is refused, naming the line and column).
-    """
-    digest, version = _provenance(text)
-    settings = _text_settings(text, source)
-    arrays: dict[str, list[float]] = {}
-    prefix = None
-    for match in _ARRAY.finditer(text):
-        name, body = match.group(1), match.group(2)
-        if prefix is None and name.endswith("speed_kmh"):
-            prefix = name.removesuffix("speed_kmh")
-        values = []
-        start = match.start(2)
-        for item in _C_ITEM.finditer(body):
-            token = item.group(0).strip()
-            values.append(_c_number(token, _at(source, text, start + item.start()), name))
-        arrays[name] = values
-    if prefix is None:
-        raise ConfigError(source, "", "not a tiltgain header: no ..speed_kmh array")
-    columns: dict[str, list[float]] = {}
-    for name, values in arrays.items():
-        column = name.removeprefix(prefix)
-        column = "status_code" if column == "status" else _C_NAMES.get(column.lower(), column)
-        columns[column] = values
-    speeds = columns["speed_kmh"]
-    rows: dict[str, dict[str, float | str]] = {_row_key(v): {} for v in speeds}
-    keys = list(rows)
-    for column, values in columns.items():
-        if len(values) != len(speeds):
-            raise ConfigError(source, column, f"has {len(values)} values for {len(speeds)} "
-                              "speeds")
-        for key, value in zip(keys, values, strict=True):
-            rows[key][column] = value
-    for match in _STATUS.finditer(text):
-        speed = parse_number(match.group(1), _at(source, text, match.start(1)), "row comment")
-        key = _row_key(speed)
-        if key in rows:
-            rows[key]["status"] = match.group(2)
-    table: dict[str, float | str] = {}
-    macro_prefix = prefix.upper()
-    for match in _DEFINE.finditer(text):
-        name, literal = match.group(1), match.group(2)
-        if _looks_numeric(literal):
-            number = _c_number(literal, _at(source, text, match.start(2)), name)
-            table[name.removeprefix(macro_prefix)] = number
-    if table:
-        rows[TABLE_ROW] = table
-    return TableValues("h", digest, version, rows, _line_overrides(text), settings)
-
-
 def extract_json(text: str, source: str) -> TableValues:
     """schedule.json: its ``rows`` (keyed by ``speed_kmh``) and the values of the whole
     table (:func:`_table_level`)."""
@@ -495,407 +397,3 @@ def extract_json(text: str, source: str) -> TableValues:
     return TableValues("json", digest if isinstance(digest, str) else None,
                        version if isinstance(version, str) else None, rows,
                        _json_overrides(doc), _json_settings(doc, text, source))
-
-
-def _curve_rows(axis: list[float], curves: Mapping[str, list[float]], prefix: str,
-                source: str) -> dict[str, dict[str, float | str]]:
-    """Curves over the speed axis -> ``{speed: {column: value}}`` (names without prefix)."""
-    rows: dict[str, dict[str, float | str]] = {_row_key(v): {"speed_kmh": v} for v in axis}
-    keys = list(rows)
-    for name, values in curves.items():
-        column = name.removeprefix(prefix)
-        column = "status_code" if column == "status" else _C_NAMES.get(column.lower(), column)
-        if len(values) != len(axis):
-            raise ConfigError(source, name, f"has {len(values)} values for {len(axis)} speeds")
-        for key, value in zip(keys, values, strict=True):
-            rows[key][column] = value
-    return rows
-
-
-_DCM_BLOCK = re.compile(r"^(STUETZSTELLENVERTEILUNG|GRUPPENKENNLINIE|KENNLINIE)\s+(\S+)[^\n]*\n"
-                        r"(.*?)^END\s*$", re.M | re.S)
-_DCM_VALUES = re.compile(r"^[ \t]*(ST/X|WERT)[ \t]+([^\n]*)$", re.M)
-
-
-def extract_dcm(text: str, source: str) -> TableValues:
-    """schedule.dcm (DCM 2.0): the speed axis (``STUETZSTELLENVERTEILUNG ..speed_kmh``) and
-    each curve's ``WERT`` values, a curve ``<prefix>k_dtheta`` being the column K_dtheta."""
-    digest, version = _provenance(text)
-    axis: list[float] | None = None
-    prefix = ""
-    curves: dict[str, list[float]] = {}
-    for block in _DCM_BLOCK.finditer(text):
-        kind, name = block.group(1), block.group(2)
-        numbers: dict[str, list[float]] = {"ST/X": [], "WERT": []}
-        base = block.start(3)
-        for line in _DCM_VALUES.finditer(block.group(3)):
-            for token in re.finditer(r"\S+", line.group(2)):
-                where = _at(source, text, base + line.start(2) + token.start())
-                numbers[line.group(1)].append(parse_number(token.group(0), where, name))
-        if kind == "STUETZSTELLENVERTEILUNG":
-            if name.endswith("speed_kmh"):
-                axis, prefix = numbers["ST/X"], name.removesuffix("speed_kmh")
-        else:
-            curves[name] = numbers["WERT"]
-    if axis is None:
-        raise ConfigError(source, "", "not a tiltgain DCM: no ...speed_kmh axis")
-    rows = _curve_rows(axis, curves, prefix, source)
-    boundary = _boundary_from_text(text, source)
-    if boundary:
-        rows[TABLE_ROW] = boundary
-    return TableValues("dcm", digest, version, rows, _line_overrides(text),
-                       _text_settings(text, source))
-
-
-_XML_V = re.compile(r"<V>([^<]*)</V>")
-
-
-def extract_cdfx(text: str, source: str) -> TableValues:
-    """schedule.cdfx (CDF 2.0): the ``COM_AXIS`` instance ``..speed_kmh`` and each ``CURVE``
-    instance's physical values."""
-    import xml.etree.ElementTree as ET
-
-    digest, version = _provenance(text)
-    for match in _XML_V.finditer(text):
-        parse_number(match.group(1).strip(), _at(source, text, match.start(1)), "V")
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise ConfigError(source, "", f"not valid XML: {exc}") from None
-    axis: list[float] | None = None
-    prefix = ""
-    curves: dict[str, list[float]] = {}
-    for inst in root.iter("SW-INSTANCE"):
-        name = (inst.findtext("SHORT-NAME") or "").strip()
-        category = (inst.findtext("CATEGORY") or "").strip()
-        cont = inst.find("SW-VALUE-CONT/SW-VALUES-PHYS")
-        values = [float((v.text or "").strip()) for v in cont.iter("V")] \
-            if cont is not None else []
-        if category == "COM_AXIS" and name.endswith("speed_kmh"):
-            axis, prefix = values, name.removesuffix("speed_kmh")
-        elif category == "CURVE":
-            curves[name] = values
-    if axis is None:
-        raise ConfigError(source, "", "not a tiltgain CDFX: no ...speed_kmh COM_AXIS")
-    special = {sd.get("GID"): (sd.text or "").strip() for sd in root.iter("SD")}
-    overrides = (parse_overrides(special["overrides"]) if "overrides" in special
-                 else _line_overrides(text))
-    settings = None
-    if "settings" in special:
-        try:
-            settings = settings_from_options(special["settings"].split())
-        except ValueError as exc:
-            raise ConfigError(_at(source, text, text.find('GID="settings"')), "settings",
-                              str(exc)) from None
-    rows = _curve_rows(axis, curves, prefix, source)
-    boundary: dict[str, float | str] = {}
-    for gid in ("feasibility_state", "feasible_from_kmh", "feasible_from_K_dtheta",
-                "feasible_from_tolerance_kmh"):
-        if gid in special:
-            where = _at(source, text, text.find(f'GID="{gid}"'))
-            boundary[gid] = (special[gid] if gid == "feasibility_state"
-                             else parse_number(special[gid], where, gid))
-    if boundary:
-        rows[TABLE_ROW] = boundary
-    return TableValues("cdfx", digest, version, rows, overrides, settings)
-
-
-_A2L_TOKEN = re.compile(r'/\*.*?\*/|"(?:[^"\\]|\\.)*"|[^\s"/;,=()\[\]{}]+|\S', re.S)
-
-
-def extract_numbers(text: str, source: str, fmt: str = "?") -> TableValues:
-    """Any text (the A2L): every number, in order, outside comments and strings.
-
-    The values are keyed by their place (``"number 17"``) in one row; it compares the table
-    but cannot name speeds and columns. A word that starts with a digit must be a number
-    (decimal, or hexadecimal ``0x..`` as A2L addresses are).
-    """
-    digest, version = _provenance(text)
-    values: dict[str, float | str] = {}
-    count = 0
-    skip = [(m.start(), m.end()) for m in re.finditer(r"^[^\n]*(?:sha256|tiltgain |overrides|"
-                                                      r"settings: )[^\n]*$", text, re.M)]
-    for match in _A2L_TOKEN.finditer(text):
-        token = match.group(0)
-        if token.startswith(("/*", '"')) or not (token[0].isdigit() or token[0] in "+-."):
-            continue
-        if any(a <= match.start() < b for a, b in skip):
-            continue
-        if token in ("+", "-", "."):
-            continue
-        count += 1
-        where = _at(source, text, match.start())
-        if re.fullmatch(r"0[xX][0-9a-fA-F]{1,16}", token):
-            values[f"number {count}"] = float(int(token, 16))
-        else:
-            values[f"number {count}"] = parse_number(token, where)
-    rows: dict[str, dict[str, float | str]] = {"(all numbers)": values}
-    boundary = _boundary_from_text(text, source)
-    if boundary:
-        rows[TABLE_ROW] = boundary
-    return TableValues(fmt, digest, version, rows, _line_overrides(text),
-                       _text_settings(text, source))
-
-
-def extract_mat(data: bytes, source: str) -> TableValues:
-    """schedule.mat (:mod:`.matlab`): the columns of its ``schedule`` struct (rows keyed by
-    ``speed_kmh``), its provenance, and the breakpoints and values of the
-    ``Simulink.LookupTable``-style structs of the gains as the columns
-    ``K_dtheta.Breakpoints.Value``, ``K_dtheta.Table.Value``, ... (so that an edit of either
-    copy is found)."""
-    try:
-        doc = read_mat(data)
-    except ValueError as exc:
-        raise ConfigError(source, "", str(exc)) from None
-    table, prov = doc.get("schedule"), doc.get("provenance")
-    if not isinstance(table, dict) or not isinstance(prov, dict) or "speed_kmh" not in table:
-        raise ConfigError(source, "", "not a tiltgain MAT-file: no schedule.speed_kmh and "
-                          "provenance")
-
-    def column(name: str, value: Any) -> list[float | str]:
-        if isinstance(value, list) or isinstance(value, str):
-            items = [value] if isinstance(value, str) else value
-            return [str(v) for v in items]
-        array = np.atleast_1d(np.asarray(value, dtype=float)).ravel()
-        if not np.all(np.isfinite(array)):
-            raise ConfigError(source, f"schedule.{name}", "holds a number that is not finite")
-        return [float(v) for v in array]
-
-    columns = {name: column(name, value) for name, value in table.items()}
-    speeds = columns["speed_kmh"]
-    rows: dict[str, dict[str, float | str]] = {_row_key(v): {} for v in speeds}
-    for name, values in columns.items():
-        if len(values) != len(speeds):
-            raise ConfigError(source, f"schedule.{name}", f"has {len(values)} values for "
-                              f"{len(speeds)} speeds")
-        for key, value in zip(rows, values, strict=True):
-            rows[key][name] = value
-    for name, lookup in doc.items():
-        if isinstance(lookup, dict) and "Table" in lookup and "Breakpoints" in lookup:
-            for part in ("Breakpoints", "Table"):
-                body = lookup[part]
-                got = column(name, body.get("Value") if isinstance(body, dict) else [])
-                if len(got) != len(speeds):
-                    raise ConfigError(source, f"{name}.{part}.Value", f"has {len(got)} "
-                                      f"values for {len(speeds)} speeds")
-                for key, value in zip(rows, got, strict=True):
-                    rows[key][f"{name}.{part}.Value"] = value
-    text = {k: v for k, v in prov.items() if isinstance(v, str)}
-    settings = None
-    if "settings" in text:
-        try:
-            settings = settings_from_options(text["settings"].split())
-        except ValueError as exc:
-            raise ConfigError(source, "provenance.settings", str(exc)) from None
-    overrides = parse_overrides(text["overrides"]) if "overrides" in text else None
-    level: dict[str, float | str] = {k: float(v) for k, v in prov.items()
-                                     if isinstance(v, float)}
-    for group in ("statuses", "feasibility_boundary"):
-        body = prov.get(group)
-        if isinstance(body, dict):
-            level.update({f"{group}.{k}": v if isinstance(v, str) else float(v)
-                          for k, v in sorted(body.items())
-                          if isinstance(v, str | float | int) and k != "text"})
-    if level:
-        rows[TABLE_ROW] = level
-    return TableValues("mat", text.get("config_sha256"), text.get("version"), rows, overrides,
-                       settings)
-
-
-def _extract_a2l(text: str, source: str) -> TableValues:
-    return extract_numbers(text, source, "a2l")
-
-
-EXTRACTORS: dict[str, Extractor] = {"csv": extract_csv, "h": extract_header,
-                                    "json": extract_json, "c": extract_header,
-                                    "dcm": extract_dcm, "cdfx": extract_cdfx,
-                                    "a2l": _extract_a2l}
-"""Format name (as in :data:`tiltgain.io.formats.tables.FILE_NAMES`) -> its extractor."""
-
-
-def extract(fmt: str, text: str, source: str) -> TableValues:
-    """The values of a table file of format ``fmt`` (fallback: :func:`extract_numbers`)."""
-    extractor = EXTRACTORS.get(fmt)
-    if extractor is None:
-        return extract_numbers(text, source, fmt)
-    return replace(extractor(text, source), format=fmt)
-
-
-def extract_files(fmt: str, files: Mapping[str, str | bytes], source: str) -> TableValues:
-    """The values of the files of one format, ``{file name: text}`` (FORMAT_FILES[fmt]; the
-    MAT-file's bytes).
-
-    The main file (:data:`~tiltgain.io.formats.tables.FILE_NAMES`) must be there; the others are
-    read when present: schedule.meta.json gives schedule.csv its provenance and the values
-    of the whole table; schedule_cal.h is read before schedule_cal.c (its macros and row
-    comments).
-    """
-    main = FILE_NAMES[fmt]
-    data = files[main]
-    if isinstance(data, bytes):
-        if fmt != "mat":
-            raise ConfigError(source, "", f"is binary; a {fmt} table is text")
-        return extract_mat(data, source)
-    text = data
-    if fmt == "c" and isinstance(header := files.get("schedule_cal.h"), str):
-        values = extract(fmt, header + "\n" + text, source)
-        return values
-    values = extract(fmt, text, source)
-    if fmt == "csv" and isinstance(sidecar := files.get("schedule.meta.json"), str):
-        meta_source = str(Path(source).with_name("schedule.meta.json")) \
-            if source.endswith(main) else f"{source} sidecar"
-        meta = extract_meta(sidecar, meta_source)
-        rows = dict(values.rows)
-        if meta.rows:
-            rows[TABLE_ROW] = {**rows.get(TABLE_ROW, {}), **meta.rows[TABLE_ROW]}
-        values = replace(values, digest=meta.digest, version=meta.version,
-                         overrides=meta.overrides, rows=rows, settings=meta.settings)
-    return values
-
-
-def format_of(path: str | Path) -> str | None:
-    """The table format of a file: by its name in FORMAT_FILES (schedule.meta.json is csv's,
-    schedule_cal.h is c's), else by its extension."""
-    name = Path(path).name
-    for fmt, names in FORMAT_FILES.items():
-        if name in names:
-            return fmt
-    suffix = Path(path).suffix.lstrip(".").lower()
-    return suffix if suffix in FILE_NAMES else None
-
-
-@dataclass(frozen=True)
-class LineDifference:
-    """One line where a committed file and the file written again differ.
-
-    Attributes
-    ----------
-    line : int
-        The line number in the committed file (in the new file for a line only there).
-    committed, new : str or None
-        The two lines (None: the line is only in the other file).
-    values : tuple of (str, str)
-        The differing words or numbers of the two lines, committed first.
-    where : str
-        The row where it can be named (``speed_kmh 30.0`` in a CSV), else empty.
-    columns : tuple of str
-        The column of each of ``values`` where it can be named (a CSV), else empty.
-    """
-
-    line: int
-    committed: str | None
-    new: str | None
-    values: tuple[tuple[str, str], ...] = ()
-    where: str = ""
-    columns: tuple[str, ...] = ()
-
-
-_WORD = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?[fFuUlL]*|\w+|\s+|.")
-
-
-def _word_pairs(a: str, b: str) -> tuple[tuple[str, str], ...]:
-    wa, wb = _WORD.findall(a), _WORD.findall(b)
-    out = []
-    for op, i1, i2, j1, j2 in difflib.SequenceMatcher(None, wa, wb, autojunk=False).get_opcodes():
-        if op != "equal":
-            out.append(("".join(wa[i1:i2]).strip(), "".join(wb[j1:j2]).strip()))
-    return tuple(out)
-
-
-def _csv_difference(header: list[str], n: int, a: str, b: str) -> LineDifference:
-    fa, fb = next(csv.reader([a]), []), next(csv.reader([b]), [])
-    if len(fa) != len(header) or len(fb) != len(header):
-        return LineDifference(n, a, b, _word_pairs(a, b))
-    cols = [(h, x, y) for h, x, y in zip(header, fa, fb, strict=True) if x != y]
-    row = f"speed_kmh {fa[0]}" if header and header[0] == "speed_kmh" else f"row {fa[0]}"
-    return LineDifference(n, a, b, tuple((x, y) for _, x, y in cols), row,
-                          tuple(h for h, _, _ in cols))
-
-
-def line_differences(committed: str, new: str, name: str = "") -> list[LineDifference]:
-    """Every line where ``committed`` and ``new`` differ, in order, with the differing words
-    or numbers of each (a CSV's also with their column and row). Line endings count: a file
-    with CRLF differs on every line."""
-    a, b = committed.split("\n"), new.split("\n")
-    header = next(csv.reader([b[0]]), []) if name.endswith(".csv") and b else None
-    out: list[LineDifference] = []
-    matcher = difflib.SequenceMatcher(None, a, b, autojunk=False)
-    for op, i1, i2, j1, j2 in matcher.get_opcodes():
-        if op == "equal":
-            continue
-        pairs = list(zip(range(i1, i2), range(j1, j2), strict=False))
-        for i, j in pairs:
-            if header is not None and i > 0 and j > 0:
-                out.append(_csv_difference(header, i + 1, a[i], b[j]))
-            else:
-                out.append(LineDifference(i + 1, a[i], b[j], _word_pairs(a[i], b[j])))
-        for i in range(i1 + len(pairs), i2):
-            out.append(LineDifference(i + 1, a[i], None))
-        for j in range(j1 + len(pairs), j2):
-            out.append(LineDifference(j + 1, None, b[j]))
-    return out
-
-
-def masked_text(text: str) -> list[str]:
-    """The lines of a text with every number replaced by ``#`` and the lines naming the tool
-    version, a digest or the overrides left out: what ``check --tolerance`` compares beside
-    the values (a change of code or layout)."""
-    out = []
-    for line in text.splitlines():
-        if "sha256" in line or "tiltgain " in line or "overrides" in line or "VERSION" in line:
-            continue
-        out.append(re.sub(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?", "#", line))
-    return out
-
-
-def _named(d: LineDifference) -> LineDifference:
-    """A difference of two :func:`~.matlab.mat_lines` lines of one variable, named by it."""
-    if d.committed is None or d.new is None:
-        return d
-    path, _, a = d.committed.partition(" = ")
-    other, _, b = d.new.partition(" = ")
-    if path != other or not a or not b:
-        return d
-    return replace(d, values=((a, b),), where=path, columns=("value",))
-
-
-def file_differences(committed: str | bytes, new: str | bytes, name: str,
-                     tolerance: bool = False) -> list[LineDifference]:
-    """How a committed file differs from the file written again (empty: it does not).
-
-    Text: every line that differs (:func:`line_differences`); with ``tolerance`` only the
-    text beside the numbers (:func:`masked_text`). A MAT-file (bytes) must be the same bytes;
-    where it is not, the values that differ are named, one line per value
-    (:func:`~.matlab.mat_lines`: ``schedule.K_dtheta(3) = 0.391807``), or the whole file when
-    only its bytes differ; with ``tolerance`` only its layout (the names, types and sizes of
-    its variables) is compared, the values by their columns' tolerances.
-    """
-    if isinstance(committed, bytes) or isinstance(new, bytes):
-        a = committed if isinstance(committed, bytes) else committed.encode("utf-8")
-        b = new if isinstance(new, bytes) else new.encode("utf-8")
-        if a == b:
-            return []
-        try:
-            lines_a, lines_b = mat_lines(a), mat_lines(b)
-        except ValueError as exc:
-            return [LineDifference(1, f"(not a MAT-file: {exc})", "(the MAT-file tiltgain "
-                                   "writes)")]
-        if tolerance:
-            lines_a = [line for line in lines_a if " = " not in line or "(" not in line]
-            lines_b = [line for line in lines_b if " = " not in line or "(" not in line]
-            lines_a = [line for line in lines_a if not line.startswith(("provenance.",
-                                                                        "header"))]
-            lines_b = [line for line in lines_b if not line.startswith(("provenance.",
-                                                                        "header"))]
-        found = [_named(d) for d in line_differences("\n".join(lines_a), "\n".join(lines_b),
-                                                     name)]
-        if found or tolerance:
-            return found
-        return [LineDifference(1, f"({len(a)} bytes)", f"({len(b)} bytes: the same values, "
-                               "other bytes)")]
-    if tolerance:
-        if masked_text(committed) == masked_text(new):
-            return []
-        return line_differences("\n".join(masked_text(committed)),
-                                "\n".join(masked_text(new)), name)
-    return line_differences(committed, new, name)

@@ -4,7 +4,7 @@ Each format's layout is in one module: plain CSV with its sidecar and JSON in
 :mod:`.schedule_files`, the C header and the calibration pair in :mod:`.c_header`, DCM, CDFX
 and A2L in :mod:`.calibration`, the MAT-file for MATLAB/Simulink in :mod:`.matlab`. This
 module is the only one that knows them all; the commands write what :func:`outputs` returns,
-and ``tiltgain check`` reads the same files back with :mod:`.table_values`.
+and ``tiltgain check`` reads the same files back with :mod:`.table_readers`.
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 :func:`committed_files` finds the table formats present in a folder (or names the format of
 one file); :func:`read_committed` reads the files of one format. Their values are read out of
-the texts by :mod:`tiltgain.io.formats.table_values`.
+the texts by :mod:`tiltgain.io.formats.table_readers`.
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ...errors import ConfigError
-from ..formats.table_values import format_of
+from ..formats.table_readers import format_of
 from ..formats.tables import DEFAULT_FORMATS, FILE_NAMES, FORMAT_FILES
 
 __all__ = ["committed_files", "read_committed", "MAX_TABLE_BYTES"]

@@ -8,7 +8,8 @@ from dataclasses import dataclass, field
 from ... import __version__
 from ...design.drift import TABLE_ROW, TableDrift
 from ..formats.provenance import TableSettings, overrides_text, settings_text
-from ..formats.table_values import LineDifference, TableValues, feasible_from_values
+from ..formats.table_differences import LineDifference
+from ..formats.table_values import TableValues, feasible_from_values
 from ..formats.text import number
 from .page import Cell, Page, Section, Table, page_html, page_markdown
 

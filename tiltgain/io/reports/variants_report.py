@@ -42,7 +42,7 @@ def variants_markdown(c: VariantComparison) -> str:
     (:func:`tiltgain.io.reports.design_report.compare_page` of compare.json)."""
     import json
 
-    from .design_report import compare_page
+    from .compare_report import compare_page
     from .page import page_markdown
 
     return page_markdown(compare_page(json.loads(variants_json(c))))
