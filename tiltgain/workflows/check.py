@@ -168,7 +168,7 @@ def check_tables(config: str | Path, against: str | Path, *,
         instead of checking.
     report : str or Path, optional
         Also write the result there: one self-contained HTML page for a ``.html``/``.htm``
-        name, else Markdown (:func:`tiltgain.io.reports.check_report.check_page`); with
+        name, else Markdown (:func:`tiltgain.io.reports.check_pages.check_page`); with
         ``update``, the files rewritten, as Markdown.
     settings : mapping, optional
         Settings given explicitly (:data:`SETTING_OPTIONS`: ``{"nan_row": "lowest", ...}``;
@@ -246,7 +246,7 @@ def check_tables(config: str | Path, against: str | Path, *,
         updated = TableCheck(cfg, first_schedule, files,
                              updated=tuple(folder / name for name, _ in written))
         if report is not None:
-            from ..io.reports.check_report import update_markdown
+            from ..io.reports.check_pages import update_markdown
 
             _write_report(Path(report), update_markdown(
                 str(config), str(against), [str(p) for p in updated.updated]))
@@ -278,7 +278,7 @@ def check_tables(config: str | Path, against: str | Path, *,
                                 settings=settings_, new=new))
     result = TableCheck(cfg, first_schedule, files, tuple(checks), tolerance=tolerance)
     if report is not None:
-        from ..io.reports.check_report import check_html, check_markdown
+        from ..io.reports.check_pages import check_html, check_markdown
 
         render = check_html if Path(report).suffix.lower() in (".html", ".htm") else check_markdown
         _write_report(Path(report), render(str(config), str(against), result.checks,

@@ -1,5 +1,5 @@
 """The Markdown of ``tiltgain tables`` (``--summary``, the GitHub Action's job summary): one
-line per vehicle file, then each failing check's page (:func:`.check_report.check_page`)."""
+line per vehicle file, then each failing check's page (:func:`.check_pages.check_page`)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,8 @@ import shlex
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from .check_report import FileCheck, check_page, headline
+from .check_pages import check_page
+from .check_report import FileCheck, headline
 from .page import page_markdown
 
 __all__ = ["VehicleResult", "tables_markdown"]
