@@ -212,8 +212,8 @@ def test_sweep_report_without_json_or_plots(tmp_path):
     result = cli("sweep", CLEVER, "--speeds", SPEEDS, "--format", "csv", "--no-plots",
                  "--out", out, "--report")
     assert result.exit_code == 0, result.output
-    assert sorted(p.name for p in out.iterdir()) == ["report.html", "report.md",
-                                                    "schedule.csv", "schedule.meta.json"]
+    assert sorted(p.name for p in out.iterdir() if p.name != ".tiltgain-manifest.json") == [
+        "report.html", "report.md", "schedule.csv", "schedule.meta.json"]
     page = Parsed((out / "report.html").read_text(encoding="utf-8"))
     assert not page.images
     assert len(page.tables["schedule"]["rows"]) == len(SPEEDS.split(","))
