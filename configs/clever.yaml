@@ -83,6 +83,7 @@ hydraulics:                                # section 3.4, valve and actuator (eq
       tau = 0.254 s in both models (a lag like the first-order fit of figure 12). Chosen with
       the relaxation lengths so that the default sweep gives K_dtheta near the paper's 0.4 at
       30 km/h (docs/tilt-loop.md)
+  actuator: first-order                    # tilt servo of the design: first-order (eq 57), second-order, coupled, full
 
 controller:                                # sections 2 and 3.5 (eqs 5, 6, 58)
   K_theta:                                 # Kθ   tilt demand gain, θd = Kθ·ayd/g
@@ -98,7 +99,6 @@ controller:                                # sections 2 and 3.5 (eqs 5, 6, 58)
   steer_demand: compensated                # kinematic (eq 6) fails above ~57 km/h: docs/model.md
 
 model:
-  actuator: first-order                    # first-order (eq 57) or full (eq 56)
   g:
     value: 9.81 m/s^2
     assumed: standard gravity to three figures; not in Table 1

@@ -31,7 +31,8 @@ GAIN_TOL = 1e-9
 def with_choices(cfg, actuator=None, law=None):
     v = cfg.vehicle
     if actuator:
-        v = dataclasses.replace(v, model=dataclasses.replace(v.model, actuator=actuator))
+        v = dataclasses.replace(v, hydraulics=dataclasses.replace(v.hydraulics,
+                                                                  actuator=actuator))
     if law:
         v = dataclasses.replace(v, controller=dataclasses.replace(v.controller,
                                                                   steer_demand=law))

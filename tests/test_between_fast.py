@@ -26,7 +26,7 @@ CASES = {
     "default": ([], 1.0),
     "monotone": ([Override("sweep.criterion", "monotone")], 1.0),
     "below-demand": ([Override("sweep.criterion", "below-demand")], 1.0),
-    "full actuator": ([Override("model.actuator", "full")], 1.0),
+    "full actuator": ([Override("hydraulics.actuator", "full")], 1.0),
     "kinematic law": ([Override("controller.steer_demand", "kinematic")], 1.0),
     "half-km/h step": ([Override("sweep.speeds", "30,60,120")], 0.5),
     "monotone two rows": ([Override("sweep.criterion", "monotone"),

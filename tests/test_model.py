@@ -197,7 +197,7 @@ def test_roll_bar_changes_load_transfer_but_not_lateral_acceleration(variant):
 
 def test_full_hydraulics_eq_54_56(variant, clever):
     h = clever.vehicle.hydraulics
-    full = variant(**{"model.actuator": "full"}).vehicle.model
+    full = variant(**{"hydraulics.actuator": "full"}).vehicle.hydraulics
     # Open loop G9: a free integrator and the pair of eq 56.
     ap2 = h.A_p**2
     wn = np.sqrt(4 * h.beta_e * (ap2 - h.B_p * h.K_c) / (h.V_t * h.M_t))
@@ -208,7 +208,7 @@ def test_full_hydraulics_eq_54_56(variant, clever):
     np.testing.assert_allclose(poles, np.sort_complex(np.concatenate([[0.0], pair])),
                                rtol=1e-9, atol=1e-9)
     # Closed loop: unit gain, a dominant pole close to −1/τ, the resonance far above.
-    t = tilt_servo(dataclasses.replace(clever.vehicle, model=full))
+    t = tilt_servo(dataclasses.replace(clever.vehicle, hydraulics=full))
     assert t.dc_gain() == pytest.approx(1.0, rel=1e-12)
     dominant = max(t.poles(), key=lambda p: p.real)
     assert dominant.real == pytest.approx(-1 / tilt_time_constant(h), rel=0.01)
@@ -216,7 +216,7 @@ def test_full_hydraulics_eq_54_56(variant, clever):
 
 
 def test_full_hydraulics_barely_change_the_frequency_response(variant, clever):
-    full = variant(**{"model.actuator": "full"})
+    full = variant(**{"hydraulics.actuator": "full"})
     f = np.logspace(-2, np.log10(2), 40)
     a = vehicle_response(clever.vehicle, 30 / 3.6, f).ay(0.4)
     b = vehicle_response(full.vehicle, 30 / 3.6, f).ay(0.4)

@@ -13,7 +13,7 @@ from tiltgain.linear.vehicle_system import plant_response, vehicle_blocks
 
 VARIANTS = {
     "bundled": {},
-    "full hydraulics": {"model.actuator": "full"},
+    "full hydraulics": {"hydraulics.actuator": "full"},
     "kinematic, third order": {"controller.steer_demand": "kinematic", "lateral.sigma_r": "0"},
     "roll bar": {"suspension.K_r_phi": "3000"},
 }

@@ -33,7 +33,7 @@ from typing import Any
 from .units import kmh_to_ms
 
 STEER_DEMAND_LAWS = ("compensated", "kinematic")
-ACTUATOR_MODELS = ("first-order", "full")
+ACTUATOR_MODELS = ("first-order", "second-order", "coupled", "full")
 CRITERIA = ("no-rise", "monotone", "below-demand")
 ACTUATOR_LOADS = ("cabin", "none")
 REAR_STIFFNESS_SOURCES = ("table-1", "c1")
@@ -223,6 +223,13 @@ class HydraulicParams:
                        between(1e7, 5e9))
     K_xv: float = _q("1/rad", "Kxv", "spool displacement gain: xv = Kxv·(θd − θ), xv as a "
                      "fraction of full opening (figure 11)", between(0.01, 100))
+    actuator: str = _choice(ACTUATOR_MODELS,
+                            "tilt servo model of the linear design: 'first-order' is G9a = "
+                            "1/(1+τs) of eq 57 (the paper's design model); 'second-order' is "
+                            "eq 56 with the cabin inertia reflected onto the piston (Mt + "
+                            "Ic·bθ²); 'coupled' is eqs 54-55 with the piston load of eq 33, "
+                            "F_L = −bθ·Mx (θ then depends on ay and ay on δf); 'full' is eq 56 "
+                            "as printed, the piston alone (Mt), unloaded")
 
 
 @dataclass(frozen=True)
@@ -239,11 +246,8 @@ class ControllerParams:
 
 @dataclass(frozen=True)
 class ModelOptions:
-    """Choices where the paper offers two models of the same block."""
+    """Model constants."""
 
-    actuator: str = _choice(ACTUATOR_MODELS,
-                            "tilt loop: 'first-order' is G9a = 1/(1+τs) of eq 57; 'full' closes "
-                            "the loop around the third-order G9 of eq 54 (eq 56)")
     g: float = _q("m/s^2", "g", "gravitational acceleration", between(1, 100))
 
 

@@ -47,7 +47,7 @@ def main() -> None:
           + " | ".join(gains(Override("suspension.K_r_phi", "2000"))) + " |")
     print("| controller.R_w = 0.1 rad/rad | "
           + " | ".join(gains(Override("controller.R_w", "0.1"))) + " |")
-    print("| model.actuator = full | " + " | ".join(gains(Override("model.actuator", "full")))
+    print("| hydraulics.actuator = full | " + " | ".join(gains(Override("hydraulics.actuator", "full")))
           + " |")
     print("| controller.steer_demand = kinematic | "
           + " | ".join(gains(Override("controller.steer_demand", "kinematic"))) + " |")
@@ -56,7 +56,7 @@ def main() -> None:
     print(f"\ntau (eq 57) = {tilt_time_constant(v.hydraulics):.4f} s at K_xv = "
           f"{v.hydraulics.K_xv:g} 1/rad\n")
     default = sweep(base).column("K_dtheta")
-    for key, value in (("model.actuator", "full"), ("sweep.points_per_decade", "200"),
+    for key, value in (("hydraulics.actuator", "full"), ("sweep.points_per_decade", "200"),
                        ("sweep.points_per_decade", "1000")):
         other = sweep(load_config(CONFIG, [Override(key, value)])).column("K_dtheta")
         print(f"{key} = {value}: largest change of Kδθ over the {len(default)} default speeds "

@@ -74,8 +74,10 @@ PointsPerDecadeOpt = Annotated[Optional[int], typer.Option(
     help="Density of the log-spaced frequency grid. [default: from the file]")]
 ActuatorOpt = Annotated[Optional[str], typer.Option(
     "--actuator", metavar="|".join(ACTUATOR_MODELS),
-    help="Tilt loop model: 'first-order' lag of eq 57 or the 'full' hydraulics of eq 56. "
-         "[default: from the file]")]
+    help="Tilt servo model of the linear design: 'first-order' lag of eq 57 (the paper's), "
+         "'second-order' eq 56 with the cabin inertia on the piston, 'coupled' eqs 54-55 "
+         "with the cabin moment of eq 33 on the piston, or 'full' eq 56 with the piston "
+         "alone. [default: hydraulics.actuator of the file]")]
 FreqRangeOpt = Annotated[Optional[tuple[float, float]], typer.Option(
     "--freq-range", metavar="FMIN FMAX",
     help="Frequencies to plot and tabulate [Hz]. [default: sweep.plot_band of the file]")]
@@ -93,7 +95,7 @@ _KEYS: dict[str, tuple[str, Any]] = {
     "k_max": ("sweep.k_max", KMaxOpt),
     "infeasible": ("sweep.infeasible", InfeasibleOpt),
     "points_per_decade": ("sweep.points_per_decade", PointsPerDecadeOpt),
-    "actuator": ("model.actuator", ActuatorOpt),
+    "actuator": ("hydraulics.actuator", ActuatorOpt),
     "freq_range": ("sweep.plot_band", FreqRangeOpt),
 }
 """Parameter name of each override option -> (key of the vehicle file, its alias)."""

@@ -220,10 +220,13 @@ def _block_result(rows: Rows, d: Decided, cl: ClosedLoop, dtc: ClosedLoop, stabl
     N, S = rows.shape
     rise = np.where(np.isfinite(d.rise_db), d.rise_db, 0.0)
     st = np.broadcast_to(stable, (N, S))
+    gain = d.gain.reshape(N, S)
     if cl.dfz_dtc is not None and cl.dfz_per_gain is not None and dtc.dfz_dtc is not None:
-        gk = d.gain.reshape(N, S)[..., None]
         dfz0 = np.max(np.abs(dtc.dfz_dtc), axis=2)
-        dfz = np.max(np.abs(cl.dfz_dtc + gk * cl.dfz_per_gain), axis=2)
+        if cl.den_per_gain is None:
+            dfz = np.max(np.abs(cl.dfz_dtc + gain[..., None] * cl.dfz_per_gain), axis=2)
+        else:
+            dfz = np.max(np.abs(cl.dfz_at(gain)), axis=2)
     else:
         dfz0 = dfz = np.zeros((N, S))
     return BatchSweep(speeds=np.zeros(0), freq_hz=np.zeros(0), K_dtheta=d.gain.reshape(N, S),
@@ -231,8 +234,8 @@ def _block_result(rows: Rows, d: Decided, cl: ClosedLoop, dtc: ClosedLoop, stabl
                       criterion_excess_db=np.asarray(np.round(rise.reshape(N, S), 6) + 0.0,
                                                      dtype=float),
                       rise_index=d.rise_index.reshape(N, S),
-                      K_delta_d=np.where(st, cl.K_delta_d, 0.0),
+                      K_delta_d=np.where(st, cl.delta_d_at(gain), 0.0),
                       K_theta_d=np.where(st, cl.K_theta_d, 0.0),
-                      ay_steady=np.where(st, cl.ay_steady, 0.0),
+                      ay_steady=np.where(st, cl.ay_steady_at(gain), 0.0),
                       dfz_peak_dtc=np.where(st, np.nan_to_num(dfz0), 0.0),
                       dfz_peak=np.where(st, np.nan_to_num(dfz), 0.0))

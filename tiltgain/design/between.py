@@ -131,8 +131,12 @@ def _levels(config: Config, table: GainTable, ol: OpenLoop, speeds_ms: FloatArra
     ktd = np.interp(speeds_ms, table.speeds, table.K_theta_d)
     with np.errstate(all="ignore"):
         cl = ol.closed_loop(kdd[None, :], ktd[None, :], with_dfz=False)
-        h = cl.ay_dtc[0] + kd[:, None] * cl.ay_per_gain[0]  # (S, F), ay/ayd at each speed's gain
-        steady = cl.ay_steady[0]
+        if cl.den_per_gain is None:
+            h = cl.ay_dtc[0] + kd[:, None] * cl.ay_per_gain[0]  # (S, F), at each speed's gain
+            steady = cl.ay_steady[0]
+        else:   # coupled servo: linear-fractional in Kδθ, the steady state moves with it
+            h = cl.ay_at(kd[None, :])[0]
+            steady = cl.ay_steady_at(kd[None, :])[0]
         mag = np.abs(h)
         criterion = config.sweep.criterion
         if criterion in ("no-rise", "below-demand"):
@@ -146,7 +150,12 @@ def _levels(config: Config, table: GainTable, ol: OpenLoop, speeds_ms: FloatArra
             raise ValueError(f"unknown criterion {criterion!r}")
         ratio = np.where(den > 0, num / den, np.where(num > 0, np.inf, 1.0))  # as Bounds.ratio
         rise = 20.0 * np.log10(np.max(ratio, axis=1))
-    return rise, steady, Rows.of(cl, ol.stable), kd
+    rows = Rows.of(cl, ol.stable)
+    if rows.c is not None:
+        # coupled: the causes judge each speed against its steady state at the table's gain
+        rows = dataclasses.replace(rows, steady=np.asarray(steady, dtype=float).reshape(-1),
+                                   steady_varies=None)
+    return rise, steady, rows, kd
 
 
 def interpolated_rise(config: Config, table: GainTable, speed: float,
@@ -350,7 +359,8 @@ def _causes(config: Config, check: BetweenCheck, rows: Rows, kd: FloatArray) -> 
     bad = np.flatnonzero(check.failing)
     if not bad.size:
         return cause
-    sub = Rows(rows.a[bad], rows.b[bad], rows.steady[bad], rows.stable[bad], (1, bad.size))
+    sub = Rows(rows.a[bad], rows.b[bad], rows.steady[bad], rows.stable[bad], (1, bad.size),
+               None if rows.c is None else rows.c[bad])
     d = optimise_rows(config, sub)
     finite = np.isfinite(check.rise_db[bad])
     code = np.where(d.feasible, np.where(kd[bad] < d.gain, 1, 2), 0)

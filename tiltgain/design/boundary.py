@@ -37,13 +37,14 @@ import numpy as np
 from ..config import Config
 from ..linear.param_set import FloatArray, ParamSet
 from ..linear.rational import BoolArray
-from ..linear.response import demand, open_loop
+from ..linear.response import open_loop
+from ..linear.tilt_actuator import COUPLED, actuator_model
 from ..linear.vehicle_system import model_blocks
 from ..params import SPEED_RANGE_KMH
 from ..units import kmh_to_ms
 from .intervals import batch_minimum_gain, interval_range, least_rise_gains, level_free, ratio
 from .monotone import monotone_gain
-from .optimiser import IntArray
+from .optimiser import IntArray, minimum_gain
 from .rowsolve import Rows, binding_rows, feasible_rows
 from .schedule import frequency_grid, level_db
 
@@ -129,8 +130,7 @@ def _rows(params: ParamSet, speeds_kmh: FloatArray, freq: FloatArray) -> Rows:
     v = np.asarray(kmh_to_ms(speeds_kmh), dtype=float)
     ol = open_loop(model_blocks(params, v), freq, with_dfz=False)
     with np.errstate(all="ignore"):
-        cl = ol.closed_loop(*demand(params, v, params.base.controller.steer_demand,
-                                    ol.lateral_dc), with_dfz=False)
+        cl = ol.law_loop(params, params.base.controller.steer_demand, with_dfz=False)
     return Rows.of(cl, ol.stable)
 
 
@@ -220,7 +220,9 @@ class _Searches:
         self.up = self.good > self.bad                 # infeasible below: a lower boundary
         self.dropped = np.zeros(bad.size, dtype=bool)  # feasible down to the range's end
         self.finished = np.zeros(bad.size, dtype=bool)  # its boundary found
-        reference = s.criterion in ("no-rise", "below-demand")
+        # the deciding columns are learnt for the quadratic interval path only (not coupled)
+        reference = (s.criterion in ("no-rise", "below-demand")
+                     and actuator_model(params) != COUPLED)
         self.columns: set[int] | None = set() if reference else None
         self._subset: tuple[bytes, ParamSet] = (b"", params)
 
@@ -323,6 +325,11 @@ def _minimax(config: Config, rows: Rows, idx: IntArray) -> tuple[FloatArray, Flo
     reference criterion: searched from their admissible gains at the tolerance down, the
     middle of the admissible gains at the least level."""
     s = config.sweep
+    if rows.c is not None:   # coupled: the exact bisection row by row (smallest gain at the
+        # least level, where the admissible set has shrunk to a point within its tolerance)
+        found = [minimum_gain(rows.bounds(s.criterion, int(k)), _MINIMAX_DB, s.k_max)
+                 for k in idx]
+        return (np.array([m.gain for m in found]), np.array([m.rise_db for m in found]))
     a, b = rows.a[idx], rows.b[idx]
     ref = rows.reference(s.criterion, idx)
     alpha, beta, na2 = level_free(a, b)

@@ -61,15 +61,23 @@ def schedule_rows(speeds: FloatArray, freq: FloatArray, cl: ClosedLoop, dtc: Clo
     S = speeds.size
     assert cl.dfz_dtc is not None and cl.dfz_per_gain is not None and dtc.dfz_dtc is not None
     k = np.asarray(gains, dtype=float).reshape(S)
-    a, b = cl.ay_dtc.reshape(S, -1), cl.ay_per_gain.reshape(S, -1)
-    steady = cl.ay_steady.reshape(S)
-    rise, f_rise = _peaks(_rise_db(a + k[:, None] * b, steady), freq)
+    if cl.den_per_gain is None:
+        a, b = cl.ay_dtc.reshape(S, -1), cl.ay_per_gain.reshape(S, -1)
+        steady = cl.ay_steady.reshape(S)
+        h = a + k[:, None] * b
+        dfz_h = cl.dfz_dtc.reshape(S, -1) + k[:, None] * cl.dfz_per_gain.reshape(S, -1)
+        kdd = cl.K_delta_d.reshape(S)
+    else:   # coupled servo: linear-fractional in K, Kδd and the steady state at each gain
+        kk = k.reshape(np.shape(cl.ay_steady))
+        h, dfz_h = cl.ay_at(kk).reshape(S, -1), cl.dfz_at(kk).reshape(S, -1)
+        steady = cl.ay_steady_at(kk).reshape(S)
+        kdd = np.broadcast_to(cl.delta_d_at(kk), np.shape(cl.ay_steady)).reshape(S)
+    rise, f_rise = _peaks(_rise_db(h, steady), freq)
     rise_dtc, f_rise_dtc = _peaks(_rise_db(dtc.ay_dtc.reshape(S, -1), dtc.ay_steady.reshape(S)),
                                   freq)
-    dfz, f_dfz = _peaks(np.abs(cl.dfz_dtc.reshape(S, -1) + k[:, None]
-                               * cl.dfz_per_gain.reshape(S, -1)), freq)
+    dfz, f_dfz = _peaks(np.abs(dfz_h), freq)
     dfz_dtc, f_dfz_dtc = _peaks(np.abs(dtc.dfz_dtc.reshape(S, -1)), freq)
-    kdd, ktd = cl.K_delta_d.reshape(S), cl.K_theta_d.reshape(S)
+    ktd = cl.K_theta_d.reshape(S)
     excess = np.asarray(excess_db, dtype=float).reshape(S)
     out = []
     for j in range(S):

@@ -17,15 +17,16 @@ import numpy as np
 import numpy.typing as npt
 
 from ..config import Config
+from ..errors import ConfigError
 from ..linear.param_set import FloatArray, ParamSet
 from ..linear.rational import BoolArray, ComplexArray
-from ..linear.response import ClosedLoop, OpenLoop, demand
+from ..linear.response import ClosedLoop, OpenLoop
 from .intervals import batch_minimum_gain, binding_bounds, interval_range, level_free, ratio
 from .monotone import monotone_gain, monotone_worst
-from .optimiser import IntArray
+from .optimiser import Bounds, IntArray, minimum_gain, smallest_admissible_gain, worst_rise
 from .schedule import DTC_LAW, STATUS_CODES, STATUSES
 
-__all__ = ["OK", "HELD", "LEAST_RISE", "INFEASIBLE", "UNSTABLE", "Rows", "Decided",
+__all__ = ["OK", "HELD", "LEAST_RISE", "INFEASIBLE", "UNSTABLE", "Rows", "Decided", "check_coupled",
            "optimise_rows", "feasible_rows", "binding_rows", "held_rise", "search_least_rise",
            "search_reference", "closed_loops"]
 
@@ -55,19 +56,76 @@ class Rows:
     steady: FloatArray
     stable: BoolArray
     shape: tuple[int, int]
+    c: ComplexArray | None = None
+    steady_varies: BoolArray | None = None
 
     @classmethod
     def of(cls, cl: ClosedLoop, stable: BoolArray) -> Rows:
         N, S, F = np.broadcast_shapes(cl.ay_dtc.shape, cl.ay_per_gain.shape)
+        c = varies = None
+        if cl.den_per_gain is not None:
+            c = np.broadcast_to(cl.den_per_gain, (N, S, F)).reshape(N * S, F)
+            s0 = np.broadcast_to(cl.ay_steady, (N, S))
+            s1 = np.broadcast_to(np.asarray(cl.ay_steady_per_gain), (N, S))
+            s2 = np.broadcast_to(np.asarray(cl.steady_den_per_gain), (N, S))
+            # steady state (s0 + K·s1)/(1 + K·s2) is the same at every K iff s1 = s0·s2
+            varies = ~np.isclose(s1, s0 * s2, rtol=1e-9, atol=1e-12 * np.abs(s0))
+            varies = varies.reshape(-1)
         return cls(cl.ay_dtc.reshape(N * S, F), cl.ay_per_gain.reshape(N * S, F),
                    cl.ay_steady.reshape(-1), np.broadcast_to(stable, (N, S)).reshape(-1),
-                   (N, S))
+                   (N, S), c, varies)
 
     def reference(self, criterion: str, rows: npt.ArrayLike) -> FloatArray:
         """The bound's reference |H| may not exceed, for reference criteria."""
         rows = np.asarray(rows)
         return (np.abs(self.steady[rows]) if criterion == "no-rise"
                 else np.ones(rows.size))
+
+    def bounds(self, criterion: str, k: int) -> Bounds:
+        """Row ``k``'s bounds under the ``coupled`` servo, where ay/ayd = (a + K·b)/(1 + K·c):
+        ``|a + K·b| <= level·ref·|1 + K·c|`` at each frequency, one quadratic inequality in K
+        each (:mod:`.optimiser`)."""
+        assert self.c is not None
+        ref = float(self.reference(criterion, [k])[0])
+        n = self.a.shape[1]
+        return Bounds(self.a[k], self.b[k], np.full(n, ref, dtype=complex), ref * self.c[k],
+                      np.arange(n))
+
+    def ratios(self, criterion: str, rows: IntArray, gains: FloatArray) -> FloatArray:
+        """|H(K)|/ref of the rows at their gains, shape (rows, F) (reference criteria)."""
+        if self.c is None:
+            return ratio(self.a[rows], self.b[rows], self.reference(criterion, rows), gains)
+        return np.array([self.bounds(criterion, int(k)).ratio(float(g))
+                         for k, g in zip(rows, gains, strict=True)]).reshape(rows.size, -1)
+
+
+def check_coupled(config: Config, rows: Rows) -> None:
+    """Refuse what the exact optimiser cannot do under the ``coupled`` servo.
+
+    ``monotone`` bounds two frequencies' linear-fractional responses against each other
+    (quartic in K), and a steady state that moves with K (fixed demand gains, the kinematic
+    law) makes ``no-rise``'s reference a function of K: neither is one quadratic inequality per
+    frequency. The ``compensated`` law holds the steady state at 1 for every K.
+
+    Raises
+    ------
+    ConfigError
+        Naming the option and what to use instead (exit 2).
+    """
+    if rows.c is None:
+        return
+    s = config.sweep
+    if s.criterion == "monotone":
+        raise ConfigError("hydraulics.actuator", "coupled", "the exact optimiser does not "
+                          "support criterion monotone with the coupled tilt servo (choose "
+                          "no-rise or below-demand, or --actuator second-order)")
+    if s.criterion == "no-rise" and rows.steady_varies is not None and np.any(
+            rows.steady_varies & rows.stable):
+        raise ConfigError("hydraulics.actuator", "coupled", "with the coupled tilt servo the "
+                          "steady-state ay/ayd of fixed demand gains (the kinematic law, a "
+                          "robust or table controller) moves with Kδθ, so no-rise has no "
+                          "fixed reference for the exact optimiser; use --steer-demand "
+                          "compensated, criterion below-demand, or --actuator second-order")
 
 
 @dataclass
@@ -101,7 +159,16 @@ def optimise_rows(config: Config, rows: Rows) -> Decided:
     feasible = np.zeros(R, dtype=bool)
     index = np.zeros(R, dtype=np.intp)
     idx = np.flatnonzero(rows.stable)
-    if s.criterion in ("no-rise", "below-demand"):
+    check_coupled(config, rows)
+    level = 10.0 ** (s.tol / 20.0)
+    if rows.c is not None:
+        for k in idx:
+            bounds = rows.bounds(s.criterion, int(k))
+            found = smallest_admissible_gain(bounds, level, s.k_max)
+            chosen = 0.0 if found is None else found
+            gain[k], feasible[k] = chosen, found is not None
+            rise[k], index[k] = worst_rise(bounds, chosen)
+    elif s.criterion in ("no-rise", "below-demand"):
         a, b, ref, lo, hi = _admissible(config, rows, idx)
         f = lo <= hi
         g = np.where(f, lo, 0.0)
@@ -138,7 +205,13 @@ def binding_rows(config: Config, rows: Rows) -> tuple[BoolArray, IntArray]:
     out = np.zeros(rows.steady.size, dtype=bool)
     binding = np.full((rows.steady.size, 3), -1, dtype=np.intp)
     idx = np.flatnonzero(rows.stable & (rows.steady > 0))
-    if s.criterion in ("no-rise", "below-demand"):
+    check_coupled(config, rows)
+    if rows.c is not None:
+        level = 10.0 ** (s.tol / 20.0)
+        for k in idx:
+            out[k] = smallest_admissible_gain(rows.bounds(s.criterion, int(k)), level,
+                                              s.k_max) is not None
+    elif s.criterion in ("no-rise", "below-demand"):
         ref = rows.reference(s.criterion, idx)
         alpha, beta, na2 = level_free(rows.a[idx], rows.b[idx])
         lo, hi, binding[idx] = binding_bounds(alpha, beta, na2, ref ** 2,
@@ -177,8 +250,7 @@ def held_rise(config: Config, rows: Rows, d: Decided, held: IntArray,
         d.rise_db[held], d.rise_index[held] = monotone_worst(rows.a[held], rows.b[held],
                                                              d.gain[held])
     else:
-        worst = ratio(rows.a[held], rows.b[held], rows.reference(s.criterion, held),
-                      d.gain[held])
+        worst = rows.ratios(s.criterion, held, d.gain[held])
         ix = np.argmax(worst, axis=1)
         with np.errstate(divide="ignore"):
             d.rise_db[held] = 20.0 * np.log10(worst[np.arange(held.size), ix])
@@ -200,6 +272,15 @@ def search_least_rise(config: Config, rows: Rows, d: Decided, need: BoolArray) -
 def search_reference(config: Config, pending: list[tuple[Rows, Decided, IntArray]]) -> None:
     """Step 3 for reference criteria: every pending row of every block in one bisection."""
     s = config.sweep
+    for r, d, k in pending:
+        if r.c is not None:                 # coupled: row by row, the same exact bisection
+            for j in k:
+                m = minimum_gain(r.bounds(s.criterion, int(j)), s.tol, s.k_max)
+                d.opt_gain[j], d.opt_rise_db[j], d.opt_index[j] = m.gain, m.rise_db, m.rise_index
+                d.searched[j] = True
+                if d.status[j] != HELD:
+                    d.gain[j], d.rise_db[j], d.rise_index[j] = m.gain, m.rise_db, m.rise_index
+    pending = [p for p in pending if p[0].c is None]
     parts = [(r.a[k], r.b[k], r.reference(s.criterion, k)) for r, _, k in pending if k.size]
     if not parts:
         return
@@ -227,12 +308,11 @@ def closed_loops(config: Config, ol: OpenLoop, params: ParamSet,
     law = params.base.controller.steer_demand
     with np.errstate(all="ignore"):
         if fixed is None:
-            kdd, ktd = demand(params, speeds, law, ol.lateral_dc)
+            cl = ol.law_loop(params, law, with_dfz)
         else:
             kdd = np.broadcast_to(np.asarray(fixed[0], dtype=float)[None, :], (N, S)).copy()
             ktd = np.broadcast_to(np.asarray(fixed[1], dtype=float)[None, :], (N, S)).copy()
-        cl = ol.closed_loop(kdd, ktd, with_dfz)
-        if fixed is None and law == DTC_LAW:
+            cl = ol.closed_loop(kdd, ktd, with_dfz)
+        if fixed is None and law == DTC_LAW and cl.den_per_gain is None:
             return cl, cl
-        return cl, ol.closed_loop(*demand(params, speeds, DTC_LAW, ol.lateral_dc), with_dfz,
-                                  with_gain=False)
+        return cl, ol.law_loop(params, DTC_LAW, with_dfz, with_gain=False)

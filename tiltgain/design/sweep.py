@@ -52,7 +52,7 @@ from .between import BetweenCheck, Plant, between_check, check_note, check_speed
 from .boundary import TOLERANCE_KMH, Boundary, find_boundaries
 from .intervals import batch_minimum_gain
 from .monotone import monotone_gain
-from .optimiser import GainChoice
+from .optimiser import GainChoice, minimum_gain
 from .rows import schedule_rows
 from .rowsolve import (
     OK,
@@ -96,12 +96,17 @@ def gain_choice(config: Config, response: VehicleResponse) -> GainChoice:
         Where no gain meets the criterion, the gain of least worst excess, not feasible.
     """
     s = config.sweep
-    rows = Rows(a=response.ay_dtc[None], b=response.ay_per_gain[None],
-                steady=np.array([response.ay_steady]), stable=np.ones(1, dtype=bool),
-                shape=(1, 1))
+    if response.coupled and response.loop is not None:
+        rows = Rows.of(response.loop, np.ones((1, 1), dtype=bool))
+    else:
+        rows = Rows(a=response.ay_dtc[None], b=response.ay_per_gain[None],
+                    steady=np.array([response.ay_steady]), stable=np.ones(1, dtype=bool),
+                    shape=(1, 1))
     d = optimise_rows(config, rows)
     if d.feasible[0]:
         return GainChoice(float(d.gain[0]), True, float(d.rise_db[0]), int(d.rise_index[0]))
+    if rows.c is not None:
+        return minimum_gain(rows.bounds(s.criterion, 0), s.tol, s.k_max)
     if s.criterion == "monotone":
         m = monotone_gain(rows.a, rows.b, s.tol, s.k_max)
         return GainChoice(m.gain, False, m.rise_db, m.rise_index)

@@ -18,6 +18,9 @@ Steer demand laws
 ``compensated``
     ``Kθd = Kθ/g`` and Kδd chosen at each speed so that the steady-state ay equals ayd:
     ``Kδd = (1 − G2(0)·Kθd)/G1(0)``, from the steady-state gains of the lateral dynamics.
+    Under the ``coupled`` tilt servo the plant's P11(0), P12(0) replace G1(0), G2(0) and the
+    law keeps the steady state at ayd for every Kδθ with a part of Kδd proportional to Kδθ
+    (:func:`compensated_per_gain`).
 """
 
 from __future__ import annotations
@@ -33,8 +36,9 @@ from .lateral_dynamics import lateral_dynamics
 from .param_set import FloatArray, ParamSet
 
 __all__ = ["ControllerGains", "GainTable", "lateral_acceleration_demand", "tilt_demand_gain",
-           "steer_demand_gain", "demand_gains", "controller_gains", "front_steer",
-           "front_steer_per_demand"]
+           "steer_demand_gain", "plant_dc", "compensated_per_gain", "demand_gains",
+           "controller_gains",
+           "front_steer", "front_steer_per_demand"]
 
 
 @dataclass(frozen=True)
@@ -104,10 +108,56 @@ def steer_demand_gain(law: str, v: VehicleParams | ParamSet, speed: float | Floa
         return v.lateral.L / speed ** 2                                       # eq 6
     if law == "compensated":
         if lateral_dc is None:
-            lateral_dc = lateral_dynamics(v.lateral, speed).dc_gain()
+            lateral_dc = plant_dc(v, speed)[0]
         g1_0, g2_0 = lateral_dc[..., 0], lateral_dc[..., 1]
         return (1.0 - g2_0 * tilt_demand_gain(v)) / g1_0
     raise ValueError(f"unknown steer demand law {law!r}")
+
+
+def plant_dc(v: VehicleParams | ParamSet, speed: float | FloatArray,
+             ) -> tuple[FloatArray, FloatArray | None]:
+    """P11(0), P12(0) (last axis) and, under the ``coupled`` servo, Tθ(0), Tδ(0).
+
+    Without coupling P11(0), P12(0) are G1(0), G2(0) of the lateral dynamics (T(0) = 1).
+    """
+    from .tilt_actuator import COUPLED, actuator_model
+
+    if actuator_model(v) != COUPLED:
+        return lateral_dynamics(v.lateral, speed).dc_gain(), None
+    from .vehicle_system import model_blocks
+
+    b = model_blocks(v, speed)
+    assert b.tilt_steer is not None
+    lat = b.lateral.dc_gain()
+    t0, ts0 = b.tilt.dc_gain(), b.tilt_steer.dc_gain()
+    return (np.stack([lat[..., 0] + lat[..., 1] * ts0, lat[..., 1] * t0], axis=-1),
+            np.stack([t0, ts0], axis=-1))
+
+
+def compensated_per_gain(K_theta_d: npt.ArrayLike, plant_dc: FloatArray,
+                         tilt_dc: FloatArray) -> FloatArray:
+    """Kδd1 of the ``compensated`` law under the ``coupled`` tilt servo [rad/(m/s²)].
+
+    With θ = Tθ·θd + Tδ·δf the tilt error does not vanish in a steady turn (Tθ(0) ≠ 1,
+    Tδ(0) ≠ 0 where the valve's Kc lets the cabin's moment droop the tilt), so Kδθ changes the
+    steady-state ay. The law keeps ay/ayd(0) = 1 at every Kδθ with Kδd = Kδd0 + Kδθ·Kδd1::
+
+        Kδd0 = (1 − P12(0)·Kθd)/P11(0)
+        Kδd1 = (Kθd·(P11(0)·(1 − Tθ(0)) + P12(0)·Tδ(0)) − Tδ(0)) / P11(0)
+
+    Parameters
+    ----------
+    K_theta_d : array_like
+        Kθd [rad/(m/s²)].
+    plant_dc : ndarray
+        P11(0), P12(0) along the last axis.
+    tilt_dc : ndarray
+        Tθ(0), Tδ(0) along the last axis.
+    """
+    p11, p12 = plant_dc[..., 0], plant_dc[..., 1]
+    t0, ts0 = tilt_dc[..., 0], tilt_dc[..., 1]
+    ktd = np.asarray(K_theta_d, dtype=float)
+    return np.asarray((ktd * (p11 * (1.0 - t0) + p12 * ts0) - ts0) / p11)
 
 
 def demand_gains(v: VehicleParams, speed: float, law: str | None = None) -> ControllerGains:
@@ -132,8 +182,18 @@ def demand_gains(v: VehicleParams, speed: float, law: str | None = None) -> Cont
 
 def controller_gains(v: VehicleParams, speed: float, K_dtheta: float,
                      law: str | None = None) -> ControllerGains:
-    """A fixed steering gain Kδθ [rad/rad] with the demand gains of the law at ``speed`` [m/s]."""
-    return demand_gains(v, speed, law).with_steering_gain(K_dtheta)
+    """A fixed steering gain Kδθ [rad/rad] with the demand gains of the law at ``speed`` [m/s]
+    (under the ``coupled`` servo the compensated law's Kδd depends on Kδθ:
+    :func:`compensated_per_gain`)."""
+    gains = demand_gains(v, speed, law).with_steering_gain(K_dtheta)
+    if (law or v.controller.steer_demand) != "compensated" or K_dtheta == 0:
+        return gains
+    dc, tilt = plant_dc(v, speed)
+    if tilt is None:
+        return gains
+    per_gain = float(compensated_per_gain(gains.K_theta_d, dc, tilt))
+    return ControllerGains(gains.K_delta_d + K_dtheta * per_gain, gains.K_theta_d,
+                           float(K_dtheta))
 
 
 def front_steer(gains: ControllerGains, a_yd: float, theta: float) -> tuple[float, float, float]:
@@ -145,21 +205,30 @@ def front_steer(gains: ControllerGains, a_yd: float, theta: float) -> tuple[floa
     return delta_d, theta_d, delta_d - gains.K_dtheta * (theta_d - theta)
 
 
-def front_steer_per_demand(gains: ControllerGains, tilt_loop: Any) -> Any:
+def front_steer_per_demand(gains: ControllerGains, tilt_loop: Any,
+                           tilt_steer: Any = None) -> Any:
     """Eq 58 in the frequency domain: δf/ayd = Kδd − Kδθ·Kθd·(1 − T).
+
+    Under the ``coupled`` servo (θ = Tθ·θd + Tδ·δf) the steer feeds back on itself through
+    the tilt error: δf/ayd = (Kδd − Kδθ·Kθd·(1 − Tθ))/(1 − Kδθ·Tδ).
 
     Parameters
     ----------
     gains : ControllerGains
     tilt_loop : ndarray or control.TransferFunction
-        T = θ/θd, evaluated at complex frequencies or as a transfer function.
+        T = θ/θd (Tθ), evaluated at complex frequencies or as a transfer function.
+    tilt_steer : ndarray or control.TransferFunction, optional
+        Tδ = θ/δf of the coupled servo, of the same kind.
 
     Returns
     -------
     ndarray or control.TransferFunction
         δf/ayd [rad/(m/s²)], of the same kind as ``tilt_loop``.
     """
-    return gains.K_delta_d - gains.K_dtheta * gains.K_theta_d * (1.0 - tilt_loop)
+    steer = gains.K_delta_d - gains.K_dtheta * gains.K_theta_d * (1.0 - tilt_loop)
+    if tilt_steer is None or gains.K_dtheta == 0:
+        return steer
+    return steer / (1.0 - gains.K_dtheta * tilt_steer)
 
 
 @dataclass(frozen=True)

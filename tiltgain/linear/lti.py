@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from ..params import VehicleParams
-from .controller import ControllerGains, demand_gains, front_steer_per_demand
+from .controller import ControllerGains, controller_gains, front_steer_per_demand
 from .rational import Rational
 from .vehicle_system import vehicle_blocks
 
@@ -36,10 +36,17 @@ def _blocks(v: VehicleParams, speed: float) -> dict[str, Any]:
     return {"g1": to_control(b.lateral[0]), "g2": to_control(b.lateral[1]),
             "g3": to_control(b.g3), "g4": to_control(b.g4),
             "g5": to_control(b.suspension[0]), "g6": to_control(b.suspension[1]),
-            "t": to_control(b.tilt)}
+            "t": to_control(b.tilt),
+            "ts": None if b.tilt_steer is None else to_control(b.tilt_steer)}
 
 
 def _plant(g: dict[str, Any]) -> tuple[tuple[Any, Any], tuple[Any, Any]]:
+    if g["ts"] is not None:   # coupled servo: θ = Tθ·θd + Tδ·δf, ΔFz = a·ay + G3·G6·θ
+        load = g["g5"] + g["g4"] * g["g6"]
+        p11 = g["g1"] + g["g2"] * g["ts"]
+        p12 = g["g2"] * g["t"]
+        return (p11, p12), (load * p11 + g["g3"] * g["g6"] * g["ts"],
+                            load * p12 + g["g3"] * g["g6"] * g["t"])
     p11 = g["g1"]                                                            # eq 60
     p12 = g["t"] * g["g2"]                                                   # eq 61
     p21 = g["g1"] * g["g5"] + g["g1"] * g["g4"] * g["g6"]                    # eq 62
@@ -100,11 +107,13 @@ def closed_loop(v: VehicleParams, speed: float, K_dtheta: float, law: str | None
     import control
 
     g = _blocks(v, speed)
-    gains = (gains or demand_gains(v, speed, law)).with_steering_gain(K_dtheta)
+    gains = (gains.with_steering_gain(K_dtheta) if gains is not None
+             else controller_gains(v, speed, K_dtheta, law))
     # Eq 58 (δf/ayd = Kδd·G11) and eq 64 (θd = Kθd·ayd), as transfer functions.
-    steer = front_steer_per_demand(gains, g["t"])
+    steer = front_steer_per_demand(gains, g["t"], g["ts"])
     if not with_dfz:
-        ay = g["g1"] * steer + g["t"] * g["g2"] * gains.K_theta_d
+        p11, p12 = _plant(g)[0]
+        ay = p11 * steer + p12 * gains.K_theta_d
         return control.combine_tf([[ay]], inputs=["a_yd"], outputs=["a_y"])
     (p11, p12), (p21, p22) = _plant(g)
     ay = p11 * steer + p12 * gains.K_theta_d

@@ -7,7 +7,7 @@ so that every block of :mod:`tiltgain.linear` is one function that takes either 
 gives floats) or a ParamSet (and gives arrays over vehicles, broadcast against speeds along
 the second axis). A single vehicle is ``ParamSet.single(v)``, an array of one.
 
-Choices (``model.actuator``, ``controller.steer_demand``) are not arrays: all vehicles of a
+Choices (``hydraulics.actuator``, ``controller.steer_demand``) are not arrays: all vehicles of a
 ParamSet share the base's. Nothing here reads files. All quantities SI.
 """
 

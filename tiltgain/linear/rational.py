@@ -26,7 +26,7 @@ import numpy.typing as npt
 from .param_set import FloatArray
 
 __all__ = ["ComplexArray", "BoolArray", "Rational", "RationalRow", "coefficients",
-           "poly_at_jw", "hurwitz", "worst_root"]
+           "poly_mul", "poly_add", "poly_at_jw", "hurwitz", "worst_root"]
 
 ComplexArray = npt.NDArray[np.complex128]
 BoolArray = npt.NDArray[np.bool_]
@@ -42,6 +42,29 @@ def coefficients(*terms: Any) -> FloatArray:
     out = np.empty((*np.broadcast_shapes(*(a.shape for a in arrays)), len(arrays)))
     for k, a in enumerate(arrays):
         out[..., k] = a
+    return out
+
+
+def poly_mul(a: npt.ArrayLike, b: npt.ArrayLike) -> FloatArray:
+    """Product of polynomials (highest power first) along the last axis, leading axes
+    broadcast: the convolution of the coefficient arrays, summed in a fixed order."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    na, nb = a.shape[-1], b.shape[-1]
+    lead = np.broadcast_shapes(a.shape[:-1], b.shape[:-1])
+    out = np.zeros((*lead, na + nb - 1))
+    for i in range(na):
+        out[..., i:i + nb] += a[..., i:i + 1] * b
+    return out
+
+
+def poly_add(*polys: npt.ArrayLike) -> FloatArray:
+    """Sum of polynomials (highest power first) of any degrees, leading axes broadcast."""
+    arrays = [np.asarray(p, dtype=float) for p in polys]
+    n = max(p.shape[-1] for p in arrays)
+    lead = np.broadcast_shapes(*(p.shape[:-1] for p in arrays))
+    out = np.zeros((*lead, n))
+    for p in arrays:
+        out[..., n - p.shape[-1]:] += p
     return out
 
 

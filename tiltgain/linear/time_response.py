@@ -86,10 +86,11 @@ def linear_time_response(v: VehicleParams, speed: float, t: npt.ArrayLike,
     blocks = vehicle_blocks(v, speed)
     p = plant_response(blocks, freq)
     tilt = blocks.tilt.at(2.0 * np.pi * freq)
+    tilt_steer = None if blocks.tilt_steer is None else blocks.tilt_steer.at(2.0 * np.pi * freq)
     if a_yd is not None:
         gains = controller_gains(v, speed, K_dtheta, law)
         u = np.fft.rfft(np.asarray(a_yd, dtype=float), size)
-        steer = front_steer_per_demand(gains, tilt) * u
+        steer = front_steer_per_demand(gains, tilt, tilt_steer) * u
         tilt_demand = gains.K_theta_d * u
     else:
         zero = np.zeros(n)
@@ -103,4 +104,5 @@ def linear_time_response(v: VehicleParams, speed: float, t: npt.ArrayLike,
         t=time,
         a_y=back(p[:, 0, 0] * steer + p[:, 0, 1] * tilt_demand),
         dF_z=back(p[:, 1, 0] * steer + p[:, 1, 1] * tilt_demand),
-        theta=back(tilt * tilt_demand))
+        theta=back(tilt * tilt_demand if tilt_steer is None
+                   else tilt * tilt_demand + tilt_steer * steer))

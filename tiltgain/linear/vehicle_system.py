@@ -6,7 +6,14 @@ transfer ΔFz (eqs 59-63)::
     P11 = G1                       P12 = T·G2                                    (eqs 60-61)
     P21 = G1·G5 + G1·G4·G6         P22 = T·G2·G4·G6 + T·G3·G6 + T·G2·G5          (eqs 62-63)
 
-(the paper's G9a is the tilt servo T of :mod:`tiltgain.linear.tilt_actuator`). The blocks are
+(the paper's G9a is the tilt servo T of :mod:`tiltgain.linear.tilt_actuator`). Under the
+``coupled`` servo the tilt also answers the steer, θ = Tθ·θd + Tδ·δf, and with the load term
+``a = G5 + G4·G6`` (ΔFz = a·ay + G3·G6·θ)::
+
+    P11 = G1 + G2·Tδ               P12 = G2·Tθ
+    P21 = a·P11 + G3·G6·Tδ         P22 = a·P12 + G3·G6·Tθ
+
+which is the paper's form when Tδ = 0 and Tθ = T. The blocks are
 built once for one vehicle at one or S speeds, or for N vehicles (a ParamSet) at S speeds, as
 coefficient arrays (:func:`model_blocks`). A block is usable where the Routh-Hurwitz test of
 its denominator passes (:func:`stability`, one rule for the whole package); for one vehicle
@@ -31,7 +38,7 @@ from .lateral_dynamics import lateral_dynamics
 from .param_set import FloatArray, ParamSet
 from .rational import BoolArray, ComplexArray, Rational, RationalRow, worst_root
 from .suspension import rear_suspension, roll_stiffness
-from .tilt_actuator import tilt_servo
+from .tilt_actuator import COUPLED, actuator_model, coupled_servo, tilt_servo
 
 __all__ = ["Blocks", "BLOCK_KEYS", "model_blocks", "stability", "check_blocks",
            "check_finite", "vehicle_blocks", "plant_response"]
@@ -39,7 +46,7 @@ __all__ = ["Blocks", "BLOCK_KEYS", "model_blocks", "stability", "check_blocks",
 BLOCK_KEYS = {
     "lateral dynamics": "lateral.*",
     "rear suspension roll": "suspension.* and cabin.*",
-    "tilt position loop": "hydraulics.* and model.actuator",
+    "tilt position loop": "hydraulics.* (hydraulics.actuator)",
     "cabin moment": "cabin.* and model.g",
     "steer demand law": "controller.* and lateral.*",
     "closed loop": "controller.*, hydraulics.* and lateral.*",
@@ -65,9 +72,13 @@ class Blocks:
     suspension : RationalRow
         ΔFz = G5·ay + G6·Mx (eq 36).
     tilt : Rational
-        T = θ/θd of the vehicle's tilt servo model (eq 56 or eq 57).
+        T = θ/θd of the vehicle's tilt servo model (eqs 56-57; Tθ under ``coupled``, with
+        the lateral block's leading axes).
     roll_stiffness : ndarray
         Net roll stiffness of the rear module [N·m/rad] (its sign decides eq 34's stability).
+    tilt_steer : Rational or None
+        Tδ = θ/δf of the ``coupled`` servo (the cabin's moment on the piston); None for a
+        servo that does not see the vehicle's motion.
     """
 
     speeds: FloatArray
@@ -77,17 +88,24 @@ class Blocks:
     suspension: RationalRow
     tilt: Rational
     roll_stiffness: FloatArray
+    tilt_steer: Rational | None = None
 
     def take(self, cols: npt.ArrayLike) -> Blocks:
         """The blocks at the speeds of index ``cols`` (of the last leading axis)."""
         cols = np.asarray(cols, dtype=np.intp)
         lat = self.lateral
         axis = lat.den.ndim - 2
+        tilt, steer = self.tilt, self.tilt_steer
+        if steer is not None:   # the coupled servo has the lateral block's speed axis
+            tilt = Rational(np.take(tilt.num, cols, axis=axis),
+                            np.take(tilt.den, cols, axis=axis))
+            steer = Rational(np.take(steer.num, cols, axis=axis),
+                             np.take(steer.den, cols, axis=axis))
         return Blocks(speeds=np.take(self.speeds, cols),
                       lateral=RationalRow(np.take(lat.nums, cols, axis=axis),
                                           np.take(lat.den, cols, axis=axis)),
-                      g3=self.g3, g4=self.g4, suspension=self.suspension, tilt=self.tilt,
-                      roll_stiffness=self.roll_stiffness)
+                      g3=self.g3, g4=self.g4, suspension=self.suspension, tilt=tilt,
+                      roll_stiffness=self.roll_stiffness, tilt_steer=steer)
 
 
 def model_blocks(v: VehicleParams | ParamSet, speeds: float | npt.ArrayLike) -> Blocks:
@@ -105,18 +123,22 @@ def model_blocks(v: VehicleParams | ParamSet, speeds: float | npt.ArrayLike) -> 
                                               lambda: _without_speed(v))
     else:
         g3, g4, sus, tilt, k_roll = _without_speed(v)
-    return Blocks(speeds=V, lateral=lateral_dynamics(v.lateral, V), g3=g3, g4=g4,
-                  suspension=sus, tilt=tilt, roll_stiffness=k_roll)
+    lateral = lateral_dynamics(v.lateral, V)
+    steer = None
+    if tilt is None:
+        tilt, steer = coupled_servo(v, lateral, g3, g4)
+    return Blocks(speeds=V, lateral=lateral, g3=g3, g4=g4, suspension=sus, tilt=tilt,
+                  roll_stiffness=k_roll, tilt_steer=steer)
 
 
 def _without_speed(v: VehicleParams | ParamSet,
-                   ) -> tuple[Rational, Rational, RationalRow, Rational, FloatArray]:
+                   ) -> tuple[Rational, Rational, RationalRow, Rational | None, FloatArray]:
     """The blocks that do not depend on speed (made once per ParamSet by
-    :func:`model_blocks`; a tilt-servo model that depended on speed would move to the
-    lateral block's side)."""
+    :func:`model_blocks`); the tilt servo is None under ``coupled``, which depends on speed
+    through the lateral block."""
     g3, g4 = cabin_moment(v)
-    return (g3, g4, rear_suspension(v), tilt_servo(v),
-            np.asarray(roll_stiffness(v), dtype=float))
+    tilt = None if actuator_model(v) == COUPLED else tilt_servo(v)
+    return (g3, g4, rear_suspension(v), tilt, np.asarray(roll_stiffness(v), dtype=float))
 
 
 _STABILITY = (("lateral dynamics", "lateral"), ("rear suspension roll", "suspension"),
@@ -248,14 +270,22 @@ def plant_response(blocks: Blocks, freq_hz: npt.ArrayLike) -> ComplexArray:
         sus = blocks.suspension.at(omega)
         g3, g4 = blocks.g3.at(omega), blocks.g4.at(omega)
         t = blocks.tilt.at(omega)
+        ts = None if blocks.tilt_steer is None else blocks.tilt_steer.at(omega)
     for label, values in (("lateral dynamics", lat), ("rear suspension roll", sus),
                           ("cabin moment", np.concatenate([np.ravel(g3), np.ravel(g4)])),
-                          ("tilt position loop", t)):
+                          ("tilt position loop", t if ts is None else np.stack([t, ts]))):
         check_finite(label, values, blocks.speeds if label == "lateral dynamics" else None)
     g1, g2 = lat[..., 0, :], lat[..., 1, :]
     g5, g6 = sus[..., 0, :], sus[..., 1, :]
     shape = np.broadcast_shapes(g1.shape, t.shape, g5.shape)
     out = np.empty((*shape[:-1], shape[-1], 2, 2), dtype=complex)
+    if ts is not None:
+        load = g5 + g4 * g6
+        out[..., 0, 0] = g1 + g2 * ts
+        out[..., 0, 1] = g2 * t
+        out[..., 1, 0] = load * out[..., 0, 0] + g3 * g6 * ts
+        out[..., 1, 1] = load * out[..., 0, 1] + g3 * g6 * t
+        return out
     out[..., 0, 0] = g1
     out[..., 0, 1] = t * g2
     out[..., 1, 0] = g1 * g5 + g1 * g4 * g6

@@ -417,16 +417,18 @@ def linear_equivalent(v: VehicleParams) -> VehicleParams:
     Front tyre: Cαf = C_alpha·Fzf and Cθf = C_gamma·Fzf at the static front load; rear:
     Cαr = Cα(Fz) of eq 75 at the static rear load (equal to the file's under
     ``rear_tyre.stiffness: table-1``); valve: Kq = the orifice's flow gain at the null. The
-    unloaded actuator of the linear model is the full eq 56. Rear camber thrust has no place in
+    servo is ``coupled`` (eqs 54-55 with the cabin's moment of eq 33 on the piston) when the
+    piston carries the cabin (``nonlinear.actuator_load: cabin``), else ``full`` (eq 56, the
+    piston alone). Rear camber thrust has no place in
     the linear model, so compare with ``rear_tyre.C_gamma = 0``.
     """
     model = NonlinearVehicle(v, 1.0)
+    actuator = "coupled" if model.loaded else "full"
     lat = dataclasses.replace(
         v.lateral,
         C_alpha_f=v.front_tyre.C_alpha * model.front_load,
         C_theta_f=v.front_tyre.C_gamma * model.front_load,
         C_alpha_r=rear_cornering_stiffness(v.rear_tyre, model.rear_load, model.rear_scale))
-    hyd = dataclasses.replace(v.hydraulics,
+    hyd = dataclasses.replace(v.hydraulics, actuator=actuator,
                               K_q=null_flow_gain(v.hydraulics, v.nonlinear.orifice_transition))
-    mod = dataclasses.replace(v.model, actuator="full")
-    return dataclasses.replace(v, lateral=lat, hydraulics=hyd, model=mod)
+    return dataclasses.replace(v, lateral=lat, hydraulics=hyd)

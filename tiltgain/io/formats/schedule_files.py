@@ -32,7 +32,7 @@ def summary_line(schedule: Schedule) -> str:
     s = c.sweep
     return provenance_line(
         c, f"steer demand {c.vehicle.controller.steer_demand}",
-        f"actuator {c.vehicle.model.actuator}",
+        f"actuator {c.vehicle.hydraulics.actuator}",
         f"criterion {s.criterion}, tol {number(s.tol)} dB, band {number(s.band[0])}-"
         f"{number(s.band[1])} Hz, {len(schedule.freq_hz)} frequencies",
         f"dtc columns: steer demand {DTC_LAW}, K_dtheta 0")

@@ -155,7 +155,8 @@ def load_study(path: str | Path, base: Config | None = None) -> StudySpec:
     variants = []
     for v in variants_raw:
         cfg = load_config(here / v)
-        for what, a, b in (("actuator", cfg.vehicle.model.actuator, base.vehicle.model.actuator),
+        for what, a, b in (("actuator", cfg.vehicle.hydraulics.actuator,
+                            base.vehicle.hydraulics.actuator),
                            ("steer demand law", cfg.vehicle.controller.steer_demand,
                             base.vehicle.controller.steer_demand)):
             if a != b:
