@@ -22,6 +22,7 @@ from . import (
     check,
     compare,
     compare_models,
+    linearise,
     sensitivity,
     show,
     simulate,
@@ -137,6 +138,7 @@ app.command("sweep", help=sweep.HELP)(sweep.command)
 app.command("bode", help=bode.HELP)(bode.command)
 app.command("simulate", help=simulate.HELP)(simulate.command)
 app.command("compare-models", help=compare_models.HELP)(compare_models.command)
+app.command("linearise", help=linearise.HELP)(linearise.command)
 app.command("show", help=show.HELP)(show.command)
 app.command("compare", help=compare.HELP)(compare.command)
 app.command("check", help=check.HELP)(check.command)

@@ -61,7 +61,8 @@ class Rows:
 
     @classmethod
     def of(cls, cl: ClosedLoop, stable: BoolArray) -> Rows:
-        N, S, F = np.broadcast_shapes(cl.ay_dtc.shape, cl.ay_per_gain.shape)
+        shape = np.broadcast_shapes(cl.ay_dtc.shape, cl.ay_per_gain.shape)
+        N, S, F = (1, 1, shape[0]) if len(shape) == 1 else shape   # one row, or (N, S, F)
         c = varies = None
         if cl.den_per_gain is not None:
             c = np.broadcast_to(cl.den_per_gain, (N, S, F)).reshape(N * S, F)

@@ -41,7 +41,7 @@ from .suspension import rear_suspension, roll_stiffness
 from .tilt_actuator import COUPLED, actuator_model, coupled_servo, tilt_servo
 
 __all__ = ["Blocks", "BLOCK_KEYS", "model_blocks", "stability", "check_blocks",
-           "check_finite", "vehicle_blocks", "plant_response"]
+           "check_finite", "vehicle_blocks", "plant_response", "tilt_response"]
 
 BLOCK_KEYS = {
     "lateral dynamics": "lateral.*",
@@ -291,3 +291,15 @@ def plant_response(blocks: Blocks, freq_hz: npt.ArrayLike) -> ComplexArray:
     out[..., 1, 0] = g1 * g5 + g1 * g4 * g6
     out[..., 1, 1] = t * g2 * g4 * g6 + t * g3 * g6 + t * g2 * g5
     return out
+
+
+def tilt_response(blocks: Blocks, freq_hz: npt.ArrayLike) -> tuple[ComplexArray, ComplexArray]:
+    """Tθ = θ/θd and Tδ = θ/δf on a frequency grid [Hz] (Tδ = 0 unless the servo is
+    ``coupled``), shapes (..., F)."""
+    omega = 2.0 * np.pi * np.asarray(freq_hz, dtype=float).reshape(-1)
+    with np.errstate(all="ignore"):
+        t = blocks.tilt.at(omega)
+        ts = (np.zeros_like(t) if blocks.tilt_steer is None
+              else blocks.tilt_steer.at(omega))
+    check_finite("tilt position loop", np.stack(np.broadcast_arrays(t, ts)))
+    return t, ts

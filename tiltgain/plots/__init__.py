@@ -16,7 +16,13 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from ._canvas import PngWriter, save, save_figures
-    from .nonlinear import chirp_figure, fit_figure, simulation_figure, tilt_fit_figure
+    from .nonlinear import (
+        chirp_figure,
+        fit_figure,
+        linearise_figure,
+        simulation_figure,
+        tilt_fit_figure,
+    )
     from .schedule import (
         bode_figure,
         bode_figures,
@@ -38,14 +44,15 @@ _WHERE = {
     "save_bode_series": "schedule", "submit_sweep_figures": "schedule",
     "simulation_figure": "nonlinear", "chirp_figure": "nonlinear",
     "tilt_fit_figure": "nonlinear", "fit_figure": "nonlinear",
+    "linearise_figure": "nonlinear",
     "variants_gain_figure": "studies", "variants_dfz_figure": "studies",
     "sensitivity_figure": "studies", "study_figure": "studies", "checks_figure": "studies",
 }
 
 __all__ = ["PngWriter", "save", "save_figures", "schedule_figure", "bode_figure", "bode_figures",
            "save_bode_series", "submit_sweep_figures", "simulation_figure", "chirp_figure",
-           "tilt_fit_figure", "fit_figure", "variants_gain_figure", "variants_dfz_figure",
-           "sensitivity_figure", "study_figure", "checks_figure"]
+           "tilt_fit_figure", "fit_figure", "linearise_figure", "variants_gain_figure",
+           "variants_dfz_figure", "sensitivity_figure", "study_figure", "checks_figure"]
 
 
 def __getattr__(name: str) -> Any:

@@ -15,9 +15,11 @@ from ._canvas import new_figure
 
 if TYPE_CHECKING:
     from ..nonlinear.compare import ChirpComparison
+    from ..nonlinear.linearise import LinearisedComparison
     from ..nonlinear.trajectory import Trajectory
 
-__all__ = ["simulation_figure", "chirp_figure", "tilt_fit_figure", "fit_figure"]
+__all__ = ["simulation_figure", "chirp_figure", "tilt_fit_figure", "fit_figure",
+           "linearise_figure"]
 
 
 def simulation_figure(runs: Sequence[Trajectory], title: str = "") -> Any:
@@ -147,4 +149,47 @@ def fit_figure(cases: Sequence[ChirpComparison], output: str, label: str) -> Any
         ax.set_ylabel(f"non-linear {label}", fontsize=8)
         ax.grid(True, alpha=0.3)
     fig.suptitle(f"fit of {label}: points on the diagonal agree", fontsize=9)
+    return fig
+
+
+def linearise_figure(comparison: LinearisedComparison, title: str = "") -> Any:
+    """Overlay Bode plot of ay/ayd, ΔFz/ayd and θ/θd: the linearised non-linear model, the
+    design model and the linear model at rest (``tiltgain linearise``).
+
+    Parameters
+    ----------
+    comparison : LinearisedComparison
+    title : str, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from ..nonlinear.linearise import RESPONSES
+
+    fig = new_figure(11.0, 6.5, left=0.07, right=0.98, bottom=0.08, top=0.91, wspace=0.3,
+                     hspace=0.08)
+    axes = fig.subplots(2, 3, sharex=True)
+    f = comparison.freq_hz
+    lines = (("non-linear, linearised", comparison.non_linear, "k", "-", 2.2),
+             (f"design ({comparison.actuator})", comparison.design, "C0", "--", 1.4),
+             ("linear at rest", comparison.at_rest, "C3", ":", 1.4))
+    units = ("|ay/ayd| [dB]", "|ΔFz/ayd| [dB re 1 N/(m/s²)]", "|θ/θd| [dB]")
+    for col, name in enumerate(RESPONSES):
+        for label, values, color, style, width in lines:
+            h = values[:, col]
+            axes[0, col].semilogx(f, 20 * np.log10(np.abs(h)), color=color, ls=style, lw=width,
+                                  label=label)
+            axes[1, col].semilogx(f, np.degrees(np.unwrap(np.angle(h))), color=color, ls=style,
+                                  lw=width)
+        axes[0, col].set_title(name, fontsize=9)
+        axes[0, col].set_ylabel(units[col], fontsize=8)
+        axes[1, col].set_ylabel("phase [deg]", fontsize=8)
+        axes[1, col].set_xlabel("frequency [Hz]", fontsize=8)
+        for ax in axes[:, col]:
+            ax.grid(True, which="major", alpha=0.3)
+            ax.tick_params(labelsize=7)
+    axes[0, 0].legend(fontsize=7, loc="lower left")
+    if title:
+        fig.suptitle(title, fontsize=10)
     return fig

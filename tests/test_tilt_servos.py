@@ -1,0 +1,176 @@
+"""The tilt servo models of hydraulics.actuator (eqs 54-57 and 33) against independent
+references: the non-linear model linearised by central differences, hand-built state-space
+systems, and the brute-force python-control scan for the optimiser under ``coupled``."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tiltgain.design.brute_force import brute_force_gain, closed_loop_ay
+from tiltgain.design.schedule import frequency_grid
+from tiltgain.design.sweep import gain_choice, sweep
+from tiltgain.linear.controller import controller_gains
+from tiltgain.linear.response import vehicle_response
+from tiltgain.linear.tilt_actuator import tilt_time_constant
+from tiltgain.linear.vehicle_system import tilt_response, vehicle_blocks
+from tiltgain.nonlinear.linearise import (
+    closed_loop_of_plant,
+    linearise,
+    plant_frequency_response,
+)
+from tiltgain.nonlinear.vehicle import linear_equivalent
+
+FREQ = np.logspace(-2, 1, 61)
+
+
+@pytest.mark.parametrize("kmh", [30, 60, 120])
+def test_coupled_equals_the_linearised_non_linear_model(clever, kmh):
+    """Every input/output pair of the plant (ay, ΔFz, θ per δf, θd) of the coupled servo,
+    with the non-linear model's gains at rest, equals the non-linear model linearised by
+    central differences to 1e-4 relative at every frequency of 0.01-10 Hz."""
+    v = clever.vehicle
+    speed = kmh / 3.6
+    lin = linearise(v, speed, FREQ)
+    assert lin.step_check < 1e-8                     # the step is in its flat range
+    reference = lin.system.response(FREQ)
+    rest = linear_equivalent(v)
+    assert rest.hydraulics.actuator == "coupled"
+    model = plant_frequency_response(rest, speed, FREQ)
+    rel = np.abs(model - reference) / np.abs(reference)
+    assert np.max(rel) <= 1e-4
+    # and so do the closed loops at a gain
+    gains = controller_gains(rest, speed, 0.4)
+    a, b = closed_loop_of_plant(model, gains), closed_loop_of_plant(reference, gains)
+    assert np.max(np.abs(a - b) / np.abs(b)) <= 1e-4
+
+
+def test_first_order_misses_the_linearisation_where_the_issue_says(clever):
+    """θ/θd at 2 Hz, 30 km/h: −91° for the loaded piston (the linearisation) against −73°
+    for eq 57 (issue 15's figures); the oil-column mode at 4.97 Hz with ζ 0.39."""
+    v = clever.vehicle
+    lin = linearise(v, 30 / 3.6, np.array([2.0]))
+    phase = np.degrees(np.angle(lin.system.response([2.0])[0, 2, 1]))
+    assert phase == pytest.approx(-91.2, abs=0.3)
+    first = plant_frequency_response(v, 30 / 3.6, [2.0])[0, 2, 1]
+    assert np.degrees(np.angle(first)) == pytest.approx(
+        -np.degrees(np.arctan(2 * np.pi * 2.0 * tilt_time_constant(v.hydraulics))), abs=1e-9)
+    poles = lin.system.poles()
+    oil = poles[np.argmin(np.abs(np.abs(poles) / (2 * np.pi) - 4.97))]
+    assert abs(oil) / (2 * np.pi) == pytest.approx(4.97, abs=0.01)
+    assert -oil.real / abs(oil) == pytest.approx(0.39, abs=0.01)
+
+
+def _servo_by_hand(h, mass, k_load=0.0):
+    """θ/θd of the valve-piston loop as a state space (θ, θ', ΔPL), the piston of mass
+    ``mass`` with a restoring load ``k_load``·θ on the tilt axis, evaluated on FREQ."""
+    bt, ap = h.b_theta, h.A_p
+    m_theta = mass / bt**2                          # inertia on the tilt axis
+    c = 4 * h.beta_e / h.V_t
+    A = np.array([[0, 1, 0],
+                  [-k_load / m_theta, -h.B_p / bt**2 / m_theta, ap / bt / m_theta],
+                  [-c * h.K_q * h.K_xv, -c * ap / bt, c * h.K_c]])
+    B = np.array([0, 0, c * h.K_q * h.K_xv])
+    s = 2j * np.pi * FREQ
+    return np.array([np.linalg.solve(x * np.eye(3) - A, B)[0] for x in s])
+
+
+def test_second_order_is_eq_56_with_the_cabin_on_the_piston(variant):
+    cfg = variant(**{"hydraulics.actuator": "second-order"})
+    v = cfg.vehicle
+    t, ts = tilt_response(vehicle_blocks(v, 30 / 3.6), FREQ)
+    assert not np.any(ts)
+    h = v.hydraulics
+    expected = _servo_by_hand(h, h.M_t + v.suspension.I_c * h.b_theta**2)
+    np.testing.assert_allclose(t, expected, rtol=1e-9)
+
+
+def test_full_is_eq_56_with_the_piston_alone(variant):
+    v = variant(**{"hydraulics.actuator": "full"}).vehicle
+    t, _ = tilt_response(vehicle_blocks(v, 30 / 3.6), FREQ)
+    np.testing.assert_allclose(t, _servo_by_hand(v.hydraulics, v.hydraulics.M_t), rtol=1e-9)
+
+
+@pytest.mark.parametrize("kmh", [30, 60, 120])
+def test_compensated_law_holds_the_steady_state_at_every_gain(variant, kmh):
+    """Under coupled the steady state moves with Kδθ for fixed demand gains (Kc droops the
+    tilt), so the compensated law's Kδd is affine in Kδθ: ay/ayd(0) = 1 at every gain, from
+    python-control's own algebra (the brute-force reference)."""
+    cfg = variant(**{"hydraulics.actuator": "coupled"})
+    speed = kmh / 3.6
+    for k in (0.0, 0.2, 0.6):
+        _, steady = closed_loop_ay(cfg, speed, k, [1.0])
+        assert steady == pytest.approx(1.0, abs=1e-9)
+    g0, g1 = controller_gains(cfg.vehicle, speed, 0.0), controller_gains(cfg.vehicle, speed, 0.6)
+    assert g0.K_delta_d != g1.K_delta_d
+    _, fixed = closed_loop_ay(cfg, speed, 0.6, [1.0], gains=g0)
+    assert abs(fixed - 1.0) > 1e-4               # with Kδd fixed it would move
+
+
+@pytest.mark.parametrize("kmh", [30, 50, 90])
+@pytest.mark.parametrize("criterion", ["no-rise", "below-demand"])
+def test_coupled_optimiser_matches_a_brute_force_scan(variant, kmh, criterion):
+    """The exact optimiser on the linear-fractional closed loop against a scan and bisection
+    with python-control (tiltgain.design.brute_force), gain for gain."""
+    cfg = variant(**{"hydraulics.actuator": "coupled", "sweep.criterion": criterion,
+                     "sweep.points_per_decade": "40"})
+    speed = kmh / 3.6
+    s = cfg.sweep
+    r = vehicle_response(cfg.vehicle, speed, frequency_grid(s.band, s.points_per_decade))
+    choice = gain_choice(cfg, r)
+    brute, feasible = brute_force_gain(cfg, speed, step=0.01, xtol=1e-8)
+    assert choice.feasible == feasible
+    assert choice.gain == pytest.approx(brute, abs=2e-6)
+
+
+def test_coupled_certificate_holds_at_the_chosen_gain(variant):
+    """The worst ratio the optimiser reports is the one python-control measures there, and no
+    scanned smaller gain meets the criterion."""
+    cfg = variant(**{"hydraulics.actuator": "coupled", "sweep.points_per_decade": "40"})
+    speed = 40 / 3.6
+    s = cfg.sweep
+    freq = frequency_grid(s.band, s.points_per_decade)
+    choice = gain_choice(cfg, vehicle_response(cfg.vehicle, speed, freq))
+    h, steady = closed_loop_ay(cfg, speed, choice.gain, freq)
+    assert 20 * np.log10(np.max(np.abs(h)) / abs(steady)) == pytest.approx(choice.rise_db,
+                                                                            abs=1e-9)
+    assert choice.rise_db <= 1e-9
+    for k in np.arange(0.0, choice.gain - 1e-4, 0.01):
+        h, steady = closed_loop_ay(cfg, speed, k, freq)
+        assert np.max(np.abs(h)) / abs(steady) > 1.0
+
+
+def test_coupled_sweep_rows_are_the_definitions(variant):
+    """The table's Kδd is the law's at the chosen gain, and its figures are those of the
+    linear-fractional closed loop at that gain."""
+    cfg = variant(**{"hydraulics.actuator": "coupled"})
+    result = sweep(cfg)
+    row = next(r for r in result.rows if r.speed_kmh == 60)
+    g = controller_gains(cfg.vehicle, row.speed_ms, row.K_dtheta)
+    assert row.K_delta_d == pytest.approx(g.K_delta_d, rel=1e-12)
+    assert row.ay_steady_state == pytest.approx(1.0, abs=1e-9)
+
+
+@pytest.mark.parametrize("criterion,law", [("monotone", "compensated"),
+                                           ("no-rise", "kinematic")])
+def test_coupled_refuses_what_it_cannot_solve_exactly(variant, criterion, law):
+    from tiltgain.errors import ConfigError
+
+    cfg = variant(**{"hydraulics.actuator": "coupled", "sweep.criterion": criterion,
+                     "controller.steer_demand": law})
+    with pytest.raises(ConfigError, match="coupled"):
+        sweep(cfg)
+
+
+def test_linearise_command_writes_its_outputs(cli, clever_path, tmp_path):
+    import json
+
+    out = tmp_path / "lin"
+    result = cli("linearise", str(clever_path), "--speed", "30", "--speed", "60", "--out",
+                 str(out), "--no-plots")
+    assert result.exit_code == 0, result.output
+    assert "4.97 Hz" in result.output
+    doc = json.loads((out / "linearise.json").read_text())
+    assert [s["speed_kmh"] for s in doc["speeds"]] == [30, 60]
+    assert all(s["plant_error_at_rest"] < 1e-6 for s in doc["speeds"])
+    assert (out / "linearise.csv").read_text().startswith("speed_kmh,freq_hz,response,model")
