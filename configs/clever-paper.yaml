@@ -16,3 +16,6 @@ name: CLEVER, paper preset (Berote, Darling & Plummer 2011, eq 6 kinematic steer
 
 controller:
   steer_demand: kinematic                  # eq 6, the paper's law; fails above ~57 km/h: docs/model.md
+
+hydraulics:
+  actuator: first-order                    # eq 57, the paper's design model (section 3.4); clever.yaml designs on coupled

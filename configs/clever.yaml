@@ -83,7 +83,15 @@ hydraulics:                                # section 3.4, valve and actuator (eq
       tau = 0.254 s in both models (a lag like the first-order fit of figure 12). Chosen with
       the relaxation lengths so that the default sweep gives K_dtheta near the paper's 0.4 at
       30 km/h (docs/tilt-loop.md)
-  actuator: first-order                    # tilt servo of the design: first-order (eq 57), second-order, coupled, full
+  actuator:                                # tilt servo of the design: first-order (eq 57), second-order, coupled, full
+    value: coupled
+    assumed: >-
+      a choice, not the paper's (it designs on eq 57, configs/clever-paper.yaml): eqs 54-55
+      with the cabin's moment of eq 33 on the piston, the servo this file's own non-linear
+      check reduces to at rest (tiltgain linearise: equal to 1e-10). Eq 57 misses it by the
+      cabin inertia on the oil column (4.97 Hz, zeta 0.39; theta/theta_d -91 deg at 2 Hz
+      against -73 deg) and compare-models' tilt chirp by NRMS 0.42/0.33/0.24 against
+      0.18/0.14/0.07 (docs/tilt-loop.md, docs/model.md)
 
 controller:                                # sections 2 and 3.5 (eqs 5, 6, 58)
   K_theta:                                 # Kθ   tilt demand gain, θd = Kθ·ayd/g

@@ -151,13 +151,27 @@ def test_coupled_sweep_rows_are_the_definitions(variant):
     assert row.ay_steady_state == pytest.approx(1.0, abs=1e-9)
 
 
-@pytest.mark.parametrize("criterion,law", [("monotone", "compensated"),
-                                           ("no-rise", "kinematic")])
-def test_coupled_refuses_what_it_cannot_solve_exactly(variant, criterion, law):
+@pytest.mark.parametrize("kmh,tol", [(30, "2"), (40, "2"), (70, "3")])
+def test_coupled_kinematic_quartic_matches_a_brute_force_scan(variant, kmh, tol):
+    """With fixed demand gains (the kinematic law) the steady state moves with Kδθ under
+    coupled: no-rise is then one quartic per frequency, solved exactly from its roots; against
+    the python-control scan, whose steady state is the system's own DC gain at each K."""
+    cfg = variant(**{"hydraulics.actuator": "coupled", "controller.steer_demand": "kinematic",
+                     "sweep.tol": f"{tol} dB", "sweep.points_per_decade": "40"})
+    speed = kmh / 3.6
+    s = cfg.sweep
+    r = vehicle_response(cfg.vehicle, speed, frequency_grid(s.band, s.points_per_decade))
+    assert r.loop is not None and abs(r.steady(0.5)[0] - r.steady(0.0)[0]) > 1e-3
+    choice = gain_choice(cfg, r)
+    brute, feasible = brute_force_gain(cfg, speed, step=0.01, xtol=1e-8)
+    assert choice.feasible == feasible
+    assert choice.gain == pytest.approx(brute, abs=2e-6)
+
+
+def test_coupled_refuses_monotone(variant):
     from tiltgain.errors import ConfigError
 
-    cfg = variant(**{"hydraulics.actuator": "coupled", "sweep.criterion": criterion,
-                     "controller.steer_demand": law})
+    cfg = variant(**{"hydraulics.actuator": "coupled", "sweep.criterion": "monotone"})
     with pytest.raises(ConfigError, match="coupled"):
         sweep(cfg)
 

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -36,6 +37,7 @@ from ..linear.rational import BoolArray, ComplexArray
 from ..params import CRITERIA
 
 __all__ = ["Bounds", "criterion_bounds", "smallest_admissible_gain", "smallest_from_quadratic",
+           "smallest_from_quartic",
            "GainChoice", "worst_rise", "bisect_levels", "minimum_gain", "LEVEL_RTOL"]
 
 IntArray = npt.NDArray[np.intp]
@@ -61,11 +63,23 @@ class Bounds:
     d_a: ComplexArray
     d_b: ComplexArray
     index: IntArray
+    e_b: ComplexArray | None = None
+    f_b: ComplexArray | None = None
+
+    @property
+    def quartic(self) -> bool:
+        """Whether the bounds are ``|n_a + K·n_b|·|1 + K·e_b| <= c·|d_a + K·d_b|·|1 + K·f_b|``
+        (a response and a reference that are both linear-fractional in K: the ``coupled``
+        servo with a steady state that moves with K), quartic in K once squared."""
+        return self.e_b is not None and self.f_b is not None
 
     def ratio(self, gain: float) -> FloatArray:
         """|n_a + K·n_b| / |d_a + K·d_b| for every bound (inf where the reference is 0)."""
         num = np.abs(self.n_a + gain * self.n_b)
         den = np.abs(self.d_a + gain * self.d_b)
+        if self.e_b is not None and self.f_b is not None:
+            num = num * np.abs(1.0 + gain * self.e_b)
+            den = den * np.abs(1.0 + gain * self.f_b)
         with np.errstate(divide="ignore", invalid="ignore"):
             out = num / den
         return np.where(den > 0, out, np.where(num > 0, np.inf, 1.0))
@@ -137,8 +151,76 @@ def smallest_admissible_gain(b: Bounds, level: float, k_max: float) -> float | N
     float or None
         Exact up to floating-point rounding of the roots.
     """
+    if b.quartic:
+        return smallest_from_quartic(_quartic(b, level), k_max)
     alpha, beta, gamma, scale = _quadratic(b, level)
     return smallest_from_quadratic(alpha, beta, gamma, scale, k_max)
+
+
+def _square(a: ComplexArray, b: ComplexArray) -> FloatArray:
+    """|a + K·b|² as real coefficients (K², K, 1), shape (M, 3)."""
+    return np.stack([np.abs(b) ** 2, 2.0 * (a * np.conj(b)).real, np.abs(a) ** 2], axis=-1)
+
+
+def _times(p: FloatArray, q: FloatArray) -> FloatArray:
+    """Products of two quadratics row by row (highest power first), shape (M, 5)."""
+    out = np.zeros((p.shape[0], 5))
+    for i in range(3):
+        out[:, i:i + 3] += p[:, i:i + 1] * q
+    return out
+
+
+def _quartic(b: Bounds, level: float) -> FloatArray:
+    """Coefficients (K⁴ .. 1) of ``|n|²·|e|² − c²·|d|²·|f|² <= 0`` for every bound."""
+    assert b.e_b is not None and b.f_b is not None
+    one = np.ones_like(b.n_a)
+    left = _times(_square(b.n_a, b.n_b), _square(one, b.e_b))
+    right = _times(_square(b.d_a, b.d_b), _square(one, b.f_b))
+    return np.asarray(left - level * level * right)
+
+
+def smallest_from_quartic(p: FloatArray, k_max: float) -> float | None:
+    """The smallest K in [0, k_max] with every polynomial ``p[m](K) <= 0``, or None.
+
+    Exact up to the rounding of the roots: the admissible set is a union of intervals whose
+    ends are roots of some ``p[m]`` (or 0); the candidates 0 and every real root in
+    (0, k_max] are tested in increasing order, each against every bound (within 1e-12 of
+    the bound's scale at that K, the rounding of a root), and the first that passes is the
+    answer. Roots from the companion matrices of all bounds at once.
+
+    Parameters
+    ----------
+    p : ndarray
+        Real coefficients, highest power first, shape (M, 5).
+    """
+    p = np.asarray(p, dtype=float)
+    scale = np.max(np.abs(p), axis=1)
+    roots: list[npt.NDArray[Any]] = []
+    lead = np.abs(p[:, 0]) > 1e-13 * scale
+    if np.any(lead):
+        q = p[lead] / p[lead, :1]
+        comp = np.zeros((q.shape[0], 4, 4))
+        comp[:, 0, :] = -q[:, 1:]
+        comp[:, 1:, :3] += np.eye(3)
+        roots.append(np.linalg.eigvals(comp).reshape(-1))
+    for row in p[~lead]:
+        trimmed = np.trim_zeros(np.where(np.abs(row) > 1e-13 * np.max(np.abs(row)), row, 0.0),
+                                "f")
+        if trimmed.size > 1:
+            roots.append(np.roots(trimmed))
+    found = np.concatenate(roots) if roots else np.zeros(0, dtype=complex)
+    real = found.real[np.abs(found.imag) <= 1e-7 * (1.0 + np.abs(found.real))]
+    cand = np.unique(np.concatenate([[0.0], real[(real > 0) & (real <= k_max)]]))
+    absp = np.abs(p)
+    for start in range(0, cand.size, 64):
+        x = cand[start:start + 64]
+        powers = x[None, :] ** np.arange(4, -1, -1)[:, None]          # (5, C)
+        value = p @ powers                                             # (M, C)
+        slack = 1e-12 * (absp @ np.abs(powers))
+        ok = np.all(value <= slack, axis=0)
+        if np.any(ok):
+            return float(x[np.argmax(ok)])
+    return None
 
 
 def smallest_from_quadratic(alpha: FloatArray, beta: FloatArray, gamma: FloatArray,

@@ -58,12 +58,14 @@ class Rows:
     shape: tuple[int, int]
     c: ComplexArray | None = None
     steady_varies: BoolArray | None = None
+    steady_parts: tuple[FloatArray, FloatArray] | None = None
 
     @classmethod
     def of(cls, cl: ClosedLoop, stable: BoolArray) -> Rows:
         shape = np.broadcast_shapes(cl.ay_dtc.shape, cl.ay_per_gain.shape)
         N, S, F = (1, 1, shape[0]) if len(shape) == 1 else shape   # one row, or (N, S, F)
         c = varies = None
+        parts: tuple[FloatArray, FloatArray] = (np.zeros(0), np.zeros(0))
         if cl.den_per_gain is not None:
             c = np.broadcast_to(cl.den_per_gain, (N, S, F)).reshape(N * S, F)
             s0 = np.broadcast_to(cl.ay_steady, (N, S))
@@ -72,9 +74,19 @@ class Rows:
             # steady state (s0 + K·s1)/(1 + K·s2) is the same at every K iff s1 = s0·s2
             varies = ~np.isclose(s1, s0 * s2, rtol=1e-9, atol=1e-12 * np.abs(s0))
             varies = varies.reshape(-1)
+            parts = (np.array(s1, dtype=float).reshape(-1), np.array(s2, dtype=float).reshape(-1))
         return cls(cl.ay_dtc.reshape(N * S, F), cl.ay_per_gain.reshape(N * S, F),
                    cl.ay_steady.reshape(-1), np.broadcast_to(stable, (N, S)).reshape(-1),
-                   (N, S), c, varies)
+                   (N, S), c, varies, None if c is None else parts)
+
+    def steady_at(self, gains: FloatArray) -> FloatArray:
+        """H at s = 0 of every row at its gain (``steady`` unless it moves with K)."""
+        if self.steady_parts is None or self.steady_varies is None:
+            return self.steady
+        s1, s2 = self.steady_parts
+        with np.errstate(all="ignore"):
+            moved = (self.steady + gains * s1) / (1.0 + gains * s2)
+        return np.asarray(np.where(self.steady_varies, moved, self.steady))
 
     def reference(self, criterion: str, rows: npt.ArrayLike) -> FloatArray:
         """The bound's reference |H| may not exceed, for reference criteria."""
@@ -87,8 +99,16 @@ class Rows:
         ``|a + K·b| <= level·ref·|1 + K·c|`` at each frequency, one quadratic inequality in K
         each (:mod:`.optimiser`)."""
         assert self.c is not None
-        ref = float(self.reference(criterion, [k])[0])
         n = self.a.shape[1]
+        if (criterion == "no-rise" and self.steady_varies is not None
+                and self.steady_varies[k] and self.steady_parts is not None):
+            # the steady state (s0 + K·s1)/(1 + K·s2) moves with K: |a + K·b|·|1 + K·s2| <=
+            # level·|s0 + K·s1|·|1 + K·c|, quartic in K (fixed demand gains, kinematic law)
+            s1, s2 = (float(x[k]) for x in self.steady_parts)
+            return Bounds(self.a[k], self.b[k], np.full(n, self.steady[k], dtype=complex),
+                          np.full(n, s1, dtype=complex), np.arange(n),
+                          e_b=np.full(n, s2, dtype=complex), f_b=self.c[k])
+        ref = float(self.reference(criterion, [k])[0])
         return Bounds(self.a[k], self.b[k], np.full(n, ref, dtype=complex), ref * self.c[k],
                       np.arange(n))
 
@@ -96,17 +116,20 @@ class Rows:
         """|H(K)|/ref of the rows at their gains, shape (rows, F) (reference criteria)."""
         if self.c is None:
             return ratio(self.a[rows], self.b[rows], self.reference(criterion, rows), gains)
+        if not rows.size:
+            return np.zeros((0, self.a.shape[1]))
         return np.array([self.bounds(criterion, int(k)).ratio(float(g))
-                         for k, g in zip(rows, gains, strict=True)]).reshape(rows.size, -1)
+                         for k, g in zip(rows, gains, strict=True)])
 
 
 def check_coupled(config: Config, rows: Rows) -> None:
     """Refuse what the exact optimiser cannot do under the ``coupled`` servo.
 
-    ``monotone`` bounds two frequencies' linear-fractional responses against each other
-    (quartic in K), and a steady state that moves with K (fixed demand gains, the kinematic
-    law) makes ``no-rise``'s reference a function of K: neither is one quadratic inequality per
-    frequency. The ``compensated`` law holds the steady state at 1 for every K.
+    ``monotone`` bounds every pair of frequencies' linear-fractional responses against each
+    other (F²/2 quartics per row): not offered. (A steady state that moves with K, under fixed
+    demand gains or the kinematic law, gives one quartic per frequency, solved exactly by
+    :func:`~.optimiser.smallest_from_quartic`; the ``compensated`` law holds it at 1 for
+    every K, one quadratic per frequency.)
 
     Raises
     ------
@@ -120,13 +143,6 @@ def check_coupled(config: Config, rows: Rows) -> None:
         raise ConfigError("hydraulics.actuator", "coupled", "the exact optimiser does not "
                           "support criterion monotone with the coupled tilt servo (choose "
                           "no-rise or below-demand, or --actuator second-order)")
-    if s.criterion == "no-rise" and rows.steady_varies is not None and np.any(
-            rows.steady_varies & rows.stable):
-        raise ConfigError("hydraulics.actuator", "coupled", "with the coupled tilt servo the "
-                          "steady-state ay/ayd of fixed demand gains (the kinematic law, a "
-                          "robust or table controller) moves with Kδθ, so no-rise has no "
-                          "fixed reference for the exact optimiser; use --steer-demand "
-                          "compensated, criterion below-demand, or --actuator second-order")
 
 
 @dataclass
@@ -184,8 +200,8 @@ def optimise_rows(config: Config, rows: Rows) -> Decided:
             gain[k], feasible[k], rise[k], index[k] = m.gain, m.feasible, m.rise_db, m.rise_index
     else:  # pragma: no cover - validated by the vehicle file
         raise ValueError(f"unknown criterion {s.criterion!r}")
-    status = np.where(rows.stable, np.where(feasible & (rows.steady > 0), OK, INFEASIBLE),
-                      UNSTABLE)
+    status = np.where(rows.stable, np.where(feasible & (rows.steady_at(gain) > 0), OK,
+                                            INFEASIBLE), UNSTABLE)
     return Decided(gain=gain, status=status, rise_db=rise, rise_index=index, feasible=feasible,
                    opt_gain=gain.copy(), opt_rise_db=rise.copy(), opt_index=index.copy(),
                    searched=np.zeros(R, dtype=bool))
