@@ -102,14 +102,18 @@ def test_golden_schedule(clever_path, law):
     """Regenerate with the commands in tests/golden/README.md after a deliberate change."""
     golden = (GOLDEN / law / "schedule.csv").read_text(encoding="utf-8")
     g_meta = json.loads((GOLDEN / law / "schedule.meta.json").read_text(encoding="utf-8"))
-    cfg = load_config(clever_path, [Override("controller.steer_demand", law, "--steer-demand")])
+    given = [Override("controller.steer_demand", law, "--steer-demand")]
+    if law == "kinematic":   # the paper's law on the paper's design servo (eq 57)
+        given.append(Override("hydraulics.actuator", "first-order", "--actuator"))
+    cfg = load_config(clever_path, given)
     sched = sweep(cfg)
     rows = read_csv(schedule_csv(sched))
     g_rows = read_csv(golden)
     assert cfg.digest() == g_meta["config_sha256"], \
         "the vehicle file changed: regenerate the golden files (tests/golden/README.md)"
     assert g_meta["overrides"] == ({} if law == "compensated"
-                                   else {"controller.steer_demand": "kinematic"})
+                                   else {"controller.steer_demand": "kinematic",
+                                         "hydraulics.actuator": "first-order"})
     assert len(rows) == len(g_rows)
     for row, g_row in zip(rows, g_rows, strict=True):
         assert row["status"] == g_row["status"]

@@ -45,8 +45,8 @@ def schedule_table(schedule: Schedule) -> str:
 
     c = schedule.config
     lines = [f"{c.name}: {c.sweep.criterion} criterion, {c.vehicle.controller.steer_demand} "
-             f"steer demand, {c.sweep.band[0]:g}-{c.sweep.band[1]:g} Hz, rows that miss it: "
-             f"{c.sweep.infeasible}",
+             f"steer demand, {c.vehicle.hydraulics.actuator} tilt servo, {c.sweep.band[0]:g}-"
+             f"{c.sweep.band[1]:g} Hz, rows that miss it: {c.sweep.infeasible}",
              f"{'speed':>7}  {'K_dtheta':>8}  {'status':<10}  {'excess':>7}  "
              f"{'peak |dFz/ayd| [N/(m/s^2)]':>28}",
              f"{'[km/h]':>7}  {'[rad/rad]':>8}  {'':<10}  {'[dB]':>7}  "

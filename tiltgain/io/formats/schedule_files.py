@@ -32,7 +32,7 @@ def summary_line(schedule: Schedule) -> str:
     s = c.sweep
     return provenance_line(
         c, f"steer demand {c.vehicle.controller.steer_demand}",
-        f"actuator {c.vehicle.hydraulics.actuator}",
+        f"tilt servo {c.vehicle.hydraulics.actuator}",
         f"criterion {s.criterion}, tol {number(s.tol)} dB, band {number(s.band[0])}-"
         f"{number(s.band[1])} Hz, {len(schedule.freq_hz)} frequencies",
         f"dtc columns: steer demand {DTC_LAW}, K_dtheta 0")
@@ -93,7 +93,8 @@ def schedule_meta_json(schedule: Schedule, settings: TableSettings | None = None
     s = settings or TableSettings()
     doc = csv_sidecar(c, "schedule.csv", schedule_csv(schedule), CSV_UNITS,
                       vehicle_sha256=c.vehicle_digest(), summary=summary_line(schedule),
-                      settings=settings_text(s), infeasible_policy=c.sweep.infeasible,
+                      settings=settings_text(s), tilt_servo=c.vehicle.hydraulics.actuator,
+                      infeasible_policy=c.sweep.infeasible,
                       all_ok=schedule.all_ok, rows=len(schedule.rows),
                       statuses={r.status: sum(x.status == r.status for x in schedule.rows)
                                 for r in schedule.rows},
@@ -119,6 +120,7 @@ def schedule_json(schedule: Schedule, settings: TableSettings | None = None) -> 
         "reports": list(schedule.reports),
         "frequencies": len(schedule.freq_hz),
         "steer_demand": c.vehicle.controller.steer_demand,
+        "tilt_servo": c.vehicle.hydraulics.actuator,
         "dtc": {"steer_demand": DTC_LAW, "K_dtheta": 0.0, "meaning": DTC_DESCRIPTION},
         "all_ok": schedule.all_ok,
         "infeasible_policy": c.sweep.infeasible,
