@@ -45,7 +45,7 @@ from ..linear.response import (
     check_open_loop,
     vehicle_response,
 )
-from ..linear.vehicle_system import check_finite
+from ..linear.vehicle_system import check_finite, check_steering_loop
 from ..units import kmh_to_ms, ms_to_kmh
 from .batch import decide, hold_gains
 from .between import BetweenCheck, Plant, between_check, check_note, check_speeds_ms
@@ -229,6 +229,7 @@ def _design(config: Config, plant: Plant, speeds: FloatArray,
         search_least_rise(config, rows, d, need)
     else:
         search_reference(config, [(rows, d, np.flatnonzero(need))])
+    check_steering_loop(ol.blocks, d.gain)
     statuses = [STATUSES[c] for c in d.status]
     out = schedule_rows(speeds, plant.freq_hz, cl, dtc, d.gain, statuses, d.rise_db)
     reports = []

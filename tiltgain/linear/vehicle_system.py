@@ -36,12 +36,13 @@ from ..units import ms_to_kmh
 from .cabin_moment import cabin_moment
 from .lateral_dynamics import lateral_dynamics
 from .param_set import FloatArray, ParamSet
-from .rational import BoolArray, ComplexArray, Rational, RationalRow, worst_root
+from .rational import BoolArray, ComplexArray, Rational, RationalRow, hurwitz, worst_root
 from .suspension import rear_suspension, roll_stiffness
 from .tilt_actuator import COUPLED, actuator_model, coupled_servo, tilt_servo
 
 __all__ = ["Blocks", "BLOCK_KEYS", "model_blocks", "stability", "check_blocks",
-           "check_finite", "vehicle_blocks", "plant_response", "tilt_response"]
+           "check_finite", "vehicle_blocks", "plant_response", "tilt_response",
+           "check_steering_loop"]
 
 BLOCK_KEYS = {
     "lateral dynamics": "lateral.*",
@@ -303,3 +304,38 @@ def tilt_response(blocks: Blocks, freq_hz: npt.ArrayLike) -> tuple[ComplexArray,
               else blocks.tilt_steer.at(omega))
     check_finite("tilt position loop", np.stack(np.broadcast_arrays(t, ts)))
     return t, ts
+
+
+def check_steering_loop(blocks: Blocks, gains: npt.ArrayLike) -> None:
+    """Under the ``coupled`` servo, raise ModelError where the steering loop through the tilt
+    error is unstable at the chosen gains.
+
+    With θ = Tθ·θd + Tδ·δf the feedback δf ← Kδθ·θ closes a loop, and the closed loop's
+    poles are the roots of ``den − Kδθ·num(Tδ)`` (the servo's denominator less the gain times
+    Tδ's numerator): the frequency response at a gain means something only where these have
+    Re < 0 (Routh-Hurwitz). Nothing to check for a servo that does not see the motion.
+
+    Parameters
+    ----------
+    blocks : Blocks
+        One vehicle at S speeds (leading axes (S,) or (1, S)).
+    gains : array_like
+        Kδθ at each speed [rad/rad], shape (S,).
+    """
+    if blocks.tilt_steer is None:
+        return
+    den = blocks.tilt.den.reshape(-1, blocks.tilt.den.shape[-1])
+    num = blocks.tilt_steer.num.reshape(-1, blocks.tilt_steer.num.shape[-1])
+    k = np.asarray(gains, dtype=float).reshape(-1, 1)
+    pad = np.zeros_like(den)
+    pad[:, den.shape[1] - num.shape[1]:] = num
+    loop = den - k * pad
+    ok = np.reshape(hurwitz(loop), -1)
+    if not np.all(ok):
+        j = int(np.flatnonzero(~ok)[0])
+        speeds = np.atleast_1d(blocks.speeds).reshape(-1)
+        worst = worst_root(loop[j])
+        raise ModelError(f"at {ms_to_kmh(float(speeds[j])):g} km/h the steering loop through "
+                         f"the coupled tilt servo is unstable at Kδθ = {float(k[j, 0]):.4g} "
+                         f"(pole at {worst.real:.4g}{worst.imag:+.4g}j 1/s); lower "
+                         "sweep.k_max or use another hydraulics.actuator")
