@@ -16,7 +16,12 @@ from tiltgain.design.batch import batch_sweep
 from tiltgain.design.boundary import TOLERANCE_KMH
 from tiltgain.design.brute_force import closed_loop_ay
 from tiltgain.design.monotone import _Cached, monotone_gain
-from tiltgain.design.optimiser import criterion_bounds, minimum_gain, smallest_admissible_gain
+from tiltgain.design.optimiser import (
+    Bounds,
+    criterion_bounds,
+    minimum_gain,
+    smallest_admissible_gain,
+)
 from tiltgain.design.sweep import frequency_grid, sweep
 from tiltgain.io.inputs.vehicle_file import load_config
 from tiltgain.linear.param_set import ParamSet
@@ -134,20 +139,29 @@ def reference_rows(cfg, boundaries):
     s = cfg.sweep
     freq = frequency_grid(s.band, s.points_per_decade)
 
-    def definition(speed, tol_db):
+    def bounds(speed):
         h0, steady = closed_loop_ay(cfg, speed, 0.0, freq)
         h1, _ = closed_loop_ay(cfg, speed, 1.0, freq)
-        choice = minimum_gain(criterion_bounds(s.criterion, h0, h1 - h0, steady), tol_db,
-                              s.k_max)
-        return choice, steady
+        if cfg.vehicle.hydraulics.actuator != "coupled":
+            return criterion_bounds(s.criterion, h0, h1 - h0, steady), steady
+        # coupled: H(K) = (A + K·B)/(1 + K·C), found from python-control at K = 0, 1, 2; the
+        # compensated law holds the steady state at every K (asserted at K = 2)
+        h2, steady2 = closed_loop_ay(cfg, speed, 2.0, freq)
+        assert steady2 == pytest.approx(steady, rel=1e-9)
+        c = (2 * h1 - h0 - h2) / (2 * (h2 - h1))
+        b = h1 * (1 + c) - h0
+        ref = abs(steady) if s.criterion == "no-rise" else 1.0
+        n = len(h0)
+        return Bounds(h0, b, np.full(n, ref, dtype=complex), ref * c, np.arange(n)), steady
+
+    def definition(speed, tol_db):
+        bnd, steady = bounds(speed)
+        return minimum_gain(bnd, tol_db, s.k_max), steady
 
     def minimax(speed):
         if s.criterion == "monotone":
             return definition(speed, -200.0)[0].gain
-        h0, steady = closed_loop_ay(cfg, speed, 0.0, freq)
-        h1, _ = closed_loop_ay(cfg, speed, 1.0, freq)
-        return golden_section_minimax(criterion_bounds(s.criterion, h0, h1 - h0, steady),
-                                      s.k_max)
+        return golden_section_minimax(bounds(speed)[0], s.k_max)
 
     for b in boundaries:
         beyond = b.speed_kmh + (-2 if b.infeasible_side == "below" else 2) * TOLERANCE_KMH
@@ -185,7 +199,10 @@ def assert_rows_are_the_definitions(cfg, b=None, i=0):
 
 @pytest.mark.parametrize("criterion", ["no-rise", "below-demand", "monotone"])
 def test_bundled_file_rows_are_the_definitions(criterion):
-    cfg = load_config(CLEVER, [Override("sweep.criterion", criterion)])
+    # monotone is not offered on the coupled servo: there the paper's eq 57
+    extra = ([Override("hydraulics.actuator", "first-order")] if criterion == "monotone"
+             else [])
+    cfg = load_config(CLEVER, [Override("sweep.criterion", criterion), *extra])
     assert_rows_are_the_definitions(cfg)
 
 
@@ -194,8 +211,10 @@ def test_bundled_file_rows_are_the_definitions(criterion):
 def test_every_infeasible_policy_gives_the_defined_rows(criterion, policy):
     # hold is the bundled file's policy (tested above); fail leaves the optimiser's
     # least-rise gain with status infeasible, least-rise marks it.
+    extra = ([Override("hydraulics.actuator", "first-order")] if criterion == "monotone"
+             else [])
     cfg = load_config(CLEVER, [Override("sweep.criterion", criterion),
-                               Override("sweep.infeasible", policy)])
+                               Override("sweep.infeasible", policy), *extra])
     b = batch_sweep(cfg)
     assert_rows_are_the_definitions(cfg, b)
     assert (b.status_text()[0] != "ok").any()
@@ -237,23 +256,34 @@ def random_params(cfg, rng, n):
 @pytest.mark.slow  # 12 random variants through python-control: about 10 s
 @pytest.mark.parametrize("criterion", ["no-rise", "monotone"])
 def test_random_variants_rows_are_the_definitions(criterion):
+    extra = ([Override("hydraulics.actuator", "first-order")] if criterion == "monotone"
+             else [])
     cfg = load_config(CLEVER, [Override("sweep.criterion", criterion),
-                               Override("sweep.speeds", "10:120:22")])
+                               Override("sweep.speeds", "10:120:22"), *extra])
     rng = np.random.default_rng(11)
     p = random_params(cfg, rng, 12)
     b = batch_sweep(cfg, p, block=5)
     for i in range(p.size):
         one = dataclasses.replace(cfg, vehicle=p.vehicle(i))
         assert_rows_are_the_definitions(one, b, i)
-        alone = batch_sweep(one)   # batching changes no row, bit for bit
-        np.testing.assert_array_equal(b.K_dtheta[i], alone.K_dtheta[0])
+        alone = batch_sweep(one)   # batching changes no row (bit for bit on eq 57)
+        np.testing.assert_allclose(b.K_dtheta[i], alone.K_dtheta[0], rtol=1e-13, atol=1e-12)
 
 
-def test_results_do_not_depend_on_the_block_size(clever):
-    p = random_params(clever, np.random.default_rng(3), 40)
-    a, b = batch_sweep(clever, p, block=7), batch_sweep(clever, p, block=40)
-    for name in ("K_dtheta", "status", "criterion_excess_db", "dfz_peak"):
-        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+@pytest.mark.parametrize("actuator", ["first-order", "coupled"])
+def test_results_do_not_depend_on_the_block_size(clever, actuator):
+    """Bit for bit on the affine closed loop; on the coupled servo (linear-fractional, its
+    servo polynomials of degree 7) to a few ulps: measured up to 2 ulps of Kδθ."""
+    cfg = with_choices(clever, actuator=actuator)
+    p = random_params(cfg, np.random.default_rng(3), 40)
+    a, b = batch_sweep(cfg, p, block=7), batch_sweep(cfg, p, block=40)
+    assert np.array_equal(a.status, b.status)
+    for name in ("K_dtheta", "criterion_excess_db", "dfz_peak"):
+        if actuator == "first-order":
+            assert np.array_equal(getattr(a, name), getattr(b, name)), name
+        else:
+            np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=1e-13,
+                                       atol=1e-12, err_msg=name)
 
 
 def test_unstable_vehicle_is_marked_not_raised(clever):

@@ -44,8 +44,8 @@ from ..params import SPEED_RANGE_KMH
 from ..units import kmh_to_ms
 from .intervals import batch_minimum_gain, interval_range, least_rise_gains, level_free, ratio
 from .monotone import monotone_gain
-from .optimiser import IntArray, minimum_gain
-from .rowsolve import Rows, binding_rows, feasible_rows
+from .optimiser import IntArray, bisect_levels, minimum_gain, worst_rise
+from .rowsolve import Rows, binding_rows, coupled_intervals, feasible_rows
 from .schedule import frequency_grid, level_db
 
 __all__ = ["TOLERANCE_KMH", "CELLS_PER_PASS", "SPEEDS_PER_BRACKET", "Boundary", "feasible_at",
@@ -325,11 +325,8 @@ def _minimax(config: Config, rows: Rows, idx: IntArray) -> tuple[FloatArray, Flo
     reference criterion: searched from their admissible gains at the tolerance down, the
     middle of the admissible gains at the least level."""
     s = config.sweep
-    if rows.c is not None:   # coupled: the exact bisection row by row (smallest gain at the
-        # least level, where the admissible set has shrunk to a point within its tolerance)
-        found = [minimum_gain(rows.bounds(s.criterion, int(k)), _MINIMAX_DB, s.k_max)
-                 for k in idx]
-        return (np.array([m.gain for m in found]), np.array([m.rise_db for m in found]))
+    if rows.c is not None:
+        return _coupled_minimax(config, rows, idx)
     a, b = rows.a[idx], rows.b[idx]
     ref = rows.reference(s.criterion, idx)
     alpha, beta, na2 = level_free(a, b)
@@ -347,6 +344,37 @@ def _minimax(config: Config, rows: Rows, idx: IntArray) -> tuple[FloatArray, Flo
     worst = np.max(ratio(a, b, ref, gains), axis=1)
     with np.errstate(divide="ignore"):
         return gains, 20.0 * np.log10(worst)
+
+
+def _coupled_minimax(config: Config, rows: Rows, idx: IntArray,
+                     ) -> tuple[FloatArray, FloatArray]:
+    """:func:`_minimax` under the coupled servo: every row bisected on the level at once
+    (:func:`~.optimiser.bisect_levels` with :func:`~.rowsolve.coupled_intervals`), the gain
+    the middle of the admissible gains at the least level; rows the interval form does not
+    cover (some α <= 0) by the single-row bisection (:func:`~.optimiser.minimum_gain`)."""
+    s = config.sweep
+    level = 10.0 ** (s.tol / 20.0)
+    lo, hi, single = coupled_intervals(rows, idx, s.criterion, level, s.k_max)
+    ok = (lo <= hi) & ~single
+
+    def admissible(active: IntArray, mid: FloatArray) -> BoolArray:
+        a, b, _ = coupled_intervals(rows, idx[active], s.criterion, mid, s.k_max)
+        return np.asarray(a <= b)
+
+    low = np.full(idx.size, 10.0 ** (_MINIMAX_DB / 20.0))
+    top = bisect_levels(low, np.where(ok, level, np.inf), admissible)
+    g_lo, g_hi, _ = coupled_intervals(rows, idx, s.criterion, np.where(ok, top, level),
+                                      s.k_max)
+    gains = np.where(g_lo <= g_hi, 0.5 * (g_lo + g_hi), g_lo)
+    worst = np.zeros(idx.size)
+    for j, k in enumerate(idx):
+        bounds = rows.bounds(s.criterion, int(k))
+        if not ok[j]:
+            m = minimum_gain(bounds, _MINIMAX_DB, s.k_max)
+            gains[j], worst[j] = m.gain, m.rise_db
+        else:
+            worst[j] = worst_rise(bounds, float(gains[j]))[0]
+    return gains, worst
 
 
 def _boundaries(config: Config, rows: Rows, idx: IntArray, brackets: IntArray,

@@ -122,6 +122,36 @@ class Rows:
                          for k, g in zip(rows, gains, strict=True)])
 
 
+def coupled_intervals(rows: Rows, idx: IntArray, criterion: str,
+                      level: float | FloatArray, k_max: float,
+                      ) -> tuple[FloatArray, FloatArray, BoolArray]:
+    """[lo, hi] of the admissible gains of the coupled rows ``idx`` at once, where every bound
+    ``|a + K·b|² <= level²·ref²·|1 + K·c|²`` has α = |b|² − level²·ref²·|c|² > 0 (an interval:
+    the same roots as :func:`~.optimiser.smallest_from_quadratic`); ``fallback`` marks the
+    rows that need the single-row solver instead (some α <= 0, or a moving reference)."""
+    assert rows.c is not None
+    a, b, c = rows.a[idx], rows.b[idx], rows.c[idx]
+    ref2 = (rows.reference(criterion, idx) ** 2)[:, None]
+    c2 = (np.asarray(level, dtype=float) ** 2 + np.zeros(idx.size))[:, None]
+    alpha = np.abs(b) ** 2 - c2 * ref2 * np.abs(c) ** 2
+    beta = (a * np.conj(b)).real - c2 * ref2 * c.real
+    gamma = np.abs(a) ** 2 - c2 * ref2
+    scale = np.abs(b) ** 2 + c2 * ref2 * np.abs(c) ** 2
+    fallback = ~np.all(alpha > 1e-12 * scale, axis=1)
+    if criterion == "no-rise" and rows.steady_varies is not None:
+        fallback |= rows.steady_varies[idx]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        disc = beta * beta - alpha * gamma
+        root = np.sqrt(np.maximum(disc, 0.0))
+        q = -(beta + np.copysign(root, beta))
+        r1 = q / alpha
+        r2 = np.where(q != 0, gamma / q, 0.0)
+    lo = np.maximum(0.0, np.max(np.minimum(r1, r2), axis=1))
+    hi = np.minimum(k_max, np.min(np.maximum(r1, r2), axis=1))
+    hi = np.where(np.any(disc < 0, axis=1), -np.inf, hi)
+    return lo, hi, fallback
+
+
 def check_coupled(config: Config, rows: Rows) -> None:
     """Refuse what the exact optimiser cannot do under the ``coupled`` servo.
 
@@ -179,9 +209,13 @@ def optimise_rows(config: Config, rows: Rows) -> Decided:
     check_coupled(config, rows)
     level = 10.0 ** (s.tol / 20.0)
     if rows.c is not None:
-        for k in idx:
+        lo, hi, single = coupled_intervals(rows, idx, s.criterion, level, s.k_max)
+        for j, k in enumerate(idx):
             bounds = rows.bounds(s.criterion, int(k))
-            found = smallest_admissible_gain(bounds, level, s.k_max)
+            if single[j]:
+                found = smallest_admissible_gain(bounds, level, s.k_max)
+            else:
+                found = float(lo[j]) if lo[j] <= hi[j] else None
             chosen = 0.0 if found is None else found
             gain[k], feasible[k] = chosen, found is not None
             rise[k], index[k] = worst_rise(bounds, chosen)
@@ -225,7 +259,9 @@ def binding_rows(config: Config, rows: Rows) -> tuple[BoolArray, IntArray]:
     check_coupled(config, rows)
     if rows.c is not None:
         level = 10.0 ** (s.tol / 20.0)
-        for k in idx:
+        lo, hi, single = coupled_intervals(rows, idx, s.criterion, level, s.k_max)
+        out[idx] = lo <= hi
+        for k in idx[single]:
             out[k] = smallest_admissible_gain(rows.bounds(s.criterion, int(k)), level,
                                               s.k_max) is not None
     elif s.criterion in ("no-rise", "below-demand"):
