@@ -50,8 +50,10 @@ def clever():
 
 @pytest.fixture(scope="session")
 def kinematic():
-    """CLEVER with the paper's kinematic steer demand law (eq 6)."""
-    return load_config(_CLEVER, [Override("controller.steer_demand", "kinematic")])
+    """CLEVER with the paper's kinematic steer demand law (eq 6) on the paper's design servo,
+    eq 57 (``hydraulics.actuator: first-order``), as configs/clever-paper.yaml pairs them."""
+    return load_config(_CLEVER, [Override("controller.steer_demand", "kinematic"),
+                                 Override("hydraulics.actuator", "first-order")])
 
 
 @pytest.fixture(scope="session")

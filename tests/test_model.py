@@ -15,6 +15,22 @@ from tiltgain.linear.suspension import rear_suspension
 from tiltgain.linear.tilt_actuator import tilt_servo, tilt_time_constant, valve_actuator
 
 G = 9.81
+
+
+@pytest.fixture(scope="module")
+def variant(variant):
+    """The bundled file on the paper's servo (eq 57) with some values replaced: these are the
+    closed forms of the paper's linear model (the coupled servo's are in
+    tests/test_tilt_servos.py)."""
+    return lambda **values: variant(**{"hydraulics.actuator": "first-order", **values})
+
+
+@pytest.fixture(scope="module")
+def clever(variant):
+    """The bundled file on the paper's servo (eq 57)."""
+    return variant()
+
+
 SPEEDS_KMH = (10, 20, 30, 57, 80, 120)
 
 

@@ -45,14 +45,15 @@ def test_coupled_equals_the_linearised_non_linear_model(clever, kmh):
     assert np.max(np.abs(a - b) / np.abs(b)) <= 1e-4
 
 
-def test_first_order_misses_the_linearisation_where_the_issue_says(clever):
+def test_first_order_misses_the_linearisation_where_the_issue_says(clever, variant):
     """θ/θd at 2 Hz, 30 km/h: −91° for the loaded piston (the linearisation) against −73°
     for eq 57 (issue 15's figures); the oil-column mode at 4.97 Hz with ζ 0.39."""
     v = clever.vehicle
     lin = linearise(v, 30 / 3.6, np.array([2.0]))
     phase = np.degrees(np.angle(lin.system.response([2.0])[0, 2, 1]))
     assert phase == pytest.approx(-91.2, abs=0.3)
-    first = plant_frequency_response(v, 30 / 3.6, [2.0])[0, 2, 1]
+    paper = variant(**{"hydraulics.actuator": "first-order"}).vehicle
+    first = plant_frequency_response(paper, 30 / 3.6, [2.0])[0, 2, 1]
     assert np.degrees(np.angle(first)) == pytest.approx(
         -np.degrees(np.arctan(2 * np.pi * 2.0 * tilt_time_constant(v.hydraulics))), abs=1e-9)
     poles = lin.system.poles()
@@ -188,3 +189,18 @@ def test_linearise_command_writes_its_outputs(cli, clever_path, tmp_path):
     assert [s["speed_kmh"] for s in doc["speeds"]] == [30, 60]
     assert all(s["plant_error_at_rest"] < 1e-6 for s in doc["speeds"])
     assert (out / "linearise.csv").read_text().startswith("speed_kmh,freq_hz,response,model")
+
+
+@pytest.mark.parametrize("kmh", [10, 30, 120])
+@pytest.mark.parametrize("law", ["compensated", "kinematic"])
+def test_coupled_closed_loop_equals_the_linearised_vehicle_under_sdtc(clever, kmh, law):
+    """ay/ayd and ΔFz/ayd of the linear-fractional closed loop (tiltgain.linear.response) at
+    several gains against the SDTC loop closed around the linearised non-linear plant."""
+    rest = linear_equivalent(clever.vehicle)
+    speed = kmh / 3.6
+    reference = linearise(rest, speed, FREQ).system.response(FREQ)
+    r = vehicle_response(rest, speed, FREQ, law)
+    for k in (0.0, 0.37, 2.0):
+        loop = closed_loop_of_plant(reference, controller_gains(rest, speed, k, law))
+        np.testing.assert_allclose(r.ay(k), loop[:, 0], rtol=1e-7)
+        np.testing.assert_allclose(r.dfz(k), loop[:, 1], rtol=1e-7)

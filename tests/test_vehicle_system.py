@@ -11,11 +11,18 @@ from tiltgain.linear.lti import closed_loop, plant
 from tiltgain.linear.response import vehicle_response
 from tiltgain.linear.vehicle_system import plant_response, vehicle_blocks
 
+# On the servos whose closed loop is a cascade (eq 57 and eq 56): python-control's
+# transfer-function algebra multiplies the coupled servo's degree-7 polynomials into closed
+# loops of order ~40 and evaluates them only to about 1e-2 near the 5 Hz oil-column mode, so
+# the coupled servo is checked against the linearised non-linear model instead
+# (tests/test_tilt_servos.py, to 1e-10).
+EQ57 = {"hydraulics.actuator": "first-order"}
 VARIANTS = {
-    "bundled": {},
+    "bundled": EQ57,
     "full hydraulics": {"hydraulics.actuator": "full"},
-    "kinematic, third order": {"controller.steer_demand": "kinematic", "lateral.sigma_r": "0"},
-    "roll bar": {"suspension.K_r_phi": "3000"},
+    "kinematic, third order": {**EQ57, "controller.steer_demand": "kinematic",
+                               "lateral.sigma_r": "0"},
+    "roll bar": {**EQ57, "suspension.K_r_phi": "3000"},
 }
 
 
@@ -23,21 +30,25 @@ def assert_equals_python_control(vehicle, speed, freq, gains, law=None):
     import control
 
     fast = vehicle_response(vehicle, speed, freq, law)
+    assert not fast.coupled
+    rtol = 1e-9
     for gain in gains:
         sys = closed_loop(vehicle, speed, gain, law)
         slow = control.frequency_response(sys, 2 * np.pi * freq).complex[:, 0, :]
-        np.testing.assert_allclose(fast.ay(gain), slow[0], rtol=1e-9)
-        np.testing.assert_allclose(fast.dfz(gain), slow[1], rtol=1e-9)
+        np.testing.assert_allclose(fast.ay(gain), slow[0], rtol=rtol)
+        np.testing.assert_allclose(fast.dfz(gain), slow[1], rtol=rtol)
         dc = np.real(sys.dcgain()).ravel()
-        assert fast.ay_steady == pytest.approx(dc[0], rel=1e-9)
-        assert fast.dfz_steady == pytest.approx(dc[1], rel=1e-9)
+        ay0, dfz0 = fast.steady(gain)
+        assert ay0 == pytest.approx(dc[0], rel=1e-9)
+        assert dfz0 == pytest.approx(dc[1], rel=1e-9)
 
 
 @pytest.mark.parametrize("law", ["compensated", "kinematic"])
-def test_closed_loop_equals_python_control_at_every_bundled_speed(clever, law):
+def test_closed_loop_equals_python_control_at_every_bundled_speed(variant, law):
+    cfg = variant(**EQ57)
     f = np.logspace(-2, 1, 60)
-    for speed in clever.sweep.speeds_ms:
-        assert_equals_python_control(clever.vehicle, speed, f, (0.0, 0.37), law)
+    for speed in cfg.sweep.speeds_ms:
+        assert_equals_python_control(cfg.vehicle, speed, f, (0.0, 0.37), law)
 
 
 @pytest.mark.parametrize("name", list(VARIANTS))
