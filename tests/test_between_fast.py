@@ -22,15 +22,17 @@ from tiltgain.units import kmh_to_ms
 
 CLEVER = Path(__file__).resolve().parents[1] / "configs" / "clever.yaml"
 
+EQ57 = Override("hydraulics.actuator", "first-order")   # monotone is not offered on coupled
 CASES = {
     "default": ([], 1.0),
-    "monotone": ([Override("sweep.criterion", "monotone")], 1.0),
+    "monotone": ([Override("sweep.criterion", "monotone"), EQ57], 1.0),
     "below-demand": ([Override("sweep.criterion", "below-demand")], 1.0),
     "full actuator": ([Override("hydraulics.actuator", "full")], 1.0),
     "kinematic law": ([Override("controller.steer_demand", "kinematic")], 1.0),
     "half-km/h step": ([Override("sweep.speeds", "30,60,120")], 0.5),
     "monotone two rows": ([Override("sweep.criterion", "monotone"),
-                           Override("sweep.speeds", "30,120")], 1.0),
+                           Override("sweep.speeds", "30,120"), EQ57], 1.0),
+    "eq 57": ([EQ57], 1.0),
 }
 
 

@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import json
 import re
 from pathlib import Path
@@ -44,7 +46,12 @@ def test_held_gains_and_v_star_do_not_depend_on_the_grid(grids):
         rows = {r.speed_kmh: r for r in grids[step].rows}
         for r in grids[10].rows:
             if r.speed_kmh > ref.speed_kmh:
-                assert rows[r.speed_kmh] == r, (step, r.speed_kmh)
+                # equal to the last bits but for the coupled servo's division by 1 + K·C
+                # (a few ulps: dfz_peak measured at 1 ulp)
+                other = dataclasses.asdict(rows[r.speed_kmh])
+                for key, value in dataclasses.asdict(r).items():
+                    assert other[key] == (value if isinstance(value, str) else
+                                          pytest.approx(value, rel=1e-13)), (step, key)
 
 
 def test_v_star_and_k_star_equal_a_plain_bisection_with_python_control(grids, golden):
@@ -54,7 +61,7 @@ def test_v_star_and_k_star_equal_a_plain_bisection_with_python_control(grids, go
     assert star.gain == pytest.approx(gain, abs=1e-5)
     assert star.speed_kmh == golden["clever_v_star_kmh"].approx()
     assert star.gain == golden["clever_k_star"].approx()
-    assert 20 < star.speed_kmh < 21 and TOLERANCE_KMH == 2.0 ** -12
+    assert 27 < star.speed_kmh < 28 and TOLERANCE_KMH == 2.0 ** -12
     assert (star.speed_kmh / TOLERANCE_KMH).is_integer()   # on the lattice, so grid-free
     assert star.excess_db <= 0.0                   # K* meets the criterion at V*
     doc = star.to_dict()
@@ -69,7 +76,8 @@ def test_a_table_that_starts_above_v_star_still_finds_it(grids):
 
 
 def test_the_kinematic_law_has_an_upper_boundary_too():
-    s = sweep(load_config(CLEVER, [Override("controller.steer_demand", "kinematic")]))
+    s = sweep(load_config(CLEVER, [Override("controller.steer_demand", "kinematic"),
+                                   Override("hydraulics.actuator", "first-order")]))
     lower, upper = s.boundaries
     assert lower.infeasible_side == "below" and upper.infeasible_side == "above"
     assert lower.speed_kmh < 30 and 50 < upper.speed_kmh < 57.4   # ay/ayd(0) = 0 at 57.4
@@ -101,8 +109,8 @@ def test_the_check_names_every_stretch_that_fails(grids):
     stretches = check.stretches
     assert [x.cause for x in stretches] == [CAUSES[0], CAUSES[1]]
     low, mid = stretches
-    assert (low.from_kmh, low.to_kmh, low.worst_kmh) == (10.0, 20.0, 10.0)
-    assert (mid.from_kmh, mid.to_kmh) == (21.0, 21.0)   # 20-21: below the minimum gain
+    assert (low.from_kmh, low.to_kmh, low.worst_kmh) == (10.0, 25.0, 10.0)
+    assert (mid.from_kmh, mid.to_kmh) == (26.0, 29.0)   # 26-29: below the minimum gain
     # Every failing speed is in a stretch, every stretch speed fails.
     covered = np.zeros(len(check.speeds_kmh), dtype=bool)
     for x in stretches:
@@ -110,14 +118,16 @@ def test_the_check_names_every_stretch_that_fails(grids):
     np.testing.assert_array_equal(covered, check.failing)
     doc = json.loads(schedule_json(s))["between_breakpoints"]
     assert [x["cause"] for x in doc["failing_stretches"]] == [CAUSES[0], CAUSES[1]]
-    assert doc["passing_kmh"] == [[22.0, 120.0]]
+    assert doc["passing_kmh"] == [[30.0, 120.0]]
     note = s.reports[-1]
-    assert "fails 10-20 km/h (no gain meets the criterion" in note
-    assert "21 km/h (below the minimum gain" in note
+    assert "fails 10-25 km/h (no gain meets the criterion" in note
+    assert "26-29 km/h (below the minimum gain" in note
 
 
-@pytest.mark.parametrize("overrides", [[], [Override("controller.steer_demand", "kinematic")],
-                                       [Override("sweep.criterion", "monotone")]])
+@pytest.mark.parametrize("overrides", [
+    [], [Override("controller.steer_demand", "kinematic"),
+         Override("hydraulics.actuator", "first-order")],
+    [Override("sweep.criterion", "monotone"), Override("hydraulics.actuator", "first-order")]])
 def test_no_summary_says_passes_over_a_speed_that_fails(overrides):
     s = sweep(load_config(CLEVER, overrides))
     check = s.check
@@ -133,6 +143,6 @@ def test_terminal_summary_names_where_it_fails(cli, tmp_path):
     result = cli("sweep", CLEVER, "--out", tmp_path / "o", "--no-plots")
     assert result.exit_code == 0, result.output
     assert re.search(r"between breakpoints \(every 1 km/h\): worst excess [\d.]+ dB at 10 km/h; "
-                     r"fails 10-21 km/h; passes 22-120 km/h", result.output)
-    assert "feasibility boundary: some gain in 0..1 meets the no-rise criterion from V* = 20.9" \
+                     r"fails 10-29 km/h; passes 30-120 km/h", result.output)
+    assert "feasibility boundary: some gain in 0..1 meets the no-rise criterion from V* = 27.9" \
         in result.output

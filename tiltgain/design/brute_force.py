@@ -24,10 +24,10 @@ from ..linear.param_set import FloatArray
 from ..linear.rational import ComplexArray
 from ..units import kmh_to_ms
 from .between import BetweenCheck, dense_speeds_kmh, in_ok_span, table_as_written, written
-from .optimiser import criterion_bounds, smallest_admissible_gain
+from .optimiser import Bounds, criterion_bounds, smallest_admissible_gain
 from .schedule import ScheduleRow, frequency_grid
 
-__all__ = ["closed_loop_ay", "criterion_excess_db", "brute_force_gain",
+__all__ = ["closed_loop_ay", "criterion_excess_db", "brute_force_gain", "response_bounds",
            "interpolated_rise_per_speed", "between_check_per_speed", "boundary_by_bisection"]
 
 
@@ -159,6 +159,33 @@ def between_check_per_speed(config: Config, rows: Sequence[ScheduleRow], freq_hz
     return dataclasses.replace(check, cause=cause)
 
 
+def response_bounds(config: Config, speed: float, freq_hz: FloatArray,
+                    gains: ControllerGains | None = None, steady: float | None = None,
+                    ) -> tuple[Bounds, float]:
+    """The criterion's bounds at ``speed`` [m/s] from python-control's closed loop, and
+    ay/ayd at s = 0 at Kδθ = 0.
+
+    The loop is affine in Kδθ on the cascade servos (two evaluations, K = 0 and 1) and
+    linear-fractional, (A + K·B)/(1 + K·C), on ``coupled`` (three, K = 0, 1, 2). ``steady``:
+    the reference of ``no-rise`` (default: the steady state at K = 0, which the law's gains
+    hold at every K).
+    """
+    s = config.sweep
+    h0, st0 = closed_loop_ay(config, speed, 0.0, freq_hz, gains=gains)
+    h1, _ = closed_loop_ay(config, speed, 1.0, freq_hz, gains=gains)
+    ref_steady = st0 if steady is None else steady
+    if config.vehicle.hydraulics.actuator != "coupled":
+        return criterion_bounds(s.criterion, h0, h1 - h0, ref_steady), st0
+    if s.criterion == "monotone":
+        raise ValueError("monotone is not offered on the coupled servo")
+    h2, _ = closed_loop_ay(config, speed, 2.0, freq_hz, gains=gains)
+    c = (2.0 * h1 - h0 - h2) / (2.0 * (h2 - h1))
+    b = h1 * (1.0 + c) - h0
+    ref = abs(ref_steady) if s.criterion == "no-rise" else 1.0
+    n = len(h0)
+    return Bounds(h0, b, np.full(n, ref, dtype=complex), ref * c, np.arange(n)), st0
+
+
 def _cause(config: Config, table: GainTable, speed: float, freq_hz: FloatArray, rise: float,
            steady: float) -> int:
     """Why the interpolated schedule fails at ``speed`` (an index into ``stretches.CAUSES``):
@@ -171,10 +198,9 @@ def _cause(config: Config, table: GainTable, speed: float, freq_hz: FloatArray, 
         return 3
     s = config.sweep
     g = table.at(speed)
-    h0, _ = closed_loop_ay(config, speed, 0.0, freq_hz, gains=g)
-    h1, _ = closed_loop_ay(config, speed, 1.0, freq_hz, gains=g)
-    least = smallest_admissible_gain(criterion_bounds(s.criterion, h0, h1 - h0, steady),
-                                     10.0 ** (s.tol / 20.0), s.k_max)
+    # the reference is the steady state at the table's gain (frozen: on coupled it moves)
+    bounds, _ = response_bounds(config, speed, freq_hz, gains=g, steady=steady)
+    least = smallest_admissible_gain(bounds, 10.0 ** (s.tol / 20.0), s.k_max)
     if least is None:
         return 0
     return 1 if g.K_dtheta < least else 2
@@ -186,10 +212,8 @@ def _ok_by_definition(config: Config, speed: float) -> bool:
     all the criterion's bounds."""
     s = config.sweep
     freq = frequency_grid(s.band, s.points_per_decade)
-    h0, steady = closed_loop_ay(config, speed, 0.0, freq)
-    h1, _ = closed_loop_ay(config, speed, 1.0, freq)
-    found = smallest_admissible_gain(criterion_bounds(s.criterion, h0, h1 - h0, steady),
-                                     10.0 ** (s.tol / 20.0), s.k_max)
+    bounds, steady = response_bounds(config, speed, freq)
+    found = smallest_admissible_gain(bounds, 10.0 ** (s.tol / 20.0), s.k_max)
     return found is not None and steady > 0
 
 
@@ -220,7 +244,5 @@ def boundary_by_bisection(config: Config, ok_kmh: float, toward_kmh: float,
     s = config.sweep
     freq = frequency_grid(s.band, s.points_per_decade)
     speed = float(kmh_to_ms(good))
-    h0, steady = closed_loop_ay(config, speed, 0.0, freq)
-    h1, _ = closed_loop_ay(config, speed, 1.0, freq)
-    choice = minimum_gain(criterion_bounds(s.criterion, h0, h1 - h0, steady), -200.0, s.k_max)
+    choice = minimum_gain(response_bounds(config, speed, freq)[0], -200.0, s.k_max)
     return good, choice.gain
