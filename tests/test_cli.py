@@ -69,7 +69,7 @@ def test_reruns_are_byte_identical(clever_path, cli, tmp_path):
 
 def test_strict_exits_1_when_a_row_is_not_ok(clever_path, cli, tmp_path):
     result = cli("sweep", clever_path, "--out", tmp_path / "s", "--no-plots", "--strict",
-                    "--steer-demand", "kinematic")
+                    "--steer-demand", "kinematic", "--actuator", "first-order")
     assert result.exit_code == 1
     assert "turns against the demand" in result.output
     assert (tmp_path / "s" / "schedule.csv").exists()      # the (held) table is still written
@@ -133,7 +133,7 @@ def test_bode_writes_csv_and_png(clever_path, cli, tmp_path):
 def test_bode_defaults_to_dtc_and_the_optimal_gain(clever_path, cli, tmp_path):
     result = cli("bode", clever_path, "--speed", 30, "--out", tmp_path / "b", "--no-plots")
     assert result.exit_code == 0, result.output
-    assert "gains 0, 0.3918" in result.output
+    assert "gains 0, 0.4295" in result.output   # the coupled servo's gain at 30 km/h
 
 
 def test_bode_rejects_negative_gain_and_speed(clever_path, cli, tmp_path):

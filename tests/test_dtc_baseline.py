@@ -18,6 +18,7 @@ from tiltgain.design.sweep import DTC_LAW, sweep
 from tiltgain.io.formats.schedule_files import schedule_json, schedule_meta_json
 from tiltgain.io.inputs.vehicle_file import load_config
 from tiltgain.linear.controller import demand_gains, lateral_acceleration_demand
+from tiltgain.linear.response import vehicle_response
 from tiltgain.linear.tilt_actuator import tilt_time_constant
 from tiltgain.nonlinear.compare import compare_models
 from tiltgain.nonlinear.hydraulics import null_flow_gain
@@ -40,7 +41,9 @@ def test_kinematic_law_is_mechanical_steering(clever):
         assert delta_d == pytest.approx(v.controller.R_w * delta_w, rel=1e-12)
 
 
-def test_dtc_columns_do_not_depend_on_the_schedules_law(clever, kinematic):
+def test_dtc_columns_do_not_depend_on_the_schedules_law(clever, variant):
+    # the same vehicle and servo (the DTC columns are the file's servo under the paper's law)
+    kinematic = variant(**{"controller.steer_demand": "kinematic"})
     compensated, paper_law = sweep(clever), sweep(kinematic)
     for a, b in zip(compensated.rows, paper_law.rows, strict=True):
         for key in DTC_COLUMNS:
@@ -57,7 +60,9 @@ def test_dtc_columns_equal_the_bode_of_the_kinematic_law_at_gain_0(clever):
     dfz = np.abs(data.dfz[0])
     assert row.dfz_peak_dtc == pytest.approx(float(dfz.max()), rel=1e-12)
     assert row.dfz_peak_freq_dtc_hz == pytest.approx(float(freq[np.argmax(dfz)]), rel=1e-12)
-    steady = next(r for r in schedule.rows if r.speed_kmh == 30).ay_steady_state
+    # DTC is Kδθ = 0: the steady state there (on the coupled servo a row's steady state is at
+    # its own gain)
+    steady = vehicle_response(kin.vehicle, V30, freq).ay_steady
     mag = data.magnitude_db(data.ay[0])
     assert row.ay_peak_rise_dtc_db == pytest.approx(
         float(mag.max()) - 20 * math.log10(abs(steady)), abs=1e-6)

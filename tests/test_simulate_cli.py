@@ -23,7 +23,8 @@ def schedule_csv(clever_path, cli, tmp_path_factory):
     return out / "schedule.csv"
 
 
-def test_simulate_writes_timeseries_metrics_and_plot(clever_path, cli, tmp_path, schedule_csv):
+def test_simulate_writes_timeseries_metrics_and_plot(clever_path, cli, tmp_path, schedule_csv,
+                                                     golden):
     out = tmp_path / "sim"
     result = cli("simulate", clever_path, MANOEUVRES / "ramp-step-ayd.yaml", "--speed", 30,
                  "--schedule", schedule_csv, "--gain", 0, "--out", out)
@@ -34,8 +35,9 @@ def test_simulate_writes_timeseries_metrics_and_plot(clever_path, cli, tmp_path,
     assert meta["columns"] == dict(TIMESERIES_COLUMNS) and meta["runs"] == 2
     doc = json.loads((out / "metrics.json").read_text())
     labels = [r["label"] for r in doc["runs"]]
-    assert labels == ["schedule: K_dtheta = 0.3918", "K_dtheta = 0"]
-    assert doc["runs"][0]["k_dtheta"] == pytest.approx(0.391807, rel=1e-5)
+    k30 = golden["clever_k_dtheta_30kmh"].value
+    assert labels == [f"schedule: K_dtheta = {k30:.4f}", "K_dtheta = 0"]
+    assert doc["runs"][0]["k_dtheta"] == pytest.approx(k30, rel=1e-5)
     assert set(doc["units"]) == set(doc["runs"][0])
     text = (out / "timeseries.csv").read_text()
     assert not text.startswith("#")
@@ -46,7 +48,7 @@ def test_simulate_writes_timeseries_metrics_and_plot(clever_path, cli, tmp_path,
     assert per_run["1"] == 4 * 200 + 1             # 4 s at 200 Hz
     # Kδθ = 0 under the compensated law rolls over on this 4 m/s² ramp-step: its rows stop there.
     assert per_run["2"] == 4 * 200 + 1 or doc["runs"][1]["rolled_over"]
-    assert "schedule: K_dtheta = 0.3918" in result.output
+    assert f"schedule: K_dtheta = {k30:.4f}" in result.output
 
 
 def test_simulate_is_deterministic(clever_path, cli, tmp_path):
@@ -105,7 +107,9 @@ def test_compare_models_writes_the_fits(clever_path, cli, tmp_path):
                      "tilt_fit.png"]
     doc = json.loads((out / "fit.json").read_text())
     assert set(doc["nrms"]) == {"steer", "tilt", "combined"}
-    assert doc["nrms"]["steer"]["theta"] is None     # no tilt to compare under a steer input
+    # under a steer input the tilt moves only on the coupled servo (the cabin's moment on
+    # the piston): compared there, nothing to compare on the cascade servos
+    assert doc["nrms"]["steer"]["theta"] is not None   # the bundled file's servo is coupled
     for case in doc["nrms"].values():
         assert 0 <= case["a_y"] < 2 and 0 <= case["dF_z"] < 2
     fit = doc["tilt_fit"]

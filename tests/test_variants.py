@@ -212,8 +212,11 @@ def test_neutral_rear_steer_makes_the_understeer_gradient_zero():
 
     from tiltgain.linear.response import vehicle_response
 
+    # the closed form is the paper's rigid servo (eq 57): under coupled the valve's Kc droops
+    # the tilt in a steady turn (docs/tilt-loop.md)
     kin = load_config(ROOT / "configs" / "variants" / "neutral-rear-steer.yaml",
-                      [Override("controller.steer_demand", "kinematic")])
+                      [Override("controller.steer_demand", "kinematic"),
+                       Override("hydraulics.actuator", "first-order")])
     for kmh in (10, 57, 120):
         r = vehicle_response(kin.vehicle, kmh / 3.6, np.array([0.1]))
         kinematic = lat.L / (kmh / 3.6) ** 2

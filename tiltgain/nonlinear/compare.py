@@ -85,7 +85,9 @@ class TiltFit:
     tau_eq57 : float
         The linear design's time constant, eq 57 [s].
     nrms_eq57 : float
-        Normalised RMS error of the linear tilt loop against the non-linear tilt [1].
+        Normalised RMS error of eq 57's lag against the non-linear tilt [1], normalised as
+        ``nrms_best`` (by the non-linear tilt), so the two compare; the design model's own
+        tilt error is the tilt chirp's ``theta``.
     tau_best : float
         Time constant of the best-fitting lag 1/(1 + τs) [s].
     nrms_best : float
@@ -277,8 +279,11 @@ def compare_models(config: Config, speed: float, f0: float = 0.1, f1: float = 2.
                                                    tilt_case.nonlinear.theta)
     else:                        # rolled over at once: nothing to fit
         tau_best, nrms_best, fit = math.nan, math.nan, np.zeros(len(tilt_case.linear.t))
-    tilt_fit = TiltFit(tau_eq57=tilt_time_constant(v.hydraulics),
-                       nrms_eq57=tilt_case.nrms["theta"], tau_best=tau_best,
+    tau57 = tilt_time_constant(v.hydraulics)
+    # eq 57's lag itself, as the best lag is measured (the design's tilt is the tilt case's)
+    nrms57 = (nrms(lag_response(tilt_case.linear.t, tilt_case.theta_d, tau57),
+                   tilt_case.nonlinear.theta) if len(tilt_case.linear.t) >= 3 else math.nan)
+    tilt_fit = TiltFit(tau_eq57=tau57, nrms_eq57=nrms57, tau_best=tau_best,
                        nrms_best=nrms_best, fit=fit)
     return ModelComparison(speed=float(speed), f0=f0, f1=f1, length=length, cases=tuple(out),
                            tilt_fit=tilt_fit)

@@ -159,9 +159,12 @@ def read_schedule_csv(path: str | Path) -> GainTable:
     k_max = next(f for f in dataclasses.fields(SweepSettings) if f.name == "k_max")
     bound = k_max.metadata["bound"]
     for i, k in enumerate(columns["K_dtheta"]):
-        if not (k == 0 or bound.contains(float(k))):
-            raise ConfigError(source, "K_dtheta", f"row {i + 1}: a steering gain must be 0 or "
-                                                  f"{bound.text} rad/rad, got {k:.6g}")
+        # a table's gain is anything the optimiser can choose, 0..k_max (a small positive gain
+        # below k_max's own lower bound is a valid answer, e.g. 0.000689 at 80 km/h of
+        # tables/neutral-rear-steer)
+        if not (0 <= k <= bound.high):
+            raise ConfigError(source, "K_dtheta", f"row {i + 1}: a steering gain must be in "
+                                                  f"[0, {bound.high:g}] rad/rad, got {k:.6g}")
     for i, r in enumerate(rows):
         if r["status"] not in STATUSES:
             raise ConfigError(source, "status", f"row {i + 1}: unknown status "
