@@ -21,7 +21,17 @@ from tiltgain.linear.controller import demand_gains
 from tiltgain.linear.param_set import ParamSet
 from tiltgain.linear.response import closed_loop_response
 
-CLEVER = Path(__file__).resolve().parents[1] / "configs" / "clever.yaml"
+_BUNDLED = Path(__file__).resolve().parents[1] / "configs" / "clever.yaml"
+# A robust schedule is not offered on the coupled servo (its common demand gains move every
+# other vehicle's steady state with Kδθ): these tests run the bundled file on eq 57.
+CLEVER = Path(__file__).resolve().parent / "golden" / "clever-eq57.yaml"
+
+
+@pytest.fixture(scope="module")
+def clever():
+    from tiltgain.io.inputs.vehicle_file import load_config
+
+    return load_config(CLEVER)
 
 
 @pytest.fixture(scope="module")

@@ -13,7 +13,15 @@ from tiltgain.design.sensitivity import sensitivity
 from tiltgain.design.sweep import sweep
 from tiltgain.io.inputs.vehicle_file import load_config
 
-CLEVER = Path(__file__).resolve().parents[1] / "configs" / "clever.yaml"
+# On the paper's servo (eq 57): these tests hold the batched core to the scalar sweep bit for
+# bit and to structural facts of eq 57 (Kq, Kxv only as a product; g only in the tilt demand).
+# On the coupled servo the core agrees to a few ulps only (tests/test_batch.py).
+CLEVER = Path(__file__).resolve().parent / "golden" / "clever-eq57.yaml"
+
+
+@pytest.fixture(scope="module")
+def clever():
+    return load_config(CLEVER)
 
 
 def run(*args):

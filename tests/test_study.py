@@ -20,7 +20,15 @@ from tiltgain.io.inputs.study_file import load_study
 from tiltgain.io.inputs.vehicle_file import load_config
 from tiltgain.workflows.study_executor import run_study
 
-CLEVER = Path(__file__).resolve().parents[1] / "configs" / "clever.yaml"
+# On the paper's servo (eq 57): these tests hold the batched core to the scalar sweep bit for
+# bit and to structural facts of eq 57 (Kq, Kxv only as a product; g only in the tilt demand).
+# On the coupled servo the core agrees to a few ulps only (tests/test_batch.py).
+CLEVER = Path(__file__).resolve().parent / "golden" / "clever-eq57.yaml"
+
+
+@pytest.fixture(scope="module")
+def clever():
+    return load_config(CLEVER)
 
 
 @pytest.fixture
@@ -157,10 +165,8 @@ def test_command_writes_csv_json_png_and_reruns_byte_identical(study_file, tmp_p
 
 
 def test_variants_are_a_sampled_dimension(tmp_path):
-    text = CLEVER.read_text(encoding="utf-8")
     heavy = tmp_path / "heavy.yaml"
-    heavy.write_text(text.replace("m: 408 kg", "m: 440 kg").replace("name: CLEVER",
-                                                                    "name: heavy CLEVER"),
+    heavy.write_text(f"extends: {CLEVER}\nname: heavy CLEVER\nlateral:\n  m: 440 kg\n",
                      encoding="utf-8")
     study = tmp_path / "study.yaml"
     study.write_text(f"name: v\nvehicle: {CLEVER}\nmethod: grid\ngrid_points: 2\n"
@@ -169,10 +175,10 @@ def test_variants_are_a_sampled_dimension(tmp_path):
                      encoding="utf-8")
     spec = load_study(study)
     s = sample(spec)
-    assert s.size == 4 and sorted(set(s.labels)) == ["clever", "heavy"]
+    assert s.size == 4 and sorted(set(s.labels)) == ["clever-eq57", "heavy"]
     result, _ = run_study(spec, s, jobs=1)
     # Vehicles that differ only in the variant differ in their gains.
-    a = [i for i in range(4) if s.labels[i] == "clever" and s.values[i, 0] == 0.1][0]
+    a = [i for i in range(4) if s.labels[i] == "clever-eq57" and s.values[i, 0] == 0.1][0]
     b = [i for i in range(4) if s.labels[i] == "heavy" and s.values[i, 0] == 0.1][0]
     assert not np.array_equal(result.K_dtheta[a], result.K_dtheta[b])
 
@@ -198,7 +204,7 @@ def test_nonlinear_checks_equal_a_direct_simulation(tmp_path):
     from tiltgain.nonlinear.runs import ControllerSetting, run_manoeuvre
     from tiltgain.units import kmh_to_ms
 
-    man = CLEVER.parent / "manoeuvres" / "step-ayd.yaml"
+    man = Path(__file__).resolve().parents[1] / "configs" / "manoeuvres" / "step-ayd.yaml"
     study = tmp_path / "study.yaml"
     study.write_text(f"name: c\nvehicle: {CLEVER}\nmethod: random\nsamples: 2\nseed: 4\n"
                      "parameters:\n  lateral.sigma_f: {uniform: [0.1 m, 0.25 m]}\n"

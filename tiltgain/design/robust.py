@@ -295,7 +295,7 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
     s = config.sweep
     if s.criterion not in ("no-rise", "below-demand", "monotone"):  # pragma: no cover
         raise ConfigError("--robust", "sweep.criterion", f"unknown criterion {s.criterion}")
-    if config.vehicle.hydraulics.actuator == "coupled":
+    if "coupled" in (config.vehicle.hydraulics.actuator, spec.base.vehicle.hydraulics.actuator):
         raise ConfigError("--robust", "hydraulics.actuator", "a robust schedule runs every "
                           "vehicle on the nominal demand gains, whose steady state moves with "
                           "Kδθ under the coupled tilt servo; the exact common gain is not "
