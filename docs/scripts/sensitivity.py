@@ -47,8 +47,8 @@ def main() -> None:
           + " | ".join(gains(Override("suspension.K_r_phi", "2000"))) + " |")
     print("| controller.R_w = 0.1 rad/rad | "
           + " | ".join(gains(Override("controller.R_w", "0.1"))) + " |")
-    print("| hydraulics.actuator = full | " + " | ".join(gains(Override("hydraulics.actuator", "full")))
-          + " |")
+    print("| hydraulics.actuator = full | "
+          + " | ".join(gains(Override("hydraulics.actuator", "full"))) + " |")
     print("| controller.steer_demand = kinematic | "
           + " | ".join(gains(Override("controller.steer_demand", "kinematic"))) + " |")
     print("| sweep.points_per_decade = 1000 | "
