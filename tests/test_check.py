@@ -69,7 +69,7 @@ def column(path, name):
 
 
 def next_float32(text):
-    """The float32 one ULP above the C literal ``text`` (``0.391807f``), as a 9-digit literal."""
+    """The float32 one ULP above the C literal ``text`` (``0.429538f``), as a 9-digit literal."""
     import numpy as np
 
     value = np.float32(float(text.rstrip("f")))
@@ -79,14 +79,14 @@ def next_float32(text):
 # One edit of a value per committed file: (file, old, new). In the C files one float ULP; in
 # the text formats the last printed digit.
 VALUE_EDITS = [
-    ("schedule.csv", "\n30.0,8.33333,0.391807,", "\n30.0,8.33333,0.391808,"),
-    ("schedule.meta.json", '"worst_excess_db": 13.341', '"worst_excess_db": 13.3411'),
-    ("schedule.json", '"K_dtheta": 0.268245', '"K_dtheta": 0.268246'),
-    ("schedule.h", "0.268245f", next_float32("0.268245f")),
-    ("schedule_cal.c", "0.268245f", next_float32("0.268245f")),
+    ("schedule.csv", "\n30.0,8.33333,0.429538,", "\n30.0,8.33333,0.429539,"),
+    ("schedule.meta.json", '"worst_excess_db": 13.7195', '"worst_excess_db": 13.7196'),
+    ("schedule.json", '"K_dtheta": 0.275392', '"K_dtheta": 0.275393'),
+    ("schedule.h", "0.275392f", next_float32("0.275392f")),
+    ("schedule_cal.c", "0.275392f", next_float32("0.275392f")),
     ("schedule_cal.h", "#define CLEVER_ALL_OK 0", "#define CLEVER_ALL_OK 1"),
-    ("schedule.dcm", "0.268245", "0.268246"),
-    ("schedule.cdfx", "<V>0.268245</V>", "<V>0.268246</V>"),
+    ("schedule.dcm", "0.275392", "0.275393"),
+    ("schedule.cdfx", "<V>0.275392</V>", "<V>0.275393</V>"),
     ("schedule.a2l", "clever_CM_RAD_PER_RAD 0.0 1.0", "clever_CM_RAD_PER_RAD 0.0 1.00001"),
 ]
 
@@ -106,7 +106,7 @@ def test_one_ulp_or_last_digit_edit_of_any_value_fails_naming_line_and_values(co
     a, b = (x.removeprefix("<V>").removesuffix("</V>") for x in (a, b))
     assert f"committed {b}, new {a}" in report       # the edited value, the value written again
     if name == "schedule.csv":
-        assert "at speed_kmh 30.0: K_dtheta: committed 0.391808, new 0.391807" in report
+        assert "at speed_kmh 30.0: K_dtheta: committed 0.429539, new 0.429538" in report
     assert "1 of 7 tables fail" in result.output
 
 
@@ -182,7 +182,7 @@ def test_other_settings_than_recorded_make_the_table_stale(copy, option, value, 
 
 def test_refined_table_is_checked_and_updated_refined(tmp_path):
     out = tmp_path / "refined"
-    options = ["--criterion", "monotone", "--speeds", "30,120"]
+    options = ["--criterion", "monotone", "--speeds", "30,120", "--actuator", "first-order"]
     result = CliRunner().invoke(app, ["sweep", str(CLEVER), *options, "--refine", "--out",
                                       str(out), "--no-plots", "-q"])
     assert result.exit_code == 0, result.output
@@ -202,7 +202,7 @@ def test_refined_table_is_checked_and_updated_refined(tmp_path):
 
 
 def test_tolerance_compares_values_and_says_so(copy, tmp_path):
-    edit(copy / "schedule.csv", "\n30.0,8.33333,0.391807,", "\n30.0,8.33333,0.39182,")
+    edit(copy / "schedule.csv", "\n30.0,8.33333,0.429538,", "\n30.0,8.33333,0.42955,")
     edit(copy / "schedule.h", "result = a + ((b - a) * weight);", "result = a;")
     exact = check(CLEVER, "--against", copy)
     assert exact.exit_code == 1
@@ -219,19 +219,19 @@ def test_tolerance_lists_the_value_beyond_it_with_row_and_column(copy, tmp_path)
     csv = copy / "schedule.csv"
     k = column(csv, "K_dtheta")
     scale = max(abs(float(v)) for v in k.values())
-    edit(csv, "\n30.0,8.33333,0.391807,", "\n30.0,8.33333,0.3925,")
-    scale = max(scale, 0.3925)
+    edit(csv, "\n30.0,8.33333,0.429538,", "\n30.0,8.33333,0.4305,")
+    scale = max(scale, 0.4305)
     report = tmp_path / "report.md"
     result = check(CLEVER, "--against", copy, "--tolerance", "--report", report)
     assert result.exit_code == 1, result.output
     assert "schedule.csv: DRIFT: 1 value beyond tolerance" in result.output
-    row = next(t for t in result.output.splitlines() if "K_dtheta" in t and "0.3925" in t)
+    row = next(t for t in result.output.splitlines() if "K_dtheta" in t and "0.4305" in t)
     fields = row.split()
-    assert fields[:4] == ["30.0", "K_dtheta", "0.3925", "0.391807"]
-    assert float(fields[4]) == pytest.approx(0.391807 - 0.3925, abs=1e-9)
-    assert float(fields[5]) == pytest.approx(1e-4 * scale + 1e-4 * 0.3925, rel=1e-2)
+    assert fields[:4] == ["30.0", "K_dtheta", "0.4305", "0.429538"]
+    assert float(fields[4]) == pytest.approx(0.429538 - 0.4305, abs=1e-9)
+    assert float(fields[5]) == pytest.approx(1e-4 * scale + 1e-4 * 0.4305, rel=1e-2)
     md = report.read_text(encoding="utf-8")
-    assert "| 30.0 | `K_dtheta` | 0.3925 | 0.391807 |" in md
+    assert "| 30.0 | `K_dtheta` | 0.4305 | 0.429538 |" in md
     assert "❌ 1 of 7 tables fail" in md
     # --rtol/--atol replace the defaults and imply --tolerance
     assert check(CLEVER, "--against", copy, "--rtol", "0.01").exit_code == 0
@@ -259,16 +259,16 @@ def test_tolerance_names_drift_in_every_format(copy):
     doc = json.loads((copy / "schedule.json").read_text(encoding="utf-8"))
     doc["rows"][i30]["status"] = "least-rise"
     (copy / "schedule.json").write_text(json.dumps(doc), encoding="utf-8")  # another layout
-    for name, old, new in [("schedule.dcm", "0.391807   0.268245", "0.3925   0.268245"),
-                           ("schedule.cdfx", "<V>0.268245</V>", "<V>0.2695</V>")]:
+    for name, old, new in [("schedule.dcm", "0.429538   0.275392", "0.4305   0.275392"),
+                           ("schedule.cdfx", "<V>0.275392</V>", "<V>0.2766</V>")]:
         edit(copy / name, old, new)
     result = check(CLEVER, "--against", copy, "--tolerance")
     assert result.exit_code == 1
     h_row = next(t for t in result.output.splitlines() if "0.45" in t)
-    assert h_row.split()[:4] == ["30.0", "K_dtheta", "0.45", "0.391807"]
+    assert h_row.split()[:4] == ["30.0", "K_dtheta", "0.45", "0.429538"]
     assert re.search(r"30.0\s+status\s+least-rise\s+ok", result.output)
-    assert re.search(r"30.0\s+K_dtheta\s+0.3925\s+0.391807", result.output)   # the DCM
-    assert re.search(r"40.0\s+K_dtheta\s+0.2695\s+0.268245", result.output)   # the CDFX
+    assert re.search(r"30.0\s+K_dtheta\s+0.4305\s+0.429538", result.output)   # the DCM
+    assert re.search(r"40.0\s+K_dtheta\s+0.2766\s+0.275392", result.output)   # the CDFX
     assert "schedule.csv: ok within tolerance" in result.output
 
 
@@ -397,7 +397,7 @@ def test_undecided_rows_are_exit_1(copy):
 
 
 def test_update_rewrites_the_committed_files(copy, tmp_path):
-    edit(copy / "schedule.csv", "\n30.0,8.33333,0.391807,", "\n30.0,8.33333,0.3925,")
+    edit(copy / "schedule.csv", "\n30.0,8.33333,0.429538,", "\n30.0,8.33333,0.4305,")
     edit(copy / "schedule.meta.json", '"held": 2', '"held": 3')
     (copy / "schedule.json").unlink()
     result = check(CLEVER, "--against", copy, "--update")
@@ -421,18 +421,18 @@ def sweep_all_formats(out, *options):
 
 
 MALFORMED = [
-    ("schedule.json", '"K_dtheta": 0.268245', '"K_dtheta": ' + "1" * 4400, "schedule.json:"),
-    ("schedule.json", '"K_dtheta": 0.268245', '"K_dtheta": 1e999', "out of range"),
-    ("schedule.json", '"K_dtheta": 0.268245', '"K_dtheta": NaN', "not a number"),
+    ("schedule.json", '"K_dtheta": 0.275392', '"K_dtheta": ' + "1" * 4400, "schedule.json:"),
+    ("schedule.json", '"K_dtheta": 0.275392', '"K_dtheta": 1e999', "out of range"),
+    ("schedule.json", '"K_dtheta": 0.275392', '"K_dtheta": NaN', "not a number"),
     ("schedule.h", "#define CLEVER_STATUS_HELD 1U",
      "#define CLEVER_STATUS_HELD 1.5.5", "CLEVER_STATUS_HELD"),
-    ("schedule.h", "0.268245f", "0.268_245f", "clever_k_dtheta"),
-    ("schedule.h", "0.268245f", "nanf", "clever_k_dtheta"),
-    ("schedule.csv", "\n30.0,8.33333,0.391807,", "\n30.0,8.33333,0.391_807,", "K_dtheta"),
-    ("schedule.csv", "\n30.0,8.33333,0.391807,", "\n30.0,8.33333,inf,", "K_dtheta"),
-    ("schedule.csv", "\n30.0,8.33333,0.391807,", "\n30.0,8.33333,-nan,", "K_dtheta"),
-    ("schedule.dcm", "0.268245", "0x1p3", "not a number"),
-    ("schedule.cdfx", "<V>0.268245</V>", "<V>1" + "0" * 50 + "</V>", "characters"),
+    ("schedule.h", "0.275392f", "0.275_392f", "clever_k_dtheta"),
+    ("schedule.h", "0.275392f", "nanf", "clever_k_dtheta"),
+    ("schedule.csv", "\n30.0,8.33333,0.429538,", "\n30.0,8.33333,0.429_538,", "K_dtheta"),
+    ("schedule.csv", "\n30.0,8.33333,0.429538,", "\n30.0,8.33333,inf,", "K_dtheta"),
+    ("schedule.csv", "\n30.0,8.33333,0.429538,", "\n30.0,8.33333,-nan,", "K_dtheta"),
+    ("schedule.dcm", "0.275392", "0x1p3", "not a number"),
+    ("schedule.cdfx", "<V>0.275392</V>", "<V>1" + "0" * 50 + "</V>", "characters"),
     ("schedule.a2l", "clever_CM_RAD_PER_RAD 0.0 1.0", "clever_CM_RAD_PER_RAD 0.0 1_0",
      "not a number"),
     ("schedule.meta.json", '"settings": "--format', '"settings": "--frobnicate', "settings"),

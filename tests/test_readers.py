@@ -47,10 +47,11 @@ def outputs(tmp_path_factory):
     run("compare", CLEVER, ROOT / "configs" / "variants" / "rear-tyres.yaml", "--out",
         base / "cmp", "--no-plots", "-q", "--speeds", "30,60")
     study = base / "study.yaml"
-    study.write_text(f"name: t\nvehicle: {CLEVER}\nmethod: lhs\nsamples: 4\nseed: 1\n"
+    eq57 = ROOT / "tests" / "golden" / "clever-eq57.yaml"   # --robust is not on coupled
+    study.write_text(f"name: t\nvehicle: {eq57}\nmethod: lhs\nsamples: 4\nseed: 1\n"
                      "parameters:\n  lateral.sigma_f: {uniform: [0.15 m, 0.25 m]}\n",
                      encoding="utf-8")
-    run("sweep", CLEVER, "--robust", study, "--out", base / "robust", "--no-plots", "-q",
+    run("sweep", eq57, "--robust", study, "--out", base / "robust", "--no-plots", "-q",
         "--speeds", "30,60")
     return {"schedule": base / "sweep" / "schedule.csv",
             "schedule2": base / "sweep2" / "schedule.csv",
