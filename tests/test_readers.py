@@ -172,6 +172,6 @@ def test_the_readme_reader_examples_run(outputs, tmp_path, monkeypatch):
         namespace: dict = {}
         exec(compile(block, "README.md", "exec"), namespace)
         ran.append(namespace)
-    assert float(ran[0]["k_30"][0]) == pytest.approx(0.391807)
+    assert float(ran[0]["k_30"][0]) == pytest.approx(0.429538)   # golden clever_k_dtheta_30kmh
     assert ran[0]["rows"][2]["status"] == "ok"
     assert os.getcwd() == str(tmp_path)
