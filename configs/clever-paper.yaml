@@ -29,6 +29,7 @@ lateral:
     assumed: >-
       not used under tyre_lag front-only (that axle is not lagged); the default file's value, kept for --set lateral.tyre_lag=both-axles
 hydraulics:
+  actuator: first-order                    # eq 57, the paper's design model (section 3.4); clever.yaml designs on coupled
   K_xv:
     value: 0.458256 1/rad
     assumed: >-

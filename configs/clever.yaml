@@ -85,6 +85,15 @@ hydraulics:                                # section 3.4, valve and actuator (eq
       tau = 0.254 s in both models (a lag like the first-order fit of figure 12). Chosen with
       the relaxation lengths so that the default sweep gives K_dtheta near the paper's 0.4 at
       30 km/h (docs/tilt-loop.md)
+  actuator:                                # tilt servo of the design: first-order (eq 57), second-order, coupled, full
+    value: coupled
+    assumed: >-
+      a choice, not the paper's (it designs on eq 57, configs/clever-paper.yaml): eqs 54-55
+      with the cabin's moment of eq 33 on the piston, the servo this file's own non-linear
+      check reduces to at rest (tiltgain linearise: equal to 1e-10). Eq 57 misses it by the
+      cabin inertia on the oil column (4.97 Hz, zeta 0.39; theta/theta_d -91 deg at 2 Hz
+      against -73 deg) and compare-models' tilt chirp by NRMS 0.42/0.33/0.24 against
+      0.18/0.14/0.07 (docs/tilt-loop.md, docs/model.md)
 
 controller:                                # sections 2 and 3.5 (eqs 5, 6, 58)
   K_theta:                                 # Kθ   tilt demand gain, θd = Kθ·ayd/g
@@ -100,7 +109,6 @@ controller:                                # sections 2 and 3.5 (eqs 5, 6, 58)
   steer_demand: compensated                # kinematic (eq 6) fails above ~57 km/h: docs/model.md
 
 model:
-  actuator: first-order                    # first-order (eq 57) or full (eq 56)
   g:
     value: 9.81 m/s^2
     assumed: standard gravity to three figures; not in Table 1
@@ -175,7 +183,7 @@ sweep:                                     # section 7, figure 32
   infeasible:                              # rows where no gain meets the criterion (docs/vehicle-file.md)
     value: hold
     assumed: >-
-      not in the paper; below V* (about 21 km/h) no gain meets no-rise, and the paper's
+      not in the paper; below V* (about 28 km/h) no gain meets no-rise, and the paper's
       schedule levels off towards low speed (figure 32), so such rows are held at K*, the gain
       at the feasibility boundary V* (the lowest speed where some gain meets the criterion):
       a gain set by the vehicle and the criterion, not by the table's speeds, and continuous

@@ -154,7 +154,7 @@ def test_state_space_has_the_frequency_response_of_the_model(speed_kmh, actuator
     from tiltgain.linear.controller import controller_gains
     from tiltgain.linear.vehicle_system import plant_response, vehicle_blocks
 
-    cfg = load_config(CLEVER, [Override("model.actuator", actuator, "test")])
+    cfg = load_config(CLEVER, [Override("hydraulics.actuator", actuator, "test")])
     v, speed = cfg.vehicle, speed_kmh / 3.6
     f = np.logspace(-2, 1.5, 25)
     p = plant(v, speed)

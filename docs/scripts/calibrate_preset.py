@@ -356,7 +356,10 @@ def preset_block(s: Scan, i: int, reading: str = READING) -> str:
                       "lateral.tyre_lag=both-axles"]
         elif name == lagged or lagged is None:
             lines += [f"  {name}:", f"    value: {value:g} m", f"    assumed: >-\n      {why}"]
-    lines += ["hydraulics:", "  K_xv:", f"    value: {xv:.6g} 1/rad",
+    lines += ["hydraulics:",
+              "  actuator: first-order                    # eq 57, the paper's design model "
+              "(section 3.4); clever.yaml designs on coupled",
+              "  K_xv:", f"    value: {xv:.6g} 1/rad",
               f"    assumed: >-\n      tau = {s.tau[i]:g} s of eq 57 with K_q above; {why}",
               END]
     return "\n".join(lines) + "\n"

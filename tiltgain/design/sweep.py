@@ -46,7 +46,7 @@ from ..linear.response import (
     check_open_loop,
     vehicle_response,
 )
-from ..linear.vehicle_system import check_finite
+from ..linear.vehicle_system import check_finite, check_steering_loop
 from ..units import kmh_to_ms, ms_to_kmh
 from .batch import decide, hold_gains
 from .between import BetweenCheck, Plant, between_check, check_note, check_speeds_ms
@@ -54,7 +54,7 @@ from .boundary import find_boundaries
 from .feasibility import Boundary
 from .intervals import batch_minimum_gain
 from .monotone import monotone_gain
-from .optimiser import GainChoice
+from .optimiser import GainChoice, minimum_gain
 from .rows import schedule_rows
 from .rowsolve import (
     OK,
@@ -98,12 +98,17 @@ def gain_choice(config: Config, response: VehicleResponse) -> GainChoice:
         Where no gain meets the criterion, the gain of least worst excess, not feasible.
     """
     s = config.sweep
-    rows = Rows(a=response.ay_dtc[None], b=response.ay_per_gain[None],
-                steady=np.array([response.ay_steady]), stable=np.ones(1, dtype=bool),
-                shape=(1, 1))
+    if response.coupled and response.loop is not None:
+        rows = Rows.of(response.loop, np.ones((1, 1), dtype=bool))
+    else:
+        rows = Rows(a=response.ay_dtc[None], b=response.ay_per_gain[None],
+                    steady=np.array([response.ay_steady]), stable=np.ones(1, dtype=bool),
+                    shape=(1, 1))
     d = optimise_rows(config, rows)
     if d.feasible[0]:
         return GainChoice(float(d.gain[0]), True, float(d.rise_db[0]), int(d.rise_index[0]))
+    if rows.c is not None:
+        return minimum_gain(rows.bounds(s.criterion, 0), s.tol, s.k_max)
     if s.criterion == "monotone":
         m = monotone_gain(rows.a, rows.b, s.tol, s.k_max)
         return GainChoice(m.gain, False, m.rise_db, m.rise_index)
@@ -211,6 +216,7 @@ def _design(config: Config, plant: Plant, speeds: FloatArray,
         search_least_rise(config, rows, d, need)
     else:
         search_reference(config, [(rows, d, np.flatnonzero(need))])
+    check_steering_loop(ol.blocks, d.gain)
     statuses = [STATUSES[c] for c in d.status]
     out = schedule_rows(speeds, plant.freq_hz, cl, dtc, d.gain, statuses, d.rise_db)
     reports = []

@@ -44,7 +44,7 @@ def schedule_figure(schedule: Schedule):
     status = np.array([r.status for r in schedule.rows])
     law = c.vehicle.controller.steer_demand
     title = wrapped(f"{c.name}\n{c.sweep.criterion} criterion, {law} steer demand, "
-                    f"{servo_text(c.vehicle.model.actuator)}, "
+                    f"{servo_text(c.vehicle.hydraulics.actuator)}, "
                     f"{c.sweep.band[0]:g}-{c.sweep.band[1]:g} Hz", 6.4 * 0.95, 9)
     styles = {"ok": ("o", "C0", None, "ok: meets the criterion"),
               "held": ("s", "C4", "white", "held: the gain K* at the feasibility boundary V*"),
@@ -89,8 +89,10 @@ def _legend_above(ax: Any) -> Any:
 
 
 SERVO_MODELS = {"first-order": "first-order tilt servo (eq 57)",
-                "full": "full hydraulic tilt servo (eq 56)"}
-"""How a title names each tilt servo model (``model.actuator``)."""
+                "second-order": "second-order tilt servo (eq 56, cabin inertia on the piston)",
+                "coupled": "coupled tilt servo (eqs 54-55, piston load of eq 33)",
+                "full": "unloaded hydraulic tilt servo (eq 56, piston alone)"}
+"""How a title names each tilt servo model (``hydraulics.actuator``)."""
 
 
 def servo_text(actuator: str) -> str:

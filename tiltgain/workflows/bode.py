@@ -79,7 +79,7 @@ def write_bode(config: str | Path, speed: float, out: str | Path, *,
             kmh = ms_to_kmh(speed)
             law = cfg.vehicle.controller.steer_demand
             save(bode_figure(data, f"{cfg.name}: {kmh:g} km/h, {law} steer demand, "
-                                   f"{servo_text(cfg.vehicle.model.actuator)} (shaded: "
+                                   f"{servo_text(cfg.vehicle.hydraulics.actuator)} (shaded: "
                                    "criterion band)"),
                  stage / "bode.png", png_metadata(cfg, f"bode {kmh:g} km/h"))
             names.append("bode.png")

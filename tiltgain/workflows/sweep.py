@@ -303,7 +303,7 @@ def _plots(schedule: Schedule, stage: Path, plotter: PlotWorker | InProcessPlott
     submit_sweep_figures(plotter, schedule, (stage / "schedule.png",
                                              png_metadata(cfg, "schedule")),
                          items, targets, f"DTC and the scheduled gain, {law} steer demand, "
-                                         f"{servo_text(cfg.vehicle.model.actuator)}; shaded: "
+                                         f"{servo_text(cfg.vehicle.hydraulics.actuator)}; shaded: "
                                          "criterion band")
     plotter.finish()
     return names

@@ -157,7 +157,8 @@ def load_study(path: str | Path, base: Config | None = None) -> StudySpec:
     for v in variants_raw:
         cfg = load_config(referenced_file(where_in(source, data, "variants"), "variants", v,
                                           here))
-        for what, a, b in (("actuator", cfg.vehicle.model.actuator, base.vehicle.model.actuator),
+        for what, a, b in (("actuator", cfg.vehicle.hydraulics.actuator,
+                            base.vehicle.hydraulics.actuator),
                            ("steer demand law", cfg.vehicle.controller.steer_demand,
                             base.vehicle.controller.steer_demand)):
             if a != b:

@@ -85,7 +85,7 @@ def bode_mat(config: Config, data: BodeData, plant: StateSpace,
                       config, f"{ms_to_kmh(data.speed):g} km/h", f"steer demand {law}"),
                   "config_sha256": config.digest(), "vehicle": config.name,
                   "chain": chain_names(config), "overrides": overrides_text(config.overrides),
-                  "steer_demand": law, "actuator": config.vehicle.model.actuator,
+                  "steer_demand": law, "actuator": config.vehicle.hydraulics.actuator,
                   "speed_kmh": ms_to_kmh(data.speed)}
     return state_space_mat(systems, provenance)
 

@@ -53,7 +53,7 @@ def sweep_settings(cfg: Config) -> dict[str, Any]:
     s = cfg.sweep
     return {"criterion": s.criterion, "tol_db": s.tol,
             "steer_demand": cfg.vehicle.controller.steer_demand,
-            "actuator": cfg.vehicle.model.actuator, "band_hz": list(s.band),
+            "actuator": cfg.vehicle.hydraulics.actuator, "band_hz": list(s.band),
             "points_per_decade": s.points_per_decade, "k_max": s.k_max,
             "infeasible": s.infeasible, "speeds_kmh": list(s.speeds)}
 
