@@ -6,6 +6,7 @@ where one is installed."""
 from __future__ import annotations
 
 import base64
+import html
 import io
 import json
 import shlex
@@ -343,8 +344,9 @@ def test_study_report_summary_is_the_json(tmp_path):
     text = (out / "report.html").read_text(encoding="utf-8")
     page = Parsed(text)
     _self_contained(page, text)
-    records = [{"speed_kmh": v, **doc["summary"][k]}
-               for k, v in zip(doc["summary"], doc["speeds_kmh"], strict=True)]
+    speeds = doc["statistics"]["speeds"]
+    records = [{"speed_kmh": v, **speeds[k]}
+               for k, v in zip(speeds, doc["speeds_kmh"], strict=True)]
     assert _table_equals_json(page.tables["study"], records) == 7 * len(records)
     assert [img["data-name"] for img in page.images] == ["study.png"]
     assert _png_from(page.images[0]) == (out / "study.png").read_bytes()
@@ -355,17 +357,21 @@ def test_study_report_summary_is_the_json(tmp_path):
     assert (tmp_path / "r.html").read_bytes() == (out / "report.html").read_bytes()
 
 
-def test_boundary_fields_of_schedule_json_are_shown_whatever_their_layout(swept):
-    """V* and K* as structured fields (a mapping or top-level numbers) reach the page's
-    boundary section exactly."""
+def test_the_feasibility_boundary_of_schedule_json_is_shown_exactly(swept):
+    """schedule.json's ``feasibility_boundary`` (V*, K*, its state and its text) reaches the
+    page's boundary section exactly."""
     from tiltgain.io.reports.design_report import sweep_page
     from tiltgain.io.reports.page import page_html
 
     doc = json.loads((swept / "schedule.json").read_text(encoding="utf-8"))
-    doc["feasibility_boundary"] = {"V_star_kmh": 20.9561, "K_star": 0.934857}
-    doc["V_star_kmh"] = 20.9561
-    page = Parsed(page_html(sweep_page(doc)))
-    table = page.tables["boundary-feasibility_boundary"]
-    assert {r[0]["text"]: float(r[1]["value"]) for r in table["rows"]} == {
-        "V_star_kmh": 20.9561, "K_star": 0.934857}
-    assert float(page.tables["boundary"]["rows"][0][1]["value"]) == 20.9561
+    fb = doc["feasibility_boundary"]
+    assert fb["state"] == "found"
+    text = page_html(sweep_page(doc))
+    page = Parsed(text)
+    shown = {r[0]["text"]: r[1] for r in page.tables["boundary"]["rows"]}
+    assert float(shown["feasible_from_kmh"]["value"]) == fb["feasible_from_kmh"]
+    assert float(shown["feasible_from_K_dtheta"]["value"]) == fb["feasible_from_K_dtheta"]
+    assert shown["state"]["text"] == "found"
+    assert html.escape(fb["text"], quote=False) in text
+
+

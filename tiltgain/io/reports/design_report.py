@@ -333,10 +333,10 @@ STUDY_COLUMNS: tuple[tuple[str, str], ...] = (
 
 def study_page(doc: Mapping[str, Any], images: Mapping[str, bytes] | None = None,
                files: Sequence[str] = ("study.json",)) -> Page:
-    """The report of ``study``, from study.json's summary (and study.png, checks.png)."""
+    """The report of ``study``, from study.json's ``statistics`` (and study.png, checks.png)."""
     images = images or {}
     speeds = doc.get("speeds_kmh", [])
-    summary = doc.get("summary", {})
+    summary = doc.get("statistics", {}).get("speeds", {})
     records = []
     for key, speed in zip(summary, speeds, strict=False):
         records.append({"speed_kmh": speed, **summary[key]})
