@@ -566,8 +566,10 @@ def test_every_grid_under_the_whole_matrix(tmp_path, grid_list):
                                              ("30,65,120", "below-demand")])
 def test_refined_tables_compile_and_interpolate(tmp_path, grid, criterion):
     cc = _need("gcc")
+    eq57 = ([Override("hydraulics.actuator", "first-order")] if criterion == "monotone"
+            else [])   # monotone is not offered on the coupled servo
     sched = sweep(load_config(CLEVER, [Override("sweep.speeds", grid),
-                                       Override("sweep.criterion", criterion)]),
+                                       Override("sweep.criterion", criterion), *eq57]),
                   refine=True, max_rows=24)
     tables = write_tables(tmp_path, [sched, sched], forms=["h", "c"])
     for opt in OPTIMISATIONS:
