@@ -24,9 +24,9 @@ from tiltgain.design.optimiser import (
 )
 from tiltgain.design.sweep import frequency_grid, sweep
 from tiltgain.io.inputs.vehicle_file import load_config
+from tiltgain.linear.closed_loop import closed_loop_response, vehicle_response
 from tiltgain.linear.param_set import ParamSet
 from tiltgain.linear.rational import hurwitz, poly_at_jw
-from tiltgain.linear.response import closed_loop_response, vehicle_response
 
 CLEVER = Path(__file__).resolve().parents[1] / "configs" / "clever.yaml"
 

@@ -17,8 +17,8 @@ from tiltgain.design.bode import bode_data, line_label, with_dtc
 from tiltgain.design.sweep import DTC_LAW, sweep
 from tiltgain.io.formats.schedule_files import schedule_json, schedule_meta_json
 from tiltgain.io.inputs.vehicle_file import load_config
+from tiltgain.linear.closed_loop import vehicle_response
 from tiltgain.linear.controller import demand_gains, lateral_acceleration_demand
-from tiltgain.linear.response import vehicle_response
 from tiltgain.linear.tilt_actuator import tilt_time_constant
 from tiltgain.nonlinear.compare import compare_models
 from tiltgain.nonlinear.hydraulics import null_flow_gain

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from tiltgain.linear.cabin_moment import cabin_moment, tilt_geometry
+from tiltgain.linear.closed_loop import vehicle_response
 from tiltgain.linear.controller import demand_gains
 from tiltgain.linear.lateral_dynamics import lateral_dynamics, understeer_gradient
-from tiltgain.linear.response import vehicle_response
 from tiltgain.linear.suspension import rear_suspension
 from tiltgain.linear.tilt_actuator import tilt_servo, tilt_time_constant, valve_actuator
 

@@ -16,7 +16,7 @@ from tiltgain.design.optimiser import (
 )
 from tiltgain.design.sweep import frequency_grid, sweep
 from tiltgain.io.inputs.vehicle_file import load_config
-from tiltgain.linear.response import vehicle_response
+from tiltgain.linear.closed_loop import vehicle_response
 
 
 def scan_smallest(b: Bounds, level: float, k_max: float, n: int = 200001) -> float | None:

@@ -577,7 +577,7 @@ def test_writers_refuse_non_finite_numbers():
 def test_a_block_with_a_non_finite_response_names_block_and_speed(clever):
     import dataclasses
 
-    from tiltgain.linear.response import vehicle_response
+    from tiltgain.linear.closed_loop import vehicle_response
 
     # bypass the file's ranges, as a library caller could
     lat = dataclasses.replace(clever.vehicle.lateral, C_alpha_f=5e-324)

@@ -17,9 +17,9 @@ from tiltgain.design.sampling import Distribution, StudySpec, sample
 from tiltgain.design.sweep import frequency_grid
 from tiltgain.errors import ConfigError
 from tiltgain.io.inputs.study_file import load_study
+from tiltgain.linear.closed_loop import closed_loop_response
 from tiltgain.linear.controller import demand_gains
 from tiltgain.linear.param_set import ParamSet
-from tiltgain.linear.response import closed_loop_response
 
 _BUNDLED = Path(__file__).resolve().parents[1] / "configs" / "clever.yaml"
 # A robust schedule is not offered on the coupled servo (its common demand gains move every

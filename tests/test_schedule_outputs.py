@@ -20,8 +20,8 @@ from tiltgain.design.sweep import frequency_grid, sweep
 from tiltgain.io.formats.schedule_files import schedule_csv, schedule_json, schedule_meta_json
 from tiltgain.io.inputs.schedule_file import read_schedule_csv
 from tiltgain.io.inputs.vehicle_file import load_config
+from tiltgain.linear.closed_loop import vehicle_response
 from tiltgain.linear.controller import GainTable, controller_gains
-from tiltgain.linear.response import vehicle_response
 
 CLEVER = Path(__file__).resolve().parents[1] / "configs" / "clever.yaml"
 

@@ -10,8 +10,8 @@ import pytest
 from tiltgain.design.brute_force import brute_force_gain, closed_loop_ay
 from tiltgain.design.schedule import frequency_grid
 from tiltgain.design.sweep import gain_choice, sweep
+from tiltgain.linear.closed_loop import vehicle_response
 from tiltgain.linear.controller import controller_gains
-from tiltgain.linear.response import vehicle_response
 from tiltgain.linear.tilt_actuator import tilt_time_constant
 from tiltgain.linear.vehicle_system import tilt_response, vehicle_blocks
 from tiltgain.nonlinear.linearise import (

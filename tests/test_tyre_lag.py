@@ -193,7 +193,7 @@ def test_the_committed_preset_meets_every_constraint_through_the_scalar_paths(ca
     """Independent of the scan's batched code: the preset as written, one vehicle."""
     from tiltgain.design.schedule import frequency_grid
     from tiltgain.design.sweep import dtc_response, sweep
-    from tiltgain.linear.response import vehicle_response
+    from tiltgain.linear.closed_loop import vehicle_response
     from tiltgain.linear.tilt_actuator import tilt_time_constant
 
     cfg = load_config(PRESET, [Override("sweep.speeds", "30 km/h")])

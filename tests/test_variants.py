@@ -210,7 +210,7 @@ def test_neutral_rear_steer_makes_the_understeer_gradient_zero():
     # ay/ayd = (L/V^2 - (Kdr - Ctf/Caf) Ktheta/g) / (L/V^2 + Kus))
     import numpy as np
 
-    from tiltgain.linear.response import vehicle_response
+    from tiltgain.linear.closed_loop import vehicle_response
 
     # the closed form is the paper's rigid servo (eq 57): under coupled the valve's Kc droops
     # the tilt in a steady turn (docs/tilt-loop.md)

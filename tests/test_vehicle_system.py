@@ -7,8 +7,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from tiltgain.linear.closed_loop import vehicle_response
 from tiltgain.linear.lti import closed_loop, plant
-from tiltgain.linear.response import vehicle_response
 from tiltgain.linear.vehicle_system import plant_response, vehicle_blocks
 
 # On the servos whose closed loop is a cascade (eq 57 and eq 56): python-control's

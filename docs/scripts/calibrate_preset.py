@@ -45,9 +45,10 @@ import numpy as np
 from tiltgain import Override, load_config
 from tiltgain.design.batch import batch_sweep
 from tiltgain.design.schedule import frequency_grid
+from tiltgain.linear.closed_loop import closed_loop_response
 from tiltgain.linear.controller import lateral_acceleration_demand
 from tiltgain.linear.param_set import ParamSet
-from tiltgain.linear.response import closed_loop_response, demand, open_loop
+from tiltgain.linear.response import demand, open_loop
 from tiltgain.linear.tilt_actuator import tilt_time_constant
 from tiltgain.linear.vehicle_system import model_blocks
 

@@ -22,10 +22,11 @@ import numpy as np
 from tiltgain import Override, compare_models, load_config, load_manoeuvre, manoeuvre_metrics, sweep
 from tiltgain.design.sweep import DTC_LAW, dtc_response, frequency_grid
 from tiltgain.linear.cabin_moment import tilt_geometry
+from tiltgain.linear.closed_loop import vehicle_response
 from tiltgain.linear.controller import controller_gains
 from tiltgain.linear.param_set import ParamSet
 from tiltgain.linear.rational import Rational, RationalRow, coefficients
-from tiltgain.linear.response import demand, open_loop, vehicle_response
+from tiltgain.linear.response import demand, open_loop
 from tiltgain.linear.suspension import bearing_reaction_mass, rear_cog_above_bearing
 from tiltgain.linear.tilt_actuator import tilt_time_constant
 from tiltgain.linear.vehicle_system import model_blocks

@@ -18,8 +18,8 @@ import numpy as np
 
 from tiltgain import Override, load_config
 from tiltgain.design.sweep import frequency_grid, gain_choice
+from tiltgain.linear.closed_loop import vehicle_response
 from tiltgain.linear.lateral_dynamics import lateral_dynamics
-from tiltgain.linear.response import vehicle_response
 from tiltgain.linear.tilt_actuator import tilt_time_constant
 from tiltgain.linear.vehicle_system import vehicle_blocks
 

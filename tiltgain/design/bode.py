@@ -14,7 +14,7 @@ import numpy.typing as npt
 
 from ..config import Config
 from ..errors import ModelError
-from ..linear.response import vehicle_response
+from ..linear.closed_loop import vehicle_response
 from ..units import ms_to_kmh
 from .sweep import DTC_LAW, frequency_grid, gain_choice
 

@@ -27,10 +27,11 @@ import numpy as np
 
 from ..config import Config
 from ..errors import ConfigError
+from ..linear.closed_loop import closed_loop_response
 from ..linear.controller import demand_gains
 from ..linear.param_set import FloatArray, ParamSet
 from ..linear.rational import BoolArray, ComplexArray
-from ..linear.response import check_open_loop, closed_loop_response
+from ..linear.response import check_open_loop
 from ..units import ms_to_kmh
 from .between import Plant
 from .intervals import batch_minimum_gain, interval_range, level_free

@@ -39,13 +39,9 @@ import numpy as np
 import numpy.typing as npt
 
 from ..config import Config
+from ..linear.closed_loop import VehicleResponse, vehicle_response
 from ..linear.param_set import FloatArray, ParamSet
-from ..linear.response import (
-    VehicleResponse,
-    check_closed_loop,
-    check_open_loop,
-    vehicle_response,
-)
+from ..linear.response import check_closed_loop, check_open_loop
 from ..linear.vehicle_system import check_finite, check_steering_loop
 from ..units import kmh_to_ms, ms_to_kmh
 from .batch import decide, hold_gains
