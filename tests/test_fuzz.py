@@ -457,7 +457,7 @@ _ADDRESS = re.compile(r"^tcp://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9.-]+):[0-9]{1,5}$")
               st.one_of(st.integers(-5, 70000).map(str), st.text(max_size=8)))))
 def test_a_scheduler_address_is_written_out_or_refused_in_one_line(text):
     from tiltgain.errors import EnvironmentSetupError
-    from tiltgain.workflows.study_executor import scheduler_address
+    from tiltgain.workflows.study_backends import scheduler_address
 
     try:
         address = scheduler_address(text)

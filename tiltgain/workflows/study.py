@@ -26,7 +26,8 @@ from ..io.staging import check_out, staged_output, write_text
 from ..io.staging.chunk_cache import ChunkCache, default_cache
 from ..io.staging.output_folder import out_error
 from .progress import ProgressCallback
-from .study_executor import SCHEDULER_TIMEOUT, StudyRunner, scheduler_address
+from .study_backends import SCHEDULER_TIMEOUT, scheduler_address
+from .study_executor import StudyRunner
 
 if TYPE_CHECKING:
     from ..plots.worker import InProcessPlotter, PlotWorker
