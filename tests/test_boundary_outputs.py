@@ -91,7 +91,7 @@ def grids():
 def test_every_format_records_the_same_v_star_and_k_star_on_every_grid(grids, tmp_path):
     star = grids[10].feasible_from
     assert star.state == "found"
-    assert 20.9 < star.speed_kmh < 21.0 and abs(star.speed_kmh / TOLERANCE_KMH % 1) == 0
+    assert 27.9 < star.speed_kmh < 28.0 and abs(star.speed_kmh / TOLERANCE_KMH % 1) == 0
     for step, s in grids.items():
         f = s.feasible_from
         assert (f.state, f.speed_kmh, f.gain) == (star.state, star.speed_kmh, star.gain), step
@@ -189,8 +189,11 @@ def test_compare_lists_v_star_and_the_failing_stretches_per_file(cli, tmp_path):
     assert [x["from_kmh"] for x in first["between_breakpoints"]["failing_stretches"]] == \
         [x.from_kmh for x in base.check.stretches]
     md = (tmp_path / "c" / "compare.md").read_text()
-    assert re.search(r"^\| clever \| 20\.9561 \| 0\.934857 \| 10-20 km/h: no gain meets", md,
-                     re.M)
+    f = base.feasible_from
+    first_stretch = base.check.stretches[0]
+    assert re.search(rf"^\| clever \| {re.escape(f'{f.speed_kmh:.6g}')} \| "
+                     rf"{re.escape(f'{f.gain:.6g}')} \| {first_stretch.from_kmh:g}-"
+                     rf"{first_stretch.to_kmh:g} km/h: no gain meets", md, re.M)
 
 
 @pytest.mark.parametrize("speeds", ["10:120:10", "10:120:5", "18:31:1", "30,120", "10:60:25"])
@@ -229,14 +232,14 @@ def test_check_names_v_star_old_and_new_when_the_vehicle_moves_it(cli, tmp_path)
     assert "    value: 0.4 m\n" in text           # lateral.sigma_r
     vehicle.write_text(text.replace("    value: 0.4 m\n", "    value: 0.42 m\n", 1))
     moved = sweep(load_config(vehicle)).feasible_from
-    assert abs(moved.speed_kmh - 20.9561) > 0.1
+    assert abs(moved.speed_kmh - 27.9148) > 0.1
     for extra in ((), ("--tolerance",)):
         result = cli("check", vehicle, "--against", out, *extra)
         assert result.exit_code == 1
         lines = [x for x in result.output.splitlines() if "V* (the feasibility boundary) changed"
                  in x]
         assert len(lines) == 7, result.output            # one per format
-        assert all(f"20.9561 km/h → {moved.speed_kmh:.6g} km/h" in x for x in lines)
+        assert all(f"27.9148 km/h → {moved.speed_kmh:.6g} km/h" in x for x in lines)
         assert "held gains changed" in result.output
 
 
@@ -245,22 +248,22 @@ def test_check_names_a_held_gain_edit_and_a_v_star_edit(cli, tmp_path):
     result = cli("check", vehicle, "--against", out)
     assert result.exit_code == 0, result.output
     csv = (out / "schedule.csv").read_text()
-    (out / "schedule.csv").write_text(csv.replace("10.0,2.77778,0.934857,", "10.0,2.77778,0.93486,"
+    (out / "schedule.csv").write_text(csv.replace("10.0,2.77778,0.556194,", "10.0,2.77778,0.55619,"
                                                   , 1))
     header = (out / "schedule.h").read_text()
-    assert "_FEASIBLE_FROM_KMH 20.9561f" in header
-    (out / "schedule.h").write_text(header.replace("_FEASIBLE_FROM_KMH 20.9561f",
-                                                   "_FEASIBLE_FROM_KMH 20.9562f"))
+    assert "_FEASIBLE_FROM_KMH 27.9148f" in header
+    (out / "schedule.h").write_text(header.replace("_FEASIBLE_FROM_KMH 27.9148f",
+                                                   "_FEASIBLE_FROM_KMH 27.9149f"))
     result = cli("check", vehicle, "--against", out)
     assert result.exit_code == 1
     assert "held gains changed (rows that no gain meets the criterion at, held at the " \
-           "feasibility boundary's gain): 10.0 km/h 0.93486 → 0.934857" in result.output
-    assert "V* (the feasibility boundary) changed: 20.9562 km/h → 20.9561 km/h" in result.output
+           "feasibility boundary's gain): 10.0 km/h 0.55619 → 0.556194" in result.output
+    assert "V* (the feasibility boundary) changed: 27.9149 km/h → 27.9148 km/h" in result.output
     # within the documented tolerance of V* (rtol 1e-4) and of a gain, --tolerance passes
     result = cli("check", vehicle, "--against", out, "--tolerance")
     assert result.exit_code == 0, result.output
-    (out / "schedule.h").write_text(header.replace("_FEASIBLE_FROM_KMH 20.9561f",
-                                                   "_FEASIBLE_FROM_KMH 20.99f"))
+    (out / "schedule.h").write_text(header.replace("_FEASIBLE_FROM_KMH 27.9148f",
+                                                   "_FEASIBLE_FROM_KMH 27.99f"))
     result = cli("check", vehicle, "--against", out, "--tolerance")
     assert result.exit_code == 1
-    assert "V* (the feasibility boundary) changed: 20.99 km/h → 20.9561 km/h" in result.output
+    assert "V* (the feasibility boundary) changed: 27.99 km/h → 27.9148 km/h" in result.output

@@ -34,6 +34,8 @@ from tiltgain.io.staging.output_folder import read_manifest
 
 ROOT = Path(__file__).resolve().parents[1]
 CLEVER = ROOT / "configs" / "clever.yaml"
+EQ57 = ROOT / "tests" / "golden" / "clever-eq57.yaml"
+"""The bundled file on eq 57 (sweep --robust needs the first-order servo)."""
 STEP = ROOT / "configs" / "manoeuvres" / "step-ayd.yaml"
 SECRET = "hunter2-do-not-print"
 
@@ -390,7 +392,7 @@ def test_two_studies_on_one_out_do_not_crash(tmp_path):
 
 def test_sampled_vehicles_that_fail_the_cross_checks_are_rows_without_gains(cli, tmp_path):
     study = tmp_path / "mc.yaml"
-    study.write_text(f"name: mc\nvehicle: {CLEVER}\nmethod: sobol\nsamples: 16\nseed: 3\n"
+    study.write_text(f"name: mc\nvehicle: {EQ57}\nmethod: sobol\nsamples: 16\nseed: 3\n"
                      "parameters:\n  cabin.m_c: {uniform: [200 kg, 450 kg]}\n", encoding="utf-8")
     out = tmp_path / "out"
     result = cli("study", study, "--out", out, "--jobs", "1")
@@ -425,7 +427,7 @@ def test_sampled_vehicles_that_fail_the_cross_checks_are_rows_without_gains(cli,
         assert r["vehicle_check"].split("<")[0].split("=")[0] in one_line(
             cli("validate", CLEVER, "--set", f"cabin.m_c={m_c}"))
     # sweep --robust leaves them out and says so
-    robust = cli("sweep", CLEVER, "--robust", study, "--out", tmp_path / "r", "--no-plots")
+    robust = cli("sweep", EQ57, "--robust", study, "--out", tmp_path / "r", "--no-plots")
     assert robust.exit_code == 0, robust.output
     assert f"{len(bad)} of 16 sampled vehicles fail a cross-check" in robust.output
     assert f"robust over {1 + len(good)} vehicles" in robust.output
@@ -795,10 +797,10 @@ def test_robust_tables_count_the_samples_that_are_not_vehicles(cli, tmp_path):
     """sweep --robust: the samples that fail a cross-check are left out of the common gain,
     counted per check in robust.json and its sidecar and said in the schedule's reports."""
     study = tmp_path / "bad.yaml"
-    study.write_text(f"name: heavy cabins\nvehicle: {CLEVER}\nmethod: sobol\nsamples: 8\n"
+    study.write_text(f"name: heavy cabins\nvehicle: {EQ57}\nmethod: sobol\nsamples: 8\n"
                      "seed: 1\nparameters:\n  cabin.m_c: {uniform: [240 kg, 500 kg]}\n")
     out = tmp_path / "r"
-    result = cli("sweep", CLEVER, "--robust", study, "--out", out, "--no-plots",
+    result = cli("sweep", EQ57, "--robust", study, "--out", out, "--no-plots",
                  "--speeds", "30,60")
     assert result.exit_code == 0, result.output
     from tiltgain.design.sampling import sample, sample_checks

@@ -100,7 +100,9 @@ def test_schedule_figure_legends_cover_no_curve_and_titles_fit(schedule, paper, 
     assert text_problems(fig) == []
     title = fig.axes[0].get_title().replace("\n", " ")
     assert sched.config.vehicle.controller.steer_demand + " steer demand" in title
-    assert "tilt servo" in title and "eq 57" in title
+    actuator = sched.config.vehicle.hydraulics.actuator
+    servo = {"first-order": "eq 57", "coupled": "eqs 54-55"}[actuator]
+    assert "tilt servo" in title and servo in title
 
 
 @pytest.mark.parametrize("gains", [(0.0, 0.2, 0.4), (0.0, 0.39), (0.0, 0.1, 0.2, 0.3, 0.4)])

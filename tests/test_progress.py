@@ -21,6 +21,8 @@ from tiltgain.workflows.sweep import DEFAULT_BODE_PLOTS, bode_rows
 
 ROOT = Path(__file__).resolve().parents[1]
 CLEVER = ROOT / "configs" / "clever.yaml"
+EQ57 = ROOT / "tests" / "golden" / "clever-eq57.yaml"
+"""The bundled file on eq 57 (sweep --robust needs the first-order servo)."""
 TILTGAIN = [sys.executable, "-m", "tiltgain"]
 
 
@@ -82,11 +84,11 @@ def test_robust_sweep_reports_each_speed(tmp_path):
     from tiltgain.workflows.sweep import write_sweep
 
     study = tmp_path / "study.yaml"
-    study.write_text(f"name: t\nvehicle: {CLEVER}\nmethod: lhs\nsamples: 8\nseed: 2\n"
+    study.write_text(f"name: t\nvehicle: {EQ57}\nmethod: lhs\nsamples: 8\nseed: 2\n"
                      "parameters:\n  lateral.m: {uniform: [380 kg, 430 kg]}\n",
                      encoding="utf-8")
     seen = []
-    write_sweep(CLEVER, tmp_path / "out", plots=False, robust_study=study,
+    write_sweep(EQ57, tmp_path / "out", plots=False, robust_study=study,
                 progress=lambda i, n, what: seen.append((i, n, what)))
     speeds = [what for _, _, what in seen if what.startswith("robust schedule")]
     assert len(speeds) == 12 and speeds[0].startswith("robust schedule: 10 km/h, ")

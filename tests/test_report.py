@@ -239,7 +239,7 @@ def test_compare_report_every_file_with_its_settings(tmp_path):
                        "  criterion: monotone\n", encoding="utf-8")
     out = tmp_path / "cmp"
     result = cli("compare", CLEVER, TYRES, variant, "--speeds", "20,30,60", "--out", out,
-                 "--report")
+                 "--report", "--actuator", "first-order")
     assert result.exit_code == 0, result.output
     doc = json.loads((out / "compare.json").read_text(encoding="utf-8"))
     assert [f["sweep"]["criterion"] for f in doc["files"]] == ["no-rise", "no-rise",

@@ -14,6 +14,8 @@ from tiltgain.cli.app import app
 
 ROOT = Path(__file__).resolve().parents[1]
 CLEVER = ROOT / "configs" / "clever.yaml"
+EQ57 = ROOT / "tests" / "golden" / "clever-eq57.yaml"
+"""The bundled file on eq 57 (sweep --robust needs the first-order servo)."""
 
 
 def run(*args):
@@ -39,16 +41,16 @@ def test_the_readmes_study_example_with_checks_loads(tmp_path):
 
 def test_checking_a_robust_table_without_robust_says_so(tmp_path):
     study = tmp_path / "study.yaml"
-    study.write_text(f"name: t\nvehicle: {CLEVER}\nmethod: lhs\nsamples: 4\nseed: 2\n"
+    study.write_text(f"name: t\nvehicle: {EQ57}\nmethod: lhs\nsamples: 4\nseed: 2\n"
                      "parameters:\n  lateral.m: {uniform: [380 kg, 430 kg]}\n",
                      encoding="utf-8")
     out = tmp_path / "robust"
-    assert run("sweep", CLEVER, "--robust", study, "--out", out, "--no-plots", "-q",
+    assert run("sweep", EQ57, "--robust", study, "--out", out, "--no-plots", "-q",
                "--speeds", "30,60").exit_code == 0
-    result = run("check", CLEVER, "--against", out, "--speeds", "30,60")
+    result = run("check", EQ57, "--against", out, "--speeds", "30,60")
     assert result.exit_code == 1
     assert "is a robust schedule" in result.output and "--robust" in result.output
-    result = run("check", CLEVER, "--against", out, "--speeds", "30,60", "--robust", study)
+    result = run("check", EQ57, "--against", out, "--speeds", "30,60", "--robust", study)
     assert result.exit_code == 0, result.output
     assert "robust schedule" not in result.output
 

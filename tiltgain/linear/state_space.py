@@ -140,7 +140,19 @@ def _blocks(v: VehicleParams, speed: float) -> list[_Block]:
     and on θ' = dθ/dt, which the tilt servo's states give (its output has no feedthrough).
     """
     b = vehicle_blocks(v, speed)
-    tilt = realise(b.tilt.num, b.tilt.den)
+    tilt_inputs: tuple[str, ...] = ("theta_d",)
+    if b.tilt_steer is None:
+        tilt = realise(b.tilt.num, b.tilt.den)
+    else:
+        # the coupled servo (eqs 54-55 with the piston load of eq 33): θ = Tθ·θd + Tδ·δf,
+        # one block with two inputs over the common denominator
+        dt, ds_ = _trim(b.tilt.den), _trim(b.tilt_steer.den)
+        common = dt if dt.shape == ds_.shape and np.array_equal(dt, ds_) else np.polymul(dt, ds_)
+        nt = _trim(b.tilt.num) if common is dt else np.polymul(_trim(b.tilt.num), ds_)
+        nd = _trim(b.tilt_steer.num) if common is dt else np.polymul(_trim(b.tilt_steer.num), dt)
+        tilt = realise(np.vstack([_pad(nt, common.size), _pad(nd, common.size)]), common,
+                       several_inputs=True)
+        tilt_inputs = ("theta_d", "delta_f")
     a_t, b_t, c_t, d_t = tilt
     n5, n6 = (_trim(b.suspension.nums[k]) for k in range(2))
     ds = _trim(b.suspension.den)
@@ -158,7 +170,7 @@ def _blocks(v: VehicleParams, speed: float) -> list[_Block]:
     rate = (a_t, b_t, np.vstack([c_t, c_t @ a_t]), np.vstack([d_t, c_t @ b_t]))
     empty = np.zeros((0, 0))
     return [
-        _Block("tilt_servo", ("theta_d",), ("theta", "theta_rate"), rate),
+        _Block("tilt_servo", tilt_inputs, ("theta", "theta_rate"), rate),
         _Block("lateral", ("delta_f", "theta"), ("a_y",),
                realise(b.lateral.nums, b.lateral.den, several_inputs=True)),
         _Block("rear_suspension", ("a_y", "theta"), ("dF_z_dynamic",),
