@@ -66,7 +66,7 @@ rtol 1e-3, atol 1e-3 of max(scale, 1 dB); in ``_hz`` rtol 0.05 (two steps of the
 frequency grid: a peak's frequency moves by grid steps); any other rtol 1e-4, atol 1e-4. A
 value of the whole table is looked up by its last dotted part, case aside
 (``feasibility_boundary.feasible_from_kmh``, the header's ``FEASIBLE_FROM_KMH``): the
-feasibility boundary V* within rtol 1e-4 (2e-3 km/h at 21 km/h, 9 steps of its bisection),
+feasibility boundary V* within rtol 1e-4 (2.8e-3 km/h at V* = 27.9 km/h, 11 steps of its bisection),
 K* as a gain."""
 
 
