@@ -8,7 +8,7 @@
 # Why try it: a cheaper or smaller valve lags the tilt demand more, and the steer-tilt
 # controller's steering gain acts on that lag (the tilt error); the schedule must be redone
 # for such a valve. (`tiltgain compare configs/clever.yaml configs/variants/slower-valve.yaml`
-# shows that Kdtheta falls, 0.392 -> 0.274 at 30 km/h: the larger tilt error needs a smaller
+# shows that Kdtheta falls, 0.430 -> 0.271 at 30 km/h: the larger tilt error needs a smaller
 # gain for the same steer correction, and 20 km/h becomes feasible.)
 # Everything not written here comes from ../clever.yaml.
 # Assumed (not in Table 1): the three values (a hypothetical valve).
