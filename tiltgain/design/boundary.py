@@ -3,10 +3,11 @@ criterion, and the gain there.
 
 At a speed V the criterion can be met when some Kδθ in [0, k_max] meets it and the
 steady-state ay/ayd is positive (the row would be ``ok``). For the bundled vehicle this holds
-from V* = 20.956 km/h up: below, the steer path's rise towards 2 Hz is more than any steering
-gain can remove (docs/model.md). The **feasibility boundary** V* is the lowest speed where it
-holds, and K* the gain there; rows below V* are held at K* under ``sweep.infeasible = hold``
-(docs/model.md gives the reasons for this choice).
+from V* = 27.915 km/h up (20.956 km/h on eq 57, ``--actuator first-order``): below, the steer
+path's rise towards 2 Hz is more than any steering gain can remove (docs/model.md). The
+**feasibility boundary** V* is the lowest speed where it holds, and K* the gain there; rows
+below V* are held at K* under ``sweep.infeasible = hold`` (docs/model.md gives the reasons for
+this choice).
 
 Found by bisection on speed with the exact optimiser, on a fixed lattice: every speed tried
 is a multiple of :data:`TOLERANCE_KMH` (2⁻¹² km/h), the search starts from an ok row and a

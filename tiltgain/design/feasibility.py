@@ -127,7 +127,7 @@ class FeasibleFrom:
                      or b.infeasible_side != "below")
 
     def text(self) -> str:
-        """One line, e.g. ``feasibility boundary: V* = 20.9561 km/h, K* = 0.934857 (...)``."""
+        """One line, e.g. ``feasibility boundary: V* = 27.9148 km/h, K* = 0.556194 (...)``."""
         gains = f"some K_dtheta in 0..{self.k_max:g}"
         if self.state == "found":
             assert self.speed_kmh is not None and self.gain is not None

@@ -27,7 +27,7 @@ class ControllerSetting:
     Attributes
     ----------
     label : str
-        E.g. ``"K_dtheta = 0.4"`` or ``"schedule: K_dtheta = 0.392"``.
+        E.g. ``"K_dtheta = 0.4"`` or ``"schedule: K_dtheta = 0.4295"``.
     gains : ControllerGains
     """
 

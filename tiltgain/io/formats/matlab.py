@@ -237,7 +237,7 @@ def _plain(value: Any) -> Any:
 
 def mat_lines(data: bytes) -> list[str]:
     """Every value of a MAT-file as one line each, ``path = value`` in file order (a vector
-    one line per element, ``schedule.K_dtheta(3) = 0.391807``; numbers in full precision),
+    one line per element, ``schedule.K_dtheta(3) = 0.429538``; numbers in full precision),
     after a line with the header text: what ``tiltgain check`` compares and names when two
     MAT-files differ."""
     lines = [f"header = {data[:_HEADER_BYTES].decode('latin-1').rstrip()}"]

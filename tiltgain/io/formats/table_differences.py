@@ -116,7 +116,7 @@ def file_differences(committed: str | bytes, new: str | bytes, name: str,
     Text: every line that differs (:func:`line_differences`); with ``tolerance`` only the
     text beside the numbers (:func:`masked_text`). A MAT-file (bytes) must be the same bytes;
     where it is not, the values that differ are named, one line per value
-    (:func:`~.matlab.mat_lines`: ``schedule.K_dtheta(3) = 0.391807``), or the whole file when
+    (:func:`~.matlab.mat_lines`: ``schedule.K_dtheta(3) = 0.429538``), or the whole file when
     only its bytes differ; with ``tolerance`` only its layout (the names, types and sizes of
     its variables) is compared, the values by their columns' tolerances.
     """

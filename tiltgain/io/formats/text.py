@@ -67,7 +67,7 @@ def _finite(x: float) -> float:
 
 def number(x: float) -> str:
     """A float as a person reads it: 6 significant digits, no negative zero (``10``,
-    ``0.391807``).
+    ``0.429538``).
 
     Raises
     ------
@@ -90,7 +90,7 @@ def _canonical(x: float, name: str | None, digits: int) -> float:
 
 def float_text(x: float, name: str | None = None, digits: int = SIGNIFICANT_DIGITS) -> str:
     """A float as every data file writes it: ``digits`` significant digits after the
-    resolution of ``name`` (:data:`RESOLUTIONS`), in float form (``10.0``, ``0.391807``,
+    resolution of ``name`` (:data:`RESOLUTIONS`), in float form (``10.0``, ``0.429538``,
     ``1e-05``), no negative zero.
 
     Parameters
@@ -138,7 +138,7 @@ def json_text(doc: Any) -> str:
 
 def c_float(x: float, name: str | None = None, digits: int = SIGNIFICANT_DIGITS) -> str:
     """A float as a C literal of type float: :func:`float_text` and ``f`` (``10.0f``,
-    ``0.391807f``, ``1e-05f``). The one formatter of every floating-point number in every C
+    ``0.429538f``, ``1e-05f``). The one formatter of every floating-point number in every C
     file: always a decimal point or an exponent, so the ``f`` suffix is always valid C."""
     return float_text(x, name, digits) + "f"
 

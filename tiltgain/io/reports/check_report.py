@@ -201,7 +201,7 @@ def _held(row: Mapping[str, float | str]) -> bool:
 
 
 def _kmh(x: float | str | None) -> str:
-    """V* as a message names it: ``20.9561 km/h``, or its state where there is none."""
+    """V* as a message names it: ``27.9148 km/h``, or its state where there is none."""
     if isinstance(x, float):
         return f"{number(x)} km/h"
     return "none" if x is None else f"none ({x})"
