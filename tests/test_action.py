@@ -340,8 +340,8 @@ def test_hook_entry_checks_only_what_the_changed_files_touch(tmp_path):
     assert len(hook("vehicles/clever.yaml").stdout.splitlines()) == 2
     assert "no vehicle file to check" in hook("README.md").stdout
     csv = repo / "tables" / "clever" / "schedule.csv"
-    csv.write_text(csv.read_text(encoding="utf-8").replace("\n30.0,8.33333,0.391807,",
-                                                           "\n30.0,8.33333,0.3925,"),
+    csv.write_text(csv.read_text(encoding="utf-8").replace("\n30.0,8.33333,0.429538,",
+                                                           "\n30.0,8.33333,0.4302,"),
                    encoding="utf-8")
     failed = hook("tables/clever/schedule.csv")
     assert failed.returncode == 1

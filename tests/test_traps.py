@@ -43,12 +43,14 @@ def test_checking_a_robust_table_without_robust_says_so(tmp_path):
                      "parameters:\n  lateral.m: {uniform: [380 kg, 430 kg]}\n",
                      encoding="utf-8")
     out = tmp_path / "robust"
-    assert run("sweep", CLEVER, "--robust", study, "--out", out, "--no-plots", "-q",
+    eq57 = ("--actuator", "first-order")    # a robust schedule is refused on the coupled servo
+    assert run("sweep", CLEVER, *eq57, "--robust", study, "--out", out, "--no-plots", "-q",
                "--speeds", "30,60").exit_code == 0
-    result = run("check", CLEVER, "--against", out, "--speeds", "30,60")
+    result = run("check", CLEVER, *eq57, "--against", out, "--speeds", "30,60")
     assert result.exit_code == 1
     assert "is a robust schedule" in result.output and "--robust" in result.output
-    result = run("check", CLEVER, "--against", out, "--speeds", "30,60", "--robust", study)
+    result = run("check", CLEVER, *eq57, "--against", out, "--speeds", "30,60", "--robust",
+                 study)
     assert result.exit_code == 0, result.output
     assert "robust schedule" not in result.output
 
