@@ -17,6 +17,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..errors import ConfigError
 from ..io.inputs.output_folder import read_output_folder
 from ..io.reports.compare_report import compare_page
 from ..io.reports.design_report import REPORT_NAMES, report_texts, study_page, sweep_page
@@ -38,14 +39,29 @@ class ReportRun:
 def _page(folder: Path, texts: Mapping[str, str] | None) -> tuple[Page, str]:
     read = read_output_folder(folder, texts)
     docs = read.documents
-    if read.kind == "sweep":
-        page = sweep_page(docs["schedule.json"], docs.get("schedule.meta.json"), read.images,
-                          docs.get("robust.json"), read.files)
-    elif read.kind == "compare":
-        page = compare_page(docs["compare.json"], read.images, read.files)
-    else:
-        page = study_page(docs["study.json"], read.images, read.files)
+    try:
+        if read.kind == "sweep":
+            page = sweep_page(docs["schedule.json"], docs.get("schedule.meta.json"),
+                              read.images, docs.get("robust.json"), read.files)
+        elif read.kind == "compare":
+            page = compare_page(docs["compare.json"], read.images, read.files)
+        else:
+            page = study_page(docs["study.json"], read.images, read.files)
+    except (KeyError, IndexError, TypeError, AttributeError, ValueError) as exc:
+        # The documents are tiltgain's ("tool": "tiltgain") but not as it writes them: a
+        # field missing or of the wrong type (a hand-edited or damaged file).
+        names = " or ".join(str(folder / n) for n in read.files if n.endswith(".json"))
+        raise ConfigError(names or str(folder), "",
+                          "is not as tiltgain writes it (hand-edited or damaged?): "
+                          f"{_what(exc)}") from exc
     return page, read.kind
+
+
+def _what(exc: Exception) -> str:
+    if isinstance(exc, KeyError):
+        return f"no field {exc.args[0]!r}" if exc.args else "a field is missing"
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
 def folder_page(folder: str | Path, texts: Mapping[str, str] | None = None) -> Page:

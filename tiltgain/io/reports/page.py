@@ -26,6 +26,11 @@ __all__ = ["Cell", "Table", "Image", "Section", "Page", "page_html", "page_markd
            "SORT_SCRIPT"]
 
 
+def _need_text(text: object, what: str) -> None:
+    if not isinstance(text, str):
+        raise TypeError(f"{what} is {type(text).__name__}, not text")
+
+
 @dataclass(frozen=True)
 class Cell:
     """One table cell.
@@ -43,6 +48,15 @@ class Cell:
     text: str
     value: float | int | str | None = None
     css: str = ""
+
+    def __post_init__(self) -> None:
+        # A page is built from documents read back from a folder: a field of the wrong
+        # type (a hand-edited schedule.json) is refused here, not when the page is drawn.
+        _need_text(self.text, "a cell")
+        _need_text(self.css, "a cell's class")
+        if self.value is not None and not isinstance(self.value, (float, int, str)):
+            raise TypeError(f"a cell's value is {type(self.value).__name__}, not a number "
+                            "or text")
 
 
 @dataclass(frozen=True)
@@ -83,6 +97,11 @@ class Section:
     images: Sequence[Image] = ()
     markdown: bool = True
     """False: left out of the Markdown summary (the HTML has it)."""
+
+    def __post_init__(self) -> None:
+        _need_text(self.title, "a section's title")
+        for p in (*self.paragraphs, *self.items):
+            _need_text(p, "a paragraph or list item")
 
 
 @dataclass(frozen=True)
@@ -238,25 +257,35 @@ def page_html(page: Page) -> str:
     return "\n".join(out) + "\n"
 
 
+def _md(text: str) -> str:
+    """Text for Markdown, inert: no HTML tag or comment can open (``<`` outside the code
+    spans becomes ``&lt;``; inside a code span it is shown as typed), and no new line."""
+    text = " ".join(text.splitlines()) if "\n" in text or "\r" in text else text
+    parts = text.split("`")
+    if len(parts) % 2 == 0:          # an unpaired backtick: no code spans
+        return text.replace("<", "&lt;")
+    return "`".join(p if i % 2 else p.replace("<", "&lt;") for i, p in enumerate(parts))
+
+
 def _md_cell(text: str) -> str:
-    return text.replace("|", "\\|").replace("\n", " ")
+    return _md(text).replace("|", "\\|")
 
 
 def page_markdown(page: Page, level: int = 3) -> str:
     """The page as GitHub-flavoured Markdown, without its images (headings from ``level``)."""
     h = "#" * level
-    out = [f"{h} {page.title}", "", f"{'✅' if page.ok else '❌'} {page.verdict}", ""]
+    out = [f"{h} {_md(page.title)}", "", f"{'✅' if page.ok else '❌'} {_md(page.verdict)}", ""]
     for s in page.sections:
         if not s.markdown:
             continue
-        out += [f"{h}# {s.title}", ""]
+        out += [f"{h}# {_md(s.title)}", ""]
         for p in s.paragraphs:
-            out += [p, ""]
+            out += [_md(p), ""]
         if s.items:
-            out += [f"- {i}" for i in s.items] + [""]
+            out += [f"- {_md(i)}" for i in s.items] + [""]
         for t in s.tables:
             if t.caption:
-                out += [f"*{t.caption}*", ""]
+                out += [f"*{_md(t.caption)}*", ""]
             out.append("| " + " | ".join(_md_cell(hd) for _, hd in t.columns) + " |")
             out.append("|" + "".join("---:|" if k in t.numeric else "---|"
                                      for k, _ in t.columns))
@@ -267,5 +296,5 @@ def page_markdown(page: Page, level: int = 3) -> str:
             out += ["Plots (in the HTML report): " + ", ".join(f"`{i.name}`" for i in s.images),
                     ""]
     if page.footer:
-        out += [page.footer, ""]
+        out += [_md(page.footer), ""]
     return "\n".join(out).rstrip("\n") + "\n"

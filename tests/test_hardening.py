@@ -1,0 +1,74 @@
+"""Hostile inputs to the newest commands (report, linearise, tables, --format mat): every
+case refused with one line (exit 2) or done with finite, inert output; never a traceback."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from tiltgain.cli.app import app
+
+ROOT = Path(__file__).resolve().parents[1]
+CLEVER = ROOT / "configs" / "clever.yaml"
+
+
+def cli(*args):
+    return CliRunner().invoke(app, [str(a) for a in args])
+
+
+def _one_line_refusal(result, *words):
+    assert result.exit_code == 2, (result.exit_code, result.output, result.exception)
+    assert result.output.count("\n") == 1, result.output
+    for w in words:
+        assert w in result.output, result.output
+
+
+@pytest.fixture(scope="module")
+def swept(tmp_path_factory):
+    out = tmp_path_factory.mktemp("hardening") / "sweep"
+    result = cli("sweep", CLEVER, "--speeds", "20,40", "--out", out, "--no-plots")
+    assert result.exit_code == 0, result.output
+    return out
+
+
+def _edited(swept: Path, tmp_path: Path, edit) -> Path:
+    folder = tmp_path / "edited"
+    shutil.copytree(swept, folder)
+    doc = json.loads((folder / "schedule.json").read_text(encoding="utf-8"))
+    edit(doc)
+    (folder / "schedule.json").write_text(json.dumps(doc), encoding="utf-8")
+    return folder
+
+
+@pytest.mark.parametrize("edit", [
+    lambda d: d["rows"].__setitem__(0, {}),                        # a row without fields
+    lambda d: d["rows"].__setitem__(0, 1.5),                       # a row that is a number
+    lambda d: d["parameters"].__setitem__("lateral", []),          # a section that is a list
+    lambda d: d["parameters"]["lateral"]["m"].__setitem__("unit", 7),   # a unit not text
+    lambda d: d["assumptions"].__setitem__("sweep.k_max", 1.0),    # a reason not text
+    lambda d: d.__setitem__("chain", [[]]),
+    lambda d: d["between_breakpoints"]["failing_stretches"][0].pop("from_kmh"),
+], ids=["row-empty", "row-number", "section-list", "unit-int", "reason-float", "chain",
+        "stretch-key"])
+def test_report_of_a_hand_edited_schedule_json_is_refused_in_one_line(swept, tmp_path, edit):
+    folder = _edited(swept, tmp_path, edit)
+    result = cli("report", folder)
+    _one_line_refusal(result, "schedule.json", "is not as tiltgain writes it")
+    assert not (folder / "report.html").exists() and not (folder / "report.md").exists()
+
+
+def test_report_markdown_cannot_open_html(swept, tmp_path):
+    """A vehicle name with a tag or comment: the HTML escapes it, and report.md (for a pull
+    request or $GITHUB_STEP_SUMMARY) shows it as text instead of hiding the rest."""
+    name = "<!-- x --><img src=x onerror=alert(1)></script><script>alert(2)</script>"
+    folder = _edited(swept, tmp_path, lambda d: d.__setitem__("vehicle", name))
+    result = cli("report", folder)
+    assert result.exit_code == 0, result.output
+    md = (folder / "report.md").read_text(encoding="utf-8")
+    page = (folder / "report.html").read_text(encoding="utf-8")
+    for text in (md, page):
+        assert "<!--" not in text and "<img" not in text and "<script>alert" not in text
