@@ -72,3 +72,52 @@ def test_report_markdown_cannot_open_html(swept, tmp_path):
     page = (folder / "report.html").read_text(encoding="utf-8")
     for text in (md, page):
         assert "<!--" not in text and "<img" not in text and "<script>alert" not in text
+
+
+def _mat_cases(data: bytes) -> list[bytes]:
+    """Truncations and byte changes of a MAT-file, among them the one-byte edit (a
+    dimension 9 -> 8 at byte 2237 of the two-speed schedule.mat) that crashed scipy's reader
+    with a segmentation fault."""
+    import random
+
+    rng = random.Random(3)
+    cases = [data[:k] for k in range(0, len(data), 61)]
+    for _ in range(400):
+        b = bytearray(data)
+        i = rng.randrange(128, len(b))
+        b[i] = rng.choice([0, 255, b[i] ^ 1, b[i] ^ 0x80, (b[i] - 1) % 256])
+        cases.append(bytes(b))
+    return cases
+
+
+def test_read_back_of_a_damaged_mat_file_is_refused_not_a_crash(tmp_path):
+    """Run in a child process: a segmentation fault must fail the test, not end pytest."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "mat"
+    result = cli("sweep", CLEVER, "--speeds", "20:60:20", "--out", out, "--no-plots",
+                 "--format", "mat")
+    assert result.exit_code == 0, result.output
+    script = f"""
+import sys
+sys.path.insert(0, {str(Path(__file__).parent)!r})
+from pathlib import Path
+from test_hardening import _mat_cases
+from tiltgain.errors import ConfigError
+from tiltgain.io.formats.calibration_values import extract_mat
+data = Path({str(out / "schedule.mat")!r}).read_bytes()
+extract_mat(data, "schedule.mat")
+refused = 0
+for case in _mat_cases(data):
+    try:
+        extract_mat(case, "schedule.mat")
+    except ConfigError as exc:
+        assert "\\n" not in str(exc), str(exc)
+        refused += 1
+print(refused)
+"""
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         timeout=300)
+    assert run.returncode == 0, (run.returncode, run.stderr[-2000:])
+    assert int(run.stdout) > 0

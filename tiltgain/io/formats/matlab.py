@@ -210,11 +210,121 @@ def read_mat(data: bytes) -> dict[str, Any]:
     import scipy.io
 
     try:
+        _check_mat5(data)
+    except ValueError as exc:
+        raise ValueError(f"not a MAT-file tiltgain writes: {exc}") from None
+    try:
         raw = scipy.io.loadmat(io.BytesIO(data), simplify_cells=True, mat_dtype=True)
     except Exception as exc:  # noqa: BLE001 - scipy raises many kinds on a broken file
         raise ValueError(f"not a MAT-file scipy can read ({type(exc).__name__}: "
                          f"{str(exc)[:120]})") from None
     return {k: _plain(v) for k, v in raw.items() if not k.startswith("__")}
+
+
+# Element types of MAT 5 (miINT8 ... miUTF32) and their item sizes; miMATRIX is 14.
+_MI_SIZES = {1: 1, 2: 1, 3: 2, 4: 2, 5: 4, 6: 4, 7: 4, 9: 8, 12: 8, 13: 8, 16: 1, 17: 2, 18: 4}
+_MI_MATRIX = 14
+_CLASSES = {1: "cell", 2: "struct", 4: "char", 6: "double"}
+"""The array classes tiltgain writes (mxCELL, mxSTRUCT, mxCHAR, mxDOUBLE)."""
+_MAX_DEPTH = 16
+
+
+def _check_mat5(data: bytes) -> None:
+    """Refuse (ValueError) a MAT 5 file whose element structure is not consistent: every
+    element within its parent, every array's data the size its dimensions give, of the
+    classes tiltgain writes, uncompressed. scipy's reader trusts those sizes and can crash
+    the process (a segmentation fault) on a file with one byte changed, so a hand-edited or
+    truncated file is refused here first."""
+    if len(data) < 128 or data[126:128] != b"IM" or data[124:126] != b"\x00\x01":
+        raise ValueError("no little-endian MAT 5 header")
+
+    def u32(at: int) -> int:
+        return int.from_bytes(data[at:at + 4], "little")
+
+    def tag(at: int, end: int) -> tuple[int, int, int]:
+        """(type, nbytes, start of data) of the element at ``at``; checked to end by ``end``."""
+        if at + 8 > end:
+            raise ValueError(f"truncated at byte {at}")
+        first = u32(at)
+        if first >> 16:                             # the small element format
+            kind, size, start = first & 0xFFFF, first >> 16, at + 4
+            if size > 4:
+                raise ValueError(f"a malformed element at byte {at}")
+        else:
+            kind, size, start = first, u32(at + 4), at + 8
+        if start + size > end:
+            raise ValueError(f"an element at byte {at} runs past its end")
+        return kind, size, start
+
+    def skip(at: int, size: int, start: int) -> int:
+        return start + (size + 7) // 8 * 8 if start == at + 8 else at + 8
+
+    def sub(at: int, end: int, kind: int, what: str) -> tuple[int, int, int]:
+        got, size, start = tag(at, end)
+        if got != kind:
+            raise ValueError(f"{what} at byte {at} is of type {got}, not {kind}")
+        return size, start, skip(at, size, start)
+
+    def matrix(at: int, end: int, depth: int) -> None:
+        if depth > _MAX_DEPTH:
+            raise ValueError("nested too deeply")
+        flags_size, flags_at, at = sub(at, end, 6, "array flags")
+        if flags_size != 8:
+            raise ValueError(f"array flags at byte {flags_at} are not 8 bytes")
+        flags = u32(flags_at)
+        cls = flags & 0xFF
+        if cls not in _CLASSES or flags & 0x0800:       # complex: tiltgain writes none
+            raise ValueError(f"an array of class {cls} at byte {flags_at}, not one tiltgain "
+                             "writes")
+        dims_size, dims_at, at = sub(at, end, 5, "dimensions")
+        if dims_size < 8 or dims_size % 4:
+            raise ValueError(f"dimensions at byte {dims_at} are malformed")
+        count = 1
+        for i in range(dims_size // 4):
+            dim = int.from_bytes(data[dims_at + 4 * i:dims_at + 4 * i + 4], "little",
+                                 signed=True)
+            if dim < 0:
+                raise ValueError(f"a negative dimension at byte {dims_at}")
+            count *= dim
+        if count > len(data):
+            raise ValueError(f"dimensions at byte {dims_at} larger than the file")
+        _, _, at = sub(at, end, 1, "array name")
+        if _CLASSES[cls] == "cell":
+            for _ in range(count):
+                at = element(at, end, depth + 1)
+        elif _CLASSES[cls] == "struct":
+            length_size, length_at, at = sub(at, end, 5, "field name length")
+            width = u32(length_at)
+            if length_size != 4 or not 0 < width <= 64:
+                raise ValueError(f"a struct's field name length at byte {length_at} is "
+                                 "malformed")
+            names_size, _, at = sub(at, end, 1, "field names")
+            if names_size % width:
+                raise ValueError(f"a struct's field names at byte {at} are malformed")
+            for _ in range(count * (names_size // width)):
+                at = element(at, end, depth + 1)
+        else:
+            kind, size, start = tag(at, end)
+            utf8 = _CLASSES[cls] == "char" and kind == 16      # UTF-8: 1 to 4 bytes a char
+            if kind not in _MI_SIZES or not (count <= size <= 4 * count if utf8
+                                             else size == count * _MI_SIZES[kind]):
+                raise ValueError(f"the data at byte {at} are not the size of the array's "
+                                 "dimensions")
+            at = skip(at, size, start)
+        if at > end:
+            raise ValueError(f"an array at byte {at} runs past its end")
+
+    def element(at: int, end: int, depth: int) -> int:
+        kind, size, start = tag(at, end)
+        if kind != _MI_MATRIX or start != at + 8:
+            raise ValueError(f"an element at byte {at} is of type {kind}, not a matrix "
+                             "(or is compressed)")
+        matrix(start, start + size, depth)
+        return skip(at, size, start)
+
+    at = 128
+    while at < len(data):
+        at = element(at, len(data), 0)
 
 
 def _plain(value: Any) -> Any:
