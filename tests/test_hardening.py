@@ -121,3 +121,12 @@ print(refused)
                          timeout=300)
     assert run.returncode == 0, (run.returncode, run.stderr[-2000:])
     assert int(run.stdout) > 0
+
+
+def test_tables_refuses_an_empty_glob_and_a_summary_folder(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "tables").mkdir()
+    _one_line_refusal(cli("tables", "--vehicles", ""), "--vehicles", "not a glob pattern")
+    (tmp_path / "v.yaml").write_text(f"extends: {CLEVER}\n", encoding="utf-8")
+    (tmp_path / "tables" / "v").mkdir()
+    _one_line_refusal(cli("tables", "--summary", tmp_path), "--summary", "is a folder")

@@ -58,6 +58,8 @@ def command(files: FilesArg = None, tables: TablesOpt = Path("tables"),
     if not vehicles and not tables.is_dir():
         raise ConfigError(f"--tables {tables}", "", "no such folder (give --vehicles to "
                                                     "write new tables with --update)")
+    if summary is not None and summary.is_dir():     # found before the checks, not after
+        raise OutputError(f"--summary {summary}", "is a folder, not a file")
     pairs = vehicles_to_check(tables, vehicles or (), files or None)
     if not files and not pairs:
         raise ConfigError(f"--tables {tables}", "", "holds the tables of no YAML file below "

@@ -55,8 +55,12 @@ def _yaml_files(root: Path, patterns: Sequence[str]) -> list[Path]:
     if patterns:
         found: dict[Path, None] = {}
         for pattern in patterns:
-            matches = sorted(root.glob(pattern)) if not Path(pattern).is_absolute() \
-                else [Path(pattern)] if Path(pattern).is_file() else []
+            try:
+                matches = sorted(root.glob(pattern)) if not Path(pattern).is_absolute() \
+                    else [Path(pattern)] if Path(pattern).is_file() else []
+            except ValueError as exc:        # '' or another pattern pathlib refuses
+                raise ConfigError(f"--vehicles {pattern!r}", "",
+                                  f"is not a glob pattern ({exc})") from None
             if not matches:
                 raise ConfigError(f"--vehicles {pattern}", "", "matches no file")
             for m in matches:
