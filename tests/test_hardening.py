@@ -130,3 +130,22 @@ def test_tables_refuses_an_empty_glob_and_a_summary_folder(tmp_path, monkeypatch
     (tmp_path / "v.yaml").write_text(f"extends: {CLEVER}\n", encoding="utf-8")
     (tmp_path / "tables" / "v").mkdir()
     _one_line_refusal(cli("tables", "--summary", tmp_path), "--summary", "is a folder")
+
+
+def test_an_interrupt_while_the_command_line_is_imported_is_one_line(monkeypatch, capsys):
+    """Ctrl-C during the import of typer and the commands (the first few tenths of a second):
+    exit 130 with one line, not a KeyboardInterrupt traceback."""
+    import sys
+
+    import tiltgain.cli as cli_package
+
+    def interrupted():
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli_package, "_app_module", interrupted)
+    monkeypatch.setattr(sys, "argv", ["tiltgain", "--version"])
+    with pytest.raises(SystemExit) as stop:
+        cli_package.run()
+    assert stop.value.code == 130
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "interrupted" in err
