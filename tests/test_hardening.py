@@ -133,19 +133,28 @@ def test_tables_refuses_an_empty_glob_and_a_summary_folder(tmp_path, monkeypatch
 
 
 def test_an_interrupt_while_the_command_line_is_imported_is_one_line(monkeypatch, capsys):
-    """Ctrl-C during the import of typer and the commands (the first few tenths of a second):
-    exit 130 with one line, not a KeyboardInterrupt traceback."""
-    import sys
+    """Ctrl-C during the import of typer and the commands (the first few tenths of a second
+    of every command): exit 130 with one line, not a KeyboardInterrupt traceback."""
+    import builtins
+    import importlib
 
     import tiltgain.cli as cli_package
 
-    def interrupted():
-        raise KeyboardInterrupt
+    real_import = builtins.__import__
 
-    monkeypatch.setattr(cli_package, "_app_module", interrupted)
-    monkeypatch.setattr(sys, "argv", ["tiltgain", "--version"])
-    with pytest.raises(SystemExit) as stop:
-        cli_package.run()
+    def interrupted(name, globals=None, locals=None, fromlist=(), level=0):
+        if level == 1 and name == "app" and fromlist and "run" in fromlist:
+            raise KeyboardInterrupt
+        return real_import(name, globals, locals, fromlist, level)
+
+    monkeypatch.setattr(builtins, "__import__", interrupted)
+    try:
+        with pytest.raises(SystemExit) as stop:
+            importlib.reload(cli_package)
+    finally:
+        monkeypatch.undo()
+        importlib.reload(cli_package)
     assert stop.value.code == 130
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "interrupted" in err
+    assert type(cli_package.app).__name__ == "Typer"

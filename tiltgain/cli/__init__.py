@@ -8,43 +8,19 @@ print is in :mod:`.report`, progress on a terminal in :mod:`.progress`, the exit
 :mod:`.exit_codes`; :mod:`.app` puts them together and turns every error into one line and
 its exit code.
 
-:func:`run` (the console script) imports :mod:`.app` itself, so that a Ctrl-C while the
-command line is still being imported (typer, click: a few tenths of a second) ends with the
-one-line message and exit 130 like one during the command, not with a traceback.
+A Ctrl-C while the command line is still being imported (typer, click: a few tenths of a
+second) ends with one line and exit 130 like one during the command, not with a traceback.
 """
 
 from __future__ import annotations
 
 import sys
-from typing import Any
+
+try:
+    from .app import app, run
+except KeyboardInterrupt:
+    print("tiltgain: interrupted (before the command started; nothing was written)",
+          file=sys.stderr)
+    raise SystemExit(130) from None
 
 __all__ = ["app", "run"]
-
-_INTERRUPTED_AT_START = "tiltgain: interrupted (before the command started; nothing was written)"
-
-
-def _app_module() -> Any:
-    import importlib
-
-    return importlib.import_module(f"{__name__}.app")
-
-
-def run() -> None:
-    """The ``tiltgain`` console script: :func:`tiltgain.cli.app.run`."""
-    try:
-        module = _app_module()
-    except KeyboardInterrupt:
-        print(_INTERRUPTED_AT_START, file=sys.stderr)
-        raise SystemExit(130) from None
-    globals()["app"] = module.app     # the Typer app, as ``from .app import app`` gave
-    module.run()
-
-
-def __getattr__(name: str) -> Any:
-    if name in ("app", "progress"):
-        import importlib
-
-        module = _app_module()
-        globals()["app"] = module.app     # the Typer app, not the module
-        return module.app if name == "app" else importlib.import_module(".progress", __name__)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
