@@ -78,8 +78,10 @@ def main() -> None:
     print(f"{'  the same batch under least-rise (those rows bisected):':<{w}} "
           f"{many.size / per_lr:7.0f} /s")
 
+    # monotone is offered on eq 57 only (not on the default's coupled servo): docs/optimiser.md
     dense = load_config(CONFIG, [Override("sweep.criterion", "monotone"),
-                                 Override("sweep.points_per_decade", "800")])
+                                 Override("sweep.points_per_decade", "800"),
+                                 Override("hydraulics.actuator", "first-order")])
     sweep(dense, check_step_kmh=0)
     m_time, m_med = best_and_median(3, lambda: sweep(dense, check_step_kmh=0))
     m_peak = peak_memory(lambda: sweep(dense, check_step_kmh=0))
