@@ -22,8 +22,8 @@ from tiltgain.linear.controller import demand_gains
 from tiltgain.linear.param_set import ParamSet
 
 _BUNDLED = Path(__file__).resolve().parents[1] / "configs" / "clever.yaml"
-# A robust schedule is not offered on the coupled servo (its common demand gains move every
-# other vehicle's steady state with Kδθ): these tests run the bundled file on eq 57.
+# These tests run the bundled file on eq 57, where the closed loop is affine in Kδθ (the coupled
+# servo's robust schedules are tests/test_robust_coupled.py's).
 CLEVER = Path(__file__).resolve().parent / "golden" / "clever-eq57.yaml"
 
 

@@ -169,12 +169,53 @@ def test_coupled_kinematic_quartic_matches_a_brute_force_scan(variant, kmh, tol)
     assert choice.gain == pytest.approx(brute, abs=2e-6)
 
 
-def test_coupled_refuses_monotone(variant):
-    from tiltgain.errors import ConfigError
+@pytest.mark.parametrize("kmh,law", [(30, "compensated"), (40, "compensated"),
+                                     (90, "compensated"), (110, "compensated"),
+                                     (60, "kinematic")])
+def test_coupled_monotone_matches_a_brute_force_scan(variant, kmh, law):
+    """``monotone`` on the linear-fractional closed loop: every pair bound is a quartic in
+    Kδθ, solved exactly on subsets of pairs; against the python-control scan and bisection
+    (feasible rows) or bounded minimisation of the worst excess (30 and 110 km/h, where no
+    gain meets it), each pair straight from its definition."""
+    cfg = variant(**{"hydraulics.actuator": "coupled", "sweep.criterion": "monotone",
+                     "controller.steer_demand": law, "sweep.points_per_decade": "40"})
+    speed = kmh / 3.6
+    s = cfg.sweep
+    r = vehicle_response(cfg.vehicle, speed, frequency_grid(s.band, s.points_per_decade))
+    choice = gain_choice(cfg, r)
+    brute, feasible = brute_force_gain(cfg, speed, step=0.01, xtol=1e-8)
+    assert choice.feasible == feasible
+    if feasible:
+        assert choice.gain == pytest.approx(brute, abs=2e-6)
+    else:   # the least-rise gain: its worst excess is the scan's minimum, to its tolerance
+        freq = frequency_grid(s.band, s.points_per_decade)
+        excess = [_monotone_excess_db(cfg, speed, k, freq) for k in (choice.gain, brute)]
+        assert excess[0] <= excess[1] + 1e-7
+        assert choice.rise_db == pytest.approx(excess[0], abs=1e-9)
+        assert choice.gain == pytest.approx(brute, abs=1e-4)
 
-    cfg = variant(**{"hydraulics.actuator": "coupled", "sweep.criterion": "monotone"})
-    with pytest.raises(ConfigError, match="coupled"):
-        sweep(cfg)
+
+def _monotone_excess_db(cfg, speed, gain, freq):
+    """The worst |H(f_j)|/|H(f_i)|, i < j, from python-control at one gain [dB]."""
+    h, _ = closed_loop_ay(cfg, speed, gain, freq)
+    mag = np.abs(h)
+    return float(20 * np.log10(max(mag[j] / mag[:j].min() for j in range(1, mag.size))))
+
+
+def test_coupled_monotone_sweep_holds_below_its_boundary(variant):
+    """A whole ``monotone`` sweep on the coupled servo: the rows that meet it are ok, those
+    below the feasibility boundary are held at K*, whose row just meets it (python-control)."""
+    cfg = variant(**{"hydraulics.actuator": "coupled", "sweep.criterion": "monotone",
+                     "sweep.points_per_decade": "40"})
+    result = sweep(cfg, check_step_kmh=0)
+    status = {r.speed_kmh: r.status for r in result.rows}
+    assert status[10] == "held" and status[60] == "ok"
+    low = result.boundaries[0]
+    assert low.infeasible_side == "below" and 20 < low.speed_kmh < 60
+    freq = result.freq_hz
+    at_boundary = _monotone_excess_db(cfg, low.speed_kmh / 3.6, low.gain, freq)
+    assert at_boundary <= 1e-6
+    assert all(r.K_dtheta == low.gain for r in result.rows if r.speed_kmh < low.speed_kmh)
 
 
 def test_linearise_command_writes_its_outputs(cli, clever_path, tmp_path):
@@ -204,3 +245,26 @@ def test_coupled_closed_loop_equals_the_linearised_vehicle_under_sdtc(clever, km
         loop = closed_loop_of_plant(reference, controller_gains(rest, speed, k, law))
         np.testing.assert_allclose(r.ay(k), loop[:, 0], rtol=1e-7)
         np.testing.assert_allclose(r.dfz(k), loop[:, 1], rtol=1e-7)
+
+
+@pytest.mark.parametrize("kmh", [30, 110, 120])
+def test_steering_loop_stability_is_python_controls(clever, kmh):
+    """The Routh-Hurwitz test of the coupled servo's steering loop (den − Kδθ·num(Tδ)) at
+    each gain against the poles of python-control's closed loop at that gain: every pole in
+    Re s < 0 exactly where the loop is called stable (the 110-120 km/h loop goes unstable
+    near Kδθ = 10 and is stable again at 30)."""
+    from tiltgain.linear.lti import closed_loop
+    from tiltgain.linear.param_set import ParamSet
+    from tiltgain.linear.vehicle_system import model_blocks, steering_loop
+
+    speed = kmh / 3.6
+    blocks = model_blocks(ParamSet.single(clever.vehicle), np.array([speed]))
+    gains = np.array([0.0, 0.43, 3.0, 10.0, 30.0])
+    seen = []
+    for k in gains:
+        ok, _ = steering_loop(blocks, np.array([k]))
+        poles = closed_loop(clever.vehicle, speed, float(k), with_dfz=False).poles()
+        assert bool(ok[0]) == bool(np.all(poles.real < 0)), (k, poles)
+        seen.append(bool(ok[0]))
+    if kmh >= 110:
+        assert seen == [True, True, True, False, True]

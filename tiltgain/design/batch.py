@@ -30,7 +30,7 @@ from ..config import Config
 from ..linear.param_set import FloatArray, ParamSet
 from ..linear.rational import BoolArray
 from ..linear.response import ClosedLoop, open_loop
-from ..linear.vehicle_system import model_blocks
+from ..linear.vehicle_system import model_blocks, steering_loop
 from ..units import ms_to_kmh
 from .boundary import find_boundaries
 from .feasibility import Boundary
@@ -73,9 +73,12 @@ class BatchSweep:
     freq_hz : ndarray
         Criterion grid [Hz], shape (F,).
     K_dtheta : ndarray
-        Chosen Kδθ [rad/rad], shape (N, S); 0 where unstable.
+        Chosen Kδθ [rad/rad], shape (N, S); 0 where the model is unstable.
     status : ndarray of int
-        Index into :data:`~tiltgain.design.schedule.STATUSES`, shape (N, S).
+        Index into :data:`~tiltgain.design.schedule.STATUSES`, shape (N, S): ``unstable``
+        where the linear model cannot be used, or where, under the ``coupled`` servo, the
+        steering loop through the tilt error is unstable at the chosen gain (which is kept;
+        :func:`~tiltgain.linear.vehicle_system.steering_loop`).
     criterion_excess_db : ndarray
         Worst ratio of the criterion at the chosen gain [dB], shape (N, S).
     rise_index : ndarray of int
@@ -190,7 +193,7 @@ def batch_sweep(config: Config, params: ParamSet | None = None,
         ol = open_loop(model_blocks(p, speeds), freq, with_dfz)
         cl, dtc = closed_loops(config, ol, p, demand_gains, with_dfz)
         rows = Rows.of(cl, ol.stable)
-        parts.append((rows, optimise_rows(config, rows), cl, dtc, ol.stable))
+        parts.append((rows, optimise_rows(config, rows), cl, dtc, ol))
     held: FloatArray | None = None
     if policy == "hold" and demand_gains is None:
         status = np.concatenate([d.status.reshape(rows.shape) for rows, d, *_ in parts])
@@ -210,7 +213,11 @@ def batch_sweep(config: Config, params: ParamSet | None = None,
         else:
             pending.append((rows, d, np.flatnonzero(need_lr)))
     search_reference(config, pending)
-    out = [_block_result(rows, d, cl, dtc, stable) for rows, d, cl, dtc, stable in parts]
+    for rows, d, _, _, ol in parts:
+        # the coupled servo's steering loop at the table's gains (a sweep raises ModelError)
+        loop_ok, _ = steering_loop(ol.blocks, d.gain.reshape(rows.shape))
+        d.status[~loop_ok & (d.status != UNSTABLE)] = UNSTABLE
+    out = [_block_result(rows, d, cl, dtc, ol.stable) for rows, d, cl, dtc, ol in parts]
     fields = {name: np.concatenate([getattr(o, name) for o in out], axis=0)
               for name in BatchSweep.__dataclass_fields__ if name not in ("speeds", "freq_hz")}
     return BatchSweep(speeds=speeds, freq_hz=freq, **fields)

@@ -341,7 +341,8 @@ def _boundaries(config: Config, rows: Rows, idx: IntArray, brackets: IntArray,
     their feasible ends): K* there."""
     s = config.sweep
     if s.criterion == "monotone":
-        found = [monotone_gain(rows.a[k], rows.b[k], _MINIMAX_DB, s.k_max) for k in idx]
+        found = [monotone_gain(rows.a[k], rows.b[k], _MINIMAX_DB, s.k_max,
+                               e=rows.fraction(k)) for k in idx]
         gains = np.array([m.gain for m in found])
         worst = np.array([m.rise_db for m in found])
     else:

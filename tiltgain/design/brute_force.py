@@ -176,11 +176,12 @@ def response_bounds(config: Config, speed: float, freq_hz: FloatArray,
     ref_steady = st0 if steady is None else steady
     if config.vehicle.hydraulics.actuator != "coupled":
         return criterion_bounds(s.criterion, h0, h1 - h0, ref_steady), st0
-    if s.criterion == "monotone":
-        raise ValueError("monotone is not offered on the coupled servo")
     h2, _ = closed_loop_ay(config, speed, 2.0, freq_hz, gains=gains)
     c = (2.0 * h1 - h0 - h2) / (2.0 * (h2 - h1))
     b = h1 * (1.0 + c) - h0
+    if s.criterion == "monotone":   # |H_j|·|1 + K·c_i| <= level·|H_i|·|1 + K·c_j|, i < j
+        i, j = np.triu_indices(len(h0), k=1)
+        return Bounds(h0[j], b[j], h0[i], b[i], j, e_b=c[i], f_b=c[j]), st0
     ref = abs(ref_steady) if s.criterion == "no-rise" else 1.0
     n = len(h0)
     return Bounds(h0, b, np.full(n, ref, dtype=complex), ref * c, np.arange(n)), st0

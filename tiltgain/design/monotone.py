@@ -1,14 +1,17 @@
 """The ``monotone`` criterion's exact minimum gain without building all F(F−1)/2 pairs.
 
 ``monotone`` bounds every pair of grid frequencies f_i < f_j: ``|H(f_j)| <= c·|H(f_i)|`` with
-``H = a + K·b``. :func:`monotone_gain` solves :func:`~tiltgain.design.optimiser.minimum_gain`
-on a subset of the pair bounds (consecutive frequencies and a coarse grid of pairs at first),
-then checks the candidate against every pair with a running extreme: at gain K the worst pair
-ending at f_j is the one with the running minimum of |H| below it, so all pairs are checked in
-O(F). Violated pairs are added and the subset solved again until none is violated. Each subset
-relaxes the full problem, so a candidate that meets every pair is the full problem's answer
-(for an infeasible row: the subset's minimax level is a lower bound of the full one, and the
-candidate attains it). Memory is O(F + pairs used).
+``H = a + K·b`` (or, under the ``coupled`` tilt servo, ``H = (a + K·b)/(1 + K·e)``: each pair
+bound is then ``|a_j + K·b_j|·|1 + K·e_i| <= c·|a_i + K·b_i|·|1 + K·e_j|``, quartic in K once
+squared, solved exactly by :func:`~tiltgain.design.optimiser.smallest_from_quartic`).
+:func:`monotone_gain` solves :func:`~tiltgain.design.optimiser.minimum_gain` on a subset of the
+pair bounds (consecutive frequencies and a coarse grid of pairs at first), then checks the
+candidate against every pair with a running extreme: at gain K the worst pair ending at f_j is
+the one with the running minimum of |H| below it, so all pairs are checked in O(F). Violated
+pairs are added and the subset solved again until none is violated. Each subset relaxes the full
+problem, so a candidate that meets every pair is the full problem's answer (for an infeasible
+row: the subset's minimax level is a lower bound of the full one, and the candidate attains it).
+Memory is O(F + pairs used).
 
 The rows of ``a`` and ``b`` are solved jointly: the gain meets every pair of every row (one
 vehicle's response at one speed, or every vehicle of a robust schedule).
@@ -22,7 +25,13 @@ import numpy as np
 
 from ..linear.param_set import FloatArray
 from ..linear.rational import BoolArray, ComplexArray
-from .optimiser import Bounds, IntArray, bisect_levels, smallest_from_quadratic
+from .optimiser import (
+    Bounds,
+    IntArray,
+    bisect_levels,
+    smallest_admissible_gain,
+    smallest_from_quadratic,
+)
 
 __all__ = ["MonotoneGain", "monotone_gain", "worst_pairs", "monotone_worst"]
 
@@ -52,14 +61,26 @@ class MonotoneGain:
     rise_index: int
 
 
-def worst_pairs(a: ComplexArray, b: ComplexArray, gain: float,
+def _magnitude(a: ComplexArray, b: ComplexArray, gains: float | FloatArray,
+               e: ComplexArray | None) -> FloatArray:
+    """|H| at the gains: |a + K·b|, or |a + K·b|/|1 + K·e| (inf where 1 + K·e = 0)."""
+    mag = np.abs(a + gains * b)
+    if e is None:
+        return mag
+    den = np.abs(1.0 + gains * e)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(den > 0, mag / den, np.inf)
+
+
+def worst_pairs(a: ComplexArray, b: ComplexArray, gain: float, e: ComplexArray | None = None,
                 ) -> tuple[FloatArray, IntArray]:
     """Worst pair ratio ending at each f_j (j >= 1) of every row at ``gain``, and its partner i.
 
     Returns arrays of shape (V, F − 1): ``|H(f_j)| / min_{i<j} |H(f_i)|`` (the conventions of
     :meth:`~tiltgain.design.optimiser.Bounds.ratio` where the minimum is 0) and that i.
+    ``e``: the denominator's part ``H = (a + K·b)/(1 + K·e)`` (``coupled``), shape of ``a``.
     """
-    mag = np.abs(a + gain * b)
+    mag = _magnitude(a, b, gain, e)
     run_min = np.minimum.accumulate(mag, axis=1)
     idx = np.arange(a.shape[1])
     arg = np.maximum.accumulate(np.where(mag == run_min, idx, 0), axis=1)
@@ -70,7 +91,7 @@ def worst_pairs(a: ComplexArray, b: ComplexArray, gain: float,
 
 
 def monotone_worst(a: ComplexArray, b: ComplexArray, gains: FloatArray,
-                   ) -> tuple[FloatArray, IntArray]:
+                   e: ComplexArray | None = None) -> tuple[FloatArray, IntArray]:
     """The worst pair ratio [dB] of each row at its own gain, and its grid index j.
 
     Parameters
@@ -79,11 +100,13 @@ def monotone_worst(a: ComplexArray, b: ComplexArray, gains: FloatArray,
         Complex, shape (R, F).
     gains : ndarray
         Shape (R,).
+    e : ndarray, optional
+        ``H = (a + K·b)/(1 + K·e)`` (``coupled``), shape (R, F).
     """
     R, F = a.shape
     if F < 2:
         return np.zeros(R), np.zeros(R, dtype=np.intp)
-    mag = np.abs(a + gains[:, None] * b)
+    mag = _magnitude(a, b, gains[:, None], e)
     run_min = np.minimum.accumulate(mag, axis=1)[:, :-1]
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(run_min > 0, mag[:, 1:] / run_min, np.where(mag[:, 1:] > 0, np.inf,
@@ -115,8 +138,21 @@ class _Cached:
         return _Admissible(self, k_max)
 
 
+class _Fractional:
+    """The same on quartic pair bounds (``coupled``): the exact solver as it is."""
+
+    def __init__(self, b: Bounds):
+        self.bounds = b
+
+    def smallest(self, level: float, k_max: float) -> float | None:
+        return smallest_admissible_gain(self.bounds, level, k_max)
+
+    def admissible(self, k_max: float) -> _Admissible:
+        return _Admissible(self, k_max)
+
+
 class _Admissible:
-    def __init__(self, cached: _Cached, k_max: float):
+    def __init__(self, cached: _Cached | _Fractional, k_max: float):
         self.cached, self.k_max = cached, k_max
 
     def __call__(self, _: IntArray, mid: FloatArray) -> BoolArray:
@@ -124,7 +160,8 @@ class _Admissible:
 
 
 def monotone_gain(a: ComplexArray, b: ComplexArray, tol_db: float, k_max: float,
-                  start: int = 16, least_rise: bool = True) -> MonotoneGain:
+                  start: int = 16, least_rise: bool = True, e: ComplexArray | None = None,
+                  ) -> MonotoneGain:
     """The smallest K with ``|H_v(f_j)| <= c·|H_v(f_i)|`` for every row v and pair i < j.
 
     Parameters
@@ -141,6 +178,9 @@ def monotone_gain(a: ComplexArray, b: ComplexArray, tol_db: float, k_max: float,
     least_rise : bool
         Where no gain meets every pair: find the gain of least worst ratio (a bisection on
         the level); else answer gain 0, not feasible.
+    e : ndarray, optional
+        The denominator's part of ``H_v = (a[v] + K·b[v])/(1 + K·e[v])`` (the ``coupled``
+        servo), shape of ``a``; default: H affine in K.
 
     Returns
     -------
@@ -148,6 +188,7 @@ def monotone_gain(a: ComplexArray, b: ComplexArray, tol_db: float, k_max: float,
         As :func:`~tiltgain.design.optimiser.minimum_gain` on all pairs would give it.
     """
     a, b = np.atleast_2d(a), np.atleast_2d(b)
+    e = None if e is None else np.atleast_2d(e)
     V, F = a.shape
     if V == 0 or F < 2:
         return MonotoneGain(0.0, V > 0, 0.0, 0, 0)
@@ -157,18 +198,21 @@ def monotone_gain(a: ComplexArray, b: ComplexArray, tol_db: float, k_max: float,
     base = np.array(sorted({(i, i + 1) for i in range(F - 1)} | set(coarse)), dtype=np.int64)
     vv = np.repeat(np.arange(V, dtype=np.int64), len(base))
     codes = np.unique((vv * F + np.tile(base[:, 0], V)) * F + np.tile(base[:, 1], V))
-    hi0 = float(np.max(worst_pairs(a, b, 0.0)[0]))
+    hi0 = float(np.max(worst_pairs(a, b, 0.0, e)[0]))
     while True:
         v, rest = np.divmod(codes, F * F)
         i, j = np.divmod(rest, F)
-        sub = _Cached(Bounds(a[v, j], b[v, j], a[v, i], b[v, i], j))
+        sub: _Cached | _Fractional = (
+            _Cached(Bounds(a[v, j], b[v, j], a[v, i], b[v, i], j)) if e is None
+            else _Fractional(Bounds(a[v, j], b[v, j], a[v, i], b[v, i], j, e_b=e[v, i],
+                                    f_b=e[v, j])))
         c = level
         found = sub.smallest(level, k_max)
         feasible = found is not None
         gain = 0.0 if found is None else found
         if not feasible:
             if not least_rise:
-                ratio, _ = worst_pairs(a, b, 0.0)
+                ratio, _ = worst_pairs(a, b, 0.0, e)
                 return _answer(ratio, 0.0, False)
             if not np.isfinite(hi0):
                 gain, c = 0.0, np.inf
@@ -177,7 +221,7 @@ def monotone_gain(a: ComplexArray, b: ComplexArray, tol_db: float, k_max: float,
                                         sub.admissible(k_max))[0])
                 found = sub.smallest(c, k_max)
                 gain = 0.0 if found is None else found
-        ratio, partner = worst_pairs(a, b, gain)
+        ratio, partner = worst_pairs(a, b, gain, e)
         bad_v, bad_j = np.nonzero(ratio > c * (1.0 + 1e-12))
         new = (bad_v.astype(np.int64) * F + partner[bad_v, bad_j]) * F + bad_j + 1
         new = np.setdiff1d(new, codes)

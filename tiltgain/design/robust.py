@@ -7,35 +7,45 @@ reference.
 
 Each vehicle's admissible set of Kδθ is given by its bounds (:mod:`.optimiser`); the set of
 gains admissible for all vehicles is their intersection, which is the admissible set of the
-union of all bounds. The smallest common gain is therefore found exactly by the same solver
-on the stacked bounds of all vehicles (one row of N·F bounds per speed,
-:func:`.intervals.batch_minimum_gain`); where the intersection is empty the same solver gives
-the gain that minimises the worst excess over all vehicles, and the row is marked infeasible.
-The vehicle whose bound is the worst at the chosen gain limits that speed.
+union of all bounds. The smallest common gain is therefore found exactly on the stacked bounds
+of all vehicles (:mod:`.common`); where the intersection is empty the same solvers give the gain
+that minimises the worst excess over all vehicles, and the row is marked infeasible. The vehicle
+whose bound is the worst at the chosen gain limits that speed.
 
 ``monotone`` uses the one pair-subset solver (:func:`.monotone.monotone_gain`) on all
 vehicles' responses jointly: subsets of every vehicle's pair bounds, grown until the
-candidate meets all pairs of all vehicles.
+candidate meets all pairs of all vehicles. Under the ``coupled`` servo the closed loop is
+linear-fractional in Kδθ and, with the nominal demand gains, each vehicle's steady state (its
+``no-rise`` reference) moves with Kδθ: one quartic bound per vehicle and frequency, solved on
+growing subsets the same way (:func:`.common.common_fractional_gain`); a vehicle "turns
+against the demand" when its steady state at the common gain is not positive.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from ..config import Config
 from ..errors import ConfigError
-from ..linear.closed_loop import closed_loop_response
-from ..linear.controller import demand_gains
+from ..linear.controller import controller_gains, demand_gains
 from ..linear.param_set import FloatArray, ParamSet
-from ..linear.rational import BoolArray, ComplexArray
-from ..linear.response import check_open_loop
+from ..linear.rational import BoolArray
+from ..linear.response import check_open_loop, open_loop
+from ..linear.tilt_actuator import actuator_model
+from ..linear.vehicle_system import model_blocks
 from ..units import ms_to_kmh
 from .between import Plant
-from .intervals import batch_minimum_gain, interval_range, level_free
-from .monotone import monotone_gain
+from .common import (
+    common_fractional_gain,
+    common_gain,
+    common_monotone_gain,
+    fractional_bounds,
+    worst_at,
+)
 from .optimiser import IntArray
 from .rows import schedule_rows
 from .rowsolve import Rows, closed_loops, optimise_rows, search_least_rise, search_reference
@@ -131,84 +141,6 @@ def vehicle_groups(spec: StudySpec, samples: Samples, index: IntArray | None = N
             base.vehicle, {}, pos.size)
 
 
-def common_gain(a: ComplexArray, b: ComplexArray, tol_db: float, k_max: float,
-                rows: int = 256) -> tuple[float, bool, float, int]:
-    """The smallest K meeting ``|a + K·b| <= c`` for every row and column, c = 10^(tol/20).
-
-    The union of all the bounds, i.e. the intersection of the rows' admissible sets, solved
-    exactly without holding the solver's work arrays for all of them at once: the interval
-    of each block of rows is intersected with the others'. When the intersection is empty,
-    the bounds that cannot bind at the minimax level are dropped first (those whose largest
-    ratio on [0, k_max] is below the largest of the bounds' own minima, which is a lower
-    bound of that level; the solver then tests the same levels with the same outcome) and
-    :func:`~tiltgain.design.intervals.batch_minimum_gain` runs on the rest.
-
-    Parameters
-    ----------
-    a, b : ndarray
-        Complex, shape (V, F): one row per vehicle (already divided by its reference).
-    tol_db, k_max : float
-    rows : int
-        Rows per block.
-
-    Returns
-    -------
-    (gain, feasible, rise_db, row)
-        ``row``: the row whose bound is the worst at ``gain``.
-    """
-    V, F = a.shape
-    if V == 0:
-        return 0.0, False, 0.0, 0
-    level = 10.0 ** (tol_db / 20.0)
-    one = np.ones(1)
-    blocks = [slice(i, min(i + rows, V)) for i in range(0, V, rows)]
-    lo, hi = 0.0, float(k_max)
-    for blk in blocks:
-        al, be, na = (x.reshape(1, -1) for x in level_free(a[blk], b[blk]))
-        k1, k2 = interval_range(al, be, na, one, np.full(1, level), float(k_max))
-        lo, hi = max(lo, float(k1[0])), min(hi, float(k2[0]))
-    if lo <= hi:
-        gain, feasible = lo, True
-    else:
-        floor = 0.0
-        for blk in blocks:
-            al, be, _ = level_free(a[blk], b[blk])
-            with np.errstate(divide="ignore", invalid="ignore"):
-                kstar = np.clip(np.where(al > 0, -be / al, 0.0), 0.0, float(k_max))
-            floor = max(floor, float(np.max(np.abs(a[blk] + kstar * b[blk]))))
-        floor *= 1.0 - 1e-9
-        keep = []
-        for blk in blocks:
-            top = np.maximum(np.abs(a[blk]), np.abs(a[blk] + float(k_max) * b[blk]))
-            keep.append(np.flatnonzero(top.reshape(-1) >= floor) + blk.start * F)
-        ids = np.concatenate(keep)
-        g, _, _, _ = batch_minimum_gain(a.reshape(-1)[ids][None, :], b.reshape(-1)[ids][None, :],
-                                        one, tol_db, k_max)
-        gain, feasible = float(g[0]), False
-    worst, row = -1.0, 0
-    for blk in blocks:
-        ratio = np.abs(a[blk] + gain * b[blk])
-        k = int(np.argmax(ratio))
-        if ratio.flat[k] > worst:
-            worst, row = float(ratio.flat[k]), blk.start + k // F
-    with np.errstate(divide="ignore"):
-        rise = float(20.0 * np.log10(worst))
-    return gain, feasible, rise, row
-
-
-def common_monotone_gain(a: ComplexArray, b: ComplexArray, tol_db: float, k_max: float,
-                         ) -> tuple[float, bool, float, int]:
-    """The smallest K for which ``|H_v(f_j)| <= c·|H_v(f_i)|`` for every vehicle v and every
-    pair f_i < f_j, with ``H_v = a[v] + K·b[v]`` (the ``monotone`` criterion of all rows).
-
-    Returns
-    -------
-    (gain, feasible, rise_db, row)
-    """
-    m = monotone_gain(a, b, tol_db, k_max, start=8)
-    return m.gain, m.feasible, m.rise_db, m.row
-
-
 def _label(samples: Samples, i: int) -> str:
     if i == 0:
         return "nominal"
@@ -219,52 +151,93 @@ def _label(samples: Samples, i: int) -> str:
 
 
 def _stacked(config: Config, spec: StudySpec, samples: Samples, speed: float,
-             freq: FloatArray, block: int,
-             ) -> tuple[ComplexArray, ComplexArray, FloatArray, BoolArray]:
-    """ay/ayd parts, steady state and stability of every vehicle at one speed, under the
-    nominal demand gains: (n_a, n_b, ay_steady, stable), vehicle 0 the nominal one."""
-    dg = demand_gains(config.vehicle, speed)
-    fixed = (np.array([dg.K_delta_d]), np.array([dg.K_theta_d]))
-    parts_a, parts_b, steady, stable = [], [], [], []
-    groups = [(np.array([0]), ParamSet.single(config.vehicle))]
+             freq: FloatArray, block: int) -> Rows:
+    """ay/ayd of every vehicle at one speed under the table's demand gains, one row each,
+    vehicle 0 the nominal one.
+
+    The table holds the nominal vehicle's Kδd and Kθd; under the ``coupled`` servo the
+    compensated law's Kδd is affine in Kδθ (:func:`~tiltgain.linear.controller.controller_gains`),
+    so every vehicle runs ``Kδd0 + Kδθ·Kδd1`` of the nominal vehicle and its closed loop is
+    linear-fractional in Kδθ."""
+    nominal = config.vehicle
+    dg = demand_gains(nominal, speed)
+    per_gain = controller_gains(nominal, speed, 1.0).K_delta_d - dg.K_delta_d
+    parts: list[Rows] = []
+    groups = [(np.array([0]), ParamSet.single(nominal))]
     for pos, p in vehicle_groups(spec, samples):
         groups.append((pos + 1, p))
+    servos = {actuator_model(p) for _, p in groups}
+    if len(servos) > 1:
+        raise ConfigError("--robust", "hydraulics.actuator", "the study's vehicles use "
+                          f"different tilt servo models ({', '.join(sorted(servos))}); a "
+                          "robust schedule needs one (set it in the variant files or with "
+                          "--actuator)")
     order = np.concatenate([g[0] for g in groups])
+    v = np.array([speed])
     for _, p in groups:
         for start in range(0, p.size, block):
             sub = p.take(np.arange(start, min(start + block, p.size)))
-            r = closed_loop_response(sub, [speed], freq, demand_gains=fixed, with_dfz=False)
-            parts_a.append(r.ay_dtc[:, 0])
-            parts_b.append(r.ay_per_gain[:, 0])
-            steady.append(r.ay_steady[:, 0])
-            stable.append(r.stable[:, 0])
+            ol = open_loop(model_blocks(sub, v), freq, with_dfz=False)
+            shape = (sub.size, 1)
+            with np.errstate(all="ignore"):
+                cl = ol.closed_loop(np.full(shape, dg.K_delta_d), np.full(shape, dg.K_theta_d),
+                                    with_dfz=False,
+                                    K_delta_d_per_gain=None if ol.ts is None
+                                    else np.full(shape, per_gain))
+            parts.append(Rows.of(cl, np.broadcast_to(ol.stable, shape)))
     back = np.argsort(order, kind="stable")  # rows back in vehicle order
-    return (np.concatenate(parts_a)[back], np.concatenate(parts_b)[back],
-            np.concatenate(steady)[back], np.concatenate(stable)[back])
+
+    def joined(get: Callable[[Rows], Any]) -> Any:
+        return np.concatenate([get(r) for r in parts])[back]
+
+    n = back.size
+    if parts[0].c is None:
+        return Rows(a=joined(lambda r: r.a), b=joined(lambda r: r.b),
+                    steady=joined(lambda r: r.steady), stable=joined(lambda r: r.stable),
+                    shape=(n, 1))
+    return Rows(a=joined(lambda r: r.a), b=joined(lambda r: r.b),
+                steady=joined(lambda r: r.steady), stable=joined(lambda r: r.stable),
+                shape=(n, 1), c=joined(lambda r: r.c),
+                steady_varies=joined(lambda r: r.steady_varies),
+                steady_parts=(joined(lambda r: _steady_parts(r)[0]),
+                              joined(lambda r: _steady_parts(r)[1])))
 
 
-def worst_at(a: ComplexArray, b: ComplexArray, gain: float, monotone: bool,
-             ) -> tuple[float, int]:
-    """The worst ratio [dB] over every vehicle's bounds at ``gain``, and its row.
+def _steady_parts(r: Rows) -> tuple[FloatArray, FloatArray]:
+    assert r.steady_parts is not None
+    return r.steady_parts
 
-    Parameters
-    ----------
-    a, b : ndarray
-        Complex, shape (V, F), each row divided by its reference (as :func:`common_gain`).
-    gain : float
-        Kδθ [rad/rad].
-    monotone : bool
-        Pair bounds |H(f_j)| <= c·|H(f_i)|, f_i < f_j (else |H| <= c).
-    """
-    mag = np.abs(a + gain * b)
+
+def _common(config: Config, rows: Rows,
+            ) -> tuple[float, bool, float, int, Callable[[float], float], BoolArray]:
+    """The common gain of the usable rows at one speed (:mod:`.common`): (gain, feasible,
+    worst ratio [dB], limiting row, the worst ratio [dB] at another gain, the rows used)."""
+    s = config.sweep
+    monotone = s.criterion == "monotone"
+    n_vehicles = rows.steady.size
+    ay0, ok_model = rows.steady, rows.stable
+    ref = np.abs(ay0) if s.criterion == "no-rise" else np.ones(n_vehicles)
+    use = ok_model & (ref > 0)
+    idx = np.flatnonzero(use)
+    if rows.c is None:
+        # Each vehicle's bounds |n_a + K·n_b| <= c·ref_v, divided by ref_v, stacked.
+        scale = 1.0 / ref[use][:, None]
+        a, b = rows.a[use] * scale, rows.b[use] * scale
+        solve = common_monotone_gain if monotone else common_gain
+        gain, feasible, rise, worst = solve(a, b, s.tol, s.k_max)
+        return (gain, feasible, rise, worst, lambda g: worst_at(a, b, g, monotone)[0], use)
     if monotone:
-        run_min = np.minimum.accumulate(mag, axis=1)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            mag = np.where(run_min[:, :-1] > 0, mag[:, 1:] / run_min[:, :-1],
-                           np.where(mag[:, 1:] > 0, np.inf, 1.0))
-    k = int(np.argmax(mag))
-    with np.errstate(divide="ignore"):
-        return float(20.0 * np.log10(mag.flat[k])), k // mag.shape[1]
+        a, b, e = rows.a[idx], rows.b[idx], rows.c[idx]
+        gain, feasible, rise, worst = common_monotone_gain(a, b, s.tol, s.k_max, e=e)
+        return (gain, feasible, rise, worst, lambda g: worst_at(a, b, g, True, e)[0], use)
+    bounds = fractional_bounds(rows, s.criterion, idx)
+    gain, feasible, rise, worst = common_fractional_gain(bounds, idx.size, s.tol, s.k_max)
+
+    def at(g: float) -> float:
+        with np.errstate(divide="ignore"):
+            return float(20.0 * np.log10(np.max(bounds.ratio(g))))
+
+    return gain, feasible, rise, worst, at, use
 
 
 def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = None,
@@ -303,32 +276,23 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
     s = config.sweep
     if s.criterion not in ("no-rise", "below-demand", "monotone"):  # pragma: no cover
         raise ConfigError("--robust", "sweep.criterion", f"unknown criterion {s.criterion}")
-    if "coupled" in (config.vehicle.hydraulics.actuator, spec.base.vehicle.hydraulics.actuator):
-        raise ConfigError("--robust", "hydraulics.actuator", "a robust schedule runs every "
-                          "vehicle on the nominal demand gains, whose steady state moves with "
-                          "Kδθ under the coupled tilt servo; the exact common gain is not "
-                          "available there (use --actuator second-order or first-order)")
     samples = samples or sample(spec)
     freq = frequency_grid(s.band, s.points_per_decade)
     n_vehicles = samples.size + 1
-    monotone = s.criterion == "monotone"
-    found, reports, stacked = [], [], {}
+    found, reports = [], []
+    stacked: dict[float, Callable[[float], float]] = {}
     for step, speed in enumerate(s.speeds_ms, start=1):
         if progress is not None:
             progress(step, len(s.speeds_ms), f"{ms_to_kmh(speed):g} km/h, {n_vehicles} "
                      "vehicles")
-        n_a, n_b, ay0, ok_model = _stacked(config, spec, samples, speed, freq, block)
-        ref = np.abs(ay0) if s.criterion == "no-rise" else np.ones(n_vehicles)
-        use = ok_model & (ref > 0)
-        # Each vehicle's bounds |n_a + K·n_b| <= c·ref_v, divided by ref_v, stacked.
-        scale = 1.0 / ref[use][:, None]
-        a, b = n_a[use] * scale, n_b[use] * scale
-        stacked[speed] = (a, b)
-        solve = common_monotone_gain if monotone else common_gain
-        gain, feasible, rise, worst = solve(a, b, s.tol, s.k_max)
+        rows_v = _stacked(config, spec, samples, speed, freq, block)
+        gain, feasible, rise, worst, stacked[speed], use = _common(config, rows_v)
+        ok_model = rows_v.stable
         limiting = int(np.flatnonzero(use)[worst]) if use.any() else 0
         kmh = round(ms_to_kmh(speed), 9)
-        steady_bad = np.flatnonzero(ok_model & (ay0 <= 0))
+        # the steady state at the common gain (under coupled it moves with Kδθ)
+        steady_bad = np.flatnonzero(ok_model & (rows_v.steady_at(np.full(n_vehicles, gain))
+                                                <= 0))
         unstable = np.flatnonzero(~ok_model)
         status = "ok" if feasible and steady_bad.size == 0 and unstable.size == 0 else \
             "infeasible"
@@ -356,7 +320,7 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
                 t_status = "least-rise"
             elif s.infeasible == "hold" and ok_speeds:
                 _, t_gain = min(ok_speeds, key=lambda o: (abs(o[0] - speed), -o[0]))
-                t_rise, _ = worst_at(*stacked[speed], t_gain, monotone)
+                t_rise = stacked[speed](t_gain)
                 t_status = "held"
                 reports.append(f"{kmh:g} km/h: held (sweep.infeasible = hold) at the common "
                                f"gain {t_gain:.4g} of the nearest speed that has one; the "

@@ -17,7 +17,6 @@ import numpy as np
 import numpy.typing as npt
 
 from ..config import Config
-from ..errors import ConfigError
 from ..linear.param_set import FloatArray, ParamSet
 from ..linear.rational import BoolArray, ComplexArray
 from ..linear.response import ClosedLoop, OpenLoop
@@ -26,7 +25,7 @@ from .monotone import monotone_gain, monotone_worst
 from .optimiser import Bounds, IntArray, minimum_gain, smallest_admissible_gain, worst_rise
 from .schedule import DTC_LAW, STATUS_CODES, STATUSES
 
-__all__ = ["OK", "HELD", "LEAST_RISE", "INFEASIBLE", "UNSTABLE", "Rows", "Decided", "check_coupled",
+__all__ = ["OK", "HELD", "LEAST_RISE", "INFEASIBLE", "UNSTABLE", "Rows", "Decided",
            "optimise_rows", "feasible_rows", "binding_rows", "held_rise", "search_least_rise",
            "search_reference", "closed_loops"]
 
@@ -87,6 +86,11 @@ class Rows:
         with np.errstate(all="ignore"):
             moved = (self.steady + gains * s1) / (1.0 + gains * s2)
         return np.asarray(np.where(self.steady_varies, moved, self.steady))
+
+    def fraction(self, rows: IntArray | int | np.intp) -> ComplexArray | None:
+        """The denominator's part ``e`` of ``H = (a + K·b)/(1 + K·e)`` of the rows (``coupled``),
+        or None where H is affine in K."""
+        return None if self.c is None else self.c[rows]
 
     def reference(self, criterion: str, rows: npt.ArrayLike) -> FloatArray:
         """The bound's reference |H| may not exceed, for reference criteria."""
@@ -152,29 +156,6 @@ def coupled_intervals(rows: Rows, idx: IntArray, criterion: str,
     return lo, hi, fallback
 
 
-def check_coupled(config: Config, rows: Rows) -> None:
-    """Refuse what the exact optimiser cannot do under the ``coupled`` servo.
-
-    ``monotone`` bounds every pair of frequencies' linear-fractional responses against each
-    other (F²/2 quartics per row): not offered. (A steady state that moves with K, under fixed
-    demand gains or the kinematic law, gives one quartic per frequency, solved exactly by
-    :func:`~.optimiser.smallest_from_quartic`; the ``compensated`` law holds it at 1 for
-    every K, one quadratic per frequency.)
-
-    Raises
-    ------
-    ConfigError
-        Naming the option and what to use instead (exit 2).
-    """
-    if rows.c is None:
-        return
-    s = config.sweep
-    if s.criterion == "monotone":
-        raise ConfigError("hydraulics.actuator", "coupled", "the exact optimiser does not "
-                          "support criterion monotone with the coupled tilt servo (choose "
-                          "no-rise or below-demand, or --actuator second-order)")
-
-
 @dataclass
 class Decided:
     """The optimiser's answer and the policy's decision for R rows (flat arrays).
@@ -206,9 +187,13 @@ def optimise_rows(config: Config, rows: Rows) -> Decided:
     feasible = np.zeros(R, dtype=bool)
     index = np.zeros(R, dtype=np.intp)
     idx = np.flatnonzero(rows.stable)
-    check_coupled(config, rows)
     level = 10.0 ** (s.tol / 20.0)
-    if rows.c is not None:
+    if s.criterion == "monotone":
+        for k in idx:
+            m = monotone_gain(rows.a[k], rows.b[k], s.tol, s.k_max, least_rise=False,
+                              e=rows.fraction(k))
+            gain[k], feasible[k], rise[k], index[k] = m.gain, m.feasible, m.rise_db, m.rise_index
+    elif rows.c is not None:
         lo, hi, single = coupled_intervals(rows, idx, s.criterion, level, s.k_max)
         for j, k in enumerate(idx):
             bounds = rows.bounds(s.criterion, int(k))
@@ -228,10 +213,6 @@ def optimise_rows(config: Config, rows: Rows) -> Decided:
         with np.errstate(divide="ignore"):
             ri = 20.0 * np.log10(worst[np.arange(idx.size), ix])
         gain[idx], feasible[idx], rise[idx], index[idx] = g, f, ri, ix
-    elif s.criterion == "monotone":
-        for k in idx:
-            m = monotone_gain(rows.a[k], rows.b[k], s.tol, s.k_max, least_rise=False)
-            gain[k], feasible[k], rise[k], index[k] = m.gain, m.feasible, m.rise_db, m.rise_index
     else:  # pragma: no cover - validated by the vehicle file
         raise ValueError(f"unknown criterion {s.criterion!r}")
     status = np.where(rows.stable, np.where(feasible & (rows.steady_at(gain) > 0), OK,
@@ -256,8 +237,11 @@ def binding_rows(config: Config, rows: Rows) -> tuple[BoolArray, IntArray]:
     out = np.zeros(rows.steady.size, dtype=bool)
     binding = np.full((rows.steady.size, 3), -1, dtype=np.intp)
     idx = np.flatnonzero(rows.stable & (rows.steady > 0))
-    check_coupled(config, rows)
-    if rows.c is not None:
+    if s.criterion == "monotone":
+        for k in idx:
+            out[k] = monotone_gain(rows.a[k], rows.b[k], s.tol, s.k_max, least_rise=False,
+                                   e=rows.fraction(k)).feasible
+    elif rows.c is not None:
         level = 10.0 ** (s.tol / 20.0)
         lo, hi, single = coupled_intervals(rows, idx, s.criterion, level, s.k_max)
         out[idx] = lo <= hi
@@ -271,10 +255,6 @@ def binding_rows(config: Config, rows: Rows) -> tuple[BoolArray, IntArray]:
                                               np.full(idx.size, 10.0 ** (s.tol / 20.0)),
                                               s.k_max)
         out[idx] = lo <= hi
-    else:
-        for k in idx:
-            out[k] = monotone_gain(rows.a[k], rows.b[k], s.tol, s.k_max,
-                                   least_rise=False).feasible
     return out, binding
 
 
@@ -301,7 +281,7 @@ def held_rise(config: Config, rows: Rows, d: Decided, held: IntArray,
     d.status[held] = HELD
     if s.criterion == "monotone":
         d.rise_db[held], d.rise_index[held] = monotone_worst(rows.a[held], rows.b[held],
-                                                             d.gain[held])
+                                                             d.gain[held], rows.fraction(held))
     else:
         worst = rows.ratios(s.criterion, held, d.gain[held])
         ix = np.argmax(worst, axis=1)
@@ -315,7 +295,7 @@ def search_least_rise(config: Config, rows: Rows, d: Decided, need: BoolArray) -
     reference criteria are searched across blocks by :func:`search_reference`)."""
     s = config.sweep
     for k in np.flatnonzero(need):
-        m = monotone_gain(rows.a[k], rows.b[k], s.tol, s.k_max)
+        m = monotone_gain(rows.a[k], rows.b[k], s.tol, s.k_max, e=rows.fraction(k))
         d.opt_gain[k], d.opt_rise_db[k], d.opt_index[k] = m.gain, m.rise_db, m.rise_index
         d.searched[k] = True
         if d.status[k] != HELD:

@@ -34,7 +34,8 @@ STATUSES = ("ok", "held", "least-rise", "infeasible", "unstable")
 ``infeasible``
     left undecided (policy ``fail``, or ``hold`` with no speed to hold): never in a table;
 ``unstable``
-    the linear model cannot be used there (a study's vehicle; a sweep raises ModelError)."""
+    the linear model cannot be used there, or under the ``coupled`` servo the steering loop
+    is unstable at the chosen gain (a study's vehicle; a sweep raises ModelError)."""
 
 ROW_STATUSES = STATUSES[:4]
 """The statuses a schedule row can have (a sweep refuses an unstable model)."""

@@ -103,11 +103,11 @@ def gain_choice(config: Config, response: VehicleResponse) -> GainChoice:
     d = optimise_rows(config, rows)
     if d.feasible[0]:
         return GainChoice(float(d.gain[0]), True, float(d.rise_db[0]), int(d.rise_index[0]))
+    if s.criterion == "monotone":
+        m = monotone_gain(rows.a, rows.b, s.tol, s.k_max, e=rows.c)
+        return GainChoice(m.gain, False, m.rise_db, m.rise_index)
     if rows.c is not None:
         return minimum_gain(rows.bounds(s.criterion, 0), s.tol, s.k_max)
-    if s.criterion == "monotone":
-        m = monotone_gain(rows.a, rows.b, s.tol, s.k_max)
-        return GainChoice(m.gain, False, m.rise_db, m.rise_index)
     g, _, rise, index = batch_minimum_gain(rows.a, rows.b, rows.reference(s.criterion, [0]),
                                            s.tol, s.k_max)
     return GainChoice(float(g[0]), False, float(rise[0]), int(index[0]))

@@ -42,7 +42,7 @@ from .tilt_actuator import COUPLED, actuator_model, coupled_servo, tilt_servo
 
 __all__ = ["Blocks", "BLOCK_KEYS", "model_blocks", "stability", "check_blocks",
            "check_finite", "vehicle_blocks", "plant_response", "tilt_response",
-           "check_steering_loop"]
+           "check_steering_loop", "steering_loop"]
 
 BLOCK_KEYS = {
     "lateral dynamics": "lateral.*",
@@ -306,14 +306,44 @@ def tilt_response(blocks: Blocks, freq_hz: npt.ArrayLike) -> tuple[ComplexArray,
     return t, ts
 
 
-def check_steering_loop(blocks: Blocks, gains: npt.ArrayLike) -> None:
-    """Under the ``coupled`` servo, raise ModelError where the steering loop through the tilt
-    error is unstable at the chosen gains.
+def steering_loop(blocks: Blocks, gains: npt.ArrayLike) -> tuple[BoolArray, FloatArray]:
+    """Under the ``coupled`` servo, where the steering loop through the tilt error is stable
+    at the gains, and its characteristic polynomials.
 
     With θ = Tθ·θd + Tδ·δf the feedback δf ← Kδθ·θ closes a loop, and the closed loop's
     poles are the roots of ``den − Kδθ·num(Tδ)`` (the servo's denominator less the gain times
     Tδ's numerator): the frequency response at a gain means something only where these have
-    Re < 0 (Routh-Hurwitz). Nothing to check for a servo that does not see the motion.
+    Re < 0 (Routh-Hurwitz). A servo that does not see the motion has no such loop (all True).
+
+    Parameters
+    ----------
+    blocks : Blocks
+        N vehicles at S speeds (or one vehicle).
+    gains : array_like
+        Kδθ of every row [rad/rad], broadcastable with the blocks' leading shape.
+
+    Returns
+    -------
+    stable : ndarray of bool
+        Flat, one per row (row-major over the broadcast leading shape).
+    loop : ndarray
+        The polynomials, one row each (highest power first); empty without the loop.
+    """
+    k = np.asarray(gains, dtype=float)
+    if blocks.tilt_steer is None:
+        return np.ones(max(k.size, 1), dtype=bool), np.zeros((0, 0))
+    den, num = blocks.tilt.den, blocks.tilt_steer.num
+    lead = np.broadcast_shapes(den.shape[:-1], num.shape[:-1], k.shape)
+    den = np.broadcast_to(den, lead + den.shape[-1:]).reshape(-1, den.shape[-1])
+    num = np.broadcast_to(num, lead + num.shape[-1:]).reshape(-1, num.shape[-1])
+    pad = np.zeros_like(den)
+    pad[:, den.shape[1] - num.shape[1]:] = num
+    loop = den - np.broadcast_to(k, lead).reshape(-1, 1) * pad
+    return np.reshape(hurwitz(loop), -1), loop
+
+
+def check_steering_loop(blocks: Blocks, gains: npt.ArrayLike) -> None:
+    """Raise ModelError where :func:`steering_loop` is unstable at the chosen gains.
 
     Parameters
     ----------
@@ -322,20 +352,13 @@ def check_steering_loop(blocks: Blocks, gains: npt.ArrayLike) -> None:
     gains : array_like
         Kδθ at each speed [rad/rad], shape (S,).
     """
-    if blocks.tilt_steer is None:
-        return
-    den = blocks.tilt.den.reshape(-1, blocks.tilt.den.shape[-1])
-    num = blocks.tilt_steer.num.reshape(-1, blocks.tilt_steer.num.shape[-1])
-    k = np.asarray(gains, dtype=float).reshape(-1, 1)
-    pad = np.zeros_like(den)
-    pad[:, den.shape[1] - num.shape[1]:] = num
-    loop = den - k * pad
-    ok = np.reshape(hurwitz(loop), -1)
+    k = np.asarray(gains, dtype=float).reshape(-1)
+    ok, loop = steering_loop(blocks, k)
     if not np.all(ok):
         j = int(np.flatnonzero(~ok)[0])
         speeds = np.atleast_1d(blocks.speeds).reshape(-1)
         worst = worst_root(loop[j])
         raise ModelError(f"at {ms_to_kmh(float(speeds[j])):g} km/h the steering loop through "
-                         f"the coupled tilt servo is unstable at Kδθ = {float(k[j, 0]):.4g} "
+                         f"the coupled tilt servo is unstable at Kδθ = {float(k[j]):.4g} "
                          f"(pole at {worst.real:.4g}{worst.imag:+.4g}j 1/s); lower "
                          "sweep.k_max or use another hydraulics.actuator")
