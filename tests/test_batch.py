@@ -150,8 +150,11 @@ def reference_rows(cfg, boundaries):
         assert steady2 == pytest.approx(steady, rel=1e-9)
         c = (2 * h1 - h0 - h2) / (2 * (h2 - h1))
         b = h1 * (1 + c) - h0
-        ref = abs(steady) if s.criterion == "no-rise" else 1.0
         n = len(h0)
+        if s.criterion == "monotone":   # |H_j|·|1 + K·c_i| <= level·|H_i|·|1 + K·c_j|, i < j
+            i, j = np.triu_indices(n, k=1)
+            return Bounds(h0[j], b[j], h0[i], b[i], j, e_b=c[i], f_b=c[j]), steady
+        ref = abs(steady) if s.criterion == "no-rise" else 1.0
         return Bounds(h0, b, np.full(n, ref, dtype=complex), ref * c, np.arange(n)), steady
 
     def definition(speed, tol_db):
@@ -197,23 +200,29 @@ def assert_rows_are_the_definitions(cfg, b=None, i=0):
         assert b.K_dtheta[i, j] == pytest.approx(gain, abs=tol), (j, status)
 
 
-@pytest.mark.parametrize("criterion", ["no-rise", "below-demand", "monotone"])
-def test_bundled_file_rows_are_the_definitions(criterion):
-    # monotone is not offered on the coupled servo: there the paper's eq 57
-    extra = ([Override("hydraulics.actuator", "first-order")] if criterion == "monotone"
-             else [])
+@pytest.mark.parametrize("criterion, extra", [
+    ("no-rise", []), ("below-demand", []),
+    # every pair of a coupled row is a quartic: all F²/2 of them in the reference, on a
+    # coarser grid (20 points per decade, 1,081 pairs)
+    ("monotone", [Override("sweep.points_per_decade", "20")]),
+    ("monotone", [Override("hydraulics.actuator", "first-order")])])
+def test_bundled_file_rows_are_the_definitions(criterion, extra):
+    # the bundled file's coupled servo, and monotone also on the paper's eq 57
     cfg = load_config(CLEVER, [Override("sweep.criterion", criterion), *extra])
     assert_rows_are_the_definitions(cfg)
 
 
-@pytest.mark.parametrize("criterion", ["no-rise", "monotone"])
+@pytest.mark.parametrize("criterion", ["no-rise", "monotone",
+                                       pytest.param("monotone coupled",
+                                                    marks=pytest.mark.slow)])
 @pytest.mark.parametrize("policy", ["least-rise", "fail"])
 def test_every_infeasible_policy_gives_the_defined_rows(criterion, policy):
     # hold is the bundled file's policy (tested above); fail leaves the optimiser's
-    # least-rise gain with status infeasible, least-rise marks it.
-    extra = ([Override("hydraulics.actuator", "first-order")] if criterion == "monotone"
-             else [])
-    cfg = load_config(CLEVER, [Override("sweep.criterion", criterion),
+    # least-rise gain with status infeasible, least-rise marks it. Monotone on eq 57, and on
+    # the coupled servo on 20 points per decade (its reference solves all pairs as quartics).
+    extra = {"no-rise": [], "monotone": [Override("hydraulics.actuator", "first-order")],
+             "monotone coupled": [Override("sweep.points_per_decade", "20")]}[criterion]
+    cfg = load_config(CLEVER, [Override("sweep.criterion", criterion.split()[0]),
                                Override("sweep.infeasible", policy), *extra])
     b = batch_sweep(cfg)
     assert_rows_are_the_definitions(cfg, b)

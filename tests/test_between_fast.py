@@ -22,10 +22,11 @@ from tiltgain.units import kmh_to_ms
 
 CLEVER = Path(__file__).resolve().parents[1] / "configs" / "clever.yaml"
 
-EQ57 = Override("hydraulics.actuator", "first-order")   # monotone is not offered on coupled
+EQ57 = Override("hydraulics.actuator", "first-order")
 CASES = {
     "default": ([], 1.0),
-    "monotone": ([Override("sweep.criterion", "monotone"), EQ57], 1.0),
+    "monotone": ([Override("sweep.criterion", "monotone")], 1.0),
+    "monotone eq57": ([Override("sweep.criterion", "monotone"), EQ57], 1.0),
     "below-demand": ([Override("sweep.criterion", "below-demand")], 1.0),
     "full actuator": ([Override("hydraulics.actuator", "full")], 1.0),
     "kinematic law": ([Override("controller.steer_demand", "kinematic")], 1.0),

@@ -567,7 +567,7 @@ def test_every_grid_under_the_whole_matrix(tmp_path, compiler, grid_list):
 def test_refined_tables_compile_and_interpolate(tmp_path, grid, criterion):
     cc = _need("gcc")
     eq57 = ([Override("hydraulics.actuator", "first-order")] if criterion == "monotone"
-            else [])   # monotone is not offered on the coupled servo
+            else [])   # eq 57, whose refinement adds the breakpoints docs/outputs.md lists
     sched = sweep(load_config(CLEVER, [Override("sweep.speeds", grid),
                                        Override("sweep.criterion", criterion), *eq57]),
                   refine=True, max_rows=24)

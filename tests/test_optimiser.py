@@ -132,10 +132,8 @@ def test_more_tolerance_never_needs_more_gain(clever_path):
 
 @pytest.mark.parametrize("criterion", ["monotone", "below-demand"])
 def test_other_criteria_hold_on_the_grid(clever_path, criterion):
-    extra = ([Override("hydraulics.actuator", "first-order")] if criterion == "monotone"
-             else [])   # monotone is not offered on the coupled servo
     cfg = load_config(clever_path, [Override("sweep.criterion", criterion),
-                                    Override("sweep.speeds", "30:90:30"), *extra])
+                                    Override("sweep.speeds", "30:90:30")])
     sched = sweep(cfg)
     for row in sched.rows:
         r = vehicle_response(cfg.vehicle, row.speed_ms, sched.freq_hz)

@@ -47,7 +47,7 @@ def outputs(tmp_path_factory):
     run("compare", CLEVER, ROOT / "configs" / "variants" / "rear-tyres.yaml", "--out",
         base / "cmp", "--no-plots", "-q", "--speeds", "30,60")
     study = base / "study.yaml"
-    eq57 = ROOT / "tests" / "golden" / "clever-eq57.yaml"   # --robust is not on coupled
+    eq57 = ROOT / "tests" / "golden" / "clever-eq57.yaml"   # the quicker robust schedule
     study.write_text(f"name: t\nvehicle: {eq57}\nmethod: lhs\nsamples: 4\nseed: 1\n"
                      "parameters:\n  lateral.sigma_f: {uniform: [0.15 m, 0.25 m]}\n",
                      encoding="utf-8")

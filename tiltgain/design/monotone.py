@@ -33,7 +33,7 @@ from .optimiser import (
     smallest_from_quadratic,
 )
 
-__all__ = ["MonotoneGain", "monotone_gain", "worst_pairs", "monotone_worst"]
+__all__ = ["MonotoneGain", "FRACTIONAL_ADDED", "monotone_gain", "worst_pairs", "monotone_worst"]
 
 
 @dataclass(frozen=True)
@@ -116,6 +116,11 @@ def monotone_worst(a: ComplexArray, b: ComplexArray, gains: FloatArray,
         return 20.0 * np.log10(ratio[np.arange(R), k]), k + 1
 
 
+FRACTIONAL_ADDED = 256
+"""Violated pairs added per step under the ``coupled`` servo, the worst first (at least the
+F − 1 a single row can have on the default grid of 232 frequencies)."""
+
+
 class _Cached:
     """:func:`~tiltgain.design.optimiser.smallest_admissible_gain` with the level-free parts
     of α, β, γ computed once (the same floating-point operations, so the same results)."""
@@ -196,9 +201,17 @@ def monotone_gain(a: ComplexArray, b: ComplexArray, tol_db: float, k_max: float,
     step = max(F // start, 1)
     coarse = [(i, j) for i in range(0, F, step) for j in range(i + step, F, step)]
     base = np.array(sorted({(i, i + 1) for i in range(F - 1)} | set(coarse)), dtype=np.int64)
-    vv = np.repeat(np.arange(V, dtype=np.int64), len(base))
-    codes = np.unique((vv * F + np.tile(base[:, 0], V)) * F + np.tile(base[:, 1], V))
-    hi0 = float(np.max(worst_pairs(a, b, 0.0, e)[0]))
+    ratio0 = worst_pairs(a, b, 0.0, e)[0]
+    hi0 = float(np.max(ratio0))
+    # The rows whose pairs start the subset: all of them, or under coupled (quartic bounds,
+    # whose solution costs far more per bound) the rows worst at K = 0 and at k_max, and then
+    # at most FRACTIONAL_ADDED violated pairs per step, the worst first.
+    first = (np.arange(V, dtype=np.int64) if e is None else np.unique(
+        [np.argmax(np.max(ratio0, axis=1)),
+         np.argmax(np.max(worst_pairs(a, b, float(k_max), e)[0], axis=1))]).astype(np.int64))
+    vv = np.repeat(first, len(base))
+    codes = np.unique((vv * F + np.tile(base[:, 0], first.size)) * F
+                      + np.tile(base[:, 1], first.size))
     while True:
         v, rest = np.divmod(codes, F * F)
         i, j = np.divmod(rest, F)
@@ -223,6 +236,9 @@ def monotone_gain(a: ComplexArray, b: ComplexArray, tol_db: float, k_max: float,
                 gain = 0.0 if found is None else found
         ratio, partner = worst_pairs(a, b, gain, e)
         bad_v, bad_j = np.nonzero(ratio > c * (1.0 + 1e-12))
+        if e is not None and bad_v.size > FRACTIONAL_ADDED:
+            keep = np.argsort(-ratio[bad_v, bad_j], kind="stable")[:FRACTIONAL_ADDED]
+            bad_v, bad_j = bad_v[keep], bad_j[keep]
         new = (bad_v.astype(np.int64) * F + partner[bad_v, bad_j]) * F + bad_j + 1
         new = np.setdiff1d(new, codes)
         if new.size == 0:

@@ -230,12 +230,13 @@ def _common(config: Config, rows: Rows,
         a, b, e = rows.a[idx], rows.b[idx], rows.c[idx]
         gain, feasible, rise, worst = common_monotone_gain(a, b, s.tol, s.k_max, e=e)
         return (gain, feasible, rise, worst, lambda g: worst_at(a, b, g, True, e)[0], use)
-    bounds = fractional_bounds(rows, s.criterion, idx)
-    gain, feasible, rise, worst = common_fractional_gain(bounds, idx.size, s.tol, s.k_max)
+    gain, feasible, rise, worst = common_fractional_gain(
+        fractional_bounds(rows, s.criterion, idx), idx.size, s.tol, s.k_max)
 
-    def at(g: float) -> float:
+    def at(g: float) -> float:   # the bounds again: kept only as the rows, a third the size
         with np.errstate(divide="ignore"):
-            return float(20.0 * np.log10(np.max(bounds.ratio(g))))
+            return float(20.0 * np.log10(np.max(
+                fractional_bounds(rows, s.criterion, idx).ratio(g))))
 
     return gain, feasible, rise, worst, at, use
 
@@ -310,6 +311,8 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
                            f"unstable (first: vehicle {int(unstable[0])}); they are left out "
                            "of the common gain and the row is marked infeasible")
         found.append((speed, kmh, gain, feasible, rise, limiting, status))
+        if status == "ok":   # only the speeds the policy may hold are measured again
+            del stacked[speed]
     # The sweep.infeasible policy over the speeds (nearest ok speed; a tie: the higher one).
     ok_speeds = [(sp, g) for sp, _, g, _, _, _, st in found if st == "ok"]
     rows, table = [], []
