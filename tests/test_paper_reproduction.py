@@ -110,3 +110,37 @@ def test_report_rows_are_the_scripts_rows(table):
 def test_agree_row_is_within_its_bounds(table, key):
     row = table[key]
     assert row.lo <= row.value <= row.hi, (row.what, row.tool, (row.lo, row.hi))
+
+
+@pytest.mark.parametrize("reading", ["mf", "hr_theta"])
+def test_each_reading_is_the_same_in_both_models(reading):
+    """The report's figure 28 under a reading of eqs 30-35 comes from the non-linear model
+    read the same way (``nonlinear_reading``): linearised by central differences at 30 km/h
+    it equals the linear model of that reading (``reading_blocks``) on every plant pair to
+    1e-4 relative, and differs from the adopted reading's."""
+    import numpy as np
+
+    from tiltgain.linear.vehicle_system import plant_response, tilt_response, vehicle_blocks
+    from tiltgain.nonlinear.linearise import linearise
+    from tiltgain.nonlinear.vehicle import linear_equivalent
+
+    script = _script()
+    paper = script.load_config(script.PAPER)
+    freq = np.logspace(-2, 1, 31)
+    rest = linear_equivalent(paper.vehicle)
+
+    def plant(blocks):
+        p = plant_response(blocks, freq)
+        t_theta, t_delta = tilt_response(blocks, freq)
+        out = np.empty((freq.size, 3, 2), dtype=complex)
+        out[:, :2, :] = p
+        out[:, 2, 0], out[:, 2, 1] = t_delta, t_theta
+        return out
+
+    model = plant(script.reading_blocks(rest, script.V30, reading))
+    with script.nonlinear_reading(reading):
+        lin = linearise(paper.vehicle, script.V30, freq)
+    reference = lin.system.response(freq)
+    assert np.max(np.abs(model - reference) / np.abs(reference)) <= 1e-4
+    adopted = plant(vehicle_blocks(rest, script.V30))
+    assert np.max(np.abs(adopted - reference) / np.abs(reference)) > 1e-2

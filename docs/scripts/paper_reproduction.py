@@ -11,6 +11,7 @@ it where it differs. ``tests/test_paper_reproduction.py`` recomputes every row t
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import sys
@@ -28,7 +29,7 @@ from tiltgain.linear.param_set import ParamSet
 from tiltgain.linear.rational import Rational, RationalRow, coefficients
 from tiltgain.linear.response import demand, open_loop
 from tiltgain.linear.suspension import bearing_reaction_mass, rear_cog_above_bearing
-from tiltgain.linear.tilt_actuator import tilt_time_constant
+from tiltgain.linear.tilt_actuator import coupled_servo, tilt_time_constant
 from tiltgain.linear.vehicle_system import model_blocks
 from tiltgain.nonlinear.runs import ControllerSetting, run_manoeuvre
 from tiltgain.nonlinear.vehicle import NonlinearVehicle
@@ -185,18 +186,21 @@ each. Only ``tool`` is adopted; the others are evaluated for their effect only."
 def reading_blocks(v, speed: float, reading: str):
     """The model's blocks at ``speed`` with eqs 30-35 read as ``reading`` (:data:`READINGS`).
 
-    ``mf`` and ``hr_theta`` replace one term of G3/G4 (eqs 31-32) or of G5 (eq 36's ay path)
-    in the linear model only; ``Ic_axis`` is a parameter reading (the vehicle passed in must
-    already have the substituted Ic, see :func:`reading_config`).
+    ``mf`` and ``hr_theta`` replace one term of G3/G4 (eqs 31-32; under ``coupled`` also in
+    the piston's load) or of G5 (eq 36's ay path); ``Ic_axis`` is a parameter reading (the
+    vehicle passed in must already have the substituted Ic, see :func:`reading_config`).
     """
     b = model_blocks(v, speed)
     lat = v.lateral
     if reading == "mf":
         geo, bm = tilt_geometry(v), lat.b * lat.m
         k = bm * geo.y_fc * v.model.g / lat.L
-        return dataclasses.replace(
-            b, g3=Rational(coefficients(v.suspension.I_c, 0.0, -k), coefficients(1.0)),
-            g4=Rational(coefficients(bm * geo.z_c / lat.L), coefficients(1.0)))
+        g3 = Rational(coefficients(v.suspension.I_c, 0.0, -k), coefficients(1.0))
+        g4 = Rational(coefficients(bm * geo.z_c / lat.L), coefficients(1.0))
+        if b.tilt_steer is not None:   # coupled: the piston carries this cabin moment too
+            tilt, steer = coupled_servo(v, b.lateral, g3, g4)
+            return dataclasses.replace(b, g3=g3, g4=g4, tilt=tilt, tilt_steer=steer)
+        return dataclasses.replace(b, g3=g3, g4=g4)
     if reading == "hr_theta":
         rz, hrt = bearing_reaction_mass(v), rear_cog_above_bearing(v)
         am = lat.a / lat.L * lat.m
@@ -205,6 +209,44 @@ def reading_blocks(v, speed: float, reading: str):
         nums[..., 0, :] *= ratio
         return dataclasses.replace(b, suspension=RationalRow(nums, b.suspension.den))
     return b
+
+
+@contextlib.contextmanager
+def nonlinear_reading(reading: str):
+    """The non-linear model with eqs 30-35 read as ``reading``, term for term as
+    :func:`reading_blocks` reads the linear one (``tool`` and ``Ic_axis``: as it is).
+
+    ``mf``: eq 31's gravity term b·m·yfc·g/L and eq 32's cabin arm (b·m/L)·zcθ in the cabin
+    equation (G3 and G4 with mf·L − b·m = 0), eq 34's last term kept; ``hr_theta``: eq 34's
+    (a/L)·m·ay arm hrθ instead of hr. Applied to every :class:`NonlinearVehicle` made inside
+    the block (the script's runs only; the package is not changed).
+    """
+    if reading not in ("mf", "hr_theta"):
+        yield
+        return
+    original = NonlinearVehicle.__init__
+
+    def init(self, v, speed):
+        original(self, v, speed)
+        lat, geo = v.lateral, tilt_geometry(v)
+        bm_l = lat.b * lat.m / lat.L
+        if reading == "mf":
+            self.k_gravity = bm_l * geo.y_fc * v.model.g
+            self.arm_cabin = bm_l * geo.z_c_theta
+        else:
+            self.rear_arm = lat.a / lat.L * lat.m * rear_cog_above_bearing(v)
+
+    NonlinearVehicle.__init__ = init
+    try:
+        yield
+    finally:
+        NonlinearVehicle.__init__ = original
+
+
+def reading_step_wheels(cfg, reading: str) -> dict:
+    """Figure 28's wheel loads under ``reading`` (:func:`nonlinear_reading`)."""
+    with nonlinear_reading(reading):
+        return step_wheels(reading_config(cfg, reading))
 
 
 def reading_config(cfg, reading: str):
@@ -386,8 +428,7 @@ def compute() -> dict:
     held = {key: [(r.speed_kmh, r.K_dtheta, r.status) for r in sweep(load_config(path)).rows]
             for key, path in (("table", PAPER), ("table_default", DEFAULT))}
     res = {"readings": reading_effects(paper),
-           "readings_f28": {"tool": step_wheels(paper),
-                            "Ic_axis": step_wheels(reading_config(paper, "Ic_axis"))},
+           "readings_f28": {r: reading_step_wheels(paper, r) for r, _, _ in READINGS},
            "linear": linear_results(paper), "eight": figure_of_eight(paper),
            **held,
            "steps": steps(paper), "tilt": tilt_loop(paper),
@@ -837,8 +878,8 @@ def markdown(res, table: list[Row]) -> str:
         "allows, with its effect (figure 21: DTC's peak |ΔFz/ayd| on its 30..60 dB axis; "
         "figures 15 and 17: the linear model's ΔFz amplitude in the steer and tilt chirps, peak "
         "gain over 0.1-2 Hz times the input, on their ±800 N axes; figure 28: the non-linear "
-        "step's left wheel load range on its 600..2200 N axis, where the reading is a "
-        "parameter's and so reaches the non-linear model):",
+        "step's left wheel load range on its 600..2200 N axis, with the non-linear model "
+        "read the same way, term for term: `nonlinear_reading` in the script):",
         "",
         "| reading | what the text says | fig 21 peak [dB] | fig 15 ΔFz [N] | fig 17 ΔFz [N] "
         "| fig 28 left wheel 0.2 / 0.4 [N] |",
@@ -847,9 +888,9 @@ def markdown(res, table: list[Row]) -> str:
     f28 = res["readings_f28"]
     for name, what, support in READINGS:
         e = res["readings"][name]
-        w = f28.get(name)
+        w = f28[name]
         cell28 = (f"{w['k0.2'][0]:.0f}..{w['k0.2'][1]:.0f} / {w['k0.4'][0]:.0f}.."
-                  f"{w['k0.4'][1]:.0f}" if w else "linear model only (not evaluated)")
+                  f"{w['k0.4'][1]:.0f}")
         lines.append(f"| {name}: {what} | {support} | {e['f21_db']:.1f} | {e['f15_n']:.0f} | "
                      f"{e['f17_n']:.0f} | {cell28} |")
     lines += [
@@ -860,10 +901,14 @@ def markdown(res, table: list[Row]) -> str:
             f"{res['readings'][n]['f17_n']:.0f} N"
             for n, _, _ in READINGS if n != "tool")
         + " (the axes: ±800 N): no reading brings both inside. `mf` and `hr_theta` change "
-        "single terms of the linear model's eqs 31-32 and 36 (`reading_blocks` in the "
-        "script); the non-linear model shares those terms through `gravity_tilt_stiffness` "
-        "and `rear_cog_above_bearing` but was not re-run under them, so their figure 28 is "
-        "not given.",
+        "single terms of eqs 31-32 and 34-36, in the linear model (`reading_blocks` in the "
+        "script) and in the non-linear one (`nonlinear_reading`: eq 31's gravity term and "
+        "eq 32's cabin arm of the cabin equation, or eq 34's rear arm); `Ic_axis` is a "
+        "parameter of both. Figure 28 under each: "
+        + "; ".join(
+            f"`{n}` {f28[n]['k0.2'][0]:.0f}..{f28[n]['k0.2'][1]:.0f} N at 0.2"
+            for n, _, _ in READINGS)
+        + " (the axis: 600..2200 N).",
         "",
         "## How the time-domain rows were run",
         "",

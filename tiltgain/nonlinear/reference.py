@@ -249,7 +249,7 @@ class ReferenceVehicle(NonlinearVehicle):
         dd_phi = (moment - sus.K_r_phi * phi
                   - self.rz * g * self.h_rt * math.sin(phi)
                   + (self.rz * self.h_rt - self.rear_arm) * a_y * math.cos(phi)
-                  - m_x + self.k_gravity * math.sin(phi)) / self.roll_inertia
+                  - m_x + self.k_gravity_roll * math.sin(phi)) / self.roll_inertia
 
         # Heave: the rear suspension carries the rear axle's share of the weight, M·g = 2·Fz0.
         dd_z = (2.0 * self.rear_load - left - right) / self.heave_mass

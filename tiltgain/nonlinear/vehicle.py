@@ -109,6 +109,7 @@ class NonlinearVehicle:
         self.front_load = bm_l * g                                  # static, eq 24 share
         self.rear_load = lat.a * lat.m * g / (2.0 * lat.L)          # per rear tyre
         self.k_gravity = gravity_tilt_stiffness(v)                  # [N·m/rad], eq 31
+        self.k_gravity_roll = self.k_gravity                        # eq 34's last term
         self.arm_cabin = cab.m_c * geo.z_c_theta                    # ay lever arms of eq 32
         self.arm_front = bm_l * geo.z_theta
         self.rz = bearing_reaction_mass(v)                          # bearing reaction / g
@@ -162,6 +163,7 @@ class NonlinearVehicle:
         both_rear = 2.0 * rear_load
         c_comp, c_reb = self.c_compression, self.c_rebound
         k_g, arm_cabin, arm_front = self.k_gravity, self.arm_cabin, self.arm_front
+        k_g_roll = self.k_gravity_roll
         rzgh = self.rz * self.g * self.h_rt
         rear_ay = self.rz * self.h_rt - self.rear_arm
         roll_inertia, heave_mass, loaded = self.roll_inertia, self.heave_mass, self.loaded
@@ -224,7 +226,7 @@ class NonlinearVehicle:
             # Rear-module roll (eq 34 at large angles), suspension moment from the wheel loads.
             moment = half * cos_phi * ((left - rear_load) - (right - rear_load))
             dd_phi = (moment - k_r_phi * phi - rzgh * sin_phi + rear_ay * a_y * cos_phi
-                      - m_x + k_g * sin_phi) / roll_inertia
+                      - m_x + k_g_roll * sin_phi) / roll_inertia
 
             # Heave: the rear suspension carries the rear axle's share of the weight,
             # M·g = 2·Fz0.
