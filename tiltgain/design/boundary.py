@@ -38,7 +38,6 @@ from ..config import Config
 from ..linear.param_set import FloatArray, ParamSet
 from ..linear.rational import BoolArray
 from ..linear.response import open_loop
-from ..linear.tilt_actuator import COUPLED, actuator_model
 from ..linear.vehicle_system import model_blocks
 from ..params import SPEED_RANGE_KMH
 from ..units import kmh_to_ms
@@ -178,9 +177,8 @@ class _Searches:
         self.up = self.good > self.bad                 # infeasible below: a lower boundary
         self.dropped = np.zeros(bad.size, dtype=bool)  # feasible down to the range's end
         self.finished = np.zeros(bad.size, dtype=bool)  # its boundary found
-        # the deciding columns are learnt for the quadratic interval path only (not coupled)
-        reference = (s.criterion in ("no-rise", "below-demand")
-                     and actuator_model(params) != COUPLED)
+        # the deciding columns are learnt for the reference criteria (not monotone)
+        reference = s.criterion in ("no-rise", "below-demand")
         self.columns: set[int] | None = set() if reference else None
         self._subset: tuple[bytes, ParamSet] = (b"", params)
 

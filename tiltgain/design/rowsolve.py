@@ -26,6 +26,7 @@ from .optimiser import Bounds, IntArray, minimum_gain, smallest_admissible_gain,
 from .schedule import DTC_LAW, STATUS_CODES, STATUSES
 
 __all__ = ["OK", "HELD", "LEAST_RISE", "INFEASIBLE", "UNSTABLE", "Rows", "Decided",
+           "coupled_intervals", "coupled_binding",
            "optimise_rows", "feasible_rows", "binding_rows", "held_rise", "search_least_rise",
            "search_reference", "closed_loops"]
 
@@ -133,6 +134,17 @@ def coupled_intervals(rows: Rows, idx: IntArray, criterion: str,
     ``|a + K·b|² <= level²·ref²·|1 + K·c|²`` has α = |b|² − level²·ref²·|c|² > 0 (an interval:
     the same roots as :func:`~.optimiser.smallest_from_quadratic`); ``fallback`` marks the
     rows that need the single-row solver instead (some α <= 0, or a moving reference)."""
+    lo, hi, fallback, _ = coupled_binding(rows, idx, criterion, level, k_max)
+    return lo, hi, fallback
+
+
+def coupled_binding(rows: Rows, idx: IntArray, criterion: str,
+                    level: float | FloatArray, k_max: float,
+                    ) -> tuple[FloatArray, FloatArray, BoolArray, IntArray]:
+    """:func:`coupled_intervals` and, per row, the columns that decide it (as
+    :func:`~.intervals.binding_bounds`: of the largest lower end, of the smallest upper end and
+    of a bound no gain meets, column 0 if none; -1 on the rows that fall back), shape (R, 3):
+    an empty interval stays empty on any set of columns holding these."""
     assert rows.c is not None
     a, b, c = rows.a[idx], rows.b[idx], rows.c[idx]
     ref2 = (rows.reference(criterion, idx) ** 2)[:, None]
@@ -150,10 +162,15 @@ def coupled_intervals(rows: Rows, idx: IntArray, criterion: str,
         q = -(beta + np.copysign(root, beta))
         r1 = q / alpha
         r2 = np.where(q != 0, gamma / q, 0.0)
-    lo = np.maximum(0.0, np.max(np.minimum(r1, r2), axis=1))
-    hi = np.minimum(k_max, np.min(np.maximum(r1, r2), axis=1))
-    hi = np.where(np.any(disc < 0, axis=1), -np.inf, hi)
-    return lo, hi, fallback
+    lower, upper, none = np.minimum(r1, r2), np.maximum(r1, r2), disc < 0
+    i_lo, i_hi, i_bad = (np.argmax(lower, axis=1), np.argmin(upper, axis=1),
+                         np.argmax(none, axis=1))
+    at = np.arange(idx.size)
+    lo = np.maximum(0.0, lower[at, i_lo])
+    hi = np.minimum(k_max, upper[at, i_hi])
+    hi = np.where(none[at, i_bad], -np.inf, hi)
+    binding = np.where(fallback[:, None], -1, np.stack([i_lo, i_hi, i_bad], axis=1))
+    return lo, hi, fallback, binding
 
 
 @dataclass
@@ -243,7 +260,7 @@ def binding_rows(config: Config, rows: Rows) -> tuple[BoolArray, IntArray]:
                                    e=rows.fraction(k)).feasible
     elif rows.c is not None:
         level = 10.0 ** (s.tol / 20.0)
-        lo, hi, single = coupled_intervals(rows, idx, s.criterion, level, s.k_max)
+        lo, hi, single, binding[idx] = coupled_binding(rows, idx, s.criterion, level, s.k_max)
         out[idx] = lo <= hi
         for k in idx[single]:
             out[k] = smallest_admissible_gain(rows.bounds(s.criterion, int(k)), level,
