@@ -115,3 +115,25 @@ def test_sweep_robust_runs_on_the_bundled_file(cli, clever_path, tmp_path):
     assert result.exit_code == 0, result.output
     assert "coupled tilt servo" in result.output
     assert (out / "robust.csv").is_file() and (out / "schedule.csv").is_file()
+
+
+def test_each_vehicles_steering_loop_is_checked_at_the_common_gain(nominal, vehicles):
+    """The stability of every vehicle's steering loop at a gain, in vehicle order, against
+    the poles of python-control's closed loop of that vehicle (unstable near Kδθ = 10 at
+    120 km/h, stable at 0.3)."""
+    from tiltgain.design.robust import _stacked
+    from tiltgain.design.sampling import sample
+    from tiltgain.linear.lti import closed_loop
+
+    spec = _spec(nominal, vehicles)
+    speed = 120 / 3.6
+    _, loop_stable = _stacked(nominal, spec, sample(spec), speed,
+                              frequency_grid(nominal.sweep.band, 10), 2)
+    configs = [nominal] + [c for _, c in vehicles]
+    for k in (0.3, 10.0):
+        got = loop_stable(k)
+        assert got.shape == (len(configs),)
+        want = [bool(np.all(closed_loop(c.vehicle, speed, k, with_dfz=False).poles().real < 0))
+                for c in configs]
+        assert got.tolist() == want
+    assert not loop_stable(10.0).all() and loop_stable(0.3).all()

@@ -36,7 +36,7 @@ from ..linear.param_set import FloatArray, ParamSet
 from ..linear.rational import BoolArray
 from ..linear.response import check_open_loop, open_loop
 from ..linear.tilt_actuator import actuator_model
-from ..linear.vehicle_system import model_blocks
+from ..linear.vehicle_system import Blocks, model_blocks, steering_loop
 from ..units import ms_to_kmh
 from .between import Plant
 from .common import (
@@ -151,18 +151,21 @@ def _label(samples: Samples, i: int) -> str:
 
 
 def _stacked(config: Config, spec: StudySpec, samples: Samples, speed: float,
-             freq: FloatArray, block: int) -> Rows:
+             freq: FloatArray, block: int) -> tuple[Rows, Callable[[float], BoolArray]]:
     """ay/ayd of every vehicle at one speed under the table's demand gains, one row each,
     vehicle 0 the nominal one.
 
     The table holds the nominal vehicle's Kδd and Kθd; under the ``coupled`` servo the
     compensated law's Kδd is affine in Kδθ (:func:`~tiltgain.linear.controller.controller_gains`),
     so every vehicle runs ``Kδd0 + Kδθ·Kδd1`` of the nominal vehicle and its closed loop is
-    linear-fractional in Kδθ."""
+    linear-fractional in Kδθ. Also returned: whether each vehicle's steering loop through the
+    coupled servo is stable at a gain (:func:`~tiltgain.linear.vehicle_system.steering_loop`;
+    all True on the other servos)."""
     nominal = config.vehicle
     dg = demand_gains(nominal, speed)
     per_gain = controller_gains(nominal, speed, 1.0).K_delta_d - dg.K_delta_d
     parts: list[Rows] = []
+    loops: list[Blocks] = []
     groups = [(np.array([0]), ParamSet.single(nominal))]
     for pos, p in vehicle_groups(spec, samples):
         groups.append((pos + 1, p))
@@ -185,7 +188,13 @@ def _stacked(config: Config, spec: StudySpec, samples: Samples, speed: float,
                                     K_delta_d_per_gain=None if ol.ts is None
                                     else np.full(shape, per_gain))
             parts.append(Rows.of(cl, np.broadcast_to(ol.stable, shape)))
+            loops.append(ol.blocks)
     back = np.argsort(order, kind="stable")  # rows back in vehicle order
+
+    def loop_stable(gain: float) -> BoolArray:
+        ok = [np.broadcast_to(steering_loop(b, np.full((r.steady.size, 1), gain))[0],
+                              (r.steady.size,)) for b, r in zip(loops, parts, strict=True)]
+        return np.asarray(np.concatenate(ok)[back])
 
     def joined(get: Callable[[Rows], Any]) -> Any:
         return np.concatenate([get(r) for r in parts])[back]
@@ -194,13 +203,13 @@ def _stacked(config: Config, spec: StudySpec, samples: Samples, speed: float,
     if parts[0].c is None:
         return Rows(a=joined(lambda r: r.a), b=joined(lambda r: r.b),
                     steady=joined(lambda r: r.steady), stable=joined(lambda r: r.stable),
-                    shape=(n, 1))
+                    shape=(n, 1)), loop_stable
     return Rows(a=joined(lambda r: r.a), b=joined(lambda r: r.b),
                 steady=joined(lambda r: r.steady), stable=joined(lambda r: r.stable),
                 shape=(n, 1), c=joined(lambda r: r.c),
                 steady_varies=joined(lambda r: r.steady_varies),
                 steady_parts=(joined(lambda r: _steady_parts(r)[0]),
-                              joined(lambda r: _steady_parts(r)[1])))
+                              joined(lambda r: _steady_parts(r)[1]))), loop_stable
 
 
 def _steady_parts(r: Rows) -> tuple[FloatArray, FloatArray]:
@@ -282,11 +291,12 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
     n_vehicles = samples.size + 1
     found, reports = [], []
     stacked: dict[float, Callable[[float], float]] = {}
+    loops: dict[float, tuple[Callable[[float], BoolArray], BoolArray]] = {}
     for step, speed in enumerate(s.speeds_ms, start=1):
         if progress is not None:
             progress(step, len(s.speeds_ms), f"{ms_to_kmh(speed):g} km/h, {n_vehicles} "
                      "vehicles")
-        rows_v = _stacked(config, spec, samples, speed, freq, block)
+        rows_v, loop_stable = _stacked(config, spec, samples, speed, freq, block)
         gain, feasible, rise, worst, stacked[speed], use = _common(config, rows_v)
         ok_model = rows_v.stable
         limiting = int(np.flatnonzero(use)[worst]) if use.any() else 0
@@ -295,8 +305,14 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
         steady_bad = np.flatnonzero(ok_model & (rows_v.steady_at(np.full(n_vehicles, gain))
                                                 <= 0))
         unstable = np.flatnonzero(~ok_model)
-        status = "ok" if feasible and steady_bad.size == 0 and unstable.size == 0 else \
-            "infeasible"
+        loop_bad = np.flatnonzero(ok_model & ~loop_stable(gain))
+        status = "ok" if (feasible and steady_bad.size == 0 and unstable.size == 0
+                          and loop_bad.size == 0) else "infeasible"
+        if loop_bad.size:
+            reports.append(f"{kmh:g} km/h: the steering loop through the coupled tilt servo of "
+                           f"{loop_bad.size} vehicles is unstable at the common gain {gain:.4g} "
+                           f"(first: vehicle {int(loop_bad[0])}); the row is marked "
+                           "infeasible")
         if not feasible:
             reports.append(f"{kmh:g} km/h: no gain in 0..{s.k_max:g} meets the {s.criterion} "
                            f"criterion for all {n_vehicles} vehicles; the least worst, "
@@ -313,6 +329,8 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
         found.append((speed, kmh, gain, feasible, rise, limiting, status))
         if status == "ok":   # only the speeds the policy may hold are measured again
             del stacked[speed]
+        else:
+            loops[speed] = (loop_stable, ok_model)
     # The sweep.infeasible policy over the speeds (nearest ok speed; a tie: the higher one).
     ok_speeds = [(sp, g) for sp, _, g, _, _, _, st in found if st == "ok"]
     rows, table = [], []
@@ -329,6 +347,13 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
                                f"gain {t_gain:.4g} of the nearest speed that has one; the "
                                f"worst vehicle exceeds the criterion there by "
                                f"{t_rise - s.tol:.3g} dB")
+                loop_at, usable = loops[speed]
+                held_bad = np.flatnonzero(usable & ~loop_at(t_gain))
+                if held_bad.size:
+                    reports.append(f"{kmh:g} km/h: at the held gain {t_gain:.4g} the steering "
+                                   "loop through the coupled tilt servo of "
+                                   f"{held_bad.size} vehicles is unstable (first: vehicle "
+                                   f"{int(held_bad[0])})")
             else:
                 why = ("no speed has a common gain, so there is none to hold"
                        if s.infeasible == "hold" else "sweep.infeasible = fail")
