@@ -25,7 +25,10 @@ CLEVER = Path(__file__).resolve().parents[1] / "configs" / "clever.yaml"
 EQ57 = Override("hydraulics.actuator", "first-order")
 CASES = {
     "default": ([], 1.0),
-    "monotone": ([Override("sweep.criterion", "monotone")], 1.0),
+    # on the coupled servo the reference's causes solve all F²/2 pairs as quartics: 20 points
+    # per decade (1,081 pairs)
+    "monotone": ([Override("sweep.criterion", "monotone"),
+                  Override("sweep.points_per_decade", "20")], 2.0),
     "monotone eq57": ([Override("sweep.criterion", "monotone"), EQ57], 1.0),
     "below-demand": ([Override("sweep.criterion", "below-demand")], 1.0),
     "full actuator": ([Override("hydraulics.actuator", "full")], 1.0),
