@@ -268,3 +268,23 @@ def test_steering_loop_stability_is_python_controls(clever, kmh):
         seen.append(bool(ok[0]))
     if kmh >= 110:
         assert seen == [True, True, True, False, True]
+
+
+@pytest.mark.parametrize("amplitude_deg, targets", [
+    (10.0, {"steer": (0.087, 0.171, None), "tilt": (0.2, 0.15, 0.1)}),
+    (1.0, {"tilt": (0.05, 0.05, 0.05)})])
+def test_default_file_meets_issue_15s_compare_models_targets(clever, amplitude_deg, targets):
+    """Issue 15's targets for the bundled file (its servo the coupled one the check stands
+    for): the tilt chirp's NRMS of ay / ΔFz / θ at ±10° and at ±1° of tilt demand, and the
+    steer chirp no worse than on eq 57 before (0.087 / 0.171)."""
+    import math
+
+    from tiltgain import compare_models
+
+    cmp = compare_models(clever, 30 / 3.6, tilt_amplitude=math.radians(amplitude_deg))
+    for case in cmp.cases:
+        if case.name not in targets:
+            continue
+        for key, bound in zip(("a_y", "dF_z", "theta"), targets[case.name], strict=True):
+            if bound is not None:
+                assert case.nrms[key] <= bound, (case.name, key, case.nrms[key])
