@@ -205,7 +205,7 @@ class _Searches:
         """One pass: speeds inside every open bracket (and, the first time, its bad end) in
         one batched evaluation, on the whole grid the first time (or for ``monotone``)."""
         live = self.live
-        whole = first or self.columns is None
+        whole = first or not self.columns   # monotone, or no deciding column learnt yet
         width = self.freq.size if whole or self.columns is None else max(1, len(self.columns))
         inner = min(SPEEDS_PER_BRACKET,
                     max(1, CELLS_PER_PASS // (width * int(np.count_nonzero(live)))))
@@ -246,7 +246,8 @@ class _Searches:
     def _feasible(self, idx: IntArray, points: IntArray, whole: bool) -> BoolArray:
         """Feasibility at the lattice points of brackets ``idx`` (one row each), on the whole
         grid (its deciding columns kept for later passes) or on those columns."""
-        cols = None if whole or self.columns is None else np.array(sorted(self.columns))
+        cols = None if whole or not self.columns else np.array(sorted(self.columns),
+                                                                dtype=np.intp)
         freq = self.freq if cols is None else self.freq[cols]
         speeds = np.asarray(points * TOLERANCE_KMH, dtype=float)
         ok, binding = binding_rows(self.config, _rows(self._vehicles(idx), speeds, freq))
