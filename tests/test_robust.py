@@ -190,6 +190,12 @@ def test_check_works_on_robust_tables(tmp_path):
     # Without --robust the fresh table is the nominal vehicle's own: the gains drift.
     plain = runner.invoke(app, ["check", str(CLEVER), "--against", str(out), "-q"])
     assert plain.exit_code == 1
+    assert "--robust" in plain.output.strip().splitlines()[-1]   # not a nominal update line
+    # ... and --update without --robust does not turn the folder into a nominal one
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    refused = runner.invoke(app, ["check", str(CLEVER), "--against", str(out), "--update"])
+    assert refused.exit_code == 2 and "robust.csv" in refused.output, refused.output
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     # --update rewrites the robust files too, byte-identical to sweep's.
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     (out / "robust.csv").write_text("stale\n")
@@ -273,3 +279,18 @@ def test_blockwise_common_gain_equals_the_solver_on_all_bounds_at_once(clever, s
             assert gain == g[0] and feasible == f[0]
             assert rise_b == pytest.approx(rise[0], abs=1e-12)
             assert row == index[0] // freq.size
+
+
+def test_sweep_robust_refuses_refine_in_one_line(tmp_path):
+    """--refine adds breakpoints to one vehicle's schedule; a robust one is decided at the
+    table's speeds only: refused (exit 2) rather than ignored and recorded."""
+    study = tmp_path / "s.yaml"
+    study.write_text(f"name: s\nvehicle: {CLEVER}\nmethod: random\nsamples: 2\nseed: 1\n"
+                     "parameters:\n  lateral.sigma_f: {uniform: [0.1 m, 0.25 m]}\n")
+    out = tmp_path / "out"
+    result = CliRunner().invoke(app, ["sweep", str(CLEVER), "--robust", str(study), "--refine",
+                                      "--out", str(out), "--no-plots"])
+    assert result.exit_code == 2, result.output
+    assert "--refine" in result.output and "--robust" in result.output
+    assert len(result.output.strip().splitlines()) == 1
+    assert not out.exists()

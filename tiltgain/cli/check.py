@@ -204,6 +204,7 @@ def command(
     if not quiet or result.failed:
         typer.echo(check_text(str(config), result.checks, command_line), nl=False)
     if result.failed:
+        robust_hint = False
         for c in result.failed:
             robust_recorded = [r for o, r, g in c.settings_differ
                                if o == "--robust" and g == "(none)"]
@@ -211,8 +212,11 @@ def command(
                 typer.echo(f"tiltgain: check: hint: {c.path} is a robust schedule (written by "
                            f"`sweep --robust STUDY.yaml`, study {robust_recorded[0]}): check "
                            "it with --robust and that study file", err=True)
+                robust_hint = True
                 break
         stale = sum(c.stale for c in result.failed)
+        update_hint = ("check and update it with --robust STUDY.yaml" if robust_hint
+                       else f"update with: {command_line}")
         typer.echo(f"tiltgain: check: {len(result.failed)} of {len(result.checks)} tables fail "
-                   f"({stale} stale); see above; update with: {command_line}", err=True)
+                   f"({stale} stale); see above; {update_hint}", err=True)
         raise typer.Exit(ExitCode.NOT_MET)

@@ -195,6 +195,10 @@ def check_tables(config: str | Path, against: str | Path, *,
         raise ValueError(f"unknown settings {sorted(unknown)}")
     tolerance = tolerance or rtol is not None or atol is not None
     against = Path(against)
+    if update and robust_study is None and (against / "robust.csv").is_file():
+        raise ConfigError("--update", "", f"{against} holds a robust schedule (robust.csv): "
+                          "update it with --robust STUDY.yaml, or remove robust.csv and "
+                          "robust.json to replace it with this vehicle's own schedule")
     resolved = read_vehicle_file(config)
     cfg = config_from_file(resolved, str(config), overrides)
     files = tuple(committed_files(against, update))

@@ -18,6 +18,7 @@ from ..config import Config, Override
 from ..design.robust import Robust
 from ..design.sampling import StudySpec
 from ..design.sweep import Schedule
+from ..errors import ConfigError
 from ..io.formats.provenance import TableSettings, default_c_prefix
 from ..io.formats.tables import DEFAULT_FORMATS, outputs
 from ..io.inputs.vehicle_file import load_config
@@ -88,7 +89,7 @@ def design_schedule(config: Config, robust_study: str | Path | None = None, *,
         every vehicle the study samples (:func:`tiltgain.design.robust.robust_schedule`).
     check_step_kmh, refine, max_rows
         The check between breakpoints of :func:`tiltgain.design.sweep.sweep` (not used with
-        ``robust_study``).
+        ``robust_study``; ``refine`` is refused there).
     progress : callable, optional
         Called before each speed of a robust design (``"robust: 30 km/h, 1025 vehicles"``);
         a sweep is one pass.
@@ -99,6 +100,11 @@ def design_schedule(config: Config, robust_study: str | Path | None = None, *,
     """
     if robust_study is not None:
         from ..io.inputs.study_file import load_study
+
+        if refine:
+            raise ConfigError("--refine", "", "is not available with --robust: a robust "
+                              "schedule decides its rows over the study's vehicles at the "
+                              "table's speeds only (give more of them with --speeds)")
 
         def each(step: int, total: int, what: str) -> None:
             if progress is not None:
