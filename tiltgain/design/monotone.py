@@ -212,6 +212,7 @@ def monotone_gain(a: ComplexArray, b: ComplexArray, tol_db: float, k_max: float,
     vv = np.repeat(first, len(base))
     codes = np.unique((vv * F + np.tile(base[:, 0], first.size)) * F
                       + np.tile(base[:, 1], first.size))
+    bracket = (level, hi0)   # of the least level; under coupled narrowed at every step
     while True:
         v, rest = np.divmod(codes, F * F)
         i, j = np.divmod(rest, F)
@@ -230,7 +231,7 @@ def monotone_gain(a: ComplexArray, b: ComplexArray, tol_db: float, k_max: float,
             if not np.isfinite(hi0):
                 gain, c = 0.0, np.inf
             else:
-                c = float(bisect_levels(np.array([level]), np.array([hi0]),
+                c = float(bisect_levels(np.array([bracket[0]]), np.array([bracket[1]]),
                                         sub.admissible(k_max))[0])
                 found = sub.smallest(c, k_max)
                 gain = 0.0 if found is None else found
@@ -243,6 +244,11 @@ def monotone_gain(a: ComplexArray, b: ComplexArray, tol_db: float, k_max: float,
         new = np.setdiff1d(new, codes)
         if new.size == 0:
             return _answer(ratio, gain, feasible)
+        top = float(np.max(ratio))
+        if e is not None and not feasible and np.isfinite(c) and np.isfinite(top):
+            # the larger subset's least level is at least this one's (each subset relaxes the
+            # next), and every pair holds at this gain at the worst ratio there: a bracket
+            bracket = (max(level, c * (1.0 - 1e-12)), top)
         codes = np.union1d(codes, new)
 
 
