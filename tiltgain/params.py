@@ -30,15 +30,16 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from .choices import (  # noqa: F401  (the vocabularies, defined once in choices)
+    ACTUATOR_LOADS,
+    ACTUATOR_MODELS,
+    CRITERIA,
+    INFEASIBLE_POLICIES,
+    REAR_STIFFNESS_SOURCES,
+    STEER_DEMAND_LAWS,
+    TYRE_LAG_READINGS,
+)
 from .units import kmh_to_ms
-
-STEER_DEMAND_LAWS = ("compensated", "kinematic")
-TYRE_LAG_READINGS = ("both-axles", "front-only", "rear-only")
-ACTUATOR_MODELS = ("first-order", "second-order", "coupled", "full")
-CRITERIA = ("no-rise", "monotone", "below-demand")
-ACTUATOR_LOADS = ("cabin", "none")
-REAR_STIFFNESS_SOURCES = ("table-1", "c1")
-INFEASIBLE_POLICIES = ("hold", "least-rise", "fail")
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,6 @@ from typing import Annotated, Optional
 
 import typer
 
-from ..config import Override
 from ..units import kmh_to_ms
 from .options import (
     ActuatorOpt,
@@ -66,6 +65,7 @@ def command(
     set_: SetOpt = None,
 ) -> None:
     """Write Bode data and plot at one speed."""
+    from ..config import Override
     from ..workflows.bode import BODE_FORMATS, write_bode
 
     given = overrides(set_, freq_range=freq_range, steer_demand=steer_demand,

@@ -5,11 +5,10 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Annotated, Any, Optional
+from typing import TYPE_CHECKING, Annotated, Any, Optional
 
 import typer
 
-from ..config import Override
 from ..errors import ConfigError
 from .exit_codes import ExitCode
 from .options import (
@@ -30,6 +29,9 @@ from .options import (
     overrides,
 )
 from .report import undecided_text
+
+if TYPE_CHECKING:
+    from ..config import Override
 
 HELP = ("Recompute the look-up table of a vehicle file and compare it with committed "
         "outputs: every table format present in DIR (schedule.csv with its sidecar "

@@ -14,13 +14,15 @@ from __future__ import annotations
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Annotated, Any, Optional
+from typing import TYPE_CHECKING, Annotated, Any, Optional
 
 import typer
 
-from ..config import Override
+from ..choices import ACTUATOR_MODELS, CRITERIA, INFEASIBLE_POLICIES, STEER_DEMAND_LAWS
 from ..errors import ConfigError, EnvironmentSetupError, ModelError
-from ..params import ACTUATOR_MODELS, CRITERIA, INFEASIBLE_POLICIES, STEER_DEMAND_LAWS
+
+if TYPE_CHECKING:
+    from ..config import Override
 
 __all__ = ["ConfigArg", "ManoeuvreArg", "OutOpt", "QuietOpt", "NoPlotsOpt", "SteerDemandOpt",
            "CriterionOpt", "BandOpt", "SpeedsOpt", "TolDbOpt", "KMaxOpt", "InfeasibleOpt",
@@ -122,6 +124,7 @@ def overrides(set_: Sequence[str] | None = None, **options: Any) -> list[Overrid
         The override options by parameter name (``steer_demand=...``, keys of the module's
         table); None means not given.
     """
+    from ..config import Override
     from ..io.inputs.vehicle_file import parse_set_option
 
     out = [parse_set_option(text) for text in set_ or ()]
