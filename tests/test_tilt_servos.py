@@ -108,6 +108,15 @@ def test_compensated_law_holds_the_steady_state_at_every_gain(variant, kmh):
     assert abs(fixed - 1.0) > 1e-4               # with Kδd fixed it would move
 
 
+def _optimiser_and_scan(cfg, speed):
+    """The exact optimiser's choice at ``speed`` [m/s] on the sweep's grid, and the
+    python-control scan and bisection's gain and feasibility there."""
+    s = cfg.sweep
+    r = vehicle_response(cfg.vehicle, speed, frequency_grid(s.band, s.points_per_decade))
+    brute, feasible = brute_force_gain(cfg, speed, step=0.01, xtol=1e-8)
+    return gain_choice(cfg, r), brute, feasible
+
+
 @pytest.mark.parametrize("kmh", [30, 50, 90])
 @pytest.mark.parametrize("criterion", ["no-rise", "below-demand"])
 def test_coupled_optimiser_matches_a_brute_force_scan(variant, kmh, criterion):
@@ -116,10 +125,7 @@ def test_coupled_optimiser_matches_a_brute_force_scan(variant, kmh, criterion):
     cfg = variant(**{"hydraulics.actuator": "coupled", "sweep.criterion": criterion,
                      "sweep.points_per_decade": "40"})
     speed = kmh / 3.6
-    s = cfg.sweep
-    r = vehicle_response(cfg.vehicle, speed, frequency_grid(s.band, s.points_per_decade))
-    choice = gain_choice(cfg, r)
-    brute, feasible = brute_force_gain(cfg, speed, step=0.01, xtol=1e-8)
+    choice, brute, feasible = _optimiser_and_scan(cfg, speed)
     assert choice.feasible == feasible
     assert choice.gain == pytest.approx(brute, abs=2e-6)
 
@@ -180,15 +186,12 @@ def test_coupled_monotone_matches_a_brute_force_scan(variant, kmh, law):
     cfg = variant(**{"hydraulics.actuator": "coupled", "sweep.criterion": "monotone",
                      "controller.steer_demand": law, "sweep.points_per_decade": "40"})
     speed = kmh / 3.6
-    s = cfg.sweep
-    r = vehicle_response(cfg.vehicle, speed, frequency_grid(s.band, s.points_per_decade))
-    choice = gain_choice(cfg, r)
-    brute, feasible = brute_force_gain(cfg, speed, step=0.01, xtol=1e-8)
+    choice, brute, feasible = _optimiser_and_scan(cfg, speed)
     assert choice.feasible == feasible
     if feasible:
         assert choice.gain == pytest.approx(brute, abs=2e-6)
     else:   # the least-rise gain: its worst excess is the scan's minimum, to its tolerance
-        freq = frequency_grid(s.band, s.points_per_decade)
+        freq = frequency_grid(cfg.sweep.band, cfg.sweep.points_per_decade)
         excess = [_monotone_excess_db(cfg, speed, k, freq) for k in (choice.gain, brute)]
         assert excess[0] <= excess[1] + 1e-7
         assert choice.rise_db == pytest.approx(excess[0], abs=1e-9)
