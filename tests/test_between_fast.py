@@ -94,3 +94,18 @@ def test_sweep_reports_the_same_check_as_the_per_speed_one():
     slow = between_check_per_speed(cfg, schedule.rows, schedule.freq_hz, 1.0)
     assert schedule.check is not None
     assert_same_report(schedule.check.to_dict(), slow.to_dict())
+
+
+def test_a_speed_that_turns_against_the_demand_fails_the_check():
+    """Under the kinematic law on the coupled servo the steady state turns negative at high
+    speed (the rows are infeasible there, not ok): the check between breakpoints fails those
+    speeds too, whatever their rise (python-control's steady state, per speed)."""
+    cfg = load_config(CLEVER, [Override("controller.steer_demand", "kinematic"),
+                               Override("sweep.infeasible", "least-rise")])
+    schedule = sweep(cfg, check_step_kmh=0)
+    slow = between_check_per_speed(cfg, schedule.rows, schedule.freq_hz, 5.0)
+    against = ~(slow.steady_state > 0)
+    assert against.any()
+    assert slow.failing[against].all()
+    fast = between_check(cfg, schedule.rows, schedule.freq_hz, 5.0)
+    np.testing.assert_array_equal(fast.failing, slow.failing)

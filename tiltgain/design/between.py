@@ -256,9 +256,12 @@ class BetweenCheck:
 
     @property
     def failing(self) -> BoolArray:
-        """Where the criterion fails (rise above tol + slack, or not finite)."""
+        """Where the criterion fails (rise above tol + slack, or not finite) or the vehicle
+        turns against the demand in a steady turn (steady-state ay/ayd <= 0: a row there is
+        not ``ok`` whatever its rise)."""
         finite = np.isfinite(self.rise_db)
-        return ~finite | (np.where(finite, self.rise_db, 0.0) > self.tol_db + self.slack_db)
+        return (~finite | (np.where(finite, self.rise_db, 0.0) > self.tol_db + self.slack_db)
+                | ~(self.steady_state > 0))
 
     @property
     def passes(self) -> bool:
