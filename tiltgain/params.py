@@ -30,7 +30,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from .choices import (  # noqa: F401  (the vocabularies, defined once in choices)
+from .choices import (  # the vocabularies the parameters are checked against
     ACTUATOR_LOADS,
     ACTUATOR_MODELS,
     CRITERIA,

@@ -32,9 +32,9 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from ..choices import CRITERIA
 from ..linear.param_set import FloatArray
 from ..linear.rational import BoolArray, ComplexArray
-from ..params import CRITERIA
 
 __all__ = ["Bounds", "criterion_bounds", "smallest_admissible_gain", "smallest_from_quadratic",
            "smallest_from_quartic",
