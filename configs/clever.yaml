@@ -153,15 +153,17 @@ nonlinear:                                 # sections 4, 5 and 7
     value: 200 Hz
     assumed: output sampling; about 40 samples per period of the fastest mode (5.0 Hz, cabin on oil)
   max_step:
-    value: 0.005 s
+    value: 0.02 s
     assumed: >-
-      integrator step limit, a fortieth of that period; halving it changes the metrics
-      of step-ayd and figure-of-eight by less than 1e-5 relative
+      integrator step limit, a tenth of that period (samples come from the method's
+      continuous extension and cost no steps); halving it changes the metrics of step-ayd and
+      figure-of-eight by less than 1e-6 relative, except step-ayd's ay overshoot (1.4e-5 of it)
   rtol:
-    value: 1.0e-6
+    value: 3.0e-7
     assumed: >-
-      integrator tolerance; halving it changes the metrics of step-ayd and figure-of-eight by
-      less than 1e-5 relative
+      integrator tolerance, chosen for the sine's kinks (docs/nonlinear.md); halving it
+      changes the metrics of step-ayd and figure-of-eight by less than 2e-6 relative, except
+      step-ayd's ay overshoot (7e-6 of it)
 
 sweep:                                     # section 7, figure 32
   speeds: 10:120:10 km/h                   # the paper's 10 km/h steps up to 120 km/h

@@ -46,45 +46,68 @@ def test_one_step_and_its_continuous_extension_equal_scipy_rk45():
                                    atol=1e-15)
 
 
-def test_a_whole_run_agrees_with_scipy_rk45_to_the_tolerance():
-    """Same method and step-size control: where steps are not forced onto samples (one
-    sample at the end) the run follows scipy's solve_ivp(RK45) to within its tolerance."""
+def test_a_whole_run_and_its_samples_agree_with_scipy_rk45_to_the_tolerance():
+    """Same method, step-size control and continuous extension: the run and its samples
+    follow scipy's solve_ivp(RK45, t_eval=...) to within its tolerance."""
     from scipy.integrate import solve_ivp
 
     def fun(t, y):     # Van der Pol, mu = 1 (not stiff)
         return [y[1], (1 - y[0] ** 2) * y[1] - y[0]]
 
+    samples = [k * 0.01 for k in range(1, 800)]
     rows, record = _collect()
-    seg = integrate(fun, 0.0, [2.0, 0.0], 8.0, [], record, 1e-8, [1e-10, 1e-10], 1.0)
+    seg = integrate(fun, 0.0, [2.0, 0.0], 8.0, samples, record, 1e-8, [1e-10, 1e-10], 1.0)
     ref = solve_ivp(fun, (0.0, 8.0), [2.0, 0.0], method="RK45", rtol=1e-8, atol=1e-10,
-                    max_step=1.0)
+                    max_step=1.0, t_eval=[*samples, 8.0])
     np.testing.assert_allclose(seg.y, ref.y[:, -1], rtol=0, atol=1e-6)
-    assert abs(seg.steps - (ref.t.size - 1)) <= 2     # the same controller
+    np.testing.assert_allclose([y for y, _ in rows], ref.y[:, :-1].T, rtol=0, atol=1e-6)
+    bare = solve_ivp(fun, (0.0, 8.0), [2.0, 0.0], method="RK45", rtol=1e-8, atol=1e-10,
+                     max_step=1.0)
+    assert abs(seg.steps - (bare.t.size - 1)) <= 2     # the same controller
 
 
 @pytest.mark.parametrize("rtol", [1e-6, 1e-9])
-def test_samples_are_step_ends_and_match_the_exact_solution(rtol):
+def test_samples_match_the_exact_solution_and_carry_fun_at_the_sample(rtol):
     omega = 2 * math.pi * 1.3
     samples = [k * 0.005 for k in range(1, 400)]
     rows, record = _collect()
     seg = integrate(_oscillator(omega), 0.0, [1.0, 0.0], 2.0, samples, record, rtol,
-                    [rtol * 1e-3] * 2, 0.005)
+                    [rtol * 1e-3] * 2, 0.05)
     assert len(rows) == len(samples) and seg.t == 2.0 and seg.event_at is None
     fun = _oscillator(omega)
     for t, (y, f) in zip(samples, rows, strict=True):
         assert f == fun(t, y)                # the outputs are fun at the sample itself
         assert y[0] == pytest.approx(math.cos(omega * t), abs=50 * rtol)
+        assert y[1] == pytest.approx(-omega * math.sin(omega * t), abs=50 * omega * rtol)
     assert seg.y[0] == pytest.approx(math.cos(omega * 2.0), abs=50 * rtol)
-    assert seg.steps >= len(samples) + 1     # no step jumps over a sample
 
 
-def test_max_step_is_respected_and_sample_spacing_of_max_step_costs_no_extra_steps():
-    samples = [k * 0.01 for k in range(1, 100)]
+def test_samples_cost_no_steps_and_max_step_is_respected():
+    """The steps are the same with and without samples (only the evaluations for the
+    samples' outputs are added), and none is longer than max_step."""
+    fun = _oscillator(5.0)
+    samples = [k * 0.001 for k in range(1, 1000)]
     rows, record = _collect()
-    seg = integrate(lambda t, y: [-y[0]], 0.0, [1.0], 1.0, samples, record, 1e-6, [1e-9],
-                    0.01)
-    assert seg.steps <= 100 + 6              # the first steps grow from a small start
-    assert rows[-1][0][0] == pytest.approx(math.exp(-0.99), rel=1e-6)
+    with_samples = integrate(fun, 0.0, [1.0, 0.0], 1.0, samples, record, 1e-6, [1e-9] * 2,
+                             0.01)
+    bare = integrate(fun, 0.0, [1.0, 0.0], 1.0, [], record, 1e-6, [1e-9] * 2, 0.01)
+    assert with_samples.steps == bare.steps and with_samples.y == bare.y
+    assert with_samples.evaluations - bare.evaluations <= len(samples)
+    assert 100 <= bare.steps <= 100 + 6      # 1 s in steps of at most 0.01 s
+    assert rows[-1][0][0] == pytest.approx(math.cos(5.0 * 0.999), abs=1e-5)
+
+
+def test_samples_before_an_event_are_recorded_and_none_after_it():
+    omega = 3.0
+    samples = [k * 0.01 for k in range(1, 500)]
+    rows, record = _collect()
+    seg = integrate(_oscillator(omega), 0.0, [0.0, omega], 5.0, samples, record, 1e-9,
+                    [1e-12, 1e-12], 0.1, event=lambda y: 0.5 - y[0])
+    at = math.asin(0.5) / omega
+    assert seg.event_at == pytest.approx(at, abs=1e-9)
+    assert len(rows) == sum(1 for s in samples if s <= at)
+    for s, (y, _) in zip(samples, rows, strict=False):
+        assert y[0] == pytest.approx(math.sin(omega * s), abs=1e-7)
 
 
 def test_the_segment_end_is_evaluated_from_the_left():

@@ -12,10 +12,17 @@ reference as the model was integrated before (scipy's LSODA, ``reference_simulat
 Dormand-Prince integrator). Errors are the largest difference of ay, θ and ΔFz over the run,
 relative to the reference's peak; times are the best of 3 per 4 s simulated, on whatever
 machine runs it.
+
+Then the metrics' sensitivity to the integrator settings: for step-ayd and figure-of-eight at
+30 km/h and Kδθ = 0, 0.2, 0.4, the largest relative change of any metric of
+``manoeuvre_metrics`` when ``nonlinear.rtol`` is halved, and when ``nonlinear.max_step`` is
+halved (the claims next to both settings in configs/clever.yaml).
 """
 
 from __future__ import annotations
 
+import dataclasses
+import math
 import time
 from pathlib import Path
 
@@ -23,8 +30,9 @@ import numpy as np
 
 from tiltgain import load_config, load_manoeuvre
 from tiltgain.nonlinear.commands import sdtc_command
+from tiltgain.nonlinear.metrics import manoeuvre_metrics
 from tiltgain.nonlinear.reference import reference_simulate
-from tiltgain.nonlinear.runs import controller_settings
+from tiltgain.nonlinear.runs import controller_settings, run_manoeuvre
 from tiltgain.nonlinear.vehicle import simulate
 from tiltgain.units import kmh_to_ms
 
@@ -80,6 +88,43 @@ def main() -> None:
             print(f"{name:<16} {kmh:>4g}  {' / '.join(f'{e:.1e}' for e in e_before):<36} "
                   f"{t_before:6.3f}s   {' / '.join(f'{e:.1e}' for e in e_now):<26} "
                   f"{t_now:6.3f}s   {' / '.join(f'{e:.1e}' for e in diff)}")
+
+    print()
+    settings_sensitivity(cfg)
+
+
+def _metric_values(cfg, man, speed: float, gain: float) -> dict[str, float]:
+    run = run_manoeuvre(cfg, man, speed, controller_settings(cfg, speed, [gain]))[0]
+    return {k: float(x) for k, x in dataclasses.asdict(manoeuvre_metrics(run, man)).items()
+            if isinstance(x, (int, float)) and not isinstance(x, bool) and k != "K_dtheta"}
+
+
+def _halved(cfg, key: str):
+    nl = cfg.vehicle.nonlinear
+    nl = dataclasses.replace(nl, **{key: 0.5 * getattr(nl, key)})
+    return dataclasses.replace(cfg, vehicle=dataclasses.replace(cfg.vehicle, nonlinear=nl))
+
+
+def settings_sensitivity(cfg) -> None:
+    """Largest relative change of a metric when rtol or max_step is halved."""
+    speed = kmh_to_ms(30.0)
+    nl = cfg.vehicle.nonlinear
+    print(f"metrics at 30 km/h, largest relative change (rtol = {nl.rtol:g}, "
+          f"max_step = {nl.max_step:g} s):")
+    for name in ("step-ayd", "figure-of-eight"):
+        man = load_manoeuvre(ROOT / "configs" / "manoeuvres" / f"{name}.yaml")
+        for gain in (0.0, 0.2, 0.4):
+            base = _metric_values(cfg, man, speed, gain)
+            line = []
+            for key in ("rtol", "max_step"):
+                other = _metric_values(_halved(cfg, key), man, speed, gain)
+                worst, which = 0.0, ""
+                for k, x in base.items():
+                    change = abs(other[k] - x) / abs(x) if x else abs(other[k])
+                    if math.isfinite(change) and change > worst:
+                        worst, which = change, k
+                line.append(f"halving {key}: {worst:.1e} ({which or '-'})")
+            print(f"  {name:<16} K_dtheta = {gain:<4g} {'   '.join(line)}")
 
 
 if __name__ == "__main__":

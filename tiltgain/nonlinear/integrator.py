@@ -9,11 +9,12 @@ against ``scipy.integrate.RK45`` and against analytic solutions.
 
 Two differences from ``solve_ivp``:
 
-- **Steps end on the sample times.** A step that would pass the next sample is shortened to end
-  on it (or, if that would leave a sliver, the distance is split into two equal steps), so every
-  sample is a step's end point: exact, with no interpolation, and its outputs are the last
-  stage's evaluation, which the method makes anyway (FSAL). With ``max_step`` equal to the
-  sample spacing this costs no extra steps.
+- **Samples come from the continuous extension, with their outputs.** Steps are chosen by the
+  error controller and ``max_step`` alone, never shortened to land on a sample (so the samples
+  cost no steps: a run sampled at 200 Hz takes the steps of one sampled not at all). A sample
+  inside a step is the method's 4th-order continuous extension there, as ``solve_ivp``'s
+  ``t_eval`` gives it, and its outputs are one evaluation of ``fun`` at that state; a sample on
+  a step's end is that end and its last stage (FSAL).
 - **The right-hand side may carry outputs.** ``fun(t, y)`` returns a sequence whose first
   ``len(y)`` entries are dy/dt; any further entries (algebraic outputs of the model) are ignored
   by the method and handed back at the samples.
@@ -61,8 +62,8 @@ _P = ((1.0, -8048581381 / 2820520608, 8663915743 / 2820520608,
 
 _SAFETY, _MIN_FACTOR, _MAX_FACTOR, _EXPONENT = 0.9, 0.2, 10.0, -1 / 5
 _STRETCH = 1 + 1e-9
-"""A step may end on a sample this little (relatively) beyond the proposed or largest step:
-sample times spaced by ``max_step`` differ from it by rounding."""
+"""A step may end on the segment's end this little (relatively) beyond the proposed or largest
+step: a segment of a whole number of ``max_step`` differs from it by rounding."""
 _CHECK_EVERY = 64
 """Steps between two looks at the wall clock."""
 
@@ -211,7 +212,7 @@ def integrate(fun: Fun, t0: float, y0: Sequence[float], t_end: float,
               samples: Sequence[float], record: Record, rtol: float, atol: Sequence[float],
               max_step: float, event: Callable[[list[float]], float] | None = None,
               deadline: float | None = None, f0: Sequence[float] | None = None) -> Segment:
-    """Integrate ``y' = fun(t, y)`` from ``t0`` to ``t_end``, stepping onto every sample.
+    """Integrate ``y' = fun(t, y)`` from ``t0`` to ``t_end``, recording every sample.
 
     Parameters
     ----------
@@ -222,9 +223,11 @@ def integrate(fun: Fun, t0: float, y0: Sequence[float], t_end: float,
     y0 : sequence of float
         State at ``t0``.
     samples : sequence of float
-        Sample times in (t0, t_end), increasing [s]: each becomes a step's end point.
+        Sample times in (t0, t_end), increasing [s], taken from the continuous extension
+        (they do not change the steps).
     record : callable
-        ``record(y, f)`` is called at each sample with the state and ``fun`` there.
+        ``record(y, f)`` is called at each sample, in order, with the state and ``fun``
+        there; when an event ends the run, for the samples up to the event.
     rtol : float
         Relative tolerance of the local error.
     atol : sequence of float
@@ -262,60 +265,69 @@ def integrate(fun: Fun, t0: float, y0: Sequence[float], t_end: float,
     evaluations += 1
     g_old = event(y) if event is not None else 0.0
     t_last = math.nextafter(t_end, t0)       # where the segment's end is evaluated
-    targets = [*(float(s) for s in samples if t0 < s < t_end), t_end]
+    pending = [float(s) for s in samples if t0 < s < t_end]
+    k_sample, n_samples = 0, len(pending)
     steps = 0
     t = t0
-    for target in targets:
-        while t < target:
-            if deadline is not None and steps % _CHECK_EVERY == 0 and time.monotonic() > deadline:
-                raise IntegrationError("time", t)
-            min_step = 10 * (math.nextafter(t, math.inf) - t)
-            h_abs = max_step if h_abs > max_step else (min_step if h_abs < min_step else h_abs)
-            rejected = False
-            trials_finite = True
-            while True:
-                if h_abs < min_step:
-                    raise IntegrationError("step" if trials_finite else "non-finite", t)
-                dist = target - t
-                if dist <= h_abs * _STRETCH:  # a sample spacing of max_step, give or take a float
-                    h, t_new = dist, target
-                elif 2 * h_abs > dist:
-                    h = 0.5 * dist
-                    t_new = t + h
-                else:
-                    h, t_new = h_abs, t + h_abs
-                t_eval = t_last if t_new == t_end else t_new
-                try:
-                    k2, k3, k4, k5, k6, k7, y_new, norm = _step(fun, t, y, k1, h, t_eval, atol,
-                                                                rtol, idx)
-                except (ValueError, ArithmeticError):   # math domain, overflow, 1/0
-                    norm = math.nan
-                evaluations += 6
-                if norm < 1.0:
-                    factor = _SAFETY * norm ** _EXPONENT if norm else _MAX_FACTOR
-                    if factor > _MAX_FACTOR:
-                        factor = _MAX_FACTOR
-                    if rejected and factor > 1.0:
-                        factor = 1.0
-                    h_next = h * factor
-                    # A step shortened to land on a sample says nothing against the step
-                    # the controller had proposed.
-                    h_abs = h_next if h == h_abs else max(h_next, h_abs)
-                    break
-                if not norm < math.inf:  # NaN or inf: a trial state out of range, shrink
-                    norm, trials_finite = 1e10, False
-                h_abs = h * max(_MIN_FACTOR, _SAFETY * norm ** _EXPONENT)
-                rejected = True
-            steps += 1
-            if event is not None:
-                g_new = event(y_new)
-                if (g_old <= 0 <= g_new) or (g_old >= 0 >= g_new):
-                    at = _event_time(event, t, t_new, y, (k1, k2, k3, k4, k5, k6, k7), g_old)
-                    if at >= t_new and target < t_end:
-                        record(y_new, k7)     # the sample is the root itself
-                    return Segment(at, y_new, at, steps, evaluations)
-                g_old = g_new
-            t, y, k1 = t_new, y_new, k7
-        if target < t_end:
-            record(y, k1)
+    while t < t_end:
+        if deadline is not None and steps % _CHECK_EVERY == 0 and time.monotonic() > deadline:
+            raise IntegrationError("time", t)
+        min_step = 10 * (math.nextafter(t, math.inf) - t)
+        h_abs = max_step if h_abs > max_step else (min_step if h_abs < min_step else h_abs)
+        rejected = False
+        trials_finite = True
+        while True:
+            if h_abs < min_step:
+                raise IntegrationError("step" if trials_finite else "non-finite", t)
+            dist = t_end - t
+            if dist <= h_abs * _STRETCH:      # the segment's end, give or take a float
+                h, t_new = dist, t_end
+            elif 2 * h_abs > dist:            # no sliver of a last step
+                h = 0.5 * dist
+                t_new = t + h
+            else:
+                h, t_new = h_abs, t + h_abs
+            t_eval = t_last if t_new == t_end else t_new
+            try:
+                k2, k3, k4, k5, k6, k7, y_new, norm = _step(fun, t, y, k1, h, t_eval, atol,
+                                                            rtol, idx)
+            except (ValueError, ArithmeticError):   # math domain, overflow, 1/0
+                norm = math.nan
+            evaluations += 6
+            if norm < 1.0:
+                factor = _SAFETY * norm ** _EXPONENT if norm else _MAX_FACTOR
+                if factor > _MAX_FACTOR:
+                    factor = _MAX_FACTOR
+                if rejected and factor > 1.0:
+                    factor = 1.0
+                h_next = h * factor
+                # A step shortened to land on the segment's end says nothing against the
+                # step the controller had proposed.
+                h_abs = h_next if h == h_abs else max(h_next, h_abs)
+                break
+            if not norm < math.inf:  # NaN or inf: a trial state out of range, shrink
+                norm, trials_finite = 1e10, False
+            h_abs = h * max(_MIN_FACTOR, _SAFETY * norm ** _EXPONENT)
+            rejected = True
+        steps += 1
+        stages = (k1, k2, k3, k4, k5, k6, k7)
+        end, at = t_new, None
+        if event is not None:
+            g_new = event(y_new)
+            if (g_old <= 0 <= g_new) or (g_old >= 0 >= g_new):
+                at = _event_time(event, t, t_new, y, stages, g_old)
+                end = at
+            g_old = g_new
+        while k_sample < n_samples and pending[k_sample] <= end:
+            s = pending[k_sample]
+            if s == t_new:
+                record(y_new, k7)
+            else:
+                y_s = dense_state(y, h, stages, (s - t) / h)
+                record(y_s, fun(s, y_s))
+                evaluations += 1
+            k_sample += 1
+        if at is not None:
+            return Segment(at, y_new, at, steps, evaluations)
+        t, y, k1 = t_new, y_new, k7
     return Segment(t, y, None, steps, evaluations)
