@@ -69,3 +69,27 @@ def test_levels_below_the_resolution_are_zero_and_floats_look_like_floats():
     assert '"a_db": 0.0' in json_text({"a_db": 3e-10})
     assert '"b": 3e-10' in json_text({"b": 3e-10})
     assert '"c_db": [\n    0.0,\n    1.0\n  ]' in json_text({"c_db": [1e-9, 1.0]})
+
+
+@pytest.mark.parametrize("name", [None, "ay_mag_db"])
+def test_a_column_is_written_as_each_value_alone_and_refuses_a_non_finite_value(name):
+    """float_column (the long time series) against the definition of float_text: Python's
+    correctly rounded 6 digits of the value after its resolution, in float form."""
+    from tiltgain.errors import ModelError
+    from tiltgain.io.formats.text import float_column
+
+    def definition(x: float) -> str:
+        if name:
+            x = round(x, 6)
+        x = float(f"{x:.6g}")
+        text = f"{0.0 if x == 0 else x:.6g}"
+        return text if "." in text or "e" in text else text + ".0"
+
+    rng = np.random.default_rng(3)
+    values = np.concatenate([rng.uniform(-1, 1, 4000) * 10.0 ** rng.integers(-12, 12, 4000),
+                             np.round(rng.uniform(-1e3, 1e3, 1000), 3),
+                             [0.0, -0.0, 9.999995, 4.9e-7, -4.9e-7, 1e22, 5e-324]])
+    assert float_column(values, name) == [definition(x) for x in values.tolist()]
+    assert float_column(values, name) == [float_text(x, name) for x in values]
+    with pytest.raises(ModelError, match="non-finite"):
+        float_column(np.array([1.0, np.nan]), name)

@@ -36,7 +36,7 @@ import numpy as np
 from ...errors import ModelError
 
 __all__ = ["SIGNIFICANT_DIGITS", "RESOLUTIONS", "resolution_for", "number", "float_text",
-           "rounded", "json_text", "c_float", "c_int", "c_comment_text", "c_string",
+           "float_column", "rounded", "json_text", "c_float", "c_int", "c_comment_text", "c_string",
            "a2l_string", "xml_text", "xml_comment", "dcm_text"]
 
 SIGNIFICANT_DIGITS = 6
@@ -88,6 +88,22 @@ def _canonical(x: float, name: str | None, digits: int) -> float:
     return 0.0 if x == 0 else x
 
 
+def _float_text(x: float, places: int | None, digits: int) -> str:
+    """:func:`float_text` of a finite ``x`` with the resolution ``places`` already looked up.
+
+    Formatting the correctly rounded ``digits``-digit value again gives the same digits, so
+    one formatting is enough; only zero (negative zero included) needs its own case.
+    """
+    if places is not None:
+        x = round(x, places)
+    if x == 0:
+        return "0.0"
+    text = f"{x:.{digits}g}"
+    if "." not in text and "e" not in text:
+        text += ".0"
+    return text
+
+
 def float_text(x: float, name: str | None = None, digits: int = SIGNIFICANT_DIGITS) -> str:
     """A float as every data file writes it: ``digits`` significant digits after the
     resolution of ``name`` (:data:`RESOLUTIONS`), in float form (``10.0``, ``0.429538``,
@@ -101,10 +117,30 @@ def float_text(x: float, name: str | None = None, digits: int = SIGNIFICANT_DIGI
     digits : int
         Significant digits (6; 9 for a float32 that must read back exactly).
     """
-    text = f"{_canonical(x, name, digits):.{digits}g}"
-    if not any(ch in text for ch in ".e"):
-        text += ".0"
-    return text
+    return _float_text(_finite(x), resolution_for(name), digits)
+
+
+def float_column(values: Any, name: str | None = None,
+                 digits: int = SIGNIFICANT_DIGITS) -> list[str]:
+    """:func:`float_text` of every value of a column (a long time series at once).
+
+    Parameters
+    ----------
+    values : array_like of float
+    name : str, optional
+        The column's name (it decides the resolution).
+    digits : int
+
+    Raises
+    ------
+    ModelError
+        If a value is not finite (as :func:`float_text`).
+    """
+    array = np.asarray(values, dtype=float)
+    if not np.isfinite(array).all():
+        _finite(float(array[~np.isfinite(array)][0]))
+    places = resolution_for(name)
+    return [_float_text(x, places, digits) for x in array.tolist()]
 
 
 def rounded(x: float, name: str | None = None) -> float:

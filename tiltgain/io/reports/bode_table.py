@@ -4,13 +4,15 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import numpy as np
+
 from ...config import Config
 from ...design.bode import BodeData, line_label
 from ...linear.controller import ControllerGains
 from ...linear.state_space import SIGNAL_UNITS, StateSpace
 from ...units import ms_to_kmh
 from ..formats.provenance import chain_names, csv_sidecar, overrides_text, provenance_line
-from ..formats.text import float_text, json_text
+from ..formats.text import float_column, json_text
 
 __all__ = ["BODE_COLUMNS", "bode_csv", "bode_meta_json", "bode_outputs", "bode_plot_name",
            "bode_mat"]
@@ -28,20 +30,22 @@ def bode_csv(config: Config, data: BodeData) -> str:
     lines = [",".join(BODE_COLUMNS)]
     ay_db, ay_ph = data.magnitude_db(data.ay), data.phase_deg(data.ay)
     dfz_db, dfz_ph = data.magnitude_db(data.dfz), data.phase_deg(data.dfz)
+    n = len(data.freq_hz)
     for k, gain in enumerate(data.gains):
-        for i, f in enumerate(data.freq_hz):
-            lines.append(",".join(float_text(x, name) for x, name in zip(
-                (f, gain, ay_db[k, i], ay_ph[k, i], dfz_db[k, i], dfz_ph[k, i]), BODE_COLUMNS,
-                strict=True)))
+        columns = [float_column(x, name) for x, name in zip(
+            (data.freq_hz, np.full(n, gain), ay_db[k], ay_ph[k], dfz_db[k], dfz_ph[k]),
+            BODE_COLUMNS, strict=True)]
+        lines.extend(",".join(row) for row in zip(*columns, strict=True))
     return "\n".join(lines) + "\n"
 
 
-def bode_meta_json(config: Config, data: BodeData) -> str:
-    """bode.meta.json, the sidecar of bode.csv: what made it, the speed, the steer demand law
-    and the unit of every column."""
+def bode_meta_json(config: Config, data: BodeData, csv_text: str) -> str:
+    """bode.meta.json, the sidecar of bode.csv: what made it, the speed, the steer demand law,
+    the unit of every column and the SHA-256 of ``csv_text``, the :func:`bode_csv` of the same
+    data."""
     law = config.vehicle.controller.steer_demand
     summary = provenance_line(config, f"{ms_to_kmh(data.speed):g} km/h", f"steer demand {law}")
-    doc = csv_sidecar(config, "bode.csv", bode_csv(config, data), BODE_COLUMNS,
+    doc = csv_sidecar(config, "bode.csv", csv_text, BODE_COLUMNS,
                       summary=summary, speed_kmh=ms_to_kmh(data.speed), steer_demand=law,
                       gains=[float(g) for g in data.gains])
     return json_text(doc)
@@ -49,7 +53,8 @@ def bode_meta_json(config: Config, data: BodeData) -> str:
 
 def bode_outputs(config: Config, data: BodeData) -> list[tuple[str, str]]:
     """``[(file name, text), ...]``: bode.csv and its sidecar bode.meta.json."""
-    return [("bode.csv", bode_csv(config, data)), ("bode.meta.json", bode_meta_json(config, data))]
+    csv_text = bode_csv(config, data)
+    return [("bode.csv", csv_text), ("bode.meta.json", bode_meta_json(config, data, csv_text))]
 
 
 def _system(system: StateSpace, **extra: object) -> dict[str, object]:

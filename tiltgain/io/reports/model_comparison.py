@@ -14,7 +14,7 @@ from ...config import Config
 from ...nonlinear.compare import ModelComparison
 from ...units import ms_to_kmh
 from ..formats.provenance import csv_sidecar, document, provenance_line
-from ..formats.text import float_text, json_text
+from ..formats.text import float_column, json_text
 
 __all__ = ["FILE_NAMES", "CHIRP_COLUMNS", "chirps_csv", "chirps_meta_json", "fit_json",
            "comparison_outputs"]
@@ -37,19 +37,21 @@ def chirps_csv(config: Config, comparison: ModelComparison) -> str:
     names = list(CHIRP_COLUMNS)[1:]
     for case in c.cases:
         lin, nl = case.linear, case.nonlinear
-        for row in zip(lin.t, case.delta_f, case.theta_d, lin.a_y, nl.a_y, lin.dF_z, nl.dF_z,
-                       lin.theta, nl.theta, strict=True):
-            lines.append(case.name + "," + ",".join(float_text(x, n) for x, n in
-                                                    zip(row, names, strict=True)))
+        columns = [float_column(x, n) for x, n in zip(
+            (lin.t, case.delta_f, case.theta_d, lin.a_y, nl.a_y, lin.dF_z, nl.dF_z, lin.theta,
+             nl.theta), names, strict=True)]
+        prefix = case.name + ","
+        lines.extend(prefix + ",".join(row) for row in zip(*columns, strict=True))
     return "\n".join(lines) + "\n"
 
 
-def chirps_meta_json(config: Config, comparison: ModelComparison) -> str:
-    """chirps.meta.json, the sidecar of chirps.csv: what made it and the units."""
+def chirps_meta_json(config: Config, comparison: ModelComparison, csv_text: str) -> str:
+    """chirps.meta.json, the sidecar of chirps.csv: what made it, the units and the SHA-256 of
+    ``csv_text``, the :func:`chirps_csv` of the same comparison."""
     c = comparison
     summary = provenance_line(config, f"{ms_to_kmh(c.speed):g} km/h",
                               f"chirps {c.f0:g}-{c.f1:g} Hz over {c.length:g} s")
-    doc = csv_sidecar(config, FILE_NAMES["csv"], chirps_csv(config, comparison), CHIRP_COLUMNS,
+    doc = csv_sidecar(config, FILE_NAMES["csv"], csv_text, CHIRP_COLUMNS,
                       summary=summary, speed_kmh=ms_to_kmh(c.speed), sweep_hz=[c.f0, c.f1],
                       length_s=c.length)
     return json_text(doc)
@@ -57,8 +59,9 @@ def chirps_meta_json(config: Config, comparison: ModelComparison) -> str:
 
 def comparison_outputs(config: Config, comparison: ModelComparison) -> list[tuple[str, str]]:
     """``[(file name, text), ...]``: chirps.csv, its sidecar and fit.json."""
-    return [(FILE_NAMES["csv"], chirps_csv(config, comparison)),
-            (FILE_NAMES["meta"], chirps_meta_json(config, comparison)),
+    csv_text = chirps_csv(config, comparison)
+    return [(FILE_NAMES["csv"], csv_text),
+            (FILE_NAMES["meta"], chirps_meta_json(config, comparison, csv_text)),
             (FILE_NAMES["json"], fit_json(config, comparison))]
 
 

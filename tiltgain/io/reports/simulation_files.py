@@ -11,7 +11,7 @@ from ...nonlinear.metrics import Metrics
 from ...nonlinear.trajectory import Trajectory
 from ...units import ms_to_kmh
 from ..formats.provenance import csv_sidecar, document, provenance_line
-from ..formats.text import float_text, json_text
+from ..formats.text import float_column, float_text, json_text
 
 __all__ = ["TIMESERIES_COLUMNS", "timeseries_csv", "timeseries_meta_json", "metrics_json",
            "simulation_outputs"]
@@ -34,22 +34,22 @@ def timeseries_csv(config: Config, manoeuvre: Manoeuvre, speed: float,
     names = list(TIMESERIES_COLUMNS)[2:]
     series = ["t" if name == "time" else name for name in names]
     for i, run in enumerate(runs, start=1):
-        columns = [getattr(run, name) for name in series]
+        columns = [float_column(getattr(run, s), n) for s, n in zip(series, names,
+                                                                     strict=True)]
         prefix = f"{i},{float_text(run.gains.K_dtheta)},"
-        for row in zip(*columns, strict=True):
-            lines.append(prefix + ",".join(float_text(x, n) for x, n in zip(row, names,
-                                                                          strict=True)))
+        lines.extend(prefix + ",".join(row) for row in zip(*columns, strict=True))
     return "\n".join(lines) + "\n"
 
 
 def timeseries_meta_json(config: Config, manoeuvre: Manoeuvre, speed: float,
-                         runs: Sequence[Trajectory]) -> str:
-    """timeseries.meta.json, the sidecar of timeseries.csv: what made it and the units."""
+                         runs: Sequence[Trajectory], csv_text: str) -> str:
+    """timeseries.meta.json, the sidecar of timeseries.csv: what made it, the units and the
+    SHA-256 of ``csv_text``, the :func:`timeseries_csv` of the same runs."""
     law = config.vehicle.controller.steer_demand
     summary = provenance_line(config, f"manoeuvre {manoeuvre.name}",
                               f"{ms_to_kmh(speed):g} km/h", f"steer demand {law}")
-    doc = csv_sidecar(config, "timeseries.csv", timeseries_csv(config, manoeuvre, speed, runs),
-                      TIMESERIES_COLUMNS, summary=summary, manoeuvre=manoeuvre.name,
+    doc = csv_sidecar(config, "timeseries.csv", csv_text, TIMESERIES_COLUMNS, summary=summary,
+                      manoeuvre=manoeuvre.name,
                       speed_kmh=ms_to_kmh(speed), steer_demand=law, runs=len(runs))
     return json_text(doc)
 
@@ -58,8 +58,10 @@ def simulation_outputs(config: Config, manoeuvre: Manoeuvre, speed: float,
                        runs: Sequence[Trajectory], table: GainTable | None,
                        metrics: Sequence[Metrics]) -> list[tuple[str, str]]:
     """``[(file name, text), ...]``: timeseries.csv, its sidecar and metrics.json."""
-    return [("timeseries.csv", timeseries_csv(config, manoeuvre, speed, runs)),
-            ("timeseries.meta.json", timeseries_meta_json(config, manoeuvre, speed, runs)),
+    csv_text = timeseries_csv(config, manoeuvre, speed, runs)
+    return [("timeseries.csv", csv_text),
+            ("timeseries.meta.json",
+             timeseries_meta_json(config, manoeuvre, speed, runs, csv_text)),
             ("metrics.json", metrics_json(config, manoeuvre, speed, table, metrics))]
 
 
