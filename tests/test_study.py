@@ -203,7 +203,11 @@ def test_progress_counts_every_chunk_and_the_ones_found(study_file, tmp_path):
     assert calls == [(3, 3, "chunks")]          # every chunk found finished, none run
 
 
-def test_nonlinear_checks_equal_a_direct_simulation(tmp_path):
+@pytest.mark.parametrize("vehicle", [CLEVER, CLEVER.parents[1].parent / "configs" / "clever.yaml"],
+                         ids=["eq57", "coupled"])
+def test_nonlinear_checks_equal_a_direct_simulation(tmp_path, vehicle):
+    """Under the coupled servo the compensated law's Kδd moves with Kδθ: the check of the
+    vehicle's own schedule runs the Kδd its table holds, as `simulate` runs it."""
     from tiltgain.design.study import METRICS
     from tiltgain.io.inputs.manoeuvre_file import load_manoeuvre
     from tiltgain.linear.controller import controller_gains
@@ -213,7 +217,7 @@ def test_nonlinear_checks_equal_a_direct_simulation(tmp_path):
 
     man = Path(__file__).resolve().parents[1] / "configs" / "manoeuvres" / "step-ayd.yaml"
     study = tmp_path / "study.yaml"
-    study.write_text(f"name: c\nvehicle: {CLEVER}\nmethod: random\nsamples: 2\nseed: 4\n"
+    study.write_text(f"name: c\nvehicle: {vehicle}\nmethod: random\nsamples: 2\nseed: 4\n"
                      "parameters:\n  lateral.sigma_f: {uniform: [0.1 m, 0.25 m]}\n"
                      f"checks:\n  - {{manoeuvre: {man}, speed: 30 km/h}}\n"
                      f"  - {{manoeuvre: {man}, speed: 40 km/h, gain: 0.3 rad/rad}}\n",

@@ -37,7 +37,7 @@ from .param_set import FloatArray, ParamSet
 
 __all__ = ["ControllerGains", "GainTable", "lateral_acceleration_demand", "tilt_demand_gain",
            "steer_demand_gain", "plant_dc", "compensated_per_gain", "demand_gains",
-           "controller_gains",
+           "schedule_demand_gains", "controller_gains",
            "front_steer", "front_steer_per_demand"]
 
 
@@ -180,20 +180,48 @@ def demand_gains(v: VehicleParams, speed: float, law: str | None = None) -> Cont
                            K_theta_d=float(tilt_demand_gain(v)))
 
 
+def schedule_demand_gains(v: VehicleParams, speeds: npt.ArrayLike, K_dtheta: npt.ArrayLike,
+                          law: str | None = None) -> tuple[FloatArray, FloatArray]:
+    """Kδd and Kθd of a law at each speed with its steering gain, as a schedule holds them.
+
+    Under the ``coupled`` servo the compensated law's Kδd is Kδd0 + Kδθ·Kδd1
+    (:func:`compensated_per_gain`); otherwise it does not depend on Kδθ.
+
+    Parameters
+    ----------
+    v : VehicleParams
+    speeds : array_like
+        Forward speeds V [m/s], shape (S,).
+    K_dtheta : array_like
+        Steering gain Kδθ at each speed [rad/rad], shape (S,).
+    law : {"kinematic", "compensated"}, optional
+        Defaults to ``v.controller.steer_demand``.
+
+    Returns
+    -------
+    K_delta_d, K_theta_d : ndarray
+        [rad/(m/s²)], shape (S,).
+    """
+    law = law or v.controller.steer_demand
+    speeds = np.asarray(speeds, dtype=float)
+    k = np.asarray(K_dtheta, dtype=float)
+    ktd = np.full(speeds.shape, float(tilt_demand_gain(v)))
+    if law != "compensated":
+        return np.asarray(steer_demand_gain(law, v, speeds), dtype=float), ktd
+    dc, tilt = plant_dc(v, speeds)
+    kdd = np.asarray(steer_demand_gain(law, v, speeds, dc), dtype=float)
+    if tilt is not None:
+        kdd = kdd + k * compensated_per_gain(ktd, dc, tilt)
+    return kdd, ktd
+
+
 def controller_gains(v: VehicleParams, speed: float, K_dtheta: float,
                      law: str | None = None) -> ControllerGains:
     """A fixed steering gain Kδθ [rad/rad] with the demand gains of the law at ``speed`` [m/s]
-    (under the ``coupled`` servo the compensated law's Kδd depends on Kδθ:
-    :func:`compensated_per_gain`)."""
-    gains = demand_gains(v, speed, law).with_steering_gain(K_dtheta)
-    if (law or v.controller.steer_demand) != "compensated" or K_dtheta == 0:
-        return gains
-    dc, tilt = plant_dc(v, speed)
-    if tilt is None:
-        return gains
-    per_gain = float(compensated_per_gain(gains.K_theta_d, dc, tilt))
-    return ControllerGains(gains.K_delta_d + K_dtheta * per_gain, gains.K_theta_d,
-                           float(K_dtheta))
+    (:func:`schedule_demand_gains` at one speed: under the ``coupled`` servo the compensated
+    law's Kδd depends on Kδθ)."""
+    kdd, ktd = schedule_demand_gains(v, [speed], [K_dtheta], law)
+    return ControllerGains(float(kdd[0]), float(ktd[0]), float(K_dtheta))
 
 
 def front_steer(gains: ControllerGains, a_yd: float, theta: float) -> tuple[float, float, float]:

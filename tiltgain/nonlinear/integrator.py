@@ -151,9 +151,10 @@ def dense_state(y: list[float], h: float, stages: Sequence[Sequence[float]], x: 
         Fraction of the step.
     """
     k1, _, k3, k4, k5, k6, k7 = stages
-    powers = (x, x * x, x * x * x, x * x * x * x)
-    w = [h * sum(_P[r][c] * powers[c] for c in range(4)) for r in range(6)]
-    return [yi + w[0] * a + w[1] * b + w[2] * c + w[3] * d + w[4] * e + w[5] * f
+    hx = h * x
+    w1, w3, w4, w5, w6, w7 = (hx * (p0 + x * (p1 + x * (p2 + x * p3)))   # Horner in x
+                              for p0, p1, p2, p3 in _P)
+    return [yi + w1 * a + w3 * b + w4 * c + w5 * d + w6 * e + w7 * f
             for yi, a, b, c, d, e, f in zip(y, k1, k3, k4, k5, k6, k7, strict=False)]
 
 

@@ -111,7 +111,7 @@ def _checks_of(spec: StudySpec, keys: tuple[str, ...], values: np.ndarray, varia
                gains: np.ndarray) -> np.ndarray:
     """The metrics of every check of one vehicle (shape (checks, len(METRICS)))."""
     from ..errors import TiltgainError
-    from ..linear.controller import GainTable, controller_gains, demand_gains
+    from ..linear.controller import GainTable, controller_gains, schedule_demand_gains
     from ..linear.param_set import ParamSet
     from ..nonlinear.metrics import manoeuvre_metrics
     from ..nonlinear.runs import ControllerSetting, run_manoeuvre
@@ -127,11 +127,9 @@ def _checks_of(spec: StudySpec, keys: tuple[str, ...], values: np.ndarray, varia
         if check.gain is not None:
             setting = controller_gains(vehicle, check.speed, check.gain)
         else:
-            if table is None:
-                dem = [demand_gains(vehicle, x) for x in speeds]
-                table = GainTable(speeds=speeds, K_dtheta=gains,
-                                  K_delta_d=np.array([d.K_delta_d for d in dem]),
-                                  K_theta_d=np.array([d.K_theta_d for d in dem]),
+            if table is None:        # the vehicle's own schedule, as its table holds it
+                kdd, ktd = schedule_demand_gains(vehicle, speeds, gains)
+                table = GainTable(speeds=speeds, K_dtheta=gains, K_delta_d=kdd, K_theta_d=ktd,
                                   status=tuple("ok" for _ in speeds))
             setting = table.at(check.speed)
         try:
