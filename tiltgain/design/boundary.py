@@ -44,7 +44,7 @@ from ..units import kmh_to_ms
 from .feasibility import TOLERANCE_KMH, Boundary
 from .intervals import batch_minimum_gain, interval_range, least_rise_gains, level_free, ratio
 from .monotone import monotone_gain
-from .optimiser import IntArray, bisect_levels, minimum_gain, worst_rise
+from .optimiser import IntArray, bisect_levels, minimum_gain
 from .rowsolve import Rows, binding_rows, coupled_intervals, feasible_rows
 from .schedule import frequency_grid, level_db
 
@@ -324,13 +324,11 @@ def _coupled_minimax(config: Config, rows: Rows, idx: IntArray,
                                       s.k_max)
     gains = np.where(g_lo <= g_hi, 0.5 * (g_lo + g_hi), g_lo)
     worst = np.zeros(idx.size)
-    for j, k in enumerate(idx):
-        bounds = rows.bounds(s.criterion, int(k))
-        if not ok[j]:
-            m = minimum_gain(bounds, _MINIMAX_DB, s.k_max)
-            gains[j], worst[j] = m.gain, m.rise_db
-        else:
-            worst[j] = worst_rise(bounds, float(gains[j]))[0]
+    if ok.any():
+        worst[ok] = rows.worst(s.criterion, idx[ok], gains[ok])[0]
+    for j in np.flatnonzero(~ok):
+        m = minimum_gain(rows.bounds(s.criterion, int(idx[j])), _MINIMAX_DB, s.k_max)
+        gains[j], worst[j] = m.gain, m.rise_db
     return gains, worst
 
 

@@ -22,7 +22,7 @@ from ..linear.rational import BoolArray, ComplexArray
 from ..linear.response import ClosedLoop, OpenLoop
 from .intervals import batch_minimum_gain, binding_bounds, interval_range, level_free, ratio
 from .monotone import monotone_gain, monotone_worst
-from .optimiser import Bounds, IntArray, minimum_gain, smallest_admissible_gain, worst_rise
+from .optimiser import Bounds, IntArray, minimum_gain, smallest_admissible_gain
 from .schedule import DTC_LAW, STATUS_CODES, STATUSES
 
 __all__ = ["OK", "HELD", "LEAST_RISE", "INFEASIBLE", "UNSTABLE", "Rows", "Decided",
@@ -118,13 +118,37 @@ class Rows:
                       np.arange(n))
 
     def ratios(self, criterion: str, rows: IntArray, gains: FloatArray) -> FloatArray:
-        """|H(K)|/ref of the rows at their gains, shape (rows, F) (reference criteria)."""
+        """|H(K)|/ref of the rows at their gains, shape (rows, F) (reference criteria): under
+        the ``coupled`` servo :meth:`Bounds.ratio` of each row's :meth:`bounds`, all rows at
+        once (the same arithmetic element for element)."""
         if self.c is None:
             return ratio(self.a[rows], self.b[rows], self.reference(criterion, rows), gains)
-        if not rows.size:
-            return np.zeros((0, self.a.shape[1]))
-        return np.array([self.bounds(criterion, int(k)).ratio(float(g))
-                         for k, g in zip(rows, gains, strict=True)])
+        g = np.asarray(gains, dtype=float)[:, None]
+        a, b, c = self.a[rows], self.b[rows], self.c[rows]
+        ref = self.reference(criterion, rows).astype(complex)[:, None]
+        num = np.abs(a + g * b)
+        den = np.abs(ref + g * (ref * c))
+        if (criterion == "no-rise" and self.steady_varies is not None
+                and self.steady_parts is not None):
+            m = np.flatnonzero(self.steady_varies[rows])
+            if m.size:     # the steady state moves with K: the quartic form of bounds()
+                gm = g[m]
+                s0 = self.steady[rows[m]].astype(complex)[:, None]
+                s1, s2 = (x[rows[m]].astype(complex)[:, None] for x in self.steady_parts)
+                num[m] = np.abs(a[m] + gm * b[m]) * np.abs(1.0 + gm * s2)
+                den[m] = np.abs(s0 + gm * s1) * np.abs(1.0 + gm * c[m])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out = num / den
+        return np.asarray(np.where(den > 0, out, np.where(num > 0, np.inf, 1.0)))
+
+    def worst(self, criterion: str, rows: IntArray, gains: FloatArray,
+              ) -> tuple[FloatArray, IntArray]:
+        """The worst ratio [dB] of the rows at their gains and its grid index (reference
+        criteria; :func:`~.optimiser.worst_rise` of each row)."""
+        r = self.ratios(criterion, rows, gains)
+        index = np.argmax(r, axis=1) if r.shape[1] else np.zeros(rows.size, dtype=np.intp)
+        with np.errstate(divide="ignore"):
+            return 20.0 * np.log10(r[np.arange(rows.size), index]), index
 
 
 def coupled_intervals(rows: Rows, idx: IntArray, criterion: str,
@@ -212,15 +236,14 @@ def optimise_rows(config: Config, rows: Rows) -> Decided:
             gain[k], feasible[k], rise[k], index[k] = m.gain, m.feasible, m.rise_db, m.rise_index
     elif rows.c is not None:
         lo, hi, single = coupled_intervals(rows, idx, s.criterion, level, s.k_max)
-        for j, k in enumerate(idx):
-            bounds = rows.bounds(s.criterion, int(k))
-            if single[j]:
-                found = smallest_admissible_gain(bounds, level, s.k_max)
-            else:
-                found = float(lo[j]) if lo[j] <= hi[j] else None
-            chosen = 0.0 if found is None else found
-            gain[k], feasible[k] = chosen, found is not None
-            rise[k], index[k] = worst_rise(bounds, chosen)
+        f = (lo <= hi) & ~single
+        chosen = np.where(f, lo, 0.0)
+        for j in np.flatnonzero(single):
+            found = smallest_admissible_gain(rows.bounds(s.criterion, int(idx[j])), level,
+                                             s.k_max)
+            chosen[j], f[j] = (0.0, False) if found is None else (found, True)
+        gain[idx], feasible[idx] = chosen, f
+        rise[idx], index[idx] = rows.worst(s.criterion, idx, chosen)
     elif s.criterion in ("no-rise", "below-demand"):
         a, b, ref, lo, hi = _admissible(config, rows, idx)
         f = lo <= hi
