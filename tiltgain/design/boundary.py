@@ -45,7 +45,7 @@ from .feasibility import TOLERANCE_KMH, Boundary
 from .intervals import batch_minimum_gain, interval_range, least_rise_gains, level_free, ratio
 from .monotone import monotone_gain
 from .optimiser import IntArray, bisect_levels, minimum_gain
-from .rowsolve import Rows, binding_rows, coupled_intervals, feasible_rows
+from .rowsolve import CoupledBounds, Rows, binding_rows, feasible_rows
 from .schedule import frequency_grid, level_db
 
 __all__ = ["CELLS_PER_PASS", "SPEEDS_PER_BRACKET", "feasible_at", "find_boundaries"]
@@ -311,17 +311,17 @@ def _coupled_minimax(config: Config, rows: Rows, idx: IntArray,
     cover (some α <= 0) by the single-row bisection (:func:`~.optimiser.minimum_gain`)."""
     s = config.sweep
     level = 10.0 ** (s.tol / 20.0)
-    lo, hi, single = coupled_intervals(rows, idx, s.criterion, level, s.k_max)
+    form = CoupledBounds(rows, idx, s.criterion)
+    lo, hi, single, _ = form.at(level, s.k_max)
     ok = (lo <= hi) & ~single
 
     def admissible(active: IntArray, mid: FloatArray) -> BoolArray:
-        a, b, _ = coupled_intervals(rows, idx[active], s.criterion, mid, s.k_max)
+        a, b, _, _ = form.at(mid, s.k_max, active)
         return np.asarray(a <= b)
 
     low = np.full(idx.size, 10.0 ** (_MINIMAX_DB / 20.0))
     top = bisect_levels(low, np.where(ok, level, np.inf), admissible)
-    g_lo, g_hi, _ = coupled_intervals(rows, idx, s.criterion, np.where(ok, top, level),
-                                      s.k_max)
+    g_lo, g_hi, _, _ = form.at(np.where(ok, top, level), s.k_max)
     gains = np.where(g_lo <= g_hi, 0.5 * (g_lo + g_hi), g_lo)
     worst = np.zeros(idx.size)
     if ok.any():
