@@ -281,6 +281,7 @@ def _check_cycle(runner: Runner, repo: Path) -> None:
     assert runner.run("check", {**with_, "tolerance": "maybe"}).returncode == 2
 
 
+@pytest.mark.slow
 def test_action_steps_in_a_scratch_repository(tmp_path):
     """The check step with this environment's tiltgain (the install step is the slow test
     below)."""
@@ -322,6 +323,7 @@ def test_pre_commit_hook_definition():
     assert not files.search("README.md")
 
 
+@pytest.mark.slow
 def test_hook_entry_checks_only_what_the_changed_files_touch(tmp_path):
     """What pre-commit runs (the entry with the changed files): a changed table file checks its
     vehicle file; a changed base checks its variants too; an unrelated file checks nothing."""
@@ -378,6 +380,7 @@ def test_pre_commit_try_repo(tmp_path):
     assert "stale: the vehicle file changed" in failed.stdout
 
 
+@pytest.mark.slow
 def test_tables_refuses_to_check_nothing(tmp_path):
     """A wrong tables folder or pattern is exit 2, not a check of nothing that passes; with
     changed files that touch no vehicle file, nothing to check is fine (a commit of other

@@ -206,6 +206,7 @@ def assert_rows_are_the_definitions(cfg, b=None, i=0):
     # coarser grid (20 points per decade, 1,081 pairs)
     ("monotone", [Override("sweep.points_per_decade", "20")]),
     ("monotone", [Override("hydraulics.actuator", "first-order")])])
+@pytest.mark.slow
 def test_bundled_file_rows_are_the_definitions(criterion, extra):
     # the bundled file's coupled servo, and monotone also on the paper's eq 57
     cfg = load_config(CLEVER, [Override("sweep.criterion", criterion), *extra])
@@ -216,6 +217,7 @@ def test_bundled_file_rows_are_the_definitions(criterion, extra):
                                        pytest.param("monotone coupled",
                                                     marks=pytest.mark.slow)])
 @pytest.mark.parametrize("policy", ["least-rise", "fail"])
+@pytest.mark.slow
 def test_every_infeasible_policy_gives_the_defined_rows(criterion, policy):
     # hold is the bundled file's policy (tested above); fail leaves the optimiser's
     # least-rise gain with status infeasible, least-rise marks it. Monotone on eq 57, and on
@@ -229,6 +231,7 @@ def test_every_infeasible_policy_gives_the_defined_rows(criterion, policy):
     assert (b.status_text()[0] != "ok").any()
 
 
+@pytest.mark.slow
 def test_kinematic_law_and_full_actuator(kinematic):
     assert_rows_are_the_definitions(with_choices(kinematic, actuator="full"))
 
@@ -241,6 +244,7 @@ def test_sweep_rows_carry_the_batch_results(clever):
         np.testing.assert_array_equal(sc.column(name), getattr(b, name)[0], err_msg=name)
 
 
+@pytest.mark.slow
 def test_dtc_figures_are_the_kinematic_law_at_zero_gain(clever):
     # The bundled file uses the compensated law; its DTC columns are the kinematic law's.
     assert clever.vehicle.controller.steer_demand == "compensated"
@@ -331,6 +335,7 @@ def test_cached_pair_solver_is_bit_identical_to_the_single_row_one(seed):
             assert cached.smallest(level, 1.0) == smallest_admissible_gain(b, level, 1.0)
 
 
+@pytest.mark.slow
 def test_least_rise_search_in_python_floats_is_the_numpy_one(monkeypatch):
     """The few-bounds level test of the least-rise search (Python floats) gives the numpy
     path's answer bit for bit."""

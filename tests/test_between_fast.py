@@ -41,6 +41,7 @@ CASES = {
 
 
 @pytest.mark.parametrize("name", list(CASES))
+@pytest.mark.slow
 def test_batched_check_equals_the_per_speed_check(name):
     overrides, step = CASES[name]
     cfg = load_config(CLEVER, overrides)
@@ -73,6 +74,7 @@ def assert_same_report(fast, slow, where="check"):
         assert fast == slow, where
 
 
+@pytest.mark.slow
 def test_one_speed_is_the_batched_level():
     cfg = load_config(CLEVER)
     schedule = sweep(cfg, check_step_kmh=0)
@@ -88,6 +90,7 @@ def test_one_speed_is_the_batched_level():
         assert got == pytest.approx(ref, rel=1e-12, abs=1e-9)
 
 
+@pytest.mark.slow
 def test_sweep_reports_the_same_check_as_the_per_speed_one():
     cfg = load_config(CLEVER)
     schedule = sweep(cfg)
@@ -96,6 +99,7 @@ def test_sweep_reports_the_same_check_as_the_per_speed_one():
     assert_same_report(schedule.check.to_dict(), slow.to_dict())
 
 
+@pytest.mark.slow
 def test_a_speed_that_turns_against_the_demand_fails_the_check():
     """Under the kinematic law on the coupled servo the steady state turns negative at high
     speed (the rows are infeasible there, not ok): the check between breakpoints fails those

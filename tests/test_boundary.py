@@ -53,6 +53,7 @@ def test_held_gains_and_v_star_do_not_depend_on_the_grid(grids):
                                           pytest.approx(value, rel=1e-13)), (step, key)
 
 
+@pytest.mark.slow
 def test_v_star_and_k_star_equal_a_plain_bisection_with_python_control(grids, golden):
     star = grids[10].boundary
     speed, gain = boundary_by_bisection(grids[10].config, 30.0, 20.0)
@@ -74,6 +75,7 @@ def test_a_table_that_starts_above_v_star_still_finds_it(grids):
     assert s.boundary == grids[10].boundary
 
 
+@pytest.mark.slow
 def test_the_kinematic_law_has_an_upper_boundary_too():
     s = sweep(load_config(CLEVER, [Override("controller.steer_demand", "kinematic"),
                                    Override("hydraulics.actuator", "first-order")]))

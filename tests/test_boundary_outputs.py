@@ -88,6 +88,7 @@ def grids():
             for step in (10, 5, 2, 1)}
 
 
+@pytest.mark.slow
 def test_every_format_records_the_same_v_star_and_k_star_on_every_grid(grids, tmp_path):
     star = grids[10].feasible_from
     assert star.state == "found"
@@ -130,6 +131,7 @@ def _states(config):
 
 
 @pytest.mark.parametrize("state", ["met-at-lowest-speed", "not-met", "not-searched"])
+@pytest.mark.slow
 def test_the_none_states_are_written_without_a_number(grids, state, tmp_path):
     s = _states(grids[10])[state]
     f = s.feasible_from
@@ -198,6 +200,7 @@ def test_compare_lists_v_star_and_the_failing_stretches_per_file(cli, tmp_path):
 
 @pytest.mark.parametrize("speeds", ["10:120:10", "10:120:5", "18:31:1", "30,120", "10:60:25"])
 @pytest.mark.parametrize("law", ["compensated", "kinematic"])
+@pytest.mark.slow
 def test_no_summary_line_says_passes_where_it_fails(speeds, law):
     s = sweep(load_config(CLEVER, [Override("sweep.speeds", speeds),
                                    Override("controller.steer_demand", law)]))
@@ -226,6 +229,7 @@ def _table(cli, tmp_path: Path, *options: str) -> tuple[Path, Path]:
     return vehicle, out
 
 
+@pytest.mark.slow
 def test_check_names_v_star_old_and_new_when_the_vehicle_moves_it(cli, tmp_path):
     vehicle, out = _table(cli, tmp_path)
     text = vehicle.read_text()
@@ -243,6 +247,7 @@ def test_check_names_v_star_old_and_new_when_the_vehicle_moves_it(cli, tmp_path)
         assert "held gains changed" in result.output
 
 
+@pytest.mark.slow
 def test_check_names_a_held_gain_edit_and_a_v_star_edit(cli, tmp_path):
     vehicle, out = _table(cli, tmp_path)
     result = cli("check", vehicle, "--against", out)

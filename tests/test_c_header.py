@@ -398,6 +398,7 @@ def wide():
     return sweep(load_config(CLEVER, [Override("sweep.speeds", "1, 1.001, 100, 300")]))
 
 
+@pytest.mark.slow
 def test_lookups_match_numpy_interp_and_the_fault_policy(schedule, uneven, wide, tmp_path):
     cc = _need("gcc")
     tables = write_tables(tmp_path, [schedule, uneven, wide], forms=["h", "c", "h"])
@@ -432,6 +433,7 @@ def test_the_nan_row_can_be_chosen(schedule, tmp_path):
     assert "#define T0_NAN_ROW 0" in text
 
 
+@pytest.mark.slow
 def test_two_schedules_and_two_forms_link_in_one_program(schedule, uneven, tmp_path):
     """Three tables, their own prefixes, both forms, the header included twice and from a
     second translation unit: no symbol, macro or guard collides."""
@@ -544,6 +546,7 @@ def _check_grids(tmp_path: Path, grid_list: list[str], matrix: list[tuple[str, l
 @settings(max_examples=12, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(st.lists(grids(), min_size=1, max_size=4))
+@pytest.mark.slow
 def test_every_grid_compiles_and_interpolates_within_the_bound(tmp_path, grid_list):
     cc = _need("gcc")
     _check_grids(tmp_path, grid_list, [(cc, [*_flags("gcc", ["-std=c99"]), "-O2"])])
@@ -581,6 +584,7 @@ def test_refined_tables_compile_and_interpolate(tmp_path, grid, criterion):
 # --------------------------------------------------------------------------------------------
 # No hosted header, no library call: freestanding and Cortex-M4F.
 
+@pytest.mark.slow
 def test_the_generated_code_calls_no_library_function(schedule, tmp_path):
     cc = _need("gcc")
     nm = _need("nm")
@@ -608,6 +612,7 @@ def test_the_generated_code_calls_no_library_function(schedule, tmp_path):
 
 
 @pytest.mark.parametrize("cc", ["gcc", "clang"])
+@pytest.mark.slow
 def test_freestanding_nostdlib_program_runs(schedule, uneven, tmp_path, cc):
     import platform
 
@@ -635,6 +640,7 @@ def test_freestanding_nostdlib_program_runs(schedule, uneven, tmp_path, cc):
 CORTEX_M4F = ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16"]
 
 
+@pytest.mark.slow
 def test_cortex_m4f_build_and_run_on_qemu(schedule, uneven, tmp_path):
     cc = _need("arm-none-eabi-gcc")
     tables = write_tables(tmp_path, [schedule, uneven], forms=["h", "c"])
@@ -734,6 +740,7 @@ MISRA_DEVIATIONS = {"misra-c2012-19.2", "misra-c2012-2.5", "misra-c2012-8.7",
                     "misra-c2012-8.9", "misra-c2012-20.1"}
 
 
+@pytest.mark.slow
 def test_cppcheck_misra_addon_finds_only_the_documented_deviations(schedule, tmp_path):
     cppcheck = _need("cppcheck")
     write_tables(tmp_path, [schedule, schedule], forms=["h", "c"])
@@ -758,6 +765,7 @@ def test_cppcheck_misra_addon_finds_only_the_documented_deviations(schedule, tmp
         assert rule not in ids
 
 
+@pytest.mark.slow
 def test_clang_analyzer_and_weverything_are_silent(schedule, uneven, tmp_path):
     cc = _need("clang")
     write_tables(tmp_path, [schedule, uneven], forms=["h", "c"])

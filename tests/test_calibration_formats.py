@@ -330,6 +330,7 @@ def test_cdfx_structure_rules(any_schedule):
 # --------------------------------------------------------------------------------------------
 # A2L
 
+@pytest.mark.slow
 def test_a2l_is_read_by_pya2ldb(tmp_path, schedule):
     pya2l = pytest.importorskip("pya2l", reason="pya2ldb is not installed "
                                 "(pip install '.[test]')")

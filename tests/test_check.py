@@ -46,6 +46,7 @@ def edit(path, old, new, count=1):
 
 
 @pytest.mark.parametrize("config", BUNDLED, ids=lambda p: p.stem)
+@pytest.mark.slow
 def test_committed_tables_agree(config):
     result = check(config, "--against", TABLES / config.stem)
     assert result.exit_code == 0, result.output
@@ -91,6 +92,7 @@ VALUE_EDITS = [
 
 
 @pytest.mark.parametrize("name, old, new", VALUE_EDITS, ids=[e[0] for e in VALUE_EDITS])
+@pytest.mark.slow
 def test_one_ulp_or_last_digit_edit_of_any_value_fails_naming_line_and_values(copy, name, old,
                                                                                new):
     path = copy / name
@@ -126,6 +128,7 @@ CODE_EDITS = [
 
 @pytest.mark.parametrize("name, old, new", CODE_EDITS,
                          ids=[f"{e[0]}-{i}" for i, e in enumerate(CODE_EDITS)])
+@pytest.mark.slow
 def test_any_change_of_generated_code_or_layout_fails(copy, name, old, new):
     edit(copy / name, old, new)
     result = check(CLEVER, "--against", copy)
@@ -134,6 +137,7 @@ def test_any_change_of_generated_code_or_layout_fails(copy, name, old, new):
     assert "DIFFERS" in result.output
 
 
+@pytest.mark.slow
 def test_committed_tables_pass_byte_for_byte_on_a_rerun(copy, tmp_path):
     result = check(CLEVER, "--against", copy)
     assert result.exit_code == 0, result.output
@@ -171,6 +175,7 @@ def test_a_recorded_format_whose_file_is_gone_fails(copy):
                                                      ("--c-prefix", "other_", "clever_"),
                                                      ("--check-step", "0.5", "1"),
                                                      ("--refine", None, "")])
+@pytest.mark.slow
 def test_other_settings_than_recorded_make_the_table_stale(copy, option, value, recorded):
     result = check(CLEVER, "--against", copy, option, *([value] if value else []))
     assert result.exit_code == 1, result.output
@@ -179,6 +184,7 @@ def test_other_settings_than_recorded_make_the_table_stale(copy, option, value, 
     assert option in result.output
 
 
+@pytest.mark.slow
 def test_refined_table_is_checked_and_updated_refined(tmp_path):
     out = tmp_path / "refined"
     options = ["--criterion", "monotone", "--speeds", "30,120", "--actuator", "first-order"]
@@ -200,6 +206,7 @@ def test_refined_table_is_checked_and_updated_refined(tmp_path):
     assert "schedule.h" not in after                             # only the formats present
 
 
+@pytest.mark.slow
 def test_tolerance_compares_values_and_says_so(copy, tmp_path):
     edit(copy / "schedule.csv", "\n30.0,8.33333,0.429538,", "\n30.0,8.33333,0.42955,")
     edit(copy / "schedule.h", "result = a + ((b - a) * weight);", "result = a;")
@@ -214,6 +221,7 @@ def test_tolerance_compares_values_and_says_so(copy, tmp_path):
     assert "--tolerance" in report.read_text(encoding="utf-8")
 
 
+@pytest.mark.slow
 def test_tolerance_lists_the_value_beyond_it_with_row_and_column(copy, tmp_path):
     csv = copy / "schedule.csv"
     k = column(csv, "K_dtheta")
@@ -282,6 +290,7 @@ def test_missing_row_is_a_difference(copy):
     assert re.search(r"120.0\s+\(row\)\s+\(missing\)\s+present", result.output)
 
 
+@pytest.mark.slow
 def test_table_of_another_vehicle_file_is_stale(copy):
     variant = ROOT / "configs" / "variants" / "rear-tyres.yaml"
     result = check(variant, "--against", copy)
@@ -292,6 +301,7 @@ def test_table_of_another_vehicle_file_is_stale(copy):
             f"but this check gives config sha256 {new} with overrides none") in result.output
 
 
+@pytest.mark.slow
 def test_other_overrides_make_the_table_stale(copy):
     digest = load_config(CLEVER).digest()
     result = check(CLEVER, "--against", copy, "--set", "lateral.sigma_r=0.3")
@@ -304,6 +314,7 @@ def test_other_overrides_make_the_table_stale(copy):
         in result.output
 
 
+@pytest.mark.slow
 def test_tables_made_with_overrides(tmp_path):
     made = tmp_path / "made"
     assert check(CLEVER, "--against", made, "--update", "--set", "lateral.sigma_r=0.3",
@@ -325,6 +336,7 @@ def test_tables_made_with_overrides(tmp_path):
     assert result.output.count("STALE") == 3
 
 
+@pytest.mark.slow
 def test_another_tool_version_fails_exactly_and_passes_with_tolerance(copy):
     for name in ("schedule.json", "schedule.meta.json"):
         edit(copy / name, '"version": "0.1.0"', '"version": "0.0.9"')
@@ -346,6 +358,7 @@ def test_csv_provenance_is_read_from_its_sidecar(copy):
     assert "schedule.h: ok" in result.output
 
 
+@pytest.mark.slow
 def test_sidecar_values_are_checked(copy):
     edit(copy / "schedule.meta.json", '"held": 2', '"held": 3')
     result = check(CLEVER, "--against", copy)
@@ -355,6 +368,7 @@ def test_sidecar_values_are_checked(copy):
     assert re.search(r"\(table\)\s+statuses\.held\s+3\s+2", result.output)
 
 
+@pytest.mark.slow
 def test_missing_sidecar_fails_exactly_and_update_writes_it(copy):
     (copy / "schedule.meta.json").unlink()
     result = check(CLEVER, "--against", copy / "schedule.csv")
@@ -376,6 +390,7 @@ def test_sidecar_given_stands_for_its_csv(copy):
     assert "schedule.csv: ok" in result.output and "schedule.h" not in result.output
 
 
+@pytest.mark.slow
 def test_old_csv_with_a_comment_line_gives_its_provenance(copy):
     digest = load_config(CLEVER).digest()
     (copy / "schedule.meta.json").unlink()
@@ -395,6 +410,7 @@ def test_undecided_rows_are_exit_1(copy):
     assert "no gain that meets the criterion" in result.output
 
 
+@pytest.mark.slow
 def test_update_rewrites_the_committed_files(copy, tmp_path):
     edit(copy / "schedule.csv", "\n30.0,8.33333,0.429538,", "\n30.0,8.33333,0.4305,")
     edit(copy / "schedule.meta.json", '"held": 2', '"held": 3')
@@ -440,6 +456,7 @@ MALFORMED = [
 
 @pytest.mark.parametrize("name, old, new, message", MALFORMED,
                          ids=[f"{m[0]}-{i}" for i, m in enumerate(MALFORMED)])
+@pytest.mark.slow
 def test_malformed_committed_table_is_exit_2_naming_file_line_and_column(copy, name, old, new,
                                                                          message):
     path = copy / name
@@ -577,6 +594,7 @@ def test_config_digest_is_preferred_to_other_digests():
     assert extract("csv", text, "x").version == "0.2.0"
 
 
+@pytest.mark.slow
 def test_unknown_option_is_bad_input_exit_2():
     import subprocess
     import sys
@@ -590,6 +608,7 @@ def test_unknown_option_is_bad_input_exit_2():
     assert proc.returncode == 2 and "--against" in proc.stderr
 
 
+@pytest.mark.slow
 def test_the_csv_hash_in_the_sidecar_is_what_simulate_checks(copy):
     # the sidecar's table_sha256 (checked by simulate --schedule) is part of the sidecar: an
     # exact check fails on it like on any byte; with --tolerance it is not a value

@@ -113,6 +113,7 @@ def test_validate_reports_assumptions(clever_path, cli):
     assert "412 kg" in result.output
 
 
+@pytest.mark.slow
 def test_bode_writes_csv_and_png(clever_path, cli, tmp_path):
     out = tmp_path / "bode"
     result = cli("bode", clever_path, "--speed", 30, "--gain", 0, "--gain", 0.2, "--gain", 0.4,

@@ -39,6 +39,7 @@ def run(tmp_path_factory):
     return out, result.output
 
 
+@pytest.mark.slow
 def test_writes_markdown_csv_json_and_plots(run):
     out, output = run
     names = sorted(p.name for p in out.glob("[!.]*"))

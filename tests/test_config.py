@@ -113,6 +113,7 @@ BAD_FILES = [
 
 @pytest.mark.parametrize("replacement, key, words", BAD_FILES,
                          ids=[case[1] + ":" + case[2] for case in BAD_FILES])
+@pytest.mark.slow
 def test_bad_value_names_file_line_key_and_problem(edited_file, replacement, key, words):
     path = edited_file(replacement)
     with pytest.raises(ConfigError) as info:
@@ -170,6 +171,7 @@ def test_unstable_vehicle_is_refused_before_any_sweep(clever_path):
         vehicle_blocks(soft.vehicle, 10 / 3.6)
 
 
+@pytest.mark.slow
 def test_validate_command_exits_2_with_one_line_and_no_traceback(edited_file):
     path = edited_file(("  m: 408 kg ", "  m: -408 kg "))
     proc = subprocess.run([sys.executable, "-m", "tiltgain", "validate", str(path)],

@@ -41,6 +41,7 @@ def test_kinematic_law_is_mechanical_steering(clever):
         assert delta_d == pytest.approx(v.controller.R_w * delta_w, rel=1e-12)
 
 
+@pytest.mark.slow
 def test_dtc_columns_do_not_depend_on_the_schedules_law(clever, variant):
     # the same vehicle and servo (the DTC columns are the file's servo under the paper's law)
     kinematic = variant(**{"controller.steer_demand": "kinematic"})
@@ -50,6 +51,7 @@ def test_dtc_columns_do_not_depend_on_the_schedules_law(clever, variant):
             assert getattr(a, key) == getattr(b, key), (a.speed_kmh, key)
 
 
+@pytest.mark.slow
 def test_dtc_columns_equal_the_bode_of_the_kinematic_law_at_gain_0(clever):
     """`tiltgain sweep` reports what `tiltgain bode --gain 0 --steer-demand kinematic` shows."""
     row = next(r for r in sweep(clever).rows if r.speed_kmh == 30)

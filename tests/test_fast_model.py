@@ -92,6 +92,7 @@ def test_trajectories_agree_with_the_reference_within_the_integrators_accuracy(c
     assert max(worst.values()) < TOLERANCE, worst
 
 
+@pytest.mark.slow
 def test_the_stiff_unloaded_actuator_is_integrated_as_accurately(variant):
     """The unloaded piston has a 270 Hz hydraulic mode, stiff for an explicit method: it is
     held to small steps there, and is closer to a tight reference than LSODA."""

@@ -196,6 +196,7 @@ def _assert_tables_finite(schedule) -> None:
 
 @FUZZ
 @given(content=mutated(CLEVER_TEXT))
+@pytest.mark.slow
 def test_mutated_vehicle_files_are_accepted_finite_or_refused_in_one_line(tmp_path, content):
     _check_vehicle(_write(tmp_path, "vehicle.yaml", content))
 
@@ -205,6 +206,7 @@ def test_mutated_vehicle_files_are_accepted_finite_or_refused_in_one_line(tmp_pa
                             if line.startswith("  ") and ":" in line
                             and not line.strip().startswith(("#", "value", "assumed"))]),
        value=floats)
+@pytest.mark.slow
 def test_random_floats_in_any_key_are_accepted_finite_or_refused(tmp_path, key, value):
     """The same key edited through --set: subnormal, huge and non-finite values included."""
     import dataclasses
@@ -269,6 +271,7 @@ def _check_manoeuvre(path: Path, cfg) -> str:
 
 @FUZZ
 @given(name=st.sampled_from(sorted(MANOEUVRE_TEXTS)), data=st.data())
+@pytest.mark.slow
 def test_mutated_manoeuvre_files_are_accepted_finite_or_refused(tmp_path, clever_config, name,
                                                                   data):
     content = data.draw(mutated(MANOEUVRE_TEXTS[name]))
@@ -331,6 +334,7 @@ def _range_ends():
 
 @pytest.mark.parametrize("key, value", list(_range_ends()),
                          ids=[f"{k}={v:g}" for k, v in _range_ends()])
+@pytest.mark.slow
 def test_every_parameter_at_the_ends_of_its_range_is_clean(key, value):
     try:
         cfg = load_config(CLEVER, [*FAST, Override(key, repr(value))])
@@ -370,6 +374,7 @@ STUDY_TEXT = (f"name: fuzzed study\nvehicle: {CLEVER}\nmethod: sobol\nsamples: 8
 
 @FUZZ17
 @given(content=mutated(STUDY_TEXT))
+@pytest.mark.slow
 def test_mutated_study_files_are_refused_in_one_line_or_run(tmp_path, content):
     """A mutated study file is refused in one line, or its first vehicles run cleanly: every
     row a vehicle with finite values, or one that fails a cross-check (no values)."""
@@ -416,6 +421,7 @@ def _chunk_file(tmp_path: Path):
 
 @FUZZ17
 @given(data=st.data())
+@pytest.mark.slow
 def test_the_chunk_reader_takes_only_an_intact_chunk(tmp_path, data):
     """A chunk file with bytes flipped, cut, added or replaced is refused with a reason, or
     (unchanged) read back exactly; the reader never raises."""
@@ -474,6 +480,7 @@ _SECRET = "s3cret-content-never-shown"
 
 @FUZZ17
 @given(data=st.data())
+@pytest.mark.slow
 def test_extends_chains_are_merged_or_refused_naming_the_chain(tmp_path, data):
     """Random chains of up to five files (vehicle files, variants, text, lists, garbage, a
     folder, a missing name, cycles): each loads, or is refused in one line that names the
@@ -526,6 +533,7 @@ CELLS = st.one_of(st.sampled_from(["", "1_0", "nan", "inf", "-0", "1e309", " 1",
 
 @FUZZ17
 @given(data=st.data())
+@pytest.mark.slow
 def test_an_edited_schedule_is_refused_or_read_in_range(tmp_path, data):
     """Cells of schedule.csv or keys of its sidecar replaced: the table is refused in one line,
     or read with finite gains in range (and the digest check then refuses any change)."""
@@ -648,6 +656,7 @@ _TOKENS = st.one_of(st.sampled_from(["1_0", "nan", "NaN", "inf", "-inf", "1e309"
 
 @FUZZ17
 @given(data=st.data())
+@pytest.mark.slow
 def test_committed_table_readers_read_finite_values_or_refuse_in_one_line(tmp_path, data):
     """Each format's reader either reads finite numbers from an edited committed table or
     refuses it with one line (ConfigError, exit 2 in check); never another exception."""

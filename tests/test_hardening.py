@@ -90,6 +90,7 @@ def _mat_cases(data: bytes) -> list[bytes]:
     return cases
 
 
+@pytest.mark.slow
 def test_read_back_of_a_damaged_mat_file_is_refused_not_a_crash(tmp_path):
     """Run in a child process: a segmentation fault must fail the test, not end pytest."""
     import subprocess

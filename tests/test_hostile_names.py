@@ -65,6 +65,7 @@ def benign(schedule):
 
 
 @pytest.mark.parametrize("name", PRINTABLE + UNPRINTABLE, ids=lambda n: repr(n[:12]))
+@pytest.mark.slow
 def test_no_name_changes_generated_code_or_breaks_a_file(schedule, benign, tmp_path, name):
     hostile = dataclasses.replace(schedule, config=dataclasses.replace(schedule.config,
                                                                        name=name))
@@ -112,6 +113,7 @@ def test_no_name_changes_generated_code_or_breaks_a_file(schedule, benign, tmp_p
 
 
 @pytest.mark.parametrize("name", PRINTABLE, ids=lambda n: repr(n[:12]))
+@pytest.mark.slow
 def test_a_printable_name_goes_through_sweep_check_and_show(tmp_path, name):
     path = vehicle_file(tmp_path, name)
     out = tmp_path / "out"

@@ -107,6 +107,7 @@ def test_replacing_removes_only_what_the_record_names(tmp_path):
 
 
 @pytest.mark.parametrize("length", [200, 240, 255])
+@pytest.mark.slow
 def test_any_legal_out_name_is_usable(cli, tmp_path, length):
     out = tmp_path / ("o" * length)
     for _ in range(2):       # written, then replaced
@@ -131,6 +132,7 @@ def test_study_checks_out_before_any_work(cli, tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["home", "s.yaml"]   # no cache
 
 
+@pytest.mark.slow
 def test_the_cache_is_kept_and_an_unchanged_rerun_finds_every_chunk(cli, tmp_path):
     study = study_file(tmp_path)
     out = tmp_path / "out"
@@ -200,6 +202,7 @@ def _children(pid: int) -> set[int]:
     return found
 
 
+@pytest.mark.slow
 def test_a_study_killed_with_its_workers_running_resumes_at_once(tmp_path):
     """SIGKILL on a study with --jobs 2 and plots: its workers and its plot child cannot be
     told, so they notice their parent is gone and exit, and a rerun straight after is not
@@ -279,6 +282,7 @@ def _damage_status(path: Path) -> None:
 
 @pytest.mark.parametrize("damage", ["truncate", "garble", "fifo", "swap", "negative-gain",
                                     "status", "empty", "folder"])
+@pytest.mark.slow
 def test_a_damaged_chunk_is_run_again_and_said(cli, tmp_path, damage):
     study = study_file(tmp_path)
     out, cache = tmp_path / "out", tmp_path / "cache"
@@ -390,6 +394,7 @@ def test_two_studies_on_one_out_do_not_crash(tmp_path):
 # Every sample is a vehicle; checks in range.
 
 
+@pytest.mark.slow
 def test_sampled_vehicles_that_fail_the_cross_checks_are_rows_without_gains(cli, tmp_path):
     study = tmp_path / "mc.yaml"
     study.write_text(f"name: mc\nvehicle: {EQ57}\nmethod: sobol\nsamples: 16\nseed: 3\n"
@@ -440,6 +445,7 @@ def test_sampled_vehicles_that_fail_the_cross_checks_are_rows_without_gains(cli,
     ("{manoeuvre: %s, speed: 30 km/h, gain: -1 rad/rad}", "must be 0 or in [0.001, 100]"),
     ("{manoeuvre: /etc/passwd, speed: 30 km/h}", "is not a .yaml or .yml file"),
 ])
+@pytest.mark.slow
 def test_study_checks_are_bounded_like_the_options(cli, tmp_path, item, words):
     body = "checks:\n  - " + (item % STEP if "%s" in item else item) + "\n"
     line = one_line(cli("study", study_file(tmp_path, body), "--out", tmp_path / "o"))
@@ -563,6 +569,7 @@ def _server(answer: bytes | None) -> tuple[int, threading.Event]:
     (b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n" * 4, "Dask scheduler"),
     pytest.param(None, "no answer within 1 s", marks=pytest.mark.slow),
 ])
+@pytest.mark.slow
 def test_a_scheduler_that_is_not_dask_is_exit_2_in_time(tmp_path, answer, words):
     pytest.importorskip("dask.distributed")
     port, stop = _server(answer)
@@ -610,6 +617,7 @@ def _same(a, b):
         assert (np.array_equal(x, y) if isinstance(x, np.ndarray) else x == y), f.name
 
 
+@pytest.mark.slow
 def test_a_local_worker_that_dies_is_replaced_and_the_study_finishes(tmp_path, monkeypatch):
     from tiltgain.io.inputs.study_file import load_study
     from tiltgain.workflows.study_executor import StudyRunner, assemble, run_study
@@ -634,6 +642,7 @@ def _die_from(*args):
     return run_chunk_checked(*args)
 
 
+@pytest.mark.slow
 def test_workers_that_keep_dying_stop_the_study_and_a_rerun_resumes(tmp_path, monkeypatch):
     """Local workers killed on every try of some chunks: after RESTARTS new pools the study
     stops with one ModelError line (exit 3) saying the finished chunks are kept, and a rerun
@@ -702,6 +711,7 @@ def _limited(limit: int):
 
 
 @pytest.mark.parametrize("command", ["sweep", pytest.param("study", marks=pytest.mark.slow)])
+@pytest.mark.slow
 def test_a_file_size_limit_is_one_line_naming_the_folder(tmp_path, command):
     out = tmp_path / "out"
     args = ([str(CLEVER), "--no-plots", "--speeds", "30"] if command == "sweep" else
@@ -720,6 +730,7 @@ def test_a_file_size_limit_is_one_line_naming_the_folder(tmp_path, command):
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
 
 
+@pytest.mark.slow
 def test_a_full_disk_is_one_line_naming_the_folder(tmp_path):
     if os.geteuid() != 0:
         pytest.skip("mounting a small tmpfs needs root")

@@ -101,6 +101,7 @@ def _edit(path, change):
     path.write_bytes(buffer.getvalue())
 
 
+@pytest.mark.slow
 def test_check_covers_the_mat_file(swept, tmp_path):
     copy = tmp_path / "copy"
     shutil.copytree(swept, copy)
@@ -205,6 +206,7 @@ OCTAVE = shutil.which("octave-cli") or shutil.which("octave")
 
 @pytest.mark.skipif(OCTAVE is None, reason="GNU Octave is not installed (apt-get install "
                     "octave; .ci/run installs it)")
+@pytest.mark.slow
 def test_octave_loads_both_files_with_the_values(swept, tmp_path):
     out = tmp_path / "bode"
     assert run("bode", CLEVER, "--speed", 30, "--format", "mat", "--out", out,

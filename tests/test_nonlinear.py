@@ -107,6 +107,7 @@ def test_linear_equivalent_gives_table_1_from_the_tyre_and_valve_laws(clever):
     assert eq.hydraulics.K_q / 5.505e-4 == pytest.approx(1.93, abs=0.01)    # vs Table 1's Kq
 
 
+@pytest.mark.slow
 def test_eq_57_is_the_lag_of_the_non_linear_valve_and_piston(variant):
     """Eq 57's first-order lag against the non-linear hydraulics (orifice flows, compressible
     chambers, piston mass and damping; section 4) after a small tilt-demand step, with the

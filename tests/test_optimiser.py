@@ -68,6 +68,7 @@ def test_exact_gain_equals_a_fine_scan(variant, seed, kind):
 
 
 @pytest.mark.parametrize("seed", range(6))
+@pytest.mark.slow
 def test_infeasible_gain_minimises_the_worst_rise(variant, seed):
     rng = np.random.default_rng(100 + seed)
     b = random_bounds(variant, rng, 30, "reference")
@@ -131,6 +132,7 @@ def test_more_tolerance_never_needs_more_gain(clever_path):
 
 
 @pytest.mark.parametrize("criterion", ["monotone", "below-demand"])
+@pytest.mark.slow
 def test_other_criteria_hold_on_the_grid(clever_path, criterion):
     cfg = load_config(clever_path, [Override("sweep.criterion", criterion),
                                     Override("sweep.speeds", "30:90:30")])

@@ -93,6 +93,7 @@ def paper():
 
 
 @pytest.mark.parametrize("which", ["clever", "paper"])
+@pytest.mark.slow
 def test_schedule_figure_legends_cover_no_curve_and_titles_fit(schedule, paper, which):
     sched = schedule if which == "clever" else paper
     fig = schedule_figure(sched)
@@ -106,6 +107,7 @@ def test_schedule_figure_legends_cover_no_curve_and_titles_fit(schedule, paper, 
 
 
 @pytest.mark.parametrize("gains", [(0.0, 0.2, 0.4), (0.0, 0.39), (0.0, 0.1, 0.2, 0.3, 0.4)])
+@pytest.mark.slow
 def test_bode_figure_legend_is_outside_the_data(clever, gains):
     data = bode_data(clever, 30 / 3.6, list(gains))
     long = ("CLEVER (Berote, Darling & Plummer 2011, Table 1): 30 km/h, compensated steer "
@@ -150,6 +152,7 @@ def variants(schedule):
 
 
 @pytest.mark.parametrize("which", ["gain", "dfz"])
+@pytest.mark.slow
 def test_compare_overlays_keep_their_legend_off_the_curves(variants, which):
     from tiltgain.plots import variants_dfz_figure, variants_gain_figure
 

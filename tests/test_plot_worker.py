@@ -38,6 +38,7 @@ def _draw_all(worker, folder: Path, schedule, items) -> dict[str, bytes]:
     return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
 
 
+@pytest.mark.slow
 def test_the_child_process_writes_the_same_bytes_as_one_process(sweep_data, tmp_path,
                                                                  monkeypatch):
     from tiltgain.plots.worker import PlotWorker, plot_worker
@@ -52,6 +53,7 @@ def test_the_child_process_writes_the_same_bytes_as_one_process(sweep_data, tmp_
     assert a == b and len(a) == 4
 
 
+@pytest.mark.slow
 def test_two_processes_share_the_sweep_and_write_the_same_bytes(sweep_data, tmp_path,
                                                                monkeypatch):
     from tiltgain.plots import submit_sweep_figures
@@ -72,6 +74,7 @@ def test_two_processes_share_the_sweep_and_write_the_same_bytes(sweep_data, tmp_
     assert draw(two, tmp_path / "two") == draw(plot_worker(2), tmp_path / "one")
 
 
+@pytest.mark.slow
 def test_the_thread_writer_writes_what_savefig_writes(sweep_data, tmp_path):
     from tiltgain.plots import PngWriter, save, schedule_figure
 
@@ -82,6 +85,7 @@ def test_the_thread_writer_writes_what_savefig_writes(sweep_data, tmp_path):
     assert (tmp_path / "direct.png").read_bytes() == (tmp_path / "thread.png").read_bytes()
 
 
+@pytest.mark.slow
 def test_an_error_in_the_child_is_raised_in_the_parent(sweep_data, tmp_path):
     from tiltgain.plots import save_figures, schedule_figure
     from tiltgain.plots.worker import PlotWorker
@@ -105,11 +109,13 @@ def _imported(*args: str) -> set[str]:
 
 @pytest.mark.parametrize("args", [["--help"], ["validate", str(CLEVER)],
                                   ["simulate", "--help"]])
+@pytest.mark.slow
 def test_help_and_validate_import_neither_matplotlib_nor_scipy_integrate(args):
     modules = _imported(*args)
     assert "matplotlib" not in modules and "scipy.integrate" not in modules, args
 
 
+@pytest.mark.slow
 def test_simulate_and_compare_models_import_no_scipy_integrate(tmp_path):
     man = ROOT / "configs" / "manoeuvres" / "step-ayd.yaml"
     modules = _imported("simulate", str(CLEVER), str(man), "--speed", "30", "--gain", "0.4",
@@ -121,6 +127,7 @@ def test_simulate_and_compare_models_import_no_scipy_integrate(tmp_path):
     assert not {m for m in modules if m.startswith(("scipy", "control"))}
 
 
+@pytest.mark.slow
 def test_a_figure_drawn_before_its_folder_is_known_is_written_there(sweep_data, tmp_path):
     from tiltgain.plots import save_figures, schedule_figure
     from tiltgain.plots._canvas import InFolder

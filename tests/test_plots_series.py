@@ -18,6 +18,7 @@ def items():
     return [(with_dtc(cfg, bode_data(cfg, v, (0.0, 0.3))), f"{v:g} m/s") for v in (5.0, 20.0)]
 
 
+@pytest.mark.slow
 def test_series_pngs_are_opaque_carry_their_text_and_rerun_identically(items, tmp_path):
     from PIL import Image
 
@@ -37,6 +38,7 @@ def test_series_pngs_are_opaque_carry_their_text_and_rerun_identically(items, tm
     assert (tmp_path / "a" / "0.png").read_bytes() != (tmp_path / "a" / "1.png").read_bytes()
 
 
+@pytest.mark.slow
 def test_series_of_unlike_figures_falls_back_to_full_redraws(items, tmp_path):
     from tiltgain.plots import save_bode_series
 

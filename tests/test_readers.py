@@ -67,6 +67,7 @@ INTEGER_COLUMNS = {"status_code", "run", "limiting_vehicle"}
 
 
 @pytest.mark.parametrize("name", CSVS)
+@pytest.mark.slow
 def test_one_header_row_no_comment_and_a_sidecar(outputs, name):
     path = outputs[name]
     text = path.read_text(encoding="utf-8")
@@ -118,6 +119,7 @@ def test_numpy_genfromtxt_with_names(outputs, name):
 
 
 @pytest.mark.parametrize("name", CSVS)
+@pytest.mark.slow
 def test_pandas_reads_floats(outputs, name):
     pandas = pytest.importorskip("pandas", reason="pandas is not installed "
                                  "(pip install '.[test]')")
@@ -128,6 +130,7 @@ def test_pandas_reads_floats(outputs, name):
         assert frame[column].dtype.kind == "f", (name, column, frame[column].dtype)
 
 
+@pytest.mark.slow
 def test_polars_concatenates_tables_of_different_vehicles_and_grids(outputs):
     polars = pytest.importorskip("polars", reason="polars is not installed "
                                  "(pip install '.[test]')")
@@ -152,6 +155,7 @@ def _readme_blocks() -> list[str]:
                                                                   part, flags=re.S)]
 
 
+@pytest.mark.slow
 def test_the_readme_reader_examples_run(outputs, tmp_path, monkeypatch):
     blocks = _readme_blocks()
     assert len(blocks) == 3

@@ -225,6 +225,7 @@ def _kill_at_publish(tmp_path: Path, where: str, sig: int, exchange: bool = True
     return out, proc.returncode, err
 
 
+@pytest.mark.slow
 def test_sigkill_at_the_publish_step_leaves_the_old_folder_whole(tmp_path):
     out, code, _ = _kill_at_publish(tmp_path, "before", signal.SIGKILL)
     assert code == -signal.SIGKILL
@@ -237,6 +238,7 @@ def test_sigkill_at_the_publish_step_leaves_the_old_folder_whole(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
 
 
+@pytest.mark.slow
 def test_sigkill_between_the_renames_of_the_fallback_is_recovered(tmp_path):
     out, code, _ = _kill_at_publish(tmp_path, "between", signal.SIGKILL, exchange=False)
     assert code == -signal.SIGKILL
@@ -297,6 +299,7 @@ def test_a_pipe_or_a_device_is_refused_without_blocking(tmp_path):
             read_yaml(path)
 
 
+@pytest.mark.slow
 def test_a_huge_value_is_shortened_in_the_message(edited_file):
     path = edited_file(("  a: 1.56 m", "  a: " + "x" * 500_000))
     with pytest.raises(ConfigError) as info:
@@ -474,6 +477,7 @@ def test_bad_schedules_are_refused(tmp_path, small_schedule, edit, words):
         read_schedule_csv(path)
 
 
+@pytest.mark.slow
 def test_a_schedule_of_another_vehicle_file_is_refused_unless_asked(cli, tmp_path, small_schedule):
     settings = [Override("sweep.speeds", "30,60"), Override("sweep.points_per_decade", "20")]
     cfg = load_config(CLEVER, settings)
@@ -587,6 +591,7 @@ def test_a_block_with_a_non_finite_response_names_block_and_speed(clever):
     assert "10 km/h" in str(info.value) and "lateral" in str(info.value)
 
 
+@pytest.mark.slow
 def test_compare_models_survives_roll_over(cli, clever, tmp_path):
     from tiltgain.nonlinear.compare import compare_models
 
@@ -626,6 +631,7 @@ OPTION_CASES = [
 
 @pytest.mark.parametrize("command, args, option", OPTION_CASES,
                          ids=[f"{c}{o}" for c, _, o in OPTION_CASES])
+@pytest.mark.slow
 def test_hostile_option_values_are_one_line_exit_2(cli, tmp_path, command, args, option):
     """Non-finite, huge, subnormal, negative and non-numeric values of every numeric option:
     refused in one line naming the option, or (``--tol-db 5e-324`` is a valid tolerance)

@@ -150,6 +150,7 @@ def swept(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_sweep_report_structure_images_and_numbers(swept):
     text = (swept / "report.html").read_text(encoding="utf-8")
     page = Parsed(text)
@@ -230,6 +231,7 @@ def test_report_of_a_folder_that_is_not_one(tmp_path):
     assert result.exit_code == 2 and "not a document tiltgain wrote" in result.output
 
 
+@pytest.mark.slow
 def test_compare_report_every_file_with_its_settings(tmp_path):
     """A variant swept with another criterion: the page gives each file's settings (not only
     the base's), every number of the gain table is compare.json's, and 'worst' is on the
@@ -267,6 +269,7 @@ def test_compare_report_every_file_with_its_settings(tmp_path):
     assert "| worst |" not in md.split("#### Steering gain")[1].split("####")[0]
 
 
+@pytest.mark.slow
 def test_check_report_html_and_the_update_command(tmp_path):
     """A vehicle-file change: the first lines say what changed and give the command that
     updates; the HTML page lists the changed values per speed as the committed and new
@@ -309,6 +312,7 @@ def _browser() -> str | None:
     return None
 
 
+@pytest.mark.slow
 def test_renders_in_a_headless_browser_without_console_errors(swept, tmp_path):
     browser = _browser()
     if browser is None:
@@ -331,6 +335,7 @@ def test_renders_in_a_headless_browser_without_console_errors(swept, tmp_path):
     assert run.stdout.count('tabindex="0"') >= len(dom.tables["schedule"]["keys"])
 
 
+@pytest.mark.slow
 def test_study_report_summary_is_the_json(tmp_path):
     study = tmp_path / "study.yaml"
     study.write_text(f"name: small\nvehicle: {CLEVER}\nmethod: sobol\nsamples: 16\nseed: 7\n"

@@ -90,6 +90,7 @@ def test_certificate_every_vehicle_meets_it_and_a_smaller_gain_fails(clever, spe
         assert below > 1
 
 
+@pytest.mark.slow
 def test_without_a_common_gain_the_worst_excess_is_minimised(clever, spec, robust):
     j = 1  # 20 km/h: infeasible for the nominal vehicle already
     row = robust.rows[j]
@@ -176,6 +177,7 @@ def test_sweep_robust_writes_the_usual_tables_and_robust_csv(tmp_path):
         assert (again / name).read_bytes() == (out / name).read_bytes(), name
 
 
+@pytest.mark.slow
 def test_check_works_on_robust_tables(tmp_path):
     study = write_study(tmp_path, "method: lhs\nsamples: 6\nseed: 2\nparameters:\n"
                                   "  lateral.sigma_f: {uniform: [0.1 m, 0.25 m]}\n")
@@ -253,6 +255,7 @@ def test_monotone_common_gain_equals_all_pairs_of_all_vehicles(clever, spec, tol
         assert row == vv[full.rise_index]
 
 
+@pytest.mark.slow
 def test_robust_monotone_runs(clever, spec):
     cfg = dataclasses.replace(clever, sweep=dataclasses.replace(clever.sweep,
                                                                 criterion="monotone"))

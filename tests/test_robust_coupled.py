@@ -64,6 +64,7 @@ def _worst_excess_db(nominal, vehicles, speed, gain, criterion):
 
 
 @pytest.mark.parametrize("criterion", ["no-rise", "below-demand", "monotone"])
+@pytest.mark.slow
 def test_coupled_common_gain_against_a_python_control_scan(nominal, vehicles, criterion):
     cfg = dataclasses.replace(nominal, sweep=dataclasses.replace(nominal.sweep,
                                                                  criterion=criterion))

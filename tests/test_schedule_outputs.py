@@ -194,6 +194,7 @@ def test_sweep_and_bode_write_the_same_digest(cli, tmp_path):
 # ---------------------------------------------------------------------------------------------
 # 3. Calibration formats (read by their validators in test_calibration_formats.py).
 
+@pytest.mark.slow
 def test_sweep_writes_the_calibration_formats(cli, tmp_path):
     out = tmp_path / "cal"
     result = cli("sweep", CLEVER, "--out", out, "--format", "c,dcm,cdfx,a2l", "--no-plots",
@@ -253,6 +254,7 @@ def test_check_runs_by_default_and_is_in_the_json(schedule, tmp_path, golden):
         assert check.rise_db[k] == pytest.approx(row.criterion_excess_db, abs=1e-4)
 
 
+@pytest.mark.slow
 def test_refine_adds_breakpoints_until_the_interpolation_passes(cli, tmp_path):
     cfg = load_config(CLEVER, [Override("sweep.criterion", "monotone"),
                                Override("sweep.speeds", "30,120"),

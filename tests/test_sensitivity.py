@@ -93,6 +93,7 @@ def test_step_sizes_agree_on_feasible_smooth_rows(sens):
     assert sens.agree[k].all()
 
 
+@pytest.mark.slow
 def test_command_writes_table_json_and_heat_map(tmp_path):
     out = tmp_path / "sens"
     result = run("sensitivity", str(CLEVER), "--out", str(out))
@@ -152,6 +153,7 @@ def test_the_sigma_r_limit_is_where_a_lateral_pole_crosses(golden):
         EDGE_SIGMA_R.split()[0])
 
 
+@pytest.mark.slow
 def test_unstable_perturbed_vehicle_is_reported_not_counted_as_zero(tmp_path):
     cfg = load_config(CLEVER, [Override("lateral.sigma_r", EDGE_SIGMA_R, "--set")])
     s = sensitivity(cfg, keys=("lateral.sigma_r", "lateral.m"))

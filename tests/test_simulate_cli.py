@@ -23,6 +23,7 @@ def schedule_csv(clever_path, cli, tmp_path_factory):
     return out / "schedule.csv"
 
 
+@pytest.mark.slow
 def test_simulate_writes_timeseries_metrics_and_plot(clever_path, cli, tmp_path, schedule_csv,
                                                      golden):
     out = tmp_path / "sim"
@@ -97,6 +98,7 @@ def test_simulate_bad_manoeuvre_file_exits_2(clever_path, cli, tmp_path):
     assert str(bad) in result.output and "duration" in result.output
 
 
+@pytest.mark.slow
 def test_compare_models_writes_the_fits(clever_path, cli, tmp_path):
     out = tmp_path / "cmp"
     result = cli("compare-models", clever_path, "--out", out, "--length", 5)

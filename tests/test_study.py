@@ -49,6 +49,7 @@ def same(a, b):
             assert x == y, f.name
 
 
+@pytest.mark.slow
 def test_rows_equal_each_vehicle_swept_alone(study_file):
     spec = load_study(study_file)
     s = sample(spec)
@@ -62,6 +63,7 @@ def test_rows_equal_each_vehicle_swept_alone(study_file):
         assert list(result.status[i]) == list(one.status_text()[0])
 
 
+@pytest.mark.slow
 def test_rows_equal_the_scalar_sweep_of_that_vehicle(study_file):
     # Statuses by sweep.infeasible (held rows), the load-transfer ratio against the paper's
     # DTC: the same as `tiltgain sweep` of the vehicle with the sampled values set.
@@ -79,6 +81,7 @@ def test_rows_equal_the_scalar_sweep_of_that_vehicle(study_file):
         assert np.allclose(result.dfz_ratio[i], ratio, rtol=1e-9)
 
 
+@pytest.mark.slow
 def test_local_processes_and_chunk_sizes_give_identical_rows(study_file):
     spec = load_study(study_file)
     s = sample(spec)
@@ -87,6 +90,7 @@ def test_local_processes_and_chunk_sizes_give_identical_rows(study_file):
     same(serial, parallel)
 
 
+@pytest.mark.slow
 def test_dask_local_cluster_gives_identical_rows(study_file):
     distributed = pytest.importorskip("dask.distributed")
     spec = load_study(study_file)
@@ -100,6 +104,7 @@ def test_dask_local_cluster_gives_identical_rows(study_file):
     same(local, remote)
 
 
+@pytest.mark.slow
 def test_resume_runs_only_the_missing_chunks(study_file, tmp_path):
     spec = load_study(study_file)
     s = sample(spec)
@@ -121,6 +126,7 @@ def test_resume_runs_only_the_missing_chunks(study_file, tmp_path):
     same(first, again)
 
 
+@pytest.mark.slow
 def test_command_on_dask_equals_the_local_command(study_file, tmp_path):
     distributed = pytest.importorskip("dask.distributed")
     runner = CliRunner()
@@ -144,6 +150,7 @@ def test_unreachable_scheduler_is_bad_input(study_file, tmp_path):
     assert "cannot connect" in result.output
 
 
+@pytest.mark.slow
 def test_command_writes_csv_json_png_and_reruns_byte_identical(study_file, tmp_path):
     out = tmp_path / "out"
     runner = CliRunner()
@@ -205,6 +212,7 @@ def test_progress_counts_every_chunk_and_the_ones_found(study_file, tmp_path):
 
 @pytest.mark.parametrize("vehicle", [CLEVER, CLEVER.parents[1].parent / "configs" / "clever.yaml"],
                          ids=["eq57", "coupled"])
+@pytest.mark.slow
 def test_nonlinear_checks_equal_a_direct_simulation(tmp_path, vehicle):
     """Under the coupled servo the compensated law's Kδd moves with Kδθ: the check of the
     vehicle's own schedule runs the Kδd its table holds, as `simulate` runs it."""
@@ -259,6 +267,7 @@ def test_nonlinear_checks_equal_a_direct_simulation(tmp_path, vehicle):
     assert (out / "checks.png").exists()
 
 
+@pytest.mark.slow
 def test_unstable_vehicles_have_empty_cells_and_are_left_out_of_the_statistics(tmp_path):
     # adversarial report 9: unstable vehicles were written and summarised as gain 0.
     # σr above 2.348 m makes the lateral dynamics unstable at 10 km/h (and more above).

@@ -119,6 +119,7 @@ def _optimiser_and_scan(cfg, speed):
 
 @pytest.mark.parametrize("kmh", [30, 50, 90])
 @pytest.mark.parametrize("criterion", ["no-rise", "below-demand"])
+@pytest.mark.slow
 def test_coupled_optimiser_matches_a_brute_force_scan(variant, kmh, criterion):
     """The exact optimiser on the linear-fractional closed loop against a scan and bisection
     with python-control (tiltgain.design.brute_force), gain for gain."""
@@ -130,6 +131,7 @@ def test_coupled_optimiser_matches_a_brute_force_scan(variant, kmh, criterion):
     assert choice.gain == pytest.approx(brute, abs=2e-6)
 
 
+@pytest.mark.slow
 def test_coupled_certificate_holds_at_the_chosen_gain(variant):
     """The worst ratio the optimiser reports is the one python-control measures there, and no
     scanned smaller gain meets the criterion."""
@@ -159,6 +161,7 @@ def test_coupled_sweep_rows_are_the_definitions(variant):
 
 
 @pytest.mark.parametrize("kmh,tol", [(30, "2"), (40, "2"), (70, "3")])
+@pytest.mark.slow
 def test_coupled_kinematic_quartic_matches_a_brute_force_scan(variant, kmh, tol):
     """With fixed demand gains (the kinematic law) the steady state moves with Kδθ under
     coupled: no-rise is then one quartic per frequency, solved exactly from its roots; against
@@ -178,6 +181,7 @@ def test_coupled_kinematic_quartic_matches_a_brute_force_scan(variant, kmh, tol)
 @pytest.mark.parametrize("kmh,law", [(30, "compensated"), (40, "compensated"),
                                      (90, "compensated"), (110, "compensated"),
                                      (60, "kinematic")])
+@pytest.mark.slow
 def test_coupled_monotone_matches_a_brute_force_scan(variant, kmh, law):
     """``monotone`` on the linear-fractional closed loop: every pair bound is a quartic in
     Kδθ, solved exactly on subsets of pairs; against the python-control scan and bisection
@@ -205,6 +209,7 @@ def _monotone_excess_db(cfg, speed, gain, freq):
     return float(20 * np.log10(max(mag[j] / mag[:j].min() for j in range(1, mag.size))))
 
 
+@pytest.mark.slow
 def test_coupled_monotone_sweep_holds_below_its_boundary(variant):
     """A whole ``monotone`` sweep on the coupled servo: the rows that meet it are ok, those
     below the feasibility boundary are held at K*, whose row just meets it (python-control)."""
@@ -276,6 +281,7 @@ def test_steering_loop_stability_is_python_controls(clever, kmh):
 @pytest.mark.parametrize("amplitude_deg, targets", [
     (10.0, {"steer": (0.087, 0.171, None), "tilt": (0.2, 0.15, 0.1)}),
     (1.0, {"tilt": (0.05, 0.05, 0.05)})])
+@pytest.mark.slow
 def test_default_file_meets_issue_15s_compare_models_targets(clever, amplitude_deg, targets):
     """Issue 15's targets for the bundled file (its servo the coupled one the check stands
     for): the tilt chirp's NRMS of ay / ΔFz / θ at ±10° and at ±1° of tilt demand, and the

@@ -118,6 +118,7 @@ def test_the_nonlinear_model_follows_the_reading(variant):
     assert fb[3] != 0.0 and fa[3] == 0.0          # the rear lag state moves only when lagged
 
 
+@pytest.mark.slow
 def test_a_bad_reading_is_exit_2_on_one_line(edited_file):
     path = edited_file(("tyre_lag: both-axles", "tyre_lag: third-order"))
     proc = subprocess.run([sys.executable, "-m", "tiltgain", "show", str(path)],

@@ -292,6 +292,7 @@ def test_show_output_is_a_vehicle_file_with_the_same_digest(tmp_path):
 
 @pytest.mark.parametrize("name", ["clever", "heavier-driver", "rear-tyres", "slower-valve",
                                   "softer-rear-suspension", "neutral-rear-steer"])
+@pytest.mark.slow
 def test_show_output_without_overrides_has_the_file_digest(tmp_path, name):
     path = ROOT / "configs" / (f"{name}.yaml" if name == "clever" else f"variants/{name}.yaml")
     result = _show(path)

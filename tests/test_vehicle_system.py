@@ -44,6 +44,7 @@ def assert_equals_python_control(vehicle, speed, freq, gains, law=None):
 
 
 @pytest.mark.parametrize("law", ["compensated", "kinematic"])
+@pytest.mark.slow
 def test_closed_loop_equals_python_control_at_every_bundled_speed(variant, law):
     cfg = variant(**EQ57)
     f = np.logspace(-2, 1, 60)

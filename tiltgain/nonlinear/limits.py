@@ -8,7 +8,8 @@ is allocated or any step is taken. :data:`TIME_LIMIT_S` bounds the wall-clock ti
 integration (:func:`tiltgain.nonlinear.vehicle.simulate` enforces it).
 
 All limits are choices of this tool (assumptions), far above what the bundled manoeuvres
-need: step-ayd at 200 Hz writes 801 samples and takes 800 steps of 5 ms or more.
+need: step-ayd at 200 Hz writes 801 samples and takes about 250 steps (200 or more of at most
+20 ms).
 """
 
 from __future__ import annotations

@@ -316,7 +316,8 @@ def simulate(v: VehicleParams, speed: float, command: Command, duration: float,
     Returns
     -------
     Trajectory
-        Sampled at ``nonlinear.sample_rate``; every sample is an integrator step's end point.
+        Sampled at ``nonlinear.sample_rate`` from the integrator's continuous extension
+        (:func:`~tiltgain.nonlinear.integrator.integrate`).
 
     Raises
     ------
