@@ -266,14 +266,11 @@ def optimise_rows(config: Config, rows: Rows) -> Decided:
         gain[idx], feasible[idx] = chosen, f
         rise[idx], index[idx] = rows.worst(s.criterion, idx, chosen)
     elif s.criterion in ("no-rise", "below-demand"):
-        a, b, ref, lo, hi = _admissible(config, rows, idx)
+        lo, hi = _admissible(config, rows, idx)
         f = lo <= hi
         g = np.where(f, lo, 0.0)
-        worst = ratio(a, b, ref, g)
-        ix = np.argmax(worst, axis=1)
-        with np.errstate(divide="ignore"):
-            ri = 20.0 * np.log10(worst[np.arange(idx.size), ix])
-        gain[idx], feasible[idx], rise[idx], index[idx] = g, f, ri, ix
+        gain[idx], feasible[idx] = g, f
+        rise[idx], index[idx] = rows.worst(s.criterion, idx, g)
     else:  # pragma: no cover - validated by the vehicle file
         raise ValueError(f"unknown criterion {s.criterion!r}")
     status = np.where(rows.stable, np.where(feasible & (rows.steady_at(gain) > 0), OK,
@@ -319,18 +316,15 @@ def binding_rows(config: Config, rows: Rows) -> tuple[BoolArray, IntArray]:
     return out, binding
 
 
-def _admissible(config: Config, rows: Rows, idx: IntArray,
-                ) -> tuple[ComplexArray, ComplexArray, FloatArray, FloatArray, FloatArray]:
-    """The rows ``idx``'s a, b, reference and admissible [lo, hi] at the level tol (a
-    reference criterion)."""
+def _admissible(config: Config, rows: Rows, idx: IntArray) -> tuple[FloatArray, FloatArray]:
+    """The admissible [lo, hi] of the rows ``idx`` at the level tol (a reference criterion,
+    H affine in K)."""
     s = config.sweep
     ref = rows.reference(s.criterion, idx)
     sub = slice(None) if idx.size == rows.steady.size else idx
-    a, b = rows.a[sub], rows.b[sub]
-    alpha, beta, na2 = level_free(a, b)
-    lo, hi = interval_range(alpha, beta, na2, ref ** 2,
-                            np.full(idx.size, 10.0 ** (s.tol / 20.0)), s.k_max)
-    return a, b, ref, lo, hi
+    alpha, beta, na2 = level_free(rows.a[sub], rows.b[sub])
+    return interval_range(alpha, beta, na2, ref ** 2,
+                          np.full(idx.size, 10.0 ** (s.tol / 20.0)), s.k_max)
 
 
 def held_rise(config: Config, rows: Rows, d: Decided, held: IntArray,
@@ -344,11 +338,7 @@ def held_rise(config: Config, rows: Rows, d: Decided, held: IntArray,
         d.rise_db[held], d.rise_index[held] = monotone_worst(rows.a[held], rows.b[held],
                                                              d.gain[held], rows.fraction(held))
     else:
-        worst = rows.ratios(s.criterion, held, d.gain[held])
-        ix = np.argmax(worst, axis=1)
-        with np.errstate(divide="ignore"):
-            d.rise_db[held] = 20.0 * np.log10(worst[np.arange(held.size), ix])
-        d.rise_index[held] = ix
+        d.rise_db[held], d.rise_index[held] = rows.worst(s.criterion, held, d.gain[held])
 
 
 def search_least_rise(config: Config, rows: Rows, d: Decided, need: BoolArray) -> None:
