@@ -297,3 +297,30 @@ def test_default_file_meets_issue_15s_compare_models_targets(clever, amplitude_d
         for key, bound in zip(("a_y", "dF_z", "theta"), targets[case.name], strict=True):
             if bound is not None:
                 assert case.nrms[key] <= bound, (case.name, key, case.nrms[key])
+
+
+@pytest.mark.parametrize("law", ["compensated", "kinematic"])
+@pytest.mark.parametrize("criterion", ["no-rise", "below-demand"])
+def test_batched_coupled_ratios_equal_each_rows_bounds(variant, law, criterion):
+    """Rows.ratios and Rows.worst (all rows at once) against Bounds.ratio and worst_rise of
+    each row's own bounds (the per-row form they replaced), bit for bit; the kinematic law on
+    the coupled servo has rows whose steady state moves with Kδθ (the quartic form)."""
+    from tiltgain.design.boundary import _rows
+    from tiltgain.design.optimiser import worst_rise
+    from tiltgain.linear.param_set import ParamSet
+
+    v = variant(**{"controller.steer_demand": law}).vehicle
+    assert v.hydraulics.actuator == "coupled"
+    speeds = np.array([[10.0, 30.0, 60.0, 90.0, 120.0]])
+    rows = _rows(ParamSet(v, {}, 1), speeds, frequency_grid((0.01, 2.0), 50))
+    assert rows.c is not None
+    if law == "kinematic" and criterion == "no-rise":
+        assert rows.steady_varies is not None and rows.steady_varies.any()
+    idx = np.arange(speeds.size)
+    gains = np.array([0.0, 0.13, 0.42, 0.7, 1.0])
+    batched = rows.ratios(criterion, idx, gains)
+    rise, index = rows.worst(criterion, idx, gains)
+    for k in idx:
+        bounds = rows.bounds(criterion, int(k))
+        np.testing.assert_array_equal(batched[k], bounds.ratio(float(gains[k])))
+        assert (rise[k], index[k]) == worst_rise(bounds, float(gains[k]))
