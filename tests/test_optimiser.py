@@ -172,3 +172,33 @@ def test_excluded_intervals_are_jumped_by_hand():
     assert smallest_admissible_gain(b3, 1.0, 10.0) == 0.0
     b4 = _bounds([(1, 1, -3, 1), (-2, 1, 1.5, 0)])   # and 0.5 <= K <= 3.5
     assert smallest_admissible_gain(b4, 1.0, 10.0) == pytest.approx(0.5, abs=1e-12)
+
+
+@pytest.mark.parametrize("depth", [2, 3, 5])
+def test_bisection_by_trees_takes_the_steps_of_one_level_per_call(depth):
+    """bisect_levels with ``depth`` levels per call against one level per call, bit for bit:
+    random brackets and thresholds (the least admissible level of each row), rows that stop
+    inside a tree (brackets near the tolerance) and rows not searched (non-finite top)."""
+    from tiltgain.design.optimiser import LEVEL_RTOL, bisect_levels
+
+    rng = np.random.default_rng(depth)
+    n = 300
+    lo = 10.0 ** rng.uniform(-10, -1, n)
+    hi = lo * 10.0 ** rng.uniform(1e-14, 9, n)
+    hi[:20] = lo[:20] * (1.0 + LEVEL_RTOL * rng.uniform(1, 8, 20))   # stop within a tree
+    hi[20:25] = np.inf
+    threshold = lo * (hi / lo) ** rng.uniform(0, 1, n)
+    calls = []
+
+    def admissible(rows, levels):
+        calls.append(rows.size)
+        return levels >= threshold[rows]
+
+    one = bisect_levels(lo, hi, admissible)
+    one_calls = len(calls)
+    calls.clear()
+    tree = bisect_levels(lo, hi, admissible, depth=depth)
+    np.testing.assert_array_equal(tree, one)
+    assert len(calls) < one_calls
+    assert np.all(tree[np.isfinite(hi)] >= threshold[np.isfinite(hi)])
+    assert np.all(tree[20:25] == np.inf)

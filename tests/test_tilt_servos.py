@@ -324,3 +324,42 @@ def test_batched_coupled_ratios_equal_each_rows_bounds(variant, law, criterion):
         bounds = rows.bounds(criterion, int(k))
         np.testing.assert_array_equal(batched[k], bounds.ratio(float(gains[k])))
         assert (rise[k], index[k]) == worst_rise(bounds, float(gains[k]))
+
+
+@pytest.mark.parametrize("seeds", ["binding at 0 dB", "binding at -2 dB", "column 0"])
+def test_coupled_least_levels_on_few_columns_equal_the_whole_grids(variant, seeds):
+    """CoupledBounds.least_levels (the bisection on a few columns of each row, checked on the
+    whole grid) against the bisection on the whole grid, bit for bit, for rows of perturbed
+    vehicles over the speed range; from seeds that decide the rows (as the boundary's K*
+    gives them) and from seeds that do not (more rounds)."""
+    from tiltgain.design.boundary import _rows
+    from tiltgain.design.coupled_bounds import CoupledBounds
+    from tiltgain.design.optimiser import bisect_levels
+    from tiltgain.linear.param_set import ParamSet
+
+    rng = np.random.default_rng(7)
+    cfg = variant()
+    n = 40
+    params = ParamSet.from_values(cfg.vehicle, {
+        "lateral.sigma_f": rng.uniform(0.1, 0.25, n), "lateral.sigma_r": rng.uniform(0.3, 0.6, n),
+        "hydraulics.K_xv": rng.uniform(0.3, 1.0, n), "lateral.m": rng.uniform(388, 428, n)})
+    speeds = np.tile(np.linspace(15.0, 120.0, 6), (n, 1))
+    rows = _rows(params, speeds, frequency_grid((0.01, 2.0), 100))
+    idx = np.flatnonzero(rows.stable & (rows.steady > 0))
+    form = CoupledBounds(rows, idx, "no-rise")
+    lo, hi, single, _ = form.at(1.0, 1.0)
+    ok = (lo <= hi) & ~single
+    assert ok.sum() > 100
+    low = np.full(idx.size, 1e-10)
+    high = np.where(ok, 1.0, np.inf)
+
+    def whole(active, mid):
+        a, b, _, _ = form.at(mid, 1.0, active)
+        return a <= b
+
+    if seeds == "column 0":
+        seed = np.zeros((idx.size, 1), dtype=np.intp)
+    else:
+        seed = form.at(1.0 if seeds.endswith("at 0 dB") else 10.0 ** (-2 / 20), 1.0)[3]
+    np.testing.assert_array_equal(form.least_levels(low, high, 1.0, seed),
+                                  bisect_levels(low, high, whole))

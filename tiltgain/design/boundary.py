@@ -41,11 +41,12 @@ from ..linear.response import open_loop
 from ..linear.vehicle_system import model_blocks
 from ..params import SPEED_RANGE_KMH
 from ..units import kmh_to_ms
+from .coupled_bounds import CoupledBounds
 from .feasibility import TOLERANCE_KMH, Boundary
 from .intervals import batch_minimum_gain, interval_range, least_rise_gains, level_free, ratio
 from .monotone import monotone_gain
-from .optimiser import IntArray, bisect_levels, minimum_gain
-from .rowsolve import CoupledBounds, Rows, binding_rows, feasible_rows
+from .optimiser import IntArray, minimum_gain
+from .rowsolve import Rows, binding_rows, feasible_rows
 from .schedule import frequency_grid, level_db
 
 __all__ = ["CELLS_PER_PASS", "SPEEDS_PER_BRACKET", "feasible_at", "find_boundaries"]
@@ -306,21 +307,18 @@ def _minimax(config: Config, rows: Rows, idx: IntArray) -> tuple[FloatArray, Flo
 def _coupled_minimax(config: Config, rows: Rows, idx: IntArray,
                      ) -> tuple[FloatArray, FloatArray]:
     """:func:`_minimax` under the coupled servo: every row bisected on the level at once
-    (:func:`~.optimiser.bisect_levels` with :func:`~.rowsolve.coupled_intervals`), the gain
+    (:meth:`~.coupled_bounds.CoupledBounds.least_levels`: the bisection of
+    :func:`~.optimiser.bisect_levels` on the columns that decide, checked on the whole grid; the
+    same levels as on the whole grid), the gain
     the middle of the admissible gains at the least level; rows the interval form does not
     cover (some α <= 0) by the single-row bisection (:func:`~.optimiser.minimum_gain`)."""
     s = config.sweep
     level = 10.0 ** (s.tol / 20.0)
     form = CoupledBounds(rows, idx, s.criterion)
-    lo, hi, single, _ = form.at(level, s.k_max)
+    lo, hi, single, binding = form.at(level, s.k_max)
     ok = (lo <= hi) & ~single
-
-    def admissible(active: IntArray, mid: FloatArray) -> BoolArray:
-        a, b, _, _ = form.at(mid, s.k_max, active)
-        return np.asarray(a <= b)
-
     low = np.full(idx.size, 10.0 ** (_MINIMAX_DB / 20.0))
-    top = bisect_levels(low, np.where(ok, level, np.inf), admissible)
+    top = form.least_levels(low, np.where(ok, level, np.inf), s.k_max, binding)
     g_lo, g_hi, _, _ = form.at(np.where(ok, top, level), s.k_max)
     gains = np.where(g_lo <= g_hi, 0.5 * (g_lo + g_hi), g_lo)
     worst = np.zeros(idx.size)

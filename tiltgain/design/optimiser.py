@@ -306,7 +306,8 @@ def worst_rise(b: Bounds, gain: float) -> tuple[float, int]:
 
 
 def bisect_levels(lo: FloatArray, hi: FloatArray,
-                  admissible: Callable[[IntArray, FloatArray], BoolArray]) -> FloatArray:
+                  admissible: Callable[[IntArray, FloatArray], BoolArray],
+                  depth: int = 1) -> FloatArray:
     """The least admissible level c of many rows, by geometric bisection.
 
     Each row's bracket [lo, hi] (lo inadmissible, hi admissible) is halved in log c until
@@ -319,6 +320,12 @@ def bisect_levels(lo: FloatArray, hi: FloatArray,
     admissible : callable
         ``admissible(rows, levels)``: whether some gain meets the bounds of each of ``rows``
         (indices, increasing) at its level; it may keep state (pruned bounds).
+    depth : int
+        Steps taken per call of ``admissible`` (a stateless test only): it is asked at once
+        for every level the next ``depth`` steps could try (2^depth − 1 per row; ``rows``
+        then repeats, in blocks of increasing rows), and the steps then follow its answers.
+        The steps, and so the answer, are those of one step per call; fewer calls, each
+        larger, pay where a call's fixed cost is most of it (few rows).
 
     Returns
     -------
@@ -327,14 +334,47 @@ def bisect_levels(lo: FloatArray, hi: FloatArray,
     """
     lo, hi = np.array(lo, dtype=float), np.array(hi, dtype=float)
     active = np.flatnonzero(np.isfinite(hi))
-    for _ in range(200):
+    steps = 0
+    while steps < 200:
         active = active[~(hi[active] <= lo[active] * (1.0 + LEVEL_RTOL))]
         if not active.size:
             break
-        mid = np.sqrt(lo[active] * hi[active])
-        ok = admissible(active, mid)
-        lo[active] = np.where(ok, lo[active], mid)
-        hi[active] = np.where(ok, mid, hi[active])
+        d = max(1, min(int(depth), 200 - steps))
+        if d == 1:
+            mid = np.sqrt(lo[active] * hi[active])
+            ok = admissible(active, mid)
+            lo[active] = np.where(ok, lo[active], mid)
+            hi[active] = np.where(ok, mid, hi[active])
+            steps += 1
+            continue
+        # The tree of the next d steps, node k's children 2k+1 (admissible: [lo, mid]) and
+        # 2k+2 (not: [mid, hi]); every node's level in one call.
+        nodes = 2 ** d - 1
+        t_lo, t_hi = np.empty((nodes, active.size)), np.empty((nodes, active.size))
+        t_lo[0], t_hi[0] = lo[active], hi[active]
+        mids = np.empty((nodes, active.size))
+        for k in range(nodes):
+            mids[k] = np.sqrt(t_lo[k] * t_hi[k])
+            if 2 * k + 2 < nodes:
+                t_lo[2 * k + 1], t_hi[2 * k + 1] = t_lo[k], mids[k]
+                t_lo[2 * k + 2], t_hi[2 * k + 2] = mids[k], t_hi[k]
+        ok_all = np.asarray(admissible(np.tile(active, nodes), mids.reshape(-1)),
+                            dtype=bool).reshape(nodes, active.size)
+        node = np.zeros(active.size, dtype=np.intp)
+        going = np.ones(active.size, dtype=bool)
+        cols, steps_taken = np.arange(active.size), 1
+        for step in range(d):
+            if step:   # a row stops where one step at a time would have stopped
+                going &= ~(hi[active] <= lo[active] * (1.0 + LEVEL_RTOL))
+            if not going.any():
+                break
+            ok, mid = ok_all[node, cols], mids[node, cols]
+            rows = active[going]
+            lo[rows] = np.where(ok, lo[active], mid)[going]
+            hi[rows] = np.where(ok, mid, hi[active])[going]
+            node = np.where(ok, 2 * node + 1, 2 * node + 2)
+            steps_taken = step + 1
+        steps += steps_taken
     return hi
 
 

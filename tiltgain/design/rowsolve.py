@@ -20,13 +20,13 @@ from ..config import Config
 from ..linear.param_set import FloatArray, ParamSet
 from ..linear.rational import BoolArray, ComplexArray
 from ..linear.response import ClosedLoop, OpenLoop
+from .coupled_bounds import coupled_binding, coupled_intervals
 from .intervals import batch_minimum_gain, binding_bounds, interval_range, level_free, ratio
 from .monotone import monotone_gain, monotone_worst
 from .optimiser import Bounds, IntArray, minimum_gain, smallest_admissible_gain
 from .schedule import DTC_LAW, STATUS_CODES, STATUSES
 
 __all__ = ["OK", "HELD", "LEAST_RISE", "INFEASIBLE", "UNSTABLE", "Rows", "Decided",
-           "coupled_intervals", "coupled_binding", "CoupledBounds",
            "optimise_rows", "feasible_rows", "binding_rows", "held_rise", "search_least_rise",
            "search_reference", "closed_loops"]
 
@@ -149,73 +149,6 @@ class Rows:
         index = np.argmax(r, axis=1) if r.shape[1] else np.zeros(rows.size, dtype=np.intp)
         with np.errstate(divide="ignore"):
             return 20.0 * np.log10(r[np.arange(rows.size), index]), index
-
-
-def coupled_intervals(rows: Rows, idx: IntArray, criterion: str,
-                      level: float | FloatArray, k_max: float,
-                      ) -> tuple[FloatArray, FloatArray, BoolArray]:
-    """[lo, hi] of the admissible gains of the coupled rows ``idx`` at once, where every bound
-    ``|a + K·b|² <= level²·ref²·|1 + K·c|²`` has α = |b|² − level²·ref²·|c|² > 0 (an interval:
-    the same roots as :func:`~.optimiser.smallest_from_quadratic`); ``fallback`` marks the
-    rows that need the single-row solver instead (some α <= 0, or a moving reference)."""
-    lo, hi, fallback, _ = coupled_binding(rows, idx, criterion, level, k_max)
-    return lo, hi, fallback
-
-
-def coupled_binding(rows: Rows, idx: IntArray, criterion: str,
-                    level: float | FloatArray, k_max: float,
-                    ) -> tuple[FloatArray, FloatArray, BoolArray, IntArray]:
-    """:func:`coupled_intervals` and, per row, the columns that decide it (as
-    :func:`~.intervals.binding_bounds`: of the largest lower end, of the smallest upper end and
-    of a bound no gain meets, column 0 if none; -1 on the rows that fall back), shape (R, 3):
-    an empty interval stays empty on any set of columns holding these."""
-    return CoupledBounds(rows, idx, criterion).at(level, k_max)
-
-
-class CoupledBounds:
-    """The level-free parts of the coupled rows ``idx``'s bounds (|a|², |b|², |c|², Re(a·b̄),
-    Re c, ref²), computed once for a search that tests many levels on them
-    (:meth:`at`: :func:`coupled_binding`)."""
-
-    def __init__(self, rows: Rows, idx: IntArray, criterion: str):
-        assert rows.c is not None
-        a, b, c = rows.a[idx], rows.b[idx], rows.c[idx]
-        self.ref2 = (rows.reference(criterion, idx) ** 2)[:, None]
-        self.nb2, self.nc2, self.na2 = np.abs(b) ** 2, np.abs(c) ** 2, np.abs(a) ** 2
-        self.ab, self.cr = (a * np.conj(b)).real, c.real
-        moving = np.zeros(idx.size, dtype=bool)
-        if criterion == "no-rise" and rows.steady_varies is not None:
-            moving = rows.steady_varies[idx]
-        self.moving = moving
-
-    def at(self, level: float | FloatArray, k_max: float, sub: IntArray | None = None,
-           ) -> tuple[FloatArray, FloatArray, BoolArray, IntArray]:
-        """:func:`coupled_binding` at ``level`` (one per row of ``sub``, or a scalar) for the
-        rows ``sub`` (positions in ``idx``; all by default)."""
-        pick: IntArray | slice = slice(None) if sub is None else sub
-        ref2, nb2, nc2 = self.ref2[pick], self.nb2[pick], self.nc2[pick]
-        n = ref2.shape[0]
-        c2 = (np.asarray(level, dtype=float) ** 2 + np.zeros(n))[:, None]
-        alpha = nb2 - c2 * ref2 * nc2
-        beta = self.ab[pick] - c2 * ref2 * self.cr[pick]
-        gamma = self.na2[pick] - c2 * ref2
-        scale = nb2 + c2 * ref2 * nc2
-        fallback = ~np.all(alpha > 1e-12 * scale, axis=1) | self.moving[pick]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            disc = beta * beta - alpha * gamma
-            root = np.sqrt(np.maximum(disc, 0.0))
-            q = -(beta + np.copysign(root, beta))
-            r1 = q / alpha
-            r2 = np.where(q != 0, gamma / q, 0.0)
-        lower, upper, none = np.minimum(r1, r2), np.maximum(r1, r2), disc < 0
-        i_lo, i_hi, i_bad = (np.argmax(lower, axis=1), np.argmin(upper, axis=1),
-                             np.argmax(none, axis=1))
-        at = np.arange(n)
-        lo = np.maximum(0.0, lower[at, i_lo])
-        hi = np.minimum(k_max, upper[at, i_hi])
-        hi = np.where(none[at, i_bad], -np.inf, hi)
-        binding = np.where(fallback[:, None], -1, np.stack([i_lo, i_hi, i_bad], axis=1))
-        return lo, hi, fallback, binding
 
 
 @dataclass
