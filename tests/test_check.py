@@ -634,3 +634,75 @@ def test_line_differences_name_the_line_and_both_values():
     assert line_differences("x = 1.5f;", "x = 1.50000012f;")[0].values == \
         (("1.5f", "1.50000012f"),)
     assert line_differences("a\n", "a\r\n")          # a line ending is a difference
+
+
+# Settings lines, renamed files and line ends: edits that reproduce themselves when a table is
+# written again with its own recorded settings, and readers that must not be fooled.
+@pytest.mark.parametrize("name", ["schedule.h", "schedule.json", "schedule.dcm",
+                                  "schedule.cdfx", "schedule.meta.json"])
+@pytest.mark.parametrize("old, new", [("--max-rows 64", "--max-rows 65"),
+                                      ("--check-step 1 ", "--check-step 2 ")])
+@pytest.mark.slow
+def test_an_edited_settings_line_of_one_table_fails(copy, name, old, new):
+    """A folder is one sweep's tables: each is written again with the first table's settings,
+    so a settings line edited in any one of them differs (exact by default)."""
+    edit(copy / name, old, new)
+    result = check(CLEVER, "--against", copy)
+    assert result.exit_code == 1, result.output
+    assert "DIFFERS" in result.output and name in result.output
+
+
+@pytest.mark.parametrize("old, new, option", [
+    ("--nan-row highest", "--nan-row highesu", "--nan-row"),
+    ("--format csv,h,json", "--format bogus,h", "--format"),
+    ("--max-rows 64", "--max-rows 1", "--max-rows"),
+    ("--check-step 1 ", "--check-step 0.01 ", "--check-step"),
+])
+def test_a_recorded_setting_no_sweep_accepts_is_exit_2_naming_file_and_line(copy, old, new,
+                                                                             option):
+    edit(copy / "schedule.h", old, new)
+    result = check(CLEVER, "--against", copy)
+    assert result.exit_code == 2, result.output
+    lines = [t for t in result.output.splitlines() if t.strip()]
+    assert len(lines) == 1 and f"{copy / 'schedule.h'}:2:" in lines[0], lines
+    assert option in lines[0]
+
+
+def test_a_table_file_by_another_name_is_the_one_checked_and_updated(copy, tmp_path):
+    """check --against clever_gains.h reads that file (not schedule.h beside it), fails on an
+    edit of it and --update rewrites it."""
+    renamed = tmp_path / "clever_gains.h"
+    renamed.write_bytes((copy / "schedule.h").read_bytes())
+    assert check(CLEVER, "--against", renamed).exit_code == 0
+    edit(renamed, "0.429538f", "0.999999f")
+    shutil.copy(copy / "schedule.h", tmp_path / "schedule.h")   # an intact one beside it
+    result = check(CLEVER, "--against", renamed)
+    assert result.exit_code == 1, result.output
+    assert str(renamed) in result.output
+    assert check(CLEVER, "--against", renamed, "--update").exit_code == 0
+    assert renamed.read_bytes() == (copy / "schedule.h").read_bytes()
+    assert check(CLEVER, "--against", copy / ".tiltgain-manifest.json").exit_code == 2
+
+
+@pytest.mark.parametrize("name", ["schedule.h", "schedule_cal.h", "schedule_cal.c",
+                                  "schedule.dcm", "schedule.a2l"])
+def test_crlf_line_ends_in_a_text_table_fail_as_a_difference(copy, name):
+    """CRLF (a checkout with core.autocrlf) is read, and fails as the file's own difference."""
+    path = copy / name
+    path.write_bytes(path.read_bytes().replace(b"\n", b"\r\n"))
+    result = check(CLEVER, "--against", copy)
+    assert result.exit_code == 1, result.output
+    main = copy / "schedule_cal.c" if name == "schedule_cal.h" else path   # the pair's table
+    assert f"{main}: DIFFERS" in result.output
+    assert f"{path}:3: committed" in result.output
+
+
+def test_an_error_in_the_c_pair_names_the_file_and_line_it_is_in():
+    from tiltgain.errors import ConfigError
+    from tiltgain.io.formats.table_readers import _in_pair
+
+    src = "t/schedule_cal.c"
+    header_lines = 60
+    in_h = _in_pair(ConfigError(f"{src}:56:34", "X", "bad"), src, header_lines)
+    in_c = _in_pair(ConfigError(f"{src}:75:3", "X", "bad"), src, header_lines)
+    assert (in_h.source, in_c.source) == ("t/schedule_cal.h:56:34", f"{src}:15:3")

@@ -191,3 +191,16 @@ def test_files_with_different_speeds():
     assert list(doc["speeds"][2]["files"]) == ["rear-tyres"]
     assert doc["speeds"][2]["files"]["rear-tyres"]["d_K_dtheta"] is None
     assert len(variants_csv(c).splitlines()) == 1 + 4
+
+
+def test_a_variant_whose_model_fails_is_named(tmp_path):
+    """Exit 3, one line that starts with the failing variant's file (of several given)."""
+    root = Path(__file__).resolve().parents[1]
+    soft = tmp_path / "soft.yaml"
+    soft.write_text(f"extends: {root / 'configs' / 'clever.yaml'}\n"
+                    "suspension: {K_s: 100 N/m}\n", encoding="utf-8")
+    result = CliRunner().invoke(app, ["compare", str(root / "configs" / "clever.yaml"),
+                                      str(soft), "--out", str(tmp_path / "c")])
+    assert result.exit_code == 3, result.output
+    assert result.output.count("\n") == 1 and f"error: {soft}: " in result.output, result.output
+    assert not (tmp_path / "c").exists()

@@ -159,3 +159,24 @@ def test_an_interrupt_while_the_command_line_is_imported_is_one_line(monkeypatch
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "interrupted" in err
     assert type(cli_package.app).__name__ == "Typer"
+
+
+@pytest.mark.parametrize("speeds", ["30,30.00001", "100,100.0001", "33.33331,33.33332"])
+def test_speeds_the_tables_would_write_alike_are_refused(tmp_path, speeds):
+    """Breakpoints 6 significant digits cannot tell apart would be one speed twice in every
+    table (and a zero spacing in the C header): exit 2, naming the key."""
+    result = cli("sweep", CLEVER, "--speeds", speeds, "--out", tmp_path / "o", "--no-plots")
+    _one_line_refusal(result, "sweep.speeds", "6 significant digits")
+    assert not (tmp_path / "o").exists()
+
+
+def test_refine_adds_no_breakpoint_the_tables_write_as_a_given_one(tmp_path):
+    """--refine puts a breakpoint at V* (27.9148 km/h as written) unless a given speed is
+    written the same: the table's speeds stay distinct as written, the C header builds."""
+    out = tmp_path / "o"
+    result = cli("sweep", CLEVER, "--refine", "--speeds", "27.91479,60,120", "--out", out,
+                 "--no-plots", "--format", "csv,h", "-q")
+    assert result.exit_code in (0, 1), result.output
+    speeds = [line.split(",")[0] for line in
+              (out / "schedule.csv").read_text(encoding="utf-8").splitlines()[1:]]
+    assert speeds[0] == "27.9148" and len(set(speeds)) == len(speeds), speeds

@@ -24,7 +24,7 @@ from .options import (
     SpeedsOpt,
     SteerDemandOpt,
     TolDbOpt,
-    check_calibration_options,
+    check_settings,
     naming_vehicle_file,
     overrides,
 )
@@ -180,13 +180,8 @@ def command(
                       speeds=speeds, tol_db=tol_db, k_max=k_max, infeasible=infeasible,
                       points_per_decade=points_per_decade, actuator=actuator)
     rtol, atol = _tolerance(rtol, "--rtol"), _tolerance(atol, "--atol")
-    check_calibration_options(cal_prefix, nan_row, c_prefix)
-    if check_step is not None and not (math.isfinite(check_step)
-                                       and (check_step == 0 or 0.05 <= check_step <= 1000)):
-        raise ConfigError("--check-step", "", "must be 0 (no check) or 0.05-1000 km/h, got "
-                          f"{check_step:g}")
-    if max_rows is not None and not 2 <= max_rows <= 10000:
-        raise ConfigError("--max-rows", "", f"must be between 2 and 10000, got {max_rows}")
+    check_settings(check_step_kmh=check_step, max_rows=max_rows, c_prefix=c_prefix,
+                   cal_prefix=cal_prefix, nan_row=nan_row)
     settings = {"c_prefix": c_prefix, "cal_prefix": cal_prefix, "nan_row": nan_row,
                 "refine": refine, "check_step_kmh": check_step, "max_rows": max_rows}
     command_line = update_command(config, against, given, settings, robust)

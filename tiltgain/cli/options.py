@@ -28,7 +28,7 @@ __all__ = ["ConfigArg", "ManoeuvreArg", "OutOpt", "QuietOpt", "NoPlotsOpt", "Ste
            "CriterionOpt", "BandOpt", "SpeedsOpt", "TolDbOpt", "KMaxOpt", "InfeasibleOpt",
            "PointsPerDecadeOpt", "ActuatorOpt", "FreqRangeOpt", "SetOpt", "overrides",
            "naming_vehicle_file", "parse_formats", "check_speed", "check_gains",
-           "check_calibration_options", "check_out", "time_limit", "MAX_GAINS"]
+           "check_settings", "check_out", "time_limit", "MAX_GAINS"]
 
 ConfigArg = Annotated[Path, typer.Argument(
     metavar="CONFIG", help="Vehicle file (YAML), e.g. configs/clever.yaml.", show_default=False)]
@@ -201,25 +201,24 @@ def check_gains(gains: Optional[list[float]], option: str = "--gain") -> None:
             raise ConfigError(option, "", f"must be 0 or {bound.text} rad/rad, got {k:.6g}")
 
 
-def check_calibration_options(cal_prefix: Optional[str], nan_row: Optional[str],
-                              c_prefix: Optional[str] = None) -> None:
-    """``--c-prefix`` and ``--cal-prefix`` must be C identifier prefixes
-    (:data:`tiltgain.io.formats.provenance.C_PREFIX_PATTERN`); ``--nan-row`` highest or
-    lowest. None: not given."""
-    import re
+def check_settings(**values: Any) -> None:
+    """Raise ConfigError naming the option of the first table setting (a field of
+    :class:`~tiltgain.io.formats.provenance.TableSettings`: ``max_rows=64``) whose value is
+    not allowed (:func:`~tiltgain.io.formats.provenance.setting_problem`); None: not given."""
+    import dataclasses
+    import math
 
-    from ..io.formats.provenance import C_PREFIX_PATTERN
+    from ..io.formats.provenance import TableSettings, setting_problem
 
-    if c_prefix is not None and not re.fullmatch(C_PREFIX_PATTERN, c_prefix):
-        raise ConfigError("--c-prefix", "", "must be a C identifier prefix: a letter, then "
-                          "letters, digits or '_', ending in '_', at most 16 characters "
-                          f"(e.g. clever_), got {c_prefix[:40]!r}")
-    if cal_prefix is not None and not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]{0,40}", cal_prefix):
-        raise ConfigError("--cal-prefix", "", "must be the start of an identifier: a letter, "
-                          "then letters, digits or '_', at most 41 characters, got "
-                          f"{cal_prefix[:40]!r}")
-    if nan_row is not None and nan_row not in ("highest", "lowest"):
-        raise ConfigError("--nan-row", "", f"must be highest or lowest, got {nan_row[:40]!r}")
+    options = {f.name: f.metadata["option"] for f in dataclasses.fields(TableSettings)}
+    for name, value in values.items():
+        if value is None:
+            continue
+        problem = (f"must be a finite number, got {value:g}"
+                   if isinstance(value, float) and not math.isfinite(value)
+                   else setting_problem(name, value))
+        if problem:
+            raise ConfigError(options[name], "", problem)
 
 
 def check_out(out: Path) -> Path:

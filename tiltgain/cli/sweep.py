@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Optional
 
@@ -26,8 +25,8 @@ from .options import (
     SpeedsOpt,
     SteerDemandOpt,
     TolDbOpt,
-    check_calibration_options,
     check_out,
+    check_settings,
     naming_vehicle_file,
     overrides,
     parse_formats,
@@ -131,12 +130,8 @@ def command(
                       points_per_decade=points_per_decade, actuator=actuator)
     chosen = parse_formats(formats, FORMATS) if formats else list(DEFAULT_FORMATS)
     check_out(out)
-    if not (math.isfinite(check_step) and (check_step == 0 or 0.05 <= check_step <= 1000)):
-        raise ConfigError("--check-step", "", "must be 0 (no check) or 0.05-1000 km/h, got "
-                          f"{check_step:g}")
-    if max_rows < 2 or max_rows > 10000:
-        raise ConfigError("--max-rows", "", f"must be between 2 and 10000, got {max_rows}")
-    check_calibration_options(cal_prefix, nan_row, c_prefix)
+    check_settings(check_step_kmh=check_step, max_rows=max_rows, c_prefix=c_prefix,
+                   cal_prefix=cal_prefix, nan_row=nan_row)
     bode_plots = _bode_plots(bode)
     with naming_vehicle_file(config, given), Progress(False if quiet else None) as progress:
         run = write_sweep(config, out, overrides=given, formats=chosen, plots=not no_plots,

@@ -265,7 +265,7 @@ def sweep(config: Config, check_step_kmh: float = 1.0, refine: bool = False,
     if refine and star is not None and len(rows) < max_rows:
         at = _written_up(star.speed_kmh)
         if rows[0].speed_kmh < at < rows[-1].speed_kmh and all(
-                abs(r.speed_kmh - at) > 1e-9 for r in rows):
+                _written(r.speed_kmh) != at for r in rows):
             added.append(at)
             design = np.unique(np.concatenate([design, kmh_to_ms(np.array([at]))]))
             rows, reports, boundaries = _design(config, plant, design)
@@ -286,6 +286,12 @@ def sweep(config: Config, check_step_kmh: float = 1.0, refine: bool = False,
                     check=check, boundaries=boundaries, boundaries_searched=True)
 
 
+def _written(kmh: float) -> float:
+    """A speed [km/h] as the tables write it (6 significant digits): two breakpoints must
+    differ there."""
+    return float(f"{kmh:.6g}")
+
+
 def _written_up(kmh: float) -> float:
     """The smallest speed the tables write (6 significant digits) that is >= ``kmh``."""
     x = float(f"{kmh:.6g}")
@@ -298,10 +304,11 @@ def _written_up(kmh: float) -> float:
 def _refinement_speeds(check: BetweenCheck, rows: list[ScheduleRow], room: int) -> list[float]:
     """The worst failing dense speed [km/h] of each failing span between ok rows, worst first."""
     bp = np.array([r.speed_kmh for r in rows])
+    written = {_written(float(v)) for v in bp}
     bad = check.failing & check.in_ok_span
     worst: dict[int, tuple[float, float]] = {}
     for v, rise, is_bad in zip(check.speeds_kmh, check.rise_db, bad, strict=True):
-        if not is_bad or np.any(np.abs(bp - v) <= 1e-9):
+        if not is_bad or _written(float(v)) in written:
             continue
         span = int(np.searchsorted(bp, v))
         level = float(rise) if np.isfinite(rise) else np.inf

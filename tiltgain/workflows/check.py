@@ -4,9 +4,11 @@
 (:mod:`tiltgain.io.formats.table_values`): the digest of the vehicle file it was made from,
 the overrides and the **settings** it was written with (formats, ``--refine``,
 ``--check-step``, ``--max-rows``, ``--nan-row``, the C and calibration prefixes, the robust
-study). It designs the schedule again with those settings (the sweep, refined again if the
-table was; or the robust schedule over a study), writes every committed format's files again
-and then either rewrites the committed files with them (``update``) or compares them:
+study: a folder's tables are one sweep's, so the settings most of them record stand for all,
+and a table recording others differs from what is written again). It designs the schedule again
+with those settings (the sweep, refined again if the table was; or the robust schedule over a
+study), writes every committed format's files again and then either rewrites the committed
+files with them (``update``) or compares them:
 
 * by default **byte for byte**, every file of every format (the CSV's sidecar and the C pair's
   header included), naming the file, the line and both values of every difference: any edit
@@ -23,6 +25,7 @@ to the same values (``0.3`` and ``0.3 m``) are not.
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -219,9 +222,13 @@ def check_tables(config: str | Path, against: str | Path, *,
     study_digest: str | None = None
     fresh: dict[str, list[tuple[str, str | bytes]]] = {}
     plan: dict[str, tuple[TableSettings, tuple[tuple[str, str, str], ...], Schedule]] = {}
+    # One folder is one sweep, written with one set of settings: every table is written
+    # again with the settings most of them record (the first table's on a tie), so that an
+    # edit of one table's settings line is that table's difference.
+    votes = Counter(v.settings for _, _, v in committed.values()
+                    if v is not None and v.settings is not None)
+    recorded = max(votes, key=votes.__getitem__) if votes else None
     for fmt, _path in files:
-        values = committed[fmt][2]
-        recorded = None if values is None else values.settings
         settings_, differ = _settings_for(recorded, given, present, str(config), study_digest)
         key = (settings_.check_step_kmh, settings_.refine, settings_.max_rows)
         if key not in designs:
@@ -240,15 +247,18 @@ def check_tables(config: str | Path, against: str | Path, *,
         # Each file is replaced on its own (write a sibling, rename it over the file): other
         # files in the folder, and the formats not asked for, are left alone.
         folder = files[0][1].parent
-        written = [(name, text) for fmt, _ in files for name, text in fresh[fmt]]
+        # a main file by another name (check --against clever_gains.h) is written there
+        mains = {FILE_NAMES[fmt]: path for fmt, path in files}
+        written = [(mains.get(name, folder / name), text) for fmt, _ in files
+                   for name, text in fresh[fmt]]
         if first_rb is not None:
             from ..io.reports.robust_tables import robust_outputs
 
-            written += robust_outputs(first_rb)
-        for name, text in written:
-            replace_file(folder / name, text)
+            written += [(folder / name, text) for name, text in robust_outputs(first_rb)]
+        for target, text in written:
+            replace_file(target, text)
         updated = TableCheck(cfg, first_schedule, files,
-                             updated=tuple(folder / name for name, _ in written))
+                             updated=tuple(target for target, _ in written))
         if report is not None:
             from ..io.reports.check_pages import update_markdown
 
@@ -269,7 +279,8 @@ def check_tables(config: str | Path, against: str | Path, *,
             if name in texts_of:
                 lines = file_differences(texts_of[name], new_texts[name], name, tolerance)
                 if lines:
-                    differences[str(path.with_name(name))] = tuple(lines)
+                    shown = path if name == FILE_NAMES[fmt] else path.with_name(name)
+                    differences[str(shown)] = tuple(lines)
         absent: tuple[str, ...] = ()
         if against.is_dir() and values.settings is not None:
             absent = tuple(FILE_NAMES[f] for f in values.settings.formats

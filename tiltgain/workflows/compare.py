@@ -13,6 +13,7 @@ from pathlib import Path
 
 from ..config import Override
 from ..design.variants import VariantComparison
+from ..errors import ModelError
 from ..io.inputs.vehicle_file import load_config
 from ..io.staging import check_out, staged_output, write_text
 from .progress import ProgressCallback
@@ -74,10 +75,15 @@ def write_comparison(base: str | Path, variants: Sequence[str | Path], out: str 
     configs = [load_config(p, overrides) for p in paths]
     labels = labels_for(paths)
     schedules = []
-    for i, (label, cfg) in enumerate(zip(labels, configs, strict=True), start=1):
+    for i, (path, label, cfg) in enumerate(zip(paths, labels, configs, strict=True), start=1):
         if progress:
             progress(i, len(configs), f"sweeping {label}")
-        schedules.append(sweep(cfg))
+        try:
+            schedules.append(sweep(cfg))
+        except ModelError as exc:   # name the file of the several whose model failed
+            if str(exc).startswith(str(path)):
+                raise
+            raise type(exc)(f"{path}: {exc}") from None
     comparison = compare_schedules(schedules[0], schedules[1:], labels)
     markdown = writers.variants_markdown(comparison)
     texts = {"md": markdown, "csv": writers.variants_csv(comparison),

@@ -46,7 +46,7 @@ from ... import __version__
 from ...design.feasibility import FEASIBILITY_STATES
 from ...design.sweep import STATUS_CODES, Schedule
 from .c_lookup import GAIN_ARRAYS, bit_cast_probe, lookup_functions
-from .provenance import TableSettings, overrides_text, settings_text
+from .provenance import NAN_ROWS, TableSettings, overrides_text, settings_text
 from .schedule_files import check_decided, summary_line
 from .text import c_comment_text, c_float, c_int, c_string, float_text
 
@@ -54,9 +54,6 @@ __all__ = ["header_only", "calibration_pair", "GAIN_ARRAYS", "CAL_FILE_NAMES", "
            "table_id", "breakpoints"]
 
 CAL_FILE_NAMES = ("schedule_cal.h", "schedule_cal.c")
-
-NAN_ROWS = ("highest", "lowest")
-"""Default row of a NaN speed: the highest-speed row (safe default) or the lowest."""
 
 
 def breakpoints(schedule: Schedule) -> list[float]:

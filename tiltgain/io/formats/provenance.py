@@ -25,7 +25,15 @@ from ...config import Config
 
 __all__ = ["provenance_line", "overrides_text", "document", "chain_names", "png_metadata",
            "table_sha256", "TableSettings", "settings_text", "parse_settings",
-           "default_c_prefix", "C_PREFIX_PATTERN", "csv_sidecar"]
+           "default_c_prefix", "C_PREFIX_PATTERN", "csv_sidecar", "TABLE_FORMATS",
+           "NAN_ROWS", "setting_problem"]
+
+TABLE_FORMATS = ("csv", "h", "json", "c", "dcm", "cdfx", "a2l", "mat")
+"""Table formats ``tiltgain sweep --format`` can pick (:data:`tiltgain.io.formats.tables.
+FORMATS`)."""
+
+NAN_ROWS = ("highest", "lowest")
+"""``--nan-row``: the row the C lookups return for a speed that is NaN."""
 
 C_PREFIX_PATTERN = r"[A-Za-z][A-Za-z0-9_]{0,14}_"
 """A ``--c-prefix``/``--cal-prefix``: a letter, then letters, digits or ``_``, ending in ``_``,
@@ -77,6 +85,35 @@ class TableSettings:
     def design(self) -> tuple[float, bool, int, str | None]:
         """The settings that change the schedule itself (not only how it is written)."""
         return (self.check_step_kmh, self.refine, self.max_rows, self.robust_study_sha256)
+
+
+def setting_problem(name: str, value: Any) -> str | None:
+    """What is wrong with ``value`` for the :class:`TableSettings` field ``name``, or None:
+    the one set of rules for the options of ``tiltgain sweep`` and for the settings a table
+    records (read back by ``check``)."""
+    if name == "formats":
+        unknown = [f for f in value if f not in TABLE_FORMATS]
+        if unknown or not value or len(set(value)) != len(value):
+            return (f"must be distinct formats of {', '.join(TABLE_FORMATS)}, got "
+                    f"{','.join(value)[:60]!r}")
+    elif name == "check_step_kmh":
+        if not (value == 0 or 0.05 <= value <= 1000):
+            return f"must be 0 (no check) or 0.05-1000 km/h, got {value:g}"
+    elif name == "max_rows":
+        if not 2 <= value <= 10000:
+            return f"must be between 2 and 10000, got {value}"
+    elif name == "nan_row":
+        if value not in NAN_ROWS:
+            return f"must be highest or lowest, got {str(value)[:40]!r}"
+    elif name == "c_prefix":
+        if not re.fullmatch(C_PREFIX_PATTERN, value):
+            return ("must be a C identifier prefix: a letter, then letters, digits or '_', "
+                    f"ending in '_', at most 16 characters (e.g. clever_), got {value[:40]!r}")
+    elif name == "cal_prefix":
+        if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]{0,40}", value):
+            return ("must be the start of an identifier: a letter, then letters, digits or "
+                    f"'_', at most 41 characters, got {value[:40]!r}")
+    return None
 
 
 def _option_value(value: Any) -> str | None:
@@ -158,6 +195,11 @@ def settings_from_options(tokens: list[str]) -> TableSettings:
             if not re.fullmatch(r"[A-Za-z0-9_]{1,41}", raw):
                 raise ValueError(f"{f.metadata['option']}: bad value {raw!r}")
             values[f.name] = raw
+    for name, value in values.items():
+        problem = setting_problem(name, value)
+        if problem:
+            option = next(f.metadata["option"] for f in by_option.values() if f.name == name)
+            raise ValueError(f"{option} {problem}")
     return TableSettings(**values)
 
 

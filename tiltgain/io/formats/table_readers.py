@@ -7,6 +7,7 @@ from its sidecar schedule.meta.json, the C pair's macros from schedule_cal.h
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping
 from dataclasses import replace
 from pathlib import Path
@@ -41,6 +42,18 @@ def extract(fmt: str, text: str, source: str) -> TableValues:
     return replace(extractor(text, source), format=fmt)
 
 
+def _in_pair(exc: ConfigError, source: str, header_lines: int) -> ConfigError:
+    """``exc`` raised on the C pair read as one text (schedule_cal.h, then schedule_cal.c as
+    ``source``), naming the file and line it is in."""
+    match = re.fullmatch(re.escape(source) + r":(\d+)(:\d+)?", exc.source)
+    if match is None:
+        return exc
+    line, column = int(match.group(1)), match.group(2) or ""
+    where = (f"{Path(source).with_name('schedule_cal.h')}:{line}{column}" if line <= header_lines
+             else f"{source}:{line - header_lines}{column}")
+    return ConfigError(where, exc.key, exc.problem)
+
+
 def extract_files(fmt: str, files: Mapping[str, str | bytes], source: str) -> TableValues:
     """The values of the files of one format, ``{file name: text}`` (FORMAT_FILES[fmt]; the
     MAT-file's bytes).
@@ -56,10 +69,15 @@ def extract_files(fmt: str, files: Mapping[str, str | bytes], source: str) -> Ta
         if fmt != "mat":
             raise ConfigError(source, "", f"is binary; a {fmt} table is text")
         return extract_mat(data, source)
-    text = data
+    # Values are read line by line whatever the line ends (CRLF from a checkout with
+    # core.autocrlf); the bytes themselves are compared elsewhere.
+    text = data.replace("\r\n", "\n")
     if fmt == "c" and isinstance(header := files.get("schedule_cal.h"), str):
-        values = extract(fmt, header + "\n" + text, source)
-        return values
+        header = header.replace("\r\n", "\n")
+        try:
+            return extract(fmt, header + "\n" + text, source)
+        except ConfigError as exc:
+            raise _in_pair(exc, source, header.count("\n") + 1) from None
     values = extract(fmt, text, source)
     if fmt == "csv" and isinstance(sidecar := files.get("schedule.meta.json"), str):
         meta_source = str(Path(source).with_name("schedule.meta.json")) \

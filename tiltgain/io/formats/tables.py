@@ -13,12 +13,12 @@ from dataclasses import replace
 
 from ...design.sweep import Schedule
 from . import c_header, calibration, matlab
-from .provenance import TableSettings
+from .provenance import TABLE_FORMATS, TableSettings
 from .schedule_files import schedule_csv, schedule_json, schedule_meta_json
 
 __all__ = ["FORMATS", "DEFAULT_FORMATS", "FILE_NAMES", "FORMAT_FILES", "outputs"]
 
-FORMATS = ("csv", "h", "json", "c", "dcm", "cdfx", "a2l", "mat")
+FORMATS = TABLE_FORMATS
 """Table formats ``tiltgain sweep --format`` can pick."""
 
 DEFAULT_FORMATS = ("csv", "h", "json")

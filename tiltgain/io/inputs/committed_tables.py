@@ -24,7 +24,8 @@ def committed_files(against: Path, update: bool) -> list[tuple[str, Path]]:
 
     A folder: every format whose main file (FILE_NAMES) is in it; with ``update``, a new or
     empty folder gets the formats ``tiltgain sweep`` writes by default. A file: its format
-    (a companion such as schedule.meta.json stands for its format's main file).
+    (a companion such as schedule.meta.json stands for its format's main file; a main file by
+    another name, such as clever_gains.h, is read as that format's main file).
 
     Raises
     ------
@@ -36,7 +37,9 @@ def committed_files(against: Path, update: bool) -> list[tuple[str, Path]]:
         if fmt is None:
             raise ConfigError(f"--against {against}", "", "is not a table tiltgain writes "
                               f"({', '.join(FILE_NAMES.values())})")
-        return [(fmt, against.with_name(FILE_NAMES[fmt]))]
+        if against.name in FORMAT_FILES[fmt]:   # a file of the format, by its own name
+            return [(fmt, against.with_name(FILE_NAMES[fmt]))]
+        return [(fmt, against)]                  # a main file by another name: that one
     if against.is_dir():
         found = [(fmt, against / name) for fmt, name in FILE_NAMES.items()
                  if (against / name).is_file()]
@@ -60,7 +63,7 @@ def read_committed(fmt: str, main: Path) -> tuple[dict[str, str | bytes], tuple[
     texts: dict[str, str | bytes] = {}
     missing = []
     for name in FORMAT_FILES[fmt]:
-        path = main.with_name(name)
+        path = main if name == FILE_NAMES[fmt] else main.with_name(name)
         if name != FILE_NAMES[fmt] and not path.is_file():
             missing.append(name)
             continue
