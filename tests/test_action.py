@@ -349,6 +349,10 @@ def test_hook_entry_checks_only_what_the_changed_files_touch(tmp_path):
     failed = hook("tables/clever/schedule.csv")
     assert failed.returncode == 1
     assert failed.stdout.splitlines()[0].startswith("check vehicles/clever.yaml: 1 of 3 tables")
+    shutil.rmtree(repo / "tables" / "rear-tyres")        # a commit that removes the folder
+    removed = hook("tables/rear-tyres/schedule.csv", "tables/rear-tyres/schedule.h")
+    assert removed.returncode == 1, removed.stdout + removed.stderr
+    assert "no committed tables in tables/rear-tyres" in removed.stdout + removed.stderr
 
 
 @pytest.mark.slow

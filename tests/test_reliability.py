@@ -259,6 +259,32 @@ def test_sigint_during_the_publish_step_is_held_until_the_folder_is_in(tmp_path)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_a_terminated_run_is_an_interrupt_that_leaves_the_old_folder_and_no_staging(tmp_path,
+                                                                                    sig):
+    """SIGTERM (kill, a CI runner's cancel) ends a run as Ctrl-C does: exit 130, one line, the
+    previous folder whole and the staging folder removed (with plots: their children end)."""
+    out = tmp_path / "out"
+    subprocess.run(_sweep_cmd(out, "30"), check=True, capture_output=True, timeout=120)
+    cmd = [sys.executable, "-m", "tiltgain", "sweep", str(CLEVER), "--speeds", "20,40,60",
+           "--out", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not any(
+            p.name.startswith(".out.partial-") for p in tmp_path.iterdir()):
+        time.sleep(0.02)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=120)
+    if proc.returncode == 0:     # it finished first: the new folder, whole
+        assert _speeds_in(out) == ["20", "40", "60"]
+    else:
+        assert proc.returncode == 130, err
+        assert "interrupted" in err and "Traceback" not in err
+        assert _speeds_in(out) in (["30"], ["20", "40", "60"])
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
 # --------------------------------------------------------------------------------------------
 # YAML that cannot be turned against the machine.
 

@@ -9,6 +9,7 @@ and exit within half a second of it.
 from __future__ import annotations
 
 import os
+import signal
 import threading
 import time
 
@@ -21,7 +22,9 @@ POLL_S = 0.5
 def exit_with_parent(parent: int) -> None:
     """In a child process: exit (status 1, no clean-up) once ``parent`` is no longer this
     process's parent, checked every :data:`POLL_S` on a daemon thread (at once when it is
-    already gone)."""
+    already gone); SIGTERM ends the child at once again (the command line's handler, which
+    the fork copied, would make it an interrupt to catch)."""
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)   # the parent's turns it into Ctrl-C
     if os.getppid() != parent:
         os._exit(1)
 

@@ -71,6 +71,7 @@ class _Edge(TyperGroup):
             _DEBUG["on"] = True             # the command name
             argv = [a for a in argv[:end] if a != "--debug"] + argv[end:]
         args = argv
+        restore = _terminate_as_interrupt()
         try:
             result = super().main(args, prog_name, complete_var, standalone_mode=False,
                                   **extra)
@@ -102,9 +103,28 @@ class _Edge(TyperGroup):
                  f"{_one_line(str(exc))[:300]} (run with --debug or TILTGAIN_DEBUG=1 "
                  "for the traceback)", err=True)
             sys.exit(ExitCode.FAILURE)
+        finally:
+            restore()
         if result == ExitCode.INTERRUPTED:  # typer turns KeyboardInterrupt into Exit(130)
             echo(_INTERRUPTED, err=True)
         sys.exit(result if isinstance(result, int) else ExitCode.OK)
+
+
+def _terminate_as_interrupt() -> Any:
+    """SIGTERM (``kill``, a CI runner's cancel) ends a command as Ctrl-C does: the output
+    folder is left whole and the staging folder removed, exit 130. Returns what restores the
+    previous handler (a no-op off the main thread, where no handler can be set)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return lambda: None
+
+    def interrupt(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    return lambda: signal.signal(signal.SIGTERM, previous)
 
 
 app = typer.Typer(

@@ -8,8 +8,8 @@ code  meaning
 2     bad input: a file, a key, an option, an output folder or the environment (an
       environment variable, an optional package, a scheduler); one line names it
 3     a model or solver failure, or an internal error; one line names what failed
-130   interrupted (Ctrl-C); the output folder is whole: the previous one, or the new one
-      if the interrupt came while it was being published
+130   interrupted (Ctrl-C, or SIGTERM); the output folder is whole: the previous one, or
+      the new one if the interrupt came while it was being published
 ====  =========================================================================================
 
 No command prints a traceback unless asked to with ``tiltgain --debug`` or the environment

@@ -92,7 +92,8 @@ def vehicles_to_check(tables: str | Path, patterns: Sequence[str] = (),
         The folder of the committed tables, one subfolder per vehicle file.
     patterns : sequence of str
         Glob patterns of the vehicle files, relative to ``root`` (``vehicles/**/*.yaml``);
-        none: every YAML file under ``root`` whose name has a folder in ``tables``.
+        none: every YAML file under ``root`` whose name has a folder in ``tables`` (or a
+        folder a changed file lies in: a removed folder fails).
     changed : sequence, optional
         Changed files: only the vehicle files they touch are checked (themselves, a file of
         their ``extends:`` chain, a file of their tables folder). None: all of them.
@@ -108,7 +109,11 @@ def vehicles_to_check(tables: str | Path, patterns: Sequence[str] = (),
     candidates = _yaml_files(root, patterns)
     tables_abs = tables.resolve() if tables.exists() else (root / tables).resolve()
     if not patterns:
-        candidates = [p for p in candidates if (tables / p.stem).is_dir()
+        # a vehicle whose tables folder a change touches is checked even if the change
+        # removed the folder (it then fails: no committed tables)
+        named = {t.relative_to(tables_abs).parts[0] for t in
+                 (Path(c).resolve() for c in changed or ()) if tables_abs in t.parents}
+        candidates = [p for p in candidates if ((tables / p.stem).is_dir() or p.stem in named)
                       and tables_abs not in p.resolve().parents]
     by_name: dict[str, Path] = {}
     for p in candidates:

@@ -53,12 +53,24 @@ class OutputFolder:
     files: tuple[str, ...] = ()
 
 
+class _NonFinite(ValueError):
+    """NaN or ±Infinity in a document (Python's json reads them; no tiltgain output has
+    them)."""
+
+
+def _refuse(name: str) -> Any:
+    raise _NonFinite(name)
+
+
 def _document(path: Path, text: str) -> Any:
     try:
-        doc = json.loads(text)
+        doc = json.loads(text, parse_constant=_refuse)
     except json.JSONDecodeError as exc:
         raise ConfigError(f"{path}:{exc.lineno}", "", f"is not valid JSON ({exc.msg})") \
             from None
+    except _NonFinite as exc:
+        raise ConfigError(str(path), "", f"holds {exc}, which no tiltgain output holds (a "
+                          "value was edited): write the folder again") from None
     if not isinstance(doc, dict) or doc.get("tool") != "tiltgain":
         raise ConfigError(str(path), "tool", "is not a document tiltgain wrote (no "
                                              "\"tool\": \"tiltgain\")")
