@@ -231,7 +231,7 @@ def test_report_of_a_folder_that_is_not_one(tmp_path):
     assert result.exit_code == 2 and "not a document tiltgain wrote" in result.output
     for constant in ("NaN", "Infinity", "-Infinity"):   # Python's json reads them
         (tmp_path / "schedule.json").write_text(
-            '{"tool": "tiltgain", "rows": [{"K_dtheta": %s}]}' % constant, encoding="utf-8")
+            '{"tool": "tiltgain", "rows": [{"K_dtheta": ' + constant + '}]}', encoding="utf-8")
         result = cli("report", tmp_path)
         assert result.exit_code == 2, result.output
         assert result.output.count("\n") == 1 and "schedule.json: holds" in result.output
