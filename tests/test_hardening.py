@@ -180,3 +180,27 @@ def test_refine_adds_no_breakpoint_the_tables_write_as_a_given_one(tmp_path):
     speeds = [line.split(",")[0] for line in
               (out / "schedule.csv").read_text(encoding="utf-8").splitlines()[1:]]
     assert speeds[0] == "27.9148" and len(set(speeds)) == len(speeds), speeds
+
+
+@pytest.mark.parametrize("command", ["bode", "linearise"])
+def test_a_gain_that_makes_the_coupled_steering_loop_unstable_is_a_model_failure(tmp_path,
+                                                                                 command):
+    """Kδθ = 100 is in the option's range, but the steering loop through the coupled servo has
+    a pole at +9.4 ± 52.6j 1/s there (the check the sweep makes): exit 3, one line naming
+    the loop; no response of an unstable loop is written."""
+    result = cli(command, CLEVER, "--speed", "30", "--gain", "100", "--no-plots", "--out",
+                 tmp_path / "o")
+    assert result.exit_code == 3, result.output
+    assert result.output.count("\n") == 1 and "steering loop" in result.output
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_held_row_that_meets_the_ratio_bound_says_so(tmp_path):
+    """below-demand on eq 57: the rows above the upper boundary are held at K* where their
+    steady state, not the ratio bound, rules them out; the note says that (not a negative
+    excess)."""
+    result = cli("sweep", ROOT / "configs" / "clever-paper.yaml", "--criterion",
+                 "below-demand", "--speeds", "30,60", "--no-plots", "--out", tmp_path / "o")
+    assert result.exit_code == 0, result.output
+    held = [line for line in result.output.splitlines() if "60 km/h: held" in line]
+    assert held and "dB to spare" in held[0] and "exceeded at 60 km/h by -" not in held[0]

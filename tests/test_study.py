@@ -379,3 +379,66 @@ def test_the_fast_cell_writer_writes_what_float_text_writes():
         for i in range(n):
             want = [empty if missing[i, j] else float_text(x[i, j], names[j]) for j in range(m)]
             assert rows[i].split(",") == want, i
+
+
+def test_chunks_with_margins_are_found_again(tmp_path):
+    """Rows that meet the criterion with margin (below-demand on eq 57: ok rows at K = 0 with
+    a negative excess, held rows whose steady state turns) are valid cached chunks: an
+    unchanged rerun finds every chunk and runs none."""
+    root = Path(__file__).resolve().parents[1]
+    vehicle = tmp_path / "bd.yaml"
+    vehicle.write_text(f"extends: {root / 'configs' / 'clever-paper.yaml'}\nname: bd\n"
+                       "sweep:\n  criterion: below-demand\n", encoding="utf-8")
+    study = tmp_path / "study.yaml"
+    study.write_text(f"name: bd study\nvehicle: {vehicle}\nmethod: random\nsamples: 4\n"
+                     "seed: 3\nparameters:\n  lateral.sigma_f: {uniform: [0.1 m, 0.25 m]}\n",
+                     encoding="utf-8")
+    spec = load_study(study)
+    s = sample(spec)
+    first, found = run_study(spec, s, jobs=1, cache=tmp_path / "cache")
+    assert found == 0 and np.any(first.excess_db < 0)
+    again, found = run_study(spec, s, jobs=1, cache=tmp_path / "cache")
+    assert found == 1
+    same(first, again)
+
+
+def test_a_check_of_the_own_schedule_of_an_unstable_vehicle_is_not_run(tmp_path):
+    """A vehicle unstable at its speeds has no table (`sweep` exits 3): a check of its own
+    schedule is flagged -1 (not run), one with a given gain still runs."""
+    root = Path(__file__).resolve().parents[1]
+    step = root / "configs" / "manoeuvres" / "step-ayd.yaml"
+    study = tmp_path / "study.yaml"
+    study.write_text(f"name: unstable\nvehicle: {root / 'configs' / 'clever.yaml'}\n"
+                     "method: grid\ngrid_points: 1\nparameters:\n"
+                     "  hydraulics.K_xv: {uniform: [0.01 1/rad, 0.0100002 1/rad]}\n"
+                     f"checks:\n  - {{manoeuvre: {step}, speed: 35 km/h}}\n"
+                     f"  - {{manoeuvre: {step}, speed: 35 km/h, gain: 0 rad/rad}}\n",
+                     encoding="utf-8")
+    spec = load_study(study)
+    result, _ = run_study(spec, sample(spec), jobs=1)
+    status = np.asarray(result.status)
+    assert np.all(status == "unstable")               # at every speed
+    metrics = np.asarray(result.metrics)
+    assert list(metrics[0, 0, 3:]) == [-1.0, -1.0]    # own schedule: not run
+    assert list(metrics[0, 1, 3:]) != [-1.0, -1.0] and metrics[0, 1, 0] > 0
+
+
+def test_a_variant_with_its_own_sweep_settings_is_refused_and_equal_stems_are_told_apart(
+        tmp_path):
+    """A study sweeps every vehicle with the base's settings: a variant that sets others is
+    exit 2 naming them (not silently swept with the base's); two variants of one file name
+    are labelled by the names given."""
+    for name, extra in (("a", "lateral:\n  C_alpha_r: 20000 N/rad\n"),
+                        ("b", "lateral:\n  tyre_lag: front-only\n")):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "v.yaml").write_text(f"extends: {CLEVER}\nname: {name}\n{extra}",
+                                                encoding="utf-8")
+    study = tmp_path / "study.yaml"
+    study.write_text(f"name: v\nvehicle: {CLEVER}\nmethod: grid\ngrid_points: 1\n"
+                     "variants: [a/v.yaml, b/v.yaml]\n", encoding="utf-8")
+    assert sorted(set(sample(load_study(study)).labels)) == ["a/v.yaml", "b/v.yaml"]
+    with open(tmp_path / "b" / "v.yaml", "a", encoding="utf-8") as f:
+        f.write("sweep:\n  k_max: 0.3 rad/rad\n")
+    result = CliRunner().invoke(app, ["study", str(study), "--out", str(tmp_path / "o")])
+    assert result.exit_code == 2, result.output
+    assert result.output.count("\n") == 1 and "sweep.k_max" in result.output

@@ -124,3 +124,40 @@ def test_the_python_api_names_every_workflow():
                  "check_tables", "write_sensitivity", "write_study", "run_study"):
         assert callable(getattr(tiltgain, name)), name
         assert name in dir(tiltgain)
+
+
+@pytest.mark.parametrize("speed", [0.0, -8.0, float("nan")])
+def test_the_api_refuses_a_speed_the_model_cannot_hold(speed, tmp_path):
+    """run_manoeuvre, compare_models and write_simulation take a forward speed > 0 [m/s]:
+    anything else is a ConfigError naming it (not a ZeroDivisionError, not a run at -8 m/s)."""
+    from tiltgain import compare_models, load_config, load_manoeuvre
+    from tiltgain.errors import ConfigError
+    from tiltgain.nonlinear.runs import controller_settings, run_manoeuvre
+    from tiltgain.workflows.simulate import write_simulation
+
+    root = Path(__file__).resolve().parents[1]
+    cfg = load_config(root / "configs" / "clever.yaml")
+    man = load_manoeuvre(root / "configs" / "manoeuvres" / "step-ayd.yaml")
+    with pytest.raises(ConfigError, match="speed"):
+        run_manoeuvre(cfg, man, speed, controller_settings(cfg, 8.0, [0.4]))
+    with pytest.raises(ConfigError, match="speed"):
+        compare_models(cfg, speed)
+    with pytest.raises(ConfigError, match="speed"):
+        write_simulation(root / "configs" / "clever.yaml",
+                         root / "configs" / "manoeuvres" / "step-ayd.yaml", speed,
+                         tmp_path / "o", gains=[0.4], plots=False)
+    assert not (tmp_path / "o").exists()
+
+
+def test_write_sweep_checks_its_settings_as_the_command_line_does(tmp_path):
+    from tiltgain import write_sweep
+    from tiltgain.errors import ConfigError
+
+    clever = Path(__file__).resolve().parents[1] / "configs" / "clever.yaml"
+    for kwargs, option in (({"formats": ("xls",)}, "--format"),
+                           ({"nan_row": "middle"}, "--nan-row"),
+                           ({"check_step_kmh": float("nan")}, "--check-step"),
+                           ({"max_rows": 0, "refine": True}, "--max-rows")):
+        with pytest.raises(ConfigError, match=option):
+            write_sweep(clever, tmp_path / "o", plots=False, **kwargs)
+    assert not (tmp_path / "o").exists()

@@ -17,6 +17,7 @@ from .options import (
     KMaxOpt,
     OutOpt,
     PointsPerDecadeOpt,
+    QuietOpt,
     SetOpt,
     SteerDemandOpt,
     TolDbOpt,
@@ -63,6 +64,7 @@ def command(
     points_per_decade: PointsPerDecadeOpt = None,
     actuator: ActuatorOpt = None,
     set_: SetOpt = None,
+    quiet: QuietOpt = False,
 ) -> None:
     """Write Bode data and plot at one speed."""
     from ..config import Override
@@ -79,5 +81,6 @@ def command(
     with naming_vehicle_file(config, given):
         run = write_bode(config, kmh_to_ms(speed), out, overrides=at_speed, gains=gain,
                          plots=not no_plots, formats=chosen)
-    typer.echo(f"wrote {', '.join(str(run.out / n) for n in run.written)} "
-               f"(gains {', '.join(f'{k:.4g}' for k in run.gains)})")
+    if not quiet:
+        typer.echo(f"wrote {', '.join(str(run.out / n) for n in run.written)} "
+                   f"(gains {', '.join(f'{k:.4g}' for k in run.gains)})")

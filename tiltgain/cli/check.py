@@ -24,7 +24,6 @@ from .options import (
     SpeedsOpt,
     SteerDemandOpt,
     TolDbOpt,
-    check_settings,
     naming_vehicle_file,
     overrides,
 )
@@ -180,6 +179,8 @@ def command(
                       speeds=speeds, tol_db=tol_db, k_max=k_max, infeasible=infeasible,
                       points_per_decade=points_per_decade, actuator=actuator)
     rtol, atol = _tolerance(rtol, "--rtol"), _tolerance(atol, "--atol")
+    from ..io.formats.provenance import check_settings
+
     check_settings(check_step_kmh=check_step, max_rows=max_rows, c_prefix=c_prefix,
                    cal_prefix=cal_prefix, nan_row=nan_row)
     settings = {"c_prefix": c_prefix, "cal_prefix": cal_prefix, "nan_row": nan_row,

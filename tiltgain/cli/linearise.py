@@ -68,6 +68,15 @@ def command(
         raise ConfigError("--speed", "", f"given {len(speed)} times; at most {MAX_SPEEDS}")
     for v in speed:
         check_speed(v)
+    from ..io.formats.text import float_text
+
+    seen: dict[str, float] = {}
+    for v in speed:   # each speed is a row of linearise.csv and a plot's name
+        if (text := float_text(v)) in seen:
+            raise ConfigError("--speed", "", f"{seen[text]:.12g} and {v:.12g} km/h are both "
+                              f"{text} km/h in the outputs (6 significant digits): give each "
+                              "speed once")
+        seen[text] = v
     check_gains(None if gain is None else [gain])
     if not (math.isfinite(step) and 1e-10 <= step <= 1e-2):
         raise ConfigError("--step", "", f"must be in [1e-10, 0.01], got {step:.6g}")

@@ -28,7 +28,7 @@ __all__ = ["ConfigArg", "ManoeuvreArg", "OutOpt", "QuietOpt", "NoPlotsOpt", "Ste
            "CriterionOpt", "BandOpt", "SpeedsOpt", "TolDbOpt", "KMaxOpt", "InfeasibleOpt",
            "PointsPerDecadeOpt", "ActuatorOpt", "FreqRangeOpt", "SetOpt", "overrides",
            "naming_vehicle_file", "parse_formats", "check_speed", "check_gains",
-           "check_settings", "check_out", "time_limit", "MAX_GAINS"]
+           "check_out", "time_limit", "MAX_GAINS"]
 
 ConfigArg = Annotated[Path, typer.Argument(
     metavar="CONFIG", help="Vehicle file (YAML), e.g. configs/clever.yaml.", show_default=False)]
@@ -199,26 +199,6 @@ def check_gains(gains: Optional[list[float]], option: str = "--gain") -> None:
     for k in gains or []:
         if not (k == 0 or bound.contains(k)):
             raise ConfigError(option, "", f"must be 0 or {bound.text} rad/rad, got {k:.6g}")
-
-
-def check_settings(**values: Any) -> None:
-    """Raise ConfigError naming the option of the first table setting (a field of
-    :class:`~tiltgain.io.formats.provenance.TableSettings`: ``max_rows=64``) whose value is
-    not allowed (:func:`~tiltgain.io.formats.provenance.setting_problem`); None: not given."""
-    import dataclasses
-    import math
-
-    from ..io.formats.provenance import TableSettings, setting_problem
-
-    options = {f.name: f.metadata["option"] for f in dataclasses.fields(TableSettings)}
-    for name, value in values.items():
-        if value is None:
-            continue
-        problem = (f"must be a finite number, got {value:g}"
-                   if isinstance(value, float) and not math.isfinite(value)
-                   else setting_problem(name, value))
-        if problem:
-            raise ConfigError(options[name], "", problem)
 
 
 def check_out(out: Path) -> Path:

@@ -26,7 +26,6 @@ from .options import (
     SteerDemandOpt,
     TolDbOpt,
     check_out,
-    check_settings,
     naming_vehicle_file,
     overrides,
     parse_formats,
@@ -130,6 +129,8 @@ def command(
                       points_per_decade=points_per_decade, actuator=actuator)
     chosen = parse_formats(formats, FORMATS) if formats else list(DEFAULT_FORMATS)
     check_out(out)
+    from ..io.formats.provenance import check_settings
+
     check_settings(check_step_kmh=check_step, max_rows=max_rows, c_prefix=c_prefix,
                    cal_prefix=cal_prefix, nan_row=nan_row)
     bode_plots = _bode_plots(bode)

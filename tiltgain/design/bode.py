@@ -15,6 +15,7 @@ import numpy.typing as npt
 from ..config import Config
 from ..errors import ModelError
 from ..linear.closed_loop import vehicle_response
+from ..linear.vehicle_system import check_steering_loop, model_blocks
 from ..units import ms_to_kmh
 from .sweep import DTC_LAW, frequency_grid, gain_choice
 
@@ -101,6 +102,9 @@ def bode_data(config: Config, speed: float, gains: Iterable[float],
         freq_hz = frequency_grid(s.plot_band, s.points_per_decade)
     response = vehicle_response(config.vehicle, speed, freq_hz, law)
     gains = tuple(float(k) for k in gains)
+    blocks = model_blocks(config.vehicle, np.array([float(speed)]))
+    for k in gains:   # a closed loop whose steering loop is unstable has no response to draw
+        check_steering_loop(blocks, [k])
     with np.errstate(all="ignore"):
         ay = np.array([response.ay(k) for k in gains])
         dfz = np.array([response.dfz(k) for k in gains])

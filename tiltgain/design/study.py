@@ -31,14 +31,15 @@ CHUNK_SIZE = 250
 and to lose little when a study is interrupted, large enough that the scheduling overhead per
 task (a few ms for a Dask task) stays below 5 %."""
 
-CHUNK_FORMAT = "5"
+CHUNK_FORMAT = "6"
 """Version of what a chunk's results mean, part of its key (chunks of other versions are not
 reused): 2 = statuses held/least-rise by ``sweep.infeasible`` and load-transfer ratios against
 the paper's DTC; 3 = status codes are indices into
 :data:`~tiltgain.design.sampling.STUDY_STATUS` (``inconsistent`` for vehicles that fail a
 cross-check); 4 = held rows at the feasibility boundary's gain; 5 = the codes follow
 :data:`~tiltgain.design.schedule.STATUSES` (ok, held, least-rise, infeasible, unstable), then
-``inconsistent``."""
+``inconsistent``; 6 = a check of the vehicle's own schedule is not run (flags -1) where that
+schedule has a row no table holds (unstable, infeasible under ``fail``)."""
 
 METRICS = ("peak_ay", "min_inner_load", "peak_dfz", "wheel_lifted", "rolled_over")
 """Metrics of each non-linear check: peak |ay| [m/s²], smallest rear wheel load [N], peak

@@ -176,8 +176,13 @@ def _reports(config: Config, row: ScheduleRow, d: Decided, j: int, freq: FloatAr
         where = "V* =" if b.infeasible_side == "below" else "the feasibility boundary at"
         out.append(f"{kmh}: held (sweep.infeasible = hold) at {b.gain:.4g}, the gain at {where} "
                    f"{b.speed_kmh:.6g} km/h (the least-rise gain there, where it just meets "
-                   f"the criterion); the criterion is exceeded at {kmh} by "
-                   f"{row.criterion_excess_db - s.tol:.3g} dB")
+                   "the criterion); " + (
+                       f"the criterion is exceeded at {kmh} by "
+                       f"{row.criterion_excess_db - s.tol:.3g} dB"
+                       if row.criterion_excess_db > s.tol else
+                       f"at {kmh} that gain meets the ratio bound, with "
+                       f"{s.tol - row.criterion_excess_db:.3g} dB to spare, but the row cannot "
+                       "be ok (its steady state)"))
     elif row.status == "least-rise":
         out.append(f"{kmh}: the least-rise gain {row.K_dtheta:.4g} is in the table "
                    "(sweep.infeasible = least-rise)")

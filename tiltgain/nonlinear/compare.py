@@ -32,7 +32,7 @@ from ..linear.tilt_actuator import tilt_time_constant
 from ..linear.time_response import LinearTimeResponse, linear_time_response, padded_length
 from .manoeuvre import ChirpSignal
 from .trajectory import Trajectory
-from .vehicle import open_loop_command, simulate
+from .vehicle import forward_speed, open_loop_command, simulate
 
 __all__ = ["OUTPUTS", "FIT_RANGE", "ChirpComparison", "TiltFit", "ModelComparison",
            "compare_models", "first_order_fit", "lag_response", "nrms"]
@@ -239,6 +239,7 @@ def compare_models(config: Config, speed: float, f0: float = 0.1, f1: float = 2.
     -------
     ModelComparison
     """
+    speed = forward_speed(speed)
     v = config.vehicle
     rate = v.nonlinear.sample_rate
     t = np.linspace(0.0, length, int(round(length * rate)) + 1)

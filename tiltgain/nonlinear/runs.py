@@ -15,7 +15,7 @@ from ..config import Config
 from ..linear.controller import ControllerGains, GainTable, controller_gains
 from .manoeuvre import Manoeuvre
 from .trajectory import Trajectory
-from .vehicle import sdtc_command, simulate
+from .vehicle import forward_speed, sdtc_command, simulate
 
 __all__ = ["ControllerSetting", "controller_settings", "run_manoeuvre"]
 
@@ -48,6 +48,7 @@ def controller_settings(config: Config, speed: float, gains: Iterable[float] = (
         Fixed steering gains Kδθ [rad/rad].
     schedule : GainTable, optional
     """
+    speed = forward_speed(speed)
     out = []
     if schedule is not None:
         scheduled = schedule.at(speed)
@@ -83,6 +84,7 @@ def run_manoeuvre(config: Config, manoeuvre: Manoeuvre, speed: float,
     list of Trajectory
         One per setting, in order.
     """
+    speed = forward_speed(speed)
     steering = manoeuvre.input == "steering_wheel"
     runs = []
     for i, setting in enumerate(settings, start=1):

@@ -37,12 +37,14 @@ def linearise_runs(cfg: Config, speeds: Sequence[float], points_per_decade: int 
     from ..design.bode import default_gains
     from ..design.schedule import frequency_grid
     from ..linear.controller import controller_gains
+    from ..linear.vehicle_system import check_steering_loop, model_blocks
     from ..nonlinear.linearise import compare_linearisation
 
     freq = frequency_grid(LINEARISE_BAND_HZ, points_per_decade)
     out = []
     for v in speeds:
         k = default_gains(cfg, v)[1] if gain is None else float(gain)
+        check_steering_loop(model_blocks(cfg.vehicle, [float(v)]), [k])
         out.append(compare_linearisation(cfg.vehicle, v, freq,
                                          controller_gains(cfg.vehicle, v, k), step))
     return tuple(out)

@@ -60,6 +60,8 @@ __all__ = ["run_study", "default_jobs", "run_chunk_checked", "StudyRunner", "chu
 
 _CODE = {name: i for i, name in enumerate(STUDY_STATUS)}
 _NO_GAIN = (_CODE["unstable"], _CODE[INCONSISTENT])
+_TABLED = (_CODE["ok"], _CODE["held"], _CODE["least-rise"])
+"""Statuses of the rows a table holds (a schedule to check)."""
 
 
 def default_jobs() -> int:
@@ -102,14 +104,17 @@ def run_chunk_checked(spec: StudySpec, keys: tuple[str, ...], values: np.ndarray
         return res
     out = np.zeros((n, len(spec.checks), len(METRICS)))
     for k in ok.tolist():
-        out[k] = _checks_of(spec, keys, values[k], int(variant[k]), res.K_dtheta[k])
+        out[k] = _checks_of(spec, keys, values[k], int(variant[k]), res.K_dtheta[k],
+                            bool(np.all(np.isin(res.status[k], _TABLED))))
     out = np.where(np.isfinite(out), out, 0.0)
     return dataclasses.replace(res, metrics=out)
 
 
 def _checks_of(spec: StudySpec, keys: tuple[str, ...], values: np.ndarray, variant: int,
-               gains: np.ndarray) -> np.ndarray:
-    """The metrics of every check of one vehicle (shape (checks, len(METRICS)))."""
+               gains: np.ndarray, tabled: bool = True) -> np.ndarray:
+    """The metrics of every check of one vehicle (shape (checks, len(METRICS))); a check of
+    its own schedule is not run (flags -1) unless every row is one a table holds
+    (``tabled``: no unstable row, no infeasible one under ``fail``)."""
     from ..errors import TiltgainError
     from ..linear.controller import GainTable, controller_gains, schedule_demand_gains
     from ..linear.param_set import ParamSet
@@ -126,6 +131,9 @@ def _checks_of(spec: StudySpec, keys: tuple[str, ...], values: np.ndarray, varia
     for c, check in enumerate(spec.checks):
         if check.gain is not None:
             setting = controller_gains(vehicle, check.speed, check.gain)
+        elif not tabled:     # `tiltgain sweep` writes no table of this vehicle
+            out[c] = [0.0, 0.0, 0.0, -1.0, -1.0]
+            continue
         else:
             if table is None:        # the vehicle's own schedule, as its table holds it
                 kdd, ktd = schedule_demand_gains(vehicle, speeds, gains)
@@ -178,8 +186,8 @@ def check_chunk(spec: StudySpec, samples: Samples, result: ChunkResult) -> str |
     K = result.K_dtheta
     if np.any(K < 0) or np.any(K > spec.base.sweep.k_max) or np.any(K[no_gain] != 0):
         return f"holds a gain outside [0, {spec.base.sweep.k_max:g}]"
-    if np.any(result.excess_db < 0) or np.any(result.dfz_ratio < 0):
-        return "holds a negative excess or load-transfer ratio"
+    if np.any(result.dfz_ratio < 0):   # (an excess may be negative: a margin)
+        return "holds a negative load-transfer ratio"
     if result.metrics is not None:
         flags = result.metrics[:, :, 3:]
         if not np.all(np.isin(flags, (-1.0, 0.0, 1.0))):

@@ -213,6 +213,10 @@ def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Over
         ConfigError or OutputError (bad input, nothing written), ModelError (a model
         failure, nothing written).
     """
+    from ..io.formats.provenance import check_settings
+
+    check_settings(formats=tuple(formats), check_step_kmh=float(check_step_kmh),
+                   max_rows=max_rows, c_prefix=c_prefix, cal_prefix=cal_prefix, nan_row=nan_row)
     out = check_out(out)
     plotter = _start_plotter(2) if plots else None   # imports matplotlib while the sweep runs
     try:

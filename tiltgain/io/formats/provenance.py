@@ -22,11 +22,12 @@ from typing import Any
 
 from ... import __version__
 from ...config import Config
+from ...errors import ConfigError
 
 __all__ = ["provenance_line", "overrides_text", "document", "chain_names", "png_metadata",
            "table_sha256", "TableSettings", "settings_text", "parse_settings",
            "default_c_prefix", "C_PREFIX_PATTERN", "csv_sidecar", "TABLE_FORMATS",
-           "NAN_ROWS", "setting_problem"]
+           "NAN_ROWS", "setting_problem", "check_settings"]
 
 TABLE_FORMATS = ("csv", "h", "json", "c", "dcm", "cdfx", "a2l", "mat")
 """Table formats ``tiltgain sweep --format`` can pick (:data:`tiltgain.io.formats.tables.
@@ -114,6 +115,24 @@ def setting_problem(name: str, value: Any) -> str | None:
             return ("must be the start of an identifier: a letter, then letters, digits or "
                     f"'_', at most 41 characters, got {value[:40]!r}")
     return None
+
+
+def check_settings(**values: Any) -> None:
+    """Raise ConfigError naming the option of the first setting (a field of
+    :class:`TableSettings`: ``max_rows=64``) whose value is not allowed
+    (:func:`setting_problem`); None: not given. What ``tiltgain sweep`` and ``check`` and
+    :func:`tiltgain.write_sweep` check their settings with."""
+    import math
+
+    options = {f.name: f.metadata["option"] for f in dataclasses.fields(TableSettings)}
+    for name, value in values.items():
+        if value is None:
+            continue
+        problem = (f"must be a finite number, got {value:g}"
+                   if isinstance(value, float) and not math.isfinite(value)
+                   else setting_problem(name, value))
+        if problem:
+            raise ConfigError(options[name], "", problem)
 
 
 def _option_value(value: Any) -> str | None:

@@ -165,7 +165,19 @@ def load_study(path: str | Path, base: Config | None = None) -> StudySpec:
                 raise ConfigError(where_in(source, data, "variants"), "variants",
                                   f"{v}: its {what} '{a}' differs from the base vehicle's "
                                   f"'{b}'; one study runs one model")
+        if cfg.sweep != base.sweep:   # every vehicle of a study is swept with the base's
+            differ = [f.name for f in dataclasses.fields(cfg.sweep)
+                      if getattr(cfg.sweep, f.name) != getattr(base.sweep, f.name)]
+            raise ConfigError(where_in(source, data, "variants"), "variants",
+                              f"{v}: its sweep settings differ from the base vehicle's "
+                              f"({', '.join('sweep.' + d for d in differ[:4])}); a study "
+                              "sweeps every vehicle with the base's: move them there")
         variants.append((Path(v).stem.replace(",", "_").replace(" ", "_"), cfg))
+    stems = [name for name, _ in variants]
+    if len(set(stems)) < len(stems):   # one stem twice: label by the names given
+        variants = [(name if stems.count(name) == 1
+                     else str(v).replace(",", "_").replace(" ", "_"), cfg)
+                    for (name, cfg), v in zip(variants, variants_raw, strict=True)]
     checks = _checks(data, source, here)
     if not parameters and not variants:
         raise ConfigError(source, "parameters", "the study varies nothing: give parameters "
