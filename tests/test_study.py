@@ -442,3 +442,46 @@ def test_a_variant_with_its_own_sweep_settings_is_refused_and_equal_stems_are_to
     result = CliRunner().invoke(app, ["study", str(study), "--out", str(tmp_path / "o")])
     assert result.exit_code == 2, result.output
     assert result.output.count("\n") == 1 and "sweep.k_max" in result.output
+
+
+def test_the_time_limit_reaches_the_checks(tmp_path, monkeypatch):
+    """TILTGAIN_TIME_LIMIT bounds each check's integration as it bounds simulate's: not a
+    number is exit 2 before anything runs; a limit no run can meet flags every check -1."""
+    root = Path(__file__).resolve().parents[1]
+    step = root / "configs" / "manoeuvres" / "step-ayd.yaml"
+    study = tmp_path / "study.yaml"
+    study.write_text(f"name: limited\nvehicle: {root / 'configs' / 'clever.yaml'}\n"
+                     "method: random\nsamples: 2\nseed: 1\nparameters:\n"
+                     "  lateral.sigma_f: {uniform: [0.19 m, 0.21 m]}\n"
+                     f"checks:\n  - {{manoeuvre: {step}, speed: 30 km/h}}\n", encoding="utf-8")
+
+    def run(limit):
+        monkeypatch.setenv("TILTGAIN_TIME_LIMIT", limit)
+        return CliRunner().invoke(app, ["study", str(study), "--out", str(tmp_path / limit),
+                                        "--jobs", "1", "--no-plots", "--no-cache", "-q"])
+
+    bad = run("abc")
+    assert bad.exit_code == 2 and "TILTGAIN_TIME_LIMIT" in bad.output, bad.output
+    assert run("1e-9").exit_code == 0
+    rows = json.loads((tmp_path / "1e-9" / "study.json").read_text(encoding="utf-8"))
+    assert '"step-ayd_30kmh": {"ran": 0, "failed": 2' in json.dumps(rows)
+
+
+def test_checks_that_would_share_their_columns_are_refused_truthfully(tmp_path):
+    """Two manoeuvre files of one name (a/step.yaml, b/step.yaml) at one speed would be the
+    same columns: exit 2 saying so (not that they are the same check); the same check twice
+    is named as such."""
+    root = Path(__file__).resolve().parents[1]
+    for name, source in (("a", "step-ayd.yaml"), ("b", "severe-step.yaml")):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "step.yaml").write_bytes(
+            (root / "configs" / "manoeuvres" / source).read_bytes())
+    study = tmp_path / "study.yaml"
+    for second, words in (("b/step.yaml", "would both be the columns"),
+                          ("a/step.yaml", "the same check twice")):
+        study.write_text(f"name: x\nvehicle: {root / 'configs' / 'clever.yaml'}\n"
+                         "parameters:\n  lateral.m: {uniform: [400 kg, 410 kg]}\nchecks:\n"
+                         "  - {manoeuvre: a/step.yaml, speed: 30 km/h}\n"
+                         f"  - {{manoeuvre: {second}, speed: 30 km/h}}\n", encoding="utf-8")
+        result = CliRunner().invoke(app, ["study", str(study), "--out", str(tmp_path / "o")])
+        assert result.exit_code == 2 and words in result.output, result.output

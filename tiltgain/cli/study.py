@@ -7,7 +7,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from .options import NoPlotsOpt, OutOpt, QuietOpt, ReportPageOpt
+from .options import NoPlotsOpt, OutOpt, QuietOpt, ReportPageOpt, time_limit
 from .progress import Progress
 from .report import study_table
 
@@ -73,7 +73,7 @@ def command(
         run = write_study(study, out, jobs=jobs, scheduler=scheduler,
                           scheduler_timeout=scheduler_timeout, chunk_size=chunk_size,
                           cache=cache, use_cache=not no_cache, plots=not no_plots,
-                          progress=progress, report=report)
+                          progress=progress, report=report, time_limit=time_limit())
     for note in run.notes:
         typer.echo(f"note: {note}", err=True)
     if quiet:

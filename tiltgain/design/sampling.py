@@ -156,6 +156,8 @@ class StudySpec:
         Non-linear manoeuvres every vehicle runs (none: the linear sweep only).
     source : str
         Where the spec came from, for messages.
+    time_limit : float or None
+        Wall-clock limit of each check's integration [s] (not part of the digest).
     """
 
     name: str
@@ -168,6 +170,7 @@ class StudySpec:
     grid_points: int = 3
     checks: tuple[Check, ...] = ()
     source: str = field(default="", compare=False)
+    time_limit: float | None = field(default=None, compare=False)
 
     def digest(self) -> str:
         """SHA-256 of everything that decides the samples and their results."""

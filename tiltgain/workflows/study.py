@@ -88,7 +88,7 @@ def write_study(study: str | Path, out: str | Path, *, jobs: int | None = None,
                 chunk_size: int = CHUNK_SIZE, cache: str | Path | None = None,
                 use_cache: bool = True, plots: bool = True,
                 progress: ProgressCallback | None = None,
-                report: bool = False) -> StudyRun:
+                report: bool = False, time_limit: float | None = None) -> StudyRun:
     """Run the study of ``study`` and write its results tables into ``out``.
 
     Parameters
@@ -115,6 +115,9 @@ def write_study(study: str | Path, out: str | Path, *, jobs: int | None = None,
         Called as ``progress(done, total, "chunks")``.
     report : bool
         Also write report.html and report.md (:mod:`tiltgain.workflows.report`).
+    time_limit : float, optional
+        Wall-clock limit of each check's integration [s] (``TILTGAIN_TIME_LIMIT``); a check
+        that reaches it is flagged -1 (not run), and its chunk is kept so.
 
     Raises
     ------
@@ -133,6 +136,10 @@ def write_study(study: str | Path, out: str | Path, *, jobs: int | None = None,
         raise EnvironmentSetupError(f"--scheduler-timeout: must be a number of seconds > 0, "
                                     f"got {scheduler_timeout:g}")
     spec = load_study(study)
+    if time_limit is not None:
+        import dataclasses
+
+        spec = dataclasses.replace(spec, time_limit=float(time_limit))
     store = None
     if use_cache:
         folder = Path(cache) if cache is not None else default_cache(out)

@@ -229,7 +229,18 @@ def _checks(data: Any, source: str, here: Path) -> tuple[Check, ...]:
         if k is not None:
             label += f"_k{k:g}".replace(".", "p")
         out.append(Check(label=label, manoeuvre=man, speed=kmh_to_ms(kmh), gain=k))
-    labels = [c.label for c in out]
-    if len(set(labels)) != len(labels):
-        raise ConfigError(where, "checks", "two checks are the same manoeuvre, speed and gain")
+    first: dict[str, int] = {}
+    for n, c in enumerate(out):
+        if c.label not in first:
+            first[c.label] = n
+            continue
+        m = first[c.label]
+        if out[m].key()[1:] == c.key()[1:]:
+            problem = f"checks[{m}] and checks[{n}] are the same check twice"
+        else:
+            problem = (f"checks[{m}] and checks[{n}] would both be the columns of "
+                       f"'{c.label}' (the manoeuvre file's name, the speed and the gain to "
+                       "6 digits): rename one manoeuvre file, or make the speeds or gains "
+                       "differ there")
+        raise ConfigError(where, "checks", problem)
     return tuple(out)
