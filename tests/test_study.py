@@ -402,18 +402,24 @@ def test_chunks_with_margins_are_found_again(tmp_path):
     same(first, again)
 
 
-def test_a_check_of_the_own_schedule_of_an_unstable_vehicle_is_not_run(tmp_path):
-    """A vehicle unstable at its speeds has no table (`sweep` exits 3): a check of its own
-    schedule is flagged -1 (not run), one with a given gain still runs."""
+def _study_with_step_checks(tmp_path, method: str, parameter: str, checks: list[str]) -> Path:
+    """A study file of the bundled vehicle, one sampled parameter and step-ayd checks."""
     root = Path(__file__).resolve().parents[1]
     step = root / "configs" / "manoeuvres" / "step-ayd.yaml"
     study = tmp_path / "study.yaml"
-    study.write_text(f"name: unstable\nvehicle: {root / 'configs' / 'clever.yaml'}\n"
-                     "method: grid\ngrid_points: 1\nparameters:\n"
-                     "  hydraulics.K_xv: {uniform: [0.01 1/rad, 0.0100002 1/rad]}\n"
-                     f"checks:\n  - {{manoeuvre: {step}, speed: 35 km/h}}\n"
-                     f"  - {{manoeuvre: {step}, speed: 35 km/h, gain: 0 rad/rad}}\n",
+    study.write_text(f"name: checks\nvehicle: {root / 'configs' / 'clever.yaml'}\n{method}"
+                     f"parameters:\n  {parameter}\nchecks:\n"
+                     + "".join(f"  - {{manoeuvre: {step}, {c}}}\n" for c in checks),
                      encoding="utf-8")
+    return study
+
+def test_a_check_of_the_own_schedule_of_an_unstable_vehicle_is_not_run(tmp_path):
+    """A vehicle unstable at its speeds has no table (`sweep` exits 3): a check of its own
+    schedule is flagged -1 (not run), one with a given gain still runs."""
+    study = _study_with_step_checks(
+        tmp_path, "method: grid\ngrid_points: 1\n",
+        "hydraulics.K_xv: {uniform: [0.01 1/rad, 0.0100002 1/rad]}",
+        ["speed: 35 km/h", "speed: 35 km/h, gain: 0 rad/rad"])
     spec = load_study(study)
     result, _ = run_study(spec, sample(spec), jobs=1)
     status = np.asarray(result.status)
@@ -447,13 +453,9 @@ def test_a_variant_with_its_own_sweep_settings_is_refused_and_equal_stems_are_to
 def test_the_time_limit_reaches_the_checks(tmp_path, monkeypatch):
     """TILTGAIN_TIME_LIMIT bounds each check's integration as it bounds simulate's: not a
     number is exit 2 before anything runs; a limit no run can meet flags every check -1."""
-    root = Path(__file__).resolve().parents[1]
-    step = root / "configs" / "manoeuvres" / "step-ayd.yaml"
-    study = tmp_path / "study.yaml"
-    study.write_text(f"name: limited\nvehicle: {root / 'configs' / 'clever.yaml'}\n"
-                     "method: random\nsamples: 2\nseed: 1\nparameters:\n"
-                     "  lateral.sigma_f: {uniform: [0.19 m, 0.21 m]}\n"
-                     f"checks:\n  - {{manoeuvre: {step}, speed: 30 km/h}}\n", encoding="utf-8")
+    study = _study_with_step_checks(tmp_path, "method: random\nsamples: 2\nseed: 1\n",
+                                    "lateral.sigma_f: {uniform: [0.19 m, 0.21 m]}",
+                                    ["speed: 30 km/h"])
 
     def run(limit):
         monkeypatch.setenv("TILTGAIN_TIME_LIMIT", limit)
