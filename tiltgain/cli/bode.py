@@ -21,7 +21,6 @@ from .options import (
     SetOpt,
     SteerDemandOpt,
     TolDbOpt,
-    check_gains,
     check_out,
     check_speed,
     naming_vehicle_file,
@@ -75,7 +74,6 @@ def command(
                       points_per_decade=points_per_decade, actuator=actuator)
     chosen = parse_formats(formats, BODE_FORMATS) if formats else ["csv"]
     check_speed(speed)
-    check_gains(gain)
     check_out(out)
     at_speed = [*given, Override("sweep.speeds", f"{speed!r}", "--speed")]
     with naming_vehicle_file(config, given):

@@ -18,7 +18,6 @@ from .options import (
     QuietOpt,
     SetOpt,
     SteerDemandOpt,
-    check_gains,
     check_out,
     check_speed,
     naming_vehicle_file,
@@ -77,7 +76,6 @@ def command(
                               f"{text} km/h in the outputs (6 significant digits): give each "
                               "speed once")
         seen[text] = v
-    check_gains(None if gain is None else [gain])
     if not (math.isfinite(step) and 1e-10 <= step <= 1e-2):
         raise ConfigError("--step", "", f"must be in [1e-10, 0.01], got {step:.6g}")
     check_out(out)

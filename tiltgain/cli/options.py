@@ -27,8 +27,8 @@ if TYPE_CHECKING:
 __all__ = ["ConfigArg", "ManoeuvreArg", "OutOpt", "QuietOpt", "NoPlotsOpt", "SteerDemandOpt",
            "CriterionOpt", "BandOpt", "SpeedsOpt", "TolDbOpt", "KMaxOpt", "InfeasibleOpt",
            "PointsPerDecadeOpt", "ActuatorOpt", "FreqRangeOpt", "SetOpt", "overrides",
-           "naming_vehicle_file", "parse_formats", "check_speed", "check_gains",
-           "check_out", "time_limit", "MAX_GAINS"]
+           "naming_vehicle_file", "parse_formats", "check_speed",
+           "check_out", "time_limit"]
 
 ConfigArg = Annotated[Path, typer.Argument(
     metavar="CONFIG", help="Vehicle file (YAML), e.g. configs/clever.yaml.", show_default=False)]
@@ -179,26 +179,6 @@ def check_speed(speed: float, option: str = "--speed") -> None:
     lo, hi = SPEED_RANGE_KMH
     if not (math.isfinite(speed) and lo <= speed <= hi):
         raise ConfigError(option, "", f"must be in [{lo:g}, {hi:g}] km/h, got {speed:.6g}")
-
-
-MAX_GAINS = 20
-"""Most ``--gain`` values of one command (each is a curve or a simulation)."""
-
-
-def check_gains(gains: Optional[list[float]], option: str = "--gain") -> None:
-    """Steering gains [rad/rad] inside the range sweep.k_max may take, or exit 2."""
-    import dataclasses
-
-    from ..params import SweepSettings
-
-    bound = next(f for f in dataclasses.fields(SweepSettings) if f.name == "k_max"
-                 ).metadata["bound"]
-    if len(gains or []) > MAX_GAINS:
-        raise ConfigError(option, "", f"given {len(gains or [])} times; at most {MAX_GAINS} "
-                                      "gains are allowed in one run")
-    for k in gains or []:
-        if not (k == 0 or bound.contains(k)):
-            raise ConfigError(option, "", f"must be 0 or {bound.text} rad/rad, got {k:.6g}")
 
 
 def check_out(out: Path) -> Path:

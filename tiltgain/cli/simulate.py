@@ -19,7 +19,6 @@ from .options import (
     QuietOpt,
     SetOpt,
     SteerDemandOpt,
-    check_gains,
     check_out,
     check_speed,
     naming_vehicle_file,
@@ -81,7 +80,6 @@ def command(
     if schedule is None and not gain:
         raise ConfigError("--gain", "", "give the gains: --schedule schedule.csv and/or "
                                         "--gain K")
-    check_gains(gain)
     check_out(out)
     from .progress import Progress
 

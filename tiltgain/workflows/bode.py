@@ -9,9 +9,11 @@ from pathlib import Path
 
 from ..config import Config, Override
 from ..design.bode import BodeData
+from ..errors import ConfigError
 from ..io.inputs.vehicle_file import load_config
 from ..io.staging import check_out, staged_output, write_text
 from ..units import ms_to_kmh
+from .arguments import check_gains
 
 __all__ = ["BodeRun", "write_bode", "BODE_FORMATS"]
 
@@ -57,6 +59,11 @@ def write_bode(config: str | Path, speed: float, out: str | Path, *,
     from ..design.bode import bode_data, default_gains
     from ..io.reports.bode_table import bode_outputs
 
+    check_gains(gains)
+    unknown = [f for f in formats if f not in BODE_FORMATS]
+    if unknown or not formats:
+        raise ConfigError("--format", "", f"must be some of {', '.join(BODE_FORMATS)}, got "
+                          f"{','.join(map(str, formats))[:60]!r}")
     out = check_out(out)
     cfg = load_config(config, overrides)
     chosen = tuple(gains) if gains else tuple(default_gains(cfg, speed))

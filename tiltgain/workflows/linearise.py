@@ -12,6 +12,7 @@ from ..io.inputs.vehicle_file import load_config
 from ..io.staging import check_out, staged_output, write_text
 from ..nonlinear.linearise import DEFAULT_STEP, LinearisedComparison
 from ..units import ms_to_kmh
+from .arguments import check_gains
 
 __all__ = ["LinearisationRun", "LINEARISE_BAND_HZ", "linearise_runs", "write_linearisation"]
 
@@ -57,6 +58,7 @@ def write_linearisation(config: str | Path, speeds: Sequence[float], out: str | 
     """Linearise at ``speeds`` [m/s] and write the outputs into ``out`` (replaced whole)."""
     from ..io.reports.linearisation import linearise_outputs
 
+    check_gains(None if gain is None else [gain])
     out = check_out(out)
     cfg = load_config(config, overrides)
     runs = linearise_runs(cfg, speeds, step=step, gain=gain)

@@ -21,6 +21,7 @@ from ..nonlinear.manoeuvre import Manoeuvre
 from ..nonlinear.metrics import Metrics
 from ..nonlinear.trajectory import Trajectory
 from ..units import ms_to_kmh
+from .arguments import check_gains
 from .progress import ProgressCallback
 
 if TYPE_CHECKING:
@@ -94,6 +95,7 @@ def write_simulation(config: str | Path, manoeuvre: str | Path, speed: float,
     progress : callable, optional
         Called as ``progress(i, n, "simulating <setting>")`` before each run.
     """
+    check_gains(gains)
     out = check_out(out)
     plotter = None
     if plots:

@@ -126,8 +126,12 @@ def write_study(study: str | Path, out: str | Path, *, jobs: int | None = None,
         written), ModelError (a failure naming the computation; nothing is written, the
         finished chunks are kept).
     """
+    from ..errors import ConfigError
     from ..io.inputs.study_file import load_study
 
+    for option, value, top in (("--jobs", jobs, 1024), ("--chunk-size", chunk_size, 100_000)):
+        if value is not None and not 1 <= value <= top:
+            raise ConfigError(option, "", f"must be 1-{top}, got {value}")
     out = check_out(out)
     address = scheduler_address(scheduler) if scheduler is not None else None
     if not scheduler_timeout > 0:
