@@ -694,7 +694,7 @@ def test_crlf_line_ends_in_a_text_table_fail_as_a_difference(copy, name):
     assert result.exit_code == 1, result.output
     main = copy / "schedule_cal.c" if name == "schedule_cal.h" else path   # the pair's table
     assert f"{main}: DIFFERS" in result.output
-    assert f"{path}:3: committed" in result.output
+    assert f"{path}:1: committed '(CRLF line ends" in result.output
 
 
 def test_an_error_in_the_c_pair_names_the_file_and_line_it_is_in():

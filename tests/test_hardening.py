@@ -161,7 +161,8 @@ def test_an_interrupt_while_the_command_line_is_imported_is_one_line(monkeypatch
     assert type(cli_package.app).__name__ == "Typer"
 
 
-@pytest.mark.parametrize("speeds", ["30,30.00001", "100,100.0001", "33.33331,33.33332"])
+@pytest.mark.parametrize("speeds", ["30,30.00001", "100,100.0001", "33.33331,33.33332",
+                                    "99.999,99.9991"])   # the last: alike in m/s
 def test_speeds_the_tables_would_write_alike_are_refused(tmp_path, speeds):
     """Breakpoints 6 significant digits cannot tell apart would be one speed twice in every
     table (and a zero spacing in the C header): exit 2, naming the key."""

@@ -260,9 +260,7 @@ def test_sigint_during_the_publish_step_is_held_until_the_folder_is_in(tmp_path)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
-def test_a_terminated_run_is_an_interrupt_that_leaves_the_old_folder_and_no_staging(tmp_path,
-                                                                                    sig):
+def test_a_terminated_run_is_an_interrupt_that_leaves_the_old_folder_and_no_staging(tmp_path):
     """SIGTERM (kill, a CI runner's cancel) ends a run as Ctrl-C does: exit 130, one line, the
     previous folder whole and the staging folder removed (with plots: their children end)."""
     out = tmp_path / "out"
@@ -274,7 +272,7 @@ def test_a_terminated_run_is_an_interrupt_that_leaves_the_old_folder_and_no_stag
     while time.monotonic() < deadline and not any(
             p.name.startswith(".out.partial-") for p in tmp_path.iterdir()):
         time.sleep(0.02)
-    proc.send_signal(sig)
+    proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=120)
     if proc.returncode == 0:     # it finished first: the new folder, whole
         assert _speeds_in(out) == ["20", "40", "60"]

@@ -186,3 +186,19 @@ def test_the_api_checks_gains_formats_and_study_sizes(tmp_path):
         with pytest.raises(ConfigError, match=option):
             call()
     assert not (tmp_path / "o").exists()
+
+
+def test_gains_may_be_an_array(tmp_path):
+    """The gains of write_simulation and write_bode may be a numpy array (or empty with a
+    schedule), as before their check."""
+    import numpy as np
+
+    from tiltgain.workflows.bode import write_bode
+    from tiltgain.workflows.simulate import write_simulation
+
+    step = ROOT / "configs" / "manoeuvres" / "step-ayd.yaml"
+    run = write_simulation(CLEVER, step, 8.0, tmp_path / "s", gains=np.array([0.0, 0.4]),
+                           plots=False)
+    assert len(run.runs) == 2
+    bode = write_bode(CLEVER, 8.0, tmp_path / "b", gains=np.array([0.0, 0.4]), plots=False)
+    assert bode.gains == (0.0, 0.4)

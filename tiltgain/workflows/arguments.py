@@ -27,9 +27,10 @@ def check_gains(gains: Sequence[float] | None, option: str = "--gain") -> None:
     """
     bound = next(f for f in dataclasses.fields(SweepSettings) if f.name == "k_max"
                  ).metadata["bound"]
-    if len(gains or []) > MAX_GAINS:
-        raise ConfigError(option, "", f"given {len(gains or [])} times; at most {MAX_GAINS} "
+    values = [] if gains is None else [float(k) for k in gains]   # a list, tuple or array
+    if len(values) > MAX_GAINS:
+        raise ConfigError(option, "", f"given {len(values)} times; at most {MAX_GAINS} "
                                       "gains are allowed in one run")
-    for k in gains or []:
+    for k in values:
         if not (k == 0 or bound.contains(k)):
             raise ConfigError(option, "", f"must be 0 or {bound.text} rad/rad, got {k:.6g}")

@@ -66,7 +66,8 @@ def write_bode(config: str | Path, speed: float, out: str | Path, *,
                           f"{','.join(map(str, formats))[:60]!r}")
     out = check_out(out)
     cfg = load_config(config, overrides)
-    chosen = tuple(gains) if gains else tuple(default_gains(cfg, speed))
+    chosen = (tuple(float(k) for k in gains) if gains is not None and len(gains)
+              else tuple(default_gains(cfg, speed)))
     data = bode_data(cfg, speed, list(chosen))
     files: list[tuple[str, str | bytes]] = []
     if "csv" in formats:

@@ -148,4 +148,8 @@ def file_differences(committed: str | bytes, new: str | bytes, name: str,
             return []
         return line_differences("\n".join(masked_text(committed)),
                                 "\n".join(masked_text(new)), name)
+    if committed != new and committed.replace("\r\n", "\n") == new:   # only the line ends
+        return [LineDifference(1, f"(CRLF line ends, {committed.count(chr(13))} of them: a "
+                               "checkout with core.autocrlf?)",
+                               "(LF line ends, as tiltgain writes)")]
     return line_differences(committed, new, name)

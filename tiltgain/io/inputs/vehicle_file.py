@@ -47,6 +47,7 @@ from ...params import (
     SweepSettings,
     VehicleParams,
 )
+from ...units import kmh_to_ms
 from ...vehicle_checks import first_problem, vehicle_values
 from ..formats.text import float_text
 from .extends import ResolvedFile, read_vehicle_file
@@ -97,12 +98,14 @@ def _parse_speeds(raw: Any, bare_ok: bool) -> tuple[tuple[float, ...] | None, st
         return None, (f"speeds must be in [{lo:g}, {hi:g}] km/h, got {format_value(bad)} km/h")
     if any(b <= a for a, b in zip(speeds, speeds[1:], strict=False)):
         return None, f"speeds must be strictly increasing, got {shorten(raw)}"
-    written = [float_text(v) for v in speeds]   # as every table writes them
-    for a, b, text_a, text_b in zip(speeds, speeds[1:], written, written[1:], strict=False):
-        if not float(text_a) < float(text_b):
-            return None, (f"speeds {a:.12g} and {b:.12g} km/h are both "
-                          f"{text_a} km/h in the tables (6 significant digits): make them "
-                          "differ more, or give one")
+    for unit in ("km/h", "m/s"):   # both columns, as every table writes them
+        written = [float_text(v if unit == "km/h" else kmh_to_ms(v)) for v in speeds]
+        for a, b, text_a, text_b in zip(speeds, speeds[1:], written, written[1:],
+                                        strict=False):
+            if not float(text_a) < float(text_b):
+                return None, (f"speeds {a:.12g} and {b:.12g} km/h are both {text_a} {unit} "
+                              "in the tables (6 significant digits): make them differ more, "
+                              "or give one")
     return speeds, None
 
 
