@@ -205,3 +205,9 @@ def test_a_held_row_that_meets_the_ratio_bound_says_so(tmp_path):
     assert result.exit_code == 0, result.output
     held = [line for line in result.output.splitlines() if "60 km/h: held" in line]
     assert held and "dB to spare" in held[0] and "exceeded at 60 km/h by -" not in held[0]
+
+
+def test_bode_is_quiet_with_q(tmp_path):
+    result = cli("bode", CLEVER, "--speed", "30", "--no-plots", "-q", "--out", tmp_path / "b")
+    assert result.exit_code == 0 and result.output == "", result.output
+    assert (tmp_path / "b" / "bode.csv").is_file()
