@@ -104,7 +104,7 @@ def bode_data(config: Config, speed: float, gains: Iterable[float],
     gains = tuple(float(k) for k in gains)
     blocks = model_blocks(config.vehicle, np.array([float(speed)]))
     for k in gains:   # a closed loop whose steering loop is unstable has no response to draw
-        check_steering_loop(blocks, [k])
+        check_steering_loop(blocks, [k], "give a smaller --gain")
     with np.errstate(all="ignore"):
         ay = np.array([response.ay(k) for k in gains])
         dfz = np.array([response.dfz(k) for k in gains])

@@ -342,7 +342,8 @@ def steering_loop(blocks: Blocks, gains: npt.ArrayLike) -> tuple[BoolArray, Floa
     return np.reshape(hurwitz(loop), -1), loop
 
 
-def check_steering_loop(blocks: Blocks, gains: npt.ArrayLike) -> None:
+def check_steering_loop(blocks: Blocks, gains: npt.ArrayLike,
+                        remedy: str = "lower sweep.k_max") -> None:
     """Raise ModelError where :func:`steering_loop` is unstable at the chosen gains.
 
     Parameters
@@ -351,6 +352,9 @@ def check_steering_loop(blocks: Blocks, gains: npt.ArrayLike) -> None:
         One vehicle at S speeds (leading axes (S,) or (1, S)).
     gains : array_like
         Kδθ at each speed [rad/rad], shape (S,).
+    remedy : str
+        What the message advises first (the gains' source: ``sweep.k_max`` for the
+        optimiser's, a smaller ``--gain`` for a gain given).
     """
     k = np.asarray(gains, dtype=float).reshape(-1)
     ok, loop = steering_loop(blocks, k)
@@ -360,5 +364,5 @@ def check_steering_loop(blocks: Blocks, gains: npt.ArrayLike) -> None:
         worst = worst_root(loop[j])
         raise ModelError(f"at {ms_to_kmh(float(speeds[j])):g} km/h the steering loop through "
                          f"the coupled tilt servo is unstable at Kδθ = {float(k[j]):.4g} "
-                         f"(pole at {worst.real:.4g}{worst.imag:+.4g}j 1/s); lower "
-                         "sweep.k_max or use another hydraulics.actuator")
+                         f"(pole at {worst.real:.4g}{worst.imag:+.4g}j 1/s); {remedy} "
+                         "or use another hydraulics.actuator")

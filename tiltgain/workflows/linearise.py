@@ -45,7 +45,8 @@ def linearise_runs(cfg: Config, speeds: Sequence[float], points_per_decade: int 
     out = []
     for v in speeds:
         k = default_gains(cfg, v)[1] if gain is None else float(gain)
-        check_steering_loop(model_blocks(cfg.vehicle, [float(v)]), [k])
+        check_steering_loop(model_blocks(cfg.vehicle, [float(v)]), [k],
+                            "give a smaller --gain")
         out.append(compare_linearisation(cfg.vehicle, v, freq,
                                          controller_gains(cfg.vehicle, v, k), step))
     return tuple(out)

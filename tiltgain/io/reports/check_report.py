@@ -190,7 +190,9 @@ class FileCheck:
                 out.append(f"{name} is missing (this format writes it; --update writes it)")
         for name in self.absent_formats:
             out.append(f"{name} is missing: the table was written with --format "
-                       f"{','.join(self.committed.settings.formats)}"
+                       f"{','.join(self.committed.settings.formats)} (--update rewrites the "
+                       "formats present only: write the folder again with tiltgain sweep "
+                       "--format ..., or remove the other formats' files)"
                        if self.committed.settings else f"{name} is missing")
         return out
 
