@@ -299,11 +299,11 @@ def _written(kmh: float) -> float:
 
 def _written_up(kmh: float) -> float:
     """The smallest speed the tables write (6 significant digits) that is >= ``kmh``."""
-    x = float(f"{kmh:.6g}")
+    x = _written(kmh)
     if x >= kmh:
         return x
     step = 10.0 ** (math.floor(math.log10(abs(kmh))) - 5)
-    return float(f"{x + step:.6g}")
+    return _written(x + step)
 
 
 def _refinement_speeds(check: BetweenCheck, rows: list[ScheduleRow], room: int) -> list[float]:
