@@ -167,3 +167,83 @@ def test_commands_draw_the_same_bytes_in_child_processes_as_in_one(tmp_path, arg
         files[mode] = {p.name: p.read_bytes() for p in sorted(out.iterdir())}
     assert files["1"] == files["0"]
     assert any(name.endswith(".png") for name in files["1"])
+
+
+@pytest.mark.slow
+def test_two_drawing_processes_import_matplotlib_once(tmp_path):
+    """The first drawing child imports matplotlib and forks the second once it is warm: a
+    sweep with plots (two drawing processes) imports it in one process only."""
+    proc = subprocess.run([sys.executable, "-X", "importtime", "-m", "tiltgain", "sweep",
+                           str(CLEVER), "--out", str(tmp_path / "o"), "-q"],
+                          capture_output=True, text=True, timeout=120, cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    lines = [line for line in proc.stderr.splitlines()
+             if line.startswith("import time:") and line.rsplit("|", 1)[-1].strip() ==
+             "matplotlib"]
+    assert len(lines) == 1, lines
+    assert len(list((tmp_path / "o").glob("bode_*.png"))) == 12
+
+
+def _alive(pid: int) -> bool:
+    status = Path(f"/proc/{pid}/status")
+    try:
+        return "zombie" not in status.read_text(errors="replace")
+    except OSError:
+        return False
+
+
+def _forked_by(pid: int, timeout: float = 60.0) -> list[int]:
+    """The children of ``pid`` once it has some (the drawing child forks its sibling when
+    matplotlib is imported)."""
+    import time
+
+    path = Path(f"/proc/{pid}/task/{pid}/children")
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        found = [int(p) for p in path.read_text().split()]
+        if found:
+            return found
+        time.sleep(0.02)
+    raise AssertionError(f"process {pid} forked no sibling in {timeout} s")
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs Linux's /proc")
+def test_closing_the_worker_ends_both_drawing_processes():
+    from tiltgain.plots.worker import PlotWorker
+
+    worker = PlotWorker(2)
+    first = worker._process.pid
+    siblings = _forked_by(first)
+    assert len(siblings) == 1 and _alive(siblings[0])
+    worker.close()
+    assert not _alive(first) and not _alive(siblings[0])
+
+
+_KILLED_PARENT = """
+import sys, time
+from tiltgain.plots.worker import PlotWorker
+worker = PlotWorker(2)
+print(worker._process.pid, flush=True)
+time.sleep(600)
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs Linux's /proc")
+def test_drawing_processes_end_when_their_parent_is_killed():
+    """SIGKILL on the command (which cannot pass it on): the first drawing child notices, and
+    so does the sibling it forked."""
+    import signal
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-c", _KILLED_PARENT], stdout=subprocess.PIPE,
+                            text=True)
+    first = int(proc.stdout.readline())
+    siblings = _forked_by(first)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    deadline = time.monotonic() + 10
+    while (_alive(first) or _alive(siblings[0])) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not _alive(first) and not _alive(siblings[0])

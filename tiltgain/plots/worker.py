@@ -1,12 +1,15 @@
 """Drawing in child processes, beside the computation that feeds them.
 
 Importing matplotlib takes about 0.4 s, as long as a whole sweep or simulation: a command that
-will draw starts a :class:`PlotWorker` first, one or two child processes (forked, so they
-start at once) that import matplotlib while the parent computes, then draw and write the
-figures they are sent, on both cores. The figures are drawn by the same functions as in one
-process, so the files are the same bytes. Where ``fork`` is not available, or
-``TILTGAIN_PLOT_WORKER=0``, :func:`plot_worker` gives a stand-in that draws in the calling
-process when :meth:`PlotWorker.finish` is called.
+will draw starts a :class:`PlotWorker` first, one or two child processes that import
+matplotlib while the parent computes, then draw and write the figures they are sent, on both
+cores. Only the first child imports it: it is forked from the parent at once, and once warm
+it forks the others, so matplotlib is imported once, and its import does not compete for a
+core with the parent's computation and a sibling's import. The first child stays the others'
+parent: it waits for them before it exits, and ends them when it is ended. The figures are
+drawn by the same functions as in one process, so the files are the same bytes. Where
+``fork`` is not available, or ``TILTGAIN_PLOT_WORKER=0``, :func:`plot_worker` gives a
+stand-in that draws in the calling process when :meth:`PlotWorker.finish` is called.
 
 Each job is a module-level function of :mod:`tiltgain.plots` that takes a ``png`` writer
 (:func:`~tiltgain.plots.save_figures`, :func:`~tiltgain.plots.save_bode_series`) and its
@@ -61,18 +64,66 @@ def _warm() -> None:
             setattr(artist, hook, original)
 
 
-def _serve(conn: Any, parent: int) -> None:
-    """The child: warm up, then run jobs until ``None``; send back the first error or None.
-    It exits when ``parent`` is gone (killed: the pipe's other end may live on in siblings)."""
+def _serve_first(conns: list[Any], parent: int) -> None:
+    """The first child: warm up, fork a sibling for each further pipe of ``conns`` (warm at
+    once), serve ``conns[0]``, then wait for the siblings. Ending it (SIGTERM) ends them
+    first; it exits when ``parent`` is gone (killed: the pipe's other end may live on in
+    siblings), and they exit when it is gone."""
     from ..children import exit_with_parent
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    exit_with_parent(parent)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)   # the parent's turns it into Ctrl-C
+    if os.getppid() != parent:
+        os._exit(1)
     error: BaseException | None = None
     try:
         _warm()
     except BaseException as exc:  # reported at the first job
         error = exc
+    siblings: list[int] = []
+    first = os.getpid()
+
+    def end(signum: int, frame: Any) -> None:   # ended: the siblings first, then this one
+        _reap(siblings, signal.SIGKILL)
+        os._exit(1)
+
+    signal.signal(signal.SIGTERM, end)
+    for k in range(1, len(conns)):
+        pid = os.fork()
+        if pid == 0:   # a sibling serves its own pipe and never returns into this code
+            code = 1
+            try:
+                exit_with_parent(first)     # SIGTERM ends it at once again
+                for other in conns[:k] + conns[k + 1:]:
+                    other.close()
+                _serve(conns[k], error)
+                code = 0
+            finally:
+                os._exit(code)
+        siblings.append(pid)
+        conns[k].close()
+    exit_with_parent(parent)
+    signal.signal(signal.SIGTERM, end)   # again: exit_with_parent resets it
+    try:
+        _serve(conns[0], error)
+    finally:
+        _reap(siblings, None)
+
+
+def _reap(pids: list[int], sig: int | None) -> None:
+    """Send ``sig`` (if not None) to each of ``pids``, and wait for them to end."""
+    for pid in pids:
+        try:
+            if sig is not None:
+                os.kill(pid, sig)
+            os.waitpid(pid, 0)
+        except (ProcessLookupError, ChildProcessError):
+            pass
+
+
+def _serve(conn: Any, error: BaseException | None) -> None:
+    """Run the jobs sent on ``conn`` until ``None``, then send back the first error (``error``,
+    the warm-up's, if not None) or None."""
     from ._canvas import PngWriter
 
     png = PngWriter()
@@ -103,17 +154,6 @@ def _serve(conn: Any, parent: int) -> None:
     conn.close()
 
 
-class _Child:
-    """One forked child and the pipe to it."""
-
-    def __init__(self, ctx: Any, index: int) -> None:
-        self.conn, child = ctx.Pipe()
-        self.process = ctx.Process(target=_serve, args=(child, os.getpid()),
-                                   name=f"tiltgain-plots-{index}", daemon=True)
-        self.process.start()
-        child.close()
-
-
 class PlotWorker:
     """Child processes that draw what they are sent (see the module docstring).
 
@@ -129,18 +169,25 @@ class PlotWorker:
         import multiprocessing
 
         ctx = multiprocessing.get_context("fork")
-        self._children = [_Child(ctx, k) for k in range(max(1, processes))]
+        pipes = [ctx.Pipe() for _ in range(max(1, processes))]
+        self._conns = [mine for mine, _ in pipes]
+        theirs = [child for _, child in pipes]
+        self._process = ctx.Process(target=_serve_first, args=(theirs, os.getpid()),
+                                    name="tiltgain-plots", daemon=True)
+        self._process.start()
+        for child in theirs:
+            child.close()
         self._done = False
 
     @property
     def processes(self) -> int:
         """How many children draw."""
-        return len(self._children)
+        return len(self._conns)
 
     def submit(self, func: Callable[..., Any], *args: Any, process: int = 0) -> None:
         """Run ``func(*args, png=writer)`` in child ``process`` (modulo their number), after
         the jobs sent to it before."""
-        self._children[process % len(self._children)].conn.send((func, args))
+        self._conns[process % len(self._conns)].send((func, args))
 
     def finish(self, folder: str | Path | None = None) -> None:
         """Wait for every job; raise the first error one of them raised.
@@ -154,25 +201,25 @@ class PlotWorker:
             return
         self._done = True
         errors: list[BaseException] = []
-        for child in self._children:
+        for conn in self._conns:
             try:
                 if folder is not None:
-                    child.conn.send(("folder", str(folder)))
-                child.conn.send(None)
+                    conn.send(("folder", str(folder)))
+                conn.send(None)
             except OSError:
                 pass
-        for child in self._children:
+        for conn in self._conns:
             try:
-                error = child.conn.recv()
+                error = conn.recv()
             except (EOFError, OSError):
-                child.process.join()
-                error = RuntimeError(f"the drawing process ended unexpectedly (exit code "
-                                     f"{child.process.exitcode})")
+                self._process.join()
+                error = RuntimeError(f"a drawing process ended unexpectedly (exit code "
+                                     f"{self._process.exitcode})")
             finally:
-                child.conn.close()
-            child.process.join()
+                conn.close()
             if error is not None:
                 errors.append(error)
+        self._process.join()
         if errors:
             raise errors[0]
 
@@ -180,10 +227,10 @@ class PlotWorker:
         """End the children without waiting for their jobs (after an error of the parent)."""
         if not self._done:
             self._done = True
-            for child in self._children:
-                child.conn.close()
-                child.process.terminate()
-                child.process.join()
+            for conn in self._conns:
+                conn.close()
+            self._process.terminate()   # the first child ends the others, then itself
+            self._process.join()
 
 
 class InProcessPlotter:
