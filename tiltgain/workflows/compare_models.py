@@ -108,13 +108,15 @@ def _write_model_comparison(config: str | Path, speed: float, out: Path,
                                 tilt_amplitude=scale * deg_to_rad(TILT_AMPLITUDE_DEG),
                                 time_limit=time_limit, on_case=_chirp_plot(cfg, plotter),
                                 progress=progress)
+    figures = [] if plotter is None else _submit_plots(cfg, comparison, plotter)
     with staged_output(out) as stage:
         names = []
         for name, text in comparison_outputs(cfg, comparison):
             write_text(stage / name, text)
             names.append(name)
         if plotter is not None:
-            names += _plots(cfg, comparison, stage, plotter)
+            plotter.finish(stage)          # the figures were drawn while the files were written
+            names += figures
     return ModelComparisonRun(cfg, comparison, out, tuple(names))
 
 
@@ -137,10 +139,11 @@ def _chirp_plot(cfg: Config, plotter: PlotWorker | InProcessPlotter | None,
     return submit
 
 
-def _plots(cfg: Config, comparison: ModelComparison, stage: Path,
-           plotter: PlotWorker | InProcessPlotter) -> list[str]:
-    """The fit and tilt-fit figures (the chirps' are under way), in the second drawing
-    process; waits for every file."""
+def _submit_plots(cfg: Config, comparison: ModelComparison,
+                  plotter: PlotWorker | InProcessPlotter) -> list[str]:
+    """Send the fit figures to the second drawing process and the tilt fit to the first
+    (after the chirps, which are under way), to be written into the folder given to
+    ``plotter.finish``; the names of every figure."""
     from ..io.formats.provenance import png_metadata
     from ..plots import fit_figure, save_figures, tilt_fit_figure
     from ..plots._canvas import InFolder
@@ -156,6 +159,5 @@ def _plots(cfg: Config, comparison: ModelComparison, stage: Path,
             InFolder("tilt_fit.png"), meta)
     plotter.submit(save_figures, [tilt], True, process=0)       # after the chirps
     figures.append(tilt)
-    plotter.finish(stage)
     return [f"chirp_{case.name}.png" for case in comparison.cases] + [
         str(f[2]) for f in figures]

@@ -136,23 +136,25 @@ def _write_simulation(config: str | Path, manoeuvre: str | Path, speed: float, o
     settings = controller_settings(cfg, speed, gains, table)
     runs = run_manoeuvre(cfg, man, speed, settings, time_limit=time_limit, progress=progress)
     metrics = [manoeuvre_metrics(run, man) for run in runs]
+    if plotter is not None:         # drawn while the files are written
+        from ..io.formats.provenance import png_metadata
+        from ..plots import save_figures, simulation_figure
+        from ..plots._canvas import InFolder
+
+        law = cfg.vehicle.controller.steer_demand
+        title = (f"{cfg.name}\n{man.name}, {ms_to_kmh(speed):g} km/h; --gain runs: {law} "
+                 "steer demand")
+        plotter.submit(save_figures, [(simulation_figure, (runs, title),
+                                       InFolder("simulation.png"),
+                                       png_metadata(cfg, "simulation"))],
+                       True)                 # opaque RGB PNG
     with staged_output(out) as stage:
         names = []
         for name, text in simulation_outputs(cfg, man, speed, runs, table, metrics):
             write_text(stage / name, text)
             names.append(name)
         if plotter is not None:
-            from ..io.formats.provenance import png_metadata
-            from ..plots import save_figures, simulation_figure
-
-            law = cfg.vehicle.controller.steer_demand
-            title = (f"{cfg.name}\n{man.name}, {ms_to_kmh(speed):g} km/h; --gain runs: {law} "
-                     "steer demand")
-            plotter.submit(save_figures, [(simulation_figure, (runs, title),
-                                           stage / "simulation.png",
-                                           png_metadata(cfg, "simulation"))],
-                           True)                 # opaque RGB PNG
-            plotter.finish()
+            plotter.finish(stage)
             names.append("simulation.png")
     return SimulationRun(cfg, man, speed, table, tuple(runs), tuple(metrics), out,
                          tuple(names))
