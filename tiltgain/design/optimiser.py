@@ -353,11 +353,13 @@ def bisect_levels(lo: FloatArray, hi: FloatArray,
         t_lo, t_hi = np.empty((nodes, active.size)), np.empty((nodes, active.size))
         t_lo[0], t_hi[0] = lo[active], hi[active]
         mids = np.empty((nodes, active.size))
-        for k in range(nodes):
-            mids[k] = np.sqrt(t_lo[k] * t_hi[k])
-            if 2 * k + 2 < nodes:
-                t_lo[2 * k + 1], t_hi[2 * k + 1] = t_lo[k], mids[k]
-                t_lo[2 * k + 2], t_hi[2 * k + 2] = mids[k], t_hi[k]
+        for j in range(d):             # the nodes of depth j are [first, end)
+            first, end = 2 ** j - 1, 2 ** (j + 1) - 1
+            mids[first:end] = np.sqrt(t_lo[first:end] * t_hi[first:end])
+            if j + 1 < d:              # their children 2k+1 and 2k+2 fill [end, 2·end + 1)
+                t_lo[end:2 * end + 1:2], t_hi[end:2 * end + 1:2] = t_lo[first:end], mids[first:end]
+                t_lo[end + 1:2 * end + 1:2] = mids[first:end]
+                t_hi[end + 1:2 * end + 1:2] = t_hi[first:end]
         ok_all = np.asarray(admissible(np.tile(active, nodes), mids.reshape(-1)),
                             dtype=bool).reshape(nodes, active.size)
         node = np.zeros(active.size, dtype=np.intp)

@@ -70,8 +70,11 @@ def poly_add(*polys: npt.ArrayLike) -> FloatArray:
 
 def _horner_real(coefs: list[FloatArray], x: FloatArray) -> FloatArray:
     """Σ coefs[i]·x^(len−1−i) for coefficient arrays of shape (...,) and x of shape (F,)."""
-    acc = np.broadcast_to(coefs[0][..., None], (*coefs[0].shape, x.size)).copy()
-    for c in coefs[1:]:
+    if len(coefs) == 1:
+        return np.broadcast_to(coefs[0][..., None], (*coefs[0].shape, x.size)).copy()
+    acc = coefs[0][..., None] * x       # the first step's product, into a new array
+    acc += coefs[1][..., None]
+    for c in coefs[2:]:
         acc *= x
         acc += c[..., None]
     return acc
