@@ -247,3 +247,21 @@ def test_drawing_processes_end_when_their_parent_is_killed():
     while (_alive(first) or _alive(siblings[0])) and time.monotonic() < deadline:
         time.sleep(0.05)
     assert not _alive(first) and not _alive(siblings[0])
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs Linux's /proc")
+@pytest.mark.parametrize("which", ["first", "sibling"])
+def test_a_drawing_process_killed_is_an_error_of_finish(which):
+    import os
+    import signal
+
+    from tiltgain.plots.worker import PlotWorker
+
+    worker = PlotWorker(2)
+    first = worker._process.pid
+    sibling = _forked_by(first)[0]
+    os.kill(first if which == "first" else sibling, signal.SIGKILL)
+    with pytest.raises(RuntimeError, match="a drawing process ended unexpectedly"):
+        worker.finish()
+    assert not _alive(first) and not _alive(sibling)

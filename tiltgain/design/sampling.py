@@ -417,13 +417,8 @@ def _generator(seed: int, skip: int) -> np.random.Generator:
 
 
 def sample(spec: StudySpec) -> Samples:
-    """Every vehicle of the study, in a fixed order (:class:`Sampler` draws them in
-    slices).
-
-    Returns
-    -------
-    Samples
-    """
+    """Every vehicle of the study (:class:`Samples`), in a fixed order (:class:`Sampler`
+    draws them in slices)."""
     return Sampler(spec).take(0, spec.size)
 
 

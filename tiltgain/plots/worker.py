@@ -211,10 +211,11 @@ class PlotWorker:
         for conn in self._conns:
             try:
                 error = conn.recv()
-            except (EOFError, OSError):
+            except (EOFError, OSError):   # killed or crashed
                 self._process.join()
-                error = RuntimeError(f"a drawing process ended unexpectedly (exit code "
-                                     f"{self._process.exitcode})")
+                code = self._process.exitcode
+                error = RuntimeError("a drawing process ended unexpectedly"
+                                     + (f" (exit code {code})" if code else ""))
             finally:
                 conn.close()
             if error is not None:
