@@ -46,10 +46,11 @@ def command(folder: FolderArg, html: HtmlOpt = None, markdown: MarkdownOpt = Non
     from ..workflows.report import folder_page, write_report
 
     if markdown is not None and str(markdown) == "-":
-        from ..io.staging import replace_file
+        from ..io.staging import check_report_target, replace_file
 
+        target = check_report_target(html if html is not None else folder / "report.html",
+                                     "--html")
         page = folder_page(folder)
-        target = html if html is not None else folder / "report.html"
         replace_file(target, page_html(page))
         typer.echo(page_markdown(page), nl=False)
         if not quiet:

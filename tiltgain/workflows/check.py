@@ -190,8 +190,10 @@ def check_tables(config: str | Path, against: str | Path, *,
     from ..io.formats.table_readers import extract_files
     from ..io.formats.tables import FILE_NAMES, FORMAT_FILES, outputs
     from ..io.inputs.committed_tables import committed_files, read_committed
-    from ..io.staging import replace_file
+    from ..io.staging import check_report_target, replace_file
 
+    if report is not None:
+        check_report_target(report, "--report")
     given = dict(settings or {})
     unknown = set(given) - set(SETTING_OPTIONS)
     if unknown:

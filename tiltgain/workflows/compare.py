@@ -70,7 +70,7 @@ def write_comparison(base: str | Path, variants: Sequence[str | Path], out: str 
     from ..design.variants import compare_schedules
     from ..io.reports import variants_report as writers
 
-    out = check_out(out)
+    out = check_out(out, reads=(("BASE", base), *(("VARIANT", v) for v in variants)))
     paths = [Path(base), *(Path(v) for v in variants)]
     configs = [load_config(p, overrides) for p in paths]
     labels = labels_for(paths)

@@ -74,7 +74,7 @@ def write_model_comparison(config: str | Path, speed: float, out: str | Path, *,
     progress : callable, optional
         Called as ``progress(i, 3, "<name> chirp, both models")`` before each chirp.
     """
-    out = check_out(out)
+    out = check_out(out, reads=(("CONFIG", config),))
     plotter = None
     if plots:
         from ..plots.worker import plot_worker

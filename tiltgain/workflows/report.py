@@ -13,6 +13,7 @@ here computes a result.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -97,18 +98,24 @@ def write_report(folder: str | Path, html: str | Path | None = None,
         The output folder of ``sweep`` or ``compare``.
     html, markdown : str or Path, optional
         Where to write report.html and report.md; by default both into ``folder``. Each
-        file is replaced atomically (the folder's other files are left alone).
+        file is replaced atomically (the folder's other files are left alone); an existing
+        file is replaced only if it is an earlier report
+        (:func:`~tiltgain.io.staging.check_report_target`).
 
     Raises
     ------
     ConfigError, OutputError
     """
-    from ..io.staging import replace_file
+    from ..io.staging import check_report_target, replace_file
 
     folder = Path(folder)
-    page, kind = _page(folder, None)
     html_path = Path(html) if html is not None else folder / REPORT_NAMES["html"]
     md_path = Path(markdown) if markdown is not None else folder / REPORT_NAMES["md"]
+    check_report_target(html_path, "--html")
+    check_report_target(md_path, "--markdown")
+    if os.path.realpath(html_path) == os.path.realpath(md_path):
+        raise ConfigError("--html and --markdown", "", f"name the same file, {html_path}")
+    page, kind = _page(folder, None)
     replace_file(html_path, page_html(page))
     replace_file(md_path, page_markdown(page))
     return ReportRun(page, html_path, md_path, kind)

@@ -60,7 +60,7 @@ def write_sensitivity(config: str | Path, out: str | Path, *,
     from ..design.sensitivity import sensitivity
     from ..io.reports.sensitivity_tables import sensitivity_outputs
 
-    out = check_out(out)
+    out = check_out(out, reads=(("CONFIG", config),))
     cfg = load_config(config, overrides)
     keys, left_out, failed = consistent_keys(cfg)
     if progress is not None:

@@ -96,7 +96,8 @@ def write_simulation(config: str | Path, manoeuvre: str | Path, speed: float,
         Called as ``progress(i, n, "simulating <setting>")`` before each run.
     """
     check_gains(gains)
-    out = check_out(out)
+    out = check_out(out, reads=(("CONFIG", config), ("MANOEUVRE", manoeuvre),
+                                ("--schedule", schedule)))
     plotter = None
     if plots:
         from ..plots.worker import plot_worker

@@ -132,7 +132,7 @@ def write_study(study: str | Path, out: str | Path, *, jobs: int | None = None,
     for option, value, top in (("--jobs", jobs, 1024), ("--chunk-size", chunk_size, 100_000)):
         if value is not None and not 1 <= value <= top:
             raise ConfigError(option, "", f"must be 1-{top}, got {value}")
-    out = check_out(out)
+    out = check_out(out, reads=(("STUDY.yaml", study),))
     address = scheduler_address(scheduler) if scheduler is not None else None
     if not scheduler_timeout > 0:
         from ..errors import EnvironmentSetupError

@@ -217,7 +217,7 @@ def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Over
 
     check_settings(formats=tuple(formats), check_step_kmh=float(check_step_kmh),
                    max_rows=max_rows, c_prefix=c_prefix, cal_prefix=cal_prefix, nan_row=nan_row)
-    out = check_out(out)
+    out = check_out(out, reads=(("CONFIG", config), ("--robust", robust_study)))
     plotter = _start_plotter(2) if plots else None   # imports matplotlib while the sweep runs
     try:
         return _write_sweep(config, out, overrides, formats, plotter, check_step_kmh, refine,

@@ -10,7 +10,10 @@ from pathlib import Path
 from ...errors import OutputError
 from .output_folder import read_manifest, write_manifest
 
-__all__ = ["write_text", "replace_file"]
+__all__ = ["write_text", "replace_file", "check_report_target"]
+
+_REPORT_HEAD = 2048
+"""Bytes of an existing file read to tell whether it is a report tiltgain wrote."""
 
 
 def write_text(path: Path, text: str | bytes) -> None:
@@ -59,3 +62,46 @@ def replace_file(path: str | Path, text: str | bytes) -> None:
             write_manifest(path.parent, [*kept, path.name])
     except OSError as exc:
         raise OutputError(str(path), f"cannot be written ({exc.strerror})") from None
+
+
+def _is_report(path: Path) -> bool:
+    """Whether ``path`` holds a report tiltgain wrote: Markdown whose first line starts with
+    ``### tiltgain ``, or an HTML page titled ``tiltgain ...``."""
+    with open(path, "rb") as fh:
+        head = fh.read(_REPORT_HEAD)
+    if head.startswith(b"### tiltgain "):
+        return True
+    return head.startswith(b"<!DOCTYPE html>") and b"<title>tiltgain " in head
+
+
+def check_report_target(path: str | Path, option: str) -> Path:
+    """Check where a report (one file: ``report --html``/``--markdown``, ``check --report``)
+    is to be written, before anything is computed.
+
+    A report replaces only what tiltgain wrote, like an output folder: the path may be
+    absent, or an earlier report (a file that :func:`_is_report` recognises). Anything else,
+    a table, a vehicle file or a file of the user's, is refused, and so are a folder and a
+    symbolic link.
+
+    Raises
+    ------
+    OutputError
+        Naming ``option`` and the path (exit 2).
+    """
+    path = Path(path)
+    problem = None
+    try:
+        if not str(path).strip() or "\x00" in str(path):
+            problem = "is not a usable file name"
+        elif path.is_symlink():
+            problem = "is a symbolic link; name the file itself"
+        elif path.is_dir():
+            problem = "is a folder; name a file, e.g. report.md"
+        elif path.exists() and not (path.is_file() and _is_report(path)):
+            problem = ("exists and is not a report tiltgain wrote, so it is not replaced: "
+                       "choose another file, or remove it")
+    except OSError as exc:
+        problem = f"cannot be read ({exc.strerror or exc})"
+    if problem:
+        raise OutputError(f"{option} {str(path)[:120]}", problem)
+    return path

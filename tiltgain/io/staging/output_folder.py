@@ -145,13 +145,23 @@ def remove_recorded(folder: Path) -> bool:
     return True
 
 
-def check_out(out_dir: str | Path) -> Path:
+def check_out(out_dir: str | Path,
+              reads: Iterable[tuple[str, str | Path | None]] = ()) -> Path:
     """Check an output folder before anything is computed; returns the folder to write.
 
     The folder may be absent (its nearest existing parent must be a writable folder), empty,
     or an output folder tiltgain wrote (see the module docstring). A symbolic link to a
     folder is followed; a dangling link, a file, the current folder or one of its parents is
-    refused.
+    refused, and so is a folder that holds a file the run reads (``reads``): replacing the
+    folder would remove it.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        The ``--out`` folder.
+    reads : iterable of (str, path or None)
+        The files the run reads, each with the option or argument that names it (e.g.
+        ``("--schedule", path)``); None entries are skipped.
 
     Raises
     ------
@@ -187,12 +197,27 @@ def check_out(out_dir: str | Path) -> Path:
         if not os.access(parent, os.W_OK | os.X_OK):
             raise out_error(out_dir, f"cannot write in {parent} (permission denied)")
         if out_dir.is_dir():
-            problem = replace_problem(out_dir)
+            problem = replace_problem(out_dir) or _reads_problem(out_dir, reads)
             if problem:
                 raise out_error(out_dir, problem)
     except OSError as exc:
         raise out_error(out_dir, f"cannot be used ({exc.strerror or exc})") from None
     return out_dir
+
+
+def _reads_problem(folder: Path, reads: Iterable[tuple[str, str | Path | None]],
+                   ) -> str | None:
+    """Which of the files the run reads ``folder`` holds (at any depth, links followed), if
+    any: replacing the folder would remove it."""
+    inside = os.path.realpath(folder)
+    for label, path in reads:
+        if path is None:
+            continue
+        real = os.path.realpath(path)
+        if os.path.commonpath([inside, real]) == inside:
+            return (f"holds {label} {str(path)[:_SHOW]}, which this run reads, and would be "
+                    "replaced as a whole: choose another --out, or move that file out of it")
+    return None
 
 
 def replace_problem(folder: Path) -> str | None:

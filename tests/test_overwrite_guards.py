@@ -1,0 +1,107 @@
+"""What a run reads is never what it replaces: an --out folder holding the run's own inputs,
+and a report written over a table, a vehicle file or any file that is not an earlier report,
+are refused with exit 2 before anything is written (the files keep their bytes)."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+
+from tiltgain.errors import OutputError
+from tiltgain.io.staging import check_out, check_report_target
+from tiltgain.io.staging.output_folder import write_manifest
+
+ROOT = Path(__file__).resolve().parents[1]
+CLEVER = ROOT / "configs" / "clever.yaml"
+STEP = ROOT / "configs" / "manoeuvres" / "step-ayd.yaml"
+
+
+def _error_line(result) -> str:
+    assert result.exit_code == 2, result.output
+    lines = [line for line in result.output.splitlines() if line.startswith("tiltgain:")]
+    assert len(lines) == 1 and "Traceback" not in result.output, result.output
+    return lines[0]
+
+
+def _bytes(folder: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+@pytest.fixture(scope="module")
+def tables(tmp_path_factory):
+    """A sweep's output folder (csv, h, json), written once."""
+    from typer.testing import CliRunner
+
+    from tiltgain.cli import app
+
+    out = tmp_path_factory.mktemp("t") / "tables"
+    result = CliRunner().invoke(app, ["sweep", str(CLEVER), "--no-plots", "-q", "--format",
+                                      "csv,h,json", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    return out
+
+
+def test_an_out_folder_holding_the_schedule_it_reads_is_refused(cli, tables, tmp_path):
+    out = tmp_path / "victim"
+    shutil.copytree(tables, out)
+    before = _bytes(out)
+    line = _error_line(cli("simulate", CLEVER, STEP, "--speed", "30", "--schedule",
+                           out / "schedule.csv", "--out", out, "--no-plots"))
+    assert "--out" in line and "--schedule" in line
+    assert _bytes(out) == before
+
+
+@pytest.mark.parametrize("linked", [False, True])
+def test_check_out_refuses_a_folder_holding_a_file_the_run_reads(tmp_path, linked):
+    folder = tmp_path / "out"
+    folder.mkdir()
+    (folder / "vehicle.yaml").write_text(CLEVER.read_text())
+    write_manifest(folder, ["vehicle.yaml"])          # recorded: the folder could be replaced
+    read = folder / "vehicle.yaml"
+    if linked:                                         # named through a link from elsewhere
+        (tmp_path / "link.yaml").symlink_to(read)
+        read = tmp_path / "link.yaml"
+    with pytest.raises(OutputError, match="CONFIG"):
+        check_out(folder, reads=(("CONFIG", read),))
+    assert check_out(folder, reads=(("CONFIG", CLEVER), ("--schedule", None))) == folder
+
+
+@pytest.mark.parametrize("option,name", [("--markdown", "schedule.csv"),
+                                         ("--html", "schedule.json"),
+                                         ("--markdown", ".tiltgain-manifest.json")])
+def test_a_report_over_a_table_is_refused(cli, tables, tmp_path, option, name):
+    folder = tmp_path / "r"
+    shutil.copytree(tables, folder)
+    before = _bytes(folder)
+    line = _error_line(cli("report", folder, option, folder / name))
+    assert option in line and name in line
+    assert _bytes(folder) == before
+    assert cli("check", CLEVER, "--against", folder).exit_code == 0
+
+
+def test_a_report_over_a_vehicle_file_or_a_folder_is_refused(cli, tables, tmp_path):
+    victim = tmp_path / "victim.yaml"
+    shutil.copy(CLEVER, victim)
+    assert "--markdown" in _error_line(cli("report", tables, "--markdown", victim))
+    assert "--html" in _error_line(cli("report", tables, "--html", tmp_path))
+    assert victim.read_bytes() == CLEVER.read_bytes()
+    line = _error_line(cli("check", CLEVER, "--against", tables, "--report", victim))
+    assert "--report" in line and victim.read_bytes() == CLEVER.read_bytes()
+    same = tmp_path / "both.html"
+    assert "same file" in _error_line(cli("report", tables, "--html", same, "--markdown", same))
+    assert not same.exists()
+
+
+def test_an_earlier_report_is_replaced(cli, tables, tmp_path):
+    md, html = tmp_path / "r.md", tmp_path / "r.html"
+    for _ in range(2):                              # the second run replaces the first's
+        result = cli("report", tables, "--html", html, "--markdown", md)
+        assert result.exit_code == 0, result.output
+    assert md.read_text().startswith("### tiltgain ") and "<title>tiltgain " in html.read_text()
+    for name in ("c.md", "c.html"):
+        for _ in range(2):
+            result = cli("check", CLEVER, "--against", tables, "--report", tmp_path / name)
+            assert result.exit_code == 0, result.output
+    assert check_report_target(tmp_path / "absent.md", "--report") == tmp_path / "absent.md"
