@@ -105,3 +105,22 @@ def test_an_earlier_report_is_replaced(cli, tables, tmp_path):
             result = cli("check", CLEVER, "--against", tables, "--report", tmp_path / name)
             assert result.exit_code == 0, result.output
     assert check_report_target(tmp_path / "absent.md", "--report") == tmp_path / "absent.md"
+
+
+def test_an_out_that_is_a_loop_of_links_says_so(cli, tmp_path):
+    (tmp_path / "a").symlink_to(tmp_path / "b")
+    (tmp_path / "b").symlink_to(tmp_path / "a")
+    line = _error_line(cli("sweep", CLEVER, "--no-plots", "--out", tmp_path / "a"))
+    assert "--out" in line and "loop" in line
+
+
+def test_validate_lists_each_assumption_on_one_line_and_names_a_bad_character(cli, tmp_path):
+    vehicle = tmp_path / "v.yaml"
+    vehicle.write_text(f"extends: {CLEVER}\nlateral:\n  sigma_r:\n    value: 0.45 m\n"
+                       "    assumed: |\n      two\n      lines\n", encoding="utf-8")
+    result = cli("validate", vehicle)
+    assert result.exit_code == 0, result.output
+    assert "  assumed lateral.sigma_r: two lines" in result.output.splitlines()
+    vehicle.write_text(f'extends: {CLEVER}\nname: "a\\tb"\n', encoding="utf-8")
+    line = _error_line(cli("validate", vehicle))
+    assert "name" in line and "U+0009" in line

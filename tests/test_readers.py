@@ -131,6 +131,17 @@ def test_pandas_reads_floats(outputs, name):
 
 
 @pytest.mark.slow
+def test_the_disagree_column_is_text_when_every_speed_agrees(tmp_path):
+    """sensitivity.csv's ``disagree`` is text in every file: ``none`` where the two steps
+    agree at every speed (a column of empty cells is read as numbers)."""
+    pandas = pytest.importorskip("pandas", reason="pandas is not installed "
+                                 "(pip install '.[test]')")
+    run("sensitivity", CLEVER, "--out", tmp_path / "s", "--no-plots", "-q", "--speeds", "30")
+    frame = pandas.read_csv(tmp_path / "s" / "sensitivity.csv")
+    assert frame["disagree"].dtype.kind == "O" and frame["disagree"].notna().all()
+
+
+@pytest.mark.slow
 def test_polars_concatenates_tables_of_different_vehicles_and_grids(outputs):
     polars = pytest.importorskip("polars", reason="polars is not installed "
                                  "(pip install '.[test]')")

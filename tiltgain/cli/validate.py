@@ -23,7 +23,7 @@ def command(config: ConfigArg, set_: SetOpt = None) -> None:
         cfg = validate_vehicle(config, given)
     typer.echo(f"{Path(config)}: ok ({cfg.name}; {len(cfg.sweep.speeds)} speeds)")
     for key, reason in cfg.assumptions.items():
-        typer.echo(f"  assumed {key}: {reason}")
+        typer.echo(f"  assumed {key}: {' '.join(str(reason).split())}")   # one line each
     for key, value in cfg.overrides.items():
         typer.echo(f"  from the command line {key} = {value}")
     for note in cfg.notes:

@@ -238,10 +238,14 @@ def parse_config(data: Any, source: str, overrides: Iterable[Override] = ()) -> 
     if len(name.strip()) > MAX_NAME_LENGTH or not name.strip().isprintable():
         # every output carries the name: printable text of bounded length (each writer
         # escapes it for its format as well)
+        bad = next((c for c in name.strip() if not c.isprintable()), None)
+        what = (f"{len(name.strip())} characters" if bad is None else
+                f"a character that is not printable, U+{ord(bad):04X} ({bad!r}), at "
+                f"position {name.index(bad) + 1}")
         raise ConfigError(where_in(source, data, "name"), "name",
                           f"must be printable text of at most {MAX_NAME_LENGTH} characters "
                           "(no control characters, line breaks or invisible format "
-                          f"characters), got {len(name)} characters")
+                          f"characters), got {what}")
 
     assumptions: dict[str, str] = {}
     applied: dict[str, str] = {}

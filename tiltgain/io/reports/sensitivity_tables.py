@@ -33,7 +33,8 @@ def sensitivity_csv(sens: Sensitivity) -> str:
 
     Columns: ``parameter, symbol, unit, value, assumed, influence, e_<speed>..., disagree``;
     ``disagree`` lists the speeds where the two step sizes disagree as text (``020kmh;030kmh``,
-    as the column names), so that the column is text in every file.
+    as the column names), ``none`` where they agree at every speed, so that the column is
+    text in every file (never all empty, which readers take for numbers).
     A cell is empty where a perturbed vehicle's linear model is unstable (no derivative).
     """
     lines = [",".join(_columns(sens))]
@@ -47,7 +48,7 @@ def sensitivity_csv(sens: Sensitivity) -> str:
                                float_text(sens.influence[p]),
                                *("" if u else float_text(x)
                                  for x, u in zip(sens.elasticity[p], unstable[p], strict=True)),
-                               bad]))
+                               bad or "none"]))
     return "\n".join(lines) + "\n"
 
 

@@ -19,6 +19,7 @@ This module holds that rule and the names of the hidden folders next to ``--out`
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import os
@@ -176,9 +177,14 @@ def check_out(out_dir: str | Path,
             raise out_error(out_dir, "has a name longer than 255 bytes, which no file system "
                                      "takes")
         if out_dir.is_symlink():
-            if not out_dir.exists():
+            try:
+                os.stat(out_dir)
+            except OSError as exc:
+                if exc.errno == errno.ELOOP:
+                    raise out_error(out_dir, "is a symbolic link that leads back to itself "
+                                             "(a loop of links)") from None
                 raise out_error(out_dir, f"is a symbolic link to {os.readlink(out_dir)}, "
-                                         "which does not exist")
+                                         "which does not exist") from None
             out_dir = Path(os.path.realpath(out_dir))
         if out_dir.exists() and not out_dir.is_dir():
             raise out_error(out_dir, "exists and is not a folder")

@@ -184,6 +184,7 @@ def _signals_held() -> Iterator[None]:
 def write_problem(exc: OSError, folder: Path) -> str | None:
     """The words for a write into ``folder`` that failed with ``exc``: no space (a full disk,
     a quota, a file size limit) or no permission; None for any other error."""
+    folder = Path(os.path.abspath(folder))   # "into .", for --out keep, says little
     if exc.errno == errno.EFBIG:
         return (f"cannot be written: {exc.strerror or 'file too large'} while writing into "
                 f"{folder} (a limit on the size of a file: ulimit -f, or the file system's)")
