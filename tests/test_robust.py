@@ -297,3 +297,44 @@ def test_sweep_robust_refuses_refine_in_one_line(tmp_path):
     assert "--refine" in result.output and "--robust" in result.output
     assert len(result.output.strip().splitlines()) == 1
     assert not out.exists()
+
+
+def test_a_study_s_vehicle_must_be_the_vehicle_it_is_run_on(tmp_path):
+    """A study's ``vehicle:`` is its base vehicle file: with ``--robust`` beside another
+    CONFIG, or naming a missing file, the run is refused (exit 2, naming the study file and
+    the key), for ``sweep`` and ``check`` alike; the same file, however written, is that file."""
+    from tiltgain.io.inputs.vehicle_file import load_config
+
+    other = tmp_path / "other.yaml"
+    other.write_text(CLEVER.read_text(encoding="utf-8"), encoding="utf-8")
+    body = ("method: random\nsamples: 2\nseed: 1\n"
+            "parameters:\n  lateral.sigma_f: {uniform: [0.1 m, 0.25 m]}\n")
+    runner = CliRunner()
+    good = tmp_path / "good.yaml"
+    good.write_text(f"name: s\n{body}", encoding="utf-8")
+    tables = tmp_path / "tables"
+    made = runner.invoke(app, ["sweep", str(CLEVER), "--robust", str(good), "--out",
+                               str(tables), "--no-plots", "-q"])
+    assert made.exit_code == 0, made.output
+    for named in (other, tmp_path / "missing.yaml"):
+        study = tmp_path / "s.yaml"
+        study.write_text(f"name: s\nvehicle: {named.name}\n{body}", encoding="utf-8")
+        out = tmp_path / "out"
+        for args in (["sweep", str(CLEVER), "--robust", str(study), "--out", str(out),
+                      "--no-plots"],
+                     ["check", str(CLEVER), "--against", str(tables), "--robust",
+                      str(study)]):
+            result = runner.invoke(app, args)
+            assert result.exit_code == 2, (args, result.output)
+            line = result.output.strip()
+            assert len(line.splitlines()) == 1 and "s.yaml" in line and "vehicle" in line
+            assert str(named) in line
+            assert not out.exists()
+    base = load_config(CLEVER)
+    again = tmp_path / "again.yaml"   # CLEVER itself, by a path through another folder
+    again.write_text(f"name: s\nvehicle: {CLEVER.parent / '..' / 'golden' / CLEVER.name}\n"
+                     + body, encoding="utf-8")
+    assert load_study(again, base=base).base is base
+    without = tmp_path / "without.yaml"
+    without.write_text("name: s\n" + body, encoding="utf-8")
+    assert load_study(without, base=base).base is base

@@ -17,13 +17,16 @@
       - {manoeuvre: ../manoeuvres/severe-step.yaml, speed: 30 km/h, gain: 0.4 rad/rad}
 
 Every value carries its parameter's unit, exactly as in the vehicle file. ``tiltgain sweep
-CONFIG --robust STUDY.yaml`` uses CONFIG as the base vehicle and ignores ``vehicle``.
+CONFIG --robust STUDY.yaml`` (and ``check --robust``) uses CONFIG as the base vehicle, with its
+overrides; a study that names a ``vehicle`` must name CONFIG's own file (the same file, however
+the path is written), else it is an error naming the study file and ``vehicle``.
 Every problem is a one-line ConfigError naming the file, line, key and problem.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import os
 import re
 from pathlib import Path
 from typing import Any
@@ -109,6 +112,7 @@ def load_study(path: str | Path, base: Config | None = None) -> StudySpec:
     path : str or Path
     base : Config, optional
         The base vehicle (``sweep CONFIG --robust``); default: the file's ``vehicle`` key.
+        Where both are given, ``vehicle`` must name the file ``base`` was read from.
 
     Returns
     -------
@@ -136,6 +140,8 @@ def load_study(path: str | Path, base: Config | None = None) -> StudySpec:
                               "the study file)")
         base = load_config(referenced_file(where_in(source, data, "vehicle"), "vehicle",
                                            data["vehicle"], here))
+    elif "vehicle" in data:
+        _same_vehicle(where_in(source, data, "vehicle"), data["vehicle"], here, base)
     method = data.get("method", "sobol")
     if method not in METHODS:
         raise ConfigError(where_in(source, data, "method"), "method",
@@ -189,6 +195,19 @@ def load_study(path: str | Path, base: Config | None = None) -> StudySpec:
     return StudySpec(name=" ".join(name.split()), base=base, parameters=parameters,
                      variants=tuple(variants), method=method, samples=samples, seed=seed,
                      grid_points=points, checks=checks, source=source)
+
+
+def _same_vehicle(where: str, text: Any, here: Path, base: Config) -> None:
+    """A study's ``vehicle`` beside a base given on the command line must name its file."""
+    named = referenced_file(where, "vehicle", text, here)
+    try:
+        same = os.path.samefile(named, base.source)
+    except (OSError, ValueError):
+        same = False
+    if not same:
+        raise ConfigError(where, "vehicle", f"names {os.path.abspath(named)}, but the base "
+                          f"vehicle given is {os.path.abspath(base.source)}: a study is run on "
+                          "the vehicle it names (remove vehicle: to run it on any vehicle file)")
 
 
 def _checks(data: Any, source: str, here: Path) -> tuple[Check, ...]:
