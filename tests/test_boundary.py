@@ -147,3 +147,27 @@ def test_terminal_summary_names_where_it_fails(cli, tmp_path):
                      r"fails 10-29 km/h; passes 30-120 km/h", result.output)
     assert re.search(r"^feasibility boundary: V\* = 27\.9\d* km/h, K\* = 0\.\d+ ", result.output,
                      re.M)
+
+
+def test_the_help_of_infeasible_says_what_hold_holds(grids):
+    """A single vehicle's held rows carry K* at V*, not the gain of the nearest table speed
+    that meets the criterion (the robust rule): each command's --help says its own rule."""
+    import typer.main
+
+    from tiltgain.cli import app
+
+    s = grids[10]
+    nearest_ok = next(r.K_dtheta for r in s.rows if r.status == "ok")
+    assert all(r.K_dtheta == pytest.approx(s.boundary.gain, abs=1e-9)
+               and r.K_dtheta != pytest.approx(nearest_ok, abs=1e-6)
+               for r in s.rows if r.status == "held")
+    group = typer.main.get_command(app)
+    for name in ("sweep", "check", "show", "compare"):
+        command = group.commands[name]  # type: ignore[attr-defined]
+        text = " ".join(next(p.help for p in command.params if p.name == "infeasible").split())
+        single, _, robust = text.partition("--robust")
+        assert "feasibility boundary V*" in single and "nearest" not in single.replace(
+            "V* nearest the row", ""), (name, text)
+        takes_robust = any(p.name == "robust" for p in command.params)
+        assert bool(robust) == takes_robust, name
+        assert not robust or "common gain of the nearest" in robust, name

@@ -26,7 +26,8 @@ if TYPE_CHECKING:
 
 __all__ = ["ConfigArg", "ManoeuvreArg", "OutOpt", "QuietOpt", "NoPlotsOpt", "SteerDemandOpt",
            "CriterionOpt", "BandOpt", "SpeedsOpt", "TolDbOpt", "KMaxOpt", "InfeasibleOpt",
-           "PointsPerDecadeOpt", "ActuatorOpt", "FreqRangeOpt", "SetOpt", "overrides",
+           "RobustInfeasibleOpt", "PointsPerDecadeOpt", "ActuatorOpt", "FreqRangeOpt", "SetOpt",
+           "overrides",
            "naming_vehicle_file", "parse_formats", "check_speed",
            "check_out", "time_limit"]
 
@@ -70,11 +71,24 @@ KMaxOpt = Annotated[Optional[float], typer.Option(
     "--k-max", metavar="K",
     help="Largest steering gain the optimiser may choose [rad/rad]. "
          "[default: from the file]")]
-InfeasibleOpt = Annotated[Optional[str], typer.Option(
-    "--infeasible", metavar="|".join(INFEASIBLE_POLICIES),
-    help="Rows where no gain meets the criterion: 'hold' the gain of the nearest speed "
-         "that meets it (status held), write the 'least-rise' gain (status least-rise; "
-         "may be k_max), or 'fail' (exit 1, no table). [default: from the file]")]
+
+
+def _infeasible(hold: str) -> Any:
+    """The ``--infeasible`` option, its 'hold' told as the command holds (docs/optimiser.md,
+    docs/scale.md)."""
+    return typer.Option(
+        "--infeasible", metavar="|".join(INFEASIBLE_POLICIES),
+        help=f"Rows where no gain meets the criterion: 'hold' {hold} (status held), write "
+             "the 'least-rise' gain (status least-rise; may be k_max), or 'fail' (exit 1, "
+             "no table). [default: from the file]")
+
+
+_HOLD = ("K*, the gain at the feasibility boundary V* nearest the row (the speed, found "
+         "between the table's, where a gain starts to meet it)")
+InfeasibleOpt = Annotated[Optional[str], _infeasible(_HOLD)]
+RobustInfeasibleOpt = Annotated[Optional[str], _infeasible(
+    _HOLD + "; with --robust, the common gain of the nearest table speed that has one")]
+"""``--infeasible`` of the commands that take ``--robust`` (sweep, check)."""
 PointsPerDecadeOpt = Annotated[Optional[int], typer.Option(
     "--points-per-decade", metavar="N",
     help="Density of the log-spaced frequency grid. [default: from the file]")]
