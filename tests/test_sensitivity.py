@@ -182,3 +182,15 @@ def test_unstable_perturbed_vehicle_is_reported_not_counted_as_zero(tmp_path):
     assert result.exit_code == 0, result.output
     note = next(x for x in result.output.splitlines() if "model is unstable for" in x)
     assert "lateral.sigma_r at 10 km/h" in note and "left empty" in note
+
+
+def test_infeasible_is_not_an_option_of_sensitivity(tmp_path):
+    """The elasticity is always of the optimiser's own gain (docs/scale.md), whatever
+    sweep.infeasible says: --infeasible is refused (exit 2, nothing written), not ignored."""
+    for policy in ("fail", "hold", "least-rise"):
+        out = tmp_path / policy
+        result = run("sensitivity", CLEVER, "--infeasible", policy, "--speeds", "30",
+                     "--no-plots", "--out", out)
+        assert result.exit_code == 2, result.output
+        assert "--infeasible" in result.output and len(result.output.strip().splitlines()) == 1
+        assert not out.exists()
