@@ -338,3 +338,26 @@ def test_a_study_s_vehicle_must_be_the_vehicle_it_is_run_on(tmp_path):
     without = tmp_path / "without.yaml"
     without.write_text("name: s\n" + body, encoding="utf-8")
     assert load_study(without, base=base).base is base
+
+
+@pytest.mark.parametrize(("key", "spread", "block"), [
+    ("suspension.K_s", "[100 N/m, 200 N/m]", "roll stiffness"),
+    ("lateral.C_alpha_r", "[100 N/rad, 200 N/rad]", "lateral dynamics")])
+def test_unstable_sampled_vehicles_are_a_model_failure(tmp_path, key, spread, block):
+    """Sampled vehicles whose linear model is unstable leave their speeds undecided: that is
+    exit 3 naming the unstable model (as a sweep of such a vehicle), not exit 1 'no gain'."""
+    study = tmp_path / "s.yaml"
+    study.write_text(f"name: s\nmethod: random\nsamples: 3\nseed: 1\n"
+                     f"parameters:\n  {key}: {{uniform: {spread}}}\n", encoding="utf-8")
+    out = tmp_path / "out"
+    runner = CliRunner()
+    robust = runner.invoke(app, ["sweep", str(CLEVER), "--robust", str(study), "--out",
+                                 str(out), "--no-plots", "-q"])
+    single = runner.invoke(app, ["sweep", str(CLEVER), "--set", f"{key}=150", "--out",
+                                 str(out), "--no-plots", "-q"])
+    assert single.exit_code == 3 and block in single.output, single.output
+    assert robust.exit_code == 3, robust.output
+    line = robust.output.strip()
+    assert len(line.splitlines()) == 1 and "unstable" in line and block in line
+    assert "s.yaml" in line and key in line
+    assert not out.exists()

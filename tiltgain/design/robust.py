@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from ..config import Config
-from ..errors import ConfigError
+from ..errors import ConfigError, ModelError
 from ..linear.controller import controller_gains, demand_gains
 from ..linear.param_set import FloatArray, ParamSet
 from ..linear.rational import BoolArray
@@ -262,7 +262,8 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
     vehicle) (status ``held``; the table's
     ``criterion_excess_db`` is the worst over all vehicles at that gain), ``least-rise`` the
     common gain of least worst excess, ``fail`` (or ``hold`` with no such speed) leaves them
-    ``infeasible`` (no table is written). The :class:`RobustRow` keeps the per-speed truth: the
+    ``infeasible`` (no table is written; where vehicles are unstable at such a speed that is
+    a ModelError naming the first of them). The :class:`RobustRow` keeps the per-speed truth: the
     least worst common gain, status ``infeasible``, its limiting vehicle; ``table_gain`` and
     ``table_status`` say what the table holds.
 
@@ -282,6 +283,11 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
     Returns
     -------
     Robust
+
+    Raises
+    ------
+    ModelError
+        A speed left infeasible where the linear model of sampled vehicles is unstable.
     """
     s = config.sweep
     if s.criterion not in ("no-rise", "below-demand", "monotone"):  # pragma: no cover
@@ -292,6 +298,7 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
     found, reports = [], []
     stacked: dict[float, Callable[[float], float]] = {}
     loops: dict[float, tuple[Callable[[float], BoolArray], BoolArray]] = {}
+    unstable_at: dict[float, tuple[int, int]] = {}   # speed -> (how many, the first vehicle)
     for step, speed in enumerate(s.speeds_ms, start=1):
         if progress is not None:
             progress(step, len(s.speeds_ms), f"{ms_to_kmh(speed):g} km/h, {n_vehicles} "
@@ -326,6 +333,8 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
             reports.append(f"{kmh:g} km/h: the linear model of {unstable.size} vehicles is "
                            f"unstable (first: vehicle {int(unstable[0])}); they are left out "
                            "of the common gain and the row is marked infeasible")
+        if unstable.size:
+            unstable_at[speed] = (unstable.size, int(unstable[0]))
         found.append((speed, kmh, gain, feasible, rise, limiting, status))
         if status == "ok":   # only the speeds the policy may hold are measured again
             del stacked[speed]
@@ -360,6 +369,11 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
                 reports.append(f"{kmh:g} km/h: left undecided ({why}); no table is written")
         table.append((t_gain, t_status, t_rise))
         rows.append((speed, kmh, gain, status, limiting, rise))
+    undecided = [speed for (speed, *_), (_, t_status, _) in zip(found, table, strict=True)
+                 if t_status == "infeasible" and speed in unstable_at]
+    if undecided:   # no table for want of a usable model, not of a gain: a model failure
+        _raise_unstable(spec, samples, freq, undecided[0], *unstable_at[undecided[0]],
+                        n_vehicles)
     nominal, schedule_rows_ = _nominal_rows(config, freq, table)
     out = tuple(RobustRow(speed_kmh=kmh, gain=gain, status=status, limiting_vehicle=limiting,
                           limiting_label=_label(samples, limiting),
@@ -370,6 +384,22 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
                         reports=tuple(reports))
     return Robust(schedule=schedule, rows=out, n_vehicles=n_vehicles,
                   study_digest=spec.digest())
+
+
+def _raise_unstable(spec: StudySpec, samples: Samples, freq: FloatArray, speed: float,
+                    count: int, vehicle: int, n_vehicles: int) -> None:
+    """Raise the ModelError of a speed left undecided where sampled vehicles are unstable,
+    naming the first of them and its unstable block as a sweep of that vehicle would."""
+    _, p = next(vehicle_groups(spec, samples, np.array([vehicle - 1])))
+    what = "its linear model is unstable"
+    try:
+        check_open_loop(open_loop(model_blocks(p, np.array([speed])), freq, with_dfz=False))
+    except ModelError as exc:
+        what = str(exc)
+    raise ModelError(f"--robust {spec.source}: at {ms_to_kmh(speed):g} km/h the linear model "
+                     f"of {count} of {n_vehicles} vehicles is unstable, so no robust gain can "
+                     f"be decided there; the first, vehicle {vehicle} "
+                     f"({_label(samples, vehicle)}): {what}")
 
 
 def _nominal_rows(config: Config, freq: FloatArray,
