@@ -202,3 +202,39 @@ def test_a_band_given_with_set_reads_as_the_file_writes_it(clever_path, text):
     """``--set sweep.plot_band=...`` takes the form the file uses, with or without brackets."""
     cfg = load_config(clever_path, [Override("sweep.plot_band", text)])
     assert cfg.sweep.plot_band == (0.02, 5.0)
+
+
+MALFORMED = [  # (key, value): each is refused, in the file and with --set
+    ("sweep.speeds", "10,,20 km/h"), ("sweep.speeds", ",10 km/h"),
+    ("sweep.speeds", "10,20,km/h"), ("sweep.speeds", "10 20 km/h"),
+    ("sweep.speeds", "10:120:1_0 km/h"), ("sweep.speeds", "١٠, 20 km/h"),
+    ("lateral.m", "٤١٠ kg"), ("lateral.m", "４０８ kg"), ("lateral.m", "4_08 kg"),
+    ("sweep.points_per_decade", "١٠٠"),
+]
+
+
+@pytest.mark.parametrize(("key", "value"), MALFORMED)
+def test_malformed_numbers_and_lists_are_refused_naming_the_key(edited_file, clever_path,
+                                                                key, value):
+    """A list item left empty, two numbers without a comma, a digit of another script
+    (float() takes '٤١٠' as 410) or a '_' in a number: exit 2 naming the key, never a value."""
+    section, name = key.split(".")
+    old = {"sweep.speeds": "  speeds: 10:120:10 km/h", "lateral.m": "  m: 408 kg ",
+           "sweep.points_per_decade": "    value: 100\n"}[key]
+    new = (f"    value: {value}\n" if key.endswith("decade")
+           else f"  {name}: '{value}' ")
+    path = edited_file((old, new))
+    with pytest.raises(ConfigError) as info:
+        load_config(path)
+    assert str(info.value).startswith(str(path)) and f" {key}: " in str(info.value)
+    with pytest.raises(ConfigError) as info:
+        load_config(clever_path, [Override(key, value, "--set")])
+    assert str(info.value).startswith(f"--set: {key}: ")
+
+
+@pytest.mark.parametrize(("value", "speeds"), [
+    ("10, 20 km/h", (10.0, 20.0)), ("10,20km/h", (10.0, 20.0)), ("30", (30.0,)),
+    (" 10 : 30 : 10 km/h", (10.0, 20.0, 30.0)), ("1e1, 2.5E1 km/h", (10.0, 25.0))])
+def test_well_formed_speed_lists_still_read(clever_path, value, speeds):
+    cfg = load_config(clever_path, [Override("sweep.speeds", value, "--set")])
+    assert cfg.sweep.speeds == speeds

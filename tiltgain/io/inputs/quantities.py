@@ -15,9 +15,14 @@ from .yaml_reader import shorten
 
 __all__ = ["format_value", "parse_quantity", "parse_number", "parse_bounded"]
 
-_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|[-+]?\.?(?:nan|inf(?:inity)?)"
+_NUMBER = (r"[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?"
+           r"|[-+]?\.?(?:nan|inf(?:inity)?)")
+"""A number as the files write one: ASCII digits only (float() also takes other scripts'
+digits, ``١٠``, and ``1_0``), a point, an exponent; ``nan``/``inf`` are matched to be refused
+by name."""
 _LONGEST = 100   # characters of a value; longer text is refused before it is parsed
-_QUANTITY = re.compile(rf"^\s*({_NUMBER})(?![\d.])\s*(.*?)\s*$", re.IGNORECASE)
+_QUANTITY = re.compile(rf"^\s*({_NUMBER})(?![0-9.])\s*(.*?)\s*$", re.IGNORECASE)
+_PLAIN = re.compile(rf"\s*({_NUMBER})\s*", re.IGNORECASE)
 
 
 
@@ -27,7 +32,7 @@ def format_value(x: float) -> str:
 
 
 def parse_number(text: Any) -> float | None:
-    """A plain number (int, float or numeric text) as float, or None."""
+    """A plain number (int, float or numeric text in ASCII digits) as float, or None."""
     if isinstance(text, bool):
         return None
     if isinstance(text, (int, float)):
@@ -36,12 +41,10 @@ def parse_number(text: Any) -> float | None:
         except OverflowError:      # an integer beyond the float range (copysign would
             return math.inf if text > 0 else -math.inf   # convert it too, and overflow)
     if isinstance(text, str):
-        if len(text) > _LONGEST:
-            return None
-        try:
-            return float(text.strip())
-        except ValueError:
-            return None
+        m = _PLAIN.fullmatch(text) if len(text) <= _LONGEST else None
+        if m is None or m.group(1).startswith((".", "+.", "-.")) and "n" in m.group(1).lower():
+            return None   # not ASCII number text, or YAML's .nan/.inf as text
+        return float(m.group(1))
     return None
 
 

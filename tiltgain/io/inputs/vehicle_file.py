@@ -69,27 +69,29 @@ def _parse_speeds(raw: Any, bare_ok: bool) -> tuple[tuple[float, ...] | None, st
         text = text[: -len("km/h")].strip()
     elif not bare_ok:
         return None, f"needs its unit: {usage}"
-    try:
-        if ":" in text:
-            parts = [float(p) for p in text.split(":")]
-            if len(parts) != 3:
-                return None, f"{usage}, got {shorten(raw)}"
-            start, stop, step = parts
-            if not all(math.isfinite(p) for p in parts) or step <= 0 or stop < start:
-                return None, f"needs start <= stop and step > 0, got {shorten(raw)}"
-            count = (stop - start) / step
-            if not count < MAX_SPEEDS:
-                return None, (f"gives {format_value(count + 1)} speeds; at most {MAX_SPEEDS} "
-                              "are allowed")
-            n = int(math.floor(count + 1e-9)) + 1
-            speeds = tuple(round(start + i * step, 9) for i in range(n))
-        else:
-            items = text.replace(",", " ").split()
-            if len(items) > MAX_SPEEDS:
-                return None, f"gives {len(items)} speeds; at most {MAX_SPEEDS} are allowed"
-            speeds = tuple(float(p) for p in items)
-    except ValueError:
+    if not text:
+        return None, "needs at least one speed"
+    sep = ":" if ":" in text else ","   # one separator; every item between two is a number
+    numbers = [parse_number(p) if p.strip() else None for p in text.split(sep)]
+    if any(x is None for x in numbers):   # an empty item, two numbers without a comma, ...
         return None, f"{usage}, got {shorten(raw)}"
+    parts = [float(x) for x in numbers if x is not None]
+    if sep == ":":
+        if len(parts) != 3:
+            return None, f"{usage}, got {shorten(raw)}"
+        start, stop, step = parts
+        if not all(math.isfinite(p) for p in parts) or step <= 0 or stop < start:
+            return None, f"needs start <= stop and step > 0, got {shorten(raw)}"
+        count = (stop - start) / step
+        if not count < MAX_SPEEDS:
+            return None, (f"gives {format_value(count + 1)} speeds; at most {MAX_SPEEDS} "
+                          "are allowed")
+        n = int(math.floor(count + 1e-9)) + 1
+        speeds = tuple(round(start + i * step, 9) for i in range(n))
+    else:
+        if len(parts) > MAX_SPEEDS:
+            return None, f"gives {len(parts)} speeds; at most {MAX_SPEEDS} are allowed"
+        speeds = tuple(parts)
     if not speeds:
         return None, "needs at least one speed"
     lo, hi = SPEED_RANGE_KMH
@@ -149,7 +151,7 @@ def _parse_value(field: dataclasses.Field[Any], raw: Any, bare_ok: bool) -> tupl
             return None, f"expected a plain number, got {shorten(raw)}"
         return x, meta["bound"].violation(x)
     if kind == "integer":
-        if isinstance(raw, str) and re.fullmatch(r"\s*\d{1,12}\s*", raw):
+        if isinstance(raw, str) and re.fullmatch(r"\s*[0-9]{1,12}\s*", raw):
             raw = int(raw)
         if isinstance(raw, bool) or not isinstance(raw, int):
             return None, f"expected a whole number, got {shorten(raw)}"
