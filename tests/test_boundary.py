@@ -171,3 +171,34 @@ def test_the_help_of_infeasible_says_what_hold_holds(grids):
         takes_robust = any(p.name == "robust" for p in command.params)
         assert bool(robust) == takes_robust, name
         assert not robust or "common gain of the nearest" in robust, name
+
+
+def test_refine_stopped_by_max_rows_says_so_and_writes_no_note(grids, tmp_path):
+    """--refine on a 12-row table with --max-rows 12 cannot put a breakpoint at V*: the run
+    says so where the notes are printed (not into the tables), and the rows are unrefined."""
+    from typer.testing import CliRunner
+
+    from tiltgain.cli import app
+
+    plain = grids[10]
+    assert len(plain.rows) == 12 and plain.printed == ()
+    stopped = sweep(plain.config, refine=True, max_rows=12)
+    assert stopped.rows == plain.rows
+    assert len(stopped.printed) == 1 and "--max-rows 12" in stopped.printed[0]
+    assert sweep(plain.config, refine=True, max_rows=13).printed == ()
+    outs = {}
+    runner = CliRunner()
+    for name, extra in (("plain", ["--max-rows", "12"]),
+                        ("refine", ["--refine", "--max-rows", "12"])):
+        outs[name] = tmp_path / name
+        result = runner.invoke(app, ["sweep", str(CLEVER), "--no-plots", "--out",
+                                     str(outs[name]), *extra])
+        assert result.exit_code == 0, result.output
+        assert (name == "refine") == ("note: --refine added no breakpoint" in result.output)
+    # the tables differ only where they record the settings (refine): the rows are the
+    # same, and the note is printed, not written
+    data = [json.loads((outs[n] / "schedule.json").read_text(encoding="utf-8"))
+            for n in ("plain", "refine")]
+    assert data[0]["rows"] == data[1]["rows"] and data[0]["reports"] == data[1]["reports"]
+    for f in outs["refine"].iterdir():
+        assert b"added no breakpoint" not in f.read_bytes(), f.name

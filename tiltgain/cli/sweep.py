@@ -165,7 +165,7 @@ def _report(run: SweepRun, quiet: bool) -> None:
         typer.echo(schedule_table(run.schedule))
         if run.robust is not None and not run.schedule.undecided:
             typer.echo(robust_table(run.robust))
-        for report in run.schedule.reports:
+        for report in (*run.schedule.reports, *run.schedule.printed):
             typer.echo(f"note: {report}", err=True)
     if run.schedule.undecided:
         typer.echo(f"tiltgain: {undecided_text(run.schedule)}; no table written", err=True)

@@ -145,6 +145,9 @@ class Schedule:
         there; :attr:`boundary` is V*.
     boundaries_searched : bool
         Whether ``boundaries`` were searched (a sweep's schedule; not a robust one's).
+    printed : tuple of str
+        Notes on what an option of the run did not do (``--refine`` stopped by
+        ``--max-rows`` before V*), printed after ``reports`` but not written into the tables.
     """
 
     config: Config
@@ -154,6 +157,7 @@ class Schedule:
     check: BetweenCheck | None = None
     boundaries: tuple[Boundary, ...] = ()
     boundaries_searched: bool = False
+    printed: tuple[str, ...] = ()
 
     @property
     def feasible_from(self) -> FeasibleFrom:

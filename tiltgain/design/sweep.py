@@ -267,13 +267,19 @@ def sweep(config: Config, check_step_kmh: float = 1.0, refine: bool = False,
     added: list[float] = []
     rows, reports, boundaries = _design(config, plant, design)
     star = boundaries[0] if boundaries and boundaries[0].infeasible_side == "below" else None
-    if refine and star is not None and len(rows) < max_rows:
+    printed: list[str] = []
+    if refine and star is not None:
         at = _written_up(star.speed_kmh)
         if rows[0].speed_kmh < at < rows[-1].speed_kmh and all(
                 _written(r.speed_kmh) != at for r in rows):
-            added.append(at)
-            design = np.unique(np.concatenate([design, kmh_to_ms(np.array([at]))]))
-            rows, reports, boundaries = _design(config, plant, design)
+            if len(rows) < max_rows:
+                added.append(at)
+                design = np.unique(np.concatenate([design, kmh_to_ms(np.array([at]))]))
+                rows, reports, boundaries = _design(config, plant, design)
+            else:
+                printed.append(f"--refine added no breakpoint at V* = {star.speed_kmh:g} km/h: "
+                               f"the table already has {len(rows)} rows (--max-rows "
+                               f"{max_rows})")
     while True:
         check = (between_check(config, rows, freq, check_step_kmh, added, plant)
                  if checking else None)
@@ -288,7 +294,8 @@ def sweep(config: Config, check_step_kmh: float = 1.0, refine: bool = False,
     if check is not None:
         reports.append(check_note(config, check, refine, len(rows), max_rows))
     return Schedule(config=config, freq_hz=freq, rows=tuple(rows), reports=tuple(reports),
-                    check=check, boundaries=boundaries, boundaries_searched=True)
+                    check=check, boundaries=boundaries, boundaries_searched=True,
+                    printed=tuple(printed))
 
 
 def _written(kmh: float) -> float:
