@@ -123,3 +123,20 @@ def test_sweep_draws_a_bounded_number_of_bode_plots_and_says_so(tmp_path):
     assert len(list(out.glob("bode_*kmh.png"))) == 23 and "Bode plots for" not in result.output
     result = CliRunner().invoke(app, ["sweep", str(CLEVER), "--out", str(out), "--bode", "x"])
     assert result.exit_code == 2 and "--bode" in result.output
+
+
+def test_bode_0_draws_none_and_says_nothing_of_bode_plots(tmp_path):
+    """--bode 0 asks for no Bode plot: none is drawn and no 'Bode plots for 0 of N' line;
+    --bode 1 still says which speed it drew. A digit of another script is not a count."""
+    runner = CliRunner()
+    for count, said in (("0", False), ("1", True)):
+        out = tmp_path / count
+        result = runner.invoke(app, ["sweep", str(CLEVER), "--out", str(out), "--speeds",
+                                     "30,60", "--bode", count])
+        assert result.exit_code == 0, result.output
+        assert len(list(out.glob("bode_*kmh.png"))) == int(count)
+        assert ("Bode plots for" in result.output) == said, result.output
+        assert "none km/h" not in result.output
+    result = runner.invoke(app, ["sweep", str(CLEVER), "--out", str(tmp_path / "x"),
+                                 "--bode", "١"])
+    assert result.exit_code == 2 and "--bode" in result.output

@@ -153,7 +153,7 @@ def _bode_plots(text: str) -> int | None:
     value = text.strip().lower()
     if value == "all":
         return None
-    if not value.isdigit() or len(value) > 6:
+    if not (value.isascii() and value.isdigit()) or len(value) > 6:
         raise ConfigError("--bode", "", f"must be a number of plots (0 or more) or 'all', "
                           f"got {text[:40]!r}")
     return int(value)
@@ -172,7 +172,7 @@ def _report(run: SweepRun, quiet: bool) -> None:
         raise typer.Exit(ExitCode.NOT_MET)
     typer.echo(f"wrote {files_written(run.out, run.written)}")
     n = len(run.schedule.rows)
-    if run.written and "schedule.png" in run.written and len(run.bode_speeds) < n:
+    if run.written and "schedule.png" in run.written and 0 < len(run.bode_speeds) < n:
         shown = ", ".join(f"{v:g}" for v in run.bode_speeds) or "none"
         typer.echo(f"Bode plots for {len(run.bode_speeds)} of {n} speeds ({shown} km/h); "
                    "--bode all draws one per speed")
