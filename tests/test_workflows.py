@@ -202,3 +202,25 @@ def test_gains_may_be_an_array(tmp_path):
     assert len(run.runs) == 2
     bode = write_bode(CLEVER, 8.0, tmp_path / "b", gains=np.array([0.0, 0.4]), plots=False)
     assert bode.gains == (0.0, 0.4)
+
+
+def test_a_plain_string_of_formats_is_one_format(tmp_path):
+    """formats="csv" is the csv table (as formats=("csv",)), not the formats 'c', 's', 'v'."""
+    one = tiltgain.write_sweep(CLEVER, tmp_path / "one", formats="csv", plots=False)
+    seq = tiltgain.write_sweep(CLEVER, tmp_path / "seq", formats=("csv",), plots=False)
+    assert one.written == seq.written == ("schedule.csv", "schedule.meta.json")
+    assert (tmp_path / "one" / "schedule.csv").read_bytes() == \
+        (tmp_path / "seq" / "schedule.csv").read_bytes()
+    bode = tiltgain.write_bode(CLEVER, 8.0, tmp_path / "bode", formats="csv", plots=False)
+    assert "bode.csv" in bode.written
+
+
+@pytest.mark.parametrize("given", [[("lateral.m", "410")], ["lateral.m=410"], "lateral.m=410",
+                                   {"lateral.m": "410"}, 410])
+def test_overrides_that_are_not_override_objects_are_a_config_error(tmp_path, given):
+    with pytest.raises(ConfigError, match=r"^overrides: "):
+        tiltgain.load_config(CLEVER, overrides=given)
+    with pytest.raises(ConfigError, match=r"^overrides: "):
+        tiltgain.write_sweep(CLEVER, tmp_path / "o", overrides=given, plots=False)
+    assert not (tmp_path / "o").exists()
+    assert tiltgain.load_config(CLEVER, overrides=None).overrides == {}

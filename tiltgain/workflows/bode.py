@@ -53,13 +53,14 @@ def write_bode(config: str | Path, speed: float, out: str | Path, *,
         (:func:`tiltgain.design.bode.default_gains`).
     plots : bool
         Write bode.png too.
-    formats : sequence of str
-        :data:`BODE_FORMATS` to write.
+    formats : sequence of str, or str
+        :data:`BODE_FORMATS` to write; a plain string is one format (``"mat"``).
     """
     from ..design.bode import bode_data, default_gains
     from ..io.reports.bode_table import bode_outputs
 
     check_gains(gains)
+    formats = (formats,) if isinstance(formats, str) else tuple(formats)  # "csv": one format
     unknown = [f for f in formats if f not in BODE_FORMATS]
     if unknown or not formats:
         raise ConfigError("--format", "", f"must be some of {', '.join(BODE_FORMATS)}, got "

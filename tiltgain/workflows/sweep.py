@@ -180,8 +180,9 @@ def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Over
         The output folder, checked before anything is computed and replaced as a whole.
     overrides : sequence of Override
         Values replacing the file's.
-    formats : sequence of str
-        Table formats (:data:`tiltgain.io.formats.tables.FORMATS`), in the order written.
+    formats : sequence of str, or str
+        Table formats (:data:`tiltgain.io.formats.tables.FORMATS`), in the order written; a
+        plain string is one format (``"csv"``).
     plots : bool
         Write schedule.png and the Bode plots.
     check_step_kmh, refine, max_rows
@@ -215,7 +216,8 @@ def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Over
     """
     from ..io.formats.provenance import check_settings
 
-    check_settings(formats=tuple(formats), check_step_kmh=float(check_step_kmh),
+    formats = (formats,) if isinstance(formats, str) else tuple(formats)  # "csv": one format
+    check_settings(formats=formats, check_step_kmh=float(check_step_kmh),
                    max_rows=max_rows, c_prefix=c_prefix, cal_prefix=cal_prefix, nan_row=nan_row)
     out = check_out(out)
     plotter = _start_plotter(2) if plots else None   # imports matplotlib while the sweep runs

@@ -201,7 +201,9 @@ def parse_config(data: Any, source: str, overrides: Iterable[Override] = ()) -> 
     source : str
         Name of the file, used in error messages.
     overrides : iterable of Override
-        Values that replace the file's (command-line options and ``--set``).
+        Values that replace the file's (command-line options and ``--set``); anything else
+        (a ``"key=value"`` text, a ``(key, value)`` pair) is a ConfigError naming
+        ``overrides``: write ``Override("lateral.m", "410")``.
 
     Raises
     ------
@@ -211,7 +213,7 @@ def parse_config(data: Any, source: str, overrides: Iterable[Override] = ()) -> 
     if not isinstance(data, dict):
         raise ConfigError(source, "", "must be a mapping of sections (lateral:, cabin:, ...), "
                           f"got {type(data).__name__}")
-    overrides = list(overrides)
+    overrides = _override_list(overrides)
     by_key: dict[str, Override] = {}
     known = {f"{s}.{f.name}" for s, cls in SECTIONS.items() for f in dataclasses.fields(cls)}
     for ov in overrides:
@@ -348,7 +350,8 @@ def load_config(path: str | Path, overrides: Iterable[Override] = ()) -> Config:
     path : str or Path
         The YAML vehicle file.
     overrides : iterable of Override, optional
-        Values replacing the file's, e.g. ``[Override("lateral.sigma_f", "0.3")]``.
+        Values replacing the file's, e.g. ``[Override("lateral.sigma_f", "0.3")]``; anything
+        but Override objects is a ConfigError naming ``overrides``.
 
     Returns
     -------
@@ -383,12 +386,26 @@ def config_from_file(resolved: ResolvedFile, source: str,
     ConfigError
         Naming the file, line, dotted key and problem.
     """
-    overrides = list(overrides)
+    overrides = _override_list(overrides)
     config = parse_config(resolved.data, source, overrides)
     origins = resolved.origins()
     for ov in overrides:
         origins[ov.key] = ov.origin
     return dataclasses.replace(config, chain=resolved.chain, origins=origins)
+
+
+def _override_list(overrides: Any) -> list[Override]:
+    """``overrides`` of the API as a list of :class:`Override`, or a ConfigError naming it."""
+    usage = "expected a list of tiltgain.Override, e.g. [Override('lateral.m', '410')]"
+    if overrides is None:
+        return []
+    if isinstance(overrides, (str, bytes, dict)) or not isinstance(overrides, Iterable):
+        raise ConfigError("overrides", "", f"{usage}, got {shorten(overrides)}")
+    out = list(overrides)
+    for n, ov in enumerate(out):
+        if not isinstance(ov, Override):
+            raise ConfigError("overrides", f"[{n}]", f"{usage}, got {shorten(ov)}")
+    return out
 
 
 def parse_set_option(text: str) -> Override:
