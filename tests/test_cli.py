@@ -142,3 +142,45 @@ def test_bode_rejects_negative_gain_and_speed(clever_path, cli, tmp_path):
     assert cli("bode", clever_path, "--speed", 30, "--gain", -1, "--out", tmp_path / "b"
                ).exit_code == 2
     assert not (tmp_path / "b").exists()
+
+
+# tiltgain/cli/tables.py is another branch's at the time of writing: its path options take
+# cli.options.PATH when that branch merges (then drop it from this set).
+_PATHS_ELSEWHERE = {"tables"}
+
+
+def test_an_empty_path_is_refused_naming_the_option(clever_path, cli, tmp_path):
+    """'' is the current folder to the system: every path option and argument of every
+    command refuses it (exit 2, one line naming it) before anything is read or written."""
+    import typer.main
+    from typer.models import TyperPath
+
+    from tiltgain.cli import app
+
+    group = typer.main.get_command(app)
+    seen = 0
+    for name, command in group.commands.items():  # type: ignore[attr-defined]
+        if name in _PATHS_ELSEWHERE:
+            continue
+        for param in command.params:
+            if isinstance(param.type, TyperPath):
+                seen += 1
+                ctx = command.make_context(name, ["--help"], resilient_parsing=True)
+                with pytest.raises(Exception) as info:
+                    param.type.convert("", param, ctx)
+                assert "is empty" in str(info.value), (name, param.name)
+                assert param.type.convert("x.yaml", param, ctx) is not None
+    assert seen >= 16
+    sweep = cli("sweep", clever_path, "--speeds", "30", "--no-plots", "--out", tmp_path / "s")
+    assert sweep.exit_code == 0, sweep.output
+    for args, option in ((["report", tmp_path / "s", "--markdown", ""], "--markdown"),
+                         (["report", tmp_path / "s", "--html", ""], "--html"),
+                         (["sweep", clever_path, "--out", ""], "--out"),
+                         (["check", clever_path, "--against", tmp_path / "s", "--report", ""],
+                          "--report")):
+        result = cli(*args)
+        assert result.exit_code == 2, (args, result.output)
+        line = result.output.strip()
+        assert len(line.splitlines()) == 1 and option in line and "empty" in line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s"]
+    assert not (tmp_path / "s" / "report.md").exists()

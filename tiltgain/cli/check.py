@@ -12,6 +12,7 @@ import typer
 from ..errors import ConfigError
 from .exit_codes import ExitCode
 from .options import (
+    PATH,
     ActuatorOpt,
     BandOpt,
     ConfigArg,
@@ -55,7 +56,7 @@ HELP = ("Recompute the look-up table of a vehicle file and compare it with commi
 AgainstOpt = Annotated[Path, typer.Option(
     "--against", metavar="DIR|FILE", help="The committed table(s): a folder holding "
     "tiltgain's table files (every format present is checked), or one such file.",
-    show_default=False)]
+    show_default=False, click_type=PATH)]
 ToleranceOpt = Annotated[bool, typer.Option(
     "--tolerance", help="Compare values with each column's tolerance (docs/ci.md) instead of "
                         "the files byte for byte: for tables written by another tiltgain "
@@ -71,7 +72,7 @@ AtolOpt = Annotated[Optional[float], typer.Option(
 ReportOpt = Annotated[Optional[Path], typer.Option(
     "--report", metavar="FILE", help="Also write the result: Markdown (for a pull request "
                                      "or $GITHUB_STEP_SUMMARY), or one self-contained HTML "
-                                     "page when FILE ends in .html.")]
+                                     "page when FILE ends in .html.", click_type=PATH)]
 UpdateOpt = Annotated[bool, typer.Option(
     "--update", help="Rewrite the committed files with the new tables instead of "
                      "checking them: every file of every format present (schedule.csv "
@@ -103,7 +104,7 @@ RobustOpt = Annotated[Optional[Path], typer.Option(
     "--robust", metavar="STUDY.yaml",
     help="The tables were written by `sweep --robust STUDY.yaml`: recompute the robust "
          "schedule over the study's vehicles (with --update, robust.csv and robust.json "
-         "are rewritten too).", show_default=False)]
+         "are rewritten too).", show_default=False, click_type=PATH)]
 
 
 def _tolerance(value: Optional[float], flag: str) -> Optional[float]:

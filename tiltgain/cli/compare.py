@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 
 from .options import (
+    PATH,
     ActuatorOpt,
     BandOpt,
     CriterionOpt,
@@ -38,10 +39,11 @@ HELP = ("Compare a base vehicle file with one or more variants: the parameters t
         "done; 2 bad input; 3 model failure.")
 
 BaseArg = Annotated[Path, typer.Argument(metavar="BASE", help="The base vehicle file, e.g. "
-                                         "configs/clever.yaml.", show_default=False)]
+                                         "configs/clever.yaml.", show_default=False,
+                                         click_type=PATH)]
 VariantsArg = Annotated[list[Path], typer.Argument(
     metavar="VARIANT...", help="One or more variant vehicle files, e.g. "
-                               "configs/variants/*.yaml.", show_default=False)]
+                               "configs/variants/*.yaml.", show_default=False, click_type=PATH)]
 
 
 def command(

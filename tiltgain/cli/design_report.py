@@ -8,7 +8,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from .options import QuietOpt
+from .options import PATH, QuietOpt
 
 HELP = ("Write the design report of an output folder of `tiltgain sweep`, `tiltgain compare` "
         "or `tiltgain study`: report.html, one self-contained page (plots inline, tables "
@@ -29,14 +29,14 @@ HELP = ("Write the design report of an output folder of `tiltgain sweep`, `tiltg
 FolderArg = Annotated[Path, typer.Argument(
     metavar="DIR", help="An output folder of `tiltgain sweep` (with schedule.json), "
                         "`tiltgain compare` (compare.json) or `tiltgain study` (study.json).",
-    show_default=False)]
+    show_default=False, click_type=PATH)]
 HtmlOpt = Annotated[Optional[Path], typer.Option(
     "--html", metavar="FILE", help="Where to write the HTML page [default: DIR/report.html].",
-    show_default=False)]
+    show_default=False, click_type=PATH)]
 MarkdownOpt = Annotated[Optional[Path], typer.Option(
     "--markdown", metavar="FILE", help="Where to write the Markdown summary, or - for "
                                        "standard output [default: DIR/report.md].",
-    show_default=False)]
+    show_default=False, click_type=PATH)]
 
 
 def command(folder: FolderArg, html: HtmlOpt = None, markdown: MarkdownOpt = None,

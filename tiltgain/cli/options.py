@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, Optional
 
 import typer
+from typer.models import TyperPath
 
 from ..choices import ACTUATOR_MODELS, CRITERIA, INFEASIBLE_POLICIES, STEER_DEMAND_LAWS
 from ..errors import ConfigError, EnvironmentSetupError, ModelError
@@ -24,21 +25,38 @@ from ..errors import ConfigError, EnvironmentSetupError, ModelError
 if TYPE_CHECKING:
     from ..config import Override
 
-__all__ = ["ConfigArg", "ManoeuvreArg", "OutOpt", "QuietOpt", "NoPlotsOpt", "SteerDemandOpt",
-           "CriterionOpt", "BandOpt", "SpeedsOpt", "TolDbOpt", "KMaxOpt", "InfeasibleOpt",
-           "RobustInfeasibleOpt", "PointsPerDecadeOpt", "ActuatorOpt", "FreqRangeOpt", "SetOpt",
-           "overrides",
-           "naming_vehicle_file", "parse_formats", "check_speed",
-           "check_out", "time_limit"]
+__all__ = ["PATH", "ConfigArg", "ManoeuvreArg", "OutOpt", "QuietOpt", "NoPlotsOpt",
+           "SteerDemandOpt", "CriterionOpt", "BandOpt", "SpeedsOpt", "TolDbOpt", "KMaxOpt",
+           "InfeasibleOpt", "RobustInfeasibleOpt", "PointsPerDecadeOpt", "ActuatorOpt",
+           "FreqRangeOpt", "SetOpt", "overrides", "naming_vehicle_file", "parse_formats",
+           "check_speed", "check_out", "time_limit"]
+
+
+class _PathName(TyperPath):
+    """A file or folder named on the command line: any text but the empty one, which the
+    system reads as the current folder (``--out ''`` would be ``.``, ``--markdown ''`` the
+    folder itself). Every path option and argument of the commands takes it
+    (``click_type=PATH``), so ``--out "$UNSET"`` is exit 2 naming the option; otherwise it is
+    typer's own type of a ``Path`` parameter."""
+
+    def convert(self, value: Any, param: Any, ctx: Any) -> Any:
+        if isinstance(value, str) and not value:
+            self.fail("is empty (give a file or folder name)", param, ctx)
+        return super().convert(value, param, ctx)
+
+
+PATH = _PathName()
+"""The click type of every path option: refuses an empty name (exit 2, naming the option)."""
 
 ConfigArg = Annotated[Path, typer.Argument(
-    metavar="CONFIG", help="Vehicle file (YAML), e.g. configs/clever.yaml.", show_default=False)]
+    metavar="CONFIG", help="Vehicle file (YAML), e.g. configs/clever.yaml.", show_default=False,
+    click_type=PATH)]
 ManoeuvreArg = Annotated[Path, typer.Argument(
     metavar="MANOEUVRE", help="Manoeuvre file (YAML), e.g. configs/manoeuvres/step-ayd.yaml.",
-    show_default=False)]
+    show_default=False, click_type=PATH)]
 OutOpt = Annotated[Path, typer.Option(
     "--out", "-o", help="Output directory (created if needed; replaced as a whole when the "
-                        "run succeeds).")]
+                        "run succeeds).", click_type=PATH)]
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing but errors.")]
 NoPlotsOpt = Annotated[bool, typer.Option("--no-plots", help="Skip the PNG plots.")]
 ReportPageOpt = Annotated[bool, typer.Option(

@@ -12,6 +12,7 @@ from ..errors import ConfigError
 from ..units import kmh_to_ms
 from .exit_codes import ExitCode
 from .options import (
+    PATH,
     ActuatorOpt,
     ConfigArg,
     ManoeuvreArg,
@@ -39,7 +40,7 @@ HELP = ("Run a manoeuvre through the non-linear model (tyre and valve saturation
 SpeedOpt = Annotated[float, typer.Option("--speed", metavar="KMH", help="Forward speed, held "
                                          "constant [km/h].", show_default=False)]
 ScheduleOpt = Annotated[Optional[Path], typer.Option(
-    "--schedule", metavar="CSV", help="schedule.csv written by `tiltgain sweep`.")]
+    "--schedule", metavar="CSV", help="schedule.csv written by `tiltgain sweep`.", click_type=PATH)]
 GainOpt = Annotated[Optional[list[float]], typer.Option(
     "--gain", metavar="K", help="Fixed steering gain Kδθ [rad/rad]; repeatable.")]
 IgnoreDigestOpt = Annotated[bool, typer.Option(

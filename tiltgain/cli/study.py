@@ -7,7 +7,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from .options import NoPlotsOpt, OutOpt, QuietOpt, ReportPageOpt, time_limit
+from .options import PATH, NoPlotsOpt, OutOpt, QuietOpt, ReportPageOpt, time_limit
 from .progress import Progress
 from .report import study_table
 
@@ -32,7 +32,7 @@ HELP = ("Run every vehicle of a study file through the sweep (the batched exact 
 
 StudyArg = Annotated[Path, typer.Argument(
     metavar="STUDY.yaml", help="Study file, e.g. configs/studies/clever-spread.yaml.",
-    show_default=False)]
+    show_default=False, click_type=PATH)]
 JobsOpt = Annotated[Optional[int], typer.Option(
     "--jobs", "-j", metavar="N", min=1, max=1024,
     help="Local worker processes. [default: all cores]")]
@@ -48,7 +48,8 @@ ChunkSizeOpt = Annotated[int, typer.Option("--chunk-size", metavar="N", min=1, m
 CacheOpt = Annotated[Optional[Path], typer.Option(
     "--cache", metavar="DIR",
     help="Folder of finished chunks (created; a folder that exists must be empty or a "
-         "tiltgain cache). [default: .OUT.tiltgain-cache next to --out]", show_default=False)]
+         "tiltgain cache). [default: .OUT.tiltgain-cache next to --out]", show_default=False,
+    click_type=PATH)]
 NoCacheOpt = Annotated[bool, typer.Option(
     "--no-cache", help="Keep no finished chunks (an interrupted study starts again).")]
 

@@ -10,6 +10,7 @@ import typer
 from ..errors import ConfigError
 from .exit_codes import ExitCode
 from .options import (
+    PATH,
     ActuatorOpt,
     BandOpt,
     ConfigArg,
@@ -89,7 +90,7 @@ RobustOpt = Annotated[Optional[Path], typer.Option(
     help="Design one gain per speed that meets the criterion for the vehicle and every "
          "vehicle the study file samples (the nominal demand gains on all of them); also "
          "writes robust.csv and robust.json naming the vehicle that limits each speed.",
-    show_default=False)]
+    show_default=False, click_type=PATH)]
 
 
 def command(
