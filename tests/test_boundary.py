@@ -147,3 +147,58 @@ def test_terminal_summary_names_where_it_fails(cli, tmp_path):
                      r"fails 10-29 km/h; passes 30-120 km/h", result.output)
     assert re.search(r"^feasibility boundary: V\* = 27\.9\d* km/h, K\* = 0\.\d+ ", result.output,
                      re.M)
+
+
+def test_the_help_of_infeasible_says_what_hold_holds(grids):
+    """A single vehicle's held rows carry K* at V*, not the gain of the nearest table speed
+    that meets the criterion (the robust rule): each command's --help says its own rule."""
+    import typer.main
+
+    from tiltgain.cli import app
+
+    s = grids[10]
+    nearest_ok = next(r.K_dtheta for r in s.rows if r.status == "ok")
+    assert all(r.K_dtheta == pytest.approx(s.boundary.gain, abs=1e-9)
+               and r.K_dtheta != pytest.approx(nearest_ok, abs=1e-6)
+               for r in s.rows if r.status == "held")
+    group = typer.main.get_command(app)
+    for name in ("sweep", "check", "show", "compare"):
+        command = group.commands[name]  # type: ignore[attr-defined]
+        text = " ".join(next(p.help for p in command.params if p.name == "infeasible").split())
+        single, _, robust = text.partition("--robust")
+        assert "feasibility boundary V*" in single and "nearest" not in single.replace(
+            "V* nearest the row", ""), (name, text)
+        takes_robust = any(p.name == "robust" for p in command.params)
+        assert bool(robust) == takes_robust, name
+        assert not robust or "common gain of the nearest" in robust, name
+
+
+def test_refine_stopped_by_max_rows_says_so_and_writes_no_note(grids, tmp_path):
+    """--refine on a 12-row table with --max-rows 12 cannot put a breakpoint at V*: the run
+    says so where the notes are printed (not into the tables), and the rows are unrefined."""
+    from typer.testing import CliRunner
+
+    from tiltgain.cli import app
+
+    plain = grids[10]
+    assert len(plain.rows) == 12 and plain.printed == ()
+    stopped = sweep(plain.config, refine=True, max_rows=12)
+    assert stopped.rows == plain.rows
+    assert len(stopped.printed) == 1 and "--max-rows 12" in stopped.printed[0]
+    assert sweep(plain.config, refine=True, max_rows=13).printed == ()
+    outs = {}
+    runner = CliRunner()
+    for name, extra in (("plain", ["--max-rows", "12"]),
+                        ("refine", ["--refine", "--max-rows", "12"])):
+        outs[name] = tmp_path / name
+        result = runner.invoke(app, ["sweep", str(CLEVER), "--no-plots", "--out",
+                                     str(outs[name]), *extra])
+        assert result.exit_code == 0, result.output
+        assert (name == "refine") == ("note: --refine added no breakpoint" in result.output)
+    # the tables differ only where they record the settings (refine): the rows are the
+    # same, and the note is printed, not written
+    data = [json.loads((outs[n] / "schedule.json").read_text(encoding="utf-8"))
+            for n in ("plain", "refine")]
+    assert data[0]["rows"] == data[1]["rows"] and data[0]["reports"] == data[1]["reports"]
+    for f in outs["refine"].iterdir():
+        assert b"added no breakpoint" not in f.read_bytes(), f.name

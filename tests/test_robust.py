@@ -297,3 +297,67 @@ def test_sweep_robust_refuses_refine_in_one_line(tmp_path):
     assert "--refine" in result.output and "--robust" in result.output
     assert len(result.output.strip().splitlines()) == 1
     assert not out.exists()
+
+
+def test_a_study_s_vehicle_must_be_the_vehicle_it_is_run_on(tmp_path):
+    """A study's ``vehicle:`` is its base vehicle file: with ``--robust`` beside another
+    CONFIG, or naming a missing file, the run is refused (exit 2, naming the study file and
+    the key), for ``sweep`` and ``check`` alike; the same file, however written, is that file."""
+    from tiltgain.io.inputs.vehicle_file import load_config
+
+    other = tmp_path / "other.yaml"
+    other.write_text(CLEVER.read_text(encoding="utf-8"), encoding="utf-8")
+    body = ("method: random\nsamples: 2\nseed: 1\n"
+            "parameters:\n  lateral.sigma_f: {uniform: [0.1 m, 0.25 m]}\n")
+    runner = CliRunner()
+    good = tmp_path / "good.yaml"
+    good.write_text(f"name: s\n{body}", encoding="utf-8")
+    tables = tmp_path / "tables"
+    made = runner.invoke(app, ["sweep", str(CLEVER), "--robust", str(good), "--out",
+                               str(tables), "--no-plots", "-q"])
+    assert made.exit_code == 0, made.output
+    for named in (other, tmp_path / "missing.yaml"):
+        study = tmp_path / "s.yaml"
+        study.write_text(f"name: s\nvehicle: {named.name}\n{body}", encoding="utf-8")
+        out = tmp_path / "out"
+        for args in (["sweep", str(CLEVER), "--robust", str(study), "--out", str(out),
+                      "--no-plots"],
+                     ["check", str(CLEVER), "--against", str(tables), "--robust",
+                      str(study)]):
+            result = runner.invoke(app, args)
+            assert result.exit_code == 2, (args, result.output)
+            line = result.output.strip()
+            assert len(line.splitlines()) == 1 and "s.yaml" in line and "vehicle" in line
+            assert str(named) in line
+            assert not out.exists()
+    base = load_config(CLEVER)
+    again = tmp_path / "again.yaml"   # CLEVER itself, by a path through another folder
+    again.write_text(f"name: s\nvehicle: {CLEVER.parent / '..' / 'golden' / CLEVER.name}\n"
+                     + body, encoding="utf-8")
+    assert load_study(again, base=base).base is base
+    without = tmp_path / "without.yaml"
+    without.write_text("name: s\n" + body, encoding="utf-8")
+    assert load_study(without, base=base).base is base
+
+
+@pytest.mark.parametrize(("key", "spread", "block"), [
+    ("suspension.K_s", "[100 N/m, 200 N/m]", "roll stiffness"),
+    ("lateral.C_alpha_r", "[100 N/rad, 200 N/rad]", "lateral dynamics")])
+def test_unstable_sampled_vehicles_are_a_model_failure(tmp_path, key, spread, block):
+    """Sampled vehicles whose linear model is unstable leave their speeds undecided: that is
+    exit 3 naming the unstable model (as a sweep of such a vehicle), not exit 1 'no gain'."""
+    study = tmp_path / "s.yaml"
+    study.write_text(f"name: s\nmethod: random\nsamples: 3\nseed: 1\n"
+                     f"parameters:\n  {key}: {{uniform: {spread}}}\n", encoding="utf-8")
+    out = tmp_path / "out"
+    runner = CliRunner()
+    robust = runner.invoke(app, ["sweep", str(CLEVER), "--robust", str(study), "--out",
+                                 str(out), "--no-plots", "-q"])
+    single = runner.invoke(app, ["sweep", str(CLEVER), "--set", f"{key}=150", "--out",
+                                 str(out), "--no-plots", "-q"])
+    assert single.exit_code == 3 and block in single.output, single.output
+    assert robust.exit_code == 3, robust.output
+    line = robust.output.strip()
+    assert len(line.splitlines()) == 1 and "unstable" in line and block in line
+    assert "s.yaml" in line and key in line
+    assert not out.exists()

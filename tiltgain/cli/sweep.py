@@ -10,17 +10,18 @@ import typer
 from ..errors import ConfigError
 from .exit_codes import ExitCode
 from .options import (
+    PATH,
     ActuatorOpt,
     BandOpt,
     ConfigArg,
     CriterionOpt,
-    InfeasibleOpt,
     KMaxOpt,
     NoPlotsOpt,
     OutOpt,
     PointsPerDecadeOpt,
     QuietOpt,
     ReportPageOpt,
+    RobustInfeasibleOpt,
     SetOpt,
     SpeedsOpt,
     SteerDemandOpt,
@@ -89,7 +90,7 @@ RobustOpt = Annotated[Optional[Path], typer.Option(
     help="Design one gain per speed that meets the criterion for the vehicle and every "
          "vehicle the study file samples (the nominal demand gains on all of them); also "
          "writes robust.csv and robust.json naming the vehicle that limits each speed.",
-    show_default=False)]
+    show_default=False, click_type=PATH)]
 
 
 def command(
@@ -114,7 +115,7 @@ def command(
     speeds: SpeedsOpt = None,
     tol_db: TolDbOpt = None,
     k_max: KMaxOpt = None,
-    infeasible: InfeasibleOpt = None,
+    infeasible: RobustInfeasibleOpt = None,
     points_per_decade: PointsPerDecadeOpt = None,
     actuator: ActuatorOpt = None,
     set_: SetOpt = None,
@@ -153,7 +154,7 @@ def _bode_plots(text: str) -> int | None:
     value = text.strip().lower()
     if value == "all":
         return None
-    if not value.isdigit() or len(value) > 6:
+    if not (value.isascii() and value.isdigit()) or len(value) > 6:
         raise ConfigError("--bode", "", f"must be a number of plots (0 or more) or 'all', "
                           f"got {text[:40]!r}")
     return int(value)
@@ -165,14 +166,14 @@ def _report(run: SweepRun, quiet: bool) -> None:
         typer.echo(schedule_table(run.schedule))
         if run.robust is not None and not run.schedule.undecided:
             typer.echo(robust_table(run.robust))
-        for report in run.schedule.reports:
+        for report in (*run.schedule.reports, *run.schedule.printed):
             typer.echo(f"note: {report}", err=True)
     if run.schedule.undecided:
         typer.echo(f"tiltgain: {undecided_text(run.schedule)}; no table written", err=True)
         raise typer.Exit(ExitCode.NOT_MET)
     typer.echo(f"wrote {files_written(run.out, run.written)}")
     n = len(run.schedule.rows)
-    if run.written and "schedule.png" in run.written and len(run.bode_speeds) < n:
+    if run.written and "schedule.png" in run.written and 0 < len(run.bode_speeds) < n:
         shown = ", ".join(f"{v:g}" for v in run.bode_speeds) or "none"
         typer.echo(f"Bode plots for {len(run.bode_speeds)} of {n} speeds ({shown} km/h); "
                    "--bode all draws one per speed")
