@@ -10,7 +10,7 @@ from __future__ import annotations
 import os
 import sys
 import traceback
-from typing import Annotated, Any
+from typing import Annotated, Any, NoReturn
 
 import typer
 from typer.core import TyperGroup
@@ -65,6 +65,7 @@ class _Edge(TyperGroup):
     def main(self, args: Any = None, prog_name: Any = None,  # type: ignore[override]
              complete_var: Any = None, standalone_mode: bool = True, **extra: Any) -> Any:
         _DEBUG["on"] = False
+        _SAID["interrupted"] = False
         argv = list(sys.argv[1:] if args is None else args)
         end = argv.index("--") if "--" in argv else len(argv)
         if "--debug" in argv[:end]:        # --debug anywhere before "--": before or after
@@ -76,8 +77,7 @@ class _Edge(TyperGroup):
             result = super().main(args, prog_name, complete_var, standalone_mode=False,
                                   **extra)
         except Abort:
-            echo(_INTERRUPTED, err=True)
-            sys.exit(ExitCode.INTERRUPTED)
+            _interrupted()
         except ClickException as exc:
             if type(exc).__name__ == "NoArgsIsHelpError":   # bare `tiltgain`: the help, as is
                 echo(exc.format_message())
@@ -94,8 +94,7 @@ class _Edge(TyperGroup):
             echo(f"tiltgain: error: {_one_line(str(exc))}", err=True)
             sys.exit(exit_code_for(exc))
         except KeyboardInterrupt:
-            echo(_INTERRUPTED, err=True)
-            sys.exit(ExitCode.INTERRUPTED)
+            _interrupted()
         except Exception as exc:  # noqa: BLE001 - the edge: a bug becomes one line and exit 3
             if _debug():
                 traceback.print_exc()
@@ -106,8 +105,19 @@ class _Edge(TyperGroup):
         finally:
             restore()
         if result == ExitCode.INTERRUPTED:  # typer turns KeyboardInterrupt into Exit(130)
-            echo(_INTERRUPTED, err=True)
+            _interrupted()
         sys.exit(result if isinstance(result, int) else ExitCode.OK)
+
+
+def _interrupted() -> NoReturn:
+    """End an interrupted run: the one line (once, whatever the number of Ctrl-C), exit 130."""
+    if not _SAID["interrupted"]:
+        _SAID["interrupted"] = True
+        echo(_INTERRUPTED, err=True)
+    sys.exit(ExitCode.INTERRUPTED)
+
+
+_SAID = {"interrupted": False}
 
 
 def _terminate_as_interrupt() -> Any:
@@ -179,5 +189,10 @@ app.command("tables", help=tables.HELP)(tables.command)
 
 
 def run() -> None:
-    """Console-script entry point."""
-    app(prog_name="tiltgain")
+    """Console-script entry point: the app, and an interrupt that comes before its edge
+    (:meth:`_Edge.main`) is reached, while typer builds the commands from their signatures,
+    or after it, while a first interrupt is being reported, ends as one there does."""
+    try:
+        app(prog_name="tiltgain")
+    except KeyboardInterrupt:
+        _interrupted()

@@ -8,14 +8,15 @@ bytes, whether it is encoded here or by :class:`PngWriter` on its thread.
 
 from __future__ import annotations
 
+import contextlib
 import io
 import threading
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
 __all__ = ["DPI", "new_figure", "save", "save_figures", "write_png", "padded", "PngWriter",
-           "InFolder", "wrapped", "CHAR_WIDTH_EM", "legend_above"]
+           "InFolder", "own_writer", "wrapped", "CHAR_WIDTH_EM", "legend_above"]
 
 FigureSpec = tuple[Callable[..., Any], tuple[Any, ...], "str | Path", "dict[str, str] | None"]
 """``(draw, args, path, metadata)``: ``draw(*args)`` makes the figure written to ``path``."""
@@ -209,11 +210,25 @@ class PngWriter:
         if self._held:
             raise RuntimeError(f"no folder was given for {', '.join(n for n, _ in self._held)}")
 
+    def abandon(self) -> None:
+        """Drop the files not begun, wait for the one being written, raise nothing: after an
+        error or an interrupt of the caller, whose exception goes on (not this writer's
+        errors, nor the complaint that held files have no folder), and which must know that
+        nothing writes into its folder any more before it removes it."""
+        with self._ready:
+            self._jobs.clear()
+            self._closed = True
+            self._ready.notify()
+        self._thread.join()
+
     def __enter__(self) -> PngWriter:
         return self
 
-    def __exit__(self, *exc: object) -> None:
-        self.close()
+    def __exit__(self, kind: type[BaseException] | None, *exc: object) -> None:
+        if kind is None:
+            self.close()
+        else:
+            self.abandon()
 
 
 def save_figures(specs: Iterable[FigureSpec], opaque: bool = False,
@@ -230,9 +245,7 @@ def save_figures(specs: Iterable[FigureSpec], opaque: bool = False,
     png : PngWriter, optional
         The writer to use (its caller closes it); a new one, closed on return, by default.
     """
-    own = png is None
-    writer = PngWriter() if png is None else png
-    try:
+    with own_writer(png) as writer:
         for draw, args, path, metadata in specs:
             fig = draw(*args)
             if opaque:
@@ -240,6 +253,14 @@ def save_figures(specs: Iterable[FigureSpec], opaque: bool = False,
                 writer.write(fig.canvas, path, metadata)
             else:
                 writer.save(fig, path, metadata)
-    finally:
-        if own:
-            writer.close()
+
+
+@contextlib.contextmanager
+def own_writer(png: PngWriter | None) -> Iterator[PngWriter]:
+    """``png`` (its caller closes it), or a new writer, closed on leaving (abandoned on an
+    exception, which goes on)."""
+    if png is not None:
+        yield png
+        return
+    with PngWriter() as writer:
+        yield writer

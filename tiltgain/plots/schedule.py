@@ -5,15 +5,14 @@ Drawing only: every function takes data computed elsewhere (:mod:`tiltgain.desig
 
 from __future__ import annotations
 
-import contextlib
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..units import ms_to_kmh
-from ._canvas import PngWriter, new_figure, padded, wrapped
+from ._canvas import PngWriter, new_figure, own_writer, padded, wrapped
 
 if TYPE_CHECKING:
     from ..design.bode import BodeData
@@ -253,7 +252,7 @@ def save_bode_series(items: Iterable[tuple[BodeData, str]],
     first = items[0][0]
     if any(d.freq_hz.shape != first.freq_hz.shape or not np.array_equal(d.freq_hz, first.freq_hz)
            or d.band != first.band or len(d.gains) != len(first.gains) for d, _ in items):
-        with _writer(png) as writer:
+        with own_writer(png) as writer:
             chosen = [(item, target) for item, target in zip(items, targets, strict=True)
                       if target is not None]
             for fig, (_, (path, meta)) in zip(bode_figures([c[0] for c in chosen]), chosen,
@@ -298,23 +297,13 @@ def save_bode_series(items: Iterable[tuple[BodeData, str]],
     background = canvas.copy_from_bbox(fig.bbox)
     for k in varying:
         texts[k].set_alpha(None)
-    with _writer(png) as writer:
+    with own_writer(png) as writer:
         for (data, title), v, lab, target in zip(items, values, labels, targets, strict=True):
             if target is None:
                 continue
             _draw_speed(fig, axes, lines, texts, varying, text, background, data, title, v,
                         lab)
             writer.write(canvas, *target)
-
-
-@contextlib.contextmanager
-def _writer(png: PngWriter | None) -> Iterator[PngWriter]:
-    """``png``, or a new writer closed on leaving."""
-    if png is not None:
-        yield png
-        return
-    with PngWriter() as writer:
-        yield writer
 
 
 def _subtitle(fig: Any, text: str) -> Any:

@@ -108,7 +108,7 @@ def _write_model_comparison(config: str | Path, speed: float, out: Path,
                                 tilt_amplitude=scale * deg_to_rad(TILT_AMPLITUDE_DEG),
                                 time_limit=time_limit, on_case=_chirp_plot(cfg, plotter),
                                 progress=progress)
-    with staged_output(out) as stage:
+    with staged_output(out, None if plotter is None else plotter.close) as stage:
         names = []
         for name, text in comparison_outputs(cfg, comparison):
             write_text(stage / name, text)

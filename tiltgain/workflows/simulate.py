@@ -136,7 +136,7 @@ def _write_simulation(config: str | Path, manoeuvre: str | Path, speed: float, o
     settings = controller_settings(cfg, speed, gains, table)
     runs = run_manoeuvre(cfg, man, speed, settings, time_limit=time_limit, progress=progress)
     metrics = [manoeuvre_metrics(run, man) for run in runs]
-    with staged_output(out) as stage:
+    with staged_output(out, None if plotter is None else plotter.close) as stage:
         names = []
         for name, text in simulation_outputs(cfg, man, speed, runs, table, metrics):
             write_text(stage / name, text)

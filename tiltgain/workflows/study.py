@@ -160,7 +160,7 @@ def write_study(study: str | Path, out: str | Path, *, jobs: int | None = None,
                              scheduler_timeout=scheduler_timeout, chunk_size=chunk_size,
                              cache=store, progress=progress)
         names = ["study.csv", "study.meta.json", "study.json"]
-        with staged_output(out) as stage:
+        with staged_output(out, None if plotter is None else plotter.close) as stage:
             tables, summary = _write_tables(spec, runner, stage)
             if plotter is not None:
                 names += _plots(spec, tables, stage, plotter)

@@ -258,7 +258,7 @@ def _write_sweep(config: str | Path, out: Path, overrides: Sequence[Override],
                              refine=refine, max_rows=max_rows, nan_row=nan_row,
                              c_prefix=c_prefix, cal_prefix=cal_prefix or c_prefix,
                              robust_study_sha256=None if rb is None else rb.study_digest)
-    with staged_output(out) as stage:
+    with staged_output(out, None if plotter is None else plotter.close) as stage:
         files = [file for fmt in formats for file in outputs(schedule, fmt, settings)]
         if rb is not None:
             from ..io.reports.robust_tables import robust_outputs

@@ -36,7 +36,7 @@ import re
 import shutil
 import signal
 import uuid
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -196,14 +196,25 @@ def write_problem(exc: OSError, folder: Path) -> str | None:
 
 
 @contextmanager
-def staged_output(out_dir: str | Path) -> Iterator[Path]:
+def staged_output(out_dir: str | Path,
+                  stop_writers: Callable[[], None] | None = None) -> Iterator[Path]:
     """Write into a staging folder; publish it as ``out_dir`` only if all went well.
 
     Yields a fresh folder next to ``out_dir``. When the block ends normally every file in it
     is recorded in its manifest and the folder replaces ``out_dir`` as a whole (see the
-    module docstring); on any exception, or an interrupt before the publish step, it is
-    removed and ``out_dir`` is left as it was. Interrupts (SIGINT, SIGTERM) are held back
-    during the publish step itself and acted on once the new folder is in.
+    module docstring); on any exception, or an interrupt before the publish step (from the
+    moment the staging folder appears), it is removed and ``out_dir`` is left as it was.
+    Interrupts (SIGINT, SIGTERM) are held back during the publish step itself and acted on
+    once the new folder is in.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        The output folder.
+    stop_writers : callable, optional
+        Called, on an exception, before the staging folder is removed: what ends every other
+        process or thread that writes into it (drawing children), so that none of them
+        writes a file there after it is gone.
 
     Raises
     ------
@@ -214,16 +225,15 @@ def staged_output(out_dir: str | Path) -> Iterator[Path]:
     out_dir = check_out(out_dir)
     _clean_stale(out_dir)
     stage = _hidden(out_dir, "partial")
-    try:
-        out_dir.parent.mkdir(parents=True, exist_ok=True)
-        stage.mkdir()
-        with open(stage / _STAGING_MARK, "w", encoding="utf-8") as fh:
-            fh.write(stage.name)
-    except OSError as exc:
-        shutil.rmtree(stage, ignore_errors=True)
-        raise out_error(out_dir, write_problem(exc, out_dir.parent)
-                        or f"cannot create ({exc.strerror or exc})") from None
-    try:
+    try:                # from before the staging folder exists: an interrupt (or any error)
+        try:            # the moment it appears removes it too
+            out_dir.parent.mkdir(parents=True, exist_ok=True)
+            stage.mkdir()
+            with open(stage / _STAGING_MARK, "w", encoding="utf-8") as fh:
+                fh.write(stage.name)
+        except OSError as exc:
+            raise out_error(out_dir, write_problem(exc, out_dir.parent)
+                            or f"cannot create ({exc.strerror or exc})") from None
         try:
             yield stage
             names = [p.name for p in stage.iterdir()
@@ -245,5 +255,9 @@ def staged_output(out_dir: str | Path) -> Iterator[Path]:
                 raise out_error(out_dir, f"cannot be replaced ({exc.strerror or exc})") \
                     from None
     except BaseException:
-        shutil.rmtree(stage, ignore_errors=True)
+        try:
+            if stop_writers is not None:
+                stop_writers()
+        finally:
+            shutil.rmtree(stage, ignore_errors=True)
         raise
