@@ -18,11 +18,14 @@ HELP = ("Check (or with --update rewrite) the committed tables of many vehicle f
         "default).\n\nThe vehicle files are those --vehicles matches, or every YAML file "
         "below the current folder whose name has a folder in TABLES. Given FILES (changed "
         "files, as pre-commit passes them), only the vehicle files they touch are checked: "
-        "the file itself, a file of its extends: chain, or a file of its tables folder; "
-        "other files are ignored.\n\nOn a failure the first lines say what changed and the "
-        "command that updates; --summary FILE appends the result as Markdown (e.g. "
-        "$GITHUB_STEP_SUMMARY).\n\nExit codes: 0 every table agrees (or --update rewrote "
-        "them); 1 a table is stale, differs or is missing; 2 bad input; 3 model failure.")
+        "the file itself, a file of its extends: chain, its tables folder or a file in it; "
+        "other files are ignored. A path that no longer exists is a removal: of a tables "
+        "folder (or a file in it), which fails its vehicle file, or of a vehicle file whose "
+        "tables folder stays, which fails that folder.\n\nOn a failure the first lines say "
+        "what changed and the command that updates; --summary FILE appends the result as "
+        "Markdown (e.g. $GITHUB_STEP_SUMMARY).\n\nExit codes: 0 every table agrees (or "
+        "--update rewrote them); 1 a table is stale, differs or is missing, or its vehicle "
+        "file is gone; 2 bad input; 3 model failure.")
 
 FilesArg = Annotated[Optional[list[Path]], typer.Argument(
     metavar="[FILES]...", help="Changed files: check only the vehicle files they touch.",
@@ -53,7 +56,7 @@ def command(files: FilesArg = None, tables: TablesOpt = Path("tables"),
     from ..errors import ConfigError, OutputError
     from ..io.reports.check_report import check_text
     from ..io.reports.tables_report import VehicleResult, tables_markdown
-    from ..workflows.tables import check_all, vehicles_to_check
+    from ..workflows.tables import check_all, unknown_paths, vehicles_to_check
 
     if not vehicles and not tables.is_dir():
         raise ConfigError(f"--tables {tables}", "", "no such folder (give --vehicles to "
@@ -65,9 +68,15 @@ def command(files: FilesArg = None, tables: TablesOpt = Path("tables"),
         raise ConfigError(f"--tables {tables}", "", "holds the tables of no YAML file below "
                                                     "the current folder (name them with "
                                                     "--vehicles)")
+    if files and not quiet:
+        for path in unknown_paths(tables, files, pairs):
+            typer.echo(f"note: {path}: no such file or folder, and no vehicle file or tables "
+                       f"folder in {tables} of that name: ignored", err=True)
     run = check_all(pairs, update=update, tolerance=tolerance)
     for e in run.entries:
-        if e.problem:
+        if e.vehicle_gone:
+            typer.echo(f"{e.tables}: FAILS: {e.problem}")
+        elif e.problem:
             typer.echo(f"{e.tables}: FAILS: {e.problem} (for {e.vehicle}; write them with: "
                        f"tiltgain check {e.vehicle} --against {e.tables} --update)")
         elif e.result is not None and update:
@@ -103,6 +112,13 @@ def command(files: FilesArg = None, tables: TablesOpt = Path("tables"),
     if not pairs and not quiet:
         typer.echo(f"tiltgain tables: no vehicle file to check (tables in {tables})")
     if run.failed:
+        gone = sum(e.vehicle_gone for e in run.failed)
+        advice = [f"update them all with: {update_all}"] if len(run.failed) > gone else []
+        if gone:
+            advice.append("1 tables folder has no vehicle file: remove it, or restore the "
+                          "file" if gone == 1 else
+                          f"{gone} tables folders have no vehicle file: remove them, or "
+                          "restore the files")
         typer.echo(f"tiltgain tables: {len(run.failed)} of {len(run.entries)} vehicle files "
-                   f"fail; update them all with: {update_all}", err=True)
+                   f"fail; {'; '.join(advice)}", err=True)
         raise typer.Exit(ExitCode.NOT_MET)

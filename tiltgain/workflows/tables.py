@@ -6,8 +6,16 @@ A repository holds vehicle files and, for each, its committed tables in ``TABLES
 vehicle files: the ones the patterns match (or, without patterns, every YAML file of the
 repository whose name has a folder in TABLES), and, when changed files are given (a commit's
 files, as pre-commit passes them), only those a change touches: the vehicle file itself, a file
-of its ``extends:`` chain, or a file of its tables folder. :func:`check_all` runs
+of its ``extends:`` chain, its tables folder or a file in it. :func:`check_all` runs
 :func:`tiltgain.workflows.check.check_tables` on each.
+
+A changed path that no longer exists is the removal it is: a tables folder (or a file of one)
+that a change removed fails its vehicle file (no committed tables), and a vehicle file that a
+change removed while its tables folder stays fails that folder (its vehicle file is gone). A
+path that exists but touches no vehicle file is another file of the commit and is ignored;
+one that does not exist and names no vehicle file or tables folder is ignored too (the
+removal of a whole vehicle, its file and its folder, leaves nothing to check), and
+:func:`unknown_paths` names it, for a note.
 """
 
 from __future__ import annotations
@@ -19,7 +27,7 @@ from pathlib import Path
 from ..errors import ConfigError
 from .check import TableCheck
 
-__all__ = ["VehicleTables", "TablesRun", "vehicles_to_check", "check_all"]
+__all__ = ["VehicleTables", "TablesRun", "vehicles_to_check", "unknown_paths", "check_all"]
 
 _SKIP = {".git", ".venv", "node_modules", ".tox", "__pycache__"}
 
@@ -32,7 +40,10 @@ class VehicleTables:
     tables: Path
     result: TableCheck | None = None
     problem: str = ""
-    """Why it was not checked (no tables folder), a failure."""
+    """Why it was not checked (no tables folder, or no vehicle file), a failure."""
+    vehicle_gone: bool = False
+    """The vehicle file no longer exists but its tables folder does (writing tables cannot
+    mend that: remove the folder, or restore the file)."""
 
     @property
     def ok(self) -> bool:
@@ -107,12 +118,13 @@ def vehicles_to_check(tables: str | Path, patterns: Sequence[str] = (),
     """
     root, tables = Path(root), Path(tables)
     candidates = _yaml_files(root, patterns)
-    tables_abs = tables.resolve() if tables.exists() else (root / tables).resolve()
+    tables_abs = _tables_abs(tables, root)
     if not patterns:
-        # a vehicle whose tables folder a change touches is checked even if the change
-        # removed the folder (it then fails: no committed tables)
-        named = {t.relative_to(tables_abs).parts[0] for t in
-                 (Path(c).resolve() for c in changed or ()) if tables_abs in t.parents}
+        # a vehicle whose tables folder a change touches (the folder itself or a file in
+        # it) is checked even if the change removed the folder (it then fails: no committed
+        # tables)
+        named = {name for name in (_tables_name(Path(c).resolve(), tables_abs)
+                                   for c in changed or ()) if name}
         candidates = [p for p in candidates if ((tables / p.stem).is_dir() or p.stem in named)
                       and tables_abs not in p.resolve().parents]
     by_name: dict[str, Path] = {}
@@ -128,9 +140,47 @@ def vehicles_to_check(tables: str | Path, patterns: Sequence[str] = (),
     out = []
     for vehicle, folder in pairs:
         folder_abs = folder.resolve()
-        if _chain(vehicle) & touched or any(folder_abs in t.parents for t in touched):
+        if _chain(vehicle) & touched or any(t == folder_abs or folder_abs in t.parents
+                                            for t in touched):
             out.append((vehicle, folder))
+    for given in _removed_vehicle_files(tables, tables_abs, changed):
+        pair = (by_name.get(given.stem, given), tables / given.stem)   # moved: its namesake
+        if pair not in out:
+            out.append(pair)
     return out
+
+
+def unknown_paths(tables: str | Path, changed: Sequence[str | Path],
+                  pairs: Sequence[tuple[Path, Path]], root: str | Path = ".") -> list[str]:
+    """The changed paths that do not exist and name nothing :func:`vehicles_to_check` found:
+    no vehicle file, no tables folder or file in one (a typo, or the removal of a whole
+    vehicle: its file and its folder). They are ignored; the command line notes them."""
+    tables_abs = _tables_abs(Path(tables), Path(root))
+    names = {Path(f).name for _, f in pairs}
+    removed = set(_removed_vehicle_files(Path(tables), tables_abs, changed))
+    return [str(c) for c in changed if not Path(c).exists() and Path(c) not in removed
+            and _tables_name(Path(c).resolve(), tables_abs) not in names]
+
+
+def _tables_abs(tables: Path, root: Path) -> Path:
+    return tables.resolve() if tables.exists() else (root / tables).resolve()
+
+
+def _tables_name(path: Path, tables_abs: Path) -> str | None:
+    """The vehicle name of the tables folder ``path`` is, or lies in (``TABLES/<name>``)."""
+    if tables_abs in path.parents:
+        return path.relative_to(tables_abs).parts[0]
+    return None
+
+
+def _removed_vehicle_files(tables: Path, tables_abs: Path,
+                           changed: Sequence[str | Path]) -> list[Path]:
+    """The changed paths that are YAML files no longer there whose name has a tables folder:
+    vehicle files a change removed, leaving their tables behind."""
+    return [Path(c) for c in changed
+            if Path(c).suffix in (".yaml", ".yml") and not Path(c).exists()
+            and (tables / Path(c).stem).is_dir()
+            and _tables_name(Path(c).resolve(), tables_abs) is None]
 
 
 def check_all(pairs: Sequence[tuple[Path, Path]], *, update: bool = False,
@@ -138,6 +188,7 @@ def check_all(pairs: Sequence[tuple[Path, Path]], *, update: bool = False,
     """Check (or with ``update`` rewrite) the tables of each ``(vehicle file, folder)``.
 
     A missing folder fails a check (named); ``update`` creates it with the default formats.
+    A folder whose vehicle file is gone fails, with ``update`` too (nothing to write it from).
     Errors of one vehicle file (exit 2 or 3 alone) stop the run: they are the user's to fix.
     """
     import shlex
@@ -146,6 +197,12 @@ def check_all(pairs: Sequence[tuple[Path, Path]], *, update: bool = False,
 
     entries = []
     for vehicle, folder in pairs:
+        if not vehicle.exists() and folder.is_dir():
+            entries.append(VehicleTables(
+                vehicle, folder, problem=f"the vehicle file {vehicle} no longer exists, but its "
+                                         f"tables do (remove {folder}, or restore the file)",
+                vehicle_gone=True))
+            continue
         if not update and not folder.is_dir():
             entries.append(VehicleTables(vehicle, folder, problem=f"no committed tables in "
                                                                   f"{folder}"))

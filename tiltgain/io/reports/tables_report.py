@@ -37,7 +37,10 @@ def tables_markdown(results: Sequence[VehicleResult], update: bool, update_all: 
     """The summary: a verdict, a table of the vehicle files, the command that updates them
     all, then the check of each failing file (what changed first)."""
     bad = [r for r in results if not r.ok]
-    if update:
+    if update and bad:              # a tables folder whose vehicle file is gone
+        verdict = (f"❌ {len(bad)} of {len(results)} vehicle files fail; the tables of the "
+                   "others are updated")
+    elif update:
         verdict = f"✅ updated the tables of {len(results)} vehicle files"
     elif not results:
         verdict = "✅ no vehicle file to check"
@@ -49,10 +52,10 @@ def tables_markdown(results: Sequence[VehicleResult], update: bool, update_all: 
     if results:
         lines += ["| vehicle file | tables | result |", "|---|---|---|"]
         for r in results:
-            if update:
-                what = f"updated {r.updated} files"
-            elif r.problem:
+            if r.problem:
                 what = f"❌ {r.problem}"
+            elif update:
+                what = f"updated {r.updated} files"
             elif r.ok:
                 what = "✅ ok"
             else:
