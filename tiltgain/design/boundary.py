@@ -19,7 +19,8 @@ step is the one where it changes, whatever the rows, the passes or the other veh
 evaluated with it: V* and K* are the same, bit for bit, on every speed grid. V* is the feasible
 end of that step, within :data:`TOLERANCE_KMH` of the true boundary. K* is the least-rise
 (minimax) gain at V*: where the admissible gains shrink to one point at the boundary, the gain
-at its centre, which moves continuously with V.
+at its centre, which moves continuously with V; where they reach K = 0 (the worst ratio rises
+from it), 0 exactly (:func:`~.intervals.centre_gain`).
 
 The same search gives an upper boundary where the criterion stops being met at higher speed
 (the kinematic law's steady state turns against the demand near 57 km/h), and both ends of any
@@ -43,7 +44,14 @@ from ..params import SPEED_RANGE_KMH
 from ..units import kmh_to_ms
 from .coupled_bounds import CoupledBounds
 from .feasibility import TOLERANCE_KMH, Boundary
-from .intervals import batch_minimum_gain, interval_range, least_rise_gains, level_free, ratio
+from .intervals import (
+    batch_minimum_gain,
+    centre_gain,
+    interval_range,
+    least_rise_gains,
+    level_free,
+    ratio,
+)
 from .monotone import monotone_gain
 from .optimiser import IntArray, minimum_gain
 from .rowsolve import Rows, binding_rows, feasible_rows
@@ -320,7 +328,7 @@ def _coupled_minimax(config: Config, rows: Rows, idx: IntArray,
     low = np.full(idx.size, 10.0 ** (_MINIMAX_DB / 20.0))
     top = form.least_levels(low, np.where(ok, level, np.inf), s.k_max, binding)
     g_lo, g_hi, _, _ = form.at(np.where(ok, top, level), s.k_max)
-    gains = np.where(g_lo <= g_hi, 0.5 * (g_lo + g_hi), g_lo)
+    gains = centre_gain(g_lo, g_hi)
     worst = np.zeros(idx.size)
     if ok.any():
         worst[ok] = rows.worst(s.criterion, idx[ok], gains[ok])[0]

@@ -30,7 +30,7 @@ from ..linear.rational import BoolArray, ComplexArray
 from .optimiser import IntArray, bisect_levels
 
 __all__ = ["level_free", "interval_range", "binding_bounds", "interval_bounds", "ratio",
-           "batch_minimum_gain", "least_rise_gains"]
+           "batch_minimum_gain", "least_rise_gains", "centre_gain"]
 
 
 def level_free(n_a: ComplexArray, n_b: ComplexArray) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -204,8 +204,25 @@ def least_rise_gains(a: ComplexArray, b: ComplexArray, r: FloatArray, al: FloatA
     top = np.where(finite, top, level)
     g, k2 = interval_range(al, be, na, r2, top, k_max)
     if centre:
-        g = np.where(g <= k2, 0.5 * (g + k2), g)
+        g = centre_gain(g, k2)
     return np.asarray(np.where((g <= k2) & finite, g, 0.0))
+
+
+def centre_gain(lo: FloatArray, hi: FloatArray) -> FloatArray:
+    """The least-rise gain picked from the admissible gains [lo, hi] at the least level the
+    bisection found (lo > hi: none; lo is answered).
+
+    That level is the minimax level to a relative :data:`~.optimiser.LEVEL_RTOL`, so every
+    gain of [lo, hi] is a minimax gain to that tolerance. Inside the range, the middle: it
+    moves only as much as the level within the tolerance. Where the set reaches K = 0 (lo
+    clipped to exactly 0: every bound admits the gains down to 0), 0 exactly: the minimax
+    gain on the range is 0 there (the worst ratio rises from it), the set is only as wide as
+    the tolerance opens it, and its middle would be a number the tolerance alone sets (1e-15
+    to 1e-9 rad/rad, written as such into the tables: docs/optimiser.md). The other end,
+    k_max, keeps the middle (docs/optimiser.md says why).
+    """
+    lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+    return np.asarray(np.where(lo <= hi, np.where(lo <= 0.0, 0.0, 0.5 * (lo + hi)), lo))
 
 
 class _PrunedIntervals:
