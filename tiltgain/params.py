@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any, overload
 
 from .choices import (  # the vocabularies the parameters are checked against
     ACTUATOR_LOADS,
@@ -40,6 +40,10 @@ from .choices import (  # the vocabularies the parameters are checked against
     TYRE_LAG_READINGS,
 )
 from .units import kmh_to_ms
+
+if TYPE_CHECKING:
+    import numpy as np
+    import numpy.typing as npt
 
 
 @dataclass(frozen=True)
@@ -126,6 +130,54 @@ BAND_RANGE_HZ = (1e-4, 1e3)
 
 POSITIVE = Bound(low=0.0, low_open=True, text="> 0")
 """Any number > 0 (the default of a field that declares no range)."""
+
+
+@overload
+def forward_speed(speed: float, name: str = "speed") -> float: ...
+@overload
+def forward_speed(speed: npt.ArrayLike, name: str = "speed") -> npt.NDArray[np.float64]: ...
+def forward_speed(speed: npt.ArrayLike, name: str = "speed") -> float | npt.NDArray[np.float64]:
+    """Forward speed u [m/s], checked: the models hold a forward speed u > 0 (u divides the
+    slip angles of eqs 9-10, the tyre lags τ = σ/u of eq 18 and the kinematic demand gain
+    L/u² of eq 6; at u = 0 they are 0/0).
+
+    The one rule of the linear and the non-linear model's entry points. A number gives a
+    float; an array (or a sequence) the array of floats of its shape, checked element by
+    element without a loop.
+
+    Parameters
+    ----------
+    speed : float or array_like
+        Forward speed(s) [m/s].
+    name : str
+        What the error names.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``name`` and the first value that is not a finite number > 0.
+    """
+    from .errors import ConfigError
+
+    if isinstance(speed, (int, float)):
+        u = float(speed)
+        if not (math.isfinite(u) and u > 0):
+            raise ConfigError(name, "", f"must be a finite forward speed > 0 m/s, got {u:g}")
+        return u
+    import numpy as np
+
+    try:
+        values = np.asarray(speed, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigError(name, "", "must be a finite forward speed > 0 m/s, got "
+                                    f"{str(speed)[:40]!r}") from None
+    bad = ~(np.isfinite(values) & (values > 0))
+    if np.any(bad):
+        k = int(np.flatnonzero(bad.reshape(-1))[0])
+        where = "" if values.size == 1 else f" (speed {k + 1} of {values.size})"
+        raise ConfigError(name, "", f"must be a finite forward speed > 0 m/s, got "
+                                    f"{float(values.reshape(-1)[k]):g}{where}")
+    return values
 
 
 def abs_below(limit: float) -> Bound:

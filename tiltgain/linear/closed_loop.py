@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from ..params import VehicleParams
+from ..params import VehicleParams, forward_speed
 from .controller import (
     ControllerGains,
 )
@@ -74,7 +74,8 @@ def closed_loop_response(params: ParamSet, speeds: npt.ArrayLike, freq_hz: npt.A
     params : ParamSet
         N vehicles.
     speeds : array_like
-        Forward speeds [m/s], all > 0, shape (S,).
+        Forward speeds [m/s], all > 0, shape (S,) (else a ConfigError naming the speed:
+        :func:`tiltgain.params.forward_speed`).
     freq_hz : array_like
         Frequencies [Hz].
     law : {"kinematic", "compensated"}, optional
@@ -85,9 +86,7 @@ def closed_loop_response(params: ParamSet, speeds: npt.ArrayLike, freq_hz: npt.A
     with_dfz : bool
         Also compute ΔFz/ayd.
     """
-    V = np.asarray(speeds, dtype=float).reshape(-1)
-    if np.any(~(V > 0)):
-        raise ValueError("speeds must be > 0 m/s")
+    V = np.asarray(forward_speed(speeds), dtype=float).reshape(-1)
     ol = open_loop(model_blocks(params, V), freq_hz, with_dfz)
     shape = (params.size, V.size)
     with np.errstate(all="ignore"):

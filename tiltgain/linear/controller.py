@@ -31,7 +31,7 @@ from typing import Any, overload
 import numpy as np
 import numpy.typing as npt
 
-from ..params import VehicleParams
+from ..params import VehicleParams, forward_speed
 from .lateral_dynamics import lateral_dynamics
 from .param_set import FloatArray, ParamSet
 
@@ -78,10 +78,11 @@ def lateral_acceleration_demand(delta_w: float | npt.NDArray[Any], speed: float,
     delta_w : float or ndarray
         Steering-wheel angle [rad].
     speed : float
-        Forward speed V [m/s].
+        Forward speed V [m/s] (> 0: :func:`tiltgain.params.forward_speed`).
     v : VehicleParams
     """
-    out: float | FloatArray = np.asarray(delta_w) * v.controller.R_w * speed ** 2 / v.lateral.L
+    out: float | FloatArray = (np.asarray(delta_w) * v.controller.R_w
+                               * forward_speed(speed) ** 2 / v.lateral.L)
     return out
 
 
@@ -99,11 +100,19 @@ def steer_demand_gain(law: str, v: VehicleParams | ParamSet, speed: float | Floa
     law : {"kinematic", "compensated"}
     v : VehicleParams or ParamSet
     speed : float or ndarray
-        Forward speed [m/s] (shape (S,) with a ParamSet: the result is (N, S)).
+        Forward speed [m/s] (shape (S,) with a ParamSet: the result is (N, S)), each > 0.
     lateral_dc : ndarray, optional
         G1(0), G2(0) of the lateral dynamics at ``speed`` (last axis), needed by
         ``compensated``; computed when not given.
+
+    Raises
+    ------
+    ConfigError
+        Naming the speed, if one is not a finite number > 0
+        (:func:`tiltgain.params.forward_speed`): at 0 eq 6 is L/0 and the compensated law
+        0/0.
     """
+    speed = forward_speed(speed)
     if law == "kinematic":
         return v.lateral.L / speed ** 2                                       # eq 6
     if law == "compensated":
@@ -220,7 +229,7 @@ def controller_gains(v: VehicleParams, speed: float, K_dtheta: float,
     """A fixed steering gain Kδθ [rad/rad] with the demand gains of the law at ``speed`` [m/s]
     (:func:`schedule_demand_gains` at one speed: under the ``coupled`` servo the compensated
     law's Kδd depends on Kδθ)."""
-    kdd, ktd = schedule_demand_gains(v, [speed], [K_dtheta], law)
+    kdd, ktd = schedule_demand_gains(v, [forward_speed(speed)], [K_dtheta], law)
     return ControllerGains(float(kdd[0]), float(ktd[0]), float(K_dtheta))
 
 

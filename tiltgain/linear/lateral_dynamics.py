@@ -45,7 +45,7 @@ from typing import TypeVar, overload
 
 import numpy as np
 
-from ..params import LateralParams
+from ..params import LateralParams, forward_speed
 from .param_set import FloatArray, SectionValues
 from .rational import RationalRow, coefficients
 
@@ -93,6 +93,12 @@ def lateral_dynamics(p: Lateral, speed: float | FloatArray) -> RationalRow:
     speed : float or ndarray
         Forward speed V [m/s] (> 0), or speeds of shape (S,).
 
+    Raises
+    ------
+    ConfigError
+        Naming the speed, if one is not a finite number > 0
+        (:func:`tiltgain.params.forward_speed`).
+
     Returns
     -------
     RationalRow
@@ -100,7 +106,7 @@ def lateral_dynamics(p: Lateral, speed: float | FloatArray) -> RationalRow:
         power first [m/s² per rad]; leading axes () for one vehicle at one speed, (N, S) for
         arrays. Without a relaxation length the leading coefficients are 0.
     """
-    V = np.asarray(speed, dtype=float)
+    V = np.asarray(forward_speed(speed), dtype=float)
     cf, cr, ct, k = p.C_alpha_f, 2.0 * p.C_alpha_r, p.C_theta_f, p.K_delta_r
     a, b, m, iz = p.a, p.b, p.m, p.I_z
     L = a + b                    # the axle distance of eqs 9-12 (the file's L is checked equal)

@@ -31,7 +31,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..errors import ModelError
-from ..params import VehicleParams
+from ..params import VehicleParams, forward_speed
 from ..units import ms_to_kmh
 from .cabin_moment import cabin_moment
 from .lateral_dynamics import lateral_dynamics
@@ -116,9 +116,10 @@ def model_blocks(v: VehicleParams | ParamSet, speeds: float | npt.ArrayLike) -> 
     ----------
     v : VehicleParams or ParamSet
     speeds : float or array_like
-        Forward speed(s) V [m/s].
+        Forward speed(s) V [m/s], each > 0 (else a ConfigError naming the speed:
+        :func:`tiltgain.params.forward_speed`).
     """
-    V = np.asarray(speeds, dtype=float)
+    V = np.asarray(forward_speed(speeds), dtype=float)
     if isinstance(v, ParamSet):
         g3, g4, sus, tilt, k_roll = v.derived("blocks without speed",
                                               lambda: _without_speed(v))
@@ -180,10 +181,7 @@ def check_blocks(blocks: Blocks, ok: dict[str, BoolArray] | None = None) -> None
         Naming the speed [km/h], the block and the keys that feed it: the frequency response
         of an unstable system says nothing about the vehicle.
     """
-    speeds = np.atleast_1d(blocks.speeds)
-    if not np.all(speeds > 0):
-        speed = float(speeds[np.flatnonzero(~(speeds > 0))[0]])
-        raise ModelError(f"speed must be > 0 m/s, got {speed:g}")
+    speeds = np.atleast_1d(blocks.speeds)        # each > 0: checked by model_blocks
     masks = {k: np.reshape(v, -1) for k, v in (ok or stability(blocks)).items()}
     bad = ~np.all(np.stack(list(masks.values())), axis=0)
     if np.any(bad):
@@ -247,12 +245,13 @@ def vehicle_blocks(v: VehicleParams, speed: float) -> Blocks:
 
     Raises
     ------
+    ConfigError
+        Naming the speed, if it is not a finite number > 0
+        (:func:`tiltgain.params.forward_speed`).
     ModelError
         If a block has a pole in the closed right half-plane (see :func:`check_blocks`).
     """
-    if not speed > 0:
-        raise ModelError(f"speed must be > 0 m/s, got {speed:g}")
-    blocks = model_blocks(v, float(speed))
+    blocks = model_blocks(v, forward_speed(speed))
     check_blocks(blocks)
     return blocks
 

@@ -30,9 +30,10 @@ from ..config import Config
 from ..linear.controller import demand_gains, lateral_acceleration_demand
 from ..linear.tilt_actuator import tilt_time_constant
 from ..linear.time_response import LinearTimeResponse, linear_time_response, padded_length
+from ..params import forward_speed
 from .manoeuvre import ChirpSignal
 from .trajectory import Trajectory
-from .vehicle import forward_speed, open_loop_command, simulate
+from .vehicle import open_loop_command, simulate
 
 __all__ = ["OUTPUTS", "FIT_RANGE", "ChirpComparison", "TiltFit", "ModelComparison",
            "compare_models", "first_order_fit", "lag_response", "nrms"]

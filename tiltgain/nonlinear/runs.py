@@ -13,9 +13,10 @@ from dataclasses import dataclass
 
 from ..config import Config
 from ..linear.controller import ControllerGains, GainTable, controller_gains
+from ..params import forward_speed
 from .manoeuvre import Manoeuvre
 from .trajectory import Trajectory
-from .vehicle import forward_speed, sdtc_command, simulate
+from .vehicle import sdtc_command, simulate
 
 __all__ = ["ControllerSetting", "controller_settings", "run_manoeuvre"]
 

@@ -41,12 +41,12 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..errors import ConfigError, SolverError
+from ..errors import SolverError
 from ..linear.cabin_moment import gravity_tilt_stiffness, tilt_geometry
 from ..linear.controller import ControllerGains
 from ..linear.lateral_dynamics import relaxation_lengths
 from ..linear.suspension import bearing_reaction_mass, rear_cog_above_bearing
-from ..params import VehicleParams
+from ..params import VehicleParams, forward_speed
 from ..units import ms_to_kmh
 from .commands import Command, Demands, open_loop_command, sdtc_command
 from .hydraulics import chambers, null_flow_gain, valve
@@ -54,23 +54,8 @@ from .integrator import Fun, IntegrationError, integrate
 from .trajectory import Trajectory
 from .tyres import front_tyre, rear_cornering_stiffness, rear_stiffness_scale, rear_tyre
 
-__all__ = ["forward_speed", "State", "N_STATES", "OUTPUTS", "Demands", "Command", "sdtc_command",
+__all__ = ["State", "N_STATES", "OUTPUTS", "Demands", "Command", "sdtc_command",
            "open_loop_command", "NonlinearVehicle", "simulate", "linear_equivalent"]
-
-
-def forward_speed(speed: float) -> float:
-    """``speed`` [m/s] as a float, checked: the model holds a forward speed u > 0 (u divides
-    the slip angles of eqs 9-10 and the demand gains of eq 6).
-
-    Raises
-    ------
-    ConfigError
-        If it is not a finite number > 0.
-    """
-    u = float(speed)
-    if not (math.isfinite(u) and u > 0):
-        raise ConfigError("speed", "", f"must be a finite forward speed > 0 m/s, got {u:g}")
-    return u
 
 
 class State:
