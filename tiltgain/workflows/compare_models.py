@@ -109,7 +109,7 @@ def _write_model_comparison(config: str | Path, speed: float, out: Path,
                                 time_limit=time_limit, on_case=_chirp_plot(cfg, plotter),
                                 progress=progress)
     figures = [] if plotter is None else _submit_plots(cfg, comparison, plotter)
-    with staged_output(out) as stage:
+    with staged_output(out, None if plotter is None else plotter.close) as stage:
         names = []
         for name, text in comparison_outputs(cfg, comparison):
             write_text(stage / name, text)

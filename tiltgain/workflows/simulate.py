@@ -149,7 +149,7 @@ def _write_simulation(config: str | Path, manoeuvre: str | Path, speed: float, o
                                        InFolder("simulation.png"),
                                        png_metadata(cfg, "simulation"))],
                        True)                 # opaque RGB PNG
-    with staged_output(out) as stage:
+    with staged_output(out, None if plotter is None else plotter.close) as stage:
         names = []
         for name, text in simulation_outputs(cfg, man, speed, runs, table, metrics):
             write_text(stage / name, text)
