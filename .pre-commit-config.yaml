@@ -18,6 +18,18 @@ repos:
         language: system
         types: [python]
         pass_filenames: false
+      - id: mypy-strict
+        name: mypy --strict on the numerical core
+        entry: mypy --strict tiltgain/linear tiltgain/design tiltgain/nonlinear tiltgain/params.py tiltgain/units.py tiltgain/errors.py tiltgain/config.py
+        language: system
+        types: [python]
+        pass_filenames: false
+      - id: module-sizes
+        name: no module over 450 lines
+        entry: scripts/module_sizes.sh
+        language: system
+        types: [python]
+        pass_filenames: false
       - id: lint-imports
         name: import-linter layer contracts
         entry: lint-imports

@@ -146,7 +146,7 @@ def test_bode_rejects_negative_gain_and_speed(clever_path, cli, tmp_path):
 
 # tiltgain/cli/tables.py is another branch's at the time of writing: its path options take
 # cli.options.PATH when that branch merges (then drop it from this set).
-_PATHS_ELSEWHERE = {"tables"}
+_PATHS_ELSEWHERE: set[str] = set()
 
 
 def test_an_empty_path_is_refused_naming_the_option(clever_path, cli, tmp_path):

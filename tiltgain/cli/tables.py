@@ -10,7 +10,7 @@ from typing import Annotated, Optional
 import typer
 
 from .exit_codes import ExitCode
-from .options import QuietOpt
+from .options import PATH, QuietOpt
 
 HELP = ("Check (or with --update rewrite) the committed tables of many vehicle files at "
         "once: each vehicle file against TABLES/<name>/, <name> being its file name without "
@@ -29,10 +29,10 @@ HELP = ("Check (or with --update rewrite) the committed tables of many vehicle f
 
 FilesArg = Annotated[Optional[list[Path]], typer.Argument(
     metavar="[FILES]...", help="Changed files: check only the vehicle files they touch.",
-    show_default=False)]
+    show_default=False, click_type=PATH)]
 TablesOpt = Annotated[Path, typer.Option(
     "--tables", metavar="DIR", help="The folder of the committed tables, one subfolder per "
-                                    "vehicle file.")]
+                                    "vehicle file.", click_type=PATH)]
 VehiclesOpt = Annotated[Optional[list[str]], typer.Option(
     "--vehicles", metavar="GLOB", help="Glob pattern of the vehicle files, e.g. "
     "'vehicles/**/*.yaml'; repeatable [default: every YAML file with a folder in TABLES].",
@@ -45,7 +45,8 @@ ToleranceOpt = Annotated[bool, typer.Option(
                         "byte for byte.")]
 SummaryOpt = Annotated[Optional[Path], typer.Option(
     "--summary", metavar="FILE", help="Append the result as Markdown to FILE (e.g. "
-                                      "\"$GITHUB_STEP_SUMMARY\").", show_default=False)]
+                                      "\"$GITHUB_STEP_SUMMARY\").", show_default=False,
+    click_type=PATH)]
 
 
 def command(files: FilesArg = None, tables: TablesOpt = Path("tables"),
