@@ -139,9 +139,6 @@ def test_a_png_writer_left_by_an_interrupt_lets_the_interrupt_through(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="PlotWorker.close() does nothing once finish() has "
-                                       "begun (tiltgain/plots/worker.py), so the drawing "
-                                       "children outlive the staging folder")
 def test_drawing_children_have_ended_when_the_staging_folder_is_removed(tmp_path, monkeypatch):
     """An interrupt while the sweep waits for its plots: the children that write PNGs into
     the staging folder are ended before it is removed (else one may write a file between the
@@ -154,10 +151,15 @@ def test_drawing_children_have_ended_when_the_staging_folder_is_removed(tmp_path
 
     def init(self, *args, **kwargs):
         real_init(self, *args, **kwargs)
-        children.extend(child.process for child in self._children)
+        children.append(self._process)   # it ends its sibling before it ends itself
 
-    def finish_interrupted(self, folder=None):
-        self._done = True                # as finish() does first
+    import multiprocessing.connection as connection
+
+    parent, real_recv = os.getpid(), connection.Connection.recv
+
+    def recv_interrupted(conn):          # finish() waiting for a child's answer
+        if os.getpid() != parent:        # the children read their jobs as they are
+            return real_recv(conn)
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline and not list(tmp_path.glob(".out.partial-*/*.png")):
             time.sleep(0.01)             # the children are writing into the staging folder
@@ -171,7 +173,7 @@ def test_drawing_children_have_ended_when_the_staging_folder_is_removed(tmp_path
         return real_rmtree(path, *args, **kwargs)
 
     monkeypatch.setattr(worker_module.PlotWorker, "__init__", init)
-    monkeypatch.setattr(worker_module.PlotWorker, "finish", finish_interrupted)
+    monkeypatch.setattr(connection.Connection, "recv", recv_interrupted)
     monkeypatch.setattr(publish_module.shutil, "rmtree", rmtree)
     with pytest.raises(KeyboardInterrupt):
         write_sweep(CLEVER, tmp_path / "out", formats=("csv",), bode_plots=2)

@@ -199,7 +199,6 @@ class PlotWorker:
         """
         if self._done:
             return
-        self._done = True
         errors: list[BaseException] = []
         for conn in self._conns:
             try:
@@ -221,11 +220,13 @@ class PlotWorker:
             if error is not None:
                 errors.append(error)
         self._process.join()
+        self._done = True        # only now: an interrupt while waiting leaves them to close()
         if errors:
             raise errors[0]
 
     def close(self) -> None:
-        """End the children without waiting for their jobs (after an error of the parent)."""
+        """End the children without waiting for their jobs (after an error of the parent,
+        or an interrupt while :meth:`finish` waited for them); nothing once they are done."""
         if not self._done:
             self._done = True
             for conn in self._conns:
