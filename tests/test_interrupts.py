@@ -103,12 +103,21 @@ def test_an_interrupt_while_typer_builds_the_commands_is_exit_130(monkeypatch, c
 
     monkeypatch.setattr(typer.main, "get_command", interrupted)
     monkeypatch.setattr(sys, "argv", ["tiltgain", "validate", str(CLEVER)])
-    with pytest.raises(SystemExit) as info:
-        try:
-            app_module.run()
-        except KeyboardInterrupt:
-            pytest.fail("the interrupt escaped the command line (a traceback, killed by SIGINT)")
+    handlers = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        with pytest.raises(SystemExit) as info:
+            try:
+                app_module.run()
+            except KeyboardInterrupt:
+                pytest.fail("the interrupt escaped the command line (a traceback, killed by "
+                            "SIGINT)")
+        # the run has ended: a late signal, while Python shuts down, cannot change its code
+        left = [signal.getsignal(sig) for sig in handlers]
+    finally:
+        for sig, handler in handlers.items():   # this process goes on (pytest)
+            signal.signal(sig, handler)
     assert info.value.code == 130
+    assert left == [signal.SIG_IGN, signal.SIG_IGN]
     err = capsys.readouterr().err
     assert [line for line in err.splitlines() if line] == [app_module._INTERRUPTED]
 
@@ -245,8 +254,8 @@ def test_sweeps_with_plots_interrupted_at_many_moments(tmp_path, to_group):
         _, err = proc.communicate(timeout=120)
         codes.append(proc.returncode)
         where = f"run {run} ({moment}): exit {proc.returncode}, stderr {err[-400:]!r}"
-        assert proc.returncode in (0, 130), where
         lines = [line for line in err.splitlines() if line.startswith("tiltgain:")]
+        assert proc.returncode in (0, 130), where
         if proc.returncode == 130:
             assert len(lines) == 1 and "interrupted" in lines[0], where
             assert "Traceback" not in err, where

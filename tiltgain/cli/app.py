@@ -191,8 +191,27 @@ app.command("tables", help=tables.HELP)(tables.command)
 def run() -> None:
     """Console-script entry point: the app, and an interrupt that comes before its edge
     (:meth:`_Edge.main`) is reached, while typer builds the commands from their signatures,
-    or after it, while a first interrupt is being reported, ends as one there does."""
+    or after it, while a first interrupt is being reported, ends as one there does.
+
+    Once the command has ended (its exit code decided, its output folder published or left
+    as it was), SIGINT and SIGTERM are ignored: a signal in the last milliseconds, while
+    Python shuts down, would otherwise end the process killed by it (status -2) instead of
+    with the code the run earned.
+    """
     try:
-        app(prog_name="tiltgain")
-    except KeyboardInterrupt:
-        _interrupted()
+        try:
+            app(prog_name="tiltgain")
+        except KeyboardInterrupt:
+            _interrupted()
+    except SystemExit:
+        _ignore_exit_signals()
+        raise
+
+
+def _ignore_exit_signals() -> None:
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread():
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)
