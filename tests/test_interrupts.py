@@ -28,6 +28,35 @@ ROOT = Path(__file__).resolve().parents[1]
 CLEVER = ROOT / "configs" / "clever.yaml"
 
 
+@pytest.mark.parametrize("where", ["import", "command"])
+def test_an_interrupt_caught_after_passing_through_exec_still_exits_130(tmp_path, where):
+    """An interrupt that passes through an ``exec()`` of a string (dataclasses build their
+    methods so while modules are imported: where an early Ctrl-C lands) and is then caught
+    and reported must end ``python -m tiltgain`` with 130, not killed by SIGINT (-2, which
+    CPython does after such an interrupt unless the flag it left is cleared)."""
+    hook = ("import tiltgain.workflows.vehicle as w\n"
+            "def boom(*args, **kwargs):\n"
+            "    exec('raise KeyboardInterrupt')\n"
+            "w.validate_vehicle = boom\n") if where == "command" else (
+            "import builtins\n"
+            "real = builtins.__import__\n"
+            "def hooked(name, *args, **kwargs):\n"
+            "    if name == 'typer':\n"
+            "        builtins.__import__ = real\n"
+            "        exec('raise KeyboardInterrupt')\n"
+            "    return real(name, *args, **kwargs)\n"
+            "builtins.__import__ = hooked\n")
+    (tmp_path / "sitecustomize.py").write_text(hook, encoding="utf-8")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        [str(tmp_path), *filter(None, [os.environ.get("PYTHONPATH")])])}
+    proc = subprocess.run([sys.executable, "-m", "tiltgain", "validate", str(CLEVER)],
+                          capture_output=True, text=True, env=env, timeout=120)
+    lines = [line for line in proc.stderr.splitlines() if line.startswith("tiltgain:")]
+    assert proc.returncode == 130, (proc.returncode, proc.stderr[-400:])
+    assert len(lines) == 1 and "interrupted" in lines[0], proc.stderr[-400:]
+    assert "Traceback" not in proc.stderr
+
+
 def _hidden_siblings(parent: Path) -> list[str]:
     return sorted(p.name for p in parent.iterdir() if p.name.startswith("."))
 
@@ -255,11 +284,6 @@ def test_sweeps_with_plots_interrupted_at_many_moments(tmp_path, to_group):
         codes.append(proc.returncode)
         where = f"run {run} ({moment}): exit {proc.returncode}, stderr {err[-400:]!r}"
         lines = [line for line in err.splitlines() if line.startswith("tiltgain:")]
-        if proc.returncode == -signal.SIGINT and len(lines) == 1 and "interrupted" in lines[0]:
-            # Known, open: on a loaded machine a run now and then reports the interrupt and
-            # is then killed by SIGINT (-2) instead of exiting 130 (seen in CI, not on a
-            # quiet machine); the folder rule below still holds.
-            codes[-1] = 130
         assert codes[-1] in (0, 130), where
         if codes[-1] == 130:
             assert len(lines) == 1 and "interrupted" in lines[0], where

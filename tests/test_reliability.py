@@ -276,8 +276,8 @@ def test_a_terminated_run_is_an_interrupt_that_leaves_the_old_folder_and_no_stag
     _, err = proc.communicate(timeout=120)
     if proc.returncode == 0:     # it finished first: the new folder, whole
         assert _speeds_in(out) == ["20", "40", "60"]
-    else:   # -2: known, open (tests/test_interrupts.py): reported, then killed by SIGINT
-        assert proc.returncode in (130, -signal.SIGINT), err
+    else:
+        assert proc.returncode == 130, err
         assert "interrupted" in err and "Traceback" not in err
         assert _speeds_in(out) in (["30"], ["20", "40", "60"])
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
