@@ -33,6 +33,7 @@ from . import (
     validate,
 )
 from .exit_codes import ExitCode, exit_code_for
+from .stdout import RunOutput
 
 try:  # newer typer (0.29 here) carries its own copy of click and does not install click
     from typer._click import echo
@@ -73,9 +74,12 @@ class _Edge(TyperGroup):
             argv = [a for a in argv[:end] if a != "--debug"] + argv[end:]
         args = argv
         restore = _terminate_as_interrupt()
+        stdout = sys.stdout
+        sys.stdout = RunOutput(stdout)
         try:
             result = super().main(args, prog_name, complete_var, standalone_mode=False,
                                   **extra)
+            sys.stdout.flush()           # a full standard output fails here, not at exit
         except Abort:
             _interrupted()
         except ClickException as exc:
@@ -104,9 +108,20 @@ class _Edge(TyperGroup):
             sys.exit(ExitCode.FAILURE)
         finally:
             restore()
+            _flush_quietly()
+            sys.stdout = stdout
         if result == ExitCode.INTERRUPTED:  # typer turns KeyboardInterrupt into Exit(130)
             _interrupted()
         sys.exit(result if isinstance(result, int) else ExitCode.OK)
+
+
+def _flush_quietly() -> None:
+    """Flush standard output at the end of a run whatever it ends with: a reader that has
+    gone is nothing to report then, and an error was reported already."""
+    try:
+        sys.stdout.flush()
+    except (OSError, TiltgainError):
+        pass
 
 
 def _interrupted() -> NoReturn:

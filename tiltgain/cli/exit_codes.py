@@ -12,6 +12,9 @@ code  meaning
       the new one if the interrupt came while it was being published
 ====  =========================================================================================
 
+A reader that closes standard output early changes no code (:mod:`.stdout`); a standard
+output that cannot be written is 2.
+
 No command prints a traceback unless asked to with ``tiltgain --debug`` or the environment
 variable ``TILTGAIN_DEBUG=1``.
 """
