@@ -137,6 +137,21 @@ def test_bode_defaults_to_dtc_and_the_optimal_gain(clever_path, cli, tmp_path):
     assert "gains 0, 0.4295" in result.output   # the coupled servo's gain at 30 km/h
 
 
+def test_bode_records_only_the_overrides_that_were_given(clever_path, cli, tmp_path):
+    """The speed is recorded as the speed (``speed_kmh``), not as a ``sweep.speeds``
+    override the user never gave."""
+    result = cli("bode", clever_path, "--speed", 30, "--out", tmp_path / "b", "--no-plots")
+    assert result.exit_code == 0, result.output
+    meta = json.loads((tmp_path / "b" / "bode.meta.json").read_text())
+    assert meta["overrides"] == {} and meta["speed_kmh"] == 30.0
+    assert "overrides" not in meta["summary"]
+    result = cli("bode", clever_path, "--speed", 30, "--gain", 0.2, "--tol-db", 0.5,
+                 "--out", tmp_path / "c", "--no-plots")
+    assert result.exit_code == 0, result.output
+    meta = json.loads((tmp_path / "c" / "bode.meta.json").read_text())
+    assert list(meta["overrides"]) == ["sweep.tol"]
+
+
 def test_bode_rejects_negative_gain_and_speed(clever_path, cli, tmp_path):
     assert cli("bode", clever_path, "--speed", -3, "--out", tmp_path / "b").exit_code == 2
     assert cli("bode", clever_path, "--speed", 30, "--gain", -1, "--out", tmp_path / "b"

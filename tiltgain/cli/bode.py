@@ -66,7 +66,6 @@ def command(
     quiet: QuietOpt = False,
 ) -> None:
     """Write Bode data and plot at one speed."""
-    from ..config import Override
     from ..workflows.bode import BODE_FORMATS, write_bode
 
     given = overrides(set_, freq_range=freq_range, steer_demand=steer_demand,
@@ -75,9 +74,8 @@ def command(
     chosen = parse_formats(formats, BODE_FORMATS) if formats else ["csv"]
     check_speed(speed)
     check_out(out)
-    at_speed = [*given, Override("sweep.speeds", f"{speed!r}", "--speed")]
     with naming_vehicle_file(config, given):
-        run = write_bode(config, kmh_to_ms(speed), out, overrides=at_speed, gains=gain,
+        run = write_bode(config, kmh_to_ms(speed), out, overrides=given, gains=gain,
                          plots=not no_plots, formats=chosen)
     if not quiet:
         typer.echo(f"wrote {', '.join(str(run.out / n) for n in run.written)} "
