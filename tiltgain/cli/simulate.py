@@ -44,8 +44,9 @@ ScheduleOpt = Annotated[Optional[Path], typer.Option(
 GainOpt = Annotated[Optional[list[float]], typer.Option(
     "--gain", metavar="K", help="Fixed steering gain Kδθ [rad/rad]; repeatable.")]
 IgnoreDigestOpt = Annotated[bool, typer.Option(
-    "--ignore-digest", help="Use a --schedule made from another vehicle file or other "
-                            "settings (its config sha256 differs).")]
+    "--ignore-digest", help="Use a --schedule made for another vehicle: one whose vehicle "
+                            "sha256 (the vehicle's values with the overrides, sweep "
+                            "settings left out) differs from this run's.")]
 ScaleOpt = Annotated[float, typer.Option(
     "--scale", metavar="FACTOR", help="Multiply the manoeuvre's amplitude (negative turns "
                                       "the other way).")]
