@@ -53,6 +53,45 @@ def test_held_gains_and_v_star_do_not_depend_on_the_grid(grids):
                                           pytest.approx(value, rel=1e-13)), (step, key)
 
 
+@pytest.mark.parametrize("speeds", ["10,20", "10", "12.5,15"])
+def test_a_grid_with_no_ok_row_holds_at_the_same_v_star_and_k_star(grids, speeds):
+    """Below V* only: V* is searched from the nearest speed of the anchor lattice that meets
+    the criterion, and is the one a grid with an ok row gives, bit for bit."""
+    ref = grids[10]
+    s = sweep(load_config(CLEVER, [Override("sweep.speeds", speeds)]))
+    assert [r.status for r in s.rows] == ["held"] * len(s.rows)
+    assert all(r.K_dtheta == ref.boundary.gain for r in s.rows)
+    assert s.boundary is not None and s.boundary.speed_kmh == ref.boundary.speed_kmh
+    assert s.feasible_from.state == "found"
+    assert s.feasible_from.speed_kmh == ref.feasible_from.speed_kmh
+    assert s.feasible_from.gain == ref.feasible_from.gain
+
+
+def test_a_grid_above_the_upper_boundary_holds_at_its_gain():
+    """Above the boundary where the criterion stops being met (about 314 km/h on the bundled
+    file): the same boundary as a grid with an ok row below it, and no V* claimed."""
+    alone = sweep(load_config(CLEVER, [Override("sweep.speeds", "400")]))
+    paired = sweep(load_config(CLEVER, [Override("sweep.speeds", "300,400")]))
+    assert [r.status for r in paired.rows] == ["ok", "held"]
+    assert alone.rows[0].status == "held"
+    assert alone.rows[0].K_dtheta == paired.rows[1].K_dtheta
+    upper = [b for b in paired.feasible_from.boundaries if b.infeasible_side == "above"]
+    assert [b.speed_kmh for b in alone.feasible_from.boundaries] == [upper[0].speed_kmh]
+    assert alone.feasible_from.state == "not-met"
+
+
+def test_the_batched_sweep_holds_a_vehicle_with_no_ok_row_as_sweep_does():
+    from tiltgain.design.batch import batch_sweep
+    from tiltgain.design.schedule import STATUSES
+    from tiltgain.linear.param_set import ParamSet
+
+    cfg = load_config(CLEVER, [Override("sweep.speeds", "10,20")])
+    one = sweep(cfg)
+    both = batch_sweep(cfg, ParamSet.single(cfg.vehicle))
+    assert [STATUSES[int(c)] for c in np.ravel(both.status)] == [r.status for r in one.rows]
+    assert np.ravel(both.K_dtheta).tolist() == [r.K_dtheta for r in one.rows]
+
+
 @pytest.mark.slow
 def test_v_star_and_k_star_equal_a_plain_bisection_with_python_control(grids, golden):
     star = grids[10].boundary

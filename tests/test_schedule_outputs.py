@@ -107,10 +107,14 @@ def test_fail_exits_1_and_writes_nothing(cli, tmp_path):
 
 
 def test_hold_with_nothing_to_hold_fails_too(cli, tmp_path):
+    """The kinematic law on the coupled servo meets the criterion at no speed from 5 to
+    400 km/h (docs/model.md): there is no gain to hold (a grid that is merely all below V*
+    holds at K*: tests/test_boundary.py)."""
     result = cli("sweep", CLEVER, "--out", tmp_path / "o", "--speeds", "10,20",
-                    "--no-plots")
+                 "--steer-demand", "kinematic", "--no-plots")
     assert result.exit_code == 1
     assert "no speed meets the criterion" in result.output
+    assert not (tmp_path / "o").exists()
 
 
 def test_terminal_table_shows_status_and_the_check(cli, tmp_path, golden):

@@ -137,8 +137,8 @@ def undecided_text(schedule: Schedule) -> str:
     """Why rows are left undecided (exit 1): the policy fails them, or there is nothing to hold."""
     n, total = len(schedule.undecided), len(schedule.rows)
     if schedule.config.sweep.infeasible == "hold":
-        why = ("no speed of the table meets it, so there is no gain to hold (--infeasible "
-               "least-rise keeps the least-rise gains)")
+        why = ("no speed meets it (the table's, or 5, 10, ... 400 km/h), so there is no gain "
+               "to hold (--infeasible least-rise keeps the least-rise gains)")
     else:
         why = "sweep.infeasible is 'fail' (--infeasible hold or least-rise decides them)"
     return f"{n} of {total} speeds have no gain that meets the criterion and {why}"

@@ -199,7 +199,7 @@ def batch_sweep(config: Config, params: ParamSet | None = None,
         status = np.concatenate([d.status.reshape(rows.shape) for rows, d, *_ in parts])
         if np.any(status == INFEASIBLE):   # every vehicle's boundaries in one search
             ok = status == OK
-            need = np.any(status == INFEASIBLE, axis=1) & np.any(ok, axis=1)
+            need = np.any(status == INFEASIBLE, axis=1)
             held = hold_gains(kmh, status, find_boundaries(config, params, kmh, ok, need))
     pending = []
     start = 0

@@ -57,7 +57,14 @@ from .optimiser import IntArray, minimum_gain
 from .rowsolve import Rows, binding_rows, feasible_rows
 from .schedule import frequency_grid, level_db
 
-__all__ = ["CELLS_PER_PASS", "SPEEDS_PER_BRACKET", "feasible_at", "find_boundaries"]
+__all__ = ["ANCHOR_STEP_KMH", "CELLS_PER_PASS", "SPEEDS_PER_BRACKET", "feasible_at",
+           "find_boundaries"]
+
+ANCHOR_STEP_KMH = 5.0
+"""Where no row of a vehicle's table is ok, its boundaries are searched from the ok speeds of
+this lattice (5, 10, ... km/h over :data:`~tiltgain.params.SPEED_RANGE_KMH`, the same for
+every table): the nearest on either side of each row. A stretch of feasible speeds narrower
+than this between two of them can be missed (an assumption of this tool)."""
 
 CELLS_PER_PASS = 4096
 """Speeds × frequencies tried per pass over all brackets (at least one speed per bracket, at
@@ -67,6 +74,9 @@ frequencies, bisection for many vehicles."""
 SPEEDS_PER_BRACKET = 127
 """At most this many speeds of one bracket per pass (7 bits of V*): on the few frequencies
 that decide a bracket the cost of a pass is then still mostly its fixed part."""
+
+_ANCHOR_CELLS = 2 ** 20
+"""Speeds × frequencies of the anchor lattice tried in one evaluation (vehicles at a time)."""
 
 _MINIMAX_DB = -200.0
 """A level below any row's minimax, so that the least-rise search finds the minimax of a row
@@ -120,6 +130,10 @@ def find_boundaries(config: Config, params: ParamSet, rows_kmh: Sequence[float],
         Also look for V* below the lowest row when that row is ok (down to the lowest speed
         of the tool's range, :data:`~tiltgain.params.SPEED_RANGE_KMH`).
 
+    A searched vehicle none of whose rows is ok is searched from the ok speeds of the
+    :data:`ANCHOR_STEP_KMH` lattice nearest to its rows instead (:func:`_anchored`), so that
+    its boundaries are those of a table that had such a row.
+
     Returns
     -------
     list of tuple of Boundary
@@ -152,6 +166,9 @@ def find_boundaries(config: Config, params: ParamSet, rows_kmh: Sequence[float],
         if below_table and v.size and row_ok[0] and v[0] > SPEED_RANGE_KMH[0]:
             found.append((int(i), _step(SPEED_RANGE_KMH[0], math.ceil),
                           _step(v[0], math.ceil), True))
+    lonely = np.flatnonzero(todo & ~np.any(ok, axis=1)) if v.size else np.zeros(0, np.intp)
+    if lonely.size:
+        found.extend(_anchored(config, params, v, lonely))
     out: list[list[Boundary]] = [[] for _ in range(N)]
     if found:
         vehicle = np.array([f[0] for f in found])
@@ -162,6 +179,36 @@ def find_boundaries(config: Config, params: ParamSet, rows_kmh: Sequence[float],
             if b not in out[vehicle[k]]:
                 out[vehicle[k]].append(b)
     return [tuple(sorted(b, key=lambda x: x.speed_kmh)) for b in out]
+
+
+def _anchored(config: Config, params: ParamSet, rows_kmh: FloatArray, lonely: IntArray,
+              ) -> list[tuple[int, int, int, bool]]:
+    """Brackets for vehicles ``lonely``, none of whose rows (``rows_kmh`` [km/h]) is ok: from
+    each row to the nearest ok speed of the :data:`ANCHOR_STEP_KMH` lattice above it and
+    below it with no other row between (none where there is no such speed)."""
+    lo, hi = SPEED_RANGE_KMH
+    anchors = ANCHOR_STEP_KMH * np.arange(math.ceil(lo / ANCHOR_STEP_KMH),
+                                          math.floor(hi / ANCHOR_STEP_KMH) + 1)
+    s = config.sweep
+    width = anchors.size * frequency_grid(s.band, s.points_per_decade).size
+    per_pass = max(1, _ANCHOR_CELLS // width)
+    found: list[tuple[int, int, int, bool]] = []
+    for start in range(0, lonely.size, per_pass):
+        idx = lonely[start:start + per_pass]
+        ok = feasible_at(config, params.take(idx),
+                         np.broadcast_to(anchors, (idx.size, anchors.size)).copy())
+        for i, row_ok in zip(idx.tolist(), ok, strict=True):
+            good = anchors[row_ok]
+            for j, row in enumerate(rows_kmh):
+                top = rows_kmh[j + 1] if j + 1 < rows_kmh.size else math.inf
+                bottom = rows_kmh[j - 1] if j > 0 else -math.inf
+                above = good[(good > row) & (good < top)]
+                below = good[(good < row) & (good > bottom)]
+                if above.size:
+                    found.append((i, _step(row, math.floor), _step(above[0], math.ceil), False))
+                if below.size:
+                    found.append((i, _step(row, math.ceil), _step(below[-1], math.floor), False))
+    return found
 
 
 def _step(kmh: float, rounding: Any) -> int:

@@ -66,14 +66,18 @@ FEASIBILITY_STATES = ("found", "met-at-lowest-speed", "not-met", "not-searched")
 
 ``found``
     V* lies between the lowest speed searched and the lowest row that meets the criterion
-    (below it no gain in 0..k_max does), to :data:`TOLERANCE_KMH`;
+    (below it no gain in 0..k_max does), to :data:`TOLERANCE_KMH`; where no row meets it,
+    V* is the lowest boundary searched from the ok speeds of the anchor lattice nearest to
+    the rows (:data:`~.boundary.ANCHOR_STEP_KMH`), when that is where the criterion starts
+    being met;
 ``met-at-lowest-speed``
     the criterion can be met at the lowest speed searched (the lowest speed of the tool's
     range, :data:`~tiltgain.params.SPEED_RANGE_KMH`, or the table's lowest row if lower): no
     V* above it (V* <= that speed);
 ``not-met``
-    no row of the table meets the criterion: no V* up to the table's highest speed (no
-    boundary is searched above the table);
+    no row of the table meets the criterion and no V* was found from the anchor lattice
+    (no speed of it meets the criterion, or the nearest boundary is one where it stops being
+    met);
 ``not-searched``
     no boundary was searched (a robust schedule over a study's vehicles)."""
 
@@ -185,8 +189,11 @@ def feasible_from(config: Config, rows_kmh: Sequence[float], ok: Sequence[bool],
     speed = gain = None
     if not searched:
         state = "not-searched"
-    elif not ok_speeds:
-        state = "not-met"
+    elif not ok_speeds:   # searched from the anchor lattice: V* if the lowest is a lower one
+        if found and found[0].infeasible_side == "below":
+            state, speed, gain = "found", found[0].speed_kmh, found[0].gain
+        else:
+            state = "not-met"
     elif lower and lower[0].speed_kmh <= ok_speeds[0] + TOLERANCE_KMH:
         state, speed, gain = "found", lower[0].speed_kmh, lower[0].gain
     else:

@@ -189,7 +189,8 @@ def _reports(config: Config, row: ScheduleRow, d: Decided, j: int, freq: FloatAr
     elif row.status == "infeasible":
         why = "sweep.infeasible = fail"
         if s.infeasible == "hold":
-            why = "no speed meets the criterion, so there is no gain to hold"
+            why = ("no speed meets the criterion (the table's, or 5, 10, ... 400 km/h), so "
+                   "there is no gain to hold")
         out.append(f"{kmh}: left undecided ({why}); no table is written")
     return out
 
