@@ -180,7 +180,7 @@ def test_sweep_and_bode_write_the_same_digest(cli, tmp_path):
     bode_meta = json.loads((tmp_path / "b" / "bode.meta.json").read_text())
     assert bode_meta["config_sha256"] == digest
     assert f"config sha256 {digest};" in bode_meta["summary"]
-    assert "overrides sweep.speeds=" in bode_meta["summary"]
+    assert "overrides" not in bode_meta["summary"]   # --speed is the speed, not an override
     assert f'#define CLEVER_CONFIG_SHA256 "{digest}"' in (tmp_path / "s" / "schedule.h"
                                                          ).read_text()
     # PNGs carry it in their text chunks, and stay byte-identical between runs.
