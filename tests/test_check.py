@@ -706,3 +706,36 @@ def test_an_error_in_the_c_pair_names_the_file_and_line_it_is_in():
     in_h = _in_pair(ConfigError(f"{src}:56:34", "X", "bad"), src, header_lines)
     in_c = _in_pair(ConfigError(f"{src}:75:3", "X", "bad"), src, header_lines)
     assert (in_h.source, in_c.source) == ("t/schedule_cal.h:56:34", f"{src}:15:3")
+
+
+def test_mat_provenance_change_is_named_as_provenance_not_a_speed(tmp_path):
+    """A MAT-file whose provenance differs (the ``extends:`` path recorded in its chain) is
+    summed up as a provenance change naming the entry; no speed is claimed."""
+    (tmp_path / "other").mkdir()
+    (tmp_path / "variants").mkdir()
+    shutil.copy(CLEVER, tmp_path / "other" / "clever.yaml")
+    variant = tmp_path / "variants" / "heavier-driver.yaml"
+    text = (ROOT / "configs" / "variants" / "heavier-driver.yaml").read_text(encoding="utf-8")
+    variant.write_text(text.replace("extends: ../clever.yaml", "extends: ../other/clever.yaml"),
+                       encoding="utf-8")
+    result = check(variant, "--against", TABLES / "heavier-driver" / "schedule.mat")
+    assert result.exit_code == 1, result.output
+    lines = result.stdout.splitlines()
+    assert lines[1] == "  provenance changed: chain{2}", lines[:3]
+    assert "km/h" not in "\n".join(lines[:lines.index("details:")])
+    assert "at provenance.chain{2}: value: committed \"../clever.yaml\", new " \
+           "\"../other/clever.yaml\"" in result.stdout
+
+
+def test_mat_value_change_names_the_speeds(tmp_path):
+    """A MAT-file's changed values are summed up by the speeds of their rows, as a CSV's."""
+    edited = tmp_path / "clever.yaml"
+    edited.write_text(CLEVER.read_text(encoding="utf-8").replace("m: 408 kg", "m: 409 kg"),
+                      encoding="utf-8")
+    result = check(edited, "--against", TABLES / "clever" / "schedule.mat")
+    assert result.exit_code == 1, result.output
+    lines = result.stdout.splitlines()
+    changed = next(line for line in lines if line.startswith("  values changed at "))
+    assert changed.startswith("  values changed at 12 speeds (10.0-120.0 km/h): "), changed
+    assert "K_dtheta.Table.Value" in changed and "(" not in changed.split(": ", 1)[1]
+    assert not any(line.startswith("  provenance changed: ") for line in lines)  # stale

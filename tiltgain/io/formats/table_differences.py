@@ -27,7 +27,9 @@ class LineDifference:
     values : tuple of (str, str)
         The differing words or numbers of the two lines, committed first.
     where : str
-        The row where it can be named (``speed_kmh 30.0`` in a CSV), else empty.
+        The row where it can be named (``speed_kmh 30.0`` in a CSV, and for a MAT-file's
+        row value), a MAT-file's other entry by its path (``provenance.chain{2}``), else
+        empty.
     columns : tuple of str
         The column of each of ``values`` where it can be named (a CSV), else empty.
     """
@@ -98,14 +100,35 @@ def masked_text(text: str) -> list[str]:
     return out
 
 
-def _named(d: LineDifference) -> LineDifference:
-    """A difference of two :func:`~.matlab.mat_lines` lines of one variable, named by it."""
+_ROW = re.compile(r"(?!provenance\.)[\w.]+[({](\d+)[)}]")
+"""A MAT-file entry of the table's row i (``schedule.K_dtheta(3)``, ``schedule.status{3}``,
+``K_dtheta.Table.Value(3)``); the provenance's lists are not rows."""
+
+
+def _row_speeds(lines: list[str]) -> dict[str, str]:
+    """Row number -> speed [km/h] of a MAT-file's rows (``schedule.speed_kmh(i)``)."""
+    out = {}
+    for line in lines:
+        path, _, value = line.partition(" = ")
+        if path.startswith("schedule.speed_kmh(") and path.endswith(")"):
+            out[path[len("schedule.speed_kmh("):-1]] = value
+    return out
+
+
+def _named(d: LineDifference, speeds: dict[str, str]) -> LineDifference:
+    """A difference of two :func:`~.matlab.mat_lines` lines of one variable, named by it:
+    a row's value at its speed (``speed_kmh 30.0``, as a CSV row), any other entry by its
+    path (``provenance.chain{2}``)."""
     if d.committed is None or d.new is None:
         return d
     path, _, a = d.committed.partition(" = ")
     other, _, b = d.new.partition(" = ")
     if path != other or not a or not b:
         return d
+    row = _ROW.fullmatch(path)
+    if row and row.group(1) in speeds:
+        return replace(d, values=((a, b),), where=f"speed_kmh {speeds[row.group(1)]}",
+                       columns=(path,))
     return replace(d, values=((a, b),), where=path, columns=("value",))
 
 
@@ -137,8 +160,9 @@ def file_differences(committed: str | bytes, new: str | bytes, name: str,
                                                                         "header"))]
             lines_b = [line for line in lines_b if not line.startswith(("provenance.",
                                                                         "header"))]
-        found = [_named(d) for d in line_differences("\n".join(lines_a), "\n".join(lines_b),
-                                                     name)]
+        speeds = {**_row_speeds(lines_b), **_row_speeds(lines_a)}
+        found = [_named(d, speeds) for d in line_differences("\n".join(lines_a),
+                                                             "\n".join(lines_b), name)]
         if found or tolerance:
             return found
         return [LineDifference(1, f"({len(a)} bytes)", f"({len(b)} bytes: the same values, "

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -298,6 +299,13 @@ def _short(digest: str | None) -> str:
     return "(none)" if digest is None else digest[:12]
 
 
+_ROW_AT = "speed_kmh "
+"""How a difference names the table row it is in (:attr:`LineDifference.where`)."""
+_PROVENANCE = "provenance."
+_ENTRY_INDEX = re.compile(r"[({]\d+[)}]$")
+"""The row number of a MAT-file entry (``schedule.K_dtheta(3)``), left out of the column."""
+
+
 def _changed_values(check: FileCheck) -> list[tuple[str, str, str, str]]:
     """``(speed, column, committed, new)`` of every value that changed in a table's rows:
     the drifts with ``tolerance``, else the differing cells of the CSV's rows (other formats
@@ -307,11 +315,19 @@ def _changed_values(check: FileCheck) -> list[tuple[str, str, str, str]]:
     out = []
     for lines in check.differences.values():
         for d in lines:
-            if d.columns and d.where:
-                speed = d.where.split()[-1]
-                out += [(speed, c, a, b) for c, (a, b) in zip(d.columns, d.values,
-                                                               strict=True)]
+            if d.columns and d.where.startswith(_ROW_AT):
+                speed = d.where[len(_ROW_AT):]
+                out += [(speed, _ENTRY_INDEX.sub("", c), a, b)
+                        for c, (a, b) in zip(d.columns, d.values, strict=True)]
     return out
+
+
+def _changed_provenance(check: FileCheck) -> list[str]:
+    """The provenance entries that changed in a table (a MAT-file names them:
+    ``chain{2}``), in order."""
+    return list(dict.fromkeys(d.where[len(_PROVENANCE):] for lines in
+                              check.differences.values() for d in lines
+                              if d.where.startswith(_PROVENANCE)))
 
 
 def headline(config: str, checks: Sequence[FileCheck], update: str | None = None
@@ -358,6 +374,11 @@ def headline(config: str, checks: Sequence[FileCheck], update: str | None = None
         where = speeds[0] if len(speeds) == 1 else f"{speeds[0]}-{speeds[-1]}"
         lines.append(f"  values changed at {_count(len(speeds), 'speed')} ({where} km/h): "
                      f"{shown}")
+    # a stale table's provenance changes with its inputs (said above); another's is news
+    entries = next((v for v in (_changed_provenance(c) for c in other) if v), [])
+    if entries:
+        lines.append("  provenance changed: " + ", ".join(entries[:4])
+                     + (f" and {len(entries) - 4} more" if len(entries) > 4 else ""))
     lines.append(f"  {_UPDATE}"
                  + (update or "tiltgain check CONFIG --against DIR --update (with the same "
                               "options)"))
