@@ -124,3 +124,34 @@ def test_validate_lists_each_assumption_on_one_line_and_names_a_bad_character(cl
     vehicle.write_text(f'extends: {CLEVER}\nname: "a\\tb"\n', encoding="utf-8")
     line = _error_line(cli("validate", vehicle))
     assert "name" in line and "U+0009" in line
+
+
+def test_a_report_is_recognised_by_the_mark_its_writers_put_there(cli, tables, tmp_path,
+                                                                   monkeypatch):
+    """The writers and the recogniser share one definition of a report's first line
+    (tiltgain.io.report_head): with another title start, the reports written with it replace
+    each other, and a file that begins the old way is no longer taken for a report."""
+    from tiltgain.io import report_head
+
+    monkeypatch.setattr(report_head, "TITLE_START", "tiltgain-renamed ")
+    md, html = tmp_path / "r.md", tmp_path / "r.html"
+    for _ in range(2):                              # the second run replaces the first's
+        result = cli("report", tables, "--html", html, "--markdown", md)
+        assert result.exit_code == 0, result.output
+    assert md.read_text().startswith("### tiltgain-renamed sweep: ")
+    assert "<title>tiltgain-renamed sweep: " in html.read_text()
+    update = tmp_path / "u.md"
+    copy = tmp_path / "copy"
+    shutil.copytree(tables, copy)
+    result = cli("check", CLEVER, "--against", copy, "--update", "--report", update)
+    assert result.exit_code == 0, result.output
+    assert update.read_text().startswith("### tiltgain-renamed check --update: ")
+    for name in ("c.md", "c.html", "u.md"):
+        for _ in range(2):
+            result = cli("check", CLEVER, "--against", tables, "--report", tmp_path / name)
+            assert result.exit_code == 0, result.output
+    old = tmp_path / "old.md"
+    old.write_text("### tiltgain check: `x` against `y`\n")
+    line = _error_line(cli("check", CLEVER, "--against", tables, "--report", old))
+    assert "--report" in line and "not a report tiltgain wrote" in line
+    assert old.read_text() == "### tiltgain check: `x` against `y`\n"

@@ -14,6 +14,10 @@ Four sub-packages, one job each:
 - :mod:`.staging`: output folders that are whole or absent, atomic single-file replaces, and
   a study's chunk cache.
 
+Beside them, :mod:`.report_head` says how a report begins: the report writers
+(``reports``) build their first line with it, and ``staging`` recognises an earlier report by
+it before replacing one.
+
 ``inputs`` and ``reports`` build on ``formats`` (the provenance they read or write); neither
 imports the other, ``formats`` imports neither, and ``staging`` knows no format. The
 contracts in ``pyproject.toml`` (``lint-imports``) enforce this. The workflows

@@ -10,6 +10,7 @@ from collections.abc import Sequence
 
 from ... import __version__
 from ..formats.provenance import settings_text
+from ..report_head import markdown_heading, report_title
 from .check_report import (
     _UPDATE,
     FileCheck,
@@ -83,7 +84,8 @@ def check_page(config: str, against: str, checks: Sequence[FileCheck],
                 frozenset({"speed_kmh", "committed", "new", "difference", "tolerance"})))
         items = [*c.failures(), *c.notes()]
         sections.append(Section(f"table-{i}", f"{c.path}", paragraphs, items, tables))
-    return Page(f"tiltgain check: `{config}` against `{against}`", verdict, not bad, sections)
+    return Page(report_title(f"check: `{config}` against `{against}`"), verdict, not bad,
+                sections)
 
 
 def _code_command(line: str) -> str:
@@ -116,7 +118,8 @@ def check_html(config: str, against: str, checks: Sequence[FileCheck],
 
 def update_markdown(config: str, against: str, updated: Sequence[str]) -> str:
     """What ``tiltgain check --update --report FILE`` writes: the files rewritten."""
-    lines = [f"### tiltgain check --update: `{config}` into `{against}`", "",
+    title = report_title(f"check --update: `{config}` into `{against}`")
+    lines = [markdown_heading(title), "",
              f"🔄 {len(updated)} files written again (tiltgain {__version__}); review "
              "`git diff` before committing them.", "", "| file |", "|---|"]
     lines += [f"| `{name}` |" for name in updated]

@@ -11,6 +11,7 @@ from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 from ... import __version__
+from ..report_head import report_title
 from .design_report import _stretch_text, _text
 from .page import Cell, Image, Page, Section, Table
 
@@ -155,7 +156,7 @@ def compare_page(doc: Mapping[str, Any], images: Mapping[str, bytes] | None = No
              if n in images]
     if plots:
         sections.append(Section("plots", "Plots", images=plots))
-    title = f"tiltgain compare: {base} against {', '.join(labels[1:])}"
+    title = report_title(f"compare: {base} against {', '.join(labels[1:])}")
     missing = sum(1 for s in doc["speeds"] for e in s["files"].values() if e["status"] != "ok")
     verdict = (f"{len(labels)} files at {len(doc['speeds'])} speeds; "
                + (f"{missing} rows miss the criterion (✗)" if missing

@@ -28,6 +28,7 @@ from typing import Any
 from ... import __version__
 from ...units import kmh_to_ms
 from ..formats.text import number
+from ..report_head import report_title
 from .bode_table import bode_plot_name
 from .page import Cell, Image, Page, Section, Table, page_html, page_markdown
 
@@ -314,7 +315,7 @@ def sweep_page(doc: Mapping[str, Any], meta: Mapping[str, Any] | None = None,
     sections.append(Section("provenance", "Provenance",
                             tables=[_pairs_table("provenance",
                                                  _provenance_pairs(doc, meta, files))]))
-    title = f"tiltgain sweep: {doc.get('vehicle')}"
+    title = report_title(f"sweep: {doc.get('vehicle')}")
     return Page(title, verdict, bool(doc.get("all_ok")) and between_ok, sections,
                 f"Written by tiltgain {__version__}; every figure is read from the folder's "
                 "files (Provenance), none computed by the report.")
@@ -366,7 +367,7 @@ def study_page(doc: Mapping[str, Any], images: Mapping[str, bytes] | None = None
     verdict = (f"{_text(doc.get('vehicles'))} vehicles ({doc.get('method')}) at "
                f"{len(records)} speeds; the share of vehicles whose row meets the criterion "
                f"is {_text(lowest)} at the worst speed")
-    return Page(f"tiltgain study: {doc.get('study')}", verdict, lowest == 1.0, sections,
+    return Page(report_title(f"study: {doc.get('study')}"), verdict, lowest == 1.0, sections,
                 f"Written by tiltgain {__version__} from {', '.join(files)}.")
 
 

@@ -22,6 +22,14 @@ import html
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
+from ..report_head import (
+    HTML_START,
+    MARKDOWN_LEVEL,
+    html_title,
+    is_report_title,
+    markdown_heading,
+)
+
 __all__ = ["Cell", "Table", "Image", "Section", "Page", "page_html", "page_markdown",
            "SORT_SCRIPT"]
 
@@ -107,13 +115,23 @@ class Section:
 @dataclass(frozen=True)
 class Page:
     """A report: a title, a one-line verdict (``ok`` says whether it is good news) and
-    sections."""
+    sections.
+
+    The title starts with ``tiltgain `` (build it with
+    :func:`tiltgain.io.report_head.report_title`): it is what marks the written page as a
+    report that a later one may replace."""
 
     title: str
     verdict: str
     ok: bool
     sections: Sequence[Section] = field(default_factory=tuple)
     footer: str = ""
+
+    def __post_init__(self) -> None:
+        _need_text(self.title, "a page's title")
+        if not is_report_title(self.title):
+            raise ValueError("a report's title is built with report_title(), got "
+                             f"{self.title[:40]!r}")   # a programming error, not an input's
 
 
 SORT_SCRIPT = """\
@@ -225,10 +243,10 @@ def _datum(value: float | int | str) -> str:
 
 def page_html(page: Page) -> str:
     """The page as one self-contained HTML document (UTF-8, no external resource)."""
-    out = ["<!DOCTYPE html>", '<html lang="en">', "<head>", '<meta charset="utf-8">',
+    out = [HTML_START, '<html lang="en">', "<head>", '<meta charset="utf-8">',
            f'<meta http-equiv="Content-Security-Policy" content="{_CSP}">',
            '<meta name="viewport" content="width=device-width, initial-scale=1">',
-           f"<title>{_e(page.title)}</title>", f"<style>\n{_STYLE}</style>", "</head>",
+           html_title(_e(page.title)), f"<style>\n{_STYLE}</style>", "</head>",
            "<body>", f"<h1>{_inline_code(page.title)}</h1>",
            f'<p class="verdict {"ok" if page.ok else "bad"}" id="verdict">'
            f"{_inline_code(page.verdict)}</p>"]
@@ -271,10 +289,11 @@ def _md_cell(text: str) -> str:
     return _md(text).replace("|", "\\|")
 
 
-def page_markdown(page: Page, level: int = 3) -> str:
+def page_markdown(page: Page, level: int = MARKDOWN_LEVEL) -> str:
     """The page as GitHub-flavoured Markdown, without its images (headings from ``level``)."""
     h = "#" * level
-    out = [f"{h} {_md(page.title)}", "", f"{'✅' if page.ok else '❌'} {_md(page.verdict)}", ""]
+    out = [markdown_heading(_md(page.title), level), "",
+           f"{'✅' if page.ok else '❌'} {_md(page.verdict)}", ""]
     for s in page.sections:
         if not s.markdown:
             continue

@@ -7,6 +7,7 @@ import shlex
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from ..report_head import markdown_heading, report_title
 from .check_pages import check_page
 from .check_report import FileCheck, headline
 from .page import page_markdown
@@ -48,7 +49,7 @@ def tables_markdown(results: Sequence[VehicleResult], update: bool, update_all: 
         verdict = f"✅ the tables of {len(results)} vehicle files agree"
     else:
         verdict = f"❌ {len(bad)} of {len(results)} vehicle files fail"
-    lines = ["### tiltgain tables", "", verdict, ""]
+    lines = [markdown_heading(report_title("tables")), "", verdict, ""]
     if results:
         lines += ["| vehicle file | tables | result |", "|---|---|---|"]
         for r in results:

@@ -8,13 +8,10 @@ import tempfile
 from pathlib import Path
 
 from ...errors import OutputError
+from ..report_head import HEAD_BYTES, is_report
 from .output_folder import read_manifest, write_manifest
 
 __all__ = ["write_text", "replace_file", "check_report_target"]
-
-_REPORT_HEAD = 2048
-"""Bytes of an existing file read to tell whether it is a report tiltgain wrote."""
-
 
 def write_text(path: Path, text: str | bytes) -> None:
     """Write text as UTF-8 with Unix newlines; bytes (a binary file) as they are."""
@@ -65,13 +62,10 @@ def replace_file(path: str | Path, text: str | bytes) -> None:
 
 
 def _is_report(path: Path) -> bool:
-    """Whether ``path`` holds a report tiltgain wrote: Markdown whose first line starts with
-    ``### tiltgain ``, or an HTML page titled ``tiltgain ...``."""
+    """Whether ``path`` holds a report tiltgain wrote (:func:`tiltgain.io.report_head.is_report`
+    of its first bytes: what the report writers put there)."""
     with open(path, "rb") as fh:
-        head = fh.read(_REPORT_HEAD)
-    if head.startswith(b"### tiltgain "):
-        return True
-    return head.startswith(b"<!DOCTYPE html>") and b"<title>tiltgain " in head
+        return is_report(fh.read(HEAD_BYTES))
 
 
 def check_report_target(path: str | Path, option: str) -> Path:
