@@ -323,3 +323,76 @@ def test_show_bad_file_is_exit_2(tmp_path):
     v = write(tmp_path / "v.yaml", "extends: missing.yaml\n")
     result = _show(v)
     assert result.exit_code == 2
+
+
+def _line_of(path: Path, start: str) -> int:
+    return next(n for n, line in enumerate(path.read_text().splitlines(), 1)
+                if line.startswith(start))
+
+
+def test_a_cross_check_a_variant_breaks_names_the_variants_line(base, tmp_path, cli):
+    """lateral.a set in the variant, L and b in the base: the error is at the variant's line
+    of a, and says where L and b were set."""
+    v = write(tmp_path / "v.yaml", "extends: base/clever.yaml\nname: v\n\nlateral:\n  a: 1.7 m\n")
+    with pytest.raises(ConfigError) as info:
+        load_config(v)
+    assert info.value.source == f"{v}:5" and info.value.key == "lateral.a"
+    assert f"lateral.L at {base}:{_line_of(base, '  L: ')}" in info.value.problem
+    assert f"lateral.b at {base}:{_line_of(base, '  b: ')}" in info.value.problem
+    assert "must equal a + b = 2.54 m" in info.value.problem
+    result = cli("validate", v)
+    assert result.exit_code == 2
+    lines = [line for line in result.output.splitlines() if line.startswith("tiltgain:")]
+    assert len(lines) == 1 and lines[0].startswith(f"tiltgain: error: {v}:5: lateral.a: ")
+
+
+def test_a_cross_check_of_two_files_names_both_lines(base, tmp_path):
+    """The reported key set in the variant: its line, and the base's line of the other."""
+    v = write(tmp_path / "v.yaml", "extends: base/clever.yaml\ncabin:\n  m_c: 500 kg\n")
+    with pytest.raises(ConfigError) as info:
+        load_config(v)
+    assert info.value.source == f"{v}:3" and info.value.key == "cabin.m_c"
+    assert info.value.problem.endswith(f"(lateral.m at {base}:{_line_of(base, '  m: ')})")
+
+
+def test_a_cross_check_through_a_chain_names_the_file_that_set_last(base, tmp_path):
+    """mid sets a and b, top sets L: the error is at top's L and names mid's lines."""
+    mid = write(tmp_path / "mid" / "mid.yaml",
+                "extends: ../base/clever.yaml\nlateral:\n  a: 1.7 m\n  b: 0.84 m\n")
+    top = write(tmp_path / "top.yaml", "extends: mid/mid.yaml\nlateral:\n  L: 2.4 m\n")
+    with pytest.raises(ConfigError) as info:
+        load_config(top)
+    assert info.value.source == f"{top}:3" and info.value.key == "lateral.L"
+    assert info.value.problem.endswith(f"(lateral.a at {mid}:3, lateral.b at {mid}:4)")
+    with pytest.raises(ConfigError) as info:      # the option is set last of all
+        load_config(top, [Override("lateral.b", "0.9")])
+    assert info.value.source == "--set" and info.value.key == "lateral.b"
+    assert f"lateral.L at {top}:3" in info.value.problem
+
+
+def test_a_cross_check_within_one_file_names_its_key(base):
+    text = base.read_text().replace("  L: 2.4 m", "  L: 3.0 m")
+    base.write_text(text)
+    with pytest.raises(ConfigError) as info:
+        load_config(base)
+    assert info.value.source == f"{base}:{_line_of(base, '  L: ')}"
+    assert info.value.key == "lateral.L" and " at " not in info.value.problem
+
+
+def test_each_cross_check_reads_the_keys_it_names():
+    """A check's ``reads`` are the keys its test reads (and its reported key among them)."""
+    from tiltgain.vehicle_checks import CROSS_CHECKS, KEYS, vehicle_values
+
+    values = vehicle_values(load_config(CLEVER).vehicle)
+
+    class Recording(dict):
+        def __getitem__(self, key):
+            seen.add(key)
+            return super().__getitem__(key)
+
+    for check in CROSS_CHECKS:
+        seen: set[str] = set()
+        check.fails(Recording(values))
+        check.problem(Recording(values))
+        assert seen == set(check.reads) and check.reads[0] == check.key, check.name
+    assert set(KEYS) == {k for c in CROSS_CHECKS for k in c.reads}

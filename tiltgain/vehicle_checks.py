@@ -41,6 +41,9 @@ class CrossCheck:
         Short name, as a study table's ``vehicle_check`` column gives it, e.g. ``"L=a+b"``.
     key : str
         The dotted key a failure is reported on (the value a user would change).
+    reads : tuple of str
+        Every dotted key the check reads, ``key`` first: a vehicle file's error names where
+        each was set when they come from different files (a variant and its base).
     fails : callable
         ``fails(values) -> ndarray of bool``: True where a vehicle fails the check.
     problem : callable
@@ -49,6 +52,7 @@ class CrossCheck:
 
     name: str
     key: str
+    reads: tuple[str, ...]
     fails: Callable[[Values], np.ndarray]
     problem: Callable[[Values], str]
 
@@ -68,34 +72,35 @@ def _a(v: Values, key: str) -> np.ndarray:
 
 CROSS_CHECKS: tuple[CrossCheck, ...] = (
     CrossCheck(
-        "L=a+b", "lateral.L",
+        "L=a+b", "lateral.L", ("lateral.L", "lateral.a", "lateral.b"),
         lambda v: np.abs(_a(v, "lateral.a") + _a(v, "lateral.b") - _a(v, "lateral.L"))
         > 1e-3 * _a(v, "lateral.L"),
         lambda v: (f"must equal a + b = {_f(v['lateral.a'] + v['lateral.b'])} m (within "
                    f"0.1%), got {_f(v['lateral.L'])} m")),
     CrossCheck(
-        "a_c<L", "cabin.a_c",
+        "a_c<L", "cabin.a_c", ("cabin.a_c", "lateral.L"),
         lambda v: _a(v, "cabin.a_c") >= _a(v, "lateral.L"),
         lambda v: (f"must be less than the wheelbase L = {_f(v['lateral.L'])} m, got "
                    f"{_f(v['cabin.a_c'])} m")),
     CrossCheck(
-        "a_theta<L", "cabin.a_theta",
+        "a_theta<L", "cabin.a_theta", ("cabin.a_theta", "lateral.L"),
         lambda v: _a(v, "cabin.a_theta") >= _a(v, "lateral.L"),
         lambda v: (f"must be less than the wheelbase L = {_f(v['lateral.L'])} m, got "
                    f"{_f(v['cabin.a_theta'])} m")),
     CrossCheck(
-        "m_c<m", "cabin.m_c",
+        "m_c<m", "cabin.m_c", ("cabin.m_c", "lateral.m"),
         lambda v: _a(v, "cabin.m_c") >= _a(v, "lateral.m"),
         lambda v: (f"must be less than the total mass m = {_f(v['lateral.m'])} kg, got "
                    f"{_f(v['cabin.m_c'])} kg")),
     CrossCheck(
         "K_q<=C_e*sqrt(P_s)", "hydraulics.K_q",
+        ("hydraulics.K_q", "hydraulics.C_e", "hydraulics.P_s"),
         lambda v: _a(v, "hydraulics.K_q") > _zero_load_gain(v) * (1 + 1e-9),
         lambda v: (f"cannot exceed the zero-load flow gain C_e·√P_s = "
                    f"{float(_zero_load_gain(v)):.4g} m^3/s, got "
                    f"{float(v['hydraulics.K_q']):.4g} m^3/s")),
     CrossCheck(
-        "m=m_c+m_r", "lateral.m",
+        "m=m_c+m_r", "lateral.m", ("lateral.m", "cabin.m_c", "cabin.m_r"),
         lambda v: np.abs(_a(v, "cabin.m_c") + _a(v, "cabin.m_r") - _a(v, "lateral.m"))
         > 0.1 * _a(v, "lateral.m"),
         lambda v: (f"differs from m_c + m_r = {_f(v['cabin.m_c'] + v['cabin.m_r'])} kg by more "
@@ -103,9 +108,8 @@ CROSS_CHECKS: tuple[CrossCheck, ...] = (
 )
 """The cross-checks, in the order they are reported (the first that fails is named)."""
 
-KEYS = ("lateral.a", "lateral.b", "lateral.L", "lateral.m", "cabin.a_c", "cabin.a_theta",
-        "cabin.m_c", "cabin.m_r", "hydraulics.K_q", "hydraulics.C_e", "hydraulics.P_s")
-"""The parameters the cross-checks read."""
+KEYS = tuple(dict.fromkeys(key for check in CROSS_CHECKS for key in check.reads))
+"""The parameters the cross-checks read (their ``reads``)."""
 
 
 def vehicle_values(vehicle: VehicleParams, keys: tuple[str, ...] = KEYS) -> dict[str, float]:
@@ -141,11 +145,11 @@ def failed_check(values: Values) -> np.ndarray:
     return first
 
 
-def first_problem(values: Values) -> tuple[str, str] | None:
-    """(key, problem) of the first cross-check one vehicle (floats) fails, or None."""
+def first_problem(values: Values) -> tuple[CrossCheck, str] | None:
+    """(check, problem) of the first cross-check one vehicle (floats) fails, or None."""
     i = int(failed_check(values))
     if i < 0:
         return None
     check = CROSS_CHECKS[i]
     scalar = {k: float(v) for k, v in values.items() if math.isfinite(float(v))}
-    return check.key, check.problem(scalar)
+    return check, check.problem(scalar)

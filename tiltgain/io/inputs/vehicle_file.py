@@ -32,7 +32,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
@@ -52,6 +52,7 @@ from ...vehicle_checks import first_problem, vehicle_values
 from ..formats.text import float_text
 from .extends import ResolvedFile, read_vehicle_file
 from .quantities import format_value, parse_number, parse_quantity
+from .value_origins import ValueOrigins
 from .yaml_reader import key_text, shorten, where_in
 
 __all__ = ["load_config", "config_from_file", "parse_config", "parse_set_option"]
@@ -191,7 +192,8 @@ def _split_assumed(raw: Any, where: str, dotted: str,
     return raw["value"], reason.strip()
 
 
-def parse_config(data: Any, source: str, overrides: Iterable[Override] = ()) -> Config:
+def parse_config(data: Any, source: str, overrides: Iterable[Override] = (),
+                 chain: tuple[str, ...] = ()) -> Config:
     """Validate plain data (as read from a vehicle file) and build a :class:`Config`.
 
     Parameters
@@ -204,6 +206,10 @@ def parse_config(data: Any, source: str, overrides: Iterable[Override] = ()) -> 
         Values that replace the file's (command-line options and ``--set``); anything else
         (a ``"key=value"`` text, a ``(key, value)`` pair) is a ConfigError naming
         ``overrides``: write ``Override("lateral.m", "410")``.
+    chain : tuple of str, optional
+        The files ``data`` was merged from, the file given first
+        (:attr:`~.extends.ResolvedFile.chain`): the Config's :attr:`~Config.chain`, and the
+        order in which a cross-check's error names the files its values came from.
 
     Raises
     ------
@@ -292,10 +298,10 @@ def parse_config(data: Any, source: str, overrides: Iterable[Override] = ()) -> 
         built[section] = cls(**values)
 
     vehicle = VehicleParams(**{s: built[s] for s in SECTIONS if s != "sweep"})
-    notes = _cross_checks(vehicle, built["sweep"], source, data, by_key)
+    notes = _cross_checks(vehicle, built["sweep"], ValueOrigins(source, data, by_key, chain))
     return Config(source=source, name=name.strip(), vehicle=vehicle, sweep=built["sweep"],
                   assumptions=assumptions, notes=tuple(notes), overrides=applied,
-                  file_digest=values_digest(own))
+                  chain=chain, file_digest=values_digest(own))
 
 
 def _missing_text(f: dataclasses.Field[Any]) -> str:
@@ -305,30 +311,25 @@ def _missing_text(f: dataclasses.Field[Any]) -> str:
     return f"missing ({symbol}{meta['doc']}{unit})"
 
 
-def _cross_checks(vehicle: VehicleParams, sweep: SweepSettings, source: str, data: Any,
-                  by_key: Mapping[str, Override]) -> list[str]:
+def _cross_checks(vehicle: VehicleParams, sweep: SweepSettings, origins: ValueOrigins,
+                  ) -> list[str]:
     """Checks that involve more than one value: the vehicle's cross-checks
     (:mod:`tiltgain.vehicle_checks`, the same that every sampled vehicle of a study meets)
-    and the sweep's grid size; returns notes that are not errors."""
-
-    def fail(dotted: str, problem: str) -> None:
-        section, key = dotted.split(".")
-        where = by_key[dotted].origin if dotted in by_key else where_in(source, data.get(section,
-                                                                                       {}), key)
-        raise ConfigError(where, dotted, problem)
-
+    and the sweep's grid size; returns notes that are not errors. A failure names where the
+    values it reads were set (:meth:`~.value_origins.ValueOrigins.error`)."""
     lat, cab, hyd = vehicle.lateral, vehicle.cabin, vehicle.hydraulics
     failed = first_problem(vehicle_values(vehicle))
     if failed is not None:
-        fail(*failed)
+        check, problem = failed
+        raise origins.error(check.reads, problem)
     for key in ("band", "plot_band"):
         lo, hi = getattr(sweep, key)
         n = math.log10(hi / lo) * sweep.points_per_decade
         if n > MAX_FREQUENCIES:
-            fail("sweep.points_per_decade",
-                 f"gives {format_value(math.ceil(n))} frequencies over sweep.{key} "
-                 f"({format_value(lo)}-{format_value(hi)} Hz); at most {MAX_FREQUENCIES} "
-                 "are allowed")
+            raise origins.error(("sweep.points_per_decade", f"sweep.{key}"),
+                                f"gives {format_value(math.ceil(n))} frequencies over "
+                                f"sweep.{key} ({format_value(lo)}-{format_value(hi)} Hz); at "
+                                f"most {MAX_FREQUENCIES} are allowed")
     notes = []
     from ...nonlinear.hydraulics import null_flow_gain
 
@@ -391,11 +392,11 @@ def config_from_file(resolved: ResolvedFile, source: str,
         Naming the file, line, dotted key and problem.
     """
     overrides = _override_list(overrides)
-    config = parse_config(resolved.data, source, overrides)
+    config = parse_config(resolved.data, source, overrides, resolved.chain)
     origins = resolved.origins()
     for ov in overrides:
         origins[ov.key] = ov.origin
-    return dataclasses.replace(config, chain=resolved.chain, origins=origins)
+    return dataclasses.replace(config, origins=origins)
 
 
 def _override_list(overrides: Any) -> list[Override]:
