@@ -155,3 +155,88 @@ def test_a_report_is_recognised_by_the_mark_its_writers_put_there(cli, tables, t
     line = _error_line(cli("check", CLEVER, "--against", tables, "--report", old))
     assert "--report" in line and "not a report tiltgain wrote" in line
     assert old.read_text() == "### tiltgain check: `x` against `y`\n"
+
+
+@pytest.fixture
+def held(tmp_path):
+    """An output folder tiltgain may replace (its record names every file) that holds the
+    base vehicle file, ``held/base.yaml``, and a manoeuvre, ``held/step.yaml``."""
+    folder = tmp_path / "held"
+    folder.mkdir()
+    shutil.copy(CLEVER, folder / "base.yaml")
+    shutil.copy(STEP, folder / "step.yaml")
+    write_manifest(folder, ["base.yaml", "step.yaml"])
+    return folder
+
+
+def _variant(path: Path, base: Path) -> Path:
+    """A variant of ``base`` (through a symbolic link to it when ``path`` is a link's name
+    ending in -link.yaml, the chain's links followed)."""
+    if path.name.endswith("-link.yaml"):
+        (path.parent / "via-link").symlink_to(base.parent)
+        base = path.parent / "via-link" / base.name
+    path.write_text(f"extends: {base}\nname: variant\nlateral:\n  sigma_r: 0.3 m\n")
+    return path
+
+
+@pytest.mark.parametrize("name", ["variant.yaml", "variant-link.yaml"])
+@pytest.mark.parametrize("command", [
+    ("sweep", "{v}", "--no-plots"), ("bode", "{v}", "--speed", "30", "--no-plots"),
+    ("linearise", "{v}", "--speed", "30", "--no-plots"),
+    ("compare-models", "{v}", "--no-plots"),
+    ("simulate", "{v}", str(STEP), "--speed", "30", "--gain", "0.4", "--no-plots"),
+    ("sensitivity", "{v}", "--no-plots"),
+    ("compare", str(CLEVER), "{v}", "--no-plots"),
+    ("compare", "{v}", str(CLEVER), "--no-plots"),
+], ids=["sweep", "bode", "linearise", "compare-models", "simulate", "sensitivity",
+        "compare-variant", "compare-base"])
+def test_an_out_holding_the_base_a_variant_extends_is_refused(cli, held, tmp_path, command,
+                                                              name):
+    """Every command that reads a vehicle file refuses an --out that holds a file of its
+    ``extends:`` chain (and keeps it), as it refuses one holding the file named."""
+    v = _variant(tmp_path / name, held / "base.yaml")
+    before = _bytes(held)
+    line = _error_line(cli(*(a.format(v=v) for a in command), "--out", held))
+    assert f"--out {held}" in line and "base.yaml" in line and "which this run reads" in line
+    assert _bytes(held) == before
+
+
+def _study(path: Path, body: str) -> Path:
+    path.write_text("name: s\nmethod: random\nsamples: 2\nseed: 1\n" + body)
+    return path
+
+
+@pytest.mark.parametrize("what", ["vehicle", "vehicle-base", "variant", "manoeuvre"])
+def test_an_out_holding_a_file_a_study_reads_is_refused(cli, held, tmp_path, what):
+    """``study`` and ``sweep --robust`` refuse an --out holding any file the study reads:
+    its vehicle file and that file's bases, a variant, a check's manoeuvre."""
+    v = _variant(tmp_path / "variant.yaml", held / "base.yaml")
+    spread = "parameters:\n  lateral.sigma_f: {uniform: [0.1 m, 0.25 m]}\n"
+    body = {"vehicle": f"vehicle: {held / 'base.yaml'}\n{spread}",
+            "vehicle-base": f"vehicle: {v}\n{spread}",
+            "variant": f"vehicle: {CLEVER}\nvariants: [{v}]\n",
+            "manoeuvre": f"vehicle: {CLEVER}\n{spread}checks:\n"
+                         f"  - {{manoeuvre: {held / 'step.yaml'}, speed: 30 km/h}}\n"}[what]
+    study = _study(tmp_path / "study.yaml", body)
+    before = _bytes(held)
+    line = _error_line(cli("study", study, "--no-plots", "--no-cache", "--out", held))
+    assert f"--out {held}" in line and str(held) in line.split("holds ", 1)[1]
+    assert "which this run reads" in line and "STUDY.yaml's " in line
+    config = v if what == "vehicle-base" else held / "base.yaml" if what == "vehicle" else CLEVER
+    line = _error_line(cli("sweep", config, "--robust", study, "--no-plots", "--out", held))
+    assert f"--out {held}" in line and "which this run reads" in line
+    assert _bytes(held) == before
+
+
+def test_the_api_refuses_an_out_holding_a_base(held, tmp_path):
+    """The same rule through the API (write_sweep), and a Config knows its files."""
+    from tiltgain.io.inputs.vehicle_file import load_config
+    from tiltgain.workflows.sweep import write_sweep
+
+    v = _variant(tmp_path / "variant.yaml", held / "base.yaml")
+    assert load_config(v).files() == (("CONFIG", str(v)),
+                                       ("CONFIG's base", str(held / "base.yaml")))
+    with pytest.raises(OutputError, match=r"holds CONFIG's base .*base\.yaml, which this run "
+                                          "reads"):
+        write_sweep(v, held, plots=False)
+    assert (held / "base.yaml").read_bytes() == CLEVER.read_bytes()

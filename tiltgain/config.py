@@ -80,6 +80,15 @@ class Config:
     origins: dict[str, str] = dataclasses.field(default_factory=dict)
     file_digest: str = ""
 
+    def files(self, label: str = "CONFIG") -> tuple[tuple[str, str], ...]:
+        """The files the values were read from (:attr:`chain`), each with what names it:
+        ``(label, file given)``, then ``(label + "'s base", base)`` for every file of its
+        ``extends:`` chain. What a command that writes an output folder must not replace
+        (:func:`tiltgain.io.staging.check_out`); empty for a Config built by hand.
+        """
+        return tuple((label if i == 0 else f"{label}'s base", path)
+                     for i, path in enumerate(self.chain))
+
     def resolved(self) -> dict[str, dict[str, Any]]:
         """All values as plain data: ``{section: {key: value}}`` [SI; speeds km/h]."""
         out: dict[str, dict[str, Any]] = {}

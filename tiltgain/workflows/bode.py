@@ -65,8 +65,8 @@ def write_bode(config: str | Path, speed: float, out: str | Path, *,
     if unknown or not formats:
         raise ConfigError("--format", "", f"must be some of {', '.join(BODE_FORMATS)}, got "
                           f"{','.join(map(str, formats))[:60]!r}")
-    out = check_out(out, reads=(("CONFIG", config),))
     cfg = load_config(config, overrides)
+    out = check_out(out, reads=cfg.files("CONFIG"))
     chosen = (tuple(float(k) for k in gains) if gains is not None and len(gains)
               else tuple(default_gains(cfg, speed)))
     data = bode_data(cfg, speed, list(chosen))

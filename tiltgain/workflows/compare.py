@@ -70,9 +70,10 @@ def write_comparison(base: str | Path, variants: Sequence[str | Path], out: str 
     from ..design.variants import compare_schedules
     from ..io.reports import variants_report as writers
 
-    out = check_out(out, reads=(("BASE", base), *(("VARIANT", v) for v in variants)))
     paths = [Path(base), *(Path(v) for v in variants)]
     configs = [load_config(p, overrides) for p in paths]
+    out = check_out(out, reads=(*configs[0].files("BASE"),
+                                *(f for c in configs[1:] for f in c.files("VARIANT"))))
     labels = labels_for(paths)
     schedules = []
     for i, (path, label, cfg) in enumerate(zip(paths, labels, configs, strict=True), start=1):

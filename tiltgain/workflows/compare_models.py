@@ -74,33 +74,32 @@ def write_model_comparison(config: str | Path, speed: float, out: str | Path, *,
     progress : callable, optional
         Called as ``progress(i, 3, "<name> chirp, both models")`` before each chirp.
     """
-    out = check_out(out, reads=(("CONFIG", config),))
+    cfg = load_config(config, overrides)
+    out = check_out(out, reads=cfg.files("CONFIG"))
     plotter = None
     if plots:
         from ..plots.worker import plot_worker
 
         plotter = plot_worker(2)  # imports matplotlib while the runs compute
     try:
-        return _write_model_comparison(config, speed, out, overrides, f0, f1, length, scale,
-                                       plotter, time_limit, progress)
+        return _write_model_comparison(cfg, speed, out, f0, f1, length, scale, plotter,
+                                       time_limit, progress)
     finally:
         if plotter is not None:
             plotter.close()
 
 
-def _write_model_comparison(config: str | Path, speed: float, out: Path,
-                            overrides: Sequence[Override], f0: float, f1: float,
+def _write_model_comparison(cfg: Config, speed: float, out: Path, f0: float, f1: float,
                             length: float, scale: float,
                             plotter: PlotWorker | InProcessPlotter | None,
                             time_limit: float | None,
                             progress: ProgressCallback | None = None) -> ModelComparisonRun:
-    """:func:`write_model_comparison` once ``out`` is checked and the drawing children
-    started."""
+    """:func:`write_model_comparison` once the vehicle file is read, ``out`` is checked and
+    the drawing children started."""
     from ..io.reports.model_comparison import comparison_outputs
     from ..nonlinear.compare import compare_models
     from ..nonlinear.limits import check_run
 
-    cfg = load_config(config, overrides)
     check_run(cfg.vehicle.nonlinear, length, source="--length")
     check_run(cfg.vehicle.nonlinear, length, max(f0, f1), source="--f0/--f1", key="")
     comparison = compare_models(cfg, speed, f0=f0, f1=f1, length=length,

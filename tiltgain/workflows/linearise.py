@@ -60,8 +60,8 @@ def write_linearisation(config: str | Path, speeds: Sequence[float], out: str | 
     from ..io.reports.linearisation import linearise_outputs
 
     check_gains(None if gain is None else [gain])
-    out = check_out(out, reads=(("CONFIG", config),))
     cfg = load_config(config, overrides)
+    out = check_out(out, reads=cfg.files("CONFIG"))
     runs = linearise_runs(cfg, speeds, step=step, gain=gain)
     with staged_output(out) as stage:
         names = []

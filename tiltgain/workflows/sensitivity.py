@@ -60,8 +60,8 @@ def write_sensitivity(config: str | Path, out: str | Path, *,
     from ..design.sensitivity import sensitivity
     from ..io.reports.sensitivity_tables import sensitivity_outputs
 
-    out = check_out(out, reads=(("CONFIG", config),))
     cfg = load_config(config, overrides)
+    out = check_out(out, reads=cfg.files("CONFIG"))
     keys, left_out, failed = consistent_keys(cfg)
     if progress is not None:
         progress(1, 2 if plots else 1, f"elasticities of {len(keys)} parameters at "

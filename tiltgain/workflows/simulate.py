@@ -96,7 +96,8 @@ def write_simulation(config: str | Path, manoeuvre: str | Path, speed: float,
         Called as ``progress(i, n, "simulating <setting>")`` before each run.
     """
     check_gains(gains)
-    out = check_out(out, reads=(("CONFIG", config), ("MANOEUVRE", manoeuvre),
+    cfg = load_config(config, overrides)
+    out = check_out(out, reads=(*cfg.files("CONFIG"), ("MANOEUVRE", manoeuvre),
                                 ("--schedule", schedule)))
     plotter = None
     if plots:
@@ -104,20 +105,21 @@ def write_simulation(config: str | Path, manoeuvre: str | Path, speed: float,
 
         plotter = plot_worker()   # imports matplotlib while the run computes
     try:
-        return _write_simulation(config, manoeuvre, speed, out, overrides, gains, schedule,
-                                 ignore_digest, scale, plotter, time_limit, progress)
+        return _write_simulation(cfg, manoeuvre, speed, out, gains, schedule, ignore_digest,
+                                 scale, plotter, time_limit, progress)
     finally:
         if plotter is not None:
             plotter.close()
 
 
-def _write_simulation(config: str | Path, manoeuvre: str | Path, speed: float, out: Path,
-                      overrides: Sequence[Override], gains: Sequence[float],
+def _write_simulation(cfg: Config, manoeuvre: str | Path, speed: float, out: Path,
+                      gains: Sequence[float],
                       schedule: str | Path | None, ignore_digest: bool, scale: float,
                       plotter: PlotWorker | InProcessPlotter | None,
                       time_limit: float | None,
                       progress: ProgressCallback | None = None) -> SimulationRun:
-    """:func:`write_simulation` once ``out`` is checked and the drawing child started."""
+    """:func:`write_simulation` once the vehicle file is read, ``out`` is checked and the
+    drawing child started."""
     from ..io.inputs.manoeuvre_file import check_scaled, load_manoeuvre
     from ..io.inputs.schedule_file import check_digest, read_schedule_csv
     from ..io.reports.simulation_files import simulation_outputs
@@ -125,7 +127,6 @@ def _write_simulation(config: str | Path, manoeuvre: str | Path, speed: float, o
     from ..nonlinear.metrics import manoeuvre_metrics
     from ..nonlinear.runs import controller_settings, run_manoeuvre
 
-    cfg = load_config(config, overrides)
     man = load_manoeuvre(manoeuvre)
     check_run(cfg.vehicle.nonlinear, man.duration, man.max_frequency(), man.source)
     if scale != 1.0:
@@ -133,7 +134,7 @@ def _write_simulation(config: str | Path, manoeuvre: str | Path, speed: float, o
         man = man.scaled(scale)
     table = read_schedule_csv(schedule) if schedule is not None else None
     if table is not None and not ignore_digest:
-        check_digest(table, cfg, str(config))
+        check_digest(table, cfg, cfg.source)
     settings = controller_settings(cfg, speed, gains, table)
     runs = run_manoeuvre(cfg, man, speed, settings, time_limit=time_limit, progress=progress)
     metrics = [manoeuvre_metrics(run, man) for run in runs]

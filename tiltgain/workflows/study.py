@@ -127,19 +127,19 @@ def write_study(study: str | Path, out: str | Path, *, jobs: int | None = None,
         finished chunks are kept).
     """
     from ..errors import ConfigError
-    from ..io.inputs.study_file import load_study
+    from ..io.inputs.study_file import load_study, study_files
 
     for option, value, top in (("--jobs", jobs, 1024), ("--chunk-size", chunk_size, 100_000)):
         if value is not None and not 1 <= value <= top:
             raise ConfigError(option, "", f"must be 1-{top}, got {value}")
-    out = check_out(out, reads=(("STUDY.yaml", study),))
+    spec = load_study(study)
+    out = check_out(out, reads=study_files(spec, "STUDY.yaml"))
     address = scheduler_address(scheduler) if scheduler is not None else None
     if not scheduler_timeout > 0:
         from ..errors import EnvironmentSetupError
 
         raise EnvironmentSetupError(f"--scheduler-timeout: must be a number of seconds > 0, "
                                     f"got {scheduler_timeout:g}")
-    spec = load_study(study)
     if time_limit is not None:
         import dataclasses
 

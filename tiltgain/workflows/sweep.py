@@ -75,7 +75,7 @@ class SweepRun:
     bode_speeds: tuple[float, ...] = ()
 
 
-def design_schedule(config: Config, robust_study: str | Path | None = None, *,
+def design_schedule(config: Config, robust_study: str | Path | StudySpec | None = None, *,
                     check_step_kmh: float = 1.0, refine: bool = False,
                     max_rows: int = 64, progress: ProgressCallback | None = None,
                     ) -> tuple[Schedule, Robust | None]:
@@ -84,9 +84,10 @@ def design_schedule(config: Config, robust_study: str | Path | None = None, *,
     Parameters
     ----------
     config : Config
-    robust_study : str or Path, optional
-        A study file: design one gain per speed that meets the criterion for the vehicle and
-        every vehicle the study samples (:func:`tiltgain.design.robust.robust_schedule`).
+    robust_study : str, Path or StudySpec, optional
+        A study file (or one read with ``config`` as its base): design one gain per speed
+        that meets the criterion for the vehicle and every vehicle the study samples
+        (:func:`tiltgain.design.robust.robust_schedule`).
     check_step_kmh, refine, max_rows
         The check between breakpoints of :func:`tiltgain.design.sweep.sweep` (not used with
         ``robust_study``; ``refine`` is refused there).
@@ -110,8 +111,9 @@ def design_schedule(config: Config, robust_study: str | Path | None = None, *,
             if progress is not None:
                 progress(step, total, f"robust schedule: {what}")
 
-        rb = robust_over_vehicles(config, load_study(robust_study, base=config),
-                                  progress=each if progress is not None else None)
+        spec = (robust_study if isinstance(robust_study, StudySpec)
+                else load_study(robust_study, base=config))
+        rb = robust_over_vehicles(config, spec, progress=each if progress is not None else None)
         return rb.schedule, rb
     from ..design.sweep import sweep
 
@@ -177,7 +179,9 @@ def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Over
     config : str or Path
         The vehicle file.
     out : str or Path
-        The output folder, checked before anything is computed and replaced as a whole.
+        The output folder, checked before anything is computed and replaced as a whole;
+        refused when it holds a file the run reads (the vehicle file or a base of its
+        ``extends:`` chain, the study file or a file it names).
     overrides : sequence of Override
         Values replacing the file's.
     formats : sequence of str, or str
@@ -219,12 +223,18 @@ def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Over
     formats = (formats,) if isinstance(formats, str) else tuple(formats)  # "csv": one format
     check_settings(formats=formats, check_step_kmh=float(check_step_kmh),
                    max_rows=max_rows, c_prefix=c_prefix, cal_prefix=cal_prefix, nan_row=nan_row)
-    out = check_out(out, reads=(("CONFIG", config), ("--robust", robust_study)))
+    cfg = load_config(config, overrides)
+    study = None
+    if robust_study is not None:
+        from ..io.inputs.study_file import load_study, study_files
+
+        study = load_study(robust_study, base=cfg)
+    out = check_out(out, reads=(*cfg.files("CONFIG"),
+                                *(study_files(study, "--robust") if study else ())))
     plotter = _start_plotter(2) if plots else None   # imports matplotlib while the sweep runs
     try:
-        return _write_sweep(config, out, overrides, formats, plotter, check_step_kmh, refine,
-                            max_rows, c_prefix, cal_prefix, nan_row, robust_study,
-                            bode_plots, progress, report)
+        return _write_sweep(cfg, out, formats, plotter, check_step_kmh, refine, max_rows,
+                            c_prefix, cal_prefix, nan_row, study, bode_plots, progress, report)
     finally:
         if plotter is not None:
             plotter.close()
@@ -238,15 +248,15 @@ def _start_plotter(processes: int) -> PlotWorker | InProcessPlotter:
     return plot_worker(processes)
 
 
-def _write_sweep(config: str | Path, out: Path, overrides: Sequence[Override],
-                 formats: Sequence[str], plotter: PlotWorker | InProcessPlotter | None,
+def _write_sweep(cfg: Config, out: Path, formats: Sequence[str],
+                 plotter: PlotWorker | InProcessPlotter | None,
                  check_step_kmh: float, refine: bool, max_rows: int, c_prefix: str | None,
                  cal_prefix: str | None, nan_row: str,
-                 robust_study: str | Path | None, bode_plots: int | None = DEFAULT_BODE_PLOTS,
+                 robust_study: StudySpec | None, bode_plots: int | None = DEFAULT_BODE_PLOTS,
                  progress: ProgressCallback | None = None,
                  report: bool = False) -> SweepRun:
-    """:func:`write_sweep` once ``out`` is checked and the drawing children started."""
-    cfg = load_config(config, overrides)
+    """:func:`write_sweep` once the vehicle file and the study are read, ``out`` is checked
+    and the drawing children started."""
     steps = 2 if plotter is not None else 1
     if progress is not None and robust_study is None:
         progress(1, steps, f"designing the schedule at {len(cfg.sweep.speeds_ms)} speeds")
@@ -255,7 +265,7 @@ def _write_sweep(config: str | Path, out: Path, overrides: Sequence[Override],
     if schedule.undecided:
         return SweepRun(schedule, rb, out, ())
     written: list[str] = []
-    c_prefix = c_prefix or default_c_prefix(str(config))
+    c_prefix = c_prefix or default_c_prefix(cfg.source)
     settings = TableSettings(formats=tuple(formats), check_step_kmh=float(check_step_kmh),
                              refine=refine, max_rows=max_rows, nan_row=nan_row,
                              c_prefix=c_prefix, cal_prefix=cal_prefix or c_prefix,

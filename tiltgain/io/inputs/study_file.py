@@ -40,7 +40,7 @@ from .quantities import format_value, parse_quantity
 from .vehicle_file import load_config
 from .yaml_reader import read_yaml, referenced_file, shorten, where_in
 
-__all__ = ["load_study", "MAX_VEHICLES"]
+__all__ = ["load_study", "study_files", "MAX_VEHICLES"]
 
 MAX_VEHICLES = 10_000_000
 _GAIN = next(f for f in dataclasses.fields(SweepSettings) if f.name == "k_max").metadata["bound"]
@@ -195,6 +195,18 @@ def load_study(path: str | Path, base: Config | None = None) -> StudySpec:
     return StudySpec(name=" ".join(name.split()), base=base, parameters=parameters,
                      variants=tuple(variants), method=method, samples=samples, seed=seed,
                      grid_points=points, checks=checks, source=source)
+
+
+def study_files(spec: StudySpec, label: str = "STUDY.yaml") -> tuple[tuple[str, str], ...]:
+    """Every file a study read, each with what names it: the study file (``label``), its
+    base vehicle file with the ``extends:`` chain (:meth:`~tiltgain.config.Config.files`),
+    each variant's, and each check's manoeuvre file. What a command that writes an output
+    folder must not replace (:func:`tiltgain.io.staging.check_out`)."""
+    files = [(label, spec.source), *spec.base.files(f"{label}'s vehicle")]
+    for _, cfg in spec.variants:
+        files += cfg.files(f"{label}'s variant")
+    files += [(f"{label}'s manoeuvre", c.manoeuvre.source) for c in spec.checks]
+    return tuple(files)
 
 
 def _same_vehicle(where: str, text: Any, here: Path, base: Config) -> None:

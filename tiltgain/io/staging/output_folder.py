@@ -161,8 +161,12 @@ def check_out(out_dir: str | Path,
     out_dir : str or Path
         The ``--out`` folder.
     reads : iterable of (str, path or None)
-        The files the run reads, each with the option or argument that names it (e.g.
-        ``("--schedule", path)``); None entries are skipped.
+        Every file the run reads, each with the option or argument that names it (e.g.
+        ``("--schedule", path)``); None entries are skipped. A vehicle file is given with
+        the bases of its ``extends:`` chain (:meth:`tiltgain.config.Config.files`), a study
+        file with the files it names
+        (:func:`tiltgain.io.inputs.study_file.study_files`), so the workflows check
+        ``out`` once their inputs are read.
 
     Raises
     ------
@@ -203,7 +207,7 @@ def check_out(out_dir: str | Path,
         if not os.access(parent, os.W_OK | os.X_OK):
             raise out_error(out_dir, f"cannot write in {parent} (permission denied)")
         if out_dir.is_dir():
-            problem = replace_problem(out_dir) or _reads_problem(out_dir, reads)
+            problem = _reads_problem(out_dir, reads) or replace_problem(out_dir)
             if problem:
                 raise out_error(out_dir, problem)
     except OSError as exc:
