@@ -543,6 +543,20 @@ def _check_grids(tmp_path: Path, grid_list: list[str], matrix: list[tuple[str, l
     return worst
 
 
+@pytest.mark.slow
+def test_a_one_speed_table_gives_its_row_at_every_speed(tmp_path):
+    """A table of one speed (docs/outputs.md, "A table of one speed"): both C forms compile
+    and every probe (the breakpoint, speeds on either side, NaN, +-inf) gives the row."""
+    one = _schedule_or_none("40")
+    assert one is not None and len(one.rows) == 1
+    tables = write_tables(tmp_path, [one, one], forms=["h", "c"])
+    for cc, language in [("gcc", ["-std=c99"]), ("g++", ["-std=c++11", "-x", "c++"])]:
+        got = build_and_run(tmp_path, tables, _need(cc), [*_flags(cc, language), "-O2"])
+        for t in tables:
+            assert len(t.probes) > 10
+            assert compare(t, got[t.prefix]) == 0.0      # every probe is row 0, exactly
+
+
 @settings(max_examples=12, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(st.lists(grids(), min_size=1, max_size=4))

@@ -331,7 +331,12 @@ def test_cdfx_structure_rules(any_schedule):
 # A2L
 
 @pytest.mark.slow
-def test_a2l_is_read_by_pya2ldb(tmp_path, schedule):
+@pytest.mark.parametrize("speeds", [None, "60"])
+def test_a2l_is_read_by_pya2ldb(tmp_path, schedule, speeds):
+    """The bundled table, and one of one speed (an axis of one point: docs/outputs.md, "A
+    table of one speed")."""
+    if speeds is not None:
+        schedule = sweep(load_config(CLEVER, [Override("sweep.speeds", speeds)]))
     pya2l = pytest.importorskip("pya2l", reason="pya2ldb is not installed "
                                 "(pip install '.[test]')")
     import pya2l.model as model
@@ -372,7 +377,8 @@ def _blocks(text: str) -> list[tuple[str, list[str]]]:
 
 
 def test_a2l_structure_references_and_formats(schedule, uneven):
-    for sched in (schedule, uneven):
+    one = sweep(load_config(CLEVER, [Override("sweep.speeds", "60")]), check_step_kmh=0)
+    for sched in (schedule, uneven, one):
         text = schedule_a2l(sched, SETTINGS)
         assert text.isascii()
         blocks = _blocks(text)

@@ -237,3 +237,65 @@ def test_octave_loads_both_files_with_the_values(swept, tmp_path):
     assert int(lines[2 * n + 2]) == b["closed_loop_2"]["A"].shape[0]
     assert lines[2 * n + 3] == "tilt_servo.x1"
     assert float(lines[2 * n + 4]) == b["closed_loop_2"]["A"][0, 0]
+
+
+# --------------------------------------------------------------------------------------------
+# A table of one speed (docs/outputs.md, "A table of one speed"): no MAT-file, since interp1
+# and Simulink's look-ups need two breakpoints; the other formats keep it.
+
+def test_a_one_speed_table_is_refused_for_mat_before_anything_is_written(tmp_path):
+    out = tmp_path / "out"
+    result = run("sweep", CLEVER, "--out", out, "--no-plots", "-q", "--format", "csv,h,mat",
+                 "--speeds", "40")
+    assert result.exit_code == 2, result.output
+    lines = result.output.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("tiltgain: error: --format: mat: ")
+    assert "at least 2 speeds" in lines[0] and "40 km/h" in lines[0] and "--speeds" in lines[0]
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+    # the same speed without mat: every other format writes its one row
+    result = run("sweep", CLEVER, "--out", out, "--no-plots", "-q", "--format",
+                 "csv,h,json,c,dcm,cdfx,a2l", "--speeds", "40")
+    assert result.exit_code == 0, result.output
+    assert [r["speed_kmh"] for r in _csv(out / "schedule.csv")] == ["40.0"]
+
+
+def test_schedule_mat_refuses_a_one_row_schedule():
+    from tiltgain.config import Override
+    from tiltgain.design.sweep import sweep
+    from tiltgain.io.inputs.vehicle_file import load_config
+
+    one = sweep(load_config(CLEVER, [Override("sweep.speeds", "60")]), check_step_kmh=0)
+    with pytest.raises(ValueError, match="at least 2 speeds"):
+        schedule_mat(one)
+
+
+def test_check_refuses_a_committed_one_speed_mat_file(swept, tmp_path):
+    """A schedule.mat of one speed (as an earlier version wrote) is bad input to check."""
+    folder = tmp_path / "committed"
+    assert run("sweep", CLEVER, "--out", folder, "--no-plots", "-q", "--format", "csv",
+               "--speeds", "40").exit_code == 0
+    shutil.copy(swept / "schedule.mat", folder / "schedule.mat")
+    result = run("check", CLEVER, "--against", folder, "--speeds", "40")
+    assert result.exit_code == 2, result.output
+    assert "schedule.mat: mat: a MAT-file look-up needs at least 2 speeds" in result.output
+
+
+@pytest.mark.skipif(OCTAVE is None, reason="GNU Octave is not installed (apt-get install "
+                    "octave; .ci/run installs it)")
+@pytest.mark.slow
+def test_octave_interpolates_the_smallest_mat_table(tmp_path):
+    """Two speeds, the fewest a MAT-file holds: Octave's interp1 takes them."""
+    out = tmp_path / "two"
+    assert run("sweep", CLEVER, "--out", out, "--no-plots", "-q", "--format", "mat",
+               "--speeds", "40,60").exit_code == 0
+    script = (f"s = load('{out / 'schedule.mat'}');"
+              "printf('%.17g\\n', interp1(s.K_dtheta.Breakpoints.Value, "
+              "s.K_dtheta.Table.Value, [40 50 60]));")
+    proc = subprocess.run([OCTAVE, "--no-gui", "--quiet", "--norc", "--eval", script],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    m = read_mat((out / "schedule.mat").read_bytes())
+    k = m["K_dtheta"]["Table"]["Value"].tolist()
+    assert m["K_dtheta"]["Breakpoints"]["Value"].tolist() == [40.0, 60.0]
+    assert [float(x) for x in proc.stdout.split()] == pytest.approx(
+        [k[0], (k[0] + k[1]) / 2, k[1]], rel=1e-15)

@@ -53,7 +53,8 @@ HELP = ("Find the minimum steering gain Kδθ at each speed and write the look-u
 FormatOpt = Annotated[Optional[list[str]], typer.Option(
     "--format", "-f", metavar="csv,h,json,c,dcm,cdfx,a2l,mat",
     help="Tables to write: csv, h (C header), json, c (schedule_cal.c/.h pair), dcm, "
-         "cdfx, a2l, mat (MATLAB/Simulink MAT-file, Simulink.LookupTable layout); repeat or "
+         "cdfx, a2l, mat (MATLAB/Simulink MAT-file, Simulink.LookupTable layout; two speeds "
+         "or more); repeat or "
          "separate with commas. [default: csv,h,json]")]
 StrictOpt = Annotated[bool, typer.Option(
     "--strict", help="Exit with code 1 when any row does not meet the criterion, or the "

@@ -188,7 +188,7 @@ def check_tables(config: str | Path, against: str | Path, *,
     from ..design.drift import compare_tables
     from ..io.formats.table_differences import file_differences
     from ..io.formats.table_readers import extract_files
-    from ..io.formats.tables import FILE_NAMES, FORMAT_FILES, outputs
+    from ..io.formats.tables import FILE_NAMES, FORMAT_FILES, check_rows, outputs
     from ..io.inputs.committed_tables import committed_files, read_committed
     from ..io.staging import check_report_target, replace_file
 
@@ -208,6 +208,7 @@ def check_tables(config: str | Path, against: str | Path, *,
     cfg = config_from_file(resolved, str(config), overrides)
     files = tuple(committed_files(against, update))
     present = [fmt for fmt, _ in files]
+    check_rows(present, cfg.sweep.speeds, str(dict(files).get("mat", "--format")))
     committed: dict[str, tuple[dict[str, str | bytes], tuple[str, ...], Any]] = {}
     for fmt, path in files:
         if update and not path.is_file():

@@ -20,7 +20,7 @@ from ..design.sampling import StudySpec
 from ..design.sweep import Schedule
 from ..errors import ConfigError
 from ..io.formats.provenance import TableSettings, default_c_prefix
-from ..io.formats.tables import DEFAULT_FORMATS, outputs
+from ..io.formats.tables import DEFAULT_FORMATS, check_rows, outputs
 from ..io.inputs.vehicle_file import load_config
 from ..io.staging import check_out, staged_output, write_text
 from .progress import ProgressCallback
@@ -257,6 +257,7 @@ def _write_sweep(cfg: Config, out: Path, formats: Sequence[str],
                  report: bool = False) -> SweepRun:
     """:func:`write_sweep` once the vehicle file and the study are read, ``out`` is checked
     and the drawing children started."""
+    check_rows(formats, cfg.sweep.speeds)
     steps = 2 if plotter is not None else 1
     if progress is not None and robust_study is None:
         progress(1, steps, f"designing the schedule at {len(cfg.sweep.speeds_ms)} speeds")

@@ -17,6 +17,8 @@ with every column of the table in ``schedule`` (``schedule.status`` a cell array
 ``schedule.status_code`` 0 ok, 1 held, 2 least-rise), the unit of each in ``units`` and the
 provenance in ``provenance`` (tool, version, config_sha256, vehicle, overrides, settings, ...;
 ``tiltgain check`` reads them back). ``docs/outputs.md`` shows how a block is set up from it.
+A table of one speed has no MAT-file (:func:`rows_problem`): the look-ups it is for take two
+breakpoints or more.
 
 **Same bytes every run.** ``savemat`` writes a 116-byte header text with the date; it is
 replaced by :data:`HEADER_TEXT`, and every number is rounded as in every other data file
@@ -39,8 +41,8 @@ from .provenance import TableSettings, chain_names, overrides_text, settings_tex
 from .schedule_files import check_decided, summary_line
 from .text import rounded
 
-__all__ = ["HEADER_TEXT", "LOOKUP_GAINS", "MATRIX_DIGITS", "mat_bytes", "schedule_mat",
-           "state_space_mat", "read_mat", "mat_lines"]
+__all__ = ["HEADER_TEXT", "LOOKUP_GAINS", "MATRIX_DIGITS", "MIN_BREAKPOINTS", "rows_problem",
+           "mat_bytes", "schedule_mat", "state_space_mat", "read_mat", "mat_lines"]
 
 HEADER_TEXT = "MATLAB 5.0 MAT-file, written by tiltgain (no time stamp: equal inputs, " \
               "equal bytes)"
@@ -53,6 +55,12 @@ LOOKUP_GAINS = {
     "K_theta_d": "tilt demand gain Kthetad = theta_d/ayd (eq 64)",
 }
 """The gains written as ``Simulink.LookupTable``-style structs, with their descriptions."""
+
+MIN_BREAKPOINTS = 2
+"""Fewest speeds a ``schedule.mat`` holds: the look-ups it is for interpolate between two
+breakpoints at least (``interp1`` in MATLAB and GNU Octave refuses one sample point, Octave
+with "minimum of 2 points required in each dimension"; a 1-D Lookup Table block of one
+breakpoint has no segment to interpolate). docs/outputs.md gives the decision."""
 
 MATRIX_DIGITS = 12
 """Significant digits of the state-space matrices of bode.mat."""
@@ -146,9 +154,31 @@ def _json(doc: Any) -> str:
     return json_text(doc).strip()
 
 
+def rows_problem(speeds_kmh: Sequence[float]) -> str | None:
+    """Why a table of these speeds [km/h] can have no ``schedule.mat`` (fewer than
+    :data:`MIN_BREAKPOINTS`), in words naming the way out; None when it can."""
+    if len(speeds_kmh) >= MIN_BREAKPOINTS:
+        return None
+    at = ", ".join(f"{v:g} km/h" for v in speeds_kmh) or "none"
+    return (f"a MAT-file look-up needs at least {MIN_BREAKPOINTS} speeds (MATLAB's and "
+            f"Octave's interp1 and Simulink's 1-D Lookup Table interpolate between "
+            f"breakpoints) and the table has {len(speeds_kmh)} ({at}, --speeds or "
+            "sweep.speeds): give more speeds, or leave mat out of --format")
+
+
 def schedule_mat(schedule: Schedule, settings: TableSettings | None = None) -> bytes:
-    """``schedule.mat``: the look-up table for MATLAB and Simulink (the module docstring)."""
+    """``schedule.mat``: the look-up table for MATLAB and Simulink (the module docstring).
+
+    Raises
+    ------
+    ValueError
+        If some row is undecided, or the table has fewer than :data:`MIN_BREAKPOINTS` rows
+        (:func:`rows_problem`).
+    """
     check_decided(schedule)
+    problem = rows_problem([r.speed_kmh for r in schedule.rows])
+    if problem:
+        raise ValueError(problem)
     s = settings or TableSettings()
     table: dict[str, Any] = {}
     for name in COLUMNS:

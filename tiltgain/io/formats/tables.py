@@ -9,14 +9,17 @@ and ``tiltgain check`` reads the same files back with :mod:`.table_readers`.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import replace
 
 from ...design.sweep import Schedule
+from ...errors import ConfigError
 from . import c_header, calibration, matlab
 from .provenance import TABLE_FORMATS, TableSettings
 from .schedule_files import schedule_csv, schedule_json, schedule_meta_json
 
-__all__ = ["FORMATS", "DEFAULT_FORMATS", "FILE_NAMES", "FORMAT_FILES", "outputs"]
+__all__ = ["FORMATS", "DEFAULT_FORMATS", "FILE_NAMES", "FORMAT_FILES", "check_rows",
+           "outputs"]
 
 FORMATS = TABLE_FORMATS
 """Table formats ``tiltgain sweep --format`` can pick."""
@@ -37,6 +40,23 @@ FORMAT_FILES: dict[str, tuple[str, ...]] = {
     "mat": ("schedule.mat",)}
 """Every file each format writes, in the order :func:`outputs` returns them (the main file,
 :data:`FILE_NAMES`, is one of them)."""
+
+
+def check_rows(formats: Sequence[str], speeds_kmh: Sequence[float],
+               source: str = "--format") -> None:
+    """Refuse a table of these speeds [km/h] in a format whose consumers cannot use it, before
+    anything is computed: a one-speed table has no ``schedule.mat``
+    (:func:`.matlab.rows_problem`); every other format takes one row (docs/outputs.md, "A
+    table of one speed").
+
+    Raises
+    ------
+    ConfigError
+        Naming ``source`` (the option, or the committed file) and what is wrong.
+    """
+    problem = matlab.rows_problem(speeds_kmh) if "mat" in formats else None
+    if problem:
+        raise ConfigError(source, "", f"mat: {problem}")
 
 
 def outputs(schedule: Schedule, fmt: str, settings: TableSettings | None = None,
