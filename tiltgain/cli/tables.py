@@ -21,7 +21,9 @@ HELP = ("Check (or with --update rewrite) the committed tables of many vehicle f
         "the file itself, a file of its extends: chain, its tables folder or a file in it; "
         "other files are ignored. A path that no longer exists is a removal: of a tables "
         "folder (or a file in it), which fails its vehicle file, or of a vehicle file whose "
-        "tables folder stays, which fails that folder.\n\nOn a failure the first lines say "
+        "tables folder stays, which fails that folder. Without FILES, every folder of TABLES "
+        "whose vehicle file is gone (no YAML file of its name) fails.\n\nOn a failure the "
+        "first lines say "
         "what changed and the command that updates; --summary FILE appends the result as "
         "Markdown (e.g. $GITHUB_STEP_SUMMARY).\n\nExit codes: 0 every table agrees (or "
         "--update rewrote them); 1 a table is stale, differs or is missing, or its vehicle "
@@ -120,6 +122,9 @@ def command(files: FilesArg = None, tables: TablesOpt = Path("tables"),
                           "file" if gone == 1 else
                           f"{gone} tables folders have no vehicle file: remove them, or "
                           "restore the files")
+        if gone == len(run.entries) and not files:
+            advice.append("no vehicle file below the current folder has tables there: run it "
+                          "in the repository's folder, or name them with --vehicles")
         typer.echo(f"tiltgain tables: {len(run.failed)} of {len(run.entries)} vehicle files "
                    f"fail; {'; '.join(advice)}", err=True)
         raise typer.Exit(ExitCode.NOT_MET)

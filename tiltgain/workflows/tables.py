@@ -9,9 +9,12 @@ files, as pre-commit passes them), only those a change touches: the vehicle file
 of its ``extends:`` chain, its tables folder or a file in it. :func:`check_all` runs
 :func:`tiltgain.workflows.check.check_tables` on each.
 
-A changed path that no longer exists is the removal it is: a tables folder (or a file of one)
-that a change removed fails its vehicle file (no committed tables), and a vehicle file that a
-change removed while its tables folder stays fails that folder (its vehicle file is gone). A
+A tables folder whose vehicle file is gone fails (:func:`orphaned_tables`): every one when no
+changed files are given (CI's check of the whole repository), those a change touches
+otherwise. A changed path that no longer exists is the removal it is: a tables folder (or a
+file of one) that a change removed fails its vehicle file (no committed tables), and a vehicle
+file that a change removed while its tables folder stays fails that folder (its vehicle file
+is gone). A
 path that exists but touches no vehicle file is another file of the commit and is ignored;
 one that does not exist and names no vehicle file or tables folder is ignored too (the
 removal of a whole vehicle, its file and its folder, leaves nothing to check), and
@@ -27,7 +30,8 @@ from pathlib import Path
 from ..errors import ConfigError
 from .check import TableCheck
 
-__all__ = ["VehicleTables", "TablesRun", "vehicles_to_check", "unknown_paths", "check_all"]
+__all__ = ["VehicleTables", "TablesRun", "vehicles_to_check", "orphaned_tables",
+           "unknown_paths", "check_all"]
 
 _SKIP = {".git", ".venv", "node_modules", ".tox", "__pycache__"}
 
@@ -111,6 +115,11 @@ def vehicles_to_check(tables: str | Path, patterns: Sequence[str] = (),
     root : str or Path
         The repository's folder.
 
+    A tables folder whose vehicle file is gone (:func:`orphaned_tables`) is a pair too, with
+    ``TABLES/<name>``'s vehicle file ``ROOT/<name>.yaml``, which does not exist
+    (:func:`check_all` fails it): every such folder without ``changed``, those a change
+    touches with it.
+
     Raises
     ------
     ConfigError
@@ -119,6 +128,9 @@ def vehicles_to_check(tables: str | Path, patterns: Sequence[str] = (),
     root, tables = Path(root), Path(tables)
     candidates = _yaml_files(root, patterns)
     tables_abs = _tables_abs(tables, root)
+    orphans = [(root / f"{folder.name}.yaml", folder) for folder in
+               orphaned_tables(tables, [*candidates, *(_yaml_files(root, ()) if patterns
+                                                       else ())])]
     if not patterns:
         # a vehicle whose tables folder a change touches (the folder itself or a file in
         # it) is checked even if the change removed the folder (it then fails: no committed
@@ -135,7 +147,7 @@ def vehicles_to_check(tables: str | Path, patterns: Sequence[str] = (),
         by_name[p.stem] = p
     pairs = [(p, tables / p.stem) for p in candidates]
     if changed is None:
-        return pairs
+        return pairs + orphans
     touched = {Path(c).resolve() for c in changed}
     out = []
     for vehicle, folder in pairs:
@@ -147,7 +159,36 @@ def vehicles_to_check(tables: str | Path, patterns: Sequence[str] = (),
         pair = (by_name.get(given.stem, given), tables / given.stem)   # moved: its namesake
         if pair not in out:
             out.append(pair)
+    folders = {f for _, f in out}
+    out += [(v, f) for v, f in orphans if f not in folders
+            and any(t == f.resolve() or f.resolve() in t.parents for t in touched)]
     return out
+
+
+def orphaned_tables(tables: str | Path, vehicles: Sequence[Path]) -> list[Path]:
+    """The folders of ``tables`` that hold committed tables (a file
+    :data:`~tiltgain.io.formats.tables.FORMAT_FILES` names) but whose name is the name of no
+    file of ``vehicles``: their vehicle file was removed or renamed, and nothing checks them.
+
+    Parameters
+    ----------
+    tables : str or Path
+        The folder of the committed tables.
+    vehicles : sequence of Path
+        The vehicle files known (every YAML file of the repository, and those ``--vehicles``
+        matches).
+    """
+    from ..io.formats.tables import FORMAT_FILES
+
+    tables = Path(tables)
+    if not tables.is_dir():
+        return []
+    names = {p.stem for p in vehicles}
+    table_files = {name for files in FORMAT_FILES.values() for name in files}
+    return [folder for folder in sorted(tables.iterdir())
+            if folder.is_dir() and not folder.name.startswith(".")
+            and folder.name not in names
+            and any((folder / name).is_file() for name in table_files)]
 
 
 def unknown_paths(tables: str | Path, changed: Sequence[str | Path],
@@ -200,7 +241,8 @@ def check_all(pairs: Sequence[tuple[Path, Path]], *, update: bool = False,
         if not vehicle.exists() and folder.is_dir():
             entries.append(VehicleTables(
                 vehicle, folder, problem=f"the vehicle file {vehicle} no longer exists, but its "
-                                         f"tables do (remove {folder}, or restore the file)",
+                                         f"tables do (no vehicle file is named {vehicle.name}; "
+                                         f"remove {folder}, or restore the file)",
                 vehicle_gone=True))
             continue
         if not update and not folder.is_dir():
