@@ -120,11 +120,10 @@ def test_the_command_line_fails_a_removed_folder_and_an_orphaned_one(repo):
     assert "❌ 1 of 1 vehicle files fail" in summary.read_text(encoding="utf-8")
 
 
-@pytest.mark.slow
-def test_removals_committed_in_git(tmp_path):
-    """In a git repository with committed tables: `git rm -r` of a tables folder, then of a
-    vehicle file, each passed as `git diff --name-only` gives the paths and as the folder
-    itself."""
+def _committed_tables(tmp_path: Path):
+    """A scratch git repository (tests.test_action._scratch) with its tables written by
+    `tiltgain tables --update` and committed: (the repository, the git command, a runner of
+    `tiltgain tables ARGS` in it)."""
     from tests.test_action import _scratch
 
     repo = _scratch(tmp_path)
@@ -138,6 +137,15 @@ def test_removals_committed_in_git(tmp_path):
     assert tables("--vehicles", "vehicles/**/*.yaml", "--update").returncode == 0
     subprocess.run([*git, "add", "."], check=True)
     subprocess.run([*git, "commit", "-qm", "tables"], check=True)
+    return repo, git, tables
+
+
+@pytest.mark.slow
+def test_removals_committed_in_git(tmp_path):
+    """In a git repository with committed tables: `git rm -r` of a tables folder, then of a
+    vehicle file, each passed as `git diff --name-only` gives the paths and as the folder
+    itself."""
+    repo, git, tables = _committed_tables(tmp_path)
     subprocess.run([*git, "rm", "-rq", "tables/rear-tyres"], check=True)
     assert not (repo / "tables" / "rear-tyres").exists()
     changed = subprocess.run([*git, "diff", "--cached", "--name-only"], check=True,
@@ -203,19 +211,7 @@ def test_only_folders_of_tables_without_any_vehicle_file_are_orphaned(repo):
 def test_a_vehicle_file_removed_or_renamed_in_git_fails_its_tables(tmp_path):
     """The whole repository checked (no FILES, as CI runs it), in a git repository with
     committed tables: `git rm` of a vehicle file, then `git mv` to another name."""
-    from tests.test_action import _scratch
-
-    repo = _scratch(tmp_path)
-    env = {**os.environ, "CI": "1"}
-    git = ["git", "-c", "user.name=t", "-c", "user.email=t@example.invalid", "-C", str(repo)]
-
-    def tables(*args: str) -> subprocess.CompletedProcess:
-        return subprocess.run([str(TILTGAIN), "tables", *args], cwd=repo, env=env,
-                              capture_output=True, text=True)
-
-    assert tables("--vehicles", "vehicles/**/*.yaml", "--update").returncode == 0
-    subprocess.run([*git, "add", "."], check=True)
-    subprocess.run([*git, "commit", "-qm", "tables"], check=True)
+    repo, git, tables = _committed_tables(tmp_path)
     assert tables().returncode == 0
     subprocess.run([*git, "rm", "-q", "vehicles/variants/rear-tyres.yaml"], check=True)
     failure = ("tables/rear-tyres: FAILS: the vehicle file rear-tyres.yaml no longer exists, "
