@@ -88,3 +88,27 @@ def test_a_full_standard_output_is_bad_input_in_one_line(tmp_path):
     assert proc.returncode == 2, proc.stderr
     assert _errors(proc.stderr) == [
         "tiltgain: error: standard output: cannot be written: No space left on device"]
+
+
+@pytest.mark.parametrize("encoding", ["cp1252", "latin-1"])
+@pytest.mark.parametrize("args", [["validate", str(CLEVER)], ["show", str(CLEVER)],
+                                  ["sweep", "--help"]])
+def test_a_console_that_cannot_hold_a_symbol_gets_its_escape(tmp_path, encoding, args):
+    """δ, θ and √ on a cp1252 or latin-1 stream are written as Python escapes; the run is not
+    an internal error (exit 3) after its work is done."""
+    proc = subprocess.run([sys.executable, "-m", "tiltgain", *args], capture_output=True,
+                          cwd=tmp_path, timeout=120,
+                          env={**os.environ, "PYTHONIOENCODING": encoding})
+    assert proc.returncode == 0, proc.stderr.decode(encoding)
+    out = proc.stdout.decode(encoding)
+    assert "\\u03b4" in out or "\\u03b8" in out or "\\u221a" in out
+
+
+def test_a_sweep_on_a_cp1252_console_exits_0_with_its_folder(tmp_path):
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "tiltgain", "sweep", str(CLEVER), "--speeds",
+                           "10,30", "--no-plots", "--out", str(out)], capture_output=True,
+                          cwd=tmp_path, timeout=300,
+                          env={**os.environ, "PYTHONIOENCODING": "cp1252"})
+    assert proc.returncode == 0, proc.stderr.decode("cp1252")
+    assert (out / "schedule.csv").is_file() and "Traceback" not in proc.stderr.decode("cp1252")

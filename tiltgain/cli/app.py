@@ -33,7 +33,7 @@ from . import (
     validate,
 )
 from .exit_codes import ExitCode, exit_code_for
-from .stdout import RunOutput
+from .stdout import RunOutput, escape_unencodable
 
 try:  # newer typer (0.29 here) carries its own copy of click and does not install click
     from typer._click import echo
@@ -75,6 +75,7 @@ class _Edge(TyperGroup):
         args = argv
         restore = _terminate_as_interrupt()
         stdout = sys.stdout
+        plain = escape_unencodable(sys.stdout, sys.stderr)
         sys.stdout = RunOutput(stdout)
         try:
             result = super().main(args, prog_name, complete_var, standalone_mode=False,
@@ -110,6 +111,7 @@ class _Edge(TyperGroup):
             restore()
             _flush_quietly()
             sys.stdout = stdout
+            plain()
         if result == ExitCode.INTERRUPTED:  # typer turns KeyboardInterrupt into Exit(130)
             _interrupted()
         sys.exit(result if isinstance(result, int) else ExitCode.OK)

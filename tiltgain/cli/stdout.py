@@ -5,7 +5,8 @@
 no message. Here the run's standard output drops what follows instead (it is pointed at
 ``os.devnull``, so that nothing fails when Python flushes it at exit), the run goes on, and
 its exit code is its own. A standard output that cannot be written for any other reason (a
-full disk: ``> /dev/full``) is bad input naming it, exit 2.
+full disk: ``> /dev/full``) is bad input naming it, exit 2. A character the stream's encoding
+cannot hold is written as an escape (:func:`escape_unencodable`).
 """
 
 from __future__ import annotations
@@ -15,7 +16,32 @@ from typing import Any
 
 from ..errors import OutputError
 
-__all__ = ["RunOutput"]
+__all__ = ["RunOutput", "escape_unencodable"]
+
+
+def escape_unencodable(*streams: Any) -> Any:
+    """Let ``streams`` (standard output and error) write every character: one their encoding
+    cannot hold (δ, θ, √ on a cp1252 or latin-1 console or file) is written as a Python
+    escape (``\\u03b4``) instead of failing the run after its work is done. Returns what
+    puts their previous error handlers back."""
+    previous = []
+    for stream in streams:
+        errors = getattr(stream, "errors", None)
+        if errors in (None, "strict") and hasattr(stream, "reconfigure"):
+            try:
+                stream.reconfigure(errors="backslashreplace")
+            except (AttributeError, ValueError, OSError):   # detached, or not reconfigurable
+                continue
+            previous.append((stream, errors or "strict"))
+
+    def restore() -> None:
+        for stream, errors in previous:
+            try:
+                stream.reconfigure(errors=errors)
+            except (AttributeError, ValueError, OSError):
+                pass
+
+    return restore
 
 
 class RunOutput:
