@@ -7,7 +7,6 @@ control, matplotlib) are imported inside the commands so that ``tiltgain --help`
 
 from __future__ import annotations
 
-import os
 import sys
 import traceback
 from typing import Annotated, Any, NoReturn
@@ -17,6 +16,7 @@ from typer.core import TyperGroup
 
 from .. import __version__
 from ..errors import TiltgainError
+from ..switches import switched_on
 from . import (
     bode,
     check,
@@ -49,7 +49,7 @@ _DEBUG = {"on": False}
 
 
 def _debug() -> bool:
-    return _DEBUG["on"] or os.environ.get("TILTGAIN_DEBUG", "") not in ("", "0")
+    return _DEBUG["on"] or switched_on("TILTGAIN_DEBUG")
 
 
 _INTERRUPTED = ("tiltgain: interrupted; the output folder is whole: the previous one, or this "

@@ -11,16 +11,17 @@ A :class:`Progress` is the callback the workflows take
 
 from __future__ import annotations
 
-import os
 import sys
 from types import TracebackType
+
+from ..switches import switched_on
 
 __all__ = ["Progress", "progress_wanted"]
 
 
 def progress_wanted() -> bool:
     """True when progress should be shown: stderr is a terminal and CI is not set."""
-    if os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no"):
+    if switched_on("CI"):
         return False
     try:
         return sys.stderr.isatty()

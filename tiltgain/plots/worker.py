@@ -31,6 +31,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from ..switches import switched_on
+
 __all__ = ["PlotWorker", "InProcessPlotter", "plot_worker"]
 
 Job = tuple[Callable[..., Any], tuple[Any, ...]]
@@ -266,7 +268,7 @@ def plot_worker(processes: int = 1) -> PlotWorker | InProcessPlotter:
     ``TILTGAIN_PLOT_WORKER=0``)."""
     import multiprocessing
 
-    if (os.environ.get("TILTGAIN_PLOT_WORKER", "1") == "0"
+    if (not switched_on("TILTGAIN_PLOT_WORKER", default=True)
             or "fork" not in multiprocessing.get_all_start_methods()):
         return InProcessPlotter()
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
