@@ -338,7 +338,7 @@ BAD_FILES = [
     ("chirp", ("  length: 10 s\n", ""), "signal.length", "missing"),
     ("sine", ("frequency: 1 Hz", "frequency: 0 Hz"), "signal.frequency", "in [0.001, 50] Hz"),
     ("piecewise", ("[2 s, 3 m/s^2]", "[0.5 s, 3 m/s^2]"), "signal.points[2]",
-     "strictly increasing"),
+     "increase by at least 1 ms"),
     ("piecewise", ("[2 s, 3 m/s^2]", "[1 s, 3 m/s^2]"), "signal.points[2]",
      "after the previous point's (1 s)"),
     ("piecewise", ("[0 s, 0 m/s^2]", "[-1 s, 0 m/s^2]"), "signal.points[0]",
@@ -460,3 +460,15 @@ def test_a_piecewise_profile_at_any_time_is_numpys_interpolation():
         np.testing.assert_allclose([sig.at(float(x)) for x in t], expected, rtol=1e-15,
                                    atol=1e-15)
         np.testing.assert_array_equal(sig.value(t), [sig.at(float(x)) for x in t])
+
+
+@pytest.mark.parametrize("previous, time", [(0.008, 0.009), (0.002, 0.003), (0.5, 0.501),
+                                            (1.1, 1.101), (0.3, 0.301)])
+def test_profile_points_exactly_1_ms_apart_are_taken(previous, time):
+    """1 ms as written, whatever the floats: 0.008 + 0.001 > 0.009 in binary."""
+    data = {"name": "gap", "description": "", "input": "a_yd", "duration": "2 s",
+            "signal": {"type": "piecewise", "points": [["0 s", "0 m/s^2"],
+                                                       [f"{previous} s", "0 m/s^2"],
+                                                       [f"{time} s", "1 m/s^2"]]}}
+    man = parse_manoeuvre(data, "gap.yaml")
+    assert [p[0] for p in man.signal.points] == [0.0, previous, time]

@@ -155,12 +155,13 @@ def _parse_points(source: str, body: Any, input_name: str, duration: float,
                                              f"{format_value(value)} {unit} at "
                                              f"{format_value(time)} s; add a "
                                              f"point [0 s, ...] or make this value 0")
-        if points and not time >= points[-1][0] + MIN_SPACING:
+        # 1 ms as written: 0.009 - 0.008 is 1 ms, though 0.008 + 0.001 > 0.009 in floats
+        if points and not time - points[-1][0] >= MIN_SPACING * (1 - 1e-9):
             raise ConfigError(where, dotted, f"time must be at least "
                                              f"{format_value(MIN_SPACING)} s after the previous "
                                              f"point's ({format_value(points[-1][0])} s), "
                                              f"got {format_value(time)} s "
-                                             "(times must be strictly increasing)")
+                                             "(times must increase by at least 1 ms)")
         points.append((time, value))
     return tuple(points)
 
