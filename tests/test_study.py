@@ -487,3 +487,23 @@ def test_checks_that_would_share_their_columns_are_refused_truthfully(tmp_path):
                          f"  - {{manoeuvre: {second}, speed: 30 km/h}}\n", encoding="utf-8")
         result = CliRunner().invoke(app, ["study", str(study), "--out", str(tmp_path / "o")])
         assert result.exit_code == 2 and words in result.output, result.output
+
+
+def test_a_check_must_fit_the_integrator_settings_as_simulate_requires(tmp_path):
+    """A check's manoeuvre is held to simulate's rule (8 samples a period of its fastest
+    frequency at nonlinear.sample_rate) before any vehicle is swept: exit 2 naming the
+    check, not results sampled too coarsely."""
+    from tiltgain.errors import ConfigError
+    from tiltgain.io.inputs.study_file import load_study
+
+    clever = Path(__file__).resolve().parents[1] / "configs" / "clever.yaml"
+    (tmp_path / "fast.yaml").write_text(
+        "name: fast sine\ndescription: ''\ninput: a_yd\nduration: 1 s\nsignal:\n  type: sine\n"
+        "  amplitude: 1 m/s^2\n  frequency: 30 Hz\n  start: 0 s\n", encoding="utf-8")
+    study = tmp_path / "s.yaml"
+    study.write_text(f"name: f\nvehicle: {clever}\nmethod: random\nsamples: 6\nseed: 3\n"
+                     "parameters:\n  lateral.sigma_f: {uniform: [0.1 m, 0.25 m]}\n"
+                     "checks:\n  - {manoeuvre: fast.yaml, speed: 30 km/h}\n", encoding="utf-8")
+    with pytest.raises(ConfigError, match=r"checks\[0\]: .*fast.yaml: signal: a frequency of "
+                                          r"30 Hz needs nonlinear.sample_rate >= 240 Hz"):
+        load_study(study)

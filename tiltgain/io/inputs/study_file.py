@@ -185,6 +185,7 @@ def load_study(path: str | Path, base: Config | None = None) -> StudySpec:
                      else str(v).replace(",", "_").replace(" ", "_"), cfg)
                     for (name, cfg), v in zip(variants, variants_raw, strict=True)]
     checks = _checks(data, source, here)
+    _check_runs(checks, [("the base vehicle", base), *variants], where_in(source, data, "checks"))
     if not parameters and not variants:
         raise ConfigError(source, "parameters", "the study varies nothing: give parameters "
                           "or variants")
@@ -220,6 +221,23 @@ def _same_vehicle(where: str, text: Any, here: Path, base: Config) -> None:
         raise ConfigError(where, "vehicle", f"names {os.path.abspath(named)}, but the base "
                           f"vehicle given is {os.path.abspath(base.source)}: a study is run on "
                           "the vehicle it names (remove vehicle: to run it on any vehicle file)")
+
+
+def _check_runs(checks: tuple[Check, ...], vehicles: list[tuple[str, Config]], where: str,
+                ) -> None:
+    """Each check's manoeuvre must fit every vehicle's integrator settings, as ``simulate``
+    requires (:func:`~tiltgain.nonlinear.limits.check_run`: samples, steps, and 8 samples a
+    period of its fastest frequency), before any vehicle is swept."""
+    from ...nonlinear.limits import check_run
+
+    for n, c in enumerate(checks):
+        man = c.manoeuvre
+        for label, cfg in vehicles:
+            try:
+                check_run(cfg.vehicle.nonlinear, man.duration, man.max_frequency(), man.source)
+            except ConfigError as exc:
+                raise ConfigError(where, f"checks[{n}]", f"{exc} (with {label}'s nonlinear "
+                                  "settings)") from None
 
 
 def _checks(data: Any, source: str, here: Path) -> tuple[Check, ...]:
