@@ -92,7 +92,8 @@ class Metrics:
     peak_dfz: float = _m("N", "peak |dF_z| (rear load transfer)")
     counter_steer_s: float = _m("s", "time steered against the steer demand")
     actuator_energy_kj: float = _m("kJ", "work the actuator puts into the cabin")
-    supply_energy_kj: float = _m("kJ", "energy drawn from the hydraulic supply")
+    supply_energy_kj: float = _m("kJ", "energy drawn from the hydraulic supply (trapezoid rule"
+                                 " over the samples: docs/nonlinear.md)")
     wheel_lifted: bool = _m("", "whether a rear wheel lifted")
     lift_time_s: float = _m("s", "time with a rear wheel lifted")
     rolled_over: bool = _m("", "whether the vehicle rolled over")
