@@ -40,7 +40,7 @@ from ..io.inputs.extends import ResolvedFile, read_vehicle_file
 from ..io.inputs.vehicle_file import config_from_file
 from ..io.reports.check_report import FileCheck
 
-__all__ = ["TableCheck", "check_tables", "SETTING_OPTIONS"]
+__all__ = ["TableCheck", "check_tables", "write_pending", "SETTING_OPTIONS"]
 
 SETTING_OPTIONS = ("check_step_kmh", "refine", "max_rows", "nan_row", "c_prefix",
                    "cal_prefix")
@@ -66,6 +66,9 @@ class TableCheck:
         The files rewritten with ``update``.
     tolerance : bool
         Values were compared with tolerances, not byte for byte.
+    pending : tuple of (Path, str or bytes)
+        With ``update`` and ``write=False``: the files to write and their texts, not yet
+        written (:func:`write_pending` writes them).
     """
 
     config: Config
@@ -74,6 +77,7 @@ class TableCheck:
     checks: tuple[FileCheck, ...] = ()
     updated: tuple[Path, ...] = ()
     tolerance: bool = False
+    pending: tuple[tuple[Path, str | bytes], ...] = field(default=(), repr=False)
 
     @property
     def undecided(self) -> bool:
@@ -149,7 +153,7 @@ def check_tables(config: str | Path, against: str | Path, *,
                  rtol: float | None = None, atol: float | None = None, update: bool = False,
                  report: str | Path | None = None, settings: Mapping[str, Any] | None = None,
                  robust_study: str | Path | None = None,
-                 update_command: str | None = None) -> TableCheck:
+                 update_command: str | None = None, write: bool = True) -> TableCheck:
     """Check (or with ``update`` rewrite) the committed tables in ``against``.
 
     Parameters
@@ -180,6 +184,10 @@ def check_tables(config: str | Path, against: str | Path, *,
         The tables are a robust schedule over this study's vehicles (``sweep --robust``).
     update_command : str, optional
         The command line that updates the tables, shown first in the report when it fails.
+    write : bool
+        With ``update``, False computes every file but writes none: the result's ``pending``
+        holds them, for :func:`write_pending` (``tiltgain tables --update`` computes every
+        vehicle's tables before it writes any). Not with ``report``.
 
     Raises
     ------
@@ -190,9 +198,11 @@ def check_tables(config: str | Path, against: str | Path, *,
     from ..io.formats.table_readers import extract_files
     from ..io.formats.tables import FILE_NAMES, FORMAT_FILES, outputs
     from ..io.inputs.committed_tables import committed_files, read_committed
-    from ..io.staging import check_report_target, replace_file
+    from ..io.staging import check_report_target
 
     if report is not None:
+        if not write:
+            raise ValueError("report needs write")
         check_report_target(report, "--report")
     given = dict(settings or {})
     unknown = set(given) - set(SETTING_OPTIONS)
@@ -257,10 +267,10 @@ def check_tables(config: str | Path, against: str | Path, *,
             from ..io.reports.robust_tables import robust_outputs
 
             written += [(folder / name, text) for name, text in robust_outputs(first_rb)]
-        for target, text in written:
-            replace_file(target, text)
-        updated = TableCheck(cfg, first_schedule, files,
-                             updated=tuple(target for target, _ in written))
+        computed = TableCheck(cfg, first_schedule, files, pending=tuple(written))
+        if not write:
+            return computed
+        updated = write_pending(computed)
         if report is not None:
             from ..io.reports.check_pages import update_markdown
 
@@ -301,6 +311,24 @@ def check_tables(config: str | Path, against: str | Path, *,
         _write_report(Path(report), render(str(config), str(against), result.checks,
                                            update_command))
     return result
+
+
+def write_pending(result: TableCheck) -> TableCheck:
+    """Write the files of ``check_tables(..., update=True, write=False)``.
+
+    Each file is replaced on its own (a sibling written, then renamed over it); the result
+    names them in ``updated``.
+
+    Raises
+    ------
+    OutputError
+        Naming the file that cannot be written (the files before it are written).
+    """
+    from ..io.staging import replace_file
+
+    for target, text in result.pending:
+        replace_file(target, text)
+    return replace(result, pending=(), updated=tuple(target for target, _ in result.pending))
 
 
 def _design(config: Config, robust_study: str | Path | None, settings: TableSettings

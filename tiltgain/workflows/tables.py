@@ -21,7 +21,7 @@ removal of a whole vehicle, its file and its folder, leaves nothing to check), a
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..errors import ConfigError
@@ -190,11 +190,26 @@ def check_all(pairs: Sequence[tuple[Path, Path]], *, update: bool = False,
     A missing folder fails a check (named); ``update`` creates it with the default formats.
     A folder whose vehicle file is gone fails, with ``update`` too (nothing to write it from).
     Errors of one vehicle file (exit 2 or 3 alone) stop the run: they are the user's to fix.
+    Every vehicle file is read and validated before any table is computed, and with
+    ``update`` every table is computed before any is written: such an error leaves every
+    folder as it was.
+
+    Raises
+    ------
+    ConfigError, ModelError
+        Of the first vehicle file at fault; nothing written.
+    OutputError
+        A file that cannot be written: the files before it are written.
     """
     import shlex
 
-    from .check import check_tables
+    from ..io.inputs.extends import read_vehicle_file
+    from ..io.inputs.vehicle_file import config_from_file
+    from .check import check_tables, write_pending
 
+    for vehicle, _folder in pairs:       # every input error before any design
+        if vehicle.exists():
+            config_from_file(read_vehicle_file(vehicle), str(vehicle))
     entries = []
     for vehicle, folder in pairs:
         if not vehicle.exists() and folder.is_dir():
@@ -210,6 +225,8 @@ def check_all(pairs: Sequence[tuple[Path, Path]], *, update: bool = False,
         command = shlex.join(["tiltgain", "check", str(vehicle), "--against", str(folder),
                               "--update"])
         result = check_tables(vehicle, folder, tolerance=tolerance, update=update,
-                              update_command=command)
+                              update_command=command, write=False)
         entries.append(VehicleTables(vehicle, folder, result))
+    entries = [replace(e, result=write_pending(e.result)) if e.result is not None else e
+               for e in entries]       # all computed: now written
     return TablesRun(tuple(entries), update)
