@@ -136,3 +136,56 @@ def test_a_printable_name_goes_through_sweep_check_and_show(tmp_path, name):
 
     assert load_config(again).digest() == load_config(path).digest() == digest
     assert load_config(again).name == name
+
+
+def manoeuvre_file(tmp_path: Path, key: str, text: str) -> Path:
+    """configs/manoeuvres/step-ayd.yaml with ``key`` (name or description) set to ``text``."""
+    lines = (ROOT / "configs" / "manoeuvres" / "step-ayd.yaml").read_text(
+        encoding="utf-8").splitlines()
+    start = next(i for i, t in enumerate(lines) if t.startswith(f"{key}:"))
+    end = next(i for i in range(start + 1, len(lines)) if not lines[i].startswith(" "))
+    lines[start:end] = [f"{key}: {json.dumps(text, ensure_ascii=False)}"]
+    path = tmp_path / "hostile-manoeuvre.yaml"
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return path
+
+
+@pytest.mark.parametrize("key", ["name", "description"])
+@pytest.mark.parametrize("text", [n for n in UNPRINTABLE if "\u2028" not in n]
+                         + ["zero width\u200bspace", "D" * 2001],
+                         ids=lambda n: repr(n[:12]))
+def test_the_manoeuvre_file_refuses_an_unprintable_or_long_text(tmp_path, key, text):
+    """The vehicle name's rule (one check, tiltgain/io/inputs/free_text.py): exit 2, one line
+    naming the file and line, the key and the character with its position (or the length);
+    a description may have up to 2000 characters, a name 200."""
+    path = manoeuvre_file(tmp_path, key, text)
+    out = tmp_path / "sim"
+    result = CliRunner().invoke(app, ["simulate", str(CLEVER), str(path), "--speed", "30",
+                                      "--gain", "0.3", "--out", str(out), "--no-plots", "-q"])
+    if key == "name" or len(text) > 2000 or len(text) <= 200:
+        assert result.exit_code == 2, result.output
+        line = next(i for i, t in enumerate(path.read_text(encoding="utf-8").splitlines())
+                    if t.startswith(f"{key}:")) + 1
+        bad = next((c for c in text if not c.isprintable()), None)
+        limit = 200 if key == "name" else 2000
+        got = (f"{len(text)} characters" if bad is None else
+               f"a character that is not printable, U+{ord(bad):04X} ({bad!r}), at position "
+               f"{text.index(bad) + 1}")
+        assert result.output == (
+            f"tiltgain: error: {path}:{line}: {key}: must be printable text of at most "
+            f"{limit} characters (no control characters, line breaks or invisible format "
+            f"characters), got {got}\n")
+        assert not out.exists()
+    else:                                         # a description of 201 to 2000 characters
+        assert result.exit_code == 0, result.output
+
+
+def test_a_long_printable_description_is_kept_whole(tmp_path):
+    text = "Ideal step, " * 150 + "end."           # 1804 characters
+    path = manoeuvre_file(tmp_path, "description", text)
+    out = tmp_path / "sim"
+    result = CliRunner().invoke(app, ["simulate", str(CLEVER), str(path), "--speed", "30",
+                                      "--gain", "0.3", "--out", str(out), "--no-plots", "-q"])
+    assert result.exit_code == 0, result.output
+    metrics = json.loads((out / "metrics.json").read_text(encoding="utf-8"))
+    assert metrics["manoeuvre"]["description"] == text.strip()

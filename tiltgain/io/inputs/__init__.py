@@ -7,5 +7,6 @@ units), :mod:`.extends` (a vehicle file's ``extends:`` chain merged), :mod:`.veh
 (the resolved vehicle file as text, for ``show``), :mod:`.manoeuvre_file`,
 :mod:`.study_file`, :mod:`.schedule_file` (``schedule.csv`` read back with its digest check)
 :mod:`.committed_tables` (the committed tables ``check`` compares) and :mod:`.output_folder`
-(an output folder read back for its report).
+(an output folder read back for its report); :mod:`.free_text` is the rule of every name
+and description (printable text of bounded length).
 """

@@ -25,6 +25,7 @@ from ...nonlinear.manoeuvre import (
     StepSignal,
 )
 from ...params import Bound, between
+from .free_text import MAX_DESCRIPTION_LENGTH, MAX_NAME_LENGTH, printable_text
 from .quantities import format_value, parse_bounded, parse_quantity
 from .yaml_reader import read_yaml, shorten, where_in
 
@@ -95,12 +96,12 @@ def _quantity(source: str, body: Any, key: str, dotted: str, unit: str, bound: B
     return x
 
 
-def _text(source: str, data: Any, key: str, non_empty: bool) -> str:
+def _text(source: str, data: Any, key: str, non_empty: bool, limit: int) -> str:
     raw = data[key]
     if not isinstance(raw, str) or (non_empty and not raw.strip()):
         wanted = "a non-empty text" if non_empty else "a text"
         raise ConfigError(where_in(source, data, key), key, f"must be {wanted}, got {shorten(raw)}")
-    return raw.strip()
+    return printable_text(raw, where_in(source, data, key), key, limit)
 
 
 def _before_end(source: str, body: Any, key: str, x: float, duration: float) -> None:
@@ -233,8 +234,9 @@ def parse_manoeuvre(data: Any, source: str) -> Manoeuvre:
     for key in _TOP_KEYS:
         if key not in data:
             raise ConfigError(source, key, f"missing ({_TOP_DOCS[key]})")
-    name = _text(source, data, "name", non_empty=True)
-    description = _text(source, data, "description", non_empty=False)
+    name = _text(source, data, "name", non_empty=True, limit=MAX_NAME_LENGTH)
+    description = _text(source, data, "description", non_empty=False,
+                        limit=MAX_DESCRIPTION_LENGTH)
     input_name = data["input"]
     if not isinstance(input_name, str) or input_name not in INPUTS:
         options = "; ".join(f"{k} ({INPUT_DOCS[k]} [{u}])" for k, u in INPUTS.items())

@@ -51,13 +51,11 @@ from ...units import kmh_to_ms
 from ...vehicle_checks import first_problem, vehicle_values
 from ..formats.text import float_text
 from .extends import ResolvedFile, read_vehicle_file
+from .free_text import printable_text
 from .quantities import format_value, parse_number, parse_quantity
 from .yaml_reader import key_text, shorten, where_in
 
 __all__ = ["load_config", "config_from_file", "parse_config", "parse_set_option"]
-
-MAX_NAME_LENGTH = 200
-"""The longest vehicle ``name`` (it is in every output's provenance)."""
 
 
 def _parse_speeds(raw: Any, bare_ok: bool) -> tuple[tuple[float, ...] | None, str | None]:
@@ -239,17 +237,7 @@ def parse_config(data: Any, source: str, overrides: Iterable[Override] = ()) -> 
     name = data["name"]
     if not isinstance(name, str) or not name.strip():
         raise ConfigError(where_in(source, data, "name"), "name", "must be a non-empty text")
-    if len(name.strip()) > MAX_NAME_LENGTH or not name.strip().isprintable():
-        # every output carries the name: printable text of bounded length (each writer
-        # escapes it for its format as well)
-        bad = next((c for c in name.strip() if not c.isprintable()), None)
-        what = (f"{len(name.strip())} characters" if bad is None else
-                f"a character that is not printable, U+{ord(bad):04X} ({bad!r}), at "
-                f"position {name.index(bad) + 1}")
-        raise ConfigError(where_in(source, data, "name"), "name",
-                          f"must be printable text of at most {MAX_NAME_LENGTH} characters "
-                          "(no control characters, line breaks or invisible format "
-                          f"characters), got {what}")
+    printable_text(name, where_in(source, data, "name"), "name")
 
     assumptions: dict[str, str] = {}
     applied: dict[str, str] = {}
