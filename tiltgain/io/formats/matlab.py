@@ -35,6 +35,7 @@ import numpy as np
 
 from ... import __version__
 from ...design.sweep import COLUMN_UNITS, COLUMNS, STATUS_CODES, Schedule
+from .mat_chars import utf8_chars, utf16_chars
 from .provenance import TableSettings, chain_names, overrides_text, settings_text
 from .schedule_files import check_decided, summary_line
 from .text import rounded
@@ -63,15 +64,16 @@ _HEADER_BYTES = 116
 def mat_bytes(variables: Mapping[str, Any]) -> bytes:
     """``variables`` as the bytes of a MAT 5 file with the fixed header :data:`HEADER_TEXT`.
 
-    Dicts are structs, lists of text cell arrays, text char arrays, numbers and 1-D arrays
-    1xN doubles (``oned_as="row"``); nothing is compressed.
+    Dicts are structs, lists of text cell arrays, text char arrays (UTF-16 where not ASCII:
+    :mod:`.mat_chars`), numbers and 1-D arrays 1xN doubles (``oned_as="row"``); nothing is
+    compressed.
     """
     import scipy.io
 
     buffer = io.BytesIO()
     scipy.io.savemat(buffer, dict(variables), format="5", long_field_names=True,
                      do_compression=False, oned_as="row")
-    data = bytearray(buffer.getvalue())
+    data = bytearray(utf16_chars(buffer.getvalue()))    # text as MATLAB's (mat_chars)
     header = HEADER_TEXT.encode("ascii").ljust(_HEADER_BYTES, b" ")
     data[:_HEADER_BYTES] = header
     return bytes(data)
@@ -214,7 +216,8 @@ def read_mat(data: bytes) -> dict[str, Any]:
     except ValueError as exc:
         raise ValueError(f"not a MAT-file tiltgain writes: {exc}") from None
     try:
-        raw = scipy.io.loadmat(io.BytesIO(data), simplify_cells=True, mat_dtype=True)
+        raw = scipy.io.loadmat(io.BytesIO(utf8_chars(data)), simplify_cells=True,
+                               mat_dtype=True)
     except Exception as exc:  # noqa: BLE001 - scipy raises many kinds on a broken file
         raise ValueError(f"not a MAT-file scipy can read ({type(exc).__name__}: "
                          f"{str(exc)[:120]})") from None
