@@ -32,11 +32,12 @@ def clever():
 
 @pytest.fixture
 def study_file(tmp_path):
+    # sigma_r from 1 mm: its range is 0 or [0.001, 5] m, and a study may not sample between
     path = tmp_path / "study.yaml"
     path.write_text(f"name: small\nvehicle: {CLEVER}\nmethod: sobol\nsamples: 40\nseed: 7\n"
                     "parameters:\n  lateral.sigma_f: {uniform: [0.1 m, 0.25 m]}\n"
                     "  hydraulics.K_xv: {normal: [0.8 1/rad, 0.05 1/rad]}\n"
-                    "  lateral.sigma_r: {uniform: [0 m, 0.6 m]}\n", encoding="utf-8")
+                    "  lateral.sigma_r: {uniform: [0.001 m, 0.6 m]}\n", encoding="utf-8")
     return path
 
 

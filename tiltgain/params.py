@@ -27,7 +27,7 @@ Control Method for a Narrow Track Three Wheeled Vehicle".
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any, overload
 
 from .choices import (  # the vocabularies the parameters are checked against
@@ -70,13 +70,14 @@ class Bound:
 
     def contains(self, x: float) -> bool:
         """True when ``x`` is finite and inside the interval (or 0, where that is allowed)."""
-        if not math.isfinite(x):
-            return False
-        if self.zero and x == 0:
-            return True
         above = x > self.low if self.low_open else x >= self.low
         below = x < self.high if self.high_open else x <= self.high
-        return above and below
+        return math.isfinite(x) and ((self.zero and x == 0) or (above and below))
+
+    def spans(self, lo: float, hi: float) -> bool:
+        """True when every value from ``lo`` to ``hi`` is inside (none between 0 and it)."""
+        inner = replace(self, zero=False)
+        return (lo == hi and self.contains(lo)) or (inner.contains(lo) and inner.contains(hi))
 
     def violation(self, x: float, unit: str = "") -> str | None:
         """What is wrong with ``x`` (``unit`` is shown after it), or None when it is inside."""
@@ -85,8 +86,8 @@ class Bound:
             return f"must be a finite number, got {shown}"
         if self.contains(x):
             return None
-        text = self.text if not unit or not self.text.startswith(("in ", "0 or in ")) else (
-            f"{self.text} {unit}")
+        ranged = unit and self.text.startswith(("in ", "0 or in "))
+        text = f"{self.text} {unit}" if ranged else self.text
         if self.text.startswith("|x|"):
             return f"must satisfy {text}, got {shown}"
         return f"must be {text}, got {shown}"
@@ -103,10 +104,8 @@ def between(low: float, high: float, low_open: bool = False, high_open: bool = F
     """
     text = (f"in {'(' if low_open else '['}{_num(low)}, {_num(high)}"
             f"{')' if high_open else ']'}")
-    if zero:
-        text = f"0 or {text}"
-    return Bound(low=low, high=high, low_open=low_open, high_open=high_open, text=text,
-                 zero=zero)
+    return Bound(low=low, high=high, low_open=low_open, high_open=high_open,
+                 text=f"0 or {text}" if zero else text, zero=zero)
 
 
 def _num(x: float) -> str:

@@ -71,9 +71,9 @@ class Distribution:
     b: float
 
     def from_unit(self, u: np.ndarray) -> np.ndarray:
-        """Map points of [0, 1) to the distribution (inverse CDF)."""
+        """Map points of [0, 1) to the distribution (inverse CDF), inside :meth:`support`."""
         if self.kind == "uniform":
-            return self.a + u * (self.b - self.a)
+            return np.clip(self.a + u * (self.b - self.a), *self.support())
         import math
         import statistics
 
@@ -85,7 +85,7 @@ class Distribution:
         p = np.asarray(lo + np.asarray(u, dtype=float) * (hi - lo), dtype=float)
         z = np.fromiter((inverse(x) for x in p.reshape(-1).tolist()), dtype=float,
                         count=p.size).reshape(p.shape)
-        return self.a + self.b * z
+        return np.clip(self.a + self.b * z, *self.support())   # not 1 ulp beyond its ends
 
     def levels(self, n: int) -> np.ndarray:
         """``n`` grid levels: equally spaced ends included (uniform), quantiles (normal)."""

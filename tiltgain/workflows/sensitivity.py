@@ -7,6 +7,7 @@ sensitivity.json and a heat-map published together.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -89,9 +90,12 @@ def consistent_keys(config: Config) -> tuple[tuple[str, ...], tuple[str, ...], d
 
     Each elasticity is computed from the vehicle with one value changed by the relative
     steps of :data:`~tiltgain.design.sensitivity.STEPS` (p·(1 ± h)). A perturbed vehicle that
-    fails a cross-check of the vehicle file (:mod:`tiltgain.vehicle_checks`: a file with a
-    + b at the edge of L, m_c just below m) is not a vehicle, so that parameter gets no
-    elasticity: it is left out of the tables, and a note says which check it fails.
+    the vehicle file would refuse is not a vehicle, so that parameter gets no elasticity: it is
+    left out of the tables, and a note says why: the perturbed value is outside the key's
+    range (``validate``'s :class:`~tiltgain.params.Bound`: a value at the end of its range,
+    such as ``suspension.K_s: 1e7 N/m``; recorded as ``range``), or the vehicle fails a
+    cross-check (:mod:`tiltgain.vehicle_checks`: a file with a + b at the edge of L, m_c just
+    below m; recorded by the check's name).
 
     Returns
     -------
@@ -99,12 +103,27 @@ def consistent_keys(config: Config) -> tuple[tuple[str, ...], tuple[str, ...], d
     """
     from ..design.sensitivity import STEPS
     from ..linear.param_set import numeric_keys
+    from ..params import SECTIONS
     from ..vehicle_checks import CROSS_CHECKS, KEYS, failed_check, vehicle_values
 
     values = vehicle_values(config.vehicle)
+    fields = {f"{section}.{f.name}": f.metadata for section, cls in SECTIONS.items()
+              for f in dataclasses.fields(cls)}
     keep, notes, failed = [], [], {}
     for key in numeric_keys():
         bad = None
+        value = vehicle_values(config.vehicle, (key,))[key]
+        bound, unit = fields[key]["bound"], fields[key].get("unit", "")
+        outside = [(sign * h, value * (1.0 + sign * h)) for h in STEPS for sign in (1.0, -1.0)
+                   if not bound.contains(value * (1.0 + sign * h))]
+        if outside:
+            step, moved_value = outside[0]
+            failed[key] = "range"
+            notes.append(f"{key}: left out: the vehicle with {key} x (1 "
+                         f"{'+' if step > 0 else '-'} {abs(step):g}) has {key} = "
+                         f"{moved_value:.6g} {unit}, outside its range {bound.text} {unit}"
+                         .rstrip() + ", so it is not a vehicle and there is no elasticity")
+            continue
         if key in KEYS:
             for h in STEPS:
                 for sign in (1.0, -1.0):

@@ -67,7 +67,10 @@ def _int(data: Any, key: str, source: str, default: int, low: int, high: int) ->
     return raw
 
 
-def _distribution(key: str, raw: Any, where: str) -> Distribution:
+def _distribution(key: str, raw: Any, where: str, method: str, points: int) -> Distribution:
+    """The distribution of ``parameters.KEY``; every value its samples can take must be one
+    the vehicle file accepts (``validate``'s range of the key): both ends of its support, and
+    the values between them (a grid: its levels), so none falls in a range's hole."""
     f = _field(key)
     if f is None:
         raise ConfigError(where, f"parameters.{key}", "not a numeric vehicle parameter "
@@ -101,6 +104,19 @@ def _distribution(key: str, raw: Any, where: str) -> Distribution:
             raise ConfigError(where, f"parameters.{key}",
                               f"samples would reach {format_value(end)} {unit}".rstrip()
                               + f", but the value {problem}")
+    if method == "grid":
+        for i, level in enumerate(d.levels(points).tolist()):
+            problem = bound.violation(level, unit)
+            if problem:
+                raise ConfigError(where, f"parameters.{key}", f"grid level {i + 1} of "
+                                  f"{points} would be {format_value(level)} {unit}".rstrip()
+                                  + f", but the value {problem}")
+    elif not bound.spans(*d.support()):
+        lo, hi = d.support()
+        raise ConfigError(where, f"parameters.{key}", f"samples would take every value from "
+                          f"{format_value(lo)} to {format_value(hi)} {unit}, but the value "
+                          f"must be {bound.text} {unit}, nothing between (start the "
+                          "distribution inside the range; 0 can be a grid level or a variant)")
     return d
 
 
@@ -153,8 +169,8 @@ def load_study(path: str | Path, base: Config | None = None) -> StudySpec:
     if not isinstance(params_raw, dict):
         raise ConfigError(where_in(source, data, "parameters"), "parameters",
                           "must be a mapping of section.key: {uniform|normal: [a, b]}")
-    parameters = {key: _distribution(key, raw, where_in(source, params_raw, key))
-                  for key, raw in params_raw.items()}
+    parameters = {key: _distribution(key, raw, where_in(source, params_raw, key), method,
+                                     points) for key, raw in params_raw.items()}
     variants_raw = data.get("variants", []) or []
     if not isinstance(variants_raw, list) or not all(isinstance(v, str) for v in variants_raw):
         raise ConfigError(where_in(source, data, "variants"), "variants",
