@@ -80,14 +80,20 @@ def _pack(kind: int, payload: bytes) -> bytes:
 
 
 def _recode(data: bytes, convert: _Convert) -> bytes:
-    parts, at, changed = [data[:_HEADER]], _HEADER, False
+    return _matrices(data, _HEADER, convert) or data
+
+
+def _matrices(data: bytes, at: int, convert: _Convert) -> bytes | None:
+    """``data`` with the matrices from ``at`` to its end recoded (a file's variables, a
+    struct's fields, a cell's items), or None when none changes."""
+    parts, changed = [data[:at]], False
     while at < len(data):
         _, payload, end = _element(data, at)
         new = _matrix(payload, convert)
         changed |= new is not None
         parts.append(data[at:end] if new is None else _pack(_MI_MATRIX, new))
         at = end
-    return b"".join(parts) if changed else data
+    return b"".join(parts) if changed else None
 
 
 def _matrix(payload: bytes, convert: _Convert) -> bytes | None:
@@ -110,11 +116,4 @@ def _matrix(payload: bytes, convert: _Convert) -> bytes | None:
     if cls == _STRUCT:
         _, _, at = _element(payload, at)             # field name length
         _, _, at = _element(payload, at)             # field names
-    parts, changed = [payload[:at]], False
-    while at < len(payload):
-        _, inner, end = _element(payload, at)
-        new = _matrix(inner, convert)
-        changed |= new is not None
-        parts.append(payload[at:end] if new is None else _pack(_MI_MATRIX, new))
-        at = end
-    return b"".join(parts) if changed else None
+    return _matrices(payload, at, convert)
