@@ -4,6 +4,7 @@ are refused with exit 2 before anything is written (the files keep their bytes).
 
 from __future__ import annotations
 
+import os
 import shutil
 from pathlib import Path
 
@@ -124,3 +125,43 @@ def test_validate_lists_each_assumption_on_one_line_and_names_a_bad_character(cl
     vehicle.write_text(f'extends: {CLEVER}\nname: "a\\tb"\n', encoding="utf-8")
     line = _error_line(cli("validate", vehicle))
     assert "name" in line and "U+0009" in line
+
+
+def _tree(folder: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*"))
+            if p.is_file()}
+
+
+def test_a_tables_summary_never_goes_into_what_the_run_reads(cli, tmp_path, monkeypatch):
+    """``tables --summary`` appends only to a new or empty file, an earlier summary or the
+    GitHub job summary: a vehicle file, a file of its extends: chain, a committed table (or
+    any file in its folder) and a file of the user's are refused, exit 2, their bytes kept."""
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.delenv("GITHUB_STEP_SUMMARY", raising=False)
+    shutil.copy(CLEVER, tmp_path / "base.yaml")
+    (tmp_path / "a").mkdir()
+    (tmp_path / "a" / "x.yaml").write_text("extends: ../base.yaml\nname: A\nsweep:\n  speeds: "
+                                           "30,60 km/h\n", encoding="utf-8")
+    args = ("tables", "--vehicles", "a/*.yaml")
+    assert cli(*args, "--update", "-q").exit_code == 0
+    notes = tmp_path / "notes.md"
+    notes.write_text("my notes\n", encoding="utf-8")
+    for target, problem in (("a/x.yaml", "reads or checks"), ("base.yaml", "reads or checks"),
+                            ("tables/x/schedule.csv", "reads or checks"),
+                            ("tables/x/summary.md", "reads or checks"),
+                            ("notes.md", "not a report")):
+        before = _tree(tmp_path)
+        line = _error_line(cli(*args, "--summary", target))
+        assert line.startswith(f"tiltgain: error: --summary {target}: ") and problem in line
+        assert _tree(tmp_path) == before
+    empty, summary = tmp_path / "empty.md", tmp_path / "summary.md"
+    empty.touch()
+    for target in (summary, summary, empty, Path(os.devnull)):   # twice: runs append
+        result = cli(*args, "--summary", target, "-q")
+        assert result.exit_code == 0, result.output
+    assert summary.read_text(encoding="utf-8").count("### tiltgain tables\n") == 2
+    assert empty.read_text(encoding="utf-8").startswith("### tiltgain tables\n")
+    monkeypatch.setenv("GITHUB_STEP_SUMMARY", str(notes))     # the job summary: appended to
+    result = cli(*args, "--summary", notes, "-q")
+    assert result.exit_code == 0, result.output
+    assert notes.read_text(encoding="utf-8").startswith("my notes\n### tiltgain tables\n")

@@ -45,7 +45,9 @@ ToleranceOpt = Annotated[bool, typer.Option(
                         "byte for byte.")]
 SummaryOpt = Annotated[Optional[Path], typer.Option(
     "--summary", metavar="FILE", help="Append the result as Markdown to FILE (e.g. "
-                                      "\"$GITHUB_STEP_SUMMARY\").", show_default=False,
+    "\"$GITHUB_STEP_SUMMARY\"): a new or empty file, an earlier summary or report of "
+    "tiltgain, or the GitHub job summary; never a file the run reads or checks.",
+    show_default=False,
     click_type=PATH)]
 
 
@@ -57,14 +59,15 @@ def command(files: FilesArg = None, tables: TablesOpt = Path("tables"),
     from ..errors import ConfigError, OutputError
     from ..io.reports.check_report import check_text
     from ..io.reports.tables_report import VehicleResult, tables_markdown
-    from ..workflows.tables import check_all, unknown_paths, vehicles_to_check
+    from ..io.staging import check_report_target
+    from ..workflows.tables import check_all, files_read, unknown_paths, vehicles_to_check
 
     if not vehicles and not tables.is_dir():
         raise ConfigError(f"--tables {tables}", "", "no such folder (give --vehicles to "
                                                     "write new tables with --update)")
-    if summary is not None and summary.is_dir():     # found before the checks, not after
-        raise OutputError(f"--summary {summary}", "is a folder, not a file")
     pairs = vehicles_to_check(tables, vehicles or (), files or None)
+    if summary is not None:                          # found before the checks, not after
+        check_report_target(summary, "--summary", append=True, reads=files_read(pairs))
     if not files and not pairs:
         raise ConfigError(f"--tables {tables}", "", "holds the tables of no YAML file below "
                                                     "the current folder (name them with "

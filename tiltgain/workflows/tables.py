@@ -27,7 +27,8 @@ from pathlib import Path
 from ..errors import ConfigError
 from .check import TableCheck
 
-__all__ = ["VehicleTables", "TablesRun", "vehicles_to_check", "unknown_paths", "check_all"]
+__all__ = ["VehicleTables", "TablesRun", "vehicles_to_check", "unknown_paths", "check_all",
+           "files_read"]
 
 _SKIP = {".git", ".venv", "node_modules", ".tox", "__pycache__"}
 
@@ -90,6 +91,12 @@ def _chain(vehicle: Path) -> set[Path]:
     except ConfigError:
         return {vehicle.resolve()}
     return {Path(p).resolve() for p in resolved.chain} | {vehicle.resolve()}
+
+
+def files_read(pairs: Sequence[tuple[Path, Path]]) -> list[Path]:
+    """What a run over ``pairs`` reads or checks: each vehicle file with its ``extends:``
+    chain and each tables folder (``tables --summary`` may name none of them)."""
+    return sorted({p for vehicle, folder in pairs for p in (*_chain(vehicle), folder)})
 
 
 def vehicles_to_check(tables: str | Path, patterns: Sequence[str] = (),

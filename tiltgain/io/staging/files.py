@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+from collections.abc import Sequence
 from pathlib import Path
 
 from ...errors import OutputError
@@ -74,14 +75,56 @@ def _is_report(path: Path) -> bool:
     return head.startswith(b"<!DOCTYPE html>") and b"<title>tiltgain " in head
 
 
-def check_report_target(path: str | Path, option: str) -> Path:
-    """Check where a report (one file: ``report --html``/``--markdown``, ``check --report``)
-    is to be written, before anything is computed.
+def _within(path: Path, reads: Sequence[str | Path]) -> str | None:
+    """The file or folder of ``reads`` that ``path`` is, or lies in (None: none)."""
+    try:
+        target = path.resolve()
+    except (OSError, RuntimeError):
+        return None
+    for read in reads:
+        try:
+            where = Path(read).resolve()
+        except (OSError, RuntimeError):
+            continue
+        if target == where or where in target.parents:
+            return str(read)
+    return None
+
+
+def _appendable(path: Path) -> bool:
+    """Whether a report may be appended to ``path`` although it is no earlier report: an empty
+    file, the null device, or the job summary file of GitHub Actions (the file
+    ``$GITHUB_STEP_SUMMARY`` names, which the step's other commands append to as well)."""
+    if path.is_file() and path.stat().st_size == 0:
+        return True
+    resolved = os.path.realpath(path)
+    step_summary = os.environ.get("GITHUB_STEP_SUMMARY", "")
+    return resolved == os.path.realpath(os.devnull) or bool(
+        step_summary.strip() and resolved == os.path.realpath(step_summary))
+
+
+def check_report_target(path: str | Path, option: str, *, append: bool = False,
+                        reads: Sequence[str | Path] = ()) -> Path:
+    """Check where a report (one file: ``report --html``/``--markdown``, ``check --report``,
+    ``tables --summary``) is to be written, before anything is computed.
 
     A report replaces only what tiltgain wrote, like an output folder: the path may be
     absent, or an earlier report (a file that :func:`_is_report` recognises). Anything else,
     a table, a vehicle file or a file of the user's, is refused, and so are a folder and a
     symbolic link.
+
+    Parameters
+    ----------
+    path : str or Path
+    option : str
+        The option that names it (``"--report"``), for the message.
+    append : bool
+        The report is appended to the file (``tables --summary``), not replacing it: an empty
+        file, the null device and the job summary file of GitHub Actions (the file
+        ``$GITHUB_STEP_SUMMARY`` names) are accepted too.
+    reads : sequence of str or Path
+        The files and folders the run reads or checks: a path that is one of them, or lies in
+        one of the folders, is refused whatever it holds.
 
     Raises
     ------
@@ -91,15 +134,23 @@ def check_report_target(path: str | Path, option: str) -> Path:
     path = Path(path)
     problem = None
     try:
+        read = _within(path, reads) if str(path).strip() and "\x00" not in str(path) else None
         if not str(path).strip() or "\x00" in str(path):
             problem = "is not a usable file name"
         elif path.is_symlink():
             problem = "is a symbolic link; name the file itself"
         elif path.is_dir():
             problem = "is a folder; name a file, e.g. report.md"
-        elif path.exists() and not (path.is_file() and _is_report(path)):
-            problem = ("exists and is not a report tiltgain wrote, so it is not replaced: "
-                       "choose another file, or remove it")
+        elif read is not None:
+            where = "is a file" if Path(read).resolve() == path.resolve() else \
+                f"lies in {read[:120]}, a folder"
+            problem = (f"{where} this run reads or checks: a report never goes into a vehicle "
+                       "file or a table; choose another file")
+        elif path.exists() and not (path.is_file() and _is_report(path)) and not (
+                append and _appendable(path)):
+            problem = ("exists and is not a report tiltgain wrote, so it is not "
+                       f"{'appended to' if append else 'replaced'}: choose another file, or "
+                       "remove it")
     except OSError as exc:
         problem = f"cannot be read ({exc.strerror or exc})"
     if problem:
