@@ -190,3 +190,34 @@ def test_the_readme_reader_examples_run(outputs, tmp_path, monkeypatch):
     assert float(ran[0]["k_30"][0]) == pytest.approx(0.429538)   # golden clever_k_dtheta_30kmh
     assert ran[0]["rows"][2]["status"] == "ok"
     assert os.getcwd() == str(tmp_path)
+
+
+def test_compare_labels_of_hostile_file_names_read_alike_in_every_reader(tmp_path):
+    """compare.csv labels files by name: a comma, a quote, ``#``, white space or a control or
+    bidi character in a name is written ``_`` (as study.csv's variants), so that the csv
+    module, pandas and numpy.genfromtxt (which knows no quotes and ends a line at ``#``)
+    read the same 11 columns and the labels of compare.json; two names alike after that keep
+    labels of their own."""
+    pandas = pytest.importorskip("pandas", reason="pandas is not installed "
+                                 "(pip install '.[test]')")
+    base = tmp_path / "base.yaml"
+    base.write_text(f"extends: {CLEVER}\nsweep:\n  speeds: 30,60 km/h\n", encoding="utf-8")
+    names = ["my vehicle,2.yaml", 'a"b.yaml', '"q.yaml', "h#1.yaml", "t\tab.yaml",
+             "new\nline.yaml", "r\u202eev.yaml", "my vehicle 2.yaml"]
+    for name in names:
+        (tmp_path / name).write_text("extends: base.yaml\n", encoding="utf-8")
+    out = tmp_path / "cmp"
+    run("compare", base, *(tmp_path / n for n in names), "--out", out, "--no-plots", "-q")
+    labels = [f["label"] for f in json.loads((out / "compare.json").read_text("utf-8"))["files"]]
+    assert len(set(labels)) == len(labels) == 1 + len(names)
+    assert labels[2:5] == ["a_b", "_q", "h_1"] and labels[1].endswith("my_vehicle_2.yaml")
+    path = out / "compare.csv"
+    with path.open(newline="", encoding="utf-8") as f:
+        rows = list(csv.reader(f))
+    assert {len(r) for r in rows} == {11}
+    per_speed = labels * 2
+    assert [r[1] for r in rows[1:]] == per_speed
+    frame = pandas.read_csv(path)
+    assert frame.shape == (len(per_speed), 11) and frame["label"].tolist() == per_speed
+    data = np.genfromtxt(path, delimiter=",", names=True, dtype=None, encoding="utf-8")
+    assert len(data.dtype.names) == 11 and data["label"].tolist() == per_speed

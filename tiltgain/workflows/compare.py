@@ -37,9 +37,23 @@ class ComparisonRun:
 
 
 def labels_for(paths: Sequence[Path]) -> list[str]:
-    """A short name per file: its stem, or the path as given where stems repeat."""
-    stems = [p.stem for p in paths]
-    return [s if stems.count(s) == 1 else str(p) for s, p in zip(stems, paths, strict=True)]
+    """A short name per file, one of its own: its stem, or the path as given where stems
+    repeat, and ``_2``, ``_3``, ... after a label that still repeats (a file given twice); as a
+    CSV cell (:func:`~tiltgain.io.formats.text.csv_label`: ``my vehicle,2`` ->
+    ``my_vehicle_2``), so that compare.csv reads alike in every CSV reader."""
+    from ..io.formats.text import csv_label
+
+    stems = [csv_label(p.stem) for p in paths]
+    labels = [s if stems.count(s) == 1 else csv_label(str(p))
+              for s, p in zip(stems, paths, strict=True)]
+    out: list[str] = []
+    for label in labels:
+        unique, n = label, 1
+        while unique in out or (n > 1 and unique in labels):
+            n += 1
+            unique = f"{label}_{n}"
+        out.append(unique)
+    return out
 
 
 def write_comparison(base: str | Path, variants: Sequence[str | Path], out: str | Path, *,

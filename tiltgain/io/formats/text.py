@@ -22,6 +22,10 @@ literals), :func:`a2l_string` (A2L strings), :func:`xml_text` (XML content),
 :func:`xml_comment` (XML comments) and :func:`dcm_text` (DCM comments and strings). Each
 writes plain printable ASCII (XML keeps printable non-ASCII) and cannot end the construct it is
 in. Nothing that varies between runs (time, paths, user) is written.
+
+**Labels** that a CSV holds as a cell (a file's label in compare.csv, a variant's in
+study.csv) are written by :func:`csv_label`: unquoted, with nothing a reader could split, quote
+or comment on.
 """
 
 from __future__ import annotations
@@ -37,7 +41,7 @@ from ...errors import ModelError
 
 __all__ = ["SIGNIFICANT_DIGITS", "RESOLUTIONS", "resolution_for", "number", "float_text",
            "float_column", "rounded", "json_text", "c_float", "c_int", "c_comment_text", "c_string",
-           "a2l_string", "xml_text", "xml_comment", "dcm_text"]
+           "a2l_string", "xml_text", "xml_comment", "dcm_text", "csv_label"]
 
 SIGNIFICANT_DIGITS = 6
 """Significant digits of every number in every data file."""
@@ -254,3 +258,19 @@ def dcm_text(text: str) -> str:
     """Text for a DCM comment line or string: printable ASCII, a double quote written as a
     single one (DCM strings have no escape), other characters as ``\\uXXXX`` (as text)."""
     return _ascii(text).replace('"', "'")
+
+
+_CSV_SPECIAL = frozenset(',"#')
+
+
+def csv_label(text: str) -> str:
+    """A label as a plain CSV cell: every comma, double quote, ``#``, white space and
+    character that is not printable (control, bidirectional and invisible characters) written
+    as ``_`` (``my vehicle,2`` -> ``my_vehicle_2``).
+
+    So the cell needs no quoting and every reader splits the row alike: the csv module and
+    pandas (which honour quotes) and ``numpy.genfromtxt`` (which knows no quotes and ends a
+    line at ``#``) read the same columns.
+    """
+    return "".join("_" if c in _CSV_SPECIAL or c.isspace() or not c.isprintable() else c
+                   for c in text)

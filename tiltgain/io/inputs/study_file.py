@@ -36,6 +36,7 @@ from ...design.sampling import METHODS, Check, Distribution, StudySpec
 from ...errors import ConfigError
 from ...params import SECTIONS, SPEED_RANGE_KMH, SweepSettings
 from ...units import kmh_to_ms
+from ..formats.text import csv_label
 from .quantities import format_value, parse_quantity
 from .vehicle_file import load_config
 from .yaml_reader import read_yaml, referenced_file, shorten, where_in
@@ -178,11 +179,11 @@ def load_study(path: str | Path, base: Config | None = None) -> StudySpec:
                               f"{v}: its sweep settings differ from the base vehicle's "
                               f"({', '.join('sweep.' + d for d in differ[:4])}); a study "
                               "sweeps every vehicle with the base's: move them there")
-        variants.append((Path(v).stem.replace(",", "_").replace(" ", "_"), cfg))
+        variants.append((csv_label(Path(v).stem), cfg))
     stems = [name for name, _ in variants]
     if len(set(stems)) < len(stems):   # one stem twice: label by the names given
         variants = [(name if stems.count(name) == 1
-                     else str(v).replace(",", "_").replace(" ", "_"), cfg)
+                     else csv_label(str(v)), cfg)
                     for (name, cfg), v in zip(variants, variants_raw, strict=True)]
     checks = _checks(data, source, here)
     if not parameters and not variants:
