@@ -234,7 +234,38 @@ def test_report_of_a_folder_that_is_not_one(tmp_path):
             '{"tool": "tiltgain", "rows": [{"K_dtheta": ' + constant + '}]}', encoding="utf-8")
         result = cli("report", tmp_path)
         assert result.exit_code == 2, result.output
-        assert result.output.count("\n") == 1 and "schedule.json: holds" in result.output
+        assert result.output.count("\n") == 1 and "schedule.json:1:" in result.output
+
+
+def test_report_refuses_a_damaged_document_naming_it(tmp_path):
+    """The documents of a folder are read by the strict reader ``check --against`` uses
+    (io.formats.table_values.load_json) and the schedule's values must be of their types: an
+    edit is exit 2, one line naming schedule.json (and the line and column of a number),
+    never an internal error nor garbage in the report."""
+    good = tmp_path / "good"
+    result = cli("sweep", CLEVER, "--speeds", "50,60", "--no-plots", "-q", "--out", good)
+    assert result.exit_code == 0, result.output
+    text = (good / "schedule.json").read_text(encoding="utf-8")
+    start = text.index('"K_dtheta": ', text.index('"rows"'))
+    end = text.index(",", start)
+    line = text.count("\n", 0, start) + 1
+    for name, value, says in (("inf", "1e999", f"schedule.json:{line}:"),
+                              ("big", "7" * 5000, f"schedule.json:{line}:"),
+                              ("deep", "[" * 100000 + "]" * 100000, "schedule.json: not valid"),
+                              ("text", '"x"', "K_dtheta is \"x\", not a number"),
+                              ("list", "[1]", "K_dtheta is [1], not a number"),
+                              ("bool", "true", "K_dtheta is true, not a number"),
+                              ("null", "null", "K_dtheta is null, not a number")):
+        folder = tmp_path / name
+        shutil.copytree(good, folder)
+        (folder / "schedule.json").write_text(text[:start] + '"K_dtheta": ' + value
+                                              + text[end:], encoding="utf-8")
+        result = cli("report", folder)
+        assert result.exit_code == 2, (name, result.output[-500:])
+        assert result.output.count("\n") == 1 and "internal error" not in result.output
+        assert str(folder / "schedule.json") in result.output and says in result.output, \
+            (name, result.output)
+        assert not (folder / "report.md").exists()
 
 
 @pytest.mark.slow

@@ -40,7 +40,7 @@ from .provenance import TableSettings, parse_settings, settings_from_options
 from .text import float_text
 
 __all__ = ["TableValues", "Extractor", "MAX_NUMBER_CHARS", "parse_number", "parse_overrides",
-           "extract_csv", "extract_meta", "extract_json", "feasible_from_values"]
+           "load_json", "extract_csv", "extract_meta", "extract_json", "feasible_from_values"]
 
 MAX_NUMBER_CHARS = 40
 """The longest number a committed table may hold (tiltgain writes at most 16 characters)."""
@@ -260,15 +260,53 @@ def extract_csv(text: str, source: str) -> TableValues:
 _JSON_TOKEN = re.compile(r'"(?:[^"\\]|\\.)*"|-?\d[0-9.eE+-]*|-?\.\d[0-9.eE+-]*|NaN|-?Infinity')
 
 
-def _load_json(text: str, source: str) -> dict[str, Any]:
-    """A JSON object whose every number is bounded (:func:`parse_number`), no NaN/Infinity."""
-    for match in _JSON_TOKEN.finditer(text):
-        token = match.group(0)
-        if token.startswith('"'):
-            continue
-        parse_number(token, _at(source, text, match.start()))
+class _BadNumber(ValueError):
+    """A JSON number :func:`parse_number` refuses (found by the decoder, located after)."""
+
+
+def _json_number(token: str) -> float | int:
+    if len(token) > MAX_NUMBER_CHARS:     # before int(): 5000 digits are no table's number
+        raise _BadNumber(token)
+    if token.lstrip("-").isdigit():
+        return int(token)
+    value = float(token)
+    if not math.isfinite(value):
+        raise _BadNumber(token)
+    return value
+
+
+def _json_constant(token: str) -> float:
+    raise _BadNumber(token)
+
+
+def load_json(text: str, source: str) -> dict[str, Any]:
+    """A JSON object as tiltgain writes one, read strictly: the one reader of every JSON
+    file tiltgain reads back (committed tables, a sweep's sidecar, the documents of an
+    output folder).
+
+    Every number must be one :func:`parse_number` accepts (at most :data:`MAX_NUMBER_CHARS`
+    characters, finite: no ``NaN``, ``Infinity`` or ``1e999``); the text must be valid JSON
+    (nesting too deep for the decoder included) and an object.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``source`` (``file:line:column`` where the fault is located).
+    """
     try:
-        doc = json.loads(text)
+        doc = json.loads(text, parse_float=_json_number, parse_int=_json_number,
+                         parse_constant=_json_constant)
+    except _BadNumber as exc:
+        for match in _JSON_TOKEN.finditer(text):    # where it is: only on this path
+            token = match.group(0)
+            if token.startswith('"'):
+                continue
+            try:
+                parse_number(token, source)
+            except ConfigError:
+                parse_number(token, _at(source, text, match.start()))
+        raise ConfigError(source, "", f"not valid JSON: the number {str(exc)[:24]} is not one "
+                          "a table holds") from None
     except json.JSONDecodeError as exc:
         raise ConfigError(f"{source}:{exc.lineno}:{exc.colno}", "", f"not valid JSON: {exc.msg}"
                           ) from None
@@ -357,7 +395,7 @@ def feasible_from_values(values: TableValues) -> tuple[float | str | None, float
 def extract_meta(text: str, source: str) -> TableValues:
     """schedule.meta.json, the sidecar of schedule.csv: its provenance (digest, version,
     overrides, settings) and the values of the whole table as the ``"(table)"`` row."""
-    doc = _load_json(text, source)
+    doc = load_json(text, source)
     if "config_sha256" not in doc:
         raise ConfigError(source, "config_sha256", "missing: not the sidecar of a tiltgain "
                           "schedule.csv")
@@ -372,7 +410,7 @@ def extract_meta(text: str, source: str) -> TableValues:
 def extract_json(text: str, source: str) -> TableValues:
     """schedule.json: its ``rows`` (keyed by ``speed_kmh``) and the values of the whole
     table (:func:`_table_level`)."""
-    doc = _load_json(text, source)
+    doc = load_json(text, source)
     if not isinstance(doc.get("rows"), list):
         raise ConfigError(source, "rows", "not a tiltgain table: no list of rows")
     rows: dict[str, dict[str, float | str]] = {}

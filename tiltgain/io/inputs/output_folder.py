@@ -10,7 +10,6 @@ checks that they are tiltgain's; each problem is one line naming the file
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -53,25 +52,14 @@ class OutputFolder:
     files: tuple[str, ...] = ()
 
 
-class _NonFinite(ValueError):
-    """NaN or ±Infinity in a document (Python's json reads them; no tiltgain output has
-    them)."""
-
-
-def _refuse(name: str) -> Any:
-    raise _NonFinite(name)
-
-
 def _document(path: Path, text: str) -> Any:
-    try:
-        doc = json.loads(text, parse_constant=_refuse)
-    except json.JSONDecodeError as exc:
-        raise ConfigError(f"{path}:{exc.lineno}", "", f"is not valid JSON ({exc.msg})") \
-            from None
-    except _NonFinite as exc:
-        raise ConfigError(str(path), "", f"holds {exc}, which no tiltgain output holds (a "
-                          "value was edited): write the folder again") from None
-    if not isinstance(doc, dict) or doc.get("tool") != "tiltgain":
+    """A document of the folder, read by the one strict JSON reader
+    (:func:`~tiltgain.io.formats.table_values.load_json`: bounded finite numbers, bounded
+    nesting, an object), and written by tiltgain."""
+    from ..formats.table_values import load_json
+
+    doc = load_json(text, str(path))
+    if doc.get("tool") != "tiltgain":
         raise ConfigError(str(path), "tool", "is not a document tiltgain wrote (no "
                                              "\"tool\": \"tiltgain\")")
     return doc

@@ -22,6 +22,7 @@ computes nothing (every number shown is one the documents hold, formatted):
 
 from __future__ import annotations
 
+import json
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
@@ -87,11 +88,47 @@ def _numeric(rows: Iterable[Mapping[str, Any]], keys: Iterable[str]) -> frozense
                             and not isinstance(r.get(k), bool) for r in rows))
 
 
+_TEXT_KEYS = frozenset({"status", "cause", "limiting_label", "table_status"})
+"""The columns of the report's record tables that hold text; every other one a number."""
+
+
+def _check_types(id_: str, keys: Sequence[str], rows: Sequence[Mapping[str, Any]],
+                 nullable: bool) -> None:
+    """Refuse a record whose value is not of its column's type, as tiltgain writes it: text in
+    the :data:`_TEXT_KEYS` columns, a number in the others (``null`` too where ``nullable``;
+    a key that is absent, as in a document of an earlier version, is shown as ``–``).
+
+    Raises
+    ------
+    TypeError
+        Naming the table, the row and the key (the report turns it into exit 2 naming the
+        document).
+    """
+    for i, row in enumerate(rows):
+        if not isinstance(row, Mapping):
+            raise TypeError(f"{id_}: row {i + 1} is {type(row).__name__}, not a record")
+        for k in keys:
+            if k not in row or (row[k] is None and nullable):
+                continue
+            v = row[k]
+            ok = isinstance(v, str) if k in _TEXT_KEYS else \
+                isinstance(v, (int, float)) and not isinstance(v, bool)
+            if not ok:
+                shown = json.dumps(v, ensure_ascii=True)
+                shown = shown if len(shown) <= 40 else shown[:37] + "..."
+                raise TypeError(f"the {id_} table, row {i + 1}: {k} is {shown}, not "
+                                f"{'text' if k in _TEXT_KEYS else 'a number'}")
+
+
 def _record_table(id_: str, columns: Sequence[tuple[str, str]],
                   rows: Sequence[Mapping[str, Any]], caption: str = "",
-                  status_key: str | None = "status") -> Table:
-    """A table of JSON records, one row each, one column per ``(key, heading)``."""
+                  status_key: str | None = "status", *, typed: bool = True,
+                  nullable: bool = True) -> Table:
+    """A table of JSON records, one row each, one column per ``(key, heading)``; with
+    ``typed``, each value checked against its column's type (:func:`_check_types`)."""
     keys = [k for k, _ in columns]
+    if typed:
+        _check_types(id_, keys, rows, nullable)
     css = [f"status-{r.get(status_key)}" if status_key and r.get(status_key) else ""
            for r in rows]
     return Table(id_, columns, [[_cell(r.get(k)) for k in keys] for r in rows],
@@ -141,7 +178,7 @@ def _boundary_section(doc: Mapping[str, Any]) -> Section:
     if records:
         cols = list(dict.fromkeys(k for r in records for k in r))
         tables.append(_record_table("boundary-boundaries", [(c, c) for c in cols], records,
-                                    "every boundary found", None))
+                                    "every boundary found", None, typed=False))
     return Section("boundary", "Feasibility boundary V*", [str(fb.get("text", ""))],
                    tables=tables)
 
@@ -268,7 +305,7 @@ def sweep_page(doc: Mapping[str, Any], meta: Mapping[str, Any] | None = None,
                  f"demand's gains Kδd and Kθd, and whether each row meets the criterion: "
                  f"`ok`, or decided by sweep.infeasible = {doc.get('infeasible_policy')} "
                  "(`held`, `least-rise`). Click a heading to sort."],
-                tables=[_record_table("schedule", SCHEDULE_COLUMNS, rows)],
+                tables=[_record_table("schedule", SCHEDULE_COLUMNS, rows, nullable=False)],
                 images=schedule_images),
         _boundary_section(doc),
     ]
@@ -279,7 +316,8 @@ def sweep_page(doc: Mapping[str, Any], meta: Mapping[str, Any] | None = None,
         [f"Peak lateral load transfer per unit demand |ΔFz/ayd| and the rise of |ay/ayd|: "
          f"{dtc.get('meaning', 'DTC')}; SDTC: {doc.get('steer_demand')} steer demand with the "
          "scheduled Kδθ."],
-        tables=[_record_table("load-transfer", LOAD_TRANSFER_COLUMNS, rows)]))
+        tables=[_record_table("load-transfer", LOAD_TRANSFER_COLUMNS, rows,
+                              nullable=False)]))
     if robust is not None:
         cols = (("speed_kmh", "speed [km/h]"), ("K_dtheta", "robust Kδθ [rad/rad]"),
                 ("nominal_K_dtheta", "nominal Kδθ [rad/rad]"), ("status", "status"),
