@@ -698,3 +698,26 @@ def test_check_update_of_one_file_leaves_the_others(cli, tmp_path):
     assert result.exit_code == 0, result.output
     assert sorted(p.name for p in dest.iterdir()) == before
     assert (dest / "README.md").read_text() == "notes\n"
+
+
+def test_a_damaged_sidecar_is_exit_2_naming_it(cli, tmp_path):
+    """simulate --schedule reads the sidecar with the one strict JSON reader (that of check
+    --against): nesting too deep, a number not finite or of 5000 digits is exit 2 naming
+    schedule.meta.json (with the line and column of a number), never an internal error."""
+    table = tmp_path / "t"
+    assert cli("sweep", CLEVER, "--speeds", "30,60", "--no-plots", "-q", "--format", "csv",
+               "--out", table).exit_code == 0
+    meta = table / "schedule.meta.json"
+    good = meta.read_text(encoding="utf-8")
+    at = good.index('"rows": 2')
+    line, column = good.count("\n", 0, at) + 1, at - good.rfind("\n", 0, at) + len('"rows": ')
+    for broken, where in (("[" * 100000 + "]" * 100000, f"{meta}: "),
+                          (good.replace('"rows": 2', '"rows": 1e999'), f"{meta}:{line}:{column}:"),
+                          (good.replace('"rows": 2', '"rows": ' + "2" * 5000),
+                           f"{meta}:{line}:{column}:")):
+        meta.write_text(broken, encoding="utf-8")
+        error = one_line_error(cli("simulate", CLEVER, MANOEUVRES / "step-ayd.yaml", "--speed",
+                                   30, "--schedule", table / "schedule.csv", "--out",
+                                   tmp_path / "o", "--no-plots", "-q"))
+        assert error.startswith(f"tiltgain: error: {where}") and "is not the JSON sidecar" \
+            in error, error

@@ -20,7 +20,6 @@ from __future__ import annotations
 import csv
 import dataclasses
 import io
-import json
 import os
 import re
 from pathlib import Path
@@ -211,17 +210,21 @@ def _sidecar(path: Path) -> dict[str, Any]:
     ConfigError
         When the sidecar exists but is not a JSON mapping (naming it).
     """
+    from ..formats.table_values import load_json
+
     meta = meta_path(path)
     if not os.path.lexists(meta):
         return {}
+    text = read_text_file(meta, "schedule.meta.json")
+    problem, where = "", str(meta)
     try:
-        doc = json.loads(read_text_file(meta, "schedule.meta.json"))
-    except ValueError:
-        doc = None
-    if not isinstance(doc, dict) or not doc:
-        raise ConfigError(str(meta), "", "is not the JSON sidecar tiltgain writes beside "
-                          "schedule.csv (sweep again, or --ignore-digest to use the table "
-                          "anyway)")
+        doc: dict[str, Any] = load_json(text, str(meta))     # the one strict JSON reader
+    except ConfigError as exc:
+        doc, problem, where = {}, f" ({exc.problem})", exc.source
+    if not doc:
+        raise ConfigError(where, "", f"is not the JSON sidecar tiltgain writes beside "
+                          f"schedule.csv{problem}: sweep again, or --ignore-digest to use the "
+                          "table anyway")
     return doc
 
 
