@@ -706,3 +706,33 @@ def test_an_error_in_the_c_pair_names_the_file_and_line_it_is_in():
     in_h = _in_pair(ConfigError(f"{src}:56:34", "X", "bad"), src, header_lines)
     in_c = _in_pair(ConfigError(f"{src}:75:3", "X", "bad"), src, header_lines)
     assert (in_h.source, in_c.source) == ("t/schedule_cal.h:56:34", f"{src}:15:3")
+
+
+def test_a_changed_speed_grid_is_named_and_rows_compared_at_one_speed(tmp_path):
+    """Another speed grid: the headline says the breakpoints changed, with the speeds added
+    and removed; the details compare rows of the same speed only (never 30 with 40 because
+    both are the first row), the others are only in one table."""
+    table = tmp_path / "t"
+    result = CliRunner().invoke(app, ["sweep", str(CLEVER), "--speeds", "30,60,90",
+                                      "--no-plots", "-q", "--format", "csv", "--out",
+                                      str(table)])
+    assert result.exit_code == 0, result.output
+    result = check(CLEVER, "--against", table, "--speeds", "40,70,100")
+    assert result.exit_code == 1
+    head = result.output.split("details:")[0]
+    assert "the breakpoints changed: 3 speeds added (40.0, 70.0, 100.0 km/h); 3 speeds " \
+        "removed (30.0, 60.0, 90.0 km/h)" in head, head
+    assert "values changed" not in head                     # no speed in common
+    assert "at speed_kmh" not in result.output
+    csv_lines = [line for line in result.output.splitlines()
+                 if re.match(r"\s+\S+schedule\.csv:\d+: ", line)]
+    assert len(csv_lines) == 6 and all("only in the" in line for line in csv_lines)
+    result = check(CLEVER, "--against", table, "--speeds", "30,60,75")
+    assert result.exit_code == 1
+    head = result.output.split("details:")[0]
+    assert "the breakpoints changed: 1 speed added (75.0 km/h); 1 speed removed (90.0 km/h)" \
+        in head, head
+    rows = [line.split(": ", 1)[1] for line in result.output.splitlines()
+            if re.match(r"\s+\S+schedule\.csv:\d+: ", line)]
+    assert [r.split(",")[0] for r in rows] == ["only in the committed file: '90.0",
+                                               "only in the new file: '75.0"], rows

@@ -62,14 +62,48 @@ def _csv_difference(header: list[str], n: int, a: str, b: str) -> LineDifference
                           tuple(h for h, _, _ in cols))
 
 
+def _first_cell(line: str) -> str:
+    return next(csv.reader([line]), [""])[0] if line else ""
+
+
+def _rows_by_speed(a: list[str], b: list[str], header: list[str],
+                   blocks: list[tuple[str, int, int, int, int]]) -> list[LineDifference]:
+    """The differing lines of a CSV keyed by speed (first column ``speed_kmh``): a committed
+    row is compared with the new row of the same speed only, never with the row at its
+    position; a row whose speed the other table lacks is only in that table (a breakpoint
+    added or removed). In line order."""
+    gone = [i for _, i1, i2, _, _ in blocks for i in range(i1, i2)]
+    came = [j for _, _, _, j1, j2 in blocks for j in range(j1, j2)]
+    new_rows: dict[str, int] = {}
+    for j in came:
+        if j > 0:
+            new_rows.setdefault(_first_cell(b[j]), j)
+    out: list[LineDifference] = []
+    paired: set[int] = set()
+    for i in gone:
+        other = (0 if 0 in came else None) if i == 0 else new_rows.get(_first_cell(a[i]))
+        if other is None or other in paired:
+            out.append(LineDifference(i + 1, a[i], None))
+            continue
+        paired.add(other)
+        out.append(_csv_difference(header, i + 1, a[i], b[other]) if i > 0
+                   else LineDifference(1, a[0], b[0], _word_pairs(a[0], b[0])))
+    out += [LineDifference(j + 1, None, b[j]) for j in came if j not in paired]
+    return sorted(out, key=lambda d: d.line)
+
+
 def line_differences(committed: str, new: str, name: str = "") -> list[LineDifference]:
     """Every line where ``committed`` and ``new`` differ, in order, with the differing words
-    or numbers of each (a CSV's also with their column and row). Line endings count: a file
-    with CRLF differs on every line."""
+    or numbers of each (a CSV's also with their column and row; a CSV keyed by speed compares
+    rows of the same speed only, :func:`_rows_by_speed`). Line endings count: a file with CRLF
+    differs on every line."""
     a, b = committed.split("\n"), new.split("\n")
     header = next(csv.reader([b[0]]), []) if name.endswith(".csv") and b else None
     out: list[LineDifference] = []
     matcher = difflib.SequenceMatcher(None, a, b, autojunk=False)
+    if header and header[0] == "speed_kmh":
+        return _rows_by_speed(a, b, header, [o for o in matcher.get_opcodes()
+                                             if o[0] != "equal"])
     for op, i1, i2, j1, j2 in matcher.get_opcodes():
         if op == "equal":
             continue

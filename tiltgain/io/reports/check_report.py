@@ -149,6 +149,18 @@ class FileCheck:
         return any(d.row == row and d.column.rsplit(".", 1)[-1].lower() == column.lower()
                    for d in self.drift.drifts)
 
+    def grid_change(self) -> tuple[list[str], list[str]]:
+        """``(added, removed)``: the speeds [km/h, as the tables print them] of the table
+        written again that the committed one has no row at, and the reverse (the breakpoints
+        changed); both empty when the grids are the same or a side has no rows."""
+        if self.new is None:
+            return [], []
+        old = [k for k in self.committed.rows if k != TABLE_ROW]
+        new = [k for k in self.new.rows if k != TABLE_ROW]
+        if not old or not new:
+            return [], []
+        return _speed_order(set(new) - set(old)), _speed_order(set(old) - set(new))
+
     def boundary_changes(self) -> list[str]:
         """What changed of the feasibility boundary V* (and its gain K*) and of the held
         gains, committed → new: exact by default, beyond tolerance with ``tolerance``."""
@@ -184,7 +196,9 @@ class FileCheck:
 
     def failures(self) -> list[str]:
         """The reasons it fails besides stale and the listed differences."""
-        out = self.boundary_changes() if (self.stale or self.differs or not self.ok) else []
+        added, removed = self.grid_change()
+        out = [_grid_text(added, removed)] if added or removed else []
+        out += self.boundary_changes() if (self.stale or self.differs or not self.ok) else []
         if not self.tolerance:
             for name in self.missing:
                 out.append(f"{name} is missing (this format writes it; --update writes it)")
@@ -195,6 +209,28 @@ class FileCheck:
                        "--format ..., or remove the other formats' files)"
                        if self.committed.settings else f"{name} is missing")
         return out
+
+
+def _speed_order(keys: set[str]) -> list[str]:
+    def value(key: str) -> tuple[int, float, str]:
+        try:
+            return 0, float(key), key
+        except ValueError:
+            return 1, 0.0, key
+    return sorted(keys, key=value)
+
+
+def _speeds(keys: Sequence[str]) -> str:
+    shown = ", ".join(keys[:8]) + (f" and {len(keys) - 8} more" if len(keys) > 8 else "")
+    return f"{_count(len(keys), 'speed')} {{}} ({shown} km/h)"
+
+
+def _grid_text(added: Sequence[str], removed: Sequence[str]) -> str:
+    """The breakpoints changed: the speeds added and removed."""
+    parts = ([_speeds(added).format("added")] if added else []) + \
+        ([_speeds(removed).format("removed")] if removed else [])
+    return ("the breakpoints changed: " + "; ".join(parts)
+            + "; rows are compared at the speeds both tables have")
 
 
 def _held(row: Mapping[str, float | str]) -> bool:
@@ -349,6 +385,9 @@ def headline(config: str, checks: Sequence[FileCheck], update: str | None = None
     elif other:
         lines.append(f"  and {len(other)} not stale fail{'s' if len(other) == 1 else ''}: "
                      f"{_status(other[0])}")
+    grid = next(((a, r) for a, r in (c.grid_change() for c in bad) if a or r), None)
+    if grid is not None:
+        lines.append(f"  {_grid_text(*grid)}")
     changed = next((v for v in (_changed_values(c) for c in bad) if v), [])
     if changed:
         speeds = list(dict.fromkeys(s for s, _, _, _ in changed))
