@@ -736,3 +736,19 @@ def test_a_changed_speed_grid_is_named_and_rows_compared_at_one_speed(tmp_path):
             if re.match(r"\s+\S+schedule\.csv:\d+: ", line)]
     assert [r.split(",")[0] for r in rows] == ["only in the committed file: '90.0",
                                                "only in the new file: '75.0"], rows
+
+
+def test_a_c_file_without_its_header_names_the_missing_header(tmp_path):
+    """schedule_cal.c alone: V* lives in schedule_cal.h, which is missing; the check says so
+    (naming the file), not that the table was written before tiltgain recorded V*."""
+    table = tmp_path / "t"
+    result = CliRunner().invoke(app, ["sweep", str(CLEVER), "--speeds", "20,30,60",
+                                      "--no-plots", "-q", "--format", "c", "--out",
+                                      str(table)])
+    assert result.exit_code == 0, result.output
+    (table / "schedule_cal.h").unlink()
+    result = check(CLEVER, "--against", table, "--speeds", "20,30,60")
+    assert result.exit_code == 1, result.output
+    assert "V* is not in the committed table's files present: schedule_cal.h is missing; " \
+        "the new table has V* = " in result.output, result.output
+    assert "written before tiltgain recorded" not in result.output

@@ -169,7 +169,11 @@ class FileCheck:
         out = []
         (v_old, k_old), (v_new, k_new) = (feasible_from_values(self.committed),
                                           feasible_from_values(self.new))
-        if v_old is None and v_new is not None:
+        if v_old is None and v_new is not None and self.missing:
+            out.append(f"V* is not in the committed table's files present: "
+                       f"{', '.join(self.missing)} {'is' if len(self.missing) == 1 else 'are'} "
+                       f"missing; the new table has V* = {_kmh(v_new)}")
+        elif v_old is None and v_new is not None:
             out.append(f"V* is not recorded in the committed table (written before tiltgain "
                        f"recorded the feasibility boundary); the new table has V* = "
                        f"{_kmh(v_new)}")
