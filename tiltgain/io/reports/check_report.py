@@ -12,6 +12,9 @@ from ..formats.provenance import TableSettings, overrides_text
 from ..formats.table_differences import LineDifference
 from ..formats.table_values import TableValues, feasible_from_values
 from ..formats.text import number
+from .speed_lists import count as _count
+from .speed_lists import grid_text as _grid_text
+from .speed_lists import speed_order as _speed_order
 
 __all__ = ["FileCheck", "check_text", "headline", "MAX_LINES_SHOWN"]
 
@@ -150,6 +153,18 @@ class FileCheck:
         return any(d.row == row and d.column.rsplit(".", 1)[-1].lower() == column.lower()
                    for d in self.drift.drifts)
 
+    def grid_change(self) -> tuple[list[str], list[str]]:
+        """``(added, removed)``: the speeds [km/h, as the tables print them] of the table
+        written again that the committed one has no row at, and the reverse (the breakpoints
+        changed); both empty when the grids are the same or a side has no rows."""
+        if self.new is None:
+            return [], []
+        old = [k for k in self.committed.rows if k != TABLE_ROW]
+        new = [k for k in self.new.rows if k != TABLE_ROW]
+        if not old or not new:
+            return [], []
+        return _speed_order(set(new) - set(old)), _speed_order(set(old) - set(new))
+
     def boundary_changes(self) -> list[str]:
         """What changed of the feasibility boundary V* (and its gain K*) and of the held
         gains, committed → new: exact by default, beyond tolerance with ``tolerance``."""
@@ -158,7 +173,11 @@ class FileCheck:
         out = []
         (v_old, k_old), (v_new, k_new) = (feasible_from_values(self.committed),
                                           feasible_from_values(self.new))
-        if v_old is None and v_new is not None:
+        if v_old is None and v_new is not None and self.missing:
+            out.append(f"V* is not in the committed table's files present: "
+                       f"{', '.join(self.missing)} {'is' if len(self.missing) == 1 else 'are'} "
+                       f"missing; the new table has V* = {_kmh(v_new)}")
+        elif v_old is None and v_new is not None:
             out.append(f"V* is not recorded in the committed table (written before tiltgain "
                        f"recorded the feasibility boundary); the new table has V* = "
                        f"{_kmh(v_new)}")
@@ -185,7 +204,9 @@ class FileCheck:
 
     def failures(self) -> list[str]:
         """The reasons it fails besides stale and the listed differences."""
-        out = self.boundary_changes() if (self.stale or self.differs or not self.ok) else []
+        added, removed = self.grid_change()
+        out = [_grid_text(added, removed)] if added or removed else []
+        out += self.boundary_changes() if (self.stale or self.differs or not self.ok) else []
         if not self.tolerance:
             for name in self.missing:
                 out.append(f"{name} is missing (this format writes it; --update writes it)")
@@ -214,10 +235,6 @@ def _v(x: float | str | None) -> str:
     if x is None:
         return "(missing)"
     return number(x) if isinstance(x, float) else str(x)
-
-
-def _count(n: int, what: str) -> str:
-    return f"{n} {what}{'s' if n != 1 else ''}"
 
 
 def _status(check: FileCheck) -> str:
@@ -365,6 +382,9 @@ def headline(config: str, checks: Sequence[FileCheck], update: str | None = None
     elif other:
         lines.append(f"  and {len(other)} not stale fail{'s' if len(other) == 1 else ''}: "
                      f"{_status(other[0])}")
+    grid = next(((a, r) for a, r in (c.grid_change() for c in bad) if a or r), None)
+    if grid is not None:
+        lines.append(f"  {_grid_text(*grid)}")
     changed = next((v for v in (_changed_values(c) for c in bad) if v), [])
     if changed:
         speeds = list(dict.fromkeys(s for s, _, _, _ in changed))
