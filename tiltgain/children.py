@@ -19,12 +19,14 @@ POLL_S = 0.5
 """How often the child looks at its parent [s]."""
 
 
-def exit_with_parent(parent: int) -> None:
+def exit_with_parent(parent: int, terminate_at_once: bool = True) -> None:
     """In a child process: exit (status 1, no clean-up) once ``parent`` is no longer this
     process's parent, checked every :data:`POLL_S` on a daemon thread (at once when it is
     already gone); SIGTERM ends the child at once again (the command line's handler, which
-    the fork copied, would make it an interrupt to catch)."""
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)   # the parent's turns it into Ctrl-C
+    the fork copied, would make it an interrupt to catch), unless ``terminate_at_once`` is
+    False (a child with a SIGTERM handler of its own, installed before)."""
+    if terminate_at_once:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)   # the parent's turns it into Ctrl-C
     if os.getppid() != parent:
         os._exit(1)
 

@@ -90,12 +90,16 @@ def _serve_first(conns: list[Any], parent: int) -> None:
         os._exit(1)
 
     signal.signal(signal.SIGTERM, end)
+    term = {signal.SIGTERM}
     for k in range(1, len(conns)):
+        # SIGTERM waits while the sibling is forked and recorded: ``end`` must know it
+        signal.pthread_sigmask(signal.SIG_BLOCK, term)
         pid = os.fork()
         if pid == 0:   # a sibling serves its own pipe and never returns into this code
             code = 1
             try:
                 exit_with_parent(first)     # SIGTERM ends it at once again
+                signal.pthread_sigmask(signal.SIG_UNBLOCK, term)
                 for other in conns[:k] + conns[k + 1:]:
                     other.close()
                 _serve(conns[k], error)
@@ -103,9 +107,9 @@ def _serve_first(conns: list[Any], parent: int) -> None:
             finally:
                 os._exit(code)
         siblings.append(pid)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, term)
         conns[k].close()
-    exit_with_parent(parent)
-    signal.signal(signal.SIGTERM, end)   # again: exit_with_parent resets it
+    exit_with_parent(parent, terminate_at_once=False)   # SIGTERM stays ``end``, throughout
     try:
         _serve(conns[0], error)
     finally:
