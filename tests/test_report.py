@@ -58,7 +58,7 @@ class Parsed(HTMLParser):
             if key in a:
                 self.urls.append(a[key])
         if tag == "section":
-            self.sections.append(a.get("id", ""))
+            self.sections.append(a.get("id", "").removeprefix("section-"))
         elif tag == "table":
             self._table = {"keys": [], "rows": [], "numeric": []}
             self.tables[a.get("id", "")] = self._table

@@ -1,7 +1,8 @@
 """A report as a document, and its two renderings: one self-contained HTML page and Markdown.
 
 The builders of :mod:`.design_report` turn what a command wrote (schedule.json, compare.json,
-the PNGs) into a :class:`Page`: sections of paragraphs, lists, tables and images. Two
+the PNGs) into a :class:`Page`: sections of paragraphs, lists, tables and images (no HTML id
+twice: a table has its id, a section ``section-`` and its id, :func:`html_ids`). Two
 renderers draw any page:
 
 * :func:`page_html`: one HTML file that needs nothing else. The plots are inline (``data:``
@@ -31,7 +32,7 @@ from ..report_head import (
 )
 
 __all__ = ["Cell", "Table", "Image", "Section", "Page", "page_html", "page_markdown",
-           "SORT_SCRIPT"]
+           "SORT_SCRIPT", "SECTION_ID_START", "section_html_id", "html_ids"]
 
 
 def _need_text(text: object, what: str) -> None:
@@ -132,6 +133,30 @@ class Page:
         if not is_report_title(self.title):
             raise ValueError("a report's title is built with report_title(), got "
                              f"{self.title[:40]!r}")   # a programming error, not an input's
+        ids = html_ids(self)
+        repeated = sorted({i for i in ids if ids.count(i) > 1})
+        if repeated:                                   # a programming error too
+            raise ValueError(f"a page's HTML ids must differ, repeated: {repeated}")
+
+
+SECTION_ID_START = "section-"
+"""How the HTML id of a section begins (``section-schedule``): the id of its table
+(``schedule``, the data's name) stays the table's, and no id of a page is given twice."""
+
+
+def section_html_id(section: Section) -> str:
+    """The HTML id of a section (the target of the page's contents links)."""
+    return SECTION_ID_START + section.id
+
+
+def html_ids(page: Page) -> list[str]:
+    """Every id of the page's HTML, in order: the verdict's, then per section its own
+    (:func:`section_html_id`) and its tables'."""
+    out = ["verdict"]
+    for s in page.sections:
+        out.append(section_html_id(s))
+        out += [t.id for t in s.tables]
+    return out
 
 
 SORT_SCRIPT = """\
@@ -251,10 +276,11 @@ def page_html(page: Page) -> str:
            f'<p class="verdict {"ok" if page.ok else "bad"}" id="verdict">'
            f"{_inline_code(page.verdict)}</p>"]
     if len(page.sections) > 1:
-        out.append("<nav><ul>" + "".join(f'<li><a href="#{_e(s.id)}">{_e(s.title)}</a></li>'
+        out.append("<nav><ul>" + "".join(f'<li><a href="#{_e(section_html_id(s))}">'
+                                         f"{_e(s.title)}</a></li>"
                                          for s in page.sections) + "</ul></nav>")
     for s in page.sections:
-        out.append(f'<section id="{_e(s.id)}">')
+        out.append(f'<section id="{_e(section_html_id(s))}">')
         out.append(f"<h2>{_e(s.title)}</h2>")
         out += [f"<p>{_inline_code(p)}</p>" for p in s.paragraphs]
         if s.items:
