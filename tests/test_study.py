@@ -457,16 +457,30 @@ def test_the_time_limit_reaches_the_checks(tmp_path, monkeypatch):
                                     "lateral.sigma_f: {uniform: [0.19 m, 0.21 m]}",
                                     ["speed: 30 km/h"])
 
-    def run(limit):
+    def run(limit, *quiet):
         monkeypatch.setenv("TILTGAIN_TIME_LIMIT", limit)
         return CliRunner().invoke(app, ["study", str(study), "--out", str(tmp_path / limit),
-                                        "--jobs", "1", "--no-plots", "--no-cache", "-q"])
+                                        "--jobs", "1", "--no-plots", "--no-cache", *quiet])
 
-    bad = run("abc")
+    bad = run("abc", "-q")
     assert bad.exit_code == 2 and "TILTGAIN_TIME_LIMIT" in bad.output, bad.output
-    assert run("1e-9").exit_code == 0
-    rows = json.loads((tmp_path / "1e-9" / "study.json").read_text(encoding="utf-8"))
-    assert '"step-ayd_30kmh": {"ran": 0, "failed": 2' in json.dumps(rows)
+    ran = run("1e-9")
+    assert ran.exit_code == 0
+    # a run that did not finish has no value: empty cells, null, "-" (not 0 N, 0 %)
+    doc = json.loads((tmp_path / "1e-9" / "study.json").read_text(encoding="utf-8"))
+    assert doc["statistics"]["checks"]["step-ayd_30kmh"] == {
+        "ran": 0, "failed": 2, "lifted_fraction": None, "rolled_over_fraction": None,
+        "peak_ay_median": None}
+    checks = [c for c in doc["columns"] if c.endswith("_step-ayd_30kmh")]
+    assert len(checks) == 5
+    for row in doc["rows"]:
+        assert [row[doc["columns"].index(c)] for c in checks] == [None] * 5
+    lines = (tmp_path / "1e-9" / "study.csv").read_text(encoding="utf-8").splitlines()
+    header = lines[0].split(",")
+    for line in lines[1:]:
+        assert [line.split(",")[header.index(c)] for c in checks] == [""] * 5
+    assert ("check step-ayd_30kmh: - lift a wheel, - roll over, peak ay - m/s^2 (median); "
+            "2 runs failed") in ran.output, ran.output
 
 
 def test_checks_that_would_share_their_columns_are_refused_truthfully(tmp_path):

@@ -202,6 +202,11 @@ def sensitivity_notes(sens: Sensitivity) -> list[str]:
     return notes
 
 
+def _share(fraction: float | None) -> str:
+    """A share in per cent, ``-`` for a share of no runs."""
+    return "-" if fraction is None else f"{100 * fraction:.1f}%"
+
+
 def study_table(run: StudyRun) -> str:
     """A study's summary: vehicles and chunks, per speed the ok share and the gain's spread
     over the vehicles that have a gain, and each check's outcome."""
@@ -222,7 +227,7 @@ def study_table(run: StudyRun) -> str:
                          f"{'-':>13} {'-':>8} {'-':>8}{note}")
     for c in summary.checks:
         ay = f"{c.peak_ay_median:.2f}" if c.peak_ay_median is not None else "-"
-        lines.append(f"check {c.label}: {100 * c.lifted_fraction:.1f}% lift a wheel, "
-                     f"{100 * c.rolled_fraction:.1f}% roll over, peak ay {ay} m/s^2 "
+        lines.append(f"check {c.label}: {_share(c.lifted_fraction)} lift a wheel, "
+                     f"{_share(c.rolled_fraction)} roll over, peak ay {ay} m/s^2 "
                      "(median)" + (f"; {c.failed} runs failed" if c.failed else ""))
     return "\n".join(lines)

@@ -185,15 +185,16 @@ def checks_figure(result: StudyResult, title: str = "") -> Any:
     for c, label in enumerate(result.checks):
         m = result.metrics[:, c]
         ran = m[:, 3] >= 0
-        lifted = float(np.mean(m[ran, 3])) if ran.any() else 0.0
-        rolled = float(np.mean(m[ran, 4])) if ran.any() else 0.0
+        lifted = f"{100 * float(np.mean(m[ran, 3])):.0f}%" if ran.any() else "-"
+        rolled = f"{100 * float(np.mean(m[ran, 4])):.0f}%" if ran.any() else "-"
         axes[c, 0].hist(m[ran, 0], bins=30, color="C0")
         axes[c, 0].set_xlabel("peak |ay| [m/s²]")
         axes[c, 1].hist(m[ran, 1], bins=30, color="C1")
         axes[c, 1].set_xlabel("smallest rear wheel load [N]")
         axes[c, 0].set_ylabel("vehicles")
-        axes[c, 0].set_title(f"{label}: {100 * lifted:.0f}% lift a wheel, "
-                             f"{100 * rolled:.0f}% roll over", fontsize=9, loc="left")
+        axes[c, 0].set_title(f"{label}: {lifted} lift a wheel, {rolled} roll over"
+                             + ("" if ran.all() else f" ({int((~ran).sum())} runs failed)"),
+                             fontsize=9, loc="left")
         for ax in axes[c]:
             ax.grid(True, alpha=0.3)
     fig.suptitle(title or f"{result.name}: non-linear checks", fontsize=10)

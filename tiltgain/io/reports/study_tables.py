@@ -45,6 +45,9 @@ _CHECK_NAMES = ("ok", *(c.name for c in CROSS_CHECKS))
 """The ``vehicle_check`` column: ``ok`` (code 0) or the cross-check failed (code i + 1)."""
 
 
+_LIFTED = METRICS.index("wheel_lifted")
+"""The metric whose -1 marks a check run that did not finish (:data:`METRICS`)."""
+
 _METRIC_UNITS = {"peak_ay": "m/s^2", "min_inner_load": "N", "peak_dfz": "N",
                  "wheel_lifted": "", "rolled_over": ""}
 
@@ -133,13 +136,15 @@ class SpeedSummary:
 @dataclass(frozen=True)
 class CheckSummary:
     """One non-linear check over the vehicles that ran it: shares that lifted a wheel or
-    rolled over, the median peak |ay| [m/s²], and the runs the model could not finish."""
+    rolled over, the median peak |ay| [m/s²], and the runs the model could not finish (or
+    that had no schedule to run). The shares and the median are None when no run finished
+    (null in the JSON, ``-`` in the terminal): a share of no runs is not 0."""
 
     label: str
     ran: int
     failed: int
-    lifted_fraction: float
-    rolled_fraction: float
+    lifted_fraction: float | None
+    rolled_fraction: float | None
     peak_ay_median: float | None
 
 
@@ -269,7 +274,7 @@ class StudyTables:
             m = (result.metrics if result.metrics is not None
                  else np.zeros((n, *self.metrics.shape[1:]))).reshape(n, -1)
             parts.append(m)
-            missing.append(np.repeat(failed[:, None] >= 0, m.shape[1], axis=1))
+            missing.append(self._no_check_value(failed, m))
         values, gaps = np.concatenate(parts, axis=1), np.concatenate(missing, axis=1)
         names = self.columns[self._first_float:]
         csv_floats = float_cells(values, gaps, names)
@@ -300,6 +305,15 @@ class StudyTables:
         self._put_csv("\n".join(csv_lines) + "\n")
         self.json.write(("\n    " if self._rows == 0 else ",\n    ") + ",\n    ".join(json_lines))
         self._rows = b
+
+    def _no_check_value(self, failed: np.ndarray, m: np.ndarray) -> np.ndarray:
+        """Which check cells of a chunk have no value: every one of a vehicle that fails a
+        cross-check, and every one of a check that did not run to its end (flagged -1 in
+        ``wheel_lifted``: the model failed, or the vehicle's own schedule has no table);
+        shape of ``m``, (n, checks * len(METRICS))."""
+        per_check = m.reshape(m.shape[0], -1, len(METRICS))
+        not_run = (failed[:, None] >= 0) | (per_check[:, :, _LIFTED] < 0)
+        return np.repeat(not_run, len(METRICS), axis=1)
 
     def finish(self) -> StudySummary:
         """End study.json (the summary after the rows) and return the summary."""
@@ -334,12 +348,12 @@ class StudyTables:
         checks = []
         for c, check in enumerate(self.spec.checks):
             m = self.metrics[:n, c]
-            ran = (failed < 0) & (m[:, 3] >= 0)
+            ran = (failed < 0) & (m[:, _LIFTED] >= 0)
             checks.append(CheckSummary(
                 label=check.label, ran=int(ran.sum()),
-                failed=int(((failed < 0) & (m[:, 3] < 0)).sum()),
-                lifted_fraction=float(np.mean(m[ran, 3])) if ran.any() else 0.0,
-                rolled_fraction=float(np.mean(m[ran, 4])) if ran.any() else 0.0,
+                failed=int(((failed < 0) & (m[:, _LIFTED] < 0)).sum()),
+                lifted_fraction=float(np.mean(m[ran, 3])) if ran.any() else None,
+                rolled_fraction=float(np.mean(m[ran, 4])) if ran.any() else None,
                 peak_ay_median=float(np.median(m[ran, 0])) if ran.any() else None))
         unstable = int(np.any(codes == _CODE["unstable"], axis=1).sum())
         return StudySummary(vehicles=n, inconsistent=bad, unstable=unstable,
