@@ -22,7 +22,18 @@ from .check_report import (
     _v,
     headline,
 )
-from .page import Cell, Page, Section, Table, page_html, page_markdown
+from .page import (
+    Cell,
+    Page,
+    Section,
+    Table,
+    code,
+    literal,
+    markdown_cell,
+    markdown_text,
+    page_html,
+    page_markdown,
+)
 
 __all__ = ["check_page", "check_markdown", "check_html", "update_markdown"]
 
@@ -36,10 +47,10 @@ def check_page(config: str, against: str, checks: Sequence[FileCheck],
     verdict = ("all tables agree" if not bad else f"{len(bad)} of {len(checks)} tables fail")
     first = headline(config, checks, update)
     summary = Section("summary", "Result", [
-        f"tiltgain {__version__}; {_mode_line(checks)}.",
+        f"tiltgain {__version__}; {literal(_mode_line(checks))}.",
         *(_code_command(line.strip()) for line in first)],
         tables=[Table("tables", (("file", "file"), ("result", "result")),
-                      [[Cell(f"`{c.path}`", c.path), Cell(_status(c),
+                      [[Cell(code(c.path), c.path), Cell(_status(c),
                                                           css="" if c.ok else "fail")]
                        for c in checks])])
     sections = [summary]
@@ -50,7 +61,7 @@ def check_page(config: str, against: str, checks: Sequence[FileCheck],
             "and column."], tables=[Table(
                 "changed", (("speed_kmh", "speed [km/h]"), ("column", "column"),
                             ("committed", "committed"), ("new", "new")),
-                [[Cell(s, _maybe_number(s)), Cell(f"`{col}`", col),
+                [[Cell(s, _maybe_number(s)), Cell(code(col), col),
                   Cell(a, _maybe_number(a)), Cell(b, _maybe_number(b))]
                  for s, col, a, b in changed],
                 frozenset({"speed_kmh", "committed", "new"}))]))
@@ -59,21 +70,21 @@ def check_page(config: str, against: str, checks: Sequence[FileCheck],
             continue
         paragraphs = []
         if c.settings is not None:
-            paragraphs.append(f"Written again with `{settings_text(c.settings)}`.")
+            paragraphs.append(f"Written again with {code(settings_text(c.settings))}.")
         if c.stale:
-            paragraphs.append(f"Stale: {_stale_text(c)}.")
+            paragraphs.append(f"Stale: {literal(_stale_text(c))}.")
         tables = []
         shown = _difference_lines(c) if not c.tolerance else []
         if shown:
             tables.append(Table(f"differences-{i}", (("where", "where"),
                                                      ("difference", "difference")),
-                                [[Cell(f"`{w}`", w), Cell(t)] for w, t in shown]))
+                                [[Cell(code(w), w), Cell(literal(t))] for w, t in shown]))
         if c.drift is not None and c.drift.drifts:
             rows = []
             for d in c.drift.drifts:
                 diff = "" if d.difference is None else f"{d.difference:.4g}"
                 tol = "" if d.tolerance is None else f"{d.tolerance:.3g}"
-                rows.append([Cell(d.row, _maybe_number(d.row)), Cell(f"`{d.column}`", d.column),
+                rows.append([Cell(d.row, _maybe_number(d.row)), Cell(code(d.column), d.column),
                              Cell(_v(d.committed), _maybe_number(d.committed)),
                              Cell(_v(d.new), _maybe_number(d.new)),
                              Cell(diff, d.difference), Cell(tol, d.tolerance)])
@@ -82,17 +93,17 @@ def check_page(config: str, against: str, checks: Sequence[FileCheck],
                 ("committed", "committed"), ("new", "new"), ("difference", "difference"),
                 ("tolerance", "tolerance")), rows,
                 frozenset({"speed_kmh", "committed", "new", "difference", "tolerance"})))
-        items = [*c.failures(), *c.notes()]
+        items = [literal(x) for x in (*c.failures(), *c.notes())]
         sections.append(Section(f"table-{i}", f"{c.path}", paragraphs, items, tables))
-    return Page(report_title(f"check: `{config}` against `{against}`"), verdict, not bad,
+    return Page(report_title(f"check: {code(config)} against {code(against)}"), verdict, not bad,
                 sections)
 
 
 def _code_command(line: str) -> str:
     """A headline line for the page: the update command as code."""
     if line.startswith(_UPDATE):
-        return f"Update the committed tables with: `{line[len(_UPDATE):]}`"
-    return line
+        return f"Update the committed tables with: {code(line[len(_UPDATE):])}"
+    return literal(line)
 
 
 def _maybe_number(x: object) -> float | None:
@@ -118,9 +129,9 @@ def check_html(config: str, against: str, checks: Sequence[FileCheck],
 
 def update_markdown(config: str, against: str, updated: Sequence[str]) -> str:
     """What ``tiltgain check --update --report FILE`` writes: the files rewritten."""
-    title = report_title(f"check --update: `{config}` into `{against}`")
-    lines = [markdown_heading(title), "",
+    title = report_title(f"check --update: {code(config)} into {code(against)}")
+    lines = [markdown_heading(markdown_text(title)), "",
              f"🔄 {len(updated)} files written again (tiltgain {__version__}); review "
              "`git diff` before committing them.", "", "| file |", "|---|"]
-    lines += [f"| `{name}` |" for name in updated]
+    lines += [f"| {markdown_cell(code(name))} |" for name in updated]
     return "\n".join(lines) + "\n"

@@ -13,7 +13,7 @@ from typing import Any
 from ... import __version__
 from ..report_head import report_title
 from .design_report import _stretch_text, _text
-from .page import Cell, Image, Page, Section, Table
+from .page import Cell, Image, Page, Section, Table, code, literal
 
 __all__ = ["compare_page"]
 
@@ -55,10 +55,10 @@ def compare_page(doc: Mapping[str, Any], images: Mapping[str, bytes] | None = No
     file_rows = []
     settings = [f.get("sweep") for f in doc["files"]]
     for i, f in enumerate(doc["files"]):
-        chain = " → ".join(f"`{n}`" for n in f.get("chain", ()))
-        file_rows.append([Cell("base" if i == 0 else "variant"), Cell(f["label"]),
-                          Cell(f.get("vehicle", "")), Cell(chain),
-                          Cell(f"`{f['config_sha256'][:12]}`", f["config_sha256"]),
+        chain = " → ".join(code(n) for n in f.get("chain", ()))
+        file_rows.append([Cell("base" if i == 0 else "variant"), Cell(literal(f["label"])),
+                          Cell(literal(f.get("vehicle", ""))), Cell(chain),
+                          Cell(code(f["config_sha256"][:12]), f["config_sha256"]),
                           Cell(_settings_text(f.get("sweep")) if i == 0
                                or f.get("sweep") != settings[0] else "as the base")])
     same = all(s == settings[0] for s in settings)
@@ -76,7 +76,7 @@ def compare_page(doc: Mapping[str, Any], images: Mapping[str, bytes] | None = No
     if params:
         rows = []
         for p in params:
-            cells = [Cell(f"`{p['key']}`", p["key"]), Cell(p.get("unit", "")),
+            cells = [Cell(code(p["key"]), p["key"]), Cell(p.get("unit", "")),
                      _value_cell(p["base"], None, False)]
             for label in labels[1:]:
                 v = p["variants"][label]
@@ -108,7 +108,7 @@ def compare_page(doc: Mapping[str, Any], images: Mapping[str, bytes] | None = No
                 text = f"{value}{mark}" if i == 0 else f"{value}{mark} ({diff(e)})"
                 cells.append(Cell(text, e[attr], "" if e["status"] == "ok" else "bad"))
             if worst:
-                cells.append(Cell(s["worst"]))
+                cells.append(Cell(literal(s["worst"])))
             rows.append(cells)
         numeric = frozenset(["speed_kmh", *labels])
         return Section(id_, title, tables=[Table(id_, cols, rows, numeric)])
@@ -123,11 +123,11 @@ def compare_page(doc: Mapping[str, Any], images: Mapping[str, bytes] | None = No
     sections.append(per_speed("ay-rise", "Peak rise of |ay/ayd| at the scheduled gain [dB]",
                               "ay_peak_rise_db", 2,
                               lambda e: _signed(e["d_ay_peak_rise_db"], 2), None))
-    counts = ", ".join(f"{k} {n}" for k, n in doc.get("worst_counts", {}).items() if n)
+    counts = ", ".join(f"{literal(k)} {n}" for k, n in doc.get("worst_counts", {}).items() if n)
     sections.append(Section("legend", "How to read the tables", [
         "✗: the row does not meet the criterion (no gain up to k_max does; the value is the "
         "gain the sweep.infeasible policy chose). In brackets: difference from the base "
-        f"({base}) at that speed. Worst (load transfer): a row that misses the criterion "
+        f"({literal(base)}) at that speed. Worst (load transfer): a row that misses the criterion "
         "first, then the largest peak |ΔFz/ayd|, then the largest ay rise; speeds at which "
         f"each file is the worst: {counts}."]))
     boundary_rows = []
@@ -139,7 +139,7 @@ def compare_page(doc: Mapping[str, Any], images: Mapping[str, bytes] | None = No
                  "; ".join(_stretch_text(x) for x in stretches) or "none")
         v, k = fb.get("feasible_from_kmh"), fb.get("feasible_from_K_dtheta")
         boundary_rows.append([
-            Cell(f["label"]),
+            Cell(literal(f["label"])),
             Cell(_text(v), v) if isinstance(v, (int, float))
             else Cell(f"none ({fb.get('state', '–')})"),
             Cell(_text(k), k) if isinstance(k, (int, float)) else Cell("–"),
@@ -156,7 +156,8 @@ def compare_page(doc: Mapping[str, Any], images: Mapping[str, bytes] | None = No
              if n in images]
     if plots:
         sections.append(Section("plots", "Plots", images=plots))
-    title = report_title(f"compare: {base} against {', '.join(labels[1:])}")
+    title = report_title(f"compare: {literal(base)} against "
+                         f"{', '.join(literal(label) for label in labels[1:])}")
     missing = sum(1 for s in doc["speeds"] for e in s["files"].values() if e["status"] != "ok")
     verdict = (f"{len(labels)} files at {len(doc['speeds'])} speeds; "
                + (f"{missing} rows miss the criterion (✗)" if missing

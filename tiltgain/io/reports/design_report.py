@@ -30,7 +30,7 @@ from ...units import kmh_to_ms
 from ..formats.text import number
 from ..report_head import report_title
 from .bode_table import bode_plot_name
-from .page import Cell, Image, Page, Section, Table, page_html, page_markdown
+from .page import Cell, Image, Page, Section, Table, code, literal, page_html, page_markdown
 
 __all__ = ["REPORT_NAMES", "sweep_page", "study_page", "report_texts",
            "SCHEDULE_COLUMNS", "LOAD_TRANSFER_COLUMNS", "STRETCH_COLUMNS", "STUDY_COLUMNS"]
@@ -70,8 +70,8 @@ def _text(value: Any) -> str:
     if isinstance(value, (list, tuple)):
         return ", ".join(_text(v) for v in value)
     if isinstance(value, dict):
-        return ", ".join(f"{k}={_text(v)}" for k, v in value.items()) or "none"
-    return str(value)
+        return ", ".join(f"{literal(str(k))}={_text(v)}" for k, v in value.items()) or "none"
+    return literal(str(value))            # shown as it is, whatever backticks it holds
 
 
 def _cell(value: Any) -> Cell:
@@ -101,7 +101,8 @@ def _record_table(id_: str, columns: Sequence[tuple[str, str]],
 
 def _pairs_table(id_: str, pairs: Sequence[tuple[str, Any]], caption: str = "") -> Table:
     """A two-column table: what, value."""
-    rows = [[Cell(what), _cell(value)] for what, value in pairs]
+    rows = [[Cell(what), value if isinstance(value, Cell) else _cell(value)]
+            for what, value in pairs]
     return Table(id_, (("item", "item"), ("value", "value")), rows, frozenset(), caption)
 
 
@@ -111,7 +112,12 @@ def _span(lo: Any, hi: Any) -> str:
 
 
 def _code(value: Any) -> str:
-    return f"`{value}`" if value not in (None, "") else "–"
+    return code(str(value)) if value not in (None, "") else "–"
+
+
+def _code_cell(value: Any) -> Cell:
+    """A pair table's value shown as code (a digest, the settings)."""
+    return Cell(_code(value))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -182,18 +188,19 @@ def _provenance_pairs(doc: Mapping[str, Any], meta: Mapping[str, Any] | None,
         ("tool", f"{doc.get('tool')} {doc.get('version')}"),
         ("vehicle", doc.get("vehicle")),
         ("extends chain", " → ".join(doc.get("chain", ()))),
-        ("config sha256 (the vehicle file, before overrides)", _code(doc.get("config_sha256"))),
-        ("resolved sha256 (with the overrides)", _code(doc.get("resolved_sha256"))),
+        ("config sha256 (the vehicle file, before overrides)",
+         _code_cell(doc.get("config_sha256"))),
+        ("resolved sha256 (with the overrides)", _code_cell(doc.get("resolved_sha256"))),
         ("overrides", doc.get("overrides") or "none"),
-        ("settings", _code(doc.get("settings"))),
+        ("settings", _code_cell(doc.get("settings"))),
         ("steer demand", doc.get("steer_demand")),
         ("rows that miss the criterion (sweep.infeasible)", doc.get("infeasible_policy")),
         ("frequencies", doc.get("frequencies")),
     ]
     if meta:
         pairs += [("design", meta.get("summary")),
-                  ("schedule.csv sha256", _code(meta.get("table_sha256"))),
-                  ("vehicle file bytes sha256", _code(meta.get("vehicle_sha256")))]
+                  ("schedule.csv sha256", _code_cell(meta.get("table_sha256"))),
+                  ("vehicle file bytes sha256", _code_cell(meta.get("vehicle_sha256")))]
     pngs = [f for f in files if f.endswith(".png")]
     pairs.append(("read from", ", ".join([f for f in files if not f.endswith(".png")]
                                          + ([f"{len(pngs)} PNGs"] if pngs else []))))
@@ -210,8 +217,8 @@ def _parameter_rows(doc: Mapping[str, Any]) -> tuple[list[list[Cell]], list[str]
             value = entry.get("value") if isinstance(entry, Mapping) else entry
             unit = entry.get("unit", "") if isinstance(entry, Mapping) else ""
             reason = assumed.get(key, "")
-            rows.append([Cell(f"`{key}`", key), _cell(value), Cell(unit),
-                         Cell("assumed: " + reason if reason else "")])
+            rows.append([Cell(code(key), key), _cell(value), Cell(literal(unit)),
+                         Cell("assumed: " + literal(reason) if reason else "")])
             css.append("assumed" if reason else "")
     return rows, css
 
@@ -300,7 +307,8 @@ def sweep_page(doc: Mapping[str, Any], meta: Mapping[str, Any] | None = None,
         images=bode))
     notes = list(doc.get("notes", ())) + list(doc.get("reports", ()))
     if notes:
-        sections.append(Section("notes", "Notes of the sweep", items=notes, markdown=False))
+        sections.append(Section("notes", "Notes of the sweep",
+                                items=[literal(str(n)) for n in notes], markdown=False))
     param_rows, param_css = _parameter_rows(doc)
     if param_rows:
         sections.append(Section(
@@ -315,7 +323,7 @@ def sweep_page(doc: Mapping[str, Any], meta: Mapping[str, Any] | None = None,
     sections.append(Section("provenance", "Provenance",
                             tables=[_pairs_table("provenance",
                                                  _provenance_pairs(doc, meta, files))]))
-    title = report_title(f"sweep: {doc.get('vehicle')}")
+    title = report_title(f"sweep: {_text(doc.get('vehicle'))}")
     return Page(title, verdict, bool(doc.get("all_ok")) and between_ok, sections,
                 f"Written by tiltgain {__version__}; every figure is read from the folder's "
                 "files (Provenance), none computed by the report.")
@@ -346,17 +354,17 @@ def study_page(doc: Mapping[str, Any], images: Mapping[str, bytes] | None = None
                           None)
     units = doc.get("parameter_units", {})
     params = Table("sampled", (("key", "parameter"), ("unit", "unit")),
-                   [[Cell(f"`{k}`", k), Cell(u)] for k, u in units.items()])
+                   [[Cell(code(k), k), Cell(literal(u))] for k, u in units.items()])
     plots = [Image(n, images[n], c) for n, c in
              (("study.png", "Kδθ against speed: the spread over the vehicles"),
               ("checks.png", "The non-linear checks"))
              if n in images]
     prov = [("tool", f"{doc.get('tool')} {doc.get('version')}"),
-            ("study", doc.get("study")), ("study sha256", _code(doc.get("study_sha256"))),
+            ("study", doc.get("study")), ("study sha256", _code_cell(doc.get("study_sha256"))),
             ("method", doc.get("method")), ("vehicles sampled", doc.get("vehicles")),
             ("base vehicle", doc.get("vehicle")),
             ("extends chain", " → ".join(doc.get("chain", ()))),
-            ("config sha256", _code(doc.get("config_sha256"))),
+            ("config sha256", _code_cell(doc.get("config_sha256"))),
             ("overrides", doc.get("overrides") or "none"), ("read from", ", ".join(files))]
     lowest = min((r["ok_fraction"] for r in records), default=1.0)
     sections = [
@@ -367,7 +375,7 @@ def study_page(doc: Mapping[str, Any], images: Mapping[str, bytes] | None = None
     verdict = (f"{_text(doc.get('vehicles'))} vehicles ({doc.get('method')}) at "
                f"{len(records)} speeds; the share of vehicles whose row meets the criterion "
                f"is {_text(lowest)} at the worst speed")
-    return Page(report_title(f"study: {doc.get('study')}"), verdict, lowest == 1.0, sections,
+    return Page(report_title(f"study: {_text(doc.get('study'))}"), verdict, lowest == 1.0, sections,
                 f"Written by tiltgain {__version__} from {', '.join(files)}.")
 
 

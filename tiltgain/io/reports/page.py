@@ -30,9 +30,19 @@ from ..report_head import (
     is_report_title,
     markdown_heading,
 )
+from .page_text import (
+    code,
+    literal,
+    markdown_cell,
+    markdown_heading_text,
+    markdown_text,
+    plain_text,
+    spans,
+)
 
 __all__ = ["Cell", "Table", "Image", "Section", "Page", "page_html", "page_markdown",
-           "SORT_SCRIPT", "SECTION_ID_START", "section_html_id", "html_ids"]
+           "SORT_SCRIPT", "SECTION_ID_START", "section_html_id", "html_ids", "code",
+           "literal", "spans", "plain_text", "markdown_text", "markdown_cell"]
 
 
 def _need_text(text: object, what: str) -> None:
@@ -227,11 +237,8 @@ def _e(text: str) -> str:
 
 
 def _inline_code(text: str) -> str:
-    """Markdown-style ``code`` spans of a paragraph as <code>, the rest escaped."""
-    parts = text.split("`")
-    if len(parts) % 2 == 0:          # an unpaired backtick: no code spans
-        return _e(text)
-    return "".join(f"<code>{_e(p)}</code>" if i % 2 else _e(p) for i, p in enumerate(parts))
+    """A page's text as HTML: its code spans as <code>, the rest escaped."""
+    return "".join(f"<code>{_e(p)}</code>" if is_code else _e(p) for is_code, p in spans(text))
 
 
 def _table_html(t: Table) -> list[str]:
@@ -271,7 +278,7 @@ def page_html(page: Page) -> str:
     out = [HTML_START, '<html lang="en">', "<head>", '<meta charset="utf-8">',
            f'<meta http-equiv="Content-Security-Policy" content="{_CSP}">',
            '<meta name="viewport" content="width=device-width, initial-scale=1">',
-           html_title(_e(page.title)), f"<style>\n{_STYLE}</style>", "</head>",
+           html_title(_e(plain_text(page.title))), f"<style>\n{_STYLE}</style>", "</head>",
            "<body>", f"<h1>{_inline_code(page.title)}</h1>",
            f'<p class="verdict {"ok" if page.ok else "bad"}" id="verdict">'
            f"{_inline_code(page.verdict)}</p>"]
@@ -301,45 +308,32 @@ def page_html(page: Page) -> str:
     return "\n".join(out) + "\n"
 
 
-def _md(text: str) -> str:
-    """Text for Markdown, inert: no HTML tag or comment can open (``<`` outside the code
-    spans becomes ``&lt;``; inside a code span it is shown as typed), and no new line."""
-    text = " ".join(text.splitlines()) if "\n" in text or "\r" in text else text
-    parts = text.split("`")
-    if len(parts) % 2 == 0:          # an unpaired backtick: no code spans
-        return text.replace("<", "&lt;")
-    return "`".join(p if i % 2 else p.replace("<", "&lt;") for i, p in enumerate(parts))
-
-
-def _md_cell(text: str) -> str:
-    return _md(text).replace("|", "\\|")
-
-
 def page_markdown(page: Page, level: int = MARKDOWN_LEVEL) -> str:
     """The page as GitHub-flavoured Markdown, without its images (headings from ``level``)."""
     h = "#" * level
-    out = [markdown_heading(_md(page.title), level), "",
-           f"{'✅' if page.ok else '❌'} {_md(page.verdict)}", ""]
+    title = markdown_text(page.title)
+    out = [markdown_heading(title[:-1] + "\\#" if title.endswith("#") else title, level), "",
+           f"{'✅' if page.ok else '❌'} {markdown_text(page.verdict)}", ""]
     for s in page.sections:
         if not s.markdown:
             continue
-        out += [f"{h}# {_md(s.title)}", ""]
+        out += [f"{h}# {markdown_heading_text(s.title)}", ""]
         for p in s.paragraphs:
-            out += [_md(p), ""]
+            out += [markdown_text(p, block=True), ""]
         if s.items:
-            out += [f"- {_md(i)}" for i in s.items] + [""]
+            out += [f"- {markdown_text(i, block=True)}" for i in s.items] + [""]
         for t in s.tables:
             if t.caption:
-                out += [f"*{_md(t.caption)}*", ""]
-            out.append("| " + " | ".join(_md_cell(hd) for _, hd in t.columns) + " |")
+                out += [f"*{markdown_text(t.caption)}*", ""]
+            out.append("| " + " | ".join(markdown_cell(literal(hd)) for _, hd in t.columns) + " |")
             out.append("|" + "".join("---:|" if k in t.numeric else "---|"
                                      for k, _ in t.columns))
             for row in t.rows:
-                out.append("| " + " | ".join(_md_cell(c.text) for c in row) + " |")
+                out.append("| " + " | ".join(markdown_cell(c.text) for c in row) + " |")
             out.append("")
         if s.images:
-            out += ["Plots (in the HTML report): " + ", ".join(f"`{i.name}`" for i in s.images),
+            out += ["Plots (in the HTML report): " + ", ".join(code(i.name) for i in s.images),
                     ""]
     if page.footer:
-        out += [_md(page.footer), ""]
+        out += [markdown_text(page.footer), ""]
     return "\n".join(out).rstrip("\n") + "\n"

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from ..report_head import markdown_heading, report_title
 from .check_pages import check_page
 from .check_report import FileCheck, headline
-from .page import page_markdown
+from .page import code, literal, markdown_cell, markdown_text, page_markdown
 
 __all__ = ["VehicleResult", "tables_markdown"]
 
@@ -62,10 +62,11 @@ def tables_markdown(results: Sequence[VehicleResult], update: bool, update_all: 
             else:
                 first = headline(r.vehicle, r.checks, _update(r))
                 what = "❌ " + (first[0].split(": ", 1)[1] if first else "fails")
-            lines.append(f"| `{r.vehicle}` | `{r.tables}` | {what.replace('|', '/')} |")
+            lines.append(f"| {markdown_cell(code(r.vehicle))} | {markdown_cell(code(r.tables))} "
+                         f"| {markdown_cell(literal(what))} |")
         lines.append("")
     if bad and not update:
-        lines += [f"Update them all with `{update_all}`, or one with "
+        lines += [f"Update them all with {markdown_text(code(update_all))}, or one with "
                   "`tiltgain check VEHICLE --against TABLES/NAME --update`; review and commit "
                   "the tables.", ""]
         for r in bad:
