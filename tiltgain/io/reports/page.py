@@ -1,7 +1,8 @@
 """A report as a document, and its two renderings: one self-contained HTML page and Markdown.
 
 The builders of :mod:`.design_report` turn what a command wrote (schedule.json, compare.json,
-the PNGs) into a :class:`Page`: sections of paragraphs, lists, tables and images. Two
+the PNGs) into a :class:`Page`: sections of paragraphs, lists, tables and images (no HTML id
+twice: a table has its id, a section ``section-`` and its id, :func:`html_ids`). Two
 renderers draw any page:
 
 * :func:`page_html`: one HTML file that needs nothing else. The plots are inline (``data:``
@@ -29,9 +30,19 @@ from ..report_head import (
     is_report_title,
     markdown_heading,
 )
+from .page_text import (
+    code,
+    literal,
+    markdown_cell,
+    markdown_heading_text,
+    markdown_text,
+    plain_text,
+    spans,
+)
 
 __all__ = ["Cell", "Table", "Image", "Section", "Page", "page_html", "page_markdown",
-           "SORT_SCRIPT"]
+           "SORT_SCRIPT", "SECTION_ID_START", "section_html_id", "html_ids", "code",
+           "literal", "spans", "plain_text", "markdown_text", "markdown_cell"]
 
 
 def _need_text(text: object, what: str) -> None:
@@ -132,6 +143,30 @@ class Page:
         if not is_report_title(self.title):
             raise ValueError("a report's title is built with report_title(), got "
                              f"{self.title[:40]!r}")   # a programming error, not an input's
+        ids = html_ids(self)
+        repeated = sorted({i for i in ids if ids.count(i) > 1})
+        if repeated:                                   # a programming error too
+            raise ValueError(f"a page's HTML ids must differ, repeated: {repeated}")
+
+
+SECTION_ID_START = "section-"
+"""How the HTML id of a section begins (``section-schedule``): the id of its table
+(``schedule``, the data's name) stays the table's, and no id of a page is given twice."""
+
+
+def section_html_id(section: Section) -> str:
+    """The HTML id of a section (the target of the page's contents links)."""
+    return SECTION_ID_START + section.id
+
+
+def html_ids(page: Page) -> list[str]:
+    """Every id of the page's HTML, in order: the verdict's, then per section its own
+    (:func:`section_html_id`) and its tables'."""
+    out = ["verdict"]
+    for s in page.sections:
+        out.append(section_html_id(s))
+        out += [t.id for t in s.tables]
+    return out
 
 
 SORT_SCRIPT = """\
@@ -202,11 +237,8 @@ def _e(text: str) -> str:
 
 
 def _inline_code(text: str) -> str:
-    """Markdown-style ``code`` spans of a paragraph as <code>, the rest escaped."""
-    parts = text.split("`")
-    if len(parts) % 2 == 0:          # an unpaired backtick: no code spans
-        return _e(text)
-    return "".join(f"<code>{_e(p)}</code>" if i % 2 else _e(p) for i, p in enumerate(parts))
+    """A page's text as HTML: its code spans as <code>, the rest escaped."""
+    return "".join(f"<code>{_e(p)}</code>" if is_code else _e(p) for is_code, p in spans(text))
 
 
 def _table_html(t: Table) -> list[str]:
@@ -246,15 +278,16 @@ def page_html(page: Page) -> str:
     out = [HTML_START, '<html lang="en">', "<head>", '<meta charset="utf-8">',
            f'<meta http-equiv="Content-Security-Policy" content="{_CSP}">',
            '<meta name="viewport" content="width=device-width, initial-scale=1">',
-           html_title(_e(page.title)), f"<style>\n{_STYLE}</style>", "</head>",
+           html_title(_e(plain_text(page.title))), f"<style>\n{_STYLE}</style>", "</head>",
            "<body>", f"<h1>{_inline_code(page.title)}</h1>",
            f'<p class="verdict {"ok" if page.ok else "bad"}" id="verdict">'
            f"{_inline_code(page.verdict)}</p>"]
     if len(page.sections) > 1:
-        out.append("<nav><ul>" + "".join(f'<li><a href="#{_e(s.id)}">{_e(s.title)}</a></li>'
+        out.append("<nav><ul>" + "".join(f'<li><a href="#{_e(section_html_id(s))}">'
+                                         f"{_e(s.title)}</a></li>"
                                          for s in page.sections) + "</ul></nav>")
     for s in page.sections:
-        out.append(f'<section id="{_e(s.id)}">')
+        out.append(f'<section id="{_e(section_html_id(s))}">')
         out.append(f"<h2>{_e(s.title)}</h2>")
         out += [f"<p>{_inline_code(p)}</p>" for p in s.paragraphs]
         if s.items:
@@ -275,45 +308,32 @@ def page_html(page: Page) -> str:
     return "\n".join(out) + "\n"
 
 
-def _md(text: str) -> str:
-    """Text for Markdown, inert: no HTML tag or comment can open (``<`` outside the code
-    spans becomes ``&lt;``; inside a code span it is shown as typed), and no new line."""
-    text = " ".join(text.splitlines()) if "\n" in text or "\r" in text else text
-    parts = text.split("`")
-    if len(parts) % 2 == 0:          # an unpaired backtick: no code spans
-        return text.replace("<", "&lt;")
-    return "`".join(p if i % 2 else p.replace("<", "&lt;") for i, p in enumerate(parts))
-
-
-def _md_cell(text: str) -> str:
-    return _md(text).replace("|", "\\|")
-
-
 def page_markdown(page: Page, level: int = MARKDOWN_LEVEL) -> str:
     """The page as GitHub-flavoured Markdown, without its images (headings from ``level``)."""
     h = "#" * level
-    out = [markdown_heading(_md(page.title), level), "",
-           f"{'✅' if page.ok else '❌'} {_md(page.verdict)}", ""]
+    title = markdown_text(page.title)
+    out = [markdown_heading(title[:-1] + "\\#" if title.endswith("#") else title, level), "",
+           f"{'✅' if page.ok else '❌'} {markdown_text(page.verdict)}", ""]
     for s in page.sections:
         if not s.markdown:
             continue
-        out += [f"{h}# {_md(s.title)}", ""]
+        out += [f"{h}# {markdown_heading_text(s.title)}", ""]
         for p in s.paragraphs:
-            out += [_md(p), ""]
+            out += [markdown_text(p, block=True), ""]
         if s.items:
-            out += [f"- {_md(i)}" for i in s.items] + [""]
+            out += [f"- {markdown_text(i, block=True)}" for i in s.items] + [""]
         for t in s.tables:
             if t.caption:
-                out += [f"*{_md(t.caption)}*", ""]
-            out.append("| " + " | ".join(_md_cell(hd) for _, hd in t.columns) + " |")
+                out += [f"*{markdown_text(t.caption)}*", ""]
+            out.append("| " + " | ".join(markdown_cell(literal(hd)) for _, hd in t.columns) + " |")
             out.append("|" + "".join("---:|" if k in t.numeric else "---|"
                                      for k, _ in t.columns))
             for row in t.rows:
-                out.append("| " + " | ".join(_md_cell(c.text) for c in row) + " |")
+                out.append("| " + " | ".join(markdown_cell(c.text) for c in row) + " |")
             out.append("")
         if s.images:
-            out += ["Plots (in the HTML report): " + ", ".join(f"`{i.name}`" for i in s.images),
+            out += ["Plots (in the HTML report): " + ", ".join(code(i.name) for i in s.images),
                     ""]
     if page.footer:
-        out += [_md(page.footer), ""]
+        out += [markdown_text(page.footer), ""]
     return "\n".join(out).rstrip("\n") + "\n"
