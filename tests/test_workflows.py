@@ -164,18 +164,18 @@ def test_write_sweep_checks_its_settings_as_the_command_line_does(tmp_path):
 
 
 def test_the_api_checks_gains_formats_and_study_sizes(tmp_path):
-    """What the command line refuses, the functions refuse too, naming the option: a negative
-    gain (write_simulation, write_bode), an unknown Bode format, zero jobs or a negative chunk
-    size; nothing is written."""
+    """What the command line refuses, the functions refuse too: a negative gain
+    (write_simulation, write_bode, naming their parameter ``gains``), an unknown Bode format,
+    zero jobs or a negative chunk size (naming the option); nothing is written."""
     from tiltgain.workflows.bode import write_bode
     from tiltgain.workflows.simulate import write_simulation
     from tiltgain.workflows.study import write_study
 
     step = ROOT / "configs" / "manoeuvres" / "step-ayd.yaml"
     calls = [(lambda: write_simulation(CLEVER, step, 8.0, tmp_path / "o", gains=[-1.0],
-                                       plots=False), "--gain"),
+                                       plots=False), "^gains: "),
              (lambda: write_bode(CLEVER, 8.0, tmp_path / "o", gains=[-1.0], plots=False),
-              "--gain"),
+              "^gains: "),
              (lambda: write_bode(CLEVER, 8.0, tmp_path / "o", formats=("xls",), plots=False),
               "--format"),
              (lambda: write_study(ROOT / "configs" / "studies" / "clever-spread.yaml",

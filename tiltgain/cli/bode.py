@@ -66,6 +66,7 @@ def command(
     quiet: QuietOpt = False,
 ) -> None:
     """Write Bode data and plot at one speed."""
+    from ..workflows.arguments import check_gains
     from ..workflows.bode import BODE_FORMATS, write_bode
 
     given = overrides(set_, freq_range=freq_range, steer_demand=steer_demand,
@@ -73,6 +74,7 @@ def command(
                       points_per_decade=points_per_decade, actuator=actuator)
     chosen = parse_formats(formats, BODE_FORMATS) if formats else ["csv"]
     check_speed(speed)
+    check_gains(gain)
     check_out(out)
     with naming_vehicle_file(config, given):
         run = write_bode(config, kmh_to_ms(speed), out, overrides=given, gains=gain,

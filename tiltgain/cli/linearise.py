@@ -60,6 +60,7 @@ def command(
 ) -> None:
     """Linearise the non-linear model and compare it with the design model."""
     from ..io.reports.linearisation import linearise_table
+    from ..workflows.arguments import check_gains
     from ..workflows.linearise import write_linearisation
 
     given = overrides(set_, steer_demand=steer_demand, actuator=actuator)
@@ -76,6 +77,7 @@ def command(
                               f"{text} km/h in the outputs (6 significant digits): give each "
                               "speed once")
         seen[text] = v
+    check_gains(None if gain is None else [gain])
     if not (math.isfinite(step) and 1e-10 <= step <= 1e-2):
         raise ConfigError("--step", "", f"must be in [1e-10, 0.01], got {step:.6g}")
     check_out(out)

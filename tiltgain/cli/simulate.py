@@ -72,10 +72,12 @@ def command(
     set_: SetOpt = None,
 ) -> None:
     """Simulate a manoeuvre."""
+    from ..workflows.arguments import check_gains
     from ..workflows.simulate import write_simulation
 
     given = overrides(set_, steer_demand=steer_demand, actuator=actuator)
     check_speed(speed)
+    check_gains(gain)
     if not (math.isfinite(scale) and 0.01 <= abs(scale) <= 100):
         raise ConfigError("--scale", "", f"must be in [0.01, 100] or [-100, -0.01], got "
                                          f"{scale:.6g}")

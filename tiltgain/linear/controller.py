@@ -31,6 +31,7 @@ from typing import Any, overload
 import numpy as np
 import numpy.typing as npt
 
+from ..argument_rules import steering_gain
 from ..params import VehicleParams, forward_speed
 from .lateral_dynamics import lateral_dynamics
 from .param_set import FloatArray, ParamSet
@@ -228,9 +229,17 @@ def controller_gains(v: VehicleParams, speed: float, K_dtheta: float,
                      law: str | None = None) -> ControllerGains:
     """A fixed steering gain Kδθ [rad/rad] with the demand gains of the law at ``speed`` [m/s]
     (:func:`schedule_demand_gains` at one speed: under the ``coupled`` servo the compensated
-    law's Kδd depends on Kδθ)."""
-    kdd, ktd = schedule_demand_gains(v, [forward_speed(speed)], [K_dtheta], law)
-    return ControllerGains(float(kdd[0]), float(ktd[0]), float(K_dtheta))
+    law's Kδd depends on Kδθ).
+
+    Raises
+    ------
+    ConfigError
+        Naming ``speed`` or ``K_dtheta`` (:func:`tiltgain.params.forward_speed`,
+        :func:`tiltgain.argument_rules.steering_gain`).
+    """
+    u, k = forward_speed(speed), steering_gain(K_dtheta)
+    kdd, ktd = schedule_demand_gains(v, [u], [k], law)
+    return ControllerGains(float(kdd[0]), float(ktd[0]), k)
 
 
 def front_steer(gains: ControllerGains, a_yd: float, theta: float) -> tuple[float, float, float]:

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from ..argument_rules import steering_gain
 from ..params import VehicleParams
 from .controller import ControllerGains, controller_gains, front_steer_per_demand
 from .rational import Rational
@@ -103,9 +104,18 @@ def closed_loop(v: VehicleParams, speed: float, K_dtheta: float, law: str | None
     -------
     control.TransferFunction
         Input ``a_yd`` [m/s²]; outputs ``a_y`` [m/s²] and ``dF_z`` [N].
+
+    Raises
+    ------
+    ConfigError
+        Naming ``speed`` or ``K_dtheta`` (:func:`tiltgain.params.forward_speed`,
+        :func:`tiltgain.argument_rules.steering_gain`).
+    ModelError
+        If a block is unstable at ``speed``.
     """
     import control
 
+    K_dtheta = steering_gain(K_dtheta)
     g = _blocks(v, speed)
     gains = (gains.with_steering_gain(K_dtheta) if gains is not None
              else controller_gains(v, speed, K_dtheta, law))

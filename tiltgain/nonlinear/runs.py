@@ -8,10 +8,14 @@ does it.
 
 from __future__ import annotations
 
+import math
+import numbers
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
+from ..argument_rules import steering_gain, steering_gains
 from ..config import Config
+from ..errors import ConfigError
 from ..linear.controller import ControllerGains, GainTable, controller_gains
 from ..params import forward_speed
 from .manoeuvre import Manoeuvre
@@ -46,10 +50,17 @@ def controller_settings(config: Config, speed: float, gains: Iterable[float] = (
     speed : float
         Forward speed [m/s].
     gains : sequence of float
-        Fixed steering gains Kδθ [rad/rad].
+        Fixed steering gains Kδθ [rad/rad] (one number is one gain).
     schedule : GainTable, optional
+
+    Raises
+    ------
+    ConfigError
+        Naming ``speed`` or ``gains`` (:func:`tiltgain.params.forward_speed`,
+        :func:`tiltgain.argument_rules.steering_gains`).
     """
     speed = forward_speed(speed)
+    gains = steering_gains(gains, "gains")
     out = []
     if schedule is not None:
         scheduled = schedule.at(speed)
@@ -84,8 +95,16 @@ def run_manoeuvre(config: Config, manoeuvre: Manoeuvre, speed: float,
     -------
     list of Trajectory
         One per setting, in order.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``speed``, or ``settings[i]`` and the gain a setting has wrong (its steering
+        gain under :func:`tiltgain.argument_rules.steering_gain`, its demand gains finite).
     """
     speed = forward_speed(speed)
+    for i, setting in enumerate(settings):
+        _check_setting(setting, f"settings[{i}]")
     steering = manoeuvre.input == "steering_wheel"
     runs = []
     for i, setting in enumerate(settings, start=1):
@@ -98,3 +117,17 @@ def run_manoeuvre(config: Config, manoeuvre: Manoeuvre, speed: float,
                              context=f"{config.source} with {manoeuvre.source}",
                              time_limit=time_limit, rest_until=manoeuvre.start()))
     return runs
+
+
+def _check_setting(setting: ControllerSetting, name: str) -> None:
+    """A setting's steering gain under the one rule (:func:`tiltgain.argument_rules.steering_gain`)
+    and its demand gains finite, or a ConfigError naming ``name``."""
+    if not isinstance(setting, ControllerSetting):
+        raise ConfigError(name, "", "must be a ControllerSetting (controller_settings), got "
+                                    f"{type(setting).__name__}")
+    steering_gain(setting.gains.K_dtheta, f"{name}.K_dtheta")
+    for key in ("K_delta_d", "K_theta_d"):
+        value = getattr(setting.gains, key)
+        if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(
+                value):
+            raise ConfigError(f"{name}.{key}", "", f"must be a finite number, got {value!r:.40}")

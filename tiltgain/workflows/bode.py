@@ -59,7 +59,7 @@ def write_bode(config: str | Path, speed: float, out: str | Path, *,
     from ..design.bode import bode_data, default_gains
     from ..io.reports.bode_table import bode_outputs
 
-    check_gains(gains)
+    given_gains = check_gains(gains, "gains")
     formats = (formats,) if isinstance(formats, str) else tuple(formats)  # "csv": one format
     unknown = [f for f in formats if f not in BODE_FORMATS]
     if unknown or not formats:
@@ -67,8 +67,7 @@ def write_bode(config: str | Path, speed: float, out: str | Path, *,
                           f"{','.join(map(str, formats))[:60]!r}")
     cfg = load_config(config, overrides)
     out = check_out(out, reads=cfg.files("CONFIG"))
-    chosen = (tuple(float(k) for k in gains) if gains is not None and len(gains)
-              else tuple(default_gains(cfg, speed)))
+    chosen = given_gains or tuple(default_gains(cfg, speed))
     data = bode_data(cfg, speed, list(chosen))
     files: list[tuple[str, str | bytes]] = []
     if "csv" in formats:

@@ -59,7 +59,7 @@ def write_linearisation(config: str | Path, speeds: Sequence[float], out: str | 
     """Linearise at ``speeds`` [m/s] and write the outputs into ``out`` (replaced whole)."""
     from ..io.reports.linearisation import linearise_outputs
 
-    check_gains(None if gain is None else [gain])
+    check_gains(None if gain is None else [gain], "gain")
     cfg = load_config(config, overrides)
     out = check_out(out, reads=cfg.files("CONFIG"))
     runs = linearise_runs(cfg, speeds, step=step, gain=gain)

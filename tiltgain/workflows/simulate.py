@@ -95,7 +95,7 @@ def write_simulation(config: str | Path, manoeuvre: str | Path, speed: float,
     progress : callable, optional
         Called as ``progress(i, n, "simulating <setting>")`` before each run.
     """
-    check_gains(gains)
+    gains = check_gains(gains, "gains")
     cfg = load_config(config, overrides)
     out = check_out(out, reads=(*cfg.files("CONFIG"), ("MANOEUVRE", manoeuvre),
                                 ("--schedule", schedule)))

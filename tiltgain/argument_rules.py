@@ -1,0 +1,106 @@
+"""The rules of the arguments the entry points take besides the vehicle file, one each:
+a steering gain Kδθ (:func:`steering_gain`, :func:`steering_gains`). A forward speed's is
+:func:`tiltgain.params.forward_speed`.
+
+Each check takes the name its error gives: the command line passes its option (``--gain``),
+a function the name of its parameter (``gains``, ``K_dtheta``)."""
+
+from __future__ import annotations
+
+import dataclasses
+import numbers
+
+from .params import Bound, SweepSettings, between
+
+__all__ = ["STEERING_GAIN", "steering_gain", "steering_gains"]
+
+
+def _k_max_bound() -> Bound:
+    bound: Bound = next(f for f in dataclasses.fields(SweepSettings) if f.name == "k_max"
+                        ).metadata["bound"]
+    return bound
+
+
+STEERING_GAIN = between(_k_max_bound().low, _k_max_bound().high, zero=True)
+"""Steering gains Kδθ a run may be given [rad/rad]: 0 (direct tilt control) or inside the
+range ``sweep.k_max`` may take."""
+
+
+
+
+def _real(x: object) -> float | None:
+    """``x`` as a float when it is one real number (a number, or a numeric array of size 1),
+    else None (a string, a bool, an array of another size, anything else)."""
+    if isinstance(x, bool):
+        return None
+    if isinstance(x, numbers.Real):
+        return float(x)
+    if isinstance(x, (str, bytes)) or not hasattr(x, "__array__"):
+        return None
+    import numpy as np
+
+    a = np.asarray(x)
+    return float(a.reshape(-1)[0]) if a.size == 1 and a.dtype.kind in "iuf" else None
+
+
+def _shown(x: object) -> str:
+    """A value that is not a number, as a message shows it."""
+    return repr(x) if isinstance(x, (str, bytes)) else repr(str(x)[:40])
+
+
+def steering_gain(k: object, name: str = "K_dtheta") -> float:
+    """Steering gain Kδθ [rad/rad], checked against :data:`STEERING_GAIN`: the one rule of
+    every entry point that takes a gain (``--gain``, ``gains=``, ``K_dtheta``).
+
+    Parameters
+    ----------
+    k : float
+        The gain (a number, or an array of one).
+    name : str
+        What the error names (``"--gain"`` on the command line, the argument's name below).
+
+    Raises
+    ------
+    ConfigError
+        Naming ``name`` when ``k`` is not a number, not finite, or neither 0 nor in range.
+    """
+    from .errors import ConfigError
+
+    value = _real(k)
+    if value is None or not STEERING_GAIN.contains(value):
+        got = _shown(k) if value is None else f"{value:.6g}"
+        raise ConfigError(name, "", f"must be {STEERING_GAIN.text} rad/rad, got {got}")
+    return value
+
+
+def steering_gains(gains: object, name: str = "gains", most: int | None = None,
+                   ) -> tuple[float, ...]:
+    """Steering gains Kδθ [rad/rad], each checked by :func:`steering_gain`.
+
+    ``gains`` is a sequence or an array of gains, or one gain; a string is one value (and not
+    a number), never split into its characters. None is no gain.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``name``: a gain that :func:`steering_gain` refuses, or more than ``most``.
+    """
+    from .errors import ConfigError
+
+    if gains is None:
+        return ()
+    if isinstance(gains, (str, bytes)) or _real(gains) is not None and not hasattr(
+            gains, "__len__"):
+        items: list[object] = [gains]
+    elif hasattr(gains, "__array__"):
+        import numpy as np
+
+        items = list(np.asarray(gains).reshape(-1))
+    elif hasattr(gains, "__iter__"):
+        items = list(gains)
+    else:
+        items = [gains]
+    if most is not None and len(items) > most:
+        raise ConfigError(name, "", f"given {len(items)} times; at most {most} gains are "
+                                    "allowed in one run")
+    return tuple(steering_gain(k, name) for k in items)
