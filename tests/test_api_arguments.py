@@ -101,3 +101,77 @@ def test_the_cli_keeps_its_option_name(cli, tmp_path, command, value, shown):
     result = cli(*args)
     assert result.exit_code == 2
     assert result.output.strip().splitlines()[-1] == f"tiltgain: error: --gain: {RULE}{shown}"
+
+
+def _simulate(tmp_path, **kwargs):
+    kwargs = {"gains": [0.4], "plots": False, **kwargs}
+    return lambda: t.write_simulation(CLEVER, STEP, kwargs.pop("speed", 8.0), tmp_path / "o",
+                                      **kwargs)
+
+
+def _compare(tmp_path, **kwargs):
+    return lambda: t.write_model_comparison(CLEVER, kwargs.pop("speed", 8.0), tmp_path / "o",
+                                            plots=False, **kwargs)
+
+
+@pytest.mark.parametrize(("make", "kwargs", "message"), [
+    (_simulate, {"gains": ()},
+     "gains: give the gains: schedule=PATH and/or gains=[K, ...]"),
+    (_simulate, {"scale": 0}, "scale: must be in [0.01, 100] or [-100, -0.01], got 0"),
+    (_simulate, {"scale": math.nan}, "scale: must be in [0.01, 100] or [-100, -0.01], got nan"),
+    (_simulate, {"time_limit": -1}, "time_limit: must be a number of seconds > 0, got -1"),
+    (_simulate, {"time_limit": 0}, "time_limit: must be a number of seconds > 0, got 0"),
+    (_simulate, {"speed": 500 / 3.6},
+     "speed: must be in [0.277778, 111.111] m/s ([1, 400] km/h), got 138.889 m/s"),
+    (_compare, {"f0": 0}, "f0: must be in [0.001, 50] Hz, got 0 Hz"),
+    (_compare, {"f1": 60}, "f1: must be in [0.001, 50] Hz, got 60 Hz"),
+    (_compare, {"length": 1e4}, "length: must be in [0.01, 600] s, got 10000 s"),
+    (_compare, {"scale": 0}, "scale: must be in [0.01, 10], got 0"),
+    (_compare, {"time_limit": -1}, "time_limit: must be a number of seconds > 0, got -1"),
+    (_compare, {"speed": 0.1},
+     "speed: must be in [0.277778, 111.111] m/s ([1, 400] km/h), got 0.1 m/s"),
+])
+def test_workflows_apply_the_rules_of_the_cli(tmp_path, make, kwargs, message):
+    """write_simulation and write_model_comparison refuse what simulate and compare-models
+    refuse, naming their parameter, before anything is read or written (before: a header-only
+    metrics file for no gains, f0 = 0 accepted, a SolverError 'took longer than -1 s', a
+    ValueError for scale 0)."""
+    with pytest.raises(ConfigError) as info:
+        make(tmp_path, **kwargs)()
+    assert str(info.value) == message
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("speed", [500 / 3.6, 0.2, math.nan, "30"])
+def test_write_bode_refuses_a_speed_outside_the_range(tmp_path, speed):
+    """write_bode takes the speeds ``bode --speed`` takes (SPEED_RANGE_KMH), in m/s."""
+    with pytest.raises(ConfigError, match=r"^speed: must be in \[0.277778, 111.111\] m/s "):
+        t.write_bode(CLEVER, speed, tmp_path / "o", gains=[0.4], plots=False)
+    assert not (tmp_path / "o").exists()
+
+
+def test_the_ends_of_the_speed_range_are_taken_by_the_cli_and_the_api():
+    """1 and 400 km/h pass both spellings of the rule (the CLI's km/h converted to m/s stays
+    inside the m/s range)."""
+    from tiltgain.workflows.arguments import check_speed
+
+    for kmh in (1.0, 400.0, 399.99999999999994, 1.0000000000000002):
+        assert check_speed(t.kmh_to_ms(kmh), "speed") == check_speed(kmh, "--speed", kmh=True)
+
+
+@pytest.mark.parametrize(("args", "line"), [
+    (["simulate", CLEVER, STEP, "--speed", "30"],
+     "--gain: give the gains: --schedule schedule.csv and/or --gain K"),
+    (["simulate", CLEVER, STEP, "--speed", "30", "--gain", "0", "--scale", "0"],
+     "--scale: must be in [0.01, 100] or [-100, -0.01], got 0"),
+    (["compare-models", CLEVER, "--speed", "30", "--f0", "0"],
+     "--f0: must be in [0.001, 50] Hz, got 0 Hz"),
+    (["compare-models", CLEVER, "--speed", "30", "--scale", "20"],
+     "--scale: must be in [0.01, 10], got 20"),
+    (["bode", CLEVER, "--speed", "500"], "--speed: must be in [1, 400] km/h, got 500"),
+])
+def test_the_cli_keeps_its_messages(cli, tmp_path, args, line):
+    """The command line's messages name its options, exit 2, as before the rules moved."""
+    result = cli(*args, "--out", tmp_path / "o", "--no-plots")
+    assert result.exit_code == 2
+    assert result.output.strip().splitlines()[-1] == f"tiltgain: error: {line}"

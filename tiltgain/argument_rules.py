@@ -12,7 +12,7 @@ import numbers
 
 from .params import Bound, SweepSettings, between
 
-__all__ = ["STEERING_GAIN", "steering_gain", "steering_gains"]
+__all__ = ["STEERING_GAIN", "one_number", "steering_gain", "steering_gains"]
 
 
 def _k_max_bound() -> Bound:
@@ -46,6 +46,18 @@ def _real(x: object) -> float | None:
 def _shown(x: object) -> str:
     """A value that is not a number, as a message shows it."""
     return repr(x) if isinstance(x, (str, bytes)) else repr(str(x)[:40])
+
+
+def one_number(x: object, name: str, rule: str) -> float:
+    """``x`` as a float when it is one real number (a number, or an array of one), which may
+    be NaN or inf; else a ConfigError naming ``name`` that states ``rule`` (e.g. ``"must be in
+    [0.01, 10]"``) and the value."""
+    from .errors import ConfigError
+
+    value = _real(x)
+    if value is None:
+        raise ConfigError(name, "", f"{rule}, got {_shown(x)}")
+    return value
 
 
 def steering_gain(k: object, name: str = "K_dtheta") -> float:

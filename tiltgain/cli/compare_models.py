@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from ..errors import ConfigError
 from ..units import kmh_to_ms
 from .options import (
     ActuatorOpt,
@@ -58,20 +56,13 @@ def command(
     set_: SetOpt = None,
 ) -> None:
     """Compare the linear and non-linear models."""
-    from ..io.inputs.manoeuvre_file import DURATION_RANGE, FREQUENCY_RANGE
+    from ..workflows.arguments import check_chirps
     from ..workflows.compare_models import write_model_comparison
     from .progress import Progress
 
     given = overrides(set_, steer_demand=steer_demand, actuator=actuator)
     check_speed(speed)
-    for name, value, bound, unit in (("--f0", f0, FREQUENCY_RANGE, "Hz"),
-                                     ("--f1", f1, FREQUENCY_RANGE, "Hz"),
-                                     ("--length", length, DURATION_RANGE, "s")):
-        problem = bound.violation(value, unit)
-        if problem:
-            raise ConfigError(name, "", problem)
-    if not (math.isfinite(scale) and 0.01 <= scale <= 10):
-        raise ConfigError("--scale", "", f"must be in [0.01, 10], got {scale:.6g}")
+    check_chirps(f0, f1, length, scale)
     check_out(out)
     with naming_vehicle_file(config, given), Progress(False if quiet else None) as progress:
         run = write_model_comparison(config, kmh_to_ms(speed), out, overrides=given, f0=f0,

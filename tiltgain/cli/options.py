@@ -203,14 +203,11 @@ def parse_formats(values: Optional[list[str]], known: tuple[str, ...]) -> list[s
 
 
 def check_speed(speed: float, option: str = "--speed") -> None:
-    """A speed option [km/h] inside the plausible range, or exit 2 naming the option."""
-    import math
+    """A speed option [km/h] inside the plausible range, or exit 2 naming the option
+    (:func:`tiltgain.workflows.arguments.check_speed`, the rule the workflows apply)."""
+    from ..workflows.arguments import check_speed as check
 
-    from ..params import SPEED_RANGE_KMH
-
-    lo, hi = SPEED_RANGE_KMH
-    if not (math.isfinite(speed) and lo <= speed <= hi):
-        raise ConfigError(option, "", f"must be in [{lo:g}, {hi:g}] km/h, got {speed:.6g}")
+    check(speed, option, kmh=True)
 
 
 def check_out(out: Path) -> Path:

@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Annotated, Optional
 
 import typer
 
-from ..errors import ConfigError
 from ..units import kmh_to_ms
 from .exit_codes import ExitCode
 from .options import (
@@ -72,18 +70,13 @@ def command(
     set_: SetOpt = None,
 ) -> None:
     """Simulate a manoeuvre."""
-    from ..workflows.arguments import check_gains
+    from ..workflows.arguments import check_gains, check_gains_given, check_simulation_scale
     from ..workflows.simulate import write_simulation
 
     given = overrides(set_, steer_demand=steer_demand, actuator=actuator)
     check_speed(speed)
-    check_gains(gain)
-    if not (math.isfinite(scale) and 0.01 <= abs(scale) <= 100):
-        raise ConfigError("--scale", "", f"must be in [0.01, 100] or [-100, -0.01], got "
-                                         f"{scale:.6g}")
-    if schedule is None and not gain:
-        raise ConfigError("--gain", "", "give the gains: --schedule schedule.csv and/or "
-                                        "--gain K")
+    check_simulation_scale(scale)
+    check_gains_given(check_gains(gain), schedule)
     check_out(out)
     from .progress import Progress
 

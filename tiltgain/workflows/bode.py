@@ -13,7 +13,7 @@ from ..errors import ConfigError
 from ..io.inputs.vehicle_file import load_config
 from ..io.staging import check_out, staged_output, write_text
 from ..units import ms_to_kmh
-from .arguments import check_gains
+from .arguments import check_gains, check_speed
 
 __all__ = ["BodeRun", "write_bode", "BODE_FORMATS"]
 
@@ -59,6 +59,7 @@ def write_bode(config: str | Path, speed: float, out: str | Path, *,
     from ..design.bode import bode_data, default_gains
     from ..io.reports.bode_table import bode_outputs
 
+    speed = check_speed(speed, "speed")
     given_gains = check_gains(gains, "gains")
     formats = (formats,) if isinstance(formats, str) else tuple(formats)  # "csv": one format
     unknown = [f for f in formats if f not in BODE_FORMATS]

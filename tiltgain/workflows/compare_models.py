@@ -18,6 +18,7 @@ from ..io.inputs.vehicle_file import load_config
 from ..io.staging import check_out, staged_output, write_text
 from ..nonlinear.compare import ChirpComparison, ModelComparison
 from ..units import deg_to_rad
+from .arguments import check_chirps, check_speed, check_time_limit
 from .progress import ProgressCallback
 
 if TYPE_CHECKING:
@@ -74,6 +75,9 @@ def write_model_comparison(config: str | Path, speed: float, out: str | Path, *,
     progress : callable, optional
         Called as ``progress(i, 3, "<name> chirp, both models")`` before each chirp.
     """
+    speed = check_speed(speed, "speed")
+    check_chirps(f0, f1, length, scale, ("f0", "f1", "length", "scale"))
+    check_time_limit(time_limit, "time_limit")
     cfg = load_config(config, overrides)
     out = check_out(out, reads=cfg.files("CONFIG"))
     plotter = None

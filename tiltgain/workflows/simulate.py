@@ -21,7 +21,13 @@ from ..nonlinear.manoeuvre import Manoeuvre
 from ..nonlinear.metrics import Metrics
 from ..nonlinear.trajectory import Trajectory
 from ..units import ms_to_kmh
-from .arguments import check_gains
+from .arguments import (
+    check_gains,
+    check_gains_given,
+    check_simulation_scale,
+    check_speed,
+    check_time_limit,
+)
 from .progress import ProgressCallback
 
 if TYPE_CHECKING:
@@ -95,7 +101,11 @@ def write_simulation(config: str | Path, manoeuvre: str | Path, speed: float,
     progress : callable, optional
         Called as ``progress(i, n, "simulating <setting>")`` before each run.
     """
+    speed = check_speed(speed, "speed")
     gains = check_gains(gains, "gains")
+    check_gains_given(gains, schedule, ("gains", "schedule=PATH and/or gains=[K, ...]"))
+    check_simulation_scale(scale, "scale")
+    check_time_limit(time_limit, "time_limit")
     cfg = load_config(config, overrides)
     out = check_out(out, reads=(*cfg.files("CONFIG"), ("MANOEUVRE", manoeuvre),
                                 ("--schedule", schedule)))
