@@ -1,6 +1,8 @@
 """The Python API applies the rules of the command line inside its typed functions, raising
 ConfigError (the documented family) that names the argument: steering gains (one rule,
-:func:`tiltgain.argument_rules.steering_gain`, that ``--gain`` shares)."""
+:func:`tiltgain.argument_rules.steering_gain`, that ``--gain`` shares), the workflows'
+arguments (:mod:`tiltgain.workflows.arguments`, shared with the options), one speed as a
+number or an array of one, frequency grids."""
 
 from __future__ import annotations
 
@@ -175,3 +177,68 @@ def test_the_cli_keeps_its_messages(cli, tmp_path, args, line):
     result = cli(*args, "--out", tmp_path / "o", "--no-plots")
     assert result.exit_code == 2
     assert result.output.strip().splitlines()[-1] == f"tiltgain: error: {line}"
+
+
+ONE_SPEED = "must be one forward speed [m/s] (a number or an array of one), got an array of "
+
+
+def _one_speed_calls(cfg, speed):
+    v, f = cfg.vehicle, np.logspace(-1, 1, 5)
+    man = t.load_manoeuvre(STEP)
+    return {"plant": lambda: t.plant(v, speed),
+            "closed_loop": lambda: t.closed_loop(v, speed, 0.4),
+            "vehicle_response": lambda: t.vehicle_response(v, speed, f),
+            "vehicle_blocks": lambda: t.vehicle_blocks(v, speed),
+            "controller_gains": lambda: t.controller_gains(v, speed, 0.4),
+            "controller_settings": lambda: t.controller_settings(cfg, speed, gains=[0.4]),
+            "run_manoeuvre": lambda: t.run_manoeuvre(cfg, man, speed, []),
+            "bode_data": lambda: t.bode_data(cfg, speed, [0.4], freq_hz=f)}
+
+
+@pytest.mark.parametrize("speed", [np.array([8.0]), [8.0], np.array([[8.0]])])
+def test_a_speed_may_be_an_array_of_one(clever, speed):
+    """Every function documented for one speed takes an array of one as that speed and gives
+    what the number gives (before: a TypeError from python-control or numpy)."""
+    one, number = _one_speed_calls(clever, speed), _one_speed_calls(clever, 8.0)
+    f = np.logspace(-1, 1, 5)
+    assert np.array_equal(t.vehicle_response(clever.vehicle, speed, f).ay(0.4),
+                          t.vehicle_response(clever.vehicle, 8.0, f).ay(0.4))
+    assert one["controller_gains"]() == number["controller_gains"]()
+    assert np.array_equal(np.asarray(one["bode_data"]().ay), np.asarray(number["bode_data"]().ay))
+    for name in ("plant", "closed_loop", "vehicle_blocks", "controller_settings",
+                 "run_manoeuvre"):
+        one[name]()
+
+
+@pytest.mark.parametrize(("speed", "size"), [(np.array([8.0, 9.0]), 2), ([], 0),
+                                             (np.ones((2, 2)), 4)])
+def test_a_larger_array_is_refused_naming_the_speed(clever, speed, size):
+    """More (or no) speeds than one: a ConfigError naming ``speed``, from each function."""
+    for name, call in _one_speed_calls(clever, speed).items():
+        with pytest.raises(ConfigError) as info:
+            call()
+        assert str(info.value) == f"speed: {ONE_SPEED}{size}", name
+
+
+def test_write_simulation_takes_a_speed_of_one(tmp_path):
+    """The workflows take an array of one as a speed too (before: 'only 0-dimensional arrays
+    can be converted')."""
+    run = t.write_simulation(CLEVER, STEP, np.array([8.0]), tmp_path / "o", gains=[0.4],
+                             plots=False)
+    assert run.speed == 8.0
+
+
+@pytest.mark.parametrize(("freq", "got"), [
+    (np.array([]), "none"), ([0.1, -1.0], "-1 (frequency 2 of 2)"),
+    ([0.0], "0 (frequency 1 of 1)"), ([1.0, math.nan], "nan (frequency 2 of 2)"),
+    ([math.inf], "inf (frequency 1 of 1)"), ("1 Hz", "'1 Hz'")])
+def test_frequencies_are_refused_naming_freq_hz(clever, freq, got):
+    """vehicle_response and bode_data refuse an empty grid, a frequency <= 0 or not finite,
+    naming ``freq_hz`` (before: 'need at least one array to stack', negative frequencies
+    accepted, a ModelError blaming the lateral values for NaN)."""
+    for call in (lambda: t.vehicle_response(clever.vehicle, 8.0, freq),
+                 lambda: t.bode_data(clever, 8.0, [0.4], freq_hz=freq)):
+        with pytest.raises(ConfigError) as info:
+            call()
+        assert str(info.value) == ("freq_hz: must be frequencies [Hz], each a finite number "
+                                   f"> 0, got {got}")

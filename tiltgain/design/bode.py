@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from ..argument_rules import one_speed, steering_gains
 from ..config import Config
 from ..errors import ModelError
 from ..linear.closed_loop import vehicle_response
@@ -100,8 +101,8 @@ def bode_data(config: Config, speed: float, gains: Iterable[float],
     law = law or config.vehicle.controller.steer_demand
     if freq_hz is None:
         freq_hz = frequency_grid(s.plot_band, s.points_per_decade)
+    speed, gains = one_speed(speed), steering_gains(gains, "gains")
     response = vehicle_response(config.vehicle, speed, freq_hz, law)
-    gains = tuple(float(k) for k in gains)
     blocks = model_blocks(config.vehicle, np.array([float(speed)]))
     for k in gains:   # a closed loop whose steering loop is unstable has no response to draw
         check_steering_loop(blocks, [k], "give a smaller --gain")

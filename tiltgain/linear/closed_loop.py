@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from ..argument_rules import frequencies, one_speed
 from ..params import VehicleParams, forward_speed
 from .controller import (
     ControllerGains,
@@ -87,7 +88,7 @@ def closed_loop_response(params: ParamSet, speeds: npt.ArrayLike, freq_hz: npt.A
         Also compute ΔFz/ayd.
     """
     V = np.asarray(forward_speed(speeds), dtype=float).reshape(-1)
-    ol = open_loop(model_blocks(params, V), freq_hz, with_dfz)
+    ol = open_loop(model_blocks(params, V), frequencies(freq_hz), with_dfz)
     shape = (params.size, V.size)
     with np.errstate(all="ignore"):
         if demand_gains is None:
@@ -184,14 +185,17 @@ def vehicle_response(v: VehicleParams, speed: float, freq_hz: npt.ArrayLike,
     ----------
     v : VehicleParams
     speed : float
-        Forward speed V [m/s].
+        Forward speed V [m/s] (a number or an array of one).
     freq_hz : array_like
-        Frequencies [Hz].
+        Frequencies [Hz]: at least one, each finite and > 0.
     law : {"kinematic", "compensated"}, optional
         Steer demand law; defaults to the vehicle file's.
 
     Raises
     ------
+    ConfigError
+        Naming ``speed`` or ``freq_hz`` (:func:`tiltgain.argument_rules.one_speed`,
+        :func:`tiltgain.argument_rules.frequencies`).
     ModelError
         If a block is unstable or a response not finite (naming the speed and the block).
     """
@@ -204,8 +208,9 @@ def vehicle_responses(v: VehicleParams, speed: float, freq_hz: npt.ArrayLike,
 
     ``laws``: each ``"kinematic"``, ``"compensated"`` or None (the vehicle file's law).
     """
-    blocks = model_blocks(v, float(speed))
-    ol = open_loop(blocks, freq_hz)
+    speed = one_speed(speed)
+    blocks = model_blocks(v, speed)
+    ol = open_loop(blocks, frequencies(freq_hz))
     check_open_loop(ol)
     out = []
     for law in laws:

@@ -31,7 +31,7 @@ from typing import Any, overload
 import numpy as np
 import numpy.typing as npt
 
-from ..argument_rules import steering_gain
+from ..argument_rules import one_speed, steering_gain
 from ..params import VehicleParams, forward_speed
 from .lateral_dynamics import lateral_dynamics
 from .param_set import FloatArray, ParamSet
@@ -234,10 +234,10 @@ def controller_gains(v: VehicleParams, speed: float, K_dtheta: float,
     Raises
     ------
     ConfigError
-        Naming ``speed`` or ``K_dtheta`` (:func:`tiltgain.params.forward_speed`,
+        Naming ``speed`` or ``K_dtheta`` (:func:`tiltgain.argument_rules.one_speed`,
         :func:`tiltgain.argument_rules.steering_gain`).
     """
-    u, k = forward_speed(speed), steering_gain(K_dtheta)
+    u, k = one_speed(speed), steering_gain(K_dtheta)
     kdd, ktd = schedule_demand_gains(v, [u], [k], law)
     return ControllerGains(float(kdd[0]), float(ktd[0]), k)
 

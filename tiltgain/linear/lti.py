@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ..argument_rules import steering_gain
+from ..argument_rules import one_speed, steering_gain
 from ..params import VehicleParams
 from .controller import ControllerGains, controller_gains, front_steer_per_demand
 from .rational import Rational
@@ -72,12 +72,15 @@ def plant(v: VehicleParams, speed: float) -> Any:
 
     Raises
     ------
+    ConfigError
+        Naming ``speed``: not one finite number > 0 (a number or an array of one,
+        :func:`tiltgain.argument_rules.one_speed`).
     ModelError
         If a block is unstable at ``speed``.
     """
     import control
 
-    (p11, p12), (p21, p22) = _plant(_blocks(v, speed))
+    (p11, p12), (p21, p22) = _plant(_blocks(v, one_speed(speed)))
     return control.combine_tf([[p11, p12], [p21, p22]], inputs=["delta_f", "theta_d"],
                               outputs=["a_y", "dF_z"])
 
@@ -108,14 +111,14 @@ def closed_loop(v: VehicleParams, speed: float, K_dtheta: float, law: str | None
     Raises
     ------
     ConfigError
-        Naming ``speed`` or ``K_dtheta`` (:func:`tiltgain.params.forward_speed`,
+        Naming ``speed`` or ``K_dtheta`` (:func:`tiltgain.argument_rules.one_speed`,
         :func:`tiltgain.argument_rules.steering_gain`).
     ModelError
         If a block is unstable at ``speed``.
     """
     import control
 
-    K_dtheta = steering_gain(K_dtheta)
+    speed, K_dtheta = one_speed(speed), steering_gain(K_dtheta)
     g = _blocks(v, speed)
     gains = (gains.with_steering_gain(K_dtheta) if gains is not None
              else controller_gains(v, speed, K_dtheta, law))

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from ..argument_rules import one_speed
 from ..errors import ModelError
 from ..params import VehicleParams, forward_speed
 from ..units import ms_to_kmh
@@ -246,12 +247,12 @@ def vehicle_blocks(v: VehicleParams, speed: float) -> Blocks:
     Raises
     ------
     ConfigError
-        Naming the speed, if it is not a finite number > 0
-        (:func:`tiltgain.params.forward_speed`).
+        Naming the speed, if it is not one finite number > 0 (a number or an array of one:
+        :func:`tiltgain.argument_rules.one_speed`).
     ModelError
         If a block has a pole in the closed right half-plane (see :func:`check_blocks`).
     """
-    blocks = model_blocks(v, forward_speed(speed))
+    blocks = model_blocks(v, one_speed(speed))
     check_blocks(blocks)
     return blocks
 

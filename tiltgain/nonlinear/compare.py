@@ -26,11 +26,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..argument_rules import one_speed
 from ..config import Config
 from ..linear.controller import demand_gains, lateral_acceleration_demand
 from ..linear.tilt_actuator import tilt_time_constant
 from ..linear.time_response import LinearTimeResponse, linear_time_response, padded_length
-from ..params import forward_speed
 from .manoeuvre import ChirpSignal
 from .trajectory import Trajectory
 from .vehicle import open_loop_command, simulate
@@ -240,7 +240,7 @@ def compare_models(config: Config, speed: float, f0: float = 0.1, f1: float = 2.
     -------
     ModelComparison
     """
-    speed = forward_speed(speed)
+    speed = one_speed(speed)
     v = config.vehicle
     rate = v.nonlinear.sample_rate
     t = np.linspace(0.0, length, int(round(length * rate)) + 1)

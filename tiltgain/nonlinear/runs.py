@@ -13,11 +13,10 @@ import numbers
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
-from ..argument_rules import steering_gain, steering_gains
+from ..argument_rules import one_speed, steering_gain, steering_gains
 from ..config import Config
 from ..errors import ConfigError
 from ..linear.controller import ControllerGains, GainTable, controller_gains
-from ..params import forward_speed
 from .manoeuvre import Manoeuvre
 from .trajectory import Trajectory
 from .vehicle import sdtc_command, simulate
@@ -56,10 +55,10 @@ def controller_settings(config: Config, speed: float, gains: Iterable[float] = (
     Raises
     ------
     ConfigError
-        Naming ``speed`` or ``gains`` (:func:`tiltgain.params.forward_speed`,
+        Naming ``speed`` or ``gains`` (:func:`tiltgain.argument_rules.one_speed`,
         :func:`tiltgain.argument_rules.steering_gains`).
     """
-    speed = forward_speed(speed)
+    speed = one_speed(speed)
     gains = steering_gains(gains, "gains")
     out = []
     if schedule is not None:
@@ -102,7 +101,7 @@ def run_manoeuvre(config: Config, manoeuvre: Manoeuvre, speed: float,
         Naming ``speed``, or ``settings[i]`` and the gain a setting has wrong (its steering
         gain under :func:`tiltgain.argument_rules.steering_gain`, its demand gains finite).
     """
-    speed = forward_speed(speed)
+    speed = one_speed(speed)
     for i, setting in enumerate(settings):
         _check_setting(setting, f"settings[{i}]")
     steering = manoeuvre.input == "steering_wheel"

@@ -41,12 +41,13 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..argument_rules import one_speed
 from ..errors import SolverError
 from ..linear.cabin_moment import gravity_tilt_stiffness, tilt_geometry
 from ..linear.controller import ControllerGains
 from ..linear.lateral_dynamics import relaxation_lengths
 from ..linear.suspension import bearing_reaction_mass, rear_cog_above_bearing
-from ..params import VehicleParams, forward_speed
+from ..params import VehicleParams
 from ..units import ms_to_kmh
 from .commands import Command, Demands, open_loop_command, sdtc_command
 from .hydraulics import chambers, null_flow_gain, valve
@@ -100,7 +101,7 @@ class NonlinearVehicle:
 
     def __init__(self, v: VehicleParams, speed: float):
         self.params = v
-        self.speed = forward_speed(speed)
+        self.speed = one_speed(speed)
         lat, cab, sus = v.lateral, v.cabin, v.suspension
         g = v.model.g
         geo = tilt_geometry(v)
