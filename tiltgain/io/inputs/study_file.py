@@ -31,10 +31,11 @@ import re
 from pathlib import Path
 from typing import Any
 
+from ...argument_rules import STEERING_GAIN
 from ...config import Config
 from ...design.sampling import METHODS, Check, Distribution, StudySpec
 from ...errors import ConfigError
-from ...params import SECTIONS, SPEED_RANGE_KMH, SweepSettings
+from ...params import SECTIONS, SPEED_RANGE_KMH
 from ...units import kmh_to_ms
 from .quantities import format_value, parse_quantity
 from .vehicle_file import load_config
@@ -43,8 +44,6 @@ from .yaml_reader import read_yaml, referenced_file, shorten, where_in
 __all__ = ["load_study", "study_files", "MAX_VEHICLES"]
 
 MAX_VEHICLES = 10_000_000
-_GAIN = next(f for f in dataclasses.fields(SweepSettings) if f.name == "k_max").metadata["bound"]
-"""The range a fixed gain of a check may take: 0, or that of ``sweep.k_max`` (as ``--gain``)."""
 KEYS = ("name", "vehicle", "method", "samples", "seed", "grid_points", "parameters", "variants",
         "checks")
 
@@ -249,8 +248,9 @@ def _checks(data: Any, source: str, here: Path) -> tuple[Check, ...]:
         k: float | None = None
         if gain != "schedule":
             k, problem = parse_quantity(gain, "rad/rad", False)
-            if not problem and k is not None and not (k == 0 or _GAIN.contains(k)):
-                problem = (f"must be 0 or {_GAIN.text} rad/rad (the range of sweep.k_max), "
+            if not problem and k is not None and not STEERING_GAIN.contains(k):
+                # the rule of --gain (tiltgain.argument_rules.steering_gain)
+                problem = (f"must be {STEERING_GAIN.text} rad/rad (the range of sweep.k_max), "
                            f"got {format_value(k)} rad/rad")
             if problem or k is None:
                 raise ConfigError(where, f"{key}.gain", problem or "expected a gain in rad/rad "
