@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from ..argument_rules import one_speed, steering_gain
 from ..params import VehicleParams
 from .controller import ControllerGains, controller_gains, front_steer_per_demand
 from .rational import Rational
@@ -71,12 +72,15 @@ def plant(v: VehicleParams, speed: float) -> Any:
 
     Raises
     ------
+    ConfigError
+        Naming ``speed``: not one finite number > 0 (a number or an array of one,
+        :func:`tiltgain.argument_rules.one_speed`).
     ModelError
         If a block is unstable at ``speed``.
     """
     import control
 
-    (p11, p12), (p21, p22) = _plant(_blocks(v, speed))
+    (p11, p12), (p21, p22) = _plant(_blocks(v, one_speed(speed)))
     return control.combine_tf([[p11, p12], [p21, p22]], inputs=["delta_f", "theta_d"],
                               outputs=["a_y", "dF_z"])
 
@@ -103,9 +107,18 @@ def closed_loop(v: VehicleParams, speed: float, K_dtheta: float, law: str | None
     -------
     control.TransferFunction
         Input ``a_yd`` [m/s²]; outputs ``a_y`` [m/s²] and ``dF_z`` [N].
+
+    Raises
+    ------
+    ConfigError
+        Naming ``speed`` or ``K_dtheta`` (:func:`tiltgain.argument_rules.one_speed`,
+        :func:`tiltgain.argument_rules.steering_gain`).
+    ModelError
+        If a block is unstable at ``speed``.
     """
     import control
 
+    speed, K_dtheta = one_speed(speed), steering_gain(K_dtheta)
     g = _blocks(v, speed)
     gains = (gains.with_steering_gain(K_dtheta) if gains is not None
              else controller_gains(v, speed, K_dtheta, law))
