@@ -242,3 +242,25 @@ def test_frequencies_are_refused_naming_freq_hz(clever, freq, got):
             call()
         assert str(info.value) == ("freq_hz: must be frequencies [Hz], each a finite number "
                                    f"> 0, got {got}")
+
+
+@pytest.mark.parametrize("gains", [["0.3", "0.3"], ["0.3", "0.30000001"]])
+@pytest.mark.parametrize("command", ["simulate", "bode"])
+def test_a_gain_given_twice_is_refused_as_linearise_refuses_a_speed(tmp_path, command, gains):
+    """Two gains that are one in the outputs (their labels, bode.csv's gain column) would give
+    rows no reader can tell apart: each gain once, exit 2 naming --gain."""
+    from typer.testing import CliRunner
+
+    from tiltgain.cli import app
+
+    root = Path(__file__).resolve().parents[1]
+    args = [command, str(root / "configs" / "clever.yaml")]
+    if command == "simulate":
+        args.append(str(root / "configs" / "manoeuvres" / "step-ayd.yaml"))
+    args += ["--speed", "30", "--out", str(tmp_path / "o"), "--no-plots"]
+    for k in gains:
+        args += ["--gain", k]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 2, result.output
+    assert "--gain: " in result.output and "give each gain once" in result.output
+    assert not (tmp_path / "o").exists()

@@ -39,9 +39,18 @@ def check_gains(gains: object, option: str = "--gain") -> tuple[float, ...]:
     Raises
     ------
     ConfigError
-        Naming ``option``.
+        Naming ``option``; also for two gains that are one in the outputs (6 significant
+        digits, as their labels and the gain columns write them): each gain once.
     """
-    return steering_gains(gains, option, most=MAX_GAINS)
+    chosen = steering_gains(gains, option, most=MAX_GAINS)
+    seen: dict[str, float] = {}
+    for k in chosen:
+        text = f"{k:g}"
+        if text in seen:
+            raise ConfigError(option, "", f"{seen[text]!r} and {k!r} are both {text} in the "
+                                          "outputs (6 significant digits): give each gain once")
+        seen[text] = k
+    return chosen
 
 
 def check_gains_given(gains: Sequence[float], schedule: str | Path | None,
