@@ -220,6 +220,33 @@ def test_closing_the_worker_ends_both_drawing_processes():
     assert not _alive(first) and not _alive(siblings[0])
 
 
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs Linux's /proc")
+def test_the_drawing_processes_end_when_the_parent_closes_its_pipes():
+    """The children hold only their own ends of the pipes (the fork copied the parent's, and
+    they close them): when the parent closes its ends, both read the end and exit, so no
+    wait of the parent for the first child can hang on a sibling still waiting for a job."""
+    import os
+    import time
+
+    from tiltgain.plots.worker import PlotWorker
+
+    worker = PlotWorker(2)
+    first = worker._process.pid
+    sibling = _forked_by(first)[0]
+    for pid in (first, sibling):
+        ends = [os.readlink(f"/proc/{pid}/fd/{fd}") for fd in os.listdir(f"/proc/{pid}/fd")]
+        assert sum(e.startswith("socket:") for e in ends) == 1, pid   # its own end only
+    for conn in worker._conns:
+        conn.close()
+    worker._process.join(30)
+    assert worker._process.exitcode is not None
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline and _alive(sibling):
+        time.sleep(0.02)
+    assert not _alive(sibling)
+
+
 _KILLED_PARENT = """
 import sys, time
 from tiltgain.plots.worker import PlotWorker

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import os
 import signal
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -66,7 +66,7 @@ def _warm() -> None:
             setattr(artist, hook, original)
 
 
-def _serve_first(conns: list[Any], parent: int) -> None:
+def _serve_first(conns: list[Any], parent: int, parents_ends: Sequence[Any] = ()) -> None:
     """The first child: warm up, fork a sibling for each further pipe of ``conns`` (warm at
     once), serve ``conns[0]``, then wait for the siblings. Ending it (SIGTERM) ends them
     first; it exits when ``parent`` is gone (killed: the pipe's other end may live on in
@@ -77,6 +77,8 @@ def _serve_first(conns: list[Any], parent: int) -> None:
     signal.signal(signal.SIGTERM, signal.SIG_DFL)   # the parent's turns it into Ctrl-C
     if os.getppid() != parent:
         os._exit(1)
+    for mine in parents_ends:   # the fork copied them: closed, a pipe the parent closes ends
+        mine.close()
     error: BaseException | None = None
     try:
         _warm()
@@ -178,7 +180,8 @@ class PlotWorker:
         pipes = [ctx.Pipe() for _ in range(max(1, processes))]
         self._conns = [mine for mine, _ in pipes]
         theirs = [child for _, child in pipes]
-        self._process = ctx.Process(target=_serve_first, args=(theirs, os.getpid()),
+        self._process = ctx.Process(target=_serve_first,
+                                    args=(theirs, os.getpid(), self._conns),
                                     name="tiltgain-plots", daemon=True)
         self._process.start()
         for child in theirs:
