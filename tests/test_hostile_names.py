@@ -162,22 +162,26 @@ def test_the_manoeuvre_file_refuses_an_unprintable_or_long_text(tmp_path, key, t
     out = tmp_path / "sim"
     result = CliRunner().invoke(app, ["simulate", str(CLEVER), str(path), "--speed", "30",
                                       "--gain", "0.3", "--out", str(out), "--no-plots", "-q"])
-    if key == "name" or len(text) > 2000 or len(text) <= 200:
+    breaks = key == "description"          # a description may run over several lines
+    bad = next((c for c in text if not (c.isprintable() or (breaks and c == "\n"))), None)
+    limit = 200 if key == "name" else 2000
+    if bad is not None or len(text) > limit:
         assert result.exit_code == 2, result.output
         line = next(i for i, t in enumerate(path.read_text(encoding="utf-8").splitlines())
                     if t.startswith(f"{key}:")) + 1
-        bad = next((c for c in text if not c.isprintable()), None)
-        limit = 200 if key == "name" else 2000
         got = (f"{len(text)} characters" if bad is None else
                f"a character that is not printable, U+{ord(bad):04X} ({bad!r}), at position "
                f"{text.index(bad) + 1}")
+        banned = ("control characters or invisible format characters" if breaks else
+                  "control characters, line breaks or invisible format characters")
         assert result.output == (
             f"tiltgain: error: {path}:{line}: {key}: must be printable text of at most "
-            f"{limit} characters (no control characters, line breaks or invisible format "
-            f"characters), got {got}\n")
+            f"{limit} characters (no {banned}), got {got}\n")
         assert not out.exists()
-    else:                                         # a description of 201 to 2000 characters
+    else:              # a description of up to 2000 characters, over several lines or not
         assert result.exit_code == 0, result.output
+        metrics = json.loads((out / "metrics.json").read_text(encoding="utf-8"))
+        assert metrics["manoeuvre"]["description"] == text.strip()
 
 
 def test_a_long_printable_description_is_kept_whole(tmp_path):

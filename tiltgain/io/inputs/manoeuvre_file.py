@@ -101,7 +101,8 @@ def _text(source: str, data: Any, key: str, non_empty: bool, limit: int) -> str:
     if not isinstance(raw, str) or (non_empty and not raw.strip()):
         wanted = "a non-empty text" if non_empty else "a text"
         raise ConfigError(where_in(source, data, key), key, f"must be {wanted}, got {shorten(raw)}")
-    return printable_text(raw, where_in(source, data, key), key, limit)
+    return printable_text(raw, where_in(source, data, key), key, limit,
+                          line_breaks=key == "description")
 
 
 def _before_end(source: str, body: Any, key: str, x: float, duration: float) -> None:
