@@ -8,7 +8,7 @@ line can list the choices in its help without loading the parameter model
 from __future__ import annotations
 
 __all__ = ["STEER_DEMAND_LAWS", "TYRE_LAG_READINGS", "ACTUATOR_MODELS", "CRITERIA",
-           "ACTUATOR_LOADS", "REAR_STIFFNESS_SOURCES", "INFEASIBLE_POLICIES"]
+           "ACTUATOR_LOADS", "REAR_STIFFNESS_SOURCES", "INFEASIBLE_POLICIES", "ENGINES"]
 
 STEER_DEMAND_LAWS = ("compensated", "kinematic")
 TYRE_LAG_READINGS = ("both-axles", "front-only", "rear-only")
@@ -17,3 +17,4 @@ CRITERIA = ("no-rise", "monotone", "below-demand")
 ACTUATOR_LOADS = ("cabin", "none")
 REAR_STIFFNESS_SOURCES = ("table-1", "c1")
 INFEASIBLE_POLICIES = ("hold", "least-rise", "fail")
+ENGINES = ("auto", "python", "compiled")

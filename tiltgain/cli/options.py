@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Annotated, Any, Optional
 import typer
 from typer.models import TyperPath
 
-from ..choices import ACTUATOR_MODELS, CRITERIA, INFEASIBLE_POLICIES, STEER_DEMAND_LAWS
+from ..choices import ACTUATOR_MODELS, CRITERIA, ENGINES, INFEASIBLE_POLICIES, STEER_DEMAND_LAWS
 from ..errors import ConfigError, EnvironmentSetupError, ModelError
 
 if TYPE_CHECKING:
@@ -29,7 +29,7 @@ __all__ = ["PATH", "ConfigArg", "ManoeuvreArg", "OutOpt", "QuietOpt", "NoPlotsOp
            "SteerDemandOpt", "CriterionOpt", "BandOpt", "SpeedsOpt", "TolDbOpt", "KMaxOpt",
            "InfeasibleOpt", "RobustInfeasibleOpt", "PointsPerDecadeOpt", "ActuatorOpt",
            "FreqRangeOpt", "SetOpt", "overrides", "naming_vehicle_file", "parse_formats",
-           "check_speed", "check_out", "time_limit"]
+           "check_speed", "check_out", "time_limit", "EngineOpt"]
 
 
 class _PathName(TyperPath):
@@ -59,6 +59,12 @@ OutOpt = Annotated[Path, typer.Option(
                         "run succeeds).", click_type=PATH)]
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing but errors.")]
 NoPlotsOpt = Annotated[bool, typer.Option("--no-plots", help="Skip the PNG plots.")]
+EngineOpt = Annotated[str, typer.Option(
+    "--engine", metavar="|".join(ENGINES),
+    help="Integrator of the non-linear model: 'python', or 'compiled' with numba (pip install "
+         "'tiltgain[fast]'; about 17x faster a run, but its first run in a process loads the "
+         "compiled code, about 0.6 s). Both give the same results, bit for bit. 'auto' "
+         "compiles jobs of 20 runs or more when numba is installed.")]
 ReportPageOpt = Annotated[bool, typer.Option(
     "--report", help="Also write report.html (one self-contained page for a reviewer, plots "
                      "inline) and report.md (its Markdown, for $GITHUB_STEP_SUMMARY) into the "

@@ -13,6 +13,7 @@ from .options import (
     PATH,
     ActuatorOpt,
     ConfigArg,
+    EngineOpt,
     ManoeuvreArg,
     OutOpt,
     QuietOpt,
@@ -68,6 +69,7 @@ def command(
     steer_demand: SteerDemandOpt = None,
     actuator: ActuatorOpt = None,
     set_: SetOpt = None,
+    engine: EngineOpt = "auto",
 ) -> None:
     """Simulate a manoeuvre."""
     from ..workflows.arguments import check_gains, check_gains_given, check_simulation_scale
@@ -84,7 +86,7 @@ def command(
         run = write_simulation(config, manoeuvre, kmh_to_ms(speed), out, overrides=given,
                                gains=gain or (), schedule=schedule, ignore_digest=ignore_digest,
                                scale=scale, plots=not no_plots, time_limit=time_limit(),
-                               progress=progress)
+                               progress=progress, engine=engine)
     note = None if run.table is None else outside_schedule_note(run.table, speed)
     if note:
         typer.echo(f"note: {note}", err=True)

@@ -7,7 +7,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from .options import PATH, NoPlotsOpt, OutOpt, QuietOpt, ReportPageOpt, time_limit
+from .options import PATH, EngineOpt, NoPlotsOpt, OutOpt, QuietOpt, ReportPageOpt, time_limit
 from .progress import Progress
 from .report import study_table
 
@@ -66,6 +66,7 @@ def command(
     no_plots: NoPlotsOpt = False,
     report: ReportPageOpt = False,
     quiet: QuietOpt = False,
+    engine: EngineOpt = "auto",
 ) -> None:
     """Run the study and write its results table."""
     from ..workflows.study import write_study
@@ -74,7 +75,8 @@ def command(
         run = write_study(study, out, jobs=jobs, scheduler=scheduler,
                           scheduler_timeout=scheduler_timeout, chunk_size=chunk_size,
                           cache=cache, use_cache=not no_cache, plots=not no_plots,
-                          progress=progress, report=report, time_limit=time_limit())
+                          progress=progress, report=report, time_limit=time_limit(),
+                          engine=engine)
     for note in run.notes:
         typer.echo(f"note: {note}", err=True)
     if quiet:

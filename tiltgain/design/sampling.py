@@ -158,6 +158,10 @@ class StudySpec:
         Where the spec came from, for messages.
     time_limit : float or None
         Wall-clock limit of each check's integration [s] (not part of the digest).
+    engine : str
+        The integrator of the checks, ``"python"`` or ``"compiled"`` (``"auto"``: as
+        :func:`~tiltgain.nonlinear.engine.choose_engine` decides for each run); not part of
+        the digest: both give the same results.
     """
 
     name: str
@@ -171,6 +175,7 @@ class StudySpec:
     checks: tuple[Check, ...] = ()
     source: str = field(default="", compare=False)
     time_limit: float | None = field(default=None, compare=False)
+    engine: str = field(default="auto", compare=False)
 
     def digest(self) -> str:
         """SHA-256 of everything that decides the samples and their results."""

@@ -39,7 +39,7 @@ from .param_set import FloatArray, ParamSet
 __all__ = ["ControllerGains", "GainTable", "lateral_acceleration_demand", "tilt_demand_gain",
            "steer_demand_gain", "plant_dc", "compensated_per_gain", "demand_gains",
            "schedule_demand_gains", "controller_gains",
-           "front_steer", "front_steer_per_demand"]
+           "front_steer", "steer_law", "front_steer_per_demand"]
 
 
 @dataclass(frozen=True)
@@ -247,8 +247,15 @@ def front_steer(gains: ControllerGains, a_yd: float, theta: float) -> tuple[floa
 
     ``δd = Kδd·ayd``, ``θd = Kθd·ayd`` and ``δf = δd − Kδθ·(θd − θ)``.
     """
-    delta_d, theta_d = gains.K_delta_d * a_yd, gains.K_theta_d * a_yd
-    return delta_d, theta_d, delta_d - gains.K_dtheta * (theta_d - theta)
+    return steer_law(gains.K_delta_d, gains.K_theta_d, gains.K_dtheta, a_yd, theta)
+
+
+def steer_law(K_delta_d: float, K_theta_d: float, K_dtheta: float, a_yd: float, theta: float,
+              ) -> tuple[float, float, float]:
+    """:func:`front_steer` over plain floats (the form the non-linear model's compiled
+    right-hand side calls, :mod:`tiltgain.nonlinear.compiled`): (δd, θd, δf) [rad]."""
+    delta_d, theta_d = K_delta_d * a_yd, K_theta_d * a_yd
+    return delta_d, theta_d, delta_d - K_dtheta * (theta_d - theta)
 
 
 def front_steer_per_demand(gains: ControllerGains, tilt_loop: Any,

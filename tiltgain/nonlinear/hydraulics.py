@@ -12,60 +12,69 @@ with ``V1,2 = Vt/2 ± Ap·xp``. ``Q_leak = −Kc·(P1 − P2)`` is a cross-port 
 linear model's pressure gain Kc, so that at rest the valve has the same Kc as the linear model
 (the orifice alone has none with a closed spool). Tank pressure is 0.
 
-:func:`valve` and :func:`chambers` build the laws once from the parameters, as closures over
-plain floats for the integrator's inner loop; :func:`valve_flows` and :func:`chamber_rates` are
-the same laws called with the parameters.
+:func:`flows` and :func:`rates` are the laws, over plain floats for the integrator's inner loop,
+with tuples of constants that :func:`valve` and :func:`chambers` compute once from the
+parameters (they run as they are in Python and compile unchanged with numba:
+:mod:`tiltgain.nonlinear.compiled`); :func:`valve_flows` and :func:`chamber_rates` are the same
+laws called with the parameters.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 
 from ..params import HydraulicParams
 
-__all__ = ["ValveLaw", "ChamberLaw", "valve", "valve_flows", "chambers", "chamber_rates",
-           "null_flow_gain"]
+__all__ = ["Valve", "Chambers", "valve", "flows", "valve_flows", "chambers", "rates",
+           "chamber_rates", "null_flow_gain"]
 
-ValveLaw = Callable[[float, float, float], tuple[float, float, float]]
-"""``flows(x_v [1], P1 [Pa], P2 [Pa]) -> (Q1, Q2, Qs)`` [m³/s]."""
-ChamberLaw = Callable[[float, float, float, float, float, float], tuple[float, float]]
-"""``rates(Q1, Q2 [m³/s], P1, P2 [Pa], xp [m], xp' [m/s]) -> (P1', P2')`` [Pa/s]."""
+Valve = tuple[float, float, float]
+"""The valve's constants ``(Ce, Ps, p_t)`` for :func:`flows`."""
+Chambers = tuple[float, float, float, float, float]
+"""The chambers' constants ``(Kc, Ap, βe, Vt/2, the end-stop volume)`` for :func:`rates`."""
 
 
-def valve(h: HydraulicParams, transition: float) -> ValveLaw:
-    """The four-way valve's flows as a function of the spool and the chamber pressures.
+def valve(h: HydraulicParams, transition: float) -> Valve:
+    """The constants of the four-way valve for :func:`flows`.
 
     Parameters
     ----------
     h : HydraulicParams
     transition : float
         Laminar transition pressure drop [Pa].
+    """
+    return (h.C_e, h.P_s, transition)
+
+
+def flows(x_v: float, p1: float, p2: float, law: Valve) -> tuple[float, float, float]:
+    """The four-way valve's flows [m³/s] from the spool and the chamber pressures.
+
+    Parameters
+    ----------
+    x_v : float
+        Spool position, fraction of full opening, already limited to [−1, 1].
+    p1, p2 : float
+        Chamber pressures [Pa].
+    law : Valve
+        From :func:`valve`.
 
     Returns
     -------
-    callable
-        ``flows(x_v, p1, p2) -> (q1, q2, q_s)``: spool position (fraction of full opening,
-        already limited to [−1, 1]) and chamber pressures [Pa] to the flow into chamber 1, out
-        of chamber 2 and drawn from the supply [m³/s] (into chamber 1 for xv >= 0, into
-        chamber 2 otherwise).
+    q1, q2, q_s : float
+        The flow into chamber 1, out of chamber 2 and drawn from the supply [m³/s] (into
+        chamber 1 for xv >= 0, into chamber 2 otherwise).
 
     Each metering edge passes ``Ce·xv·Δp/√(|Δp| + p_t)``: eq 38's √Δp with its sign, laminar
     below the transition pressure drop p_t.
     """
-    c_e, p_s, p_t = h.C_e, h.P_s, transition
-    sqrt = math.sqrt
-
-    def flows(x_v: float, p1: float, p2: float) -> tuple[float, float, float]:
-        if x_v >= 0.0:
-            dp_in, dp_out = p_s - p1, p2                    # supply -> 1, 2 -> tank
-        else:
-            dp_in, dp_out = p1, p_s - p2                    # 1 -> tank, supply -> 2
-        q1 = c_e * x_v * (dp_in / sqrt(abs(dp_in) + p_t))
-        q2 = c_e * x_v * (dp_out / sqrt(abs(dp_out) + p_t))
-        return q1, q2, (q1 if x_v >= 0.0 else -q2)
-
-    return flows
+    c_e, p_s, p_t = law
+    if x_v >= 0.0:
+        dp_in, dp_out = p_s - p1, p2                    # supply -> 1, 2 -> tank
+    else:
+        dp_in, dp_out = p1, p_s - p2                    # 1 -> tank, supply -> 2
+    q1 = c_e * x_v * (dp_in / math.sqrt(abs(dp_in) + p_t))
+    q2 = c_e * x_v * (dp_out / math.sqrt(abs(dp_out) + p_t))
+    return q1, q2, (q1 if x_v >= 0.0 else -q2)
 
 
 def valve_flows(h: HydraulicParams, x_v: float, p1: float, p2: float, transition: float,
@@ -89,39 +98,44 @@ def valve_flows(h: HydraulicParams, x_v: float, p1: float, p2: float, transition
     q2 : float
         Out of chamber 2.
     """
-    q1, q2, _ = valve(h, transition)(x_v, p1, p2)
+    q1, q2, _ = flows(x_v, p1, p2, valve(h, transition))
     return q1, q2
 
 
-def chambers(h: HydraulicParams) -> ChamberLaw:
-    """P1' and P2' (eqs 42-49 with the leakage above) as a function of flows and piston.
+def chambers(h: HydraulicParams) -> Chambers:
+    """The constants of the actuator chambers for :func:`rates`.
 
     Parameters
     ----------
     h : HydraulicParams
-
-    Returns
-    -------
-    callable
-        ``rates(q1, q2, p1, p2, x_p, v_p) -> (dp1, dp2)``: valve flows into chamber 1 and out
-        of chamber 2 [m³/s], chamber pressures [Pa], piston position [m] and velocity [m/s]
-        to the pressure rates [Pa/s].
     """
-    k_c, a_p, beta = h.K_c, h.A_p, h.beta_e
     v0 = 0.5 * h.V_t
-    floor = 0.02 * v0    # the end stops: a chamber never empties
+    return (h.K_c, h.A_p, h.beta_e, v0, 0.02 * v0)     # the end stops: a chamber never empties
 
-    def rates(q1: float, q2: float, p1: float, p2: float, x_p: float, v_p: float,
-              ) -> tuple[float, float]:
-        leak = -k_c * (p1 - p2)
-        v1 = v0 + a_p * x_p
-        v2 = v0 - a_p * x_p
-        v1 = floor if floor > v1 else v1
-        v2 = floor if floor > v2 else v2
-        swept = a_p * v_p
-        return beta / v1 * (q1 - swept - leak), beta / v2 * (swept - q2 + leak)
 
-    return rates
+def rates(q1: float, q2: float, p1: float, p2: float, x_p: float, v_p: float, law: Chambers,
+          ) -> tuple[float, float]:
+    """P1' and P2' [Pa/s] (eqs 42-49 with the leakage above).
+
+    Parameters
+    ----------
+    q1, q2 : float
+        Valve flows into chamber 1 and out of chamber 2 [m³/s].
+    p1, p2 : float
+        Chamber pressures [Pa].
+    x_p, v_p : float
+        Piston position [m] and velocity [m/s].
+    law : Chambers
+        From :func:`chambers`.
+    """
+    k_c, a_p, beta, v0, floor = law
+    leak = -k_c * (p1 - p2)
+    v1 = v0 + a_p * x_p
+    v2 = v0 - a_p * x_p
+    v1 = floor if floor > v1 else v1
+    v2 = floor if floor > v2 else v2
+    swept = a_p * v_p
+    return beta / v1 * (q1 - swept - leak), beta / v2 * (swept - q2 + leak)
 
 
 def chamber_rates(h: HydraulicParams, q1: float, q2: float, p1: float, p2: float, x_p: float,
@@ -138,9 +152,9 @@ def chamber_rates(h: HydraulicParams, q1: float, q2: float, p1: float, p2: float
     x_p, v_p : float
         Piston position [m] and velocity [m/s].
     """
-    return chambers(h)(q1, q2, p1, p2, x_p, v_p)
+    return rates(q1, q2, p1, p2, x_p, v_p, chambers(h))
 
 
 def null_flow_gain(h: HydraulicParams, transition: float) -> float:
     """dQL/dxv at rest (xv = 0, P1 = P2 = Ps/2) [m³/s]: the Kq a linearisation here would use."""
-    return valve(h, transition)(1.0, 0.5 * h.P_s, 0.5 * h.P_s)[0]
+    return flows(1.0, 0.5 * h.P_s, 0.5 * h.P_s, valve(h, transition))[0]

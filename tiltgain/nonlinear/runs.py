@@ -17,6 +17,7 @@ from ..argument_rules import one_speed, steering_gain, steering_gains
 from ..config import Config
 from ..errors import ConfigError
 from ..linear.controller import ControllerGains, GainTable, controller_gains
+from .engine import choose_engine
 from .manoeuvre import Manoeuvre
 from .trajectory import Trajectory
 from .vehicle import sdtc_command, simulate
@@ -74,7 +75,7 @@ def controller_settings(config: Config, speed: float, gains: Iterable[float] = (
 def run_manoeuvre(config: Config, manoeuvre: Manoeuvre, speed: float,
                   settings: list[ControllerSetting], time_limit: float | None = None,
                   progress: Callable[[int, int, str], None] | None = None,
-                  ) -> list[Trajectory]:
+                  engine: str = "auto") -> list[Trajectory]:
     """Simulate the manoeuvre once per setting, from rest, at a constant speed.
 
     Parameters
@@ -89,6 +90,9 @@ def run_manoeuvre(config: Config, manoeuvre: Manoeuvre, speed: float,
         :func:`~tiltgain.nonlinear.vehicle.simulate`).
     progress : callable, optional
         Called as ``progress(i, n, "simulating <label>")`` before each run.
+    engine : {"auto", "python", "compiled"}
+        The integrator (:func:`~tiltgain.nonlinear.engine.choose_engine` for these runs): the
+        trajectories are the same, bit for bit.
 
     Returns
     -------
@@ -99,22 +103,27 @@ def run_manoeuvre(config: Config, manoeuvre: Manoeuvre, speed: float,
     ------
     ConfigError
         Naming ``speed``, or ``settings[i]`` and the gain a setting has wrong (its steering
-        gain under :func:`tiltgain.argument_rules.steering_gain`, its demand gains finite).
+        gain under :func:`tiltgain.argument_rules.steering_gain`, its demand gains finite),
+        or ``engine``.
+    EnvironmentSetupError
+        ``engine="compiled"`` without numba.
     """
     speed = one_speed(speed)
     for i, setting in enumerate(settings):
         _check_setting(setting, f"settings[{i}]")
+    engine = choose_engine(engine, len(settings))
     steering = manoeuvre.input == "steering_wheel"
     runs = []
     for i, setting in enumerate(settings, start=1):
         if progress is not None:
             progress(i, len(settings), f"simulating {setting.label}")
-        command = sdtc_command(config.vehicle, speed, setting.gains, manoeuvre.signal.at,
+        command = sdtc_command(config.vehicle, speed, setting.gains, manoeuvre.signal,
                                steering)
         runs.append(simulate(config.vehicle, speed, command, manoeuvre.duration,
                              manoeuvre.breakpoints(), setting.label, setting.gains,
                              context=f"{config.source} with {manoeuvre.source}",
-                             time_limit=time_limit, rest_until=manoeuvre.start()))
+                             time_limit=time_limit, rest_until=manoeuvre.start(),
+                             engine=engine))
     return runs
 
 

@@ -37,12 +37,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
 from ..argument_rules import one_speed
-from ..errors import SolverError
+from ..errors import ConfigError, SolverError
 from ..linear.cabin_moment import gravity_tilt_stiffness, tilt_geometry
 from ..linear.controller import ControllerGains
 from ..linear.lateral_dynamics import relaxation_lengths
@@ -50,13 +50,23 @@ from ..linear.suspension import bearing_reaction_mass, rear_cog_above_bearing
 from ..params import VehicleParams
 from ..units import ms_to_kmh
 from .commands import Command, Demands, open_loop_command, sdtc_command
-from .hydraulics import chambers, null_flow_gain, valve
-from .integrator import Fun, IntegrationError, integrate
+from .hydraulics import Chambers, Valve, chambers, flows, null_flow_gain, rates, valve
+from .integrator import Fun, IntegrationError, Record, Segment, integrate
 from .trajectory import Trajectory
-from .tyres import front_tyre, rear_cornering_stiffness, rear_stiffness_scale, rear_tyre
+from .tyres import (
+    FrontTyre,
+    RearTyre,
+    front_force,
+    front_tyre,
+    rear_cornering_stiffness,
+    rear_force,
+    rear_stiffness_scale,
+    rear_tyre,
+)
 
-__all__ = ["State", "N_STATES", "OUTPUTS", "Demands", "Command", "sdtc_command",
-           "open_loop_command", "NonlinearVehicle", "simulate", "linear_equivalent"]
+__all__ = ["State", "N_STATES", "OUTPUTS", "CONSTANTS", "Demands", "Command", "sdtc_command",
+           "open_loop_command", "NonlinearVehicle", "vehicle_rates", "simulate",
+           "linear_equivalent"]
 
 
 class State:
@@ -140,103 +150,40 @@ class NonlinearVehicle:
         rtol = self.params.nonlinear.rtol
         return [rtol * 1e-3 * (p_s if math.isnan(s) else s) for s in STATE_SCALE]
 
+    def constants(self) -> Constants:
+        """Everything :func:`vehicle_rates` needs besides the state and the demands, computed
+        once: the scalar constants (:data:`CONSTANTS` names them, in order), then the laws of
+        the front tyre, a rear tyre, the valve and the chambers."""
+        p = self.params
+        lat, hyd, sus = p.lateral, p.hydraulics, p.suspension
+        u = self.speed
+        sigma_f, sigma_r = relaxation_lengths(lat)             # lateral.tyre_lag
+        lag_f = u / sigma_f if sigma_f > 0 else 0.0            # u/σ of eq 18 [1/s]
+        lag_r = u / sigma_r if sigma_r > 0 else 0.0
+        scalars = (u, lat.a, lat.b, lat.m, lat.I_z, lat.K_delta_r, lag_f, lag_r,
+                   hyd.K_xv, hyd.A_p, hyd.B_p, hyd.b_theta, hyd.M_t, sus.I_c, sus.K_s,
+                   sus.K_r_phi, sus.I_c + hyd.M_t / hyd.b_theta ** 2, 0.5 * p.cabin.T,
+                   self.rear_load, self.front_load, 2.0 * self.rear_load, self.c_compression,
+                   self.c_rebound, self.k_gravity, self.arm_cabin, self.arm_front,
+                   self.k_gravity_roll, self.rz * self.g * self.h_rt,
+                   self.rz * self.h_rt - self.rear_arm, self.roll_inertia, self.heave_mass,
+                   1.0 if self.loaded else 0.0)
+        return (scalars, front_tyre(p.front_tyre), rear_tyre(p.rear_tyre, self.rear_scale),
+                valve(hyd, self.transition), chambers(hyd))
+
     def equations(self, command: Command) -> Fun:
         """The equations of motion under a control law.
 
         Returns
         -------
         callable
-            ``f(t, y) -> list``: the 12 state derivatives, then the outputs named by
-            :data:`OUTPUTS`, at time t [s] and state y.
+            ``f(t, y) -> tuple``: the 12 state derivatives, then the outputs named by
+            :data:`OUTPUTS`, at time t [s] and state y (:func:`vehicle_rates`).
         """
-        p = self.params
-        lat, hyd, sus = p.lateral, p.hydraulics, p.suspension
-        u = self.speed
-        a, b, m, i_z, k_dr = lat.a, lat.b, lat.m, lat.I_z, lat.K_delta_r
-        sigma_f, sigma_r = relaxation_lengths(lat)             # lateral.tyre_lag
-        lag_f = u / sigma_f if sigma_f > 0 else 0.0            # u/σ of eq 18 [1/s]
-        lag_r = u / sigma_r if sigma_r > 0 else 0.0
-        k_xv, a_p, b_p, b_theta, m_t = hyd.K_xv, hyd.A_p, hyd.B_p, hyd.b_theta, hyd.M_t
-        i_c, k_s, k_r_phi = sus.I_c, sus.K_s, sus.K_r_phi
-        loaded_inertia = sus.I_c + hyd.M_t / hyd.b_theta ** 2
-        half = 0.5 * p.cabin.T
-        rear_load, front_load = self.rear_load, self.front_load
-        both_rear = 2.0 * rear_load
-        c_comp, c_reb = self.c_compression, self.c_rebound
-        k_g, arm_cabin, arm_front = self.k_gravity, self.arm_cabin, self.arm_front
-        k_g_roll = self.k_gravity_roll
-        rzgh = self.rz * self.g * self.h_rt
-        rear_ay = self.rz * self.h_rt - self.rear_arm
-        roll_inertia, heave_mass, loaded = self.roll_inertia, self.heave_mass, self.loaded
-        front, rear = front_tyre(p.front_tyre), rear_tyre(p.rear_tyre, self.rear_scale)
-        flows, rates = valve(hyd, self.transition), chambers(hyd)
-        sin, cos, atan2 = math.sin, math.cos, math.atan2
+        k, front, rear, valve_law, chamber_law = self.constants()
 
-        def f(t: float, y: Sequence[float]) -> list[float]:
-            v, r, a_f, a_r, th, th_d, p1, p2, phi, phi_d, z_h, z_h_d = y
-            delta_w, a_yd, delta_d, delta_f, theta_d = command(t, th)
-            x_v = k_xv * (theta_d - th)
-            x_v = 1.0 if x_v > 1.0 else (-1.0 if x_v < -1.0 else x_v)
-
-            # Tyre slip (eqs 9-10, non-linear) and relaxation (eq 18).
-            slip_f = delta_f - atan2(v + a * r, u)
-            slip_r = k_dr * th - atan2(v - b * r, u)
-            if lag_f:
-                da_f = lag_f * (slip_f - a_f)
-            else:
-                a_f, da_f = slip_f, 0.0
-            if lag_r:
-                da_r = lag_r * (slip_r - a_r)
-            else:
-                a_r, da_r = slip_r, 0.0
-
-            # Rear wheel loads from the suspension: compression of each side from heave and
-            # roll (the right side compresses when φ > 0), damped by direction of travel.
-            sin_phi, cos_phi = sin(phi), cos(phi)
-            roll = half * sin_phi
-            roll_d = half * cos_phi * phi_d
-            z_r, z_r_d = z_h + roll, z_h_d + roll_d
-            z_l, z_l_d = z_h - roll, z_h_d - roll_d
-            c_r = c_comp if z_r_d > 0 else c_reb
-            c_l = c_comp if z_l_d > 0 else c_reb
-            right_free = rear_load + k_s * z_r + c_r * z_r_d
-            left_free = rear_load + k_s * z_l + c_l * z_l_d
-            right = right_free if right_free > 0 else 0.0
-            left = left_free if left_free > 0 else 0.0
-
-            # Side forces, lateral and yaw motion (eqs 7-8 with eqs 65-81).
-            f_front_y = front(a_f, th, front_load) * cos(delta_f)
-            f_rear = rear(a_r, phi, left) + rear(a_r, phi, right)
-            a_y = (f_front_y + f_rear) / m
-            dv = a_y - u * r
-            dr = (a * f_front_y - b * f_rear) / i_z
-
-            # Cabin about the tilt axis (eq 21 at large angles) and the piston (eq 51).
-            m_ext = k_g * sin(th) - a_y * (arm_cabin * cos(th) + arm_front)
-            x_p, v_p = th / b_theta, th_d / b_theta
-            d_p = p1 - p2
-            force = a_p * d_p - b_p * v_p
-            if loaded:
-                dd_th = (force / b_theta + m_ext) / loaded_inertia
-            else:
-                dd_th = b_theta * force / m_t
-            m_x = i_c * dd_th - m_ext
-            q1, q2, q_s = flows(x_v, p1, p2)
-            dp1, dp2 = rates(q1, q2, p1, p2, x_p, v_p)
-
-            # Rear-module roll (eq 34 at large angles), suspension moment from the wheel loads.
-            moment = half * cos_phi * ((left - rear_load) - (right - rear_load))
-            dd_phi = (moment - k_r_phi * phi - rzgh * sin_phi + rear_ay * a_y * cos_phi
-                      - m_x + k_g_roll * sin_phi) / roll_inertia
-
-            # Heave: the rear suspension carries the rear axle's share of the weight,
-            # M·g = 2·Fz0.
-            dd_z = (both_rear - left - right) / heave_mass
-
-            return [dv, dr, da_f, da_r, th_d, dd_th, dp1, dp2, phi_d, dd_phi, z_h_d, dd_z,
-                    delta_w, a_yd, delta_d, delta_f, theta_d, a_y, left, right,
-                    left_free, right_free, x_v, d_p, a_p * d_p * v_p,
-                    q_s, m_x]
+        def f(t: float, y: Sequence[float]) -> Rates:
+            return vehicle_rates(y, command(t, y[4]), k, front, rear, valve_law, chamber_law)
 
         return f
 
@@ -252,6 +199,113 @@ class NonlinearVehicle:
         """
         full = self.equations(command)(t, [float(x) for x in y])
         return list(full[:N_STATES]), dict(zip(OUTPUTS, full[N_STATES:], strict=True))
+
+
+CONSTANTS = ("u", "a", "b", "m", "I_z", "K_delta_r", "lag_f", "lag_r", "K_xv", "A_p", "B_p",
+             "b_theta", "M_t", "I_c", "K_s", "K_r_phi", "loaded_inertia", "half_track",
+             "rear_load", "front_load", "both_rear_loads", "C_compression", "C_rebound",
+             "K_gravity", "arm_cabin", "arm_front", "K_gravity_roll", "rz_g_h", "rear_ay_arm",
+             "roll_inertia", "heave_mass", "loaded")
+"""Names of :meth:`NonlinearVehicle.constants`' scalars, in order (SI)."""
+
+Constants = tuple[tuple[float, ...], FrontTyre, RearTyre, Valve, Chambers]
+Rates = tuple[float, ...]
+"""The 12 state derivatives, then the :data:`OUTPUTS`."""
+
+
+def vehicle_rates(y: Sequence[float], demands: Demands, k: tuple[float, ...], front: FrontTyre,
+                  rear: RearTyre, valve_law: Valve, chamber_law: Chambers) -> Rates:
+    """The equations of motion: state derivative and outputs at state ``y`` under ``demands``.
+
+    Written once, over plain floats and tuples: the Python integrator calls it as it is, and
+    :mod:`tiltgain.nonlinear.compiled` compiles it unchanged with numba.
+
+    Parameters
+    ----------
+    y : sequence of 12 floats
+        The state (:class:`State`).
+    demands : Demands
+        What the control law asks for now (δw, ayd, δd, δf, θd).
+    k : tuple of float
+        The constants of :data:`CONSTANTS`, in order.
+    front, rear, valve_law, chamber_law : tuple
+        The laws' constants (:func:`~tiltgain.nonlinear.tyres.front_tyre`,
+        :func:`~tiltgain.nonlinear.tyres.rear_tyre`,
+        :func:`~tiltgain.nonlinear.hydraulics.valve`,
+        :func:`~tiltgain.nonlinear.hydraulics.chambers`).
+
+    Returns
+    -------
+    tuple of float
+        The 12 derivatives, then :data:`OUTPUTS`.
+    """
+    (u, a, b, m, i_z, k_dr, lag_f, lag_r, k_xv, a_p, b_p, b_theta, m_t, i_c, k_s, k_r_phi,
+     loaded_inertia, half, rear_load, front_load, both_rear, c_comp, c_reb, k_g, arm_cabin,
+     arm_front, k_g_roll, rzgh, rear_ay, roll_inertia, heave_mass, loaded) = k
+    v, r, a_f, a_r, th, th_d = y[0], y[1], y[2], y[3], y[4], y[5]
+    p1, p2, phi, phi_d, z_h, z_h_d = y[6], y[7], y[8], y[9], y[10], y[11]
+    delta_w, a_yd, delta_d, delta_f, theta_d = demands
+    x_v = k_xv * (theta_d - th)
+    x_v = 1.0 if x_v > 1.0 else (-1.0 if x_v < -1.0 else x_v)
+
+    # Tyre slip (eqs 9-10, non-linear) and relaxation (eq 18).
+    slip_f = delta_f - math.atan2(v + a * r, u)
+    slip_r = k_dr * th - math.atan2(v - b * r, u)
+    if lag_f != 0.0:
+        da_f = lag_f * (slip_f - a_f)
+    else:
+        a_f, da_f = slip_f, 0.0
+    if lag_r != 0.0:
+        da_r = lag_r * (slip_r - a_r)
+    else:
+        a_r, da_r = slip_r, 0.0
+
+    # Rear wheel loads from the suspension: compression of each side from heave and roll (the
+    # right side compresses when φ > 0), damped by direction of travel.
+    sin_phi, cos_phi = math.sin(phi), math.cos(phi)
+    roll = half * sin_phi
+    roll_d = half * cos_phi * phi_d
+    z_r, z_r_d = z_h + roll, z_h_d + roll_d
+    z_l, z_l_d = z_h - roll, z_h_d - roll_d
+    c_r = c_comp if z_r_d > 0 else c_reb
+    c_l = c_comp if z_l_d > 0 else c_reb
+    right_free = rear_load + k_s * z_r + c_r * z_r_d
+    left_free = rear_load + k_s * z_l + c_l * z_l_d
+    right = right_free if right_free > 0 else 0.0
+    left = left_free if left_free > 0 else 0.0
+
+    # Side forces, lateral and yaw motion (eqs 7-8 with eqs 65-81).
+    f_front_y = front_force(a_f, th, front_load, front) * math.cos(delta_f)
+    f_rear = rear_force(a_r, phi, left, rear) + rear_force(a_r, phi, right, rear)
+    a_y = (f_front_y + f_rear) / m
+    dv = a_y - u * r
+    dr = (a * f_front_y - b * f_rear) / i_z
+
+    # Cabin about the tilt axis (eq 21 at large angles) and the piston (eq 51).
+    m_ext = k_g * math.sin(th) - a_y * (arm_cabin * math.cos(th) + arm_front)
+    x_p, v_p = th / b_theta, th_d / b_theta
+    d_p = p1 - p2
+    force = a_p * d_p - b_p * v_p
+    if loaded != 0.0:
+        dd_th = (force / b_theta + m_ext) / loaded_inertia
+    else:
+        dd_th = b_theta * force / m_t
+    m_x = i_c * dd_th - m_ext
+    q1, q2, q_s = flows(x_v, p1, p2, valve_law)
+    dp1, dp2 = rates(q1, q2, p1, p2, x_p, v_p, chamber_law)
+
+    # Rear-module roll (eq 34 at large angles), suspension moment from the wheel loads.
+    moment = half * cos_phi * ((left - rear_load) - (right - rear_load))
+    dd_phi = (moment - k_r_phi * phi - rzgh * sin_phi + rear_ay * a_y * cos_phi
+              - m_x + k_g_roll * sin_phi) / roll_inertia
+
+    # Heave: the rear suspension carries the rear axle's share of the weight, M·g = 2·Fz0.
+    dd_z = (both_rear - left - right) / heave_mass
+
+    return (dv, dr, da_f, da_r, th_d, dd_th, dp1, dp2, phi_d, dd_phi, z_h_d, dd_z,
+            delta_w, a_yd, delta_d, delta_f, theta_d, a_y, left, right,
+            left_free, right_free, x_v, d_p, a_p * d_p * v_p,
+            q_s, m_x)
 
 
 class _Samples:
@@ -272,6 +326,14 @@ class _Samples:
         if len(self._y) == self.BLOCK:
             self.flush()
 
+    def extend(self, states: np.ndarray, rates: np.ndarray) -> None:
+        """Samples given as arrays: states (m, 12) and the right-hand side there (m, 27)."""
+        self.flush()
+        k, end = self.count, self.count + len(states)
+        self.states[k:end] = states
+        self.outputs[k:end] = rates[:, N_STATES:]
+        self.count = end
+
     def flush(self) -> None:
         if self._y:
             k, end = self.count, self.count + len(self._y)
@@ -284,7 +346,8 @@ class _Samples:
 def simulate(v: VehicleParams, speed: float, command: Command, duration: float,
              breakpoints: Sequence[float] = (), label: str = "",
              gains: ControllerGains | None = None, context: str = "",
-             time_limit: float | None = None, rest_until: float = 0.0) -> Trajectory:
+             time_limit: float | None = None, rest_until: float = 0.0,
+             engine: str = "python") -> Trajectory:
     """Integrate the non-linear model from rest.
 
     Parameters
@@ -313,6 +376,10 @@ def simulate(v: VehicleParams, speed: float, command: Command, duration: float,
         derivative at rest is exactly zero then, the vehicle stays exactly at rest until that
         time and those segments are filled in without integrating them: the same samples as
         integrating them (every stage derivative would be zero), without the cost.
+    engine : {"python", "compiled"}
+        Integrate in Python (:mod:`tiltgain.nonlinear.integrator`) or compiled
+        (:mod:`tiltgain.nonlinear.compiled`: needs numba and an SDTC command driven by a
+        manoeuvre's signal); the trajectories are the same, bit for bit.
 
     Returns
     -------
@@ -323,7 +390,8 @@ def simulate(v: VehicleParams, speed: float, command: Command, duration: float,
     Raises
     ------
     ConfigError
-        If the run is too large (:func:`~tiltgain.nonlinear.limits.check_run`).
+        If the run is too large (:func:`~tiltgain.nonlinear.limits.check_run`), or naming
+        ``engine`` (unknown, or ``compiled`` for a command it cannot run).
     SolverError
         If the integrator fails, a state becomes non-finite, or the integration takes longer
         than ``time_limit``; the message names ``context``, the speed and the gain.
@@ -335,7 +403,7 @@ def simulate(v: VehicleParams, speed: float, command: Command, duration: float,
     opts = v.nonlinear
     check_run(opts, duration, source=context or "simulate")
     model = NonlinearVehicle(v, speed)
-    fun = model.equations(command)
+    fun, segment = _integration(model, command, engine)
     limit = TIME_LIMIT_S if time_limit is None else float(time_limit)
     deadline = time.monotonic() + limit
     where = ", ".join(x for x in (context, f"{ms_to_kmh(speed):g} km/h", label) if x)
@@ -345,11 +413,6 @@ def simulate(v: VehicleParams, speed: float, command: Command, duration: float,
     edges = sorted({0.0, float(duration), *(float(b) for b in breakpoints
                                              if 0.0 < b < duration)})
     atol = model.absolute_tolerance()
-    angle = model.roll_over_angle
-
-    def rolled_over(y: list[float]) -> float:
-        return angle - abs(y[State.PHI])
-
     samples = _Samples(n)
     y = model.initial_state().tolist()
     f = fun(0.0, y)
@@ -367,8 +430,8 @@ def simulate(v: VehicleParams, speed: float, command: Command, duration: float,
                 for _ in range(k, j):
                     samples(y, f)
             else:
-                seg = integrate(fun, t0, y, t1, times[k:j], samples, opts.rtol, atol,
-                                opts.max_step, event=rolled_over, deadline=deadline, f0=f)
+                seg = segment(t0, y, t1, times[k:j], samples, opts.rtol, atol,
+                              opts.max_step, deadline=deadline, f0=f)
                 if seg.event_at is not None:  # rolled over: the run ends here
                     stop = seg.event_at
                     break
@@ -387,6 +450,37 @@ def simulate(v: VehicleParams, speed: float, command: Command, duration: float,
     count = samples.count
     return _trajectory(model, t_out[:count], samples.states[:count],
                        samples.outputs[:count], label, gains, stop)
+
+
+def _integration(model: NonlinearVehicle, command: Command, engine: str,
+                 ) -> tuple[Fun, Callable[..., Segment]]:
+    """The right-hand side and the segment integrator of ``engine``, both with the roll-over
+    event (``|φ|`` reaching the roll-over angle ends the run)."""
+    if engine == "compiled":
+        from .commands import SdtcCommand
+        from .compiled import CompiledEquations
+
+        if not isinstance(command, SdtcCommand) or command.signal is None:
+            raise ConfigError("engine", "", "compiled runs the SDTC controller driven by a "
+                                            "manoeuvre's signal (sdtc_command); this command "
+                                            "runs only with engine='python'")
+        compiled = CompiledEquations(model, command)
+        return compiled, compiled.integrate
+    if engine != "python":
+        raise ConfigError("engine", "", f"must be 'python' or 'compiled', got {engine!r:.40}")
+    fun = model.equations(command)
+    angle = model.roll_over_angle
+
+    def rolled_over(y: list[float]) -> float:
+        return angle - abs(y[State.PHI])
+
+    def segment(t0: float, y0: Sequence[float], t_end: float, samples: Sequence[float],
+                record: Record, rtol: float, atol: Sequence[float], max_step: float,
+                deadline: float | None = None, f0: Sequence[float] | None = None) -> Segment:
+        return integrate(fun, t0, y0, t_end, samples, record, rtol, atol, max_step,
+                         event=rolled_over, deadline=deadline, f0=f0)
+
+    return fun, segment
 
 
 def _failure(exc: IntegrationError, where: str, t0: float, t1: float, duration: float,

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..config import Config, Override
+from ..errors import ConfigError
 from ..io.inputs.vehicle_file import load_config
 from ..io.staging import check_out, staged_output, write_text
 from ..linear.controller import GainTable
@@ -72,7 +73,8 @@ def write_simulation(config: str | Path, manoeuvre: str | Path, speed: float,
                      gains: Sequence[float] = (), schedule: str | Path | None = None,
                      ignore_digest: bool = False, scale: float = 1.0, plots: bool = True,
                      time_limit: float | None = None,
-                     progress: ProgressCallback | None = None) -> SimulationRun:
+                     progress: ProgressCallback | None = None,
+                     engine: str = "auto") -> SimulationRun:
     """Run a manoeuvre file through the non-linear model for each setting, into ``out``.
 
     Parameters
@@ -100,7 +102,15 @@ def write_simulation(config: str | Path, manoeuvre: str | Path, speed: float,
         Longest wall-clock time of each integration [s].
     progress : callable, optional
         Called as ``progress(i, n, "simulating <setting>")`` before each run.
+    engine : {"auto", "python", "compiled"}
+        The integrator (:func:`~tiltgain.nonlinear.engine.choose_engine` for the runs); the
+        results are the same, bit for bit.
     """
+    from ..nonlinear.engine import ENGINES
+
+    if engine not in ENGINES:
+        raise ConfigError("--engine", "", f"must be one of {', '.join(ENGINES)}, got "
+                                          f"{engine!r:.40}")
     speed = check_speed(speed, "speed")
     gains = check_gains(gains, "gains")
     check_gains_given(gains, schedule, ("gains", "schedule=PATH and/or gains=[K, ...]"))
@@ -116,7 +126,7 @@ def write_simulation(config: str | Path, manoeuvre: str | Path, speed: float,
         plotter = plot_worker()   # imports matplotlib while the run computes
     try:
         return _write_simulation(cfg, manoeuvre, speed, out, gains, schedule, ignore_digest,
-                                 scale, plotter, time_limit, progress)
+                                 scale, plotter, time_limit, progress, engine)
     finally:
         if plotter is not None:
             plotter.close()
@@ -127,7 +137,8 @@ def _write_simulation(cfg: Config, manoeuvre: str | Path, speed: float, out: Pat
                       schedule: str | Path | None, ignore_digest: bool, scale: float,
                       plotter: PlotWorker | InProcessPlotter | None,
                       time_limit: float | None,
-                      progress: ProgressCallback | None = None) -> SimulationRun:
+                      progress: ProgressCallback | None = None,
+                      engine: str = "auto") -> SimulationRun:
     """:func:`write_simulation` once the vehicle file is read, ``out`` is checked and the
     drawing child started."""
     from ..io.inputs.manoeuvre_file import check_scaled, load_manoeuvre
@@ -146,7 +157,8 @@ def _write_simulation(cfg: Config, manoeuvre: str | Path, speed: float, out: Pat
     if table is not None and not ignore_digest:
         check_digest(table, cfg, cfg.source)
     settings = controller_settings(cfg, speed, gains, table)
-    runs = run_manoeuvre(cfg, man, speed, settings, time_limit=time_limit, progress=progress)
+    runs = run_manoeuvre(cfg, man, speed, settings, time_limit=time_limit, progress=progress,
+                         engine=engine)
     metrics = [manoeuvre_metrics(run, man) for run in runs]
     if plotter is not None:         # drawn while the files are written
         from ..io.formats.provenance import png_metadata

@@ -88,7 +88,8 @@ def write_study(study: str | Path, out: str | Path, *, jobs: int | None = None,
                 chunk_size: int = CHUNK_SIZE, cache: str | Path | None = None,
                 use_cache: bool = True, plots: bool = True,
                 progress: ProgressCallback | None = None,
-                report: bool = False, time_limit: float | None = None) -> StudyRun:
+                report: bool = False, time_limit: float | None = None,
+                engine: str = "auto") -> StudyRun:
     """Run the study of ``study`` and write its results tables into ``out``.
 
     Parameters
@@ -118,6 +119,9 @@ def write_study(study: str | Path, out: str | Path, *, jobs: int | None = None,
     time_limit : float, optional
         Wall-clock limit of each check's integration [s] (``TILTGAIN_TIME_LIMIT``); a check
         that reaches it is flagged -1 (not run), and its chunk is kept so.
+    engine : {"auto", "python", "compiled"}
+        The integrator of the checks (:func:`~tiltgain.nonlinear.engine.choose_engine` for
+        every check of every vehicle); the results are the same, bit for bit.
 
     Raises
     ------
@@ -140,9 +144,13 @@ def write_study(study: str | Path, out: str | Path, *, jobs: int | None = None,
 
         raise EnvironmentSetupError(f"--scheduler-timeout: must be a number of seconds > 0, "
                                     f"got {scheduler_timeout:g}")
-    if time_limit is not None:
-        import dataclasses
+    import dataclasses
 
+    from ..nonlinear.engine import choose_engine
+
+    chosen = choose_engine(engine, spec.size * len(spec.checks), "--engine")
+    spec = dataclasses.replace(spec, engine=chosen)
+    if time_limit is not None:
         spec = dataclasses.replace(spec, time_limit=float(time_limit))
     store = None
     if use_cache:

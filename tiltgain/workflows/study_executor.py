@@ -143,7 +143,7 @@ def _checks_of(spec: StudySpec, keys: tuple[str, ...], values: np.ndarray, varia
         try:
             traj = run_manoeuvre(cfg, check.manoeuvre, check.speed,
                                  [ControllerSetting(check.label, setting)],
-                                 time_limit=spec.time_limit)[0]
+                                 time_limit=spec.time_limit, engine=spec.engine)[0]
             m = manoeuvre_metrics(traj, check.manoeuvre)
             out[c] = [m.peak_ay, m.min_inner_wheel_load, m.peak_dfz, float(m.wheel_lifted),
                       float(m.rolled_over)]
