@@ -24,6 +24,8 @@ It asserts nothing.
 
 from __future__ import annotations
 
+import subprocess
+import sys
 import tempfile
 from pathlib import Path
 
@@ -53,12 +55,14 @@ def worst_difference(run, ref) -> float:
 def main() -> None:
     from tiltgain import load_config, load_manoeuvre
     from tiltgain.nonlinear.commands import sdtc_command
+    from tiltgain.nonlinear.compiled import available
     from tiltgain.nonlinear.metrics import manoeuvre_metrics
     from tiltgain.nonlinear.reference import reference_simulate
     from tiltgain.nonlinear.runs import controller_settings, run_manoeuvre
     from tiltgain.units import kmh_to_ms
 
     print(load_line())
+    compiled = available()
     cfg = load_config(CONFIG)
     v, speed = cfg.vehicle, kmh_to_ms(30.0)
     print("manoeuvres at 30 km/h, one gain, in-process (5 runs each)")
@@ -71,7 +75,10 @@ def main() -> None:
         command = sdtc_command(v, speed, settings[0].gains, man.signal.at, steering)
 
         def fast(man=man, settings=settings):
-            return run_manoeuvre(cfg, man, speed, settings)[0]
+            return run_manoeuvre(cfg, man, speed, settings, engine="python")[0]
+
+        def jit(man=man, settings=settings):
+            return run_manoeuvre(cfg, man, speed, settings, engine="compiled")[0]
 
         def before(man=man, command=command, settings=settings):
             return reference_simulate(v, speed, command, man.duration, man.breakpoints(),
@@ -88,12 +95,41 @@ def main() -> None:
             print(target_line(label, now, 0.05, extra))
         else:
             print(f"{label:<58} {now!s:<32} {extra}")
+        if compiled:
+            jit()                            # warm-up: loads the compiled code (numba's cache)
+            got = timing(5, jit)
+            same = "the same bit for bit" if all(
+                np.array_equal(getattr(run, f), getattr(jit(), f))
+                for f in ("t", "theta", "phi", "a_y", "F_z_left", "F_z_right")) else "DIFFERENT"
+            print(f"{'  the same, --engine compiled:':<58} {got!s:<32} "
+                  f"{now.best / got.best:.1f}x the Python integrator; {same}")
 
     check = load_manoeuvre(MANOEUVRES / "step-ayd.yaml")
     settings = controller_settings(cfg, speed, [0.4])
     per_check = timing(5, lambda: manoeuvre_metrics(
-        run_manoeuvre(cfg, check, speed, settings)[0], check))
+        run_manoeuvre(cfg, check, speed, settings, engine="python")[0], check))
     print(f"{'one study check (step-ayd at 30 km/h and its metrics):':<58} {per_check}")
+    if compiled:
+        per_jit = timing(5, lambda: manoeuvre_metrics(
+            run_manoeuvre(cfg, check, speed, settings, engine="compiled")[0], check))
+        print(f"{'  the same, --engine compiled:':<58} {per_jit}")
+        code = ("import sys, time\n"
+                "from tiltgain import load_config, load_manoeuvre\n"
+                "from tiltgain.nonlinear.runs import controller_settings, run_manoeuvre\n"
+                "cfg = load_config(sys.argv[1]); man = load_manoeuvre(sys.argv[2])\n"
+                "s = controller_settings(cfg, 8.3333, [0.4])\n"
+                "t0 = time.perf_counter()\n"
+                "run_manoeuvre(cfg, man, 8.3333, s, engine='compiled')\n"
+                "print(time.perf_counter() - t0)\n")
+        loads = [float(subprocess.run([sys.executable, "-c", code, str(CONFIG),
+                                       str(MANOEUVRES / "step-ayd.yaml")], check=True,
+                                      capture_output=True, text=True).stdout)
+                 for _ in range(3)]
+        print(f"{'  its first run in a new process (loads numba and its cache):':<58} "
+              f"best {min(loads):.3f} s, median {sorted(loads)[1]:.3f} s (auto: 20 runs or "
+              "more)")
+    else:
+        print("numba not installed (pip install '.[fast]'): no compiled figures")
 
     with tempfile.TemporaryDirectory() as tmp:
         sim = ["simulate", str(CONFIG), str(MANOEUVRES / "step-ayd.yaml"), "--speed", "30",

@@ -20,8 +20,10 @@ Targets:
   workers started with each allocator setting below; the fastest is what docs/scale.md says
   to use);
 * the same study with one ``checks:`` entry per vehicle (step-ayd at 30 km/h, the vehicle's
-  own schedule) with ``--jobs 2``: <= 60 s (by default measured on 500 vehicles and scaled
-  to 10,000: the chunks are independent, so the time is linear in the vehicles);
+  own schedule) with ``--jobs 2``: <= 60 s, measured on all 10,000 vehicles with the compiled
+  model (``--engine compiled``, what ``auto`` chooses when numba is installed), and with the
+  Python integrator on 500 vehicles scaled to 10,000 (the chunks are independent, so that
+  time is linear in the vehicles; ``--checks-full`` runs all 10,000);
 * the peak resident memory of the parent process of a 10^6-vehicle study at the bundled 12
   speeds: < 500 MB, with the 10^5 figure beside it (measured in a child process that runs
   `write_study` with 2 local jobs and reports its own ``ru_maxrss``; the worker processes are
@@ -164,12 +166,22 @@ def main() -> None:
         dask_part(STUDY, folder, args.repeat, min(jobs2))
 
         print(f"\nOne check per vehicle (step-ayd at 30 km/h, own schedule), --jobs 2; {load()}")
+        from tiltgain.nonlinear.compiled import available
+
+        if available():
+            times = timed_study(study_copy(folder, 10_000, checks=True), folder, "--jobs", "2",
+                                "--engine", "compiled", repeat=min(args.repeat, 3))
+            show("10,000 vehicles, --engine compiled (auto's choice)", times,
+                 f"target <= 60 s ({min(times) / 60:.2f} of it)")
+        else:
+            print("  numba not installed (pip install '.[fast]'): no compiled figure")
         n = 10_000 if args.checks_full else 500
         times = timed_study(study_copy(folder, n, checks=True), folder, "--jobs", "2",
+                            "--engine", "python",
                             repeat=1 if n > 1000 else min(args.repeat, 3))
         scaled = [t * 10_000 / n for t in times]
-        show(f"{n} vehicles" + ("" if n == 10_000 else ", scaled to 10,000"), scaled,
-             f"target <= 60 s ({min(scaled) / 60:.2f} of it)")
+        show(f"{n} vehicles, --engine python" + ("" if n == 10_000 else ", scaled to 10,000"),
+             scaled, f"target <= 60 s ({min(scaled) / 60:.2f} of it)")
 
         print(f"\nParent memory (write_study, 2 local jobs, plots); {load()}")
         sizes = [100_000] if args.quick else [100_000, 1_000_000]

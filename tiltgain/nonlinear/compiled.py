@@ -53,12 +53,10 @@ _BURST = rk._CHECK_EVERY
 
 @cache
 def available() -> bool:
-    """Whether numba can be imported (the ``fast`` extra is installed)."""
-    try:
-        import numba  # noqa: F401
-    except ImportError:
-        return False
-    return True
+    """Whether numba is installed (the ``fast`` extra); looked up, not imported."""
+    import importlib.util
+
+    return importlib.util.find_spec("numba") is not None
 
 
 @cache

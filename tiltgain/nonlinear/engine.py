@@ -3,7 +3,7 @@
 Both give the same trajectories, bit for bit (:mod:`tiltgain.nonlinear.compiled`); they differ
 in cost. The Python integrator starts at once and takes about 28 ms for a 4 s manoeuvre; the
 compiled one takes about 1.7 ms for it, but its first run in a process loads the compiled code
-(numba and numba's on-disk cache: about 0.6 s, or a few seconds the first time on a machine).
+(numba and numba's on-disk cache: about 0.53 s; about 10 s once on a machine, to compile).
 So ``auto`` compiles a job of :data:`COMPILED_FROM_RUNS` runs or more when numba is installed
 (``pip install 'tiltgain[fast]'``), and runs shorter jobs in Python.
 """
@@ -17,7 +17,7 @@ __all__ = ["ENGINES", "COMPILED_FROM_RUNS", "choose_engine"]
 
 COMPILED_FROM_RUNS = 20
 """``auto`` compiles a job of at least this many runs: at about 27 ms a run saved against about
-0.6 s to load the compiled code, the break-even is near 22 runs of a 4 s manoeuvre (measured
+0.53 s to load the compiled code, the break-even is near 20 runs of a 4 s manoeuvre (measured
 with ``python benchmarks/bench_simulate.py``; docs/nonlinear.md)."""
 
 

@@ -118,6 +118,7 @@ def _checks_of(spec: StudySpec, keys: tuple[str, ...], values: np.ndarray, varia
     from ..errors import TiltgainError
     from ..linear.controller import GainTable, controller_gains, schedule_demand_gains
     from ..linear.param_set import ParamSet
+    from ..nonlinear.compiled import available
     from ..nonlinear.metrics import manoeuvre_metrics
     from ..nonlinear.runs import ControllerSetting, run_manoeuvre
 
@@ -128,6 +129,9 @@ def _checks_of(spec: StudySpec, keys: tuple[str, ...], values: np.ndarray, varia
     speeds = np.asarray(spec.base.sweep.speeds_ms, dtype=float)
     out = np.zeros((len(spec.checks), len(METRICS)))
     table = None
+    engine = spec.engine
+    if engine == "compiled" and not available():   # a Dask worker without numba: the same
+        engine = "python"                            # results, in Python
     for c, check in enumerate(spec.checks):
         if check.gain is not None:
             setting = controller_gains(vehicle, check.speed, check.gain)
@@ -143,7 +147,7 @@ def _checks_of(spec: StudySpec, keys: tuple[str, ...], values: np.ndarray, varia
         try:
             traj = run_manoeuvre(cfg, check.manoeuvre, check.speed,
                                  [ControllerSetting(check.label, setting)],
-                                 time_limit=spec.time_limit, engine=spec.engine)[0]
+                                 time_limit=spec.time_limit, engine=engine)[0]
             m = manoeuvre_metrics(traj, check.manoeuvre)
             out[c] = [m.peak_ay, m.min_inner_wheel_load, m.peak_dfz, float(m.wheel_lifted),
                       float(m.rolled_over)]
