@@ -80,7 +80,7 @@ def _c_pow(typingctx: Any, x: Any, y: Any) -> Any:
 def _square_pow(x: Any) -> Any:
     if EXACT_POW:
         def impl(x: Any) -> Any:
-            return _c_pow(x, 2.0)
+            return _c_pow(x, 2.0)  # type: ignore[call-arg]
     else:
         def impl(x: Any) -> Any:
             return x * x
