@@ -70,7 +70,7 @@ def _c_pow(typingctx: Any, x: Any, y: Any) -> Any:
 
     def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
         fnty = ir.FunctionType(ir.DoubleType(), [ir.DoubleType(), ir.DoubleType()])
-        fn = cgutils.get_or_insert_function(builder.module, fnty, "powf64")  # type: ignore[no-untyped-call]
+        fn = cgutils.get_or_insert_function(builder.module, fnty, "powf64")  # type: ignore[no-untyped-call,unused-ignore]
         return builder.call(fn, args)
 
     return sig, codegen
