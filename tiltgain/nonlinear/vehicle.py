@@ -26,11 +26,14 @@ to the linear model with the tyre and valve gains it has at rest (:func:`linear_
 State vector: v [m/s], r [rad/s], α'f, α'r [rad], θ [rad], θ' [rad/s], P1, P2 [Pa],
 φ [rad], φ' [rad/s], zh [m] (rear heave, down), zh' [m/s].
 
-The equations are written once, in :meth:`NonlinearVehicle.equations`: a closure over plain
-floats that gives the state derivative and the algebraic outputs together (numpy's per-call
-overhead would cost more than the arithmetic of twelve states). :func:`simulate` integrates it
-with :mod:`tiltgain.nonlinear.integrator`. The implementation it replaced (commit eb404fb) is
-kept, for tests and benchmarks only, in :mod:`tiltgain.nonlinear.reference`.
+The equations are written once, in :func:`vehicle_rates`: a function over plain floats and
+tuples that gives the state derivative and the algebraic outputs together (numpy's per-call
+overhead would cost more than the arithmetic of twelve states), with the constants
+:meth:`NonlinearVehicle.constants` computes once. :func:`simulate` integrates it with
+:mod:`tiltgain.nonlinear.integrator` in Python, or compiled with numba
+(:mod:`tiltgain.nonlinear.compiled`, the same function, the same results bit for bit). The
+implementation it replaced (commit eb404fb) is kept, for tests and benchmarks only, in
+:mod:`tiltgain.nonlinear.reference`.
 """
 
 from __future__ import annotations
