@@ -83,6 +83,9 @@ def test_a_run_that_rolls_over_ends_at_the_same_instant(cfg):
     {"lateral.tyre_lag": "front-only"},
     {"lateral.sigma_f": 0.0, "lateral.sigma_r": 0.0},
     {"nonlinear.rebound_ratio": 3.0, "nonlinear.sample_rate": 1000.0},
+    {"nonlinear.actuator_load": "none", "nonlinear.max_step": 0.05},   # stiff: step rejections
+    {"suspension.K_s": 1e7, "hydraulics.K_xv": 50.0},
+    {"nonlinear.rtol": 1e-2},
 ])
 def test_other_vehicles_and_settings_give_the_same_run(cfg, overrides):
     from tiltgain import Override
