@@ -36,6 +36,17 @@ FIELDS = [f.name for f in dataclasses.fields(
     __import__("tiltgain.nonlinear.trajectory", fromlist=["Trajectory"]).Trajectory)]
 
 
+def assert_engines_agree(cfg, man, kmh: float, gain: float):
+    """Run ``man`` at ``kmh`` [km/h] and Kδθ = ``gain`` on both engines; assert the same run
+    (:func:`assert_same_runs`) and return the Python one."""
+    speed = kmh_to_ms(kmh)
+    settings = controller_settings(cfg, speed, [gain])
+    python, fast = (run_manoeuvre(cfg, man, speed, settings, engine=e)[0]
+                    for e in ("python", "compiled"))
+    assert_same_runs(python, fast)
+    return python
+
+
 def assert_same_runs(a, b) -> None:
     """Every field of two trajectories equal, arrays bit for bit."""
     for name in FIELDS:
@@ -60,22 +71,13 @@ def test_every_bundled_manoeuvre_gives_the_same_run_bit_for_bit(cfg, path, kmh, 
     man = load_manoeuvre(path)
     if man.signal.type == "chirp" and not EXACT_POW:
         pytest.skip("this C library has no powf64: a chirp's x**2 differs in the last bit")
-    speed = kmh_to_ms(kmh)
-    settings = controller_settings(cfg, speed, [gain])
-    python = run_manoeuvre(cfg, man, speed, settings, engine="python")[0]
-    fast = run_manoeuvre(cfg, man, speed, settings, engine="compiled")[0]
-    assert_same_runs(python, fast)
+    assert_engines_agree(cfg, man, kmh, gain)
 
 
 def test_a_run_that_rolls_over_ends_at_the_same_instant(cfg):
     man = load_manoeuvre(ROOT / "configs" / "manoeuvres" / "severe-step.yaml")
-    speed = kmh_to_ms(30.0)
-    settings = controller_settings(cfg, speed, [0.0])
-    python, fast = (run_manoeuvre(cfg, man, speed, settings, engine=e)[0]
-                    for e in ("python", "compiled"))
+    python = assert_engines_agree(cfg, man, 30.0, 0.0)
     assert python.rolled_over_at is not None      # the case is the event, not a full run
-    assert fast.rolled_over_at == python.rolled_over_at
-    assert_same_runs(python, fast)
 
 
 @pytest.mark.parametrize("overrides", [
@@ -92,11 +94,7 @@ def test_other_vehicles_and_settings_give_the_same_run(cfg, overrides):
 
     other = load_config(CONFIG, [Override(k, str(v)) for k, v in overrides.items()])
     man = load_manoeuvre(ROOT / "configs" / "manoeuvres" / "sine-ayd.yaml")
-    speed = kmh_to_ms(50.0)
-    settings = controller_settings(other, speed, [0.3])
-    python, fast = (run_manoeuvre(other, man, speed, settings, engine=e)[0]
-                    for e in ("python", "compiled"))
-    assert_same_runs(python, fast)
+    assert_engines_agree(other, man, 50.0, 0.3)
 
 
 def test_a_piecewise_profile_and_a_steering_wheel_input(cfg):
@@ -106,11 +104,7 @@ def test_a_piecewise_profile_and_a_steering_wheel_input(cfg):
     points = ((0.2, 0.0), (0.5, 0.04), (0.9, 0.04), (1.3, -0.03), (2.0, 0.0))
     man = dataclasses.replace(base, signal=PiecewiseSignal(points), duration=2.5)
     assert isinstance(man, Manoeuvre) and man.input == "steering_wheel"
-    speed = kmh_to_ms(40.0)
-    settings = controller_settings(cfg, speed, [0.5])
-    python, fast = (run_manoeuvre(cfg, man, speed, settings, engine=e)[0]
-                    for e in ("python", "compiled"))
-    assert_same_runs(python, fast)
+    assert_engines_agree(cfg, man, 40.0, 0.5)
 
 
 def test_the_right_hand_side_is_the_same_function(cfg):

@@ -79,25 +79,8 @@ def flows(x_v: float, p1: float, p2: float, law: Valve) -> tuple[float, float, f
 
 def valve_flows(h: HydraulicParams, x_v: float, p1: float, p2: float, transition: float,
                 ) -> tuple[float, float]:
-    """Flows through the valve [m³/s] (:func:`valve` called once).
-
-    Parameters
-    ----------
-    h : HydraulicParams
-    x_v : float
-        Spool position, fraction of full opening, already limited to [−1, 1].
-    p1, p2 : float
-        Chamber pressures [Pa].
-    transition : float
-        Laminar transition pressure drop [Pa].
-
-    Returns
-    -------
-    q1 : float
-        Into chamber 1.
-    q2 : float
-        Out of chamber 2.
-    """
+    """:func:`flows` [m³/s] with the valve's parameters ``h`` and the laminar transition
+    pressure drop [Pa] in place of its constants: ``(q1, q2)``."""
     q1, q2, _ = flows(x_v, p1, p2, valve(h, transition))
     return q1, q2
 
@@ -140,18 +123,7 @@ def rates(q1: float, q2: float, p1: float, p2: float, x_p: float, v_p: float, la
 
 def chamber_rates(h: HydraulicParams, q1: float, q2: float, p1: float, p2: float, x_p: float,
                   v_p: float) -> tuple[float, float]:
-    """P1' and P2' [Pa/s] (eqs 42-49 with the leakage above; :func:`chambers` called once).
-
-    Parameters
-    ----------
-    h : HydraulicParams
-    q1, q2 : float
-        Valve flows into chamber 1 and out of chamber 2 [m³/s] (:func:`valve_flows`).
-    p1, p2 : float
-        Chamber pressures [Pa].
-    x_p, v_p : float
-        Piston position [m] and velocity [m/s].
-    """
+    """:func:`rates` [Pa/s] with the actuator's parameters ``h`` in place of its constants."""
     return rates(q1, q2, p1, p2, x_p, v_p, chambers(h))
 
 

@@ -68,18 +68,7 @@ def front_force(alpha: float, gamma: float, f_z: float, tyre: FrontTyre) -> floa
 
 
 def front_side_force(p: FrontTyreParams, alpha: float, gamma: float, f_z: float) -> float:
-    """Eqs 65-71: side force of the front tyre [N] (:func:`front_tyre` called once).
-
-    Parameters
-    ----------
-    p : FrontTyreParams
-    alpha : float
-        Transient slip angle α' [rad].
-    gamma : float
-        Camber angle γ [rad] (the cabin tilt).
-    f_z : float
-        Vertical load [N].
-    """
+    """:func:`front_force` [N] with the tyre's parameters ``p`` in place of its constants."""
     return front_force(alpha, gamma, f_z, front_tyre(p))
 
 
@@ -165,18 +154,6 @@ def rear_force(alpha: float, gamma: float, f_z: float, tyre: RearTyre) -> float:
 
 def rear_side_force(p: RearTyreParams, alpha: float, gamma: float, f_z: float,
                     scale: float = 1.0) -> float:
-    """Eqs 72-81: side force of one rear tyre [N] (:func:`rear_tyre` called once).
-
-    Parameters
-    ----------
-    p : RearTyreParams
-    alpha : float
-        Transient slip angle α' [rad].
-    gamma : float
-        Camber angle [rad] (the rear-module roll φ).
-    f_z : float
-        Vertical load of this tyre [N].
-    scale : float
-        Factor on eq 75 (see :func:`rear_stiffness_scale`).
-    """
+    """:func:`rear_force` [N] with the tyre's parameters ``p`` (and the factor ``scale`` on eq
+    75, :func:`rear_stiffness_scale`) in place of its constants."""
     return rear_force(alpha, gamma, f_z, rear_tyre(p, scale))
