@@ -139,7 +139,8 @@ class CompiledEquations:
                                  float(rtol), atol_a, self._model)
         evaluations += 1
         g_old = self.level - abs(float(y[8]))
-        pending = np.array([float(s) for s in samples if t0 < s < t_end])
+        pending = np.asarray(samples, dtype=float).reshape(-1)
+        pending = pending[(pending > t0) & (pending < t_end)]
         states = np.empty((pending.size, n))
         rates = np.empty((pending.size, self._n_rates))
         state = np.array([float(t0), h_abs, g_old, 0.0, 0.0, float(evaluations), math.nan])

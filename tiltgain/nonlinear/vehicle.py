@@ -337,6 +337,15 @@ class _Samples:
         self.outputs[k:end] = rates[:, N_STATES:]
         self.count = end
 
+    def repeat(self, y: Sequence[float], f: Sequence[float], count: int) -> None:
+        """The same sample ``count`` times (the vehicle at rest)."""
+        if count > 0:
+            self.flush()
+            k, end = self.count, self.count + count
+            self.states[k:end] = y
+            self.outputs[k:end] = f[N_STATES:]
+            self.count = end
+
     def flush(self) -> None:
         if self._y:
             k, end = self.count, self.count + len(self._y)
@@ -430,8 +439,7 @@ def simulate(v: VehicleParams, speed: float, command: Command, duration: float,
         at_rest = at_rest and t1 <= rest_until
         try:
             if at_rest:                       # not started yet: nothing moves
-                for _ in range(k, j):
-                    samples(y, f)
+                samples.repeat(y, f, j - k)
             else:
                 seg = segment(t0, y, t1, times[k:j], samples, opts.rtol, atol,
                               opts.max_step, deadline=deadline, f0=f)
