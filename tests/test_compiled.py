@@ -225,3 +225,33 @@ def test_simulate_engine_option(tmp_path):
     assert bad.stderr.strip().splitlines() == [
         "tiltgain: error: --engine: must be one of auto, python, compiled, got 'numba'"]
     assert not (tmp_path / "x").exists()
+
+
+@pytest.mark.slow
+def test_a_cache_built_from_other_model_sources_is_not_loaded(cfg, tmp_path):
+    """numba's cache knows only kernels.py's own date and size; the model functions it compiles
+    live in other files. A cache marked as built from other sources is emptied at import and
+    the kernels compiled again, so an edited vehicle_rates never runs as its old self."""
+    from tiltgain.nonlinear import kernels
+
+    folder = Path(kernels.rhs._cache.cache_path)
+    mark = folder / "tiltgain-kernels.sha256"
+    assert mark.read_text(encoding="ascii") == kernels.sources_digest()
+    index = sorted(folder.glob("kernels.rhs-*.nbi"))
+    assert index
+    before = [p.stat().st_mtime_ns for p in index]
+    mark.write_text("0" * 64, encoding="ascii")        # as if vehicle.py had changed since
+    code = ("import sys\nfrom tiltgain import load_config, load_manoeuvre\n"
+            "from tiltgain.nonlinear.runs import controller_settings, run_manoeuvre\n"
+            "cfg = load_config(sys.argv[1]); man = load_manoeuvre(sys.argv[2])\n"
+            "s = controller_settings(cfg, 8.0, [0.4])\n"
+            "print(float(run_manoeuvre(cfg, man, 8.0, s, engine='compiled')[0].a_y[-1]).hex())\n")
+    done = subprocess.run([sys.executable, "-c", code, str(CONFIG),
+                           str(ROOT / "configs" / "manoeuvres" / "step-ayd.yaml")],
+                          capture_output=True, text=True, check=True)
+    assert mark.read_text(encoding="ascii") == kernels.sources_digest()
+    assert [p.stat().st_mtime_ns for p in index] != before     # compiled and saved again
+    man = load_manoeuvre(ROOT / "configs" / "manoeuvres" / "step-ayd.yaml")
+    python = run_manoeuvre(cfg, man, 8.0, controller_settings(cfg, 8.0, [0.4]),
+                           engine="python")[0]
+    assert done.stdout.strip() == float(python.a_y[-1]).hex()

@@ -9,6 +9,7 @@ from __future__ import annotations
 import ctypes
 import ctypes.util
 import math
+from pathlib import Path
 from typing import Any
 
 import numba
@@ -23,18 +24,21 @@ from . import hydraulics, manoeuvre, tyres, vehicle
 from . import integrator as rk
 from .commands import sdtc_demands
 
-__all__ = ["rhs", "first_step", "advance", "EXACT_POW", "DONE", "EVENT", "PAUSED", "STEP",
-           "NON_FINITE"]
+__all__ = ["rhs", "first_step", "advance", "EXACT_POW", "sources_digest", "drop_stale_cache",
+           "DONE", "EVENT", "PAUSED", "STEP", "NON_FINITE"]
 
 DONE, EVENT, PAUSED, STEP, NON_FINITE = 0, 1, 2, 3, 4
 """What :func:`advance` returns: the segment's end reached, the roll-over event, the burst of
 steps over, the step size below ten floats of t, a derivative not finite however small the
 step."""
 
-for fn in (tyres.front_force, tyres.rear_force, hydraulics.flows, hydraulics.rates,
-           steer_law, sdtc_demands, manoeuvre.step_at, manoeuvre.piecewise_at,
-           manoeuvre.sine_at, manoeuvre.chirp_phase, manoeuvre.chirp_at,
-           vehicle.vehicle_rates):
+_MODEL_FUNCTIONS = (tyres.front_force, tyres.rear_force, hydraulics.flows, hydraulics.rates,
+                    steer_law, sdtc_demands, manoeuvre.step_at, manoeuvre.piecewise_at,
+                    manoeuvre.sine_at, manoeuvre.chirp_phase, manoeuvre.chirp_at,
+                    vehicle.vehicle_rates, manoeuvre._square, manoeuvre._bisect_right)
+"""The model's own functions the kernels are compiled from (the last two by an overload)."""
+
+for fn in _MODEL_FUNCTIONS[:-2]:
     register_jitable(fn)
 
 
@@ -370,3 +374,55 @@ def advance(state: Any, y: Any, k1: Any, t_end: float, t_last: float, samples: A
     state[3], state[4], state[5] = k_sample, steps, evaluations
     return code
 
+
+
+_COMPILED: tuple[Any, ...] = (rhs, fsum_squares, first_step, dense, event_time, step, advance)
+
+
+def sources_digest() -> str:
+    """SHA-256 of the source of every module the compiled code is made from.
+
+    numba's cache knows only this file's own date and size: compiled code built from an older
+    :func:`~tiltgain.nonlinear.vehicle.vehicle_rates` (or tyre, valve, signal ...) would be
+    loaded as if it were current. :func:`drop_stale_cache` compares this digest with the one
+    the cache was built from.
+    """
+    import hashlib
+    import sys
+
+    h = hashlib.sha256()
+    for name in sorted({f.__module__ for f in _MODEL_FUNCTIONS} | {rk.__name__, __name__}):
+        h.update(name.encode() + b"\0")
+        h.update(Path(sys.modules[name].__file__ or "").read_bytes())
+    return h.hexdigest()
+
+
+def drop_stale_cache() -> None:
+    """Empty numba's cache of these kernels when it was built from other sources
+    (:func:`sources_digest`, kept beside the cache in ``tiltgain-kernels.sha256``)."""
+    digest = sources_digest()
+    try:
+        folder = Path(_COMPILED[0]._cache.cache_path)
+    except AttributeError:       # a numba whose cache cannot be checked: compile afresh
+        from numba.core.caching import NullCache
+
+        for d in _COMPILED:
+            d._cache = NullCache()
+        return
+    mark = folder / "tiltgain-kernels.sha256"
+    try:
+        built_from = mark.read_text(encoding="ascii")
+    except OSError:
+        built_from = ""
+    if built_from == digest:
+        return
+    for d in _COMPILED:
+        d._cache.flush()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        mark.write_text(digest, encoding="ascii")
+    except OSError:
+        pass
+
+
+drop_stale_cache()
