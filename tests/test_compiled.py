@@ -227,31 +227,39 @@ def test_simulate_engine_option(tmp_path):
     assert not (tmp_path / "x").exists()
 
 
-@pytest.mark.slow
-def test_a_cache_built_from_other_model_sources_is_not_loaded(cfg, tmp_path):
-    """numba's cache knows only kernels.py's own date and size; the model functions it compiles
-    live in other files. A cache marked as built from other sources is emptied at import and
-    the kernels compiled again, so an edited vehicle_rates never runs as its old self."""
-    from tiltgain.nonlinear import kernels
+_PATCHED_RUN = """
+import sys
+from tiltgain.nonlinear import tyres
+if sys.argv[3] == "patched":         # an edited tyre law, as a developer's working copy has it
+    law = tyres.front_force
+    def front_force(alpha, gamma, f_z, tyre):
+        c, d4, d6, d7, c_a, c_g = tyre
+        return 0.0 if f_z <= 0.0 else 1.1 * c_a * f_z * alpha
+    law.__code__ = front_force.__code__
+from tiltgain import load_config, load_manoeuvre
+from tiltgain.nonlinear.runs import controller_settings, run_manoeuvre
+cfg = load_config(sys.argv[1]); man = load_manoeuvre(sys.argv[2])
+s = controller_settings(cfg, 8.0, [0.4])
+print(*(float(run_manoeuvre(cfg, man, 8.0, s, engine=e)[0].a_y[-1]).hex()
+        for e in ("python", "compiled")))
+"""
 
-    folder = Path(kernels.rhs._cache.cache_path)
-    mark = folder / "tiltgain-kernels.sha256"
-    assert mark.read_text(encoding="ascii") == kernels.sources_digest()
-    index = sorted(folder.glob("kernels.rhs-*.nbi"))
-    assert index
-    before = [p.stat().st_mtime_ns for p in index]
-    mark.write_text("0" * 64, encoding="ascii")        # as if vehicle.py had changed since
-    code = ("import sys\nfrom tiltgain import load_config, load_manoeuvre\n"
-            "from tiltgain.nonlinear.runs import controller_settings, run_manoeuvre\n"
-            "cfg = load_config(sys.argv[1]); man = load_manoeuvre(sys.argv[2])\n"
-            "s = controller_settings(cfg, 8.0, [0.4])\n"
-            "print(float(run_manoeuvre(cfg, man, 8.0, s, engine='compiled')[0].a_y[-1]).hex())\n")
-    done = subprocess.run([sys.executable, "-c", code, str(CONFIG),
-                           str(ROOT / "configs" / "manoeuvres" / "step-ayd.yaml")],
-                          capture_output=True, text=True, check=True)
-    assert mark.read_text(encoding="ascii") == kernels.sources_digest()
-    assert [p.stat().st_mtime_ns for p in index] != before     # compiled and saved again
-    man = load_manoeuvre(ROOT / "configs" / "manoeuvres" / "step-ayd.yaml")
-    python = run_manoeuvre(cfg, man, 8.0, controller_settings(cfg, 8.0, [0.4]),
-                           engine="python")[0]
-    assert done.stdout.strip() == float(python.a_y[-1]).hex()
+
+@pytest.mark.slow
+def test_a_cache_built_from_other_model_code_is_not_loaded(tmp_path):
+    """numba's cache knows only kernels.py's own date and size; the model functions it compiles
+    live in other files. The cache's stamp carries a digest of their code
+    (kernels.sources_digest), so code compiled from an older tyre law is not loaded for a
+    newer one: the compiled run follows the law in force, as the Python run does."""
+    env = {**__import__("os").environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    man = ROOT / "configs" / "manoeuvres" / "step-ayd.yaml"
+
+    def run(which: str) -> list[str]:
+        done = subprocess.run([sys.executable, "-c", _PATCHED_RUN, str(CONFIG), str(man), which],
+                              capture_output=True, text=True, env=env, check=True)
+        return done.stdout.split()
+
+    plain = run("plain")                 # compiled and saved in the empty cache
+    patched = run("patched")             # the same cache, other model code
+    assert plain[0] == plain[1] and patched[0] == patched[1]
+    assert patched[0] != plain[0]        # the patch matters, and the cache did not hide it

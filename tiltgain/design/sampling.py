@@ -159,9 +159,8 @@ class StudySpec:
     time_limit : float or None
         Wall-clock limit of each check's integration [s] (not part of the digest).
     engine : str
-        The integrator of the checks, ``"python"`` or ``"compiled"`` (``"auto"``: as
-        :func:`~tiltgain.nonlinear.engine.choose_engine` decides for each run); not part of
-        the digest: both give the same results.
+        The checks' integrator (:func:`~tiltgain.nonlinear.engine.choose_engine`); not part
+        of the digest: every engine gives the same results.
     """
 
     name: str

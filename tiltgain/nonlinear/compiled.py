@@ -5,10 +5,10 @@ Optional (``pip install 'tiltgain[fast]'``): without numba every run takes the P
 
 What is compiled, and from where:
 
-* **The equations are not written again.** :func:`~tiltgain.nonlinear.vehicle.vehicle_rates`,
+* **The equations are not written again.** :func:`~tiltgain.nonlinear.equations.vehicle_rates`,
   the tyre, valve and chamber laws, the SDTC controller
   (:func:`~tiltgain.nonlinear.commands.sdtc_demands`) and the manoeuvre signals
-  (:func:`~tiltgain.nonlinear.manoeuvre.step_at` ...) are plain functions of floats and tuples;
+  (:func:`~tiltgain.nonlinear.signal_values.step_at` ...) are plain functions of floats and tuples;
   :func:`_compile` registers those very functions with numba (``register_jitable``), so the
   compiled right-hand side is their source, compiled.
 * **The integrator is the Dormand-Prince 5(4) method of**

@@ -9,7 +9,6 @@ from __future__ import annotations
 import ctypes
 import ctypes.util
 import math
-from pathlib import Path
 from typing import Any
 
 import numba
@@ -20,11 +19,12 @@ from numba.core import cgutils
 from numba.extending import intrinsic, overload, register_jitable
 
 from ..linear.controller import steer_law
-from . import hydraulics, manoeuvre, tyres, vehicle
+from . import equations, hydraulics, signal_values, tyres
 from . import integrator as rk
+from . import vehicle as model
 from .commands import sdtc_demands
 
-__all__ = ["rhs", "first_step", "advance", "EXACT_POW", "sources_digest", "drop_stale_cache",
+__all__ = ["rhs", "first_step", "advance", "EXACT_POW", "sources_digest", "mark_cache",
            "DONE", "EVENT", "PAUSED", "STEP", "NON_FINITE"]
 
 DONE, EVENT, PAUSED, STEP, NON_FINITE = 0, 1, 2, 3, 4
@@ -33,16 +33,16 @@ steps over, the step size below ten floats of t, a derivative not finite however
 step."""
 
 _MODEL_FUNCTIONS = (tyres.front_force, tyres.rear_force, hydraulics.flows, hydraulics.rates,
-                    steer_law, sdtc_demands, manoeuvre.step_at, manoeuvre.piecewise_at,
-                    manoeuvre.sine_at, manoeuvre.chirp_phase, manoeuvre.chirp_at,
-                    vehicle.vehicle_rates, manoeuvre._square, manoeuvre._bisect_right)
+                    steer_law, sdtc_demands, signal_values.step_at, signal_values.piecewise_at,
+                    signal_values.sine_at, signal_values.chirp_phase, signal_values.chirp_at,
+                    equations.vehicle_rates, signal_values._square, signal_values._bisect_right)
 """The model's own functions the kernels are compiled from (the last two by an overload)."""
 
 for fn in _MODEL_FUNCTIONS[:-2]:
     register_jitable(fn)
 
 
-@overload(manoeuvre._bisect_right)
+@overload(signal_values._bisect_right)
 def _bisect_right_array(times: Any, t: Any) -> Any:
     def impl(times: Any, t: Any) -> Any:
         return np.searchsorted(times, t, side="right")
@@ -64,7 +64,7 @@ EXACT_POW = _same_pow()
 """CPython's float ``x**2`` is the C library's ``pow(x, 2)``, which differs from ``x*x`` in the
 last bit now and then; numba (LLVM) turns any ``pow(x, 2)`` into ``x*x``. Where the C library
 has ``powf64`` (the same function under a name LLVM does not rewrite), the compiled
-:func:`~tiltgain.nonlinear.manoeuvre.chirp_phase` calls it and a chirp's runs are the same bit
+:func:`~tiltgain.nonlinear.signal_values.chirp_phase` calls it and a chirp's runs are the same bit
 for bit; elsewhere they may differ in the last bits."""
 
 
@@ -80,7 +80,7 @@ def _c_pow(typingctx: Any, x: Any, y: Any) -> Any:
     return sig, codegen
 
 
-@overload(manoeuvre._square)
+@overload(signal_values._square)
 def _square_pow(x: Any) -> Any:
     if EXACT_POW:
         def impl(x: Any) -> Any:
@@ -92,12 +92,12 @@ def _square_pow(x: Any) -> Any:
 
 
 jit = numba.njit(cache=True, error_model="numpy")
-step_at, piecewise_at, sine_at, chirp_at = (manoeuvre.step_at, manoeuvre.piecewise_at,
-                                            manoeuvre.sine_at, manoeuvre.chirp_at)
-vehicle_rates = vehicle.vehicle_rates
-n_states = vehicle.N_STATES
-n_rates = n_states + len(vehicle.OUTPUTS)
-i_phi = vehicle.State.PHI
+step_at, piecewise_at, sine_at, chirp_at = (signal_values.step_at, signal_values.piecewise_at,
+                                            signal_values.sine_at, signal_values.chirp_at)
+vehicle_rates = equations.vehicle_rates
+n_states = model.N_STATES
+n_rates = n_states + len(model.OUTPUTS)
+i_phi = model.State.PHI
 c2, c3, c4, c5 = rk._C2, rk._C3, rk._C4, rk._C5
 a21 = rk._A21
 a31, a32 = rk._A31, rk._A32
@@ -379,50 +379,57 @@ def advance(state: Any, y: Any, k1: Any, t_end: float, t_last: float, samples: A
 _COMPILED: tuple[Any, ...] = (rhs, fsum_squares, first_step, dense, event_time, step, advance)
 
 
+
 def sources_digest() -> str:
-    """SHA-256 of the source of every module the compiled code is made from.
+    """SHA-256 of the code the kernels are compiled from: the bytecode, names and constants of
+    every model function (:data:`_MODEL_FUNCTIONS`, nested functions included), of the kernels
+    themselves and the integrator's coefficients.
 
     numba's cache knows only this file's own date and size: compiled code built from an older
-    :func:`~tiltgain.nonlinear.vehicle.vehicle_rates` (or tyre, valve, signal ...) would be
-    loaded as if it were current. :func:`drop_stale_cache` compares this digest with the one
-    the cache was built from.
+    :func:`~tiltgain.nonlinear.equations.vehicle_rates` (or tyre, valve, signal ...) would be
+    loaded as if it were current. :func:`mark_cache` makes the digest part of the cache's
+    stamp, so that such code is compiled again. Computed from the code objects: no file is
+    read.
     """
     import hashlib
-    import sys
+    import types as pytypes
 
-    h = hashlib.sha256()
-    for name in sorted({f.__module__ for f in _MODEL_FUNCTIONS} | {rk.__name__, __name__}):
-        h.update(name.encode() + b"\0")
-        h.update(Path(sys.modules[name].__file__ or "").read_bytes())
+    h = hashlib.sha256(numba.__version__.encode())
+    functions = [*_MODEL_FUNCTIONS, *(d.py_func for d in _COMPILED)]
+    for fn in functions:
+        stack = [fn.__code__]
+        while stack:
+            code = stack.pop()
+            h.update(code.co_qualname.encode() + b"\0" + code.co_code)
+            h.update(repr(code.co_names).encode())
+            for const in code.co_consts:
+                if isinstance(const, pytypes.CodeType):
+                    stack.append(const)
+                elif isinstance(const, frozenset):     # its repr's order varies by process
+                    h.update(repr(sorted(map(repr, const))).encode())
+                else:
+                    h.update(repr(const).encode())
+    h.update(repr([getattr(rk, name) for name in sorted(dir(rk)) if name.startswith("_")
+                   and isinstance(getattr(rk, name), (int, float, tuple))]).encode())
     return h.hexdigest()
 
 
-def drop_stale_cache() -> None:
-    """Empty numba's cache of these kernels when it was built from other sources
-    (:func:`sources_digest`, kept beside the cache in ``tiltgain-kernels.sha256``)."""
+def mark_cache() -> None:
+    """Add :func:`sources_digest` to the source stamp numba's cache of each kernel is checked
+    against (the file's date and size): a cache built from other model code is then not
+    fresh, and the kernels are compiled again and saved. A numba whose cache does not have
+    that stamp compiles afresh in every process instead (correct, slower)."""
     digest = sources_digest()
-    try:
-        folder = Path(_COMPILED[0]._cache.cache_path)
-    except AttributeError:       # a numba whose cache cannot be checked: compile afresh
-        from numba.core.caching import NullCache
-
-        for d in _COMPILED:
-            d._cache = NullCache()
-        return
-    mark = folder / "tiltgain-kernels.sha256"
-    try:
-        built_from = mark.read_text(encoding="ascii")
-    except OSError:
-        built_from = ""
-    if built_from == digest:
-        return
     for d in _COMPILED:
-        d._cache.flush()
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        mark.write_text(digest, encoding="ascii")
-    except OSError:
-        pass
+        try:
+            cache_file = d._cache._cache_file
+            stamp = cache_file._source_stamp
+        except AttributeError:
+            from numba.core.caching import NullCache
+
+            d._cache = NullCache()
+            continue
+        cache_file._source_stamp = (stamp, digest)
 
 
-drop_stale_cache()
+mark_cache()

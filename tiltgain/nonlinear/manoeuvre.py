@@ -9,27 +9,26 @@ Manoeuvre files are read by :mod:`tiltgain.io.manoeuvre_file`; this module does 
 Time ``t`` [s] counts from the start of the run. Every signal is 0 before it starts and
 right-continuous where it jumps (an ideal step has its amplitude at ``t = start``).
 
-Each signal is defined once, by a function of time over plain floats (:func:`step_at`,
-:func:`piecewise_at`, :func:`sine_at`, :func:`chirp_at`: the integrator's right-hand side calls
-it thousands of times a run, and they compile unchanged with numba,
-:mod:`tiltgain.nonlinear.compiled`); a signal's ``at(t)`` calls its function and ``value(t)``
-samples that at an array of times.
+Each signal is defined once, by a function of time over plain floats in
+:mod:`tiltgain.nonlinear.signal_values` (the integrator's right-hand side calls it thousands of
+times a run, and they compile unchanged with numba, :mod:`tiltgain.nonlinear.compiled`); a
+signal's ``at(t)`` calls its function and ``value(t)`` samples that at an array of times.
 """
 
 from __future__ import annotations
 
-import bisect
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from functools import cached_property
 from typing import Any, ClassVar
 
 import numpy as np
 
+from .signal_values import chirp_at, chirp_phase, piecewise_at, sine_at, step_at
+
 __all__ = ["INPUTS", "INPUT_DOCS", "Manoeuvre", "Signal", "StepSignal", "PiecewiseSignal",
-           "SineSignal", "ChirpSignal", "step_at", "piecewise_at", "sine_at", "chirp_at",
-           "chirp_phase"]
+           "SineSignal", "ChirpSignal"]
 
 INPUTS = {"a_yd": "m/s^2", "steering_wheel": "rad"}
 """Input name -> the unit of its amplitudes (and of :meth:`Manoeuvre.value`)."""
@@ -38,60 +37,6 @@ INPUT_DOCS = {"a_yd": "lateral acceleration demand", "steering_wheel": "steering
 
 # --------------------------------------------------------------------------------------------
 # Signals: pure functions of time, in the unit of the input.
-
-
-def step_at(t: float, amplitude: float, start: float, rise: float) -> float:
-    """A step (``rise = 0``) or ramp-step at time ``t`` [s] (:class:`StepSignal`)."""
-    if rise == 0:
-        return amplitude if t >= start else 0.0
-    x = (t - start) / rise
-    return amplitude * (0.0 if x < 0.0 else (1.0 if x > 1.0 else x))
-
-
-def _bisect_right(times: Sequence[float], t: float) -> int:
-    """``bisect.bisect_right(times, t)`` (numba: ``numpy.searchsorted(side="right")``)."""
-    return bisect.bisect_right(times, t)
-
-
-def piecewise_at(t: float, times: Sequence[float], values: Sequence[float]) -> float:
-    """The piecewise-linear profile through ``(times, values)`` at time ``t`` [s]
-    (:class:`PiecewiseSignal`: linear between points, as ``numpy.interp``)."""
-    if t < times[0]:
-        return 0.0
-    j = _bisect_right(times, t) - 1
-    if j >= len(times) - 1:
-        return values[len(times) - 1]
-    if t == times[j]:
-        return values[j]
-    slope = (values[j + 1] - values[j]) / (times[j + 1] - times[j])
-    return slope * (t - times[j]) + values[j]
-
-
-def sine_at(t: float, amplitude: float, frequency: float, start: float) -> float:
-    """The sine of :class:`SineSignal` at time ``t`` [s]."""
-    tau = t - start
-    return amplitude * math.sin(2 * math.pi * frequency * tau) if tau >= 0 else 0.0
-
-
-def _square(x: Any) -> Any:
-    """``x**2``: for a float the C library's ``pow(x, 2)`` (not always ``x*x`` to the last
-    bit), for an array numpy's square (numba: the C library's ``pow`` too)."""
-    return x**2
-
-
-def chirp_phase(tau: Any, f0: float, f1: float, length: float) -> Any:
-    """Phase of the linear chirp in cycles, ``f0·τ + (f1 − f0)·τ²/(2·length)`` [1], at
-    ``τ = t − start`` [s] (a float or an array)."""
-    return f0 * tau + (f1 - f0) * _square(tau) / (2 * length)
-
-
-def chirp_at(t: float, amplitude: float, f0: float, f1: float, start: float, length: float,
-             ) -> float:
-    """The chirp of :class:`ChirpSignal` at time ``t`` [s]."""
-    tau = t - start
-    if 0 <= tau <= length:
-        return amplitude * math.sin(2 * math.pi * chirp_phase(tau, f0, f1, length))
-    return 0.0
 
 
 def _sampled(at: Callable[[float], float], t: Any) -> np.ndarray:
