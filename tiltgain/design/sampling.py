@@ -156,11 +156,9 @@ class StudySpec:
         Non-linear manoeuvres every vehicle runs (none: the linear sweep only).
     source : str
         Where the spec came from, for messages.
-    time_limit : float or None
-        Wall-clock limit of each check's integration [s] (not part of the digest).
-    engine : str
-        The checks' integrator (:func:`~tiltgain.nonlinear.engine.choose_engine`); not part
-        of the digest: every engine gives the same results.
+    time_limit, engine : float or None, str
+        Wall-clock limit of each check's integration [s], and its integrator
+        (:func:`~tiltgain.nonlinear.engine.choose_engine`); not part of the digest.
     """
 
     name: str
