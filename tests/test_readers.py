@@ -53,17 +53,42 @@ def outputs(tmp_path_factory):
                      encoding="utf-8")
     run("sweep", eq57, "--robust", study, "--out", base / "robust", "--no-plots", "-q",
         "--speeds", "30,60")
+    # a study with dotted parameter keys and a check whose manoeuvre has a - in its name
+    sampled = base / "sampled.yaml"
+    sampled.write_text(f"name: t\nvehicle: {CLEVER}\nmethod: grid\ngrid_points: 2\n"
+                       "parameters:\n  lateral.m: {uniform: [400 kg, 410 kg]}\n"
+                       "  hydraulics.K_xv: {uniform: [0.3 1/rad, 0.5 1/rad]}\n"
+                       f"checks:\n  - {{manoeuvre: {MANOEUVRES / 'step-ayd.yaml'}, "
+                       "speed: 30 km/h}\n", encoding="utf-8")
+    run("study", sampled, "--out", base / "study", "--no-plots", "-q", "--jobs", "1",
+        "--no-cache")
+    run("compare-models", CLEVER, "--out", base / "cm", "--no-plots", "-q")
+    run("linearise", CLEVER, "--speed", 30, "--out", base / "lin", "--no-plots", "-q")
     return {"schedule": base / "sweep" / "schedule.csv",
             "schedule2": base / "sweep2" / "schedule.csv",
             "bode": base / "bode" / "bode.csv", "timeseries": base / "sim" / "timeseries.csv",
             "sensitivity": base / "sens" / "sensitivity.csv",
-            "compare": base / "cmp" / "compare.csv", "robust": base / "robust" / "robust.csv"}
+            "compare": base / "cmp" / "compare.csv", "robust": base / "robust" / "robust.csv",
+            "study": base / "study" / "study.csv", "chirps": base / "cm" / "chirps.csv",
+            "linearise": base / "lin" / "linearise.csv"}
 
 
-CSVS = ["schedule", "bode", "timeseries", "sensitivity", "compare", "robust"]
+CSVS = ["schedule", "bode", "timeseries", "sensitivity", "compare", "robust", "study",
+        "chirps", "linearise"]
 TEXT_COLUMNS = {"status", "label", "worst", "parameter", "symbol", "unit", "assumed",
-                "disagree", "limiting_label", "table_status"}
-INTEGER_COLUMNS = {"status_code", "run", "limiting_vehicle"}
+                "disagree", "limiting_label", "table_status", "variant", "digest",
+                "vehicle_check", "all_ok", "case", "response", "model"}
+INTEGER_COLUMNS = {"status_code", "run", "limiting_vehicle", "vehicle", "vehicle_check_code"}
+
+
+def _text_or_integer(column):
+    """study.csv's per-speed status columns: status_<speed>kmh text, status_code_<speed>kmh
+    whole numbers."""
+    if column in TEXT_COLUMNS:
+        return "text"
+    if column in INTEGER_COLUMNS or column.startswith("status_code_"):
+        return "integer"
+    return "text" if column.startswith("status_") else None
 
 
 @pytest.mark.parametrize("name", CSVS)
@@ -86,9 +111,9 @@ def test_one_header_row_no_comment_and_a_sidecar(outputs, name):
     for column in rows[0]:
         for r in rows:
             cell = r[column]
-            if cell == "" or column in TEXT_COLUMNS:
+            if cell == "" or _text_or_integer(column) == "text":
                 continue
-            if column in INTEGER_COLUMNS:
+            if _text_or_integer(column) == "integer":
                 assert re.fullmatch(r"\d+", cell), (column, cell)
             else:
                 assert re.fullmatch(r"-?\d+\.\d*(e[-+]\d+)?|-?\d(\.\d+)?e[-+]\d+", cell), \
@@ -104,9 +129,9 @@ def test_numpy_genfromtxt_with_names(outputs, name):
     assert list(data.dtype.names) == header
     for column in header:
         kind = data.dtype[column].kind
-        if column in TEXT_COLUMNS:
+        if _text_or_integer(column) == "text":
             continue
-        assert kind in "fiub" or (kind == "U" and column not in INTEGER_COLUMNS
+        assert kind in "fiub" or (kind == "U" and _text_or_integer(column) is None
                                   and name == "compare"), (column, kind)
     if name == "schedule":
         assert data["status"][:3].tolist() == ["held", "held", "ok"]
@@ -115,7 +140,7 @@ def test_numpy_genfromtxt_with_names(outputs, name):
     # the default (dtype=float) reads every number, the text columns as NaN
     plain = np.genfromtxt(outputs[name], delimiter=",", names=True)
     assert np.isfinite(plain[header[-1] if name == "schedule" else header[0]]).all() or \
-        name in ("compare", "sensitivity", "robust")
+        name in ("compare", "sensitivity", "robust", "chirps")
 
 
 @pytest.mark.parametrize("name", CSVS)
@@ -124,8 +149,10 @@ def test_pandas_reads_floats(outputs, name):
     pandas = pytest.importorskip("pandas", reason="pandas is not installed "
                                  "(pip install '.[test]')")
     frame = pandas.read_csv(outputs[name])
+    with outputs[name].open(newline="", encoding="utf-8") as f:
+        assert list(frame.columns) == next(csv.reader(f))     # every name as written
     for column in frame.columns:
-        if column in TEXT_COLUMNS or column in INTEGER_COLUMNS:
+        if _text_or_integer(column) is not None:
             continue
         assert frame[column].dtype.kind == "f", (name, column, frame[column].dtype)
 
@@ -155,7 +182,7 @@ def test_polars_concatenates_tables_of_different_vehicles_and_grids(outputs):
     for name in CSVS:
         frame = polars.read_csv(outputs[name])
         for column, dtype in frame.schema.items():
-            if column not in TEXT_COLUMNS and column not in INTEGER_COLUMNS:
+            if _text_or_integer(column) is None:
                 assert dtype == polars.Float64, (name, column, dtype)
 
 

@@ -235,7 +235,7 @@ def test_nonlinear_checks_equal_a_direct_simulation(tmp_path, vehicle):
     s = sample(spec)
     cache = tmp_path / "cache"
     result, _ = run_study(spec, s, jobs=1, cache=cache)
-    assert result.checks == ("step-ayd_30kmh", "step-ayd_40kmh_k0p3")
+    assert result.checks == ("step_ayd_30kmh", "step_ayd_40kmh_k0p3")
     assert result.metrics.shape == (2, 2, len(METRICS))
     manoeuvre = load_manoeuvre(man)
     for i in range(2):
@@ -263,8 +263,8 @@ def test_nonlinear_checks_equal_a_direct_simulation(tmp_path, vehicle):
     r = CliRunner().invoke(app, ["study", str(study), "--out", str(out), "--jobs", "1"])
     assert r.exit_code == 0, r.output
     header = (out / "study.csv").read_text().splitlines()[0].split(",")
-    assert header[-len(METRICS) * 2:][:2] == ["peak_ay_step-ayd_30kmh",
-                                              "min_inner_load_step-ayd_30kmh"]
+    assert header[-len(METRICS) * 2:][:2] == ["peak_ay_step_ayd_30kmh",
+                                              "min_inner_load_step_ayd_30kmh"]
     assert (out / "checks.png").exists()
 
 
@@ -451,37 +451,124 @@ def test_a_variant_with_its_own_sweep_settings_is_refused_and_equal_stems_are_to
     assert result.output.count("\n") == 1 and "sweep.k_max" in result.output
 
 
-def test_the_time_limit_reaches_the_checks(tmp_path, monkeypatch):
+def _study_cli(study, out, *args, env=None):
+    return CliRunner().invoke(app, ["study", str(study), "--out", str(out), "--jobs", "1",
+                                    "--no-plots", *args], env=env)
+
+
+def test_a_time_limit_no_run_meets_is_exit_3_and_leaves_no_chunk_in_the_cache(tmp_path):
     """TILTGAIN_TIME_LIMIT bounds each check's integration as it bounds simulate's: not a
-    number is exit 2 before anything runs; a limit no run can meet flags every check -1."""
+    number is exit 2 before anything runs; a limit no run can meet stops every run of the
+    check: exit 3 naming it, nothing written, and no chunk kept, so a rerun without the limit
+    on the same cache computes the chunks and writes what a clean run writes (adv9 #2: the
+    chunks were kept as results and every rerun repeated "2 runs failed", exit 0)."""
     study = _study_with_step_checks(tmp_path, "method: random\nsamples: 2\nseed: 1\n",
                                     "lateral.sigma_f: {uniform: [0.19 m, 0.21 m]}",
                                     ["speed: 30 km/h"])
-
-    def run(limit, *quiet):
-        monkeypatch.setenv("TILTGAIN_TIME_LIMIT", limit)
-        return CliRunner().invoke(app, ["study", str(study), "--out", str(tmp_path / limit),
-                                        "--jobs", "1", "--no-plots", "--no-cache", *quiet])
-
-    bad = run("abc", "-q")
+    bad = _study_cli(study, tmp_path / "x", "-q", env={"TILTGAIN_TIME_LIMIT": "abc"})
     assert bad.exit_code == 2 and "TILTGAIN_TIME_LIMIT" in bad.output, bad.output
-    ran = run("1e-9")
-    assert ran.exit_code == 0
-    # a run that did not finish has no value: empty cells, null, "-" (not 0 N, 0 %)
-    doc = json.loads((tmp_path / "1e-9" / "study.json").read_text(encoding="utf-8"))
-    assert doc["statistics"]["checks"]["step-ayd_30kmh"] == {
-        "ran": 0, "failed": 2, "lifted_fraction": None, "rolled_over_fraction": None,
-        "peak_ay_median": None}
-    checks = [c for c in doc["columns"] if c.endswith("_step-ayd_30kmh")]
-    assert len(checks) == 5
-    for row in doc["rows"]:
-        assert [row[doc["columns"].index(c)] for c in checks] == [None] * 5
-    lines = (tmp_path / "1e-9" / "study.csv").read_text(encoding="utf-8").splitlines()
-    header = lines[0].split(",")
-    for line in lines[1:]:
-        assert [line.split(",")[header.index(c)] for c in checks] == [""] * 5
-    assert ("check step-ayd_30kmh: - lift a wheel, - roll over, peak ay - m/s^2 (median); "
-            "2 runs failed") in ran.output, ran.output
+    clean = _study_cli(study, tmp_path / "clean", "--no-cache", "-q")
+    assert clean.exit_code == 0, clean.output
+    cache = tmp_path / "cache"
+    limited = _study_cli(study, tmp_path / "o", "--cache", cache, "-q",
+                         env={"TILTGAIN_TIME_LIMIT": "1e-9"})
+    assert limited.exit_code == 3, limited.output
+    assert limited.output.count("\n") == 1 and "check step_ayd_30kmh" in limited.output
+    assert "none of its 2 runs finished" in limited.output and "wall-clock" in limited.output
+    assert not (tmp_path / "o").exists()
+    assert not list(cache.glob("*.chunk"))
+    again = _study_cli(study, tmp_path / "o", "--cache", cache)
+    assert again.exit_code == 0, again.output
+    assert "found finished" not in again.output and "runs failed" not in again.output
+    for name in ("study.csv", "study.json"):
+        assert (tmp_path / "o" / name).read_bytes() == (tmp_path / "clean" / name).read_bytes()
+    assert len(list(cache.glob("*.chunk"))) == 1       # a clean chunk is kept
+
+
+def _failing_runs(monkeypatch, error, first_only):
+    """run_manoeuvre raising ``error`` (for the first vehicle's sigma_f only, or always)."""
+    import tiltgain.nonlinear.runs as runs
+
+    real = runs.run_manoeuvre
+    seen = []
+
+    def run(cfg, *args, **kw):
+        seen.append(cfg.vehicle.lateral.sigma_f)
+        if not first_only or cfg.vehicle.lateral.sigma_f == seen[0]:
+            raise error("a failure made by the test")
+        return real(cfg, *args, **kw)
+
+    monkeypatch.setattr(runs, "run_manoeuvre", run)
+
+
+@pytest.mark.parametrize("kind", ["time", "model"])
+def test_some_failed_check_runs_are_exit_0_and_only_model_failures_are_kept(
+        tmp_path, monkeypatch, kind):
+    """One vehicle's run fails, the other's finishes: exit 0, the failure counted (and its
+    cells empty). A run stopped at the wall-clock limit is the machine's matter: its chunk is
+    not kept (a note says so) and a rerun computes it; one the model cannot finish is the
+    vehicle's: kept, and found again."""
+    from tiltgain.errors import SolverError, TimeLimitError
+
+    study = _study_with_step_checks(tmp_path, "method: random\nsamples: 2\nseed: 1\n",
+                                    "lateral.sigma_f: {uniform: [0.19 m, 0.21 m]}",
+                                    ["speed: 30 km/h"])
+    cache = tmp_path / "cache"
+    with monkeypatch.context() as m:
+        _failing_runs(m, TimeLimitError if kind == "time" else SolverError, first_only=True)
+        part = _study_cli(study, tmp_path / "o", "--cache", cache)
+    assert part.exit_code == 0, part.output
+    assert "1 runs failed" in part.output
+    doc = json.loads((tmp_path / "o" / "study.json").read_text(encoding="utf-8"))
+    stats = doc["statistics"]["checks"]["step_ayd_30kmh"]
+    assert (stats["ran"], stats["failed"], stats["timed_out"], stats["not_run"]) == \
+        (1, 1, 1 if kind == "time" else 0, 0)
+    kept = list(cache.glob("*.chunk"))
+    if kind == "time":
+        assert not kept and "not kept in the cache" in part.output
+        again = _study_cli(study, tmp_path / "o", "--cache", cache)
+        assert again.exit_code == 0 and "runs failed" not in again.output, again.output
+    else:
+        assert len(kept) == 1
+        again = _study_cli(study, tmp_path / "o", "--cache", cache)
+        assert again.exit_code == 0 and "1 found finished" in again.output, again.output
+        assert "1 runs failed" in again.output
+        with monkeypatch.context() as m:      # every run fails: no answer, exit 3, kept
+            _failing_runs(m, SolverError, first_only=False)
+            every = _study_cli(study, tmp_path / "o2", "--cache", tmp_path / "c2")
+        assert every.exit_code == 3 and "model or its solver failed" in every.output, \
+            every.output
+        assert not (tmp_path / "o2").exists() and len(list((tmp_path / "c2").glob("*.chunk")))
+
+
+def test_a_study_none_of_whose_samples_is_a_vehicle_is_bad_input(tmp_path):
+    """Sampling lateral.a without lateral.b can give no vehicle (L = a + b): exit 2 naming
+    the study file, the cross-check and the sampled key, nothing written (adv9 #9: exit 0
+    with an empty study); the Python API raises the same ConfigError. A study some of whose
+    samples are vehicles is a result (exit 0, counted)."""
+    from tiltgain import write_study
+    from tiltgain.errors import ConfigError
+
+    study = tmp_path / "study.yaml"
+    body = (f"name: mix\nvehicle: {Path(__file__).resolve().parents[1] / 'configs'}"
+            "/clever.yaml\nmethod: lhs\nsamples: 6\nseed: 3\nparameters:\n"
+            "  lateral.a: {uniform: [1.5 m, 1.6 m]}\n")
+    study.write_text(body, encoding="utf-8")
+    result = _study_cli(study, tmp_path / "o", "--report")
+    assert result.exit_code == 2, result.output
+    assert result.output.count("\n") == 1 and str(study) in result.output
+    assert "L=a+b" in result.output and "lateral.a" in result.output
+    assert not (tmp_path / "o").exists()
+    with pytest.raises(ConfigError, match="every one of the 6 sampled vehicles"):
+        write_study(study, tmp_path / "api", jobs=1, plots=False)
+    assert not (tmp_path / "api").exists()
+    # one sample on the bundled a (1.5 m of L 2.5 m with b 1.0 m): a vehicle among others
+    study.write_text(body.replace("method: lhs\nsamples: 6\nseed: 3", "method: grid\n"
+                                  "grid_points: 3").replace("[1.5 m, 1.6 m]", "[1.52 m, 1.6 m]"),
+                     encoding="utf-8")
+    mixed = _study_cli(study, tmp_path / "o")
+    assert mixed.exit_code == 0 and "2 of 3 sampled vehicles fail" in mixed.output, \
+        mixed.output
 
 
 def test_checks_that_would_share_their_columns_are_refused_truthfully(tmp_path):
@@ -522,3 +609,28 @@ def test_a_check_must_fit_the_integrator_settings_as_simulate_requires(tmp_path)
     with pytest.raises(ConfigError, match=r"checks\[0\]: .*fast.yaml: signal: a frequency of "
                                           r"30 Hz needs nonlinear.sample_rate >= 240 Hz"):
         load_study(study)
+
+
+def test_check_labels_and_parameter_columns_are_letters_digits_and_underscores(tmp_path):
+    """Every study.csv column survives numpy.genfromtxt's default deletechars (adv9 #6): a
+    manoeuvre file named with - . and a space, a speed and a gain with decimals, and
+    dotted parameter keys (``lateral.m`` -> ``lateral__m``, mapped in parameter_columns)."""
+    import re
+
+    from tiltgain.io.reports.study_tables import study_columns
+
+    root = Path(__file__).resolve().parents[1]
+    man = tmp_path / "lane-change.v2 x.yaml"
+    man.write_bytes((root / "configs" / "manoeuvres" / "step-ayd.yaml").read_bytes())
+    study = tmp_path / "study.yaml"
+    study.write_text(f"name: x\nvehicle: {root / 'configs' / 'clever.yaml'}\n"
+                     "parameters:\n  lateral.m: {uniform: [400 kg, 410 kg]}\n"
+                     "  front_tyre.C_alpha: {uniform: [10 1/rad, 12 1/rad]}\nchecks:\n"
+                     f"  - {{manoeuvre: '{man.name}', speed: 32.5 km/h, gain: 0.0015 rad/rad}}\n",
+                     encoding="utf-8")
+    spec = load_study(study)
+    assert [c.label for c in spec.checks] == ["lane_change_v2_x_32p5kmh_k0p0015"]
+    columns = list(study_columns(spec))
+    assert "lateral__m" in columns and "front_tyre__C_alpha" in columns
+    assert all(re.fullmatch(r"[A-Za-z0-9_]+", c) for c in columns), columns
+    assert len(set(columns)) == len(columns)

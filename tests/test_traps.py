@@ -35,7 +35,7 @@ def test_the_readmes_study_example_with_checks_loads(tmp_path):
     path = studies / "example.yaml"
     path.write_text(text.replace("samples: 10000", "samples: 4"), encoding="utf-8")
     spec = load_study(path)
-    assert [c.label for c in spec.checks] == ["step-ayd_30kmh", "severe-step_30kmh_k0p4"]
+    assert [c.label for c in spec.checks] == ["step_ayd_30kmh", "severe_step_30kmh_k0p4"]
     assert spec.checks[0].gain is None and spec.checks[1].gain == 0.4
 
 

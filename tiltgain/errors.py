@@ -19,7 +19,7 @@ Nothing in the package prints; the command line is the only place that shows err
 from __future__ import annotations
 
 __all__ = ["TiltgainError", "InputError", "ConfigError", "OutputError", "EnvironmentSetupError",
-           "ModelError", "SolverError"]
+           "ModelError", "SolverError", "TimeLimitError"]
 
 
 class TiltgainError(Exception):
@@ -90,3 +90,9 @@ class ModelError(TiltgainError):
 
 class SolverError(ModelError):
     """A numerical method that failed (an integrator, a root finder)."""
+
+
+class TimeLimitError(SolverError):
+    """An integration stopped at its wall-clock limit (``TILTGAIN_TIME_LIMIT``, default
+    :data:`~tiltgain.nonlinear.limits.TIME_LIMIT_S`): a matter of the machine it ran on (its
+    load, the limit set), not of the model, so a study does not keep it as a result."""

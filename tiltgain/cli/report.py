@@ -229,5 +229,8 @@ def study_table(run: StudyRun) -> str:
         ay = f"{c.peak_ay_median:.2f}" if c.peak_ay_median is not None else "-"
         lines.append(f"check {c.label}: {_share(c.lifted_fraction)} lift a wheel, "
                      f"{_share(c.rolled_fraction)} roll over, peak ay {ay} m/s^2 "
-                     "(median)" + (f"; {c.failed} runs failed" if c.failed else ""))
+                     "(median)" + (f"; {c.failed} runs failed" if c.failed else "")
+                     + (f" ({c.timed_out} at the wall-clock limit)" if c.timed_out else "")
+                     + (f"; {c.not_run} not run (the vehicle's own schedule has no table)"
+                        if c.not_run else ""))
     return "\n".join(lines)

@@ -25,10 +25,14 @@ HELP = ("Run every vehicle of a study file through the sweep (the batched exact 
         "cluster (--scheduler), and the tables are written as the chunks finish. Finished "
         "chunks are kept in a cache outside the output folder (.OUT.tiltgain-cache next to "
         "it, or --cache DIR), so an interrupted study resumes where it stopped and an "
-        "unchanged rerun only writes the tables; delete the folder to recompute. Progress "
-        "is shown on stderr on a terminal (not when CI is set).\n\nExit codes: 0 done; 2 bad "
-        "input (a file, an option, the output or cache folder, an unreachable scheduler); "
-        "3 a model failure or workers that kept dying.")
+        "unchanged rerun only writes the tables; delete the folder to recompute. A chunk in "
+        "which a check run was stopped at the wall-clock limit (TILTGAIN_TIME_LIMIT, 300 s "
+        "by default) is not kept: a rerun computes it. Progress is shown on stderr on a "
+        "terminal (not when CI is set).\n\nExit codes: 0 done (also when some vehicles fail "
+        "a cross-check or some check runs fail: the notes count them); 2 bad input (a file, "
+        "an option, the output or cache folder, an unreachable scheduler, a study none of "
+        "whose samples is a vehicle); 3 a model failure (a check none of whose runs "
+        "finished) or workers that kept dying; nothing is written with 2 or 3.")
 
 StudyArg = Annotated[Path, typer.Argument(
     metavar="STUDY.yaml", help="Study file, e.g. configs/studies/clever-spread.yaml.",

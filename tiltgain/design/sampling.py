@@ -109,7 +109,7 @@ class Check:
     Attributes
     ----------
     label : str
-        Column suffix, e.g. ``"step-ayd_30kmh"``.
+        Column suffix, e.g. ``"step_ayd_30kmh"`` (letters, digits and _ only).
     manoeuvre : Manoeuvre
         (:class:`tiltgain.nonlinear.manoeuvre.Manoeuvre`; kept untyped here, design does not
         import the non-linear model.)

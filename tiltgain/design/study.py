@@ -24,14 +24,15 @@ from ..linear.param_set import ParamSet
 from .batch import batch_sweep
 from .sampling import StudySpec
 
-__all__ = ["ChunkResult", "StudyResult", "CHUNK_SIZE", "CHUNK_FORMAT", "METRICS", "run_chunk"]
+__all__ = ["ChunkResult", "StudyResult", "CHUNK_SIZE", "CHUNK_FORMAT", "METRICS", "NOT_RUN",
+           "RUN_FAILED", "RUN_TIMED_OUT", "run_chunk"]
 
 CHUNK_SIZE = 250
 """Vehicles per chunk: about 0.2 s of work on one core, small enough to spread over workers
 and to lose little when a study is interrupted, large enough that the scheduling overhead per
 task (a few ms for a Dask task) stays below 5 %."""
 
-CHUNK_FORMAT = "6"
+CHUNK_FORMAT = "7"
 """Version of what a chunk's results mean, part of its key (chunks of other versions are not
 reused): 2 = statuses held/least-rise by ``sweep.infeasible`` and load-transfer ratios against
 the paper's DTC; 3 = status codes are indices into
@@ -39,11 +40,24 @@ the paper's DTC; 3 = status codes are indices into
 cross-check); 4 = held rows at the feasibility boundary's gain; 5 = the codes follow
 :data:`~tiltgain.design.schedule.STATUSES` (ok, held, least-rise, infeasible, unstable), then
 ``inconsistent``; 6 = a check of the vehicle's own schedule is not run (flags -1) where that
-schedule has a row no table holds (unstable, infeasible under ``fail``)."""
+schedule has a row no table holds (unstable, infeasible under ``fail``); 7 = a check run that
+failed has ``rolled_over`` :data:`RUN_FAILED` (-2), told apart from one not run (-1)."""
 
 METRICS = ("peak_ay", "min_inner_load", "peak_dfz", "wheel_lifted", "rolled_over")
 """Metrics of each non-linear check: peak |ay| [m/s²], smallest rear wheel load [N], peak
-|ΔFz| [N], whether a wheel lifted and whether the vehicle rolled over [0/1]."""
+|ΔFz| [N], whether a wheel lifted and whether the vehicle rolled over [0/1]. A check without a
+finished run has ``wheel_lifted`` -1, the numbers 0 and ``rolled_over`` one of
+:data:`NOT_RUN`, :data:`RUN_FAILED`, :data:`RUN_TIMED_OUT`."""
+
+NOT_RUN = -1.0
+"""``rolled_over`` of a check not run: the vehicle's own schedule has a row no table holds."""
+RUN_FAILED = -2.0
+"""``rolled_over`` of a run the non-linear model or its solver could not finish (a property
+of the vehicle: kept in the cache as a result)."""
+RUN_TIMED_OUT = -3.0
+"""``rolled_over`` of a run stopped at the wall-clock limit (:class:`~tiltgain.errors.
+TimeLimitError`): a matter of the machine, not of the vehicle, so a chunk holding one is never
+kept in the cache (a later run computes it)."""
 
 
 @dataclass(frozen=True)

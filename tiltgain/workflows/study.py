@@ -32,7 +32,7 @@ from .study_executor import StudyRunner
 if TYPE_CHECKING:
     from ..plots.worker import InProcessPlotter, PlotWorker
 
-__all__ = ["StudyRun", "write_study", "PLOT_VEHICLES"]
+__all__ = ["StudyRun", "write_study", "no_answer", "PLOT_VEHICLES"]
 
 PLOT_VEHICLES = 100_000
 """Most vehicles study.png and checks.png are drawn from: a larger study is drawn from every
@@ -117,8 +117,9 @@ def write_study(study: str | Path, out: str | Path, *, jobs: int | None = None,
     report : bool
         Also write report.html and report.md (:mod:`tiltgain.workflows.report`).
     time_limit : float, optional
-        Wall-clock limit of each check's integration [s] (``TILTGAIN_TIME_LIMIT``); a check
-        that reaches it is flagged -1 (not run), and its chunk is kept so.
+        Wall-clock limit of each check's integration [s] (``TILTGAIN_TIME_LIMIT``); a run
+        that reaches it has empty cells, and its chunk is not kept in the cache (the limit
+        and the machine's load are not properties of the vehicle: a rerun computes it).
     engine : {"auto", "python", "compiled"}
         The integrator of the checks (:func:`~tiltgain.nonlinear.engine.choose_engine` for
         every check of every vehicle); the results are the same, bit for bit.
@@ -127,8 +128,9 @@ def write_study(study: str | Path, out: str | Path, *, jobs: int | None = None,
     ------
     TiltgainError
         ConfigError or OutputError or EnvironmentSetupError (bad input: nothing is run or
-        written), ModelError (a failure naming the computation; nothing is written, the
-        finished chunks are kept).
+        written; also a study none of whose samples is a vehicle, :func:`no_answer`),
+        ModelError (a failure naming the computation, or a check none of whose runs
+        finished; nothing is written, the finished chunks are kept).
     """
     from ..errors import ConfigError
     from ..io.inputs.study_file import load_study, study_files
@@ -206,8 +208,54 @@ def _write_tables(spec: StudySpec, runner: StudyRunner,
         for samples, result in runner:
             tables.write(samples, result, sample_checks(spec, samples))
         summary = tables.finish()
+    no_answer(spec, summary)
     write_text(stage / "study.meta.json", tables.meta(summary))
     return tables, summary
+
+
+def no_answer(spec: StudySpec, summary: StudySummary) -> None:
+    """Refuse a study that computed nothing of what it was asked (nothing is written).
+
+    Raises
+    ------
+    ConfigError
+        When every sampled vehicle fails a cross-check of the vehicle file (exit 2, naming
+        the study file and the check): no sample is a vehicle, so the study file is at fault
+        (it samples keys a check ties together apart, or out of the check's range).
+    ModelError
+        When a check has runs and not one finished (exit 3, naming the check): the model or
+        its solver failed on every vehicle, or the wall-clock limit stopped every run. A check
+        some of whose runs finished is a result (exit 0; the failed runs are counted).
+    """
+    from ..errors import ConfigError, ModelError
+    from ..vehicle_checks import CROSS_CHECKS
+
+    n = summary.vehicles
+    if n and sum(summary.inconsistent.values()) == n:
+        names = {c.name: c for c in CROSS_CHECKS}
+        parts = []
+        for name, count in sorted(summary.inconsistent.items()):
+            reads = names[name].reads
+            sampled = [k for k in reads if k in spec.parameters]
+            parts.append(f"{name} ({count}; it reads {', '.join(reads)}"
+                         + (f", of which the study samples {', '.join(sampled)}"
+                            if sampled else "") + ")")
+        raise ConfigError(spec.source, "parameters",
+                          f"every one of the {n} sampled vehicles fails a cross-check of the "
+                          f"vehicle file: {'; '.join(parts)}; no sample is a vehicle, so "
+                          "nothing was computed (sample the keys a check ties together "
+                          "jointly, or narrow their ranges)")
+    for check in summary.checks:
+        if check.ran == 0 and check.failed > 0:
+            why = (f"{check.timed_out} stopped at the wall-clock limit, TILTGAIN_TIME_LIMIT "
+                   "or 300 s by default, and are not kept in the cache"
+                   if check.timed_out == check.failed else
+                   "the non-linear model or its solver failed"
+                   + (f", {check.timed_out} stopped at the wall-clock limit"
+                      if check.timed_out else "")
+                   + "; `tiltgain simulate` of one sampled vehicle shows why")
+            raise ModelError(f"study {spec.source}: check {check.label}: none of its "
+                             f"{check.failed} runs finished ({why}); nothing was written")
 
 
 def _plots(spec: StudySpec, tables: StudyTables, stage: Path,

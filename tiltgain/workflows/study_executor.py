@@ -12,7 +12,10 @@ runs in bounded memory.
 Finished chunks are kept in a :class:`~tiltgain.io.staging.chunk_cache.ChunkCache` under
 their content address (:func:`chunk_key`: the study's digest, the chunk's position and the
 digest of its sampled values), so a rerun runs only the chunks not already done, whichever
-executor ran them before. A chunk read back is checked (its digest by the cache, its meaning
+executor ran them before. A chunk in which a check run was stopped at the wall-clock limit
+is not kept: that failure belongs to the machine and its load, not to the vehicle, and a
+later run computes the chunk again (a run the model itself cannot finish is a result, and
+kept). A chunk read back is checked (its digest by the cache, its meaning
 here: statuses, gains in range, shapes); one that fails is run again and said so.
 
 ``dask.distributed`` is imported only when a scheduler address is given (the optional extra
@@ -42,7 +45,17 @@ from ..design.sampling import (
     StudySpec,
     sample_checks,
 )
-from ..design.study import CHUNK_FORMAT, CHUNK_SIZE, METRICS, ChunkResult, StudyResult, run_chunk
+from ..design.study import (
+    CHUNK_FORMAT,
+    CHUNK_SIZE,
+    METRICS,
+    NOT_RUN,
+    RUN_FAILED,
+    RUN_TIMED_OUT,
+    ChunkResult,
+    StudyResult,
+    run_chunk,
+)
 from ..io.staging.chunk_cache import CACHE_FORMAT, ChunkCache
 from .progress import ProgressCallback
 from .study_backends import (
@@ -84,8 +97,9 @@ def run_chunk_checked(spec: StudySpec, keys: tuple[str, ...], values: np.ndarray
     A vehicle that fails a cross-check is not swept: status ``inconsistent`` at every speed,
     gains, excesses, ratios and metrics 0 (the tables leave them empty). Each other vehicle
     runs each check's manoeuvre at its speed with a fixed gain or with its own schedule (the
-    sweep's gains at the breakpoint speeds, interpolated as the C header does). A run the
-    model cannot integrate gets metrics 0 and the flags -1 (not run).
+    sweep's gains at the breakpoint speeds, interpolated as the C header does). A check
+    without a finished run gets metrics 0, ``wheel_lifted`` -1 and ``rolled_over`` the
+    reason (:data:`~tiltgain.design.study.NOT_RUN`, ``RUN_FAILED``, ``RUN_TIMED_OUT``).
     """
     n, S = variant.size, len(spec.base.sweep.speeds)
     failed = sample_checks(spec, Samples(keys, values, variant, ()))
@@ -115,7 +129,7 @@ def _checks_of(spec: StudySpec, keys: tuple[str, ...], values: np.ndarray, varia
     """The metrics of every check of one vehicle (shape (checks, len(METRICS))); a check of
     its own schedule is not run (flags -1) unless every row is one a table holds
     (``tabled``: no unstable row, no infeasible one under ``fail``)."""
-    from ..errors import TiltgainError
+    from ..errors import TiltgainError, TimeLimitError
     from ..linear.controller import GainTable, controller_gains, schedule_demand_gains
     from ..linear.param_set import ParamSet
     from ..nonlinear.compiled import available
@@ -136,7 +150,7 @@ def _checks_of(spec: StudySpec, keys: tuple[str, ...], values: np.ndarray, varia
         if check.gain is not None:
             setting = controller_gains(vehicle, check.speed, check.gain)
         elif not tabled:     # `tiltgain sweep` writes no table of this vehicle
-            out[c] = [0.0, 0.0, 0.0, -1.0, -1.0]
+            out[c] = [0.0, 0.0, 0.0, -1.0, NOT_RUN]
             continue
         else:
             if table is None:        # the vehicle's own schedule, as its table holds it
@@ -151,8 +165,10 @@ def _checks_of(spec: StudySpec, keys: tuple[str, ...], values: np.ndarray, varia
             m = manoeuvre_metrics(traj, check.manoeuvre)
             out[c] = [m.peak_ay, m.min_inner_wheel_load, m.peak_dfz, float(m.wheel_lifted),
                       float(m.rolled_over)]
-        except TiltgainError:
-            out[c] = [0.0, 0.0, 0.0, -1.0, -1.0]
+        except TimeLimitError:      # the machine's matter: never kept in the cache
+            out[c] = [0.0, 0.0, 0.0, -1.0, RUN_TIMED_OUT]
+        except TiltgainError:       # the vehicle's: a result
+            out[c] = [0.0, 0.0, 0.0, -1.0, RUN_FAILED]
     return out
 
 
@@ -173,7 +189,9 @@ def check_chunk(spec: StudySpec, samples: Samples, result: ChunkResult) -> str |
     Its statuses must be codes of :data:`~tiltgain.design.sampling.STUDY_STATUS`, the
     ``inconsistent`` ones exactly the vehicles that fail a cross-check; every number finite;
     gains in [0, k_max] (0 where there is none), excesses and ratios >= 0, the check flags
-    -1, 0 or 1.
+    0 or 1 (a finished run) or ``wheel_lifted`` -1 with ``rolled_over``
+    :data:`~tiltgain.design.study.NOT_RUN` or :data:`~tiltgain.design.study.RUN_FAILED` (a
+    run stopped at the time limit is never kept).
     """
     status = result.status
     if status.min(initial=0) < 0 or status.max(initial=0) >= len(STUDY_STATUS):
@@ -194,9 +212,11 @@ def check_chunk(spec: StudySpec, samples: Samples, result: ChunkResult) -> str |
     if np.any(result.dfz_ratio < 0):   # (an excess may be negative: a margin)
         return "holds a negative load-transfer ratio"
     if result.metrics is not None:
-        flags = result.metrics[:, :, 3:]
-        if not np.all(np.isin(flags, (-1.0, 0.0, 1.0))):
-            return "holds a check flag other than -1, 0 or 1"
+        lifted, rolled = result.metrics[:, :, 3], result.metrics[:, :, 4]
+        finished = np.isin(lifted, (0.0, 1.0)) & np.isin(rolled, (0.0, 1.0))
+        not_finished = (lifted == -1.0) & np.isin(rolled, (NOT_RUN, RUN_FAILED))
+        if not np.all(finished | not_finished):
+            return "holds check flags that no study writes"
     return None
 
 
@@ -317,7 +337,14 @@ class StudyRunner:
                 assert backend is not None and flying
                 i, result = backend.next_done()
                 samples, key = flying.pop(i)
-                if self.cache is not None:
+                timed_out = _timed_out(result)
+                if timed_out:
+                    self.notes.append(
+                        f"chunk {i + 1} of {self.chunks}: {timed_out} check "
+                        f"run{'s' if timed_out > 1 else ''} stopped at the wall-clock limit "
+                        "(TILTGAIN_TIME_LIMIT, 300 s by default): their cells are empty, and "
+                        "the chunk is not kept in the cache (a rerun computes it)")
+                elif self.cache is not None:
                     problem = self.cache.save(key, result)
                     if problem:
                         self.notes.append(f"chunk {i + 1} of {self.chunks} {problem}")
@@ -348,6 +375,13 @@ class StudyRunner:
         self.notes.append(f"chunk {i + 1} of {self.chunks} in the cache "
                           f"({self.cache.path(key).name[:16]}...) {problem}; it was run again")
         return None
+
+
+def _timed_out(result: ChunkResult) -> int:
+    """Check runs of a chunk stopped at the wall-clock limit (such a chunk is not kept)."""
+    if result.metrics is None:
+        return 0
+    return int(np.count_nonzero(result.metrics[:, :, 4] == RUN_TIMED_OUT))
 
 
 def _quietly(close: Callable[[], None]) -> None:

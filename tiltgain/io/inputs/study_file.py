@@ -290,10 +290,12 @@ def _checks(data: Any, source: str, here: Path) -> tuple[Check, ...]:
             if problem or k is None:
                 raise ConfigError(where, f"{key}.gain", problem or "expected a gain in rad/rad "
                                   "or 'schedule'")
-        stem = re.sub(r"[^A-Za-z0-9_-]", "_", Path(item["manoeuvre"]).stem)[:40]
+        # letters, digits and _ only: the label ends the check's column names, which every
+        # CSV reader keeps as written (numpy.genfromtxt drops - and .)
+        stem = re.sub(r"[^A-Za-z0-9_]", "_", Path(item["manoeuvre"]).stem)[:40]
         label = f"{stem}_{kmh:g}kmh".replace(".", "p")
         if k is not None:
-            label += f"_k{k:g}".replace(".", "p")
+            label += f"_k{k:g}".replace(".", "p")     # k >= 0.001: no exponent
         out.append(Check(label=label, manoeuvre=man, speed=kmh_to_ms(kmh), gain=k))
     first: dict[str, int] = {}
     for n, c in enumerate(out):
@@ -305,8 +307,9 @@ def _checks(data: Any, source: str, here: Path) -> tuple[Check, ...]:
             problem = f"checks[{m}] and checks[{n}] are the same check twice"
         else:
             problem = (f"checks[{m}] and checks[{n}] would both be the columns of "
-                       f"'{c.label}' (the manoeuvre file's name, the speed and the gain to "
-                       "6 digits): rename one manoeuvre file, or make the speeds or gains "
+                       f"'{c.label}' (the manoeuvre file's name with every character "
+                       "but letters, digits and _ written _, the speed and the gain to 6 "
+                       "digits): rename one manoeuvre file, or make the speeds or gains "
                        "differ there")
         raise ConfigError(where, "checks", problem)
     return tuple(out)

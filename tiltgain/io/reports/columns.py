@@ -8,12 +8,22 @@ import dataclasses
 from ...params import SECTIONS
 from ...units import ms_to_kmh
 
-__all__ = ["speed_label", "param_unit", "param_symbol"]
+__all__ = ["speed_label", "param_column", "param_unit", "param_symbol"]
 
 
 def speed_label(speed: float) -> str:
     """Column suffix of a speed [m/s]: ``030kmh`` (``12p5kmh`` for 12.5 km/h)."""
     return f"{round(ms_to_kmh(speed), 9):g}".replace(".", "p").zfill(3) + "kmh"
+
+
+def param_column(key: str) -> str:
+    """The column of a dotted vehicle parameter in a table: ``lateral.m`` -> ``lateral__m``.
+
+    Letters, digits and ``_`` only, so every reader keeps it as written (numpy.genfromtxt's
+    default ``deletechars`` drops ``.``); the dot becomes ``__``, which no section or key name
+    holds, so the key is the column with its first ``__`` written ``.``.
+    """
+    return key.replace(".", "__", 1)
 
 
 def _metadata(key: str, item: str) -> str:

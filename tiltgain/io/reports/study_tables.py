@@ -28,12 +28,12 @@ from typing import Any, TextIO
 import numpy as np
 
 from ...design.sampling import INCONSISTENT, STUDY_STATUS, Samples, StudySpec
-from ...design.study import METRICS, ChunkResult
+from ...design.study import METRICS, NOT_RUN, RUN_TIMED_OUT, ChunkResult
 from ...units import ms_to_kmh
 from ...vehicle_checks import CROSS_CHECKS
 from ..formats.provenance import document, provenance_line
 from ..formats.text import float_text, json_text, resolution_for
-from .columns import param_unit, speed_label
+from .columns import param_column, param_unit, speed_label
 
 __all__ = ["FILE_NAMES", "StudyTables", "StudySummary", "SpeedSummary", "CheckSummary",
            "study_columns", "float_cells"]
@@ -60,7 +60,7 @@ def study_columns(spec: StudySpec) -> dict[str, str]:
                                      "vehicle_check_code", "all_ok")}
     columns.update({f"status_{s}": "" for s in speeds})
     columns.update({f"status_code_{s}": "" for s in speeds})
-    columns.update({key: param_unit(key) for key in spec.parameters})
+    columns.update({param_column(key): param_unit(key) for key in spec.parameters})
     columns.update({f"K_dtheta_{s}": "rad/rad" for s in speeds})
     columns.update({f"excess_db_{s}": "dB" for s in speeds})
     columns.update({f"dfz_ratio_{s}": "1" for s in speeds})
@@ -136,9 +136,11 @@ class SpeedSummary:
 @dataclass(frozen=True)
 class CheckSummary:
     """One non-linear check over the vehicles that ran it: shares that lifted a wheel or
-    rolled over, the median peak |ay| [m/s²], and the runs the model could not finish (or
-    that had no schedule to run). The shares and the median are None when no run finished
-    (null in the JSON, ``-`` in the terminal): a share of no runs is not 0."""
+    rolled over, the median peak |ay| [m/s²]; the runs that did not finish (``failed``: the
+    model or its solver could not, or, ``timed_out`` of them, the wall-clock limit stopped
+    them), and the vehicles whose own schedule has no table to run (``not_run``). The shares
+    and the median are None when no run finished (null in the JSON, ``-`` in the terminal): a
+    share of no runs is not 0."""
 
     label: str
     ran: int
@@ -146,6 +148,8 @@ class CheckSummary:
     lifted_fraction: float | None
     rolled_fraction: float | None
     peak_ay_median: float | None
+    timed_out: int = 0
+    not_run: int = 0
 
 
 @dataclass(frozen=True)
@@ -183,6 +187,7 @@ class StudySummary:
             out["speeds"][speed_label(s.speed)] = row
         if self.checks:
             out["checks"] = {c.label: {"ran": c.ran, "failed": c.failed,
+                                       "timed_out": c.timed_out, "not_run": c.not_run,
                                        "lifted_fraction": c.lifted_fraction,
                                        "rolled_over_fraction": c.rolled_fraction,
                                        "peak_ay_median": c.peak_ay_median}
@@ -245,6 +250,7 @@ class StudyTables:
                 "vehicles": self.vehicles,
                 "speeds_kmh": [round(ms_to_kmh(v), 9) for v in self.speeds],
                 "parameter_units": {k: param_unit(k) for k in spec.parameters},
+                "parameter_columns": {k: param_column(k) for k in spec.parameters},
                 "status_codes": {name: i for i, name in enumerate(STUDY_STATUS)},
                 "vehicle_check_codes": {name: i for i, name in enumerate(_CHECK_NAMES)},
                 "checks": [c.label for c in spec.checks]}
@@ -349,9 +355,12 @@ class StudyTables:
         for c, check in enumerate(self.spec.checks):
             m = self.metrics[:n, c]
             ran = (failed < 0) & (m[:, _LIFTED] >= 0)
+            rolled = m[failed < 0, _LIFTED + 1]
+            not_run = int(np.count_nonzero(rolled == NOT_RUN))
             checks.append(CheckSummary(
                 label=check.label, ran=int(ran.sum()),
-                failed=int(((failed < 0) & (m[:, _LIFTED] < 0)).sum()),
+                failed=int(((failed < 0) & (m[:, _LIFTED] < 0)).sum()) - not_run,
+                timed_out=int(np.count_nonzero(rolled == RUN_TIMED_OUT)), not_run=not_run,
                 lifted_fraction=float(np.mean(m[ran, 3])) if ran.any() else None,
                 rolled_fraction=float(np.mean(m[ran, 4])) if ran.any() else None,
                 peak_ay_median=float(np.median(m[ran, 0])) if ran.any() else None))
