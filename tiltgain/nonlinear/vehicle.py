@@ -394,8 +394,7 @@ def simulate(v: VehicleParams, speed: float, command: Command, duration: float,
         ``engine`` (unknown, or ``compiled`` for a command it cannot run).
     SolverError
         If the integrator fails, a state becomes non-finite, or the integration takes longer
-        than ``time_limit`` (then :class:`~tiltgain.errors.TimeLimitError`); the message names
-        ``context``, the speed and the gain.
+        than ``time_limit`` (TimeLimitError); the message names ``context``, speed and gain.
     """
     import time
 
@@ -440,8 +439,8 @@ def simulate(v: VehicleParams, speed: float, command: Command, duration: float,
             k = j
             f = fun(t1, y)                    # the demand from t1 on (right-continuous)
         except IntegrationError as exc:
-            error = TimeLimitError if exc.reason == "time" else SolverError
-            raise error(_failure(exc, where, t0, t1, duration, limit, opts)) from None
+            raise (TimeLimitError if exc.reason == "time" else SolverError)(
+                _failure(exc, where, t0, t1, duration, limit, opts)) from None
         except (ValueError, ArithmeticError) as exc:
             raise SolverError(f"{where}: the integrator failed between {t0:g} and {t1:g} s "
                               f"({type(exc).__name__}: {str(exc)[:120]})") from None
