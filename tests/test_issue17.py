@@ -411,7 +411,7 @@ def test_sampled_vehicles_that_fail_the_cross_checks_are_rows_without_gains(cli,
             return "m_c<m"
         return "m=m_c+m_r" if abs(m_c + 162 - 408) > 40.8 else "ok"
 
-    checks = [expected(float(r["cabin.m_c"])) for r in rows]
+    checks = [expected(float(r["cabin__m_c"])) for r in rows]
     assert {"ok", "m_c<m", "m=m_c+m_r"} == set(checks)
     for r, check in zip(rows, checks, strict=True):
         assert r["vehicle_check"] == check
@@ -428,7 +428,7 @@ def test_sampled_vehicles_that_fail_the_cross_checks_are_rows_without_gains(cli,
     assert f"{len(bad)} of 16 sampled vehicles fail a cross-check" in result.output
     # the same vehicle through validate: refused there too
     for r in bad[:3]:
-        m_c = r["cabin.m_c"]
+        m_c = r["cabin__m_c"]
         assert r["vehicle_check"].split("<")[0].split("=")[0] in one_line(
             cli("validate", CLEVER, "--set", f"cabin.m_c={m_c}"))
     # sweep --robust leaves them out and says so
