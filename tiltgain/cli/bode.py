@@ -39,7 +39,8 @@ SpeedOpt = Annotated[float, typer.Option("--speed", metavar="KMH", help="Speed [
                                          show_default=False)]
 GainOpt = Annotated[Optional[list[float]], typer.Option(
     "--gain", metavar="K", help="Steering gain Kδθ [rad/rad]; repeat for several lines. "
-                                "[default: 0 and the optimiser's gain at this speed]")]
+                                "[default: 0 and the schedule's gain at this speed, "
+                                "as a sweep of the file holds it (K* on a held row)]")]
 NoPlotsOpt = Annotated[bool, typer.Option("--no-plots", help="Skip bode.png.")]
 FormatOpt = Annotated[Optional[list[str]], typer.Option(
     "--format", "-f", metavar="csv,mat",
@@ -80,5 +81,7 @@ def command(
         run = write_bode(config, kmh_to_ms(speed), out, overrides=given, gains=gain,
                          plots=not no_plots, formats=chosen)
     if not quiet:
+        for note in run.notes:
+            typer.echo(f"note: {note}", err=True)
         typer.echo(f"wrote {', '.join(str(run.out / n) for n in run.written)} "
                    f"(gains {', '.join(f'{k:.4g}' for k in run.gains)})")

@@ -38,7 +38,8 @@ SpeedsOpt = Annotated[list[float], typer.Option(
     show_default=False)]
 GainOpt = Annotated[Optional[float], typer.Option(
     "--gain", metavar="K", help="Steering gain Kδθ of the closed loops [rad/rad]. "
-                                "[default: the optimiser's gain at each speed]")]
+                                "[default: the schedule's gain at each speed, as a "
+                                "sweep of the file holds it (K* on a held row)]")]
 StepOpt = Annotated[float, typer.Option(
     "--step", metavar="H", help="Central-difference step relative to each state's size.")]
 
@@ -86,4 +87,6 @@ def command(
                                   overrides=given, plots=not no_plots, step=step, gain=gain)
     if not quiet:
         typer.echo(linearise_table(run.config, run.runs))
+        for note in run.notes:
+            typer.echo(f"note: {note}", err=True)
         typer.echo(f"wrote {', '.join(str(run.out / n) for n in run.written)}")

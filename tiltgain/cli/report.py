@@ -187,12 +187,25 @@ def sensitivity_notes(sens: Sensitivity) -> list[str]:
     """Notes on the cells where the two step sizes disagree or a perturbed vehicle is
     unstable."""
     notes = []
-    bad = sens.disagreements()
+    status = dict(zip((float(v) for v in sens.speeds), sens.status, strict=True))
+    every = sens.disagreements()
+    bad = [d for d in every if status[d[1]] != "held"]
     if bad:
         where = ", ".join(f"{k} at {ms_to_kmh(v):g} km/h" for k, v, _, _ in bad[:6])
         more = f" and {len(bad) - 6} more" if len(bad) > 6 else ""
         notes.append(f"the two step sizes disagree for {where}{more} (the gain is not "
                      "smooth there: its limiting frequency jumps, or the row is infeasible)")
+    held = len(every) - len(bad)
+    if held:
+        rows = ", ".join(f"{ms_to_kmh(v):g}" for v, st in status.items() if st == "held")
+        notes.append(f"on the held rows ({rows} km/h) the two step sizes disagree in {held} "
+                     "cells: K* follows V*, which is found to 2^-12 km/h, so the "
+                     "1e-4 step resolves it coarsely (the 1e-3 step reported is ~10 times finer)")
+    undecided = [f"{ms_to_kmh(v):g}" for v, st in status.items() if st == "infeasible"]
+    if undecided:
+        notes.append(f"at {', '.join(undecided)} km/h no gain meets the criterion and the row is "
+                     "left undecided (no table holds a gain there): the elasticity is that of "
+                     "the least-rise gain")
     unstable = sens.unstable_cells()
     if unstable:
         where = ", ".join(f"{k} at {ms_to_kmh(v):g} km/h" for k, v in unstable[:6])

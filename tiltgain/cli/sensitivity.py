@@ -12,6 +12,7 @@ from .options import (
     BandOpt,
     ConfigArg,
     CriterionOpt,
+    InfeasibleOpt,
     KMaxOpt,
     NoPlotsOpt,
     OutOpt,
@@ -29,9 +30,11 @@ from .report import sensitivity_notes, sensitivity_table
 HELP = ("Elasticity of the scheduled gain Kδθ to every numeric vehicle parameter at every "
         "speed: the percent change of the gain per percent change of the parameter, from the "
         "exact solver by central differences at two step sizes (1e-3 reported, 1e-4 as a "
-        "check; where they disagree the gain is not smooth there and the cell is listed). It is "
-        "always the optimiser's own gain, the least-rise one where no gain meets the "
-        "criterion, so sweep.infeasible does not apply (no --infeasible).\n\n"
+        "check; where they disagree the gain is not smooth there and the cell is listed). The "
+        "gain is the one the schedule of the same file holds (sweep.infeasible, "
+        "--infeasible): on a held row K*, the gain at the feasibility boundary V* (each "
+        "perturbed vehicle's own), on a least-rise row the least-rise gain; under 'fail' such "
+        "rows (no table) carry the least-rise gain, status infeasible.\n\n"
         "Writes sensitivity.csv (one row per parameter, sorted by influence, assumed values "
         "marked), sensitivity.json (both steps) and, unless --no-plots, sensitivity.png (a "
         "heat-map). A cell where a perturbed vehicle is unstable is left empty (and "
@@ -54,6 +57,7 @@ def command(
     speeds: SpeedsOpt = None,
     tol_db: TolDbOpt = None,
     k_max: KMaxOpt = None,
+    infeasible: InfeasibleOpt = None,
     points_per_decade: PointsPerDecadeOpt = None,
     actuator: ActuatorOpt = None,
     set_: SetOpt = None,
@@ -63,7 +67,7 @@ def command(
     from .progress import Progress
 
     given = overrides(set_, steer_demand=steer_demand, criterion=criterion, band=band,
-                      speeds=speeds, tol_db=tol_db, k_max=k_max,
+                      speeds=speeds, tol_db=tol_db, k_max=k_max, infeasible=infeasible,
                       points_per_decade=points_per_decade, actuator=actuator)
     with naming_vehicle_file(config, given), Progress(False if quiet else None) as progress:
         run = write_sensitivity(config, out, overrides=given, plots=not no_plots, top=top,

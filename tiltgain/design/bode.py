@@ -18,9 +18,11 @@ from ..errors import ModelError
 from ..linear.closed_loop import vehicle_response
 from ..linear.vehicle_system import check_steering_loop, model_blocks
 from ..units import ms_to_kmh
-from .sweep import DTC_LAW, frequency_grid, gain_choice
+from .schedule import ScheduleRow
+from .sweep import DTC_LAW, frequency_grid
 
-__all__ = ["BodeData", "bode_data", "default_gains", "line_label", "with_dtc"]
+__all__ = ["BodeData", "bode_data", "default_gain_note", "default_gains", "line_label",
+           "scheduled_row", "with_dtc"]
 
 
 def line_label(gain: float, law: str) -> str:
@@ -134,8 +136,42 @@ def with_dtc(config: Config, data: BodeData) -> BodeData:
                     band=data.band, labels=(dtc.labels[0], *data.labels))
 
 
+def scheduled_row(config: Config, speed: float) -> tuple[ScheduleRow, tuple[str, ...]]:
+    """The row a schedule of ``config`` has at ``speed``: the sweep of that one speed, so the
+    gain the table holds there (under ``sweep.infeasible``: held rows K*, the gain at the
+    feasibility boundary V*, with its Kδd; least-rise rows the least-rise gain; under
+    ``fail`` the row is ``infeasible``, with the least-rise gain, which no table holds).
+
+    Parameters
+    ----------
+    config : Config
+    speed : float
+        Forward speed [m/s].
+
+    Returns
+    -------
+    (ScheduleRow, tuple of str)
+        The row, and the sweep's reports on it (empty for an ``ok`` row).
+
+    Raises
+    ------
+    ModelError
+        If the linear model is unstable at ``speed`` (as the sweep raises).
+    """
+    import dataclasses
+
+    from .sweep import sweep
+
+    kmh = float(ms_to_kmh(one_speed(speed)))
+    one = dataclasses.replace(config, sweep=dataclasses.replace(config.sweep, speeds=(kmh,)))
+    schedule = sweep(one, check_step_kmh=0.0)
+    return schedule.rows[0], schedule.reports
+
+
 def default_gains(config: Config, speed: float) -> tuple[float, float]:
-    """The gains a Bode plot shows when none are asked for: 0 and the optimiser's gain.
+    """The gains a Bode plot shows when none are asked for: 0 and the schedule's gain at this
+    speed (:func:`scheduled_row`: the gain the table of the same file holds, K* on a held
+    row).
 
     Kδθ = 0 is the paper's DTC only under the kinematic law (:func:`line_label`).
 
@@ -148,8 +184,19 @@ def default_gains(config: Config, speed: float) -> tuple[float, float]:
     Returns
     -------
     tuple of float
-        ``(0, K)`` [rad/rad], K the minimum gain of the configured criterion at this speed.
+        ``(0, K)`` [rad/rad].
     """
-    s = config.sweep
-    freq = frequency_grid(s.band, s.points_per_decade)
-    return 0.0, gain_choice(config, vehicle_response(config.vehicle, speed, freq)).gain
+    return 0.0, scheduled_row(config, speed)[0].K_dtheta
+
+
+def default_gain_note(row: ScheduleRow, reports: tuple[str, ...]) -> str | None:
+    """What a command that shows :func:`scheduled_row`'s gain says of it when the row is not
+    ``ok`` (None when it is): the gain, its status and why (the sweep's report of the
+    row)."""
+    if row.status == "ok":
+        return None
+    why = reports[-1] if reports else f"{row.speed_kmh:g} km/h: {row.status}"
+    if row.status == "infeasible":
+        return (f"default K_dtheta {row.K_dtheta:.6g}, the least-rise gain, which no schedule "
+                f"holds: {why}")
+    return f"default K_dtheta {row.K_dtheta:.6g}, the schedule's: {why}"

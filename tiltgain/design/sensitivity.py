@@ -1,4 +1,5 @@
-"""Elasticity of the scheduled gain Kδθ to every numeric vehicle parameter.
+"""Elasticity of the scheduled gain Kδθ (the gain the table holds) to every numeric vehicle
+parameter.
 
 At each speed of the sweep, the elasticity of the gain to a parameter p is the percent change
 of Kδθ per percent change of p::
@@ -13,12 +14,15 @@ the pair is reported. A parameter whose value is 0 has elasticity 0 by definitio
 relative change is meaningless) and is marked so. Parameters the linear model does not read
 (tyre Magic Formula, non-linear settings, C_e, P_s) come out as exactly 0.
 
-The gain differentiated is always the optimiser's: at a speed where no gain meets the
-criterion it is the least-rise gain (status ``least-rise``), whatever the file's
-``sweep.infeasible`` policy (``hold`` would copy another speed's gain, whose derivative says
-nothing about this speed; ``fail`` would leave no gain). Such rows are listed with their
-status; there the elasticity is that of the minimax gain, usually not smooth (the two steps
-disagree).
+The gain differentiated is the one the table of the same file holds (:func:`batch_sweep`
+under the file's ``sweep.infeasible``, as :func:`~tiltgain.design.sweep.sweep` decides): at a
+speed where no gain meets the criterion, under ``hold`` K*, the gain at the feasibility
+boundary V* on the row's side (status ``held``; the boundary of each perturbed vehicle is its
+own, so the elasticity is that of K*, a smooth function of the parameters through V*), under
+``least-rise`` the least-rise gain (status ``least-rise``; the minimax gain, usually not smooth:
+the two steps disagree). Under ``fail`` the table has no gain there: those rows carry the
+least-rise gain, status ``infeasible``. A perturbed vehicle whose row changes status (a row
+next to V*) is not smooth there either, and the steps disagree.
 
 The derivative is partial: a, b and L are separate inputs of the model (the file's check
 a + b = L is not re-imposed), as are m and m_c + m_r.
@@ -57,8 +61,10 @@ class Sensitivity:
     gain : ndarray
         Nominal Kδθ [rad/rad], shape (S,).
     status : tuple of str
-        Nominal row status per speed: ``ok``, ``least-rise`` (no gain meets the criterion:
-        the elasticity is that of the least-rise gain) or ``unstable``.
+        Nominal row status per speed, as the table of the same file has it: ``ok``, ``held``
+        (no gain meets the criterion: the elasticity is that of K*), ``least-rise`` (that of
+        the least-rise gain), ``infeasible`` (under ``fail``: that of the least-rise gain,
+        which no table holds) or ``unstable``.
     keys : tuple of str
         Dotted parameter keys, sorted by influence (largest first), shape (P,).
     values : ndarray
@@ -147,11 +153,9 @@ def sensitivity(config: Config, keys: tuple[str, ...] | None = None,
         for j, h in enumerate(steps):
             columns[k][1 + 4 * i + 2 * j] = values[i] * (1.0 + h)
             columns[k][1 + 4 * i + 2 * j + 1] = values[i] * (1.0 - h)
-    # The optimiser's gain at every row: rows that miss the criterion keep their least-rise
-    # gain (status least-rise), whatever sweep.infeasible says (hold would differentiate the
-    # gain of another speed).
-    res = batch_sweep(config, ParamSet.from_values(config.vehicle, columns),
-                      policy="least-rise")
+    # The table's gain at every row: rows that miss the criterion are decided by the file's
+    # sweep.infeasible, each perturbed vehicle by its own boundaries (hold: its own K*).
+    res = batch_sweep(config, ParamSet.from_values(config.vehicle, columns))
     k0 = res.K_dtheta[0]
     bad = np.flatnonzero(res.status[0] == UNSTABLE)
     if bad.size:  # the batch solver's own test of the nominal vehicle (the blocks passed)

@@ -25,13 +25,16 @@ default) and ``mat`` (bode.mat: :func:`tiltgain.io.reports.bode_table.bode_mat`)
 @dataclass(frozen=True)
 class BodeRun:
     """What :func:`write_bode` did: the configuration used, the data, the gains drawn
-    [rad/rad], the output folder and the names of the files written."""
+    [rad/rad], the output folder, the names of the files written, and notes on the default
+    gain when the schedule's row at the speed is not ``ok``
+    (:func:`tiltgain.design.bode.default_gain_note`)."""
 
     config: Config
     data: BodeData
     gains: tuple[float, ...]
     out: Path
     written: tuple[str, ...]
+    notes: tuple[str, ...] = ()
 
 
 def write_bode(config: str | Path, speed: float, out: str | Path, *,
@@ -49,14 +52,15 @@ def write_bode(config: str | Path, speed: float, out: str | Path, *,
         The output folder (checked first, replaced as a whole).
     overrides : sequence of Override
     gains : sequence of float, optional
-        Steering gains Kδθ [rad/rad]; by default 0 and the optimiser's gain at ``speed``
-        (:func:`tiltgain.design.bode.default_gains`).
+        Steering gains Kδθ [rad/rad]; by default 0 and the schedule's gain at ``speed``, the
+        gain a table of the same file holds there under its ``sweep.infeasible`` (K* on a
+        held row; :func:`tiltgain.design.bode.scheduled_row`).
     plots : bool
         Write bode.png too.
     formats : sequence of str, or str
         :data:`BODE_FORMATS` to write; a plain string is one format (``"mat"``).
     """
-    from ..design.bode import bode_data, default_gains
+    from ..design.bode import bode_data, default_gain_note, scheduled_row
     from ..io.reports.bode_table import bode_outputs
 
     speed = check_speed(speed, "speed")
@@ -68,7 +72,13 @@ def write_bode(config: str | Path, speed: float, out: str | Path, *,
                           f"{','.join(map(str, formats))[:60]!r}")
     cfg = load_config(config, overrides)
     out = check_out(out, reads=cfg.files("CONFIG"))
-    chosen = given_gains or tuple(default_gains(cfg, speed))
+    notes: tuple[str, ...] = ()
+    chosen = given_gains
+    if not chosen:
+        row, reports = scheduled_row(cfg, speed)
+        chosen = (0.0, row.K_dtheta)
+        note = default_gain_note(row, reports)
+        notes = () if note is None else (note,)
     data = bode_data(cfg, speed, list(chosen))
     files: list[tuple[str, str | bytes]] = []
     if "csv" in formats:
@@ -92,7 +102,7 @@ def write_bode(config: str | Path, speed: float, out: str | Path, *,
                                    "criterion band)"),
                  stage / "bode.png", png_metadata(cfg, f"bode {kmh:g} km/h"))
             names.append("bode.png")
-    return BodeRun(cfg, data, chosen, out, tuple(names))
+    return BodeRun(cfg, data, chosen, out, tuple(names), notes)
 
 
 def _state_space_file(cfg: Config, data: BodeData) -> bytes:

@@ -22,20 +22,24 @@ LINEARISE_BAND_HZ = (0.01, 10.0)
 
 @dataclass(frozen=True)
 class LinearisationRun:
-    """What :func:`write_linearisation` did."""
+    """What :func:`write_linearisation` did; ``notes`` on the default gains of the speeds
+    where the schedule's row is not ``ok`` (:func:`tiltgain.design.bode.default_gain_note`)."""
 
     config: Config
     runs: tuple[LinearisedComparison, ...]
     out: Path
     written: tuple[str, ...]
+    notes: tuple[str, ...] = ()
 
 
 def linearise_runs(cfg: Config, speeds: Sequence[float], points_per_decade: int = 50,
                    step: float = DEFAULT_STEP, gain: float | None = None,
-                   ) -> tuple[LinearisedComparison, ...]:
+                   notes: list[str] | None = None) -> tuple[LinearisedComparison, ...]:
     """The comparison at each speed [m/s]: SDTC gains of the design model's law, Kδθ the
-    optimiser's gain at that speed (or ``gain``)."""
-    from ..design.bode import default_gains
+    schedule's gain at that speed, the one a table of the same file holds there (K* on a held
+    row; :func:`tiltgain.design.bode.scheduled_row`), or ``gain``. Notes on the default
+    gains of rows that are not ``ok`` are appended to ``notes``."""
+    from ..design.bode import default_gain_note, scheduled_row
     from ..design.schedule import frequency_grid
     from ..linear.controller import controller_gains
     from ..linear.vehicle_system import check_steering_loop, model_blocks
@@ -44,7 +48,14 @@ def linearise_runs(cfg: Config, speeds: Sequence[float], points_per_decade: int 
     freq = frequency_grid(LINEARISE_BAND_HZ, points_per_decade)
     out = []
     for v in speeds:
-        k = default_gains(cfg, v)[1] if gain is None else float(gain)
+        if gain is None:
+            row, reports = scheduled_row(cfg, v)
+            k = row.K_dtheta
+            note = default_gain_note(row, reports)
+            if note is not None and notes is not None:
+                notes.append(note)
+        else:
+            k = float(gain)
         check_steering_loop(model_blocks(cfg.vehicle, [float(v)]), [k],
                             "give a smaller --gain")
         out.append(compare_linearisation(cfg.vehicle, v, freq,
@@ -62,7 +73,8 @@ def write_linearisation(config: str | Path, speeds: Sequence[float], out: str | 
     check_gains(None if gain is None else [gain], "gain")
     cfg = load_config(config, overrides)
     out = check_out(out, reads=cfg.files("CONFIG"))
-    runs = linearise_runs(cfg, speeds, step=step, gain=gain)
+    notes: list[str] = []
+    runs = linearise_runs(cfg, speeds, step=step, gain=gain, notes=notes)
     with staged_output(out) as stage:
         names = []
         for name, text in linearise_outputs(cfg, runs):
@@ -80,4 +92,4 @@ def write_linearisation(config: str | Path, speeds: Sequence[float], out: str | 
                                          f"({c.actuator}); Kδθ {c.gains.K_dtheta:.4g}"),
                      stage / name, png_metadata(cfg, f"linearise {kmh:g} km/h"))
                 names.append(name)
-    return LinearisationRun(cfg, runs, out, tuple(names))
+    return LinearisationRun(cfg, runs, out, tuple(names), tuple(notes))
