@@ -302,10 +302,14 @@ class GainTable:
     status : tuple of str
         The sweep's status of each row.
     source : str
-        Where the table came from (a file name), for messages.
+        Where the table came from (the path as given), for messages.
     provenance : str
         What made it (tool version and vehicle digest: the ``summary`` of the table's
         ``schedule.meta.json``, or the comment line of an older table).
+    sha256 : str
+        SHA-256 of the table's text as read (the ``table_sha256`` its sidecar records), or
+        empty for a table not read from a file: what outputs record of it, beside the file's
+        name (never the path, which depends on the working folder and the machine).
     """
 
     speeds: np.ndarray
@@ -315,6 +319,7 @@ class GainTable:
     status: tuple[str, ...]
     source: str = ""
     provenance: str = ""
+    sha256: str = ""
 
     def at(self, speed: float) -> ControllerGains:
         """The gains at ``speed`` [m/s]: linear in speed, clamped at the ends."""

@@ -190,10 +190,12 @@ def read_schedule_csv(path: str | Path) -> GainTable:
             raise ConfigError(source, "status", f"row {i + 1}: unknown status "
                                                 f"{shorten(r['status'])} (expected one of "
                                                 f"{', '.join(STATUSES)})")
+    from ..formats.provenance import table_sha256
+
     return GainTable(speeds=kmh_to_ms(columns["speed_kmh"]), K_dtheta=columns["K_dtheta"],
                      K_delta_d=columns["K_delta_d"], K_theta_d=columns["K_theta_d"],
                      status=tuple(r["status"] for r in rows), source=source,
-                     provenance=comment)
+                     provenance=comment, sha256=table_sha256(text))
 
 
 def meta_path(path: str | Path) -> Path:

@@ -76,12 +76,23 @@ def metrics_json(config: Config, manoeuvre: Manoeuvre, speed: float, table: Gain
     speed : float
         Forward speed [m/s].
     table : GainTable or None
-        The schedule the runs read their gains from, if any.
+        The schedule the runs read their gains from, if any: recorded by its file's name and
+        the SHA-256 of its text (as the vehicle file is by its chain and digest), never its
+        path, with its provenance.
     metrics : list of Metrics
     """
     doc = {**document(config), "manoeuvre": manoeuvre.to_dict(), "speed_kmh": ms_to_kmh(speed),
            "steer_demand": config.vehicle.controller.steer_demand,
-           "schedule": None if table is None else {"file": table.source,
-                                                   "comment": table.provenance},
+           "schedule": None if table is None else _schedule_record(table),
            "units": Metrics.units(), "runs": [m.to_dict() for m in metrics]}
     return json_text(doc)
+
+
+def _schedule_record(table: GainTable) -> dict[str, str]:
+    """What metrics.json records of the schedule used: its file's name (not the path as
+    typed, which depends on the working folder and shows the machine's folders), the SHA-256
+    of its text and its provenance."""
+    from pathlib import PurePath
+
+    return {"file": PurePath(table.source).name, "sha256": table.sha256,
+            "comment": table.provenance}
