@@ -125,6 +125,13 @@ MAX_FREQUENCIES = 100_000
 """Most points of a frequency grid (a sweep's or a Bode plot's)."""
 BAND_RANGE_HZ = (1e-4, 1e3)
 """Frequencies a criterion band or a Bode plot may span [Hz]."""
+# Plausible ranges of a manoeuvre (assumptions of this tool, listed in docs/manoeuvres.md):
+# wide enough for any manoeuvre of a narrow vehicle, narrow enough that the runs stay bounded
+# and finite. Read by the manoeuvre file and by the chirps of a model comparison.
+DURATION_RANGE = between(0.01, 600)
+"""Length of a run or of a chirp [s]."""
+FREQUENCY_RANGE = between(0.001, 50)
+"""Sine and chirp frequencies [Hz] (a vehicle's dynamics end below 10 Hz)."""
 
 
 POSITIVE = Bound(low=0.0, low_open=True, text="> 0")

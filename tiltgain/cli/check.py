@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, Optional
 
 import typer
 
-from ..errors import ConfigError
 from .exit_codes import ExitCode
 from .options import (
     PATH,
@@ -107,12 +105,6 @@ RobustOpt = Annotated[Optional[Path], typer.Option(
          "are rewritten too).", show_default=False, click_type=PATH)]
 
 
-def _tolerance(value: Optional[float], flag: str) -> Optional[float]:
-    if value is not None and not (math.isfinite(value) and value >= 0):
-        raise ConfigError(flag, "", f"must be a finite number >= 0, got {value:g}")
-    return value
-
-
 _SETTING_FLAGS = {"c_prefix": "--c-prefix", "cal_prefix": "--cal-prefix",
                   "nan_row": "--nan-row", "check_step_kmh": "--check-step",
                   "max_rows": "--max-rows"}
@@ -179,7 +171,9 @@ def command(
     given = overrides(set_, steer_demand=steer_demand, criterion=criterion, band=band,
                       speeds=speeds, tol_db=tol_db, k_max=k_max, infeasible=infeasible,
                       points_per_decade=points_per_decade, actuator=actuator)
-    rtol, atol = _tolerance(rtol, "--rtol"), _tolerance(atol, "--atol")
+    from ..workflows.arguments import check_tolerance
+
+    rtol, atol = check_tolerance(rtol, "--rtol"), check_tolerance(atol, "--atol")
     from ..io.formats.provenance import check_settings
 
     check_settings(check_step_kmh=check_step, max_rows=max_rows, c_prefix=c_prefix,

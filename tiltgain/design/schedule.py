@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..argument_rules import frequency_band
 from ..config import Config
 from ..errors import ModelError
 from ..linear.param_set import FloatArray
@@ -196,8 +197,17 @@ class Schedule:
 
 
 def frequency_grid(band: tuple[float, float], points_per_decade: int) -> np.ndarray:
-    """Log-spaced grid over ``band`` [Hz], both ends included, >= ``points_per_decade``."""
-    lo, hi = band
+    """Log-spaced grid over ``band`` [Hz], both ends included, >= ``points_per_decade``.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``band`` or ``points_per_decade``: a band a vehicle file's ``sweep.band`` may
+        not be (:func:`tiltgain.argument_rules.frequency_band`: 0 < fmin < fmax, finite,
+        inside :data:`tiltgain.params.BAND_RANGE_HZ`), a density that is not a whole number
+        in the range of ``sweep.points_per_decade``.
+    """
+    lo, hi = frequency_band(band, points_per_decade)
     n = int(np.ceil(np.log10(hi / lo) * points_per_decade - 1e-9)) + 1
     return np.logspace(np.log10(lo), np.log10(hi), max(n, 2))
 

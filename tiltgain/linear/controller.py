@@ -31,7 +31,7 @@ from typing import Any, overload
 import numpy as np
 import numpy.typing as npt
 
-from ..argument_rules import one_speed, steering_gain
+from ..argument_rules import one_speed, steer_demand_law, steering_gain
 from ..params import VehicleParams, forward_speed
 from .lateral_dynamics import lateral_dynamics
 from .param_set import FloatArray, ParamSet
@@ -111,17 +111,17 @@ def steer_demand_gain(law: str, v: VehicleParams | ParamSet, speed: float | Floa
     ConfigError
         Naming the speed, if one is not a finite number > 0
         (:func:`tiltgain.params.forward_speed`): at 0 eq 6 is L/0 and the compensated law
-        0/0.
+        0/0; naming ``law`` if it is not a steer demand law
+        (:func:`tiltgain.argument_rules.steer_demand_law`).
     """
     speed = forward_speed(speed)
+    law = steer_demand_law(law)
     if law == "kinematic":
         return v.lateral.L / speed ** 2                                       # eq 6
-    if law == "compensated":
-        if lateral_dc is None:
-            lateral_dc = plant_dc(v, speed)[0]
-        g1_0, g2_0 = lateral_dc[..., 0], lateral_dc[..., 1]
-        return (1.0 - g2_0 * tilt_demand_gain(v)) / g1_0
-    raise ValueError(f"unknown steer demand law {law!r}")
+    if lateral_dc is None:                                                    # compensated
+        lateral_dc = plant_dc(v, speed)[0]
+    g1_0, g2_0 = lateral_dc[..., 0], lateral_dc[..., 1]
+    return (1.0 - g2_0 * tilt_demand_gain(v)) / g1_0
 
 
 def plant_dc(v: VehicleParams | ParamSet, speed: float | FloatArray,
@@ -322,7 +322,18 @@ class GainTable:
     sha256: str = ""
 
     def at(self, speed: float) -> ControllerGains:
-        """The gains at ``speed`` [m/s]: linear in speed, clamped at the ends."""
-        k, kd, kt = (float(np.interp(speed, self.speeds, col))
+        """The gains at ``speed`` [m/s]: linear in speed, clamped at the ends.
+
+        ``speed`` is one forward speed under the rule of every speed
+        (:func:`tiltgain.argument_rules.one_speed`: a number or an array of one, finite and
+        > 0).
+
+        Raises
+        ------
+        ConfigError
+            Naming ``speed``: NaN, inf, text, an array of more (or no) speeds, a speed <= 0.
+        """
+        u = one_speed(speed)
+        k, kd, kt = (float(np.interp(u, self.speeds, col))
                      for col in (self.K_dtheta, self.K_delta_d, self.K_theta_d))
         return ControllerGains(K_delta_d=kd, K_theta_d=kt, K_dtheta=k)

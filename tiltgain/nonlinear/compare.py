@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..argument_rules import one_speed
+from ..argument_rules import check_chirps, check_speed, check_time_limit, chirp_amplitude
 from ..config import Config
 from ..linear.controller import demand_gains, lateral_acceleration_demand
 from ..linear.tilt_actuator import tilt_time_constant
@@ -35,8 +35,15 @@ from .manoeuvre import ChirpSignal
 from .trajectory import Trajectory
 from .vehicle import open_loop_command, simulate
 
-__all__ = ["OUTPUTS", "FIT_RANGE", "ChirpComparison", "TiltFit", "ModelComparison",
-           "compare_models", "first_order_fit", "lag_response", "nrms"]
+__all__ = ["OUTPUTS", "FIT_RANGE", "PAPER_STEER_AMPLITUDE", "PAPER_TILT_AMPLITUDE",
+           "ChirpComparison", "TiltFit", "ModelComparison", "compare_models", "first_order_fit",
+           "lag_response", "nrms"]
+
+PAPER_STEER_AMPLITUDE = math.radians(45.0)
+"""The steering-wheel chirp's amplitude of the paper's section 5 [rad]: ``steer_amplitude``
+may be 0.01-10 times it (:data:`tiltgain.argument_rules.CHIRP_SCALE`, ``--scale``)."""
+PAPER_TILT_AMPLITUDE = math.radians(10.0)
+"""The tilt-demand chirp's amplitude of section 5 [rad], likewise for ``tilt_amplitude``."""
 
 DTC_LAW = "kinematic"
 """The paper's DTC steers by eq 6, δd = L·ayd/V², i.e. δf = Rw·δw (as design.sweep.DTC_LAW)."""
@@ -207,8 +214,8 @@ def nrms(nonlinear: np.ndarray, linear: np.ndarray) -> float:
 
 
 def compare_models(config: Config, speed: float, f0: float = 0.1, f1: float = 2.0,
-                   length: float = 10.0, steer_amplitude: float = math.radians(45.0),
-                   tilt_amplitude: float = math.radians(10.0),
+                   length: float = 10.0, steer_amplitude: float = PAPER_STEER_AMPLITUDE,
+                   tilt_amplitude: float = PAPER_TILT_AMPLITUDE,
                    time_limit: float | None = None,
                    on_case: Callable[[ChirpComparison], None] | None = None,
                    progress: Callable[[int, int, str], None] | None = None,
@@ -239,8 +246,21 @@ def compare_models(config: Config, speed: float, f0: float = 0.1, f1: float = 2.
     Returns
     -------
     ModelComparison
+
+    Raises
+    ------
+    ConfigError
+        Naming the argument, under the rules of ``tiltgain compare-models``
+        (:mod:`tiltgain.argument_rules`): ``speed`` outside
+        :data:`tiltgain.params.SPEED_RANGE_KMH`, ``f0``/``f1``/``length`` outside a manoeuvre
+        file's ranges, an amplitude outside 0.01-10 times the paper's, ``time_limit`` not a
+        number of seconds > 0.
     """
-    speed = one_speed(speed)
+    speed = check_speed(speed, "speed")
+    check_chirps(f0, f1, length, 1.0, ("f0", "f1", "length", "scale"))
+    steer_amplitude = chirp_amplitude(steer_amplitude, PAPER_STEER_AMPLITUDE, "steer_amplitude")
+    tilt_amplitude = chirp_amplitude(tilt_amplitude, PAPER_TILT_AMPLITUDE, "tilt_amplitude")
+    check_time_limit(time_limit, "time_limit")
     v = config.vehicle
     rate = v.nonlinear.sample_rate
     t = np.linspace(0.0, length, int(round(length * rate)) + 1)

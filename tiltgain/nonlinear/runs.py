@@ -13,7 +13,7 @@ import numbers
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
-from ..argument_rules import one_speed, steering_gain, steering_gains
+from ..argument_rules import check_speed, check_time_limit, one_speed, steering_gain, steering_gains
 from ..config import Config
 from ..errors import ConfigError
 from ..linear.controller import ControllerGains, GainTable, controller_gains
@@ -102,13 +102,16 @@ def run_manoeuvre(config: Config, manoeuvre: Manoeuvre, speed: float,
     Raises
     ------
     ConfigError
-        Naming ``speed``, or ``settings[i]`` and the gain a setting has wrong (its steering
-        gain under :func:`tiltgain.argument_rules.steering_gain`, its demand gains finite),
-        or ``engine``.
+        Naming ``speed`` (outside :data:`tiltgain.params.SPEED_RANGE_KMH`, as
+        :func:`tiltgain.write_simulation`: :func:`tiltgain.argument_rules.check_speed`),
+        ``time_limit`` (not a number of seconds > 0), or ``settings[i]`` and the gain a
+        setting has wrong (its steering gain under
+        :func:`tiltgain.argument_rules.steering_gain`, its demand gains finite), or ``engine``.
     EnvironmentSetupError
         ``engine="compiled"`` without numba.
     """
-    speed = one_speed(speed)
+    speed = check_speed(speed, "speed")
+    check_time_limit(time_limit, "time_limit")
     for i, setting in enumerate(settings):
         _check_setting(setting, f"settings[{i}]")
     engine = choose_engine(engine, len(settings))

@@ -4,21 +4,28 @@ run is asked for, its speed, the scale of its manoeuvre or chirps, the chirps' f
 length, its wall-clock limit.
 
 Each check takes the name its error gives: the command line passes the option (``--gain``),
-the workflow its parameter (``gains``); the rule is one."""
+the workflow its parameter (``gains``); the rule is one. The rules the models' own entry
+points apply too (a run's speed, its wall-clock limit, the chirps) are
+:mod:`tiltgain.argument_rules`', imported here."""
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 
-from ..argument_rules import one_number, steering_gains
+from ..argument_rules import (
+    check_chirps,
+    check_speed,
+    check_time_limit,
+    one_number,
+    steering_gains,
+)
 from ..errors import ConfigError
-from ..params import SPEED_RANGE_KMH
-from ..units import kmh_to_ms
 
 __all__ = ["MAX_GAINS", "check_gains", "check_gains_given", "check_speed",
-           "check_simulation_scale", "check_chirps", "check_time_limit"]
+           "check_simulation_scale", "check_chirps", "check_time_limit", "check_tolerance",
+           "check_count", "check_files_given"]
 
 MAX_GAINS = 20
 """Most steering gains of one run (``--gain`` given repeatedly)."""
@@ -68,42 +75,6 @@ def check_gains_given(gains: Sequence[float], schedule: str | Path | None,
         raise ConfigError(names[0], "", f"give the gains: {names[1]}")
 
 
-def check_speed(speed: float, name: str = "speed", kmh: bool = False) -> float:
-    """A run's forward speed inside :data:`tiltgain.params.SPEED_RANGE_KMH`.
-
-    Parameters
-    ----------
-    speed : float
-        The speed [m/s], or [km/h] with ``kmh`` (an option's value).
-    name : str
-        What the error names (``--speed``, ``speed``).
-    kmh : bool
-        ``speed`` is in km/h.
-
-    Returns
-    -------
-    float
-        The speed [m/s].
-
-    Raises
-    ------
-    ConfigError
-        Naming ``name``, the range and the value (in the unit it was given in).
-    """
-    lo, hi = SPEED_RANGE_KMH
-    if kmh:
-        value = one_number(speed, name, rule := f"must be in [{lo:g}, {hi:g}] km/h")
-        if not (math.isfinite(value) and lo <= value <= hi):
-            raise ConfigError(name, "", f"{rule}, got {value:.6g}")
-        return kmh_to_ms(value)
-    rule = (f"must be in [{kmh_to_ms(lo):.6g}, {kmh_to_ms(hi):.6g}] m/s ([{lo:g}, {hi:g}] "
-            "km/h)")
-    value = one_number(speed, name, rule)
-    if not (math.isfinite(value) and kmh_to_ms(lo) <= value <= kmh_to_ms(hi)):
-        raise ConfigError(name, "", f"{rule}, got {value:.6g} m/s")
-    return value
-
-
 def check_simulation_scale(scale: float, name: str = "--scale") -> None:
     """The factor on a manoeuvre's amplitude: in [0.01, 100] or [-100, -0.01].
 
@@ -118,41 +89,58 @@ def check_simulation_scale(scale: float, name: str = "--scale") -> None:
                                     f"{value:.6g}")
 
 
-def check_chirps(f0: float, f1: float, length: float, scale: float,
-                 names: tuple[str, str, str, str] = ("--f0", "--f1", "--length", "--scale"),
-                 ) -> None:
-    """The chirps of a model comparison: frequencies [Hz] and length [s] in the ranges of a
-    manoeuvre file's, the factor on their amplitudes in [0.01, 10].
-
-    Raises
-    ------
-    ConfigError
-        Naming the value's name (``names``: f0's, f1's, length's, scale's).
-    """
-    from ..io.inputs.manoeuvre_file import DURATION_RANGE, FREQUENCY_RANGE
-
-    for name, value, bound, unit in ((names[0], f0, FREQUENCY_RANGE, "Hz"),
-                                     (names[1], f1, FREQUENCY_RANGE, "Hz"),
-                                     (names[2], length, DURATION_RANGE, "s")):
-        problem = bound.violation(one_number(value, name, f"must be {bound.text} {unit}"), unit)
-        if problem:
-            raise ConfigError(name, "", problem)
-    value = one_number(scale, names[3], "must be in [0.01, 10]")
-    if not (math.isfinite(value) and 0.01 <= value <= 10):
-        raise ConfigError(names[3], "", f"must be in [0.01, 10], got {value:.6g}")
-
-
-def check_time_limit(time_limit: float | None, name: str = "time_limit") -> None:
-    """The longest wall-clock time of one integration [s]: None (the model's own) or a number
-    of seconds > 0 (``TILTGAIN_TIME_LIMIT`` on the command line).
+def check_tolerance(value: float | None, name: str = "rtol") -> float | None:
+    """A tolerance of ``check --tolerance`` (``--rtol``, ``--atol``): None (the columns'
+    own) or a finite number >= 0.
 
     Raises
     ------
     ConfigError
         Naming ``name``.
     """
-    if time_limit is None:
-        return
-    value = one_number(time_limit, name, "must be a number of seconds > 0")
-    if not (math.isfinite(value) and value > 0):
-        raise ConfigError(name, "", f"must be a number of seconds > 0, got {value:.6g}")
+    if value is None:
+        return None
+    number = one_number(value, name, "must be a finite number >= 0")
+    if not (math.isfinite(number) and number >= 0):
+        raise ConfigError(name, "", f"must be a finite number >= 0, got {number:g}")
+    return number
+
+
+def check_count(value: object, name: str, least: int = 0) -> int:
+    """A count (plots to draw, rows to show): a whole number >= ``least`` (an int, not a
+    bool or a float).
+
+    Raises
+    ------
+    ConfigError
+        Naming ``name``.
+    """
+    import numbers
+
+    rule = f"must be a whole number >= {least}"
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise ConfigError(name, "", f"{rule}, got {str(value)[:40]!r}")
+    if int(value) < least:
+        raise ConfigError(name, "", f"{rule}, got {int(value)}")
+    return int(value)
+
+
+def check_files_given(files: object, name: str, what: str) -> tuple[str | Path, ...]:
+    """One or more files (a sequence of paths; one path, a str or a Path, is one file, never
+    split into its characters).
+
+    Raises
+    ------
+    ConfigError
+        Naming ``name`` when there is none (``what`` says what to give).
+    """
+    if isinstance(files, (str, Path)):
+        return (files,)
+    items = tuple(files) if isinstance(files, Iterable) and not isinstance(files, bytes) \
+        else ()
+    if not items:
+        raise ConfigError(name, "", f"give at least one {what}")
+    for item in items:
+        if not isinstance(item, (str, Path)):
+            raise ConfigError(name, "", f"must be paths of {what}s, got {str(item)[:40]!r}")
+    return items

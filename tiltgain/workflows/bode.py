@@ -7,6 +7,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+import numpy.typing as npt
+
 from ..config import Config, Override
 from ..design.bode import BodeData
 from ..errors import ConfigError
@@ -79,7 +82,7 @@ def write_bode(config: str | Path, speed: float, out: str | Path, *,
         chosen = (0.0, row.K_dtheta)
         note = default_gain_note(row, reports)
         notes = () if note is None else (note,)
-    data = bode_data(cfg, speed, list(chosen))
+    data = bode_data(cfg, speed, list(chosen), _written_grid(cfg, overrides))
     files: list[tuple[str, str | bytes]] = []
     if "csv" in formats:
         files += bode_outputs(cfg, data)
@@ -103,6 +106,33 @@ def write_bode(config: str | Path, speed: float, out: str | Path, *,
                  stage / "bode.png", png_metadata(cfg, f"bode {kmh:g} km/h"))
             names.append("bode.png")
     return BodeRun(cfg, data, chosen, out, tuple(names), notes)
+
+
+def _written_grid(cfg: Config, overrides: Sequence[Override]) -> npt.NDArray[np.float64]:
+    """The Bode grid over ``sweep.plot_band``, each frequency distinct as bode.csv writes it
+    (6 significant digits: a table keyed by frequency and gain has no duplicate key).
+
+    Raises
+    ------
+    ConfigError
+        Naming where the plot band was given (``--freq-range``, ``--set``, or the vehicle file)
+        when two frequencies of the grid are one in the table.
+    """
+    from ..design.schedule import frequency_grid
+    from ..io.formats.text import float_column
+
+    s = cfg.sweep
+    freq = frequency_grid(s.plot_band, s.points_per_decade)
+    written = float_column(freq, "freq_hz")
+    for a, b, text_a, text_b in zip(freq, freq[1:], written, written[1:], strict=False):
+        if text_a == text_b:
+            origin = next((o.origin for o in reversed(overrides) if o.key == "sweep.plot_band"),
+                          cfg.source)
+            lo, hi = s.plot_band
+            raise ConfigError(origin, "sweep.plot_band", f"{lo:.12g}-{hi:.12g} Hz is too narrow: "
+                              f"its frequencies {a:.12g} and {b:.12g} Hz are both {text_a} Hz "
+                              "in bode.csv (6 significant digits); give a wider range")
+    return freq
 
 
 def _state_space_file(cfg: Config, data: BodeData) -> bytes:

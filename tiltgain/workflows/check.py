@@ -168,7 +168,8 @@ def check_tables(config: str | Path, against: str | Path, *,
         Compare values with each column's tolerance instead of the files byte for byte
         (for tables written by another tiltgain version); ``rtol``/``atol`` imply it.
     rtol, atol : float, optional
-        Tolerances replacing every column's defaults (:func:`tiltgain.design.drift.tolerance_for`).
+        Tolerances replacing every column's defaults (:func:`tiltgain.design.drift.tolerance_for`):
+        each a finite number >= 0, as ``--rtol``/``--atol``.
     update : bool
         Rewrite every file of every format present (csv, h and json into an empty or new
         folder), each on its own, with the recorded settings (replaced by ``settings``),
@@ -194,20 +195,26 @@ def check_tables(config: str | Path, against: str | Path, *,
     ConfigError, OutputError, ModelError
     """
     from ..design.drift import compare_tables
+    from ..io.formats.provenance import check_settings
     from ..io.formats.table_differences import file_differences
     from ..io.formats.table_readers import extract_files
     from ..io.formats.tables import FILE_NAMES, FORMAT_FILES, check_rows, outputs
     from ..io.inputs.committed_tables import committed_files, read_committed
     from ..io.staging import check_report_target
+    from .arguments import check_tolerance
 
+    rtol, atol = check_tolerance(rtol, "rtol"), check_tolerance(atol, "atol")
     if report is not None:
         if not write:
-            raise ValueError("report needs write")
+            raise ConfigError("report", "", "needs write=True (a report of files not written "
+                                            "says nothing)")
         check_report_target(report, "--report")
     given = dict(settings or {})
     unknown = set(given) - set(SETTING_OPTIONS)
     if unknown:
-        raise ValueError(f"unknown settings {sorted(unknown)}")
+        raise ConfigError("settings", "", f"unknown settings {sorted(unknown)} (expected some "
+                                          f"of {', '.join(SETTING_OPTIONS)})")
+    check_settings(**given)
     tolerance = tolerance or rtol is not None or atol is not None
     against = Path(against)
     if update and robust_study is None and (against / "robust.csv").is_file():

@@ -16,6 +16,7 @@ from ..design.variants import VariantComparison
 from ..errors import ModelError
 from ..io.inputs.vehicle_file import load_config
 from ..io.staging import check_out, staged_output, write_text
+from .arguments import check_files_given
 from .progress import ProgressCallback
 
 __all__ = ["ComparisonRun", "PLOT_NAMES", "labels_for", "write_comparison"]
@@ -67,7 +68,8 @@ def write_comparison(base: str | Path, variants: Sequence[str | Path], out: str 
     base : str or Path
         The base vehicle file.
     variants : sequence of str or Path
-        The variant vehicle files (any files, usually ``extends: base``).
+        The variant vehicle files (any files, usually ``extends: base``): at least one (one
+        path, a str or a Path, is one file).
     out : str or Path
         The output folder (checked first, replaced as a whole).
     overrides : sequence of Override
@@ -84,6 +86,7 @@ def write_comparison(base: str | Path, variants: Sequence[str | Path], out: str 
     from ..design.variants import compare_schedules
     from ..io.reports import variants_report as writers
 
+    variants = check_files_given(variants, "variants", "variant vehicle file")
     paths = [Path(base), *(Path(v) for v in variants)]
     configs = [load_config(p, overrides) for p in paths]
     out = check_out(out, reads=(*configs[0].files("BASE"),

@@ -1,4 +1,5 @@
-"""Elasticities of the scheduled gain to every vehicle parameter, written out.
+"""Elasticities of the scheduled gain (the gain the table holds) to every vehicle parameter,
+written out.
 
 :func:`write_sensitivity` is what ``tiltgain sensitivity`` runs: the elasticities from the
 exact solver (:func:`tiltgain.design.sensitivity.sensitivity`), then sensitivity.csv,
@@ -16,6 +17,7 @@ from ..config import Config, Override
 from ..design.sensitivity import Sensitivity
 from ..io.inputs.vehicle_file import load_config
 from ..io.staging import check_out, staged_output, write_text
+from .arguments import check_count
 from .progress import ProgressCallback
 
 __all__ = ["SensitivityRun", "write_sensitivity", "consistent_keys"]
@@ -53,7 +55,8 @@ def write_sensitivity(config: str | Path, out: str | Path, *,
     plots : bool
         Write sensitivity.png (a heat-map) too.
     top : int
-        Parameters the heat-map shows at least (it shows at least :data:`PLOT_ROWS`).
+        Parameters the heat-map shows at least (it shows at least :data:`PLOT_ROWS`): a whole
+        number >= 1, as ``--top``.
     progress : callable, optional
         Called as ``progress(1, 2, "elasticities ...")`` before the one batch of perturbed
         vehicles, ``progress(2, 2, "drawing sensitivity.png")`` before the plot.
@@ -61,6 +64,7 @@ def write_sensitivity(config: str | Path, out: str | Path, *,
     from ..design.sensitivity import sensitivity
     from ..io.reports.sensitivity_tables import sensitivity_outputs
 
+    top = check_count(top, "top", 1)
     cfg = load_config(config, overrides)
     out = check_out(out, reads=cfg.files("CONFIG"))
     keys, left_out, failed = consistent_keys(cfg)

@@ -23,6 +23,7 @@ from ..io.formats.provenance import TableSettings, default_c_prefix
 from ..io.formats.tables import DEFAULT_FORMATS, check_rows, outputs
 from ..io.inputs.vehicle_file import load_config
 from ..io.staging import check_out, staged_output, write_text
+from .arguments import check_count
 from .progress import ProgressCallback
 
 if TYPE_CHECKING:
@@ -221,8 +222,10 @@ def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Over
     from ..io.formats.provenance import check_settings
 
     formats = (formats,) if isinstance(formats, str) else tuple(formats)  # "csv": one format
-    check_settings(formats=formats, check_step_kmh=float(check_step_kmh),
+    check_settings(formats=formats, check_step_kmh=check_step_kmh,
                    max_rows=max_rows, c_prefix=c_prefix, cal_prefix=cal_prefix, nan_row=nan_row)
+    if bode_plots is not None:
+        check_count(bode_plots, "bode_plots", 0)
     cfg = load_config(config, overrides)
     study = None
     if robust_study is not None:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import numbers
 import os
 import re
 from collections.abc import Mapping
@@ -98,22 +99,26 @@ def setting_problem(name: str, value: Any) -> str | None:
             return (f"must be distinct formats of {', '.join(TABLE_FORMATS)}, got "
                     f"{','.join(value)[:60]!r}")
     elif name == "check_step_kmh":
-        if not (value == 0 or 0.05 <= value <= 1000):
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
+            return f"must be 0 (no check) or 0.05-1000 km/h, got {str(value)[:40]!r}"
+        if not (value == 0 or 0.05 <= float(value) <= 1000):
             return f"must be 0 (no check) or 0.05-1000 km/h, got {value:g}"
     elif name == "max_rows":
-        if not 2 <= value <= 10000:
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+            return f"must be a whole number between 2 and 10000, got {str(value)[:40]!r}"
+        if not 2 <= int(value) <= 10000:
             return f"must be between 2 and 10000, got {value}"
     elif name == "nan_row":
         if value not in NAN_ROWS:
             return f"must be highest or lowest, got {str(value)[:40]!r}"
     elif name == "c_prefix":
-        if not re.fullmatch(C_PREFIX_PATTERN, value):
+        if not isinstance(value, str) or not re.fullmatch(C_PREFIX_PATTERN, value):
             return ("must be a C identifier prefix: a letter, then letters, digits or '_', "
-                    f"ending in '_', at most 16 characters (e.g. clever_), got {value[:40]!r}")
+                    f"ending in '_', at most 16 characters (e.g. clever_), got {str(value)[:40]!r}")
     elif name == "cal_prefix":
-        if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]{0,40}", value):
+        if not isinstance(value, str) or not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]{0,40}", value):
             return ("must be the start of an identifier: a letter, then letters, digits or "
-                    f"'_', at most 41 characters, got {value[:40]!r}")
+                    f"'_', at most 41 characters, got {str(value)[:40]!r}")
     return None
 
 

@@ -24,7 +24,7 @@ from ...nonlinear.manoeuvre import (
     SineSignal,
     StepSignal,
 )
-from ...params import Bound, between
+from ...params import DURATION_RANGE, FREQUENCY_RANGE, Bound, between
 from .free_text import MAX_DESCRIPTION_LENGTH, MAX_NAME_LENGTH, printable_text
 from .quantities import format_value, parse_bounded, parse_quantity
 from .yaml_reader import read_yaml, shorten, where_in
@@ -45,16 +45,13 @@ AMPLITUDE = "amplitude"
 """Placeholder unit of a signal key: the unit of the manoeuvre's input."""
 
 # Plausible ranges (assumptions of this tool, listed in docs/manoeuvres.md): wide enough for
-# any manoeuvre of a narrow vehicle, narrow enough that the runs stay bounded and finite.
-DURATION_RANGE = between(0.01, 600)
-"""Length of a run or of a chirp [s]."""
+# any manoeuvre of a narrow vehicle, narrow enough that the runs stay bounded and finite
+# (DURATION_RANGE and FREQUENCY_RANGE are tiltgain.params', shared with compare_models).
 TIME_RANGE = between(0.001, 600, zero=True)
 """Start times, rise times and profile times [s]: 0, or at least 1 ms (a time closer to 0 is
 no different for the vehicle, and subnormal ones stall the integrator)."""
 MIN_SPACING = 0.001
 """Least time between two points of a profile [s]."""
-FREQUENCY_RANGE = between(0.001, 50)
-"""Sine and chirp frequencies [Hz] (a vehicle's dynamics end below 10 Hz)."""
 AMPLITUDE_RANGES = {"a_yd": between(-50, 50), "steering_wheel": between(-20, 20)}
 """Demand values by input: ±50 m/s² (5 g), ±20 rad (about three turns of the wheel)."""
 MAX_POINTS = 10_000

@@ -36,10 +36,10 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
+from ...argument_rules import band_problem
 from ...config import Config, Override, values_digest
 from ...errors import ConfigError
 from ...params import (
-    BAND_RANGE_HZ,
     MAX_FREQUENCIES,
     MAX_SPEEDS,
     SECTIONS,
@@ -126,13 +126,8 @@ def _parse_band(raw: Any, bare_ok: bool) -> tuple[tuple[float, float] | None, st
         assert x is not None  # parse_quantity gives a value or a problem
         values.append(x)
     lo, hi = values
-    if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
-        return None, f"needs 0 < fmin < fmax, got {format_value(lo)} and {format_value(hi)} Hz"
-    low, high = BAND_RANGE_HZ
-    if not (low <= lo and hi <= high):
-        return None, (f"must lie in [{low:g}, {high:g}] Hz, got {format_value(lo)} and "
-                      f"{format_value(hi)} Hz")
-    return (lo, hi), None
+    problem = band_problem(lo, hi)
+    return (None, problem) if problem else ((lo, hi), None)
 
 
 def _parse_value(field: dataclasses.Field[Any], raw: Any, bare_ok: bool) -> tuple[Any, str | None]:
