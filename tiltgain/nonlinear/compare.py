@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..argument_rules import check_chirps, check_speed, check_time_limit, chirp_amplitude
+from ..argument_rules import check_chirps, check_speed, check_time_limit, chirp_amplitude, one_speed
 from ..config import Config
 from ..linear.controller import demand_gains, lateral_acceleration_demand
 from ..linear.tilt_actuator import tilt_time_constant
@@ -256,7 +256,7 @@ def compare_models(config: Config, speed: float, f0: float = 0.1, f1: float = 2.
         file's ranges, an amplitude outside 0.01-10 times the paper's, ``time_limit`` not a
         number of seconds > 0.
     """
-    speed = check_speed(speed, "speed")
+    speed = check_speed(one_speed(speed), "speed")
     check_chirps(f0, f1, length, 1.0, ("f0", "f1", "length", "scale"))
     steer_amplitude = chirp_amplitude(steer_amplitude, PAPER_STEER_AMPLITUDE, "steer_amplitude")
     tilt_amplitude = chirp_amplitude(tilt_amplitude, PAPER_TILT_AMPLITUDE, "tilt_amplitude")

@@ -110,7 +110,7 @@ def run_manoeuvre(config: Config, manoeuvre: Manoeuvre, speed: float,
     EnvironmentSetupError
         ``engine="compiled"`` without numba.
     """
-    speed = check_speed(speed, "speed")
+    speed = check_speed(one_speed(speed), "speed")
     check_time_limit(time_limit, "time_limit")
     for i, setting in enumerate(settings):
         _check_setting(setting, f"settings[{i}]")
