@@ -67,30 +67,39 @@ def test_sorted_by_influence_and_assumed_values_marked(sens, clever):
         assert assumed == (key in clever.assumptions)
 
 
-def test_elasticity_equals_a_difference_of_two_scalar_sweeps(sens):
+@pytest.mark.parametrize("policy", ["least-rise", "hold"])
+def test_elasticity_equals_a_difference_of_two_scalar_sweeps(policy):
     # The scalar sweep run twice with --set, K_xv 0.1 % above and below: the same central
-    # difference through the other path.
-    # Elasticities are of the optimiser's gain (least-rise where none meets the criterion),
-    # so the scalar sweeps run with sweep.infeasible = least-rise.
+    # difference through the other path. Elasticities are of the table's gain under the
+    # file's sweep.infeasible: least-rise rows the least-rise gain, held rows K* (each
+    # perturbed vehicle's own V*).
     p = load_config(CLEVER).vehicle.hydraulics.K_xv
-    least = Override("sweep.infeasible", "least-rise")
-    hi = sweep(load_config(CLEVER, [least, Override("hydraulics.K_xv", repr(p * 1.001))]))
-    lo = sweep(load_config(CLEVER, [least, Override("hydraulics.K_xv", repr(p * 0.999))]))
-    nominal = sweep(load_config(CLEVER, [least]))
+    chosen = Override("sweep.infeasible", policy)
+    sens = sensitivity(load_config(CLEVER, [chosen]), keys=("hydraulics.K_xv",))
+    hi = sweep(load_config(CLEVER, [chosen, Override("hydraulics.K_xv", repr(p * 1.001))]))
+    lo = sweep(load_config(CLEVER, [chosen, Override("hydraulics.K_xv", repr(p * 0.999))]))
+    nominal = sweep(load_config(CLEVER, [chosen]))
     assert list(sens.status) == [r.status for r in nominal.rows]
     k0 = nominal.column("K_dtheta")
     e = (hi.column("K_dtheta") - lo.column("K_dtheta")) / (0.002 * k0)
     ok = np.array([r.status == "ok" for r in nominal.rows])
     assert np.allclose(e[ok], row(sens, "hydraulics.K_xv")[ok], rtol=0, atol=2e-6)
-    # Rows that miss the criterion: the least-rise gain's elasticity, through both paths
-    # (the minimax gain agrees to ~1e-8 between them, test_batch.py).
+    # Rows that miss the criterion: the least-rise gain's elasticity (the minimax gain agrees
+    # to ~1e-8 between the two paths, test_batch.py), or K*'s (the same boundary search).
     assert (~ok).any()
-    assert np.allclose(e[~ok], row(sens, "hydraulics.K_xv")[~ok], rtol=0, atol=1e-3)
+    assert np.allclose(e[~ok], row(sens, "hydraulics.K_xv")[~ok], rtol=0,
+                       atol=1e-3 if policy == "least-rise" else 2e-6)
 
 
 def test_step_sizes_agree_on_feasible_smooth_rows(sens):
     k = sens.keys.index("lateral.sigma_r")
-    assert sens.agree[k].all()
+    ok = np.array([s == "ok" for s in sens.status])
+    assert sens.agree[k][ok].all()
+    # held rows: K* follows V*, found to 2^-12 km/h, which the 1e-4 step resolves coarsely
+    # (up to ~0.06 %/%); the 1e-3 step reported is ten times finer
+    held = ~ok
+    assert held.any()
+    assert np.all(np.abs(sens.elasticity[:, held] - sens.elasticity_check[:, held]) < 0.1)
 
 
 @pytest.mark.slow
@@ -184,13 +193,14 @@ def test_unstable_perturbed_vehicle_is_reported_not_counted_as_zero(tmp_path):
     assert "lateral.sigma_r at 10 km/h" in note and "left empty" in note
 
 
-def test_infeasible_is_not_an_option_of_sensitivity(tmp_path):
-    """The elasticity is always of the optimiser's own gain (docs/scale.md), whatever
-    sweep.infeasible says: --infeasible is refused (exit 2, nothing written), not ignored."""
-    for policy in ("fail", "hold", "least-rise"):
+def test_infeasible_is_an_option_of_sensitivity(tmp_path):
+    """The elasticity is of the gain the table of the same file and options holds
+    (docs/scale.md): --infeasible decides the rows that miss the criterion, as sweep's."""
+    statuses = {"fail": "infeasible", "hold": "held", "least-rise": "least-rise"}
+    for policy, status in statuses.items():
         out = tmp_path / policy
-        result = run("sensitivity", CLEVER, "--infeasible", policy, "--speeds", "30",
-                     "--no-plots", "--out", out)
-        assert result.exit_code == 2, result.output
-        assert "--infeasible" in result.output and len(result.output.strip().splitlines()) == 1
-        assert not out.exists()
+        result = run("sensitivity", CLEVER, "--infeasible", policy, "--speeds", "10,30",
+                     "--no-plots", "--out", out, "-q")
+        assert result.exit_code == 0, result.output
+        doc = json.loads((out / "sensitivity.json").read_text())
+        assert doc["status"] == [status, "ok"], policy

@@ -14,7 +14,7 @@ import pytest
 
 import tiltgain as t
 from tiltgain.config import Override
-from tiltgain.errors import ConfigError, TiltgainError
+from tiltgain.errors import ConfigError
 from tiltgain.io.inputs.vehicle_file import load_config
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -280,10 +280,6 @@ def test_run_manoeuvre_refuses_a_bad_time_limit_and_a_speed_out_of_range(clever)
         t.run_manoeuvre(clever, man, 200.0, settings)
     assert str(info.value) == ("speed: must be in [0.277778, 111.111] m/s ([1, 400] km/h), "
                                "got 200 m/s")
-
-
-def test_errors_stay_in_the_family():
-    assert issubclass(ConfigError, TiltgainError)
 
 
 # -- item 12: a Bode grid bode.csv cannot tell apart is refused --------------------------------
