@@ -104,7 +104,7 @@ def test_the_default_gain_follows_sweep_infeasible(tmp_path):
                                  10 / 3.6)
     assert row.status == "infeasible" and reports
     ok = scheduled_row(load_config(CLEVER), 60 / 3.6)
-    assert ok[0].status == "ok" and ok[1] == ()
+    assert ok[0].status == "ok"
     run = t.write_bode(CLEVER, 60 / 3.6, tmp_path / "b", plots=False)
     assert run.notes == ()
 

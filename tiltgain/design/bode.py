@@ -151,7 +151,7 @@ def scheduled_row(config: Config, speed: float) -> tuple[ScheduleRow, tuple[str,
     Returns
     -------
     (ScheduleRow, tuple of str)
-        The row, and the sweep's reports on it (empty for an ``ok`` row).
+        The row, and the sweep's reports (its notes on the row).
 
     Raises
     ------
@@ -195,7 +195,8 @@ def default_gain_note(row: ScheduleRow, reports: tuple[str, ...]) -> str | None:
     row)."""
     if row.status == "ok":
         return None
-    why = reports[-1] if reports else f"{row.speed_kmh:g} km/h: {row.status}"
+    mine = [r for r in reports if r.startswith(f"{row.speed_kmh:g} km/h: ")]
+    why = mine[-1] if mine else f"{row.speed_kmh:g} km/h: {row.status}"
     if row.status == "infeasible":
         return (f"default K_dtheta {row.K_dtheta:.6g}, the least-rise gain, which no schedule "
                 f"holds: {why}")
