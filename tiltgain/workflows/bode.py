@@ -7,6 +7,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+import numpy.typing as npt
+
 from ..config import Config, Override
 from ..design.bode import BodeData
 from ..errors import ConfigError
@@ -25,13 +28,16 @@ default) and ``mat`` (bode.mat: :func:`tiltgain.io.reports.bode_table.bode_mat`)
 @dataclass(frozen=True)
 class BodeRun:
     """What :func:`write_bode` did: the configuration used, the data, the gains drawn
-    [rad/rad], the output folder and the names of the files written."""
+    [rad/rad], the output folder, the names of the files written, and notes on the default
+    gain when the schedule's row at the speed is not ``ok``
+    (:func:`tiltgain.design.bode.default_gain_note`)."""
 
     config: Config
     data: BodeData
     gains: tuple[float, ...]
     out: Path
     written: tuple[str, ...]
+    notes: tuple[str, ...] = ()
 
 
 def write_bode(config: str | Path, speed: float, out: str | Path, *,
@@ -49,14 +55,15 @@ def write_bode(config: str | Path, speed: float, out: str | Path, *,
         The output folder (checked first, replaced as a whole).
     overrides : sequence of Override
     gains : sequence of float, optional
-        Steering gains Kδθ [rad/rad]; by default 0 and the optimiser's gain at ``speed``
-        (:func:`tiltgain.design.bode.default_gains`).
+        Steering gains Kδθ [rad/rad]; by default 0 and the schedule's gain at ``speed``, the
+        gain a table of the same file holds there under its ``sweep.infeasible`` (K* on a
+        held row; :func:`tiltgain.design.bode.scheduled_row`).
     plots : bool
         Write bode.png too.
     formats : sequence of str, or str
         :data:`BODE_FORMATS` to write; a plain string is one format (``"mat"``).
     """
-    from ..design.bode import bode_data, default_gains
+    from ..design.bode import bode_data, default_gain_note, scheduled_row
     from ..io.reports.bode_table import bode_outputs
 
     speed = check_speed(speed, "speed")
@@ -68,8 +75,14 @@ def write_bode(config: str | Path, speed: float, out: str | Path, *,
                           f"{','.join(map(str, formats))[:60]!r}")
     cfg = load_config(config, overrides)
     out = check_out(out, reads=cfg.files("CONFIG"))
-    chosen = given_gains or tuple(default_gains(cfg, speed))
-    data = bode_data(cfg, speed, list(chosen))
+    notes: tuple[str, ...] = ()
+    chosen = given_gains
+    if not chosen:
+        row, reports = scheduled_row(cfg, speed)
+        chosen = (0.0, row.K_dtheta)
+        note = default_gain_note(row, reports)
+        notes = () if note is None else (note,)
+    data = bode_data(cfg, speed, list(chosen), _written_grid(cfg, overrides))
     files: list[tuple[str, str | bytes]] = []
     if "csv" in formats:
         files += bode_outputs(cfg, data)
@@ -92,7 +105,34 @@ def write_bode(config: str | Path, speed: float, out: str | Path, *,
                                    "criterion band)"),
                  stage / "bode.png", png_metadata(cfg, f"bode {kmh:g} km/h"))
             names.append("bode.png")
-    return BodeRun(cfg, data, chosen, out, tuple(names))
+    return BodeRun(cfg, data, chosen, out, tuple(names), notes)
+
+
+def _written_grid(cfg: Config, overrides: Sequence[Override]) -> npt.NDArray[np.float64]:
+    """The Bode grid over ``sweep.plot_band``, each frequency distinct as bode.csv writes it
+    (6 significant digits: a table keyed by frequency and gain has no duplicate key).
+
+    Raises
+    ------
+    ConfigError
+        Naming where the plot band was given (``--freq-range``, ``--set``, or the vehicle file)
+        when two frequencies of the grid are one in the table.
+    """
+    from ..design.schedule import frequency_grid
+    from ..io.formats.text import float_column
+
+    s = cfg.sweep
+    freq = frequency_grid(s.plot_band, s.points_per_decade)
+    written = float_column(freq, "freq_hz")
+    for a, b, text_a, text_b in zip(freq, freq[1:], written, written[1:], strict=False):
+        if text_a == text_b:
+            origin = next((o.origin for o in reversed(overrides) if o.key == "sweep.plot_band"),
+                          cfg.source)
+            lo, hi = s.plot_band
+            raise ConfigError(origin, "sweep.plot_band", f"{lo:.12g}-{hi:.12g} Hz is too narrow: "
+                              f"its frequencies {a:.12g} and {b:.12g} Hz are both {text_a} Hz "
+                              "in bode.csv (6 significant digits); give a wider range")
+    return freq
 
 
 def _state_space_file(cfg: Config, data: BodeData) -> bytes:
