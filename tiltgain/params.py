@@ -119,19 +119,13 @@ def _num(x: float) -> str:
 SPEED_RANGE_KMH = (1.0, 400.0)
 """Speeds a sweep, a Bode plot or a simulation may ask for [km/h] (an assumption of this tool:
 walking pace to well beyond any narrow vehicle's top speed)."""
-MAX_SPEEDS = 1000
-"""Most speeds in one sweep."""
-MAX_FREQUENCIES = 100_000
-"""Most points of a frequency grid (a sweep's or a Bode plot's)."""
+MAX_SPEEDS, MAX_FREQUENCIES = 1000, 100_000
+"""Most speeds in one sweep; most points of a frequency grid (a sweep's or a Bode plot's)."""
 BAND_RANGE_HZ = (1e-4, 1e3)
 """Frequencies a criterion band or a Bode plot may span [Hz]."""
-# Plausible ranges of a manoeuvre (assumptions of this tool, listed in docs/manoeuvres.md):
-# wide enough for any manoeuvre of a narrow vehicle, narrow enough that the runs stay bounded
-# and finite. Read by the manoeuvre file and by the chirps of a model comparison.
-DURATION_RANGE = between(0.01, 600)
-"""Length of a run or of a chirp [s]."""
-FREQUENCY_RANGE = between(0.001, 50)
-"""Sine and chirp frequencies [Hz] (a vehicle's dynamics end below 10 Hz)."""
+DURATION_RANGE, FREQUENCY_RANGE = between(0.01, 600), between(0.001, 50)
+"""Length of a run or chirp [s], sine and chirp frequencies [Hz]: assumed plausible ranges of a
+manoeuvre (docs/manoeuvres.md), read by manoeuvre files and a model comparison's chirps."""
 
 
 POSITIVE = Bound(low=0.0, low_open=True, text="> 0")
