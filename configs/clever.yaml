@@ -193,4 +193,12 @@ sweep:                                     # section 7, figure 32
   warn_steady_state:
     value: 0.5
     assumed: a steady-state ay/ayd below 0.5 (-6 dB) is reported as far below the demand
+  steady_state_tol:
+    value: 0.15
+    assumed: >-
+      not in the paper (it designs at its speeds only): the controller interpolates Kδd
+      linearly in speed, the compensated law's Kδd is not linear in speed, so between
+      breakpoints ay/ayd leaves 1; 0.15 passes the 10 km/h grid of every bundled vehicle file
+      (worst 1.116 at 25 km/h, variants/slower-valve) and fails a 30 km/h grid (1.33 at
+      46 km/h, where ramp-step-ayd at 4 m/s^2 rolls the vehicle over); docs/outputs.md
   plot_band: [0.01 Hz, 10 Hz]              # the frequency axis of the paper's figures 20-23

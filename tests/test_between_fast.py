@@ -37,6 +37,8 @@ CASES = {
     "monotone two rows": ([Override("sweep.criterion", "monotone"),
                            Override("sweep.speeds", "30,120"), EQ57], 1.0),
     "eq 57": ([EQ57], 1.0),
+    # fails on the compensated law's steady state alone (sweep.steady_state_tol), 35-56 km/h
+    "coarse grid": ([Override("sweep.speeds", "30:120:30")], 1.0),
 }
 
 

@@ -425,6 +425,11 @@ class SweepSettings:
     warn_steady_state: float = field(metadata={  # type: ignore[misc]
         "kind": "number", "bound": between(0, 10, low_open=True),
         "doc": "report speeds where the steady-state ay/ayd is below this (always where <= 0)"})
+    steady_state_tol: float = field(metadata={  # type: ignore[misc]
+        "kind": "number", "bound": between(0, 10),
+        "doc": "largest |ay/ayd - 1| in a steady turn with the gains interpolated between "
+               "breakpoints (compensated steer demand law; the check between breakpoints "
+               "fails beyond it)"})
     plot_band: tuple[float, float] = field(metadata={  # type: ignore[misc]
         "kind": "band", "unit": "Hz", "doc": "frequency range of the Bode plots [Hz]"})
 

@@ -152,8 +152,13 @@ def strict_failure(schedule: Schedule) -> str | None:
         return None
     bad = sum(r.status != "ok" for r in schedule.rows)
     what = f"{bad} of {len(schedule.rows)} speeds do not meet the criterion"
-    if between_fails:
+    check = schedule.check
+    if check is not None and between_fails:
         what += "; the interpolated schedule fails between rows that meet it"
+        if bool((check.steady_off & check.in_ok_span).any()):
+            speed, worst = check.worst_steady_state()
+            what += (f" (its steady-state ay/ayd is off 1 by more than "
+                     f"{check.steady_state_tol:g}, worst {worst:.3g} at {speed:g} km/h)")
     return what
 
 

@@ -45,7 +45,9 @@ HELP = ("Find the minimum steering gain Kδθ at each speed and write the look-u
         "(figures 22-23) for at most 13 speeds spread over the table (--bode). Rows where "
         "no gain meets the criterion are decided by "
         "--infeasible (sweep.infeasible). After the sweep the interpolated schedule is "
-        "checked every --check-step km/h; --refine adds breakpoints where it fails. All "
+        "checked every --check-step km/h, for the criterion and, with the compensated "
+        "steer demand law, for its steady state (|ay/ayd - 1| within sweep.steady_state_tol); "
+        "--refine adds breakpoints where it fails. All "
         "outputs appear together or not at all.\n\nExit codes: 0 done; 1 with --strict when "
         "a row does not meet the criterion, or when a row is left undecided (--infeasible "
         "fail: no table is written); 2 bad input; 3 model failure.")
@@ -58,13 +60,15 @@ FormatOpt = Annotated[Optional[list[str]], typer.Option(
          "separate with commas. [default: csv,h,json]")]
 StrictOpt = Annotated[bool, typer.Option(
     "--strict", help="Exit with code 1 when any row does not meet the criterion, or the "
-                     "interpolated schedule fails between rows that do.")]
+                     "interpolated schedule fails between rows that do (the criterion, or "
+                     "the steady state's sweep.steady_state_tol).")]
 CheckStepOpt = Annotated[float, typer.Option(
     "--check-step", metavar="KMH",
     help="Spacing of the check between breakpoints [km/h], 0.05-1000; 0 skips it.")]
 RefineOpt = Annotated[bool, typer.Option(
     "--refine", help="Add breakpoints where the interpolated schedule fails the "
-                     "criterion, until it passes or the table has --max-rows rows.")]
+                     "criterion or the steady state's tolerance, until it passes or the "
+                     "table has --max-rows rows.")]
 MaxRowsOpt = Annotated[int, typer.Option("--max-rows", metavar="N",
                                          help="Most rows --refine may make.")]
 CPrefixOpt = Annotated[Optional[str], typer.Option(

@@ -35,6 +35,7 @@ from ..units import ms_to_kmh
 from .boundary import find_boundaries
 from .feasibility import Boundary
 from .optimiser import IntArray
+from .rows import row_excess_db
 from .rowsolve import (
     INFEASIBLE,
     LEAST_RISE,
@@ -80,7 +81,8 @@ class BatchSweep:
         steering loop through the tilt error is unstable at the chosen gain (which is kept;
         :func:`~tiltgain.linear.vehicle_system.steering_loop`).
     criterion_excess_db : ndarray
-        Worst ratio of the criterion at the chosen gain [dB], shape (N, S).
+        Worst ratio of the criterion at the chosen gain [dB], shape (N, S), as a row writes
+        it (:func:`~tiltgain.design.rows.row_excess_db`: >= 0, > tol where not ok).
     rise_index : ndarray of int
         Grid index where it occurs, shape (N, S).
     K_delta_d, K_theta_d, ay_steady : ndarray
@@ -217,16 +219,15 @@ def batch_sweep(config: Config, params: ParamSet | None = None,
         # the coupled servo's steering loop at the table's gains (a sweep raises ModelError)
         loop_ok, _ = steering_loop(ol.blocks, d.gain.reshape(rows.shape))
         d.status[~loop_ok & (d.status != UNSTABLE)] = UNSTABLE
-    out = [_block_result(rows, d, cl, dtc, ol.stable) for rows, d, cl, dtc, ol in parts]
+    out = [_block_result(rows, d, cl, dtc, ol.stable, s.tol) for rows, d, cl, dtc, ol in parts]
     fields = {name: np.concatenate([getattr(o, name) for o in out], axis=0)
               for name in BatchSweep.__dataclass_fields__ if name not in ("speeds", "freq_hz")}
     return BatchSweep(speeds=speeds, freq_hz=freq, **fields)
 
 
 def _block_result(rows: Rows, d: Decided, cl: ClosedLoop, dtc: ClosedLoop, stable: BoolArray,
-                  ) -> BatchSweep:
+                  tol_db: float) -> BatchSweep:
     N, S = rows.shape
-    rise = np.where(np.isfinite(d.rise_db), d.rise_db, 0.0)
     st = np.broadcast_to(stable, (N, S))
     gain = d.gain.reshape(N, S)
     if cl.dfz_dtc is not None and cl.dfz_per_gain is not None and dtc.dfz_dtc is not None:
@@ -239,8 +240,8 @@ def _block_result(rows: Rows, d: Decided, cl: ClosedLoop, dtc: ClosedLoop, stabl
         dfz0 = dfz = np.zeros((N, S))
     return BatchSweep(speeds=np.zeros(0), freq_hz=np.zeros(0), K_dtheta=d.gain.reshape(N, S),
                       status=d.status.reshape(N, S),
-                      criterion_excess_db=np.asarray(np.round(rise.reshape(N, S), 6) + 0.0,
-                                                     dtype=float),
+                      criterion_excess_db=row_excess_db(d.rise_db.reshape(N, S),
+                                                        d.status.reshape(N, S) == OK, tol_db),
                       rise_index=d.rise_index.reshape(N, S),
                       K_delta_d=np.where(st, cl.delta_d_at(gain), 0.0),
                       K_theta_d=np.where(st, cl.K_theta_d, 0.0),

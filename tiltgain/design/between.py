@@ -10,6 +10,14 @@ written (6 significant digits), in one numpy pass over all the speeds: the plant
 same evaluation of the linear model as the sweep's rows (:class:`Plant`), combined with each
 speed's interpolated demand gains (:meth:`~tiltgain.linear.response.OpenLoop.closed_loop`).
 
+The same pass gives the steady-state ay/ayd with the interpolated gains. The compensated steer
+demand law promises ay = ayd in a steady turn at every speed, but its Kδd is not linear in speed
+(about L/V² plus the understeer term), so the interpolated Kδd can move the steady state far
+from 1 between breakpoints (1.33 at 46 km/h on a 30 km/h grid) while the criterion, relative to
+each speed's own steady state, still holds. With that law a speed also fails where
+|ay/ayd − 1| exceeds ``sweep.steady_state_tol`` (:func:`steady_state_tol`); the kinematic law
+makes no steady-state promise (its own rows leave 1), so it is not judged there.
+
 Nothing here does I/O; :func:`tiltgain.design.sweep.sweep` runs the check after every sweep
 and, with ``refine``, adds breakpoints where it fails.
 """
@@ -36,9 +44,9 @@ from .rowsolve import Rows, optimise_rows
 from .schedule import ScheduleRow
 from .stretches import Stretch, failing_stretches, ranges_text, runs
 
-__all__ = ["SLACK_DB", "BetweenCheck", "Plant", "written", "table_as_written",
-           "dense_speeds_kmh", "check_speeds_ms", "interpolated_rise", "in_ok_span",
-           "between_check", "check_note"]
+__all__ = ["SLACK_DB", "STEADY_SLACK", "BetweenCheck", "Plant", "steady_state_tol", "written",
+           "table_as_written", "dense_speeds_kmh", "check_speeds_ms", "interpolated_rise",
+           "in_ok_span", "between_check", "criterion_passes", "check_note"]
 
 SLACK_DB = 1e-3
 """How far above the tolerance [dB] the interpolated schedule may be and still pass.
@@ -46,6 +54,21 @@ SLACK_DB = 1e-3
 Assumption (numerical): the table's values are written with 6 significant digits, so even at
 a breakpoint the written gain may sit up to ~1e-6 dB on the wrong side of the exact minimum;
 1e-3 dB is far below anything measurable and far above that rounding."""
+
+STEADY_SLACK = 1e-5
+"""How far beyond ``sweep.steady_state_tol`` the steady-state ay/ayd may be and still pass.
+
+Assumption (numerical): with Kδd written to 6 significant digits a breakpoint's own steady state
+is within ~1e-6 of 1, so a tolerance of 0 still passes the breakpoints themselves."""
+
+
+def steady_state_tol(config: Config) -> float | None:
+    """The tolerance on |ay/ayd − 1| of the interpolated table: ``sweep.steady_state_tol`` with
+    the compensated steer demand law, None (not judged) with the kinematic law, whose
+    steady state is not 1 even at the breakpoints."""
+    if config.vehicle.controller.steer_demand != "compensated":
+        return None
+    return float(config.sweep.steady_state_tol)
 
 
 class Plant:
@@ -204,6 +227,9 @@ class BetweenCheck:
     cause : ndarray of int or None
         Why each failing speed fails: an index into :data:`~.stretches.CAUSES` (-1 where it
         passes).
+    steady_state_tol : float or None
+        The tolerance on |steady_state − 1| (``sweep.steady_state_tol``; None: not judged, the
+        kinematic law): a speed fails beyond it + :data:`STEADY_SLACK`.
     """
 
     step_kmh: float
@@ -215,6 +241,7 @@ class BetweenCheck:
     slack_db: float = SLACK_DB
     added_kmh: tuple[float, ...] = ()
     cause: IntArray | None = None
+    steady_state_tol: float | None = None
 
     @property
     def stretches(self) -> tuple[Stretch, ...]:
@@ -222,10 +249,47 @@ class BetweenCheck:
         cause = (self.cause if self.cause is not None
                  else np.zeros(len(self.speeds_kmh), dtype=np.intp))
         return failing_stretches(self.speeds_kmh, self.rise_db, self.failing, cause,
-                                 self.tol_db)
+                                 self.tol_db, self.steady_state)
+
+    @property
+    def steady_off(self) -> BoolArray:
+        """Where the steady-state ay/ayd is further from 1 than ``steady_state_tol`` (+
+        :data:`STEADY_SLACK`); all False when it is not judged."""
+        if self.steady_state_tol is None:
+            return np.zeros(len(self.speeds_kmh), dtype=bool)
+        with np.errstate(invalid="ignore"):
+            return np.asarray(~(np.abs(self.steady_state - 1.0)
+                                <= self.steady_state_tol + STEADY_SLACK))
+
+    def worst_steady_state(self, mask: BoolArray | None = None,
+                           ) -> tuple[float | None, float | None]:
+        """(speed [km/h], steady-state ay/ayd) furthest from 1 where ``mask`` (default: the
+        spans between ok rows); (None, None) where there is no speed."""
+        m = self.in_ok_span if mask is None else np.asarray(mask, dtype=bool)
+        off = np.where(m & np.isfinite(self.steady_state),
+                       np.abs(self.steady_state - 1.0), -np.inf)
+        if not np.any(np.isfinite(off)):
+            return None, None
+        k = int(np.argmax(off))
+        return float(self.speeds_kmh[k]), float(self.steady_state[k])
+
+    def steady_text(self) -> str:
+        """The steady-state judgement in words, e.g. ``steady-state ay/ayd within 1 ± 0.15
+        between ok rows (worst 1.05 at 35 km/h)``; empty when it is not judged."""
+        tol = self.steady_state_tol
+        if tol is None:
+            return ""
+        speed, worst = self.worst_steady_state()
+        where = "" if speed is None else f" (worst {worst:.3g} at {speed:g} km/h)"
+        n = int(np.sum(self.steady_off & self.in_ok_span))
+        if n:
+            return (f"steady-state ay/ayd off 1 by more than {tol:g} at {n} speeds between "
+                    f"ok rows{where}")
+        return f"steady-state ay/ayd within 1 ± {tol:g} between ok rows{where}"
 
     def summary(self) -> str:
-        """One line: the worst excess, and the speed ranges where it fails and passes."""
+        """One line: the worst excess, the speed ranges where it fails and passes, and the
+        steady-state judgement (compensated law)."""
         speed, rise = self.worst
         text = ("no finite level of the criterion" if speed is None or rise is None
                 else f"worst excess {max(rise - self.tol_db, 0.0):.3f} dB at {speed:g} km/h")
@@ -235,6 +299,9 @@ class BetweenCheck:
             text += "; fails " + ", ".join(fails)
         if passes:
             text += "; passes " + ", ".join(passes)
+        steady = self.steady_text()
+        if steady:
+            text += "; " + steady
         return text
 
     def _worst(self, mask: BoolArray) -> tuple[float | None, float | None]:
@@ -256,22 +323,25 @@ class BetweenCheck:
 
     @property
     def failing(self) -> BoolArray:
-        """Where the criterion fails (rise above tol + slack, or not finite) or the vehicle
+        """Where the criterion fails (rise above tol + slack, or not finite), the vehicle
         turns against the demand in a steady turn (steady-state ay/ayd <= 0: a row there is
-        not ``ok`` whatever its rise)."""
+        not ``ok`` whatever its rise), or the steady state is off 1 by more than the
+        tolerance (:attr:`steady_off`)."""
         finite = np.isfinite(self.rise_db)
         return (~finite | (np.where(finite, self.rise_db, 0.0) > self.tol_db + self.slack_db)
-                | ~(self.steady_state > 0))
+                | ~(self.steady_state > 0) | self.steady_off)
 
     @property
     def passes(self) -> bool:
-        """True when the criterion holds at every checked speed between ok breakpoints."""
+        """True when every checked speed between ok breakpoints passes: the criterion holds
+        and the steady state is within its tolerance."""
         return not bool(np.any(self.failing & self.in_ok_span))
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data for the JSON outputs (speeds [km/h], levels [dB])."""
         speed, rise = self.worst
         ok_speed, ok_rise = self.worst_in_ok_spans
+        ss_speed, ss_worst = self.worst_steady_state()
         return {"step_kmh": self.step_kmh, "speeds_checked": len(self.speeds_kmh),
                 "tol_db": self.tol_db, "slack_db": self.slack_db,
                 "worst_speed_kmh": speed, "worst_excess_db": rise,
@@ -281,6 +351,11 @@ class BetweenCheck:
                 "failing_speeds_between_ok_rows": int(np.sum(self.failing & self.in_ok_span)),
                 "min_steady_state": float(np.min(self.steady_state)),
                 "max_steady_state": float(np.max(self.steady_state)),
+                "steady_state_tol": self.steady_state_tol,
+                "worst_steady_state_between_ok_rows": ss_worst,
+                "worst_steady_state_speed_between_ok_rows_kmh": ss_speed,
+                "steady_state_failing_speeds_between_ok_rows":
+                    int(np.sum(self.steady_off & self.in_ok_span)),
                 "passes": self.passes, "refined_rows_kmh": list(self.added_kmh),
                 "failing_stretches": [x.to_dict() for x in self.stretches],
                 "passing_kmh": [[float(self.speeds_kmh[a]), float(self.speeds_kmh[b])]
@@ -352,7 +427,8 @@ def between_check(config: Config, rows: Sequence[ScheduleRow], freq_hz: FloatArr
     check = BetweenCheck(step_kmh=float(step_kmh), speeds_kmh=speeds, rise_db=rise,
                          steady_state=steady, in_ok_span=in_ok_span(bp, ok, speeds),
                          tol_db=config.sweep.tol,
-                         added_kmh=tuple(float(v) for v in added_kmh))
+                         added_kmh=tuple(float(v) for v in added_kmh),
+                         steady_state_tol=steady_state_tol(config))
     return dataclasses.replace(check, cause=_causes(config, check, rows_, kd))
 
 
@@ -368,8 +444,18 @@ def _causes(config: Config, check: BetweenCheck, rows: Rows, kd: FloatArray) -> 
     finite = np.isfinite(check.rise_db[bad])
     code = np.where(d.feasible, np.where(kd[bad] < d.gain, 1, 2), 0)
     code = np.where(sub.steady <= 0, 3, code)
+    code = np.where(criterion_passes(check)[bad], 5, code)
     cause[bad] = np.where(finite, code, 4)
     return cause
+
+
+def criterion_passes(check: BetweenCheck) -> BoolArray:
+    """Where a checked speed meets the criterion (finite level within tol + slack) with a
+    positive steady state: a failing speed there fails on the steady state's tolerance alone
+    (cause 5 of :data:`~.stretches.CAUSES`)."""
+    finite = np.isfinite(check.rise_db)
+    return np.asarray(finite & (np.where(finite, check.rise_db, np.inf)
+                                <= check.tol_db + check.slack_db) & (check.steady_state > 0))
 
 
 def check_note(config: Config, check: BetweenCheck, refine: bool, n_rows: int,
@@ -378,9 +464,12 @@ def check_note(config: Config, check: BetweenCheck, refine: bool, n_rows: int,
     the interpolated schedule misses the criterion, with its cause and worst excess, and the
     ranges where it passes (never "passes" over a range that fails)."""
     s = config.sweep
-    text = (f"between breakpoints (every {check.step_kmh:g} km/h, gains interpolated as the "
-            f"controller does): the {s.criterion} criterion ")
     stretches = check.stretches
+    what = f"the {s.criterion} criterion"
+    if any(x.worst_steady_state is not None for x in stretches):
+        what += " and the steady state's tolerance"
+    text = (f"between breakpoints (every {check.step_kmh:g} km/h, gains interpolated as the "
+            f"controller does): {what} ")
     passes = ranges_text(check.speeds_kmh, ~check.failing)
     if stretches:
         text += "fails " + " and ".join(x.phrase() for x in stretches)
@@ -398,8 +487,15 @@ def check_note(config: Config, check: BetweenCheck, refine: bool, n_rows: int,
     if check.added_kmh:
         text += f"; --refine added {', '.join(f'{v:g}' for v in check.added_kmh)} km/h"
     lo, hi = float(np.min(check.steady_state)), float(np.max(check.steady_state))
-    if hi > 1.05 or lo < 0.95:
-        k = int(np.argmax(np.abs(check.steady_state - 1.0)))
-        text += (f"; with the interpolated Kδd the steady-state ay/ayd spans {lo:.3g}-{hi:.3g} "
-                 f"(furthest from 1 at {check.speeds_kmh[k]:g} km/h)")
+    k = int(np.argmax(np.abs(check.steady_state - 1.0)))
+    spans = f"{lo:.3g}-{hi:.3g}"
+    furthest = f"furthest from 1 at {check.speeds_kmh[k]:g} km/h"
+    tol = check.steady_state_tol
+    if tol is not None:     # judged (compensated law): the verdict, then the whole grid's span
+        text += "; " + check.steady_text()
+        if hi > 1 + tol or lo < 1 - tol:
+            text += f"; over the whole grid it spans {spans} ({furthest})"
+    elif hi > 1.05 or lo < 0.95:    # not judged: the kinematic law leaves 1 at its own rows
+        text += (f"; with the interpolated Kδd the steady-state ay/ayd spans {spans} "
+                 f"({furthest})")
     return text

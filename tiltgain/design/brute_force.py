@@ -23,7 +23,15 @@ from ..linear.lti import closed_loop
 from ..linear.param_set import FloatArray
 from ..linear.rational import ComplexArray
 from ..units import kmh_to_ms
-from .between import BetweenCheck, dense_speeds_kmh, in_ok_span, table_as_written, written
+from .between import (
+    SLACK_DB,
+    BetweenCheck,
+    dense_speeds_kmh,
+    in_ok_span,
+    steady_state_tol,
+    table_as_written,
+    written,
+)
 from .optimiser import Bounds, criterion_bounds, smallest_admissible_gain
 from .schedule import ScheduleRow, frequency_grid
 
@@ -151,7 +159,8 @@ def between_check_per_speed(config: Config, rows: Sequence[ScheduleRow], freq_hz
                                                              float(kmh_to_ms(v)), freq_hz)
     check = BetweenCheck(step_kmh=float(step_kmh), speeds_kmh=speeds, rise_db=rise,
                          steady_state=steady, in_ok_span=in_ok_span(bp, ok, speeds),
-                         tol_db=config.sweep.tol, added_kmh=tuple(float(v) for v in added_kmh))
+                         tol_db=config.sweep.tol, added_kmh=tuple(float(v) for v in added_kmh),
+                         steady_state_tol=steady_state_tol(config))
     cause = np.full(len(speeds), -1, dtype=np.intp)
     for j in np.flatnonzero(check.failing):
         cause[j] = _cause(config, table, float(kmh_to_ms(speeds[j])), freq_hz, rise[j],
@@ -198,6 +207,8 @@ def _cause(config: Config, table: GainTable, speed: float, freq_hz: FloatArray, 
     if steady <= 0:
         return 3
     s = config.sweep
+    if rise <= s.tol + SLACK_DB:    # the criterion holds: failing on the steady state alone
+        return 5
     g = table.at(speed)
     # the reference is the steady state at the table's gain (frozen: on coupled it moves)
     bounds, _ = response_bounds(config, speed, freq_hz, gains=g, steady=steady)

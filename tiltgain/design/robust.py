@@ -47,7 +47,7 @@ from .common import (
     worst_at,
 )
 from .optimiser import IntArray
-from .rows import schedule_rows
+from .rows import row_excess_db, schedule_rows
 from .rowsolve import Rows, closed_loops, optimise_rows, search_least_rise, search_reference
 from .sampling import Samples, StudySpec, sample
 from .schedule import Schedule, ScheduleRow, frequency_grid
@@ -377,7 +377,8 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
     nominal, schedule_rows_ = _nominal_rows(config, freq, table)
     out = tuple(RobustRow(speed_kmh=kmh, gain=gain, status=status, limiting_vehicle=limiting,
                           limiting_label=_label(samples, limiting),
-                          excess_db=round(rise, 6) + 0.0, nominal_gain=float(nominal[j]),
+                          excess_db=float(row_excess_db(rise, status == "ok", s.tol)),
+                          nominal_gain=float(nominal[j]),
                           table_gain=table[j][0], table_status=table[j][1])
                 for j, (_, kmh, gain, status, limiting, rise) in enumerate(rows))
     schedule = Schedule(config=config, freq_hz=freq, rows=tuple(schedule_rows_),
@@ -421,5 +422,5 @@ def _nominal_rows(config: Config, freq: FloatArray,
     else:
         search_reference(config, [(r, d, np.flatnonzero(need))])
     rows = schedule_rows(speeds, freq, cl, dtc, [g for g, _, _ in table],
-                         [st for _, st, _ in table], [e for _, _, e in table])
+                         [st for _, st, _ in table], [e for _, _, e in table], s.tol)
     return d.gain, rows

@@ -4,6 +4,11 @@ At each speed a :class:`~tiltgain.design.schedule.ScheduleRow` holds the chosen 
 demand gains, the status, and the peaks of |ay/ayd| and |ΔFz/ayd| over the criterion grid at
 that gain and for the paper's DTC (kinematic law, Kδθ = 0), with the frequencies where they
 occur. All speeds are measured in one numpy pass. No I/O.
+
+A row's ``criterion_excess_db`` is one truth with its status (:func:`row_excess_db`): never
+negative, ≤ tol only when the row is ``ok``, and for a row that fails on something no ratio
+measures (the vehicle turns against the demand in a steady turn, or the model is unusable)
+tol + :data:`NOT_MET_DB`, since the level measured there would read as meeting the criterion.
 """
 
 from __future__ import annotations
@@ -19,7 +24,39 @@ from ..linear.response import ClosedLoop
 from ..units import ms_to_kmh
 from .schedule import ScheduleRow, check_row, level_db
 
-__all__ = ["schedule_rows"]
+__all__ = ["NOT_MET_DB", "row_excess_db", "schedule_rows"]
+
+NOT_MET_DB = 1e-3
+"""What a failing row's ``criterion_excess_db`` is at least above the tolerance [dB].
+
+A choice (the paper has no such rows), the size of the check between breakpoints' slack
+(:data:`~tiltgain.design.between.SLACK_DB`): a row that is not ``ok`` must read as failing to
+anyone filtering ``criterion_excess_db <= tol``. It is written only where the measured level
+does not exceed the tolerance, which happens where it is not an excess: a steady state <= 0
+(the no-rise reference |ay/ayd at 0 Hz| is then the size of a turn the wrong way) or an
+unusable model; a measured excess above the tolerance, however small, is written as it is."""
+
+
+def row_excess_db(level_db: npt.ArrayLike, ok: npt.ArrayLike, tol_db: float) -> FloatArray:
+    """The ``criterion_excess_db`` a row writes: its criterion level [dB] (rounded to 1e-6 dB,
+    non-finite read as 0), clipped at 0; a row that is not ``ok`` whose level is <= ``tol_db``
+    (it reads as meeting the criterion) writes ``tol_db + NOT_MET_DB`` instead, one that
+    exceeds it keeps its measured excess.
+
+    Parameters
+    ----------
+    level_db : array_like
+        The criterion's worst ratio at the row's gain [dB].
+    ok : array_like of bool
+        Whether each row's status is ``ok``.
+    tol_db : float
+        ``sweep.tol`` [dB].
+    """
+    level = np.asarray(level_db, dtype=float)
+    level = np.maximum(np.round(np.where(np.isfinite(level), level, 0.0), 6), 0.0)
+    floor = round(float(tol_db) + NOT_MET_DB, 6)
+    keep = np.asarray(ok, dtype=bool) | (level > tol_db)
+    return np.asarray(np.where(keep, level, floor) + 0.0, dtype=float)
 
 
 def _peaks(values: FloatArray, freq: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -36,7 +73,7 @@ def _rise_db(h: ComplexArray, steady: FloatArray) -> FloatArray:
 
 def schedule_rows(speeds: FloatArray, freq: FloatArray, cl: ClosedLoop, dtc: ClosedLoop,
                   gains: npt.ArrayLike, statuses: Sequence[str],
-                  excess_db: npt.ArrayLike) -> list[ScheduleRow]:
+                  excess_db: npt.ArrayLike, tol_db: float) -> list[ScheduleRow]:
     """One row per speed of one vehicle.
 
     Parameters
@@ -51,7 +88,10 @@ def schedule_rows(speeds: FloatArray, freq: FloatArray, cl: ClosedLoop, dtc: Clo
         Chosen Kδθ [rad/rad], shape (S,).
     statuses : sequence of str
     excess_db : array_like
-        The criterion's worst ratio at the chosen gain [dB], shape (S,).
+        The criterion's worst ratio at the chosen gain [dB], shape (S,); written as
+        :func:`row_excess_db` makes it.
+    tol_db : float
+        ``sweep.tol`` [dB].
 
     Raises
     ------
@@ -78,7 +118,8 @@ def schedule_rows(speeds: FloatArray, freq: FloatArray, cl: ClosedLoop, dtc: Clo
     dfz, f_dfz = _peaks(np.abs(dfz_h), freq)
     dfz_dtc, f_dfz_dtc = _peaks(np.abs(dtc.dfz_dtc.reshape(S, -1)), freq)
     ktd = cl.K_theta_d.reshape(S)
-    excess = np.asarray(excess_db, dtype=float).reshape(S)
+    excess = row_excess_db(np.asarray(excess_db, dtype=float).reshape(S),
+                           [st == "ok" for st in statuses], tol_db)
     out = []
     for j in range(S):
         row = ScheduleRow(

@@ -14,7 +14,10 @@ A **stretch** is a run of consecutive checked speeds that fail for one cause:
 ``the steady state turns against the demand``
     the interpolated Kδd makes the steady-state ay/ayd <= 0 (no gain acts in steady state);
 ``no finite level``
-    the criterion's level is not finite (a steady state of 0).
+    the criterion's level is not finite (a steady state of 0);
+``the steady state is off the demand``
+    the criterion holds, but the interpolated Kδd puts the steady-state ay/ayd further from 1
+    than ``sweep.steady_state_tol`` (compensated steer demand law only).
 
 Plain data and text; no I/O.
 """
@@ -34,7 +37,7 @@ __all__ = ["CAUSES", "Stretch", "runs", "failing_stretches", "ranges_text"]
 
 CAUSES = ("no gain meets the criterion", "below the minimum gain",
           "outside the gains that meet it", "the steady state turns against the demand",
-          "no finite level")
+          "no finite level", "the steady state is off the demand")
 """What makes a checked speed fail (an index into this tuple is a speed's cause code)."""
 
 
@@ -49,9 +52,13 @@ class Stretch:
     worst_kmh : float
         Where the excess is largest [km/h].
     worst_excess_db : float or None
-        The largest excess over the tolerance [dB] (None where not finite).
+        The largest excess over the tolerance [dB] (None where not finite, and for the
+        steady-state cause, whose speeds meet the criterion).
     cause : str
         One of :data:`CAUSES`.
+    worst_steady_state : float or None
+        For the steady-state cause: the steady-state ay/ayd furthest from 1 (at
+        ``worst_kmh``) [1]; None for the other causes.
     """
 
     from_kmh: float
@@ -59,11 +66,15 @@ class Stretch:
     worst_kmh: float
     worst_excess_db: float | None
     cause: str
+    worst_steady_state: float | None = None
 
     def text(self) -> str:
         """e.g. ``21-29 km/h: below the minimum gain, worst 3.1 dB at 25 km/h``."""
         where = (f"{self.from_kmh:g} km/h" if self.from_kmh == self.to_kmh
                  else f"{self.from_kmh:g}-{self.to_kmh:g} km/h")
+        if self.worst_steady_state is not None:
+            return (f"{where}: {self.cause}, worst ay/ayd {self.worst_steady_state:.3g} at "
+                    f"{self.worst_kmh:g} km/h")
         if self.worst_excess_db is None:
             return f"{where}: {self.cause}"
         return (f"{where}: {self.cause}, worst {self.worst_excess_db:.3g} dB at "
@@ -78,7 +89,7 @@ class Stretch:
         """Plain data for the JSON outputs (speeds [km/h], excess [dB])."""
         return {"from_kmh": self.from_kmh, "to_kmh": self.to_kmh,
                 "worst_speed_kmh": self.worst_kmh, "worst_excess_db": self.worst_excess_db,
-                "cause": self.cause}
+                "worst_steady_state": self.worst_steady_state, "cause": self.cause}
 
 
 def runs(mask: BoolArray) -> list[tuple[int, int]]:
@@ -89,7 +100,8 @@ def runs(mask: BoolArray) -> list[tuple[int, int]]:
 
 
 def failing_stretches(speeds_kmh: FloatArray, rise_db: FloatArray, failing: BoolArray,
-                      cause: npt.ArrayLike, tol_db: float) -> tuple[Stretch, ...]:
+                      cause: npt.ArrayLike, tol_db: float,
+                      steady_state: FloatArray | None = None) -> tuple[Stretch, ...]:
     """The stretches of a check: runs of failing speeds with one cause each.
 
     Parameters
@@ -101,11 +113,21 @@ def failing_stretches(speeds_kmh: FloatArray, rise_db: FloatArray, failing: Bool
     cause : array_like of int
         An index into :data:`CAUSES` per speed (read where failing).
     tol_db : float
+    steady_state : ndarray, optional
+        The steady-state ay/ayd at each speed [1], for the stretches of the steady-state
+        cause (their worst is the speed furthest from 1).
     """
     code = np.where(failing, np.asarray(cause, dtype=int), -1)
     out = []
+    steady_cause = CAUSES.index("the steady state is off the demand")
     for c in range(len(CAUSES)):
         for a, b in runs(code == c):
+            if c == steady_cause and steady_state is not None:
+                k = a + int(np.argmax(np.abs(steady_state[a:b + 1] - 1.0)))
+                out.append(Stretch(float(speeds_kmh[a]), float(speeds_kmh[b]),
+                                   float(speeds_kmh[k]), None, CAUSES[c],
+                                   float(steady_state[k])))
+                continue
             seg = rise_db[a:b + 1]
             finite = np.isfinite(seg)
             if np.any(finite):

@@ -45,7 +45,14 @@ from ..linear.response import check_closed_loop, check_open_loop
 from ..linear.vehicle_system import check_finite, check_steering_loop
 from ..units import kmh_to_ms, ms_to_kmh
 from .batch import decide, hold_gains
-from .between import BetweenCheck, Plant, between_check, check_note, check_speeds_ms
+from .between import (
+    BetweenCheck,
+    Plant,
+    between_check,
+    check_note,
+    check_speeds_ms,
+    criterion_passes,
+)
 from .boundary import find_boundaries
 from .feasibility import Boundary
 from .intervals import batch_minimum_gain
@@ -173,15 +180,16 @@ def _reports(config: Config, row: ScheduleRow, d: Decided, j: int, freq: FloatAr
                      f"{freq[d.opt_index[j]]:.3g} Hz")
         out.append(text)
     if row.status == "held" and b is not None:
+        level = float(d.rise_db[j]) if np.isfinite(d.rise_db[j]) else 0.0   # as measured
         where = "V* =" if b.infeasible_side == "below" else "the feasibility boundary at"
         out.append(f"{kmh}: held (sweep.infeasible = hold) at {b.gain:.4g}, the gain at {where} "
                    f"{b.speed_kmh:.6g} km/h (the least-rise gain there, where it just meets "
                    "the criterion); " + (
                        f"the criterion is exceeded at {kmh} by "
                        f"{row.criterion_excess_db - s.tol:.3g} dB"
-                       if row.criterion_excess_db > s.tol else
+                       if level > s.tol else
                        f"at {kmh} that gain meets the ratio bound, with "
-                       f"{s.tol - row.criterion_excess_db:.3g} dB to spare, but the row cannot "
+                       f"{s.tol - level:.3g} dB to spare, but the row cannot "
                        "be ok (its steady state)"))
     elif row.status == "least-rise":
         out.append(f"{kmh}: the least-rise gain {row.K_dtheta:.4g} is in the table "
@@ -220,7 +228,7 @@ def _design(config: Config, plant: Plant, speeds: FloatArray,
         search_reference(config, [(rows, d, np.flatnonzero(need))])
     check_steering_loop(ol.blocks, d.gain)
     statuses = [STATUSES[c] for c in d.status]
-    out = schedule_rows(speeds, plant.freq_hz, cl, dtc, d.gain, statuses, d.rise_db)
+    out = schedule_rows(speeds, plant.freq_hz, cl, dtc, d.gain, statuses, d.rise_db, s.tol)
     reports = []
     for j, row in enumerate(out):
         reports.extend(_reports(config, row, d, j, plant.freq_hz, boundaries))
@@ -241,8 +249,9 @@ def sweep(config: Config, check_step_kmh: float = 1.0, refine: bool = False,
         Spacing of the speed grid of the check between breakpoints [km/h]; 0 skips it.
     refine : bool, optional
         Put a breakpoint at V* (when it lies between the table's speeds), then add
-        breakpoints where the interpolated schedule fails the criterion between rows that
-        are ok, until it passes (within tol + :data:`~.between.SLACK_DB`) or the table has
+        breakpoints where the interpolated schedule fails between rows that are ok (the
+        criterion, or with the compensated law the steady state's ``sweep.steady_state_tol``),
+        until it passes (within tol + :data:`~.between.SLACK_DB`) or the table has
         ``max_rows`` rows.
     max_rows : int, optional
         Bound on the number of rows with ``refine``.
@@ -315,17 +324,22 @@ def _written_up(kmh: float) -> float:
 
 
 def _refinement_speeds(check: BetweenCheck, rows: list[ScheduleRow], room: int) -> list[float]:
-    """The worst failing dense speed [km/h] of each failing span between ok rows, worst first."""
+    """The worst failing dense speed [km/h] of each failing span between ok rows, worst first:
+    a speed that misses the criterion (by its level [dB]) before one that misses only the
+    steady state's tolerance (by |ay/ayd − 1|)."""
     bp = np.array([r.speed_kmh for r in rows])
     written = {_written(float(v)) for v in bp}
     bad = check.failing & check.in_ok_span
-    worst: dict[int, tuple[float, float]] = {}
-    for v, rise, is_bad in zip(check.speeds_kmh, check.rise_db, bad, strict=True):
+    steady_only = criterion_passes(check)
+    worst: dict[int, tuple[float, tuple[int, float]]] = {}
+    for v, rise, ss, is_bad, only in zip(check.speeds_kmh, check.rise_db, check.steady_state,
+                                         bad, steady_only, strict=True):
         if not is_bad or _written(float(v)) in written:
             continue
         span = int(np.searchsorted(bp, v))
-        level = float(rise) if np.isfinite(rise) else np.inf
+        level = ((0, abs(float(ss) - 1.0)) if only
+                 else (1, float(rise) if np.isfinite(rise) else np.inf))
         if span not in worst or level > worst[span][1]:
             worst[span] = (float(v), level)
-    ranked = sorted(worst.values(), key=lambda item: -item[1])
+    ranked = sorted(worst.values(), key=lambda item: (-item[1][0], -item[1][1]))
     return sorted(v for v, _ in ranked[:max(room, 0)])

@@ -165,6 +165,9 @@ def _stretch_text(x: Mapping[str, Any]) -> str:
     """A failing stretch of schedule.json/compare.json (``failing_stretches``) in words."""
     a, b = x.get("from_kmh"), x.get("to_kmh")
     where = f"{_text(a)} km/h" if a == b else f"{_text(a)}-{_text(b)} km/h"
+    if x.get("worst_steady_state") is not None:
+        return (f"{where}: {x.get('cause', '')}, worst ay/ayd {_text(x['worst_steady_state'])} "
+                f"at {_text(x.get('worst_speed_kmh'))} km/h")
     if x.get("worst_excess_db") is None:
         return f"{where}: {x.get('cause', '')}"
     return (f"{where}: {x.get('cause', '')}, worst {_text(x['worst_excess_db'])} dB at "
