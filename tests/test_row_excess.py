@@ -1,7 +1,7 @@
 """A row's ``criterion_excess_db`` and its status tell one truth (docs/outputs.md).
 
 Rows that are not ``ok`` must read as failing to a consumer filtering
-``criterion_excess_db <= tol`` (study statistics, CI scripts), and no excess is negative. The
+``criterion_excess_db <= tol`` (study statistics, CI scripts), so never negative either. The
 kinematic law turns the vehicle against the demand above ~57 km/h: there the measured level
 of |ay/ayd| against its (wrong-signed) steady state is ~0 dB or below, and the row writes
 tol + 0.001 dB (``rows.NOT_MET_DB``). The batched core (study, compare, sensitivity) and
@@ -26,7 +26,7 @@ def test_rows_that_turn_against_the_demand_read_as_failing(variant, policy, tol)
     t = cfg.sweep.tol
     excess = np.array([r.criterion_excess_db for r in s.rows])
     ok = np.array([r.status == "ok" for r in s.rows])
-    assert np.all(excess >= 0)
+    assert np.all(excess[~ok] > 0)           # never negative where it fails
     assert np.all(excess[ok] <= t)
     assert np.all(excess[~ok] > t)
     against = np.array([r.ay_steady_state <= 0 for r in s.rows])

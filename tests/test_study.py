@@ -383,9 +383,9 @@ def test_the_fast_cell_writer_writes_what_float_text_writes():
 
 
 def test_chunks_with_margins_are_found_again(tmp_path):
-    """Rows that meet the criterion with margin (below-demand on eq 57: ok rows at K = 0 with
-    a negative excess, held rows whose steady state turns) are valid cached chunks: an
-    unchanged rerun finds every chunk and runs none."""
+    """Rows at the edges of the excess (below-demand on eq 57: ok rows at K = 0, held rows
+    whose steady state turns, written at tol + 0.001 dB: rows.row_excess_db) are valid cached
+    chunks: an unchanged rerun finds every chunk and runs none."""
     root = Path(__file__).resolve().parents[1]
     vehicle = tmp_path / "bd.yaml"
     vehicle.write_text(f"extends: {root / 'configs' / 'clever-paper.yaml'}\nname: bd\n"
@@ -397,7 +397,7 @@ def test_chunks_with_margins_are_found_again(tmp_path):
     spec = load_study(study)
     s = sample(spec)
     first, found = run_study(spec, s, jobs=1, cache=tmp_path / "cache")
-    assert found == 0 and np.any(first.excess_db < 0)
+    assert found == 0 and np.any(first.excess_db == 0.001)
     again, found = run_study(spec, s, jobs=1, cache=tmp_path / "cache")
     assert found == 1
     same(first, again)

@@ -82,7 +82,7 @@ class BatchSweep:
         :func:`~tiltgain.linear.vehicle_system.steering_loop`).
     criterion_excess_db : ndarray
         Worst ratio of the criterion at the chosen gain [dB], shape (N, S), as a row writes
-        it (:func:`~tiltgain.design.rows.row_excess_db`: >= 0, > tol where not ok).
+        it (:func:`~tiltgain.design.rows.row_excess_db`: > tol where not ok).
     rise_index : ndarray of int
         Grid index where it occurs, shape (N, S).
     K_delta_d, K_theta_d, ay_steady : ndarray

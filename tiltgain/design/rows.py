@@ -5,10 +5,11 @@ demand gains, the status, and the peaks of |ay/ayd| and |ΔFz/ayd| over the crit
 that gain and for the paper's DTC (kinematic law, Kδθ = 0), with the frequencies where they
 occur. All speeds are measured in one numpy pass. No I/O.
 
-A row's ``criterion_excess_db`` is one truth with its status (:func:`row_excess_db`): never
-negative, ≤ tol only when the row is ``ok``, and for a row that fails on something no ratio
-measures (the vehicle turns against the demand in a steady turn, or the model is unusable)
-tol + :data:`NOT_MET_DB`, since the level measured there would read as meeting the criterion.
+A row's ``criterion_excess_db`` is one truth with its status (:func:`row_excess_db`): ≤ tol
+only when the row is ``ok`` (negative there is a margin), and for a row that fails on
+something no ratio measures (the vehicle turns against the demand in a steady turn, or the
+model is unusable) tol + :data:`NOT_MET_DB`, since the level measured there would read as
+meeting the criterion.
 """
 
 from __future__ import annotations
@@ -39,9 +40,11 @@ unusable model; a measured excess above the tolerance, however small, is written
 
 def row_excess_db(level_db: npt.ArrayLike, ok: npt.ArrayLike, tol_db: float) -> FloatArray:
     """The ``criterion_excess_db`` a row writes: its criterion level [dB] (rounded to 1e-6 dB,
-    non-finite read as 0), clipped at 0; a row that is not ``ok`` whose level is <= ``tol_db``
-    (it reads as meeting the criterion) writes ``tol_db + NOT_MET_DB`` instead, one that
-    exceeds it keeps its measured excess.
+    non-finite read as 0); a row that is not ``ok`` whose level is <= ``tol_db`` (it would read
+    as meeting the criterion) writes ``tol_db + NOT_MET_DB`` instead, one that exceeds it keeps
+    its measured excess. An ``ok`` row keeps its level, negative where it meets the criterion
+    with a margin (``below-demand`` with |ay/ayd| below 1 everywhere, or K = 0 rows whose
+    |ay/ayd| stays below its steady state).
 
     Parameters
     ----------
@@ -53,7 +56,7 @@ def row_excess_db(level_db: npt.ArrayLike, ok: npt.ArrayLike, tol_db: float) -> 
         ``sweep.tol`` [dB].
     """
     level = np.asarray(level_db, dtype=float)
-    level = np.maximum(np.round(np.where(np.isfinite(level), level, 0.0), 6), 0.0)
+    level = np.round(np.where(np.isfinite(level), level, 0.0), 6)
     floor = round(float(tol_db) + NOT_MET_DB, 6)
     keep = np.asarray(ok, dtype=bool) | (level > tol_db)
     return np.asarray(np.where(keep, level, floor) + 0.0, dtype=float)

@@ -78,8 +78,8 @@ class ScheduleRow:
         The same at the chosen gain [dB], [Hz].
     criterion_excess_db : float
         How far the criterion is exceeded at the chosen gain [dB]: <= tol when ok, the
-        excess that remains otherwise (at the held gain when held), never negative, and
-        never <= tol for a row that is not ok: where the row fails on its steady state
+        excess that remains otherwise (at the held gain when held): never <= tol (so never
+        negative) for a row that is not ok; where the row fails on its steady state
         (<= 0) or its model, tol + :data:`~tiltgain.design.rows.NOT_MET_DB`
         (:func:`~tiltgain.design.rows.row_excess_db`). For ``no-rise`` it equals
         ay_peak_rise_db where that is an excess.
