@@ -160,7 +160,7 @@ def test_sweep_robust_writes_the_usual_tables_and_robust_csv(tmp_path):
     assert (out / "robust.meta.json").is_file()
     assert len(robust) == 12
     schedule = list(csv.DictReader((out / "schedule.csv").read_text().splitlines()))
-    # The table holds the policy's decision (hold: the nearest speed's common gain) ...
+    # The table holds the policy's decision (hold: the common gain at the robust V*) ...
     assert [r["K_dtheta"] for r in schedule] == [r["table_K_dtheta"] for r in robust]
     assert [r["status"] for r in schedule] == [r["table_status"] for r in robust]
     # ... robust.csv keeps the truth of each speed: no common gain where held.
@@ -168,8 +168,10 @@ def test_sweep_robust_writes_the_usual_tables_and_robust_csv(tmp_path):
     assert held and all(r["status"] == "infeasible" for r in held)
     assert all(r["status"] == "ok" and r["K_dtheta"] == r["table_K_dtheta"]
                for r in robust if r["table_status"] == "ok")
-    ok_gains = {r["K_dtheta"] for r in robust if r["status"] == "ok"}
-    assert all(r["table_K_dtheta"] in ok_gains for r in held)
+    # all held below one robust V*: one gain, larger than every ok row's (K falls with speed)
+    assert len({r["table_K_dtheta"] for r in held}) == 1
+    assert all(float(held[0]["table_K_dtheta"]) > float(r["K_dtheta"])
+               for r in robust if r["status"] == "ok")
     again = tmp_path / "again"
     CliRunner().invoke(app, ["sweep", str(CLEVER), "--robust", str(study), "--out", str(again),
                              "--no-plots", "-q"])
@@ -361,3 +363,42 @@ def test_unstable_sampled_vehicles_are_a_model_failure(tmp_path, key, spread, bl
     assert len(line.splitlines()) == 1 and "unstable" in line and block in line
     assert "s.yaml" in line and key in line
     assert not out.exists()
+
+
+@pytest.mark.parametrize("speeds", [(10.0, 20.0, 24.5, 30.0, 40.0), (10.0, 20.0, 22.0, 30.0, 40.0),
+                                    (10.0, 15.0, 40.0)])
+def test_robust_hold_is_the_common_gain_at_the_robust_boundary_on_any_grid(clever, spec,
+                                                                           robust, speeds):
+    """``hold`` holds at the robust V* (bisection on the 2^-12 km/h lattice, as one vehicle's
+    V*): the same gain whichever other speeds the table has; a common gain exists at V* and
+    none one lattice step below it (robust_schedule at those single speeds, the reference)."""
+    base = dict(zip((r.speed_kmh for r in robust.rows), robust.rows, strict=True))
+    b = robust.boundaries[0]     # V* (the default grid also holds 120 km/h, above 117.4)
+    assert b.infeasible_side == "below"
+    assert b.speed_kmh - b.other_kmh == 2.0 ** -12
+    cfg = dataclasses.replace(clever, sweep=dataclasses.replace(clever.sweep, speeds=speeds))
+    rb = robust_schedule(cfg, spec)
+    assert rb.boundaries == (b,)
+    for r in rb.rows:
+        if r.table_status == "held":
+            assert r.table_gain == b.gain == base[10.0].table_gain
+        elif r.speed_kmh in base:
+            assert (r.table_status, r.table_gain) == (base[r.speed_kmh].table_status,
+                                                      base[r.speed_kmh].table_gain)
+
+
+def test_the_robust_boundary_is_where_a_common_gain_starts(clever, spec, robust):
+    b = robust.boundaries[0]
+    at = {}
+    for v in (b.speed_kmh, b.other_kmh):
+        cfg = dataclasses.replace(clever, sweep=dataclasses.replace(clever.sweep, speeds=(v,)))
+        (row,) = robust_schedule(cfg, spec).rows
+        at[v] = row
+    assert at[b.speed_kmh].status == "ok" and at[b.speed_kmh].gain == b.gain
+    assert at[b.other_kmh].status == "infeasible"
+    # the held rows of the default grid lie below it and hold its gain
+    held = [r for r in robust.rows if r.table_status == "held" and r.speed_kmh < b.speed_kmh]
+    assert len(held) == 3 and all(r.table_gain == b.gain for r in held)
+    # above the upper boundary (117.4 km/h) the 120 km/h row holds that boundary's gain
+    top = robust.boundaries[-1]
+    assert top.infeasible_side == "above" and robust.rows[-1].table_gain == top.gain

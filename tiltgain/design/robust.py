@@ -23,6 +23,7 @@ against the demand" when its steady state at the common gain is not positive.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
@@ -37,7 +38,8 @@ from ..linear.rational import BoolArray
 from ..linear.response import check_open_loop, open_loop
 from ..linear.tilt_actuator import actuator_model
 from ..linear.vehicle_system import Blocks, model_blocks, steering_loop
-from ..units import ms_to_kmh
+from ..units import kmh_to_ms, ms_to_kmh
+from .batch import hold_gains
 from .between import Plant
 from .common import (
     common_fractional_gain,
@@ -46,9 +48,18 @@ from .common import (
     fractional_bounds,
     worst_at,
 )
+from .feasibility import TOLERANCE_KMH, Boundary
 from .optimiser import IntArray
 from .rows import row_excess_db, schedule_rows
-from .rowsolve import Rows, closed_loops, optimise_rows, search_least_rise, search_reference
+from .rowsolve import (
+    INFEASIBLE,
+    OK,
+    Rows,
+    closed_loops,
+    optimise_rows,
+    search_least_rise,
+    search_reference,
+)
 from .sampling import Samples, StudySpec, sample
 from .schedule import Schedule, ScheduleRow, frequency_grid
 
@@ -80,8 +91,8 @@ class RobustRow:
         The nominal vehicle's own minimum gain [rad/rad].
     table_gain : float
         The gain the table holds at this speed [rad/rad]: ``gain``, or where ``status`` is
-        infeasible the ``sweep.infeasible`` policy's choice (held: the nearest speed's common
-        gain).
+        infeasible the ``sweep.infeasible`` policy's choice (held: the common gain at the
+        nearest robust feasibility boundary on its side).
     table_status : str
         The table row's status: ``ok``, ``held``, ``least-rise`` or ``infeasible``.
     """
@@ -113,6 +124,9 @@ class Robust:
     left_out : tuple of (str, int)
         Sampled vehicles left out because they fail a cross-check of the vehicle file, counted
         per check (:data:`tiltgain.vehicle_checks.CROSS_CHECKS` names; empty when none).
+    boundaries : tuple of Boundary
+        The robust feasibility boundaries ``hold`` used (searched only under ``hold`` with
+        rows to hold; empty otherwise), in increasing speed.
     """
 
     schedule: Schedule
@@ -120,6 +134,7 @@ class Robust:
     n_vehicles: int
     study_digest: str
     left_out: tuple[tuple[str, int], ...] = ()
+    boundaries: tuple[Boundary, ...] = ()
 
 
 def vehicle_groups(spec: StudySpec, samples: Samples, index: IntArray | None = None,
@@ -250,6 +265,69 @@ def _common(config: Config, rows: Rows,
     return gain, feasible, rise, worst, at, use
 
 
+def _row_state(rows_v: Rows, loop_stable: Callable[[float], BoolArray], gain: float,
+               feasible: bool) -> tuple[IntArray, IntArray, IntArray, str]:
+    """Why a speed's common gain is not ``ok``: the vehicles that turn against the demand at
+    it, those whose model is unstable, those whose steering loop is unstable, and the status
+    (``ok`` when none and the gain is feasible, else ``infeasible``)."""
+    ok_model = rows_v.stable
+    n = rows_v.steady.size
+    # the steady state at the common gain (under coupled it moves with Kδθ)
+    steady_bad = np.flatnonzero(ok_model & (rows_v.steady_at(np.full(n, gain)) <= 0))
+    unstable = np.flatnonzero(~ok_model)
+    loop_bad = np.flatnonzero(ok_model & ~loop_stable(gain))
+    status = "ok" if (feasible and steady_bad.size == 0 and unstable.size == 0
+                      and loop_bad.size == 0) else "infeasible"
+    return steady_bad, unstable, loop_bad, status
+
+
+def _robust_boundaries(config: Config, spec: StudySpec, samples: Samples, kmh: list[float],
+                       ok: list[bool], freq: FloatArray, block: int) -> tuple[Boundary, ...]:
+    """The robust feasibility boundaries next to the table's rows: between every ``ok`` row
+    and a neighbouring row that is not, the speed where a common gain starts (or stops)
+    existing, by bisection on the :data:`~.feasibility.TOLERANCE_KMH` lattice, as
+    :mod:`.boundary` finds one vehicle's V*: where the robust status changes once between
+    the two rows, the final lattice step, and so the boundary and its gain, are the same
+    whatever the table's other speeds. The gain is the smallest common gain at the feasible
+    end (``Boundary.gain``; K* of one vehicle is its least-rise gain there, which differs
+    from it by at most the width of the admissible set at that speed)."""
+    s = config.sweep
+    cache: dict[int, tuple[bool, float, float]] = {}
+
+    def at(step: int) -> tuple[bool, float, float]:
+        if step not in cache:
+            speed = float(kmh_to_ms(step * TOLERANCE_KMH))
+            rows_v, loop_stable = _stacked(config, spec, samples, speed, freq, block)
+            gain, feasible, rise, _, _, _ = _common(config, rows_v)
+            status = _row_state(rows_v, loop_stable, gain, feasible)[3]
+            cache[step] = (status == "ok", gain, rise)
+        return cache[step]
+
+    found: list[Boundary] = []
+    for j, row_ok in enumerate(ok):
+        if not row_ok:
+            continue
+        for k in (j - 1, j + 1):
+            if not 0 <= k < len(ok) or ok[k]:
+                continue
+            below = k < j      # infeasible below this ok row: a lower boundary
+            bad = int((math.floor if below else math.ceil)(kmh[k] / TOLERANCE_KMH))
+            good = int((math.ceil if below else math.floor)(kmh[j] / TOLERANCE_KMH))
+            while abs(good - bad) > 1:
+                mid = (bad + good) // 2
+                if at(mid)[0]:
+                    good = mid
+                else:
+                    bad = mid
+            _, gain, rise = at(good)
+            b = Boundary(speed_kmh=good * TOLERANCE_KMH, other_kmh=bad * TOLERANCE_KMH,
+                         gain=gain, excess_db=round(rise - s.tol, 6) + 0.0,
+                         infeasible_side="below" if below else "above")
+            if b not in found:
+                found.append(b)
+    return tuple(sorted(found, key=lambda x: x.speed_kmh))
+
+
 def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = None,
                     block: int = 256,
                     progress: Callable[[int, int, str], None] | None = None) -> Robust:
@@ -257,9 +335,10 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
 
     Speeds with no common gain (or with a vehicle that turns against the demand or is
     unstable) are decided in the table by ``sweep.infeasible``: ``hold`` gives them the
-    common gain of the nearest speed that has one (unlike one vehicle's sweep, which holds at
-    the feasibility boundary: a common boundary would need a bisection on speed over every
-    vehicle) (status ``held``; the table's
+    common gain at the nearest robust feasibility boundary on their side
+    (:func:`_robust_boundaries`: the speed where a common gain starts or stops existing, by
+    bisection on the same lattice as one vehicle's V*, so independent of the table's other
+    speeds; :func:`~.batch.hold_gains` picks it, as for one vehicle) (status ``held``; the table's
     ``criterion_excess_db`` is the worst over all vehicles at that gain), ``least-rise`` the
     common gain of least worst excess, ``fail`` (or ``hold`` with no such speed) leaves them
     ``infeasible`` (no table is written; where vehicles are unstable at such a speed that is
@@ -308,13 +387,7 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
         ok_model = rows_v.stable
         limiting = int(np.flatnonzero(use)[worst]) if use.any() else 0
         kmh = round(ms_to_kmh(speed), 9)
-        # the steady state at the common gain (under coupled it moves with Kδθ)
-        steady_bad = np.flatnonzero(ok_model & (rows_v.steady_at(np.full(n_vehicles, gain))
-                                                <= 0))
-        unstable = np.flatnonzero(~ok_model)
-        loop_bad = np.flatnonzero(ok_model & ~loop_stable(gain))
-        status = "ok" if (feasible and steady_bad.size == 0 and unstable.size == 0
-                          and loop_bad.size == 0) else "infeasible"
+        steady_bad, unstable, loop_bad, status = _row_state(rows_v, loop_stable, gain, feasible)
         if loop_bad.size:
             reports.append(f"{kmh:g} km/h: the steering loop through the coupled tilt servo of "
                            f"{loop_bad.size} vehicles is unstable at the common gain {gain:.4g} "
@@ -340,22 +413,35 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
             del stacked[speed]
         else:
             loops[speed] = (loop_stable, ok_model)
-    # The sweep.infeasible policy over the speeds (nearest ok speed; a tie: the higher one).
-    ok_speeds = [(sp, g) for sp, _, g, _, _, _, st in found if st == "ok"]
+    # The sweep.infeasible policy over the speeds: hold at the nearest robust feasibility
+    # boundary on the row's side (hold_gains, as one vehicle's sweep holds at its V*).
+    kmh_all = [f[1] for f in found]
+    ok_all = [f[6] == "ok" for f in found]
+    boundaries: tuple[Boundary, ...] = ()
+    held = np.full(len(found), np.nan)
+    if s.infeasible == "hold" and any(ok_all) and not all(ok_all):
+        boundaries = _robust_boundaries(config, spec, samples, kmh_all, ok_all, freq, block)
+        codes = np.array([[OK if o else INFEASIBLE for o in ok_all]])
+        held = hold_gains(kmh_all, codes, [boundaries])[0]
     rows, table = [], []
-    for speed, kmh, gain, _, rise, limiting, status in found:
+    for j, (speed, kmh, gain, _, rise, limiting, status) in enumerate(found):
         t_gain, t_status, t_rise = gain, status, rise
         if status != "ok":
             if s.infeasible == "least-rise":
                 t_status = "least-rise"
-            elif s.infeasible == "hold" and ok_speeds:
-                _, t_gain = min(ok_speeds, key=lambda o: (abs(o[0] - speed), -o[0]))
+            elif s.infeasible == "hold" and np.isfinite(held[j]):
+                t_gain = float(held[j])
                 t_rise = stacked[speed](t_gain)
                 t_status = "held"
-                reports.append(f"{kmh:g} km/h: held (sweep.infeasible = hold) at the common "
-                               f"gain {t_gain:.4g} of the nearest speed that has one; the "
-                               f"worst vehicle exceeds the criterion there by "
-                               f"{t_rise - s.tol:.3g} dB")
+                b = min((x for x in boundaries if x.gain == t_gain),
+                        key=lambda x: (abs(x.speed_kmh - kmh), -x.speed_kmh))
+                where = ("the robust V* =" if b.infeasible_side == "below"
+                         else "the robust feasibility boundary at")
+                reports.append(f"{kmh:g} km/h: held (sweep.infeasible = hold) at {t_gain:.4g}, "
+                               f"the smallest common gain at {where} {b.speed_kmh:.6g} km/h "
+                               "(the lowest speed with a common gain, found by bisection "
+                               f"to {TOLERANCE_KMH:.2g} km/h); the worst vehicle exceeds the "
+                               f"criterion at {kmh:g} km/h by {t_rise - s.tol:.3g} dB")
                 loop_at, usable = loops[speed]
                 held_bad = np.flatnonzero(usable & ~loop_at(t_gain))
                 if held_bad.size:
@@ -384,7 +470,7 @@ def robust_schedule(config: Config, spec: StudySpec, samples: Samples | None = N
     schedule = Schedule(config=config, freq_hz=freq, rows=tuple(schedule_rows_),
                         reports=tuple(reports))
     return Robust(schedule=schedule, rows=out, n_vehicles=n_vehicles,
-                  study_digest=spec.digest())
+                  study_digest=spec.digest(), boundaries=boundaries)
 
 
 def _raise_unstable(spec: StudySpec, samples: Samples, freq: FloatArray, speed: float,
