@@ -80,9 +80,11 @@ def table_id(schedule: Schedule) -> str:
 _HELD_K_STAR = (" * Rows (status: ok meets the criterion; held has K*, the gain at the feasibility",
                 " * boundary on its side; least-rise has the gain of least worst rise; see",
                 " * docs/outputs.md):")
-_HELD_NEAREST = (" * Rows (status: ok meets the criterion; held has the gain of the nearest speed "
-                 "that",
-                 " * meets it; least-rise has the gain of least worst rise; see docs/outputs.md):")
+_HELD_ROBUST = (" * Rows (status: ok meets the criterion for every vehicle; held has the common "
+                 "gain at",
+                 " * the robust feasibility boundary on its side; least-rise has the gain of "
+                 "least worst",
+                 " * rise; see docs/outputs.md):")
 
 
 def _comment(schedule: Schedule, form: str, settings: TableSettings) -> list[str]:
@@ -95,7 +97,7 @@ def _comment(schedule: Schedule, form: str, settings: TableSettings) -> list[str
         " * Do not edit: regenerate with `tiltgain sweep`.",
         f" * Form: {form}.",
         " *",
-        *(_HELD_K_STAR if schedule.boundaries_searched else _HELD_NEAREST),
+        *(_HELD_K_STAR if schedule.boundaries_searched else _HELD_ROBUST),
         *rows,
         " *",
         *_wrapped(c_comment_text(schedule.feasible_from.text()), " * "),
