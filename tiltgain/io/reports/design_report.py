@@ -57,8 +57,9 @@ LOAD_TRANSFER_COLUMNS: tuple[tuple[str, str], ...] = (
 STRETCH_COLUMNS: tuple[tuple[str, str], ...] = (
     ("from_kmh", "from [km/h]"), ("to_kmh", "to [km/h]"),
     ("worst_speed_kmh", "worst at [km/h]"), ("worst_excess_db", "worst excess [dB]"),
-    ("cause", "cause"))
-"""The failing stretches of the check between breakpoints."""
+    ("worst_steady_state", "worst ay/ayd"), ("cause", "cause"))
+"""The failing stretches of the check between breakpoints (``worst_steady_state``: for the
+steady-state cause, whose ``worst_excess_db`` is empty)."""
 
 
 def _text(value: Any) -> str:
