@@ -292,3 +292,111 @@ def test_a_drawing_process_killed_is_an_error_of_finish(which):
     with pytest.raises(RuntimeError, match="a drawing process ended unexpectedly"):
         worker.finish()
     assert not _alive(first) and not _alive(sibling)
+
+
+@pytest.mark.slow
+def test_sweep_jobs_unpickle_in_a_warm_child_without_importing(sweep_data, tmp_path):
+    """``tiltgain sweep`` starts its drawing processes before it imports the model; they import
+    matplotlib and ``FIGURE_MODULES`` while it computes. Unpickling the jobs it sends then
+    imports no module: the list names every module the jobs' functions and data come from."""
+    import pickle
+
+    from tiltgain.cli.sweep import FIGURE_MODULES
+    from tiltgain.plots import submit_sweep_figures
+
+    schedule, items = sweep_data
+    jobs = []
+
+    class Recorder:
+        processes = 2
+
+        def submit(self, func, *args, process=0):
+            jobs.append((func, args))
+
+    submit_sweep_figures(Recorder(), schedule, (tmp_path / "schedule.png", {"k": "v"}), items,
+                         [(tmp_path / f"{k}.png", None) for k in range(len(items))], "sub")
+    assert len(jobs) == 2
+    (tmp_path / "jobs.pickle").write_bytes(pickle.dumps(jobs))
+    child = (
+        "import pickle, sys\n"
+        "import tiltgain.cli.app\n"          # the command line, as when the children fork
+        "from tiltgain.plots.worker import _warm\n"
+        f"_warm({FIGURE_MODULES!r})\n"
+        "before = set(sys.modules)\n"
+        f"pickle.loads(open({str(tmp_path / 'jobs.pickle')!r}, 'rb').read())\n"
+        "print(sorted(set(sys.modules) - before))\n")
+    proc = subprocess.run([sys.executable, "-c", child], capture_output=True, text=True,
+                          timeout=120, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.stdout.strip() == "[]"
+
+
+def test_an_input_error_after_the_drawing_processes_started_ends_them(cli, tmp_path):
+    """The sweep command starts its drawing processes first: an option refused afterwards
+    (exit 2) ends them before the command returns."""
+    import multiprocessing
+
+    result = cli("sweep", CLEVER, "--out", tmp_path / "o", "--bode", "many")
+    assert result.exit_code == 2 and "--bode" in result.output
+    assert multiprocessing.active_children() == []
+    assert not (tmp_path / "o").exists()
+
+
+def test_write_sweep_refuses_a_plotter_without_plots(tmp_path):
+    from tiltgain.plots.worker import InProcessPlotter
+    from tiltgain.workflows.sweep import write_sweep
+
+    with pytest.raises(ValueError, match="plots=False"):
+        write_sweep(CLEVER, tmp_path / "o", plots=False, plotter=InProcessPlotter())
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.slow
+def test_write_sweep_draws_with_a_plotter_started_before_and_closes_it(tmp_path, monkeypatch):
+    from tiltgain.plots.worker import PlotWorker
+    from tiltgain.workflows.sweep import write_sweep
+
+    worker = PlotWorker(2, ("tiltgain.design.sweep", "tiltgain.design.bode"))
+    run = write_sweep(CLEVER, tmp_path / "early", bode_plots=2, plotter=worker)
+    assert worker._process.exitcode == 0          # finished and joined
+    monkeypatch.setenv("TILTGAIN_PLOT_WORKER", "0")
+    write_sweep(CLEVER, tmp_path / "here", bode_plots=2)
+    assert [n for n in run.written if n.endswith(".png")] == [
+        "schedule.png", "bode_010kmh.png", "bode_120kmh.png"]
+    for name in run.written:
+        assert (tmp_path / "early" / name).read_bytes() == (tmp_path / "here" / name).read_bytes()
+
+
+@pytest.mark.parametrize("metadata", [None, {"Software": "tiltgain", "Title": "60 km/h"},
+                                      {"Comment": "vehicle «Grünweg» — 30 km/h, Kδθ"}])
+def test_opaque_pngs_hold_the_pixels_text_and_resolution_pillow_writes(tmp_path, metadata):
+    """The opaque writer's own encoding (unfiltered rows) against Pillow's of the same canvas:
+    the same pixels, text chunks (Latin-1 as tEXt, other text as iTXt) and dpi."""
+    import numpy as np
+    from PIL import Image
+    from PIL.PngImagePlugin import PngInfo
+
+    from tiltgain.plots._canvas import new_figure, write_png
+
+    fig = new_figure(3.0, 2.0, left=0.2, bottom=0.2)
+    ax = fig.add_subplot()
+    ax.plot([0, 1, 2], [0, 1, 0.5], color="C1")
+    ax.set_title("Kδθ 0.39 rad/rad")
+    fig.canvas.draw()
+    write_png(fig.canvas, tmp_path / "ours.png", metadata)
+    info = PngInfo()
+    for key, value in (metadata or {}).items():
+        info.add_text(key, value)
+    rgba = np.asarray(fig.canvas.buffer_rgba())
+    Image.fromarray(rgba).convert("RGB").save(tmp_path / "pillow.png", pnginfo=info,
+                                              dpi=(fig.dpi, fig.dpi))
+    with Image.open(tmp_path / "ours.png") as ours, Image.open(tmp_path / "pillow.png") as ref:
+        ours.load()
+        ref.load()
+        assert ours.mode == ref.mode == "RGB" and ours.size == ref.size == (330, 220)
+        assert np.array_equal(np.asarray(ours), np.asarray(ref))
+        assert np.array_equal(np.asarray(ours), rgba[:, :, :3])
+        assert ours.text == ref.text == (metadata or {})
+        assert ours.info["dpi"] == ref.info["dpi"]
+    with Image.open(tmp_path / "ours.png") as again:
+        again.verify()                          # the chunks' CRCs

@@ -34,6 +34,8 @@ from .options import (
 from .report import files_written, robust_table, schedule_table, strict_failure, undecided_text
 
 if TYPE_CHECKING:
+    from ..config import Override
+    from ..plots.worker import InProcessPlotter, PlotWorker
     from ..workflows.sweep import SweepRun
 
 HELP = ("Find the minimum steering gain Kδθ at each speed and write the look-up table.\n\n"
@@ -94,6 +96,12 @@ RobustOpt = Annotated[Optional[Path], typer.Option(
     show_default=False, click_type=PATH)]
 
 
+FIGURE_MODULES = ("tiltgain.design.sweep", "tiltgain.design.bode", "tiltgain.plots.schedule")
+"""What the drawing processes import once matplotlib is imported, while this process still
+computes: the modules of the sweep's figures and of their data (a Schedule, BodeData), which
+each drawing job names (tests/test_plot_worker.py holds the list complete)."""
+
+
 def command(
     config: ConfigArg,
     out: OutOpt = Path("tiltgain-out"),
@@ -122,32 +130,52 @@ def command(
     set_: SetOpt = None,
 ) -> None:
     """Run the sweep and write the tables and plots."""
-    from ..io.formats.tables import DEFAULT_FORMATS, FORMATS
-    from ..workflows.sweep import write_sweep
-    from .progress import Progress
+    from ..plots.worker import plot_worker
 
-    given = overrides(set_, steer_demand=steer_demand, criterion=criterion, band=band,
-                      speeds=speeds, tol_db=tol_db, k_max=k_max, infeasible=infeasible,
-                      points_per_decade=points_per_decade, actuator=actuator)
-    chosen = parse_formats(formats, FORMATS) if formats else list(DEFAULT_FORMATS)
-    check_out(out)
-    from ..io.formats.provenance import check_settings
-
-    check_settings(check_step_kmh=check_step, max_rows=max_rows, c_prefix=c_prefix,
-                   cal_prefix=cal_prefix, nan_row=nan_row)
-    bode_plots = _bode_plots(bode)
-    with naming_vehicle_file(config, given), Progress(False if quiet else None) as progress:
-        run = write_sweep(config, out, overrides=given, formats=chosen, plots=not no_plots,
-                          check_step_kmh=check_step, refine=refine, max_rows=max_rows,
-                          c_prefix=c_prefix, cal_prefix=cal_prefix, nan_row=nan_row,
-                          robust_study=robust, bode_plots=bode_plots, progress=progress,
-                          report=report)
+    # Started before anything else is imported: the drawing processes import matplotlib
+    # while this one imports the model, reads the file and sweeps (tiltgain.plots.worker).
+    plotter = None if no_plots else plot_worker(2, FIGURE_MODULES)
+    try:
+        run = _run(config, out, formats, plotter, report, check_step, refine, max_rows,
+                   c_prefix, cal_prefix, nan_row, quiet, bode, robust,
+                   overrides(set_, steer_demand=steer_demand, criterion=criterion, band=band,
+                             speeds=speeds, tol_db=tol_db, k_max=k_max,
+                             infeasible=infeasible, points_per_decade=points_per_decade,
+                             actuator=actuator))
+    finally:
+        if plotter is not None:
+            plotter.close()
     if not quiet or run.schedule.undecided:
         _report(run, quiet)
     failure = strict_failure(run.schedule)
     if strict and failure:
         typer.echo(f"tiltgain: --strict: {failure}", err=True)
         raise typer.Exit(ExitCode.NOT_MET)
+
+
+def _run(config: Path, out: Path, formats: list[str] | None,
+         plotter: PlotWorker | InProcessPlotter | None, report: bool, check_step: float,
+         refine: bool, max_rows: int, c_prefix: str | None, cal_prefix: str | None,
+         nan_row: str, quiet: bool, bode: str, robust: Path | None,
+         given: list[Override]) -> SweepRun:
+    """The options checked, then :func:`~tiltgain.workflows.sweep.write_sweep`."""
+    from ..io.formats.provenance import check_settings
+    from ..io.formats.tables import DEFAULT_FORMATS, FORMATS
+    from ..workflows.sweep import write_sweep
+    from .progress import Progress
+
+    chosen = parse_formats(formats, FORMATS) if formats else list(DEFAULT_FORMATS)
+    check_out(out)
+    check_settings(check_step_kmh=check_step, max_rows=max_rows, c_prefix=c_prefix,
+                   cal_prefix=cal_prefix, nan_row=nan_row)
+    bode_plots = _bode_plots(bode)
+    with naming_vehicle_file(config, given), Progress(False if quiet else None) as progress:
+        return write_sweep(config, out, overrides=given, formats=chosen,
+                           plots=plotter is not None, check_step_kmh=check_step,
+                           refine=refine, max_rows=max_rows, c_prefix=c_prefix,
+                           cal_prefix=cal_prefix, nan_row=nan_row, robust_study=robust,
+                           bode_plots=bode_plots, progress=progress, report=report,
+                           plotter=plotter)
 
 
 def _bode_plots(text: str) -> int | None:

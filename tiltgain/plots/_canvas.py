@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import contextlib
 import io
+import struct
 import threading
+import zlib
 from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import Any
@@ -25,7 +27,8 @@ DPI = 110
 """Resolution of every figure [dots per inch]."""
 
 PNG_LEVEL = 3
-"""zlib level of the series' RGB PNGs: as fast as level 1 here and 2 % larger than level 6."""
+"""zlib level of the opaque RGB PNGs (:func:`rgb_png_bytes`): as fast as level 1 here, 5 %
+smaller, and a third of the time of level 4."""
 
 
 def new_figure(width: float, height: float, **margins: float) -> Any:
@@ -94,17 +97,54 @@ def save(fig: Any, path: str | Path, metadata: dict[str, str] | None = None) -> 
     fig.savefig(path, format="png", metadata=_savefig_metadata(metadata))
 
 
+def _png_chunk(kind: bytes, data: bytes) -> bytes:
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+
+def _text_chunk(key: str, value: str) -> bytes:
+    """A PNG text chunk: ``tEXt`` where ``value`` is Latin-1, else ``iTXt`` (UTF-8,
+    uncompressed, no language), as Pillow's ``PngInfo.add_text`` writes them."""
+    name = key.encode("latin-1")
+    try:
+        return _png_chunk(b"tEXt", name + b"\0" + value.encode("latin-1"))
+    except UnicodeEncodeError:
+        return _png_chunk(b"iTXt", name + b"\0\0\0\0\0" + value.encode("utf-8"))
+
+
+def rgb_png_bytes(size: tuple[int, int], rgba: bytes, dpi: float,
+                  metadata: dict[str, str] | None) -> bytes:
+    """An opaque RGB PNG of the RGBA pixels ``rgba`` (rows from the top, as Agg's
+    ``buffer_rgba``) of ``size`` (width, height), alpha dropped, with its resolution and the
+    text chunks ``metadata``.
+
+    Every row is stored unfiltered (PNG filter type 0) and deflated at :data:`PNG_LEVEL`:
+    Pillow tries four filters on each row, which takes two thirds of its time, and on these
+    figures (mostly flat colour) gives a file no smaller. Decoders read the same pixels
+    (tests/test_plot_worker.py compares them with Pillow's encoding).
+    """
+    import numpy as np
+
+    width, height = size
+    rows = np.zeros((height, 1 + 3 * width), np.uint8)   # a 0 (no filter) before each row
+    rows[:, 1:] = np.frombuffer(rgba, np.uint8).reshape(height, width, 4)[:, :, :3].reshape(
+        height, 3 * width)
+    per_metre = int(dpi / 0.0254 + 0.5)
+    return b"".join([b"\x89PNG\r\n\x1a\n",
+                     _png_chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)),
+                     _png_chunk(b"pHYs", struct.pack(">IIB", per_metre, per_metre, 1)),
+                     *(_text_chunk(k, v) for k, v in (metadata or {}).items()),
+                     _png_chunk(b"IDAT", zlib.compress(rows.data, PNG_LEVEL)),
+                     _png_chunk(b"IEND", b"")])
+
+
 def _rgb_png(size: tuple[int, int], rgba: bytes, dpi: float, path: Any,
              metadata: dict[str, str] | None) -> None:
-    from PIL import Image
-    from PIL.PngImagePlugin import PngInfo
-
-    image = Image.frombuffer("RGBA", size, rgba, "raw", "RGBA", 0, 1)
-    info = PngInfo()
-    for key, value in (metadata or {}).items():
-        info.add_text(key, value)
-    image.convert("RGB").save(path, format="png", pnginfo=info, dpi=(dpi, dpi),
-                              compress_level=PNG_LEVEL)
+    data = rgb_png_bytes(size, rgba, dpi, metadata)
+    if hasattr(path, "write"):
+        path.write(data)
+    else:
+        with open(path, "wb") as fh:
+            fh.write(data)
 
 
 def write_png(canvas: Any, path: str | Path, metadata: dict[str, str] | None) -> None:

@@ -338,18 +338,17 @@ def submit_sweep_figures(plotter: Any, schedule: Schedule,
     """Have a :class:`~tiltgain.plots.worker.PlotWorker` draw the sweep's figures: the schedule
     (:func:`schedule_figure`) and the Bode series (:func:`save_bode_series`).
 
-    With two processes the first draws the schedule and a third of the speeds, the second the
-    rest (each renders the series' background once; the limits are those of every speed, so
-    the files are those one process writes).
+    With two processes the first draws the schedule, the second the whole series: the
+    series' background (its axes, ticks and legend, drawn once) costs about as much as the
+    schedule figure, so a process that drew the schedule and part of the series would draw
+    that background a second time, for nothing. The series is sent first: its data fill the
+    pipe, and the second process starts on them while the first draws the schedule.
     """
     from ._canvas import save_figures
 
+    series = (save_bode_series, list(items), list(targets), subtitle)
+    if plotter.processes > 1:
+        plotter.submit(*series, process=1)
     plotter.submit(save_figures, [(schedule_figure, (schedule,), *schedule_target)], process=0)
-    if plotter.processes < 2:
-        plotter.submit(save_bode_series, list(items), list(targets), subtitle, process=0)
-        return
-    first = len(items) // 3
-    for k, keep in enumerate((range(first), range(first, len(items)))):
-        plotter.submit(save_bode_series, list(items),
-                       [t if i in keep else None for i, t in enumerate(targets)], subtitle,
-                       process=k)
+    if plotter.processes == 1:
+        plotter.submit(*series, process=0)

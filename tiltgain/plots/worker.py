@@ -38,8 +38,9 @@ __all__ = ["PlotWorker", "InProcessPlotter", "plot_worker"]
 Job = tuple[Callable[..., Any], tuple[Any, ...]]
 
 
-def _warm() -> None:
-    """What every figure needs: matplotlib's figure, Agg canvas and PNG writer.
+def _warm(preload: Sequence[str] = ()) -> None:
+    """What every figure needs: matplotlib's figure, Agg canvas and PNG writer; then the
+    modules ``preload`` names.
 
     A quarter of importing matplotlib goes into writing the signature and docstring of
     ``set()`` for each of its hundred artist classes (``Artist.__init_subclass__``): help
@@ -64,13 +65,18 @@ def _warm() -> None:
     finally:
         if isinstance(original, classmethod):
             setattr(artist, hook, original)
+    import importlib
+
+    for name in preload:
+        importlib.import_module(name)
 
 
-def _serve_first(conns: list[Any], parent: int, parents_ends: Sequence[Any] = ()) -> None:
-    """The first child: warm up, fork a sibling for each further pipe of ``conns`` (warm at
-    once), serve ``conns[0]``, then wait for the siblings. Ending it (SIGTERM) ends them
-    first; it exits when ``parent`` is gone (killed: the pipe's other end may live on in
-    siblings), and they exit when it is gone."""
+def _serve_first(conns: list[Any], parent: int, parents_ends: Sequence[Any] = (),
+                 preload: Sequence[str] = ()) -> None:
+    """The first child: warm up (:func:`_warm`, with ``preload``), fork a sibling for each
+    further pipe of ``conns`` (warm at once), serve ``conns[0]``, then wait for the siblings.
+    Ending it (SIGTERM) ends them first; it exits when ``parent`` is gone (killed: the pipe's
+    other end may live on in siblings), and they exit when it is gone."""
     from ..children import exit_with_parent
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -81,7 +87,7 @@ def _serve_first(conns: list[Any], parent: int, parents_ends: Sequence[Any] = ()
         mine.close()
     error: BaseException | None = None
     try:
-        _warm()
+        _warm(preload)
     except BaseException as exc:  # reported at the first job
         error = exc
     siblings: list[int] = []
@@ -171,9 +177,14 @@ class PlotWorker:
     ----------
     processes : int
         How many children; a job goes to the one :meth:`submit` names.
+    preload : sequence of str
+        Modules the first child imports once matplotlib is imported, before it forks the
+        others: those the jobs' functions and data are defined in (each job is unpickled in
+        a child, which imports what it names), when the children start before the parent
+        has imported them, so that they import them while the parent computes, once.
     """
 
-    def __init__(self, processes: int = 1) -> None:
+    def __init__(self, processes: int = 1, preload: Sequence[str] = ()) -> None:
         import multiprocessing
 
         ctx = multiprocessing.get_context("fork")
@@ -181,7 +192,7 @@ class PlotWorker:
         self._conns = [mine for mine, _ in pipes]
         theirs = [child for _, child in pipes]
         self._process = ctx.Process(target=_serve_first,
-                                    args=(theirs, os.getpid(), self._conns),
+                                    args=(theirs, os.getpid(), self._conns, tuple(preload)),
                                     name="tiltgain-plots", daemon=True)
         self._process.start()
         for child in theirs:
@@ -269,15 +280,16 @@ class InProcessPlotter:
         self._jobs = []
 
 
-def plot_worker(processes: int = 1) -> PlotWorker | InProcessPlotter:
+def plot_worker(processes: int = 1,
+                preload: Sequence[str] = ()) -> PlotWorker | InProcessPlotter:
     """A :class:`PlotWorker` of ``processes`` children (at most the cores this process may
-    use), started now, or the in-process stand-in (no ``fork``, or
-    ``TILTGAIN_PLOT_WORKER=0``)."""
+    use) that import ``preload`` once warm, started now, or the in-process stand-in (no
+    ``fork``, or ``TILTGAIN_PLOT_WORKER=0``)."""
     import multiprocessing
 
     if (not switched_on("TILTGAIN_PLOT_WORKER", default=True)
             or "fork" not in multiprocessing.get_all_start_methods()):
         return InProcessPlotter()
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    return PlotWorker(max(1, min(processes, cores or 1)))
+    return PlotWorker(max(1, min(processes, cores or 1)), preload)
 

@@ -171,7 +171,8 @@ def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Over
                 nan_row: str = "highest", robust_study: str | Path | None = None,
                 bode_plots: int | None = DEFAULT_BODE_PLOTS,
                 progress: ProgressCallback | None = None,
-                report: bool = False) -> SweepRun:
+                report: bool = False,
+                plotter: PlotWorker | InProcessPlotter | None = None) -> SweepRun:
     """Sweep a vehicle file and write its look-up tables and plots into ``out``.
 
     Parameters
@@ -211,6 +212,11 @@ def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Over
         Also write report.html and report.md (:mod:`tiltgain.workflows.report`), made from
         the files of the folder as published (schedule.json's text where ``formats`` has no
         json).
+    plotter : PlotWorker or InProcessPlotter, optional
+        What draws the plots (with ``plots``): drawing processes the caller started
+        (``tiltgain.plots.worker.plot_worker(2)``), e.g. before its own imports, so that they
+        import matplotlib while the caller's imports and the sweep run; closed on return, as
+        one started here is. By default they are started here, once ``out`` is checked.
 
     Raises
     ------
@@ -218,9 +224,28 @@ def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Over
         ConfigError or OutputError (bad input, nothing written), ModelError (a model
         failure, nothing written).
     """
+    try:
+        if plotter is not None and not plots:
+            raise ValueError("write_sweep: a plotter is given with plots=False")
+        formats = (formats,) if isinstance(formats, str) else tuple(formats)  # "csv": one
+        cfg, study, out = _read_inputs(config, out, overrides, formats, check_step_kmh,
+                                       max_rows, c_prefix, cal_prefix, nan_row, robust_study)
+        if plots and plotter is None:
+            plotter = _start_plotter(2)   # imports matplotlib while the sweep runs
+        return _write_sweep(cfg, out, formats, plotter, check_step_kmh, refine, max_rows,
+                            c_prefix, cal_prefix, nan_row, study, bode_plots, progress, report)
+    finally:
+        if plotter is not None:
+            plotter.close()
+
+
+def _read_inputs(config: str | Path, out: str | Path, overrides: Sequence[Override],
+                 formats: tuple[str, ...], check_step_kmh: float, max_rows: int,
+                 c_prefix: str | None, cal_prefix: str | None, nan_row: str,
+                 robust_study: str | Path | None) -> tuple[Config, StudySpec | None, Path]:
+    """The settings checked, the vehicle file and the study read, ``out`` checked."""
     from ..io.formats.provenance import check_settings
 
-    formats = (formats,) if isinstance(formats, str) else tuple(formats)  # "csv": one format
     check_settings(formats=formats, check_step_kmh=float(check_step_kmh),
                    max_rows=max_rows, c_prefix=c_prefix, cal_prefix=cal_prefix, nan_row=nan_row)
     cfg = load_config(config, overrides)
@@ -231,13 +256,7 @@ def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Over
         study = load_study(robust_study, base=cfg)
     out = check_out(out, reads=(*cfg.files("CONFIG"),
                                 *(study_files(study, "--robust") if study else ())))
-    plotter = _start_plotter(2) if plots else None   # imports matplotlib while the sweep runs
-    try:
-        return _write_sweep(cfg, out, formats, plotter, check_step_kmh, refine, max_rows,
-                            c_prefix, cal_prefix, nan_row, study, bode_plots, progress, report)
-    finally:
-        if plotter is not None:
-            plotter.close()
+    return cfg, study, out
 
 
 def _start_plotter(processes: int) -> PlotWorker | InProcessPlotter:
