@@ -96,7 +96,7 @@ RobustOpt = Annotated[Optional[Path], typer.Option(
     show_default=False, click_type=PATH)]
 
 
-FIGURE_MODULES = ("tiltgain.design.sweep", "tiltgain.design.bode", "tiltgain.plots.schedule")
+FIGURE_MODULES = ("tiltgain.design.schedule", "tiltgain.design.bode", "tiltgain.plots.schedule")
 """What the drawing processes import once matplotlib is imported, while this process still
 computes: the modules of the sweep's figures and of their data (a Schedule, BodeData), which
 each drawing job names (tests/test_plot_worker.py holds the list complete)."""

@@ -15,10 +15,10 @@ import numpy.typing as npt
 from ..argument_rules import one_speed, steering_gains
 from ..config import Config
 from ..errors import ModelError
-from ..linear.closed_loop import vehicle_response
-from ..linear.vehicle_system import check_steering_loop, model_blocks
 from ..units import ms_to_kmh
-from .sweep import DTC_LAW, frequency_grid, gain_choice
+
+# The model is imported where it is used: unpickling BodeData (a drawing process that is sent
+# a figure's data, tiltgain.plots.worker) imports only this module and the configuration.
 
 __all__ = ["BodeData", "bode_data", "default_gains", "line_label", "with_dtc"]
 
@@ -29,6 +29,8 @@ def line_label(gain: float, law: str) -> str:
     Kδθ = 0 under the kinematic law is the paper's DTC (mechanical steering δf = Rw·δw); under
     the compensated law it is steer-by-wire without tilt-error feedback, not DTC.
     """
+    from .sweep import DTC_LAW
+
     if gain == 0:
         if law == DTC_LAW:
             return "DTC: δf = Rw·δw (kinematic law), Kδθ = 0"
@@ -97,6 +99,10 @@ def bode_data(config: Config, speed: float, gains: Iterable[float],
     -------
     BodeData
     """
+    from ..linear.closed_loop import vehicle_response
+    from ..linear.vehicle_system import check_steering_loop, model_blocks
+    from .sweep import frequency_grid
+
     s = config.sweep
     law = law or config.vehicle.controller.steer_demand
     if freq_hz is None:
@@ -126,6 +132,8 @@ def with_dtc(config: Config, data: BodeData) -> BodeData:
 
     Nothing is added when ``data`` already has that line.
     """
+    from .sweep import DTC_LAW
+
     dtc = bode_data(config, data.speed, (0.0,), data.freq_hz, DTC_LAW)
     if dtc.labels[0] in data.labels:
         return data
@@ -150,6 +158,9 @@ def default_gains(config: Config, speed: float) -> tuple[float, float]:
     tuple of float
         ``(0, K)`` [rad/rad], K the minimum gain of the configured criterion at this speed.
     """
+    from ..linear.closed_loop import vehicle_response
+    from .sweep import frequency_grid, gain_choice
+
     s = config.sweep
     freq = frequency_grid(s.band, s.points_per_decade)
     return 0.0, gain_choice(config, vehicle_response(config.vehicle, speed, freq)).gain

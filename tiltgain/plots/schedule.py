@@ -342,13 +342,19 @@ def submit_sweep_figures(plotter: Any, schedule: Schedule,
     series' background (its axes, ticks and legend, drawn once) costs about as much as the
     schedule figure, so a process that drew the schedule and part of the series would draw
     that background a second time, for nothing. The series is sent first: its data fill the
-    pipe, and the second process starts on them while the first draws the schedule.
+    pipe, and the second process starts on them while the first draws the schedule. The
+    schedule goes without its check between breakpoints and its feasibility boundaries,
+    which the figure does not show: a drawing process unpickles what it is sent, and their
+    classes would have it import the optimiser's modules.
     """
+    import dataclasses
+
     from ._canvas import save_figures
 
     series = (save_bode_series, list(items), list(targets), subtitle)
     if plotter.processes > 1:
         plotter.submit(*series, process=1)
-    plotter.submit(save_figures, [(schedule_figure, (schedule,), *schedule_target)], process=0)
+    shown = dataclasses.replace(schedule, check=None, boundaries=())
+    plotter.submit(save_figures, [(schedule_figure, (shown,), *schedule_target)], process=0)
     if plotter.processes == 1:
         plotter.submit(*series, process=0)

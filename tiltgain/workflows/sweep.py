@@ -15,8 +15,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..config import Config, Override
-from ..design.robust import Robust
-from ..design.sampling import StudySpec
 from ..design.sweep import Schedule
 from ..errors import ConfigError
 from ..io.formats.provenance import TableSettings, default_c_prefix
@@ -25,7 +23,9 @@ from ..io.inputs.vehicle_file import load_config
 from ..io.staging import check_out, staged_output, write_text
 from .progress import ProgressCallback
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:   # a sweep without --robust needs neither the robust design nor sampling
+    from ..design.robust import Robust
+    from ..design.sampling import StudySpec
     from ..plots.worker import InProcessPlotter, PlotWorker
 
 __all__ = ["SweepRun", "design_schedule", "robust_over_vehicles", "write_sweep",
@@ -100,6 +100,7 @@ def design_schedule(config: Config, robust_study: str | Path | StudySpec | None 
     (Schedule, Robust or None)
     """
     if robust_study is not None:
+        from ..design.sampling import StudySpec
         from ..io.inputs.study_file import load_study
 
         if refine:

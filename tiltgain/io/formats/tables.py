@@ -14,7 +14,7 @@ from dataclasses import replace
 
 from ...design.sweep import Schedule
 from ...errors import ConfigError
-from . import c_header, calibration, matlab
+from . import c_header
 from .provenance import TABLE_FORMATS, TableSettings
 from .schedule_files import schedule_csv, schedule_json, schedule_meta_json
 
@@ -54,7 +54,11 @@ def check_rows(formats: Sequence[str], speeds_kmh: Sequence[float],
     ConfigError
         Naming ``source`` (the option, or the committed file) and what is wrong.
     """
-    problem = matlab.rows_problem(speeds_kmh) if "mat" in formats else None
+    if "mat" not in formats:   # the writers of formats not asked for are not imported
+        return
+    from . import matlab
+
+    problem = matlab.rows_problem(speeds_kmh)
     if problem:
         raise ConfigError(source, "", f"mat: {problem}")
 
@@ -88,7 +92,11 @@ def outputs(schedule: Schedule, fmt: str, settings: TableSettings | None = None,
         header, source = c_header.calibration_pair(schedule, s)
         return [(c_header.CAL_FILE_NAMES[0], header), (c_header.CAL_FILE_NAMES[1], source)]
     if fmt == "mat":
+        from . import matlab
+
         return [(FILE_NAMES[fmt], matlab.schedule_mat(schedule, s))]
+    from . import calibration
+
     writer = {"dcm": calibration.schedule_dcm, "cdfx": calibration.schedule_cdfx,
               "a2l": calibration.schedule_a2l}[fmt]
     return [(FILE_NAMES[fmt], writer(schedule, s))]
