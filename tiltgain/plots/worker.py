@@ -7,9 +7,13 @@ cores. Only the first child imports it: it is forked from the parent at once, an
 it forks the others, so matplotlib is imported once, and its import does not compete for a
 core with the parent's computation and a sibling's import. The first child stays the others'
 parent: it waits for them before it exits, and ends them when it is ended. The figures are
-drawn by the same functions as in one process, so the files are the same bytes. Where
-``fork`` is not available, or ``TILTGAIN_PLOT_WORKER=0``, :func:`plot_worker` gives a
-stand-in that draws in the calling process when :meth:`PlotWorker.finish` is called.
+drawn by the same functions as in one process, so the files are the same bytes. A job is
+unpickled in its child, which imports the modules its function and data are defined in: a
+command that starts the children before its own imports (``tiltgain sweep``) names them
+(``preload``), and the first child imports them with matplotlib, before it forks the others,
+while the parent still computes. Where ``fork`` is not available, or
+``TILTGAIN_PLOT_WORKER=0``, :func:`plot_worker` gives a stand-in that draws in the calling
+process when :meth:`PlotWorker.finish` is called.
 
 Each job is a module-level function of :mod:`tiltgain.plots` that takes a ``png`` writer
 (:func:`~tiltgain.plots.save_figures`, :func:`~tiltgain.plots.save_bode_series`) and its
