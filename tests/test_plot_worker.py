@@ -400,3 +400,39 @@ def test_opaque_pngs_hold_the_pixels_text_and_resolution_pillow_writes(tmp_path,
         assert ours.info["dpi"] == ref.info["dpi"]
     with Image.open(tmp_path / "ours.png") as again:
         again.verify()                          # the chunks' CRCs
+
+
+_CLOSED_AT_ONCE = """
+import os, signal, sys, time
+
+def interrupt(signum, frame):          # as the command line's SIGTERM handler does
+    raise KeyboardInterrupt
+
+signal.signal(signal.SIGTERM, interrupt)
+os.register_at_fork(after_in_child=lambda: time.sleep(0.05))   # the child is slow to start
+from tiltgain.plots.worker import PlotWorker
+
+me = os.getpid()
+for _ in range(5):
+    worker = PlotWorker(2)
+    time.sleep(0.01)                   # the SIGTERM arrives while the child starts
+    worker.close()
+print("parent" if os.getpid() == me else "ESCAPED", flush=True)
+"""
+
+
+@pytest.mark.skipif(not hasattr(__import__("signal"), "pthread_sigmask"),
+                    reason="needs pthread_sigmask")
+def test_drawing_processes_closed_at_once_end_quietly():
+    """A command that refuses an option closes the drawing processes it has just started: the
+    SIGTERM arrives before the child has its own handlers, so the parent's (which raises
+    KeyboardInterrupt) must never run there: no traceback, and no child that goes on running
+    the parent's code (fails before: the parent's handler raised KeyboardInterrupt in the
+    starting child, here in a fork handler that stands for a slow start; in _serve_first it
+    printed a traceback; raised before multiprocessing's try, the child went on as a copy of
+    the parent: a pytest run hung so)."""
+    proc = subprocess.run([sys.executable, "-c", _CLOSED_AT_ONCE], capture_output=True,
+                          text=True, timeout=300, cwd=ROOT)
+    assert proc.returncode == 0
+    assert proc.stdout == "parent\n"
+    assert proc.stderr == ""

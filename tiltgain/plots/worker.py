@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import os
 import signal
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -75,16 +75,28 @@ def _warm(preload: Sequence[str] = ()) -> None:
         importlib.import_module(name)
 
 
+HELD = (signal.SIGINT, signal.SIGTERM)
+"""Blocked from before the first child is forked until it has its own handlers: the parent's
+(the command line's turns SIGTERM into a KeyboardInterrupt) would raise in the child, which
+printed a traceback, or, raised before multiprocessing's child code is inside its ``try``,
+went on running the parent's code (a command closing its drawing processes at once, after
+an input error, sends SIGTERM within microseconds of the fork)."""
+
+
 def _serve_first(conns: list[Any], parent: int, parents_ends: Sequence[Any] = (),
-                 preload: Sequence[str] = ()) -> None:
+                 preload: Sequence[str] = (), mask: Iterable[int] | None = None) -> None:
     """The first child: warm up (:func:`_warm`, with ``preload``), fork a sibling for each
     further pipe of ``conns`` (warm at once), serve ``conns[0]``, then wait for the siblings.
     Ending it (SIGTERM) ends them first; it exits when ``parent`` is gone (killed: the pipe's
-    other end may live on in siblings), and they exit when it is gone."""
+    other end may live on in siblings), and they exit when it is gone. It starts with
+    :data:`HELD` blocked, and sets the signal mask ``mask`` (the parent's before) once it has
+    its own handlers."""
     from ..children import exit_with_parent
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)   # the parent's turns it into Ctrl-C
+    if mask is not None:
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)   # a SIGTERM held back ends it now
     if os.getppid() != parent:
         os._exit(1)
     for mine in parents_ends:   # the fork copied them: closed, a pipe the parent closes ends
@@ -195,10 +207,17 @@ class PlotWorker:
         pipes = [ctx.Pipe() for _ in range(max(1, processes))]
         self._conns = [mine for mine, _ in pipes]
         theirs = [child for _, child in pipes]
-        self._process = ctx.Process(target=_serve_first,
-                                    args=(theirs, os.getpid(), self._conns, tuple(preload)),
-                                    name="tiltgain-plots", daemon=True)
-        self._process.start()
+        mask = (signal.pthread_sigmask(signal.SIG_BLOCK, HELD)
+                if hasattr(signal, "pthread_sigmask") else None)
+        try:
+            self._process = ctx.Process(target=_serve_first,
+                                        args=(theirs, os.getpid(), self._conns,
+                                              tuple(preload), mask),
+                                        name="tiltgain-plots", daemon=True)
+            self._process.start()
+        finally:
+            if mask is not None:
+                signal.pthread_sigmask(signal.SIG_SETMASK, mask)
         for child in theirs:
             child.close()
         self._done = False
