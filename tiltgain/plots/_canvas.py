@@ -17,8 +17,8 @@ from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
-__all__ = ["DPI", "new_figure", "save", "save_figures", "write_png", "padded", "PngWriter",
-           "InFolder", "own_writer", "wrapped", "CHAR_WIDTH_EM", "legend_above"]
+__all__ = ["DPI", "new_figure", "save", "save_figures", "write_png", "rgb_png_bytes", "padded",
+           "PngWriter", "InFolder", "own_writer", "wrapped", "CHAR_WIDTH_EM", "legend_above"]
 
 FigureSpec = tuple[Callable[..., Any], tuple[Any, ...], "str | Path", "dict[str, str] | None"]
 """``(draw, args, path, metadata)``: ``draw(*args)`` makes the figure written to ``path``."""
@@ -27,8 +27,8 @@ DPI = 110
 """Resolution of every figure [dots per inch]."""
 
 PNG_LEVEL = 3
-"""zlib level of the opaque RGB PNGs (:func:`rgb_png_bytes`): as fast as level 1 here, 5 %
-smaller, and a third of the time of level 4."""
+"""zlib level of the opaque RGB PNGs (:func:`rgb_png_bytes`): as fast as level 1 here and 5 %
+smaller; level 4 takes twice as long."""
 
 
 def new_figure(width: float, height: float, **margins: float) -> Any:
