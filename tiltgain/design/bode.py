@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -15,11 +16,13 @@ import numpy.typing as npt
 from ..argument_rules import one_speed, steering_gains
 from ..config import Config
 from ..errors import ModelError
-from ..linear.closed_loop import vehicle_response
-from ..linear.vehicle_system import check_steering_loop, model_blocks
 from ..units import ms_to_kmh
-from .schedule import ScheduleRow
-from .sweep import DTC_LAW, frequency_grid
+
+if TYPE_CHECKING:
+    from .schedule import ScheduleRow
+
+# The model is imported where it is used: unpickling BodeData (a drawing process that is sent
+# a figure's data, tiltgain.plots.worker) imports only this module and the configuration.
 
 __all__ = ["BodeData", "bode_data", "default_gain_note", "default_gains", "line_label",
            "scheduled_row", "with_dtc"]
@@ -31,6 +34,8 @@ def line_label(gain: float, law: str) -> str:
     Kδθ = 0 under the kinematic law is the paper's DTC (mechanical steering δf = Rw·δw); under
     the compensated law it is steer-by-wire without tilt-error feedback, not DTC.
     """
+    from .sweep import DTC_LAW
+
     if gain == 0:
         if law == DTC_LAW:
             return "DTC: δf = Rw·δw (kinematic law), Kδθ = 0"
@@ -99,6 +104,10 @@ def bode_data(config: Config, speed: float, gains: Iterable[float],
     -------
     BodeData
     """
+    from ..linear.closed_loop import vehicle_response
+    from ..linear.vehicle_system import check_steering_loop, model_blocks
+    from .sweep import frequency_grid
+
     s = config.sweep
     law = law or config.vehicle.controller.steer_demand
     if freq_hz is None:
@@ -128,6 +137,8 @@ def with_dtc(config: Config, data: BodeData) -> BodeData:
 
     Nothing is added when ``data`` already has that line.
     """
+    from .sweep import DTC_LAW
+
     dtc = bode_data(config, data.speed, (0.0,), data.freq_hz, DTC_LAW)
     if dtc.labels[0] in data.labels:
         return data

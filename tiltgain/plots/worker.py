@@ -7,9 +7,13 @@ cores. Only the first child imports it: it is forked from the parent at once, an
 it forks the others, so matplotlib is imported once, and its import does not compete for a
 core with the parent's computation and a sibling's import. The first child stays the others'
 parent: it waits for them before it exits, and ends them when it is ended. The figures are
-drawn by the same functions as in one process, so the files are the same bytes. Where
-``fork`` is not available, or ``TILTGAIN_PLOT_WORKER=0``, :func:`plot_worker` gives a
-stand-in that draws in the calling process when :meth:`PlotWorker.finish` is called.
+drawn by the same functions as in one process, so the files are the same bytes. A job is
+unpickled in its child, which imports the modules its function and data are defined in: a
+command that starts the children before its own imports (``tiltgain sweep``) names them
+(``preload``), and the first child imports them with matplotlib, before it forks the others,
+while the parent still computes. Where ``fork`` is not available, or
+``TILTGAIN_PLOT_WORKER=0``, :func:`plot_worker` gives a stand-in that draws in the calling
+process when :meth:`PlotWorker.finish` is called.
 
 Each job is a module-level function of :mod:`tiltgain.plots` that takes a ``png`` writer
 (:func:`~tiltgain.plots.save_figures`, :func:`~tiltgain.plots.save_bode_series`) and its
@@ -27,7 +31,7 @@ from __future__ import annotations
 
 import os
 import signal
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -38,8 +42,9 @@ __all__ = ["PlotWorker", "InProcessPlotter", "plot_worker"]
 Job = tuple[Callable[..., Any], tuple[Any, ...]]
 
 
-def _warm() -> None:
-    """What every figure needs: matplotlib's figure, Agg canvas and PNG writer.
+def _warm(preload: Sequence[str] = ()) -> None:
+    """What every figure needs: matplotlib's figure, Agg canvas and PNG writer; then the
+    modules ``preload`` names.
 
     A quarter of importing matplotlib goes into writing the signature and docstring of
     ``set()`` for each of its hundred artist classes (``Artist.__init_subclass__``): help
@@ -64,24 +69,41 @@ def _warm() -> None:
     finally:
         if isinstance(original, classmethod):
             setattr(artist, hook, original)
+    import importlib
+
+    for name in preload:
+        importlib.import_module(name)
 
 
-def _serve_first(conns: list[Any], parent: int, parents_ends: Sequence[Any] = ()) -> None:
-    """The first child: warm up, fork a sibling for each further pipe of ``conns`` (warm at
-    once), serve ``conns[0]``, then wait for the siblings. Ending it (SIGTERM) ends them
-    first; it exits when ``parent`` is gone (killed: the pipe's other end may live on in
-    siblings), and they exit when it is gone."""
+HELD = (signal.SIGINT, signal.SIGTERM)
+"""Blocked from before the first child is forked until it has its own handlers: the parent's
+(the command line's turns SIGTERM into a KeyboardInterrupt) would raise in the child, which
+printed a traceback, or, raised before multiprocessing's child code is inside its ``try``,
+went on running the parent's code (a command closing its drawing processes at once, after
+an input error, sends SIGTERM within microseconds of the fork)."""
+
+
+def _serve_first(conns: list[Any], parent: int, parents_ends: Sequence[Any] = (),
+                 preload: Sequence[str] = (), mask: Iterable[int] | None = None) -> None:
+    """The first child: warm up (:func:`_warm`, with ``preload``), fork a sibling for each
+    further pipe of ``conns`` (warm at once), serve ``conns[0]``, then wait for the siblings.
+    Ending it (SIGTERM) ends them first; it exits when ``parent`` is gone (killed: the pipe's
+    other end may live on in siblings), and they exit when it is gone. It starts with
+    :data:`HELD` blocked, and sets the signal mask ``mask`` (the parent's before) once it has
+    its own handlers."""
     from ..children import exit_with_parent
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)   # the parent's turns it into Ctrl-C
+    if mask is not None:
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)   # a SIGTERM held back ends it now
     if os.getppid() != parent:
         os._exit(1)
     for mine in parents_ends:   # the fork copied them: closed, a pipe the parent closes ends
         mine.close()
     error: BaseException | None = None
     try:
-        _warm()
+        _warm(preload)
     except BaseException as exc:  # reported at the first job
         error = exc
     siblings: list[int] = []
@@ -171,19 +193,31 @@ class PlotWorker:
     ----------
     processes : int
         How many children; a job goes to the one :meth:`submit` names.
+    preload : sequence of str
+        Modules the first child imports once matplotlib is imported, before it forks the
+        others: those the jobs' functions and data are defined in (each job is unpickled in
+        a child, which imports what it names), when the children start before the parent
+        has imported them, so that they import them while the parent computes, once.
     """
 
-    def __init__(self, processes: int = 1) -> None:
+    def __init__(self, processes: int = 1, preload: Sequence[str] = ()) -> None:
         import multiprocessing
 
         ctx = multiprocessing.get_context("fork")
         pipes = [ctx.Pipe() for _ in range(max(1, processes))]
         self._conns = [mine for mine, _ in pipes]
         theirs = [child for _, child in pipes]
-        self._process = ctx.Process(target=_serve_first,
-                                    args=(theirs, os.getpid(), self._conns),
-                                    name="tiltgain-plots", daemon=True)
-        self._process.start()
+        mask = (signal.pthread_sigmask(signal.SIG_BLOCK, HELD)
+                if hasattr(signal, "pthread_sigmask") else None)
+        try:
+            self._process = ctx.Process(target=_serve_first,
+                                        args=(theirs, os.getpid(), self._conns,
+                                              tuple(preload), mask),
+                                        name="tiltgain-plots", daemon=True)
+            self._process.start()
+        finally:
+            if mask is not None:
+                signal.pthread_sigmask(signal.SIG_SETMASK, mask)
         for child in theirs:
             child.close()
         self._done = False
@@ -269,15 +303,16 @@ class InProcessPlotter:
         self._jobs = []
 
 
-def plot_worker(processes: int = 1) -> PlotWorker | InProcessPlotter:
+def plot_worker(processes: int = 1,
+                preload: Sequence[str] = ()) -> PlotWorker | InProcessPlotter:
     """A :class:`PlotWorker` of ``processes`` children (at most the cores this process may
-    use), started now, or the in-process stand-in (no ``fork``, or
-    ``TILTGAIN_PLOT_WORKER=0``)."""
+    use) that import ``preload`` once warm, started now, or the in-process stand-in (no
+    ``fork``, or ``TILTGAIN_PLOT_WORKER=0``)."""
     import multiprocessing
 
     if (not switched_on("TILTGAIN_PLOT_WORKER", default=True)
             or "fork" not in multiprocessing.get_all_start_methods()):
         return InProcessPlotter()
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    return PlotWorker(max(1, min(processes, cores or 1)))
+    return PlotWorker(max(1, min(processes, cores or 1)), preload)
 

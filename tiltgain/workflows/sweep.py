@@ -15,8 +15,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..config import Config, Override
-from ..design.robust import Robust
-from ..design.sampling import StudySpec
 from ..design.sweep import Schedule
 from ..errors import ConfigError
 from ..io.formats.provenance import TableSettings, default_c_prefix
@@ -26,7 +24,9 @@ from ..io.staging import check_out, staged_output, write_text
 from .arguments import check_count
 from .progress import ProgressCallback
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:   # a sweep without --robust needs neither the robust design nor sampling
+    from ..design.robust import Robust
+    from ..design.sampling import StudySpec
     from ..plots.worker import InProcessPlotter, PlotWorker
 
 __all__ = ["SweepRun", "design_schedule", "robust_over_vehicles", "write_sweep",
@@ -101,6 +101,7 @@ def design_schedule(config: Config, robust_study: str | Path | StudySpec | None 
     (Schedule, Robust or None)
     """
     if robust_study is not None:
+        from ..design.sampling import StudySpec
         from ..io.inputs.study_file import load_study
 
         if refine:
@@ -172,7 +173,8 @@ def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Over
                 nan_row: str = "highest", robust_study: str | Path | None = None,
                 bode_plots: int | None = DEFAULT_BODE_PLOTS,
                 progress: ProgressCallback | None = None,
-                report: bool = False) -> SweepRun:
+                report: bool = False,
+                plotter: PlotWorker | InProcessPlotter | None = None) -> SweepRun:
     """Sweep a vehicle file and write its look-up tables and plots into ``out``.
 
     Parameters
@@ -212,6 +214,11 @@ def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Over
         Also write report.html and report.md (:mod:`tiltgain.workflows.report`), made from
         the files of the folder as published (schedule.json's text where ``formats`` has no
         json).
+    plotter : PlotWorker or InProcessPlotter, optional
+        What draws the plots (with ``plots``): drawing processes the caller started
+        (``tiltgain.plots.worker.plot_worker(2)``), e.g. before its own imports, so that they
+        import matplotlib while the caller's imports and the sweep run; closed on return, as
+        one started here is. By default they are started here, once ``out`` is checked.
 
     Raises
     ------
@@ -219,13 +226,32 @@ def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Over
         ConfigError or OutputError (bad input, nothing written), ModelError (a model
         failure, nothing written).
     """
+    try:
+        if plotter is not None and not plots:
+            raise ConfigError("plotter", "", "is given with plots=False (no figures to draw)")
+        formats = (formats,) if isinstance(formats, str) else tuple(formats)  # "csv": one
+        if bode_plots is not None:
+            check_count(bode_plots, "bode_plots", 0)
+        cfg, study, out = _read_inputs(config, out, overrides, formats, check_step_kmh,
+                                       max_rows, c_prefix, cal_prefix, nan_row, robust_study)
+        if plots and plotter is None:
+            plotter = _start_plotter(2)   # imports matplotlib while the sweep runs
+        return _write_sweep(cfg, out, formats, plotter, check_step_kmh, refine, max_rows,
+                            c_prefix, cal_prefix, nan_row, study, bode_plots, progress, report)
+    finally:
+        if plotter is not None:
+            plotter.close()
+
+
+def _read_inputs(config: str | Path, out: str | Path, overrides: Sequence[Override],
+                 formats: tuple[str, ...], check_step_kmh: float, max_rows: int,
+                 c_prefix: str | None, cal_prefix: str | None, nan_row: str,
+                 robust_study: str | Path | None) -> tuple[Config, StudySpec | None, Path]:
+    """The settings checked, the vehicle file and the study read, ``out`` checked."""
     from ..io.formats.provenance import check_settings
 
-    formats = (formats,) if isinstance(formats, str) else tuple(formats)  # "csv": one format
     check_settings(formats=formats, check_step_kmh=check_step_kmh,
                    max_rows=max_rows, c_prefix=c_prefix, cal_prefix=cal_prefix, nan_row=nan_row)
-    if bode_plots is not None:
-        check_count(bode_plots, "bode_plots", 0)
     cfg = load_config(config, overrides)
     study = None
     if robust_study is not None:
@@ -234,13 +260,7 @@ def write_sweep(config: str | Path, out: str | Path, *, overrides: Sequence[Over
         study = load_study(robust_study, base=cfg)
     out = check_out(out, reads=(*cfg.files("CONFIG"),
                                 *(study_files(study, "--robust") if study else ())))
-    plotter = _start_plotter(2) if plots else None   # imports matplotlib while the sweep runs
-    try:
-        return _write_sweep(cfg, out, formats, plotter, check_step_kmh, refine, max_rows,
-                            c_prefix, cal_prefix, nan_row, study, bode_plots, progress, report)
-    finally:
-        if plotter is not None:
-            plotter.close()
+    return cfg, study, out
 
 
 def _start_plotter(processes: int) -> PlotWorker | InProcessPlotter:
