@@ -107,3 +107,24 @@ def test_sweep_strict_exits_1_and_names_the_steady_state(cli, clever_path, tmp_p
     assert r.exit_code == 0, r.output
     text = (tmp_path / "refined" / "schedule.csv").read_text(encoding="utf-8")
     assert "\n46.0," in text
+
+
+def test_a_vehicle_file_written_before_the_steady_state_key_gets_its_default(tmp_path):
+    """sweep.steady_state_tol is newer than the vehicle files teams already keep: a file
+    without it reads as if it set the documented default (same values, same digest), and the
+    default is recorded as an assumption, not passed off as the file's."""
+    import re
+    from pathlib import Path
+
+    from tiltgain import load_config
+
+    src = Path(__file__).resolve().parents[1] / "configs" / "clever.yaml"
+    text = src.read_text(encoding="utf-8")
+    start = text.index("  steady_state_tol:")
+    end = re.compile(r"\n  [a-z_]+:").search(text, start + 5).start() + 1
+    old = tmp_path / "old.yaml"
+    old.write_text(text[:start] + text[end:], encoding="utf-8")
+    new, before = load_config(src), load_config(old)
+    assert before.sweep.steady_state_tol == new.sweep.steady_state_tol == 0.15
+    assert before.digest() == new.digest()
+    assert "default" in before.assumptions["sweep.steady_state_tol"]

@@ -7,21 +7,17 @@ declared here and builds the objects. Nothing in this module does I/O.
 Each field's metadata gives
 
 ``unit``
-    the unit the vehicle file must spell beside the number (SI, except ``km/h`` for speeds, ``Hz``
-    for frequencies and ``dB`` for tolerances, which is how engineers state them);
-``symbol``
-    the paper's symbol;
-``doc``
-    the meaning, with the paper's equation or table;
+    the unit the vehicle file spells beside the number (SI; ``km/h``, ``Hz`` and ``dB`` too);
+``symbol``, ``doc``
+    the paper's symbol; the meaning, with the paper's equation or table;
 ``bound``
     a :class:`Bound` the value must satisfy, in general a plausible range (:func:`between`):
     wide enough for any real narrow tilting vehicle, narrow enough that the numerics stay
-    finite (a subnormal stiffness or a near-overflow coefficient cannot reach the models).
-    The ranges are assumptions of this tool, listed in ``docs/vehicle-file.md``; a bound is an
-    object, so a mistyped one fails at import instead of checking nothing.
+    finite. The ranges are assumptions of this tool, listed in ``docs/vehicle-file.md``;
+``default`` (a key newer than the vehicle files written before it: rare)
+    the value a file without the key gets, recorded as an assumption (``default_reason``).
 
-Symbols and equation numbers refer to Berote, Darling & Plummer (2011), "Development of a Tilt
-Control Method for a Narrow Track Three Wheeled Vehicle".
+Symbols and equations: Berote, Darling & Plummer (2011), the paper in ``../shared/paper/``.
 """
 
 from __future__ import annotations
@@ -119,10 +115,9 @@ def _num(x: float) -> str:
 SPEED_RANGE_KMH = (1.0, 400.0)
 """Speeds a sweep, a Bode plot or a simulation may ask for [km/h] (an assumption of this tool:
 walking pace to well beyond any narrow vehicle's top speed)."""
-MAX_SPEEDS, MAX_FREQUENCIES = 1000, 100_000
-"""Most speeds in one sweep; most points of a frequency grid (a sweep's or a Bode plot's)."""
-BAND_RANGE_HZ = (1e-4, 1e3)
-"""Frequencies a criterion band or a Bode plot may span [Hz]."""
+MAX_SPEEDS, MAX_FREQUENCIES, BAND_RANGE_HZ = 1000, 100_000, (1e-4, 1e3)
+"""Most speeds in one sweep; most points of a frequency grid (a sweep's or a Bode plot's);
+the frequencies a criterion band or a Bode plot may span [Hz]."""
 DURATION_RANGE, FREQUENCY_RANGE = between(0.01, 600), between(0.001, 50)
 """Length of a run or chirp [s], sine and chirp frequencies [Hz]: assumed plausible ranges of a
 manoeuvre (docs/manoeuvres.md), read by manoeuvre files and a model comparison's chirps."""
@@ -421,16 +416,15 @@ class SweepSettings:
                               "gain at the feasibility boundary on their side (K* at V*, the "
                               "lowest speed where a gain meets it; status held), take the "
                               "'least-rise' gain (status least-rise), or 'fail' the sweep")
-    # mypy reads the _q/_choice/_n fields above as having defaults (they return Any, as
-    # dataclasses.field does); at run time none has one, so the order below is valid.
+    # mypy reads _q/_choice/_n fields as having defaults; none has one, so this order is valid.
     warn_steady_state: float = field(metadata={  # type: ignore[misc]
         "kind": "number", "bound": between(0, 10, low_open=True),
         "doc": "report speeds where the steady-state ay/ayd is below this (always where <= 0)"})
     steady_state_tol: float = field(metadata={  # type: ignore[misc]
-        "kind": "number", "bound": between(0, 10),
+        "kind": "number", "bound": between(0, 10), "default": 0.15, "default_reason":
+        "not set in the file: tiltgain's default 0.15 (docs/vehicle-file.md)",
         "doc": "largest |ay/ayd - 1| in a steady turn with the gains interpolated between "
-               "breakpoints (compensated steer demand law; the check between breakpoints "
-               "fails beyond it)"})
+               "breakpoints (compensated law; the between-breakpoints check fails beyond it)"})
     plot_band: tuple[float, float] = field(metadata={  # type: ignore[misc]
         "kind": "band", "unit": "Hz", "doc": "frequency range of the Bode plots [Hz]"})
 

@@ -258,12 +258,16 @@ def parse_config(data: Any, source: str, overrides: Iterable[Override] = (),
         own[section] = {}
         for f in dataclasses.fields(cls):
             dotted = f"{section}.{f.name}"
-            if f.name not in body:
+            if f.name in body:
+                where = where_in(source, body, f.name)
+                raw, reason = _split_assumed(body[f.name], where, dotted)
+                if isinstance(reason, ConfigError):
+                    raise reason
+            elif "default" in f.metadata:     # a key newer than the file: its documented
+                where = swhere                # default, as if the file set it, assumed
+                raw, reason = f.metadata["default"], f.metadata["default_reason"]
+            else:
                 raise ConfigError(swhere, dotted, _missing_text(f))
-            where = where_in(source, body, f.name)
-            raw, reason = _split_assumed(body[f.name], where, dotted)
-            if isinstance(reason, ConfigError):
-                raise reason
             bare_ok = False
             if reason is not None and dotted not in by_key:
                 assumptions[dotted] = reason
