@@ -184,18 +184,8 @@ def default_gains(config: Config, speed: float) -> tuple[float, float]:
     speed (:func:`scheduled_row`: the gain the table of the same file holds, K* on a held
     row).
 
-    Kδθ = 0 is the paper's DTC only under the kinematic law (:func:`line_label`).
-
-    Parameters
-    ----------
-    config : Config
-    speed : float
-        Forward speed [m/s].
-
-    Returns
-    -------
-    tuple of float
-        ``(0, K)`` [rad/rad].
+    Kδθ = 0 is the paper's DTC only under the kinematic law (:func:`line_label`). Parameters
+    and errors as :func:`scheduled_row`; returns ``(0, K)`` [rad/rad].
     """
     return 0.0, scheduled_row(config, speed)[0].K_dtheta
 
