@@ -157,6 +157,9 @@ def _write_simulation(cfg: Config, manoeuvre: str | Path, speed: float, out: Pat
     if table is not None and not ignore_digest:
         check_digest(table, cfg, cfg.source)
     settings = controller_settings(cfg, speed, gains, table)
+    from ..nonlinear.engine import choose_engine
+
+    engine = choose_engine(engine, len(settings), "--engine")
     runs = run_manoeuvre(cfg, man, speed, settings, time_limit=time_limit, progress=progress,
                          engine=engine)
     metrics = [manoeuvre_metrics(run, man) for run in runs]
