@@ -8,9 +8,9 @@ What is compiled, and from where:
 * **The equations are not written again.** :func:`~tiltgain.nonlinear.equations.vehicle_rates`,
   the tyre, valve and chamber laws, the SDTC controller
   (:func:`~tiltgain.nonlinear.commands.sdtc_demands`) and the manoeuvre signals
-  (:func:`~tiltgain.nonlinear.signal_values.step_at` ...) are plain functions of floats and tuples;
-  :func:`_compile` registers those very functions with numba (``register_jitable``), so the
-  compiled right-hand side is their source, compiled.
+  (:func:`~tiltgain.nonlinear.signal_values.step_at` ...) are plain functions of floats and
+  tuples; :mod:`tiltgain.nonlinear.kernels` registers those very functions with numba
+  (``register_jitable``), so the compiled right-hand side is their source, compiled.
 * **The integrator is the Dormand-Prince 5(4) method of**
   :mod:`tiltgain.nonlinear.integrator`, **with its coefficients** (imported from there), in
   the same order of floating-point operations: its error norm, step-size controller, first
@@ -18,15 +18,17 @@ What is compiled, and from where:
   samples. Python's integrator is kept as the reference: ``tests/test_compiled.py`` runs both
   on every bundled manoeuvre and asserts the trajectories equal **bit for bit**, which they
   are because both evaluate the same IEEE-754 operations in the same order and call the same
-  C library for sin, cos, atan, atan2 and tan (numba's default, without ``fastmath``).
+  C library for sin, cos, atan, atan2, tan and pow (numba's default, without ``fastmath``;
+  a chirp's ``x**2`` through glibc's ``powf64``, :data:`~tiltgain.nonlinear.kernels.EXACT_POW`).
 * The wall-clock limit is looked at between bursts of 64 steps, as the Python integrator looks
   at it every 64 steps.
 
 A compiled run needs an SDTC command driven by a manoeuvre's signal
 (:class:`~tiltgain.nonlinear.commands.SdtcCommand`); open-loop commands (the section 5 chirps
 of ``compare-models``) run in Python. The first use in a process loads the compiled code from
-numba's cache (``cache=True``: compiled once per machine, a few seconds), which is why
-:func:`~tiltgain.nonlinear.engine.choose_engine` keeps short jobs in Python.
+numba's cache (``cache=True``: compiled once per machine, 10-20 s; the cache's stamp carries a
+digest of the model code, :func:`~tiltgain.nonlinear.kernels.mark_cache`), about 0.6 s,
+which is why :func:`~tiltgain.nonlinear.engine.choose_engine` keeps short jobs in Python.
 """
 
 from __future__ import annotations
