@@ -232,20 +232,29 @@ def test_the_drawing_processes_end_when_the_parent_closes_its_pipes():
 
     from tiltgain.plots.worker import PlotWorker
 
-    worker = PlotWorker(2)
-    first = worker._process.pid
-    sibling = _forked_by(first)[0]
-    for pid in (first, sibling):
+    def sockets(pid: int) -> int:
         ends = [os.readlink(f"/proc/{pid}/fd/{fd}") for fd in os.listdir(f"/proc/{pid}/fd")]
-        assert sum(e.startswith("socket:") for e in ends) == 1, pid   # its own end only
-    for conn in worker._conns:
-        conn.close()
-    worker._process.join(30)
-    assert worker._process.exitcode is not None
-    deadline = time.monotonic() + 30
-    while time.monotonic() < deadline and _alive(sibling):
-        time.sleep(0.02)
-    assert not _alive(sibling)
+        return sum(e.startswith("socket:") for e in ends)
+
+    worker = PlotWorker(2)
+    try:
+        first = worker._process.pid
+        sibling = _forked_by(first)[0]
+        for pid in (first, sibling):   # the copies are closed just after the fork: wait for it
+            deadline = time.monotonic() + 10
+            while sockets(pid) != 1 and time.monotonic() < deadline:
+                time.sleep(0.01)
+            assert sockets(pid) == 1, pid   # its own end only
+        for conn in worker._conns:
+            conn.close()
+        worker._process.join(30)
+        assert worker._process.exitcode is not None
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and _alive(sibling):
+            time.sleep(0.02)
+        assert not _alive(sibling)
+    finally:
+        worker.close()
 
 
 _KILLED_PARENT = """
@@ -290,8 +299,13 @@ def test_a_drawing_process_killed_is_an_error_of_finish(which):
     first = worker._process.pid
     sibling = _forked_by(first)[0]
     os.kill(first if which == "first" else sibling, signal.SIGKILL)
+    import time
+
     with pytest.raises(RuntimeError, match="a drawing process ended unexpectedly"):
         worker.finish()
+    deadline = time.monotonic() + 10     # the other one ends as soon as it notices
+    while (_alive(first) or _alive(sibling)) and time.monotonic() < deadline:
+        time.sleep(0.01)
     assert not _alive(first) and not _alive(sibling)
 
 
